@@ -1,0 +1,191 @@
+//! Trial upload parsing and validation (`TRIAL_FORMAT.md`, version 1) into [`Trial`].
+//!
+//! CSV and JSON carry the same columns. Every rejection is an [`IngestError`] that names
+//! the column and, for CSV, the 1-based line of the file. Marker columns in mm are
+//! converted to m here; nothing past this module sees millimetres.
+//!
+//! OWNER: helper "ingest". The types in this file are the contract the pipeline codes
+//! against; keep their fields (add more if needed).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// The side the markers and the platform saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    #[default]
+    Left,
+    Right,
+}
+
+/// What rode on the back during the trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Condition {
+    #[default]
+    Unloaded,
+    Surcingle,
+    Loaded,
+}
+
+/// Trial metadata with the defaults of TRIAL_FORMAT.md already applied (except
+/// `load_kg`, whose default depends on whether back sensors are present: see
+/// [`Trial::load_kg`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metadata {
+    pub side: Side,
+    /// Lower-case gait name; only `walk` is modelled.
+    pub gait: String,
+    pub speed_m_s: Option<f64>,
+    pub condition: Condition,
+    pub load_kg: Option<f64>,
+    pub stride_time_s: Option<f64>,
+    pub filter_cutoff_hz: f64,
+    pub grf_threshold_n: f64,
+    pub area_factor: f64,
+    pub recorded_at: Option<String>,
+    pub notes: Option<String>,
+}
+
+impl Default for Metadata {
+    fn default() -> Self {
+        Metadata {
+            side: Side::Left,
+            gait: "walk".to_string(),
+            speed_m_s: None,
+            condition: Condition::Unloaded,
+            load_kg: None,
+            stride_time_s: None,
+            filter_cutoff_hz: 6.0,
+            grf_threshold_n: 50.0,
+            area_factor: 32.0 / std::f64::consts::PI,
+            recorded_at: None,
+            notes: None,
+        }
+    }
+}
+
+/// Ground reaction forces, N, one value per sample (0 out of contact).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Grf {
+    /// Separate fore and hind hoof forces (`fore_grf_*`, `hind_grf_*`); centre of pressure
+    /// along `y` in m where given.
+    TwoHooves {
+        fore_y_n: Vec<f64>,
+        fore_z_n: Vec<f64>,
+        hind_y_n: Vec<f64>,
+        hind_z_n: Vec<f64>,
+        fore_cop_y_m: Option<Vec<f64>>,
+        hind_cop_y_m: Option<Vec<f64>>,
+    },
+    /// One platform touched by one hoof at a time, fore first then the ipsilateral hind
+    /// (`grf_y_n`, `grf_z_n`, optional `cop_y_mm`).
+    SinglePlatform {
+        y_n: Vec<f64>,
+        z_n: Vec<f64>,
+        cop_y_m: Option<Vec<f64>>,
+    },
+}
+
+/// A validated trial: uniform time base, SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    pub time_s: Vec<f64>,
+    /// From the median time step.
+    pub sample_rate_hz: f64,
+    pub grf: Grf,
+    /// Marker trajectories by landmark name (after any marker-name mapping), `(y, z)` in m.
+    pub markers: BTreeMap<String, Vec<crate::model::Vec2>>,
+    /// `back_s1_n` … `back_s4_n`, N, when all four are present.
+    pub back_sensors_n: Option<[Vec<f64>; 4]>,
+    pub metadata: Metadata,
+    /// Columns that were not recognised (kept in the raw upload, otherwise ignored).
+    pub ignored_columns: Vec<String>,
+    /// Things a user should know that did not stop parsing (e.g. gaps interpolated).
+    pub warnings: Vec<String>,
+}
+
+impl Trial {
+    /// The load on the back: the metadata's, else 12 kg when back sensors are present.
+    pub fn load_kg(&self) -> Option<f64> {
+        self.metadata
+            .load_kg
+            .or(self.back_sensors_n.as_ref().map(|_| 12.0))
+    }
+
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+}
+
+/// One problem with an upload. `column` and `line` locate it where they apply (`line` is
+/// the 1-based line of the CSV file, the header being line 1); `field` names a metadata
+/// field.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Problem {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<u64>,
+    pub message: String,
+}
+
+/// A rejected upload: one or more problems, each saying what is wrong and how to fix it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}", .problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("; "))]
+pub struct IngestError {
+    pub problems: Vec<Problem>,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(field) = &self.field {
+            write!(f, "field `{field}`: ")?;
+        }
+        if let Some(column) = &self.column {
+            write!(f, "column `{column}`")?;
+            if let Some(line) = self.line {
+                write!(f, ", line {line}")?;
+            }
+            write!(f, ": ")?;
+        } else if let Some(line) = self.line {
+            write!(f, "line {line}: ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+/// Options that come with an upload but are not trial metadata.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct IngestOptions {
+    /// Upload marker name → model landmark name (e.g. `"LF_hoof"` → `"fore_coffin"`).
+    pub marker_map: BTreeMap<String, String>,
+}
+
+/// Parse a CSV upload. `metadata` holds the query parameters or form fields
+/// (name → raw string value), validated here too.
+pub fn parse_csv(
+    _bytes: &[u8],
+    _metadata: &BTreeMap<String, String>,
+    _options: &IngestOptions,
+) -> Result<Trial, IngestError> {
+    todo!("ingest helper")
+}
+
+/// Parse a JSON upload `{"metadata": {...}, "columns": {...}}`. Metadata given as
+/// `extra_metadata` (query parameters) override the body's.
+pub fn parse_json(
+    _bytes: &[u8],
+    _extra_metadata: &BTreeMap<String, String>,
+    _options: &IngestOptions,
+) -> Result<Trial, IngestError> {
+    todo!("ingest helper")
+}

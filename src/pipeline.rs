@@ -1,0 +1,1 @@
+//! One trial through the whole model: `horseback process`. (in progress, lead)

@@ -1,0 +1,1 @@
+//! Synthetic walk trials. (in progress, lead)

@@ -1,0 +1,6 @@
+//! The one integration-test binary. Tests that read the workplace's `../shared` skip,
+//! saying so, when it is absent (see `support::shared_dir`).
+
+mod support;
+mod validation_isb;
+mod validation_leg2d;
