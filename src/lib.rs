@@ -9,6 +9,8 @@
 //!   rejection names the column and line.
 //! - [`pipeline`]: one trial through the whole model (`horseback process`).
 //! - [`synth`]: realistic synthetic walk trials with known ground truth.
+//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics) as JSON types.
+//! - [`problem`]: the one "your input is wrong" type.
 //! - [`cli`]: the command-line front: JSON in, JSON out, exit status 2 on bad input.
 #![forbid(unsafe_code)]
 
@@ -16,4 +18,6 @@ pub mod cli;
 pub mod ingest;
 pub mod model;
 pub mod pipeline;
+pub mod problem;
+pub mod requests;
 pub mod synth;

@@ -124,44 +124,7 @@ impl Trial {
     }
 }
 
-/// One problem with an upload. `column` and `line` locate it where they apply (`line` is
-/// the 1-based line of the CSV file, the header being line 1); `field` names a metadata
-/// field.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Problem {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub field: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub column: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub line: Option<u64>,
-    pub message: String,
-}
-
-/// A rejected upload: one or more problems, each saying what is wrong and how to fix it.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{}", .problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("; "))]
-pub struct IngestError {
-    pub problems: Vec<Problem>,
-}
-
-impl std::fmt::Display for Problem {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if let Some(field) = &self.field {
-            write!(f, "field `{field}`: ")?;
-        }
-        if let Some(column) = &self.column {
-            write!(f, "column `{column}`")?;
-            if let Some(line) = self.line {
-                write!(f, ", line {line}")?;
-            }
-            write!(f, ": ")?;
-        } else if let Some(line) = self.line {
-            write!(f, "line {line}: ")?;
-        }
-        write!(f, "{}", self.message)
-    }
-}
+pub use crate::problem::{InvalidInput as IngestError, Problem};
 
 /// Options that come with an upload but are not trial metadata.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -1,0 +1,1 @@
+//! `/fit` request and response (see API.md). OWNER: helper.

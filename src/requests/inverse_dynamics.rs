@@ -1,0 +1,1 @@
+//! `/inverse-dynamics` request and response (see API.md). OWNER: helper.

@@ -1,0 +1,7 @@
+//! The stateless model operations shared by the CLI and the HTTP API: each takes a serde
+//! request (the JSON of `API.md`) and returns a serde response, or an
+//! [`InvalidInput`](crate::problem::InvalidInput) naming the field that is wrong.
+
+pub mod fit;
+pub mod inverse_dynamics;
+pub mod simulate;

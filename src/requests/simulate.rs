@@ -1,0 +1,1 @@
+//! `/simulate` request and response (see API.md). OWNER: helper.
