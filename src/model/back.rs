@@ -2,6 +2,31 @@
 //! of `b·dx/dt + k·x = f`, the pattern and offset terms, and the back force.
 //!
 //! OWNER: helper "back-fit". Signatures here are the contract the pipeline codes against.
+//!
+//! # The discretisation
+//!
+//! With `a = k/b`, `h = 1/fs` and `f` linear between samples, the exact solution over one
+//! sample interval is `x(h) = E·x(0) + (1/b)·∫₀ʰ e^{−a(h−s)} f(s) ds`, `E = e^{−a h}`.
+//! With `f(s) = f[n] + (f[n+1] − f[n])·s/h`, `∫₀ʰ e^{−a(h−s)} ds = A = (1 − E)/a` and
+//! `∫₀ʰ e^{−a(h−s)} s ds = h·A − B`, `B = (1 − E(1 + a h))/a²`, so
+//!
+//! ```text
+//! x[n+1] = E·x[n] + (f[n]·B/h + f[n+1]·(A − B/h)) / b
+//! ```
+//!
+//! which is MODEL.md's recurrence (derived again here and found right). Writing
+//! `z = a·h = k·h/b`, the weights are `(h/b)·B/h² = p0(z)/k` and `(h/b)(A − B/h)/h = p1(z)/k`
+//! with
+//!
+//! ```text
+//! p0(z) = (1 − e^{−z}(1 + z))/z ,   p1(z) = (e^{−z} − 1 + z)/z ,
+//! ```
+//!
+//! so `x = X/k` where `X[n+1] = e^{−z} X[n] + p0 f[n] + p1 f[n+1]` depends on `z` only.
+//! Both `p`'s lose digits to cancellation for small `z`; below `z = 1` they are summed
+//! as power series. The periodic condition `x[N] = x[0]` is solved in closed form: with
+//! `S = Σ_{n<N} e^{−z(N−1−n)} g[n]` (the state after one stride from rest),
+//! `x[0] = S / (1 − e^{−zN})`, `1 − e^{−zN}` taken with `expm1`.
 
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +44,32 @@ pub struct Coefficients {
     pub bh2: f64,
 }
 
+/// The coefficient names in the order of [`Coefficients::to_array`].
+pub const COEFFICIENT_NAMES: [&str; 8] = ["ks1", "bs1", "kh1", "bh1", "ks2", "bs2", "kh2", "bh2"];
+
+impl Coefficients {
+    /// `[ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2]`: each spring followed by its damper.
+    pub fn to_array(&self) -> [f64; 8] {
+        [
+            self.ks1, self.bs1, self.kh1, self.bh1, self.ks2, self.bs2, self.kh2, self.bh2,
+        ]
+    }
+
+    /// The inverse of [`Coefficients::to_array`].
+    pub fn from_array(v: [f64; 8]) -> Self {
+        Coefficients {
+            ks1: v[0],
+            bs1: v[1],
+            kh1: v[2],
+            bh1: v[3],
+            ks2: v[4],
+            bs2: v[5],
+            kh2: v[6],
+            bh2: v[7],
+        }
+    }
+}
+
 /// The back force over one stride and its two parts (N), one value per sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BackForce {
@@ -27,19 +78,485 @@ pub struct BackForce {
     pub peak_to_low_n: Vec<f64>,
 }
 
+/// Below this `z = k·h/b` the weights are summed as series (cancellation above ~1 is
+/// less than a bit).
+const SERIES_BELOW_Z: f64 = 1.0;
+/// Terms of the series: `z^21/22!` is below 1e-21 for `z < 1`.
+const SERIES_TERMS: i32 = 22;
+
+/// The first-order-hold weights `(p0, p1)` of one spring-damper, and `q0 = z·dp0/dz`
+/// (`z·dp1/dz` equals `p0`, see [`periodic_with_derivative`]).
+#[derive(Debug, Clone, Copy)]
+struct Weights {
+    /// `e^{−z}`
+    e: f64,
+    /// `1 − e^{−zN}`
+    one_minus_en: f64,
+    p0: f64,
+    p1: f64,
+    q0: f64,
+}
+
+fn weights(z: f64, n: usize) -> Weights {
+    let e = (-z).exp();
+    let one_minus_en = -(-z * n as f64).exp_m1();
+    let (p0, p1, q0) = if z < SERIES_BELOW_Z {
+        weights_series(z)
+    } else {
+        weights_closed(z, e)
+    };
+    Weights {
+        e,
+        one_minus_en,
+        p0,
+        p1,
+        q0,
+    }
+}
+
+/// `(p0, p1, q0)` as power series, for small `z`:
+/// `p0 = Σ_{m≥2} (−1)^m (m−1)/m! z^{m−1}`, `p1 = Σ (−1)^m z^{m−1}/m!`,
+/// `q0 = Σ (−1)^m (m−1)²/m! z^{m−1}`.
+fn weights_series(z: f64) -> (f64, f64, f64) {
+    let (mut p0, mut p1, mut q0) = (0.0, 0.0, 0.0);
+    // term = (−1)^m z^{m−1} / m!, starting at m = 2.
+    let mut term = z / 2.0;
+    for m in 2..SERIES_TERMS {
+        let mf = m as f64;
+        p1 += term;
+        p0 += (mf - 1.0) * term;
+        q0 += (mf - 1.0) * (mf - 1.0) * term;
+        term *= -z / (mf + 1.0);
+    }
+    (p0, p1, q0)
+}
+
+/// `(p0, p1, q0)` from their closed forms, `e = e^{−z}`.
+fn weights_closed(z: f64, e: f64) -> (f64, f64, f64) {
+    let p0 = (-(-z).exp_m1() - z * e) / z;
+    let p1 = ((-z).exp_m1() + z) / z;
+    (p0, p1, z * e - p0)
+}
+
+/// `x[n+1] = e·x[n] + g(n)` over `n = 0..N` with `x[N] = x[0]`, into `out` (length N).
+fn periodic_recurrence(e: f64, one_minus_en: f64, out: &mut [f64], g: impl Fn(usize) -> f64) {
+    let n = out.len();
+    let mut s = 0.0;
+    for i in 0..n {
+        s = e * s + g(i);
+    }
+    let mut x = s / one_minus_en;
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = x;
+        x = e * x + g(i);
+    }
+}
+
+/// `z = k·h/b`; the `X = k·x` of the module docs into `x`.
+fn scaled_periodic(f: &[f64], w: &Weights, x: &mut [f64]) {
+    let n = f.len();
+    periodic_recurrence(w.e, w.one_minus_en, x, |i| {
+        let next = if i + 1 == n { f[0] } else { f[i + 1] };
+        w.p0 * f[i] + w.p1 * next
+    });
+}
+
 /// Periodic steady state `x[0..N]` of `b·dx/dt + k·x = f` for one stride `f[0..N]`
 /// sampled at `fs_hz`, `f` linear between samples and `f[N] = f[0]` (MODEL.md §5).
-pub fn spring_damper_periodic(_f: &[f64], _k: f64, _b: f64, _fs_hz: f64) -> Vec<f64> {
-    todo!("back-fit helper")
+///
+/// Units: `f` in N, `k` in N/m, `b` in N·s/m, `x` in m (the thesis reads it as N, see
+/// [`back_force`]). Exact for the piecewise-linear input (no time-stepping error), solved
+/// in closed form for the periodic state. `k`, `b`, `fs_hz` must be positive and finite
+/// (the requests validate them); otherwise the output is NaN or infinite.
+pub fn spring_damper_periodic(f: &[f64], k: f64, b: f64, fs_hz: f64) -> Vec<f64> {
+    let mut x = vec![0.0; f.len()];
+    if f.is_empty() {
+        return x;
+    }
+    let w = weights(k / (b * fs_hz), f.len());
+    scaled_periodic(f, &w, &mut x);
+    let inv_k = 1.0 / k;
+    x.iter_mut().for_each(|v| *v *= inv_k);
+    x
+}
+
+/// [`spring_damper_periodic`] with its exact derivatives with respect to `ln k` and
+/// `ln b` (of the discrete solution, so that a fit's Jacobian matches its objective):
+/// writes `x`, `dx/d ln k`, `dx/d ln b` into the three slices (each of `f`'s length).
+///
+/// With `D = z·dX/dz`, `x = X/k`: `dx/d ln k = (D − X)/k`, `dx/d ln b = −D/k`, and `D`
+/// is periodic with `D[n+1] = e^{−z} D[n] − z e^{−z} X[n] + q0 f[n] + p0 f[n+1]`
+/// (since `z·dp1/dz = −expm1(−z) − p1 = p0`).
+pub(crate) fn periodic_with_derivative(
+    f: &[f64],
+    k: f64,
+    b: f64,
+    fs_hz: f64,
+    x: &mut [f64],
+    dx_dlnk: &mut [f64],
+    dx_dlnb: &mut [f64],
+) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let z = k / (b * fs_hz);
+    let w = weights(z, n);
+    scaled_periodic(f, &w, x);
+    let ze = z * w.e;
+    {
+        let xs: &[f64] = x;
+        periodic_recurrence(w.e, w.one_minus_en, dx_dlnb, |i| {
+            let next = if i + 1 == n { f[0] } else { f[i + 1] };
+            w.q0 * f[i] + w.p0 * next - ze * xs[i]
+        });
+    }
+    let inv_k = 1.0 / k;
+    for i in 0..n {
+        let big_x = x[i];
+        let d = dx_dlnb[i];
+        x[i] = big_x * inv_k;
+        dx_dlnk[i] = (d - big_x) * inv_k;
+        dx_dlnb[i] = -d * inv_k;
+    }
 }
 
 /// The right side from the left: delayed by half a stride (MODEL.md §4).
-pub fn half_stride_delay(_left: &[f64]) -> Vec<f64> {
-    todo!("back-fit helper")
+///
+/// Right sample `n` = left sample `(n − N/2) mod N`; for odd `N`, the mean of left
+/// samples `(n − (N−1)/2) mod N` and `(n − (N+1)/2) mod N`.
+pub fn half_stride_delay(left: &[f64]) -> Vec<f64> {
+    let n = left.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let at = |i: usize, back: usize| left[(i + n - back % n) % n];
+    if n % 2 == 0 {
+        (0..n).map(|i| at(i, n / 2)).collect()
+    } else {
+        (0..n)
+            .map(|i| 0.5 * (at(i, (n - 1) / 2) + at(i, (n + 1) / 2)))
+            .collect()
+    }
+}
+
+/// The four inputs the back model's four spring-dampers see, by linearity of `H`:
+/// `H(f1) − H(f1r) = H(f1 − f1r)` and `H(f1) + H(f1r) = H(f1 + f1r)` (same for `f2`).
+/// Order: fore pattern, hind pattern, fore offset, hind offset.
+pub(crate) fn model_inputs(f1: &[f64], f2: &[f64]) -> [Vec<f64>; 4] {
+    let f1r = half_stride_delay(f1);
+    let f2r = half_stride_delay(f2);
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<_>>();
+    let sum = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x + y).collect::<Vec<_>>();
+    [diff(f1, &f1r), diff(f2, &f2r), sum(f1, &f1r), sum(f2, &f2r)]
 }
 
 /// The back force for one stride of the left fore top force `f1` and left hip force `f2`
-/// (same length, same cycle), the right side following by half-stride delay.
-pub fn back_force(_f1: &[f64], _f2: &[f64], _c: &Coefficients, _fs_hz: f64) -> BackForce {
-    todo!("back-fit helper")
+/// (same length, same cycle; N), the right side following by half-stride delay
+/// (MODEL.md §5):
+///
+/// ```text
+/// x_f   = |H(f1; ks1,bs1) − H(f1r; ks1,bs1)|,  x_h = |H(f2; kh1,bh1) − H(f2r; kh1,bh1)|
+/// f_pl  = |x_f − x_h|
+/// f_off = H(f1; ks2,bs2) + H(f1r; ks2,bs2) + H(f2; kh2,bh2) + H(f2r; kh2,bh2)
+/// back  = f_off + f_pl
+/// ```
+///
+/// `H` is [`spring_damper_periodic`]; its output (m) is read as the force under the load
+/// on the back, in N, as the thesis does. The hip offset terms take `f2` (the thesis's
+/// typo fixed). `H` is linear, so `H(f1) ± H(f1r)` is computed as `H(f1 ± f1r)`.
+/// If `f2` is shorter or longer than `f1`, only the common length is used; the requests
+/// reject unequal lengths before calling this.
+pub fn back_force(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64) -> BackForce {
+    let n = f1.len().min(f2.len());
+    let [d1, d2, s1, s2] = model_inputs(&f1[..n], &f2[..n]);
+    let xf = spring_damper_periodic(&d1, c.ks1, c.bs1, fs_hz);
+    let xh = spring_damper_periodic(&d2, c.kh1, c.bh1, fs_hz);
+    let of = spring_damper_periodic(&s1, c.ks2, c.bs2, fs_hz);
+    let oh = spring_damper_periodic(&s2, c.kh2, c.bh2, fs_hz);
+    let peak_to_low_n: Vec<f64> = xf
+        .iter()
+        .zip(&xh)
+        .map(|(a, b)| (a.abs() - b.abs()).abs())
+        .collect();
+    let offset_n: Vec<f64> = of.iter().zip(&oh).map(|(a, b)| a + b).collect();
+    let back_force_n = offset_n
+        .iter()
+        .zip(&peak_to_low_n)
+        .map(|(a, b)| a + b)
+        .collect();
+    BackForce {
+        back_force_n,
+        offset_n,
+        peak_to_low_n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    /// A stride-like input: a positive double hump plus a swing value and a ripple.
+    fn stride_input(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                let stance = if t < 0.625 {
+                    let u = t / 0.625;
+                    (PI * u).sin() * (1.0 + 0.4 * (3.0 * PI * u).sin().abs())
+                } else {
+                    0.0
+                };
+                100.0 + 3000.0 * stance + 50.0 * (2.0 * PI * 5.0 * t).cos()
+            })
+            .collect()
+    }
+
+    /// Independent brute force: RK4 on `b x' + k x = f_lin(t)` with `sub` steps per
+    /// sample, many strides from rest until periodic.
+    fn brute_force(f: &[f64], k: f64, b: f64, fs: f64, sub: usize) -> Vec<f64> {
+        let n = f.len();
+        let h = 1.0 / fs;
+        let dt = h / sub as f64;
+        let rhs = |x: f64, fv: f64| (fv - k * x) / b;
+        let mut x = 0.0;
+        let mut out = vec![0.0; n];
+        for _cycle in 0..10_000 {
+            let start = x;
+            for i in 0..n {
+                out[i] = x;
+                let (fa, fb) = (f[i], f[(i + 1) % n]);
+                let lin = |s: f64| fa + (fb - fa) * s / h;
+                for j in 0..sub {
+                    let s = j as f64 * dt;
+                    let k1 = rhs(x, lin(s));
+                    let k2 = rhs(x + 0.5 * dt * k1, lin(s + 0.5 * dt));
+                    let k3 = rhs(x + 0.5 * dt * k2, lin(s + 0.5 * dt));
+                    let k4 = rhs(x + dt * k3, lin(s + dt));
+                    x += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                }
+            }
+            if (x - start).abs() <= 1e-13 * x.abs().max(1e-300) {
+                break;
+            }
+        }
+        out
+    }
+
+    fn max_rel_err(a: &[f64], b: &[f64]) -> f64 {
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale
+    }
+
+    #[test]
+    fn foh_solution_matches_rk4_time_stepping_across_the_stiffness_range() {
+        let fs = 200.0;
+        let f = stride_input(220);
+        // k/b from 1/s to 80000/s; RK4 sub-steps keep k/b·dt ≤ 0.005, where RK4's
+        // local error (k/b·dt)⁵/120 accumulates to well below 1e-9.
+        for &(k, b) in &[
+            (10.0f64, 10.0f64),
+            (131.0, 0.8),
+            (225.0, 5.3),
+            (800.0, 0.01),
+            (200.0, 0.01),
+            (100.0, 0.5),
+        ] {
+            let sub = ((k / b / fs / 0.005).ceil() as usize).max(20);
+            let x = spring_damper_periodic(&f, k, b, fs);
+            let xr = brute_force(&f, k, b, fs, sub);
+            let err = max_rel_err(&x, &xr);
+            assert!(err < 1e-9, "k={k} b={b}: relative error {err:e}");
+        }
+    }
+
+    #[test]
+    fn constant_force_gives_the_static_deflection_f_over_k() {
+        for &(k, b) in &[(10.0, 10.0), (800.0, 0.01), (150.0, 1.0), (1e-3, 1e3)] {
+            let x = spring_damper_periodic(&[250.0; 37], k, b, 200.0);
+            for v in x {
+                assert_relative_eq!(v, 250.0 / k, max_relative = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn sinusoid_gives_amplitude_one_over_sqrt_k2_plus_b2w2_and_phase_atan_bw_over_k() {
+        // f = sin(ωt), ω = 2π/T. The linear interpolation of the samples differs from the
+        // sinusoid by at most (ωh)²/8, and the filter's L1 gain is 1/k, so
+        // |x − x_exact| ≤ (ωh)²/(8k).
+        let n = 2048;
+        let fs = 1000.0;
+        let w = 2.0 * PI * fs / n as f64;
+        let h = 1.0 / fs;
+        let f: Vec<f64> = (0..n).map(|i| (w * i as f64 * h).sin()).collect();
+        for &(k, b) in &[(10.0, 10.0), (100.0, 1.0), (800.0, 0.01), (50.0, 3.0)] {
+            let x = spring_damper_periodic(&f, k, b, fs);
+            let amp = 1.0 / (k * k + (b * w).powi(2)).sqrt();
+            let phase = (b * w / k).atan();
+            let bound = (w * h).powi(2) / (8.0 * k);
+            for (i, v) in x.iter().enumerate() {
+                let exact = amp * (w * i as f64 * h - phase).sin();
+                assert!(
+                    (v - exact).abs() <= bound,
+                    "k={k} b={b} i={i}: {v} vs {exact}, bound {bound:e}"
+                );
+            }
+            // The bound must be tight enough to see a wrong phase or amplitude.
+            assert!(bound < 0.01 * amp);
+        }
+    }
+
+    #[test]
+    fn small_and_large_z_weights_agree_across_the_series_switch() {
+        // At the switch the two formulas must agree (closed forms: p0(1) = 1 − 2/e,
+        // p1(1) = 1/e, q0(1) = 1/e − p0(1)).
+        let z = SERIES_BELOW_Z;
+        let (s0, s1, sq) = weights_series(z);
+        let (c0, c1, cq) = weights_closed(z, (-z).exp());
+        let e1 = (-1.0f64).exp();
+        assert_relative_eq!(s0, 1.0 - 2.0 * e1, max_relative = 1e-14);
+        assert_relative_eq!(s1, e1, max_relative = 1e-14);
+        assert_relative_eq!(sq, 3.0 * e1 - 1.0, max_relative = 1e-13);
+        assert_relative_eq!(s0, c0, max_relative = 1e-14);
+        assert_relative_eq!(s1, c1, max_relative = 1e-14);
+        assert_relative_eq!(sq, cq, max_relative = 1e-13);
+        // Leading terms for tiny z: p0 ≈ z/2, p1 ≈ z/2, q0 ≈ z/2.
+        let t = weights(1e-9, 10);
+        assert_relative_eq!(t.p0, 0.5e-9, max_relative = 1e-8);
+        assert_relative_eq!(t.p1, 0.5e-9, max_relative = 1e-8);
+        assert_relative_eq!(t.q0, 0.5e-9, max_relative = 1e-8);
+    }
+
+    #[test]
+    fn derivatives_match_central_differences() {
+        let f = stride_input(60);
+        for &(k, b) in &[(131.0, 0.8), (10.0, 10.0), (800.0, 0.01), (100.0, 0.3)] {
+            let n = f.len();
+            let (mut x, mut dk, mut db) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            periodic_with_derivative(&f, k, b, 200.0, &mut x, &mut dk, &mut db);
+            let eps = 1e-6;
+            let xk1 = spring_damper_periodic(&f, k * (eps as f64).exp(), b, 200.0);
+            let xk0 = spring_damper_periodic(&f, k * (-eps as f64).exp(), b, 200.0);
+            let xb1 = spring_damper_periodic(&f, k, b * (eps as f64).exp(), 200.0);
+            let xb0 = spring_damper_periodic(&f, k, b * (-eps as f64).exp(), 200.0);
+            let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                let nk = (xk1[i] - xk0[i]) / (2.0 * eps);
+                let nb = (xb1[i] - xb0[i]) / (2.0 * eps);
+                assert!((dk[i] - nk).abs() < 1e-7 * scale, "k={k} b={b} i={i}");
+                assert!((db[i] - nb).abs() < 1e-7 * scale, "k={k} b={b} i={i}");
+            }
+        }
+    }
+
+    #[test]
+    fn half_stride_delay_even_length_shifts_by_half() {
+        // N = 4: right[n] = left[(n − 2) mod 4].
+        assert_eq!(
+            half_stride_delay(&[1.0, 2.0, 3.0, 4.0]),
+            vec![3.0, 4.0, 1.0, 2.0]
+        );
+        // N = 6: right[0] = left[3], right[1] = left[4], …
+        assert_eq!(
+            half_stride_delay(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]),
+            vec![3.0, 4.0, 5.0, 0.0, 1.0, 2.0]
+        );
+    }
+
+    #[test]
+    fn half_stride_delay_odd_length_averages_the_two_neighbours() {
+        // N = 5: right[n] = (left[(n−2) mod 5] + left[(n−3) mod 5]) / 2.
+        // right[0] = (left[3] + left[2])/2 = (30+20)/2 = 25
+        // right[1] = (left[4] + left[3])/2 = 35, right[2] = (left[0] + left[4])/2 = 20,
+        // right[3] = (left[1] + left[0])/2 = 5,  right[4] = (left[2] + left[1])/2 = 15.
+        assert_eq!(
+            half_stride_delay(&[0.0, 10.0, 20.0, 30.0, 40.0]),
+            vec![25.0, 35.0, 20.0, 5.0, 15.0]
+        );
+        // N = 3: right[n] = (left[(n−1) mod 3] + left[(n−2) mod 3]) / 2.
+        assert_eq!(half_stride_delay(&[2.0, 4.0, 8.0]), vec![6.0, 5.0, 3.0]);
+        assert_eq!(half_stride_delay(&[7.0]), vec![7.0]);
+        assert!(half_stride_delay(&[]).is_empty());
+    }
+
+    #[test]
+    fn back_force_by_hand_with_constant_inputs_per_half_stride() {
+        // Tiny dampers (b tiny, k/b·h huge) make H(f) ≈ f/k sample by sample
+        // (p1 → 1, p0 → 0, e^{−z} → 0): x[n+1] = f[n+1]/k.
+        // f1 = [100, 300, 500, 700] → f1r = [500, 700, 100, 300]
+        // f2 = [40, 0, 80, 20]      → f2r = [80, 20, 40, 0]
+        // ks1 = 10: H(f1) − H(f1r) = [−40, −40, 40, 40] → x_f = 40 everywhere.
+        // kh1 = 4: H(f2) − H(f2r) = [−10, −5, 10, 5] → x_h = [10, 5, 10, 5].
+        // f_pl = [30, 35, 30, 35].
+        // ks2 = 20: (f1 + f1r)/20 = [30, 50, 30, 50]; kh2 = 8: (f2 + f2r)/8 = [15, 2.5, 15, 2.5].
+        // f_off = [45, 52.5, 45, 52.5]; back = [75, 87.5, 75, 87.5].
+        let c = Coefficients {
+            ks1: 10.0,
+            bs1: 1e-9,
+            kh1: 4.0,
+            bh1: 1e-9,
+            ks2: 20.0,
+            bs2: 1e-9,
+            kh2: 8.0,
+            bh2: 1e-9,
+        };
+        let bf = back_force(
+            &[100.0, 300.0, 500.0, 700.0],
+            &[40.0, 0.0, 80.0, 20.0],
+            &c,
+            200.0,
+        );
+        let close = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .for_each(|(x, y)| assert_relative_eq!(x, y, max_relative = 1e-6))
+        };
+        close(&bf.peak_to_low_n, &[30.0, 35.0, 30.0, 35.0]);
+        close(&bf.offset_n, &[45.0, 52.5, 45.0, 52.5]);
+        close(&bf.back_force_n, &[75.0, 87.5, 75.0, 87.5]);
+    }
+
+    #[test]
+    fn back_force_equals_the_sum_of_the_eight_spring_damper_terms() {
+        // Compute the thesis's formula literally (eight H's) and compare with the
+        // linearity shortcut.
+        let n = 51; // odd: exercises the averaged half-stride delay too
+        let f1 = stride_input(n);
+        let f2: Vec<f64> = f1.iter().rev().map(|v| 0.7 * v + 10.0).collect();
+        let c = Coefficients {
+            ks1: 131.0,
+            bs1: 0.8,
+            kh1: 225.0,
+            bh1: 5.3,
+            ks2: 34.0,
+            bs2: 0.9,
+            kh2: 225.0,
+            bh2: 8.2,
+        };
+        let fs = 200.0;
+        let (f1r, f2r) = (half_stride_delay(&f1), half_stride_delay(&f2));
+        let h = |f: &[f64], k, b| spring_damper_periodic(f, k, b, fs);
+        let (a, b) = (h(&f1, c.ks1, c.bs1), h(&f1r, c.ks1, c.bs1));
+        let (p, q) = (h(&f2, c.kh1, c.bh1), h(&f2r, c.kh1, c.bh1));
+        let (o1, o2) = (h(&f1, c.ks2, c.bs2), h(&f1r, c.ks2, c.bs2));
+        let (o3, o4) = (h(&f2, c.kh2, c.bh2), h(&f2r, c.kh2, c.bh2));
+        let bf = back_force(&f1, &f2, &c, fs);
+        for i in 0..n {
+            let xf = (a[i] - b[i]).abs();
+            let xh = (p[i] - q[i]).abs();
+            let off = o1[i] + o2[i] + o3[i] + o4[i];
+            assert_relative_eq!(bf.offset_n[i], off, max_relative = 1e-12);
+            assert_relative_eq!(
+                bf.back_force_n[i],
+                off + (xf - xh).abs(),
+                max_relative = 1e-12
+            );
+        }
+    }
 }
