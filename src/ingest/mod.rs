@@ -11,6 +11,35 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+mod columns;
+mod csv;
+mod json;
+mod metadata;
+mod problems;
+
+pub use columns::{
+    is_landmark, DISPLAY_MARKERS, MAX_GAP_SAMPLES, MIN_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN,
+    M_MAX_SPAN, SEGMENT_MARKERS, TIME_STEP_TOLERANCE, TOE_MARKERS,
+};
+pub use metadata::{METADATA_FIELDS, PASSTHROUGH_FIELDS};
+pub use problems::MAX_PROBLEMS;
+
+/// Largest upload accepted, bytes. A trial is one pass over the platform: a few seconds,
+/// typically well under 1 MB (2,000 samples × 40 columns ≈ 0.8 MB); 32 MiB bounds the
+/// memory one request can take (the parsed numbers need at most ~4× the file size).
+pub const MAX_UPLOAD_BYTES: usize = 32 << 20;
+
+/// Most samples (data rows) in one trial: over 8 minutes at 2 kHz.
+pub const MAX_ROWS: usize = 1_000_000;
+
+/// Most columns: the 22-marker set with three axes, the GRF, centres of pressure and back
+/// sensors come to under 80; more is a different kind of file.
+pub const MAX_COLUMNS: usize = 200;
+
+/// Longest CSV line, bytes: 200 columns of ~300 characters; a longer line is not a row of
+/// numbers (a minified JSON, a binary blob) and would only cost memory.
+pub const MAX_LINE_BYTES: usize = 64 << 10;
+
 /// The side the markers and the platform saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -136,19 +165,19 @@ pub struct IngestOptions {
 /// Parse a CSV upload. `metadata` holds the query parameters or form fields
 /// (name → raw string value), validated here too.
 pub fn parse_csv(
-    _bytes: &[u8],
-    _metadata: &BTreeMap<String, String>,
-    _options: &IngestOptions,
+    bytes: &[u8],
+    metadata: &BTreeMap<String, String>,
+    options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
-    todo!("ingest helper")
+    csv::parse(bytes, metadata, options)
 }
 
 /// Parse a JSON upload `{"metadata": {...}, "columns": {...}}`. Metadata given as
 /// `extra_metadata` (query parameters) override the body's.
 pub fn parse_json(
-    _bytes: &[u8],
-    _extra_metadata: &BTreeMap<String, String>,
-    _options: &IngestOptions,
+    bytes: &[u8],
+    extra_metadata: &BTreeMap<String, String>,
+    options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
-    todo!("ingest helper")
+    json::parse(bytes, extra_metadata, options)
 }
