@@ -1,1 +1,592 @@
-//! `/inverse-dynamics` request and response (see API.md). OWNER: helper.
+//! `/inverse-dynamics` request and response (API.md): 2D inverse dynamics of one planar
+//! chain of segments, listed distal to proximal, from per-frame point trajectories and the
+//! ground reaction force on the first segment. Not limited to horses.
+//!
+//! Owns the JSON shape, its validation (every problem names its field path) and the steps
+//! of MODEL.md §2-3: filter the points (zero-lag Butterworth, `filter_cutoff_hz`, default
+//! 6 Hz, `0` for none), derive the accelerations that are not supplied (central
+//! differences of the filtered CoM and of the distal→proximal segment angle), and solve the
+//! chain ([`crate::model::invdyn::solve_chain`]). Supplied accelerations are used as they
+//! are; the response says, per segment, which were supplied and which derived.
+//!
+//! The GRF and the CoP are not filtered (they are force-plate signals, not markers). The
+//! filtered points give the moment arms as well as the derived accelerations.
+//!
+//! Frame and units: sagittal plane, `y` craniocaudal (forward), `z` up; m, s, kg, N, N·m.
+//! Moments are counter-clockwise positive (`y` to the right, `z` up); a joint's loads are
+//! those the segment above exerts on the segment below it (MODEL.md §3).
+
+use crate::model::filter::{filter_points, FilterError};
+use crate::model::invdyn::{solve_chain, SegmentMotion};
+use crate::model::kinematics::{point_acceleration, second_derivative, segment_angle};
+use crate::model::Vec2;
+use crate::problem::{InvalidInput, Problem};
+use serde::{Deserialize, Serialize};
+
+/// The default marker low-pass cutoff (Hz, single-pass design frequency), MODEL.md §2.
+pub const DEFAULT_FILTER_CUTOFF_HZ: f64 = 6.0;
+
+/// A point trajectory, one value per frame, metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSeries {
+    pub y_m: Vec<f64>,
+    pub z_m: Vec<f64>,
+}
+
+/// A linear acceleration, one value per frame, m/s².
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelerationSeries {
+    pub y_m_s2: Vec<f64>,
+    pub z_m_s2: Vec<f64>,
+}
+
+/// A force, one value per frame, newtons.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSeries {
+    pub y_n: Vec<f64>,
+    pub z_n: Vec<f64>,
+}
+
+/// One segment of the chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentInput {
+    pub name: String,
+    /// Name of the joint at this segment's proximal end, used in the response; default: the
+    /// segment's `name`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_name: Option<String>,
+    pub mass_kg: f64,
+    /// Moment of inertia about the CoM, kg·m².
+    pub inertia_kgm2: f64,
+    pub distal: PointSeries,
+    pub proximal: PointSeries,
+    pub com: PointSeries,
+    /// CoM acceleration; derived from `com` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub com_acc: Option<AccelerationSeries>,
+    /// Angular acceleration, rad/s², counter-clockwise positive; derived from the
+    /// distal→proximal line when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_acc_rad_s2: Option<Vec<f64>>,
+}
+
+/// `POST /inverse-dynamics` body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InverseDynamicsRequest {
+    /// The chain, distal to proximal; the GRF acts on the first.
+    pub segments: Vec<SegmentInput>,
+    /// Ground reaction force on the first segment (zeros in swing).
+    pub grf: ForceSeries,
+    /// Where the GRF acts; absent: at the first segment's distal point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cop: Option<PointSeries>,
+    pub fs_hz: f64,
+    /// Marker low-pass cutoff (Hz); default 6, `0` for no filtering.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter_cutoff_hz: Option<f64>,
+}
+
+/// Loads at one joint (a segment's proximal end), per frame: the force on the segment
+/// below (N) and the net moment on it (N·m, counter-clockwise positive).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointOutput {
+    pub name: String,
+    /// The segment below the joint.
+    pub segment: String,
+    pub force_y_n: Vec<f64>,
+    pub force_z_n: Vec<f64>,
+    /// `|P_i|`.
+    pub force_n: Vec<f64>,
+    pub moment_nm: Vec<f64>,
+}
+
+/// Where a segment's accelerations came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    Supplied,
+    Derived,
+}
+
+/// Per segment: whether its accelerations were supplied or derived.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AccelerationSources {
+    pub segment: String,
+    pub com_acc: Source,
+    pub angular_acc: Source,
+}
+
+/// `POST /inverse-dynamics` result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InverseDynamicsResponse {
+    /// One per segment, the joint at its proximal end, in the request's order.
+    pub joints: Vec<JointOutput>,
+    pub accelerations: Vec<AccelerationSources>,
+    /// The cutoff applied to the points (Hz, single-pass design frequency; 0: none).
+    pub filter_cutoff_hz: f64,
+    /// What was assumed, in words.
+    pub notes: Vec<String>,
+}
+
+/// Run the request: validate, filter, differentiate, solve. Every problem found is
+/// reported at once, each naming its field path (e.g. `segments[2].proximal.z_m`).
+pub fn inverse_dynamics(
+    req: &InverseDynamicsRequest,
+) -> Result<InverseDynamicsResponse, InvalidInput> {
+    let cutoff_hz = validate(req)?;
+    let fs = req.fs_hz;
+    let filter = |points: Vec<Vec2>, field: String| -> Result<Vec<Vec2>, InvalidInput> {
+        filter_points(&points, fs, cutoff_hz).map_err(|e| filter_problem(e, field))
+    };
+    let mut chain = Vec::with_capacity(req.segments.len());
+    let mut sources = Vec::with_capacity(req.segments.len());
+    for (i, s) in req.segments.iter().enumerate() {
+        let distal = filter(points(&s.distal), format!("segments[{i}].distal"))?;
+        let proximal = filter(points(&s.proximal), format!("segments[{i}].proximal"))?;
+        let com = filter(points(&s.com), format!("segments[{i}].com"))?;
+        let com_acc = match &s.com_acc {
+            Some(a) => a
+                .y_m_s2
+                .iter()
+                .zip(&a.z_m_s2)
+                .map(|(&y, &z)| Vec2::new(y, z))
+                .collect(),
+            None => point_acceleration(&com, fs),
+        };
+        let angular_acc = match &s.angular_acc_rad_s2 {
+            Some(a) => a.clone(),
+            None => second_derivative(&segment_angle(&distal, &proximal), fs),
+        };
+        sources.push(AccelerationSources {
+            segment: s.name.clone(),
+            com_acc: if s.com_acc.is_some() {
+                Source::Supplied
+            } else {
+                Source::Derived
+            },
+            angular_acc: if s.angular_acc_rad_s2.is_some() {
+                Source::Supplied
+            } else {
+                Source::Derived
+            },
+        });
+        chain.push(SegmentMotion {
+            name: s.joint_name.clone().unwrap_or_else(|| s.name.clone()),
+            mass_kg: s.mass_kg,
+            inertia_kgm2: s.inertia_kgm2,
+            distal,
+            proximal,
+            com,
+            com_acc,
+            angular_acc,
+        });
+    }
+    let grf: Vec<Vec2> = req
+        .grf
+        .y_n
+        .iter()
+        .zip(&req.grf.z_n)
+        .map(|(&y, &z)| Vec2::new(y, z))
+        .collect();
+    let mut notes = Vec::new();
+    let grf_point = match &req.cop {
+        Some(cop) => points(cop),
+        None => {
+            notes.push(
+                "no cop given: the GRF acts at the first segment's (filtered) distal point"
+                    .to_string(),
+            );
+            chain[0].distal.clone()
+        }
+    };
+    if cutoff_hz > 0.0 {
+        notes.push(format!(
+            "points low-pass filtered: 2nd-order Butterworth forward and backward, {cutoff_hz} Hz single-pass cutoff; GRF and CoP unfiltered"
+        ));
+    } else {
+        notes.push("points not filtered (filter_cutoff_hz = 0)".to_string());
+    }
+    if sources
+        .iter()
+        .any(|s| s.com_acc == Source::Supplied || s.angular_acc == Source::Supplied)
+    {
+        notes.push("supplied accelerations used as given (see accelerations)".to_string());
+    }
+    if sources
+        .iter()
+        .any(|s| s.com_acc == Source::Derived || s.angular_acc == Source::Derived)
+    {
+        notes.push(
+            "accelerations not supplied were derived by central differences of the filtered points"
+                .to_string(),
+        );
+    }
+    let joints = solve_chain(&chain, &grf, &grf_point)
+        .into_iter()
+        .zip(&req.segments)
+        .map(|(loads, s)| JointOutput {
+            name: loads.name,
+            segment: s.name.clone(),
+            force_y_n: loads.force.iter().map(|f| f.x).collect(),
+            force_z_n: loads.force.iter().map(|f| f.y).collect(),
+            force_n: loads.force.iter().map(|f| f.norm()).collect(),
+            moment_nm: loads.moment_nm,
+        })
+        .collect();
+    Ok(InverseDynamicsResponse {
+        joints,
+        accelerations: sources,
+        filter_cutoff_hz: cutoff_hz,
+        notes,
+    })
+}
+
+fn points(p: &PointSeries) -> Vec<Vec2> {
+    p.y_m
+        .iter()
+        .zip(&p.z_m)
+        .map(|(&y, &z)| Vec2::new(y, z))
+        .collect()
+}
+
+fn filter_problem(e: FilterError, field: String) -> InvalidInput {
+    InvalidInput::field(field, e.to_string())
+}
+
+fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
+    Problem {
+        field: Some(field.into()),
+        column: None,
+        line: None,
+        message: message.into(),
+    }
+}
+
+/// Checks one per-frame array: length `n` (like `reference`) and finite values.
+fn check_series(
+    problems: &mut Vec<Problem>,
+    field: &str,
+    values: &[f64],
+    n: usize,
+    reference: &str,
+) {
+    if values.len() != n {
+        problems.push(problem(
+            field,
+            format!("has {} frames, expected {n} like {reference}", values.len()),
+        ));
+    }
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        problems.push(problem(
+            format!("{field}[{k}]"),
+            format!(
+                "is {}, not a finite number; fill marker gaps before inverse dynamics",
+                values[k]
+            ),
+        ));
+    }
+}
+
+fn check_positive(problems: &mut Vec<Problem>, field: &str, v: f64, unit: &str) {
+    if !(v.is_finite() && v > 0.0) {
+        problems.push(problem(
+            field,
+            format!("must be a finite number above 0 {unit}, got {v}"),
+        ));
+    }
+}
+
+/// All problems at once; on success the filter cutoff to apply.
+fn validate(req: &InverseDynamicsRequest) -> Result<f64, InvalidInput> {
+    let mut problems = Vec::new();
+    check_positive(&mut problems, "fs_hz", req.fs_hz, "Hz");
+    let cutoff_hz = req.filter_cutoff_hz.unwrap_or(DEFAULT_FILTER_CUTOFF_HZ);
+    if !(cutoff_hz.is_finite() && cutoff_hz >= 0.0) {
+        problems.push(problem(
+            "filter_cutoff_hz",
+            format!("must be finite and ≥ 0 Hz (0: no filtering), got {cutoff_hz}"),
+        ));
+    } else if req.fs_hz.is_finite() && req.fs_hz > 0.0 && cutoff_hz >= req.fs_hz / 2.0 {
+        problems.push(problem(
+            "filter_cutoff_hz",
+            format!(
+                "{cutoff_hz} Hz must be below the Nyquist frequency {} Hz (half of fs_hz)",
+                req.fs_hz / 2.0
+            ),
+        ));
+    }
+    let reference = "grf.z_n";
+    let n = req.grf.z_n.len();
+    if n < 3 {
+        problems.push(problem(
+            reference,
+            format!("has {n} frames; at least 3 are needed to differentiate"),
+        ));
+    }
+    check_series(&mut problems, reference, &req.grf.z_n, n, reference);
+    check_series(&mut problems, "grf.y_n", &req.grf.y_n, n, reference);
+    if let Some(cop) = &req.cop {
+        check_series(&mut problems, "cop.y_m", &cop.y_m, n, reference);
+        check_series(&mut problems, "cop.z_m", &cop.z_m, n, reference);
+    }
+    if req.segments.is_empty() {
+        problems.push(problem(
+            "segments",
+            "is empty; give at least one segment, distal first",
+        ));
+    }
+    for (i, s) in req.segments.iter().enumerate() {
+        let at = |f: &str| format!("segments[{i}].{f}");
+        if s.name.trim().is_empty() {
+            problems.push(problem(at("name"), "is empty; name every segment"));
+        }
+        check_positive(&mut problems, &at("mass_kg"), s.mass_kg, "kg");
+        check_positive(&mut problems, &at("inertia_kgm2"), s.inertia_kgm2, "kg·m²");
+        for (key, p) in [
+            ("distal", &s.distal),
+            ("proximal", &s.proximal),
+            ("com", &s.com),
+        ] {
+            check_series(
+                &mut problems,
+                &at(&format!("{key}.y_m")),
+                &p.y_m,
+                n,
+                reference,
+            );
+            check_series(
+                &mut problems,
+                &at(&format!("{key}.z_m")),
+                &p.z_m,
+                n,
+                reference,
+            );
+        }
+        if let Some(a) = &s.com_acc {
+            check_series(
+                &mut problems,
+                &at("com_acc.y_m_s2"),
+                &a.y_m_s2,
+                n,
+                reference,
+            );
+            check_series(
+                &mut problems,
+                &at("com_acc.z_m_s2"),
+                &a.z_m_s2,
+                n,
+                reference,
+            );
+        }
+        if let Some(a) = &s.angular_acc_rad_s2 {
+            check_series(&mut problems, &at("angular_acc_rad_s2"), a, n, reference);
+        }
+    }
+    if problems.is_empty() {
+        Ok(cutoff_hz)
+    } else {
+        Err(InvalidInput { problems })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use serde_json::json;
+
+    fn series(v: f64, n: usize) -> Vec<f64> {
+        vec![v; n]
+    }
+
+    /// A vertical two-segment leg standing still, frames `n`; hand-worked loads as in
+    /// `model::invdyn` (shank 0→0.5 m, 2 kg; thigh 0.5→1 m, 5 kg; GRF (30, 800) N at
+    /// y = 0.1 m).
+    fn standing(n: usize) -> serde_json::Value {
+        let pt = |y: f64, z: f64| json!({"y_m": series(y, n), "z_m": series(z, n)});
+        json!({
+            "segments": [
+                {"name": "shank", "joint_name": "knee", "mass_kg": 2.0, "inertia_kgm2": 0.03,
+                 "distal": pt(0.0, 0.0), "proximal": pt(0.0, 0.5), "com": pt(0.0, 0.25)},
+                {"name": "thigh", "mass_kg": 5.0, "inertia_kgm2": 0.1,
+                 "distal": pt(0.0, 0.5), "proximal": pt(0.0, 1.0), "com": pt(0.0, 0.75)}
+            ],
+            "grf": {"y_n": series(30.0, n), "z_n": series(800.0, n)},
+            "cop": pt(0.1, 0.0),
+            "fs_hz": 100.0
+        })
+    }
+
+    fn request(v: serde_json::Value) -> InverseDynamicsRequest {
+        serde_json::from_value(v).expect("test request parses")
+    }
+
+    #[test]
+    fn a_standing_leg_gives_the_hand_worked_loads() {
+        let resp = inverse_dynamics(&request(standing(20))).unwrap();
+        assert_eq!(resp.joints.len(), 2);
+        assert_eq!(resp.joints[0].name, "knee");
+        assert_eq!(resp.joints[0].segment, "shank");
+        assert_eq!(resp.joints[1].name, "thigh");
+        assert_eq!(resp.filter_cutoff_hz, 6.0);
+        let g = 9.81;
+        for k in 0..20 {
+            assert_relative_eq!(resp.joints[0].force_y_n[k], -30.0, epsilon = 1e-9);
+            assert_relative_eq!(
+                resp.joints[0].force_z_n[k],
+                -(800.0 - 2.0 * g),
+                epsilon = 1e-9
+            );
+            assert_relative_eq!(
+                resp.joints[0].moment_nm[k],
+                -(0.1 * 800.0 + 15.0),
+                epsilon = 1e-9
+            );
+            assert_relative_eq!(
+                resp.joints[1].force_z_n[k],
+                -(800.0 - 7.0 * g),
+                epsilon = 1e-9
+            );
+            assert_relative_eq!(
+                resp.joints[1].moment_nm[k],
+                -(0.1 * 800.0 + 30.0),
+                epsilon = 1e-9
+            );
+            let f = &resp.joints[1];
+            assert_relative_eq!(f.force_n[k], f.force_y_n[k].hypot(f.force_z_n[k]));
+        }
+        assert!(resp
+            .accelerations
+            .iter()
+            .all(|a| a.com_acc == Source::Derived && a.angular_acc == Source::Derived));
+    }
+
+    #[test]
+    fn supplied_accelerations_are_used_as_given_and_reported() {
+        let mut v = standing(10);
+        v["segments"][0]["com_acc"] = json!({"y_m_s2": series(1.0, 10), "z_m_s2": series(2.0, 10)});
+        v["segments"][0]["angular_acc_rad_s2"] = json!(series(3.0, 10));
+        let resp = inverse_dynamics(&request(v)).unwrap();
+        // P_1 = m a − GRF + m g ẑ with a = (1, 2): y = 2 − 30, z = 2·2 − 800 + 2g.
+        assert_relative_eq!(resp.joints[0].force_y_n[4], 2.0 - 30.0, epsilon = 1e-9);
+        assert_relative_eq!(
+            resp.joints[0].force_z_n[4],
+            4.0 - 800.0 + 2.0 * 9.81,
+            epsilon = 1e-9
+        );
+        // I α adds 0.03·3 to the moment; the force change (2, 4) at the knee has lever
+        // r_p = (0, 0.25): r_p × P changes by −0.25·2 ⇒ M_p changes by +0.5.
+        assert_relative_eq!(
+            resp.joints[0].moment_nm[4],
+            -(0.1 * 800.0 + 15.0) + 0.09 + 0.5,
+            epsilon = 1e-9
+        );
+        assert_eq!(resp.accelerations[0].com_acc, Source::Supplied);
+        assert_eq!(resp.accelerations[0].angular_acc, Source::Supplied);
+        assert_eq!(resp.accelerations[1].com_acc, Source::Derived);
+        assert!(resp.notes.iter().any(|n| n.contains("supplied")));
+    }
+
+    #[test]
+    fn without_cop_the_grf_acts_at_the_first_distal_point() {
+        let mut v = standing(10);
+        v.as_object_mut().unwrap().remove("cop");
+        v["filter_cutoff_hz"] = json!(0.0);
+        let resp = inverse_dynamics(&request(v)).unwrap();
+        // GRF at (0, 0): lever about the knee (0, −0.5) ⇒ M_p = −15.
+        assert_relative_eq!(resp.joints[0].moment_nm[0], -15.0, epsilon = 1e-9);
+        assert!(resp.notes.iter().any(|n| n.contains("no cop")));
+        assert_eq!(resp.filter_cutoff_hz, 0.0);
+    }
+
+    #[test]
+    fn a_falling_segment_has_no_loads() {
+        // A free rod in free fall, spinning at constant rate: the derived accelerations
+        // (-g, and 0 angular) balance gravity, so with no GRF the joint loads vanish.
+        let n = 50;
+        let fs = 100.0;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+        let fall: Vec<f64> = t.iter().map(|t| 2.0 - 0.5 * 9.81 * t * t).collect();
+        let ang: Vec<f64> = t.iter().map(|t| 0.3 + 2.0 * t).collect();
+        let end = |s: f64| {
+            json!({"y_m": ang.iter().map(|a| s * 0.4 * a.cos()).collect::<Vec<_>>(),
+                   "z_m": ang.iter().zip(&fall).map(|(a, z)| z + s * 0.4 * a.sin()).collect::<Vec<_>>()})
+        };
+        let v = json!({
+            "segments": [{"name": "rod", "mass_kg": 3.0, "inertia_kgm2": 0.2,
+                "distal": end(-1.0), "proximal": end(1.0), "com": end(0.0)}],
+            "grf": {"y_n": series(0.0, n), "z_n": series(0.0, n)},
+            "fs_hz": fs, "filter_cutoff_hz": 0
+        });
+        let resp = inverse_dynamics(&request(v)).unwrap();
+        for k in 0..n {
+            assert!(
+                resp.joints[0].force_n[k] < 1e-6,
+                "frame {k}: {}",
+                resp.joints[0].force_n[k]
+            );
+            assert!(resp.joints[0].moment_nm[k].abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn mismatched_lengths_name_the_field_and_the_reference() {
+        let mut v = standing(10);
+        v["segments"][1]["proximal"]["z_m"] = json!(series(1.0, 9));
+        let e = inverse_dynamics(&request(v)).unwrap_err();
+        assert_eq!(e.problems.len(), 1);
+        assert_eq!(
+            e.problems[0].field.as_deref(),
+            Some("segments[1].proximal.z_m")
+        );
+        assert_eq!(
+            e.problems[0].message,
+            "has 9 frames, expected 10 like grf.z_n"
+        );
+    }
+
+    #[test]
+    fn bad_numbers_are_all_reported_at_once() {
+        let mut req = request(standing(10));
+        req.segments[0].mass_kg = 0.0;
+        req.segments[1].inertia_kgm2 = -1.0;
+        req.segments[0].com.y_m[4] = f64::NAN;
+        req.fs_hz = 100.0;
+        req.filter_cutoff_hz = Some(50.0);
+        let e = inverse_dynamics(&req).unwrap_err();
+        let fields: Vec<_> = e.problems.iter().filter_map(|p| p.field.clone()).collect();
+        assert_eq!(
+            fields,
+            [
+                "filter_cutoff_hz",
+                "segments[0].mass_kg",
+                "segments[0].com.y_m[4]",
+                "segments[1].inertia_kgm2"
+            ]
+        );
+    }
+
+    #[test]
+    fn too_few_frames_and_an_empty_chain_are_rejected() {
+        let mut v = standing(2);
+        v["segments"] = json!([]);
+        let e = inverse_dynamics(&request(v)).unwrap_err();
+        let fields: Vec<_> = e.problems.iter().filter_map(|p| p.field.clone()).collect();
+        assert_eq!(fields, ["grf.z_n", "segments"]);
+    }
+
+    #[test]
+    fn unknown_fields_are_refused() {
+        let mut v = standing(5);
+        v["segment"] = json!([]);
+        assert!(serde_json::from_value::<InverseDynamicsRequest>(v).is_err());
+        let mut v = standing(5);
+        v["segments"][0]["mass"] = json!(1.0);
+        assert!(serde_json::from_value::<InverseDynamicsRequest>(v).is_err());
+    }
+}
