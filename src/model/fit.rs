@@ -1,47 +1,820 @@
 //! Fitting the eight back-model coefficients to a measured back force (MODEL.md §7).
 //!
 //! OWNER: helper "back-fit". Signatures here are the contract the pipeline codes against.
+//!
+//! # Method
+//!
+//! Bounded nonlinear least squares on `SSE = Σ (back[n] − measured[n])²` over one stride,
+//! in log parameters `θ = ln p` (the bounds span decades), by a projected
+//! Levenberg–Marquardt: at each step the parameters sitting on a bound whose gradient
+//! points out of the box are held, the 8×8 damped normal equations
+//! `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr` are solved for the others, and the step is clipped to
+//! the box. The Jacobian is the exact derivative of the discrete model
+//! ([`super::back`]'s recurrence differentiated), not finite differences. The objective
+//! has kinks (the absolute values of §5), so the fit starts from [`FitOptions::starts`]
+//! points of a seeded Latin hypercube in log space and keeps the lowest SSE.
+//!
+//! # Standard errors
+//!
+//! From the Jacobian at the optimum: `cov = s²·(JᵀJ)⁻¹`, `s² = SSE/(n − p)`, `p` the
+//! number of coefficients not on a bound (delta method from the log parameters, which
+//! gives the same linearisation as in the physical ones). A coefficient on a bound has no
+//! standard error (`NaN`, JSON `null`) and is listed in [`FitResult::at_bound`]; the
+//! others' errors are then conditional on it. A direction the data do not determine at
+//! all gives an infinite error (also JSON `null`).
 
+use nalgebra::{SMatrix, SVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::back::Coefficients;
+use super::back::{model_inputs, periodic_with_derivative, Coefficients, COEFFICIENT_NAMES};
+use super::stats::{count_peaks_periodic, pearson};
 
 /// Box bounds on the coefficients; the default is the thesis's search range.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bounds {
     pub lower: Coefficients,
     pub upper: Coefficients,
 }
 
+impl Default for Bounds {
+    /// The thesis's search range (MODEL.md §7): `ks1, ks2 ∈ [10, 200] N/m`,
+    /// `kh1, kh2 ∈ [100, 800] N/m`, every `b ∈ [0.01, 10] N·s/m`.
+    fn default() -> Self {
+        Bounds {
+            lower: Coefficients {
+                ks1: 10.0,
+                bs1: 0.01,
+                kh1: 100.0,
+                bh1: 0.01,
+                ks2: 10.0,
+                bs2: 0.01,
+                kh2: 100.0,
+                bh2: 0.01,
+            },
+            upper: Coefficients {
+                ks1: 200.0,
+                bs1: 10.0,
+                kh1: 800.0,
+                bh1: 10.0,
+                ks2: 200.0,
+                bs2: 10.0,
+                kh2: 800.0,
+                bh2: 10.0,
+            },
+        }
+    }
+}
+
 /// The outcome of one fit, as the `/fit` endpoint and a trial's result report it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitResult {
+    /// Fitted coefficients (N/m, N·s/m).
     pub coefficients: Coefficients,
+    /// One standard error per coefficient, same units; `NaN` (JSON `null`) for a
+    /// coefficient on a bound, infinite (JSON `null`) where not determined at all.
+    #[serde(with = "nullable_coefficients")]
     pub standard_errors: Coefficients,
+    /// Pearson `r` of measured and simulated back force (0 if the simulation is flat).
     pub r: f64,
+    /// Two-sided p-value of `r` (1 if the simulation is flat).
     pub p_value: f64,
+    /// Root mean square error, N.
     pub rmse_n: f64,
+    /// `|max(simulated) − max(measured)|`, N.
     pub peak_error_n: f64,
+    /// Sum of squared errors over the stride, N².
     pub sse_n2: f64,
+    /// Peaks of the measured series (prominence ≥ 5% of its range, MODEL.md §9).
     pub peaks_measured: usize,
+    /// Peaks of the simulated series, same rule.
     pub peaks_simulated: usize,
+    /// The thesis's acceptance: same number of peaks, and the maxima and the minima of
+    /// measured and simulated within 10 N.
     pub thesis_acceptance: bool,
+    /// The simulated back force at the fitted coefficients, N.
     pub back_force_n: Vec<f64>,
+    /// Names of the coefficients that ended on a bound (their standard error is `NaN`).
+    #[serde(default)]
+    pub at_bound: Vec<String>,
 }
 
+/// A request the fit cannot run on; `field` is the name of the input that is wrong, in
+/// the `/fit` request's terms (`shoulder_jrf_n`, `bounds.lower.ks1`, …).
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum FitError {
-    #[error("{0}")]
-    Invalid(String),
+    #[error("field `{field}`: {message}")]
+    Invalid { field: String, message: String },
 }
 
-/// Fit the coefficients to `measured` (N, one stride, same cycle as `f1`, `f2`).
+/// How hard the fit tries; the default is what [`fit`] uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Number of starting points (a Latin hypercube in log space inside the bounds).
+    pub starts: usize,
+    /// Seed of the starting points: equal seeds give equal fits.
+    pub seed: u64,
+    /// Levenberg–Marquardt iterations per start.
+    pub max_iterations: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            starts: 16,
+            seed: 0x686f_7273_6562_6163, // "horsebac"
+            max_iterations: 100,
+        }
+    }
+}
+
+/// The thesis's acceptance tolerance on the maxima and minima (MODEL.md §7), N.
+pub const ACCEPTANCE_TOLERANCE_N: f64 = 10.0;
+/// The shortest stride the fit accepts, in samples.
+pub const MIN_SAMPLES: usize = 16;
+
+/// Fit the coefficients to `measured` (N, one stride, same cycle as `f1`, `f2`), with
+/// [`FitOptions::default`]. `f1` is the left fore top force, `f2` the left hip force
+/// (N), `fs_hz` the sample rate.
 pub fn fit(
-    _f1: &[f64],
-    _f2: &[f64],
-    _measured: &[f64],
-    _fs_hz: f64,
-    _bounds: &Bounds,
+    f1: &[f64],
+    f2: &[f64],
+    measured: &[f64],
+    fs_hz: f64,
+    bounds: &Bounds,
 ) -> Result<FitResult, FitError> {
-    todo!("back-fit helper")
+    fit_with(f1, f2, measured, fs_hz, bounds, &FitOptions::default())
+}
+
+/// [`fit`] with explicit [`FitOptions`].
+pub fn fit_with(
+    f1: &[f64],
+    f2: &[f64],
+    measured: &[f64],
+    fs_hz: f64,
+    bounds: &Bounds,
+    options: &FitOptions,
+) -> Result<FitResult, FitError> {
+    validate(f1, f2, measured, fs_hz, bounds)?;
+    let lo = bounds.lower.to_array().map(f64::ln);
+    let hi = bounds.upper.to_array().map(f64::ln);
+    let mut problem = Problem::new(f1, f2, measured, fs_hz);
+    let mut best: Option<(f64, [f64; 8])> = None;
+    for start in latin_hypercube(&lo, &hi, options.starts.max(1), options.seed) {
+        let (theta, sse) = problem.levenberg_marquardt(start, &lo, &hi, options.max_iterations);
+        if best.is_none_or(|(b, _)| sse < b) {
+            best = Some((sse, theta));
+        }
+    }
+    let (_, theta) = best.expect("at least one start ran");
+    Ok(problem.report(theta, &lo, &hi))
+}
+
+fn invalid(field: impl Into<String>, message: impl Into<String>) -> FitError {
+    FitError::Invalid {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+fn validate(
+    f1: &[f64],
+    f2: &[f64],
+    measured: &[f64],
+    fs_hz: f64,
+    bounds: &Bounds,
+) -> Result<(), FitError> {
+    if !(fs_hz.is_finite() && fs_hz > 0.0) {
+        return Err(invalid(
+            "fs_hz",
+            format!("must be a positive number of Hz, is {fs_hz}"),
+        ));
+    }
+    let n = f1.len();
+    if n < MIN_SAMPLES {
+        return Err(invalid(
+            "shoulder_jrf_n",
+            format!("needs at least {MIN_SAMPLES} samples of one stride, has {n}"),
+        ));
+    }
+    for (name, series) in [("hip_jrf_n", f2), ("measured_back_force_n", measured)] {
+        if series.len() != n {
+            return Err(invalid(
+                name,
+                format!(
+                    "must have the same length as shoulder_jrf_n ({n}), has {}",
+                    series.len()
+                ),
+            ));
+        }
+    }
+    for (name, series) in [
+        ("shoulder_jrf_n", f1),
+        ("hip_jrf_n", f2),
+        ("measured_back_force_n", measured),
+    ] {
+        if let Some(i) = series.iter().position(|v| !v.is_finite()) {
+            return Err(invalid(
+                name,
+                format!(
+                    "sample {i} is {}, every sample must be a finite number of N",
+                    series[i]
+                ),
+            ));
+        }
+    }
+    let (mmin, mmax) = measured
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if mmin == mmax {
+        return Err(invalid(
+            "measured_back_force_n",
+            "is constant over the stride; a fit needs a varying measured force",
+        ));
+    }
+    let lower = bounds.lower.to_array();
+    let upper = bounds.upper.to_array();
+    for i in 0..8 {
+        let name = COEFFICIENT_NAMES[i];
+        let (l, u) = (lower[i], upper[i]);
+        if !(l.is_finite() && l > 0.0) {
+            return Err(invalid(
+                format!("bounds.lower.{name}"),
+                format!("must be positive and finite (the fit works in log space), is {l}"),
+            ));
+        }
+        if !u.is_finite() {
+            return Err(invalid(
+                format!("bounds.upper.{name}"),
+                format!("must be finite, is {u}"),
+            ));
+        }
+        if !(l < u) {
+            return Err(invalid(
+                format!("bounds.upper.{name}"),
+                format!("must be above bounds.lower.{name} ({l}), is {u}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `count` points of a Latin hypercube in the box `[lo, hi]` (log parameters): every
+/// coordinate takes each of `count` equal strata once, at a random place inside it.
+fn latin_hypercube(lo: &[f64; 8], hi: &[f64; 8], count: usize, seed: u64) -> Vec<[f64; 8]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut points = vec![[0.0; 8]; count];
+    for d in 0..8 {
+        let mut strata: Vec<usize> = (0..count).collect();
+        // Fisher–Yates with the seeded generator (portable across rand versions).
+        for i in (1..count).rev() {
+            strata.swap(i, rng.random_range(0..=i));
+        }
+        for (point, s) in points.iter_mut().zip(strata) {
+            let u = (s as f64 + rng.random::<f64>()) / count as f64;
+            point[d] = lo[d] + u * (hi[d] - lo[d]);
+        }
+    }
+    points
+}
+
+type Mat8 = SMatrix<f64, 8, 8>;
+type Vec8 = SVector<f64, 8>;
+
+/// One fit's data and work buffers.
+struct Problem<'a> {
+    /// The four spring-damper inputs: fore pattern, hind pattern, fore offset, hind offset.
+    inputs: [Vec<f64>; 4],
+    measured: &'a [f64],
+    fs_hz: f64,
+    /// Per spring-damper: `x`, `dx/d ln k`, `dx/d ln b`.
+    x: [[Vec<f64>; 3]; 4],
+    residual: Vec<f64>,
+    /// `n × 8`, column-major: `jac[j*n + i] = ∂r_i/∂θ_j`.
+    jac: Vec<f64>,
+}
+
+impl<'a> Problem<'a> {
+    fn new(f1: &[f64], f2: &[f64], measured: &'a [f64], fs_hz: f64) -> Self {
+        let n = measured.len();
+        let buf = || [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        Problem {
+            inputs: model_inputs(f1, f2),
+            measured,
+            fs_hz,
+            x: [buf(), buf(), buf(), buf()],
+            residual: vec![0.0; n],
+            jac: vec![0.0; 8 * n],
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.measured.len()
+    }
+
+    /// Residuals `back − measured` and their Jacobian at log parameters `theta`;
+    /// returns the SSE.
+    fn evaluate(&mut self, theta: &[f64; 8]) -> f64 {
+        let n = self.n();
+        for s in 0..4 {
+            let [x, dk, db] = &mut self.x[s];
+            periodic_with_derivative(
+                &self.inputs[s],
+                theta[2 * s].exp(),
+                theta[2 * s + 1].exp(),
+                self.fs_hz,
+                x,
+                dk,
+                db,
+            );
+        }
+        let [u1, u2, o1, o2] = &self.x;
+        let (jac_cols, _) = self.jac.split_at_mut(8 * n);
+        let mut sse = 0.0;
+        for i in 0..n {
+            let (a, b) = (u1[0][i], u2[0][i]);
+            let (xf, xh) = (a.abs(), b.abs());
+            let sigma = sign(xf - xh);
+            let back = o1[0][i] + o2[0][i] + (xf - xh).abs();
+            let r = back - self.measured[i];
+            self.residual[i] = r;
+            sse += r * r;
+            let sf = sigma * sign(a);
+            let sh = -sigma * sign(b);
+            jac_cols[i] = sf * u1[1][i];
+            jac_cols[n + i] = sf * u1[2][i];
+            jac_cols[2 * n + i] = sh * u2[1][i];
+            jac_cols[3 * n + i] = sh * u2[2][i];
+            jac_cols[4 * n + i] = o1[1][i];
+            jac_cols[5 * n + i] = o1[2][i];
+            jac_cols[6 * n + i] = o2[1][i];
+            jac_cols[7 * n + i] = o2[2][i];
+        }
+        sse
+    }
+
+    /// `JᵀJ` and `Jᵀr` of the last [`Problem::evaluate`].
+    fn normal_equations(&self) -> (Mat8, Vec8) {
+        let n = self.n();
+        let col = |j: usize| &self.jac[j * n..(j + 1) * n];
+        let mut a = Mat8::zeros();
+        let mut g = Vec8::zeros();
+        for j in 0..8 {
+            let cj = col(j);
+            g[j] = dot(cj, &self.residual);
+            for k in 0..=j {
+                let v = dot(cj, col(k));
+                a[(j, k)] = v;
+                a[(k, j)] = v;
+            }
+        }
+        (a, g)
+    }
+
+    /// One projected Levenberg–Marquardt run from `start`; the final log parameters
+    /// and their SSE.
+    fn levenberg_marquardt(
+        &mut self,
+        start: [f64; 8],
+        lo: &[f64; 8],
+        hi: &[f64; 8],
+        max_iterations: usize,
+    ) -> ([f64; 8], f64) {
+        let mut theta = clamp(start, lo, hi);
+        let mut sse = self.evaluate(&theta);
+        let (mut a, mut g) = self.normal_equations();
+        let mut lambda = 1e-3;
+        let mut nu = 2.0;
+        for _ in 0..max_iterations {
+            let free = free_mask(&theta, &g, lo, hi);
+            let grad_norm = (0..8)
+                .filter(|&j| free[j])
+                .fold(0.0f64, |m, j| m.max(g[j].abs()));
+            if grad_norm <= 1e-12 * sse.max(1e-300) {
+                break;
+            }
+            let Some(delta) = damped_step(&a, &g, &free, lambda) else {
+                lambda *= nu;
+                nu *= 2.0;
+                continue;
+            };
+            let trial = clamp(std::array::from_fn(|j| theta[j] + delta[j]), lo, hi);
+            let step = Vec8::from_fn(|j, _| trial[j] - theta[j]);
+            if step.amax() < 1e-12 {
+                break;
+            }
+            // Reduction the linear model predicts for the clipped step.
+            let predicted = -(2.0 * g.dot(&step) + step.dot(&(a * step)));
+            let saved = (self.residual.clone(), self.jac.clone());
+            let trial_sse = self.evaluate(&trial);
+            if trial_sse < sse {
+                let rho = if predicted > 0.0 {
+                    (sse - trial_sse) / predicted
+                } else {
+                    1.0
+                };
+                let relative_gain = (sse - trial_sse) / sse.max(1e-300);
+                theta = trial;
+                sse = trial_sse;
+                (a, g) = self.normal_equations();
+                lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                nu = 2.0;
+                if relative_gain < 1e-12 {
+                    break;
+                }
+            } else {
+                (self.residual, self.jac) = saved;
+                lambda *= nu;
+                nu *= 2.0;
+                if lambda > 1e16 {
+                    break;
+                }
+            }
+        }
+        (theta, sse)
+    }
+
+    /// Everything [`FitResult`] reports, at log parameters `theta`.
+    fn report(&mut self, theta: [f64; 8], lo: &[f64; 8], hi: &[f64; 8]) -> FitResult {
+        let sse = self.evaluate(&theta);
+        let n = self.n();
+        let p_hat = theta.map(f64::exp);
+        let simulated: Vec<f64> = self
+            .residual
+            .iter()
+            .zip(self.measured)
+            .map(|(r, m)| r + m)
+            .collect();
+        let on_bound: [bool; 8] = std::array::from_fn(|j| {
+            let tol = 1e-9 * (hi[j] - lo[j]);
+            theta[j] - lo[j] <= tol || hi[j] - theta[j] <= tol
+        });
+        let free_count = on_bound.iter().filter(|b| !**b).count();
+        let s2 = sse / (n - free_count) as f64;
+        let (a, _) = self.normal_equations();
+        let var_log = conditional_variances(&a, &on_bound);
+        let se: [f64; 8] = std::array::from_fn(|j| {
+            if on_bound[j] {
+                f64::NAN
+            } else {
+                p_hat[j] * (s2 * var_log[j]).sqrt()
+            }
+        });
+        let (r, p_value) = pearson(self.measured, &simulated).unwrap_or((0.0, 1.0));
+        let (smin, smax) = min_max(&simulated);
+        let (mmin, mmax) = min_max(self.measured);
+        let peaks_measured = count_peaks_periodic(self.measured, 0.05);
+        let peaks_simulated = count_peaks_periodic(&simulated, 0.05);
+        FitResult {
+            coefficients: Coefficients::from_array(p_hat),
+            standard_errors: Coefficients::from_array(se),
+            r,
+            p_value,
+            rmse_n: (sse / n as f64).sqrt(),
+            peak_error_n: (smax - mmax).abs(),
+            sse_n2: sse,
+            peaks_measured,
+            peaks_simulated,
+            thesis_acceptance: peaks_measured == peaks_simulated
+                && (smax - mmax).abs() <= ACCEPTANCE_TOLERANCE_N
+                && (smin - mmin).abs() <= ACCEPTANCE_TOLERANCE_N,
+            back_force_n: simulated,
+            at_bound: (0..8)
+                .filter(|&j| on_bound[j])
+                .map(|j| COEFFICIENT_NAMES[j].to_string())
+                .collect(),
+        }
+    }
+}
+
+/// `+1` for positive, `−1` for negative, `+1` at zero (one side of the kink).
+fn sign(v: f64) -> f64 {
+    if v < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn clamp(theta: [f64; 8], lo: &[f64; 8], hi: &[f64; 8]) -> [f64; 8] {
+    std::array::from_fn(|j| theta[j].clamp(lo[j], hi[j]))
+}
+
+fn min_max(x: &[f64]) -> (f64, f64) {
+    x.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        })
+}
+
+/// The parameters free to move: not on a bound with the descent direction `−g` pointing
+/// out of the box.
+fn free_mask(theta: &[f64; 8], g: &Vec8, lo: &[f64; 8], hi: &[f64; 8]) -> [bool; 8] {
+    std::array::from_fn(|j| {
+        let at_lo = theta[j] <= lo[j] && g[j] > 0.0;
+        let at_hi = theta[j] >= hi[j] && g[j] < 0.0;
+        !(at_lo || at_hi)
+    })
+}
+
+/// Solve `(A + λ·diag A) δ = −g` for the free parameters (the held ones get `δ = 0`).
+fn damped_step(a: &Mat8, g: &Vec8, free: &[bool; 8], lambda: f64) -> Option<Vec8> {
+    let scale = a.diagonal().max().max(1e-300);
+    let mut m = *a;
+    let mut rhs = -g;
+    for j in 0..8 {
+        m[(j, j)] += lambda * a[(j, j)].max(1e-12 * scale);
+        if !free[j] {
+            for k in 0..8 {
+                m[(j, k)] = 0.0;
+                m[(k, j)] = 0.0;
+            }
+            m[(j, j)] = 1.0;
+            rhs[j] = 0.0;
+        }
+    }
+    m.cholesky().map(|c| c.solve(&rhs))
+}
+
+/// Diagonal of `(JᵀJ)⁻¹` over the parameters not on a bound (the held ones get 0),
+/// by the SVD of the correlation-scaled matrix; a direction with no curvature gives ∞.
+fn conditional_variances(a: &Mat8, held: &[bool; 8]) -> [f64; 8] {
+    let free: Vec<usize> = (0..8).filter(|&j| !held[j]).collect();
+    let m = free.len();
+    let mut out = [0.0; 8];
+    if m == 0 {
+        return out;
+    }
+    let d: Vec<f64> = free.iter().map(|&j| a[(j, j)].sqrt()).collect();
+    let scaled = nalgebra::DMatrix::from_fn(m, m, |i, k| {
+        let den = d[i] * d[k];
+        if den > 0.0 {
+            a[(free[i], free[k])] / den
+        } else if i == k {
+            0.0
+        } else {
+            0.0
+        }
+    });
+    let svd = scaled.svd(false, true);
+    let v_t = svd.v_t.expect("v_t was requested");
+    let smax = svd.singular_values.max();
+    for (i, &j) in free.iter().enumerate() {
+        let mut var = 0.0;
+        for k in 0..m {
+            let s = svd.singular_values[k];
+            let v = v_t[(k, i)];
+            if s <= 1e-14 * smax {
+                if v.abs() > 1e-8 {
+                    var = f64::INFINITY;
+                }
+            } else {
+                var += v * v / s;
+            }
+        }
+        out[j] = if d[i] > 0.0 {
+            var / (d[i] * d[i])
+        } else {
+            f64::INFINITY
+        };
+    }
+    out
+}
+
+/// Serde for [`FitResult::standard_errors`]: `NaN` and infinities are written as `null`
+/// (serde_json does that for any non-finite `f64`) and `null` is read back as `NaN`.
+mod nullable_coefficients {
+    use super::Coefficients;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(c: &Coefficients, s: S) -> Result<S::Ok, S::Error> {
+        c.serialize(s)
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Nullable {
+        ks1: Option<f64>,
+        bs1: Option<f64>,
+        kh1: Option<f64>,
+        bh1: Option<f64>,
+        ks2: Option<f64>,
+        bs2: Option<f64>,
+        kh2: Option<f64>,
+        bh2: Option<f64>,
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Coefficients, D::Error> {
+        let v = Nullable::deserialize(d)?;
+        let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        Ok(Coefficients {
+            ks1: f(v.ks1),
+            bs1: f(v.bs1),
+            kh1: f(v.kh1),
+            bh1: f(v.bh1),
+            ks2: f(v.ks2),
+            bs2: f(v.bs2),
+            kh2: f(v.kh2),
+            bh2: f(v.bh2),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::back::back_force;
+    use std::f64::consts::PI;
+
+    /// Realistic one-stride inputs at 200 Hz (1.1 s, 220 samples), a 500 kg horse at
+    /// walk: the fore top force a 62.5%-stance double hump up to ~3500 N with a small
+    /// swing value, the hip force up to ~2500 N with the hind cycle 0.75 stride later.
+    pub(crate) fn walk_inputs(n: usize) -> (Vec<f64>, Vec<f64>) {
+        let hump = |t: f64, peak: f64, swing: f64| {
+            let t = t.rem_euclid(1.0);
+            if t < 0.625 {
+                let u = t / 0.625;
+                // Two humps (at ~25% and ~75% of stance) with a dip between them.
+                let shape = (PI * u).sin() * (0.75 + 0.25 * (3.0 * PI * u).sin().abs());
+                swing + (peak - swing) * shape
+            } else {
+                swing
+            }
+        };
+        let f1 = (0..n)
+            .map(|i| hump(i as f64 / n as f64, 3500.0, 80.0))
+            .collect();
+        let f2 = (0..n)
+            .map(|i| hump(i as f64 / n as f64 - 0.75, 2500.0, 60.0))
+            .collect();
+        (f1, f2)
+    }
+
+    pub(crate) fn thesis_h1() -> Coefficients {
+        // Thesis Table 3, thoroughbred H1.
+        Coefficients {
+            ks1: 131.0,
+            bs1: 0.8,
+            kh1: 225.0,
+            bh1: 5.3,
+            ks2: 34.0,
+            bs2: 0.9,
+            kh2: 225.0,
+            bh2: 8.2,
+        }
+    }
+
+    #[test]
+    fn noise_free_fit_reproduces_the_back_force() {
+        let (f1, f2) = walk_inputs(220);
+        let truth = thesis_h1();
+        let measured = back_force(&f1, &f2, &truth, 200.0).back_force_n;
+        let res = fit(&f1, &f2, &measured, 200.0, &Bounds::default()).expect("valid input");
+        assert!(res.r > 0.999, "r = {}", res.r);
+        assert!(res.rmse_n < 0.01, "rmse = {} N", res.rmse_n);
+        assert_eq!(res.peaks_measured, res.peaks_simulated);
+        assert!(res.thesis_acceptance);
+        let fitted = res.coefficients.to_array();
+        let t = truth.to_array();
+        for j in 0..8 {
+            let rel = (fitted[j] - t[j]).abs() / t[j];
+            eprintln!(
+                "{}: true {} fitted {} (rel {rel:.2e}) se {}",
+                COEFFICIENT_NAMES[j],
+                t[j],
+                fitted[j],
+                res.standard_errors.to_array()[j]
+            );
+        }
+    }
+
+    #[test]
+    fn normal_equations_jacobian_matches_finite_differences_of_the_sse() {
+        let (f1, f2) = walk_inputs(64);
+        let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
+        let measured: Vec<f64> = measured
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + (i as f64).sin())
+            .collect();
+        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
+        let theta = [4.5, -0.5, 5.6, 1.2, 3.3, 0.1, 5.0, 2.0];
+        p.evaluate(&theta);
+        let (_, g) = p.normal_equations();
+        for j in 0..8 {
+            let eps = 1e-6;
+            let mut tp = theta;
+            tp[j] += eps;
+            let mut tm = theta;
+            tm[j] -= eps;
+            let num = (p.evaluate(&tp) - p.evaluate(&tm)) / (2.0 * eps);
+            // d SSE / dθ = 2 Jᵀr
+            assert!(
+                (2.0 * g[j] - num).abs() <= 1e-5 * num.abs().max(1.0),
+                "θ{j}: {} vs {num}",
+                2.0 * g[j]
+            );
+        }
+    }
+
+    #[test]
+    fn default_bounds_are_the_thesis_range() {
+        let b = Bounds::default();
+        assert_eq!(
+            (b.lower.ks1, b.upper.ks1, b.lower.ks2, b.upper.ks2),
+            (10.0, 200.0, 10.0, 200.0)
+        );
+        assert_eq!(
+            (b.lower.kh1, b.upper.kh1, b.lower.kh2, b.upper.kh2),
+            (100.0, 800.0, 100.0, 800.0)
+        );
+        for (l, u) in [
+            (b.lower.bs1, b.upper.bs1),
+            (b.lower.bh1, b.upper.bh1),
+            (b.lower.bs2, b.upper.bs2),
+            (b.lower.bh2, b.upper.bh2),
+        ] {
+            assert_eq!((l, u), (0.01, 10.0));
+        }
+    }
+
+    #[test]
+    fn invalid_inputs_name_the_field() {
+        let (f1, f2) = walk_inputs(40);
+        let m = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
+        let field = |r: Result<FitResult, FitError>| match r {
+            Err(FitError::Invalid { field, .. }) => field,
+            Ok(_) => panic!("accepted bad input"),
+        };
+        let b = Bounds::default();
+        assert_eq!(field(fit(&f1, &f2[..39], &m, 200.0, &b)), "hip_jrf_n");
+        assert_eq!(
+            field(fit(&f1, &f2, &m[..39], 200.0, &b)),
+            "measured_back_force_n"
+        );
+        assert_eq!(
+            field(fit(&f1[..10], &f2[..10], &m[..10], 200.0, &b)),
+            "shoulder_jrf_n"
+        );
+        assert_eq!(field(fit(&f1, &f2, &m, 0.0, &b)), "fs_hz");
+        assert_eq!(field(fit(&f1, &f2, &m, f64::NAN, &b)), "fs_hz");
+        let mut bad = f2.clone();
+        bad[3] = f64::INFINITY;
+        assert_eq!(field(fit(&f1, &bad, &m, 200.0, &b)), "hip_jrf_n");
+        assert_eq!(
+            field(fit(&f1, &f2, &[5.0; 40], 200.0, &b)),
+            "measured_back_force_n"
+        );
+        let mut bb = b;
+        bb.lower.kh2 = 0.0;
+        assert_eq!(field(fit(&f1, &f2, &m, 200.0, &bb)), "bounds.lower.kh2");
+        let mut bb = b;
+        bb.upper.bs1 = 0.005;
+        assert_eq!(field(fit(&f1, &f2, &m, 200.0, &bb)), "bounds.upper.bs1");
+    }
+
+    #[test]
+    fn latin_hypercube_fills_every_stratum_once_and_is_seeded() {
+        let lo = [0.0; 8];
+        let hi = [1.0; 8];
+        let pts = latin_hypercube(&lo, &hi, 16, 7);
+        assert_eq!(pts, latin_hypercube(&lo, &hi, 16, 7));
+        assert_ne!(pts, latin_hypercube(&lo, &hi, 16, 8));
+        for d in 0..8 {
+            let mut strata: Vec<usize> = pts.iter().map(|p| (p[d] * 16.0) as usize).collect();
+            strata.sort();
+            assert_eq!(strata, (0..16).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn a_coefficient_on_its_bound_is_reported_without_standard_error() {
+        // Truth below the lower bound of ks1: the fit must stop at the bound.
+        let (f1, f2) = walk_inputs(100);
+        let mut truth = thesis_h1();
+        truth.ks2 = 20.0;
+        let measured = back_force(&f1, &f2, &truth, 200.0).back_force_n;
+        let mut b = Bounds::default();
+        b.lower.ks2 = 40.0;
+        let res = fit(&f1, &f2, &measured, 200.0, &b).expect("valid");
+        assert_eq!(res.coefficients.ks2, 40.0);
+        assert!(
+            res.at_bound.contains(&"ks2".to_string()),
+            "{:?}",
+            res.at_bound
+        );
+        assert!(res.standard_errors.ks2.is_nan());
+        let json = serde_json::to_string(&res).expect("serialises");
+        assert!(json.contains("\"ks2\":null"), "{json}");
+        let back: FitResult = serde_json::from_str(&json).expect("reads back");
+        assert!(back.standard_errors.ks2.is_nan());
+    }
 }
