@@ -33,6 +33,7 @@ use serde::{Deserialize, Serialize};
 /// The eight coefficients of the back model: springs in N/m, dampers in N·s/m.
 /// Pattern terms `(ks1, bs1)`, `(kh1, bh1)`; offset terms `(ks2, bs2)`, `(kh2, bh2)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Coefficients {
     pub ks1: f64,
     pub bs1: f64,

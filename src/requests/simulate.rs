@@ -1,1 +1,265 @@
-//! `/simulate` request and response (see API.md). OWNER: helper.
+//! `/simulate` request and response (API.md): the back force of MODEL.md §5 for one
+//! stride of the left shoulder (fore top) and hip forces and given coefficients, with the
+//! profile metrics of §9.
+//!
+//! Owns the JSON shape and its validation; every problem names its field.
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::back::{back_force, Coefficients, COEFFICIENT_NAMES};
+use crate::model::metrics::{profile_metrics, ProfileMetrics};
+use crate::problem::{InvalidInput, Problem};
+
+/// `POST /simulate` body. The arrays are one stride cycle (left side; the right side is
+/// the half-stride delay), newtons, sampled at `fs_hz`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRequest {
+    pub fs_hz: f64,
+    /// Net top force of the left fore chain (the thesis's shoulder force), N.
+    pub shoulder_jrf_n: Vec<f64>,
+    /// Net joint reaction force at the left hip on the same cycle, N.
+    pub hip_jrf_n: Vec<f64>,
+    pub coefficients: Coefficients,
+    /// Load on the back, kg, for the dynamic load factor (none: no factor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_kg: Option<f64>,
+}
+
+/// `POST /simulate` answer: the back force and its two parts (N, one value per sample)
+/// and the profile metrics of the back force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulateResponse {
+    pub back_force_n: Vec<f64>,
+    pub offset_n: Vec<f64>,
+    pub peak_to_low_n: Vec<f64>,
+    pub metrics: ProfileMetrics,
+}
+
+/// The shortest stride accepted, samples.
+pub const MIN_SAMPLES: usize = 2;
+
+/// Run the back model on a request, or say which fields are wrong (all of them at once).
+pub fn simulate(req: SimulateRequest) -> Result<SimulateResponse, InvalidInput> {
+    validate(&req)?;
+    let bf = back_force(
+        &req.shoulder_jrf_n,
+        &req.hip_jrf_n,
+        &req.coefficients,
+        req.fs_hz,
+    );
+    let stride_time_s = req.shoulder_jrf_n.len() as f64 / req.fs_hz;
+    let metrics = profile_metrics(&bf.back_force_n, stride_time_s, req.load_kg)
+        .expect("validated input gives a finite, non-empty series and a positive stride time");
+    Ok(SimulateResponse {
+        back_force_n: bf.back_force_n,
+        offset_n: bf.offset_n,
+        peak_to_low_n: bf.peak_to_low_n,
+        metrics,
+    })
+}
+
+fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
+    Problem {
+        field: Some(field.into()),
+        column: None,
+        line: None,
+        message: message.into(),
+    }
+}
+
+/// Problems with the series fields shared by `/simulate` and `/fit`: lengths equal to
+/// `shoulder_jrf_n`'s, at least `min_samples`, every value finite.
+pub(crate) fn series_problems(
+    series: &[(&str, &[f64])],
+    min_samples: usize,
+    problems: &mut Vec<Problem>,
+) {
+    let Some(&(first_name, first)) = series.first() else {
+        return;
+    };
+    let n = first.len();
+    if n < min_samples {
+        problems.push(problem(
+            first_name,
+            format!("needs at least {min_samples} samples of one stride, has {n}"),
+        ));
+    }
+    for &(name, s) in &series[1..] {
+        if s.len() != n {
+            problems.push(problem(
+                name,
+                format!(
+                    "must have the same length as {first_name} ({n}), has {}",
+                    s.len()
+                ),
+            ));
+        }
+    }
+    for &(name, s) in series {
+        if let Some(i) = s.iter().position(|v| !v.is_finite()) {
+            problems.push(problem(
+                name,
+                format!("sample {i} is not a finite number; every sample must be a force in N"),
+            ));
+        }
+    }
+}
+
+pub(crate) fn fs_problems(fs_hz: f64, problems: &mut Vec<Problem>) {
+    if !(fs_hz.is_finite() && fs_hz > 0.0) {
+        problems.push(problem(
+            "fs_hz",
+            format!("must be a positive sample rate in Hz, is {fs_hz}"),
+        ));
+    }
+}
+
+fn validate(req: &SimulateRequest) -> Result<(), InvalidInput> {
+    let mut problems = Vec::new();
+    fs_problems(req.fs_hz, &mut problems);
+    series_problems(
+        &[
+            ("shoulder_jrf_n", &req.shoulder_jrf_n),
+            ("hip_jrf_n", &req.hip_jrf_n),
+        ],
+        MIN_SAMPLES,
+        &mut problems,
+    );
+    for (name, v) in COEFFICIENT_NAMES.iter().zip(req.coefficients.to_array()) {
+        if !(v.is_finite() && v > 0.0) {
+            let unit = if name.starts_with('k') {
+                "N/m"
+            } else {
+                "N·s/m"
+            };
+            problems.push(problem(
+                format!("coefficients.{name}"),
+                format!("must be a positive number of {unit}, is {v}"),
+            ));
+        }
+    }
+    if let Some(load) = req.load_kg {
+        if !(load.is_finite() && load > 0.0) {
+            problems.push(problem(
+                "load_kg",
+                format!("must be a positive mass in kg (or left out), is {load}"),
+            ));
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(InvalidInput { problems })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(n: usize) -> SimulateRequest {
+        SimulateRequest {
+            fs_hz: 200.0,
+            shoulder_jrf_n: (0..n)
+                .map(|i| 1000.0 + 500.0 * (i as f64 * 0.1).sin())
+                .collect(),
+            hip_jrf_n: (0..n)
+                .map(|i| 800.0 + 300.0 * (i as f64 * 0.2).cos())
+                .collect(),
+            coefficients: Coefficients {
+                ks1: 131.0,
+                bs1: 0.8,
+                kh1: 225.0,
+                bh1: 5.3,
+                ks2: 34.0,
+                bs2: 0.9,
+                kh2: 225.0,
+                bh2: 8.2,
+            },
+            load_kg: Some(12.0),
+        }
+    }
+
+    fn fields(e: InvalidInput) -> Vec<String> {
+        e.problems.into_iter().filter_map(|p| p.field).collect()
+    }
+
+    #[test]
+    fn a_valid_request_gives_the_back_force_and_its_metrics() {
+        let req = request(240);
+        let expected = back_force(
+            &req.shoulder_jrf_n,
+            &req.hip_jrf_n,
+            &req.coefficients,
+            200.0,
+        );
+        let res = simulate(req).expect("valid");
+        assert_eq!(res.back_force_n, expected.back_force_n);
+        assert_eq!(res.offset_n, expected.offset_n);
+        assert_eq!(res.peak_to_low_n, expected.peak_to_low_n);
+        assert_eq!(res.metrics.stride_time_s, 1.2);
+        let peak = res.back_force_n.iter().copied().fold(f64::MIN, f64::max);
+        assert_eq!(res.metrics.peak_n, peak);
+        assert_eq!(res.metrics.load_kg, Some(12.0));
+    }
+
+    #[test]
+    fn a_short_hip_series_names_hip_jrf_n_with_both_lengths() {
+        let mut req = request(240);
+        req.hip_jrf_n.pop();
+        let e = simulate(req).expect_err("lengths differ");
+        assert_eq!(e.problems.len(), 1);
+        assert_eq!(e.problems[0].field.as_deref(), Some("hip_jrf_n"));
+        assert_eq!(
+            e.problems[0].message,
+            "must have the same length as shoulder_jrf_n (240), has 239"
+        );
+    }
+
+    #[test]
+    fn every_bad_field_is_reported_at_once() {
+        let mut req = request(10);
+        req.fs_hz = -1.0;
+        req.coefficients.bh2 = 0.0;
+        req.coefficients.ks1 = f64::NAN;
+        req.shoulder_jrf_n[4] = f64::INFINITY;
+        req.load_kg = Some(-3.0);
+        let f = fields(simulate(req).expect_err("bad"));
+        assert_eq!(
+            f,
+            vec![
+                "fs_hz",
+                "shoulder_jrf_n",
+                "coefficients.ks1",
+                "coefficients.bh2",
+                "load_kg"
+            ]
+        );
+    }
+
+    #[test]
+    fn an_empty_stride_is_rejected() {
+        let mut req = request(0);
+        req.hip_jrf_n.clear();
+        assert_eq!(
+            fields(simulate(req).expect_err("empty")),
+            vec!["shoulder_jrf_n"]
+        );
+    }
+
+    #[test]
+    fn unknown_and_missing_json_fields_are_rejected() {
+        let ok = r#"{"fs_hz": 200, "shoulder_jrf_n": [1, 2, 3], "hip_jrf_n": [1, 2, 3],
+            "coefficients": {"ks1": 1, "bs1": 1, "kh1": 1, "bh1": 1, "ks2": 1, "bs2": 1,
+            "kh2": 1, "bh2": 1}}"#;
+        let req: SimulateRequest = serde_json::from_str(ok).expect("valid JSON");
+        assert_eq!(req.load_kg, None);
+        assert!(simulate(req).is_ok());
+        let typo = ok.replace("\"fs_hz\"", "\"fs\"");
+        assert!(serde_json::from_str::<SimulateRequest>(&typo).is_err());
+        let coef_typo = ok.replace("\"bh2\"", "\"bh3\"");
+        let err = serde_json::from_str::<SimulateRequest>(&coef_typo).expect_err("typo");
+        assert!(err.to_string().contains("bh3"), "{err}");
+    }
+}
