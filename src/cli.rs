@@ -1,5 +1,327 @@
-//! The command-line front. (in progress, lead)
+//! The command-line front: the same JSON as the HTTP API (`API.md`), on stdin and stdout.
+//!
+//! Bad input on any command: a message on stderr naming what is wrong, exit status 2,
+//! nothing on stdout. Anything else that fails (an I/O error writing the output): exit 1.
 
-pub fn main() -> std::process::ExitCode {
-    std::process::ExitCode::SUCCESS
+use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use serde::Serialize;
+
+use crate::ingest::{parse_csv, parse_json, IngestOptions, Side};
+use crate::model::back::Coefficients;
+use crate::model::segments::SegmentTable;
+use crate::pipeline::{process, ModelKind, ProcessOptions};
+use crate::problem::InvalidInput;
+use crate::synth::{generate, Platforms, SynthParams};
+
+#[derive(Debug, Parser)]
+#[command(name = "horseback", version, about = "Which horse suits which rider: inverse dynamics and a spring-damper back model for therapeutic riding")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SideArg {
+    Left,
+    Right,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ModelArg {
+    Full,
+    Approximate,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PlatformsArg {
+    Single,
+    Two,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Back force for one stride of joint forces: a `/simulate` request on stdin.
+    Simulate,
+    /// Fit the eight back-model coefficients: a `/fit` request on stdin.
+    Fit,
+    /// Joint forces and moments of any planar chain: an `/inverse-dynamics` request on stdin.
+    InverseDynamics,
+    /// Run one trial file (CSV or JSON, TRIAL_FORMAT.md) through the whole model.
+    Process {
+        /// The trial file; `.json` is read as JSON, anything else as CSV.
+        file: PathBuf,
+        /// The horse's body mass, kg.
+        #[arg(long)]
+        mass_kg: f64,
+        /// The horse's breed (chooses the thesis's coefficients when there is nothing to fit).
+        #[arg(long)]
+        breed: Option<String>,
+        /// The side the markers and platform saw (overrides the file's metadata).
+        #[arg(long, value_enum)]
+        side: Option<SideArg>,
+        /// The load on the back, kg.
+        #[arg(long)]
+        load_kg: Option<f64>,
+        /// Stride time, s (overrides stride detection).
+        #[arg(long)]
+        stride_time_s: Option<f64>,
+        /// Marker low-pass cutoff, Hz (0: no filtering).
+        #[arg(long)]
+        filter_cutoff_hz: Option<f64>,
+        /// Back-model inputs: joint forces (full) or vertical GRFs (approximate).
+        #[arg(long, value_enum)]
+        model: Option<ModelArg>,
+        /// A segment table in the columns of data/segments_default.json.
+        #[arg(long)]
+        segments: Option<PathBuf>,
+        /// Back-model coefficients (JSON object ks1..bh2) for a trial without back sensors.
+        #[arg(long)]
+        coefficients: Option<String>,
+        /// Marker name mapping, JSON object: upload name → landmark name.
+        #[arg(long)]
+        marker_map: Option<String>,
+    },
+    /// Write a realistic synthetic walk trial (CSV) with known ground truth.
+    Synth {
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value = "Thoroughbred")]
+        breed: String,
+        #[arg(long, default_value_t = 500.0)]
+        mass_kg: f64,
+        /// Coefficients (JSON object ks1..bh2) for the back sensors; default: the thesis's breed mean.
+        #[arg(long)]
+        coefficients: Option<String>,
+        /// Standard deviation of white noise on the total back force, N.
+        #[arg(long, default_value_t = 2.0)]
+        noise_n: f64,
+        /// Standard deviation of white noise on each marker coordinate, mm.
+        #[arg(long, default_value_t = 0.5)]
+        marker_noise_mm: f64,
+        /// Standard deviation of white noise on each GRF component, N.
+        #[arg(long, default_value_t = 2.0)]
+        grf_noise_n: f64,
+        #[arg(long, default_value_t = 200.0)]
+        fs_hz: f64,
+        #[arg(long)]
+        stride_time_s: Option<f64>,
+        #[arg(long, value_enum, default_value = "single")]
+        platforms: PlatformsArg,
+        #[arg(long, value_enum, default_value = "left")]
+        side: SideArg,
+        /// Multiply this side's GRF (e.g. 0.9 for the less loaded side of a lame horse).
+        #[arg(long, default_value_t = 1.0)]
+        grf_scale: f64,
+        /// Leave out the back-sensor columns.
+        #[arg(long)]
+        no_sensors: bool,
+        /// Write the CSV here instead of stdout.
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+        /// Also write the ground truth (JSON) here.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+    },
+}
+
+/// What ended a command that did not succeed.
+#[derive(Debug)]
+pub enum CliError {
+    /// Bad input: exit status 2.
+    Input(String),
+    /// Anything else: exit status 1.
+    Other(String),
+}
+
+impl From<InvalidInput> for CliError {
+    fn from(e: InvalidInput) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+/// Run the command line; returns the process exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let mut out = Vec::new();
+    match run(cli.command, &mut std::io::stdin().lock(), &mut out) {
+        Ok(()) => match std::io::stdout().lock().write_all(&out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("horseback: writing the output failed: {e}");
+                ExitCode::from(1)
+            }
+        },
+        Err(CliError::Input(msg)) => {
+            eprintln!("horseback: {msg}");
+            ExitCode::from(2)
+        }
+        Err(CliError::Other(msg)) => {
+            eprintln!("horseback: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Run one command, reading `stdin` and writing the output to `out` only on success.
+pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<(), CliError> {
+    match command {
+        Command::Simulate => {
+            let req: crate::requests::simulate::SimulateRequest = read_json(stdin)?;
+            write_json(out, &crate::requests::simulate::simulate(req)?)
+        }
+        Command::Fit => {
+            let req: crate::requests::fit::FitRequest = read_json(stdin)?;
+            write_json(out, &crate::requests::fit::fit(req)?)
+        }
+        Command::InverseDynamics => {
+            let req: crate::requests::inverse_dynamics::InverseDynamicsRequest = read_json(stdin)?;
+            write_json(out, &crate::requests::inverse_dynamics::inverse_dynamics(&req)?)
+        }
+        Command::Process {
+            file,
+            mass_kg,
+            breed,
+            side,
+            load_kg,
+            stride_time_s,
+            filter_cutoff_hz,
+            model,
+            segments,
+            coefficients,
+            marker_map,
+        } => {
+            let bytes = std::fs::read(&file)
+                .map_err(|e| CliError::Input(format!("cannot read trial file {}: {e}", file.display())))?;
+            let mut meta = BTreeMap::new();
+            if let Some(s) = side {
+                meta.insert("side".to_string(), side_name(s).to_string());
+            }
+            for (k, v) in [("load_kg", load_kg), ("stride_time_s", stride_time_s), ("filter_cutoff_hz", filter_cutoff_hz)] {
+                if let Some(v) = v {
+                    meta.insert(k.to_string(), v.to_string());
+                }
+            }
+            let mut options = IngestOptions::default();
+            if let Some(m) = marker_map {
+                options.marker_map = serde_json::from_str(&m).map_err(|e| {
+                    CliError::Input(format!("--marker-map must be a JSON object of upload name → landmark name: {e}"))
+                })?;
+            }
+            let is_json = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+            let trial = if is_json {
+                parse_json(&bytes, &meta, &options)
+            } else {
+                parse_csv(&bytes, &meta, &options)
+            }
+            .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+            let mut opts = ProcessOptions::new(mass_kg);
+            opts.breed = breed;
+            opts.model = model.map(|m| match m {
+                ModelArg::Full => ModelKind::Full,
+                ModelArg::Approximate => ModelKind::Approximate,
+            });
+            if let Some(path) = segments {
+                let json = std::fs::read_to_string(&path)
+                    .map_err(|e| CliError::Input(format!("cannot read segment table {}: {e}", path.display())))?;
+                opts.segment_table = SegmentTable::from_json(&json)
+                    .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+            }
+            opts.coefficients = coefficients.as_deref().map(parse_coefficients).transpose()?;
+            let result = process(&trial, &opts).map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+            write_json(out, &result)
+        }
+        Command::Synth {
+            seed,
+            breed,
+            mass_kg,
+            coefficients,
+            noise_n,
+            marker_noise_mm,
+            grf_noise_n,
+            fs_hz,
+            stride_time_s,
+            platforms,
+            side,
+            grf_scale,
+            no_sensors,
+            output,
+            truth,
+        } => {
+            let mut p = SynthParams::new(seed, &breed, mass_kg);
+            p.coefficients = coefficients.as_deref().map(parse_coefficients).transpose()?;
+            p.noise_n = noise_n;
+            p.marker_noise_mm = marker_noise_mm;
+            p.grf_noise_n = grf_noise_n;
+            p.sample_rate_hz = fs_hz;
+            p.stride_time_s = stride_time_s;
+            p.platforms = match platforms {
+                PlatformsArg::Single => Platforms::Single,
+                PlatformsArg::Two => Platforms::Two,
+            };
+            p.side = match side {
+                SideArg::Left => Side::Left,
+                SideArg::Right => Side::Right,
+            };
+            p.grf_scale = grf_scale;
+            p.sensors = !no_sensors;
+            let trial = generate(&p).map_err(|e| CliError::Input(e.to_string()))?;
+            if let Some(path) = truth {
+                let json = serde_json::to_vec_pretty(&trial.truth).expect("truth serialises");
+                std::fs::write(&path, json)
+                    .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))?;
+            }
+            let csv = trial.to_csv();
+            match output {
+                Some(path) => std::fs::write(&path, csv)
+                    .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display()))),
+                None => {
+                    out.extend_from_slice(csv.as_bytes());
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
+fn side_name(s: SideArg) -> &'static str {
+    match s {
+        SideArg::Left => "left",
+        SideArg::Right => "right",
+    }
+}
+
+fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
+    let c: Coefficients = serde_json::from_str(s).map_err(|e| {
+        CliError::Input(format!(
+            "--coefficients must be a JSON object with ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2 (N/m and N·s/m): {e}"
+        ))
+    })?;
+    for (name, v) in crate::model::back::COEFFICIENT_NAMES.iter().zip(c.to_array()) {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(CliError::Input(format!("--coefficients: {name} must be a positive number, got {v}")));
+        }
+    }
+    Ok(c)
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(stdin: &mut dyn Read) -> Result<T, CliError> {
+    let mut buf = Vec::new();
+    stdin
+        .read_to_end(&mut buf)
+        .map_err(|e| CliError::Input(format!("cannot read the request on stdin: {e}")))?;
+    if buf.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(CliError::Input("expected a JSON request on stdin, got nothing".to_string()));
+    }
+    serde_json::from_slice(&buf).map_err(|e| CliError::Input(format!("the request on stdin is not valid: {e}")))
+}
+
+fn write_json<T: Serialize>(out: &mut Vec<u8>, value: &T) -> Result<(), CliError> {
+    serde_json::to_writer_pretty(&mut *out, value).map_err(|e| CliError::Other(format!("cannot encode the output: {e}")))?;
+    out.push(b'\n');
+    Ok(())
 }

@@ -150,3 +150,26 @@ mod tests {
         assert_eq!(breed_key("Thoroughbred"), "thoroughbred");
     }
 }
+
+/// Walk figures per breed used to make realistic synthetic trials: peak vertical GRF of
+/// the fore and hind limbs (N/kg, thesis section 6: thoroughbreds 6.3 and 4.2, quarter
+/// horses 6.5 and 4.2, the paso fino 7.1 and 4.3) and a typical stride time (s): the
+/// thesis's Figure 18 orders stride times thoroughbred > quarter horse > paso fino at
+/// 1.5 m/s; the values are chosen inside the 0.9–1.3 s of the literature.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BreedGait {
+    pub fore_peak_n_per_kg: f64,
+    pub hind_peak_n_per_kg: f64,
+    pub stride_time_s: f64,
+}
+
+/// The walk figures of a breed; breeds the thesis did not study get the middle of the
+/// literature's ranges (fore 6.7, hind 4.45 N/kg, 1.1 s).
+pub fn breed_gait(breed: &str) -> BreedGait {
+    match breed_key(breed).as_str() {
+        "thoroughbred" => BreedGait { fore_peak_n_per_kg: 6.3, hind_peak_n_per_kg: 4.2, stride_time_s: 1.22 },
+        "quarter_horse" => BreedGait { fore_peak_n_per_kg: 6.5, hind_peak_n_per_kg: 4.2, stride_time_s: 1.1 },
+        "paso_fino" => BreedGait { fore_peak_n_per_kg: 7.1, hind_peak_n_per_kg: 4.3, stride_time_s: 0.95 },
+        _ => BreedGait { fore_peak_n_per_kg: 6.7, hind_peak_n_per_kg: 4.45, stride_time_s: 1.1 },
+    }
+}

@@ -1,1 +1,392 @@
-//! Synthetic walk trials. (in progress, lead)
+//! Synthetic walk trials with a known ground truth (`horseback synth`).
+//!
+//! A trial is one pass of a horse over the force platform: the limb kinematics are
+//! analytic (each segment's orientation a smooth periodic function of time, the hoof fixed
+//! on the ground in stance and swung forward on a C² path in swing), the ground reaction
+//! forces have the walk's shapes and the magnitudes of the thesis and the literature (fore
+//! peak 6.3–7.1 N/kg, hind 4.2–4.7 N/kg, stance 60–65% of a 0.9–1.3 s stride), and the back
+//! sensors carry the back force that the model (MODEL.md §5) gives with known coefficients
+//! for the exact joint forces. The truth is returned beside the trial, so tests can check
+//! the pipeline against it.
+//!
+//! Every file written says that it is synthetic (a `#` comment line before the header).
+
+mod limb;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use crate::ingest::Side;
+use crate::model::back::{back_force, Coefficients};
+use crate::model::reference::{breed_gait, thesis_breed_coefficients};
+use crate::model::segments::{Chain, SegmentTable};
+use crate::model::Vec2;
+
+pub use limb::Limb;
+
+/// How the ground reaction forces are recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Platforms {
+    /// One platform, fore hoof then the ipsilateral hind (the thesis's protocol):
+    /// `grf_y_n`, `grf_z_n`, `cop_y_mm`.
+    #[default]
+    Single,
+    /// Separate fore and hind forces: `fore_grf_*`, `hind_grf_*`.
+    Two,
+}
+
+/// What to generate. Unset values are drawn from the seed within realistic ranges.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SynthParams {
+    pub seed: u64,
+    pub breed: String,
+    pub mass_kg: f64,
+    /// Back-model coefficients for the sensor columns; default: the thesis's breed means.
+    pub coefficients: Option<Coefficients>,
+    /// Standard deviation of white noise on the total back force, N.
+    pub noise_n: f64,
+    /// Standard deviation of white noise on each marker coordinate, mm.
+    pub marker_noise_mm: f64,
+    /// Standard deviation of white noise on each GRF component, N.
+    pub grf_noise_n: f64,
+    pub sample_rate_hz: f64,
+    pub stride_time_s: Option<f64>,
+    pub platforms: Platforms,
+    pub side: Side,
+    /// Multiplies this side's GRF (e.g. 0.9 for the unloaded side of a lame horse).
+    pub grf_scale: f64,
+    /// Write the four back-sensor columns (12 kg load).
+    pub sensors: bool,
+}
+
+impl SynthParams {
+    pub fn new(seed: u64, breed: &str, mass_kg: f64) -> Self {
+        SynthParams {
+            seed,
+            breed: breed.to_string(),
+            mass_kg,
+            coefficients: None,
+            noise_n: 0.0,
+            marker_noise_mm: 0.0,
+            grf_noise_n: 0.0,
+            sample_rate_hz: 200.0,
+            stride_time_s: None,
+            platforms: Platforms::Single,
+            side: Side::Left,
+            grf_scale: 1.0,
+            sensors: true,
+        }
+    }
+}
+
+/// The truth behind a synthetic trial, on the fore limb's stride cycle (sample 0 = fore
+/// strike, `N` samples).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SynthTruth {
+    pub stride_time_s: f64,
+    pub samples_per_stride: usize,
+    pub fore_strike_s: f64,
+    pub hind_strike_s: f64,
+    pub hind_phase: f64,
+    pub duty_factor: f64,
+    pub speed_m_s: f64,
+    pub coefficients: Coefficients,
+    /// `|P_top|` of the fore chain (the thesis's shoulder force), N.
+    pub fore_top_force_n: Vec<f64>,
+    /// `|P_hip|`, placed on the fore cycle, N.
+    pub hip_force_n: Vec<f64>,
+    /// The model's back force for these forces and coefficients, N.
+    pub back_force_n: Vec<f64>,
+    pub fore_peak_grf_z_n: f64,
+    pub hind_peak_grf_z_n: f64,
+    pub segment_lengths_m: Vec<(String, f64)>,
+}
+
+/// A generated trial: named columns (CSV names and units) and its truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthTrial {
+    pub params: SynthParams,
+    pub columns: Vec<(String, Vec<f64>)>,
+    pub truth: SynthTruth,
+}
+
+/// Why parameters cannot make a trial.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SynthError {
+    #[error("--mass-kg must be between 100 and 1500 kg, got {0}")]
+    Mass(f64),
+    #[error("--stride-time-s must be between 0.7 and 1.6 s, got {0}")]
+    StrideTime(f64),
+    #[error("--fs-hz must be between 50 and 2000 Hz, got {0}")]
+    SampleRate(f64),
+    #[error("--{name} must be a finite non-negative number, got {value}")]
+    Noise { name: &'static str, value: f64 },
+    #[error("--grf-scale must be between 0.5 and 1.5, got {0}")]
+    GrfScale(f64),
+}
+
+/// Time from the start of the recording to the fore strike, s.
+const LEAD_IN_S: f64 = 0.25;
+/// Time recorded after the end of the hind limb's analysed stride, s.
+const LEAD_OUT_S: f64 = 0.25;
+/// The vertical position of the coffin joint above the ground in stance, m.
+const COFFIN_HEIGHT_M: f64 = 0.05;
+/// The centre of pressure ahead of the coffin joint in stance, m.
+const COP_AHEAD_M: f64 = 0.03;
+/// The platform's position along the runway, m.
+const PLATFORM_Y_M: f64 = 2.0;
+/// Back-sensor share of the total force (an uneven load, summing to 1).
+const SENSOR_SHARE: [f64; 4] = [0.27, 0.23, 0.26, 0.24];
+/// The thesis's load on the back, kg.
+pub const SENSOR_LOAD_KG: f64 = 12.0;
+
+fn check(p: &SynthParams) -> Result<(), SynthError> {
+    if !(100.0..=1500.0).contains(&p.mass_kg) {
+        return Err(SynthError::Mass(p.mass_kg));
+    }
+    if let Some(t) = p.stride_time_s {
+        if !(0.7..=1.6).contains(&t) {
+            return Err(SynthError::StrideTime(t));
+        }
+    }
+    if !(50.0..=2000.0).contains(&p.sample_rate_hz) {
+        return Err(SynthError::SampleRate(p.sample_rate_hz));
+    }
+    for (name, value) in [("noise-n", p.noise_n), ("marker-noise-mm", p.marker_noise_mm), ("grf-noise-n", p.grf_noise_n)] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(SynthError::Noise { name, value });
+        }
+    }
+    if !(0.5..=1.5).contains(&p.grf_scale) {
+        return Err(SynthError::GrfScale(p.grf_scale));
+    }
+    Ok(())
+}
+
+/// Make a trial.
+pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
+    check(params)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let fs = params.sample_rate_hz;
+    let gait = breed_gait(&params.breed);
+    let stride_time = params
+        .stride_time_s
+        .unwrap_or_else(|| gait.stride_time_s * rng.random_range(0.95..1.05));
+    let n = (stride_time * fs).round() as usize;
+    let stride_time = n as f64 / fs;
+    let duty = rng.random_range(0.60..0.65);
+    let speed = rng.random_range(1.3..1.7);
+    let hind_phase_target = rng.random_range(0.73..0.77);
+    let hind_shift = (hind_phase_target * n as f64).round() as usize;
+    let hind_phase = hind_shift as f64 / n as f64;
+    let fore_peak = gait.fore_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
+    let hind_peak = gait.hind_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
+    let coefficients = params
+        .coefficients
+        .unwrap_or_else(|| thesis_breed_coefficients(Some(&params.breed)).0);
+
+    let table = SegmentTable::default_horse();
+    let size = (params.mass_kg / 538.0).cbrt();
+    let fore = Limb::new(&table, Chain::Fore, params.mass_kg, size, stride_time, duty, speed, fore_peak, &mut rng);
+    let hind = Limb::new(&table, Chain::Hind, params.mass_kg, size, stride_time, duty, speed, hind_peak, &mut rng);
+
+    let fore_strike_i = (LEAD_IN_S * fs).round() as usize;
+    let hind_strike_i = fore_strike_i + hind_shift;
+    let total = hind_strike_i + n + (LEAD_OUT_S * fs).round() as usize;
+    let fore_strike_s = fore_strike_i as f64 / fs;
+    let hind_strike_s = hind_strike_i as f64 / fs;
+    // Both hooves land on the platform: the hind tracks up into the fore's print.
+    let fore_origin = PLATFORM_Y_M;
+    let hind_origin = PLATFORM_Y_M + 0.02;
+
+    let time: Vec<f64> = (0..total).map(|i| i as f64 / fs).collect();
+    let fore_cycle_t = |t: f64| t - fore_strike_s;
+    let hind_cycle_t = |t: f64| t - hind_strike_s;
+
+    // Truth on each limb's own cycle, then the hind placed on the fore cycle.
+    let fore_truth = fore.top_force_cycle(n, fs);
+    let hind_truth = hind.top_force_cycle(n, fs);
+    let hip_on_fore = crate::model::gait::place_on_fore_cycle(&hind_truth, hind_phase);
+    let back = back_force(&fore_truth, &hip_on_fore, &coefficients, fs);
+
+    let mut columns: Vec<(String, Vec<f64>)> = vec![("time_s".into(), time.clone())];
+    // Ground reaction forces: only the platform stance of each hoof is measured.
+    let fore_grf: Vec<Vec2> = time.iter().map(|&t| fore.platform_grf(fore_cycle_t(t))).collect();
+    let hind_grf: Vec<Vec2> = time.iter().map(|&t| hind.platform_grf(hind_cycle_t(t))).collect();
+    let cop = |limb: &Limb, tc: f64, origin: f64| {
+        if limb.platform_grf(tc).y > 0.0 {
+            (origin + limb.hoof(tc).x + COP_AHEAD_M) * 1000.0
+        } else {
+            0.0
+        }
+    };
+    let grf_noise = Normal::new(0.0, params.grf_noise_n.max(1e-300)).expect("finite positive sd");
+    let noisy = |v: f64, rng: &mut ChaCha8Rng| if params.grf_noise_n > 0.0 { v + grf_noise.sample(rng) } else { v };
+    match params.platforms {
+        Platforms::Single => {
+            let (mut gy, mut gz, mut cy) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, &t) in time.iter().enumerate() {
+                let f = fore_grf[i] + hind_grf[i];
+                let loaded = f.y > 0.0;
+                gy.push(if loaded { noisy(f.x, &mut rng) } else { 0.0 });
+                gz.push(if loaded { noisy(f.y, &mut rng) } else { 0.0 });
+                cy.push(if fore_grf[i].y > 0.0 {
+                    cop(&fore, fore_cycle_t(t), fore_origin)
+                } else if hind_grf[i].y > 0.0 {
+                    cop(&hind, hind_cycle_t(t), hind_origin)
+                } else {
+                    0.0
+                });
+            }
+            columns.push(("grf_y_n".into(), gy));
+            columns.push(("grf_z_n".into(), gz));
+            columns.push(("cop_y_mm".into(), cy));
+        }
+        Platforms::Two => {
+            for (name, grf, limb, origin, cycle) in [
+                ("fore", &fore_grf, &fore, fore_origin, fore_strike_s),
+                ("hind", &hind_grf, &hind, hind_origin, hind_strike_s),
+            ] {
+                let y = grf.iter().map(|f| if f.y > 0.0 { noisy(f.x, &mut rng) } else { 0.0 }).collect();
+                let z = grf.iter().map(|f| if f.y > 0.0 { noisy(f.y, &mut rng) } else { 0.0 }).collect();
+                let c = time.iter().map(|&t| cop(limb, t - cycle, origin)).collect();
+                columns.push((format!("{name}_grf_y_n"), y));
+                columns.push((format!("{name}_grf_z_n"), z));
+                columns.push((format!("{name}_cop_y_mm"), c));
+            }
+        }
+    }
+
+    // Markers, mm.
+    let marker_noise = Normal::new(0.0, params.marker_noise_mm.max(1e-300)).expect("finite positive sd");
+    for (limb, origin, strike) in [(&fore, fore_origin, fore_strike_s), (&hind, hind_origin, hind_strike_s)] {
+        let frames: Vec<Vec<Vec2>> = time.iter().map(|&t| limb.landmarks(t - strike)).collect();
+        for (k, name) in limb.landmark_names.iter().enumerate() {
+            let mut y = Vec::with_capacity(total);
+            let mut z = Vec::with_capacity(total);
+            for f in &frames {
+                let mut yy = (origin + f[k].x) * 1000.0;
+                let mut zz = f[k].y * 1000.0;
+                if params.marker_noise_mm > 0.0 {
+                    yy += marker_noise.sample(&mut rng);
+                    zz += marker_noise.sample(&mut rng);
+                }
+                y.push(yy);
+                z.push(zz);
+            }
+            columns.push((format!("{name}_y_mm"), y));
+            columns.push((format!("{name}_z_mm"), z));
+        }
+    }
+
+    // Back sensors: the model's back force, periodic over the stride, split unevenly.
+    if params.sensors {
+        let noise = Normal::new(0.0, params.noise_n.max(1e-300)).expect("finite positive sd");
+        let area_factor = 32.0 / std::f64::consts::PI;
+        let mut sensors = vec![Vec::with_capacity(total); 4];
+        for i in 0..total {
+            let k = (i + n * (1 + fore_strike_i / n) - fore_strike_i) % n;
+            let mut total_force = back.back_force_n[k];
+            if params.noise_n > 0.0 {
+                total_force += noise.sample(&mut rng);
+            }
+            for (s, share) in sensors.iter_mut().zip(SENSOR_SHARE) {
+                s.push(total_force * share / area_factor);
+            }
+        }
+        for (j, s) in sensors.into_iter().enumerate() {
+            columns.push((format!("back_s{}_n", j + 1), s));
+        }
+    }
+
+    let truth = SynthTruth {
+        stride_time_s: stride_time,
+        samples_per_stride: n,
+        fore_strike_s,
+        hind_strike_s,
+        hind_phase,
+        duty_factor: duty,
+        speed_m_s: speed,
+        coefficients,
+        fore_top_force_n: fore_truth,
+        hip_force_n: hip_on_fore,
+        back_force_n: back.back_force_n,
+        fore_peak_grf_z_n: fore_peak,
+        hind_peak_grf_z_n: hind_peak,
+        segment_lengths_m: fore
+            .segment_names
+            .iter()
+            .map(|s| format!("fore_{s}"))
+            .zip(fore.lengths_m.iter().copied())
+            .chain(hind.segment_names.iter().map(|s| format!("hind_{s}")).zip(hind.lengths_m.iter().copied()))
+            .collect(),
+    };
+    Ok(SynthTrial { params: params.clone(), columns, truth })
+}
+
+impl SynthTrial {
+    /// The trial as CSV (TRIAL_FORMAT.md), opened by `#` comment lines that say it is
+    /// synthetic and how it was made.
+    pub fn to_csv(&self) -> String {
+        let p = &self.params;
+        let mut out = String::new();
+        out.push_str(&format!(
+            "# SYNTHETIC trial made by `horseback synth` (seed {}, breed {}, mass {} kg): not a measurement.\n",
+            p.seed, p.breed, p.mass_kg
+        ));
+        out.push_str(&format!(
+            "# side {}, stride {:.4} s, hind phase {:.4}, back sensors {}, coefficients {}\n",
+            match p.side {
+                Side::Left => "left",
+                Side::Right => "right",
+            },
+            self.truth.stride_time_s,
+            self.truth.hind_phase,
+            if p.sensors { "yes (12 kg load)" } else { "no" },
+            serde_json::to_string(&self.truth.coefficients).expect("coefficients serialise"),
+        ));
+        let names: Vec<&str> = self.columns.iter().map(|(n, _)| n.as_str()).collect();
+        out.push_str(&names.join(","));
+        out.push('\n');
+        let rows = self.columns.first().map(|c| c.1.len()).unwrap_or(0);
+        for i in 0..rows {
+            for (j, (name, values)) in self.columns.iter().enumerate() {
+                if j > 0 {
+                    out.push(',');
+                }
+                let v = values[i];
+                if name == "time_s" {
+                    out.push_str(&format!("{v:.6}"));
+                } else {
+                    out.push_str(&format!("{v:.4}"));
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Metadata that goes with the trial (query parameters or form fields).
+    pub fn metadata(&self) -> Vec<(String, String)> {
+        let mut m = vec![
+            (
+                "side".to_string(),
+                match self.params.side {
+                    Side::Left => "left",
+                    Side::Right => "right",
+                }
+                .to_string(),
+            ),
+            ("speed_m_s".to_string(), format!("{:.3}", self.truth.speed_m_s)),
+            ("notes".to_string(), format!("synthetic trial, seed {}", self.params.seed)),
+        ];
+        if self.params.sensors {
+            m.push(("condition".to_string(), "loaded".to_string()));
+            m.push(("load_kg".to_string(), format!("{SENSOR_LOAD_KG}")));
+        }
+        m
+    }
+}
