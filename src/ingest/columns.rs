@@ -707,7 +707,7 @@ fn report_empty(v: &[f64], name: &str, rows: &Rows, problems: &mut Problems, why
                 rows.line(i),
                 format!("{}empty cell: {why}", rows.prefix(i)),
             );
-            if problems.is_full() {
+            if problems.stop_scanning() {
                 break;
             }
         }
@@ -771,7 +771,7 @@ fn centre_of_pressure(
                     fz[i]
                 ),
             );
-            if problems.is_full() {
+            if problems.stop_scanning() {
                 return None;
             }
         }
@@ -958,7 +958,7 @@ fn fill_gaps(
             }
             warnings.push(format!("marker `{marker}` (column `{column}`): {len} empty cells at {at} filled by linear interpolation"));
         }
-        if problems.is_full() {
+        if problems.stop_scanning() {
             return false;
         }
     }

@@ -271,7 +271,7 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
             }
         }
         lines.push(line);
-        if problems.is_full() {
+        if problems.stop_scanning() {
             break;
         }
     }

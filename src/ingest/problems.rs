@@ -16,6 +16,8 @@ const QUOTE_CHARS: usize = 40;
 pub(crate) struct Problems {
     kept: Vec<Problem>,
     dropped: usize,
+    /// A scan stopped early because the list was full: more problems may exist.
+    stopped: bool,
 }
 
 impl Problems {
@@ -58,9 +60,12 @@ impl Problems {
         self.line(None, message);
     }
 
-    /// True once the list is full: callers scanning cells may stop early.
-    pub(crate) fn is_full(&self) -> bool {
-        self.kept.len() >= MAX_PROBLEMS
+    /// True once the list is full, and then noted: a caller scanning cells stops early,
+    /// and the rejection says that more problems may follow.
+    pub(crate) fn stop_scanning(&mut self) -> bool {
+        let full = self.kept.len() >= MAX_PROBLEMS;
+        self.stopped |= full;
+        full
     }
 
     /// Problems found so far, counting those past the limit.
@@ -85,6 +90,15 @@ impl Problems {
                 message: format!(
                     "… and {} more problems not listed (only the first {MAX_PROBLEMS} are)",
                     self.dropped
+                ),
+            });
+        } else if self.stopped {
+            self.kept.push(Problem {
+                field: None,
+                column: None,
+                line: None,
+                message: format!(
+                    "… checking stopped after {MAX_PROBLEMS} problems: fix these and upload again"
                 ),
             });
         }
