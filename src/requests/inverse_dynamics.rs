@@ -535,6 +535,31 @@ mod tests {
     }
 
     #[test]
+    fn points_are_filtered_before_accelerations_are_derived() {
+        // A still segment whose CoM marker jitters at 40 Hz (fs 100 Hz), 1 mm: unfiltered,
+        // the derived acceleration is about (2π·40)²·0.001 ≈ 63 m/s²; at 6 Hz the
+        // dual-pass gain at 40 Hz is 1/(1 + (tan(0.4π)/tan(0.06π))⁴) ≈ 2e-5, so the joint
+        // force is the static one within a few newtons·1e-3.
+        let n = 200;
+        let mut v = standing(n);
+        let jitter: Vec<f64> = (0..n)
+            .map(|i| 0.25 + 0.001 * (2.0 * std::f64::consts::PI * 0.4 * i as f64).sin())
+            .collect();
+        v["segments"][0]["com"]["z_m"] = json!(jitter);
+        let filtered = inverse_dynamics(&request(v.clone())).unwrap();
+        v["filter_cutoff_hz"] = json!(0);
+        let raw = inverse_dynamics(&request(v)).unwrap();
+        let static_z = -(800.0 - 2.0 * 9.81);
+        let worst = |r: &InverseDynamicsResponse| {
+            (50..150)
+                .map(|k| (r.joints[0].force_z_n[k] - static_z).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(worst(&filtered) < 0.05, "filtered: {}", worst(&filtered));
+        assert!(worst(&raw) > 50.0, "unfiltered: {}", worst(&raw));
+    }
+
+    #[test]
     fn mismatched_lengths_name_the_field_and_the_reference() {
         let mut v = standing(10);
         v["segments"][1]["proximal"]["z_m"] = json!(series(1.0, 9));

@@ -18,6 +18,10 @@
 //!   markers (leg2d does), is the foot's distal load, applied at (0, 0) with Mz as the free
 //!   moment.
 //!
+//! Only the ankle columns are compared: the reference predates a fix in leg2d (April 2014)
+//! before which every segment used the foot's mass fraction and radius of gyration, so its
+//! hip and knee kinetics are not physically correct; the ankle does not depend on that.
+//!
 //! Conventions: leg2d's X forward / Y up is our (y, z). Its ankle moment is positive for
 //! plantarflexion; our `M_p` (moment on the foot from the shank, counter-clockwise with the
 //! toes forward) is negative for plantarflexion, so `reference = −M_p / M`. Its joint force
