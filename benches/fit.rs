@@ -1,1 +1,102 @@
-fn main() {}
+//! One fit of the back model's eight coefficients (MODEL.md §7) to a 200 Hz stride of
+//! 240 samples (1.2 s) with the default 16 starts. docs/PERFORMANCE.md quotes it.
+//!
+//! Run: `cargo bench --bench fit`. Before measuring it writes the data and the 16
+//! starting points to `target/fit-bench-data.json`, which `scripts/fit_scipy.py` reads
+//! so that the scipy comparison fits the same series from the same starts.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use horseback::model::back::{back_force, Coefficients};
+use horseback::model::fit::{fit_with, start_points, Bounds, FitOptions};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::f64::consts::PI;
+
+const FS_HZ: f64 = 200.0;
+const SAMPLES: usize = 240;
+
+/// Fore top force up to ~3500 N (62.5% stance, two humps, 80 N swing) and hip force up
+/// to ~2500 N with the hind cycle 0.75 stride later; the measured back force is the
+/// model at the thesis's thoroughbred H1 coefficients plus 3 N white noise.
+fn data() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let hump = |t: f64, peak: f64, swing: f64| {
+        let t = t.rem_euclid(1.0);
+        if t < 0.625 {
+            let u = t / 0.625;
+            swing + (peak - swing) * (PI * u).sin() * (0.75 + 0.25 * (3.0 * PI * u).sin().abs())
+        } else {
+            swing
+        }
+    };
+    let phase = |i: usize| i as f64 / SAMPLES as f64;
+    let f1: Vec<f64> = (0..SAMPLES).map(|i| hump(phase(i), 3500.0, 80.0)).collect();
+    let f2: Vec<f64> = (0..SAMPLES)
+        .map(|i| hump(phase(i) - 0.75, 2500.0, 60.0))
+        .collect();
+    let truth = Coefficients {
+        ks1: 131.0,
+        bs1: 0.8,
+        kh1: 225.0,
+        bh1: 5.3,
+        ks2: 34.0,
+        bs2: 0.9,
+        kh2: 225.0,
+        bh2: 8.2,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let noise = Normal::new(0.0, 3.0).expect("σ > 0");
+    let measured = back_force(&f1, &f2, &truth, FS_HZ)
+        .back_force_n
+        .into_iter()
+        .map(|v| v + noise.sample(&mut rng))
+        .collect();
+    (f1, f2, measured)
+}
+
+fn write_data(f1: &[f64], f2: &[f64], measured: &[f64], options: &FitOptions) {
+    let bounds = Bounds::default();
+    let result = fit_with(f1, f2, measured, FS_HZ, &bounds, options).expect("valid data");
+    let json = serde_json::json!({
+        "fs_hz": FS_HZ,
+        "shoulder_jrf_n": f1,
+        "hip_jrf_n": f2,
+        "measured_back_force_n": measured,
+        "bounds": bounds,
+        "starts": start_points(&bounds, options),
+        "rust_fit": {"coefficients": result.coefficients, "sse_n2": result.sse_n2},
+    });
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
+    let path = dir.join("fit-bench-data.json");
+    match std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&path, json.to_string())) {
+        Ok(()) => eprintln!(
+            "wrote {} (Rust fit SSE {:.6} N²)",
+            path.display(),
+            result.sse_n2
+        ),
+        Err(e) => eprintln!("could not write {}: {e}", path.display()),
+    }
+}
+
+fn bench_fit(c: &mut Criterion) {
+    let (f1, f2, measured) = data();
+    let options = FitOptions::default();
+    write_data(&f1, &f2, &measured, &options);
+    let bounds = Bounds::default();
+    c.bench_function("fit_240_samples_16_starts", |b| {
+        b.iter(|| {
+            fit_with(
+                black_box(&f1),
+                black_box(&f2),
+                black_box(&measured),
+                FS_HZ,
+                &bounds,
+                &options,
+            )
+            .expect("valid data")
+        })
+    });
+}
+
+criterion_group!(benches, bench_fit);
+criterion_main!(benches);

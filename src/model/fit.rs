@@ -172,6 +172,18 @@ pub fn fit_with(
     Ok(problem.report(theta, &lo, &hi))
 }
 
+/// The starting points [`fit_with`] uses for `bounds` and `options` (a seeded Latin
+/// hypercube in log space), exposed so that another implementation can start from the
+/// same points (the benchmark's scipy comparison does).
+pub fn start_points(bounds: &Bounds, options: &FitOptions) -> Vec<Coefficients> {
+    let lo = bounds.lower.to_array().map(f64::ln);
+    let hi = bounds.upper.to_array().map(f64::ln);
+    latin_hypercube(&lo, &hi, options.starts.max(1), options.seed)
+        .into_iter()
+        .map(|t| Coefficients::from_array(t.map(f64::exp)))
+        .collect()
+}
+
 fn invalid(field: impl Into<String>, message: impl Into<String>) -> FitError {
     FitError::Invalid {
         field: field.into(),
