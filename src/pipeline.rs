@@ -395,11 +395,13 @@ fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<HoofForces,
                     )));
                 }
             }
+            // Each column is one hoof's: used as recorded, so that the loading below the
+            // stance threshold at strike and lift-off still enters the inverse dynamics.
             Ok(HoofForces {
-                fore_y: mask(fore_y_n, fore_stance),
-                fore_z: mask(fore_z_n, fore_stance),
-                hind_y: mask(hind_y_n, hind_stance),
-                hind_z: mask(hind_z_n, hind_stance),
+                fore_y: fore_y_n.clone(),
+                fore_z: fore_z_n.clone(),
+                hind_y: hind_y_n.clone(),
+                hind_z: hind_z_n.clone(),
                 fore_cop_y: fore_cop_y_m.clone(),
                 hind_cop_y: hind_cop_y_m.clone(),
                 fore_stance,
@@ -408,6 +410,13 @@ fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<HoofForces,
         }
         Grf::SinglePlatform { y_n, z_n, cop_y_m } => {
             let all = stances(z_n, thr, fs);
+            if let Some(s) = all.iter().find(|s| s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S) {
+                return Err(ProcessError::Unusable(format!(
+                    "grf_z_n: the platform was loaded for {:.2} s from t = {:.3} s, longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s): both hooves loaded the platform at once, which invalidates inverse dynamics; repeat the pass",
+                    s.len() as f64 / fs,
+                    s.start as f64 / fs
+                )));
+            }
             let fore_stance = complete_stance(&all, len, "grf_z_n", thr, warnings)?;
             let hind_stance = all
                 .iter()
@@ -419,24 +428,20 @@ fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<HoofForces,
                         fore_stance.start, fore_stance.end
                     ))
                 })?;
-            for s in [fore_stance, hind_stance] {
-                if s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S {
-                    return Err(ProcessError::Unusable(format!(
-                        "grf_z_n: the platform was loaded for {:.2} s from t = {:.3} s, longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s): both hooves loaded the platform at once, which invalidates inverse dynamics; repeat the pass",
-                        s.len() as f64 / fs,
-                        s.start as f64 / fs
-                    )));
-                }
-            }
             check_two_hooves_on_platform(trial, &[fore_stance, hind_stance])?;
             if all.iter().filter(|s| s.start > hind_stance.end).count() > 0 {
                 warnings.push("grf_z_n: loadings after the hind stance were ignored".to_string());
             }
+            // The platform's record is split halfway between the two stances, not at the
+            // threshold, so that each hoof keeps its loading below the threshold.
+            let split = (fore_stance.end + hind_stance.start) / 2;
+            let fore_part = Interval { start: 0, end: split };
+            let hind_part = Interval { start: split, end: len };
             Ok(HoofForces {
-                fore_y: mask(y_n, fore_stance),
-                fore_z: mask(z_n, fore_stance),
-                hind_y: mask(y_n, hind_stance),
-                hind_z: mask(z_n, hind_stance),
+                fore_y: mask(y_n, fore_part),
+                fore_z: mask(z_n, fore_part),
+                hind_y: mask(y_n, hind_part),
+                hind_z: mask(z_n, hind_part),
                 fore_cop_y: cop_y_m.clone(),
                 hind_cop_y: cop_y_m.clone(),
                 fore_stance,

@@ -6,3 +6,4 @@ mod fit_coverage;
 mod support;
 mod validation_isb;
 mod validation_leg2d;
+mod pipeline;
