@@ -717,12 +717,16 @@ fn report_empty(v: &[f64], name: &str, rows: &Rows, problems: &mut Problems, why
 
 /// The span (max − min) of the non-empty values, `None` when all are empty.
 fn span(v: &[f64]) -> Option<f64> {
-    let (lo, hi) = v
-        .iter()
-        .filter(|x| !x.is_nan())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
+    // Comparisons with NaN are false, so empty cells drop out without a branch of their own.
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &x in v {
+        if x < lo {
+            lo = x;
+        }
+        if x > hi {
+            hi = x;
+        }
+    }
     (lo <= hi).then_some(hi - lo)
 }
 

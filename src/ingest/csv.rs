@@ -65,9 +65,14 @@ fn check_bytes(bytes: &[u8]) -> Result<&[u8], String> {
             e.valid_up_to() + bom
         ));
     }
-    if let Some(at) = text
-        .iter()
-        .position(|&b| (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || b == 0x7F)
+    let control = |b: u8| (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || b == 0x7F;
+    // Chunked so the scan vectorises; the position is looked for only when needed.
+    let any_control = text
+        .chunks(64)
+        .any(|c| c.iter().fold(false, |acc, &b| acc | control(b)));
+    if let Some(at) = any_control
+        .then(|| text.iter().position(|&b| control(b)))
+        .flatten()
     {
         return Err(format!(
             "not a CSV file: control byte 0x{:02X} at byte offset {} (binary data?)",
@@ -125,6 +130,9 @@ fn parse_cell(field: &[u8]) -> Cell {
     if field.is_empty() {
         return Cell::Empty;
     }
+    if let Some(v) = simple_decimal(field) {
+        return Cell::Value(v);
+    }
     let Ok(s) = std::str::from_utf8(field) else {
         return Cell::NotNumber;
     };
@@ -133,6 +141,43 @@ fn parse_cell(field: &[u8]) -> Cell {
         Ok(_) => Cell::NotFinite,
         Err(_) => Cell::NotNumber,
     }
+}
+
+/// Exact powers of ten (all representable in f64).
+const POW10: [f64; 16] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+];
+
+/// The fast path for the common cell, `[+-]digits[.digits]` with at most 15 digits:
+/// the digits as an integer m < 10^15 < 2^53 and 10^k are both exact in f64, so m / 10^k
+/// is one correctly rounded division, the same value `str::parse` gives (Clinger's fast
+/// path). Anything else (exponents, more digits) returns `None` for the full parser.
+fn simple_decimal(s: &[u8]) -> Option<f64> {
+    let (negative, digits) = match s.first()? {
+        b'-' => (true, &s[1..]),
+        b'+' => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let mut mantissa: u64 = 0;
+    let mut count = 0usize;
+    let mut fraction = 0usize;
+    let mut dot = false;
+    for &b in digits {
+        match b {
+            b'0'..=b'9' => {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+                count += 1;
+                fraction += usize::from(dot);
+            }
+            b'.' if !dot => dot = true,
+            _ => return None,
+        }
+    }
+    if count == 0 || count > 15 {
+        return None;
+    }
+    let v = mantissa as f64 / POW10[fraction];
+    Some(if negative { -v } else { v })
 }
 
 fn text_of(field: &[u8]) -> &str {
@@ -191,7 +236,7 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
     }
     let layout = Layout::new(record.iter().map(text_of), Some(1), problems);
     let width = layout.width();
-    let needed: Vec<usize> = (0..width).filter(|&i| layout.needs(i)).collect();
+    let needed: Vec<bool> = (0..width).map(|i| layout.needs(i)).collect();
 
     let expected_rows = text.iter().filter(|&&b| b == b'\n').count().min(MAX_ROWS);
     let mut data: Vec<Vec<f64>> = (0..width)
@@ -224,7 +269,8 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
             );
             break;
         }
-        if record.iter().all(|f| f.trim_ascii().is_empty()) {
+        // The fields' bytes without separators: all blank means an empty row.
+        if record.as_slice().iter().all(u8::is_ascii_whitespace) {
             blank_line.get_or_insert(line);
             continue;
         }
@@ -245,8 +291,10 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
         if record.len() != width {
             problems.line(Some(line), field_count_message(&record, width, sep));
         } else {
-            for &i in &needed {
-                let field = &record[i];
+            for (i, field) in record.iter().enumerate() {
+                if !needed[i] {
+                    continue;
+                }
                 let value = match parse_cell(field) {
                     Cell::Empty => f64::NAN,
                     Cell::Value(v) => v,
@@ -320,5 +368,27 @@ mod tests {
         assert!(matches!(parse_cell(b"inf"), Cell::NotFinite));
         assert!(matches!(parse_cell(b"1e999"), Cell::NotFinite));
         assert!(matches!(parse_cell(b"1,5"), Cell::NotNumber));
+    }
+
+    #[test]
+    fn the_fast_decimal_path_declines_what_it_cannot_do_exactly() {
+        assert_eq!(simple_decimal(b"-12.5"), Some(-12.5));
+        assert_eq!(simple_decimal(b"1.5e3"), None);
+        assert_eq!(simple_decimal(b"1234567890123456"), None);
+        assert_eq!(simple_decimal(b"."), None);
+        assert_eq!(simple_decimal(b"1.2.3"), None);
+        assert_eq!(simple_decimal(b"-"), None);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_fast_decimal_path_agrees_with_the_standard_parser(
+            s in "[+-]?[0-9]{0,9}(\\.[0-9]{0,8})?"
+        ) {
+            if let Some(v) = simple_decimal(s.as_bytes()) {
+                let std: f64 = s.parse().expect("the fast path accepted it, so it is a decimal");
+                proptest::prop_assert_eq!(v.to_bits(), std.to_bits(), "{}", s);
+            }
+        }
     }
 }

@@ -1071,3 +1071,48 @@ proptest! {
         check_result(r)?;
     }
 }
+
+/// Timing, not a pass/fail check (run with
+/// `cargo test --release --test it parse_speed -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn parse_speed_of_2000_rows_by_40_columns() {
+    let mut t = Table::two_hooves(2000);
+    for k in 0..6 {
+        t.add(&format!("extra{k}_y_mm"), move |i| {
+            format!("{:.3}", 500.0 + k as f64 + 1.37 * i as f64)
+        });
+        t.add(&format!("extra{k}_z_mm"), move |i| {
+            format!("{:.3}", 800.0 - k as f64 + 0.11 * i as f64)
+        });
+    }
+    t.add("note", |_| "x".into());
+    assert_eq!(t.header.len(), 5 + 22 + 12 + 1);
+    let text = t.text();
+    let mut j = t.clone();
+    j.drop("note");
+    let body = j.json("{}");
+    let reps = 200;
+    for (name, f) in [
+        (
+            "csv",
+            Box::new(|| csv(&text).map(|_| ())) as Box<dyn Fn() -> Result<(), IngestError>>,
+        ),
+        ("json", Box::new(|| json(&body).map(|_| ()))),
+    ] {
+        f().expect("a valid upload");
+        let start = std::time::Instant::now();
+        for _ in 0..reps {
+            let _ = f();
+        }
+        let per = start.elapsed() / reps;
+        println!(
+            "{name}: {per:?} per parse of {} bytes",
+            if name == "csv" {
+                text.len()
+            } else {
+                body.len()
+            }
+        );
+    }
+}
