@@ -1116,3 +1116,13 @@ fn parse_speed_of_2000_rows_by_40_columns() {
         );
     }
 }
+
+#[test]
+fn a_time_step_one_and_a_half_percent_off_the_median_is_rejected() {
+    let mut t = Table::single_platform(30);
+    // Step 9→10 is 0.005075 s (+1.5 %), on line 12.
+    t.set("time_s", 10, "0.050075");
+    let p = about(&err(csv(&t.text())), "time_s").clone();
+    assert_eq!(p.line, Some(12));
+    assert!(p.message.contains("irregular"), "{}", p.message);
+}
