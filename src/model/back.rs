@@ -188,6 +188,7 @@ pub fn spring_damper_periodic(f: &[f64], k: f64, b: f64, fs_hz: f64) -> Vec<f64>
 /// With `D = z·dX/dz`, `x = X/k`: `dx/d ln k = (D − X)/k`, `dx/d ln b = −D/k`, and `D`
 /// is periodic with `D[n+1] = e^{−z} D[n] − z e^{−z} X[n] + q0 f[n] + p0 f[n+1]`
 /// (since `z·dp1/dz = −expm1(−z) − p1 = p0`).
+#[cfg_attr(not(test), allow(dead_code))] // the reference the fused solver is tested against
 pub(crate) fn periodic_with_derivative(
     f: &[f64],
     k: f64,
@@ -219,6 +220,67 @@ pub(crate) fn periodic_with_derivative(
         x[i] = big_x * inv_k;
         dx_dlnk[i] = (d - big_x) * inv_k;
         dx_dlnb[i] = -d * inv_k;
+    }
+}
+
+/// Four independent [`periodic_with_derivative`] solves in lockstep, for a fit's inner
+/// loop: the recurrences are serial in time, so running four (and a value with its
+/// derivative) side by side lets the processor overlap them. `inputs[s]` with
+/// `(k, b) = params[s]`; `out[s] = [x, dx/d ln k, dx/d ln b]`, all of one length.
+///
+/// Three passes: the state after one stride from rest (for `x[0]`); `x` forward while
+/// summing the derivative's forcing (which needs `x`); the derivative forward.
+pub(crate) fn periodic4_with_derivative(
+    inputs: &[Vec<f64>; 4],
+    params: [(f64, f64); 4],
+    fs_hz: f64,
+    out: &mut [[Vec<f64>; 3]; 4],
+) {
+    let n = inputs[0].len();
+    if n == 0 {
+        return;
+    }
+    let f: [&[f64]; 4] = std::array::from_fn(|s| &inputs[s][..n]);
+    let w: [Weights; 4] = std::array::from_fn(|s| weights(params[s].0 / (params[s].1 * fs_hz), n));
+    let e: [f64; 4] = std::array::from_fn(|s| w[s].e);
+    let p0: [f64; 4] = std::array::from_fn(|s| w[s].p0);
+    let p1: [f64; 4] = std::array::from_fn(|s| w[s].p1);
+    let q0: [f64; 4] = std::array::from_fn(|s| w[s].q0);
+    let ze: [f64; 4] = std::array::from_fn(|s| params[s].0 / (params[s].1 * fs_hz) * w[s].e);
+    let next = |i: usize| if i + 1 == n { 0 } else { i + 1 };
+    // Pass 1: X after one stride from rest.
+    let mut sx = [0.0; 4];
+    for i in 0..n {
+        let j = next(i);
+        for s in 0..4 {
+            sx[s] = e[s] * sx[s] + p0[s] * f[s][i] + p1[s] * f[s][j];
+        }
+    }
+    // Pass 2: X forward from its periodic start, summing D's forcing.
+    let mut x: [f64; 4] = std::array::from_fn(|s| sx[s] / w[s].one_minus_en);
+    let mut sd = [0.0; 4];
+    for i in 0..n {
+        let j = next(i);
+        for s in 0..4 {
+            out[s][0][i] = x[s];
+            sd[s] = e[s] * sd[s] + q0[s] * f[s][i] + p0[s] * f[s][j] - ze[s] * x[s];
+            x[s] = e[s] * x[s] + p0[s] * f[s][i] + p1[s] * f[s][j];
+        }
+    }
+    // Pass 3: D forward, and the scaling to x and its log-derivatives.
+    let mut d: [f64; 4] = std::array::from_fn(|s| sd[s] / w[s].one_minus_en);
+    let inv_k: [f64; 4] = std::array::from_fn(|s| 1.0 / params[s].0);
+    for i in 0..n {
+        let j = next(i);
+        for s in 0..4 {
+            let [xo, dko, dbo] = &mut out[s];
+            let big_x = xo[i];
+            let dn = e[s] * d[s] + q0[s] * f[s][i] + p0[s] * f[s][j] - ze[s] * big_x;
+            xo[i] = big_x * inv_k[s];
+            dko[i] = (d[s] - big_x) * inv_k[s];
+            dbo[i] = -d[s] * inv_k[s];
+            d[s] = dn;
+        }
     }
 }
 
@@ -452,6 +514,35 @@ mod tests {
                 let nb = (xb1[i] - xb0[i]) / (2.0 * eps);
                 assert!((dk[i] - nk).abs() < 1e-7 * scale, "k={k} b={b} i={i}");
                 assert!((db[i] - nb).abs() < 1e-7 * scale, "k={k} b={b} i={i}");
+            }
+        }
+    }
+
+    #[test]
+    fn four_lane_solver_equals_four_single_solves() {
+        let f = stride_input(83);
+        let inputs: [Vec<f64>; 4] =
+            std::array::from_fn(|s| f.iter().map(|v| v * (s as f64 + 1.0) - 50.0).collect());
+        let params = [(131.0, 0.8), (10.0, 10.0), (800.0, 0.01), (34.0, 0.9)];
+        let n = f.len();
+        let mut out: [[Vec<f64>; 3]; 4] =
+            std::array::from_fn(|_| [vec![0.0; n], vec![0.0; n], vec![0.0; n]]);
+        periodic4_with_derivative(&inputs, params, 200.0, &mut out);
+        for s in 0..4 {
+            let (mut x, mut dk, mut db) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            periodic_with_derivative(
+                &inputs[s],
+                params[s].0,
+                params[s].1,
+                200.0,
+                &mut x,
+                &mut dk,
+                &mut db,
+            );
+            for i in 0..n {
+                assert_relative_eq!(out[s][0][i], x[i], max_relative = 1e-12, epsilon = 1e-12);
+                assert_relative_eq!(out[s][1][i], dk[i], max_relative = 1e-12, epsilon = 1e-12);
+                assert_relative_eq!(out[s][2][i], db[i], max_relative = 1e-12, epsilon = 1e-12);
             }
         }
     }

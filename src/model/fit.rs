@@ -28,7 +28,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::back::{model_inputs, periodic_with_derivative, Coefficients, COEFFICIENT_NAMES};
+use super::back::{model_inputs, periodic4_with_derivative, Coefficients, COEFFICIENT_NAMES};
 use super::stats::{count_peaks_periodic, pearson};
 
 /// Box bounds on the coefficients; the default is the thesis's search range.
@@ -308,6 +308,9 @@ struct Problem<'a> {
     residual: Vec<f64>,
     /// `n × 8`, column-major: `jac[j*n + i] = ∂r_i/∂θ_j`.
     jac: Vec<f64>,
+    /// The accepted point's `residual` and `jac` while a trial point is evaluated.
+    saved_residual: Vec<f64>,
+    saved_jac: Vec<f64>,
 }
 
 impl<'a> Problem<'a> {
@@ -321,7 +324,15 @@ impl<'a> Problem<'a> {
             x: [buf(), buf(), buf(), buf()],
             residual: vec![0.0; n],
             jac: vec![0.0; 8 * n],
+            saved_residual: vec![0.0; n],
+            saved_jac: vec![0.0; 8 * n],
         }
+    }
+
+    /// Exchange the current and the saved residual and Jacobian (no copying).
+    fn swap_saved(&mut self) {
+        std::mem::swap(&mut self.residual, &mut self.saved_residual);
+        std::mem::swap(&mut self.jac, &mut self.saved_jac);
     }
 
     fn n(&self) -> usize {
@@ -332,18 +343,8 @@ impl<'a> Problem<'a> {
     /// returns the SSE.
     fn evaluate(&mut self, theta: &[f64; 8]) -> f64 {
         let n = self.n();
-        for s in 0..4 {
-            let [x, dk, db] = &mut self.x[s];
-            periodic_with_derivative(
-                &self.inputs[s],
-                theta[2 * s].exp(),
-                theta[2 * s + 1].exp(),
-                self.fs_hz,
-                x,
-                dk,
-                db,
-            );
-        }
+        let params = std::array::from_fn(|s| (theta[2 * s].exp(), theta[2 * s + 1].exp()));
+        periodic4_with_derivative(&self.inputs, params, self.fs_hz, &mut self.x);
         let [u1, u2, o1, o2] = &self.x;
         let (jac_cols, _) = self.jac.split_at_mut(8 * n);
         let mut sse = 0.0;
@@ -421,7 +422,7 @@ impl<'a> Problem<'a> {
             }
             // Reduction the linear model predicts for the clipped step.
             let predicted = -(2.0 * g.dot(&step) + step.dot(&(a * step)));
-            let saved = (self.residual.clone(), self.jac.clone());
+            self.swap_saved();
             let trial_sse = self.evaluate(&trial);
             if trial_sse < sse {
                 let rho = if predicted > 0.0 {
@@ -429,17 +430,23 @@ impl<'a> Problem<'a> {
                 } else {
                     1.0
                 };
-                let relative_gain = (sse - trial_sse) / sse.max(1e-300);
+                let gain = sse - trial_sse;
+                // Converged: the gain is negligible against the SSE, or (with a model
+                // that predicts well, in the linear tail of a large-residual problem)
+                // below 1e-6 of the residual variance, where the remaining change of
+                // the parameters is about 1e-3 of a standard error.
+                let variance = sse / (self.n() as f64 - 8.0).max(1.0);
+                let converged = gain <= 1e-12 * sse || (rho > 0.25 && gain <= 1e-6 * variance);
                 theta = trial;
                 sse = trial_sse;
+                if converged {
+                    break;
+                }
                 (a, g) = self.normal_equations();
                 lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
                 nu = 2.0;
-                if relative_gain < 1e-12 {
-                    break;
-                }
             } else {
-                (self.residual, self.jac) = saved;
+                self.swap_saved();
                 lambda *= nu;
                 nu *= 2.0;
                 if lambda > 1e16 {
@@ -512,8 +519,22 @@ fn sign(v: f64) -> f64 {
     }
 }
 
+/// Dot product with four partial sums (lets the compiler use SIMD lanes).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn clamp(theta: [f64; 8], lo: &[f64; 8], hi: &[f64; 8]) -> [f64; 8] {
