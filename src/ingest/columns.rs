@@ -202,6 +202,9 @@ fn classify(norm: &str) -> Role {
     }
 }
 
+/// One axis column of a marker as found in the header: (index, unit, name as given).
+type AxisColumn = (usize, Unit, String);
+
 /// The `y` and `z` columns of one marker: (column index, unit).
 #[derive(Debug, Clone)]
 struct MarkerCols {
@@ -257,7 +260,7 @@ impl Layout {
         let mut grf: BTreeMap<GrfCol, usize> = BTreeMap::new();
         let mut cop = [None; 3];
         let mut back = [None; 4];
-        let mut marker_axes: BTreeMap<String, [Option<(usize, Unit, String)>; 2]> = BTreeMap::new();
+        let mut marker_axes: BTreeMap<String, [Option<AxisColumn>; 2]> = BTreeMap::new();
 
         for (i, raw) in raw_names.into_iter().enumerate() {
             let shown = raw.trim_start_matches('\u{feff}').trim().to_string();
@@ -454,7 +457,7 @@ fn back_layout(
 }
 
 fn marker_layout(
-    axes: BTreeMap<String, [Option<(usize, Unit, String)>; 2]>,
+    axes: BTreeMap<String, [Option<AxisColumn>; 2]>,
     header_line: Option<u64>,
     problems: &mut Problems,
 ) -> Vec<MarkerCols> {

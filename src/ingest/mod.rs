@@ -4,6 +4,24 @@
 //! the column and, for CSV, the 1-based line of the file. Marker columns in mm are
 //! converted to m here; nothing past this module sees millimetres.
 //!
+//! Decisions beyond the format page (each constant below documents its reason):
+//!
+//! - Limits: [`MAX_UPLOAD_BYTES`], [`MAX_ROWS`], [`MAX_COLUMNS`], [`MAX_LINE_BYTES`];
+//!   at least [`MIN_SAMPLES`] samples at [`MIN_SAMPLE_RATE_HZ`] or more.
+//! - CSV separator: the most frequent of `,` `;` tab in the header (comma on a tie). The
+//!   decimal separator is always `.`; a decimal comma gets a message saying so.
+//! - Empty cells: GRF → 0; marker gaps of up to [`MAX_GAP_SAMPLES`] between recorded
+//!   samples → linear interpolation and a warning; centre of pressure out of stance
+//!   (|F_z| below `grf_threshold_n`) → the nearest earlier (else later) value; anything else
+//!   (time, back sensors, marker gaps at the ends or longer) → rejected.
+//! - mm/m: a marker declared `_mm` spanning less than [`MM_MIN_SPAN`] on both axes is
+//!   rejected when it is a landmark of the model ([`is_landmark`]) and only warned about
+//!   otherwise; one declared `_m` spanning more than [`M_MAX_SPAN`] is always rejected.
+//!   Both messages name the suffix to use.
+//! - Metadata: unknown names are rejected with a suggestion ([`METADATA_FIELDS`]);
+//!   [`PASSTHROUGH_FIELDS`] are left to the HTTP layer; empty values mean "not given".
+//! - At most [`MAX_PROBLEMS`] problems are listed, then one "… and N more".
+//!
 //! OWNER: helper "ingest". The types in this file are the contract the pipeline codes
 //! against; keep their fields (add more if needed).
 
