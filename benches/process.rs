@@ -18,8 +18,7 @@ fn trial_csv(sensors: bool) -> String {
     p.marker_noise_mm = 0.5;
     p.grf_noise_n = 2.0;
     p.noise_n = 2.0;
-    let csv = generate(&p).expect("valid parameters").to_csv();
-    csv.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect()
+    generate(&p).expect("valid parameters").to_csv()
 }
 
 fn bench(c: &mut Criterion) {

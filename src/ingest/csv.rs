@@ -92,6 +92,21 @@ fn check_bytes(bytes: &[u8]) -> Result<&[u8], String> {
     }
 }
 
+/// Lines starting with `#` before the header are comments (e.g. the note that a trial is
+/// synthetic, or an export's provenance): the number skipped and the text after them.
+fn strip_leading_comments(text: &[u8]) -> (u64, &[u8]) {
+    let mut rest = text;
+    let mut skipped = 0;
+    while rest.first() == Some(&b'#') {
+        match rest.iter().position(|&b| b == b'\n') {
+            Some(end) => rest = &rest[end + 1..],
+            None => rest = &rest[rest.len()..],
+        }
+        skipped += 1;
+    }
+    (skipped, rest)
+}
+
 /// The separator the header uses: the most frequent of `,` `;` tab outside quotes (comma
 /// on a tie, and when there is none: a one-column file).
 fn detect_separator(text: &[u8]) -> u8 {
@@ -187,6 +202,8 @@ fn text_of(field: &[u8]) -> &str {
 /// Header and rows: the layout, one value vector per column (empty for unneeded ones) and
 /// the file line of each sample. `None` when the header itself is unusable.
 fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f64>>, Rows)> {
+    let (skipped, text) = strip_leading_comments(text);
+    let header_line = Some(skipped + 1);
     let sep = detect_separator(text);
     let mut reader = ReaderBuilder::new()
         .has_headers(false)
@@ -203,20 +220,20 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
             return None;
         }
         Err(e) => {
-            problems.line(Some(1), format!("not a CSV file: {e}"));
+            problems.line(header_line, format!("not a CSV file: {e}"));
             return None;
         }
     }
     if record.as_slice().len() > MAX_LINE_BYTES {
         problems.line(
-            Some(1),
+            header_line,
             format!("the header is longer than {MAX_LINE_BYTES} bytes: not a CSV of trial columns"),
         );
         return None;
     }
     if record.len() > MAX_COLUMNS {
         problems.line(
-            Some(1),
+            header_line,
             format!(
                 "{} columns, at most {MAX_COLUMNS}: leave out the columns the trial does not need",
                 record.len()
@@ -229,12 +246,12 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
         .all(|f| matches!(parse_cell(f), Cell::Value(_)))
     {
         problems.line(
-            Some(1),
+            header_line,
             "the first line holds numbers: it must be a header naming the columns (e.g. `time_s,fore_grf_z_n,…`)",
         );
         return None;
     }
-    let layout = Layout::new(record.iter().map(text_of), Some(1), problems);
+    let layout = Layout::new(record.iter().map(text_of), header_line, problems);
     let width = layout.width();
     let needed: Vec<bool> = (0..width).map(|i| layout.needs(i)).collect();
 
@@ -261,7 +278,7 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
                 break;
             }
         }
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        let line = record.position().map(|p| p.line()).unwrap_or(0) + skipped;
         if record.as_slice().len() > MAX_LINE_BYTES {
             problems.line(
                 Some(line),

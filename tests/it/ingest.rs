@@ -1126,3 +1126,27 @@ fn a_time_step_one_and_a_half_percent_off_the_median_is_rejected() {
     assert_eq!(p.line, Some(12));
     assert!(p.message.contains("irregular"), "{}", p.message);
 }
+
+#[test]
+fn comment_lines_before_the_header_are_skipped_and_lines_still_count_from_the_file() {
+    // A valid trial behind two comment lines; then a bad value, whose line must be the
+    // file's line (comments included).
+    let t = horseback::synth::generate(&{
+        let mut p = horseback::synth::SynthParams::new(1, "Thoroughbred", 500.0);
+        p.sensors = false;
+        p
+    })
+    .unwrap();
+    let csv = t.to_csv();
+    assert!(csv.starts_with("# SYNTHETIC"));
+    let trial = horseback::ingest::parse_csv(csv.as_bytes(), &Default::default(), &Default::default()).unwrap();
+    assert_eq!(trial.len(), t.columns[0].1.len());
+    // Break the value on file line 10 (2 comments + header + 7 rows).
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    let mut fields: Vec<&str> = lines[9].split(',').collect();
+    fields[1] = "oops";
+    lines[9] = fields.join(",");
+    let broken = lines.join("\n");
+    let err = horseback::ingest::parse_csv(broken.as_bytes(), &Default::default(), &Default::default()).unwrap_err();
+    assert!(err.problems.iter().any(|p| p.line == Some(10)), "{err}");
+}

@@ -21,7 +21,6 @@ fn meta(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
 }
 
 fn run_csv(csv: &str, metadata: &[(&str, &str)], mass_kg: f64) -> Result<TrialResult, ProcessError> {
-    let csv: String = csv.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect(); // TEMP until ingest skips comments
     let trial = parse_csv(csv.as_bytes(), &meta(metadata), &IngestOptions::default()).expect("the synthetic CSV parses");
     process(&trial, &ProcessOptions::new(mass_kg))
 }
