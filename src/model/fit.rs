@@ -22,6 +22,13 @@
 //! standard error (`NaN`, JSON `null`) and is listed in [`FitResult::at_bound`]; the
 //! others' errors are then conditional on it. A direction the data do not determine at
 //! all gives an infinite error (also JSON `null`).
+//!
+//! # Identifiability
+//!
+//! A damper whose time constant `b/k` is well below the sample interval barely changes
+//! the output (`H(f) ≈ f/k`), so such a `b` is not determined by the data: with noise it
+//! often ends on a bound, and its linearised interval means little. The springs stay well
+//! determined. `tests/it/fit_coverage.rs` measures the coverage of the intervals.
 
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
@@ -715,16 +722,18 @@ mod tests {
         assert!(res.rmse_n < 0.01, "rmse = {} N", res.rmse_n);
         assert_eq!(res.peaks_measured, res.peaks_simulated);
         assert!(res.thesis_acceptance);
+        // With these coefficients every time constant b/k (6-36 ms) exceeds the 5 ms
+        // sample interval, so without noise the coefficients themselves are recovered.
         let fitted = res.coefficients.to_array();
         let t = truth.to_array();
         for j in 0..8 {
             let rel = (fitted[j] - t[j]).abs() / t[j];
-            eprintln!(
-                "{}: true {} fitted {} (rel {rel:.2e}) se {}",
+            assert!(
+                rel < 1e-6,
+                "{}: true {} fitted {}",
                 COEFFICIENT_NAMES[j],
                 t[j],
-                fitted[j],
-                res.standard_errors.to_array()[j]
+                fitted[j]
             );
         }
     }

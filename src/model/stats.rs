@@ -223,6 +223,10 @@ mod tests {
     #[test]
     fn equal_highest_peaks_both_count() {
         assert_eq!(count_peaks_periodic(&[0.0, 7.0, 1.0, 7.0], 0.05), 2);
+        // A peak of equal height does not stop the walk (as in scipy's
+        // peak_prominences): across the shallow dip of 9 each 10 reaches the other and
+        // goes on to the 0, so both have prominence 10, not 1.
+        assert_eq!(count_peaks_periodic(&[0.0, 10.0, 9.0, 10.0], 0.2), 2);
     }
 
     #[test]
