@@ -15,9 +15,11 @@
 #![forbid(unsafe_code)]
 
 pub mod cli;
+pub mod demo;
 pub mod ingest;
 pub mod model;
 pub mod pipeline;
 pub mod problem;
 pub mod requests;
 pub mod synth;
+pub mod web;
