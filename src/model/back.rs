@@ -288,13 +288,14 @@ pub(crate) fn periodic4_with_derivative(
 ///
 /// Right sample `n` = left sample `(n − N/2) mod N`; for odd `N`, the mean of left
 /// samples `(n − (N−1)/2) mod N` and `(n − (N+1)/2) mod N`.
+#[allow(clippy::manual_div_ceil)] // (N + 1)/2 as MODEL.md writes it
 pub fn half_stride_delay(left: &[f64]) -> Vec<f64> {
     let n = left.len();
     if n == 0 {
         return Vec::new();
     }
     let at = |i: usize, back: usize| left[(i + n - back % n) % n];
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         (0..n).map(|i| at(i, n / 2)).collect()
     } else {
         (0..n)
@@ -503,11 +504,11 @@ mod tests {
             let n = f.len();
             let (mut x, mut dk, mut db) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             periodic_with_derivative(&f, k, b, 200.0, &mut x, &mut dk, &mut db);
-            let eps = 1e-6;
-            let xk1 = spring_damper_periodic(&f, k * (eps as f64).exp(), b, 200.0);
-            let xk0 = spring_damper_periodic(&f, k * (-eps as f64).exp(), b, 200.0);
-            let xb1 = spring_damper_periodic(&f, k, b * (eps as f64).exp(), 200.0);
-            let xb0 = spring_damper_periodic(&f, k, b * (-eps as f64).exp(), 200.0);
+            let eps: f64 = 1e-6;
+            let xk1 = spring_damper_periodic(&f, k * eps.exp(), b, 200.0);
+            let xk0 = spring_damper_periodic(&f, k * (-eps).exp(), b, 200.0);
+            let xb1 = spring_damper_periodic(&f, k, b * eps.exp(), 200.0);
+            let xb0 = spring_damper_periodic(&f, k, b * (-eps).exp(), 200.0);
             let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for i in 0..n {
                 let nk = (xk1[i] - xk0[i]) / (2.0 * eps);

@@ -198,6 +198,7 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> FitError {
     }
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a < b)` also rejects NaN
 fn validate(
     f1: &[f64],
     f2: &[f64],
@@ -598,8 +599,6 @@ fn conditional_variances(a: &Mat8, held: &[bool; 8]) -> [f64; 8] {
         let den = d[i] * d[k];
         if den > 0.0 {
             a[(free[i], free[k])] / den
-        } else if i == k {
-            0.0
         } else {
             0.0
         }

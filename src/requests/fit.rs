@@ -61,6 +61,7 @@ pub fn fit(req: FitRequest) -> Result<FitResponse, InvalidInput> {
     })
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a < b)` also rejects NaN
 fn bound_problems(bounds: &Bounds, problems: &mut Vec<Problem>) {
     let lower = bounds.lower.to_array();
     let upper = bounds.upper.to_array();
