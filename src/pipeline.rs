@@ -199,8 +199,23 @@ struct HoofForces {
     hind_stance: Interval,
 }
 
-/// Process a trial.
-pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, ProcessError> {
+/// What the cheap first stage found: everything up to inverse dynamics.
+struct Plan {
+    forces: HoofForces,
+    model: ModelKind,
+    filtered: Option<std::collections::BTreeMap<String, Vec<Vec2>>>,
+    stride: StrideInfo,
+    warnings: Vec<String>,
+}
+
+/// The checks that need no inverse dynamics (gait, stances, stride time, markers, stride
+/// coverage): what an upload can be told at once, before it is queued. Returns the
+/// warnings that processing will also report.
+pub fn precheck(trial: &Trial, opts: &ProcessOptions) -> Result<Vec<String>, ProcessError> {
+    plan(trial, opts).map(|p| p.warnings)
+}
+
+fn plan(trial: &Trial, opts: &ProcessOptions) -> Result<Plan, ProcessError> {
     if trial.metadata.gait != "walk" {
         return Err(ProcessError::Refused(format!(
             "gait `{}` is stored but only the walk is modelled; the back model and its stride assembly assume the walk's footfall sequence",
@@ -230,7 +245,10 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
     }
     let t_fore = forces.fore_stance.start as f64 / fs;
     let t_hind = forces.hind_stance.start as f64 / fs;
-    let phase = hind_phase(t_fore, t_hind, stride_time);
+    if model == ModelKind::Full {
+        check_covers(trial, &(forces.fore_stance.start..forces.fore_stance.start + n), "fore", t_fore, stride_time)?;
+        check_covers(trial, &(forces.hind_stance.start..forces.hind_stance.start + n), "hind", t_hind, stride_time)?;
+    }
     let stride = StrideInfo {
         time_s: stride_time,
         estimated: source == StrideTimeSource::DutyFactor,
@@ -240,8 +258,16 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
         hind_strike_s: t_hind,
         fore_stance_s: forces.fore_stance.len() as f64 / fs,
         hind_stance_s: forces.hind_stance.len() as f64 / fs,
-        hind_phase: phase,
+        hind_phase: hind_phase(t_fore, t_hind, stride_time),
     };
+    Ok(Plan { forces, model, filtered, stride, warnings })
+}
+
+/// Process a trial.
+pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, ProcessError> {
+    let Plan { forces, model, filtered, stride, mut warnings } = plan(trial, opts)?;
+    let fs = trial.sample_rate_hz;
+    let (n, phase, stride_time) = (stride.samples, stride.hind_phase, stride.time_s);
 
     let fore_window = forces.fore_stance.start..forces.fore_stance.start + n;
     let hind_window = forces.hind_stance.start..forces.hind_stance.start + n;
@@ -252,8 +278,6 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
     let mut joints = Vec::new();
     let (f1, f2, fore_top, hip) = match &filtered {
         Some(markers) => {
-            check_covers(trial, &fore_window, "fore", t_fore, stride_time)?;
-            check_covers(trial, &hind_window, "hind", t_hind, stride_time)?;
             let fore = chain_loads(trial, opts, markers, Chain::Fore, &forces, &fore_window, &mut segments)?;
             let hind = chain_loads(trial, opts, markers, Chain::Hind, &forces, &hind_window, &mut segments)?;
             for l in &fore {

@@ -148,6 +148,15 @@ pub fn low_pass_zero_lag(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f6
     Ok(backward[pad..pad + x.len()].to_vec())
 }
 
+/// [`low_pass_zero_lag`] of one period of a periodic series: three copies side by side are
+/// filtered and the middle one kept, so the ends wrap instead of being padded.
+pub fn low_pass_periodic(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f64>, FilterError> {
+    let n = x.len();
+    let tiled: Vec<f64> = x.iter().chain(x).chain(x).copied().collect();
+    let y = low_pass_zero_lag(&tiled, fs_hz, cutoff_hz)?;
+    Ok(y[n..2 * n].to_vec())
+}
+
 /// Filter each coordinate of a point trajectory with [`low_pass_zero_lag`].
 pub fn filter_points(
     points: &[Vec2],
@@ -171,6 +180,26 @@ fn odd_extend(x: &[f64], pad: usize) -> Vec<f64> {
     out.extend_from_slice(x);
     out.extend((1..=pad).map(|i| 2.0 * last - x[n - 1 - i]));
     out
+}
+
+#[cfg(test)]
+mod periodic_tests {
+    use super::*;
+
+    #[test]
+    fn a_periodic_sinusoid_below_the_cutoff_passes_with_its_ends_intact() {
+        // 2 Hz over exactly one period of 1 s at 200 Hz, cutoff 10 Hz: zero-lag gain of a
+        // 2nd-order Butterworth twice = 1 / (1 + (f/fc)^4) with prewarping ≈ 0.9984.
+        let fs = 200.0;
+        let x: Vec<f64> = (0..200).map(|i| (2.0 * std::f64::consts::PI * 2.0 * i as f64 / fs).sin()).collect();
+        let y = low_pass_periodic(&x, fs, 10.0).unwrap();
+        let wc = (std::f64::consts::PI * 10.0 / fs).tan();
+        let w = (std::f64::consts::PI * 2.0 / fs).tan();
+        let gain = 1.0 / (1.0 + (w / wc).powi(4));
+        for (a, b) in x.iter().zip(&y) {
+            assert!((a * gain - b).abs() < 1e-6, "{a} {b}");
+        }
+    }
 }
 
 #[cfg(test)]

@@ -75,6 +75,17 @@ impl Default for Bounds {
     }
 }
 
+/// Cutoff (Hz) of the zero-lag low-pass applied to the measured and the simulated back force
+/// before their peaks and limits are compared (the thesis's acceptance test); the fit itself,
+/// `r` and the RMSE use the raw samples. The walk's back-force pattern lies well below it.
+pub const MEASURED_SMOOTHING_HZ: f64 = 10.0;
+
+/// A series smoothed for the acceptance comparison; unchanged when the sample
+/// rate is too low to filter at [`MEASURED_SMOOTHING_HZ`].
+pub fn smooth_for_acceptance(measured: &[f64], fs_hz: f64) -> Vec<f64> {
+    super::filter::low_pass_periodic(measured, fs_hz, MEASURED_SMOOTHING_HZ).unwrap_or_else(|_| measured.to_vec())
+}
+
 /// The outcome of one fit, as the `/fit` endpoint and a trial's result report it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitResult {
@@ -90,13 +101,14 @@ pub struct FitResult {
     pub p_value: f64,
     /// Root mean square error, N.
     pub rmse_n: f64,
-    /// `|max(simulated) − max(measured)|`, N.
+    /// `|max(simulated) − max(measured)|`, N, both smoothed at [`MEASURED_SMOOTHING_HZ`].
     pub peak_error_n: f64,
     /// Sum of squared errors over the stride, N².
     pub sse_n2: f64,
-    /// Peaks of the measured series (prominence ≥ 5% of its range, MODEL.md §9).
+    /// Peaks of the measured series smoothed at [`MEASURED_SMOOTHING_HZ`] (prominence ≥ 5%
+    /// of its range, MODEL.md §9).
     pub peaks_measured: usize,
-    /// Peaks of the simulated series, same rule.
+    /// Peaks of the simulated series, smoothed alike, same rule.
     pub peaks_simulated: usize,
     /// The thesis's acceptance: same number of peaks, and the maxima and the minima of
     /// measured and simulated within 10 N.
@@ -492,10 +504,16 @@ impl<'a> Problem<'a> {
             }
         });
         let (r, p_value) = pearson(self.measured, &simulated).unwrap_or((0.0, 1.0));
-        let (smin, smax) = min_max(&simulated);
-        let (mmin, mmax) = min_max(self.measured);
-        let peaks_measured = count_peaks_periodic(self.measured, 0.05);
-        let peaks_simulated = count_peaks_periodic(&simulated, 0.05);
+        // The thesis compared peaks and limits by eye on its plots; on raw samples, sensor
+        // noise makes dozens of 5%-prominence "peaks" and biases the extremes outward. So
+        // both series are smoothed alike (zero-lag, periodic) before peaks and limits are
+        // compared: like with like, at the resolution of the walk's pattern.
+        let smoothed = smooth_for_acceptance(self.measured, self.fs_hz);
+        let smoothed_sim = smooth_for_acceptance(&simulated, self.fs_hz);
+        let (mmin, mmax) = min_max(&smoothed);
+        let (smin, smax) = min_max(&smoothed_sim);
+        let peaks_measured = count_peaks_periodic(&smoothed, 0.05);
+        let peaks_simulated = count_peaks_periodic(&smoothed_sim, 0.05);
         FitResult {
             coefficients: Coefficients::from_array(p_hat),
             standard_errors: Coefficients::from_array(se),

@@ -251,3 +251,23 @@ fn map_column(csv: &str, column: &str, f: impl Fn(f64, f64) -> f64) -> String {
     }
     out.join("\n") + "\n"
 }
+
+#[test]
+fn with_sensor_noise_the_thesis_acceptance_compares_smoothed_shapes_and_holds() {
+    // 2 N white noise on the back force: on raw samples, noise makes dozens of 5%-prominence
+    // peaks; the acceptance compares both series smoothed alike (fit::MEASURED_SMOOTHING_HZ).
+    let mut accepted = 0;
+    for seed in 20..25 {
+        let mut p = SynthParams::new(seed, "Quarter Horse", 500.0);
+        p.noise_n = 2.0;
+        let t = generate(&p).unwrap();
+        let r = run(&t, &[]);
+        let fit = r.fit.unwrap();
+        assert!(fit.r > 0.95, "seed {seed}: r = {}", fit.r);
+        assert!(fit.rmse_n < 3.0, "seed {seed}: RMSE {} N with 2 N noise", fit.rmse_n);
+        if fit.thesis_acceptance {
+            accepted += 1;
+        }
+    }
+    assert!(accepted >= 4, "acceptance held in {accepted} of 5 noisy trials");
+}
