@@ -66,25 +66,17 @@ pub fn breed_key(breed: &str) -> String {
     out.trim_end_matches('_').to_string()
 }
 
-fn as_array(c: &Coefficients) -> [f64; 8] {
-    [c.ks1, c.bs1, c.kh1, c.bh1, c.ks2, c.bs2, c.kh2, c.bh2]
-}
-
-fn from_array(a: [f64; 8]) -> Coefficients {
-    Coefficients { ks1: a[0], bs1: a[1], kh1: a[2], bh1: a[3], ks2: a[4], bs2: a[5], kh2: a[6], bh2: a[7] }
-}
-
 /// Element-wise mean of coefficient sets.
 pub fn mean_coefficients<'a>(sets: impl IntoIterator<Item = &'a Coefficients>) -> Option<Coefficients> {
     let mut n = 0.0;
     let mut acc = [0.0; 8];
     for s in sets {
-        for (a, v) in acc.iter_mut().zip(as_array(s)) {
+        for (a, v) in acc.iter_mut().zip(s.to_array()) {
             *a += v;
         }
         n += 1.0;
     }
-    (n > 0.0).then(|| from_array(acc.map(|a| a / n)))
+    (n > 0.0).then(|| Coefficients::from_array(acc.map(|a| a / n)))
 }
 
 /// The thesis's coefficients for a breed (the mean of its sound horses in Table 3), or
