@@ -6,12 +6,11 @@
 //! so that the scipy comparison fits the same series from the same starts.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use horseback::model::back::{back_force, Coefficients};
+use horseback::model::back::back_force;
 use horseback::model::fit::{fit_with, start_points, Bounds, FitOptions};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use std::f64::consts::PI;
 
 const FS_HZ: f64 = 200.0;
 const SAMPLES: usize = 240;
@@ -20,30 +19,8 @@ const SAMPLES: usize = 240;
 /// to ~2500 N with the hind cycle 0.75 stride later; the measured back force is the
 /// model at the thesis's thoroughbred H1 coefficients plus 3 N white noise.
 fn data() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let hump = |t: f64, peak: f64, swing: f64| {
-        let t = t.rem_euclid(1.0);
-        if t < 0.625 {
-            let u = t / 0.625;
-            swing + (peak - swing) * (PI * u).sin() * (0.75 + 0.25 * (3.0 * PI * u).sin().abs())
-        } else {
-            swing
-        }
-    };
-    let phase = |i: usize| i as f64 / SAMPLES as f64;
-    let f1: Vec<f64> = (0..SAMPLES).map(|i| hump(phase(i), 3500.0, 80.0)).collect();
-    let f2: Vec<f64> = (0..SAMPLES)
-        .map(|i| hump(phase(i) - 0.75, 2500.0, 60.0))
-        .collect();
-    let truth = Coefficients {
-        ks1: 131.0,
-        bs1: 0.8,
-        kh1: 225.0,
-        bh1: 5.3,
-        ks2: 34.0,
-        bs2: 0.9,
-        kh2: 225.0,
-        bh2: 8.2,
-    };
+    let (f1, f2) = horseback::synth::idealised_walk_forces(SAMPLES);
+    let truth = horseback::model::reference::THESIS_HORSES[0].coefficients;
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     let noise = Normal::new(0.0, 3.0).expect("σ > 0");
     let measured = back_force(&f1, &f2, &truth, FS_HZ)

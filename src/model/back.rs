@@ -622,16 +622,7 @@ mod tests {
         let n = 51; // odd: exercises the averaged half-stride delay too
         let f1 = stride_input(n);
         let f2: Vec<f64> = f1.iter().rev().map(|v| 0.7 * v + 10.0).collect();
-        let c = Coefficients {
-            ks1: 131.0,
-            bs1: 0.8,
-            kh1: 225.0,
-            bh1: 5.3,
-            ks2: 34.0,
-            bs2: 0.9,
-            kh2: 225.0,
-            bh2: 8.2,
-        };
+        let c = crate::model::reference::THESIS_HORSES[0].coefficients;
         let fs = 200.0;
         let (f1r, f2r) = (half_stride_delay(&f1), half_stride_delay(&f2));
         let h = |f: &[f64], k, b| spring_damper_periodic(f, k, b, fs);

@@ -689,44 +689,15 @@ mod nullable_coefficients {
 mod tests {
     use super::*;
     use crate::model::back::back_force;
-    use std::f64::consts::PI;
 
-    /// Realistic one-stride inputs at 200 Hz (1.1 s, 220 samples), a 500 kg horse at
-    /// walk: the fore top force a 62.5%-stance double hump up to ~3500 N with a small
-    /// swing value, the hip force up to ~2500 N with the hind cycle 0.75 stride later.
+    /// Realistic one-stride inputs (see [`crate::synth::idealised_walk_forces`]).
     pub(crate) fn walk_inputs(n: usize) -> (Vec<f64>, Vec<f64>) {
-        let hump = |t: f64, peak: f64, swing: f64| {
-            let t = t.rem_euclid(1.0);
-            if t < 0.625 {
-                let u = t / 0.625;
-                // Two humps (at ~25% and ~75% of stance) with a dip between them.
-                let shape = (PI * u).sin() * (0.75 + 0.25 * (3.0 * PI * u).sin().abs());
-                swing + (peak - swing) * shape
-            } else {
-                swing
-            }
-        };
-        let f1 = (0..n)
-            .map(|i| hump(i as f64 / n as f64, 3500.0, 80.0))
-            .collect();
-        let f2 = (0..n)
-            .map(|i| hump(i as f64 / n as f64 - 0.75, 2500.0, 60.0))
-            .collect();
-        (f1, f2)
+        crate::synth::idealised_walk_forces(n)
     }
 
+    /// Thesis Table 3, thoroughbred H1.
     pub(crate) fn thesis_h1() -> Coefficients {
-        // Thesis Table 3, thoroughbred H1.
-        Coefficients {
-            ks1: 131.0,
-            bs1: 0.8,
-            kh1: 225.0,
-            bh1: 5.3,
-            ks2: 34.0,
-            bs2: 0.9,
-            kh2: 225.0,
-            bh2: 8.2,
-        }
+        crate::model::reference::THESIS_HORSES[0].coefficients
     }
 
     #[test]

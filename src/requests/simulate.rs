@@ -167,16 +167,7 @@ mod tests {
             hip_jrf_n: (0..n)
                 .map(|i| 800.0 + 300.0 * (i as f64 * 0.2).cos())
                 .collect(),
-            coefficients: Coefficients {
-                ks1: 131.0,
-                bs1: 0.8,
-                kh1: 225.0,
-                bh1: 5.3,
-                ks2: 34.0,
-                bs2: 0.9,
-                kh2: 225.0,
-                bh2: 8.2,
-            },
+            coefficients: crate::model::reference::THESIS_HORSES[0].coefficients,
             load_kg: Some(12.0),
         }
     }

@@ -13,13 +13,12 @@
 //! ~35-40%, and `bh2`'s spread reaches the thesis's upper bound of 10. (A damper whose time constant is far below the sample interval
 //! would leave the output nearly unchanged and be poorly identified; not this case.)
 
-use horseback::model::back::{back_force, Coefficients, COEFFICIENT_NAMES};
+use horseback::model::back::{back_force, COEFFICIENT_NAMES};
 use horseback::model::fit::{fit, Bounds};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use statrs::distribution::{ContinuousCDF, StudentsT};
-use std::f64::consts::PI;
 
 const FS_HZ: f64 = 200.0;
 const SAMPLES: usize = 220; // a 1.1 s stride
@@ -29,36 +28,12 @@ const SEEDS: u64 = 300;
 /// A 500 kg horse at walk: fore top force up to ~3500 N over a 62.5% stance with two
 /// humps and a small swing value; hip force up to ~2500 N, hind cycle 0.75 stride later.
 fn walk_inputs() -> (Vec<f64>, Vec<f64>) {
-    let hump = |t: f64, peak: f64, swing: f64| {
-        let t = t.rem_euclid(1.0);
-        if t < 0.625 {
-            let u = t / 0.625;
-            swing + (peak - swing) * (PI * u).sin() * (0.75 + 0.25 * (3.0 * PI * u).sin().abs())
-        } else {
-            swing
-        }
-    };
-    let phase = |i: usize| i as f64 / SAMPLES as f64;
-    (
-        (0..SAMPLES).map(|i| hump(phase(i), 3500.0, 80.0)).collect(),
-        (0..SAMPLES)
-            .map(|i| hump(phase(i) - 0.75, 2500.0, 60.0))
-            .collect(),
-    )
+    horseback::synth::idealised_walk_forces(SAMPLES)
 }
 
 #[test]
 fn reported_95_percent_intervals_cover_the_true_coefficients() {
-    let truth = Coefficients {
-        ks1: 131.0,
-        bs1: 0.8,
-        kh1: 225.0,
-        bh1: 5.3,
-        ks2: 34.0,
-        bs2: 0.9,
-        kh2: 225.0,
-        bh2: 8.2,
-    };
+    let truth = horseback::model::reference::THESIS_HORSES[0].coefficients;
     let t_true = truth.to_array();
     let (f1, f2) = walk_inputs();
     let clean = back_force(&f1, &f2, &truth, FS_HZ).back_force_n;
