@@ -271,3 +271,26 @@ fn with_sensor_noise_the_thesis_acceptance_compares_smoothed_shapes_and_holds() 
     }
     assert!(accepted >= 4, "acceptance held in {accepted} of 5 noisy trials");
 }
+
+#[test]
+fn both_hoof_markers_standing_on_the_platform_during_a_loading_are_rejected() {
+    // The hind hoof marker put where the fore hoof is, at the same times: both hooves on
+    // the ground within the platform's size while the platform is loaded.
+    let t = generate(&noise_free(16, "Quarter Horse", 500.0)).unwrap();
+    let csv = t.to_csv();
+    let (comments, header, rows) = split_csv(&csv);
+    let src_y = header.iter().position(|h| *h == "fore_coffin_y_mm").unwrap();
+    let src_z = header.iter().position(|h| *h == "fore_coffin_z_mm").unwrap();
+    let dst_y = header.iter().position(|h| *h == "hind_coffin_y_mm").unwrap();
+    let dst_z = header.iter().position(|h| *h == "hind_coffin_z_mm").unwrap();
+    let mut out: Vec<String> = comments.iter().map(|s| s.to_string()).collect();
+    out.push(header.join(","));
+    for r in rows {
+        let mut f: Vec<&str> = r.split(',').collect();
+        f[dst_y] = f[src_y];
+        f[dst_z] = f[src_z];
+        out.push(f.join(","));
+    }
+    let err = run_csv(&(out.join("\n") + "\n"), &[], 500.0).unwrap_err();
+    assert!(err.to_string().contains("hoof markers were both on the ground"), "{err}");
+}

@@ -1,0 +1,71 @@
+//! The command line as a user runs it: the real binary, JSON in and out, exit status 2
+//! with a message on stderr and nothing on stdout for bad input.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn horseback(args: &[&str], stdin: &[u8]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    child.stdin.take().unwrap().write_all(stdin).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn assert_bad_input(out: &Output, needle: &str) {
+    assert_eq!(out.status.code(), Some(2), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stdout.is_empty(), "stdout must be empty on bad input");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(needle), "stderr `{err}` should mention `{needle}`");
+}
+
+#[test]
+fn synth_then_process_gives_a_trial_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trial.csv");
+    let out = horseback(&["synth", "--seed", "3", "--breed", "Quarter Horse", "--mass-kg", "500", "-o", csv.to_str().unwrap()], b"");
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("# SYNTHETIC"), "the file says it is synthetic");
+    let out = horseback(&["process", csv.to_str().unwrap(), "--mass-kg", "500", "--breed", "Quarter Horse"], b"");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["model_version", "sample_rate_hz", "stride", "segments", "peaks", "series", "metrics", "fit", "warnings"] {
+        assert!(v.get(key).is_some(), "result lacks `{key}`");
+    }
+    assert_eq!(v["segments"].as_array().unwrap().len(), 9);
+    assert!(v["fit"]["r"].as_f64().unwrap() > 0.9);
+}
+
+#[test]
+fn simulate_reads_a_request_on_stdin() {
+    let (f1, f2) = horseback::synth::idealised_walk_forces(200);
+    let req = serde_json::json!({
+        "fs_hz": 200.0, "shoulder_jrf_n": f1, "hip_jrf_n": f2,
+        "coefficients": horseback::model::reference::THESIS_HORSES[0].coefficients,
+    });
+    let out = horseback(&["simulate"], req.to_string().as_bytes());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["back_force_n"].as_array().unwrap().len(), 200);
+    assert!(v["metrics"]["peak_n"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_input_exits_2_with_the_reason_and_no_output() {
+    assert_bad_input(&horseback(&["simulate"], b""), "expected a JSON request");
+    assert_bad_input(&horseback(&["simulate"], b"{\"fs_hz\": 200}"), "shoulder_jrf_n");
+    assert_bad_input(&horseback(&["fit"], b"[1,2"), "not valid");
+    assert_bad_input(&horseback(&["inverse-dynamics"], b"{}"), "segments");
+    assert_bad_input(&horseback(&["process", "/no/such/file.csv", "--mass-kg", "500"], b""), "cannot read trial file");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "time_s,grf_y_n,grf_z_n\n0,0,0\n0.005,0,abc\n").unwrap();
+    assert_bad_input(&horseback(&["process", bad.to_str().unwrap(), "--mass-kg", "500"], b""), "line 3");
+    assert_bad_input(&horseback(&["synth", "--mass-kg", "5"], b""), "--mass-kg");
+    assert_bad_input(&horseback(&["process", bad.to_str().unwrap()], b""), "--mass-kg");
+}
