@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# Load benchmark of the service (issue 3 targets; figures go to docs/PERFORMANCE.md):
+#   1. POST /api/v1/simulate and GET /api/v1/horses/{id}: requests/s and p99 with wrk;
+#   2. 1,000 trial uploads with fits: time from the first upload until all are `done`;
+#   3. the server's peak resident memory (VmHWM) over the whole run.
+# Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
+# python3. Usage: scripts/load.sh [--uploads N] [--duration S]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+UPLOADS=1000
+DURATION=20
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --uploads) UPLOADS=$2; shift 2 ;;
+    --duration) DURATION=$2; shift 2 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+
+command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk" >&2; exit 2; }
+cargo build --release --quiet
+BIN=target/release/horseback
+WORK=$(mktemp -d /tmp/horseback-load.XXXXXX)
+PORT=${PORT:-18080}
+BASE="http://127.0.0.1:$PORT/api/v1"
+echo "work dir $WORK"
+
+"$BIN" serve --database-url "sqlite://$WORK/load.db" --bind "127.0.0.1:$PORT" --no-demo >"$WORK/server.log" 2>&1 &
+SERVER=$!
+trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
+
+for _ in $(seq 1 100); do
+  curl -fsS "http://127.0.0.1:$PORT/readyz" >/dev/null 2>&1 && break
+  sleep 0.1
+done
+curl -fsS "http://127.0.0.1:$PORT/readyz" >/dev/null
+
+# Memory sampler: the peak resident set of the server process, every 0.2 s.
+( while kill -0 $SERVER 2>/dev/null; do grep -E 'VmRSS|VmHWM' /proc/$SERVER/status | tr '\n' ' '; echo; sleep 0.2; done ) >"$WORK/memory.log" 2>/dev/null &
+
+HORSE=$(curl -fsS -X POST "$BASE/horses" -H 'content-type: application/json' \
+  -d '{"name":"Load test horse","breed":"Quarter Horse","mass_kg":500,"height_m":1.5}' |
+  python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+
+python3 - "$WORK/simulate.json" <<'EOF'
+import json, math, sys
+n = 240
+def hump(t, peak, swing):
+    t %= 1.0
+    if t < 0.625:
+        u = t / 0.625
+        return swing + (peak - swing) * math.sin(math.pi * u) * (0.75 + 0.25 * abs(math.sin(3 * math.pi * u)))
+    return swing
+req = {"fs_hz": 200.0,
+       "shoulder_jrf_n": [hump(i / n, 3500, 80) for i in range(n)],
+       "hip_jrf_n": [hump(i / n - 0.75, 2500, 60) for i in range(n)],
+       "coefficients": {"ks1": 131, "bs1": 0.8, "kh1": 225, "bh1": 5.3, "ks2": 34, "bs2": 0.9, "kh2": 225, "bh2": 8.2}}
+json.dump(req, open(sys.argv[1], "w"))
+EOF
+cat >"$WORK/post.lua" <<EOF
+wrk.method = "POST"
+wrk.headers["Content-Type"] = "application/json"
+local f = io.open("$WORK/simulate.json", "r")
+wrk.body = f:read("*a")
+f:close()
+EOF
+
+echo "== POST /simulate (${DURATION}s, 2 threads, 64 connections)"
+wrk -t2 -c64 -d"${DURATION}s" --latency -s "$WORK/post.lua" "$BASE/simulate" | tee "$WORK/wrk_simulate.txt"
+echo "== GET /horses/{id} (${DURATION}s, 2 threads, 64 connections)"
+wrk -t2 -c64 -d"${DURATION}s" --latency "$BASE/horses/$HORSE" | tee "$WORK/wrk_horse.txt"
+
+echo "== $UPLOADS trial uploads with fits"
+mkdir -p "$WORK/trials"
+for i in $(seq 1 "$UPLOADS"); do
+  "$BIN" synth --seed "$i" --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
+done
+START=$(date +%s.%N)
+seq 1 "$UPLOADS" | xargs -P 8 -I{} curl -fsS -o /dev/null -w '%{http_code}\n' \
+  -X POST "$BASE/horses/$HORSE/trials" -H 'content-type: text/csv' --data-binary "@$WORK/trials/{}.csv" >"$WORK/upload_codes.txt"
+UPLOADED=$(date +%s.%N)
+DONE=0
+for _ in $(seq 1 600); do
+  DONE=$(curl -fsS "$BASE/horses/$HORSE" | python3 -c 'import json,sys; h=json.load(sys.stdin); c=h.get("summary",{}).get("trials",{}); print(c.get("done",0)+c.get("failed",0))')
+  [ "$DONE" -ge "$UPLOADS" ] && break
+  sleep 0.1
+done
+END=$(date +%s.%N)
+echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
+python3 - "$START" "$UPLOADED" "$END" "$DONE" "$UPLOADS" <<'EOF'
+import sys
+s, u, e, done, n = map(float, sys.argv[1:])
+print(f"uploads answered in {u - s:.2f} s; {int(done)}/{int(n)} trials finished {e - s:.2f} s after the first upload")
+EOF
+FAILED=$(curl -fsS "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
+echo "failed trials: $FAILED"
+echo "== server memory (kB): peak $(grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1)"
+echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg)"
