@@ -4,6 +4,13 @@
 //! Cycle time `tc` is the time since this limb's platform strike; it may be negative or
 //! exceed a stride (the motion repeats with the stride; the platform sees one stance).
 //! Positions are in m, `y` relative to where the hoof stood at the platform strike.
+//!
+//! The limb hangs between two prescribed paths: the hoof (fixed in stance, a C² arc in
+//! swing) and the top of the limb, which moves with the trunk at the walking speed with a
+//! small vertical oscillation. The segments' orientations within a distal and a proximal
+//! group follow a mean pose plus a swing flexion; the two groups' directions are solved by
+//! two-link inverse kinematics, so the heavy proximal segments move smoothly in swing, as
+//! they do on a horse, instead of being flung by the hoof.
 
 use std::f64::consts::PI;
 
@@ -29,7 +36,14 @@ pub struct Limb {
     segments: Vec<ScaledSegment>,
     mean_rad: Vec<f64>,
     swing_rad: Vec<f64>,
-    amplitude_rad: f64,
+    /// Segments `0..split` form the distal group (hoof to the IK joint), the rest the
+    /// proximal group.
+    split: usize,
+    /// +1 or −1: which way the IK joint bends (from the mean pose).
+    bend: f64,
+    /// Height of the top above the ground (m) and its vertical oscillation amplitude (m).
+    top_z_m: f64,
+    top_bob_m: f64,
     stride_time_s: f64,
     duty: f64,
     stride_length_m: f64,
@@ -86,7 +100,13 @@ impl Limb {
             segments,
             mean_rad,
             swing_rad,
-            amplitude_rad: 0.0,
+            split: match chain {
+                Chain::Fore => 3,
+                Chain::Hind => 2,
+            },
+            bend: 1.0,
+            top_z_m: 0.0,
+            top_bob_m: 0.015 * size,
             stride_time_s,
             duty,
             stride_length_m: speed_m_s * stride_time_s,
@@ -103,32 +123,51 @@ impl Limb {
             push,
         };
         limb.shape_max = (0..=2000).map(|i| limb.raw_shape(i as f64 / 2000.0)).fold(0.0, f64::max);
-        limb.amplitude_rad = limb.amplitude_for_stance_travel();
+        limb.place_top();
         limb
     }
 
-    /// The whole-limb rotation amplitude for which the top travels `D · S` while the hoof
-    /// stands still (the body moves on at the walking speed during stance).
-    fn amplitude_for_stance_travel(&self) -> f64 {
-        let target = self.duty * self.stride_length_m;
-        let s = (PI * self.duty).sin();
-        let travel = |a: f64| -> f64 {
-            self.mean_rad
-                .iter()
-                .zip(&self.lengths_m)
-                .map(|(m, l)| l * ((m + a * s).sin() - (m - a * s).sin()))
-                .sum()
+    /// The two groups' vectors for the given segment orientations (rad from vertical).
+    fn group_vectors(&self, theta: &[f64]) -> (Vec2, Vec2) {
+        let v = |i: usize| Vec2::new(self.lengths_m[i] * theta[i].sin(), self.lengths_m[i] * theta[i].cos());
+        let lower = (0..self.split).map(v).fold(Vec2::zeros(), |a, b| a + b);
+        let upper = (self.split..self.lengths_m.len()).map(v).fold(Vec2::zeros(), |a, b| a + b);
+        (lower, upper)
+    }
+
+    /// The top's height: the highest for which the chain, in its pose of the moment,
+    /// never needs more than 95% of its reach over the stride (a straightened limb would
+    /// make a kink in the kinematics). The bend direction is the mean pose's.
+    fn place_top(&mut self) {
+        let (lower, upper) = self.group_vectors(&self.mean_rad);
+        let d = lower + upper;
+        self.bend = if crate::model::cross2(d, lower) >= 0.0 { 1.0 } else { -1.0 };
+        let times: Vec<f64> = (0..400).map(|i| i as f64 / 400.0 * self.stride_time_s).collect();
+        let fits = |limb: &Limb| {
+            times.iter().all(|&t| {
+                let (lo, up) = limb.group_vectors(&limb.pose(t));
+                (limb.top(t) - limb.hoof(t)).norm() <= 0.95 * (lo.norm() + up.norm())
+            })
         };
-        let (mut lo, mut hi) = (0.0, 1.2);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if travel(mid) < target {
-                lo = mid;
+        let (mut lo, mut hi) = (self.hoof_z_m + 0.3 * d.norm(), self.hoof_z_m + d.norm() + 0.5);
+        for _ in 0..50 {
+            self.top_z_m = 0.5 * (lo + hi);
+            if fits(self) {
+                lo = self.top_z_m;
             } else {
-                hi = mid;
+                hi = self.top_z_m;
             }
         }
-        0.5 * (lo + hi)
+        self.top_z_m = lo;
+    }
+
+    /// The top of the limb: with the trunk at the walking speed, above the hoof at
+    /// mid-stance, bobbing twice per stride by `top_bob_m`.
+    pub fn top(&self, tc: f64) -> Vec2 {
+        let w = 2.0 * PI / self.stride_time_s;
+        let speed = self.stride_length_m / self.stride_time_s;
+        let t_mid = 0.5 * self.stance_s();
+        Vec2::new(speed * (tc - t_mid), self.top_z_m + self.top_bob_m * (2.0 * w * (tc - t_mid)).cos())
     }
 
     fn raw_shape(&self, u: f64) -> f64 {
@@ -164,15 +203,34 @@ impl Limb {
         }
     }
 
-    /// Segment orientations (rad from vertical, cranial positive): the mean pose, a
-    /// whole-limb rotation `A sin(ω (c − D T / 2))` that carries the body over the planted
-    /// hoof, and a swing flexion `sin⁴ πu` (C² at lift-off and strike).
-    pub fn angles(&self, tc: f64) -> Vec<f64> {
+    /// Segment orientations within their groups (rad from vertical, cranial positive):
+    /// the mean pose plus a swing flexion `sin⁴ πu` (C² at lift-off and strike).
+    fn pose(&self, tc: f64) -> Vec<f64> {
         let (c, _) = self.split(tc);
-        let w = 2.0 * PI / self.stride_time_s;
-        let rot = self.amplitude_rad * (w * (c - 0.5 * self.stance_s())).sin();
         let flex = self.swing_u(c).map(|u| (PI * u).sin().powi(4)).unwrap_or(0.0);
-        self.mean_rad.iter().zip(&self.swing_rad).map(|(m, s)| m + rot + s * flex).collect()
+        self.mean_rad.iter().zip(&self.swing_rad).map(|(m, s)| m + s * flex).collect()
+    }
+
+    /// Segment orientations (rad from vertical, cranial positive): the pose with each group
+    /// turned so that the chain joins the hoof to the top (two-link inverse kinematics).
+    pub fn angles(&self, tc: f64) -> Vec<f64> {
+        let pose = self.pose(tc);
+        let (lower, upper) = self.group_vectors(&pose);
+        let (l1, l2) = (lower.norm(), upper.norm());
+        let d = self.top(tc) - self.hoof(tc);
+        let dist = d.norm().clamp((l1 - l2).abs() + 1e-9, l1 + l2 - 1e-9);
+        let cos_a = ((l1 * l1 + dist * dist - l2 * l2) / (2.0 * l1 * dist)).clamp(-1.0, 1.0);
+        // Angles here are counter-clockwise from +y; a segment's θ from vertical is π/2 − that.
+        let ccw = |v: Vec2| v.y.atan2(v.x);
+        let lower_dir = ccw(d) + self.bend * cos_a.acos();
+        let elbow = Vec2::new(l1 * lower_dir.cos(), l1 * lower_dir.sin());
+        let upper_dir = ccw(d - elbow);
+        let turn_lower = lower_dir - ccw(lower);
+        let turn_upper = upper_dir - ccw(upper);
+        pose.iter()
+            .enumerate()
+            .map(|(i, th)| th - if i < self.split { turn_lower } else { turn_upper })
+            .collect()
     }
 
     /// Landmarks distal to proximal, built up from the hoof.

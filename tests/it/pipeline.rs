@@ -47,10 +47,10 @@ fn strike_shift(r: &TrialResult, t: &SynthTrial) -> usize {
 
 #[test]
 fn joint_forces_from_the_full_pipeline_match_the_analytic_truth_within_one_percent_of_peak() {
-    // Filtering included. The synthetic swing (the hoof travels a stride length in ~35-40%
-    // of the stride, from rest to rest) has content above 6 Hz, so these trials are
-    // filtered at 12 Hz; at the 6 Hz default the swing's inertial forces are attenuated
-    // (README, "Model assumptions").
+    // Filtering included. The synthetic hoof goes from rest to a stride length in ~35-40%
+    // of the stride, with content above 6 Hz around lift-off, so these trials are filtered
+    // at 12 Hz; at the 6 Hz default those accelerations are attenuated (README, "Model
+    // assumptions").
     for (seed, breed, mass, platforms) in [
         (1, "Thoroughbred", 576.0, Platforms::Single),
         (2, "Quarter Horse", 454.0, Platforms::Two),
