@@ -11,6 +11,7 @@ pub mod gait;
 pub mod invdyn;
 pub mod kinematics;
 pub mod metrics;
+pub mod prediction;
 pub mod reference;
 pub mod segments;
 pub mod stats;

@@ -8,3 +8,4 @@ mod support;
 mod validation_isb;
 mod validation_leg2d;
 mod pipeline;
+mod prediction;
