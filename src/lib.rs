@@ -14,12 +14,16 @@
 //! - [`cli`]: the command-line front: JSON in, JSON out, exit status 2 on bad input.
 #![forbid(unsafe_code)]
 
+pub mod api;
 pub mod cli;
+pub mod db;
 pub mod demo;
 pub mod ingest;
+pub mod jobs;
 pub mod model;
 pub mod pipeline;
 pub mod problem;
 pub mod requests;
+pub mod server;
 pub mod synth;
 pub mod web;

@@ -1,0 +1,66 @@
+//! The application state every handler sees: [`AppState`], a cheap clone of `Arc<App>`.
+
+use std::ops::Deref;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+use sqlx::SqlitePool;
+
+use super::metrics::HttpMetrics;
+use crate::jobs::Queue;
+
+/// Settings of the HTTP layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiConfig {
+    /// A request that takes longer is answered 503 (problem+json).
+    pub request_timeout: Duration,
+}
+
+impl Default for ApiConfig {
+    fn default() -> Self {
+        ApiConfig {
+            request_timeout: Duration::from_secs(60),
+        }
+    }
+}
+
+/// Everything a request may need.
+#[derive(Debug)]
+pub struct App {
+    /// The database (SQLite through sqlx); the only place state lives.
+    pub db: SqlitePool,
+    /// The job queue shared with the worker pool: limits, wake-ups, worker liveness and
+    /// job outcome counters.
+    pub queue: Arc<Queue>,
+    /// Request counts and latency histograms for `/metrics`.
+    pub metrics: HttpMetrics,
+    pub config: ApiConfig,
+    /// Set when a graceful shutdown began: `/readyz` then answers 503 so that a load
+    /// balancer stops sending work.
+    pub shutting_down: AtomicBool,
+}
+
+/// The state handed to handlers.
+#[derive(Debug, Clone)]
+pub struct AppState(pub Arc<App>);
+
+impl AppState {
+    pub fn new(db: SqlitePool, queue: Arc<Queue>, config: ApiConfig) -> Self {
+        AppState(Arc::new(App {
+            db,
+            queue,
+            metrics: HttpMetrics::default(),
+            config,
+            shutting_down: AtomicBool::new(false),
+        }))
+    }
+}
+
+impl Deref for AppState {
+    type Target = App;
+
+    fn deref(&self) -> &App {
+        &self.0
+    }
+}

@@ -1,0 +1,212 @@
+//! Extractors whose rejection is an [`ApiError`] (problem+json naming the field), and the
+//! parsing of the small values that arrive in paths and query strings.
+
+use std::collections::BTreeMap;
+
+use axum::body::Bytes;
+use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::request::Parts;
+use axum::http::{header, HeaderMap};
+use serde::de::DeserializeOwned;
+use uuid::Uuid;
+
+use super::error::ApiError;
+use crate::problem::Problem;
+
+/// A JSON body (`application/json` or `…+json`), deserialised with the path of the field
+/// that is wrong: a syntax error is a 400, a wrong or missing field a 422 naming it.
+#[derive(Debug, Clone)]
+pub struct ApiJson<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        if !is_json(req.headers()) {
+            return Err(ApiError::unsupported_media_type(
+                "send the request body as JSON, with `Content-Type: application/json`",
+            ));
+        }
+        let bytes = body_bytes(req, state).await?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// Whether the request says its body is JSON.
+pub fn is_json(headers: &HeaderMap) -> bool {
+    media_type(headers).is_some_and(|m| m == "application/json" || (m.starts_with("application/") && m.ends_with("+json")))
+}
+
+/// The request's media type, lower case, without parameters.
+pub fn media_type(headers: &HeaderMap) -> Option<String> {
+    let v = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
+    Some(v.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
+}
+
+/// The whole body; a body over the limit is a 413 problem.
+pub async fn body_bytes<S: Send + Sync>(req: Request, state: &S) -> Result<Bytes, ApiError> {
+    Bytes::from_request(req, state).await.map_err(|rejection| {
+        let status = rejection.status();
+        if status == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::too_large(format!(
+                "the request body is larger than this server accepts ({} MiB)",
+                super::BODY_LIMIT_BYTES >> 20
+            ))
+        } else {
+            ApiError::bad_request(format!("the request body could not be read: {}", rejection.body_text()))
+        }
+    })
+}
+
+/// Deserialise JSON, naming the field that is wrong.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    let result: Result<T, _> = serde_path_to_error::deserialize(de);
+    let e = match result {
+        Ok(v) => return Ok(v),
+        Err(e) => e,
+    };
+    let path = e.path().to_string();
+    let inner = e.into_inner();
+    if !inner.is_data() {
+        return Err(ApiError::bad_request(format!("the request body is not valid JSON: {inner}")));
+    }
+    let message = inner.to_string();
+    let field = field_of(&path, &message);
+    Err(ApiError::invalid(
+        format!("field `{field}`: {message}"),
+        vec![Problem {
+            field: Some(field),
+            column: None,
+            line: None,
+            message,
+        }],
+    ))
+}
+
+/// The field a serde message is about: the path, or for a missing or unknown field the
+/// name in the message appended to the path of the object that lacks or has it.
+fn field_of(path: &str, message: &str) -> String {
+    let named = ["missing field `", "unknown field `"]
+        .iter()
+        .find_map(|p| message.strip_prefix(p))
+        .and_then(|rest| rest.split('`').next());
+    let base = if path == "." { "" } else { path };
+    match named {
+        Some(name) if base.is_empty() => name.to_string(),
+        Some(name) => format!("{base}.{name}"),
+        None if base.is_empty() => "body".to_string(),
+        None => base.to_string(),
+    }
+}
+
+/// The query string as name → value (the last value of a repeated name wins).
+#[derive(Debug, Clone, Default)]
+pub struct QueryMap(pub BTreeMap<String, String>);
+
+impl<S: Send + Sync> FromRequestParts<S> for QueryMap {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, ApiError> {
+        let q = parts.uri.query().unwrap_or("");
+        axum::extract::Query::<Vec<(String, String)>>::try_from_uri(&parts.uri)
+            .map(|axum::extract::Query(pairs)| QueryMap(pairs.into_iter().collect()))
+            .map_err(|e| ApiError::bad_request(format!("the query string `{q}` is not valid: {}", e.body_text())))
+    }
+}
+
+impl QueryMap {
+    /// Refuse names not in `known` (a typo such as `limt` would otherwise be ignored).
+    pub fn only(&self, known: &[&str]) -> Result<(), ApiError> {
+        let errors: Vec<Problem> = self
+            .0
+            .keys()
+            .filter(|k| !known.contains(&k.as_str()))
+            .map(|k| Problem {
+                field: Some(k.clone()),
+                column: None,
+                line: None,
+                message: format!("unknown query parameter `{k}`; this endpoint takes {}", known.join(", ")),
+            })
+            .collect();
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ApiError::invalid("unknown query parameters", errors))
+        }
+    }
+
+    /// A non-empty value.
+    pub fn get(&self, name: &str) -> Option<&str> {
+        self.0.get(name).map(|s| s.trim()).filter(|s| !s.is_empty())
+    }
+
+    /// `limit`: default 50, 1 to 500 (API.md).
+    pub fn limit(&self) -> Result<u32, ApiError> {
+        match self.get("limit") {
+            None => Ok(DEFAULT_LIMIT),
+            Some(v) => match v.parse::<u32>() {
+                Ok(n) if (1..=MAX_LIMIT).contains(&n) => Ok(n),
+                _ => Err(ApiError::field(
+                    "limit",
+                    format!("`{v}` is not a page size: give a whole number from 1 to {MAX_LIMIT}"),
+                )),
+            },
+        }
+    }
+
+    /// `after`: the `next` of the previous page (an id).
+    pub fn after(&self) -> Result<Option<Uuid>, ApiError> {
+        self.get("after")
+            .map(|v| {
+                Uuid::parse_str(v).map_err(|_| {
+                    ApiError::field("after", format!("`{v}` is not an id: give the `next` of the previous page"))
+                })
+            })
+            .transpose()
+    }
+}
+
+/// The default page size of list endpoints.
+pub const DEFAULT_LIMIT: u32 = 50;
+/// The largest page size.
+pub const MAX_LIMIT: u32 = 500;
+
+/// A path id; one that is not a UUID names nothing, so it is a 404 for `what`.
+pub fn parse_id(raw: &str, what: &str) -> Result<String, ApiError> {
+    Uuid::parse_str(raw)
+        .map(|u| u.hyphenated().to_string())
+        .map_err(|_| ApiError::not_found(format!("there is no {what} `{raw}`: ids are UUIDs")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Inner {
+        y_m: Vec<f64>,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Outer {
+        mass_kg: f64,
+        com: Inner,
+    }
+
+    #[test]
+    fn json_errors_name_the_field_by_its_path() {
+        let e = parse_json::<Outer>(br#"{"mass_kg": "heavy", "com": {"y_m": []}}"#).unwrap_err();
+        assert_eq!(e.errors[0].field.as_deref(), Some("mass_kg"));
+        let e = parse_json::<Outer>(br#"{"mass_kg": 1, "com": {}}"#).unwrap_err();
+        assert_eq!(e.errors[0].field.as_deref(), Some("com.y_m"));
+        let e = parse_json::<Outer>(br#"{"mass_kg": 1, "com": {"y_m": []}, "masss": 2}"#).unwrap_err();
+        assert_eq!(e.errors[0].field.as_deref(), Some("masss"));
+        let e = parse_json::<Outer>(br#"{"mass_kg": 1, "#).unwrap_err();
+        assert_eq!(e.status, axum::http::StatusCode::BAD_REQUEST);
+    }
+}

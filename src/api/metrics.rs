@@ -1,0 +1,148 @@
+//! Prometheus metrics in the text exposition format (`GET /metrics`): HTTP requests and
+//! their latency by method, route and status; the job queue's depth and jobs by status
+//! (read from the database at scrape time); job outcomes since start; live workers.
+//!
+//! Hand-rolled rather than a metrics crate: a handful of series, one mutex, no global
+//! registry (each [`super::App`] has its own, so tests do not share counters).
+
+use std::collections::HashMap;
+use std::fmt::Write;
+use std::sync::atomic::Ordering;
+use std::sync::Mutex;
+
+use crate::db::StatusCounts;
+use crate::jobs::Queue;
+
+/// Upper bounds of the latency histogram's buckets, seconds.
+pub const LATENCY_BUCKETS_S: [f64; 14] = [
+    0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0, 30.0,
+];
+
+#[derive(Debug, Default, Clone)]
+struct Series {
+    count: u64,
+    sum_s: f64,
+    /// Non-cumulative counts per bucket; the last is `+Inf`.
+    buckets: [u64; LATENCY_BUCKETS_S.len() + 1],
+}
+
+/// Request counters and latency histograms.
+#[derive(Debug, Default)]
+pub struct HttpMetrics {
+    series: Mutex<HashMap<(String, String, u16), Series>>,
+}
+
+impl HttpMetrics {
+    /// Count one answered request. `route` is the matched route pattern (bounded
+    /// cardinality), never the raw path.
+    pub fn record(&self, method: &str, route: &str, status: u16, seconds: f64) {
+        let bucket = LATENCY_BUCKETS_S
+            .iter()
+            .position(|b| seconds <= *b)
+            .unwrap_or(LATENCY_BUCKETS_S.len());
+        let mut map = self.series.lock().unwrap_or_else(|p| p.into_inner());
+        let s = map.entry((method.to_string(), route.to_string(), status)).or_default();
+        s.count += 1;
+        s.sum_s += seconds;
+        s.buckets[bucket] += 1;
+    }
+
+    /// The request count of one series (tests).
+    pub fn count(&self, method: &str, route: &str, status: u16) -> u64 {
+        let map = self.series.lock().unwrap_or_else(|p| p.into_inner());
+        map.get(&(method.to_string(), route.to_string(), status)).map_or(0, |s| s.count)
+    }
+
+    fn render(&self, out: &mut String) {
+        let map = self.series.lock().unwrap_or_else(|p| p.into_inner());
+        let mut keys: Vec<_> = map.keys().cloned().collect();
+        keys.sort();
+        out.push_str("# HELP horseback_http_requests_total HTTP requests answered, by method, route and status.\n");
+        out.push_str("# TYPE horseback_http_requests_total counter\n");
+        for k in &keys {
+            let s = &map[k];
+            let _ = writeln!(out, "horseback_http_requests_total{{{}}} {}", labels(k), s.count);
+        }
+        out.push_str("# HELP horseback_http_request_duration_seconds Time to answer HTTP requests, by method, route and status.\n");
+        out.push_str("# TYPE horseback_http_request_duration_seconds histogram\n");
+        for k in &keys {
+            let s = &map[k];
+            let l = labels(k);
+            let mut cumulative = 0;
+            for (i, b) in LATENCY_BUCKETS_S.iter().enumerate() {
+                cumulative += s.buckets[i];
+                let _ = writeln!(out, "horseback_http_request_duration_seconds_bucket{{{l},le=\"{b}\"}} {cumulative}");
+            }
+            cumulative += s.buckets[LATENCY_BUCKETS_S.len()];
+            let _ = writeln!(out, "horseback_http_request_duration_seconds_bucket{{{l},le=\"+Inf\"}} {cumulative}");
+            let _ = writeln!(out, "horseback_http_request_duration_seconds_sum{{{l}}} {}", s.sum_s);
+            let _ = writeln!(out, "horseback_http_request_duration_seconds_count{{{l}}} {}", s.count);
+        }
+    }
+}
+
+fn escape(v: &str) -> String {
+    v.replace('\\', "\\\\").replace('"', "\\\"").replace('\n', "\\n")
+}
+
+fn labels((method, route, status): &(String, String, u16)) -> String {
+    format!("method=\"{}\",route=\"{}\",status=\"{status}\"", escape(method), escape(route))
+}
+
+/// The whole exposition: HTTP series, then the queue (`jobs` from the database).
+pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts) -> String {
+    let mut out = String::new();
+    http.render(&mut out);
+    out.push_str("# HELP horseback_jobs_queue_depth Jobs waiting to run.\n");
+    out.push_str("# TYPE horseback_jobs_queue_depth gauge\n");
+    let _ = writeln!(out, "horseback_jobs_queue_depth {}", jobs.queued);
+    out.push_str("# HELP horseback_jobs Jobs in the database, by status.\n");
+    out.push_str("# TYPE horseback_jobs gauge\n");
+    for (status, n) in [("queued", jobs.queued), ("running", jobs.running), ("done", jobs.done), ("failed", jobs.failed)] {
+        let _ = writeln!(out, "horseback_jobs{{status=\"{status}\"}} {n}");
+    }
+    let o = &queue.outcomes;
+    out.push_str("# HELP horseback_job_outcomes_total Jobs finished by this process since it started, by outcome.\n");
+    out.push_str("# TYPE horseback_job_outcomes_total counter\n");
+    for (outcome, n) in [
+        ("done", o.done.load(Ordering::Relaxed)),
+        ("failed", o.failed.load(Ordering::Relaxed)),
+        ("retried", o.retried.load(Ordering::Relaxed)),
+        ("lost", o.lost.load(Ordering::Relaxed)),
+    ] {
+        let _ = writeln!(out, "horseback_job_outcomes_total{{outcome=\"{outcome}\"}} {n}");
+    }
+    out.push_str("# HELP horseback_job_compute_seconds_total Time the workers spent running the model.\n");
+    out.push_str("# TYPE horseback_job_compute_seconds_total counter\n");
+    let _ = writeln!(
+        out,
+        "horseback_job_compute_seconds_total {}",
+        o.compute_us.load(Ordering::Relaxed) as f64 / 1e6
+    );
+    let (alive, started) = queue.workers();
+    out.push_str("# HELP horseback_workers Workers of the job pool: started, and still running.\n");
+    out.push_str("# TYPE horseback_workers gauge\n");
+    let _ = writeln!(out, "horseback_workers{{state=\"started\"}} {started}");
+    let _ = writeln!(out, "horseback_workers{{state=\"alive\"}} {alive}");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_buckets_are_cumulative_and_end_at_the_count() {
+        let m = HttpMetrics::default();
+        m.record("GET", "/a", 200, 0.0001);
+        m.record("GET", "/a", 200, 0.003);
+        m.record("GET", "/a", 200, 100.0);
+        let mut out = String::new();
+        m.render(&mut out);
+        assert!(out.contains("horseback_http_requests_total{method=\"GET\",route=\"/a\",status=\"200\"} 3"));
+        assert!(out.contains("route=\"/a\",status=\"200\",le=\"0.0005\"} 1\n"));
+        assert!(out.contains("route=\"/a\",status=\"200\",le=\"0.005\"} 2\n"));
+        assert!(out.contains("route=\"/a\",status=\"200\",le=\"30\"} 2\n"));
+        assert!(out.contains("route=\"/a\",status=\"200\",le=\"+Inf\"} 3\n"));
+    }
+}

@@ -1,0 +1,103 @@
+//! The middleware of our own (tower-http supplies the rest, see [`super::app`]'s layers in
+//! `api::mod`): metrics per route, problem+json for every error whoever made it, the log
+//! line for 5xx causes, and the slot where authentication goes.
+
+use std::time::Instant;
+
+use axum::extract::{MatchedPath, Request, State};
+use axum::http::{header, StatusCode};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+
+use super::app::AppState;
+use super::error::{problem_response, InternalCause, PROBLEM_JSON};
+
+/// Count the request and its latency under its route pattern.
+pub async fn track_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let started = Instant::now();
+    let method = req.method().clone();
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map(|p| p.as_str().to_string())
+        .unwrap_or_else(|| "unmatched".to_string());
+    let response = next.run(req).await;
+    state
+        .metrics
+        .record(method.as_str(), &route, response.status().as_u16(), started.elapsed().as_secs_f64());
+    response
+}
+
+/// Make every error answer problem+json (RFC 9457), including those made by layers and the
+/// router (413 from the body limit, 404, 405, a timeout); log the cause of a 5xx once.
+pub async fn problem_json(req: Request, next: Next) -> Response {
+    let method = req.method().clone();
+    let path = req.uri().path().to_string();
+    let response = next.run(req).await;
+    let status = response.status();
+    if let Some(cause) = response.extensions().get::<InternalCause>() {
+        tracing::error!(status = status.as_u16(), cause = %cause.0, "request failed");
+    }
+    if !(status.is_client_error() || status.is_server_error()) {
+        return response;
+    }
+    let is_problem = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(PROBLEM_JSON.as_bytes()));
+    if is_problem {
+        return response;
+    }
+    let (parts, body) = response.into_parts();
+    let text = axum::body::to_bytes(body, 4096)
+        .await
+        .map(|b| String::from_utf8_lossy(&b).trim().to_string())
+        .unwrap_or_default();
+    if status.is_server_error() && status != StatusCode::SERVICE_UNAVAILABLE {
+        tracing::error!(status = status.as_u16(), body = %text, "request failed outside a handler");
+    }
+    let (slug, detail) = match status {
+        StatusCode::NOT_FOUND => ("not-found", format!("there is nothing at `{path}`; the API is under /api/v1 (see /docs)")),
+        StatusCode::METHOD_NOT_ALLOWED => ("method-not-allowed", format!("`{method}` is not allowed on `{path}` (see /docs)")),
+        StatusCode::PAYLOAD_TOO_LARGE => (
+            "too-large",
+            format!(
+                "the request body is larger than this server accepts ({} MiB); a trial file may be at most {} MiB",
+                super::BODY_LIMIT_BYTES >> 20,
+                crate::ingest::MAX_UPLOAD_BYTES >> 20
+            ),
+        ),
+        StatusCode::SERVICE_UNAVAILABLE => ("unavailable", "the request took too long and was stopped; try again".to_string()),
+        s if s.is_server_error() => (
+            "internal",
+            "An internal error occurred. It has been logged; quote the x-request-id response header when reporting it."
+                .to_string(),
+        ),
+        _ if !text.is_empty() => ("bad-request", text),
+        s => ("bad-request", s.canonical_reason().unwrap_or("bad request").to_string()),
+    };
+    let mut problem = problem_response(status, slug, &detail, &[]);
+    // Keep the headers the layer set (Allow, Retry-After, x-request-id) but the body's own.
+    for (name, value) in parts.headers.iter() {
+        if name != header::CONTENT_TYPE && name != header::CONTENT_LENGTH {
+            problem.headers_mut().insert(name.clone(), value.clone());
+        }
+    }
+    problem
+}
+
+/// Authentication goes here (the trust issue): it will answer 401/403 problem+json before
+/// the handlers run. Today every request passes.
+pub async fn authenticate(req: Request, next: Next) -> Response {
+    next.run(req).await
+}
+
+/// The answer to a panic in a handler: a 500 problem, the panic message logged.
+pub fn panic_response(panic: Box<dyn std::any::Any + Send + 'static>) -> Response {
+    let message = panic
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| panic.downcast_ref::<&str>().copied())
+        .unwrap_or("(no message)");
+    super::error::ApiError::internal(format!("a handler panicked: {message}")).into_response()
+}

@@ -1,0 +1,165 @@
+//! The HTTP boundary (API.md): routes, request and response types, extractors, errors,
+//! middleware and the OpenAPI document.
+//!
+//! [`app`] builds the whole service as an axum [`Router`] (tests drive it with `oneshot`);
+//! [`openapi`] is the OpenAPI 3.1 document it serves at `/openapi.json`, built from the same
+//! route list (utoipa-axum's `OpenApiRouter`), so a route cannot be missing from it.
+//!
+//! Layers, outermost first: request id (`x-request-id`, made when absent) → request span →
+//! the id copied to the response → metrics by route → gzip compression → problem+json for
+//! every error → catch panics (500) → timeout (503) → **authentication (a no-op slot for
+//! the trust issue)** → body limit (413) → the handlers.
+
+pub mod app;
+pub mod error;
+pub mod extract;
+pub mod horses;
+pub mod jobs;
+pub mod metrics;
+pub mod middleware;
+pub mod model;
+pub mod ops;
+pub mod schemas;
+pub mod trials;
+
+use axum::extract::DefaultBodyLimit;
+use axum::http::{Request, StatusCode};
+use axum::Router;
+use tower::ServiceBuilder;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::compression::CompressionLayer;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use tracing::Level;
+use utoipa::openapi::{Content, OpenApi as OpenApiDoc, Ref, RefOr, ResponseBuilder};
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use utoipa_swagger_ui::SwaggerUi;
+
+pub use app::{ApiConfig, App, AppState};
+pub use error::ApiError;
+
+/// The largest request body, bytes: a trial file of [`crate::ingest::MAX_UPLOAD_BYTES`]
+/// plus 1 MiB for a form's envelope and metadata fields. Larger: 413 problem+json.
+pub const BODY_LIMIT_BYTES: usize = crate::ingest::MAX_UPLOAD_BYTES + (1 << 20);
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "horseback",
+        description = "Which horse suits which rider: upload gait trials of horses; horseback runs 2D inverse dynamics of the limbs and a spring-damper model of the back, fits the back model to measured back forces, and reports the forces the back passes on to a rider.\n\nEvery error is RFC 9457 `application/problem+json`; validation errors list `errors: [{field | column, line?, message}]`. Lists take `limit` (default 50, at most 500) and `after` (the previous page's `next`).",
+        license(name = "MIT OR Apache-2.0"),
+    ),
+    tags(
+        (name = "horses", description = "Horses and their summaries"),
+        (name = "trials", description = "Trial uploads (TRIAL_FORMAT.md), their processing and results"),
+        (name = "jobs", description = "The persistent job queue"),
+        (name = "model", description = "Stateless model operations, for researchers, scripts and checks"),
+        (name = "operations", description = "Health, readiness, metrics"),
+    ),
+    components(schemas(schemas::ProblemDoc, schemas::ProblemItemDoc))
+)]
+struct ApiDoc;
+
+/// Every route, with its OpenAPI operation (one flat list, as crates.io's router).
+fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(horses::list_horses, horses::create_horse))
+        .routes(routes!(horses::find_horse, horses::update_horse, horses::delete_horse))
+        .routes(routes!(trials::list_trials, trials::create_trial))
+        .routes(routes!(trials::find_trial))
+        .routes(routes!(trials::find_trial_series))
+        .routes(routes!(trials::find_trial_raw))
+        .routes(routes!(trials::reprocess_trial))
+        .routes(routes!(trials::find_trial_plot))
+        .routes(routes!(jobs::find_job))
+        .routes(routes!(model::simulate))
+        .routes(routes!(model::fit))
+        .routes(routes!(model::inverse_dynamics))
+        .routes(routes!(ops::healthz))
+        .routes(routes!(ops::readyz))
+        .routes(routes!(ops::metrics))
+}
+
+/// The OpenAPI 3.1 document of the API (what `/openapi.json` serves).
+pub fn openapi() -> OpenApiDoc {
+    let (_, api) = routes().split_for_parts();
+    finish(api)
+}
+
+/// Add what every operation can answer, whatever the handler: 500 (an internal error),
+/// 503 (a timeout, or the database busy) and, for operations with a body, 413 (the
+/// body limit) and 400 (an unreadable body).
+fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
+    api.info.version = env!("CARGO_PKG_VERSION").to_string();
+    let problem = |description: &str| -> RefOr<utoipa::openapi::Response> {
+        ResponseBuilder::new()
+            .description(description)
+            .content(error::PROBLEM_JSON, Content::new(Some(Ref::from_schema_name("Problem"))))
+            .build()
+            .into()
+    };
+    for item in api.paths.paths.values_mut() {
+        let ops = [
+            (&mut item.get, false),
+            (&mut item.delete, false),
+            (&mut item.post, true),
+            (&mut item.patch, true),
+            (&mut item.put, true),
+        ];
+        for (op, has_body) in ops {
+            let Some(op) = op.as_mut() else { continue };
+            let r = &mut op.responses.responses;
+            r.entry("500".into())
+                .or_insert_with(|| problem("An internal error (logged with the request id; the cause is not sent)"));
+            r.entry("503".into())
+                .or_insert_with(|| problem("The request timed out, or the database was busy: retry"));
+            if has_body {
+                r.entry("413".into())
+                    .or_insert_with(|| problem("The body is larger than the server accepts"));
+                r.entry("400".into())
+                    .or_insert_with(|| problem("The body could not be read"));
+            }
+        }
+    }
+    api
+}
+
+/// The whole HTTP service over `state`.
+pub fn app(state: AppState) -> Router {
+    let (router, api) = routes().split_for_parts();
+    let api = finish(api);
+    let timeout = state.config.request_timeout;
+    router
+        .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+                .layer(
+                    TraceLayer::new_for_http()
+                        .make_span_with(|req: &Request<axum::body::Body>| {
+                            let id = req
+                                .headers()
+                                .get("x-request-id")
+                                .and_then(|v| v.to_str().ok())
+                                .unwrap_or("-");
+                            tracing::info_span!("request", method = %req.method(), path = %req.uri().path(), request.id = %id)
+                        })
+                        .on_response(DefaultOnResponse::new().level(Level::INFO)),
+                )
+                .layer(PropagateRequestIdLayer::x_request_id())
+                .layer(axum::middleware::from_fn_with_state(state.clone(), middleware::track_metrics))
+                .layer(CompressionLayer::new())
+                .layer(axum::middleware::from_fn(middleware::problem_json))
+                .layer(CatchPanicLayer::custom(middleware::panic_response))
+                .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))
+                // AUTH: the trust issue replaces this no-op with its check.
+                .layer(axum::middleware::from_fn(middleware::authenticate))
+                .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
+                .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES)),
+        )
+        .with_state(state)
+}

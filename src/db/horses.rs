@@ -1,0 +1,175 @@
+//! The `horses` table: a horse's record, its normalised breed key, and its trial counts.
+
+use sqlx::SqlitePool;
+use uuid::Uuid;
+
+use super::{now, Page, StatusCounts};
+use crate::model::reference::breed_key;
+
+/// A horse as stored, with the counts of its trials by status.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct Horse {
+    pub id: String,
+    pub name: String,
+    pub breed: String,
+    pub breed_key: String,
+    pub mass_kg: f64,
+    pub height_m: Option<f64>,
+    pub age_years: Option<f64>,
+    pub sex: Option<String>,
+    pub notes: Option<String>,
+    pub demo: bool,
+    pub created_at: String,
+    pub updated_at: String,
+    #[sqlx(flatten)]
+    pub trials: StatusCounts,
+}
+
+/// A horse to create; already validated by the caller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewHorse {
+    pub name: String,
+    pub breed: String,
+    pub mass_kg: f64,
+    pub height_m: Option<f64>,
+    pub age_years: Option<f64>,
+    pub sex: Option<String>,
+    pub notes: Option<String>,
+    pub demo: bool,
+}
+
+/// Changes to a horse: `None` leaves a field as it is; `Some(None)` clears an optional one.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HorseChanges {
+    pub name: Option<String>,
+    pub breed: Option<String>,
+    pub mass_kg: Option<f64>,
+    pub height_m: Option<Option<f64>>,
+    pub age_years: Option<Option<f64>>,
+    pub sex: Option<Option<String>>,
+    pub notes: Option<Option<String>>,
+}
+
+/// Which horses to list, oldest first.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HorseFilter {
+    /// Only this normalised breed key.
+    pub breed_key: Option<String>,
+    /// Only horses whose name or notes contain this text (case-insensitive).
+    pub q: Option<String>,
+    /// Only horses created after this one (the previous page's `next`).
+    pub after: Option<Uuid>,
+    pub limit: u32,
+}
+
+const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
+        COALESCE(SUM(t.status = 'queued'), 0) AS queued,
+        COALESCE(SUM(t.status = 'running'), 0) AS running,
+        COALESCE(SUM(t.status = 'done'), 0) AS done,
+        COALESCE(SUM(t.status = 'failed'), 0) AS failed
+    FROM horses h LEFT JOIN trials t ON t.horse_id = h.id";
+
+/// Store a new horse; its id is a fresh UUID v7.
+pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::Error> {
+    let id = Uuid::now_v7().to_string();
+    let at = now();
+    sqlx::query(
+        "INSERT INTO horses (id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo, created_at, updated_at)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(&id)
+    .bind(&horse.name)
+    .bind(&horse.breed)
+    .bind(breed_key(&horse.breed))
+    .bind(horse.mass_kg)
+    .bind(horse.height_m)
+    .bind(horse.age_years)
+    .bind(&horse.sex)
+    .bind(&horse.notes)
+    .bind(horse.demo)
+    .bind(&at)
+    .bind(&at)
+    .execute(pool)
+    .await?;
+    find(pool, &id).await?.ok_or(sqlx::Error::RowNotFound)
+}
+
+/// The horse with this id, if any.
+pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Horse>, sqlx::Error> {
+    sqlx::query_as::<_, Horse>(&format!("{SELECT} WHERE h.id = ? GROUP BY h.id"))
+        .bind(id)
+        .fetch_optional(pool)
+        .await
+}
+
+/// One page of horses matching `filter`, oldest first.
+pub async fn list(pool: &SqlitePool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx::Error> {
+    let rows = sqlx::query_as::<_, Horse>(&format!(
+        "{SELECT}
+         WHERE (?1 IS NULL OR h.breed_key = ?1)
+           AND (?2 IS NULL OR instr(lower(h.name), lower(?2)) > 0 OR instr(lower(coalesce(h.notes, '')), lower(?2)) > 0)
+           AND (?3 IS NULL OR h.id > ?3)
+         GROUP BY h.id ORDER BY h.id LIMIT ?4"
+    ))
+    .bind(&filter.breed_key)
+    .bind(&filter.q)
+    .bind(filter.after.map(|a| a.to_string()))
+    .bind(i64::from(filter.limit) + 1)
+    .fetch_all(pool)
+    .await?;
+    Ok(Page::from_rows(rows, filter.limit, |h| h.id.clone()))
+}
+
+/// Apply `changes`; `None` when there is no such horse.
+pub async fn update(pool: &SqlitePool, id: &str, changes: &HorseChanges) -> Result<Option<Horse>, sqlx::Error> {
+    // One statement: a field is replaced when its "given" flag is set, so a single prepared
+    // statement covers every combination of changes.
+    let done = sqlx::query(
+        "UPDATE horses SET
+            name = CASE WHEN ?2 THEN ?3 ELSE name END,
+            breed = CASE WHEN ?4 THEN ?5 ELSE breed END,
+            breed_key = CASE WHEN ?4 THEN ?6 ELSE breed_key END,
+            mass_kg = CASE WHEN ?7 THEN ?8 ELSE mass_kg END,
+            height_m = CASE WHEN ?9 THEN ?10 ELSE height_m END,
+            age_years = CASE WHEN ?11 THEN ?12 ELSE age_years END,
+            sex = CASE WHEN ?13 THEN ?14 ELSE sex END,
+            notes = CASE WHEN ?15 THEN ?16 ELSE notes END,
+            updated_at = ?17
+         WHERE id = ?1",
+    )
+    .bind(id)
+    .bind(changes.name.is_some())
+    .bind(&changes.name)
+    .bind(changes.breed.is_some())
+    .bind(&changes.breed)
+    .bind(changes.breed.as_deref().map(breed_key))
+    .bind(changes.mass_kg.is_some())
+    .bind(changes.mass_kg)
+    .bind(changes.height_m.is_some())
+    .bind(changes.height_m.flatten())
+    .bind(changes.age_years.is_some())
+    .bind(changes.age_years.flatten())
+    .bind(changes.sex.is_some())
+    .bind(changes.sex.clone().flatten())
+    .bind(changes.notes.is_some())
+    .bind(changes.notes.clone().flatten())
+    .bind(now())
+    .execute(pool)
+    .await?;
+    if done.rows_affected() == 0 {
+        return Ok(None);
+    }
+    find(pool, id).await
+}
+
+/// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs and prediction.
+/// `false` when there was no such horse.
+pub async fn delete(pool: &SqlitePool, id: &str) -> Result<bool, sqlx::Error> {
+    let done = sqlx::query("DELETE FROM horses WHERE id = ?").bind(id).execute(pool).await?;
+    Ok(done.rows_affected() > 0)
+}
+
+/// How many horses there are (the demo set loads only into an empty database).
+pub async fn count(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar("SELECT count(*) FROM horses").fetch_one(pool).await
+}

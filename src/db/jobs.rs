@@ -1,0 +1,243 @@
+//! The `jobs` table: the persistent queue the worker pool claims from.
+//!
+//! A job's life: `queued` → (claimed) `running` → `done` | `failed`, or back to `queued`
+//! with a later `run_after` when it failed for a transient reason, or when the server
+//! stopped before it finished. The trial a job processes carries the same status.
+
+use sqlx::{Sqlite, SqliteConnection, SqlitePool, Transaction};
+use uuid::Uuid;
+
+use super::{begin_write, now, StatusCounts};
+
+/// A job as the API shows it.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct Job {
+    pub id: String,
+    pub kind: String,
+    pub trial_id: Option<String>,
+    pub status: String,
+    pub progress: f64,
+    pub attempts: i64,
+    pub max_attempts: i64,
+    pub error: Option<String>,
+    pub run_after: String,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+}
+
+/// A job a worker has claimed: `attempts` already counts this run.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct Claimed {
+    pub id: String,
+    pub kind: String,
+    pub trial_id: Option<String>,
+    pub attempts: i64,
+    pub max_attempts: i64,
+}
+
+/// Queue a job inside the caller's transaction; returns its id.
+pub(crate) async fn insert_in(
+    tx: &mut Transaction<'static, Sqlite>,
+    kind: &str,
+    trial_id: &str,
+    max_attempts: u32,
+    at: &str,
+) -> Result<String, sqlx::Error> {
+    let id = Uuid::now_v7().to_string();
+    sqlx::query(
+        "INSERT INTO jobs (id, kind, trial_id, status, progress, attempts, max_attempts, run_after, created_at)
+         VALUES (?, ?, ?, 'queued', 0, 0, ?, ?, ?)",
+    )
+    .bind(&id)
+    .bind(kind)
+    .bind(trial_id)
+    .bind(i64::from(max_attempts.max(1)))
+    .bind(at)
+    .bind(at)
+    .execute(&mut **tx)
+    .await?;
+    Ok(id)
+}
+
+/// Jobs waiting to run (the bounded queue's depth).
+pub(crate) async fn queue_depth_in(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'").fetch_one(conn).await
+}
+
+/// Jobs waiting to run.
+pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'").fetch_one(pool).await
+}
+
+/// Jobs by status.
+pub async fn counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
+    sqlx::query_as::<_, StatusCounts>(
+        "SELECT COALESCE(SUM(status = 'queued'), 0) AS queued, COALESCE(SUM(status = 'running'), 0) AS running,
+                COALESCE(SUM(status = 'done'), 0) AS done, COALESCE(SUM(status = 'failed'), 0) AS failed
+         FROM jobs",
+    )
+    .fetch_one(pool)
+    .await
+}
+
+/// The job with this id, if any.
+pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Job>, sqlx::Error> {
+    sqlx::query_as::<_, Job>(
+        "SELECT id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at
+         FROM jobs WHERE id = ?",
+    )
+    .bind(id)
+    .fetch_optional(pool)
+    .await
+}
+
+/// Claim the oldest runnable job for server instance `worker`, marking it and its trial
+/// `running`; `None` when nothing is runnable now.
+pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, sqlx::Error> {
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    // One statement picks and marks the job: SQLite has no `SKIP LOCKED`, but the write
+    // lock makes the sub-select and the update one step, so two workers never get the same job.
+    let claimed = sqlx::query_as::<_, Claimed>(
+        "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = ?1,
+                         finished_at = NULL, claimed_by = ?2, heartbeat_at = ?1
+         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= ?1 ORDER BY run_after, id LIMIT 1)
+         RETURNING id, kind, trial_id, attempts, max_attempts",
+    )
+    .bind(&at)
+    .bind(worker)
+    .fetch_optional(&mut *tx)
+    .await?;
+    if let Some(Claimed { trial_id: Some(trial_id), .. }) = &claimed {
+        sqlx::query("UPDATE trials SET status = 'running', updated_at = ? WHERE id = ?")
+            .bind(&at)
+            .bind(trial_id)
+            .execute(&mut *tx)
+            .await?;
+    }
+    tx.commit().await?;
+    Ok(claimed)
+}
+
+/// Record progress (0..1) of a running job, which also says the worker is alive.
+pub async fn set_progress(pool: &SqlitePool, id: &str, worker: &str, progress: f64) -> Result<(), sqlx::Error> {
+    sqlx::query("UPDATE jobs SET progress = ?, heartbeat_at = ? WHERE id = ? AND status = 'running' AND claimed_by = ?")
+        .bind(progress.clamp(0.0, 1.0))
+        .bind(now())
+        .bind(id)
+        .bind(worker)
+        .execute(pool)
+        .await?;
+    Ok(())
+}
+
+/// Mark a running job and its trial `failed` with `reason`. `false` when this worker no
+/// longer holds the job (it was released, or the trial deleted).
+pub async fn fail(pool: &SqlitePool, job: &Claimed, worker: &str, reason: &str) -> Result<bool, sqlx::Error> {
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let done = sqlx::query(
+        "UPDATE jobs SET status = 'failed', error = ?, finished_at = ?, heartbeat_at = ?
+         WHERE id = ? AND status = 'running' AND claimed_by = ?",
+    )
+    .bind(reason)
+    .bind(&at)
+    .bind(&at)
+    .bind(&job.id)
+    .bind(worker)
+    .execute(&mut *tx)
+    .await?;
+    if done.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    if let Some(trial_id) = &job.trial_id {
+        sqlx::query("UPDATE trials SET status = 'failed', error = ?, updated_at = ? WHERE id = ?")
+            .bind(reason)
+            .bind(&at)
+            .bind(trial_id)
+            .execute(&mut *tx)
+            .await?;
+    }
+    tx.commit().await?;
+    Ok(true)
+}
+
+/// Put a running job back in the queue to run again after `run_after`, noting `error`.
+pub async fn retry_later(
+    pool: &SqlitePool,
+    job: &Claimed,
+    worker: &str,
+    error: &str,
+    run_after: &str,
+) -> Result<bool, sqlx::Error> {
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let done = sqlx::query(
+        "UPDATE jobs SET status = 'queued', error = ?, run_after = ?, progress = 0, claimed_by = NULL, heartbeat_at = ?
+         WHERE id = ? AND status = 'running' AND claimed_by = ?",
+    )
+    .bind(error)
+    .bind(run_after)
+    .bind(&at)
+    .bind(&job.id)
+    .bind(worker)
+    .execute(&mut *tx)
+    .await?;
+    if done.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    if let Some(trial_id) = &job.trial_id {
+        sqlx::query("UPDATE trials SET status = 'queued', updated_at = ? WHERE id = ?")
+            .bind(&at)
+            .bind(trial_id)
+            .execute(&mut *tx)
+            .await?;
+    }
+    tx.commit().await?;
+    Ok(true)
+}
+
+/// Put back in the queue the jobs that `running` rows say are running but whose worker is
+/// gone: all of them when `claimed_by` is `None` (at start: one server process owns the
+/// database file, so whatever was running belonged to a process that died), else those of
+/// that server instance (at shutdown, after the grace period). Attempts are kept, so a job
+/// that kills its process every time ends `failed` once its attempts are used up.
+/// Returns (re-queued, failed).
+pub async fn release_running(pool: &SqlitePool, claimed_by: Option<&str>) -> Result<(u64, u64), sqlx::Error> {
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let reason = "the server stopped while this job ran, and its attempts are used up";
+    let failed = sqlx::query(
+        "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2
+         WHERE status = 'running' AND (?3 IS NULL OR claimed_by = ?3) AND attempts >= max_attempts",
+    )
+    .bind(reason)
+    .bind(&at)
+    .bind(claimed_by)
+    .execute(&mut *tx)
+    .await?
+    .rows_affected();
+    let requeued = sqlx::query(
+        "UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = ?1
+         WHERE status = 'running' AND (?2 IS NULL OR claimed_by = ?2)",
+    )
+    .bind(&at)
+    .bind(claimed_by)
+    .execute(&mut *tx)
+    .await?
+    .rows_affected();
+    // Trials follow their latest job.
+    sqlx::query(
+        "UPDATE trials SET status = j.status, error = CASE WHEN j.status = 'failed' THEN j.error ELSE trials.error END, updated_at = ?1
+         FROM (SELECT trial_id, status, error FROM jobs WHERE id IN (SELECT max(id) FROM jobs GROUP BY trial_id)) AS j
+         WHERE j.trial_id = trials.id AND trials.status = 'running' AND j.status IN ('queued', 'failed')",
+    )
+    .bind(&at)
+    .execute(&mut *tx)
+    .await?;
+    tx.commit().await?;
+    Ok((requeued, failed))
+}

@@ -1,0 +1,236 @@
+//! The `trial_results` and `fits` tables: what processing a trial produced, written in one
+//! short transaction together with the job's and the trial's `done`.
+
+use sqlx::SqlitePool;
+
+use super::jobs::Claimed;
+use super::{begin_write, now};
+use crate::model::back::Coefficients;
+use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
+
+/// A stored result without its series: the `TrialResult` JSON minus `series`.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct StoredSummary {
+    pub trial_id: String,
+    pub model_version: String,
+    pub body_mass_kg: f64,
+    pub computed_at: String,
+    #[sqlx(json)]
+    pub summary: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The fitted coefficients of a trial.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct FitRow {
+    pub trial_id: String,
+    pub ks1: f64,
+    pub bs1: f64,
+    pub kh1: f64,
+    pub bh1: f64,
+    pub ks2: f64,
+    pub bs2: f64,
+    pub kh2: f64,
+    pub bh2: f64,
+    pub r: f64,
+    pub rmse_n: f64,
+    pub thesis_acceptance: bool,
+}
+
+impl FitRow {
+    pub fn coefficients(&self) -> Coefficients {
+        Coefficients {
+            ks1: self.ks1,
+            bs1: self.bs1,
+            kh1: self.kh1,
+            bh1: self.bh1,
+            ks2: self.ks2,
+            bs2: self.bs2,
+            kh2: self.kh2,
+            bh2: self.bh2,
+        }
+    }
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+fn model_name(m: ModelKind) -> &'static str {
+    match m {
+        ModelKind::Full => "full",
+        ModelKind::Approximate => "approximate",
+    }
+}
+
+fn source_name(s: &CoefficientSource) -> &'static str {
+    match s {
+        CoefficientSource::Fit => "fit",
+        CoefficientSource::Given => "given",
+        CoefficientSource::ThesisMean { .. } => "thesis_mean",
+    }
+}
+
+/// Store the result of a claimed job and mark the job and its trial `done`, in one short
+/// transaction (the computation is over before it begins). `false` when this worker no
+/// longer holds the job (released at shutdown, or the trial was deleted): nothing stored.
+pub async fn store(
+    pool: &SqlitePool,
+    job: &Claimed,
+    worker: &str,
+    trial_id: &str,
+    body_mass_kg: f64,
+    result: &TrialResult,
+) -> Result<bool, sqlx::Error> {
+    let encode = |e: serde_json::Error| sqlx::Error::Encode(Box::new(e));
+    let mut summary = serde_json::to_value(result).map_err(encode)?;
+    if let Some(map) = summary.as_object_mut() {
+        map.remove("series");
+    }
+    let summary = serde_json::to_string(&summary).map_err(encode)?;
+    let series = serde_json::to_string(&result.series).map_err(encode)?;
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let held = sqlx::query(
+        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = ?1, heartbeat_at = ?1
+         WHERE id = ?2 AND status = 'running' AND claimed_by = ?3",
+    )
+    .bind(&at)
+    .bind(&job.id)
+    .bind(worker)
+    .execute(&mut *tx)
+    .await?;
+    if held.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    sqlx::query("UPDATE trials SET status = 'done', error = NULL, updated_at = ? WHERE id = ?")
+        .bind(&at)
+        .bind(trial_id)
+        .execute(&mut *tx)
+        .await?;
+    let m = &result.metrics;
+    sqlx::query(
+        "INSERT OR REPLACE INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
+            stride_frequency_hz, stride_estimated, hind_phase, fore_top_force_peak_n, hip_force_peak_n, fore_grf_z_peak_n,
+            hind_grf_z_peak_n, back_force_peak_n, back_force_min_n, back_force_mean_n, back_force_range_n, dynamic_load_factor,
+            back_force_peaks, coefficients_source, fit_r, fit_rmse_n, fit_thesis_acceptance, summary, series, computed_at)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(trial_id)
+    .bind(&result.model_version)
+    .bind(model_name(result.model))
+    .bind(match result.side {
+        crate::ingest::Side::Left => "left",
+        crate::ingest::Side::Right => "right",
+    })
+    .bind(body_mass_kg)
+    .bind(result.load_kg)
+    .bind(result.stride.time_s)
+    .bind(m.stride_frequency_hz)
+    .bind(result.stride.estimated)
+    .bind(result.stride.hind_phase)
+    .bind(result.peaks.fore_top_force_n.and_then(finite))
+    .bind(result.peaks.hip_force_n.and_then(finite))
+    .bind(result.peaks.fore_grf_z_n)
+    .bind(result.peaks.hind_grf_z_n)
+    .bind(m.peak_n)
+    .bind(m.min_n)
+    .bind(m.mean_n)
+    .bind(m.range_n)
+    .bind(m.dynamic_load_factor.and_then(finite))
+    .bind(m.peaks as i64)
+    .bind(source_name(&result.coefficients_source))
+    .bind(result.fit.as_ref().and_then(|f| finite(f.r)))
+    .bind(result.fit.as_ref().and_then(|f| finite(f.rmse_n)))
+    .bind(result.fit.as_ref().map(|f| f.thesis_acceptance))
+    .bind(&summary)
+    .bind(&series)
+    .bind(&at)
+    .execute(&mut *tx)
+    .await?;
+    match &result.fit {
+        None => {
+            sqlx::query("DELETE FROM fits WHERE trial_id = ?").bind(trial_id).execute(&mut *tx).await?;
+        }
+        Some(f) => {
+            let c = f.coefficients.to_array();
+            let se = f.standard_errors.to_array();
+            let mut q = sqlx::query(
+                "INSERT OR REPLACE INTO fits (trial_id, ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2,
+                    ks1_se, bs1_se, kh1_se, bh1_se, ks2_se, bs2_se, kh2_se, bh2_se,
+                    r, p_value, rmse_n, peak_error_n, sse_n2, peaks_measured, peaks_simulated, thesis_acceptance, at_bound,
+                    model_version, created_at)
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            )
+            .bind(trial_id);
+            for v in c {
+                q = q.bind(v);
+            }
+            for v in se {
+                q = q.bind(finite(v));
+            }
+            q.bind(f.r)
+                .bind(f.p_value)
+                .bind(f.rmse_n)
+                .bind(f.peak_error_n)
+                .bind(f.sse_n2)
+                .bind(f.peaks_measured as i64)
+                .bind(f.peaks_simulated as i64)
+                .bind(f.thesis_acceptance)
+                .bind(sqlx::types::Json(&f.at_bound))
+                .bind(&result.model_version)
+                .bind(&at)
+                .execute(&mut *tx)
+                .await?;
+        }
+    }
+    tx.commit().await?;
+    Ok(true)
+}
+
+/// The stored result of a trial without its series, if it has one.
+pub async fn find_summary(pool: &SqlitePool, trial_id: &str) -> Result<Option<StoredSummary>, sqlx::Error> {
+    sqlx::query_as::<_, StoredSummary>(
+        "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = ?",
+    )
+    .bind(trial_id)
+    .fetch_optional(pool)
+    .await
+}
+
+/// The stored series of a trial (`pipeline::Series` as JSON text), if it has a result.
+pub async fn find_series_json(pool: &SqlitePool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+    sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = ?")
+        .bind(trial_id)
+        .fetch_optional(pool)
+        .await
+}
+
+/// The whole stored result of a trial, series included, if it has one.
+pub async fn find_full(pool: &SqlitePool, trial_id: &str) -> Result<Option<TrialResult>, sqlx::Error> {
+    let row: Option<(String, String)> = sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = ?")
+        .bind(trial_id)
+        .fetch_optional(pool)
+        .await?;
+    let Some((summary, series)) = row else {
+        return Ok(None);
+    };
+    let decode = |e: serde_json::Error| sqlx::Error::Decode(Box::new(e));
+    let mut value: serde_json::Value = serde_json::from_str(&summary).map_err(decode)?;
+    let series: serde_json::Value = serde_json::from_str(&series).map_err(decode)?;
+    if let Some(map) = value.as_object_mut() {
+        map.insert("series".to_string(), series);
+    }
+    serde_json::from_value(value).map(Some).map_err(decode)
+}
+
+/// The fitted coefficients of a horse's trials (for the prediction issue).
+pub async fn fits_for_horse(pool: &SqlitePool, horse_id: &str) -> Result<Vec<FitRow>, sqlx::Error> {
+    sqlx::query_as::<_, FitRow>(
+        "SELECT f.trial_id, f.ks1, f.bs1, f.kh1, f.bh1, f.ks2, f.bs2, f.kh2, f.bh2, f.r, f.rmse_n, f.thesis_acceptance
+         FROM fits f JOIN trials t ON t.id = f.trial_id WHERE t.horse_id = ? ORDER BY f.trial_id",
+    )
+    .bind(horse_id)
+    .fetch_all(pool)
+    .await
+}

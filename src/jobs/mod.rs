@@ -1,0 +1,394 @@
+//! The persistent worker pool: N workers that claim jobs from the `jobs` table, run the
+//! model off the async threads, and store what it produced.
+//!
+//! - Claiming is one SQL statement ([`db::jobs::claim`]); the queue lives in the database,
+//!   so a restart or a crash loses nothing. At start, [`recover`] re-queues the jobs that a
+//!   dead process left `running` (their attempts kept).
+//! - The computation ([`crate::pipeline::process`]) runs in `spawn_blocking`; each worker
+//!   runs one job at a time, so at most N computations run at once.
+//! - Results are written in one short transaction after the computation
+//!   ([`db::results::store`]); no write transaction is held while computing.
+//! - A job that failed for a transient reason (database busy, I/O) is retried with
+//!   exponential backoff up to its `max_attempts`; a model failure (the trial cannot be
+//!   processed: [`crate::pipeline::ProcessError`]) fails the job and its trial with the
+//!   reason at once.
+//! - [`WorkerPool::shutdown`] stops claiming, waits for running jobs up to a deadline, and
+//!   puts the rest back in the queue.
+//!
+//! `anyhow` is allowed here (STYLE.md): a worker's errors end in a log line and a job row.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use sqlx::SqlitePool;
+use tokio::sync::{watch, Notify};
+use tokio::task::JoinHandle;
+use tracing::{error, info, warn, Instrument};
+
+use crate::db;
+use crate::db::jobs::Claimed;
+use crate::db::trials::{Format, Work};
+use crate::ingest::{parse_csv, parse_json, IngestOptions};
+use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
+
+/// The job kind that runs one trial through the model.
+pub const PROCESS_TRIAL: &str = "process_trial";
+
+/// Options stored with a trial that are not its metadata: how to read and model it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialOptions {
+    /// Upload marker name → model landmark name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub marker_map: BTreeMap<String, String>,
+    /// Back-model inputs; `None`: full when the trial has markers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelKind>,
+}
+
+impl TrialOptions {
+    pub fn ingest(&self) -> IngestOptions {
+        IngestOptions {
+            marker_map: self.marker_map.clone(),
+        }
+    }
+
+    /// The processing options for a horse of `mass_kg` and `breed`.
+    pub fn process(&self, mass_kg: f64, breed: &str) -> ProcessOptions {
+        let mut opts = ProcessOptions::new(mass_kg);
+        opts.breed = Some(breed.to_string());
+        opts.model = self.model;
+        opts
+    }
+}
+
+/// How the queue behaves; shared by the API (which fills it) and the workers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QueueConfig {
+    /// Attempts a job gets before a transient failure becomes final.
+    pub max_attempts: u32,
+    /// Uploads are refused (503) while this many jobs are queued.
+    pub queue_limit: u64,
+    /// How often an idle worker looks for runnable jobs without being woken (retries
+    /// become runnable by time, not by a wake-up).
+    pub poll_interval: Duration,
+    /// The first retry's delay; each further retry doubles it, up to [`Self::max_backoff`].
+    pub retry_backoff: Duration,
+    pub max_backoff: Duration,
+}
+
+impl Default for QueueConfig {
+    fn default() -> Self {
+        QueueConfig {
+            max_attempts: 5,
+            queue_limit: 10_000,
+            poll_interval: Duration::from_millis(500),
+            retry_backoff: Duration::from_secs(1),
+            max_backoff: Duration::from_secs(60),
+        }
+    }
+}
+
+/// Counters of what the workers did since start (exported at `/metrics`).
+#[derive(Debug, Default)]
+pub struct Outcomes {
+    pub done: AtomicU64,
+    pub failed: AtomicU64,
+    pub retried: AtomicU64,
+    /// Jobs whose result was not stored because the worker no longer held them.
+    pub lost: AtomicU64,
+    /// Total time spent computing, µs, over `done + failed` jobs.
+    pub compute_us: AtomicU64,
+}
+
+/// The queue's shared state: who this server instance is, how to wake idle workers, and
+/// the counters.
+#[derive(Debug)]
+pub struct Queue {
+    /// This server process's id, written to `jobs.claimed_by`.
+    pub instance: String,
+    pub config: QueueConfig,
+    /// Wakes idle workers when a job is queued.
+    notify: Notify,
+    pub outcomes: Outcomes,
+    /// Workers currently running their loop, and how many were started.
+    alive: AtomicUsize,
+    started: AtomicUsize,
+}
+
+impl Queue {
+    pub fn new(config: QueueConfig) -> Arc<Queue> {
+        Arc::new(Queue {
+            instance: uuid::Uuid::new_v4().to_string(),
+            config,
+            notify: Notify::new(),
+            outcomes: Outcomes::default(),
+            alive: AtomicUsize::new(0),
+            started: AtomicUsize::new(0),
+        })
+    }
+
+    /// Tell idle workers that a job was queued.
+    pub fn wake(&self) {
+        self.notify.notify_waiters();
+    }
+
+    /// (alive, started) worker counts: the pool is healthy when they are equal and non-zero.
+    pub fn workers(&self) -> (usize, usize) {
+        (self.alive.load(Ordering::SeqCst), self.started.load(Ordering::SeqCst))
+    }
+
+    fn backoff(&self, attempts: i64) -> Duration {
+        let exp = attempts.clamp(1, 20) as u32 - 1;
+        self.config
+            .retry_backoff
+            .saturating_mul(1u32 << exp.min(16))
+            .min(self.config.max_backoff)
+    }
+}
+
+/// Put back in the queue what a dead process left running (call once at start, before the
+/// pool starts). Returns (re-queued, failed because their attempts were used up).
+pub async fn recover(db: &SqlitePool) -> Result<(u64, u64), sqlx::Error> {
+    db::jobs::release_running(db, None).await
+}
+
+/// The hook for the prediction recompute of a later issue: called when a horse's trials or
+/// record changed (a trial processed or reprocessed, the horse edited). Does nothing yet.
+pub async fn on_horse_changed(_db: &SqlitePool, _horse_id: &str) {}
+
+/// The running workers.
+pub struct WorkerPool {
+    handles: Vec<JoinHandle<()>>,
+    stop: watch::Sender<bool>,
+    queue: Arc<Queue>,
+    db: SqlitePool,
+}
+
+/// What [`WorkerPool::shutdown`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShutdownReport {
+    /// Workers that finished their job (or were idle) within the deadline.
+    pub finished: usize,
+    /// Jobs put back in the queue because they were still running at the deadline.
+    pub requeued: u64,
+}
+
+impl WorkerPool {
+    /// Start `workers` workers.
+    pub fn start(db: SqlitePool, queue: Arc<Queue>, workers: usize) -> WorkerPool {
+        let (stop, stop_rx) = watch::channel(false);
+        let handles = (0..workers)
+            .map(|i| {
+                queue.started.fetch_add(1, Ordering::SeqCst);
+                queue.alive.fetch_add(1, Ordering::SeqCst);
+                let (db, queue, stop_rx) = (db.clone(), queue.clone(), stop_rx.clone());
+                tokio::spawn(
+                    async move {
+                        let _alive = AliveGuard(queue.clone());
+                        worker_loop(&db, &queue, stop_rx).await;
+                    }
+                    .instrument(tracing::info_span!("worker", worker.index = i)),
+                )
+            })
+            .collect();
+        WorkerPool { handles, stop, queue, db }
+    }
+
+    /// Stop claiming; wait up to `grace` for running jobs to finish; put the jobs still
+    /// running back in the queue (their attempts kept).
+    pub async fn shutdown(self, grace: Duration) -> ShutdownReport {
+        let _ = self.stop.send(true);
+        let deadline = tokio::time::Instant::now() + grace;
+        let mut finished = 0;
+        let mut late = Vec::new();
+        for mut h in self.handles {
+            match tokio::time::timeout_at(deadline, &mut h).await {
+                Ok(_) => finished += 1,
+                Err(_) => late.push(h),
+            }
+        }
+        let requeued = match db::jobs::release_running(&self.db, Some(&self.queue.instance)).await {
+            Ok((requeued, _)) => requeued,
+            Err(e) => {
+                error!(error = %e, "could not put the running jobs back in the queue; the next start will");
+                0
+            }
+        };
+        for h in late {
+            h.abort();
+        }
+        ShutdownReport { finished, requeued }
+    }
+}
+
+struct AliveGuard(Arc<Queue>);
+
+impl Drop for AliveGuard {
+    fn drop(&mut self) {
+        self.0.alive.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+async fn worker_loop(db: &SqlitePool, queue: &Queue, mut stop: watch::Receiver<bool>) {
+    loop {
+        if *stop.borrow() {
+            return;
+        }
+        // Registered before looking, so a wake-up between "nothing to do" and the wait is not lost.
+        let notified = queue.notify.notified();
+        tokio::pin!(notified);
+        notified.as_mut().enable();
+        match run_one(db, queue).await {
+            Ok(true) => continue,
+            Ok(false) => {}
+            Err(e) => error!(error = %e, "claiming a job failed"),
+        }
+        tokio::select! {
+            _ = &mut notified => {}
+            _ = tokio::time::sleep(queue.config.poll_interval) => {}
+            _ = stop.changed() => {}
+        }
+    }
+}
+
+/// Claim and run one job; `false` when nothing was runnable. Tests use it (with
+/// [`run_until_idle`]) to process the queue without a pool.
+pub async fn run_one(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error> {
+    let Some(job) = db::jobs::claim(db, &queue.instance).await? else {
+        return Ok(false);
+    };
+    let span = tracing::info_span!("job", job.id = %job.id, job.kind = %job.kind, job.attempt = job.attempts);
+    run_claimed(db, queue, &job).instrument(span).await;
+    Ok(true)
+}
+
+/// Run jobs until none is runnable now; returns how many ran.
+pub async fn run_until_idle(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+    let mut n = 0;
+    while run_one(db, queue).await? {
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// Why a job did not succeed.
+enum Failure {
+    /// It may work later (database busy, I/O): retry.
+    Transient(String),
+    /// It cannot work: the reason, for the trial's `error`.
+    Final(String),
+}
+
+async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
+    let worker = queue.instance.as_str();
+    let outcome = match (job.kind.as_str(), &job.trial_id) {
+        (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
+        (kind, _) => Err(Failure::Final(format!("this server cannot run jobs of kind `{kind}`"))),
+    };
+    let recorded = match outcome {
+        Ok(Some(horse_id)) => {
+            queue.outcomes.done.fetch_add(1, Ordering::Relaxed);
+            info!("job done");
+            on_horse_changed(db, &horse_id).await;
+            return;
+        }
+        // Not held any more (released, or the trial deleted): nothing to record.
+        Ok(None) => {
+            queue.outcomes.lost.fetch_add(1, Ordering::Relaxed);
+            warn!("job result not stored: the job is no longer held by this worker (released, or its trial deleted)");
+            return;
+        }
+        Err(Failure::Final(reason)) => {
+            queue.outcomes.failed.fetch_add(1, Ordering::Relaxed);
+            info!(reason = %reason, "job failed");
+            db::jobs::fail(db, job, worker, &reason).await
+        }
+        Err(Failure::Transient(e)) if job.attempts < job.max_attempts => {
+            queue.outcomes.retried.fetch_add(1, Ordering::Relaxed);
+            let delay = queue.backoff(job.attempts);
+            warn!(error = %e, retry_in_s = delay.as_secs_f64(), "job failed for a transient reason; retrying");
+            let at = db::timestamp(time::OffsetDateTime::now_utc() + delay);
+            let note = format!("attempt {} of {} failed: {e}; retrying", job.attempts, job.max_attempts);
+            db::jobs::retry_later(db, job, worker, &note, &at).await
+        }
+        Err(Failure::Transient(e)) => {
+            queue.outcomes.failed.fetch_add(1, Ordering::Relaxed);
+            let reason = format!("gave up after {} attempts; the last failed with: {e}", job.attempts);
+            warn!(reason = %reason, "job failed");
+            db::jobs::fail(db, job, worker, &reason).await
+        }
+    };
+    if let Err(e) = recorded {
+        // The job stays `running` in the table; the next start re-queues it.
+        error!(error = %e, "could not record the job's outcome");
+    }
+}
+
+fn db_failure(what: &str, e: sqlx::Error) -> Failure {
+    if db::is_transient(&e) {
+        Failure::Transient(format!("{what}: {e}"))
+    } else {
+        error!(error = %e, "{what}");
+        Failure::Final(format!("{what}: an internal database error (logged)"))
+    }
+}
+
+/// Process a trial; `Ok(Some(horse_id))` when the result was stored, `Ok(None)` when the
+/// worker no longer held the job.
+async fn process_trial(db: &SqlitePool, queue: &Queue, job: &Claimed, trial_id: &str) -> Result<Option<String>, Failure> {
+    let worker = queue.instance.as_str();
+    let work = match db::trials::work(db, trial_id).await {
+        Ok(Some(w)) => w,
+        Ok(None) => return Ok(None),
+        Err(e) => return Err(db_failure("loading the trial", e)),
+    };
+    let _ = db::jobs::set_progress(db, &job.id, worker, 0.1).await;
+    let (horse_id, mass_kg) = (work.horse_id.clone(), work.mass_kg);
+    let started = Instant::now();
+    let computed = tokio::task::spawn_blocking(move || compute(&work)).await;
+    queue
+        .outcomes
+        .compute_us
+        .fetch_add(started.elapsed().as_micros() as u64, Ordering::Relaxed);
+    let result = match computed {
+        Ok(Ok(r)) => r,
+        Ok(Err(reason)) => return Err(Failure::Final(reason)),
+        Err(join) => {
+            error!(error = %join, "processing the trial panicked");
+            return Err(Failure::Final(
+                "processing this trial hit an internal error (logged); reprocess it after an upgrade".to_string(),
+            ));
+        }
+    };
+    let _ = db::jobs::set_progress(db, &job.id, worker, 0.9).await;
+    // The computation is done: retry a busy write a few times here rather than redo it.
+    let mut tries = 0;
+    loop {
+        match db::results::store(db, job, worker, trial_id, mass_kg, &result).await {
+            Ok(true) => return Ok(Some(horse_id)),
+            Ok(false) => return Ok(None),
+            Err(e) if db::is_transient(&e) && tries < 3 => {
+                tries += 1;
+                tokio::time::sleep(Duration::from_millis(100 << tries)).await;
+            }
+            Err(e) => return Err(db_failure("storing the result", e)),
+        }
+    }
+}
+
+/// Parse the stored upload and run the model (blocking: call off the async threads).
+fn compute(work: &Work) -> Result<TrialResult, String> {
+    let options: TrialOptions = serde_json::from_value(work.options.clone())
+        .map_err(|e| format!("the trial's stored options are unreadable: {e}"))?;
+    let ingest = options.ingest();
+    let trial = match Format::parse(&work.format) {
+        Some(Format::Csv) => parse_csv(&work.raw, &work.metadata_fields, &ingest),
+        Some(Format::Json) => parse_json(&work.raw, &work.metadata_fields, &ingest),
+        None => return Err(format!("unknown stored format `{}`", work.format)),
+    }
+    .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
+    process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
+}

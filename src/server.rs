@@ -1,0 +1,211 @@
+//! Start-up and shutdown of `horseback serve`: configuration, telemetry, the database
+//! (migrations applied, jobs of a dead process re-queued), the worker pool, the demo set,
+//! the HTTP server, and a graceful stop on SIGTERM or Ctrl-C.
+//!
+//! The listener is bound before anything else is announced, and the bound address is
+//! printed on stdout (`horseback listening on http://ADDR`), so `--bind 127.0.0.1:0` works
+//! and a script can read the port.
+
+use std::io::Write;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use anyhow::Context;
+use tokio::net::TcpListener;
+use tracing::{error, info, warn};
+
+use crate::api::trials::{accept_upload, Accepted, Upload};
+use crate::api::{ApiConfig, App, AppState};
+use crate::db;
+use crate::db::horses::NewHorse;
+use crate::db::trials::Format;
+use crate::jobs::{self, Queue, QueueConfig, WorkerPool};
+
+/// Everything `serve` needs to know.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// `sqlite://horseback.db` (created if missing), `sqlite:///abs/path.db`, …
+    pub database_url: String,
+    /// `127.0.0.1:8080`; port 0 picks a free port (printed at start).
+    pub bind: String,
+    /// Worker count; at least 1.
+    pub workers: usize,
+    /// Skip loading the demo set into an empty database.
+    pub no_demo: bool,
+    pub queue: QueueConfig,
+    pub api: ApiConfig,
+    /// How long a graceful stop waits for running jobs before putting them back in the queue.
+    pub shutdown_grace: Duration,
+    /// `tracing` filter (`info`, `horseback=debug,tower_http=info`, …).
+    pub log_filter: String,
+    /// Logs as JSON lines instead of text.
+    pub log_json: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            database_url: "sqlite://horseback.db".to_string(),
+            bind: "127.0.0.1:8080".to_string(),
+            workers: default_workers(),
+            no_demo: false,
+            queue: QueueConfig::default(),
+            api: ApiConfig::default(),
+            shutdown_grace: Duration::from_secs(30),
+            log_filter: "info".to_string(),
+            log_json: false,
+        }
+    }
+}
+
+/// One worker per core.
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2)
+}
+
+/// Structured logs on stderr (stdout carries only the listening line).
+pub fn init_telemetry(filter: &str, json: bool) {
+    let filter = tracing_subscriber::EnvFilter::try_new(filter).unwrap_or_else(|e| {
+        eprintln!("horseback: log filter `{filter}` is not valid ({e}); using `info`");
+        tracing_subscriber::EnvFilter::new("info")
+    });
+    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    // A second initialisation (tests) keeps the first.
+    let _ = if json { builder.json().try_init() } else { builder.try_init() };
+}
+
+/// Run the server on a new tokio runtime until SIGTERM or Ctrl-C.
+pub fn serve_blocking(config: Config) -> anyhow::Result<()> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(run(config))
+}
+
+/// Run the server until SIGTERM or Ctrl-C.
+pub async fn run(config: Config) -> anyhow::Result<()> {
+    init_telemetry(&config.log_filter, config.log_json);
+    let workers = config.workers.max(1);
+    // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
+    let pool = db::connect(&config.database_url, (workers as u32 + 8).max(16))
+        .await
+        .with_context(|| format!("opening the database {}", config.database_url))?;
+    db::migrate(&pool).await.context("applying the database migrations")?;
+    let (requeued, failed) = jobs::recover(&pool).await.context("re-queueing jobs left running")?;
+    if requeued + failed > 0 {
+        warn!(requeued, failed, "jobs were left running by a process that stopped: re-queued (or failed when out of attempts)");
+    }
+    let listener = TcpListener::bind(&config.bind)
+        .await
+        .with_context(|| format!("binding {}", config.bind))?;
+    let addr = listener.local_addr().context("reading the bound address")?;
+
+    let queue = Queue::new(config.queue.clone());
+    let state = AppState::new(pool.clone(), queue.clone(), config.api.clone());
+    let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
+    if !config.no_demo {
+        let app = state.clone();
+        tokio::spawn(async move {
+            match load_demo(&app).await {
+                Ok(0) => {}
+                Ok(n) => info!(horses = n, "demo set loaded (marked `demo: true`)"),
+                Err(e) => error!(error = %format!("{e:#}"), "loading the demo set failed"),
+            }
+        });
+    }
+
+    info!(%addr, workers, database = %config.database_url, "listening");
+    {
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "horseback listening on http://{addr}").context("writing to stdout")?;
+        out.flush().context("writing to stdout")?;
+    }
+
+    let shutdown_state = state.clone();
+    axum::serve(listener, crate::api::app(state.clone()))
+        .with_graceful_shutdown(async move {
+            shutdown_signal().await;
+            info!("stopping: no new requests or jobs; finishing those running");
+            shutdown_state.shutting_down.store(true, Ordering::SeqCst);
+        })
+        .await
+        .context("serving HTTP")?;
+
+    let report = worker_pool.shutdown(config.shutdown_grace).await;
+    info!(finished = report.finished, requeued = report.requeued, "workers stopped");
+    pool.close().await;
+    Ok(())
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        if let Err(e) = tokio::signal::ctrl_c().await {
+            error!(error = %e, "cannot listen for Ctrl-C");
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(e) => {
+                error!(error = %e, "cannot listen for SIGTERM");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = terminate => {}
+    }
+}
+
+/// Load the demo set ([`crate::demo::demo_set`]) into an empty database: its horses marked
+/// `demo`, its trials uploaded through the same path as the API's (so the workers process
+/// them). Returns the number of horses loaded (0 when the database had horses).
+pub async fn load_demo(app: &App) -> anyhow::Result<usize> {
+    if db::horses::count(&app.db).await? > 0 {
+        return Ok(0);
+    }
+    let set = tokio::task::spawn_blocking(crate::demo::demo_set)
+        .await
+        .context("making the demo set")?;
+    let mut loaded = 0;
+    for h in set {
+        let horse = db::horses::insert(
+            &app.db,
+            &NewHorse {
+                name: h.name.clone(),
+                breed: h.breed.clone(),
+                mass_kg: h.mass_kg,
+                height_m: Some(h.height_m),
+                age_years: Some(h.age_years),
+                sex: Some(h.sex.clone()),
+                notes: Some(h.notes.clone()),
+                demo: true,
+            },
+        )
+        .await
+        .with_context(|| format!("storing demo horse {}", h.name))?;
+        loaded += 1;
+        for t in h.trials {
+            let upload = Upload {
+                bytes: t.csv.into_bytes().into(),
+                format: Format::Csv,
+                file_name: Some(t.file_name.clone()),
+                fields: t.metadata.into_iter().collect(),
+                options: Default::default(),
+            };
+            match accept_upload(app, &horse.id, upload).await {
+                Ok(Accepted::Created { .. }) | Ok(Accepted::Duplicate { .. }) => {}
+                Err(e) => warn!(horse = %h.name, file = %t.file_name, error = %e, "a demo trial was rejected"),
+            }
+        }
+    }
+    Ok(loaded)
+}
