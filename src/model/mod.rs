@@ -10,6 +10,7 @@ pub mod fit;
 pub mod gait;
 pub mod invdyn;
 pub mod kinematics;
+pub mod matching;
 pub mod metrics;
 pub mod prediction;
 pub mod reference;

@@ -4,4 +4,5 @@
 
 pub mod fit;
 pub mod inverse_dynamics;
+pub mod matching;
 pub mod simulate;

@@ -9,3 +9,4 @@ mod validation_isb;
 mod validation_leg2d;
 mod pipeline;
 mod prediction;
+mod matching;
