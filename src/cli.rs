@@ -20,9 +20,72 @@ use crate::synth::{generate, Platforms, SynthParams};
 
 #[derive(Debug, Parser)]
 #[command(name = "horseback", version, about = "Which horse suits which rider: inverse dynamics and a spring-damper back model for therapeutic riding")]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
+    /// With no command: `serve` (with the options below).
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub serve: ServeArgs,
+}
+
+/// Log output format of `serve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    Text,
+    Json,
+}
+
+/// Options of `horseback serve` (each also from its environment variable).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// SQLite database URL; the file is created if missing.
+    #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+    pub database_url: String,
+    /// Address to listen on; port 0 picks a free port (the bound address is printed).
+    #[arg(long, env = "HORSEBACK_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: String,
+    /// Workers processing trials (default: the number of cores).
+    #[arg(long, env = "HORSEBACK_WORKERS")]
+    pub workers: Option<usize>,
+    /// Do not load the demo set into an empty database.
+    #[arg(long, env = "HORSEBACK_NO_DEMO")]
+    pub no_demo: bool,
+    /// Uploads answer 503 while this many jobs are queued.
+    #[arg(long, env = "HORSEBACK_QUEUE_LIMIT", default_value_t = 10_000)]
+    pub queue_limit: u64,
+    /// Seconds a graceful stop waits for running jobs before re-queueing them.
+    #[arg(long, env = "HORSEBACK_SHUTDOWN_GRACE_S", default_value_t = 30)]
+    pub shutdown_grace_s: u64,
+    /// Seconds before a request is answered 503.
+    #[arg(long, env = "HORSEBACK_REQUEST_TIMEOUT_S", default_value_t = 60)]
+    pub request_timeout_s: u64,
+    /// Log filter (`info`, `horseback=debug,tower_http=debug`, …).
+    #[arg(long, env = "HORSEBACK_LOG", default_value = "info")]
+    pub log: String,
+    #[arg(long, env = "HORSEBACK_LOG_FORMAT", value_enum, default_value = "text")]
+    pub log_format: LogFormat,
+}
+
+impl ServeArgs {
+    /// The server's configuration.
+    pub fn config(&self) -> crate::server::Config {
+        let mut c = crate::server::Config {
+            database_url: self.database_url.clone(),
+            bind: self.bind.clone(),
+            no_demo: self.no_demo,
+            shutdown_grace: std::time::Duration::from_secs(self.shutdown_grace_s),
+            log_filter: self.log.clone(),
+            log_json: self.log_format == LogFormat::Json,
+            ..Default::default()
+        };
+        if let Some(w) = self.workers {
+            c.workers = w.max(1);
+        }
+        c.queue.queue_limit = self.queue_limit;
+        c.api.request_timeout = std::time::Duration::from_secs(self.request_timeout_s.max(1));
+        c
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -45,6 +108,8 @@ pub enum PlatformsArg {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Serve the HTTP API (the default with no command): SQLite, worker pool, demo set.
+    Serve(ServeArgs),
     /// Back force for one stride of joint forces: a `/simulate` request on stdin.
     Simulate,
     /// Fit the eight back-model coefficients: a `/fit` request on stdin.
@@ -147,8 +212,9 @@ impl From<InvalidInput> for CliError {
 /// Run the command line; returns the process exit status.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    let command = cli.command.unwrap_or(Command::Serve(cli.serve));
     let mut out = Vec::new();
-    match run(cli.command, &mut std::io::stdin().lock(), &mut out) {
+    match run(command, &mut std::io::stdin().lock(), &mut out) {
         Ok(()) => match std::io::stdout().lock().write_all(&out) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -170,6 +236,7 @@ pub fn main() -> ExitCode {
 /// Run one command, reading `stdin` and writing the output to `out` only on success.
 pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<(), CliError> {
     match command {
+        Command::Serve(args) => crate::server::serve_blocking(args.config()).map_err(|e| CliError::Other(format!("{e:#}"))),
         Command::Simulate => {
             let req: crate::requests::simulate::SimulateRequest = read_json(stdin)?;
             write_json(out, &crate::requests::simulate::simulate(req)?)

@@ -69,7 +69,11 @@ pub fn init_telemetry(filter: &str, json: bool) {
         eprintln!("horseback: log filter `{filter}` is not valid ({e}); using `info`");
         tracing_subscriber::EnvFilter::new("info")
     });
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(ansi)
+        .with_writer(std::io::stderr);
     // A second initialisation (tests) keeps the first.
     let _ = if json { builder.json().try_init() } else { builder.try_init() };
 }

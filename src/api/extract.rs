@@ -92,6 +92,8 @@ fn field_of(path: &str, message: &str) -> String {
         .find_map(|p| message.strip_prefix(p))
         .and_then(|rest| rest.split('`').next());
     let base = if path == "." { "" } else { path };
+    // serde_path_to_error already ends the path with an unknown field's name.
+    let named = named.filter(|n| !(base == *n || base.ends_with(&format!(".{n}"))));
     match named {
         Some(name) if base.is_empty() => name.to_string(),
         Some(name) => format!("{base}.{name}"),

@@ -92,7 +92,7 @@ pub fn openapi() -> OpenApiDoc {
 
 /// Add what every operation can answer, whatever the handler: 500 (an internal error),
 /// 503 (a timeout, or the database busy) and, for operations with a body, 413 (the
-/// body limit) and 400 (an unreadable body).
+/// body limit), 400 (an unreadable body) and 415 (a Content-Type it does not take).
 fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
     api.info.version = env!("CARGO_PKG_VERSION").to_string();
     let problem = |description: &str| -> RefOr<utoipa::openapi::Response> {
@@ -103,15 +103,10 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
             .into()
     };
     for item in api.paths.paths.values_mut() {
-        let ops = [
-            (&mut item.get, false),
-            (&mut item.delete, false),
-            (&mut item.post, true),
-            (&mut item.patch, true),
-            (&mut item.put, true),
-        ];
-        for (op, has_body) in ops {
+        let ops = [&mut item.get, &mut item.delete, &mut item.post, &mut item.patch, &mut item.put];
+        for op in ops {
             let Some(op) = op.as_mut() else { continue };
+            let has_body = op.request_body.is_some();
             let r = &mut op.responses.responses;
             r.entry("500".into())
                 .or_insert_with(|| problem("An internal error (logged with the request id; the cause is not sent)"));
@@ -122,6 +117,8 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
                     .or_insert_with(|| problem("The body is larger than the server accepts"));
                 r.entry("400".into())
                     .or_insert_with(|| problem("The body could not be read"));
+                r.entry("415".into())
+                    .or_insert_with(|| problem("The body's Content-Type is not one this operation takes"));
             }
         }
     }

@@ -1,0 +1,292 @@
+//! Helpers for the HTTP tests: a fresh service over a temporary SQLite file per test
+//! (`TestApp`), requests through `oneshot`, synthetic trials in the three upload forms, the
+//! database's row counts, and a check of JSON answers against the OpenAPI document.
+
+#![allow(dead_code)]
+
+use std::sync::OnceLock;
+
+use axum::body::Body;
+use axum::http::{header, Method, Request, StatusCode};
+use axum::Router;
+use horseback::api::{self, ApiConfig, AppState};
+use horseback::jobs::{self, Queue, QueueConfig};
+use horseback::synth::{generate, Platforms, SynthParams};
+use serde_json::{json, Value};
+use tower::ServiceExt;
+
+/// A service over its own database file, removed with the value.
+pub struct TestApp {
+    pub state: AppState,
+    pub router: Router,
+    pub dir: tempfile::TempDir,
+}
+
+/// An answer, body read.
+#[derive(Debug)]
+pub struct Answer {
+    pub status: StatusCode,
+    pub headers: axum::http::HeaderMap,
+    pub body: Vec<u8>,
+}
+
+impl Answer {
+    pub fn json(&self) -> Value {
+        serde_json::from_slice(&self.body)
+            .unwrap_or_else(|e| panic!("body is not JSON ({e}): {}", String::from_utf8_lossy(&self.body)))
+    }
+
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+
+    pub fn header(&self, name: &str) -> Option<&str> {
+        self.headers.get(name).and_then(|v| v.to_str().ok())
+    }
+
+    /// Assert a problem+json answer with this status; returns the body.
+    pub fn problem(&self, status: u16) -> Value {
+        assert_eq!(self.status.as_u16(), status, "status; body: {}", self.text());
+        assert_eq!(
+            self.header("content-type"),
+            Some("application/problem+json"),
+            "content type of a {status}; body: {}",
+            self.text()
+        );
+        let p = self.json();
+        assert_eq!(p["status"], status, "{p}");
+        assert!(p["type"].as_str().is_some_and(|t| !t.is_empty()), "{p}");
+        assert!(p["title"].as_str().is_some_and(|t| !t.is_empty()), "{p}");
+        assert!(p["detail"].as_str().is_some_and(|t| !t.is_empty()), "{p}");
+        p
+    }
+}
+
+impl TestApp {
+    pub async fn new() -> TestApp {
+        TestApp::with_queue(QueueConfig::default()).await
+    }
+
+    pub async fn with_queue(queue: QueueConfig) -> TestApp {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let url = format!("sqlite://{}", dir.path().join("test.db").display());
+        let pool = horseback::db::connect(&url, 4).await.expect("open the test database");
+        horseback::db::migrate(&pool).await.expect("migrate the test database");
+        let state = AppState::new(pool, Queue::new(queue), ApiConfig::default());
+        let router = api::app(state.clone());
+        TestApp { state, router, dir }
+    }
+
+    pub async fn send(&self, req: Request<Body>) -> Answer {
+        let response = self.router.clone().oneshot(req).await.expect("the router is infallible");
+        let status = response.status();
+        let headers = response.headers().clone();
+        let body = axum::body::to_bytes(response.into_body(), usize::MAX)
+            .await
+            .expect("read the body")
+            .to_vec();
+        Answer { status, headers, body }
+    }
+
+    pub async fn get(&self, uri: &str) -> Answer {
+        self.send(Request::get(uri).body(Body::empty()).expect("request")).await
+    }
+
+    pub async fn delete(&self, uri: &str) -> Answer {
+        self.send(Request::delete(uri).body(Body::empty()).expect("request")).await
+    }
+
+    pub async fn post_json(&self, uri: &str, body: &Value) -> Answer {
+        self.body(Method::POST, uri, "application/json", body.to_string().into_bytes()).await
+    }
+
+    pub async fn patch_json(&self, uri: &str, body: &Value) -> Answer {
+        self.body(Method::PATCH, uri, "application/json", body.to_string().into_bytes()).await
+    }
+
+    pub async fn body(&self, method: Method, uri: &str, content_type: &str, body: Vec<u8>) -> Answer {
+        let mut req = Request::builder().method(method).uri(uri);
+        if !content_type.is_empty() {
+            req = req.header(header::CONTENT_TYPE, content_type);
+        }
+        self.send(req.body(Body::from(body)).expect("request")).await
+    }
+
+    /// Create a horse; returns its id.
+    pub async fn horse(&self, name: &str, breed: &str, mass_kg: f64) -> String {
+        let a = self
+            .post_json("/api/v1/horses", &json!({"name": name, "breed": breed, "mass_kg": mass_kg}))
+            .await;
+        assert_eq!(a.status, StatusCode::CREATED, "{}", a.text());
+        a.json()["id"].as_str().expect("an id").to_string()
+    }
+
+    /// Run every runnable job to completion (no worker pool).
+    pub async fn run_jobs(&self) -> usize {
+        jobs::run_until_idle(&self.state.db, &self.state.queue).await.expect("run the jobs")
+    }
+
+    /// Rows per table and a digest of the rows that handlers change, to show that a
+    /// rejected request left the database as it was.
+    pub async fn fingerprint(&self) -> Vec<(String, String)> {
+        let db = &self.state.db;
+        let mut out: Vec<(String, String)> = horseback::db::trials::table_counts(db)
+            .await
+            .expect("count rows")
+            .into_iter()
+            .map(|(t, n)| (t.to_string(), n.to_string()))
+            .collect();
+        for (name, sql) in [
+            ("horses.rows", "SELECT coalesce(group_concat(id || name || mass_kg || updated_at, ','), '') FROM (SELECT * FROM horses ORDER BY id)"),
+            ("trials.rows", "SELECT coalesce(group_concat(id || status || updated_at, ','), '') FROM (SELECT * FROM trials ORDER BY id)"),
+            ("jobs.rows", "SELECT coalesce(group_concat(id || status, ','), '') FROM (SELECT * FROM jobs ORDER BY id)"),
+        ] {
+            let v: String = sqlx::query_scalar(sql).fetch_one(db).await.expect("digest rows");
+            out.push((name.to_string(), v));
+        }
+        out
+    }
+
+    pub async fn count(&self, table: &str) -> i64 {
+        sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
+            .fetch_one(&self.state.db)
+            .await
+            .expect("count")
+    }
+}
+
+/// A synthetic trial's CSV (single platform, back sensors, light noise).
+pub fn synth_csv(seed: u64, breed: &str, mass_kg: f64) -> String {
+    let mut p = SynthParams::new(seed, breed, mass_kg);
+    p.noise_n = 1.0;
+    generate(&p).expect("synthetic trial").to_csv()
+}
+
+/// A synthetic trial as the JSON upload form, `{"metadata": {...}, "columns": {...}}`.
+pub fn synth_json(seed: u64, breed: &str, mass_kg: f64) -> Value {
+    let mut p = SynthParams::new(seed, breed, mass_kg);
+    p.platforms = Platforms::Two;
+    let t = generate(&p).expect("synthetic trial");
+    let columns: serde_json::Map<String, Value> = t.columns.iter().map(|(n, v)| (n.clone(), json!(v))).collect();
+    json!({"metadata": {"side": "left", "condition": "loaded", "load_kg": 12}, "columns": columns})
+}
+
+/// A multipart form with a `file` part and text fields; returns (content type, body).
+pub fn multipart(file_name: &str, file_type: &str, file: &[u8], fields: &[(&str, &str)]) -> (String, Vec<u8>) {
+    let boundary = "horseback-test-boundary-7f3a";
+    let mut body = Vec::new();
+    for (name, value) in fields {
+        body.extend_from_slice(format!("--{boundary}\r\nContent-Disposition: form-data; name=\"{name}\"\r\n\r\n{value}\r\n").as_bytes());
+    }
+    body.extend_from_slice(
+        format!("--{boundary}\r\nContent-Disposition: form-data; name=\"file\"; filename=\"{file_name}\"\r\nContent-Type: {file_type}\r\n\r\n")
+            .as_bytes(),
+    );
+    body.extend_from_slice(file);
+    body.extend_from_slice(format!("\r\n--{boundary}--\r\n").as_bytes());
+    (format!("multipart/form-data; boundary={boundary}"), body)
+}
+
+/// The OpenAPI document as JSON.
+pub fn openapi_json() -> &'static Value {
+    static DOC: OnceLock<Value> = OnceLock::new();
+    DOC.get_or_init(|| serde_json::to_value(api::openapi()).expect("the document serialises"))
+}
+
+/// Assert that `value`, answered by `method path_template` with `status`, has the shape
+/// the OpenAPI document gives for it: every key documented, every required key present,
+/// every value of the documented type.
+pub fn assert_documented(method: &str, path_template: &str, status: u16, value: &Value) {
+    let doc = openapi_json();
+    let response = &doc["paths"][path_template][method.to_ascii_lowercase()]["responses"][status.to_string()];
+    assert!(!response.is_null(), "{method} {path_template} documents no {status} answer");
+    let content = &response["content"];
+    let schema = ["application/json", "application/problem+json"]
+        .iter()
+        .map(|ct| &content[ct]["schema"])
+        .find(|s| !s.is_null())
+        .unwrap_or_else(|| panic!("{method} {path_template} {status}: no JSON schema in {content}"));
+    if let Err(e) = conforms(doc, schema, value, "$") {
+        panic!("{method} {path_template} {status} answer does not match the OpenAPI schema: {e}");
+    }
+}
+
+fn resolve<'a>(doc: &'a Value, schema: &'a Value) -> &'a Value {
+    match schema.get("$ref").and_then(Value::as_str) {
+        Some(r) => {
+            let name = r.trim_start_matches("#/components/schemas/");
+            let s = &doc["components"]["schemas"][name];
+            assert!(!s.is_null(), "unresolved {r}");
+            resolve(doc, s)
+        }
+        None => schema,
+    }
+}
+
+fn type_ok(t: &str, v: &Value) -> bool {
+    match t {
+        "null" => v.is_null(),
+        "object" => v.is_object(),
+        "array" => v.is_array(),
+        "string" => v.is_string(),
+        "boolean" => v.is_boolean(),
+        "integer" => v.is_i64() || v.is_u64(),
+        "number" => v.is_number(),
+        _ => true,
+    }
+}
+
+/// Whether `v` fits `schema` (the parts of JSON Schema that utoipa emits).
+pub fn conforms(doc: &Value, schema: &Value, v: &Value, at: &str) -> Result<(), String> {
+    let s = resolve(doc, schema);
+    for key in ["oneOf", "anyOf"] {
+        if let Some(options) = s.get(key).and_then(Value::as_array) {
+            let errors: Vec<String> = options.iter().filter_map(|o| conforms(doc, o, v, at).err()).collect();
+            if errors.len() == options.len() {
+                return Err(format!("{at}: matches no {key} option: {}", errors.join(" | ")));
+            }
+        }
+    }
+    if let Some(all) = s.get("allOf").and_then(Value::as_array) {
+        for o in all {
+            conforms(doc, o, v, at)?;
+        }
+    }
+    if let Some(t) = s.get("type") {
+        let ok = match t {
+            Value::String(t) => type_ok(t, v),
+            Value::Array(ts) => ts.iter().filter_map(Value::as_str).any(|t| type_ok(t, v)),
+            _ => true,
+        };
+        if !ok {
+            return Err(format!("{at}: {v} is not of type {t}"));
+        }
+    }
+    if let Some(e) = s.get("enum").and_then(Value::as_array) {
+        if !v.is_null() && !e.contains(v) {
+            return Err(format!("{at}: {v} is not one of {e:?}"));
+        }
+    }
+    if let (Some(obj), Some(props)) = (v.as_object(), s.get("properties").and_then(Value::as_object)) {
+        for (k, val) in obj {
+            match props.get(k) {
+                Some(p) => conforms(doc, p, val, &format!("{at}.{k}"))?,
+                None if s.get("additionalProperties").is_some_and(|a| a != &Value::Bool(false)) => {}
+                None => return Err(format!("{at}: key `{k}` is not in the schema")),
+            }
+        }
+        for r in s.get("required").and_then(Value::as_array).into_iter().flatten() {
+            let r = r.as_str().unwrap_or_default();
+            if !obj.contains_key(r) {
+                return Err(format!("{at}: required key `{r}` is missing"));
+            }
+        }
+    }
+    if let (Some(items), Some(arr)) = (s.get("items"), v.as_array()) {
+        // The first items are enough to catch a shape change.
+        for (i, x) in arr.iter().take(3).enumerate() {
+            conforms(doc, items, x, &format!("{at}[{i}]"))?;
+        }
+    }
+    Ok(())
+}

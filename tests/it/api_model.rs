@@ -1,0 +1,87 @@
+//! The stateless model endpoints over HTTP: answers checked against values derived by hand
+//! (MODEL.md §5 at DC; a static segment's force balance), errors naming the field.
+
+use serde_json::{json, Value};
+
+use super::api_helpers::{assert_documented, TestApp};
+
+fn coefficients() -> Value {
+    json!({"ks1": 126.5, "bs1": 1.65, "kh1": 214.5, "bh1": 7.75, "ks2": 33.0, "bs2": 1.35, "kh2": 214.5, "bh2": 7.85})
+}
+
+#[tokio::test]
+async fn simulate_at_constant_forces_gives_the_springs_static_deflection() {
+    // Constant f1 = 1000 N and f2 = 800 N on both sides: every x = f/k, the left-right
+    // differences vanish, so f_back = f_off = 2·f1/ks2 + 2·f2/kh2 (MODEL.md §5).
+    let app = TestApp::new().await;
+    let n = 200;
+    let a = app
+        .post_json(
+            "/api/v1/simulate",
+            &json!({"fs_hz": 200, "shoulder_jrf_n": vec![1000.0; n], "hip_jrf_n": vec![800.0; n], "coefficients": coefficients(), "load_kg": 12}),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let r = a.json();
+    assert_documented("POST", "/api/v1/simulate", 200, &r);
+    let expected = 2.0 * 1000.0 / 33.0 + 2.0 * 800.0 / 214.5;
+    for v in r["back_force_n"].as_array().expect("series") {
+        let v = v.as_f64().expect("number");
+        assert!((v - expected).abs() < 1e-6, "{v} vs {expected}");
+    }
+    assert_eq!(r["back_force_n"].as_array().map(Vec::len), Some(n));
+    let dlf = r["metrics"]["dynamic_load_factor"].as_f64().expect("dlf");
+    assert!((dlf - expected / (12.0 * 9.81)).abs() < 1e-6);
+}
+
+#[tokio::test]
+async fn fit_recovers_coefficients_that_reproduce_a_simulated_back_force() {
+    let app = TestApp::new().await;
+    let (f1, f2) = horseback::synth::idealised_walk_forces(220);
+    let sim = app
+        .post_json("/api/v1/simulate", &json!({"fs_hz": 200, "shoulder_jrf_n": f1, "hip_jrf_n": f2, "coefficients": coefficients()}))
+        .await
+        .json();
+    let a = app
+        .post_json(
+            "/api/v1/fit",
+            &json!({"fs_hz": 200, "shoulder_jrf_n": f1, "hip_jrf_n": f2, "measured_back_force_n": sim["back_force_n"]}),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let fit = a.json();
+    assert_documented("POST", "/api/v1/fit", 200, &fit);
+    assert!(fit["r"].as_f64().is_some_and(|r| r > 0.999), "{}", fit["r"]);
+    assert!(fit["rmse_n"].as_f64().is_some_and(|e| e < 0.5), "{}", fit["rmse_n"]);
+}
+
+#[tokio::test]
+async fn inverse_dynamics_of_a_static_segment_balances_weight_and_ground_force() {
+    // One segment at rest, standing vertically on the ground: P = m·g·ẑ − GRF at the top
+    // joint, and no moment (every force acts on the vertical through the points).
+    let app = TestApp::new().await;
+    let n = 20;
+    let pts = |z: f64| json!({"y_m": vec![0.0; n], "z_m": vec![z; n]});
+    let a = app
+        .post_json(
+            "/api/v1/inverse-dynamics",
+            &json!({
+                "segments": [{"name": "shank", "mass_kg": 10.0, "inertia_kgm2": 0.1,
+                              "distal": pts(0.0), "proximal": pts(0.5), "com": pts(0.25)}],
+                "grf": {"y_n": vec![0.0; n], "z_n": vec![200.0; n]},
+                "fs_hz": 100, "filter_cutoff_hz": 0
+            }),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let r = a.json();
+    assert_documented("POST", "/api/v1/inverse-dynamics", 200, &r);
+    let joint = &r["joints"][0];
+    for i in 0..n {
+        let fz = joint["force_z_n"][i].as_f64().expect("fz");
+        let fy = joint["force_y_n"][i].as_f64().expect("fy");
+        let m = joint["moment_nm"][i].as_f64().expect("moment");
+        assert!((fz - (10.0 * 9.81 - 200.0)).abs() < 1e-6, "frame {i}: {fz}");
+        assert!(fy.abs() < 1e-9 && m.abs() < 1e-9, "frame {i}: {fy} {m}");
+    }
+}
