@@ -264,6 +264,11 @@ fn load_ratio(c: &HorseCandidate, k: &Criteria) -> f64 {
     k.rider_mass_kg / c.mass_kg
 }
 
+/// Rider over horse mass above the maximum (or not a number: a horse without a mass).
+fn too_heavy(ratio: f64, max: f64) -> bool {
+    ratio.is_nan() || ratio > max
+}
+
 fn unsound(c: &HorseCandidate) -> bool {
     c.symmetry.as_ref().is_some_and(|s| s.possibly_unsound)
 }
@@ -272,12 +277,12 @@ fn unsound(c: &HorseCandidate) -> bool {
 fn passes(c: &HorseCandidate, k: &Criteria) -> bool {
     let Some(p) = &c.prediction else { return false };
     let ratio = load_ratio(c, k);
-    if !(ratio <= k.max_load_ratio) {
+    if too_heavy(ratio, k.max_load_ratio) {
         return false;
     }
     if k.breed_keys
         .as_ref()
-        .is_some_and(|b| !b.iter().any(|x| *x == c.breed_key))
+        .is_some_and(|b| !b.contains(&c.breed_key))
     {
         return false;
     }
@@ -490,7 +495,7 @@ fn reasons(c: &HorseCandidate, k: &Criteria) -> Vec<Reason> {
         push(Criterion::Prediction, "nothing is predicted for this horse yet: upload a walk trial with kinematics for it or for its breed".into());
     }
     let ratio = load_ratio(c, k);
-    if !(ratio <= k.max_load_ratio) {
+    if too_heavy(ratio, k.max_load_ratio) {
         push(
             Criterion::LoadRatio,
             format!(
@@ -500,7 +505,7 @@ fn reasons(c: &HorseCandidate, k: &Criteria) -> Vec<Reason> {
         );
     }
     if let Some(b) = &k.breed_keys {
-        if !b.iter().any(|x| *x == c.breed_key) {
+        if !b.contains(&c.breed_key) {
             push(
                 Criterion::Breed,
                 format!("breed `{}` is not among the requested breeds", c.breed),

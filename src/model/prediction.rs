@@ -677,6 +677,15 @@ fn resample_stride(series: &[f64], n: usize) -> Vec<f64> {
     r
 }
 
+/// One template horse's back-model inputs, scaled to the predicted horse's mass, on the
+/// common stride (N).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TemplateInput {
+    pub horse_id: String,
+    pub fore_top_force_n: Vec<f64>,
+    pub hip_force_n: Vec<f64>,
+}
+
 /// The breed template's inputs for a horse of `mass_kg`: per template horse (sorted by
 /// id), the mean of its trials' JRFs resampled to `n` samples and scaled by
 /// `mass_kg / M_trial_horse`; and the trial ids used.
@@ -684,7 +693,7 @@ pub fn template_inputs(
     template: &[(&HorseData, &TrialSummary)],
     mass_kg: f64,
     n: usize,
-) -> (Vec<(String, Vec<f64>, Vec<f64>)>, Vec<String>) {
+) -> (Vec<TemplateInput>, Vec<String>) {
     let mut per_horse: BTreeMap<&str, (Vec<f64>, Vec<f64>, usize)> = BTreeMap::new();
     let mut trials = Vec::new();
     for (h, t) in template {
@@ -706,11 +715,11 @@ pub fn template_inputs(
         .into_iter()
         .map(|(id, (a, b, k))| {
             let k = k as f64;
-            (
-                id.to_string(),
-                a.into_iter().map(|v| v / k).collect(),
-                b.into_iter().map(|v| v / k).collect(),
-            )
+            TemplateInput {
+                horse_id: id.to_string(),
+                fore_top_force_n: a.into_iter().map(|v| v / k).collect(),
+                hip_force_n: b.into_iter().map(|v| v / k).collect(),
+            }
         })
         .collect();
     (horses, trials)
@@ -849,8 +858,8 @@ pub fn predict(
     // The profile is the back force of the mean input (the back model is not linear in
     // its input, so this differs from the mean of the horses' profiles); the spread is
     // over the horses' own profiles.
-    let mean_f1 = pointwise_mean_n(inputs.iter().map(|i| &i.1), n);
-    let mean_f2 = pointwise_mean_n(inputs.iter().map(|i| &i.2), n);
+    let mean_f1 = pointwise_mean_n(inputs.iter().map(|i| &i.fore_top_force_n), n);
+    let mean_f2 = pointwise_mean_n(inputs.iter().map(|i| &i.hip_force_n), n);
     let central = Members {
         profiles: vec![profile_101(&mean_f1, &mean_f2, &c, TEMPLATE_FS_HZ)],
         stride_times_s: vec![stride_s],
@@ -858,14 +867,14 @@ pub fn predict(
     let per_horse = Members {
         profiles: inputs
             .iter()
-            .map(|(_, f1, f2)| profile_101(f1, f2, &c, TEMPLATE_FS_HZ))
+            .map(|i| profile_101(&i.fore_top_force_n, &i.hip_force_n, &c, TEMPLATE_FS_HZ))
             .collect(),
         stride_times_s: vec![stride_s; inputs.len()],
     };
     let note = "spread over the template's horses, each through the back model; it does not include the coefficients' uncertainty";
     let (profile, metrics, _) = summarise(&central, load_kg, UncertaintyBasis::BreedHorses, note)?;
     let (_, _, uncertainty) = summarise(&per_horse, load_kg, UncertaintyBasis::BreedHorses, note)?;
-    from_horses.extend(inputs.iter().map(|i| i.0.clone()));
+    from_horses.extend(inputs.iter().map(|i| i.horse_id.clone()));
     let template_trials: Vec<&TrialSummary> = template.iter().map(|(_, t)| *t).collect();
     Some(Prediction {
         horse_id: horse.id.clone(),

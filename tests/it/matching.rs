@@ -738,3 +738,48 @@ fn the_lame_thoroughbred_is_excluded_when_soundness_is_required() {
         assert!(s.value.unwrap() < 5.0);
     }
 }
+
+#[test]
+fn the_answer_serialises_to_the_shape_of_api_md() {
+    let cands = vec![
+        cand(
+            "a",
+            "Arab",
+            450.0,
+            Some(1.5),
+            Some(numbers(PredictionSource::BreedMass, 1.2, 60.0, 0.9)),
+            Some(1.0),
+        ),
+        cand(
+            "b",
+            "Arab",
+            250.0,
+            Some(1.5),
+            Some(numbers(PredictionSource::Fitted, 1.2, 60.0, 0.9)),
+            Some(1.0),
+        ),
+    ];
+    let needs = Needs {
+        peak_force_n: t(Some(500.0), None),
+        ..Needs::default()
+    };
+    let v = serde_json::to_value(run_match(&request(60.0, needs), &cands).unwrap()).unwrap();
+    let item = &v["items"][0];
+    assert_eq!(item["horse"]["id"], "a");
+    assert_eq!(item["source"], "breed_mass");
+    for k in [
+        "peak_force_n",
+        "range_n",
+        "dynamic_load_factor",
+        "stride_frequency_hz",
+    ] {
+        assert!(item["predicted"][k].is_number(), "predicted.{k}");
+    }
+    assert_eq!(item["checks"][0]["criterion"], "peak_force_n");
+    assert_eq!(item["checks"][0]["target"]["min"], 500.0);
+    assert_eq!(item["checks"][0]["pass"], true);
+    assert!(item["score"].is_number());
+    assert_eq!(v["excluded"][0]["horse_id"], "b");
+    assert_eq!(v["excluded"][0]["reasons"][0]["criterion"], "load_ratio");
+    assert!(v["assumption"].as_str().unwrap().contains("linearly"));
+}

@@ -394,8 +394,12 @@ fn the_template_doubles_the_joint_forces_when_the_mass_doubles() {
     assert_eq!(trials, vec!["s1".to_string()]);
     let (f1, f2) = idealised_walk_forces(N);
     for i in 0..N {
-        assert_relative_eq!(inputs[0].1[i], 2.0 * f1[i], max_relative = 1e-9);
-        assert_relative_eq!(inputs[0].2[i], 2.0 * f2[i], max_relative = 1e-9);
+        assert_relative_eq!(
+            inputs[0].fore_top_force_n[i],
+            2.0 * f1[i],
+            max_relative = 1e-9
+        );
+        assert_relative_eq!(inputs[0].hip_force_n[i], 2.0 * f2[i], max_relative = 1e-9);
     }
 }
 
@@ -534,4 +538,22 @@ fn the_rider_profile_scales_by_rider_mass_over_the_load_and_says_the_assumption(
     );
     assert_eq!(r.assumption, LINEAR_SCALING_ASSUMPTION);
     assert!(rider_profile(&p, 0.0).is_none());
+}
+
+#[test]
+fn a_prediction_serialises_to_the_shape_of_api_md() {
+    // API.md: {source: "fitted" | "breed_mass" | "breed_template", coefficients,
+    // profile: {phase_pct: [101], back_force_n: [101]}, metrics, load_kg}.
+    let h = horse("h", "Arab", 420.0, vec![trial("h1", Side::Left, 1.0, None)]);
+    let all = vec![h.clone()];
+    let p = predict(&h, &breed_models(&all), &all, None).unwrap();
+    let v = serde_json::to_value(&p).unwrap();
+    assert_eq!(v["source"], "breed_mass");
+    assert_eq!(v["profile"]["phase_pct"].as_array().unwrap().len(), 101);
+    assert_eq!(v["profile"]["back_force_n"].as_array().unwrap().len(), 101);
+    assert!(v["coefficients"]["ks1"].is_number());
+    assert!(v["metrics"]["peak_n"].is_number());
+    assert_eq!(v["load_kg"], 12.0);
+    let back: horseback::model::prediction::Prediction = serde_json::from_value(v).unwrap();
+    assert_eq!(back, p);
 }
