@@ -26,6 +26,7 @@ use crate::model::gait::{
 use crate::model::invdyn::{solve_chain, JointLoads};
 use crate::model::kinematics::segment_motion;
 use crate::model::metrics::{phase_pct, profile_metrics, ProfileMetrics};
+use crate::model::prediction::TrialSummary;
 use crate::model::reference::thesis_breed_coefficients;
 use crate::model::segments::{com_position, rms_length, scale, Chain, SegmentTable};
 use crate::model::{Vec2, MODEL_VERSION};
@@ -176,6 +177,27 @@ pub struct TrialResult {
     pub load_kg: f64,
     pub ignored_columns: Vec<String>,
     pub warnings: Vec<String>,
+}
+
+impl TrialResult {
+    /// The summary of this result that predictions are made from.
+    pub fn summary(&self, trial_id: impl Into<String>) -> TrialSummary {
+        let r = self;
+        TrialSummary {
+            trial_id: trial_id.into(),
+            side: r.side,
+            stride_time_s: r.stride.time_s,
+            fs_hz: r.sample_rate_hz,
+            fore_top_force_n: r.series.fore_top_force_n.clone(),
+            hip_force_n: r.series.hip_force_n.clone(),
+            fore_grf_z_peak_n: r.peaks.fore_grf_z_n,
+            hind_grf_z_peak_n: r.peaks.hind_grf_z_n,
+            fit: r.fit.as_ref().map(|f| f.coefficients),
+            fit_r: r.fit.as_ref().map(|f| f.r),
+            load_kg: r.load_kg,
+            model_version: r.model_version.clone(),
+        }
+    }
 }
 
 /// The load assumed when a trial names none: the thesis's protocol (12 kg), for which the

@@ -58,14 +58,8 @@ pub const MAX_COLUMNS: usize = 200;
 /// numbers (a minified JSON, a binary blob) and would only cost memory.
 pub const MAX_LINE_BYTES: usize = 64 << 10;
 
-/// The side the markers and the platform saw.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Side {
-    #[default]
-    Left,
-    Right,
-}
+/// The side the markers and the platform saw (defined with the model, which uses it too).
+pub use crate::model::Side;
 
 /// What rode on the back during the trial.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

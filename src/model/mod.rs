@@ -17,6 +17,15 @@ pub mod reference;
 pub mod segments;
 pub mod stats;
 
+/// The side the markers and the platform saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    #[default]
+    Left,
+    Right,
+}
+
 /// A point or vector in the sagittal plane: `.x` is `y` (craniocaudal, m or N), `.y` is
 /// `z` (vertical). nalgebra's field names are kept; read `v.x` as "y" and `v.y` as "z".
 pub type Vec2 = nalgebra::Vector2<f64>;

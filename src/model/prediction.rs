@@ -47,8 +47,7 @@ use super::metrics::{
 };
 use super::reference::{breed_key, THESIS_HORSES};
 use super::MODEL_VERSION;
-use crate::ingest::Side;
-use crate::pipeline::TrialResult;
+use super::Side;
 
 /// The load assumed for the dynamic load factor when none is given: the thesis's 12 kg.
 pub const DEFAULT_LOAD_KG: f64 = 12.0;
@@ -97,24 +96,6 @@ pub struct TrialSummary {
 }
 
 impl TrialSummary {
-    /// The summary of a processed trial.
-    pub fn from_result(trial_id: impl Into<String>, r: &TrialResult) -> Self {
-        TrialSummary {
-            trial_id: trial_id.into(),
-            side: r.side,
-            stride_time_s: r.stride.time_s,
-            fs_hz: r.sample_rate_hz,
-            fore_top_force_n: r.series.fore_top_force_n.clone(),
-            hip_force_n: r.series.hip_force_n.clone(),
-            fore_grf_z_peak_n: r.peaks.fore_grf_z_n,
-            hind_grf_z_peak_n: r.peaks.hind_grf_z_n,
-            fit: r.fit.as_ref().map(|f| f.coefficients),
-            fit_r: r.fit.as_ref().map(|f| f.r),
-            load_kg: r.load_kg,
-            model_version: r.model_version.clone(),
-        }
-    }
-
     /// The fore top and hip forces when the trial has both, of equal length (≥ 2
     /// samples) and a usable stride.
     pub fn jrfs(&self) -> Option<(&[f64], &[f64])> {

@@ -10,7 +10,7 @@ use horseback::demo::demo_set;
 use horseback::ingest::{parse_csv, IngestOptions};
 use horseback::model::matching::{Criterion, HorseCandidate, PredictedNumbers, Target};
 use horseback::model::prediction::{
-    breed_models, predict, symmetry, HorseData, PredictionSource, Symmetry, TrialSummary,
+    breed_models, predict, symmetry, HorseData, PredictionSource, Symmetry,
 };
 use horseback::model::reference::{breed_key, THESIS_HORSES};
 use horseback::model::G_M_S2;
@@ -564,7 +564,7 @@ fn demo_candidates() -> &'static Vec<HorseCandidate> {
                             .expect("demo trials parse");
                         let r = process(&trial, &ProcessOptions::new(h.mass_kg))
                             .expect("demo trials process");
-                        TrialSummary::from_result(format!("{id}_t{k}"), &r)
+                        r.summary(format!("{id}_t{k}"))
                     })
                     .collect();
                 HorseData {

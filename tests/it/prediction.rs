@@ -360,7 +360,7 @@ fn a_horse_with_its_own_fit_reproduces_that_fits_back_force_profile() {
         breed: "Quarter Horse".into(),
         mass_kg: 454.0,
         height_m: Some(1.5),
-        trials: vec![TrialSummary::from_result("t1", &r)],
+        trials: vec![r.summary("t1")],
     };
     let all = vec![h.clone()];
     let p = predict(&h, &breed_models(&all), &all, None).unwrap();
