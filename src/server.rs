@@ -60,7 +60,9 @@ impl Default for Config {
 
 /// One worker per core.
 pub fn default_workers() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(2)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(2)
 }
 
 /// Structured logs on stderr (stdout carries only the listening line).
@@ -75,7 +77,11 @@ pub fn init_telemetry(filter: &str, json: bool) {
         .with_ansi(ansi)
         .with_writer(std::io::stderr);
     // A second initialisation (tests) keeps the first.
-    let _ = if json { builder.json().try_init() } else { builder.try_init() };
+    let _ = if json {
+        builder.json().try_init()
+    } else {
+        builder.try_init()
+    };
 }
 
 /// Run the server on a new tokio runtime until SIGTERM or Ctrl-C.
@@ -95,8 +101,12 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     let pool = db::connect(&config.database_url, (workers as u32 + 8).max(16))
         .await
         .with_context(|| format!("opening the database {}", config.database_url))?;
-    db::migrate(&pool).await.context("applying the database migrations")?;
-    let (requeued, failed) = jobs::recover(&pool).await.context("re-queueing jobs left running")?;
+    db::migrate(&pool)
+        .await
+        .context("applying the database migrations")?;
+    let (requeued, failed) = jobs::recover(&pool)
+        .await
+        .context("re-queueing jobs left running")?;
     if requeued + failed > 0 {
         warn!(requeued, failed, "jobs were left running by a process that stopped: re-queued (or failed when out of attempts)");
     }
@@ -137,7 +147,11 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
         .context("serving HTTP")?;
 
     let report = worker_pool.shutdown(config.shutdown_grace).await;
-    info!(finished = report.finished, requeued = report.requeued, "workers stopped");
+    info!(
+        finished = report.finished,
+        requeued = report.requeued,
+        "workers stopped"
+    );
     pool.close().await;
     Ok(())
 }
@@ -207,7 +221,9 @@ pub async fn load_demo(app: &App) -> anyhow::Result<usize> {
             };
             match accept_upload(app, &horse.id, upload).await {
                 Ok(Accepted::Created { .. }) | Ok(Accepted::Duplicate { .. }) => {}
-                Err(e) => warn!(horse = %h.name, file = %t.file_name, error = %e, "a demo trial was rejected"),
+                Err(e) => {
+                    warn!(horse = %h.name, file = %t.file_name, error = %e, "a demo trial was rejected")
+                }
             }
         }
     }

@@ -99,7 +99,11 @@ impl ApiError {
     }
 
     pub fn unsupported_media_type(detail: impl Into<String>) -> Self {
-        ApiError::new(StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported-media-type", detail)
+        ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported-media-type",
+            detail,
+        )
     }
 
     pub fn too_large(detail: impl Into<String>) -> Self {
@@ -138,7 +142,12 @@ pub fn type_uri(slug: &str) -> String {
 }
 
 /// A problem+json response for `status` (used for errors made outside the handlers too).
-pub fn problem_response(status: StatusCode, slug: &str, detail: &str, errors: &[Problem]) -> Response {
+pub fn problem_response(
+    status: StatusCode,
+    slug: &str,
+    detail: &str,
+    errors: &[Problem],
+) -> Response {
     let body = ProblemBody {
         type_: type_uri(slug),
         title: status.canonical_reason().unwrap_or("Error"),
@@ -147,14 +156,21 @@ pub fn problem_response(status: StatusCode, slug: &str, detail: &str, errors: &[
         errors,
     };
     let bytes = serde_json::to_vec(&body).expect("a problem body always serialises");
-    (status, [(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON))], bytes).into_response()
+    (
+        status,
+        [(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON))],
+        bytes,
+    )
+        .into_response()
 }
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let mut response = problem_response(self.status, self.slug, &self.detail, &self.errors);
         if let Some(s) = self.retry_after_s {
-            response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
         if let Some(cause) = self.cause {
             response.extensions_mut().insert(InternalCause(cause));
@@ -210,7 +226,10 @@ mod tests {
         assert_eq!(response.status(), StatusCode::INTERNAL_SERVER_ERROR);
         assert_eq!(response.headers()[header::CONTENT_TYPE], PROBLEM_JSON);
         assert_eq!(
-            response.extensions().get::<InternalCause>().map(|c| c.0.as_str()),
+            response
+                .extensions()
+                .get::<InternalCause>()
+                .map(|c| c.0.as_str()),
             Some("disk on fire at /var/secret")
         );
     }

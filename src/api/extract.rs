@@ -34,13 +34,21 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
 
 /// Whether the request says its body is JSON.
 pub fn is_json(headers: &HeaderMap) -> bool {
-    media_type(headers).is_some_and(|m| m == "application/json" || (m.starts_with("application/") && m.ends_with("+json")))
+    media_type(headers).is_some_and(|m| {
+        m == "application/json" || (m.starts_with("application/") && m.ends_with("+json"))
+    })
 }
 
 /// The request's media type, lower case, without parameters.
 pub fn media_type(headers: &HeaderMap) -> Option<String> {
     let v = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
-    Some(v.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
+    Some(
+        v.split(';')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_ascii_lowercase(),
+    )
 }
 
 /// The whole body; a body over the limit is a 413 problem.
@@ -53,7 +61,10 @@ pub async fn body_bytes<S: Send + Sync>(req: Request, state: &S) -> Result<Bytes
                 super::BODY_LIMIT_BYTES >> 20
             ))
         } else {
-            ApiError::bad_request(format!("the request body could not be read: {}", rejection.body_text()))
+            ApiError::bad_request(format!(
+                "the request body could not be read: {}",
+                rejection.body_text()
+            ))
         }
     })
 }
@@ -69,7 +80,9 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let path = e.path().to_string();
     let inner = e.into_inner();
     if !inner.is_data() {
-        return Err(ApiError::bad_request(format!("the request body is not valid JSON: {inner}")));
+        return Err(ApiError::bad_request(format!(
+            "the request body is not valid JSON: {inner}"
+        )));
     }
     let message = inner.to_string();
     let field = field_of(&path, &message);
@@ -113,7 +126,12 @@ impl<S: Send + Sync> FromRequestParts<S> for QueryMap {
         let q = parts.uri.query().unwrap_or("");
         axum::extract::Query::<Vec<(String, String)>>::try_from_uri(&parts.uri)
             .map(|axum::extract::Query(pairs)| QueryMap(pairs.into_iter().collect()))
-            .map_err(|e| ApiError::bad_request(format!("the query string `{q}` is not valid: {}", e.body_text())))
+            .map_err(|e| {
+                ApiError::bad_request(format!(
+                    "the query string `{q}` is not valid: {}",
+                    e.body_text()
+                ))
+            })
     }
 }
 
@@ -128,7 +146,10 @@ impl QueryMap {
                 field: Some(k.clone()),
                 column: None,
                 line: None,
-                message: format!("unknown query parameter `{k}`; this endpoint takes {}", known.join(", ")),
+                message: format!(
+                    "unknown query parameter `{k}`; this endpoint takes {}",
+                    known.join(", ")
+                ),
             })
             .collect();
         if errors.is_empty() {
@@ -162,7 +183,10 @@ impl QueryMap {
         self.get("after")
             .map(|v| {
                 Uuid::parse_str(v).map_err(|_| {
-                    ApiError::field("after", format!("`{v}` is not an id: give the `next` of the previous page"))
+                    ApiError::field(
+                        "after",
+                        format!("`{v}` is not an id: give the `next` of the previous page"),
+                    )
                 })
             })
             .transpose()
@@ -206,7 +230,8 @@ mod tests {
         assert_eq!(e.errors[0].field.as_deref(), Some("mass_kg"));
         let e = parse_json::<Outer>(br#"{"mass_kg": 1, "com": {}}"#).unwrap_err();
         assert_eq!(e.errors[0].field.as_deref(), Some("com.y_m"));
-        let e = parse_json::<Outer>(br#"{"mass_kg": 1, "com": {"y_m": []}, "masss": 2}"#).unwrap_err();
+        let e =
+            parse_json::<Outer>(br#"{"mass_kg": 1, "com": {"y_m": []}, "masss": 2}"#).unwrap_err();
         assert_eq!(e.errors[0].field.as_deref(), Some("masss"));
         let e = parse_json::<Outer>(br#"{"mass_kg": 1, "#).unwrap_err();
         assert_eq!(e.status, axum::http::StatusCode::BAD_REQUEST);

@@ -71,7 +71,9 @@ pub struct UpdateHorse {
 
 /// A field that is present (`Some`), maybe as `null` (`Some(None)`); absent is `None` by
 /// `#[serde(default)]`.
-fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<Option<T>>, D::Error> {
+fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<Option<T>>, D::Error> {
     Option::<T>::deserialize(d).map(Some)
 }
 
@@ -175,11 +177,21 @@ fn problem(field: &str, message: String) -> Problem {
     }
 }
 
-fn check_range(field: &str, v: f64, (low, high): (f64, f64), low_open: bool, unit: &str, out: &mut Vec<Problem>) {
+fn check_range(
+    field: &str,
+    v: f64,
+    (low, high): (f64, f64),
+    low_open: bool,
+    unit: &str,
+    out: &mut Vec<Problem>,
+) {
     let ok = v.is_finite() && (if low_open { v > low } else { v >= low }) && v <= high;
     if !ok {
         let open = if low_open { "(" } else { "[" };
-        out.push(problem(field, format!("{v} {unit} is out of range: give a value in {open}{low}, {high}] {unit}")));
+        out.push(problem(
+            field,
+            format!("{v} {unit} is out of range: give a value in {open}{low}, {high}] {unit}"),
+        ));
     }
 }
 
@@ -187,14 +199,20 @@ fn check_text(field: &str, v: &str, max: usize, required: bool, out: &mut Vec<Pr
     if required && v.trim().is_empty() {
         out.push(problem(field, format!("`{field}` must not be empty")));
     } else if v.chars().count() > max {
-        out.push(problem(field, format!("`{field}` is longer than {max} characters")));
+        out.push(problem(
+            field,
+            format!("`{field}` is longer than {max} characters"),
+        ));
     }
 }
 
 fn check_breed(v: &str, out: &mut Vec<Problem>) {
     check_text("breed", v, bounds::BREED_CHARS, true, out);
     if !v.trim().is_empty() && breed_key(v).is_empty() {
-        out.push(problem("breed", format!("`{v}` has no letter or digit to make a breed key from")));
+        out.push(problem(
+            "breed",
+            format!("`{v}` has no letter or digit to make a breed key from"),
+        ));
     }
 }
 
@@ -295,11 +313,19 @@ pub fn horse_location(id: &str) -> String {
         (status = 422, description = "A field is missing or out of bounds (`errors` names it)", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn create_horse(State(state): State<AppState>, ApiJson(body): ApiJson<CreateHorse>) -> Result<Response, ApiError> {
+pub async fn create_horse(
+    State(state): State<AppState>,
+    ApiJson(body): ApiJson<CreateHorse>,
+) -> Result<Response, ApiError> {
     let new = body.validate()?;
     let horse = db::horses::insert(&state.db, &new).await?;
     let location = horse_location(&horse.id);
-    Ok((StatusCode::CREATED, [(header::LOCATION, location)], Json(Horse::from(horse))).into_response())
+    Ok((
+        StatusCode::CREATED,
+        [(header::LOCATION, location)],
+        Json(Horse::from(horse)),
+    )
+        .into_response())
 }
 
 /// List horses, oldest first.
@@ -316,7 +342,10 @@ pub async fn create_horse(State(state): State<AppState>, ApiJson(body): ApiJson<
         (status = 422, description = "A query parameter is wrong", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn list_horses(State(state): State<AppState>, query: QueryMap) -> Result<Json<HorsePage>, ApiError> {
+pub async fn list_horses(
+    State(state): State<AppState>,
+    query: QueryMap,
+) -> Result<Json<HorsePage>, ApiError> {
     query.only(&["breed", "q", "limit", "after"])?;
     let filter = HorseFilter {
         breed_key: query.get("breed").map(breed_key),
@@ -340,9 +369,14 @@ pub async fn list_horses(State(state): State<AppState>, query: QueryMap) -> Resu
         (status = 404, description = "No such horse", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn find_horse(State(state): State<AppState>, Path(id): Path<String>) -> Result<Json<Horse>, ApiError> {
+pub async fn find_horse(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Horse>, ApiError> {
     let id = parse_id(&id, "horse")?;
-    let horse = db::horses::find(&state.db, &id).await?.ok_or_else(|| no_horse(&id))?;
+    let horse = db::horses::find(&state.db, &id)
+        .await?
+        .ok_or_else(|| no_horse(&id))?;
     Ok(Json(horse.into()))
 }
 
@@ -368,7 +402,9 @@ pub async fn update_horse(
 ) -> Result<Json<Horse>, ApiError> {
     let id = parse_id(&id, "horse")?;
     let changes = body.validate()?;
-    let horse = db::horses::update(&state.db, &id, &changes).await?.ok_or_else(|| no_horse(&id))?;
+    let horse = db::horses::update(&state.db, &id, &changes)
+        .await?
+        .ok_or_else(|| no_horse(&id))?;
     crate::jobs::on_horse_changed(&state.db, &id).await;
     Ok(Json(horse.into()))
 }
@@ -382,7 +418,10 @@ pub async fn update_horse(
         (status = 404, description = "No such horse", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn delete_horse(State(state): State<AppState>, Path(id): Path<String>) -> Result<StatusCode, ApiError> {
+pub async fn delete_horse(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
     let id = parse_id(&id, "horse")?;
     if db::horses::delete(&state.db, &id).await? {
         Ok(StatusCode::NO_CONTENT)

@@ -73,7 +73,10 @@ pub fn job_location(id: &str) -> String {
         (status = 404, description = "No such job", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn find_job(State(state): State<AppState>, Path(id): Path<String>) -> Result<Json<Job>, ApiError> {
+pub async fn find_job(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Job>, ApiError> {
     let id = parse_id(&id, "job")?;
     let job = db::jobs::find(&state.db, &id)
         .await?

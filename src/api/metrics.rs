@@ -41,7 +41,9 @@ impl HttpMetrics {
             .position(|b| seconds <= *b)
             .unwrap_or(LATENCY_BUCKETS_S.len());
         let mut map = self.series.lock().unwrap_or_else(|p| p.into_inner());
-        let s = map.entry((method.to_string(), route.to_string(), status)).or_default();
+        let s = map
+            .entry((method.to_string(), route.to_string(), status))
+            .or_default();
         s.count += 1;
         s.sum_s += seconds;
         s.buckets[bucket] += 1;
@@ -50,7 +52,8 @@ impl HttpMetrics {
     /// The request count of one series (tests).
     pub fn count(&self, method: &str, route: &str, status: u16) -> u64 {
         let map = self.series.lock().unwrap_or_else(|p| p.into_inner());
-        map.get(&(method.to_string(), route.to_string(), status)).map_or(0, |s| s.count)
+        map.get(&(method.to_string(), route.to_string(), status))
+            .map_or(0, |s| s.count)
     }
 
     fn render(&self, out: &mut String) {
@@ -61,7 +64,12 @@ impl HttpMetrics {
         out.push_str("# TYPE horseback_http_requests_total counter\n");
         for k in &keys {
             let s = &map[k];
-            let _ = writeln!(out, "horseback_http_requests_total{{{}}} {}", labels(k), s.count);
+            let _ = writeln!(
+                out,
+                "horseback_http_requests_total{{{}}} {}",
+                labels(k),
+                s.count
+            );
         }
         out.push_str("# HELP horseback_http_request_duration_seconds Time to answer HTTP requests, by method, route and status.\n");
         out.push_str("# TYPE horseback_http_request_duration_seconds histogram\n");
@@ -71,22 +79,42 @@ impl HttpMetrics {
             let mut cumulative = 0;
             for (i, b) in LATENCY_BUCKETS_S.iter().enumerate() {
                 cumulative += s.buckets[i];
-                let _ = writeln!(out, "horseback_http_request_duration_seconds_bucket{{{l},le=\"{b}\"}} {cumulative}");
+                let _ = writeln!(
+                    out,
+                    "horseback_http_request_duration_seconds_bucket{{{l},le=\"{b}\"}} {cumulative}"
+                );
             }
             cumulative += s.buckets[LATENCY_BUCKETS_S.len()];
-            let _ = writeln!(out, "horseback_http_request_duration_seconds_bucket{{{l},le=\"+Inf\"}} {cumulative}");
-            let _ = writeln!(out, "horseback_http_request_duration_seconds_sum{{{l}}} {}", s.sum_s);
-            let _ = writeln!(out, "horseback_http_request_duration_seconds_count{{{l}}} {}", s.count);
+            let _ = writeln!(
+                out,
+                "horseback_http_request_duration_seconds_bucket{{{l},le=\"+Inf\"}} {cumulative}"
+            );
+            let _ = writeln!(
+                out,
+                "horseback_http_request_duration_seconds_sum{{{l}}} {}",
+                s.sum_s
+            );
+            let _ = writeln!(
+                out,
+                "horseback_http_request_duration_seconds_count{{{l}}} {}",
+                s.count
+            );
         }
     }
 }
 
 fn escape(v: &str) -> String {
-    v.replace('\\', "\\\\").replace('"', "\\\"").replace('\n', "\\n")
+    v.replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n")
 }
 
 fn labels((method, route, status): &(String, String, u16)) -> String {
-    format!("method=\"{}\",route=\"{}\",status=\"{status}\"", escape(method), escape(route))
+    format!(
+        "method=\"{}\",route=\"{}\",status=\"{status}\"",
+        escape(method),
+        escape(route)
+    )
 }
 
 /// The whole exposition: HTTP series, then the queue (`jobs` from the database).
@@ -98,7 +126,12 @@ pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts) -> String {
     let _ = writeln!(out, "horseback_jobs_queue_depth {}", jobs.queued);
     out.push_str("# HELP horseback_jobs Jobs in the database, by status.\n");
     out.push_str("# TYPE horseback_jobs gauge\n");
-    for (status, n) in [("queued", jobs.queued), ("running", jobs.running), ("done", jobs.done), ("failed", jobs.failed)] {
+    for (status, n) in [
+        ("queued", jobs.queued),
+        ("running", jobs.running),
+        ("done", jobs.done),
+        ("failed", jobs.failed),
+    ] {
         let _ = writeln!(out, "horseback_jobs{{status=\"{status}\"}} {n}");
     }
     let o = &queue.outcomes;
@@ -110,9 +143,14 @@ pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts) -> String {
         ("retried", o.retried.load(Ordering::Relaxed)),
         ("lost", o.lost.load(Ordering::Relaxed)),
     ] {
-        let _ = writeln!(out, "horseback_job_outcomes_total{{outcome=\"{outcome}\"}} {n}");
+        let _ = writeln!(
+            out,
+            "horseback_job_outcomes_total{{outcome=\"{outcome}\"}} {n}"
+        );
     }
-    out.push_str("# HELP horseback_job_compute_seconds_total Time the workers spent running the model.\n");
+    out.push_str(
+        "# HELP horseback_job_compute_seconds_total Time the workers spent running the model.\n",
+    );
     out.push_str("# TYPE horseback_job_compute_seconds_total counter\n");
     let _ = writeln!(
         out,
@@ -139,7 +177,9 @@ mod tests {
         m.record("GET", "/a", 200, 100.0);
         let mut out = String::new();
         m.render(&mut out);
-        assert!(out.contains("horseback_http_requests_total{method=\"GET\",route=\"/a\",status=\"200\"} 3"));
+        assert!(out.contains(
+            "horseback_http_requests_total{method=\"GET\",route=\"/a\",status=\"200\"} 3"
+        ));
         assert!(out.contains("route=\"/a\",status=\"200\",le=\"0.0005\"} 1\n"));
         assert!(out.contains("route=\"/a\",status=\"200\",le=\"0.005\"} 2\n"));
         assert!(out.contains("route=\"/a\",status=\"200\",le=\"30\"} 2\n"));

@@ -22,9 +22,12 @@ pub async fn track_metrics(State(state): State<AppState>, req: Request, next: Ne
         .map(|p| p.as_str().to_string())
         .unwrap_or_else(|| "unmatched".to_string());
     let response = next.run(req).await;
-    state
-        .metrics
-        .record(method.as_str(), &route, response.status().as_u16(), started.elapsed().as_secs_f64());
+    state.metrics.record(
+        method.as_str(),
+        &route,
+        response.status().as_u16(),
+        started.elapsed().as_secs_f64(),
+    );
     response
 }
 
@@ -100,4 +103,21 @@ pub fn panic_response(panic: Box<dyn std::any::Any + Send + 'static>) -> Respons
         .or_else(|| panic.downcast_ref::<&str>().copied())
         .unwrap_or("(no message)");
     super::error::ApiError::internal(format!("a handler panicked: {message}")).into_response()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_is_a_500_problem_whose_message_is_logged_not_sent() {
+        let r = panic_response(Box::new("index out of bounds: secret"));
+        assert_eq!(r.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(r.headers()[header::CONTENT_TYPE], PROBLEM_JSON);
+        let cause = r
+            .extensions()
+            .get::<InternalCause>()
+            .expect("cause kept for the log");
+        assert!(cause.0.contains("secret"));
+    }
 }

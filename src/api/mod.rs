@@ -68,7 +68,11 @@ struct ApiDoc;
 fn routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(horses::list_horses, horses::create_horse))
-        .routes(routes!(horses::find_horse, horses::update_horse, horses::delete_horse))
+        .routes(routes!(
+            horses::find_horse,
+            horses::update_horse,
+            horses::delete_horse
+        ))
         .routes(routes!(trials::list_trials, trials::create_trial))
         .routes(routes!(trials::find_trial))
         .routes(routes!(trials::find_trial_series))
@@ -98,27 +102,39 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
     let problem = |description: &str| -> RefOr<utoipa::openapi::Response> {
         ResponseBuilder::new()
             .description(description)
-            .content(error::PROBLEM_JSON, Content::new(Some(Ref::from_schema_name("Problem"))))
+            .content(
+                error::PROBLEM_JSON,
+                Content::new(Some(Ref::from_schema_name("Problem"))),
+            )
             .build()
             .into()
     };
     for item in api.paths.paths.values_mut() {
-        let ops = [&mut item.get, &mut item.delete, &mut item.post, &mut item.patch, &mut item.put];
+        let ops = [
+            &mut item.get,
+            &mut item.delete,
+            &mut item.post,
+            &mut item.patch,
+            &mut item.put,
+        ];
         for op in ops {
             let Some(op) = op.as_mut() else { continue };
             let has_body = op.request_body.is_some();
             let r = &mut op.responses.responses;
-            r.entry("500".into())
-                .or_insert_with(|| problem("An internal error (logged with the request id; the cause is not sent)"));
-            r.entry("503".into())
-                .or_insert_with(|| problem("The request timed out, or the database was busy: retry"));
+            r.entry("500".into()).or_insert_with(|| {
+                problem("An internal error (logged with the request id; the cause is not sent)")
+            });
+            r.entry("503".into()).or_insert_with(|| {
+                problem("The request timed out, or the database was busy: retry")
+            });
             if has_body {
                 r.entry("413".into())
                     .or_insert_with(|| problem("The body is larger than the server accepts"));
                 r.entry("400".into())
                     .or_insert_with(|| problem("The body could not be read"));
-                r.entry("415".into())
-                    .or_insert_with(|| problem("The body's Content-Type is not one this operation takes"));
+                r.entry("415".into()).or_insert_with(|| {
+                    problem("The body's Content-Type is not one this operation takes")
+                });
             }
         }
     }

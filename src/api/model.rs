@@ -6,8 +6,8 @@ use axum::Json;
 use super::error::ApiError;
 use super::extract::ApiJson;
 use super::schemas::{
-    FitRequestDoc, FitResultDoc, InverseDynamicsRequestDoc, InverseDynamicsResponseDoc, ProblemDoc, SimulateRequestDoc,
-    SimulateResponseDoc,
+    FitRequestDoc, FitResultDoc, InverseDynamicsRequestDoc, InverseDynamicsResponseDoc, ProblemDoc,
+    SimulateRequestDoc, SimulateResponseDoc,
 };
 use crate::requests::fit::{FitRequest, FitResponse};
 use crate::requests::inverse_dynamics::{InverseDynamicsRequest, InverseDynamicsResponse};
@@ -24,7 +24,9 @@ use crate::requests::simulate::{SimulateRequest, SimulateResponse};
         (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn simulate(ApiJson(req): ApiJson<SimulateRequest>) -> Result<Json<SimulateResponse>, ApiError> {
+pub async fn simulate(
+    ApiJson(req): ApiJson<SimulateRequest>,
+) -> Result<Json<SimulateResponse>, ApiError> {
     // Linear in the stride's samples (a few hundred): cheaper than a hop to the blocking pool.
     Ok(Json(crate::requests::simulate::simulate(req)?))
 }
@@ -60,6 +62,9 @@ pub async fn fit(ApiJson(req): ApiJson<FitRequest>) -> Result<Json<FitResponse>,
 pub async fn inverse_dynamics(
     ApiJson(req): ApiJson<InverseDynamicsRequest>,
 ) -> Result<Json<InverseDynamicsResponse>, ApiError> {
-    let result = tokio::task::spawn_blocking(move || crate::requests::inverse_dynamics::inverse_dynamics(&req)).await??;
+    let result = tokio::task::spawn_blocking(move || {
+        crate::requests::inverse_dynamics::inverse_dynamics(&req)
+    })
+    .await??;
     Ok(Json(result))
 }

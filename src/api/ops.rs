@@ -90,7 +90,10 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
     let jobs = db::jobs::counts(&state.db).await?;
     let text = super::metrics::render(&state.metrics, &state.queue, jobs);
     Ok((
-        [(header::CONTENT_TYPE, HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"))],
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),
+        )],
         text,
     )
         .into_response())

@@ -17,8 +17,8 @@ use super::error::ApiError;
 use super::extract::{body_bytes, media_type, parse_id, QueryMap};
 use super::horses::no_horse;
 use super::schemas::{
-    CoefficientSourceDoc, CoefficientsDoc, FitResultDoc, MetadataDoc, ModelKindDoc, PeaksDoc, ProblemDoc,
-    ProfileMetricsDoc, SegmentDoc, SeriesDoc, StrideDoc,
+    CoefficientSourceDoc, CoefficientsDoc, FitResultDoc, MetadataDoc, ModelKindDoc, PeaksDoc,
+    ProblemDoc, ProfileMetricsDoc, SegmentDoc, SeriesDoc, StrideDoc,
 };
 use crate::db;
 use crate::db::trials::{Format, NewTrial, Requeued, Stored};
@@ -49,8 +49,14 @@ pub struct Upload {
 /// What accepting an upload did.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Accepted {
-    Created { trial_id: String, job_id: String, warnings: Vec<String> },
-    Duplicate { trial_id: String },
+    Created {
+        trial_id: String,
+        job_id: String,
+        warnings: Vec<String>,
+    },
+    Duplicate {
+        trial_id: String,
+    },
 }
 
 /// `202` answer to an upload: the trial and the job that will process it.
@@ -224,10 +230,12 @@ fn queue_full() -> ApiError {
 /// A problem from a model refusal message: messages that begin with a column name
 /// (`grf_z_n: …`) name it.
 fn process_problem(message: &str) -> Problem {
-    let column = message
-        .split_once(": ")
-        .map(|(head, _)| head)
-        .filter(|h| !h.is_empty() && h.len() <= 40 && h.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_'));
+    let column = message.split_once(": ").map(|(head, _)| head).filter(|h| {
+        !h.is_empty()
+            && h.len() <= 40
+            && h.bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+    });
     Problem {
         field: column.is_none().then(|| "file".to_string()),
         column: column.map(str::to_string),
@@ -263,7 +271,9 @@ fn validate(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Validated, Api
         Ok(w) => warnings = w,
         // Stored, and refused with this reason when processed (TRIAL_FORMAT.md: "another gait
         // is stored and refused for modelling with a clear reason").
-        Err(ProcessError::Refused(reason)) => warnings.push(format!("the model will refuse this trial: {reason}")),
+        Err(ProcessError::Refused(reason)) => {
+            warnings.push(format!("the model will refuse this trial: {reason}"))
+        }
         Err(ProcessError::Unusable(reason)) => {
             return Err(ApiError::invalid(
                 format!("the trial cannot be processed: {reason}"),
@@ -287,8 +297,14 @@ fn validate(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Validated, Api
 /// Accept an upload for a horse: validate it (nothing is stored when it is rejected),
 /// store it as received with its job in one transaction, and wake a worker. The API and
 /// the demo loader both come through here.
-pub async fn accept_upload(app: &App, horse_id: &str, upload: Upload) -> Result<Accepted, ApiError> {
-    let horse = db::horses::find(&app.db, horse_id).await?.ok_or_else(|| no_horse(horse_id))?;
+pub async fn accept_upload(
+    app: &App,
+    horse_id: &str,
+    upload: Upload,
+) -> Result<Accepted, ApiError> {
+    let horse = db::horses::find(&app.db, horse_id)
+        .await?
+        .ok_or_else(|| no_horse(horse_id))?;
     if upload.bytes.len() > MAX_UPLOAD_BYTES {
         return Err(ApiError::too_large(format!(
             "the trial file is {} bytes; at most {MAX_UPLOAD_BYTES} ({} MiB) are accepted: split the recording into trials",
@@ -297,7 +313,10 @@ pub async fn accept_upload(app: &App, horse_id: &str, upload: Upload) -> Result<
         )));
     }
     if upload.bytes.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(ApiError::field("file", "the upload is empty: send a trial file (TRIAL_FORMAT.md)"));
+        return Err(ApiError::field(
+            "file",
+            "the upload is empty: send a trial file (TRIAL_FORMAT.md)",
+        ));
     }
     let sha = sha256_hex(&upload.bytes);
     if let Some(existing) = db::trials::find_by_hash(&app.db, horse_id, &sha).await? {
@@ -331,7 +350,9 @@ pub async fn accept_upload(app: &App, horse_id: &str, upload: Upload) -> Result<
         warnings: checked.warnings.clone(),
     };
     let limits = &app.queue.config;
-    match db::trials::insert_with_job(&app.db, &new, limits.max_attempts, limits.queue_limit).await? {
+    match db::trials::insert_with_job(&app.db, &new, limits.max_attempts, limits.queue_limit)
+        .await?
+    {
         Stored::Created { trial_id, job_id } => {
             app.queue.wake();
             tracing::info!(trial.id = %trial_id, job.id = %job_id, horse.id = %horse_id, "trial accepted");
@@ -347,7 +368,9 @@ pub async fn accept_upload(app: &App, horse_id: &str, upload: Upload) -> Result<
 }
 
 /// Request options out of the metadata fields.
-fn take_options(fields: &mut BTreeMap<String, String>) -> Result<(TrialOptions, Option<String>), ApiError> {
+fn take_options(
+    fields: &mut BTreeMap<String, String>,
+) -> Result<(TrialOptions, Option<String>), ApiError> {
     let mut options = TrialOptions::default();
     if let Some(raw) = fields.remove("marker_map").filter(|s| !s.trim().is_empty()) {
         options.marker_map = serde_json::from_str(&raw).map_err(|e| {
@@ -361,7 +384,12 @@ fn take_options(fields: &mut BTreeMap<String, String>) -> Result<(TrialOptions, 
         options.model = Some(match raw.trim().to_ascii_lowercase().as_str() {
             "full" => ModelKind::Full,
             "approximate" => ModelKind::Approximate,
-            _ => return Err(ApiError::field("model", format!("`{raw}` is not a model: use `full` or `approximate`"))),
+            _ => {
+                return Err(ApiError::field(
+                    "model",
+                    format!("`{raw}` is not a model: use `full` or `approximate`"),
+                ))
+            }
         });
     }
     let file_name = fields.remove("file_name").filter(|s| !s.trim().is_empty());
@@ -389,10 +417,22 @@ fn format_of_media_type(m: &str) -> Option<Format> {
 
 /// A form's file part: by its media type, else its file name, else its first byte.
 fn format_of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) -> Format {
-    if let Some(f) = media.map(|m| m.split(';').next().unwrap_or("").trim().to_ascii_lowercase()).and_then(|m| format_of_media_type(&m)) {
+    if let Some(f) = media
+        .map(|m| {
+            m.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        })
+        .and_then(|m| format_of_media_type(&m))
+    {
         return f;
     }
-    match file_name.and_then(|n| n.rsplit_once('.')).map(|(_, ext)| ext.to_ascii_lowercase()) {
+    match file_name
+        .and_then(|n| n.rsplit_once('.'))
+        .map(|(_, ext)| ext.to_ascii_lowercase())
+    {
         Some(ext) if ext == "json" => return Format::Json,
         Some(ext) if ["csv", "txt", "tsv"].contains(&ext.as_str()) => return Format::Csv,
         _ => {}
@@ -420,15 +460,18 @@ async fn read_upload(state: &AppState, query: QueryMap, req: Request) -> Result<
     let mut fields = query.0;
     let media = media_type(req.headers()).unwrap_or_default();
     let (bytes, format, part_name) = if media == "multipart/form-data" {
-        let mut form = Multipart::from_request(req, state)
-            .await
-            .map_err(|e| ApiError::bad_request(format!("the form could not be read: {}", e.body_text())))?;
+        let mut form = Multipart::from_request(req, state).await.map_err(|e| {
+            ApiError::bad_request(format!("the form could not be read: {}", e.body_text()))
+        })?;
         let mut file: Option<(Bytes, Format, Option<String>)> = None;
         while let Some(field) = form.next_field().await.map_err(multipart_error)? {
             let name = field.name().unwrap_or("").to_string();
             if name == "file" {
                 if file.is_some() {
-                    return Err(ApiError::field("file", "the form has more than one `file`: upload one trial per request"));
+                    return Err(ApiError::field(
+                        "file",
+                        "the form has more than one `file`: upload one trial per request",
+                    ));
                 }
                 let part_type = field.content_type().map(str::to_string);
                 let part_name = field.file_name().map(str::to_string);
@@ -440,7 +483,12 @@ async fn read_upload(state: &AppState, query: QueryMap, req: Request) -> Result<
                 fields.insert(name, text);
             }
         }
-        file.ok_or_else(|| ApiError::field("file", "the form has no `file` field: add the trial file as `file`"))?
+        file.ok_or_else(|| {
+            ApiError::field(
+                "file",
+                "the form has no `file` field: add the trial file as `file`",
+            )
+        })?
     } else {
         let format = match format_of_media_type(&media) {
             Some(f) => f,
@@ -520,7 +568,11 @@ pub async fn create_trial(
     }
     let upload = read_upload(&state, query, req).await?;
     match accept_upload(&state, &horse_id, upload).await? {
-        Accepted::Created { trial_id, job_id, warnings } => {
+        Accepted::Created {
+            trial_id,
+            job_id,
+            warnings,
+        } => {
             let location = trial_location(&trial_id);
             let body = TrialAccepted {
                 trial_id,
@@ -528,11 +580,21 @@ pub async fn create_trial(
                 status: "queued".to_string(),
                 warnings,
             };
-            Ok((StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(body)).into_response())
+            Ok((
+                StatusCode::ACCEPTED,
+                [(header::LOCATION, location)],
+                Json(body),
+            )
+                .into_response())
         }
         Accepted::Duplicate { trial_id } => {
             let trial = trial_view(&state, &trial_id).await?;
-            Ok((StatusCode::OK, [(header::LOCATION, trial_location(&trial_id))], Json(trial)).into_response())
+            Ok((
+                StatusCode::OK,
+                [(header::LOCATION, trial_location(&trial_id))],
+                Json(trial),
+            )
+                .into_response())
         }
     }
 }
@@ -562,7 +624,10 @@ pub async fn list_trials(
     let status = query.get("status");
     if let Some(s) = status {
         if !["queued", "running", "done", "failed"].contains(&s) {
-            return Err(ApiError::field("status", format!("`{s}` is not a status: use queued, running, done or failed")));
+            return Err(ApiError::field(
+                "status",
+                format!("`{s}` is not a status: use queued, running, done or failed"),
+            ));
         }
     }
     let (after, limit) = (query.after()?, query.limit()?);
@@ -606,7 +671,9 @@ pub(crate) fn no_trial(id: &str) -> ApiError {
 
 /// A trial as the API shows it.
 async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
-    let t = db::trials::find(&app.db, id).await?.ok_or_else(|| no_trial(id))?;
+    let t = db::trials::find(&app.db, id)
+        .await?
+        .ok_or_else(|| no_trial(id))?;
     let stored = db::results::find_summary(&app.db, id).await?;
     let (mut stride, mut results, mut fit, mut model_version) = (None, None, None, None);
     if let Some(s) = stored {
@@ -623,7 +690,8 @@ async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
                 Some(f)
             }
         };
-        let strings = |v: serde_json::Value| -> Vec<String> { serde_json::from_value(v).unwrap_or_default() };
+        let strings =
+            |v: serde_json::Value| -> Vec<String> { serde_json::from_value(v).unwrap_or_default() };
         results = Some(TrialResults {
             model: take("model"),
             side: take("side").as_str().unwrap_or_default().to_string(),
@@ -685,7 +753,10 @@ async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn find_trial(State(state): State<AppState>, Path(id): Path<String>) -> Result<Json<Trial>, ApiError> {
+pub async fn find_trial(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Trial>, ApiError> {
     let id = parse_id(&id, "trial")?;
     Ok(Json(trial_view(&state, &id).await?))
 }
@@ -734,8 +805,14 @@ pub fn series_csv(s: &Series) -> String {
         ("hind_grf_z_n".into(), Some(&s.hind_grf_z_n)),
         ("back_force_model_n".into(), Some(&s.back_force_model_n)),
         ("back_force_offset_n".into(), Some(&s.back_force_offset_n)),
-        ("back_force_peak_to_low_n".into(), Some(&s.back_force_peak_to_low_n)),
-        ("back_force_measured_n".into(), s.back_force_measured_n.as_deref()),
+        (
+            "back_force_peak_to_low_n".into(),
+            Some(&s.back_force_peak_to_low_n),
+        ),
+        (
+            "back_force_measured_n".into(),
+            s.back_force_measured_n.as_deref(),
+        ),
     ];
     for j in &s.joints {
         let chain = j.chain.as_str();
@@ -797,24 +874,44 @@ pub async fn find_trial_series(
     query.only(&["format"])?;
     let format = query.get("format").unwrap_or("json").to_ascii_lowercase();
     if format != "json" && format != "csv" {
-        return Err(ApiError::field("format", format!("`{format}` is not a series format: use `json` or `csv`")));
+        return Err(ApiError::field(
+            "format",
+            format!("`{format}` is not a series format: use `json` or `csv`"),
+        ));
     }
     let Some(json) = db::results::find_series_json(&state.db, &id).await? else {
         return Err(not_processed(&state, &id).await);
     };
     if format == "json" {
-        return Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], json).into_response());
+        return Ok((
+            [(
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("application/json"),
+            )],
+            json,
+        )
+            .into_response());
     }
     let csv = tokio::task::spawn_blocking(move || {
         serde_json::from_str::<Series>(&json).map(|s| series_csv(&s))
     })
     .await?
-    .map_err(|e| ApiError::internal(format!("the stored series of trial {id} is unreadable: {e}")))?;
+    .map_err(|e| {
+        ApiError::internal(format!(
+            "the stored series of trial {id} is unreadable: {e}"
+        ))
+    })?;
     let disposition = format!("attachment; filename=\"trial-{id}-series.csv\"");
     Ok((
         [
-            (header::CONTENT_TYPE, HeaderValue::from_static("text/csv; charset=utf-8")),
-            (header::CONTENT_DISPOSITION, HeaderValue::try_from(disposition).map_err(ApiError::internal)?),
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("text/csv; charset=utf-8"),
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
+            ),
         ],
         csv,
     )
@@ -833,10 +930,19 @@ pub async fn find_trial_series(
         (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
-pub async fn find_trial_raw(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+pub async fn find_trial_raw(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
     let id = parse_id(&id, "trial")?;
-    let raw = db::trials::raw(&state.db, &id).await?.ok_or_else(|| no_trial(&id))?;
-    let ext = if raw.content_type == "application/json" { "json" } else { "csv" };
+    let raw = db::trials::raw(&state.db, &id)
+        .await?
+        .ok_or_else(|| no_trial(&id))?;
+    let ext = if raw.content_type == "application/json" {
+        "json"
+    } else {
+        "csv"
+    };
     // The stored name came from a client: keep only harmless characters in the header.
     let name: String = raw
         .file_name
@@ -847,9 +953,18 @@ pub async fn find_trial_raw(State(state): State<AppState>, Path(id): Path<String
     let disposition = format!("attachment; filename=\"{name}\"");
     Ok((
         [
-            (header::CONTENT_TYPE, HeaderValue::try_from(raw.content_type).map_err(ApiError::internal)?),
-            (header::CONTENT_DISPOSITION, HeaderValue::try_from(disposition).map_err(ApiError::internal)?),
-            (header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff")),
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::try_from(raw.content_type).map_err(ApiError::internal)?,
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
+            ),
+            (
+                header::X_CONTENT_TYPE_OPTIONS,
+                HeaderValue::from_static("nosniff"),
+            ),
         ],
         raw.raw,
     )
@@ -868,25 +983,34 @@ pub async fn find_trial_raw(State(state): State<AppState>, Path(id): Path<String
          headers(("retry-after" = u64, description = "Seconds"))),
     )
 )]
-pub async fn reprocess_trial(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+pub async fn reprocess_trial(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
     let id = parse_id(&id, "trial")?;
     let limits = &state.queue.config;
-    let job_id = match db::trials::requeue(&state.db, &id, limits.max_attempts, limits.queue_limit).await? {
-        Requeued::Queued { job_id } => {
-            state.queue.wake();
-            job_id
-        }
-        Requeued::AlreadyActive { job_id } => job_id,
-        Requeued::QueueFull => return Err(queue_full()),
-        Requeued::NotFound => return Err(no_trial(&id)),
-    };
+    let job_id =
+        match db::trials::requeue(&state.db, &id, limits.max_attempts, limits.queue_limit).await? {
+            Requeued::Queued { job_id } => {
+                state.queue.wake();
+                job_id
+            }
+            Requeued::AlreadyActive { job_id } => job_id,
+            Requeued::QueueFull => return Err(queue_full()),
+            Requeued::NotFound => return Err(no_trial(&id)),
+        };
     let body = TrialAccepted {
         trial_id: id.clone(),
         job_id,
         status: "queued".to_string(),
         warnings: Vec::new(),
     };
-    Ok((StatusCode::ACCEPTED, [(header::LOCATION, trial_location(&id))], Json(body)).into_response())
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, trial_location(&id))],
+        Json(body),
+    )
+        .into_response())
 }
 
 /// A labelled SVG plot of a processed trial.
@@ -910,24 +1034,43 @@ pub async fn find_trial_plot(
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "trial")?;
     query.only(&["kind"])?;
-    let (kind, what) = match query.get("kind").unwrap_or("back").to_ascii_lowercase().as_str() {
+    let (kind, what) = match query
+        .get("kind")
+        .unwrap_or("back")
+        .to_ascii_lowercase()
+        .as_str()
+    {
         "back" => (TrialPlot::Back, "back force"),
         "jrf" => (TrialPlot::Jrf, "joint reaction forces"),
         "grf" => (TrialPlot::Grf, "ground reaction forces"),
         other => {
-            return Err(ApiError::field("kind", format!("`{other}` is not a plot: use `back`, `jrf` or `grf`")));
+            return Err(ApiError::field(
+                "kind",
+                format!("`{other}` is not a plot: use `back`, `jrf` or `grf`"),
+            ));
         }
     };
     let Some(result) = db::results::find_full(&state.db, &id).await? else {
         return Err(not_processed(&state, &id).await);
     };
-    let trial = db::trials::find(&state.db, &id).await?.ok_or_else(|| no_trial(&id))?;
+    let trial = db::trials::find(&state.db, &id)
+        .await?
+        .ok_or_else(|| no_trial(&id))?;
     let horse = db::horses::find(&state.db, &trial.horse_id).await?;
     let title = format!(
         "{}, {}: {what}",
         horse.map(|h| h.name).unwrap_or_else(|| "horse".to_string()),
-        trial.file_name.unwrap_or_else(|| format!("trial {}", &id[..8]))
+        trial
+            .file_name
+            .unwrap_or_else(|| format!("trial {}", &id[..8]))
     );
     let svg = tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title)).await?;
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"))], svg).into_response())
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("image/svg+xml"),
+        )],
+        svg,
+    )
+        .into_response())
 }

@@ -121,7 +121,11 @@ pub async fn list(pool: &SqlitePool, filter: &HorseFilter) -> Result<Page<Horse>
 }
 
 /// Apply `changes`; `None` when there is no such horse.
-pub async fn update(pool: &SqlitePool, id: &str, changes: &HorseChanges) -> Result<Option<Horse>, sqlx::Error> {
+pub async fn update(
+    pool: &SqlitePool,
+    id: &str,
+    changes: &HorseChanges,
+) -> Result<Option<Horse>, sqlx::Error> {
     // One statement: a field is replaced when its "given" flag is set, so a single prepared
     // statement covers every combination of changes.
     let done = sqlx::query(
@@ -165,11 +169,16 @@ pub async fn update(pool: &SqlitePool, id: &str, changes: &HorseChanges) -> Resu
 /// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs and prediction.
 /// `false` when there was no such horse.
 pub async fn delete(pool: &SqlitePool, id: &str) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query("DELETE FROM horses WHERE id = ?").bind(id).execute(pool).await?;
+    let done = sqlx::query("DELETE FROM horses WHERE id = ?")
+        .bind(id)
+        .execute(pool)
+        .await?;
     Ok(done.rows_affected() > 0)
 }
 
 /// How many horses there are (the demo set loads only into an empty database).
 pub async fn count(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar("SELECT count(*) FROM horses").fetch_one(pool).await
+    sqlx::query_scalar("SELECT count(*) FROM horses")
+        .fetch_one(pool)
+        .await
 }

@@ -62,12 +62,16 @@ pub(crate) async fn insert_in(
 
 /// Jobs waiting to run (the bounded queue's depth).
 pub(crate) async fn queue_depth_in(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'").fetch_one(conn).await
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'")
+        .fetch_one(conn)
+        .await
 }
 
 /// Jobs waiting to run.
 pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'").fetch_one(pool).await
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'")
+        .fetch_one(pool)
+        .await
 }
 
 /// Jobs by status.
@@ -109,7 +113,11 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
     .bind(worker)
     .fetch_optional(&mut *tx)
     .await?;
-    if let Some(Claimed { trial_id: Some(trial_id), .. }) = &claimed {
+    if let Some(Claimed {
+        trial_id: Some(trial_id),
+        ..
+    }) = &claimed
+    {
         sqlx::query("UPDATE trials SET status = 'running', updated_at = ? WHERE id = ?")
             .bind(&at)
             .bind(trial_id)
@@ -121,7 +129,12 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
 }
 
 /// Record progress (0..1) of a running job, which also says the worker is alive.
-pub async fn set_progress(pool: &SqlitePool, id: &str, worker: &str, progress: f64) -> Result<(), sqlx::Error> {
+pub async fn set_progress(
+    pool: &SqlitePool,
+    id: &str,
+    worker: &str,
+    progress: f64,
+) -> Result<(), sqlx::Error> {
     sqlx::query("UPDATE jobs SET progress = ?, heartbeat_at = ? WHERE id = ? AND status = 'running' AND claimed_by = ?")
         .bind(progress.clamp(0.0, 1.0))
         .bind(now())
@@ -134,7 +147,12 @@ pub async fn set_progress(pool: &SqlitePool, id: &str, worker: &str, progress: f
 
 /// Mark a running job and its trial `failed` with `reason`. `false` when this worker no
 /// longer holds the job (it was released, or the trial deleted).
-pub async fn fail(pool: &SqlitePool, job: &Claimed, worker: &str, reason: &str) -> Result<bool, sqlx::Error> {
+pub async fn fail(
+    pool: &SqlitePool,
+    job: &Claimed,
+    worker: &str,
+    reason: &str,
+) -> Result<bool, sqlx::Error> {
     let at = now();
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query(
@@ -206,7 +224,10 @@ pub async fn retry_later(
 /// that server instance (at shutdown, after the grace period). Attempts are kept, so a job
 /// that kills its process every time ends `failed` once its attempts are used up.
 /// Returns (re-queued, failed).
-pub async fn release_running(pool: &SqlitePool, claimed_by: Option<&str>) -> Result<(u64, u64), sqlx::Error> {
+pub async fn release_running(
+    pool: &SqlitePool,
+    claimed_by: Option<&str>,
+) -> Result<(u64, u64), sqlx::Error> {
     let at = now();
     let mut tx = begin_write(pool).await?;
     let reason = "the server stopped while this job ran, and its attempts are used up";

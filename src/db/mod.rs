@@ -69,7 +69,9 @@ pub async fn connect(url: &str, max_connections: u32) -> Result<SqlitePool, sqlx
     } else {
         SqlitePoolOptions::new().max_connections(max_connections.max(1))
     };
-    pool.acquire_timeout(Duration::from_secs(30)).connect_with(options).await
+    pool.acquire_timeout(Duration::from_secs(30))
+        .connect_with(options)
+        .await
 }
 
 /// Apply the migrations in `migrations/` that this database has not seen.

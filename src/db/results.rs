@@ -150,7 +150,10 @@ pub async fn store(
     .await?;
     match &result.fit {
         None => {
-            sqlx::query("DELETE FROM fits WHERE trial_id = ?").bind(trial_id).execute(&mut *tx).await?;
+            sqlx::query("DELETE FROM fits WHERE trial_id = ?")
+                .bind(trial_id)
+                .execute(&mut *tx)
+                .await?;
         }
         Some(f) => {
             let c = f.coefficients.to_array();
@@ -189,7 +192,10 @@ pub async fn store(
 }
 
 /// The stored result of a trial without its series, if it has one.
-pub async fn find_summary(pool: &SqlitePool, trial_id: &str) -> Result<Option<StoredSummary>, sqlx::Error> {
+pub async fn find_summary(
+    pool: &SqlitePool,
+    trial_id: &str,
+) -> Result<Option<StoredSummary>, sqlx::Error> {
     sqlx::query_as::<_, StoredSummary>(
         "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = ?",
     )
@@ -199,7 +205,10 @@ pub async fn find_summary(pool: &SqlitePool, trial_id: &str) -> Result<Option<St
 }
 
 /// The stored series of a trial (`pipeline::Series` as JSON text), if it has a result.
-pub async fn find_series_json(pool: &SqlitePool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+pub async fn find_series_json(
+    pool: &SqlitePool,
+    trial_id: &str,
+) -> Result<Option<String>, sqlx::Error> {
     sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = ?")
         .bind(trial_id)
         .fetch_optional(pool)
@@ -207,11 +216,15 @@ pub async fn find_series_json(pool: &SqlitePool, trial_id: &str) -> Result<Optio
 }
 
 /// The whole stored result of a trial, series included, if it has one.
-pub async fn find_full(pool: &SqlitePool, trial_id: &str) -> Result<Option<TrialResult>, sqlx::Error> {
-    let row: Option<(String, String)> = sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = ?")
-        .bind(trial_id)
-        .fetch_optional(pool)
-        .await?;
+pub async fn find_full(
+    pool: &SqlitePool,
+    trial_id: &str,
+) -> Result<Option<TrialResult>, sqlx::Error> {
+    let row: Option<(String, String)> =
+        sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = ?")
+            .bind(trial_id)
+            .fetch_optional(pool)
+            .await?;
     let Some((summary, series)) = row else {
         return Ok(None);
     };

@@ -157,11 +157,12 @@ pub async fn insert_with_job(
     .fetch_optional(&mut *tx)
     .await?;
     if inserted.is_none() {
-        let existing: String = sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = ? AND sha256 = ?")
-            .bind(&trial.horse_id)
-            .bind(&trial.sha256)
-            .fetch_one(&mut *tx)
-            .await?;
+        let existing: String =
+            sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = ? AND sha256 = ?")
+                .bind(&trial.horse_id)
+                .bind(&trial.sha256)
+                .fetch_one(&mut *tx)
+                .await?;
         tx.rollback().await?;
         return Ok(Stored::Duplicate { trial_id: existing });
     }
@@ -174,7 +175,8 @@ pub async fn insert_with_job(
         .bind(&trial.raw)
         .execute(&mut *tx)
         .await?;
-    let job_id = super::jobs::insert_in(&mut tx, "process_trial", &trial_id, max_attempts, &at).await?;
+    let job_id =
+        super::jobs::insert_in(&mut tx, "process_trial", &trial_id, max_attempts, &at).await?;
     tx.commit().await?;
     Ok(Stored::Created { trial_id, job_id })
 }
@@ -224,15 +226,24 @@ pub async fn raw(pool: &SqlitePool, id: &str) -> Result<Option<RawUpload>, sqlx:
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Requeued {
     /// A new job was queued.
-    Queued { job_id: String },
+    Queued {
+        job_id: String,
+    },
     /// The trial already has a queued or running job: that one will do.
-    AlreadyActive { job_id: String },
+    AlreadyActive {
+        job_id: String,
+    },
     QueueFull,
     NotFound,
 }
 
 /// Queue the trial for processing again (its results stay until the new ones replace them).
-pub async fn requeue(pool: &SqlitePool, id: &str, max_attempts: u32, queue_limit: u64) -> Result<Requeued, sqlx::Error> {
+pub async fn requeue(
+    pool: &SqlitePool,
+    id: &str,
+    max_attempts: u32,
+    queue_limit: u64,
+) -> Result<Requeued, sqlx::Error> {
     let at = now();
     let mut tx = begin_write(pool).await?;
     // Write first (see `db` module doc): mark the trial queued unless a job is active.
@@ -296,15 +307,29 @@ pub async fn work(pool: &SqlitePool, trial_id: &str) -> Result<Option<Work>, sql
 /// Row counts of every table, for tests that check a rejected request stored nothing.
 pub async fn table_counts(pool: &SqlitePool) -> Result<Vec<(&'static str, i64)>, sqlx::Error> {
     let mut out = Vec::new();
-    for table in ["horses", "trials", "trial_uploads", "trial_results", "fits", "predictions", "jobs"] {
-        let n: i64 = sqlx::query_scalar(&format!("SELECT count(*) FROM {table}")).fetch_one(pool).await?;
+    for table in [
+        "horses",
+        "trials",
+        "trial_uploads",
+        "trial_results",
+        "fits",
+        "predictions",
+        "jobs",
+    ] {
+        let n: i64 = sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
+            .fetch_one(pool)
+            .await?;
         out.push((table, n));
     }
     Ok(out)
 }
 
 /// The trial of this horse with these bytes (by SHA-256), if any.
-pub async fn find_by_hash(pool: &SqlitePool, horse_id: &str, sha256: &str) -> Result<Option<String>, sqlx::Error> {
+pub async fn find_by_hash(
+    pool: &SqlitePool,
+    horse_id: &str,
+    sha256: &str,
+) -> Result<Option<String>, sqlx::Error> {
     sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = ? AND sha256 = ?")
         .bind(horse_id)
         .bind(sha256)

@@ -137,7 +137,10 @@ impl Queue {
 
     /// (alive, started) worker counts: the pool is healthy when they are equal and non-zero.
     pub fn workers(&self) -> (usize, usize) {
-        (self.alive.load(Ordering::SeqCst), self.started.load(Ordering::SeqCst))
+        (
+            self.alive.load(Ordering::SeqCst),
+            self.started.load(Ordering::SeqCst),
+        )
     }
 
     fn backoff(&self, attempts: i64) -> Duration {
@@ -194,7 +197,12 @@ impl WorkerPool {
                 )
             })
             .collect();
-        WorkerPool { handles, stop, queue, db }
+        WorkerPool {
+            handles,
+            stop,
+            queue,
+            db,
+        }
     }
 
     /// Stop claiming; wait up to `grace` for running jobs to finish; put the jobs still
@@ -286,7 +294,9 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
     let outcome = match (job.kind.as_str(), &job.trial_id) {
         (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
-        (kind, _) => Err(Failure::Final(format!("this server cannot run jobs of kind `{kind}`"))),
+        (kind, _) => Err(Failure::Final(format!(
+            "this server cannot run jobs of kind `{kind}`"
+        ))),
     };
     let recorded = match outcome {
         Ok(Some(horse_id)) => {
@@ -311,12 +321,18 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
             let delay = queue.backoff(job.attempts);
             warn!(error = %e, retry_in_s = delay.as_secs_f64(), "job failed for a transient reason; retrying");
             let at = db::timestamp(time::OffsetDateTime::now_utc() + delay);
-            let note = format!("attempt {} of {} failed: {e}; retrying", job.attempts, job.max_attempts);
+            let note = format!(
+                "attempt {} of {} failed: {e}; retrying",
+                job.attempts, job.max_attempts
+            );
             db::jobs::retry_later(db, job, worker, &note, &at).await
         }
         Err(Failure::Transient(e)) => {
             queue.outcomes.failed.fetch_add(1, Ordering::Relaxed);
-            let reason = format!("gave up after {} attempts; the last failed with: {e}", job.attempts);
+            let reason = format!(
+                "gave up after {} attempts; the last failed with: {e}",
+                job.attempts
+            );
             warn!(reason = %reason, "job failed");
             db::jobs::fail(db, job, worker, &reason).await
         }
@@ -338,7 +354,12 @@ fn db_failure(what: &str, e: sqlx::Error) -> Failure {
 
 /// Process a trial; `Ok(Some(horse_id))` when the result was stored, `Ok(None)` when the
 /// worker no longer held the job.
-async fn process_trial(db: &SqlitePool, queue: &Queue, job: &Claimed, trial_id: &str) -> Result<Option<String>, Failure> {
+async fn process_trial(
+    db: &SqlitePool,
+    queue: &Queue,
+    job: &Claimed,
+    trial_id: &str,
+) -> Result<Option<String>, Failure> {
     let worker = queue.instance.as_str();
     let work = match db::trials::work(db, trial_id).await {
         Ok(Some(w)) => w,

@@ -21,7 +21,14 @@ struct Case {
     template: Option<&'static str>,
 }
 
-fn case(name: &'static str, method: Method, uri: String, content_type: &'static str, body: impl Into<Vec<u8>>, status: u16) -> Case {
+fn case(
+    name: &'static str,
+    method: Method,
+    uri: String,
+    content_type: &'static str,
+    body: impl Into<Vec<u8>>,
+    status: u16,
+) -> Case {
     Case {
         name,
         method,
@@ -68,12 +75,24 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
     let app = TestApp::new().await;
     let horse = app.horse("Seed", "Quarter Horse", 500.0).await;
     let csv = synth_csv(11, "Quarter Horse", 500.0);
-    let a = app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", csv.clone().into_bytes()).await;
+    let a = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "text/csv",
+            csv.clone().into_bytes(),
+        )
+        .await;
     assert_eq!(a.status, 202);
     let done_trial = a.json()["trial_id"].as_str().expect("id").to_string();
     app.run_jobs().await;
     let a = app
-        .body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", synth_csv(12, "Quarter Horse", 500.0).into_bytes())
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "text/csv",
+            synth_csv(12, "Quarter Horse", 500.0).into_bytes(),
+        )
         .await;
     let queued_trial = a.json()["trial_id"].as_str().expect("id").to_string();
     // Bytes no trial has: the same bytes as a stored trial would be answered as that trial.
@@ -84,21 +103,42 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
     // CSV lines: two comment lines, the header on line 3, data from line 4.
     let header = csv.lines().nth(2).expect("header").to_string();
     let without_time = {
-        let drop = header.split(',').position(|c| c == "time_s").expect("time_s");
+        let drop = header
+            .split(',')
+            .position(|c| c == "time_s")
+            .expect("time_s");
         csv.lines()
             .map(|l| {
                 if l.starts_with('#') {
                     l.to_string()
                 } else {
-                    l.split(',').enumerate().filter(|(i, _)| *i != drop).map(|(_, c)| c).collect::<Vec<_>>().join(",")
+                    l.split(',')
+                        .enumerate()
+                        .filter(|(i, _)| *i != drop)
+                        .map(|(_, c)| c)
+                        .collect::<Vec<_>>()
+                        .join(",")
                 }
             })
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let grf_col = header.split(',').position(|c| c == "grf_z_n").expect("grf_z_n");
+    let grf_col = header
+        .split(',')
+        .position(|c| c == "grf_z_n")
+        .expect("grf_z_n");
     let not_a_number = edit_line(&csv, 10, |l| {
-        l.split(',').enumerate().map(|(i, c)| if i == grf_col { "heavy".to_string() } else { c.to_string() }).collect::<Vec<_>>().join(",")
+        l.split(',')
+            .enumerate()
+            .map(|(i, c)| {
+                if i == grf_col {
+                    "heavy".to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(",")
     });
     let no_stance = csv
         .lines()
@@ -107,7 +147,17 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
             if i < 3 {
                 l.to_string()
             } else {
-                l.split(',').enumerate().map(|(j, c)| if j == grf_col { "0".to_string() } else { c.to_string() }).collect::<Vec<_>>().join(",")
+                l.split(',')
+                    .enumerate()
+                    .map(|(j, c)| {
+                        if j == grf_col {
+                            "0".to_string()
+                        } else {
+                            c.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(",")
             }
         })
         .collect::<Vec<_>>()
@@ -119,7 +169,8 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
             format!("--{boundary}\r\nContent-Disposition: form-data; name=\"side\"\r\n\r\nleft\r\n--{boundary}--\r\n").into_bytes(),
         )
     };
-    let (form_ct, form_bad_side) = multipart("t.csv", "text/csv", fresh.as_bytes(), &[("side", "middle")]);
+    let (form_ct, form_bad_side) =
+        multipart("t.csv", "text/csv", fresh.as_bytes(), &[("side", "middle")]);
     assert!(form_ct.starts_with("multipart/form-data; boundary="));
     let form_ct: &'static str = Box::leak(form_ct.into_boxed_str());
     let f = |n: usize| vec![100.0; n];
@@ -192,14 +243,28 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
 
     for c in cases {
         let before = app.fingerprint().await;
-        let a = app.body(c.method.clone(), &c.uri, c.content_type, c.body).await;
+        let a = app
+            .body(c.method.clone(), &c.uri, c.content_type, c.body)
+            .await;
         let ok = a.status.as_u16() == c.status;
-        assert!(ok, "{}: {} {} answered {} (wanted {}): {}", c.name, c.method, c.uri, a.status, c.status, a.text());
+        assert!(
+            ok,
+            "{}: {} {} answered {} (wanted {}): {}",
+            c.name,
+            c.method,
+            c.uri,
+            a.status,
+            c.status,
+            a.text()
+        );
         let p = a.problem(c.status);
         if let Some((kind, name)) = c.names {
-            let errors = p["errors"].as_array().unwrap_or_else(|| panic!("{}: no errors in {p}", c.name));
+            let errors = p["errors"]
+                .as_array()
+                .unwrap_or_else(|| panic!("{}: no errors in {p}", c.name));
             let hit = errors.iter().find(|e| e[kind] == name);
-            let hit = hit.unwrap_or_else(|| panic!("{}: errors do not name {kind} `{name}`: {p}", c.name));
+            let hit = hit
+                .unwrap_or_else(|| panic!("{}: errors do not name {kind} `{name}`: {p}", c.name));
             if let Some(line) = c.line {
                 assert_eq!(hit["line"], line, "{}: {p}", c.name);
             }
@@ -208,7 +273,12 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
         if let Some(t) = c.template {
             assert_documented(c.method.as_str(), t, c.status, &p);
         }
-        assert_eq!(app.fingerprint().await, before, "{}: the database changed", c.name);
+        assert_eq!(
+            app.fingerprint().await,
+            before,
+            "{}: the database changed",
+            c.name
+        );
     }
 }
 
@@ -226,9 +296,23 @@ async fn a_body_over_the_limit_is_a_413_problem_with_or_without_a_length() {
         .expect("request");
     app.send(req).await.problem(413);
     // ... and without (refused while reading).
-    app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", big).await.problem(413);
+    app.body(
+        Method::POST,
+        &format!("/api/v1/horses/{horse}/trials"),
+        "text/csv",
+        big,
+    )
+    .await
+    .problem(413);
     // A file just over the trial limit inside the body limit: 413 too.
     let file = vec![b'1'; horseback::ingest::MAX_UPLOAD_BYTES + 1];
-    app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", file).await.problem(413);
+    app.body(
+        Method::POST,
+        &format!("/api/v1/horses/{horse}/trials"),
+        "text/csv",
+        file,
+    )
+    .await
+    .problem(413);
     assert_eq!(app.fingerprint().await, before);
 }

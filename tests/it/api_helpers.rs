@@ -32,8 +32,12 @@ pub struct Answer {
 
 impl Answer {
     pub fn json(&self) -> Value {
-        serde_json::from_slice(&self.body)
-            .unwrap_or_else(|e| panic!("body is not JSON ({e}): {}", String::from_utf8_lossy(&self.body)))
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!(
+                "body is not JSON ({e}): {}",
+                String::from_utf8_lossy(&self.body)
+            )
+        })
     }
 
     pub fn text(&self) -> String {
@@ -46,7 +50,12 @@ impl Answer {
 
     /// Assert a problem+json answer with this status; returns the body.
     pub fn problem(&self, status: u16) -> Value {
-        assert_eq!(self.status.as_u16(), status, "status; body: {}", self.text());
+        assert_eq!(
+            self.status.as_u16(),
+            status,
+            "status; body: {}",
+            self.text()
+        );
         assert_eq!(
             self.header("content-type"),
             Some("application/problem+json"),
@@ -68,54 +77,95 @@ impl TestApp {
     }
 
     pub async fn with_queue(queue: QueueConfig) -> TestApp {
+        TestApp::with_config(queue, ApiConfig::default()).await
+    }
+
+    pub async fn with_config(queue: QueueConfig, config: ApiConfig) -> TestApp {
         let dir = tempfile::tempdir().expect("a temporary directory");
         let url = format!("sqlite://{}", dir.path().join("test.db").display());
-        let pool = horseback::db::connect(&url, 4).await.expect("open the test database");
-        horseback::db::migrate(&pool).await.expect("migrate the test database");
-        let state = AppState::new(pool, Queue::new(queue), ApiConfig::default());
+        let pool = horseback::db::connect(&url, 4)
+            .await
+            .expect("open the test database");
+        horseback::db::migrate(&pool)
+            .await
+            .expect("migrate the test database");
+        let state = AppState::new(pool, Queue::new(queue), config);
         let router = api::app(state.clone());
         TestApp { state, router, dir }
     }
 
     pub async fn send(&self, req: Request<Body>) -> Answer {
-        let response = self.router.clone().oneshot(req).await.expect("the router is infallible");
+        let response = self
+            .router
+            .clone()
+            .oneshot(req)
+            .await
+            .expect("the router is infallible");
         let status = response.status();
         let headers = response.headers().clone();
         let body = axum::body::to_bytes(response.into_body(), usize::MAX)
             .await
             .expect("read the body")
             .to_vec();
-        Answer { status, headers, body }
+        Answer {
+            status,
+            headers,
+            body,
+        }
     }
 
     pub async fn get(&self, uri: &str) -> Answer {
-        self.send(Request::get(uri).body(Body::empty()).expect("request")).await
+        self.send(Request::get(uri).body(Body::empty()).expect("request"))
+            .await
     }
 
     pub async fn delete(&self, uri: &str) -> Answer {
-        self.send(Request::delete(uri).body(Body::empty()).expect("request")).await
+        self.send(Request::delete(uri).body(Body::empty()).expect("request"))
+            .await
     }
 
     pub async fn post_json(&self, uri: &str, body: &Value) -> Answer {
-        self.body(Method::POST, uri, "application/json", body.to_string().into_bytes()).await
+        self.body(
+            Method::POST,
+            uri,
+            "application/json",
+            body.to_string().into_bytes(),
+        )
+        .await
     }
 
     pub async fn patch_json(&self, uri: &str, body: &Value) -> Answer {
-        self.body(Method::PATCH, uri, "application/json", body.to_string().into_bytes()).await
+        self.body(
+            Method::PATCH,
+            uri,
+            "application/json",
+            body.to_string().into_bytes(),
+        )
+        .await
     }
 
-    pub async fn body(&self, method: Method, uri: &str, content_type: &str, body: Vec<u8>) -> Answer {
+    pub async fn body(
+        &self,
+        method: Method,
+        uri: &str,
+        content_type: &str,
+        body: Vec<u8>,
+    ) -> Answer {
         let mut req = Request::builder().method(method).uri(uri);
         if !content_type.is_empty() {
             req = req.header(header::CONTENT_TYPE, content_type);
         }
-        self.send(req.body(Body::from(body)).expect("request")).await
+        self.send(req.body(Body::from(body)).expect("request"))
+            .await
     }
 
     /// Create a horse; returns its id.
     pub async fn horse(&self, name: &str, breed: &str, mass_kg: f64) -> String {
         let a = self
-            .post_json("/api/v1/horses", &json!({"name": name, "breed": breed, "mass_kg": mass_kg}))
+            .post_json(
+                "/api/v1/horses",
+                &json!({"name": name, "breed": breed, "mass_kg": mass_kg}),
+            )
             .await;
         assert_eq!(a.status, StatusCode::CREATED, "{}", a.text());
         a.json()["id"].as_str().expect("an id").to_string()
@@ -123,7 +173,9 @@ impl TestApp {
 
     /// Run every runnable job to completion (no worker pool).
     pub async fn run_jobs(&self) -> usize {
-        jobs::run_until_idle(&self.state.db, &self.state.queue).await.expect("run the jobs")
+        jobs::run_until_idle(&self.state.db, &self.state.queue)
+            .await
+            .expect("run the jobs")
     }
 
     /// Rows per table and a digest of the rows that handlers change, to show that a
@@ -167,12 +219,21 @@ pub fn synth_json(seed: u64, breed: &str, mass_kg: f64) -> Value {
     let mut p = SynthParams::new(seed, breed, mass_kg);
     p.platforms = Platforms::Two;
     let t = generate(&p).expect("synthetic trial");
-    let columns: serde_json::Map<String, Value> = t.columns.iter().map(|(n, v)| (n.clone(), json!(v))).collect();
+    let columns: serde_json::Map<String, Value> = t
+        .columns
+        .iter()
+        .map(|(n, v)| (n.clone(), json!(v)))
+        .collect();
     json!({"metadata": {"side": "left", "condition": "loaded", "load_kg": 12}, "columns": columns})
 }
 
 /// A multipart form with a `file` part and text fields; returns (content type, body).
-pub fn multipart(file_name: &str, file_type: &str, file: &[u8], fields: &[(&str, &str)]) -> (String, Vec<u8>) {
+pub fn multipart(
+    file_name: &str,
+    file_type: &str,
+    file: &[u8],
+    fields: &[(&str, &str)],
+) -> (String, Vec<u8>) {
     let boundary = "horseback-test-boundary-7f3a";
     let mut body = Vec::new();
     for (name, value) in fields {
@@ -198,14 +259,20 @@ pub fn openapi_json() -> &'static Value {
 /// every value of the documented type.
 pub fn assert_documented(method: &str, path_template: &str, status: u16, value: &Value) {
     let doc = openapi_json();
-    let response = &doc["paths"][path_template][method.to_ascii_lowercase()]["responses"][status.to_string()];
-    assert!(!response.is_null(), "{method} {path_template} documents no {status} answer");
+    let response =
+        &doc["paths"][path_template][method.to_ascii_lowercase()]["responses"][status.to_string()];
+    assert!(
+        !response.is_null(),
+        "{method} {path_template} documents no {status} answer"
+    );
     let content = &response["content"];
     let schema = ["application/json", "application/problem+json"]
         .iter()
         .map(|ct| &content[ct]["schema"])
         .find(|s| !s.is_null())
-        .unwrap_or_else(|| panic!("{method} {path_template} {status}: no JSON schema in {content}"));
+        .unwrap_or_else(|| {
+            panic!("{method} {path_template} {status}: no JSON schema in {content}")
+        });
     if let Err(e) = conforms(doc, schema, value, "$") {
         panic!("{method} {path_template} {status} answer does not match the OpenAPI schema: {e}");
     }
@@ -241,9 +308,15 @@ pub fn conforms(doc: &Value, schema: &Value, v: &Value, at: &str) -> Result<(), 
     let s = resolve(doc, schema);
     for key in ["oneOf", "anyOf"] {
         if let Some(options) = s.get(key).and_then(Value::as_array) {
-            let errors: Vec<String> = options.iter().filter_map(|o| conforms(doc, o, v, at).err()).collect();
+            let errors: Vec<String> = options
+                .iter()
+                .filter_map(|o| conforms(doc, o, v, at).err())
+                .collect();
             if errors.len() == options.len() {
-                return Err(format!("{at}: matches no {key} option: {}", errors.join(" | ")));
+                return Err(format!(
+                    "{at}: matches no {key} option: {}",
+                    errors.join(" | ")
+                ));
             }
         }
     }
@@ -267,15 +340,25 @@ pub fn conforms(doc: &Value, schema: &Value, v: &Value, at: &str) -> Result<(), 
             return Err(format!("{at}: {v} is not one of {e:?}"));
         }
     }
-    if let (Some(obj), Some(props)) = (v.as_object(), s.get("properties").and_then(Value::as_object)) {
+    if let (Some(obj), Some(props)) = (
+        v.as_object(),
+        s.get("properties").and_then(Value::as_object),
+    ) {
         for (k, val) in obj {
             match props.get(k) {
                 Some(p) => conforms(doc, p, val, &format!("{at}.{k}"))?,
-                None if s.get("additionalProperties").is_some_and(|a| a != &Value::Bool(false)) => {}
+                None if s
+                    .get("additionalProperties")
+                    .is_some_and(|a| a != &Value::Bool(false)) => {}
                 None => return Err(format!("{at}: key `{k}` is not in the schema")),
             }
         }
-        for r in s.get("required").and_then(Value::as_array).into_iter().flatten() {
+        for r in s
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
             let r = r.as_str().unwrap_or_default();
             if !obj.contains_key(r) {
                 return Err(format!("{at}: required key `{r}` is missing"));

@@ -9,11 +9,19 @@ use super::api_helpers::{synth_csv, TestApp};
 async fn queued_trial(app: &TestApp, seed: u64) -> (String, String) {
     let horse = app.horse(&format!("H{seed}"), "Quarter Horse", 500.0).await;
     let a = app
-        .body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", synth_csv(seed, "Quarter Horse", 500.0).into_bytes())
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "text/csv",
+            synth_csv(seed, "Quarter Horse", 500.0).into_bytes(),
+        )
         .await;
     assert_eq!(a.status, 202, "{}", a.text());
     let b = a.json();
-    (b["trial_id"].as_str().expect("trial").to_string(), b["job_id"].as_str().expect("job").to_string())
+    (
+        b["trial_id"].as_str().expect("trial").to_string(),
+        b["job_id"].as_str().expect("job").to_string(),
+    )
 }
 
 #[tokio::test]
@@ -21,25 +29,42 @@ async fn a_job_left_running_by_a_dead_process_runs_again_at_start() {
     let app = TestApp::new().await;
     let (trial, job) = queued_trial(&app, 31).await;
     // A process claims the job and dies.
-    let claimed = db::jobs::claim(&app.state.db, "dead-process").await.expect("claim").expect("a job");
+    let claimed = db::jobs::claim(&app.state.db, "dead-process")
+        .await
+        .expect("claim")
+        .expect("a job");
     assert_eq!(claimed.id, job);
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "running");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "running"
+    );
     // Nothing else claims a running job.
-    assert!(db::jobs::claim(&app.state.db, "other").await.expect("claim").is_none());
+    assert!(db::jobs::claim(&app.state.db, "other")
+        .await
+        .expect("claim")
+        .is_none());
 
-    let (requeued, failed) = horseback::jobs::recover(&app.state.db).await.expect("recover");
+    let (requeued, failed) = horseback::jobs::recover(&app.state.db)
+        .await
+        .expect("recover");
     assert_eq!((requeued, failed), (1, 0));
     let j = app.get(&format!("/api/v1/jobs/{job}")).await.json();
     assert_eq!(j["status"], "queued");
     assert_eq!(j["attempts"], 1, "attempts are kept");
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "queued"
+    );
 
     // The dead process's late result is not stored: it no longer holds the job.
     app.run_jobs().await;
     let j = app.get(&format!("/api/v1/jobs/{job}")).await.json();
     assert_eq!(j["status"], "done");
     assert_eq!(j["attempts"], 2);
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "done");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "done"
+    );
     assert_eq!(app.count("trial_results").await, 1);
 }
 
@@ -47,17 +72,31 @@ async fn a_job_left_running_by_a_dead_process_runs_again_at_start() {
 async fn a_job_that_keeps_dying_with_its_process_fails_with_a_reason() {
     let app = TestApp::new().await;
     let (trial, job) = queued_trial(&app, 32).await;
-    sqlx::query("UPDATE jobs SET max_attempts = 2").execute(&app.state.db).await.expect("update");
+    sqlx::query("UPDATE jobs SET max_attempts = 2")
+        .execute(&app.state.db)
+        .await
+        .expect("update");
     for _ in 0..2 {
-        db::jobs::claim(&app.state.db, "doomed").await.expect("claim").expect("a job");
-        horseback::jobs::recover(&app.state.db).await.expect("recover");
+        db::jobs::claim(&app.state.db, "doomed")
+            .await
+            .expect("claim")
+            .expect("a job");
+        horseback::jobs::recover(&app.state.db)
+            .await
+            .expect("recover");
     }
     let j = app.get(&format!("/api/v1/jobs/{job}")).await.json();
     assert_eq!(j["status"], "failed");
-    assert!(j["error"].as_str().is_some_and(|e| e.contains("attempts")), "{j}");
+    assert!(
+        j["error"].as_str().is_some_and(|e| e.contains("attempts")),
+        "{j}"
+    );
     let t = app.get(&format!("/api/v1/trials/{trial}")).await.json();
     assert_eq!(t["status"], "failed");
-    assert!(t["error"].as_str().is_some_and(|e| e.contains("attempts")), "{t}");
+    assert!(
+        t["error"].as_str().is_some_and(|e| e.contains("attempts")),
+        "{t}"
+    );
     assert_eq!(app.run_jobs().await, 0);
 }
 
@@ -67,12 +106,34 @@ async fn shutdown_releases_only_this_instances_running_jobs() {
     let (_, mine) = queued_trial(&app, 33).await;
     let (_, theirs) = queued_trial(&app, 34).await;
     let me = app.state.queue.instance.clone();
-    assert_eq!(db::jobs::claim(&app.state.db, &me).await.expect("claim").expect("job").id, mine);
-    assert_eq!(db::jobs::claim(&app.state.db, "another").await.expect("claim").expect("job").id, theirs);
-    let (requeued, _) = db::jobs::release_running(&app.state.db, Some(&me)).await.expect("release");
+    assert_eq!(
+        db::jobs::claim(&app.state.db, &me)
+            .await
+            .expect("claim")
+            .expect("job")
+            .id,
+        mine
+    );
+    assert_eq!(
+        db::jobs::claim(&app.state.db, "another")
+            .await
+            .expect("claim")
+            .expect("job")
+            .id,
+        theirs
+    );
+    let (requeued, _) = db::jobs::release_running(&app.state.db, Some(&me))
+        .await
+        .expect("release");
     assert_eq!(requeued, 1);
-    assert_eq!(app.get(&format!("/api/v1/jobs/{mine}")).await.json()["status"], "queued");
-    assert_eq!(app.get(&format!("/api/v1/jobs/{theirs}")).await.json()["status"], "running");
+    assert_eq!(
+        app.get(&format!("/api/v1/jobs/{mine}")).await.json()["status"],
+        "queued"
+    );
+    assert_eq!(
+        app.get(&format!("/api/v1/jobs/{theirs}")).await.json()["status"],
+        "running"
+    );
 }
 
 #[tokio::test]
@@ -86,7 +147,10 @@ async fn two_claims_never_take_the_same_job() {
         let pool = app.state.db.clone();
         handles.push(tokio::spawn(async move {
             let mut got = Vec::new();
-            while let Some(j) = db::jobs::claim(&pool, &format!("w{w}")).await.expect("claim") {
+            while let Some(j) = db::jobs::claim(&pool, &format!("w{w}"))
+                .await
+                .expect("claim")
+            {
                 got.push(j.id);
             }
             got

@@ -52,7 +52,11 @@ async fn fit_recovers_coefficients_that_reproduce_a_simulated_back_force() {
     let fit = a.json();
     assert_documented("POST", "/api/v1/fit", 200, &fit);
     assert!(fit["r"].as_f64().is_some_and(|r| r > 0.999), "{}", fit["r"]);
-    assert!(fit["rmse_n"].as_f64().is_some_and(|e| e < 0.5), "{}", fit["rmse_n"]);
+    assert!(
+        fit["rmse_n"].as_f64().is_some_and(|e| e < 0.5),
+        "{}",
+        fit["rmse_n"]
+    );
 }
 
 #[tokio::test]

@@ -18,7 +18,10 @@ async fn healthz_answers_and_readyz_needs_the_workers() {
     assert_documented("GET", "/healthz", 200, &h.json());
     // No worker pool yet: not ready.
     let p = app.get("/readyz").await.problem(503);
-    assert!(p["detail"].as_str().is_some_and(|d| d.contains("workers")), "{p}");
+    assert!(
+        p["detail"].as_str().is_some_and(|d| d.contains("workers")),
+        "{p}"
+    );
     let pool = WorkerPool::start(app.state.db.clone(), app.state.queue.clone(), 2);
     let r = app.get("/readyz").await;
     assert_eq!(r.status, 200, "{}", r.text());
@@ -35,13 +38,21 @@ async fn the_pool_processes_an_upload_while_the_client_polls_the_job() {
     let horse = app.horse("Polled", "Quarter Horse", 500.0).await;
     let csv = super::api_helpers::synth_csv(21, "Quarter Horse", 500.0);
     let a = app
-        .body(axum::http::Method::POST, &format!("/api/v1/horses/{horse}/trials"), "text/csv", csv.into_bytes())
+        .body(
+            axum::http::Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "text/csv",
+            csv.into_bytes(),
+        )
         .await;
     assert_eq!(a.status, 202);
     let job = a.json()["job_id"].as_str().expect("job").to_string();
     let mut status = String::new();
     for _ in 0..600 {
-        status = app.get(&format!("/api/v1/jobs/{job}")).await.json()["status"].as_str().unwrap_or("").to_string();
+        status = app.get(&format!("/api/v1/jobs/{job}")).await.json()["status"]
+            .as_str()
+            .unwrap_or("")
+            .to_string();
         if status == "done" || status == "failed" {
             break;
         }
@@ -62,14 +73,18 @@ async fn metrics_count_requests_by_route_and_status_and_show_the_queue() {
     app.get("/api/v1/horses/not-an-id").await;
     let m = app.get("/metrics").await;
     assert_eq!(m.status, 200);
-    assert!(m.header("content-type").is_some_and(|t| t.starts_with("text/plain")));
+    assert!(m
+        .header("content-type")
+        .is_some_and(|t| t.starts_with("text/plain")));
     let text = m.text();
     assert!(
         text.contains("horseback_http_requests_total{method=\"GET\",route=\"/api/v1/horses/{id}\",status=\"200\"} 2"),
         "{text}"
     );
     assert!(text.contains("horseback_http_requests_total{method=\"GET\",route=\"/api/v1/horses/{id}\",status=\"404\"} 1"));
-    assert!(text.contains("horseback_http_requests_total{method=\"POST\",route=\"/api/v1/horses\",status=\"201\"} 1"));
+    assert!(text.contains(
+        "horseback_http_requests_total{method=\"POST\",route=\"/api/v1/horses\",status=\"201\"} 1"
+    ));
     assert!(text.contains("horseback_http_request_duration_seconds_bucket{method=\"GET\",route=\"/api/v1/horses/{id}\",status=\"200\",le=\"+Inf\"} 2"));
     assert!(text.contains("horseback_jobs_queue_depth 0"));
     assert!(text.contains("horseback_job_outcomes_total{outcome=\"done\"} 0"));
@@ -81,7 +96,10 @@ async fn a_request_id_is_made_when_absent_and_kept_when_given() {
     let a = app.get("/healthz").await;
     let made = a.header("x-request-id").expect("a request id");
     assert_eq!(made.len(), 36, "a UUID: {made}");
-    let req = Request::get("/api/v1/horses/nope").header("x-request-id", "abc-123").body(Body::empty()).expect("request");
+    let req = Request::get("/api/v1/horses/nope")
+        .header("x-request-id", "abc-123")
+        .body(Body::empty())
+        .expect("request");
     let a = app.send(req).await;
     assert_eq!(a.header("x-request-id"), Some("abc-123"));
     a.problem(404);
@@ -90,7 +108,10 @@ async fn a_request_id_is_made_when_absent_and_kept_when_given() {
 #[tokio::test]
 async fn answers_are_gzipped_when_the_client_accepts_it() {
     let app = TestApp::new().await;
-    let req = Request::get("/openapi.json").header("accept-encoding", "gzip").body(Body::empty()).expect("request");
+    let req = Request::get("/openapi.json")
+        .header("accept-encoding", "gzip")
+        .body(Body::empty())
+        .expect("request");
     let a = app.send(req).await;
     assert_eq!(a.status, 200);
     assert_eq!(a.header("content-encoding"), Some("gzip"));
@@ -105,12 +126,20 @@ async fn the_docs_page_and_its_scripts_are_served_from_the_binary() {
     let html = page.text();
     assert!(html.contains("swagger-ui"), "{html}");
     // Every script and stylesheet the page loads is local (no CDN): fetch them.
-    for asset in ["swagger-ui.css", "swagger-ui-bundle.js", "swagger-ui-standalone-preset.js", "swagger-initializer.js"] {
+    for asset in [
+        "swagger-ui.css",
+        "swagger-ui-bundle.js",
+        "swagger-ui-standalone-preset.js",
+        "swagger-initializer.js",
+    ] {
         let a = app.get(&format!("/docs/{asset}")).await;
         assert_eq!(a.status, 200, "{asset}");
         assert!(!a.body.is_empty(), "{asset}");
     }
-    assert!(!html.contains("https://"), "the page must not load anything from the internet");
+    assert!(
+        !html.contains("https://"),
+        "the page must not load anything from the internet"
+    );
     let init = app.get("/docs/swagger-initializer.js").await.text();
     assert!(init.contains("/openapi.json"), "{init}");
 }
@@ -120,14 +149,21 @@ async fn the_served_openapi_document_is_the_generated_one_and_is_3_1() {
     let app = TestApp::new().await;
     let served = app.get("/openapi.json").await.json();
     assert_eq!(&served, openapi_json());
-    assert!(served["openapi"].as_str().is_some_and(|v| v.starts_with("3.1")), "{}", served["openapi"]);
+    assert!(
+        served["openapi"]
+            .as_str()
+            .is_some_and(|v| v.starts_with("3.1")),
+        "{}",
+        served["openapi"]
+    );
 }
 
 /// The committed copy at `openapi/openapi.json` must equal the generated document.
 /// Regenerate it with `UPDATE_OPENAPI=1 cargo test --test it openapi_committed`.
 #[test]
 fn openapi_committed_copy_matches_the_generated_document() {
-    let generated = serde_json::to_string_pretty(&horseback::api::openapi()).expect("serialise") + "\n";
+    let generated =
+        serde_json::to_string_pretty(&horseback::api::openapi()).expect("serialise") + "\n";
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openapi/openapi.json");
     if std::env::var_os("UPDATE_OPENAPI").is_some() {
         std::fs::create_dir_all(path.parent().expect("parent")).expect("mkdir openapi");
@@ -156,10 +192,16 @@ fn every_operation_documents_its_errors_as_problems() {
             for (code, r) in responses {
                 if code.starts_with('4') || code.starts_with('5') {
                     let schema = &r["content"]["application/problem+json"]["schema"];
-                    assert_eq!(schema["$ref"], "#/components/schemas/Problem", "{method} {path} {code}: {r}");
+                    assert_eq!(
+                        schema["$ref"], "#/components/schemas/Problem",
+                        "{method} {path} {code}: {r}"
+                    );
                 }
             }
-            assert!(responses.keys().any(|c| c.starts_with('2')), "{method} {path} has no success answer");
+            assert!(
+                responses.keys().any(|c| c.starts_with('2')),
+                "{method} {path} has no success answer"
+            );
         }
     }
     // API.md's endpoints (without predictions and matching, which are another issue's).
@@ -184,8 +226,36 @@ fn every_operation_documents_its_errors_as_problems() {
         ("get", "/readyz"),
         ("get", "/metrics"),
     ] {
-        assert!(doc["paths"][path][method].is_object(), "{method} {path} is not in the document");
+        assert!(
+            doc["paths"][path][method].is_object(),
+            "{method} {path} is not in the document"
+        );
     }
     assert!(operations >= 19);
     let _: &Value = doc;
+}
+
+#[tokio::test]
+async fn a_request_over_the_timeout_is_a_503_problem() {
+    let app = TestApp::with_config(
+        horseback::jobs::QueueConfig::default(),
+        horseback::api::ApiConfig {
+            request_timeout: Duration::from_millis(1),
+        },
+    )
+    .await;
+    // A fit of one stride takes well over a millisecond (16 starts of least squares).
+    let (f1, f2) = horseback::synth::idealised_walk_forces(400);
+    let measured: Vec<f64> = f1
+        .iter()
+        .zip(&f2)
+        .map(|(a, b)| 0.02 * a + 0.01 * b)
+        .collect();
+    let body = serde_json::json!({"fs_hz": 200, "shoulder_jrf_n": f1, "hip_jrf_n": f2, "measured_back_force_n": measured});
+    let a = app.post_json("/api/v1/fit", &body).await;
+    let p = a.problem(503);
+    assert!(
+        p["detail"].as_str().is_some_and(|d| d.contains("too long")),
+        "{p}"
+    );
 }

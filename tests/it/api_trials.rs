@@ -7,7 +7,12 @@ use serde_json::{json, Value};
 
 use super::api_helpers::{assert_documented, multipart, synth_csv, synth_json, TestApp};
 
-async fn upload_csv(app: &TestApp, horse: &str, csv: &str, query: &str) -> super::api_helpers::Answer {
+async fn upload_csv(
+    app: &TestApp,
+    horse: &str,
+    csv: &str,
+    query: &str,
+) -> super::api_helpers::Answer {
     app.body(
         Method::POST,
         &format!("/api/v1/horses/{horse}/trials{query}"),
@@ -25,27 +30,53 @@ async fn check_done(app: &TestApp, trial_id: &str, raw: &[u8], raw_type: &str) -
     assert_documented("GET", "/api/v1/trials/{id}", 200, &t);
     assert_eq!(t["status"], "done", "{t}");
     assert!(t["error"].is_null());
-    assert!(t["model_version"].as_str().is_some_and(|v| v.starts_with("horseback-model/")));
-    assert!(t["stride"]["time_s"].as_f64().is_some_and(|s| (0.7..1.7).contains(&s)), "{}", t["stride"]);
+    assert!(t["model_version"]
+        .as_str()
+        .is_some_and(|v| v.starts_with("horseback-model/")));
+    assert!(
+        t["stride"]["time_s"]
+            .as_f64()
+            .is_some_and(|s| (0.7..1.7).contains(&s)),
+        "{}",
+        t["stride"]
+    );
     let peak = t["results"]["metrics"]["peak_n"].as_f64().expect("peak_n");
     assert!(peak > 0.0);
     // Back sensors were present: the fit exists, with standard errors and the thesis test.
     assert_eq!(t["results"]["coefficients_source"]["kind"], "fit");
-    assert!(t["fit"]["r"].as_f64().is_some_and(|r| r > 0.9), "{}", t["fit"]);
+    assert!(
+        t["fit"]["r"].as_f64().is_some_and(|r| r > 0.9),
+        "{}",
+        t["fit"]
+    );
     assert!(t["fit"]["standard_errors"].is_object());
-    assert!(t["fit"].get("back_force_n").is_none(), "the trial's fit leaves the series to /series");
+    assert!(
+        t["fit"].get("back_force_n").is_none(),
+        "the trial's fit leaves the series to /series"
+    );
 
     let s = app.get(&format!("/api/v1/trials/{trial_id}/series")).await;
     assert_eq!(s.status, 200);
     assert_eq!(s.header("content-type"), Some("application/json"));
     let series = s.json();
     let doc = super::api_helpers::openapi_json();
-    super::api_helpers::conforms(doc, &json!({"$ref": "#/components/schemas/Series"}), &series, "$")
-        .expect("the series match their schema");
+    super::api_helpers::conforms(
+        doc,
+        &json!({"$ref": "#/components/schemas/Series"}),
+        &series,
+        "$",
+    )
+    .expect("the series match their schema");
     let n = series["phase_pct"].as_array().expect("phase").len();
     assert!(n > 100);
-    assert_eq!(series["back_force_model_n"].as_array().map(Vec::len), Some(n));
-    assert_eq!(series["back_force_measured_n"].as_array().map(Vec::len), Some(n));
+    assert_eq!(
+        series["back_force_model_n"].as_array().map(Vec::len),
+        Some(n)
+    );
+    assert_eq!(
+        series["back_force_measured_n"].as_array().map(Vec::len),
+        Some(n)
+    );
     assert!(!series["joints"].as_array().expect("joints").is_empty());
     let model_peak = series["back_force_model_n"]
         .as_array()
@@ -53,11 +84,18 @@ async fn check_done(app: &TestApp, trial_id: &str, raw: &[u8], raw_type: &str) -
         .iter()
         .filter_map(Value::as_f64)
         .fold(f64::MIN, f64::max);
-    assert!((model_peak - peak).abs() < 1e-9, "series peak {model_peak} vs metrics {peak}");
+    assert!(
+        (model_peak - peak).abs() < 1e-9,
+        "series peak {model_peak} vs metrics {peak}"
+    );
 
-    let c = app.get(&format!("/api/v1/trials/{trial_id}/series?format=csv")).await;
+    let c = app
+        .get(&format!("/api/v1/trials/{trial_id}/series?format=csv"))
+        .await;
     assert_eq!(c.status, 200);
-    assert!(c.header("content-type").is_some_and(|t| t.starts_with("text/csv")));
+    assert!(c
+        .header("content-type")
+        .is_some_and(|t| t.starts_with("text/csv")));
     let text = c.text();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
@@ -66,10 +104,19 @@ async fn check_done(app: &TestApp, trial_id: &str, raw: &[u8], raw_type: &str) -
     assert!(header.iter().any(|h| h.ends_with("_moment_nm")));
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), n);
-    let col = header.iter().position(|h| *h == "back_force_model_n").expect("column");
+    let col = header
+        .iter()
+        .position(|h| *h == "back_force_model_n")
+        .expect("column");
     let csv_peak = rows
         .iter()
-        .map(|r| r.split(',').nth(col).expect("cell").parse::<f64>().expect("number"))
+        .map(|r| {
+            r.split(',')
+                .nth(col)
+                .expect("cell")
+                .parse::<f64>()
+                .expect("number")
+        })
         .fold(f64::MIN, f64::max);
     assert!((csv_peak - peak).abs() < 1e-9);
 
@@ -79,7 +126,9 @@ async fn check_done(app: &TestApp, trial_id: &str, raw: &[u8], raw_type: &str) -
     assert_eq!(r.header("content-type"), Some(raw_type));
 
     for kind in ["back", "jrf", "grf"] {
-        let p = app.get(&format!("/api/v1/trials/{trial_id}/plot.svg?kind={kind}")).await;
+        let p = app
+            .get(&format!("/api/v1/trials/{trial_id}/plot.svg?kind={kind}"))
+            .await;
         assert_eq!(p.status, 200, "{kind}: {}", p.text());
         assert_eq!(p.header("content-type"), Some("image/svg+xml"));
         let svg = p.text();
@@ -93,21 +142,32 @@ async fn a_csv_upload_is_queued_processed_and_readable_in_every_form() {
     let app = TestApp::new().await;
     let horse = app.horse("Bella", "Quarter Horse", 500.0).await;
     let csv = synth_csv(1, "Quarter Horse", 500.0);
-    let a = upload_csv(&app, &horse, &csv, "?side=left&load_kg=12&file_name=bella-1.csv").await;
+    let a = upload_csv(
+        &app,
+        &horse,
+        &csv,
+        "?side=left&load_kg=12&file_name=bella-1.csv",
+    )
+    .await;
     assert_eq!(a.status, 202, "{}", a.text());
     let body = a.json();
     assert_documented("POST", "/api/v1/horses/{id}/trials", 202, &body);
     assert_eq!(body["status"], "queued");
     let trial_id = body["trial_id"].as_str().expect("trial id").to_string();
     let job_id = body["job_id"].as_str().expect("job id").to_string();
-    assert_eq!(a.header("location"), Some(format!("/api/v1/trials/{trial_id}").as_str()));
+    assert_eq!(
+        a.header("location"),
+        Some(format!("/api/v1/trials/{trial_id}").as_str())
+    );
 
     // Stored before any processing: queued, raw bytes there, results not yet.
     let t = app.get(&format!("/api/v1/trials/{trial_id}")).await.json();
     assert_eq!(t["status"], "queued");
     assert!(t["results"].is_null());
     assert_eq!(t["file_name"], "bella-1.csv");
-    app.get(&format!("/api/v1/trials/{trial_id}/series")).await.problem(409);
+    app.get(&format!("/api/v1/trials/{trial_id}/series"))
+        .await
+        .problem(409);
     let j = app.get(&format!("/api/v1/jobs/{job_id}")).await;
     assert_eq!(j.status, 200);
     assert_documented("GET", "/api/v1/jobs/{id}", 200, &j.json());
@@ -131,7 +191,10 @@ async fn a_csv_upload_is_queued_processed_and_readable_in_every_form() {
     assert_documented("GET", "/api/v1/horses/{id}/trials", 200, &list);
     assert_eq!(list["items"][0]["id"], trial_id.as_str());
     assert!(list["items"][0]["back_force_peak_n"].as_f64().is_some());
-    let done = app.get(&format!("/api/v1/horses/{horse}/trials?status=failed")).await.json();
+    let done = app
+        .get(&format!("/api/v1/horses/{horse}/trials?status=failed"))
+        .await
+        .json();
     assert_eq!(done["items"].as_array().map(Vec::len), Some(0));
 }
 
@@ -139,9 +202,16 @@ async fn a_csv_upload_is_queued_processed_and_readable_in_every_form() {
 async fn a_json_upload_is_processed_and_its_raw_bytes_kept() {
     let app = TestApp::new().await;
     let horse = app.horse("Jet", "Thoroughbred", 535.0).await;
-    let body = synth_json(2, "Thoroughbred", 535.0).to_string().into_bytes();
+    let body = synth_json(2, "Thoroughbred", 535.0)
+        .to_string()
+        .into_bytes();
     let a = app
-        .body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), "application/json", body.clone())
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "application/json",
+            body.clone(),
+        )
         .await;
     assert_eq!(a.status, 202, "{}", a.text());
     let trial_id = a.json()["trial_id"].as_str().expect("id").to_string();
@@ -156,8 +226,20 @@ async fn a_multipart_upload_takes_metadata_from_its_form_fields() {
     let app = TestApp::new().await;
     let horse = app.horse("Form", "Quarter Horse", 500.0).await;
     let csv = synth_csv(4, "Quarter Horse", 500.0);
-    let (ct, body) = multipart("walk-04.csv", "text/csv", csv.as_bytes(), &[("side", "right"), ("load_kg", "12"), ("notes", "")]);
-    let a = app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials"), &ct, body).await;
+    let (ct, body) = multipart(
+        "walk-04.csv",
+        "text/csv",
+        csv.as_bytes(),
+        &[("side", "right"), ("load_kg", "12"), ("notes", "")],
+    );
+    let a = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            &ct,
+            body,
+        )
+        .await;
     assert_eq!(a.status, 202, "{}", a.text());
     let trial_id = a.json()["trial_id"].as_str().expect("id").to_string();
     app.run_jobs().await;
@@ -181,8 +263,15 @@ async fn the_same_bytes_twice_answer_200_with_the_existing_trial() {
     assert_eq!(again.status, 200, "{}", again.text());
     assert_documented("POST", "/api/v1/horses/{id}/trials", 200, &again.json());
     assert_eq!(again.json()["id"], id.as_str());
-    assert_eq!(again.header("location"), Some(format!("/api/v1/trials/{id}").as_str()));
-    assert_eq!(app.fingerprint().await, before, "a duplicate stores nothing");
+    assert_eq!(
+        again.header("location"),
+        Some(format!("/api/v1/trials/{id}").as_str())
+    );
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a duplicate stores nothing"
+    );
     // Another horse may have the same file.
     let other = app.horse("Other", "Quarter Horse", 500.0).await;
     assert_eq!(upload_csv(&app, &other, &csv, "").await.status, 202);
@@ -197,15 +286,32 @@ async fn reprocessing_queues_a_new_job_and_keeps_one_result() {
     let trial_id = a.json()["trial_id"].as_str().expect("id").to_string();
     let first_job = a.json()["job_id"].as_str().expect("id").to_string();
     app.run_jobs().await;
-    let r = app.body(Method::POST, &format!("/api/v1/trials/{trial_id}/reprocess"), "", Vec::new()).await;
+    let r = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/trials/{trial_id}/reprocess"),
+            "",
+            Vec::new(),
+        )
+        .await;
     assert_eq!(r.status, 202, "{}", r.text());
     assert_documented("POST", "/api/v1/trials/{id}/reprocess", 202, &r.json());
     let job = r.json()["job_id"].as_str().expect("id").to_string();
     assert_ne!(job, first_job);
     // Asking again while it is queued answers the same job.
-    let r2 = app.body(Method::POST, &format!("/api/v1/trials/{trial_id}/reprocess"), "", Vec::new()).await;
+    let r2 = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/trials/{trial_id}/reprocess"),
+            "",
+            Vec::new(),
+        )
+        .await;
     assert_eq!(r2.json()["job_id"], job.as_str());
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial_id}")).await.json()["status"], "queued");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial_id}")).await.json()["status"],
+        "queued"
+    );
     assert_eq!(app.run_jobs().await, 1);
     let t = app.get(&format!("/api/v1/trials/{trial_id}")).await.json();
     assert_eq!(t["status"], "done");
@@ -223,18 +329,54 @@ async fn a_trot_is_stored_and_its_job_fails_with_the_reason() {
     let a = upload_csv(&app, &horse, &csv, "?gait=trot").await;
     assert_eq!(a.status, 202, "{}", a.text());
     let body = a.json();
-    assert!(body["warnings"].as_array().expect("warnings").iter().any(|w| w.as_str().is_some_and(|w| w.contains("trot"))));
+    assert!(body["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .any(|w| w.as_str().is_some_and(|w| w.contains("trot"))));
     app.run_jobs().await;
-    let t = app.get(&format!("/api/v1/trials/{}", body["trial_id"].as_str().expect("id"))).await.json();
+    let t = app
+        .get(&format!(
+            "/api/v1/trials/{}",
+            body["trial_id"].as_str().expect("id")
+        ))
+        .await
+        .json();
     assert_eq!(t["status"], "failed");
-    assert!(t["error"].as_str().is_some_and(|e| e.contains("gait `trot`")), "{}", t["error"]);
-    let j = app.get(&format!("/api/v1/jobs/{}", body["job_id"].as_str().expect("id"))).await.json();
+    assert!(
+        t["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("gait `trot`")),
+        "{}",
+        t["error"]
+    );
+    let j = app
+        .get(&format!(
+            "/api/v1/jobs/{}",
+            body["job_id"].as_str().expect("id")
+        ))
+        .await
+        .json();
     assert_eq!(j["status"], "failed");
     assert_eq!(j["attempts"], 1, "a model refusal is not retried");
-    let p = app.get(&format!("/api/v1/trials/{}/series", body["trial_id"].as_str().expect("id"))).await.problem(409);
+    let p = app
+        .get(&format!(
+            "/api/v1/trials/{}/series",
+            body["trial_id"].as_str().expect("id")
+        ))
+        .await
+        .problem(409);
     assert!(p["detail"].as_str().is_some_and(|d| d.contains("trot")));
     // Raw bytes are kept for a later model version.
-    assert_eq!(app.get(&format!("/api/v1/trials/{}/raw", body["trial_id"].as_str().expect("id"))).await.body, csv.as_bytes());
+    assert_eq!(
+        app.get(&format!(
+            "/api/v1/trials/{}/raw",
+            body["trial_id"].as_str().expect("id")
+        ))
+        .await
+        .body,
+        csv.as_bytes()
+    );
 }
 
 #[tokio::test]
@@ -245,16 +387,30 @@ async fn a_full_queue_answers_503_with_retry_after_and_stores_nothing() {
     })
     .await;
     let horse = app.horse("Busy", "Quarter Horse", 500.0).await;
-    assert_eq!(upload_csv(&app, &horse, &synth_csv(8, "Quarter Horse", 500.0), "").await.status, 202);
+    assert_eq!(
+        upload_csv(&app, &horse, &synth_csv(8, "Quarter Horse", 500.0), "")
+            .await
+            .status,
+        202
+    );
     let before = app.fingerprint().await;
     let a = upload_csv(&app, &horse, &synth_csv(9, "Quarter Horse", 500.0), "").await;
     let p = a.problem(503);
-    assert!(a.header("retry-after").is_some_and(|s| s.parse::<u64>().is_ok()), "Retry-After");
+    assert!(
+        a.header("retry-after")
+            .is_some_and(|s| s.parse::<u64>().is_ok()),
+        "Retry-After"
+    );
     assert_documented("POST", "/api/v1/horses/{id}/trials", 503, &p);
     assert_eq!(app.fingerprint().await, before);
     // Accepted work is not dropped: it runs, and the queue takes uploads again.
     assert_eq!(app.run_jobs().await, 1);
-    assert_eq!(upload_csv(&app, &horse, &synth_csv(9, "Quarter Horse", 500.0), "").await.status, 202);
+    assert_eq!(
+        upload_csv(&app, &horse, &synth_csv(9, "Quarter Horse", 500.0), "")
+            .await
+            .status,
+        202
+    );
 }
 
 #[tokio::test]
@@ -267,7 +423,13 @@ async fn a_trial_without_back_sensors_uses_the_breed_mean_and_has_no_fit() {
     let a = upload_csv(&app, &horse, &csv, "").await;
     assert_eq!(a.status, 202, "{}", a.text());
     app.run_jobs().await;
-    let t = app.get(&format!("/api/v1/trials/{}", a.json()["trial_id"].as_str().expect("id"))).await.json();
+    let t = app
+        .get(&format!(
+            "/api/v1/trials/{}",
+            a.json()["trial_id"].as_str().expect("id")
+        ))
+        .await
+        .json();
     assert_documented("GET", "/api/v1/trials/{id}", 200, &t);
     assert_eq!(t["status"], "done");
     assert!(t["fit"].is_null());

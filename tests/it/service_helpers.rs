@@ -51,7 +51,15 @@ impl Server {
     pub fn start(db: &Path, workers: usize) -> Server {
         let url = format!("sqlite://{}", db.display());
         let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
-            .args(["serve", "--database-url", &url, "--bind", "127.0.0.1:0", "--no-demo", "--workers"])
+            .args([
+                "serve",
+                "--database-url",
+                &url,
+                "--bind",
+                "127.0.0.1:0",
+                "--no-demo",
+                "--workers",
+            ])
             .arg(workers.to_string())
             .args(["--shutdown-grace-s", "10", "--log", "warn"])
             .stdout(Stdio::piped())
@@ -72,7 +80,10 @@ impl Server {
             Ok(a) => a,
             Err(_) => {
                 let _ = child.kill();
-                panic!("horseback serve did not print its address within 60 s: {:?}", child.wait());
+                panic!(
+                    "horseback serve did not print its address within 60 s: {:?}",
+                    child.wait()
+                );
             }
         };
         Server { child, addr }
@@ -83,10 +94,21 @@ impl Server {
     }
 
     /// One request on a fresh connection (`Connection: close`).
-    pub fn request(&self, method: &str, path: &str, content_type: Option<&str>, body: &[u8]) -> Reply {
+    pub fn request(
+        &self,
+        method: &str,
+        path: &str,
+        content_type: Option<&str>,
+        body: &[u8],
+    ) -> Reply {
         let mut s = TcpStream::connect(&self.addr).expect("connect");
-        s.set_read_timeout(Some(Duration::from_secs(60))).expect("timeout");
-        let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {}\r\nConnection: close\r\nContent-Length: {}\r\n", self.addr, body.len());
+        s.set_read_timeout(Some(Duration::from_secs(60)))
+            .expect("timeout");
+        let mut head = format!(
+            "{method} {path} HTTP/1.1\r\nHost: {}\r\nConnection: close\r\nContent-Length: {}\r\n",
+            self.addr,
+            body.len()
+        );
         if let Some(ct) = content_type {
             head.push_str(&format!("Content-Type: {ct}\r\n"));
         }
@@ -110,7 +132,11 @@ impl Server {
             if j["status"] == "done" || j["status"] == "failed" {
                 return j;
             }
-            assert!(start.elapsed() < timeout, "job {job_id} still {} after {timeout:?}", j["status"]);
+            assert!(
+                start.elapsed() < timeout,
+                "job {job_id} still {} after {timeout:?}",
+                j["status"]
+            );
             std::thread::sleep(Duration::from_millis(50));
         }
     }
@@ -133,7 +159,10 @@ impl Server {
             if let Some(s) = self.child.try_wait().expect("wait") {
                 return s;
             }
-            assert!(start.elapsed() < Duration::from_secs(60), "the server did not stop within 60 s of SIGTERM");
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "the server did not stop within 60 s of SIGTERM"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -149,28 +178,47 @@ impl Drop for Server {
 }
 
 fn parse_reply(raw: &[u8]) -> Reply {
-    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").expect("end of the head");
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("end of the head");
     let head = String::from_utf8_lossy(&raw[..split]).into_owned();
     let mut lines = head.split("\r\n");
     let status_line = lines.next().expect("status line");
-    let status: u16 = status_line.split(' ').nth(1).and_then(|s| s.parse().ok()).expect("status code");
+    let status: u16 = status_line
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .expect("status code");
     let headers: Vec<(String, String)> = lines
         .filter_map(|l| l.split_once(':'))
         .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
         .collect();
     let rest = &raw[split + 4..];
-    let chunked = headers
-        .iter()
-        .any(|(k, v)| k.eq_ignore_ascii_case("transfer-encoding") && v.eq_ignore_ascii_case("chunked"));
-    let body = if chunked { dechunk(rest) } else { rest.to_vec() };
-    Reply { status, headers, body }
+    let chunked = headers.iter().any(|(k, v)| {
+        k.eq_ignore_ascii_case("transfer-encoding") && v.eq_ignore_ascii_case("chunked")
+    });
+    let body = if chunked {
+        dechunk(rest)
+    } else {
+        rest.to_vec()
+    };
+    Reply {
+        status,
+        headers,
+        body,
+    }
 }
 
 fn dechunk(mut rest: &[u8]) -> Vec<u8> {
     let mut out = Vec::new();
     loop {
-        let eol = rest.windows(2).position(|w| w == b"\r\n").expect("chunk size line");
-        let size = usize::from_str_radix(String::from_utf8_lossy(&rest[..eol]).trim(), 16).expect("chunk size");
+        let eol = rest
+            .windows(2)
+            .position(|w| w == b"\r\n")
+            .expect("chunk size line");
+        let size = usize::from_str_radix(String::from_utf8_lossy(&rest[..eol]).trim(), 16)
+            .expect("chunk size");
         rest = &rest[eol + 2..];
         if size == 0 {
             return out;

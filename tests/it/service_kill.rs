@@ -18,12 +18,16 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
         "POST",
         "/api/v1/horses",
         Some("application/json"),
-        json!({"name": "Crash", "breed": "Quarter Horse", "mass_kg": 500}).to_string().as_bytes(),
+        json!({"name": "Crash", "breed": "Quarter Horse", "mass_kg": 500})
+            .to_string()
+            .as_bytes(),
     );
     let horse = h.json()["id"].as_str().expect("id").to_string();
     // Four clients upload at once, faster than the one worker processes, so that the kill
     // finds a job running and others queued.
-    let files: Vec<String> = (0..24).map(|seed| synth_csv(100 + seed, "Quarter Horse", 500.0)).collect();
+    let files: Vec<String> = (0..24)
+        .map(|seed| synth_csv(100 + seed, "Quarter Horse", 500.0))
+        .collect();
     let mut accepted = BTreeSet::new();
     std::thread::scope(|scope| {
         let handles: Vec<_> = files
@@ -34,7 +38,12 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
                     chunk
                         .iter()
                         .map(|csv| {
-                            let a = server.request("POST", &format!("/api/v1/horses/{horse}/trials"), Some("text/csv"), csv.as_bytes());
+                            let a = server.request(
+                                "POST",
+                                &format!("/api/v1/horses/{horse}/trials"),
+                                Some("text/csv"),
+                                csv.as_bytes(),
+                            );
                             assert_eq!(a.status, 202, "{}", a.text());
                             a.json()["trial_id"].as_str().expect("id").to_string()
                         })
@@ -57,31 +66,57 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
     let refused = a.json()["trial_id"].as_str().expect("id").to_string();
     accepted.insert(refused.clone());
     let h = server.get(&format!("/api/v1/horses/{horse}")).json();
-    let pending = h["summary"]["trials"]["queued"].as_i64().unwrap_or(0) + h["summary"]["trials"]["running"].as_i64().unwrap_or(0);
-    assert!(pending > 0, "the kill must hit unfinished work: {}", h["summary"]);
-    eprintln!("kill -9 with {pending} of {} trials unfinished: {}", accepted.len(), h["summary"]["trials"]);
+    let pending = h["summary"]["trials"]["queued"].as_i64().unwrap_or(0)
+        + h["summary"]["trials"]["running"].as_i64().unwrap_or(0);
+    assert!(
+        pending > 0,
+        "the kill must hit unfinished work: {}",
+        h["summary"]
+    );
+    eprintln!(
+        "kill -9 with {pending} of {} trials unfinished: {}",
+        accepted.len(),
+        h["summary"]["trials"]
+    );
     server.kill9();
 
     let server = Server::start(&db, 2);
     let start = Instant::now();
     let items: Vec<Value> = loop {
-        let page = server.get(&format!("/api/v1/horses/{horse}/trials?limit=500")).json();
+        let page = server
+            .get(&format!("/api/v1/horses/{horse}/trials?limit=500"))
+            .json();
         let items = page["items"].as_array().expect("items").clone();
-        if items.iter().all(|t| t["status"] == "done" || t["status"] == "failed") {
+        if items
+            .iter()
+            .all(|t| t["status"] == "done" || t["status"] == "failed")
+        {
             break items;
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "trials still unfinished after the restart");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "trials still unfinished after the restart"
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
-    let ids: Vec<String> = items.iter().map(|t| t["id"].as_str().expect("id").to_string()).collect();
+    let ids: Vec<String> = items
+        .iter()
+        .map(|t| t["id"].as_str().expect("id").to_string())
+        .collect();
     let unique: BTreeSet<String> = ids.iter().cloned().collect();
     assert_eq!(ids.len(), unique.len(), "a trial is listed twice");
-    assert_eq!(unique, accepted, "an accepted trial was lost (or an unknown one appeared)");
+    assert_eq!(
+        unique, accepted,
+        "an accepted trial was lost (or an unknown one appeared)"
+    );
     for t in &items {
         let id = t["id"].as_str().expect("id");
         if id == refused {
             assert_eq!(t["status"], "failed");
-            assert!(t["error"].as_str().is_some_and(|e| e.contains("gait")), "{t}");
+            assert!(
+                t["error"].as_str().is_some_and(|e| e.contains("gait")),
+                "{t}"
+            );
         } else {
             assert_eq!(t["status"], "done", "{t}");
         }
@@ -90,17 +125,30 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
     assert!(status.success());
 
     // In the database: one job per trial, each finished; one result per done trial.
-    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().expect("runtime");
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
     rt.block_on(async {
-        let pool = horseback::db::connect(&format!("sqlite://{}", db.display()), 1).await.expect("open");
+        let pool = horseback::db::connect(&format!("sqlite://{}", db.display()), 1)
+            .await
+            .expect("open");
         let q = |sql: &'static str| {
             let pool = pool.clone();
-            async move { sqlx::query_scalar::<_, i64>(sql).fetch_one(&pool).await.expect(sql) }
+            async move {
+                sqlx::query_scalar::<_, i64>(sql)
+                    .fetch_one(&pool)
+                    .await
+                    .expect(sql)
+            }
         };
         assert_eq!(q("SELECT count(*) FROM trials").await, 25);
         assert_eq!(q("SELECT count(*) FROM trial_uploads").await, 25);
         assert_eq!(q("SELECT count(*) FROM jobs").await, 25);
-        assert_eq!(q("SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')").await, 0);
+        assert_eq!(
+            q("SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')").await,
+            0
+        );
         assert_eq!(q("SELECT count(*) FROM trial_results").await, 24);
         assert_eq!(q("SELECT count(*) FROM fits").await, 24);
         assert_eq!(q("SELECT count(DISTINCT trial_id) FROM jobs").await, 25);
@@ -116,7 +164,9 @@ fn sigterm_with_a_full_queue_stops_cleanly_and_a_restart_finishes_every_trial() 
         "POST",
         "/api/v1/horses",
         Some("application/json"),
-        json!({"name": "Term", "breed": "Thoroughbred", "mass_kg": 530}).to_string().as_bytes(),
+        json!({"name": "Term", "breed": "Thoroughbred", "mass_kg": 530})
+            .to_string()
+            .as_bytes(),
     );
     let horse = h.json()["id"].as_str().expect("id").to_string();
     for seed in 0..10 {
@@ -137,7 +187,11 @@ fn sigterm_with_a_full_queue_stops_cleanly_and_a_restart_finishes_every_trial() 
         if h["summary"]["trials"]["done"] == 10 {
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "{}", h["summary"]);
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "{}",
+            h["summary"]
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(server.terminate().success());

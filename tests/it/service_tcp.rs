@@ -13,25 +13,50 @@ use super::service_helpers::Server;
 fn the_binary_serves_uploads_in_every_form_over_tcp_and_stops_on_sigterm() {
     let dir = tempfile::tempdir().expect("temp dir");
     let server = Server::start(&dir.path().join("tcp.db"), 2);
-    assert_eq!(server.get("/readyz").status, 200, "ready once the address is printed");
+    assert_eq!(
+        server.get("/readyz").status,
+        200,
+        "ready once the address is printed"
+    );
 
     let h = server.request(
         "POST",
         "/api/v1/horses",
         Some("application/json"),
-        json!({"name": "Tcp", "breed": "Quarter Horse", "mass_kg": 500}).to_string().as_bytes(),
+        json!({"name": "Tcp", "breed": "Quarter Horse", "mass_kg": 500})
+            .to_string()
+            .as_bytes(),
     );
     assert_eq!(h.status, 201, "{}", h.text());
     let horse = h.json()["id"].as_str().expect("id").to_string();
     let trials = format!("/api/v1/horses/{horse}/trials");
 
     let csv = synth_csv(51, "Quarter Horse", 500.0).into_bytes();
-    let json_body = synth_json(52, "Quarter Horse", 500.0).to_string().into_bytes();
+    let json_body = synth_json(52, "Quarter Horse", 500.0)
+        .to_string()
+        .into_bytes();
     let form_file = synth_csv(53, "Quarter Horse", 500.0).into_bytes();
-    let (form_type, form) = multipart("walk.csv", "text/csv", &form_file, &[("side", "left"), ("load_kg", "12")]);
+    let (form_type, form) = multipart(
+        "walk.csv",
+        "text/csv",
+        &form_file,
+        &[("side", "left"), ("load_kg", "12")],
+    );
     let uploads = [
-        (format!("{trials}?side=left"), "text/csv".to_string(), csv.clone(), csv, "text/csv"),
-        (trials.clone(), "application/json".to_string(), json_body.clone(), json_body, "application/json"),
+        (
+            format!("{trials}?side=left"),
+            "text/csv".to_string(),
+            csv.clone(),
+            csv,
+            "text/csv",
+        ),
+        (
+            trials.clone(),
+            "application/json".to_string(),
+            json_body.clone(),
+            json_body,
+            "application/json",
+        ),
         (trials.clone(), form_type, form, form_file, "text/csv"),
     ];
     let mut accepted = Vec::new();
@@ -40,7 +65,10 @@ fn the_binary_serves_uploads_in_every_form_over_tcp_and_stops_on_sigterm() {
         assert_eq!(a.status, 202, "{ct}: {}", a.text());
         let location = a.header("location").expect("Location").to_string();
         let b = a.json();
-        assert_eq!(location, format!("/api/v1/trials/{}", b["trial_id"].as_str().expect("id")));
+        assert_eq!(
+            location,
+            format!("/api/v1/trials/{}", b["trial_id"].as_str().expect("id"))
+        );
         accepted.push((b, raw, raw_type));
     }
     for (b, raw, raw_type) in &accepted {
@@ -49,11 +77,15 @@ fn the_binary_serves_uploads_in_every_form_over_tcp_and_stops_on_sigterm() {
         let id = b["trial_id"].as_str().expect("id");
         let t = server.get(&format!("/api/v1/trials/{id}")).json();
         assert_eq!(t["status"], "done");
-        assert!(t["results"]["metrics"]["peak_n"].as_f64().is_some_and(|p| p > 0.0));
+        assert!(t["results"]["metrics"]["peak_n"]
+            .as_f64()
+            .is_some_and(|p| p > 0.0));
         assert!(t["fit"]["r"].as_f64().is_some());
         let s = server.get(&format!("/api/v1/trials/{id}/series"));
         assert_eq!(s.status, 200);
-        assert!(s.json()["back_force_model_n"].as_array().is_some_and(|a| a.len() > 100));
+        assert!(s.json()["back_force_model_n"]
+            .as_array()
+            .is_some_and(|a| a.len() > 100));
         let c = server.get(&format!("/api/v1/trials/{id}/series?format=csv"));
         assert!(c.text().starts_with("phase_pct,"));
         let p = server.get(&format!("/api/v1/trials/{id}/plot.svg?kind=back"));
@@ -65,7 +97,10 @@ fn the_binary_serves_uploads_in_every_form_over_tcp_and_stops_on_sigterm() {
         assert_eq!(r.header("content-type"), Some(*raw_type));
     }
     let metrics = server.get("/metrics").text();
-    assert!(metrics.contains("horseback_job_outcomes_total{outcome=\"done\"} 3"), "{metrics}");
+    assert!(
+        metrics.contains("horseback_job_outcomes_total{outcome=\"done\"} 3"),
+        "{metrics}"
+    );
 
     let status = server.terminate();
     assert!(status.success(), "exit after SIGTERM: {status:?}");
