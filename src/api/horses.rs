@@ -52,9 +52,16 @@ pub struct CreateHorse {
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UpdateHorse {
-    pub name: Option<String>,
-    pub breed: Option<String>,
-    pub mass_kg: Option<f64>,
+    /// Required fields cannot be cleared: `null` is a 422.
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub name: Option<Option<String>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub breed: Option<Option<String>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<f64>)]
+    pub mass_kg: Option<Option<f64>>,
     #[serde(default, deserialize_with = "present")]
     #[schema(value_type = Option<f64>)]
     pub height_m: Option<Option<f64>>,
@@ -262,13 +269,27 @@ impl CreateHorse {
 impl UpdateHorse {
     pub fn validate(self) -> Result<HorseChanges, ApiError> {
         let mut p = Vec::new();
-        if let Some(n) = &self.name {
+        for (field, cleared) in [
+            ("name", self.name == Some(None)),
+            ("breed", self.breed == Some(None)),
+            ("mass_kg", self.mass_kg == Some(None)),
+        ] {
+            if cleared {
+                p.push(problem(
+                    field,
+                    format!(
+                        "`{field}` is required and cannot be cleared: give a value or leave it out"
+                    ),
+                ));
+            }
+        }
+        if let Some(Some(n)) = &self.name {
             check_text("name", n, bounds::NAME_CHARS, true, &mut p);
         }
-        if let Some(b) = &self.breed {
+        if let Some(Some(b)) = &self.breed {
             check_breed(b, &mut p);
         }
-        if let Some(m) = self.mass_kg {
+        if let Some(Some(m)) = self.mass_kg {
             check_range("mass_kg", m, bounds::MASS_KG, true, "kg", &mut p);
         }
         if let Some(Some(h)) = self.height_m {
@@ -287,9 +308,9 @@ impl UpdateHorse {
             return Err(invalid(p));
         }
         Ok(HorseChanges {
-            name: self.name.map(|s| s.trim().to_string()),
-            breed: self.breed.map(|s| s.trim().to_string()),
-            mass_kg: self.mass_kg,
+            name: self.name.flatten().map(|s| s.trim().to_string()),
+            breed: self.breed.flatten().map(|s| s.trim().to_string()),
+            mass_kg: self.mass_kg.flatten(),
             height_m: self.height_m,
             age_years: self.age_years,
             sex: self.sex.map(clean),

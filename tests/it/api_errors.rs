@@ -195,6 +195,7 @@ async fn every_endpoint_answers_bad_input_with_a_problem_and_changes_nothing() {
         case("find nobody", Method::GET, format!("/api/v1/horses/{nobody}"), "", "", 404),
         case("patch a negative mass", Method::PATCH, format!("/api/v1/horses/{horse}"), "application/json", json_bytes(json!({"mass_kg": -3})), 422).naming("field", "mass_kg").documented("/api/v1/horses/{id}"),
         case("patch an empty name", Method::PATCH, format!("/api/v1/horses/{horse}"), "application/json", json_bytes(json!({"name": "  "})), 422).naming("field", "name"),
+        case("patch a null mass", Method::PATCH, format!("/api/v1/horses/{horse}"), "application/json", json_bytes(json!({"mass_kg": null})), 422).naming("field", "mass_kg"),
         case("patch nobody", Method::PATCH, format!("/api/v1/horses/{nobody}"), "application/json", json_bytes(json!({"mass_kg": 400})), 404),
         case("delete nobody", Method::DELETE, format!("/api/v1/horses/{nobody}"), "", "", 404).documented("/api/v1/horses/{id}"),
         // Uploads.
