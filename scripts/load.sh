@@ -4,16 +4,18 @@
 #   2. 1,000 trial uploads with fits: time from the first upload until all are `done`;
 #   3. the server's peak resident memory (VmHWM) over the whole run.
 # Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
-# python3. Usage: scripts/load.sh [--uploads N] [--duration S]
+# python3. Usage: scripts/load.sh [--uploads N] [--duration S] [--connections "16 64"]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 UPLOADS=1000
 DURATION=20
+CONNECTIONS="16 64"
 while [ $# -gt 0 ]; do
   case "$1" in
     --uploads) UPLOADS=$2; shift 2 ;;
     --duration) DURATION=$2; shift 2 ;;
+    --connections) CONNECTIONS=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -66,10 +68,14 @@ wrk.body = f:read("*a")
 f:close()
 EOF
 
-echo "== POST /simulate (${DURATION}s, 2 threads, 64 connections)"
-wrk -t2 -c64 -d"${DURATION}s" --latency -s "$WORK/post.lua" "$BASE/simulate" | tee "$WORK/wrk_simulate.txt"
-echo "== GET /horses/{id} (${DURATION}s, 2 threads, 64 connections)"
-wrk -t2 -c64 -d"${DURATION}s" --latency "$BASE/horses/$HORSE" | tee "$WORK/wrk_horse.txt"
+# wrk shares the 2 cores with the server; by Little's law a closed loop of C connections
+# at R requests/s waits C/R on average, so both a moderate and a heavy concurrency are run.
+for C in $CONNECTIONS; do
+  echo "== POST /simulate (${DURATION}s, 1 wrk thread, $C connections)"
+  wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/post.lua" "$BASE/simulate" | tee "$WORK/wrk_simulate_$C.txt"
+  echo "== GET /horses/{id} (${DURATION}s, 1 wrk thread, $C connections)"
+  wrk -t1 -c"$C" -d"${DURATION}s" --latency "$BASE/horses/$HORSE" | tee "$WORK/wrk_horse_$C.txt"
+done
 
 echo "== $UPLOADS trial uploads with fits"
 mkdir -p "$WORK/trials"
