@@ -90,7 +90,11 @@ pub fn serve_blocking(config: Config) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("starting the async runtime")?;
-    runtime.block_on(run(config))
+    let result = runtime.block_on(run(config));
+    // A computation still running after the grace period was put back in the queue; do
+    // not wait for its thread (dropping the runtime would).
+    runtime.shutdown_timeout(Duration::from_secs(1));
+    result
 }
 
 /// Run the server until SIGTERM or Ctrl-C.

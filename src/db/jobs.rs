@@ -100,6 +100,15 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Job>, sqlx::Erro
 /// `running`; `None` when nothing is runnable now.
 pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, sqlx::Error> {
     let at = now();
+    // A read first, so that idle workers polling an empty queue take no write lock.
+    let runnable: Option<i64> =
+        sqlx::query_scalar("SELECT 1 FROM jobs WHERE status = 'queued' AND run_after <= ? LIMIT 1")
+            .bind(&at)
+            .fetch_optional(pool)
+            .await?;
+    if runnable.is_none() {
+        return Ok(None);
+    }
     let mut tx = begin_write(pool).await?;
     // One statement picks and marks the job: SQLite has no `SKIP LOCKED`, but the write
     // lock makes the sub-select and the update one step, so two workers never get the same job.
