@@ -413,3 +413,30 @@ fn compute(work: &Work) -> Result<TrialResult, String> {
     .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
     process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn retries_back_off_exponentially_up_to_the_cap() {
+        let q = Queue::new(QueueConfig::default());
+        let s = |a| q.backoff(a).as_secs();
+        assert_eq!([s(1), s(2), s(3), s(4)], [1, 2, 4, 8]);
+        assert_eq!(s(7), 60);
+        assert_eq!(s(1000), 60);
+    }
+
+    #[test]
+    fn stored_options_round_trip_and_default_to_nothing() {
+        let o: TrialOptions = serde_json::from_value(serde_json::json!({})).expect("empty");
+        assert_eq!(o, TrialOptions::default());
+        let o = TrialOptions {
+            marker_map: [("LF_hoof".to_string(), "fore_coffin".to_string())].into(),
+            model: Some(ModelKind::Approximate),
+        };
+        let back: TrialOptions = serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
+        assert_eq!(back, o);
+        assert_eq!(o.process(500.0, "Arabian").model, Some(ModelKind::Approximate));
+    }
+}

@@ -165,3 +165,76 @@ async fn two_claims_never_take_the_same_job() {
     all.dedup();
     assert_eq!((n, all.len()), (6, 6));
 }
+
+#[tokio::test]
+async fn a_job_put_back_after_a_transient_failure_waits_for_its_backoff() {
+    let app = TestApp::new().await;
+    let (trial, job) = queued_trial(&app, 35).await;
+    let me = app.state.queue.instance.clone();
+    let claimed = db::jobs::claim(&app.state.db, &me)
+        .await
+        .expect("claim")
+        .expect("job");
+    let later = db::timestamp(time::OffsetDateTime::now_utc() + time::Duration::hours(1));
+    assert!(db::jobs::retry_later(
+        &app.state.db,
+        &claimed,
+        &me,
+        "attempt 1 of 5 failed: database is locked; retrying",
+        &later
+    )
+    .await
+    .expect("retry"));
+    let j = app.get(&format!("/api/v1/jobs/{job}")).await.json();
+    assert_eq!(j["status"], "queued");
+    assert_eq!(j["attempts"], 1);
+    assert!(j["error"].as_str().is_some_and(|e| e.contains("locked")));
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "queued"
+    );
+    assert!(
+        db::jobs::claim(&app.state.db, &me)
+            .await
+            .expect("claim")
+            .is_none(),
+        "not before run_after"
+    );
+    sqlx::query("UPDATE jobs SET run_after = '2000-01-01T00:00:00.000Z'")
+        .execute(&app.state.db)
+        .await
+        .expect("update");
+    app.run_jobs().await;
+    let j = app.get(&format!("/api/v1/jobs/{job}")).await.json();
+    assert_eq!(j["status"], "done");
+    assert!(
+        j["error"].is_null(),
+        "a success clears the last transient error"
+    );
+}
+
+#[tokio::test]
+async fn a_write_blocked_by_another_writer_is_a_transient_error() {
+    let app = TestApp::new().await;
+    let url = format!("sqlite://{}", app.dir.path().join("test.db").display());
+    let options: sqlx::sqlite::SqliteConnectOptions = url.parse().expect("url");
+    let impatient = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(options.busy_timeout(std::time::Duration::ZERO))
+        .await
+        .expect("second pool");
+    let holder = db::begin_write(&app.state.db)
+        .await
+        .expect("hold the write lock");
+    let e = sqlx::query("DELETE FROM horses")
+        .execute(&impatient)
+        .await
+        .expect_err("the lock is held");
+    assert!(db::is_transient(&e), "{e:?}");
+    drop(holder);
+    let e = sqlx::query("SELECT * FROM no_such_table")
+        .execute(&impatient)
+        .await
+        .expect_err("no table");
+    assert!(!db::is_transient(&e), "{e:?}");
+}
