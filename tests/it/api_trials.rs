@@ -436,3 +436,56 @@ async fn a_trial_without_back_sensors_uses_the_breed_mean_and_has_no_fit() {
     assert_eq!(t["results"]["coefficients_source"]["kind"], "thesis_mean");
     assert_eq!(app.count("fits").await, 0);
 }
+
+#[tokio::test]
+async fn the_model_option_is_stored_with_the_trial_and_used_by_its_job() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Approx", "Quarter Horse", 500.0).await;
+    let a = upload_csv(
+        &app,
+        &horse,
+        &synth_csv(14, "Quarter Horse", 500.0),
+        "?model=approximate",
+    )
+    .await;
+    assert_eq!(a.status, 202, "{}", a.text());
+    let id = a.json()["trial_id"].as_str().expect("id").to_string();
+    app.run_jobs().await;
+    let t = app.get(&format!("/api/v1/trials/{id}")).await.json();
+    assert_documented("GET", "/api/v1/trials/{id}", 200, &t);
+    assert_eq!(t["options"]["model"], "approximate");
+    assert!(
+        t["metadata_fields"].get("model").is_none(),
+        "an option is not metadata"
+    );
+    assert_eq!(t["results"]["model"], "approximate");
+    assert!(t["results"]["peaks"]["fore_top_force_n"].is_null());
+    let s = app.get(&format!("/api/v1/trials/{id}/series")).await.json();
+    assert!(s["fore_top_force_n"].is_null());
+    assert_eq!(s["joints"].as_array().map(Vec::len), Some(0));
+    let csv = app
+        .get(&format!("/api/v1/trials/{id}/series?format=csv"))
+        .await
+        .text();
+    let header = csv.lines().next().expect("header");
+    assert!(
+        header.starts_with("phase_pct,fore_top_force_n,hip_force_n,"),
+        "{header}"
+    );
+    let first = csv.lines().nth(1).expect("row");
+    assert!(
+        first.split(',').nth(1) == Some(""),
+        "an absent series is an empty cell: {first}"
+    );
+}
+
+#[test]
+fn series_csv_text_cells_cannot_become_spreadsheet_formulas() {
+    use horseback::api::trials::csv_text;
+    assert_eq!(csv_text("=HYPERLINK(\"x\")"), "\"'=HYPERLINK(\"\"x\"\")\"");
+    assert_eq!(csv_text("+1"), "'+1");
+    assert_eq!(csv_text("-cmd"), "'-cmd");
+    assert_eq!(csv_text("@sum"), "'@sum");
+    assert_eq!(csv_text("fore_fetlock_force_n"), "fore_fetlock_force_n");
+    assert_eq!(csv_text("a,b"), "\"a,b\"");
+}
