@@ -94,7 +94,7 @@ pub struct TrialCounts {
     pub total: i64,
 }
 
-/// A horse's prediction in brief (filled by the prediction issue).
+/// A horse's prediction in brief: its source and metrics.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct PredictionBrief {
     /// `fitted`, `breed_mass` or `breed_template`.
@@ -109,8 +109,8 @@ pub struct HorseSummary {
     pub trials: TrialCounts,
     /// Null until a prediction exists.
     pub prediction: Option<PredictionBrief>,
-    /// Left-right symmetry index of the back force, where trials of both sides exist;
-    /// null until computed.
+    /// The larger of the fore and hind GRF symmetry indices, % (MODEL.md §9), where
+    /// processed trials of both sides exist; null otherwise.
     pub symmetry_index: Option<f64>,
 }
 
@@ -164,6 +164,31 @@ impl From<db::horses::Horse> for Horse {
                 symmetry_index: None,
             },
         }
+    }
+}
+
+impl Horse {
+    /// Fill the summary's prediction and symmetry from the stored prediction, if any.
+    fn with_prediction(mut self, p: Option<&db::predictions::StoredPrediction>) -> Self {
+        if let Some(p) = p {
+            let metrics =
+                serde_json::to_value(&p.prediction.metrics).unwrap_or(serde_json::Value::Null);
+            self.summary.prediction = Some(PredictionBrief {
+                source: serde_json::to_value(p.prediction.source)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default(),
+                metrics,
+            });
+            self.summary.symmetry_index = p.symmetry.as_ref().and_then(|s| s.si_max_pct);
+        }
+        self
+    }
+
+    /// A stored horse with its stored prediction.
+    async fn load(state: &AppState, h: db::horses::Horse) -> Result<Self, ApiError> {
+        let p = db::predictions::find(&state.db, &h.id).await?;
+        Ok(Horse::from(h).with_prediction(p.as_ref()))
     }
 }
 
@@ -340,11 +365,14 @@ pub async fn create_horse(
 ) -> Result<Response, ApiError> {
     let new = body.validate()?;
     let horse = db::horses::insert(&state.db, &new).await?;
+    // A new horse gets a breed-template prediction at once, when trials exist.
+    crate::jobs::on_horse_changed(&state.db, &horse.id).await;
     let location = horse_location(&horse.id);
+    let horse = Horse::load(&state, horse).await?;
     Ok((
         StatusCode::CREATED,
         [(header::LOCATION, location)],
-        Json(Horse::from(horse)),
+        Json(horse),
     )
         .into_response())
 }
@@ -375,8 +403,12 @@ pub async fn list_horses(
         limit: query.limit()?,
     };
     let page = db::horses::list(&state.db, &filter).await?;
+    let mut items = Vec::with_capacity(page.items.len());
+    for h in page.items {
+        items.push(Horse::load(&state, h).await?);
+    }
     Ok(Json(HorsePage {
-        items: page.items.into_iter().map(Horse::from).collect(),
+        items,
         next: page.next,
     }))
 }
@@ -398,7 +430,7 @@ pub async fn find_horse(
     let horse = db::horses::find(&state.db, &id)
         .await?
         .ok_or_else(|| no_horse(&id))?;
-    Ok(Json(horse.into()))
+    Ok(Json(Horse::load(&state, horse).await?))
 }
 
 pub(crate) fn no_horse(id: &str) -> ApiError {
@@ -427,7 +459,7 @@ pub async fn update_horse(
         .await?
         .ok_or_else(|| no_horse(&id))?;
     crate::jobs::on_horse_changed(&state.db, &id).await;
-    Ok(Json(horse.into()))
+    Ok(Json(Horse::load(&state, horse).await?))
 }
 
 /// Delete a horse with its trials, results, fits, jobs and prediction.

@@ -19,6 +19,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod model;
 pub mod ops;
+pub mod predictions;
 pub mod schemas;
 pub mod trials;
 
@@ -57,6 +58,7 @@ pub const BODY_LIMIT_BYTES: usize = crate::ingest::MAX_UPLOAD_BYTES + (1 << 20);
         (name = "horses", description = "Horses and their summaries"),
         (name = "trials", description = "Trial uploads (TRIAL_FORMAT.md), their processing and results"),
         (name = "jobs", description = "The persistent job queue"),
+        (name = "predictions", description = "Predicted back forces, breed models and horse-rider matching"),
         (name = "model", description = "Stateless model operations, for researchers, scripts and checks"),
         (name = "operations", description = "Health, readiness, metrics"),
     ),
@@ -79,6 +81,10 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(trials::find_trial_raw))
         .routes(routes!(trials::reprocess_trial))
         .routes(routes!(trials::find_trial_plot))
+        .routes(routes!(predictions::find_prediction))
+        .routes(routes!(predictions::find_prediction_plot))
+        .routes(routes!(predictions::list_breeds))
+        .routes(routes!(predictions::create_match))
         .routes(routes!(jobs::find_job))
         .routes(routes!(model::simulate))
         .routes(routes!(model::fit))

@@ -13,6 +13,7 @@
 
 pub mod horses;
 pub mod jobs;
+pub mod predictions;
 pub mod results;
 pub mod trials;
 

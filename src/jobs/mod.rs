@@ -158,9 +158,48 @@ pub async fn recover(db: &SqlitePool) -> Result<(u64, u64), sqlx::Error> {
     db::jobs::release_running(db, None).await
 }
 
-/// The hook for the prediction recompute of a later issue: called when a horse's trials or
-/// record changed (a trial processed or reprocessed, the horse edited). Does nothing yet.
-pub async fn on_horse_changed(_db: &SqlitePool, _horse_id: &str) {}
+/// Called when a horse's trials or record changed (a trial processed or reprocessed, the
+/// horse edited): recompute every horse's prediction and store them.
+///
+/// Every horse, not only this one: breed models and templates draw on all of a breed's
+/// trials, and a breed without fitted horses falls back to all trials, so one horse's
+/// change can move any prediction. The population is read first, computed off the async
+/// threads, then written in one short transaction; a failure is logged and the next
+/// change recomputes everything again.
+pub async fn on_horse_changed(db: &SqlitePool, horse_id: &str) {
+    if let Err(e) = recompute_predictions(db).await {
+        warn!(horse_id, error = %e, "prediction recompute failed; the next change retries it");
+    }
+}
+
+/// Recompute and store every horse's prediction and symmetry (see [`on_horse_changed`]).
+pub async fn recompute_predictions(db: &SqlitePool) -> anyhow::Result<()> {
+    // One recompute at a time in this process: a read made before another worker's write
+    // must not overwrite what that worker stored after reading more.
+    static RECOMPUTE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+    let _serial = RECOMPUTE.lock().await;
+    let population = db::predictions::population(db).await?;
+    let rows = tokio::task::spawn_blocking(move || {
+        use crate::model::prediction::{breed_models, predict, symmetry};
+        let models = breed_models(&population);
+        population
+            .iter()
+            .filter_map(|h| {
+                let prediction = predict(h, &models, &population, None)?;
+                Some((
+                    h.id.clone(),
+                    db::predictions::StoredPrediction {
+                        prediction,
+                        symmetry: symmetry(h),
+                    },
+                ))
+            })
+            .collect::<Vec<_>>()
+    })
+    .await?;
+    db::predictions::replace_all(db, &rows).await?;
+    Ok(())
+}
 
 /// The running workers.
 pub struct WorkerPool {

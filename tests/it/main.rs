@@ -16,6 +16,7 @@ mod api_helpers;
 mod api_horses;
 mod api_jobs;
 mod api_model;
+mod api_predictions;
 mod api_ops;
 mod api_trials;
 mod service_helpers;

@@ -1,0 +1,241 @@
+//! Predictions, breeds and matching through the HTTP API (oneshot), on the demo set: the
+//! thesis's seven horses with synthetic trials on both sides, processed by the jobs.
+
+use serde_json::{json, Value};
+
+use super::api_helpers::TestApp;
+
+/// The demo set, loaded and processed.
+async fn demo() -> TestApp {
+    let app = TestApp::new().await;
+    horseback::server::load_demo(&app.state)
+        .await
+        .expect("load the demo");
+    app.run_jobs().await;
+    app
+}
+
+/// The id of the demo horse of `breed_key` and `mass_kg` (Table 1 of the thesis).
+async fn demo_id(app: &TestApp, breed_key: &str, mass_kg: f64) -> String {
+    let horses = app.get("/api/v1/horses?limit=500").await.json();
+    horses["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .find(|h| h["breed_key"] == breed_key && h["mass_kg"].as_f64() == Some(mass_kg))
+        .and_then(|h| h["id"].as_str())
+        .unwrap_or_else(|| panic!("no demo horse {breed_key} {mass_kg} kg"))
+        .to_string()
+}
+
+fn ranked(r: &Value) -> Vec<String> {
+    r["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .map(|i| i["horse"]["id"].as_str().expect("horse id").to_string())
+        .collect()
+}
+
+#[tokio::test]
+async fn every_demo_horse_gets_a_fitted_prediction_and_a_summary() {
+    let app = demo().await;
+    let horses = app.get("/api/v1/horses?limit=500").await.json();
+    let items = horses["items"].as_array().expect("items");
+    assert_eq!(items.len(), 7);
+    for h in items {
+        let id = h["id"].as_str().expect("id");
+        let a = app.get(&format!("/api/v1/horses/{id}/prediction")).await;
+        assert_eq!(a.status, 200, "{}", a.text());
+        let p = a.json();
+        assert_eq!(p["source"], "fitted", "{}", h["name"]);
+        assert_eq!(
+            p["profile"]["phase_pct"].as_array().map(Vec::len),
+            Some(101)
+        );
+        assert_eq!(
+            p["profile"]["back_force_n"].as_array().map(Vec::len),
+            Some(101)
+        );
+        assert!(
+            p["metrics"]["peak_n"].as_f64().is_some_and(|v| v > 0.0),
+            "{p}"
+        );
+        assert!(p["load_kg"].as_f64().is_some_and(|v| v > 0.0));
+        for k in ["ks1", "bs1", "kh1", "bh1", "ks2", "bs2", "kh2", "bh2"] {
+            assert!(p["coefficients"][k].is_number(), "{k}: {p}");
+        }
+        // The summary carries the source and metrics, and the symmetry (both sides).
+        assert_eq!(h["summary"]["prediction"]["source"], "fitted");
+        assert_eq!(h["summary"]["prediction"]["metrics"], p["metrics"]);
+        assert!(h["summary"]["symmetry_index"].is_number(), "{h}");
+        let svg = app
+            .get(&format!("/api/v1/horses/{id}/prediction/plot.svg"))
+            .await;
+        assert_eq!(svg.status, 200);
+        assert_eq!(svg.header("content-type"), Some("image/svg+xml"));
+        assert!(svg.text().contains("<svg"));
+    }
+    // The lame TB H3 (about 10 % GRF asymmetry) shows it; a sound one stays under 5 %.
+    let h3 = app
+        .get(&format!(
+            "/api/v1/horses/{}",
+            demo_id(&app, "thoroughbred", 431.0).await
+        ))
+        .await
+        .json();
+    assert!(
+        h3["summary"]["symmetry_index"]
+            .as_f64()
+            .is_some_and(|si| si > 5.0),
+        "{h3}"
+    );
+    let h1 = app
+        .get(&format!(
+            "/api/v1/horses/{}",
+            demo_id(&app, "thoroughbred", 576.0).await
+        ))
+        .await
+        .json();
+    assert!(
+        h1["summary"]["symmetry_index"]
+            .as_f64()
+            .is_some_and(|si| si < 5.0),
+        "{h1}"
+    );
+
+    // A new horse of a breed with fitted horses, without trials: the breed template.
+    let new = app.horse("New", "Quarter Horse", 500.0).await;
+    let p = app.get(&format!("/api/v1/horses/{new}/prediction")).await;
+    assert_eq!(p.status, 200, "{}", p.text());
+    assert_eq!(p.json()["source"], "breed_template");
+    let h = app.get(&format!("/api/v1/horses/{new}")).await.json();
+    assert_eq!(h["summary"]["prediction"]["source"], "breed_template");
+    assert!(h["summary"]["symmetry_index"].is_null());
+
+    // /breeds lists the thesis's three breeds with their horses.
+    let breeds = app.get("/api/v1/breeds").await;
+    assert_eq!(breeds.status, 200, "{}", breeds.text());
+    let breeds = breeds.json();
+    let by_key = |k: &str| {
+        breeds
+            .as_array()
+            .expect("a list")
+            .iter()
+            .find(|b| b["breed_key"] == k)
+            .cloned()
+            .unwrap_or_else(|| panic!("no breed {k}: {breeds}"))
+    };
+    for (k, n) in [("thoroughbred", 3), ("quarter_horse", 4), ("paso_fino", 1)] {
+        let b = by_key(k);
+        assert_eq!(b["horses"], n, "{b}");
+    }
+    assert_eq!(by_key("thoroughbred")["fitted_horses"], 3);
+    assert_eq!(by_key("quarter_horse")["fitted_horses"], 3);
+}
+
+#[tokio::test]
+async fn a_horse_with_nothing_to_predict_from_is_a_404_with_a_reason() {
+    let app = TestApp::new().await;
+    let id = app.horse("Alone", "Haflinger", 450.0).await;
+    let p = app
+        .get(&format!("/api/v1/horses/{id}/prediction"))
+        .await
+        .problem(404);
+    assert!(
+        p["detail"]
+            .as_str()
+            .is_some_and(|d| d.contains("no prediction")),
+        "{p}"
+    );
+    app.get(&format!("/api/v1/horses/{id}/prediction/plot.svg"))
+        .await
+        .problem(404);
+    let missing = "01900000-0000-7000-8000-000000000000";
+    app.get(&format!("/api/v1/horses/{missing}/prediction"))
+        .await
+        .problem(404);
+}
+
+#[tokio::test]
+async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
+    let app = demo().await;
+    let paso = demo_id(&app, "paso_fino", 368.0).await;
+    let lame = demo_id(&app, "thoroughbred", 431.0).await;
+
+    // Strong input (a floor above every horse): the paso fino first (thesis Table 2:
+    // the highest back force, 153.5 N).
+    let a = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 60}, "needs": {"peak_force_n": {"min": 3000}, "require_sound": false}}),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let r = a.json();
+    assert_eq!(ranked(&r).len(), 7, "{r}");
+    assert_eq!(ranked(&r)[0], paso, "{r}");
+
+    // 80 kg over 368 kg = 0.217 > 0.20: the paso fino is excluded by the load ratio.
+    let r = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 80}, "needs": {"require_sound": false}}),
+        )
+        .await
+        .json();
+    let excluded = r["excluded"].as_array().expect("excluded");
+    assert_eq!(excluded.len(), 1, "{r}");
+    assert_eq!(excluded[0]["horse_id"], paso.as_str());
+    assert_eq!(excluded[0]["reasons"][0]["criterion"], "load_ratio", "{r}");
+    assert!(!ranked(&r).contains(&paso));
+
+    // Soundness required (the default): the lame TB H3 is excluded for it.
+    let r = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 50}, "needs": {}}),
+        )
+        .await
+        .json();
+    let e = r["excluded"]
+        .as_array()
+        .expect("excluded")
+        .iter()
+        .find(|e| e["horse_id"] == lame.as_str())
+        .unwrap_or_else(|| panic!("TB H3 not excluded: {r}"))
+        .clone();
+    assert!(
+        e["reasons"]
+            .as_array()
+            .expect("reasons")
+            .iter()
+            .any(|x| x["criterion"] == "soundness"),
+        "{e}"
+    );
+    assert!(!ranked(&r).contains(&lame));
+    assert_eq!(ranked(&r).len(), 6, "{r}");
+
+    // A bad request: 422 naming the field, nothing changed.
+    let before = app.fingerprint().await;
+    let p = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": -5}, "needs": {}}),
+        )
+        .await
+        .problem(422);
+    assert!(p["errors"].to_string().contains("rider.mass_kg"), "{p}");
+    let p = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 60}, "needs": {"max_load_ratio": 3}}),
+        )
+        .await
+        .problem(422);
+    assert!(
+        p["errors"].to_string().contains("needs.max_load_ratio"),
+        "{p}"
+    );
+    assert_eq!(app.fingerprint().await, before);
+}
