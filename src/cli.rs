@@ -116,6 +116,12 @@ pub enum Command {
     Fit,
     /// Joint forces and moments of any planar chain: an `/inverse-dynamics` request on stdin.
     InverseDynamics,
+    /// Rank a database's horses for a rider: a `/matches` request on stdin.
+    Match {
+        /// SQLite database URL of a service's database (its stored predictions are used).
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+    },
     /// Run one trial file (CSV or JSON, TRIAL_FORMAT.md) through the whole model.
     Process {
         /// The trial file; `.json` is read as JSON, anything else as CSV.
@@ -249,6 +255,11 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             let req: crate::requests::inverse_dynamics::InverseDynamicsRequest = read_json(stdin)?;
             write_json(out, &crate::requests::inverse_dynamics::inverse_dynamics(&req)?)
         }
+        Command::Match { database_url } => {
+            let req: crate::requests::matching::MatchRequest = read_json(stdin)?;
+            let candidates = match_candidates(&database_url)?;
+            write_json(out, &crate::requests::matching::run_match(&req, &candidates)?)
+        }
         Command::Process {
             file,
             mass_kg,
@@ -374,6 +385,24 @@ fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
         }
     }
     Ok(c)
+}
+
+/// The stored horses of the database at `url` as matching candidates.
+fn match_candidates(url: &str) -> Result<Vec<crate::model::matching::HorseCandidate>, CliError> {
+    let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| other("starting the async runtime for", &e))?;
+    runtime.block_on(async {
+        let pool = crate::db::connect(url, 2).await.map_err(|e| other("opening the database", &e))?;
+        crate::db::migrate(&pool).await.map_err(|e| other("migrating the database", &e))?;
+        let c = crate::db::predictions::candidates(&pool)
+            .await
+            .map_err(|e| other("reading the horses of", &e))?;
+        pool.close().await;
+        Ok(c)
+    })
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(stdin: &mut dyn Read) -> Result<T, CliError> {

@@ -477,6 +477,8 @@ pub async fn delete_horse(
 ) -> Result<StatusCode, ApiError> {
     let id = parse_id(&id, "horse")?;
     if db::horses::delete(&state.db, &id).await? {
+        // Its trials fed its breed's model and templates: the others' predictions change.
+        crate::jobs::on_horse_changed(&state.db, &id).await;
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(no_horse(&id))

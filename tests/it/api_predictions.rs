@@ -239,3 +239,33 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
     );
     assert_eq!(app.fingerprint().await, before);
 }
+
+#[test]
+fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
+    use horseback::cli::{run, CliError, Command};
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let url = format!("sqlite://{}", dir.path().join("m.db").display());
+    let mut out = Vec::new();
+    let bad = run(
+        Command::Match {
+            database_url: url.clone(),
+        },
+        &mut r#"{"rider": {"mass_kg": 0}, "needs": {}}"#.as_bytes(),
+        &mut out,
+    );
+    match bad {
+        Err(CliError::Input(msg)) => assert!(msg.contains("rider.mass_kg"), "{msg}"),
+        other => panic!("expected a bad-input error, got {other:?}"),
+    }
+    assert!(out.is_empty());
+    run(
+        Command::Match { database_url: url },
+        &mut r#"{"rider": {"mass_kg": 60}, "needs": {}}"#.as_bytes(),
+        &mut out,
+    )
+    .expect("a match on an empty database");
+    let r: Value = serde_json::from_slice(&out).expect("JSON out");
+    assert_eq!(r["items"], json!([]));
+    assert_eq!(r["excluded"], json!([]));
+    assert!(r["assumption"].is_string(), "{r}");
+}
