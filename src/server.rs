@@ -122,6 +122,15 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     let queue = Queue::new(config.queue.clone());
     let state = AppState::new(pool.clone(), queue.clone(), config.api.clone());
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
+    // Predictions stored by a process that stopped mid-recompute may be stale: refresh once.
+    {
+        let pool = pool.clone();
+        tokio::spawn(async move {
+            if let Err(e) = jobs::recompute_predictions(&pool).await {
+                warn!(error = %format!("{e:#}"), "recomputing predictions at start failed; the next change retries it");
+            }
+        });
+    }
     if !config.no_demo {
         let app = state.clone();
         tokio::spawn(async move {
