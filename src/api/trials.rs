@@ -220,6 +220,13 @@ pub fn trial_location(id: &str) -> String {
     format!("/api/v1/trials/{id}")
 }
 
+/// 202 with `Location`: a trial whose job is queued (an upload or a reprocess).
+fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
+    let location = trial_location(&trial_id);
+    let body = TrialAccepted { trial_id, job_id, status: "queued".to_string(), warnings };
+    (StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(body)).into_response()
+}
+
 fn queue_full() -> ApiError {
     ApiError::unavailable(
         "the processing queue is full; nothing was stored: send the upload again later",
@@ -572,21 +579,7 @@ pub async fn create_trial(
             trial_id,
             job_id,
             warnings,
-        } => {
-            let location = trial_location(&trial_id);
-            let body = TrialAccepted {
-                trial_id,
-                job_id,
-                status: "queued".to_string(),
-                warnings,
-            };
-            Ok((
-                StatusCode::ACCEPTED,
-                [(header::LOCATION, location)],
-                Json(body),
-            )
-                .into_response())
-        }
+        } => Ok(queued(trial_id, job_id, warnings)),
         Accepted::Duplicate { trial_id } => {
             let trial = trial_view(&state, &trial_id).await?;
             Ok((
@@ -999,18 +992,7 @@ pub async fn reprocess_trial(
             Requeued::QueueFull => return Err(queue_full()),
             Requeued::NotFound => return Err(no_trial(&id)),
         };
-    let body = TrialAccepted {
-        trial_id: id.clone(),
-        job_id,
-        status: "queued".to_string(),
-        warnings: Vec::new(),
-    };
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, trial_location(&id))],
-        Json(body),
-    )
-        .into_response())
+    Ok(queued(id, job_id, Vec::new()))
 }
 
 /// A labelled SVG plot of a processed trial.
