@@ -463,7 +463,7 @@ fn multipart_error(e: axum::extract::multipart::MultipartError) -> ApiError {
 }
 
 /// Read an upload from a request: a CSV or JSON body, or a multipart form with a `file`.
-async fn read_upload(state: &AppState, query: QueryMap, req: Request) -> Result<Upload, ApiError> {
+pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request) -> Result<Upload, ApiError> {
     let mut fields = query.0;
     let media = media_type(req.headers()).unwrap_or_default();
     let (bytes, format, part_name) = if media == "multipart/form-data" {
