@@ -179,6 +179,8 @@ fn simple_decimal(s: &[u8]) -> Option<f64> {
     let mut dot = false;
     for &b in digits {
         match b {
+            // More than 15 digits leave the fast path before the mantissa can overflow.
+            b'0'..=b'9' if count == 15 => return None,
             b'0'..=b'9' => {
                 mantissa = mantissa * 10 + u64::from(b - b'0');
                 count += 1;
