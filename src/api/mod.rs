@@ -154,6 +154,7 @@ pub fn app(state: AppState) -> Router {
     let timeout = state.config.request_timeout;
     router
         .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+        .merge(crate::web::routes())
         .layer(
             ServiceBuilder::new()
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))

@@ -1,3 +1,167 @@
-//! Server-rendered output for people: SVG plots now; the staff web pages later (issue 5).
+//! Server-rendered output for people: SVG plots ([`plot`]) and the web pages for centre
+//! staff (issue 5): horses, a horse, upload with job progress, a trial, match and breeds.
+//!
+//! The pages call the same database and service functions as the JSON API
+//! ([`crate::api`]): nothing here decides anything the API would decide differently.
+//! Templates live in `templates/` and are checked at compile time by askama, which
+//! escapes every value; the only unescaped markup is none (plots are the API's own SVG
+//! endpoints, shown with `<img>`). Every POST form carries the session's CSRF token
+//! ([`crate::auth::CSRF_FIELD`]) and its handler calls [`crate::auth::check_csrf`] before
+//! it changes anything. The pages work with JavaScript off; `progress.js` only makes job
+//! progress live (without it the progress page reloads itself).
+//!
+//! [`routes`] is merged into [`crate::api::app`], so the pages run behind the same
+//! middleware stack as the API.
 
+pub mod forms;
+pub mod pages;
 pub mod plot;
+pub mod view;
+
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::routing::get;
+use axum::Router;
+
+use crate::api::{ApiError, AppState};
+
+/// The embedded stylesheet (one small file, no CDN).
+pub const STYLE_CSS: &str = include_str!("static/style.css");
+/// The only script: follows jobs for the progress view and the horse page.
+pub const PROGRESS_JS: &str = include_str!("static/progress.js");
+
+/// Every page's route. Paths do not clash with `/api/v1`, `/docs`, `/openapi.json` or the
+/// operations endpoints.
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route("/", get(|| async { Redirect::to("/horses") }))
+        .route("/horses", get(pages::horses).post(forms::create_horse))
+        .route("/horses/new", get(forms::new_horse))
+        .route("/horses/{id}", get(pages::horse))
+        .route(
+            "/horses/{id}/edit",
+            get(forms::edit_horse).post(forms::update_horse),
+        )
+        .route(
+            "/horses/{id}/upload",
+            get(forms::upload_form).post(forms::upload),
+        )
+        .route("/trials/{id}", get(pages::trial))
+        .route("/jobs/{id}", get(pages::job))
+        .route("/match", get(forms::matching))
+        .route("/breeds", get(pages::breeds))
+        .route(
+            "/static/style.css",
+            get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") }),
+        )
+        .route(
+            "/static/progress.js",
+            get(|| async { asset(PROGRESS_JS, "text/javascript; charset=utf-8") }),
+        )
+}
+
+fn asset(body: &'static str, content_type: &'static str) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, HeaderValue::from_static(content_type)),
+            (
+                header::CACHE_CONTROL,
+                HeaderValue::from_static("max-age=300"),
+            ),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+/// A page that could not be shown: answered as an HTML page with its status, never as
+/// JSON. The cause of a 5xx is logged by the middleware (as for the API), never shown.
+#[derive(Debug)]
+pub struct WebError {
+    pub status: StatusCode,
+    pub message: String,
+    pub chrome: view::Chrome,
+    cause: Option<String>,
+}
+
+impl WebError {
+    pub fn new(status: StatusCode, message: impl Into<String>, chrome: &view::Chrome) -> Self {
+        WebError {
+            status,
+            message: message.into(),
+            chrome: chrome.clone(),
+            cause: None,
+        }
+    }
+
+    /// From an API error: its status and detail (a 5xx keeps its cause out of the page).
+    pub fn api(e: ApiError, chrome: &view::Chrome) -> Self {
+        WebError {
+            status: e.status,
+            message: e.detail,
+            chrome: chrome.clone(),
+            cause: e.cause,
+        }
+    }
+
+    pub fn not_found(what: &str, chrome: &view::Chrome) -> Self {
+        WebError::new(
+            StatusCode::NOT_FOUND,
+            format!("There is no {what} at this address. It may have been deleted."),
+            chrome,
+        )
+    }
+
+    /// 403 for a form whose CSRF token does not match the session's.
+    pub fn csrf(e: crate::auth::CsrfError, chrome: &view::Chrome) -> Self {
+        let mut message = e.to_string();
+        if let Some(first) = message.get(0..1) {
+            message = first.to_uppercase() + &message[1..];
+        }
+        WebError::new(StatusCode::FORBIDDEN, message + ".", chrome)
+    }
+}
+
+impl IntoResponse for WebError {
+    fn into_response(self) -> Response {
+        let page = view::ErrorPage {
+            title: self
+                .status
+                .canonical_reason()
+                .unwrap_or("Error")
+                .to_string(),
+            message: if self.status.is_server_error()
+                && self.status != StatusCode::SERVICE_UNAVAILABLE
+            {
+                "Something went wrong on the server. It has been logged; try again, and if it happens again tell whoever runs horseback.".to_string()
+            } else {
+                self.message
+            },
+            chrome: self.chrome,
+        };
+        let mut response = (self.status, render(&page)).into_response();
+        if let Some(cause) = self.cause {
+            response
+                .extensions_mut()
+                .insert(crate::api::error::InternalCause(cause));
+        }
+        response
+    }
+}
+
+/// Render a template to an HTML response (a template error is a logged 500 page).
+pub fn render<T: askama::Template>(t: &T) -> Response {
+    match t.render() {
+        Ok(html) => Html(html).into_response(),
+        Err(e) => {
+            let mut r = (
+                StatusCode::INTERNAL_SERVER_ERROR,
+                Html("<!doctype html><title>Error</title><p>The page could not be drawn. It has been logged.</p>".to_string()),
+            )
+                .into_response();
+            r.extensions_mut()
+                .insert(crate::api::error::InternalCause(format!("template: {e}")));
+            r
+        }
+    }
+}

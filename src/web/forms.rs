@@ -1,0 +1,801 @@
+//! The pages with forms: add and edit a horse, upload a trial, match a rider.
+//!
+//! Each POST handler checks the CSRF token ([`crate::auth::check_csrf`]) before anything
+//! else, then hands the submitted values to the JSON API's own handler or service function
+//! (so validation and side effects are the API's), and on a validation error draws the form
+//! again, filled in, with each problem beside its field or listed with its line and column.
+
+use std::collections::BTreeMap;
+
+use axum::extract::{Path, Query, Request, State};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Redirect, Response};
+use axum::{Extension, Form};
+
+use super::pages::{db_error, page_id};
+use super::view::{self, input_num, num, Chrome, Field, Kind};
+use super::{render, WebError};
+use crate::api::extract::{ApiJson, QueryMap};
+use crate::api::horses::{CreateHorse, UpdateHorse};
+use crate::api::trials::{accept_upload, read_upload, Accepted};
+use crate::api::{ApiError, AppState};
+use crate::auth::{check_csrf, Principal, CSRF_FIELD};
+use crate::db;
+use crate::pipeline::ModelKind;
+use crate::problem::Problem;
+use crate::requests::matching::{MatchRequest, Needs, Rider, TargetIn};
+
+type MaybePrincipal = Option<Extension<Principal>>;
+
+fn csrf(
+    principal: &MaybePrincipal,
+    submitted: Option<&str>,
+    chrome: &Chrome,
+) -> Result<(), WebError> {
+    check_csrf(principal.as_ref().map(|Extension(p)| p), submitted)
+        .map_err(|e| WebError::csrf(e, chrome))
+}
+
+// ------------------------------------------------------------------ horses
+
+fn horse_fields() -> Vec<Field> {
+    vec![
+        Field::new("name", "Name", Kind::Text).required(),
+        Field::new("breed", "Breed", Kind::Text)
+            .required()
+            .help("As you call it, e.g. Quarter Horse; horses of one breed share a breed model."),
+        Field::new("mass_kg", "Body mass (kg)", Kind::Number).required(),
+        Field::new("height_m", "Height at the withers (m)", Kind::Number),
+        Field::new("age_years", "Age (years)", Kind::Number),
+        Field::new("sex", "Sex", Kind::Text).help("Mare, gelding, stallion …"),
+        Field::new("notes", "Notes", Kind::Textarea),
+    ]
+}
+
+/// A number typed into a form: empty is none; anything else must read as a number.
+fn form_number(
+    values: &BTreeMap<String, String>,
+    name: &str,
+    problems: &mut Vec<Problem>,
+) -> Option<f64> {
+    let v = values.get(name).map(|s| s.trim()).unwrap_or("");
+    if v.is_empty() {
+        return None;
+    }
+    match v.replace(',', ".").parse::<f64>() {
+        Ok(x) if x.is_finite() => Some(x),
+        _ => {
+            problems.push(Problem {
+                field: Some(name.to_string()),
+                column: None,
+                line: None,
+                message: format!("“{v}” is not a number; type digits, e.g. 512 or 1.55"),
+            });
+            None
+        }
+    }
+}
+
+fn text(values: &BTreeMap<String, String>, name: &str) -> Option<String> {
+    values
+        .get(name)
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+}
+
+fn horse_form_page(
+    chrome: Chrome,
+    id: Option<&str>,
+    name: &str,
+    values: &BTreeMap<String, String>,
+    problems: &[Problem],
+) -> view::HorseFormPage {
+    let mut fields = horse_fields();
+    view::fill(&mut fields, values);
+    let problems = view::place_problems(fields.iter_mut(), None, problems, |f| f.to_string());
+    match id {
+        None => view::HorseFormPage {
+            chrome,
+            heading: "Add a horse".into(),
+            action: "/horses".into(),
+            cancel: "/horses".into(),
+            fields,
+            problems,
+        },
+        Some(id) => view::HorseFormPage {
+            chrome,
+            heading: format!("Edit {name}"),
+            action: format!("/horses/{id}/edit"),
+            cancel: format!("/horses/{id}"),
+            fields,
+            problems,
+        },
+    }
+}
+
+/// The form again with the problems (422), or another error page.
+fn horse_form_error(
+    e: ApiError,
+    chrome: Chrome,
+    id: Option<&str>,
+    name: &str,
+    values: &BTreeMap<String, String>,
+) -> Response {
+    if e.status == StatusCode::UNPROCESSABLE_ENTITY && !e.errors.is_empty() {
+        let page = horse_form_page(chrome, id, name, values, &e.errors);
+        (StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response()
+    } else {
+        WebError::api(e, &chrome).into_response()
+    }
+}
+
+/// `GET /horses/new`.
+pub async fn new_horse(principal: MaybePrincipal) -> Response {
+    let chrome = Chrome::new(&principal, "horses");
+    render(&horse_form_page(chrome, None, "", &BTreeMap::new(), &[]))
+}
+
+/// `POST /horses`: through the API's `create_horse`, then to the new horse's page.
+pub async fn create_horse(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Form(values): Form<BTreeMap<String, String>>,
+) -> Response {
+    let chrome = Chrome::new(&principal, "horses");
+    if let Err(e) = csrf(
+        &principal,
+        values.get(CSRF_FIELD).map(String::as_str),
+        &chrome,
+    ) {
+        return e.into_response();
+    }
+    let mut problems = Vec::new();
+    let mass_kg = form_number(&values, "mass_kg", &mut problems);
+    let height_m = form_number(&values, "height_m", &mut problems);
+    let age_years = form_number(&values, "age_years", &mut problems);
+    if mass_kg.is_none()
+        && !problems
+            .iter()
+            .any(|p| p.field.as_deref() == Some("mass_kg"))
+    {
+        problems.push(Problem {
+            field: Some("mass_kg".into()),
+            column: None,
+            line: None,
+            message: "give the body mass in kg; it scales the whole model".into(),
+        });
+    }
+    let body = CreateHorse {
+        name: values.get("name").cloned().unwrap_or_default(),
+        breed: values.get("breed").cloned().unwrap_or_default(),
+        mass_kg: mass_kg.unwrap_or(f64::NAN),
+        height_m,
+        age_years,
+        sex: text(&values, "sex"),
+        notes: text(&values, "notes"),
+    };
+    // The API's own checks, so that every problem shows at once.
+    if let Err(e) = body.clone().validate() {
+        for p in e.errors {
+            if !problems.iter().any(|q| q.field == p.field) {
+                problems.push(p);
+            }
+        }
+    }
+    if !problems.is_empty() {
+        let e = ApiError::invalid("the form has problems", problems);
+        return horse_form_error(e, chrome, None, "", &values);
+    }
+    match crate::api::horses::create_horse(State(state), ApiJson(body)).await {
+        Ok(r) => {
+            let location = r
+                .headers()
+                .get(axum::http::header::LOCATION)
+                .and_then(|v| v.to_str().ok())
+                .and_then(|l| l.rsplit('/').next())
+                .map(|id| format!("/horses/{id}"))
+                .unwrap_or_else(|| "/horses".into());
+            Redirect::to(&location).into_response()
+        }
+        Err(e) => horse_form_error(e, chrome, None, "", &values),
+    }
+}
+
+fn horse_values(h: &db::horses::Horse) -> BTreeMap<String, String> {
+    [
+        ("name", h.name.clone()),
+        ("breed", h.breed.clone()),
+        ("mass_kg", input_num(Some(h.mass_kg))),
+        ("height_m", input_num(h.height_m)),
+        ("age_years", input_num(h.age_years)),
+        ("sex", h.sex.clone().unwrap_or_default()),
+        ("notes", h.notes.clone().unwrap_or_default()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}
+
+async fn find_horse(
+    state: &AppState,
+    id: &str,
+    chrome: &Chrome,
+) -> Result<db::horses::Horse, WebError> {
+    let id = page_id(id, "horse", chrome)?;
+    db::horses::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, chrome))?
+        .ok_or_else(|| WebError::not_found("horse", chrome))
+}
+
+/// `GET /horses/{id}/edit`.
+pub async fn edit_horse(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    Ok(render(&horse_form_page(
+        chrome,
+        Some(&h.id),
+        &h.name,
+        &horse_values(&h),
+        &[],
+    )))
+}
+
+/// `POST /horses/{id}/edit`: through the API's `update_horse` (every field is sent; an
+/// empty optional field clears it).
+pub async fn update_horse(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    Form(values): Form<BTreeMap<String, String>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    csrf(
+        &principal,
+        values.get(CSRF_FIELD).map(String::as_str),
+        &chrome,
+    )?;
+    let h = find_horse(&state, &id, &chrome).await?;
+    let mut problems = Vec::new();
+    let mass_kg = form_number(&values, "mass_kg", &mut problems);
+    let height_m = form_number(&values, "height_m", &mut problems);
+    let age_years = form_number(&values, "age_years", &mut problems);
+    let body = UpdateHorse {
+        name: Some(values.get("name").cloned()),
+        breed: Some(values.get("breed").cloned()),
+        mass_kg: Some(mass_kg),
+        height_m: Some(height_m),
+        age_years: Some(age_years),
+        sex: Some(text(&values, "sex")),
+        notes: Some(text(&values, "notes")),
+    };
+    if let Err(e) = body.clone().validate() {
+        for p in e.errors {
+            if !problems.iter().any(|q| q.field == p.field) {
+                problems.push(p);
+            }
+        }
+    }
+    if !problems.is_empty() {
+        let e = ApiError::invalid("the form has problems", problems);
+        return Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values));
+    }
+    match crate::api::horses::update_horse(State(state), Path(h.id.clone()), ApiJson(body)).await {
+        Ok(_) => Ok(Redirect::to(&format!("/horses/{}", h.id)).into_response()),
+        Err(e) => Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values)),
+    }
+}
+
+// ------------------------------------------------------------------ upload
+
+/// The metadata fields of TRIAL_FORMAT.md, in its order.
+fn metadata_fields() -> Vec<Field> {
+    let choice = |v: &[(&str, &str)]| {
+        Kind::Select(
+            v.iter()
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect(),
+        )
+    };
+    let fields = vec![
+        Field::new(
+            "side",
+            "Side the markers and platform saw",
+            choice(&[("left", "Left"), ("right", "Right")]),
+        )
+        .value("left"),
+        Field::new(
+            "gait",
+            "Gait",
+            choice(&[
+                ("walk", "Walk"),
+                ("trot", "Trot (stored, not modelled)"),
+                ("canter", "Canter (stored, not modelled)"),
+            ]),
+        )
+        .value("walk")
+        .help("Only the walk is modelled."),
+        Field::new("speed_m_s", "Walking speed (m/s)", Kind::Number)
+            .help("For the record; the thesis walked at 1.2–2.0 m/s."),
+        Field::new(
+            "condition",
+            "Condition",
+            choice(&[
+                ("unloaded", "Unloaded"),
+                ("surcingle", "Surcingle"),
+                ("loaded", "Loaded"),
+            ]),
+        )
+        .value("unloaded"),
+        Field::new("load_kg", "Load on the back (kg)", Kind::Number)
+            .help("Leave empty for 12 kg when the file has back sensors."),
+        Field::new("stride_time_s", "Stride time (s)", Kind::Number)
+            .help("Leave empty to find it from the data."),
+        Field::new(
+            "filter_cutoff_hz",
+            "Marker filter cut-off (Hz)",
+            Kind::Number,
+        )
+        .help("Default 6 Hz."),
+        Field::new("grf_threshold_n", "Stance threshold (N)", Kind::Number).help("Default 50 N."),
+        Field::new("area_factor", "Back sensor area factor", Kind::Number)
+            .help("Sensor sum to total force; default 32/π."),
+        Field::new("recorded_at", "Recorded at", Kind::Text)
+            .help("Free text, e.g. 2026-05-14 10:30."),
+        Field::new("notes", "Notes", Kind::Textarea),
+    ];
+    debug_assert!(fields
+        .iter()
+        .all(|f| crate::ingest::METADATA_FIELDS.contains(&f.name.as_str())));
+    fields
+}
+
+fn option_fields() -> Vec<Field> {
+    vec![
+        Field::new(
+            "model",
+            "Model",
+            Kind::Select(vec![
+                (String::new(), "Full when the file has markers".into()),
+                ("full".into(), "Full (markers needed)".into()),
+                ("approximate".into(), "Approximate (GRF only)".into()),
+            ]),
+        ),
+        Field::new("marker_map", "Marker names (JSON)", Kind::Textarea)
+            .help("Only when your markers have other names, e.g. {\"LF_hoof\": \"fore_coffin\"}."),
+    ]
+}
+
+fn upload_page(
+    chrome: Chrome,
+    horse: &db::horses::Horse,
+    values: &BTreeMap<String, String>,
+    problems: &[Problem],
+) -> view::UploadPage {
+    let mut fields = metadata_fields();
+    let mut options = option_fields();
+    if !values.is_empty() {
+        view::fill(&mut fields, values);
+        view::fill(&mut options, values);
+    }
+    let mut file_error = None;
+    let listed = view::place_problems(
+        fields.iter_mut().chain(options.iter_mut()),
+        Some(&mut file_error),
+        problems,
+        |f| f.trim().to_ascii_lowercase(),
+    );
+    view::UploadPage {
+        chrome,
+        horse_id: horse.id.clone(),
+        horse_name: horse.name.clone(),
+        file_error,
+        fields,
+        options_open: options
+            .iter()
+            .any(|f| f.error.is_some() || !f.value.is_empty()),
+        options,
+        problems: listed,
+    }
+}
+
+/// `GET /horses/{id}/upload`.
+pub async fn upload_form(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[])))
+}
+
+/// `POST /horses/{id}/upload`: read the form as the API does ([`read_upload`]), check the
+/// CSRF token, accept it through [`accept_upload`], and follow its job; a rejected file
+/// draws the form again, filled in, with each problem in words.
+pub async fn upload(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    let mut upload = match read_upload(&state, QueryMap(BTreeMap::new()), req).await {
+        Ok(u) => u,
+        Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
+            // The CSRF token is unknown here (the form was not fully read): nothing changes.
+            let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors);
+            return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
+        }
+        Err(e) => return Err(WebError::api(e, &chrome)),
+    };
+    let token = upload.fields.remove(CSRF_FIELD);
+    csrf(&principal, token.as_deref(), &chrome)?;
+    // What to fill the form with again if the file is rejected.
+    let mut values = upload.fields.clone();
+    if let Some(m) = upload.options.model {
+        values.insert(
+            "model".into(),
+            match m {
+                ModelKind::Full => "full",
+                ModelKind::Approximate => "approximate",
+            }
+            .into(),
+        );
+    }
+    if !upload.options.marker_map.is_empty() {
+        values.insert(
+            "marker_map".into(),
+            serde_json::to_string(&upload.options.marker_map).unwrap_or_default(),
+        );
+    }
+    // An empty file input sends an empty part: say so beside the file input.
+    if upload.bytes.is_empty() {
+        let p = Problem {
+            field: Some("file".into()),
+            column: None,
+            line: None,
+            message: "choose the trial file (CSV or JSON) to upload".into(),
+        };
+        let page = upload_page(chrome, &h, &values, &[p]);
+        return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
+    }
+    upload.fields.retain(|_, v| !v.trim().is_empty());
+    match accept_upload(&state, &h.id, upload).await {
+        Ok(Accepted::Created { job_id, .. }) => {
+            Ok(Redirect::to(&format!("/jobs/{job_id}")).into_response())
+        }
+        Ok(Accepted::Duplicate { trial_id }) => {
+            Ok(Redirect::to(&format!("/trials/{trial_id}?duplicate=1")).into_response())
+        }
+        Err(e) if e.status.is_client_error() => {
+            let problems = if e.errors.is_empty() {
+                vec![Problem {
+                    field: Some("file".into()),
+                    column: None,
+                    line: None,
+                    message: e.detail.clone(),
+                }]
+            } else {
+                e.errors.clone()
+            };
+            let page = upload_page(chrome, &h, &values, &problems);
+            Ok((e.status, render(&page)).into_response())
+        }
+        Err(e) => Err(WebError::api(e, &chrome)),
+    }
+}
+
+// ------------------------------------------------------------------ match
+
+fn range_fields(name: &str, label: &str, unit: &str) -> [Field; 2] {
+    let u = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" ({unit})")
+    };
+    [
+        Field::new(
+            &format!("{name}_min"),
+            &format!("{label}, at least{u}"),
+            Kind::Number,
+        ),
+        Field::new(
+            &format!("{name}_max"),
+            &format!("{label}, at most{u}"),
+            Kind::Number,
+        ),
+    ]
+}
+
+/// The request's field names (`needs.peak_force_n.min`) as the form's (`peak_force_n_min`).
+fn match_field(f: &str) -> String {
+    let f = f.strip_prefix("needs.").unwrap_or(f);
+    let f = f.split('[').next().unwrap_or(f);
+    f.replace('.', "_")
+}
+
+const SOURCES: [(&str, &str); 3] = [
+    ("fitted", "Fitted to its own trials"),
+    ("breed_mass", "Breed model and its mass"),
+    ("breed_template", "Breed template"),
+];
+
+/// `GET /match`: the rider form; with a rider's mass, the ranking through the API's
+/// `create_match`.
+pub async fn matching(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Query(pairs): Query<Vec<(String, String)>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "match");
+    let submitted = pairs.iter().any(|(k, _)| k == "rider_mass_kg");
+    let values: BTreeMap<String, String> = pairs.iter().cloned().collect();
+    let chosen: Vec<&str> = pairs
+        .iter()
+        .filter_map(|(k, _)| k.strip_prefix("source_"))
+        .collect();
+    let mut rider = vec![
+        Field::new("rider_mass_kg", "Rider's mass (kg)", Kind::Number).required(),
+        Field::new("rider_height_m", "Rider's height (m)", Kind::Number)
+            .help("Recorded, not used in the ranking."),
+    ];
+    let mut needs: Vec<Field> = [
+        range_fields("peak_force_n", "Peak back force for this rider", "N"),
+        range_fields("range_n", "Force range for this rider", "N"),
+        range_fields("dynamic_load_factor", "Dynamic load factor", ""),
+        range_fields("stride_frequency_hz", "Stride frequency", "Hz"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let mut constraints: Vec<Field> = range_fields("horse_height_m", "Horse height", "m")
+        .into_iter()
+        .collect();
+    constraints.push(
+        Field::new(
+            "max_load_ratio",
+            "Largest rider-to-horse mass ratio",
+            Kind::Number,
+        )
+        .help("Default 0.20: the rider at most a fifth of the horse's mass."),
+    );
+    constraints.push(
+        Field::new("breeds", "Only these breeds", Kind::Text)
+            .help("Comma-separated; empty for any."),
+    );
+    constraints.push(
+        Field::new(
+            "require_sound",
+            "Only horses not flagged possibly unsound",
+            Kind::Checkbox,
+        )
+        .value("on"),
+    );
+    let sources: Vec<Field> = SOURCES
+        .iter()
+        .map(|(v, l)| {
+            let mut f = Field::new(&format!("source_{v}"), l, Kind::Checkbox);
+            f.value = if !submitted || chosen.contains(v) {
+                "on".into()
+            } else {
+                String::new()
+            };
+            f
+        })
+        .collect();
+    let mut page = view::MatchPage {
+        chrome: chrome.clone(),
+        rider: Vec::new(),
+        needs: Vec::new(),
+        constraints: Vec::new(),
+        sources: Vec::new(),
+        problems: Vec::new(),
+        ran: false,
+        items: Vec::new(),
+        ranked_total: 0,
+        excluded: Vec::new(),
+        assumption: String::new(),
+    };
+    if submitted {
+        view::fill(&mut rider, &values);
+        view::fill(&mut needs, &values);
+        view::fill(&mut constraints, &values);
+        let mut problems = Vec::new();
+        let mass = form_number(&values, "rider_mass_kg", &mut problems);
+        if mass.is_none() && problems.is_empty() {
+            problems.push(Problem {
+                field: Some("rider_mass_kg".into()),
+                column: None,
+                line: None,
+                message: "give the rider's mass in kg".into(),
+            });
+        }
+        let mut target = |name: &str| {
+            let min = form_number(&values, &format!("{name}_min"), &mut problems);
+            let max = form_number(&values, &format!("{name}_max"), &mut problems);
+            (min.is_some() || max.is_some()).then_some(TargetIn { min, max })
+        };
+        let peak = target("peak_force_n");
+        let range = target("range_n");
+        let dlf = target("dynamic_load_factor");
+        let freq = target("stride_frequency_hz");
+        let height = target("horse_height_m");
+        let height_m = form_number(&values, "rider_height_m", &mut problems);
+        let ratio = form_number(&values, "max_load_ratio", &mut problems);
+        let breeds: Vec<String> = values
+            .get("breeds")
+            .map(|b| {
+                b.split(',')
+                    .map(|s| s.trim().to_string())
+                    .filter(|s| !s.is_empty())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let source_values: Vec<crate::model::prediction::PredictionSource> = chosen
+            .iter()
+            .filter_map(|s| serde_json::from_value(serde_json::Value::String(s.to_string())).ok())
+            .collect();
+        let req = MatchRequest {
+            rider: Rider {
+                mass_kg: mass.unwrap_or(f64::NAN),
+                height_m,
+            },
+            needs: Needs {
+                peak_force_n: peak,
+                dynamic_load_factor: dlf,
+                range_n: range,
+                stride_frequency_hz: freq,
+                horse_height_m: height,
+                max_load_ratio: ratio,
+                breeds: (!breeds.is_empty()).then_some(breeds),
+                require_sound: Some(values.contains_key("require_sound")),
+                sources: (source_values.len() < SOURCES.len()).then_some(source_values),
+            },
+            limit: None,
+        };
+        let outcome = if problems.is_empty() {
+            crate::api::predictions::create_match(State(state), ApiJson(req))
+                .await
+                .map(|axum::Json(r)| r)
+        } else {
+            Err(ApiError::invalid("the form has problems", problems))
+        };
+        match outcome {
+            Ok(r) => {
+                page.ran = true;
+                page.ranked_total = r.ranked_total;
+                page.assumption = r.assumption;
+                page.items = r
+                    .items
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, m)| match_row(i + 1, m))
+                    .collect();
+                page.excluded = r
+                    .excluded
+                    .into_iter()
+                    .map(|x| view::ExcludedRow {
+                        id: x.horse_id,
+                        name: x.name,
+                        reasons: x
+                            .reasons
+                            .into_iter()
+                            .map(|r| {
+                                format!(
+                                    "{}: {}",
+                                    view::criterion_words(r.criterion),
+                                    view::sentence(&r.message)
+                                )
+                            })
+                            .collect(),
+                    })
+                    .collect();
+            }
+            Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
+                page.problems = view::place_problems(
+                    rider
+                        .iter_mut()
+                        .chain(needs.iter_mut())
+                        .chain(constraints.iter_mut()),
+                    None,
+                    &e.errors,
+                    match_field,
+                );
+            }
+            Err(e) => return Err(WebError::api(e, &chrome)),
+        }
+        if !values.contains_key("require_sound") {
+            if let Some(f) = constraints.iter_mut().find(|f| f.name == "require_sound") {
+                f.value.clear();
+            }
+        }
+    }
+    let invalid = !page.problems.is_empty()
+        || rider
+            .iter()
+            .chain(&needs)
+            .chain(&constraints)
+            .any(|f| f.error.is_some());
+    page.rider = rider;
+    page.needs = needs;
+    page.constraints = constraints;
+    page.sources = sources;
+    let status = if invalid {
+        StatusCode::UNPROCESSABLE_ENTITY
+    } else {
+        StatusCode::OK
+    };
+    Ok((status, render(&page)).into_response())
+}
+
+fn match_row(rank: usize, m: crate::model::matching::MatchItem) -> view::MatchRow {
+    let p = &m.predicted;
+    let unit = |c: crate::model::matching::Criterion| {
+        use crate::model::matching::Criterion::*;
+        match c {
+            PeakForceN | RangeN => (" N", 0),
+            StrideFrequencyHz => (" Hz", 2),
+            HorseHeightM => (" m", 2),
+            LoadRatio | DynamicLoadFactor => ("", 2),
+            _ => ("", 2),
+        }
+    };
+    view::MatchRow {
+        rank,
+        id: m.horse.id.clone(),
+        name: m.horse.name.clone(),
+        breed: m.horse.breed.clone(),
+        score: format!("{:.2}", m.score),
+        source: view::source_words(m.source).to_string(),
+        predicted: vec![
+            view::item(
+                "Peak back force",
+                format!("{} N", num(Some(p.peak_force_n), 0)),
+            ),
+            view::item("Range", format!("{} N", num(Some(p.range_n), 0))),
+            view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
+            view::item(
+                "Stride frequency",
+                format!("{} Hz", num(Some(p.stride_frequency_hz), 2)),
+            ),
+        ],
+        checks: m
+            .checks
+            .iter()
+            .map(|c| {
+                let (u, d) = unit(c.criterion);
+                let target = match (c.target.min, c.target.max) {
+                    (Some(a), Some(b)) => format!("{}–{}{u}", num(Some(a), d), num(Some(b), d)),
+                    (Some(a), None) => format!("at least {}{u}", num(Some(a), d)),
+                    (None, Some(b)) => format!("at most {}{u}", num(Some(b), d)),
+                    (None, None) => "any".into(),
+                };
+                view::CheckRow {
+                    criterion: view::criterion_words(c.criterion).to_string(),
+                    value: c
+                        .value
+                        .map(|v| format!("{}{u}", num(Some(v), d)))
+                        .unwrap_or_else(|| "not known".into()),
+                    target,
+                    verdict: match c.pass {
+                        Some(true) => "meets it".into(),
+                        Some(false) => "outside".into(),
+                        None => "not checked".into(),
+                    },
+                    share: if c.hard {
+                        "hard rule".into()
+                    } else {
+                        format!("{:.2}", c.share)
+                    },
+                    note: c.note.clone().unwrap_or_default(),
+                }
+            })
+            .collect(),
+    }
+}

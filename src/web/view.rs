@@ -1,0 +1,565 @@
+//! What the templates see: one struct per page (askama checks each against its template at
+//! compile time), the page chrome (signed-in user, CSRF token), form fields with their
+//! errors, and number formatting. Values are plain text here; askama escapes them.
+
+use std::collections::BTreeMap;
+
+use askama::Template;
+use axum::Extension;
+
+use crate::auth::Principal;
+use crate::problem::Problem;
+
+/// What every page shows around its content.
+#[derive(Debug, Clone, Default)]
+pub struct Chrome {
+    /// The signed-in user's name; the header shows "Sign out" only when there is one.
+    pub user: Option<String>,
+    /// The session's CSRF token for POST forms; empty without a session.
+    pub csrf: String,
+    /// The main navigation entry to mark as current: `horses`, `match` or `breeds`.
+    pub nav: &'static str,
+}
+
+impl Chrome {
+    pub fn new(principal: &Option<Extension<Principal>>, nav: &'static str) -> Chrome {
+        let p = principal.as_ref().map(|Extension(p)| p);
+        Chrome {
+            user: p.map(|p| p.name.clone()),
+            csrf: p.and_then(|p| p.csrf.clone()).unwrap_or_default(),
+            nav,
+        }
+    }
+}
+
+/// How a form field is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Kind {
+    Text,
+    /// A number (decimal keyboard on tablets); `unit` is shown after the label.
+    Number,
+    Textarea,
+    /// `(value, label)` choices.
+    Select(Vec<(String, String)>),
+    Checkbox,
+}
+
+/// One labelled form input, its value as typed and the error beside it.
+#[derive(Debug, Clone)]
+pub struct Field {
+    pub name: String,
+    pub label: String,
+    pub kind: Kind,
+    pub value: String,
+    pub help: String,
+    pub required: bool,
+    pub error: Option<String>,
+}
+
+impl Field {
+    pub fn new(name: &str, label: &str, kind: Kind) -> Field {
+        Field {
+            name: name.to_string(),
+            label: label.to_string(),
+            kind,
+            value: String::new(),
+            help: String::new(),
+            required: false,
+            error: None,
+        }
+    }
+
+    pub fn help(mut self, help: &str) -> Field {
+        self.help = help.to_string();
+        self
+    }
+
+    pub fn required(mut self) -> Field {
+        self.required = true;
+        self
+    }
+
+    pub fn value(mut self, v: impl Into<String>) -> Field {
+        self.value = v.into();
+        self
+    }
+
+    pub fn is_text(&self) -> bool {
+        self.kind == Kind::Text
+    }
+    pub fn is_number(&self) -> bool {
+        self.kind == Kind::Number
+    }
+    pub fn is_textarea(&self) -> bool {
+        self.kind == Kind::Textarea
+    }
+    pub fn is_checkbox(&self) -> bool {
+        self.kind == Kind::Checkbox
+    }
+    pub fn is_checked(&self) -> bool {
+        !self.value.is_empty()
+    }
+    pub fn options(&self) -> &[(String, String)] {
+        match &self.kind {
+            Kind::Select(o) => o,
+            _ => &[],
+        }
+    }
+    pub fn is_selected(&self, v: &str) -> bool {
+        self.value == v
+    }
+    /// The ids of the help and error texts that describe the input.
+    pub fn described_by(&self) -> String {
+        let mut ids = Vec::new();
+        if !self.help.is_empty() {
+            ids.push(format!("{}-help", self.name));
+        }
+        if self.error.is_some() {
+            ids.push(format!("{}-error", self.name));
+        }
+        ids.join(" ")
+    }
+}
+
+/// Fill each field's value from a submitted form.
+pub fn fill(fields: &mut [Field], values: &BTreeMap<String, String>) {
+    for f in fields.iter_mut() {
+        f.value = values.get(&f.name).cloned().unwrap_or_default();
+    }
+}
+
+/// Put each problem that names a field (and no line or column) beside that field; a
+/// problem of the `file` field beside the file input (`file_error`); the rest are returned
+/// in words, for a list above the form. `field_of` maps a problem's field to an input name.
+pub fn place_problems<'a>(
+    fields: impl IntoIterator<Item = &'a mut Field>,
+    file_error: Option<&mut Option<String>>,
+    problems: &[Problem],
+    field_of: impl Fn(&str) -> String,
+) -> Vec<String> {
+    let mut fields: Vec<&mut Field> = fields.into_iter().collect();
+    let mut file_error = file_error;
+    let mut rest = Vec::new();
+    for p in problems {
+        if p.column.is_none() && p.line.is_none() {
+            if let Some(name) = p.field.as_deref().map(&field_of) {
+                let msg = sentence(&p.message);
+                if let Some(f) = fields.iter_mut().find(|f| f.name == name) {
+                    f.error = Some(match f.error.take() {
+                        Some(prev) => format!("{prev} {msg}"),
+                        None => msg,
+                    });
+                    continue;
+                }
+                if name == "file" {
+                    if let Some(slot) = file_error.as_deref_mut() {
+                        *slot = Some(match slot.take() {
+                            Some(prev) => format!("{prev} {msg}"),
+                            None => msg,
+                        });
+                        continue;
+                    }
+                }
+            }
+        }
+        rest.push(problem_words(p));
+    }
+    rest
+}
+
+/// A problem in plain words: "Line 12, column “time_s”: …".
+pub fn problem_words(p: &Problem) -> String {
+    let mut place = Vec::new();
+    if let Some(l) = p.line {
+        place.push(format!("Line {l}"));
+    }
+    if let Some(c) = &p.column {
+        place.push(if place.is_empty() {
+            format!("Column “{c}”")
+        } else {
+            format!("column “{c}”")
+        });
+    }
+    if place.is_empty() {
+        if let Some(f) = &p.field {
+            place.push(format!("Field “{f}”"));
+        }
+    }
+    if place.is_empty() {
+        sentence(&p.message)
+    } else {
+        format!("{}: {}", place.join(", "), sentence(&p.message))
+    }
+}
+
+/// Capitalised, ending with a full stop.
+pub fn sentence(s: &str) -> String {
+    let s = s.trim();
+    let mut out = String::with_capacity(s.len() + 1);
+    let mut chars = s.chars();
+    if let Some(c) = chars.next() {
+        out.extend(c.to_uppercase());
+        out.push_str(chars.as_str());
+    }
+    if !out.ends_with(['.', '!', '?']) {
+        out.push('.');
+    }
+    out
+}
+
+/// A number with `digits` decimals; "–" for none or a non-finite value.
+pub fn num(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.digits$}"),
+        _ => "–".to_string(),
+    }
+}
+
+/// A number as a form value: the shortest text that reads back the same; empty for none.
+pub fn input_num(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map(|x| x.to_string())
+        .unwrap_or_default()
+}
+
+/// A prediction source in words.
+pub fn source_words(s: crate::model::prediction::PredictionSource) -> &'static str {
+    use crate::model::prediction::PredictionSource::*;
+    match s {
+        Fitted => "Fitted to its own trials",
+        BreedMass => "Breed model, scaled by its mass, on its own trials",
+        BreedTemplate => "Breed template (no joint forces of its own yet)",
+    }
+}
+
+/// The short key of a prediction source (as in the API).
+pub fn source_key(s: crate::model::prediction::PredictionSource) -> &'static str {
+    use crate::model::prediction::PredictionSource::*;
+    match s {
+        Fitted => "fitted",
+        BreedMass => "breed_mass",
+        BreedTemplate => "breed_template",
+    }
+}
+
+/// A breed model's source in words.
+pub fn breed_source_words(s: crate::model::prediction::BreedModelSource) -> &'static str {
+    use crate::model::prediction::BreedModelSource::*;
+    match s {
+        Breed => "the breed's own fitted horses",
+        AllHorses => "every fitted horse (this breed has none fitted yet)",
+        Thesis => "the thesis's horses (no horse here is fitted yet)",
+    }
+}
+
+/// A status in words, for people.
+pub fn status_words(s: &str) -> &'static str {
+    match s {
+        "queued" => "Waiting",
+        "running" => "Processing",
+        "done" => "Done",
+        "failed" => "Failed",
+        _ => "Unknown",
+    }
+}
+
+/// A matching criterion in words.
+pub fn criterion_words(c: crate::model::matching::Criterion) -> &'static str {
+    use crate::model::matching::Criterion::*;
+    match c {
+        Prediction => "Prediction",
+        LoadRatio => "Rider-to-horse mass",
+        Breed => "Breed",
+        Source => "Prediction source",
+        Soundness => "Soundness",
+        HorseHeightM => "Horse height",
+        PeakForceN => "Peak back force",
+        RangeN => "Force range",
+        DynamicLoadFactor => "Dynamic load factor",
+        StrideFrequencyHz => "Stride frequency",
+    }
+}
+
+// ---------------------------------------------------------------- pages
+
+#[derive(Template)]
+#[template(path = "error.html")]
+pub struct ErrorPage {
+    pub chrome: Chrome,
+    pub title: String,
+    pub message: String,
+}
+
+/// One row of the horses list.
+#[derive(Debug, Clone)]
+pub struct HorseRow {
+    pub id: String,
+    pub name: String,
+    pub breed: String,
+    pub mass: String,
+    pub height: String,
+    pub source: String,
+    pub peak: String,
+    pub dlf: String,
+    pub symmetry: String,
+    pub soundness: String,
+    pub trials: String,
+    pub demo: bool,
+}
+
+#[derive(Template)]
+#[template(path = "horses.html")]
+pub struct HorsesPage {
+    pub chrome: Chrome,
+    pub filters: Vec<Field>,
+    pub rows: Vec<HorseRow>,
+    pub total: usize,
+    pub filtered: bool,
+    pub more: bool,
+}
+
+#[derive(Template)]
+#[template(path = "horse_form.html")]
+pub struct HorseFormPage {
+    pub chrome: Chrome,
+    pub heading: String,
+    pub action: String,
+    pub cancel: String,
+    pub fields: Vec<Field>,
+    pub problems: Vec<String>,
+}
+
+/// A horse's trial in its list.
+#[derive(Debug, Clone)]
+pub struct TrialRow {
+    pub id: String,
+    pub name: String,
+    pub created: String,
+    pub side: String,
+    pub status: String,
+    pub status_words: String,
+    pub active: bool,
+    pub job_id: String,
+    pub error: String,
+    pub peak: String,
+    pub dlf: String,
+    pub fit_r: String,
+}
+
+/// A key–value line.
+#[derive(Debug, Clone)]
+pub struct Item {
+    pub key: String,
+    pub value: String,
+}
+
+pub fn item(key: &str, value: impl Into<String>) -> Item {
+    Item {
+        key: key.to_string(),
+        value: value.into(),
+    }
+}
+
+#[derive(Template)]
+#[template(path = "horse.html")]
+pub struct HorsePage {
+    pub chrome: Chrome,
+    pub id: String,
+    pub name: String,
+    pub details: Vec<Item>,
+    pub notes: String,
+    pub trials: Vec<TrialRow>,
+    pub any_active: bool,
+    /// The prediction's metrics; empty when there is no prediction.
+    pub prediction: Vec<Item>,
+    pub no_prediction: String,
+    pub plot_alt: String,
+    pub uncertainty_note: String,
+    pub assumptions: Vec<String>,
+    pub symmetry: Vec<Item>,
+    pub symmetry_note: String,
+    pub breed_model: Vec<Item>,
+    pub breed_model_key: String,
+}
+
+#[derive(Template)]
+#[template(path = "upload.html")]
+pub struct UploadPage {
+    pub chrome: Chrome,
+    pub horse_id: String,
+    pub horse_name: String,
+    pub file_error: Option<String>,
+    pub fields: Vec<Field>,
+    pub options: Vec<Field>,
+    /// Open the model options when one is set or wrong.
+    pub options_open: bool,
+    pub problems: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "job.html")]
+pub struct JobPage {
+    pub chrome: Chrome,
+    pub id: String,
+    pub status: String,
+    pub status_words: String,
+    pub progress: f64,
+    pub progress_pct: String,
+    pub finished: bool,
+    pub attempts: String,
+    pub error: String,
+    pub trial_id: String,
+    pub horse_id: String,
+    pub horse_name: String,
+    /// The result in brief once done.
+    pub result: Vec<Item>,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "trial.html")]
+pub struct TrialPage {
+    pub chrome: Chrome,
+    pub id: String,
+    pub title: String,
+    pub horse_id: String,
+    pub horse_name: String,
+    pub status: String,
+    pub status_words: String,
+    pub active: bool,
+    pub job_id: String,
+    pub error: String,
+    pub duplicate: bool,
+    pub details: Vec<Item>,
+    pub done: bool,
+    pub metrics: Vec<Item>,
+    pub fit: Vec<Item>,
+    pub fit_coefficients: Vec<Item>,
+    pub fit_note: String,
+    pub warnings: Vec<String>,
+}
+
+/// A check of one ranked horse.
+#[derive(Debug, Clone)]
+pub struct CheckRow {
+    pub criterion: String,
+    pub value: String,
+    pub target: String,
+    pub verdict: String,
+    pub share: String,
+    pub note: String,
+}
+
+/// One ranked horse.
+#[derive(Debug, Clone)]
+pub struct MatchRow {
+    pub rank: usize,
+    pub id: String,
+    pub name: String,
+    pub breed: String,
+    pub score: String,
+    pub source: String,
+    pub predicted: Vec<Item>,
+    pub checks: Vec<CheckRow>,
+}
+
+/// One excluded horse.
+#[derive(Debug, Clone)]
+pub struct ExcludedRow {
+    pub id: String,
+    pub name: String,
+    pub reasons: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "match.html")]
+pub struct MatchPage {
+    pub chrome: Chrome,
+    pub rider: Vec<Field>,
+    pub needs: Vec<Field>,
+    pub constraints: Vec<Field>,
+    pub sources: Vec<Field>,
+    pub problems: Vec<String>,
+    pub ran: bool,
+    pub items: Vec<MatchRow>,
+    pub ranked_total: usize,
+    pub excluded: Vec<ExcludedRow>,
+    pub assumption: String,
+}
+
+/// A horse named on the breeds page.
+#[derive(Debug, Clone)]
+pub struct HorseLink {
+    pub id: String,
+    pub name: String,
+    pub fitted: bool,
+}
+
+/// One breed model.
+#[derive(Debug, Clone)]
+pub struct BreedRow {
+    pub key: String,
+    pub breed: String,
+    pub horses: usize,
+    pub fitted_horses: usize,
+    pub source: String,
+    pub springs: Vec<Item>,
+    pub dampers: Vec<Item>,
+    pub members: Vec<HorseLink>,
+    pub from_other: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "breeds.html")]
+pub struct BreedsPage {
+    pub chrome: Chrome,
+    pub breeds: Vec<BreedRow>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_problem_with_line_and_column_reads_as_words() {
+        let p = Problem {
+            field: None,
+            column: Some("time_s".into()),
+            line: Some(12),
+            message: "`x` is not a number".into(),
+        };
+        assert_eq!(
+            problem_words(&p),
+            "Line 12, column “time_s”: `x` is not a number."
+        );
+    }
+
+    #[test]
+    fn field_problems_go_beside_their_field_and_the_rest_to_the_list() {
+        let mut fields = vec![Field::new("mass_kg", "Mass", Kind::Number)];
+        let problems = vec![
+            Problem {
+                field: Some("mass_kg".into()),
+                column: None,
+                line: None,
+                message: "out of range".into(),
+            },
+            Problem {
+                field: Some("other".into()),
+                column: None,
+                line: None,
+                message: "odd".into(),
+            },
+        ];
+        let rest = place_problems(fields.iter_mut(), None, &problems, |f| f.to_string());
+        assert_eq!(fields[0].error.as_deref(), Some("Out of range."));
+        assert_eq!(rest, vec!["Field “other”: Odd.".to_string()]);
+    }
+
+    #[test]
+    fn numbers_without_a_value_show_a_dash() {
+        assert_eq!(num(None, 1), "–");
+        assert_eq!(num(Some(f64::NAN), 1), "–");
+        assert_eq!(num(Some(1.26), 1), "1.3");
+    }
+}
