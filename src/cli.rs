@@ -198,6 +198,24 @@ pub enum Command {
         #[arg(long)]
         truth: Option<PathBuf>,
     },
+    /// A consistent copy of a database (`VACUUM INTO`), also while a server is running on it.
+    Backup {
+        /// Where to write the copy; an existing file is refused unless --force.
+        path: PathBuf,
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+        /// Replace an existing file at PATH.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Put a backup back: checked first, refused while a server has the database open;
+    /// the replaced file is kept as `<name>.pre-restore-<seconds>`.
+    Restore {
+        /// The backup file.
+        path: PathBuf,
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+    },
 }
 
 /// What ended a command that did not succeed.
@@ -254,6 +272,16 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
         Command::InverseDynamics => {
             let req: crate::requests::inverse_dynamics::InverseDynamicsRequest = read_json(stdin)?;
             write_json(out, &crate::requests::inverse_dynamics::inverse_dynamics(&req)?)
+        }
+        Command::Backup { path, database_url, force } => {
+            let report = crate::db::backup::backup_blocking(&database_url, &path, force).map_err(backup_error)?;
+            out.extend_from_slice(format!("backup written: {report}\n").as_bytes());
+            Ok(())
+        }
+        Command::Restore { path, database_url } => {
+            let report = crate::db::backup::restore_blocking(&path, &database_url).map_err(backup_error)?;
+            out.extend_from_slice(format!("restored: {report}\n").as_bytes());
+            Ok(())
         }
         Command::Match { database_url } => {
             let req: crate::requests::matching::MatchRequest = read_json(stdin)?;
@@ -388,6 +416,15 @@ fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
 }
 
 /// The stored horses of the database at `url` as matching candidates.
+/// A refused backup or restore is the user's to fix (status 2); a failure is status 1.
+fn backup_error(e: crate::db::backup::BackupError) -> CliError {
+    use crate::db::backup::BackupError as B;
+    match e {
+        B::Exists(_) | B::BadBackup { .. } | B::InUse(_) | B::NotAFile(_) => CliError::Input(e.to_string()),
+        _ => CliError::Other(e.to_string()),
+    }
+}
+
 fn match_candidates(url: &str) -> Result<Vec<crate::model::matching::HorseCandidate>, CliError> {
     let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
     let runtime = tokio::runtime::Builder::new_current_thread()

@@ -3,7 +3,8 @@
 //! Which error to use where:
 //! - a handler returns `Result<_, ApiError>`; domain errors convert with `From`
 //!   ([`InvalidInput`] → 422 naming field, column and line; [`sqlx::Error`] → 500, or 503
-//!   when the database was only busy);
+//!   with `Retry-After` when the database was only busy, or its disk is full, read-only or
+//!   failing);
 //! - an extractor's rejection is an `ApiError` too ([`super::extract`]);
 //! - a response made by a layer outside the handlers (413 from the body limit, 404 from the
 //!   router, a timeout) is turned into problem+json by [`super::middleware::problem_json`].
@@ -197,8 +198,37 @@ impl From<InvalidInput> for ApiError {
     }
 }
 
+/// Seconds a client is told to wait when the database's storage refuses writes.
+pub const STORAGE_RETRY_AFTER_S: u64 = 60;
+
+/// A 503 for an error of the database's storage: the disk is full (`SQLITE_FULL`), the file
+/// or its directory is read-only (`SQLITE_READONLY`), cannot be opened (`SQLITE_CANTOPEN`)
+/// or failed to read or write (`SQLITE_IOERR`). Nothing of the request was stored (its
+/// transaction rolled back), and reads may still work; `None` for any other error.
+fn storage_unavailable(e: &sqlx::Error) -> Option<ApiError> {
+    let sqlx::Error::Database(db) = e else {
+        return None;
+    };
+    // Extended result codes carry the primary code in the low byte.
+    let code = db.code().and_then(|c| c.parse::<i64>().ok())? & 0xff;
+    let detail = match code {
+        13 => "the disk holding the database is full: nothing was stored; try again once space has been freed",
+        8 => "the database is read-only at the moment: nothing was stored; reads still work, try again later",
+        14 => "the database file cannot be opened: nothing was stored; try again later",
+        10 => "the database's disk failed to read or write: nothing was stored; try again later",
+        _ => return None,
+    };
+    Some(ApiError {
+        cause: Some(e.to_string()),
+        ..ApiError::unavailable(detail, STORAGE_RETRY_AFTER_S)
+    })
+}
+
 impl From<sqlx::Error> for ApiError {
     fn from(e: sqlx::Error) -> Self {
+        if let Some(unavailable) = storage_unavailable(&e) {
+            return unavailable;
+        }
         if crate::db::is_transient(&e) {
             ApiError {
                 cause: Some(e.to_string()),

@@ -11,6 +11,7 @@
 //! busy timeout, when another connection wrote in between. No write transaction is held
 //! across computation.
 
+pub mod backup;
 pub mod horses;
 pub mod jobs;
 pub mod predictions;

@@ -1,0 +1,210 @@
+#!/usr/bin/env bash
+# Crash test (issue 6): kill -9 the server at random moments while TRIALS trials are being
+# uploaded and processed, restart it, KILLS times. Then: every upload answered 202 (or 200,
+# the same bytes already stored) ends `done` or `failed` with a reason, each trial has
+# exactly one processing job and at most one result, and the database passes
+# `PRAGMA integrity_check`. Results go to docs/RELIABILITY.md.
+#
+# Usage: scripts/crash_test.sh [--trials 200] [--kills 10] [--workers 2] [--seed 1]
+# Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
+# server is started with --no-auth when it has that flag.
+# Needs: python3, a release build (made here).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+TRIALS=200
+KILLS=10
+WORKERS=2
+SEED=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --trials) TRIALS=$2; shift 2 ;;
+    --kills) KILLS=$2; shift 2 ;;
+    --workers) WORKERS=$2; shift 2 ;;
+    --seed) SEED=$2; shift 2 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+
+cargo build --release --quiet
+BIN=$PWD/target/release/horseback
+WORK=$(mktemp -d /tmp/horseback-crash.XXXXXX)
+echo "work dir $WORK"
+EXTRA=""
+if [ -z "${HORSEBACK_TOKEN:-}" ] && "$BIN" serve --help | grep -q -- '--no-auth'; then
+  EXTRA="--no-auth"
+fi
+
+echo "== making $TRIALS synthetic trials"
+mkdir -p "$WORK/trials"
+for i in $(seq 1 "$TRIALS"); do
+  "$BIN" synth --seed $((1000 + i)) --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
+done
+
+python3 - "$BIN" "$WORK" "$TRIALS" "$KILLS" "$WORKERS" "$SEED" "$EXTRA" <<'PY'
+import http.client, json, os, random, signal, sqlite3, subprocess, sys, threading, time
+
+BIN, WORK, TRIALS, KILLS, WORKERS, SEED, EXTRA = sys.argv[1:8]
+TRIALS, KILLS, WORKERS = int(TRIALS), int(KILLS), int(WORKERS)
+rng = random.Random(int(SEED))
+DB = os.path.join(WORK, "crash.db")
+TOKEN = os.environ.get("HORSEBACK_TOKEN")
+HEADERS = {"Authorization": f"Bearer {TOKEN}"} if TOKEN else {}
+
+class Server:
+    def __init__(self):
+        args = [BIN, "serve", "--database-url", f"sqlite://{DB}", "--bind", "127.0.0.1:0",
+                "--no-demo", "--workers", str(WORKERS), "--log", "warn"] + ([EXTRA] if EXTRA else [])
+        self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=open(os.path.join(WORK, "server.log"), "a"), text=True)
+        for line in self.p.stdout:
+            if line.startswith("horseback listening on http://"):
+                self.addr = line.strip().split("http://", 1)[1]
+                break
+        else:
+            raise SystemExit("the server did not start: see server.log")
+        threading.Thread(target=lambda: [None for _ in self.p.stdout], daemon=True).start()
+        host, port = self.addr.rsplit(":", 1)
+        self.host, self.port = host, int(port)
+
+    def kill9(self):
+        self.p.send_signal(signal.SIGKILL)
+        self.p.wait()
+
+state = {"server": None}
+lock = threading.Lock()
+
+def request(method, path, body=None, ctype=None, timeout=60):
+    s = state["server"]
+    c = http.client.HTTPConnection(s.host, s.port, timeout=timeout)
+    h = dict(HEADERS)
+    if ctype:
+        h["Content-Type"] = ctype
+    c.request(method, path, body=body, headers=h)
+    r = c.getresponse()
+    data = r.read()
+    c.close()
+    return r.status, data
+
+state["server"] = Server()
+st, body = request("POST", "/api/v1/horses", json.dumps({"name": "Crash test", "breed": "Quarter Horse", "mass_kg": 500}), "application/json")
+assert st == 201, (st, body)
+horse = json.loads(body)["id"]
+
+accepted = {}      # file index -> trial id (answered 202 or 200)
+unanswered = 0     # requests cut off by a kill (retried)
+others = {}        # other statuses seen
+todo = list(range(1, TRIALS + 1))
+done_uploading = threading.Event()
+
+def uploader():
+    global unanswered
+    while True:
+        with lock:
+            if not todo:
+                return
+            i = todo.pop(0)
+        data = open(os.path.join(WORK, "trials", f"{i}.csv"), "rb").read()
+        while True:
+            try:
+                st, body = request("POST", f"/api/v1/horses/{horse}/trials", data, "text/csv")
+            except Exception:
+                with lock:
+                    unanswered += 1
+                time.sleep(0.2)
+                continue
+            if st in (200, 202):
+                tid = json.loads(body).get("trial_id") or json.loads(body).get("id")
+                with lock:
+                    accepted[i] = tid
+                break
+            with lock:
+                others[st] = others.get(st, 0) + 1
+            if st == 503:
+                time.sleep(0.5)
+                continue
+            raise SystemExit(f"upload {i}: {st} {body[:300]!r}")
+
+threads = [threading.Thread(target=uploader) for _ in range(4)]
+t0 = time.time()
+for t in threads:
+    t.start()
+
+kill_log = []
+for k in range(KILLS):
+    time.sleep(rng.uniform(0.5, 4.0))
+    try:
+        st, body = request("GET", "/metrics", timeout=5)
+        depth = next((l for l in body.decode().splitlines() if l.startswith("horseback_queue_depth")), "")
+    except Exception:
+        depth = "?"
+    with lock:
+        n = len(accepted)
+    old = state["server"]
+    old.kill9()
+    kill_log.append((round(time.time() - t0, 1), n, depth))
+    print(f"kill -9 #{k + 1} at {time.time() - t0:.1f}s: {n} uploads answered, {depth}", flush=True)
+    state["server"] = Server()
+
+for t in threads:
+    t.join()
+print(f"all {TRIALS} uploads answered after {time.time() - t0:.1f}s ({unanswered} cut off by kills and retried; other answers {others})", flush=True)
+
+deadline = time.time() + 1800
+while True:
+    st, body = request("GET", f"/api/v1/horses/{horse}/trials?limit=500")
+    items = json.loads(body)["items"]
+    pending = [t for t in items if t["status"] not in ("done", "failed")]
+    if not pending:
+        break
+    if time.time() > deadline:
+        raise SystemExit(f"{len(pending)} trials unfinished after 30 min")
+    time.sleep(1)
+print(f"all trials finished after {time.time() - t0:.1f}s", flush=True)
+state["server"].p.send_signal(signal.SIGTERM)
+state["server"].p.wait(timeout=60)
+
+problems = []
+ids = {t["id"]: t for t in items}
+for i, tid in accepted.items():
+    t = ids.get(tid)
+    if t is None:
+        problems.append(f"upload {i}: trial {tid} answered 202 but is not listed")
+    elif t["status"] == "failed" and not t.get("error"):
+        problems.append(f"trial {tid} failed without a reason")
+if len(set(accepted.values())) != len(accepted):
+    problems.append("two uploads got the same trial id")
+if len(items) != len(accepted):
+    problems.append(f"{len(items)} trials stored, {len(accepted)} uploads accepted")
+
+db = sqlite3.connect(DB)
+integrity = db.execute("PRAGMA integrity_check").fetchall()
+if integrity != [("ok",)]:
+    problems.append(f"integrity_check: {integrity}")
+q = lambda sql: db.execute(sql).fetchall()
+jobs_per_trial = q("SELECT trial_id, count(*) FROM jobs WHERE kind = 'process_trial' GROUP BY trial_id HAVING count(*) != 1")
+if jobs_per_trial:
+    problems.append(f"trials with other than one processing job: {jobs_per_trial[:5]}")
+unfinished = q("SELECT count(*) FROM jobs WHERE kind = 'process_trial' AND status NOT IN ('done', 'failed')")[0][0]
+if unfinished:
+    problems.append(f"{unfinished} processing jobs unfinished")
+mismatch = q("SELECT count(*) FROM trials t JOIN jobs j ON j.trial_id = t.id AND j.kind = 'process_trial' WHERE t.status != j.status")[0][0]
+if mismatch:
+    problems.append(f"{mismatch} trials whose status differs from their job's")
+done_without = q("SELECT count(*) FROM trials t LEFT JOIN trial_results r ON r.trial_id = t.id WHERE t.status = 'done' AND r.trial_id IS NULL")[0][0]
+if done_without:
+    problems.append(f"{done_without} done trials without a result")
+failed_with = q("SELECT count(*) FROM trials t JOIN trial_results r ON r.trial_id = t.id WHERE t.status = 'failed'")[0][0]
+if failed_with:
+    problems.append(f"{failed_with} failed trials with a result")
+attempts = dict(q("SELECT attempts, count(*) FROM jobs WHERE kind = 'process_trial' GROUP BY attempts"))
+status = dict(q("SELECT status, count(*) FROM trials GROUP BY status"))
+uploads = q("SELECT count(*) FROM trial_uploads")[0][0]
+summary = {"trials": TRIALS, "kills": KILLS, "accepted": len(accepted), "stored": len(items),
+           "uploads_stored": uploads, "status": status, "job_attempts": attempts,
+           "cut_off_requests_retried": unanswered, "other_answers": others,
+           "integrity_check": integrity[0][0], "seconds": round(time.time() - t0, 1),
+           "kills_at": kill_log, "problems": problems}
+print(json.dumps(summary, indent=1))
+json.dump(summary, open(os.path.join(WORK, "summary.json"), "w"), indent=1)
+sys.exit(1 if problems else 0)
+PY
