@@ -29,6 +29,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+pub mod c3d;
 mod columns;
 mod csv;
 mod json;
@@ -192,4 +193,14 @@ pub fn parse_json(
     options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
     json::parse(bytes, extra_metadata, options)
+}
+
+/// Parse a C3D upload (motion-capture/force-plate export; see [`c3d`]). `metadata` holds
+/// the metadata fields and the C3D options `axes` and `travel` ([`c3d::C3D_OPTIONS`]).
+pub fn parse_c3d(
+    bytes: &[u8],
+    metadata: &BTreeMap<String, String>,
+    options: &IngestOptions,
+) -> Result<Trial, IngestError> {
+    c3d::parse(bytes, metadata, options)
 }
