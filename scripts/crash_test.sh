@@ -6,6 +6,7 @@
 # `PRAGMA integrity_check`. Results go to docs/RELIABILITY.md.
 #
 # Usage: scripts/crash_test.sh [--trials 200] [--kills 10] [--workers 2] [--seed 1]
+# HORSEBACK_BIN=path uses that binary instead of building the release one.
 # Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
 # server is started with --no-auth when it has that flag.
 # Needs: python3, a release build (made here).
@@ -26,8 +27,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-cargo build --release --quiet
-BIN=$PWD/target/release/horseback
+if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
 WORK=$(mktemp -d /tmp/horseback-crash.XXXXXX)
 echo "work dir $WORK"
 EXTRA=""
@@ -47,6 +47,9 @@ import http.client, json, os, random, signal, sqlite3, subprocess, sys, threadin
 BIN, WORK, TRIALS, KILLS, WORKERS, SEED, EXTRA = sys.argv[1:8]
 TRIALS, KILLS, WORKERS = int(TRIALS), int(KILLS), int(WORKERS)
 rng = random.Random(int(SEED))
+rng_up = random.Random(int(SEED) + 1)
+# Seconds an uploader may wait between uploads (0: bursts).
+PACE = 0.0
 DB = os.path.join(WORK, "crash.db")
 TOKEN = os.environ.get("HORSEBACK_TOKEN")
 HEADERS = {"Authorization": f"Bearer {TOKEN}"} if TOKEN else {}
@@ -93,8 +96,7 @@ horse = json.loads(body)["id"]
 accepted = {}      # file index -> trial id (answered 202 or 200)
 unanswered = 0     # requests cut off by a kill (retried)
 others = {}        # other statuses seen
-todo = list(range(1, TRIALS + 1))
-done_uploading = threading.Event()
+todo = []
 
 def uploader():
     global unanswered
@@ -116,6 +118,8 @@ def uploader():
                 tid = json.loads(body).get("trial_id") or json.loads(body).get("id")
                 with lock:
                     accepted[i] = tid
+                # Paced, so that the uploads span the kills.
+                time.sleep(rng_up.uniform(0, PACE))
                 break
             with lock:
                 others[st] = others.get(st, 0) + 1
@@ -124,29 +128,35 @@ def uploader():
                 continue
             raise SystemExit(f"upload {i}: {st} {body[:300]!r}")
 
-threads = [threading.Thread(target=uploader) for _ in range(4)]
+# KILLS rounds: each uploads its share of the trials in a burst from 4 clients, and the
+# server is killed at a random moment of the round (mid-upload or mid-processing), then
+# restarted; the cut-off uploads are sent again to the new server.
 t0 = time.time()
-for t in threads:
-    t.start()
-
 kill_log = []
+per_round = -(-TRIALS // KILLS)
 for k in range(KILLS):
-    time.sleep(rng.uniform(0.5, 4.0))
+    with lock:
+        batch = list(range(k * per_round + 1, min(TRIALS, (k + 1) * per_round) + 1))
+        todo.extend(batch)
+    threads = [threading.Thread(target=uploader) for _ in range(4)]
+    for t in threads:
+        t.start()
+    time.sleep(rng.uniform(0.02, 0.8))
     try:
-        st, body = request("GET", "/metrics", timeout=5)
-        depth = next((l for l in body.decode().splitlines() if l.startswith("horseback_queue_depth")), "")
+        st, body = request("GET", f"/api/v1/horses/{horse}", timeout=5)
+        c = json.loads(body)["summary"]["trials"]
+        depth = f"queued {c.get('queued')}, running {c.get('running')}, done {c.get('done')}, failed {c.get('failed')}"
     except Exception:
         depth = "?"
     with lock:
         n = len(accepted)
-    old = state["server"]
-    old.kill9()
-    kill_log.append((round(time.time() - t0, 1), n, depth))
+    state["server"].kill9()
+    kill_log.append({"at_s": round(time.time() - t0, 1), "uploads_answered": n, "trials": depth})
     print(f"kill -9 #{k + 1} at {time.time() - t0:.1f}s: {n} uploads answered, {depth}", flush=True)
     state["server"] = Server()
+    for t in threads:
+        t.join()
 
-for t in threads:
-    t.join()
 print(f"all {TRIALS} uploads answered after {time.time() - t0:.1f}s ({unanswered} cut off by kills and retried; other answers {others})", flush=True)
 
 deadline = time.time() + 1800

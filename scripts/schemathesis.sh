@@ -4,6 +4,7 @@
 # body as its schema says. Results go to docs/RELIABILITY.md.
 #
 # Usage: scripts/schemathesis.sh [--max-examples N] [--max-time S] [--workers W] [extra schemathesis args]
+# HORSEBACK_BIN=path uses that binary instead of building the release one.
 # Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
 # server is started with --no-auth when it has that flag.
 # Needs: python3 with venv; schemathesis is installed into target/venv-schemathesis/ (or set
@@ -34,8 +35,7 @@ if [ -z "$ST" ]; then
 fi
 "$ST" --version
 
-cargo build --release --quiet
-BIN=target/release/horseback
+if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
 WORK=$(mktemp -d /tmp/horseback-st.XXXXXX)
 PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 AUTH=()

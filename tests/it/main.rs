@@ -22,3 +22,6 @@ mod api_trials;
 mod service_helpers;
 mod service_kill;
 mod service_tcp;
+mod hostile;
+mod backup;
+mod crash;

@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# Soak test (issue 6): CONNECTIONS concurrent clients mixing uploads, reads and matches for
+# DURATION seconds against the release binary on a fresh database (demo set loaded, a small
+# queue limit so that backpressure shows). Passes when no answer is a 5xx other than a 503
+# that carries Retry-After. Prints p50/p90/p99 latency and the answers by status; results
+# go to docs/RELIABILITY.md.
+#
+# Usage: scripts/soak.sh [--duration 60] [--connections 64] [--queue-limit 40] [--threads 2]
+# Needs: wrk (Debian/Ubuntu: apt-get install wrk; macOS: brew install wrk; or build it from
+# https://github.com/wg/wrk), curl, python3.
+# HORSEBACK_BIN=path uses that binary instead of building the release one.
+# Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
+# server is started with --no-auth when it has that flag.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DURATION=60
+CONNECTIONS=64
+QUEUE_LIMIT=40
+THREADS=2
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --duration) DURATION=$2; shift 2 ;;
+    --connections) CONNECTIONS=$2; shift 2 ;;
+    --queue-limit) QUEUE_LIMIT=$2; shift 2 ;;
+    --threads) THREADS=$2; shift 2 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk (or brew install wrk)" >&2; exit 2; }
+
+if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
+WORK=$(mktemp -d /tmp/horseback-soak.XXXXXX)
+PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+SERVE_EXTRA=()
+CURL_AUTH=()
+if [ -n "${HORSEBACK_TOKEN:-}" ]; then
+  CURL_AUTH=(-H "Authorization: Bearer $HORSEBACK_TOKEN")
+elif "$BIN" serve --help | grep -q -- '--no-auth'; then
+  SERVE_EXTRA=(--no-auth)
+fi
+echo "work dir $WORK, port $PORT"
+"$BIN" serve --database-url "sqlite://$WORK/soak.db" --bind "127.0.0.1:$PORT" --workers 2 \
+  --queue-limit "$QUEUE_LIMIT" "${SERVE_EXTRA[@]}" >"$WORK/server.log" 2>&1 &
+SERVER=$!
+trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
+BASE="http://127.0.0.1:$PORT"
+for _ in $(seq 1 300); do
+  curl -fsS "$BASE/readyz" >/dev/null 2>&1 && break
+  sleep 0.2
+done
+# Wait for the demo set's trials to be processed, so that reads and matches find data.
+for _ in $(seq 1 300); do
+  Q=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/readyz" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("queue_depth", 0))')
+  [ "$Q" = 0 ] && break
+  sleep 1
+done
+HORSE=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/api/v1/horses?limit=1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["items"][0]["id"])')
+TRIAL=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/api/v1/horses/$HORSE/trials?limit=1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["items"][0]["id"])')
+"$BIN" synth --seed 77 --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trial.csv"
+
+cat >"$WORK/soak.lua" <<LUA
+-- A mix per request: 20% uploads (distinct bytes: a numbered comment line first),
+-- 40% reads of a horse, a trial, a list; 20% matches; 20% trial series.
+local horse, trial = "$HORSE", "$TRIAL"
+local f = io.open("$WORK/trial.csv", "r"); local csv = f:read("*a"); f:close()
+local token = os.getenv("HORSEBACK_TOKEN")
+local match = '{"rider": {"mass_kg": 62}, "needs": {"peak_force_n": {"min": 500}, "max_load_ratio": 0.2, "require_sound": false}}'
+local threads = {}
+local n = 0
+function setup(thread) thread:set("id", #threads); table.insert(threads, thread) end
+-- `id` is set in each thread by setup() (thread:set makes it a global there).
+function init(args) counts = {}; retry_missing = 0 end
+local function hdr(ct)
+  local h = {}
+  if ct then h["Content-Type"] = ct end
+  if token and token ~= "" then h["Authorization"] = "Bearer " .. token end
+  return h
+end
+function request()
+  n = n + 1
+  local r = math.random(100)
+  if r <= 20 then
+    return wrk.format("POST", "/api/v1/horses/" .. horse .. "/trials", hdr("text/csv"),
+      "# soak " .. id .. "-" .. n .. "\n" .. csv)
+  elseif r <= 35 then return wrk.format("GET", "/api/v1/horses/" .. horse, hdr())
+  elseif r <= 50 then return wrk.format("GET", "/api/v1/trials/" .. trial, hdr())
+  elseif r <= 60 then return wrk.format("GET", "/api/v1/horses?limit=50", hdr())
+  elseif r <= 80 then return wrk.format("POST", "/api/v1/matches", hdr("application/json"), match)
+  else return wrk.format("GET", "/api/v1/trials/" .. trial .. "/series", hdr()) end
+end
+function response(status, headers, body)
+  counts[status] = (counts[status] or 0) + 1
+  if status == 503 and headers["Retry-After"] == nil and headers["retry-after"] == nil then
+    retry_missing = retry_missing + 1
+  end
+end
+function done(summary, latency, requests)
+  local total, missing = {}, 0
+  for _, t in ipairs(threads) do
+    local c = t:get("counts")
+    for s, k in pairs(c) do total[s] = (total[s] or 0) + k end
+    missing = missing + t:get("retry_missing")
+  end
+  local parts = {}
+  for s, k in pairs(total) do table.insert(parts, string.format("%d=%d", s, k)) end
+  table.sort(parts)
+  io.write(string.format("SOAK statuses %s\n", table.concat(parts, " ")))
+  io.write(string.format("SOAK 503_without_retry_after %d\n", missing))
+  io.write(string.format("SOAK requests %d errors connect=%d read=%d write=%d timeout=%d\n",
+    summary.requests, summary.errors.connect, summary.errors.read, summary.errors.write, summary.errors.timeout))
+  for _, p in ipairs({50, 90, 99, 99.9}) do
+    io.write(string.format("SOAK p%s %.1f ms\n", p, latency:percentile(p) / 1000))
+  end
+  io.write(string.format("SOAK max %.1f ms\n", latency.max / 1000))
+end
+LUA
+
+( while kill -0 $SERVER 2>/dev/null; do grep -E 'VmHWM' /proc/$SERVER/status; sleep 1; done ) >"$WORK/memory.log" 2>/dev/null &
+echo "== $CONNECTIONS connections, $THREADS wrk threads, ${DURATION}s, queue limit $QUEUE_LIMIT"
+wrk -t"$THREADS" -c"$CONNECTIONS" -d"${DURATION}s" --timeout 30s --latency -s "$WORK/soak.lua" "$BASE" | tee "$WORK/wrk.txt"
+curl -fsS "$BASE/healthz" >/dev/null && echo "== healthz ok after the soak"
+echo "== peak server memory: $(tail -1 "$WORK/memory.log")"
+echo "== 5xx logged by the server: $(grep -c 'status=5' "$WORK/server.log" || true)"
+FIVE=$(grep '^SOAK statuses' "$WORK/wrk.txt" | tr ' ' '\n' | grep -E '^5[0-9][0-9]=' | grep -v '^503=' || true)
+MISSING=$(awk '/^SOAK 503_without_retry_after/ {print $3}' "$WORK/wrk.txt")
+if [ -n "$FIVE" ] || [ "${MISSING:-0}" != 0 ]; then
+  echo "FAIL: 5xx other than 503 ($FIVE) or 503 without Retry-After ($MISSING)"; exit 1
+fi
+echo "PASS: no 5xx except 503 with Retry-After"
