@@ -3,7 +3,8 @@
 # uploaded and processed, restart it, KILLS times. Then: every upload answered 202 (or 200,
 # the same bytes already stored) ends `done` or `failed` with a reason, each trial has
 # exactly one processing job and at most one result, and the database passes
-# `PRAGMA integrity_check`. Results go to docs/RELIABILITY.md.
+# `PRAGMA integrity_check`. Every 25th upload is a trot, which must end `failed` with its
+# reason. Results go to docs/RELIABILITY.md.
 #
 # Usage: scripts/crash_test.sh [--trials 200] [--kills 10] [--workers 2] [--seed 1]
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
@@ -108,7 +109,10 @@ def uploader():
         data = open(os.path.join(WORK, "trials", f"{i}.csv"), "rb").read()
         while True:
             try:
-                st, body = request("POST", f"/api/v1/horses/{horse}/trials", data, "text/csv")
+                # Every 25th trial is a trot, which the model refuses: it must end
+                # `failed` with that reason, also across the kills.
+                query = "?gait=trot" if i % 25 == 0 else ""
+                st, body = request("POST", f"/api/v1/horses/{horse}/trials{query}", data, "text/csv")
             except Exception:
                 with lock:
                     unanswered += 1
@@ -181,6 +185,11 @@ for i, tid in accepted.items():
         problems.append(f"upload {i}: trial {tid} answered 202 but is not listed")
     elif t["status"] == "failed" and not t.get("error"):
         problems.append(f"trial {tid} failed without a reason")
+for i, tid in accepted.items():
+    t = ids.get(tid)
+    want = "failed" if i % 25 == 0 else "done"
+    if t is not None and t["status"] != want:
+        problems.append(f"upload {i}: trial {tid} is {t['status']}, expected {want}: {t.get('error')}")
 if len(set(accepted.values())) != len(accepted):
     problems.append("two uploads got the same trial id")
 if len(items) != len(accepted):

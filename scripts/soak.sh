@@ -55,8 +55,24 @@ for _ in $(seq 1 300); do
   [ "$Q" = 0 ] && break
   sleep 1
 done
-HORSE=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/api/v1/horses?limit=1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["items"][0]["id"])')
-TRIAL=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/api/v1/horses/$HORSE/trials?limit=1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["items"][0]["id"])')
+# A horse with a processed trial, for the reads.
+read -r HORSE TRIAL < <(python3 - "$BASE" "${HORSEBACK_TOKEN:-}" <<'PY'
+import json, sys, time, urllib.request
+base, token = sys.argv[1], sys.argv[2]
+def get(path):
+    req = urllib.request.Request(base + path, headers={"Authorization": f"Bearer {token}"} if token else {})
+    return json.load(urllib.request.urlopen(req))
+for _ in range(120):
+    for h in get("/api/v1/horses?limit=50")["items"]:
+        done = get(f"/api/v1/horses/{h['id']}/trials?status=done&limit=1")["items"]
+        if done:
+            print(h["id"], done[0]["id"])
+            sys.exit(0)
+    time.sleep(1)
+sys.exit("no processed demo trial after 120 s")
+PY
+)
+echo "reads use horse $HORSE, trial $TRIAL"
 "$BIN" synth --seed 77 --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trial.csv"
 
 cat >"$WORK/soak.lua" <<LUA
@@ -121,7 +137,7 @@ echo "== $CONNECTIONS connections, $THREADS wrk threads, ${DURATION}s, queue lim
 wrk -t"$THREADS" -c"$CONNECTIONS" -d"${DURATION}s" --timeout 30s --latency -s "$WORK/soak.lua" "$BASE" | tee "$WORK/wrk.txt"
 curl -fsS "$BASE/healthz" >/dev/null && echo "== healthz ok after the soak"
 echo "== peak server memory: $(tail -1 "$WORK/memory.log")"
-echo "== 5xx logged by the server: $(grep -c 'status=5' "$WORK/server.log" || true)"
+echo "== 5xx other than 503 logged by the server: $(grep 'status=5' "$WORK/server.log" | grep -vc 'status=503' || true)"
 FIVE=$(grep '^SOAK statuses' "$WORK/wrk.txt" | tr ' ' '\n' | grep -E '^5[0-9][0-9]=' | grep -v '^503=' || true)
 MISSING=$(awk '/^SOAK 503_without_retry_after/ {print $3}' "$WORK/wrk.txt")
 if [ -n "$FIVE" ] || [ "${MISSING:-0}" != 0 ]; then
