@@ -122,14 +122,11 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     let queue = Queue::new(config.queue.clone());
     let state = AppState::new(pool.clone(), queue.clone(), config.api.clone());
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
-    // Predictions stored by a process that stopped mid-recompute may be stale: refresh once.
-    {
-        let pool = pool.clone();
-        tokio::spawn(async move {
-            if let Err(e) = jobs::recompute_predictions(&pool).await {
-                warn!(error = %format!("{e:#}"), "recomputing predictions at start failed; the next change retries it");
-            }
-        });
+    // Predictions stored by an older model version, or by a process that stopped before
+    // its recompute jobs ran, may be stale: queue a recompute of every breed (deduplicated).
+    match jobs::recompute_all_breeds(&pool, &queue).await {
+        Ok(n) => info!(breeds = n, "prediction recompute queued"),
+        Err(e) => warn!(error = %e, "queueing the prediction recompute at start failed; the next change retries it"),
     }
     if !config.no_demo {
         let app = state.clone();

@@ -35,6 +35,9 @@ pub struct App {
     pub queue: Arc<Queue>,
     /// Request counts and latency histograms for `/metrics`.
     pub metrics: HttpMetrics,
+    /// The horses as matching sees them, held in memory while the database says they are
+    /// current (see [`crate::db::predictions::CandidateCache`]).
+    pub candidates: crate::db::predictions::CandidateCache,
     pub config: ApiConfig,
     /// Set when a graceful shutdown began: `/readyz` then answers 503 so that a load
     /// balancer stops sending work.
@@ -51,6 +54,7 @@ impl AppState {
             db,
             queue,
             metrics: HttpMetrics::default(),
+            candidates: Default::default(),
             config,
             shutting_down: AtomicBool::new(false),
         }))

@@ -365,8 +365,8 @@ pub async fn create_horse(
 ) -> Result<Response, ApiError> {
     let new = body.validate()?;
     let horse = db::horses::insert(&state.db, &new).await?;
-    // A new horse gets a breed-template prediction at once, when trials exist.
-    crate::jobs::on_horse_changed(&state.db, &horse.id).await;
+    // A new horse gets a breed-template prediction, when trials exist (a queued recompute).
+    crate::jobs::on_horse_changed(&state.db, &state.queue, &[horse.breed_key.clone()]).await;
     let location = horse_location(&horse.id);
     let horse = Horse::load(&state, horse).await?;
     Ok((
@@ -455,10 +455,16 @@ pub async fn update_horse(
 ) -> Result<Json<Horse>, ApiError> {
     let id = parse_id(&id, "horse")?;
     let changes = body.validate()?;
+    let before = db::horses::find(&state.db, &id).await?.ok_or_else(|| no_horse(&id))?;
     let horse = db::horses::update(&state.db, &id, &changes)
         .await?
         .ok_or_else(|| no_horse(&id))?;
-    crate::jobs::on_horse_changed(&state.db, &id).await;
+    // Its old and new breed (when it changed): mass, breed and height feed predictions.
+    let mut breeds = vec![horse.breed_key.clone()];
+    if before.breed_key != horse.breed_key {
+        breeds.push(before.breed_key);
+    }
+    crate::jobs::on_horse_changed(&state.db, &state.queue, &breeds).await;
     Ok(Json(Horse::load(&state, horse).await?))
 }
 
@@ -476,9 +482,11 @@ pub async fn delete_horse(
     Path(id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
     let id = parse_id(&id, "horse")?;
+    let before = db::horses::find(&state.db, &id).await?;
     if db::horses::delete(&state.db, &id).await? {
         // Its trials fed its breed's model and templates: the others' predictions change.
-        crate::jobs::on_horse_changed(&state.db, &id).await;
+        let breeds: Vec<String> = before.into_iter().map(|h| h.breed_key).collect();
+        crate::jobs::on_horse_changed(&state.db, &state.queue, &breeds).await;
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(no_horse(&id))

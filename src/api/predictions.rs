@@ -8,12 +8,12 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use super::error::ApiError;
-use super::extract::{parse_id, ApiJson};
+use super::extract::{parse_id, ApiJson, QueryMap};
 use super::horses::no_horse;
 use super::schemas::ProblemDoc;
 use super::AppState;
 use crate::db;
-use crate::model::prediction::{breed_models, BreedModel, Prediction};
+use crate::model::prediction::{breed_models, rider_profile, BreedModel, Prediction, RiderProfile};
 use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
 use crate::web::plot::profile_plot_svg;
 
@@ -32,46 +32,100 @@ async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiE
     }
 }
 
-/// A horse's predicted back force (MODEL.md §8).
+/// The most a rider may weigh in `rider_mass_kg`, kg (no person weighs more; a larger
+/// number is a typo such as grams).
+pub const MAX_RIDER_MASS_KG: f64 = 300.0;
+
+/// `rider_mass_kg` of the query, when given: a positive number of kilograms.
+fn rider_mass(query: &QueryMap) -> Result<Option<f64>, ApiError> {
+    query.only(&["rider_mass_kg"])?;
+    let Some(v) = query.get("rider_mass_kg") else {
+        return Ok(None);
+    };
+    match v.parse::<f64>() {
+        Ok(m) if m > 0.0 && m <= MAX_RIDER_MASS_KG => Ok(Some(m)),
+        _ => Err(ApiError::field(
+            "rider_mass_kg",
+            format!("`{v}` is not a rider's mass: give kilograms, more than 0 and at most {MAX_RIDER_MASS_KG}"),
+        )),
+    }
+}
+
+/// A prediction and, when a rider's mass was asked for, its profile for that rider.
+#[derive(Debug, serde::Serialize)]
+pub struct PredictionAnswer {
+    #[serde(flatten)]
+    pub prediction: Prediction,
+    /// The profile and its peak and range for `rider_mass_kg` (MODEL.md §9: the forces
+    /// scale linearly with the load; `assumption` says so).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rider_profile: Option<RiderProfile>,
+}
+
+/// A horse's predicted back force (MODEL.md §8), and with `rider_mass_kg` its profile for
+/// that rider (§9).
 #[utoipa::path(
     get, path = "/api/v1/horses/{id}/prediction", tag = "predictions",
-    params(("id" = String, Path, description = "Horse id")),
+    params(
+        ("id" = String, Path, description = "Horse id"),
+        ("rider_mass_kg" = Option<f64>, Query, description = "A rider's mass, kg (0 < m ≤ 300): adds `rider_profile`, the profile scaled linearly from the prediction's load to this rider"),
+    ),
     responses(
-        (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance", body = serde_json::Value),
+        (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance; with `rider_mass_kg`, also `rider_profile`", body = serde_json::Value),
         (status = 404, description = "No such horse, or nothing can be predicted yet (the reason says which)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "`rider_mass_kg` is not a mass, or an unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
 pub async fn find_prediction(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> Result<Json<Prediction>, ApiError> {
+    query: QueryMap,
+) -> Result<Json<PredictionAnswer>, ApiError> {
     let id = parse_id(&id, "horse")?;
-    Ok(Json(stored(&state, &id).await?.1))
+    let rider = rider_mass(&query)?;
+    let prediction = stored(&state, &id).await?.1;
+    let rider_profile = rider.and_then(|m| rider_profile(&prediction, m));
+    Ok(Json(PredictionAnswer {
+        prediction,
+        rider_profile,
+    }))
 }
 
 /// A labelled SVG plot of a horse's predicted back force, with its uncertainty band.
 #[utoipa::path(
     get, path = "/api/v1/horses/{id}/prediction/plot.svg", tag = "predictions",
-    params(("id" = String, Path, description = "Horse id")),
+    params(
+        ("id" = String, Path, description = "Horse id"),
+        ("rider_mass_kg" = Option<f64>, Query, description = "Plot the profile for a rider of this mass, kg (linear scaling from the prediction's load)"),
+    ),
     responses(
         (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
+        (status = 422, description = "`rider_mass_kg` is not a mass", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 404, description = "No such horse, or no prediction yet", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
 pub async fn find_prediction_plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    query: QueryMap,
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "horse")?;
+    let rider = rider_mass(&query)?;
     let (name, p) = stored(&state, &id).await?;
-    let title = format!("{name}: predicted back force ({:?})", p.source);
     let svg = tokio::task::spawn_blocking(move || {
-        let band = p
-            .uncertainty
-            .band
-            .as_ref()
-            .map(|b| (b.lower_n.as_slice(), b.upper_n.as_slice()));
-        profile_plot_svg(&p.profile.phase_pct, &p.profile.back_force_n, band, &title)
+        // For a rider, the profile and its band scale by the same factor (linear in the load).
+        let (scale, title) = match rider {
+            Some(m) => (m / p.load_kg, format!("{name}: predicted back force for a {m} kg rider ({:?})", p.source)),
+            None => (1.0, format!("{name}: predicted back force under {} kg ({:?})", p.load_kg, p.source)),
+        };
+        let scaled = |v: &[f64]| v.iter().map(|x| x * scale).collect::<Vec<f64>>();
+        let band = p.uncertainty.band.as_ref().map(|b| (scaled(&b.lower_n), scaled(&b.upper_n)));
+        profile_plot_svg(
+            &p.profile.phase_pct,
+            &scaled(&p.profile.back_force_n),
+            band.as_ref().map(|(l, u)| (l.as_slice(), u.as_slice())),
+            &title,
+        )
     })
     .await?;
     Ok((
@@ -92,6 +146,11 @@ pub async fn find_prediction_plot(
     )
 )]
 pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<BreedModel>>, ApiError> {
+    let stored = db::predictions::breed_models(&state.db).await?;
+    if !stored.is_empty() {
+        return Ok(Json(stored));
+    }
+    // Nothing recomputed yet (a new database): the models of what is there, computed now.
     let population = db::predictions::population(&state.db).await?;
     let models = tokio::task::spawn_blocking(move || breed_models(&population)).await?;
     Ok(Json(models))
@@ -112,7 +171,7 @@ pub async fn create_match(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<MatchRequest>,
 ) -> Result<Json<MatchResponse>, ApiError> {
-    let candidates = db::predictions::candidates(&state.db).await?;
+    let candidates = state.candidates.get(&state.db).await?;
     let response = tokio::task::spawn_blocking(move || run_match(&req, &candidates)).await??;
     Ok(Json(response))
 }

@@ -32,6 +32,9 @@ pub struct Claimed {
     pub id: String,
     pub kind: String,
     pub trial_id: Option<String>,
+    /// What a job that is not about one trial is about (a breed key for
+    /// [`RECOMPUTE_PREDICTIONS`]).
+    pub subject: Option<String>,
     pub attempts: i64,
     pub max_attempts: i64,
 }
@@ -60,16 +63,68 @@ pub(crate) async fn insert_in(
     Ok(id)
 }
 
-/// Jobs waiting to run (the bounded queue's depth).
+/// The kind of the job that recomputes the predictions of one breed's horses (its
+/// `subject` is the breed key) and the stored breed models.
+pub const RECOMPUTE_PREDICTIONS: &str = "recompute_predictions";
+
+/// Queue a [`RECOMPUTE_PREDICTIONS`] job for each breed key in `breed_keys`, unless one for
+/// that breed is already waiting (deduplicated: a burst of changes to a breed costs one
+/// recompute). Not bounded by the upload queue's depth: there is at most one waiting job
+/// per breed. Returns how many were queued.
+pub async fn enqueue_recompute(
+    pool: &SqlitePool,
+    breed_keys: &[String],
+) -> Result<usize, sqlx::Error> {
+    if breed_keys.is_empty() {
+        return Ok(0);
+    }
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let mut queued = 0;
+    for key in breed_keys {
+        let done = sqlx::query(
+            "INSERT INTO jobs (id, kind, subject, status, progress, attempts, max_attempts, run_after, created_at)
+             SELECT ?1, ?2, ?3, 'queued', 0, 0, 3, ?4, ?4
+             WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE kind = ?2 AND subject = ?3 AND status = 'queued')",
+        )
+        .bind(Uuid::now_v7().to_string())
+        .bind(RECOMPUTE_PREDICTIONS)
+        .bind(key)
+        .bind(&at)
+        .execute(&mut *tx)
+        .await?;
+        queued += done.rows_affected() as usize;
+    }
+    tx.commit().await?;
+    Ok(queued)
+}
+
+/// Mark a running job that has no trial `done`. `false` when this worker no longer holds it.
+pub async fn finish(pool: &SqlitePool, job: &Claimed, worker: &str) -> Result<bool, sqlx::Error> {
+    let at = now();
+    let done = sqlx::query(
+        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = ?1, heartbeat_at = ?1
+         WHERE id = ?2 AND status = 'running' AND claimed_by = ?3",
+    )
+    .bind(&at)
+    .bind(&job.id)
+    .bind(worker)
+    .execute(pool)
+    .await?;
+    Ok(done.rows_affected() == 1)
+}
+
+/// Trial jobs waiting to run (the bounded queue's depth). Recompute jobs do not count:
+/// there is at most one waiting per breed, and a change must never be refused for them.
 pub(crate) async fn queue_depth_in(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'")
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued' AND trial_id IS NOT NULL")
         .fetch_one(conn)
         .await
 }
 
-/// Jobs waiting to run.
+/// Trial jobs waiting to run (see [`queue_depth_in`]).
 pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'")
+    sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued' AND trial_id IS NOT NULL")
         .fetch_one(pool)
         .await
 }
@@ -116,7 +171,7 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
         "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = ?1,
                          finished_at = NULL, claimed_by = ?2, heartbeat_at = ?1
          WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= ?1 ORDER BY run_after, id LIMIT 1)
-         RETURNING id, kind, trial_id, attempts, max_attempts",
+         RETURNING id, kind, trial_id, subject, attempts, max_attempts",
     )
     .bind(&at)
     .bind(worker)

@@ -9,7 +9,7 @@ use sqlx::SqlitePool;
 
 use super::{begin_write, now, results};
 use crate::model::matching::{HorseCandidate, PredictedNumbers};
-use crate::model::prediction::{HorseData, Prediction, PredictionSource, Symmetry};
+use crate::model::prediction::{BreedModel, HorseData, Prediction, PredictionSource, Symmetry};
 use crate::model::reference::breed_key;
 
 /// The `source` column's text for a source (its CHECK constraint's values).
@@ -66,44 +66,111 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
     Ok(out)
 }
 
-/// Replace every stored prediction by `rows` (horse id, stored prediction), in one short
-/// transaction; horses not in `rows` lose theirs. Rows of horses deleted meanwhile are
-/// skipped.
-pub async fn replace_all(
+/// What matching reads of a stored prediction (the `candidate` column): its numbers and
+/// the horse's symmetry, without the profile and provenance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CandidateColumn {
+    prediction: Option<PredictedNumbers>,
+    symmetry: Option<Symmetry>,
+}
+
+/// Replace the stored predictions of the horses in `scope` by `rows` (horse id, stored
+/// prediction) and the stored breed models by `models`, in one short transaction. Horses
+/// of `scope` not in `rows` lose theirs (nothing can be predicted for them); horses
+/// outside `scope` keep theirs. Rows of horses deleted meanwhile are skipped.
+pub async fn replace_for(
     pool: &SqlitePool,
+    scope: &[String],
     rows: &[(String, StoredPrediction)],
+    models: &[BreedModel],
 ) -> Result<(), sqlx::Error> {
     let encode = |e: serde_json::Error| sqlx::Error::Encode(Box::new(e));
-    let encoded: Vec<(&str, &'static str, String, &str)> = rows
+    let encoded: Vec<(&str, &'static str, String, String, &str)> = rows
         .iter()
         .map(|(id, p)| {
+            let candidate = CandidateColumn {
+                prediction: PredictedNumbers::from_prediction(&p.prediction),
+                symmetry: p.symmetry.clone(),
+            };
             Ok((
                 id.as_str(),
                 source_name(p.prediction.source),
                 serde_json::to_string(p).map_err(encode)?,
+                serde_json::to_string(&candidate).map_err(encode)?,
                 p.prediction.model_version.as_str(),
             ))
         })
         .collect::<Result<_, sqlx::Error>>()?;
+    let models: Vec<(&str, String)> = models
+        .iter()
+        .map(|m| Ok((m.breed_key.as_str(), serde_json::to_string(m).map_err(encode)?)))
+        .collect::<Result<_, sqlx::Error>>()?;
     let at = now();
     let mut tx = begin_write(pool).await?;
-    sqlx::query("DELETE FROM predictions")
-        .execute(&mut *tx)
-        .await?;
-    for (id, source, json, version) in encoded {
+    for id in scope {
+        sqlx::query("DELETE FROM predictions WHERE horse_id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+    }
+    for (id, source, json, candidate, version) in encoded {
         sqlx::query(
-            "INSERT INTO predictions (horse_id, source, prediction, model_version, updated_at)
-             SELECT id, ?2, ?3, ?4, ?5 FROM horses WHERE id = ?1",
+            "INSERT INTO predictions (horse_id, source, prediction, model_version, updated_at, candidate)
+             SELECT id, ?2, ?3, ?4, ?5, ?6 FROM horses WHERE id = ?1
+             ON CONFLICT (horse_id) DO UPDATE SET source = excluded.source, prediction = excluded.prediction,
+                 model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate",
         )
         .bind(id)
         .bind(source)
         .bind(json)
         .bind(version)
         .bind(&at)
+        .bind(candidate)
+        .execute(&mut *tx)
+        .await?;
+    }
+    sqlx::query("DELETE FROM breed_models")
+        .execute(&mut *tx)
+        .await?;
+    for (position, (key, json)) in models.into_iter().enumerate() {
+        sqlx::query(
+            "INSERT INTO breed_models (breed_key, position, model, updated_at) VALUES (?, ?, ?, ?)",
+        )
+        .bind(key)
+        .bind(position as i64)
+        .bind(json)
+        .bind(&at)
         .execute(&mut *tx)
         .await?;
     }
     tx.commit().await
+}
+
+/// The stored breed models, in the order the recompute made them (by breed key, then the
+/// all-horses model).
+pub async fn breed_models(pool: &SqlitePool) -> Result<Vec<BreedModel>, sqlx::Error> {
+    let rows: Vec<String> =
+        sqlx::query_scalar("SELECT model FROM breed_models ORDER BY position")
+            .fetch_all(pool)
+            .await?;
+    rows.iter()
+        .map(|s| serde_json::from_str(s).map_err(|e| sqlx::Error::Decode(Box::new(e))))
+        .collect()
+}
+
+/// The counter that moves with every change to horses or predictions (a trigger keeps it):
+/// what an in-memory copy of [`candidates`] is checked against.
+pub async fn generation(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar("SELECT value FROM generations WHERE name = 'candidates'")
+        .fetch_one(pool)
+        .await
+}
+
+/// The breed keys of every stored horse (each once, sorted).
+pub async fn breed_keys(pool: &SqlitePool) -> Result<Vec<String>, sqlx::Error> {
+    sqlx::query_scalar("SELECT DISTINCT breed_key FROM horses ORDER BY breed_key")
+        .fetch_all(pool)
+        .await
 }
 
 /// The stored prediction of a horse, if any.
@@ -135,30 +202,69 @@ pub async fn all(pool: &SqlitePool) -> Result<Vec<(String, StoredPrediction)>, s
         .collect()
 }
 
-/// Every stored horse as matching sees it: its record, stored prediction and symmetry.
+/// Every stored horse as matching sees it: its record, predicted numbers and symmetry
+/// (one query over the compact `candidate` column).
 pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::Error> {
-    let horses: Vec<(String, String, String, f64, Option<f64>)> =
-        sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
-            .fetch_all(pool)
-            .await?;
-    let mut stored: std::collections::HashMap<String, StoredPrediction> =
-        all(pool).await?.into_iter().collect();
-    Ok(horses
-        .into_iter()
-        .map(|(id, name, breed, mass_kg, height_m)| {
-            let p = stored.remove(&id);
-            HorseCandidate {
+    type Row = (String, String, String, f64, Option<f64>, Option<String>);
+    let rows: Vec<Row> = sqlx::query_as(
+        "SELECT h.id, h.name, h.breed, h.mass_kg, h.height_m, p.candidate
+         FROM horses h LEFT JOIN predictions p ON p.horse_id = h.id ORDER BY h.id",
+    )
+    .fetch_all(pool)
+    .await?;
+    rows.into_iter()
+        .map(|(id, name, breed, mass_kg, height_m, candidate)| {
+            let c: Option<CandidateColumn> = candidate
+                .map(|s| serde_json::from_str(&s).map_err(|e| sqlx::Error::Decode(Box::new(e))))
+                .transpose()?;
+            let (prediction, symmetry) = c.map_or((None, None), |c| (c.prediction, c.symmetry));
+            Ok(HorseCandidate {
                 breed_key: breed_key(&breed),
-                prediction: p
-                    .as_ref()
-                    .and_then(|p| PredictedNumbers::from_prediction(&p.prediction)),
-                symmetry: p.and_then(|p| p.symmetry),
+                prediction,
+                symmetry,
                 horse_id: id,
                 name,
                 breed,
                 mass_kg,
                 height_m,
-            }
+            })
         })
-        .collect())
+        .collect()
+}
+
+/// The candidates held in memory, reloaded when the database's [`generation`] moved since
+/// they were read (whichever process changed horses or predictions). A match then costs
+/// one tiny query and the scoring, not a read of every horse.
+#[derive(Debug, Default)]
+pub struct CandidateCache {
+    held: tokio::sync::RwLock<Option<(i64, std::sync::Arc<Vec<HorseCandidate>>)>>,
+    /// One reload at a time: concurrent requests that find it stale wait for that one.
+    reload: tokio::sync::Mutex<()>,
+}
+
+impl CandidateCache {
+    /// The current candidates.
+    pub async fn get(
+        &self,
+        pool: &SqlitePool,
+    ) -> Result<std::sync::Arc<Vec<HorseCandidate>>, sqlx::Error> {
+        let now = generation(pool).await?;
+        if let Some((g, c)) = self.held.read().await.as_ref() {
+            if *g == now {
+                return Ok(c.clone());
+            }
+        }
+        let _one = self.reload.lock().await;
+        if let Some((g, c)) = self.held.read().await.as_ref() {
+            if *g >= now {
+                return Ok(c.clone());
+            }
+        }
+        // Read the generation before the rows: a change in between makes the next call
+        // reload again rather than keep rows older than the generation they are filed under.
+        let g = generation(pool).await?;
+        let fresh = std::sync::Arc::new(candidates(pool).await?);
+        *self.held.write().await = Some((g, fresh.clone()));
+        Ok(fresh)
+    }
 }

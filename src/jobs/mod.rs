@@ -36,6 +36,7 @@ use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
 
 /// The job kind that runs one trial through the model.
 pub const PROCESS_TRIAL: &str = "process_trial";
+pub use crate::db::jobs::RECOMPUTE_PREDICTIONS;
 
 /// Options stored with a trial that are not its metadata: how to read and model it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -158,33 +159,84 @@ pub async fn recover(db: &SqlitePool) -> Result<(u64, u64), sqlx::Error> {
     db::jobs::release_running(db, None).await
 }
 
-/// Called when a horse's trials or record changed (a trial processed or reprocessed, the
-/// horse edited): recompute every horse's prediction and store them.
-///
-/// Every horse, not only this one: breed models and templates draw on all of a breed's
-/// trials, and a breed without fitted horses falls back to all trials, so one horse's
-/// change can move any prediction. The population is read first, computed off the async
-/// threads, then written in one short transaction; a failure is logged and the next
-/// change recomputes everything again.
-pub async fn on_horse_changed(db: &SqlitePool, horse_id: &str) {
-    if let Err(e) = recompute_predictions(db).await {
-        warn!(horse_id, error = %e, "prediction recompute failed; the next change retries it");
+/// Called when a horse's trials or record changed (a trial processed or reprocessed, a
+/// horse added, edited or deleted), with the breed keys concerned (the old and the new
+/// one when the breed changed): queue a recompute of each breed's predictions
+/// ([`RECOMPUTE_PREDICTIONS`], deduplicated per breed) and wake a worker. A failure is
+/// logged; the next change, or the next start, queues it again.
+pub async fn on_horse_changed(db: &SqlitePool, queue: &Queue, breed_keys: &[String]) {
+    match db::jobs::enqueue_recompute(db, breed_keys).await {
+        Ok(n) if n > 0 => queue.wake(),
+        Ok(_) => {}
+        Err(e) => {
+            warn!(breeds = ?breed_keys, error = %e, "could not queue the prediction recompute; the next change or start retries it")
+        }
     }
 }
 
-/// Recompute and store every horse's prediction and symmetry (see [`on_horse_changed`]).
-pub async fn recompute_predictions(db: &SqlitePool) -> anyhow::Result<()> {
+/// Queue a recompute of every stored breed (at start: predictions stored by an older
+/// model version, or by a process that stopped mid-recompute, are refreshed).
+pub async fn recompute_all_breeds(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+    let keys = db::predictions::breed_keys(db).await?;
+    let n = db::jobs::enqueue_recompute(db, &keys).await?;
+    if n > 0 {
+        queue.wake();
+    }
+    Ok(n)
+}
+
+/// Which horses a recompute for `breed_key` re-predicts: the breed's own horses, and every
+/// horse whose prediction draws on the whole population (its breed has no fitted horse,
+/// so it uses the all-horses model, or it has no trial with joint forces and its breed has
+/// none, so its template is every horse's trials). Those change whenever any breed does.
+pub fn recompute_scope(
+    breed_key: &str,
+    population: &[crate::model::prediction::HorseData],
+    models: &[crate::model::prediction::BreedModel],
+) -> Vec<usize> {
+    use crate::model::prediction::BreedModelSource;
+    use crate::model::reference::breed_key as key_of;
+    let breeds_with_jrfs: std::collections::HashSet<String> = population
+        .iter()
+        .filter(|h| h.trials.iter().any(|t| t.jrfs().is_some()))
+        .map(|h| key_of(&h.breed))
+        .collect();
+    let global_model: std::collections::HashSet<&str> = models
+        .iter()
+        .filter(|m| m.source != BreedModelSource::Breed)
+        .map(|m| m.breed_key.as_str())
+        .collect();
+    population
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| {
+            let key = key_of(&h.breed);
+            key == breed_key
+                || (h.fitted_coefficients().is_none() && global_model.contains(key.as_str()))
+                || (!breeds_with_jrfs.contains(&key))
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Recompute the predictions and symmetry of the horses [`recompute_scope`] names for
+/// `breed_key`, and every breed model, and store them in one short transaction. The
+/// population is read first and computed off the async threads.
+pub async fn recompute_breed(db: &SqlitePool, breed_key: &str) -> anyhow::Result<usize> {
     // One recompute at a time in this process: a read made before another worker's write
     // must not overwrite what that worker stored after reading more.
     static RECOMPUTE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
     let _serial = RECOMPUTE.lock().await;
     let population = db::predictions::population(db).await?;
-    let rows = tokio::task::spawn_blocking(move || {
+    let key = breed_key.to_string();
+    let (scope, rows, models) = tokio::task::spawn_blocking(move || {
         use crate::model::prediction::{breed_models, predict, symmetry};
         let models = breed_models(&population);
-        population
+        let scope = recompute_scope(&key, &population, &models);
+        let rows = scope
             .iter()
-            .filter_map(|h| {
+            .filter_map(|&i| {
+                let h = &population[i];
                 let prediction = predict(h, &models, &population, None)?;
                 Some((
                     h.id.clone(),
@@ -194,10 +246,24 @@ pub async fn recompute_predictions(db: &SqlitePool) -> anyhow::Result<()> {
                     },
                 ))
             })
-            .collect::<Vec<_>>()
+            .collect::<Vec<_>>();
+        let scope: Vec<String> = scope.iter().map(|&i| population[i].id.clone()).collect();
+        (scope, rows, models)
     })
     .await?;
-    db::predictions::replace_all(db, &rows).await?;
+    db::predictions::replace_for(db, &scope, &rows, &models).await?;
+    Ok(scope.len())
+}
+
+/// Recompute every horse's prediction and every breed model now, without the queue (the
+/// command line, and tests).
+pub async fn recompute_predictions(db: &SqlitePool) -> anyhow::Result<()> {
+    for key in db::predictions::breed_keys(db).await? {
+        recompute_breed(db, &key).await?;
+    }
+    if db::predictions::breed_keys(db).await?.is_empty() {
+        db::predictions::replace_for(db, &[], &[], &[]).await?;
+    }
     Ok(())
 }
 
@@ -333,15 +399,18 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
     let outcome = match (job.kind.as_str(), &job.trial_id) {
         (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
+        (db::jobs::RECOMPUTE_PREDICTIONS, _) => recompute_job(db, queue, job).await,
         (kind, _) => Err(Failure::Final(format!(
             "this server cannot run jobs of kind `{kind}`"
         ))),
     };
     let recorded = match outcome {
-        Ok(Some(horse_id)) => {
+        Ok(Some(breed_key)) => {
             queue.outcomes.done.fetch_add(1, Ordering::Relaxed);
             info!("job done");
-            on_horse_changed(db, &horse_id).await;
+            if job.kind == PROCESS_TRIAL {
+                on_horse_changed(db, queue, &[breed_key]).await;
+            }
             return;
         }
         // Not held any more (released, or the trial deleted): nothing to record.
@@ -391,7 +460,29 @@ fn db_failure(what: &str, e: sqlx::Error) -> Failure {
     }
 }
 
-/// Process a trial; `Ok(Some(horse_id))` when the result was stored, `Ok(None)` when the
+/// Run a [`RECOMPUTE_PREDICTIONS`] job: recompute its breed, then mark it done.
+/// `Ok(Some(breed_key))` when recorded, `Ok(None)` when the worker no longer held it.
+async fn recompute_job(db: &SqlitePool, queue: &Queue, job: &Claimed) -> Result<Option<String>, Failure> {
+    let Some(key) = job.subject.clone() else {
+        return Err(Failure::Final("a recompute job without a breed (its `subject`)".to_string()));
+    };
+    match recompute_breed(db, &key).await {
+        Ok(n) => info!(breed_key = %key, horses = n, "predictions recomputed"),
+        Err(e) => {
+            return match e.downcast::<sqlx::Error>() {
+                Ok(e) => Err(db_failure("recomputing predictions", e)),
+                Err(e) => Err(Failure::Transient(format!("recomputing predictions: {e:#}"))),
+            }
+        }
+    }
+    match db::jobs::finish(db, job, &queue.instance).await {
+        Ok(true) => Ok(Some(key)),
+        Ok(false) => Ok(None),
+        Err(e) => Err(db_failure("recording the recompute", e)),
+    }
+}
+
+/// Process a trial; `Ok(Some(breed_key))` (its horse's) when the result was stored, `Ok(None)` when the
 /// worker no longer held the job.
 async fn process_trial(
     db: &SqlitePool,
@@ -406,7 +497,7 @@ async fn process_trial(
         Err(e) => return Err(db_failure("loading the trial", e)),
     };
     let _ = db::jobs::set_progress(db, &job.id, worker, 0.1).await;
-    let (horse_id, mass_kg) = (work.horse_id.clone(), work.mass_kg);
+    let (breed_key, mass_kg) = (crate::model::reference::breed_key(&work.breed), work.mass_kg);
     let started = Instant::now();
     let computed = tokio::task::spawn_blocking(move || compute(&work)).await;
     queue
@@ -428,7 +519,7 @@ async fn process_trial(
     let mut tries = 0;
     loop {
         match db::results::store(db, job, worker, trial_id, mass_kg, &result).await {
-            Ok(true) => return Ok(Some(horse_id)),
+            Ok(true) => return Ok(Some(breed_key)),
             Ok(false) => return Ok(None),
             Err(e) if db::is_transient(&e) && tries < 3 => {
                 tries += 1;

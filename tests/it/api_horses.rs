@@ -133,7 +133,9 @@ async fn deleting_a_horse_deletes_its_trials_uploads_results_fits_and_jobs() {
         .await;
     assert_eq!(a.status, 202, "{}", a.text());
     app.run_jobs().await;
-    for table in ["trials", "trial_uploads", "trial_results", "fits", "jobs"] {
+    // Trial jobs only: the recompute jobs of the breed are not the horse's.
+    let trial_jobs = "jobs WHERE trial_id IS NOT NULL";
+    for table in ["trials", "trial_uploads", "trial_results", "fits", trial_jobs] {
         assert_eq!(app.count(table).await, 1, "{table} before the delete");
     }
     let a = app.delete(&format!("/api/v1/horses/{id}")).await;
@@ -144,7 +146,7 @@ async fn deleting_a_horse_deletes_its_trials_uploads_results_fits_and_jobs() {
         "trial_uploads",
         "trial_results",
         "fits",
-        "jobs",
+        "jobs WHERE trial_id IS NOT NULL",
         "predictions",
     ] {
         assert_eq!(app.count(table).await, 0, "{table} after the delete");

@@ -106,6 +106,7 @@ async fn every_demo_horse_gets_a_fitted_prediction_and_a_summary() {
 
     // A new horse of a breed with fitted horses, without trials: the breed template.
     let new = app.horse("New", "Quarter Horse", 500.0).await;
+    app.run_jobs().await;
     let p = app.get(&format!("/api/v1/horses/{new}/prediction")).await;
     assert_eq!(p.status, 200, "{}", p.text());
     assert_eq!(p.json()["source"], "breed_template");
@@ -268,4 +269,200 @@ fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
     assert_eq!(r["items"], json!([]));
     assert_eq!(r["excluded"], json!([]));
     assert!(r["assumption"].is_string(), "{r}");
+}
+
+/// Upload a synthetic trial (no back sensors when `sensors` is false) and process it.
+async fn upload_synth(app: &TestApp, horse: &str, seed: u64, breed: &str, mass_kg: f64, sensors: bool) {
+    let mut p = horseback::synth::SynthParams::new(seed, breed, mass_kg);
+    p.noise_n = 1.0;
+    p.sensors = sensors;
+    let csv = horseback::synth::generate(&p).expect("synthetic trial").to_csv();
+    let a = app
+        .body(
+            axum::http::Method::POST,
+            &format!("/api/v1/horses/{horse}/trials"),
+            "text/csv",
+            csv.into_bytes(),
+        )
+        .await;
+    assert_eq!(a.status, 202, "{}", a.text());
+    app.run_jobs().await;
+}
+
+async fn prediction(app: &TestApp, id: &str) -> Value {
+    let a = app.get(&format!("/api/v1/horses/{id}/prediction")).await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    a.json()
+}
+
+fn breed<'a>(breeds: &'a Value, key: &str) -> &'a Value {
+    breeds
+        .as_array()
+        .expect("a list")
+        .iter()
+        .find(|b| b["breed_key"] == key)
+        .unwrap_or_else(|| panic!("no breed {key}: {breeds}"))
+}
+
+#[tokio::test]
+async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and_mass() {
+    let app = demo().await;
+    let id = app.horse("Sensorless", "Quarter Horse", 480.0).await;
+    upload_synth(&app, &id, 77, "Quarter Horse", 480.0, false).await;
+    let p = prediction(&app, &id).await;
+    assert_eq!(p["source"], "breed_mass", "{p}");
+    assert_eq!(p["breed_model"]["breed_key"], "quarter_horse", "{p}");
+    // Its own trial's forces, the breed's fitted horses' coefficients.
+    assert_eq!(p["from_trials"].as_array().map(Vec::len), Some(1), "{p}");
+    let breeds = app.get("/api/v1/breeds").await.json();
+    let qh = breed(&breeds, "quarter_horse");
+    // k = κ·M (MODEL.md §8): the horse's springs are the breed's κ times its mass.
+    let kappa = qh["kappa"]["ks1"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no κ ks1 in {qh}"));
+    let ks1 = p["coefficients"]["ks1"].as_f64().expect("ks1");
+    assert!((ks1 - kappa * 480.0).abs() < 1e-9 * ks1.abs().max(1.0), "{ks1} vs {kappa}·480");
+    // Counted in its breed, not as fitted.
+    assert_eq!(qh["horses"], 4, "{qh}");
+    assert_eq!(qh["fitted_horses"], 3, "{qh}");
+}
+
+#[tokio::test]
+async fn editing_or_deleting_a_horse_recomputes_the_predictions_and_breed_models() {
+    let app = demo().await;
+    let template = app.horse("Newcomer", "Quarter Horse", 500.0).await;
+    app.run_jobs().await;
+    let before = prediction(&app, &template).await;
+    assert_eq!(before["source"], "breed_template");
+
+    // Mass doubled: the springs follow k = κ·M, so they double.
+    let a = app
+        .patch_json(&format!("/api/v1/horses/{template}"), &json!({"mass_kg": 1000.0}))
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    app.run_jobs().await;
+    let after = prediction(&app, &template).await;
+    for k in ["ks1", "kh1", "ks2", "kh2"] {
+        let (b, a) = (
+            before["coefficients"][k].as_f64().expect("k"),
+            after["coefficients"][k].as_f64().expect("k"),
+        );
+        assert!((a - 2.0 * b).abs() < 1e-9 * a.abs(), "{k}: {b} → {a}");
+    }
+
+    // Breed changed: it now draws on the paso fino, and the counts move.
+    app.patch_json(&format!("/api/v1/horses/{template}"), &json!({"breed": "Paso Fino", "mass_kg": 380.0}))
+        .await;
+    app.run_jobs().await;
+    let moved = prediction(&app, &template).await;
+    assert_eq!(moved["breed_model"]["breed_key"], "paso_fino", "{moved}");
+    let breeds = app.get("/api/v1/breeds").await.json();
+    assert_eq!(breed(&breeds, "paso_fino")["horses"], 2);
+    assert_eq!(breed(&breeds, "quarter_horse")["horses"], 3);
+
+    // A fitted quarter horse deleted: its breed has one fitted horse fewer, and no
+    // quarter horse's prediction names it any more.
+    let gone = demo_id(&app, "quarter_horse", 541.0).await;
+    let a = app.delete(&format!("/api/v1/horses/{gone}")).await;
+    assert_eq!(a.status, 204);
+    app.run_jobs().await;
+    let breeds = app.get("/api/v1/breeds").await.json();
+    let qh = breed(&breeds, "quarter_horse");
+    assert_eq!(qh["horses"], 2, "{qh}");
+    assert_eq!(qh["fitted_horses"], 2, "{qh}");
+    assert!(!qh["from_horses"].to_string().contains(&gone), "{qh}");
+}
+
+#[tokio::test]
+async fn a_burst_of_changes_to_one_breed_queues_one_recompute() {
+    let app = TestApp::new().await;
+    let before: i64 = app.count("jobs WHERE kind = 'recompute_predictions'").await;
+    for i in 0..5 {
+        app.horse(&format!("H{i}"), "Haflinger", 450.0 + i as f64).await;
+    }
+    app.horse("A", "Arab", 420.0).await;
+    let queued = |kind: &'static str| {
+        let app = &app;
+        async move {
+            app.count(&format!(
+                "jobs WHERE kind = 'recompute_predictions' AND status = 'queued' AND subject = '{kind}'"
+            ))
+            .await
+        }
+    };
+    assert_eq!(before, 0);
+    assert_eq!(queued("haflinger").await, 1);
+    assert_eq!(queued("arab").await, 1);
+    assert_eq!(app.run_jobs().await, 2);
+    // None left, and a new change queues again.
+    assert_eq!(queued("haflinger").await, 0);
+    app.horse("H5", "Haflinger", 460.0).await;
+    assert_eq!(queued("haflinger").await, 1);
+}
+
+#[tokio::test]
+async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
+    let app = demo().await;
+    let id = demo_id(&app, "paso_fino", 368.0).await;
+    let base = prediction(&app, &id).await;
+    let a = app
+        .get(&format!("/api/v1/horses/{id}/prediction?rider_mass_kg=66"))
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let p = a.json();
+    let r = &p["rider_profile"];
+    let load = base["load_kg"].as_f64().expect("load");
+    let scale = 66.0 / load;
+    let profile = base["profile"]["back_force_n"].as_array().expect("profile");
+    let scaled = r["back_force_n"].as_array().expect("rider profile");
+    assert_eq!(scaled.len(), 101);
+    for (b, s) in profile.iter().zip(scaled) {
+        let (b, s) = (b.as_f64().expect("n"), s.as_f64().expect("n"));
+        assert!((s - b * scale).abs() < 1e-9 * s.abs().max(1.0), "{s} vs {b}·{scale}");
+    }
+    // MODEL.md §9: the rider's peak is DLF · m_r · g.
+    let dlf = base["metrics"]["dynamic_load_factor"].as_f64().expect("dlf");
+    let peak = r["peak_force_n"].as_f64().expect("peak");
+    assert!((peak - dlf * 66.0 * 9.81).abs() < 1e-6 * peak, "{peak} vs {dlf}·66·g");
+    assert!(r["assumption"].as_str().is_some_and(|s| s.contains("linear")), "{r}");
+    // The same prediction otherwise; no rider profile when not asked for.
+    assert_eq!(p["metrics"], base["metrics"]);
+    assert!(base.get("rider_profile").is_none());
+    let svg = app
+        .get(&format!("/api/v1/horses/{id}/prediction/plot.svg?rider_mass_kg=66"))
+        .await;
+    assert_eq!(svg.status, 200);
+    assert!(svg.text().contains("66 kg rider"), "{}", svg.text());
+    for bad in ["0", "-5", "abc", "301", "NaN"] {
+        let e = app
+            .get(&format!("/api/v1/horses/{id}/prediction?rider_mass_kg={bad}"))
+            .await
+            .problem(422);
+        assert!(e.to_string().contains("rider_mass_kg"), "{e}");
+    }
+    app.get(&format!("/api/v1/horses/{id}/prediction?rider_mass=66"))
+        .await
+        .problem(422);
+}
+
+#[tokio::test]
+async fn matching_sees_a_horse_change_at_once() {
+    let app = demo().await;
+    let paso = demo_id(&app, "paso_fino", 368.0).await;
+    let req = json!({"rider": {"mass_kg": 60}, "needs": {"horse_height_m": {"max": 1.7}, "require_sound": false}});
+    let r = app.post_json("/api/v1/matches", &req).await.json();
+    assert!(ranked(&r).contains(&paso), "{r}");
+    // Taller than the rider's limit: excluded for height on the next query (the
+    // in-memory candidates follow the database's change counter).
+    app.patch_json(&format!("/api/v1/horses/{paso}"), &json!({"height_m": 1.8}))
+        .await;
+    let r = app.post_json("/api/v1/matches", &req).await.json();
+    assert!(!ranked(&r).contains(&paso), "{r}");
+    let why = r["excluded"]
+        .as_array()
+        .expect("excluded")
+        .iter()
+        .find(|e| e["horse_id"] == paso.as_str())
+        .unwrap_or_else(|| panic!("paso fino not excluded: {r}"));
+    assert!(why.to_string().contains("height"), "{why}");
 }

@@ -1,0 +1,164 @@
+#!/usr/bin/env bash
+# Matching benchmark over 10,000 stored horses (issue 4 targets: POST /matches p99 < 20 ms,
+# at least 500 queries/s, server memory < 200 MB; figures go to docs/PERFORMANCE.md).
+#
+#   1. A release server on a fresh SQLite file (no demo).
+#   2. The population, through the API as a centre would make it: 10,000 horses of six
+#      breeds (masses and heights drawn per breed), and synthetic trials
+#      (`horseback synth`) uploaded for 600 of them (half with back sensors, so fitted;
+#      60 also on the right side); the others get breed-template predictions. The
+#      per-breed recompute jobs run as the horses and trials arrive.
+#   3. wrk drives POST /api/v1/matches for DURATION s at each connection count, with two
+#      requests: a typical rider (soft targets, top 20) and a heavy rider for whom most
+#      horses are excluded by the load ratio (every exclusion's reasons written).
+#   4. The server's peak resident memory (VmHWM) over the whole run.
+#
+# Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
+# python3. Usage: scripts/match_load.sh [--horses N] [--trials N] [--duration S]
+#                                        [--connections "16 64"]
+# With authentication on, a token is made with `horseback token create` when the binary
+# has that command, else HORSEBACK_TOKEN is used if set.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+HORSES=10000
+TRIALS=600
+DURATION=20
+CONNECTIONS="16 64"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --horses) HORSES=$2; shift 2 ;;
+    --trials) TRIALS=$2; shift 2 ;;
+    --duration) DURATION=$2; shift 2 ;;
+    --connections) CONNECTIONS=$2; shift 2 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+
+command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk" >&2; exit 2; }
+cargo build --release --quiet
+BIN=target/release/horseback
+WORK=$(mktemp -d /tmp/horseback-match.XXXXXX)
+PORT=${PORT:-18090}
+BASE="http://127.0.0.1:$PORT/api/v1"
+DB="sqlite://$WORK/match.db"
+echo "work dir $WORK"
+
+TOKEN=${HORSEBACK_TOKEN:-}
+if "$BIN" token --help >/dev/null 2>&1; then
+  "$BIN" serve --help >/dev/null
+  # Migrate the database by creating the token; its line with `hb_` is the secret.
+  TOKEN=$("$BIN" token create --role admin --name match-load --database-url "$DB" 2>/dev/null | grep -o 'hb_[A-Za-z0-9_-]*' | head -1 || true)
+fi
+AUTH=()
+[ -n "$TOKEN" ] && AUTH=(-H "Authorization: Bearer $TOKEN")
+export TOKEN
+
+"$BIN" serve --database-url "$DB" --bind "127.0.0.1:$PORT" --no-demo >"$WORK/server.log" 2>&1 &
+SERVER=$!
+trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
+for _ in $(seq 1 100); do
+  curl -fsS "http://127.0.0.1:$PORT/healthz" >/dev/null 2>&1 && break
+  sleep 0.1
+done
+( while kill -0 $SERVER 2>/dev/null; do grep -E 'VmHWM' /proc/$SERVER/status | tr '\n' ' '; echo; sleep 0.2; done ) >"$WORK/memory.log" 2>/dev/null &
+
+echo "== $HORSES horses"
+START=$(date +%s.%N)
+python3 - "$PORT" "$HORSES" "$TRIALS" "$WORK/with_trials.txt" <<'EOF'
+import http.client, json, os, random, sys, threading
+port, n, n_trials, out = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+token = os.environ.get("TOKEN", "")
+# (breed, mass mean, mass sd, height mean): thesis breeds and three common at centres.
+breeds = [("Thoroughbred", 520, 40, 1.63), ("Quarter Horse", 500, 45, 1.52), ("Paso Fino", 380, 30, 1.42),
+          ("Haflinger", 480, 35, 1.45), ("Arab", 430, 30, 1.50), ("Fjord", 470, 35, 1.42)]
+rng = random.Random(42)
+horses = []
+for i in range(n):
+    b, m, sd, h = breeds[i % len(breeds)]
+    horses.append({"name": f"Horse {i:05d}", "breed": b, "mass_kg": round(max(300, rng.gauss(m, sd)), 1),
+                   "height_m": round(rng.gauss(h, 0.04), 2)} | ({} if rng.random() < 0.9 else {"height_m": None}))
+ids = [None] * n
+def work(k):
+    c = http.client.HTTPConnection("127.0.0.1", port)
+    headers = {"content-type": "application/json"} | ({"authorization": f"Bearer {token}"} if token else {})
+    for i in range(k, n, 4):
+        body = {k2: v for k2, v in horses[i].items() if v is not None}
+        c.request("POST", "/api/v1/horses", json.dumps(body), headers)
+        r = c.getresponse(); data = r.read()
+        if r.status != 201:
+            raise SystemExit(f"horse {i}: {r.status} {data[:200]!r}")
+        ids[i] = json.loads(data)["id"]
+ts = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+[t.start() for t in ts]; [t.join() for t in ts]
+with open(out, "w") as f:
+    # The first n_trials horses (all breeds alike) get trials: id, breed, mass, sensors, both sides.
+    for i in range(n_trials):
+        b = horses[i]
+        f.write(f"{ids[i]}\t{b['breed']}\t{b['mass_kg']}\t{i % 2}\t{int(i % 10 == 0)}\n")
+EOF
+echo "horses created in $(python3 -c "import time; print(round(time.time() - $START, 2))") s"
+
+echo "== $TRIALS trials (and right-side trials for a tenth of them)"
+mkdir -p "$WORK/trials"
+N=0
+while IFS=$'\t' read -r ID BREED MASS SENSORS BOTH; do
+  N=$((N + 1))
+  FLAGS=()
+  [ "$SENSORS" = 0 ] && FLAGS+=(--no-sensors)
+  "$BIN" synth --seed "$N" --breed "$BREED" --mass-kg "$MASS" "${FLAGS[@]}" -o "$WORK/trials/$N.csv"
+  echo "$ID $WORK/trials/$N.csv" >>"$WORK/uploads.txt"
+  if [ "$BOTH" = 1 ]; then
+    "$BIN" synth --seed "$((N + 100000))" --breed "$BREED" --mass-kg "$MASS" --side right --no-sensors -o "$WORK/trials/$N-right.csv"
+    echo "$ID $WORK/trials/$N-right.csv" >>"$WORK/uploads.txt"
+  fi
+done <"$WORK/with_trials.txt"
+UP_START=$(date +%s.%N)
+# A 503 (queue full) is retried after its Retry-After, as a client should.
+xargs -P 4 -L 1 sh -c 'for try in 1 2 3 4 5 6 7 8 9 10; do
+    code=$(curl -sS -o /dev/null -w "%{http_code}" -X POST "$0/horses/$1/trials" -H "content-type: text/csv" ${TOKEN:+-H "Authorization: Bearer $TOKEN"} --data-binary "@$2")
+    [ "$code" != 503 ] && break; sleep 1; done; echo $code' "$BASE" <"$WORK/uploads.txt" >"$WORK/upload_codes.txt"
+echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
+for _ in $(seq 1 1800); do
+  Q=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs_queue_depth /{print $2}')
+  R=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs{status="running"}/{print $2}')
+  [ "${Q:-1}" = 0 ] && [ "${R:-0}" = 0 ] && break
+  sleep 0.5
+done
+echo "trials processed and predictions recomputed $(python3 -c "import time; print(round(time.time() - $UP_START, 2))") s after the first upload"
+curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | grep -E '^horseback_jobs' || true
+curl -fsS "${AUTH[@]}" "$BASE/breeds" | python3 -c '
+import json, sys
+for b in json.load(sys.stdin):
+    print(f"  breed {b[\"breed_key\"]:<14} horses {b[\"horses\"]:>5}  fitted {b[\"fitted_horses\"]:>4}  source {b[\"source\"]}")'
+
+cat >"$WORK/typical.json" <<'EOF'
+{"rider": {"mass_kg": 70}, "needs": {"dynamic_load_factor": {"min": 1.0, "max": 1.4}, "range_n": {"min": 20, "max": 60},
+ "stride_frequency_hz": {"min": 0.8, "max": 1.0}, "horse_height_m": {"max": 1.65}, "require_sound": true}, "limit": 20}
+EOF
+cat >"$WORK/heavy.json" <<'EOF'
+{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20}
+EOF
+echo "== one answer of each (ranked, excluded, ranked_total):"
+for R in typical heavy; do
+  curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" |
+    python3 -c "import json,sys; a=json.load(sys.stdin); print('  $R:', len(a['items']), len(a['excluded']), a.get('ranked_total'))"
+done
+for R in typical heavy; do
+  cat >"$WORK/$R.lua" <<EOF
+wrk.method = "POST"
+wrk.headers["Content-Type"] = "application/json"
+$( [ -n "$TOKEN" ] && echo "wrk.headers[\"Authorization\"] = \"Bearer $TOKEN\"" )
+local f = io.open("$WORK/$R.json", "r")
+wrk.body = f:read("*a")
+f:close()
+EOF
+done
+for C in $CONNECTIONS; do
+  for R in typical heavy; do
+    echo "== POST /matches ($R rider, ${DURATION}s, 1 wrk thread, $C connections)"
+    wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/$R.lua" "$BASE/matches" | tee "$WORK/wrk_${R}_$C.txt"
+  done
+done
+echo "== server memory (kB): peak $(grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1)"
+echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg)"
