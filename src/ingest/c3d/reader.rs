@@ -316,7 +316,6 @@ fn read_params(b: Bytes, start: usize, end: usize) -> Result<BTreeMap<String, Pa
             for d in 0..ndims {
                 dims.push(b.u8(next_at + 4 + d, &what)? as usize);
             }
-            let count: usize = dims.iter().product();
             let size = kind.unsigned_abs() as usize;
             let data_at = next_at + 4 + ndims;
             if !matches!(kind, -1 | 1 | 2 | 4) {
@@ -324,11 +323,16 @@ fn read_params(b: Bytes, start: usize, end: usize) -> Result<BTreeMap<String, Pa
                     "C3D parameter {name} is malformed: data type {kind} (must be -1 char, 1 byte, 2 integer or 4 float)"
                 ));
             }
-            if data_at + count * size > end {
+            let count = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+            let fits = count
+                .and_then(|c| c.checked_mul(size))
+                .and_then(|n| n.checked_add(data_at))
+                .is_some_and(|e| e <= end);
+            let Some(count) = count.filter(|_| fits) else {
                 return err(format!(
-                    "C3D parameter {name} is malformed: its {count} values run past the end of the parameter section (truncated file?)"
+                    "C3D parameter {name} is malformed: its values (dimensions {dims:?}) run past the end of the parameter section (truncated file?)"
                 ));
-            }
+            };
             let values = match kind {
                 -1 => Values::Char(b.slice(data_at, count, &what)?.to_vec()),
                 1 => Values::Byte(
@@ -446,6 +450,7 @@ fn read_data(c3d: &mut C3d, b: Bytes) -> Result<(), C3dError> {
         if !(arate.is_finite() && arate > 0.0)
             || (ratio - ratio.round()).abs() > 1e-6
             || ratio.round() < 1.0
+            || ratio > 100_000.0
         {
             return err(format!(
                 "C3D parameter ANALOG:RATE is malformed: {arate} Hz is not a whole multiple of POINT:RATE {rate} Hz"
@@ -507,7 +512,11 @@ fn read_data(c3d: &mut C3d, b: Bytes) -> Result<(), C3dError> {
         ));
     }
     let value_size = if float { 4 } else { 2 };
-    let frame_values = used * 4 + analog_used * per_frame;
+    let frame_values = used
+        .checked_mul(4)
+        .zip(analog_used.checked_mul(per_frame))
+        .and_then(|(a, b)| a.checked_add(b))
+        .ok_or_else(|| C3dError("C3D parameters POINT:USED and ANALOG:USED are malformed: too many values per frame".into()))?;
     let at = (data_start - 1) * BLOCK;
     let needed = frames
         .checked_mul(frame_values)
@@ -516,7 +525,7 @@ fn read_data(c3d: &mut C3d, b: Bytes) -> Result<(), C3dError> {
     match needed {
         Some(n) if n <= available => {}
         _ => {
-            let held = available / (frame_values * value_size).max(1);
+            let held = available / frame_values.saturating_mul(value_size).max(1);
             return err(format!(
                 "the C3D data section is truncated: {frames} frames of {used} points and {analog_used} analog channels are declared (POINT:FRAMES, header), the file holds {held}"
             ));

@@ -105,7 +105,11 @@ fn one_marker(scale: f32, frames: usize) -> Writer {
             ("POINT", "SCALE", P::Float(vec![scale], vec![])),
             ("POINT", "RATE", P::Float(vec![100.0], vec![])),
             ("POINT", "UNITS", P::Chars(vec!["mm".into()], 2)),
-            ("POINT", "LABELS", P::Chars(vec!["Horse:Withers".into()], 8)),
+            (
+                "POINT",
+                "LABELS",
+                P::Chars(vec!["Horse:Withers".into()], 13),
+            ),
         ],
         scale,
         frames: (0..frames)
