@@ -22,7 +22,7 @@ use super::schemas::{
 };
 use crate::db;
 use crate::db::trials::{Format, NewTrial, Requeued, Stored};
-use crate::ingest::{parse_csv, parse_json, MAX_UPLOAD_BYTES};
+use crate::ingest::{parse_c3d, parse_csv, parse_json, MAX_UPLOAD_BYTES};
 use crate::jobs::TrialOptions;
 use crate::pipeline::{precheck, ModelKind, ProcessError, Series};
 use crate::problem::Problem;
@@ -272,6 +272,7 @@ fn validate(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Validated, Api
     let trial = match upload.format {
         Format::Csv => parse_csv(&upload.bytes, &upload.fields, &ingest),
         Format::Json => parse_json(&upload.bytes, &upload.fields, &ingest),
+        Format::C3d => parse_c3d(&upload.bytes, &upload.fields, &ingest),
     }?;
     let mut warnings = trial.warnings.clone();
     match precheck(&trial, &upload.options.process(mass_kg, breed)) {
@@ -344,6 +345,7 @@ pub async fn accept_upload(
         content_type: match upload.format {
             Format::Csv => "text/csv".to_string(),
             Format::Json => "application/json".to_string(),
+            Format::C3d => C3D_TYPE.to_string(),
         },
         format: upload.format,
         sha256: checked.sha256,
@@ -411,9 +413,30 @@ const CSV_TYPES: &[&str] = &[
     "application/vnd.ms-excel",
 ];
 
+/// A C3D file, as the body of an upload (OpenAPI documentation only).
+#[derive(ToSchema)]
+#[schema(value_type = String, format = Binary)]
+#[allow(dead_code)]
+pub struct C3dBodyDoc(Vec<u8>);
+
+/// The media type a C3D upload is stored and served with.
+pub const C3D_TYPE: &str = "application/octet-stream";
+
+/// Media types of a C3D body: `application/octet-stream` (what clients send for a binary
+/// file) and `application/x-c3d`/`application/c3d`.
+const C3D_TYPES: &[&str] = &[C3D_TYPE, "application/x-c3d", "application/c3d"];
+
+/// Whether the bytes look like a C3D file: a first byte naming the parameter block (a
+/// small number, never printable text), 0x50 next, and at least the header block.
+fn looks_like_c3d(bytes: &[u8]) -> bool {
+    bytes.len() >= 512 && bytes[1] == 0x50 && (2..0x20).contains(&bytes[0])
+}
+
 /// The format a media type names, if it names one.
 fn format_of_media_type(m: &str) -> Option<Format> {
-    if CSV_TYPES.contains(&m) {
+    if C3D_TYPES.contains(&m) {
+        Some(Format::C3d)
+    } else if CSV_TYPES.contains(&m) {
         Some(Format::Csv)
     } else if m == "application/json" || (m.starts_with("application/") && m.ends_with("+json")) {
         Some(Format::Json)
@@ -422,8 +445,10 @@ fn format_of_media_type(m: &str) -> Option<Format> {
     }
 }
 
-/// A form's file part: by its media type, else its file name, else its first byte.
-fn format_of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) -> Format {
+/// A form's file part: by its media type, else its file name, else its first bytes. A
+/// part typed `application/octet-stream` (browsers' type for any unknown file) is told by
+/// its name and bytes. This is the detection the web form's uploads go through too.
+pub fn format_of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) -> Format {
     if let Some(f) = media
         .map(|m| {
             m.split(';')
@@ -432,6 +457,7 @@ fn format_of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) ->
                 .trim()
                 .to_ascii_lowercase()
         })
+        .filter(|m| m.as_str() != C3D_TYPE)
         .and_then(|m| format_of_media_type(&m))
     {
         return f;
@@ -441,10 +467,13 @@ fn format_of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) ->
         .map(|(_, ext)| ext.to_ascii_lowercase())
     {
         Some(ext) if ext == "json" => return Format::Json,
+        Some(ext) if ext == "c3d" => return Format::C3d,
         Some(ext) if ["csv", "txt", "tsv"].contains(&ext.as_str()) => return Format::Csv,
         _ => {}
     }
-    if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{') {
+    if looks_like_c3d(bytes) {
+        Format::C3d
+    } else if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{') {
         Format::Json
     } else {
         Format::Csv
@@ -501,12 +530,12 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
             Some(f) => f,
             None if media.is_empty() => {
                 return Err(ApiError::unsupported_media_type(
-                    "say what the body is with Content-Type: text/csv, application/json or multipart/form-data",
+                    "say what the body is with Content-Type: text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data",
                 ))
             }
             None => {
                 return Err(ApiError::unsupported_media_type(format!(
-                    "`{media}` is not a trial format: send text/csv, application/json or multipart/form-data (TRIAL_FORMAT.md)"
+                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data (TRIAL_FORMAT.md)"
                 )))
             }
         };
@@ -540,11 +569,14 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
         ("notes" = Option<String>, Query, description = "Metadata: free text"),
         ("marker_map" = Option<String>, Query, description = "JSON object: upload marker name → landmark name"),
         ("model" = Option<String>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
-        ("file_name" = Option<String>, Query, description = "A name for a CSV or JSON body (a form's file part has its own)"),
+        ("file_name" = Option<String>, Query, description = "A name for a CSV, JSON or C3D body (a form's file part has its own)"),
+        ("axes" = Option<String>, Query, description = "C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default), `y,z`, `-x,y`"),
+        ("travel" = Option<String>, Query, description = "C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto` (default: from the markers)"),
     ),
-    request_body(description = "The trial (TRIAL_FORMAT.md), as CSV, JSON, or a form with a `file` and metadata fields",
+    request_body(description = "The trial (TRIAL_FORMAT.md), as CSV, JSON, a C3D file (`application/octet-stream` or `application/x-c3d`; README \"C3D import\"), or a form with a `file` (a `.c3d` file name or C3D bytes are read as C3D) and metadata fields",
         content(
             (String = "text/csv"),
+            (C3dBodyDoc = "application/octet-stream"),
             (super::schemas::TrialUploadJsonDoc = "application/json"),
             (super::schemas::TrialUploadFormDoc = "multipart/form-data"),
         )),
@@ -556,7 +588,7 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
         (status = 400, description = "The body is not readable as what its Content-Type says", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 413, description = "The file is larger than 32 MiB", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "Not CSV, JSON or a form", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 415, description = "Not CSV, JSON, C3D or a form", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 503, description = "The processing queue is full; retry after `Retry-After` seconds", body = ProblemDoc, content_type = "application/problem+json",
          headers(("retry-after" = u64, description = "Seconds"))),
@@ -933,6 +965,8 @@ pub async fn find_trial_raw(
         .ok_or_else(|| no_trial(&id))?;
     let ext = if raw.content_type == "application/json" {
         "json"
+    } else if raw.content_type == C3D_TYPE {
+        "c3d"
     } else {
         "csv"
     };

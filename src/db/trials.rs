@@ -13,6 +13,8 @@ use super::{begin_write, now, Page};
 pub enum Format {
     Csv,
     Json,
+    /// A C3D motion-capture/force-plate file (`ingest::parse_c3d`).
+    C3d,
 }
 
 impl Format {
@@ -20,6 +22,7 @@ impl Format {
         match self {
             Format::Csv => "csv",
             Format::Json => "json",
+            Format::C3d => "c3d",
         }
     }
 
@@ -27,6 +30,7 @@ impl Format {
         match s {
             "csv" => Some(Format::Csv),
             "json" => Some(Format::Json),
+            "c3d" => Some(Format::C3d),
             _ => None,
         }
     }

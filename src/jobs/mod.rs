@@ -538,6 +538,7 @@ fn compute(work: &Work) -> Result<TrialResult, String> {
     let trial = match Format::parse(&work.format) {
         Some(Format::Csv) => parse_csv(&work.raw, &work.metadata_fields, &ingest),
         Some(Format::Json) => parse_json(&work.raw, &work.metadata_fields, &ingest),
+        Some(Format::C3d) => crate::ingest::parse_c3d(&work.raw, &work.metadata_fields, &ingest),
         None => return Err(format!("unknown stored format `{}`", work.format)),
     }
     .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
