@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use serde::Serialize;
 
-use crate::ingest::{parse_csv, parse_json, IngestOptions, Side};
+use crate::ingest::{parse_c3d, parse_csv, parse_json, IngestOptions, Side};
 use crate::model::back::Coefficients;
 use crate::model::segments::SegmentTable;
 use crate::pipeline::{process, ModelKind, ProcessOptions};
@@ -122,9 +122,9 @@ pub enum Command {
         #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
         database_url: String,
     },
-    /// Run one trial file (CSV or JSON, TRIAL_FORMAT.md) through the whole model.
+    /// Run one trial file (CSV, JSON or C3D; TRIAL_FORMAT.md) through the whole model.
     Process {
-        /// The trial file; `.json` is read as JSON, anything else as CSV.
+        /// The trial file; `.json` is read as JSON, `.c3d` as C3D, anything else as CSV.
         file: PathBuf,
         /// The horse's body mass, kg.
         #[arg(long)]
@@ -153,9 +153,16 @@ pub enum Command {
         /// Back-model coefficients (JSON object ks1..bh2) for a trial without back sensors.
         #[arg(long)]
         coefficients: Option<String>,
-        /// Marker name mapping, JSON object: upload name → landmark name.
+        /// Marker name mapping, JSON object: upload name → landmark name (for a C3D
+        /// file: point label → landmark), given inline or as a path to a JSON file.
         #[arg(long)]
         marker_map: Option<String>,
+        /// C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default) or `-y,z`.
+        #[arg(long)]
+        axes: Option<String>,
+        /// C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto`.
+        #[arg(long, allow_hyphen_values = true)]
+        travel: Option<String>,
     },
     /// Write a realistic synthetic walk trial (CSV) with known ground truth.
     Synth {
@@ -300,6 +307,8 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             segments,
             coefficients,
             marker_map,
+            axes,
+            travel,
         } => {
             let bytes = std::fs::read(&file)
                 .map_err(|e| CliError::Input(format!("cannot read trial file {}: {e}", file.display())))?;
@@ -312,14 +321,25 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
                     meta.insert(k.to_string(), v.to_string());
                 }
             }
+            for (k, v) in [("axes", axes), ("travel", travel)] {
+                if let Some(v) = v {
+                    meta.insert(k.to_string(), v);
+                }
+            }
             let mut options = IngestOptions::default();
             if let Some(m) = marker_map {
+                let m = if m.trim_start().starts_with('{') { m } else {
+                    std::fs::read_to_string(&m).map_err(|e| CliError::Input(format!("cannot read --marker-map file {m}: {e}")))?
+                };
                 options.marker_map = serde_json::from_str(&m).map_err(|e| {
                     CliError::Input(format!("--marker-map must be a JSON object of upload name → landmark name: {e}"))
                 })?;
             }
             let is_json = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
-            let trial = if is_json {
+            let is_c3d = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
+            let trial = if is_c3d {
+                parse_c3d(&bytes, &meta, &options)
+            } else if is_json {
                 parse_json(&bytes, &meta, &options)
             } else {
                 parse_csv(&bytes, &meta, &options)
