@@ -171,7 +171,8 @@ fn generate(name: &str) -> Made {
         "gen_too_many_rows" => csv_case(many_rows(1_000_001)),
         "gen_huge_line" => {
             let mut l = lines.clone();
-            l[h + 40].push_str(&",9".repeat(50_000));
+            // One cell of 100,000 digits: the line is longer than MAX_LINE_BYTES.
+            l[h + 40].push_str(&"9".repeat(100_000));
             csv_case(l.join("\n"))
         }
         "gen_deep_json" => Made {
@@ -614,6 +615,26 @@ fn hostile_uploads_over_tcp_leave_the_real_server_up_and_its_database_unchanged(
         horseback::db::connect(&format!("sqlite://{}", db.display()), 1)
             .await
             .expect("open the server's database")
+    });
+    // Creating the horse queues background work (predictions): let it finish first.
+    rt.block_on(async {
+        let start = std::time::Instant::now();
+        loop {
+            let busy: i64 = sqlx::query_scalar(
+                "SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')",
+            )
+            .fetch_one(&pool)
+            .await
+            .expect("count jobs");
+            if busy == 0 {
+                break;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "background jobs did not finish"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
     });
     let before = rt.block_on(db_checksum(&pool));
     let picked = [
