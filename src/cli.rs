@@ -65,6 +65,20 @@ pub struct ServeArgs {
     pub log: String,
     #[arg(long, env = "HORSEBACK_LOG_FORMAT", value_enum, default_value = "text")]
     pub log_format: LogFormat,
+    /// Turn authentication off: everyone is an admin. For local experiments only; said
+    /// loudly at start and in an `x-horseback-auth: off` header on every answer.
+    #[arg(long, env = "HORSEBACK_NO_AUTH")]
+    pub no_auth: bool,
+    /// Always mark the session cookie `Secure` (else only over https, as told by a TLS
+    /// proxy's `X-Forwarded-Proto: https`).
+    #[arg(long, env = "HORSEBACK_SECURE_COOKIES")]
+    pub secure_cookies: bool,
+    /// Hours a web session lasts after signing in.
+    #[arg(long, env = "HORSEBACK_SESSION_HOURS", default_value_t = 12)]
+    pub session_hours: u64,
+    /// Serve `/metrics` without a token (else it needs a viewer).
+    #[arg(long, env = "HORSEBACK_PUBLIC_METRICS")]
+    pub public_metrics: bool,
 }
 
 impl ServeArgs {
@@ -84,6 +98,12 @@ impl ServeArgs {
         }
         c.queue.queue_limit = self.queue_limit;
         c.api.request_timeout = std::time::Duration::from_secs(self.request_timeout_s.max(1));
+        c.auth = crate::auth::AuthConfig {
+            enabled: !self.no_auth,
+            secure_cookies: self.secure_cookies,
+            session_ttl: std::time::Duration::from_secs(self.session_hours.clamp(1, 24 * 365) * 3600),
+            public_metrics: self.public_metrics,
+        };
         c
     }
 }
@@ -116,6 +136,11 @@ pub enum Command {
     Fit,
     /// Joint forces and moments of any planar chain: an `/inverse-dynamics` request on stdin.
     InverseDynamics,
+    /// API tokens: make (the text is printed once), list, revoke.
+    Token {
+        #[command(subcommand)]
+        command: TokenCommand,
+    },
     /// Rank a database's horses for a rider: a `/matches` request on stdin.
     Match {
         /// SQLite database URL of a service's database (its stored predictions are used).
@@ -225,6 +250,42 @@ pub enum Command {
     },
 }
 
+/// A token's role on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum RoleArg {
+    Viewer,
+    Editor,
+    Admin,
+}
+
+/// `horseback token …`: each takes the database of the service (`--database-url`).
+#[derive(Debug, Subcommand)]
+pub enum TokenCommand {
+    /// Make a token. Its text is printed on stdout this once (only its hash is stored);
+    /// its id, name and role go to stderr.
+    Create {
+        #[arg(long, value_enum)]
+        role: RoleArg,
+        /// Who or what uses it (`front desk`, `ci`); unique among tokens not revoked.
+        #[arg(long)]
+        name: String,
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+    },
+    /// List the tokens (never their text) as JSON, as GET /api/v1/tokens does.
+    List {
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+    },
+    /// Revoke a token by id or name: it and its web sessions stop working at once.
+    Revoke {
+        /// The token's id, or the name of a token not revoked.
+        id_or_name: String,
+        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        database_url: String,
+    },
+}
+
 /// What ended a command that did not succeed.
 #[derive(Debug)]
 pub enum CliError {
@@ -290,6 +351,7 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             out.extend_from_slice(format!("restored: {report}\n").as_bytes());
             Ok(())
         }
+        Command::Token { command } => token_command(command, out),
         Command::Match { database_url } => {
             let req: crate::requests::matching::MatchRequest = read_json(stdin)?;
             let candidates = match_candidates(&database_url)?;
@@ -433,6 +495,68 @@ fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
         }
     }
     Ok(c)
+}
+
+/// Run a `horseback token …` command against its database.
+fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<(), CliError> {
+    use crate::auth::tokens::{self, TokenError};
+    use crate::auth::Role;
+    let url = match &command {
+        TokenCommand::Create { database_url, .. }
+        | TokenCommand::List { database_url }
+        | TokenCommand::Revoke { database_url, .. } => database_url.clone(),
+    };
+    let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
+    let token_error = |e: TokenError| match e {
+        TokenError::Db(e) => CliError::Other(format!("the database {url}: {e}")),
+        e => CliError::Input(e.to_string()),
+    };
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| other("starting the async runtime for", &e))?;
+    runtime.block_on(async {
+        let pool = crate::db::connect(&url, 2).await.map_err(|e| other("opening the database", &e))?;
+        crate::db::migrate(&pool).await.map_err(|e| other("migrating the database", &e))?;
+        let result = match command {
+            TokenCommand::Create { role, name, .. } => {
+                let role = match role {
+                    RoleArg::Viewer => Role::Viewer,
+                    RoleArg::Editor => Role::Editor,
+                    RoleArg::Admin => Role::Admin,
+                };
+                let issued = tokens::create(&pool, &name, role).await.map_err(token_error)?;
+                eprintln!(
+                    "horseback: token {} `{}` ({}) made. Its text, on stdout, is shown this once: store it now.",
+                    issued.row.id, issued.row.name, issued.row.role
+                );
+                out.extend_from_slice(issued.token.as_bytes());
+                out.push(b'\n');
+                Ok(())
+            }
+            TokenCommand::List { .. } => {
+                let rows = crate::db::tokens::list(&pool).await.map_err(|e| other("reading the tokens of", &e))?;
+                let items: Vec<serde_json::Value> = rows
+                    .into_iter()
+                    .map(|r| {
+                        serde_json::json!({"id": r.id, "name": r.name, "role": r.role,
+                                           "created_at": r.created_at, "revoked_at": r.revoked_at})
+                    })
+                    .collect();
+                write_json(out, &serde_json::json!({"items": items, "next": null}))
+            }
+            TokenCommand::Revoke { id_or_name, .. } => {
+                let row = tokens::revoke(&pool, &id_or_name).await.map_err(token_error)?;
+                write_json(
+                    out,
+                    &serde_json::json!({"id": row.id, "name": row.name, "role": row.role,
+                                        "created_at": row.created_at, "revoked_at": row.revoked_at}),
+                )
+            }
+        };
+        pool.close().await;
+        result
+    })
 }
 
 /// The stored horses of the database at `url` as matching candidates.

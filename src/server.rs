@@ -34,6 +34,8 @@ pub struct Config {
     pub no_demo: bool,
     pub queue: QueueConfig,
     pub api: ApiConfig,
+    /// Access control: on unless `--no-auth`; cookie and session settings.
+    pub auth: crate::auth::AuthConfig,
     /// How long a graceful stop waits for running jobs before putting them back in the queue.
     pub shutdown_grace: Duration,
     /// `tracing` filter (`info`, `horseback=debug,tower_http=info`, …).
@@ -51,6 +53,7 @@ impl Default for Config {
             no_demo: false,
             queue: QueueConfig::default(),
             api: ApiConfig::default(),
+            auth: crate::auth::AuthConfig::default(),
             shutdown_grace: Duration::from_secs(30),
             log_filter: "info".to_string(),
             log_json: false,
@@ -120,7 +123,14 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     let addr = listener.local_addr().context("reading the bound address")?;
 
     let queue = Queue::new(config.queue.clone());
-    let state = AppState::new(pool.clone(), queue.clone(), config.api.clone());
+    let first_admin = if config.auth.enabled {
+        crate::auth::tokens::ensure_first_admin(&pool)
+            .await
+            .context("making the first admin token")?
+    } else {
+        None
+    };
+    let state = AppState::with_auth(pool.clone(), queue.clone(), config.api.clone(), config.auth.clone());
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
     // Predictions stored by an older model version, or by a process that stopped before
     // its recompute jobs ran, may be stale: queue a recompute of every breed (deduplicated).
@@ -145,6 +155,7 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
         writeln!(out, "horseback listening on http://{addr}").context("writing to stdout")?;
         out.flush().context("writing to stdout")?;
     }
+    announce_access(&config.auth, first_admin.as_deref(), addr);
 
     let shutdown_state = state.clone();
     axum::serve(listener, crate::api::app(state.clone()))
@@ -164,6 +175,19 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     );
     pool.close().await;
     Ok(())
+}
+
+/// Say on the console how access works for this run: the first admin token (printed once,
+/// on stderr, framed; never a log line), or a loud warning that authentication is off.
+fn announce_access(auth: &crate::auth::AuthConfig, first_admin: Option<&str>, addr: std::net::SocketAddr) {
+    let rule = "=".repeat(78);
+    if !auth.enabled {
+        warn!("AUTHENTICATION IS OFF (--no-auth): every request is an admin; for local experiments only");
+        eprintln!("{rule}\n  WARNING: AUTHENTICATION IS OFF (--no-auth / HORSEBACK_NO_AUTH).\n  Anyone who can reach http://{addr} can read, change and delete everything.\n  Use this for local experiments only.\n{rule}");
+    } else if let Some(token) = first_admin {
+        info!("first start: an admin token was made and printed once on the console (not in the logs)");
+        eprintln!("{rule}\n  First start: an admin token was made. It is shown this once; store it now.\n\n  HORSEBACK_ADMIN_TOKEN={token}\n\n  API:  curl -H 'Authorization: Bearer {token}' http://{addr}/api/v1/horses\n  Web:  sign in at http://{addr}/login by pasting the token.\n  More tokens: horseback token create --role viewer|editor|admin --name NAME\n{rule}");
+    }
 }
 
 async fn shutdown_signal() {

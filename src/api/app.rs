@@ -8,6 +8,7 @@ use std::time::Duration;
 use sqlx::SqlitePool;
 
 use super::metrics::HttpMetrics;
+use crate::auth::AuthConfig;
 use crate::jobs::Queue;
 
 /// Settings of the HTTP layer.
@@ -39,6 +40,8 @@ pub struct App {
     /// current (see [`crate::db::predictions::CandidateCache`]).
     pub candidates: crate::db::predictions::CandidateCache,
     pub config: ApiConfig,
+    /// Who may do what: on/off, cookie and session settings (`crate::auth`).
+    pub auth: AuthConfig,
     /// Set when a graceful shutdown began: `/readyz` then answers 503 so that a load
     /// balancer stops sending work.
     pub shutting_down: AtomicBool,
@@ -49,13 +52,19 @@ pub struct App {
 pub struct AppState(pub Arc<App>);
 
 impl AppState {
+    /// The state with access control on ([`AuthConfig::default`]).
     pub fn new(db: SqlitePool, queue: Arc<Queue>, config: ApiConfig) -> Self {
+        AppState::with_auth(db, queue, config, AuthConfig::default())
+    }
+
+    pub fn with_auth(db: SqlitePool, queue: Arc<Queue>, config: ApiConfig, auth: AuthConfig) -> Self {
         AppState(Arc::new(App {
             db,
             queue,
             metrics: HttpMetrics::default(),
             candidates: Default::default(),
             config,
+            auth,
             shutting_down: AtomicBool::new(false),
         }))
     }

@@ -1,6 +1,6 @@
 //! The middleware of our own (tower-http supplies the rest, see [`super::app`]'s layers in
 //! `api::mod`): metrics per route, problem+json for every error whoever made it, the log
-//! line for 5xx causes, and the slot where authentication goes.
+//! line for 5xx causes. Authentication is [`crate::auth::middleware::authenticate`].
 
 use std::time::Instant;
 
@@ -92,12 +92,6 @@ pub async fn problem_json(req: Request, next: Next) -> Response {
         }
     }
     problem
-}
-
-/// Authentication goes here (the trust issue): it will answer 401/403 problem+json before
-/// the handlers run. Today every request passes.
-pub async fn authenticate(req: Request, next: Next) -> Response {
-    next.run(req).await
 }
 
 /// The answer to a panic in a handler: a 500 problem, the panic message logged.

@@ -7,8 +7,10 @@
 //!
 //! Layers, outermost first: request id (`x-request-id`, made when absent) → request span →
 //! the id copied to the response → metrics by route → gzip compression → problem+json for
-//! every error → catch panics (500) → timeout (503) → **authentication (a no-op slot for
-//! the trust issue)** → body limit (413) → the handlers.
+//! every error → catch panics (500) → timeout (503) → authentication and roles
+//! ([`crate::auth::middleware`]: 401, 403, the CSRF check of session writes) → body limit
+//! (413) → the handlers. `Authorization`, `Cookie` and `Set-Cookie` are marked sensitive
+//! first, so no layer's log shows them.
 
 pub mod app;
 pub mod error;
@@ -24,12 +26,13 @@ pub mod schemas;
 pub mod trials;
 
 use axum::extract::DefaultBodyLimit;
-use axum::http::{Request, StatusCode};
+use axum::http::{header, Request, StatusCode};
 use axum::Router;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::sensitive_headers::{SetSensitiveRequestHeadersLayer, SetSensitiveResponseHeadersLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
@@ -61,6 +64,7 @@ pub const BODY_LIMIT_BYTES: usize = crate::ingest::MAX_UPLOAD_BYTES + (1 << 20);
         (name = "predictions", description = "Predicted back forces, breed models and horse-rider matching"),
         (name = "model", description = "Stateless model operations, for researchers, scripts and checks"),
         (name = "operations", description = "Health, readiness, metrics"),
+        (name = "tokens", description = "API tokens (admin): list, make, revoke"),
     ),
     components(schemas(schemas::ProblemDoc, schemas::ProblemItemDoc))
 )]
@@ -92,6 +96,8 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(ops::healthz))
         .routes(routes!(ops::readyz))
         .routes(routes!(ops::metrics))
+        .routes(routes!(crate::auth::api::list_tokens, crate::auth::api::create_token))
+        .routes(routes!(crate::auth::api::revoke_token))
 }
 
 /// The OpenAPI 3.1 document of the API (what `/openapi.json` serves).
@@ -105,6 +111,7 @@ pub fn openapi() -> OpenApiDoc {
 /// body limit), 400 (an unreadable body) and 415 (a Content-Type it does not take).
 fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
     api.info.version = env!("CARGO_PKG_VERSION").to_string();
+    crate::auth::openapi::document(&mut api);
     let problem = |description: &str| -> RefOr<utoipa::openapi::Response> {
         ResponseBuilder::new()
             .description(description)
@@ -155,8 +162,11 @@ pub fn app(state: AppState) -> Router {
     router
         .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
         .merge(crate::web::routes())
+        .merge(crate::auth::pages::routes())
         .layer(
             ServiceBuilder::new()
+                .layer(SetSensitiveRequestHeadersLayer::new([header::AUTHORIZATION, header::COOKIE]))
+                .layer(SetSensitiveResponseHeadersLayer::new([header::SET_COOKIE]))
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
                 .layer(
                     TraceLayer::new_for_http()
@@ -176,8 +186,7 @@ pub fn app(state: AppState) -> Router {
                 .layer(axum::middleware::from_fn(middleware::problem_json))
                 .layer(CatchPanicLayer::custom(middleware::panic_response))
                 .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))
-                // AUTH: the trust issue replaces this no-op with its check.
-                .layer(axum::middleware::from_fn(middleware::authenticate))
+                .layer(axum::middleware::from_fn_with_state(state.clone(), crate::auth::middleware::authenticate))
                 .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
                 .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES)),
         )

@@ -1,15 +1,37 @@
-//! Who is asking, and what they may do (issue 6: roles, bearer tokens, web sessions, CSRF).
+//! Who is asking, and what they may do (issue 6): roles, bearer tokens, web sessions, CSRF.
 //!
-//! This is the contract the web pages and the HTTP middleware code against. Today it is
-//! the seam only: [`Principal`] is what the authentication middleware puts in a request's
-//! extensions once it knows who sent it, and [`check_csrf`] is what every web form handler
-//! calls before it changes anything. Until authentication lands no principal is set and
-//! every check passes.
+//! - [`Role`]s nest: viewer < editor < admin. [`rules::required`] is the one table that maps
+//!   a request (method, matched route) to the role it needs, or to "public".
+//! - API callers send `Authorization: Bearer hb_…`; a token is 32 random bytes, stored only
+//!   as its SHA-256 ([`secret`], [`tokens`]). People sign in on `/login` by pasting a token
+//!   and get a session cookie ([`pages`]); the session lives in the database (its id
+//!   hashed) and ends at its expiry, on `/logout`, or when its token is revoked.
+//! - [`middleware::authenticate`] puts the caller's [`Principal`] in the request's
+//!   extensions, or answers 401 (API: problem+json with `WWW-Authenticate: Bearer`; web
+//!   pages: 303 to `/login?next=…`) or 403 (problem+json naming the role needed).
+//! - Every POST form carries the session's CSRF token in the hidden field [`CSRF_FIELD`];
+//!   form handlers call [`check_csrf`]. The middleware checks it too, for URL-encoded forms
+//!   and for an `X-CSRF-Token` header, before any handler runs.
+//! - Token management: `horseback token create|list|revoke` and, for admins,
+//!   `GET|POST /api/v1/tokens`, `DELETE /api/v1/tokens/{id}` ([`api`]).
+
+pub mod api;
+pub mod middleware;
+pub mod openapi;
+pub mod pages;
+pub mod rules;
+pub mod secret;
+pub mod tokens;
+
+use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// What a caller may do; each role includes the ones before it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Read everything, run matches and the stateless model endpoints.
@@ -18,6 +40,41 @@ pub enum Role {
     Editor,
     /// Also delete, and manage tokens.
     Admin,
+}
+
+impl Role {
+    pub const ALL: [Role; 3] = [Role::Viewer, Role::Editor, Role::Admin];
+
+    /// The name as stored and shown: `viewer`, `editor`, `admin`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Viewer => "viewer",
+            Role::Editor => "editor",
+            Role::Admin => "admin",
+        }
+    }
+}
+
+impl std::fmt::Display for Role {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A role name that is not one of the three.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}` is not a role: give viewer, editor or admin")]
+pub struct UnknownRole(pub String);
+
+impl std::str::FromStr for Role {
+    type Err = UnknownRole;
+
+    fn from_str(s: &str) -> Result<Role, UnknownRole> {
+        Role::ALL
+            .into_iter()
+            .find(|r| r.as_str() == s.trim())
+            .ok_or_else(|| UnknownRole(s.to_string()))
+    }
 }
 
 /// The authenticated caller of one request (a request extension).
@@ -34,17 +91,90 @@ pub struct Principal {
 /// The hidden form field that carries the session's CSRF token.
 pub const CSRF_FIELD: &str = "csrf_token";
 
+/// The header that carries the session's CSRF token for a script (`fetch`) that changes
+/// something through the API with the session cookie.
+pub const CSRF_HEADER: &str = "x-csrf-token";
+
+/// The session cookie's name.
+pub const SESSION_COOKIE: &str = "horseback_session";
+
 /// A form's CSRF token did not match its session's.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("the form's security token is missing or out of date: reload the page and submit again")]
 pub struct CsrfError;
 
-/// Check a submitted form's CSRF token against the caller's session. Passes when there is
-/// no principal (authentication off) or the principal is a bearer-token caller.
+/// Check a submitted form's CSRF token against the caller's session, in constant time.
+/// Passes when there is no principal (authentication off) or the principal is a
+/// bearer-token caller (a browser never adds a bearer header by itself, so a forged
+/// cross-site form cannot carry one).
 pub fn check_csrf(principal: Option<&Principal>, submitted: Option<&str>) -> Result<(), CsrfError> {
     match principal.and_then(|p| p.csrf.as_deref()) {
         None => Ok(()),
-        Some(expected) if submitted == Some(expected) => Ok(()),
-        Some(_) => Err(CsrfError),
+        Some(expected) => match submitted {
+            Some(s) if secret::ct_eq(s.as_bytes(), expected.as_bytes()) => Ok(()),
+            _ => Err(CsrfError),
+        },
+    }
+}
+
+/// Settings of access control (`horseback serve` flags).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AuthConfig {
+    /// False with `--no-auth`: every request is an admin called "auth off" (local
+    /// experiments only; said loudly at start and in an `x-horseback-auth: off` header).
+    pub enabled: bool,
+    /// Always mark the session cookie `Secure`. Without it, the cookie is `Secure` when
+    /// the request came over https (`X-Forwarded-Proto: https` from a TLS proxy).
+    pub secure_cookies: bool,
+    /// How long a session lasts after signing in.
+    pub session_ttl: Duration,
+    /// `/metrics` without a token (for a Prometheus scraper on a private network);
+    /// otherwise it needs a viewer.
+    pub public_metrics: bool,
+}
+
+impl Default for AuthConfig {
+    fn default() -> Self {
+        AuthConfig {
+            enabled: true,
+            secure_cookies: false,
+            session_ttl: Duration::from_secs(12 * 3600),
+            public_metrics: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn session(csrf: &str) -> Principal {
+        Principal {
+            name: "desk".into(),
+            role: Role::Editor,
+            csrf: Some(csrf.into()),
+        }
+    }
+
+    #[test]
+    fn roles_nest_and_parse_from_their_names() {
+        assert!(Role::Viewer < Role::Editor && Role::Editor < Role::Admin);
+        for r in Role::ALL {
+            assert_eq!(r.as_str().parse::<Role>(), Ok(r));
+        }
+        assert!("root".parse::<Role>().is_err());
+    }
+
+    #[test]
+    fn csrf_passes_only_with_the_sessions_token() {
+        let p = session("abc123");
+        assert_eq!(check_csrf(Some(&p), Some("abc123")), Ok(()));
+        assert_eq!(check_csrf(Some(&p), Some("abc124")), Err(CsrfError));
+        assert_eq!(check_csrf(Some(&p), Some("abc12")), Err(CsrfError));
+        assert_eq!(check_csrf(Some(&p), Some("")), Err(CsrfError));
+        assert_eq!(check_csrf(Some(&p), None), Err(CsrfError));
+        let bearer = Principal { csrf: None, ..p };
+        assert_eq!(check_csrf(Some(&bearer), None), Ok(()));
+        assert_eq!(check_csrf(None, None), Ok(()));
     }
 }

@@ -17,6 +17,7 @@ pub mod jobs;
 pub mod predictions;
 pub mod results;
 pub mod trials;
+pub mod tokens;
 
 use std::str::FromStr;
 use std::time::Duration;

@@ -1,6 +1,13 @@
 //! Helpers for the HTTP tests: a fresh service over a temporary SQLite file per test
 //! (`TestApp`), requests through `oneshot`, synthetic trials in the three upload forms, the
 //! database's row counts, and a check of JSON answers against the OpenAPI document.
+//!
+//! Access: every `TestApp` has an admin token made at set-up ([`TestApp::admin_token`]),
+//! and [`TestApp::send`] (so `get`, `post_json`, …) adds it as `Authorization: Bearer …`
+//! to a request that carries neither an `Authorization` nor a `Cookie` header.
+//! [`TestApp::send_raw`] sends a request as it is (anonymous unless it says otherwise),
+//! [`TestApp::token`] makes a token of a role, and [`TestApp::login_cookie`] signs in on
+//! `/login` and returns the session's `Cookie` header and CSRF token for web-page tests.
 
 #![allow(dead_code)]
 
@@ -10,6 +17,7 @@ use axum::body::Body;
 use axum::http::{header, Method, Request, StatusCode};
 use axum::Router;
 use horseback::api::{self, ApiConfig, AppState};
+use horseback::auth::{tokens, AuthConfig, Role, SESSION_COOKIE};
 use horseback::jobs::{self, Queue, QueueConfig};
 use horseback::synth::{generate, Platforms, SynthParams};
 use serde_json::{json, Value};
@@ -20,6 +28,19 @@ pub struct TestApp {
     pub state: AppState,
     pub router: Router,
     pub dir: tempfile::TempDir,
+    /// The text of an admin token made at set-up (what `send` adds).
+    pub admin_token: String,
+}
+
+/// A signed-in web session (see [`TestApp::login_cookie`]).
+#[derive(Debug, Clone)]
+pub struct WebSession {
+    /// The value for a `Cookie` request header: `horseback_session=…`.
+    pub cookie: String,
+    /// The session's CSRF token: put it in every POST form's `csrf_token` field.
+    pub csrf: String,
+    /// The text of the token signed in with.
+    pub token: String,
 }
 
 /// An answer, body read.
@@ -81,6 +102,19 @@ impl TestApp {
     }
 
     pub async fn with_config(queue: QueueConfig, config: ApiConfig) -> TestApp {
+        TestApp::with_auth(queue, config, AuthConfig::default()).await
+    }
+
+    /// A service with authentication off (`--no-auth`).
+    pub async fn without_auth() -> TestApp {
+        let auth = AuthConfig {
+            enabled: false,
+            ..AuthConfig::default()
+        };
+        TestApp::with_auth(QueueConfig::default(), ApiConfig::default(), auth).await
+    }
+
+    pub async fn with_auth(queue: QueueConfig, config: ApiConfig, auth: AuthConfig) -> TestApp {
         let dir = tempfile::tempdir().expect("a temporary directory");
         let url = format!("sqlite://{}", dir.path().join("test.db").display());
         let pool = horseback::db::connect(&url, 4)
@@ -89,12 +123,72 @@ impl TestApp {
         horseback::db::migrate(&pool)
             .await
             .expect("migrate the test database");
-        let state = AppState::new(pool, Queue::new(queue), config);
+        let admin_token = tokens::create(&pool, "test admin", Role::Admin)
+            .await
+            .expect("make the test's admin token")
+            .token;
+        let state = AppState::with_auth(pool, Queue::new(queue), config, auth);
         let router = api::app(state.clone());
-        TestApp { state, router, dir }
+        TestApp {
+            state,
+            router,
+            dir,
+            admin_token,
+        }
     }
 
-    pub async fn send(&self, req: Request<Body>) -> Answer {
+    /// Make a token with this role; returns its text.
+    pub async fn token(&self, role: Role) -> String {
+        let name = format!("test {role} {}", uuid::Uuid::new_v4());
+        tokens::create(&self.state.db, &name, role)
+            .await
+            .expect("make a test token")
+            .token
+    }
+
+    /// Sign in on `/login` with a new token of this role: the session's cookie and CSRF
+    /// token, for tests of the web pages (`Cookie: {cookie}`, form field `csrf_token`).
+    pub async fn login_cookie(&self, role: Role) -> WebSession {
+        let token = self.token(role).await;
+        let req = Request::post("/login")
+            .header(header::CONTENT_TYPE, "application/x-www-form-urlencoded")
+            .body(Body::from(format!("token={token}&next=%2F")))
+            .expect("request");
+        let a = self.send_raw(req).await;
+        assert_eq!(a.status, StatusCode::SEE_OTHER, "sign in: {}", a.text());
+        let set_cookie = a.header("set-cookie").expect("a session cookie");
+        let cookie = set_cookie
+            .split(';')
+            .next()
+            .expect("name=value first")
+            .trim()
+            .to_string();
+        let id = cookie
+            .strip_prefix(&format!("{SESSION_COOKIE}="))
+            .expect("the session cookie's name");
+        WebSession {
+            csrf: horseback::auth::secret::csrf_for(id),
+            cookie,
+            token,
+        }
+    }
+
+    /// Send `req` as the test's admin, unless it carries its own `Authorization` or
+    /// `Cookie` header.
+    pub async fn send(&self, mut req: Request<Body>) -> Answer {
+        let h = req.headers();
+        if !h.contains_key(header::AUTHORIZATION) && !h.contains_key(header::COOKIE) {
+            let v = format!("Bearer {}", self.admin_token);
+            req.headers_mut().insert(
+                header::AUTHORIZATION,
+                v.parse().expect("a token is a valid header value"),
+            );
+        }
+        self.send_raw(req).await
+    }
+
+    /// Send `req` exactly as it is.
+    pub async fn send_raw(&self, req: Request<Body>) -> Answer {
         let response = self
             .router
             .clone()
@@ -192,6 +286,8 @@ impl TestApp {
             ("horses.rows", "SELECT coalesce(group_concat(id || name || mass_kg || updated_at, ','), '') FROM (SELECT * FROM horses ORDER BY id)"),
             ("trials.rows", "SELECT coalesce(group_concat(id || status || updated_at, ','), '') FROM (SELECT * FROM trials ORDER BY id)"),
             ("jobs.rows", "SELECT coalesce(group_concat(id || status, ','), '') FROM (SELECT * FROM jobs ORDER BY id)"),
+            ("tokens.rows", "SELECT coalesce(group_concat(id || name || role || coalesce(revoked_at, '-'), ','), '') FROM (SELECT * FROM tokens ORDER BY id)"),
+            ("sessions.rows", "SELECT coalesce(group_concat(id_hash || expires_at, ','), '') FROM (SELECT * FROM sessions ORDER BY id_hash)"),
         ] {
             let v: String = sqlx::query_scalar(sql).fetch_one(db).await.expect("digest rows");
             out.push((name.to_string(), v));

@@ -25,3 +25,4 @@ mod service_tcp;
 mod hostile;
 mod backup;
 mod crash;
+mod auth_matrix;

@@ -1,6 +1,10 @@
 //! The real binary over real TCP: start `horseback serve` on port 0 (the bound address is
 //! read from its stdout, so there is no waiting for a port), a minimal HTTP/1.1 client,
 //! SIGTERM and SIGKILL.
+//!
+//! Access: `Server::start` makes an admin token with `horseback token create` before it
+//! starts the server ([`Server::token`]), and every request sends it; use
+//! [`Server::request_as`] for another token or none.
 
 #![allow(dead_code)]
 
@@ -17,6 +21,35 @@ use serde_json::Value;
 pub struct Server {
     child: Child,
     pub addr: String,
+    /// An admin token of the server's database (sent by `request`).
+    pub token: String,
+}
+
+/// Make a token on the database file `db` with the real binary; returns its text.
+pub fn create_token(db: &Path, role: &str, name: &str) -> String {
+    let url = format!("sqlite://{}", db.display());
+    let out = Command::new(env!("CARGO_BIN_EXE_horseback"))
+        .args([
+            "token",
+            "create",
+            "--role",
+            role,
+            "--name",
+            name,
+            "--database-url",
+            &url,
+        ])
+        .output()
+        .expect("run horseback token create");
+    assert!(
+        out.status.success(),
+        "horseback token create failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .expect("the token is text")
+        .trim()
+        .to_string()
 }
 
 /// An HTTP answer.
@@ -49,6 +82,7 @@ impl Server {
     /// Start the binary on `db` (a file path), without the demo set, and wait for the
     /// line that names the bound address (at most 60 s).
     pub fn start(db: &Path, workers: usize) -> Server {
+        let token = create_token(db, "admin", &format!("test admin {}", uuid::Uuid::new_v4()));
         let url = format!("sqlite://{}", db.display());
         let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
             .args([
@@ -86,7 +120,7 @@ impl Server {
                 );
             }
         };
-        Server { child, addr }
+        Server { child, addr, token }
     }
 
     pub fn pid(&self) -> u32 {
@@ -101,6 +135,25 @@ impl Server {
         content_type: Option<&str>,
         body: &[u8],
     ) -> Reply {
+        let auth = format!("Bearer {}", self.token);
+        self.request_as(
+            method,
+            path,
+            content_type,
+            body,
+            &[("Authorization", &auth)],
+        )
+    }
+
+    /// One request with these extra headers only (no token unless they carry one).
+    pub fn request_as(
+        &self,
+        method: &str,
+        path: &str,
+        content_type: Option<&str>,
+        body: &[u8],
+        headers: &[(&str, &str)],
+    ) -> Reply {
         let mut s = TcpStream::connect(&self.addr).expect("connect");
         s.set_read_timeout(Some(Duration::from_secs(60)))
             .expect("timeout");
@@ -111,6 +164,9 @@ impl Server {
         );
         if let Some(ct) = content_type {
             head.push_str(&format!("Content-Type: {ct}\r\n"));
+        }
+        for (k, v) in headers {
+            head.push_str(&format!("{k}: {v}\r\n"));
         }
         head.push_str("\r\n");
         s.write_all(head.as_bytes()).expect("write head");

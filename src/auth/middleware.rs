@@ -1,0 +1,359 @@
+//! The authentication layer: find the caller (bearer token, else session cookie), apply
+//! [`super::rules::required`], check the CSRF token of a session's writes, and put the
+//! [`Principal`] in the request's extensions for the handlers.
+//!
+//! Nothing secret is logged here or anywhere: the `Authorization` and `Cookie` headers are
+//! marked sensitive in the layer stack, and only a principal's *name* is ever recorded.
+
+use axum::body::Body;
+use axum::extract::{FromRequest, MatchedPath, Request, State};
+use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+
+use super::rules::{required, Access};
+use super::{check_csrf, tokens, Principal, Role, CSRF_FIELD, CSRF_HEADER, SESSION_COOKIE};
+use crate::api::{ApiError, AppState};
+
+/// The largest URL-encoded form body the layer reads to find its CSRF field. Forms are a
+/// few fields; file uploads are multipart, which the handler checks (`check_csrf`).
+pub const FORM_LIMIT_BYTES: usize = 1 << 20;
+
+/// The header every answer carries when authentication is off.
+pub const AUTH_OFF_HEADER: &str = "x-horseback-auth";
+
+/// The principal of every request under `--no-auth`.
+pub fn auth_off_principal() -> Principal {
+    Principal {
+        name: "auth off".to_string(),
+        role: Role::Admin,
+        csrf: None,
+    }
+}
+
+/// How the caller presented itself.
+enum Caller {
+    Anonymous,
+    /// A bearer token (or an `Authorization` header) that signs no one in.
+    BadToken,
+    Known(Principal),
+}
+
+/// The bearer token of an `Authorization` header: `Some(Ok(token))`, `Some(Err(()))` for
+/// a header that is not `Bearer <token>`, `None` for no header.
+fn bearer(headers: &HeaderMap) -> Option<Result<&str, ()>> {
+    let v = headers.get(header::AUTHORIZATION)?;
+    let text = v.to_str().map_err(|_| ());
+    Some(text.and_then(|t| {
+        let (scheme, rest) = t.trim().split_once(' ').ok_or(())?;
+        if scheme.eq_ignore_ascii_case("bearer") {
+            Ok(rest.trim())
+        } else {
+            Err(())
+        }
+    }))
+}
+
+/// The session id in the request's cookies, if any.
+pub fn session_cookie(headers: &HeaderMap) -> Option<String> {
+    headers
+        .get_all(header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(';'))
+        .filter_map(|pair| pair.trim().split_once('='))
+        .find(|(k, _)| *k == SESSION_COOKIE)
+        .map(|(_, v)| v.trim().to_string())
+}
+
+async fn identify(state: &AppState, headers: &HeaderMap) -> Result<Caller, ApiError> {
+    match bearer(headers) {
+        Some(Ok(token)) => Ok(match tokens::principal_for_token(&state.db, token).await? {
+            Some(p) => Caller::Known(p),
+            None => Caller::BadToken,
+        }),
+        Some(Err(())) => Ok(Caller::BadToken),
+        None => match session_cookie(headers) {
+            Some(id) => Ok(match tokens::principal_for_session(&state.db, &id).await? {
+                Some(p) => Caller::Known(p),
+                // An expired or ended session: as if there were none (the browser is sent
+                // to sign in again).
+                None => Caller::Anonymous,
+            }),
+            None => Ok(Caller::Anonymous),
+        },
+    }
+}
+
+/// Whether a path is the API's (answered with problem+json) rather than a web page's
+/// (answered with a redirect to the login page).
+fn is_api_path(path: &str) -> bool {
+    path.starts_with("/api/") || path == "/api" || path == "/metrics"
+}
+
+/// Percent-encode everything but unreserved characters and `/` (for `?next=`).
+pub fn encode_component(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for b in s.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
+fn unauthenticated(bad_token: bool) -> Response {
+    let (detail, challenge) = if bad_token {
+        (
+            "the bearer token is not valid: it is mistyped, revoked, or not a horseback token (`Authorization: Bearer hb_…`)",
+            r#"Bearer realm="horseback", error="invalid_token""#,
+        )
+    } else {
+        (
+            "sign in: send `Authorization: Bearer hb_…` with a token from `horseback token create` (or an admin's POST /api/v1/tokens)",
+            r#"Bearer realm="horseback""#,
+        )
+    };
+    let mut r = ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", detail).into_response();
+    r.headers_mut().insert(
+        header::WWW_AUTHENTICATE,
+        HeaderValue::from_static(challenge),
+    );
+    r
+}
+
+fn to_login(req: &Request) -> Response {
+    let next = req
+        .uri()
+        .path_and_query()
+        .map(|p| p.as_str())
+        .unwrap_or("/");
+    let location = format!("/login?next={}", encode_component(next));
+    (
+        StatusCode::SEE_OTHER,
+        [(header::LOCATION, location)],
+        "sign in first",
+    )
+        .into_response()
+}
+
+/// A 403: problem+json for the API, a short page for people on the web pages.
+fn refusal(path: &str, slug: &'static str, detail: String) -> Response {
+    if is_api_path(path) {
+        return ApiError::new(StatusCode::FORBIDDEN, slug, detail).into_response();
+    }
+    let body = format!(
+        "<p class=\"error\" role=\"alert\">{}</p><p><a href=\"/\">Back to the start page</a> · <a href=\"/login\">Sign in with another token</a></p>",
+        super::pages::esc(&detail)
+    );
+    (
+        StatusCode::FORBIDDEN,
+        axum::response::Html(super::pages::page("Not allowed", &body)),
+    )
+        .into_response()
+}
+
+fn forbidden(method: &Method, path: &str, need: Role, p: &Principal) -> Response {
+    refusal(
+        path,
+        "forbidden",
+        format!(
+            "`{method} {path}` needs the {need} role; `{}` is a {}. Ask an admin for a token with the {need} role",
+            p.name, p.role
+        ),
+    )
+}
+
+fn csrf_refused(path: &str) -> Response {
+    refusal(
+        path,
+        "csrf",
+        format!(
+            "{} (a form must carry the hidden `{CSRF_FIELD}` field of its page; a script using the session cookie sends it in `{CSRF_HEADER}`)",
+            super::CsrfError
+        ),
+    )
+}
+
+fn is_safe(method: &Method) -> bool {
+    matches!(*method, Method::GET | Method::HEAD | Method::OPTIONS)
+}
+
+fn media_type(headers: &HeaderMap) -> String {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase()
+}
+
+/// When a request carries an `Origin` (browsers add it to cross-site writes), it must be
+/// this server's own (`Host`).
+fn origin_is_foreign(headers: &HeaderMap) -> bool {
+    let (Some(origin), Some(host)) = (
+        headers.get(header::ORIGIN).and_then(|v| v.to_str().ok()),
+        headers.get(header::HOST).and_then(|v| v.to_str().ok()),
+    ) else {
+        return false;
+    };
+    let origin_host = origin
+        .split_once("://")
+        .map(|(_, h)| h)
+        .unwrap_or(origin)
+        .trim_end_matches('/');
+    origin == "null" || !origin_host.eq_ignore_ascii_case(host)
+}
+
+/// A session's write: check its CSRF token (header, or the field of a URL-encoded form)
+/// and hand the request on, its body put back. Multipart forms on web pages are left to
+/// the handler's `check_csrf` (the layer does not parse uploads).
+async fn check_session_write(req: Request, p: &Principal) -> Result<Request, Response> {
+    let path = req.uri().path().to_string();
+    let csrf_refused = || csrf_refused(&path);
+    if origin_is_foreign(req.headers()) {
+        return Err(csrf_refused());
+    }
+    if let Some(h) = req.headers().get(CSRF_HEADER) {
+        let ok = h
+            .to_str()
+            .ok()
+            .is_some_and(|v| check_csrf(Some(p), Some(v)).is_ok());
+        return if ok { Ok(req) } else { Err(csrf_refused()) };
+    }
+    let media = media_type(req.headers());
+    if media == "application/x-www-form-urlencoded" {
+        let (parts, body) = req.into_parts();
+        let bytes = axum::body::to_bytes(body, FORM_LIMIT_BYTES)
+            .await
+            .map_err(|_| {
+                ApiError::too_large(format!(
+                    "a form may be at most {} KiB; upload files as multipart/form-data",
+                    FORM_LIMIT_BYTES >> 10
+                ))
+                .into_response()
+            })?;
+        let probe = Request::builder()
+            .method(Method::POST)
+            .header(header::CONTENT_TYPE, "application/x-www-form-urlencoded")
+            .body(Body::from(bytes.clone()))
+            .expect("a request from constant parts is valid");
+        let fields = axum::Form::<Vec<(String, String)>>::from_request(probe, &())
+            .await
+            .map(|axum::Form(f)| f)
+            .unwrap_or_default();
+        let submitted = fields
+            .iter()
+            .find(|(k, _)| k == CSRF_FIELD)
+            .map(|(_, v)| v.as_str());
+        check_csrf(Some(p), submitted).map_err(|_| csrf_refused())?;
+        return Ok(Request::from_parts(parts, Body::from(bytes)));
+    }
+    if media == "multipart/form-data" && !is_api_path(req.uri().path()) {
+        return Ok(req);
+    }
+    Err(csrf_refused())
+}
+
+/// The layer (see the module doc).
+pub async fn authenticate(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
+    if !state.auth.enabled {
+        req.extensions_mut().insert(auth_off_principal());
+        let mut r = next.run(req).await;
+        r.headers_mut()
+            .insert(AUTH_OFF_HEADER, HeaderValue::from_static("off"));
+        return r;
+    }
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map(|m| m.as_str().to_string());
+    let access = required(req.method(), route.as_deref(), &state.auth);
+    let caller = match identify(&state, req.headers()).await {
+        Ok(c) => c,
+        Err(e) => return e.into_response(),
+    };
+    let principal = match (access, caller) {
+        (Access::Public, Caller::Known(p)) => Some(p),
+        (Access::Public, _) => None,
+        (Access::Role(_), Caller::BadToken) => return unauthenticated(true),
+        (Access::Role(_), Caller::Anonymous) => {
+            return if is_api_path(req.uri().path()) {
+                unauthenticated(false)
+            } else {
+                to_login(&req)
+            };
+        }
+        (Access::Role(need), Caller::Known(p)) if p.role < need => {
+            return forbidden(req.method(), req.uri().path(), need, &p)
+        }
+        (Access::Role(_), Caller::Known(p)) => Some(p),
+    };
+    if let Some(p) = principal {
+        if p.csrf.is_some() && !is_safe(req.method()) && access != Access::Public {
+            req = match check_session_write(req, &p).await {
+                Ok(r) => r,
+                Err(refused) => return refused,
+            };
+        }
+        tracing::debug!(principal = %p.name, role = %p.role, "authenticated");
+        req.extensions_mut().insert(p);
+    }
+    next.run(req).await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_is_encoded_so_it_stays_one_parameter() {
+        assert_eq!(
+            encode_component("/horses?q=a b&x=1"),
+            "/horses%3Fq%3Da%20b%26x%3D1"
+        );
+    }
+
+    #[test]
+    fn a_bearer_header_is_read_whatever_the_schemes_case() {
+        let mut h = HeaderMap::new();
+        assert!(bearer(&h).is_none());
+        h.insert(
+            header::AUTHORIZATION,
+            HeaderValue::from_static("bearer hb_x"),
+        );
+        assert_eq!(bearer(&h), Some(Ok("hb_x")));
+        h.insert(header::AUTHORIZATION, HeaderValue::from_static("Basic abc"));
+        assert_eq!(bearer(&h), Some(Err(())));
+    }
+
+    #[test]
+    fn the_session_cookie_is_found_among_others() {
+        let mut h = HeaderMap::new();
+        h.insert(
+            header::COOKIE,
+            HeaderValue::from_static("a=1; horseback_session=abc; b=2"),
+        );
+        assert_eq!(session_cookie(&h).as_deref(), Some("abc"));
+    }
+
+    #[test]
+    fn a_foreign_origin_is_refused_and_the_own_is_not() {
+        let mut h = HeaderMap::new();
+        h.insert(header::HOST, HeaderValue::from_static("127.0.0.1:8080"));
+        assert!(!origin_is_foreign(&h));
+        h.insert(
+            header::ORIGIN,
+            HeaderValue::from_static("http://127.0.0.1:8080"),
+        );
+        assert!(!origin_is_foreign(&h));
+        h.insert(
+            header::ORIGIN,
+            HeaderValue::from_static("https://evil.example"),
+        );
+        assert!(origin_is_foreign(&h));
+    }
+}

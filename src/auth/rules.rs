@@ -1,0 +1,171 @@
+//! The rule table: which role a request needs, from its method and matched route (the
+//! route pattern, `/api/v1/horses/{id}`, not the path, so an id cannot change the answer).
+//!
+//! - Public: `/healthz`, `/readyz`, `/openapi.json`, `/docs…`, `/static/…`, `/favicon.ico`,
+//!   `/login`, and `GET /logout` (it shows a sign-out button to a session, else sends the
+//!   browser to `/login`). `/metrics` needs a viewer unless `--public-metrics`.
+//! - Token management (`/api/v1/tokens…`, and web pages under `/tokens`): admin.
+//! - `GET`, `HEAD`, `OPTIONS`: viewer.
+//! - `POST` that computes without storing anything (matching, the stateless model
+//!   endpoints, the web match form) and `POST /logout`: viewer.
+//! - `DELETE`, and a web form posting to a route ending in `/delete`: admin.
+//! - Any other `POST`, `PATCH`, `PUT`: editor.
+//! - A route that matched nothing (a 404 to come): viewer, so that an anonymous caller
+//!   learns nothing about which paths exist beyond the public document; a signed-in
+//!   caller gets the 404.
+//!
+//! A method a route does not take follows the method's rule, so an anonymous caller gets
+//! 401 and a signed-in one who may use that method the 405.
+
+use axum::http::Method;
+
+use super::{AuthConfig, Role};
+
+/// What a request needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    /// Anyone, signed in or not.
+    Public,
+    /// A caller with at least this role.
+    Role(Role),
+}
+
+/// Routes anyone may call.
+const PUBLIC: &[&str] = &[
+    "/healthz",
+    "/readyz",
+    "/openapi.json",
+    "/favicon.ico",
+    "/login",
+];
+
+/// `POST` routes that only compute (nothing is stored): a viewer may call them.
+const VIEWER_POSTS: &[&str] = &[
+    "/api/v1/matches",
+    "/api/v1/simulate",
+    "/api/v1/fit",
+    "/api/v1/inverse-dynamics",
+    "/match",
+    "/matches",
+    "/logout",
+];
+
+/// The access `method route` needs; `route` is the matched route pattern (`None` when no
+/// route matched).
+pub fn required(method: &Method, route: Option<&str>, config: &AuthConfig) -> Access {
+    let Some(route) = route else {
+        return Access::Role(Role::Viewer);
+    };
+    let public = PUBLIC.contains(&route)
+        || route == "/docs"
+        || route.starts_with("/docs/")
+        || route.starts_with("/static/")
+        || (route == "/logout" && (method == Method::GET || method == Method::HEAD))
+        || (route == "/metrics" && config.public_metrics);
+    if public {
+        return Access::Public;
+    }
+    if route == "/api/v1/tokens"
+        || route.starts_with("/api/v1/tokens/")
+        || route == "/tokens"
+        || route.starts_with("/tokens/")
+    {
+        return Access::Role(Role::Admin);
+    }
+    let role = match *method {
+        Method::GET | Method::HEAD | Method::OPTIONS => Role::Viewer,
+        Method::DELETE => Role::Admin,
+        Method::POST if VIEWER_POSTS.contains(&route) => Role::Viewer,
+        Method::POST if route.ends_with("/delete") => Role::Admin,
+        _ => Role::Editor,
+    };
+    Access::Role(role)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn req(method: Method, route: &str) -> Access {
+        required(&method, Some(route), &AuthConfig::default())
+    }
+
+    #[test]
+    fn the_table_reads_as_the_issue_says() {
+        use Access::*;
+        let cases = [
+            (Method::GET, "/healthz", Public),
+            (Method::GET, "/readyz", Public),
+            (Method::GET, "/openapi.json", Public),
+            (Method::GET, "/docs/{*rest}", Public),
+            (Method::GET, "/static/{*path}", Public),
+            (Method::POST, "/login", Public),
+            (Method::GET, "/logout", Public),
+            (Method::POST, "/logout", Role(self::Role::Viewer)),
+            (Method::GET, "/metrics", Role(self::Role::Viewer)),
+            (Method::GET, "/api/v1/horses", Role(self::Role::Viewer)),
+            (
+                Method::HEAD,
+                "/api/v1/horses/{id}",
+                Role(self::Role::Viewer),
+            ),
+            (Method::POST, "/api/v1/matches", Role(self::Role::Viewer)),
+            (Method::POST, "/api/v1/fit", Role(self::Role::Viewer)),
+            (Method::POST, "/match", Role(self::Role::Viewer)),
+            (Method::POST, "/api/v1/horses", Role(self::Role::Editor)),
+            (
+                Method::PATCH,
+                "/api/v1/horses/{id}",
+                Role(self::Role::Editor),
+            ),
+            (
+                Method::POST,
+                "/api/v1/horses/{id}/trials",
+                Role(self::Role::Editor),
+            ),
+            (
+                Method::POST,
+                "/api/v1/trials/{id}/reprocess",
+                Role(self::Role::Editor),
+            ),
+            (Method::POST, "/horses/new", Role(self::Role::Editor)),
+            (Method::PUT, "/api/v1/horses/{id}", Role(self::Role::Editor)),
+            (
+                Method::DELETE,
+                "/api/v1/horses/{id}",
+                Role(self::Role::Admin),
+            ),
+            (Method::POST, "/horses/{id}/delete", Role(self::Role::Admin)),
+            (Method::GET, "/api/v1/tokens", Role(self::Role::Admin)),
+            (Method::POST, "/api/v1/tokens", Role(self::Role::Admin)),
+            (
+                Method::DELETE,
+                "/api/v1/tokens/{id}",
+                Role(self::Role::Admin),
+            ),
+            (Method::GET, "/tokens", Role(self::Role::Admin)),
+        ];
+        for (m, r, want) in cases {
+            assert_eq!(req(m.clone(), r), want, "{m} {r}");
+        }
+    }
+
+    #[test]
+    fn an_unmatched_route_needs_a_viewer() {
+        let c = AuthConfig::default();
+        assert_eq!(required(&Method::GET, None, &c), Access::Role(Role::Viewer));
+        assert_eq!(
+            required(&Method::DELETE, None, &c),
+            Access::Role(Role::Viewer)
+        );
+    }
+
+    #[test]
+    fn metrics_can_be_made_public() {
+        let c = AuthConfig {
+            public_metrics: true,
+            ..AuthConfig::default()
+        };
+        assert_eq!(required(&Method::GET, Some("/metrics"), &c), Access::Public);
+    }
+}

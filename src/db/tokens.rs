@@ -1,0 +1,162 @@
+//! The `tokens` and `sessions` tables (migration `20261214000002_auth.sql`): API tokens by
+//! the hash of their text, and the web sessions signed in with them. Secrets never reach
+//! this module; callers pass their SHA-256 (`crate::auth::secret::digest`).
+
+use sqlx::SqlitePool;
+
+use super::{begin_write, now};
+
+/// A token as stored (never its text).
+#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+pub struct TokenRow {
+    pub id: String,
+    pub name: String,
+    /// `viewer`, `editor` or `admin` (a CHECK constraint).
+    pub role: String,
+    pub created_at: String,
+    pub revoked_at: Option<String>,
+}
+
+const COLUMNS: &str = "id, name, role, created_at, revoked_at";
+
+/// Store a new token. A name already used by a token not revoked is a unique violation
+/// (`sqlx::Error::Database` whose `is_unique_violation()` is true).
+pub async fn insert(
+    pool: &SqlitePool,
+    name: &str,
+    role: &str,
+    token_hash: &str,
+) -> Result<TokenRow, sqlx::Error> {
+    let id = uuid::Uuid::now_v7().hyphenated().to_string();
+    sqlx::query_as(&format!(
+        "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES (?, ?, ?, ?, ?) RETURNING {COLUMNS}"
+    ))
+    .bind(&id)
+    .bind(name)
+    .bind(role)
+    .bind(token_hash)
+    .bind(now())
+    .fetch_one(pool)
+    .await
+}
+
+/// Every token, revoked ones too, oldest first.
+pub async fn list(pool: &SqlitePool) -> Result<Vec<TokenRow>, sqlx::Error> {
+    sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens ORDER BY id"))
+        .fetch_all(pool)
+        .await
+}
+
+/// One token by id, revoked or not.
+pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+    sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = ?"))
+        .bind(id)
+        .fetch_optional(pool)
+        .await
+}
+
+/// The token not revoked that has this name.
+pub async fn find_active_by_name(
+    pool: &SqlitePool,
+    name: &str,
+) -> Result<Option<TokenRow>, sqlx::Error> {
+    sqlx::query_as(&format!(
+        "SELECT {COLUMNS} FROM tokens WHERE name = ? AND revoked_at IS NULL"
+    ))
+    .bind(name)
+    .fetch_optional(pool)
+    .await
+}
+
+/// The token not revoked whose text hashes to `token_hash`. The lookup is by an index on
+/// the digest: its timing tells an attacker nothing about a token's text.
+pub async fn find_active_by_hash(
+    pool: &SqlitePool,
+    token_hash: &str,
+) -> Result<Option<TokenRow>, sqlx::Error> {
+    sqlx::query_as(&format!(
+        "SELECT {COLUMNS} FROM tokens WHERE token_hash = ? AND revoked_at IS NULL"
+    ))
+    .bind(token_hash)
+    .fetch_optional(pool)
+    .await
+}
+
+/// How many tokens are not revoked.
+pub async fn count_active(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+    sqlx::query_scalar("SELECT count(*) FROM tokens WHERE revoked_at IS NULL")
+        .fetch_one(pool)
+        .await
+}
+
+/// Revoke a token and end its sessions. Returns the token as it now is (`None`: no such
+/// token); revoking a revoked token changes nothing.
+pub async fn revoke(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
+    sqlx::query("UPDATE tokens SET revoked_at = ? WHERE id = ? AND revoked_at IS NULL")
+        .bind(now())
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+    sqlx::query("DELETE FROM sessions WHERE token_id = ?")
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+    let row = sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = ?"))
+        .bind(id)
+        .fetch_optional(&mut *tx)
+        .await?;
+    tx.commit().await?;
+    Ok(row)
+}
+
+/// Store a session for `token_id`, valid until `expires_at` (a stored timestamp); also
+/// drop the sessions that have expired, so the table does not grow.
+pub async fn insert_session(
+    pool: &SqlitePool,
+    id_hash: &str,
+    token_id: &str,
+    expires_at: &str,
+) -> Result<(), sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
+    let at = now();
+    sqlx::query("DELETE FROM sessions WHERE expires_at <= ?")
+        .bind(&at)
+        .execute(&mut *tx)
+        .await?;
+    sqlx::query(
+        "INSERT INTO sessions (id_hash, token_id, created_at, expires_at) VALUES (?, ?, ?, ?)",
+    )
+    .bind(id_hash)
+    .bind(token_id)
+    .bind(&at)
+    .bind(expires_at)
+    .execute(&mut *tx)
+    .await?;
+    tx.commit().await
+}
+
+/// The token behind a session that has not expired and whose token is not revoked.
+pub async fn find_session(
+    pool: &SqlitePool,
+    id_hash: &str,
+) -> Result<Option<TokenRow>, sqlx::Error> {
+    sqlx::query_as(
+        "SELECT t.id, t.name, t.role, t.created_at, t.revoked_at FROM sessions s \
+         JOIN tokens t ON t.id = s.token_id \
+         WHERE s.id_hash = ? AND s.expires_at > ? AND t.revoked_at IS NULL",
+    )
+    .bind(id_hash)
+    .bind(now())
+    .fetch_optional(pool)
+    .await
+}
+
+/// End a session (signing out). Returns whether there was one.
+pub async fn delete_session(pool: &SqlitePool, id_hash: &str) -> Result<bool, sqlx::Error> {
+    let r = sqlx::query("DELETE FROM sessions WHERE id_hash = ?")
+        .bind(id_hash)
+        .execute(pool)
+        .await?;
+    Ok(r.rows_affected() > 0)
+}
