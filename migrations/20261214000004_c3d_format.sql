@@ -1,23 +1,25 @@
--- no-transaction
 -- C3D uploads (issue 7): `trials.format` may be 'c3d'.
 --
--- SQLite cannot alter a CHECK constraint, so `trials` is rebuilt with SQLite's 12-step
--- procedure (https://www.sqlite.org/lang_altertable.html#otheralter), keeping every row.
--- Foreign keys must be OFF while the old table is dropped: with them ON, DROP TABLE runs an
--- implicit DELETE whose ON DELETE CASCADE would empty trial_uploads, trial_results, fits and
--- jobs. `PRAGMA foreign_keys` is a no-op inside a transaction, hence `-- no-transaction`
--- above (sqlx then runs this file as it stands) and the explicit BEGIN … COMMIT below, so
--- that the rebuild is still all or nothing. `foreign_key_check` before COMMIT would list
--- any row the copy orphaned (none can be: the ids are copied unchanged).
+-- SQLite cannot alter a CHECK constraint, so `trials` is rebuilt (SQLite's 12-step
+-- procedure, https://www.sqlite.org/lang_altertable.html#otheralter), keeping every row.
+-- sqlx runs this file inside a transaction (sqlx-sqlite 0.8 ignores `-- no-transaction`),
+-- where `PRAGMA foreign_keys = OFF` is a no-op. With foreign keys ON, DROP TABLE trials
+-- runs an implicit DELETE whose ON DELETE CASCADE empties the tables that refer to trials
+-- (trial_uploads, trial_results, fits, jobs). So their rows are set aside in temporary
+-- tables first and put back once the new trials table (same ids) is in place;
+-- `defer_foreign_keys` lets the intermediate states pass, and the whole is one transaction.
 --
 -- What refers to trials (migrations/20250101000000_initial.sql and later): the foreign
--- keys of trial_uploads, trial_results, fits and jobs (by name, so they follow the
--- rebuilt table), the index trials_by_horse (recreated below) and the UNIQUE (horse_id,
--- sha256) constraint (part of the table). No trigger or view names trials.
+-- keys of trial_uploads, trial_results, fits and jobs (by name, so they follow the rebuilt
+-- table), the index trials_by_horse (recreated below) and the UNIQUE (horse_id, sha256)
+-- constraint (part of the table). No trigger or view names trials.
 
-PRAGMA foreign_keys = OFF;
+PRAGMA defer_foreign_keys = ON;
 
-BEGIN IMMEDIATE;
+CREATE TEMP TABLE saved_trial_uploads AS SELECT * FROM trial_uploads;
+CREATE TEMP TABLE saved_trial_results AS SELECT * FROM trial_results;
+CREATE TEMP TABLE saved_fits AS SELECT * FROM fits;
+CREATE TEMP TABLE saved_jobs AS SELECT * FROM jobs WHERE trial_id IS NOT NULL;
 
 CREATE TABLE trials_new (
     id              TEXT    NOT NULL PRIMARY KEY,
@@ -63,8 +65,12 @@ ALTER TABLE trials_new RENAME TO trials;
 
 CREATE INDEX trials_by_horse ON trials (horse_id, id);
 
-PRAGMA foreign_key_check;
+INSERT INTO trial_uploads SELECT * FROM saved_trial_uploads;
+INSERT INTO trial_results SELECT * FROM saved_trial_results;
+INSERT INTO fits SELECT * FROM saved_fits;
+INSERT INTO jobs SELECT * FROM saved_jobs;
 
-COMMIT;
-
-PRAGMA foreign_keys = ON;
+DROP TABLE saved_trial_uploads;
+DROP TABLE saved_trial_results;
+DROP TABLE saved_fits;
+DROP TABLE saved_jobs;
