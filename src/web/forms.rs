@@ -536,6 +536,10 @@ pub async fn matching(
     let chrome = Chrome::new(&principal, "match");
     let submitted = pairs.iter().any(|(k, _)| k == "rider_mass_kg");
     let values: BTreeMap<String, String> = pairs.iter().cloned().collect();
+    // The form's own submissions carry `form=match`: there an unticked box means "no".
+    // A bare link such as `/match?rider_mass_kg=60` keeps the defaults.
+    let from_form = values.contains_key("form");
+    let sound = !from_form || values.contains_key("require_sound");
     let chosen: Vec<&str> = pairs
         .iter()
         .filter_map(|(k, _)| k.strip_prefix("source_"))
@@ -581,7 +585,7 @@ pub async fn matching(
         .iter()
         .map(|(v, l)| {
             let mut f = Field::new(&format!("source_{v}"), l, Kind::Checkbox);
-            f.value = if !submitted || chosen.contains(v) {
+            f.value = if !from_form || chosen.contains(v) {
                 "on".into()
             } else {
                 String::new()
@@ -654,8 +658,10 @@ pub async fn matching(
                 horse_height_m: height,
                 max_load_ratio: ratio,
                 breeds: (!breeds.is_empty()).then_some(breeds),
-                require_sound: Some(values.contains_key("require_sound")),
-                sources: (source_values.len() < SOURCES.len()).then_some(source_values),
+                require_sound: Some(sound),
+                // None ticked is any, as all ticked.
+                sources: (!source_values.is_empty() && source_values.len() < SOURCES.len())
+                    .then_some(source_values),
             },
             limit: None,
         };
@@ -710,10 +716,8 @@ pub async fn matching(
             }
             Err(e) => return Err(WebError::api(e, &chrome)),
         }
-        if !values.contains_key("require_sound") {
-            if let Some(f) = constraints.iter_mut().find(|f| f.name == "require_sound") {
-                f.value.clear();
-            }
+        if let Some(f) = constraints.iter_mut().find(|f| f.name == "require_sound") {
+            f.value = if sound { "on".into() } else { String::new() };
         }
     }
     let invalid = !page.problems.is_empty()

@@ -25,4 +25,6 @@ mod service_tcp;
 mod hostile;
 mod backup;
 mod crash;
+mod web_pages;
+mod web_e2e;
 mod auth_matrix;

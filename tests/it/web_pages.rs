@@ -1,0 +1,640 @@
+//! The staff web pages through `oneshot` (src/web): every page answers HTML with what it
+//! should show, values are escaped, forms show their problems beside the fields or with
+//! the file's line and column and keep what was typed, and every POST checks the CSRF
+//! token before it changes anything.
+
+use axum::body::Body;
+use axum::http::{header, Method, Request, StatusCode};
+use horseback::auth::{Principal, Role};
+
+use super::api_helpers::{multipart, synth_csv, Answer, TestApp};
+
+fn is_html(a: &Answer) -> bool {
+    a.header("content-type")
+        .is_some_and(|c| c.starts_with("text/html"))
+}
+
+fn assert_page(a: &Answer, status: u16, needles: &[&str]) {
+    assert_eq!(a.status.as_u16(), status, "status; body: {}", a.text());
+    assert!(is_html(a), "not HTML: {:?}", a.header("content-type"));
+    let text = a.text();
+    for n in needles {
+        assert!(text.contains(n), "the page lacks {n:?}:\n{text}");
+    }
+}
+
+fn form(pairs: &[(&str, &str)]) -> Vec<u8> {
+    let enc = |s: &str| {
+        s.bytes()
+            .map(|b| match b {
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                    (b as char).to_string()
+                }
+                b' ' => "+".to_string(),
+                b => format!("%{b:02X}"),
+            })
+            .collect::<String>()
+    };
+    pairs
+        .iter()
+        .map(|(k, v)| format!("{}={}", enc(k), enc(v)))
+        .collect::<Vec<_>>()
+        .join("&")
+        .into_bytes()
+}
+
+async fn post_form(app: &TestApp, uri: &str, pairs: &[(&str, &str)]) -> Answer {
+    let req = Request::builder()
+        .method(Method::POST)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/x-www-form-urlencoded")
+        .body(Body::from(form(pairs)))
+        .expect("request");
+    app.send(req).await
+}
+
+async fn post_multipart(app: &TestApp, uri: &str, body: (String, Vec<u8>)) -> Answer {
+    let req = Request::builder()
+        .method(Method::POST)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, body.0)
+        .body(Body::from(body.1))
+        .expect("request");
+    app.send(req).await
+}
+
+async fn get_with_cookie(app: &TestApp, uri: &str, cookie: &str) -> Answer {
+    let req = Request::get(uri)
+        .header(header::COOKIE, cookie)
+        .body(Body::empty())
+        .expect("request");
+    app.send(req).await
+}
+
+async fn post_form_with_cookie(
+    app: &TestApp,
+    uri: &str,
+    pairs: &[(&str, &str)],
+    cookie: &str,
+) -> Answer {
+    let req = Request::builder()
+        .method(Method::POST)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/x-www-form-urlencoded")
+        .header(header::COOKIE, cookie)
+        .body(Body::from(form(pairs)))
+        .expect("request");
+    app.send(req).await
+}
+
+async fn post_multipart_with_cookie(
+    app: &TestApp,
+    uri: &str,
+    body: (String, Vec<u8>),
+    cookie: &str,
+) -> Answer {
+    let req = Request::builder()
+        .method(Method::POST)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, body.0)
+        .header(header::COOKIE, cookie)
+        .body(Body::from(body.1))
+        .expect("request");
+    app.send(req).await
+}
+
+/// A horse with one processed synthetic trial; returns (horse id, trial id, job id).
+async fn horse_with_trial(app: &TestApp, name: &str) -> (String, String, String) {
+    let id = app.horse(name, "Quarter Horse", 500.0).await;
+    let (ct, body) = multipart(
+        "walk.csv",
+        "text/csv",
+        synth_csv(21, "Quarter Horse", 500.0).as_bytes(),
+        &[("side", "left"), ("condition", "loaded")],
+    );
+    let a = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{id}/trials"),
+            &ct,
+            body,
+        )
+        .await;
+    assert_eq!(a.status, StatusCode::ACCEPTED, "{}", a.text());
+    let j = a.json();
+    app.run_jobs().await;
+    (
+        id,
+        j["trial_id"].as_str().expect("trial id").to_string(),
+        j["job_id"].as_str().expect("job id").to_string(),
+    )
+}
+
+#[tokio::test]
+async fn the_root_redirects_to_the_horses_and_the_assets_are_served() {
+    let app = TestApp::new().await;
+    let a = app.get("/").await;
+    assert!(a.status.is_redirection(), "{}", a.status);
+    assert_eq!(a.header("location"), Some("/horses"));
+    let css = app.get("/static/style.css").await;
+    assert_eq!(css.status, StatusCode::OK);
+    assert!(css
+        .header("content-type")
+        .is_some_and(|c| c.starts_with("text/css")));
+    assert!(
+        css.text().contains("max-width: 30rem"),
+        "the 360 px rules are in the stylesheet"
+    );
+    let js = app.get("/static/progress.js").await;
+    assert_eq!(js.status, StatusCode::OK);
+    assert!(js.text().contains("/api/v1/jobs/"));
+}
+
+#[tokio::test]
+async fn a_horse_named_like_a_script_is_shown_escaped_on_every_page() {
+    let app = TestApp::new().await;
+    let evil = "<script>alert(1)</script>";
+    let (id, trial, job) = horse_with_trial(&app, evil).await;
+    for uri in [
+        "/horses".to_string(),
+        format!("/horses/{id}"),
+        format!("/horses/{id}/edit"),
+        format!("/horses/{id}/upload"),
+        format!("/trials/{trial}"),
+        format!("/jobs/{job}"),
+        "/breeds".to_string(),
+        "/match?rider_mass_kg=60".to_string(),
+    ] {
+        let a = app.get(&uri).await;
+        assert_page(&a, 200, &["&#60;script&#62;alert(1)&#60;/script&#62;"]);
+        assert!(!a.text().contains(evil), "{uri} shows the name unescaped");
+    }
+}
+
+#[tokio::test]
+async fn every_page_shows_what_it_is_for() {
+    let app = TestApp::new().await;
+    let (id, trial, job) = horse_with_trial(&app, "Bella").await;
+    assert_page(
+        &app.get("/horses").await,
+        200,
+        &[
+            "<h1>Horses</h1>",
+            "Bella",
+            "Quarter Horse",
+            "href=\"/horses/new\"",
+            "<label for=\"breed\">",
+        ],
+    );
+    assert_page(
+        &app.get("/horses/new").await,
+        200,
+        &[
+            "Add a horse",
+            "<label for=\"mass_kg\">",
+            "name=\"csrf_token\"",
+        ],
+    );
+    assert_page(
+        &app.get(&format!("/horses/{id}")).await,
+        200,
+        &[
+            "<h1>Bella</h1>",
+            &format!("/api/v1/horses/{id}/prediction/plot.svg"),
+            "Peak back force",
+            "Breed model",
+            &format!("/trials/{trial}"),
+            "Done",
+        ],
+    );
+    assert_page(
+        &app.get(&format!("/horses/{id}/upload")).await,
+        200,
+        &[
+            "type=\"file\"",
+            "<label for=\"side\">",
+            "<label for=\"condition\">",
+            "<label for=\"load_kg\">",
+            "enctype=\"multipart/form-data\"",
+        ],
+    );
+    assert_page(
+        &app.get(&format!("/trials/{trial}")).await,
+        200,
+        &[
+            "Correlation r",
+            "RMSE",
+            &format!("/api/v1/trials/{trial}/plot.svg?kind=back"),
+            &format!("/api/v1/trials/{trial}/plot.svg?kind=grf"),
+            &format!("/api/v1/trials/{trial}/plot.svg?kind=jrf"),
+            &format!("/api/v1/trials/{trial}/series?format=csv"),
+            &format!("/api/v1/trials/{trial}/raw"),
+        ],
+    );
+    let done = app.get(&format!("/jobs/{job}")).await;
+    assert_page(
+        &done,
+        200,
+        &["Done", "Open the trial", &format!("/trials/{trial}")],
+    );
+    assert!(
+        !done.text().contains("http-equiv=\"refresh\""),
+        "a finished job does not reload"
+    );
+    assert_page(
+        &app.get("/breeds").await,
+        200,
+        &["Breed models", "Quarter Horse", &format!("/horses/{id}")],
+    );
+    assert_page(
+        &app.get("/match").await,
+        200,
+        &["<label for=\"rider_mass_kg\">", "Find horses"],
+    );
+}
+
+#[tokio::test]
+async fn a_missing_horse_is_a_page_not_json() {
+    let app = TestApp::new().await;
+    let a = app
+        .get("/horses/0191d2a4-0000-7000-8000-000000000000")
+        .await;
+    assert_page(&a, 404, &["There is no horse"]);
+    assert_page(
+        &app.get("/horses/not-an-id").await,
+        404,
+        &["There is no horse"],
+    );
+}
+
+#[tokio::test]
+async fn the_horses_list_filters_by_height_source_and_soundness() {
+    let app = TestApp::new().await;
+    let (tall, _, _) = horse_with_trial(&app, "Tall one").await;
+    let a = app
+        .patch_json(
+            &format!("/api/v1/horses/{tall}"),
+            &serde_json::json!({"height_m": 1.70}),
+        )
+        .await;
+    assert_eq!(a.status, StatusCode::OK, "{}", a.text());
+    app.run_jobs().await;
+    let short = app.horse("Short one", "Pony", 300.0).await;
+    app.patch_json(
+        &format!("/api/v1/horses/{short}"),
+        &serde_json::json!({"height_m": 1.20}),
+    )
+    .await;
+    app.run_jobs().await;
+    let a = app.get("/horses?height_min=1.5").await;
+    assert_page(&a, 200, &["Tall one", "1 of 2 horses"]);
+    assert!(!a.text().contains("Short one"));
+    let a = app.get("/horses?height_max=1.3").await;
+    assert_page(&a, 200, &["Short one"]);
+    assert!(!a.text().contains("Tall one"));
+    let a = app.get("/horses?source=fitted").await;
+    assert_page(&a, 200, &["Tall one"]);
+    assert!(!a.text().contains("Short one"));
+    // Symmetry needs both sides: neither horse has it.
+    let a = app.get("/horses?soundness=unsound").await;
+    assert_page(&a, 200, &["0 of 2 horses"]);
+    let a = app.get("/horses?height_min=tall").await;
+    assert_page(&a, 200, &["height_min-error", "is not a number"]);
+}
+
+#[tokio::test]
+async fn adding_a_horse_through_the_form_opens_its_page() {
+    let app = TestApp::new().await;
+    let a = post_form(
+        &app,
+        "/horses",
+        &[
+            ("csrf_token", ""),
+            ("name", "Bella"),
+            ("breed", "Quarter Horse"),
+            ("mass_kg", "512"),
+            ("height_m", "1.52"),
+            ("age_years", ""),
+            ("sex", ""),
+            ("notes", ""),
+        ],
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let location = a.header("location").expect("a location").to_string();
+    assert!(location.starts_with("/horses/"), "{location}");
+    assert_eq!(app.count("horses").await, 1);
+    let page = app.get(&location).await;
+    assert_page(&page, 200, &["<h1>Bella</h1>", "512 kg", "1.52 m"]);
+}
+
+#[tokio::test]
+async fn a_wrong_horse_form_shows_each_problem_beside_its_field_and_keeps_the_values() {
+    let app = TestApp::new().await;
+    let a = post_form(
+        &app,
+        "/horses",
+        &[
+            ("name", ""),
+            ("breed", "Quarter Horse"),
+            ("mass_kg", "heavy"),
+            ("height_m", "9"),
+            ("notes", "kind <b>horse</b>"),
+        ],
+    )
+    .await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "id=\"name-error\"",
+            "id=\"mass_kg-error\"",
+            "“heavy” is not a number",
+            "id=\"height_m-error\"",
+            "out of range",
+            "value=\"Quarter Horse\"",
+            "value=\"heavy\"",
+            "kind &#60;b&#62;horse&#60;/b&#62;",
+            "aria-invalid=\"true\"",
+        ],
+    );
+    assert_eq!(app.count("horses").await, 0, "nothing stored");
+}
+
+#[tokio::test]
+async fn editing_a_horse_changes_it_and_clears_emptied_fields() {
+    let app = TestApp::new().await;
+    let id = app.horse("Bella", "Quarter Horse", 500.0).await;
+    let edit = app.get(&format!("/horses/{id}/edit")).await;
+    assert_page(
+        &edit,
+        200,
+        &[
+            "value=\"Bella\"",
+            "value=\"500\"",
+            &format!("action=\"/horses/{id}/edit\""),
+        ],
+    );
+    let a = post_form(
+        &app,
+        &format!("/horses/{id}/edit"),
+        &[
+            ("name", "Bella II"),
+            ("breed", "Quarter Horse"),
+            ("mass_kg", "520"),
+            ("height_m", ""),
+            ("age_years", "9"),
+            ("sex", "mare"),
+            ("notes", ""),
+        ],
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let h = app.get(&format!("/api/v1/horses/{id}")).await.json();
+    assert_eq!(h["name"], "Bella II");
+    assert_eq!(h["mass_kg"], 520.0);
+    assert_eq!(h["age_years"], 9.0);
+    assert_eq!(h["sex"], "mare");
+}
+
+#[tokio::test]
+async fn a_form_with_a_wrong_csrf_token_is_refused_and_changes_nothing() {
+    let app = TestApp::new().await;
+    let session = app.login_cookie(Role::Editor).await;
+    let page = get_with_cookie(&app, "/horses/new", &session.cookie).await;
+    assert_page(
+        &page,
+        200,
+        &[
+            &format!("name=\"csrf_token\" value=\"{}\"", session.csrf),
+            "Signed in as <strong>",
+            "href=\"/logout\"",
+        ],
+    );
+    let horse = [
+        ("name", "Bella"),
+        ("breed", "Quarter Horse"),
+        ("mass_kg", "512"),
+    ];
+    let mut wrong = horse.to_vec();
+    wrong.push(("csrf_token", "stale"));
+    let a = post_form_with_cookie(&app, "/horses", &wrong, &session.cookie).await;
+    assert_eq!(a.status, StatusCode::FORBIDDEN, "{}", a.text());
+    let a = post_form_with_cookie(&app, "/horses", &horse, &session.cookie).await;
+    assert_eq!(a.status, StatusCode::FORBIDDEN, "{}", a.text());
+    assert_eq!(app.count("horses").await, 0);
+
+    let id = app.horse("Bella", "Quarter Horse", 500.0).await;
+    let a = post_form_with_cookie(
+        &app,
+        &format!("/horses/{id}/edit"),
+        &[
+            ("name", "X"),
+            ("breed", "Y"),
+            ("mass_kg", "400"),
+            ("csrf_token", "stale"),
+        ],
+        &session.cookie,
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::FORBIDDEN, "{}", a.text());
+    assert_eq!(
+        app.get(&format!("/api/v1/horses/{id}")).await.json()["name"],
+        "Bella"
+    );
+    // Uploads are multipart: the page's handler checks the token itself.
+    let csv = synth_csv(5, "Quarter Horse", 500.0);
+    let body = multipart(
+        "t.csv",
+        "text/csv",
+        csv.as_bytes(),
+        &[("csrf_token", "stale"), ("side", "left")],
+    );
+    let a =
+        post_multipart_with_cookie(&app, &format!("/horses/{id}/upload"), body, &session.cookie)
+            .await;
+    assert_page(&a, 403, &["security token"]);
+    let body = multipart("t.csv", "text/csv", csv.as_bytes(), &[("side", "left")]);
+    let a =
+        post_multipart_with_cookie(&app, &format!("/horses/{id}/upload"), body, &session.cookie)
+            .await;
+    assert_page(&a, 403, &["security token"]);
+    assert_eq!(app.count("trials").await, 0);
+
+    let mut right = horse.to_vec();
+    right.push(("csrf_token", session.csrf.as_str()));
+    let a = post_form_with_cookie(&app, "/horses", &right, &session.cookie).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let body = multipart(
+        "t.csv",
+        "text/csv",
+        csv.as_bytes(),
+        &[("csrf_token", session.csrf.as_str()), ("side", "left")],
+    );
+    let a =
+        post_multipart_with_cookie(&app, &format!("/horses/{id}/upload"), body, &session.cookie)
+            .await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    assert_eq!(app.count("trials").await, 1);
+}
+
+#[test]
+fn the_csrf_check_is_the_auth_seams() {
+    let p = Principal {
+        name: "x".into(),
+        role: Role::Editor,
+        csrf: Some("t".into()),
+    };
+    assert!(horseback::auth::check_csrf(Some(&p), Some("t")).is_ok());
+    assert!(horseback::auth::check_csrf(Some(&p), Some("u")).is_err());
+    assert!(horseback::auth::check_csrf(Some(&p), None).is_err());
+}
+
+#[tokio::test]
+async fn a_bad_file_is_explained_by_line_and_column_and_the_form_stays_filled_in() {
+    let app = TestApp::new().await;
+    let id = app.horse("Bella", "Quarter Horse", 500.0).await;
+    let csv = synth_csv(3, "Quarter Horse", 500.0);
+    // Without the comment lines the header is line 1; break `time_s` on line 4.
+    let mut lines: Vec<String> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(str::to_string)
+        .collect();
+    let time_col = lines[0]
+        .split(',')
+        .position(|c| c == "time_s")
+        .expect("a time_s column");
+    let mut cells: Vec<String> = lines[3].split(',').map(str::to_string).collect();
+    cells[time_col] = "soon".into();
+    lines[3] = cells.join(",");
+    let bad = lines.join("\n") + "\n";
+    let body = multipart(
+        "broken.csv",
+        "text/csv",
+        bad.as_bytes(),
+        &[
+            ("side", "right"),
+            ("condition", "loaded"),
+            ("speed_m_s", "1.6"),
+            ("notes", "first <try>"),
+        ],
+    );
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "Line 4, column “time_s”",
+            "&#34;soon&#34; is not a number",
+            "<option value=\"right\" selected>",
+            "<option value=\"loaded\" selected>",
+            "value=\"1.6\"",
+            "first &#60;try&#62;",
+        ],
+    );
+    assert_eq!(app.count("trials").await, 0, "nothing stored");
+
+    // A wrong metadata value is shown beside its field.
+    let body = multipart(
+        "t.csv",
+        "text/csv",
+        csv.as_bytes(),
+        &[("side", "left"), ("load_kg", "-3")],
+    );
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
+    assert_page(&a, 422, &["id=\"load_kg-error\"", "value=\"-3\""]);
+
+    // No file chosen: the problem is beside the file input.
+    let body = multipart("", "application/octet-stream", b"", &[("side", "left")]);
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
+    assert_page(&a, 422, &["id=\"file-error\"", "Choose the trial file"]);
+    assert_eq!(app.count("trials").await, 0);
+}
+
+#[tokio::test]
+async fn an_upload_through_the_form_follows_its_job_to_the_result() {
+    let app = TestApp::new().await;
+    let id = app.horse("Bella", "Quarter Horse", 500.0).await;
+    let csv = synth_csv(8, "Quarter Horse", 500.0);
+    let body = multipart(
+        "walk.csv",
+        "text/csv",
+        csv.as_bytes(),
+        &[
+            ("csrf_token", ""),
+            ("side", "left"),
+            ("condition", "loaded"),
+            ("gait", "walk"),
+            ("speed_m_s", ""),
+            ("load_kg", ""),
+            ("model", ""),
+            ("marker_map", ""),
+        ],
+    );
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body.clone()).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let job = a.header("location").expect("location").to_string();
+    assert!(job.starts_with("/jobs/"), "{job}");
+    let waiting = app.get(&job).await;
+    assert_page(
+        &waiting,
+        200,
+        &[
+            "Waiting",
+            "http-equiv=\"refresh\"",
+            "/static/progress.js",
+            "data-job=",
+        ],
+    );
+    app.run_jobs().await;
+    let done = app.get(&job).await;
+    assert_page(
+        &done,
+        200,
+        &["Done", "Open the trial", "Peak back force", "r = "],
+    );
+    // The same file again: the existing trial, said in words.
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER);
+    let again = a.header("location").expect("location").to_string();
+    assert!(again.contains("duplicate"), "{again}");
+    assert_page(&app.get(&again).await, 200, &["already been uploaded"]);
+}
+
+#[tokio::test]
+async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
+    let app = TestApp::new().await;
+    let (id, _, _) = horse_with_trial(&app, "Bella").await;
+    let small = app.horse("Tiny", "Quarter Horse", 150.0).await;
+    app.run_jobs().await;
+    let a = app
+        .get("/match?form=match&rider_mass_kg=60&peak_force_n_min=100&peak_force_n_max=&require_sound=on&source_fitted=on&source_breed_mass=on&source_breed_template=on")
+        .await;
+    assert_page(
+        &a,
+        200,
+        &[
+            "Ranked horses (1)",
+            &format!("<a href=\"/horses/{id}\">Bella</a>"),
+            "Why this score",
+            "Peak back force",
+            "Excluded horses (1)",
+            &format!("<a href=\"/horses/{small}\">Tiny</a>"),
+            "Rider-to-horse mass",
+            "value=\"100\"",
+        ],
+    );
+    let a = app.get("/match?rider_mass_kg=sixty&max_load_ratio=3").await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "id=\"rider_mass_kg-error\"",
+            "“sixty” is not a number",
+            "value=\"sixty\"",
+        ],
+    );
+    let a = app.get("/match?rider_mass_kg=60&max_load_ratio=3").await;
+    assert_page(&a, 422, &["id=\"max_load_ratio-error\""]);
+}
