@@ -85,7 +85,40 @@ pub async fn migrate(pool: &SqlitePool) -> Result<(), sqlx::migrate::MigrateErro
 /// A write transaction that holds the write lock from its first statement (see the module
 /// doc).
 pub async fn begin_write(pool: &SqlitePool) -> Result<Transaction<'static, Sqlite>, sqlx::Error> {
-    pool.begin_with("BEGIN IMMEDIATE").await
+    let mut attempts = 0;
+    loop {
+        match pool.begin_with("BEGIN IMMEDIATE").await {
+            Err(sqlx::Error::InvalidSavePointStatement) if attempts < 3 => {
+                attempts += 1;
+                // The refused connection goes back to the pool in the background.
+                tokio::time::sleep(Duration::from_millis(20)).await;
+                discard_stuck_connections(pool).await;
+            }
+            r => return r,
+        }
+    }
+}
+
+/// Close the pooled connections that sqlx believes to be inside a transaction when none is
+/// open. SQLite rolls a transaction back by itself after some errors (`SQLITE_FULL`,
+/// `SQLITE_IOERR`); sqlx 0.8's ROLLBACK on drop then fails, its transaction depth stays
+/// raised, and every later `BEGIN IMMEDIATE` on that connection fails with
+/// `InvalidSavePointStatement` (found by the full-disk test, `tests/it/crash.rs`).
+async fn discard_stuck_connections(pool: &SqlitePool) {
+    let mut held = Vec::new();
+    while let Some(conn) = pool.try_acquire() {
+        held.push(conn);
+    }
+    for mut conn in held {
+        let stuck = matches!(
+            sqlx::Connection::begin_with(&mut *conn, "BEGIN DEFERRED").await,
+            Err(sqlx::Error::InvalidSavePointStatement)
+        );
+        if stuck {
+            tracing::warn!("closing a database connection left in a failed transaction");
+            let _ = sqlx::Connection::close(conn.detach()).await;
+        }
+    }
 }
 
 /// Is the database reachable? (`SELECT 1`.)

@@ -202,3 +202,118 @@ async fn a_read_only_database_refuses_writes_with_503_and_keeps_reads() {
     let a = upload(&app, &horse, 904).await;
     assert_eq!(a.status.as_u16(), 202, "writable again: {}", a.text());
 }
+
+/// The CI-sized crash test (`scripts/crash_test.sh` runs 200 trials and 10 kills): 20
+/// trials uploaded in two bursts, `kill -9` during each, a restart after each. Every
+/// accepted upload ends `done` exactly once, with one job and one result, and the database
+/// passes `PRAGMA integrity_check`.
+#[test]
+fn two_kill_9s_during_uploads_and_processing_lose_nothing_and_process_nothing_twice() {
+    use super::service_helpers::Server;
+    use std::collections::BTreeSet;
+    use std::time::Instant;
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    let db = dir.path().join("crash.db");
+    let mut server = Server::start(&db, 2);
+    let h = server.request(
+        "POST",
+        "/api/v1/horses",
+        Some("application/json"),
+        json!({"name": "Crash", "breed": "Quarter Horse", "mass_kg": 500})
+            .to_string()
+            .as_bytes(),
+    );
+    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let path = format!("/api/v1/horses/{horse}/trials");
+    let mut accepted = BTreeSet::new();
+    let mut reruns_possible = 0;
+    for round in 0..2u64 {
+        let files: Vec<String> = (0..10)
+            .map(|i| synth_csv(1200 + round * 10 + i, "Quarter Horse", 500.0))
+            .collect();
+        let (first, rest) = files.split_at(6);
+        // Six in a burst from two clients, then the kill while they are processed.
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = first
+                .chunks(3)
+                .map(|chunk| {
+                    let (server, path) = (&server, &path);
+                    scope.spawn(move || {
+                        chunk
+                            .iter()
+                            .map(|csv| {
+                                let a =
+                                    server.request("POST", path, Some("text/csv"), csv.as_bytes());
+                                assert_eq!(a.status, 202, "{}", a.text());
+                                a.json()["trial_id"].as_str().expect("id").to_string()
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for h in handles {
+                accepted.extend(h.join().expect("uploader"));
+            }
+        });
+        let pending =
+            server.get(&format!("/api/v1/horses/{horse}")).json()["summary"]["trials"].clone();
+        reruns_possible += pending["running"].as_i64().unwrap_or(0);
+        server.kill9();
+        server = Server::start(&db, 2);
+        for csv in rest {
+            let a = server.request("POST", &path, Some("text/csv"), csv.as_bytes());
+            assert_eq!(a.status, 202, "{}", a.text());
+            accepted.insert(a.json()["trial_id"].as_str().expect("id").to_string());
+        }
+    }
+    let start = Instant::now();
+    let items = loop {
+        let page = server.get(&format!("{path}?limit=500")).json();
+        let items = page["items"].as_array().expect("items").clone();
+        if items
+            .iter()
+            .all(|t| t["status"] == "done" || t["status"] == "failed")
+        {
+            break items;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "trials unfinished after the restarts"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let listed: BTreeSet<String> = items
+        .iter()
+        .map(|t| t["id"].as_str().expect("id").to_string())
+        .collect();
+    assert_eq!(
+        listed, accepted,
+        "an accepted trial was lost, or an unknown one appeared"
+    );
+    assert!(items.iter().all(|t| t["status"] == "done"), "{items:?}");
+    assert!(server.terminate().success());
+    eprintln!("2 kills, 20 trials, {reruns_possible} running at the kills");
+
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let pool = horseback::db::connect(&format!("sqlite://{}", db.display()), 1).await.expect("open");
+        let one = |sql: &'static str| {
+            let pool = pool.clone();
+            async move { sqlx::query_scalar::<_, i64>(sql).fetch_one(&pool).await.expect(sql) }
+        };
+        assert_eq!(one("SELECT count(*) FROM trials").await, 20);
+        assert_eq!(
+            one("SELECT count(*) FROM (SELECT trial_id FROM jobs WHERE kind = 'process_trial' GROUP BY trial_id HAVING count(*) = 1)").await,
+            20,
+            "one processing job per trial"
+        );
+        assert_eq!(one("SELECT count(*) FROM jobs WHERE kind = 'process_trial' AND status != 'done'").await, 0);
+        assert_eq!(one("SELECT count(*) FROM trial_results").await, 20);
+        let verdict: String = sqlx::query_scalar("PRAGMA integrity_check").fetch_one(&pool).await.expect("integrity");
+        assert_eq!(verdict, "ok");
+    });
+}
