@@ -16,8 +16,9 @@ It writes, with the independent `ezc3d` writer (PyPI), the same trial as C3D twi
 Both: float format, points at the CSV's rate, analog at twice that rate (both samples of a
 frame hold the frame's value, so averaging gives it back), one TYPE-2 force plate per hoof
 contact in the CSV (centred under the contact's centre of pressure, 600 x 400 mm, origin
-40 mm below the surface), whose channels hold the load ON the plate (minus the CSV's GRF)
-in N and N.mm about the plate origin, and the four back sensors as analog channels
+40 mm below the surface), whose channels hold the CSV's GRF (the force on the horse, as in
+every real C3D sample checked: plate z down, Fz negative in stance) in plate axes, in N and
+N.mm about the plate origin, and the four back sensors as analog channels
 `back_s1_n`..`back_s4_n`. Marker labels carry a `Horse:` subject prefix and mixed case; the
 coffin markers are labelled `LF_Hoof` and `LH_Hoof` (needing a marker map), and a static
 `Horse:Ref` marker is added (ignored by the import).
@@ -108,11 +109,10 @@ def write(cols, out_path, rotated):
     corners, origins, channels = [], [], []
     for k, (hoof, a, b, centre) in enumerate(plates):
         grf = lab_vec(cols[hoof + "_grf_y_n"], cols[hoof + "_grf_z_n"])
-        on_plate = -grf
-        on_plate[:, :a] = 0.0
-        on_plate[:, b:] = 0.0
+        grf[:, :a] = 0.0
+        grf[:, b:] = 0.0
         cop = lab(cols[hoof + "_cop_y_mm"], np.zeros(n), 0.0)
-        f_local = rot.T @ on_plate
+        f_local = rot.T @ grf
         # Application point relative to the plate origin, plate frame: R^T (cop - centre) + origin.
         p_local = rot.T @ (cop - centre[:, None]) + origin[:, None]
         m_local = np.cross(p_local.T, f_local.T).T

@@ -23,7 +23,7 @@
 //! sensors, averaged over each frame's samples like the plates.
 //!
 //! Units: positions in `POINT:UNITS` (`mm`, `cm`, `m`) become metres. Forces: every plate's
-//! load (lab frame) is negated into the ground reaction force on the horse, projected onto
+//! ground reaction force (lab frame; see [`plates`] for the sign) is projected onto
 //! the sagittal axes, and its centre of pressure dropped (left empty) where the vertical
 //! force is below `grf_threshold_n`. Plates to hooves: each contact of a plate (a run of
 //! frames with positive vertical force that reaches `grf_threshold_n`; frames outside such
@@ -329,8 +329,8 @@ pub(crate) fn parse(
     let per_plate: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = loads
         .iter()
         .map(|l| {
-            let gy = l.force_n.iter().map(|&f| -sag_y(f)).collect();
-            let gz: Vec<f64> = l.force_n.iter().map(|&f| -up.of(f)).collect();
+            let gy = l.force_n.iter().map(|&f| sag_y(f)).collect();
+            let gz: Vec<f64> = l.force_n.iter().map(|&f| up.of(f)).collect();
             let cy = l.cop_m.iter().map(|&c| sag_y(c)).collect();
             (gy, gz, cy)
         })

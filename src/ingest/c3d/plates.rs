@@ -12,8 +12,12 @@
 //!   the working surface, in plate axes; its z is negative (the origin lies below the
 //!   surface and plate z points down). A positive z is a known writer error: then all three
 //!   components are negated (as Visual3D does), with a warning.
-//! - The analog channels are the load the subject applies **on the plate**. The ground
-//!   reaction force on the subject is minus that; [`super`] negates it.
+//! - Sign: in every sample file of the workplace's validation set (Vicon PiG, the c3d.org
+//!   INT sample, the BTS type-1 sample), `R · (Fx, Fy, Fz)` points **up** during stance
+//!   (plate z down, Fz negative): the channels hold the force the plate exerts on the
+//!   subject, the ground reaction force, in plate axes. So the lab-frame force computed
+//!   here is the GRF itself, not minus it (the moments share its sign, which leaves the
+//!   centre of pressure unchanged).
 //! - Type 1: `Fx Fy Fz Px Py Mz`, the centre of pressure given in plate axes, relative to
 //!   the measurement origin (so the surface-centre position is `P − ORIGIN`; ORIGIN is
 //!   taken as zero when absent). Type 2: `Fx Fy Fz Mx My Mz` at the measurement origin.
@@ -42,7 +46,7 @@ pub type V3 = [f64; 3];
 pub struct PlateLoad {
     /// 1-based plate number, as in the file.
     pub number: usize,
-    /// Force on the plate (applied by the subject), lab frame, N.
+    /// Ground reaction force on the subject, lab frame, N (`R` times the force channels).
     pub force_n: Vec<V3>,
     /// Centre of pressure on the working surface, lab frame, m; `NaN` where Fz is zero.
     pub cop_m: Vec<V3>,
