@@ -159,9 +159,9 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
 /// Rank the stored horses for a rider (API.md "Matching").
 #[utoipa::path(
     post, path = "/api/v1/matches", tag = "predictions",
-    request_body = serde_json::Value,
+    request_body = super::schemas::MatchRequestDoc,
     responses(
-        (status = 200, description = "Ranked horses, best first, and excluded horses with their reasons", body = serde_json::Value),
+        (status = 200, description = "Ranked horses, best first, and excluded horses with their reasons", body = super::schemas::MatchResponseDoc),
         (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),

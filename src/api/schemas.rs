@@ -427,3 +427,158 @@ pub struct TrialUploadFormDoc {
     /// `full` or `approximate`.
     pub model: Option<String>,
 }
+
+/// Where a prediction came from (MODEL.md §8), best first.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = PredictionSource)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictionSourceDoc {
+    Fitted,
+    BreedMass,
+    BreedTemplate,
+}
+
+/// A target range; either end may be open.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = TargetRange)]
+pub struct TargetRangeDoc {
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+/// The rider.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Rider)]
+pub struct RiderDoc {
+    /// Body mass, kg, in (0, 250].
+    #[schema(exclusive_minimum = 0.0, maximum = 250.0)]
+    pub mass_kg: f64,
+    /// Height, m; recorded, not used in the ranking.
+    pub height_m: Option<f64>,
+}
+
+/// What the rider's therapy needs. Forces are for this rider (MODEL.md §9). Soft targets
+/// rank; `horse_height_m`, `max_load_ratio`, `breeds`, `require_sound` and `sources` exclude.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Needs)]
+pub struct NeedsDoc {
+    pub peak_force_n: Option<TargetRangeDoc>,
+    pub dynamic_load_factor: Option<TargetRangeDoc>,
+    pub range_n: Option<TargetRangeDoc>,
+    pub stride_frequency_hz: Option<TargetRangeDoc>,
+    pub horse_height_m: Option<TargetRangeDoc>,
+    /// Largest rider mass / horse mass, in (0, 1]; default 0.20.
+    #[schema(exclusive_minimum = 0.0, maximum = 1.0)]
+    pub max_load_ratio: Option<f64>,
+    pub breeds: Option<Vec<String>>,
+    /// Exclude horses whose GRF symmetry index is above 5 %; default true.
+    pub require_sound: Option<bool>,
+    pub sources: Option<Vec<PredictionSourceDoc>>,
+}
+
+/// `POST /matches` body.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = MatchRequest)]
+pub struct MatchRequestDoc {
+    pub rider: RiderDoc,
+    pub needs: Option<NeedsDoc>,
+    /// Ranked horses to return, 1..=500; default 50.
+    #[schema(minimum = 1, maximum = 500)]
+    pub limit: Option<u32>,
+}
+
+/// A matching criterion.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Criterion)]
+#[serde(rename_all = "snake_case")]
+pub enum CriterionDoc {
+    Prediction,
+    LoadRatio,
+    Breed,
+    Source,
+    Soundness,
+    HorseHeightM,
+    PeakForceN,
+    RangeN,
+    DynamicLoadFactor,
+    StrideFrequencyHz,
+}
+
+/// One criterion checked for a horse.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Check)]
+pub struct CheckDoc {
+    pub criterion: CriterionDoc,
+    /// Hard criteria exclude; soft ones rank.
+    pub hard: bool,
+    /// The horse's value (for the rider, for forces); `null` when unknown.
+    pub value: Option<f64>,
+    pub target: TargetRangeDoc,
+    /// `null`: could not be checked (the value is unknown).
+    pub pass: Option<bool>,
+    /// The criterion's contribution to the score (0 for hard criteria).
+    pub share: f64,
+    pub note: Option<String>,
+}
+
+/// A horse in a ranking.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = HorseRef)]
+pub struct HorseRefDoc {
+    pub id: String,
+    pub name: String,
+    pub breed: String,
+    pub mass_kg: f64,
+    pub height_m: Option<f64>,
+}
+
+/// A horse's predicted figures for this rider (MODEL.md §9).
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = RiderNumbers)]
+pub struct RiderNumbersDoc {
+    pub peak_force_n: f64,
+    pub range_n: f64,
+    pub dynamic_load_factor: f64,
+    pub stride_frequency_hz: f64,
+}
+
+/// One ranked horse.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = MatchItem)]
+pub struct MatchItemDoc {
+    pub horse: HorseRefDoc,
+    /// In [0, 1].
+    pub score: f64,
+    pub predicted: RiderNumbersDoc,
+    pub checks: Vec<CheckDoc>,
+    pub source: PredictionSourceDoc,
+}
+
+/// Why a horse was excluded.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Reason)]
+pub struct ReasonDoc {
+    pub criterion: CriterionDoc,
+    pub message: String,
+}
+
+/// An excluded horse and every hard criterion it fails.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = Excluded)]
+pub struct ExcludedDoc {
+    pub horse_id: String,
+    pub name: String,
+    pub reasons: Vec<ReasonDoc>,
+}
+
+/// `POST /matches` answer: the best matches first, every excluded horse with its reasons.
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = MatchResponse)]
+pub struct MatchResponseDoc {
+    pub items: Vec<MatchItemDoc>,
+    /// Horses that passed every hard criterion; `items` holds the first `limit`.
+    pub ranked_total: u64,
+    pub excluded: Vec<ExcludedDoc>,
+    /// The linear-scaling assumption behind the rider's forces.
+    pub assumption: String,
+}
