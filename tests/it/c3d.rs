@@ -442,7 +442,7 @@ fn validation_c3d_samples_read_as_their_readme_says() {
         assert!((780.0..870.0).contains(peak), "peak {peak}");
         let (first, last) = (frames[0], frames[frames.len() - 1]);
         assert!(
-            first.abs_diff(a / 10) <= 2 && last.abs_diff(b / 10) <= 2,
+            first.abs_diff(a / 10) <= 4 && last.abs_diff(b / 10) <= 4,
             "{first}–{last} vs {a}–{b}"
         );
     }

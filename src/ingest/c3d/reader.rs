@@ -445,7 +445,20 @@ fn read_data(c3d: &mut C3d, b: Bytes) -> Result<(), C3dError> {
     let (mut offsets, mut scales, mut gen_scale) = (Vec::new(), Vec::new(), 1.0);
     let mut unsigned = false;
     if analog_used > 0 {
-        let arate = c3d.number("ANALOG:RATE")?;
+        let arate = match c3d.param("ANALOG:RATE") {
+            Some(_) => c3d.number("ANALOG:RATE")?,
+            // Old files (the c3d.org INT sample) leave it to the header's word 10, the
+            // analog samples per frame.
+            None => match b.u16(18, "the header")? {
+                0 => return err("C3D parameter ANALOG:RATE is missing"),
+                spf => {
+                    c3d.warnings.push(format!(
+                        "C3D parameter ANALOG:RATE is missing: the header's {spf} analog samples per frame are used"
+                    ));
+                    spf as f64 * rate
+                }
+            },
+        };
         let ratio = arate / rate;
         if !(arate.is_finite() && arate > 0.0)
             || (ratio - ratio.round()).abs() > 1e-6
