@@ -1,6 +1,7 @@
 //! The one integration-test binary. Tests that read the workplace's `../shared` skip,
 //! saying so, when it is absent (see `support::shared_dir`).
 
+mod c3d;
 mod cli;
 mod ingest;
 mod fit_coverage;
