@@ -122,7 +122,9 @@ echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' '
 for _ in $(seq 1 1800); do
   Q=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs_queue_depth /{print $2}')
   R=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs{status="running"}/{print $2}')
-  [ "${Q:-1}" = 0 ] && [ "${R:-0}" = 0 ] && break
+  # Trial jobs are in /metrics; the recompute jobs are read from the database itself.
+  P=$(python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); print(c.execute(\"SELECT count(*) FROM jobs WHERE status IN ('queued','running')\").fetchone()[0])" "$WORK/match.db")
+  [ "${Q:-1}" = 0 ] && [ "${R:-0}" = 0 ] && [ "${P:-1}" = 0 ] && break
   sleep 0.5
 done
 echo "trials processed and predictions recomputed $(python3 -c "import time; print(round(time.time() - $UP_START, 2))") s after the first upload"
@@ -130,7 +132,7 @@ curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | grep -E '^horseback_jo
 curl -fsS "${AUTH[@]}" "$BASE/breeds" | python3 -c '
 import json, sys
 for b in json.load(sys.stdin):
-    print(f"  breed {b[\"breed_key\"]:<14} horses {b[\"horses\"]:>5}  fitted {b[\"fitted_horses\"]:>4}  source {b[\"source\"]}")'
+    print("  breed %-14s horses %5d  fitted %4d  source %s" % (b["breed_key"], b["horses"], b["fitted_horses"], b["source"]))'
 
 cat >"$WORK/typical.json" <<'EOF'
 {"rider": {"mass_kg": 70}, "needs": {"dynamic_load_factor": {"min": 1.0, "max": 1.4}, "range_n": {"min": 20, "max": 60},

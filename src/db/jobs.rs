@@ -129,12 +129,13 @@ pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
         .await
 }
 
-/// Jobs by status.
+/// Trial jobs by status (recompute jobs are not counted: `/metrics` and `/readyz` speak of
+/// the upload queue).
 pub async fn counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
     sqlx::query_as::<_, StatusCounts>(
         "SELECT COALESCE(SUM(status = 'queued'), 0) AS queued, COALESCE(SUM(status = 'running'), 0) AS running,
                 COALESCE(SUM(status = 'done'), 0) AS done, COALESCE(SUM(status = 'failed'), 0) AS failed
-         FROM jobs",
+         FROM jobs WHERE trial_id IS NOT NULL",
     )
     .fetch_one(pool)
     .await
@@ -167,10 +168,13 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
     let mut tx = begin_write(pool).await?;
     // One statement picks and marks the job: SQLite has no `SKIP LOCKED`, but the write
     // lock makes the sub-select and the update one step, so two workers never get the same job.
+    // Trial jobs go first: a recompute waits for the trials queued before and after it, so
+    // that one recompute covers a whole burst of uploads.
     let claimed = sqlx::query_as::<_, Claimed>(
         "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = ?1,
                          finished_at = NULL, claimed_by = ?2, heartbeat_at = ?1
-         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= ?1 ORDER BY run_after, id LIMIT 1)
+         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= ?1
+                     ORDER BY trial_id IS NULL, run_after, id LIMIT 1)
          RETURNING id, kind, trial_id, subject, attempts, max_attempts",
     )
     .bind(&at)

@@ -114,6 +114,8 @@ pub struct Queue {
     /// Wakes idle workers when a job is queued.
     notify: Notify,
     pub outcomes: Outcomes,
+    /// The same for prediction recompute jobs (kept apart: `outcomes` counts trials).
+    pub recompute_outcomes: Outcomes,
     /// Workers currently running their loop, and how many were started.
     alive: AtomicUsize,
     started: AtomicUsize,
@@ -126,6 +128,7 @@ impl Queue {
             config,
             notify: Notify::new(),
             outcomes: Outcomes::default(),
+            recompute_outcomes: Outcomes::default(),
             alive: AtomicUsize::new(0),
             started: AtomicUsize::new(0),
         })
@@ -404,9 +407,14 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
             "this server cannot run jobs of kind `{kind}`"
         ))),
     };
+    let outcomes = if job.kind == PROCESS_TRIAL {
+        &queue.outcomes
+    } else {
+        &queue.recompute_outcomes
+    };
     let recorded = match outcome {
         Ok(Some(breed_key)) => {
-            queue.outcomes.done.fetch_add(1, Ordering::Relaxed);
+            outcomes.done.fetch_add(1, Ordering::Relaxed);
             info!("job done");
             if job.kind == PROCESS_TRIAL {
                 on_horse_changed(db, queue, &[breed_key]).await;
@@ -415,17 +423,17 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
         }
         // Not held any more (released, or the trial deleted): nothing to record.
         Ok(None) => {
-            queue.outcomes.lost.fetch_add(1, Ordering::Relaxed);
+            outcomes.lost.fetch_add(1, Ordering::Relaxed);
             warn!("job result not stored: the job is no longer held by this worker (released, or its trial deleted)");
             return;
         }
         Err(Failure::Final(reason)) => {
-            queue.outcomes.failed.fetch_add(1, Ordering::Relaxed);
+            outcomes.failed.fetch_add(1, Ordering::Relaxed);
             info!(reason = %reason, "job failed");
             db::jobs::fail(db, job, worker, &reason).await
         }
         Err(Failure::Transient(e)) if job.attempts < job.max_attempts => {
-            queue.outcomes.retried.fetch_add(1, Ordering::Relaxed);
+            outcomes.retried.fetch_add(1, Ordering::Relaxed);
             let delay = queue.backoff(job.attempts);
             warn!(error = %e, retry_in_s = delay.as_secs_f64(), "job failed for a transient reason; retrying");
             let at = db::timestamp(time::OffsetDateTime::now_utc() + delay);
@@ -436,7 +444,7 @@ async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
             db::jobs::retry_later(db, job, worker, &note, &at).await
         }
         Err(Failure::Transient(e)) => {
-            queue.outcomes.failed.fetch_add(1, Ordering::Relaxed);
+            outcomes.failed.fetch_add(1, Ordering::Relaxed);
             let reason = format!(
                 "gave up after {} attempts; the last failed with: {e}",
                 job.attempts

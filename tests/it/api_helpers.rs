@@ -266,10 +266,22 @@ impl TestApp {
     }
 
     /// Run every runnable job to completion (no worker pool).
+    /// Run every runnable job (trials, then the prediction recomputes they queue); returns
+    /// how many trial jobs finished (done or failed) meanwhile.
     pub async fn run_jobs(&self) -> usize {
+        let finished = || async {
+            sqlx::query_scalar::<_, i64>(
+                "SELECT count(*) FROM jobs WHERE trial_id IS NOT NULL AND status IN ('done', 'failed')",
+            )
+            .fetch_one(&self.state.db)
+            .await
+            .expect("count finished trial jobs")
+        };
+        let before = finished().await;
         jobs::run_until_idle(&self.state.db, &self.state.queue)
             .await
-            .expect("run the jobs")
+            .expect("run the jobs");
+        (finished().await - before) as usize
     }
 
     /// Rows per table and a digest of the rows that handlers change, to show that a

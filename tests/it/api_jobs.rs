@@ -8,6 +8,12 @@ use super::api_helpers::{synth_csv, TestApp};
 
 async fn queued_trial(app: &TestApp, seed: u64) -> (String, String) {
     let horse = app.horse(&format!("H{seed}"), "Quarter Horse", 500.0).await;
+    // These tests are about the trial queue: the horse's queued prediction recompute is
+    // taken out, so that trial jobs are the only ones to claim.
+    sqlx::query("DELETE FROM jobs WHERE kind = 'recompute_predictions' AND status = 'queued'")
+        .execute(&app.state.db)
+        .await
+        .expect("drop the recompute job");
     let a = app
         .body(
             Method::POST,
@@ -151,7 +157,10 @@ async fn two_claims_never_take_the_same_job() {
                 .await
                 .expect("claim")
             {
-                got.push(j.id);
+                // The horse's prediction recompute is claimed too (last); only trials count.
+                if j.trial_id.is_some() {
+                    got.push(j.id);
+                }
             }
             got
         }));

@@ -393,7 +393,10 @@ async fn a_burst_of_changes_to_one_breed_queues_one_recompute() {
     assert_eq!(before, 0);
     assert_eq!(queued("haflinger").await, 1);
     assert_eq!(queued("arab").await, 1);
-    assert_eq!(app.run_jobs().await, 2);
+    let ran = horseback::jobs::run_until_idle(&app.state.db, &app.state.queue)
+        .await
+        .expect("run the jobs");
+    assert_eq!(ran, 2);
     // None left, and a new change queues again.
     assert_eq!(queued("haflinger").await, 0);
     app.horse("H5", "Haflinger", 460.0).await;

@@ -316,7 +316,7 @@ async fn reprocessing_queues_a_new_job_and_keeps_one_result() {
     let t = app.get(&format!("/api/v1/trials/{trial_id}")).await.json();
     assert_eq!(t["status"], "done");
     assert_eq!(t["job_id"], job.as_str());
-    assert_eq!(app.count("jobs").await, 2);
+    assert_eq!(app.count("jobs WHERE trial_id IS NOT NULL").await, 2);
     assert_eq!(app.count("trial_results").await, 1);
     assert_eq!(app.count("fits").await, 1);
 }

@@ -144,9 +144,9 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
         };
         assert_eq!(q("SELECT count(*) FROM trials").await, 25);
         assert_eq!(q("SELECT count(*) FROM trial_uploads").await, 25);
-        assert_eq!(q("SELECT count(*) FROM jobs").await, 25);
+        assert_eq!(q("SELECT count(*) FROM jobs WHERE trial_id IS NOT NULL").await, 25);
         assert_eq!(
-            q("SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')").await,
+            q("SELECT count(*) FROM jobs WHERE trial_id IS NOT NULL AND status IN ('queued', 'running')").await,
             0
         );
         assert_eq!(q("SELECT count(*) FROM trial_results").await, 24);
