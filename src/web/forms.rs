@@ -367,6 +367,18 @@ fn option_fields() -> Vec<Field> {
         ),
         Field::new("marker_map", "Marker names (JSON)", Kind::Textarea)
             .help("Only when your markers have other names, e.g. {\"LF_hoof\": \"fore_coffin\"}."),
+        Field::new("axes", "C3D axes (forward, up)", Kind::Text)
+            .help("C3D files only: the lab axes pointing forward and up, e.g. x,z (the default) or y,z."),
+        Field::new(
+            "travel",
+            "C3D direction of travel",
+            Kind::Select(vec![
+                (String::new(), "Found from the markers".into()),
+                ("+".into(), "Along the forward axis (+)".into()),
+                ("-".into(), "Against it (−)".into()),
+            ]),
+        )
+        .help("C3D files only."),
     ]
 }
 

@@ -638,3 +638,41 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
     let a = app.get("/match?rider_mass_kg=60&max_load_ratio=3").await;
     assert_page(&a, 422, &["id=\"max_load_ratio-error\""]);
 }
+
+#[tokio::test]
+async fn a_c3d_file_uploaded_through_the_form_is_processed_like_a_csv() {
+    let app = TestApp::new().await;
+    let id = app.horse("Cee", "Thoroughbred", 500.0).await;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c3d/synth_two_rotated.c3d");
+    let bytes = std::fs::read(&path).expect("the C3D fixture");
+    let body = multipart(
+        "walk.c3d",
+        "application/octet-stream",
+        &bytes,
+        &[
+            ("csrf_token", ""),
+            ("side", "left"),
+            ("marker_map", r#"{"LF_Hoof": "fore_coffin", "LH_Hoof": "hind_coffin"}"#),
+            ("axes", "y,z"),
+            ("travel", ""),
+        ],
+    );
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let job = a.header("location").expect("location").to_string();
+    assert_eq!(app.run_jobs().await, 1);
+    let done = app.get(&job).await;
+    assert_page(&done, 200, &["Done", "Open the trial"]);
+    let trials = app.get(&format!("/api/v1/horses/{id}/trials")).await.json();
+    let t = &trials["items"][0];
+    assert_eq!(t["status"], "done", "{trials}");
+    assert_eq!(t["file_name"], "walk.c3d", "{trials}");
+    let raw = app
+        .get(&format!("/api/v1/trials/{}/raw", t["id"].as_str().expect("id")))
+        .await;
+    assert_eq!(raw.header("content-type"), Some("application/octet-stream"));
+    assert_eq!(raw.body, bytes, "the upload is kept byte for byte");
+    // The upload form shows the C3D fields.
+    let form = app.get(&format!("/horses/{id}/upload")).await;
+    assert_page(&form, 200, &["name=\"axes\"", "name=\"travel\""]);
+}
