@@ -117,6 +117,27 @@ async fn path(c: &Client) -> String {
     c.current_url().await.expect("the url").path().to_string()
 }
 
+/// Click `e` and wait (up to 30 s) until the browser has left the page and loaded the next:
+/// a click returns before the navigation it starts has finished, and on a loaded machine
+/// the next page may take a while.
+async fn click_through(c: &Client, e: fantoccini::elements::Element) {
+    let before = c.current_url().await.expect("the url").to_string();
+    e.click().await.expect("click");
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(30) {
+        let now = c.current_url().await.expect("the url").to_string();
+        let ready = c
+            .execute("return document.readyState", vec![])
+            .await
+            .map(|v| v == "complete")
+            .unwrap_or(false);
+        if now != before && ready {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium() {
     let required = std::env::var("HORSEBACK_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
@@ -172,12 +193,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     if path(&c).await == "/login" {
         shot(&c, "login").await;
         fill(&c, "token", &server.token).await;
-        c.find(Locator::Css("form button[type=submit]"))
-            .await
-            .expect("the sign-in button")
-            .click()
-            .await
-            .expect("click");
+        click_through(
+            &c,
+            c.find(Locator::Css("form button[type=submit]"))
+                .await
+                .expect("the sign-in button"),
+        )
+        .await;
     }
 
     // 1. Add a horse through the form.
@@ -193,23 +215,25 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         user.contains("Sign out"),
         "the header names the signed-in user: {user:?}"
     );
-    c.find(Locator::LinkText("Add a horse"))
-        .await
-        .expect("the add link")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Add a horse"))
+            .await
+            .expect("the add link"),
+    )
+    .await;
     assert_eq!(path(&c).await, "/horses/new");
     fill(&c, "name", "Stella").await;
     fill(&c, "breed", "Thoroughbred").await;
     fill(&c, "mass_kg", "535").await;
     fill(&c, "height_m", "1.63").await;
-    c.find(Locator::Css("form.form button[type=submit]"))
-        .await
-        .expect("save")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("save"),
+    )
+    .await;
     let horse_path = path(&c).await;
     assert!(
         horse_path.starts_with("/horses/") && horse_path.len() > 20,
@@ -225,12 +249,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     assert_eq!(h1, "Stella");
 
     // 2. Upload a synthetic trial through the form.
-    c.find(Locator::LinkText("Upload a trial"))
-        .await
-        .expect("the upload link")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Upload a trial"))
+            .await
+            .expect("the upload link"),
+    )
+    .await;
     shot(&c, "upload").await;
     c.find(Locator::Id("file"))
         .await
@@ -245,12 +270,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         .await
         .expect("select");
     fill(&c, "speed_m_s", "1.5").await;
-    c.find(Locator::Css("form.form button[type=submit]"))
-        .await
-        .expect("upload")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("upload"),
+    )
+    .await;
     let job_path = path(&c).await;
     assert!(
         job_path.starts_with("/jobs/"),
@@ -276,12 +302,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "result").await;
 
     // 4. The trial page: its plots load; the downloads are links.
-    c.find(Locator::LinkText("Open the trial"))
-        .await
-        .expect("link")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Open the trial"))
+            .await
+            .expect("link"),
+    )
+    .await;
     assert!(path(&c).await.starts_with("/trials/"));
     assert_eq!(
         wait_images(&c).await,
@@ -323,27 +350,29 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "horse").await;
 
     // 6. Match a rider and open the top horse.
-    c.find(Locator::LinkText("Match a rider"))
-        .await
-        .expect("nav")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Match a rider"))
+            .await
+            .expect("nav"),
+    )
+    .await;
     fill(&c, "rider_mass_kg", "60").await;
     fill(&c, "peak_force_n_min", "100").await;
-    c.find(Locator::Css("form.form button[type=submit]"))
-        .await
-        .expect("find horses")
-        .click()
-        .await
-        .expect("click");
+    click_through(
+        &c,
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("find horses"),
+    )
+    .await;
     let top = c
         .find(Locator::Css("ol.matches > li h3 a"))
         .await
         .expect("a ranked horse");
     assert_eq!(top.text().await.expect("text"), "Stella");
     shot(&c, "match").await;
-    top.click().await.expect("open the top horse");
+    click_through(&c, top).await;
     assert_eq!(path(&c).await, horse_path);
 
     // 7. The lists, and the 360 px layout.
