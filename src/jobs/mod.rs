@@ -258,18 +258,6 @@ pub async fn recompute_breed(db: &SqlitePool, breed_key: &str) -> anyhow::Result
     Ok(scope.len())
 }
 
-/// Recompute every horse's prediction and every breed model now, without the queue (the
-/// command line, and tests).
-pub async fn recompute_predictions(db: &SqlitePool) -> anyhow::Result<()> {
-    for key in db::predictions::breed_keys(db).await? {
-        recompute_breed(db, &key).await?;
-    }
-    if db::predictions::breed_keys(db).await?.is_empty() {
-        db::predictions::replace_for(db, &[], &[], &[]).await?;
-    }
-    Ok(())
-}
-
 /// The running workers.
 pub struct WorkerPool {
     handles: Vec<JoinHandle<()>>,
