@@ -130,13 +130,23 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     } else {
         None
     };
-    let state = AppState::with_auth(pool.clone(), queue.clone(), config.api.clone(), config.auth.clone());
+    let state = AppState::with_auth(
+        pool.clone(),
+        queue.clone(),
+        config.api.clone(),
+        config.auth.clone(),
+    );
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
-    // Predictions stored by an older model version, or by a process that stopped before
-    // its recompute jobs ran, may be stale: queue a recompute of every breed (deduplicated).
-    match jobs::recompute_all_breeds(&pool, &queue).await {
-        Ok(n) => info!(breeds = n, "prediction recompute queued"),
-        Err(e) => warn!(error = %e, "queueing the prediction recompute at start failed; the next change retries it"),
+    // Predictions stored by an older model version (or before predictions were stored)
+    // are stale: queue one recompute of every horse.
+    match jobs::recompute_if_stale(&pool, &queue).await {
+        Ok(true) => {
+            info!("the stored predictions may be stale: a recompute of every horse is queued")
+        }
+        Ok(false) => {}
+        Err(e) => {
+            warn!(error = %e, "queueing the prediction recompute at start failed; the next change retries it")
+        }
     }
     if !config.no_demo {
         let app = state.clone();
@@ -179,7 +189,11 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
 
 /// Say on the console how access works for this run: the first admin token (printed once,
 /// on stderr, framed; never a log line), or a loud warning that authentication is off.
-fn announce_access(auth: &crate::auth::AuthConfig, first_admin: Option<&str>, addr: std::net::SocketAddr) {
+fn announce_access(
+    auth: &crate::auth::AuthConfig,
+    first_admin: Option<&str>,
+    addr: std::net::SocketAddr,
+) {
     let rule = "=".repeat(78);
     if !auth.enabled {
         warn!("AUTHENTICATION IS OFF (--no-auth): every request is an admin; for local experiments only");

@@ -64,8 +64,12 @@ pub(crate) async fn insert_in(
 }
 
 /// The kind of the job that recomputes the predictions of one breed's horses (its
-/// `subject` is the breed key) and the stored breed models.
+/// `subject` is the breed key; [`RECOMPUTE_ALL`] for every horse) and the stored breed
+/// models.
 pub const RECOMPUTE_PREDICTIONS: &str = "recompute_predictions";
+/// The subject of a recompute of every horse (the key of the all-horses model, which no
+/// breed key can equal).
+pub const RECOMPUTE_ALL: &str = crate::model::prediction::ALL_HORSES_KEY;
 
 /// Queue a [`RECOMPUTE_PREDICTIONS`] job for each breed key in `breed_keys`, unless one for
 /// that breed is already waiting (deduplicated: a burst of changes to a breed costs one
@@ -97,6 +101,51 @@ pub async fn enqueue_recompute(
     }
     tx.commit().await?;
     Ok(queued)
+}
+
+/// The recompute jobs waiting and runnable now, by id with their subjects: a recompute
+/// that reads the population after this call covers them (see [`finish_covered`]).
+pub async fn queued_recomputes(
+    pool: &SqlitePool,
+) -> Result<Vec<(String, Option<String>)>, sqlx::Error> {
+    sqlx::query_as(
+        "SELECT id, subject FROM jobs WHERE kind = ? AND status = 'queued' AND run_after <= ? ORDER BY id",
+    )
+    .bind(RECOMPUTE_PREDICTIONS)
+    .bind(now())
+    .fetch_all(pool)
+    .await
+}
+
+/// Mark the jobs `ids` `done` if they are still waiting: a recompute by `worker` that read
+/// the population after they were queued covered their breeds. Returns how many it marked
+/// (one claimed meanwhile by another worker runs as usual).
+pub async fn finish_covered(
+    pool: &SqlitePool,
+    ids: &[String],
+    worker: &str,
+) -> Result<u64, sqlx::Error> {
+    if ids.is_empty() {
+        return Ok(0);
+    }
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let mut n = 0;
+    for id in ids {
+        n += sqlx::query(
+            "UPDATE jobs SET status = 'done', progress = 1, error = NULL, started_at = ?1, finished_at = ?1,
+                             claimed_by = ?2, heartbeat_at = ?1
+             WHERE id = ?3 AND status = 'queued'",
+        )
+        .bind(&at)
+        .bind(worker)
+        .bind(id)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+    }
+    tx.commit().await?;
+    Ok(n)
 }
 
 /// Mark a running job that has no trial `done`. `false` when this worker no longer holds it.

@@ -9,7 +9,9 @@ use sqlx::SqlitePool;
 
 use super::{begin_write, now, results};
 use crate::model::matching::{HorseCandidate, PredictedNumbers};
-use crate::model::prediction::{BreedModel, HorseData, Prediction, PredictionSource, Symmetry};
+use crate::model::prediction::{
+    BreedModel, HorseData, Prediction, PredictionSource, Symmetry, TrialSummary,
+};
 use crate::model::reference::breed_key;
 
 /// The `source` column's text for a source (its CHECK constraint's values).
@@ -36,8 +38,9 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
             .fetch_all(pool)
             .await?;
-    let trials: Vec<(String, String)> = sqlx::query_as(
-        "SELECT t.id, t.horse_id FROM trials t JOIN trial_results r ON r.trial_id = t.id
+    let trials: Vec<(String, String, Option<String>)> = sqlx::query_as(
+        "SELECT t.id, t.horse_id, r.prediction_input FROM trials t
+         JOIN trial_results r ON r.trial_id = t.id
          WHERE t.status = 'done' ORDER BY t.id",
     )
     .fetch_all(pool)
@@ -53,17 +56,48 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
             trials: Vec::new(),
         })
         .collect();
-    for (trial_id, horse_id) in trials {
-        let result = match results::find_full(pool, &trial_id).await {
-            Ok(Some(r)) => r,
-            Ok(None) | Err(sqlx::Error::Decode(_)) => continue,
-            Err(e) => return Err(e),
+    for (trial_id, horse_id, input) in trials {
+        let stored = input.and_then(|s| serde_json::from_str::<TrialSummary>(&s).ok());
+        let summary = match stored {
+            Some(s) => s,
+            None => match derive_prediction_input(pool, &trial_id).await? {
+                Some(s) => s,
+                None => continue,
+            },
         };
         if let Ok(i) = out.binary_search_by(|h| h.id.as_str().cmp(&horse_id)) {
-            out[i].trials.push(result.summary(trial_id));
+            out[i].trials.push(summary);
         }
     }
     Ok(out)
+}
+
+/// The prediction input of a result stored before the `prediction_input` column (or whose
+/// input no longer decodes), from the full stored result; filled in so that the next read
+/// is cheap. `None` when the result is gone or does not decode either (it is skipped, as
+/// before). A failed fill-in (a read-only database) costs only speed.
+async fn derive_prediction_input(
+    pool: &SqlitePool,
+    trial_id: &str,
+) -> Result<Option<TrialSummary>, sqlx::Error> {
+    let result = match results::find_full(pool, trial_id).await {
+        Ok(Some(r)) => r,
+        Ok(None) | Err(sqlx::Error::Decode(_)) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let summary = result.summary(trial_id);
+    if let Ok(json) = serde_json::to_string(&summary) {
+        let filled =
+            sqlx::query("UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?")
+                .bind(json)
+                .bind(trial_id)
+                .execute(pool)
+                .await;
+        if let Err(e) = filled {
+            tracing::warn!(trial_id, error = %e, "could not store the prediction input of a trial");
+        }
+    }
+    Ok(Some(summary))
 }
 
 /// What matching reads of a stored prediction (the `candidate` column): its numbers and
@@ -74,37 +108,58 @@ struct CandidateColumn {
     symmetry: Option<Symmetry>,
 }
 
-/// Replace the stored predictions of the horses in `scope` by `rows` (horse id, stored
-/// prediction) and the stored breed models by `models`, in one short transaction. Horses
-/// of `scope` not in `rows` lose theirs (nothing can be predicted for them); horses
-/// outside `scope` keep theirs. Rows of horses deleted meanwhile are skipped.
+/// A [`StoredPrediction`] encoded for its row: made where the prediction is computed (off
+/// the async threads), so that a recompute holds compact text, not the structs.
+#[derive(Debug, Clone)]
+pub struct EncodedPrediction {
+    horse_id: String,
+    source: &'static str,
+    json: String,
+    candidate: String,
+    model_version: String,
+}
+
+impl StoredPrediction {
+    /// The row of horse `horse_id`'s prediction.
+    pub fn encode(&self, horse_id: &str) -> Result<EncodedPrediction, serde_json::Error> {
+        let candidate = CandidateColumn {
+            prediction: PredictedNumbers::from_prediction(&self.prediction),
+            symmetry: self.symmetry.clone(),
+        };
+        Ok(EncodedPrediction {
+            horse_id: horse_id.to_string(),
+            source: source_name(self.prediction.source),
+            json: serde_json::to_string(self)?,
+            candidate: serde_json::to_string(&candidate)?,
+            model_version: self.prediction.model_version.clone(),
+        })
+    }
+}
+
+/// Replace the stored predictions of the horses in `scope` by `rows`, and, when `models`
+/// is given, the stored breed models by them, in one short transaction. Horses of `scope`
+/// not in `rows` lose theirs (nothing can be predicted for them); horses outside `scope`
+/// keep theirs. Rows of horses deleted meanwhile are skipped.
 pub async fn replace_for(
     pool: &SqlitePool,
     scope: &[String],
-    rows: &[(String, StoredPrediction)],
-    models: &[BreedModel],
+    rows: &[EncodedPrediction],
+    models: Option<&[BreedModel]>,
 ) -> Result<(), sqlx::Error> {
     let encode = |e: serde_json::Error| sqlx::Error::Encode(Box::new(e));
-    let encoded: Vec<(&str, &'static str, String, String, &str)> = rows
-        .iter()
-        .map(|(id, p)| {
-            let candidate = CandidateColumn {
-                prediction: PredictedNumbers::from_prediction(&p.prediction),
-                symmetry: p.symmetry.clone(),
-            };
-            Ok((
-                id.as_str(),
-                source_name(p.prediction.source),
-                serde_json::to_string(p).map_err(encode)?,
-                serde_json::to_string(&candidate).map_err(encode)?,
-                p.prediction.model_version.as_str(),
-            ))
+    let models: Option<Vec<(&str, String)>> = models
+        .map(|models| {
+            models
+                .iter()
+                .map(|m| {
+                    Ok((
+                        m.breed_key.as_str(),
+                        serde_json::to_string(m).map_err(encode)?,
+                    ))
+                })
+                .collect::<Result<_, sqlx::Error>>()
         })
-        .collect::<Result<_, sqlx::Error>>()?;
-    let models: Vec<(&str, String)> = models
-        .iter()
-        .map(|m| Ok((m.breed_key.as_str(), serde_json::to_string(m).map_err(encode)?)))
-        .collect::<Result<_, sqlx::Error>>()?;
+        .transpose()?;
     let at = now();
     let mut tx = begin_write(pool).await?;
     for id in scope {
@@ -113,26 +168,28 @@ pub async fn replace_for(
             .execute(&mut *tx)
             .await?;
     }
-    for (id, source, json, candidate, version) in encoded {
+    for row in rows {
         sqlx::query(
             "INSERT INTO predictions (horse_id, source, prediction, model_version, updated_at, candidate)
              SELECT id, ?2, ?3, ?4, ?5, ?6 FROM horses WHERE id = ?1
              ON CONFLICT (horse_id) DO UPDATE SET source = excluded.source, prediction = excluded.prediction,
                  model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate",
         )
-        .bind(id)
-        .bind(source)
-        .bind(json)
-        .bind(version)
+        .bind(&row.horse_id)
+        .bind(row.source)
+        .bind(&row.json)
+        .bind(&row.model_version)
         .bind(&at)
-        .bind(candidate)
+        .bind(&row.candidate)
         .execute(&mut *tx)
         .await?;
     }
-    sqlx::query("DELETE FROM breed_models")
-        .execute(&mut *tx)
-        .await?;
-    for (position, (key, json)) in models.into_iter().enumerate() {
+    if models.is_some() {
+        sqlx::query("DELETE FROM breed_models")
+            .execute(&mut *tx)
+            .await?;
+    }
+    for (position, (key, json)) in models.into_iter().flatten().enumerate() {
         sqlx::query(
             "INSERT INTO breed_models (breed_key, position, model, updated_at) VALUES (?, ?, ?, ?)",
         )
@@ -149,10 +206,9 @@ pub async fn replace_for(
 /// The stored breed models, in the order the recompute made them (by breed key, then the
 /// all-horses model).
 pub async fn breed_models(pool: &SqlitePool) -> Result<Vec<BreedModel>, sqlx::Error> {
-    let rows: Vec<String> =
-        sqlx::query_scalar("SELECT model FROM breed_models ORDER BY position")
-            .fetch_all(pool)
-            .await?;
+    let rows: Vec<String> = sqlx::query_scalar("SELECT model FROM breed_models ORDER BY position")
+        .fetch_all(pool)
+        .await?;
     rows.iter()
         .map(|s| serde_json::from_str(s).map_err(|e| sqlx::Error::Decode(Box::new(e))))
         .collect()
@@ -166,11 +222,20 @@ pub async fn generation(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
         .await
 }
 
-/// The breed keys of every stored horse (each once, sorted).
-pub async fn breed_keys(pool: &SqlitePool) -> Result<Vec<String>, sqlx::Error> {
-    sqlx::query_scalar("SELECT DISTINCT breed_key FROM horses ORDER BY breed_key")
-        .fetch_all(pool)
-        .await
+/// Whether the stored predictions may be stale: one was made by a model version other
+/// than `model_version`, horses exist but no breed model is stored, or a horse has no
+/// prediction while processed trials exist (so one may be possible).
+pub async fn stale(pool: &SqlitePool, model_version: &str) -> Result<bool, sqlx::Error> {
+    sqlx::query_scalar(
+        "SELECT EXISTS (SELECT 1 FROM predictions WHERE model_version != ?)
+             OR (EXISTS (SELECT 1 FROM horses) AND NOT EXISTS (SELECT 1 FROM breed_models))
+             OR (EXISTS (SELECT 1 FROM trial_results)
+                 AND EXISTS (SELECT 1 FROM horses h
+                             WHERE NOT EXISTS (SELECT 1 FROM predictions p WHERE p.horse_id = h.id)))",
+    )
+    .bind(model_version)
+    .fetch_one(pool)
+    .await
 }
 
 /// The stored prediction of a horse, if any.
@@ -185,21 +250,6 @@ pub async fn find(
             .await?;
     row.map(|s| serde_json::from_str(&s).map_err(|e| sqlx::Error::Decode(Box::new(e))))
         .transpose()
-}
-
-/// Every stored prediction, by horse id.
-pub async fn all(pool: &SqlitePool) -> Result<Vec<(String, StoredPrediction)>, sqlx::Error> {
-    let rows: Vec<(String, String)> =
-        sqlx::query_as("SELECT horse_id, prediction FROM predictions ORDER BY horse_id")
-            .fetch_all(pool)
-            .await?;
-    rows.into_iter()
-        .map(|(id, s)| {
-            serde_json::from_str(&s)
-                .map(|p| (id, p))
-                .map_err(|e| sqlx::Error::Decode(Box::new(e)))
-        })
-        .collect()
 }
 
 /// Every stored horse as matching sees it: its record, predicted numbers and symmetry

@@ -88,6 +88,7 @@ pub async fn store(
     }
     let summary = serde_json::to_string(&summary).map_err(encode)?;
     let series = serde_json::to_string(&result.series).map_err(encode)?;
+    let prediction_input = serde_json::to_string(&result.summary(trial_id)).map_err(encode)?;
     let at = now();
     let mut tx = begin_write(pool).await?;
     let held = sqlx::query(
@@ -113,8 +114,9 @@ pub async fn store(
         "INSERT OR REPLACE INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
             stride_frequency_hz, stride_estimated, hind_phase, fore_top_force_peak_n, hip_force_peak_n, fore_grf_z_peak_n,
             hind_grf_z_peak_n, back_force_peak_n, back_force_min_n, back_force_mean_n, back_force_range_n, dynamic_load_factor,
-            back_force_peaks, coefficients_source, fit_r, fit_rmse_n, fit_thesis_acceptance, summary, series, computed_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            back_force_peaks, coefficients_source, fit_r, fit_rmse_n, fit_thesis_acceptance, summary, series, prediction_input,
+            computed_at)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
     )
     .bind(trial_id)
     .bind(&result.model_version)
@@ -145,6 +147,7 @@ pub async fn store(
     .bind(result.fit.as_ref().map(|f| f.thesis_acceptance))
     .bind(&summary)
     .bind(&series)
+    .bind(&prediction_input)
     .bind(&at)
     .execute(&mut *tx)
     .await?;

@@ -177,28 +177,34 @@ pub async fn on_horse_changed(db: &SqlitePool, queue: &Queue, breed_keys: &[Stri
     }
 }
 
-/// Queue a recompute of every stored breed (at start: predictions stored by an older
-/// model version, or by a process that stopped mid-recompute, are refreshed).
-pub async fn recompute_all_breeds(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
-    let keys = db::predictions::breed_keys(db).await?;
-    let n = db::jobs::enqueue_recompute(db, &keys).await?;
+/// At start: queue one recompute of every horse ([`db::jobs::RECOMPUTE_ALL`]) when the
+/// stored predictions may be stale (made by another model version, missing breed models,
+/// or a horse without a prediction while processed trials exist). A recompute a stopped
+/// process left running is re-queued with the other running jobs, so it needs no help.
+pub async fn recompute_if_stale(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error> {
+    if !db::predictions::stale(db, crate::model::MODEL_VERSION).await? {
+        return Ok(false);
+    }
+    let n = db::jobs::enqueue_recompute(db, &[db::jobs::RECOMPUTE_ALL.to_string()]).await?;
     if n > 0 {
         queue.wake();
     }
-    Ok(n)
+    Ok(true)
 }
 
-/// Which horses a recompute for `breed_key` re-predicts: the breed's own horses, and every
-/// horse whose prediction draws on the whole population (its breed has no fitted horse,
-/// so it uses the all-horses model, or it has no trial with joint forces and its breed has
-/// none, so its template is every horse's trials). Those change whenever any breed does.
+/// Which horses a recompute for `breed_keys` re-predicts: the breeds' own horses (every
+/// horse when they include [`db::jobs::RECOMPUTE_ALL`]), and every horse whose prediction
+/// draws on the whole population (its breed has no fitted horse, so it uses the
+/// all-horses model, or it has no trial with joint forces and its breed has none, so its
+/// template is every horse's trials). Those change whenever any breed does.
 pub fn recompute_scope(
-    breed_key: &str,
+    breed_keys: &[String],
     population: &[crate::model::prediction::HorseData],
     models: &[crate::model::prediction::BreedModel],
 ) -> Vec<usize> {
     use crate::model::prediction::BreedModelSource;
     use crate::model::reference::breed_key as key_of;
+    let every = breed_keys.iter().any(|k| k == db::jobs::RECOMPUTE_ALL);
     let breeds_with_jrfs: std::collections::HashSet<String> = population
         .iter()
         .filter(|h| h.trials.iter().any(|t| t.jrfs().is_some()))
@@ -214,7 +220,8 @@ pub fn recompute_scope(
         .enumerate()
         .filter(|(_, h)| {
             let key = key_of(&h.breed);
-            key == breed_key
+            every
+                || breed_keys.contains(&key)
                 || (h.fitted_coefficients().is_none() && global_model.contains(key.as_str()))
                 || (!breeds_with_jrfs.contains(&key))
         })
@@ -222,40 +229,81 @@ pub fn recompute_scope(
         .collect()
 }
 
+/// Horses whose predictions a recompute writes per transaction: memory stays bounded by
+/// this many encoded predictions (about 25 kB each), and other writers (uploads) wait for
+/// one chunk at most, not for the whole recompute.
+pub const RECOMPUTE_CHUNK: usize = 256;
+
+/// One chunk of a recompute, ready to store.
+struct RecomputeChunk {
+    scope: Vec<String>,
+    rows: Vec<db::predictions::EncodedPrediction>,
+    /// Every breed model, with the first chunk.
+    models: Option<Vec<crate::model::prediction::BreedModel>>,
+}
+
 /// Recompute the predictions and symmetry of the horses [`recompute_scope`] names for
-/// `breed_key`, and every breed model, and store them in one short transaction. The
-/// population is read first and computed off the async threads.
-pub async fn recompute_breed(db: &SqlitePool, breed_key: &str) -> anyhow::Result<usize> {
+/// `breed_keys`, and every breed model, and store them. Returns how many horses were in
+/// scope.
+///
+/// The population is read once, then computed on a blocking thread that hands over
+/// [`RECOMPUTE_CHUNK`] horses at a time; each chunk is stored in its own short
+/// transaction (the breed models with the first). So while a recompute runs, a reader can
+/// see some horses predicted from the new population and some still from the one before,
+/// each prediction complete in itself; when it ends, all are current. A recompute that
+/// stops half-way (an error, a killed process) leaves its job to be run again, which
+/// writes everything anew.
+pub async fn recompute_breeds(db: &SqlitePool, breed_keys: &[String]) -> anyhow::Result<usize> {
     // One recompute at a time in this process: a read made before another worker's write
     // must not overwrite what that worker stored after reading more.
     static RECOMPUTE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
     let _serial = RECOMPUTE.lock().await;
     let population = db::predictions::population(db).await?;
-    let key = breed_key.to_string();
-    let (scope, rows, models) = tokio::task::spawn_blocking(move || {
-        use crate::model::prediction::{breed_models, predict, symmetry};
+    let keys = breed_keys.to_vec();
+    // Room for one chunk ahead: the next is computed while the last is written.
+    let (send, mut chunks) = tokio::sync::mpsc::channel::<anyhow::Result<RecomputeChunk>>(1);
+    let compute = tokio::task::spawn_blocking(move || {
+        use crate::model::prediction::{breed_models, predict_with, symmetry, Templates};
         let models = breed_models(&population);
-        let scope = recompute_scope(&key, &population, &models);
-        let rows = scope
-            .iter()
-            .filter_map(|&i| {
-                let h = &population[i];
-                let prediction = predict(h, &models, &population, None)?;
-                Some((
-                    h.id.clone(),
-                    db::predictions::StoredPrediction {
+        let scope = recompute_scope(&keys, &population, &models);
+        let templates = Templates::new(&population);
+        let parts: Vec<&[usize]> = if scope.is_empty() {
+            vec![&[]]
+        } else {
+            scope.chunks(RECOMPUTE_CHUNK).collect()
+        };
+        for (n, part) in parts.into_iter().enumerate() {
+            let rows = part
+                .iter()
+                .filter_map(|&i| {
+                    let h = &population[i];
+                    let prediction = predict_with(h, &models, &templates, None)?;
+                    let stored = db::predictions::StoredPrediction {
                         prediction,
                         symmetry: symmetry(h),
-                    },
-                ))
-            })
-            .collect::<Vec<_>>();
-        let scope: Vec<String> = scope.iter().map(|&i| population[i].id.clone()).collect();
-        (scope, rows, models)
-    })
-    .await?;
-    db::predictions::replace_for(db, &scope, &rows, &models).await?;
-    Ok(scope.len())
+                    };
+                    Some(stored.encode(&h.id).map_err(anyhow::Error::from))
+                })
+                .collect::<anyhow::Result<Vec<_>>>();
+            let chunk = rows.map(|rows| RecomputeChunk {
+                scope: part.iter().map(|&i| population[i].id.clone()).collect(),
+                rows,
+                models: (n == 0).then(|| models.clone()),
+            });
+            if send.blocking_send(chunk).is_err() {
+                return; // the writer stopped (a failed write): nothing more to compute
+            }
+        }
+    });
+    let mut horses = 0;
+    while let Some(chunk) = chunks.recv().await {
+        let chunk = chunk?;
+        db::predictions::replace_for(db, &chunk.scope, &chunk.rows, chunk.models.as_deref())
+            .await?;
+        horses += chunk.scope.len();
+    }
+    compute.await?;
+    Ok(horses)
 }
 
 /// The running workers.
@@ -456,20 +504,46 @@ fn db_failure(what: &str, e: sqlx::Error) -> Failure {
     }
 }
 
-/// Run a [`RECOMPUTE_PREDICTIONS`] job: recompute its breed, then mark it done.
+/// Run a [`RECOMPUTE_PREDICTIONS`] job, together with every other recompute waiting now
+/// (one read of the population covers them all), then mark them done.
 /// `Ok(Some(breed_key))` when recorded, `Ok(None)` when the worker no longer held it.
-async fn recompute_job(db: &SqlitePool, queue: &Queue, job: &Claimed) -> Result<Option<String>, Failure> {
+async fn recompute_job(
+    db: &SqlitePool,
+    queue: &Queue,
+    job: &Claimed,
+) -> Result<Option<String>, Failure> {
     let Some(key) = job.subject.clone() else {
-        return Err(Failure::Final("a recompute job without a breed (its `subject`)".to_string()));
+        return Err(Failure::Final(
+            "a recompute job without a breed (its `subject`)".to_string(),
+        ));
     };
-    match recompute_breed(db, &key).await {
-        Ok(n) => info!(breed_key = %key, horses = n, "predictions recomputed"),
+    let waiting = db::jobs::queued_recomputes(db)
+        .await
+        .map_err(|e| db_failure("reading the queued recomputes", e))?;
+    let mut keys = vec![key.clone()];
+    keys.extend(waiting.iter().filter_map(|(_, s)| s.clone()));
+    keys.sort();
+    keys.dedup();
+    match recompute_breeds(db, &keys).await {
+        Ok(n) => info!(breed_keys = ?keys, horses = n, "predictions recomputed"),
         Err(e) => {
             return match e.downcast::<sqlx::Error>() {
                 Ok(e) => Err(db_failure("recomputing predictions", e)),
-                Err(e) => Err(Failure::Transient(format!("recomputing predictions: {e:#}"))),
+                Err(e) => Err(Failure::Transient(format!(
+                    "recomputing predictions: {e:#}"
+                ))),
             }
         }
+    }
+    let ids: Vec<String> = waiting.into_iter().map(|(id, _)| id).collect();
+    match db::jobs::finish_covered(db, &ids, &queue.instance).await {
+        Ok(n) => {
+            queue
+                .recompute_outcomes
+                .done
+                .fetch_add(n, Ordering::Relaxed);
+        }
+        Err(e) => warn!(error = %e, "could not mark the covered recomputes done; they run again"),
     }
     match db::jobs::finish(db, job, &queue.instance).await {
         Ok(true) => Ok(Some(key)),
@@ -493,7 +567,10 @@ async fn process_trial(
         Err(e) => return Err(db_failure("loading the trial", e)),
     };
     let _ = db::jobs::set_progress(db, &job.id, worker, 0.1).await;
-    let (breed_key, mass_kg) = (crate::model::reference::breed_key(&work.breed), work.mass_kg);
+    let (breed_key, mass_kg) = (
+        crate::model::reference::breed_key(&work.breed),
+        work.mass_kg,
+    );
     let started = Instant::now();
     let computed = tokio::task::spawn_blocking(move || compute(&work)).await;
     queue
@@ -562,8 +639,12 @@ mod tests {
             marker_map: [("LF_hoof".to_string(), "fore_coffin".to_string())].into(),
             model: Some(ModelKind::Approximate),
         };
-        let back: TrialOptions = serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
+        let back: TrialOptions =
+            serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
         assert_eq!(back, o);
-        assert_eq!(o.process(500.0, "Arabian").model, Some(ModelKind::Approximate));
+        assert_eq!(
+            o.process(500.0, "Arabian").model,
+            Some(ModelKind::Approximate)
+        );
     }
 }

@@ -46,8 +46,8 @@ use super::metrics::{
     normalise_101, profile_metrics, resample_periodic, ProfileMetrics, LINEAR_SCALING_ASSUMPTION,
 };
 use super::reference::{breed_key, THESIS_HORSES};
-use super::MODEL_VERSION;
 use super::Side;
+use super::MODEL_VERSION;
 
 /// The load assumed for the dynamic load factor when none is given: the thesis's 12 kg.
 pub const DEFAULT_LOAD_KG: f64 = 12.0;
@@ -438,14 +438,14 @@ pub fn breed_models(horses: &[HorseData]) -> Vec<BreedModel> {
 
 /// The model for `breed`: its own entry in `models`, else the all-horses entry, else the
 /// thesis's.
-pub fn model_for(breed: &str, models: &[BreedModel]) -> BreedModel {
+pub fn model_for<'m>(breed: &str, models: &'m [BreedModel]) -> std::borrow::Cow<'m, BreedModel> {
     let key = breed_key(breed);
     models
         .iter()
         .find(|m| m.breed_key == key)
         .or_else(|| models.iter().find(|m| m.breed_key == ALL_HORSES_KEY))
-        .cloned()
-        .unwrap_or_else(|| thesis_model(&key, breed, 0))
+        .map(std::borrow::Cow::Borrowed)
+        .unwrap_or_else(|| std::borrow::Cow::Owned(thesis_model(&key, breed, 0)))
 }
 
 /// Where a prediction's profile came from (MODEL.md §8), best first.
@@ -675,11 +675,21 @@ pub fn template_inputs(
     mass_kg: f64,
     n: usize,
 ) -> (Vec<TemplateInput>, Vec<String>) {
+    let (per_kg, trials) = inputs_per_kg(template, n);
+    (scale_inputs(&per_kg, mass_kg), trials)
+}
+
+/// [`template_inputs`] for a horse of 1 kg (N/kg): the mass-free part, which a template
+/// computes once for all the horses it predicts.
+fn inputs_per_kg(
+    template: &[(&HorseData, &TrialSummary)],
+    n: usize,
+) -> (Vec<TemplateInput>, Vec<String>) {
     let mut per_horse: BTreeMap<&str, (Vec<f64>, Vec<f64>, usize)> = BTreeMap::new();
     let mut trials = Vec::new();
     for (h, t) in template {
         let Some((f1, f2)) = t.jrfs() else { continue };
-        let s = mass_kg / h.mass_kg;
+        let s = 1.0 / h.mass_kg;
         let e = per_horse
             .entry(h.id.as_str())
             .or_insert_with(|| (vec![0.0; n], vec![0.0; n], 0));
@@ -706,30 +716,98 @@ pub fn template_inputs(
     (horses, trials)
 }
 
-/// The trials a template for `breed` draws on: the breed's trials with JRFs, else all
-/// trials with JRFs (then `false`).
-fn template_trials<'a>(
-    breed: &str,
-    all: &'a [HorseData],
-) -> (Vec<(&'a HorseData, &'a TrialSummary)>, bool) {
-    let key = breed_key(breed);
-    let with_jrfs = |same_breed: bool| -> Vec<(&'a HorseData, &'a TrialSummary)> {
-        all.iter()
-            .filter(|h| h.mass_kg > 0.0 && h.mass_kg.is_finite())
-            .filter(|h| !same_breed || breed_key(&h.breed) == key)
-            .flat_map(|h| {
-                h.trials
-                    .iter()
-                    .filter(|t| t.jrfs().is_some())
-                    .map(move |t| (h, t))
-            })
-            .collect()
-    };
-    let of_breed = with_jrfs(true);
-    if !of_breed.is_empty() {
-        return (of_breed, true);
+fn scale_inputs(per_kg: &[TemplateInput], mass_kg: f64) -> Vec<TemplateInput> {
+    let scale = |v: &[f64]| v.iter().map(|x| x * mass_kg).collect();
+    per_kg
+        .iter()
+        .map(|i| TemplateInput {
+            horse_id: i.horse_id.clone(),
+            fore_top_force_n: scale(&i.fore_top_force_n),
+            hip_force_n: scale(&i.hip_force_n),
+        })
+        .collect()
+}
+
+/// One breed template (module docs, source 3): the trials it draws on and, computed on
+/// first use, their mass-free inputs on the common stride.
+struct Template<'a> {
+    /// `false`: the all-horses template, for a breed with no trial that has JRFs.
+    same_breed: bool,
+    pairs: Vec<(&'a HorseData, &'a TrialSummary)>,
+    prepared: std::sync::OnceLock<PreparedTemplate>,
+}
+
+struct PreparedTemplate {
+    /// Samples of the common stride, and its length `n / TEMPLATE_FS_HZ`, s.
+    n: usize,
+    stride_s: f64,
+    per_kg: Vec<TemplateInput>,
+    trials: Vec<String>,
+}
+
+impl Template<'_> {
+    fn prepared(&self) -> &PreparedTemplate {
+        self.prepared.get_or_init(|| {
+            let stride_s = mean(self.pairs.iter().map(|(_, t)| t.stride_time_s))
+                .expect("a template has trials");
+            let n = ((stride_s * TEMPLATE_FS_HZ).round() as usize).max(2);
+            let (per_kg, trials) = inputs_per_kg(&self.pairs, n);
+            PreparedTemplate {
+                n,
+                stride_s: n as f64 / TEMPLATE_FS_HZ,
+                per_kg,
+                trials,
+            }
+        })
     }
-    (with_jrfs(false), false)
+}
+
+/// The breed templates of a population, grouped once (by breed key, and over all horses)
+/// so that predicting each of many horses does not search the whole population again.
+pub struct Templates<'a> {
+    by_breed: std::collections::HashMap<String, Template<'a>>,
+    all: Option<Template<'a>>,
+}
+
+impl<'a> Templates<'a> {
+    /// The templates of `all`: the trials with JRFs of horses with a usable mass.
+    pub fn new(all: &'a [HorseData]) -> Self {
+        let mut by_breed: std::collections::HashMap<String, Template<'a>> =
+            std::collections::HashMap::new();
+        let mut every = Vec::new();
+        for h in all
+            .iter()
+            .filter(|h| h.mass_kg > 0.0 && h.mass_kg.is_finite())
+        {
+            let with_jrfs: Vec<&TrialSummary> =
+                h.trials.iter().filter(|t| t.jrfs().is_some()).collect();
+            if with_jrfs.is_empty() {
+                continue;
+            }
+            let breed = by_breed
+                .entry(breed_key(&h.breed))
+                .or_insert_with(|| Template {
+                    same_breed: true,
+                    pairs: Vec::new(),
+                    prepared: std::sync::OnceLock::new(),
+                });
+            for t in with_jrfs {
+                breed.pairs.push((h, t));
+                every.push((h, t));
+            }
+        }
+        let all = (!every.is_empty()).then(|| Template {
+            same_breed: false,
+            pairs: every,
+            prepared: std::sync::OnceLock::new(),
+        });
+        Templates { by_breed, all }
+    }
+
+    /// The template for a breed key: the breed's own, else the all-horses one.
+    fn for_breed(&self, key: &str) -> Option<&Template<'a>> {
+        self.by_breed.get(key).or(self.all.as_ref())
+    }
 }
 
 /// Predict a horse's back force (MODEL.md §8; hierarchy in the module docs) for the
@@ -740,6 +818,17 @@ pub fn predict(
     horse: &HorseData,
     models: &[BreedModel],
     all: &[HorseData],
+    load_kg: Option<f64>,
+) -> Option<Prediction> {
+    predict_with(horse, models, &Templates::new(all), load_kg)
+}
+
+/// [`predict`] with the population's templates prepared once ([`Templates::new`]), for
+/// predicting many horses of one population.
+pub fn predict_with(
+    horse: &HorseData,
+    models: &[BreedModel],
+    templates: &Templates<'_>,
     load_kg: Option<f64>,
 ) -> Option<Prediction> {
     if !(horse.mass_kg > 0.0 && horse.mass_kg.is_finite()) {
@@ -815,14 +904,12 @@ pub fn predict(
         });
     }
 
-    let (template, same_breed) = template_trials(&horse.breed, all);
-    if template.is_empty() {
-        return None;
-    }
-    let stride_s = mean(template.iter().map(|(_, t)| t.stride_time_s)).expect("non-empty template");
-    let n = ((stride_s * TEMPLATE_FS_HZ).round() as usize).max(2);
-    let stride_s = n as f64 / TEMPLATE_FS_HZ;
-    let (inputs, trials) = template_inputs(&template, horse.mass_kg, n);
+    let template = templates.for_breed(&breed_key(&horse.breed))?;
+    let same_breed = template.same_breed;
+    let prepared = template.prepared();
+    let (n, stride_s) = (prepared.n, prepared.stride_s);
+    let inputs = scale_inputs(&prepared.per_kg, horse.mass_kg);
+    let trials = prepared.trials.clone();
     let whose = if same_breed {
         format!("of the breed `{}`", horse.breed)
     } else {
@@ -856,7 +943,7 @@ pub fn predict(
     let (profile, metrics, _) = summarise(&central, load_kg, UncertaintyBasis::BreedHorses, note)?;
     let (_, _, uncertainty) = summarise(&per_horse, load_kg, UncertaintyBasis::BreedHorses, note)?;
     from_horses.extend(inputs.iter().map(|i| i.horse_id.clone()));
-    let template_trials: Vec<&TrialSummary> = template.iter().map(|(_, t)| *t).collect();
+    let template_trials: Vec<&TrialSummary> = template.pairs.iter().map(|(_, t)| *t).collect();
     Some(Prediction {
         horse_id: horse.id.clone(),
         source: PredictionSource::BreedTemplate,

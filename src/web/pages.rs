@@ -102,12 +102,17 @@ pub async fn horses(
     )
     .await
     .map_err(|e| db_error(e, &chrome))?;
-    let predictions: HashMap<String, db::predictions::StoredPrediction> =
-        db::predictions::all(&state.db)
-            .await
-            .map_err(|e| db_error(e, &chrome))?
-            .into_iter()
-            .collect();
+    // The compact candidates matching holds in memory (numbers and symmetry), not every
+    // full prediction: the page shows only those.
+    let candidates = state
+        .candidates
+        .get(&state.db)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
+    let predictions: HashMap<&str, &crate::model::matching::HorseCandidate> = candidates
+        .iter()
+        .map(|c| (c.horse_id.as_str(), c))
+        .collect();
     let mut breeds: BTreeMap<String, String> = BTreeMap::new();
     for h in &page.items {
         breeds
@@ -126,14 +131,15 @@ pub async fn horses(
     let total = page.items.len();
     let mut rows = Vec::new();
     for h in page.items {
-        let p = predictions.get(&h.id);
-        let si = p
-            .and_then(|p| p.symmetry.as_ref())
+        let c = predictions.get(h.id.as_str());
+        let p = c.and_then(|c| c.prediction.as_ref());
+        let si = c
+            .and_then(|c| c.symmetry.as_ref())
             .and_then(|s| s.si_max_pct);
-        let unsound = p
-            .and_then(|p| p.symmetry.as_ref())
+        let unsound = c
+            .and_then(|c| c.symmetry.as_ref())
             .map(|s| s.possibly_unsound);
-        let src = p.map(|p| view::source_key(p.prediction.source));
+        let src = p.map(|p| view::source_key(p.source));
         let keep = breed.as_ref().is_none_or(|b| &h.breed_key == b)
             && height_min.is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
             && height_max.is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
@@ -164,10 +170,10 @@ pub async fn horses(
             mass: num(Some(h.mass_kg), 0),
             height: num(h.height_m, 2),
             source: p
-                .map(|p| view::source_words(p.prediction.source).to_string())
+                .map(|p| view::source_words(p.source).to_string())
                 .unwrap_or_else(|| "None yet".to_string()),
-            peak: num(p.map(|p| p.prediction.metrics.peak_n), 0),
-            dlf: num(p.and_then(|p| p.prediction.metrics.dynamic_load_factor), 2),
+            peak: num(p.map(|p| p.peak_force_n), 0),
+            dlf: num(p.map(|p| p.dynamic_load_factor), 2),
             symmetry: si
                 .map(|s| format!("{s:.1} %"))
                 .unwrap_or_else(|| "–".into()),

@@ -265,7 +265,6 @@ impl TestApp {
         a.json()["id"].as_str().expect("an id").to_string()
     }
 
-    /// Run every runnable job to completion (no worker pool).
     /// Run every runnable job (trials, then the prediction recomputes they queue); returns
     /// how many trial jobs finished (done or failed) meanwhile.
     pub async fn run_jobs(&self) -> usize {

@@ -272,11 +272,20 @@ fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
 }
 
 /// Upload a synthetic trial (no back sensors when `sensors` is false) and process it.
-async fn upload_synth(app: &TestApp, horse: &str, seed: u64, breed: &str, mass_kg: f64, sensors: bool) {
+async fn upload_synth(
+    app: &TestApp,
+    horse: &str,
+    seed: u64,
+    breed: &str,
+    mass_kg: f64,
+    sensors: bool,
+) {
     let mut p = horseback::synth::SynthParams::new(seed, breed, mass_kg);
     p.noise_n = 1.0;
     p.sensors = sensors;
-    let csv = horseback::synth::generate(&p).expect("synthetic trial").to_csv();
+    let csv = horseback::synth::generate(&p)
+        .expect("synthetic trial")
+        .to_csv();
     let a = app
         .body(
             axum::http::Method::POST,
@@ -321,7 +330,10 @@ async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and
         .as_f64()
         .unwrap_or_else(|| panic!("no κ ks1 in {qh}"));
     let ks1 = p["coefficients"]["ks1"].as_f64().expect("ks1");
-    assert!((ks1 - kappa * 480.0).abs() < 1e-9 * ks1.abs().max(1.0), "{ks1} vs {kappa}·480");
+    assert!(
+        (ks1 - kappa * 480.0).abs() < 1e-9 * ks1.abs().max(1.0),
+        "{ks1} vs {kappa}·480"
+    );
     // Counted in its breed, not as fitted.
     assert_eq!(qh["horses"], 4, "{qh}");
     assert_eq!(qh["fitted_horses"], 3, "{qh}");
@@ -337,7 +349,10 @@ async fn editing_or_deleting_a_horse_recomputes_the_predictions_and_breed_models
 
     // Mass doubled: the springs follow k = κ·M, so they double.
     let a = app
-        .patch_json(&format!("/api/v1/horses/{template}"), &json!({"mass_kg": 1000.0}))
+        .patch_json(
+            &format!("/api/v1/horses/{template}"),
+            &json!({"mass_kg": 1000.0}),
+        )
         .await;
     assert_eq!(a.status, 200, "{}", a.text());
     app.run_jobs().await;
@@ -351,8 +366,11 @@ async fn editing_or_deleting_a_horse_recomputes_the_predictions_and_breed_models
     }
 
     // Breed changed: it now draws on the paso fino, and the counts move.
-    app.patch_json(&format!("/api/v1/horses/{template}"), &json!({"breed": "Paso Fino", "mass_kg": 380.0}))
-        .await;
+    app.patch_json(
+        &format!("/api/v1/horses/{template}"),
+        &json!({"breed": "Paso Fino", "mass_kg": 380.0}),
+    )
+    .await;
     app.run_jobs().await;
     let moved = prediction(&app, &template).await;
     assert_eq!(moved["breed_model"]["breed_key"], "paso_fino", "{moved}");
@@ -378,7 +396,8 @@ async fn a_burst_of_changes_to_one_breed_queues_one_recompute() {
     let app = TestApp::new().await;
     let before: i64 = app.count("jobs WHERE kind = 'recompute_predictions'").await;
     for i in 0..5 {
-        app.horse(&format!("H{i}"), "Haflinger", 450.0 + i as f64).await;
+        app.horse(&format!("H{i}"), "Haflinger", 450.0 + i as f64)
+            .await;
     }
     app.horse("A", "Arab", 420.0).await;
     let queued = |kind: &'static str| {
@@ -396,7 +415,14 @@ async fn a_burst_of_changes_to_one_breed_queues_one_recompute() {
     let ran = horseback::jobs::run_until_idle(&app.state.db, &app.state.queue)
         .await
         .expect("run the jobs");
-    assert_eq!(ran, 2);
+    // The first recompute read the population after both were queued, so it covered the
+    // other breed too and marked that job done without running it again.
+    assert_eq!(ran, 1);
+    assert_eq!(
+        app.count("jobs WHERE kind = 'recompute_predictions' AND status = 'done'")
+            .await,
+        2
+    );
     // None left, and a new change queues again.
     assert_eq!(queued("haflinger").await, 0);
     app.horse("H5", "Haflinger", 460.0).await;
@@ -421,24 +447,41 @@ async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
     assert_eq!(scaled.len(), 101);
     for (b, s) in profile.iter().zip(scaled) {
         let (b, s) = (b.as_f64().expect("n"), s.as_f64().expect("n"));
-        assert!((s - b * scale).abs() < 1e-9 * s.abs().max(1.0), "{s} vs {b}·{scale}");
+        assert!(
+            (s - b * scale).abs() < 1e-9 * s.abs().max(1.0),
+            "{s} vs {b}·{scale}"
+        );
     }
     // MODEL.md §9: the rider's peak is DLF · m_r · g.
-    let dlf = base["metrics"]["dynamic_load_factor"].as_f64().expect("dlf");
+    let dlf = base["metrics"]["dynamic_load_factor"]
+        .as_f64()
+        .expect("dlf");
     let peak = r["peak_force_n"].as_f64().expect("peak");
-    assert!((peak - dlf * 66.0 * 9.81).abs() < 1e-6 * peak, "{peak} vs {dlf}·66·g");
-    assert!(r["assumption"].as_str().is_some_and(|s| s.contains("linear")), "{r}");
+    assert!(
+        (peak - dlf * 66.0 * 9.81).abs() < 1e-6 * peak,
+        "{peak} vs {dlf}·66·g"
+    );
+    assert!(
+        r["assumption"]
+            .as_str()
+            .is_some_and(|s| s.contains("linear")),
+        "{r}"
+    );
     // The same prediction otherwise; no rider profile when not asked for.
     assert_eq!(p["metrics"], base["metrics"]);
     assert!(base.get("rider_profile").is_none());
     let svg = app
-        .get(&format!("/api/v1/horses/{id}/prediction/plot.svg?rider_mass_kg=66"))
+        .get(&format!(
+            "/api/v1/horses/{id}/prediction/plot.svg?rider_mass_kg=66"
+        ))
         .await;
     assert_eq!(svg.status, 200);
     assert!(svg.text().contains("66 kg rider"), "{}", svg.text());
     for bad in ["0", "-5", "abc", "301", "NaN"] {
         let e = app
-            .get(&format!("/api/v1/horses/{id}/prediction?rider_mass_kg={bad}"))
+            .get(&format!(
+                "/api/v1/horses/{id}/prediction?rider_mass_kg={bad}"
+            ))
             .await
             .problem(422);
         assert!(e.to_string().contains("rider_mass_kg"), "{e}");
@@ -468,4 +511,116 @@ async fn matching_sees_a_horse_change_at_once() {
         .find(|e| e["horse_id"] == paso.as_str())
         .unwrap_or_else(|| panic!("paso fino not excluded: {r}"));
     assert!(why.to_string().contains("height"), "{why}");
+}
+
+#[tokio::test]
+async fn a_recompute_larger_than_one_chunk_predicts_every_horse() {
+    let app = demo().await;
+    let n = horseback::jobs::RECOMPUTE_CHUNK + 20;
+    for i in 0..n {
+        app.horse(&format!("Arab {i}"), "Arab", 400.0 + (i % 50) as f64)
+            .await;
+    }
+    app.run_jobs().await;
+    // The arab has no trial: every one is on the all-horses template, and every demo
+    // horse keeps its fitted prediction.
+    assert_eq!(
+        app.count(
+            "predictions p JOIN horses h ON h.id = p.horse_id
+             WHERE h.breed_key = 'arab' AND p.source = 'breed_template'"
+        )
+        .await,
+        n as i64
+    );
+    assert_eq!(app.count("predictions WHERE source = 'fitted'").await, 7);
+    let breeds = app.get("/api/v1/breeds").await.json();
+    assert_eq!(breed(&breeds, "arab")["horses"], n);
+    assert_eq!(app.count("breed_models").await, 5, "{breeds}");
+}
+
+#[tokio::test]
+async fn a_result_stored_without_its_prediction_input_is_filled_in_and_predicts_the_same() {
+    let app = demo().await;
+    let id = demo_id(&app, "paso_fino", 368.0).await;
+    let before = prediction(&app, &id).await;
+    let inputs = || async {
+        sqlx::query_scalar::<_, Option<String>>(
+            "SELECT prediction_input FROM trial_results ORDER BY trial_id",
+        )
+        .fetch_all(&app.state.db)
+        .await
+        .expect("read the inputs")
+    };
+    let stored = inputs().await;
+    assert!(!stored.is_empty() && stored.iter().all(Option::is_some));
+    // As a database from before the column holds them.
+    sqlx::query("UPDATE trial_results SET prediction_input = NULL")
+        .execute(&app.state.db)
+        .await
+        .expect("clear the inputs");
+    let a = app
+        .patch_json(&format!("/api/v1/horses/{id}"), &json!({"name": "Renamed"}))
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    assert!(
+        app.count("jobs WHERE kind = 'recompute_predictions' AND status = 'queued'")
+            .await
+            >= 1
+    );
+    app.run_jobs().await;
+    let parse = |v: &[Option<String>]| -> Vec<Value> {
+        v.iter()
+            .map(|s| serde_json::from_str(s.as_deref().expect("filled in")).expect("JSON"))
+            .collect()
+    };
+    assert_eq!(parse(&inputs().await), parse(&stored));
+    let after = prediction(&app, &id).await;
+    assert_eq!(after["metrics"], before["metrics"]);
+    assert_eq!(after["profile"], before["profile"]);
+    assert_eq!(after["from_trials"], before["from_trials"]);
+}
+
+#[tokio::test]
+async fn a_start_queues_a_full_recompute_only_when_the_stored_predictions_are_stale() {
+    use horseback::db::predictions::stale;
+    use horseback::jobs::recompute_if_stale;
+    use horseback::model::MODEL_VERSION;
+    let app = demo().await;
+    let (db, queue) = (&app.state.db, &app.state.queue);
+    assert!(!stale(db, MODEL_VERSION).await.expect("check"));
+    assert!(!recompute_if_stale(db, queue).await.expect("check"));
+    assert_eq!(app.count("jobs WHERE status = 'queued'").await, 0);
+    // One prediction from an older model version: every horse is recomputed once.
+    sqlx::query(
+        "UPDATE predictions SET model_version = '0.0.0-old'
+         WHERE horse_id = (SELECT min(horse_id) FROM predictions)",
+    )
+    .execute(db)
+    .await
+    .expect("age one prediction");
+    assert!(recompute_if_stale(db, queue).await.expect("check"));
+    assert!(recompute_if_stale(db, queue).await.expect("check"));
+    assert_eq!(
+        app.count(
+            "jobs WHERE kind = 'recompute_predictions' AND status = 'queued' AND subject = '*'"
+        )
+        .await,
+        1,
+        "queued once, however often it is asked"
+    );
+    app.run_jobs().await;
+    assert!(!stale(db, MODEL_VERSION).await.expect("check"));
+    assert_eq!(
+        app.count(&format!(
+            "predictions WHERE model_version != '{MODEL_VERSION}'"
+        ))
+        .await,
+        0
+    );
+    // A horse without a prediction while trials exist is stale too.
+    sqlx::query("DELETE FROM predictions WHERE horse_id = (SELECT min(horse_id) FROM predictions)")
+        .execute(db)
+        .await
+        .expect("drop one prediction");
+    assert!(stale(db, MODEL_VERSION).await.expect("check"));
 }

@@ -190,7 +190,8 @@ fn a_breed_without_fitted_horses_uses_all_fitted_horses_and_with_none_the_thesis
     let expected = (576.0 * 131.0 + 535.0 * 122.0) / (576.0f64.powi(2) + 535.0f64.powi(2));
     assert_relative_eq!(tb.kappa.ks1, expected, epsilon = 1e-12);
     // A breed the thesis did not study, nothing fitted: its six sound horses.
-    let m = model_for("Fjord", &breed_models(&[]));
+    let none = breed_models(&[]);
+    let m = model_for("Fjord", &none);
     assert_eq!(m.source, BreedModelSource::Thesis);
     assert_eq!(
         m.from_horses.len(),
