@@ -7,7 +7,7 @@
 //! Run: `cargo bench --bench matching`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use horseback::model::matching::{HorseCandidate, PredictedNumbers};
+use horseback::model::matching::{Candidates, HorseCandidate, PredictedNumbers};
 use horseback::model::prediction::{PredictionSource, Symmetry};
 use horseback::model::reference::breed_key;
 use horseback::requests::matching::{run_match, MatchRequest};
@@ -82,7 +82,7 @@ fn request(json: &str) -> MatchRequest {
 }
 
 fn bench(c: &mut Criterion) {
-    let horses = population(10_000);
+    let horses = Candidates::new(population(10_000));
     let typical = request(
         r#"{"rider": {"mass_kg": 55}, "needs": {"peak_force_n": {"min": 600, "max": 800},
             "stride_frequency_hz": {"max": 0.95}, "horse_height_m": {"max": 1.7}}, "limit": 50}"#,

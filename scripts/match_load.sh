@@ -10,7 +10,9 @@
 #      per-breed recompute jobs run as the horses and trials arrive.
 #   3. wrk drives POST /api/v1/matches for DURATION s at each connection count, with two
 #      requests: a typical rider (soft targets, top 20) and a heavy rider for whom most
-#      horses are excluded by the load ratio (every exclusion's reasons written).
+#      horses are excluded by the load ratio (every exclusion's reasons written); and the
+#      typical one again with `Accept-Encoding: gzip`, as browsers and most HTTP clients
+#      send it (wrk does not by default).
 #   4. The server's peak resident memory (VmHWM) over the whole run.
 #
 # Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
@@ -95,7 +97,8 @@ with open(out, "w") as f:
     # The first n_trials horses (all breeds alike) get trials: id, breed, mass, sensors, both sides.
     for i in range(n_trials):
         b = horses[i]
-        f.write(f"{ids[i]}\t{b['breed']}\t{b['mass_kg']}\t{i % 2}\t{int(i % 10 == 0)}\n")
+        # Sensors on every other horse of each breed (so every breed has fitted horses).
+        f.write(f"{ids[i]}\t{b['breed']}\t{b['mass_kg']}\t{(i // len(breeds)) % 2}\t{int(i % 10 == 0)}\n")
 EOF
 echo "horses created in $(python3 -c "import time; print(round(time.time() - $START, 2))") s"
 
@@ -141,26 +144,30 @@ EOF
 cat >"$WORK/heavy.json" <<'EOF'
 {"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20}
 EOF
+echo "== server memory once the population is made and every job ran (kB): $(grep -E 'VmHWM|VmRSS' /proc/$SERVER/status | tr -s ' \n' ' ')"
 echo "== one answer of each (ranked, excluded, ranked_total):"
 for R in typical heavy; do
   curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" |
     python3 -c "import json,sys; a=json.load(sys.stdin); print('  $R:', len(a['items']), len(a['excluded']), a.get('ranked_total'))"
 done
-for R in typical heavy; do
+for R in typical heavy typical_gzip; do
+  BODY=$R; [ "$R" = typical_gzip ] && BODY=typical
   cat >"$WORK/$R.lua" <<EOF
 wrk.method = "POST"
 wrk.headers["Content-Type"] = "application/json"
+$( [ "$R" = typical_gzip ] && echo 'wrk.headers["Accept-Encoding"] = "gzip"' )
 $( [ -n "$TOKEN" ] && echo "wrk.headers[\"Authorization\"] = \"Bearer $TOKEN\"" )
-local f = io.open("$WORK/$R.json", "r")
+local f = io.open("$WORK/$BODY.json", "r")
 wrk.body = f:read("*a")
 f:close()
 EOF
 done
 for C in $CONNECTIONS; do
-  for R in typical heavy; do
+  for R in typical heavy typical_gzip; do
     echo "== POST /matches ($R rider, ${DURATION}s, 1 wrk thread, $C connections)"
     wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/$R.lua" "$BASE/matches" | tee "$WORK/wrk_${R}_$C.txt"
   done
 done
+echo "== server memory at the end (kB): $(grep -E 'VmHWM|VmRSS' /proc/$SERVER/status | tr -s ' \n' ' ')"
 echo "== server memory (kB): peak $(grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1)"
 echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -569,7 +569,7 @@ fn backup_error(e: crate::db::backup::BackupError) -> CliError {
     }
 }
 
-fn match_candidates(url: &str) -> Result<Vec<crate::model::matching::HorseCandidate>, CliError> {
+fn match_candidates(url: &str) -> Result<crate::model::matching::Candidates, CliError> {
     let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -582,7 +582,7 @@ fn match_candidates(url: &str) -> Result<Vec<crate::model::matching::HorseCandid
             .await
             .map_err(|e| other("reading the horses of", &e))?;
         pool.close().await;
-        Ok(c)
+        Ok(crate::model::matching::Candidates::new(c))
     })
 }
 

@@ -39,6 +39,10 @@ pub struct App {
     /// The horses as matching sees them, held in memory while the database says they are
     /// current (see [`crate::db::predictions::CandidateCache`]).
     pub candidates: crate::db::predictions::CandidateCache,
+    /// Matches computed at once: one per core. A match is CPU work, so more at once only
+    /// adds memory (a heavy answer holds a few MB while it is written); the others wait
+    /// their turn without holding a thread.
+    pub match_slots: tokio::sync::Semaphore,
     pub config: ApiConfig,
     /// Who may do what: on/off, cookie and session settings (`crate::auth`).
     pub auth: AuthConfig,
@@ -63,6 +67,9 @@ impl AppState {
             queue,
             metrics: HttpMetrics::default(),
             candidates: Default::default(),
+            match_slots: tokio::sync::Semaphore::new(
+                std::thread::available_parallelism().map_or(2, |n| n.get()),
+            ),
             config,
             auth,
             shutting_down: AtomicBool::new(false),

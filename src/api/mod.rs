@@ -182,7 +182,9 @@ pub fn app(state: AppState) -> Router {
                 )
                 .layer(PropagateRequestIdLayer::x_request_id())
                 .layer(axum::middleware::from_fn_with_state(state.clone(), middleware::track_metrics))
-                .layer(CompressionLayer::new())
+                // Fastest: a match answer over 10,000 horses is ~150 kB of JSON, and the
+                // default gzip level cost 3 ms of CPU per answer (docs/PERFORMANCE.md).
+                .layer(CompressionLayer::new().quality(tower_http::CompressionLevel::Fastest))
                 .layer(axum::middleware::from_fn(middleware::problem_json))
                 .layer(CatchPanicLayer::custom(middleware::panic_response))
                 .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))

@@ -170,8 +170,48 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
 pub async fn create_match(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<MatchRequest>,
-) -> Result<Json<MatchResponse>, ApiError> {
+) -> Result<Response, ApiError> {
+    let (candidates, _slot) = match_inputs(&state).await?;
+    // Ranked and written to JSON off the async threads: an answer that lists thousands of
+    // excluded horses takes a few milliseconds to write.
+    let body = tokio::task::spawn_blocking(move || {
+        let response = run_match(&req, &candidates)?;
+        let mut body = Vec::with_capacity(
+            1024 + 900 * response.items.len() + 160 * response.excluded.len(),
+        );
+        serde_json::to_writer(&mut body, &response)
+            .map_err(|e| ApiError::internal(format!("writing the match answer: {e}")))?;
+        Ok::<_, ApiError>(body)
+    })
+    .await??;
+    Ok((
+        [(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))],
+        body,
+    )
+        .into_response())
+}
+
+/// The current candidates and a match slot (held while the match runs).
+async fn match_inputs(
+    state: &AppState,
+) -> Result<
+    (
+        std::sync::Arc<crate::model::matching::Candidates>,
+        tokio::sync::SemaphorePermit<'_>,
+    ),
+    ApiError,
+> {
     let candidates = state.candidates.get(&state.db).await?;
-    let response = tokio::task::spawn_blocking(move || run_match(&req, &candidates)).await??;
-    Ok(Json(response))
+    let slot = state
+        .match_slots
+        .acquire()
+        .await
+        .map_err(|e| ApiError::internal(format!("the match slots are closed: {e}")))?;
+    Ok((candidates, slot))
+}
+
+/// [`create_match`]'s answer as a value, for the web page.
+pub async fn match_response(state: &AppState, req: MatchRequest) -> Result<MatchResponse, ApiError> {
+    let (candidates, _slot) = match_inputs(&state).await?;
+    Ok(tokio::task::spawn_blocking(move || run_match(&req, &candidates)).await??)
 }

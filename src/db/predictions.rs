@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use sqlx::SqlitePool;
 
 use super::{begin_write, now, results};
-use crate::model::matching::{HorseCandidate, PredictedNumbers};
+use crate::model::matching::{Candidates, HorseCandidate, PredictedNumbers};
 use crate::model::prediction::{
     BreedModel, HorseData, Prediction, PredictionSource, Symmetry, TrialSummary,
 };
@@ -287,7 +287,7 @@ pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::
 /// one tiny query and the scoring, not a read of every horse.
 #[derive(Debug, Default)]
 pub struct CandidateCache {
-    held: tokio::sync::RwLock<Option<(i64, std::sync::Arc<Vec<HorseCandidate>>)>>,
+    held: tokio::sync::RwLock<Option<(i64, std::sync::Arc<Candidates>)>>,
     /// One reload at a time: concurrent requests that find it stale wait for that one.
     reload: tokio::sync::Mutex<()>,
 }
@@ -297,7 +297,7 @@ impl CandidateCache {
     pub async fn get(
         &self,
         pool: &SqlitePool,
-    ) -> Result<std::sync::Arc<Vec<HorseCandidate>>, sqlx::Error> {
+    ) -> Result<std::sync::Arc<Candidates>, sqlx::Error> {
         let now = generation(pool).await?;
         if let Some((g, c)) = self.held.read().await.as_ref() {
             if *g == now {
@@ -313,7 +313,7 @@ impl CandidateCache {
         // Read the generation before the rows: a change in between makes the next call
         // reload again rather than keep rows older than the generation they are filed under.
         let g = generation(pool).await?;
-        let fresh = std::sync::Arc::new(candidates(pool).await?);
+        let fresh = std::sync::Arc::new(Candidates::new(candidates(pool).await?));
         *self.held.write().await = Some((g, fresh.clone()));
         Ok(fresh)
     }

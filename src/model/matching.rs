@@ -188,11 +188,29 @@ pub struct RiderNumbers {
 
 /// The figures of `p` for a rider of `rider_mass_kg`.
 pub fn rider_numbers(p: &PredictedNumbers, rider_mass_kg: f64) -> RiderNumbers {
+    rider_values(
+        p.dynamic_load_factor,
+        p.range_n,
+        p.load_kg,
+        p.stride_frequency_hz,
+        rider_mass_kg,
+    )
+}
+
+/// [`rider_numbers`] from the figures themselves (the one formula for both the pass over
+/// every horse and the checks written out, so that they agree to the last bit).
+fn rider_values(
+    dynamic_load_factor: f64,
+    range_n: f64,
+    load_kg: f64,
+    stride_frequency_hz: f64,
+    rider_mass_kg: f64,
+) -> RiderNumbers {
     RiderNumbers {
-        peak_force_n: rider_peak_force_n(p.dynamic_load_factor, rider_mass_kg),
-        range_n: p.range_n * rider_mass_kg / p.load_kg,
-        dynamic_load_factor: p.dynamic_load_factor,
-        stride_frequency_hz: p.stride_frequency_hz,
+        peak_force_n: rider_peak_force_n(dynamic_load_factor, rider_mass_kg),
+        range_n: range_n * rider_mass_kg / load_kg,
+        dynamic_load_factor,
+        stride_frequency_hz,
     }
 }
 
@@ -273,27 +291,131 @@ fn unsound(c: &HorseCandidate) -> bool {
     c.symmetry.as_ref().is_some_and(|s| s.possibly_unsound)
 }
 
-/// Whether `c` passes every hard criterion (no allocation).
-fn passes(c: &HorseCandidate, k: &Criteria) -> bool {
-    let Some(p) = &c.prediction else { return false };
-    let ratio = load_ratio(c, k);
-    if too_heavy(ratio, k.max_load_ratio) {
-        return false;
+/// Candidates ready to rank: in horse-id order (so that ties break by position), with the
+/// few figures that the hard criteria and the score read packed apart, so that the pass
+/// over every horse reads 56 bytes a horse rather than its whole record. Built once when
+/// the candidates are loaded, not per request.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Candidates {
+    list: Vec<HorseCandidate>,
+    keys: Vec<Key>,
+    texts: Vec<Texts>,
+    /// The distinct breed keys; [`Key::breed`] indexes them.
+    breeds: Vec<String>,
+}
+
+/// A candidate's figures as the exclusion messages write them (`{}` of the mass and height).
+#[derive(Debug, Clone, PartialEq)]
+struct Texts {
+    mass: String,
+    height: String,
+}
+
+/// What [`rank`]'s pass over every horse reads of one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Key {
+    mass_kg: f64,
+    /// NaN when unknown.
+    height_m: f64,
+    dynamic_load_factor: f64,
+    range_n: f64,
+    load_kg: f64,
+    stride_frequency_hz: f64,
+    breed: u32,
+    /// `None`: nothing predicted.
+    source: Option<PredictionSource>,
+    unsound: bool,
+}
+
+impl Candidates {
+    /// Sort `list` by horse id and pack its keys.
+    pub fn new(mut list: Vec<HorseCandidate>) -> Self {
+        list.sort_by(|a, b| a.horse_id.cmp(&b.horse_id));
+        let mut breeds: Vec<String> = list.iter().map(|c| c.breed_key.clone()).collect();
+        breeds.sort();
+        breeds.dedup();
+        let keys = list
+            .iter()
+            .map(|c| {
+                let breed = breeds
+                    .binary_search(&c.breed_key)
+                    .expect("every breed key is listed") as u32;
+                let p = c.prediction.as_ref();
+                Key {
+                    mass_kg: c.mass_kg,
+                    height_m: c.height_m.unwrap_or(f64::NAN),
+                    dynamic_load_factor: p.map_or(f64::NAN, |p| p.dynamic_load_factor),
+                    range_n: p.map_or(f64::NAN, |p| p.range_n),
+                    load_kg: p.map_or(f64::NAN, |p| p.load_kg),
+                    stride_frequency_hz: p.map_or(f64::NAN, |p| p.stride_frequency_hz),
+                    breed,
+                    source: p.map(|p| p.source),
+                    unsound: unsound(c),
+                }
+            })
+            .collect();
+        let texts = list
+            .iter()
+            .map(|c| Texts {
+                mass: c.mass_kg.to_string(),
+                height: c.height_m.map(|h| h.to_string()).unwrap_or_default(),
+            })
+            .collect();
+        Candidates {
+            list,
+            keys,
+            texts,
+            breeds,
+        }
     }
-    if k.breed_keys
+
+    /// The candidates, by horse id.
+    pub fn as_slice(&self) -> &[HorseCandidate] {
+        &self.list
+    }
+
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+}
+
+impl From<Vec<HorseCandidate>> for Candidates {
+    fn from(list: Vec<HorseCandidate>) -> Self {
+        Candidates::new(list)
+    }
+}
+
+/// Per request: which breeds (by [`Candidates`]' index) the criteria allow.
+fn allowed_breeds(k: &Criteria, breeds: &[String]) -> Option<Vec<bool>> {
+    k.breed_keys
         .as_ref()
-        .is_some_and(|b| !b.contains(&c.breed_key))
-    {
+        .map(|allowed| breeds.iter().map(|b| allowed.contains(b)).collect())
+}
+
+/// Whether a horse passes every hard criterion (no allocation). `breeds`: the allowed
+/// breeds by index, `None` for any.
+fn passes(key: &Key, k: &Criteria, breeds: Option<&[bool]>) -> bool {
+    let Some(source) = key.source else {
+        return false;
+    };
+    if too_heavy(k.rider_mass_kg / key.mass_kg, k.max_load_ratio) {
         return false;
     }
-    if k.sources.as_ref().is_some_and(|s| !s.contains(&p.source)) {
+    if breeds.is_some_and(|b| !b[key.breed as usize]) {
         return false;
     }
-    if k.require_sound && unsound(c) {
+    if k.sources.as_ref().is_some_and(|s| !s.contains(&source)) {
         return false;
     }
-    if let (Some(t), Some(h)) = (&k.horse_height_m, c.height_m) {
-        if !t.contains(h) {
+    if k.require_sound && key.unsound {
+        return false;
+    }
+    if let Some(t) = &k.horse_height_m {
+        if !key.height_m.is_nan() && !t.contains(key.height_m) {
             return false;
         }
     }
@@ -332,50 +454,144 @@ fn soft_count(k: &Criteria) -> usize {
 
 /// The score of a horse with prediction `p` (module docs).
 pub fn score(p: &PredictedNumbers, k: &Criteria) -> f64 {
-    let r = rider_numbers(p, k.rider_mass_kg);
+    score_of(&rider_numbers(p, k.rider_mass_kg), k)
+}
+
+fn score_of(r: &RiderNumbers, k: &Criteria) -> f64 {
     let n = soft_count(k);
     if n == 0 {
         return 1.0;
     }
-    let sum: f64 = soft_targets(k, &r)
+    let sum: f64 = soft_targets(k, r)
         .iter()
         .filter_map(|(_, t, v)| t.map(|t| t.score(*v)))
         .sum();
     sum / n as f64
 }
 
-/// Best first: score, then source confidence, then horse id, then position.
-fn order(a: &(f64, u8, usize), b: &(f64, u8, usize), cands: &[HorseCandidate]) -> Ordering {
-    b.0.total_cmp(&a.0)
-        .then(a.1.cmp(&b.1))
-        .then_with(|| cands[a.2].horse_id.cmp(&cands[b.2].horse_id))
-        .then(a.2.cmp(&b.2))
+/// The soft targets a request gives, in [`soft_targets`]' order, by the index of the
+/// rider value each reads: made once per request for the pass over every horse.
+struct SoftTargets {
+    targets: [(usize, Target); 4],
+    n: usize,
 }
 
-/// Rank `candidates` by `k`, returning the best `limit` and every excluded horse.
-pub fn rank(k: &Criteria, candidates: &[HorseCandidate], limit: usize) -> Ranking {
-    let mut scored: Vec<(f64, u8, usize)> = Vec::with_capacity(candidates.len());
-    let mut excluded = Vec::new();
-    for (i, c) in candidates.iter().enumerate() {
-        match (&c.prediction, passes(c, k)) {
-            (Some(p), true) => scored.push((score(p, k), p.source.rank(), i)),
-            _ => excluded.push(Excluded {
-                horse_id: c.horse_id.clone(),
-                name: c.name.clone(),
-                reasons: reasons(c, k),
-            }),
+impl SoftTargets {
+    fn new(k: &Criteria) -> Self {
+        let mut targets = [(0, Target::default()); 4];
+        let mut n = 0;
+        let given = [
+            k.peak_force_n,
+            k.range_n,
+            k.dynamic_load_factor,
+            k.stride_frequency_hz,
+        ];
+        for (which, t) in given.into_iter().enumerate() {
+            if let Some(t) = t {
+                targets[n] = (which, t);
+                n += 1;
+            }
+        }
+        SoftTargets { targets, n }
+    }
+}
+
+/// [`score`] of a packed horse: the same sum in the same order, so the same bits.
+fn key_score(key: &Key, k: &Criteria, soft: &SoftTargets) -> f64 {
+    if soft.n == 0 {
+        return 1.0;
+    }
+    let r = rider_values(
+        key.dynamic_load_factor,
+        key.range_n,
+        key.load_kg,
+        key.stride_frequency_hz,
+        k.rider_mass_kg,
+    );
+    let values = [
+        r.peak_force_n,
+        r.range_n,
+        r.dynamic_load_factor,
+        r.stride_frequency_hz,
+    ];
+    let sum: f64 = soft.targets[..soft.n]
+        .iter()
+        .map(|(which, t)| t.score(values[*which]))
+        .sum();
+    sum / soft.n as f64
+}
+
+/// A ranked horse in the selection of the best: score, source rank, position.
+#[derive(Debug, Clone, Copy)]
+struct Ranked(f64, u8, u32);
+
+/// Best first ("less" is better): score, then source confidence, then position (the
+/// horse id's order in [`Candidates`]).
+impl Ord for Ranked {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0)
+            .then(self.1.cmp(&o.1))
+            .then(self.2.cmp(&o.2))
+    }
+}
+
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl PartialEq for Ranked {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+
+impl Eq for Ranked {}
+
+/// Rank `candidates` by `k`, returning the best `limit` and every excluded horse (in
+/// horse-id order). One pass keeps the best `limit` in a heap whose top is the worst of
+/// them, so a horse that does not make the list costs one comparison.
+pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
+    let breeds = allowed_breeds(k, &candidates.breeds);
+    let soft = SoftTargets::new(k);
+    let mut best: std::collections::BinaryHeap<Ranked> =
+        std::collections::BinaryHeap::with_capacity(limit.min(candidates.len()) + 1);
+    let mut ranked_total = 0;
+    let mut failed: Vec<u32> = Vec::new();
+    for (i, key) in candidates.keys.iter().enumerate() {
+        match key.source {
+            Some(source) if passes(key, k, breeds.as_deref()) => {
+                ranked_total += 1;
+                let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
+                if best.len() < limit {
+                    best.push(r);
+                } else if let Some(mut worst) = best.peek_mut() {
+                    if r < *worst {
+                        *worst = r;
+                    }
+                }
+            }
+            _ => failed.push(i as u32),
         }
     }
-    let ranked_total = scored.len();
-    let limit = limit.min(scored.len());
-    if limit > 0 && limit < scored.len() {
-        scored.select_nth_unstable_by(limit - 1, |a, b| order(a, b, candidates));
-    }
-    scored.truncate(limit);
-    scored.sort_unstable_by(|a, b| order(a, b, candidates));
+    let texts = ReasonTexts::new(k);
+    let excluded = failed
+        .iter()
+        .map(|&i| {
+            let c = &candidates.list[i as usize];
+            Excluded {
+                horse_id: c.horse_id.clone(),
+                name: c.name.clone(),
+                reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
+            }
+        })
+        .collect();
+    let candidates = candidates.as_slice();
+    let scored = best.into_sorted_vec();
     let items = scored
         .iter()
-        .map(|&(s, _, i)| item(&candidates[i], k, s))
+        .map(|&Ranked(s, _, i)| item(&candidates[i as usize], k, s))
         .collect();
     Ranking {
         items,
@@ -487,22 +703,58 @@ fn fmt_target(t: &Target) -> String {
     }
 }
 
-/// Every hard criterion `c` fails, in words.
-fn reasons(c: &HorseCandidate, k: &Criteria) -> Vec<Reason> {
-    let mut out = Vec::new();
+/// The parts of the exclusion messages that depend only on the request, written once per
+/// request (float formatting is most of what writing the reasons costs).
+struct ReasonTexts {
+    /// `the rider (70 kg) is `
+    load_prefix: String,
+    /// ` kg), above the allowed 0.2`
+    load_suffix: String,
+    /// ` m is outside the requested at most 1.65 m`
+    height_suffix: String,
+}
+
+impl ReasonTexts {
+    fn new(k: &Criteria) -> Self {
+        ReasonTexts {
+            load_prefix: format!("the rider ({} kg) is ", k.rider_mass_kg),
+            load_suffix: format!(" kg), above the allowed {}", k.max_load_ratio),
+            height_suffix: k
+                .horse_height_m
+                .map(|t| format!(" m is outside the requested {} m", fmt_target(&t)))
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// `{:.3}` of a non-negative ratio, by integer arithmetic (the float formatter is slow).
+fn fixed3(v: f64) -> String {
+    if !(v.is_finite() && (0.0..1e12).contains(&v)) {
+        return format!("{v:.3}");
+    }
+    let m = (v * 1000.0).round() as u64;
+    format!("{}.{:03}", m / 1000, m % 1000)
+}
+
+/// Every hard criterion `c` fails, in words. `texts`: the candidate's display texts.
+fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &ReasonTexts) -> Vec<Reason> {
+    let mut out = Vec::with_capacity(2);
     let mut push = |criterion, message: String| out.push(Reason { criterion, message });
     if c.prediction.is_none() {
         push(Criterion::Prediction, "nothing is predicted for this horse yet: upload a walk trial with kinematics for it or for its breed".into());
     }
     let ratio = load_ratio(c, k);
     if too_heavy(ratio, k.max_load_ratio) {
-        push(
-            Criterion::LoadRatio,
-            format!(
-                "the rider ({} kg) is {ratio:.3} of the horse's mass ({} kg), above the allowed {}",
-                k.rider_mass_kg, c.mass_kg, k.max_load_ratio
-            ),
+        let ratio = fixed3(ratio);
+        let mut m = String::with_capacity(
+            rt.load_prefix.len() + ratio.len() + 24 + texts.mass.len() + rt.load_suffix.len(),
         );
+        m.push_str(&rt.load_prefix);
+        m.push_str(&ratio);
+        m.push_str(" of the horse's mass (");
+        m.push_str(&texts.mass);
+        m.push_str(&rt.load_suffix);
+        push(Criterion::LoadRatio, m);
     }
     if let Some(b) = &k.breed_keys {
         if !b.contains(&c.breed_key) {
@@ -530,10 +782,11 @@ fn reasons(c: &HorseCandidate, k: &Criteria) -> Vec<Reason> {
     }
     if let (Some(t), Some(h)) = (&k.horse_height_m, c.height_m) {
         if !t.contains(h) {
-            push(
-                Criterion::HorseHeightM,
-                format!("height {h} m is outside the requested {} m", fmt_target(t)),
-            );
+            let mut m = String::with_capacity(7 + texts.height.len() + rt.height_suffix.len());
+            m.push_str("height ");
+            m.push_str(&texts.height);
+            m.push_str(&rt.height_suffix);
+            push(Criterion::HorseHeightM, m);
         }
     }
     out

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::matching::{rank, Criteria, Excluded, HorseCandidate, MatchItem, Target};
+use crate::model::matching::{rank, Candidates, Criteria, Excluded, MatchItem, Target};
 use crate::model::metrics::LINEAR_SCALING_ASSUMPTION;
 use crate::model::prediction::PredictionSource;
 use crate::model::reference::breed_key;
@@ -241,7 +241,7 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
 /// Match a rider against `candidates`, or say which request fields are wrong.
 pub fn run_match(
     req: &MatchRequest,
-    candidates: &[HorseCandidate],
+    candidates: &Candidates,
 ) -> Result<MatchResponse, InvalidInput> {
     let (criteria, limit) = criteria(req)?;
     let r = rank(&criteria, candidates, limit);

@@ -678,9 +678,7 @@ pub async fn matching(
             limit: None,
         };
         let outcome = if problems.is_empty() {
-            crate::api::predictions::create_match(State(state), ApiJson(req))
-                .await
-                .map(|axum::Json(r)| r)
+            crate::api::predictions::match_response(&state, req).await
         } else {
             Err(ApiError::invalid("the form has problems", problems))
         };

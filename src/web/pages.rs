@@ -110,6 +110,7 @@ pub async fn horses(
         .await
         .map_err(|e| db_error(e, &chrome))?;
     let predictions: HashMap<&str, &crate::model::matching::HorseCandidate> = candidates
+        .as_slice()
         .iter()
         .map(|c| (c.horse_id.as_str(), c))
         .collect();

@@ -8,17 +8,24 @@ use std::sync::OnceLock;
 use approx::assert_relative_eq;
 use horseback::demo::demo_set;
 use horseback::ingest::{parse_csv, IngestOptions};
-use horseback::model::matching::{Criterion, HorseCandidate, PredictedNumbers, Target};
+use horseback::model::matching::{
+    Candidates, Criterion, HorseCandidate, PredictedNumbers, Target,
+};
 use horseback::model::prediction::{
     breed_models, predict, symmetry, HorseData, PredictionSource, Symmetry,
 };
 use horseback::model::reference::{breed_key, THESIS_HORSES};
 use horseback::model::G_M_S2;
 use horseback::pipeline::{process, ProcessOptions};
-use horseback::requests::matching::{
-    run_match, MatchRequest, MatchResponse, Needs, Rider, TargetIn,
-};
+use horseback::problem::InvalidInput;
+use horseback::requests::matching::{MatchRequest, MatchResponse, Needs, Rider, TargetIn};
 use proptest::prelude::*;
+
+/// The service's match over these candidates, in whatever order they come (the service
+/// packs them into [`Candidates`] once when it loads them).
+fn run_match(req: &MatchRequest, cands: &[HorseCandidate]) -> Result<MatchResponse, InvalidInput> {
+    horseback::requests::matching::run_match(req, &Candidates::new(cands.to_vec()))
+}
 
 const BREEDS: [&str; 3] = ["Thoroughbred", "Quarter Horse", "Paso Fino"];
 const SOURCES: [PredictionSource; 3] = [
