@@ -699,12 +699,19 @@ pub async fn breeds(
                         .unwrap_or_else(|| id.clone())
                 })
                 .collect();
-            let sd = |v: Option<f64>, d: usize| {
-                v.map(|x| format!(" ± {}", num(Some(x), d)))
-                    .unwrap_or_default()
+            // One row per coefficient: value ± spread (when there is one), in its unit.
+            let rows = |names: [&str; 4], v: [f64; 4], sd: Option<[f64; 4]>, d: usize, unit: &str| {
+                (0..4)
+                    .map(|i| {
+                        let spread = sd
+                            .map(|s| format!(" ± {}", num(Some(s[i]), d)))
+                            .unwrap_or_default();
+                        item(names[i], format!("{}{spread} {unit}", num(Some(v[i]), d)))
+                    })
+                    .collect()
             };
-            let (k, ksd) = (m.kappa, m.kappa_sd);
-            let (b, bsd) = (m.dampers, m.dampers_sd);
+            let springs = |k: &crate::model::prediction::Springs| [k.ks1, k.kh1, k.ks2, k.kh2];
+            let dampers = |b: &crate::model::prediction::Dampers| [b.bs1, b.bh1, b.bs2, b.bh2];
             view::BreedRow {
                 key: m.breed_key.clone(),
                 breed: if m.breed_key == crate::model::prediction::ALL_HORSES_KEY {
@@ -715,58 +722,20 @@ pub async fn breeds(
                 horses: m.horses,
                 fitted_horses: m.fitted_horses,
                 source: view::breed_source_words(m.source).to_string(),
-                springs: vec![
-                    item(
-                        "κ ks1",
-                        format!(
-                            "{}{} N/m per kg",
-                            num(Some(k.ks1), 3),
-                            sd(ksd.map(|s| s.ks1), 3)
-                        ),
-                    ),
-                    item(
-                        "κ kh1",
-                        format!(
-                            "{}{} N/m per kg",
-                            num(Some(k.kh1), 3),
-                            sd(ksd.map(|s| s.kh1), 3)
-                        ),
-                    ),
-                    item(
-                        "κ ks2",
-                        format!(
-                            "{}{} N/m per kg",
-                            num(Some(k.ks2), 3),
-                            sd(ksd.map(|s| s.ks2), 3)
-                        ),
-                    ),
-                    item(
-                        "κ kh2",
-                        format!(
-                            "{}{} N/m per kg",
-                            num(Some(k.kh2), 3),
-                            sd(ksd.map(|s| s.kh2), 3)
-                        ),
-                    ),
-                ],
-                dampers: vec![
-                    item(
-                        "bs1",
-                        format!("{}{} N·s/m", num(Some(b.bs1), 2), sd(bsd.map(|s| s.bs1), 2)),
-                    ),
-                    item(
-                        "bh1",
-                        format!("{}{} N·s/m", num(Some(b.bh1), 2), sd(bsd.map(|s| s.bh1), 2)),
-                    ),
-                    item(
-                        "bs2",
-                        format!("{}{} N·s/m", num(Some(b.bs2), 2), sd(bsd.map(|s| s.bs2), 2)),
-                    ),
-                    item(
-                        "bh2",
-                        format!("{}{} N·s/m", num(Some(b.bh2), 2), sd(bsd.map(|s| s.bh2), 2)),
-                    ),
-                ],
+                springs: rows(
+                    ["κ ks1", "κ kh1", "κ ks2", "κ kh2"],
+                    springs(&m.kappa),
+                    m.kappa_sd.as_ref().map(springs),
+                    3,
+                    "N/m per kg",
+                ),
+                dampers: rows(
+                    ["bs1", "bh1", "bs2", "bh2"],
+                    dampers(&m.dampers),
+                    m.dampers_sd.as_ref().map(dampers),
+                    2,
+                    "N·s/m",
+                ),
                 members,
                 from_other,
             }

@@ -427,6 +427,11 @@ async fn with_cookie(
         .await
 }
 
+/// `GET /api/v1/horses` with only a session cookie.
+async fn horses_with_cookie(app: &TestApp, cookie: &str) -> Answer {
+    with_cookie(app, Request::get("/api/v1/horses"), cookie, Body::empty()).await
+}
+
 #[tokio::test]
 async fn signing_in_sets_a_secure_session_cookie_and_signing_out_ends_it() {
     let app = TestApp::new().await;
@@ -502,13 +507,7 @@ async fn signing_in_sets_a_secure_session_cookie_and_signing_out_ends_it() {
     );
 
     // The session reads the API and the pages.
-    let a = with_cookie(
-        &app,
-        Request::get("/api/v1/horses"),
-        &s.cookie,
-        Body::empty(),
-    )
-    .await;
+    let a = horses_with_cookie(&app, &s.cookie).await;
     assert_eq!(a.status, 200, "{}", a.text());
     // A write through the API with the cookie needs the CSRF header.
     let new = json!({"name": "Cookie", "breed": "Arabian", "mass_kg": 400}).to_string();
@@ -574,13 +573,7 @@ async fn signing_in_sets_a_secure_session_cookie_and_signing_out_ends_it() {
         .header("set-cookie")
         .is_some_and(|c| c.contains("Max-Age=0")));
     assert_eq!(app.count("sessions").await, 2);
-    let a = with_cookie(
-        &app,
-        Request::get("/api/v1/horses"),
-        &s.cookie,
-        Body::empty(),
-    )
-    .await;
+    let a = horses_with_cookie(&app, &s.cookie).await;
     a.problem(401);
 }
 
@@ -612,23 +605,11 @@ async fn a_session_has_its_tokens_role_and_ends_with_expiry_or_revocation() {
         .execute(&app.state.db)
         .await
         .expect("expire");
-    let a = with_cookie(
-        &app,
-        Request::get("/api/v1/horses"),
-        &v.cookie,
-        Body::empty(),
-    )
-    .await;
+    let a = horses_with_cookie(&app, &v.cookie).await;
     a.problem(401);
     // Revoking the token ends its live sessions.
     let e = app.login_cookie(Role::Editor).await;
-    let a = with_cookie(
-        &app,
-        Request::get("/api/v1/horses"),
-        &e.cookie,
-        Body::empty(),
-    )
-    .await;
+    let a = horses_with_cookie(&app, &e.cookie).await;
     assert_eq!(a.status, 200);
     horseback::auth::tokens::revoke(&app.state.db, "test editor")
         .await
@@ -640,13 +621,7 @@ async fn a_session_has_its_tokens_role_and_ends_with_expiry_or_revocation() {
     horseback::auth::tokens::revoke(&app.state.db, &id)
         .await
         .expect("revoke");
-    let a = with_cookie(
-        &app,
-        Request::get("/api/v1/horses"),
-        &e.cookie,
-        Body::empty(),
-    )
-    .await;
+    let a = horses_with_cookie(&app, &e.cookie).await;
     a.problem(401);
 }
 

@@ -8,7 +8,6 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use serde_json::json;
 
 use super::api_helpers::synth_csv;
 use super::service_helpers::Server;
@@ -62,15 +61,7 @@ fn a_backup_taken_while_the_server_writes_holds_every_committed_row_and_restores
     let dir = tempfile::tempdir().expect("temp dir");
     let db = dir.path().join("live.db");
     let server = Server::start(&db, 1);
-    let h = server.request(
-        "POST",
-        "/api/v1/horses",
-        Some("application/json"),
-        json!({"name": "Backup", "breed": "Quarter Horse", "mass_kg": 500})
-            .to_string()
-            .as_bytes(),
-    );
-    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let horse = server.create_horse("Backup", "Quarter Horse", 500.0);
     let mut committed = BTreeSet::new();
     for seed in 0..4 {
         committed.insert(upload(&server, &horse, 700 + seed));

@@ -211,20 +211,11 @@ async fn a_read_only_database_refuses_writes_with_503_and_keeps_reads() {
 fn two_kill_9s_during_uploads_and_processing_lose_nothing_and_process_nothing_twice() {
     use super::service_helpers::Server;
     use std::collections::BTreeSet;
-    use std::time::Instant;
 
     let dir = tempfile::tempdir().expect("temp dir");
     let db = dir.path().join("crash.db");
     let mut server = Server::start(&db, 2);
-    let h = server.request(
-        "POST",
-        "/api/v1/horses",
-        Some("application/json"),
-        json!({"name": "Crash", "breed": "Quarter Horse", "mass_kg": 500})
-            .to_string()
-            .as_bytes(),
-    );
-    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let horse = server.create_horse("Crash", "Quarter Horse", 500.0);
     let path = format!("/api/v1/horses/{horse}/trials");
     let mut accepted = BTreeSet::new();
     let mut reruns_possible = 0;
@@ -267,22 +258,7 @@ fn two_kill_9s_during_uploads_and_processing_lose_nothing_and_process_nothing_tw
             accepted.insert(a.json()["trial_id"].as_str().expect("id").to_string());
         }
     }
-    let start = Instant::now();
-    let items = loop {
-        let page = server.get(&format!("{path}?limit=500")).json();
-        let items = page["items"].as_array().expect("items").clone();
-        if items
-            .iter()
-            .all(|t| t["status"] == "done" || t["status"] == "failed")
-        {
-            break items;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "trials unfinished after the restarts"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let items = server.wait_trials_finished(&path, Duration::from_secs(120));
     let listed: BTreeSet<String> = items
         .iter()
         .map(|t| t["id"].as_str().expect("id").to_string())

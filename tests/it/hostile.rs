@@ -600,16 +600,7 @@ fn hostile_uploads_over_tcp_leave_the_real_server_up_and_its_database_unchanged(
     let dir = tempfile::tempdir().expect("temp dir");
     let db = dir.path().join("hostile.db");
     let server = Server::start(&db, 1);
-    let h = server.request(
-        "POST",
-        "/api/v1/horses",
-        Some("application/json"),
-        json!({"name": FORMULA, "breed": "Quarter Horse", "mass_kg": 500})
-            .to_string()
-            .as_bytes(),
-    );
-    assert_eq!(h.status, 201, "{}", h.text());
-    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let horse = server.create_horse(FORMULA, "Quarter Horse", 500.0);
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let pool = rt.block_on(async {
         horseback::db::connect(&format!("sqlite://{}", db.display()), 1)

@@ -180,6 +180,40 @@ impl Server {
         self.request("GET", path, None, b"")
     }
 
+    /// POST a horse (the answer must be 201); its id.
+    pub fn create_horse(&self, name: &str, breed: &str, mass_kg: f64) -> String {
+        let body = serde_json::json!({"name": name, "breed": breed, "mass_kg": mass_kg});
+        let h = self.request(
+            "POST",
+            "/api/v1/horses",
+            Some("application/json"),
+            body.to_string().as_bytes(),
+        );
+        assert_eq!(h.status, 201, "{}", h.text());
+        h.json()["id"].as_str().expect("id").to_string()
+    }
+
+    /// GET a trial list (`path`, at most 500) until every trial in it is done or failed
+    /// (at most `timeout`); its items.
+    pub fn wait_trials_finished(&self, path: &str, timeout: Duration) -> Vec<Value> {
+        let start = Instant::now();
+        loop {
+            let page = self.get(&format!("{path}?limit=500")).json();
+            let items = page["items"].as_array().expect("items").clone();
+            if items
+                .iter()
+                .all(|t| t["status"] == "done" || t["status"] == "failed")
+            {
+                return items;
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "trials of {path} unfinished after {timeout:?}"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
     /// GET a job until it is done or failed (at most `timeout`).
     pub fn wait_job(&self, job_id: &str, timeout: Duration) -> Value {
         let start = Instant::now();

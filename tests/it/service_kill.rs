@@ -4,7 +4,7 @@
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use super::api_helpers::synth_csv;
 use super::service_helpers::Server;
@@ -14,15 +14,7 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
     let dir = tempfile::tempdir().expect("temp dir");
     let db = dir.path().join("kill.db");
     let server = Server::start(&db, 1);
-    let h = server.request(
-        "POST",
-        "/api/v1/horses",
-        Some("application/json"),
-        json!({"name": "Crash", "breed": "Quarter Horse", "mass_kg": 500})
-            .to_string()
-            .as_bytes(),
-    );
-    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let horse = server.create_horse("Crash", "Quarter Horse", 500.0);
     // Four clients upload at once, faster than the one worker processes, so that the kill
     // finds a job running and others queued.
     let files: Vec<String> = (0..24)
@@ -81,24 +73,10 @@ fn after_kill_9_and_a_restart_every_accepted_trial_ends_done_or_failed_exactly_o
     server.kill9();
 
     let server = Server::start(&db, 2);
-    let start = Instant::now();
-    let items: Vec<Value> = loop {
-        let page = server
-            .get(&format!("/api/v1/horses/{horse}/trials?limit=500"))
-            .json();
-        let items = page["items"].as_array().expect("items").clone();
-        if items
-            .iter()
-            .all(|t| t["status"] == "done" || t["status"] == "failed")
-        {
-            break items;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "trials still unfinished after the restart"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let items: Vec<Value> = server.wait_trials_finished(
+        &format!("/api/v1/horses/{horse}/trials"),
+        Duration::from_secs(120),
+    );
     let ids: Vec<String> = items
         .iter()
         .map(|t| t["id"].as_str().expect("id").to_string())
@@ -160,15 +138,7 @@ fn sigterm_with_a_full_queue_stops_cleanly_and_a_restart_finishes_every_trial() 
     let dir = tempfile::tempdir().expect("temp dir");
     let db = dir.path().join("term.db");
     let server = Server::start(&db, 1);
-    let h = server.request(
-        "POST",
-        "/api/v1/horses",
-        Some("application/json"),
-        json!({"name": "Term", "breed": "Thoroughbred", "mass_kg": 530})
-            .to_string()
-            .as_bytes(),
-    );
-    let horse = h.json()["id"].as_str().expect("id").to_string();
+    let horse = server.create_horse("Term", "Thoroughbred", 530.0);
     for seed in 0..10 {
         let a = server.request(
             "POST",

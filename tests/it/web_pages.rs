@@ -244,7 +244,16 @@ async fn every_page_shows_what_it_is_for() {
     assert_page(
         &app.get("/breeds").await,
         200,
-        &["Breed models", "Quarter Horse", &format!("/horses/{id}")],
+        &[
+            "Breed models",
+            "Quarter Horse",
+            &format!("/horses/{id}"),
+            "κ ks1",
+            "κ kh2",
+            " N/m per kg",
+            "bh2",
+            " N·s/m",
+        ],
     );
     assert_page(
         &app.get("/match").await,
