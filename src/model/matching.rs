@@ -374,19 +374,6 @@ impl Candidates {
         &self.list
     }
 
-    pub fn len(&self) -> usize {
-        self.list.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.list.is_empty()
-    }
-}
-
-impl From<Vec<HorseCandidate>> for Candidates {
-    fn from(list: Vec<HorseCandidate>) -> Self {
-        Candidates::new(list)
-    }
 }
 
 /// Per request: which breeds (by [`Candidates`]' index) the criteria allow.
@@ -452,23 +439,6 @@ fn soft_count(k: &Criteria) -> usize {
     .count()
 }
 
-/// The score of a horse with prediction `p` (module docs).
-pub fn score(p: &PredictedNumbers, k: &Criteria) -> f64 {
-    score_of(&rider_numbers(p, k.rider_mass_kg), k)
-}
-
-fn score_of(r: &RiderNumbers, k: &Criteria) -> f64 {
-    let n = soft_count(k);
-    if n == 0 {
-        return 1.0;
-    }
-    let sum: f64 = soft_targets(k, r)
-        .iter()
-        .filter_map(|(_, t, v)| t.map(|t| t.score(*v)))
-        .sum();
-    sum / n as f64
-}
-
 /// The soft targets a request gives, in [`soft_targets`]' order, by the index of the
 /// rider value each reads: made once per request for the pass over every horse.
 struct SoftTargets {
@@ -496,7 +466,8 @@ impl SoftTargets {
     }
 }
 
-/// [`score`] of a packed horse: the same sum in the same order, so the same bits.
+/// The score of a packed horse (module docs): the mean of the criterion scores, summed in
+/// [`soft_targets`]' order, as [`item`] writes the shares.
 fn key_score(key: &Key, k: &Criteria, soft: &SoftTargets) -> f64 {
     if soft.n == 0 {
         return 1.0;
@@ -556,7 +527,7 @@ pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
     let breeds = allowed_breeds(k, &candidates.breeds);
     let soft = SoftTargets::new(k);
     let mut best: std::collections::BinaryHeap<Ranked> =
-        std::collections::BinaryHeap::with_capacity(limit.min(candidates.len()) + 1);
+        std::collections::BinaryHeap::with_capacity(limit.min(candidates.keys.len()) + 1);
     let mut ranked_total = 0;
     let mut failed: Vec<u32> = Vec::new();
     for (i, key) in candidates.keys.iter().enumerate() {
