@@ -58,6 +58,7 @@ fn population(n: usize) -> Vec<HorseCandidate> {
                     range_sd_n: Some(3.0),
                     dynamic_load_factor_sd: Some(0.04),
                     stride_frequency_sd_hz: Some(0.02),
+                    own_trials: 2,
                 }),
                 symmetry: rng.random_bool(0.7).then(|| Symmetry {
                     si_fore_pct: Some(si),
@@ -72,6 +73,7 @@ fn population(n: usize) -> Vec<HorseCandidate> {
                     si_max_pct: Some(si),
                     note: format!("GRF symmetry index fore {si:.1}%"),
                 }),
+                demo: false,
             }
         })
         .collect()
@@ -94,13 +96,13 @@ fn bench(c: &mut Criterion) {
     eprintln!(
         "typical: {} ranked, {} excluded",
         r.ranked_total,
-        r.excluded.len()
+        r.excluded.total
     );
     let r = run_match(&heavy, &horses).expect("valid");
     eprintln!(
         "heavy rider: {} ranked, {} excluded",
         r.ranked_total,
-        r.excluded.len()
+        r.excluded.total
     );
     c.bench_function("match_10000_typical", |b| {
         b.iter(|| run_match(black_box(&typical), black_box(&horses)).expect("valid"))

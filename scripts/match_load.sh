@@ -148,7 +148,7 @@ echo "== server memory once the population is made and every job ran (kB): $(gre
 echo "== one answer of each (ranked, excluded, ranked_total):"
 for R in typical heavy; do
   curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" |
-    python3 -c "import json,sys; a=json.load(sys.stdin); print('  $R:', len(a['items']), len(a['excluded']), a.get('ranked_total'))"
+    python3 -c "import json,sys; a=json.load(sys.stdin); print('  $R:', len(a['items']), a['excluded']['total'], a.get('ranked_total'))"
 done
 for R in typical heavy typical_gzip; do
   BODY=$R; [ "$R" = typical_gzip ] && BODY=typical

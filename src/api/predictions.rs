@@ -159,9 +159,9 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
 /// Rank the stored horses for a rider (API.md "Matching").
 #[utoipa::path(
     post, path = "/api/v1/matches", tag = "predictions",
-    request_body = super::schemas::MatchRequestDoc,
+    request_body = MatchRequest,
     responses(
-        (status = 200, description = "Ranked horses, best first, and excluded horses with their reasons", body = super::schemas::MatchResponseDoc),
+        (status = 200, description = "Ranked horses, best first; the excluded horses counted per rule and the first excluded_limit listed with their reasons; the nearest horses when none passes; the herd bands", body = MatchResponse),
         (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
@@ -177,7 +177,7 @@ pub async fn create_match(
     let body = tokio::task::spawn_blocking(move || {
         let response = run_match(&req, &candidates)?;
         let mut body = Vec::with_capacity(
-            1024 + 900 * response.items.len() + 160 * response.excluded.len(),
+            1024 + 900 * response.items.len() + 160 * response.excluded.horses.len(),
         );
         serde_json::to_writer(&mut body, &response)
             .map_err(|e| ApiError::internal(format!("writing the match answer: {e}")))?;

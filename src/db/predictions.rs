@@ -255,15 +255,15 @@ pub async fn find(
 /// Every stored horse as matching sees it: its record, predicted numbers and symmetry
 /// (one query over the compact `candidate` column).
 pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::Error> {
-    type Row = (String, String, String, f64, Option<f64>, Option<String>);
+    type Row = (String, String, String, f64, Option<f64>, bool, Option<String>);
     let rows: Vec<Row> = sqlx::query_as(
-        "SELECT h.id, h.name, h.breed, h.mass_kg, h.height_m, p.candidate
+        "SELECT h.id, h.name, h.breed, h.mass_kg, h.height_m, h.demo, p.candidate
          FROM horses h LEFT JOIN predictions p ON p.horse_id = h.id ORDER BY h.id",
     )
     .fetch_all(pool)
     .await?;
     rows.into_iter()
-        .map(|(id, name, breed, mass_kg, height_m, candidate)| {
+        .map(|(id, name, breed, mass_kg, height_m, demo, candidate)| {
             let c: Option<CandidateColumn> = candidate
                 .map(|s| serde_json::from_str(&s).map_err(|e| sqlx::Error::Decode(Box::new(e))))
                 .transpose()?;
@@ -277,6 +277,7 @@ pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::
                 breed,
                 mass_kg,
                 height_m,
+                demo,
             })
         })
         .collect()

@@ -12,15 +12,18 @@
 //! - `load_ratio`: rider mass / horse mass above `max_load_ratio` (default 0.20).
 //! - `breed`: the horse's breed key is not among the requested breeds.
 //! - `source`: its prediction's source is not among the allowed ones.
-//! - `soundness` (when `require_sound`, the default): its GRF symmetry index is above 5 %.
+//! - `soundness` (when `require_sound`, the default): its GRF symmetry index is above 5 %,
+//!   or it is unknown (no left and right trials yet). A therapist who asks for sound horses
+//!   must not get a horse nobody has checked; the reason says what to record.
+//! - `demo` (when `exclude_demo`): a horse of the demo set.
 //! - `horse_height_m`: its height is outside the requested range. Treated as hard because
 //!   a therapist chooses the height for mounting (ramp, hoist) and for the side walkers'
 //!   reach, which no other quality makes up for.
 //!
-//! An UNKNOWN value never excludes: a horse without left and right trials (soundness
-//! unknown) or without a recorded height is ranked, and its check says `pass: null`
-//! with what to do. Excluding it would hide a horse that may well suit; flagging lets the
-//! therapist measure it first.
+//! An unknown height does not exclude: a horse without a recorded height is ranked, and
+//! its check says `pass: null` with what to do (measuring a height takes a minute).
+//! Unknown soundness does exclude while soundness is required (above): a possibly lame
+//! horse is a risk to the rider, and only a left and a right trial can rule it out.
 //!
 //! # Soft targets (rank)
 //!
@@ -41,16 +44,27 @@
 //! Ties are broken by the confidence of the source (fitted, then breed_mass, then
 //! breed_template), then by horse id, so that the answer is deterministic and does not
 //! depend on the order of the candidates.
+//!
+//! # What the answer says besides the score
+//!
+//! - Each ranked horse's herd bands ([`super::bands`]), its [`Confidence`] with the reason
+//!   in words, and a headline that says "misses" whenever a soft target is missed (a score
+//!   of 0.9996 is not a full score, however it rounds).
+//! - The excluded horses: their total, the count per rule, and the first `excluded_limit`
+//!   with their reasons (a 10,000-horse herd would otherwise answer megabytes of reasons).
+//! - When no horse passes: the [`NEAREST`] nearest excluded horses, fewest broken rules
+//!   first, each with the rules it breaks, so the therapist sees which rule to relax.
 
 use std::cmp::Ordering;
 
 use serde::{Deserialize, Serialize};
 
+use super::bands::{HerdBands, HorseBands};
 use super::metrics::rider_peak_force_n;
 use super::prediction::{Prediction, PredictionSource, Symmetry, SOUND_SI_PCT};
 
 /// The prediction's numbers that matching uses, at the prediction's load.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PredictedNumbers {
     pub source: PredictionSource,
     /// Peak back force under `load_kg`, N.
@@ -67,6 +81,9 @@ pub struct PredictedNumbers {
     pub range_sd_n: Option<f64>,
     pub dynamic_load_factor_sd: Option<f64>,
     pub stride_frequency_sd_hz: Option<f64>,
+    /// The horse's own trials the prediction rests on (0 for a breed template).
+    #[serde(default)]
+    pub own_trials: usize,
 }
 
 impl PredictedNumbers {
@@ -83,6 +100,10 @@ impl PredictedNumbers {
             range_sd_n: p.uncertainty.sd.range_n,
             dynamic_load_factor_sd: p.uncertainty.sd.dynamic_load_factor,
             stride_frequency_sd_hz: p.uncertainty.sd.stride_frequency_hz,
+            own_trials: match p.source {
+                PredictionSource::BreedTemplate => 0,
+                _ => p.from_trials.len(),
+            },
         })
     }
 }
@@ -99,10 +120,57 @@ pub struct HorseCandidate {
     pub height_m: Option<f64>,
     pub prediction: Option<PredictedNumbers>,
     pub symmetry: Option<Symmetry>,
+    /// A horse of the demo set (made-up trials from the thesis's figures).
+    #[serde(default)]
+    pub demo: bool,
+}
+
+/// How far a prediction can be trusted, from where it came from and how many of the
+/// horse's own trials it rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Confidence {
+    /// Fitted to the horse's own back-force measurement, on two or more trials.
+    High,
+    /// Fitted on one trial only, or its breed's model on two or more of its own trials.
+    Moderate,
+    /// Its breed's model on one trial of its own, or a breed template (no trial of its own).
+    Low,
+}
+
+impl Confidence {
+    /// The confidence of a prediction from `source` on `own_trials` trials of the horse,
+    /// and why, in words.
+    pub fn of(source: PredictionSource, own_trials: usize) -> (Confidence, String) {
+        let trials = |n: usize| if n == 1 { "one trial".to_string() } else { format!("{n} trials") };
+        match source {
+            PredictionSource::Fitted if own_trials >= 2 => (
+                Confidence::High,
+                format!("measured on this horse and fitted to {}", trials(own_trials)),
+            ),
+            PredictionSource::Fitted => (
+                Confidence::Moderate,
+                "measured on this horse, but from one trial only: a second trial would confirm it".into(),
+            ),
+            PredictionSource::BreedMass if own_trials >= 2 => (
+                Confidence::Moderate,
+                format!("estimated from its breed and body mass on {} of its own, without a back-force measurement", trials(own_trials)),
+            ),
+            PredictionSource::BreedMass => (
+                Confidence::Low,
+                "estimated from its breed and body mass on one trial of its own, without a back-force measurement".into(),
+            ),
+            PredictionSource::BreedTemplate => (
+                Confidence::Low,
+                "estimated from other horses of its breed, scaled to its mass: no trial of this horse yet".into(),
+            ),
+        }
+    }
 }
 
 /// A target range; either end may be open.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = TargetRange)]
 pub struct Target {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
@@ -141,7 +209,7 @@ impl Target {
 }
 
 /// What a check or an exclusion is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Criterion {
     Prediction,
@@ -150,6 +218,7 @@ pub enum Criterion {
     Source,
     Soundness,
     HorseHeightM,
+    Demo,
     PeakForceN,
     RangeN,
     DynamicLoadFactor,
@@ -173,10 +242,12 @@ pub struct Criteria {
     pub require_sound: bool,
     /// Allowed prediction sources; `None`: any.
     pub sources: Option<Vec<PredictionSource>>,
+    /// Leave out the demo set's horses.
+    pub exclude_demo: bool,
 }
 
 /// The predicted figures for this rider (MODEL.md §9; linear in the load).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RiderNumbers {
     /// `DLF · m_r · g`, N.
     pub peak_force_n: f64,
@@ -215,7 +286,7 @@ fn rider_values(
 }
 
 /// One criterion as judged for one horse.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Check {
     pub criterion: Criterion,
     /// Hard criteria exclude; soft ones rank.
@@ -232,17 +303,19 @@ pub struct Check {
 }
 
 /// A horse as returned in a ranking.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct HorseRef {
     pub id: String,
     pub name: String,
     pub breed: String,
     pub mass_kg: f64,
     pub height_m: Option<f64>,
+    /// A horse of the demo set: made-up data, not a horse of this centre.
+    pub demo: bool,
 }
 
 /// One ranked horse.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MatchItem {
     pub horse: HorseRef,
     /// In [0, 1]; see the module docs.
@@ -250,22 +323,55 @@ pub struct MatchItem {
     pub predicted: RiderNumbers,
     pub checks: Vec<Check>,
     pub source: PredictionSource,
+    /// How far the prediction can be trusted, and why.
+    pub confidence: Confidence,
+    pub confidence_note: String,
+    /// Its bands among the herd ([`Ranking::bands`]); `None` below three horses.
+    pub bands: Option<HorseBands>,
+    /// Whether every soft target given is met (a miss, however small, is not).
+    pub meets_all_targets: bool,
+    /// The verdict in one sentence: what it meets or misses, and any caution.
+    pub headline: String,
 }
 
 /// Why a horse was excluded.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Reason {
     pub criterion: Criterion,
     pub message: String,
 }
 
 /// One excluded horse and all the hard criteria it fails.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Excluded {
     pub horse_id: String,
     pub name: String,
     pub reasons: Vec<Reason>,
+    #[serde(default)]
+    pub demo: bool,
 }
+
+/// How many excluded horses break one rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ReasonCount {
+    pub criterion: Criterion,
+    pub count: usize,
+}
+
+/// An excluded horse that comes nearest to passing (answered when no horse passes).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct Nearest {
+    pub horse: HorseRef,
+    /// The rules it breaks (one, for the nearest), in words.
+    pub reasons: Vec<Reason>,
+    /// Its score on the soft targets were it ranked; `None` without a prediction.
+    pub score: Option<f64>,
+    /// Its figures for this rider; `None` without a prediction.
+    pub predicted: Option<RiderNumbers>,
+}
+
+/// How many excluded horses [`rank`] answers when no horse passes.
+pub const NEAREST: usize = 3;
 
 /// The outcome of a match.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -274,8 +380,17 @@ pub struct Ranking {
     pub items: Vec<MatchItem>,
     /// How many horses passed every hard criterion (`items` holds the first `limit`).
     pub ranked_total: usize,
-    /// Every horse that failed a hard criterion, in candidate order.
+    /// The first `excluded_limit` horses that failed a hard criterion, in horse-id order.
     pub excluded: Vec<Excluded>,
+    /// How many horses failed a hard criterion.
+    pub excluded_total: usize,
+    /// Per hard rule, how many excluded horses break it (a horse may break several), in
+    /// [`Criterion`] order; rules no horse breaks are left out.
+    pub excluded_counts: Vec<ReasonCount>,
+    /// When no horse passes: the nearest [`NEAREST`] excluded horses, else empty.
+    pub nearest: Vec<Nearest>,
+    /// The herd bands the items' bands refer to; `None` below three horses.
+    pub bands: Option<HerdBands>,
 }
 
 fn load_ratio(c: &HorseCandidate, k: &Criteria) -> f64 {
@@ -291,6 +406,11 @@ fn unsound(c: &HorseCandidate) -> bool {
     c.symmetry.as_ref().is_some_and(|s| s.possibly_unsound)
 }
 
+/// Neither flagged nor cleared: no left and right trials to compare.
+fn soundness_unknown(c: &HorseCandidate) -> bool {
+    c.symmetry.as_ref().is_none_or(|s| s.si_max_pct.is_none())
+}
+
 /// Candidates ready to rank: in horse-id order (so that ties break by position), with the
 /// few figures that the hard criteria and the score read packed apart, so that the pass
 /// over every horse reads 56 bytes a horse rather than its whole record. Built once when
@@ -302,6 +422,9 @@ pub struct Candidates {
     texts: Vec<Texts>,
     /// The distinct breed keys; [`Key::breed`] indexes them.
     breeds: Vec<String>,
+    /// The herd bands over every horse with a prediction, and over those not of the demo.
+    herd: Option<HerdBands>,
+    herd_without_demo: Option<HerdBands>,
 }
 
 /// A candidate's figures as the exclusion messages write them (`{}` of the mass and height).
@@ -325,6 +448,8 @@ struct Key {
     /// `None`: nothing predicted.
     source: Option<PredictionSource>,
     unsound: bool,
+    sound_unknown: bool,
+    demo: bool,
 }
 
 impl Candidates {
@@ -351,6 +476,8 @@ impl Candidates {
                     breed,
                     source: p.map(|p| p.source),
                     unsound: unsound(c),
+                    sound_unknown: soundness_unknown(c),
+                    demo: c.demo,
                 }
             })
             .collect();
@@ -361,12 +488,40 @@ impl Candidates {
                 height: c.height_m.map(|h| h.to_string()).unwrap_or_default(),
             })
             .collect();
+        let herd_of = |with_demo: bool| {
+            HerdBands::of(
+                list.iter()
+                    .filter(|c| with_demo || !c.demo)
+                    .filter_map(|c| c.prediction.as_ref())
+                    .map(|p| (p.dynamic_load_factor, p.range_n, p.load_kg)),
+            )
+        };
+        let herd = herd_of(true);
+        let herd_without_demo = herd_of(false);
         Candidates {
             list,
             keys,
             texts,
             breeds,
+            herd,
+            herd_without_demo,
         }
+    }
+
+    /// The herd bands over every horse with a prediction (or, `without_demo`, over those
+    /// not of the demo set); `None` below three such horses.
+    pub fn herd(&self, without_demo: bool) -> Option<&HerdBands> {
+        if without_demo {
+            self.herd_without_demo.as_ref()
+        } else {
+            self.herd.as_ref()
+        }
+    }
+
+    /// The bands of one horse among the whole herd; `None` without a prediction or a herd.
+    pub fn bands_of(&self, c: &HorseCandidate) -> Option<HorseBands> {
+        let p = c.prediction.as_ref()?;
+        self.herd.as_ref()?.of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)
     }
 
     /// The candidates, by horse id.
@@ -383,30 +538,37 @@ fn allowed_breeds(k: &Criteria, breeds: &[String]) -> Option<Vec<bool>> {
         .map(|allowed| breeds.iter().map(|b| allowed.contains(b)).collect())
 }
 
-/// Whether a horse passes every hard criterion (no allocation). `breeds`: the allowed
-/// breeds by index, `None` for any.
-fn passes(key: &Key, k: &Criteria, breeds: Option<&[bool]>) -> bool {
-    let Some(source) = key.source else {
-        return false;
-    };
-    if too_heavy(k.rider_mass_kg / key.mass_kg, k.max_load_ratio) {
-        return false;
-    }
-    if breeds.is_some_and(|b| !b[key.breed as usize]) {
-        return false;
-    }
-    if k.sources.as_ref().is_some_and(|s| !s.contains(&source)) {
-        return false;
-    }
-    if k.require_sound && key.unsound {
-        return false;
-    }
-    if let Some(t) = &k.horse_height_m {
-        if !key.height_m.is_nan() && !t.contains(key.height_m) {
-            return false;
-        }
-    }
-    true
+/// The hard rules as bits of [`failures`]' answer, in [`Criterion`] order.
+const HARD: [Criterion; 7] = [
+    Criterion::Prediction,
+    Criterion::LoadRatio,
+    Criterion::Breed,
+    Criterion::Source,
+    Criterion::Soundness,
+    Criterion::HorseHeightM,
+    Criterion::Demo,
+];
+
+/// The hard rules a packed horse breaks, one bit each in [`HARD`]'s order (no
+/// allocation); 0 when it passes. `breeds`: the allowed breeds by index, `None` for any.
+fn failures(key: &Key, k: &Criteria, breeds: Option<&[bool]>) -> u8 {
+    let mut f = 0u8;
+    let mut fail = |i: usize, broken: bool| f |= (broken as u8) << i;
+    fail(0, key.source.is_none());
+    fail(1, too_heavy(k.rider_mass_kg / key.mass_kg, k.max_load_ratio));
+    fail(2, breeds.is_some_and(|b| !b[key.breed as usize]));
+    fail(
+        3,
+        matches!((&k.sources, key.source), (Some(s), Some(src)) if !s.contains(&src)),
+    );
+    fail(4, k.require_sound && (key.unsound || key.sound_unknown));
+    fail(
+        5,
+        k.horse_height_m
+            .is_some_and(|t| !key.height_m.is_nan() && !t.contains(key.height_m)),
+    );
+    fail(6, k.exclude_demo && key.demo);
+    f
 }
 
 /// The soft targets and the rider's value for each.
@@ -521,31 +683,61 @@ impl PartialEq for Ranked {
 impl Eq for Ranked {}
 
 /// Rank `candidates` by `k`, returning the best `limit` and every excluded horse (in
-/// horse-id order). One pass keeps the best `limit` in a heap whose top is the worst of
-/// them, so a horse that does not make the list costs one comparison.
+/// horse-id order): [`rank_with`] without a limit on the excluded horses listed.
 pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
+    rank_with(k, candidates, limit, usize::MAX)
+}
+
+/// Rank `candidates` by `k`: the best `limit`, and the first `excluded_limit` excluded
+/// horses with their reasons (all of them counted). One pass keeps the best `limit` in a
+/// heap whose top is the worst of them, so a horse that does not make the list costs one
+/// comparison; an excluded horse beyond the limit costs its rule bits and no text.
+pub fn rank_with(k: &Criteria, candidates: &Candidates, limit: usize, excluded_limit: usize) -> Ranking {
     let breeds = allowed_breeds(k, &candidates.breeds);
     let soft = SoftTargets::new(k);
     let mut best: std::collections::BinaryHeap<Ranked> =
         std::collections::BinaryHeap::with_capacity(limit.min(candidates.keys.len()) + 1);
     let mut ranked_total = 0;
+    let mut excluded_total = 0;
+    let mut counts = [0usize; HARD.len()];
     let mut failed: Vec<u32> = Vec::new();
+    // While nothing passes, the nearest excluded horses so far (fewest broken rules).
+    let mut near: std::collections::BinaryHeap<Near> = std::collections::BinaryHeap::new();
     for (i, key) in candidates.keys.iter().enumerate() {
-        match key.source {
-            Some(source) if passes(key, k, breeds.as_deref()) => {
-                ranked_total += 1;
-                let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
-                if best.len() < limit {
-                    best.push(r);
-                } else if let Some(mut worst) = best.peek_mut() {
-                    if r < *worst {
-                        *worst = r;
-                    }
+        let f = failures(key, k, breeds.as_deref());
+        if f == 0 {
+            let source = key.source.expect("a horse that passes has a prediction");
+            ranked_total += 1;
+            let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
+            if best.len() < limit {
+                best.push(r);
+            } else if let Some(mut worst) = best.peek_mut() {
+                if r < *worst {
+                    *worst = r;
                 }
             }
-            _ => failed.push(i as u32),
+            continue;
+        }
+        excluded_total += 1;
+        for (b, c) in counts.iter_mut().enumerate() {
+            *c += usize::from(f >> b & 1 == 1);
+        }
+        if failed.len() < excluded_limit {
+            failed.push(i as u32);
+        }
+        if ranked_total == 0 {
+            let score = key.source.map_or(-1.0, |_| key_score(key, k, &soft));
+            let n = Near(f.count_ones(), score, key.source.map_or(u8::MAX, |s| s.rank()), i as u32);
+            if near.len() < NEAREST {
+                near.push(n);
+            } else if let Some(mut worst) = near.peek_mut() {
+                if n < *worst {
+                    *worst = n;
+                }
+            }
         }
     }
+    let herd = candidates.herd(k.exclude_demo).copied();
     let texts = ReasonTexts::new(k);
     let excluded = failed
         .iter()
@@ -555,19 +747,85 @@ pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
                 horse_id: c.horse_id.clone(),
                 name: c.name.clone(),
                 reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
+                demo: c.demo,
             }
         })
         .collect();
-    let candidates = candidates.as_slice();
-    let scored = best.into_sorted_vec();
-    let items = scored
+    let nearest = if ranked_total == 0 {
+        near.into_sorted_vec()
+            .iter()
+            .map(|&Near(_, score, _, i)| {
+                let c = &candidates.list[i as usize];
+                Nearest {
+                    horse: horse_ref(c),
+                    reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
+                    score: c.prediction.as_ref().map(|_| score),
+                    predicted: c.prediction.as_ref().map(|p| rider_numbers(p, k.rider_mass_kg)),
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let list = candidates.as_slice();
+    let items = best
+        .into_sorted_vec()
         .iter()
-        .map(|&Ranked(s, _, i)| item(&candidates[i as usize], k, s))
+        .map(|&Ranked(s, _, i)| item(&list[i as usize], k, s, herd.as_ref()))
         .collect();
     Ranking {
         items,
         ranked_total,
         excluded,
+        excluded_total,
+        excluded_counts: HARD
+            .iter()
+            .zip(counts)
+            .filter(|(_, n)| *n > 0)
+            .map(|(&criterion, count)| ReasonCount { criterion, count })
+            .collect(),
+        nearest,
+        bands: herd,
+    }
+}
+
+/// An excluded horse in the selection of the nearest: broken rules, score (−1 without a
+/// prediction), source rank (`u8::MAX` without), position. "Less" is nearer.
+#[derive(Debug, Clone, Copy)]
+struct Near(u32, f64, u8, u32);
+
+impl Ord for Near {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.0
+            .cmp(&o.0)
+            .then(o.1.total_cmp(&self.1))
+            .then(self.2.cmp(&o.2))
+            .then(self.3.cmp(&o.3))
+    }
+}
+
+impl PartialOrd for Near {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl PartialEq for Near {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+
+impl Eq for Near {}
+
+fn horse_ref(c: &HorseCandidate) -> HorseRef {
+    HorseRef {
+        id: c.horse_id.clone(),
+        name: c.name.clone(),
+        breed: c.breed.clone(),
+        mass_kg: c.mass_kg,
+        height_m: c.height_m,
+        demo: c.demo,
     }
 }
 
@@ -590,7 +848,7 @@ fn hard_check(
 }
 
 /// The ranked horse's answer: its figures for the rider and every check.
-fn item(c: &HorseCandidate, k: &Criteria, score: f64) -> MatchItem {
+fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: Option<&HerdBands>) -> MatchItem {
     let p = c
         .prediction
         .as_ref()
@@ -634,7 +892,7 @@ fn item(c: &HorseCandidate, k: &Criteria, score: f64) -> MatchItem {
                 None,
                 target,
                 None,
-                Some("soundness unknown: no left and right trials to compute the GRF symmetry index; upload both sides".into()),
+                Some(SOUNDNESS_UNKNOWN.into()),
             ),
         });
     }
@@ -650,19 +908,111 @@ fn item(c: &HorseCandidate, k: &Criteria, score: f64) -> MatchItem {
             ),
         });
     }
+    let (confidence, confidence_note) = Confidence::of(p.source, p.own_trials);
+    let meets_all_targets = checks.iter().all(|c| c.hard || c.pass == Some(true));
+    let headline = headline(c, k, &checks, confidence, &confidence_note);
     MatchItem {
-        horse: HorseRef {
-            id: c.horse_id.clone(),
-            name: c.name.clone(),
-            breed: c.breed.clone(),
-            mass_kg: c.mass_kg,
-            height_m: c.height_m,
-        },
+        horse: horse_ref(c),
         score,
         predicted: r,
         checks,
         source: p.source,
+        confidence,
+        confidence_note,
+        bands: herd.and_then(|h| h.of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)),
+        meets_all_targets,
+        headline,
     }
+}
+
+/// Where a prediction comes from, in a therapist's words.
+pub fn source_words(s: PredictionSource) -> &'static str {
+    match s {
+        PredictionSource::Fitted => "measured on this horse",
+        PredictionSource::BreedMass => "estimated from its breed and body mass",
+        PredictionSource::BreedTemplate => "estimated from other horses of its breed",
+    }
+}
+
+impl Criterion {
+    /// The criterion in a therapist's words.
+    pub fn words(self) -> &'static str {
+        match self {
+            Criterion::Prediction => "a prediction",
+            Criterion::LoadRatio => "rider-to-horse weight",
+            Criterion::Breed => "breed",
+            Criterion::Source => "where the prediction comes from",
+            Criterion::Soundness => "soundness",
+            Criterion::HorseHeightM => "horse height",
+            Criterion::Demo => "demo horse",
+            Criterion::PeakForceN => "peak back force",
+            Criterion::RangeN => "force range",
+            Criterion::DynamicLoadFactor => "dynamic load factor",
+            Criterion::StrideFrequencyHz => "stride frequency",
+        }
+    }
+
+    /// A value of this criterion in words with its unit (forces to the newton).
+    pub fn value_words(self, v: f64) -> String {
+        match self {
+            Criterion::PeakForceN | Criterion::RangeN => format!("{v:.0} N"),
+            Criterion::StrideFrequencyHz => format!("{v:.2} per second"),
+            Criterion::HorseHeightM => format!("{v:.2} m"),
+            _ => format!("{v:.2}"),
+        }
+    }
+
+    /// A target of this criterion in words ("between 1.10 and 1.25", "at most 600 N").
+    pub fn target_words(self, t: &Target) -> String {
+        match (t.min, t.max) {
+            (Some(a), Some(b)) => format!("between {} and {}", self.value_words(a), self.value_words(b)),
+            (Some(a), None) => format!("at least {}", self.value_words(a)),
+            (None, Some(b)) => format!("at most {}", self.value_words(b)),
+            (None, None) => "any".into(),
+        }
+    }
+}
+
+/// The one-sentence verdict of a ranked horse: the targets it misses (never "meets" with
+/// a miss), else that it meets them all, then every caution the therapist should read.
+fn headline(c: &HorseCandidate, k: &Criteria, checks: &[Check], confidence: Confidence, note: &str) -> String {
+    let missed: Vec<&Check> = checks
+        .iter()
+        .filter(|c| !c.hard && c.pass == Some(false))
+        .collect();
+    let soft = checks.iter().filter(|c| !c.hard).count();
+    let mut h = match missed.as_slice() {
+        [] if soft == 0 => "No therapy targets given: ranked by how far its prediction can be trusted".to_string(),
+        [] => "Meets every target".to_string(),
+        [first, rest @ ..] => {
+            let mut m = format!(
+                "Misses the {} target: {} for this rider, wanted {}",
+                first.criterion.words(),
+                first.value.map_or("unknown".into(), |v| first.criterion.value_words(v)),
+                first.criterion.target_words(&first.target)
+            );
+            if !rest.is_empty() {
+                let names: Vec<&str> = rest.iter().map(|c| c.criterion.words()).collect();
+                m.push_str(&format!("; also misses {}", names.join(" and ")));
+            }
+            m
+        }
+    };
+    if confidence != Confidence::High {
+        h.push_str(&format!(". Lower confidence: {note}"));
+    }
+    if !k.require_sound {
+        if unsound(c) {
+            h.push_str(". Flagged possibly unsound: its left and right legs load the ground unevenly");
+        } else if soundness_unknown(c) {
+            h.push_str(". Soundness not checked yet: no left and right trials");
+        }
+    }
+    if c.demo {
+        h.push_str(". A demo horse: made-up data, not a horse of this centre");
+    }
+    h.push('.');
+    h
 }
 
 fn fmt_target(t: &Target) -> String {
@@ -707,6 +1057,9 @@ fn fixed3(v: f64) -> String {
     format!("{}.{:03}", m / 1000, m % 1000)
 }
 
+/// Why a horse whose soundness is unknown is excluded while soundness is required.
+const SOUNDNESS_UNKNOWN: &str = "soundness unknown: no left and right trials yet, so the symmetry of its steps cannot be checked; record a left and a right trial at the walk";
+
 /// Every hard criterion `c` fails, in words. `texts`: the candidate's display texts.
 fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &ReasonTexts) -> Vec<Reason> {
     let mut out = Vec::with_capacity(2);
@@ -731,25 +1084,23 @@ fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &ReasonTexts) ->
         if !b.contains(&c.breed_key) {
             push(
                 Criterion::Breed,
-                format!("breed `{}` is not among the requested breeds", c.breed),
+                format!("its breed, {}, is not among the breeds asked for", c.breed),
             );
         }
     }
     if let (Some(s), Some(p)) = (&k.sources, &c.prediction) {
         if !s.contains(&p.source) {
-            let name = serde_json::to_value(p.source)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default();
             push(
                 Criterion::Source,
-                format!("its prediction comes from `{name}`, which the request does not allow"),
+                format!("its prediction is {}, which was not asked for", source_words(p.source)),
             );
         }
     }
     if k.require_sound && unsound(c) {
         let s = c.symmetry.as_ref().expect("unsound implies a symmetry");
         push(Criterion::Soundness, s.note.clone());
+    } else if k.require_sound && soundness_unknown(c) {
+        push(Criterion::Soundness, SOUNDNESS_UNKNOWN.into());
     }
     if let (Some(t), Some(h)) = (&k.horse_height_m, c.height_m) {
         if !t.contains(h) {
@@ -759,6 +1110,12 @@ fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &ReasonTexts) ->
             m.push_str(&rt.height_suffix);
             push(Criterion::HorseHeightM, m);
         }
+    }
+    if k.exclude_demo && c.demo {
+        push(
+            Criterion::Demo,
+            "a demo horse (made-up data), and the demo horses were left out".into(),
+        );
     }
     out
 }

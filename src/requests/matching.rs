@@ -7,7 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::matching::{rank, Candidates, Criteria, Excluded, MatchItem, Target};
+use crate::model::bands::{HerdBands, Intensity};
+use crate::model::matching::{
+    rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
+};
 use crate::model::metrics::LINEAR_SCALING_ASSUMPTION;
 use crate::model::prediction::PredictionSource;
 use crate::model::reference::breed_key;
@@ -22,9 +25,13 @@ pub const DEFAULT_MAX_LOAD_RATIO: f64 = 0.20;
 /// Default and largest number of ranked horses returned (API.md list conventions).
 pub const DEFAULT_LIMIT: usize = 50;
 pub const MAX_LIMIT: usize = 500;
+/// Default and largest number of excluded horses listed with their reasons (all are
+/// counted).
+pub const DEFAULT_EXCLUDED_LIMIT: usize = 50;
+pub const MAX_EXCLUDED_LIMIT: usize = 10_000;
 
 /// The rider.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rider {
     /// Body mass, kg, in (0, 250].
@@ -35,7 +42,8 @@ pub struct Rider {
 }
 
 /// A target range in the request (`{min?, max?}`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = TargetRange)]
 #[serde(deny_unknown_fields)]
 pub struct TargetIn {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -45,7 +53,7 @@ pub struct TargetIn {
 }
 
 /// What the rider's therapy needs. Forces are for this rider (MODEL.md §9).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Needs {
     /// Peak back force for this rider, N (soft target).
@@ -69,16 +77,24 @@ pub struct Needs {
     /// Allowed breeds (free text, compared by normalised key); default any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub breeds: Option<Vec<String>>,
-    /// Exclude horses whose GRF symmetry index is above 5 %; default true.
+    /// Exclude horses whose GRF symmetry index is above 5 %, or unknown (no left and right
+    /// trials); default true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub require_sound: Option<bool>,
     /// Allowed prediction sources; default any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sources: Option<Vec<PredictionSource>>,
+    /// A preset for the dynamic load factor: the herd band's range (the lower, middle or
+    /// upper third of the herd, MODEL.md §9). An explicit `dynamic_load_factor` wins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intensity: Option<Intensity>,
+    /// Leave out the demo set's horses; default false (they are marked in every answer).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exclude_demo: Option<bool>,
 }
 
 /// `POST /matches` body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MatchRequest {
     pub rider: Rider,
@@ -87,17 +103,65 @@ pub struct MatchRequest {
     /// Ranked horses to return, 1..=500; default 50.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limit: Option<usize>,
+    /// Excluded horses listed with their reasons, 0..=10,000; default 50. All are counted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excluded_limit: Option<usize>,
 }
 
-/// `POST /matches` answer: the best matches first, every excluded horse with its
-/// reasons, and the linear-scaling assumption behind the rider's forces.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `POST /matches` answer: the best matches first, the excluded horses counted per rule
+/// and the first `excluded_limit` with their reasons, the nearest horses when none passes,
+/// the herd bands, and the linear-scaling assumption behind the rider's forces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MatchResponse {
     pub items: Vec<MatchItem>,
     /// Horses that passed every hard criterion; `items` holds the first `limit` of them.
     pub ranked_total: usize,
-    pub excluded: Vec<Excluded>,
+    pub excluded: ExcludedSummary,
+    /// When no horse passes: the three nearest, each with the rules it breaks.
+    pub nearest: Vec<Nearest>,
+    /// The herd bands the items' bands and the intensity preset refer to.
+    pub bands: Option<BandsAnswer>,
+    /// The dynamic load factor target that was used, and where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intensity: Option<IntensityAnswer>,
     pub assumption: String,
+}
+
+/// The excluded horses: all counted, the first `limit` listed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ExcludedSummary {
+    /// Every horse that broke a hard rule.
+    pub total: usize,
+    /// Per rule, how many horses break it (a horse may break several).
+    pub by_reason: Vec<ReasonCount>,
+    /// The first `limit` of them (by horse id), with every rule each breaks.
+    pub horses: Vec<Excluded>,
+    /// The `excluded_limit` that applied.
+    pub limit: usize,
+}
+
+/// The herd bands in the answer, the range cuts for this rider.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct BandsAnswer {
+    /// The horses with a prediction that the bands were taken over.
+    pub horses: usize,
+    /// Below `lower` is gentle, above `upper` strong, moderate between.
+    pub dynamic_load_factor: crate::model::bands::Cuts,
+    /// The same for the force range for this rider, N.
+    pub range_n: crate::model::bands::Cuts,
+    /// In words: "among these N horses".
+    pub basis: String,
+}
+
+/// How `needs.intensity` became a dynamic load factor target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct IntensityAnswer {
+    pub intensity: Intensity,
+    /// The target used for the dynamic load factor.
+    pub dynamic_load_factor: Target,
+    /// False when an explicit `dynamic_load_factor` was given and won.
+    pub applied: bool,
+    pub note: String,
 }
 
 fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
@@ -133,7 +197,7 @@ fn target(
         if ok && lo > hi {
             problems.push(problem(
                 format!("{field}.min"),
-                format!("must not exceed {field}.max ({lo} > {hi}); swap them"),
+                format!("the lower end ({lo}) is above the upper end ({hi}); swap them"),
             ));
             ok = false;
         }
@@ -151,14 +215,14 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     if !(m.is_finite() && m > 0.0 && m <= MAX_RIDER_MASS_KG) {
         problems.push(problem(
             "rider.mass_kg",
-            format!("must be in (0, {MAX_RIDER_MASS_KG}] kg, is {m}"),
+            format!("must be more than 0 kg and at most {MAX_RIDER_MASS_KG} kg, is {m}"),
         ));
     }
     if let Some(h) = req.rider.height_m {
         if !(h.is_finite() && h > 0.0 && h <= MAX_RIDER_HEIGHT_M) {
             problems.push(problem(
                 "rider.height_m",
-                format!("must be in (0, {MAX_RIDER_HEIGHT_M}] m, is {h}"),
+                format!("must be more than 0 m and at most {MAX_RIDER_HEIGHT_M} m, is {h}"),
             ));
         }
     }
@@ -187,7 +251,7 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
         problems.push(problem(
             "needs.max_load_ratio",
-            format!("must be in (0, 1] (rider mass over horse mass), is {ratio}"),
+            format!("must be more than 0 and at most 1 (the rider's mass over the horse's), is {ratio}"),
         ));
     }
     let breed_keys = n
@@ -213,6 +277,13 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
             "is empty, which would exclude every horse; allow at least one of fitted, breed_mass, breed_template, or leave it out",
         ));
     }
+    let excluded_limit = req.excluded_limit.unwrap_or(DEFAULT_EXCLUDED_LIMIT);
+    if excluded_limit > MAX_EXCLUDED_LIMIT {
+        problems.push(problem(
+            "excluded_limit",
+            format!("must be between 0 and {MAX_EXCLUDED_LIMIT}, is {excluded_limit}"),
+        ));
+    }
     let limit = req.limit.unwrap_or(DEFAULT_LIMIT);
     if !(1..=MAX_LIMIT).contains(&limit) {
         problems.push(problem(
@@ -234,8 +305,65 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
         breed_keys,
         require_sound: n.require_sound.unwrap_or(true),
         sources: n.sources.clone(),
+        exclude_demo: n.exclude_demo.unwrap_or(false),
     };
     Ok((criteria, limit))
+}
+
+/// The excluded horses listed for `req` (validated by [`criteria`]).
+fn excluded_limit(req: &MatchRequest) -> usize {
+    req.excluded_limit.unwrap_or(DEFAULT_EXCLUDED_LIMIT)
+}
+
+/// Apply `needs.intensity` to `criteria` with the herd's bands: the band's range becomes
+/// the dynamic load factor target, unless the request gives one itself.
+fn apply_intensity(
+    req: &MatchRequest,
+    criteria: &mut Criteria,
+    herd: Option<&HerdBands>,
+) -> Result<Option<IntensityAnswer>, InvalidInput> {
+    let Some(intensity) = req.needs.intensity else {
+        return Ok(None);
+    };
+    let Some(herd) = herd else {
+        return Err(InvalidInput {
+            problems: vec![problem(
+                "needs.intensity",
+                format!(
+                    "needs at least {} horses with a prediction to form the gentle, moderate and strong bands, and there are fewer; give a dynamic load factor target instead",
+                    crate::model::bands::MIN_HERD
+                ),
+            )],
+        });
+    };
+    let (min, max) = herd.dynamic_load_factor.range(intensity);
+    let band = Target { min, max };
+    let word = intensity.word();
+    Ok(Some(match criteria.dynamic_load_factor {
+        Some(explicit) => IntensityAnswer {
+            intensity,
+            dynamic_load_factor: explicit,
+            applied: false,
+            note: format!("the dynamic load factor target given was used instead of the {word} band"),
+        },
+        None => {
+            criteria.dynamic_load_factor = Some(band);
+            IntensityAnswer {
+                intensity,
+                dynamic_load_factor: band,
+                applied: true,
+                note: format!(
+                    "{word}: the {} of these {} horses by dynamic load factor",
+                    match intensity {
+                        Intensity::Gentle => "lowest third",
+                        Intensity::Moderate => "middle third",
+                        Intensity::Strong => "highest third",
+                    },
+                    herd.horses
+                ),
+            }
+        }
+    }))
 }
 
 /// Match a rider against `candidates`, or say which request fields are wrong.
@@ -243,12 +371,28 @@ pub fn run_match(
     req: &MatchRequest,
     candidates: &Candidates,
 ) -> Result<MatchResponse, InvalidInput> {
-    let (criteria, limit) = criteria(req)?;
-    let r = rank(&criteria, candidates, limit);
+    let (mut criteria, limit) = criteria(req)?;
+    let herd = candidates.herd(criteria.exclude_demo);
+    let intensity = apply_intensity(req, &mut criteria, herd)?;
+    let excluded_limit = excluded_limit(req);
+    let r = rank_with(&criteria, candidates, limit, excluded_limit);
     Ok(MatchResponse {
         items: r.items,
         ranked_total: r.ranked_total,
-        excluded: r.excluded,
+        excluded: ExcludedSummary {
+            total: r.excluded_total,
+            by_reason: r.excluded_counts,
+            horses: r.excluded,
+            limit: excluded_limit,
+        },
+        nearest: r.nearest,
+        bands: r.bands.map(|b| BandsAnswer {
+            horses: b.horses,
+            dynamic_load_factor: b.dynamic_load_factor,
+            range_n: b.range_n_per_kg.scaled(criteria.rider_mass_kg),
+            basis: format!("among these {} horses with a prediction: the lowest third is gentle, the middle third moderate, the highest third strong", b.horses),
+        }),
+        intensity,
         assumption: LINEAR_SCALING_ASSUMPTION.to_string(),
     })
 }

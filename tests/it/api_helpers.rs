@@ -265,6 +265,25 @@ impl TestApp {
         a.json()["id"].as_str().expect("an id").to_string()
     }
 
+    /// Upload one synthetic trial of one side for `horse` (back sensors when `sensors`)
+    /// and run the jobs it queues.
+    pub async fn upload_synth(&self, horse: &str, seed: u64, breed: &str, mass_kg: f64, sensors: bool) {
+        let mut p = SynthParams::new(seed, breed, mass_kg);
+        p.noise_n = 1.0;
+        p.sensors = sensors;
+        let csv = generate(&p).expect("synthetic trial").to_csv();
+        let a = self
+            .body(
+                Method::POST,
+                &format!("/api/v1/horses/{horse}/trials"),
+                "text/csv",
+                csv.into_bytes(),
+            )
+            .await;
+        assert_eq!(a.status, StatusCode::ACCEPTED, "{}", a.text());
+        self.run_jobs().await;
+    }
+
     /// Run every runnable job (trials, then the prediction recomputes they queue); returns
     /// how many trial jobs finished (done or failed) meanwhile.
     pub async fn run_jobs(&self) -> usize {

@@ -18,6 +18,7 @@ mod api_horses;
 mod api_jobs;
 mod api_model;
 mod api_predictions;
+mod api_matching;
 mod api_ops;
 mod api_trials;
 mod service_helpers;

@@ -67,6 +67,7 @@ fn numbers(
         range_sd_n: None,
         dynamic_load_factor_sd: None,
         stride_frequency_sd_hz: None,
+        own_trials: 2,
     }
 }
 
@@ -87,6 +88,7 @@ fn cand(
         height_m,
         prediction: p,
         symmetry: si.map(sym),
+        demo: false,
     }
 }
 
@@ -98,6 +100,7 @@ fn request(rider_mass_kg: f64, needs: Needs) -> MatchRequest {
         },
         needs,
         limit: Some(500),
+        excluded_limit: None,
     }
 }
 
@@ -212,10 +215,11 @@ fn ties_are_broken_by_the_confidence_of_the_source_then_by_id() {
 }
 
 #[test]
-fn unknown_soundness_and_height_flag_a_horse_but_do_not_exclude_it() {
+fn unknown_height_flags_a_horse_but_unknown_soundness_excludes_it_while_soundness_is_required() {
     let p = || Some(numbers(PredictionSource::Fitted, 1.2, 60.0, 0.9));
     let cands = vec![
-        cand("unknown", "Arab", 450.0, None, p(), None),
+        cand("no_height", "Arab", 450.0, None, p(), Some(1.0)),
+        cand("unknown", "Arab", 450.0, Some(1.50), p(), None),
         cand("short", "Arab", 450.0, Some(1.30), p(), Some(1.0)),
         cand("lame", "Arab", 450.0, Some(1.50), p(), Some(9.0)),
     ];
@@ -223,37 +227,42 @@ fn unknown_soundness_and_height_flag_a_horse_but_do_not_exclude_it() {
         horse_height_m: t(Some(1.40), Some(1.60)),
         ..Needs::default()
     };
-    let r = run_match(&request(50.0, needs), &cands).unwrap();
-    assert_eq!(ids(&r), vec!["unknown"]);
-    let checks = &r.items[0].checks;
-    let sound = checks
-        .iter()
-        .find(|c| c.criterion == Criterion::Soundness)
-        .unwrap();
-    assert_eq!((sound.pass, sound.value), (None, None));
-    let height = checks
+    let r = run_match(&request(50.0, needs.clone()), &cands).unwrap();
+    assert_eq!(ids(&r), vec!["no_height"]);
+    let height = r.items[0]
+        .checks
         .iter()
         .find(|c| c.criterion == Criterion::HorseHeightM)
         .unwrap();
-    assert_eq!(height.pass, None);
-    let reasons: BTreeMap<&str, Vec<Criterion>> = r
+    assert_eq!((height.pass, height.value), (None, None));
+    let reasons: BTreeMap<&str, Vec<&horseback::model::matching::Reason>> = r
         .excluded
+        .horses
         .iter()
-        .map(|e| {
-            (
-                e.horse_id.as_str(),
-                e.reasons.iter().map(|r| r.criterion).collect(),
-            )
-        })
+        .map(|e| (e.horse_id.as_str(), e.reasons.iter().collect()))
         .collect();
-    assert_eq!(reasons["short"], vec![Criterion::HorseHeightM]);
-    assert_eq!(reasons["lame"], vec![Criterion::Soundness]);
-    // Soundness not required: the lame horse is ranked.
+    assert_eq!(reasons["short"].len(), 1);
+    assert_eq!(reasons["short"][0].criterion, Criterion::HorseHeightM);
+    assert_eq!(reasons["lame"][0].criterion, Criterion::Soundness);
+    // Unknown soundness: excluded, and the reason says what to record.
+    assert_eq!(reasons["unknown"].len(), 1);
+    assert_eq!(reasons["unknown"][0].criterion, Criterion::Soundness);
+    let why = &reasons["unknown"][0].message;
+    assert!(why.contains("unknown") && why.contains("a left and a right trial"), "{why}");
+    // Soundness not required: the lame and the unchecked horse are ranked, and their
+    // headlines say so.
     let needs = Needs {
         require_sound: Some(false),
-        ..Needs::default()
+        ..needs
     };
-    assert!(ids(&run_match(&request(50.0, needs), &cands).unwrap()).contains(&"lame"));
+    let r = run_match(&request(50.0, needs), &cands).unwrap();
+    let by_id: BTreeMap<&str, &str> = r
+        .items
+        .iter()
+        .map(|i| (i.horse.id.as_str(), i.headline.as_str()))
+        .collect();
+    assert!(by_id["lame"].contains("possibly unsound"), "{}", by_id["lame"]);
+    assert!(by_id["unknown"].contains("Soundness not checked"), "{}", by_id["unknown"]);
 }
 
 #[test]
@@ -265,7 +274,7 @@ fn every_failed_hard_criterion_is_listed() {
         ..Needs::default()
     };
     let r = run_match(&request(90.0, needs), &[c]).unwrap();
-    let got: Vec<Criterion> = r.excluded[0].reasons.iter().map(|r| r.criterion).collect();
+    let got: Vec<Criterion> = r.excluded.horses[0].reasons.iter().map(|r| r.criterion).collect();
     assert_eq!(
         got,
         vec![
@@ -277,9 +286,9 @@ fn every_failed_hard_criterion_is_listed() {
         ]
     );
     assert!(
-        r.excluded[0].reasons[1].message.contains("0.300"),
+        r.excluded.horses[0].reasons[1].message.contains("0.300"),
         "{}",
-        r.excluded[0].reasons[1].message
+        r.excluded.horses[0].reasons[1].message
     );
 }
 
@@ -299,6 +308,7 @@ fn invalid_requests_name_their_fields() {
             ..Needs::default()
         },
         limit: Some(501),
+        excluded_limit: Some(10_001),
     };
     let err = run_match(&bad, &[]).unwrap_err();
     let fields: BTreeSet<String> = err
@@ -315,6 +325,7 @@ fn invalid_requests_name_their_fields() {
         "needs.breeds",
         "needs.sources",
         "limit",
+        "excluded_limit",
     ] {
         assert!(fields.contains(f), "{f} missing from {fields:?}");
     }
@@ -402,6 +413,7 @@ fn match_request() -> impl Strategy<Value = MatchRequest> {
                         breeds: breeds.map(|b| b.iter().map(|s| s.to_string()).collect()),
                         require_sound: sound,
                         sources,
+                        ..Needs::default()
                     },
                 )
             },
@@ -418,10 +430,11 @@ fn violates_a_hard_criterion(c: &HorseCandidate, req: &MatchRequest) -> bool {
         .as_ref()
         .is_some_and(|b| !b.iter().any(|x| breed_key(x) == c.breed_key));
     let source = n.sources.as_ref().is_some_and(|s| !s.contains(&p.source));
+    // Soundness required: a flagged horse, and one whose soundness is unknown.
     let lame = n.require_sound.unwrap_or(true)
         && c.symmetry
             .as_ref()
-            .is_some_and(|s| s.si_max_pct.unwrap() > 5.0);
+            .is_none_or(|s| s.si_max_pct.unwrap() > 5.0);
     let height = match (n.horse_height_m, c.height_m) {
         (Some(t), Some(h)) => t.min.is_some_and(|lo| h < lo) || t.max.is_some_and(|hi| h > hi),
         _ => false,
@@ -453,7 +466,8 @@ proptest! {
                 prop_assert_eq!(item.score, 1.0, "no soft target: every ranked horse scores 1");
             }
         }
-        for e in &r.excluded {
+        prop_assert_eq!(r.excluded.total, r.excluded.horses.len());
+        for e in &r.excluded.horses {
             prop_assert!(violates_a_hard_criterion(by_id[e.horse_id.as_str()], &req), "{} excluded", e.horse_id);
             prop_assert!(!e.reasons.is_empty());
         }
@@ -463,7 +477,7 @@ proptest! {
     fn every_horse_is_ranked_or_excluded_never_both(cands in candidates(), req in match_request()) {
         let r = run_match(&req, &cands).unwrap();
         let ranked: Vec<&str> = r.items.iter().map(|i| i.horse.id.as_str()).collect();
-        let excluded: Vec<&str> = r.excluded.iter().map(|e| e.horse_id.as_str()).collect();
+        let excluded: Vec<&str> = r.excluded.horses.iter().map(|e| e.horse_id.as_str()).collect();
         let mut all: Vec<&str> = ranked.iter().chain(&excluded).copied().collect();
         all.sort();
         let mut expected: Vec<&str> = cands.iter().map(|c| c.horse_id.as_str()).collect();
@@ -488,7 +502,7 @@ proptest! {
         let c = run_match(&req, &shuffled).unwrap();
         prop_assert_eq!(&a.items, &c.items);
         let sorted = |r: &MatchResponse| {
-            let mut v = r.excluded.clone();
+            let mut v = r.excluded.horses.clone();
             v.sort_by(|x, y| x.horse_id.cmp(&y.horse_id));
             v
         };
@@ -598,6 +612,7 @@ fn demo_candidates() -> &'static Vec<HorseCandidate> {
                     height_m: h.height_m,
                     prediction: PredictedNumbers::from_prediction(&p),
                     symmetry: symmetry(h),
+                    demo: true,
                 }
             })
             .collect()
@@ -697,8 +712,8 @@ fn an_80_kg_rider_is_too_heavy_for_the_368_kg_paso_fino_by_the_load_ratio() {
         demo_candidates(),
     )
     .unwrap();
-    assert_eq!(r.excluded.len(), 1);
-    let e = &r.excluded[0];
+    assert_eq!(r.excluded.horses.len(), 1);
+    let e = &r.excluded.horses[0];
     assert_eq!(e.horse_id, "pf_h1");
     assert_eq!(e.reasons.len(), 1);
     assert_eq!(e.reasons[0].criterion, Criterion::LoadRatio);
@@ -720,17 +735,17 @@ fn an_80_kg_rider_is_too_heavy_for_the_368_kg_paso_fino_by_the_load_ratio() {
         demo_candidates(),
     )
     .unwrap();
-    let out: BTreeSet<&str> = r.excluded.iter().map(|e| e.horse_id.as_str()).collect();
+    let out: BTreeSet<&str> = r.excluded.horses.iter().map(|e| e.horse_id.as_str()).collect();
     assert_eq!(out, BTreeSet::from(["pf_h1", "tb_h3"]));
 }
 
 #[test]
 fn the_lame_thoroughbred_is_excluded_when_soundness_is_required() {
     let r = run_match(&request(50.0, Needs::default()), demo_candidates()).unwrap();
-    assert_eq!(r.excluded.len(), 1);
-    assert_eq!(r.excluded[0].horse_id, "tb_h3");
-    assert_eq!(r.excluded[0].reasons[0].criterion, Criterion::Soundness);
-    assert!(r.excluded[0].reasons[0]
+    assert_eq!(r.excluded.horses.len(), 1);
+    assert_eq!(r.excluded.horses[0].horse_id, "tb_h3");
+    assert_eq!(r.excluded.horses[0].reasons[0].criterion, Criterion::Soundness);
+    assert!(r.excluded.horses[0].reasons[0]
         .message
         .contains("possibly unsound"));
     assert_eq!(r.items.len(), 6);
@@ -786,7 +801,9 @@ fn the_answer_serialises_to_the_shape_of_api_md() {
     assert_eq!(item["checks"][0]["target"]["min"], 500.0);
     assert_eq!(item["checks"][0]["pass"], true);
     assert!(item["score"].is_number());
-    assert_eq!(v["excluded"][0]["horse_id"], "b");
-    assert_eq!(v["excluded"][0]["reasons"][0]["criterion"], "load_ratio");
+    assert_eq!(v["excluded"]["horses"][0]["horse_id"], "b");
+    assert_eq!(v["excluded"]["horses"][0]["reasons"][0]["criterion"], "load_ratio");
+    assert_eq!(v["excluded"]["total"], 1);
+    assert_eq!(v["excluded"]["by_reason"], serde_json::json!([{"criterion": "load_ratio", "count": 1}]));
     assert!(v["assumption"].as_str().unwrap().contains("linearly"));
 }

@@ -1,0 +1,311 @@
+//! `POST /matches`, version 2 of the answer (API.md "Matching"; issue 12, items 4 and 5):
+//! herd bands and the intensity presets, soundness that must be known, demo horses marked
+//! and excludable, confidence, "misses" headlines, bounded exclusions and the nearest
+//! horses when none passes. Through the service, on the demo set and horses added to it.
+
+use serde_json::{json, Value};
+
+use super::api_helpers::TestApp;
+
+async fn demo() -> TestApp {
+    let app = TestApp::new().await;
+    horseback::server::load_demo(&app.state)
+        .await
+        .expect("load the demo");
+    app.run_jobs().await;
+    app
+}
+
+async fn matches(app: &TestApp, req: Value) -> Value {
+    let a = app.post_json("/api/v1/matches", &req).await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    a.json()
+}
+
+fn items(r: &Value) -> &Vec<Value> {
+    r["items"].as_array().expect("items")
+}
+
+fn ids(r: &Value) -> Vec<String> {
+    items(r)
+        .iter()
+        .map(|i| i["horse"]["id"].as_str().expect("an id").to_string())
+        .collect()
+}
+
+/// The demo horses' dynamic load factors at 12 kg, from their stored predictions.
+async fn herd_dlfs(app: &TestApp) -> Vec<f64> {
+    let horses = app.get("/api/v1/horses?limit=500").await.json();
+    let mut out = Vec::new();
+    for h in horses["items"].as_array().expect("items") {
+        let id = h["id"].as_str().expect("id");
+        let p = app.get(&format!("/api/v1/horses/{id}/prediction")).await;
+        if p.status == 200 {
+            out.push(p.json()["metrics"]["dynamic_load_factor"].as_f64().expect("a DLF"));
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out
+}
+
+/// Type-7 quantile of sorted values, written again from the definition (R's default):
+/// `h = (n − 1)·p`, linear between the order statistics around it.
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+#[tokio::test]
+async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_prediction() {
+    let app = demo().await;
+    let dlfs = herd_dlfs(&app).await;
+    assert_eq!(dlfs.len(), 7);
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    let b = &r["bands"];
+    assert_eq!(b["horses"], 7, "{b}");
+    let lower = b["dynamic_load_factor"]["lower"].as_f64().unwrap();
+    let upper = b["dynamic_load_factor"]["upper"].as_f64().unwrap();
+    // n = 7: h = 2 and 4, the 3rd and the 5th of the seven.
+    assert!((lower - dlfs[2]).abs() < 1e-9, "{lower} vs {}", dlfs[2]);
+    assert!((upper - dlfs[4]).abs() < 1e-9, "{upper} vs {}", dlfs[4]);
+    assert!(b["basis"].as_str().unwrap().contains("among these 7 horses"), "{b}");
+    // Each ranked horse's band follows its own DLF against the cuts.
+    for i in items(&r) {
+        let d = i["predicted"]["dynamic_load_factor"].as_f64().unwrap();
+        let want = if d < lower {
+            "gentle"
+        } else if d > upper {
+            "strong"
+        } else {
+            "moderate"
+        };
+        assert_eq!(i["bands"]["dynamic_load_factor"], want, "{i}");
+        assert!(["gentle", "moderate", "strong"].contains(&i["bands"]["range"].as_str().unwrap()));
+    }
+    let count = |w: &str| items(&r).iter().filter(|i| i["bands"]["dynamic_load_factor"] == w).count();
+    assert_eq!((count("gentle"), count("moderate"), count("strong")), (2, 3, 2));
+}
+
+#[tokio::test]
+async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_explicit_target_wins() {
+    let app = demo().await;
+    let dlfs = herd_dlfs(&app).await;
+    let (q1, q2) = (quantile(&dlfs, 1.0 / 3.0), quantile(&dlfs, 2.0 / 3.0));
+    for (word, lo, hi) in [
+        ("gentle", None, Some(q1)),
+        ("moderate", Some(q1), Some(q2)),
+        ("strong", Some(q2), None),
+    ] {
+        let r = matches(
+            &app,
+            json!({"rider": {"mass_kg": 50}, "needs": {"intensity": word, "require_sound": false}}),
+        )
+        .await;
+        let t = &r["intensity"]["dynamic_load_factor"];
+        assert_eq!(r["intensity"]["applied"], true, "{r}");
+        assert_eq!(t["min"].as_f64(), lo, "{word}: {t}");
+        assert_eq!(t["max"].as_f64(), hi, "{word}: {t}");
+        // The horses of the band meet the target and rank first.
+        let in_band: Vec<&Value> = items(&r)
+            .iter()
+            .filter(|i| i["bands"]["dynamic_load_factor"] == word)
+            .collect();
+        assert!(!in_band.is_empty(), "{word}");
+        for (k, i) in items(&r).iter().enumerate() {
+            let meets = i["meets_all_targets"].as_bool().unwrap();
+            if k < in_band.len() {
+                assert!(meets, "{word}: {i}");
+            }
+            let h = i["headline"].as_str().unwrap();
+            assert_eq!(h.starts_with("Misses"), !meets, "{h}");
+            if !meets {
+                assert!(i["score"].as_f64().unwrap() < 1.0, "{i}");
+            }
+        }
+    }
+    // An explicit DLF target wins over the preset, and the answer says so.
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle", "dynamic_load_factor": {"min": 1.0, "max": 9.0}, "require_sound": false}}),
+    )
+    .await;
+    assert_eq!(r["intensity"]["applied"], false, "{r}");
+    assert_eq!(r["intensity"]["dynamic_load_factor"], json!({"min": 1.0, "max": 9.0}));
+    // A preset that is not a band is refused, naming the field.
+    let p = app
+        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "wild"}}))
+        .await
+        .problem(422);
+    assert!(p.to_string().contains("intensity"), "{p}");
+}
+
+#[tokio::test]
+async fn an_intensity_preset_needs_three_horses_to_band_and_says_so() {
+    let app = TestApp::new().await;
+    let a = app.horse("Solo", "Quarter Horse", 480.0).await;
+    app.upload_synth(&a, 5, "Quarter Horse", 480.0, true).await;
+    let p = app
+        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle"}}))
+        .await
+        .problem(422);
+    let text = p["errors"].to_string();
+    assert!(text.contains("needs.intensity") && text.contains("at least 3 horses"), "{p}");
+    // Without a preset the answer stands, with no bands.
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    assert_eq!(r["bands"], Value::Null, "{r}");
+    assert_eq!(items(&r)[0]["bands"], Value::Null);
+}
+
+#[tokio::test]
+async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_required_with_what_to_record() {
+    let app = demo().await;
+    let one_side = app.horse("One side", "Quarter Horse", 470.0).await;
+    app.upload_synth(&one_side, 11, "Quarter Horse", 470.0, true).await;
+    let r = matches(&app, json!({"rider": {"mass_kg": 45}, "needs": {}})).await;
+    assert!(!ids(&r).contains(&one_side), "{r}");
+    let e = r["excluded"]["horses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["horse_id"] == one_side.as_str())
+        .unwrap_or_else(|| panic!("not excluded: {r}"));
+    assert_eq!(e["reasons"][0]["criterion"], "soundness");
+    let why = e["reasons"][0]["message"].as_str().unwrap();
+    assert!(why.contains("unknown") && why.contains("a left and a right trial"), "{why}");
+    // Counted per rule: the lame demo thoroughbred and this horse.
+    let by: Vec<(String, u64)> = r["excluded"]["by_reason"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| (c["criterion"].as_str().unwrap().to_string(), c["count"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(by, vec![("soundness".to_string(), 2)], "{r}");
+    assert_eq!(r["excluded"]["total"], 2);
+    // Not required: ranked, and its headline says soundness is not checked.
+    let r = matches(&app, json!({"rider": {"mass_kg": 45}, "needs": {"require_sound": false}})).await;
+    let item = items(&r)
+        .iter()
+        .find(|i| i["horse"]["id"] == one_side.as_str())
+        .expect("ranked");
+    assert!(item["headline"].as_str().unwrap().contains("Soundness not checked"), "{item}");
+    // One fitted trial: moderate confidence, said in the headline.
+    assert_eq!(item["source"], "fitted");
+    assert_eq!(item["confidence"], "moderate", "{item}");
+    assert!(item["headline"].as_str().unwrap().contains("one trial only"), "{item}");
+}
+
+#[tokio::test]
+async fn demo_horses_are_marked_in_every_answer_and_can_be_left_out() {
+    let app = demo().await;
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {}})).await;
+    assert_eq!(items(&r).len(), 6);
+    for i in items(&r) {
+        assert_eq!(i["horse"]["demo"], true, "{i}");
+        assert!(i["headline"].as_str().unwrap().contains("demo horse"), "{i}");
+    }
+    assert_eq!(r["excluded"]["horses"][0]["demo"], true);
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"exclude_demo": true}})).await;
+    assert!(items(&r).is_empty(), "{r}");
+    assert_eq!(r["excluded"]["total"], 7);
+    let demo_count = r["excluded"]["by_reason"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["criterion"] == "demo")
+        .expect("demo counted");
+    assert_eq!(demo_count["count"], 7);
+    // Without the demo there is no herd to band.
+    assert_eq!(r["bands"], Value::Null);
+}
+
+#[tokio::test]
+async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
+    let app = demo().await;
+    // No trial: its prediction is its breed's template.
+    let t = app.horse("Template", "Thoroughbred", 500.0).await;
+    app.run_jobs().await;
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    let item = items(&r)
+        .iter()
+        .find(|i| i["horse"]["id"] == t.as_str())
+        .unwrap_or_else(|| panic!("template horse not ranked: {r}"));
+    assert_eq!(item["source"], "breed_template");
+    assert_eq!(item["confidence"], "low");
+    let h = item["headline"].as_str().unwrap();
+    assert!(h.contains("Lower confidence") && h.contains("no trial of this horse"), "{h}");
+    // A demo horse with trials on both sides, fitted: high confidence, no caution.
+    let fitted = items(&r).iter().find(|i| i["source"] == "fitted").expect("a fitted horse");
+    assert_eq!(fitted["confidence"], "high", "{fitted}");
+    assert!(!fitted["headline"].as_str().unwrap().contains("Lower confidence"));
+}
+
+#[tokio::test]
+async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_it_breaks() {
+    let app = demo().await;
+    // 200 kg is above a fifth of every demo horse's mass, and no horse is at most 1 m tall.
+    let r = matches(&app, json!({"rider": {"mass_kg": 200}, "needs": {"horse_height_m": {"max": 1.0}}})).await;
+    assert!(items(&r).is_empty(), "{r}");
+    let near = r["nearest"].as_array().expect("nearest");
+    assert_eq!(near.len(), 3, "{r}");
+    let broken = |n: &Value| n["reasons"].as_array().unwrap().len();
+    // Fewest broken rules first.
+    assert!(near.windows(2).all(|w| broken(&w[0]) <= broken(&w[1])), "{near:?}");
+    for n in near {
+        assert_eq!(broken(n), 2, "the load and the height, not the lame horse's three: {n}");
+        assert!(n["horse"]["name"].is_string());
+    }
+    // A horse in reach of the rider but too tall breaks that one rule only.
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"horse_height_m": {"max": 1.0}, "require_sound": false}}),
+    )
+    .await;
+    let near = r["nearest"].as_array().expect("nearest");
+    assert_eq!(near.len(), 3);
+    for n in near {
+        assert_eq!(n["reasons"].as_array().unwrap().len(), 1, "{n}");
+        assert_eq!(n["reasons"][0]["criterion"], "horse_height_m", "{n}");
+        assert!(n["score"].is_number() && n["predicted"]["peak_force_n"].is_number(), "{n}");
+    }
+    // A match with ranked horses answers no nearest.
+    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {}})).await;
+    assert_eq!(r["nearest"], json!([]));
+}
+
+#[tokio::test]
+async fn the_excluded_horses_are_all_counted_and_the_first_excluded_limit_listed() {
+    let app = demo().await;
+    let r = matches(&app, json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 2})).await;
+    let total = r["excluded"]["total"].as_u64().unwrap();
+    assert_eq!(total + r["ranked_total"].as_u64().unwrap(), 7, "{r}");
+    assert_eq!(r["excluded"]["limit"], 2);
+    assert_eq!(r["excluded"]["horses"].as_array().unwrap().len(), 2.min(total as usize));
+    let r = matches(&app, json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 0})).await;
+    assert_eq!(r["excluded"]["horses"], json!([]));
+    assert_eq!(r["excluded"]["total"].as_u64().unwrap(), total);
+    let p = app
+        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 60}, "excluded_limit": 10001}))
+        .await
+        .problem(422);
+    assert!(p["errors"].to_string().contains("excluded_limit"), "{p}");
+}
+
+#[tokio::test]
+async fn a_horse_that_misses_a_target_by_a_hair_says_misses_and_never_scores_one() {
+    let app = demo().await;
+    let dlfs = herd_dlfs(&app).await;
+    // A DLF ceiling just below the herd's lowest: every horse misses it, by a hair for
+    // the lowest.
+    let ceiling = dlfs[0] - 1e-6;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"dynamic_load_factor": {"max": ceiling}, "require_sound": false}}),
+    )
+    .await;
+    for i in items(&r) {
+        assert_eq!(i["meets_all_targets"], false, "{i}");
+        assert!(i["score"].as_f64().unwrap() < 1.0, "{i}");
+        assert!(i["headline"].as_str().unwrap().starts_with("Misses the dynamic load factor target"), "{i}");
+    }
+}
