@@ -1,0 +1,146 @@
+//! The match page (`/match`, issue 12 items 4–6): herd bands, intensity presets, safe
+//! defaults and the nearest horses, all in plain words a therapist reads without a
+//! glossary of field names.
+
+use super::api_helpers::{Answer, TestApp};
+
+async fn demo() -> TestApp {
+    let app = TestApp::new().await;
+    horseback::server::load_demo(&app.state)
+        .await
+        .expect("load the demo");
+    app.run_jobs().await;
+    app
+}
+
+fn page(a: &Answer, status: u16) -> String {
+    assert_eq!(a.status.as_u16(), status, "{}", a.text());
+    assert!(
+        a.header("content-type").is_some_and(|c| c.starts_with("text/html")),
+        "not HTML"
+    );
+    a.text()
+}
+
+/// What a therapist must never read on the page: request paths, enum names, interval
+/// notation, snake_case field names.
+fn assert_plain(html: &str) {
+    let text = visible_text(html);
+    for bad in [
+        "needs.",
+        "rider.",
+        "BreedTemplate",
+        "BreedMass",
+        "breed_template",
+        "breed_mass",
+        "dynamic_load_factor",
+        "peak_force_n",
+        "require_sound",
+        "excluded_limit",
+        "(0,",
+        "0.2]",
+        "null",
+    ] {
+        assert!(!text.contains(bad), "the page shows {bad:?}:\n{text}");
+    }
+}
+
+/// The text between tags, outside `<script>` and `<style>` and attribute values: what a
+/// reader sees.
+fn visible_text(html: &str) -> String {
+    let mut rest = html.to_string();
+    for tag in ["script", "style"] {
+        while let Some(a) = rest.find(&format!("<{tag}")) {
+            let close = format!("</{tag}>");
+            let b = rest[a..].find(&close).map_or(rest.len(), |b| a + b + close.len());
+            rest.replace_range(a..b, " ");
+        }
+    }
+    let mut out = String::new();
+    let mut in_tag = false;
+    for c in rest.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => {
+                in_tag = false;
+                out.push(' ');
+            }
+            _ if !in_tag => out.push(c),
+            _ => {}
+        }
+    }
+    out
+}
+
+#[tokio::test]
+async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
+    let app = demo().await;
+    let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
+    for needle in [
+        "among these 7 horses",
+        "demo horse",
+        "High confidence",
+        "by dynamic load factor",
+        "href=\"/help#bands\"",
+        "No therapy targets given",
+        "Excluded horses (1)",
+        "Soundness: 1 horse",
+    ] {
+        assert!(html.contains(needle), "lacks {needle:?}:\n{html}");
+    }
+    // The plots are for this rider and share one axis.
+    let axes: std::collections::BTreeSet<&str> = html
+        .split("plot.svg?rider_mass_kg=45&#38;y_max=")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap_or(""))
+        .collect();
+    assert_eq!(axes.len(), 1, "{axes:?}");
+    assert_eq!(html.matches("plot.svg?rider_mass_kg=45").count(), 6);
+    assert_plain(&html);
+}
+
+#[tokio::test]
+async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
+    let app = demo().await;
+    let html = page(
+        &app.get("/match?form=match&rider_mass_kg=45&intensity=gentle").await,
+        200,
+    );
+    assert!(html.contains("lowest third of these 7 horses"), "{html}");
+    assert!(html.contains("<option value=\"gentle\" selected"), "the choice is kept: {html}");
+    // Horses outside the gentle band say that they miss it, never with a full match.
+    assert!(html.contains("Misses the dynamic load factor target"), "{html}");
+    for chunk in html.split("<li>").filter(|c| c.contains("class=\"headline misses\"")) {
+        assert!(!chunk.contains("Match <strong>100%</strong>"), "a miss shown as a full match: {chunk}");
+    }
+    assert_plain(&html);
+    let bad = page(&app.get("/match?form=match&rider_mass_kg=45&intensity=wild").await, 422);
+    assert!(bad.contains("choose gentle, moderate, strong or any") || bad.contains("Choose gentle, moderate, strong or any"), "{bad}");
+}
+
+#[tokio::test]
+async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps_each_out() {
+    let app = demo().await;
+    let html = page(&app.get("/match?rider_mass_kg=45&horse_height_m_max=1.0").await, 200);
+    assert!(html.contains("No horse passes every rule"), "{html}");
+    assert!(html.contains("These come nearest"), "{html}");
+    let nearest = html
+        .split("These come nearest")
+        .nth(1)
+        .and_then(|s| s.split("</div>").next())
+        .expect("the nearest block");
+    assert_eq!(nearest.matches("<li><a href=\"/horses/").count(), 3, "{nearest}");
+    assert!(nearest.contains("Horse height"), "{nearest}");
+    assert_plain(&html);
+}
+
+#[tokio::test]
+async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
+    let app = demo().await;
+    let html = page(&app.get("/match?form=match&rider_mass_kg=45&exclude_demo=on").await, 200);
+    assert!(html.contains("Demo horse: 7 horses"), "{html}");
+    assert!(html.contains("too few to say which are gentle"), "{html}");
+    let bad = page(&app.get("/match?rider_mass_kg=400").await, 422);
+    assert!(bad.contains("at most 250 kg"), "{bad}");
+    assert_plain(&bad);
+}
