@@ -163,6 +163,8 @@ pub fn app(state: AppState) -> Router {
         .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
         .merge(crate::web::routes())
         .merge(crate::auth::pages::routes())
+        // Unknown paths: an HTML page for browsers, problem+json for everyone else.
+        .fallback(crate::web::help::not_found)
         .layer(
             ServiceBuilder::new()
                 .layer(SetSensitiveRequestHeadersLayer::new([header::AUTHORIZATION, header::COOKIE]))

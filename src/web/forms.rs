@@ -38,15 +38,35 @@ fn csrf(
 
 // ------------------------------------------------------------------ horses
 
+/// "more than 0 and at most 1,500 kg": the API's bound of a horse's number, in words.
+fn bound_words(low_open: bool, (low, high): (f64, f64), unit: &str) -> String {
+    let n = |v: f64| super::words::thousands(&v.to_string());
+    let low_words = if low_open { "More than" } else { "From" };
+    let high_words = if low_open { "and at most" } else { "to" };
+    format!("{low_words} {} {high_words} {} {unit}", n(low), n(high))
+}
+
 fn horse_fields() -> Vec<Field> {
+    use crate::api::horses::bounds;
     vec![
         Field::new("name", "Name", Kind::Text).required(),
         Field::new("breed", "Breed", Kind::Text)
             .required()
             .help("As you call it, e.g. Quarter Horse; horses of one breed share a breed model."),
-        Field::new("mass_kg", "Body mass (kg)", Kind::Number).required(),
-        Field::new("height_m", "Height at the withers (m)", Kind::Number),
-        Field::new("age_years", "Age (years)", Kind::Number),
+        Field::new("mass_kg", "Body mass (kg)", Kind::Number)
+            .required()
+            .help(&format!(
+                "{}, e.g. 520. It scales the whole model.",
+                bound_words(true, bounds::MASS_KG, "kg")
+            )),
+        Field::new("height_m", "Height at the withers (m)", Kind::Number).help(&format!(
+            "{}, e.g. 1.55.",
+            bound_words(true, bounds::HEIGHT_M, "m")
+        )),
+        Field::new("age_years", "Age (years)", Kind::Number).help(&format!(
+            "{}.",
+            bound_words(false, bounds::AGE_YEARS, "years")
+        )),
         Field::new("sex", "Sex", Kind::Text).help("Mare, gelding, stallion …"),
         Field::new("notes", "Notes", Kind::Textarea),
     ]
@@ -320,7 +340,7 @@ fn metadata_fields() -> Vec<Field> {
         .value("walk")
         .help("Only the walk is modelled."),
         Field::new("speed_m_s", "Walking speed (m/s)", Kind::Number)
-            .help("For the record; the thesis walked at 1.2–2.0 m/s."),
+            .help("From 0 to 10 m/s, for the record; the thesis walked at 1.2 to 2.0 m/s."),
         Field::new(
             "condition",
             "Condition",
@@ -332,18 +352,19 @@ fn metadata_fields() -> Vec<Field> {
         )
         .value("unloaded"),
         Field::new("load_kg", "Load on the back (kg)", Kind::Number)
-            .help("Leave empty for 12 kg when the file has back sensors."),
+            .help("More than 0 and at most 200 kg. Leave empty for 12 kg when the file has back sensors."),
         Field::new("stride_time_s", "Stride time (s)", Kind::Number)
-            .help("Leave empty to find it from the data."),
+            .help("From 0.3 to 5 s. Leave empty to find it from the data."),
         Field::new(
             "filter_cutoff_hz",
             "Marker filter cut-off (Hz)",
             Kind::Number,
         )
-        .help("Default 6 Hz."),
-        Field::new("grf_threshold_n", "Stance threshold (N)", Kind::Number).help("Default 50 N."),
+        .help("From 0 to 100 Hz; 6 Hz when left empty."),
+        Field::new("grf_threshold_n", "Stance threshold (N)", Kind::Number)
+            .help("The ground reaction force above which a hoof counts as on the ground: more than 0 and at most 10,000 N; 50 N when left empty."),
         Field::new("area_factor", "Back sensor area factor", Kind::Number)
-            .help("Sensor sum to total force; default 32/π."),
+            .help("Turns the sum of the back sensors into the total force: more than 0 and at most 1,000; 32/π (about 10.2) when left empty."),
         Field::new("recorded_at", "Recorded at", Kind::Text)
             .help("Free text, e.g. 2026-05-14 10:30."),
         Field::new("notes", "Notes", Kind::Textarea),
@@ -352,6 +373,28 @@ fn metadata_fields() -> Vec<Field> {
         .iter()
         .all(|f| crate::ingest::METADATA_FIELDS.contains(&f.name.as_str())));
     fields
+}
+
+/// Each metadata field's name and its label, for the trial page.
+pub(crate) fn metadata_labels() -> Vec<(String, String)> {
+    metadata_fields()
+        .into_iter()
+        .map(|f| (f.name, f.label))
+        .collect()
+}
+
+/// A stored metadata value in words: a choice's label ("loaded" → "Loaded"), else as typed.
+pub(crate) fn metadata_value_words(name: &str, value: &str) -> String {
+    metadata_fields()
+        .into_iter()
+        .find(|f| f.name == name)
+        .and_then(|f| {
+            f.options()
+                .iter()
+                .find(|(v, _)| v.eq_ignore_ascii_case(value.trim()))
+                .map(|(_, label)| label.clone())
+        })
+        .unwrap_or_else(|| value.to_string())
 }
 
 fn option_fields() -> Vec<Field> {
@@ -366,7 +409,7 @@ fn option_fields() -> Vec<Field> {
             ]),
         ),
         Field::new("marker_map", "Marker names (JSON)", Kind::Textarea)
-            .help("Only when your markers have other names, e.g. {\"LF_hoof\": \"fore_coffin\"}."),
+            .help("Only when your markers have other names than the trial format gives: a JSON object that maps each of your names to the format's name (see the trial format)."),
         Field::new("axes", "C3D axes (forward, up)", Kind::Text)
             .help("C3D files only: the lab axes pointing forward and up, e.g. x,z (the default) or y,z."),
         Field::new(
@@ -533,9 +576,16 @@ fn match_field(f: &str) -> String {
 }
 
 const SOURCES: [(&str, &str); 3] = [
-    ("fitted", "Fitted to its own trials"),
-    ("breed_mass", "Breed model and its mass"),
-    ("breed_template", "Breed template"),
+    ("fitted", "Measured on the horse itself (its back was measured under a load)"),
+    ("breed_mass", "Estimated from its breed and body mass, on its own trials"),
+    ("breed_template", "Estimated from other horses of its breed (no trial of its own yet)"),
+];
+
+const INTENSITIES: [(&str, &str); 4] = [
+    ("", "Any"),
+    ("gentle", "Gentle: the lowest third of the herd"),
+    ("moderate", "Moderate: the middle third of the herd"),
+    ("strong", "Strong: the highest third of the herd"),
 ];
 
 /// `GET /match`: the rider form; with a rider's mass, the ranking through the API's
@@ -552,6 +602,7 @@ pub async fn matching(
     // A bare link such as `/match?rider_mass_kg=60` keeps the defaults.
     let from_form = values.contains_key("form");
     let sound = !from_form || values.contains_key("require_sound");
+    let no_demo = values.contains_key("exclude_demo");
     let chosen: Vec<&str> = pairs
         .iter()
         .filter_map(|(k, _)| k.strip_prefix("source_"))
@@ -560,6 +611,17 @@ pub async fn matching(
         Field::new("rider_mass_kg", "Rider's mass (kg)", Kind::Number).required(),
         Field::new("rider_height_m", "Rider's height (m)", Kind::Number)
             .help("Recorded, not used in the ranking."),
+        Field::new(
+            "intensity",
+            "How much movement the therapy wants",
+            Kind::Select(
+                INTENSITIES
+                    .iter()
+                    .map(|(v, l)| (v.to_string(), l.to_string()))
+                    .collect(),
+            ),
+        )
+        .help("Picks horses by their dynamic load factor against your other horses. A dynamic load factor range below wins over it."),
     ];
     let mut needs: Vec<Field> = [
         range_fields("peak_force_n", "Peak back force for this rider", "N"),
@@ -579,19 +641,25 @@ pub async fn matching(
             "Largest rider-to-horse mass ratio",
             Kind::Number,
         )
-        .help("Default 0.20: the rider at most a fifth of the horse's mass."),
+        .help("Between 0 and 1. The usual 0.20 means the rider weighs at most a fifth of the horse."),
     );
     constraints.push(
         Field::new("breeds", "Only these breeds", Kind::Text)
-            .help("Comma-separated; empty for any."),
+            .help("Separate breeds with commas; leave empty for any breed."),
     );
     constraints.push(
         Field::new(
             "require_sound",
-            "Only horses not flagged possibly unsound",
+            "Only horses known to be sound",
             Kind::Checkbox,
         )
+        .help("Leaves out horses whose left and right steps differ by more than 5%, and horses not yet recorded on both sides.")
         .value("on"),
+    );
+    constraints.push(
+        Field::new("exclude_demo", "Leave out the demo horses", Kind::Checkbox)
+            .help("The demo horses carry made-up data from a study, not measurements of your horses.")
+            .value(if no_demo { "on" } else { "" }),
     );
     let sources: Vec<Field> = SOURCES
         .iter()
@@ -616,6 +684,11 @@ pub async fn matching(
         items: Vec::new(),
         ranked_total: 0,
         excluded: Vec::new(),
+        excluded_total: 0,
+        excluded_counts: Vec::new(),
+        nearest: Vec::new(),
+        bands: String::new(),
+        intensity: String::new(),
         assumption: String::new(),
     };
     if submitted {
@@ -657,6 +730,18 @@ pub async fn matching(
             .iter()
             .filter_map(|s| serde_json::from_value(serde_json::Value::String(s.to_string())).ok())
             .collect();
+        let intensity = values
+            .get("intensity")
+            .filter(|v| !v.is_empty())
+            .and_then(|v| serde_json::from_value(serde_json::Value::String(v.clone())).ok());
+        if values.get("intensity").is_some_and(|v| !v.is_empty()) && intensity.is_none() {
+            problems.push(Problem {
+                field: Some("intensity".into()),
+                column: None,
+                line: None,
+                message: "choose gentle, moderate, strong or any".into(),
+            });
+        }
         let req = MatchRequest {
             rider: Rider {
                 mass_kg: mass.unwrap_or(f64::NAN),
@@ -674,8 +759,11 @@ pub async fn matching(
                 // None ticked is any, as all ticked.
                 sources: (!source_values.is_empty() && source_values.len() < SOURCES.len())
                     .then_some(source_values),
+                intensity,
+                exclude_demo: Some(no_demo),
             },
             limit: None,
+            excluded_limit: None,
         };
         let outcome = if problems.is_empty() {
             crate::api::predictions::match_response(&state, req).await
@@ -687,29 +775,73 @@ pub async fn matching(
                 page.ran = true;
                 page.ranked_total = r.ranked_total;
                 page.assumption = r.assumption;
+                let herd = r.bands.as_ref().map(|b| b.horses);
+                page.bands = match &r.bands {
+                    Some(b) => format!(
+                        "Gentle, moderate and strong are the lowest, middle and highest third of these {} horses. By dynamic load factor: gentle below {}, strong above {}. By force range for this rider: gentle below {} N, strong above {} N.",
+                        b.horses,
+                        num(Some(b.dynamic_load_factor.lower), 2),
+                        num(Some(b.dynamic_load_factor.upper), 2),
+                        num(Some(b.range_n.lower), 0),
+                        num(Some(b.range_n.upper), 0),
+                    ),
+                    None => "Fewer than three horses have a prediction, too few to say which are gentle, moderate or strong.".into(),
+                };
+                page.intensity = r
+                    .intensity
+                    .map(|i| view::sentence(&i.note))
+                    .unwrap_or_default();
+                let y_max = r
+                    .items
+                    .iter()
+                    .map(|m| m.predicted.peak_force_n)
+                    .fold(0.0f64, f64::max);
                 page.items = r
                     .items
                     .into_iter()
                     .enumerate()
-                    .map(|(i, m)| match_row(i + 1, m))
+                    .map(|(i, m)| match_row(i + 1, m, herd, mass.unwrap_or(0.0), y_max))
+                    .collect();
+                let reason_words = |r: crate::model::matching::Reason| {
+                    format!(
+                        "{}: {}",
+                        view::criterion_words(r.criterion),
+                        view::sentence(&r.message)
+                    )
+                };
+                page.excluded_total = r.excluded.total;
+                page.excluded_counts = r
+                    .excluded
+                    .by_reason
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{}: {} {}",
+                            view::criterion_words(c.criterion),
+                            c.count,
+                            if c.count == 1 { "horse" } else { "horses" }
+                        )
+                    })
                     .collect();
                 page.excluded = r
                     .excluded
+                    .horses
                     .into_iter()
                     .map(|x| view::ExcludedRow {
                         id: x.horse_id,
                         name: x.name,
-                        reasons: x
-                            .reasons
-                            .into_iter()
-                            .map(|r| {
-                                format!(
-                                    "{}: {}",
-                                    view::criterion_words(r.criterion),
-                                    view::sentence(&r.message)
-                                )
-                            })
-                            .collect(),
+                        demo: x.demo,
+                        reasons: x.reasons.into_iter().map(reason_words).collect(),
+                    })
+                    .collect();
+                page.nearest = r
+                    .nearest
+                    .into_iter()
+                    .map(|n| view::ExcludedRow {
+                        id: n.horse.id,
+                        name: n.horse.name,
+                        demo: n.horse.demo,
+                        reasons: n.reasons.into_iter().map(reason_words).collect(),
                     })
                     .collect();
             }
@@ -728,6 +860,9 @@ pub async fn matching(
         }
         if let Some(f) = constraints.iter_mut().find(|f| f.name == "require_sound") {
             f.value = if sound { "on".into() } else { String::new() };
+        }
+        if let Some(f) = constraints.iter_mut().find(|f| f.name == "exclude_demo") {
+            f.value = if no_demo { "on".into() } else { String::new() };
         }
     }
     let invalid = !page.problems.is_empty()
@@ -748,66 +883,104 @@ pub async fn matching(
     Ok((status, render(&page)).into_response())
 }
 
-fn match_row(rank: usize, m: crate::model::matching::MatchItem) -> view::MatchRow {
+/// The score as a whole percentage, rounded down, so that a horse that misses a target
+/// never shows 100 %.
+fn score_percent(score: f64) -> String {
+    format!("{}%", (score * 100.0).floor().clamp(0.0, 100.0) as u32)
+}
+
+fn match_row(
+    rank: usize,
+    m: crate::model::matching::MatchItem,
+    herd: Option<usize>,
+    rider_mass_kg: f64,
+    y_max_n: f64,
+) -> view::MatchRow {
+    use crate::model::matching::Confidence;
     let p = &m.predicted;
-    let unit = |c: crate::model::matching::Criterion| {
-        use crate::model::matching::Criterion::*;
-        match c {
-            PeakForceN | RangeN => (" N", 0),
-            StrideFrequencyHz => (" Hz", 2),
-            HorseHeightM => (" m", 2),
-            LoadRatio | DynamicLoadFactor => ("", 2),
-            _ => ("", 2),
-        }
+    let bands = match (m.bands, herd) {
+        (Some(b), Some(n)) => format!(
+            "{} by dynamic load factor and {} by force range, among these {n} horses",
+            view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+            b.range.word()
+        ),
+        _ => String::new(),
     };
     view::MatchRow {
         rank,
         id: m.horse.id.clone(),
         name: m.horse.name.clone(),
         breed: m.horse.breed.clone(),
-        score: format!("{:.2}", m.score),
+        demo: m.horse.demo,
+        score: score_percent(m.score),
+        headline: m.headline.clone(),
+        meets_all: m.meets_all_targets,
         source: view::source_words(m.source).to_string(),
+        confidence: match m.confidence {
+            Confidence::High => "High confidence",
+            Confidence::Moderate => "Moderate confidence",
+            Confidence::Low => "Low confidence",
+        }
+        .to_string(),
+        confidence_note: view::sentence(&m.confidence_note),
+        bands,
+        plot: format!(
+            "/horses/{}/prediction/plot.svg?rider_mass_kg={}&y_max={}",
+            m.horse.id,
+            rider_mass_kg,
+            (y_max_n * 1.1).ceil()
+        ),
         predicted: vec![
             view::item(
-                "Peak back force",
+                "Peak back force for this rider",
                 format!("{} N", num(Some(p.peak_force_n), 0)),
             ),
-            view::item("Range", format!("{} N", num(Some(p.range_n), 0))),
+            view::item("Force range for this rider", format!("{} N", num(Some(p.range_n), 0))),
             view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
             view::item(
-                "Stride frequency",
-                format!("{} Hz", num(Some(p.stride_frequency_hz), 2)),
+                "Strides per second",
+                num(Some(p.stride_frequency_hz), 2),
             ),
         ],
         checks: m
             .checks
             .iter()
             .map(|c| {
-                let (u, d) = unit(c.criterion);
-                let target = match (c.target.min, c.target.max) {
-                    (Some(a), Some(b)) => format!("{}–{}{u}", num(Some(a), d), num(Some(b), d)),
-                    (Some(a), None) => format!("at least {}{u}", num(Some(a), d)),
-                    (None, Some(b)) => format!("at most {}{u}", num(Some(b), d)),
-                    (None, None) => "any".into(),
-                };
+                let target = c.criterion.target_words(&c.target);
                 view::CheckRow {
                     criterion: view::criterion_words(c.criterion).to_string(),
-                    value: c
-                        .value
-                        .map(|v| format!("{}{u}", num(Some(v), d)))
-                        .unwrap_or_else(|| "not known".into()),
-                    target,
+                    value: match (c.criterion, c.value) {
+                        (crate::model::matching::Criterion::LoadRatio, Some(v)) => {
+                            format!("{}% of the horse's mass", num(Some(v * 100.0), 0))
+                        }
+                        (crate::model::matching::Criterion::Soundness, Some(v)) => {
+                            format!("left and right differ by {}%", num(Some(v), 1))
+                        }
+                        (cr, Some(v)) => cr.value_words(v),
+                        (_, None) => "not known".into(),
+                    },
+                    target: match c.criterion {
+                        crate::model::matching::Criterion::LoadRatio => format!(
+                            "at most {}%",
+                            num(c.target.max.map(|v| v * 100.0), 0)
+                        ),
+                        crate::model::matching::Criterion::Soundness => format!(
+                            "at most {}% difference",
+                            num(c.target.max, 0)
+                        ),
+                        _ => target,
+                    },
                     verdict: match c.pass {
                         Some(true) => "meets it".into(),
-                        Some(false) => "outside".into(),
+                        Some(false) => "misses it".into(),
                         None => "not checked".into(),
                     },
                     share: if c.hard {
-                        "hard rule".into()
+                        "a rule, not scored".into()
                     } else {
-                        format!("{:.2}", c.share)
+                        score_percent(c.share)
                     },
-                    note: c.note.clone().unwrap_or_default(),
+                    note: c.note.clone().map(|n| view::sentence(&n)).unwrap_or_default(),
                 }
             })
             .collect(),

@@ -1,5 +1,6 @@
 //! Server-rendered output for people: SVG plots ([`plot`]) and the web pages for centre
-//! staff (issue 5): horses, a horse, upload with job progress, a trial, match and breeds.
+//! staff (issue 5): horses, a horse, upload with job progress, a trial, match and breeds,
+//! and the glossary they link their terms to ([`help`], which also draws the HTML 404).
 //!
 //! The pages call the same database and service functions as the JSON API
 //! ([`crate::api`]): nothing here decides anything the API would decide differently.
@@ -14,9 +15,11 @@
 //! middleware stack as the API.
 
 pub mod forms;
+pub mod help;
 pub mod pages;
 pub mod plot;
 pub mod view;
+pub mod words;
 
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{Html, IntoResponse, Redirect, Response};
@@ -50,6 +53,7 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}", get(pages::job))
         .route("/match", get(forms::matching))
         .route("/breeds", get(pages::breeds))
+        .route("/help", get(help::help))
         .route(
             "/static/style.css",
             get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") }),
@@ -125,11 +129,10 @@ impl WebError {
 impl IntoResponse for WebError {
     fn into_response(self) -> Response {
         let page = view::ErrorPage {
-            title: self
-                .status
-                .canonical_reason()
-                .unwrap_or("Error")
-                .to_string(),
+            title: match self.status {
+                StatusCode::NOT_FOUND => "Page not found".to_string(),
+                s => s.canonical_reason().unwrap_or("Error").to_string(),
+            },
             message: if self.status.is_server_error()
                 && self.status != StatusCode::SERVICE_UNAVAILABLE
             {

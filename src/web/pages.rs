@@ -45,12 +45,12 @@ fn horse_filters(q: &BTreeMap<String, String>, breeds: Vec<(String, String)>) ->
         Field::new("height_max", "Height at most (m)", Kind::Number).value(get("height_max")),
         Field::new(
             "source",
-            "Prediction source",
+            "Where the prediction comes from",
             Kind::Select(vec![
                 (String::new(), "Any".into()),
-                ("fitted".into(), "Fitted to its own trials".into()),
-                ("breed_mass".into(), "Breed model and mass".into()),
-                ("breed_template".into(), "Breed template".into()),
+                ("fitted".into(), "Measured and fitted on this horse".into()),
+                ("breed_mass".into(), "From its breed and body mass".into()),
+                ("breed_template".into(), "Breed template, no trial of its own".into()),
                 ("none".into(), "No prediction yet".into()),
             ]),
         )
@@ -199,19 +199,111 @@ pub async fn horses(
     }))
 }
 
+/// When a trial was uploaded, to the minute (UTC): `2026-05-14 10:30`.
+fn uploaded_at(created_at: &str) -> String {
+    created_at
+        .get(..16)
+        .unwrap_or(created_at)
+        .replace('T', " ")
+}
+
+/// A trial's name for people: its file's name, else when it was uploaded (never its id).
+fn trial_name(file_name: Option<&str>, created_at: &str) -> String {
+    match file_name {
+        Some(f) if !f.trim().is_empty() => f.to_string(),
+        _ => format!("Trial of {}", uploaded_at(created_at)),
+    }
+}
+
+/// The side a trial saw, in words.
+fn side_words(side: &str) -> String {
+    match side {
+        "left" => "Left".to_string(),
+        "right" => "Right".to_string(),
+        other => view::sentence(other).trim_end_matches('.').to_string(),
+    }
+}
+
+/// A back-model coefficient (`ks1`, …, MODEL.md §5) in words, its thesis symbol after:
+/// "Shoulder pattern spring (ks1)"; `per` goes after the kind ("spring per kg").
+fn coefficient_words(symbol: &str, per: &str) -> String {
+    let kind = if symbol.starts_with('k') { "spring" } else { "damper" };
+    let place = if symbol.get(1..2) == Some("s") { "Shoulder" } else { "Hip" };
+    let part = if symbol.ends_with('1') { "pattern" } else { "offset" };
+    format!("{place} {part} {kind}{per} ({symbol})")
+}
+
+/// What a prediction assumes, in plain sentences for the horse page, from its source and
+/// the notes the model adds. The model's own notes (in the API's answer) name trials by id
+/// and use the model's symbols, so the page says the same in words instead.
+fn assumption_words(p: &crate::model::prediction::Prediction, mass_kg: f64) -> Vec<String> {
+    use crate::model::prediction::{BreedModelSource, PredictionSource::*};
+    let mass = num(Some(mass_kg), 0);
+    let trials = match p.from_trials.len() {
+        1 => "its one trial with joint forces".to_string(),
+        n => format!("its {n} trials with joint forces"),
+    };
+    let mut out = vec![match p.source {
+        Fitted => format!(
+            "Its back model was fitted to the force measured under the load in its own trials, and applied to {trials}."
+        ),
+        BreedMass => format!(
+            "It has no usable trial with sensors under the load, so its back model is its breed's, with the springs scaled to its body mass ({mass} kg), applied to {trials}."
+        ),
+        BreedTemplate => {
+            let of = match p.breed_model.as_ref().map(|b| b.source) {
+                Some(BreedModelSource::Breed) => "its breed",
+                _ => "all the horses here (none of its breed has a trial with joint forces)",
+            };
+            format!(
+                "It has no trial of its own with joint forces yet, so the prediction is the typical horse of {of}, scaled to its body mass ({mass} kg). Its confidence is lower: upload a trial of it to improve it."
+            )
+        }
+    }];
+    let said = |needle: &str| p.assumptions.iter().any(|a| a.contains(needle));
+    if said("weight anchor") {
+        out.push("The force averages the load's weight over a stride, as a load that moves with the back must (the thesis's model left that average free).".into());
+    }
+    if said("without joint forces") && said("skipped") {
+        out.push("Trials without markers (the approximate model) were left out: they give no forces at the shoulder and hip.".into());
+    }
+    if said("were not used as the horse's coefficients") {
+        out.push("Fits that matched the measured force poorly were not used for its back model.".into());
+    }
+    if said("another model version") {
+        out.push("Some of the trials were processed by an older version of the model: reprocess them.".into());
+    }
+    out.push("The model's result is read as the force under the load on the back, in newtons, as the thesis does.".into());
+    out
+}
+
+/// The shaded band of a prediction's plot in plain sentences: what it spans, over what,
+/// and what it leaves out.
+fn uncertainty_words(u: &crate::model::prediction::Uncertainty) -> String {
+    use crate::model::prediction::UncertaintyBasis::*;
+    let over = match (&u.basis, u.n) {
+        (HorseTrials, 1) => "the horse's one trial".to_string(),
+        (HorseTrials, n) => format!("the horse's {n} trials"),
+        (BreedHorses, 1) => "the one horse of its breed template".to_string(),
+        (BreedHorses, n) => format!("the {n} horses of its breed template"),
+    };
+    if u.band.is_some() {
+        format!(
+            "The shaded band is one standard deviation either side of the line, over {over}. It does not include the uncertainty of the back model itself."
+        )
+    } else {
+        format!(
+            "There is no shaded band: the prediction rests on {over}, and a spread needs at least two."
+        )
+    }
+}
+
 fn trial_row(row: db::trials::TrialListItem) -> TrialRow {
     let t = row.trial;
     TrialRow {
-        name: t
-            .file_name
-            .clone()
-            .unwrap_or_else(|| format!("Trial {}", &t.id[..8])),
-        created: t
-            .created_at
-            .get(..16)
-            .unwrap_or(&t.created_at)
-            .replace('T', " "),
-        side: t.side.clone(),
+        name: trial_name(t.file_name.as_deref(), &t.created_at),
+        created: uploaded_at(&t.created_at),
+        side: side_words(&t.side),
         status_words: view::status_words(&t.status).to_string(),
         active: t.status == "queued" || t.status == "running",
         status: t.status,
@@ -307,28 +399,31 @@ pub async fn horse(
                 _ => format!("{} {unit}", num(Some(v), d)),
             };
             page.prediction = vec![
-                item("Source", view::source_words(p.source)),
+                item("Where it comes from", view::source_words(p.source))
+                    .help(view::source_anchor(p.source)),
                 item(
                     "Load on the back",
                     format!("{} kg", num(Some(p.load_kg), 1)),
                 ),
-                item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")),
+                item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")).help("peak"),
                 item("Lowest back force", pm(m.min_n, sd.min_n, 0, "N")),
-                item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")),
-                item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")),
+                item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")).help("weight-anchor"),
+                item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")).help("range"),
                 item(
-                    "Dynamic load factor (peak ÷ load weight)",
+                    "Dynamic load factor (peak ÷ load's weight)",
                     match m.dynamic_load_factor {
                         Some(d) => pm(d, sd.dynamic_load_factor, 2, ""),
                         None => "–".into(),
                     },
-                ),
+                )
+                .help("dlf"),
                 item(
                     "Stride time",
                     format!("{} s", num(Some(m.stride_time_s), 2)),
-                ),
+                )
+                .help("stride"),
                 item(
-                    "Stride frequency",
+                    "Strides per second",
                     pm(m.stride_frequency_hz, sd.stride_frequency_hz, 2, "Hz"),
                 ),
                 item("Peaks per stride", m.peaks.to_string()),
@@ -339,39 +434,34 @@ pub async fn horse(
                 num(Some(m.peak_n), 0),
                 num(Some(m.min_n), 0)
             );
-            page.uncertainty_note = if p.uncertainty.band.is_some() {
-                format!(
-                    "The shaded band is ± one standard deviation over {} members. {}",
-                    p.uncertainty.n, p.uncertainty.note
-                )
-            } else {
-                format!("No uncertainty band: {}", p.uncertainty.note)
-            };
-            page.assumptions = p.assumptions.clone();
+            page.uncertainty_note = uncertainty_words(&p.uncertainty);
+            page.assumptions = assumption_words(p, h.mass_kg);
             match &s.symmetry {
                 Some(sym) => {
                     let pct = |v: Option<f64>| {
                         v.map(|x| format!("{x:.1} %")).unwrap_or_else(|| "–".into())
                     };
                     page.symmetry = vec![
-                        item("Fore symmetry index", pct(sym.si_fore_pct)),
-                        item("Hind symmetry index", pct(sym.si_hind_pct)),
+                        item("Fore symmetry index", pct(sym.si_fore_pct)).help("si"),
+                        item("Hind symmetry index", pct(sym.si_hind_pct)).help("si"),
                         item(
-                            "Fore peak vertical GRF, left / right",
+                            "Fore peak vertical ground reaction force, left / right",
                             format!(
                                 "{} / {} N",
                                 num(Some(sym.left_fore_peak_n), 0),
                                 num(Some(sym.right_fore_peak_n), 0)
                             ),
-                        ),
+                        )
+                        .help("grf"),
                         item(
-                            "Hind peak vertical GRF, left / right",
+                            "Hind peak vertical ground reaction force, left / right",
                             format!(
                                 "{} / {} N",
                                 num(Some(sym.left_hind_peak_n), 0),
                                 num(Some(sym.right_hind_peak_n), 0)
                             ),
-                        ),
+                        )
+                        .help("grf"),
                         item(
                             "Trials, left / right",
                             format!("{} / {}", sym.left_trials, sym.right_trials),
@@ -385,7 +475,8 @@ pub async fn horse(
                             } else {
                                 format!("sound (both indices within {SOUND_SI_PCT} %)")
                             },
-                        ),
+                        )
+                        .help("soundness"),
                     ];
                 }
                 None => {
@@ -402,17 +493,23 @@ pub async fn horse(
                 ));
             }
             let c = &p.coefficients;
-            page.breed_model.push(item(
-                "Springs used (ks1, kh1, ks2, kh2)",
-                format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
-            ));
-            page.breed_model.push(item(
-                "Dampers used (bs1, bh1, bs2, bh2)",
-                format!(
-                    "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
-                    c.bs1, c.bh1, c.bs2, c.bh2
-                ),
-            ));
+            page.breed_model.push(
+                item(
+                    "Springs: shoulder and hip pattern, shoulder and hip offset",
+                    format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
+                )
+                .help("back-model"),
+            );
+            page.breed_model.push(
+                item(
+                    "Dampers: shoulder and hip pattern, shoulder and hip offset",
+                    format!(
+                        "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
+                        c.bs1, c.bh1, c.bs2, c.bh2
+                    ),
+                )
+                .help("back-model"),
+            );
         }
     }
     Ok(render(&page))
@@ -451,23 +548,31 @@ pub async fn job(
                 .await
                 .map_err(|e| db_error(e, &chrome))?
             {
-                result.push(item(
-                    "Peak back force",
-                    format!("{} N", num(Some(r.metrics.peak_n), 0)),
-                ));
-                result.push(item(
-                    "Dynamic load factor",
-                    num(r.metrics.dynamic_load_factor, 2),
-                ));
-                result.push(item(
-                    "Stride time",
-                    format!("{} s", num(Some(r.stride.time_s), 2)),
-                ));
+                result.push(
+                    item(
+                        "Peak back force",
+                        format!("{} N", num(Some(r.metrics.peak_n), 0)),
+                    )
+                    .help("peak"),
+                );
+                result.push(
+                    item("Dynamic load factor", num(r.metrics.dynamic_load_factor, 2)).help("dlf"),
+                );
+                result.push(
+                    item(
+                        "Stride time",
+                        format!("{} s", num(Some(r.stride.time_s), 2)),
+                    )
+                    .help("stride"),
+                );
                 if let Some(f) = &r.fit {
-                    result.push(item(
-                        "Fit to the back sensors",
-                        format!("r = {:.3}, RMSE = {:.1} N", f.r, f.rmse_n),
-                    ));
+                    result.push(
+                        item(
+                            "Fit to the back sensors",
+                            format!("r = {:.3}, RMSE = {:.1} N", f.r, f.rmse_n),
+                        )
+                        .help("fit"),
+                    );
                 }
                 warnings = r.warnings.clone();
             }
@@ -514,19 +619,10 @@ pub async fn trial(
     } else {
         None
     };
-    let title = t
-        .file_name
-        .clone()
-        .unwrap_or_else(|| format!("Trial {}", &t.id[..8]));
+    let title = trial_name(t.file_name.as_deref(), &t.created_at);
     let mut details = vec![
-        item(
-            "Uploaded",
-            t.created_at
-                .get(..16)
-                .unwrap_or(&t.created_at)
-                .replace('T', " "),
-        ),
-        item("Side seen", t.side.clone()),
+        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
+        item("Side seen", side_words(&t.side)),
         item(
             "Sample rate",
             format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
@@ -534,9 +630,16 @@ pub async fn trial(
         item("Samples", t.row_count.to_string()),
         item("Size", format!("{} bytes", t.size_bytes)),
     ];
+    let labels = super::forms::metadata_labels();
     for (k, v) in &t.metadata_fields {
         if !v.trim().is_empty() {
-            details.push(item(k, v.clone()));
+            let key = k.trim().to_ascii_lowercase();
+            let label = labels
+                .iter()
+                .find(|(name, _)| *name == key)
+                .map(|(_, label)| label.as_str())
+                .unwrap_or("Other");
+            details.push(item(label, super::forms::metadata_value_words(&key, v)));
         }
     }
     let mut page = view::TrialPage {
@@ -562,7 +665,16 @@ pub async fn trial(
     if let Some(r) = result {
         let m = &r.metrics;
         page.metrics = vec![
-            item("Model", format!("{:?}", r.model).to_lowercase()),
+            item(
+                "Model",
+                match r.model {
+                    crate::pipeline::ModelKind::Full => "Full (joint forces from the markers)",
+                    crate::pipeline::ModelKind::Approximate => {
+                        "Approximate (vertical ground reaction forces only)"
+                    }
+                },
+            )
+            .help("model"),
             item(
                 "Load on the back",
                 format!("{} kg", num(Some(r.load_kg), 1)),
@@ -588,27 +700,30 @@ pub async fn trial(
                 format!("{} N", num(r.peaks.hip_force_n, 0)),
             ),
             item(
-                "Peak fore vertical GRF",
+                "Peak fore vertical ground reaction force",
                 format!("{} N", num(Some(r.peaks.fore_grf_z_n), 0)),
-            ),
+            )
+            .help("grf"),
             item(
-                "Peak hind vertical GRF",
+                "Peak hind vertical ground reaction force",
                 format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
-            ),
-            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))),
+            )
+            .help("grf"),
+            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
             item(
                 "Range of the back force",
                 format!("{} N", num(Some(m.range_n), 0)),
-            ),
-            item("Dynamic load factor", num(m.dynamic_load_factor, 2)),
+            )
+            .help("range"),
+            item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
             item("Model version", r.model_version.clone()),
         ];
         match &r.fit {
             Some(f) => {
                 page.fit = vec![
-                    item("Correlation r", format!("{:.3}", f.r)),
+                    item("Correlation r", format!("{:.3}", f.r)).help("fit"),
                     item("p-value", format!("{:.2e}", f.p_value)),
-                    item("RMSE", format!("{:.1} N", f.rmse_n)),
+                    item("Typical difference (RMSE)", format!("{:.1} N", f.rmse_n)).help("fit"),
                     item("Peak error", format!("{:.1} N", f.peak_error_n)),
                     item(
                         "Peaks, measured / model",
@@ -631,7 +746,7 @@ pub async fn trial(
                         "N·s/m"
                     };
                     page.fit_coefficients.push(item(
-                        name,
+                        &coefficient_words(name, ""),
                         format!("{} ± {} {unit}", num(Some(c[i]), 2), num(Some(se[i]), 2)),
                     ));
                 }
@@ -696,17 +811,18 @@ pub async fn breeds(
                     names
                         .get(id.as_str())
                         .map(|n| n.to_string())
-                        .unwrap_or_else(|| id.clone())
+                        // Beyond the page's first horses: said so, never by its id.
+                        .unwrap_or_else(|| "a horse not listed here".to_string())
                 })
                 .collect();
             // One row per coefficient: value ± spread (when there is one), in its unit.
-            let rows = |names: [&str; 4], v: [f64; 4], sd: Option<[f64; 4]>, d: usize, unit: &str| {
+            let rows = |names: [String; 4], v: [f64; 4], sd: Option<[f64; 4]>, d: usize, unit: &str| {
                 (0..4)
                     .map(|i| {
                         let spread = sd
                             .map(|s| format!(" ± {}", num(Some(s[i]), d)))
                             .unwrap_or_default();
-                        item(names[i], format!("{}{spread} {unit}", num(Some(v[i]), d)))
+                        item(&names[i], format!("{}{spread} {unit}", num(Some(v[i]), d)))
                     })
                     .collect()
             };
@@ -723,14 +839,14 @@ pub async fn breeds(
                 fitted_horses: m.fitted_horses,
                 source: view::breed_source_words(m.source).to_string(),
                 springs: rows(
-                    ["κ ks1", "κ kh1", "κ ks2", "κ kh2"],
+                    ["ks1", "kh1", "ks2", "kh2"].map(|n| coefficient_words(n, " per kg")),
                     springs(&m.kappa),
                     m.kappa_sd.as_ref().map(springs),
                     3,
                     "N/m per kg",
                 ),
                 dampers: rows(
-                    ["bs1", "bh1", "bs2", "bh2"],
+                    ["bs1", "bh1", "bs2", "bh2"].map(|n| coefficient_words(n, "")),
                     dampers(&m.dampers),
                     m.dampers_sd.as_ref().map(dampers),
                     2,

@@ -15,6 +15,9 @@ use std::fmt::Write as _;
 
 use crate::pipeline::{ModelKind, TrialResult};
 
+/// Standard gravity, m/s²: the weight line is at `load_kg · g` (MODEL.md §5a's anchor).
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+
 /// Which of a trial's plots.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TrialPlot {

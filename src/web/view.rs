@@ -143,7 +143,7 @@ pub fn place_problems<'a>(
     for p in problems {
         if p.column.is_none() && p.line.is_none() {
             if let Some(name) = p.field.as_deref().map(&field_of) {
-                let msg = sentence(&p.message);
+                let msg = sentence(&super::words::plain(&p.message));
                 if let Some(f) = fields.iter_mut().find(|f| f.name == name) {
                     f.error = Some(match f.error.take() {
                         Some(prev) => format!("{prev} {msg}"),
@@ -167,7 +167,8 @@ pub fn place_problems<'a>(
     rest
 }
 
-/// A problem in plain words: "Line 12, column “time_s”: …".
+/// A problem in plain words: "Line 12, column “time_s”: …" (the API's message reworded by
+/// [`super::words::plain`]).
 pub fn problem_words(p: &Problem) -> String {
     let mut place = Vec::new();
     if let Some(l) = p.line {
@@ -182,13 +183,18 @@ pub fn problem_words(p: &Problem) -> String {
     }
     if place.is_empty() {
         if let Some(f) = &p.field {
-            place.push(format!("Field “{f}”"));
+            place.push(
+                sentence(&super::words::field_words(f))
+                    .trim_end_matches('.')
+                    .to_string(),
+            );
         }
     }
+    let message = sentence(&super::words::plain(&p.message));
     if place.is_empty() {
-        sentence(&p.message)
+        message
     } else {
-        format!("{}: {}", place.join(", "), sentence(&p.message))
+        format!("{}: {message}", place.join(", "))
     }
 }
 
@@ -226,9 +232,19 @@ pub fn input_num(v: Option<f64>) -> String {
 pub fn source_words(s: crate::model::prediction::PredictionSource) -> &'static str {
     use crate::model::prediction::PredictionSource::*;
     match s {
-        Fitted => "Fitted to its own trials",
-        BreedMass => "Breed model, scaled by its mass, on its own trials",
-        BreedTemplate => "Breed template (no joint forces of its own yet)",
+        Fitted => "Measured and fitted on this horse",
+        BreedMass => "From its breed and body mass, on its own trials",
+        BreedTemplate => "Breed template, no trial of its own (lower confidence)",
+    }
+}
+
+/// The glossary anchor of a prediction source.
+pub fn source_anchor(s: crate::model::prediction::PredictionSource) -> &'static str {
+    use crate::model::prediction::PredictionSource::*;
+    match s {
+        Fitted => "source-fitted",
+        BreedMass => "source-breed-mass",
+        BreedTemplate => "source-template",
     }
 }
 
@@ -270,9 +286,10 @@ pub fn criterion_words(c: crate::model::matching::Criterion) -> &'static str {
         Prediction => "Prediction",
         LoadRatio => "Rider-to-horse mass",
         Breed => "Breed",
-        Source => "Prediction source",
+        Source => "Where the prediction comes from",
         Soundness => "Soundness",
         HorseHeightM => "Horse height",
+        Demo => "Demo horse",
         PeakForceN => "Peak back force",
         RangeN => "Force range",
         DynamicLoadFactor => "Dynamic load factor",
@@ -351,12 +368,24 @@ pub struct TrialRow {
 pub struct Item {
     pub key: String,
     pub value: String,
+    /// The glossary anchor that explains the key (`/help#dlf`); empty for none.
+    pub help: &'static str,
 }
 
 pub fn item(key: &str, value: impl Into<String>) -> Item {
     Item {
         key: key.to_string(),
         value: value.into(),
+        help: "",
+    }
+}
+
+impl Item {
+    /// Link the key to its glossary entry, one of [`super::help::ANCHORS`].
+    pub fn help(mut self, anchor: &'static str) -> Item {
+        debug_assert!(super::help::ANCHORS.contains(&anchor), "no #{anchor} on /help");
+        self.help = anchor;
+        self
     }
 }
 
@@ -457,8 +486,20 @@ pub struct MatchRow {
     pub id: String,
     pub name: String,
     pub breed: String,
+    /// A demo horse (made-up data).
+    pub demo: bool,
+    /// The score as a whole percentage, rounded down.
     pub score: String,
+    /// The verdict in one sentence ("Misses …" whenever a target is missed).
+    pub headline: String,
+    pub meets_all: bool,
     pub source: String,
+    pub confidence: String,
+    pub confidence_note: String,
+    /// Its herd bands in words; empty below three horses.
+    pub bands: String,
+    /// Its back-force plot for this rider, on the axis shared by the list.
+    pub plot: String,
     pub predicted: Vec<Item>,
     pub checks: Vec<CheckRow>,
 }
@@ -468,6 +509,7 @@ pub struct MatchRow {
 pub struct ExcludedRow {
     pub id: String,
     pub name: String,
+    pub demo: bool,
     pub reasons: Vec<String>,
 }
 
@@ -483,7 +525,17 @@ pub struct MatchPage {
     pub ran: bool,
     pub items: Vec<MatchRow>,
     pub ranked_total: usize,
+    /// The first excluded horses listed (the API's `excluded_limit`).
     pub excluded: Vec<ExcludedRow>,
+    pub excluded_total: usize,
+    /// "Soundness: 3 horses", one per rule.
+    pub excluded_counts: Vec<String>,
+    /// When no horse passes: the nearest, with the rules each breaks.
+    pub nearest: Vec<ExcludedRow>,
+    /// The herd bands in words.
+    pub bands: String,
+    /// How the intensity preset was applied, in words; empty without one.
+    pub intensity: String,
     pub assumption: String,
 }
 
@@ -530,7 +582,7 @@ mod tests {
         };
         assert_eq!(
             problem_words(&p),
-            "Line 12, column “time_s”: `x` is not a number."
+            "Line 12, column “time_s”: “x” is not a number."
         );
     }
 
@@ -553,7 +605,7 @@ mod tests {
         ];
         let rest = place_problems(fields.iter_mut(), None, &problems, |f| f.to_string());
         assert_eq!(fields[0].error.as_deref(), Some("Out of range."));
-        assert_eq!(rest, vec!["Field “other”: Odd.".to_string()]);
+        assert_eq!(rest, vec!["Other: Odd.".to_string()]);
     }
 
     #[test]

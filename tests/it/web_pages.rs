@@ -248,10 +248,10 @@ async fn every_page_shows_what_it_is_for() {
             "Breed models",
             "Quarter Horse",
             &format!("/horses/{id}"),
-            "κ ks1",
-            "κ kh2",
+            "Shoulder pattern spring per kg (ks1)",
+            "Hip offset spring per kg (kh2)",
             " N/m per kg",
-            "bh2",
+            "Hip offset damper (bh2)",
             " N·s/m",
         ],
     );
@@ -618,7 +618,8 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
     let small = app.horse("Tiny", "Quarter Horse", 150.0).await;
     app.run_jobs().await;
     let a = app
-        .get("/match?form=match&rider_mass_kg=60&peak_force_n_min=100&peak_force_n_max=&require_sound=on&source_fitted=on&source_breed_mass=on&source_breed_template=on")
+        // Soundness not required: Bella has one side recorded, so her soundness is unknown.
+        .get("/match?form=match&rider_mass_kg=60&peak_force_n_min=100&peak_force_n_max=&source_fitted=on&source_breed_mass=on&source_breed_template=on")
         .await;
     assert_page(
         &a,
@@ -684,4 +685,291 @@ async fn a_c3d_file_uploaded_through_the_form_is_processed_like_a_csv() {
     // The upload form shows the C3D fields.
     let form = app.get(&format!("/horses/{id}/upload")).await;
     assert_page(&form, 200, &["name=\"axes\"", "name=\"travel\""]);
+}
+
+// ------------------------------------------------------------- plain words (issue 12)
+
+/// The text a reader sees: tags, scripts, styles and `<code>` (literal things to type, such
+/// as a CSV's column names) removed, the entities askama writes decoded.
+fn visible_text(html: &str) -> String {
+    let mut s = html.to_string();
+    for (open, close) in [
+        ("<script", "</script>"),
+        ("<style", "</style>"),
+        ("<code", "</code>"),
+    ] {
+        while let Some(a) = s.find(open) {
+            let b = s[a..].find(close).map(|b| a + b + close.len()).unwrap_or(s.len());
+            s.replace_range(a..b, " ");
+        }
+    }
+    let mut out = String::with_capacity(s.len());
+    let mut in_tag = false;
+    for c in s.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' if in_tag => {
+                in_tag = false;
+                out.push(' ');
+            }
+            c if !in_tag => out.push(c),
+            _ => {}
+        }
+    }
+    out.replace("&#60;", "<")
+        .replace("&#62;", ">")
+        .replace("&#38;", "&")
+        .replace("&#34;", "\"")
+        .replace("&#39;", "'")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&")
+        .replace("&quot;", "\"")
+}
+
+/// What must never reach a reader: code words, field names and paths, Debug output,
+/// interval notation and ids. Each is (what it is, does `text` show one: the offending bit).
+fn forbidden_in(text: &str) -> Vec<(&'static str, String)> {
+    let mut found = Vec::new();
+    for (what, needle) in [
+        ("a request path", "needs."),
+        ("an enum name", "BreedTemplate"),
+        ("an enum name", "BreedMass"),
+        ("an enum name", "AllHorses"),
+        ("an enum name", "HorseTrials"),
+        ("an enum name", "BreedHorses"),
+        ("an enum name", "ThesisMean"),
+        ("an enum name", "PredictionSource"),
+        ("Debug output", "Some("),
+        ("Debug output", "None)"),
+        ("Debug output", "::"),
+        ("a field name", "_kg"),
+        ("a field name", "_m_s"),
+        ("a field name", "_hz"),
+        ("a field name", "_pct"),
+        ("a field name", "_years"),
+        ("a field name", "_n "),
+        ("a field name", "_n."),
+        ("a field name", "_n,"),
+        ("a field name", "_s "),
+        ("an interval", "(0,"),
+        ("an interval", "[0,"),
+        ("a code span", "`"),
+    ] {
+        if let Some(at) = text.find(needle) {
+            let from = text[..at].char_indices().rev().nth(30).map(|(i, _)| i).unwrap_or(0);
+            let to = text[at..].char_indices().nth(40).map(|(i, _)| at + i).unwrap_or(text.len());
+            found.push((what, text[from..to].to_string()));
+        }
+    }
+    // Interval notation with any numbers: "(12, 200]", "[0.3, 5)".
+    let b = text.as_bytes();
+    for (i, &c) in b.iter().enumerate() {
+        if c == b'(' || c == b'[' {
+            let rest = &text[i + 1..];
+            let end = rest.find([')', ']']).unwrap_or(0);
+            let inner = &rest[..end];
+            if let Some((x, y)) = inner.split_once(',') {
+                if x.trim().parse::<f64>().is_ok() && y.trim().parse::<f64>().is_ok() {
+                    found.push(("an interval", text[i..i + end + 2].to_string()));
+                }
+            }
+        }
+    }
+    // A UUID (a horse's, trial's or job's id).
+    let hex = |s: &str| s.bytes().all(|b| b.is_ascii_hexdigit());
+    for word in text.split(|c: char| !(c.is_ascii_hexdigit() || c == '-')) {
+        let parts: Vec<&str> = word.split('-').collect();
+        if parts.len() == 5
+            && parts.iter().map(|p| p.len()).eq([8, 4, 4, 4, 12])
+            && parts.iter().all(|p| hex(p))
+        {
+            found.push(("an id", word.to_string()));
+        }
+    }
+    found
+}
+
+#[test]
+fn the_forbidden_pattern_scan_finds_what_it_is_for() {
+    for bad in [
+        "<p>Source: (BreedTemplate)</p>",
+        "<p>Give needs.dynamic_load_factor.max</p>",
+        "<dd>give a value in (0, 1500] kg</dd>",
+        "<dd>mass_kg is wrong</dd>",
+        "<dd>Some(1.2)</dd>",
+        "<dd>Trial 0191d2a4-0000-7000-8000-000000000000</dd>",
+        "<dd>[0.3, 5] s</dd>",
+    ] {
+        assert!(!forbidden_in(&visible_text(bad)).is_empty(), "{bad} passed");
+    }
+    for good in [
+        "<p>From 0 to 10 m/s</p><code>time_s</code>",
+        "<a href=\"/horses/0191d2a4-0000-7000-8000-000000000000\" data-x=\"mass_kg\">Bella</a>",
+        "<p>The peak (the highest force) is 1.2 times the weight.</p>",
+    ] {
+        assert!(forbidden_in(&visible_text(good)).is_empty(), "{good}: {:?}", forbidden_in(&visible_text(good)));
+    }
+}
+
+/// Every page this issue puts in plain words: the demo horses, a horse of one trial, a
+/// horse with none, a template-only breed, both forms with their problems, and the 404.
+#[tokio::test]
+async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
+    let app = TestApp::new().await;
+    horseback::server::load_demo(&app.state)
+        .await
+        .expect("load the demo");
+    let (id, trial, job) = horse_with_trial(&app, "Bella").await;
+    let pony = app.horse("Pip", "Welsh Pony", 250.0).await;
+    app.run_jobs().await;
+    let horses = app.get("/api/v1/horses?limit=100").await.json();
+    let mut pages: Vec<(String, u16)> = vec![
+        ("/horses".into(), 200),
+        ("/horses?source=breed_template".into(), 200),
+        ("/horses?height_min=tall".into(), 200),
+        ("/horses/new".into(), 200),
+        (format!("/horses/{id}"), 200),
+        (format!("/horses/{id}/edit"), 200),
+        (format!("/horses/{id}/upload"), 200),
+        (format!("/horses/{pony}"), 200),
+        (format!("/trials/{trial}"), 200),
+        (format!("/jobs/{job}"), 200),
+        ("/breeds".into(), 200),
+        ("/help".into(), 200),
+        ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
+    ];
+    for h in horses["items"].as_array().expect("items") {
+        let hid = h["id"].as_str().expect("id");
+        pages.push((format!("/horses/{hid}"), 200));
+        let trials = app.get(&format!("/api/v1/horses/{hid}/trials")).await.json();
+        if let Some(t) = trials["items"][0]["id"].as_str() {
+            pages.push((format!("/trials/{t}"), 200));
+        }
+    }
+    let mut answers = Vec::new();
+    for (uri, status) in &pages {
+        let a = app.get(uri).await;
+        assert_eq!(a.status.as_u16(), *status, "{uri}: {}", a.text());
+        answers.push((uri.clone(), a));
+    }
+    // The forms with their problems: the API's interval messages must come out in words.
+    let a = post_form(
+        &app,
+        "/horses",
+        &[("csrf_token", ""), ("name", ""), ("breed", "Arabian"), ("mass_kg", "600000"), ("height_m", "9"), ("age_years", "-1")],
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
+    assert!(a.text().contains("more than 0 and at most 1,500 kg"), "{}", a.text());
+    answers.push(("POST /horses with problems".into(), a));
+    let (ct, body) = multipart(
+        "walk.csv",
+        "text/csv",
+        synth_csv(22, "Quarter Horse", 500.0).as_bytes(),
+        &[("csrf_token", ""), ("side", "left"), ("load_kg", "0"), ("stride_time_s", "99"), ("speed_m_s", "-3")],
+    );
+    let a = post_multipart(&app, &format!("/horses/{id}/upload"), (ct, body)).await;
+    assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
+    answers.push(("POST upload with problems".into(), a));
+    let mut failures = Vec::new();
+    for (uri, a) in &answers {
+        assert!(is_html(a), "{uri} is not HTML");
+        for (what, bit) in forbidden_in(&visible_text(&a.text())) {
+            failures.push(format!("{uri}: {what}: …{bit}…"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[tokio::test]
+async fn the_help_page_explains_every_term_and_the_pages_link_to_it() {
+    let app = TestApp::new().await;
+    let (id, trial, _) = horse_with_trial(&app, "Bella").await;
+    let help = app.get("/help").await;
+    assert_page(
+        &help,
+        200,
+        &[
+            "Dynamic load factor (DLF)",
+            "1.15 to 1.30",
+            "1.0 would mean no extra force",
+            "peak minus the lowest force",
+            "Symmetry index (SI)",
+            "Below 5 % counts as symmetric",
+            "Ground reaction force (GRF)",
+            "Measured and fitted on this horse",
+            "From its breed and body mass, applied to its own trials",
+            "No trial of its own yet",
+            "Lower confidence",
+            "lower, middle and upper third of these horses",
+            "among these N horses",
+            "the horse's factor times the rider's weight",
+            "responds linearly to the load",
+            "averages exactly the load's weight",
+            "117.7 N",
+        ],
+    );
+    let html = help.text();
+    for anchor in horseback::web::help::ANCHORS {
+        assert!(html.contains(&format!("id=\"{anchor}\"")), "#{anchor} is missing");
+    }
+    // The pages link their terms to anchors that exist.
+    for uri in ["/horses".to_string(), format!("/horses/{id}"), format!("/trials/{trial}")] {
+        let text = app.get(&uri).await.text();
+        let links: Vec<&str> = text
+            .split("href=\"/help#")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        assert!(links.len() >= 3, "{uri} links {links:?}");
+        for l in &links {
+            assert!(horseback::web::help::ANCHORS.contains(l), "{uri} links to #{l}, which /help lacks");
+        }
+        assert!(links.contains(&"dlf"), "{uri} does not explain the dynamic load factor");
+    }
+    let horse = app.get(&format!("/horses/{id}")).await.text();
+    for anchor in ["si", "weight-anchor", "range", "peak", "source-fitted"] {
+        assert!(
+            horse.contains(&format!("href=\"/help#{anchor}\"")) || anchor == "source-fitted" && horse.contains("href=\"/help#source-"),
+            "the horse page does not link #{anchor}"
+        );
+    }
+    // A form hint in words.
+    assert_page(&app.get("/horses/new").await, 200, &["More than 0 and at most 1,500 kg"]);
+}
+
+#[tokio::test]
+async fn an_unknown_path_is_an_html_page_for_a_browser_and_a_problem_for_the_api() {
+    let app = TestApp::new().await;
+    let browser = |uri: &str| {
+        Request::get(uri)
+            .header(header::ACCEPT, "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8")
+            .body(Body::empty())
+            .expect("request")
+    };
+    let a = app.send(browser("/no/such/page")).await;
+    assert_page(&a, 404, &["Page not found", "There is no page at this address", "href=\"/help\""]);
+    // The API answers problem+json, whatever the client accepts.
+    app.send(browser("/api/v1/no-such-thing")).await.problem(404);
+    app.get("/api/v1/no-such-thing").await.problem(404);
+    // A client that does not ask for HTML gets the problem too.
+    app.get("/no/such/page").await.problem(404);
+    let json = Request::get("/no/such/page")
+        .header(header::ACCEPT, "application/json")
+        .body(Body::empty())
+        .expect("request");
+    app.send(json).await.problem(404);
+    // Anonymous browsers are sent to sign in first (an unmatched path needs a viewer).
+    let a = app.send_raw(browser("/no/such/page")).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    assert!(a.header("location").is_some_and(|l| l.starts_with("/login")));
+    // A signed-in browser (a session cookie) sees the page.
+    let session = app.login_cookie(Role::Viewer).await;
+    let req = Request::get("/no/such/page")
+        .header(header::ACCEPT, "text/html")
+        .header(header::COOKIE, &session.cookie)
+        .body(Body::empty())
+        .expect("request");
+    assert_page(&app.send(req).await, 404, &["Page not found", "Sign out"]);
 }

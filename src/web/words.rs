@@ -1,0 +1,176 @@
+//! Messages made for the API, put in words for the pages: interval notation ("(0, 1500]
+//! kg") becomes "more than 0 and at most 1,500 kg", code spans (`` `mass_kg` ``) become
+//! quotes, and a field's name (`mass_kg`, `needs.peak_force_n.max`) becomes words.
+//!
+//! The API keeps its exact messages (scripts and tests read them); only the pages reword.
+
+/// A number as people write it: thousands separated by commas ("1,500", "10,000"),
+/// decimals kept as given ("0.3").
+pub fn thousands(number: &str) -> String {
+    let (sign, rest) = match number.strip_prefix('-') {
+        Some(r) => ("-", r),
+        None => ("", number),
+    };
+    let (int, frac) = match rest.split_once('.') {
+        Some((i, f)) => (i, Some(f)),
+        None => (rest, None),
+    };
+    if int.len() <= 3 || !int.bytes().all(|b| b.is_ascii_digit()) {
+        return number.to_string();
+    }
+    let mut out = String::with_capacity(int.len() + int.len() / 3);
+    for (i, c) in int.chars().enumerate() {
+        if i > 0 && (int.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    match frac {
+        Some(f) => format!("{sign}{out}.{f}"),
+        None => format!("{sign}{out}"),
+    }
+}
+
+/// `(low, high]`-style interval at the start of `s`: (open low, low, high, open high,
+/// bytes used).
+fn interval(s: &str) -> Option<(bool, &str, &str, bool, usize)> {
+    let open_low = match s.as_bytes().first()? {
+        b'(' => true,
+        b'[' => false,
+        _ => return None,
+    };
+    let close = s.find([']', ')'])?;
+    let (low, high) = s[1..close].split_once(',')?;
+    let (low, high) = (low.trim(), high.trim());
+    let is_num = |t: &str| !t.is_empty() && t.parse::<f64>().is_ok_and(f64::is_finite);
+    if !is_num(low) || !is_num(high) {
+        return None;
+    }
+    Some((open_low, low, high, &s[close..close + 1] == ")", close + 1))
+}
+
+fn interval_words(open_low: bool, low: &str, high: &str, open_high: bool) -> String {
+    let (low, high) = (thousands(low), thousands(high));
+    match (open_low, open_high) {
+        (false, false) => format!("from {low} to {high}"),
+        (true, false) => format!("more than {low} and at most {high}"),
+        (false, true) => format!("at least {low} and less than {high}"),
+        (true, true) => format!("more than {low} and less than {high}"),
+    }
+}
+
+/// A field's name in words: `mass_kg` → "mass", `needs.peak_force_n.max` → "peak force,
+/// at most" (units and the request's nesting dropped).
+pub fn field_words(name: &str) -> String {
+    let mut parts: Vec<&str> = name.split('.').collect();
+    if parts.first() == Some(&"needs") && parts.len() > 1 {
+        parts.remove(0);
+    }
+    let bound = match parts.last() {
+        Some(&"min") if parts.len() > 1 => Some("at least"),
+        Some(&"max") if parts.len() > 1 => Some("at most"),
+        _ => None,
+    };
+    if bound.is_some() {
+        parts.pop();
+    }
+    let joined = parts.join(" ");
+    let mut words: Vec<&str> = joined.split(['_', ' ']).filter(|w| !w.is_empty()).collect();
+    const UNITS: &[&str] = &["kg", "m", "n", "s", "hz", "pct", "years", "mm"];
+    while words.len() > 1 && words.last().is_some_and(|w| UNITS.contains(w)) {
+        words.pop();
+    }
+    let mut out = words.join(" ");
+    if let Some(b) = bound {
+        out = format!("{out}, {b}");
+    }
+    out
+}
+
+/// Whether `s` reads like a field name rather than a value: lower-case words joined by
+/// `_` or `.` (`mass_kg`, `needs.peak_force_n.max`).
+fn is_field_name(s: &str) -> bool {
+    (s.contains('_') || s.contains('.'))
+        && s.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'.')
+        && s.bytes().next().is_some_and(|b| b.is_ascii_lowercase())
+}
+
+/// `message` in words (see the module's doc).
+pub fn plain(message: &str) -> String {
+    let mut out = String::with_capacity(message.len() + 16);
+    let mut rest = message;
+    while let Some(ch) = rest.chars().next() {
+        if ch == '`' {
+            if let Some(end) = rest[1..].find('`') {
+                let inner = &rest[1..1 + end];
+                if is_field_name(inner) {
+                    out.push('“');
+                    out.push_str(&field_words(inner));
+                    out.push('”');
+                } else {
+                    out.push('“');
+                    out.push_str(inner);
+                    out.push('”');
+                }
+                rest = &rest[end + 2..];
+                continue;
+            }
+        }
+        if ch == '(' || ch == '[' {
+            if let Some((ol, lo, hi, oh, used)) = interval(rest) {
+                // "a value in (0, 1500]" reads "a value more than 0 and at most 1,500".
+                if out == "in " {
+                    out.clear();
+                } else if out.ends_with(" in ") {
+                    out.truncate(out.len() - 3);
+                }
+                out.push_str(&interval_words(ol, lo, hi, oh));
+                rest = &rest[used..];
+                continue;
+            }
+        }
+        out.push(ch);
+        rest = &rest[ch.len_utf8()..];
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intervals_read_as_words_with_thousands_separated() {
+        assert_eq!(
+            plain("600000 kg is out of range: give a value in (0, 1500] kg"),
+            "600000 kg is out of range: give a value more than 0 and at most 1,500 kg"
+        );
+        assert_eq!(plain("in [0, 60] years"), "from 0 to 60 years");
+        assert_eq!(plain("[0.3, 5)"), "at least 0.3 and less than 5");
+        assert_eq!(plain("(0, 10000)"), "more than 0 and less than 10,000");
+        assert_eq!(plain("see (the file) [1]"), "see (the file) [1]");
+    }
+
+    #[test]
+    fn code_spans_become_quotes_and_field_names_words() {
+        assert_eq!(plain("`name` must not be empty"), "“name” must not be empty");
+        assert_eq!(plain("`mass_kg` is required"), "“mass” is required");
+        assert_eq!(
+            plain("`needs.dynamic_load_factor.max` is below its min"),
+            "“dynamic load factor, at most” is below its min"
+        );
+        assert_eq!(plain("`x` is not a number"), "“x” is not a number");
+        assert_eq!(plain("a lone ` stays"), "a lone ` stays");
+        assert_eq!(field_words("speed_m_s"), "speed");
+        assert_eq!(field_words("grf_threshold_n"), "grf threshold");
+    }
+
+    #[test]
+    fn thousands_are_separated_only_in_whole_numbers_of_four_digits_or_more() {
+        assert_eq!(thousands("1500"), "1,500");
+        assert_eq!(thousands("999"), "999");
+        assert_eq!(thousands("1234567.5"), "1,234,567.5");
+        assert_eq!(thousands("-10000"), "-10,000");
+        assert_eq!(thousands("1e5"), "1e5");
+    }
+}
