@@ -1,4 +1,4 @@
-//! One fit of the back model's eight coefficients (MODEL.md §7) to a 200 Hz stride of
+//! One fit of the back model's eight coefficients (docs/model.md#fitting) to a 200 Hz stride of
 //! 240 samples (1.2 s) with the default 16 starts. docs/PERFORMANCE.md quotes it.
 //!
 //! Run: `cargo bench --bench fit`. Before measuring it writes the data and the 16

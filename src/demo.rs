@@ -51,7 +51,7 @@ pub const LAME_LEFT_GRF_SCALE: f64 = 1.048;
 ///
 /// The thesis gives no figure for the right side. 0.924 makes the right peaks 0.882 of
 /// the left ones, a symmetry index `SI = |L − R| / (0.5 (L + R)) · 100 % ≈ 12.6 %`
-/// (MODEL.md §9): about two and a half times the 5 % soundness threshold, so the horse is
+/// (docs/model.md#profile-metrics): about two and a half times the 5 % soundness threshold, so the horse is
 /// clearly flagged, yet a mild lameness, as the thesis's "slightly lame" describes. The
 /// synthetic peaks vary by ±2 % per trial (seeded), so the demo's SI lies within about
 /// 9–17 %.

@@ -1,17 +1,33 @@
 //! horseback: which horse suits which rider.
 //!
-//! Layers, lowest first (see `../shared/STYLE.md` in the workplace, and README.md):
+//! The modules, lowest layer first. Each uses only modules listed before it, except that
+//! `api`, `web` and `auth` import each other today. README.md's "How the code is laid out"
+//! draws the layers and follows one trial from upload to match; docs/model.md,
+//! docs/trial-format.md and docs/api.md describe the model, the upload formats and the HTTP
+//! contract.
 //!
-//! - [`model`]: pure biomechanics. Segment scaling, filtering and kinematics, 2D inverse
-//!   dynamics, gait events and stride assembly, the spring-damper back model, fitting,
-//!   statistics and profile metrics. Knows nothing of files, HTTP or SQL.
-//! - [`ingest`]: trial parsing and validation (CSV, JSON) into [`ingest::Trial`]. Every
-//!   rejection names the column and line.
-//! - [`pipeline`]: one trial through the whole model (`horseback process`).
+//! - [`problem`]: the one "your input is wrong" type (field, column, line, message).
+//! - [`model`]: pure biomechanics: segment scaling, filtering and kinematics, 2D inverse
+//!   dynamics, gait events, the spring-damper back model with its weight anchor, fitting,
+//!   statistics, profile metrics, predictions, herd bands and matching. It knows nothing of
+//!   files, HTTP or SQL.
+//! - [`ingest`]: trial parsing and validation (CSV, JSON, C3D) into [`ingest::Trial`], in SI
+//!   units. Every rejection names the column and line.
+//! - [`pipeline`]: one trial through the whole model: the upload's precheck and the full run.
+//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) as JSON
+//!   types with their validation.
 //! - [`synth`]: realistic synthetic walk trials with known ground truth.
-//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics) as JSON types.
-//! - [`problem`]: the one "your input is wrong" type.
-//! - [`cli`]: the command-line front: JSON in, JSON out, exit status 2 on bad input.
+//! - [`db`]: every SQL statement: horses, trials, results, jobs, predictions, tokens, backup.
+//! - [`jobs`]: the persistent worker pool that processes trials and recomputes predictions.
+//! - [`api`]: the HTTP boundary: state, routes and the OpenAPI document, problem+json errors,
+//!   extractors, middleware and the `/api/v1` handlers.
+//! - [`auth`]: roles, the rule table, tokens and web sessions, the authentication middleware,
+//!   `/api/v1/tokens` and the login page.
+//! - [`web`]: the server-rendered pages for centre staff and the SVG plots.
+//! - [`demo`]: the demo set loaded into an empty database (the thesis's seven horses).
+//! - [`server`]: `horseback serve`: start-up, migrations, workers, the demo load and a
+//!   graceful shutdown.
+//! - [`cli`]: the command line: JSON in, JSON out, exit status 2 on bad input.
 #![forbid(unsafe_code)]
 
 pub mod api;

@@ -164,7 +164,7 @@ impl QueryMap {
         self.0.get(name).map(|s| s.trim()).filter(|s| !s.is_empty())
     }
 
-    /// `limit`: default 50, 1 to 500 (API.md).
+    /// `limit`: default 50, 1 to 500 (docs/api.md#pagination).
     pub fn limit(&self) -> Result<u32, ApiError> {
         match self.get("limit") {
             None => Ok(DEFAULT_LIMIT),

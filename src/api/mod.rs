@@ -1,4 +1,4 @@
-//! The HTTP boundary (API.md): routes, request and response types, extractors, errors,
+//! The HTTP boundary (docs/api.md): routes, request and response types, extractors, errors,
 //! middleware and the OpenAPI document.
 //!
 //! [`app`] builds the whole service as an axum [`Router`] (tests drive it with `oneshot`);

@@ -1,5 +1,5 @@
-//! The `predictions` table: each horse's stored [`Prediction`] (MODEL.md §8) and GRF
-//! [`Symmetry`] (§9), and the population they are computed from.
+//! The `predictions` table: each horse's stored [`Prediction`] (docs/model.md#predictions) and GRF
+//! [`Symmetry`] (docs/model.md#profile-metrics), and the population they are computed from.
 //!
 //! The `prediction` column holds a [`StoredPrediction`] as JSON: the prediction and, when
 //! the horse has trials on both sides, its symmetry.

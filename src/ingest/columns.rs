@@ -34,7 +34,7 @@ pub const MM_MIN_SPAN: f64 = 5.0;
 /// travelled 100 m: it looks like millimetres.
 pub const M_MAX_SPAN: f64 = 100.0;
 
-/// Markers of the default segment model, required for the full model (MODEL.md section 1).
+/// Markers of the default segment model, required for the full model (docs/model.md#segments).
 pub const SEGMENT_MARKERS: &[&str] = &[
     "fore_coffin",
     "fore_fetlock",

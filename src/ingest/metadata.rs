@@ -1,5 +1,5 @@
 //! Trial metadata from query parameters, form fields or a JSON `metadata` object
-//! (TRIAL_FORMAT.md, "Metadata"): names, defaults and the bounds each value must lie in.
+//! (docs/trial-format.md#metadata): names, defaults and the bounds each value must lie in.
 //!
 //! Policy for names that are not metadata: a key in [`PASSTHROUGH_FIELDS`] belongs to the
 //! HTTP layer and is skipped here; any other unknown key is a problem naming it, suggesting

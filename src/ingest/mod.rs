@@ -1,4 +1,4 @@
-//! Trial upload parsing and validation (`TRIAL_FORMAT.md`, version 1) into [`Trial`].
+//! Trial upload parsing and validation (`docs/trial-format.md`, version 1) into [`Trial`].
 //!
 //! CSV and JSON carry the same columns. Every rejection is an [`IngestError`] that names
 //! the column and, for CSV, the 1-based line of the file. Marker columns in mm are
@@ -21,9 +21,6 @@
 //! - Metadata: unknown names are rejected with a suggestion ([`METADATA_FIELDS`]);
 //!   [`PASSTHROUGH_FIELDS`] are left to the HTTP layer; empty values mean "not given".
 //! - At most [`MAX_PROBLEMS`] problems are listed, then one "… and N more".
-//!
-//! OWNER: helper "ingest". The types in this file are the contract the pipeline codes
-//! against; keep their fields (add more if needed).
 
 use std::collections::BTreeMap;
 
@@ -72,7 +69,7 @@ pub enum Condition {
     Loaded,
 }
 
-/// Trial metadata with the defaults of TRIAL_FORMAT.md already applied (except
+/// Trial metadata with the defaults of docs/trial-format.md#metadata already applied (except
 /// `load_kg`, whose default depends on whether back sensors are present: see
 /// [`Trial::load_kg`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,4 +1,4 @@
-//! Herd bands (MODEL.md §9): gentle, moderate and strong, by the tertiles of the dynamic
+//! Herd bands (docs/model.md#herd-bands): gentle, moderate and strong, by the tertiles of the dynamic
 //! load factor and of the force range among the horses compared.
 //!
 //! A therapist reads a DLF of 1.21 best against the horses she has: "among these 40
@@ -15,7 +15,7 @@
 //!
 //! The range is compared per kilogram of load (`range_n / load_kg`), so that horses
 //! predicted under different loads band alike; for one rider every horse's range scales
-//! by the same mass (MODEL.md §9), so the band does not depend on the rider.
+//! by the same mass (docs/model.md#herd-bands), so the band does not depend on the rider.
 
 use serde::{Deserialize, Serialize};
 

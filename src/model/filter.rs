@@ -1,4 +1,4 @@
-//! Zero-lag Butterworth low-pass filtering of marker trajectories (MODEL.md §2).
+//! Zero-lag Butterworth low-pass filtering of marker trajectories (docs/model.md#kinematics).
 //!
 //! Owns the one filter the model uses before differentiating positions: a 2nd-order
 //! Butterworth low-pass (bilinear transform with frequency prewarping), run forward and

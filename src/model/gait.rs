@@ -1,4 +1,4 @@
-//! Gait events and the stride cycle (MODEL.md §4): stance detection from the vertical GRF,
+//! Gait events and the stride cycle (docs/model.md#gait-and-stride): stance detection from the vertical GRF,
 //! hoof contacts from a hoof marker, stride time, and placing the hind limb's cycle on the
 //! fore limb's.
 //!
@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Vec2;
 
-/// Walk: each stance occupies about 62.5% of the stride (MODEL.md §4).
+/// Walk: each stance occupies about 62.5% of the stride (docs/model.md#gait-and-stride).
 pub const WALK_DUTY_FACTOR: f64 = 0.625;
 
 /// Gaps below the threshold shorter than this inside one stance are noise, not a lift-off.
@@ -74,7 +74,7 @@ fn runs(flags: &[bool], fs_hz: f64) -> Vec<Interval> {
     merged
 }
 
-/// Hoof contacts from a hoof marker (MODEL.md §4, "successive ground contacts of the same
+/// Hoof contacts from a hoof marker (docs/model.md#gait-and-stride, "successive ground contacts of the same
 /// hoof marker"): runs where the marker's speed is below 10% of its peak speed in the trial
 /// (at least 0.05 m/s), lasting at least 50 ms. `positions` should be filtered.
 pub fn marker_contacts(positions: &[Vec2], fs_hz: f64) -> Vec<Interval> {

@@ -1,5 +1,5 @@
 //! 2D recursive Newton-Euler inverse dynamics for any planar open chain, distal to
-//! proximal (MODEL.md §3).
+//! proximal (docs/model.md#inverse-dynamics).
 //!
 //! Owns the recursion. For segment `i` (mass `m_i`, moment of inertia `I_i` about its CoM,
 //! CoM acceleration `a_i`, angular acceleration `α_i`), with the distal load
@@ -14,7 +14,7 @@
 //!
 //! `r_d`, `r_p` run from the CoM to the distal point (for the first segment: to where the
 //! GRF acts) and to the proximal point. The Euler equation is taken about the CoM, so gravity
-//! has no moment. I checked MODEL.md's equations against this derivation: they agree.
+//! has no moment. I checked the specification's equations (docs/model.md#inverse-dynamics) against this derivation: they agree.
 //!
 //! Frame: lab, `Vec2 = (y, z)`, counter-clockwise positive with `y` to the right and `z`
 //! up ([`super::cross2`]). Units: N, N·m, kg, kg·m², m/s², rad/s².
@@ -48,7 +48,7 @@ pub struct JointLoads {
 }
 
 /// Solve the chain (segments distal to proximal) with `grf` acting on the first segment at
-/// `grf_point` (per frame), and no free moment at the distal end (`M_d,1 = 0`, MODEL.md §3).
+/// `grf_point` (per frame), and no free moment at the distal end (`M_d,1 = 0`, docs/model.md#inverse-dynamics).
 /// Returns one [`JointLoads`] per segment, in the chain's order; each is named after its
 /// segment (callers rename to joint names as they like).
 ///
@@ -267,7 +267,7 @@ mod tests {
     }
 
     proptest! {
-        /// MODEL.md §3: `P_top = Σ m_i (a_i + g ẑ) − GRF`, and the whole chain's moment
+        /// docs/model.md#inverse-dynamics: `P_top = Σ m_i (a_i + g ẑ) − GRF`, and the whole chain's moment
         /// balance about the lab origin, derived independently of the recursion:
         /// the external loads on the chain (GRF at its point, free moment, the top load
         /// (P_top, M_top) at the top proximal point, gravity at each CoM) must equal the

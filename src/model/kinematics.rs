@@ -1,5 +1,5 @@
 //! Kinematics from marker trajectories: derivatives, segment angles, CoM accelerations
-//! (MODEL.md §2).
+//! (docs/model.md#kinematics).
 //!
 //! Owns the finite differences and the step from points (already filtered or not: the
 //! caller's choice, see [`super::filter::filter_points`]) to a [`SegmentMotion`].

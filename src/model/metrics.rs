@@ -1,4 +1,4 @@
-//! Profile metrics that therapists compare (MODEL.md §9): peak, minimum, mean, range,
+//! Profile metrics that therapists compare (docs/model.md#profile-metrics): peak, minimum, mean, range,
 //! dynamic load factor, stride time and frequency, peak count, the 101-point
 //! normalisation of a stride, and the GRF symmetry index.
 
@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::stats::count_peaks_periodic;
 use super::G_M_S2;
 
-/// The prominence threshold for counting peaks: 5% of the series' range (MODEL.md §9).
+/// The prominence threshold for counting peaks: 5% of the series' range (docs/model.md#profile-metrics).
 pub const PEAK_PROMINENCE_FRACTION: f64 = 0.05;
 
 /// Metrics of one stride of a back-force profile (N unless named otherwise).
@@ -85,7 +85,7 @@ pub fn phase_pct(n: usize) -> Vec<f64> {
 }
 
 /// GRF symmetry index `SI = |L − R| / (0.5 (L + R)) · 100 %` of peak vertical GRF
-/// (MODEL.md §9); sound horses are below 5%. `None` unless both peaks are positive.
+/// (docs/model.md#profile-metrics); sound horses are below 5%. `None` unless both peaks are positive.
 pub fn symmetry_index_pct(left: f64, right: f64) -> Option<f64> {
     if !(left > 0.0 && right > 0.0 && left.is_finite() && right.is_finite()) {
         return None;
@@ -94,7 +94,7 @@ pub fn symmetry_index_pct(left: f64, right: f64) -> Option<f64> {
 }
 
 /// The predicted peak force for a rider of `rider_mass_kg` (N): `DLF · m_r · g`. This
-/// assumes that the back responds linearly in the load (MODEL.md §9); say so wherever it
+/// assumes that the back responds linearly in the load (docs/model.md#rider-scaling); say so wherever it
 /// is shown ([`LINEAR_SCALING_ASSUMPTION`]).
 pub fn rider_peak_force_n(dynamic_load_factor: f64, rider_mass_kg: f64) -> f64 {
     dynamic_load_factor * rider_mass_kg * G_M_S2

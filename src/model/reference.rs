@@ -53,7 +53,7 @@ pub const THESIS_HORSES: [ThesisHorse; 7] = [
 ];
 
 /// Normalised breed key: lower case, runs of anything but letters and digits become `_`
-/// (`"Quarter Horse"` → `quarter_horse`), as API.md stores breeds.
+/// (`"Quarter Horse"` → `quarter_horse`), as docs/api.md#horses stores breeds.
 pub fn breed_key(breed: &str) -> String {
     let mut out = String::new();
     for ch in breed.trim().chars() {

@@ -1,4 +1,4 @@
-//! The segment model: inertial properties of the limb segments by scaling (MODEL.md §1).
+//! The segment model: inertial properties of the limb segments by scaling (docs/model.md#segments).
 //!
 //! A [`SegmentTable`] lists each chain's segments distal to proximal. The default table
 //! (the thesis's appendix, reference values from Buchner et al. 1997) is data in
@@ -6,7 +6,7 @@
 //! columns. Scaling turns a table row, a body mass and a measured length into a
 //! [`ScaledSegment`].
 //!
-//! CoM interpretation (MODEL.md §1, documented in README.md): `c` is the position along the
+//! CoM interpretation (docs/model.md#segments): `c` is the position along the
 //! segment axis in % of the segment length measured from the proximal point toward the
 //! distal point; `a` is the perpendicular offset in % of the length, positive cranially
 //! (toward +y when the segment hangs vertically); `b` is mediolateral and unused in 2D.
@@ -56,7 +56,7 @@ pub struct SegmentDef {
 
 impl SegmentDef {
     /// The joint at the proximal end, named by its landmark without the chain prefix
-    /// (`fore_scapula` → `scapula`, `hind_hip` → `hip`), MODEL.md §3.
+    /// (`fore_scapula` → `scapula`, `hind_hip` → `hip`), docs/model.md#inverse-dynamics.
     pub fn joint_name(&self) -> &str {
         let prefix = format!("{}_", self.chain.as_str());
         self.proximal.strip_prefix(prefix.as_str()).unwrap_or(&self.proximal)
@@ -88,7 +88,7 @@ pub enum SegmentTableError {
 const DEFAULT_TABLE_JSON: &str = include_str!("../../data/segments_default.json");
 
 impl SegmentTable {
-    /// The thesis's table (MODEL.md §1).
+    /// The thesis's table (docs/model.md#segments).
     pub fn default_horse() -> Self {
         Self::from_json(DEFAULT_TABLE_JSON).expect("the bundled default segment table is valid")
     }
@@ -190,7 +190,7 @@ pub struct ScaledSegment {
 }
 
 /// Scale a table row to a horse of `body_mass_kg` whose segment measures `length_m`:
-/// `m = mass% / 100 · M`, `I = I_ref · (m / m_ref) · (L / L_ref)²` (MODEL.md §1; the
+/// `m = mass% / 100 · M`, `I = I_ref · (m / m_ref) · (L / L_ref)²` (docs/model.md#segments; the
 /// thesis's MATLAB divided by `L_ref` once, a units error that this corrects).
 pub fn scale(def: &SegmentDef, body_mass_kg: f64, length_m: f64) -> ScaledSegment {
     let mass_kg = def.mass_pct / 100.0 * body_mass_kg;
@@ -249,7 +249,7 @@ mod tests {
 
     #[test]
     fn reference_masses_are_close_to_the_percentages_of_the_538_kg_reference_horse() {
-        // MODEL.md: the reference values are Buchner's 538 kg horse.
+        // docs/model.md#segments: the reference values are Buchner's 538 kg horse.
         for s in SegmentTable::default_horse().segments {
             let m = s.mass_pct / 100.0 * 538.0;
             assert!((m - s.ref_mass_kg).abs() / s.ref_mass_kg < 0.03, "{} {}: {m} vs {}", s.chain.as_str(), s.name, s.ref_mass_kg);

@@ -1,7 +1,5 @@
 //! Statistics for comparing series: Pearson `r` with its two-sided p-value, RMSE, peak
-//! counting on periodic series (MODEL.md §7, §9).
-//!
-//! OWNER: helper "back-fit".
+//! counting on periodic series (docs/model.md#fitting, #profile-metrics).
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -54,7 +52,7 @@ pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Number of local maxima of a periodic series whose prominence is at least
-/// `min_prominence_frac` of the series' range (MODEL.md §9 uses 0.05).
+/// `min_prominence_frac` of the series' range (docs/model.md#profile-metrics uses 0.05).
 ///
 /// The series wraps (`x[N] = x[0]`). A run of equal values (a flat top, also one that
 /// wraps) higher than both neighbours is one peak. Prominence is topographic: the peak's

@@ -1,9 +1,9 @@
-//! `/inverse-dynamics` request and response (API.md): 2D inverse dynamics of one planar
+//! `/inverse-dynamics` request and response (docs/api.md#model-endpoints): 2D inverse dynamics of one planar
 //! chain of segments, listed distal to proximal, from per-frame point trajectories and the
 //! ground reaction force on the first segment. Not limited to horses.
 //!
 //! Owns the JSON shape, its validation (every problem names its field path) and the steps
-//! of MODEL.md §2-3: filter the points (zero-lag Butterworth, `filter_cutoff_hz`, default
+//! of docs/model.md#kinematics, #inverse-dynamics: filter the points (zero-lag Butterworth, `filter_cutoff_hz`, default
 //! 6 Hz, `0` for none), derive the accelerations that are not supplied (central
 //! differences of the filtered CoM and of the distal→proximal segment angle), and solve the
 //! chain ([`crate::model::invdyn::solve_chain`]). Supplied accelerations are used as they
@@ -14,7 +14,7 @@
 //!
 //! Frame and units: sagittal plane, `y` craniocaudal (forward), `z` up; m, s, kg, N, N·m.
 //! Moments are counter-clockwise positive (`y` to the right, `z` up); a joint's loads are
-//! those the segment above exerts on the segment below it (MODEL.md §3).
+//! those the segment above exerts on the segment below it (docs/model.md#inverse-dynamics).
 
 use crate::model::filter::{filter_points, FilterError};
 use crate::model::invdyn::{solve_chain, SegmentMotion};
@@ -23,7 +23,7 @@ use crate::model::Vec2;
 use crate::problem::{InvalidInput, Problem};
 use serde::{Deserialize, Serialize};
 
-/// The default marker low-pass cutoff (Hz, single-pass design frequency), MODEL.md §2.
+/// The default marker low-pass cutoff (Hz, single-pass design frequency), docs/model.md#kinematics.
 pub const DEFAULT_FILTER_CUTOFF_HZ: f64 = 6.0;
 
 /// A point trajectory, one value per frame, metres.

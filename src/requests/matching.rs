@@ -1,4 +1,4 @@
-//! `POST /matches` request and response (API.md "Matching"): the JSON shape, its
+//! `POST /matches` request and response (docs/api.md#matching): the JSON shape, its
 //! validation (every problem names its field), and [`run_match`], which ranks given
 //! candidates with [`crate::model::matching`] (hard criteria, score formula and tie
 //! breaks are documented there).
@@ -20,9 +20,9 @@ use crate::problem::{InvalidInput, Problem};
 pub const MAX_RIDER_MASS_KG: f64 = 250.0;
 /// The tallest rider accepted, m.
 pub const MAX_RIDER_HEIGHT_M: f64 = 2.5;
-/// Default share of the horse's mass a rider may be (API.md).
+/// Default share of the horse's mass a rider may be (docs/api.md#matching).
 pub const DEFAULT_MAX_LOAD_RATIO: f64 = 0.20;
-/// Default and largest number of ranked horses returned (API.md list conventions).
+/// Default and largest number of ranked horses returned (docs/api.md#pagination).
 pub const DEFAULT_LIMIT: usize = 50;
 pub const MAX_LIMIT: usize = 500;
 /// Default and largest number of excluded horses listed with their reasons (all are

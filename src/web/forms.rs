@@ -312,7 +312,7 @@ pub async fn update_horse(
 
 // ------------------------------------------------------------------ upload
 
-/// The metadata fields of TRIAL_FORMAT.md, in its order.
+/// The metadata fields of docs/trial-format.md#metadata, in its order.
 fn metadata_fields() -> Vec<Field> {
     let choice = |v: &[(&str, &str)]| {
         Kind::Select(

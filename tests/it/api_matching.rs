@@ -1,4 +1,4 @@
-//! `POST /matches`, version 2 of the answer (API.md "Matching"; issue 12, items 4 and 5):
+//! `POST /matches`, version 2 of the answer (docs/api.md#matching; issue 12, items 4 and 5):
 //! herd bands and the intensity presets, soundness that must be known, demo horses marked
 //! and excludable, confidence, "misses" headlines, bounded exclusions and the nearest
 //! horses when none passes. Through the service, on the demo set and horses added to it.

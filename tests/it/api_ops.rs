@@ -204,7 +204,7 @@ fn every_operation_documents_its_errors_as_problems() {
             );
         }
     }
-    // API.md's endpoints (without predictions and matching, which are another issue's).
+    // docs/api.md's endpoints (without predictions and matching, which are another issue's).
     for (method, path) in [
         ("post", "/api/v1/horses"),
         ("get", "/api/v1/horses"),

@@ -1,4 +1,4 @@
-//! Coverage of the fit's reported 95% intervals (MODEL.md §7): with white sensor noise on
+//! Coverage of the fit's reported 95% intervals (docs/model.md#fitting): with white sensor noise on
 //! the back force, over many noise seeds, the fraction of fits whose interval
 //! `estimate ± t₀.₉₇₅(n − p)·SE` contains the true coefficient.
 //!

@@ -1,4 +1,4 @@
-//! Trial uploads (TRIAL_FORMAT.md): every rule of `horseback::ingest` on small hand-built
+//! Trial uploads (docs/trial-format.md): every rule of `horseback::ingest` on small hand-built
 //! CSV and JSON files, plus property tests that no input makes a parser panic and that
 //! every problem says where it is.
 //!

@@ -420,7 +420,7 @@ fn match_request() -> impl Strategy<Value = MatchRequest> {
         )
 }
 
-/// The hard criteria, written out again from API.md and the module docs.
+/// The hard criteria, written out again from docs/model.md#matching and the module docs.
 fn violates_a_hard_criterion(c: &HorseCandidate, req: &MatchRequest) -> bool {
     let n = &req.needs;
     let Some(p) = &c.prediction else { return true };

@@ -1,6 +1,6 @@
 //! C3D uploads (motion-capture and force-plate exports) into the same [`Trial`] as CSV and
 //! JSON: the file is read by our own parser ([`reader`]), the plates' loads computed by our
-//! own code ([`plates`]), and the result turned into the columns of TRIAL_FORMAT.md, which
+//! own code ([`plates`]), and the result turned into the columns of docs/trial-format.md#columns, which
 //! then go through exactly the checks a CSV upload goes through (`columns::assemble`).
 //!
 //! Request options beside the metadata (query parameters, form fields, CLI flags):
@@ -16,7 +16,7 @@
 //!   direction of travel as the model expects.
 //! - `marker_map` (the upload's [`IngestOptions::marker_map`]): C3D point label → landmark
 //!   name. Labels are compared case-insensitively, and a `subject:` prefix is ignored.
-//!   Without an entry, a label that is a landmark name (TRIAL_FORMAT.md) maps onto itself;
+//!   Without an entry, a label that is a landmark name (docs/trial-format.md#markers) maps onto itself;
 //!   every other label is listed as ignored.
 //!
 //! Back sensors: analog channels labelled `back_s1_n` … `back_s4_n` (N) are the four back
@@ -299,7 +299,7 @@ pub(crate) fn parse(
     let sag_y = |v: [f64; 3]| travel * axes.craniocaudal.of(v);
     let up = axes.vertical;
 
-    // Columns, in the names of TRIAL_FORMAT.md.
+    // Columns, in the names of docs/trial-format.md#columns.
     let mut names: Vec<String> = Vec::new();
     let mut data: Vec<Vec<f64>> = Vec::new();
     let first = c3d.first_frame.saturating_sub(1) as f64;
