@@ -117,6 +117,24 @@ pub struct FitResultDoc {
     pub back_force_n: Option<Vec<f64>>,
     /// Coefficients that ended on a bound (no standard error).
     pub at_bound: Vec<String>,
+    /// The back model fitted (MODEL.md 5a).
+    pub back_model: BackModelDoc,
+    /// `mean(measured) / (load_kg · 9.80665)` (MODEL.md 6): 1 for sensors that read the
+    /// load's weight; outside 0.9–1.1 a trial gets a warning. The anchored fit divides the
+    /// measured series by it. Absent when no load is known.
+    pub sensor_gain: Option<f64>,
+}
+
+/// The back model (MODEL.md 5a): `anchored` (the default) moves the thesis model's stride
+/// mean to the load's weight, `F = m_load·g + f_back − mean(f_back)`; `thesis` is the
+/// thesis's model as published (its mean is free, so a peak below the load's weight can
+/// come out).
+#[derive(ToSchema, serde::Serialize)]
+#[schema(as = BackModel)]
+#[serde(rename_all = "snake_case")]
+pub enum BackModelDoc {
+    Anchored,
+    Thesis,
 }
 
 #[derive(ToSchema, serde::Serialize)]
@@ -275,8 +293,11 @@ pub struct SimulateRequestDoc {
     pub shoulder_jrf_n: Vec<f64>,
     pub hip_jrf_n: Vec<f64>,
     pub coefficients: CoefficientsDoc,
-    /// Load on the back, kg, for the dynamic load factor.
+    /// Load on the back, kg: the anchor's weight and the dynamic load factor's reference.
+    /// Default 12 with the anchored model; with `thesis`, absent means no factor.
     pub load_kg: Option<f64>,
+    /// Default `anchored`.
+    pub back_model: Option<BackModelDoc>,
 }
 
 /// `POST /simulate` answer: the back force and its two parts, N per sample.
@@ -287,6 +308,8 @@ pub struct SimulateResponseDoc {
     pub offset_n: Vec<f64>,
     pub peak_to_low_n: Vec<f64>,
     pub metrics: ProfileMetricsDoc,
+    /// The back model used; anchored: `back_force_n` averages `metrics.load_kg · 9.80665` N.
+    pub back_model: BackModelDoc,
 }
 
 /// `POST /fit`: one stride of forces and the measured back force, N, at `fs_hz`.
@@ -298,6 +321,11 @@ pub struct FitRequestDoc {
     pub hip_jrf_n: Vec<f64>,
     pub measured_back_force_n: Vec<f64>,
     pub bounds: Option<BoundsDoc>,
+    /// Default `anchored`: the measured series is divided by its sensor gain and fitted
+    /// about its mean (MODEL.md 5a, 6, 7).
+    pub back_model: Option<BackModelDoc>,
+    /// The load on the back during the measurement, kg; default 12.
+    pub load_kg: Option<f64>,
 }
 
 /// A point trajectory, m per frame.
@@ -426,6 +454,8 @@ pub struct TrialUploadFormDoc {
     pub marker_map: Option<String>,
     /// `full` or `approximate`.
     pub model: Option<String>,
+    /// `anchored` (default) or `thesis` (MODEL.md 5a).
+    pub back_model: Option<String>,
 }
 
 /// Where a prediction came from (MODEL.md §8), best first.

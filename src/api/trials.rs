@@ -30,7 +30,7 @@ use crate::web::plot::{trial_plot_svg, TrialPlot};
 
 /// Query parameters and form fields of an upload that are options of the request, not
 /// trial metadata; everything else goes to ingest as metadata (which names any unknown one).
-pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model"];
+pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model", "back_model"];
 
 /// The seconds a client is told to wait when the queue is full.
 pub const QUEUE_FULL_RETRY_AFTER_S: u64 = 30;
@@ -105,6 +105,14 @@ pub struct TrialResults {
     pub body_mass_kg: f64,
     /// The load on the back, kg (given, or the thesis's 12 kg).
     pub load_kg: f64,
+    /// The back model of the metrics and the modelled series (MODEL.md 5a): `anchored`
+    /// (the default) or `thesis`.
+    #[schema(value_type = super::schemas::BackModelDoc)]
+    pub back_model: serde_json::Value,
+    /// The back sensors' gain, `mean(S_total) / (load_kg · 9.80665)` over the stride
+    /// (MODEL.md 6), for a trial with back sensors; 1 when they read the load's weight.
+    /// Outside 0.9–1.1 `warnings` says what to check.
+    pub sensor_gain: Option<f64>,
     #[schema(value_type = PeaksDoc)]
     pub peaks: serde_json::Value,
     /// Back-force metrics over the stride.
@@ -401,6 +409,14 @@ fn take_options(
             }
         });
     }
+    if let Some(raw) = fields.remove("back_model").filter(|s| !s.trim().is_empty()) {
+        options.back_model = Some(crate::model::back::BackModel::parse(&raw).ok_or_else(|| {
+            ApiError::field(
+                "back_model",
+                format!("`{raw}` is not a back model: use `anchored` (the default: the force averages the load's weight) or `thesis` (the thesis's model as published)"),
+            )
+        })?);
+    }
     let file_name = fields.remove("file_name").filter(|s| !s.trim().is_empty());
     Ok((options, file_name))
 }
@@ -569,6 +585,7 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
         ("notes" = Option<String>, Query, description = "Metadata: free text"),
         ("marker_map" = Option<String>, Query, description = "JSON object: upload marker name → landmark name"),
         ("model" = Option<String>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
+        ("back_model" = Option<String>, Query, description = "`anchored` (default: the back force averages the load's weight, MODEL.md 5a) or `thesis` (the thesis's model as published)"),
         ("file_name" = Option<String>, Query, description = "A name for a CSV, JSON or C3D body (a form's file part has its own)"),
         ("axes" = Option<String>, Query, description = "C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default), `y,z`, `-x,y`"),
         ("travel" = Option<String>, Query, description = "C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto` (default: from the markers)"),
@@ -722,6 +739,11 @@ async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
             side: take("side").as_str().unwrap_or_default().to_string(),
             body_mass_kg: s.body_mass_kg,
             load_kg: take("load_kg").as_f64().unwrap_or(f64::NAN),
+            back_model: match take("back_model") {
+                serde_json::Value::Null => serde_json::json!("thesis"),
+                v => v,
+            },
+            sensor_gain: take("sensor_gain").as_f64(),
             peaks: take("peaks"),
             metrics: take("metrics"),
             coefficients: take("coefficients"),

@@ -1,4 +1,4 @@
-//! Horse–rider matching (API.md `POST /matches`): hard criteria that exclude a horse, with
+//! Horse–rider matching (docs/api.md#matching): hard criteria that exclude a horse, with
 //! the reasons, and soft targets that rank the others by a score a therapist can read.
 //!
 //! Pure and cheap: one pass over the candidates without allocation decides who is ranked
@@ -28,7 +28,7 @@
 //! # Soft targets (rank)
 //!
 //! `peak_force_n`, `range_n`, `dynamic_load_factor` and `stride_frequency_hz`, each an
-//! optional `{min, max}`. Forces are for THIS rider (MODEL.md §9, linear in the load):
+//! optional `{min, max}`. Forces are for THIS rider (docs/model.md#rider-scaling, linear in the load):
 //! `peak = DLF · m_r · g`, `range = range_at_load · m_r / load`. For a value `v` and a
 //! target with distance `d` outside it (0 inside),
 //!
@@ -100,11 +100,17 @@ impl PredictedNumbers {
             range_sd_n: p.uncertainty.sd.range_n,
             dynamic_load_factor_sd: p.uncertainty.sd.dynamic_load_factor,
             stride_frequency_sd_hz: p.uncertainty.sd.stride_frequency_hz,
-            own_trials: match p.source {
-                PredictionSource::BreedTemplate => 0,
-                _ => p.from_trials.len(),
-            },
+            own_trials: own_trials(p),
         })
+    }
+}
+
+/// The horse's own trials a prediction rests on: none for a breed template, whose trials
+/// are its breed's.
+pub fn own_trials(p: &Prediction) -> usize {
+    match p.source {
+        PredictionSource::BreedTemplate => 0,
+        _ => p.from_trials.len(),
     }
 }
 

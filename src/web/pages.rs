@@ -185,6 +185,12 @@ pub async fn horses(
             },
             trials,
             demo: h.demo,
+            dlf_band: c
+                .and_then(|c| candidates.bands_of(c))
+                .map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
+            range_band: c
+                .and_then(|c| candidates.bands_of(c))
+                .map_or("–".into(), |b| b.range.word().to_string()),
             id: h.id,
         });
     }
@@ -196,6 +202,7 @@ pub async fn horses(
         total,
         filtered,
         more: page.next.is_some(),
+        herd: candidates.herd(false).map_or(0, |h| h.horses),
     }))
 }
 
@@ -224,7 +231,7 @@ fn side_words(side: &str) -> String {
     }
 }
 
-/// A back-model coefficient (`ks1`, …, MODEL.md §5) in words, its thesis symbol after:
+/// A back-model coefficient (`ks1`, …, docs/model.md#back-model) in words, its thesis symbol after:
 /// "Shoulder pattern spring (ks1)"; `per` goes after the kind ("spring per kg").
 fn coefficient_words(symbol: &str, per: &str) -> String {
     let kind = if symbol.starts_with('k') { "spring" } else { "damper" };
@@ -428,6 +435,31 @@ pub async fn horse(
                 ),
                 item("Peaks per stride", m.peaks.to_string()),
             ];
+            let (_, trust) = crate::model::matching::Confidence::of(
+                p.source,
+                crate::model::matching::own_trials(p),
+            );
+            page.prediction.insert(1, item("How far to trust it", view::sentence(&trust)).help("sources"));
+            let herd = state
+                .candidates
+                .get(&state.db)
+                .await
+                .map_err(|e| db_error(e, &page.chrome))?;
+            if let (Some(herd), Some(d)) = (herd.herd(false), m.dynamic_load_factor) {
+                if let Some(b) = herd.of_horse(d, m.range_n, p.load_kg) {
+                    page.prediction.push(
+                        item(
+                            &format!("Movement among these {} horses", herd.horses),
+                            format!(
+                                "{} by dynamic load factor, {} by range",
+                                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+                                b.range.word()
+                            ),
+                        )
+                        .help("bands"),
+                    );
+                }
+            }
             page.plot_alt = format!(
                 "Predicted back force of {} over one stride: peak {} N, lowest {} N.",
                 h.name,

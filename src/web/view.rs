@@ -322,6 +322,9 @@ pub struct HorseRow {
     pub soundness: String,
     pub trials: String,
     pub demo: bool,
+    /// Its band by dynamic load factor and by force range ("gentle", …); "–" without.
+    pub dlf_band: String,
+    pub range_band: String,
 }
 
 #[derive(Template)]
@@ -333,6 +336,8 @@ pub struct HorsesPage {
     pub total: usize,
     pub filtered: bool,
     pub more: bool,
+    /// How many horses the bands were taken among; 0 below three.
+    pub herd: usize,
 }
 
 #[derive(Template)]

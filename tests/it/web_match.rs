@@ -144,3 +144,24 @@ async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
     assert!(bad.contains("at most 250 kg"), "{bad}");
     assert_plain(&bad);
 }
+
+#[tokio::test]
+async fn the_horse_list_and_the_horse_page_show_each_horses_bands_among_the_herd() {
+    let app = demo().await;
+    let html = page(&app.get("/horses").await, 200);
+    assert!(html.contains("lowest, middle and highest third of these 7 horses"), "{html}");
+    let bands = ["gentle by load factor", "moderate by load factor", "strong by load factor"];
+    let count: usize = bands.iter().map(|b| html.matches(b).count()).sum();
+    assert_eq!(count, 7, "every demo horse banded: {html}");
+    // The bands split 7 horses 2 / 3 / 2 (the 1/3 and 2/3 quantiles are the 3rd and 5th).
+    assert_eq!(html.matches(bands[0]).count(), 2, "{html}");
+    assert_eq!(html.matches(bands[2]).count(), 2, "{html}");
+    assert_plain(&html);
+    let list = app.get("/api/v1/horses?limit=1").await.json();
+    let id = list["items"][0]["id"].as_str().expect("an id").to_string();
+    let html = page(&app.get(&format!("/horses/{id}")).await, 200);
+    assert!(html.contains("Movement among these 7 horses"), "{html}");
+    assert!(html.contains("How far to trust it"), "{html}");
+    assert!(html.contains("by dynamic load factor"), "{html}");
+    assert_plain(&html);
+}
