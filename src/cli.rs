@@ -1,4 +1,4 @@
-//! The command-line front: the same JSON as the HTTP API (`API.md`), on stdin and stdout.
+//! The command-line front: the same JSON as the HTTP API (docs/api.md), on stdin and stdout.
 //!
 //! Bad input on any command: a message on stderr naming what is wrong, exit status 2,
 //! nothing on stdout. Anything else that fails (an I/O error writing the output): exit 1.
@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use serde::Serialize;
 
 use crate::ingest::{parse_c3d, parse_csv, parse_json, IngestOptions, Side};
-use crate::model::back::Coefficients;
+use crate::model::back::{BackModel, Coefficients};
 use crate::model::segments::SegmentTable;
 use crate::pipeline::{process, ModelKind, ProcessOptions};
 use crate::problem::InvalidInput;
@@ -120,6 +120,15 @@ pub enum ModelArg {
     Approximate,
 }
 
+/// The back model (docs/model.md#weight-anchor).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum BackModelArg {
+    /// The force under the load averages the load's weight (the default).
+    Anchored,
+    /// The thesis's model as published (its stride mean is free).
+    Thesis,
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum PlatformsArg {
     Single,
@@ -147,7 +156,7 @@ pub enum Command {
         #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
         database_url: String,
     },
-    /// Run one trial file (CSV, JSON or C3D; TRIAL_FORMAT.md) through the whole model.
+    /// Run one trial file (CSV, JSON or C3D; docs/trial-format.md) through the whole model.
     Process {
         /// The trial file; `.json` is read as JSON, `.c3d` as C3D, anything else as CSV.
         file: PathBuf,
@@ -172,6 +181,10 @@ pub enum Command {
         /// Back-model inputs: joint forces (full) or vertical GRFs (approximate).
         #[arg(long, value_enum)]
         model: Option<ModelArg>,
+        /// The back model: `anchored` (default; the back force averages the load's
+        /// weight, docs/model.md#weight-anchor) or `thesis` (the thesis's numbers exactly).
+        #[arg(long, value_enum)]
+        back_model: Option<BackModelArg>,
         /// A segment table in the columns of data/segments_default.json.
         #[arg(long)]
         segments: Option<PathBuf>,
@@ -366,6 +379,7 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             stride_time_s,
             filter_cutoff_hz,
             model,
+            back_model,
             segments,
             coefficients,
             marker_map,
@@ -413,6 +427,10 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
                 ModelArg::Full => ModelKind::Full,
                 ModelArg::Approximate => ModelKind::Approximate,
             });
+            opts.back_model = match back_model {
+                Some(BackModelArg::Thesis) => BackModel::Thesis,
+                Some(BackModelArg::Anchored) | None => BackModel::Anchored,
+            };
             if let Some(path) = segments {
                 let json = std::fs::read_to_string(&path)
                     .map_err(|e| CliError::Input(format!("cannot read segment table {}: {e}", path.display())))?;

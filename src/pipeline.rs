@@ -12,13 +12,19 @@
 //! (`z = 0`, the platform surface) when the trial gives one, else at the toe marker, else
 //! at the coffin joint; the back model's inputs are the magnitudes of the fore chain's top
 //! force and the hip force.
+//!
+//! The back force is the weight-anchored model (docs/model.md#weight-anchor) unless
+//! [`ProcessOptions::back_model`] asks for the thesis's: its stride mean is the load's
+//! weight. A trial with back sensors reports its sensor gain (docs/model.md#sensor-gain, [`TrialResult::sensor_gain`]),
+//! is warned about when the gain lies outside 0.9–1.1, and, anchored, is fitted to the
+//! measured series divided by the gain.
 
 use serde::{Deserialize, Serialize};
 
 use crate::ingest::{Grf, Side, Trial};
-use crate::model::back::{back_force, Coefficients};
+use crate::model::back::{load_weight_n, mean, model_back_force, BackModel, Coefficients};
 use crate::model::filter::filter_points;
-use crate::model::fit::{fit, Bounds, FitResult};
+use crate::model::fit::{fit_back_model, sensor_gain, Bounds, FitOptions, FitResult, FitTarget, SENSOR_GAIN_RANGE};
 use crate::model::gait::{
     hind_phase, marker_contacts, place_on_fore_cycle, stances, stride_samples, strikes,
     stride_time_from_strikes, Interval, StrideTimeSource, WALK_DUTY_FACTOR,
@@ -35,7 +41,7 @@ use crate::model::{Vec2, MODEL_VERSION};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
-    /// Joint forces from inverse dynamics (MODEL.md §5).
+    /// Joint forces from inverse dynamics (docs/model.md#back-model).
     Full,
     /// The vertical GRFs in place of the joint forces (thesis section 6): for trials
     /// without kinematics; patterns approximate, amplitudes shifted.
@@ -54,6 +60,8 @@ pub struct ProcessOptions {
     /// default: the thesis's mean for the breed.
     pub coefficients: Option<Coefficients>,
     pub bounds: Bounds,
+    /// The back model (docs/model.md#weight-anchor); default anchored.
+    pub back_model: BackModel,
 }
 
 impl ProcessOptions {
@@ -65,6 +73,7 @@ impl ProcessOptions {
             segment_table: SegmentTable::default_horse(),
             coefficients: None,
             bounds: Bounds::default(),
+            back_model: BackModel::default(),
         }
     }
 }
@@ -164,6 +173,15 @@ pub enum CoefficientSource {
 pub struct TrialResult {
     pub model_version: String,
     pub model: ModelKind,
+    /// The back model of `series.back_force_model_n` and `metrics` (docs/model.md#weight-anchor).
+    /// Results stored before the field existed are the thesis's.
+    #[serde(default = "BackModel::thesis")]
+    pub back_model: BackModel,
+    /// `mean(S_total) / (load_kg · 9.80665)` over the analysed stride (docs/model.md#sensor-gain), for a
+    /// trial with back sensors that cover the stride; `None` otherwise. A warning names
+    /// the likely causes when it lies outside 0.9–1.1.
+    #[serde(default)]
+    pub sensor_gain: Option<f64>,
     pub side: Side,
     pub sample_rate_hz: f64,
     pub stride: StrideInfo,
@@ -330,9 +348,23 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
         Some(total)
     });
 
+    let load_kg = match trial.load_kg() {
+        Some(l) => l,
+        None => {
+            warnings.push(format!(
+                "no load_kg given: the dynamic load factor assumes the thesis's {DEFAULT_LOAD_KG} kg load"
+            ));
+            DEFAULT_LOAD_KG
+        }
+    };
+    let gain = measured.as_deref().map(|m| sensor_gain(m, load_kg));
+    if let Some(w) = gain.and_then(|g| sensor_gain_warning(g, measured.as_deref().map_or(0.0, mean), load_kg, trial.metadata.area_factor, opts.back_model)) {
+        warnings.push(w);
+    }
     let (coefficients, coefficients_source, fit_result) = match &measured {
         Some(m) => {
-            let r = fit(&f1, &f2, m, fs, &opts.bounds)
+            let target = FitTarget { back_model: opts.back_model, load_kg };
+            let r = fit_back_model(&f1, &f2, m, fs, &opts.bounds, &target, &FitOptions::default())
                 .map_err(|e| ProcessError::Unusable(format!("fitting the back model failed: {e}")))?;
             (r.coefficients, CoefficientSource::Fit, Some(r))
         }
@@ -348,16 +380,7 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
             }
         },
     };
-    let back = back_force(&f1, &f2, &coefficients, fs);
-    let load_kg = match trial.load_kg() {
-        Some(l) => l,
-        None => {
-            warnings.push(format!(
-                "no load_kg given: the dynamic load factor assumes the thesis's {DEFAULT_LOAD_KG} kg load"
-            ));
-            DEFAULT_LOAD_KG
-        }
-    };
+    let back = model_back_force(&f1, &f2, &coefficients, fs, opts.back_model, load_kg);
     let metrics = profile_metrics(&back.back_force_n, stride_time, Some(load_kg))
         .ok_or_else(|| ProcessError::Unusable("the back force is not finite; check the trial's forces".into()))?;
 
@@ -372,6 +395,8 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
     Ok(TrialResult {
         model_version: MODEL_VERSION.to_string(),
         model,
+        back_model: opts.back_model,
+        sensor_gain: gain,
         side: trial.metadata.side,
         sample_rate_hz: fs,
         stride,
@@ -399,6 +424,34 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
         ignored_columns: trial.ignored_columns.clone(),
         warnings,
     })
+}
+
+/// The trial warning for a sensor gain outside [`SENSOR_GAIN_RANGE`] (docs/model.md#sensor-gain), in
+/// plain words: what was read, what was expected, the likely causes and what to check.
+/// `None` inside the range.
+pub fn sensor_gain_warning(
+    gain: f64,
+    measured_mean_n: f64,
+    load_kg: f64,
+    area_factor: f64,
+    back_model: BackModel,
+) -> Option<String> {
+    let (lo, hi) = SENSOR_GAIN_RANGE;
+    if (lo..=hi).contains(&gain) {
+        return None;
+    }
+    let how = if gain < lo { "low" } else { "high" };
+    let pct = ((gain - 1.0) * 100.0).abs();
+    Some(format!(
+        "the back sensors read {pct:.0}% {how} (sensor gain {gain:.2}, accepted 0.90 to 1.10): over the stride they average {measured_mean_n:.1} N, but the {load_kg} kg load weighs {:.1} N. \
+Likely causes: the area factor ({area_factor:.4}; 32/π = 10.1859 for an 8 × 4 in brick on four 1 in round sensors), a sensor that was not zeroed before the load was put on, or a load whose mass is not {load_kg} kg. \
+Check the area factor and the load's mass in the trial's details, and zero each sensor without load before recording. {}",
+        load_weight_n(load_kg),
+        match back_model {
+            BackModel::Anchored => "The fit used the readings divided by the gain, so the modelled forces still average the load's weight.",
+            BackModel::Thesis => "The thesis model fitted the readings as they are, so the error passes into its coefficients; the anchored model would divide them by the gain.",
+        }
+    ))
 }
 
 fn max(v: &[f64]) -> f64 {

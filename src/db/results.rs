@@ -194,6 +194,21 @@ pub async fn store(
     Ok(true)
 }
 
+/// The processed trials whose stored result was made by a model version other than
+/// `model_version` (and that have no job waiting or running), by id: what a start must
+/// reprocess after the model changed (version 2's weight anchor changed every number: docs/model.md#model-version).
+pub async fn stale_trials(pool: &SqlitePool, model_version: &str) -> Result<Vec<String>, sqlx::Error> {
+    sqlx::query_scalar(
+        "SELECT r.trial_id FROM trial_results r JOIN trials t ON t.id = r.trial_id
+         WHERE r.model_version != ?1 AND t.status = 'done'
+           AND NOT EXISTS (SELECT 1 FROM jobs j WHERE j.trial_id = r.trial_id AND j.status IN ('queued', 'running'))
+         ORDER BY r.trial_id",
+    )
+    .bind(model_version)
+    .fetch_all(pool)
+    .await
+}
+
 /// The stored result of a trial without its series, if it has one.
 pub async fn find_summary(
     pool: &SqlitePool,

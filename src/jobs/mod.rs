@@ -32,6 +32,7 @@ use crate::db;
 use crate::db::jobs::Claimed;
 use crate::db::trials::{Format, Work};
 use crate::ingest::{parse_csv, parse_json, IngestOptions};
+use crate::model::back::BackModel;
 use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
 
 /// The job kind that runs one trial through the model.
@@ -47,6 +48,9 @@ pub struct TrialOptions {
     /// Back-model inputs; `None`: full when the trial has markers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<ModelKind>,
+    /// The back model (docs/model.md#weight-anchor); `None`: the default, anchored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub back_model: Option<BackModel>,
 }
 
 impl TrialOptions {
@@ -61,6 +65,7 @@ impl TrialOptions {
         let mut opts = ProcessOptions::new(mass_kg);
         opts.breed = Some(breed.to_string());
         opts.model = self.model;
+        opts.back_model = self.back_model.unwrap_or_default();
         opts
     }
 }
@@ -177,19 +182,47 @@ pub async fn on_horse_changed(db: &SqlitePool, queue: &Queue, breed_keys: &[Stri
     }
 }
 
-/// At start: queue one recompute of every horse ([`db::jobs::RECOMPUTE_ALL`]) when the
-/// stored predictions may be stale (made by another model version, missing breed models,
-/// or a horse without a prediction while processed trials exist). A recompute a stopped
-/// process left running is re-queued with the other running jobs, so it needs no help.
+/// At start: reprocess every trial whose stored result another model version made
+/// ([`reprocess_stale_trials`]), and queue one recompute of every horse
+/// ([`db::jobs::RECOMPUTE_ALL`]) when the stored predictions may be stale (made by another
+/// model version, missing breed models, or a horse without a prediction while processed
+/// trials exist). A recompute a stopped process left running is re-queued with the other
+/// running jobs, so it needs no help. `true` when anything was stale.
 pub async fn recompute_if_stale(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error> {
+    let trials = reprocess_stale_trials(db, queue).await?;
     if !db::predictions::stale(db, crate::model::MODEL_VERSION).await? {
-        return Ok(false);
+        return Ok(trials > 0);
     }
     let n = db::jobs::enqueue_recompute(db, &[db::jobs::RECOMPUTE_ALL.to_string()]).await?;
     if n > 0 {
         queue.wake();
     }
     Ok(true)
+}
+
+/// Queue a reprocess of every trial whose stored result was made by another model version
+/// (its fit, series and metrics would differ now); returns how many were queued. The old
+/// result stays readable until the new one replaces it; the trial jobs run before the
+/// prediction recompute, and each queues its breed's recompute when it is stored. Stops
+/// early, leaving the rest for the next start, when the queue is full.
+pub async fn reprocess_stale_trials(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+    let stale = db::results::stale_trials(db, crate::model::MODEL_VERSION).await?;
+    let mut queued = 0;
+    for id in &stale {
+        match db::trials::requeue(db, id, queue.config.max_attempts, queue.config.queue_limit).await? {
+            db::trials::Requeued::Queued { .. } => queued += 1,
+            db::trials::Requeued::QueueFull => {
+                warn!(left = stale.len() - queued, "the queue is full: the remaining stale trials are reprocessed at a later start");
+                break;
+            }
+            db::trials::Requeued::AlreadyActive { .. } | db::trials::Requeued::NotFound => {}
+        }
+    }
+    if queued > 0 {
+        info!(trials = queued, model_version = crate::model::MODEL_VERSION, "trials stored by another model version are queued for reprocessing");
+        queue.wake();
+    }
+    Ok(queued)
 }
 
 /// Which horses a recompute for `breed_keys` re-predicts: the breeds' own horses (every
@@ -638,6 +671,7 @@ mod tests {
         let o = TrialOptions {
             marker_map: [("LF_hoof".to_string(), "fore_coffin".to_string())].into(),
             model: Some(ModelKind::Approximate),
+            back_model: Some(BackModel::Thesis),
         };
         let back: TrialOptions =
             serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
@@ -645,6 +679,15 @@ mod tests {
         assert_eq!(
             o.process(500.0, "Arabian").model,
             Some(ModelKind::Approximate)
+        );
+        assert_eq!(o.process(500.0, "Arabian").back_model, BackModel::Thesis);
+        assert_eq!(
+            TrialOptions::default().process(500.0, "Arabian").back_model,
+            BackModel::Anchored
+        );
+        assert_eq!(
+            serde_json::to_value(&o).expect("ser")["back_model"],
+            serde_json::json!("thesis")
         );
     }
 }

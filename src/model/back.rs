@@ -1,7 +1,7 @@
-//! The spring-damper back model (MODEL.md §5): exact first-order-hold periodic steady state
-//! of `b·dx/dt + k·x = f`, the pattern and offset terms, and the back force.
-//!
-//! OWNER: helper "back-fit". Signatures here are the contract the pipeline codes against.
+//! The spring-damper back model (docs/model.md#back-model): exact first-order-hold periodic steady state
+//! of `b·dx/dt + k·x = f`, the pattern and offset terms, and the back force; and the
+//! weight anchor (docs/model.md#weight-anchor, [`BackModel::Anchored`], the default), which moves the stride mean
+//! of the thesis's back force to the load's weight.
 //!
 //! # The discretisation
 //!
@@ -14,7 +14,7 @@
 //! x[n+1] = E·x[n] + (f[n]·B/h + f[n+1]·(A − B/h)) / b
 //! ```
 //!
-//! which is MODEL.md's recurrence (derived again here and found right). Writing
+//! which is the recurrence of docs/model.md#back-model (derived again here and found right). Writing
 //! `z = a·h = k·h/b`, the weights are `(h/b)·B/h² = p0(z)/k` and `(h/b)(A − B/h)/h = p1(z)/k`
 //! with
 //!
@@ -29,6 +29,8 @@
 //! `x[0] = S / (1 − e^{−zN})`, `1 − e^{−zN}` taken with `expm1`.
 
 use serde::{Deserialize, Serialize};
+
+use super::STANDARD_GRAVITY_M_S2;
 
 /// The eight coefficients of the back model: springs in N/m, dampers in N·s/m.
 /// Pattern terms `(ks1, bs1)`, `(kh1, bh1)`; offset terms `(ks2, bs2)`, `(kh2, bh2)`.
@@ -163,7 +165,7 @@ fn scaled_periodic(f: &[f64], w: &Weights, x: &mut [f64]) {
 }
 
 /// Periodic steady state `x[0..N]` of `b·dx/dt + k·x = f` for one stride `f[0..N]`
-/// sampled at `fs_hz`, `f` linear between samples and `f[N] = f[0]` (MODEL.md §5).
+/// sampled at `fs_hz`, `f` linear between samples and `f[N] = f[0]` (docs/model.md#back-model).
 ///
 /// Units: `f` in N, `k` in N/m, `b` in N·s/m, `x` in m (the thesis reads it as N, see
 /// [`back_force`]). Exact for the piecewise-linear input (no time-stepping error), solved
@@ -284,11 +286,11 @@ pub(crate) fn periodic4_with_derivative(
     }
 }
 
-/// The right side from the left: delayed by half a stride (MODEL.md §4).
+/// The right side from the left: delayed by half a stride (docs/model.md#gait-and-stride).
 ///
 /// Right sample `n` = left sample `(n − N/2) mod N`; for odd `N`, the mean of left
 /// samples `(n − (N−1)/2) mod N` and `(n − (N+1)/2) mod N`.
-#[allow(clippy::manual_div_ceil)] // (N + 1)/2 as MODEL.md writes it
+#[allow(clippy::manual_div_ceil)] // (N + 1)/2 as docs/model.md#gait-and-stride writes it
 pub fn half_stride_delay(left: &[f64]) -> Vec<f64> {
     let n = left.len();
     if n == 0 {
@@ -317,7 +319,7 @@ pub(crate) fn model_inputs(f1: &[f64], f2: &[f64]) -> [Vec<f64>; 4] {
 
 /// The back force for one stride of the left fore top force `f1` and left hip force `f2`
 /// (same length, same cycle; N), the right side following by half-stride delay
-/// (MODEL.md §5):
+/// (docs/model.md#back-model):
 ///
 /// ```text
 /// x_f   = |H(f1; ks1,bs1) − H(f1r; ks1,bs1)|,  x_h = |H(f2; kh1,bh1) − H(f2r; kh1,bh1)|
@@ -356,11 +358,151 @@ pub fn back_force(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64) -> BackF
     }
 }
 
+/// Which back model turns the spring-damper output into the force under the load
+/// (docs/model.md#back-model, #weight-anchor). JSON: `"anchored"` (the default) or `"thesis"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackModel {
+    /// The thesis's model as it stands: `F = f_back`. Its stride mean is
+    /// `Σ mean(f)/k₂` of the offset terms, free of the load (a departure kept only to
+    /// reproduce the thesis's numbers).
+    Thesis,
+    /// The weight anchor (docs/model.md#weight-anchor, the default from model version 2 on):
+    /// `F = m_load·g + f_back − mean(f_back)`, `g` = [`STANDARD_GRAVITY_M_S2`]. A rigid load
+    /// moving periodically with the back averages exactly its weight over a stride; the
+    /// thesis's shape is kept newton for newton.
+    #[default]
+    Anchored,
+}
+
+impl BackModel {
+    /// The name used in JSON, query parameters and the CLI.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BackModel::Thesis => "thesis",
+            BackModel::Anchored => "anchored",
+        }
+    }
+
+    /// Parse the JSON/query name (case-insensitive, surrounding blanks ignored).
+    pub fn parse(s: &str) -> Option<BackModel> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "thesis" => Some(BackModel::Thesis),
+            "anchored" => Some(BackModel::Anchored),
+            _ => None,
+        }
+    }
+
+    /// What the stored results of an earlier model version used (serde default for
+    /// results that predate the field).
+    pub fn thesis() -> BackModel {
+        BackModel::Thesis
+    }
+}
+
+/// The weight of a load of `load_kg` for the anchor, N: `load_kg · 9.80665` (docs/model.md#weight-anchor).
+pub fn load_weight_n(load_kg: f64) -> f64 {
+    load_kg * STANDARD_GRAVITY_M_S2
+}
+
+/// The arithmetic mean of a series (0 for an empty one).
+pub fn mean(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// The weight anchor (docs/model.md#weight-anchor) in place: `back ← load_weight_n + back − mean(back)`,
+/// so the stride mean becomes the load's weight (N) and every sample keeps its distance
+/// from the mean. `back` is one stride (periodic samples); an empty slice is left alone.
+pub fn anchor(back: &mut [f64], load_weight_n: f64) {
+    let shift = load_weight_n - mean(back);
+    back.iter_mut().for_each(|v| *v += shift);
+}
+
+/// The back force under `model` (docs/model.md#back-model, #weight-anchor) for a load of `load_kg`: [`back_force`], then,
+/// when anchored, the stride mean moved to the load's weight. The shift goes into the
+/// offset part (`offset_n`), so that `back_force_n = offset_n + peak_to_low_n` still
+/// holds; the peak-to-low part is the thesis's. `load_kg` is not used by the thesis model.
+pub fn model_back_force(
+    f1: &[f64],
+    f2: &[f64],
+    c: &Coefficients,
+    fs_hz: f64,
+    model: BackModel,
+    load_kg: f64,
+) -> BackForce {
+    let mut bf = back_force(f1, f2, c, fs_hz);
+    if model == BackModel::Anchored {
+        let shift = load_weight_n(load_kg) - mean(&bf.back_force_n);
+        bf.back_force_n.iter_mut().for_each(|v| *v += shift);
+        bf.offset_n.iter_mut().for_each(|v| *v += shift);
+    }
+    bf
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    #[test]
+    fn anchor_moves_the_stride_mean_to_the_load_weight_and_keeps_the_shape() {
+        // [1, 2, 3, 6]: mean 3; anchored at 117.68 N → each sample + 114.68.
+        let mut v = vec![1.0, 2.0, 3.0, 6.0];
+        anchor(&mut v, 117.68);
+        for (a, b) in v.iter().zip([115.68, 116.68, 117.68, 120.68]) {
+            assert_relative_eq!(*a, b, epsilon = 1e-12);
+        }
+        let mut empty: Vec<f64> = Vec::new();
+        anchor(&mut empty, 100.0);
+        assert!(empty.is_empty());
+    }
+
+    #[test]
+    fn load_weight_uses_standard_gravity() {
+        assert_relative_eq!(load_weight_n(12.0), 12.0 * 9.80665, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn the_thesis_model_is_the_raw_back_force_and_the_anchored_one_averages_the_weight() {
+        let f1 = stride_input(200);
+        let f2: Vec<f64> = f1.iter().rev().map(|v| 0.6 * v + 30.0).collect();
+        // Quarter horse H3 (Table 3): its Ks2 = 73 N/m gives a low thesis mean.
+        let c = crate::model::reference::THESIS_HORSES[5].coefficients;
+        let thesis = back_force(&f1, &f2, &c, 200.0);
+        assert_eq!(
+            model_back_force(&f1, &f2, &c, 200.0, BackModel::Thesis, 12.0),
+            thesis
+        );
+        let a = model_back_force(&f1, &f2, &c, 200.0, BackModel::Anchored, 12.0);
+        assert_relative_eq!(mean(&a.back_force_n), 12.0 * 9.80665, max_relative = 1e-12);
+        let shift = a.back_force_n[0] - thesis.back_force_n[0];
+        for i in 0..200 {
+            assert_relative_eq!(a.back_force_n[i] - thesis.back_force_n[i], shift, epsilon = 1e-9);
+            assert_eq!(a.peak_to_low_n[i], thesis.peak_to_low_n[i]);
+            assert_relative_eq!(
+                a.back_force_n[i],
+                a.offset_n[i] + a.peak_to_low_n[i],
+                max_relative = 1e-12
+            );
+        }
+    }
+
+    #[test]
+    fn back_model_json_names_and_default() {
+        assert_eq!(BackModel::default(), BackModel::Anchored);
+        assert_eq!(serde_json::to_string(&BackModel::Thesis).unwrap(), "\"thesis\"");
+        assert_eq!(
+            serde_json::from_str::<BackModel>("\"anchored\"").unwrap(),
+            BackModel::Anchored
+        );
+        assert!(serde_json::from_str::<BackModel>("\"fixed\"").is_err());
+        assert_eq!(BackModel::parse(" Thesis "), Some(BackModel::Thesis));
+        assert_eq!(BackModel::parse("x"), None);
+    }
 
     /// A stride-like input: a positive double hump plus a swing value and a ripple.
     fn stride_input(n: usize) -> Vec<f64> {

@@ -1,6 +1,4 @@
-//! Fitting the eight back-model coefficients to a measured back force (MODEL.md §7).
-//!
-//! OWNER: helper "back-fit". Signatures here are the contract the pipeline codes against.
+//! Fitting the eight back-model coefficients to a measured back force (docs/model.md#fitting).
 //!
 //! # Method
 //!
@@ -11,7 +9,7 @@
 //! `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr` are solved for the others, and the step is clipped to
 //! the box. The Jacobian is the exact derivative of the discrete model
 //! ([`super::back`]'s recurrence differentiated), not finite differences. The objective
-//! has kinks (the absolute values of §5), so the fit starts from [`FitOptions::starts`]
+//! has kinks (the absolute values of docs/model.md#back-model), so the fit starts from [`FitOptions::starts`]
 //! points of a seeded Latin hypercube in log space and keeps the lowest SSE.
 //!
 //! # Standard errors
@@ -29,13 +27,28 @@
 //! the output (`H(f) ≈ f/k`), so such a `b` is not determined by the data: with noise it
 //! often ends on a bound, and its linearised interval means little. The springs stay well
 //! determined. `tests/it/fit_coverage.rs` measures the coverage of the intervals.
+//!
+//! # The anchored fit (docs/model.md#weight-anchor, #sensor-gain, #fitting; the default)
+//!
+//! [`fit_back_model`] with [`BackModel::Anchored`] first divides the measured series by the
+//! sensor gain `mean(measured) / (m_load·g)` ([`sensor_gain`]), so that a calibration error
+//! of the sensors or of the area factor cannot pass into the coefficients. The anchored
+//! model's stride mean is the load's weight whatever the coefficients, so the objective is
+//! the centred residual `r = (back − mean(back)) − (target − mean(target))`, and each
+//! Jacobian column is centred likewise (the derivative of the centred residual); the offset
+//! terms then shape only the offset's variation. The reported series is the anchored back
+//! force, and `r`, the RMSE and the peak comparison are against the gain-corrected series.
+//! [`fit`] and [`fit_with`] are the thesis's objective on the series as measured.
 
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::back::{model_inputs, periodic4_with_derivative, Coefficients, COEFFICIENT_NAMES};
+use super::back::{
+    anchor, load_weight_n, mean, model_inputs, periodic4_with_derivative, BackModel,
+    Coefficients, COEFFICIENT_NAMES,
+};
 use super::stats::{count_peaks_periodic, pearson};
 
 /// Box bounds on the coefficients; the default is the thesis's search range.
@@ -47,7 +60,7 @@ pub struct Bounds {
 }
 
 impl Default for Bounds {
-    /// The thesis's search range (MODEL.md §7): `ks1, ks2 ∈ [10, 200] N/m`,
+    /// The thesis's search range (docs/model.md#fitting): `ks1, ks2 ∈ [10, 200] N/m`,
     /// `kh1, kh2 ∈ [100, 800] N/m`, every `b ∈ [0.01, 10] N·s/m`.
     fn default() -> Self {
         Bounds {
@@ -106,7 +119,7 @@ pub struct FitResult {
     /// Sum of squared errors over the stride, N².
     pub sse_n2: f64,
     /// Peaks of the measured series smoothed at [`MEASURED_SMOOTHING_HZ`] (prominence ≥ 5%
-    /// of its range, MODEL.md §9).
+    /// of its range, docs/model.md#profile-metrics).
     pub peaks_measured: usize,
     /// Peaks of the simulated series, smoothed alike, same rule.
     pub peaks_simulated: usize,
@@ -118,7 +131,42 @@ pub struct FitResult {
     /// Names of the coefficients that ended on a bound (their standard error is `NaN`).
     #[serde(default)]
     pub at_bound: Vec<String>,
+    /// The back model fitted (docs/model.md#weight-anchor); results stored before the field existed were thesis fits.
+    #[serde(default = "BackModel::thesis")]
+    pub back_model: BackModel,
+    /// `mean(measured) / (load_kg · 9.80665)` (docs/model.md#sensor-gain): the sensors' calibration
+    /// check, 1 for sensors that read the load's weight. The anchored fit divided the
+    /// measured series by it; the thesis fit reports it without using it. `None` when no
+    /// load was given ([`fit`], [`fit_with`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_gain: Option<f64>,
 }
+
+/// What a fit matches: the back model and, for the anchor and the sensor gain, the load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitTarget {
+    pub back_model: BackModel,
+    /// The load on the back during the trial, kg (positive).
+    pub load_kg: f64,
+}
+
+/// The sensor gain `mean(S_total) / (m_load · g)` (docs/model.md#sensor-gain), `g` = 9.80665 m/s² as for
+/// the anchor: 1 when the measured stride mean is the load's weight. NaN for an empty
+/// series or a load that is not positive.
+pub fn sensor_gain(measured_n: &[f64], load_kg: f64) -> f64 {
+    if measured_n.is_empty() || !(load_kg > 0.0) {
+        return f64::NAN;
+    }
+    mean(measured_n) / load_weight_n(load_kg)
+}
+
+/// Below this gain the anchored fit refuses the measured series: sensors that read less
+/// than a tenth of the load's weight on average are not measuring it (a zero or a sign
+/// error), and dividing by the gain would multiply their noise tenfold or more.
+pub const MIN_USABLE_SENSOR_GAIN: f64 = 0.1;
+
+/// The range of sensor gains taken as calibrated (docs/model.md#sensor-gain): outside it, warn.
+pub const SENSOR_GAIN_RANGE: (f64, f64) = (0.9, 1.1);
 
 /// A request the fit cannot run on; `field` is the name of the input that is wrong, in
 /// the `/fit` request's terms (`shoulder_jrf_n`, `bounds.lower.ks1`, …).
@@ -149,7 +197,7 @@ impl Default for FitOptions {
     }
 }
 
-/// The thesis's acceptance tolerance on the maxima and minima (MODEL.md §7), N.
+/// The thesis's acceptance tolerance on the maxima and minima (docs/model.md#fitting), N.
 pub const ACCEPTANCE_TOLERANCE_N: f64 = 10.0;
 /// The shortest stride the fit accepts, in samples.
 pub const MIN_SAMPLES: usize = 16;
@@ -177,18 +225,54 @@ pub fn fit_with(
     options: &FitOptions,
 ) -> Result<FitResult, FitError> {
     validate(f1, f2, measured, fs_hz, bounds)?;
-    let lo = bounds.lower.to_array().map(f64::ln);
-    let hi = bounds.upper.to_array().map(f64::ln);
     let mut problem = Problem::new(f1, f2, measured, fs_hz);
-    let mut best: Option<(f64, [f64; 8])> = None;
-    for start in latin_hypercube(&lo, &hi, options.starts.max(1), options.seed) {
-        let (theta, sse) = problem.levenberg_marquardt(start, &lo, &hi, options.max_iterations);
-        if best.is_none_or(|(b, _)| sse < b) {
-            best = Some((sse, theta));
-        }
+    Ok(problem.solve(bounds, options))
+}
+
+/// Fit `target.back_model` (docs/model.md#fitting; the anchored fit in the module docs) to
+/// `measured` under a load of `target.load_kg`, with `options`. The thesis model gives
+/// exactly [`fit_with`]'s coefficients and series, plus the sensor gain.
+pub fn fit_back_model(
+    f1: &[f64],
+    f2: &[f64],
+    measured: &[f64],
+    fs_hz: f64,
+    bounds: &Bounds,
+    target: &FitTarget,
+    options: &FitOptions,
+) -> Result<FitResult, FitError> {
+    validate(f1, f2, measured, fs_hz, bounds)?;
+    let load_kg = target.load_kg;
+    if !(load_kg.is_finite() && load_kg > 0.0) {
+        return Err(invalid(
+            "load_kg",
+            format!("must be a positive mass in kg, is {load_kg}"),
+        ));
     }
-    let (_, theta) = best.expect("at least one start ran");
-    Ok(problem.report(theta, &lo, &hi))
+    let gain = sensor_gain(measured, load_kg);
+    if target.back_model == BackModel::Thesis {
+        let mut r = fit_with(f1, f2, measured, fs_hz, bounds, options)?;
+        r.sensor_gain = Some(gain);
+        return Ok(r);
+    }
+    if !(gain.is_finite() && gain >= MIN_USABLE_SENSOR_GAIN) {
+        return Err(invalid(
+            "measured_back_force_n",
+            format!(
+                "its stride mean is {:.1} N, but a load of {load_kg} kg weighs {:.1} N: the anchored model needs sensors that read the load's weight on average; check each sensor's zero, the area factor and the load's mass, or fit with back_model `thesis`",
+                mean(measured),
+                load_weight_n(load_kg)
+            ),
+        ));
+    }
+    let corrected: Vec<f64> = measured.iter().map(|v| v / gain).collect();
+    let mut problem = Problem::new(f1, f2, &corrected, fs_hz);
+    problem.centred = true;
+    let mut r = problem.solve(bounds, options);
+    anchor(&mut r.back_force_n, load_weight_n(load_kg));
+    r.back_model = BackModel::Anchored;
+    r.sensor_gain = Some(gain);
+    Ok(r)
 }
 
 /// The starting points [`fit_with`] uses for `bounds` and `options` (a seeded Latin
@@ -323,6 +407,8 @@ struct Problem<'a> {
     inputs: [Vec<f64>; 4],
     measured: &'a [f64],
     fs_hz: f64,
+    /// The anchored objective: residual and Jacobian columns centred (module docs).
+    centred: bool,
     /// Per spring-damper: `x`, `dx/d ln k`, `dx/d ln b`.
     x: [[Vec<f64>; 3]; 4],
     residual: Vec<f64>,
@@ -341,12 +427,28 @@ impl<'a> Problem<'a> {
             inputs: model_inputs(f1, f2),
             measured,
             fs_hz,
+            centred: false,
             x: [buf(), buf(), buf(), buf()],
             residual: vec![0.0; n],
             jac: vec![0.0; 8 * n],
             saved_residual: vec![0.0; n],
             saved_jac: vec![0.0; 8 * n],
         }
+    }
+
+    /// The fit from every start of `options` inside `bounds`: the lowest SSE, reported.
+    fn solve(&mut self, bounds: &Bounds, options: &FitOptions) -> FitResult {
+        let lo = bounds.lower.to_array().map(f64::ln);
+        let hi = bounds.upper.to_array().map(f64::ln);
+        let mut best: Option<(f64, [f64; 8])> = None;
+        for start in latin_hypercube(&lo, &hi, options.starts.max(1), options.seed) {
+            let (theta, sse) = self.levenberg_marquardt(start, &lo, &hi, options.max_iterations);
+            if best.is_none_or(|(b, _)| sse < b) {
+                best = Some((sse, theta));
+            }
+        }
+        let (_, theta) = best.expect("at least one start ran");
+        self.report(theta, &lo, &hi)
     }
 
     /// Exchange the current and the saved residual and Jacobian (no copying).
@@ -386,6 +488,12 @@ impl<'a> Problem<'a> {
             jac_cols[5 * n + i] = o1[2][i];
             jac_cols[6 * n + i] = o2[1][i];
             jac_cols[7 * n + i] = o2[2][i];
+        }
+        if self.centred {
+            sse = centre(&mut self.residual);
+            for col in jac_cols.chunks_exact_mut(n) {
+                centre(col);
+            }
         }
         sse
     }
@@ -482,12 +590,17 @@ impl<'a> Problem<'a> {
         let sse = self.evaluate(&theta);
         let n = self.n();
         let p_hat = theta.map(f64::exp);
-        let simulated: Vec<f64> = self
+        let mut simulated: Vec<f64> = self
             .residual
             .iter()
             .zip(self.measured)
             .map(|(r, m)| r + m)
             .collect();
+        if self.centred {
+            // `r + target` is the back force anchored at mean(target), the load's weight
+            // up to rounding ([`fit_back_model`] anchors it exactly).
+            anchor(&mut simulated, mean(self.measured));
+        }
         let on_bound: [bool; 8] = std::array::from_fn(|j| {
             let tol = 1e-9 * (hi[j] - lo[j]);
             theta[j] - lo[j] <= tol || hi[j] - theta[j] <= tol
@@ -532,8 +645,21 @@ impl<'a> Problem<'a> {
                 .filter(|&j| on_bound[j])
                 .map(|j| COEFFICIENT_NAMES[j].to_string())
                 .collect(),
+            back_model: BackModel::Thesis,
+            sensor_gain: None,
         }
     }
+}
+
+/// Subtract the mean from `v` in place; returns the centred sum of squares.
+fn centre(v: &mut [f64]) -> f64 {
+    let m = mean(v);
+    let mut ss = 0.0;
+    for x in v.iter_mut() {
+        *x -= m;
+        ss += *x * *x;
+    }
+    ss
 }
 
 /// `+1` for positive, `−1` for negative, `+1` at zero (one side of the kink).
@@ -752,6 +878,123 @@ mod tests {
                 "θ{j}: {} vs {num}",
                 2.0 * g[j]
             );
+        }
+    }
+
+    /// Anchored back force of thesis H1 under 12 kg, as sensors with `gain` would read it.
+    fn anchored_measurement(f1: &[f64], f2: &[f64], gain: f64) -> Vec<f64> {
+        let bf = crate::model::back::model_back_force(
+            f1,
+            f2,
+            &thesis_h1(),
+            200.0,
+            BackModel::Anchored,
+            12.0,
+        );
+        bf.back_force_n.iter().map(|v| v * gain).collect()
+    }
+
+    fn anchored_12kg() -> FitTarget {
+        FitTarget {
+            back_model: BackModel::Anchored,
+            load_kg: 12.0,
+        }
+    }
+
+    #[test]
+    fn anchored_fit_of_sensors_reading_30_percent_low_recovers_the_coefficients_and_the_weight() {
+        let (f1, f2) = walk_inputs(220);
+        let measured = anchored_measurement(&f1, &f2, 0.7);
+        let res = fit_back_model(
+            &f1,
+            &f2,
+            &measured,
+            200.0,
+            &Bounds::default(),
+            &anchored_12kg(),
+            &FitOptions::default(),
+        )
+        .expect("valid input");
+        assert_eq!(res.back_model, BackModel::Anchored);
+        let gain = res.sensor_gain.expect("a load was given");
+        assert!((gain - 0.7).abs() < 1e-12, "gain {gain}");
+        // The mean of the anchored series is the load's weight, 12 · 9.80665 N.
+        let m = mean(&res.back_force_n);
+        assert!((m - 117.6798).abs() < 1e-6, "mean {m}");
+        assert!(res.rmse_n < 0.01, "rmse = {} N", res.rmse_n);
+        let (fitted, truth) = (res.coefficients.to_array(), thesis_h1().to_array());
+        for j in 0..8 {
+            let rel = (fitted[j] - truth[j]).abs() / truth[j];
+            assert!(rel < 1e-5, "{}: true {} fitted {}", COEFFICIENT_NAMES[j], truth[j], fitted[j]);
+        }
+    }
+
+    #[test]
+    fn thesis_target_gives_the_thesis_fit_plus_the_gain() {
+        let (f1, f2) = walk_inputs(100);
+        let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
+        let opts = FitOptions { starts: 4, ..FitOptions::default() };
+        let plain = fit_with(&f1, &f2, &measured, 200.0, &Bounds::default(), &opts).expect("valid");
+        let target = FitTarget { back_model: BackModel::Thesis, load_kg: 12.0 };
+        let via = fit_back_model(&f1, &f2, &measured, 200.0, &Bounds::default(), &target, &opts)
+            .expect("valid");
+        assert_eq!(via.coefficients, plain.coefficients);
+        assert_eq!(via.back_force_n, plain.back_force_n);
+        assert_eq!(via.back_model, BackModel::Thesis);
+        assert_eq!(plain.sensor_gain, None);
+        let expected = mean(&measured) / (12.0 * 9.80665);
+        assert!((via.sensor_gain.expect("gain") - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centred_jacobian_matches_finite_differences_of_the_centred_sse() {
+        let (f1, f2) = walk_inputs(64);
+        let measured: Vec<f64> = anchored_measurement(&f1, &f2, 1.0)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + (i as f64).sin())
+            .collect();
+        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
+        p.centred = true;
+        let theta = [4.5, -0.5, 5.6, 1.2, 3.3, 0.1, 5.0, 2.0];
+        p.evaluate(&theta);
+        let (_, g) = p.normal_equations();
+        for j in 0..8 {
+            let eps = 1e-6;
+            let (mut tp, mut tm) = (theta, theta);
+            tp[j] += eps;
+            tm[j] -= eps;
+            let num = (p.evaluate(&tp) - p.evaluate(&tm)) / (2.0 * eps);
+            assert!(
+                (2.0 * g[j] - num).abs() <= 1e-5 * num.abs().max(1.0),
+                "θ{j}: {} vs {num}",
+                2.0 * g[j]
+            );
+        }
+    }
+
+    #[test]
+    fn anchored_fit_refuses_sensors_that_read_no_load_and_a_bad_load() {
+        let (f1, f2) = walk_inputs(40);
+        let centred: Vec<f64> = {
+            let m = anchored_measurement(&f1, &f2, 1.0);
+            let mu = mean(&m);
+            m.iter().map(|v| v - mu).collect()
+        };
+        let b = Bounds::default();
+        let o = FitOptions::default();
+        match fit_back_model(&f1, &f2, &centred, 200.0, &b, &anchored_12kg(), &o) {
+            Err(FitError::Invalid { field, message }) => {
+                assert_eq!(field, "measured_back_force_n");
+                assert!(message.contains("area factor"), "{message}");
+            }
+            Ok(_) => panic!("fitted sensors with a zero mean"),
+        }
+        let bad = FitTarget { load_kg: 0.0, ..anchored_12kg() };
+        let m = anchored_measurement(&f1, &f2, 1.0);
+        match fit_back_model(&f1, &f2, &m, 200.0, &b, &bad, &o) {
+            Err(FitError::Invalid { field, .. }) => assert_eq!(field, "load_kg"),
+            Ok(_) => panic!("accepted a load of 0 kg"),
         }
     }
 

@@ -1,10 +1,11 @@
 //! Pure biomechanics: no I/O, no HTTP, no SQL.
 //!
-//! Frame and units everywhere in this module (MODEL.md): sagittal plane, lab frame,
+//! Frame and units everywhere in this module (docs/model.md#frame-and-units): sagittal plane, lab frame,
 //! `y` craniocaudal (positive in the direction of travel), `z` vertical (positive up);
 //! SI units (m, s, kg, N, N·m). A [`Vec2`] holds `(y, z)` as its `x` and `y` fields.
 
 pub mod back;
+pub mod bands;
 pub mod filter;
 pub mod fit;
 pub mod gait;
@@ -30,14 +31,30 @@ pub enum Side {
 /// `z` (vertical). nalgebra's field names are kept; read `v.x` as "y" and `v.y` as "z".
 pub type Vec2 = nalgebra::Vector2<f64>;
 
-/// Standard gravity used throughout (MODEL.md: g = 9.81 m/s²).
+/// Gravity for inverse dynamics, the dynamic load factor and a rider's weight
+/// (docs/model.md#frame-and-units: g = 9.81 m/s²).
 pub const G_M_S2: f64 = 9.81;
 
+/// Standard gravity (9.80665 m/s²), the value the weight anchor uses (docs/model.md#weight-anchor):
+/// the anchored back force averages `m_load · STANDARD_GRAVITY_M_S2` over a stride.
+///
+/// It differs from [`G_M_S2`] by 0.034 %: a 12 kg load weighs 117.68 N by the anchor and
+/// 117.72 N by the dynamic load factor's `load_kg · G_M_S2`. So an anchored profile has
+/// `DLF ≥ 1` whenever its peak exceeds its mean by more than 0.040 N per 12 kg of load
+/// (every walking horse's does, by newtons; the invariant tests check it), and its DLF
+/// would be 0.99966 only for a perfectly flat profile. README "Model assumptions".
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+
 /// The model version stored with every result so that a later version can reprocess.
-pub const MODEL_VERSION: &str = concat!("horseback-model/", env!("CARGO_PKG_VERSION"));
+///
+/// Version 2 made the weight anchor (docs/model.md#weight-anchor) the default and fits the
+/// gain-corrected measured series (docs/model.md#sensor-gain); results stored by an earlier version are
+/// reprocessed at start ([`crate::jobs::recompute_if_stale`]). Bump the leading number
+/// whenever stored numbers would change.
+pub const MODEL_VERSION: &str = concat!("horseback-model/2+", env!("CARGO_PKG_VERSION"));
 
 /// The 2D cross product `r × F = r_y F_z − r_z F_y` (counter-clockwise positive with `y`
-/// to the right and `z` up), MODEL.md §3.
+/// to the right and `z` up), docs/model.md#inverse-dynamics.
 #[inline]
 pub fn cross2(r: Vec2, f: Vec2) -> f64 {
     r.x * f.y - r.y * f.x

@@ -1,7 +1,7 @@
-//! Predictions for every horse (MODEL.md §8): the per-breed mass-proportional back-model
+//! Predictions for every horse (docs/model.md#predictions): the per-breed mass-proportional back-model
 //! coefficients, the horse's predicted back-force profile from the best source available,
-//! its uncertainty, the GRF symmetry index of its left and right trials (§9), and the
-//! profile scaled to a rider (§9, linear-scaling assumption).
+//! its uncertainty, the GRF symmetry index of its left and right trials (docs/model.md#profile-metrics), and the
+//! profile scaled to a rider (docs/model.md#rider-scaling, linear-scaling assumption).
 //!
 //! Pure: the service gathers each horse's processed trials into [`HorseData`] and stores
 //! what these functions return.
@@ -28,6 +28,18 @@
 //! prediction: they are skipped and the prediction says so. Their fits are skipped too,
 //! because coefficients fitted to GRF inputs do not apply to joint forces.
 //!
+//! # The weight anchor (docs/model.md#weight-anchor)
+//!
+//! Every profile here (the horse's own fit, breed-and-mass, the template, and each member
+//! behind the spread and the band) is the anchored back force under the prediction's load
+//! (`load_kg`, the reference 12 kg unless asked otherwise): after the 101-point
+//! normalisation its stride mean (the mean of points 0–99) is moved to `load_kg · 9.80665`
+//! N, so the profile's mean is the load's weight, its dynamic load factor is at least 1
+//! (see [`crate::model::STANDARD_GRAVITY_M_S2`] for the 0.034 % between the two g's), and a
+//! rider's profile, scaled by `m_r / load_kg`, averages the rider's weight and peaks at no
+//! less than it. The thesis model left the mean free, which let a horse's predicted peak
+//! fall below the load's own weight.
+//!
 //! # Mass scaling of the template, and what it implies
 //!
 //! With the JRFs scaled by `s = M/M_t` and the springs `k = κ·M = s·κ·M_t`, each
@@ -41,7 +53,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use serde::{Deserialize, Serialize};
 
-use super::back::{back_force, Coefficients};
+use super::back::{back_force, load_weight_n, Coefficients};
 use super::metrics::{
     normalise_101, profile_metrics, resample_periodic, ProfileMetrics, LINEAR_SCALING_ASSUMPTION,
 };
@@ -59,7 +71,7 @@ pub const MIN_FIT_R: f64 = 0.5;
 pub const TEMPLATE_FS_HZ: f64 = 200.0;
 /// Points of a profile: 0, 1, …, 100 % of the stride.
 pub const PROFILE_POINTS: usize = 101;
-/// Soundness threshold on the GRF symmetry index, % (MODEL.md §9: sound horses are above
+/// Soundness threshold on the GRF symmetry index, % (docs/model.md#profile-metrics: sound horses are above
 /// 95% symmetric).
 pub const SOUND_SI_PCT: f64 = 5.0;
 /// The breed key of the all-horses model in [`breed_models`]' output; no real breed key
@@ -196,7 +208,7 @@ pub enum BreedModelSource {
     Thesis,
 }
 
-/// A breed's mass-proportional back model (MODEL.md §8): `k = κ·M` for each spring, the
+/// A breed's mass-proportional back model (docs/model.md#predictions): `k = κ·M` for each spring, the
 /// dampers as the breed mean.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BreedModel {
@@ -449,7 +461,7 @@ pub fn model_for<'m>(breed: &str, models: &'m [BreedModel]) -> std::borrow::Cow<
 }
 
 /// Where a prediction's profile came from (MODEL.md §8), best first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictionSource {
     /// The horse's own fitted coefficients on its own trials' JRFs.
@@ -529,7 +541,7 @@ pub struct BreedModelRef {
     pub source: BreedModelSource,
 }
 
-/// A horse's predicted back force (MODEL.md §8, API.md `GET /horses/{id}/prediction`).
+/// A horse's predicted back force (docs/model.md#predictions, docs/api.md#predictions).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Prediction {
     pub horse_id: String,
@@ -559,9 +571,22 @@ struct Members {
     stride_times_s: Vec<f64>,
 }
 
-/// The back force of one stride normalised to 101 points.
-fn profile_101(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64) -> Vec<f64> {
-    normalise_101(&back_force(f1, f2, c, fs_hz).back_force_n)
+/// The anchored back force (docs/model.md#weight-anchor) of one stride under `load_kg`, normalised to
+/// 101 points: the thesis's back force, normalised, then shifted so that the mean of
+/// points 0–99 (the stride, the 101st repeating the first) is the load's weight. Anchoring
+/// after the normalisation makes the profile's own mean, which [`metrics_101`] reports,
+/// exactly the weight.
+fn profile_101(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64, load_kg: f64) -> Vec<f64> {
+    let mut p = normalise_101(&back_force(f1, f2, c, fs_hz).back_force_n);
+    anchor_profile_101(&mut p, load_weight_n(load_kg));
+    p
+}
+
+/// Shift a 101-point profile so that its stride mean (points 0–99) is `weight_n`.
+fn anchor_profile_101(p: &mut [f64], weight_n: f64) {
+    let stride = &p[..PROFILE_POINTS - 1];
+    let shift = weight_n - stride.iter().sum::<f64>() / stride.len() as f64;
+    p.iter_mut().for_each(|v| *v += shift);
 }
 
 fn pointwise_mean(profiles: &[Vec<f64>]) -> Vec<f64> {
@@ -636,15 +661,15 @@ fn summarise(
     Some((profile, metrics, uncertainty))
 }
 
-/// Profiles of `trials` (each with JRFs) under coefficients `c`.
-fn own_members(trials: &[&TrialSummary], c: &Coefficients) -> Members {
+/// Profiles of `trials` (each with JRFs) under coefficients `c`, anchored at `load_kg`.
+fn own_members(trials: &[&TrialSummary], c: &Coefficients, load_kg: f64) -> Members {
     let mut m = Members {
         profiles: Vec::new(),
         stride_times_s: Vec::new(),
     };
     for t in trials {
         if let Some((f1, f2)) = t.jrfs() {
-            m.profiles.push(profile_101(f1, f2, c, t.fs_hz));
+            m.profiles.push(profile_101(f1, f2, c, t.fs_hz, load_kg));
             m.stride_times_s.push(t.stride_time_s);
         }
     }
@@ -810,7 +835,7 @@ impl<'a> Templates<'a> {
     }
 }
 
-/// Predict a horse's back force (MODEL.md §8; hierarchy in the module docs) for the
+/// Predict a horse's back force (docs/model.md#predictions; hierarchy in the module docs) for the
 /// dynamic load factor under `load_kg` (default [`DEFAULT_LOAD_KG`]). `models` are
 /// [`breed_models`] of the population, `all` the population (for the template). `None`
 /// when no trial with joint forces exists anywhere, or the horse's mass is not positive.
@@ -850,7 +875,7 @@ pub fn predict_with(
             fitted.join(", ")
         ));
         let (profile, metrics, uncertainty) = summarise(
-            &own_members(&with_jrfs, &c),
+            &own_members(&with_jrfs, &c, load_kg),
             load_kg,
             UncertaintyBasis::HorseTrials,
             own_note,
@@ -882,7 +907,7 @@ pub fn predict_with(
 
     if !with_jrfs.is_empty() {
         let (profile, metrics, uncertainty) = summarise(
-            &own_members(&with_jrfs, &c),
+            &own_members(&with_jrfs, &c, load_kg),
             load_kg,
             UncertaintyBasis::HorseTrials,
             own_note,
@@ -929,13 +954,13 @@ pub fn predict_with(
     let mean_f1 = pointwise_mean_n(inputs.iter().map(|i| &i.fore_top_force_n), n);
     let mean_f2 = pointwise_mean_n(inputs.iter().map(|i| &i.hip_force_n), n);
     let central = Members {
-        profiles: vec![profile_101(&mean_f1, &mean_f2, &c, TEMPLATE_FS_HZ)],
+        profiles: vec![profile_101(&mean_f1, &mean_f2, &c, TEMPLATE_FS_HZ, load_kg)],
         stride_times_s: vec![stride_s],
     };
     let per_horse = Members {
         profiles: inputs
             .iter()
-            .map(|i| profile_101(&i.fore_top_force_n, &i.hip_force_n, &c, TEMPLATE_FS_HZ))
+            .map(|i| profile_101(&i.fore_top_force_n, &i.hip_force_n, &c, TEMPLATE_FS_HZ, load_kg))
             .collect(),
         stride_times_s: vec![stride_s; inputs.len()],
     };
@@ -1038,10 +1063,11 @@ fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<Strin
         ));
     }
     a.push("the back-force model's output (m) is read as the force under the load on the back, in N, as the thesis does".to_string());
+    a.push("weight anchor (a departure from the thesis, MODEL.md 5a): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
     a
 }
 
-/// The GRF symmetry of a horse's left and right trials (MODEL.md §9).
+/// The GRF symmetry of a horse's left and right trials (docs/model.md#profile-metrics).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Symmetry {
     /// `SI = |L − R| / (0.5 (L + R)) · 100 %` of the mean peak vertical fore GRF per side.
@@ -1116,7 +1142,7 @@ pub fn symmetry(horse: &HorseData) -> Option<Symmetry> {
     })
 }
 
-/// A prediction's profile scaled to a rider (MODEL.md §9).
+/// A prediction's profile scaled to a rider (docs/model.md#rider-scaling).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RiderProfile {
     pub rider_mass_kg: f64,

@@ -1,6 +1,8 @@
-//! `/fit` request and response (API.md): fit the eight back-model coefficients to a
-//! measured back force over one stride (MODEL.md §7). The response is
-//! [`FitResult`](crate::model::fit::FitResult), as in a trial's result.
+//! `/fit` request and response (docs/api.md#model-endpoints): fit the eight back-model coefficients to a
+//! measured back force over one stride (docs/model.md#fitting). The response is
+//! [`FitResult`](crate::model::fit::FitResult), as in a trial's result, with the sensor
+//! gain (docs/model.md#sensor-gain). `back_model` chooses the anchored fit (#weight-anchor, #fitting, the default: the measured
+//! series divided by its gain, the centred objective) or the thesis's.
 //!
 //! Owns the JSON shape and its validation; every problem names its field.
 
@@ -8,7 +10,10 @@ use serde::{Deserialize, Serialize};
 
 use super::simulate::{fs_problems, series_problems};
 use crate::model::back::COEFFICIENT_NAMES;
-use crate::model::fit::{self as model_fit, Bounds, FitError, FitResult, MIN_SAMPLES};
+use crate::model::back::BackModel;
+use crate::model::fit::{
+    self as model_fit, Bounds, FitError, FitOptions, FitResult, FitTarget, MIN_SAMPLES,
+};
 use crate::problem::{InvalidInput, Problem};
 
 /// `POST /fit` body. The arrays are one stride cycle on the same cycle, N, at `fs_hz`.
@@ -25,6 +30,13 @@ pub struct FitRequest {
     /// Search box; default the thesis's ([`Bounds::default`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bounds: Option<Bounds>,
+    /// `anchored` (default, docs/model.md#weight-anchor) or `thesis`.
+    #[serde(default)]
+    pub back_model: BackModel,
+    /// The load on the back during the measurement, kg; default 12 (the thesis's). The
+    /// anchor's weight and the sensor gain's reference.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_kg: Option<f64>,
 }
 
 /// The `/fit` answer.
@@ -46,15 +58,30 @@ pub fn fit(req: FitRequest) -> Result<FitResponse, InvalidInput> {
         &mut problems,
     );
     bound_problems(&bounds, &mut problems);
+    let load_kg = req.load_kg.unwrap_or(super::simulate::DEFAULT_LOAD_KG);
+    if !(load_kg.is_finite() && load_kg > 0.0) {
+        problems.push(Problem {
+            field: Some("load_kg".to_string()),
+            column: None,
+            line: None,
+            message: format!("must be a positive mass in kg (or left out for 12 kg), is {load_kg}"),
+        });
+    }
     if !problems.is_empty() {
         return Err(InvalidInput { problems });
     }
-    model_fit::fit(
+    let target = FitTarget {
+        back_model: req.back_model,
+        load_kg,
+    };
+    model_fit::fit_back_model(
         &req.shoulder_jrf_n,
         &req.hip_jrf_n,
         &req.measured_back_force_n,
         req.fs_hz,
         &bounds,
+        &target,
+        &FitOptions::default(),
     )
     .map_err(|e| match e {
         FitError::Invalid { field, message } => InvalidInput::field(field, message),
@@ -123,6 +150,8 @@ mod tests {
             hip_jrf_n: f2,
             measured_back_force_n: m,
             bounds: None,
+            back_model: BackModel::Thesis,
+            load_kg: None,
         }
     }
 
@@ -135,6 +164,26 @@ mod tests {
         let res = fit(request(64)).expect("valid");
         assert!(res.r > 0.999, "r = {}", res.r);
         assert_eq!(res.back_force_n.len(), 64);
+    }
+
+    #[test]
+    fn the_anchored_default_reports_the_gain_and_averages_the_loads_weight() {
+        let mut req = request(64);
+        // Sensors that read twice the thesis model's force: whatever their gain, the
+        // anchored series averages 12 kg × 9.80665 m/s² = 117.6798 N.
+        req.measured_back_force_n.iter_mut().for_each(|v| *v *= 2.0);
+        req.back_model = BackModel::Anchored;
+        let mean_measured =
+            req.measured_back_force_n.iter().sum::<f64>() / req.measured_back_force_n.len() as f64;
+        let res = fit(req).expect("valid");
+        assert_eq!(res.back_model, BackModel::Anchored);
+        let gain = res.sensor_gain.expect("anchored fits report the gain");
+        assert!((gain - mean_measured / 117.6798).abs() < 1e-9);
+        let m = res.back_force_n.iter().sum::<f64>() / res.back_force_n.len() as f64;
+        assert!((m - 117.6798).abs() < 1e-6, "mean {m}");
+        let mut bad = request(64);
+        bad.load_kg = Some(-1.0);
+        assert_eq!(fields(fit(bad).expect_err("bad load")), vec!["load_kg"]);
     }
 
     #[test]

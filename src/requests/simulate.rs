@@ -1,12 +1,13 @@
-//! `/simulate` request and response (API.md): the back force of MODEL.md §5 for one
+//! `/simulate` request and response (docs/api.md#model-endpoints): the back force of docs/model.md#back-model for one
 //! stride of the left shoulder (fore top) and hip forces and given coefficients, with the
-//! profile metrics of §9.
+//! profile metrics of docs/model.md#profile-metrics. `back_model` chooses the weight-anchored model (#weight-anchor, the
+//! default, anchored at `load_kg`, default 12 kg) or the thesis's.
 //!
 //! Owns the JSON shape and its validation; every problem names its field.
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::back::{back_force, Coefficients, COEFFICIENT_NAMES};
+use crate::model::back::{model_back_force, BackModel, Coefficients, COEFFICIENT_NAMES};
 use crate::model::metrics::{profile_metrics, ProfileMetrics};
 use crate::problem::{InvalidInput, Problem};
 
@@ -21,10 +22,17 @@ pub struct SimulateRequest {
     /// Net joint reaction force at the left hip on the same cycle, N.
     pub hip_jrf_n: Vec<f64>,
     pub coefficients: Coefficients,
-    /// Load on the back, kg, for the dynamic load factor (none: no factor).
+    /// Load on the back, kg: the anchor's weight and the dynamic load factor's reference.
+    /// Anchored: default 12 kg (the thesis's protocol). Thesis: none gives no factor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_kg: Option<f64>,
+    /// `anchored` (default, docs/model.md#weight-anchor) or `thesis` (the thesis's numbers exactly).
+    #[serde(default)]
+    pub back_model: BackModel,
 }
+
+/// The load the anchored model assumes when a request gives none, kg (the thesis's 12 kg).
+pub const DEFAULT_LOAD_KG: f64 = 12.0;
 
 /// `POST /simulate` answer: the back force and its two parts (N, one value per sample)
 /// and the profile metrics of the back force.
@@ -34,6 +42,8 @@ pub struct SimulateResponse {
     pub offset_n: Vec<f64>,
     pub peak_to_low_n: Vec<f64>,
     pub metrics: ProfileMetrics,
+    /// The back model used; anchored: `back_force_n` averages `metrics.load_kg · 9.80665` N.
+    pub back_model: BackModel,
 }
 
 /// The shortest stride accepted, samples.
@@ -42,20 +52,27 @@ pub const MIN_SAMPLES: usize = 2;
 /// Run the back model on a request, or say which fields are wrong (all of them at once).
 pub fn simulate(req: SimulateRequest) -> Result<SimulateResponse, InvalidInput> {
     validate(&req)?;
-    let bf = back_force(
+    let load_kg = match req.back_model {
+        BackModel::Anchored => Some(req.load_kg.unwrap_or(DEFAULT_LOAD_KG)),
+        BackModel::Thesis => req.load_kg,
+    };
+    let bf = model_back_force(
         &req.shoulder_jrf_n,
         &req.hip_jrf_n,
         &req.coefficients,
         req.fs_hz,
+        req.back_model,
+        load_kg.unwrap_or(DEFAULT_LOAD_KG),
     );
     let stride_time_s = req.shoulder_jrf_n.len() as f64 / req.fs_hz;
-    let metrics = profile_metrics(&bf.back_force_n, stride_time_s, req.load_kg)
+    let metrics = profile_metrics(&bf.back_force_n, stride_time_s, load_kg)
         .expect("validated input gives a finite, non-empty series and a positive stride time");
     Ok(SimulateResponse {
         back_force_n: bf.back_force_n,
         offset_n: bf.offset_n,
         peak_to_low_n: bf.peak_to_low_n,
         metrics,
+        back_model: req.back_model,
     })
 }
 
@@ -169,6 +186,7 @@ mod tests {
                 .collect(),
             coefficients: crate::model::reference::THESIS_HORSES[0].coefficients,
             load_kg: Some(12.0),
+            back_model: BackModel::Thesis,
         }
     }
 
@@ -177,9 +195,35 @@ mod tests {
     }
 
     #[test]
+    fn the_anchored_default_averages_the_loads_weight_with_the_thesis_shape() {
+        let thesis = simulate(request(240)).expect("valid");
+        let mut req = request(240);
+        req.back_model = BackModel::Anchored;
+        req.load_kg = None;
+        let a = simulate(req).expect("valid");
+        assert_eq!(a.back_model, BackModel::Anchored);
+        assert_eq!(a.metrics.load_kg, Some(12.0));
+        // docs/model.md#weight-anchor: mean = 12 kg × 9.80665 m/s² = 117.6798 N.
+        assert!((a.metrics.mean_n - 117.6798).abs() < 1e-9, "{}", a.metrics.mean_n);
+        assert!(a.metrics.dynamic_load_factor.expect("a load") >= 1.0);
+        let shift = a.back_force_n[0] - thesis.back_force_n[0];
+        for (x, y) in a.back_force_n.iter().zip(&thesis.back_force_n) {
+            assert!((x - y - shift).abs() < 1e-9);
+        }
+        assert_eq!(a.peak_to_low_n, thesis.peak_to_low_n);
+        let json: SimulateRequest = serde_json::from_str(
+            r#"{"fs_hz": 200, "shoulder_jrf_n": [1, 2, 3], "hip_jrf_n": [1, 2, 3],
+            "coefficients": {"ks1": 1, "bs1": 1, "kh1": 1, "bh1": 1, "ks2": 1, "bs2": 1,
+            "kh2": 1, "bh2": 1}, "back_model": "thesis"}"#,
+        )
+        .expect("valid JSON");
+        assert_eq!(json.back_model, BackModel::Thesis);
+    }
+
+    #[test]
     fn a_valid_request_gives_the_back_force_and_its_metrics() {
         let req = request(240);
-        let expected = back_force(
+        let expected = crate::model::back::back_force(
             &req.shoulder_jrf_n,
             &req.hip_jrf_n,
             &req.coefficients,
@@ -246,6 +290,7 @@ mod tests {
             "kh2": 1, "bh2": 1}}"#;
         let req: SimulateRequest = serde_json::from_str(ok).expect("valid JSON");
         assert_eq!(req.load_kg, None);
+        assert_eq!(req.back_model, BackModel::Anchored);
         assert!(simulate(req).is_ok());
         let typo = ok.replace("\"fs_hz\"", "\"fs\"");
         assert!(serde_json::from_str::<SimulateRequest>(&typo).is_err());

@@ -5,7 +5,8 @@
 //! on the ground in stance and swung forward on a C² path in swing), the ground reaction
 //! forces have the walk's shapes and the magnitudes of the thesis and the literature (fore
 //! peak 6.3–7.1 N/kg, hind 4.2–4.7 N/kg, stance 60–65% of a 0.9–1.3 s stride), and the back
-//! sensors carry the back force that the model (MODEL.md §5) gives with known coefficients
+//! sensors carry the back force that the model (docs/model.md#back-model, weight-anchored by default,
+//! docs/model.md#weight-anchor; [`SynthParams::back_model`]) gives with known coefficients
 //! for the exact joint forces. The truth is returned beside the trial, so tests can check
 //! the pipeline against it.
 //!
@@ -19,7 +20,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::ingest::Side;
-use crate::model::back::{back_force, Coefficients};
+use crate::model::back::{model_back_force, BackModel, Coefficients};
 use crate::model::reference::{breed_gait, thesis_breed_coefficients};
 use crate::model::segments::{Chain, SegmentTable};
 use crate::model::Vec2;
@@ -60,6 +61,18 @@ pub struct SynthParams {
     pub grf_scale: f64,
     /// Write the four back-sensor columns (12 kg load).
     pub sensors: bool,
+    /// The back model behind the sensor columns and the truth (docs/model.md#weight-anchor); default
+    /// anchored: the sensors average the load's weight, as real ones do.
+    #[serde(default)]
+    pub back_model: BackModel,
+    /// Multiplies the sensor readings (a calibration error: 0.7 reads 30 % low; the sensor gain
+    /// of docs/model.md#sensor-gain). The truth's `back_force_n` is the force before it.
+    #[serde(default = "one")]
+    pub sensor_gain: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl SynthParams {
@@ -78,6 +91,8 @@ impl SynthParams {
             side: Side::Left,
             grf_scale: 1.0,
             sensors: true,
+            back_model: BackModel::default(),
+            sensor_gain: 1.0,
         }
     }
 }
@@ -126,6 +141,8 @@ pub enum SynthError {
     Noise { name: &'static str, value: f64 },
     #[error("--grf-scale must be between 0.5 and 1.5, got {0}")]
     GrfScale(f64),
+    #[error("sensor_gain must be between 0.1 and 3 (1 for sensors that read the load's weight), got {0}")]
+    SensorGain(f64),
 }
 
 /// Time from the start of the recording to the fore strike, s.
@@ -162,6 +179,9 @@ fn check(p: &SynthParams) -> Result<(), SynthError> {
     }
     if !(0.5..=1.5).contains(&p.grf_scale) {
         return Err(SynthError::GrfScale(p.grf_scale));
+    }
+    if !(0.1..=3.0).contains(&p.sensor_gain) {
+        return Err(SynthError::SensorGain(p.sensor_gain));
     }
     Ok(())
 }
@@ -210,7 +230,7 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     let fore_truth = fore.top_force_cycle(n, fs);
     let hind_truth = hind.top_force_cycle(n, fs);
     let hip_on_fore = crate::model::gait::place_on_fore_cycle(&hind_truth, hind_phase);
-    let back = back_force(&fore_truth, &hip_on_fore, &coefficients, fs);
+    let back = model_back_force(&fore_truth, &hip_on_fore, &coefficients, fs, params.back_model, SENSOR_LOAD_KG);
 
     let mut columns: Vec<(String, Vec<f64>)> = vec![("time_s".into(), time.clone())];
     // Ground reaction forces: only the platform stance of each hoof is measured.
@@ -289,7 +309,7 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
         let mut sensors = vec![Vec::with_capacity(total); 4];
         for i in 0..total {
             let k = (i + n * (1 + fore_strike_i / n) - fore_strike_i) % n;
-            let mut total_force = back.back_force_n[k];
+            let mut total_force = back.back_force_n[k] * params.sensor_gain;
             if params.noise_n > 0.0 {
                 total_force += noise.sample(&mut rng);
             }
@@ -352,7 +372,7 @@ pub fn idealised_walk_forces(samples: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 impl SynthTrial {
-    /// The trial as CSV (TRIAL_FORMAT.md), opened by `#` comment lines that say it is
+    /// The trial as CSV (docs/trial-format.md#csv), opened by `#` comment lines that say it is
     /// synthetic and how it was made.
     pub fn to_csv(&self) -> String {
         let p = &self.params;

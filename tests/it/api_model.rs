@@ -1,5 +1,5 @@
 //! The stateless model endpoints over HTTP: answers checked against values derived by hand
-//! (MODEL.md §5 at DC; a static segment's force balance), errors naming the field.
+//! (docs/model.md#back-model at DC; a static segment's force balance), errors naming the field.
 
 use serde_json::{json, Value};
 
@@ -12,13 +12,13 @@ fn coefficients() -> Value {
 #[tokio::test]
 async fn simulate_at_constant_forces_gives_the_springs_static_deflection() {
     // Constant f1 = 1000 N and f2 = 800 N on both sides: every x = f/k, the left-right
-    // differences vanish, so f_back = f_off = 2·f1/ks2 + 2·f2/kh2 (MODEL.md §5).
+    // differences vanish, so f_back = f_off = 2·f1/ks2 + 2·f2/kh2 (docs/model.md#back-model).
     let app = TestApp::new().await;
     let n = 200;
     let a = app
         .post_json(
             "/api/v1/simulate",
-            &json!({"fs_hz": 200, "shoulder_jrf_n": vec![1000.0; n], "hip_jrf_n": vec![800.0; n], "coefficients": coefficients(), "load_kg": 12}),
+            &json!({"fs_hz": 200, "shoulder_jrf_n": vec![1000.0; n], "hip_jrf_n": vec![800.0; n], "coefficients": coefficients(), "load_kg": 12, "back_model": "thesis"}),
         )
         .await;
     assert_eq!(a.status, 200, "{}", a.text());
@@ -32,6 +32,40 @@ async fn simulate_at_constant_forces_gives_the_springs_static_deflection() {
     assert_eq!(r["back_force_n"].as_array().map(Vec::len), Some(n));
     let dlf = r["metrics"]["dynamic_load_factor"].as_f64().expect("dlf");
     assert!((dlf - expected / (12.0 * 9.81)).abs() < 1e-6);
+    assert_eq!(r["back_model"], "thesis");
+
+    // The anchored default (docs/model.md#weight-anchor): the same flat force, moved to the load's weight,
+    // 12 kg × 9.80665 m/s² = 117.6798 N; its DLF is 117.6798 / (12 × 9.81).
+    let a = app
+        .post_json(
+            "/api/v1/simulate",
+            &json!({"fs_hz": 200, "shoulder_jrf_n": vec![1000.0; n], "hip_jrf_n": vec![800.0; n], "coefficients": coefficients()}),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let r = a.json();
+    assert_documented("POST", "/api/v1/simulate", 200, &r);
+    assert_eq!(r["back_model"], "anchored");
+    assert_eq!(r["metrics"]["load_kg"], 12.0);
+    for v in r["back_force_n"].as_array().expect("series") {
+        let v = v.as_f64().expect("number");
+        assert!((v - 117.6798).abs() < 1e-9, "{v}");
+    }
+    let dlf = r["metrics"]["dynamic_load_factor"].as_f64().expect("dlf");
+    assert!((dlf - 117.6798 / (12.0 * 9.81)).abs() < 1e-9, "{dlf}");
+}
+
+#[tokio::test]
+async fn simulate_and_fit_name_a_bad_back_model() {
+    let app = TestApp::new().await;
+    let a = app
+        .post_json(
+            "/api/v1/simulate",
+            &json!({"fs_hz": 200, "shoulder_jrf_n": [1.0, 2.0], "hip_jrf_n": [1.0, 2.0], "coefficients": coefficients(), "back_model": "fixed"}),
+        )
+        .await;
+    assert_eq!(a.status, 422, "{}", a.text());
+    assert!(a.text().contains("back_model"), "{}", a.text());
 }
 
 #[tokio::test]
@@ -57,6 +91,17 @@ async fn fit_recovers_coefficients_that_reproduce_a_simulated_back_force() {
         "{}",
         fit["rmse_n"]
     );
+    // Anchored by default: the simulated force averaged 12 kg's weight, so the sensor
+    // gain is 1 and the fitted series averages 117.6798 N too.
+    assert_eq!(fit["back_model"], "anchored");
+    assert!(
+        fit["sensor_gain"].as_f64().is_some_and(|g| (g - 1.0).abs() < 1e-9),
+        "{}",
+        fit["sensor_gain"]
+    );
+    let series = fit["back_force_n"].as_array().expect("series");
+    let mean = series.iter().filter_map(Value::as_f64).sum::<f64>() / series.len() as f64;
+    assert!((mean - 117.6798).abs() < 1e-6, "{mean}");
 }
 
 #[tokio::test]

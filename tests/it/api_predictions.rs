@@ -164,8 +164,11 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
     let paso = demo_id(&app, "paso_fino", 368.0).await;
     let lame = demo_id(&app, "thoroughbred", 431.0).await;
 
-    // Strong input (a floor above every horse): the paso fino first (thesis Table 2:
-    // the highest back force, 153.5 N).
+    // Strong input (a floor above every horse): the nearest, i.e. the highest predicted
+    // peaks, first. (Before the weight anchor, docs/model.md#weight-anchor, this was the paso fino, as in
+    // the thesis's Table 2; anchored, every demo horse's 12 kg mean is the load's weight and
+    // the order is that of the stride pattern's height, where QH H1 and the paso fino lie
+    // within 0.3 % of each other.)
     let a = app
         .post_json(
             "/api/v1/matches",
@@ -175,7 +178,15 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
     assert_eq!(a.status, 200, "{}", a.text());
     let r = a.json();
     assert_eq!(ranked(&r).len(), 7, "{r}");
-    assert_eq!(ranked(&r)[0], paso, "{r}");
+    let peaks: Vec<f64> = r["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .map(|i| i["predicted"]["peak_force_n"].as_f64().expect("a peak"))
+        .collect();
+    assert!(peaks.windows(2).all(|w| w[0] >= w[1]), "not by peak: {peaks:?}");
+    // Every peak is at least the 60 kg rider's weight (60 × 9.81 N).
+    assert!(peaks.iter().all(|p| *p >= 60.0 * 9.81), "{peaks:?}");
 
     // 80 kg over 368 kg = 0.217 > 0.20: the paso fino is excluded by the load ratio.
     let r = app
@@ -185,7 +196,7 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
         )
         .await
         .json();
-    let excluded = r["excluded"].as_array().expect("excluded");
+    let excluded = r["excluded"]["horses"].as_array().expect("excluded");
     assert_eq!(excluded.len(), 1, "{r}");
     assert_eq!(excluded[0]["horse_id"], paso.as_str());
     assert_eq!(excluded[0]["reasons"][0]["criterion"], "load_ratio", "{r}");
@@ -199,7 +210,7 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
         )
         .await
         .json();
-    let e = r["excluded"]
+    let e = r["excluded"]["horses"]
         .as_array()
         .expect("excluded")
         .iter()
@@ -267,7 +278,8 @@ fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
     .expect("a match on an empty database");
     let r: Value = serde_json::from_slice(&out).expect("JSON out");
     assert_eq!(r["items"], json!([]));
-    assert_eq!(r["excluded"], json!([]));
+    assert_eq!(r["excluded"]["horses"], json!([]));
+    assert_eq!(r["excluded"]["total"], 0);
     assert!(r["assumption"].is_string(), "{r}");
 }
 
@@ -325,7 +337,7 @@ async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and
     assert_eq!(p["from_trials"].as_array().map(Vec::len), Some(1), "{p}");
     let breeds = app.get("/api/v1/breeds").await.json();
     let qh = breed(&breeds, "quarter_horse");
-    // k = κ·M (MODEL.md §8): the horse's springs are the breed's κ times its mass.
+    // k = κ·M (docs/model.md#predictions): the horse's springs are the breed's κ times its mass.
     let kappa = qh["kappa"]["ks1"]
         .as_f64()
         .unwrap_or_else(|| panic!("no κ ks1 in {qh}"));
@@ -452,7 +464,7 @@ async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
             "{s} vs {b}·{scale}"
         );
     }
-    // MODEL.md §9: the rider's peak is DLF · m_r · g.
+    // docs/model.md#rider-scaling: the rider's peak is DLF · m_r · g.
     let dlf = base["metrics"]["dynamic_load_factor"]
         .as_f64()
         .expect("dlf");
@@ -504,7 +516,7 @@ async fn matching_sees_a_horse_change_at_once() {
         .await;
     let r = app.post_json("/api/v1/matches", &req).await.json();
     assert!(!ranked(&r).contains(&paso), "{r}");
-    let why = r["excluded"]
+    let why = r["excluded"]["horses"]
         .as_array()
         .expect("excluded")
         .iter()

@@ -1,4 +1,4 @@
-//! Predictions (MODEL.md §8–9): breed models through the origin, the hierarchy of
+//! Predictions (docs/model.md#predictions): breed models through the origin, the hierarchy of
 //! sources, mass scaling of the template, symmetry and the rider profile. Expected values
 //! are derived by hand or from the back model's own (validated) function with transformed
 //! inputs, never pasted from a run.
@@ -18,6 +18,14 @@ use horseback::synth::{generate, idealised_walk_forces, SynthParams};
 
 const FS: f64 = 200.0;
 const N: usize = 240;
+
+/// docs/model.md#weight-anchor on a 101-point profile (0..=100 % of the stride, the last point repeating
+/// the first): shifted so that the stride, points 0–99, averages the 12 kg load's weight,
+/// 12 × 9.80665 = 117.6798 N.
+fn anchored_12kg(p: Vec<f64>) -> Vec<f64> {
+    let shift = 117.6798 - p[..100].iter().sum::<f64>() / 100.0;
+    p.into_iter().map(|v| v + shift).collect()
+}
 
 fn coeffs(ks1: f64, kh1: f64, ks2: f64, kh2: f64, b: f64) -> Coefficients {
     Coefficients {
@@ -308,7 +316,7 @@ fn a_fitted_horse_with_two_trials_gets_the_mean_fit_on_each_trials_forces() {
     let profile_of = |s: f64| {
         let a: Vec<f64> = f1.iter().map(|v| v * s).collect();
         let b: Vec<f64> = f2.iter().map(|v| v * s).collect();
-        normalise_101(&back_force(&a, &b, &mean, FS).back_force_n)
+        anchored_12kg(normalise_101(&back_force(&a, &b, &mean, FS).back_force_n))
     };
     let (p1, p2) = (profile_of(0.9), profile_of(1.1));
     assert_eq!(p.profile.back_force_n.len(), 101);
@@ -367,7 +375,7 @@ fn a_horse_with_its_own_fit_reproduces_that_fits_back_force_profile() {
     let p = predict(&h, &breed_models(&all), &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::Fitted);
     assert_eq!(p.coefficients, fit.coefficients);
-    let expected = normalise_101(&fit.back_force_n);
+    let expected = anchored_12kg(normalise_101(&fit.back_force_n));
     for (a, b) in p.profile.back_force_n.iter().zip(&expected) {
         assert_relative_eq!(*a, *b, epsilon = 1e-9);
     }
@@ -422,7 +430,7 @@ fn the_template_for_twice_the_mass_is_the_source_horse_with_half_its_dampers() {
     assert_relative_eq!(p.coefficients.ks1, 160.0, epsilon = 1e-9);
     let half_dampers = coeffs(80.0, 200.0, 30.0, 150.0, 2.0);
     let (f1, f2) = idealised_walk_forces(N);
-    let expected = normalise_101(&back_force(&f1, &f2, &half_dampers, FS).back_force_n);
+    let expected = anchored_12kg(normalise_101(&back_force(&f1, &f2, &half_dampers, FS).back_force_n));
     for (a, b) in p.profile.back_force_n.iter().zip(&expected) {
         assert_relative_eq!(*a, *b, max_relative = 1e-9);
     }
@@ -531,7 +539,7 @@ fn the_rider_profile_scales_by_rider_mass_over_the_load_and_says_the_assumption(
     for (a, b) in r.back_force_n.iter().zip(&p.profile.back_force_n) {
         assert_relative_eq!(*a, 5.0 * b, epsilon = 1e-9);
     }
-    // MODEL.md §9: DLF · m_r · g.
+    // docs/model.md#rider-scaling: DLF · m_r · g.
     assert_relative_eq!(
         r.peak_force_n,
         p.metrics.dynamic_load_factor.unwrap() * 60.0 * G_M_S2,
@@ -543,7 +551,7 @@ fn the_rider_profile_scales_by_rider_mass_over_the_load_and_says_the_assumption(
 
 #[test]
 fn a_prediction_serialises_to_the_shape_of_api_md() {
-    // API.md: {source: "fitted" | "breed_mass" | "breed_template", coefficients,
+    // docs/api.md#predictions: {source: "fitted" | "breed_mass" | "breed_template", coefficients,
     // profile: {phase_pct: [101], back_force_n: [101]}, metrics, load_kg}.
     let h = horse("h", "Arab", 420.0, vec![trial("h1", Side::Left, 1.0, None)]);
     let all = vec![h.clone()];
