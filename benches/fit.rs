@@ -1,13 +1,16 @@
 //! One fit of the back model's eight coefficients (docs/model.md#fitting) to a 200 Hz stride of
-//! 240 samples (1.2 s) with the default 16 starts. docs/PERFORMANCE.md quotes it.
+//! 240 samples (1.2 s) with the default 16 starts, with the thesis's objective
+//! (`fit_240_samples_16_starts`) and with the anchored one, the default
+//! (`fit_anchored_240_samples_16_starts`: docs/model.md#weight-anchor, the same stride moved
+//! to the 12 kg load's weight and read by sensors 10 % low). docs/PERFORMANCE.md quotes both.
 //!
 //! Run: `cargo bench --bench fit`. Before measuring it writes the data and the 16
 //! starting points to `target/fit-bench-data.json`, which `scripts/fit_scipy.py` reads
 //! so that the scipy comparison fits the same series from the same starts.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use horseback::model::back::back_force;
-use horseback::model::fit::{fit_with, start_points, Bounds, FitOptions};
+use horseback::model::back::{back_force, model_back_force, BackModel};
+use horseback::model::fit::{fit_back_model, fit_with, start_points, Bounds, FitOptions, FitTarget};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -75,5 +78,40 @@ fn bench_fit(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_fit);
+/// The anchored data: the same stride and noise as [`data`], anchored at 12 kg, × 0.9.
+fn anchored_data() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (f1, f2, thesis) = data();
+    let truth = horseback::model::reference::THESIS_HORSES[0].coefficients;
+    let clean = back_force(&f1, &f2, &truth, FS_HZ).back_force_n;
+    let anchored = model_back_force(&f1, &f2, &truth, FS_HZ, BackModel::Anchored, 12.0).back_force_n;
+    let measured = thesis
+        .iter()
+        .zip(clean.iter().zip(&anchored))
+        .map(|(m, (c, a))| 0.9 * (a + (m - c)))
+        .collect();
+    (f1, f2, measured)
+}
+
+fn bench_fit_anchored(c: &mut Criterion) {
+    let (f1, f2, measured) = anchored_data();
+    let options = FitOptions::default();
+    let bounds = Bounds::default();
+    let target = FitTarget { back_model: BackModel::Anchored, load_kg: 12.0 };
+    c.bench_function("fit_anchored_240_samples_16_starts", |b| {
+        b.iter(|| {
+            fit_back_model(
+                black_box(&f1),
+                black_box(&f2),
+                black_box(&measured),
+                FS_HZ,
+                &bounds,
+                &target,
+                &options,
+            )
+            .expect("valid data")
+        })
+    });
+}
+
+criterion_group!(benches, bench_fit, bench_fit_anchored);
 criterion_main!(benches);

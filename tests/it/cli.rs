@@ -39,6 +39,22 @@ fn synth_then_process_gives_a_trial_result() {
     }
     assert_eq!(v["segments"].as_array().unwrap().len(), 9);
     assert!(v["fit"]["r"].as_f64().unwrap() > 0.9);
+    // Anchored by default (docs/model.md#weight-anchor): the mean is 12 kg × 9.80665 N.
+    assert_eq!(v["back_model"], "anchored");
+    assert!((v["metrics"]["mean_n"].as_f64().unwrap() - 117.6798).abs() < 1e-6, "{}", v["metrics"]);
+    assert!(v["sensor_gain"].as_f64().is_some_and(|g| (0.9..=1.1).contains(&g)), "{}", v["sensor_gain"]);
+    let out = horseback(
+        &["process", csv.to_str().unwrap(), "--mass-kg", "500", "--breed", "Quarter Horse", "--back-model", "thesis"],
+        b"",
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let t: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(t["back_model"], "thesis");
+    assert_eq!(t["fit"]["back_model"], "thesis");
+    assert_bad_input(
+        &horseback(&["process", csv.to_str().unwrap(), "--mass-kg", "500", "--back-model", "fixed"], b""),
+        "back-model",
+    );
 }
 
 #[test]
@@ -53,6 +69,14 @@ fn simulate_reads_a_request_on_stdin() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["back_force_n"].as_array().unwrap().len(), 200);
     assert!(v["metrics"]["peak_n"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["back_model"], "anchored");
+    let mut thesis = req.clone();
+    thesis["back_model"] = serde_json::json!("thesis");
+    let out = horseback(&["simulate"], thesis.to_string().as_bytes());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let t: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(t["back_model"], "thesis");
+    assert!(t["metrics"]["load_kg"].is_null(), "the thesis model has no default load");
 }
 
 #[test]
