@@ -15,7 +15,7 @@ use super::AppState;
 use crate::db;
 use crate::model::prediction::{breed_models, rider_profile, BreedModel, Prediction, RiderProfile};
 use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
-use crate::web::plot::profile_plot_svg;
+use crate::web::plot::{parse_y_max, profile_plot_svg, Marks};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiError> {
@@ -32,6 +32,31 @@ async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiE
     }
 }
 
+/// When the hind hoof strikes in a prediction's stride, % (the fore hoof strikes at 0 %):
+/// the circular mean of the hind phase of the trials it rests on (at most the first 50),
+/// `None` when none of them has a stored result.
+async fn hind_strike_pct(state: &AppState, trials: &[String]) -> Result<Option<f64>, ApiError> {
+    let (mut sin, mut cos, mut n) = (0.0, 0.0, 0usize);
+    for id in trials.iter().take(50) {
+        let Some(stored) = db::results::find_summary(&state.db, id).await? else {
+            continue;
+        };
+        let phase = stored
+            .summary
+            .get("stride")
+            .and_then(|s| s.get("hind_phase"))
+            .and_then(|p| p.as_f64())
+            .filter(|p| p.is_finite());
+        if let Some(p) = phase {
+            let a = std::f64::consts::TAU * p;
+            sin += a.sin();
+            cos += a.cos();
+            n += 1;
+        }
+    }
+    Ok((n > 0).then(|| 100.0 * (sin.atan2(cos) / std::f64::consts::TAU).rem_euclid(1.0)))
+}
+
 /// The most a rider may weigh in `rider_mass_kg`, kg (no person weighs more; a larger
 /// number is a typo such as grams).
 pub const MAX_RIDER_MASS_KG: f64 = 300.0;
@@ -39,6 +64,11 @@ pub const MAX_RIDER_MASS_KG: f64 = 300.0;
 /// `rider_mass_kg` of the query, when given: a positive number of kilograms.
 fn rider_mass(query: &QueryMap) -> Result<Option<f64>, ApiError> {
     query.only(&["rider_mass_kg"])?;
+    rider_mass_of(query)
+}
+
+/// `rider_mass_kg` of a query whose other keys were checked.
+fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
     let Some(v) = query.get("rider_mass_kg") else {
         return Ok(None);
     };
@@ -97,10 +127,11 @@ pub async fn find_prediction(
     params(
         ("id" = String, Path, description = "Horse id"),
         ("rider_mass_kg" = Option<f64>, Query, description = "Plot the profile for a rider of this mass, kg (linear scaling from the prediction's load)"),
+        ("y_max" = Option<f64>, Query, description = "The top of the force axis, N (its bottom is then 0), so that several horses' plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
     ),
     responses(
-        (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
-        (status = 422, description = "`rider_mass_kg` is not a mass", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, a dashed line at the load's (or rider's) weight, and the hind hoof's strike marked", content_type = "image/svg+xml", body = String),
+        (status = 422, description = "`rider_mass_kg` is not a mass, or `y_max` is not a positive number of newtons (at most 100000)", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 404, description = "No such horse, or no prediction yet", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
@@ -110,21 +141,45 @@ pub async fn find_prediction_plot(
     query: QueryMap,
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "horse")?;
-    let rider = rider_mass(&query)?;
+    query.only(&["rider_mass_kg", "y_max"])?;
+    let rider = rider_mass_of(&query)?;
+    let y_max_n = query
+        .get("y_max")
+        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
+        .transpose()?;
     let (name, p) = stored(&state, &id).await?;
+    let hind_strike_pct = hind_strike_pct(&state, &p.from_trials).await?;
     let svg = tokio::task::spawn_blocking(move || {
+        let source = crate::web::view::source_words(p.source);
         // For a rider, the profile and its band scale by the same factor (linear in the load).
-        let (scale, title) = match rider {
-            Some(m) => (m / p.load_kg, format!("{name}: predicted back force for a {m} kg rider ({:?})", p.source)),
-            None => (1.0, format!("{name}: predicted back force under {} kg ({:?})", p.load_kg, p.source)),
+        let (scale, title, subtitle, weight) = match rider {
+            Some(m) => (
+                m / p.load_kg,
+                format!("Predicted back force of {name} for a {m} kg rider"),
+                format!("{source}. Assumes the back responds linearly to the load."),
+                Marks::load_weight(m, "the rider"),
+            ),
+            None => (
+                1.0,
+                format!("Predicted back force of {name}"),
+                format!("Under the {} kg reference load. {source}.", p.load_kg),
+                Marks::load_weight(p.load_kg, "the load"),
+            ),
         };
         let scaled = |v: &[f64]| v.iter().map(|x| x * scale).collect::<Vec<f64>>();
         let band = p.uncertainty.band.as_ref().map(|b| (scaled(&b.lower_n), scaled(&b.upper_n)));
+        let marks = Marks {
+            subtitle: Some(subtitle),
+            weight,
+            hind_strike_pct,
+            y_max_n,
+        };
         profile_plot_svg(
             &p.profile.phase_pct,
             &scaled(&p.profile.back_force_n),
             band.as_ref().map(|(l, u)| (l.as_slice(), u.as_slice())),
             &title,
+            &marks,
         )
     })
     .await?;

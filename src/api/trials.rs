@@ -26,7 +26,7 @@ use crate::ingest::{parse_c3d, parse_csv, parse_json, MAX_UPLOAD_BYTES};
 use crate::jobs::TrialOptions;
 use crate::pipeline::{precheck, ModelKind, ProcessError, Series};
 use crate::problem::Problem;
-use crate::web::plot::{trial_plot_svg, TrialPlot};
+use crate::web::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
 
 /// Query parameters and form fields of an upload that are options of the request, not
 /// trial metadata; everything else goes to ingest as metadata (which names any unknown one).
@@ -1057,12 +1057,13 @@ pub async fn reprocess_trial(
     params(
         ("id" = String, Path, description = "Trial id"),
         ("kind" = Option<String>, Query, description = "`back` (default: back force, model and measured), `jrf` (joint reaction forces) or `grf` (ground reaction forces)"),
+        ("y_max" = Option<f64>, Query, description = "The top of the force axis, N (its bottom is then 0), so that several plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
     ),
     responses(
-        (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
+        (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),
         (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 409, description = "The trial has no results", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "An unknown kind", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)", body = ProblemDoc, content_type = "application/problem+json"),
     )
 )]
 pub async fn find_trial_plot(
@@ -1071,7 +1072,11 @@ pub async fn find_trial_plot(
     query: QueryMap,
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "trial")?;
-    query.only(&["kind"])?;
+    query.only(&["kind", "y_max"])?;
+    let y_max_n = query
+        .get("y_max")
+        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
+        .transpose()?;
     let (kind, what) = match query
         .get("kind")
         .unwrap_or("back")
@@ -1095,14 +1100,17 @@ pub async fn find_trial_plot(
         .await?
         .ok_or_else(|| no_trial(&id))?;
     let horse = db::horses::find(&state.db, &trial.horse_id).await?;
-    let title = format!(
-        "{}, {}: {what}",
-        horse.map(|h| h.name).unwrap_or_else(|| "horse".to_string()),
-        trial
-            .file_name
-            .unwrap_or_else(|| format!("trial {}", &id[..8]))
-    );
-    let svg = tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title)).await?;
+    let horse_name = horse.map(|h| h.name).unwrap_or_else(|| "the horse".to_string());
+    let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
+    let marks = Marks {
+        subtitle: Some(match trial.file_name {
+            Some(f) => format!("Trial {f}, {} side", trial.side),
+            None => format!("Trial uploaded {}, {} side", trial.created_at.get(..10).unwrap_or(&trial.created_at), trial.side),
+        }),
+        y_max_n,
+        ..Marks::default()
+    };
+    let svg = tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
     Ok((
         [(
             header::CONTENT_TYPE,

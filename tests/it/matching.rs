@@ -653,49 +653,47 @@ fn the_demo_horses_are_all_predicted_from_their_own_fits_and_only_tb_h3_is_asymm
     }
 }
 
+/// The demo horses' ids by their predicted dynamic load factor, highest first.
+fn demo_ids_by_dlf_descending() -> Vec<&'static str> {
+    let mut v: Vec<(&str, f64)> = demo_candidates()
+        .iter()
+        .map(|c| (c.horse_id.as_str(), c.prediction.as_ref().unwrap().dynamic_load_factor))
+        .collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    v.into_iter().map(|(id, _)| id).collect()
+}
+
 #[test]
-fn a_rider_who_needs_strong_input_gets_the_paso_fino_first() {
+fn a_rider_who_needs_strong_input_gets_the_horses_in_falling_order_of_their_load_factor() {
     // "As strong as possible": a floor above every horse, so the score falls with the
-    // distance below it. The thesis measured the highest back force on the paso fino
-    // (153.5 N, Table 2). Soundness not required, so that all seven are compared.
+    // distance below it, and for one rider the peak is DLF · m · g. (The thesis's Table 2
+    // put the paso fino first by its absolute peak, 153.5 N; with the weight anchor the
+    // absolute peak no longer carries the unanchored offset, and the demo's QH H1 and
+    // paso fino lie within 0.3 % of each other.) Soundness not required: all seven.
     let needs = Needs {
         peak_force_n: t(Some(3000.0), None),
         require_sound: Some(false),
         ..Needs::default()
     };
     let r = run_match(&request(60.0, needs), demo_candidates()).unwrap();
-    eprintln!(
-        "strong input: {:?}",
-        r.items
-            .iter()
-            .map(|i| (i.horse.id.as_str(), i.predicted.peak_force_n.round()))
-            .collect::<Vec<_>>()
-    );
     assert_eq!(r.items.len(), 7);
-    assert_eq!(r.items[0].horse.id, "pf_h1");
+    assert_eq!(ids(&r), demo_ids_by_dlf_descending());
+    for i in &r.items {
+        assert!(i.predicted.peak_force_n >= 60.0 * G_M_S2, "{}: below the rider's weight", i.horse.id);
+    }
 }
 
 #[test]
-fn a_rider_who_needs_gentle_input_gets_the_paso_fino_last() {
+fn a_rider_who_needs_gentle_input_gets_the_strongest_horse_last() {
     let needs = Needs {
         peak_force_n: t(None, Some(100.0)),
         require_sound: Some(false),
         ..Needs::default()
     };
     let r = run_match(&request(60.0, needs), demo_candidates()).unwrap();
-    eprintln!(
-        "gentle input: {:?}",
-        r.items
-            .iter()
-            .map(|i| (i.horse.id.as_str(), i.predicted.peak_force_n.round()))
-            .collect::<Vec<_>>()
-    );
-    let pf = r.items.iter().position(|i| i.horse.id == "pf_h1");
-    assert!(
-        pf.is_none_or(|k| k == r.items.len() - 1),
-        "paso fino at {pf:?} of {}",
-        r.items.len()
-    );
+    let mut rising = demo_ids_by_dlf_descending();
+    rising.reverse();
+    assert_eq!(ids(&r), rising);
 }
 
 #[test]
