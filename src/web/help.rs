@@ -35,6 +35,7 @@ pub const ANCHORS: &[&str] = &[
     "linear-rider",
     "back-model",
     "fit",
+    "sensor-gain",
     "model",
 ];
 

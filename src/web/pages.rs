@@ -22,6 +22,9 @@ type MaybePrincipal = Option<Extension<Principal>>;
 /// The most horses and trials a page lists (the API's largest page).
 pub const PAGE_LIMIT: u32 = 500;
 
+/// The most horses a breed shows the plots of on the breeds page.
+pub const BREED_PLOTS: usize = 4;
+
 /// A path id that is not a UUID is a 404 page, like one that names nothing.
 pub(crate) fn page_id(id: &str, what: &str, chrome: &Chrome) -> Result<String, WebError> {
     uuid::Uuid::parse_str(id)
@@ -818,7 +821,17 @@ pub async fn breeds(
         .iter()
         .map(|h| (h.id.as_str(), h.name.as_str()))
         .collect();
-    let breeds = models
+    let candidates = state
+        .candidates
+        .get(&state.db)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
+    let predicted: HashMap<&str, &crate::model::matching::PredictedNumbers> = candidates
+        .as_slice()
+        .iter()
+        .filter_map(|c| c.prediction.as_ref().map(|p| (c.horse_id.as_str(), p)))
+        .collect();
+    let mut breeds: Vec<view::BreedRow> = models
         .iter()
         .map(|m| {
             let from: std::collections::HashSet<&str> =
@@ -884,10 +897,55 @@ pub async fn breeds(
                     2,
                     "N·s/m",
                 ),
+                plots: Vec::new(),
+                more_plots: 0,
                 members,
                 from_other,
             }
         })
         .collect();
-    Ok(render(&view::BreedsPage { chrome, breeds }))
+    // Each breed's first few predicted horses, all on one force axis so that their heights
+    // compare (the all-horses model would repeat every horse: it has none).
+    let mut top_n: f64 = 0.0;
+    for b in breeds.iter_mut().filter(|b| b.key != crate::model::prediction::ALL_HORSES_KEY) {
+        let with: Vec<(&view::HorseLink, &&crate::model::matching::PredictedNumbers)> = b
+            .members
+            .iter()
+            .filter_map(|h| predicted.get(h.id.as_str()).map(|p| (h, p)))
+            .collect();
+        b.more_plots = with.len().saturating_sub(BREED_PLOTS);
+        for (h, p) in with.into_iter().take(BREED_PLOTS) {
+            top_n = top_n.max(p.peak_force_n + 2.0 * p.peak_force_sd_n.unwrap_or(0.0));
+            b.plots.push(view::HorsePlot {
+                id: h.id.clone(),
+                name: h.name.clone(),
+                src: String::new(),
+                alt: format!(
+                    "Predicted back force of {} over one stride: peak {} N.",
+                    h.name,
+                    num(Some(p.peak_force_n), 0)
+                ),
+            });
+        }
+    }
+    let axis_note = match crate::web::plot::nice_ceiling(top_n) {
+        Some(y_max) => {
+            for p in breeds.iter_mut().flat_map(|b| b.plots.iter_mut()) {
+                p.src = format!("/api/v1/horses/{}/prediction/plot.svg?y_max={y_max}", p.id);
+            }
+            format!(
+                "Every plot on this page has the same force axis, from 0 to {} N, so their heights compare.",
+                num(Some(y_max), 0)
+            )
+        }
+        None => {
+            breeds.iter_mut().for_each(|b| b.plots.clear());
+            String::new()
+        }
+    };
+    Ok(render(&view::BreedsPage {
+        chrome,
+        breeds,
+        axis_note,
+    }))
 }

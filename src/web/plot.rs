@@ -5,18 +5,31 @@
 //! font files, since text is plain `<text>` that the viewer renders. Every string that
 //! reaches the document is XML-escaped ([`escape_xml`]); titles come from users.
 //!
-//! Every plot has force (N) against the stride (%, 0–100) with "nice" y ticks (steps of
-//! 1, 2 or 5 times a power of ten, [`nice_ticks`]), a legend and notes. Colours are the
-//! Okabe–Ito palette (safe for the common colour-vision deficiencies) and every series
-//! also has its own dash pattern, so the plot reads in greyscale too. Empty or all-NaN
-//! input gives a plot that says "No data", never a panic; NaN samples break a line.
+//! Every plot has force (N) against the stride (%, 0–100, from the fore hoof's strike) with
+//! "nice" y ticks (steps of 1, 2 or 5 times a power of ten, [`nice_ticks`]), a legend and
+//! notes, and [`Marks`]: a subtitle, a dashed line at the load's weight, the hind hoof's
+//! strike, and a fixed top of the y axis (`?y_max=`, [`parse_y_max`]) so that several
+//! horses' plots share one axis. Colours are the Okabe–Ito palette (safe for the common
+//! colour-vision deficiencies) and every series also has its own dash pattern, so the plot
+//! reads in greyscale too. Empty or all-NaN input gives a plot that says "No data", never a
+//! panic; NaN samples break a line.
+//!
+//! Sizes: the document is [`WIDTH`] units wide and its text [`FONT_PX`] units high, so that
+//! shown across a 390 px phone (about 360 px of image) its labels are still about 11 px;
+//! titles and notes are wrapped to the width by an estimate of their length
+//! ([`text_width`]), never cut at the edge.
 
 use std::fmt::Write as _;
 
 use crate::pipeline::{ModelKind, TrialResult};
 
-/// Standard gravity, m/s²: the weight line is at `load_kg · g` (MODEL.md §5a's anchor).
-pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+/// Standard gravity, m/s²: the weight line is at `load_kg · g`, the stride mean of the
+/// anchored back force (the weight anchor, docs/model.md#weight-anchor).
+pub use crate::model::STANDARD_GRAVITY_M_S2;
+
+/// The largest `y_max` a plot takes, N: far above any horse's ground reaction force (a few
+/// kN), so a larger value is a typo.
+pub const MAX_Y_MAX_N: f64 = 100_000.0;
 
 /// Which of a trial's plots.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,11 +42,57 @@ pub enum TrialPlot {
     Grf,
 }
 
-/// A complete standalone SVG document for one trial's plot.
-pub fn trial_plot_svg(result: &TrialResult, kind: TrialPlot, title: &str) -> String {
+/// What a plot shows besides its series.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Marks {
+    /// A line under the title in smaller type (the load, where the prediction comes from).
+    pub subtitle: Option<String>,
+    /// The load's weight, N, drawn as a dashed line, and its legend label.
+    pub weight: Option<(f64, String)>,
+    /// When the hind hoof strikes, % of the stride (the fore hoof strikes at 0 %).
+    pub hind_strike_pct: Option<f64>,
+    /// The top of the y axis, N, whose bottom is then 0 (one axis for several horses).
+    pub y_max_n: Option<f64>,
+}
+
+impl Marks {
+    /// The weight line of a load of `load_kg` ("Weight of the 12 kg load, 117.7 N").
+    pub fn load_weight(load_kg: f64, what: &str) -> Option<(f64, String)> {
+        (load_kg.is_finite() && load_kg > 0.0).then(|| {
+            let n = load_kg * STANDARD_GRAVITY_M_S2;
+            (n, format!("Weight of {what} ({} kg): {n:.1} N", trim_number(load_kg)))
+        })
+    }
+}
+
+/// `?y_max=`: a positive, finite number of newtons, at most [`MAX_Y_MAX_N`]; the error
+/// says what it must be (the API answers it as a 422 naming `y_max`).
+pub fn parse_y_max(raw: &str) -> Result<f64, String> {
+    match raw.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= MAX_Y_MAX_N => Ok(v),
+        _ => Err(format!(
+            "`y_max` is the top of the force axis in newtons: a number above 0 and at most {MAX_Y_MAX_N} (e.g. y_max=400), not `{raw}`"
+        )),
+    }
+}
+
+/// A complete standalone SVG document for one trial's plot. The back-force plot draws the
+/// load's weight; every plot marks the hind strike (from the trial's stride) unless
+/// `marks` gives its own.
+pub fn trial_plot_svg(result: &TrialResult, kind: TrialPlot, title: &str, marks: &Marks) -> String {
     let s = &result.series;
     let x = &s.phase_pct;
-    let mut fig = Figure::new(title);
+    let mut marks = marks.clone();
+    if marks.hind_strike_pct.is_none() && result.stride.hind_phase.is_finite() {
+        marks.hind_strike_pct = Some(100.0 * result.stride.hind_phase);
+    }
+    if kind == TrialPlot::Back && marks.weight.is_none() {
+        marks.weight = Marks::load_weight(result.load_kg, "the load");
+    }
+    if kind != TrialPlot::Back {
+        marks.weight = None;
+    }
+    let mut fig = Figure::new(title, marks);
     match kind {
         TrialPlot::Back => {
             fig.line("Back force, model", x, &s.back_force_model_n, 0);
@@ -77,8 +136,9 @@ pub fn profile_plot_svg(
     force_n: &[f64],
     band: Option<(&[f64], &[f64])>,
     title: &str,
+    marks: &Marks,
 ) -> String {
-    let mut fig = Figure::new(title);
+    let mut fig = Figure::new(title, marks.clone());
     if let Some((lower, upper)) = band {
         fig.band("Uncertainty band", phase_pct, lower, upper);
     }
@@ -142,6 +202,24 @@ fn nice_step(lo: f64, hi: f64) -> Option<f64> {
     Some(nice * magnitude)
 }
 
+/// The top of a common force axis over values up to `max_n`: the next multiple of a nice
+/// step (as [`nice_ticks`] would use) at or above `max_n`, so the top is a labelled tick.
+/// `None` when `max_n` is not a positive finite number.
+pub fn nice_ceiling(max_n: f64) -> Option<f64> {
+    let mut top = max_n;
+    // Rounding up can change the step the axis would use (153 → 160 wants steps of 50):
+    // round again until the top is a multiple of its own axis's step.
+    for _ in 0..4 {
+        let step = nice_step(0.0, top)?;
+        let next = (top / step - 1e-9).ceil() * step;
+        if nice_step(0.0, next) == Some(step) {
+            return Some(next);
+        }
+        top = next;
+    }
+    Some(top)
+}
+
 /// Tick label with as many decimals as the step needs.
 fn tick_label(v: f64, step: f64) -> String {
     let decimals = (-step.log10().floor()).max(0.0) as usize;
@@ -156,6 +234,65 @@ fn tick_label(v: f64, step: f64) -> String {
     }
 }
 
+/// A number without trailing zeros: 12 → "12", 12.5 → "12.5".
+fn trim_number(v: f64) -> String {
+    let s = format!("{v:.2}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The estimated width of `text` set in a sans-serif face at `font_px` (bold a little
+/// wider): an average advance of 0.56 em (0.62 em bold), generous for the digits and
+/// lower-case letters these labels are mostly made of, so an estimate that fits, fits.
+pub fn text_width(text: &str, font_px: f64, bold: bool) -> f64 {
+    let em = if bold { 0.62 } else { 0.56 };
+    text.chars().count() as f64 * em * font_px
+}
+
+/// `text` broken at spaces into lines of at most `max_px` (by [`text_width`]), at most
+/// `max_lines` of them; a word longer than a line is cut, and what does not fit ends in "…".
+fn wrap(text: &str, font_px: f64, bold: bool, max_px: f64, max_lines: usize) -> Vec<String> {
+    let per_line = ((max_px / text_width("x", font_px, bold)).floor() as usize).max(4);
+    let mut lines: Vec<String> = Vec::new();
+    let mut current = String::new();
+    for word in text.split_whitespace() {
+        let mut word: String = word.to_string();
+        loop {
+            let sep = usize::from(!current.is_empty());
+            if current.chars().count() + sep + word.chars().count() <= per_line {
+                if sep == 1 {
+                    current.push(' ');
+                }
+                current.push_str(&word);
+                break;
+            }
+            if !current.is_empty() {
+                lines.push(std::mem::take(&mut current));
+                continue;
+            }
+            // A word longer than a line: cut it.
+            let head: String = word.chars().take(per_line).collect();
+            word = word.chars().skip(per_line).collect();
+            lines.push(head);
+            if word.is_empty() {
+                break;
+            }
+        }
+    }
+    if !current.is_empty() {
+        lines.push(current);
+    }
+    if lines.len() > max_lines {
+        lines.truncate(max_lines);
+        let last = lines.last_mut().expect("max_lines is at least 1");
+        let keep = per_line.saturating_sub(1);
+        if last.chars().count() > keep {
+            *last = last.chars().take(keep).collect();
+        }
+        last.push('…');
+    }
+    lines
+}
+
 /// Okabe–Ito colours with a dash pattern each: (colour, `stroke-dasharray` or "").
 const STYLES: [(&str, &str); 4] = [
     ("#0072B2", ""),
@@ -165,13 +302,22 @@ const STYLES: [(&str, &str); 4] = [
 ];
 /// Okabe–Ito sky blue, for the uncertainty band.
 const BAND_COLOUR: &str = "#56B4E9";
-const WIDTH: f64 = 720.0;
-const PLOT_LEFT: f64 = 80.0;
-const PLOT_RIGHT: f64 = 700.0;
-const PLOT_TOP: f64 = 50.0;
-const PLOT_BOTTOM: f64 = 330.0;
-const ROW_H: f64 = 18.0;
-const MAX_TITLE_CHARS: usize = 100;
+/// The weight line and the strike marks: dark grey, a dash no series uses.
+const MARK_COLOUR: &str = "#444444";
+const WEIGHT_DASH: &str = "10 3 2 3 2 3";
+/// The document's width, in its own units (the `viewBox`).
+pub const WIDTH: f64 = 520.0;
+/// Tick labels, legend and notes; the title is [`TITLE_PX`], the subtitle [`SUBTITLE_PX`].
+pub const FONT_PX: f64 = 16.0;
+pub const TITLE_PX: f64 = 18.0;
+pub const SUBTITLE_PX: f64 = 16.0;
+/// Left and right margins of text.
+const MARGIN: f64 = 10.0;
+const PLOT_LEFT: f64 = 70.0;
+const PLOT_RIGHT: f64 = 504.0;
+const PLOT_HEIGHT: f64 = 250.0;
+const ROW_H: f64 = 22.0;
+const MAX_TITLE_LINES: usize = 3;
 
 struct Line {
     label: String,
@@ -188,24 +334,28 @@ struct Band {
 
 struct Figure {
     title: String,
+    marks: Marks,
     lines: Vec<Line>,
     band: Option<Band>,
     notes: Vec<String>,
 }
 
+/// Where things go, from the top of the document down.
+struct Layout {
+    title: Vec<String>,
+    subtitle: Vec<String>,
+    plot_top: f64,
+    plot_bottom: f64,
+    legend_top: f64,
+    notes: Vec<String>,
+    height: f64,
+}
+
 impl Figure {
-    fn new(title: &str) -> Self {
-        let title = if title.chars().count() > MAX_TITLE_CHARS {
-            title
-                .chars()
-                .take(MAX_TITLE_CHARS - 1)
-                .chain(['…'])
-                .collect()
-        } else {
-            title.to_string()
-        };
+    fn new(title: &str, marks: Marks) -> Self {
         Figure {
-            title,
+            title: title.to_string(),
+            marks,
             lines: Vec::new(),
             band: None,
             notes: Vec::new(),
@@ -262,45 +412,124 @@ impl Figure {
             || self.band.as_ref().is_some_and(|b| !b.points.is_empty())
     }
 
+    fn weight(&self) -> Option<(f64, &str)> {
+        self.marks
+            .weight
+            .as_ref()
+            .filter(|(n, _)| n.is_finite())
+            .map(|(n, l)| (*n, l.as_str()))
+    }
+
+    fn layout(&self, notes: Vec<String>) -> Layout {
+        let text_px = WIDTH - 2.0 * MARGIN;
+        let title = wrap(&self.title, TITLE_PX, true, text_px, MAX_TITLE_LINES);
+        let subtitle = self
+            .marks
+            .subtitle
+            .as_deref()
+            .map(|s| wrap(s, SUBTITLE_PX, false, text_px, 2))
+            .unwrap_or_default();
+        let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + SUBTITLE_PX * 1.3 * subtitle.len() as f64;
+        // A strip above the frame for the strike labels.
+        y += 8.0 + FONT_PX * 1.3;
+        let plot_top = y;
+        let plot_bottom = plot_top + PLOT_HEIGHT;
+        let legend_top = plot_bottom + 50.0;
+        let rows = self.band.iter().count() + self.lines.len() + usize::from(self.weight().is_some());
+        let notes: Vec<String> = notes
+            .iter()
+            .flat_map(|n| wrap(n, FONT_PX, false, text_px, 4))
+            .collect();
+        let height = legend_top + ROW_H * (rows + notes.len()) as f64 + 8.0;
+        Layout {
+            title,
+            subtitle,
+            plot_top,
+            plot_bottom,
+            legend_top,
+            notes,
+            height,
+        }
+    }
+
     fn render(&self) -> String {
-        let legend_rows = self.band.iter().count() + self.lines.len();
-        let height = PLOT_BOTTOM + 50.0 + ROW_H * (legend_rows + self.notes.len()) as f64 + 10.0;
+        let (lo, hi) = self.y_range();
+        let mut notes = self.notes.clone();
+        if self.marks.y_max_n.is_some() && self.y_values().iter().any(|v| *v > hi) {
+            notes.push(format!(
+                "Some of the force is above the top of this axis ({} N), shared with other plots.",
+                trim_number(hi)
+            ));
+        }
+        let l = self.layout(notes);
+        let (width, height) = (WIDTH, l.height);
         let mut svg = String::new();
-        let title = escape_xml(&self.title);
+        let full_title = escape_xml(&self.title);
         // `write!` into a String cannot fail.
         let _ = write!(
             svg,
             r##"<?xml version="1.0" encoding="UTF-8"?>
-<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="sans-serif" font-size="12" role="img">
-<title>{title}</title>
-<rect x="0" y="0" width="{WIDTH}" height="{height}" fill="#ffffff"/>
-<text x="{}" y="28" text-anchor="middle" font-size="16" font-weight="bold">{title}</text>
-"##,
-            WIDTH / 2.0
+<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="{FONT_PX}" role="img">
+<title>{full_title}</title>
+<rect x="0" y="0" width="{width}" height="{height}" fill="#ffffff"/>
+<g class="title" text-anchor="middle" font-size="{TITLE_PX}" font-weight="bold">
+"##
         );
-        let (lo, hi) = self.y_range();
-        let y_of = |v: f64| PLOT_BOTTOM - (v - lo) / (hi - lo) * (PLOT_BOTTOM - PLOT_TOP);
+        let mut y = 8.0;
+        for line in &l.title {
+            y += TITLE_PX * 1.25;
+            let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
+        }
+        svg.push_str("</g>\n");
+        if !l.subtitle.is_empty() {
+            let _ = writeln!(
+                svg,
+                r##"<g class="subtitle" text-anchor="middle" font-size="{SUBTITLE_PX}" fill="#333333">"##
+            );
+            for line in &l.subtitle {
+                y += SUBTITLE_PX * 1.3;
+                let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
+            }
+            svg.push_str("</g>\n");
+        }
+        let (top, bottom) = (l.plot_top, l.plot_bottom);
+        let y_of = |v: f64| bottom - (v - lo) / (hi - lo) * (bottom - top);
         let x_of = |p: f64| PLOT_LEFT + p.clamp(0.0, 100.0) / 100.0 * (PLOT_RIGHT - PLOT_LEFT);
-        self.render_axes(&mut svg, lo, hi, &y_of, &x_of);
+        self.render_axes(&mut svg, &l, lo, hi, &y_of, &x_of);
+        let _ = writeln!(
+            svg,
+            r#"<clipPath id="plot-area"><rect x="{PLOT_LEFT}" y="{top:.1}" width="{}" height="{PLOT_HEIGHT}"/></clipPath>"#,
+            PLOT_RIGHT - PLOT_LEFT
+        );
+        self.render_marks(&mut svg, &l, lo, hi, &y_of, &x_of);
         if self.has_data() {
+            svg.push_str("<g clip-path=\"url(#plot-area)\">\n");
             self.render_data(&mut svg, &y_of, &x_of);
+            svg.push_str("</g>\n");
         } else {
             let _ = writeln!(
                 svg,
-                r##"<text x="{}" y="{}" text-anchor="middle" font-size="16" fill="#555555">No data</text>"##,
+                r##"<text x="{}" y="{}" text-anchor="middle" font-size="18" fill="#555555">No data</text>"##,
                 (PLOT_LEFT + PLOT_RIGHT) / 2.0,
-                (PLOT_TOP + PLOT_BOTTOM) / 2.0
+                (top + bottom) / 2.0
             );
         }
-        self.render_legend(&mut svg);
+        self.render_legend(&mut svg, &l);
         svg.push_str("</svg>\n");
         svg
     }
 
-    /// The y range: the data's, padded by 5% of its span, not below 0 for data that are
-    /// not negative; a flat series gets ±1 N around it; no data gives 0–1.
+    /// The y range: `0..y_max` when given; else the data's (and the weight line's), padded
+    /// by 5% of its span, not below 0 for data that are not negative; a flat series gets
+    /// ±1 N around it; no data gives 0–1.
     fn y_range(&self) -> (f64, f64) {
-        let ys = self.y_values();
+        if let Some(top) = self.marks.y_max_n.filter(|t| t.is_finite() && *t > 0.0) {
+            return (0.0, top);
+        }
+        let mut ys = self.y_values();
+        if self.has_data() {
+            ys.extend(self.weight().map(|w| w.0));
+        }
         let (min, max) = ys
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -324,16 +553,17 @@ impl Figure {
     fn render_axes(
         &self,
         svg: &mut String,
+        l: &Layout,
         lo: f64,
         hi: f64,
         y_of: &dyn Fn(f64) -> f64,
         x_of: &dyn Fn(f64) -> f64,
     ) {
+        let (top, bottom) = (l.plot_top, l.plot_bottom);
         let _ = writeln!(
             svg,
-            r##"<rect x="{PLOT_LEFT}" y="{PLOT_TOP}" width="{}" height="{}" fill="none" stroke="#333333"/>"##,
+            r##"<rect x="{PLOT_LEFT}" y="{top:.1}" width="{}" height="{PLOT_HEIGHT}" fill="none" stroke="#333333"/>"##,
             PLOT_RIGHT - PLOT_LEFT,
-            PLOT_BOTTOM - PLOT_TOP
         );
         svg.push_str(r##"<g class="x-ticks" stroke="#333333">"##);
         svg.push('\n');
@@ -341,25 +571,26 @@ impl Figure {
             let x = x_of(p as f64);
             let _ = writeln!(
                 svg,
-                r#"<line x1="{x:.2}" y1="{PLOT_BOTTOM}" x2="{x:.2}" y2="{}"/>"#,
-                PLOT_BOTTOM + 5.0
+                r#"<line x1="{x:.2}" y1="{bottom:.1}" x2="{x:.2}" y2="{:.1}"/>"#,
+                bottom + 5.0
             );
         }
+        // Every 20 %: at 16 units, labels every 10 % would touch on a phone.
         svg.push_str("</g>\n<g class=\"x-tick-labels\" text-anchor=\"middle\">\n");
-        for p in (0..=100).step_by(10) {
+        for p in (0..=100).step_by(20) {
             let _ = writeln!(
                 svg,
-                r#"<text x="{:.2}" y="{}">{p}</text>"#,
+                r#"<text x="{:.2}" y="{:.1}">{p}</text>"#,
                 x_of(p as f64),
-                PLOT_BOTTOM + 19.0
+                bottom + 6.0 + FONT_PX
             );
         }
         svg.push_str("</g>\n");
         let _ = writeln!(
             svg,
-            r#"<text x="{}" y="{}" text-anchor="middle">Stride (%)</text>"#,
+            r#"<text x="{}" y="{:.1}" text-anchor="middle">Stride (%)</text>"#,
             (PLOT_LEFT + PLOT_RIGHT) / 2.0,
-            PLOT_BOTTOM + 38.0
+            bottom + 10.0 + 2.0 * FONT_PX
         );
         let step = nice_step(lo, hi).unwrap_or(1.0);
         svg.push_str("<g class=\"y-ticks\">\n");
@@ -371,16 +602,56 @@ impl Figure {
                 PLOT_LEFT,
                 PLOT_LEFT - 5.0,
                 PLOT_LEFT - 8.0,
-                y + 4.0,
+                y + FONT_PX * 0.35,
                 tick_label(v, step)
             );
         }
         svg.push_str("</g>\n");
-        let yc = (PLOT_TOP + PLOT_BOTTOM) / 2.0;
+        let yc = (top + bottom) / 2.0;
         let _ = writeln!(
             svg,
-            r#"<text x="22" y="{yc}" text-anchor="middle" transform="rotate(-90 22 {yc})">Force (N)</text>"#
+            r#"<text x="16" y="{yc:.1}" text-anchor="middle" transform="rotate(-90 16 {yc:.1})">Force (N)</text>"#
         );
+    }
+
+    /// The load's weight (a dashed line across) and the hoof strikes (labels above the
+    /// frame; the hind strike also a dotted line down through it).
+    fn render_marks(
+        &self,
+        svg: &mut String,
+        l: &Layout,
+        lo: f64,
+        hi: f64,
+        y_of: &dyn Fn(f64) -> f64,
+        x_of: &dyn Fn(f64) -> f64,
+    ) {
+        let (top, bottom) = (l.plot_top, l.plot_bottom);
+        let label_y = top - 6.0;
+        svg.push_str("<g class=\"strikes\" fill=\"#444444\">\n");
+        let _ = writeln!(
+            svg,
+            r#"<path d="M {x:.1} {top:.1} l -5 -7 h 10 z"/><text x="{x:.1}" y="{label_y:.1}" dx="0" text-anchor="start" class="fore-strike">Fore strike</text>"#,
+            x = x_of(0.0),
+        );
+        if let Some(h) = self.marks.hind_strike_pct.filter(|h| h.is_finite()) {
+            let x = x_of(h.rem_euclid(100.0));
+            let label = "Hind strike";
+            let half = text_width(label, FONT_PX, false) / 2.0;
+            let fore_end = x_of(0.0) + text_width("Fore strike", FONT_PX, false) + 6.0;
+            let lx = x.clamp(fore_end + half, WIDTH - MARGIN - half);
+            let _ = writeln!(
+                svg,
+                r#"<line class="hind-strike-line" x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="{MARK_COLOUR}" stroke-width="1.5" stroke-dasharray="2 4"/><path d="M {x:.1} {top:.1} l -5 -7 h 10 z"/><text x="{lx:.1}" y="{label_y:.1}" text-anchor="middle" class="hind-strike">{label}</text>"#
+            );
+        }
+        svg.push_str("</g>\n");
+        if let Some((n, _)) = self.weight().filter(|(n, _)| self.has_data() && *n >= lo && *n <= hi) {
+            let y = y_of(n);
+            let _ = writeln!(
+                svg,
+                r#"<line class="weight-line" x1="{PLOT_LEFT}" y1="{y:.2}" x2="{PLOT_RIGHT}" y2="{y:.2}" stroke="{MARK_COLOUR}" stroke-width="2" stroke-dasharray="{WEIGHT_DASH}"><title>Weight of the load: {n:.1} N</title></line>"#
+            );
+        }
     }
 
     fn render_data(&self, svg: &mut String, y_of: &dyn Fn(f64) -> f64, x_of: &dyn Fn(f64) -> f64) {
@@ -422,7 +693,7 @@ impl Figure {
                 } else {
                     let _ = writeln!(
                         svg,
-                        r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"{dash_attr}><title>{}</title></polyline>"#,
+                        r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash_attr}><title>{}</title></polyline>"#,
                         pts.join(" "),
                         escape_xml(&line.label)
                     );
@@ -431,17 +702,16 @@ impl Figure {
         }
     }
 
-    fn render_legend(&self, svg: &mut String) {
-        let mut y = PLOT_BOTTOM + 62.0;
-        let x = PLOT_LEFT;
+    fn render_legend(&self, svg: &mut String, l: &Layout) {
+        let mut y = l.legend_top;
+        let x = MARGIN + 6.0;
         svg.push_str("<g class=\"legend\">\n");
         if let Some(band) = &self.band {
             let _ = writeln!(
                 svg,
-                r#"<rect x="{x}" y="{}" width="30" height="10" fill="{BAND_COLOUR}" fill-opacity="0.35"/><text x="{}" y="{}">{}</text>"#,
-                y - 9.0,
+                r#"<rect x="{x}" y="{:.1}" width="30" height="12" fill="{BAND_COLOUR}" fill-opacity="0.35"/><text x="{}" y="{y:.1}">{}</text>"#,
+                y - 11.0,
                 x + 38.0,
-                y,
                 escape_xml(&band.label)
             );
             y += ROW_H;
@@ -455,18 +725,31 @@ impl Figure {
             };
             let _ = writeln!(
                 svg,
-                r#"<line x1="{x}" y1="{}" x2="{}" y2="{}" stroke="{colour}" stroke-width="2"{dash_attr}/><text x="{}" y="{y}">{}</text>"#,
-                y - 4.0,
+                r#"<line x1="{x}" y1="{:.1}" x2="{}" y2="{:.1}" stroke="{colour}" stroke-width="2.5"{dash_attr}/><text x="{}" y="{y:.1}">{}</text>"#,
+                y - 5.0,
                 x + 30.0,
-                y - 4.0,
+                y - 5.0,
                 x + 38.0,
                 escape_xml(&line.label)
             );
             y += ROW_H;
         }
-        svg.push_str("</g>\n<g class=\"notes\" font-style=\"italic\">\n");
-        for note in &self.notes {
-            let _ = writeln!(svg, r#"<text x="{x}" y="{y}">{}</text>"#, escape_xml(note));
+        svg.push_str("</g>\n");
+        if let Some((_, label)) = self.weight() {
+            let _ = writeln!(
+                svg,
+                r#"<g class="weight-legend"><line x1="{x}" y1="{:.1}" x2="{}" y2="{:.1}" stroke="{MARK_COLOUR}" stroke-width="2" stroke-dasharray="{WEIGHT_DASH}"/><text x="{}" y="{y:.1}">{}</text></g>"#,
+                y - 5.0,
+                x + 30.0,
+                y - 5.0,
+                x + 38.0,
+                escape_xml(label)
+            );
+            y += ROW_H;
+        }
+        svg.push_str("<g class=\"notes\" font-style=\"italic\">\n");
+        for note in &l.notes {
+            let _ = writeln!(svg, r#"<text x="{x}" y="{y:.1}">{}</text>"#, escape_xml(note));
             y += ROW_H;
         }
         svg.push_str("</g>\n");
@@ -552,7 +835,7 @@ mod tests {
             .iter()
             .map(|p| 153.5 * (std::f64::consts::PI * p / 100.0).sin())
             .collect();
-        let svg = profile_plot_svg(&x, &y, None, "Profile");
+        let svg = profile_plot_svg(&x, &y, None, "Profile", &Marks::default());
         let doc = parse(&svg);
         assert_eq!(group_texts(&doc, "y-ticks"), ["0", "50", "100", "150"]);
         let x_ticks = group_texts(&doc, "x-tick-labels");
@@ -582,7 +865,7 @@ mod tests {
                 ],
             ),
         ] {
-            let svg = trial_plot_svg(&r, kind, "Demo TB H2");
+            let svg = trial_plot_svg(&r, kind, "Demo TB H2", &Marks::default());
             let doc = parse(&svg);
             let t = texts(&doc);
             for want in ["Stride (%)", "Force (N)", "Demo TB H2"] {
@@ -608,7 +891,7 @@ mod tests {
         let fit = r.fit.as_mut().expect("a trial with sensors is fitted");
         fit.r = 0.993;
         fit.rmse_n = 2.1;
-        let doc_texts = |r: &TrialResult| texts(&parse(&trial_plot_svg(r, TrialPlot::Back, "t")));
+        let doc_texts = |r: &TrialResult| texts(&parse(&trial_plot_svg(r, TrialPlot::Back, "t", &Marks::default())));
         assert!(doc_texts(&r).iter().any(|s| s == "r = 0.993, RMSE = 2.1 N"));
         assert!(!doc_texts(&r).iter().any(|s| s.contains("approximate")));
         r.model = ModelKind::Approximate;
@@ -625,7 +908,7 @@ mod tests {
     fn a_missing_hip_force_is_skipped_with_a_note() {
         let mut r = processed(false);
         r.series.hip_force_n = None;
-        let doc_svg = trial_plot_svg(&r, TrialPlot::Jrf, "t");
+        let doc_svg = trial_plot_svg(&r, TrialPlot::Jrf, "t", &Marks::default());
         let doc = parse(&doc_svg);
         assert_eq!(
             group_texts(&doc, "legend"),
@@ -642,8 +925,8 @@ mod tests {
         let r = processed(false);
         let x = [0.0, 50.0, 100.0];
         for svg in [
-            trial_plot_svg(&r, TrialPlot::Grf, title),
-            profile_plot_svg(&x, &[1.0, 2.0, 1.0], None, title),
+            trial_plot_svg(&r, TrialPlot::Grf, title, &Marks::default()),
+            profile_plot_svg(&x, &[1.0, 2.0, 1.0], None, title, &Marks::default()),
         ] {
             assert!(!svg.contains("<script"), "raw markup in the document");
             assert!(svg.contains("&lt;script&gt;") && svg.contains("&amp;"));
@@ -663,7 +946,7 @@ mod tests {
         let y: Vec<f64> = x.iter().map(|p| 100.0 + 20.0 * (p / 10.0).sin()).collect();
         let lower: Vec<f64> = y.iter().map(|v| v - 5.0).collect();
         let upper: Vec<f64> = y.iter().map(|v| v + 5.0).collect();
-        let with = profile_plot_svg(&x, &y, Some((&lower, &upper)), "band");
+        let with = profile_plot_svg(&x, &y, Some((&lower, &upper)), "band", &Marks::default());
         let doc = parse(&with);
         let polygons: Vec<_> = doc
             .descendants()
@@ -686,7 +969,7 @@ mod tests {
             group_texts(&doc, "legend"),
             ["Uncertainty band", "Back force"]
         );
-        let without = profile_plot_svg(&x, &y, None, "band");
+        let without = profile_plot_svg(&x, &y, None, "band", &Marks::default());
         assert!(parse(&without)
             .descendants()
             .all(|n| !n.has_tag_name("polygon")));
@@ -697,9 +980,9 @@ mod tests {
         let nan = [f64::NAN; 3];
         let x = [0.0, 50.0, 100.0];
         for svg in [
-            profile_plot_svg(&[], &[], None, "empty"),
-            profile_plot_svg(&x, &nan, Some((&nan, &nan)), "nan"),
-            profile_plot_svg(&x, &[1.0], None, "short"),
+            profile_plot_svg(&[], &[], None, "empty", &Marks::default()),
+            profile_plot_svg(&x, &nan, Some((&nan, &nan)), "nan", &Marks::default()),
+            profile_plot_svg(&x, &[1.0], None, "short", &Marks::default()),
         ] {
             let doc = parse(&svg);
             let no_data = texts(&doc).iter().any(|s| s == "No data");
@@ -719,7 +1002,7 @@ mod tests {
         s.hind_grf_y_n = vec![f64::INFINITY; 5];
         for kind in [TrialPlot::Back, TrialPlot::Grf] {
             assert!(
-                texts(&parse(&trial_plot_svg(&r, kind, "t")))
+                texts(&parse(&trial_plot_svg(&r, kind, "t", &Marks::default())))
                     .iter()
                     .any(|s| s == "No data"),
                 "{kind:?}"
@@ -731,7 +1014,7 @@ mod tests {
     fn nan_samples_break_a_line_rather_than_join_it() {
         let x = [0.0, 25.0, 50.0, 75.0, 100.0];
         let y = [1.0, 2.0, f64::NAN, 2.0, 1.0];
-        let doc_svg = profile_plot_svg(&x, &y, None, "gap");
+        let doc_svg = profile_plot_svg(&x, &y, None, "gap", &Marks::default());
         let doc = parse(&doc_svg);
         assert_eq!(
             doc.descendants()
@@ -744,7 +1027,7 @@ mod tests {
     #[test]
     fn series_are_told_apart_by_colour_and_dash() {
         let r = processed(true);
-        let svg = trial_plot_svg(&r, TrialPlot::Grf, "t");
+        let svg = trial_plot_svg(&r, TrialPlot::Grf, "t", &Marks::default());
         let doc = parse(&svg);
         let styles: Vec<(String, String)> = doc
             .descendants()
@@ -764,5 +1047,141 @@ mod tests {
                 assert_ne!(styles[i].1, styles[j].1, "dash patterns repeat");
             }
         }
+    }
+
+    fn profile() -> (Vec<f64>, Vec<f64>) {
+        let x: Vec<f64> = (0..=100).map(f64::from).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|p| 117.7 + 25.0 * (4.0 * std::f64::consts::PI * p / 100.0).sin())
+            .collect();
+        (x, y)
+    }
+
+    /// Every `<text>` with its font size (its own, else its group's, else the document's).
+    fn sized_texts(doc: &roxmltree::Document<'_>) -> Vec<(String, f64, bool)> {
+        doc.descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| {
+                let attr = |name: &str| n.ancestors().find_map(|a| a.attribute(name));
+                let size = attr("font-size").and_then(|v| v.parse().ok()).expect("a font size");
+                let bold = attr("font-weight") == Some("bold");
+                (n.text().unwrap_or("").to_string(), size, bold)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_long_title_is_wrapped_within_the_width_and_kept_whole() {
+        let (x, y) = profile();
+        let title = "Predicted back force of Demo TB H1 (thesis thoroughbred H1) for a 45 kg rider";
+        let marks = Marks {
+            subtitle: Some("Breed template, no trial of its own (lower confidence). Assumes the back responds linearly to the load.".into()),
+            ..Marks::default()
+        };
+        let svg = profile_plot_svg(&x, &y, None, title, &marks);
+        let doc = parse(&svg);
+        let width: f64 = doc.root_element().attribute("viewBox").expect("viewBox").split(' ').nth(2).expect("w").parse().expect("n");
+        let title_lines = group_texts(&doc, "title");
+        assert!(title_lines.len() >= 2, "{title_lines:?}");
+        assert_eq!(title_lines.join(" "), title, "the whole title, wrapped");
+        for (text, size, bold) in sized_texts(&doc) {
+            let w = text_width(&text, size, bold);
+            assert!(w <= width - 2.0 * MARGIN + 0.5, "“{text}” is {w:.0} wide of {width}");
+            // 390 px phone: about 360 px of image.
+            assert!(size * 360.0 / width >= 11.0, "“{text}” is {size} units: {:.1} px on a phone", size * 360.0 / width);
+        }
+        // A title too long for three lines ends in "…"; the full one stays in <title>.
+        let long = "A".repeat(20) + &" horse".repeat(40);
+        let svg = profile_plot_svg(&x, &y, None, &long, &Marks::default());
+        let doc = parse(&svg);
+        let lines = group_texts(&doc, "title");
+        assert_eq!(lines.len(), MAX_TITLE_LINES);
+        assert!(lines.last().is_some_and(|l| l.ends_with('…')));
+        assert!(svg.contains(&format!("<title>{long}</title>")));
+    }
+
+    #[test]
+    fn the_load_weight_is_a_labelled_dashed_line_and_the_strikes_are_marked() {
+        let (x, y) = profile();
+        let marks = Marks {
+            weight: Marks::load_weight(12.0, "the load"),
+            hind_strike_pct: Some(75.0),
+            ..Marks::default()
+        };
+        let svg = profile_plot_svg(&x, &y, None, "w", &marks);
+        let doc = parse(&svg);
+        let line = doc
+            .descendants()
+            .find(|n| n.attribute("class") == Some("weight-line"))
+            .expect("a weight line");
+        assert!(line.attribute("stroke-dasharray").is_some(), "dashed");
+        assert_eq!(line.attribute("y1"), line.attribute("y2"), "horizontal");
+        assert_eq!(
+            group_texts(&doc, "weight-legend"),
+            ["Weight of the load (12 kg): 117.7 N"]
+        );
+        let strikes = group_texts(&doc, "strikes");
+        assert_eq!(strikes, ["Fore strike", "Hind strike"]);
+        let hind = doc
+            .descendants()
+            .find(|n| n.attribute("class") == Some("hind-strike-line"))
+            .expect("a hind strike line");
+        let x75: f64 = hind.attribute("x1").expect("x").parse().expect("n");
+        assert!((x75 - (PLOT_LEFT + 0.75 * (PLOT_RIGHT - PLOT_LEFT))).abs() < 0.1);
+        // A trial's back plot takes both from the result.
+        let r = processed(true);
+        let doc_svg = trial_plot_svg(&r, TrialPlot::Back, "t", &Marks::default());
+        let doc = parse(&doc_svg);
+        assert!(doc.descendants().any(|n| n.attribute("class") == Some("weight-line")));
+        assert!(doc.descendants().any(|n| n.attribute("class") == Some("hind-strike-line")));
+        // The ground reaction forces have no load's weight to show.
+        let grf = trial_plot_svg(&r, TrialPlot::Grf, "t", &Marks::default());
+        assert!(!grf.contains("weight-line"));
+    }
+
+    #[test]
+    fn y_max_fixes_the_axis_from_zero_and_says_when_the_force_goes_above() {
+        let (x, y) = profile();
+        let at = |top: f64| {
+            let marks = Marks { y_max_n: Some(top), ..Marks::default() };
+            profile_plot_svg(&x, &y, None, "y", &marks)
+        };
+        let svg = at(400.0);
+        let doc = parse(&svg);
+        let ticks = group_texts(&doc, "y-ticks");
+        assert_eq!(ticks.first().map(String::as_str), Some("0"));
+        assert_eq!(ticks.last().map(String::as_str), Some("400"));
+        assert!(group_texts(&doc, "notes").is_empty());
+        let low = at(100.0);
+        assert!(group_texts(&parse(&low), "notes")
+            .iter()
+            .any(|n| n.contains("above the top of this axis")));
+        assert!(low.contains("clip-path=\"url(#plot-area)\""));
+        assert_eq!(parse_y_max("400"), Ok(400.0));
+        for bad in ["0", "-5", "NaN", "inf", "1e9", "lots", ""] {
+            let e = parse_y_max(bad).expect_err(bad);
+            assert!(e.contains("`y_max`") && e.contains("100000"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_common_axis_top_is_a_labelled_tick() {
+        for v in [1.0, 9.0, 135.0, 153.0, 160.0, 441.3, 999.0, 5400.0] {
+            let top = nice_ceiling(v).expect("a top");
+            assert!(top >= v, "{v} → {top}");
+            assert!(top <= 2.0 * v, "{v} → {top}");
+            let ticks = nice_ticks(0.0, top);
+            assert_eq!(ticks.last().copied(), Some(top), "{v} → {top}: {ticks:?}");
+        }
+        assert_eq!(nice_ceiling(0.0), None);
+        assert_eq!(nice_ceiling(f64::NAN), None);
+    }
+
+    #[test]
+    fn wrapping_breaks_at_spaces_and_cuts_only_overlong_words() {
+        assert_eq!(wrap("one two three", 10.0, false, 5.6 * 8.0, 3), ["one two", "three"]);
+        assert_eq!(wrap("abcdefghij", 10.0, false, 5.6 * 4.0, 3), ["abcd", "efgh", "ij"]);
+        assert_eq!(wrap("a b c d e f", 10.0, false, 5.6 * 4.0, 2), ["a b", "c d…"]);
     }
 }

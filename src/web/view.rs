@@ -552,6 +552,16 @@ pub struct HorseLink {
     pub fitted: bool,
 }
 
+/// A horse's prediction plot on a page that compares horses (one axis for all).
+#[derive(Debug, Clone)]
+pub struct HorsePlot {
+    pub id: String,
+    pub name: String,
+    /// The plot's URL, with the page's common `y_max`.
+    pub src: String,
+    pub alt: String,
+}
+
 /// One breed model.
 #[derive(Debug, Clone)]
 pub struct BreedRow {
@@ -564,6 +574,10 @@ pub struct BreedRow {
     pub dampers: Vec<Item>,
     pub members: Vec<HorseLink>,
     pub from_other: Vec<String>,
+    /// The first few members' predicted plots, on the page's common axis.
+    pub plots: Vec<HorsePlot>,
+    /// Members with a prediction beyond those plotted.
+    pub more_plots: usize,
 }
 
 #[derive(Template)]
@@ -571,6 +585,8 @@ pub struct BreedRow {
 pub struct BreedsPage {
     pub chrome: Chrome,
     pub breeds: Vec<BreedRow>,
+    /// What the plots' common axis is, in words; empty without plots.
+    pub axis_note: String,
 }
 
 #[cfg(test)]
