@@ -609,6 +609,7 @@ pub async fn job(
                         .help("fit"),
                     );
                 }
+                result.extend(sensor_check(&r));
                 warnings = r.warnings.clone();
             }
         }
@@ -753,6 +754,7 @@ pub async fn trial(
             item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
             item("Model version", r.model_version.clone()),
         ];
+        page.metrics.extend(sensor_check(&r));
         match &r.fit {
             Some(f) => {
                 page.fit = vec![
@@ -794,6 +796,35 @@ pub async fn trial(
         page.warnings.extend(r.warnings.iter().cloned());
     }
     Ok(render(&page))
+}
+
+/// The back model a result used and, for a trial with back sensors, the sensor check
+/// (docs/model.md#sensor-gain), in words.
+fn sensor_check(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
+    use crate::model::back::BackModel;
+    let mut out = vec![item(
+        "Back model",
+        match r.back_model {
+            BackModel::Anchored => "averages the load's weight over a stride",
+            BackModel::Thesis => "the thesis's, not anchored at the load's weight",
+        },
+    )
+    .help("weight-anchor")];
+    if let Some(g) = r.sensor_gain {
+        let verdict = if (0.9..=1.1).contains(&g) {
+            "within 0.90 to 1.10: the sensors read the load's weight"
+        } else {
+            "outside 0.90 to 1.10: check the sensors (see the notes below)"
+        };
+        out.push(
+            item(
+                "Sensor check (measured mean ÷ the load's weight)",
+                format!("{g:.2}, {verdict}"),
+            )
+            .help("weight-anchor"),
+        );
+    }
+    out
 }
 
 /// `/breeds`: every breed model and the horses of the breed.

@@ -165,3 +165,33 @@ async fn the_horse_list_and_the_horse_page_show_each_horses_bands_among_the_herd
     assert!(html.contains("by dynamic load factor"), "{html}");
     assert_plain(&html);
 }
+
+#[tokio::test]
+async fn a_trial_whose_sensors_read_30_percent_low_shows_the_sensor_check_and_what_to_look_at() {
+    let app = TestApp::new().await;
+    let id = app.horse("Low sensors", "Quarter Horse", 480.0).await;
+    let mut p = horseback::synth::SynthParams::new(21, "Quarter Horse", 480.0);
+    p.noise_n = 1.0;
+    p.sensor_gain = 0.7;
+    let csv = horseback::synth::generate(&p).expect("synthetic trial").to_csv();
+    let a = app
+        .body(
+            axum::http::Method::POST,
+            &format!("/api/v1/horses/{id}/trials"),
+            "text/csv",
+            csv.into_bytes(),
+        )
+        .await;
+    assert_eq!(a.status, 202, "{}", a.text());
+    let trial = a.json()["trial_id"].as_str().expect("the trial's id").to_string();
+    app.run_jobs().await;
+    let html = page(&app.get(&format!("/trials/{trial}")).await, 200);
+    for needle in [
+        "Sensor check (measured mean ÷ the load&#39;s weight)",
+        "0.70, outside 0.90 to 1.10",
+        "averages the load&#39;s weight over a stride",
+        "area factor",
+    ] {
+        assert!(html.contains(needle) || html.contains(&needle.replace("&#39;", "'")), "lacks {needle:?}:\n{html}");
+    }
+}
