@@ -431,7 +431,7 @@ impl Figure {
             .unwrap_or_default();
         let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + SUBTITLE_PX * 1.3 * subtitle.len() as f64;
         // A strip above the frame for the strike labels.
-        y += 8.0 + FONT_PX * 1.3;
+        y += 12.0 + FONT_PX * 1.3;
         let plot_top = y;
         let plot_bottom = plot_top + PLOT_HEIGHT;
         let legend_top = plot_bottom + 50.0;
@@ -626,12 +626,14 @@ impl Figure {
         x_of: &dyn Fn(f64) -> f64,
     ) {
         let (top, bottom) = (l.plot_top, l.plot_bottom);
-        let label_y = top - 6.0;
+        // Labels sit above the markers (a 7-unit triangle on the frame's top edge).
+        let label_y = top - 11.0;
         svg.push_str("<g class=\"strikes\" fill=\"#444444\">\n");
         let _ = writeln!(
             svg,
-            r#"<path d="M {x:.1} {top:.1} l -5 -7 h 10 z"/><text x="{x:.1}" y="{label_y:.1}" dx="0" text-anchor="start" class="fore-strike">Fore strike</text>"#,
+            r#"<path d="M {x:.1} {top:.1} l -5 -7 h 10 z"/><text x="{lx:.1}" y="{label_y:.1}" text-anchor="start" class="fore-strike">Fore strike</text>"#,
             x = x_of(0.0),
+            lx = x_of(0.0) - 5.0,
         );
         if let Some(h) = self.marks.hind_strike_pct.filter(|h| h.is_finite()) {
             let x = x_of(h.rem_euclid(100.0));

@@ -1,8 +1,9 @@
 //! The staff pages in a real browser: headless Chromium driven over WebDriver
 //! (chromedriver, through `fantoccini`) against the real binary. A new user's path: add a
 //! horse, upload a synthetic trial through the form, watch it finish, see its plot, run a
-//! match and open the top horse. Screenshots of the main pages, at desktop width and at
-//! 360 px, go to `target/e2e-screenshots/`.
+//! match and open the top horse. Screenshots of the main pages, at 1280 px and at 390 px
+//! (a phone), go to `target/e2e-screenshots/`: among them the horse page and its plot, the
+//! glossary (`/help`) and the HTML 404 page.
 //!
 //! Needs Debian's `chromium` and `chromium-driver` (`/usr/bin/chromium`,
 //! `/usr/bin/chromedriver`). Without them the test says so and passes, unless
@@ -111,6 +112,16 @@ async fn fill(c: &Client, id: &str, text: &str) {
         .unwrap_or_else(|e| panic!("no input #{id}: {e}"));
     e.clear().await.expect("clear");
     e.send_keys(text).await.expect("type");
+}
+
+/// Scroll the first element matching `css` to the top of the window.
+async fn scroll_to(c: &Client, css: &str) {
+    c.execute(
+        "const e = document.querySelector(arguments[0]); if (e) e.scrollIntoView(true);",
+        vec![json!(css)],
+    )
+    .await
+    .expect("scroll");
 }
 
 async fn path(c: &Client) -> String {
@@ -348,6 +359,8 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     }
     assert!(wait_images(&c).await >= 1, "the prediction plot loaded");
     shot(&c, "horse").await;
+    scroll_to(&c, "figure.plot").await;
+    shot(&c, "horse-plot").await;
 
     // 6. Match a rider and open the top horse.
     click_through(
@@ -359,6 +372,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     .await;
     fill(&c, "rider_mass_kg", "60").await;
     fill(&c, "peak_force_n_min", "100").await;
+    // Stella has trials of one side only, so her soundness is not known: allow that.
+    let sound = c.find(Locator::Id("require_sound")).await.expect("the soundness rule");
+    if sound.is_selected().await.expect("checked?") {
+        sound.click().await.expect("untick");
+    }
     click_through(
         &c,
         c.find(Locator::Css("form.form button[type=submit]"))
@@ -380,13 +398,40 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "horses").await;
     c.goto(&format!("{base}/breeds")).await.expect("breeds");
     shot(&c, "breeds").await;
-    c.set_window_size(360, 900).await.expect("a 360 px window");
+    c.goto(&format!("{base}/help")).await.expect("help");
+    assert_eq!(
+        c.find(Locator::Css("h1")).await.expect("h1").text().await.expect("text"),
+        "What the words mean"
+    );
+    shot(&c, "help").await;
+    c.goto(&format!("{base}/help#dlf")).await.expect("help#dlf");
+    shot(&c, "help-dlf").await;
+    c.goto(&format!("{base}/no/such/page")).await.expect("a missing page");
+    assert_eq!(
+        c.find(Locator::Css("h1")).await.expect("h1").text().await.expect("text"),
+        "Page not found",
+        "a browser gets the HTML 404"
+    );
+    shot(&c, "not-found").await;
+
+    // 8. A phone, 390 px wide: nothing overflows, and the plots' text is about 11 px.
+    c.set_window_size(390, 900).await.expect("a 390 px window");
+    let inner = c
+        .execute("return window.innerWidth;", vec![])
+        .await
+        .expect("measure")
+        .as_i64()
+        .unwrap_or(0);
     for (page, name) in [
-        ("/horses", "horses-360"),
-        (horse_path.as_str(), "horse-360"),
-        ("/match?rider_mass_kg=60", "match-360"),
+        ("/horses", "horses-390"),
+        (horse_path.as_str(), "horse-390"),
+        ("/match?rider_mass_kg=60", "match-390"),
+        ("/help", "help-390"),
+        ("/no/such/page", "not-found-390"),
+        ("/breeds", "breeds-390"),
     ] {
         c.goto(&format!("{base}{page}")).await.expect("open");
+        wait_images(&c).await;
         let overflow = c
             .execute(
                 "return document.documentElement.scrollWidth - window.innerWidth;",
@@ -396,9 +441,25 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             .expect("measure");
         assert!(
             overflow.as_i64().unwrap_or(0) <= 1,
-            "{page} is wider than 360 px by {overflow}"
+            "{page} is wider than {inner} px by {overflow}"
         );
+        // A plot's text is 16 of its 520 units: shown this wide, how many pixels.
+        let text_px = c
+            .execute(
+                "const i = document.querySelector('figure.plot img'); \
+                 return i ? i.getBoundingClientRect().width * 16 / 520 : null;",
+                vec![],
+            )
+            .await
+            .expect("measure");
+        if let Some(px) = text_px.as_f64() {
+            assert!(px >= 10.9, "{page}: the plot's text is {px:.1} px at {inner} px");
+        }
         shot(&c, name).await;
+        if page == horse_path.as_str() {
+            scroll_to(&c, "figure.plot").await;
+            shot(&c, "horse-plot-390").await;
+        }
     }
     c.close().await.expect("end the session");
     drop(driver);
