@@ -925,7 +925,7 @@ fn match_row(
         confidence_note: view::sentence(&m.confidence_note),
         bands,
         plot: format!(
-            "/horses/{}/prediction/plot.svg?rider_mass_kg={}&y_max={}",
+            "/api/v1/horses/{}/prediction/plot.svg?rider_mass_kg={}&y_max={}",
             m.horse.id,
             rider_mass_kg,
             (y_max_n * 1.1).ceil()

@@ -96,6 +96,16 @@ async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
         .collect();
     assert_eq!(axes.len(), 1, "{axes:?}");
     assert_eq!(html.matches("plot.svg?rider_mass_kg=45").count(), 6);
+    // And the plots are there to be shown.
+    let src = html
+        .split("src=\"")
+        .find(|s| s.starts_with("/api/v1/horses/") && s.contains("plot.svg"))
+        .and_then(|s| s.split('"').next())
+        .expect("a plot")
+        .replace("&#38;", "&");
+    let svg = app.get(&src).await;
+    assert_eq!(svg.status, 200, "{src}: {}", svg.text());
+    assert!(svg.text().contains("<svg"), "{src}");
     assert_plain(&html);
 }
 

@@ -837,6 +837,12 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         (format!("/jobs/{job}"), 200),
         ("/breeds".into(), 200),
         ("/help".into(), 200),
+        ("/match".into(), 200),
+        ("/match?rider_mass_kg=45".into(), 200),
+        ("/match?form=match&rider_mass_kg=45&intensity=gentle".into(), 200),
+        ("/match?form=match&rider_mass_kg=45&exclude_demo=on".into(), 200),
+        ("/match?rider_mass_kg=45&horse_height_m_max=1.0".into(), 200),
+        ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
     ];
     for h in horses["items"].as_array().expect("items") {
