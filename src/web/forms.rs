@@ -802,12 +802,15 @@ pub async fn matching(
                     .enumerate()
                     .map(|(i, m)| match_row(i + 1, m, herd, mass.unwrap_or(0.0), y_max))
                     .collect();
+                // "Soundness: soundness unknown: …" says it twice: the rule's name goes
+                // first only when the reason does not start with it.
                 let reason_words = |r: crate::model::matching::Reason| {
-                    format!(
-                        "{}: {}",
-                        view::criterion_words(r.criterion),
+                    let name = view::criterion_words(r.criterion);
+                    if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
                         view::sentence(&r.message)
-                    )
+                    } else {
+                        format!("{name}: {}", view::sentence(&r.message))
+                    }
                 };
                 page.excluded_total = r.excluded.total;
                 page.excluded_counts = r

@@ -390,6 +390,8 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         .expect("a ranked horse");
     assert_eq!(top.text().await.expect("text"), "Stella");
     shot(&c, "match").await;
+    scroll_to(&c, "#ranked-h").await;
+    shot(&c, "match-results").await;
     click_through(&c, top).await;
     assert_eq!(path(&c).await, horse_path);
 
@@ -459,6 +461,12 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         if page == horse_path.as_str() {
             scroll_to(&c, "figure.plot").await;
             shot(&c, "horse-plot-390").await;
+        }
+        if page.starts_with("/match") {
+            // Stella's soundness is unknown (one side), so by default none passes: the
+            // page names the nearest horse and the rule that keeps it out.
+            scroll_to(&c, "#ranked-h").await;
+            shot(&c, "match-results-390").await;
         }
     }
     c.close().await.expect("end the session");
