@@ -109,7 +109,7 @@ pub struct HorseSummary {
     pub trials: TrialCounts,
     /// Null until a prediction exists.
     pub prediction: Option<PredictionBrief>,
-    /// The larger of the fore and hind GRF symmetry indices, % (MODEL.md §9), where
+    /// The larger of the fore and hind GRF symmetry indices, % (docs/model.md#profile-metrics), where
     /// processed trials of both sides exist; null otherwise.
     pub symmetry_index: Option<f64>,
 }

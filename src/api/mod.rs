@@ -59,7 +59,7 @@ pub const BODY_LIMIT_BYTES: usize = crate::ingest::MAX_UPLOAD_BYTES + (1 << 20);
     ),
     tags(
         (name = "horses", description = "Horses and their summaries"),
-        (name = "trials", description = "Trial uploads (TRIAL_FORMAT.md), their processing and results"),
+        (name = "trials", description = "Trial uploads (docs/trial-format.md), their processing and results"),
         (name = "jobs", description = "The persistent job queue"),
         (name = "predictions", description = "Predicted back forces, breed models and horse-rider matching"),
         (name = "model", description = "Stateless model operations, for researchers, scripts and checks"),

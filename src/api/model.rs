@@ -13,7 +13,7 @@ use crate::requests::fit::{FitRequest, FitResponse};
 use crate::requests::inverse_dynamics::{InverseDynamicsRequest, InverseDynamicsResponse};
 use crate::requests::simulate::{SimulateRequest, SimulateResponse};
 
-/// The back force for one stride of joint forces and given coefficients (MODEL.md §5).
+/// The back force for one stride of joint forces and given coefficients (docs/model.md#back-model).
 #[utoipa::path(
     post, path = "/api/v1/simulate", tag = "model",
     request_body = SimulateRequestDoc,
@@ -31,7 +31,7 @@ pub async fn simulate(
     Ok(Json(crate::requests::simulate::simulate(req)?))
 }
 
-/// Fit the eight coefficients to a measured back force (MODEL.md §7).
+/// Fit the eight coefficients to a measured back force (docs/model.md#fitting).
 #[utoipa::path(
     post, path = "/api/v1/fit", tag = "model",
     request_body = FitRequestDoc,
@@ -48,7 +48,7 @@ pub async fn fit(ApiJson(req): ApiJson<FitRequest>) -> Result<Json<FitResponse>,
     Ok(Json(result))
 }
 
-/// Joint forces and moments of any planar chain (MODEL.md §2-3).
+/// Joint forces and moments of any planar chain (docs/model.md#kinematics).
 #[utoipa::path(
     post, path = "/api/v1/inverse-dynamics", tag = "model",
     request_body = InverseDynamicsRequestDoc,

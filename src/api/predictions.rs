@@ -1,4 +1,4 @@
-//! Predictions, breed models and horse–rider matching (API.md "Predictions and breeds",
+//! Predictions, breed models and horse–rider matching (docs/api.md#predictions, #breeds,
 //! "Matching"): read the predictions the workers stored ([`crate::jobs::on_horse_changed`])
 //! and run the pure model on them.
 
@@ -86,13 +86,13 @@ fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
 pub struct PredictionAnswer {
     #[serde(flatten)]
     pub prediction: Prediction,
-    /// The profile and its peak and range for `rider_mass_kg` (MODEL.md §9: the forces
+    /// The profile and its peak and range for `rider_mass_kg` (docs/model.md#rider-scaling: the forces
     /// scale linearly with the load; `assumption` says so).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rider_profile: Option<RiderProfile>,
 }
 
-/// A horse's predicted back force (MODEL.md §8), and with `rider_mass_kg` its profile for
+/// A horse's predicted back force (docs/model.md#predictions), and with `rider_mass_kg` its profile for
 /// that rider (§9).
 #[utoipa::path(
     get, path = "/api/v1/horses/{id}/prediction", tag = "predictions",
@@ -211,7 +211,7 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
     Ok(Json(models))
 }
 
-/// Rank the stored horses for a rider (API.md "Matching").
+/// Rank the stored horses for a rider (docs/api.md#matching).
 #[utoipa::path(
     post, path = "/api/v1/matches", tag = "predictions",
     request_body = MatchRequest,

@@ -39,7 +39,7 @@ pub struct ProblemItemDoc {
     pub message: String,
 }
 
-/// The eight back-model coefficients: springs in N/m, dampers in N·s/m (MODEL.md §5).
+/// The eight back-model coefficients: springs in N/m, dampers in N·s/m (docs/model.md#back-model).
 #[derive(ToSchema, serde::Serialize)]
 #[schema(as = Coefficients)]
 pub struct CoefficientsDoc {
@@ -76,7 +76,7 @@ pub struct BoundsDoc {
     pub upper: CoefficientsDoc,
 }
 
-/// Metrics of a back-force profile over one stride (MODEL.md §9).
+/// Metrics of a back-force profile over one stride (docs/model.md#profile-metrics).
 #[derive(ToSchema, serde::Serialize)]
 #[schema(as = ProfileMetrics)]
 pub struct ProfileMetricsDoc {
@@ -94,7 +94,7 @@ pub struct ProfileMetricsDoc {
     pub peaks: u64,
 }
 
-/// A fit of the coefficients to a measured back force (MODEL.md §7).
+/// A fit of the coefficients to a measured back force (docs/model.md#fitting).
 #[derive(ToSchema, serde::Serialize)]
 #[schema(as = FitResult)]
 pub struct FitResultDoc {
@@ -117,15 +117,15 @@ pub struct FitResultDoc {
     pub back_force_n: Option<Vec<f64>>,
     /// Coefficients that ended on a bound (no standard error).
     pub at_bound: Vec<String>,
-    /// The back model fitted (MODEL.md 5a).
+    /// The back model fitted (docs/model.md#weight-anchor).
     pub back_model: BackModelDoc,
-    /// `mean(measured) / (load_kg · 9.80665)` (MODEL.md 6): 1 for sensors that read the
+    /// `mean(measured) / (load_kg · 9.80665)` (docs/model.md#sensor-gain): 1 for sensors that read the
     /// load's weight; outside 0.9–1.1 a trial gets a warning. The anchored fit divides the
     /// measured series by it. Absent when no load is known.
     pub sensor_gain: Option<f64>,
 }
 
-/// The back model (MODEL.md 5a): `anchored` (the default) moves the thesis model's stride
+/// The back model (docs/model.md#weight-anchor): `anchored` (the default) moves the thesis model's stride
 /// mean to the load's weight, `F = m_load·g + f_back − mean(f_back)`; `thesis` is the
 /// thesis's model as published (its mean is free, so a peak below the load's weight can
 /// come out).
@@ -236,7 +236,7 @@ pub enum ConditionDoc {
     Loaded,
 }
 
-/// Trial metadata with the defaults of TRIAL_FORMAT.md applied.
+/// Trial metadata with the defaults of docs/trial-format.md#metadata applied.
 #[derive(ToSchema, serde::Serialize)]
 #[schema(as = TrialMetadata)]
 pub struct MetadataDoc {
@@ -322,7 +322,7 @@ pub struct FitRequestDoc {
     pub measured_back_force_n: Vec<f64>,
     pub bounds: Option<BoundsDoc>,
     /// Default `anchored`: the measured series is divided by its sensor gain and fitted
-    /// about its mean (MODEL.md 5a, 6, 7).
+    /// about its mean (docs/model.md#weight-anchor, #sensor-gain, #fitting).
     pub back_model: Option<BackModelDoc>,
     /// The load on the back during the measurement, kg; default 12.
     pub load_kg: Option<f64>,
@@ -422,11 +422,11 @@ pub struct InverseDynamicsResponseDoc {
     pub notes: Vec<String>,
 }
 
-/// A trial upload as JSON (TRIAL_FORMAT.md): metadata and named columns.
+/// A trial upload as JSON (docs/trial-format.md): metadata and named columns.
 #[derive(ToSchema, serde::Serialize)]
 #[schema(as = TrialUploadJson)]
 pub struct TrialUploadJsonDoc {
-    /// Metadata fields (TRIAL_FORMAT.md, "Metadata").
+    /// Metadata fields (docs/trial-format.md#metadata).
     pub metadata: Option<BTreeMap<String, serde_json::Value>>,
     /// Column name → one value per sample.
     pub columns: BTreeMap<String, Vec<Option<f64>>>,
@@ -454,161 +454,6 @@ pub struct TrialUploadFormDoc {
     pub marker_map: Option<String>,
     /// `full` or `approximate`.
     pub model: Option<String>,
-    /// `anchored` (default) or `thesis` (MODEL.md 5a).
+    /// `anchored` (default) or `thesis` (docs/model.md#weight-anchor).
     pub back_model: Option<String>,
-}
-
-/// Where a prediction came from (MODEL.md §8), best first.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = PredictionSource)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictionSourceDoc {
-    Fitted,
-    BreedMass,
-    BreedTemplate,
-}
-
-/// A target range; either end may be open.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = TargetRange)]
-pub struct TargetRangeDoc {
-    pub min: Option<f64>,
-    pub max: Option<f64>,
-}
-
-/// The rider.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Rider)]
-pub struct RiderDoc {
-    /// Body mass, kg, in (0, 250].
-    #[schema(exclusive_minimum = 0.0, maximum = 250.0)]
-    pub mass_kg: f64,
-    /// Height, m; recorded, not used in the ranking.
-    pub height_m: Option<f64>,
-}
-
-/// What the rider's therapy needs. Forces are for this rider (MODEL.md §9). Soft targets
-/// rank; `horse_height_m`, `max_load_ratio`, `breeds`, `require_sound` and `sources` exclude.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Needs)]
-pub struct NeedsDoc {
-    pub peak_force_n: Option<TargetRangeDoc>,
-    pub dynamic_load_factor: Option<TargetRangeDoc>,
-    pub range_n: Option<TargetRangeDoc>,
-    pub stride_frequency_hz: Option<TargetRangeDoc>,
-    pub horse_height_m: Option<TargetRangeDoc>,
-    /// Largest rider mass / horse mass, in (0, 1]; default 0.20.
-    #[schema(exclusive_minimum = 0.0, maximum = 1.0)]
-    pub max_load_ratio: Option<f64>,
-    pub breeds: Option<Vec<String>>,
-    /// Exclude horses whose GRF symmetry index is above 5 %; default true.
-    pub require_sound: Option<bool>,
-    pub sources: Option<Vec<PredictionSourceDoc>>,
-}
-
-/// `POST /matches` body.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = MatchRequest)]
-pub struct MatchRequestDoc {
-    pub rider: RiderDoc,
-    pub needs: Option<NeedsDoc>,
-    /// Ranked horses to return, 1..=500; default 50.
-    #[schema(minimum = 1, maximum = 500)]
-    pub limit: Option<u32>,
-}
-
-/// A matching criterion.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Criterion)]
-#[serde(rename_all = "snake_case")]
-pub enum CriterionDoc {
-    Prediction,
-    LoadRatio,
-    Breed,
-    Source,
-    Soundness,
-    HorseHeightM,
-    PeakForceN,
-    RangeN,
-    DynamicLoadFactor,
-    StrideFrequencyHz,
-}
-
-/// One criterion checked for a horse.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Check)]
-pub struct CheckDoc {
-    pub criterion: CriterionDoc,
-    /// Hard criteria exclude; soft ones rank.
-    pub hard: bool,
-    /// The horse's value (for the rider, for forces); `null` when unknown.
-    pub value: Option<f64>,
-    pub target: TargetRangeDoc,
-    /// `null`: could not be checked (the value is unknown).
-    pub pass: Option<bool>,
-    /// The criterion's contribution to the score (0 for hard criteria).
-    pub share: f64,
-    pub note: Option<String>,
-}
-
-/// A horse in a ranking.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = HorseRef)]
-pub struct HorseRefDoc {
-    pub id: String,
-    pub name: String,
-    pub breed: String,
-    pub mass_kg: f64,
-    pub height_m: Option<f64>,
-}
-
-/// A horse's predicted figures for this rider (MODEL.md §9).
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = RiderNumbers)]
-pub struct RiderNumbersDoc {
-    pub peak_force_n: f64,
-    pub range_n: f64,
-    pub dynamic_load_factor: f64,
-    pub stride_frequency_hz: f64,
-}
-
-/// One ranked horse.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = MatchItem)]
-pub struct MatchItemDoc {
-    pub horse: HorseRefDoc,
-    /// In [0, 1].
-    pub score: f64,
-    pub predicted: RiderNumbersDoc,
-    pub checks: Vec<CheckDoc>,
-    pub source: PredictionSourceDoc,
-}
-
-/// Why a horse was excluded.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Reason)]
-pub struct ReasonDoc {
-    pub criterion: CriterionDoc,
-    pub message: String,
-}
-
-/// An excluded horse and every hard criterion it fails.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = Excluded)]
-pub struct ExcludedDoc {
-    pub horse_id: String,
-    pub name: String,
-    pub reasons: Vec<ReasonDoc>,
-}
-
-/// `POST /matches` answer: the best matches first, every excluded horse with its reasons.
-#[derive(ToSchema, serde::Serialize)]
-#[schema(as = MatchResponse)]
-pub struct MatchResponseDoc {
-    pub items: Vec<MatchItemDoc>,
-    /// Horses that passed every hard criterion; `items` holds the first `limit`.
-    pub ranked_total: u64,
-    pub excluded: Vec<ExcludedDoc>,
-    /// The linear-scaling assumption behind the rider's forces.
-    pub assumption: String,
 }

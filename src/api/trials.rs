@@ -105,12 +105,12 @@ pub struct TrialResults {
     pub body_mass_kg: f64,
     /// The load on the back, kg (given, or the thesis's 12 kg).
     pub load_kg: f64,
-    /// The back model of the metrics and the modelled series (MODEL.md 5a): `anchored`
+    /// The back model of the metrics and the modelled series (docs/model.md#weight-anchor): `anchored`
     /// (the default) or `thesis`.
     #[schema(value_type = super::schemas::BackModelDoc)]
     pub back_model: serde_json::Value,
     /// The back sensors' gain, `mean(S_total) / (load_kg · 9.80665)` over the stride
-    /// (MODEL.md 6), for a trial with back sensors; 1 when they read the load's weight.
+    /// (docs/model.md#sensor-gain), for a trial with back sensors; 1 when they read the load's weight.
     /// Outside 0.9–1.1 `warnings` says what to check.
     pub sensor_gain: Option<f64>,
     #[schema(value_type = PeaksDoc)]
@@ -285,7 +285,7 @@ fn validate(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Validated, Api
     let mut warnings = trial.warnings.clone();
     match precheck(&trial, &upload.options.process(mass_kg, breed)) {
         Ok(w) => warnings = w,
-        // Stored, and refused with this reason when processed (TRIAL_FORMAT.md: "another gait
+        // Stored, and refused with this reason when processed (docs/trial-format.md#metadata: "another gait
         // is stored and refused for modelling with a clear reason").
         Err(ProcessError::Refused(reason)) => {
             warnings.push(format!("the model will refuse this trial: {reason}"))
@@ -331,7 +331,7 @@ pub async fn accept_upload(
     if upload.bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(ApiError::field(
             "file",
-            "the upload is empty: send a trial file (TRIAL_FORMAT.md)",
+            "the upload is empty: send a trial file (docs/trial-format.md)",
         ));
     }
     let sha = sha256_hex(&upload.bytes);
@@ -551,7 +551,7 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
             }
             None => {
                 return Err(ApiError::unsupported_media_type(format!(
-                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data (TRIAL_FORMAT.md)"
+                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data (docs/trial-format.md)"
                 )))
             }
         };
@@ -572,7 +572,7 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
     post, path = "/api/v1/horses/{id}/trials", tag = "trials",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("side" = Option<String>, Query, description = "Metadata (TRIAL_FORMAT.md): `left` or `right`"),
+        ("side" = Option<String>, Query, description = "Metadata (docs/trial-format.md): `left` or `right`"),
         ("gait" = Option<String>, Query, description = "Metadata: only `walk` is modelled"),
         ("speed_m_s" = Option<f64>, Query, description = "Metadata: walking speed, m/s"),
         ("condition" = Option<String>, Query, description = "Metadata: `unloaded`, `surcingle` or `loaded`"),
@@ -585,12 +585,12 @@ pub(crate) async fn read_upload(state: &AppState, query: QueryMap, req: Request)
         ("notes" = Option<String>, Query, description = "Metadata: free text"),
         ("marker_map" = Option<String>, Query, description = "JSON object: upload marker name → landmark name"),
         ("model" = Option<String>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
-        ("back_model" = Option<String>, Query, description = "`anchored` (default: the back force averages the load's weight, MODEL.md 5a) or `thesis` (the thesis's model as published)"),
+        ("back_model" = Option<String>, Query, description = "`anchored` (default: the back force averages the load's weight, docs/model.md#weight-anchor) or `thesis` (the thesis's model as published)"),
         ("file_name" = Option<String>, Query, description = "A name for a CSV, JSON or C3D body (a form's file part has its own)"),
         ("axes" = Option<String>, Query, description = "C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default), `y,z`, `-x,y`"),
         ("travel" = Option<String>, Query, description = "C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto` (default: from the markers)"),
     ),
-    request_body(description = "The trial (TRIAL_FORMAT.md), as CSV, JSON, a C3D file (`application/octet-stream` or `application/x-c3d`; README \"C3D import\"), or a form with a `file` (a `.c3d` file name or C3D bytes are read as C3D) and metadata fields",
+    request_body(description = "The trial (docs/trial-format.md), as CSV, JSON, a C3D file (`application/octet-stream` or `application/x-c3d`; README \"C3D import\"), or a form with a `file` (a `.c3d` file name or C3D bytes are read as C3D) and metadata fields",
         content(
             (String = "text/csv"),
             (C3dBodyDoc = "application/octet-stream"),

@@ -252,7 +252,7 @@ pub struct Criteria {
     pub exclude_demo: bool,
 }
 
-/// The predicted figures for this rider (MODEL.md §9; linear in the load).
+/// The predicted figures for this rider (docs/model.md#profile-metrics; linear in the load).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RiderNumbers {
     /// `DLF · m_r · g`, N.

@@ -460,7 +460,7 @@ pub fn model_for<'m>(breed: &str, models: &'m [BreedModel]) -> std::borrow::Cow<
         .unwrap_or_else(|| std::borrow::Cow::Owned(thesis_model(&key, breed, 0)))
 }
 
-/// Where a prediction's profile came from (MODEL.md §8), best first.
+/// Where a prediction's profile came from (docs/model.md#predictions), best first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictionSource {
@@ -1063,7 +1063,7 @@ fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<Strin
         ));
     }
     a.push("the back-force model's output (m) is read as the force under the load on the back, in N, as the thesis does".to_string());
-    a.push("weight anchor (a departure from the thesis, MODEL.md 5a): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
+    a.push("weight anchor (a departure from the thesis, docs/model.md#weight-anchor): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
     a
 }
 

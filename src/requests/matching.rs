@@ -52,7 +52,7 @@ pub struct TargetIn {
     pub max: Option<f64>,
 }
 
-/// What the rider's therapy needs. Forces are for this rider (MODEL.md §9).
+/// What the rider's therapy needs. Forces are for this rider (docs/model.md#profile-metrics).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Needs {
@@ -85,7 +85,7 @@ pub struct Needs {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sources: Option<Vec<PredictionSource>>,
     /// A preset for the dynamic load factor: the herd band's range (the lower, middle or
-    /// upper third of the herd, MODEL.md §9). An explicit `dynamic_load_factor` wins.
+    /// upper third of the herd, docs/model.md#profile-metrics). An explicit `dynamic_load_factor` wins.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub intensity: Option<Intensity>,
     /// Leave out the demo set's horses; default false (they are marked in every answer).

@@ -759,7 +759,14 @@ pub async fn trial(
             Some(f) => {
                 page.fit = vec![
                     item("Correlation r", format!("{:.3}", f.r)).help("fit"),
-                    item("p-value", format!("{:.2e}", f.p_value)),
+                    item(
+                        "Chance the match is a fluke (p-value)",
+                        if f.p_value < 0.001 {
+                            "less than 1 in 1,000".to_string()
+                        } else {
+                            format!("{:.3}", f.p_value)
+                        },
+                    ),
                     item("Typical difference (RMSE)", format!("{:.1} N", f.rmse_n)).help("fit"),
                     item("Peak error", format!("{:.1} N", f.peak_error_n)),
                     item(
