@@ -17,13 +17,15 @@
 //! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) as JSON
 //!   types with their validation.
 //! - [`synth`]: realistic synthetic walk trials with known ground truth.
+//! - [`plot`]: the SVG plots of profiles and trials, for the API's `plot.svg` answers and the
+//!   pages alike.
 //! - [`db`]: every SQL statement: horses, trials, results, jobs, predictions, tokens, backup.
 //! - [`jobs`]: the persistent worker pool that processes trials and recomputes predictions.
 //! - [`api`]: the HTTP boundary: state, routes and the OpenAPI document, problem+json errors,
 //!   extractors, middleware and the `/api/v1` handlers.
 //! - [`auth`]: roles, the rule table, tokens and web sessions, the authentication middleware,
 //!   `/api/v1/tokens` and the login page.
-//! - [`web`]: the server-rendered pages for centre staff and the SVG plots.
+//! - [`web`]: the server-rendered pages for centre staff.
 //! - [`demo`]: the demo set loaded into an empty database (the thesis's seven horses).
 //! - [`server`]: `horseback serve`: start-up, migrations, workers, the demo load and a
 //!   graceful shutdown.
@@ -39,6 +41,7 @@ pub mod ingest;
 pub mod jobs;
 pub mod model;
 pub mod pipeline;
+pub mod plot;
 pub mod problem;
 pub mod requests;
 pub mod server;

@@ -15,7 +15,7 @@ use super::AppState;
 use crate::db;
 use crate::model::prediction::{breed_models, rider_profile, BreedModel, Prediction, RiderProfile};
 use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
-use crate::web::plot::{parse_y_max, profile_plot_svg, Marks};
+use crate::plot::{parse_y_max, profile_plot_svg, Marks};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiError> {

@@ -26,7 +26,7 @@ use crate::ingest::{parse_c3d, parse_csv, parse_json, MAX_UPLOAD_BYTES};
 use crate::jobs::TrialOptions;
 use crate::pipeline::{precheck, ModelKind, ProcessError, Series};
 use crate::problem::Problem;
-use crate::web::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
+use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
 
 /// Query parameters and form fields of an upload that are options of the request, not
 /// trial metadata; everything else goes to ingest as metadata (which names any unknown one).

@@ -51,7 +51,7 @@ pub struct HelpPage {
 
 /// `/help`: what the words and numbers on the pages mean.
 pub async fn help(principal: Option<Extension<Principal>>) -> Response {
-    let g = super::plot::STANDARD_GRAVITY_M_S2;
+    let g = crate::plot::STANDARD_GRAVITY_M_S2;
     render(&HelpPage {
         chrome: Chrome::new(&principal, "help"),
         sound_si_pct: crate::model::prediction::SOUND_SI_PCT,

@@ -17,7 +17,6 @@
 pub mod forms;
 pub mod help;
 pub mod pages;
-pub mod plot;
 pub mod view;
 pub mod words;
 

@@ -966,7 +966,7 @@ pub async fn breeds(
             });
         }
     }
-    let axis_note = match crate::web::plot::nice_ceiling(top_n) {
+    let axis_note = match crate::plot::nice_ceiling(top_n) {
         Some(y_max) => {
             for p in breeds.iter_mut().flat_map(|b| b.plots.iter_mut()) {
                 p.src = format!("/api/v1/horses/{}/prediction/plot.svg?y_max={y_max}", p.id);

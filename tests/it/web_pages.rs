@@ -1026,7 +1026,7 @@ async fn the_plots_titles_fit_their_width_and_the_load_weight_and_strikes_are_dr
                 .expect("a font size");
             let bold = n.ancestors().any(|a| a.attribute("font-weight") == Some("bold"));
             let text = n.text().unwrap_or("");
-            let w = horseback::web::plot::text_width(text, size, bold);
+            let w = horseback::plot::text_width(text, size, bold);
             assert!(w <= width, "{uri}: “{text}” is about {w:.0} wide in {width}");
             assert!(size / width * 360.0 >= 11.0, "{uri}: “{text}” under 11 px on a phone");
         }

@@ -1,0 +1,176 @@
+//! The `process_trial` job: one stored upload parsed again and run through the model
+//! ([`crate::pipeline::process`]) off the async threads, its result stored in one short
+//! transaction; and, at start, the reprocessing of trials that another model version stored.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use sqlx::SqlitePool;
+use tracing::{error, info, warn};
+
+use super::{db_failure, Failure, Queue};
+use crate::db;
+use crate::db::jobs::Claimed;
+use crate::db::trials::{Format, Work};
+use crate::ingest::{parse_csv, parse_json, IngestOptions};
+use crate::model::back::BackModel;
+use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
+
+/// The job kind that runs one trial through the model.
+pub const PROCESS_TRIAL: &str = "process_trial";
+
+/// Options stored with a trial that are not its metadata: how to read and model it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialOptions {
+    /// Upload marker name → model landmark name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub marker_map: BTreeMap<String, String>,
+    /// Back-model inputs; `None`: full when the trial has markers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelKind>,
+    /// The back model (docs/model.md#weight-anchor); `None`: the default, anchored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub back_model: Option<BackModel>,
+}
+
+impl TrialOptions {
+    pub fn ingest(&self) -> IngestOptions {
+        IngestOptions {
+            marker_map: self.marker_map.clone(),
+        }
+    }
+
+    /// The processing options for a horse of `mass_kg` and `breed`.
+    pub fn process(&self, mass_kg: f64, breed: &str) -> ProcessOptions {
+        let mut opts = ProcessOptions::new(mass_kg);
+        opts.breed = Some(breed.to_string());
+        opts.model = self.model;
+        opts.back_model = self.back_model.unwrap_or_default();
+        opts
+    }
+}
+
+/// Queue a reprocess of every trial whose stored result was made by another model version
+/// (its fit, series and metrics would differ now); returns how many were queued. The old
+/// result stays readable until the new one replaces it; the trial jobs run before the
+/// prediction recompute, and each queues its breed's recompute when it is stored. Stops
+/// early, leaving the rest for the next start, when the queue is full.
+pub async fn reprocess_stale_trials(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+    let stale = db::results::stale_trials(db, crate::model::MODEL_VERSION).await?;
+    let mut queued = 0;
+    for id in &stale {
+        match db::trials::requeue(db, id, queue.config.max_attempts, queue.config.queue_limit).await? {
+            db::trials::Requeued::Queued { .. } => queued += 1,
+            db::trials::Requeued::QueueFull => {
+                warn!(left = stale.len() - queued, "the queue is full: the remaining stale trials are reprocessed at a later start");
+                break;
+            }
+            db::trials::Requeued::AlreadyActive { .. } | db::trials::Requeued::NotFound => {}
+        }
+    }
+    if queued > 0 {
+        info!(trials = queued, model_version = crate::model::MODEL_VERSION, "trials stored by another model version are queued for reprocessing");
+        queue.wake();
+    }
+    Ok(queued)
+}
+
+/// Process a trial; `Ok(Some(breed_key))` (its horse's) when the result was stored, `Ok(None)` when the
+/// worker no longer held the job.
+pub(super) async fn process_trial(
+    db: &SqlitePool,
+    queue: &Queue,
+    job: &Claimed,
+    trial_id: &str,
+) -> Result<Option<String>, Failure> {
+    let worker = queue.instance.as_str();
+    let work = match db::trials::work(db, trial_id).await {
+        Ok(Some(w)) => w,
+        Ok(None) => return Ok(None),
+        Err(e) => return Err(db_failure("loading the trial", e)),
+    };
+    let _ = db::jobs::set_progress(db, &job.id, worker, 0.1).await;
+    let (breed_key, mass_kg) = (
+        crate::model::reference::breed_key(&work.breed),
+        work.mass_kg,
+    );
+    let started = Instant::now();
+    let computed = tokio::task::spawn_blocking(move || compute(&work)).await;
+    queue
+        .outcomes
+        .compute_us
+        .fetch_add(started.elapsed().as_micros() as u64, Ordering::Relaxed);
+    let result = match computed {
+        Ok(Ok(r)) => r,
+        Ok(Err(reason)) => return Err(Failure::Final(reason)),
+        Err(join) => {
+            error!(error = %join, "processing the trial panicked");
+            return Err(Failure::Final(
+                "processing this trial hit an internal error (logged); reprocess it after an upgrade".to_string(),
+            ));
+        }
+    };
+    let _ = db::jobs::set_progress(db, &job.id, worker, 0.9).await;
+    // The computation is done: retry a busy write a few times here rather than redo it.
+    let mut tries = 0;
+    loop {
+        match db::results::store(db, job, worker, trial_id, mass_kg, &result).await {
+            Ok(true) => return Ok(Some(breed_key)),
+            Ok(false) => return Ok(None),
+            Err(e) if db::is_transient(&e) && tries < 3 => {
+                tries += 1;
+                tokio::time::sleep(Duration::from_millis(100 << tries)).await;
+            }
+            Err(e) => return Err(db_failure("storing the result", e)),
+        }
+    }
+}
+
+/// Parse the stored upload and run the model (blocking: call off the async threads).
+fn compute(work: &Work) -> Result<TrialResult, String> {
+    let options: TrialOptions = serde_json::from_value(work.options.clone())
+        .map_err(|e| format!("the trial's stored options are unreadable: {e}"))?;
+    let ingest = options.ingest();
+    let trial = match Format::parse(&work.format) {
+        Some(Format::Csv) => parse_csv(&work.raw, &work.metadata_fields, &ingest),
+        Some(Format::Json) => parse_json(&work.raw, &work.metadata_fields, &ingest),
+        Some(Format::C3d) => crate::ingest::parse_c3d(&work.raw, &work.metadata_fields, &ingest),
+        None => return Err(format!("unknown stored format `{}`", work.format)),
+    }
+    .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
+    process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stored_options_round_trip_and_default_to_nothing() {
+        let o: TrialOptions = serde_json::from_value(serde_json::json!({})).expect("empty");
+        assert_eq!(o, TrialOptions::default());
+        let o = TrialOptions {
+            marker_map: [("LF_hoof".to_string(), "fore_coffin".to_string())].into(),
+            model: Some(ModelKind::Approximate),
+            back_model: Some(BackModel::Thesis),
+        };
+        let back: TrialOptions =
+            serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
+        assert_eq!(back, o);
+        assert_eq!(
+            o.process(500.0, "Arabian").model,
+            Some(ModelKind::Approximate)
+        );
+        assert_eq!(o.process(500.0, "Arabian").back_model, BackModel::Thesis);
+        assert_eq!(
+            TrialOptions::default().process(500.0, "Arabian").back_model,
+            BackModel::Anchored
+        );
+        assert_eq!(
+            serde_json::to_value(&o).expect("ser")["back_model"],
+            serde_json::json!("thesis")
+        );
+    }
+}
