@@ -161,6 +161,7 @@ pub async fn horses(
         if !keep {
             continue;
         }
+        let bands = c.and_then(|c| candidates.bands_of(c));
         let t = &h.trials;
         let mut trials = format!("{} done", t.done);
         for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
@@ -188,12 +189,8 @@ pub async fn horses(
             },
             trials,
             demo: h.demo,
-            dlf_band: c
-                .and_then(|c| candidates.bands_of(c))
-                .map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
-            range_band: c
-                .and_then(|c| candidates.bands_of(c))
-                .map_or("–".into(), |b| b.range.word().to_string()),
+            dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
+            range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
             id: h.id,
         });
     }

@@ -265,13 +265,29 @@ impl TestApp {
         a.json()["id"].as_str().expect("an id").to_string()
     }
 
-    /// Upload one synthetic trial of one side for `horse` (back sensors when `sensors`)
-    /// and run the jobs it queues.
+    /// A fresh service with the demo set loaded and processed.
+    pub async fn demo() -> TestApp {
+        let app = TestApp::new().await;
+        horseback::server::load_demo(&app.state)
+            .await
+            .expect("load the demo");
+        app.run_jobs().await;
+        app
+    }
+
+    /// Upload one synthetic trial of one side for `horse` (back sensors when `sensors`,
+    /// light noise) and run the jobs it queues.
     pub async fn upload_synth(&self, horse: &str, seed: u64, breed: &str, mass_kg: f64, sensors: bool) {
         let mut p = SynthParams::new(seed, breed, mass_kg);
         p.noise_n = 1.0;
         p.sensors = sensors;
-        let csv = generate(&p).expect("synthetic trial").to_csv();
+        self.upload_generated(horse, &p).await;
+    }
+
+    /// Upload the synthetic trial `p` describes for `horse` as CSV, run the jobs it queues,
+    /// and return the trial's id.
+    pub async fn upload_generated(&self, horse: &str, p: &SynthParams) -> String {
+        let csv = generate(p).expect("synthetic trial").to_csv();
         let a = self
             .body(
                 Method::POST,
@@ -281,7 +297,9 @@ impl TestApp {
             )
             .await;
         assert_eq!(a.status, StatusCode::ACCEPTED, "{}", a.text());
+        let id = a.json()["trial_id"].as_str().expect("the trial's id").to_string();
         self.run_jobs().await;
+        id
     }
 
     /// Run every runnable job (trials, then the prediction recomputes they queue); returns

@@ -7,15 +7,6 @@ use serde_json::{json, Value};
 
 use super::api_helpers::TestApp;
 
-async fn demo() -> TestApp {
-    let app = TestApp::new().await;
-    horseback::server::load_demo(&app.state)
-        .await
-        .expect("load the demo");
-    app.run_jobs().await;
-    app
-}
-
 async fn matches(app: &TestApp, req: Value) -> Value {
     let a = app.post_json("/api/v1/matches", &req).await;
     assert_eq!(a.status, 200, "{}", a.text());
@@ -58,7 +49,7 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 
 #[tokio::test]
 async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_prediction() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     assert_eq!(dlfs.len(), 7);
     let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
@@ -89,7 +80,7 @@ async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_pr
 
 #[tokio::test]
 async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_explicit_target_wins() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     let (q1, q2) = (quantile(&dlfs, 1.0 / 3.0), quantile(&dlfs, 2.0 / 3.0));
     for (word, lo, hi) in [
@@ -159,7 +150,7 @@ async fn an_intensity_preset_needs_three_horses_to_band_and_says_so() {
 
 #[tokio::test]
 async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_required_with_what_to_record() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let one_side = app.horse("One side", "Quarter Horse", 470.0).await;
     app.upload_synth(&one_side, 11, "Quarter Horse", 470.0, true).await;
     let r = matches(&app, json!({"rider": {"mass_kg": 45}, "needs": {}})).await;
@@ -197,7 +188,7 @@ async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_requir
 
 #[tokio::test]
 async fn demo_horses_are_marked_in_every_answer_and_can_be_left_out() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {}})).await;
     assert_eq!(items(&r).len(), 6);
     for i in items(&r) {
@@ -221,7 +212,7 @@ async fn demo_horses_are_marked_in_every_answer_and_can_be_left_out() {
 
 #[tokio::test]
 async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     // No trial: its prediction is its breed's template.
     let t = app.horse("Template", "Thoroughbred", 500.0).await;
     app.run_jobs().await;
@@ -242,7 +233,7 @@ async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
 
 #[tokio::test]
 async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_it_breaks() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     // 200 kg is above a fifth of every demo horse's mass, and no horse is at most 1 m tall.
     let r = matches(&app, json!({"rider": {"mass_kg": 200}, "needs": {"horse_height_m": {"max": 1.0}}})).await;
     assert!(items(&r).is_empty(), "{r}");
@@ -275,7 +266,7 @@ async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_
 
 #[tokio::test]
 async fn the_excluded_horses_are_all_counted_and_the_first_excluded_limit_listed() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let r = matches(&app, json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 2})).await;
     let total = r["excluded"]["total"].as_u64().unwrap();
     assert_eq!(total + r["ranked_total"].as_u64().unwrap(), 7, "{r}");
@@ -293,7 +284,7 @@ async fn the_excluded_horses_are_all_counted_and_the_first_excluded_limit_listed
 
 #[tokio::test]
 async fn a_horse_that_misses_a_target_by_a_hair_says_misses_and_never_scores_one() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     // A DLF ceiling just below the herd's lowest: every horse misses it, by a hair for
     // the lowest.

@@ -6,15 +6,6 @@ use serde_json::{json, Value};
 use super::api_helpers::TestApp;
 
 /// The demo set, loaded and processed.
-async fn demo() -> TestApp {
-    let app = TestApp::new().await;
-    horseback::server::load_demo(&app.state)
-        .await
-        .expect("load the demo");
-    app.run_jobs().await;
-    app
-}
-
 /// The id of the demo horse of `breed_key` and `mass_kg` (Table 1 of the thesis).
 async fn demo_id(app: &TestApp, breed_key: &str, mass_kg: f64) -> String {
     let horses = app.get("/api/v1/horses?limit=500").await.json();
@@ -39,7 +30,7 @@ fn ranked(r: &Value) -> Vec<String> {
 
 #[tokio::test]
 async fn every_demo_horse_gets_a_fitted_prediction_and_a_summary() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let horses = app.get("/api/v1/horses?limit=500").await.json();
     let items = horses["items"].as_array().expect("items");
     assert_eq!(items.len(), 7);
@@ -160,7 +151,7 @@ async fn a_horse_with_nothing_to_predict_from_is_a_404_with_a_reason() {
 
 #[tokio::test]
 async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let paso = demo_id(&app, "paso_fino", 368.0).await;
     let lame = demo_id(&app, "thoroughbred", 431.0).await;
 
@@ -283,33 +274,6 @@ fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
     assert!(r["assumption"].is_string(), "{r}");
 }
 
-/// Upload a synthetic trial (no back sensors when `sensors` is false) and process it.
-async fn upload_synth(
-    app: &TestApp,
-    horse: &str,
-    seed: u64,
-    breed: &str,
-    mass_kg: f64,
-    sensors: bool,
-) {
-    let mut p = horseback::synth::SynthParams::new(seed, breed, mass_kg);
-    p.noise_n = 1.0;
-    p.sensors = sensors;
-    let csv = horseback::synth::generate(&p)
-        .expect("synthetic trial")
-        .to_csv();
-    let a = app
-        .body(
-            axum::http::Method::POST,
-            &format!("/api/v1/horses/{horse}/trials"),
-            "text/csv",
-            csv.into_bytes(),
-        )
-        .await;
-    assert_eq!(a.status, 202, "{}", a.text());
-    app.run_jobs().await;
-}
-
 async fn prediction(app: &TestApp, id: &str) -> Value {
     let a = app.get(&format!("/api/v1/horses/{id}/prediction")).await;
     assert_eq!(a.status, 200, "{}", a.text());
@@ -327,9 +291,9 @@ fn breed<'a>(breeds: &'a Value, key: &str) -> &'a Value {
 
 #[tokio::test]
 async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and_mass() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let id = app.horse("Sensorless", "Quarter Horse", 480.0).await;
-    upload_synth(&app, &id, 77, "Quarter Horse", 480.0, false).await;
+    app.upload_synth(&id, 77, "Quarter Horse", 480.0, false).await;
     let p = prediction(&app, &id).await;
     assert_eq!(p["source"], "breed_mass", "{p}");
     assert_eq!(p["breed_model"]["breed_key"], "quarter_horse", "{p}");
@@ -353,7 +317,7 @@ async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and
 
 #[tokio::test]
 async fn editing_or_deleting_a_horse_recomputes_the_predictions_and_breed_models() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let template = app.horse("Newcomer", "Quarter Horse", 500.0).await;
     app.run_jobs().await;
     let before = prediction(&app, &template).await;
@@ -443,7 +407,7 @@ async fn a_burst_of_changes_to_one_breed_queues_one_recompute() {
 
 #[tokio::test]
 async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let id = demo_id(&app, "paso_fino", 368.0).await;
     let base = prediction(&app, &id).await;
     let a = app
@@ -505,7 +469,7 @@ async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
 
 #[tokio::test]
 async fn matching_sees_a_horse_change_at_once() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let paso = demo_id(&app, "paso_fino", 368.0).await;
     let req = json!({"rider": {"mass_kg": 60}, "needs": {"horse_height_m": {"max": 1.7}, "require_sound": false}});
     let r = app.post_json("/api/v1/matches", &req).await.json();
@@ -527,7 +491,7 @@ async fn matching_sees_a_horse_change_at_once() {
 
 #[tokio::test]
 async fn a_recompute_larger_than_one_chunk_predicts_every_horse() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let n = horseback::jobs::RECOMPUTE_CHUNK + 20;
     for i in 0..n {
         app.horse(&format!("Arab {i}"), "Arab", 400.0 + (i % 50) as f64)
@@ -552,7 +516,7 @@ async fn a_recompute_larger_than_one_chunk_predicts_every_horse() {
 
 #[tokio::test]
 async fn a_result_stored_without_its_prediction_input_is_filled_in_and_predicts_the_same() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let id = demo_id(&app, "paso_fino", 368.0).await;
     let before = prediction(&app, &id).await;
     let inputs = || async {
@@ -597,7 +561,7 @@ async fn a_start_queues_a_full_recompute_only_when_the_stored_predictions_are_st
     use horseback::db::predictions::stale;
     use horseback::jobs::recompute_if_stale;
     use horseback::model::MODEL_VERSION;
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let (db, queue) = (&app.state.db, &app.state.queue);
     assert!(!stale(db, MODEL_VERSION).await.expect("check"));
     assert!(!recompute_if_stale(db, queue).await.expect("check"));

@@ -4,15 +4,6 @@
 
 use super::api_helpers::{Answer, TestApp};
 
-async fn demo() -> TestApp {
-    let app = TestApp::new().await;
-    horseback::server::load_demo(&app.state)
-        .await
-        .expect("load the demo");
-    app.run_jobs().await;
-    app
-}
-
 fn page(a: &Answer, status: u16) -> String {
     assert_eq!(a.status.as_u16(), status, "{}", a.text());
     assert!(
@@ -74,7 +65,7 @@ fn visible_text(html: &str) -> String {
 
 #[tokio::test]
 async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
     for needle in [
         "among these 7 horses",
@@ -111,7 +102,7 @@ async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
 
 #[tokio::test]
 async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let html = page(
         &app.get("/match?form=match&rider_mass_kg=45&intensity=gentle").await,
         200,
@@ -130,7 +121,7 @@ async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
 
 #[tokio::test]
 async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps_each_out() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let html = page(&app.get("/match?rider_mass_kg=45&horse_height_m_max=1.0").await, 200);
     assert!(html.contains("No horse passes every rule"), "{html}");
     assert!(html.contains("These come nearest"), "{html}");
@@ -146,7 +137,7 @@ async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps
 
 #[tokio::test]
 async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let html = page(&app.get("/match?form=match&rider_mass_kg=45&exclude_demo=on").await, 200);
     assert!(html.contains("Demo horse: 7 horses"), "{html}");
     assert!(html.contains("too few to say which are gentle"), "{html}");
@@ -157,7 +148,7 @@ async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
 
 #[tokio::test]
 async fn the_horse_list_and_the_horse_page_show_each_horses_bands_among_the_herd() {
-    let app = demo().await;
+    let app = TestApp::demo().await;
     let html = page(&app.get("/horses").await, 200);
     assert!(html.contains("lowest, middle and highest third of these 7 horses"), "{html}");
     let bands = ["gentle by load factor", "moderate by load factor", "strong by load factor"];
@@ -183,18 +174,7 @@ async fn a_trial_whose_sensors_read_30_percent_low_shows_the_sensor_check_and_wh
     let mut p = horseback::synth::SynthParams::new(21, "Quarter Horse", 480.0);
     p.noise_n = 1.0;
     p.sensor_gain = 0.7;
-    let csv = horseback::synth::generate(&p).expect("synthetic trial").to_csv();
-    let a = app
-        .body(
-            axum::http::Method::POST,
-            &format!("/api/v1/horses/{id}/trials"),
-            "text/csv",
-            csv.into_bytes(),
-        )
-        .await;
-    assert_eq!(a.status, 202, "{}", a.text());
-    let trial = a.json()["trial_id"].as_str().expect("the trial's id").to_string();
-    app.run_jobs().await;
+    let trial = app.upload_generated(&id, &p).await;
     let html = page(&app.get(&format!("/trials/{trial}")).await, 200);
     for needle in [
         "Sensor check (measured mean ÷ the load&#39;s weight)",
