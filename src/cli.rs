@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use serde::Serialize;
 
-use crate::ingest::{parse_c3d, parse_csv, parse_json, IngestOptions, Side};
+use crate::ingest::{Format, IngestOptions, Side};
 use crate::model::back::{BackModel, Coefficients};
 use crate::model::segments::SegmentTable;
 use crate::pipeline::{process, ModelKind, ProcessOptions};
@@ -411,15 +411,9 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
                     CliError::Input(format!("--marker-map must be a JSON object of upload name → landmark name: {e}"))
                 })?;
             }
-            let is_json = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
-            let is_c3d = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
-            let trial = if is_c3d {
-                parse_c3d(&bytes, &meta, &options)
-            } else if is_json {
-                parse_json(&bytes, &meta, &options)
-            } else {
-                parse_csv(&bytes, &meta, &options)
-            }
+            // By the file's name, else its first bytes, as a form's file part is told.
+            let format = Format::of_part(None, file.file_name().and_then(|n| n.to_str()), &bytes);
+            let trial = crate::ingest::parse(format, &bytes, &meta, &options)
             .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
             let mut opts = ProcessOptions::new(mass_kg);
             opts.breed = breed;

@@ -33,10 +33,12 @@
 #![forbid(unsafe_code)]
 
 pub mod api;
+pub mod app;
 pub mod auth;
 pub mod cli;
 pub mod db;
 pub mod demo;
+pub mod http;
 pub mod ingest;
 pub mod jobs;
 pub mod model;
@@ -44,6 +46,9 @@ pub mod pipeline;
 pub mod plot;
 pub mod problem;
 pub mod requests;
+pub mod router;
 pub mod server;
+pub mod service;
 pub mod synth;
+pub mod telemetry;
 pub mod web;

@@ -14,11 +14,11 @@ use anyhow::Context;
 use tokio::net::TcpListener;
 use tracing::{error, info, warn};
 
-use crate::api::trials::{accept_upload, Accepted, Upload};
-use crate::api::{ApiConfig, App, AppState};
+use crate::app::{ApiConfig, App, AppState};
 use crate::db;
 use crate::db::horses::NewHorse;
-use crate::db::trials::Format;
+use crate::ingest::Format;
+use crate::service::intake::{self, Accepted, Upload};
 use crate::jobs::{self, Queue, QueueConfig, WorkerPool};
 
 /// Everything `serve` needs to know.
@@ -168,7 +168,7 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     announce_access(&config.auth, first_admin.as_deref(), addr);
 
     let shutdown_state = state.clone();
-    axum::serve(listener, crate::api::app(state.clone()))
+    axum::serve(listener, crate::router::app(state.clone()))
         .with_graceful_shutdown(async move {
             shutdown_signal().await;
             info!("stopping: no new requests or jobs; finishing those running");
@@ -267,7 +267,7 @@ pub async fn load_demo(app: &App) -> anyhow::Result<usize> {
                 fields: t.metadata.into_iter().collect(),
                 options: Default::default(),
             };
-            match accept_upload(app, &horse.id, upload).await {
+            match intake::accept(&app.db, &app.queue, &horse, upload).await {
                 Ok(Accepted::Created { .. }) | Ok(Accepted::Duplicate { .. }) => {}
                 Err(e) => {
                     warn!(horse = %h.name, file = %t.file_name, error = %e, "a demo trial was rejected")

@@ -4,85 +4,16 @@ use axum::extract::{Path, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::app::AppState;
-use super::error::ApiError;
-use super::extract::{parse_id, ApiJson, QueryMap};
+use crate::app::AppState;
 use crate::db;
-use crate::db::horses::{HorseChanges, HorseFilter, NewHorse};
+use crate::db::horses::HorseFilter;
+use crate::http::extract::{parse_id, ApiJson, QueryMap};
+use crate::http::ApiError;
 use crate::model::reference::breed_key;
-use crate::problem::Problem;
-
-/// Bounds on a horse's record, each with its reason.
-pub mod bounds {
-    /// Body mass, kg: above 0 (a mass of 0 divides the model's scaling), at most 1500 (the
-    /// heaviest draught horses weigh about 1,200 kg).
-    pub const MASS_KG: (f64, f64) = (0.0, 1500.0);
-    /// Height at the withers, m: above 0, at most 2.5 (the tallest recorded horse was 2.2 m).
-    pub const HEIGHT_M: (f64, f64) = (0.0, 2.5);
-    /// Age, years: 0 to 60 (the oldest recorded horse lived to 62).
-    pub const AGE_YEARS: (f64, f64) = (0.0, 60.0);
-    pub const NAME_CHARS: usize = 200;
-    pub const BREED_CHARS: usize = 100;
-    pub const SEX_CHARS: usize = 50;
-    pub const NOTES_CHARS: usize = 10_000;
-}
-
-/// `POST /horses` body.
-#[derive(Debug, Clone, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CreateHorse {
-    pub name: String,
-    /// Free text, stored with a normalised key (`Quarter Horse` → `quarter_horse`).
-    pub breed: String,
-    /// Body mass, kg, in (0, 1500].
-    pub mass_kg: f64,
-    /// Height at the withers, m, in (0, 2.5].
-    pub height_m: Option<f64>,
-    /// Age, years, in [0, 60].
-    pub age_years: Option<f64>,
-    /// `mare`, `gelding`, `stallion`, … (free text).
-    pub sex: Option<String>,
-    pub notes: Option<String>,
-}
-
-/// `PATCH /horses/{id}` body: the fields to change; `null` clears an optional field.
-#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct UpdateHorse {
-    /// Required fields cannot be cleared: `null` is a 422.
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
-    pub name: Option<Option<String>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
-    pub breed: Option<Option<String>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
-    pub mass_kg: Option<Option<f64>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
-    pub height_m: Option<Option<f64>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
-    pub age_years: Option<Option<f64>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
-    pub sex: Option<Option<String>>,
-    #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
-    pub notes: Option<Option<String>>,
-}
-
-/// A field that is present (`Some`), maybe as `null` (`Some(None)`); absent is `None` by
-/// `#[serde(default)]`.
-fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
-    d: D,
-) -> Result<Option<Option<T>>, D::Error> {
-    Option::<T>::deserialize(d).map(Some)
-}
+use crate::service::horses::{self, CreateHorse, UpdateHorse};
 
 /// Trial counts by status.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -200,150 +131,6 @@ pub struct HorsePage {
     pub next: Option<String>,
 }
 
-fn problem(field: &str, message: String) -> Problem {
-    Problem {
-        field: Some(field.to_string()),
-        column: None,
-        line: None,
-        message,
-    }
-}
-
-fn check_range(
-    field: &str,
-    v: f64,
-    (low, high): (f64, f64),
-    low_open: bool,
-    unit: &str,
-    out: &mut Vec<Problem>,
-) {
-    let ok = v.is_finite() && (if low_open { v > low } else { v >= low }) && v <= high;
-    if !ok {
-        let open = if low_open { "(" } else { "[" };
-        out.push(problem(
-            field,
-            format!("{v} {unit} is out of range: give a value in {open}{low}, {high}] {unit}"),
-        ));
-    }
-}
-
-fn check_text(field: &str, v: &str, max: usize, required: bool, out: &mut Vec<Problem>) {
-    if required && v.trim().is_empty() {
-        out.push(problem(field, format!("`{field}` must not be empty")));
-    } else if v.chars().count() > max {
-        out.push(problem(
-            field,
-            format!("`{field}` is longer than {max} characters"),
-        ));
-    }
-}
-
-fn check_breed(v: &str, out: &mut Vec<Problem>) {
-    check_text("breed", v, bounds::BREED_CHARS, true, out);
-    if !v.trim().is_empty() && breed_key(v).is_empty() {
-        out.push(problem(
-            "breed",
-            format!("`{v}` has no letter or digit to make a breed key from"),
-        ));
-    }
-}
-
-fn clean(v: Option<String>) -> Option<String> {
-    v.map(|s| s.trim().to_string()).filter(|s| !s.is_empty())
-}
-
-fn invalid(problems: Vec<Problem>) -> ApiError {
-    crate::problem::InvalidInput { problems }.into()
-}
-
-impl CreateHorse {
-    /// Check every field at once.
-    pub fn validate(self) -> Result<NewHorse, ApiError> {
-        let mut p = Vec::new();
-        check_text("name", &self.name, bounds::NAME_CHARS, true, &mut p);
-        check_breed(&self.breed, &mut p);
-        check_range("mass_kg", self.mass_kg, bounds::MASS_KG, true, "kg", &mut p);
-        if let Some(h) = self.height_m {
-            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
-        }
-        if let Some(a) = self.age_years {
-            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
-        }
-        if let Some(s) = &self.sex {
-            check_text("sex", s, bounds::SEX_CHARS, false, &mut p);
-        }
-        if let Some(n) = &self.notes {
-            check_text("notes", n, bounds::NOTES_CHARS, false, &mut p);
-        }
-        if !p.is_empty() {
-            return Err(invalid(p));
-        }
-        Ok(NewHorse {
-            name: self.name.trim().to_string(),
-            breed: self.breed.trim().to_string(),
-            mass_kg: self.mass_kg,
-            height_m: self.height_m,
-            age_years: self.age_years,
-            sex: clean(self.sex),
-            notes: clean(self.notes),
-            demo: false,
-        })
-    }
-}
-
-impl UpdateHorse {
-    pub fn validate(self) -> Result<HorseChanges, ApiError> {
-        let mut p = Vec::new();
-        for (field, cleared) in [
-            ("name", self.name == Some(None)),
-            ("breed", self.breed == Some(None)),
-            ("mass_kg", self.mass_kg == Some(None)),
-        ] {
-            if cleared {
-                p.push(problem(
-                    field,
-                    format!(
-                        "`{field}` is required and cannot be cleared: give a value or leave it out"
-                    ),
-                ));
-            }
-        }
-        if let Some(Some(n)) = &self.name {
-            check_text("name", n, bounds::NAME_CHARS, true, &mut p);
-        }
-        if let Some(Some(b)) = &self.breed {
-            check_breed(b, &mut p);
-        }
-        if let Some(Some(m)) = self.mass_kg {
-            check_range("mass_kg", m, bounds::MASS_KG, true, "kg", &mut p);
-        }
-        if let Some(Some(h)) = self.height_m {
-            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
-        }
-        if let Some(Some(a)) = self.age_years {
-            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
-        }
-        if let Some(Some(s)) = &self.sex {
-            check_text("sex", s, bounds::SEX_CHARS, false, &mut p);
-        }
-        if let Some(Some(n)) = &self.notes {
-            check_text("notes", n, bounds::NOTES_CHARS, false, &mut p);
-        }
-        if !p.is_empty() {
-            return Err(invalid(p));
-        }
-        Ok(HorseChanges {
-            name: self.name.flatten().map(|s| s.trim().to_string()),
-            breed: self.breed.flatten().map(|s| s.trim().to_string()),
-            mass_kg: self.mass_kg.flatten(),
-            height_m: self.height_m,
-            age_years: self.age_years,
-            sex: self.sex.map(clean),
-            notes: self.notes.map(clean),
-        })
-    }
-}
-
 /// Where a horse lives.
 pub fn horse_location(id: &str) -> String {
     format!("/api/v1/horses/{id}")
@@ -363,10 +150,7 @@ pub async fn create_horse(
     State(state): State<AppState>,
     ApiJson(body): ApiJson<CreateHorse>,
 ) -> Result<Response, ApiError> {
-    let new = body.validate()?;
-    let horse = db::horses::insert(&state.db, &new).await?;
-    // A new horse gets a breed-template prediction, when trials exist (a queued recompute).
-    crate::jobs::on_horse_changed(&state.db, &state.queue, &[horse.breed_key.clone()]).await;
+    let horse = horses::create(&state.db, &state.queue, body).await?;
     let location = horse_location(&horse.id);
     let horse = Horse::load(&state, horse).await?;
     Ok((
@@ -434,7 +218,7 @@ pub async fn find_horse(
 }
 
 pub(crate) fn no_horse(id: &str) -> ApiError {
-    ApiError::not_found(format!("there is no horse `{id}`"))
+    crate::service::ServiceError::no_horse(id).into()
 }
 
 /// Change some of a horse's fields.
@@ -454,17 +238,7 @@ pub async fn update_horse(
     ApiJson(body): ApiJson<UpdateHorse>,
 ) -> Result<Json<Horse>, ApiError> {
     let id = parse_id(&id, "horse")?;
-    let changes = body.validate()?;
-    let before = db::horses::find(&state.db, &id).await?.ok_or_else(|| no_horse(&id))?;
-    let horse = db::horses::update(&state.db, &id, &changes)
-        .await?
-        .ok_or_else(|| no_horse(&id))?;
-    // Its old and new breed (when it changed): mass, breed and height feed predictions.
-    let mut breeds = vec![horse.breed_key.clone()];
-    if before.breed_key != horse.breed_key {
-        breeds.push(before.breed_key);
-    }
-    crate::jobs::on_horse_changed(&state.db, &state.queue, &breeds).await;
+    let horse = horses::update(&state.db, &state.queue, &id, body).await?;
     Ok(Json(Horse::load(&state, horse).await?))
 }
 
@@ -482,13 +256,6 @@ pub async fn delete_horse(
     Path(id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
     let id = parse_id(&id, "horse")?;
-    let before = db::horses::find(&state.db, &id).await?;
-    if db::horses::delete(&state.db, &id).await? {
-        // Its trials fed its breed's model and templates: the others' predictions change.
-        let breeds: Vec<String> = before.into_iter().map(|h| h.breed_key).collect();
-        crate::jobs::on_horse_changed(&state.db, &state.queue, &breeds).await;
-        Ok(StatusCode::NO_CONTENT)
-    } else {
-        Err(no_horse(&id))
-    }
+    horses::delete(&state.db, &state.queue, &id).await?;
+    Ok(StatusCode::NO_CONTENT)
 }

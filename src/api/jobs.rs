@@ -5,9 +5,9 @@ use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::app::AppState;
-use super::error::ApiError;
-use super::extract::parse_id;
+use crate::app::AppState;
+use crate::http::ApiError;
+use crate::http::extract::parse_id;
 use super::schemas::ProblemDoc;
 use crate::db;
 

@@ -3,8 +3,8 @@
 
 use axum::Json;
 
-use super::error::ApiError;
-use super::extract::ApiJson;
+use crate::http::ApiError;
+use crate::http::extract::ApiJson;
 use super::schemas::{
     FitRequestDoc, FitResultDoc, InverseDynamicsRequestDoc, InverseDynamicsResponseDoc, ProblemDoc,
     SimulateRequestDoc, SimulateResponseDoc,

@@ -9,8 +9,8 @@ use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::app::AppState;
-use super::error::ApiError;
+use crate::app::AppState;
+use crate::http::ApiError;
 use super::schemas::ProblemDoc;
 use crate::db;
 
@@ -88,7 +88,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
     responses((status = 200, description = "Requests and latency by route and status, queue depth, jobs by status and outcome", content_type = "text/plain", body = String)))]
 pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
     let jobs = db::jobs::counts(&state.db).await?;
-    let text = super::metrics::render(&state.metrics, &state.queue, jobs);
+    let text = crate::telemetry::render(&state.metrics, &state.queue, jobs);
     Ok((
         [(
             header::CONTENT_TYPE,

@@ -7,14 +7,15 @@ use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
-use super::error::ApiError;
-use super::extract::{parse_id, ApiJson, QueryMap};
 use super::horses::no_horse;
 use super::schemas::ProblemDoc;
-use super::AppState;
+use crate::app::AppState;
 use crate::db;
-use crate::model::prediction::{breed_models, rider_profile, BreedModel, Prediction, RiderProfile};
+use crate::http::extract::{parse_id, ApiJson, QueryMap};
+use crate::http::ApiError;
+use crate::model::prediction::{rider_profile, BreedModel, Prediction, RiderProfile};
 use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
+use crate::service::{matching, ServiceError};
 use crate::plot::{parse_y_max, profile_plot_svg, Marks};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
@@ -201,14 +202,7 @@ pub async fn find_prediction_plot(
     )
 )]
 pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<BreedModel>>, ApiError> {
-    let stored = db::predictions::breed_models(&state.db).await?;
-    if !stored.is_empty() {
-        return Ok(Json(stored));
-    }
-    // Nothing recomputed yet (a new database): the models of what is there, computed now.
-    let population = db::predictions::population(&state.db).await?;
-    let models = tokio::task::spawn_blocking(move || breed_models(&population)).await?;
-    Ok(Json(models))
+    Ok(Json(matching::breed_models(&state.db).await?))
 }
 
 /// Rank the stored horses for a rider (docs/api.md#matching).
@@ -226,47 +220,21 @@ pub async fn create_match(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<MatchRequest>,
 ) -> Result<Response, ApiError> {
-    let (candidates, _slot) = match_inputs(&state).await?;
     // Ranked and written to JSON off the async threads: an answer that lists thousands of
     // excluded horses takes a few milliseconds to write.
-    let body = tokio::task::spawn_blocking(move || {
-        let response = run_match(&req, &candidates)?;
+    let body = matching::with_candidates(&state, move |candidates| {
+        let response = run_match(&req, candidates)?;
         let mut body = Vec::with_capacity(
             1024 + 900 * response.items.len() + 160 * response.excluded.horses.len(),
         );
         serde_json::to_writer(&mut body, &response)
-            .map_err(|e| ApiError::internal(format!("writing the match answer: {e}")))?;
-        Ok::<_, ApiError>(body)
+            .map_err(|e| ServiceError::Internal(format!("writing the match answer: {e}")))?;
+        Ok(body)
     })
-    .await??;
+    .await?;
     Ok((
         [(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))],
         body,
     )
         .into_response())
-}
-
-/// The current candidates and a match slot (held while the match runs).
-async fn match_inputs(
-    state: &AppState,
-) -> Result<
-    (
-        std::sync::Arc<crate::model::matching::Candidates>,
-        tokio::sync::SemaphorePermit<'_>,
-    ),
-    ApiError,
-> {
-    let candidates = state.candidates.get(&state.db).await?;
-    let slot = state
-        .match_slots
-        .acquire()
-        .await
-        .map_err(|e| ApiError::internal(format!("the match slots are closed: {e}")))?;
-    Ok((candidates, slot))
-}
-
-/// [`create_match`]'s answer as a value, for the web page.
-pub async fn match_response(state: &AppState, req: MatchRequest) -> Result<MatchResponse, ApiError> {
-    let (candidates, _slot) = match_inputs(&state).await?;
-    Ok(tokio::task::spawn_blocking(move || run_match(&req, &candidates)).await??)
 }

@@ -15,10 +15,6 @@
 //! - Token management: `horseback token create|list|revoke` and, for admins,
 //!   `GET|POST /api/v1/tokens`, `DELETE /api/v1/tokens/{id}` ([`api`]).
 
-pub mod api;
-pub mod middleware;
-pub mod openapi;
-pub mod pages;
 pub mod rules;
 pub mod secret;
 pub mod tokens;
@@ -51,6 +47,15 @@ impl Role {
             Role::Viewer => "viewer",
             Role::Editor => "editor",
             Role::Admin => "admin",
+        }
+    }
+
+    /// What the role may do, in words for the pages ("… who may {this}").
+    pub fn in_words(self) -> &'static str {
+        match self {
+            Role::Viewer => "look at horses and run matches",
+            Role::Editor => "look, run matches, add and change horses and upload trials",
+            Role::Admin => "do everything, including deleting and managing access keys",
         }
     }
 }

@@ -8,33 +8,7 @@ use uuid::Uuid;
 
 use super::{begin_write, now, Page};
 
-/// How the raw bytes of a trial are parsed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Format {
-    Csv,
-    Json,
-    /// A C3D motion-capture/force-plate file (`ingest::parse_c3d`).
-    C3d,
-}
-
-impl Format {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Format::Csv => "csv",
-            Format::Json => "json",
-            Format::C3d => "c3d",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Format> {
-        match s {
-            "csv" => Some(Format::Csv),
-            "json" => Some(Format::Json),
-            "c3d" => Some(Format::C3d),
-            _ => None,
-        }
-    }
-}
+pub use crate::ingest::Format;
 
 /// An upload that passed validation, to store.
 #[derive(Debug, Clone, PartialEq)]

@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 pub mod c3d;
 mod columns;
 mod csv;
+mod format;
 mod json;
 mod metadata;
 mod problems;
@@ -37,6 +38,7 @@ pub use columns::{
     is_landmark, DISPLAY_MARKERS, MAX_GAP_SAMPLES, MIN_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN,
     M_MAX_SPAN, SEGMENT_MARKERS, TIME_STEP_TOLERANCE, TOE_MARKERS,
 };
+pub use format::{Format, C3D_TYPE, C3D_TYPES, CSV_TYPES};
 pub use metadata::{METADATA_FIELDS, PASSTHROUGH_FIELDS};
 pub use problems::MAX_PROBLEMS;
 
@@ -170,6 +172,24 @@ pub use crate::problem::{InvalidInput as IngestError, Problem};
 pub struct IngestOptions {
     /// Upload marker name → model landmark name (e.g. `"LF_hoof"` → `"fore_coffin"`).
     pub marker_map: BTreeMap<String, String>,
+}
+
+/// Parse a trial file of the given format: the one place that chooses the parser. The
+/// upload's validation, the worker that processes a stored trial and the command line all
+/// come through here, so a file reads the same way everywhere. `metadata` holds the
+/// query parameters or form fields (name → raw value), validated here too; for JSON they
+/// override the body's, for C3D they may also carry [`c3d::C3D_OPTIONS`].
+pub fn parse(
+    format: Format,
+    bytes: &[u8],
+    metadata: &BTreeMap<String, String>,
+    options: &IngestOptions,
+) -> Result<Trial, IngestError> {
+    match format {
+        Format::Csv => csv::parse(bytes, metadata, options),
+        Format::Json => json::parse(bytes, metadata, options),
+        Format::C3d => c3d::parse(bytes, metadata, options),
+    }
 }
 
 /// Parse a CSV upload. `metadata` holds the query parameters or form fields

@@ -13,8 +13,8 @@ use tracing::{error, info, warn};
 use super::{db_failure, Failure, Queue};
 use crate::db;
 use crate::db::jobs::Claimed;
-use crate::db::trials::{Format, Work};
-use crate::ingest::{parse_csv, parse_json, IngestOptions};
+use crate::db::trials::Work;
+use crate::ingest::{Format, IngestOptions};
 use crate::model::back::BackModel;
 use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
 
@@ -133,13 +133,10 @@ fn compute(work: &Work) -> Result<TrialResult, String> {
     let options: TrialOptions = serde_json::from_value(work.options.clone())
         .map_err(|e| format!("the trial's stored options are unreadable: {e}"))?;
     let ingest = options.ingest();
-    let trial = match Format::parse(&work.format) {
-        Some(Format::Csv) => parse_csv(&work.raw, &work.metadata_fields, &ingest),
-        Some(Format::Json) => parse_json(&work.raw, &work.metadata_fields, &ingest),
-        Some(Format::C3d) => crate::ingest::parse_c3d(&work.raw, &work.metadata_fields, &ingest),
-        None => return Err(format!("unknown stored format `{}`", work.format)),
-    }
-    .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
+    let format = Format::parse(&work.format)
+        .ok_or_else(|| format!("unknown stored format `{}`", work.format))?;
+    let trial = crate::ingest::parse(format, &work.raw, &work.metadata_fields, &ingest)
+        .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
     process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
 }
 

@@ -15,10 +15,12 @@ use axum::{Extension, Form};
 use super::pages::{db_error, page_id};
 use super::view::{self, input_num, num, Chrome, Field, Kind};
 use super::{render, WebError};
-use crate::api::extract::{ApiJson, QueryMap};
-use crate::api::horses::{CreateHorse, UpdateHorse};
-use crate::api::trials::{accept_upload, read_upload, Accepted};
-use crate::api::{ApiError, AppState};
+use crate::app::AppState;
+use crate::http::extract::QueryMap;
+use crate::http::upload::read_upload;
+use crate::http::ApiError;
+use crate::service::horses::{CreateHorse, UpdateHorse};
+use crate::service::intake::{self, Accepted};
 use crate::auth::{check_csrf, Principal, CSRF_FIELD};
 use crate::db;
 use crate::pipeline::ModelKind;
@@ -47,7 +49,7 @@ fn bound_words(low_open: bool, (low, high): (f64, f64), unit: &str) -> String {
 }
 
 fn horse_fields() -> Vec<Field> {
-    use crate::api::horses::bounds;
+    use crate::service::horses::bounds;
     vec![
         Field::new("name", "Name", Kind::Text).required(),
         Field::new("breed", "Breed", Kind::Text)
@@ -196,7 +198,7 @@ pub async fn create_horse(
     };
     // The API's own checks, so that every problem shows at once.
     if let Err(e) = body.clone().validate() {
-        for p in e.errors {
+        for p in e.problems {
             if !problems.iter().any(|q| q.field == p.field) {
                 problems.push(p);
             }
@@ -206,18 +208,9 @@ pub async fn create_horse(
         let e = ApiError::invalid("the form has problems", problems);
         return horse_form_error(e, chrome, None, "", &values);
     }
-    match crate::api::horses::create_horse(State(state), ApiJson(body)).await {
-        Ok(r) => {
-            let location = r
-                .headers()
-                .get(axum::http::header::LOCATION)
-                .and_then(|v| v.to_str().ok())
-                .and_then(|l| l.rsplit('/').next())
-                .map(|id| format!("/horses/{id}"))
-                .unwrap_or_else(|| "/horses".into());
-            Redirect::to(&location).into_response()
-        }
-        Err(e) => horse_form_error(e, chrome, None, "", &values),
+    match crate::service::horses::create(&state.db, &state.queue, body).await {
+        Ok(horse) => Redirect::to(&format!("/horses/{}", horse.id)).into_response(),
+        Err(e) => horse_form_error(e.into(), chrome, None, "", &values),
     }
 }
 
@@ -294,7 +287,7 @@ pub async fn update_horse(
         notes: Some(text(&values, "notes")),
     };
     if let Err(e) = body.clone().validate() {
-        for p in e.errors {
+        for p in e.problems {
             if !problems.iter().any(|q| q.field == p.field) {
                 problems.push(p);
             }
@@ -304,9 +297,9 @@ pub async fn update_horse(
         let e = ApiError::invalid("the form has problems", problems);
         return Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values));
     }
-    match crate::api::horses::update_horse(State(state), Path(h.id.clone()), ApiJson(body)).await {
+    match crate::service::horses::update(&state.db, &state.queue, &h.id, body).await {
         Ok(_) => Ok(Redirect::to(&format!("/horses/{}", h.id)).into_response()),
-        Err(e) => Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values)),
+        Err(e) => Ok(horse_form_error(e.into(), chrome, Some(&h.id), &h.name, &values)),
     }
 }
 
@@ -470,7 +463,7 @@ pub async fn upload_form(
 }
 
 /// `POST /horses/{id}/upload`: read the form as the API does ([`read_upload`]), check the
-/// CSRF token, accept it through [`accept_upload`], and follow its job; a rejected file
+/// CSRF token, accept it through [`intake::accept`], and follow its job; a rejected file
 /// draws the form again, filled in, with each problem in words.
 pub async fn upload(
     State(state): State<AppState>,
@@ -521,7 +514,7 @@ pub async fn upload(
         return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
     }
     upload.fields.retain(|_, v| !v.trim().is_empty());
-    match accept_upload(&state, &h.id, upload).await {
+    match intake::accept(&state.db, &state.queue, &h, upload).await.map_err(ApiError::from) {
         Ok(Accepted::Created { job_id, .. }) => {
             Ok(Redirect::to(&format!("/jobs/{job_id}")).into_response())
         }
@@ -766,7 +759,7 @@ pub async fn matching(
             excluded_limit: None,
         };
         let outcome = if problems.is_empty() {
-            crate::api::predictions::match_response(&state, req).await
+            crate::service::matching::answer(&state, req).await.map_err(ApiError::from)
         } else {
             Err(ApiError::invalid("the form has problems", problems))
         };

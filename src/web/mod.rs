@@ -1,9 +1,9 @@
-//! Server-rendered output for people: SVG plots ([`plot`]) and the web pages for centre
+//! Server-rendered output for people: the web pages for centre
 //! staff (issue 5): horses, a horse, upload with job progress, a trial, match and breeds,
 //! and the glossary they link their terms to ([`help`], which also draws the HTML 404).
 //!
-//! The pages call the same database and service functions as the JSON API
-//! ([`crate::api`]): nothing here decides anything the API would decide differently.
+//! The pages call the same database functions and use cases ([`crate::service`]) as the
+//! JSON API: nothing here decides anything the API would decide differently.
 //! Templates live in `templates/` and are checked at compile time by askama, which
 //! escapes every value; the only unescaped markup is none (plots are the API's own SVG
 //! endpoints, shown with `<img>`). Every POST form carries the session's CSRF token
@@ -11,11 +11,12 @@
 //! it changes anything. The pages work with JavaScript off; `progress.js` only makes job
 //! progress live (without it the progress page reloads itself).
 //!
-//! [`routes`] is merged into [`crate::api::app`], so the pages run behind the same
-//! middleware stack as the API.
+//! [`routes`] is merged into [`crate::router::app`], so the pages run behind the same
+//! middleware stack as the API. The sign-in and sign-out pages are [`login`].
 
 pub mod forms;
 pub mod help;
+pub mod login;
 pub mod pages;
 pub mod view;
 pub mod words;
@@ -25,7 +26,8 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::get;
 use axum::Router;
 
-use crate::api::{ApiError, AppState};
+use crate::app::AppState;
+use crate::http::ApiError;
 
 /// The embedded stylesheet (one small file, no CDN).
 pub const STYLE_CSS: &str = include_str!("static/style.css");
@@ -36,6 +38,7 @@ pub const PROGRESS_JS: &str = include_str!("static/progress.js");
 /// operations endpoints.
 pub fn routes() -> Router<AppState> {
     Router::new()
+        .merge(login::routes())
         .route("/", get(|| async { Redirect::to("/horses") }))
         .route("/horses", get(pages::horses).post(forms::create_horse))
         .route("/horses/new", get(forms::new_horse))
@@ -145,7 +148,7 @@ impl IntoResponse for WebError {
         if let Some(cause) = self.cause {
             response
                 .extensions_mut()
-                .insert(crate::api::error::InternalCause(cause));
+                .insert(crate::http::error::InternalCause(cause));
         }
         response
     }
@@ -162,7 +165,7 @@ pub fn render<T: askama::Template>(t: &T) -> Response {
             )
                 .into_response();
             r.extensions_mut()
-                .insert(crate::api::error::InternalCause(format!("template: {e}")));
+                .insert(crate::http::error::InternalCause(format!("template: {e}")));
             r
         }
     }

@@ -10,7 +10,7 @@ use axum::Extension;
 
 use super::view::{self, item, num, Chrome, Field, HorseRow, Kind, TrialRow};
 use super::{render, WebError};
-use crate::api::AppState;
+use crate::app::AppState;
 use crate::auth::Principal;
 use crate::db;
 use crate::db::horses::HorseFilter;
@@ -837,9 +837,9 @@ pub async fn breeds(
     principal: MaybePrincipal,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "breeds");
-    let axum::Json(models) = crate::api::predictions::list_breeds(State(state.clone()))
+    let models = crate::service::matching::breed_models(&state.db)
         .await
-        .map_err(|e| WebError::api(e, &chrome))?;
+        .map_err(|e| WebError::api(e.into(), &chrome))?;
     let horses = db::horses::list(
         &state.db,
         &HorseFilter {

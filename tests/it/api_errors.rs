@@ -288,7 +288,7 @@ async fn a_body_over_the_limit_is_a_413_problem_with_or_without_a_length() {
     let app = TestApp::new().await;
     let horse = app.horse("Big", "Quarter Horse", 500.0).await;
     let before = app.fingerprint().await;
-    let big = vec![b'1'; horseback::api::BODY_LIMIT_BYTES + 10];
+    let big = vec![b'1'; horseback::http::BODY_LIMIT_BYTES + 10];
     // With Content-Length (refused before reading) ...
     let req = axum::http::Request::post(format!("/api/v1/horses/{horse}/trials"))
         .header("content-type", "text/csv")

@@ -16,7 +16,8 @@ use std::sync::OnceLock;
 use axum::body::Body;
 use axum::http::{header, Method, Request, StatusCode};
 use axum::Router;
-use horseback::api::{self, ApiConfig, AppState};
+use horseback::app::{ApiConfig, AppState};
+use horseback::router;
 use horseback::auth::{tokens, AuthConfig, Role, SESSION_COOKIE};
 use horseback::jobs::{self, Queue, QueueConfig};
 use horseback::synth::{generate, Platforms, SynthParams};
@@ -128,7 +129,7 @@ impl TestApp {
             .expect("make the test's admin token")
             .token;
         let state = AppState::with_auth(pool, Queue::new(queue), config, auth);
-        let router = api::app(state.clone());
+        let router = router::app(state.clone());
         TestApp {
             state,
             router,
@@ -395,7 +396,7 @@ pub fn multipart(
 /// The OpenAPI document as JSON.
 pub fn openapi_json() -> &'static Value {
     static DOC: OnceLock<Value> = OnceLock::new();
-    DOC.get_or_init(|| serde_json::to_value(api::openapi()).expect("the document serialises"))
+    DOC.get_or_init(|| serde_json::to_value(router::openapi()).expect("the document serialises"))
 }
 
 /// Assert that `value`, answered by `method path_template` with `status`, has the shape

@@ -163,7 +163,7 @@ async fn the_served_openapi_document_is_the_generated_one_and_is_3_1() {
 #[test]
 fn openapi_committed_copy_matches_the_generated_document() {
     let generated =
-        serde_json::to_string_pretty(&horseback::api::openapi()).expect("serialise") + "\n";
+        serde_json::to_string_pretty(&horseback::router::openapi()).expect("serialise") + "\n";
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openapi/openapi.json");
     if std::env::var_os("UPDATE_OPENAPI").is_some() {
         std::fs::create_dir_all(path.parent().expect("parent")).expect("mkdir openapi");
@@ -239,7 +239,7 @@ fn every_operation_documents_its_errors_as_problems() {
 async fn a_request_over_the_timeout_is_a_503_problem() {
     let app = TestApp::with_config(
         horseback::jobs::QueueConfig::default(),
-        horseback::api::ApiConfig {
+        horseback::app::ApiConfig {
             request_timeout: Duration::from_millis(1),
         },
     )

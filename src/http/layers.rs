@@ -9,7 +9,7 @@ use axum::http::{header, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use super::app::AppState;
+use crate::app::AppState;
 use super::error::{problem_response, InternalCause, PROBLEM_JSON};
 
 /// Count the request and its latency under its route pattern.

@@ -3,38 +3,26 @@
 //! `Secure` over https or with `--secure-cookies`), `GET /logout` (a button) and
 //! `POST /logout` (ends the session; CSRF-checked by the layer).
 
+use askama::Template;
 use axum::extract::{Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
-use axum::response::{Html, IntoResponse, Response};
+use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::{Extension, Form, Router};
 use serde::Deserialize;
 
-use super::middleware::session_cookie;
-use super::{tokens, Principal, CSRF_FIELD, SESSION_COOKIE};
-use crate::api::{ApiError, AppState};
+use super::render;
+use super::view::Chrome;
+use crate::app::AppState;
+use crate::auth::{tokens, Principal, CSRF_FIELD, SESSION_COOKIE};
+use crate::http::access::session_cookie;
+use crate::http::ApiError;
 
-/// The routes of this module (merged into `api::app`).
+/// The routes of this module (composed by [`crate::router::app`]).
 pub fn routes() -> Router<AppState> {
     Router::new()
         .route("/login", get(login_page).post(login))
         .route("/logout", get(logout_page).post(logout))
-}
-
-/// Escape text for HTML (element content and quoted attributes).
-pub fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// Where to go after signing in: a path on this site only (no `//host`, no scheme), so
@@ -55,50 +43,48 @@ pub fn safe_next(next: Option<&str>) -> String {
     }
 }
 
-/// A small self-contained page (sign-in, sign-out, refusals).
-pub fn page(title: &str, body: &str) -> String {
-    format!(
-        r#"<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{title} · horseback</title>
-<style>body{{font-family:system-ui,sans-serif;max-width:32rem;margin:3rem auto;padding:0 1rem;line-height:1.5}}
-input[type=password]{{width:100%;padding:.4rem;font-family:monospace}}button{{padding:.4rem 1.2rem;margin-top:.8rem}}
-.error{{color:#a00;font-weight:600}}.note{{color:#555}}</style></head>
-<body><h1>horseback</h1>
-{body}
-</body></html>"#,
-        title = esc(title),
-    )
+/// `templates/login.html`: the sign-in form, the sign-out button, or the notice that
+/// access control is off.
+#[derive(Template)]
+#[template(path = "login.html")]
+struct LoginPage {
+    chrome: Chrome,
+    title: &'static str,
+    auth_off: bool,
+    /// The sign-out form's CSRF token (the sign-out page only).
+    sign_out_csrf: Option<String>,
+    /// Who is signed in: name and what their role may do, in words.
+    who: Option<(String, &'static str)>,
+    next: String,
+    error: Option<&'static str>,
+    csrf_field: &'static str,
 }
 
-fn login_form(next: &str, error: Option<&str>, who: Option<&Principal>) -> String {
-    let mut body = String::new();
-    if let Some(p) = who {
-        body.push_str(&format!(
-            "<p>You are signed in as <b>{}</b> ({}). <a href=\"{}\">Continue</a> or sign in with another token below.</p>\n",
-            esc(&p.name),
-            p.role,
-            esc(next)
-        ));
+impl LoginPage {
+    fn new(title: &'static str, who: Option<&Principal>) -> Self {
+        LoginPage {
+            chrome: Chrome {
+                user: who.map(|p| p.name.clone()),
+                csrf: String::new(),
+                nav: "",
+            },
+            title,
+            auth_off: false,
+            sign_out_csrf: None,
+            who: who.map(|p| (p.name.clone(), p.role.in_words())),
+            next: "/".to_string(),
+            error: None,
+            csrf_field: CSRF_FIELD,
+        }
     }
-    if let Some(e) = error {
-        body.push_str(&format!(
-            "<p class=\"error\" role=\"alert\">{}</p>\n",
-            esc(e)
-        ));
+
+    fn sign_in(next: &str, error: Option<&'static str>, who: Option<&Principal>) -> Self {
+        LoginPage {
+            next: next.to_string(),
+            error,
+            ..LoginPage::new("Sign in", who)
+        }
     }
-    body.push_str(&format!(
-        r#"<form method="post" action="/login">
-<label for="token">Access token</label>
-<input type="password" id="token" name="token" autocomplete="off" required autofocus placeholder="hb_…">
-<input type="hidden" name="next" value="{next}">
-<button type="submit">Sign in</button>
-</form>
-<p class="note">A token comes from an admin (<code>horseback token create --role viewer --name "your name"</code>).
-The first start of the server prints an admin token on its console.</p>"#,
-        next = esc(next)
-    ));
-    page("Sign in", &body)
 }
 
 #[derive(Debug, Deserialize)]
@@ -112,14 +98,13 @@ async fn login_page(
     who: Option<Extension<Principal>>,
 ) -> Response {
     if !state.auth.enabled {
-        return Html(page(
-            "Authentication is off",
-            "<p class=\"error\">Authentication is off (<code>--no-auth</code>): everyone is an admin. Use this for local experiments only.</p><p><a href=\"/\">Continue</a></p>",
-        ))
-        .into_response();
+        return render(&LoginPage {
+            auth_off: true,
+            ..LoginPage::new("Authentication is off", None)
+        });
     }
     let next = safe_next(q.next.as_deref());
-    Html(login_form(&next, None, who.as_ref().map(|e| &e.0))).into_response()
+    render(&LoginPage::sign_in(&next, None, who.as_ref().map(|e| &e.0)))
 }
 
 #[derive(Debug, Deserialize)]
@@ -179,31 +164,25 @@ async fn login(
             )
                 .into_response())
         }
-        None => Ok((
-            StatusCode::UNAUTHORIZED,
-            Html(login_form(
+        None => {
+            let page = LoginPage::sign_in(
                 &next,
-                Some("That token does not sign anyone in: it is mistyped or revoked."),
+                Some("That access key does not sign anyone in: it is mistyped, or it has been withdrawn. Paste it again, or ask whoever runs horseback for a new one."),
                 None,
-            )),
-        )
-            .into_response()),
+            );
+            let mut answer = render(&page);
+            *answer.status_mut() = StatusCode::UNAUTHORIZED;
+            Ok(answer)
+        }
     }
 }
 
 async fn logout_page(who: Option<Extension<Principal>>) -> Response {
-    match who.as_ref().and_then(|e| e.0.csrf.as_deref().map(|c| (&e.0, c))) {
-        Some((p, csrf)) => Html(page(
-            "Sign out",
-            &format!(
-                r#"<p>Signed in as <b>{}</b> ({}).</p>
-<form method="post" action="/logout"><input type="hidden" name="{CSRF_FIELD}" value="{}"><button type="submit">Sign out</button></form>"#,
-                esc(&p.name),
-                p.role,
-                esc(csrf)
-            ),
-        ))
-        .into_response(),
+    match who.as_ref().and_then(|e| e.0.csrf.clone().map(|c| (&e.0, c))) {
+        Some((p, csrf)) => render(&LoginPage {
+            sign_out_csrf: Some(csrf),
+            ..LoginPage::new("Sign out", Some(p))
+        }),
         None => (StatusCode::SEE_OTHER, [(header::LOCATION, "/login")]).into_response(),
     }
 }
@@ -251,13 +230,5 @@ mod tests {
             assert!(c.contains(part), "{c} lacks {part}");
         }
         assert!(!session_cookie_header("abc", 60, false).contains("Secure"));
-    }
-
-    #[test]
-    fn html_is_escaped() {
-        assert_eq!(
-            esc(r#"<a href="x">&'"#),
-            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
-        );
     }
 }

@@ -3,7 +3,7 @@
 //! (read from the database at scrape time); job outcomes since start; live workers.
 //!
 //! Hand-rolled rather than a metrics crate: a handful of series, one mutex, no global
-//! registry (each [`super::App`] has its own, so tests do not share counters).
+//! registry (each [`crate::app::App`] has its own, so tests do not share counters).
 
 use std::collections::HashMap;
 use std::fmt::Write;

@@ -1,5 +1,5 @@
 //! Access control in the OpenAPI document: the `bearer` security scheme, and for each
-//! operation the rule table's answer ([`super::rules::required`]): public operations
+//! operation the rule table's answer ([`crate::auth::rules::required`]): public operations
 //! require nothing (`security: []`), the others a bearer token, document 401 and 403, and
 //! say which role they need.
 
@@ -7,8 +7,8 @@ use axum::http::Method;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme};
 use utoipa::openapi::{Content, OpenApi, Ref, RefOr, Response, ResponseBuilder};
 
-use super::rules::{required, Access};
-use super::AuthConfig;
+use crate::auth::rules::{required, Access};
+use crate::auth::AuthConfig;
 
 /// The security scheme's name in the document.
 pub const SCHEME: &str = "bearer";
@@ -17,7 +17,7 @@ fn problem(description: &str) -> RefOr<Response> {
     ResponseBuilder::new()
         .description(description)
         .content(
-            crate::api::error::PROBLEM_JSON,
+            crate::http::error::PROBLEM_JSON,
             Content::new(Some(Ref::from_schema_name("Problem"))),
         )
         .build()

@@ -1,5 +1,5 @@
 //! The authentication layer: find the caller (bearer token, else session cookie), apply
-//! [`super::rules::required`], check the CSRF token of a session's writes, and put the
+//! [`crate::auth::rules::required`], check the CSRF token of a session's writes, and put the
 //! [`Principal`] in the request's extensions for the handlers.
 //!
 //! Nothing secret is logged here or anywhere: the `Authorization` and `Cookie` headers are
@@ -11,9 +11,10 @@ use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use super::rules::{required, Access};
-use super::{check_csrf, tokens, Principal, Role, CSRF_FIELD, CSRF_HEADER, SESSION_COOKIE};
-use crate::api::{ApiError, AppState};
+use crate::auth::rules::{required, Access};
+use crate::auth::{check_csrf, tokens, Principal, Role, CSRF_FIELD, CSRF_HEADER, SESSION_COOKIE};
+use super::error::ApiError;
+use crate::app::AppState;
 
 /// The largest URL-encoded form body the layer reads to find its CSRF field. Forms are a
 /// few fields; file uploads are multipart, which the handler checks (`check_csrf`).
@@ -139,20 +140,33 @@ fn to_login(req: &Request) -> Response {
         .into_response()
 }
 
+/// `templates/refused.html`: a 403 for people on the web pages.
+#[derive(askama::Template)]
+#[template(path = "refused.html")]
+struct RefusedPage {
+    chrome: PageFrame,
+    message: String,
+}
+
+/// What `templates/base.html` reads of a page's frame (no user, no current entry).
+struct PageFrame {
+    user: Option<String>,
+    nav: &'static str,
+}
+
 /// A 403: problem+json for the API, a short page for people on the web pages.
 fn refusal(path: &str, slug: &'static str, detail: String) -> Response {
     if is_api_path(path) {
         return ApiError::new(StatusCode::FORBIDDEN, slug, detail).into_response();
     }
-    let body = format!(
-        "<p class=\"error\" role=\"alert\">{}</p><p><a href=\"/\">Back to the start page</a> · <a href=\"/login\">Sign in with another token</a></p>",
-        super::pages::esc(&detail)
-    );
-    (
-        StatusCode::FORBIDDEN,
-        axum::response::Html(super::pages::page("Not allowed", &body)),
-    )
-        .into_response()
+    let page = RefusedPage {
+        chrome: PageFrame { user: None, nav: "" },
+        message: detail,
+    };
+    match askama::Template::render(&page) {
+        Ok(html) => (StatusCode::FORBIDDEN, axum::response::Html(html)).into_response(),
+        Err(e) => ApiError::internal(format!("template: {e}")).into_response(),
+    }
 }
 
 fn forbidden(method: &Method, path: &str, need: Role, p: &Principal) -> Response {
@@ -172,7 +186,7 @@ fn csrf_refused(path: &str) -> Response {
         "csrf",
         format!(
             "{} (a form must carry the hidden `{CSRF_FIELD}` field of its page; a script using the session cookie sends it in `{CSRF_HEADER}`)",
-            super::CsrfError
+            crate::auth::CsrfError
         ),
     )
 }

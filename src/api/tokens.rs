@@ -8,11 +8,12 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::tokens::{self, TokenError};
-use super::Role;
-use crate::api::extract::{parse_id, ApiJson};
-use crate::api::schemas::ProblemDoc;
-use crate::api::{ApiError, AppState};
+use crate::auth::tokens::{self, TokenError};
+use crate::auth::Role;
+use crate::http::extract::{parse_id, ApiJson};
+use super::schemas::ProblemDoc;
+use crate::app::AppState;
+use crate::http::ApiError;
 use crate::db;
 use crate::db::tokens::TokenRow;
 

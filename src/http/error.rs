@@ -7,7 +7,7 @@
 //!   failing);
 //! - an extractor's rejection is an `ApiError` too ([`super::extract`]);
 //! - a response made by a layer outside the handlers (413 from the body limit, 404 from the
-//!   router, a timeout) is turned into problem+json by [`super::middleware::problem_json`].
+//!   router, a timeout) is turned into problem+json by [`super::layers::problem_json`].
 //!
 //! A 5xx answer never carries its cause: the cause rides in a response extension
 //! ([`InternalCause`]) and is logged once, by the middleware, in the request's span.
@@ -17,6 +17,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 use crate::problem::{InvalidInput, Problem};
+use crate::service::ServiceError;
 
 /// The media type of every error body.
 pub const PROBLEM_JSON: &str = "application/problem+json";
@@ -236,6 +237,26 @@ impl From<sqlx::Error> for ApiError {
             }
         } else {
             ApiError::internal(format!("database: {e}"))
+        }
+    }
+}
+
+impl From<ServiceError> for ApiError {
+    fn from(e: ServiceError) -> Self {
+        match e {
+            ServiceError::Invalid {
+                detail: Some(detail),
+                problems,
+            } => ApiError::invalid(detail, problems),
+            ServiceError::Invalid { problems, .. } => InvalidInput { problems }.into(),
+            ServiceError::NotFound(detail) => ApiError::not_found(detail),
+            ServiceError::TooLarge(detail) => ApiError::too_large(detail),
+            ServiceError::Busy {
+                detail,
+                retry_after_s,
+            } => ApiError::unavailable(detail, retry_after_s),
+            ServiceError::Db(e) => e.into(),
+            ServiceError::Internal(cause) => ApiError::internal(cause),
         }
     }
 }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use sqlx::SqlitePool;
 
-use super::metrics::HttpMetrics;
+use crate::telemetry::HttpMetrics;
 use crate::auth::AuthConfig;
 use crate::jobs::Queue;
 

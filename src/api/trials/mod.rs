@@ -1,0 +1,423 @@
+//! `/api/v1/horses/{id}/trials` and `/api/v1/trials/...`: uploads (read by
+//! [`crate::http::upload`], accepted by [`crate::service::intake`]), and everything a
+//! processed trial shows. The wire shapes are in [`types`], the reading of a stored trial
+//! into them in [`view`], the CSV export in [`export`].
+
+pub mod export;
+pub mod types;
+pub mod view;
+
+use axum::extract::{Path, Request, State};
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+
+pub use export::{csv_text, series_csv};
+pub use types::*;
+pub(crate) use view::no_trial;
+use view::{not_processed, trial_view};
+
+use super::horses::no_horse;
+use super::schemas::{ProblemDoc, SeriesDoc};
+use crate::ingest::C3D_TYPE;
+use crate::pipeline::Series;
+use crate::app::AppState;
+use crate::db;
+use crate::db::trials::Requeued;
+use crate::http::extract::{parse_id, QueryMap};
+use crate::http::upload::read_upload;
+use crate::http::ApiError;
+use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
+use crate::service::intake::{self, Accepted};
+
+
+/// 202 with `Location`: a trial whose job is queued (an upload or a reprocess).
+fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
+    let location = trial_location(&trial_id);
+    let body = TrialAccepted { trial_id, job_id, status: "queued".to_string(), warnings };
+    (StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(body)).into_response()
+}
+
+/// Upload a trial.
+#[utoipa::path(
+    post, path = "/api/v1/horses/{id}/trials", tag = "trials",
+    params(
+        ("id" = String, Path, description = "Horse id"),
+        ("side" = Option<String>, Query, description = "Metadata (docs/trial-format.md): `left` or `right`"),
+        ("gait" = Option<String>, Query, description = "Metadata: only `walk` is modelled"),
+        ("speed_m_s" = Option<f64>, Query, description = "Metadata: walking speed, m/s"),
+        ("condition" = Option<String>, Query, description = "Metadata: `unloaded`, `surcingle` or `loaded`"),
+        ("load_kg" = Option<f64>, Query, description = "Metadata: load on the back, kg"),
+        ("stride_time_s" = Option<f64>, Query, description = "Metadata: overrides stride detection, s"),
+        ("filter_cutoff_hz" = Option<f64>, Query, description = "Metadata: marker low-pass cutoff, Hz"),
+        ("grf_threshold_n" = Option<f64>, Query, description = "Metadata: stance detection threshold, N"),
+        ("area_factor" = Option<f64>, Query, description = "Metadata: back sensor sum to total force"),
+        ("recorded_at" = Option<String>, Query, description = "Metadata: when recorded"),
+        ("notes" = Option<String>, Query, description = "Metadata: free text"),
+        ("marker_map" = Option<String>, Query, description = "JSON object: upload marker name → landmark name"),
+        ("model" = Option<String>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
+        ("back_model" = Option<String>, Query, description = "`anchored` (default: the back force averages the load's weight, docs/model.md#weight-anchor) or `thesis` (the thesis's model as published)"),
+        ("file_name" = Option<String>, Query, description = "A name for a CSV, JSON or C3D body (a form's file part has its own)"),
+        ("axes" = Option<String>, Query, description = "C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default), `y,z`, `-x,y`"),
+        ("travel" = Option<String>, Query, description = "C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto` (default: from the markers)"),
+    ),
+    request_body(description = "The trial (docs/trial-format.md), as CSV, JSON, a C3D file (`application/octet-stream` or `application/x-c3d`; README \"C3D import\"), or a form with a `file` (a `.c3d` file name or C3D bytes are read as C3D) and metadata fields",
+        content(
+            (String = "text/csv"),
+            (C3dBodyDoc = "application/octet-stream"),
+            (super::schemas::TrialUploadJsonDoc = "application/json"),
+            (super::schemas::TrialUploadFormDoc = "multipart/form-data"),
+        )),
+    responses(
+        (status = 202, description = "Stored as received and queued", body = TrialAccepted,
+         headers(("location" = String, description = "/api/v1/trials/{id}"))),
+        (status = 200, description = "These bytes were already uploaded for this horse: the existing trial", body = Trial,
+         headers(("location" = String, description = "/api/v1/trials/{id}"))),
+        (status = 400, description = "The body is not readable as what its Content-Type says", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 413, description = "The file is larger than 32 MiB", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 415, description = "Not CSV, JSON, C3D or a form", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 503, description = "The processing queue is full; retry after `Retry-After` seconds", body = ProblemDoc, content_type = "application/problem+json",
+         headers(("retry-after" = u64, description = "Seconds"))),
+    )
+)]
+pub async fn create_trial(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    query: QueryMap,
+    req: Request,
+) -> Result<Response, ApiError> {
+    let horse_id = parse_id(&id, "horse")?;
+    // A horse that does not exist is a 404 before the body is read.
+    let horse = db::horses::find(&state.db, &horse_id)
+        .await?
+        .ok_or_else(|| no_horse(&horse_id))?;
+    let upload = read_upload(&state, query, req).await?;
+    match intake::accept(&state.db, &state.queue, &horse, upload).await? {
+        Accepted::Created {
+            trial_id,
+            job_id,
+            warnings,
+        } => Ok(queued(trial_id, job_id, warnings)),
+        Accepted::Duplicate { trial_id } => {
+            let trial = trial_view(&state, &trial_id).await?;
+            Ok((
+                StatusCode::OK,
+                [(header::LOCATION, trial_location(&trial_id))],
+                Json(trial),
+            )
+                .into_response())
+        }
+    }
+}
+
+/// List a horse's trials, oldest first.
+#[utoipa::path(
+    get, path = "/api/v1/horses/{id}/trials", tag = "trials",
+    params(
+        ("id" = String, Path, description = "Horse id"),
+        ("status" = Option<String>, Query, description = "Only trials with this status: queued, running, done or failed"),
+        ("limit" = Option<u32>, Query, description = "Page size, 1 to 500 (default 50)"),
+        ("after" = Option<String>, Query, description = "The `next` of the previous page"),
+    ),
+    responses(
+        (status = 200, description = "A page of trials", body = TrialPage),
+        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "A query parameter is wrong", body = ProblemDoc, content_type = "application/problem+json"),
+    )
+)]
+pub async fn list_trials(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    query: QueryMap,
+) -> Result<Json<TrialPage>, ApiError> {
+    let horse_id = parse_id(&id, "horse")?;
+    query.only(&["status", "limit", "after"])?;
+    let status = query.get("status");
+    if let Some(s) = status {
+        if !["queued", "running", "done", "failed"].contains(&s) {
+            return Err(ApiError::field(
+                "status",
+                format!("`{s}` is not a status: use queued, running, done or failed"),
+            ));
+        }
+    }
+    let (after, limit) = (query.after()?, query.limit()?);
+    if db::horses::find(&state.db, &horse_id).await?.is_none() {
+        return Err(no_horse(&horse_id));
+    }
+    let page = db::trials::list_for_horse(&state.db, &horse_id, status, after, limit).await?;
+    Ok(Json(TrialPage {
+        items: page
+            .items
+            .into_iter()
+            .map(|row| {
+                let t = row.trial;
+                TrialListItem {
+                    status: TrialStatus::parse(&t.status),
+                    id: t.id,
+                    horse_id: t.horse_id,
+                    error: t.error,
+                    file_name: t.file_name,
+                    side: t.side,
+                    sample_rate_hz: t.sample_rate_hz,
+                    row_count: t.row_count,
+                    created_at: t.created_at,
+                    updated_at: t.updated_at,
+                    job_id: t.job_id,
+                    model_version: row.model_version,
+                    back_force_peak_n: row.back_force_peak_n,
+                    dynamic_load_factor: row.dynamic_load_factor,
+                    stride_time_s: row.stride_time_s,
+                    fit_r: row.fit_r,
+                }
+            })
+            .collect(),
+        next: page.next,
+    }))
+}
+
+
+/// Find a trial.
+#[utoipa::path(
+    get, path = "/api/v1/trials/{id}", tag = "trials",
+    params(("id" = String, Path, description = "Trial id")),
+    responses(
+        (status = 200, description = "The trial", body = Trial),
+        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+    )
+)]
+pub async fn find_trial(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Trial>, ApiError> {
+    let id = parse_id(&id, "trial")?;
+    Ok(Json(trial_view(&state, &id).await?))
+}
+
+/// A trial's per-sample series over one stride.
+#[utoipa::path(
+    get, path = "/api/v1/trials/{id}/series", tag = "trials",
+    params(
+        ("id" = String, Path, description = "Trial id"),
+        ("format" = Option<String>, Query, description = "`json` (default) or `csv`"),
+    ),
+    responses(
+        (status = 200, description = "The series", content(
+            (SeriesDoc = "application/json"),
+            (String = "text/csv"),
+        )),
+        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 409, description = "The trial has no results (not processed yet, or failed)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "An unknown format", body = ProblemDoc, content_type = "application/problem+json"),
+    )
+)]
+pub async fn find_trial_series(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    query: QueryMap,
+) -> Result<Response, ApiError> {
+    let id = parse_id(&id, "trial")?;
+    query.only(&["format"])?;
+    let format = query.get("format").unwrap_or("json").to_ascii_lowercase();
+    if format != "json" && format != "csv" {
+        return Err(ApiError::field(
+            "format",
+            format!("`{format}` is not a series format: use `json` or `csv`"),
+        ));
+    }
+    let Some(json) = db::results::find_series_json(&state.db, &id).await? else {
+        return Err(not_processed(&state, &id).await);
+    };
+    if format == "json" {
+        return Ok((
+            [(
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("application/json"),
+            )],
+            json,
+        )
+            .into_response());
+    }
+    let csv = tokio::task::spawn_blocking(move || {
+        serde_json::from_str::<Series>(&json).map(|s| series_csv(&s))
+    })
+    .await?
+    .map_err(|e| {
+        ApiError::internal(format!(
+            "the stored series of trial {id} is unreadable: {e}"
+        ))
+    })?;
+    let disposition = format!("attachment; filename=\"trial-{id}-series.csv\"");
+    Ok((
+        [
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("text/csv; charset=utf-8"),
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
+            ),
+        ],
+        csv,
+    )
+        .into_response())
+}
+
+/// The upload as received.
+#[utoipa::path(
+    get, path = "/api/v1/trials/{id}/raw", tag = "trials",
+    params(("id" = String, Path, description = "Trial id")),
+    responses(
+        (status = 200, description = "The bytes as uploaded", content(
+            (String = "text/csv"),
+            (super::schemas::TrialUploadJsonDoc = "application/json"),
+        )),
+        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+    )
+)]
+pub async fn find_trial_raw(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let id = parse_id(&id, "trial")?;
+    let raw = db::trials::raw(&state.db, &id)
+        .await?
+        .ok_or_else(|| no_trial(&id))?;
+    let ext = if raw.content_type == "application/json" {
+        "json"
+    } else if raw.content_type == C3D_TYPE {
+        "c3d"
+    } else {
+        "csv"
+    };
+    // The stored name came from a client: keep only harmless characters in the header.
+    let name: String = raw
+        .file_name
+        .unwrap_or_else(|| format!("trial-{id}.{ext}"))
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_'))
+        .collect();
+    let disposition = format!("attachment; filename=\"{name}\"");
+    Ok((
+        [
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::try_from(raw.content_type).map_err(ApiError::internal)?,
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
+            ),
+            (
+                header::X_CONTENT_TYPE_OPTIONS,
+                HeaderValue::from_static("nosniff"),
+            ),
+        ],
+        raw.raw,
+    )
+        .into_response())
+}
+
+/// Process a trial again (e.g. after a model upgrade or a change to the horse).
+#[utoipa::path(
+    post, path = "/api/v1/trials/{id}/reprocess", tag = "trials",
+    params(("id" = String, Path, description = "Trial id")),
+    responses(
+        (status = 202, description = "Queued (or already queued or running: that job)", body = TrialAccepted,
+         headers(("location" = String, description = "/api/v1/trials/{id}"))),
+        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 503, description = "The processing queue is full", body = ProblemDoc, content_type = "application/problem+json",
+         headers(("retry-after" = u64, description = "Seconds"))),
+    )
+)]
+pub async fn reprocess_trial(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let id = parse_id(&id, "trial")?;
+    let limits = &state.queue.config;
+    let job_id =
+        match db::trials::requeue(&state.db, &id, limits.max_attempts, limits.queue_limit).await? {
+            Requeued::Queued { job_id } => {
+                state.queue.wake();
+                job_id
+            }
+            Requeued::AlreadyActive { job_id } => job_id,
+            Requeued::QueueFull => return Err(intake::queue_full().into()),
+            Requeued::NotFound => return Err(no_trial(&id)),
+        };
+    Ok(queued(id, job_id, Vec::new()))
+}
+
+/// A labelled SVG plot of a processed trial.
+#[utoipa::path(
+    get, path = "/api/v1/trials/{id}/plot.svg", tag = "trials",
+    params(
+        ("id" = String, Path, description = "Trial id"),
+        ("kind" = Option<String>, Query, description = "`back` (default: back force, model and measured), `jrf` (joint reaction forces) or `grf` (ground reaction forces)"),
+        ("y_max" = Option<f64>, Query, description = "The top of the force axis, N (its bottom is then 0), so that several plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
+    ),
+    responses(
+        (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 409, description = "The trial has no results", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)", body = ProblemDoc, content_type = "application/problem+json"),
+    )
+)]
+pub async fn find_trial_plot(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    query: QueryMap,
+) -> Result<Response, ApiError> {
+    let id = parse_id(&id, "trial")?;
+    query.only(&["kind", "y_max"])?;
+    let y_max_n = query
+        .get("y_max")
+        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
+        .transpose()?;
+    let (kind, what) = match query
+        .get("kind")
+        .unwrap_or("back")
+        .to_ascii_lowercase()
+        .as_str()
+    {
+        "back" => (TrialPlot::Back, "back force"),
+        "jrf" => (TrialPlot::Jrf, "joint reaction forces"),
+        "grf" => (TrialPlot::Grf, "ground reaction forces"),
+        other => {
+            return Err(ApiError::field(
+                "kind",
+                format!("`{other}` is not a plot: use `back`, `jrf` or `grf`"),
+            ));
+        }
+    };
+    let Some(result) = db::results::find_full(&state.db, &id).await? else {
+        return Err(not_processed(&state, &id).await);
+    };
+    let trial = db::trials::find(&state.db, &id)
+        .await?
+        .ok_or_else(|| no_trial(&id))?;
+    let horse = db::horses::find(&state.db, &trial.horse_id).await?;
+    let horse_name = horse.map(|h| h.name).unwrap_or_else(|| "the horse".to_string());
+    let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
+    let marks = Marks {
+        subtitle: Some(match trial.file_name {
+            Some(f) => format!("Trial {f}, {} side", trial.side),
+            None => format!("Trial uploaded {}, {} side", trial.created_at.get(..10).unwrap_or(&trial.created_at), trial.side),
+        }),
+        y_max_n,
+        ..Marks::default()
+    };
+    let svg = tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("image/svg+xml"),
+        )],
+        svg,
+    )
+        .into_response())
+}

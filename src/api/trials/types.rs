@@ -1,0 +1,188 @@
+//! The wire shapes of `/api/v1/trials` (docs/api.md#trials): the answer to an upload, a
+//! trial with its results, a trial in a list, a page of them.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::api::schemas::{
+    CoefficientSourceDoc, CoefficientsDoc, FitResultDoc, MetadataDoc, ModelKindDoc, PeaksDoc,
+    ProfileMetricsDoc, SegmentDoc, StrideDoc,
+};
+
+/// `202` answer to an upload: the trial and the job that will process it.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialAccepted {
+    #[schema(format = Uuid)]
+    pub trial_id: String,
+    #[schema(format = Uuid)]
+    pub job_id: String,
+    /// Always `queued`.
+    pub status: String,
+    /// What the validation noticed that did not stop the upload (gaps interpolated, a
+    /// default assumed, or why the model will refuse the trial).
+    pub warnings: Vec<String>,
+}
+
+/// A trial's status.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum TrialStatus {
+    Queued,
+    Running,
+    Done,
+    Failed,
+}
+
+impl TrialStatus {
+    pub fn parse(s: &str) -> TrialStatus {
+        match s {
+            "running" => TrialStatus::Running,
+            "done" => TrialStatus::Done,
+            "failed" => TrialStatus::Failed,
+            _ => TrialStatus::Queued,
+        }
+    }
+}
+
+/// What processing a trial produced (without the per-sample series: see `/series`).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialResults {
+    #[schema(value_type = ModelKindDoc)]
+    pub model: serde_json::Value,
+    /// The observed side.
+    pub side: String,
+    /// The horse's mass when the trial was processed, kg.
+    pub body_mass_kg: f64,
+    /// The load on the back, kg (given, or the thesis's 12 kg).
+    pub load_kg: f64,
+    /// The back model of the metrics and the modelled series (docs/model.md#weight-anchor): `anchored`
+    /// (the default) or `thesis`.
+    #[schema(value_type = crate::api::schemas::BackModelDoc)]
+    pub back_model: serde_json::Value,
+    /// The back sensors' gain, `mean(S_total) / (load_kg · 9.80665)` over the stride
+    /// (docs/model.md#sensor-gain), for a trial with back sensors; 1 when they read the load's weight.
+    /// Outside 0.9–1.1 `warnings` says what to check.
+    pub sensor_gain: Option<f64>,
+    #[schema(value_type = PeaksDoc)]
+    pub peaks: serde_json::Value,
+    /// Back-force metrics over the stride.
+    #[schema(value_type = ProfileMetricsDoc)]
+    pub metrics: serde_json::Value,
+    /// The coefficients of the back force.
+    #[schema(value_type = CoefficientsDoc)]
+    pub coefficients: serde_json::Value,
+    #[schema(value_type = CoefficientSourceDoc)]
+    pub coefficients_source: serde_json::Value,
+    #[schema(value_type = Vec<SegmentDoc>)]
+    pub segments: serde_json::Value,
+    pub ignored_columns: Vec<String>,
+    pub warnings: Vec<String>,
+    #[schema(format = DateTime)]
+    pub computed_at: String,
+}
+
+/// Where to find a trial's parts.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialLinks {
+    #[serde(rename = "self")]
+    #[schema(rename = "self")]
+    pub self_: String,
+    pub horse: String,
+    pub raw: String,
+    pub series: String,
+    pub plot: String,
+    pub job: Option<String>,
+}
+
+/// A trial: its upload, status, and results once processed.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Trial {
+    #[schema(format = Uuid)]
+    pub id: String,
+    #[schema(format = Uuid)]
+    pub horse_id: String,
+    pub status: TrialStatus,
+    /// Why the trial failed (status `failed`), or the last transient error while retrying.
+    pub error: Option<String>,
+    pub file_name: Option<String>,
+    /// The media type of the stored upload.
+    pub content_type: String,
+    /// `csv` or `json`.
+    pub format: String,
+    pub size_bytes: i64,
+    /// SHA-256 of the upload, hex.
+    pub sha256: String,
+    #[schema(value_type = MetadataDoc)]
+    pub metadata: serde_json::Value,
+    /// The metadata fields as given.
+    pub metadata_fields: BTreeMap<String, String>,
+    /// Request options stored with the trial (`marker_map`, `model`).
+    #[schema(value_type = Object)]
+    pub options: serde_json::Value,
+    pub side: String,
+    pub sample_rate_hz: f64,
+    pub row_count: i64,
+    /// What validation noticed at upload.
+    pub warnings: Vec<String>,
+    #[schema(format = DateTime)]
+    pub created_at: String,
+    #[schema(format = DateTime)]
+    pub updated_at: String,
+    /// The trial's latest job.
+    pub job_id: Option<String>,
+    /// The model version of the results (null until processed).
+    pub model_version: Option<String>,
+    #[schema(value_type = Option<StrideDoc>)]
+    pub stride: Option<serde_json::Value>,
+    pub results: Option<TrialResults>,
+    /// The fit, when the trial had back sensors.
+    #[schema(value_type = Option<FitResultDoc>)]
+    pub fit: Option<serde_json::Value>,
+    pub links: TrialLinks,
+}
+
+/// A trial in a list: its status and the figures worth comparing.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialListItem {
+    #[schema(format = Uuid)]
+    pub id: String,
+    #[schema(format = Uuid)]
+    pub horse_id: String,
+    pub status: TrialStatus,
+    pub error: Option<String>,
+    pub file_name: Option<String>,
+    pub side: String,
+    pub sample_rate_hz: f64,
+    pub row_count: i64,
+    #[schema(format = DateTime)]
+    pub created_at: String,
+    #[schema(format = DateTime)]
+    pub updated_at: String,
+    pub job_id: Option<String>,
+    pub model_version: Option<String>,
+    pub back_force_peak_n: Option<f64>,
+    pub dynamic_load_factor: Option<f64>,
+    pub stride_time_s: Option<f64>,
+    pub fit_r: Option<f64>,
+}
+
+/// A page of trials.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialPage {
+    pub items: Vec<TrialListItem>,
+    pub next: Option<String>,
+}
+
+/// A C3D file, as the body of an upload (OpenAPI documentation only).
+#[derive(ToSchema)]
+#[schema(value_type = String, format = Binary)]
+#[allow(dead_code)]
+pub struct C3dBodyDoc(Vec<u8>);
+
+
+/// Where a trial lives.
+pub fn trial_location(id: &str) -> String {
+    format!("/api/v1/trials/{id}")
+}

@@ -1,0 +1,18 @@
+//! What the HTTP front ends share ([`crate::api`] for scripts, [`crate::web`] for people):
+//! the one error type answered as problem+json ([`ApiError`]), the extractors whose
+//! rejections are such errors ([`extract`]), the reading of a trial upload from a request
+//! ([`upload`]), the layers of our own ([`layers`]: metrics, problem+json for errors made
+//! outside the handlers, panics) and the authentication layer ([`access`]: who is asking,
+//! and may they). [`crate::router`] stacks the layers.
+
+pub mod access;
+pub mod error;
+pub mod extract;
+pub mod layers;
+pub mod upload;
+
+pub use error::ApiError;
+
+/// The largest request body, bytes: a trial file of [`crate::ingest::MAX_UPLOAD_BYTES`]
+/// plus 1 MiB for a form's envelope and metadata fields. Larger: 413 problem+json.
+pub const BODY_LIMIT_BYTES: usize = crate::ingest::MAX_UPLOAD_BYTES + (1 << 20);

@@ -1,0 +1,130 @@
+//! Reading a trial upload out of an HTTP request (docs/api.md#trials): a CSV, JSON or C3D
+//! body with metadata in the query string, or a multipart form with a `file` part and
+//! metadata fields. What is read goes to [`crate::service::intake::accept`]; the API's
+//! upload and the web form both read through here.
+
+use std::collections::BTreeMap;
+
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Multipart, Request};
+use axum::http::StatusCode;
+
+use super::error::ApiError;
+use super::extract::{body_bytes, media_type, QueryMap};
+use crate::ingest::{Format, MAX_UPLOAD_BYTES};
+use crate::jobs::TrialOptions;
+use crate::pipeline::ModelKind;
+use crate::service::intake::Upload;
+
+/// Query parameters and form fields of an upload that are options of the request, not
+/// trial metadata; everything else goes to ingest as metadata (which names any unknown one).
+pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model", "back_model"];
+
+/// Request options out of the metadata fields.
+fn take_options(
+    fields: &mut BTreeMap<String, String>,
+) -> Result<(TrialOptions, Option<String>), ApiError> {
+    let mut options = TrialOptions::default();
+    if let Some(raw) = fields.remove("marker_map").filter(|s| !s.trim().is_empty()) {
+        options.marker_map = serde_json::from_str(&raw).map_err(|e| {
+            ApiError::field(
+                "marker_map",
+                format!("must be a JSON object of upload marker name → landmark name, e.g. {{\"LF_hoof\": \"fore_coffin\"}}: {e}"),
+            )
+        })?;
+    }
+    if let Some(raw) = fields.remove("model").filter(|s| !s.trim().is_empty()) {
+        options.model = Some(match raw.trim().to_ascii_lowercase().as_str() {
+            "full" => ModelKind::Full,
+            "approximate" => ModelKind::Approximate,
+            _ => {
+                return Err(ApiError::field(
+                    "model",
+                    format!("`{raw}` is not a model: use `full` or `approximate`"),
+                ))
+            }
+        });
+    }
+    if let Some(raw) = fields.remove("back_model").filter(|s| !s.trim().is_empty()) {
+        options.back_model = Some(crate::model::back::BackModel::parse(&raw).ok_or_else(|| {
+            ApiError::field(
+                "back_model",
+                format!("`{raw}` is not a back model: use `anchored` (the default: the force averages the load's weight) or `thesis` (the thesis's model as published)"),
+            )
+        })?);
+    }
+    let file_name = fields.remove("file_name").filter(|s| !s.trim().is_empty());
+    Ok((options, file_name))
+}
+
+fn multipart_error(e: axum::extract::multipart::MultipartError) -> ApiError {
+    if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::too_large(format!(
+            "the form is larger than this server accepts; a trial file may be at most {} MiB",
+            MAX_UPLOAD_BYTES >> 20
+        ))
+    } else {
+        ApiError::bad_request(format!("the form could not be read: {}", e.body_text()))
+    }
+}
+
+/// Read an upload from a request: a CSV or JSON body, or a multipart form with a `file`.
+pub async fn read_upload<S: Send + Sync>(state: &S, query: QueryMap, req: Request) -> Result<Upload, ApiError> {
+    let mut fields = query.0;
+    let media = media_type(req.headers()).unwrap_or_default();
+    let (bytes, format, part_name) = if media == "multipart/form-data" {
+        let mut form = Multipart::from_request(req, state).await.map_err(|e| {
+            ApiError::bad_request(format!("the form could not be read: {}", e.body_text()))
+        })?;
+        let mut file: Option<(Bytes, Format, Option<String>)> = None;
+        while let Some(field) = form.next_field().await.map_err(multipart_error)? {
+            let name = field.name().unwrap_or("").to_string();
+            if name == "file" {
+                if file.is_some() {
+                    return Err(ApiError::field(
+                        "file",
+                        "the form has more than one `file`: upload one trial per request",
+                    ));
+                }
+                let part_type = field.content_type().map(str::to_string);
+                let part_name = field.file_name().map(str::to_string);
+                let bytes = field.bytes().await.map_err(multipart_error)?;
+                let format = Format::of_part(part_type.as_deref(), part_name.as_deref(), &bytes);
+                file = Some((bytes, format, part_name));
+            } else {
+                let text = field.text().await.map_err(multipart_error)?;
+                fields.insert(name, text);
+            }
+        }
+        file.ok_or_else(|| {
+            ApiError::field(
+                "file",
+                "the form has no `file` field: add the trial file as `file`",
+            )
+        })?
+    } else {
+        let format = match Format::of_media_type(&media) {
+            Some(f) => f,
+            None if media.is_empty() => {
+                return Err(ApiError::unsupported_media_type(
+                    "say what the body is with Content-Type: text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data",
+                ))
+            }
+            None => {
+                return Err(ApiError::unsupported_media_type(format!(
+                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data (docs/trial-format.md)"
+                )))
+            }
+        };
+        (body_bytes(req, state).await?, format, None)
+    };
+    let (options, file_name) = take_options(&mut fields)?;
+    Ok(Upload {
+        bytes,
+        format,
+        file_name: file_name.or(part_name),
+        fields,
+        options,
+    })
+}
+

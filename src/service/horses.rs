@@ -1,0 +1,276 @@
+//! Horses as records (docs/api.md#horses): the bounds of each field, the checks of a new
+//! horse and of a change, and the writes, each followed by the prediction recompute of the
+//! breeds it touches (a horse's mass, breed and height feed the breed models and its
+//! prediction). The API's `/horses` handlers and the pages' horse forms both call these.
+
+use serde::{Deserialize, Deserializer};
+use sqlx::SqlitePool;
+use utoipa::ToSchema;
+
+use super::ServiceError;
+use crate::db;
+use crate::db::horses::{HorseChanges, NewHorse};
+use crate::jobs::Queue;
+use crate::model::reference::breed_key;
+use crate::problem::{InvalidInput, Problem};
+
+/// Bounds on a horse's record, each with its reason.
+pub mod bounds {
+    /// Body mass, kg: above 0 (a mass of 0 divides the model's scaling), at most 1500 (the
+    /// heaviest draught horses weigh about 1,200 kg).
+    pub const MASS_KG: (f64, f64) = (0.0, 1500.0);
+    /// Height at the withers, m: above 0, at most 2.5 (the tallest recorded horse was 2.2 m).
+    pub const HEIGHT_M: (f64, f64) = (0.0, 2.5);
+    /// Age, years: 0 to 60 (the oldest recorded horse lived to 62).
+    pub const AGE_YEARS: (f64, f64) = (0.0, 60.0);
+    pub const NAME_CHARS: usize = 200;
+    pub const BREED_CHARS: usize = 100;
+    pub const SEX_CHARS: usize = 50;
+    pub const NOTES_CHARS: usize = 10_000;
+}
+
+/// `POST /horses` body.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateHorse {
+    pub name: String,
+    /// Free text, stored with a normalised key (`Quarter Horse` → `quarter_horse`).
+    pub breed: String,
+    /// Body mass, kg, in (0, 1500].
+    pub mass_kg: f64,
+    /// Height at the withers, m, in (0, 2.5].
+    pub height_m: Option<f64>,
+    /// Age, years, in [0, 60].
+    pub age_years: Option<f64>,
+    /// `mare`, `gelding`, `stallion`, … (free text).
+    pub sex: Option<String>,
+    pub notes: Option<String>,
+}
+
+/// `PATCH /horses/{id}` body: the fields to change; `null` clears an optional field.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct UpdateHorse {
+    /// Required fields cannot be cleared: `null` is a 422.
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub name: Option<Option<String>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub breed: Option<Option<String>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<f64>)]
+    pub mass_kg: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<f64>)]
+    pub height_m: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<f64>)]
+    pub age_years: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub sex: Option<Option<String>>,
+    #[serde(default, deserialize_with = "present")]
+    #[schema(value_type = Option<String>)]
+    pub notes: Option<Option<String>>,
+}
+
+/// A field that is present (`Some`), maybe as `null` (`Some(None)`); absent is `None` by
+/// `#[serde(default)]`.
+fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<Option<T>>, D::Error> {
+    Option::<T>::deserialize(d).map(Some)
+}
+
+fn problem(field: &str, message: String) -> Problem {
+    Problem {
+        field: Some(field.to_string()),
+        column: None,
+        line: None,
+        message,
+    }
+}
+
+fn check_range(
+    field: &str,
+    v: f64,
+    (low, high): (f64, f64),
+    low_open: bool,
+    unit: &str,
+    out: &mut Vec<Problem>,
+) {
+    let ok = v.is_finite() && (if low_open { v > low } else { v >= low }) && v <= high;
+    if !ok {
+        let open = if low_open { "(" } else { "[" };
+        out.push(problem(
+            field,
+            format!("{v} {unit} is out of range: give a value in {open}{low}, {high}] {unit}"),
+        ));
+    }
+}
+
+fn check_text(field: &str, v: &str, max: usize, required: bool, out: &mut Vec<Problem>) {
+    if required && v.trim().is_empty() {
+        out.push(problem(field, format!("`{field}` must not be empty")));
+    } else if v.chars().count() > max {
+        out.push(problem(
+            field,
+            format!("`{field}` is longer than {max} characters"),
+        ));
+    }
+}
+
+fn check_breed(v: &str, out: &mut Vec<Problem>) {
+    check_text("breed", v, bounds::BREED_CHARS, true, out);
+    if !v.trim().is_empty() && breed_key(v).is_empty() {
+        out.push(problem(
+            "breed",
+            format!("`{v}` has no letter or digit to make a breed key from"),
+        ));
+    }
+}
+
+fn clean(v: Option<String>) -> Option<String> {
+    v.map(|s| s.trim().to_string()).filter(|s| !s.is_empty())
+}
+
+fn invalid(problems: Vec<Problem>) -> InvalidInput {
+    InvalidInput { problems }
+}
+
+impl CreateHorse {
+    /// Check every field at once.
+    pub fn validate(self) -> Result<NewHorse, InvalidInput> {
+        let mut p = Vec::new();
+        check_text("name", &self.name, bounds::NAME_CHARS, true, &mut p);
+        check_breed(&self.breed, &mut p);
+        check_range("mass_kg", self.mass_kg, bounds::MASS_KG, true, "kg", &mut p);
+        if let Some(h) = self.height_m {
+            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
+        }
+        if let Some(a) = self.age_years {
+            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
+        }
+        if let Some(s) = &self.sex {
+            check_text("sex", s, bounds::SEX_CHARS, false, &mut p);
+        }
+        if let Some(n) = &self.notes {
+            check_text("notes", n, bounds::NOTES_CHARS, false, &mut p);
+        }
+        if !p.is_empty() {
+            return Err(invalid(p));
+        }
+        Ok(NewHorse {
+            name: self.name.trim().to_string(),
+            breed: self.breed.trim().to_string(),
+            mass_kg: self.mass_kg,
+            height_m: self.height_m,
+            age_years: self.age_years,
+            sex: clean(self.sex),
+            notes: clean(self.notes),
+            demo: false,
+        })
+    }
+}
+
+impl UpdateHorse {
+    pub fn validate(self) -> Result<HorseChanges, InvalidInput> {
+        let mut p = Vec::new();
+        for (field, cleared) in [
+            ("name", self.name == Some(None)),
+            ("breed", self.breed == Some(None)),
+            ("mass_kg", self.mass_kg == Some(None)),
+        ] {
+            if cleared {
+                p.push(problem(
+                    field,
+                    format!(
+                        "`{field}` is required and cannot be cleared: give a value or leave it out"
+                    ),
+                ));
+            }
+        }
+        if let Some(Some(n)) = &self.name {
+            check_text("name", n, bounds::NAME_CHARS, true, &mut p);
+        }
+        if let Some(Some(b)) = &self.breed {
+            check_breed(b, &mut p);
+        }
+        if let Some(Some(m)) = self.mass_kg {
+            check_range("mass_kg", m, bounds::MASS_KG, true, "kg", &mut p);
+        }
+        if let Some(Some(h)) = self.height_m {
+            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
+        }
+        if let Some(Some(a)) = self.age_years {
+            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
+        }
+        if let Some(Some(s)) = &self.sex {
+            check_text("sex", s, bounds::SEX_CHARS, false, &mut p);
+        }
+        if let Some(Some(n)) = &self.notes {
+            check_text("notes", n, bounds::NOTES_CHARS, false, &mut p);
+        }
+        if !p.is_empty() {
+            return Err(invalid(p));
+        }
+        Ok(HorseChanges {
+            name: self.name.flatten().map(|s| s.trim().to_string()),
+            breed: self.breed.flatten().map(|s| s.trim().to_string()),
+            mass_kg: self.mass_kg.flatten(),
+            height_m: self.height_m,
+            age_years: self.age_years,
+            sex: self.sex.map(clean),
+            notes: self.notes.map(clean),
+        })
+    }
+}
+
+/// Store a new horse. A new horse gets a breed-template prediction when trials exist (a
+/// queued recompute).
+pub async fn create(
+    db: &SqlitePool,
+    queue: &Queue,
+    body: CreateHorse,
+) -> Result<db::horses::Horse, ServiceError> {
+    let new = body.validate()?;
+    let horse = db::horses::insert(db, &new).await?;
+    crate::jobs::on_horse_changed(db, queue, &[horse.breed_key.clone()]).await;
+    Ok(horse)
+}
+
+/// Change some of a horse's fields; the recompute covers its old and new breed when the
+/// breed changed.
+pub async fn update(
+    db: &SqlitePool,
+    queue: &Queue,
+    id: &str,
+    body: UpdateHorse,
+) -> Result<db::horses::Horse, ServiceError> {
+    let changes = body.validate()?;
+    let before = db::horses::find(db, id)
+        .await?
+        .ok_or_else(|| ServiceError::no_horse(id))?;
+    let horse = db::horses::update(db, id, &changes)
+        .await?
+        .ok_or_else(|| ServiceError::no_horse(id))?;
+    let mut breeds = vec![horse.breed_key.clone()];
+    if before.breed_key != horse.breed_key {
+        breeds.push(before.breed_key);
+    }
+    crate::jobs::on_horse_changed(db, queue, &breeds).await;
+    Ok(horse)
+}
+
+/// Delete a horse with its trials, results, fits, jobs and prediction. Its trials fed its
+/// breed's model and templates, so the others' predictions are recomputed.
+pub async fn delete(db: &SqlitePool, queue: &Queue, id: &str) -> Result<(), ServiceError> {
+    let before = db::horses::find(db, id).await?;
+    if !db::horses::delete(db, id).await? {
+        return Err(ServiceError::no_horse(id));
+    }
+    let breeds: Vec<String> = before.into_iter().map(|h| h.breed_key).collect();
+    crate::jobs::on_horse_changed(db, queue, &breeds).await;
+    Ok(())
+}

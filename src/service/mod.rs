@@ -1,0 +1,99 @@
+//! The use cases that more than one front end runs: the JSON API ([`crate::api`]), the
+//! pages ([`crate::web`]), the demo loader ([`crate::server`]). Each takes the pieces of
+//! the state it needs and answers a typed [`ServiceError`], which the HTTP layer turns
+//! into problem+json ([`crate::http::ApiError`]) and the pages into a page. Nothing here
+//! knows of requests, responses or HTML.
+//!
+//! - [`intake`]: accept a trial upload: check it, store it as received with its job, wake
+//!   a worker.
+//! - [`horses`]: create, change and delete a horse, with the bounds of its record, and
+//!   queue the prediction recompute that follows.
+//! - [`matching`]: rank the stored horses for a rider, one match per core at a time.
+
+pub mod horses;
+pub mod intake;
+pub mod matching;
+
+use crate::problem::{InvalidInput, Problem};
+
+/// Why a use case did not do what it was asked. Each variant says what the caller can do
+/// about it; the HTTP status it maps to is in brackets.
+#[derive(Debug)]
+pub enum ServiceError {
+    /// The input is wrong [422]; `problems` names each field, column or line. `detail`
+    /// replaces the summary made from the problems when given.
+    Invalid {
+        detail: Option<String>,
+        problems: Vec<Problem>,
+    },
+    /// The thing asked for does not exist [404]; the message names it.
+    NotFound(String),
+    /// The input is larger than accepted [413]; the message gives the bound.
+    TooLarge(String),
+    /// Try again later [503 with Retry-After]: nothing was stored.
+    Busy { detail: String, retry_after_s: u64 },
+    /// The database failed [500, or 503 when it was only busy or its storage refuses writes].
+    Db(sqlx::Error),
+    /// A bug or a failed task [500]; the cause is logged, never shown.
+    Internal(String),
+}
+
+impl ServiceError {
+    /// One named field is wrong.
+    pub fn field(field: &str, message: impl Into<String>) -> Self {
+        ServiceError::Invalid {
+            detail: None,
+            problems: vec![Problem {
+                field: Some(field.to_string()),
+                column: None,
+                line: None,
+                message: message.into(),
+            }],
+        }
+    }
+
+    /// There is no horse with this id.
+    pub fn no_horse(id: &str) -> Self {
+        ServiceError::NotFound(format!("there is no horse `{id}`"))
+    }
+}
+
+impl From<InvalidInput> for ServiceError {
+    fn from(e: InvalidInput) -> Self {
+        ServiceError::Invalid {
+            detail: None,
+            problems: e.problems,
+        }
+    }
+}
+
+impl From<sqlx::Error> for ServiceError {
+    fn from(e: sqlx::Error) -> Self {
+        ServiceError::Db(e)
+    }
+}
+
+impl From<tokio::task::JoinError> for ServiceError {
+    fn from(e: tokio::task::JoinError) -> Self {
+        ServiceError::Internal(format!("a blocking task failed: {e}"))
+    }
+}
+
+impl std::fmt::Display for ServiceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ServiceError::Invalid { detail: Some(d), .. } => f.write_str(d),
+            ServiceError::Invalid { problems, .. } => {
+                let parts: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+                f.write_str(&parts.join("; "))
+            }
+            ServiceError::NotFound(m) | ServiceError::TooLarge(m) | ServiceError::Internal(m) => {
+                f.write_str(m)
+            }
+            ServiceError::Busy { detail, .. } => f.write_str(detail),
+            ServiceError::Db(e) => write!(f, "database: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ServiceError {}
