@@ -14,10 +14,17 @@
 //! [`routes`] is merged into [`crate::router::app`], so the pages run behind the same
 //! middleware stack as the API. The sign-in and sign-out pages are [`login`].
 
-pub mod forms;
+pub mod breeds;
+mod form;
 pub mod help;
+pub mod horse;
+pub mod horse_form;
+pub mod horses;
+pub mod job;
 pub mod login;
-pub mod pages;
+pub mod matching;
+pub mod trial;
+pub mod upload;
 pub mod view;
 pub mod words;
 
@@ -27,7 +34,38 @@ use axum::routing::get;
 use axum::Router;
 
 use crate::app::AppState;
+use crate::db;
+use view::Chrome;
 use crate::http::ApiError;
+
+/// The caller, when someone is signed in (the authentication layer puts it there).
+pub type MaybePrincipal = Option<axum::Extension<crate::auth::Principal>>;
+
+/// The most horses and trials a page lists (the API's largest page).
+pub const PAGE_LIMIT: u32 = 500;
+
+/// A path id that is not a UUID is a 404 page, like one that names nothing.
+pub(crate) fn page_id(id: &str, what: &str, chrome: &Chrome) -> Result<String, WebError> {
+    uuid::Uuid::parse_str(id)
+        .map(|u| u.to_string())
+        .map_err(|_| WebError::not_found(what, chrome))
+}
+
+pub(crate) fn db_error(e: sqlx::Error, chrome: &Chrome) -> WebError {
+    WebError::api(e.into(), chrome)
+}
+
+pub(crate) async fn find_horse(
+    state: &AppState,
+    id: &str,
+    chrome: &Chrome,
+) -> Result<db::horses::Horse, WebError> {
+    let id = page_id(id, "horse", chrome)?;
+    db::horses::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, chrome))?
+        .ok_or_else(|| WebError::not_found("horse", chrome))
+}
 
 /// The embedded stylesheet (one small file, no CDN).
 pub const STYLE_CSS: &str = include_str!("static/style.css");
@@ -40,21 +78,21 @@ pub fn routes() -> Router<AppState> {
     Router::new()
         .merge(login::routes())
         .route("/", get(|| async { Redirect::to("/horses") }))
-        .route("/horses", get(pages::horses).post(forms::create_horse))
-        .route("/horses/new", get(forms::new_horse))
-        .route("/horses/{id}", get(pages::horse))
+        .route("/horses", get(horses::horses).post(horse_form::create_horse))
+        .route("/horses/new", get(horse_form::new_horse))
+        .route("/horses/{id}", get(horse::horse))
         .route(
             "/horses/{id}/edit",
-            get(forms::edit_horse).post(forms::update_horse),
+            get(horse_form::edit_horse).post(horse_form::update_horse),
         )
         .route(
             "/horses/{id}/upload",
-            get(forms::upload_form).post(forms::upload),
+            get(upload::upload_form).post(upload::upload),
         )
-        .route("/trials/{id}", get(pages::trial))
-        .route("/jobs/{id}", get(pages::job))
-        .route("/match", get(forms::matching))
-        .route("/breeds", get(pages::breeds))
+        .route("/trials/{id}", get(trial::trial))
+        .route("/jobs/{id}", get(job::job))
+        .route("/match", get(matching::matching))
+        .route("/breeds", get(breeds::breeds))
         .route("/help", get(help::help))
         .route(
             "/static/style.css",

@@ -135,6 +135,40 @@ pub fn plain(message: &str) -> String {
     out
 }
 
+/// When a trial was uploaded, to the minute (UTC): `2026-05-14 10:30`.
+pub fn uploaded_at(created_at: &str) -> String {
+    created_at
+        .get(..16)
+        .unwrap_or(created_at)
+        .replace('T', " ")
+}
+
+/// A trial's name for people: its file's name, else when it was uploaded (never its id).
+pub fn trial_name(file_name: Option<&str>, created_at: &str) -> String {
+    match file_name {
+        Some(f) if !f.trim().is_empty() => f.to_string(),
+        _ => format!("Trial of {}", uploaded_at(created_at)),
+    }
+}
+
+/// The side a trial saw, in words.
+pub fn side_words(side: &str) -> String {
+    match side {
+        "left" => "Left".to_string(),
+        "right" => "Right".to_string(),
+        other => super::view::sentence(other).trim_end_matches('.').to_string(),
+    }
+}
+
+/// A back-model coefficient (`ks1`, …, docs/model.md#back-model) in words, its thesis symbol after:
+/// "Shoulder pattern spring (ks1)"; `per` goes after the kind ("spring per kg").
+pub fn coefficient_words(symbol: &str, per: &str) -> String {
+    let kind = if symbol.starts_with('k') { "spring" } else { "damper" };
+    let place = if symbol.get(1..2) == Some("s") { "Shoulder" } else { "Hip" };
+    let part = if symbol.ends_with('1') { "pattern" } else { "offset" };
+    format!("{place} {part} {kind}{per} ({symbol})")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,59 @@
+//! Reading what a form submitted: numbers typed in words-friendly ways, optional text,
+//! the CSRF check of a POST, and the API's bounds said in words.
+
+use std::collections::BTreeMap;
+
+use axum::Extension;
+
+use super::view::Chrome;
+use super::{MaybePrincipal, WebError};
+use crate::auth::check_csrf;
+use crate::problem::Problem;
+
+pub(super) fn csrf(
+    principal: &MaybePrincipal,
+    submitted: Option<&str>,
+    chrome: &Chrome,
+) -> Result<(), WebError> {
+    check_csrf(principal.as_ref().map(|Extension(p)| p), submitted)
+        .map_err(|e| WebError::csrf(e, chrome))
+}
+
+/// "more than 0 and at most 1,500 kg": the API's bound of a horse's number, in words.
+pub(super) fn bound_words(low_open: bool, (low, high): (f64, f64), unit: &str) -> String {
+    let n = |v: f64| super::words::thousands(&v.to_string());
+    let low_words = if low_open { "More than" } else { "From" };
+    let high_words = if low_open { "and at most" } else { "to" };
+    format!("{low_words} {} {high_words} {} {unit}", n(low), n(high))
+}
+
+/// A number typed into a form: empty is none; anything else must read as a number.
+pub(super) fn form_number(
+    values: &BTreeMap<String, String>,
+    name: &str,
+    problems: &mut Vec<Problem>,
+) -> Option<f64> {
+    let v = values.get(name).map(|s| s.trim()).unwrap_or("");
+    if v.is_empty() {
+        return None;
+    }
+    match v.replace(',', ".").parse::<f64>() {
+        Ok(x) if x.is_finite() => Some(x),
+        _ => {
+            problems.push(Problem {
+                field: Some(name.to_string()),
+                column: None,
+                line: None,
+                message: format!("“{v}” is not a number; type digits, e.g. 512 or 1.55"),
+            });
+            None
+        }
+    }
+}
+
+pub(super) fn text(values: &BTreeMap<String, String>, name: &str) -> Option<String> {
+    values
+        .get(name)
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+}

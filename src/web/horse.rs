@@ -1,0 +1,319 @@
+//! `/horses/{id}`: a horse's details, its trials with live status, its predicted back
+//! force with what it assumes, its symmetry and movement among the herd, its breed model.
+
+use axum::extract::{Path, State};
+use axum::response::Response;
+
+use super::view::{self, item, num, Chrome, TrialRow};
+use super::words::{side_words, trial_name, uploaded_at};
+use super::{db_error, page_id, render, MaybePrincipal, WebError, PAGE_LIMIT};
+use crate::app::AppState;
+use crate::db;
+use crate::model::prediction::SOUND_SI_PCT;
+
+/// What a prediction assumes, in plain sentences for the horse page, from its source and
+/// the notes the model adds. The model's own notes (in the API's answer) name trials by id
+/// and use the model's symbols, so the page says the same in words instead.
+fn assumption_words(p: &crate::model::prediction::Prediction, mass_kg: f64) -> Vec<String> {
+    use crate::model::prediction::{BreedModelSource, PredictionSource::*};
+    let mass = num(Some(mass_kg), 0);
+    let trials = match p.from_trials.len() {
+        1 => "its one trial with joint forces".to_string(),
+        n => format!("its {n} trials with joint forces"),
+    };
+    let mut out = vec![match p.source {
+        Fitted => format!(
+            "Its back model was fitted to the force measured under the load in its own trials, and applied to {trials}."
+        ),
+        BreedMass => format!(
+            "It has no usable trial with sensors under the load, so its back model is its breed's, with the springs scaled to its body mass ({mass} kg), applied to {trials}."
+        ),
+        BreedTemplate => {
+            let of = match p.breed_model.as_ref().map(|b| b.source) {
+                Some(BreedModelSource::Breed) => "its breed",
+                _ => "all the horses here (none of its breed has a trial with joint forces)",
+            };
+            format!(
+                "It has no trial of its own with joint forces yet, so the prediction is the typical horse of {of}, scaled to its body mass ({mass} kg). Its confidence is lower: upload a trial of it to improve it."
+            )
+        }
+    }];
+    let said = |needle: &str| p.assumptions.iter().any(|a| a.contains(needle));
+    if said("weight anchor") {
+        out.push("The force averages the load's weight over a stride, as a load that moves with the back must (the thesis's model left that average free).".into());
+    }
+    if said("without joint forces") && said("skipped") {
+        out.push("Trials without markers (the approximate model) were left out: they give no forces at the shoulder and hip.".into());
+    }
+    if said("were not used as the horse's coefficients") {
+        out.push("Fits that matched the measured force poorly were not used for its back model.".into());
+    }
+    if said("another model version") {
+        out.push("Some of the trials were processed by an older version of the model: reprocess them.".into());
+    }
+    out.push("The model's result is read as the force under the load on the back, in newtons, as the thesis does.".into());
+    out
+}
+
+/// The shaded band of a prediction's plot in plain sentences: what it spans, over what,
+/// and what it leaves out.
+fn uncertainty_words(u: &crate::model::prediction::Uncertainty) -> String {
+    use crate::model::prediction::UncertaintyBasis::*;
+    let over = match (&u.basis, u.n) {
+        (HorseTrials, 1) => "the horse's one trial".to_string(),
+        (HorseTrials, n) => format!("the horse's {n} trials"),
+        (BreedHorses, 1) => "the one horse of its breed template".to_string(),
+        (BreedHorses, n) => format!("the {n} horses of its breed template"),
+    };
+    if u.band.is_some() {
+        format!(
+            "The shaded band is one standard deviation either side of the line, over {over}. It does not include the uncertainty of the back model itself."
+        )
+    } else {
+        format!(
+            "There is no shaded band: the prediction rests on {over}, and a spread needs at least two."
+        )
+    }
+}
+
+fn trial_row(row: db::trials::TrialListItem) -> TrialRow {
+    let t = row.trial;
+    TrialRow {
+        name: trial_name(t.file_name.as_deref(), &t.created_at),
+        created: uploaded_at(&t.created_at),
+        side: side_words(&t.side),
+        status_words: view::status_words(&t.status).to_string(),
+        active: t.status == "queued" || t.status == "running",
+        status: t.status,
+        job_id: t.job_id.unwrap_or_default(),
+        error: t.error.unwrap_or_default(),
+        peak: num(row.back_force_peak_n, 0),
+        dlf: num(row.dynamic_load_factor, 2),
+        fit_r: num(row.fit_r, 3),
+        id: t.id,
+    }
+}
+
+/// `/horses/{id}`: details, trials with live status, prediction plot and metrics,
+/// symmetry, breed model.
+pub async fn horse(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let id = page_id(&id, "horse", &chrome)?;
+    let h = db::horses::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, &chrome))?
+        .ok_or_else(|| WebError::not_found("horse", &chrome))?;
+    let stored = db::predictions::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
+    let trials: Vec<TrialRow> = db::trials::list_for_horse(&state.db, &id, None, None, PAGE_LIMIT)
+        .await
+        .map_err(|e| db_error(e, &chrome))?
+        .items
+        .into_iter()
+        .map(trial_row)
+        .collect();
+    let mut details = vec![
+        item("Breed", h.breed.clone()),
+        item("Mass", format!("{} kg", num(Some(h.mass_kg), 0))),
+        item(
+            "Height at the withers",
+            h.height_m
+                .map(|x| format!("{x:.2} m"))
+                .unwrap_or_else(|| "not given".into()),
+        ),
+        item(
+            "Age",
+            h.age_years
+                .map(|x| format!("{} years", num(Some(x), 0)))
+                .unwrap_or_else(|| "not given".into()),
+        ),
+        item("Sex", h.sex.clone().unwrap_or_else(|| "not given".into())),
+    ];
+    if h.demo {
+        details.push(item(
+            "Demo",
+            "yes: synthetic trials made from the thesis's figures",
+        ));
+    }
+    let mut page = view::HorsePage {
+        chrome,
+        id: h.id.clone(),
+        name: h.name.clone(),
+        details,
+        notes: h.notes.clone().unwrap_or_default(),
+        any_active: trials.iter().any(|t| t.active),
+        trials,
+        prediction: Vec::new(),
+        no_prediction: String::new(),
+        plot_alt: String::new(),
+        uncertainty_note: String::new(),
+        assumptions: Vec::new(),
+        symmetry: Vec::new(),
+        symmetry_note: String::new(),
+        breed_model: Vec::new(),
+        breed_model_key: String::new(),
+    };
+    match &stored {
+        None => {
+            page.no_prediction = format!(
+                "Nothing can be predicted for {} yet: a processed trial with joint forces (one with markers) is needed, for this horse, its breed or any horse. {} of its trials are waiting or processing.",
+                h.name,
+                h.trials.queued + h.trials.running
+            );
+        }
+        Some(s) => {
+            let p = &s.prediction;
+            let m = &p.metrics;
+            let sd = &p.uncertainty.sd;
+            let pm = |v: f64, sd: Option<f64>, d: usize, unit: &str| match sd {
+                Some(sd) if sd.is_finite() => {
+                    format!("{} ± {} {unit}", num(Some(v), d), num(Some(sd), d))
+                }
+                _ => format!("{} {unit}", num(Some(v), d)),
+            };
+            page.prediction = vec![
+                item("Where it comes from", view::source_words(p.source))
+                    .help(view::source_anchor(p.source)),
+                item(
+                    "Load on the back",
+                    format!("{} kg", num(Some(p.load_kg), 1)),
+                ),
+                item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")).help("peak"),
+                item("Lowest back force", pm(m.min_n, sd.min_n, 0, "N")),
+                item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")).help("weight-anchor"),
+                item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")).help("range"),
+                item(
+                    "Dynamic load factor (peak ÷ load's weight)",
+                    match m.dynamic_load_factor {
+                        Some(d) => pm(d, sd.dynamic_load_factor, 2, ""),
+                        None => "–".into(),
+                    },
+                )
+                .help("dlf"),
+                item(
+                    "Stride time",
+                    format!("{} s", num(Some(m.stride_time_s), 2)),
+                )
+                .help("stride"),
+                item(
+                    "Strides per second",
+                    pm(m.stride_frequency_hz, sd.stride_frequency_hz, 2, "Hz"),
+                ),
+                item("Peaks per stride", m.peaks.to_string()),
+            ];
+            let (_, trust) = crate::model::matching::Confidence::of(
+                p.source,
+                crate::model::matching::own_trials(p),
+            );
+            page.prediction.insert(1, item("How far to trust it", view::sentence(&trust)).help("sources"));
+            let herd = state
+                .candidates
+                .get(&state.db)
+                .await
+                .map_err(|e| db_error(e, &page.chrome))?;
+            if let (Some(herd), Some(d)) = (herd.herd(false), m.dynamic_load_factor) {
+                if let Some(b) = herd.of_horse(d, m.range_n, p.load_kg) {
+                    page.prediction.push(
+                        item(
+                            &format!("Movement among these {} horses", herd.horses),
+                            format!(
+                                "{} by dynamic load factor, {} by range",
+                                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+                                b.range.word()
+                            ),
+                        )
+                        .help("bands"),
+                    );
+                }
+            }
+            page.plot_alt = format!(
+                "Predicted back force of {} over one stride: peak {} N, lowest {} N.",
+                h.name,
+                num(Some(m.peak_n), 0),
+                num(Some(m.min_n), 0)
+            );
+            page.uncertainty_note = uncertainty_words(&p.uncertainty);
+            page.assumptions = assumption_words(p, h.mass_kg);
+            match &s.symmetry {
+                Some(sym) => {
+                    let pct = |v: Option<f64>| {
+                        v.map(|x| format!("{x:.1} %")).unwrap_or_else(|| "–".into())
+                    };
+                    page.symmetry = vec![
+                        item("Fore symmetry index", pct(sym.si_fore_pct)).help("si"),
+                        item("Hind symmetry index", pct(sym.si_hind_pct)).help("si"),
+                        item(
+                            "Fore peak vertical ground reaction force, left / right",
+                            format!(
+                                "{} / {} N",
+                                num(Some(sym.left_fore_peak_n), 0),
+                                num(Some(sym.right_fore_peak_n), 0)
+                            ),
+                        )
+                        .help("grf"),
+                        item(
+                            "Hind peak vertical ground reaction force, left / right",
+                            format!(
+                                "{} / {} N",
+                                num(Some(sym.left_hind_peak_n), 0),
+                                num(Some(sym.right_hind_peak_n), 0)
+                            ),
+                        )
+                        .help("grf"),
+                        item(
+                            "Trials, left / right",
+                            format!("{} / {}", sym.left_trials, sym.right_trials),
+                        ),
+                        item(
+                            "Soundness",
+                            if sym.si_max_pct.is_none() {
+                                "not known".to_string()
+                            } else if sym.possibly_unsound {
+                                format!("possibly unsound (an index above {SOUND_SI_PCT} %)")
+                            } else {
+                                format!("sound (both indices within {SOUND_SI_PCT} %)")
+                            },
+                        )
+                        .help("soundness"),
+                    ];
+                }
+                None => {
+                    page.symmetry_note =
+                        "Symmetry needs processed trials of both the left and the right side."
+                            .into()
+                }
+            }
+            if let Some(r) = &p.breed_model {
+                page.breed_model_key = r.breed_key.clone();
+                page.breed_model.push(item(
+                    "Coefficients from",
+                    view::breed_source_words(r.source),
+                ));
+            }
+            let c = &p.coefficients;
+            page.breed_model.push(
+                item(
+                    "Springs: shoulder and hip pattern, shoulder and hip offset",
+                    format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
+                )
+                .help("back-model"),
+            );
+            page.breed_model.push(
+                item(
+                    "Dampers: shoulder and hip pattern, shoulder and hip offset",
+                    format!(
+                        "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
+                        c.bs1, c.bh1, c.bs2, c.bh2
+                    ),
+                )
+                .help("back-model"),
+            );
+        }
+    }
+    Ok(render(&page))
+}

@@ -1,0 +1,184 @@
+//! `/horses`: the list of horses with its filters (breed, height, prediction source,
+//! soundness) and each horse's movement among the herd.
+
+use std::collections::{BTreeMap, HashMap};
+
+use axum::extract::{Query, State};
+use axum::response::Response;
+
+use super::view::{self, num, Chrome, Field, HorseRow, Kind};
+use super::{db_error, render, MaybePrincipal, WebError, PAGE_LIMIT};
+use crate::app::AppState;
+use crate::db;
+use crate::db::horses::HorseFilter;
+use crate::model::reference::breed_key;
+
+/// The filters of the horses list, from its query.
+fn horse_filters(q: &BTreeMap<String, String>, breeds: Vec<(String, String)>) -> Vec<Field> {
+    let get = |k: &str| q.get(k).cloned().unwrap_or_default();
+    let mut breed_options = vec![(String::new(), "Any breed".to_string())];
+    breed_options.extend(breeds);
+    vec![
+        Field::new("q", "Name or notes contain", Kind::Text).value(get("q")),
+        Field::new("breed", "Breed", Kind::Select(breed_options)).value(get("breed")),
+        Field::new("height_min", "Height at least (m)", Kind::Number).value(get("height_min")),
+        Field::new("height_max", "Height at most (m)", Kind::Number).value(get("height_max")),
+        Field::new(
+            "source",
+            "Where the prediction comes from",
+            Kind::Select(vec![
+                (String::new(), "Any".into()),
+                ("fitted".into(), "Measured and fitted on this horse".into()),
+                ("breed_mass".into(), "From its breed and body mass".into()),
+                ("breed_template".into(), "Breed template, no trial of its own".into()),
+                ("none".into(), "No prediction yet".into()),
+            ]),
+        )
+        .value(get("source")),
+        Field::new(
+            "soundness",
+            "Soundness",
+            Kind::Select(vec![
+                (String::new(), "Any".into()),
+                ("sound".into(), "Sound (symmetry within 5 %)".into()),
+                ("unsound".into(), "Possibly unsound".into()),
+                ("unknown".into(), "Not known (needs both sides)".into()),
+            ]),
+        )
+        .value(get("soundness")),
+    ]
+}
+
+/// A number filter: empty is no filter; text that is not a number is an error beside it.
+fn number_filter(f: &mut Field) -> Option<f64> {
+    let v = f.value.trim();
+    if v.is_empty() {
+        return None;
+    }
+    match v.parse::<f64>() {
+        Ok(x) if x.is_finite() => Some(x),
+        _ => {
+            f.error = Some(format!("“{v}” is not a number: give metres, e.g. 1.55."));
+            None
+        }
+    }
+}
+
+/// `/horses`: the list with its filters.
+pub async fn horses(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Query(q): Query<BTreeMap<String, String>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let page = db::horses::list(
+        &state.db,
+        &HorseFilter {
+            breed_key: None,
+            q: q.get("q").filter(|s| !s.trim().is_empty()).cloned(),
+            after: None,
+            limit: PAGE_LIMIT,
+        },
+    )
+    .await
+    .map_err(|e| db_error(e, &chrome))?;
+    // The compact candidates matching holds in memory (numbers and symmetry), not every
+    // full prediction: the page shows only those.
+    let candidates = state
+        .candidates
+        .get(&state.db)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
+    let predictions: HashMap<&str, &crate::model::matching::HorseCandidate> = candidates
+        .as_slice()
+        .iter()
+        .map(|c| (c.horse_id.as_str(), c))
+        .collect();
+    let mut breeds: BTreeMap<String, String> = BTreeMap::new();
+    for h in &page.items {
+        breeds
+            .entry(h.breed_key.clone())
+            .or_insert_with(|| h.breed.clone());
+    }
+    let mut filters = horse_filters(&q, breeds.into_iter().collect());
+    let height_min = number_filter(&mut filters[2]);
+    let height_max = number_filter(&mut filters[3]);
+    let breed = q
+        .get("breed")
+        .map(|b| breed_key(b))
+        .filter(|b| !b.is_empty());
+    let source = q.get("source").cloned().unwrap_or_default();
+    let soundness = q.get("soundness").cloned().unwrap_or_default();
+    let total = page.items.len();
+    let mut rows = Vec::new();
+    for h in page.items {
+        let c = predictions.get(h.id.as_str());
+        let p = c.and_then(|c| c.prediction.as_ref());
+        let si = c
+            .and_then(|c| c.symmetry.as_ref())
+            .and_then(|s| s.si_max_pct);
+        let unsound = c
+            .and_then(|c| c.symmetry.as_ref())
+            .map(|s| s.possibly_unsound);
+        let src = p.map(|p| view::source_key(p.source));
+        let keep = breed.as_ref().is_none_or(|b| &h.breed_key == b)
+            && height_min.is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
+            && height_max.is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
+            && match source.as_str() {
+                "" => true,
+                "none" => src.is_none(),
+                s => src == Some(s),
+            }
+            && match soundness.as_str() {
+                "sound" => unsound == Some(false) && si.is_some(),
+                "unsound" => unsound == Some(true),
+                "unknown" => si.is_none(),
+                _ => true,
+            };
+        if !keep {
+            continue;
+        }
+        let bands = c.and_then(|c| candidates.bands_of(c));
+        let t = &h.trials;
+        let mut trials = format!("{} done", t.done);
+        for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
+            if n > 0 {
+                trials.push_str(&format!(", {n} {w}"));
+            }
+        }
+        rows.push(HorseRow {
+            name: h.name.clone(),
+            breed: h.breed.clone(),
+            mass: num(Some(h.mass_kg), 0),
+            height: num(h.height_m, 2),
+            source: p
+                .map(|p| view::source_words(p.source).to_string())
+                .unwrap_or_else(|| "None yet".to_string()),
+            peak: num(p.map(|p| p.peak_force_n), 0),
+            dlf: num(p.map(|p| p.dynamic_load_factor), 2),
+            symmetry: si
+                .map(|s| format!("{s:.1} %"))
+                .unwrap_or_else(|| "–".into()),
+            soundness: match unsound {
+                _ if si.is_none() => "Not known".to_string(),
+                Some(true) => "Possibly unsound".to_string(),
+                _ => "Sound".to_string(),
+            },
+            trials,
+            demo: h.demo,
+            dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
+            range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
+            id: h.id,
+        });
+    }
+    let filtered = rows.len() != total;
+    Ok(render(&view::HorsesPage {
+        chrome,
+        filters,
+        rows,
+        total,
+        filtered,
+        more: page.next.is_some(),
+        herd: candidates.herd(false).map_or(0, |h| h.horses),
+    }))
+}

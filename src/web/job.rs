@@ -1,0 +1,93 @@
+//! `/jobs/{id}`: a job's progress (live with `progress.js`, else the page reloads itself);
+//! once done, the trial's result in brief.
+
+use axum::extract::{Path, State};
+use axum::response::Response;
+
+use super::view::{self, item, num, Chrome};
+use super::{db_error, page_id, render, MaybePrincipal, WebError};
+use super::trial::sensor_check;
+use crate::app::AppState;
+use crate::db;
+
+/// `/jobs/{id}`: a job's progress; once done, the trial's result in brief.
+pub async fn job(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let id = page_id(&id, "job", &chrome)?;
+    let j = db::jobs::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, &chrome))?
+        .ok_or_else(|| WebError::not_found("job", &chrome))?;
+    let trial = match &j.trial_id {
+        Some(t) => db::trials::find(&state.db, t)
+            .await
+            .map_err(|e| db_error(e, &chrome))?,
+        None => None,
+    };
+    let horse = match &trial {
+        Some(t) => db::horses::find(&state.db, &t.horse_id)
+            .await
+            .map_err(|e| db_error(e, &chrome))?,
+        None => None,
+    };
+    let finished = j.status == "done" || j.status == "failed";
+    let mut result = Vec::new();
+    let mut warnings = Vec::new();
+    if j.status == "done" {
+        if let Some(t) = &trial {
+            if let Some(r) = db::results::find_full(&state.db, &t.id)
+                .await
+                .map_err(|e| db_error(e, &chrome))?
+            {
+                result.push(
+                    item(
+                        "Peak back force",
+                        format!("{} N", num(Some(r.metrics.peak_n), 0)),
+                    )
+                    .help("peak"),
+                );
+                result.push(
+                    item("Dynamic load factor", num(r.metrics.dynamic_load_factor, 2)).help("dlf"),
+                );
+                result.push(
+                    item(
+                        "Stride time",
+                        format!("{} s", num(Some(r.stride.time_s), 2)),
+                    )
+                    .help("stride"),
+                );
+                if let Some(f) = &r.fit {
+                    result.push(
+                        item(
+                            "Fit to the back sensors",
+                            format!("r = {:.3}, RMSE = {:.1} N", f.r, f.rmse_n),
+                        )
+                        .help("fit"),
+                    );
+                }
+                result.extend(sensor_check(&r));
+                warnings = r.warnings.clone();
+            }
+        }
+    }
+    Ok(render(&view::JobPage {
+        chrome,
+        status_words: view::status_words(&j.status).to_string(),
+        progress: j.progress.clamp(0.0, 1.0),
+        progress_pct: format!("{:.0} %", 100.0 * j.progress.clamp(0.0, 1.0)),
+        finished,
+        attempts: format!("{} of {}", j.attempts, j.max_attempts),
+        error: j.error.clone().unwrap_or_default(),
+        trial_id: j.trial_id.clone().unwrap_or_default(),
+        horse_id: horse.as_ref().map(|h| h.id.clone()).unwrap_or_default(),
+        horse_name: horse.map(|h| h.name).unwrap_or_default(),
+        status: j.status,
+        id: j.id,
+        result,
+        warnings,
+    }))
+}

@@ -1,0 +1,215 @@
+//! `/trials/{id}`: a trial's status, metadata, results, the three plots and the
+//! downloads, with the sensor check in words.
+
+use std::collections::BTreeMap;
+
+use axum::extract::{Path, Query, State};
+use axum::response::Response;
+
+use super::view::{self, item, num, Chrome};
+use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
+use super::{db_error, page_id, render, MaybePrincipal, WebError};
+use crate::app::AppState;
+use crate::db;
+
+/// `/trials/{id}`: status, metadata, results, the three plots and the downloads.
+pub async fn trial(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    Query(q): Query<BTreeMap<String, String>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let id = page_id(&id, "trial", &chrome)?;
+    let t = db::trials::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, &chrome))?
+        .ok_or_else(|| WebError::not_found("trial", &chrome))?;
+    let horse = db::horses::find(&state.db, &t.horse_id)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
+    let result = if t.status == "done" {
+        db::results::find_full(&state.db, &id)
+            .await
+            .map_err(|e| db_error(e, &chrome))?
+    } else {
+        None
+    };
+    let title = trial_name(t.file_name.as_deref(), &t.created_at);
+    let mut details = vec![
+        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
+        item("Side seen", side_words(&t.side)),
+        item(
+            "Sample rate",
+            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
+        ),
+        item("Samples", t.row_count.to_string()),
+        item("Size", format!("{} bytes", t.size_bytes)),
+    ];
+    let labels = super::upload::metadata_labels();
+    for (k, v) in &t.metadata_fields {
+        if !v.trim().is_empty() {
+            let key = k.trim().to_ascii_lowercase();
+            let label = labels
+                .iter()
+                .find(|(name, _)| *name == key)
+                .map(|(_, label)| label.as_str())
+                .unwrap_or("Other");
+            details.push(item(label, super::upload::metadata_value_words(&key, v)));
+        }
+    }
+    let mut page = view::TrialPage {
+        chrome,
+        title,
+        horse_id: t.horse_id.clone(),
+        horse_name: horse.map(|h| h.name).unwrap_or_default(),
+        status_words: view::status_words(&t.status).to_string(),
+        active: t.status == "queued" || t.status == "running",
+        job_id: t.job_id.clone().unwrap_or_default(),
+        error: t.error.clone().unwrap_or_default(),
+        duplicate: q.contains_key("duplicate"),
+        details,
+        done: result.is_some(),
+        metrics: Vec::new(),
+        fit: Vec::new(),
+        fit_coefficients: Vec::new(),
+        fit_note: String::new(),
+        warnings: t.warnings.clone(),
+        status: t.status.clone(),
+        id: t.id.clone(),
+    };
+    if let Some(r) = result {
+        let m = &r.metrics;
+        page.metrics = vec![
+            item(
+                "Model",
+                match r.model {
+                    crate::pipeline::ModelKind::Full => "Full (joint forces from the markers)",
+                    crate::pipeline::ModelKind::Approximate => {
+                        "Approximate (vertical ground reaction forces only)"
+                    }
+                },
+            )
+            .help("model"),
+            item(
+                "Load on the back",
+                format!("{} kg", num(Some(r.load_kg), 1)),
+            ),
+            item(
+                "Stride time",
+                format!(
+                    "{} s{}",
+                    num(Some(r.stride.time_s), 2),
+                    if r.stride.estimated {
+                        " (estimated)"
+                    } else {
+                        ""
+                    }
+                ),
+            ),
+            item(
+                "Peak fore top (shoulder) force",
+                format!("{} N", num(r.peaks.fore_top_force_n, 0)),
+            ),
+            item(
+                "Peak hip force",
+                format!("{} N", num(r.peaks.hip_force_n, 0)),
+            ),
+            item(
+                "Peak fore vertical ground reaction force",
+                format!("{} N", num(Some(r.peaks.fore_grf_z_n), 0)),
+            )
+            .help("grf"),
+            item(
+                "Peak hind vertical ground reaction force",
+                format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
+            )
+            .help("grf"),
+            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+            item(
+                "Range of the back force",
+                format!("{} N", num(Some(m.range_n), 0)),
+            )
+            .help("range"),
+            item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
+            item("Model version", r.model_version.clone()),
+        ];
+        page.metrics.extend(sensor_check(&r));
+        match &r.fit {
+            Some(f) => {
+                page.fit = vec![
+                    item("Correlation r", format!("{:.3}", f.r)).help("fit"),
+                    item(
+                        "Chance the match is a fluke (p-value)",
+                        if f.p_value < 0.001 {
+                            "less than 1 in 1,000".to_string()
+                        } else {
+                            format!("{:.3}", f.p_value)
+                        },
+                    ),
+                    item("Typical difference (RMSE)", format!("{:.1} N", f.rmse_n)).help("fit"),
+                    item("Peak error", format!("{:.1} N", f.peak_error_n)),
+                    item(
+                        "Peaks, measured / model",
+                        format!("{} / {}", f.peaks_measured, f.peaks_simulated),
+                    ),
+                    item(
+                        "Thesis acceptance",
+                        if f.thesis_acceptance {
+                            "passed"
+                        } else {
+                            "not passed"
+                        },
+                    ),
+                ];
+                let (c, se) = (f.coefficients.to_array(), f.standard_errors.to_array());
+                for (i, name) in crate::model::back::COEFFICIENT_NAMES.iter().enumerate() {
+                    let unit = if name.starts_with('k') {
+                        "N/m"
+                    } else {
+                        "N·s/m"
+                    };
+                    page.fit_coefficients.push(item(
+                        &coefficient_words(name, ""),
+                        format!("{} ± {} {unit}", num(Some(c[i]), 2), num(Some(se[i]), 2)),
+                    ));
+                }
+            }
+            None => {
+                page.fit_note =
+                    "No back sensors in this trial: the back force is the model's only.".into()
+            }
+        }
+        page.warnings.extend(r.warnings.iter().cloned());
+    }
+    Ok(render(&page))
+}
+
+/// The back model a result used and, for a trial with back sensors, the sensor check
+/// (docs/model.md#sensor-gain), in words.
+pub(super) fn sensor_check(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
+    use crate::model::back::BackModel;
+    let mut out = vec![item(
+        "Back model",
+        match r.back_model {
+            BackModel::Anchored => "averages the load's weight over a stride",
+            BackModel::Thesis => "the thesis's, not anchored at the load's weight",
+        },
+    )
+    .help("weight-anchor")];
+    if let Some(g) = r.sensor_gain {
+        let verdict = if (0.9..=1.1).contains(&g) {
+            "within 0.90 to 1.10: the sensors read the load's weight"
+        } else {
+            "outside 0.90 to 1.10: check the sensors (see the notes below)"
+        };
+        out.push(
+            item(
+                "Sensor check (measured mean ÷ the load's weight)",
+                format!("{g:.2}, {verdict}"),
+            )
+            .help("weight-anchor"),
+        );
+    }
+    out
+}

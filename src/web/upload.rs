@@ -1,0 +1,256 @@
+//! `/horses/{id}/upload`: upload a trial through a form, read as the API reads an upload
+//! ([`read_upload`]) and accepted by [`intake::accept`]; a rejected file draws the form
+//! again, filled in, with each problem in words.
+
+use std::collections::BTreeMap;
+
+use axum::extract::{Path, Request, State};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Redirect, Response};
+
+use super::form::csrf;
+use super::view::{self, Chrome, Field, Kind};
+use super::{find_horse, render, MaybePrincipal, WebError};
+use crate::app::AppState;
+use crate::auth::CSRF_FIELD;
+use crate::db;
+use crate::http::extract::QueryMap;
+use crate::http::upload::read_upload;
+use crate::http::ApiError;
+use crate::pipeline::ModelKind;
+use crate::problem::Problem;
+use crate::service::intake::{self, Accepted};
+
+/// The metadata fields of docs/trial-format.md#metadata, in its order.
+fn metadata_fields() -> Vec<Field> {
+    let choice = |v: &[(&str, &str)]| {
+        Kind::Select(
+            v.iter()
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect(),
+        )
+    };
+    let fields = vec![
+        Field::new(
+            "side",
+            "Side the markers and platform saw",
+            choice(&[("left", "Left"), ("right", "Right")]),
+        )
+        .value("left"),
+        Field::new(
+            "gait",
+            "Gait",
+            choice(&[
+                ("walk", "Walk"),
+                ("trot", "Trot (stored, not modelled)"),
+                ("canter", "Canter (stored, not modelled)"),
+            ]),
+        )
+        .value("walk")
+        .help("Only the walk is modelled."),
+        Field::new("speed_m_s", "Walking speed (m/s)", Kind::Number)
+            .help("From 0 to 10 m/s, for the record; the thesis walked at 1.2 to 2.0 m/s."),
+        Field::new(
+            "condition",
+            "Condition",
+            choice(&[
+                ("unloaded", "Unloaded"),
+                ("surcingle", "Surcingle"),
+                ("loaded", "Loaded"),
+            ]),
+        )
+        .value("unloaded"),
+        Field::new("load_kg", "Load on the back (kg)", Kind::Number)
+            .help("More than 0 and at most 200 kg. Leave empty for 12 kg when the file has back sensors."),
+        Field::new("stride_time_s", "Stride time (s)", Kind::Number)
+            .help("From 0.3 to 5 s. Leave empty to find it from the data."),
+        Field::new(
+            "filter_cutoff_hz",
+            "Marker filter cut-off (Hz)",
+            Kind::Number,
+        )
+        .help("From 0 to 100 Hz; 6 Hz when left empty."),
+        Field::new("grf_threshold_n", "Stance threshold (N)", Kind::Number)
+            .help("The ground reaction force above which a hoof counts as on the ground: more than 0 and at most 10,000 N; 50 N when left empty."),
+        Field::new("area_factor", "Back sensor area factor", Kind::Number)
+            .help("Turns the sum of the back sensors into the total force: more than 0 and at most 1,000; 32/π (about 10.2) when left empty."),
+        Field::new("recorded_at", "Recorded at", Kind::Text)
+            .help("Free text, e.g. 2026-05-14 10:30."),
+        Field::new("notes", "Notes", Kind::Textarea),
+    ];
+    debug_assert!(fields
+        .iter()
+        .all(|f| crate::ingest::METADATA_FIELDS.contains(&f.name.as_str())));
+    fields
+}
+
+/// Each metadata field's name and its label, for the trial page.
+pub(crate) fn metadata_labels() -> Vec<(String, String)> {
+    metadata_fields()
+        .into_iter()
+        .map(|f| (f.name, f.label))
+        .collect()
+}
+
+/// A stored metadata value in words: a choice's label ("loaded" → "Loaded"), else as typed.
+pub(crate) fn metadata_value_words(name: &str, value: &str) -> String {
+    metadata_fields()
+        .into_iter()
+        .find(|f| f.name == name)
+        .and_then(|f| {
+            f.options()
+                .iter()
+                .find(|(v, _)| v.eq_ignore_ascii_case(value.trim()))
+                .map(|(_, label)| label.clone())
+        })
+        .unwrap_or_else(|| value.to_string())
+}
+
+fn option_fields() -> Vec<Field> {
+    vec![
+        Field::new(
+            "model",
+            "Model",
+            Kind::Select(vec![
+                (String::new(), "Full when the file has markers".into()),
+                ("full".into(), "Full (markers needed)".into()),
+                ("approximate".into(), "Approximate (GRF only)".into()),
+            ]),
+        ),
+        Field::new("marker_map", "Marker names (JSON)", Kind::Textarea)
+            .help("Only when your markers have other names than the trial format gives: a JSON object that maps each of your names to the format's name (see the trial format)."),
+        Field::new("axes", "C3D axes (forward, up)", Kind::Text)
+            .help("C3D files only: the lab axes pointing forward and up, e.g. x,z (the default) or y,z."),
+        Field::new(
+            "travel",
+            "C3D direction of travel",
+            Kind::Select(vec![
+                (String::new(), "Found from the markers".into()),
+                ("+".into(), "Along the forward axis (+)".into()),
+                ("-".into(), "Against it (−)".into()),
+            ]),
+        )
+        .help("C3D files only."),
+    ]
+}
+
+fn upload_page(
+    chrome: Chrome,
+    horse: &db::horses::Horse,
+    values: &BTreeMap<String, String>,
+    problems: &[Problem],
+) -> view::UploadPage {
+    let mut fields = metadata_fields();
+    let mut options = option_fields();
+    if !values.is_empty() {
+        view::fill(&mut fields, values);
+        view::fill(&mut options, values);
+    }
+    let mut file_error = None;
+    let listed = view::place_problems(
+        fields.iter_mut().chain(options.iter_mut()),
+        Some(&mut file_error),
+        problems,
+        |f| f.trim().to_ascii_lowercase(),
+    );
+    view::UploadPage {
+        chrome,
+        horse_id: horse.id.clone(),
+        horse_name: horse.name.clone(),
+        file_error,
+        fields,
+        options_open: options
+            .iter()
+            .any(|f| f.error.is_some() || !f.value.is_empty()),
+        options,
+        problems: listed,
+    }
+}
+
+/// `GET /horses/{id}/upload`.
+pub async fn upload_form(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[])))
+}
+
+/// `POST /horses/{id}/upload`: read the form as the API does ([`read_upload`]), check the
+/// CSRF token, accept it through [`intake::accept`], and follow its job; a rejected file
+/// draws the form again, filled in, with each problem in words.
+pub async fn upload(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    let mut upload = match read_upload(&state, QueryMap(BTreeMap::new()), req).await {
+        Ok(u) => u,
+        Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
+            // The CSRF token is unknown here (the form was not fully read): nothing changes.
+            let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors);
+            return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
+        }
+        Err(e) => return Err(WebError::api(e, &chrome)),
+    };
+    let token = upload.fields.remove(CSRF_FIELD);
+    csrf(&principal, token.as_deref(), &chrome)?;
+    // What to fill the form with again if the file is rejected.
+    let mut values = upload.fields.clone();
+    if let Some(m) = upload.options.model {
+        values.insert(
+            "model".into(),
+            match m {
+                ModelKind::Full => "full",
+                ModelKind::Approximate => "approximate",
+            }
+            .into(),
+        );
+    }
+    if !upload.options.marker_map.is_empty() {
+        values.insert(
+            "marker_map".into(),
+            serde_json::to_string(&upload.options.marker_map).unwrap_or_default(),
+        );
+    }
+    // An empty file input sends an empty part: say so beside the file input.
+    if upload.bytes.is_empty() {
+        let p = Problem {
+            field: Some("file".into()),
+            column: None,
+            line: None,
+            message: "choose the trial file (CSV or JSON) to upload".into(),
+        };
+        let page = upload_page(chrome, &h, &values, &[p]);
+        return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
+    }
+    upload.fields.retain(|_, v| !v.trim().is_empty());
+    match intake::accept(&state.db, &state.queue, &h, upload).await.map_err(ApiError::from) {
+        Ok(Accepted::Created { job_id, .. }) => {
+            Ok(Redirect::to(&format!("/jobs/{job_id}")).into_response())
+        }
+        Ok(Accepted::Duplicate { trial_id }) => {
+            Ok(Redirect::to(&format!("/trials/{trial_id}?duplicate=1")).into_response())
+        }
+        Err(e) if e.status.is_client_error() => {
+            let problems = if e.errors.is_empty() {
+                vec![Problem {
+                    field: Some("file".into()),
+                    column: None,
+                    line: None,
+                    message: e.detail.clone(),
+                }]
+            } else {
+                e.errors.clone()
+            };
+            let page = upload_page(chrome, &h, &values, &problems);
+            Ok((e.status, render(&page)).into_response())
+        }
+        Err(e) => Err(WebError::api(e, &chrome)),
+    }
+}
