@@ -31,7 +31,7 @@ pub const METADATA_FIELDS: &[&str] = &[
 /// layer (e.g. `marker_map`, which arrives as [`super::IngestOptions`]); skipped here.
 pub const PASSTHROUGH_FIELDS: &[&str] = &["marker_map"];
 
-/// Longest accepted free text: `notes`, and the short fields (`gait`, `recorded_at`).
+/// Longest accepted free text: `notes`, and the short field `gait`.
 const MAX_NOTES_CHARS: usize = 10_000;
 const MAX_SHORT_TEXT_CHARS: usize = 100;
 
@@ -133,9 +133,10 @@ pub(crate) fn parse(fields: &BTreeMap<String, String>, problems: &mut Problems) 
                     m.gait = text.to_lowercase();
                 }
             }
-            "recorded_at" => {
-                m.recorded_at = text_field("recorded_at", value, MAX_SHORT_TEXT_CHARS, problems)
-            }
+            "recorded_at" => match normalise_recorded_at(value) {
+                Ok(at) => m.recorded_at = Some(at),
+                Err(message) => problems.field("recorded_at", message),
+            },
             "notes" => m.notes = text_field("notes", value, MAX_NOTES_CHARS, problems),
             "speed_m_s" => m.speed_m_s = number("speed_m_s", value, &SPEED_M_S, "m/s", problems),
             "load_kg" => m.load_kg = number("load_kg", value, &LOAD_KG, "kg", problems),
@@ -173,6 +174,188 @@ pub(crate) fn parse(fields: &BTreeMap<String, String>, problems: &mut Problems) 
         }
     }
     m
+}
+
+/// The forms `recorded_at` accepts, as every rejection lists them.
+pub const RECORDED_AT_FORMS: &str = "2026-12-16, 2026-12-16T09:30, 2026-12-16 09:30:00, \
+    2026-12-16T09:30:00Z or with an offset (2026-12-16T09:30:00+01:00), \
+    16.12.2026, 16/12/2026 (day first) or 2026/12/16, the last three optionally followed by a time (16.12.2026 09:30)";
+
+/// The years a recording date may lie in: motion capture of horses is younger than 1900,
+/// and a year past 2999 is a typing mistake.
+const RECORDED_AT_YEARS: std::ops::RangeInclusive<i32> = 1900..=2999;
+
+/// When a trial was recorded, normalised to one ISO 8601 form; `Err` is the message of
+/// the `recorded_at` problem (the value quoted and the accepted forms listed).
+///
+/// Accepted, surrounding spaces ignored:
+/// - a date: `2026-12-16`, `16.12.2026`, `16/12/2026` or `2026/12/16`. With slashes and
+///   the year last, the **day comes first** (`03/04/2026` is 3 April); the US month-first
+///   order is not accepted (`12/16/2026` is refused: there is no month 16). Day and month
+///   may have one digit in the dotted and slashed forms, never in `2026-12-16`.
+/// - a date and a time, separated by `T` or a space: `HH:MM`, `HH:MM:SS` or
+///   `HH:MM:SS.fraction` (the fraction is dropped: a recording time to the second is
+///   enough), optionally followed by `Z` or an offset `+01:00` / `-05:00`.
+///
+/// The result is a date `2026-12-16`, or a date-time to the second:
+/// - **with `Z` or an offset**: converted to UTC and written with `Z`
+///   (`2026-12-16T09:30+01:00` → `2026-12-16T08:30:00Z`);
+/// - **without an offset**: the local time of the recording (the lab's clock) taken as
+///   given and stored without an offset (`2026-12-16 09:30` → `2026-12-16T09:30:00`).
+///   The server does not know the lab's time zone, so it does not guess one.
+///
+/// Refused: anything else (`yesterday`, `2026-12-16 morning`), dates that are not in the
+/// calendar (`31/02/2026`, `2026-13-01`), times such as `24:00` or `09:60`, and years
+/// outside 1900–2999.
+pub fn normalise_recorded_at(value: &str) -> Result<String, String> {
+    let value = value.trim();
+    let unreadable = || {
+        format!(
+            "{} is not a date or date-time in a form this field understands; write it as one of: {RECORDED_AT_FORMS}",
+            quote(value)
+        )
+    };
+    let (date_part, time_part) = match value.find(['T', 't', ' ']) {
+        Some(i) => (&value[..i], Some(value[i + 1..].trim_start())),
+        None => (value, None),
+    };
+    let (year, month, day, day_first) = split_date(date_part).ok_or_else(unreadable)?;
+    let date = calendar_date(year, month, day).map_err(|why| {
+        let order = if day_first {
+            " (this form is day first: day.month.year or day/month/year)"
+        } else {
+            ""
+        };
+        format!(
+            "{} is not a date in the calendar: {why}{order}; write it as one of: {RECORDED_AT_FORMS}",
+            quote(value)
+        )
+    })?;
+    let Some(time_part) = time_part else {
+        return Ok(format!("{year:04}-{month:02}-{day:02}"));
+    };
+    let (time, offset) = split_time(time_part).ok_or_else(unreadable)?;
+    let at = time::PrimitiveDateTime::new(date, time);
+    Ok(match offset {
+        None => format!(
+            "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}",
+            time.hour(),
+            time.minute(),
+            time.second()
+        ),
+        Some(offset) => {
+            // Years are bounded above, so the shift of at most a day stays representable.
+            let utc = at.assume_offset(offset).to_offset(time::UtcOffset::UTC);
+            format!(
+                "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}Z",
+                utc.year(),
+                u8::from(utc.month()),
+                utc.day(),
+                utc.hour(),
+                utc.minute(),
+                utc.second()
+            )
+        }
+    })
+}
+
+/// `(year, month, day, day_first)` of the accepted date forms, unchecked against the
+/// calendar; `None` when the text has none of their shapes.
+fn split_date(text: &str) -> Option<(i32, u8, u8, bool)> {
+    // A group of `len` ASCII digits, as a number.
+    fn digits(s: &str, len: std::ops::RangeInclusive<usize>) -> Option<u16> {
+        if len.contains(&s.len()) && s.bytes().all(|b| b.is_ascii_digit()) {
+            s.parse().ok()
+        } else {
+            None
+        }
+    }
+    let parts = |sep: char| -> Option<[&str; 3]> {
+        let mut it = text.split(sep);
+        let out = [it.next()?, it.next()?, it.next()?];
+        it.next().is_none().then_some(out)
+    };
+    let (y, m, d, day_first) = if let Some([y, m, d]) = parts('-') {
+        (digits(y, 4..=4)?, digits(m, 2..=2)?, digits(d, 2..=2)?, false)
+    } else if let Some([d, m, y]) = parts('.') {
+        (digits(y, 4..=4)?, digits(m, 1..=2)?, digits(d, 1..=2)?, true)
+    } else if let Some([a, b, c]) = parts('/') {
+        if a.len() == 4 {
+            (digits(a, 4..=4)?, digits(b, 1..=2)?, digits(c, 1..=2)?, false)
+        } else {
+            (digits(c, 4..=4)?, digits(b, 1..=2)?, digits(a, 1..=2)?, true)
+        }
+    } else {
+        return None;
+    };
+    // Month and day have at most two digits, so they fit in a u8.
+    Some((i32::from(y), m as u8, d as u8, day_first))
+}
+
+/// The date, or why it is not one (in words).
+fn calendar_date(year: i32, month: u8, day: u8) -> Result<time::Date, String> {
+    if !RECORDED_AT_YEARS.contains(&year) {
+        return Err(format!(
+            "the year {year} is outside {}–{}",
+            RECORDED_AT_YEARS.start(),
+            RECORDED_AT_YEARS.end()
+        ));
+    }
+    let month_of_year = time::Month::try_from(month)
+        .map_err(|_| format!("there is no month {month} (months are 1 to 12)"))?;
+    let days = month_of_year.length(year);
+    if day == 0 || day > days {
+        return Err(format!(
+            "{month_of_year} {year} has no day {day} (it has {days} days)"
+        ));
+    }
+    time::Date::from_calendar_date(year, month_of_year, day).map_err(|e| e.to_string())
+}
+
+/// `HH:MM[:SS[.fraction]]` with an optional `Z` or `±HH:MM`; `None` when it is not that.
+fn split_time(text: &str) -> Option<(time::Time, Option<time::UtcOffset>)> {
+    let two = |s: &str| {
+        (s.len() == 2 && s.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| s.parse::<u8>().ok())
+            .flatten()
+    };
+    let (clock, offset) = if let Some(clock) = text.strip_suffix(['Z', 'z']) {
+        (clock, Some(time::UtcOffset::UTC))
+    } else if let Some(i) = text.find(['+', '-']) {
+        let (sign, rest) = (&text[i..i + 1], &text[i + 1..]);
+        let (h, m) = rest.split_once(':')?;
+        let (h, m) = (two(h)?, two(m)?);
+        if h > 23 || m > 59 {
+            return None;
+        }
+        let sign = if sign == "-" { -1 } else { 1 };
+        let offset = time::UtcOffset::from_hms(sign * h as i8, sign * m as i8, 0).ok()?;
+        (&text[..i], Some(offset))
+    } else {
+        (text, None)
+    };
+    let (hms, fraction) = match clock.split_once('.') {
+        Some((hms, f)) => (hms, Some(f)),
+        None => (clock, None),
+    };
+    if let Some(f) = fraction {
+        if f.is_empty() || !f.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+    }
+    let mut fields = hms.split(':');
+    let hour = two(fields.next()?)?;
+    let minute = two(fields.next()?)?;
+    let second = match fields.next() {
+        Some(s) => two(s)?,
+        None if fraction.is_none() => 0,
+        None => return None,
+    };
+    if fields.next().is_some() {
+        return None;
+    }
+    let time = time::Time::from_hms(hour, minute, second).ok()?;
+    Some((time, offset))
 }
 
 fn number(
@@ -309,6 +492,79 @@ mod tests {
         let (m, problems) = parse_one("filter_cutoff_hz", "  ");
         assert!(problems.is_empty());
         assert_eq!(m.filter_cutoff_hz, 6.0);
+    }
+
+    #[test]
+    fn recorded_at_accepts_each_documented_form_and_normalises_it() {
+        for (given, stored) in [
+            ("2026-12-16", "2026-12-16"),
+            ("2026-12-16T09:30", "2026-12-16T09:30:00"),
+            ("2026-12-16 09:30:00", "2026-12-16T09:30:00"),
+            ("2026-12-16T09:30:00Z", "2026-12-16T09:30:00Z"),
+            ("2026-12-16t09:30:00z", "2026-12-16T09:30:00Z"),
+            // An offset is taken off: 09:30 at +01:00 is 08:30 UTC.
+            ("2026-12-16T09:30:00+01:00", "2026-12-16T08:30:00Z"),
+            // ... and may move the date: 00:30 at +01:00 is 23:30 UTC the day before.
+            ("2026-12-16T00:30:00+01:00", "2026-12-15T23:30:00Z"),
+            // 20:15:30 at -05:00 is 01:15:30 UTC the next day; the fraction is dropped.
+            ("2026-12-16T20:15:30.250-05:00", "2026-12-17T01:15:30Z"),
+            ("2026-12-16T09:30+05:30", "2026-12-16T04:00:00Z"),
+            ("16.12.2026", "2026-12-16"),
+            ("6.1.2026", "2026-01-06"),
+            ("16/12/2026", "2026-12-16"),
+            // Day first: 3 April, not 4 March.
+            ("03/04/2026", "2026-04-03"),
+            ("2026/12/16", "2026-12-16"),
+            ("16.12.2026 09:30", "2026-12-16T09:30:00"),
+            ("2028-02-29", "2028-02-29"),
+            ("  2026-12-16  ", "2026-12-16"),
+        ] {
+            assert_eq!(
+                normalise_recorded_at(given).as_deref(),
+                Ok(stored),
+                "{given:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn recorded_at_refuses_what_is_not_a_calendar_date_or_time() {
+        for (given, why) in [
+            ("31/02/2026", "February 2026 has no day 31 (it has 28 days)"),
+            ("2026-02-29", "February 2026 has no day 29"),
+            ("2026-13-01", "there is no month 13"),
+            // US month-first order: the message says the form is day first.
+            ("12/16/2026", "day first"),
+            ("1850-01-01", "the year 1850 is outside 1900–2999"),
+            ("yesterday", "not a date or date-time"),
+            ("2026-12-16 morning", "not a date or date-time"),
+            ("2026-1-5", "not a date or date-time"),
+            ("16-12-2026", "not a date or date-time"),
+            ("2026-12-16T24:00", "not a date or date-time"),
+            ("2026-12-16T09:60", "not a date or date-time"),
+            ("2026-12-16T09:30:00+25:00", "not a date or date-time"),
+            ("2026-12-16T09:30.5", "not a date or date-time"),
+            ("2026-12-16T", "not a date or date-time"),
+            ("20261216", "not a date or date-time"),
+        ] {
+            let message = normalise_recorded_at(given).expect_err(given);
+            assert!(message.contains(why), "{given:?}: {message}");
+            assert!(message.contains(given.trim()), "{given:?} quoted: {message}");
+            assert!(message.contains(RECORDED_AT_FORMS), "{given:?} lists the forms");
+        }
+    }
+
+    #[test]
+    fn recorded_at_is_stored_normalised_and_a_bad_one_names_the_field() {
+        let (m, problems) = parse_one("recorded_at", "16.12.2026 09:30");
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(m.recorded_at.as_deref(), Some("2026-12-16T09:30:00"));
+        let (m, problems) = parse_one("Recorded_At", "yesterday");
+        assert_eq!(m.recorded_at, None);
+        assert_eq!(problems.len(), 1);
+        assert_eq!(problems[0].field.as_deref(), Some("recorded_at"));
+        assert!(problems[0].message.contains("\"yesterday\""), "{}", problems[0].message);
+        assert!(problems[0].message.contains("16/12/2026 (day first)"));
     }
 
     #[test]
