@@ -1,0 +1,420 @@
+//! The prediction itself (docs/model.md#predictions): the hierarchy of sources, best first
+//! (the horse's own fit, breed-and-mass coefficients on its own joint forces, the breed
+//! template), the [`Prediction`] it answers, and the sentences that say what was assumed
+//! or skipped.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+use super::breed::{model_for, BreedModel, BreedModelSource};
+use super::profile::{pointwise_mean_n, profile_101, Profile};
+use super::template::{scale_inputs, Templates, TEMPLATE_FS_HZ};
+use super::uncertainty::{own_members, summarise, Members, Uncertainty, UncertaintyBasis};
+use super::{HorseData, TrialSummary, MIN_FIT_R};
+use crate::model::back::Coefficients;
+use crate::model::metrics::ProfileMetrics;
+use crate::model::reference::breed_key;
+use crate::model::MODEL_VERSION;
+
+/// The load assumed for the dynamic load factor when none is given: the thesis's 12 kg.
+pub const DEFAULT_LOAD_KG: f64 = 12.0;
+
+/// Where a prediction's profile came from (docs/model.md#predictions), best first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictionSource {
+    /// The horse's own fitted coefficients on its own trials' JRFs.
+    Fitted,
+    /// Breed-and-mass coefficients on the horse's own trials' JRFs.
+    BreedMass,
+    /// Breed-and-mass coefficients on the breed's JRFs scaled by body mass.
+    BreedTemplate,
+}
+
+impl PredictionSource {
+    /// Confidence rank: 0 is the most confident.
+    pub fn rank(self) -> u8 {
+        match self {
+            PredictionSource::Fitted => 0,
+            PredictionSource::BreedMass => 1,
+            PredictionSource::BreedTemplate => 2,
+        }
+    }
+}
+
+/// The breed model a prediction's coefficients came from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BreedModelRef {
+    pub breed_key: String,
+    pub source: BreedModelSource,
+}
+
+/// A horse's predicted back force (docs/model.md#predictions, docs/api.md#predictions).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    pub horse_id: String,
+    pub source: PredictionSource,
+    /// The coefficients used (N/m, N·s/m).
+    pub coefficients: Coefficients,
+    pub profile: Profile,
+    /// Metrics of the profile under `load_kg`.
+    pub metrics: ProfileMetrics,
+    /// The load the dynamic load factor refers to, kg.
+    pub load_kg: f64,
+    pub uncertainty: Uncertainty,
+    /// The breed model behind breed-and-mass and template coefficients.
+    pub breed_model: Option<BreedModelRef>,
+    /// Every horse whose data entered (coefficients or JRFs), sorted.
+    pub from_horses: Vec<String>,
+    /// The trials whose JRFs entered.
+    pub from_trials: Vec<String>,
+    pub model_version: String,
+    /// Everything assumed or skipped, in words.
+    pub assumptions: Vec<String>,
+}
+
+/// Predict a horse's back force (docs/model.md#predictions; hierarchy in the module docs) for the
+/// dynamic load factor under `load_kg` (default [`DEFAULT_LOAD_KG`]). `models` are
+/// [`breed_models`] of the population, `all` the population (for the template). `None`
+/// when no trial with joint forces exists anywhere, or the horse's mass is not positive.
+pub fn predict(
+    horse: &HorseData,
+    models: &[BreedModel],
+    all: &[HorseData],
+    load_kg: Option<f64>,
+) -> Option<Prediction> {
+    predict_with(horse, models, &Templates::new(all), load_kg)
+}
+
+/// [`predict`] with the population's templates prepared once ([`Templates::new`]), for
+/// predicting many horses of one population.
+pub fn predict_with(
+    horse: &HorseData,
+    models: &[BreedModel],
+    templates: &Templates<'_>,
+    load_kg: Option<f64>,
+) -> Option<Prediction> {
+    if !(horse.mass_kg > 0.0 && horse.mass_kg.is_finite()) {
+        return None;
+    }
+    let load_kg = load_kg
+        .filter(|l| *l > 0.0 && l.is_finite())
+        .unwrap_or(DEFAULT_LOAD_KG);
+    let mut assumptions = skipped_trials(horse);
+    let with_jrfs: Vec<&TrialSummary> =
+        horse.trials.iter().filter(|t| t.jrfs().is_some()).collect();
+    let from_trials: Vec<String> = with_jrfs.iter().map(|t| t.trial_id.clone()).collect();
+
+    if let Some((c, fitted)) = horse.fitted_coefficients() {
+        assumptions.push(format!(
+            "coefficients: the mean of the horse's {} fitted trial(s): {}",
+            fitted.len(),
+            fitted.join(", ")
+        ));
+        let entered = Entered {
+            source: PredictionSource::Fitted,
+            coefficients: c,
+            breed_model: None,
+            from_horses: vec![horse.id.clone()],
+            from_trials,
+            checked: &with_jrfs,
+        };
+        let summary = own_trials_summary(&with_jrfs, &c, load_kg)?;
+        return Some(answer(horse, load_kg, summary, entered, assumptions));
+    }
+
+    let model = model_for(&horse.breed, models);
+    let c = model.coefficients_for(horse.mass_kg);
+    assumptions.push(breed_model_sentence(&model, horse));
+    let breed_model = Some(BreedModelRef {
+        breed_key: model.breed_key.clone(),
+        source: model.source,
+    });
+    let mut from_horses = model.from_horses.clone();
+
+    if !with_jrfs.is_empty() {
+        let summary = own_trials_summary(&with_jrfs, &c, load_kg)?;
+        from_horses.push(horse.id.clone());
+        let entered = Entered {
+            source: PredictionSource::BreedMass,
+            coefficients: c,
+            breed_model,
+            from_horses,
+            from_trials,
+            checked: &with_jrfs,
+        };
+        return Some(answer(horse, load_kg, summary, entered, assumptions));
+    }
+
+    let template = templates.for_breed(&breed_key(&horse.breed))?;
+    let same_breed = template.same_breed;
+    let prepared = template.prepared();
+    let (n, stride_s) = (prepared.n, prepared.stride_s);
+    let inputs = scale_inputs(&prepared.per_kg, horse.mass_kg);
+    let trials = prepared.trials.clone();
+    let whose = if same_breed {
+        format!("of the breed `{}`", horse.breed)
+    } else {
+        format!(
+            "of all breeds (no horse of the breed `{}` has one)",
+            horse.breed
+        )
+    };
+    assumptions.push(format!(
+        "no trial of its own with joint forces: a template from the JRFs of {} trial(s) of {} horse(s) {whose}, scaled by body mass (M_horse / M_trial_horse), resampled to their mean stride of {stride_s:.3} s at {TEMPLATE_FS_HZ} Hz and averaged per horse, then over horses; the stride time is not scaled with size",
+        trials.len(),
+        inputs.len(),
+    ));
+    // The profile is the back force of the mean input (the back model is not linear in
+    // its input, so this differs from the mean of the horses' profiles); the spread is
+    // over the horses' own profiles.
+    let mean_f1 = pointwise_mean_n(inputs.iter().map(|i| &i.fore_top_force_n), n);
+    let mean_f2 = pointwise_mean_n(inputs.iter().map(|i| &i.hip_force_n), n);
+    let central = Members {
+        profiles: vec![profile_101(&mean_f1, &mean_f2, &c, TEMPLATE_FS_HZ, load_kg)],
+        stride_times_s: vec![stride_s],
+    };
+    let per_horse = Members {
+        profiles: inputs
+            .iter()
+            .map(|i| profile_101(&i.fore_top_force_n, &i.hip_force_n, &c, TEMPLATE_FS_HZ, load_kg))
+            .collect(),
+        stride_times_s: vec![stride_s; inputs.len()],
+    };
+    let note = "spread over the template's horses, each through the back model; it does not include the coefficients' uncertainty";
+    let (profile, metrics, _) = summarise(&central, load_kg, UncertaintyBasis::BreedHorses, note)?;
+    let (_, _, uncertainty) = summarise(&per_horse, load_kg, UncertaintyBasis::BreedHorses, note)?;
+    from_horses.extend(inputs.iter().map(|i| i.horse_id.clone()));
+    let template_trials: Vec<&TrialSummary> = template.pairs.iter().map(|(_, t)| *t).collect();
+    let entered = Entered {
+        source: PredictionSource::BreedTemplate,
+        coefficients: c,
+        breed_model,
+        from_horses,
+        from_trials: trials,
+        checked: &template_trials,
+    };
+    Some(answer(horse, load_kg, (profile, metrics, uncertainty), entered, assumptions))
+}
+
+/// What entered a prediction besides its profile: the source and its coefficients, the
+/// breed model behind them, the horses and trials whose data entered, and the trials whose
+/// model version the assumptions check.
+struct Entered<'t> {
+    source: PredictionSource,
+    coefficients: Coefficients,
+    breed_model: Option<BreedModelRef>,
+    from_horses: Vec<String>,
+    from_trials: Vec<String>,
+    checked: &'t [&'t TrialSummary],
+}
+
+/// The prediction of `horse` under `load_kg` from its summary (profile, metrics,
+/// uncertainty), what entered it and the assumptions so far.
+fn answer(
+    horse: &HorseData,
+    load_kg: f64,
+    (profile, metrics, uncertainty): (Profile, ProfileMetrics, Uncertainty),
+    entered: Entered<'_>,
+    assumptions: Vec<String>,
+) -> Prediction {
+    Prediction {
+        horse_id: horse.id.clone(),
+        source: entered.source,
+        coefficients: entered.coefficients,
+        profile,
+        metrics,
+        load_kg,
+        uncertainty,
+        breed_model: entered.breed_model,
+        from_horses: sorted_unique(entered.from_horses),
+        from_trials: entered.from_trials,
+        model_version: MODEL_VERSION.to_string(),
+        assumptions: finish_assumptions(assumptions, entered.checked),
+    }
+}
+
+/// The mean profile, metrics and spread of the horse's own trials (with joint forces)
+/// under coefficients `c` (sources 1 and 2).
+fn own_trials_summary(
+    with_jrfs: &[&TrialSummary],
+    c: &Coefficients,
+    load_kg: f64,
+) -> Option<(Profile, ProfileMetrics, Uncertainty)> {
+    let own_note = "spread of the horse's own trials under one coefficient set; it does not include the coefficients' own uncertainty";
+    summarise(
+        &own_members(with_jrfs, c, load_kg),
+        load_kg,
+        UncertaintyBasis::HorseTrials,
+        own_note,
+    )
+}
+
+fn sorted_unique(mut v: Vec<String>) -> Vec<String> {
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// Sentences for the horse's trials that cannot feed a prediction.
+fn skipped_trials(horse: &HorseData) -> Vec<String> {
+    let mut out = Vec::new();
+    let skipped: Vec<&str> = horse
+        .trials
+        .iter()
+        .filter(|t| t.jrfs().is_none())
+        .map(|t| t.trial_id.as_str())
+        .collect();
+    if !skipped.is_empty() {
+        out.push(format!(
+            "{} trial(s) without joint forces (no kinematics: approximate model) were skipped, with any fit they have: {}",
+            skipped.len(),
+            skipped.join(", ")
+        ));
+    }
+    let poor: Vec<&str> = horse
+        .trials
+        .iter()
+        .filter(|t| t.jrfs().is_some() && t.fit.is_some() && t.usable_fit().is_none())
+        .map(|t| t.trial_id.as_str())
+        .collect();
+    if !poor.is_empty() {
+        out.push(format!(
+            "fits with r below {MIN_FIT_R} were not used as the horse's coefficients: {}",
+            poor.join(", ")
+        ));
+    }
+    out
+}
+
+fn breed_model_sentence(model: &BreedModel, horse: &HorseData) -> String {
+    let from = match model.source {
+        BreedModelSource::Breed => format!("the breed's {} fitted horse(s)", model.from_horses.len()),
+        BreedModelSource::AllHorses => format!(
+            "all {} fitted horse(s), because no horse of the breed `{}` is fitted",
+            model.from_horses.len(),
+            horse.breed
+        ),
+        BreedModelSource::Thesis => format!(
+            "the thesis's {} sound horse(s) (Table 1 mass, Table 3 coefficients), because no horse is fitted yet",
+            model.from_horses.len()
+        ),
+    };
+    format!(
+        "coefficients: springs proportional to body mass (k = κ·M, κ fitted through the origin) and dampers as the mean, from {from}; M = {} kg",
+        horse.mass_kg
+    )
+}
+
+/// Adds the sentences every prediction carries.
+fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<String> {
+    let versions: BTreeSet<&str> = trials.iter().map(|t| t.model_version.as_str()).collect();
+    if versions.iter().any(|v| *v != MODEL_VERSION) {
+        a.push(format!(
+            "some trials were processed by another model version ({}); reprocess them for {MODEL_VERSION}",
+            versions.into_iter().collect::<Vec<_>>().join(", ")
+        ));
+    }
+    a.push("the back-force model's output (m) is read as the force under the load on the back, in N, as the thesis does".to_string());
+    a.push("weight anchor (a departure from the thesis, docs/model.md#weight-anchor): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::prediction::breed_models;
+    use crate::model::prediction::test_support::{self as support, with_jrfs};
+
+    const G: f64 = 9.80665;
+
+    /// A trial at 200 Hz, with the idealised walk's joint forces when `jrfs`.
+    fn trial(id: &str, fit: Option<Coefficients>, jrfs: bool) -> TrialSummary {
+        let (f1, f2) = crate::synth::idealised_walk_forces(200);
+        let t = if jrfs { with_jrfs(id, f1, f2) } else { support::trial(id) };
+        TrialSummary { fit, fit_r: fit.map(|_| 0.9), ..t }
+    }
+
+    fn horse(id: &str, mass_kg: f64, trials: Vec<TrialSummary>) -> HorseData {
+        support::horse(id, "Arab", mass_kg, trials)
+    }
+
+    fn stride_mean(p: &Prediction) -> f64 {
+        p.profile.back_force_n[..100].iter().sum::<f64>() / 100.0
+    }
+
+    /// A fitted 400 kg Arab, an unfitted 500 kg one with joint forces, a 450 kg one with a
+    /// GRF-only trial.
+    fn herd() -> Vec<HorseData> {
+        let fit = crate::model::reference::THESIS_HORSES[0].coefficients;
+        vec![
+            horse("a", 400.0, vec![trial("a1", Some(fit), true)]),
+            horse("b", 500.0, vec![trial("b1", None, true)]),
+            horse("c", 450.0, vec![trial("c1", None, false)]),
+        ]
+    }
+
+    #[test]
+    fn sources_rank_fitted_then_breed_mass_then_template() {
+        use PredictionSource::*;
+        assert_eq!([Fitted.rank(), BreedMass.rank(), BreedTemplate.rank()], [0, 1, 2]);
+        assert!(Fitted < BreedMass && BreedMass < BreedTemplate);
+    }
+
+    #[test]
+    fn each_horse_gets_the_best_source_it_has_data_for() {
+        let all = herd();
+        let models = breed_models(&all);
+        let fit = crate::model::reference::THESIS_HORSES[0].coefficients;
+        let p: Vec<Prediction> = all
+            .iter()
+            .map(|h| predict(h, &models, &all, None).expect("a prediction"))
+            .collect();
+        assert_eq!(p[0].source, PredictionSource::Fitted);
+        assert_eq!(p[0].coefficients, fit);
+        assert_eq!(p[0].breed_model, None);
+        // One fitted horse: κ = k/400, so b's springs are k·500/400 and its dampers a's.
+        assert_eq!(p[1].source, PredictionSource::BreedMass);
+        assert!((p[1].coefficients.ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9);
+        assert!((p[1].coefficients.kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9);
+        assert!((p[1].coefficients.bs1 - fit.bs1).abs() < 1e-12);
+        assert_eq!(p[1].from_horses, ["a", "b"]);
+        // c has no joint forces of its own: the breed template of a's and b's trials.
+        assert_eq!(p[2].source, PredictionSource::BreedTemplate);
+        assert!((p[2].coefficients.ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9);
+        assert_eq!(p[2].from_trials, ["a1", "b1"]);
+        assert_eq!(p[2].uncertainty.basis, UncertaintyBasis::BreedHorses);
+        assert_eq!(p[2].uncertainty.n, 2);
+        assert!(p[2].assumptions.iter().any(|a| a.contains("1 trial(s) without joint forces")));
+        // Every profile is anchored: its stride mean is the 12 kg load's weight.
+        for pred in &p {
+            assert_eq!(pred.load_kg, DEFAULT_LOAD_KG);
+            assert!((stride_mean(pred) - 12.0 * G).abs() < 1e-9, "{}", pred.horse_id);
+            assert!((pred.metrics.mean_n - 12.0 * G).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn another_load_moves_the_mean_to_its_weight() {
+        let all = herd();
+        let models = breed_models(&all);
+        let p = predict(&all[0], &models, &all, Some(60.0)).expect("a prediction");
+        assert_eq!(p.load_kg, 60.0);
+        // 60 kg · 9.80665 m/s² = 588.399 N.
+        assert!((stride_mean(&p) - 588.399).abs() < 1e-9, "{}", stride_mean(&p));
+        // A load that is not positive falls back to the default.
+        let p = predict(&all[0], &models, &all, Some(-1.0)).expect("a prediction");
+        assert_eq!(p.load_kg, 12.0);
+    }
+
+    #[test]
+    fn no_mass_or_no_joint_forces_anywhere_gives_no_prediction() {
+        let all = herd();
+        let models = breed_models(&all);
+        assert!(predict(&horse("z", 0.0, vec![]), &models, &all, None).is_none());
+        let grf_only = vec![horse("c", 450.0, vec![trial("c1", None, false)])];
+        let models = breed_models(&grf_only);
+        assert!(predict(&grf_only[0], &models, &grf_only, None).is_none());
+    }
+}
