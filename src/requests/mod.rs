@@ -5,4 +5,5 @@
 pub mod fit;
 pub mod inverse_dynamics;
 pub mod matching;
+pub mod riders;
 pub mod simulate;
