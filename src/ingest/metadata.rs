@@ -276,14 +276,34 @@ fn split_date(text: &str) -> Option<(i32, u8, u8, bool)> {
         it.next().is_none().then_some(out)
     };
     let (y, m, d, day_first) = if let Some([y, m, d]) = parts('-') {
-        (digits(y, 4..=4)?, digits(m, 2..=2)?, digits(d, 2..=2)?, false)
+        (
+            digits(y, 4..=4)?,
+            digits(m, 2..=2)?,
+            digits(d, 2..=2)?,
+            false,
+        )
     } else if let Some([d, m, y]) = parts('.') {
-        (digits(y, 4..=4)?, digits(m, 1..=2)?, digits(d, 1..=2)?, true)
+        (
+            digits(y, 4..=4)?,
+            digits(m, 1..=2)?,
+            digits(d, 1..=2)?,
+            true,
+        )
     } else if let Some([a, b, c]) = parts('/') {
         if a.len() == 4 {
-            (digits(a, 4..=4)?, digits(b, 1..=2)?, digits(c, 1..=2)?, false)
+            (
+                digits(a, 4..=4)?,
+                digits(b, 1..=2)?,
+                digits(c, 1..=2)?,
+                false,
+            )
         } else {
-            (digits(c, 4..=4)?, digits(b, 1..=2)?, digits(a, 1..=2)?, true)
+            (
+                digits(c, 4..=4)?,
+                digits(b, 1..=2)?,
+                digits(a, 1..=2)?,
+                true,
+            )
         }
     } else {
         return None;
@@ -549,8 +569,14 @@ mod tests {
         ] {
             let message = normalise_recorded_at(given).expect_err(given);
             assert!(message.contains(why), "{given:?}: {message}");
-            assert!(message.contains(given.trim()), "{given:?} quoted: {message}");
-            assert!(message.contains(RECORDED_AT_FORMS), "{given:?} lists the forms");
+            assert!(
+                message.contains(given.trim()),
+                "{given:?} quoted: {message}"
+            );
+            assert!(
+                message.contains(RECORDED_AT_FORMS),
+                "{given:?} lists the forms"
+            );
         }
     }
 
@@ -563,7 +589,11 @@ mod tests {
         assert_eq!(m.recorded_at, None);
         assert_eq!(problems.len(), 1);
         assert_eq!(problems[0].field.as_deref(), Some("recorded_at"));
-        assert!(problems[0].message.contains("\"yesterday\""), "{}", problems[0].message);
+        assert!(
+            problems[0].message.contains("\"yesterday\""),
+            "{}",
+            problems[0].message
+        );
         assert!(problems[0].message.contains("16/12/2026 (day first)"));
     }
 
