@@ -1,0 +1,311 @@
+//! The ranking (docs/model.md#matching): one pass over every packed horse decides who is
+//! excluded (the rule bits) and who is ranked, with what score; a heap keeps the best
+//! `limit`, another the nearest excluded horses while none passes; only those returned get
+//! their checks and reasons written out.
+
+use std::cmp::Ordering;
+
+use super::candidates::Key;
+use super::criteria::{
+    allowed_breeds, failures, load_ratio, rider_values, soft_count, soft_targets, SoftTargets,
+    HARD,
+};
+use super::words::{headline, reasons, ReasonTexts, SOUNDNESS_UNKNOWN};
+use super::{
+    rider_numbers, Candidates, Check, Confidence, Criteria, Criterion, Excluded, HorseCandidate,
+    HorseRef, MatchItem, Nearest, Ranking, ReasonCount, Target, NEAREST,
+};
+use crate::model::bands::HerdBands;
+use crate::model::prediction::SOUND_SI_PCT;
+
+/// `PartialOrd`, `PartialEq` and `Eq` of a type from its `Ord`.
+macro_rules! order_from_cmp {
+    ($t:ty) => {
+        impl PartialOrd for $t {
+            fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+                Some(self.cmp(o))
+            }
+        }
+
+        impl PartialEq for $t {
+            fn eq(&self, o: &Self) -> bool {
+                self.cmp(o) == Ordering::Equal
+            }
+        }
+
+        impl Eq for $t {}
+    };
+}
+
+/// The score of a packed horse (module docs): the mean of the criterion scores, summed in
+/// [`soft_targets`]' order, as [`item`] writes the shares.
+fn key_score(key: &Key, k: &Criteria, soft: &SoftTargets) -> f64 {
+    if soft.n == 0 {
+        return 1.0;
+    }
+    let r = rider_values(
+        key.dynamic_load_factor,
+        key.range_n,
+        key.load_kg,
+        key.stride_frequency_hz,
+        k.rider_mass_kg,
+    );
+    let values = [
+        r.peak_force_n,
+        r.range_n,
+        r.dynamic_load_factor,
+        r.stride_frequency_hz,
+    ];
+    let sum: f64 = soft.targets[..soft.n]
+        .iter()
+        .map(|(which, t)| t.score(values[*which]))
+        .sum();
+    sum / soft.n as f64
+}
+
+/// A ranked horse in the selection of the best: score, source rank, position.
+#[derive(Debug, Clone, Copy)]
+struct Ranked(f64, u8, u32);
+
+/// Best first ("less" is better): score, then source confidence, then position (the
+/// horse id's order in [`Candidates`]).
+impl Ord for Ranked {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0)
+            .then(self.1.cmp(&o.1))
+            .then(self.2.cmp(&o.2))
+    }
+}
+
+order_from_cmp!(Ranked);
+
+/// Rank `candidates` by `k`, returning the best `limit` and every excluded horse (in
+/// horse-id order): [`rank_with`] without a limit on the excluded horses listed.
+pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
+    rank_with(k, candidates, limit, usize::MAX)
+}
+
+/// Rank `candidates` by `k`: the best `limit`, and the first `excluded_limit` excluded
+/// horses with their reasons (all of them counted). One pass keeps the best `limit` in a
+/// heap whose top is the worst of them, so a horse that does not make the list costs one
+/// comparison; an excluded horse beyond the limit costs its rule bits and no text.
+pub fn rank_with(k: &Criteria, candidates: &Candidates, limit: usize, excluded_limit: usize) -> Ranking {
+    let breeds = allowed_breeds(k, &candidates.breeds);
+    let soft = SoftTargets::new(k);
+    let mut best: std::collections::BinaryHeap<Ranked> =
+        std::collections::BinaryHeap::with_capacity(limit.min(candidates.keys.len()) + 1);
+    let mut ranked_total = 0;
+    let mut excluded_total = 0;
+    let mut counts = [0usize; HARD.len()];
+    let mut failed: Vec<u32> = Vec::new();
+    // While nothing passes, the nearest excluded horses so far (fewest broken rules).
+    let mut near: std::collections::BinaryHeap<Near> = std::collections::BinaryHeap::new();
+    for (i, key) in candidates.keys.iter().enumerate() {
+        let f = failures(key, k, breeds.as_deref());
+        if f == 0 {
+            let source = key.source.expect("a horse that passes has a prediction");
+            ranked_total += 1;
+            let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
+            if best.len() < limit {
+                best.push(r);
+            } else if let Some(mut worst) = best.peek_mut() {
+                if r < *worst {
+                    *worst = r;
+                }
+            }
+            continue;
+        }
+        excluded_total += 1;
+        for (b, c) in counts.iter_mut().enumerate() {
+            *c += usize::from(f >> b & 1 == 1);
+        }
+        if failed.len() < excluded_limit {
+            failed.push(i as u32);
+        }
+        if ranked_total == 0 {
+            let score = key.source.map_or(-1.0, |_| key_score(key, k, &soft));
+            let n = Near(f.count_ones(), score, key.source.map_or(u8::MAX, |s| s.rank()), i as u32);
+            if near.len() < NEAREST {
+                near.push(n);
+            } else if let Some(mut worst) = near.peek_mut() {
+                if n < *worst {
+                    *worst = n;
+                }
+            }
+        }
+    }
+    let herd = candidates.herd(k.exclude_demo).copied();
+    let texts = ReasonTexts::new(k);
+    let excluded = failed
+        .iter()
+        .map(|&i| {
+            let c = &candidates.list[i as usize];
+            Excluded {
+                horse_id: c.horse_id.clone(),
+                name: c.name.clone(),
+                reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
+                demo: c.demo,
+            }
+        })
+        .collect();
+    let nearest = if ranked_total == 0 {
+        near.into_sorted_vec()
+            .iter()
+            .map(|&Near(_, score, _, i)| {
+                let c = &candidates.list[i as usize];
+                Nearest {
+                    horse: horse_ref(c),
+                    reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
+                    score: c.prediction.as_ref().map(|_| score),
+                    predicted: c.prediction.as_ref().map(|p| rider_numbers(p, k.rider_mass_kg)),
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let list = candidates.as_slice();
+    let items = best
+        .into_sorted_vec()
+        .iter()
+        .map(|&Ranked(s, _, i)| item(&list[i as usize], k, s, herd.as_ref()))
+        .collect();
+    Ranking {
+        items,
+        ranked_total,
+        excluded,
+        excluded_total,
+        excluded_counts: HARD
+            .iter()
+            .zip(counts)
+            .filter(|(_, n)| *n > 0)
+            .map(|(&criterion, count)| ReasonCount { criterion, count })
+            .collect(),
+        nearest,
+        bands: herd,
+    }
+}
+
+/// An excluded horse in the selection of the nearest: broken rules, score (−1 without a
+/// prediction), source rank (`u8::MAX` without), position. "Less" is nearer.
+#[derive(Debug, Clone, Copy)]
+struct Near(u32, f64, u8, u32);
+
+impl Ord for Near {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.0
+            .cmp(&o.0)
+            .then(o.1.total_cmp(&self.1))
+            .then(self.2.cmp(&o.2))
+            .then(self.3.cmp(&o.3))
+    }
+}
+
+order_from_cmp!(Near);
+
+fn horse_ref(c: &HorseCandidate) -> HorseRef {
+    HorseRef {
+        id: c.horse_id.clone(),
+        name: c.name.clone(),
+        breed: c.breed.clone(),
+        mass_kg: c.mass_kg,
+        height_m: c.height_m,
+        demo: c.demo,
+    }
+}
+
+fn hard_check(
+    criterion: Criterion,
+    value: Option<f64>,
+    target: Target,
+    pass: Option<bool>,
+    note: Option<String>,
+) -> Check {
+    Check {
+        criterion,
+        hard: true,
+        value,
+        target,
+        pass,
+        share: 0.0,
+        note,
+    }
+}
+
+/// The ranked horse's answer: its figures for the rider and every check.
+fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: Option<&HerdBands>) -> MatchItem {
+    let p = c
+        .prediction
+        .as_ref()
+        .expect("ranked horses have a prediction");
+    let r = rider_numbers(p, k.rider_mass_kg);
+    let n = soft_count(k).max(1) as f64;
+    let mut checks = Vec::with_capacity(8);
+    for (criterion, target, value) in soft_targets(k, &r) {
+        if let Some(t) = target {
+            let s = t.score(value);
+            checks.push(Check {
+                criterion,
+                hard: false,
+                value: Some(value),
+                target: t,
+                pass: Some(s == 1.0),
+                share: s / n,
+                note: None,
+            });
+        }
+    }
+    checks.push(hard_check(
+        Criterion::LoadRatio,
+        Some(load_ratio(c, k)),
+        Target {
+            min: None,
+            max: Some(k.max_load_ratio),
+        },
+        Some(true),
+        None,
+    ));
+    if k.require_sound {
+        let target = Target {
+            min: None,
+            max: Some(SOUND_SI_PCT),
+        };
+        checks.push(match &c.symmetry {
+            Some(s) => hard_check(Criterion::Soundness, s.si_max_pct, target, Some(true), Some(s.note.clone())),
+            None => hard_check(
+                Criterion::Soundness,
+                None,
+                target,
+                None,
+                Some(SOUNDNESS_UNKNOWN.into()),
+            ),
+        });
+    }
+    if let Some(t) = k.horse_height_m {
+        checks.push(match c.height_m {
+            Some(h) => hard_check(Criterion::HorseHeightM, Some(h), t, Some(true), None),
+            None => hard_check(
+                Criterion::HorseHeightM,
+                None,
+                t,
+                None,
+                Some("height unknown: record the horse's height at the withers".into()),
+            ),
+        });
+    }
+    let (confidence, confidence_note) = Confidence::of(p.source, p.own_trials);
+    let meets_all_targets = checks.iter().all(|c| c.hard || c.pass == Some(true));
+    let headline = headline(c, k, &checks, confidence, &confidence_note);
+    MatchItem {
+        horse: horse_ref(c),
+        score,
+        predicted: r,
+        checks,
+        source: p.source,
+        confidence,
+        confidence_note,
+        bands: herd.and_then(|h| h.of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)),
+        meets_all_targets,
+        headline,
+    }
+}
