@@ -151,7 +151,7 @@ pub async fn find_prediction_plot(
     let (name, p) = stored(&state, &id).await?;
     let hind_strike_pct = hind_strike_pct(&state, &p.from_trials).await?;
     let svg = tokio::task::spawn_blocking(move || {
-        let source = crate::web::view::source_words(p.source);
+        let source = p.source.in_words();
         // For a rider, the profile and its band scale by the same factor (linear in the load).
         let (scale, title, subtitle, weight) = match rider {
             Some(m) => (

@@ -230,12 +230,7 @@ pub fn input_num(v: Option<f64>) -> String {
 
 /// A prediction source in words.
 pub fn source_words(s: crate::model::prediction::PredictionSource) -> &'static str {
-    use crate::model::prediction::PredictionSource::*;
-    match s {
-        Fitted => "Measured and fitted on this horse",
-        BreedMass => "From its breed and body mass, on its own trials",
-        BreedTemplate => "Breed template, no trial of its own (lower confidence)",
-    }
+    s.in_words()
 }
 
 /// The glossary anchor of a prediction source.

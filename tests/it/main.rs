@@ -32,3 +32,4 @@ mod web_pages;
 mod web_match;
 mod web_e2e;
 mod auth_matrix;
+mod layers;

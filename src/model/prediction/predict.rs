@@ -41,6 +41,17 @@ impl PredictionSource {
             PredictionSource::BreedTemplate => 2,
         }
     }
+
+    /// Where the prediction comes from, in words for people (pages and plot subtitles).
+    pub fn in_words(self) -> &'static str {
+        match self {
+            PredictionSource::Fitted => "Measured and fitted on this horse",
+            PredictionSource::BreedMass => "From its breed and body mass, on its own trials",
+            PredictionSource::BreedTemplate => {
+                "Breed template, no trial of its own (lower confidence)"
+            }
+        }
+    }
 }
 
 /// The breed model a prediction's coefficients came from.
