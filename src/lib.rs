@@ -1,10 +1,10 @@
 //! horseback: which horse suits which rider.
 //!
-//! The modules, lowest layer first. Each uses only modules listed before it, except that
-//! `api`, `web` and `auth` import each other today. README.md's "How the code is laid out"
-//! draws the layers and follows one trial from upload to match; docs/model.md,
-//! docs/trial-format.md and docs/api.md describe the model, the upload formats and the HTTP
-//! contract.
+//! The modules, lowest layer first. Each uses only modules listed before it, so there is no
+//! import cycle (`tests/it/layers.rs` checks this from the source). README.md's "How the
+//! code is laid out" draws the layers and follows one trial from upload to match;
+//! docs/model.md, docs/trial-format.md and docs/api.md describe the model, the upload
+//! formats and the HTTP contract.
 //!
 //! - [`problem`]: the one "your input is wrong" type (field, column, line, message).
 //! - [`model`]: pure biomechanics: segment scaling, filtering and kinematics, 2D inverse
@@ -12,21 +12,26 @@
 //!   statistics, profile metrics, predictions, herd bands and matching. It knows nothing of
 //!   files, HTTP or SQL.
 //! - [`ingest`]: trial parsing and validation (CSV, JSON, C3D) into [`ingest::Trial`], in SI
-//!   units. Every rejection names the column and line.
+//!   units, through one [`ingest::parse`]. Every rejection names the column and line.
 //! - [`pipeline`]: one trial through the whole model: the upload's precheck and the full run.
-//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) as JSON
-//!   types with their validation.
+//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) and
+//!   the riders' records as JSON types with their validation.
 //! - [`synth`]: realistic synthetic walk trials with known ground truth.
+//! - [`demo`]: the demo set loaded into an empty database (the thesis's seven horses).
 //! - [`plot`]: the SVG plots of profiles and trials, for the API's `plot.svg` answers and the
 //!   pages alike.
-//! - [`db`]: every SQL statement: horses, trials, results, jobs, predictions, tokens, backup.
+//! - [`db`]: every SQL statement: horses, trials, results, jobs, predictions, tokens, riders,
+//!   backup.
 //! - [`jobs`]: the persistent worker pool that processes trials and recomputes predictions.
-//! - [`api`]: the HTTP boundary: state, routes and the OpenAPI document, problem+json errors,
-//!   extractors, middleware and the `/api/v1` handlers.
-//! - [`auth`]: roles, the rule table, tokens and web sessions, the authentication middleware,
-//!   `/api/v1/tokens` and the login page.
-//! - [`web`]: the server-rendered pages for centre staff.
-//! - [`demo`]: the demo set loaded into an empty database (the thesis's seven horses).
+//! - [`auth`]: roles, the rule table, tokens and web sessions (no HTTP).
+//! - [`telemetry`]: request counters and latency histograms, the Prometheus text.
+//! - [`app`]: the application state every request sees ([`app::AppState`]).
+//! - [`service`]: the use cases the front ends share: trial intake, horses, matching.
+//! - [`http`]: what the front ends share: problem+json errors, extractors, the upload reader,
+//!   our layers and the authentication layer.
+//! - [`api`]: the `/api/v1` handlers and their wire types.
+//! - [`web`]: the server-rendered pages for centre staff, sign-in included.
+//! - [`router`]: the whole service composed: routes, the OpenAPI document, the layers.
 //! - [`server`]: `horseback serve`: start-up, migrations, workers, the demo load and a
 //!   graceful shutdown.
 //! - [`cli`]: the command line: JSON in, JSON out, exit status 2 on bad input.
