@@ -1,19 +1,22 @@
-//! Who is asking, and what they may do (issue 6): roles, bearer tokens, web sessions, CSRF.
+//! Who is asking, and what they may do: roles, bearer tokens, web sessions, CSRF. This is
+//! access control's core, with no HTTP in it; the layer that applies it to requests is
+//! [`crate::http::access`], the sign-in page [`crate::web::login`], and `/api/v1/tokens`
+//! [`crate::api::tokens`].
 //!
 //! - [`Role`]s nest: viewer < editor < admin. [`rules::required`] is the one table that maps
 //!   a request (method, matched route) to the role it needs, or to "public".
 //! - API callers send `Authorization: Bearer hb_…`; a token is 32 random bytes, stored only
 //!   as its SHA-256 ([`secret`], [`tokens`]). People sign in on `/login` by pasting a token
-//!   and get a session cookie ([`pages`]); the session lives in the database (its id
+//!   and get a session cookie ([`crate::web::login`]); the session lives in the database (its id
 //!   hashed) and ends at its expiry, on `/logout`, or when its token is revoked.
-//! - [`middleware::authenticate`] puts the caller's [`Principal`] in the request's
+//! - [`crate::http::access::authenticate`] puts the caller's [`Principal`] in the request's
 //!   extensions, or answers 401 (API: problem+json with `WWW-Authenticate: Bearer`; web
 //!   pages: 303 to `/login?next=…`) or 403 (problem+json naming the role needed).
 //! - Every POST form carries the session's CSRF token in the hidden field [`CSRF_FIELD`];
 //!   form handlers call [`check_csrf`]. The middleware checks it too, for URL-encoded forms
 //!   and for an `X-CSRF-Token` header, before any handler runs.
 //! - Token management: `horseback token create|list|revoke` and, for admins,
-//!   `GET|POST /api/v1/tokens`, `DELETE /api/v1/tokens/{id}` ([`api`]).
+//!   `GET|POST /api/v1/tokens`, `DELETE /api/v1/tokens/{id}` ([`crate::api::tokens`]).
 
 pub mod rules;
 pub mod secret;

@@ -1,6 +1,6 @@
-//! The middleware of our own (tower-http supplies the rest, see [`super::app`]'s layers in
-//! `api::mod`): metrics per route, problem+json for every error whoever made it, the log
-//! line for 5xx causes. Authentication is [`crate::auth::middleware::authenticate`].
+//! The middleware of our own (tower-http supplies the rest; [`crate::router::app`] stacks
+//! them): metrics per route, problem+json for every error whoever made it, the log line for
+//! 5xx causes. Authentication is [`super::access::authenticate`].
 
 use std::time::Instant;
 

@@ -17,24 +17,24 @@ pub mod matching;
 use crate::problem::{InvalidInput, Problem};
 
 /// Why a use case did not do what it was asked. Each variant says what the caller can do
-/// about it; the HTTP status it maps to is in brackets.
+/// about it; the HTTP status it maps to is in parentheses.
 #[derive(Debug)]
 pub enum ServiceError {
-    /// The input is wrong [422]; `problems` names each field, column or line. `detail`
+    /// The input is wrong (HTTP 422); `problems` names each field, column or line. `detail`
     /// replaces the summary made from the problems when given.
     Invalid {
         detail: Option<String>,
         problems: Vec<Problem>,
     },
-    /// The thing asked for does not exist [404]; the message names it.
+    /// The thing asked for does not exist (HTTP 404); the message names it.
     NotFound(String),
-    /// The input is larger than accepted [413]; the message gives the bound.
+    /// The input is larger than accepted (HTTP 413); the message gives the bound.
     TooLarge(String),
-    /// Try again later [503 with Retry-After]: nothing was stored.
+    /// Try again later (HTTP 503 with Retry-After): nothing was stored.
     Busy { detail: String, retry_after_s: u64 },
-    /// The database failed [500, or 503 when it was only busy or its storage refuses writes].
+    /// The database failed (HTTP 500, or 503 when it was only busy or its storage refuses writes).
     Db(sqlx::Error),
-    /// A bug or a failed task [500]; the cause is logged, never shown.
+    /// A bug or a failed task (HTTP 500); the cause is logged, never shown.
     Internal(String),
 }
 

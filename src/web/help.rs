@@ -76,7 +76,7 @@ fn wants_html(req: &Request) -> bool {
 
 /// The router's fallback: a path that matches no route. A browser gets an HTML page that
 /// says so in words; the API (`/api/…`) and every other client get the bare 404, which
-/// [`crate::api::middleware::problem_json`] answers as problem+json.
+/// [`crate::http::layers::problem_json`] answers as problem+json.
 ///
 /// The authentication layer runs first (an unmatched path needs a viewer, see
 /// [`crate::auth::rules`]), so an anonymous browser is sent to sign in before it sees this.
