@@ -880,9 +880,10 @@ fn the_first_start_prints_an_admin_token_once_on_stderr_and_no_secret_or_rider_d
     let dir = tempfile::tempdir().expect("dir");
     let db = dir.path().join("first.db");
     let (child, addr, err_path) = spawn_logged(&db, &["--log", "debug"]);
-    // Read the console until the token appears (the server printed it before serving).
+    // Read the console until the token appears (the server printed it before serving). Up
+    // to 30 s: on a loaded 2-core machine a first start (migrations, demo) took over 5 s.
     let mut admin = None;
-    for _ in 0..500 {
+    for _ in 0..3000 {
         admin = first_start_token(&std::fs::read_to_string(&err_path).unwrap_or_default());
         if admin.is_some() {
             break;
