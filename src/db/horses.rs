@@ -1,9 +1,11 @@
 //! The `horses` table: a horse's record, its normalised breed key, and its trial counts.
+//! Creating a horse, and changing its mass or height, also writes its history
+//! ([`super::horse_changes`]) in the same transaction.
 
 use sqlx::SqlitePool;
 use uuid::Uuid;
 
-use super::{now, Page, StatusCounts};
+use super::{begin_write, horse_changes, now, Page, StatusCounts};
 use crate::model::reference::breed_key;
 
 /// A horse as stored, with the counts of its trials by status.
@@ -69,10 +71,11 @@ const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.he
         COALESCE(SUM(t.status = 'failed'), 0) AS failed
     FROM horses h LEFT JOIN trials t ON t.horse_id = h.id";
 
-/// Store a new horse; its id is a fresh UUID v7.
+/// Store a new horse, and the first row of its history; its id is a fresh UUID v7.
 pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::Error> {
     let id = Uuid::now_v7().to_string();
     let at = now();
+    let mut tx = begin_write(pool).await?;
     sqlx::query(
         "INSERT INTO horses (id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo, created_at, updated_at)
          VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -89,8 +92,10 @@ pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::
     .bind(horse.demo)
     .bind(&at)
     .bind(&at)
-    .execute(pool)
+    .execute(&mut *tx)
     .await?;
+    horse_changes::record_in(&mut tx, &id, &at, horse.mass_kg, horse.height_m).await?;
+    tx.commit().await?;
     find(pool, &id).await?.ok_or(sqlx::Error::RowNotFound)
 }
 
@@ -120,15 +125,28 @@ pub async fn list(pool: &SqlitePool, filter: &HorseFilter) -> Result<Page<Horse>
     Ok(Page::from_rows(rows, filter.limit, |h| h.id.clone()))
 }
 
-/// Apply `changes`; `None` when there is no such horse.
+/// Apply `changes`; `None` when there is no such horse. When the mass or the height ends up
+/// different from before, the new values join the horse's history, in the same
+/// transaction.
 pub async fn update(
     pool: &SqlitePool,
     id: &str,
     changes: &HorseChanges,
 ) -> Result<Option<Horse>, sqlx::Error> {
+    let at = now();
+    let mut tx = begin_write(pool).await?;
+    let before: Option<(f64, Option<f64>)> =
+        sqlx::query_as("SELECT mass_kg, height_m FROM horses WHERE id = ?")
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+    let Some(before) = before else {
+        tx.rollback().await?;
+        return Ok(None);
+    };
     // One statement: a field is replaced when its "given" flag is set, so a single prepared
     // statement covers every combination of changes.
-    let done = sqlx::query(
+    let after: (f64, Option<f64>) = sqlx::query_as(
         "UPDATE horses SET
             name = CASE WHEN ?2 THEN ?3 ELSE name END,
             breed = CASE WHEN ?4 THEN ?5 ELSE breed END,
@@ -139,7 +157,8 @@ pub async fn update(
             sex = CASE WHEN ?13 THEN ?14 ELSE sex END,
             notes = CASE WHEN ?15 THEN ?16 ELSE notes END,
             updated_at = ?17
-         WHERE id = ?1",
+         WHERE id = ?1
+         RETURNING mass_kg, height_m",
     )
     .bind(id)
     .bind(changes.name.is_some())
@@ -157,17 +176,19 @@ pub async fn update(
     .bind(changes.sex.clone().flatten())
     .bind(changes.notes.is_some())
     .bind(changes.notes.clone().flatten())
-    .bind(now())
-    .execute(pool)
+    .bind(&at)
+    .fetch_one(&mut *tx)
     .await?;
-    if done.rows_affected() == 0 {
-        return Ok(None);
+    if after != before {
+        horse_changes::record_in(&mut tx, id, &at, after.0, after.1).await?;
     }
+    tx.commit().await?;
     find(pool, id).await
 }
 
-/// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs and prediction.
-/// `false` when there was no such horse.
+/// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs, prediction and
+/// history. Its riders' sessions stay, with the horse's name (`rider_sessions.horse_id`
+/// becomes NULL). `false` when there was no such horse.
 pub async fn delete(pool: &SqlitePool, id: &str) -> Result<bool, sqlx::Error> {
     let done = sqlx::query("DELETE FROM horses WHERE id = ?")
         .bind(id)

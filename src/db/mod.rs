@@ -12,10 +12,14 @@
 //! across computation.
 
 pub mod backup;
+pub mod horse_changes;
 pub mod horses;
 pub mod jobs;
 pub mod predictions;
 pub mod results;
+pub mod rider_sessions;
+pub mod riders;
+pub mod saved_matches;
 pub mod trials;
 pub mod tokens;
 
