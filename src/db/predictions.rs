@@ -32,7 +32,8 @@ pub struct StoredPrediction {
 }
 
 /// Every horse with the summaries of its `done` trials (those whose stored result can be
-/// read back; a result stored by an incompatible older version is left out).
+/// read back; a result stored by an incompatible older version is left out). Trials a
+/// person excluded from predictions (`db::trials::set_excluded`) are left out too.
 pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error> {
     let horses: Vec<(String, String, String, f64, Option<f64>)> =
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
@@ -41,7 +42,7 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
     let trials: Vec<(String, String, Option<String>)> = sqlx::query_as(
         "SELECT t.id, t.horse_id, r.prediction_input FROM trials t
          JOIN trial_results r ON r.trial_id = t.id
-         WHERE t.status = 'done' ORDER BY t.id",
+         WHERE t.status = 'done' AND t.excluded = 0 ORDER BY t.id",
     )
     .fetch_all(pool)
     .await?;

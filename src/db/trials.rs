@@ -1,5 +1,6 @@
 //! The `trials` and `trial_uploads` tables: an accepted upload (raw bytes, hash, metadata,
-//! status) and, in the same transaction, the job that will process it.
+//! status) and, in the same transaction, the job that will process it; excluding a trial
+//! from predictions, and deleting it.
 
 use std::collections::BTreeMap;
 
@@ -94,6 +95,13 @@ pub struct Trial {
     pub warnings: Vec<String>,
     pub created_at: String,
     pub updated_at: String,
+    /// Excluded from predictions by a person ([`set_excluded`]); still listed, with its
+    /// results.
+    pub excluded: bool,
+    /// When it was recorded, normalised (ISO 8601, see `ingest::metadata`); `None` when not
+    /// given, and for most trials stored before it was normalised, whose free text stays
+    /// in `metadata`.
+    pub recorded_at: Option<String>,
     /// The most recent job for this trial.
     pub job_id: Option<String>,
 }
@@ -120,6 +128,7 @@ pub struct RawUpload {
 
 const SELECT: &str = "SELECT t.id, t.horse_id, t.status, t.error, t.file_name, t.content_type, t.format, t.sha256, t.size_bytes,
         t.metadata_fields, t.metadata, t.options, t.side, t.sample_rate_hz, t.row_count, t.warnings, t.created_at, t.updated_at,
+        t.excluded, t.recorded_at,
         (SELECT j.id FROM jobs j WHERE j.trial_id = t.id ORDER BY j.id DESC LIMIT 1) AS job_id";
 
 /// Store an upload and queue its job in one transaction, so that an accepted upload always
@@ -137,8 +146,9 @@ pub async fn insert_with_job(
     // The insert comes first: a duplicate is answered even when the queue is full.
     let inserted: Option<String> = sqlx::query_scalar(
         "INSERT INTO trials (id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes,
-                             metadata_fields, metadata, options, side, sample_rate_hz, row_count, warnings, created_at, updated_at)
-         VALUES (?, ?, 'queued', NULL, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
+                             metadata_fields, metadata, options, side, sample_rate_hz, row_count, warnings, created_at, updated_at,
+                             recorded_at)
+         VALUES (?, ?, 'queued', NULL, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
          ON CONFLICT (horse_id, sha256) DO NOTHING
          RETURNING id",
     )
@@ -158,6 +168,8 @@ pub async fn insert_with_job(
     .bind(sqlx::types::Json(&trial.warnings))
     .bind(&at)
     .bind(&at)
+    // The parsed metadata holds it normalised (ingest::Metadata::recorded_at).
+    .bind(trial.metadata.get("recorded_at").and_then(|v| v.as_str()))
     .fetch_optional(&mut *tx)
     .await?;
     if inserted.is_none() {
@@ -297,15 +309,67 @@ pub struct Work {
 }
 
 /// Load a trial's upload with its horse's mass and breed; `None` when the trial is gone.
+///
+/// A trial stored before `recorded_at` was parsed may hold free text there ("morning
+/// session") that the parser now refuses. Such a trial has no normalised `recorded_at`
+/// column, and its field is left out of the fields to re-parse, so that reprocessing it
+/// still works; the text stays in the stored `metadata` and `metadata_fields`. (The
+/// recording time does not enter the model.)
 pub async fn work(pool: &SqlitePool, trial_id: &str) -> Result<Option<Work>, sqlx::Error> {
-    sqlx::query_as::<_, Work>(
-        "SELECT t.id AS trial_id, t.horse_id, t.format, t.metadata_fields, t.options, u.raw, h.mass_kg, h.breed
+    #[derive(sqlx::FromRow)]
+    struct Row {
+        #[sqlx(flatten)]
+        work: Work,
+        recorded_at: Option<String>,
+    }
+    let row = sqlx::query_as::<_, Row>(
+        "SELECT t.id AS trial_id, t.horse_id, t.format, t.metadata_fields, t.options, u.raw, h.mass_kg, h.breed,
+                t.recorded_at
          FROM trials t JOIN trial_uploads u ON u.trial_id = t.id JOIN horses h ON h.id = t.horse_id
          WHERE t.id = ?",
     )
     .bind(trial_id)
     .fetch_optional(pool)
+    .await?;
+    Ok(row.map(
+        |Row {
+             mut work,
+             recorded_at,
+         }| {
+            if recorded_at.is_none() {
+                work.metadata_fields
+                    .retain(|k, _| !k.trim().eq_ignore_ascii_case("recorded_at"));
+            }
+            work
+        },
+    ))
+}
+
+/// Exclude the trial from predictions, or include it again; its horse's id, or `None`
+/// when there is no such trial. The caller queues the recompute of the horse's breed.
+pub async fn set_excluded(
+    pool: &SqlitePool,
+    trial_id: &str,
+    excluded: bool,
+) -> Result<Option<String>, sqlx::Error> {
+    sqlx::query_scalar(
+        "UPDATE trials SET excluded = ?2, updated_at = ?3 WHERE id = ?1 RETURNING horse_id",
+    )
+    .bind(trial_id)
+    .bind(excluded)
+    .bind(now())
+    .fetch_optional(pool)
     .await
+}
+
+/// Delete a trial and, by cascade, its upload, result, fit and jobs (a worker processing
+/// it stores nothing: `results::store`); its horse's id, or `None` when there was no such
+/// trial. The caller queues the recompute of the horse's breed.
+pub async fn delete(pool: &SqlitePool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+    sqlx::query_scalar("DELETE FROM trials WHERE id = ? RETURNING horse_id")
+        .bind(trial_id)
+        .fetch_optional(pool)
+        .await
 }
 
 /// Row counts of every table, for tests that check a rejected request stored nothing.
@@ -319,6 +383,10 @@ pub async fn table_counts(pool: &SqlitePool) -> Result<Vec<(&'static str, i64)>,
         "fits",
         "predictions",
         "jobs",
+        "horse_changes",
+        "riders",
+        "saved_matches",
+        "rider_sessions",
     ] {
         let n: i64 = sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
             .fetch_one(pool)
@@ -339,4 +407,248 @@ pub async fn find_by_hash(
         .bind(sha256)
         .fetch_optional(pool)
         .await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::db::riders::fixtures::{before_centre_records, bella, count, memory};
+    use crate::db::{horses, predictions};
+    use crate::model::prediction::TrialSummary;
+
+    fn upload(horse_id: &str, bytes: &str, recorded_at: Option<&str>) -> NewTrial {
+        let mut fields = BTreeMap::from([("side".to_string(), "left".to_string())]);
+        let mut metadata = serde_json::json!({"side": "left", "recorded_at": null});
+        if let Some(at) = recorded_at {
+            fields.insert("recorded_at".to_string(), at.to_string());
+            metadata["recorded_at"] = at.into();
+        }
+        NewTrial {
+            horse_id: horse_id.to_string(),
+            file_name: None,
+            content_type: "text/csv".to_string(),
+            format: Format::Csv,
+            sha256: bytes.to_string(),
+            raw: bytes.as_bytes().to_vec(),
+            metadata_fields: fields,
+            metadata,
+            options: serde_json::json!({}),
+            side: "left".to_string(),
+            sample_rate_hz: 200.0,
+            row_count: 10,
+            warnings: Vec::new(),
+        }
+    }
+
+    async fn stored(pool: &SqlitePool, trial: &NewTrial) -> String {
+        match insert_with_job(pool, trial, 3, 100).await.expect("insert") {
+            Stored::Created { trial_id, .. } => trial_id,
+            other => panic!("not stored: {other:?}"),
+        }
+    }
+
+    /// Mark a trial processed, with the prediction input a recompute reads.
+    async fn processed(pool: &SqlitePool, trial_id: &str) {
+        let input = TrialSummary {
+            trial_id: trial_id.to_string(),
+            side: crate::model::Side::Left,
+            stride_time_s: 1.2,
+            fs_hz: 200.0,
+            fore_top_force_n: None,
+            hip_force_n: None,
+            fore_grf_z_peak_n: 5000.0,
+            hind_grf_z_peak_n: 4000.0,
+            fit: None,
+            fit_r: None,
+            load_kg: 12.0,
+            model_version: "2".to_string(),
+        };
+        sqlx::query("UPDATE trials SET status = 'done' WHERE id = ?")
+            .bind(trial_id)
+            .execute(pool)
+            .await
+            .expect("done");
+        sqlx::query(
+            "INSERT INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
+                stride_frequency_hz, stride_estimated, hind_phase, fore_grf_z_peak_n, hind_grf_z_peak_n, back_force_peak_n,
+                back_force_min_n, back_force_mean_n, back_force_range_n, back_force_peaks, coefficients_source, summary,
+                series, computed_at, prediction_input)
+             VALUES (?, '2', 'full', 'left', 510, 12, 1.2, 0.83, 0, 0.5, 5000, 4000, 200, 100, 150, 100, 2, 'thesis_mean',
+                '{}', '{}', 't', ?)",
+        )
+        .bind(trial_id)
+        .bind(serde_json::to_string(&input).expect("json"))
+        .execute(pool)
+        .await
+        .expect("result");
+    }
+
+    /// The trials the prediction recompute reads for a horse.
+    async fn predicted_from(pool: &SqlitePool, horse_id: &str) -> Vec<String> {
+        let population = predictions::population(pool).await.expect("population");
+        let horse = population.iter().find(|h| h.id == horse_id).expect("horse");
+        horse.trials.iter().map(|t| t.trial_id.clone()).collect()
+    }
+
+    #[tokio::test]
+    async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
+        let pool = memory().await;
+        let h = horses::insert(&pool, &bella()).await.expect("horse");
+        let a = stored(&pool, &upload(&h.id, "a", None)).await;
+        let b = stored(&pool, &upload(&h.id, "b", None)).await;
+        processed(&pool, &a).await;
+        processed(&pool, &b).await;
+        assert_eq!(predicted_from(&pool, &h.id).await, [a.clone(), b.clone()]);
+        assert_eq!(
+            find(&pool, &a)
+                .await
+                .expect("find")
+                .expect("there")
+                .excluded,
+            false
+        );
+
+        assert_eq!(
+            set_excluded(&pool, &a, true).await.expect("exclude"),
+            Some(h.id.clone())
+        );
+        assert_eq!(predicted_from(&pool, &h.id).await, [b.clone()]);
+        let t = find(&pool, &a).await.expect("find").expect("still there");
+        assert!(t.excluded);
+        assert_eq!(t.status, "done", "excluding keeps the trial and its result");
+        assert_eq!(count(&pool, "trial_results").await, 2);
+
+        set_excluded(&pool, &a, false).await.expect("include");
+        assert_eq!(predicted_from(&pool, &h.id).await, [a, b]);
+        assert_eq!(
+            set_excluded(&pool, "no-such-trial", true)
+                .await
+                .expect("exclude"),
+            None
+        );
+    }
+
+    #[tokio::test]
+    async fn deleting_a_trial_removes_its_rows_and_names_its_horse() {
+        let pool = memory().await;
+        let h = horses::insert(&pool, &bella()).await.expect("horse");
+        let a = stored(&pool, &upload(&h.id, "a", None)).await;
+        let b = stored(&pool, &upload(&h.id, "b", None)).await;
+        processed(&pool, &a).await;
+        assert_eq!(delete(&pool, &a).await.expect("delete"), Some(h.id.clone()));
+        assert_eq!(find(&pool, &a).await.expect("find"), None);
+        // Its upload, result and job went with it; the other trial's stayed.
+        assert_eq!(
+            (
+                count(&pool, "trials").await,
+                count(&pool, "trial_uploads").await
+            ),
+            (1, 1)
+        );
+        assert_eq!(
+            (
+                count(&pool, "trial_results").await,
+                count(&pool, "jobs").await
+            ),
+            (0, 1)
+        );
+        assert!(find(&pool, &b).await.expect("find").is_some());
+        assert!(horses::find(&pool, &h.id).await.expect("find").is_some());
+        assert_eq!(delete(&pool, &a).await.expect("again"), None);
+    }
+
+    #[tokio::test]
+    async fn the_normalised_recorded_at_is_stored_in_its_column() {
+        let pool = memory().await;
+        let h = horses::insert(&pool, &bella()).await.expect("horse");
+        let a = stored(&pool, &upload(&h.id, "a", Some("2026-12-16T08:30:00Z"))).await;
+        let b = stored(&pool, &upload(&h.id, "b", None)).await;
+        let t = find(&pool, &a).await.expect("find").expect("there");
+        assert_eq!(t.recorded_at.as_deref(), Some("2026-12-16T08:30:00Z"));
+        assert_eq!(
+            find(&pool, &b)
+                .await
+                .expect("find")
+                .expect("there")
+                .recorded_at,
+            None
+        );
+        // A field that parses is re-parsed with the rest.
+        let w = work(&pool, &a).await.expect("work").expect("there");
+        assert_eq!(
+            w.metadata_fields.get("recorded_at").map(String::as_str),
+            Some("2026-12-16T08:30:00Z")
+        );
+    }
+
+    #[tokio::test]
+    async fn trials_stored_before_the_migration_keep_their_text_and_still_reprocess() {
+        let pool = before_centre_records().await;
+        sqlx::query("INSERT INTO horses VALUES ('h', 'Bella', 'QH', 'qh', 510, NULL, NULL, NULL, NULL, 0, 't', 't')")
+            .execute(&pool)
+            .await
+            .expect("horse");
+        for (id, text) in [
+            ("date", Some("2026-12-16")),
+            ("free", Some("morning session")),
+            ("none", None),
+            ("feb31", Some("2026-02-31")),
+        ] {
+            let fields = match text {
+                Some(t) => serde_json::json!({"side": "left", "Recorded_At": t}),
+                None => serde_json::json!({"side": "left"}),
+            };
+            let metadata = serde_json::json!({"side": "left", "recorded_at": text});
+            sqlx::query(
+                "INSERT INTO trials (id, horse_id, status, content_type, format, sha256, size_bytes, metadata_fields, metadata,
+                    options, side, sample_rate_hz, row_count, warnings, created_at, updated_at)
+                 VALUES (?1, 'h', 'done', 'text/csv', 'csv', ?1, 1, ?2, ?3, '{}', 'left', 200, 10, '[]', 't', 't')",
+            )
+            .bind(id)
+            .bind(fields.to_string())
+            .bind(metadata.to_string())
+            .execute(&pool)
+            .await
+            .expect("trial");
+            sqlx::query("INSERT INTO trial_uploads VALUES (?, x'00')")
+                .bind(id)
+                .execute(&pool)
+                .await
+                .expect("upload");
+        }
+        crate::db::migrate(&pool)
+            .await
+            .expect("the centre-record migration");
+        let trial = |id: &'static str| {
+            let pool = pool.clone();
+            async move { find(&pool, id).await.expect("find").expect("kept") }
+        };
+        // A real YYYY-MM-DD date becomes the column; anything else stays text only.
+        assert_eq!(
+            trial("date").await.recorded_at.as_deref(),
+            Some("2026-12-16")
+        );
+        assert_eq!(trial("feb31").await.recorded_at, None);
+        assert_eq!(trial("none").await.recorded_at, None);
+        let free = trial("free").await;
+        assert_eq!(free.recorded_at, None);
+        assert!(!free.excluded);
+        assert_eq!(
+            free.metadata["recorded_at"], "morning session",
+            "the old text stays readable"
+        );
+        assert_eq!(
+            free.metadata_fields.get("Recorded_At").map(String::as_str),
+            Some("morning session")
+        );
+        // Reprocessing re-parses the fields: the free text, which the parser now refuses,
+        // is left out; the date is kept.
+        let w = work(&pool, "free").await.expect("work").expect("there");
+        assert_eq!(w.metadata_fields.keys().collect::<Vec<_>>(), ["side"]);
+        let w = work(&pool, "date").await.expect("work").expect("there");
+        assert_eq!(
+            w.metadata_fields.get("Recorded_At").map(String::as_str),
+            Some("2026-12-16")
+        );
+    }
 }
