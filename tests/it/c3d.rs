@@ -545,7 +545,7 @@ async fn the_c3d_migration_keeps_the_rows_of_a_database_made_before_it() {
             .expect("count");
         assert_eq!(c, n, "{table}");
     }
-    sqlx::query("INSERT INTO trials VALUES ('t2', 'h', 'queued', NULL, 'w.c3d', 'application/octet-stream', 'c3d', 's2', 2, '{}', '{}', '{}', 'left', 200, 10, '[]', 't', 't')")
+    sqlx::query("INSERT INTO trials (id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes, metadata_fields, metadata, options, side, sample_rate_hz, row_count, warnings, created_at, updated_at) VALUES ('t2', 'h', 'queued', NULL, 'w.c3d', 'application/octet-stream', 'c3d', 's2', 2, '{}', '{}', '{}', 'left', 200, 10, '[]', 't', 't')")
         .execute(&pool)
         .await
         .expect("'c3d' is allowed");
