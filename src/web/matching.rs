@@ -13,7 +13,7 @@ use super::{render, MaybePrincipal, WebError};
 use crate::app::AppState;
 use crate::http::ApiError;
 use crate::problem::Problem;
-use crate::requests::matching::{MatchRequest, Needs, Rider, TargetIn};
+use crate::requests::matching::{MatchRequest, MatchResponse, Needs, Rider, TargetIn};
 
 fn range_fields(name: &str, label: &str, unit: &str) -> [Field; 2] {
     let u = if unit.is_empty() {
@@ -36,7 +36,7 @@ fn range_fields(name: &str, label: &str, unit: &str) -> [Field; 2] {
 }
 
 /// The request's field names (`needs.peak_force_n.min`) as the form's (`peak_force_n_min`).
-fn match_field(f: &str) -> String {
+pub(super) fn match_field(f: &str) -> String {
     let f = f.strip_prefix("needs.").unwrap_or(f);
     let f = f.split('[').next().unwrap_or(f);
     f.replace('.', "_")
@@ -55,42 +55,33 @@ const INTENSITIES: [(&str, &str); 4] = [
     ("strong", "Strong: the highest third of the herd"),
 ];
 
-/// `GET /match`: the rider form; with a rider's mass, the ranking through the API's
-/// `create_match`.
-pub async fn matching(
-    State(state): State<AppState>,
-    principal: MaybePrincipal,
-    Query(pairs): Query<Vec<(String, String)>>,
-) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "match");
-    let submitted = pairs.iter().any(|(k, _)| k == "rider_mass_kg");
-    let values: BTreeMap<String, String> = pairs.iter().cloned().collect();
-    // The form's own submissions carry `form=match`: there an unticked box means "no".
-    // A bare link such as `/match?rider_mass_kg=60` keeps the defaults.
-    let from_form = values.contains_key("form");
-    let sound = !from_form || values.contains_key("require_sound");
-    let no_demo = values.contains_key("exclude_demo");
-    let chosen: Vec<&str> = pairs
-        .iter()
-        .filter_map(|(k, _)| k.strip_prefix("source_"))
-        .collect();
-    let mut rider = vec![
-        Field::new("rider_mass_kg", "Rider's mass (kg)", Kind::Number).required(),
-        Field::new("rider_height_m", "Rider's height (m)", Kind::Number)
-            .help("Recorded, not used in the ranking."),
-        Field::new(
-            "intensity",
-            "How much movement the therapy wants",
-            Kind::Select(
-                INTENSITIES
-                    .iter()
-                    .map(|(v, l)| (v.to_string(), l.to_string()))
-                    .collect(),
-            ),
-        )
-        .help("Picks horses by their dynamic load factor against your other horses. A dynamic load factor range below wins over it."),
-    ];
-    let mut needs: Vec<Field> = [
+/// The intensity preset as the forms ask for it.
+pub(super) fn intensity_field() -> Field {
+    Field::new(
+        "intensity",
+        "How much movement the therapy wants",
+        Kind::Select(
+            INTENSITIES
+                .iter()
+                .map(|(v, l)| (v.to_string(), l.to_string()))
+                .collect(),
+        ),
+    )
+    .help("Picks horses by their dynamic load factor against your other horses. A dynamic load factor range below wins over it.")
+}
+
+/// The fields of the needs besides the intensity: the therapy's ranges, the rules that
+/// exclude a horse, and where a prediction may come from.
+pub(super) struct NeedsFields {
+    pub needs: Vec<Field>,
+    pub constraints: Vec<Field>,
+    pub sources: Vec<Field>,
+}
+
+/// The needs' fields: "only sound horses" ticked, "leave out the demo horses" as
+/// `no_demo`, each source as `source_on` says of its value.
+pub(super) fn needs_fields(no_demo: bool, source_on: impl Fn(&str) -> bool) -> NeedsFields {
+    let needs: Vec<Field> = [
         range_fields("peak_force_n", "Peak back force for this rider", "N"),
         range_fields("range_n", "Force range for this rider", "N"),
         range_fields("dynamic_load_factor", "Dynamic load factor", ""),
@@ -132,7 +123,7 @@ pub async fn matching(
         .iter()
         .map(|(v, l)| {
             let mut f = Field::new(&format!("source_{v}"), l, Kind::Checkbox);
-            f.value = if !from_form || chosen.contains(v) {
+            f.value = if source_on(v) {
                 "on".into()
             } else {
                 String::new()
@@ -140,6 +131,106 @@ pub async fn matching(
             f
         })
         .collect();
+    NeedsFields {
+        needs,
+        constraints,
+        sources,
+    }
+}
+
+/// The needs a submitted form asks for (the match form's field names); each value that is
+/// not a number, or an unknown intensity, goes into `problems`. `chosen`: the sources
+/// ticked; `sound` and `no_demo`: the two rule boxes.
+pub(super) fn needs_from_form(
+    values: &BTreeMap<String, String>,
+    chosen: &[&str],
+    sound: bool,
+    no_demo: bool,
+    problems: &mut Vec<Problem>,
+) -> Needs {
+    let mut target = |name: &str| {
+        let min = form_number(values, &format!("{name}_min"), problems);
+        let max = form_number(values, &format!("{name}_max"), problems);
+        (min.is_some() || max.is_some()).then_some(TargetIn { min, max })
+    };
+    let peak = target("peak_force_n");
+    let range = target("range_n");
+    let dlf = target("dynamic_load_factor");
+    let freq = target("stride_frequency_hz");
+    let height = target("horse_height_m");
+    let ratio = form_number(values, "max_load_ratio", problems);
+    let breeds: Vec<String> = values
+        .get("breeds")
+        .map(|b| {
+            b.split(',')
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    let source_values: Vec<crate::model::prediction::PredictionSource> = chosen
+        .iter()
+        .filter_map(|s| serde_json::from_value(serde_json::Value::String(s.to_string())).ok())
+        .collect();
+    let intensity = values
+        .get("intensity")
+        .filter(|v| !v.is_empty())
+        .and_then(|v| serde_json::from_value(serde_json::Value::String(v.clone())).ok());
+    if values.get("intensity").is_some_and(|v| !v.is_empty()) && intensity.is_none() {
+        problems.push(Problem {
+            field: Some("intensity".into()),
+            column: None,
+            line: None,
+            message: "choose gentle, moderate, strong or any".into(),
+        });
+    }
+    Needs {
+        peak_force_n: peak,
+        dynamic_load_factor: dlf,
+        range_n: range,
+        stride_frequency_hz: freq,
+        horse_height_m: height,
+        max_load_ratio: ratio,
+        breeds: (!breeds.is_empty()).then_some(breeds),
+        require_sound: Some(sound),
+        // None ticked is any, as all ticked.
+        sources: (!source_values.is_empty() && source_values.len() < SOURCES.len())
+            .then_some(source_values),
+        intensity,
+        exclude_demo: Some(no_demo),
+    }
+}
+
+/// `GET /match`: the rider form; with a rider's mass, the ranking through the API's
+/// `create_match`.
+pub async fn matching(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Query(pairs): Query<Vec<(String, String)>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "match");
+    let submitted = pairs.iter().any(|(k, _)| k == "rider_mass_kg");
+    let values: BTreeMap<String, String> = pairs.iter().cloned().collect();
+    // The form's own submissions carry `form=match`: there an unticked box means "no".
+    // A bare link such as `/match?rider_mass_kg=60` keeps the defaults.
+    let from_form = values.contains_key("form");
+    let sound = !from_form || values.contains_key("require_sound");
+    let no_demo = values.contains_key("exclude_demo");
+    let chosen: Vec<&str> = pairs
+        .iter()
+        .filter_map(|(k, _)| k.strip_prefix("source_"))
+        .collect();
+    let mut rider = vec![
+        Field::new("rider_mass_kg", "Rider's mass (kg)", Kind::Number).required(),
+        Field::new("rider_height_m", "Rider's height (m)", Kind::Number)
+            .help("Recorded, not used in the ranking."),
+        intensity_field(),
+    ];
+    let NeedsFields {
+        mut needs,
+        mut constraints,
+        sources,
+    } = needs_fields(no_demo, |v| !from_form || chosen.contains(&v));
     let mut page = view::MatchPage {
         chrome: chrome.clone(),
         rider: Vec::new(),
@@ -172,63 +263,13 @@ pub async fn matching(
                 message: "give the rider's mass in kg".into(),
             });
         }
-        let mut target = |name: &str| {
-            let min = form_number(&values, &format!("{name}_min"), &mut problems);
-            let max = form_number(&values, &format!("{name}_max"), &mut problems);
-            (min.is_some() || max.is_some()).then_some(TargetIn { min, max })
-        };
-        let peak = target("peak_force_n");
-        let range = target("range_n");
-        let dlf = target("dynamic_load_factor");
-        let freq = target("stride_frequency_hz");
-        let height = target("horse_height_m");
         let height_m = form_number(&values, "rider_height_m", &mut problems);
-        let ratio = form_number(&values, "max_load_ratio", &mut problems);
-        let breeds: Vec<String> = values
-            .get("breeds")
-            .map(|b| {
-                b.split(',')
-                    .map(|s| s.trim().to_string())
-                    .filter(|s| !s.is_empty())
-                    .collect()
-            })
-            .unwrap_or_default();
-        let source_values: Vec<crate::model::prediction::PredictionSource> = chosen
-            .iter()
-            .filter_map(|s| serde_json::from_value(serde_json::Value::String(s.to_string())).ok())
-            .collect();
-        let intensity = values
-            .get("intensity")
-            .filter(|v| !v.is_empty())
-            .and_then(|v| serde_json::from_value(serde_json::Value::String(v.clone())).ok());
-        if values.get("intensity").is_some_and(|v| !v.is_empty()) && intensity.is_none() {
-            problems.push(Problem {
-                field: Some("intensity".into()),
-                column: None,
-                line: None,
-                message: "choose gentle, moderate, strong or any".into(),
-            });
-        }
         let req = MatchRequest {
             rider: Rider {
                 mass_kg: mass.unwrap_or(f64::NAN),
                 height_m,
             },
-            needs: Needs {
-                peak_force_n: peak,
-                dynamic_load_factor: dlf,
-                range_n: range,
-                stride_frequency_hz: freq,
-                horse_height_m: height,
-                max_load_ratio: ratio,
-                breeds: (!breeds.is_empty()).then_some(breeds),
-                require_sound: Some(sound),
-                // None ticked is any, as all ticked.
-                sources: (!source_values.is_empty() && source_values.len() < SOURCES.len())
-                    .then_some(source_values),
-                intensity,
-                exclude_demo: Some(no_demo),
-            },
+            needs: needs_from_form(&values, &chosen, sound, no_demo, &mut problems),
             limit: None,
             excluded_limit: None,
         };
@@ -238,83 +279,7 @@ pub async fn matching(
             Err(ApiError::invalid("the form has problems", problems))
         };
         match outcome {
-            Ok(r) => {
-                page.ran = true;
-                page.ranked_total = r.ranked_total;
-                page.assumption = r.assumption;
-                let herd = r.bands.as_ref().map(|b| b.horses);
-                page.bands = match &r.bands {
-                    Some(b) => format!(
-                        "Gentle, moderate and strong are the lowest, middle and highest third of these {} horses. By dynamic load factor: gentle below {}, strong above {}. By force range for this rider: gentle below {} N, strong above {} N.",
-                        b.horses,
-                        num(Some(b.dynamic_load_factor.lower), 2),
-                        num(Some(b.dynamic_load_factor.upper), 2),
-                        num(Some(b.range_n.lower), 0),
-                        num(Some(b.range_n.upper), 0),
-                    ),
-                    None => "Fewer than three horses have a prediction, too few to say which are gentle, moderate or strong.".into(),
-                };
-                page.intensity = r
-                    .intensity
-                    .map(|i| view::sentence(&i.note))
-                    .unwrap_or_default();
-                let y_max = r
-                    .items
-                    .iter()
-                    .map(|m| m.predicted.peak_force_n)
-                    .fold(0.0f64, f64::max);
-                page.items = r
-                    .items
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, m)| match_row(i + 1, m, herd, mass.unwrap_or(0.0), y_max))
-                    .collect();
-                // "Soundness: soundness unknown: …" says it twice: the rule's name goes
-                // first only when the reason does not start with it.
-                let reason_words = |r: crate::model::matching::Reason| {
-                    let name = view::criterion_words(r.criterion);
-                    if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
-                        view::sentence(&r.message)
-                    } else {
-                        format!("{name}: {}", view::sentence(&r.message))
-                    }
-                };
-                page.excluded_total = r.excluded.total;
-                page.excluded_counts = r
-                    .excluded
-                    .by_reason
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "{}: {} {}",
-                            view::criterion_words(c.criterion),
-                            c.count,
-                            if c.count == 1 { "horse" } else { "horses" }
-                        )
-                    })
-                    .collect();
-                page.excluded = r
-                    .excluded
-                    .horses
-                    .into_iter()
-                    .map(|x| view::ExcludedRow {
-                        id: x.horse_id,
-                        name: x.name,
-                        demo: x.demo,
-                        reasons: x.reasons.into_iter().map(reason_words).collect(),
-                    })
-                    .collect();
-                page.nearest = r
-                    .nearest
-                    .into_iter()
-                    .map(|n| view::ExcludedRow {
-                        id: n.horse.id,
-                        name: n.horse.name,
-                        demo: n.horse.demo,
-                        reasons: n.reasons.into_iter().map(reason_words).collect(),
-                    })
-                    .collect();
-            }
+            Ok(r) => show_answer(&mut page, r, mass.unwrap_or(0.0)),
             Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
                 page.problems = view::place_problems(
                     rider
@@ -351,6 +316,87 @@ pub async fn matching(
         StatusCode::OK
     };
     Ok((status, render(&page)).into_response())
+}
+
+/// The ranked answer in words on the match page: the ranked horses with their figures
+/// and checks, the nearest when none passes, the bands, and why each other horse is left
+/// out. `rider_mass_kg` scales the plots. The rider pages show a saved answer with it too.
+pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_mass_kg: f64) {
+    page.ran = true;
+    page.ranked_total = r.ranked_total;
+    page.assumption = r.assumption;
+    let herd = r.bands.as_ref().map(|b| b.horses);
+    page.bands = match &r.bands {
+        Some(b) => format!(
+            "Gentle, moderate and strong are the lowest, middle and highest third of these {} horses. By dynamic load factor: gentle below {}, strong above {}. By force range for this rider: gentle below {} N, strong above {} N.",
+            b.horses,
+            num(Some(b.dynamic_load_factor.lower), 2),
+            num(Some(b.dynamic_load_factor.upper), 2),
+            num(Some(b.range_n.lower), 0),
+            num(Some(b.range_n.upper), 0),
+        ),
+        None => "Fewer than three horses have a prediction, too few to say which are gentle, moderate or strong.".into(),
+    };
+    page.intensity = r
+        .intensity
+        .map(|i| view::sentence(&i.note))
+        .unwrap_or_default();
+    let y_max = r
+        .items
+        .iter()
+        .map(|m| m.predicted.peak_force_n)
+        .fold(0.0f64, f64::max);
+    page.items = r
+        .items
+        .into_iter()
+        .enumerate()
+        .map(|(i, m)| match_row(i + 1, m, herd, rider_mass_kg, y_max))
+        .collect();
+    // "Soundness: soundness unknown: …" says it twice: the rule's name goes
+    // first only when the reason does not start with it.
+    let reason_words = |r: crate::model::matching::Reason| {
+        let name = view::criterion_words(r.criterion);
+        if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
+            view::sentence(&r.message)
+        } else {
+            format!("{name}: {}", view::sentence(&r.message))
+        }
+    };
+    page.excluded_total = r.excluded.total;
+    page.excluded_counts = r
+        .excluded
+        .by_reason
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: {} {}",
+                view::criterion_words(c.criterion),
+                c.count,
+                if c.count == 1 { "horse" } else { "horses" }
+            )
+        })
+        .collect();
+    page.excluded = r
+        .excluded
+        .horses
+        .into_iter()
+        .map(|x| view::ExcludedRow {
+            id: x.horse_id,
+            name: x.name,
+            demo: x.demo,
+            reasons: x.reasons.into_iter().map(reason_words).collect(),
+        })
+        .collect();
+    page.nearest = r
+        .nearest
+        .into_iter()
+        .map(|n| view::ExcludedRow {
+            id: n.horse.id,
+            name: n.horse.name,
+            demo: n.horse.demo,
+            reasons: n.reasons.into_iter().map(reason_words).collect(),
+        })
+        .collect();
 }
 
 /// The score as a whole percentage, rounded down, so that a horse that misses a target
