@@ -65,7 +65,11 @@ fn routes() -> OpenApiRouter<AppState> {
             horses::delete_horse
         ))
         .routes(routes!(trials::list_trials, trials::create_trial))
-        .routes(routes!(trials::find_trial))
+        .routes(routes!(
+            trials::find_trial,
+            trials::changes::update_trial,
+            trials::changes::delete_trial
+        ))
         .routes(routes!(trials::find_trial_series))
         .routes(routes!(trials::find_trial_raw))
         .routes(routes!(trials::reprocess_trial))

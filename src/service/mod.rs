@@ -9,9 +9,12 @@
 //! - [`horses`]: create, change and delete a horse, with the bounds of its record, and
 //!   queue the prediction recompute that follows.
 //! - [`matching`]: rank the stored horses for a rider, one match per core at a time.
+//! - [`riders`]: riders and their needs, the matches saved for them, their sessions.
+//! - [`trials`]: leave a trial out of predictions, take it back, or delete it.
 
 pub mod horses;
 pub mod intake;
+pub mod trials;
 pub mod matching;
 
 use crate::problem::{InvalidInput, Problem};

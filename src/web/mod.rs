@@ -44,6 +44,11 @@ pub type MaybePrincipal = Option<axum::Extension<crate::auth::Principal>>;
 /// The most horses and trials a page lists (the API's largest page).
 pub const PAGE_LIMIT: u32 = 500;
 
+/// Whether the caller has at least `role` (no caller: access control is off, everyone may).
+pub(crate) fn may(principal: &MaybePrincipal, role: crate::auth::Role) -> bool {
+    principal.as_ref().is_none_or(|axum::Extension(p)| p.role >= role)
+}
+
 /// A path id that is not a UUID is a 404 page, like one that names nothing.
 pub(crate) fn page_id(id: &str, what: &str, chrome: &Chrome) -> Result<String, WebError> {
     uuid::Uuid::parse_str(id)
@@ -90,6 +95,11 @@ pub fn routes() -> Router<AppState> {
             get(upload::upload_form).post(upload::upload),
         )
         .route("/trials/{id}", get(trial::trial))
+        .route("/trials/{id}/exclude", axum::routing::post(trial::exclude))
+        .route(
+            "/trials/{id}/delete",
+            get(trial::delete_confirm).post(trial::delete),
+        )
         .route("/jobs/{id}", get(job::job))
         .route("/match", get(matching::matching))
         .route("/breeds", get(breeds::breeds))

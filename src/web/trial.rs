@@ -4,13 +4,17 @@
 use std::collections::BTreeMap;
 
 use axum::extract::{Path, Query, State};
-use axum::response::Response;
+use axum::response::{IntoResponse, Redirect, Response};
+use axum::Form;
 
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
-use super::{db_error, page_id, render, MaybePrincipal, WebError};
+use super::form::csrf;
+use super::{db_error, may, page_id, render, MaybePrincipal, WebError};
 use crate::app::AppState;
+use crate::auth::{Role, CSRF_FIELD};
 use crate::db;
+use crate::http::ApiError;
 
 /// `/trials/{id}`: status, metadata, results, the three plots and the downloads.
 pub async fn trial(
@@ -77,6 +81,9 @@ pub async fn trial(
         warnings: t.warnings.clone(),
         status: t.status.clone(),
         id: t.id.clone(),
+        excluded: t.excluded,
+        can_edit: may(&principal, Role::Editor),
+        can_delete: may(&principal, Role::Admin),
     };
     if let Some(r) = result {
         let m = &r.metrics;
@@ -212,4 +219,75 @@ pub(super) fn sensor_check(r: &crate::pipeline::TrialResult) -> Vec<view::Item> 
         );
     }
     out
+}
+
+/// The trial and its horse's name, for the pages that change it.
+async fn trial_and_horse(
+    state: &AppState,
+    id: &str,
+    chrome: &Chrome,
+) -> Result<(db::trials::Trial, String), WebError> {
+    let id = page_id(id, "trial", chrome)?;
+    let t = db::trials::find(&state.db, &id)
+        .await
+        .map_err(|e| db_error(e, chrome))?
+        .ok_or_else(|| WebError::not_found("trial", chrome))?;
+    let horse = db::horses::find(&state.db, &t.horse_id)
+        .await
+        .map_err(|e| db_error(e, chrome))?
+        .map(|h| h.name)
+        .unwrap_or_default();
+    Ok((t, horse))
+}
+
+/// `POST /trials/{id}/exclude` (`excluded=1` leaves it out of predictions, `0` takes it
+/// back): through [`crate::service::trials::set_excluded`], then back to the trial.
+pub async fn exclude(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    Form(values): Form<BTreeMap<String, String>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    csrf(&principal, values.get(CSRF_FIELD).map(String::as_str), &chrome)?;
+    let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
+    let excluded = values.get("excluded").map(String::as_str) != Some("0");
+    crate::service::trials::set_excluded(&state.db, &state.queue, &t.id, excluded)
+        .await
+        .map_err(|e| WebError::api(ApiError::from(e), &chrome))?;
+    Ok(Redirect::to(&format!("/trials/{}", t.id)).into_response())
+}
+
+/// `GET /trials/{id}/delete`: "Delete this trial?", with what it deletes.
+pub async fn delete_confirm(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
+    Ok(render(&view::TrialDeletePage {
+        chrome,
+        title: trial_name(t.file_name.as_deref(), &t.created_at),
+        id: t.id,
+        horse_id: t.horse_id,
+        horse_name,
+    }))
+}
+
+/// `POST /trials/{id}/delete` (admins: the rule of routes ending in `/delete`): through
+/// [`crate::service::trials::delete`], then to the horse.
+pub async fn delete(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+    Form(values): Form<BTreeMap<String, String>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    csrf(&principal, values.get(CSRF_FIELD).map(String::as_str), &chrome)?;
+    let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
+    let horse_id = crate::service::trials::delete(&state.db, &state.queue, &t.id)
+        .await
+        .map_err(|e| WebError::api(ApiError::from(e), &chrome))?;
+    Ok(Redirect::to(&format!("/horses/{horse_id}")).into_response())
 }

@@ -466,6 +466,22 @@ pub struct TrialPage {
     pub fit_coefficients: Vec<Item>,
     pub fit_note: String,
     pub warnings: Vec<String>,
+    /// Left out of predictions by a person.
+    pub excluded: bool,
+    /// The caller may leave it out or take it back (an editor), or delete it (an admin).
+    pub can_edit: bool,
+    pub can_delete: bool,
+}
+
+/// `templates/trial_delete.html`: "Delete this trial?", with the button that does it.
+#[derive(Template)]
+#[template(path = "trial_delete.html")]
+pub struct TrialDeletePage {
+    pub chrome: Chrome,
+    pub id: String,
+    pub title: String,
+    pub horse_id: String,
+    pub horse_name: String,
 }
 
 /// A check of one ranked horse.

@@ -33,3 +33,4 @@ mod web_match;
 mod web_e2e;
 mod auth_matrix;
 mod layers;
+mod records;

@@ -3,6 +3,7 @@
 //! processed trial shows. The wire shapes are in [`types`], the reading of a stored trial
 //! into them in [`view`], the CSV export in [`export`].
 
+pub mod changes;
 pub mod export;
 pub mod types;
 pub mod view;
