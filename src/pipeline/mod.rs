@@ -3,7 +3,7 @@
 //! chains, the stride cycle, the back model (fitted when the trial has back sensors) and
 //! the profile metrics.
 //!
-//! Pure: a [`Trial`] and [`ProcessOptions`] in, a [`TrialResult`] or a [`ProcessError`]
+//! Pure: a [`Trial`](crate::ingest::Trial) and [`ProcessOptions`] in, a [`TrialResult`] or a [`ProcessError`]
 //! that says what is missing and how to fix it out.
 //!
 //! Conventions (README, "Model assumptions"): the observed side is treated as the model's

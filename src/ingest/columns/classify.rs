@@ -73,7 +73,7 @@ pub(super) enum Role {
     WrongUnit {
         unit: String,
     },
-    /// Kept in the raw upload, listed in [`Trial::ignored_columns`].
+    /// Kept in the raw upload, listed in [`Trial::ignored_columns`](crate::ingest::Trial::ignored_columns).
     Ignored,
 }
 

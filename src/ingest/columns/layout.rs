@@ -46,7 +46,7 @@ pub(crate) struct Layout {
     pub(super) back: Option<[usize; 4]>,
     pub(super) markers: Vec<MarkerCols>,
     pub(super) ignored: Vec<String>,
-    /// False when a required column is missing: [`assemble`] must not run.
+    /// False when a required column is missing: [`assemble`](super::assemble) must not run.
     pub(super) complete: bool,
 }
 

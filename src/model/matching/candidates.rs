@@ -30,7 +30,7 @@ pub(super) struct Texts {
     pub(super) height: String,
 }
 
-/// What [`rank`]'s pass over every horse reads of one.
+/// What [`rank`](super::rank)'s pass over every horse reads of one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Key {
     pub(super) mass_kg: f64,

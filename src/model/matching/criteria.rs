@@ -144,7 +144,7 @@ pub(super) fn soundness_unknown(c: &HorseCandidate) -> bool {
     c.symmetry.as_ref().is_none_or(|s| s.si_max_pct.is_none())
 }
 
-/// Per request: which breeds (by [`Candidates`]' index) the criteria allow.
+/// Per request: which breeds (by [`Candidates`](super::Candidates)' index) the criteria allow.
 pub(super) fn allowed_breeds(k: &Criteria, breeds: &[String]) -> Option<Vec<bool>> {
     k.breed_keys
         .as_ref()

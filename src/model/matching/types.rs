@@ -161,7 +161,7 @@ pub struct Nearest {
     pub predicted: Option<RiderNumbers>,
 }
 
-/// How many excluded horses [`rank`] answers when no horse passes.
+/// How many excluded horses [`rank`](super::rank) answers when no horse passes.
 pub const NEAREST: usize = 3;
 
 /// The outcome of a match.

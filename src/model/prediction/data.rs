@@ -68,7 +68,7 @@ impl TrialSummary {
 pub struct HorseData {
     pub id: String,
     pub name: String,
-    /// Breed as entered (free text); grouped by [`breed_key`].
+    /// Breed as entered (free text); grouped by [`breed_key`](crate::model::reference::breed_key).
     pub breed: String,
     pub mass_kg: f64,
     pub height_m: Option<f64>,

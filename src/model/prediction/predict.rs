@@ -87,7 +87,7 @@ pub struct Prediction {
 
 /// Predict a horse's back force (docs/model.md#predictions; hierarchy in the module docs) for the
 /// dynamic load factor under `load_kg` (default [`DEFAULT_LOAD_KG`]). `models` are
-/// [`breed_models`] of the population, `all` the population (for the template). `None`
+/// [`breed_models`](super::breed_models) of the population, `all` the population (for the template). `None`
 /// when no trial with joint forces exists anywhere, or the horse's mass is not positive.
 pub fn predict(
     horse: &HorseData,
