@@ -12,6 +12,8 @@ use crate::db;
 use crate::db::horses::HorseFilter;
 use crate::http::extract::{parse_id, ApiJson, QueryMap};
 use crate::http::ApiError;
+use crate::model::metrics::ProfileMetrics;
+use crate::model::prediction::PredictionSource;
 use crate::model::reference::breed_key;
 use crate::service::horses::{self, CreateHorse, UpdateHorse};
 
@@ -28,10 +30,8 @@ pub struct TrialCounts {
 /// A horse's prediction in brief: its source and metrics.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct PredictionBrief {
-    /// `fitted`, `breed_mass` or `breed_template`.
-    pub source: String,
-    #[schema(value_type = Object)]
-    pub metrics: serde_json::Value,
+    pub source: PredictionSource,
+    pub metrics: ProfileMetrics,
 }
 
 /// What a horse's trials say, in brief.
@@ -102,14 +102,9 @@ impl Horse {
     /// Fill the summary's prediction and symmetry from the stored prediction, if any.
     fn with_prediction(mut self, p: Option<&db::predictions::StoredPrediction>) -> Self {
         if let Some(p) = p {
-            let metrics =
-                serde_json::to_value(&p.prediction.metrics).unwrap_or(serde_json::Value::Null);
             self.summary.prediction = Some(PredictionBrief {
-                source: serde_json::to_value(p.prediction.source)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default(),
-                metrics,
+                source: p.prediction.source,
+                metrics: p.prediction.metrics.clone(),
             });
             self.summary.symmetry_index = p.symmetry.as_ref().and_then(|s| s.si_max_pct);
         }
@@ -167,8 +162,8 @@ pub async fn create_horse(
     params(
         ("breed" = Option<String>, Query, description = "Only this breed (normalised like the stored key: `Quarter Horse` = `quarter_horse`)"),
         ("q" = Option<String>, Query, description = "Only horses whose name or notes contain this text (case-insensitive)"),
-        ("limit" = Option<u32>, Query, description = "Page size, 1 to 500 (default 50)"),
-        ("after" = Option<String>, Query, description = "The `next` of the previous page"),
+        ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
+        ("after" = Option<String>, Query, format = Uuid, description = "The `next` of the previous page"),
     ),
     responses(
         (status = 200, description = "A page of horses", body = HorsePage),

@@ -2,7 +2,7 @@
 
 use axum::extract::{Path, State};
 use axum::Json;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::app::AppState;
@@ -11,17 +11,35 @@ use crate::http::extract::parse_id;
 use super::schemas::ProblemDoc;
 use crate::db;
 
+/// What a job does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    /// Process one trial (its `trial_id`).
+    ProcessTrial,
+    /// Recompute the predictions of a breed's horses and the breed models.
+    RecomputePredictions,
+}
+
+/// Where a job is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    Queued,
+    Running,
+    Done,
+    Failed,
+}
+
 /// A job.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Job {
     #[schema(format = Uuid)]
     pub id: String,
-    /// `process_trial`.
-    pub kind: String,
+    pub kind: JobKind,
     /// The trial it processes.
     pub trial_id: Option<String>,
-    /// `queued`, `running`, `done` or `failed`.
-    pub status: String,
+    pub status: JobStatus,
     /// 0 to 1.
     pub progress: f64,
     /// Runs so far (a transient failure is retried with backoff).
@@ -40,13 +58,21 @@ pub struct Job {
     pub run_after: String,
 }
 
-impl From<db::jobs::Job> for Job {
-    fn from(j: db::jobs::Job) -> Self {
-        Job {
+/// A stored name (`process_trial`, `done`) as its enum; another is a 500 naming the job.
+fn stored<T: serde::de::DeserializeOwned>(job: &str, name: &str) -> Result<T, ApiError> {
+    serde_json::from_value(serde_json::Value::String(name.to_string()))
+        .map_err(|e| ApiError::internal(format!("job {job} has `{name}` stored: {e}")))
+}
+
+impl TryFrom<db::jobs::Job> for Job {
+    type Error = ApiError;
+
+    fn try_from(j: db::jobs::Job) -> Result<Self, ApiError> {
+        Ok(Job {
+            kind: stored(&j.id, &j.kind)?,
+            status: stored(&j.id, &j.status)?,
             id: j.id,
-            kind: j.kind,
             trial_id: j.trial_id,
-            status: j.status,
             progress: j.progress,
             attempts: j.attempts,
             max_attempts: j.max_attempts,
@@ -55,7 +81,7 @@ impl From<db::jobs::Job> for Job {
             started_at: j.started_at,
             finished_at: j.finished_at,
             run_after: j.run_after,
-        }
+        })
     }
 }
 
@@ -81,5 +107,21 @@ pub async fn find_job(
     let job = db::jobs::find(&state.db, &id)
         .await?
         .ok_or_else(|| ApiError::not_found(format!("there is no job `{id}`")))?;
-    Ok(Json(job.into()))
+    Ok(Json(job.try_into()?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_job_kinds_are_the_names_the_queue_stores() {
+        for (kind, name) in [
+            (JobKind::ProcessTrial, crate::jobs::PROCESS_TRIAL),
+            (JobKind::RecomputePredictions, db::jobs::RECOMPUTE_PREDICTIONS),
+        ] {
+            assert_eq!(stored::<JobKind>("j", name).ok(), Some(kind));
+        }
+        assert!(stored::<JobKind>("j", "something_else").is_err());
+    }
 }

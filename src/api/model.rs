@@ -5,10 +5,7 @@ use axum::Json;
 
 use crate::http::ApiError;
 use crate::http::extract::ApiJson;
-use super::schemas::{
-    FitRequestDoc, FitResultDoc, InverseDynamicsRequestDoc, InverseDynamicsResponseDoc, ProblemDoc,
-    SimulateRequestDoc, SimulateResponseDoc,
-};
+use super::schemas::ProblemDoc;
 use crate::requests::fit::{FitRequest, FitResponse};
 use crate::requests::inverse_dynamics::{InverseDynamicsRequest, InverseDynamicsResponse};
 use crate::requests::simulate::{SimulateRequest, SimulateResponse};
@@ -16,9 +13,9 @@ use crate::requests::simulate::{SimulateRequest, SimulateResponse};
 /// The back force for one stride of joint forces and given coefficients (docs/model.md#back-model).
 #[utoipa::path(
     post, path = "/api/v1/simulate", tag = "model",
-    request_body = SimulateRequestDoc,
+    request_body = SimulateRequest,
     responses(
-        (status = 200, description = "The back force and its metrics", body = SimulateResponseDoc),
+        (status = 200, description = "The back force and its metrics", body = SimulateResponse),
         (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
@@ -34,9 +31,9 @@ pub async fn simulate(
 /// Fit the eight coefficients to a measured back force (docs/model.md#fitting).
 #[utoipa::path(
     post, path = "/api/v1/fit", tag = "model",
-    request_body = FitRequestDoc,
+    request_body = FitRequest,
     responses(
-        (status = 200, description = "The fit", body = FitResultDoc),
+        (status = 200, description = "The fit", body = FitResponse),
         (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
@@ -51,9 +48,9 @@ pub async fn fit(ApiJson(req): ApiJson<FitRequest>) -> Result<Json<FitResponse>,
 /// Joint forces and moments of any planar chain (docs/model.md#kinematics).
 #[utoipa::path(
     post, path = "/api/v1/inverse-dynamics", tag = "model",
-    request_body = InverseDynamicsRequestDoc,
+    request_body = InverseDynamicsRequest,
     responses(
-        (status = 200, description = "Loads at each joint", body = InverseDynamicsResponseDoc),
+        (status = 200, description = "Loads at each joint", body = InverseDynamicsResponse),
         (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "A field is missing or wrong (`errors` names its path)", body = ProblemDoc, content_type = "application/problem+json"),

@@ -83,7 +83,7 @@ fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
 }
 
 /// A prediction and, when a rider's mass was asked for, its profile for that rider.
-#[derive(Debug, serde::Serialize)]
+#[derive(Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct PredictionAnswer {
     #[serde(flatten)]
     pub prediction: Prediction,
@@ -99,10 +99,10 @@ pub struct PredictionAnswer {
     get, path = "/api/v1/horses/{id}/prediction", tag = "predictions",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("rider_mass_kg" = Option<f64>, Query, description = "A rider's mass, kg (0 < m ≤ 300): adds `rider_profile`, the profile scaled linearly from the prediction's load to this rider"),
+        ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "A rider's mass, kg (0 < m ≤ 300): adds `rider_profile`, the profile scaled linearly from the prediction's load to this rider"),
     ),
     responses(
-        (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance; with `rider_mass_kg`, also `rider_profile`", body = serde_json::Value),
+        (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance; with `rider_mass_kg`, also `rider_profile`", body = PredictionAnswer),
         (status = 404, description = "No such horse, or nothing can be predicted yet (the reason says which)", body = ProblemDoc, content_type = "application/problem+json"),
         (status = 422, description = "`rider_mass_kg` is not a mass, or an unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
     )
@@ -127,8 +127,8 @@ pub async fn find_prediction(
     get, path = "/api/v1/horses/{id}/prediction/plot.svg", tag = "predictions",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("rider_mass_kg" = Option<f64>, Query, description = "Plot the profile for a rider of this mass, kg (linear scaling from the prediction's load)"),
-        ("y_max" = Option<f64>, Query, description = "The top of the force axis, N (its bottom is then 0), so that several horses' plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
+        ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "Plot the profile for a rider of this mass, kg (0 < m ≤ 300; linear scaling from the prediction's load)"),
+        ("y_max" = Option<f64>, Query, exclusive_minimum = 0, maximum = 100000, description = "The top of the force axis, N (its bottom is then 0), so that several horses' plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, a dashed line at the load's (or rider's) weight, and the hind hoof's strike marked", content_type = "image/svg+xml", body = String),
@@ -198,7 +198,7 @@ pub async fn find_prediction_plot(
 #[utoipa::path(
     get, path = "/api/v1/breeds", tag = "predictions",
     responses(
-        (status = 200, description = "Per breed: horse and fitted-horse counts, κ springs (k = κ·M), damper means, spreads, and the horses they came from", body = serde_json::Value),
+        (status = 200, description = "Per breed: horse and fitted-horse counts, κ springs (k = κ·M), damper means, spreads, and the horses they came from", body = Vec<BreedModel>),
     )
 )]
 pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<BreedModel>>, ApiError> {

@@ -57,7 +57,13 @@ pub struct TokenPage {
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateToken {
-    /// Who or what uses it (`front desk`, `ci`); unique among tokens not revoked.
+    /// Who or what uses it (`front desk`, `ci`); unique among tokens not revoked. Trimmed;
+    /// not blank, at most 100 characters, no control characters.
+    #[schema(
+        min_length = 1,
+        max_length = 100,
+        pattern = r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$"
+    )]
     pub name: String,
     pub role: Role,
 }

@@ -5,7 +5,6 @@ use sqlx::SqlitePool;
 
 use super::jobs::Claimed;
 use super::{begin_write, now};
-use crate::model::back::Coefficients;
 use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
 
 /// A stored result without its series: the `TrialResult` JSON minus `series`.
@@ -17,38 +16,6 @@ pub struct StoredSummary {
     pub computed_at: String,
     #[sqlx(json)]
     pub summary: serde_json::Map<String, serde_json::Value>,
-}
-
-/// The fitted coefficients of a trial.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
-pub struct FitRow {
-    pub trial_id: String,
-    pub ks1: f64,
-    pub bs1: f64,
-    pub kh1: f64,
-    pub bh1: f64,
-    pub ks2: f64,
-    pub bs2: f64,
-    pub kh2: f64,
-    pub bh2: f64,
-    pub r: f64,
-    pub rmse_n: f64,
-    pub thesis_acceptance: bool,
-}
-
-impl FitRow {
-    pub fn coefficients(&self) -> Coefficients {
-        Coefficients {
-            ks1: self.ks1,
-            bs1: self.bs1,
-            kh1: self.kh1,
-            bh1: self.bh1,
-            ks2: self.ks2,
-            bs2: self.bs2,
-            kh2: self.kh2,
-            bh2: self.bh2,
-        }
-    }
 }
 
 fn finite(v: f64) -> Option<f64> {
@@ -255,13 +222,3 @@ pub async fn find_full(
     serde_json::from_value(value).map(Some).map_err(decode)
 }
 
-/// The fitted coefficients of a horse's trials (for the prediction issue).
-pub async fn fits_for_horse(pool: &SqlitePool, horse_id: &str) -> Result<Vec<FitRow>, sqlx::Error> {
-    sqlx::query_as::<_, FitRow>(
-        "SELECT f.trial_id, f.ks1, f.bs1, f.kh1, f.bh1, f.ks2, f.bs2, f.kh2, f.bh2, f.r, f.rmse_n, f.thesis_acceptance
-         FROM fits f JOIN trials t ON t.id = f.trial_id WHERE t.horse_id = ? ORDER BY f.trial_id",
-    )
-    .bind(horse_id)
-    .fetch_all(pool)
-    .await
-}

@@ -12,7 +12,7 @@ use axum::http::StatusCode;
 use super::error::ApiError;
 use super::extract::{body_bytes, media_type, QueryMap};
 use crate::ingest::{Format, MAX_UPLOAD_BYTES};
-use crate::jobs::TrialOptions;
+use crate::pipeline::TrialOptions;
 use crate::pipeline::ModelKind;
 use crate::service::intake::Upload;
 

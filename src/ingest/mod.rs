@@ -62,7 +62,7 @@ pub const MAX_LINE_BYTES: usize = 64 << 10;
 pub use crate::model::Side;
 
 /// What rode on the back during the trial.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Condition {
     #[default]
@@ -74,7 +74,8 @@ pub enum Condition {
 /// Trial metadata with the defaults of docs/trial-format.md#metadata already applied (except
 /// `load_kg`, whose default depends on whether back sensors are present: see
 /// [`Trial::load_kg`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = TrialMetadata)]
 pub struct Metadata {
     pub side: Side,
     /// Lower-case gait name; only `walk` is modelled.

@@ -40,7 +40,7 @@ mod recompute;
 mod trial;
 
 pub use recompute::{on_horse_changed, recompute_breeds, recompute_if_stale, recompute_scope, RECOMPUTE_CHUNK};
-pub use trial::{reprocess_stale_trials, TrialOptions, PROCESS_TRIAL};
+pub use trial::{reprocess_stale_trials, PROCESS_TRIAL};
 use recompute::recompute_job;
 use trial::process_trial;
 

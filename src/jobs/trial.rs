@@ -2,11 +2,9 @@
 //! ([`crate::pipeline::process`]) off the async threads, its result stored in one short
 //! transaction; and, at start, the reprocessing of trials that another model version stored.
 
-use std::collections::BTreeMap;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use serde::{Deserialize, Serialize};
 use sqlx::SqlitePool;
 use tracing::{error, info, warn};
 
@@ -14,43 +12,11 @@ use super::{db_failure, Failure, Queue};
 use crate::db;
 use crate::db::jobs::Claimed;
 use crate::db::trials::Work;
-use crate::ingest::{Format, IngestOptions};
-use crate::model::back::BackModel;
-use crate::pipeline::{process, ModelKind, ProcessOptions, TrialResult};
+use crate::ingest::Format;
+use crate::pipeline::{process, TrialOptions, TrialResult};
 
 /// The job kind that runs one trial through the model.
 pub const PROCESS_TRIAL: &str = "process_trial";
-
-/// Options stored with a trial that are not its metadata: how to read and model it.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct TrialOptions {
-    /// Upload marker name → model landmark name.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub marker_map: BTreeMap<String, String>,
-    /// Back-model inputs; `None`: full when the trial has markers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model: Option<ModelKind>,
-    /// The back model (docs/model.md#weight-anchor); `None`: the default, anchored.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub back_model: Option<BackModel>,
-}
-
-impl TrialOptions {
-    pub fn ingest(&self) -> IngestOptions {
-        IngestOptions {
-            marker_map: self.marker_map.clone(),
-        }
-    }
-
-    /// The processing options for a horse of `mass_kg` and `breed`.
-    pub fn process(&self, mass_kg: f64, breed: &str) -> ProcessOptions {
-        let mut opts = ProcessOptions::new(mass_kg);
-        opts.breed = Some(breed.to_string());
-        opts.model = self.model;
-        opts.back_model = self.back_model.unwrap_or_default();
-        opts
-    }
-}
 
 /// Queue a reprocess of every trial whose stored result was made by another model version
 /// (its fit, series and metrics would differ now); returns how many were queued. The old
@@ -138,36 +104,4 @@ fn compute(work: &Work) -> Result<TrialResult, String> {
     let trial = crate::ingest::parse(format, &work.raw, &work.metadata_fields, &ingest)
         .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
     process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn stored_options_round_trip_and_default_to_nothing() {
-        let o: TrialOptions = serde_json::from_value(serde_json::json!({})).expect("empty");
-        assert_eq!(o, TrialOptions::default());
-        let o = TrialOptions {
-            marker_map: [("LF_hoof".to_string(), "fore_coffin".to_string())].into(),
-            model: Some(ModelKind::Approximate),
-            back_model: Some(BackModel::Thesis),
-        };
-        let back: TrialOptions =
-            serde_json::from_value(serde_json::to_value(&o).expect("ser")).expect("de");
-        assert_eq!(back, o);
-        assert_eq!(
-            o.process(500.0, "Arabian").model,
-            Some(ModelKind::Approximate)
-        );
-        assert_eq!(o.process(500.0, "Arabian").back_model, BackModel::Thesis);
-        assert_eq!(
-            TrialOptions::default().process(500.0, "Arabian").back_model,
-            BackModel::Anchored
-        );
-        assert_eq!(
-            serde_json::to_value(&o).expect("ser")["back_model"],
-            serde_json::json!("thesis")
-        );
-    }
 }

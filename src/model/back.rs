@@ -32,18 +32,26 @@ use serde::{Deserialize, Serialize};
 
 use super::STANDARD_GRAVITY_M_S2;
 
-/// The eight coefficients of the back model: springs in N/m, dampers in N·s/m.
+/// The eight coefficients of the back model: springs in N/m, dampers in N·s/m, each above 0.
 /// Pattern terms `(ks1, bs1)`, `(kh1, bh1)`; offset terms `(ks2, bs2)`, `(kh2, bh2)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Coefficients {
+    #[schema(exclusive_minimum = 0)]
     pub ks1: f64,
+    #[schema(exclusive_minimum = 0)]
     pub bs1: f64,
+    #[schema(exclusive_minimum = 0)]
     pub kh1: f64,
+    #[schema(exclusive_minimum = 0)]
     pub bh1: f64,
+    #[schema(exclusive_minimum = 0)]
     pub ks2: f64,
+    #[schema(exclusive_minimum = 0)]
     pub bs2: f64,
+    #[schema(exclusive_minimum = 0)]
     pub kh2: f64,
+    #[schema(exclusive_minimum = 0)]
     pub bh2: f64,
 }
 
@@ -360,7 +368,7 @@ pub fn back_force(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64) -> BackF
 
 /// Which back model turns the spring-damper output into the force under the load
 /// (docs/model.md#back-model, #weight-anchor). JSON: `"anchored"` (the default) or `"thesis"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BackModel {
     /// The thesis's model as it stands: `F = f_back`. Its stride mean is

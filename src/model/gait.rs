@@ -102,7 +102,7 @@ pub fn strikes(contacts: &[Interval], fs_hz: f64) -> Vec<f64> {
 }
 
 /// Where the stride time came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum StrideTimeSource {
     /// The trial's `stride_time_s`.

@@ -11,7 +11,7 @@ use super::G_M_S2;
 pub const PEAK_PROMINENCE_FRACTION: f64 = 0.05;
 
 /// Metrics of one stride of a back-force profile (N unless named otherwise).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ProfileMetrics {
     pub peak_n: f64,
     pub min_n: f64,

@@ -36,13 +36,15 @@ mod hooves;
 mod precheck;
 mod process;
 mod result;
+mod trial_options;
 
 pub use precheck::precheck;
 pub use process::{process, sensor_gain_warning};
+pub use trial_options::TrialOptions;
 pub use result::{CoefficientSource, JointSeries, Peaks, SegmentInfo, Series, StrideInfo, TrialResult};
 
 /// Which back-model inputs to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
     /// Joint forces from inverse dynamics (docs/model.md#back-model).

@@ -15,7 +15,8 @@ use crate::model::prediction::TrialSummary;
 use crate::model::segments::Chain;
 
 /// The stride, as found.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = Stride)]
 pub struct StrideInfo {
     pub time_s: f64,
     /// True when the stride time is the duty-factor estimate.
@@ -30,7 +31,8 @@ pub struct StrideInfo {
 }
 
 /// A segment as scaled for this horse.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = Segment)]
 pub struct SegmentInfo {
     pub chain: Chain,
     pub name: String,
@@ -40,7 +42,7 @@ pub struct SegmentInfo {
 }
 
 /// Peaks over the analysed stride, N.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Peaks {
     pub fore_top_force_n: Option<f64>,
     pub hip_force_n: Option<f64>,
@@ -49,7 +51,7 @@ pub struct Peaks {
 }
 
 /// One joint's loads over the stride, on the fore cycle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct JointSeries {
     pub chain: Chain,
     pub name: String,
@@ -61,7 +63,7 @@ pub struct JointSeries {
 
 /// Per-sample series over one stride from the fore strike (the hind limb placed at its
 /// phase).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Series {
     pub phase_pct: Vec<f64>,
     /// `|P_top|` of the fore chain (the thesis's shoulder force); `None` for the approximate model.
@@ -81,7 +83,7 @@ pub struct Series {
 }
 
 /// Where the coefficients of the model's back force came from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum CoefficientSource {
     /// Fitted to this trial's back sensors.

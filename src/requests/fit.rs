@@ -17,15 +17,21 @@ use crate::model::fit::{
 use crate::problem::{InvalidInput, Problem};
 
 /// `POST /fit` body. The arrays are one stride cycle on the same cycle, N, at `fs_hz`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FitRequest {
+    /// Sample rate, Hz.
+    #[schema(exclusive_minimum = 0)]
     pub fs_hz: f64,
     /// Net top force of the left fore chain (the thesis's shoulder force), N.
+    #[schema(min_items = 16)]
     pub shoulder_jrf_n: Vec<f64>,
-    /// Net joint reaction force at the left hip, N.
+    /// Net joint reaction force at the left hip, N: as many samples as `shoulder_jrf_n`.
+    #[schema(min_items = 16)]
     pub hip_jrf_n: Vec<f64>,
-    /// The back force measured under the load, N.
+    /// The back force measured under the load, N: as many samples as `shoulder_jrf_n`, not
+    /// all equal.
+    #[schema(min_items = 16)]
     pub measured_back_force_n: Vec<f64>,
     /// Search box; default the thesis's ([`Bounds::default`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -36,6 +42,7 @@ pub struct FitRequest {
     /// The load on the back during the measurement, kg; default 12 (the thesis's). The
     /// anchor's weight and the sensor gain's reference.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0)]
     pub load_kg: Option<f64>,
 }
 

@@ -27,40 +27,51 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_FILTER_CUTOFF_HZ: f64 = 6.0;
 
 /// A point trajectory, one value per frame, metres.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointSeries {
+    #[schema(min_items = 3)]
     pub y_m: Vec<f64>,
+    #[schema(min_items = 3)]
     pub z_m: Vec<f64>,
 }
 
 /// A linear acceleration, one value per frame, m/s².
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AccelerationSeries {
+    #[schema(min_items = 3)]
     pub y_m_s2: Vec<f64>,
+    #[schema(min_items = 3)]
     pub z_m_s2: Vec<f64>,
 }
 
 /// A force, one value per frame, newtons.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ForceSeries {
+    #[schema(min_items = 3)]
     pub y_n: Vec<f64>,
+    #[schema(min_items = 3)]
     pub z_n: Vec<f64>,
 }
 
 /// One segment of the chain.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentInput {
+    /// Not blank.
+    #[schema(pattern = r"\S")]
     pub name: String,
     /// Name of the joint at this segment's proximal end, used in the response; default: the
     /// segment's `name`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_name: Option<String>,
+    /// kg.
+    #[schema(exclusive_minimum = 0)]
     pub mass_kg: f64,
     /// Moment of inertia about the CoM, kg·m².
+    #[schema(exclusive_minimum = 0)]
     pub inertia_kgm2: f64,
     pub distal: PointSeries,
     pub proximal: PointSeries,
@@ -71,29 +82,34 @@ pub struct SegmentInput {
     /// Angular acceleration, rad/s², counter-clockwise positive; derived from the
     /// distal→proximal line when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 3)]
     pub angular_acc_rad_s2: Option<Vec<f64>>,
 }
 
 /// `POST /inverse-dynamics` body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InverseDynamicsRequest {
     /// The chain, distal to proximal; the GRF acts on the first.
+    #[schema(min_items = 1)]
     pub segments: Vec<SegmentInput>,
     /// Ground reaction force on the first segment (zeros in swing).
     pub grf: ForceSeries,
     /// Where the GRF acts; absent: at the first segment's distal point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cop: Option<PointSeries>,
+    /// Sample rate, Hz.
+    #[schema(exclusive_minimum = 0)]
     pub fs_hz: f64,
-    /// Marker low-pass cutoff (Hz); default 6, `0` for no filtering.
+    /// Marker low-pass cutoff (Hz); default 6, `0` for no filtering; below half of `fs_hz`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0)]
     pub filter_cutoff_hz: Option<f64>,
 }
 
 /// Loads at one joint (a segment's proximal end), per frame: the force on the segment
 /// below (N) and the net moment on it (N·m, counter-clockwise positive).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct JointOutput {
     pub name: String,
     /// The segment below the joint.
@@ -106,15 +122,16 @@ pub struct JointOutput {
 }
 
 /// Where a segment's accelerations came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
+#[schema(as = AccelerationSource)]
 pub enum Source {
     Supplied,
     Derived,
 }
 
 /// Per segment: whether its accelerations were supplied or derived.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct AccelerationSources {
     pub segment: String,
     pub com_acc: Source,
@@ -122,7 +139,7 @@ pub struct AccelerationSources {
 }
 
 /// `POST /inverse-dynamics` result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct InverseDynamicsResponse {
     /// One per segment, the joint at its proximal end, in the request's order.
     pub joints: Vec<JointOutput>,

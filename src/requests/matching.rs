@@ -35,9 +35,11 @@ pub const MAX_EXCLUDED_LIMIT: usize = 10_000;
 #[serde(deny_unknown_fields)]
 pub struct Rider {
     /// Body mass, kg, in (0, 250].
+    #[schema(exclusive_minimum = 0.0, maximum = 250.0)]
     pub mass_kg: f64,
-    /// Height, m; recorded with the request, not used in the ranking.
+    /// Height, m, in (0, 2.5]; recorded with the request, not used in the ranking.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0.0, maximum = 2.5)]
     pub height_m: Option<f64>,
 }
 
@@ -46,9 +48,13 @@ pub struct Rider {
 #[schema(as = TargetRange)]
 #[serde(deny_unknown_fields)]
 pub struct TargetIn {
+    /// Not negative; at most `max`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0)]
     pub min: Option<f64>,
+    /// Not negative.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0)]
     pub max: Option<f64>,
 }
 
@@ -73,9 +79,12 @@ pub struct Needs {
     pub horse_height_m: Option<TargetIn>,
     /// Largest rider mass / horse mass, in (0, 1]; default 0.20.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0.0, maximum = 1.0)]
     pub max_load_ratio: Option<f64>,
-    /// Allowed breeds (free text, compared by normalised key); default any.
+    /// Allowed breeds (free text, compared by normalised key, each with a letter or
+    /// digit); default any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 1)]
     pub breeds: Option<Vec<String>>,
     /// Exclude horses whose GRF symmetry index is above 5 %, or unknown (no left and right
     /// trials); default true.
@@ -83,6 +92,7 @@ pub struct Needs {
     pub require_sound: Option<bool>,
     /// Allowed prediction sources; default any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 1)]
     pub sources: Option<Vec<PredictionSource>>,
     /// A preset for the dynamic load factor: the herd band's range (the lower, middle or
     /// upper third of the herd, docs/model.md#profile-metrics). An explicit `dynamic_load_factor` wins.
@@ -102,9 +112,11 @@ pub struct MatchRequest {
     pub needs: Needs,
     /// Ranked horses to return, 1..=500; default 50.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1, maximum = 500)]
     pub limit: Option<usize>,
     /// Excluded horses listed with their reasons, 0..=10,000; default 50. All are counted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(maximum = 10000)]
     pub excluded_limit: Option<usize>,
 }
 

@@ -13,18 +13,24 @@ use crate::problem::{InvalidInput, Problem};
 
 /// `POST /simulate` body. The arrays are one stride cycle (left side; the right side is
 /// the half-stride delay), newtons, sampled at `fs_hz`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateRequest {
+    /// Sample rate, Hz.
+    #[schema(exclusive_minimum = 0)]
     pub fs_hz: f64,
     /// Net top force of the left fore chain (the thesis's shoulder force), N.
+    #[schema(min_items = 2)]
     pub shoulder_jrf_n: Vec<f64>,
-    /// Net joint reaction force at the left hip on the same cycle, N.
+    /// Net joint reaction force at the left hip on the same cycle, N: as many samples as
+    /// `shoulder_jrf_n`.
+    #[schema(min_items = 2)]
     pub hip_jrf_n: Vec<f64>,
     pub coefficients: Coefficients,
     /// Load on the back, kg: the anchor's weight and the dynamic load factor's reference.
     /// Anchored: default 12 kg (the thesis's protocol). Thesis: none gives no factor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0)]
     pub load_kg: Option<f64>,
     /// `anchored` (default, docs/model.md#weight-anchor) or `thesis` (the thesis's numbers exactly).
     #[serde(default)]
@@ -36,7 +42,7 @@ pub const DEFAULT_LOAD_KG: f64 = 12.0;
 
 /// `POST /simulate` answer: the back force and its two parts (N, one value per sample)
 /// and the profile metrics of the back force.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct SimulateResponse {
     pub back_force_n: Vec<f64>,
     pub offset_n: Vec<f64>,

@@ -12,7 +12,8 @@ use super::ServiceError;
 use crate::db;
 use crate::db::trials::{NewTrial, Stored};
 use crate::ingest::{Format, MAX_UPLOAD_BYTES};
-use crate::jobs::{Queue, TrialOptions};
+use crate::jobs::Queue;
+use crate::pipeline::TrialOptions;
 use crate::pipeline::{precheck, ProcessError};
 use crate::problem::Problem;
 

@@ -19,9 +19,11 @@ pub(crate) use view::no_trial;
 use view::{not_processed, trial_view};
 
 use super::horses::no_horse;
-use super::schemas::{ProblemDoc, SeriesDoc};
-use crate::ingest::C3D_TYPE;
-use crate::pipeline::Series;
+use super::schemas::{C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
+use crate::ingest::{Condition, C3D_TYPE};
+use crate::model::back::BackModel;
+use crate::model::Side;
+use crate::pipeline::{ModelKind, Series};
 use crate::app::AppState;
 use crate::db;
 use crate::db::trials::Requeued;
@@ -44,20 +46,20 @@ fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
     post, path = "/api/v1/horses/{id}/trials", tag = "trials",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("side" = Option<String>, Query, description = "Metadata (docs/trial-format.md): `left` or `right`"),
-        ("gait" = Option<String>, Query, description = "Metadata: only `walk` is modelled"),
-        ("speed_m_s" = Option<f64>, Query, description = "Metadata: walking speed, m/s"),
-        ("condition" = Option<String>, Query, description = "Metadata: `unloaded`, `surcingle` or `loaded`"),
-        ("load_kg" = Option<f64>, Query, description = "Metadata: load on the back, kg"),
-        ("stride_time_s" = Option<f64>, Query, description = "Metadata: overrides stride detection, s"),
-        ("filter_cutoff_hz" = Option<f64>, Query, description = "Metadata: marker low-pass cutoff, Hz"),
-        ("grf_threshold_n" = Option<f64>, Query, description = "Metadata: stance detection threshold, N"),
-        ("area_factor" = Option<f64>, Query, description = "Metadata: back sensor sum to total force"),
-        ("recorded_at" = Option<String>, Query, description = "Metadata: when recorded"),
-        ("notes" = Option<String>, Query, description = "Metadata: free text"),
+        ("side" = Option<Side>, Query, description = "Metadata (docs/trial-format.md): `left` or `right`"),
+        ("gait" = Option<String>, Query, max_length = 100, description = "Metadata: only `walk` is modelled"),
+        ("speed_m_s" = Option<f64>, Query, minimum = 0, maximum = 10, description = "Metadata: walking speed, m/s, 0 to 10"),
+        ("condition" = Option<Condition>, Query, description = "Metadata: `unloaded`, `surcingle` or `loaded`"),
+        ("load_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 200, description = "Metadata: load on the back, kg, above 0 and at most 200"),
+        ("stride_time_s" = Option<f64>, Query, minimum = 0.3, maximum = 5, description = "Metadata: overrides stride detection, s, 0.3 to 5"),
+        ("filter_cutoff_hz" = Option<f64>, Query, minimum = 0, maximum = 100, description = "Metadata: marker low-pass cutoff, Hz, 0 (none) to 100"),
+        ("grf_threshold_n" = Option<f64>, Query, exclusive_minimum = 0, maximum = 10000, description = "Metadata: stance detection threshold, N, above 0 and at most 10000"),
+        ("area_factor" = Option<f64>, Query, exclusive_minimum = 0, maximum = 1000, description = "Metadata: back sensor sum to total force, above 0 and at most 1000"),
+        ("recorded_at" = Option<String>, Query, description = "Metadata: when recorded (2026-12-16, 2026-12-16T09:30, 16.12.2026, …; docs/trial-format.md#metadata)"),
+        ("notes" = Option<String>, Query, max_length = 10000, description = "Metadata: free text"),
         ("marker_map" = Option<String>, Query, description = "JSON object: upload marker name → landmark name"),
-        ("model" = Option<String>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
-        ("back_model" = Option<String>, Query, description = "`anchored` (default: the back force averages the load's weight, docs/model.md#weight-anchor) or `thesis` (the thesis's model as published)"),
+        ("model" = Option<ModelKind>, Query, description = "`full` or `approximate` (default: full when the trial has markers)"),
+        ("back_model" = Option<BackModel>, Query, description = "`anchored` (default: the back force averages the load's weight, docs/model.md#weight-anchor) or `thesis` (the thesis's model as published)"),
         ("file_name" = Option<String>, Query, description = "A name for a CSV, JSON or C3D body (a form's file part has its own)"),
         ("axes" = Option<String>, Query, description = "C3D only: the craniocaudal and vertical lab axes, e.g. `x,z` (default), `y,z`, `-x,y`"),
         ("travel" = Option<String>, Query, description = "C3D only: direction of travel along the craniocaudal axis, `+`, `-` or `auto` (default: from the markers)"),
@@ -66,8 +68,8 @@ fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
         content(
             (String = "text/csv"),
             (C3dBodyDoc = "application/octet-stream"),
-            (super::schemas::TrialUploadJsonDoc = "application/json"),
-            (super::schemas::TrialUploadFormDoc = "multipart/form-data"),
+            (TrialUploadJsonDoc = "application/json"),
+            (TrialUploadFormDoc = "multipart/form-data"),
         )),
     responses(
         (status = 202, description = "Stored as received and queued", body = TrialAccepted,
@@ -118,9 +120,9 @@ pub async fn create_trial(
     get, path = "/api/v1/horses/{id}/trials", tag = "trials",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("status" = Option<String>, Query, description = "Only trials with this status: queued, running, done or failed"),
-        ("limit" = Option<u32>, Query, description = "Page size, 1 to 500 (default 50)"),
-        ("after" = Option<String>, Query, description = "The `next` of the previous page"),
+        ("status" = Option<TrialStatus>, Query, description = "Only trials with this status: queued, running, done or failed"),
+        ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
+        ("after" = Option<String>, Query, format = Uuid, description = "The `next` of the previous page"),
     ),
     responses(
         (status = 200, description = "A page of trials", body = TrialPage),
@@ -202,11 +204,11 @@ pub async fn find_trial(
     get, path = "/api/v1/trials/{id}/series", tag = "trials",
     params(
         ("id" = String, Path, description = "Trial id"),
-        ("format" = Option<String>, Query, description = "`json` (default) or `csv`"),
+        ("format" = inline(Option<SeriesFormat>), Query, description = "`json` (default) or `csv`"),
     ),
     responses(
         (status = 200, description = "The series", content(
-            (SeriesDoc = "application/json"),
+            (Series = "application/json"),
             (String = "text/csv"),
         )),
         (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
@@ -274,7 +276,7 @@ pub async fn find_trial_series(
     responses(
         (status = 200, description = "The bytes as uploaded", content(
             (String = "text/csv"),
-            (super::schemas::TrialUploadJsonDoc = "application/json"),
+            (TrialUploadJsonDoc = "application/json"),
         )),
         (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
     )
@@ -358,8 +360,8 @@ pub async fn reprocess_trial(
     get, path = "/api/v1/trials/{id}/plot.svg", tag = "trials",
     params(
         ("id" = String, Path, description = "Trial id"),
-        ("kind" = Option<String>, Query, description = "`back` (default: back force, model and measured), `jrf` (joint reaction forces) or `grf` (ground reaction forces)"),
-        ("y_max" = Option<f64>, Query, description = "The top of the force axis, N (its bottom is then 0), so that several plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
+        ("kind" = inline(Option<PlotKind>), Query, description = "`back` (default: back force, model and measured), `jrf` (joint reaction forces) or `grf` (ground reaction forces)"),
+        ("y_max" = Option<f64>, Query, exclusive_minimum = 0, maximum = 100000, description = "The top of the force axis, N (its bottom is then 0), so that several plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),

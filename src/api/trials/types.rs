@@ -6,10 +6,12 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::api::schemas::{
-    CoefficientSourceDoc, CoefficientsDoc, FitResultDoc, MetadataDoc, ModelKindDoc, PeaksDoc,
-    ProfileMetricsDoc, SegmentDoc, StrideDoc,
-};
+use crate::ingest::{Format, Metadata};
+use crate::model::back::{BackModel, Coefficients};
+use crate::model::fit::FitResult;
+use crate::model::metrics::ProfileMetrics;
+use crate::model::Side;
+use crate::pipeline::{CoefficientSource, ModelKind, Peaks, SegmentInfo, StrideInfo};
 
 /// `202` answer to an upload: the trial and the job that will process it.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -49,34 +51,27 @@ impl TrialStatus {
 /// What processing a trial produced (without the per-sample series: see `/series`).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct TrialResults {
-    #[schema(value_type = ModelKindDoc)]
-    pub model: serde_json::Value,
+    pub model: ModelKind,
     /// The observed side.
-    pub side: String,
+    pub side: Side,
     /// The horse's mass when the trial was processed, kg.
     pub body_mass_kg: f64,
     /// The load on the back, kg (given, or the thesis's 12 kg).
     pub load_kg: f64,
     /// The back model of the metrics and the modelled series (docs/model.md#weight-anchor): `anchored`
     /// (the default) or `thesis`.
-    #[schema(value_type = crate::api::schemas::BackModelDoc)]
-    pub back_model: serde_json::Value,
+    pub back_model: BackModel,
     /// The back sensors' gain, `mean(S_total) / (load_kg · 9.80665)` over the stride
     /// (docs/model.md#sensor-gain), for a trial with back sensors; 1 when they read the load's weight.
     /// Outside 0.9–1.1 `warnings` says what to check.
     pub sensor_gain: Option<f64>,
-    #[schema(value_type = PeaksDoc)]
-    pub peaks: serde_json::Value,
+    pub peaks: Peaks,
     /// Back-force metrics over the stride.
-    #[schema(value_type = ProfileMetricsDoc)]
-    pub metrics: serde_json::Value,
+    pub metrics: ProfileMetrics,
     /// The coefficients of the back force.
-    #[schema(value_type = CoefficientsDoc)]
-    pub coefficients: serde_json::Value,
-    #[schema(value_type = CoefficientSourceDoc)]
-    pub coefficients_source: serde_json::Value,
-    #[schema(value_type = Vec<SegmentDoc>)]
-    pub segments: serde_json::Value,
+    pub coefficients: Coefficients,
+    pub coefficients_source: CoefficientSource,
+    pub segments: Vec<SegmentInfo>,
     pub ignored_columns: Vec<String>,
     pub warnings: Vec<String>,
     #[schema(format = DateTime)]
@@ -109,19 +104,17 @@ pub struct Trial {
     pub file_name: Option<String>,
     /// The media type of the stored upload.
     pub content_type: String,
-    /// `csv` or `json`.
-    pub format: String,
+    pub format: Format,
     pub size_bytes: i64,
     /// SHA-256 of the upload, hex.
     pub sha256: String,
-    #[schema(value_type = MetadataDoc)]
-    pub metadata: serde_json::Value,
+    pub metadata: Metadata,
     /// The metadata fields as given.
     pub metadata_fields: BTreeMap<String, String>,
     /// Request options stored with the trial (`marker_map`, `model`).
     #[schema(value_type = Object)]
     pub options: serde_json::Value,
-    pub side: String,
+    pub side: Side,
     pub sample_rate_hz: f64,
     pub row_count: i64,
     /// What validation noticed at upload.
@@ -134,12 +127,11 @@ pub struct Trial {
     pub job_id: Option<String>,
     /// The model version of the results (null until processed).
     pub model_version: Option<String>,
-    #[schema(value_type = Option<StrideDoc>)]
-    pub stride: Option<serde_json::Value>,
+    pub stride: Option<StrideInfo>,
     pub results: Option<TrialResults>,
-    /// The fit, when the trial had back sensors.
-    #[schema(value_type = Option<FitResultDoc>)]
-    pub fit: Option<serde_json::Value>,
+    /// The fit, when the trial had back sensors (without `back_force_n`: the series carry
+    /// it as `back_force_model_n`).
+    pub fit: Option<FitResult>,
     pub links: TrialLinks,
 }
 
@@ -153,6 +145,8 @@ pub struct TrialListItem {
     pub status: TrialStatus,
     pub error: Option<String>,
     pub file_name: Option<String>,
+    /// As stored (`left` or `right`, written from the parsed metadata).
+    #[schema(value_type = Side)]
     pub side: String,
     pub sample_rate_hz: f64,
     pub row_count: i64,
@@ -174,12 +168,6 @@ pub struct TrialPage {
     pub items: Vec<TrialListItem>,
     pub next: Option<String>,
 }
-
-/// A C3D file, as the body of an upload (OpenAPI documentation only).
-#[derive(ToSchema)]
-#[schema(value_type = String, format = Binary)]
-#[allow(dead_code)]
-pub struct C3dBodyDoc(Vec<u8>);
 
 
 /// Where a trial lives.

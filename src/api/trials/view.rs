@@ -2,49 +2,53 @@
 
 use super::types::*;
 use crate::app::App;
+use crate::ingest::Format;
+use crate::model::back::BackModel;
+use crate::model::fit::FitResult;
 use crate::db;
 use crate::http::ApiError;
+
+/// A stored JSON value of trial `id` (`what`: the column or the key) as its type; one
+/// that does not read is a 500 naming it (the worker wrote it with the same types).
+fn stored<T: serde::de::DeserializeOwned>(id: &str, what: &str, v: serde_json::Value) -> Result<T, ApiError> {
+    serde_json::from_value(v).map_err(|e| {
+        ApiError::internal(format!("the stored `{what}` of trial {id} is unreadable: {e}"))
+    })
+}
 
 /// A trial as the API shows it.
 pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
     let t = db::trials::find(&app.db, id)
         .await?
         .ok_or_else(|| no_trial(id))?;
-    let stored = db::results::find_summary(&app.db, id).await?;
+    let stored_result = db::results::find_summary(&app.db, id).await?;
     let (mut stride, mut results, mut fit, mut model_version) = (None, None, None, None);
-    if let Some(s) = stored {
+    if let Some(s) = stored_result {
         let mut m = s.summary;
         let mut take = |k: &str| m.remove(k).unwrap_or(serde_json::Value::Null);
-        stride = Some(take("stride"));
-        fit = match take("fit") {
-            serde_json::Value::Null => None,
-            mut f => {
-                // The series carry the fitted back force (`back_force_model_n`).
-                if let Some(o) = f.as_object_mut() {
-                    o.remove("back_force_n");
-                }
-                Some(f)
-            }
-        };
-        let strings =
-            |v: serde_json::Value| -> Vec<String> { serde_json::from_value(v).unwrap_or_default() };
+        stride = Some(stored(id, "stride", take("stride"))?);
+        // The series carry the fitted back force (`back_force_model_n`).
+        fit = stored::<Option<FitResult>>(id, "fit", take("fit"))?.map(|mut f| {
+            f.back_force_n.clear();
+            f
+        });
         results = Some(TrialResults {
-            model: take("model"),
-            side: take("side").as_str().unwrap_or_default().to_string(),
+            model: stored(id, "model", take("model"))?,
+            side: stored(id, "side", take("side"))?,
             body_mass_kg: s.body_mass_kg,
-            load_kg: take("load_kg").as_f64().unwrap_or(f64::NAN),
-            back_model: match take("back_model") {
-                serde_json::Value::Null => serde_json::json!("thesis"),
-                v => v,
-            },
-            sensor_gain: take("sensor_gain").as_f64(),
-            peaks: take("peaks"),
-            metrics: take("metrics"),
-            coefficients: take("coefficients"),
-            coefficients_source: take("coefficients_source"),
-            segments: take("segments"),
-            ignored_columns: strings(take("ignored_columns")),
-            warnings: strings(take("warnings")),
+            load_kg: stored(id, "load_kg", take("load_kg"))?,
+            // Results stored before the field existed are the thesis's.
+            back_model: stored::<Option<BackModel>>(id, "back_model", take("back_model"))?
+                .unwrap_or(BackModel::Thesis),
+            sensor_gain: stored(id, "sensor_gain", take("sensor_gain"))?,
+            peaks: stored(id, "peaks", take("peaks"))?,
+            metrics: stored(id, "metrics", take("metrics"))?,
+            coefficients: stored(id, "coefficients", take("coefficients"))?,
+            coefficients_source: stored(id, "coefficients_source", take("coefficients_source"))?,
+            segments: stored(id, "segments", take("segments"))?,
+            ignored_columns: stored::<Option<_>>(id, "ignored_columns", take("ignored_columns"))?
+                .unwrap_or_default(),
+            warnings: stored::<Option<_>>(id, "warnings", take("warnings"))?.unwrap_or_default(),
             computed_at: s.computed_at,
         });
         model_version = Some(s.model_version);
@@ -57,6 +61,11 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         plot: format!("{}/plot.svg", trial_location(&t.id)),
         job: t.job_id.as_ref().map(|j| crate::api::jobs::job_location(j)),
     };
+    let format = Format::parse(&t.format).ok_or_else(|| {
+        ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
+    })?;
+    let metadata = stored(id, "metadata", t.metadata)?;
+    let side = stored(id, "side", serde_json::Value::String(t.side))?;
     Ok(Trial {
         status: TrialStatus::parse(&t.status),
         id: t.id,
@@ -64,13 +73,13 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         error: t.error,
         file_name: t.file_name,
         content_type: t.content_type,
-        format: t.format,
+        format,
         size_bytes: t.size_bytes,
         sha256: t.sha256,
-        metadata: t.metadata,
+        metadata,
         metadata_fields: t.metadata_fields,
         options: t.options,
-        side: t.side,
+        side,
         sample_rate_hz: t.sample_rate_hz,
         row_count: t.row_count,
         warnings: t.warnings,

@@ -64,7 +64,7 @@ use problem::Problem;
 use validate::{invalid, validate};
 
 /// Box bounds on the coefficients; the default is the thesis's search range.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
     pub lower: Coefficients,
@@ -112,13 +112,14 @@ pub fn smooth_for_acceptance(measured: &[f64], fs_hz: f64) -> Vec<f64> {
 }
 
 /// The outcome of one fit, as the `/fit` endpoint and a trial's result report it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct FitResult {
     /// Fitted coefficients (N/m, N·s/m).
     pub coefficients: Coefficients,
     /// One standard error per coefficient, same units; `NaN` (JSON `null`) for a
     /// coefficient on a bound, infinite (JSON `null`) where not determined at all.
     #[serde(with = "nullable_coefficients")]
+    #[schema(schema_with = nullable_coefficients::schema)]
     pub standard_errors: Coefficients,
     /// Pearson `r` of measured and simulated back force (0 if the simulation is flat).
     pub r: f64,
@@ -138,13 +139,17 @@ pub struct FitResult {
     /// The thesis's acceptance: same number of peaks, and the maxima and the minima of
     /// measured and simulated within 10 N.
     pub thesis_acceptance: bool,
-    /// The simulated back force at the fitted coefficients, N.
+    /// The simulated back force at the fitted coefficients, N (left out of a trial's `fit`,
+    /// whose series carry it as `back_force_model_n`: empty is not written).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub back_force_n: Vec<f64>,
     /// Names of the coefficients that ended on a bound (their standard error is `NaN`).
     #[serde(default)]
+    #[schema(required = true)]
     pub at_bound: Vec<String>,
     /// The back model fitted (docs/model.md#weight-anchor); results stored before the field existed were thesis fits.
     #[serde(default = "BackModel::thesis")]
+    #[schema(required = true)]
     pub back_model: BackModel,
     /// `mean(measured) / (load_kg · 9.80665)` (docs/model.md#sensor-gain): the sensors' calibration
     /// check, 1 for sensors that read the load's weight. The anchored fit divided the
@@ -302,39 +307,50 @@ pub fn start_points(bounds: &Bounds, options: &FitOptions) -> Vec<Coefficients> 
 /// Serde for [`FitResult::standard_errors`]: `NaN` and infinities are written as `null`
 /// (serde_json does that for any non-finite `f64`) and `null` is read back as `NaN`.
 mod nullable_coefficients {
+    //! The standard errors' wire form: [`Coefficients`] with `null` for a coefficient
+    //! that has none (NaN on a bound, infinite where not determined), by the names of
+    //! [`COEFFICIENT_NAMES`], so the eight are declared once, in `model::back`.
+    use std::collections::BTreeMap;
+
     use super::Coefficients;
+    use crate::model::back::COEFFICIENT_NAMES;
+    use serde::de::Error as _;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use utoipa::openapi::schema::{ObjectBuilder, SchemaType, Type};
 
     pub fn serialize<S: Serializer>(c: &Coefficients, s: S) -> Result<S::Ok, S::Error> {
         c.serialize(s)
     }
 
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct Nullable {
-        ks1: Option<f64>,
-        bs1: Option<f64>,
-        kh1: Option<f64>,
-        bh1: Option<f64>,
-        ks2: Option<f64>,
-        bs2: Option<f64>,
-        kh2: Option<f64>,
-        bh2: Option<f64>,
+    /// A missing or `null` coefficient is NaN; a name that is not a coefficient is an error.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Coefficients, D::Error> {
+        let mut v = BTreeMap::<String, Option<f64>>::deserialize(d)?;
+        let mut out = [f64::NAN; 8];
+        for (slot, name) in out.iter_mut().zip(COEFFICIENT_NAMES) {
+            if let Some(x) = v.remove(name).flatten() {
+                *slot = x;
+            }
+        }
+        match v.keys().next() {
+            Some(k) => Err(D::Error::unknown_field(k, &COEFFICIENT_NAMES)),
+            None => Ok(Coefficients::from_array(out)),
+        }
     }
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Coefficients, D::Error> {
-        let v = Nullable::deserialize(d)?;
-        let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        Ok(Coefficients {
-            ks1: f(v.ks1),
-            bs1: f(v.bs1),
-            kh1: f(v.kh1),
-            bh1: f(v.bh1),
-            ks2: f(v.ks2),
-            bs2: f(v.bs2),
-            kh2: f(v.kh2),
-            bh2: f(v.bh2),
-        })
+    /// The OpenAPI schema of this form: each coefficient a number or `null`.
+    pub fn schema() -> utoipa::openapi::schema::Object {
+        let nullable = || {
+            ObjectBuilder::new().schema_type(SchemaType::from_iter([Type::Number, Type::Null]))
+        };
+        COEFFICIENT_NAMES
+            .iter()
+            .fold(
+                ObjectBuilder::new().description(Some(
+                    "Standard errors of the coefficients, same units; `null` for a coefficient on a bound or not determined.",
+                )),
+                |o, name| o.property(*name, nullable()).required(*name),
+            )
+            .build()
     }
 }
 

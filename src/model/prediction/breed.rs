@@ -15,7 +15,7 @@ use crate::model::reference::{breed_key, THESIS_HORSES};
 pub const ALL_HORSES_KEY: &str = "*";
 
 /// The four springs of the back model, here as `κ` (N/m per kg of body mass).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Springs {
     pub ks1: f64,
     pub kh1: f64,
@@ -35,7 +35,7 @@ impl Springs {
 }
 
 /// The four dampers of the back model, N·s/m.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Dampers {
     pub bs1: f64,
     pub bh1: f64,
@@ -55,7 +55,7 @@ impl Dampers {
 }
 
 /// Which horses a breed model's coefficients came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BreedModelSource {
     /// The breed's own fitted horses.
@@ -69,7 +69,7 @@ pub enum BreedModelSource {
 
 /// A breed's mass-proportional back model (docs/model.md#predictions): `k = κ·M` for each spring, the
 /// dampers as the breed mean.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BreedModel {
     /// Normalised key ([`breed_key`]); [`ALL_HORSES_KEY`] for the all-horses model.
     pub breed_key: String,

@@ -55,14 +55,14 @@ impl PredictionSource {
 }
 
 /// The breed model a prediction's coefficients came from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BreedModelRef {
     pub breed_key: String,
     pub source: BreedModelSource,
 }
 
 /// A horse's predicted back force (docs/model.md#predictions, docs/api.md#predictions).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Prediction {
     pub horse_id: String,
     pub source: PredictionSource,

@@ -11,7 +11,7 @@ use crate::model::metrics::{normalise_101, profile_metrics, ProfileMetrics};
 pub const PROFILE_POINTS: usize = 101;
 
 /// A back-force profile over one stride, 101 points at 0, 1, …, 100 %.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Profile {
     pub phase_pct: Vec<f64>,
     /// Force under the load on the back, N.

@@ -8,7 +8,7 @@ use super::Prediction;
 use crate::model::metrics::LINEAR_SCALING_ASSUMPTION;
 
 /// A prediction's profile scaled to a rider (docs/model.md#rider-scaling).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RiderProfile {
     pub rider_mass_kg: f64,
     pub phase_pct: Vec<f64>,

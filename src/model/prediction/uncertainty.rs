@@ -11,14 +11,14 @@ use crate::model::back::Coefficients;
 use crate::model::metrics::ProfileMetrics;
 
 /// The envelope of the members' profiles (pointwise lowest and highest), N, 101 points.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Band {
     pub lower_n: Vec<f64>,
     pub upper_n: Vec<f64>,
 }
 
 /// Sample standard deviations of the metrics over the members; `None` below two members.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MetricSpread {
     pub peak_n: Option<f64>,
     pub min_n: Option<f64>,
@@ -29,7 +29,7 @@ pub struct MetricSpread {
 }
 
 /// What the spread is taken over.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum UncertaintyBasis {
     /// The horse's own trials, each run through the back model with the prediction's
@@ -41,7 +41,7 @@ pub enum UncertaintyBasis {
 }
 
 /// The uncertainty of a prediction's metrics and profile.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Uncertainty {
     pub basis: UncertaintyBasis,
     /// Members the spread is taken over.
