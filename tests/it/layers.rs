@@ -73,7 +73,8 @@ fn each_top_level_module_uses_only_the_layers_below_it() {
             .and_then(|c| c.as_os_str().to_str())
             .map(|s| s.trim_end_matches(".rs").to_string())
             .expect("a name");
-        if top == "lib" || top == "main" {
+        // `test_support.rs` files are `#[cfg(test)]` modules of their parent.
+        if top == "lib" || top == "main" || f.file_name().is_some_and(|n| n == "test_support.rs") {
             continue;
         }
         let text = std::fs::read_to_string(f).expect("readable");

@@ -114,6 +114,11 @@ pub struct Trial {
     /// Request options stored with the trial (`marker_map`, `model`).
     #[schema(value_type = Object)]
     pub options: serde_json::Value,
+    /// True when a person left this trial out of the predictions (`PATCH /trials/{id}`);
+    /// it stays listed, with its results.
+    pub excluded: bool,
+    /// When it was recorded (ISO 8601, from the metadata's `recorded_at`), when known.
+    pub recorded_at: Option<String>,
     pub side: Side,
     pub sample_rate_hz: f64,
     pub row_count: i64,

@@ -79,6 +79,8 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         metadata,
         metadata_fields: t.metadata_fields,
         options: t.options,
+        excluded: t.excluded,
+        recorded_at: t.recorded_at,
         side,
         sample_rate_hz: t.sample_rate_hz,
         row_count: t.row_count,
