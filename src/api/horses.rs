@@ -163,7 +163,7 @@ pub async fn create_horse(
         ("breed" = Option<String>, Query, description = "Only this breed (normalised like the stored key: `Quarter Horse` = `quarter_horse`)"),
         ("q" = Option<String>, Query, description = "Only horses whose name or notes contain this text (case-insensitive)"),
         ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
-        ("after" = Option<String>, Query, format = Uuid, description = "The `next` of the previous page"),
+        ("after" = Option<String>, Query, pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$", description = "The `next` of the previous page (an id); empty is none"),
     ),
     responses(
         (status = 200, description = "A page of horses", body = HorsePage),

@@ -12,7 +12,7 @@ use crate::ingest::IngestOptions;
 use crate::model::back::BackModel;
 
 /// Options stored with a trial that are not its metadata: how to read and model it.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct TrialOptions {
     /// Upload marker name → model landmark name.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]

@@ -45,7 +45,7 @@ pub struct Rider {
 
 /// A target range in the request (`{min?, max?}`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
-#[schema(as = TargetRange)]
+#[schema(as = TargetRangeIn)]
 #[serde(deny_unknown_fields)]
 pub struct TargetIn {
     /// Not negative; at most `max`.

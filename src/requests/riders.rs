@@ -57,7 +57,7 @@ pub struct RiderPatch {
     pub name: Option<Option<String>>,
     /// Required: `null` is refused.
     #[serde(deserialize_with = "present", skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<f64>, exclusive_minimum = 0.0, maximum = 250.0)]
+    #[schema(value_type = f64, exclusive_minimum = 0.0, maximum = 250.0)]
     pub mass_kg: Option<Option<f64>>,
     #[serde(deserialize_with = "present", skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<f64>, exclusive_minimum = 0.0, maximum = 2.5)]

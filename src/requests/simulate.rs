@@ -71,8 +71,25 @@ pub fn simulate(req: SimulateRequest) -> Result<SimulateResponse, InvalidInput> 
         load_kg.unwrap_or(DEFAULT_LOAD_KG),
     );
     let stride_time_s = req.shoulder_jrf_n.len() as f64 / req.fs_hz;
-    let metrics = profile_metrics(&bf.back_force_n, stride_time_s, load_kg)
-        .expect("validated input gives a finite, non-empty series and a positive stride time");
+    // Valid numbers can still be too extreme to compute with (a sample rate of 5e-324 Hz
+    // makes the stride last forever; springs and dampers orders of magnitude apart overflow
+    // the back force): a 422 naming the field, not a panic.
+    if !stride_time_s.is_finite() {
+        return Err(InvalidInput::field(
+            "fs_hz",
+            format!(
+                "{} Hz is too small: the stride's {} samples would last longer than any time",
+                req.fs_hz,
+                req.shoulder_jrf_n.len()
+            ),
+        ));
+    }
+    let metrics = profile_metrics(&bf.back_force_n, stride_time_s, load_kg).ok_or_else(|| {
+        InvalidInput::field(
+            "coefficients",
+            "the back force is not a finite number for these coefficients: give springs and dampers of a horse's back (N/m, N·s/m)",
+        )
+    })?;
     Ok(SimulateResponse {
         back_force_n: bf.back_force_n,
         offset_n: bf.offset_n,
@@ -198,6 +215,20 @@ mod tests {
 
     fn fields(e: InvalidInput) -> Vec<String> {
         e.problems.into_iter().filter_map(|p| p.field).collect()
+    }
+
+    #[test]
+    fn numbers_too_extreme_to_compute_with_are_refused_not_a_panic() {
+        let mut req = request(2);
+        req.fs_hz = 5e-324;
+        assert_eq!(fields(simulate(req).unwrap_err()), ["fs_hz"]);
+        let mut req = request(240);
+        req.coefficients.ks1 = 1e300;
+        req.coefficients.bs1 = 5e-324;
+        match simulate(req) {
+            Ok(a) => assert!(a.back_force_n.iter().all(|v| v.is_finite())),
+            Err(e) => assert_eq!(fields(e), ["coefficients"]),
+        }
     }
 
     #[test]

@@ -67,7 +67,9 @@ fn query_parameters_state_their_enums_and_bounds() {
     for path in ["/api/v1/horses", "/api/v1/horses/{id}/trials"] {
         let limit = param("get", path, "limit");
         assert_eq!((number(&limit, "minimum"), number(&limit, "maximum")), (1.0, max), "{path}");
-        assert_eq!(param("get", path, "after")["format"], "uuid", "{path}");
+        // An id, or empty (the server takes `after=` as no cursor).
+        let after = param("get", path, "after");
+        assert!(after["pattern"].as_str().is_some_and(|p| p.contains("{12}")), "{path}: {after}");
     }
     assert_eq!(
         strings(&param("get", "/api/v1/horses/{id}/trials", "status")["enum"]),

@@ -122,7 +122,7 @@ pub async fn create_trial(
         ("id" = String, Path, description = "Horse id"),
         ("status" = Option<TrialStatus>, Query, description = "Only trials with this status: queued, running, done or failed"),
         ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
-        ("after" = Option<String>, Query, format = Uuid, description = "The `next` of the previous page"),
+        ("after" = Option<String>, Query, pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$", description = "The `next` of the previous page (an id); empty is none"),
     ),
     responses(
         (status = 200, description = "A page of trials", body = TrialPage),

@@ -11,7 +11,7 @@ use crate::model::back::{BackModel, Coefficients};
 use crate::model::fit::FitResult;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::Side;
-use crate::pipeline::{CoefficientSource, ModelKind, Peaks, SegmentInfo, StrideInfo};
+use crate::pipeline::{CoefficientSource, ModelKind, Peaks, SegmentInfo, StrideInfo, TrialOptions};
 
 /// `202` answer to an upload: the trial and the job that will process it.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -111,9 +111,8 @@ pub struct Trial {
     pub metadata: Metadata,
     /// The metadata fields as given.
     pub metadata_fields: BTreeMap<String, String>,
-    /// Request options stored with the trial (`marker_map`, `model`).
-    #[schema(value_type = Object)]
-    pub options: serde_json::Value,
+    /// Request options stored with the trial (`marker_map`, `model`, `back_model`).
+    pub options: TrialOptions,
     /// True when a person left this trial out of the predictions (`PATCH /trials/{id}`);
     /// it stays listed, with its results.
     pub excluded: bool,

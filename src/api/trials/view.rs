@@ -66,6 +66,7 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
     })?;
     let metadata = stored(id, "metadata", t.metadata)?;
     let side = stored(id, "side", serde_json::Value::String(t.side))?;
+    let options = stored(id, "options", t.options)?;
     Ok(Trial {
         status: TrialStatus::parse(&t.status),
         id: t.id,
@@ -78,7 +79,7 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         sha256: t.sha256,
         metadata,
         metadata_fields: t.metadata_fields,
-        options: t.options,
+        options,
         excluded: t.excluded,
         recorded_at: t.recorded_at,
         side,
