@@ -35,7 +35,11 @@ pub(super) fn nice_step(lo: f64, hi: f64) -> Option<f64> {
     } else {
         10.0
     };
-    Some(nice * magnitude)
+    // A range too small for a power of ten (5e-324 N) has no step: without this guard a
+    // zero step made `nice_ticks` count to i64::MAX (a request's `y_max=5e-324` ended the
+    // server out of memory).
+    let step = nice * magnitude;
+    (step.is_finite() && step > 0.0).then_some(step)
 }
 
 /// The top of a common force axis over values up to `max_n`: the next multiple of a nice
@@ -88,6 +92,10 @@ mod tests {
         );
         assert!(nice_ticks(1.0, 1.0).is_empty());
         assert!(nice_ticks(f64::NAN, 1.0).is_empty());
+        // The smallest range there is has no step, and so no ticks (it used to count forever).
+        assert!(nice_ticks(0.0, 5e-324).is_empty());
+        assert_eq!(nice_ceiling(5e-324), None);
+        assert!(nice_ticks(0.0, 1e-300).len() <= 11);
     }
 
     #[test]
