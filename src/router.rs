@@ -31,7 +31,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
-use crate::api::{horses, jobs, model, ops, predictions, schemas, tokens, trials};
+use crate::api::{horses, jobs, model, ops, predictions, riders, schemas, tokens, trials};
 use crate::app::AppState;
 use crate::http::{access, error, layers, BODY_LIMIT_BYTES};
 
@@ -50,6 +50,7 @@ use crate::http::{access, error, layers, BODY_LIMIT_BYTES};
         (name = "model", description = "Stateless model operations, for researchers, scripts and checks"),
         (name = "operations", description = "Health, readiness, metrics"),
         (name = "tokens", description = "API tokens (admin): list, make, revoke"),
+        (name = "riders", description = "Riders and their needs, saved matches, sessions with outcomes (editor or admin: personal data)"),
     ),
     components(schemas(schemas::ProblemDoc, schemas::ProblemItemDoc))
 )]
@@ -87,6 +88,17 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(ops::metrics))
         .routes(routes!(tokens::list_tokens, tokens::create_token))
         .routes(routes!(tokens::revoke_token))
+        .routes(routes!(riders::list_riders, riders::create_rider))
+        .routes(routes!(
+            riders::find_rider,
+            riders::update_rider,
+            riders::delete_rider
+        ))
+        .routes(routes!(riders::list_rider_matches, riders::create_rider_match))
+        .routes(routes!(riders::find_rider_match))
+        .routes(routes!(riders::find_rider_match_csv))
+        .routes(routes!(riders::list_rider_sessions, riders::create_rider_session))
+        .routes(routes!(riders::list_rider_sessions_csv))
 }
 
 /// The OpenAPI 3.1 document of the API (what `/openapi.json` serves).

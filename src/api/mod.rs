@@ -9,6 +9,7 @@ pub mod jobs;
 pub mod model;
 pub mod ops;
 pub mod predictions;
+pub mod riders;
 pub mod schemas;
 pub mod security;
 pub mod tokens;

@@ -5,6 +5,9 @@
 //!   `/login`, and `GET /logout` (it shows a sign-out button to a session, else sends the
 //!   browser to `/login`). `/metrics` needs a viewer unless `--public-metrics`.
 //! - Token management (`/api/v1/tokens…`, and web pages under `/tokens`): admin.
+//! - Riders, their saved matches and sessions (`/api/v1/riders…`, and the pages under
+//!   `/riders`): personal data, so editor for every method, reading and running a rider's
+//!   match included; `DELETE` and a form posting to a route ending in `/delete`: admin.
 //! - `GET`, `HEAD`, `OPTIONS`: viewer.
 //! - `POST` that computes without storing anything (matching, the stateless model
 //!   endpoints, the web match form) and `POST /logout`: viewer.
@@ -50,6 +53,15 @@ const VIEWER_POSTS: &[&str] = &[
     "/logout",
 ];
 
+/// Routes of rider data (riders, their saved matches and sessions), API and pages.
+fn is_rider_route(route: &str) -> bool {
+    ["/api/v1/riders", "/riders"].iter().any(|base| {
+        route
+            .strip_prefix(base)
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with('/'))
+    })
+}
+
 /// The access `method route` needs; `route` is the matched route pattern (`None` when no
 /// route matched).
 pub fn required(method: &Method, route: Option<&str>, config: &AuthConfig) -> Access {
@@ -71,6 +83,11 @@ pub fn required(method: &Method, route: Option<&str>, config: &AuthConfig) -> Ac
         || route.starts_with("/tokens/")
     {
         return Access::Role(Role::Admin);
+    }
+    if is_rider_route(route) {
+        let deletes = *method == Method::DELETE
+            || (*method == Method::POST && route.ends_with("/delete"));
+        return Access::Role(if deletes { Role::Admin } else { Role::Editor });
     }
     let role = match *method {
         Method::GET | Method::HEAD | Method::OPTIONS => Role::Viewer,
@@ -144,6 +161,33 @@ mod tests {
                 Role(self::Role::Admin),
             ),
             (Method::GET, "/tokens", Role(self::Role::Admin)),
+            (Method::GET, "/api/v1/riders", Role(self::Role::Editor)),
+            (Method::GET, "/api/v1/riders/{id}", Role(self::Role::Editor)),
+            (
+                Method::HEAD,
+                "/api/v1/riders/{id}/sessions.csv",
+                Role(self::Role::Editor),
+            ),
+            (
+                Method::POST,
+                "/api/v1/riders/{id}/matches",
+                Role(self::Role::Editor),
+            ),
+            (
+                Method::PATCH,
+                "/api/v1/riders/{id}",
+                Role(self::Role::Editor),
+            ),
+            (
+                Method::DELETE,
+                "/api/v1/riders/{id}",
+                Role(self::Role::Admin),
+            ),
+            (Method::GET, "/riders", Role(self::Role::Editor)),
+            (Method::GET, "/riders/{id}/match", Role(self::Role::Editor)),
+            (Method::POST, "/riders/{id}/sessions", Role(self::Role::Editor)),
+            (Method::POST, "/riders/{id}/delete", Role(self::Role::Admin)),
+            (Method::GET, "/ridersx", Role(self::Role::Viewer)),
         ];
         for (m, r, want) in cases {
             assert_eq!(req(m.clone(), r), want, "{m} {r}");

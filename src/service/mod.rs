@@ -16,6 +16,7 @@ pub mod horses;
 pub mod intake;
 pub mod trials;
 pub mod matching;
+pub mod riders;
 
 use crate::problem::{InvalidInput, Problem};
 

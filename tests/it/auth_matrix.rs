@@ -19,13 +19,18 @@ use super::service_helpers::Server;
 /// The role each documented operation needs, written out from the issue's words
 /// independently of `auth::rules` (which must agree): viewer reads, matches and runs the
 /// stateless model endpoints; editor also creates and changes horses and uploads and
-/// reprocesses trials; admin also deletes and manages tokens. `None`: public.
+/// reprocesses trials; admin also deletes and manages tokens. `None`: public. Riders, their
+/// matches and sessions are personal data (issue 13): editor for everything, reading
+/// included, and admin to delete.
 fn issue_says(method: &str, path: &str) -> Option<Role> {
     if ["/healthz", "/readyz"].contains(&path) {
         return None;
     }
     if path.starts_with("/api/v1/tokens") {
         return Some(Role::Admin);
+    }
+    if path.starts_with("/api/v1/riders") {
+        return Some(if method == "delete" { Role::Admin } else { Role::Editor });
     }
     match method {
         "get" | "head" => Some(Role::Viewer),
@@ -69,11 +74,13 @@ const CALLERS: [Caller; 7] = [
     Caller::Admin,
 ];
 
-/// A service with one horse, one trial (queued, with its job) and a spare token, and the
-/// tokens of each caller.
+/// A service with one horse, one trial (queued, with its job), a rider with a saved match,
+/// and a spare token, and the tokens of each caller.
 struct World {
     app: TestApp,
     horse: String,
+    rider: String,
+    saved_match: String,
     trial: String,
     job: String,
     spare_token_id: String,
@@ -108,7 +115,17 @@ async fn world() -> World {
     horseback::auth::tokens::revoke(&app.state.db, &revoked_id)
         .await
         .expect("revoke");
+    let r = app.post_json("/api/v1/riders", &json!({"mass_kg": 45})).await;
+    assert_eq!(r.status, 201, "{}", r.text());
+    let rider = r.json()["id"].as_str().expect("rider id").to_string();
+    let m = app
+        .post_json(&format!("/api/v1/riders/{rider}/matches?save=true"), &json!({}))
+        .await;
+    assert_eq!(m.status, 201, "{}", m.text());
+    let saved_match = m.json()["id"].as_str().expect("match id").to_string();
     World {
+        rider,
+        saved_match,
         viewer: app.token(Role::Viewer).await,
         editor: app.token(Role::Editor).await,
         admin: app.token(Role::Admin).await,
@@ -131,10 +148,14 @@ impl World {
             &self.job
         } else if template.starts_with("/api/v1/tokens/") {
             &self.spare_token_id
+        } else if template.starts_with("/api/v1/riders/") {
+            &self.rider
         } else {
             ""
         };
-        template.replace("{id}", id)
+        template
+            .replace("{id}", id)
+            .replace("{match_id}", &self.saved_match)
     }
 
     fn authorization(&self, c: Caller) -> Option<String> {
@@ -167,6 +188,11 @@ impl World {
                 json!({"name": "New", "breed": "Arabian", "mass_kg": 400})
             }
             ("post", "/api/v1/tokens") => json!({"name": format!("made {c:?}"), "role": "viewer"}),
+            ("post", "/api/v1/riders") => json!({"mass_kg": 45}),
+            ("post", "/api/v1/riders/{id}/sessions") => json!({
+                "horse_id": self.horse, "date": "2026-01-05", "minutes": 30, "outcome": 4
+            }),
+            ("patch", "/api/v1/riders/{id}") => json!({"name": format!("changed by {c:?}")}),
             ("patch", _) => json!({"notes": format!("changed by {c:?}")}),
             _ => json!({}),
         };
@@ -982,7 +1008,54 @@ fn the_first_start_prints_an_admin_token_once_on_stderr_and_no_secret_or_rider_d
         rider,
     );
     assert_eq!(r.0, 200, "{}", r.2);
-    // 5. Sign out.
+    // 5. A rider with a name, a mass and a session note; their match run and saved.
+    let editor_auth = format!("Bearer {editor}");
+    let json_as_editor = [
+        ("Authorization", editor_auth.as_str()),
+        ("Content-Type", "application/json"),
+    ];
+    let r = server.call(
+        "POST",
+        "/api/v1/riders",
+        &json_as_editor,
+        br#"{"name": "Zq. Xv.", "mass_kg": 47.318, "height_m": 1.389, "needs": {"max_load_ratio": 0.2}}"#,
+    );
+    assert_eq!(r.0, 201, "{}", r.2);
+    let rider_id = serde_json::from_str::<Value>(&r.2).expect("JSON")["id"]
+        .as_str()
+        .expect("id")
+        .to_string();
+    let note = "trotted sideways at the gate";
+    let body = json!({"horse_id": horse["id"], "date": "2026-01-05", "minutes": 35, "outcome": 2, "note": note});
+    let r = server.call(
+        "POST",
+        &format!("/api/v1/riders/{rider_id}/sessions"),
+        &json_as_editor,
+        body.to_string().as_bytes(),
+    );
+    assert_eq!(r.0, 201, "{}", r.2);
+    for uri in [
+        format!("/api/v1/riders/{rider_id}/matches?save=true"),
+        format!("/api/v1/riders/{rider_id}/matches"),
+    ] {
+        let r = server.call("POST", &uri, &json_as_editor, b"");
+        assert!(r.0 == 200 || r.0 == 201, "{uri}: {} {}", r.0, r.2);
+    }
+    let r = server.call(
+        "PATCH",
+        &format!("/api/v1/riders/{rider_id}"),
+        &json_as_editor,
+        br#"{"name": "Zq. Xw."}"#,
+    );
+    assert_eq!(r.0, 200, "{}", r.2);
+    for uri in [
+        format!("/riders/{rider_id}"),
+        format!("/api/v1/riders/{rider_id}/sessions.csv"),
+    ] {
+        let r = server.call("GET", &uri, &[("Authorization", editor_auth.as_str())], b"");
+        assert_eq!(r.0, 200, "{uri}: {}", r.2);
+    }
+    // 6. Sign out.
     let r = server.call(
         "POST",
         "/logout",
@@ -1028,6 +1101,11 @@ fn the_first_start_prints_an_admin_token_once_on_stderr_and_no_secret_or_rider_d
         ),
         ("the rider's mass", "73.219"),
         ("the rider's height", "1.737"),
+        ("a stored rider's name", "Zq. Xv."),
+        ("a stored rider's new name", "Zq. Xw."),
+        ("a stored rider's mass", "47.318"),
+        ("a stored rider's height", "1.389"),
+        ("a session's note", note),
     ] {
         assert!(
             !logs.contains(secret),
@@ -1037,6 +1115,10 @@ fn the_first_start_prints_an_admin_token_once_on_stderr_and_no_secret_or_rider_d
     assert!(
         logs.contains("token made"),
         "the logs do say what happened:\n{logs}"
+    );
+    assert!(
+        logs.contains("rider added") && logs.contains("match saved") && logs.contains(&rider_id),
+        "the rider's doings are logged by id:\n{logs}"
     );
 
     // A second start prints no token.
