@@ -37,6 +37,8 @@ pub const ANCHORS: &[&str] = &[
     "fit",
     "sensor-gain",
     "model",
+    "outcome",
+    "saved-match",
 ];
 
 #[derive(Template)]

@@ -231,24 +231,7 @@ pub async fn matching(
         mut constraints,
         sources,
     } = needs_fields(no_demo, |v| !from_form || chosen.contains(&v));
-    let mut page = view::MatchPage {
-        chrome: chrome.clone(),
-        rider: Vec::new(),
-        needs: Vec::new(),
-        constraints: Vec::new(),
-        sources: Vec::new(),
-        problems: Vec::new(),
-        ran: false,
-        items: Vec::new(),
-        ranked_total: 0,
-        excluded: Vec::new(),
-        excluded_total: 0,
-        excluded_counts: Vec::new(),
-        nearest: Vec::new(),
-        bands: String::new(),
-        intensity: String::new(),
-        assumption: String::new(),
-    };
+    let mut page = blank_page(chrome.clone());
     if submitted {
         view::fill(&mut rider, &values);
         view::fill(&mut needs, &values);
@@ -316,6 +299,28 @@ pub async fn matching(
         StatusCode::OK
     };
     Ok((status, render(&page)).into_response())
+}
+
+/// A match page with an empty form and no answer yet.
+pub(super) fn blank_page(chrome: Chrome) -> view::MatchPage {
+    view::MatchPage {
+        chrome,
+        rider: Vec::new(),
+        needs: Vec::new(),
+        constraints: Vec::new(),
+        sources: Vec::new(),
+        problems: Vec::new(),
+        ran: false,
+        items: Vec::new(),
+        ranked_total: 0,
+        excluded: Vec::new(),
+        excluded_total: 0,
+        excluded_counts: Vec::new(),
+        nearest: Vec::new(),
+        bands: String::new(),
+        intensity: String::new(),
+        assumption: String::new(),
+    }
 }
 
 /// The ranked answer in words on the match page: the ranked horses with their figures

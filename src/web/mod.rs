@@ -23,6 +23,10 @@ pub mod horses;
 pub mod job;
 pub mod login;
 pub mod matching;
+pub mod rider;
+pub mod rider_form;
+pub mod rider_match;
+pub mod riders;
 pub mod trial;
 pub mod upload;
 pub mod view;
@@ -103,6 +107,21 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}", get(job::job))
         .route("/match", get(matching::matching))
         .route("/breeds", get(breeds::breeds))
+        .route("/riders", get(riders::riders).post(rider_form::create_rider))
+        .route("/riders/new", get(rider_form::new_rider))
+        .route("/riders/{id}", get(rider::rider))
+        .route(
+            "/riders/{id}/edit",
+            get(rider_form::edit_rider).post(rider_form::update_rider),
+        )
+        .route("/riders/{id}/match", get(rider_match::rider_match))
+        .route("/riders/{id}/matches", axum::routing::post(rider_match::save_match))
+        .route("/riders/{id}/matches/{match_id}", get(rider_match::saved_match))
+        .route("/riders/{id}/sessions", axum::routing::post(rider::record_session))
+        .route(
+            "/riders/{id}/delete",
+            get(rider::confirm_delete).post(rider::delete_rider),
+        )
         .route("/help", get(help::help))
         .route(
             "/static/style.css",

@@ -845,6 +845,13 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
     ];
+    // The rider pages (issue 13): a rider with a session and a saved match.
+    let rider = app.post_json("/api/v1/riders", &serde_json::json!({"name": "R. K.", "mass_kg": 45, "needs": {"intensity": "gentle", "peak_force_n": {"max": 600}, "max_load_ratio": 0.15}})).await.json()["id"].as_str().expect("a rider").to_string();
+    app.post_json(&format!("/api/v1/riders/{rider}/sessions"), &serde_json::json!({"horse_id": id, "date": "2026-01-05", "minutes": 30, "outcome": 4, "note": "settled"})).await;
+    let saved = app.post_json(&format!("/api/v1/riders/{rider}/matches?save=true"), &serde_json::json!({})).await.json()["id"].as_str().expect("a saved match").to_string();
+    for uri in ["/riders".to_string(), "/riders/new".to_string(), format!("/riders/{rider}"), format!("/riders/{rider}/edit"), format!("/riders/{rider}/match"), format!("/riders/{rider}/matches/{saved}"), format!("/riders/{rider}/delete")] {
+        pages.push((uri, 200));
+    }
     for h in horses["items"].as_array().expect("items") {
         let hid = h["id"].as_str().expect("id");
         pages.push((format!("/horses/{hid}"), 200));
