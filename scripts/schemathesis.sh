@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Property-based API testing with schemathesis (PyPI) against /openapi.json of a running
-# server on a fresh temporary database: no 5xx, every answer's status, content type and
-# body as its schema says. Results go to docs/RELIABILITY.md.
+# server on a fresh temporary database with the demo set, as an admin, with every check
+# (`--checks all`, said in scripts/schemathesis.toml): no 5xx; every answer's status, content type, headers and body as the
+# document says; every schema-valid request accepted (positive_data_acceptance) and every
+# schema-invalid one refused (negative_data_rejection). The few places where a check
+# cannot hold are configured narrowly in scripts/schemathesis.toml, each with its reason.
+# Results go to docs/RELIABILITY.md ("schemathesis").
 #
 # Usage: scripts/schemathesis.sh [--max-examples N] [--max-time S] [--workers W] [extra schemathesis args]
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
-# Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
-# server is started with --no-auth when it has that flag.
+# Auth: an admin token is made on the temporary database before the server starts
+# (`horseback token create --role admin --name st`) and sent as `Authorization: Bearer …`.
 # Needs: python3 with venv; schemathesis is installed into target/venv-schemathesis/ (or set
 # SCHEMATHESIS=/path/to/schemathesis).
 set -euo pipefail
@@ -37,17 +41,15 @@ fi
 
 if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
 WORK=$(mktemp -d /tmp/horseback-st.XXXXXX)
+DB="sqlite://$WORK/st.db"
 PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-AUTH=()
-SERVE_EXTRA=()
-if [ -n "${HORSEBACK_TOKEN:-}" ]; then
-  AUTH=(-H "Authorization: Bearer $HORSEBACK_TOKEN")
-elif "$BIN" serve --help | grep -q -- '--no-auth'; then
-  SERVE_EXTRA=(--no-auth)
-fi
 echo "work dir $WORK, port $PORT"
-# The demo set gives the id-taking endpoints real horses and trials to find.
-"$BIN" serve --database-url "sqlite://$WORK/st.db" --bind "127.0.0.1:$PORT" --workers 1 "${SERVE_EXTRA[@]}" >"$WORK/server.log" 2>&1 &
+# The token first: the database is empty of horses, so the server still loads the demo set,
+# which gives the id-taking endpoints real horses and trials to find.
+TOKEN=$("$BIN" token create --role admin --name st --database-url "$DB" 2>"$WORK/token.txt")
+# At most 4 GB of address space: a request that makes the server allocate without bound
+# then ends the server (and the run shows it) instead of the machine's memory.
+( ulimit -v 4000000; exec "$BIN" serve --database-url "$DB" --bind "127.0.0.1:$PORT" --workers 1 ) >"$WORK/server.log" 2>&1 &
 SERVER=$!
 trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
 for _ in $(seq 1 300); do
@@ -56,17 +58,33 @@ for _ in $(seq 1 300); do
 done
 curl -fsS "http://127.0.0.1:$PORT/readyz" >/dev/null
 
+# Real ids for scripts/schemathesis.toml: a demo horse, one of its processed trials and
+# that trial's job (the one worker processes the demo's trials after the start).
+api() { curl -fsS -H "Authorization: Bearer $TOKEN" "http://127.0.0.1:$PORT$1"; }
+field() { python3 -c 'import json, sys; items = json.load(sys.stdin)["items"]; print(items[0][sys.argv[1]] if items else "")' "$1"; }
+export ST_HORSE_ID ST_TRIAL_ID ST_JOB_ID
+ST_HORSE_ID=""
+ST_TRIAL_ID=""
+for _ in $(seq 1 600); do
+  [ -n "$ST_HORSE_ID" ] || ST_HORSE_ID=$(api "/api/v1/horses?limit=1" | field id || true)
+  [ -n "$ST_HORSE_ID" ] && ST_TRIAL_ID=$(api "/api/v1/horses/$ST_HORSE_ID/trials?status=done&limit=1" | field id || true)
+  [ -n "$ST_TRIAL_ID" ] && break
+  sleep 0.5
+done
+[ -n "$ST_TRIAL_ID" ] || { echo "no processed demo trial after 5 minutes" >&2; exit 1; }
+ST_JOB_ID=$(api "/api/v1/horses/$ST_HORSE_ID/trials?status=done&limit=1" | field job_id)
+echo "horse $ST_HORSE_ID, trial $ST_TRIAL_ID, job $ST_JOB_ID"
+
 TIME_ARGS=()
 [ -n "$MAX_TIME" ] && TIME_ARGS=(--max-time "$MAX_TIME")
 set +e
-"$ST" run "http://127.0.0.1:$PORT/openapi.json" \
-  --checks not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,response_headers_conformance \
+"$ST" --config-file scripts/schemathesis.toml run "http://127.0.0.1:$PORT/openapi.json" \
   --max-examples "$MAX_EXAMPLES" --workers "$WORKERS" --request-timeout 60 \
   --report junit --report-dir "$WORK/report" \
-  "${AUTH[@]}" "${TIME_ARGS[@]}" "${EXTRA_ST[@]}" 2>&1 | tee "$WORK/schemathesis.txt"
+  -H "Authorization: Bearer $TOKEN" "${TIME_ARGS[@]}" "${EXTRA_ST[@]}" 2>&1 | tee "$WORK/schemathesis.txt"
 STATUS=${PIPESTATUS[0]}
 set -e
 echo "== 5xx in the server log:"
 grep -c 'status=5' "$WORK/server.log" || true
-echo "== schemathesis exit status $STATUS; output in $WORK/schemathesis.txt, server log in $WORK/server.log"
+echo "== schemathesis exit status $STATUS; output in $WORK/schemathesis.txt, JUnit report in $WORK/report, server log in $WORK/server.log"
 exit "$STATUS"
