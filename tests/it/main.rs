@@ -36,3 +36,4 @@ mod web_e2e;
 mod auth_matrix;
 mod layers;
 mod records;
+mod schema_constraints;
