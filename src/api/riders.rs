@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::schemas::ProblemDoc;
-use super::trials::csv_text;
+use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::db;
 use crate::db::riders::RiderFilter;
@@ -255,24 +255,6 @@ fn json_text(body: String) -> impl IntoResponse {
         )],
         body,
     )
-}
-
-fn csv_download(name: String, body: String) -> Result<Response, ApiError> {
-    let disposition = format!("attachment; filename=\"{name}\"");
-    Ok((
-        [
-            (
-                header::CONTENT_TYPE,
-                HeaderValue::from_static("text/csv; charset=utf-8"),
-            ),
-            (
-                header::CONTENT_DISPOSITION,
-                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
-            ),
-        ],
-        body,
-    )
-        .into_response())
 }
 
 /// Add a rider.
@@ -566,7 +548,7 @@ pub async fn find_rider_match_csv(
     let saved = riders::saved_match(&state.db, &id, &match_id).await?;
     let answer = riders::saved_answer(&saved)?;
     csv_download(
-        format!("saved-match-{match_id}.csv"),
+        &format!("saved-match-{match_id}.csv"),
         saved_match_csv(&answer),
     )
 }
@@ -656,5 +638,5 @@ pub async fn list_rider_sessions_csv(
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "rider")?;
     let sessions = riders::all_sessions(&state.db, &id).await?;
-    csv_download(format!("rider-{id}-sessions.csv"), sessions_csv(&sessions))
+    csv_download(&format!("rider-{id}-sessions.csv"), sessions_csv(&sessions))
 }

@@ -1,7 +1,30 @@
-//! A trial's series as CSV for a spreadsheet (`/api/v1/trials/{id}/series` with
-//! `Accept: text/csv`).
+//! CSV for a spreadsheet: a trial's series (`/api/v1/trials/{id}/series?format=csv`), the
+//! cell escaping every CSV download uses, and the download answer itself.
 
+use axum::http::{header, HeaderValue};
+use axum::response::{IntoResponse, Response};
+
+use crate::http::ApiError;
 use crate::pipeline::Series;
+
+/// A CSV download: `text/csv` with `Content-Disposition: attachment` under `file_name`.
+pub fn csv_download(file_name: &str, body: String) -> Result<Response, ApiError> {
+    let disposition = format!("attachment; filename=\"{file_name}\"");
+    Ok((
+        [
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("text/csv; charset=utf-8"),
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
+            ),
+        ],
+        body,
+    )
+        .into_response())
+}
 
 /// A text cell for a spreadsheet: one that a spreadsheet would read as a formula
 /// (`=`, `+`, `-`, `@`, tab, CR) gets a leading `'`; quoted when it holds a separator.

@@ -13,7 +13,7 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
-pub use export::{csv_text, series_csv};
+pub use export::{csv_download, csv_text, series_csv};
 pub use types::*;
 pub(crate) use view::no_trial;
 use view::{not_processed, trial_view};
@@ -252,21 +252,7 @@ pub async fn find_trial_series(
             "the stored series of trial {id} is unreadable: {e}"
         ))
     })?;
-    let disposition = format!("attachment; filename=\"trial-{id}-series.csv\"");
-    Ok((
-        [
-            (
-                header::CONTENT_TYPE,
-                HeaderValue::from_static("text/csv; charset=utf-8"),
-            ),
-            (
-                header::CONTENT_DISPOSITION,
-                HeaderValue::try_from(disposition).map_err(ApiError::internal)?,
-            ),
-        ],
-        csv,
-    )
-        .into_response())
+    csv_download(&format!("trial-{id}-series.csv"), csv)
 }
 
 /// The upload as received.
