@@ -97,7 +97,7 @@ pub async fn new_horse(principal: MaybePrincipal) -> Response {
     render(&horse_form_page(chrome, None, "", &BTreeMap::new(), &[]))
 }
 
-/// `POST /horses`: through the API's `create_horse`, then to the new horse's page.
+/// `POST /horses`: through [`crate::service::horses::create`], then to the new horse's page.
 pub async fn create_horse(
     State(state): State<AppState>,
     principal: MaybePrincipal,
@@ -136,7 +136,7 @@ pub async fn create_horse(
         sex: text(&values, "sex"),
         notes: text(&values, "notes"),
     };
-    // The API's own checks, so that every problem shows at once.
+    // The same checks as the API's (`CreateHorse::validate`), so that every problem shows at once.
     if let Err(e) = body.clone().validate() {
         for p in e.problems {
             if !problems.iter().any(|q| q.field == p.field) {
@@ -186,7 +186,7 @@ pub async fn edit_horse(
     )))
 }
 
-/// `POST /horses/{id}/edit`: through the API's `update_horse` (every field is sent; an
+/// `POST /horses/{id}/edit`: through [`crate::service::horses::update`] (every field is sent; an
 /// empty optional field clears it).
 pub async fn update_horse(
     State(state): State<AppState>,

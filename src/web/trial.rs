@@ -24,14 +24,8 @@ pub async fn trial(
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let id = page_id(&id, "trial", &chrome)?;
-    let t = db::trials::find(&state.db, &id)
-        .await
-        .map_err(|e| db_error(e, &chrome))?
-        .ok_or_else(|| WebError::not_found("trial", &chrome))?;
-    let horse = db::horses::find(&state.db, &t.horse_id)
-        .await
-        .map_err(|e| db_error(e, &chrome))?;
+    let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
+    let id = t.id.clone();
     let result = if t.status == "done" {
         db::results::find_full(&state.db, &id)
             .await
@@ -66,7 +60,7 @@ pub async fn trial(
         chrome,
         title,
         horse_id: t.horse_id.clone(),
-        horse_name: horse.map(|h| h.name).unwrap_or_default(),
+        horse_name,
         status_words: view::status_words(&t.status).to_string(),
         active: t.status == "queued" || t.status == "running",
         job_id: t.job_id.clone().unwrap_or_default(),
