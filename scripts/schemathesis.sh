@@ -73,7 +73,18 @@ for _ in $(seq 1 600); do
 done
 [ -n "$ST_TRIAL_ID" ] || { echo "no processed demo trial after 5 minutes" >&2; exit 1; }
 ST_JOB_ID=$(api "/api/v1/horses/$ST_HORSE_ID/trials?status=done&limit=1" | field job_id)
-echo "horse $ST_HORSE_ID, trial $ST_TRIAL_ID, job $ST_JOB_ID"
+# A rider (the demo has none), with a session on the demo horse and a saved match, so the
+# rider operations reach a real one too.
+export ST_RIDER_ID
+ST_RIDER_ID=$(curl -fsS -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
+  -d '{"name": "S. T.", "mass_kg": 45, "needs": {"intensity": "gentle"}}' \
+  "http://127.0.0.1:$PORT/api/v1/riders" | python3 -c 'import json, sys; print(json.load(sys.stdin)["id"])')
+curl -fsS -o /dev/null -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
+  -d "{\"horse_id\": \"$ST_HORSE_ID\", \"date\": \"2026-01-05\", \"minutes\": 30, \"outcome\": 4}" \
+  "http://127.0.0.1:$PORT/api/v1/riders/$ST_RIDER_ID/sessions"
+curl -fsS -o /dev/null -X POST -H "Authorization: Bearer $TOKEN" \
+  "http://127.0.0.1:$PORT/api/v1/riders/$ST_RIDER_ID/matches?save=true"
+echo "horse $ST_HORSE_ID, trial $ST_TRIAL_ID, job $ST_JOB_ID, rider $ST_RIDER_ID"
 
 TIME_ARGS=()
 [ -n "$MAX_TIME" ] && TIME_ARGS=(--max-time "$MAX_TIME")

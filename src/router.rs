@@ -108,7 +108,7 @@ pub fn openapi() -> OpenApiDoc {
 }
 
 /// Add what every operation can answer, whatever the handler: 500 (an internal error),
-/// 503 (a timeout, or the database busy) and, for operations with a body, 413 (the
+/// 503 (a timeout, or the database busy), 414 (an address too long for hyper) and, for operations with a body, 413 (the
 /// body limit), 400 (an unreadable body) and 415 (a Content-Type it does not take).
 fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
     api.info.version = env!("CARGO_PKG_VERSION").to_string();
@@ -140,6 +140,13 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
             });
             r.entry("503".into()).or_insert_with(|| {
                 problem("The request timed out, or the database was busy: retry")
+            });
+            // hyper answers this itself, before any layer of ours, with no body.
+            r.entry("414".into()).or_insert_with(|| {
+                ResponseBuilder::new()
+                    .description("The address (path and query) is longer than the server reads (64 KiB); no body")
+                    .build()
+                    .into()
             });
             if has_body {
                 r.entry("413".into())

@@ -70,7 +70,7 @@ fn rider_mass(query: &QueryMap) -> Result<Option<f64>, ApiError> {
 
 /// `rider_mass_kg` of a query whose other keys were checked.
 fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
-    let Some(v) = query.get("rider_mass_kg") else {
+    let Some(v) = query.given("rider_mass_kg") else {
         return Ok(None);
     };
     match v.parse::<f64>() {

@@ -163,8 +163,8 @@ struct PageQuery {
     /// Page size, 1 to 500 (default 50).
     #[param(minimum = 1, maximum = 500)]
     limit: Option<u32>,
-    /// The `next` of the previous page.
-    #[param(format = Uuid)]
+    /// The `next` of the previous page (an id); empty is none.
+    #[param(pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$")]
     after: Option<String>,
 }
 
@@ -368,7 +368,7 @@ pub async fn delete_rider(
 /// `save` of the query: `true` or `false` (default).
 fn save_flag(query: &QueryMap) -> Result<bool, ApiError> {
     query.only(&["save"])?;
-    match query.get("save") {
+    match query.given("save") {
         None | Some("false") => Ok(false),
         Some("true") => Ok(true),
         Some(v) => Err(ApiError::field(

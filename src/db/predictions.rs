@@ -34,6 +34,10 @@ pub struct StoredPrediction {
 /// Every horse with the summaries of its `done` trials (those whose stored result can be
 /// read back; a result stored by an incompatible older version is left out). Trials a
 /// person excluded from predictions (`db::trials::set_excluded`) are left out too.
+///
+/// A read only: a result stored without its prediction input (before that column) is
+/// summarised here from the full result, and [`fill_missing_inputs`], which the recompute
+/// job runs first, stores those summaries so that the next read is cheap.
 pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error> {
     let horses: Vec<(String, String, String, f64, Option<f64>)> =
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
@@ -61,7 +65,7 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
         let stored = input.and_then(|s| serde_json::from_str::<TrialSummary>(&s).ok());
         let summary = match stored {
             Some(s) => s,
-            None => match derive_prediction_input(pool, &trial_id).await? {
+            None => match summary_from_result(pool, &trial_id).await? {
                 Some(s) => s,
                 None => continue,
             },
@@ -73,32 +77,49 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
     Ok(out)
 }
 
-/// The prediction input of a result stored before the `prediction_input` column (or whose
-/// input no longer decodes), from the full stored result; filled in so that the next read
-/// is cheap. `None` when the result is gone or does not decode either (it is skipped, as
-/// before). A failed fill-in (a read-only database) costs only speed.
-async fn derive_prediction_input(
+/// Store the prediction input of every result stored without one (before the
+/// `prediction_input` column) or with one that no longer decodes, summarised from the full
+/// result. Returns how many were filled in; a result that does not decode either is left as
+/// it is (it is skipped, as before).
+pub async fn fill_missing_inputs(pool: &SqlitePool) -> Result<usize, sqlx::Error> {
+    let inputs: Vec<(String, Option<String>)> =
+        sqlx::query_as("SELECT trial_id, prediction_input FROM trial_results ORDER BY trial_id")
+            .fetch_all(pool)
+            .await?;
+    let missing = inputs.into_iter().filter_map(|(id, input)| {
+        let decodes = input.is_some_and(|s| serde_json::from_str::<TrialSummary>(&s).is_ok());
+        (!decodes).then_some(id)
+    });
+    let mut filled = 0;
+    for trial_id in missing {
+        let Some(summary) = summary_from_result(pool, &trial_id).await? else {
+            continue;
+        };
+        let json = serde_json::to_string(&summary)
+            .map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
+        sqlx::query(
+            "UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?",
+        )
+        .bind(json)
+        .bind(&trial_id)
+        .execute(pool)
+        .await?;
+        filled += 1;
+    }
+    Ok(filled)
+}
+
+/// The prediction input of a stored result, from the full result; `None` when the result
+/// is gone or does not decode.
+async fn summary_from_result(
     pool: &SqlitePool,
     trial_id: &str,
 ) -> Result<Option<TrialSummary>, sqlx::Error> {
-    let result = match results::find_full(pool, trial_id).await {
-        Ok(Some(r)) => r,
-        Ok(None) | Err(sqlx::Error::Decode(_)) => return Ok(None),
-        Err(e) => return Err(e),
-    };
-    let summary = result.summary(trial_id);
-    if let Ok(json) = serde_json::to_string(&summary) {
-        let filled =
-            sqlx::query("UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?")
-                .bind(json)
-                .bind(trial_id)
-                .execute(pool)
-                .await;
-        if let Err(e) = filled {
-            tracing::warn!(trial_id, error = %e, "could not store the prediction input of a trial");
-        }
+    match results::find_full(pool, trial_id).await {
+        Ok(Some(r)) => Ok(Some(r.summary(trial_id))),
+        Ok(None) | Err(sqlx::Error::Decode(_)) => Ok(None),
+        Err(e) => Err(e),
     }
-    Ok(Some(summary))
 }
 
 /// What matching reads of a stored prediction (the `candidate` column): its numbers and

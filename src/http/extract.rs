@@ -11,6 +11,7 @@ use serde::de::DeserializeOwned;
 use uuid::Uuid;
 
 use super::error::ApiError;
+use super::strict_json::{Strict, UniqueKeys};
 use crate::problem::Problem;
 
 /// A JSON body (`application/json` or `…+json`), deserialised with the path of the field
@@ -70,23 +71,27 @@ pub async fn body_bytes<S: Send + Sync>(req: Request, state: &S) -> Result<Bytes
 }
 
 /// Deserialise JSON, naming the field that is wrong.
+///
+/// The body is read strictly ([`super::strict_json`]): a struct only from an object, and
+/// no key twice; trailing text after the value is a syntax error.
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    let result: Result<T, _> = serde_path_to_error::deserialize(de);
-    let e = match result {
-        Ok(v) => return Ok(v),
-        Err(e) => e,
-    };
+    let value = serde_path_to_error::deserialize::<_, UniqueKeys>(&mut *de).map_err(json_error)?;
+    de.end()
+        .map_err(|e| ApiError::bad_request(format!("the request body is not valid JSON: {e}")))?;
+    serde_path_to_error::deserialize::<_, T>(Strict(&value.0)).map_err(json_error)
+}
+
+/// A JSON error as a 400 (syntax) or a 422 naming the field (data).
+fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
     let path = e.path().to_string();
     let inner = e.into_inner();
     if !inner.is_data() {
-        return Err(ApiError::bad_request(format!(
-            "the request body is not valid JSON: {inner}"
-        )));
+        return ApiError::bad_request(format!("the request body is not valid JSON: {inner}"));
     }
     let message = inner.to_string();
     let field = field_of(&path, &message);
-    Err(ApiError::invalid(
+    ApiError::invalid(
         format!("field `{field}`: {message}"),
         vec![Problem {
             field: Some(field),
@@ -94,13 +99,13 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
             line: None,
             message,
         }],
-    ))
+    )
 }
 
 /// The field a serde message is about: the path, or for a missing or unknown field the
 /// name in the message appended to the path of the object that lacks or has it.
 fn field_of(path: &str, message: &str) -> String {
-    let named = ["missing field `", "unknown field `"]
+    let named = ["missing field `", "unknown field `", "duplicate field `"]
         .iter()
         .find_map(|p| message.strip_prefix(p))
         .and_then(|rest| rest.split('`').next());
@@ -161,18 +166,26 @@ impl QueryMap {
 
     /// A non-empty value.
     pub fn get(&self, name: &str) -> Option<&str> {
-        self.0.get(name).map(|s| s.trim()).filter(|s| !s.is_empty())
+        self.given(name).filter(|s| !s.is_empty())
+    }
+
+    /// The value as given, trimmed, even when empty: for a parameter whose empty value is
+    /// refused (an enum, a number, a flag) rather than taken as absent.
+    pub fn given(&self, name: &str) -> Option<&str> {
+        self.0.get(name).map(|s| s.trim())
     }
 
     /// `limit`: default 50, 1 to 500 (docs/api.md#pagination).
+    /// Given but empty (`limit=`) is refused: the schema says a whole number, and a link
+    /// that lost its value should not silently fall back to the default.
     pub fn limit(&self) -> Result<u32, ApiError> {
-        match self.get("limit") {
+        match self.given("limit") {
             None => Ok(DEFAULT_LIMIT),
             Some(v) => match v.parse::<u32>() {
                 Ok(n) if (1..=MAX_LIMIT).contains(&n) => Ok(n),
                 _ => Err(ApiError::field(
                     "limit",
-                    format!("`{v}` is not a page size: give a whole number from 1 to {MAX_LIMIT}"),
+                    format!("`{v}` is not a page size: give a whole number from 1 to {MAX_LIMIT}, or leave `limit` out for {DEFAULT_LIMIT}"),
                 )),
             },
         }

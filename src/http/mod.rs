@@ -9,6 +9,7 @@ pub mod access;
 pub mod error;
 pub mod extract;
 pub mod layers;
+pub mod strict_json;
 pub mod upload;
 
 pub use error::ApiError;

@@ -33,17 +33,27 @@ pub mod bounds {
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateHorse {
+    /// Not blank, at most 200 characters.
+    #[schema(max_length = 200, pattern = r"[\S\x1c-\x1f]")]
     pub name: String,
-    /// Free text, stored with a normalised key (`Quarter Horse` → `quarter_horse`).
+    /// Free text with a letter or digit, at most 100 characters, stored with a normalised
+    /// key (`Quarter Horse` → `quarter_horse`).
+    #[schema(max_length = 100, pattern = r"[^\W_]")]
     pub breed: String,
     /// Body mass, kg, in (0, 1500].
+    #[schema(exclusive_minimum = 0, maximum = 1500)]
     pub mass_kg: f64,
     /// Height at the withers, m, in (0, 2.5].
+    #[schema(exclusive_minimum = 0, maximum = 2.5)]
     pub height_m: Option<f64>,
     /// Age, years, in [0, 60].
+    #[schema(minimum = 0, maximum = 60)]
     pub age_years: Option<f64>,
-    /// `mare`, `gelding`, `stallion`, … (free text).
+    /// `mare`, `gelding`, `stallion`, … (free text, at most 50 characters).
+    #[schema(max_length = 50)]
     pub sex: Option<String>,
+    /// At most 10,000 characters.
+    #[schema(max_length = 10000)]
     pub notes: Option<String>,
 }
 
@@ -51,27 +61,34 @@ pub struct CreateHorse {
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UpdateHorse {
-    /// Required fields cannot be cleared: `null` is a 422.
+    /// Not blank, at most 200 characters. Required fields cannot be cleared: `null` is a
+    /// 422.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
+    #[schema(value_type = String, max_length = 200, pattern = r"[\S\x1c-\x1f]")]
     pub name: Option<Option<String>>,
+    /// With a letter or digit, at most 100 characters; cannot be cleared.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
+    #[schema(value_type = String, max_length = 100, pattern = r"[^\W_]")]
     pub breed: Option<Option<String>>,
+    /// Body mass, kg, in (0, 1500]; cannot be cleared.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
+    #[schema(value_type = f64, exclusive_minimum = 0, maximum = 1500)]
     pub mass_kg: Option<Option<f64>>,
+    /// Height at the withers, m, in (0, 2.5]; `null` clears it.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
+    #[schema(value_type = Option<f64>, exclusive_minimum = 0, maximum = 2.5)]
     pub height_m: Option<Option<f64>>,
+    /// Age, years, in [0, 60]; `null` clears it.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>)]
+    #[schema(value_type = Option<f64>, minimum = 0, maximum = 60)]
     pub age_years: Option<Option<f64>>,
+    /// At most 50 characters; `null` clears it.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
+    #[schema(value_type = Option<String>, max_length = 50)]
     pub sex: Option<Option<String>>,
+    /// At most 10,000 characters; `null` clears it.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<String>)]
+    #[schema(value_type = Option<String>, max_length = 10000)]
     pub notes: Option<Option<String>>,
 }
 

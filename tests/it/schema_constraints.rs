@@ -217,3 +217,41 @@ fn no_json_answer_is_untyped() {
         }
     }
 }
+
+#[test]
+fn horse_bodies_state_the_bounds_the_service_checks() {
+    use horseback::service::horses::bounds;
+    for schema in ["CreateHorse", "UpdateHorse"] {
+        for (field, (low, high), open) in [
+            ("mass_kg", bounds::MASS_KG, true),
+            ("height_m", bounds::HEIGHT_M, true),
+            ("age_years", bounds::AGE_YEARS, false),
+        ] {
+            let p = property(schema, field);
+            let low_key = if open { "exclusiveMinimum" } else { "minimum" };
+            assert_eq!(number(&p, low_key), low, "{schema}.{field}");
+            assert_eq!(number(&p, "maximum"), high, "{schema}.{field}");
+        }
+        for (field, max) in [
+            ("name", bounds::NAME_CHARS),
+            ("breed", bounds::BREED_CHARS),
+            ("sex", bounds::SEX_CHARS),
+            ("notes", bounds::NOTES_CHARS),
+        ] {
+            assert_eq!(number(&property(schema, field), "maxLength"), max as f64, "{schema}.{field}");
+        }
+        for field in ["name", "breed"] {
+            assert!(property(schema, field)["pattern"].is_string(), "{schema}.{field}: a blank value is refused");
+        }
+    }
+    // A patch may leave out the required fields but not clear them with null.
+    let patch = component("UpdateHorse");
+    for field in ["name", "breed", "mass_kg"] {
+        let p = &patch["properties"][field];
+        assert!(p.get("oneOf").is_none() && p["type"] != serde_json::json!(["string", "null"]) && p["type"] != serde_json::json!(["number", "null"]), "UpdateHorse.{field} is not nullable: {p}");
+    }
+    for field in ["height_m", "age_years", "sex", "notes"] {
+        let p = &patch["properties"][field];
+        assert!(p.to_string().contains("null"), "UpdateHorse.{field}: null clears it: {p}");
+    }
+}

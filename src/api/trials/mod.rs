@@ -137,7 +137,8 @@ pub async fn list_trials(
 ) -> Result<Json<TrialPage>, ApiError> {
     let horse_id = parse_id(&id, "horse")?;
     query.only(&["status", "limit", "after"])?;
-    let status = query.get("status");
+    // Given but empty (`status=`) is no status, and refused like any other non-status.
+    let status = query.given("status");
     if let Some(s) = status {
         if !["queued", "running", "done", "failed"].contains(&s) {
             return Err(ApiError::field(
@@ -223,7 +224,7 @@ pub async fn find_trial_series(
 ) -> Result<Response, ApiError> {
     let id = parse_id(&id, "trial")?;
     query.only(&["format"])?;
-    let format = query.get("format").unwrap_or("json").to_ascii_lowercase();
+    let format = query.given("format").unwrap_or("json").to_ascii_lowercase();
     if format != "json" && format != "csv" {
         return Err(ApiError::field(
             "format",
