@@ -190,6 +190,13 @@ fn every_operation_documents_its_errors_as_problems() {
                 assert!(responses.contains_key(code), "{method} {path} lacks {code}");
             }
             for (code, r) in responses {
+                // hyper's own answer to an address past 64 KiB, before any layer of ours:
+                // documented as it is, with no body (everything this server answers is a
+                // problem, below).
+                if code == "414" {
+                    assert!(r.get("content").is_none(), "{method} {path} 414 has no body: {r}");
+                    continue;
+                }
                 if code.starts_with('4') || code.starts_with('5') {
                     let schema = &r["content"]["application/problem+json"]["schema"];
                     assert_eq!(
