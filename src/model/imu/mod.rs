@@ -1,0 +1,188 @@
+//! Field measurement: the back-force profile of a walking horse from an accelerometer (a
+//! phone) strapped to the saddle (docs/model.md#field-measurement).
+//!
+//! The force under a rigid load on the back is `F(t) = m_load · (g + a_v(t))`, `a_v` the
+//! load's vertical acceleration: the quantity the thesis's 12 kg load on back sensors
+//! measured. So the profile follows from the recording in four steps, each its own module:
+//! the vertical ([`vertical`]: gravity's direction by a low-pass, the sensor's gain divided
+//! out), the strides ([`strides`]: the autocorrelation's step and stride peaks, then each
+//! stride matched to the mean one), and the profile ([`profile`]: each stride's force for
+//! the reference load, averaged, with the stride-to-stride spread as its band).
+//!
+//! This module is pure: readers of the apps' files live in `ingest`.
+
+pub mod profile;
+pub mod strides;
+pub mod vertical;
+
+use thiserror::Error;
+
+use crate::model::metrics::{profile_metrics, ProfileMetrics};
+
+/// A vector in the sensor's frame.
+pub type Vec3 = nalgebra::Vector3<f64>;
+
+/// The reference load of a measured profile, kg: the thesis's 12 kg on the back sensors.
+pub const REFERENCE_LOAD_KG: f64 = 12.0;
+/// The lowest sample rate taken, Hz: the walk's back motion has harmonics up to about
+/// 10 Hz (the 6th of a 1.6 Hz step), which 25 Hz still resolves.
+pub const MIN_RATE_HZ: f64 = 25.0;
+/// Seconds left out at each end of a recording (when it is over four times as long).
+pub const END_TRIM_S: f64 = 5.0;
+/// The RMS vertical acceleration above which the motion is too large for a walk, m/s²
+/// (a walk is near 1; a trot or canter several times that).
+pub const MAX_WALK_RMS_M_S2: f64 = 3.5;
+
+/// Why a recording makes no profile. Each message says what to do.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ImuError {
+    #[error("the mean acceleration is {mean:.3}, which is gravity neither in m/s² (about 9.81) nor in g (about 1): export the acceleration *with* gravity, in m/s² or g")]
+    Magnitude { mean: f64 },
+    #[error("the sample rate is {rate_hz:.1} Hz: record at {MIN_RATE_HZ} Hz or more")]
+    RateTooLow { rate_hz: f64 },
+    #[error("the phone's orientation changed by {degrees:.1}° during the recording (more than {max}°): it moved on the saddle; strap it firmly and record again")]
+    OrientationDrift { degrees: f64, max: f64 },
+    #[error("no walking rhythm was found (no repeating step and stride in the vertical motion): record the horse walking steadily in a straight line or large circle")]
+    NoRhythm,
+    #[error("the stride frequency is {hz:.2} Hz, outside a walk's 0.5–1.5 Hz: record the horse at the walk")]
+    NotAWalk { hz: f64 },
+    #[error("the vertical motion (RMS {rms:.1} m/s²) is as large as at a trot or canter (a walk is near 1): record the horse at the walk")]
+    TooMuchMotion { rms: f64 },
+    #[error("{found} whole strides were found, fewer than {min}: record at least a minute of steady walking")]
+    TooFewStrides { found: usize, min: usize },
+    #[error("the recording could not be filtered: {0}")]
+    Filter(String),
+}
+
+/// How gravity's direction was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GravitySource {
+    /// The acceleration with gravity, low-passed.
+    LowPass,
+    /// The app's own gravity channel.
+    Channel,
+}
+
+/// A recording: readings with gravity at a steady rate (readers resample onto one).
+#[derive(Debug, Clone)]
+pub struct Recording {
+    pub fs_hz: f64,
+    /// Accelerometer readings with gravity, m/s² or g.
+    pub acc: Vec<Vec3>,
+    /// An app's gravity estimate, m/s², when it exports one.
+    pub gravity: Option<Vec<Vec3>>,
+}
+
+/// What a recording gives.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct ImuProfile {
+    /// Force under the reference 12 kg load over one stride, N, 101 points (phase 0 at the
+    /// lowest force; the last repeats the first).
+    pub force_n: Vec<f64>,
+    /// The stride-to-stride standard deviation at each point, N.
+    pub spread_n: Vec<f64>,
+    pub metrics: ProfileMetrics,
+    pub strides: usize,
+    /// Moe-Nilssen–Helbostad step and stride regularity (autocorrelation at the step and
+    /// stride lags, 1 = every step alike).
+    pub step_regularity: f64,
+    pub stride_regularity: f64,
+    /// Even over odd harmonics of the vertical acceleration, mean over strides.
+    pub harmonic_ratio: f64,
+    /// Up-and-down travel of the load over a stride, mm (twice-integrated, drift-free).
+    pub vertical_range_mm: f64,
+    /// The readings' unit, as recognised.
+    pub unit: vertical::AccelerationUnit,
+    pub gravity_source: GravitySource,
+    /// The sensor's gain (mean gravity read over standard gravity), divided out.
+    pub sensor_gain: f64,
+    pub tilt_change_deg: f64,
+    /// Things a person should know (a small tilt, a conversion from g).
+    pub warnings: Vec<String>,
+}
+
+/// The profile of a recording, or why it has none.
+pub fn analyse(rec: &Recording) -> Result<ImuProfile, ImuError> {
+    if !(rec.fs_hz >= MIN_RATE_HZ) {
+        return Err(ImuError::RateTooLow { rate_hz: rec.fs_hz });
+    }
+    let (acc, unit) = vertical::to_m_s2(&rec.acc)?;
+    let (gravity, gravity_source) = match &rec.gravity {
+        Some(g) => (vertical::from_gravity_channel(g)?, GravitySource::Channel),
+        None => (vertical::gravity_low_pass(&acc, rec.fs_hz)?, GravitySource::LowPass),
+    };
+    // The first and last seconds go: the phone is being started and stopped, and the
+    // low-pass settles there.
+    let edge = (END_TRIM_S * rec.fs_hz) as usize;
+    let keep = if acc.len() > 4 * edge { edge..acc.len() - edge } else { 0..acc.len() };
+    let gravity = gravity.slice(keep.clone());
+    let acc = &acc[keep];
+    if gravity.tilt_change_deg > vertical::MAX_TILT_CHANGE_DEG {
+        return Err(ImuError::OrientationDrift {
+            degrees: gravity.tilt_change_deg,
+            max: vertical::MAX_TILT_CHANGE_DEG,
+        });
+    }
+    let av = vertical::vertical_acceleration(acc, &gravity);
+    let rms = (av.iter().map(|a| a * a).sum::<f64>() / av.len().max(1) as f64).sqrt();
+    if rms > MAX_WALK_RMS_M_S2 {
+        return Err(ImuError::TooMuchMotion { rms });
+    }
+    let reg = strides::regularity(&av, rec.fs_hz)?;
+    let starts = strides::segment(&av, reg.stride_lag);
+    let count = starts.len().saturating_sub(1);
+    if count < strides::MIN_STRIDES {
+        return Err(ImuError::TooFewStrides { found: count, min: strides::MIN_STRIDES });
+    }
+    let stride_s = (starts[count] - starts[0]) / count as f64 / rec.fs_hz;
+    let hz = 1.0 / stride_s;
+    if !(strides::WALK_STRIDE_HZ.0..=strides::WALK_STRIDE_HZ.1).contains(&hz) {
+        return Err(ImuError::NotAWalk { hz });
+    }
+    let av_strides = profile::strides(&av, &starts);
+    let forces: Vec<Vec<f64>> = av_strides.iter().map(|s| profile::force(s, REFERENCE_LOAD_KG)).collect();
+    let (mean, spread) = profile::mean_and_spread(&forces);
+    let start = profile::lowest(&mean);
+    let (mean, spread) = (profile::rotated(&mean, start), profile::rotated(&spread, start));
+    let metrics = profile_metrics(&mean, stride_s, Some(REFERENCE_LOAD_KG)).ok_or(ImuError::NoRhythm)?;
+    let (mean_av, _) = profile::mean_and_spread(&av_strides);
+    let harmonic_ratio =
+        av_strides.iter().map(|s| profile::harmonic_ratio(s)).sum::<f64>() / count as f64;
+    let mut warnings = Vec::new();
+    if unit == vertical::AccelerationUnit::StandardGravity {
+        warnings.push("the readings were in g and were converted to m/s²".to_string());
+    }
+    if gravity.tilt_change_deg > vertical::WARN_TILT_CHANGE_DEG {
+        warnings.push(format!(
+            "the phone's orientation changed by {:.1}° during the recording: check that it was strapped firmly",
+            gravity.tilt_change_deg
+        ));
+    }
+    Ok(ImuProfile {
+        force_n: closed(mean),
+        spread_n: closed(spread),
+        metrics,
+        strides: count,
+        step_regularity: reg.step,
+        stride_regularity: reg.stride,
+        harmonic_ratio,
+        vertical_range_mm: 1000.0 * profile::range(&profile::displacement(&mean_av, stride_s)),
+        unit,
+        gravity_source,
+        sensor_gain: gravity.gain,
+        tilt_change_deg: gravity.tilt_change_deg,
+        warnings,
+    })
+}
+
+/// A stride of [`profile::STRIDE_POINTS`] with its first point repeated at 100 %.
+fn closed(mut x: Vec<f64>) -> Vec<f64> {
+    if let Some(&first) = x.first() {
+        x.push(first);
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests;

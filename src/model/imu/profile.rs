@@ -1,0 +1,172 @@
+//! The stride-averaged back-force profile under a rigid load, from the vertical acceleration
+//! (docs/model.md#field-measurement): `F = m_load · (g + a_v)`.
+//!
+//! Over a whole stride the load's vertical velocity returns to where it was, so the stride
+//! mean of `a_v` is zero; each stride's small residual mean (noise, the filter's ends) is
+//! taken off, which makes each stride's mean force its weight exactly (the weight anchor,
+//! docs/model.md#weight-anchor).
+
+use std::f64::consts::PI;
+
+use super::strides::resample_span;
+use crate::model::STANDARD_GRAVITY_M_S2;
+
+/// Points of one stride (phase 0, 1 %, …, 99 %); the 101-point profile repeats the first.
+pub const STRIDE_POINTS: usize = 100;
+/// Harmonics summed for the harmonic ratio.
+pub const HARMONICS: usize = 20;
+
+/// Each stride of `av` between `starts`, resampled to [`STRIDE_POINTS`], less its mean.
+pub fn strides(av: &[f64], starts: &[f64]) -> Vec<Vec<f64>> {
+    starts
+        .windows(2)
+        .map(|w| {
+            let s = resample_span(av, w[0], w[1], STRIDE_POINTS);
+            let m = s.iter().sum::<f64>() / s.len() as f64;
+            s.into_iter().map(|v| v - m).collect()
+        })
+        .collect()
+}
+
+/// The force under `load_kg` for one stride's vertical acceleration.
+pub fn force(av_stride: &[f64], load_kg: f64) -> Vec<f64> {
+    av_stride
+        .iter()
+        .map(|a| load_kg * (STANDARD_GRAVITY_M_S2 + a))
+        .collect()
+}
+
+/// Point-wise mean and standard deviation (n − 1) of equal-length series.
+pub fn mean_and_spread(series: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    let n = series.len() as f64;
+    let points = series.first().map_or(0, Vec::len);
+    let mean: Vec<f64> = (0..points).map(|i| series.iter().map(|s| s[i]).sum::<f64>() / n).collect();
+    let sd = (0..points)
+        .map(|i| {
+            let ss: f64 = series.iter().map(|s| (s[i] - mean[i]).powi(2)).sum();
+            if n > 1.0 {
+                (ss / (n - 1.0)).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    (mean, sd)
+}
+
+/// The index of the smallest value: where a profile's phase 0 is put (a field recording has
+/// no hoof events to start a stride at, so it starts at the load's lowest force).
+pub fn lowest(x: &[f64]) -> usize {
+    (0..x.len()).min_by(|&i, &j| x[i].total_cmp(&x[j])).unwrap_or(0)
+}
+
+/// `x` turned so that it starts at index `at`.
+pub fn rotated(x: &[f64], at: usize) -> Vec<f64> {
+    x[at..].iter().chain(&x[..at]).copied().collect()
+}
+
+/// Amplitudes of harmonics `1..=count` of one periodic stride.
+pub fn harmonic_amplitudes(stride: &[f64], count: usize) -> Vec<f64> {
+    let n = stride.len() as f64;
+    (1..=count)
+        .map(|k| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in stride.iter().enumerate() {
+                let w = 2.0 * PI * k as f64 * i as f64 / n;
+                re += v * w.cos();
+                im -= v * w.sin();
+            }
+            2.0 * (re * re + im * im).sqrt() / n
+        })
+        .collect()
+}
+
+/// The harmonic ratio of a vertical (or fore-aft) stride: the sum of the even harmonics'
+/// amplitudes over the odd ones' (Smidt, Menz); a smooth, symmetric two-step stride is high.
+pub fn harmonic_ratio(stride: &[f64]) -> f64 {
+    let a = harmonic_amplitudes(stride, HARMONICS);
+    let even: f64 = a.iter().skip(1).step_by(2).sum();
+    let odd: f64 = a.iter().step_by(2).sum();
+    even / odd.max(f64::MIN_POSITIVE)
+}
+
+/// The displacement over one periodic stride lasting `stride_s` whose acceleration is
+/// `stride` (m/s²), by integrating twice in the frequency domain: each harmonic `k` of the
+/// acceleration divided by `−(2πk/T)²`, the constant dropped. Drift-free because a periodic
+/// motion has no trend; the assumption is that the stride repeats.
+pub fn displacement(stride: &[f64], stride_s: f64) -> Vec<f64> {
+    let n = stride.len();
+    let mut out = vec![0.0; n];
+    for k in 1..n / 2 {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, v) in stride.iter().enumerate() {
+            let w = 2.0 * PI * (k * i) as f64 / n as f64;
+            re += v * w.cos();
+            im -= v * w.sin();
+        }
+        let omega = 2.0 * PI * k as f64 / stride_s;
+        let scale = -2.0 / (n as f64 * omega * omega);
+        for (i, o) in out.iter_mut().enumerate() {
+            let w = 2.0 * PI * (k * i) as f64 / n as f64;
+            *o += scale * (re * w.cos() - im * w.sin());
+        }
+    }
+    out
+}
+
+/// The peak-to-trough range of a series.
+pub fn range(x: &[f64]) -> f64 {
+    let max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = x.iter().copied().fold(f64::INFINITY, f64::min);
+    max - min
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stride_of(f: impl Fn(f64) -> f64) -> Vec<f64> {
+        (0..STRIDE_POINTS).map(|i| f(i as f64 / STRIDE_POINTS as f64)).collect()
+    }
+
+    #[test]
+    fn each_stride_weighs_its_load() {
+        // A stride whose acceleration has a residual mean of 0.2 m/s².
+        let av: Vec<f64> = (0..1000).map(|i| 0.2 + (2.0 * PI * i as f64 / 125.0).sin()).collect();
+        let starts: Vec<f64> = (0..8).map(|k| k as f64 * 125.0).collect();
+        for s in strides(&av, &starts) {
+            let f = force(&s, 12.0);
+            let mean = f.iter().sum::<f64>() / f.len() as f64;
+            assert!((mean - 12.0 * STANDARD_GRAVITY_M_S2).abs() < 1e-9, "{mean}");
+        }
+    }
+
+    #[test]
+    fn displacement_of_a_sine_is_a_over_omega_squared() {
+        // a(t) = A sin(2π·2t/T): x(t) = −A/ω² sin(…), range 2A/ω², ω = 4π/T.
+        let (amp, period) = (1.0, 1.25);
+        let x = displacement(&stride_of(|p| amp * (2.0 * PI * 2.0 * p).sin()), period);
+        let omega = 4.0 * PI / period;
+        let expected = stride_of(|p| -amp / (omega * omega) * (2.0 * PI * 2.0 * p).sin());
+        for (a, b) in x.iter().zip(&expected) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+        assert!(x.iter().sum::<f64>().abs() < 1e-9, "no constant");
+    }
+
+    #[test]
+    fn the_harmonic_ratio_weighs_even_against_odd() {
+        let hr = harmonic_ratio(&stride_of(|p| 2.0 * (4.0 * PI * p).sin() + 0.5 * (2.0 * PI * p).sin()));
+        assert!((hr - 4.0).abs() < 1e-9, "{hr}");
+        let amps = harmonic_amplitudes(&stride_of(|p| 0.7 * (6.0 * PI * p).cos()), 4);
+        assert!((amps[2] - 0.7).abs() < 1e-12 && amps[0].abs() < 1e-12, "{amps:?}");
+    }
+
+    #[test]
+    fn mean_and_spread_of_two_series() {
+        let (m, sd) = mean_and_spread(&[vec![1.0, 4.0], vec![3.0, 4.0]]);
+        assert_eq!(m, vec![2.0, 4.0]);
+        assert!((sd[0] - 2f64.sqrt()).abs() < 1e-12 && sd[1] == 0.0);
+        assert_eq!(rotated(&[5.0, 1.0, 3.0], lowest(&[5.0, 1.0, 3.0])), vec![1.0, 3.0, 5.0]);
+    }
+}

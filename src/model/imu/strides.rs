@@ -1,0 +1,218 @@
+//! Strides in the vertical acceleration of a walking horse (docs/model.md#field-measurement).
+//!
+//! The back rises and falls twice per stride at the walk, so the strongest period of the
+//! vertical acceleration is the step, not the stride. Following Moe-Nilssen & Helbostad
+//! (2004), the unbiased autocorrelation has its first dominant peak at the step (`Ad1`, the
+//! step regularity) and its second at the stride (`Ad2`, the stride regularity); the stride
+//! is the lower fundamental, at the second peak. The recording is then cut into strides by
+//! matching each to the mean stride, so that a stride's start follows the horse's pace.
+
+use super::ImuError;
+
+/// The stride frequencies of a walk, Hz.
+pub const WALK_STRIDE_HZ: (f64, f64) = (0.5, 1.5);
+/// The fewest strides that make a profile.
+pub const MIN_STRIDES: usize = 10;
+
+/// The autocorrelation's step and stride peaks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Regularity {
+    /// Lag of the step peak, samples (fractional, by parabolic interpolation).
+    pub step_lag: f64,
+    /// Lag of the stride peak, samples.
+    pub stride_lag: f64,
+    /// Step regularity `Ad1`, the autocorrelation at the step (1 = every step alike).
+    pub step: f64,
+    /// Stride regularity `Ad2`.
+    pub stride: f64,
+}
+
+/// The unbiased autocorrelation of `x` (less its mean), normalised by the variance, at lags
+/// `0..=max_lag`: `A(m) = (1/(N−m)) Σ x_i x_{i+m} / ((1/N) Σ x_i²)`.
+pub fn autocorrelation(x: &[f64], max_lag: usize) -> Vec<f64> {
+    let n = x.len();
+    let m = x.iter().sum::<f64>() / n.max(1) as f64;
+    let c: Vec<f64> = x.iter().map(|v| v - m).collect();
+    let var = c.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64;
+    (0..=max_lag.min(n.saturating_sub(1)))
+        .map(|lag| {
+            let s: f64 = c[..n - lag].iter().zip(&c[lag..]).map(|(a, b)| a * b).sum();
+            if var > 0.0 {
+                s / (n - lag) as f64 / var
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// Of the local maxima of `a` with lag in `[lo, hi]`, the first whose value is at least
+/// `share` of the highest, as (fractional lag, value). With `share` below 1 this is the
+/// "first dominant peak": the step, although the stride peak (twice its lag, as high or
+/// higher) may lie in the same window.
+fn peak_in(a: &[f64], lo: f64, hi: f64, share: f64) -> Option<(f64, f64)> {
+    let lo = (lo.floor().max(1.0)) as usize;
+    let hi = (hi.ceil() as usize).min(a.len().saturating_sub(2));
+    let maxima: Vec<usize> =
+        (lo..=hi).filter(|&i| a[i] >= a[i - 1] && a[i] >= a[i + 1] && a[i] > 0.0).collect();
+    let highest = maxima.iter().map(|&i| a[i]).fold(f64::NEG_INFINITY, f64::max);
+    maxima
+        .into_iter()
+        .find(|&i| a[i] >= share * highest)
+        .map(|i| {
+            let (l, c, r) = (a[i - 1], a[i], a[i + 1]);
+            let denom = l - 2.0 * c + r;
+            let shift = if denom.abs() > 1e-12 { 0.5 * (l - r) / denom } else { 0.0 };
+            (i as f64 + shift.clamp(-0.5, 0.5), c - 0.25 * (l - r) * shift)
+        })
+}
+
+/// A peak this share of the highest in the step window counts as dominant.
+const DOMINANT_SHARE: f64 = 0.7;
+
+/// The step and stride peaks of vertical acceleration `av` sampled at `fs_hz`. The step is
+/// looked for at step frequencies 2·[`WALK_STRIDE_HZ`] widened by 5 %, the stride near twice
+/// the step's lag.
+pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
+    let step_lo = fs_hz / (2.0 * WALK_STRIDE_HZ.1 * 1.05);
+    let step_hi = fs_hz / (2.0 * WALK_STRIDE_HZ.0 * 0.95);
+    let a = autocorrelation(av, (2.4 * step_hi).ceil() as usize + 2);
+    let (step_lag, step) =
+        peak_in(&a, step_lo, step_hi, DOMINANT_SHARE).ok_or(ImuError::NoRhythm)?;
+    let (stride_lag, stride) =
+        peak_in(&a, 1.6 * step_lag, 2.4 * step_lag, 1.0).ok_or(ImuError::NoRhythm)?;
+    Ok(Regularity {
+        step_lag,
+        stride_lag,
+        step,
+        stride,
+    })
+}
+
+/// The value of `x` at fractional index `at` by linear interpolation.
+fn sample(x: &[f64], at: f64) -> f64 {
+    let i = (at.floor() as usize).min(x.len() - 2);
+    let f = at - i as f64;
+    x[i] * (1.0 - f) + x[i + 1] * f
+}
+
+/// `x` from fractional index `start` to `end`, resampled to `points` values at phases
+/// `0, 1/points, …` (the end excluded: the next stride starts there).
+pub fn resample_span(x: &[f64], start: f64, end: f64, points: usize) -> Vec<f64> {
+    (0..points)
+        .map(|k| sample(x, start + (end - start) * k as f64 / points as f64))
+        .collect()
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Points a stride is compared at while segmenting.
+const MATCH_POINTS: usize = 100;
+
+/// Stride starts (fractional sample indices; stride `k` runs from `starts[k]` to
+/// `starts[k+1]`) in `av`, whose stride lasts about `period` samples. Each next start is the
+/// one, within ±20 % of a period of the expected place, whose stride best matches the mean
+/// stride; the mean stride is made anew from the strides found, twice.
+pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
+    let n = av.len() as f64;
+    let mut starts: Vec<f64> = (0..)
+        .map(|k| k as f64 * period)
+        .take_while(|s| s + period <= n - 1.0)
+        .collect();
+    starts.push(starts.last().copied().unwrap_or(0.0) + period);
+    for _ in 0..2 {
+        let template = mean_stride(av, &starts, MATCH_POINTS);
+        let reach = (0.2 * period).round() as i64;
+        let mut next = vec![starts[0]];
+        loop {
+            let from = *next.last().expect("one start");
+            let best = (-reach..=reach)
+                .map(|d| from + period + d as f64)
+                .filter(|&end| end <= n - 1.0)
+                .map(|end| (end, correlation(&resample_span(av, from, end, MATCH_POINTS), &template)))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            match best {
+                Some((end, _)) => next.push(end),
+                None => break,
+            }
+        }
+        starts = next;
+    }
+    starts
+}
+
+/// The mean of the strides between `starts`, resampled to `points` values each.
+pub fn mean_stride(x: &[f64], starts: &[f64], points: usize) -> Vec<f64> {
+    let strides = starts.len().saturating_sub(1).max(1) as f64;
+    let mut sum = vec![0.0; points];
+    for w in starts.windows(2) {
+        for (s, v) in sum.iter_mut().zip(resample_span(x, w[0], w[1], points)) {
+            *s += v;
+        }
+    }
+    sum.iter().map(|s| s / strides).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A walk-like vertical acceleration: two rises per stride of frequency `f`, the two
+    /// halves a little unequal (left and right), with a pace that wanders by ±3 %.
+    fn walk(f: f64, fs: f64, seconds: f64, wander: f64) -> Vec<f64> {
+        let mut phase = 0.0;
+        (0..(fs * seconds) as usize)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let fi = f * (1.0 + wander * (2.0 * PI * t / 23.0).sin());
+                phase += 2.0 * PI * fi / fs;
+                (2.0 * phase).sin() + 0.25 * (phase + 0.4).sin() + 0.1 * (3.0 * phase).cos()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_autocorrelation_of_a_sine_is_its_cosine() {
+        let fs = 100.0;
+        let x: Vec<f64> = (0..10_000).map(|i| (2.0 * PI * 2.0 * i as f64 / fs).sin()).collect();
+        let a = autocorrelation(&x, 60);
+        assert!((a[0] - 1.0).abs() < 1e-9);
+        for lag in [10usize, 25, 50] {
+            let expected = (2.0 * PI * 2.0 * lag as f64 / fs).cos();
+            assert!((a[lag] - expected).abs() < 2e-3, "lag {lag}: {} vs {expected}", a[lag]);
+        }
+    }
+
+    #[test]
+    fn the_stride_is_the_second_peak_not_the_step() {
+        for f in [0.55, 0.8, 1.0, 1.4] {
+            let fs = 100.0;
+            let r = regularity(&walk(f, fs, 120.0, 0.0), fs).unwrap();
+            let stride_hz = fs / r.stride_lag;
+            assert!((stride_hz - f).abs() / f < 0.005, "{f} Hz: found {stride_hz}");
+            assert!((r.step_lag * 2.0 - r.stride_lag).abs() < 1.0, "{r:?}");
+            // Unequal halves: the stride repeats better than the step.
+            assert!(r.stride > r.step && r.stride > 0.95, "{r:?}");
+        }
+    }
+
+    #[test]
+    fn segmentation_follows_a_wandering_pace() {
+        let (f, fs) = (0.8, 100.0);
+        let av = walk(f, fs, 60.0, 0.03);
+        let r = regularity(&av, fs).unwrap();
+        let starts = segment(&av, r.stride_lag);
+        let strides = starts.len() - 1;
+        // 60 s at a mean of 0.8 Hz: 48 strides, less the part of one at the end.
+        assert!((46..=48).contains(&strides), "{strides} strides");
+        let template = mean_stride(&av, &starts, 100);
+        for w in starts.windows(2) {
+            let one = resample_span(&av, w[0], w[1], 100);
+            let err = one.iter().zip(&template).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 100.0;
+            assert!(err.sqrt() < 0.08, "a stride strays from the mean by {} (RMS)", err.sqrt());
+        }
+    }
+}

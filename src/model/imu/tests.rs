@@ -1,0 +1,149 @@
+//! The whole analysis on recordings made from a known back-force profile: the profile, its
+//! peak, the stride frequency and the mean are recovered, whatever the phone's orientation,
+//! gain and noise, within the tolerances of docs/model.md#field-measurement.
+
+use std::f64::consts::PI;
+
+use nalgebra::Rotation3;
+use proptest::prelude::*;
+
+use super::*;
+use crate::model::STANDARD_GRAVITY_M_S2 as G;
+
+/// The true vertical acceleration at stride phase `p` (0..1): two rises per stride, the
+/// halves a little unequal, m/s² (RMS near 1, as published saddle recordings at the walk).
+fn truth_av(p: f64) -> f64 {
+    let w = 2.0 * PI * p;
+    1.2 * (2.0 * w).sin() + 0.3 * (w + 0.5).sin() + 0.25 * (4.0 * w + 1.0).cos()
+}
+
+/// The true horizontal acceleration: fore-aft twice per stride, side to side once.
+fn truth_horizontal(p: f64) -> (f64, f64) {
+    let w = 2.0 * PI * p;
+    (0.8 * (2.0 * w + 1.2).sin(), 0.4 * (w - 0.3).sin())
+}
+
+struct Phone {
+    rot: Rotation3<f64>,
+    gain: f64,
+    noise: f64,
+    in_g: bool,
+}
+
+/// `seconds` of walking at stride frequency `f` seen by `phone` at `fs`, with Gaussian-ish
+/// noise of SD `phone.noise` m/s² (a sum of uniforms from a fixed LCG, so it repeats).
+fn record(f: f64, fs: f64, seconds: f64, phone: &Phone) -> Recording {
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let acc = (0..(fs * seconds) as usize)
+        .map(|i| {
+            let p = (f * i as f64 / fs).fract();
+            let (ap, ml) = truth_horizontal(p);
+            let world = Vec3::new(ap, ml, G + truth_av(p));
+            let mut n = Vec3::zeros();
+            for k in 0..3 {
+                n[k] = phone.noise * (uniform() + uniform() + uniform()) * 2.0;
+            }
+            let read = phone.rot.inverse() * world * phone.gain + n;
+            if phone.in_g { read / G } else { read }
+        })
+        .collect();
+    Recording { fs_hz: fs, acc, gravity: None }
+}
+
+/// The true 12 kg profile on the 100-point grid, phase 0 at its lowest point.
+fn truth_profile() -> Vec<f64> {
+    let f: Vec<f64> = (0..100).map(|i| 12.0 * (G + truth_av(i as f64 / 100.0))).collect();
+    profile::rotated(&f, profile::lowest(&f))
+}
+
+fn check(found: &ImuProfile, f: f64) {
+    let truth = truth_profile();
+    let peak = truth.iter().copied().fold(f64::MIN, f64::max);
+    let rms = (found.force_n[..100]
+        .iter()
+        .zip(&truth)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / 100.0)
+        .sqrt();
+    assert!(rms < 0.02 * peak, "profile RMS error {rms:.3} N, peak {peak:.1} N");
+    assert!((found.metrics.peak_n - peak).abs() < 0.02 * peak, "peak {} vs {peak}", found.metrics.peak_n);
+    let hz = found.metrics.stride_frequency_hz;
+    assert!((hz - f).abs() < 0.005 * f, "stride {hz} Hz vs {f}");
+    let weight = 12.0 * G;
+    assert!((found.metrics.mean_n - weight).abs() < 0.005 * weight, "mean {}", found.metrics.mean_n);
+    assert!(found.metrics.peak_n >= found.metrics.mean_n, "no peak below the weight it carries");
+    assert_eq!(found.force_n.len(), 101);
+    assert_eq!(found.force_n[0], found.force_n[100]);
+}
+
+#[test]
+fn a_phone_upright_on_the_saddle_gives_the_profile() {
+    let phone = Phone { rot: Rotation3::identity(), gain: 1.0, noise: 0.0, in_g: false };
+    let found = analyse(&record(0.8, 100.0, 90.0, &phone)).unwrap();
+    check(&found, 0.8);
+    // 90 s less 5 s at each end, at 0.8 Hz: 64 strides, less the part of one at the end.
+    assert!((62..=64).contains(&found.strides), "{}", found.strides);
+    assert!(found.warnings.is_empty(), "{:?}", found.warnings);
+    assert!(found.stride_regularity > 0.95 && found.stride_regularity > found.step_regularity);
+    // Twice-integrated truth: the range of Σ −A_k/ω_k² · (…) over the stride.
+    let stride_s = 1.0 / 0.8;
+    let d = profile::displacement(&(0..100).map(|i| truth_av(i as f64 / 100.0)).collect::<Vec<_>>(), stride_s);
+    let expected_mm = 1000.0 * profile::range(&d);
+    assert!((found.vertical_range_mm - expected_mm).abs() < 0.03 * expected_mm, "{} vs {expected_mm}", found.vertical_range_mm);
+}
+
+#[test]
+fn readings_in_g_are_converted_and_said_so() {
+    let phone = Phone { rot: Rotation3::from_euler_angles(0.3, 2.0, -1.0), gain: 1.02, noise: 0.05, in_g: true };
+    let found = analyse(&record(1.0, 50.0, 60.0, &phone)).unwrap();
+    check(&found, 1.0);
+    assert_eq!(found.unit, vertical::AccelerationUnit::StandardGravity);
+    assert!(found.warnings.iter().any(|w| w.contains("in g")));
+    assert!((found.sensor_gain - 1.02).abs() < 2e-3, "{}", found.sensor_gain);
+}
+
+#[test]
+fn bad_recordings_are_refused_with_the_reason() {
+    let upright = Phone { rot: Rotation3::identity(), gain: 1.0, noise: 0.0, in_g: false };
+    let slow = analyse(&record(0.8, 20.0, 60.0, &upright)).unwrap_err();
+    assert!(matches!(slow, ImuError::RateTooLow { .. }), "{slow}");
+    let short = analyse(&record(0.8, 100.0, 10.0, &upright)).unwrap_err();
+    assert!(matches!(short, ImuError::TooFewStrides { .. }), "{short}");
+    // A trot: strides at 1.4 Hz with four times the motion.
+    let mut trot = record(1.4, 100.0, 60.0, &upright);
+    for a in &mut trot.acc {
+        a.z = G + (a.z - G) * 4.0;
+    }
+    let e = analyse(&trot).unwrap_err();
+    assert!(matches!(e, ImuError::TooMuchMotion { .. }), "{e}");
+    // The phone turning 30° on the saddle over the minute.
+    let mut slipping = record(0.8, 100.0, 60.0, &upright);
+    let n = slipping.acc.len() as f64;
+    for (i, a) in slipping.acc.iter_mut().enumerate() {
+        *a = Rotation3::from_euler_angles(0.0, (30.0 * i as f64 / n).to_radians(), 0.0) * *a;
+    }
+    let e = analyse(&slipping).unwrap_err();
+    assert!(matches!(e, ImuError::OrientationDrift { .. }), "{e}");
+    let mg = Recording { fs_hz: 100.0, acc: vec![Vec3::new(0.0, 0.0, 1000.0); 6000], gravity: None };
+    assert!(matches!(analyse(&mg), Err(ImuError::Magnitude { .. })));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Any orientation, a gain within 3 %, noise up to 0.15 m/s², a stride of 0.6–1.2 Hz.
+    #[test]
+    fn any_orientation_and_noise(
+        roll in -PI..PI, pitch in -PI / 2.0..PI / 2.0, yaw in -PI..PI,
+        gain in 0.97..1.03f64, noise in 0.0..0.15f64, f in 0.6..1.2f64,
+    ) {
+        let phone = Phone { rot: Rotation3::from_euler_angles(roll, pitch, yaw), gain, noise, in_g: false };
+        let found = analyse(&record(f, 100.0, 60.0, &phone)).unwrap();
+        check(&found, f);
+    }
+}

@@ -1,0 +1,216 @@
+//! The vertical acceleration of the load from an accelerometer in any orientation
+//! (docs/model.md#field-measurement).
+//!
+//! An accelerometer measures specific force: at rest it reads gravity's magnitude pointing
+//! up, so low-passed well below the stride frequency its reading is the up direction in the
+//! sensor's frame, scaled by the sensor's gain. The vertical acceleration is the reading's
+//! projection on that direction less its magnitude, divided by the gain.
+
+use super::{ImuError, Vec3};
+use crate::model::filter::low_pass_zero_lag;
+use crate::model::STANDARD_GRAVITY_M_S2;
+
+/// Cut-off of the gravity low-pass, Hz: an eighth of a slow walk's stride frequency
+/// (0.8 Hz), where a 2nd-order dual-pass Butterworth leaves 2·10⁻⁴ of the stride motion.
+pub const GRAVITY_CUTOFF_HZ: f64 = 0.1;
+
+/// A reading whose mean magnitude lies in this range, m/s², is in m/s² (a phone's gain is
+/// within a few percent of 1).
+pub const M_S2_RANGE: (f64, f64) = (8.8, 10.8);
+/// … and in this range, in g.
+pub const G_RANGE: (f64, f64) = (0.9, 1.1);
+
+/// The direction of "up" changing by more than this during a recording, degrees, means the
+/// phone moved on the saddle: the recording is refused.
+pub const MAX_TILT_CHANGE_DEG: f64 = 10.0;
+/// … and by more than this, a warning.
+pub const WARN_TILT_CHANGE_DEG: f64 = 4.0;
+
+/// The unit the readings arrived in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AccelerationUnit {
+    MetresPerSecondSquared,
+    StandardGravity,
+}
+
+/// Readings in m/s², and the unit they arrived in: recognised by the mean magnitude
+/// (gravity's, 9.81 m/s² or 1 g).
+pub fn to_m_s2(acc: &[Vec3]) -> Result<(Vec<Vec3>, AccelerationUnit), ImuError> {
+    let magnitude = mean(acc.iter().map(|a| a.norm()));
+    if (M_S2_RANGE.0..=M_S2_RANGE.1).contains(&magnitude) {
+        return Ok((acc.to_vec(), AccelerationUnit::MetresPerSecondSquared));
+    }
+    if (G_RANGE.0..=G_RANGE.1).contains(&magnitude) {
+        let scaled = acc.iter().map(|a| a * STANDARD_GRAVITY_M_S2).collect();
+        return Ok((scaled, AccelerationUnit::StandardGravity));
+    }
+    Err(ImuError::Magnitude { mean: magnitude })
+}
+
+/// The up direction at each sample (unit vectors) and the sensor's gain, from readings in
+/// m/s² that include gravity.
+pub struct Gravity {
+    pub up: Vec<Vec3>,
+    /// Mean magnitude of the low-passed reading over standard gravity (1 for a perfect
+    /// sensor; docs/model.md#sensor-gain).
+    pub gain: f64,
+    /// The largest angle between the up direction at any moment and its mean, degrees.
+    pub tilt_change_deg: f64,
+}
+
+/// [`Gravity`] from the low-passed readings.
+pub fn gravity_low_pass(acc: &[Vec3], fs_hz: f64) -> Result<Gravity, ImuError> {
+    let axis = |i: usize| -> Result<Vec<f64>, ImuError> {
+        let x: Vec<f64> = acc.iter().map(|a| a[i]).collect();
+        low_pass_zero_lag(&x, fs_hz, GRAVITY_CUTOFF_HZ).map_err(|e| ImuError::Filter(e.to_string()))
+    };
+    let (x, y, z) = (axis(0)?, axis(1)?, axis(2)?);
+    let low: Vec<Vec3> = (0..acc.len()).map(|i| Vec3::new(x[i], y[i], z[i])).collect();
+    from_gravity_channel(&low)
+}
+
+/// [`Gravity`] from a gravity channel (an app's own estimate, m/s²).
+pub fn from_gravity_channel(gravity: &[Vec3]) -> Result<Gravity, ImuError> {
+    let magnitude = mean(gravity.iter().map(|g| g.norm()));
+    if !(magnitude.is_finite() && magnitude > 0.0) {
+        return Err(ImuError::Magnitude { mean: magnitude });
+    }
+    let up: Vec<Vec3> = gravity.iter().map(|g| g / g.norm().max(f64::MIN_POSITIVE)).collect();
+    Ok(Gravity {
+        tilt_change_deg: tilt_change_deg(&up),
+        up,
+        gain: magnitude / STANDARD_GRAVITY_M_S2,
+    })
+}
+
+/// The largest angle between any of the unit vectors `up` and their mean, degrees.
+fn tilt_change_deg(up: &[Vec3]) -> f64 {
+    let sum: Vec3 = up.iter().sum();
+    let mean_up = sum / sum.norm().max(f64::MIN_POSITIVE);
+    up.iter()
+        .map(|u| u.dot(&mean_up).clamp(-1.0, 1.0).acos().to_degrees())
+        .fold(0.0, f64::max)
+}
+
+impl Gravity {
+    /// The samples `range` only, their tilt change measured anew.
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Gravity {
+        let up = self.up[range].to_vec();
+        Gravity {
+            tilt_change_deg: tilt_change_deg(&up),
+            up,
+            gain: self.gain,
+        }
+    }
+}
+
+/// The vertical acceleration, m/s², positive up: each reading projected on the up direction,
+/// less gravity as the sensor reads it, divided by the gain.
+pub fn vertical_acceleration(acc: &[Vec3], gravity: &Gravity) -> Vec<f64> {
+    let g_read = gravity.gain * STANDARD_GRAVITY_M_S2;
+    acc.iter()
+        .zip(&gravity.up)
+        .map(|(a, u)| (a.dot(u) - g_read) / gravity.gain)
+        .collect()
+}
+
+/// The horizontal part of each reading, divided by the gain, in a fixed frame of the
+/// horizontal plane (two axes perpendicular to the mean up direction).
+pub fn horizontal_acceleration(acc: &[Vec3], gravity: &Gravity) -> Vec<[f64; 2]> {
+    let sum: Vec3 = gravity.up.iter().sum();
+    let up = sum / sum.norm().max(f64::MIN_POSITIVE);
+    let seed = if up.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let e1 = (seed - up * seed.dot(&up)).normalize();
+    let e2 = up.cross(&e1);
+    acc.iter()
+        .zip(&gravity.up)
+        .map(|(a, u)| {
+            let h = a - u * a.dot(u);
+            [h.dot(&e1) / gravity.gain, h.dot(&e2) / gravity.gain]
+        })
+        .collect()
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    const G: f64 = STANDARD_GRAVITY_M_S2;
+
+    /// A load moving up and down as `a_v(t) = 1.0 sin(2π·1.6 t)` m/s², read by a sensor
+    /// turned by `rot` (sensor = rot⁻¹ · world) with gain `gain`.
+    fn readings(rot: Rotation3<f64>, gain: f64, fs: f64, seconds: f64) -> (Vec<Vec3>, Vec<f64>) {
+        let n = (fs * seconds) as usize;
+        let mut acc = Vec::with_capacity(n);
+        let mut truth = Vec::with_capacity(n);
+        for i in 0..n {
+            let t = i as f64 / fs;
+            let av = (2.0 * std::f64::consts::PI * 1.6 * t).sin();
+            // Specific force in the world frame: the acceleration plus gravity's reaction.
+            let world = Vec3::new(0.3 * (2.0 * std::f64::consts::PI * 0.8 * t).sin(), 0.0, G + av);
+            acc.push(rot.inverse() * world * gain);
+            truth.push(av);
+        }
+        (acc, truth)
+    }
+
+    #[test]
+    fn the_unit_is_told_by_the_magnitude_of_gravity() {
+        let rot = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
+        let (acc, _) = readings(rot, 1.0, 100.0, 20.0);
+        assert_eq!(to_m_s2(&acc).unwrap().1, AccelerationUnit::MetresPerSecondSquared);
+        let in_g: Vec<Vec3> = acc.iter().map(|a| a / G).collect();
+        let (back, unit) = to_m_s2(&in_g).unwrap();
+        assert_eq!(unit, AccelerationUnit::StandardGravity);
+        assert!((back[7] - acc[7]).norm() < 1e-12);
+        let in_mg: Vec<Vec3> = in_g.iter().map(|a| a * 1000.0).collect();
+        assert!(matches!(to_m_s2(&in_mg), Err(ImuError::Magnitude { .. })));
+    }
+
+    #[test]
+    fn the_vertical_is_recovered_in_any_orientation_and_the_gain_divided_out() {
+        for (i, (r, p, y)) in [(0.0, 0.0, 0.0), (3.1, 0.2, -0.5), (0.7, 1.4, 2.9), (-1.2, -0.6, 0.3)]
+            .into_iter()
+            .enumerate()
+        {
+            let gain = 1.0 + 0.01 * i as f64;
+            let (acc, truth) = readings(Rotation3::from_euler_angles(r, p, y), gain, 100.0, 30.0);
+            let gravity = gravity_low_pass(&acc, 100.0).unwrap();
+            assert!((gravity.gain - gain).abs() < 1e-3, "gain {} for {gain}", gravity.gain);
+            assert!(gravity.tilt_change_deg < 0.5, "{}", gravity.tilt_change_deg);
+            let av = vertical_acceleration(&acc, &gravity);
+            // Away from the filter's ends, within 1 % of the 1 m/s² amplitude.
+            let worst = av[500..2500]
+                .iter()
+                .zip(&truth[500..2500])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 0.01, "orientation {i}: worst error {worst} m/s²");
+        }
+    }
+
+    #[test]
+    fn a_phone_that_tilts_during_the_recording_is_seen() {
+        let fs = 100.0;
+        let up: Vec<Vec3> = (0..6000)
+            .map(|i| {
+                // Turning by 20° over the minute.
+                let angle = (20.0f64 * i as f64 / 6000.0).to_radians();
+                Vec3::new(angle.sin(), 0.0, angle.cos()) * G
+            })
+            .collect();
+        let gravity = gravity_low_pass(&up, fs).unwrap();
+        assert!(gravity.tilt_change_deg > 9.0 && gravity.tilt_change_deg < 11.0, "{}", gravity.tilt_change_deg);
+    }
+}
