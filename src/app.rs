@@ -16,12 +16,16 @@ use crate::jobs::Queue;
 pub struct ApiConfig {
     /// A request that takes longer is answered 503 (problem+json).
     pub request_timeout: Duration,
+    /// The centre's name, shown in the header of printed pages (`--centre-name`,
+    /// `HORSEBACK_CENTRE_NAME`); `None` leaves it out.
+    pub centre_name: Option<String>,
 }
 
 impl Default for ApiConfig {
     fn default() -> Self {
         ApiConfig {
             request_timeout: Duration::from_secs(60),
+            centre_name: None,
         }
     }
 }

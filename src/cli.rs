@@ -79,6 +79,10 @@ pub struct ServeArgs {
     /// Serve `/metrics` without a token (else it needs a viewer).
     #[arg(long, env = "HORSEBACK_PUBLIC_METRICS")]
     pub public_metrics: bool,
+    /// The centre's name, printed in the header of printed pages (horse profiles, match
+    /// reports); none by default.
+    #[arg(long, env = "HORSEBACK_CENTRE_NAME")]
+    pub centre_name: Option<String>,
 }
 
 impl ServeArgs {
@@ -98,6 +102,12 @@ impl ServeArgs {
         }
         c.queue.queue_limit = self.queue_limit;
         c.api.request_timeout = std::time::Duration::from_secs(self.request_timeout_s.max(1));
+        c.api.centre_name = self
+            .centre_name
+            .as_deref()
+            .map(|n| n.split_whitespace().collect::<Vec<_>>().join(" "))
+            .filter(|n| !n.is_empty())
+            .map(|n| n.chars().take(120).collect());
         c.auth = crate::auth::AuthConfig {
             enabled: !self.no_auth,
             secure_cookies: self.secure_cookies,

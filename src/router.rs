@@ -31,7 +31,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
-use crate::api::{horses, jobs, model, ops, predictions, riders, schemas, tokens, trials};
+use crate::api::{horse_records, horses, jobs, model, ops, predictions, riders, schemas, tokens, trials};
 use crate::app::AppState;
 use crate::http::{access, error, layers, BODY_LIMIT_BYTES};
 
@@ -65,6 +65,10 @@ fn routes() -> OpenApiRouter<AppState> {
             horses::update_horse,
             horses::delete_horse
         ))
+        .routes(routes!(horse_records::list_horses_csv))
+        .routes(routes!(horse_records::find_horse_history))
+        .routes(routes!(horse_records::find_horse_history_plot))
+        .routes(routes!(horse_records::find_compare_plot))
         .routes(routes!(trials::list_trials, trials::create_trial))
         .routes(routes!(
             trials::find_trial,

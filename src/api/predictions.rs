@@ -69,7 +69,7 @@ fn rider_mass(query: &QueryMap) -> Result<Option<f64>, ApiError> {
 }
 
 /// `rider_mass_kg` of a query whose other keys were checked.
-fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
+pub(crate) fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
     let Some(v) = query.get("rider_mass_kg") else {
         return Ok(None);
     };

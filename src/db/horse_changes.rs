@@ -6,9 +6,15 @@
 //! in the same transaction as the horse. A row holds the values from its `changed_at` on.
 //! Horses stored before this table got their first row from the migration, at their
 //! `created_at`.
+//!
+//! [`history`] reads the whole history of a horse as its page and the API show it: these
+//! rows with its processed trials' figures ([`crate::model::history`]).
 
 use sqlx::{Sqlite, SqlitePool, Transaction};
 use uuid::Uuid;
+
+use crate::model::history::{DatedBy, HorseHistory, MassPoint, TrialPoint};
+use crate::model::Side;
 
 /// A horse's mass and height from `changed_at` on.
 #[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
@@ -32,6 +38,52 @@ pub async fn list_for_horse(
     .bind(horse_id)
     .fetch_all(pool)
     .await
+}
+
+/// A horse's history: its mass changes and its processed trials (excluded ones marked),
+/// with the symmetry of each day worked out ([`HorseHistory::new`]). Empty lists when
+/// there is no such horse; the caller checks that it exists.
+pub async fn history(pool: &SqlitePool, horse_id: &str) -> Result<HorseHistory, sqlx::Error> {
+    let mass = list_for_horse(pool, horse_id)
+        .await?
+        .into_iter()
+        .map(|c| MassPoint {
+            at: c.changed_at,
+            mass_kg: c.mass_kg,
+            height_m: c.height_m,
+        })
+        .collect();
+    type Row = (String, Option<String>, String, String, bool, f64, Option<f64>, f64, f64);
+    let rows: Vec<Row> = sqlx::query_as(
+        "SELECT t.id, t.recorded_at, t.created_at, r.side, t.excluded, r.load_kg, r.dynamic_load_factor,
+                r.fore_grf_z_peak_n, r.hind_grf_z_peak_n
+         FROM trials t JOIN trial_results r ON r.trial_id = t.id
+         WHERE t.horse_id = ? AND t.status = 'done' ORDER BY t.id",
+    )
+    .bind(horse_id)
+    .fetch_all(pool)
+    .await?;
+    let trials = rows
+        .into_iter()
+        .map(|(id, recorded_at, created_at, side, excluded, load_kg, dlf, fore, hind)| {
+            let (at, dated_by) = match recorded_at {
+                Some(at) => (at, DatedBy::Recorded),
+                None => (created_at, DatedBy::Uploaded),
+            };
+            TrialPoint {
+                trial_id: id,
+                at,
+                dated_by,
+                side: if side == "right" { Side::Right } else { Side::Left },
+                excluded,
+                load_kg,
+                dynamic_load_factor: dlf,
+                fore_grf_z_peak_n: fore,
+                hind_grf_z_peak_n: hind,
+            }
+        })
+        .collect();
+    Ok(HorseHistory::new(horse_id, mass, trials))
 }
 
 /// Record that horse `horse_id` has this mass and height from `at` on.

@@ -148,10 +148,21 @@ struct RefusedPage {
     message: String,
 }
 
-/// What `templates/base.html` reads of a page's frame (no user, no current entry).
+/// What `templates/base.html` reads of a page's frame (no user, no current entry, and no
+/// print header: a refusal is not a page to print).
 struct PageFrame {
     user: Option<String>,
     nav: &'static str,
+    print: Option<NoPrintHeader>,
+}
+
+/// The shape of `web::view::PrintHeader` that the base template reads, never filled here
+/// (this layer comes before `web`).
+struct NoPrintHeader {
+    what: String,
+    centre: Option<String>,
+    date: String,
+    model_version: String,
 }
 
 /// A 403: problem+json for the API, a short page for people on the web pages.
@@ -160,7 +171,7 @@ fn refusal(path: &str, slug: &'static str, detail: String) -> Response {
         return ApiError::new(StatusCode::FORBIDDEN, slug, detail).into_response();
     }
     let page = RefusedPage {
-        chrome: PageFrame { user: None, nav: "" },
+        chrome: PageFrame { user: None, nav: "", print: None },
         message: detail,
     };
     match askama::Template::render(&page) {

@@ -9,6 +9,7 @@ pub mod bands;
 pub mod filter;
 pub mod fit;
 pub mod gait;
+pub mod history;
 pub mod invdyn;
 pub mod kinematics;
 pub mod matching;

@@ -19,13 +19,16 @@
 //! titles and notes are wrapped to the width by an estimate of their length
 //! ([`text_width`]), never cut at the edge.
 //!
-//! The files: `trial.rs` draws a trial's plots, `profile.rs` a profile's; `figure.rs` is
+//! The files: `trial.rs` draws a trial's plots, `profile.rs` a profile's (and several
+//! horses' profiles on one axis), `history.rs` a horse's mass, load factor and symmetry
+//! over time; `figure.rs` is
 //! the figure they fill (series, band, notes), its layout and its document; `draw.rs`
 //! draws its axes, marks, data and legend; `scale.rs` chooses the ticks; `text.rs`
 //! escapes, measures and wraps text.
 
 mod draw;
 mod figure;
+mod history;
 mod profile;
 mod scale;
 #[cfg(test)]
@@ -34,7 +37,8 @@ mod text;
 mod trial;
 
 pub use figure::{FONT_PX, SUBTITLE_PX, TITLE_PX, WIDTH};
-pub use profile::profile_plot_svg;
+pub use history::history_plot_svg;
+pub use profile::{compare_plot_svg, profile_plot_svg, MAX_COMPARED};
 pub use scale::{nice_ceiling, nice_ticks};
 pub use text::{escape_xml, text_width};
 pub use trial::{trial_plot_svg, TrialPlot};

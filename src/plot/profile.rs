@@ -1,5 +1,6 @@
 //! A back-force profile's plot ([`profile_plot_svg`]): one stride of a prediction or a
-//! rider's profile, with its uncertainty band when it has one.
+//! rider's profile, with its uncertainty band when it has one; and several horses'
+//! profiles overlaid on one axis ([`compare_plot_svg`], the compare page).
 
 use super::figure::Figure;
 use super::Marks;
@@ -18,6 +19,20 @@ pub fn profile_plot_svg(
         fig.band("Uncertainty band", phase_pct, lower, upper);
     }
     fig.line("Back force", phase_pct, force_n, 0);
+    fig.render()
+}
+
+/// At most this many profiles on one plot: each has its own colour and dash
+/// ([`super::figure::STYLES`]), so a fifth would repeat the first's.
+pub const MAX_COMPARED: usize = 4;
+
+/// Up to [`MAX_COMPARED`] profiles (label, phase %, force N) on one axis, each in its own
+/// colour and dash, with the marks (the load's or the rider's weight) they share.
+pub fn compare_plot_svg(profiles: &[(&str, &[f64], &[f64])], title: &str, marks: &Marks) -> String {
+    let mut fig = Figure::new(title, marks.clone());
+    for (i, (label, x, y)) in profiles.iter().take(MAX_COMPARED).enumerate() {
+        fig.line(label, x, y, i);
+    }
     fig.render()
 }
 
@@ -88,5 +103,31 @@ mod tests {
                 .count(),
             2
         );
+    }
+
+    #[test]
+    fn compared_profiles_share_one_axis_each_in_its_own_style() {
+        let x: Vec<f64> = (0..=100).map(f64::from).collect();
+        let ys: Vec<Vec<f64>> = (0..5)
+            .map(|k| x.iter().map(|p| 117.7 + (10.0 + 5.0 * k as f64) * (p / 8.0).sin()).collect())
+            .collect();
+        let labels = ["A", "B", "C", "D", "E"];
+        let profiles: Vec<(&str, &[f64], &[f64])> =
+            labels.iter().zip(&ys).map(|(l, y)| (*l, x.as_slice(), y.as_slice())).collect();
+        let marks = Marks { weight: Marks::load_weight(12.0, "the load"), ..Marks::default() };
+        let doc_svg = compare_plot_svg(&profiles, "Compared", &marks);
+        let doc = parse(&doc_svg);
+        // Four at most: the fifth is not drawn.
+        assert_eq!(group_texts(&doc, "legend"), ["A", "B", "C", "D"]);
+        let strokes: std::collections::BTreeSet<(String, String)> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline"))
+            .map(|n| {
+                let a = |k: &str| n.attribute(k).unwrap_or("").to_string();
+                (a("stroke"), a("stroke-dasharray"))
+            })
+            .collect();
+        assert_eq!(strokes.len(), 4, "each its own colour and dash: {strokes:?}");
+        assert!(doc.descendants().any(|n| n.attribute("class") == Some("weight-line")));
     }
 }

@@ -274,3 +274,47 @@ pub async fn delete(db: &SqlitePool, queue: &Queue, id: &str) -> Result<(), Serv
     crate::jobs::on_horse_changed(db, queue, &breeds).await;
     Ok(())
 }
+
+/// A horse's history: its mass over time, each processed trial's dynamic load factor when
+/// it was recorded (excluded ones marked), and the symmetry of each day with both sides
+/// (docs/api.md#horse-history). A 404 when there is no such horse.
+pub async fn history(
+    db: &SqlitePool,
+    id: &str,
+) -> Result<crate::model::history::HorseHistory, ServiceError> {
+    db::horses::find(db, id)
+        .await?
+        .ok_or_else(|| ServiceError::no_horse(id))?;
+    Ok(db::horse_changes::history(db, id).await?)
+}
+
+/// The band a session on a horse is counted in: the intensity in its rider's needs as they
+/// are now (a session does not record the needs it was ridden for), or none.
+pub type FeedbackBand = Option<crate::model::bands::Intensity>;
+
+/// What the sessions on a horse say (issue 13): how many riders rode it, and the mean
+/// outcome (1–5) per rider intensity band ([`FeedbackBand`]; riders without an intensity
+/// preset last). It holds rider ids: only editors and admins may see more than
+/// [`db::rider_sessions::OutcomeSummary::riders`] and `sessions`.
+pub async fn feedback(
+    db: &SqlitePool,
+    horse_id: &str,
+) -> Result<db::rider_sessions::OutcomeSummary<FeedbackBand>, ServiceError> {
+    let rows = db::rider_sessions::outcomes_for_horse(db, horse_id).await?;
+    let mut bands: std::collections::BTreeMap<String, FeedbackBand> = Default::default();
+    for r in &rows {
+        if !bands.contains_key(&r.rider_id) {
+            let band = db::riders::find(db, &r.rider_id)
+                .await?
+                .and_then(|rider| rider.needs.intensity);
+            bands.insert(r.rider_id.clone(), band);
+        }
+    }
+    let mut summary = db::rider_sessions::summarise(&rows, |r| {
+        // `None` sorts first; the page lists the presets first and "no preset" last.
+        bands.get(&r.rider_id).copied().flatten()
+    });
+    let without_preset = summary.by_band.iter().take_while(|b| b.band.is_none()).count();
+    summary.by_band.rotate_left(without_preset);
+    Ok(summary)
+}

@@ -10,8 +10,10 @@
 //!   queue the prediction recompute that follows.
 //! - [`matching`]: rank the stored horses for a rider, one match per core at a time.
 //! - [`riders`]: riders and their needs, the matches saved for them, their sessions.
+//! - [`compare`]: up to four horses side by side, with their predictions and bands.
 //! - [`trials`]: leave a trial out of predictions, take it back, or delete it.
 
+pub mod compare;
 pub mod horses;
 pub mod intake;
 pub mod trials;

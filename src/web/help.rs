@@ -39,6 +39,9 @@ pub const ANCHORS: &[&str] = &[
     "model",
     "outcome",
     "saved-match",
+    "history",
+    "feedback",
+    "compare",
 ];
 
 #[derive(Template)]

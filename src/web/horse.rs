@@ -6,10 +6,55 @@ use axum::response::Response;
 
 use super::view::{self, item, num, Chrome, TrialRow};
 use super::words::{side_words, trial_name, uploaded_at};
-use super::{db_error, page_id, render, MaybePrincipal, WebError, PAGE_LIMIT};
+use super::{db_error, may, page_id, render, MaybePrincipal, WebError, PAGE_LIMIT};
 use crate::app::AppState;
+use crate::auth::Role;
 use crate::db;
 use crate::model::prediction::SOUND_SI_PCT;
+
+/// How riders got on with a horse, from their sessions (editors and admins only: it is
+/// drawn from rider records, and with few riders even a count and a mean can point at a
+/// person, so a viewer sees neither).
+#[derive(Debug, Clone)]
+pub struct Feedback {
+    /// "Ridden by 3 riders in 7 sessions."; "No sessions recorded on this horse yet."
+    pub summary: String,
+    /// Per rider intensity band: (band in words, riders, sessions, mean outcome in words).
+    pub bands: Vec<(String, usize, usize, String)>,
+}
+
+/// The feedback of the sessions on horse `id`, in words.
+async fn feedback(state: &AppState, id: &str) -> Result<Feedback, crate::service::ServiceError> {
+    let s = crate::service::horses::feedback(&state.db, id).await?;
+    let plural = |n: usize, one: &str, many: &str| if n == 1 { format!("1 {one}") } else { format!("{n} {many}") };
+    Ok(Feedback {
+        summary: if s.sessions == 0 {
+            "No sessions have been recorded on this horse yet.".to_string()
+        } else {
+            format!(
+                "Ridden by {} in {}.",
+                plural(s.riders, "rider", "riders"),
+                plural(s.sessions, "session", "sessions")
+            )
+        },
+        bands: s
+            .by_band
+            .iter()
+            .map(|b| {
+                let band = match b.band {
+                    Some(i) => format!("Riders who need {} movement", i.word()),
+                    None => "Riders with no movement set in their needs".to_string(),
+                };
+                let mean = format!(
+                    "{:.1} of 5 ({})",
+                    b.mean_outcome,
+                    crate::service::riders::outcome_words(b.mean_outcome.round() as i64)
+                );
+                (band, b.riders, b.sessions, mean)
+            })
+            .collect(),
+    })
+}
 
 /// What a prediction assumes, in plain sentences for the horse page, from its source and
 /// the notes the model adds. The model's own notes (in the API's answer) name trials by id
@@ -107,6 +152,12 @@ pub async fn horse(
         .await
         .map_err(|e| db_error(e, &chrome))?
         .ok_or_else(|| WebError::not_found("horse", &chrome))?;
+    let chrome = chrome.printable(&state, format!("Horse profile: {}", h.name));
+    let feedback = if may(&principal, Role::Editor) {
+        Some(feedback(&state, &id).await.map_err(|e| WebError::api(e.into(), &chrome))?)
+    } else {
+        None
+    };
     let stored = db::predictions::find(&state.db, &id)
         .await
         .map_err(|e| db_error(e, &chrome))?;
@@ -157,6 +208,7 @@ pub async fn horse(
         symmetry_note: String::new(),
         breed_model: Vec::new(),
         breed_model_key: String::new(),
+        feedback,
     };
     match &stored {
         None => {

@@ -7,6 +7,7 @@ use axum::extract::{Query, State};
 use axum::response::Response;
 
 use super::view::{self, num, Chrome, Field, HorseRow, Kind};
+use crate::model::prediction::Soundness;
 use super::{db_error, render, MaybePrincipal, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::db;
@@ -64,24 +65,59 @@ fn number_filter(f: &mut Field) -> Option<f64> {
     }
 }
 
-/// `/horses`: the list with its filters.
+/// How many horses one page of the list shows; "Next page" leads on from the last.
+pub const HORSES_PER_PAGE: usize = 200;
+
+/// A query string of `q`'s filters (without the cursor), for the next page's link.
+fn filter_query(q: &BTreeMap<String, String>) -> String {
+    let mut parts = Vec::new();
+    for k in ["q", "breed", "height_min", "height_max", "source", "soundness"] {
+        if let Some(v) = q.get(k).filter(|v| !v.trim().is_empty()) {
+            parts.push(format!("{k}={}", urlencoding(v)));
+        }
+    }
+    parts.join("&")
+}
+
+/// Percent-encode a query value (letters, digits and `-._~` stay).
+fn urlencoding(v: &str) -> String {
+    let mut out = String::new();
+    for b in v.bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' => out.push(b as char),
+            _ => out.push_str(&format!("%{b:02X}")),
+        }
+    }
+    out
+}
+
+/// `/horses`: the list with its filters, [`HORSES_PER_PAGE`] horses a page (`after=` the
+/// last horse of the page before).
 pub async fn horses(
     State(state): State<AppState>,
     principal: MaybePrincipal,
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let page = db::horses::list(
-        &state.db,
-        &HorseFilter {
-            breed_key: None,
-            q: q.get("q").filter(|s| !s.trim().is_empty()).cloned(),
-            after: None,
-            limit: PAGE_LIMIT,
-        },
-    )
-    .await
-    .map_err(|e| db_error(e, &chrome))?;
+    let after = match q.get("after").map(|a| a.trim()).filter(|a| !a.is_empty()) {
+        None => None,
+        Some(a) => Some(uuid::Uuid::parse_str(a).map_err(|_| {
+            WebError::new(
+                axum::http::StatusCode::UNPROCESSABLE_ENTITY,
+                "This page of the list does not exist: go back to the first page of the horses.",
+                &chrome,
+            )
+        })?),
+    };
+    let mut filter = HorseFilter {
+        breed_key: None,
+        q: q.get("q").filter(|s| !s.trim().is_empty()).cloned(),
+        after,
+        limit: PAGE_LIMIT,
+    };
+    let total = db::horses::count(&state.db)
+        .await
+        .map_err(|e| db_error(e, &chrome))?;
     // The compact candidates matching holds in memory (numbers and symmetry), not every
     // full prediction: the page shows only those.
     let candidates = state
@@ -95,10 +131,10 @@ pub async fn horses(
         .map(|c| (c.horse_id.as_str(), c))
         .collect();
     let mut breeds: BTreeMap<String, String> = BTreeMap::new();
-    for h in &page.items {
+    for c in candidates.as_slice() {
         breeds
-            .entry(h.breed_key.clone())
-            .or_insert_with(|| h.breed.clone());
+            .entry(c.breed_key.clone())
+            .or_insert_with(|| c.breed.clone());
     }
     let mut filters = horse_filters(&q, breeds.into_iter().collect());
     let height_min = number_filter(&mut filters[2]);
@@ -109,76 +145,108 @@ pub async fn horses(
         .filter(|b| !b.is_empty());
     let source = q.get("source").cloned().unwrap_or_default();
     let soundness = q.get("soundness").cloned().unwrap_or_default();
-    let total = page.items.len();
+    let filtered = filter.q.is_some()
+        || breed.is_some()
+        || height_min.is_some()
+        || height_max.is_some()
+        || !source.is_empty()
+        || !soundness.is_empty();
     let mut rows = Vec::new();
-    for h in page.items {
-        let c = predictions.get(h.id.as_str());
-        let p = c.and_then(|c| c.prediction.as_ref());
-        let si = c
-            .and_then(|c| c.symmetry.as_ref())
-            .and_then(|s| s.si_max_pct);
-        let unsound = c
-            .and_then(|c| c.symmetry.as_ref())
-            .map(|s| s.possibly_unsound);
-        let src = p.map(|p| view::source_key(p.source));
-        let keep = breed.as_ref().is_none_or(|b| &h.breed_key == b)
-            && height_min.is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
-            && height_max.is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
-            && match source.as_str() {
-                "" => true,
-                "none" => src.is_none(),
-                s => src == Some(s),
+    // The id of the last horse shown when the page filled up with more to come.
+    let mut next: Option<String> = None;
+    'pages: loop {
+        let page = db::horses::list(&state.db, &filter)
+            .await
+            .map_err(|e| db_error(e, &chrome))?;
+        for h in page.items {
+            if rows.len() == HORSES_PER_PAGE {
+                let last: &HorseRow = rows.last().expect("a full page has a last row");
+                next = Some(last.id.clone());
+                break 'pages;
             }
-            && match soundness.as_str() {
-                "sound" => unsound == Some(false) && si.is_some(),
-                "unsound" => unsound == Some(true),
-                "unknown" => si.is_none(),
-                _ => true,
-            };
-        if !keep {
-            continue;
-        }
-        let bands = c.and_then(|c| candidates.bands_of(c));
-        let t = &h.trials;
-        let mut trials = format!("{} done", t.done);
-        for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
-            if n > 0 {
-                trials.push_str(&format!(", {n} {w}"));
+            let c = predictions.get(h.id.as_str());
+            let p = c.and_then(|c| c.prediction.as_ref());
+            let sym = c.and_then(|c| c.symmetry.as_ref());
+            let si = sym.and_then(|s| s.si_max_pct);
+            let sound = Soundness::of(sym);
+            let src = p.map(|p| p.source.key());
+            let keep = breed.as_ref().is_none_or(|b| &h.breed_key == b)
+                && height_min.is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
+                && height_max.is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
+                && match source.as_str() {
+                    "" => true,
+                    "none" => src.is_none(),
+                    s => src == Some(s),
+                }
+                && match soundness.as_str() {
+                    "sound" => sound == Soundness::Sound,
+                    "unsound" => sound == Soundness::PossiblyUnsound,
+                    "unknown" => sound == Soundness::Unknown,
+                    _ => true,
+                };
+            if !keep {
+                continue;
             }
+            let bands = c.and_then(|c| candidates.bands_of(c));
+            let t = &h.trials;
+            let mut trials = format!("{} done", t.done);
+            for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
+                if n > 0 {
+                    trials.push_str(&format!(", {n} {w}"));
+                }
+            }
+            rows.push(HorseRow {
+                name: h.name.clone(),
+                breed: h.breed.clone(),
+                mass: num(Some(h.mass_kg), 0),
+                height: num(h.height_m, 2),
+                source: p
+                    .map(|p| view::source_words(p.source).to_string())
+                    .unwrap_or_else(|| "None yet".to_string()),
+                peak: num(p.map(|p| p.peak_force_n), 0),
+                dlf: num(p.map(|p| p.dynamic_load_factor), 2),
+                symmetry: si
+                    .map(|s| format!("{s:.1} %"))
+                    .unwrap_or_else(|| "–".into()),
+                soundness: sound.in_words().to_string(),
+                trials,
+                demo: h.demo,
+                dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
+                range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
+                id: h.id,
+            });
         }
-        rows.push(HorseRow {
-            name: h.name.clone(),
-            breed: h.breed.clone(),
-            mass: num(Some(h.mass_kg), 0),
-            height: num(h.height_m, 2),
-            source: p
-                .map(|p| view::source_words(p.source).to_string())
-                .unwrap_or_else(|| "None yet".to_string()),
-            peak: num(p.map(|p| p.peak_force_n), 0),
-            dlf: num(p.map(|p| p.dynamic_load_factor), 2),
-            symmetry: si
-                .map(|s| format!("{s:.1} %"))
-                .unwrap_or_else(|| "–".into()),
-            soundness: match unsound {
-                _ if si.is_none() => "Not known".to_string(),
-                Some(true) => "Possibly unsound".to_string(),
-                _ => "Sound".to_string(),
-            },
-            trials,
-            demo: h.demo,
-            dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
-            range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
-            id: h.id,
-        });
+        match page.next.as_deref().map(uuid::Uuid::parse_str) {
+            Some(Ok(cursor)) => filter.after = Some(cursor),
+            _ => break,
+        }
     }
-    let filtered = rows.len() != total;
+    let query = filter_query(&q);
+    let next = next.map(|id| {
+        if query.is_empty() {
+            format!("/horses?after={id}")
+        } else {
+            format!("/horses?{query}&after={id}")
+        }
+    });
+    let mut csv = "/api/v1/horses.csv".to_string();
+    let csv_query: Vec<String> = [("breed", breed.as_deref()), ("q", filter.q.as_deref())]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| format!("{k}={}", urlencoding(v))))
+        .collect();
+    if !csv_query.is_empty() {
+        csv = format!("{csv}?{}", csv_query.join("&"));
+    }
     Ok(render(&view::HorsesPage {
         chrome,
         filters,
         rows,
-        total,
+        total: usize::try_from(total).unwrap_or(0),
         filtered,
-        more: page.next.is_some(),
+        later_page: after.is_some(),
+        next: next.unwrap_or_default(),
+        first_page: if query.is_empty() { "/horses".into() } else { format!("/horses?{query}") },
+        csv,
         herd: candidates.herd(false).map_or(0, |h| h.horses),
     }))
 }

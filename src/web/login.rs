@@ -67,6 +67,7 @@ impl LoginPage {
                 user: who.map(|p| p.name.clone()),
                 csrf: String::new(),
                 nav: "",
+                print: None,
             },
             title,
             auth_off: false,

@@ -320,6 +320,7 @@ pub(super) fn blank_page(chrome: Chrome) -> view::MatchPage {
         bands: String::new(),
         intensity: String::new(),
         assumption: String::new(),
+        compare: String::new(),
     }
 }
 
@@ -351,6 +352,17 @@ pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_ma
         .iter()
         .map(|m| m.predicted.peak_force_n)
         .fold(0.0f64, f64::max);
+    let top: Vec<&str> = r
+        .items
+        .iter()
+        .take(crate::service::compare::MAX_HORSES)
+        .map(|m| m.horse.id.as_str())
+        .collect();
+    page.compare = if top.len() >= 2 {
+        format!("/compare?horses={}&rider_mass_kg={rider_mass_kg}", top.join(","))
+    } else {
+        String::new()
+    };
     page.items = r
         .items
         .into_iter()

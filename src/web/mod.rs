@@ -1,5 +1,6 @@
 //! Server-rendered output for people: the web pages for centre
 //! staff (issue 5): horses, a horse, upload with job progress, a trial, match and breeds,
+//! riders, horses compared side by side (issue 13),
 //! and the glossary they link their terms to ([`help`], which also draws the HTML 404).
 //!
 //! The pages call the same database functions and use cases ([`crate::service`]) as the
@@ -15,6 +16,7 @@
 //! middleware stack as the API. The sign-in and sign-out pages are [`login`].
 
 pub mod breeds;
+pub mod compare;
 mod form;
 pub mod help;
 pub mod horse;
@@ -106,6 +108,7 @@ pub fn routes() -> Router<AppState> {
         )
         .route("/jobs/{id}", get(job::job))
         .route("/match", get(matching::matching))
+        .route("/compare", get(compare::compare))
         .route("/breeds", get(breeds::breeds))
         .route("/riders", get(riders::riders).post(rider_form::create_rider))
         .route("/riders/new", get(rider_form::new_rider))

@@ -99,6 +99,7 @@ fn page(
 /// Today's match of a rider (nothing stored): its page, 422 when the needs cannot be
 /// matched now.
 async fn run(state: &AppState, chrome: Chrome, r: &Rider) -> Result<Response, WebError> {
+    let chrome = chrome.printable(state, format!("Match report for {}", rider_name(r)));
     let request = riders::match_request(r);
     let answer = match riders::run_match(state, &r.id, false).await {
         Ok(m) => Ok(m.answer),
@@ -167,6 +168,10 @@ pub async fn saved_match(
         )))
     })?;
     let answer = riders::saved_answer(&m).map_err(unreadable)?;
+    let chrome = chrome.printable(
+        &state,
+        format!("Saved match report for {}, saved on {} (UTC)", rider_name(&r), short_time(&m.created_at)),
+    );
     let saved = Saved {
         at: short_time(&m.created_at),
         model_version: m.model_version,

@@ -19,6 +19,21 @@ pub struct Chrome {
     pub csrf: String,
     /// The main navigation entry to mark as current: `horses`, `match` or `breeds`.
     pub nav: &'static str,
+    /// The header of a printed page (`@media print`); `None` on pages not made to print.
+    pub print: Option<PrintHeader>,
+}
+
+/// What a printed page says at its top: what it is, for which centre, when, and by which
+/// model version (the screen does not show it).
+#[derive(Debug, Clone, Default)]
+pub struct PrintHeader {
+    /// "Horse profile: Bella", "Match report for R. K.".
+    pub what: String,
+    /// The centre's name (`--centre-name`); `None` leaves it out.
+    pub centre: Option<String>,
+    /// Today, "16 December 2026".
+    pub date: String,
+    pub model_version: String,
 }
 
 impl Chrome {
@@ -28,7 +43,21 @@ impl Chrome {
             user: p.map(|p| p.name.clone()),
             csrf: p.and_then(|p| p.csrf.clone()).unwrap_or_default(),
             nav,
+            print: None,
         }
+    }
+
+    /// The chrome of a page made to print: its print header says `what` it is, the
+    /// centre's name, today's date (UTC) and the model version.
+    pub fn printable(mut self, state: &crate::app::AppState, what: impl Into<String>) -> Chrome {
+        let today = time::OffsetDateTime::now_utc().date();
+        self.print = Some(PrintHeader {
+            what: what.into(),
+            centre: state.config.centre_name.clone(),
+            date: format!("{} {} {}", today.day(), today.month(), today.year()),
+            model_version: crate::model::MODEL_VERSION.to_string(),
+        });
+        self
     }
 }
 
@@ -245,12 +274,7 @@ pub fn source_anchor(s: crate::model::prediction::PredictionSource) -> &'static 
 
 /// The short key of a prediction source (as in the API).
 pub fn source_key(s: crate::model::prediction::PredictionSource) -> &'static str {
-    use crate::model::prediction::PredictionSource::*;
-    match s {
-        Fitted => "fitted",
-        BreedMass => "breed_mass",
-        BreedTemplate => "breed_template",
-    }
+    s.key()
 }
 
 /// A breed model's source in words.
@@ -328,9 +352,18 @@ pub struct HorsesPage {
     pub chrome: Chrome,
     pub filters: Vec<Field>,
     pub rows: Vec<HorseRow>,
+    /// Horses stored, filtered or not.
     pub total: usize,
+    /// A filter is set (the rows are those of this page that match).
     pub filtered: bool,
-    pub more: bool,
+    /// This is not the first page.
+    pub later_page: bool,
+    /// The next page's URL; empty on the last page.
+    pub next: String,
+    /// The first page's URL, with the filters.
+    pub first_page: String,
+    /// The spreadsheet of the listed horses (`/api/v1/horses.csv` with breed and text filters).
+    pub csv: String,
     /// How many horses the bands were taken among; 0 below three.
     pub herd: usize,
 }
@@ -409,6 +442,8 @@ pub struct HorsePage {
     pub symmetry_note: String,
     pub breed_model: Vec<Item>,
     pub breed_model_key: String,
+    /// How riders got on with it; `None` for a viewer (rider data: [`super::horse::Feedback`]).
+    pub feedback: Option<super::horse::Feedback>,
 }
 
 #[derive(Template)]
@@ -553,6 +588,8 @@ pub struct MatchPage {
     /// How the intensity preset was applied, in words; empty without one.
     pub intensity: String,
     pub assumption: String,
+    /// `/compare` of the best (up to four) ranked horses for this rider; empty below two.
+    pub compare: String,
 }
 
 /// A horse named on the breeds page.

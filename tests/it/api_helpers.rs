@@ -266,6 +266,28 @@ impl TestApp {
         a.json()["id"].as_str().expect("an id").to_string()
     }
 
+    /// Store `n` horses straight into the database (no recompute queued), named
+    /// "Horse 000", "Horse 001", …, of the breed `breed(i)`: lists long enough to page.
+    pub async fn many_horses(&self, n: usize, breed: impl Fn(usize) -> &'static str) {
+        for i in 0..n {
+            horseback::db::horses::insert(
+                &self.state.db,
+                &horseback::db::horses::NewHorse {
+                    name: format!("Horse {i:03}"),
+                    breed: breed(i).into(),
+                    mass_kg: 400.0 + i as f64 / 10.0,
+                    height_m: None,
+                    age_years: None,
+                    sex: None,
+                    notes: None,
+                    demo: false,
+                },
+            )
+            .await
+            .expect("insert a horse");
+        }
+    }
+
     /// A fresh service with the demo set loaded and processed.
     pub async fn demo() -> TestApp {
         let app = TestApp::new().await;

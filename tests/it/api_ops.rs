@@ -241,6 +241,7 @@ async fn a_request_over_the_timeout_is_a_503_problem() {
         horseback::jobs::QueueConfig::default(),
         horseback::app::ApiConfig {
             request_timeout: Duration::from_millis(1),
+            ..Default::default()
         },
     )
     .await;

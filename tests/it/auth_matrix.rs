@@ -153,9 +153,14 @@ impl World {
         } else {
             ""
         };
-        template
+        let uri = template
             .replace("{id}", id)
-            .replace("{match_id}", &self.saved_match)
+            .replace("{match_id}", &self.saved_match);
+        if template == "/api/v1/compare/plot.svg" {
+            format!("{uri}?horses={}", self.horse)
+        } else {
+            uri
+        }
     }
 
     fn authorization(&self, c: Caller) -> Option<String> {
@@ -441,6 +446,61 @@ async fn web_pages_without_a_session_send_the_browser_to_sign_in() {
         .await;
     assert_eq!(a.status, StatusCode::SEE_OTHER);
     assert_eq!(app.fingerprint().await, before);
+}
+
+/// The new reading routes of issue 13 (history, comparison, the horse list's spreadsheet):
+/// a viewer may read them, and none of them, nor the horse page, gives a viewer rider data;
+/// a rider's record in a comparison needs an editor. Without a session, the pages send the
+/// browser to sign in and the API answers 401.
+#[tokio::test]
+async fn viewers_read_histories_comparisons_and_the_spreadsheet_but_no_rider_data() {
+    let w = world().await;
+    let a = w
+        .app
+        .post_json(
+            &format!("/api/v1/riders/{}/sessions", w.rider),
+            &json!({"horse_id": w.horse, "date": "2026-01-05", "minutes": 30, "outcome": 2, "note": "too much movement"}),
+        )
+        .await;
+    assert_eq!(a.status, 201, "{}", a.text());
+    let get = |uri: String, auth: Option<String>| {
+        let app = &w.app;
+        async move {
+            let mut req = Request::get(&uri).header(header::ACCEPT, "text/html");
+            if let Some(a) = auth {
+                req = req.header(header::AUTHORIZATION, a);
+            }
+            app.send_raw(req.body(Body::empty()).expect("r")).await
+        }
+    };
+    let viewer = w.authorization(Caller::Viewer);
+    for uri in [
+        format!("/api/v1/horses/{}/history", w.horse),
+        format!("/api/v1/horses/{}/history/plot.svg", w.horse),
+        "/api/v1/horses.csv".to_string(),
+        format!("/api/v1/compare/plot.svg?horses={}", w.horse),
+        format!("/compare?horses={}", w.horse),
+        format!("/horses/{}", w.horse),
+    ] {
+        let a = get(uri.clone(), viewer.clone()).await;
+        assert_eq!(a.status, 200, "{uri}: {}", a.text());
+        let text = a.text();
+        for rider_data in [w.rider.as_str(), "too much movement", "Ridden by", "of 5 ("] {
+            assert!(!text.contains(rider_data), "{uri} shows a viewer {rider_data:?}");
+        }
+        let anonymous = get(uri.clone(), None).await;
+        if uri.starts_with("/api/") {
+            anonymous.problem(401);
+        } else {
+            assert_eq!(anonymous.status, StatusCode::SEE_OTHER, "{uri}");
+        }
+    }
+    let with_rider = format!("/compare?horses={}&rider={}", w.horse, w.rider);
+    assert_eq!(get(with_rider.clone(), viewer).await.status, 403);
+    let editor = w.authorization(Caller::Editor);
+    assert_eq!(get(with_rider, editor.clone()).await.status, 200);
+    let page = get(format!("/horses/{}", w.horse), editor).await.text();
+    assert!(page.contains("Ridden by 1 rider in 1 session."), "{page}");
 }
 
 async fn with_cookie(

@@ -36,4 +36,6 @@ mod web_e2e;
 mod auth_matrix;
 mod layers;
 mod records;
+mod api_records;
+mod web_records;
 mod schema_constraints;

@@ -852,6 +852,19 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     for uri in ["/riders".to_string(), "/riders/new".to_string(), format!("/riders/{rider}"), format!("/riders/{rider}/edit"), format!("/riders/{rider}/match"), format!("/riders/{rider}/matches/{saved}"), format!("/riders/{rider}/delete")] {
         pages.push((uri, 200));
     }
+    // The comparison (issue 13): horses with and without a prediction, for a rider's mass
+    // and for the rider's record, and its refusals.
+    for (uri, status) in [
+        (format!("/compare?horses={id},{pony}"), 200),
+        (format!("/compare?horses={id},{pony}&rider_mass_kg=45"), 200),
+        (format!("/compare?horses={id}&rider={rider}"), 200),
+        ("/compare?horses=".to_string(), 422),
+        (format!("/compare?horses={id},{pony},{id}x"), 422),
+        (format!("/compare?horses={id}&rider_mass_kg=heavy"), 422),
+        ("/horses?after=nonsense".to_string(), 422),
+    ] {
+        pages.push((uri, status));
+    }
     for h in horses["items"].as_array().expect("items") {
         let hid = h["id"].as_str().expect("id");
         pages.push((format!("/horses/{hid}"), 200));

@@ -79,7 +79,7 @@ pub use predict::{
 };
 pub use profile::{Profile, PROFILE_POINTS};
 pub use rider::{rider_profile, RiderProfile};
-pub use symmetry::{symmetry, Symmetry, SOUND_SI_PCT};
+pub use symmetry::{symmetry, symmetry_of, SidePeaks, Soundness, Symmetry, SOUND_SI_PCT};
 pub use template::{template_inputs, TemplateInput, Templates, TEMPLATE_FS_HZ};
 pub use uncertainty::{Band, MetricSpread, Uncertainty, UncertaintyBasis};
 

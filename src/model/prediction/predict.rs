@@ -42,6 +42,15 @@ impl PredictionSource {
         }
     }
 
+    /// Its key, as the API writes it (`fitted`, `breed_mass`, `breed_template`).
+    pub fn key(self) -> &'static str {
+        match self {
+            PredictionSource::Fitted => "fitted",
+            PredictionSource::BreedMass => "breed_mass",
+            PredictionSource::BreedTemplate => "breed_template",
+        }
+    }
+
     /// Where the prediction comes from, in words for people (pages and plot subtitles).
     pub fn in_words(self) -> &'static str {
         match self {

@@ -36,9 +36,31 @@ pub struct Symmetry {
 /// flagged when the fore or the hind index exceeds 5 %: a lameness of either pair of
 /// limbs shows in its own GRFs.
 pub fn symmetry(horse: &HorseData) -> Option<Symmetry> {
-    let side_mean = |side: Side, f: fn(&TrialSummary) -> f64| {
-        let v: Vec<f64> = horse
-            .trials
+    let peaks: Vec<SidePeaks> = horse
+        .trials
+        .iter()
+        .map(|t: &TrialSummary| SidePeaks {
+            side: t.side,
+            fore_grf_z_peak_n: t.fore_grf_z_peak_n,
+            hind_grf_z_peak_n: t.hind_grf_z_peak_n,
+        })
+        .collect();
+    symmetry_of(&peaks)
+}
+
+/// One trial's peak vertical GRFs, N, and the side it observed: what symmetry reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SidePeaks {
+    pub side: Side,
+    pub fore_grf_z_peak_n: f64,
+    pub hind_grf_z_peak_n: f64,
+}
+
+/// The symmetry of any set of trials' peaks (a horse's, or one day's for its history),
+/// `None` unless both sides are among them.
+pub fn symmetry_of(trials: &[SidePeaks]) -> Option<Symmetry> {
+    let side_mean = |side: Side, f: fn(&SidePeaks) -> f64| {
+        let v: Vec<f64> = trials
             .iter()
             .filter(|t| t.side == side)
             .map(f)
@@ -84,6 +106,45 @@ pub fn symmetry(horse: &HorseData) -> Option<Symmetry> {
         si_max_pct: si_max,
         note,
     })
+}
+
+/// A horse's soundness as the lists show it: from its symmetry, if it has one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Soundness {
+    /// Both indices within [`SOUND_SI_PCT`].
+    Sound,
+    /// An index above it.
+    PossiblyUnsound,
+    /// No symmetry: it needs processed trials of both sides.
+    Unknown,
+}
+
+impl Soundness {
+    pub fn of(s: Option<&Symmetry>) -> Soundness {
+        match s {
+            Some(s) if s.si_max_pct.is_some() && s.possibly_unsound => Soundness::PossiblyUnsound,
+            Some(s) if s.si_max_pct.is_some() => Soundness::Sound,
+            _ => Soundness::Unknown,
+        }
+    }
+
+    /// Its short key (a CSV column, a filter's value).
+    pub fn key(self) -> &'static str {
+        match self {
+            Soundness::Sound => "sound",
+            Soundness::PossiblyUnsound => "possibly_unsound",
+            Soundness::Unknown => "unknown",
+        }
+    }
+
+    /// In words, as a list's cell: "Sound", "Possibly unsound", "Not known".
+    pub fn in_words(self) -> &'static str {
+        match self {
+            Soundness::Sound => "Sound",
+            Soundness::PossiblyUnsound => "Possibly unsound",
+            Soundness::Unknown => "Not known",
+        }
+    }
 }
 
 #[cfg(test)]

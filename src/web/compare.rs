@@ -1,0 +1,291 @@
+//! `/compare?horses=a,b,c`: up to four horses side by side (issue 13). Their predicted
+//! back force on one axis (the API's plot, `/api/v1/compare/plot.svg`), under the 12 kg
+//! reference load or scaled for a rider (`&rider_mass_kg=60`, or `&rider=<id>` for editors
+//! and admins: a rider is personal data), and a table of their figures, herd bands,
+//! soundness and where each prediction comes from, in words. The list of horses is read
+//! by [`crate::service::compare`], as the plot reads it.
+
+use std::collections::BTreeMap;
+
+use askama::Template;
+use axum::extract::{Query, State};
+use axum::http::StatusCode;
+use axum::response::Response;
+
+use super::riders::{find_rider, mass_words, rider_name};
+use super::view::{self, num, Chrome};
+use super::{may, render, MaybePrincipal, WebError};
+use crate::app::AppState;
+use crate::auth::Role;
+use crate::model::metrics::ProfileMetrics;
+use crate::model::prediction::{rider_profile, RiderProfile, Soundness};
+use crate::service::ServiceError;
+
+/// One horse's column.
+#[derive(Debug, Clone)]
+pub struct Column {
+    pub id: String,
+    pub name: String,
+    pub demo: bool,
+}
+
+/// One line of the table: what it is, its glossary anchor ("" for none), a cell per horse.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub what: String,
+    pub help: &'static str,
+    pub cells: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "compare.html")]
+pub struct ComparePage {
+    pub chrome: Chrome,
+    pub columns: Vec<Column>,
+    pub rows: Vec<Row>,
+    /// The plot's URL; empty when no horse has a prediction.
+    pub plot: String,
+    pub plot_alt: String,
+    /// "for a rider of 45 kg (R. K.)", or "under the 12 kg reference load".
+    pub load_words: String,
+    /// The `horses` list, for the form that rescales.
+    pub horses: String,
+    pub rider_mass: String,
+    /// `(id, name)` of the riders an editor may choose; empty for a viewer.
+    pub riders: Vec<(String, String)>,
+    pub rider: String,
+    /// The herd the bands were taken among, in words; empty without bands.
+    pub herd_note: String,
+}
+
+/// The page for a list of horses that cannot be compared. The API's messages quote the
+/// ids; a page says the same without them.
+fn refused(status: StatusCode, e: ServiceError, chrome: &Chrome) -> WebError {
+    let message = match &e {
+        ServiceError::Invalid { problems, .. } if !problems.is_empty() => problems
+            .iter()
+            .map(|p| {
+                if p.message.starts_with("there is no horse") {
+                    "One of these horses does not exist any more: it may have been deleted. Choose the horses again on the horses list.".to_string()
+                } else if p.message.starts_with("no horse to compare") {
+                    "There is no horse to compare: tick 1 to 4 horses on the horses list, then “Compare selected”.".to_string()
+                } else if p.message.contains("is not a horse's id") {
+                    "This address does not name horses to compare: choose up to four on the horses list.".to_string()
+                } else {
+                    view::sentence(&super::words::plain(&p.message))
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" "),
+        _ => return WebError::api(e.into(), chrome),
+    };
+    WebError::new(status, message, chrome)
+}
+
+/// `GET /compare?horses=a,b,c[&rider_mass_kg=60 | &rider=<id>]`.
+pub async fn compare(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Query(pairs): Query<Vec<(String, String)>>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    // The horse list's checkboxes send `horses=a&horses=b`; a link sends `horses=a,b`.
+    let horses: Vec<&str> = pairs.iter().filter(|(k, _)| k == "horses").map(|(_, v)| v.as_str()).collect();
+    let horses = horses.join(",");
+    let q: BTreeMap<String, String> = pairs.iter().cloned().collect();
+    let get = |k: &str| q.get(k).map(|v| v.trim()).filter(|v| !v.is_empty());
+    let compared = crate::service::compare::compare(&state.db, &state.candidates, &horses)
+        .await
+        .map_err(|e| refused(StatusCode::UNPROCESSABLE_ENTITY, e, &chrome))?;
+    let editor = may(&principal, Role::Editor);
+    // The rider: a rider's record (editors) or a mass typed in; not both.
+    let (rider_mass_kg, rider_label) = match (get("rider"), get("rider_mass_kg")) {
+        (Some(_), Some(_)) => {
+            return Err(WebError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "Choose either a rider or a rider's mass, not both.",
+                &chrome,
+            ))
+        }
+        (Some(_), None) if !editor => {
+            return Err(WebError::new(
+                StatusCode::FORBIDDEN,
+                "Only editors and admins may compare horses for a rider's record: riders are personal data. Give a rider's mass instead.",
+                &chrome,
+            ))
+        }
+        (Some(id), None) => {
+            let r = find_rider(&state, id, &chrome).await?;
+            (Some(r.mass_kg), format!("{} ({})", mass_words(r.mass_kg), rider_name(&r)))
+        }
+        (None, Some(m)) => match m.parse::<f64>() {
+            Ok(kg) if kg > 0.0 && kg <= crate::api::predictions::MAX_RIDER_MASS_KG => {
+                (Some(kg), mass_words(kg))
+            }
+            _ => {
+                return Err(WebError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    format!(
+                        "“{m}” is not a rider's mass: give kilograms, more than 0 and at most {}.",
+                        crate::api::predictions::MAX_RIDER_MASS_KG
+                    ),
+                    &chrome,
+                ))
+            }
+        },
+        (None, None) => (None, String::new()),
+    };
+    let names: Vec<&str> = compared.iter().map(|c| c.horse.name.as_str()).collect();
+    let mut what = format!("Horses compared: {}", names.join(", "));
+    if rider_mass_kg.is_some() {
+        what.push_str(&format!(", for a rider of {rider_label}"));
+    }
+    let chrome = chrome.printable(&state, what);
+    let columns = compared
+        .iter()
+        .map(|c| Column {
+            id: c.horse.id.clone(),
+            name: c.horse.name.clone(),
+            demo: c.horse.demo,
+        })
+        .collect();
+    let mut rows: Vec<Row> = Vec::new();
+    let mut row = |what: &str, help: &'static str, cells: Vec<String>| {
+        rows.push(Row {
+            what: what.to_string(),
+            help,
+            cells,
+        })
+    };
+    let none = "No prediction yet".to_string();
+    let each = |f: &dyn Fn(&crate::service::compare::Compared) -> String| compared.iter().map(f).collect::<Vec<_>>();
+    row("Breed", "", each(&|c| c.horse.breed.clone()));
+    row("Mass", "", each(&|c| format!("{} kg", num(Some(c.horse.mass_kg), 0))));
+    row(
+        "Height at the withers",
+        "",
+        each(&|c| c.horse.height_m.map_or("not given".into(), |h| format!("{h:.2} m"))),
+    );
+    row(
+        "Where the prediction comes from",
+        "sources",
+        each(&|c| c.prediction.as_ref().map_or(none.clone(), |p| p.prediction.source.in_words().to_string())),
+    );
+    row(
+        "How far to trust it",
+        "sources",
+        each(&|c| {
+            c.prediction.as_ref().map_or(none.clone(), |p| {
+                let p = &p.prediction;
+                let (_, why) = crate::model::matching::Confidence::of(p.source, crate::model::matching::own_trials(p));
+                view::sentence(&why)
+            })
+        }),
+    );
+    fn load(c: &crate::service::compare::Compared) -> Option<&crate::model::prediction::Prediction> {
+        c.prediction.as_ref().map(|p| &p.prediction)
+    }
+    let for_whom = if rider_mass_kg.is_some() { "for the rider" } else { "under 12 kg" };
+    // A force for the rider (the rider's profile) or under the prediction's load, N.
+    let force = |of_rider: fn(&RiderProfile) -> f64, of_load: fn(&ProfileMetrics) -> f64| {
+        each(&|c| match load(c) {
+            None => none.clone(),
+            Some(p) => {
+                let n = match rider_mass_kg.and_then(|m| rider_profile(p, m)) {
+                    Some(r) => of_rider(&r),
+                    None => of_load(&p.metrics),
+                };
+                format!("{} N", num(Some(n), 0))
+            }
+        })
+    };
+    row(&format!("Peak back force ({for_whom})"), "peak", force(|r| r.peak_force_n, |m| m.peak_n));
+    row(&format!("Range, peak to trough ({for_whom})"), "range", force(|r| r.range_n, |m| m.range_n));
+    row(
+        "Dynamic load factor (peak ÷ the weight carried)",
+        "dlf",
+        each(&|c| load(c).map_or(none.clone(), |p| num(p.metrics.dynamic_load_factor, 2))),
+    );
+    row(
+        "Strides per second",
+        "stride",
+        each(&|c| load(c).map_or(none.clone(), |p| format!("{} Hz", num(Some(p.metrics.stride_frequency_hz), 2)))),
+    );
+    row(
+        "Movement among the herd",
+        "bands",
+        each(&|c| match c.bands {
+            Some(b) => format!(
+                "{} by dynamic load factor, {} by range",
+                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+                b.range.word()
+            ),
+            None if c.prediction.is_none() => none.clone(),
+            None => "Not placed: fewer than three horses have a prediction".to_string(),
+        }),
+    );
+    row(
+        "Symmetry index",
+        "si",
+        each(&|c| {
+            c.prediction
+                .as_ref()
+                .and_then(|p| p.symmetry.as_ref())
+                .and_then(|s| s.si_max_pct)
+                .map_or("Not known (needs trials of both sides)".into(), |s| format!("{s:.1} %"))
+        }),
+    );
+    row(
+        "Soundness",
+        "soundness",
+        each(&|c| Soundness::of(c.prediction.as_ref().and_then(|p| p.symmetry.as_ref())).in_words().to_string()),
+    );
+    let ids: Vec<&str> = compared.iter().map(|c| c.horse.id.as_str()).collect();
+    let any_prediction = compared.iter().any(|c| c.prediction.is_some());
+    let plot = if any_prediction {
+        let mut url = format!("/api/v1/compare/plot.svg?horses={}", ids.join(","));
+        if let Some(m) = rider_mass_kg {
+            url.push_str(&format!("&rider_mass_kg={m}"));
+        }
+        url
+    } else {
+        String::new()
+    };
+    let load_words = match rider_mass_kg {
+        Some(_) => format!("for a rider of {rider_label}, each horse's force scaled to the rider's weight"),
+        None => "under the 12 kg reference load of the thesis".to_string(),
+    };
+    let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
+    let riders = if editor {
+        let filter = crate::db::riders::RiderFilter {
+            limit: 200,
+            ..Default::default()
+        };
+        crate::service::riders::list(&state.db, &filter)
+            .await
+            .map_err(|e| WebError::api(e.into(), &chrome))?
+            .items
+            .iter()
+            .map(|r| (r.id.clone(), format!("{} ({})", rider_name(r), mass_words(r.mass_kg))))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok(render(&ComparePage {
+        plot_alt: format!("Predicted back force over one stride of {}, on one axis, {load_words}.", names.join(", ")),
+        chrome,
+        columns,
+        rows,
+        plot,
+        load_words,
+        rider_mass: if get("rider").is_none() { get("rider_mass_kg").unwrap_or("").to_string() } else { String::new() },
+        rider: get("rider").unwrap_or("").to_string(),
+        riders,
+        horses: ids.join(","),
+        herd_note: if herd >= 3 {
+            format!("Gentle, moderate and strong are the lowest, middle and highest third of the {herd} horses with a prediction.")
+        } else {
+            String::new()
+        },
+    }))
+}
