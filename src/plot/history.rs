@@ -126,8 +126,9 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
     let notes: Vec<String> = notes.iter().flat_map(|n| wrap(n, FONT_PX, false, text_px, 3)).collect();
     let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + 6.0;
     let panels_top = y;
+    // The bottom of the last panel, where the dates go.
     let axis_bottom = panels_top + 3.0 * (HEAD_H + PANEL_H) + 2.0 * GAP;
-    let height = axis_bottom + 2.5 * FONT_PX + 22.0 * notes.len() as f64 + 12.0;
+    let height = axis_bottom + 3.2 * FONT_PX + 22.0 * notes.len() as f64 + 12.0;
     let x_of = |d: f64| PLOT_LEFT + (d - lo) / (hi - lo) * (PLOT_RIGHT - PLOT_LEFT);
     let mut svg = String::new();
     let _ = write!(
@@ -146,13 +147,21 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         let _ = writeln!(svg, r#"<text x="{}" y="{ty:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
     }
     svg.push_str("</g>\n");
-    // Day ticks: whole days, at most four labels (each about 100 units wide).
+    // Day ticks: whole days, a step of days wide enough that labels (about 100 units each)
+    // never touch.
     let span = hi - lo;
+    let label_w = super::text::text_width("16 Dec 2026", FONT_PX, false) + 12.0;
+    let step = (span * label_w / (PLOT_RIGHT - PLOT_LEFT)).ceil().max(1.0);
     let ticks: Vec<f64> = {
-        let n = if span < 3.0 { span.floor().max(1.0) as usize } else { 3 };
-        let mut t: Vec<f64> = (0..=n).map(|i| (lo + span * (0.1 + 0.8 * i as f64 / n as f64)).round()).collect();
-        t.dedup();
-        t.retain(|d| *d >= lo && *d <= hi);
+        let mut t = Vec::new();
+        let mut d = (lo / step).ceil() * step;
+        while d <= hi {
+            let x = x_of(d);
+            if x - label_w / 2.0 >= MARGIN && x + label_w / 2.0 <= WIDTH - MARGIN + 6.0 {
+                t.push(d);
+            }
+            d += step;
+        }
         t
     };
     for (i, p) in panels.iter().enumerate() {
@@ -283,13 +292,13 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         let _ = writeln!(
             svg,
             r#"<text x="{:.1}" y="{:.1}">{}</text>"#,
-            x_of(*d).clamp(PLOT_LEFT + 45.0, PLOT_RIGHT - 45.0),
-            axis_bottom - GAP + FONT_PX * 1.3,
+            x_of(*d),
+            axis_bottom + FONT_PX * 1.3,
             date_label(*d)
         );
     }
     svg.push_str("</g>\n<g class=\"notes\" font-style=\"italic\">\n");
-    let mut ny = axis_bottom + 2.5 * FONT_PX;
+    let mut ny = axis_bottom + 3.2 * FONT_PX;
     for n in &notes {
         let _ = writeln!(svg, r#"<text x="{MARGIN}" y="{ny:.1}">{}</text>"#, escape_xml(n));
         ny += 22.0;
@@ -345,6 +354,19 @@ mod tests {
         let dates = group_texts(&doc, "x-tick-labels");
         assert!(dates.len() >= 2 && dates.len() <= 4, "{dates:?}");
         assert!(dates.iter().all(|d| d.ends_with("2026")), "{dates:?}");
+        // The dates never touch, whatever the span (one day, or months).
+        for h in [history(), HorseHistory::new("h", history().mass[..1].to_vec(), vec![])] {
+            let svg = history_plot_svg(&h, "x");
+            let doc = parse(&svg);
+            let xs: Vec<f64> = doc
+                .descendants()
+                .filter(|n| n.attribute("class") == Some("x-tick-labels"))
+                .flat_map(|g| g.children().filter_map(|t| t.attribute("x")?.parse().ok()))
+                .collect();
+            assert!(!xs.is_empty());
+            let w = text_width("16 Dec 2026", FONT_PX, false);
+            assert!(xs.windows(2).all(|p| p[1] - p[0] >= w), "{xs:?}");
+        }
         assert!(group_texts(&doc, "notes").iter().any(|n| n.contains("Hollow")));
         for (text, size, bold) in sized_texts(&doc) {
             assert!(text_width(&text, size, bold) <= WIDTH - 2.0 * MARGIN + 0.5, "{text}");

@@ -82,6 +82,12 @@ impl Server {
     /// Start the binary on `db` (a file path), without the demo set, and wait for the
     /// line that names the bound address (at most 60 s).
     pub fn start(db: &Path, workers: usize) -> Server {
+        Server::start_with_env(db, workers, &[])
+    }
+
+    /// [`Server::start`] with these environment variables set for the server (its
+    /// settings, such as `HORSEBACK_CENTRE_NAME`).
+    pub fn start_with_env(db: &Path, workers: usize, env: &[(&str, &str)]) -> Server {
         let token = create_token(db, "admin", &format!("test admin {}", uuid::Uuid::new_v4()));
         let url = format!("sqlite://{}", db.display());
         let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
@@ -96,6 +102,7 @@ impl Server {
             ])
             .arg(workers.to_string())
             .args(["--shutdown-grace-s", "10", "--log", "warn"])
+            .envs(env.iter().copied())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()

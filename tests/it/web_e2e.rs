@@ -105,6 +105,18 @@ async fn wait_images(c: &Client) -> i64 {
     }
 }
 
+/// Print the page to PDF through WebDriver (`/session/{id}/print`) on `size` paper, into
+/// `target/e2e-screenshots/{name}.pdf`.
+async fn print_pdf(c: &Client, size: fantoccini::wd::PrintSize, name: &str) {
+    let config = fantoccini::wd::PrintConfiguration::builder()
+        .size(size)
+        .build()
+        .expect("a print configuration");
+    let pdf = c.print(config).await.expect("print the page to PDF");
+    assert!(pdf.starts_with(b"%PDF"), "{name}: a PDF");
+    std::fs::write(screenshots_dir().join(format!("{name}.pdf")), &pdf).expect("write the PDF");
+}
+
 async fn fill(c: &Client, id: &str, text: &str) {
     let e = c
         .find(Locator::Id(id))
@@ -163,7 +175,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         return;
     }
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let server = Server::start(&dir.path().join("e2e.db"), 2);
+    let server = Server::start_with_env(
+        &dir.path().join("e2e.db"),
+        2,
+        &[("HORSEBACK_CENTRE_NAME", "Riding for All, Leeds")],
+    );
     let base = format!("http://{}", server.addr);
     let trial_file = dir.path().join("walk.csv");
     let mut p = horseback::synth::SynthParams::new(31, "Thoroughbred", 535.0);
@@ -395,6 +411,119 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     click_through(&c, top).await;
     assert_eq!(path(&c).await, horse_path);
 
+    // 6b. A second horse, so that there is something to compare (a breed template from
+    // Stella's trial once the recompute ran).
+    c.goto(&format!("{base}/horses/new")).await.expect("the horse form");
+    fill(&c, "name", "Luna").await;
+    fill(&c, "breed", "Thoroughbred").await;
+    fill(&c, "mass_kg", "498").await;
+    click_through(&c, c.find(Locator::Css("form.form button[type=submit]")).await.expect("save")).await;
+    let luna_path = path(&c).await;
+    assert!(luna_path.starts_with("/horses/") && luna_path != horse_path, "{luna_path}");
+
+    // 6c. A rider, the match for them, saved, and a session on the best horse.
+    c.goto(&format!("{base}/riders/new")).await.expect("the rider form");
+    fill(&c, "name", "R. K.").await;
+    fill(&c, "mass_kg", "45").await;
+    let sound = c.find(Locator::Id("require_sound")).await.expect("the soundness rule");
+    if sound.is_selected().await.expect("checked?") {
+        sound.click().await.expect("untick");
+    }
+    click_through(&c, c.find(Locator::Css("form.form button[type=submit]")).await.expect("save the rider")).await;
+    let rider_path = path(&c).await;
+    assert!(rider_path.starts_with("/riders/") && rider_path.len() > 20, "{rider_path}");
+    shot(&c, "rider").await;
+    click_through(&c, c.find(Locator::LinkText("Find horses for this rider")).await.expect("the match link")).await;
+    assert!(path(&c).await.ends_with("/match"));
+    c.find(Locator::Css("ol.matches > li h3 a")).await.expect("a ranked horse for the rider");
+    click_through(
+        &c,
+        c.find(Locator::Css("form[action$='/matches'] button[type=submit]")).await.expect("Save this match"),
+    )
+    .await;
+    let saved_path = path(&c).await;
+    assert!(saved_path.contains("/matches/"), "after saving: {saved_path}");
+    let notice = c.find(Locator::Css(".notice")).await.expect("the saved notice").text().await.expect("text");
+    assert!(notice.contains("Saved on") && notice.contains("model version"), "{notice}");
+    wait_images(&c).await;
+    shot(&c, "saved-match").await;
+    print_pdf(&c, fantoccini::wd::PrintSize::US_LETTER, "saved-match-letter").await;
+    c.goto(&format!("{base}{rider_path}")).await.expect("the rider");
+    c.execute(
+        "const s = document.getElementById('horse_id'); \
+         for (const o of s.options) { if (o.text.includes('Stella')) { s.value = o.value; } }",
+        vec![],
+    )
+    .await
+    .expect("choose Stella");
+    fill(&c, "minutes", "30").await;
+    c.find(Locator::Id("outcome")).await.expect("outcome").select_by_value("4").await.expect("went well");
+    fill(&c, "note", "settled").await;
+    click_through(
+        &c,
+        c.find(Locator::Css("form[action$='/sessions'] button[type=submit]")).await.expect("record"),
+    )
+    .await;
+    let rider_page = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    assert!(rider_page.contains("settled") && rider_page.contains("went well"), "{rider_page}");
+    shot(&c, "rider-session").await;
+
+    // 6d. Compare: tick both horses on the list, then "Compare selected".
+    let start = Instant::now();
+    loop {
+        c.goto(&format!("{base}{luna_path}")).await.expect("Luna");
+        if c.find(Locator::Css("figure.plot img[src*='/prediction/']")).await.is_ok() {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no prediction for Luna after 60 s");
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    c.goto(&format!("{base}/horses")).await.expect("horses");
+    for b in c.find_all(Locator::Css("input[type=checkbox][name=horses]")).await.expect("checkboxes") {
+        b.click().await.expect("tick");
+    }
+    click_through(
+        &c,
+        c.find(Locator::Css("form[action='/compare'] button[type=submit]")).await.expect("Compare selected"),
+    )
+    .await;
+    assert_eq!(path(&c).await, "/compare");
+    let compared = c.find(Locator::Css("table.compare")).await.expect("the table").text().await.expect("text");
+    assert!(compared.contains("Stella") && compared.contains("Luna"), "{compared}");
+    assert_eq!(wait_images(&c).await, 1, "the compared plot loaded");
+    shot(&c, "compare").await;
+    scroll_to(&c, "#figures-h").await;
+    shot(&c, "compare-table").await;
+    fill(&c, "rider_mass_kg", "45").await;
+    click_through(&c, c.find(Locator::Css("form.filters button[type=submit]")).await.expect("Show")).await;
+    assert!(c.current_url().await.expect("url").as_str().contains("rider_mass_kg=45"));
+    wait_images(&c).await;
+    shot(&c, "compare-rider").await;
+    let compare_url = c.current_url().await.expect("url").to_string();
+
+    // 6e. The horse page as a printed document (A4), with its history and the riders' outcome.
+    c.goto(&format!("{base}{horse_path}")).await.expect("the horse");
+    let main = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    assert!(main.contains("Ridden by 1 rider in 1 session."), "{main}");
+    assert!(wait_images(&c).await >= 2, "the prediction and the history plots loaded");
+    scroll_to(&c, "#history-h").await;
+    shot(&c, "horse-history").await;
+    print_pdf(&c, fantoccini::wd::PrintSize::A4, "horse-a4").await;
+    // What print hides and shows, as the print stylesheet says.
+    let printed = c
+        .execute(
+            "const q = s => document.querySelector(s); \
+             const shown = e => e && getComputedStyle(e).display !== 'none'; \
+             return [shown(q('header.site')), shown(q('.print-header')), q('.print-header').innerText];",
+            vec![],
+        )
+        .await
+        .expect("read the screen styles");
+    assert_eq!(printed[0], true, "on screen the navigation shows");
+    assert_eq!(printed[1], false, "on screen the print header does not");
+    let header_text = printed[2].as_str().unwrap_or_default();
+    assert!(header_text.contains("Horse profile: Stella") && header_text.contains("Riding for All, Leeds"), "{header_text}");
+
     // 7. The lists, and the 360 px layout.
     c.goto(&format!("{base}/horses")).await.expect("horses");
     shot(&c, "horses").await;
@@ -431,6 +560,9 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         ("/help", "help-390"),
         ("/no/such/page", "not-found-390"),
         ("/breeds", "breeds-390"),
+        (rider_path.as_str(), "rider-390"),
+        (saved_path.as_str(), "saved-match-390"),
+        (compare_url.trim_start_matches(&base), "compare-390"),
     ] {
         c.goto(&format!("{base}{page}")).await.expect("open");
         wait_images(&c).await;

@@ -120,7 +120,7 @@ async fn printed_pages_say_what_they_are_for_which_centre_when_and_by_which_mode
     // The stylesheet hides the chrome in print and keeps tables and plots whole.
     let css = app.get("/static/style.css").await.text();
     let print = &css[css.find("@media print").expect("a print stylesheet")..];
-    for rule in ["header.site", "footer.site", "form", "button", ".print-header { display: block", "break-inside: avoid", "max-width: 16cm"] {
+    for rule in ["header.site", "footer.site", "form", "button", ".print-header { display: block", "break-inside: avoid", "max-width: 13cm"] {
         assert!(print.contains(rule), "the print stylesheet lacks {rule:?}");
     }
     assert!(css.contains("@page { size: auto;"), "A4 and Letter alike");
