@@ -1144,9 +1144,16 @@ fn the_first_start_prints_an_admin_token_once_on_stderr_and_no_secret_or_rider_d
             "the admin token is on a line that is not the console message: {l}"
         );
     }
+    // Without each line's own clock readings (its timestamp, `elapsed=`, `latency=`): a
+    // time such as `09:53:51.737959Z` holds `1.737`, the rider's height, by chance.
+    let timing = |w: &&str| {
+        let clock = w.starts_with(|c: char| c.is_ascii_digit()) && w.contains('T') && w.ends_with('Z');
+        clock || ["elapsed", "latency", "time.busy", "time.idle"].iter().any(|k| w.starts_with(k))
+    };
     let logs: String = stderr
         .lines()
         .filter(|l| !l.contains(&admin))
+        .map(|l| l.split(' ').filter(|w| !timing(w)).collect::<Vec<_>>().join(" "))
         .collect::<Vec<_>>()
         .join("\n");
     for (what, secret) in [
