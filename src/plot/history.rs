@@ -101,7 +101,7 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
             unit_hint: "",
             points: dlf,
             join: Join::None,
-            reference: Some((1.0, "1: the load's own weight".into())),
+            reference: Some((1.0, "1: a peak no higher than the weight carried".into())),
             empty: "No processed trial yet",
             style: 1,
         },
