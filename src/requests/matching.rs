@@ -26,9 +26,11 @@ pub const DEFAULT_MAX_LOAD_RATIO: f64 = 0.20;
 pub const DEFAULT_LIMIT: usize = 50;
 pub const MAX_LIMIT: usize = 500;
 /// Default and largest number of excluded horses listed with their reasons (all are
-/// counted).
+/// counted, per rule). The cap keeps an answer bounded whatever the herd: 500 listed
+/// exclusions are about 100 KB of JSON, where a 10,000-horse herd's 8,500 were 1.65 MB
+/// (docs/PERFORMANCE.md). The same bound as `limit`.
 pub const DEFAULT_EXCLUDED_LIMIT: usize = 50;
-pub const MAX_EXCLUDED_LIMIT: usize = 10_000;
+pub const MAX_EXCLUDED_LIMIT: usize = 500;
 
 /// The rider.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -114,9 +116,10 @@ pub struct MatchRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 1, maximum = 500)]
     pub limit: Option<usize>,
-    /// Excluded horses listed with their reasons, 0..=10,000; default 50. All are counted.
+    /// Excluded horses listed with their reasons, 0..=500; default 50. All are counted
+    /// per rule in `excluded.by_reason`, whatever this limit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(maximum = 10000)]
+    #[schema(minimum = 0, maximum = 500)]
     pub excluded_limit: Option<usize>,
 }
 
@@ -293,7 +296,7 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     if excluded_limit > MAX_EXCLUDED_LIMIT {
         problems.push(problem(
             "excluded_limit",
-            format!("must be between 0 and {MAX_EXCLUDED_LIMIT}, is {excluded_limit}"),
+            format!("must be between 0 and {MAX_EXCLUDED_LIMIT}, is {excluded_limit}: every excluded horse is counted per rule in `excluded.by_reason` anyway; ask for at most {MAX_EXCLUDED_LIMIT} listed with their reasons"),
         ));
     }
     let limit = req.limit.unwrap_or(DEFAULT_LIMIT);

@@ -372,14 +372,7 @@ pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_ma
         .excluded
         .by_reason
         .iter()
-        .map(|c| {
-            format!(
-                "{}: {} {}",
-                view::criterion_words(c.criterion),
-                c.count,
-                if c.count == 1 { "horse" } else { "horses" }
-            )
-        })
+        .map(|c| super::words::excluded_count(c.criterion, c.count))
         .collect();
     page.excluded = r
         .excluded

@@ -31,6 +31,30 @@ pub fn thousands(number: &str) -> String {
     }
 }
 
+/// How many excluded horses break one rule, as a sentence for a therapist: "8,523 horses
+/// are too light for this rider …" (no rule names from the API).
+pub fn excluded_count(criterion: crate::model::matching::Criterion, count: usize) -> String {
+    use crate::model::matching::Criterion::*;
+    let one = count == 1;
+    let (is, has) = if one { ("is", "has") } else { ("are", "have") };
+    let what = match criterion {
+        Prediction => format!("{has} nothing predicted yet: no trial of them or of their breed"),
+        LoadRatio => format!("{is} too light for this rider: the rider would weigh more than the share of the horse's own weight allowed"),
+        Breed => format!("{is} not of a breed asked for"),
+        Source => format!("{has} a prediction that does not come from the kind of data asked for"),
+        Soundness => format!("{is} not known to be sound: uneven between left and right, or not yet recorded on both sides"),
+        HorseHeightM => format!("{is} outside the height asked for"),
+        Demo => format!("{is} made-up demo horses, left out as asked"),
+        soft => format!(
+            "{} the target for {}",
+            if one { "misses" } else { "miss" },
+            super::view::criterion_words(soft).to_lowercase()
+        ),
+    };
+    let n = thousands(&count.to_string());
+    format!("{n} {} {what}", if one { "horse" } else { "horses" })
+}
+
 /// `(low, high]`-style interval at the start of `s`: (open low, low, high, open high,
 /// bytes used).
 fn interval(s: &str) -> Option<(bool, &str, &str, bool, usize)> {
@@ -197,6 +221,20 @@ mod tests {
         assert_eq!(plain("a lone ` stays"), "a lone ` stays");
         assert_eq!(field_words("speed_m_s"), "speed");
         assert_eq!(field_words("grf_threshold_n"), "grf threshold");
+    }
+
+    #[test]
+    fn excluded_counts_are_sentences_that_agree_with_their_number() {
+        use crate::model::matching::Criterion;
+        assert_eq!(
+            excluded_count(Criterion::HorseHeightM, 1),
+            "1 horse is outside the height asked for"
+        );
+        assert_eq!(
+            excluded_count(Criterion::Prediction, 8523),
+            "8,523 horses have nothing predicted yet: no trial of them or of their breed"
+        );
+        assert!(excluded_count(Criterion::LoadRatio, 2).starts_with("2 horses are too light"));
     }
 
     #[test]

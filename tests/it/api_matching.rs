@@ -276,7 +276,7 @@ async fn the_excluded_horses_are_all_counted_and_the_first_excluded_limit_listed
     assert_eq!(r["excluded"]["horses"], json!([]));
     assert_eq!(r["excluded"]["total"].as_u64().unwrap(), total);
     let p = app
-        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 60}, "excluded_limit": 10001}))
+        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 60}, "excluded_limit": 501}))
         .await
         .problem(422);
     assert!(p["errors"].to_string().contains("excluded_limit"), "{p}");

@@ -692,3 +692,45 @@ async fn viewers_get_no_rider_data_editors_do_and_only_admins_delete() {
         "an admin deletes"
     );
 }
+
+/// `excluded_limit` is capped at 500 since issue 16; a match saved with a larger one
+/// before (stored as it was) still reads on the API, the page and the download.
+#[tokio::test]
+async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
+    let app = TestApp::demo().await;
+    let id = rider(&app, &rk()).await;
+    app.post_json(
+        "/api/v1/matches",
+        &json!({"rider": {"mass_kg": 100}, "excluded_limit": 501}),
+    )
+    .await
+    .problem(422);
+    let ran = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 100}, "excluded_limit": 500}),
+        )
+        .await;
+    assert_eq!(ran.status, 200, "{}", ran.text());
+    let mut answer = ran.json();
+    assert!(answer["excluded"]["total"].as_u64().unwrap_or(0) > 0, "{answer}");
+    answer["excluded"]["limit"] = json!(5000);
+    let (request, answer) = (
+        r#"{"rider": {"mass_kg": 100}, "excluded_limit": 5000}"#,
+        answer.to_string(),
+    );
+    let saved = horseback::db::saved_matches::insert(&app.state.db, &id, request, &answer, "2")
+        .await
+        .expect("insert")
+        .expect("the rider exists");
+    let location = format!("/api/v1/riders/{id}/matches/{}", saved.id);
+    let read = app.get(&location).await;
+    assert_eq!(read.status, 200, "{}", read.text());
+    assert_eq!(read.json()["answer"].to_string(), answer, "read back as stored");
+    assert_eq!(read.json()["request"]["excluded_limit"], 5000);
+    let page = app.get(&format!("/riders/{id}/matches/{}", saved.id)).await;
+    assert_eq!(page.status, 200, "{}", page.text());
+    assert!(page.text().contains("Excluded horses ("), "{}", page.text());
+    let csv = app.get(&format!("{location}/ranking.csv")).await;
+    assert_eq!(csv.status, 200, "{}", csv.text());
+}

@@ -308,7 +308,7 @@ fn invalid_requests_name_their_fields() {
             ..Needs::default()
         },
         limit: Some(501),
-        excluded_limit: Some(10_001),
+        excluded_limit: Some(501),
     };
     let err = run_match(&bad, &[]).unwrap_err();
     let fields: BTreeSet<String> = err

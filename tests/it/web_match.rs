@@ -75,7 +75,7 @@ async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
         "href=\"/help#bands\"",
         "No therapy targets given",
         "Excluded horses (1)",
-        "Soundness: 1 horse",
+        "1 horse is not known to be sound",
     ] {
         assert!(html.contains(needle), "lacks {needle:?}:\n{html}");
     }
@@ -139,11 +139,33 @@ async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps
 async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
     let app = TestApp::demo().await;
     let html = page(&app.get("/match?form=match&rider_mass_kg=45&exclude_demo=on").await, 200);
-    assert!(html.contains("Demo horse: 7 horses"), "{html}");
+    assert!(html.contains("7 horses are made-up demo horses, left out as asked"), "{html}");
     assert!(html.contains("too few to say which are gentle"), "{html}");
     let bad = page(&app.get("/match?rider_mass_kg=400").await, 422);
     assert!(bad.contains("at most 250 kg"), "{bad}");
     assert_plain(&bad);
+}
+
+/// The answer is bounded (issue 16): the page lists the API's default 50 excluded horses,
+/// counts all of them per rule in words, and says that the list is the first part.
+#[tokio::test]
+async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_all() {
+    let app = TestApp::demo().await;
+    // A breed nobody has recorded: no prediction, so each is excluded for that.
+    for i in 0..55 {
+        app.horse(&format!("Shire {i:02}"), "Shire", 800.0).await;
+    }
+    let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
+    for needle in [
+        "Excluded horses (56)",
+        "55 horses have nothing predicted yet",
+        "The first 50 of 56 are listed.",
+    ] {
+        assert!(html.contains(needle), "lacks {needle:?}:\n{html}");
+    }
+    let excluded = html.split("id=\"excluded-h\"").nth(1).expect("the excluded section");
+    assert_eq!(excluded.matches("<li><a href=\"/horses/").count(), 50, "{excluded}");
+    assert_plain(&html);
 }
 
 #[tokio::test]
