@@ -138,6 +138,9 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
             r.entry("500".into()).or_insert_with(|| {
                 problem("An internal error (logged with the request id; the cause is not sent)")
             });
+            r.entry("431".into()).or_insert_with(|| {
+                problem("The request's header fields are over 32 KiB in total")
+            });
             r.entry("503".into()).or_insert_with(|| {
                 problem("The request timed out, or the database was busy: retry")
             });
@@ -169,6 +172,8 @@ pub fn app(state: AppState) -> Router {
             ServiceBuilder::new()
                 .layer(SetSensitiveRequestHeadersLayer::new([header::AUTHORIZATION, header::COOKIE]))
                 .layer(SetSensitiveResponseHeadersLayer::new([header::SET_COOKIE]))
+                // Before the request id is added: the limit is on what the client sent.
+                .layer(axum::middleware::from_fn(layers::header_limit))
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
                 .layer(
                     TraceLayer::new_for_http()

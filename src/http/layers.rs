@@ -31,6 +31,36 @@ pub async fn track_metrics(State(state): State<AppState>, req: Request, next: Ne
     response
 }
 
+/// The total size of a request's header fields as sent: name, `": "`, value, CRLF each.
+pub fn header_bytes(headers: &axum::http::HeaderMap) -> usize {
+    headers
+        .iter()
+        .map(|(name, value)| name.as_str().len() + value.len() + 4)
+        .sum()
+}
+
+/// Answer 431 when the request's header fields are over [`super::HEADER_LIMIT_BYTES`] in
+/// total, before anything reads them (the authentication layer looks tokens up) and
+/// before the request id is added (the limit is on what the client sent), so the answer is
+/// logged here, without the request's span.
+pub async fn header_limit(req: Request, next: Next) -> Response {
+    let size = header_bytes(req.headers());
+    if size > super::HEADER_LIMIT_BYTES {
+        tracing::info!(method = %req.method(), path = %req.uri().path(), header_bytes = size, status = 431, "request headers too large");
+        return super::ApiError::new(
+            StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
+            "headers-too-large",
+            format!(
+                "the request's header fields are {size} bytes in total; this server takes at most {} bytes ({} KiB): send fewer or shorter headers (a large Cookie header, perhaps: clear this site's cookies)",
+                super::HEADER_LIMIT_BYTES,
+                super::HEADER_LIMIT_BYTES >> 10
+            ),
+        )
+        .into_response();
+    }
+    next.run(req).await
+}
+
 /// Make every error answer problem+json (RFC 9457), including those made by layers and the
 /// router (413 from the body limit, 404, 405, a timeout); log the cause of a 5xx once.
 pub async fn problem_json(req: Request, next: Next) -> Response {
@@ -107,6 +137,16 @@ pub fn panic_response(panic: Box<dyn std::any::Any + Send + 'static>) -> Respons
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn header_bytes_count_each_field_as_it_is_sent() {
+        let mut h = axum::http::HeaderMap::new();
+        assert_eq!(header_bytes(&h), 0);
+        // "host: a\r\n" is 9 bytes; "x-a: bc\r\n" is 9.
+        h.insert("host", axum::http::HeaderValue::from_static("a"));
+        h.append("x-a", axum::http::HeaderValue::from_static("bc"));
+        assert_eq!(header_bytes(&h), 9 + 9);
+    }
 
     #[test]
     fn a_panic_is_a_500_problem_whose_message_is_logged_not_sent() {

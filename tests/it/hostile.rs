@@ -458,6 +458,9 @@ fn check_problem(case: &Case, status: u16, content_type: Option<&str>, body: &[u
 
 /// A checksum of every row of every table (sqlx's migration table excepted), with the row
 /// counts: any write shows.
+/// Columns [`db_checksum`] leaves out.
+const BOOKKEEPING: [(&str, &str); 2] = [("tokens", "last_used_at"), ("sessions", "expires_at")];
+
 async fn db_checksum(pool: &SqlitePool) -> (BTreeMap<String, i64>, String) {
     let tables: Vec<String> = sqlx::query_scalar(
         "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' AND name NOT LIKE '_sqlx%' ORDER BY name",
@@ -474,6 +477,9 @@ async fn db_checksum(pool: &SqlitePool) -> (BTreeMap<String, i64>, String) {
             .expect("table info")
             .iter()
             .map(|r| r.get::<String, _>("name"))
+            // Access bookkeeping, written at most once a minute by any authenticated
+            // request (auth::tokens::LAST_USED_EVERY), not data an upload could change.
+            .filter(|c| !BOOKKEEPING.contains(&(t.as_str(), c.as_str())))
             .collect();
         let expr = cols
             .iter()
@@ -682,6 +688,44 @@ fn hostile_uploads_over_tcp_leave_the_real_server_up_and_its_database_unchanged(
     assert_eq!(before, after, "the server's database changed");
     let ready = server.get("/readyz");
     assert_eq!(ready.status, 200, "{}", ready.text());
+}
+
+/// Request headers over 32 KiB in total (`horseback::http::HEADER_LIMIT_BYTES`, counted
+/// as sent: name, ": ", value, CRLF) answer 431 problem+json from the real server, whether
+/// in one header or spread over many, before authentication; just under the limit passes.
+#[test]
+fn request_headers_over_32_kib_in_total_answer_431_over_tcp() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let server = Server::start(&dir.path().join("headers.db"), 1);
+    let limit = 32 * 1024;
+    // What the helper sends besides: Host, Connection, Content-Length and Authorization.
+    let auth = format!("Bearer {}", server.token);
+    let base = format!("host: {}\r\n", server.addr).len()
+        + "connection: close\r\n".len()
+        + "content-length: 0\r\n".len()
+        + format!("authorization: {auth}\r\n").len();
+    // One x-pad header making the total exactly `total` bytes.
+    let pad = |total: usize| "a".repeat(total - base - "x-pad: \r\n".len());
+    let many: Vec<(String, String)> = (0..40).map(|i| (format!("x-pad-{i:02}"), "b".repeat(1000))).collect();
+    let cases: Vec<(&str, Vec<(String, String)>, u16)> = vec![
+        ("exactly 32 KiB", vec![("x-pad".into(), pad(limit))], 200),
+        ("one byte over", vec![("x-pad".into(), pad(limit + 1))], 431),
+        ("one 200 KB header", vec![("x-pad".into(), "c".repeat(200_000))], 431),
+        ("40 headers of 1 KB", many, 431),
+    ];
+    for (what, extra, want) in cases {
+        let mut headers: Vec<(&str, &str)> = vec![("Authorization", &auth)];
+        headers.extend(extra.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+        let a = server.request_as("GET", "/api/v1/horses", None, b"", &headers);
+        assert_eq!(a.status, want, "{what}: {}", a.text());
+        if want == 431 {
+            assert_eq!(a.header("content-type"), Some("application/problem+json"), "{what}");
+            let p = a.json();
+            assert_eq!(p["type"], "urn:horseback:problem:headers-too-large", "{what}: {p}");
+            assert!(p["detail"].as_str().is_some_and(|d| d.contains("32768")), "{what}: {p}");
+        }
+    }
+    assert_eq!(server.get("/readyz").status, 200, "the server is up after the large headers");
 }
 
 #[tokio::test]
