@@ -550,20 +550,13 @@ fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<(), CliErro
                 let rows = crate::db::tokens::list(&pool).await.map_err(|e| other("reading the tokens of", &e))?;
                 let items: Vec<serde_json::Value> = rows
                     .into_iter()
-                    .map(|r| {
-                        serde_json::json!({"id": r.id, "name": r.name, "role": r.role,
-                                           "created_at": r.created_at, "revoked_at": r.revoked_at})
-                    })
+                    .map(token_json)
                     .collect();
                 write_json(out, &serde_json::json!({"items": items, "next": null}))
             }
             TokenCommand::Revoke { id_or_name, .. } => {
                 let row = tokens::revoke(&pool, &id_or_name).await.map_err(token_error)?;
-                write_json(
-                    out,
-                    &serde_json::json!({"id": row.id, "name": row.name, "role": row.role,
-                                        "created_at": row.created_at, "revoked_at": row.revoked_at}),
-                )
+                write_json(out, &token_json(row))
             }
         };
         pool.close().await;
@@ -613,4 +606,10 @@ fn write_json<T: Serialize>(out: &mut Vec<u8>, value: &T) -> Result<(), CliError
     serde_json::to_writer_pretty(&mut *out, value).map_err(|e| CliError::Other(format!("cannot encode the output: {e}")))?;
     out.push(b'\n');
     Ok(())
+}
+
+/// A token as `token list` and `token revoke` print it (never its text).
+fn token_json(r: crate::db::tokens::TokenRow) -> serde_json::Value {
+    serde_json::json!({"id": r.id, "name": r.name, "role": r.role, "created_at": r.created_at,
+                       "revoked_at": r.revoked_at, "last_used_at": r.last_used_at})
 }

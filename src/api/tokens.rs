@@ -29,6 +29,11 @@ pub struct TokenInfo {
     /// When it was revoked; null while it signs callers in.
     #[schema(format = DateTime)]
     pub revoked_at: Option<String>,
+    /// When it last signed a request in (a web session signed in with it counts), to the
+    /// minute: written at most once a minute per token, so it may be up to a minute old.
+    /// Null if it has not been used since horseback began recording it.
+    #[schema(format = DateTime)]
+    pub last_used_at: Option<String>,
 }
 
 impl TokenInfo {
@@ -41,6 +46,7 @@ impl TokenInfo {
             role,
             created_at: r.created_at,
             revoked_at: r.revoked_at,
+            last_used_at: r.last_used_at,
         })
     }
 }

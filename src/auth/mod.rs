@@ -106,6 +106,14 @@ pub const CSRF_HEADER: &str = "x-csrf-token";
 /// The session cookie's name.
 pub const SESSION_COOKIE: &str = "horseback_session";
 
+/// The `Set-Cookie` value of a session (an empty value and `Max-Age=0` clears it).
+pub fn session_cookie_header(value: &str, max_age_s: u64, secure: bool) -> String {
+    format!(
+        "{SESSION_COOKIE}={value}; Path=/; HttpOnly; SameSite=Lax; Max-Age={max_age_s}{}",
+        if secure { "; Secure" } else { "" }
+    )
+}
+
 /// A form's CSRF token did not match its session's.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("the form's security token is missing or out of date: reload the page and submit again")]
@@ -134,7 +142,8 @@ pub struct AuthConfig {
     /// Always mark the session cookie `Secure`. Without it, the cookie is `Secure` when
     /// the request came over https (`X-Forwarded-Proto: https` from a TLS proxy).
     pub secure_cookies: bool,
-    /// How long a session lasts after signing in.
+    /// How long a session lasts after its last use (sliding; see
+    /// [`tokens::LAST_USED_EVERY`] for how often the expiry is moved).
     pub session_ttl: Duration,
     /// `/metrics` without a token (for a Prometheus scraper on a private network);
     /// otherwise it needs a viewer.

@@ -14,6 +14,13 @@ pub const FIRST_ADMIN_NAME: &str = "first-start admin";
 /// The longest token name, characters.
 pub const NAME_CHARS: usize = 100;
 
+/// How often a token's `last_used_at` and a session's sliding expiry are written at most.
+/// Every request reads them; a write per request would turn every read into a write that
+/// waits for SQLite's one writer. So the stored times are exact to this much: a token's
+/// `last_used_at` may be up to a minute old, and a session lasts its TTL from its last use
+/// give or take a minute.
+pub const LAST_USED_EVERY: std::time::Duration = std::time::Duration::from_secs(60);
+
 /// What can go wrong managing tokens.
 #[derive(Debug, thiserror::Error)]
 pub enum TokenError {
@@ -105,7 +112,28 @@ pub fn role_of(row: &TokenRow) -> Option<Role> {
     row.role.parse().ok()
 }
 
-/// The caller presenting this bearer token, if it is a token not revoked.
+/// `now - LAST_USED_EVERY` and `now`, as stored.
+fn throttle_window(now: time::OffsetDateTime) -> (String, String) {
+    let every = time::Duration::try_from(LAST_USED_EVERY).expect("a minute fits");
+    (db::timestamp(now - every), db::timestamp(now))
+}
+
+/// Record a use of the token, at most once per [`LAST_USED_EVERY`] (decided from the
+/// row just read, so most requests write nothing). Best effort: a database that refuses
+/// the write (full, read-only, busy) must not refuse the read that used the token, so
+/// the failure is logged and the request goes on.
+async fn note_use(pool: &SqlitePool, row: &TokenRow, now: time::OffsetDateTime) {
+    let (since, at) = throttle_window(now);
+    if row.last_used_at.as_deref().is_some_and(|t| t >= since.as_str()) {
+        return;
+    }
+    if let Err(e) = db::tokens::touch_token(pool, &row.id, &at, &since).await {
+        tracing::warn!(token.name = %row.name, error = %e, "could not record the token's last use");
+    }
+}
+
+/// The caller presenting this bearer token, if it is a token not revoked (its use
+/// recorded, see [`note_use`]).
 pub async fn principal_for_token(
     pool: &SqlitePool,
     token: &str,
@@ -113,31 +141,71 @@ pub async fn principal_for_token(
     if !secret::looks_like_token(token) {
         return Ok(None);
     }
-    let row = db::tokens::find_active_by_hash(pool, &digest(token)).await?;
-    Ok(row.and_then(|r| {
-        role_of(&r).map(|role| Principal {
-            name: r.name,
-            role,
-            csrf: None,
-        })
+    let Some(row) = db::tokens::find_active_by_hash(pool, &digest(token)).await? else {
+        return Ok(None);
+    };
+    let Some(role) = role_of(&row) else {
+        return Ok(None);
+    };
+    note_use(pool, &row, time::OffsetDateTime::now_utc()).await;
+    Ok(Some(Principal {
+        name: row.name,
+        role,
+        csrf: None,
     }))
 }
 
+/// The caller behind a live session, and whether its expiry was moved on by this use.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SessionCaller {
+    pub principal: Principal,
+    /// The expiry slid to `ttl` from now: the cookie's `Max-Age` should be sent again.
+    pub renewed: bool,
+}
+
 /// The caller behind this session id, if the session is live and its token not revoked.
+/// Each use slides the session's expiry to `ttl` from now, at most once per
+/// [`LAST_USED_EVERY`], and counts as a use of its token. A failed slide (a database that
+/// refuses writes) leaves the old expiry and signs the caller in all the same.
 pub async fn principal_for_session(
     pool: &SqlitePool,
     session_id: &str,
-) -> Result<Option<Principal>, sqlx::Error> {
+    ttl: std::time::Duration,
+) -> Result<Option<SessionCaller>, sqlx::Error> {
     if !secret::looks_like_session_id(session_id) {
         return Ok(None);
     }
-    let row = db::tokens::find_session(pool, &digest(session_id)).await?;
-    Ok(row.and_then(|r| {
-        role_of(&r).map(|role| Principal {
-            name: r.name,
+    let id_hash = digest(session_id);
+    let Some(s) = db::tokens::find_session(pool, &id_hash).await? else {
+        return Ok(None);
+    };
+    let Some(role) = role_of(&s.token) else {
+        return Ok(None);
+    };
+    let now = time::OffsetDateTime::now_utc();
+    note_use(pool, &s.token, now).await;
+    let ttl = time::Duration::try_from(ttl).unwrap_or(time::Duration::hours(12));
+    let every = time::Duration::try_from(LAST_USED_EVERY).expect("a minute fits");
+    // Slid less than a minute ago (or signed in then): its expiry is at least ttl − 1 min away.
+    let unless_after = db::timestamp(now + ttl - every);
+    let renewed = if s.expires_at.as_str() >= unless_after.as_str() {
+        false
+    } else {
+        match db::tokens::extend_session(pool, &id_hash, &db::timestamp(now + ttl), &unless_after).await {
+            Ok(moved) => moved,
+            Err(e) => {
+                tracing::warn!(error = %e, "could not slide the session's expiry");
+                false
+            }
+        }
+    };
+    Ok(Some(SessionCaller {
+        principal: Principal {
+            name: s.token.name,
             role,
             csrf: Some(secret::csrf_for(session_id)),
-        })
+        },
+        renewed,
     }))
 }
 

@@ -15,9 +15,12 @@ pub struct TokenRow {
     pub role: String,
     pub created_at: String,
     pub revoked_at: Option<String>,
+    /// When it last signed a request in, to the minute (migration
+    /// `20261216090001_token_last_used.sql`); `None` if not used since.
+    pub last_used_at: Option<String>,
 }
 
-const COLUMNS: &str = "id, name, role, created_at, revoked_at";
+const COLUMNS: &str = "id, name, role, created_at, revoked_at, last_used_at";
 
 /// Store a new token. A name already used by a token not revoked is a unique violation
 /// (`sqlx::Error::Database` whose `is_unique_violation()` is true).
@@ -136,20 +139,69 @@ pub async fn insert_session(
     tx.commit().await
 }
 
-/// The token behind a session that has not expired and whose token is not revoked.
+/// A live session as stored: the token it was signed in with and when it expires.
+#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+pub struct SessionRow {
+    #[sqlx(flatten)]
+    pub token: TokenRow,
+    pub expires_at: String,
+}
+
+/// The session that has not expired and whose token is not revoked.
 pub async fn find_session(
     pool: &SqlitePool,
     id_hash: &str,
-) -> Result<Option<TokenRow>, sqlx::Error> {
+) -> Result<Option<SessionRow>, sqlx::Error> {
     sqlx::query_as(
-        "SELECT t.id, t.name, t.role, t.created_at, t.revoked_at FROM sessions s \
-         JOIN tokens t ON t.id = s.token_id \
+        "SELECT t.id, t.name, t.role, t.created_at, t.revoked_at, t.last_used_at, s.expires_at \
+         FROM sessions s JOIN tokens t ON t.id = s.token_id \
          WHERE s.id_hash = ? AND s.expires_at > ? AND t.revoked_at IS NULL",
     )
     .bind(id_hash)
     .bind(now())
     .fetch_optional(pool)
     .await
+}
+
+/// Record that token `id` was used at `at`, unless its stored time is at or after
+/// `unless_since` (the throttle: the caller passes `at` minus a minute). The condition
+/// is in the statement so that concurrent requests of one token write once. Returns
+/// whether the row was written.
+pub async fn touch_token(
+    pool: &SqlitePool,
+    id: &str,
+    at: &str,
+    unless_since: &str,
+) -> Result<bool, sqlx::Error> {
+    update_one(
+        pool,
+        "UPDATE tokens SET last_used_at = ?1 WHERE id = ?2 AND (last_used_at IS NULL OR last_used_at < ?3)",
+        [at, id, unless_since],
+    )
+    .await
+}
+
+/// Move a session's expiry to `expires_at` (sliding expiry), unless it is already at or
+/// after `unless_after` (the throttle, as in [`touch_token`]). Returns whether it moved.
+pub async fn extend_session(
+    pool: &SqlitePool,
+    id_hash: &str,
+    expires_at: &str,
+    unless_after: &str,
+) -> Result<bool, sqlx::Error> {
+    update_one(
+        pool,
+        "UPDATE sessions SET expires_at = ?1 WHERE id_hash = ?2 AND expires_at < ?3",
+        [expires_at, id_hash, unless_after],
+    )
+    .await
+}
+
+/// Run an `UPDATE` with three text parameters; whether it changed a row.
+async fn update_one(pool: &SqlitePool, sql: &str, params: [&str; 3]) -> Result<bool, sqlx::Error> {
+    let [a, b, c] = params;
+    let r = sqlx::query(sql).bind(a).bind(b).bind(c).execute(pool).await?;
+    Ok(r.rows_affected() > 0)
 }
 
 /// End a session (signing out). Returns whether there was one.

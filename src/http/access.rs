@@ -67,21 +67,28 @@ pub fn session_cookie(headers: &HeaderMap) -> Option<String> {
         .map(|(_, v)| v.trim().to_string())
 }
 
-async fn identify(state: &AppState, headers: &HeaderMap) -> Result<Caller, ApiError> {
+/// Who is calling, and the session id whose expiry this request slid (the answer then
+/// renews the cookie, so that the browser keeps it as long as the session lives).
+async fn identify(state: &AppState, headers: &HeaderMap) -> Result<(Caller, Option<String>), ApiError> {
     match bearer(headers) {
-        Some(Ok(token)) => Ok(match tokens::principal_for_token(&state.db, token).await? {
-            Some(p) => Caller::Known(p),
-            None => Caller::BadToken,
-        }),
-        Some(Err(())) => Ok(Caller::BadToken),
-        None => match session_cookie(headers) {
-            Some(id) => Ok(match tokens::principal_for_session(&state.db, &id).await? {
+        Some(Ok(token)) => Ok((
+            match tokens::principal_for_token(&state.db, token).await? {
                 Some(p) => Caller::Known(p),
-                // An expired or ended session: as if there were none (the browser is sent
-                // to sign in again).
-                None => Caller::Anonymous,
-            }),
-            None => Ok(Caller::Anonymous),
+                None => Caller::BadToken,
+            },
+            None,
+        )),
+        Some(Err(())) => Ok((Caller::BadToken, None)),
+        None => match session_cookie(headers) {
+            Some(id) => Ok(
+                match tokens::principal_for_session(&state.db, &id, state.auth.session_ttl).await? {
+                    Some(s) => (Caller::Known(s.principal), s.renewed.then_some(id)),
+                    // An expired or ended session: as if there were none (the browser is
+                    // sent to sign in again).
+                    None => (Caller::Anonymous, None),
+                },
+            ),
+            None => Ok((Caller::Anonymous, None)),
         },
     }
 }
@@ -286,10 +293,14 @@ pub async fn authenticate(State(state): State<AppState>, mut req: Request, next:
         .get::<MatchedPath>()
         .map(|m| m.as_str().to_string());
     let access = required(req.method(), route.as_deref(), &state.auth);
-    let caller = match identify(&state, req.headers()).await {
+    let (caller, renewed) = match identify(&state, req.headers()).await {
         Ok(c) => c,
         Err(e) => return e.into_response(),
     };
+    let renew = renewed.map(|id| {
+        let secure = wants_secure(&state.auth, req.headers());
+        crate::auth::session_cookie_header(&id, state.auth.session_ttl.as_secs(), secure)
+    });
     let principal = match (access, caller) {
         (Access::Public, Caller::Known(p)) => Some(p),
         (Access::Public, _) => None,
@@ -316,7 +327,26 @@ pub async fn authenticate(State(state): State<AppState>, mut req: Request, next:
         tracing::debug!(principal = %p.name, role = %p.role, "authenticated");
         req.extensions_mut().insert(p);
     }
-    next.run(req).await
+    let mut response = next.run(req).await;
+    // Unless the answer sets the cookie itself (signing out clears it).
+    if let Some(cookie) = renew {
+        if !response.headers().contains_key(header::SET_COOKIE) {
+            if let Ok(v) = HeaderValue::from_str(&cookie) {
+                response.headers_mut().insert(header::SET_COOKIE, v);
+            }
+        }
+    }
+    response
+}
+
+/// Whether the session cookie must be `Secure`: always with `--secure-cookies`, else
+/// when the request came over https (a TLS proxy's `X-Forwarded-Proto: https`).
+pub fn wants_secure(auth: &crate::auth::AuthConfig, headers: &HeaderMap) -> bool {
+    auth.secure_cookies
+        || headers
+            .get("x-forwarded-proto")
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|v| v.trim().eq_ignore_ascii_case("https"))
 }
 
 #[cfg(test)]

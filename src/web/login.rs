@@ -14,7 +14,7 @@ use serde::Deserialize;
 use super::render;
 use super::view::Chrome;
 use crate::app::AppState;
-use crate::auth::{tokens, Principal, CSRF_FIELD, SESSION_COOKIE};
+use crate::auth::{tokens, Principal, CSRF_FIELD};
 use crate::http::access::session_cookie;
 use crate::http::ApiError;
 
@@ -115,20 +115,10 @@ struct LoginForm {
 }
 
 fn wants_secure(state: &AppState, headers: &HeaderMap) -> bool {
-    state.auth.secure_cookies
-        || headers
-            .get("x-forwarded-proto")
-            .and_then(|v| v.to_str().ok())
-            .is_some_and(|v| v.trim().eq_ignore_ascii_case("https"))
+    crate::http::access::wants_secure(&state.auth, headers)
 }
 
-/// The `Set-Cookie` value of a session (an empty value and `Max-Age=0` clears it).
-pub fn session_cookie_header(value: &str, max_age_s: u64, secure: bool) -> String {
-    format!(
-        "{SESSION_COOKIE}={value}; Path=/; HttpOnly; SameSite=Lax; Max-Age={max_age_s}{}",
-        if secure { "; Secure" } else { "" }
-    )
-}
+pub use crate::auth::session_cookie_header;
 
 async fn login(
     State(state): State<AppState>,

@@ -336,7 +336,8 @@ impl TestApp {
             ("trials.rows", "SELECT coalesce(group_concat(id || status || updated_at, ','), '') FROM (SELECT * FROM trials ORDER BY id)"),
             ("jobs.rows", "SELECT coalesce(group_concat(id || status, ','), '') FROM (SELECT * FROM jobs ORDER BY id)"),
             ("tokens.rows", "SELECT coalesce(group_concat(id || name || role || coalesce(revoked_at, '-'), ','), '') FROM (SELECT * FROM tokens ORDER BY id)"),
-            ("sessions.rows", "SELECT coalesce(group_concat(id_hash || expires_at, ','), '') FROM (SELECT * FROM sessions ORDER BY id_hash)"),
+            // Not expires_at: any use of a session may slide it (at most once a minute).
+            ("sessions.rows", "SELECT coalesce(group_concat(id_hash, ','), '') FROM (SELECT * FROM sessions ORDER BY id_hash)"),
         ] {
             let v: String = sqlx::query_scalar(sql).fetch_one(db).await.expect("digest rows");
             out.push((name.to_string(), v));

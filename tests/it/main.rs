@@ -34,6 +34,7 @@ mod web_match;
 mod web_riders;
 mod web_e2e;
 mod auth_matrix;
+mod auth_usage;
 mod layers;
 mod records;
 mod schema_constraints;
