@@ -4,7 +4,10 @@
 //!
 //! The disk is "full" through `PRAGMA max_page_count` (SQLite answers `SQLITE_FULL` when a
 //! write needs a page past it) and read-only through `PRAGMA query_only` (`SQLITE_READONLY`),
-//! both set on every connection of the service's pool.
+//! both set on every connection of the service's pool. A disk that fails to write
+//! (`SQLITE_IOERR`) is a real server whose file size limit makes the write fail with
+//! `EFBIG`; a database that cannot be opened (`SQLITE_CANTOPEN`) is a pool whose file's
+//! directory is gone (an unmounted volume).
 
 use std::time::Duration;
 
@@ -201,6 +204,108 @@ async fn a_read_only_database_refuses_writes_with_503_and_keeps_reads() {
     on_every_connection(&db, "PRAGMA query_only = OFF").await;
     let a = upload(&app, &horse, 904).await;
     assert_eq!(a.status.as_u16(), 202, "writable again: {}", a.text());
+}
+
+#[test]
+fn a_disk_that_fails_to_write_answers_503_with_retry_after_and_keeps_reads() {
+    use super::service_helpers::{create_token, Server};
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    let db = dir.path().join("ioerr.db");
+    // Made and migrated first, so that the limit can be set just past what it holds.
+    create_token(&db, "viewer", "sizing");
+    let size = |suffix: &str| {
+        std::fs::metadata(dir.path().join(format!("ioerr.db{suffix}"))).map_or(0, |m| m.len())
+    };
+    let csv = synth_csv(905, "Quarter Horse", 500.0);
+    // Room for a horse and a few trials (each stored raw, then with its result).
+    let limit = size("") + size("-wal") + 4 * csv.len() as u64;
+    let server = Server::start_with_file_limit(&db, 1, limit);
+    let horse = server.create_horse("Failing disk", "Quarter Horse", 500.0);
+    let path = format!("/api/v1/horses/{horse}/trials");
+    let mut refused = None;
+    for i in 0..40 {
+        let body = format!("# upload {i}\n{csv}");
+        let a = server.request("POST", &path, Some("text/csv"), body.as_bytes());
+        match a.status {
+            202 => continue,
+            503 => {
+                refused = Some(a);
+                break;
+            }
+            s => panic!("upload {i}: {s} {}", a.text()),
+        }
+    }
+    let a = refused.expect("40 uploads past the file size limit were all accepted");
+    assert_eq!(a.header("retry-after"), Some("60"), "{:?}", a.headers);
+    assert_eq!(
+        a.header("content-type"),
+        Some("application/problem+json"),
+        "{}",
+        a.text()
+    );
+    let p = a.json();
+    assert_eq!(p["type"], "urn:horseback:problem:unavailable", "{p}");
+    let detail = p["detail"].as_str().expect("detail");
+    assert!(
+        detail.contains("failed to read or write") && detail.contains("nothing was stored"),
+        "not the disk-failure answer (SQLITE_IOERR): {p}"
+    );
+    for read in [format!("/api/v1/horses/{horse}"), "/healthz".to_string()] {
+        let r = server.get(&read);
+        assert_eq!(r.status, 200, "GET {read} after the failed write: {}", r.text());
+    }
+}
+
+#[tokio::test]
+async fn a_database_that_cannot_be_opened_answers_503_with_retry_after() {
+    use horseback::app::{ApiConfig, AppState};
+    use horseback::auth::AuthConfig;
+    use horseback::jobs::Queue;
+    use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
+
+    let app = TestApp::new().await;
+    // The database's directory is gone (an unmounted volume): every new connection fails.
+    let gone = app.dir.path().join("unmounted").join("horseback.db");
+    let options: SqliteConnectOptions = format!("sqlite://{}", gone.display())
+        .parse()
+        .expect("url");
+    let pool = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_lazy_with(options.create_if_missing(true));
+    let e = sqlx::query("SELECT 1").execute(&pool).await.expect_err("no directory");
+    let code = e.as_database_error().and_then(|d| d.code()).map(|c| c.to_string());
+    assert_eq!(code.as_deref(), Some("14"), "SQLITE_CANTOPEN expected: {e:?}");
+    for auth in [AuthConfig::default(), AuthConfig { enabled: false, ..AuthConfig::default() }] {
+        let state = AppState::with_auth(
+            pool.clone(),
+            Queue::new(QueueConfig::default()),
+            ApiConfig::default(),
+            auth.clone(),
+        );
+        let broken = TestApp {
+            router: horseback::router::app(state.clone()),
+            state,
+            dir: tempfile::tempdir().expect("temp dir"),
+            admin_token: app.admin_token.clone(),
+        };
+        // With authentication on, the token's lookup meets the error; off, the handler's
+        // read and write do.
+        let what = if auth.enabled { "the token's lookup" } else { "a handler" };
+        for a in [
+            broken.get("/api/v1/horses").await,
+            broken
+                .post_json(
+                    "/api/v1/horses",
+                    &json!({"name": "New", "breed": "Arabian", "mass_kg": 450}),
+                )
+                .await,
+        ] {
+            assert_unavailable(&a, what);
+            assert_eq!(a.header("retry-after"), Some("60"), "{what}");
+            assert!(a.json()["detail"].as_str().unwrap_or("").contains("cannot be opened"), "{what}: {}", a.text());
+        }
+    }
 }
 
 /// The CI-sized crash test (`scripts/crash_test.sh` runs 200 trials and 10 kills): 20

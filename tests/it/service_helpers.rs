@@ -82,9 +82,34 @@ impl Server {
     /// Start the binary on `db` (a file path), without the demo set, and wait for the
     /// line that names the bound address (at most 60 s).
     pub fn start(db: &Path, workers: usize) -> Server {
+        Server::launch(db, workers, None)
+    }
+
+    /// [`Server::start`], with every file the server writes limited to `max_file_bytes`
+    /// (`RLIMIT_FSIZE`, through util-linux's `prlimit`) and `SIGXFSZ` ignored, so that a
+    /// write past the limit fails with `EFBIG`, which SQLite reports as `SQLITE_IOERR`:
+    /// a disk that fails to write. Its stderr is dropped (a log file past the limit would
+    /// fail the same way).
+    pub fn start_with_file_limit(db: &Path, workers: usize, max_file_bytes: u64) -> Server {
+        Server::launch(db, workers, Some(max_file_bytes))
+    }
+
+    fn launch(db: &Path, workers: usize, max_file_bytes: Option<u64>) -> Server {
         let token = create_token(db, "admin", &format!("test admin {}", uuid::Uuid::new_v4()));
         let url = format!("sqlite://{}", db.display());
-        let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
+        let bin = env!("CARGO_BIN_EXE_horseback");
+        let mut command = match max_file_bytes {
+            None => Command::new(bin),
+            Some(limit) => {
+                // An ignored signal stays ignored across exec.
+                let mut c = Command::new("sh");
+                c.args(["-c", r#"trap '' XFSZ; exec prlimit --fsize="$0" "$@""#])
+                    .arg(limit.to_string())
+                    .arg(bin);
+                c
+            }
+        };
+        command
             .args([
                 "serve",
                 "--database-url",
@@ -97,9 +122,8 @@ impl Server {
             .arg(workers.to_string())
             .args(["--shutdown-grace-s", "10", "--log", "warn"])
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("start horseback serve");
+            .stderr(if max_file_bytes.is_some() { Stdio::null() } else { Stdio::inherit() });
+        let mut child = command.spawn().expect("start horseback serve");
         let stdout = child.stdout.take().expect("stdout");
         let (tx, rx) = mpsc::channel();
         std::thread::spawn(move || {
