@@ -1,47 +1,51 @@
 #!/usr/bin/env bash
-# Load benchmark of the service (issue 3 targets; figures go to docs/PERFORMANCE.md):
+# Load benchmark of the service (issue 3 and 16 targets; figures go to docs/PERFORMANCE.md):
 #   1. POST /api/v1/simulate and GET /api/v1/horses/{id}: requests/s and p99 with wrk;
-#   2. 1,000 trial uploads with fits: time from the first upload until all are `done`;
+#   2. N trial uploads with fits: time from the first upload until all are `done`;
 #   3. the server's peak resident memory (VmHWM) over the whole run.
+# Authentication is on, as in production: the admin token is the one a new database's
+# server prints once at its first start (or HORSEBACK_TOKEN, or `horseback token create`
+# on an existing database), and the load runs with an editor token made through
+# POST /api/v1/tokens (scripts/bench_lib.sh). Any wrk answer other than 2xx, any upload not
+# accepted, or any trial not `done` fails the run (exit 1), so that a broken benchmark
+# cannot pass unnoticed (.ci/run runs it with --tiny).
 # Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
-# python3. Usage: scripts/load.sh [--uploads N] [--duration S] [--connections "16 64"]
+# python3.
+# Usage: scripts/load.sh [--uploads N] [--duration S] [--connections "16 64"]
+#                        [--database-url URL] [--tiny] [--skip-http]
+#   --database-url  the database to serve (default: a fresh SQLite file in the work dir);
+#                   a database with tokens needs HORSEBACK_TOKEN (an admin's) or shell access
+#   --tiny          a few seconds: 5 uploads, 1 s per wrk run at 4 connections (CI)
+#   --skip-http     only the uploads
+# HORSEBACK_BIN=path uses that binary instead of building the release one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/bench_lib.sh
 
 UPLOADS=1000
 DURATION=20
 CONNECTIONS="16 64"
+DATABASE_URL=""
+SKIP_HTTP=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --uploads) UPLOADS=$2; shift 2 ;;
     --duration) DURATION=$2; shift 2 ;;
     --connections) CONNECTIONS=$2; shift 2 ;;
+    --database-url) DATABASE_URL=$2; shift 2 ;;
+    --tiny) UPLOADS=5; DURATION=1; CONNECTIONS=4; shift ;;
+    --skip-http) SKIP_HTTP=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 
 command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk" >&2; exit 2; }
-cargo build --release --quiet
-BIN=target/release/horseback
-WORK=$(mktemp -d /tmp/horseback-load.XXXXXX)
-PORT=${PORT:-18080}
-BASE="http://127.0.0.1:$PORT/api/v1"
-echo "work dir $WORK"
+bench_binary
+PORT=${PORT:-}
+SERVE_ARGS=(--no-demo)
+bench_up load editor
 
-"$BIN" serve --database-url "sqlite://$WORK/load.db" --bind "127.0.0.1:$PORT" --no-demo >"$WORK/server.log" 2>&1 &
-SERVER=$!
-trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
-
-for _ in $(seq 1 100); do
-  curl -fsS "http://127.0.0.1:$PORT/readyz" >/dev/null 2>&1 && break
-  sleep 0.1
-done
-curl -fsS "http://127.0.0.1:$PORT/readyz" >/dev/null
-
-# Memory sampler: the peak resident set of the server process, every 0.2 s.
-( while kill -0 $SERVER 2>/dev/null; do grep -E 'VmRSS|VmHWM' /proc/$SERVER/status | tr '\n' ' '; echo; sleep 0.2; done ) >"$WORK/memory.log" 2>/dev/null &
-
-HORSE=$(curl -fsS -X POST "$BASE/horses" -H 'content-type: application/json' \
+HORSE=$(curl -fsS "${AUTH[@]}" -X POST "$BASE/horses" -H 'content-type: application/json' \
   -d '{"name":"Load test horse","breed":"Quarter Horse","mass_kg":500,"height_m":1.5}' |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 
@@ -63,18 +67,25 @@ EOF
 cat >"$WORK/post.lua" <<EOF
 wrk.method = "POST"
 wrk.headers["Content-Type"] = "application/json"
+$(bench_wrk_auth)
 local f = io.open("$WORK/simulate.json", "r")
 wrk.body = f:read("*a")
 f:close()
 EOF
+cat >"$WORK/get.lua" <<EOF
+$(bench_wrk_auth)
+EOF
 
 # wrk shares the 2 cores with the server; by Little's law a closed loop of C connections
 # at R requests/s waits C/R on average, so both a moderate and a heavy concurrency are run.
+[ "$SKIP_HTTP" = 1 ] && CONNECTIONS=""
 for C in $CONNECTIONS; do
   echo "== POST /simulate (${DURATION}s, 1 wrk thread, $C connections)"
   wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/post.lua" "$BASE/simulate" | tee "$WORK/wrk_simulate_$C.txt"
+  bench_check_wrk "$WORK/wrk_simulate_$C.txt"
   echo "== GET /horses/{id} (${DURATION}s, 1 wrk thread, $C connections)"
-  wrk -t1 -c"$C" -d"${DURATION}s" --latency "$BASE/horses/$HORSE" | tee "$WORK/wrk_horse_$C.txt"
+  wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/get.lua" "$BASE/horses/$HORSE" | tee "$WORK/wrk_horse_$C.txt"
+  bench_check_wrk "$WORK/wrk_horse_$C.txt"
 done
 
 echo "== $UPLOADS trial uploads with fits"
@@ -83,12 +94,12 @@ for i in $(seq 1 "$UPLOADS"); do
   "$BIN" synth --seed "$i" --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
 done
 START=$(date +%s.%N)
-seq 1 "$UPLOADS" | xargs -P 8 -I{} curl -fsS -o /dev/null -w '%{http_code}\n' \
+seq 1 "$UPLOADS" | xargs -P 8 -I{} curl -sS -o /dev/null -w '%{http_code}\n' "${AUTH[@]}" \
   -X POST "$BASE/horses/$HORSE/trials" -H 'content-type: text/csv' --data-binary "@$WORK/trials/{}.csv" >"$WORK/upload_codes.txt"
 UPLOADED=$(date +%s.%N)
 DONE=0
-for _ in $(seq 1 600); do
-  DONE=$(curl -fsS "$BASE/horses/$HORSE" | python3 -c 'import json,sys; h=json.load(sys.stdin); c=h.get("summary",{}).get("trials",{}); print(c.get("done",0)+c.get("failed",0))')
+for _ in $(seq 1 3000); do
+  DONE=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; h=json.load(sys.stdin); c=h.get("summary",{}).get("trials",{}); print(c.get("done",0)+c.get("failed",0))')
   [ "$DONE" -ge "$UPLOADS" ] && break
   sleep 0.1
 done
@@ -99,7 +110,12 @@ import sys
 s, u, e, done, n = map(float, sys.argv[1:])
 print(f"uploads answered in {u - s:.2f} s; {int(done)}/{int(n)} trials finished {e - s:.2f} s after the first upload")
 EOF
-FAILED=$(curl -fsS "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
+FAILED=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
 echo "failed trials: $FAILED"
-echo "== server memory (kB): peak $(grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1)"
-echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "== server memory (kB): peak $(bench_memory_peak_kb)"
+bench_machine
+ACCEPTED=$(grep -c '^202$' "$WORK/upload_codes.txt" || true)
+[ "$ACCEPTED" = "$UPLOADS" ] || bench_fail "$ACCEPTED of $UPLOADS uploads answered 202"
+[ "$DONE" -ge "$UPLOADS" ] || bench_fail "only $DONE of $UPLOADS trials finished"
+[ "$FAILED" = 0 ] || bench_fail "$FAILED trials failed"
+echo "PASS"

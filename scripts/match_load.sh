@@ -10,67 +10,61 @@
 #      per-breed recompute jobs run as the horses and trials arrive.
 #   3. wrk drives POST /api/v1/matches for DURATION s at each connection count, with two
 #      requests: a typical rider (soft targets, top 20) and a heavy rider for whom most
-#      horses are excluded by the load ratio (every exclusion's reasons written); and the
-#      typical one again with `Accept-Encoding: gzip`, as browsers and most HTTP clients
-#      send it (wrk does not by default).
+#      horses are excluded by the load ratio (all counted per rule, the default first 50
+#      listed with their reasons); and the typical one again with `Accept-Encoding: gzip`,
+#      as browsers and most HTTP clients send it (wrk does not by default).
 #   4. The server's peak resident memory (VmHWM) over the whole run.
+#
+# Authentication is on: the admin token is the one the server prints at a new database's
+# first start (or HORSEBACK_TOKEN, or `horseback token create`), and the load runs with
+# an editor token made through POST /api/v1/tokens (scripts/bench_lib.sh). A wrk answer
+# other than 2xx, an upload refused, a job failed or a match that ranks nobody fails the
+# run (exit 1); .ci/run runs it with --tiny.
 #
 # Traffic goes to 127.0.0.1 only; every loop is bounded. Needs: curl, wrk (Debian `wrk`),
 # python3. Usage: scripts/match_load.sh [--horses N] [--trials N] [--duration S]
-#                                        [--connections "16 64"]
-# With authentication on, a token is made with `horseback token create` when the binary
-# has that command, else HORSEBACK_TOKEN is used if set.
+#                   [--connections "16 64"] [--database-url URL] [--tiny]
+#                   [--requests "typical heavy typical_gzip"] (also: heavy_500, the heavy rider
+#                   with excluded_limit 500)
+#   --database-url  the database to serve (default: a fresh SQLite file in the work dir)
+#   --tiny          a few seconds: 60 horses, 12 trials, 1 s per wrk run at 4 connections
+# HORSEBACK_BIN=path uses that binary instead of building the release one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/bench_lib.sh
 
 HORSES=10000
 TRIALS=600
 DURATION=20
 CONNECTIONS="16 64"
+REQUESTS="typical heavy typical_gzip"
+DATABASE_URL=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --horses) HORSES=$2; shift 2 ;;
     --trials) TRIALS=$2; shift 2 ;;
     --duration) DURATION=$2; shift 2 ;;
     --connections) CONNECTIONS=$2; shift 2 ;;
+    --requests) REQUESTS=$2; shift 2 ;;
+    --database-url) DATABASE_URL=$2; shift 2 ;;
+    --tiny) HORSES=60; TRIALS=12; DURATION=1; CONNECTIONS=4; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 
 command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk" >&2; exit 2; }
-cargo build --release --quiet
-BIN=target/release/horseback
-WORK=$(mktemp -d /tmp/horseback-match.XXXXXX)
-PORT=${PORT:-18090}
-BASE="http://127.0.0.1:$PORT/api/v1"
-DB="sqlite://$WORK/match.db"
-echo "work dir $WORK"
-
-TOKEN=${HORSEBACK_TOKEN:-}
-if "$BIN" token --help >/dev/null 2>&1; then
-  "$BIN" serve --help >/dev/null
-  # Migrate the database by creating the token; its line with `hb_` is the secret.
-  TOKEN=$("$BIN" token create --role admin --name match-load --database-url "$DB" 2>/dev/null | grep -o 'hb_[A-Za-z0-9_-]*' | head -1 || true)
-fi
-AUTH=()
-[ -n "$TOKEN" ] && AUTH=(-H "Authorization: Bearer $TOKEN")
+bench_binary
+PORT=${PORT:-}
+SERVE_ARGS=(--no-demo)
+bench_up match editor
 export TOKEN
-
-"$BIN" serve --database-url "$DB" --bind "127.0.0.1:$PORT" --no-demo >"$WORK/server.log" 2>&1 &
-SERVER=$!
-trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
-for _ in $(seq 1 100); do
-  curl -fsS "http://127.0.0.1:$PORT/healthz" >/dev/null 2>&1 && break
-  sleep 0.1
-done
-( while kill -0 $SERVER 2>/dev/null; do grep -E 'VmHWM' /proc/$SERVER/status | tr '\n' ' '; echo; sleep 0.2; done ) >"$WORK/memory.log" 2>/dev/null &
 
 echo "== $HORSES horses"
 START=$(date +%s.%N)
 python3 - "$PORT" "$HORSES" "$TRIALS" "$WORK/with_trials.txt" <<'EOF'
 import http.client, json, os, random, sys, threading
 port, n, n_trials, out = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-token = os.environ.get("TOKEN", "")
+token = os.environ["TOKEN"]
 # (breed, mass mean, mass sd, height mean): thesis breeds and three common at centres.
 breeds = [("Thoroughbred", 520, 40, 1.63), ("Quarter Horse", 500, 45, 1.52), ("Paso Fino", 380, 30, 1.42),
           ("Haflinger", 480, 35, 1.45), ("Arab", 430, 30, 1.50), ("Fjord", 470, 35, 1.42)]
@@ -83,7 +77,7 @@ for i in range(n):
 ids = [None] * n
 def work(k):
     c = http.client.HTTPConnection("127.0.0.1", port)
-    headers = {"content-type": "application/json"} | ({"authorization": f"Bearer {token}"} if token else {})
+    headers = {"content-type": "application/json", "authorization": f"Bearer {token}"}
     for i in range(k, n, 4):
         body = {k2: v for k2, v in horses[i].items() if v is not None}
         c.request("POST", "/api/v1/horses", json.dumps(body), headers)
@@ -93,6 +87,8 @@ def work(k):
         ids[i] = json.loads(data)["id"]
 ts = [threading.Thread(target=work, args=(k,)) for k in range(4)]
 [t.start() for t in ts]; [t.join() for t in ts]
+if None in ids:
+    sys.exit(f"{ids.count(None)} of {n} horses were not made")
 with open(out, "w") as f:
     # The first n_trials horses (all breeds alike) get trials: id, breed, mass, sensors, both sides.
     for i in range(n_trials):
@@ -119,19 +115,28 @@ done <"$WORK/with_trials.txt"
 UP_START=$(date +%s.%N)
 # A 503 (queue full) is retried after its Retry-After, as a client should.
 xargs -P 4 -L 1 sh -c 'for try in 1 2 3 4 5 6 7 8 9 10; do
-    code=$(curl -sS -o /dev/null -w "%{http_code}" -X POST "$0/horses/$1/trials" -H "content-type: text/csv" ${TOKEN:+-H "Authorization: Bearer $TOKEN"} --data-binary "@$2")
+    code=$(curl -sS -o /dev/null -w "%{http_code}" -X POST "$0/horses/$1/trials" -H "content-type: text/csv" -H "Authorization: Bearer $TOKEN" --data-binary "@$2")
     [ "$code" != 503 ] && break; sleep 1; done; echo $code' "$BASE" <"$WORK/uploads.txt" >"$WORK/upload_codes.txt"
 echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
+# Every trial job and every recompute job finished (both counted in /metrics).
+metric() { awk -v m="$1" '$1 == m {print $2}' "$WORK/metrics.txt"; }
 for _ in $(seq 1 1800); do
-  Q=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs_queue_depth /{print $2}')
-  R=$(curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | awk '/^horseback_jobs{status="running"}/{print $2}')
-  # Trial jobs are in /metrics; the recompute jobs are read from the database itself.
-  P=$(python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); print(c.execute(\"SELECT count(*) FROM jobs WHERE status IN ('queued','running')\").fetchone()[0])" "$WORK/match.db")
-  [ "${Q:-1}" = 0 ] && [ "${R:-0}" = 0 ] && [ "${P:-1}" = 0 ] && break
+  curl -fsS "${AUTH[@]}" "$ROOT/metrics" >"$WORK/metrics.txt"
+  PENDING=0
+  for M in 'horseback_jobs{status="queued"}' 'horseback_jobs{status="running"}' \
+           'horseback_recompute_jobs{status="queued"}' 'horseback_recompute_jobs{status="running"}'; do
+    PENDING=$((PENDING + $(metric "$M")))
+  done
+  [ "$PENDING" = 0 ] && break
   sleep 0.5
 done
+[ "$PENDING" = 0 ] || bench_fail "$PENDING jobs still pending after 15 minutes"
 echo "trials processed and predictions recomputed $(python3 -c "import time; print(round(time.time() - $UP_START, 2))") s after the first upload"
-curl -fsS "${AUTH[@]}" "http://127.0.0.1:$PORT/metrics" | grep -E '^horseback_jobs' || true
+grep -E '^horseback_(recompute_)?jobs' "$WORK/metrics.txt" || true
+FAILED_JOBS=$(( $(metric 'horseback_jobs{status="failed"}') + $(metric 'horseback_recompute_jobs{status="failed"}') ))
+[ "$FAILED_JOBS" = 0 ] || bench_fail "$FAILED_JOBS jobs failed"
+REFUSED=$(grep -vc '^20[12]$' "$WORK/upload_codes.txt" || true)
+[ "$REFUSED" = 0 ] || bench_fail "$REFUSED uploads were not accepted: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
 curl -fsS "${AUTH[@]}" "$BASE/breeds" | python3 -c '
 import json, sys
 for b in json.load(sys.stdin):
@@ -144,30 +149,47 @@ EOF
 cat >"$WORK/heavy.json" <<'EOF'
 {"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20}
 EOF
+# The heavy rider with the most exclusions listed that a request may ask for (500), to
+# compare with the default 50 in the same run.
+cat >"$WORK/heavy_500.json" <<'EOF'
+{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20, "excluded_limit": 500}
+EOF
 echo "== server memory once the population is made and every job ran (kB): $(grep -E 'VmHWM|VmRSS' /proc/$SERVER/status | tr -s ' \n' ' ')"
-echo "== one answer of each (ranked, excluded, ranked_total):"
-for R in typical heavy; do
-  curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" |
-    python3 -c "import json,sys; a=json.load(sys.stdin); print('  $R:', len(a['items']), a['excluded']['total'], a.get('ranked_total'))"
+echo "== one answer of each (items, ranked_total, excluded total, excluded listed, bytes):"
+for R in typical heavy heavy_500; do
+  curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" -o "$WORK/answer_$R.json"
+  python3 - "$R" "$WORK/answer_$R.json" "$HORSES" <<'PY' || bench_fail "the $R match answer is not what it should be"
+import json, os, sys
+name, path, horses = sys.argv[1], sys.argv[2], int(sys.argv[3])
+a = json.load(open(path))
+e = a["excluded"]
+print(f"  {name}: {len(a['items'])} items of {a['ranked_total']} ranked; {e['total']} excluded, {len(e['horses'])} listed; {os.path.getsize(path):,} bytes")
+assert a["ranked_total"] + e["total"] == horses, "a horse is neither ranked nor excluded"
+assert len(a["items"]) == min(a["ranked_total"], 20), "not the top 20"
+assert len(e["horses"]) == min(e["total"], e["limit"]), "the excluded list is not bounded by its limit"
+assert sum(c["count"] for c in e["by_reason"]) >= e["total"], "the counts per rule miss horses"
+PY
 done
-for R in typical heavy typical_gzip; do
+for R in typical heavy heavy_500 typical_gzip; do
   BODY=$R; [ "$R" = typical_gzip ] && BODY=typical
   cat >"$WORK/$R.lua" <<EOF
 wrk.method = "POST"
 wrk.headers["Content-Type"] = "application/json"
 $( [ "$R" = typical_gzip ] && echo 'wrk.headers["Accept-Encoding"] = "gzip"' )
-$( [ -n "$TOKEN" ] && echo "wrk.headers[\"Authorization\"] = \"Bearer $TOKEN\"" )
+$(bench_wrk_auth)
 local f = io.open("$WORK/$BODY.json", "r")
 wrk.body = f:read("*a")
 f:close()
 EOF
 done
 for C in $CONNECTIONS; do
-  for R in typical heavy typical_gzip; do
+  for R in $REQUESTS; do
     echo "== POST /matches ($R rider, ${DURATION}s, 1 wrk thread, $C connections)"
     wrk -t1 -c"$C" -d"${DURATION}s" --latency -s "$WORK/$R.lua" "$BASE/matches" | tee "$WORK/wrk_${R}_$C.txt"
+    bench_check_wrk "$WORK/wrk_${R}_$C.txt"
   done
 done
 echo "== server memory at the end (kB): $(grep -E 'VmHWM|VmRSS' /proc/$SERVER/status | tr -s ' \n' ' ')"
-echo "== server memory (kB): peak $(grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1)"
-echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "== server memory (kB): peak $(bench_memory_peak_kb)"
+bench_machine
+echo "PASS"

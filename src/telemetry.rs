@@ -117,23 +117,35 @@ fn labels((method, route, status): &(String, String, u16)) -> String {
     )
 }
 
-/// The whole exposition: HTTP series, then the queue (`jobs` from the database).
-pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts) -> String {
+/// One gauge per job status.
+fn by_status(out: &mut String, name: &str, help: &str, c: StatusCounts) {
+    let _ = writeln!(out, "# HELP {name} {help}");
+    let _ = writeln!(out, "# TYPE {name} gauge");
+    for (status, n) in [
+        ("queued", c.queued),
+        ("running", c.running),
+        ("done", c.done),
+        ("failed", c.failed),
+    ] {
+        let _ = writeln!(out, "{name}{{status=\"{status}\"}} {n}");
+    }
+}
+
+/// The whole exposition: HTTP series, then the queue (`jobs`, the trial jobs, and
+/// `recompute`, the prediction jobs, from the database).
+pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts, recompute: StatusCounts) -> String {
     let mut out = String::new();
     http.render(&mut out);
     out.push_str("# HELP horseback_jobs_queue_depth Jobs waiting to run.\n");
     out.push_str("# TYPE horseback_jobs_queue_depth gauge\n");
     let _ = writeln!(out, "horseback_jobs_queue_depth {}", jobs.queued);
-    out.push_str("# HELP horseback_jobs Jobs in the database, by status.\n");
-    out.push_str("# TYPE horseback_jobs gauge\n");
-    for (status, n) in [
-        ("queued", jobs.queued),
-        ("running", jobs.running),
-        ("done", jobs.done),
-        ("failed", jobs.failed),
-    ] {
-        let _ = writeln!(out, "horseback_jobs{{status=\"{status}\"}} {n}");
-    }
+    by_status(&mut out, "horseback_jobs", "Jobs in the database, by status.", jobs);
+    by_status(
+        &mut out,
+        "horseback_recompute_jobs",
+        "Prediction recompute jobs in the database, by status.",
+        recompute,
+    );
     let o = &queue.outcomes;
     out.push_str("# HELP horseback_job_outcomes_total Jobs finished by this process since it started, by outcome.\n");
     out.push_str("# TYPE horseback_job_outcomes_total counter\n");

@@ -85,10 +85,11 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
 
 /// Prometheus metrics (text exposition format 0.0.4).
 #[utoipa::path(get, path = "/metrics", tag = "operations",
-    responses((status = 200, description = "Requests and latency by route and status, queue depth, jobs by status and outcome", content_type = "text/plain", body = String)))]
+    responses((status = 200, description = "Requests and latency by route and status, queue depth, trial and recompute jobs by status, outcomes", content_type = "text/plain", body = String)))]
 pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
     let jobs = db::jobs::counts(&state.db).await?;
-    let text = crate::telemetry::render(&state.metrics, &state.queue, jobs);
+    let recompute = db::jobs::recompute_counts(&state.db).await?;
+    let text = crate::telemetry::render(&state.metrics, &state.queue, jobs, recompute);
     Ok((
         [(
             header::CONTENT_TYPE,

@@ -181,11 +181,21 @@ pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
 /// Trial jobs by status (recompute jobs are not counted: `/metrics` and `/readyz` speak of
 /// the upload queue).
 pub async fn counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
-    sqlx::query_as::<_, StatusCounts>(
+    counts_where(pool, "trial_id IS NOT NULL").await
+}
+
+/// Recompute jobs (predictions and breed models) by status, for `/metrics`: a benchmark
+/// or an operator waits on them to know that every prediction is current.
+pub async fn recompute_counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
+    counts_where(pool, "trial_id IS NULL").await
+}
+
+async fn counts_where(pool: &SqlitePool, filter: &'static str) -> Result<StatusCounts, sqlx::Error> {
+    sqlx::query_as::<_, StatusCounts>(&format!(
         "SELECT COALESCE(SUM(status = 'queued'), 0) AS queued, COALESCE(SUM(status = 'running'), 0) AS running,
                 COALESCE(SUM(status = 'done'), 0) AS done, COALESCE(SUM(status = 'failed'), 0) AS failed
-         FROM jobs WHERE trial_id IS NOT NULL",
-    )
+         FROM jobs WHERE {filter}"
+    ))
     .fetch_one(pool)
     .await
 }
