@@ -100,6 +100,16 @@ bench_memory_peak_kb() {
   grep -o 'VmHWM:[^k]*' "$WORK/memory.log" | awk '{print $2}' | sort -n | tail -1
 }
 
+# The server's CPU time so far (user + system), seconds: beside a wall time it says how
+# much of the machine the server got (on a shared machine, the wall time alone does not).
+bench_cpu_s() {
+  python3 - "$SERVER" <<'PY'
+import os, sys
+f = open(f"/proc/{sys.argv[1]}/stat").read().rsplit(")", 1)[1].split()
+print(f"{(int(f[11]) + int(f[12])) / os.sysconf('SC_CLK_TCK'):.2f}")
+PY
+}
+
 bench_machine() {
   echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg); binary $BIN"
 }

@@ -94,6 +94,7 @@ for i in $(seq 1 "$UPLOADS"); do
   "$BIN" synth --seed "$i" --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
 done
 START=$(date +%s.%N)
+CPU_START=$(bench_cpu_s)
 seq 1 "$UPLOADS" | xargs -P 8 -I{} curl -sS -o /dev/null -w '%{http_code}\n' "${AUTH[@]}" \
   -X POST "$BASE/horses/$HORSE/trials" -H 'content-type: text/csv' --data-binary "@$WORK/trials/{}.csv" >"$WORK/upload_codes.txt"
 UPLOADED=$(date +%s.%N)
@@ -104,11 +105,13 @@ for _ in $(seq 1 3000); do
   sleep 0.1
 done
 END=$(date +%s.%N)
+CPU_END=$(bench_cpu_s)
 echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
-python3 - "$START" "$UPLOADED" "$END" "$DONE" "$UPLOADS" <<'EOF'
+python3 - "$START" "$UPLOADED" "$END" "$DONE" "$UPLOADS" "$CPU_START" "$CPU_END" <<'EOF'
 import sys
-s, u, e, done, n = map(float, sys.argv[1:])
+s, u, e, done, n, c0, c1 = map(float, sys.argv[1:])
 print(f"uploads answered in {u - s:.2f} s; {int(done)}/{int(n)} trials finished {e - s:.2f} s after the first upload")
+print(f"server CPU time meanwhile {c1 - c0:.2f} s: {(c1 - c0) / (e - s):.2f} cores busy on average")
 EOF
 FAILED=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
 echo "failed trials: $FAILED"

@@ -28,6 +28,10 @@
 #                   with excluded_limit 500)
 #   --database-url  the database to serve (default: a fresh SQLite file in the work dir)
 #   --tiny          a few seconds: 60 horses, 12 trials, 1 s per wrk run at 4 connections
+#   --existing      make no population: match over what --database-url already holds
+# The requests leave soundness out (`require_sound: false`): with it, a horse needs a left
+# and a right trial to be ranked, which 60 of the 10,000 have, so every request would
+# exclude nearly everyone and "typical" would measure the excluded path only.
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,6 +43,7 @@ DURATION=20
 CONNECTIONS="16 64"
 REQUESTS="typical heavy typical_gzip"
 DATABASE_URL=""
+EXISTING=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --horses) HORSES=$2; shift 2 ;;
@@ -47,6 +52,7 @@ while [ $# -gt 0 ]; do
     --connections) CONNECTIONS=$2; shift 2 ;;
     --requests) REQUESTS=$2; shift 2 ;;
     --database-url) DATABASE_URL=$2; shift 2 ;;
+    --existing) EXISTING=1; shift ;;
     --tiny) HORSES=60; TRIALS=12; DURATION=1; CONNECTIONS=4; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
@@ -59,10 +65,11 @@ SERVE_ARGS=(--no-demo)
 bench_up match editor
 export TOKEN
 
+if [ "$EXISTING" = 0 ]; then
 echo "== $HORSES horses"
 START=$(date +%s.%N)
 python3 - "$PORT" "$HORSES" "$TRIALS" "$WORK/with_trials.txt" <<'EOF'
-import http.client, json, os, random, sys, threading
+import http.client, json, os, random, sys, threading, time
 port, n, n_trials, out = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 token = os.environ["TOKEN"]
 # (breed, mass mean, mass sd, height mean): thesis breeds and three common at centres.
@@ -80,10 +87,16 @@ def work(k):
     headers = {"content-type": "application/json", "authorization": f"Bearer {token}"}
     for i in range(k, n, 4):
         body = {k2: v for k2, v in horses[i].items() if v is not None}
-        c.request("POST", "/api/v1/horses", json.dumps(body), headers)
-        r = c.getresponse(); data = r.read()
+        # A 503 (the database busy) is retried after its Retry-After, as a client should.
+        for _ in range(20):
+            c.request("POST", "/api/v1/horses", json.dumps(body), headers)
+            r = c.getresponse(); data = r.read()
+            if r.status != 503:
+                break
+            time.sleep(float(r.getheader("retry-after", "1")))
         if r.status != 201:
-            raise SystemExit(f"horse {i}: {r.status} {data[:200]!r}")
+            print(f"horse {i}: {r.status} {data[:200]!r}", file=sys.stderr)
+            return
         ids[i] = json.loads(data)["id"]
 ts = [threading.Thread(target=work, args=(k,)) for k in range(4)]
 [t.start() for t in ts]; [t.join() for t in ts]
@@ -118,6 +131,11 @@ xargs -P 4 -L 1 sh -c 'for try in 1 2 3 4 5 6 7 8 9 10; do
     code=$(curl -sS -o /dev/null -w "%{http_code}" -X POST "$0/horses/$1/trials" -H "content-type: text/csv" -H "Authorization: Bearer $TOKEN" --data-binary "@$2")
     [ "$code" != 503 ] && break; sleep 1; done; echo $code' "$BASE" <"$WORK/uploads.txt" >"$WORK/upload_codes.txt"
 echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
+else
+  echo "== the population already in $DATABASE_URL (--existing)"
+  : >"$WORK/upload_codes.txt"
+  UP_START=$(date +%s.%N)
+fi
 # Every trial job and every recompute job finished (both counted in /metrics).
 metric() { awk -v m="$1" '$1 == m {print $2}' "$WORK/metrics.txt"; }
 for _ in $(seq 1 1800); do
@@ -144,27 +162,27 @@ for b in json.load(sys.stdin):
 
 cat >"$WORK/typical.json" <<'EOF'
 {"rider": {"mass_kg": 70}, "needs": {"dynamic_load_factor": {"min": 1.0, "max": 1.4}, "range_n": {"min": 20, "max": 60},
- "stride_frequency_hz": {"min": 0.8, "max": 1.0}, "horse_height_m": {"max": 1.65}, "require_sound": true}, "limit": 20}
+ "stride_frequency_hz": {"min": 0.8, "max": 1.0}, "horse_height_m": {"max": 1.65}, "require_sound": false}, "limit": 20}
 EOF
 cat >"$WORK/heavy.json" <<'EOF'
-{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20}
+{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": false}, "limit": 20}
 EOF
 # The heavy rider with the most exclusions listed that a request may ask for (500), to
 # compare with the default 50 in the same run.
 cat >"$WORK/heavy_500.json" <<'EOF'
-{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": true}, "limit": 20, "excluded_limit": 500}
+{"rider": {"mass_kg": 105}, "needs": {"peak_force_n": {"min": 900}, "max_load_ratio": 0.2, "require_sound": false}, "limit": 20, "excluded_limit": 500}
 EOF
 echo "== server memory once the population is made and every job ran (kB): $(grep -E 'VmHWM|VmRSS' /proc/$SERVER/status | tr -s ' \n' ' ')"
 echo "== one answer of each (items, ranked_total, excluded total, excluded listed, bytes):"
 for R in typical heavy heavy_500; do
   curl -fsS "${AUTH[@]}" -X POST "$BASE/matches" -H 'content-type: application/json' --data-binary "@$WORK/$R.json" -o "$WORK/answer_$R.json"
-  python3 - "$R" "$WORK/answer_$R.json" "$HORSES" <<'PY' || bench_fail "the $R match answer is not what it should be"
+  python3 - "$R" "$WORK/answer_$R.json" "$( [ "$EXISTING" = 1 ] && echo 0 || echo "$HORSES")" <<'PY' || bench_fail "the $R match answer is not what it should be"
 import json, os, sys
 name, path, horses = sys.argv[1], sys.argv[2], int(sys.argv[3])
 a = json.load(open(path))
 e = a["excluded"]
 print(f"  {name}: {len(a['items'])} items of {a['ranked_total']} ranked; {e['total']} excluded, {len(e['horses'])} listed; {os.path.getsize(path):,} bytes")
-assert a["ranked_total"] + e["total"] == horses, "a horse is neither ranked nor excluded"
+assert horses == 0 or a["ranked_total"] + e["total"] == horses, "a horse is neither ranked nor excluded"
 assert len(a["items"]) == min(a["ranked_total"], 20), "not the top 20"
 assert len(e["horses"]) == min(e["total"], e["limit"]), "the excluded list is not bounded by its limit"
 assert sum(c["count"] for c in e["by_reason"]) >= e["total"], "the counts per rule miss horses"

@@ -9,46 +9,47 @@
 # Needs: wrk (Debian/Ubuntu: apt-get install wrk; macOS: brew install wrk; or build it from
 # https://github.com/wg/wrk), curl, python3.
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
-# Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
-# server is started with --no-auth when it has that flag.
+# Auth is on: the admin token is the one the server prints at the new database's first
+# start, and the clients use an editor token made with it through POST /api/v1/tokens
+# (scripts/bench_lib.sh). `--no-auth` runs the server without authentication instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/bench_lib.sh
 
 DURATION=60
 CONNECTIONS=64
 QUEUE_LIMIT=40
 THREADS=2
+NO_AUTH=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION=$2; shift 2 ;;
     --connections) CONNECTIONS=$2; shift 2 ;;
     --queue-limit) QUEUE_LIMIT=$2; shift 2 ;;
     --threads) THREADS=$2; shift 2 ;;
+    --no-auth) NO_AUTH=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk (or brew install wrk)" >&2; exit 2; }
 
-if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
+bench_binary
 WORK=$(mktemp -d /tmp/horseback-soak.XXXXXX)
-PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-SERVE_EXTRA=()
-CURL_AUTH=()
-if [ -n "${HORSEBACK_TOKEN:-}" ]; then
-  CURL_AUTH=(-H "Authorization: Bearer $HORSEBACK_TOKEN")
-elif "$BIN" serve --help | grep -q -- '--no-auth'; then
-  SERVE_EXTRA=(--no-auth)
-fi
+DATABASE_URL="sqlite://$WORK/soak.db"
+PORT=""
+SERVE_ARGS=(--workers 2 --queue-limit "$QUEUE_LIMIT")
+[ "$NO_AUTH" = 1 ] && SERVE_ARGS+=(--no-auth)
+bench_start_server
 echo "work dir $WORK, port $PORT"
-"$BIN" serve --database-url "sqlite://$WORK/soak.db" --bind "127.0.0.1:$PORT" --workers 2 \
-  --queue-limit "$QUEUE_LIMIT" "${SERVE_EXTRA[@]}" >"$WORK/server.log" 2>&1 &
-SERVER=$!
-trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
-BASE="http://127.0.0.1:$PORT"
-for _ in $(seq 1 300); do
-  curl -fsS "$BASE/readyz" >/dev/null 2>&1 && break
-  sleep 0.2
-done
+CURL_AUTH=()
+if [ "$NO_AUTH" = 0 ]; then
+  bench_tokens editor soak
+  CURL_AUTH=("${AUTH[@]}")
+  export HORSEBACK_TOKEN=$TOKEN
+else
+  unset HORSEBACK_TOKEN
+fi
+BASE=$ROOT
 # Wait for the demo set's trials to be processed, so that reads and matches find data.
 for _ in $(seq 1 300); do
   Q=$(curl -fsS "${CURL_AUTH[@]}" "$BASE/readyz" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("queue_depth", 0))')
