@@ -88,6 +88,14 @@ async fn metrics_count_requests_by_route_and_status_and_show_the_queue() {
     assert!(text.contains("horseback_http_request_duration_seconds_bucket{method=\"GET\",route=\"/api/v1/horses/{id}\",status=\"200\",le=\"+Inf\"} 2"));
     assert!(text.contains("horseback_jobs_queue_depth 0"));
     assert!(text.contains("horseback_job_outcomes_total{outcome=\"done\"} 0"));
+    // The new horse queued its breed's recompute: counted apart from the trial jobs, so a
+    // benchmark can wait for every prediction to be current (scripts/match_load.sh).
+    assert!(text.contains("horseback_recompute_jobs{status=\"queued\"} 1"), "{text}");
+    app.run_jobs().await;
+    let text = app.get("/metrics").await.text();
+    assert!(text.contains("horseback_recompute_jobs{status=\"queued\"} 0"), "{text}");
+    assert!(text.contains("horseback_recompute_jobs{status=\"done\"} 1"), "{text}");
+    assert!(text.contains("horseback_jobs{status=\"done\"} 0"), "{text}");
 }
 
 #[tokio::test]
