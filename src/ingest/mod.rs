@@ -27,6 +27,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 pub mod c3d;
+pub mod imu;
 mod columns;
 mod csv;
 mod format;

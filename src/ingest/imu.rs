@@ -1,0 +1,335 @@
+//! Accelerometer exports of phones and IMUs (docs/trial-format.md#phone-recordings): the
+//! header tells the format, the rows become readings on a steady time base for
+//! [`crate::model::imu::analyse`].
+//!
+//! Formats, from each app's own documentation:
+//! - **phyphox** "Acceleration with g": `"Time (s)","Acceleration x (m/s^2)",…` with a comma,
+//!   tab or semicolon between values (a semicolon with decimal commas), numbers such as
+//!   `1.234000000E-1`;
+//! - **Sensor Logger** `TotalAcceleration.csv`: `time` (ns, UTC), `seconds_elapsed`, `z`, `y`,
+//!   `x`;
+//! - **Xsens DOT**: header lines, then `PacketCounter,SampleTimeFine,…,Acc_X,Acc_Y,Acc_Z,…`
+//!   (`SampleTimeFine` in µs, wrapping at 2³²);
+//! - **plain**: `time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2`.
+//!
+//! Refused, each naming the line: no recognisable header, a value that is not a number, time
+//! going backwards or standing still, a gap of more than [`MAX_GAP_S`], a rate below
+//! [`crate::model::imu::MIN_RATE_HZ`], a clipped sensor (flat tops at its range).
+
+use crate::model::imu::{Recording, Vec3, MIN_RATE_HZ};
+use crate::problem::{InvalidInput, Problem};
+
+/// The longest pause between two readings, s: longer, and the strides either side of it
+/// do not join.
+pub const MAX_GAP_S: f64 = 0.25;
+/// A sensor is clipped when an axis stays at its extreme (three readings or more in a row)
+/// this many times.
+pub const MIN_FLAT_TOPS: usize = 3;
+
+/// The export a file came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ImuFormat {
+    Phyphox,
+    SensorLogger,
+    XsensDot,
+    Plain,
+}
+
+impl ImuFormat {
+    /// The columns of time and of the three axes, as the header names them, and the factor
+    /// that turns the time column into seconds.
+    fn columns(self) -> ([&'static str; 4], f64) {
+        match self {
+            ImuFormat::Phyphox => (
+                ["Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)", "Acceleration z (m/s^2)"],
+                1.0,
+            ),
+            ImuFormat::SensorLogger => (["seconds_elapsed", "x", "y", "z"], 1.0),
+            ImuFormat::XsensDot => (["SampleTimeFine", "Acc_X", "Acc_Y", "Acc_Z"], 1e-6),
+            ImuFormat::Plain => (["time_s", "acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2"], 1.0),
+        }
+    }
+
+    /// All formats, in the order a header is tried against them.
+    pub const ALL: [ImuFormat; 4] =
+        [ImuFormat::Phyphox, ImuFormat::SensorLogger, ImuFormat::XsensDot, ImuFormat::Plain];
+}
+
+/// A file read: its format and the readings on a steady time base.
+#[derive(Debug, Clone)]
+pub struct ImuFile {
+    pub format: ImuFormat,
+    pub recording: Recording,
+    pub duration_s: f64,
+}
+
+fn problem(line: Option<u64>, column: Option<&str>, message: String) -> InvalidInput {
+    InvalidInput {
+        problems: vec![Problem {
+            field: None,
+            column: column.map(str::to_string),
+            line,
+            message,
+        }],
+    }
+}
+
+/// One line split on `delimiter`, each cell trimmed of spaces and quotes.
+fn cells(line: &str, delimiter: char) -> Vec<String> {
+    line.split(delimiter)
+        .map(|c| c.trim().trim_matches('"').trim().to_string())
+        .collect()
+}
+
+/// The header line (index), its delimiter, the format and the columns' positions.
+struct Header {
+    index: usize,
+    delimiter: char,
+    format: ImuFormat,
+    positions: [usize; 4],
+}
+
+fn find_header(lines: &[&str], named: Option<ImuFormat>) -> Result<Header, InvalidInput> {
+    let formats: Vec<ImuFormat> = named.map_or(ImuFormat::ALL.to_vec(), |f| vec![f]);
+    for (index, line) in lines.iter().enumerate().take(64) {
+        for delimiter in [',', '\t', ';'] {
+            let names = cells(line, delimiter);
+            for &format in &formats {
+                let (wanted, _) = format.columns();
+                let found: Vec<Option<usize>> =
+                    wanted.iter().map(|w| names.iter().position(|n| n == w)).collect();
+                if let [Some(t), Some(x), Some(y), Some(z)] = found[..] {
+                    return Ok(Header { index, delimiter, format, positions: [t, x, y, z] });
+                }
+            }
+        }
+    }
+    let expected = formats
+        .iter()
+        .map(|f| f.columns().0.join(", "))
+        .collect::<Vec<_>>()
+        .join("; or ");
+    Err(problem(
+        None,
+        None,
+        format!("no header of a phone or IMU export was found in the first 64 lines: expected the columns {expected}"),
+    ))
+}
+
+/// A number as the apps write it; `decimal_comma` when values are separated by semicolons
+/// and use a comma for the decimal point.
+fn number(cell: &str, decimal_comma: bool) -> Option<f64> {
+    let v = if decimal_comma { cell.replace(',', ".") } else { cell.to_string() };
+    v.parse::<f64>().ok().filter(|x| x.is_finite())
+}
+
+/// Read an export; `named` forces a format instead of recognising it from the header.
+pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidInput> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| problem(None, None, format!("the file is not UTF-8 text ({e}): upload the app's CSV export")))?;
+    let lines: Vec<&str> = text.lines().collect();
+    let header = find_header(&lines, named)?;
+    let (names, time_scale) = header.format.columns();
+    let decimal_comma = header.delimiter == ';';
+    let mut t = Vec::new();
+    let mut acc = Vec::new();
+    for (i, line) in lines.iter().enumerate().skip(header.index + 1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let row = cells(line, header.delimiter);
+        let line_no = (i + 1) as u64;
+        let mut v = [0.0; 4];
+        for (k, &p) in header.positions.iter().enumerate() {
+            let cell = row.get(p).map(String::as_str).unwrap_or("");
+            v[k] = number(cell, decimal_comma).ok_or_else(|| {
+                problem(Some(line_no), Some(names[k]), format!("`{cell}` is not a number"))
+            })?;
+        }
+        t.push(v[0] * time_scale);
+        acc.push(Vec3::new(v[1], v[2], v[3]));
+    }
+    if header.format == ImuFormat::XsensDot {
+        unwrap_counter(&mut t, 4294.967296);
+    }
+    let fs_hz = check_time(&t, header.index)?;
+    check_clipping(&acc, names)?;
+    let duration_s = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    Ok(ImuFile {
+        format: header.format,
+        recording: Recording { fs_hz, acc: resample(&t, &acc, fs_hz), gravity: None },
+        duration_s,
+    })
+}
+
+/// A time counter that wraps at `period` made to keep counting.
+fn unwrap_counter(t: &mut [f64], period: f64) {
+    let mut offset = 0.0;
+    for i in 1..t.len() {
+        if t[i] + offset < t[i - 1] - period / 2.0 {
+            offset += period;
+        }
+        t[i] += offset;
+    }
+}
+
+/// The rate (from the median step) after checking that time only moves forward, without a
+/// gap of more than [`MAX_GAP_S`], and fast enough.
+fn check_time(t: &[f64], header_index: usize) -> Result<f64, InvalidInput> {
+    if t.len() < 2 {
+        return Err(problem(None, None, "the file has fewer than two readings: upload a whole recording".into()));
+    }
+    let line = |i: usize| Some((header_index + 2 + i) as u64);
+    let mut steps = Vec::with_capacity(t.len() - 1);
+    for i in 1..t.len() {
+        let dt = t[i] - t[i - 1];
+        if dt <= 0.0 {
+            return Err(problem(line(i), None, format!("time goes backwards or stands still ({:.6} s after {:.6} s): export the recording again without editing it", t[i], t[i - 1])));
+        }
+        if dt > MAX_GAP_S {
+            return Err(problem(line(i), None, format!("a gap of {dt:.3} s in the readings (more than {MAX_GAP_S} s): record again without pausing")));
+        }
+        steps.push(dt);
+    }
+    steps.sort_by(f64::total_cmp);
+    let fs_hz = 1.0 / steps[steps.len() / 2];
+    if fs_hz < MIN_RATE_HZ {
+        return Err(problem(None, None, format!("the sample rate is {fs_hz:.1} Hz: set the app to record at {MIN_RATE_HZ} Hz or more")));
+    }
+    Ok(fs_hz)
+}
+
+/// Refuse an axis whose readings sit at its extreme too often: the sensor's range was too
+/// small for the motion (flat tops), so the peaks are lost.
+fn check_clipping(acc: &[Vec3], names: [&str; 4]) -> Result<(), InvalidInput> {
+    for axis in 0..3 {
+        let values: Vec<f64> = acc.iter().map(|a| a[axis]).collect();
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        if max == min {
+            // A constant axis has no tops to be flat: nothing to judge.
+            continue;
+        }
+        for extreme in [max, min] {
+            let tops = flat_tops(&values, extreme);
+            if tops >= MIN_FLAT_TOPS {
+                return Err(problem(None, Some(names[axis + 1]), format!("the readings stay at {extreme} for {tops} stretches (flat tops): the sensor was clipped (its range is too small for the motion); choose a larger range in the app")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Stretches of at least three readings in a row at exactly `extreme`: a moving signal
+/// passes its extreme in one reading or two, a clipped one stays there.
+fn flat_tops(values: &[f64], extreme: f64) -> usize {
+    let mut tops = 0;
+    let mut run = 0;
+    for &v in values {
+        run = if v == extreme { run + 1 } else { 0 };
+        if run == 3 {
+            tops += 1;
+        }
+    }
+    tops
+}
+
+/// Readings at times `t` linearly interpolated onto a steady grid at `fs_hz` from `t[0]`.
+fn resample(t: &[f64], acc: &[Vec3], fs_hz: f64) -> Vec<Vec3> {
+    let n = ((t[t.len() - 1] - t[0]) * fs_hz).floor() as usize + 1;
+    let mut j = 0;
+    (0..n)
+        .map(|k| {
+            let at = t[0] + k as f64 / fs_hz;
+            while j + 2 < t.len() && t[j + 1] < at {
+                j += 1;
+            }
+            let f = ((at - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
+            acc[j] * (1.0 - f) + acc[j + 1] * f
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(n: usize, fs: f64, line: impl Fn(f64, [f64; 3]) -> String) -> String {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let z = 9.81 + (2.0 * std::f64::consts::PI * 1.6 * t).sin();
+                line(t, [0.1, 0.2, z]) + "\n"
+            })
+            .collect()
+    }
+
+    #[test]
+    fn each_export_is_recognised_by_its_header() {
+        let phyphox = format!(
+            "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"\n{}",
+            rows(500, 100.0, |t, a| format!("{t:.9E},{:.9E},{:.9E},{:.9E},{:.9E}", a[0], a[1], a[2], 9.8))
+        );
+        let semicolon = format!(
+            "\"Time (s)\";\"Acceleration x (m/s^2)\";\"Acceleration y (m/s^2)\";\"Acceleration z (m/s^2)\"\n{}",
+            rows(500, 100.0, |t, a| format!("{t:.6};{:.6};{:.6};{:.6}", a[0], a[1], a[2]).replace('.', ","))
+        );
+        let logger = format!(
+            "time,seconds_elapsed,z,y,x\n{}",
+            rows(500, 100.0, |t, a| format!("{},{t},{},{},{}", 1_700_000_000_000_000_000u64 + (t * 1e9) as u64, a[2], a[1], a[0]))
+        );
+        let xsens = format!(
+            "DeviceTag: horse\nFirmware Version: 2.0\nPacketCounter,SampleTimeFine,Quat_W,Acc_X,Acc_Y,Acc_Z,Gyr_X\n{}",
+            rows(500, 60.0, |t, a| format!("{},{},1,{},{},{},0", (t * 60.0) as u64, 4_294_000_000u64.wrapping_add((t * 1e6) as u64) % 4_294_967_296, a[0], a[1], a[2]))
+        );
+        let plain = format!("time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n{}", rows(500, 50.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2])));
+        for (text, format, fs) in [
+            (phyphox, ImuFormat::Phyphox, 100.0),
+            (semicolon, ImuFormat::Phyphox, 100.0),
+            (logger, ImuFormat::SensorLogger, 100.0),
+            (xsens, ImuFormat::XsensDot, 60.0),
+            (plain, ImuFormat::Plain, 50.0),
+        ] {
+            let file = parse(text.as_bytes(), None).unwrap_or_else(|e| panic!("{format:?}: {e}"));
+            assert_eq!(file.format, format);
+            assert!((file.recording.fs_hz - fs).abs() < 0.01 * fs, "{format:?}: {}", file.recording.fs_hz);
+            let a = file.recording.acc[10];
+            assert!((a.x - 0.1).abs() < 1e-5 && (a.y - 0.2).abs() < 1e-5, "{format:?}: {a:?} (axes in order x, y, z)");
+            assert!(file.recording.acc.len() >= 495, "{format:?}");
+        }
+    }
+
+    #[test]
+    fn bad_files_are_refused_naming_the_line() {
+        let head = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n";
+        let e = parse(b"hello,world\n1,2\n", None).unwrap_err();
+        assert!(e.to_string().contains("no header"), "{e}");
+        let back = format!("{head}0,0,0,9.8\n0.01,0,0,9.8\n0.005,0,0,9.8\n");
+        let e = parse(back.as_bytes(), None).unwrap_err();
+        assert_eq!(e.problems[0].line, Some(4), "{e}");
+        assert!(e.to_string().contains("backwards"), "{e}");
+        let gap = format!("{head}0,0,0,9.8\n0.01,0,0,9.8\n0.5,0,0,9.8\n");
+        assert!(parse(gap.as_bytes(), None).unwrap_err().to_string().contains("gap"));
+        let slow = format!("{head}{}", rows(100, 20.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2])));
+        assert!(parse(slow.as_bytes(), None).unwrap_err().to_string().contains("20.0 Hz"));
+        let word = format!("{head}0,0,0,9.8\n0.01,zero,0,9.8\n");
+        let e = parse(word.as_bytes(), None).unwrap_err();
+        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(3), Some("acc_x_m_s2")));
+        // Vertical readings cut off at 2 g by the sensor's range.
+        let clipped = format!("{head}{}", rows(1000, 100.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2].min(10.5))));
+        let e = parse(clipped.as_bytes(), None).unwrap_err();
+        assert!(e.to_string().contains("clipped") && e.problems[0].column.as_deref() == Some("acc_z_m_s2"), "{e}");
+    }
+
+    #[test]
+    fn a_jittery_time_base_is_resampled_onto_a_steady_one() {
+        let t: Vec<f64> = (0..200).map(|i| i as f64 * 0.01 + if i % 2 == 1 { 0.002 } else { 0.0 }).collect();
+        let acc: Vec<Vec3> = t.iter().map(|&x| Vec3::new(x, 2.0 * x, 9.8)).collect();
+        let out = resample(&t, &acc, 100.0);
+        for (k, a) in out.iter().enumerate() {
+            let at = k as f64 / 100.0;
+            assert!((a.x - at).abs() < 1e-12 && (a.y - 2.0 * at).abs() < 1e-12, "{k}: {a:?}");
+        }
+    }
+}
