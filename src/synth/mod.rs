@@ -12,6 +12,7 @@
 //!
 //! Every file written says that it is synthetic (a `#` comment line before the header).
 
+pub mod imu;
 mod limb;
 
 use rand::{Rng, SeedableRng};
