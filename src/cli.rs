@@ -119,6 +119,65 @@ impl ServeArgs {
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum KindArg {
+    Lab,
+    Imu,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ImuFormatArg {
+    Phyphox,
+    SensorLogger,
+    XsensDot,
+    Plain,
+}
+
+impl ImuFormatArg {
+    fn format(self) -> crate::ingest::imu::ImuFormat {
+        use crate::ingest::imu::ImuFormat;
+        match self {
+            ImuFormatArg::Phyphox => ImuFormat::Phyphox,
+            ImuFormatArg::SensorLogger => ImuFormat::SensorLogger,
+            ImuFormatArg::XsensDot => ImuFormat::XsensDot,
+            ImuFormatArg::Plain => ImuFormat::Plain,
+        }
+    }
+}
+
+/// `process --kind imu`: the export read, the field analysis run, its profile written as
+/// JSON with the format it was read as.
+fn process_imu(
+    out: &mut Vec<u8>,
+    file: &std::path::Path,
+    bytes: &[u8],
+    format: Option<crate::ingest::imu::ImuFormat>,
+) -> Result<(), CliError> {
+    let read = crate::ingest::imu::parse(bytes, format)
+        .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+    let profile = crate::model::imu::analyse(&read.recording)
+        .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+    #[derive(serde::Serialize)]
+    struct Answer<'a> {
+        kind: &'static str,
+        format: crate::ingest::imu::ImuFormat,
+        sample_rate_hz: f64,
+        duration_s: f64,
+        #[serde(flatten)]
+        profile: &'a crate::model::imu::ImuProfile,
+    }
+    write_json(
+        out,
+        &Answer {
+            kind: "imu",
+            format: read.format,
+            sample_rate_hz: read.recording.fs_hz,
+            duration_s: read.duration_s,
+            profile: &profile,
+        },
+    )
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SideArg {
     Left,
     Right,
@@ -166,13 +225,22 @@ pub enum Command {
         #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
         database_url: String,
     },
-    /// Run one trial file (CSV, JSON or C3D; docs/trial-format.md) through the whole model.
+    /// Run one trial file (CSV, JSON or C3D; docs/trial-format.md) through the whole model,
+    /// or, with `--kind imu`, a phone's accelerometer export through the field analysis
+    /// (docs/trial-format.md#phone-recordings, docs/model.md#field-measurement).
     Process {
         /// The trial file; `.json` is read as JSON, `.c3d` as C3D, anything else as CSV.
         file: PathBuf,
-        /// The horse's body mass, kg.
+        /// `lab` (default: markers, force plates, back sensors) or `imu` (a phone on the
+        /// saddle).
+        #[arg(long, value_enum, default_value = "lab")]
+        kind: KindArg,
+        /// `--kind imu` only: the export's format, when its header should not decide.
+        #[arg(long, value_enum)]
+        imu_format: Option<ImuFormatArg>,
+        /// The horse's body mass, kg (a lab trial needs it).
         #[arg(long)]
-        mass_kg: f64,
+        mass_kg: Option<f64>,
         /// The horse's breed (chooses the thesis's coefficients when there is nothing to fit).
         #[arg(long)]
         breed: Option<String>,
@@ -382,6 +450,8 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
         }
         Command::Process {
             file,
+            kind,
+            imu_format,
             mass_kg,
             breed,
             side,
@@ -398,6 +468,12 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
         } => {
             let bytes = std::fs::read(&file)
                 .map_err(|e| CliError::Input(format!("cannot read trial file {}: {e}", file.display())))?;
+            if let KindArg::Imu = kind {
+                return process_imu(out, &file, &bytes, imu_format.map(ImuFormatArg::format));
+            }
+            let mass_kg = mass_kg.ok_or_else(|| {
+                CliError::Input("--mass-kg is required for a lab trial: give the horse's body mass in kg".into())
+            })?;
             let mut meta = BTreeMap::new();
             if let Some(s) = side {
                 meta.insert("side".to_string(), side_name(s).to_string());

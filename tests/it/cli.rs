@@ -93,3 +93,29 @@ fn bad_input_exits_2_with_the_reason_and_no_output() {
     assert_bad_input(&horseback(&["synth", "--mass-kg", "5"], b""), "--mass-kg");
     assert_bad_input(&horseback(&["process", bad.to_str().unwrap()], b""), "--mass-kg");
 }
+
+#[test]
+fn a_phone_recording_is_processed_with_kind_imu() {
+    use horseback::ingest::imu::ImuFormat;
+    use horseback::synth::imu::{recording, ImuParams};
+    let dir = tempfile::tempdir().unwrap();
+    let (text, truth) = recording(&ImuParams { seed: 21, format: ImuFormat::SensorLogger, ..ImuParams::default() });
+    let file = dir.path().join("TotalAcceleration.csv");
+    std::fs::write(&file, text).unwrap();
+    let out = horseback(&["process", file.to_str().unwrap(), "--kind", "imu"], b"");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["kind"], "imu");
+    assert_eq!(v["format"], "sensor_logger");
+    assert_eq!(v["force_n"].as_array().unwrap().len(), 101);
+    // The mean of each stride is the 12 kg load's weight (docs/model.md#field-measurement).
+    assert!((v["metrics"]["mean_n"].as_f64().unwrap() - 12.0 * 9.80665).abs() < 1e-6, "{}", v["metrics"]);
+    let hz = v["metrics"]["stride_frequency_hz"].as_f64().unwrap();
+    assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz}");
+    // A lab trial still needs the horse's mass; a phone file named as another format is refused.
+    assert_bad_input(&horseback(&["process", file.to_str().unwrap()], b""), "--mass-kg is required");
+    assert_bad_input(
+        &horseback(&["process", file.to_str().unwrap(), "--kind", "imu", "--imu-format", "xsens-dot"], b""),
+        "SampleTimeFine",
+    );
+}
