@@ -67,18 +67,40 @@ pub fn rotated(x: &[f64], at: usize) -> Vec<f64> {
 
 /// Amplitudes of harmonics `1..=count` of one periodic stride.
 pub fn harmonic_amplitudes(stride: &[f64], count: usize) -> Vec<f64> {
-    let n = stride.len() as f64;
+    let n = stride.len();
+    let turn = Turn::new(n);
     (1..=count)
         .map(|k| {
-            let (mut re, mut im) = (0.0, 0.0);
-            for (i, v) in stride.iter().enumerate() {
-                let w = 2.0 * PI * k as f64 * i as f64 / n;
-                re += v * w.cos();
-                im -= v * w.sin();
-            }
-            2.0 * (re * re + im * im).sqrt() / n
+            let (re, im) = turn.coefficient(stride, k);
+            2.0 * (re * re + im * im).sqrt() / n as f64
         })
         .collect()
+}
+
+/// `cos` and `sin` of `2π j / n` for `j < n`: the DFT's factors, computed once per length
+/// (`sincos` was a sixth of the analysis's time when computed per term).
+struct Turn {
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+}
+
+impl Turn {
+    fn new(n: usize) -> Turn {
+        let w = |j: usize| 2.0 * PI * j as f64 / n as f64;
+        Turn {
+            cos: (0..n).map(|j| w(j).cos()).collect(),
+            sin: (0..n).map(|j| w(j).sin()).collect(),
+        }
+    }
+
+    /// `X_k = Σ x_i e^{−2πi k i / n}` as (re, im).
+    fn coefficient(&self, x: &[f64], k: usize) -> (f64, f64) {
+        let n = self.cos.len();
+        x.iter().enumerate().fold((0.0, 0.0), |(re, im), (i, v)| {
+            let j = (k * i) % n;
+            (re + v * self.cos[j], im - v * self.sin[j])
+        })
+    }
 }
 
 /// The harmonic ratio of a vertical (or fore-aft) stride: the sum of the even harmonics'
@@ -96,19 +118,15 @@ pub fn harmonic_ratio(stride: &[f64]) -> f64 {
 /// motion has no trend; the assumption is that the stride repeats.
 pub fn displacement(stride: &[f64], stride_s: f64) -> Vec<f64> {
     let n = stride.len();
+    let turn = Turn::new(n);
     let mut out = vec![0.0; n];
     for k in 1..n / 2 {
-        let (mut re, mut im) = (0.0, 0.0);
-        for (i, v) in stride.iter().enumerate() {
-            let w = 2.0 * PI * (k * i) as f64 / n as f64;
-            re += v * w.cos();
-            im -= v * w.sin();
-        }
+        let (re, im) = turn.coefficient(stride, k);
         let omega = 2.0 * PI * k as f64 / stride_s;
         let scale = -2.0 / (n as f64 * omega * omega);
         for (i, o) in out.iter_mut().enumerate() {
-            let w = 2.0 * PI * (k * i) as f64 / n as f64;
-            *o += scale * (re * w.cos() - im * w.sin());
+            let j = (k * i) % n;
+            *o += scale * (re * turn.cos[j] - im * turn.sin[j]);
         }
     }
     out

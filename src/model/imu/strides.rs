@@ -128,9 +128,13 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
         let mut next = vec![starts[0]];
         loop {
             let from = *next.last().expect("one start");
+            // Only where the whole search window fits: a window cut off by the end of the
+            // recording would pick a short last stride and bias the stride frequency.
+            if from + period + reach as f64 > n - 1.0 {
+                break;
+            }
             let best = (-reach..=reach)
                 .map(|d| from + period + d as f64)
-                .filter(|&end| end <= n - 1.0)
                 .map(|end| (end, correlation(&resample_span(av, from, end, MATCH_POINTS), &template)))
                 .max_by(|a, b| a.1.total_cmp(&b.1));
             match best {

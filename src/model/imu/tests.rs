@@ -134,7 +134,7 @@ fn bad_recordings_are_refused_with_the_reason() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     /// Any orientation, a gain within 3 %, noise up to 0.15 m/s², a stride of 0.6–1.2 Hz.
     #[test]
