@@ -35,10 +35,19 @@ pub struct StoredPrediction {
 /// read back; a result stored by an incompatible older version is left out). Trials a
 /// person excluded from predictions (`db::trials::set_excluded`) are left out too.
 ///
-/// A read only: a result stored without its prediction input (before that column) is
-/// summarised here from the full result, and [`fill_missing_inputs`], which the recompute
-/// job runs first, stores those summaries so that the next read is cheap.
+/// A read only: a result stored without its prediction input (before that column), or
+/// with one that no longer decodes, is summarised here from the full result; the recompute
+/// job stores those summaries ([`population_to_fill`], [`store_inputs`]) so that the next
+/// read is cheap.
 pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error> {
+    population_to_fill(pool).await.map(|(horses, _)| horses)
+}
+
+/// [`population`], and the summaries it had to make from full results (trial id,
+/// summary): what [`store_inputs`] writes.
+pub async fn population_to_fill(
+    pool: &SqlitePool,
+) -> Result<(Vec<HorseData>, Vec<(String, TrialSummary)>), sqlx::Error> {
     let horses: Vec<(String, String, String, f64, Option<f64>)> =
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
             .fetch_all(pool)
@@ -61,12 +70,16 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
             trials: Vec::new(),
         })
         .collect();
+    let mut derived = Vec::new();
     for (trial_id, horse_id, input) in trials {
         let stored = input.and_then(|s| serde_json::from_str::<TrialSummary>(&s).ok());
         let summary = match stored {
             Some(s) => s,
             None => match summary_from_result(pool, &trial_id).await? {
-                Some(s) => s,
+                Some(s) => {
+                    derived.push((trial_id, s.clone()));
+                    s
+                }
                 None => continue,
             },
         };
@@ -74,39 +87,23 @@ pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error
             out[i].trials.push(summary);
         }
     }
-    Ok(out)
+    Ok((out, derived))
 }
 
-/// Store the prediction input of every result stored without one (before the
-/// `prediction_input` column) or with one that no longer decodes, summarised from the full
-/// result. Returns how many were filled in; a result that does not decode either is left as
-/// it is (it is skipped, as before).
-pub async fn fill_missing_inputs(pool: &SqlitePool) -> Result<usize, sqlx::Error> {
-    let inputs: Vec<(String, Option<String>)> =
-        sqlx::query_as("SELECT trial_id, prediction_input FROM trial_results ORDER BY trial_id")
-            .fetch_all(pool)
+/// Store the prediction inputs that [`population_to_fill`] made from full results.
+pub async fn store_inputs(
+    pool: &SqlitePool,
+    derived: &[(String, TrialSummary)],
+) -> Result<(), sqlx::Error> {
+    for (trial_id, summary) in derived {
+        let json = serde_json::to_string(summary).map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
+        sqlx::query("UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?")
+            .bind(json)
+            .bind(trial_id)
+            .execute(pool)
             .await?;
-    let missing = inputs.into_iter().filter_map(|(id, input)| {
-        let decodes = input.is_some_and(|s| serde_json::from_str::<TrialSummary>(&s).is_ok());
-        (!decodes).then_some(id)
-    });
-    let mut filled = 0;
-    for trial_id in missing {
-        let Some(summary) = summary_from_result(pool, &trial_id).await? else {
-            continue;
-        };
-        let json = serde_json::to_string(&summary)
-            .map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
-        sqlx::query(
-            "UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?",
-        )
-        .bind(json)
-        .bind(&trial_id)
-        .execute(pool)
-        .await?;
-        filled += 1;
     }
-    Ok(filled)
+    Ok(())
 }
 
 /// The prediction input of a stored result, from the full result; `None` when the result

@@ -112,10 +112,10 @@ pub async fn recompute_breeds(db: &SqlitePool, breed_keys: &[String]) -> anyhow:
     // must not overwrite what that worker stored after reading more.
     static RECOMPUTE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
     let _serial = RECOMPUTE.lock().await;
-    // The one write before the read: results stored before the prediction-input column
-    // get theirs, so that later reads (matching's candidates among them) are cheap.
-    db::predictions::fill_missing_inputs(db).await?;
-    let population = db::predictions::population(db).await?;
+    // One read; results stored before the prediction-input column get theirs written, so
+    // that later reads (matching's candidates among them) are cheap.
+    let (population, derived) = db::predictions::population_to_fill(db).await?;
+    db::predictions::store_inputs(db, &derived).await?;
     let keys = breed_keys.to_vec();
     // Room for one chunk ahead: the next is computed while the last is written.
     let (send, mut chunks) = tokio::sync::mpsc::channel::<anyhow::Result<RecomputeChunk>>(1);
