@@ -9,7 +9,7 @@
 use std::f64::consts::PI;
 
 use super::strides::resample_span;
-use crate::model::STANDARD_GRAVITY_M_S2;
+use crate::model::back::{load_weight_n, mean};
 
 /// Points of one stride (phase 0, 1 %, …, 99 %); the 101-point profile repeats the first.
 pub const STRIDE_POINTS: usize = 100;
@@ -22,7 +22,7 @@ pub fn strides(av: &[f64], starts: &[f64]) -> Vec<Vec<f64>> {
         .windows(2)
         .map(|w| {
             let s = resample_span(av, w[0], w[1], STRIDE_POINTS);
-            let m = s.iter().sum::<f64>() / s.len() as f64;
+            let m = mean(&s);
             s.into_iter().map(|v| v - m).collect()
         })
         .collect()
@@ -30,10 +30,7 @@ pub fn strides(av: &[f64], starts: &[f64]) -> Vec<Vec<f64>> {
 
 /// The force under `load_kg` for one stride's vertical acceleration.
 pub fn force(av_stride: &[f64], load_kg: f64) -> Vec<f64> {
-    av_stride
-        .iter()
-        .map(|a| load_kg * (STANDARD_GRAVITY_M_S2 + a))
-        .collect()
+    av_stride.iter().map(|a| load_weight_n(load_kg) + load_kg * a).collect()
 }
 
 /// Point-wise mean and standard deviation (n − 1) of equal-length series.
@@ -142,6 +139,7 @@ pub fn range(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::STANDARD_GRAVITY_M_S2;
 
     fn stride_of(f: impl Fn(f64) -> f64) -> Vec<f64> {
         (0..STRIDE_POINTS).map(|i| f(i as f64 / STRIDE_POINTS as f64)).collect()

@@ -7,6 +7,7 @@
 //! projection on that direction less its magnitude, divided by the gain.
 
 use super::{ImuError, Vec3};
+use crate::model::back::mean;
 use crate::model::filter::low_pass_zero_lag;
 use crate::model::STANDARD_GRAVITY_M_S2;
 
@@ -37,7 +38,7 @@ pub enum AccelerationUnit {
 /// Readings in m/s², and the unit they arrived in: recognised by the mean magnitude
 /// (gravity's, 9.81 m/s² or 1 g).
 pub fn to_m_s2(acc: &[Vec3]) -> Result<(Vec<Vec3>, AccelerationUnit), ImuError> {
-    let magnitude = mean(acc.iter().map(|a| a.norm()));
+    let magnitude = mean(&acc.iter().map(|a| a.norm()).collect::<Vec<_>>());
     if (M_S2_RANGE.0..=M_S2_RANGE.1).contains(&magnitude) {
         return Ok((acc.to_vec(), AccelerationUnit::MetresPerSecondSquared));
     }
@@ -72,7 +73,7 @@ pub fn gravity_low_pass(acc: &[Vec3], fs_hz: f64) -> Result<Gravity, ImuError> {
 
 /// [`Gravity`] from a gravity channel (an app's own estimate, m/s²).
 pub fn from_gravity_channel(gravity: &[Vec3]) -> Result<Gravity, ImuError> {
-    let magnitude = mean(gravity.iter().map(|g| g.norm()));
+    let magnitude = mean(&gravity.iter().map(|g| g.norm()).collect::<Vec<_>>());
     if !(magnitude.is_finite() && magnitude > 0.0) {
         return Err(ImuError::Magnitude { mean: magnitude });
     }
@@ -130,15 +131,6 @@ pub fn horizontal_acceleration(acc: &[Vec3], gravity: &Gravity) -> Vec<[f64; 2]>
             [h.dot(&e1) / gravity.gain, h.dot(&e2) / gravity.gain]
         })
         .collect()
-}
-
-fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        sum / n as f64
-    }
 }
 
 #[cfg(test)]
