@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use crate::telemetry::HttpMetrics;
 use crate::auth::AuthConfig;
@@ -34,7 +34,7 @@ impl Default for ApiConfig {
 #[derive(Debug)]
 pub struct App {
     /// The database (SQLite through sqlx); the only place state lives.
-    pub db: SqlitePool,
+    pub db: Pool,
     /// The job queue shared with the worker pool: limits, wake-ups, worker liveness and
     /// job outcome counters.
     pub queue: Arc<Queue>,
@@ -61,11 +61,11 @@ pub struct AppState(pub Arc<App>);
 
 impl AppState {
     /// The state with access control on ([`AuthConfig::default`]).
-    pub fn new(db: SqlitePool, queue: Arc<Queue>, config: ApiConfig) -> Self {
+    pub fn new(db: Pool, queue: Arc<Queue>, config: ApiConfig) -> Self {
         AppState::with_auth(db, queue, config, AuthConfig::default())
     }
 
-    pub fn with_auth(db: SqlitePool, queue: Arc<Queue>, config: ApiConfig, auth: AuthConfig) -> Self {
+    pub fn with_auth(db: Pool, queue: Arc<Queue>, config: ApiConfig, auth: AuthConfig) -> Self {
         AppState(Arc::new(App {
             db,
             queue,

@@ -1,7 +1,7 @@
 //! Issuing, finding and revoking tokens and sessions, over [`crate::db::tokens`]. The CLI
 //! (`horseback token …`), the admin API and the first start share these.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::secret::{self, digest};
 use super::{Principal, Role};
@@ -63,7 +63,7 @@ pub fn validate_name(name: &str) -> Result<String, TokenError> {
 }
 
 /// Make a token with this name and role.
-pub async fn create(pool: &SqlitePool, name: &str, role: Role) -> Result<Issued, TokenError> {
+pub async fn create(pool: &Pool, name: &str, role: Role) -> Result<Issued, TokenError> {
     let name = validate_name(name)?;
     let token = secret::new_token();
     match db::tokens::insert(pool, &name, role.as_str(), &digest(&token)).await {
@@ -76,7 +76,7 @@ pub async fn create(pool: &SqlitePool, name: &str, role: Role) -> Result<Issued,
 }
 
 /// Revoke the token with this id, or else the token not revoked with this name.
-pub async fn revoke(pool: &SqlitePool, id_or_name: &str) -> Result<TokenRow, TokenError> {
+pub async fn revoke(pool: &Pool, id_or_name: &str) -> Result<TokenRow, TokenError> {
     let by_id = match uuid::Uuid::parse_str(id_or_name.trim()) {
         Ok(u) => db::tokens::find(pool, &u.hyphenated().to_string()).await?,
         Err(_) => None,
@@ -94,7 +94,7 @@ pub async fn revoke(pool: &SqlitePool, id_or_name: &str) -> Result<TokenRow, Tok
 
 /// On a database with no token that is not revoked, make an admin token and return its
 /// text (for the one-time print); otherwise `None`.
-pub async fn ensure_first_admin(pool: &SqlitePool) -> Result<Option<String>, TokenError> {
+pub async fn ensure_first_admin(pool: &Pool) -> Result<Option<String>, TokenError> {
     if db::tokens::count_active(pool).await? > 0 {
         return Ok(None);
     }
@@ -122,7 +122,7 @@ fn throttle_window(now: time::OffsetDateTime) -> (String, String) {
 /// row just read, so most requests write nothing). Best effort: a database that refuses
 /// the write (full, read-only, busy) must not refuse the read that used the token, so
 /// the failure is logged and the request goes on.
-async fn note_use(pool: &SqlitePool, row: &TokenRow, now: time::OffsetDateTime) {
+async fn note_use(pool: &Pool, row: &TokenRow, now: time::OffsetDateTime) {
     let (since, at) = throttle_window(now);
     if row.last_used_at.as_deref().is_some_and(|t| t >= since.as_str()) {
         return;
@@ -135,7 +135,7 @@ async fn note_use(pool: &SqlitePool, row: &TokenRow, now: time::OffsetDateTime) 
 /// The caller presenting this bearer token, if it is a token not revoked (its use
 /// recorded, see [`note_use`]).
 pub async fn principal_for_token(
-    pool: &SqlitePool,
+    pool: &Pool,
     token: &str,
 ) -> Result<Option<Principal>, sqlx::Error> {
     if !secret::looks_like_token(token) {
@@ -168,7 +168,7 @@ pub struct SessionCaller {
 /// [`LAST_USED_EVERY`], and counts as a use of its token. A failed slide (a database that
 /// refuses writes) leaves the old expiry and signs the caller in all the same.
 pub async fn principal_for_session(
-    pool: &SqlitePool,
+    pool: &Pool,
     session_id: &str,
     ttl: std::time::Duration,
 ) -> Result<Option<SessionCaller>, sqlx::Error> {
@@ -212,7 +212,7 @@ pub async fn principal_for_session(
 /// Sign in with a token: a new session for it, lasting `ttl`. Returns the session id (the
 /// cookie's value), or `None` when the token is not one that signs anyone in.
 pub async fn start_session(
-    pool: &SqlitePool,
+    pool: &Pool,
     token: &str,
     ttl: std::time::Duration,
 ) -> Result<Option<String>, sqlx::Error> {
@@ -230,7 +230,7 @@ pub async fn start_session(
 }
 
 /// Sign out: end the session with this id.
-pub async fn end_session(pool: &SqlitePool, session_id: &str) -> Result<(), sqlx::Error> {
+pub async fn end_session(pool: &Pool, session_id: &str) -> Result<(), sqlx::Error> {
     db::tokens::delete_session(pool, &digest(session_id))
         .await
         .map(|_| ())

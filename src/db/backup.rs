@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use sqlx::sqlite::SqliteConnectOptions;
-use sqlx::{ConnectOptions, Connection, SqliteConnection, SqlitePool};
+use sqlx::{ConnectOptions, Connection, SqliteConnection};
+use super::Pool;
 
 /// Why a backup or a restore did not happen.
 #[derive(Debug, thiserror::Error)]
@@ -161,7 +162,7 @@ fn sync_dir(path: &Path) {
 }
 
 /// A consistent copy of the database behind `pool` at `dest` (see the module doc).
-pub async fn backup(pool: &SqlitePool, dest: &Path, force: bool) -> Result<Report, BackupError> {
+pub async fn backup(pool: &Pool, dest: &Path, force: bool) -> Result<Report, BackupError> {
     if dest.exists() && !force {
         return Err(BackupError::Exists(dest.to_path_buf()));
     }

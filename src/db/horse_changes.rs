@@ -10,7 +10,7 @@
 //! [`history`] reads the whole history of a horse as its page and the API show it: these
 //! rows with its processed trials' figures ([`crate::model::history`]).
 
-use sqlx::{Sqlite, SqlitePool, Transaction};
+use super::{Pool, Tx};
 use uuid::Uuid;
 
 use crate::model::history::{DatedBy, HorseHistory, MassPoint, TrialPoint};
@@ -28,12 +28,12 @@ pub struct HorseChange {
 
 /// A horse's history, oldest first (empty when there is no such horse).
 pub async fn list_for_horse(
-    pool: &SqlitePool,
+    pool: &Pool,
     horse_id: &str,
 ) -> Result<Vec<HorseChange>, sqlx::Error> {
     sqlx::query_as::<_, HorseChange>(
         "SELECT id, horse_id, changed_at, mass_kg, height_m FROM horse_changes
-         WHERE horse_id = ? ORDER BY changed_at, id",
+         WHERE horse_id = $1 ORDER BY changed_at, id",
     )
     .bind(horse_id)
     .fetch_all(pool)
@@ -43,7 +43,7 @@ pub async fn list_for_horse(
 /// A horse's history: its mass changes and its processed trials (excluded ones marked),
 /// with the symmetry of each day worked out ([`HorseHistory::new`]). Empty lists when
 /// there is no such horse; the caller checks that it exists.
-pub async fn history(pool: &SqlitePool, horse_id: &str) -> Result<HorseHistory, sqlx::Error> {
+pub async fn history(pool: &Pool, horse_id: &str) -> Result<HorseHistory, sqlx::Error> {
     let mass = list_for_horse(pool, horse_id)
         .await?
         .into_iter()
@@ -53,12 +53,12 @@ pub async fn history(pool: &SqlitePool, horse_id: &str) -> Result<HorseHistory, 
             height_m: c.height_m,
         })
         .collect();
-    type Row = (String, Option<String>, String, String, bool, f64, Option<f64>, f64, f64);
+    type Row = (String, Option<String>, String, String, i64, f64, Option<f64>, f64, f64);
     let rows: Vec<Row> = sqlx::query_as(
         "SELECT t.id, t.recorded_at, t.created_at, r.side, t.excluded, r.load_kg, r.dynamic_load_factor,
                 r.fore_grf_z_peak_n, r.hind_grf_z_peak_n
          FROM trials t JOIN trial_results r ON r.trial_id = t.id
-         WHERE t.horse_id = ? AND t.status = 'done' ORDER BY t.id",
+         WHERE t.horse_id = $1 AND t.status = 'done' ORDER BY t.id",
     )
     .bind(horse_id)
     .fetch_all(pool)
@@ -75,7 +75,7 @@ pub async fn history(pool: &SqlitePool, horse_id: &str) -> Result<HorseHistory, 
                 at,
                 dated_by,
                 side: if side == "right" { Side::Right } else { Side::Left },
-                excluded,
+                excluded: excluded != 0,
                 load_kg,
                 dynamic_load_factor: dlf,
                 fore_grf_z_peak_n: fore,
@@ -88,14 +88,14 @@ pub async fn history(pool: &SqlitePool, horse_id: &str) -> Result<HorseHistory, 
 
 /// Record that horse `horse_id` has this mass and height from `at` on.
 pub(crate) async fn record_in(
-    tx: &mut Transaction<'static, Sqlite>,
+    tx: &mut Tx,
     horse_id: &str,
     at: &str,
     mass_kg: f64,
     height_m: Option<f64>,
 ) -> Result<(), sqlx::Error> {
     sqlx::query(
-        "INSERT INTO horse_changes (id, horse_id, changed_at, mass_kg, height_m) VALUES (?, ?, ?, ?, ?)",
+        "INSERT INTO horse_changes (id, horse_id, changed_at, mass_kg, height_m) VALUES ($1, $2, $3, $4, $5)",
     )
     .bind(Uuid::now_v7().to_string())
     .bind(horse_id)

@@ -2,7 +2,7 @@
 //! Creating a horse, and changing its mass or height, also writes its history
 //! ([`super::horse_changes`]) in the same transaction.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{begin_write, horse_changes, now, Page, StatusCounts};
@@ -20,6 +20,7 @@ pub struct Horse {
     pub age_years: Option<f64>,
     pub sex: Option<String>,
     pub notes: Option<String>,
+    #[sqlx(try_from = "super::Flag")]
     pub demo: bool,
     pub created_at: String,
     pub updated_at: String,
@@ -65,20 +66,20 @@ pub struct HorseFilter {
 }
 
 const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
-        COALESCE(SUM(t.status = 'queued'), 0) AS queued,
-        COALESCE(SUM(t.status = 'running'), 0) AS running,
-        COALESCE(SUM(t.status = 'done'), 0) AS done,
-        COALESCE(SUM(t.status = 'failed'), 0) AS failed
+        COUNT(CASE WHEN t.status = 'queued' THEN 1 END) AS queued,
+        COUNT(CASE WHEN t.status = 'running' THEN 1 END) AS running,
+        COUNT(CASE WHEN t.status = 'done' THEN 1 END) AS done,
+        COUNT(CASE WHEN t.status = 'failed' THEN 1 END) AS failed
     FROM horses h LEFT JOIN trials t ON t.horse_id = h.id";
 
 /// Store a new horse, and the first row of its history; its id is a fresh UUID v7.
-pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::Error> {
+pub async fn insert(pool: &Pool, horse: &NewHorse) -> Result<Horse, sqlx::Error> {
     let id = Uuid::now_v7().to_string();
     let at = now();
     let mut tx = begin_write(pool).await?;
     sqlx::query(
         "INSERT INTO horses (id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo, created_at, updated_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12)",
     )
     .bind(&id)
     .bind(&horse.name)
@@ -89,7 +90,7 @@ pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::
     .bind(horse.age_years)
     .bind(&horse.sex)
     .bind(&horse.notes)
-    .bind(horse.demo)
+    .bind(i64::from(horse.demo))
     .bind(&at)
     .bind(&at)
     .execute(&mut *tx)
@@ -100,21 +101,21 @@ pub async fn insert(pool: &SqlitePool, horse: &NewHorse) -> Result<Horse, sqlx::
 }
 
 /// The horse with this id, if any.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Horse>, sqlx::Error> {
-    sqlx::query_as::<_, Horse>(&format!("{SELECT} WHERE h.id = ? GROUP BY h.id"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<Horse>, sqlx::Error> {
+    sqlx::query_as::<_, Horse>(&format!("{SELECT} WHERE h.id = $1 GROUP BY h.id"))
         .bind(id)
         .fetch_optional(pool)
         .await
 }
 
 /// One page of horses matching `filter`, oldest first.
-pub async fn list(pool: &SqlitePool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx::Error> {
+pub async fn list(pool: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx::Error> {
     let rows = sqlx::query_as::<_, Horse>(&format!(
         "{SELECT}
-         WHERE (?1 IS NULL OR h.breed_key = ?1)
-           AND (?2 IS NULL OR instr(lower(h.name), lower(?2)) > 0 OR instr(lower(coalesce(h.notes, '')), lower(?2)) > 0)
-           AND (?3 IS NULL OR h.id > ?3)
-         GROUP BY h.id ORDER BY h.id LIMIT ?4"
+         WHERE ($1 IS NULL OR h.breed_key = $1)
+           AND ($2 IS NULL OR instr(lower(h.name), lower($2)) > 0 OR instr(lower(coalesce(h.notes, '')), lower($2)) > 0)
+           AND ($3 IS NULL OR h.id > $3)
+         GROUP BY h.id ORDER BY h.id LIMIT $4"
     ))
     .bind(&filter.breed_key)
     .bind(&filter.q)
@@ -129,14 +130,14 @@ pub async fn list(pool: &SqlitePool, filter: &HorseFilter) -> Result<Page<Horse>
 /// different from before, the new values join the horse's history, in the same
 /// transaction.
 pub async fn update(
-    pool: &SqlitePool,
+    pool: &Pool,
     id: &str,
     changes: &HorseChanges,
 ) -> Result<Option<Horse>, sqlx::Error> {
     let at = now();
     let mut tx = begin_write(pool).await?;
     let before: Option<(f64, Option<f64>)> =
-        sqlx::query_as("SELECT mass_kg, height_m FROM horses WHERE id = ?")
+        sqlx::query_as("SELECT mass_kg, height_m FROM horses WHERE id = $1")
             .bind(id)
             .fetch_optional(&mut *tx)
             .await?;
@@ -148,16 +149,16 @@ pub async fn update(
     // statement covers every combination of changes.
     let after: (f64, Option<f64>) = sqlx::query_as(
         "UPDATE horses SET
-            name = CASE WHEN ?2 THEN ?3 ELSE name END,
-            breed = CASE WHEN ?4 THEN ?5 ELSE breed END,
-            breed_key = CASE WHEN ?4 THEN ?6 ELSE breed_key END,
-            mass_kg = CASE WHEN ?7 THEN ?8 ELSE mass_kg END,
-            height_m = CASE WHEN ?9 THEN ?10 ELSE height_m END,
-            age_years = CASE WHEN ?11 THEN ?12 ELSE age_years END,
-            sex = CASE WHEN ?13 THEN ?14 ELSE sex END,
-            notes = CASE WHEN ?15 THEN ?16 ELSE notes END,
-            updated_at = ?17
-         WHERE id = ?1
+            name = CASE WHEN $2 THEN $3 ELSE name END,
+            breed = CASE WHEN $4 THEN $5 ELSE breed END,
+            breed_key = CASE WHEN $4 THEN $6 ELSE breed_key END,
+            mass_kg = CASE WHEN $7 THEN $8 ELSE mass_kg END,
+            height_m = CASE WHEN $9 THEN $10 ELSE height_m END,
+            age_years = CASE WHEN $11 THEN $12 ELSE age_years END,
+            sex = CASE WHEN $13 THEN $14 ELSE sex END,
+            notes = CASE WHEN $15 THEN $16 ELSE notes END,
+            updated_at = $17
+         WHERE id = $1
          RETURNING mass_kg, height_m",
     )
     .bind(id)
@@ -189,8 +190,8 @@ pub async fn update(
 /// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs, prediction and
 /// history. Its riders' sessions stay, with the horse's name (`rider_sessions.horse_id`
 /// becomes NULL). `false` when there was no such horse.
-pub async fn delete(pool: &SqlitePool, id: &str) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query("DELETE FROM horses WHERE id = ?")
+pub async fn delete(pool: &Pool, id: &str) -> Result<bool, sqlx::Error> {
+    let done = sqlx::query("DELETE FROM horses WHERE id = $1")
         .bind(id)
         .execute(pool)
         .await?;
@@ -198,7 +199,7 @@ pub async fn delete(pool: &SqlitePool, id: &str) -> Result<bool, sqlx::Error> {
 }
 
 /// How many horses there are (the demo set loads only into an empty database).
-pub async fn count(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+pub async fn count(pool: &Pool) -> Result<i64, sqlx::Error> {
     sqlx::query_scalar("SELECT count(*) FROM horses")
         .fetch_one(pool)
         .await

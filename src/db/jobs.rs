@@ -4,7 +4,9 @@
 //! with a later `run_after` when it failed for a transient reason, or when the server
 //! stopped before it finished. The trial a job processes carries the same status.
 
-use sqlx::{Sqlite, SqliteConnection, SqlitePool, Transaction};
+use sqlx::AnyConnection;
+
+use super::{Pool, Tx};
 use uuid::Uuid;
 
 use super::{begin_write, now, StatusCounts};
@@ -41,7 +43,7 @@ pub struct Claimed {
 
 /// Queue a job inside the caller's transaction; returns its id.
 pub(crate) async fn insert_in(
-    tx: &mut Transaction<'static, Sqlite>,
+    tx: &mut Tx,
     kind: &str,
     trial_id: &str,
     max_attempts: u32,
@@ -50,7 +52,7 @@ pub(crate) async fn insert_in(
     let id = Uuid::now_v7().to_string();
     sqlx::query(
         "INSERT INTO jobs (id, kind, trial_id, status, progress, attempts, max_attempts, run_after, created_at)
-         VALUES (?, ?, ?, 'queued', 0, 0, ?, ?, ?)",
+         VALUES ($1, $2, $3, 'queued', 0, 0, $4, $5, $6)",
     )
     .bind(&id)
     .bind(kind)
@@ -76,7 +78,7 @@ pub const RECOMPUTE_ALL: &str = crate::model::prediction::ALL_HORSES_KEY;
 /// recompute). Not bounded by the upload queue's depth: there is at most one waiting job
 /// per breed. Returns how many were queued.
 pub async fn enqueue_recompute(
-    pool: &SqlitePool,
+    pool: &Pool,
     breed_keys: &[String],
 ) -> Result<usize, sqlx::Error> {
     if breed_keys.is_empty() {
@@ -88,8 +90,8 @@ pub async fn enqueue_recompute(
     for key in breed_keys {
         let done = sqlx::query(
             "INSERT INTO jobs (id, kind, subject, status, progress, attempts, max_attempts, run_after, created_at)
-             SELECT ?1, ?2, ?3, 'queued', 0, 0, 3, ?4, ?4
-             WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE kind = ?2 AND subject = ?3 AND status = 'queued')",
+             SELECT $1, $2, $3, 'queued', 0, 0, 3, $4, $4
+             WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE kind = $2 AND subject = $3 AND status = 'queued')",
         )
         .bind(Uuid::now_v7().to_string())
         .bind(RECOMPUTE_PREDICTIONS)
@@ -106,10 +108,10 @@ pub async fn enqueue_recompute(
 /// The recompute jobs waiting and runnable now, by id with their subjects: a recompute
 /// that reads the population after this call covers them (see [`finish_covered`]).
 pub async fn queued_recomputes(
-    pool: &SqlitePool,
+    pool: &Pool,
 ) -> Result<Vec<(String, Option<String>)>, sqlx::Error> {
     sqlx::query_as(
-        "SELECT id, subject FROM jobs WHERE kind = ? AND status = 'queued' AND run_after <= ? ORDER BY id",
+        "SELECT id, subject FROM jobs WHERE kind = $1 AND status = 'queued' AND run_after <= $2 ORDER BY id",
     )
     .bind(RECOMPUTE_PREDICTIONS)
     .bind(now())
@@ -121,7 +123,7 @@ pub async fn queued_recomputes(
 /// the population after they were queued covered their breeds. Returns how many it marked
 /// (one claimed meanwhile by another worker runs as usual).
 pub async fn finish_covered(
-    pool: &SqlitePool,
+    pool: &Pool,
     ids: &[String],
     worker: &str,
 ) -> Result<u64, sqlx::Error> {
@@ -133,9 +135,9 @@ pub async fn finish_covered(
     let mut n = 0;
     for id in ids {
         n += sqlx::query(
-            "UPDATE jobs SET status = 'done', progress = 1, error = NULL, started_at = ?1, finished_at = ?1,
-                             claimed_by = ?2, heartbeat_at = ?1
-             WHERE id = ?3 AND status = 'queued'",
+            "UPDATE jobs SET status = 'done', progress = 1, error = NULL, started_at = $1, finished_at = $1,
+                             claimed_by = $2, heartbeat_at = $1
+             WHERE id = $3 AND status = 'queued'",
         )
         .bind(&at)
         .bind(worker)
@@ -149,11 +151,11 @@ pub async fn finish_covered(
 }
 
 /// Mark a running job that has no trial `done`. `false` when this worker no longer holds it.
-pub async fn finish(pool: &SqlitePool, job: &Claimed, worker: &str) -> Result<bool, sqlx::Error> {
+pub async fn finish(pool: &Pool, job: &Claimed, worker: &str) -> Result<bool, sqlx::Error> {
     let at = now();
     let done = sqlx::query(
-        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = ?1, heartbeat_at = ?1
-         WHERE id = ?2 AND status = 'running' AND claimed_by = ?3",
+        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = $1, heartbeat_at = $1
+         WHERE id = $2 AND status = 'running' AND claimed_by = $3",
     )
     .bind(&at)
     .bind(&job.id)
@@ -165,14 +167,14 @@ pub async fn finish(pool: &SqlitePool, job: &Claimed, worker: &str) -> Result<bo
 
 /// Trial jobs waiting to run (the bounded queue's depth). Recompute jobs do not count:
 /// there is at most one waiting per breed, and a change must never be refused for them.
-pub(crate) async fn queue_depth_in(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
+pub(crate) async fn queue_depth_in(conn: &mut AnyConnection) -> Result<i64, sqlx::Error> {
     sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued' AND trial_id IS NOT NULL")
         .fetch_one(conn)
         .await
 }
 
 /// Trial jobs waiting to run (see [`queue_depth_in`]).
-pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+pub async fn queue_depth(pool: &Pool) -> Result<i64, sqlx::Error> {
     sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued' AND trial_id IS NOT NULL")
         .fetch_one(pool)
         .await
@@ -180,20 +182,20 @@ pub async fn queue_depth(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
 
 /// Trial jobs by status (recompute jobs are not counted: `/metrics` and `/readyz` speak of
 /// the upload queue).
-pub async fn counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
+pub async fn counts(pool: &Pool) -> Result<StatusCounts, sqlx::Error> {
     counts_where(pool, "trial_id IS NOT NULL").await
 }
 
 /// Recompute jobs (predictions and breed models) by status, for `/metrics`: a benchmark
 /// or an operator waits on them to know that every prediction is current.
-pub async fn recompute_counts(pool: &SqlitePool) -> Result<StatusCounts, sqlx::Error> {
+pub async fn recompute_counts(pool: &Pool) -> Result<StatusCounts, sqlx::Error> {
     counts_where(pool, "trial_id IS NULL").await
 }
 
-async fn counts_where(pool: &SqlitePool, filter: &'static str) -> Result<StatusCounts, sqlx::Error> {
+async fn counts_where(pool: &Pool, filter: &'static str) -> Result<StatusCounts, sqlx::Error> {
     sqlx::query_as::<_, StatusCounts>(&format!(
-        "SELECT COALESCE(SUM(status = 'queued'), 0) AS queued, COALESCE(SUM(status = 'running'), 0) AS running,
-                COALESCE(SUM(status = 'done'), 0) AS done, COALESCE(SUM(status = 'failed'), 0) AS failed
+        "SELECT COUNT(CASE WHEN status = 'queued' THEN 1 END) AS queued, COUNT(CASE WHEN status = 'running' THEN 1 END) AS running,
+                COUNT(CASE WHEN status = 'done' THEN 1 END) AS done, COUNT(CASE WHEN status = 'failed' THEN 1 END) AS failed
          FROM jobs WHERE {filter}"
     ))
     .fetch_one(pool)
@@ -201,10 +203,10 @@ async fn counts_where(pool: &SqlitePool, filter: &'static str) -> Result<StatusC
 }
 
 /// The job with this id, if any.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Job>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<Job>, sqlx::Error> {
     sqlx::query_as::<_, Job>(
         "SELECT id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at
-         FROM jobs WHERE id = ?",
+         FROM jobs WHERE id = $1",
     )
     .bind(id)
     .fetch_optional(pool)
@@ -213,11 +215,11 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Job>, sqlx::Erro
 
 /// Claim the oldest runnable job for server instance `worker`, marking it and its trial
 /// `running`; `None` when nothing is runnable now.
-pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, sqlx::Error> {
+pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::Error> {
     let at = now();
     // A read first, so that idle workers polling an empty queue take no write lock.
     let runnable: Option<i64> =
-        sqlx::query_scalar("SELECT 1 FROM jobs WHERE status = 'queued' AND run_after <= ? LIMIT 1")
+        sqlx::query_scalar("SELECT 1 FROM jobs WHERE status = 'queued' AND run_after <= $1 LIMIT 1")
             .bind(&at)
             .fetch_optional(pool)
             .await?;
@@ -230,9 +232,9 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
     // Trial jobs go first: a recompute waits for the trials queued before and after it, so
     // that one recompute covers a whole burst of uploads.
     let claimed = sqlx::query_as::<_, Claimed>(
-        "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = ?1,
-                         finished_at = NULL, claimed_by = ?2, heartbeat_at = ?1
-         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= ?1
+        "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = $1,
+                         finished_at = NULL, claimed_by = $2, heartbeat_at = $1
+         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= $1
                      ORDER BY trial_id IS NULL, run_after, id LIMIT 1)
          RETURNING id, kind, trial_id, subject, attempts, max_attempts",
     )
@@ -245,7 +247,7 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
         ..
     }) = &claimed
     {
-        sqlx::query("UPDATE trials SET status = 'running', updated_at = ? WHERE id = ?")
+        sqlx::query("UPDATE trials SET status = 'running', updated_at = $1 WHERE id = $2")
             .bind(&at)
             .bind(trial_id)
             .execute(&mut *tx)
@@ -257,12 +259,12 @@ pub async fn claim(pool: &SqlitePool, worker: &str) -> Result<Option<Claimed>, s
 
 /// Record progress (0..1) of a running job, which also says the worker is alive.
 pub async fn set_progress(
-    pool: &SqlitePool,
+    pool: &Pool,
     id: &str,
     worker: &str,
     progress: f64,
 ) -> Result<(), sqlx::Error> {
-    sqlx::query("UPDATE jobs SET progress = ?, heartbeat_at = ? WHERE id = ? AND status = 'running' AND claimed_by = ?")
+    sqlx::query("UPDATE jobs SET progress = $1, heartbeat_at = $2 WHERE id = $3 AND status = 'running' AND claimed_by = $4")
         .bind(progress.clamp(0.0, 1.0))
         .bind(now())
         .bind(id)
@@ -275,7 +277,7 @@ pub async fn set_progress(
 /// Mark a running job and its trial `failed` with `reason`. `false` when this worker no
 /// longer holds the job (it was released, or the trial deleted).
 pub async fn fail(
-    pool: &SqlitePool,
+    pool: &Pool,
     job: &Claimed,
     worker: &str,
     reason: &str,
@@ -283,8 +285,8 @@ pub async fn fail(
     let at = now();
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query(
-        "UPDATE jobs SET status = 'failed', error = ?, finished_at = ?, heartbeat_at = ?
-         WHERE id = ? AND status = 'running' AND claimed_by = ?",
+        "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2, heartbeat_at = $3
+         WHERE id = $4 AND status = 'running' AND claimed_by = $5",
     )
     .bind(reason)
     .bind(&at)
@@ -298,7 +300,7 @@ pub async fn fail(
         return Ok(false);
     }
     if let Some(trial_id) = &job.trial_id {
-        sqlx::query("UPDATE trials SET status = 'failed', error = ?, updated_at = ? WHERE id = ?")
+        sqlx::query("UPDATE trials SET status = 'failed', error = $1, updated_at = $2 WHERE id = $3")
             .bind(reason)
             .bind(&at)
             .bind(trial_id)
@@ -311,7 +313,7 @@ pub async fn fail(
 
 /// Put a running job back in the queue to run again after `run_after`, noting `error`.
 pub async fn retry_later(
-    pool: &SqlitePool,
+    pool: &Pool,
     job: &Claimed,
     worker: &str,
     error: &str,
@@ -320,8 +322,8 @@ pub async fn retry_later(
     let at = now();
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query(
-        "UPDATE jobs SET status = 'queued', error = ?, run_after = ?, progress = 0, claimed_by = NULL, heartbeat_at = ?
-         WHERE id = ? AND status = 'running' AND claimed_by = ?",
+        "UPDATE jobs SET status = 'queued', error = $1, run_after = $2, progress = 0, claimed_by = NULL, heartbeat_at = $3
+         WHERE id = $4 AND status = 'running' AND claimed_by = $5",
     )
     .bind(error)
     .bind(run_after)
@@ -335,7 +337,7 @@ pub async fn retry_later(
         return Ok(false);
     }
     if let Some(trial_id) = &job.trial_id {
-        sqlx::query("UPDATE trials SET status = 'queued', updated_at = ? WHERE id = ?")
+        sqlx::query("UPDATE trials SET status = 'queued', updated_at = $1 WHERE id = $2")
             .bind(&at)
             .bind(trial_id)
             .execute(&mut *tx)
@@ -352,15 +354,15 @@ pub async fn retry_later(
 /// that kills its process every time ends `failed` once its attempts are used up.
 /// Returns (re-queued, failed).
 pub async fn release_running(
-    pool: &SqlitePool,
+    pool: &Pool,
     claimed_by: Option<&str>,
 ) -> Result<(u64, u64), sqlx::Error> {
     let at = now();
     let mut tx = begin_write(pool).await?;
     let reason = "the server stopped while this job ran, and its attempts are used up";
     let failed = sqlx::query(
-        "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2
-         WHERE status = 'running' AND (?3 IS NULL OR claimed_by = ?3) AND attempts >= max_attempts",
+        "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2
+         WHERE status = 'running' AND ($3 IS NULL OR claimed_by = $3) AND attempts >= max_attempts",
     )
     .bind(reason)
     .bind(&at)
@@ -369,8 +371,8 @@ pub async fn release_running(
     .await?
     .rows_affected();
     let requeued = sqlx::query(
-        "UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = ?1
-         WHERE status = 'running' AND (?2 IS NULL OR claimed_by = ?2)",
+        "UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = $1
+         WHERE status = 'running' AND ($2 IS NULL OR claimed_by = $2)",
     )
     .bind(&at)
     .bind(claimed_by)
@@ -379,7 +381,7 @@ pub async fn release_running(
     .rows_affected();
     // Trials follow their latest job.
     sqlx::query(
-        "UPDATE trials SET status = j.status, error = CASE WHEN j.status = 'failed' THEN j.error ELSE trials.error END, updated_at = ?1
+        "UPDATE trials SET status = j.status, error = CASE WHEN j.status = 'failed' THEN j.error ELSE trials.error END, updated_at = $1
          FROM (SELECT trial_id, status, error FROM jobs WHERE id IN (SELECT max(id) FROM jobs GROUP BY trial_id)) AS j
          WHERE j.trial_id = trials.id AND trials.status = 'running' AND j.status IN ('queued', 'failed')",
     )

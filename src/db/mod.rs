@@ -23,14 +23,73 @@ pub mod saved_matches;
 pub mod trials;
 pub mod tokens;
 
-use std::str::FromStr;
 use std::time::Duration;
 
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::{Sqlite, SqlitePool, Transaction};
+use sqlx::any::AnyPoolOptions;
+use sqlx::{Any, Transaction};
 use time::format_description::BorrowedFormatItem;
 use time::macros::format_description;
 use time::OffsetDateTime;
+
+/// The connection pool of either backend (sqlx's `Any` driver: one code path, the SQL text
+/// written so that both SQLite and PostgreSQL take it; see docs/database.md).
+pub type Pool = sqlx::AnyPool;
+
+/// A write transaction ([`begin_write`]).
+pub type Tx = Transaction<'static, Any>;
+
+/// Which database server is behind a pool.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+impl Backend {
+    /// The backend a database URL names, or why it names none.
+    pub fn of_url(url: &str) -> Result<Backend, String> {
+        let scheme = url.split(':').next().unwrap_or("");
+        match scheme {
+            "sqlite" => Ok(Backend::Sqlite),
+            "postgres" | "postgresql" => Ok(Backend::Postgres),
+            _ => Err(format!(
+                "the database URL `{}` names neither SQLite nor PostgreSQL: give `sqlite://FILE` \
+                 (or `sqlite::memory:`) or `postgres://USER@HOST:PORT/DATABASE`",
+                redact(url)
+            )),
+        }
+    }
+
+    /// The backend of a pool.
+    pub fn of(pool: &Pool) -> Backend {
+        match pool.connect_options().database_url.scheme() {
+            "postgres" | "postgresql" => Backend::Postgres,
+            _ => Backend::Sqlite,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Sqlite => "SQLite",
+            Backend::Postgres => "PostgreSQL",
+        }
+    }
+}
+
+/// A database URL without its password, for messages and logs.
+pub fn redact(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_string();
+    };
+    let authority_end = rest.find('/').unwrap_or(rest.len());
+    match rest[..authority_end].rfind('@') {
+        Some(at) => match rest[..at].split_once(':') {
+            Some((user, _password)) => format!("{scheme}://{user}:***{}", &rest[at..]),
+            None => url.to_string(),
+        },
+        None => url.to_string(),
+    }
+}
 
 /// How long a statement waits for another connection's write lock before failing with
 /// `SQLITE_BUSY`. Writes here are short (one upload, one result), so 5 s is generous; a
@@ -54,44 +113,92 @@ pub fn timestamp(t: OffsetDateTime) -> String {
         .expect("a UTC time always formats with a fixed description")
 }
 
-/// Open (creating it if missing) the database at `url` (`sqlite://horseback.db`,
-/// `sqlite:///abs/path.db`, `sqlite::memory:`) with the pragmas above.
+/// The SQLite settings of every connection (see the module doc): run by the pool on each new
+/// connection, since the `Any` driver takes its options from the URL alone.
+const SQLITE_PRAGMAS: &str = "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; \
+     PRAGMA busy_timeout = 5000; PRAGMA synchronous = FULL;";
+
+/// Open the database at `url`: SQLite (`sqlite://horseback.db`, `sqlite:///abs/path.db`,
+/// `sqlite::memory:`; the file is created when missing) with the pragmas above, or
+/// PostgreSQL (`postgres://user:password@host:port/database`; the database must exist).
 ///
-/// An in-memory database exists per connection, so it gets a pool of exactly one
+/// An in-memory SQLite database exists per connection, so it gets a pool of exactly one
 /// connection that is never recycled (else the data would vanish with it).
-pub async fn connect(url: &str, max_connections: u32) -> Result<SqlitePool, sqlx::Error> {
-    let options = SqliteConnectOptions::from_str(url)?
-        .create_if_missing(true)
-        .journal_mode(SqliteJournalMode::Wal)
-        .foreign_keys(true)
-        .busy_timeout(BUSY_TIMEOUT)
-        .synchronous(SqliteSynchronous::Full);
-    let in_memory = url.contains(":memory:") || url.contains("mode=memory");
-    let pool = if in_memory {
-        SqlitePoolOptions::new()
-            .max_connections(1)
-            .min_connections(1)
-            .idle_timeout(None)
-            .max_lifetime(None)
-    } else {
-        SqlitePoolOptions::new().max_connections(max_connections.max(1))
+pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Error> {
+    sqlx::any::install_default_drivers();
+    let backend = Backend::of_url(url).map_err(|e| sqlx::Error::Configuration(e.into()))?;
+    let pool = match backend {
+        Backend::Sqlite => {
+            let in_memory = url.contains(":memory:") || url.contains("mode=memory");
+            let url = sqlite_url_creating(url);
+            let options = if in_memory {
+                AnyPoolOptions::new()
+                    .max_connections(1)
+                    .min_connections(1)
+                    .idle_timeout(None)
+                    .max_lifetime(None)
+            } else {
+                AnyPoolOptions::new().max_connections(max_connections.max(1))
+            };
+            options
+                .after_connect(|conn, _| {
+                    Box::pin(async move {
+                        sqlx::Executor::execute(&mut *conn, SQLITE_PRAGMAS).await?;
+                        Ok(())
+                    })
+                })
+                .acquire_timeout(Duration::from_secs(30))
+                .connect_lazy(&url)?
+        }
+        Backend::Postgres => AnyPoolOptions::new()
+            .max_connections(max_connections.max(1))
+            .acquire_timeout(Duration::from_secs(10))
+            .connect_lazy(url)?,
     };
-    pool.acquire_timeout(Duration::from_secs(30))
-        .connect_with(options)
-        .await
+    // Connect once now, so that a wrong path, password or host fails the start.
+    pool.acquire().await?;
+    Ok(pool)
 }
 
-/// Apply the migrations in `migrations/` that this database has not seen.
-pub async fn migrate(pool: &SqlitePool) -> Result<(), sqlx::migrate::MigrateError> {
-    sqlx::migrate!("./migrations").run(pool).await
+/// A SQLite URL that creates its file when missing (`mode=rwc`) unless it names a mode.
+fn sqlite_url_creating(url: &str) -> String {
+    if url.contains(":memory:") || url.contains("mode=") {
+        url.to_string()
+    } else if url.contains('?') {
+        format!("{url}&mode=rwc")
+    } else {
+        format!("{url}?mode=rwc")
+    }
 }
+
+/// Apply the migrations this database has not seen: `migrations/sqlite/` or
+/// `migrations/postgres/` (the same schema, each in its own dialect).
+pub async fn migrate(pool: &Pool) -> Result<(), sqlx::migrate::MigrateError> {
+    match Backend::of(pool) {
+        Backend::Sqlite => sqlx::migrate!("./migrations/sqlite").run(pool).await,
+        Backend::Postgres => sqlx::migrate!("./migrations/postgres").run(pool).await,
+    }
+}
+
+/// The key of the one PostgreSQL advisory lock that write transactions take
+/// ([`begin_write`]); any fixed number, "hb" in ASCII.
+const WRITE_LOCK: i64 = 0x6862;
 
 /// A write transaction that holds the write lock from its first statement (see the module
-/// doc).
-pub async fn begin_write(pool: &SqlitePool) -> Result<Transaction<'static, Sqlite>, sqlx::Error> {
+/// doc). On SQLite, `BEGIN IMMEDIATE`. On PostgreSQL, a transaction that first takes one
+/// advisory lock, held to its end: write transactions then run one at a time, as on SQLite,
+/// so the read-then-write steps inside them (is this upload a duplicate? is a recompute of
+/// this breed already queued?) mean the same on both backends, across any number of nodes.
+/// Single statements outside such a transaction (a job claim, a progress report) do not
+/// wait for it.
+pub async fn begin_write(pool: &Pool) -> Result<Tx, sqlx::Error> {
+    let statement = match Backend::of(pool) {
+        Backend::Sqlite => "BEGIN IMMEDIATE".to_string(),
+        Backend::Postgres => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
+    };
     let mut attempts = 0;
     loop {
-        match pool.begin_with("BEGIN IMMEDIATE").await {
+        match pool.begin_with(statement.clone()).await {
             Err(sqlx::Error::InvalidSavePointStatement) if attempts < 3 => {
                 attempts += 1;
                 // The refused connection goes back to the pool in the background.
@@ -108,14 +215,14 @@ pub async fn begin_write(pool: &SqlitePool) -> Result<Transaction<'static, Sqlit
 /// `SQLITE_IOERR`); sqlx 0.8's ROLLBACK on drop then fails, its transaction depth stays
 /// raised, and every later `BEGIN IMMEDIATE` on that connection fails with
 /// `InvalidSavePointStatement` (found by the full-disk test, `tests/it/crash.rs`).
-async fn discard_stuck_connections(pool: &SqlitePool) {
+async fn discard_stuck_connections(pool: &Pool) {
     let mut held = Vec::new();
     while let Some(conn) = pool.try_acquire() {
         held.push(conn);
     }
     for mut conn in held {
         let stuck = matches!(
-            sqlx::Connection::begin_with(&mut *conn, "BEGIN DEFERRED").await,
+            sqlx::Connection::begin_with(&mut *conn, "BEGIN").await,
             Err(sqlx::Error::InvalidSavePointStatement)
         );
         if stuck {
@@ -126,7 +233,7 @@ async fn discard_stuck_connections(pool: &SqlitePool) {
 }
 
 /// Is the database reachable? (`SELECT 1`.)
-pub async fn ping(pool: &SqlitePool) -> Result<(), sqlx::Error> {
+pub async fn ping(pool: &Pool) -> Result<(), sqlx::Error> {
     sqlx::query("SELECT 1").execute(pool).await.map(|_| ())
 }
 
@@ -135,6 +242,14 @@ pub async fn ping(pool: &SqlitePool) -> Result<(), sqlx::Error> {
 pub fn is_transient(e: &sqlx::Error) -> bool {
     match e {
         sqlx::Error::Io(_) | sqlx::Error::PoolTimedOut | sqlx::Error::WorkerCrashed => true,
+        sqlx::Error::Database(db) if db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some() => {
+            // serialization failure, deadlock, too many connections, the server shutting
+            // down or starting, connection failures (class 08), out of disk or memory (53xxx)
+            let code = db.code().unwrap_or_default();
+            matches!(&*code, "40001" | "40P01" | "57P01" | "57P02" | "57P03")
+                || code.starts_with("08")
+                || code.starts_with("53")
+        }
         sqlx::Error::Database(db) => {
             // SQLITE_BUSY (5), SQLITE_LOCKED (6), SQLITE_IOERR (10), SQLITE_FULL (13),
             // SQLITE_PROTOCOL (15); extended codes carry the primary code in the low byte.
@@ -142,6 +257,77 @@ pub fn is_transient(e: &sqlx::Error) -> bool {
             matches!(code & 0xff, 5 | 6 | 10 | 13 | 15)
         }
         _ => false,
+    }
+}
+
+/// A value as JSON text, for a TEXT column (the `Any` driver binds no `Json`).
+pub(crate) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
+    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(e.into()))
+}
+
+/// A TEXT column holding JSON, read into `T` by `#[sqlx(try_from = "JsonText<T>")]` (sqlx's
+/// `#[sqlx(json)]` needs a `Json` decoder, which the `Any` driver lacks).
+pub struct JsonText<T>(T);
+
+impl<T> sqlx::Type<Any> for JsonText<T> {
+    fn type_info() -> sqlx::any::AnyTypeInfo {
+        <String as sqlx::Type<Any>>::type_info()
+    }
+
+    fn compatible(ty: &sqlx::any::AnyTypeInfo) -> bool {
+        <String as sqlx::Type<Any>>::compatible(ty)
+    }
+}
+
+impl<'r, T: serde::de::DeserializeOwned> sqlx::Decode<'r, Any> for JsonText<T> {
+    fn decode(value: sqlx::any::AnyValueRef<'r>) -> Result<Self, sqlx::error::BoxDynError> {
+        let text = <&str as sqlx::Decode<'r, Any>>::decode(value)?;
+        Ok(JsonText(serde_json::from_str(text)?))
+    }
+}
+
+/// `From<JsonText<T>> for T`, one type at a time (a blanket impl would break the orphan rule).
+macro_rules! json_text_into {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<JsonText<$t>> for $t {
+            fn from(j: JsonText<$t>) -> $t {
+                j.0
+            }
+        })*
+    };
+}
+
+json_text_into!(
+    serde_json::Value,
+    serde_json::Map<String, serde_json::Value>,
+    std::collections::BTreeMap<String, String>,
+    Vec<String>,
+    crate::requests::matching::Needs,
+);
+
+/// A flag column (`INTEGER` 0/1 with a CHECK on both backends), read as a `bool` by
+/// `#[sqlx(try_from = "Flag")]`: the `Any` driver decodes a `bool` only from a boolean.
+pub struct Flag(i64);
+
+impl sqlx::Type<Any> for Flag {
+    fn type_info() -> sqlx::any::AnyTypeInfo {
+        <i64 as sqlx::Type<Any>>::type_info()
+    }
+
+    fn compatible(ty: &sqlx::any::AnyTypeInfo) -> bool {
+        <i64 as sqlx::Type<Any>>::compatible(ty)
+    }
+}
+
+impl<'r> sqlx::Decode<'r, Any> for Flag {
+    fn decode(value: sqlx::any::AnyValueRef<'r>) -> Result<Self, sqlx::error::BoxDynError> {
+        Ok(Flag(<i64 as sqlx::Decode<'r, Any>>::decode(value)?))
+    }
+}
+
+impl From<Flag> for bool {
+    fn from(f: Flag) -> bool {
+        f.0 != 0
     }
 }
 

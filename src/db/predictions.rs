@@ -5,7 +5,7 @@
 //! the horse has trials on both sides, its symmetry.
 
 use serde::{Deserialize, Serialize};
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::{begin_write, now, results};
 use crate::model::matching::{Candidates, HorseCandidate, PredictedNumbers};
@@ -39,14 +39,14 @@ pub struct StoredPrediction {
 /// with one that no longer decodes, is summarised here from the full result; the recompute
 /// job stores those summaries ([`population_to_fill`], [`store_inputs`]) so that the next
 /// read is cheap.
-pub async fn population(pool: &SqlitePool) -> Result<Vec<HorseData>, sqlx::Error> {
+pub async fn population(pool: &Pool) -> Result<Vec<HorseData>, sqlx::Error> {
     population_to_fill(pool).await.map(|(horses, _)| horses)
 }
 
 /// [`population`], and the summaries it had to make from full results (trial id,
 /// summary): what [`store_inputs`] writes.
 pub async fn population_to_fill(
-    pool: &SqlitePool,
+    pool: &Pool,
 ) -> Result<(Vec<HorseData>, Vec<(String, TrialSummary)>), sqlx::Error> {
     let horses: Vec<(String, String, String, f64, Option<f64>)> =
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
@@ -92,12 +92,12 @@ pub async fn population_to_fill(
 
 /// Store the prediction inputs that [`population_to_fill`] made from full results.
 pub async fn store_inputs(
-    pool: &SqlitePool,
+    pool: &Pool,
     derived: &[(String, TrialSummary)],
 ) -> Result<(), sqlx::Error> {
     for (trial_id, summary) in derived {
         let json = serde_json::to_string(summary).map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
-        sqlx::query("UPDATE trial_results SET prediction_input = ? WHERE trial_id = ?")
+        sqlx::query("UPDATE trial_results SET prediction_input = $1 WHERE trial_id = $2")
             .bind(json)
             .bind(trial_id)
             .execute(pool)
@@ -109,7 +109,7 @@ pub async fn store_inputs(
 /// The prediction input of a stored result, from the full result; `None` when the result
 /// is gone or does not decode.
 async fn summary_from_result(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial_id: &str,
 ) -> Result<Option<TrialSummary>, sqlx::Error> {
     match results::find_full(pool, trial_id).await {
@@ -160,7 +160,7 @@ impl StoredPrediction {
 /// not in `rows` lose theirs (nothing can be predicted for them); horses outside `scope`
 /// keep theirs. Rows of horses deleted meanwhile are skipped.
 pub async fn replace_for(
-    pool: &SqlitePool,
+    pool: &Pool,
     scope: &[String],
     rows: &[EncodedPrediction],
     models: Option<&[BreedModel]>,
@@ -182,7 +182,7 @@ pub async fn replace_for(
     let at = now();
     let mut tx = begin_write(pool).await?;
     for id in scope {
-        sqlx::query("DELETE FROM predictions WHERE horse_id = ?")
+        sqlx::query("DELETE FROM predictions WHERE horse_id = $1")
             .bind(id)
             .execute(&mut *tx)
             .await?;
@@ -190,7 +190,7 @@ pub async fn replace_for(
     for row in rows {
         sqlx::query(
             "INSERT INTO predictions (horse_id, source, prediction, model_version, updated_at, candidate)
-             SELECT id, ?2, ?3, ?4, ?5, ?6 FROM horses WHERE id = ?1
+             SELECT id, $2, $3, $4, $5, $6 FROM horses WHERE id = $1
              ON CONFLICT (horse_id) DO UPDATE SET source = excluded.source, prediction = excluded.prediction,
                  model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate",
         )
@@ -210,7 +210,7 @@ pub async fn replace_for(
     }
     for (position, (key, json)) in models.into_iter().flatten().enumerate() {
         sqlx::query(
-            "INSERT INTO breed_models (breed_key, position, model, updated_at) VALUES (?, ?, ?, ?)",
+            "INSERT INTO breed_models (breed_key, position, model, updated_at) VALUES ($1, $2, $3, $4)",
         )
         .bind(key)
         .bind(position as i64)
@@ -224,7 +224,7 @@ pub async fn replace_for(
 
 /// The stored breed models, in the order the recompute made them (by breed key, then the
 /// all-horses model).
-pub async fn breed_models(pool: &SqlitePool) -> Result<Vec<BreedModel>, sqlx::Error> {
+pub async fn breed_models(pool: &Pool) -> Result<Vec<BreedModel>, sqlx::Error> {
     let rows: Vec<String> = sqlx::query_scalar("SELECT model FROM breed_models ORDER BY position")
         .fetch_all(pool)
         .await?;
@@ -235,7 +235,7 @@ pub async fn breed_models(pool: &SqlitePool) -> Result<Vec<BreedModel>, sqlx::Er
 
 /// The counter that moves with every change to horses or predictions (a trigger keeps it):
 /// what an in-memory copy of [`candidates`] is checked against.
-pub async fn generation(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+pub async fn generation(pool: &Pool) -> Result<i64, sqlx::Error> {
     sqlx::query_scalar("SELECT value FROM generations WHERE name = 'candidates'")
         .fetch_one(pool)
         .await
@@ -244,26 +244,28 @@ pub async fn generation(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
 /// Whether the stored predictions may be stale: one was made by a model version other
 /// than `model_version`, horses exist but no breed model is stored, or a horse has no
 /// prediction while processed trials exist (so one may be possible).
-pub async fn stale(pool: &SqlitePool, model_version: &str) -> Result<bool, sqlx::Error> {
-    sqlx::query_scalar(
-        "SELECT EXISTS (SELECT 1 FROM predictions WHERE model_version != ?)
+pub async fn stale(pool: &Pool, model_version: &str) -> Result<bool, sqlx::Error> {
+    let stale: i64 = sqlx::query_scalar(
+        "SELECT CASE WHEN EXISTS (SELECT 1 FROM predictions WHERE model_version != $1)
              OR (EXISTS (SELECT 1 FROM horses) AND NOT EXISTS (SELECT 1 FROM breed_models))
              OR (EXISTS (SELECT 1 FROM trial_results)
                  AND EXISTS (SELECT 1 FROM horses h
-                             WHERE NOT EXISTS (SELECT 1 FROM predictions p WHERE p.horse_id = h.id)))",
+                             WHERE NOT EXISTS (SELECT 1 FROM predictions p WHERE p.horse_id = h.id)))
+         THEN 1 ELSE 0 END",
     )
     .bind(model_version)
     .fetch_one(pool)
-    .await
+    .await?;
+    Ok(stale != 0)
 }
 
 /// The stored prediction of a horse, if any.
 pub async fn find(
-    pool: &SqlitePool,
+    pool: &Pool,
     horse_id: &str,
 ) -> Result<Option<StoredPrediction>, sqlx::Error> {
     let row: Option<String> =
-        sqlx::query_scalar("SELECT prediction FROM predictions WHERE horse_id = ?")
+        sqlx::query_scalar("SELECT prediction FROM predictions WHERE horse_id = $1")
             .bind(horse_id)
             .fetch_optional(pool)
             .await?;
@@ -273,8 +275,8 @@ pub async fn find(
 
 /// Every stored horse as matching sees it: its record, predicted numbers and symmetry
 /// (one query over the compact `candidate` column).
-pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::Error> {
-    type Row = (String, String, String, f64, Option<f64>, bool, Option<String>);
+pub async fn candidates(pool: &Pool) -> Result<Vec<HorseCandidate>, sqlx::Error> {
+    type Row = (String, String, String, f64, Option<f64>, i64, Option<String>);
     let rows: Vec<Row> = sqlx::query_as(
         "SELECT h.id, h.name, h.breed, h.mass_kg, h.height_m, h.demo, p.candidate
          FROM horses h LEFT JOIN predictions p ON p.horse_id = h.id ORDER BY h.id",
@@ -296,7 +298,7 @@ pub async fn candidates(pool: &SqlitePool) -> Result<Vec<HorseCandidate>, sqlx::
                 breed,
                 mass_kg,
                 height_m,
-                demo,
+                demo: demo != 0,
             })
         })
         .collect()
@@ -316,7 +318,7 @@ impl CandidateCache {
     /// The current candidates.
     pub async fn get(
         &self,
-        pool: &SqlitePool,
+        pool: &Pool,
     ) -> Result<std::sync::Arc<Candidates>, sqlx::Error> {
         let now = generation(pool).await?;
         if let Some((g, c)) = self.held.read().await.as_ref() {

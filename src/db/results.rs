@@ -1,7 +1,7 @@
 //! The `trial_results` and `fits` tables: what processing a trial produced, written in one
 //! short transaction together with the job's and the trial's `done`.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::jobs::Claimed;
 use super::{begin_write, now};
@@ -14,7 +14,7 @@ pub struct StoredSummary {
     pub model_version: String,
     pub body_mass_kg: f64,
     pub computed_at: String,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<serde_json::Map<String, serde_json::Value>>")]
     pub summary: serde_json::Map<String, serde_json::Value>,
 }
 
@@ -41,7 +41,7 @@ fn source_name(s: &CoefficientSource) -> &'static str {
 /// transaction (the computation is over before it begins). `false` when this worker no
 /// longer holds the job (released at shutdown, or the trial was deleted): nothing stored.
 pub async fn store(
-    pool: &SqlitePool,
+    pool: &Pool,
     job: &Claimed,
     worker: &str,
     trial_id: &str,
@@ -59,8 +59,8 @@ pub async fn store(
     let at = now();
     let mut tx = begin_write(pool).await?;
     let held = sqlx::query(
-        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = ?1, heartbeat_at = ?1
-         WHERE id = ?2 AND status = 'running' AND claimed_by = ?3",
+        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = $1, heartbeat_at = $1
+         WHERE id = $2 AND status = 'running' AND claimed_by = $3",
     )
     .bind(&at)
     .bind(&job.id)
@@ -71,19 +71,38 @@ pub async fn store(
         tx.rollback().await?;
         return Ok(false);
     }
-    sqlx::query("UPDATE trials SET status = 'done', error = NULL, updated_at = ? WHERE id = ?")
+    sqlx::query("UPDATE trials SET status = 'done', error = NULL, updated_at = $1 WHERE id = $2")
         .bind(&at)
         .bind(trial_id)
         .execute(&mut *tx)
         .await?;
     let m = &result.metrics;
     sqlx::query(
-        "INSERT OR REPLACE INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
+        "INSERT INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
             stride_frequency_hz, stride_estimated, hind_phase, fore_top_force_peak_n, hip_force_peak_n, fore_grf_z_peak_n,
             hind_grf_z_peak_n, back_force_peak_n, back_force_min_n, back_force_mean_n, back_force_range_n, dynamic_load_factor,
             back_force_peaks, coefficients_source, fit_r, fit_rmse_n, fit_thesis_acceptance, summary, series, prediction_input,
             computed_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23, $24, $25, $26, $27, $28)
+         ON CONFLICT (trial_id) DO UPDATE SET
+                 model_version = excluded.model_version, model = excluded.model, side = excluded.side,
+                 body_mass_kg = excluded.body_mass_kg, load_kg = excluded.load_kg,
+                 stride_time_s = excluded.stride_time_s, stride_frequency_hz = excluded.stride_frequency_hz,
+                 stride_estimated = excluded.stride_estimated, hind_phase = excluded.hind_phase,
+                 fore_top_force_peak_n = excluded.fore_top_force_peak_n,
+                 hip_force_peak_n = excluded.hip_force_peak_n,
+                 fore_grf_z_peak_n = excluded.fore_grf_z_peak_n,
+                 hind_grf_z_peak_n = excluded.hind_grf_z_peak_n,
+                 back_force_peak_n = excluded.back_force_peak_n,
+                 back_force_min_n = excluded.back_force_min_n,
+                 back_force_mean_n = excluded.back_force_mean_n,
+                 back_force_range_n = excluded.back_force_range_n,
+                 dynamic_load_factor = excluded.dynamic_load_factor,
+                 back_force_peaks = excluded.back_force_peaks,
+                 coefficients_source = excluded.coefficients_source, fit_r = excluded.fit_r,
+                 fit_rmse_n = excluded.fit_rmse_n, fit_thesis_acceptance = excluded.fit_thesis_acceptance,
+                 summary = excluded.summary, series = excluded.series,
+                 prediction_input = excluded.prediction_input, computed_at = excluded.computed_at",
     )
     .bind(trial_id)
     .bind(&result.model_version)
@@ -96,7 +115,7 @@ pub async fn store(
     .bind(result.load_kg)
     .bind(result.stride.time_s)
     .bind(m.stride_frequency_hz)
-    .bind(result.stride.estimated)
+    .bind(i64::from(result.stride.estimated))
     .bind(result.stride.hind_phase)
     .bind(result.peaks.fore_top_force_n.and_then(finite))
     .bind(result.peaks.hip_force_n.and_then(finite))
@@ -111,7 +130,7 @@ pub async fn store(
     .bind(source_name(&result.coefficients_source))
     .bind(result.fit.as_ref().and_then(|f| finite(f.r)))
     .bind(result.fit.as_ref().and_then(|f| finite(f.rmse_n)))
-    .bind(result.fit.as_ref().map(|f| f.thesis_acceptance))
+    .bind(result.fit.as_ref().map(|f| i64::from(f.thesis_acceptance)))
     .bind(&summary)
     .bind(&series)
     .bind(&prediction_input)
@@ -120,7 +139,7 @@ pub async fn store(
     .await?;
     match &result.fit {
         None => {
-            sqlx::query("DELETE FROM fits WHERE trial_id = ?")
+            sqlx::query("DELETE FROM fits WHERE trial_id = $1")
                 .bind(trial_id)
                 .execute(&mut *tx)
                 .await?;
@@ -129,11 +148,22 @@ pub async fn store(
             let c = f.coefficients.to_array();
             let se = f.standard_errors.to_array();
             let mut q = sqlx::query(
-                "INSERT OR REPLACE INTO fits (trial_id, ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2,
+                "INSERT INTO fits (trial_id, ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2,
                     ks1_se, bs1_se, kh1_se, bh1_se, ks2_se, bs2_se, kh2_se, bh2_se,
                     r, p_value, rmse_n, peak_error_n, sse_n2, peaks_measured, peaks_simulated, thesis_acceptance, at_bound,
                     model_version, created_at)
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23, $24, $25, $26, $27, $28)
+                 ON CONFLICT (trial_id) DO UPDATE SET
+                         ks1 = excluded.ks1, bs1 = excluded.bs1, kh1 = excluded.kh1, bh1 = excluded.bh1,
+                         ks2 = excluded.ks2, bs2 = excluded.bs2, kh2 = excluded.kh2, bh2 = excluded.bh2,
+                         ks1_se = excluded.ks1_se, bs1_se = excluded.bs1_se, kh1_se = excluded.kh1_se,
+                         bh1_se = excluded.bh1_se, ks2_se = excluded.ks2_se, bs2_se = excluded.bs2_se,
+                         kh2_se = excluded.kh2_se, bh2_se = excluded.bh2_se, r = excluded.r,
+                         p_value = excluded.p_value, rmse_n = excluded.rmse_n, peak_error_n = excluded.peak_error_n,
+                         sse_n2 = excluded.sse_n2, peaks_measured = excluded.peaks_measured,
+                         peaks_simulated = excluded.peaks_simulated, thesis_acceptance = excluded.thesis_acceptance,
+                         at_bound = excluded.at_bound, model_version = excluded.model_version,
+                         created_at = excluded.created_at",
             )
             .bind(trial_id);
             for v in c {
@@ -149,8 +179,8 @@ pub async fn store(
                 .bind(f.sse_n2)
                 .bind(f.peaks_measured as i64)
                 .bind(f.peaks_simulated as i64)
-                .bind(f.thesis_acceptance)
-                .bind(sqlx::types::Json(&f.at_bound))
+                .bind(i64::from(f.thesis_acceptance))
+                .bind(super::json_text(&f.at_bound)?)
                 .bind(&result.model_version)
                 .bind(&at)
                 .execute(&mut *tx)
@@ -164,10 +194,10 @@ pub async fn store(
 /// The processed trials whose stored result was made by a model version other than
 /// `model_version` (and that have no job waiting or running), by id: what a start must
 /// reprocess after the model changed (version 2's weight anchor changed every number: docs/model.md#model-version).
-pub async fn stale_trials(pool: &SqlitePool, model_version: &str) -> Result<Vec<String>, sqlx::Error> {
+pub async fn stale_trials(pool: &Pool, model_version: &str) -> Result<Vec<String>, sqlx::Error> {
     sqlx::query_scalar(
         "SELECT r.trial_id FROM trial_results r JOIN trials t ON t.id = r.trial_id
-         WHERE r.model_version != ?1 AND t.status = 'done'
+         WHERE r.model_version != $1 AND t.status = 'done'
            AND NOT EXISTS (SELECT 1 FROM jobs j WHERE j.trial_id = r.trial_id AND j.status IN ('queued', 'running'))
          ORDER BY r.trial_id",
     )
@@ -178,11 +208,11 @@ pub async fn stale_trials(pool: &SqlitePool, model_version: &str) -> Result<Vec<
 
 /// The stored result of a trial without its series, if it has one.
 pub async fn find_summary(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial_id: &str,
 ) -> Result<Option<StoredSummary>, sqlx::Error> {
     sqlx::query_as::<_, StoredSummary>(
-        "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = ?",
+        "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = $1",
     )
     .bind(trial_id)
     .fetch_optional(pool)
@@ -191,10 +221,10 @@ pub async fn find_summary(
 
 /// The stored series of a trial (`pipeline::Series` as JSON text), if it has a result.
 pub async fn find_series_json(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial_id: &str,
 ) -> Result<Option<String>, sqlx::Error> {
-    sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = ?")
+    sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = $1")
         .bind(trial_id)
         .fetch_optional(pool)
         .await
@@ -202,11 +232,11 @@ pub async fn find_series_json(
 
 /// The whole stored result of a trial, series included, if it has one.
 pub async fn find_full(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial_id: &str,
 ) -> Result<Option<TrialResult>, sqlx::Error> {
     let row: Option<(String, String)> =
-        sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = ?")
+        sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = $1")
             .bind(trial_id)
             .fetch_optional(pool)
             .await?;

@@ -12,7 +12,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -54,7 +54,7 @@ const SELECT: &str =
 /// Store a session of rider `rider_id`, or say which of the rider and the horse does not
 /// exist (nothing stored then).
 pub async fn insert(
-    pool: &SqlitePool,
+    pool: &Pool,
     rider_id: &str,
     session: &SessionFields,
 ) -> Result<SessionStored, sqlx::Error> {
@@ -62,8 +62,8 @@ pub async fn insert(
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query(
         "INSERT INTO rider_sessions (id, rider_id, horse_id, horse_name, date, minutes, outcome, note, created_at)
-         SELECT ?1, r.id, h.id, h.name, ?4, ?5, ?6, ?7, ?8
-         FROM riders r JOIN horses h ON h.id = ?3 WHERE r.id = ?2",
+         SELECT $1, r.id, h.id, h.name, $4, $5, $6, $7, $8
+         FROM riders r JOIN horses h ON h.id = $3 WHERE r.id = $2",
     )
     .bind(&id)
     .bind(rider_id)
@@ -76,12 +76,12 @@ pub async fn insert(
     .execute(&mut *tx)
     .await?;
     if done.rows_affected() == 0 {
-        let rider: bool = sqlx::query_scalar("SELECT EXISTS (SELECT 1 FROM riders WHERE id = ?)")
+        let rider: i64 = sqlx::query_scalar("SELECT count(*) FROM riders WHERE id = $1")
             .bind(rider_id)
             .fetch_one(&mut *tx)
             .await?;
         tx.rollback().await?;
-        return Ok(if rider {
+        return Ok(if rider > 0 {
             SessionStored::NoHorse
         } else {
             SessionStored::NoRider
@@ -95,8 +95,8 @@ pub async fn insert(
 }
 
 /// The session with this id, if any.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<RiderSession>, sqlx::Error> {
-    sqlx::query_as::<_, RiderSession>(&format!("{SELECT} WHERE s.id = ?"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<RiderSession>, sqlx::Error> {
+    sqlx::query_as::<_, RiderSession>(&format!("{SELECT} WHERE s.id = $1"))
         .bind(id)
         .fetch_optional(pool)
         .await
@@ -105,7 +105,7 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<RiderSession>, s
 /// One page of a rider's sessions in the order they were recorded (by id, paged like
 /// [`super::horses::list`]; `date` is the day of the session, which may be earlier).
 pub async fn list_for_rider(
-    pool: &SqlitePool,
+    pool: &Pool,
     rider_id: &str,
     after: Option<Uuid>,
     limit: u32,
@@ -133,11 +133,11 @@ pub struct HorseOutcome {
 
 /// Every session on horse `horse_id`, by date (then as recorded).
 pub async fn outcomes_for_horse(
-    pool: &SqlitePool,
+    pool: &Pool,
     horse_id: &str,
 ) -> Result<Vec<HorseOutcome>, sqlx::Error> {
     sqlx::query_as::<_, HorseOutcome>(
-        "SELECT rider_id, outcome, date FROM rider_sessions WHERE horse_id = ? ORDER BY date, id",
+        "SELECT rider_id, outcome, date FROM rider_sessions WHERE horse_id = $1 ORDER BY date, id",
     )
     .bind(horse_id)
     .fetch_all(pool)
@@ -212,7 +212,7 @@ mod tests {
         .expect("valid")
     }
 
-    async fn created(pool: &SqlitePool, r: &Rider, s: &SessionFields) -> RiderSession {
+    async fn created(pool: &Pool, r: &Rider, s: &SessionFields) -> RiderSession {
         match insert(pool, &r.id, s).await.expect("insert") {
             SessionStored::Created(s) => s,
             other => panic!("not stored: {other:?}"),
@@ -309,7 +309,7 @@ mod tests {
         let raw = |date: &str, minutes: i64, outcome: i64, note: Option<String>| {
             let (pool, h, r, date) = (pool.clone(), h.id.clone(), r.id.clone(), date.to_string());
             async move {
-                sqlx::query("INSERT INTO rider_sessions VALUES (?, ?, ?, 'Bella', ?, ?, ?, ?, 't')")
+                sqlx::query("INSERT INTO rider_sessions VALUES ($1, $2, $3, 'Bella', $4, $5, $6, $7, 't')")
                     .bind(Uuid::now_v7().to_string())
                     .bind(r)
                     .bind(h)

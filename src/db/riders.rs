@@ -5,7 +5,7 @@
 //! deleting a rider erases their sessions and saved matches with them (the foreign keys
 //! cascade), with no soft delete. Nothing here logs a rider's fields.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -20,7 +20,7 @@ pub struct Rider {
     pub mass_kg: f64,
     pub height_m: Option<f64>,
     /// `Needs::default()` when none were given.
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<Needs>")]
     pub needs: Needs,
     pub created_at: String,
     pub updated_at: String,
@@ -51,12 +51,12 @@ fn needs_json(needs: &Needs) -> Result<String, sqlx::Error> {
 }
 
 /// Store a new rider; its id is a fresh UUID v7.
-pub async fn insert(pool: &SqlitePool, rider: &RiderFields) -> Result<Rider, sqlx::Error> {
+pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Error> {
     let id = Uuid::now_v7().to_string();
     let at = now();
     sqlx::query(
         "INSERT INTO riders (id, name, mass_kg, height_m, needs, created_at, updated_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?)",
+         VALUES ($1, $2, $3, $4, $5, $6, $7)",
     )
     .bind(&id)
     .bind(&rider.name)
@@ -71,8 +71,8 @@ pub async fn insert(pool: &SqlitePool, rider: &RiderFields) -> Result<Rider, sql
 }
 
 /// The rider with this id, if any.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Rider>, sqlx::Error> {
-    sqlx::query_as::<_, Rider>(&format!("{SELECT} WHERE id = ?"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<Rider>, sqlx::Error> {
+    sqlx::query_as::<_, Rider>(&format!("{SELECT} WHERE id = $1"))
         .bind(id)
         .fetch_optional(pool)
         .await
@@ -80,12 +80,12 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Rider>, sqlx::Er
 
 /// One page of riders matching `filter`, oldest first (the paging of
 /// [`super::horses::list`]).
-pub async fn list(pool: &SqlitePool, filter: &RiderFilter) -> Result<Page<Rider>, sqlx::Error> {
+pub async fn list(pool: &Pool, filter: &RiderFilter) -> Result<Page<Rider>, sqlx::Error> {
     let rows = sqlx::query_as::<_, Rider>(&format!(
         "{SELECT}
-         WHERE (?1 IS NULL OR instr(lower(coalesce(name, '')), lower(?1)) > 0)
-           AND (?2 IS NULL OR id > ?2)
-         ORDER BY id LIMIT ?3"
+         WHERE ($1 IS NULL OR instr(lower(coalesce(name, '')), lower($1)) > 0)
+           AND ($2 IS NULL OR id > $2)
+         ORDER BY id LIMIT $3"
     ))
     .bind(&filter.q)
     .bind(filter.after.map(|a| a.to_string()))
@@ -97,7 +97,7 @@ pub async fn list(pool: &SqlitePool, filter: &RiderFilter) -> Result<Page<Rider>
 
 /// Apply `changes`; `None` when there is no such rider.
 pub async fn update(
-    pool: &SqlitePool,
+    pool: &Pool,
     id: &str,
     changes: &RiderChanges,
 ) -> Result<Option<Rider>, sqlx::Error> {
@@ -105,12 +105,12 @@ pub async fn update(
     // As in horses::update: each field is replaced when its "given" flag is set.
     let done = sqlx::query(
         "UPDATE riders SET
-            name = CASE WHEN ?2 THEN ?3 ELSE name END,
-            mass_kg = CASE WHEN ?4 THEN ?5 ELSE mass_kg END,
-            height_m = CASE WHEN ?6 THEN ?7 ELSE height_m END,
-            needs = CASE WHEN ?8 THEN ?9 ELSE needs END,
-            updated_at = ?10
-         WHERE id = ?1",
+            name = CASE WHEN $2 THEN $3 ELSE name END,
+            mass_kg = CASE WHEN $4 THEN $5 ELSE mass_kg END,
+            height_m = CASE WHEN $6 THEN $7 ELSE height_m END,
+            needs = CASE WHEN $8 THEN $9 ELSE needs END,
+            updated_at = $10
+         WHERE id = $1",
     )
     .bind(id)
     .bind(changes.name.is_some())
@@ -133,16 +133,16 @@ pub async fn update(
 /// Delete a rider and, by cascade, their sessions and saved matches, in one transaction;
 /// `None` when there was no such rider. Nothing else is touched (horses keep their
 /// records; a session is the rider's, not the horse's).
-pub async fn delete(pool: &SqlitePool, id: &str) -> Result<Option<Erased>, sqlx::Error> {
+pub async fn delete(pool: &Pool, id: &str) -> Result<Option<Erased>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
     let erased: (i64, i64) = sqlx::query_as(
-        "SELECT (SELECT count(*) FROM rider_sessions WHERE rider_id = ?1),
-                (SELECT count(*) FROM saved_matches WHERE rider_id = ?1)",
+        "SELECT (SELECT count(*) FROM rider_sessions WHERE rider_id = $1),
+                (SELECT count(*) FROM saved_matches WHERE rider_id = $1)",
     )
     .bind(id)
     .fetch_one(&mut *tx)
     .await?;
-    let done = sqlx::query("DELETE FROM riders WHERE id = ?")
+    let done = sqlx::query("DELETE FROM riders WHERE id = $1")
         .bind(id)
         .execute(&mut *tx)
         .await?;
@@ -161,7 +161,7 @@ pub async fn delete(pool: &SqlitePool, id: &str) -> Result<Option<Erased>, sqlx:
 /// `alias`, that this ends with the `WHERE`), by id: the paging of
 /// [`super::horses::list`], for the rider's sessions and saved matches.
 pub(crate) async fn page_for_rider<T>(
-    pool: &SqlitePool,
+    pool: &Pool,
     select: &str,
     alias: &str,
     rider_id: &str,
@@ -170,10 +170,10 @@ pub(crate) async fn page_for_rider<T>(
     id: impl Fn(&T) -> String,
 ) -> Result<Page<T>, sqlx::Error>
 where
-    T: for<'r> sqlx::FromRow<'r, sqlx::sqlite::SqliteRow> + Send + Unpin,
+    T: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin,
 {
     let rows = sqlx::query_as::<_, T>(&format!(
-        "{select} WHERE {alias}.rider_id = ?1 AND (?2 IS NULL OR {alias}.id > ?2) ORDER BY {alias}.id LIMIT ?3"
+        "{select} WHERE {alias}.rider_id = $1 AND ($2 IS NULL OR {alias}.id > $2) ORDER BY {alias}.id LIMIT $3"
     ))
     .bind(rider_id)
     .bind(after.map(|a| a.to_string()))
@@ -191,7 +191,7 @@ pub(crate) mod fixtures {
     use crate::db::horses::NewHorse;
 
     /// A fresh in-memory database with every migration.
-    pub(crate) async fn memory() -> SqlitePool {
+    pub(crate) async fn memory() -> Pool {
         let pool = crate::db::connect("sqlite::memory:", 1)
             .await
             .expect("open");
@@ -205,11 +205,11 @@ pub(crate) mod fixtures {
     /// A fresh in-memory database migrated up to, not including, the centre-record
     /// migration: what a database made before it looks like. [`crate::db::migrate`]
     /// applies the rest.
-    pub(crate) async fn before_centre_records() -> SqlitePool {
+    pub(crate) async fn before_centre_records() -> Pool {
         let pool = crate::db::connect("sqlite::memory:", 1)
             .await
             .expect("open");
-        let mut earlier = sqlx::migrate!("./migrations");
+        let mut earlier = sqlx::migrate!("./migrations/sqlite");
         let kept: Vec<_> = earlier
             .migrations
             .iter()
@@ -253,7 +253,7 @@ pub(crate) mod fixtures {
     }
 
     /// Rows in `table`.
-    pub(crate) async fn count(pool: &SqlitePool, table: &str) -> i64 {
+    pub(crate) async fn count(pool: &Pool, table: &str) -> i64 {
         sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
             .fetch_one(pool)
             .await
@@ -436,8 +436,8 @@ mod tests {
         );
         assert_eq!(find(&pool, &gone.id).await.expect("find"), None);
         let left: Vec<(String, i64)> = sqlx::query_as(
-            "SELECT 'sessions', count(*) FROM rider_sessions WHERE rider_id = ?1
-             UNION ALL SELECT 'matches', count(*) FROM saved_matches WHERE rider_id = ?1",
+            "SELECT 'sessions', count(*) FROM rider_sessions WHERE rider_id = $1
+             UNION ALL SELECT 'matches', count(*) FROM saved_matches WHERE rider_id = $1",
         )
         .bind(&gone.id)
         .fetch_all(&pool)
@@ -468,7 +468,7 @@ mod tests {
             let pool = pool.clone();
             let (name, needs) = (name.map(str::to_string), needs.to_string());
             async move {
-                sqlx::query("INSERT INTO riders (id, name, mass_kg, height_m, needs, created_at, updated_at) VALUES (?, ?, ?, ?, ?, 't', 't')")
+                sqlx::query("INSERT INTO riders (id, name, mass_kg, height_m, needs, created_at, updated_at) VALUES ($1, $2, $3, $4, $5, 't', 't')")
                     .bind(Uuid::now_v7().to_string())
                     .bind(name)
                     .bind(mass)

@@ -6,7 +6,7 @@
 //! version that answered and the time. They go when the rider goes (the foreign key
 //! cascades: [`super::riders::delete`]).
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{now, Page};
@@ -31,7 +31,7 @@ const SELECT: &str = "SELECT m.id, m.rider_id, m.request, m.answer, m.model_vers
 /// given (text that is not JSON is refused by the table). `None` when there is no such
 /// rider.
 pub async fn insert(
-    pool: &SqlitePool,
+    pool: &Pool,
     rider_id: &str,
     request: &str,
     answer: &str,
@@ -42,7 +42,7 @@ pub async fn insert(
     // error to tell apart from others).
     let done = sqlx::query(
         "INSERT INTO saved_matches (id, rider_id, request, answer, model_version, created_at)
-         SELECT ?1, id, ?3, ?4, ?5, ?6 FROM riders WHERE id = ?2",
+         SELECT $1, id, $3, $4, $5, $6 FROM riders WHERE id = $2",
     )
     .bind(&id)
     .bind(rider_id)
@@ -60,8 +60,8 @@ pub async fn insert(
 
 /// The saved match with this id, if any (whichever rider's: a caller answering under a
 /// rider's path checks `rider_id`).
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<SavedMatch>, sqlx::Error> {
-    sqlx::query_as::<_, SavedMatch>(&format!("{SELECT} WHERE m.id = ?"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<SavedMatch>, sqlx::Error> {
+    sqlx::query_as::<_, SavedMatch>(&format!("{SELECT} WHERE m.id = $1"))
         .bind(id)
         .fetch_optional(pool)
         .await
@@ -69,7 +69,7 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<SavedMatch>, sql
 
 /// One page of a rider's saved matches, oldest first (paged like [`super::horses::list`]).
 pub async fn list_for_rider(
-    pool: &SqlitePool,
+    pool: &Pool,
     rider_id: &str,
     after: Option<Uuid>,
     limit: u32,

@@ -2,7 +2,7 @@
 //! the hash of their text, and the web sessions signed in with them. Secrets never reach
 //! this module; callers pass their SHA-256 (`crate::auth::secret::digest`).
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::{begin_write, now};
 
@@ -25,14 +25,14 @@ const COLUMNS: &str = "id, name, role, created_at, revoked_at, last_used_at";
 /// Store a new token. A name already used by a token not revoked is a unique violation
 /// (`sqlx::Error::Database` whose `is_unique_violation()` is true).
 pub async fn insert(
-    pool: &SqlitePool,
+    pool: &Pool,
     name: &str,
     role: &str,
     token_hash: &str,
 ) -> Result<TokenRow, sqlx::Error> {
     let id = uuid::Uuid::now_v7().hyphenated().to_string();
     sqlx::query_as(&format!(
-        "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES (?, ?, ?, ?, ?) RETURNING {COLUMNS}"
+        "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES ($1, $2, $3, $4, $5) RETURNING {COLUMNS}"
     ))
     .bind(&id)
     .bind(name)
@@ -44,15 +44,15 @@ pub async fn insert(
 }
 
 /// Every token, revoked ones too, oldest first.
-pub async fn list(pool: &SqlitePool) -> Result<Vec<TokenRow>, sqlx::Error> {
+pub async fn list(pool: &Pool) -> Result<Vec<TokenRow>, sqlx::Error> {
     sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens ORDER BY id"))
         .fetch_all(pool)
         .await
 }
 
 /// One token by id, revoked or not.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
-    sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = ?"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+    sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = $1"))
         .bind(id)
         .fetch_optional(pool)
         .await
@@ -60,11 +60,11 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sqlx:
 
 /// The token not revoked that has this name.
 pub async fn find_active_by_name(
-    pool: &SqlitePool,
+    pool: &Pool,
     name: &str,
 ) -> Result<Option<TokenRow>, sqlx::Error> {
     sqlx::query_as(&format!(
-        "SELECT {COLUMNS} FROM tokens WHERE name = ? AND revoked_at IS NULL"
+        "SELECT {COLUMNS} FROM tokens WHERE name = $1 AND revoked_at IS NULL"
     ))
     .bind(name)
     .fetch_optional(pool)
@@ -74,11 +74,11 @@ pub async fn find_active_by_name(
 /// The token not revoked whose text hashes to `token_hash`. The lookup is by an index on
 /// the digest: its timing tells an attacker nothing about a token's text.
 pub async fn find_active_by_hash(
-    pool: &SqlitePool,
+    pool: &Pool,
     token_hash: &str,
 ) -> Result<Option<TokenRow>, sqlx::Error> {
     sqlx::query_as(&format!(
-        "SELECT {COLUMNS} FROM tokens WHERE token_hash = ? AND revoked_at IS NULL"
+        "SELECT {COLUMNS} FROM tokens WHERE token_hash = $1 AND revoked_at IS NULL"
     ))
     .bind(token_hash)
     .fetch_optional(pool)
@@ -86,7 +86,7 @@ pub async fn find_active_by_hash(
 }
 
 /// How many tokens are not revoked.
-pub async fn count_active(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
+pub async fn count_active(pool: &Pool) -> Result<i64, sqlx::Error> {
     sqlx::query_scalar("SELECT count(*) FROM tokens WHERE revoked_at IS NULL")
         .fetch_one(pool)
         .await
@@ -94,18 +94,18 @@ pub async fn count_active(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
 
 /// Revoke a token and end its sessions. Returns the token as it now is (`None`: no such
 /// token); revoking a revoked token changes nothing.
-pub async fn revoke(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+pub async fn revoke(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    sqlx::query("UPDATE tokens SET revoked_at = ? WHERE id = ? AND revoked_at IS NULL")
+    sqlx::query("UPDATE tokens SET revoked_at = $1 WHERE id = $2 AND revoked_at IS NULL")
         .bind(now())
         .bind(id)
         .execute(&mut *tx)
         .await?;
-    sqlx::query("DELETE FROM sessions WHERE token_id = ?")
+    sqlx::query("DELETE FROM sessions WHERE token_id = $1")
         .bind(id)
         .execute(&mut *tx)
         .await?;
-    let row = sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = ?"))
+    let row = sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = $1"))
         .bind(id)
         .fetch_optional(&mut *tx)
         .await?;
@@ -116,19 +116,19 @@ pub async fn revoke(pool: &SqlitePool, id: &str) -> Result<Option<TokenRow>, sql
 /// Store a session for `token_id`, valid until `expires_at` (a stored timestamp); also
 /// drop the sessions that have expired, so the table does not grow.
 pub async fn insert_session(
-    pool: &SqlitePool,
+    pool: &Pool,
     id_hash: &str,
     token_id: &str,
     expires_at: &str,
 ) -> Result<(), sqlx::Error> {
     let mut tx = begin_write(pool).await?;
     let at = now();
-    sqlx::query("DELETE FROM sessions WHERE expires_at <= ?")
+    sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
         .bind(&at)
         .execute(&mut *tx)
         .await?;
     sqlx::query(
-        "INSERT INTO sessions (id_hash, token_id, created_at, expires_at) VALUES (?, ?, ?, ?)",
+        "INSERT INTO sessions (id_hash, token_id, created_at, expires_at) VALUES ($1, $2, $3, $4)",
     )
     .bind(id_hash)
     .bind(token_id)
@@ -149,13 +149,13 @@ pub struct SessionRow {
 
 /// The session that has not expired and whose token is not revoked.
 pub async fn find_session(
-    pool: &SqlitePool,
+    pool: &Pool,
     id_hash: &str,
 ) -> Result<Option<SessionRow>, sqlx::Error> {
     sqlx::query_as(
         "SELECT t.id, t.name, t.role, t.created_at, t.revoked_at, t.last_used_at, s.expires_at \
          FROM sessions s JOIN tokens t ON t.id = s.token_id \
-         WHERE s.id_hash = ? AND s.expires_at > ? AND t.revoked_at IS NULL",
+         WHERE s.id_hash = $1 AND s.expires_at > $2 AND t.revoked_at IS NULL",
     )
     .bind(id_hash)
     .bind(now())
@@ -168,14 +168,14 @@ pub async fn find_session(
 /// is in the statement so that concurrent requests of one token write once. Returns
 /// whether the row was written.
 pub async fn touch_token(
-    pool: &SqlitePool,
+    pool: &Pool,
     id: &str,
     at: &str,
     unless_since: &str,
 ) -> Result<bool, sqlx::Error> {
     update_one(
         pool,
-        "UPDATE tokens SET last_used_at = ?1 WHERE id = ?2 AND (last_used_at IS NULL OR last_used_at < ?3)",
+        "UPDATE tokens SET last_used_at = $1 WHERE id = $2 AND (last_used_at IS NULL OR last_used_at < $3)",
         [at, id, unless_since],
     )
     .await
@@ -184,29 +184,29 @@ pub async fn touch_token(
 /// Move a session's expiry to `expires_at` (sliding expiry), unless it is already at or
 /// after `unless_after` (the throttle, as in [`touch_token`]). Returns whether it moved.
 pub async fn extend_session(
-    pool: &SqlitePool,
+    pool: &Pool,
     id_hash: &str,
     expires_at: &str,
     unless_after: &str,
 ) -> Result<bool, sqlx::Error> {
     update_one(
         pool,
-        "UPDATE sessions SET expires_at = ?1 WHERE id_hash = ?2 AND expires_at < ?3",
+        "UPDATE sessions SET expires_at = $1 WHERE id_hash = $2 AND expires_at < $3",
         [expires_at, id_hash, unless_after],
     )
     .await
 }
 
 /// Run an `UPDATE` with three text parameters; whether it changed a row.
-async fn update_one(pool: &SqlitePool, sql: &str, params: [&str; 3]) -> Result<bool, sqlx::Error> {
+async fn update_one(pool: &Pool, sql: &str, params: [&str; 3]) -> Result<bool, sqlx::Error> {
     let [a, b, c] = params;
     let r = sqlx::query(sql).bind(a).bind(b).bind(c).execute(pool).await?;
     Ok(r.rows_affected() > 0)
 }
 
 /// End a session (signing out). Returns whether there was one.
-pub async fn delete_session(pool: &SqlitePool, id_hash: &str) -> Result<bool, sqlx::Error> {
-    let r = sqlx::query("DELETE FROM sessions WHERE id_hash = ?")
+pub async fn delete_session(pool: &Pool, id_hash: &str) -> Result<bool, sqlx::Error> {
+    let r = sqlx::query("DELETE FROM sessions WHERE id_hash = $1")
         .bind(id_hash)
         .execute(pool)
         .await?;

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -56,21 +56,22 @@ pub struct Trial {
     pub format: String,
     pub sha256: String,
     pub size_bytes: i64,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<BTreeMap<String, String>>")]
     pub metadata_fields: BTreeMap<String, String>,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub metadata: serde_json::Value,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub options: serde_json::Value,
     pub side: String,
     pub sample_rate_hz: f64,
     pub row_count: i64,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<Vec<String>>")]
     pub warnings: Vec<String>,
     pub created_at: String,
     pub updated_at: String,
     /// Excluded from predictions by a person ([`set_excluded`]); still listed, with its
     /// results.
+    #[sqlx(try_from = "super::Flag")]
     pub excluded: bool,
     /// When it was recorded, normalised (ISO 8601, see `ingest::metadata`); `None` when not
     /// given, and for most trials stored before it was normalised, whose free text stays
@@ -109,7 +110,7 @@ const SELECT: &str = "SELECT t.id, t.horse_id, t.status, t.error, t.file_name, t
 /// has its job; or find the same bytes already stored for this horse; or refuse when
 /// `queue_limit` jobs are already waiting.
 pub async fn insert_with_job(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial: &NewTrial,
     max_attempts: u32,
     queue_limit: u64,
@@ -122,7 +123,7 @@ pub async fn insert_with_job(
         "INSERT INTO trials (id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes,
                              metadata_fields, metadata, options, side, sample_rate_hz, row_count, warnings, created_at, updated_at,
                              recorded_at)
-         VALUES (?, ?, 'queued', NULL, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
+         VALUES ($1, $2, 'queued', NULL, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)
          ON CONFLICT (horse_id, sha256) DO NOTHING
          RETURNING id",
     )
@@ -133,13 +134,13 @@ pub async fn insert_with_job(
     .bind(trial.format.as_str())
     .bind(&trial.sha256)
     .bind(trial.raw.len() as i64)
-    .bind(sqlx::types::Json(&trial.metadata_fields))
-    .bind(sqlx::types::Json(&trial.metadata))
-    .bind(sqlx::types::Json(&trial.options))
+    .bind(super::json_text(&trial.metadata_fields)?)
+    .bind(super::json_text(&trial.metadata)?)
+    .bind(super::json_text(&trial.options)?)
     .bind(&trial.side)
     .bind(trial.sample_rate_hz)
     .bind(trial.row_count)
-    .bind(sqlx::types::Json(&trial.warnings))
+    .bind(super::json_text(&trial.warnings)?)
     .bind(&at)
     .bind(&at)
     // The parsed metadata holds it normalised (ingest::Metadata::recorded_at).
@@ -148,7 +149,7 @@ pub async fn insert_with_job(
     .await?;
     if inserted.is_none() {
         let existing: String =
-            sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = ? AND sha256 = ?")
+            sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = $1 AND sha256 = $2")
                 .bind(&trial.horse_id)
                 .bind(&trial.sha256)
                 .fetch_one(&mut *tx)
@@ -160,7 +161,7 @@ pub async fn insert_with_job(
         tx.rollback().await?;
         return Ok(Stored::QueueFull);
     }
-    sqlx::query("INSERT INTO trial_uploads (trial_id, raw) VALUES (?, ?)")
+    sqlx::query("INSERT INTO trial_uploads (trial_id, raw) VALUES ($1, $2)")
         .bind(&trial_id)
         .bind(&trial.raw)
         .execute(&mut *tx)
@@ -172,8 +173,8 @@ pub async fn insert_with_job(
 }
 
 /// The trial with this id, if any.
-pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Trial>, sqlx::Error> {
-    sqlx::query_as::<_, Trial>(&format!("{SELECT} FROM trials t WHERE t.id = ?"))
+pub async fn find(pool: &Pool, id: &str) -> Result<Option<Trial>, sqlx::Error> {
+    sqlx::query_as::<_, Trial>(&format!("{SELECT} FROM trials t WHERE t.id = $1"))
         .bind(id)
         .fetch_optional(pool)
         .await
@@ -181,7 +182,7 @@ pub async fn find(pool: &SqlitePool, id: &str) -> Result<Option<Trial>, sqlx::Er
 
 /// One page of a horse's trials, oldest first, optionally only those with `status`.
 pub async fn list_for_horse(
-    pool: &SqlitePool,
+    pool: &Pool,
     horse_id: &str,
     status: Option<&str>,
     after: Option<Uuid>,
@@ -190,8 +191,8 @@ pub async fn list_for_horse(
     let rows = sqlx::query_as::<_, TrialListItem>(&format!(
         "{SELECT}, r.model_version, r.back_force_peak_n, r.dynamic_load_factor, r.stride_time_s, r.fit_r
          FROM trials t LEFT JOIN trial_results r ON r.trial_id = t.id
-         WHERE t.horse_id = ?1 AND (?2 IS NULL OR t.status = ?2) AND (?3 IS NULL OR t.id > ?3)
-         ORDER BY t.id LIMIT ?4"
+         WHERE t.horse_id = $1 AND ($2 IS NULL OR t.status = $2) AND ($3 IS NULL OR t.id > $3)
+         ORDER BY t.id LIMIT $4"
     ))
     .bind(horse_id)
     .bind(status)
@@ -203,9 +204,9 @@ pub async fn list_for_horse(
 }
 
 /// The upload as received.
-pub async fn raw(pool: &SqlitePool, id: &str) -> Result<Option<RawUpload>, sqlx::Error> {
+pub async fn raw(pool: &Pool, id: &str) -> Result<Option<RawUpload>, sqlx::Error> {
     sqlx::query_as::<_, RawUpload>(
-        "SELECT t.content_type, t.file_name, u.raw FROM trials t JOIN trial_uploads u ON u.trial_id = t.id WHERE t.id = ?",
+        "SELECT t.content_type, t.file_name, u.raw FROM trials t JOIN trial_uploads u ON u.trial_id = t.id WHERE t.id = $1",
     )
     .bind(id)
     .fetch_optional(pool)
@@ -229,7 +230,7 @@ pub enum Requeued {
 
 /// Queue the trial for processing again (its results stay until the new ones replace them).
 pub async fn requeue(
-    pool: &SqlitePool,
+    pool: &Pool,
     id: &str,
     max_attempts: u32,
     queue_limit: u64,
@@ -238,8 +239,8 @@ pub async fn requeue(
     let mut tx = begin_write(pool).await?;
     // Write first (see `db` module doc): mark the trial queued unless a job is active.
     let changed = sqlx::query(
-        "UPDATE trials SET status = 'queued', error = NULL, updated_at = ?2
-         WHERE id = ?1 AND NOT EXISTS (SELECT 1 FROM jobs WHERE trial_id = ?1 AND status IN ('queued', 'running'))",
+        "UPDATE trials SET status = 'queued', error = NULL, updated_at = $2
+         WHERE id = $1 AND NOT EXISTS (SELECT 1 FROM jobs WHERE trial_id = $1 AND status IN ('queued', 'running'))",
     )
     .bind(id)
     .bind(&at)
@@ -247,7 +248,7 @@ pub async fn requeue(
     .await?;
     if changed.rows_affected() == 0 {
         let active: Option<String> = sqlx::query_scalar(
-            "SELECT id FROM jobs WHERE trial_id = ? AND status IN ('queued', 'running') ORDER BY id DESC LIMIT 1",
+            "SELECT id FROM jobs WHERE trial_id = $1 AND status IN ('queued', 'running') ORDER BY id DESC LIMIT 1",
         )
         .bind(id)
         .fetch_optional(&mut *tx)
@@ -273,9 +274,9 @@ pub struct Work {
     pub trial_id: String,
     pub horse_id: String,
     pub format: String,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<BTreeMap<String, String>>")]
     pub metadata_fields: BTreeMap<String, String>,
-    #[sqlx(json)]
+    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub options: serde_json::Value,
     pub raw: Vec<u8>,
     pub mass_kg: f64,
@@ -289,7 +290,7 @@ pub struct Work {
 /// column, and its field is left out of the fields to re-parse, so that reprocessing it
 /// still works; the text stays in the stored `metadata` and `metadata_fields`. (The
 /// recording time does not enter the model.)
-pub async fn work(pool: &SqlitePool, trial_id: &str) -> Result<Option<Work>, sqlx::Error> {
+pub async fn work(pool: &Pool, trial_id: &str) -> Result<Option<Work>, sqlx::Error> {
     #[derive(sqlx::FromRow)]
     struct Row {
         #[sqlx(flatten)]
@@ -300,7 +301,7 @@ pub async fn work(pool: &SqlitePool, trial_id: &str) -> Result<Option<Work>, sql
         "SELECT t.id AS trial_id, t.horse_id, t.format, t.metadata_fields, t.options, u.raw, h.mass_kg, h.breed,
                 t.recorded_at
          FROM trials t JOIN trial_uploads u ON u.trial_id = t.id JOIN horses h ON h.id = t.horse_id
-         WHERE t.id = ?",
+         WHERE t.id = $1",
     )
     .bind(trial_id)
     .fetch_optional(pool)
@@ -322,15 +323,15 @@ pub async fn work(pool: &SqlitePool, trial_id: &str) -> Result<Option<Work>, sql
 /// Exclude the trial from predictions, or include it again; its horse's id, or `None`
 /// when there is no such trial. The caller queues the recompute of the horse's breed.
 pub async fn set_excluded(
-    pool: &SqlitePool,
+    pool: &Pool,
     trial_id: &str,
     excluded: bool,
 ) -> Result<Option<String>, sqlx::Error> {
     sqlx::query_scalar(
-        "UPDATE trials SET excluded = ?2, updated_at = ?3 WHERE id = ?1 RETURNING horse_id",
+        "UPDATE trials SET excluded = $2, updated_at = $3 WHERE id = $1 RETURNING horse_id",
     )
     .bind(trial_id)
-    .bind(excluded)
+    .bind(i64::from(excluded))
     .bind(now())
     .fetch_optional(pool)
     .await
@@ -339,15 +340,15 @@ pub async fn set_excluded(
 /// Delete a trial and, by cascade, its upload, result, fit and jobs (a worker processing
 /// it stores nothing: `results::store`); its horse's id, or `None` when there was no such
 /// trial. The caller queues the recompute of the horse's breed.
-pub async fn delete(pool: &SqlitePool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
-    sqlx::query_scalar("DELETE FROM trials WHERE id = ? RETURNING horse_id")
+pub async fn delete(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+    sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
         .bind(trial_id)
         .fetch_optional(pool)
         .await
 }
 
 /// Row counts of every table, for tests that check a rejected request stored nothing.
-pub async fn table_counts(pool: &SqlitePool) -> Result<Vec<(&'static str, i64)>, sqlx::Error> {
+pub async fn table_counts(pool: &Pool) -> Result<Vec<(&'static str, i64)>, sqlx::Error> {
     let mut out = Vec::new();
     for table in [
         "horses",
@@ -372,11 +373,11 @@ pub async fn table_counts(pool: &SqlitePool) -> Result<Vec<(&'static str, i64)>,
 
 /// The trial of this horse with these bytes (by SHA-256), if any.
 pub async fn find_by_hash(
-    pool: &SqlitePool,
+    pool: &Pool,
     horse_id: &str,
     sha256: &str,
 ) -> Result<Option<String>, sqlx::Error> {
-    sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = ? AND sha256 = ?")
+    sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = $1 AND sha256 = $2")
         .bind(horse_id)
         .bind(sha256)
         .fetch_optional(pool)
@@ -414,7 +415,7 @@ mod tests {
         }
     }
 
-    async fn stored(pool: &SqlitePool, trial: &NewTrial) -> String {
+    async fn stored(pool: &Pool, trial: &NewTrial) -> String {
         match insert_with_job(pool, trial, 3, 100).await.expect("insert") {
             Stored::Created { trial_id, .. } => trial_id,
             other => panic!("not stored: {other:?}"),
@@ -422,7 +423,7 @@ mod tests {
     }
 
     /// Mark a trial processed, with the prediction input a recompute reads.
-    async fn processed(pool: &SqlitePool, trial_id: &str) {
+    async fn processed(pool: &Pool, trial_id: &str) {
         let input = TrialSummary {
             trial_id: trial_id.to_string(),
             side: crate::model::Side::Left,
@@ -437,7 +438,7 @@ mod tests {
             load_kg: 12.0,
             model_version: "2".to_string(),
         };
-        sqlx::query("UPDATE trials SET status = 'done' WHERE id = ?")
+        sqlx::query("UPDATE trials SET status = 'done' WHERE id = $1")
             .bind(trial_id)
             .execute(pool)
             .await
@@ -447,8 +448,8 @@ mod tests {
                 stride_frequency_hz, stride_estimated, hind_phase, fore_grf_z_peak_n, hind_grf_z_peak_n, back_force_peak_n,
                 back_force_min_n, back_force_mean_n, back_force_range_n, back_force_peaks, coefficients_source, summary,
                 series, computed_at, prediction_input)
-             VALUES (?, '2', 'full', 'left', 510, 12, 1.2, 0.83, 0, 0.5, 5000, 4000, 200, 100, 150, 100, 2, 'thesis_mean',
-                '{}', '{}', 't', ?)",
+             VALUES ($1, '2', 'full', 'left', 510, 12, 1.2, 0.83, 0, 0.5, 5000, 4000, 200, 100, 150, 100, 2, 'thesis_mean',
+                '{}', '{}', 't', $2)",
         )
         .bind(trial_id)
         .bind(serde_json::to_string(&input).expect("json"))
@@ -458,7 +459,7 @@ mod tests {
     }
 
     /// The trials the prediction recompute reads for a horse.
-    async fn predicted_from(pool: &SqlitePool, horse_id: &str) -> Vec<String> {
+    async fn predicted_from(pool: &Pool, horse_id: &str) -> Vec<String> {
         let population = predictions::population(pool).await.expect("population");
         let horse = population.iter().find(|h| h.id == horse_id).expect("horse");
         horse.trials.iter().map(|t| t.trial_id.clone()).collect()
@@ -576,7 +577,7 @@ mod tests {
             sqlx::query(
                 "INSERT INTO trials (id, horse_id, status, content_type, format, sha256, size_bytes, metadata_fields, metadata,
                     options, side, sample_rate_hz, row_count, warnings, created_at, updated_at)
-                 VALUES (?1, 'h', 'done', 'text/csv', 'csv', ?1, 1, ?2, ?3, '{}', 'left', 200, 10, '[]', 't', 't')",
+                 VALUES ($1, 'h', 'done', 'text/csv', 'csv', $1, 1, $2, $3, '{}', 'left', 200, 10, '[]', 't', 't')",
             )
             .bind(id)
             .bind(fields.to_string())
@@ -584,7 +585,7 @@ mod tests {
             .execute(&pool)
             .await
             .expect("trial");
-            sqlx::query("INSERT INTO trial_uploads VALUES (?, x'00')")
+            sqlx::query("INSERT INTO trial_uploads VALUES ($1, x'00')")
                 .bind(id)
                 .execute(&pool)
                 .await

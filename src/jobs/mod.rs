@@ -26,7 +26,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use tokio::sync::{watch, Notify};
 use tokio::task::JoinHandle;
 use tracing::{error, info, warn, Instrument};
@@ -137,7 +137,7 @@ impl Queue {
 
 /// Put back in the queue what a dead process left running (call once at start, before the
 /// pool starts). Returns (re-queued, failed because their attempts were used up).
-pub async fn recover(db: &SqlitePool) -> Result<(u64, u64), sqlx::Error> {
+pub async fn recover(db: &Pool) -> Result<(u64, u64), sqlx::Error> {
     db::jobs::release_running(db, None).await
 }
 
@@ -146,7 +146,7 @@ pub struct WorkerPool {
     handles: Vec<JoinHandle<()>>,
     stop: watch::Sender<bool>,
     queue: Arc<Queue>,
-    db: SqlitePool,
+    db: Pool,
 }
 
 /// What [`WorkerPool::shutdown`] did.
@@ -160,7 +160,7 @@ pub struct ShutdownReport {
 
 impl WorkerPool {
     /// Start `workers` workers.
-    pub fn start(db: SqlitePool, queue: Arc<Queue>, workers: usize) -> WorkerPool {
+    pub fn start(db: Pool, queue: Arc<Queue>, workers: usize) -> WorkerPool {
         let (stop, stop_rx) = watch::channel(false);
         let handles = (0..workers)
             .map(|i| {
@@ -219,7 +219,7 @@ impl Drop for AliveGuard {
     }
 }
 
-async fn worker_loop(db: &SqlitePool, queue: &Queue, mut stop: watch::Receiver<bool>) {
+async fn worker_loop(db: &Pool, queue: &Queue, mut stop: watch::Receiver<bool>) {
     loop {
         if *stop.borrow() {
             return;
@@ -243,7 +243,7 @@ async fn worker_loop(db: &SqlitePool, queue: &Queue, mut stop: watch::Receiver<b
 
 /// Claim and run one job; `false` when nothing was runnable. Tests use it (with
 /// [`run_until_idle`]) to process the queue without a pool.
-pub async fn run_one(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error> {
+pub async fn run_one(db: &Pool, queue: &Queue) -> Result<bool, sqlx::Error> {
     let Some(job) = db::jobs::claim(db, &queue.instance).await? else {
         return Ok(false);
     };
@@ -253,7 +253,7 @@ pub async fn run_one(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error
 }
 
 /// Run jobs until none is runnable now; returns how many ran.
-pub async fn run_until_idle(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+pub async fn run_until_idle(db: &Pool, queue: &Queue) -> Result<usize, sqlx::Error> {
     let mut n = 0;
     while run_one(db, queue).await? {
         n += 1;
@@ -269,7 +269,7 @@ pub(super) enum Failure {
     Final(String),
 }
 
-async fn run_claimed(db: &SqlitePool, queue: &Queue, job: &Claimed) {
+async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
     let outcome = match (job.kind.as_str(), &job.trial_id) {
         (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,

@@ -5,7 +5,7 @@
 
 use std::sync::atomic::Ordering;
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use tracing::{info, warn};
 
 use super::{db_failure, Failure, Queue};
@@ -18,7 +18,7 @@ use crate::db::jobs::Claimed;
 /// one when the breed changed): queue a recompute of each breed's predictions
 /// ([`super::RECOMPUTE_PREDICTIONS`], deduplicated per breed) and wake a worker. A failure is
 /// logged; the next change, or the next start, queues it again.
-pub async fn on_horse_changed(db: &SqlitePool, queue: &Queue, breed_keys: &[String]) {
+pub async fn on_horse_changed(db: &Pool, queue: &Queue, breed_keys: &[String]) {
     match db::jobs::enqueue_recompute(db, breed_keys).await {
         Ok(n) if n > 0 => queue.wake(),
         Ok(_) => {}
@@ -34,7 +34,7 @@ pub async fn on_horse_changed(db: &SqlitePool, queue: &Queue, breed_keys: &[Stri
 /// model version, missing breed models, or a horse without a prediction while processed
 /// trials exist). A recompute a stopped process left running is re-queued with the other
 /// running jobs, so it needs no help. `true` when anything was stale.
-pub async fn recompute_if_stale(db: &SqlitePool, queue: &Queue) -> Result<bool, sqlx::Error> {
+pub async fn recompute_if_stale(db: &Pool, queue: &Queue) -> Result<bool, sqlx::Error> {
     let trials = reprocess_stale_trials(db, queue).await?;
     if !db::predictions::stale(db, crate::model::MODEL_VERSION).await? {
         return Ok(trials > 0);
@@ -107,7 +107,7 @@ struct RecomputeChunk {
 /// each prediction complete in itself; when it ends, all are current. A recompute that
 /// stops half-way (an error, a killed process) leaves its job to be run again, which
 /// writes everything anew.
-pub async fn recompute_breeds(db: &SqlitePool, breed_keys: &[String]) -> anyhow::Result<usize> {
+pub async fn recompute_breeds(db: &Pool, breed_keys: &[String]) -> anyhow::Result<usize> {
     // One recompute at a time in this process: a read made before another worker's write
     // must not overwrite what that worker stored after reading more.
     static RECOMPUTE: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
@@ -167,7 +167,7 @@ pub async fn recompute_breeds(db: &SqlitePool, breed_keys: &[String]) -> anyhow:
 /// (one read of the population covers them all), then mark them done.
 /// `Ok(Some(breed_key))` when recorded, `Ok(None)` when the worker no longer held it.
 pub(super) async fn recompute_job(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     job: &Claimed,
 ) -> Result<Option<String>, Failure> {

@@ -5,7 +5,7 @@
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use tracing::{error, info, warn};
 
 use super::{db_failure, Failure, Queue};
@@ -23,7 +23,7 @@ pub const PROCESS_TRIAL: &str = "process_trial";
 /// result stays readable until the new one replaces it; the trial jobs run before the
 /// prediction recompute, and each queues its breed's recompute when it is stored. Stops
 /// early, leaving the rest for the next start, when the queue is full.
-pub async fn reprocess_stale_trials(db: &SqlitePool, queue: &Queue) -> Result<usize, sqlx::Error> {
+pub async fn reprocess_stale_trials(db: &Pool, queue: &Queue) -> Result<usize, sqlx::Error> {
     let stale = db::results::stale_trials(db, crate::model::MODEL_VERSION).await?;
     let mut queued = 0;
     for id in &stale {
@@ -46,7 +46,7 @@ pub async fn reprocess_stale_trials(db: &SqlitePool, queue: &Queue) -> Result<us
 /// Process a trial; `Ok(Some(breed_key))` (its horse's) when the result was stored, `Ok(None)` when the
 /// worker no longer held the job.
 pub(super) async fn process_trial(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     job: &Claimed,
     trial_id: &str,

@@ -3,7 +3,7 @@
 //! herd. The compare page and its plot (`/api/v1/compare/plot.svg`) both call [`compare`],
 //! so they refuse the same lists with the same words.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::ServiceError;
 use crate::db;
@@ -59,7 +59,7 @@ pub fn parse_ids(raw: &str) -> Result<Vec<String>, ServiceError> {
 /// The horses of `horses=…` with their predictions and bands; a horse that does not exist
 /// is an error naming `horses`.
 pub async fn compare(
-    db: &SqlitePool,
+    db: &Pool,
     candidates: &crate::db::predictions::CandidateCache,
     raw: &str,
 ) -> Result<Vec<Compared>, ServiceError> {

@@ -4,7 +4,7 @@
 //! prediction). The API's `/horses` handlers and the pages' horse forms both call these.
 
 use serde::{Deserialize, Deserializer};
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use utoipa::ToSchema;
 
 use super::ServiceError;
@@ -247,7 +247,7 @@ impl UpdateHorse {
 /// Store a new horse. A new horse gets a breed-template prediction when trials exist (a
 /// queued recompute).
 pub async fn create(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     body: CreateHorse,
 ) -> Result<db::horses::Horse, ServiceError> {
@@ -260,7 +260,7 @@ pub async fn create(
 /// Change some of a horse's fields; the recompute covers its old and new breed when the
 /// breed changed.
 pub async fn update(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     id: &str,
     body: UpdateHorse,
@@ -282,7 +282,7 @@ pub async fn update(
 
 /// Delete a horse with its trials, results, fits, jobs and prediction. Its trials fed its
 /// breed's model and templates, so the others' predictions are recomputed.
-pub async fn delete(db: &SqlitePool, queue: &Queue, id: &str) -> Result<(), ServiceError> {
+pub async fn delete(db: &Pool, queue: &Queue, id: &str) -> Result<(), ServiceError> {
     let before = db::horses::find(db, id).await?;
     if !db::horses::delete(db, id).await? {
         return Err(ServiceError::no_horse(id));
@@ -296,7 +296,7 @@ pub async fn delete(db: &SqlitePool, queue: &Queue, id: &str) -> Result<(), Serv
 /// it was recorded (excluded ones marked), and the symmetry of each day with both sides
 /// (docs/api.md#horse-history). A 404 when there is no such horse.
 pub async fn history(
-    db: &SqlitePool,
+    db: &Pool,
     id: &str,
 ) -> Result<crate::model::history::HorseHistory, ServiceError> {
     db::horses::find(db, id)
@@ -314,7 +314,7 @@ pub type FeedbackBand = Option<crate::model::bands::Intensity>;
 /// preset last). It holds rider ids: only editors and admins may see more than
 /// [`db::rider_sessions::OutcomeSummary::riders`] and `sessions`.
 pub async fn feedback(
-    db: &SqlitePool,
+    db: &Pool,
     horse_id: &str,
 ) -> Result<db::rider_sessions::OutcomeSummary<FeedbackBand>, ServiceError> {
     let rows = db::rider_sessions::outcomes_for_horse(db, horse_id).await?;

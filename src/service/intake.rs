@@ -6,7 +6,7 @@
 
 use std::collections::BTreeMap;
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::ServiceError;
 use crate::db;
@@ -122,7 +122,7 @@ fn check(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Checked, ServiceE
 /// a body): refuse it with the reason, or store it as received with its job and wake a
 /// worker. The same bytes uploaded again for the same horse answer the existing trial.
 pub async fn accept(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     horse: &db::horses::Horse,
     upload: Upload,

@@ -34,7 +34,7 @@ pub async fn answer(app: &App, req: MatchRequest) -> Result<MatchResponse, Servi
 /// The breed models of the stored population: as the last recompute stored them, or, on a
 /// new database that has not recomputed yet, computed now from what is there.
 pub async fn breed_models(
-    db: &sqlx::SqlitePool,
+    db: &crate::db::Pool,
 ) -> Result<Vec<crate::model::prediction::BreedModel>, ServiceError> {
     let stored = crate::db::predictions::breed_models(db).await?;
     if !stored.is_empty() {

@@ -7,7 +7,7 @@
 //! field beyond those), deleting a rider erases their sessions and saved matches, and
 //! nothing here logs a rider's fields (ids only).
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 use uuid::Uuid;
 
 use super::ServiceError;
@@ -29,7 +29,7 @@ impl ServiceError {
 }
 
 /// Store a new rider.
-pub async fn create(db: &SqlitePool, body: &NewRider) -> Result<Rider, ServiceError> {
+pub async fn create(db: &Pool, body: &NewRider) -> Result<Rider, ServiceError> {
     let fields = body.validate()?;
     let rider = db::riders::insert(db, &fields).await?;
     tracing::info!(rider = %rider.id, "rider added");
@@ -37,19 +37,19 @@ pub async fn create(db: &SqlitePool, body: &NewRider) -> Result<Rider, ServiceEr
 }
 
 /// The rider with this id, or a 404.
-pub async fn find(db: &SqlitePool, id: &str) -> Result<Rider, ServiceError> {
+pub async fn find(db: &Pool, id: &str) -> Result<Rider, ServiceError> {
     db::riders::find(db, id)
         .await?
         .ok_or_else(|| ServiceError::no_rider(id))
 }
 
 /// One page of riders, oldest first.
-pub async fn list(db: &SqlitePool, filter: &RiderFilter) -> Result<Page<Rider>, ServiceError> {
+pub async fn list(db: &Pool, filter: &RiderFilter) -> Result<Page<Rider>, ServiceError> {
     Ok(db::riders::list(db, filter).await?)
 }
 
 /// Change some of a rider's fields (`needs` is replaced as a whole).
-pub async fn update(db: &SqlitePool, id: &str, body: &RiderPatch) -> Result<Rider, ServiceError> {
+pub async fn update(db: &Pool, id: &str, body: &RiderPatch) -> Result<Rider, ServiceError> {
     let changes = body.validate()?;
     let rider = db::riders::update(db, id, &changes)
         .await?
@@ -59,7 +59,7 @@ pub async fn update(db: &SqlitePool, id: &str, body: &RiderPatch) -> Result<Ride
 }
 
 /// Delete a rider with their sessions and saved matches (no soft delete).
-pub async fn delete(db: &SqlitePool, id: &str) -> Result<Erased, ServiceError> {
+pub async fn delete(db: &Pool, id: &str) -> Result<Erased, ServiceError> {
     let erased = db::riders::delete(db, id)
         .await?
         .ok_or_else(|| ServiceError::no_rider(id))?;
@@ -138,7 +138,7 @@ pub async fn run_match(app: &App, rider_id: &str, save: bool) -> Result<RiderMat
 
 /// One page of a rider's saved matches, oldest first (404 for no such rider).
 pub async fn saved_matches(
-    db: &SqlitePool,
+    db: &Pool,
     rider_id: &str,
     after: Option<Uuid>,
     limit: u32,
@@ -149,7 +149,7 @@ pub async fn saved_matches(
 
 /// A rider's saved match as stored; 404 for no such rider, or a match that is not theirs.
 pub async fn saved_match(
-    db: &SqlitePool,
+    db: &Pool,
     rider_id: &str,
     match_id: &str,
 ) -> Result<SavedMatch, ServiceError> {
@@ -178,7 +178,7 @@ pub fn saved_answer(saved: &SavedMatch) -> Result<MatchResponse, ServiceError> {
 /// Record a session of a rider: 404 for no such rider, 422 on `horse_id` for no such horse,
 /// nothing stored then.
 pub async fn record_session(
-    db: &SqlitePool,
+    db: &Pool,
     rider_id: &str,
     body: &NewSession,
 ) -> Result<RiderSession, ServiceError> {
@@ -201,7 +201,7 @@ pub async fn record_session(
 
 /// One page of a rider's sessions, in the order they were recorded (404 for no such rider).
 pub async fn sessions(
-    db: &SqlitePool,
+    db: &Pool,
     rider_id: &str,
     after: Option<Uuid>,
     limit: u32,
@@ -224,7 +224,7 @@ pub fn outcome_words(outcome: i64) -> &'static str {
 
 /// Every session of a rider, in the order they were recorded (for the CSV download).
 pub async fn all_sessions(
-    db: &SqlitePool,
+    db: &Pool,
     rider_id: &str,
 ) -> Result<Vec<RiderSession>, ServiceError> {
     find(db, rider_id).await?;
@@ -246,7 +246,7 @@ mod tests {
     use crate::model::bands::Intensity;
     use crate::requests::matching::Needs;
 
-    async fn memory() -> SqlitePool {
+    async fn memory() -> Pool {
         let pool = crate::db::connect("sqlite::memory:", 1)
             .await
             .expect("open");

@@ -5,7 +5,7 @@
 //! horses without trials. The API's `PATCH`/`DELETE /trials/{id}` and the trial page's
 //! buttons both call these.
 
-use sqlx::SqlitePool;
+use crate::db::Pool;
 
 use super::ServiceError;
 use crate::db;
@@ -16,7 +16,7 @@ fn no_trial(id: &str) -> ServiceError {
 }
 
 /// Queue the recompute of the breed of the horse a trial belonged to.
-async fn recompute_for(db: &SqlitePool, queue: &Queue, horse_id: &str) -> Result<(), ServiceError> {
+async fn recompute_for(db: &Pool, queue: &Queue, horse_id: &str) -> Result<(), ServiceError> {
     if let Some(h) = db::horses::find(db, horse_id).await? {
         crate::jobs::on_horse_changed(db, queue, &[h.breed_key]).await;
     }
@@ -25,7 +25,7 @@ async fn recompute_for(db: &SqlitePool, queue: &Queue, horse_id: &str) -> Result
 
 /// Leave the trial out of predictions (`excluded`), or use it again; the horse's id.
 pub async fn set_excluded(
-    db: &SqlitePool,
+    db: &Pool,
     queue: &Queue,
     trial_id: &str,
     excluded: bool,
@@ -39,7 +39,7 @@ pub async fn set_excluded(
 }
 
 /// Delete the trial with its upload, result, fit and jobs; the horse's id.
-pub async fn delete(db: &SqlitePool, queue: &Queue, trial_id: &str) -> Result<String, ServiceError> {
+pub async fn delete(db: &Pool, queue: &Queue, trial_id: &str) -> Result<String, ServiceError> {
     let horse_id = db::trials::delete(db, trial_id)
         .await?
         .ok_or_else(|| no_trial(trial_id))?;

@@ -14,13 +14,13 @@ use std::time::Duration;
 use axum::http::Method;
 use horseback::jobs::QueueConfig;
 use serde_json::json;
-use sqlx::SqlitePool;
+use horseback::db::Pool;
 
 use super::api_helpers::{synth_csv, Answer, TestApp};
 
 /// Run `sql` on every connection the pool can hold (all acquired at once, so each is a
 /// different one), as a pool-wide per-connection setting.
-async fn on_every_connection(pool: &SqlitePool, sql: &str) {
+async fn on_every_connection(pool: &Pool, sql: &str) {
     let mut held = Vec::new();
     for _ in 0..pool.options().get_max_connections() {
         held.push(pool.acquire().await.expect("a connection"));
@@ -81,7 +81,35 @@ async fn a_full_disk_refuses_writes_with_503_keeps_reads_and_loses_nothing_accep
         .fetch_one(&db)
         .await
         .expect("page count");
-    on_every_connection(&db, &format!("PRAGMA max_page_count = {pages}")).await;
+    // The same database through a pool whose every connection, also one opened later (the
+    // pool replaces a connection that a failed write left in a broken transaction), may not
+    // grow the file: a full disk.
+    let file = format!("sqlite://{}", app.dir.path().join("test.db").display());
+    let limit = format!("PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000; PRAGMA max_page_count = {pages};");
+    let db = sqlx::any::AnyPoolOptions::new()
+        .max_connections(4)
+        .after_connect(move |conn, _| {
+            let limit = limit.clone();
+            Box::pin(async move {
+                sqlx::Executor::execute(&mut *conn, limit.as_str()).await?;
+                Ok(())
+            })
+        })
+        .connect(&file)
+        .await
+        .expect("the full disk's pool");
+    let state = horseback::app::AppState::with_auth(
+        db.clone(),
+        app.state.queue.clone(),
+        horseback::app::ApiConfig::default(),
+        horseback::auth::AuthConfig::default(),
+    );
+    let app = TestApp {
+        router: horseback::router::app(state.clone()),
+        state,
+        dir: app.dir,
+        admin_token: app.admin_token,
+    };
 
     let a = upload(&app, &horse, 902).await;
     assert_unavailable(&a, "an upload on a full disk");
@@ -262,17 +290,19 @@ async fn a_database_that_cannot_be_opened_answers_503_with_retry_after() {
     use horseback::app::{ApiConfig, AppState};
     use horseback::auth::AuthConfig;
     use horseback::jobs::Queue;
-    use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
 
     let app = TestApp::new().await;
+    if app.on_postgres() {
+        eprintln!("SKIP: SQLite's CANTOPEN; on PostgreSQL see an_unreachable_database_server_answers_503_with_retry_after");
+        return;
+    }
     // The database's directory is gone (an unmounted volume): every new connection fails.
     let gone = app.dir.path().join("unmounted").join("horseback.db");
-    let options: SqliteConnectOptions = format!("sqlite://{}", gone.display())
-        .parse()
-        .expect("url");
-    let pool = SqlitePoolOptions::new()
+    sqlx::any::install_default_drivers();
+    let pool = sqlx::any::AnyPoolOptions::new()
         .max_connections(1)
-        .connect_lazy_with(options.create_if_missing(true));
+        .connect_lazy(&format!("sqlite://{}?mode=rwc", gone.display()))
+        .expect("a lazy pool");
     let e = sqlx::query("SELECT 1").execute(&pool).await.expect_err("no directory");
     let code = e.as_database_error().and_then(|d| d.code()).map(|c| c.to_string());
     assert_eq!(code.as_deref(), Some("14"), "SQLITE_CANTOPEN expected: {e:?}");

@@ -20,7 +20,8 @@ use horseback::ingest::{parse_csv, parse_json, IngestOptions};
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
-use sqlx::{Row, SqlitePool};
+use horseback::db::{Backend, Pool};
+use sqlx::Row;
 
 use super::api_helpers::{multipart, synth_csv, synth_json, Answer, TestApp};
 use super::service_helpers::Server;
@@ -461,33 +462,52 @@ fn check_problem(case: &Case, status: u16, content_type: Option<&str>, body: &[u
 /// Columns [`db_checksum`] leaves out.
 const BOOKKEEPING: [(&str, &str); 2] = [("tokens", "last_used_at"), ("sessions", "expires_at")];
 
-async fn db_checksum(pool: &SqlitePool) -> (BTreeMap<String, i64>, String) {
-    let tables: Vec<String> = sqlx::query_scalar(
-        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' AND name NOT LIKE '_sqlx%' ORDER BY name",
-    )
+async fn db_checksum(pool: &Pool) -> (BTreeMap<String, i64>, String) {
+    let pg = Backend::of(pool) == Backend::Postgres;
+    let tables: Vec<String> = sqlx::query_scalar(if pg {
+        "SELECT table_name::text FROM information_schema.tables
+         WHERE table_schema = current_schema() AND table_name NOT LIKE '_sqlx%' ORDER BY 1"
+    } else {
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' AND name NOT LIKE '_sqlx%' ORDER BY name"
+    })
     .fetch_all(pool)
     .await
     .expect("list tables");
     let mut counts = BTreeMap::new();
     let mut hash = Sha256::new();
     for t in tables {
-        let cols: Vec<String> = sqlx::query(&format!("PRAGMA table_info(\"{t}\")"))
+        let cols: Vec<String> = if pg {
+            sqlx::query_scalar(
+                "SELECT column_name::text FROM information_schema.columns
+                 WHERE table_schema = current_schema() AND table_name = $1 ORDER BY ordinal_position",
+            )
+            .bind(&t)
             .fetch_all(pool)
             .await
-            .expect("table info")
-            .iter()
-            .map(|r| r.get::<String, _>("name"))
+            .expect("table columns")
+        } else {
+            sqlx::query(&format!("PRAGMA table_info(\"{t}\")"))
+                .fetch_all(pool)
+                .await
+                .expect("table info")
+                .iter()
+                .map(|r| r.get::<String, _>("name"))
+                .collect()
+        };
+        let cols: Vec<String> = cols
+            .into_iter()
             // Access bookkeeping, written at most once a minute by any authenticated
             // request (auth::tokens::LAST_USED_EVERY), not data an upload could change.
             .filter(|c| !BOOKKEEPING.contains(&(t.as_str(), c.as_str())))
             .collect();
+        let quote = if pg { "quote_nullable" } else { "quote" };
         let expr = cols
             .iter()
-            .map(|c| format!("quote(\"{c}\")"))
+            .map(|c| format!("{quote}(\"{c}\")"))
             .collect::<Vec<_>>()
             .join(" || '|' || ");
         let rows: Vec<String> =
-            sqlx::query_scalar(&format!("SELECT {expr} FROM \"{t}\" ORDER BY rowid"))
+            sqlx::query_scalar(&format!("SELECT {expr} FROM \"{t}\" ORDER BY 1"))
                 .fetch_all(pool)
                 .await
                 .expect("read rows");
