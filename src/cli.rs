@@ -45,9 +45,15 @@ pub struct ServeArgs {
     /// Address to listen on; port 0 picks a free port (the bound address is printed).
     #[arg(long, env = "HORSEBACK_BIND", default_value = "127.0.0.1:8080")]
     pub bind: String,
-    /// Workers processing trials (default: the number of cores).
+    /// Workers processing trials (default: the number of cores). 0 makes this node serve
+    /// HTTP only, leaving the jobs to other nodes on the same PostgreSQL database.
     #[arg(long, env = "HORSEBACK_WORKERS")]
     pub workers: Option<usize>,
+    /// Seconds a running job stays its node's without a heartbeat (renewed every third of
+    /// it); after a node is killed, its jobs run again elsewhere (or after its restart)
+    /// once this has passed.
+    #[arg(long, env = "HORSEBACK_JOB_LEASE_S", default_value_t = 30, value_parser = clap::value_parser!(u64).range(2..=3600))]
+    pub job_lease_s: u64,
     /// Do not load the demo set into an empty database.
     #[arg(long, env = "HORSEBACK_NO_DEMO")]
     pub no_demo: bool,
@@ -98,8 +104,9 @@ impl ServeArgs {
             ..Default::default()
         };
         if let Some(w) = self.workers {
-            c.workers = w.max(1);
+            c.workers = w;
         }
+        c.queue.lease = std::time::Duration::from_secs(self.job_lease_s);
         c.queue.queue_limit = self.queue_limit;
         c.api.request_timeout = std::time::Duration::from_secs(self.request_timeout_s.max(1));
         c.api.centre_name = self

@@ -103,7 +103,7 @@ pub fn serve_blocking(config: Config) -> anyhow::Result<()> {
 /// Run the server until SIGTERM or Ctrl-C.
 pub async fn run(config: Config) -> anyhow::Result<()> {
     init_telemetry(&config.log_filter, config.log_json);
-    let workers = config.workers.max(1);
+    let workers = config.workers;
     // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
     let pool = db::connect(&config.database_url, (workers as u32 + 8).max(16))
         .await
@@ -111,11 +111,11 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     db::migrate(&pool)
         .await
         .context("applying the database migrations")?;
-    let (requeued, failed) = jobs::recover(&pool)
+    let (requeued, failed) = jobs::recover(&pool, config.queue.lease)
         .await
         .context("re-queueing jobs left running")?;
     if requeued + failed > 0 {
-        warn!(requeued, failed, "jobs were left running by a process that stopped: re-queued (or failed when out of attempts)");
+        warn!(requeued, failed, "jobs whose lease ran out (left running by a process that stopped) were re-queued, or failed when out of attempts");
     }
     let listener = TcpListener::bind(&config.bind)
         .await
@@ -235,7 +235,7 @@ async fn shutdown_signal() {
 /// `demo`, its trials uploaded through the same path as the API's (so the workers process
 /// them). Returns the number of horses loaded (0 when the database had horses).
 pub async fn load_demo(app: &App) -> anyhow::Result<usize> {
-    if db::horses::count(&app.db).await? > 0 {
+    if !db::horses::claim_demo_load(&app.db).await? {
         return Ok(0);
     }
     let set = tokio::task::spawn_blocking(crate::demo::demo_set)

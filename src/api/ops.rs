@@ -70,7 +70,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
         }
     };
     let (alive, started) = state.queue.workers();
-    if started == 0 || alive < started {
+    if (started == 0 && !state.queue.http_only()) || alive < started {
         return Err(ApiError::unavailable(
             format!("{alive} of {started} workers are running; uploads would not be processed"),
             5,

@@ -101,7 +101,7 @@ pub(crate) async fn record_in(
     .bind(horse_id)
     .bind(at)
     .bind(mass_kg)
-    .bind(height_m)
+    .bind(super::real(height_m))
     .execute(&mut **tx)
     .await
     .map(|_| ())

@@ -86,8 +86,8 @@ pub async fn insert(pool: &Pool, horse: &NewHorse) -> Result<Horse, sqlx::Error>
     .bind(&horse.breed)
     .bind(breed_key(&horse.breed))
     .bind(horse.mass_kg)
-    .bind(horse.height_m)
-    .bind(horse.age_years)
+    .bind(super::real(horse.height_m))
+    .bind(super::real(horse.age_years))
     .bind(&horse.sex)
     .bind(&horse.notes)
     .bind(i64::from(horse.demo))
@@ -98,6 +98,29 @@ pub async fn insert(pool: &Pool, horse: &NewHorse) -> Result<Horse, sqlx::Error>
     horse_changes::record_in(&mut tx, &id, &at, horse.mass_kg, horse.height_m).await?;
     tx.commit().await?;
     find(pool, &id).await?.ok_or(sqlx::Error::RowNotFound)
+}
+
+/// Whether this process should load the demo set: the database has no horse and no process
+/// has loaded it before. The mark (a row of `generations`) is taken in the same write
+/// transaction as the count, so of several nodes starting on one empty database exactly
+/// one loads it. A database made before the mark existed gets it on its next empty start.
+pub async fn claim_demo_load(pool: &Pool) -> Result<bool, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
+    let horses: i64 = sqlx::query_scalar("SELECT count(*) FROM horses")
+        .fetch_one(&mut *tx)
+        .await?;
+    if horses > 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    let marked = sqlx::query(
+        "INSERT INTO generations (name, value) VALUES ('demo_loaded', 1) ON CONFLICT (name) DO NOTHING",
+    )
+    .execute(&mut *tx)
+    .await?
+    .rows_affected();
+    tx.commit().await?;
+    Ok(marked == 1)
 }
 
 /// The horse with this id, if any.
@@ -170,9 +193,9 @@ pub async fn update(
     .bind(changes.mass_kg.is_some())
     .bind(changes.mass_kg)
     .bind(changes.height_m.is_some())
-    .bind(changes.height_m.flatten())
+    .bind(super::real(changes.height_m.flatten()))
     .bind(changes.age_years.is_some())
-    .bind(changes.age_years.flatten())
+    .bind(super::real(changes.age_years.flatten()))
     .bind(changes.sex.is_some())
     .bind(changes.sex.clone().flatten())
     .bind(changes.notes.is_some())

@@ -6,7 +6,7 @@
 
 use sqlx::AnyConnection;
 
-use super::{Pool, Tx};
+use super::{Backend, Pool, Tx};
 use uuid::Uuid;
 
 use super::{begin_write, now, StatusCounts};
@@ -226,18 +226,25 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
     if runnable.is_none() {
         return Ok(None);
     }
-    let mut tx = begin_write(pool).await?;
-    // One statement picks and marks the job: SQLite has no `SKIP LOCKED`, but the write
-    // lock makes the sub-select and the update one step, so two workers never get the same job.
+    // One statement picks and marks the job. SQLite has no `SKIP LOCKED`, but the write lock
+    // makes the sub-select and the update one step, so two workers never get the same job.
+    // PostgreSQL: many nodes claim at once without the write lock; `FOR UPDATE SKIP LOCKED`
+    // gives each its own row (a row another claimer holds is skipped, not waited for), and
+    // `status = 'queued'` is checked again on the row as updated.
+    let (mut tx, lock) = match Backend::of(pool) {
+        Backend::Sqlite => (begin_write(pool).await?, ""),
+        Backend::Postgres => (pool.begin().await?, "FOR UPDATE SKIP LOCKED"),
+    };
     // Trial jobs go first: a recompute waits for the trials queued before and after it, so
     // that one recompute covers a whole burst of uploads.
-    let claimed = sqlx::query_as::<_, Claimed>(
+    let claimed = sqlx::query_as::<_, Claimed>(&format!(
         "UPDATE jobs SET status = 'running', attempts = attempts + 1, progress = 0, started_at = $1,
                          finished_at = NULL, claimed_by = $2, heartbeat_at = $1
-         WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= $1
-                     ORDER BY trial_id IS NULL, run_after, id LIMIT 1)
+         WHERE status = 'queued'
+           AND id = (SELECT id FROM jobs WHERE status = 'queued' AND run_after <= $1
+                     ORDER BY trial_id IS NULL, run_after, id LIMIT 1 {lock})
          RETURNING id, kind, trial_id, subject, attempts, max_attempts",
-    )
+    ))
     .bind(&at)
     .bind(worker)
     .fetch_optional(&mut *tx)
@@ -255,6 +262,20 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
     }
     tx.commit().await?;
     Ok(claimed)
+}
+
+/// Renew the lease of a job this worker runs (see [`Release::LeaseExpiredBefore`]); `false`
+/// when the job is no longer this worker's.
+pub async fn heartbeat(pool: &Pool, id: &str, worker: &str) -> Result<bool, sqlx::Error> {
+    let done = sqlx::query(
+        "UPDATE jobs SET heartbeat_at = $1 WHERE id = $2 AND status = 'running' AND claimed_by = $3",
+    )
+    .bind(now())
+    .bind(id)
+    .bind(worker)
+    .execute(pool)
+    .await?;
+    Ok(done.rows_affected() == 1)
 }
 
 /// Record progress (0..1) of a running job, which also says the worker is alive.
@@ -347,35 +368,48 @@ pub async fn retry_later(
     Ok(true)
 }
 
+/// Which running jobs [`release_running`] puts back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Release<'a> {
+    /// Those of this server instance (at shutdown, after the grace period).
+    Instance(&'a str),
+    /// Those whose worker last reported before this time (`db::timestamp`): their lease ran
+    /// out, so the node that ran them is dead or cut off. Any node's sweeper does this, at
+    /// start and then periodically ([`crate::jobs::WorkerPool`]); a live worker renews its
+    /// lease while it works ([`heartbeat`]), so its jobs are never taken from it.
+    LeaseExpiredBefore(&'a str),
+}
+
 /// Put back in the queue the jobs that `running` rows say are running but whose worker is
-/// gone: all of them when `claimed_by` is `None` (at start: one server process owns the
-/// database file, so whatever was running belonged to a process that died), else those of
-/// that server instance (at shutdown, after the grace period). Attempts are kept, so a job
-/// that kills its process every time ends `failed` once its attempts are used up.
-/// Returns (re-queued, failed).
-pub async fn release_running(
-    pool: &Pool,
-    claimed_by: Option<&str>,
-) -> Result<(u64, u64), sqlx::Error> {
+/// gone (see [`Release`]). Attempts are kept, so a job that kills its process every time
+/// ends `failed` once its attempts are used up. Returns (re-queued, failed).
+///
+/// Not every running job at start: with several nodes on one database, the others' jobs are
+/// alive (issue 16); a node that restarts gets its own back when their lease runs out.
+pub async fn release_running(pool: &Pool, which: Release<'_>) -> Result<(u64, u64), sqlx::Error> {
     let at = now();
+    let (filter, key) = match which {
+        Release::Instance(id) => ("claimed_by = $3", id),
+        Release::LeaseExpiredBefore(cutoff) => ("COALESCE(heartbeat_at, started_at, '') < $3", cutoff),
+    };
     let mut tx = begin_write(pool).await?;
     let reason = "the server stopped while this job ran, and its attempts are used up";
     let failed = sqlx::query(
-        "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2
-         WHERE status = 'running' AND ($3 IS NULL OR claimed_by = $3) AND attempts >= max_attempts",
+        &format!("UPDATE jobs SET status = 'failed', error = $1, finished_at = $2
+         WHERE status = 'running' AND {filter} AND attempts >= max_attempts"),
     )
     .bind(reason)
     .bind(&at)
-    .bind(claimed_by)
+    .bind(key)
     .execute(&mut *tx)
     .await?
     .rows_affected();
     let requeued = sqlx::query(
-        "UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = $1
-         WHERE status = 'running' AND ($2 IS NULL OR claimed_by = $2)",
+        &format!("UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = $1
+         WHERE status = 'running' AND {}", filter.replace("$3", "$2")),
     )
     .bind(&at)
-    .bind(claimed_by)
+    .bind(key)
     .execute(&mut *tx)
     .await?
     .rows_affected();

@@ -305,6 +305,43 @@ json_text_into!(
     crate::requests::matching::Needs,
 );
 
+/// An optional `f64` to bind: bind every `Option<f64>` through [`real`]. sqlx 0.8.6's `Any`
+/// driver sends a NULL `f64` to PostgreSQL as a NULL `real` (4 bytes; the two float kinds are
+/// swapped in `AnyArguments::convert_to`, sqlx issue #4284). PostgreSQL then prepares the
+/// cached statement with a 4-byte parameter, and the next call with a number fails with
+/// "incorrect binary data format". This sends a NULL as the kind that arrives as a NULL
+/// `double precision`; `tests/it/backends.rs` fails if an upgrade of sqlx changes that.
+pub struct Real(Option<f64>);
+
+/// See [`Real`].
+pub fn real(v: Option<f64>) -> Real {
+    Real(v)
+}
+
+impl sqlx::Type<Any> for Real {
+    fn type_info() -> sqlx::any::AnyTypeInfo {
+        <f64 as sqlx::Type<Any>>::type_info()
+    }
+}
+
+impl<'q> sqlx::Encode<'q, Any> for Real {
+    fn encode_by_ref(
+        &self,
+        buf: &mut sqlx_core::any::AnyArgumentBuffer<'q>,
+    ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
+        match self.0 {
+            Some(v) => {
+                buf.0.push(sqlx_core::any::AnyValueKind::Double(v));
+                Ok(sqlx::encode::IsNull::No)
+            }
+            None => {
+                buf.0.push(sqlx_core::any::AnyValueKind::Null(sqlx::any::AnyTypeInfoKind::Real));
+                Ok(sqlx::encode::IsNull::Yes)
+            }
+        }
+    }
+}
+
 /// A flag column (`INTEGER` 0/1 with a CHECK on both backends), read as a `bool` by
 /// `#[sqlx(try_from = "Flag")]`: the `Any` driver decodes a `bool` only from a boolean.
 pub struct Flag(i64);

@@ -117,19 +117,19 @@ pub async fn store(
     .bind(m.stride_frequency_hz)
     .bind(i64::from(result.stride.estimated))
     .bind(result.stride.hind_phase)
-    .bind(result.peaks.fore_top_force_n.and_then(finite))
-    .bind(result.peaks.hip_force_n.and_then(finite))
+    .bind(super::real(result.peaks.fore_top_force_n.and_then(finite)))
+    .bind(super::real(result.peaks.hip_force_n.and_then(finite)))
     .bind(result.peaks.fore_grf_z_n)
     .bind(result.peaks.hind_grf_z_n)
     .bind(m.peak_n)
     .bind(m.min_n)
     .bind(m.mean_n)
     .bind(m.range_n)
-    .bind(m.dynamic_load_factor.and_then(finite))
+    .bind(super::real(m.dynamic_load_factor.and_then(finite)))
     .bind(m.peaks as i64)
     .bind(source_name(&result.coefficients_source))
-    .bind(result.fit.as_ref().and_then(|f| finite(f.r)))
-    .bind(result.fit.as_ref().and_then(|f| finite(f.rmse_n)))
+    .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.r))))
+    .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.rmse_n))))
     .bind(result.fit.as_ref().map(|f| i64::from(f.thesis_acceptance)))
     .bind(&summary)
     .bind(&series)
@@ -170,7 +170,7 @@ pub async fn store(
                 q = q.bind(v);
             }
             for v in se {
-                q = q.bind(finite(v));
+                q = q.bind(super::real(finite(v)));
             }
             q.bind(f.r)
                 .bind(f.p_value)

@@ -202,15 +202,31 @@ impl From<InvalidInput> for ApiError {
 /// Seconds a client is told to wait when the database's storage refuses writes.
 pub const STORAGE_RETRY_AFTER_S: u64 = 60;
 
-/// A 503 for an error of the database's storage: the disk is full (`SQLITE_FULL`), the file
-/// or its directory is read-only (`SQLITE_READONLY`), cannot be opened (`SQLITE_CANTOPEN`)
-/// or failed to read or write (`SQLITE_IOERR`). Nothing of the request was stored (its
+/// A 503 for an error of the database's storage: the disk is full (`SQLITE_FULL`; on
+/// PostgreSQL `disk_full`), the file or its directory is read-only (`SQLITE_READONLY`; a
+/// read-only PostgreSQL transaction), cannot be opened (`SQLITE_CANTOPEN`) or failed to read
+/// or write (`SQLITE_IOERR`; PostgreSQL's `io_error`). Nothing of the request was stored (its
 /// transaction rolled back), and reads may still work; `None` for any other error.
 fn storage_unavailable(e: &sqlx::Error) -> Option<ApiError> {
     let sqlx::Error::Database(db) = e else {
         return None;
     };
-    // Extended result codes carry the primary code in the low byte.
+    if db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some() {
+        let detail = match &*db.code()? {
+            // disk_full, insufficient_resources
+            "53100" | "53000" => "the disk holding the database is full: nothing was stored; try again once space has been freed",
+            // read_only_sql_transaction (a standby, or default_transaction_read_only)
+            "25006" => "the database is read-only at the moment: nothing was stored; reads still work, try again later",
+            // io_error, data_corrupted
+            "58030" | "XX001" => "the database's disk failed to read or write: nothing was stored; try again later",
+            _ => return None,
+        };
+        return Some(ApiError {
+            cause: Some(e.to_string()),
+            ..ApiError::unavailable(detail, STORAGE_RETRY_AFTER_S)
+        });
+    }
+    // SQLite: extended result codes carry the primary code in the low byte.
     let code = db.code().and_then(|c| c.parse::<i64>().ok())? & 0xff;
     let detail = match code {
         13 => "the disk holding the database is full: nothing was stored; try again once space has been freed",

@@ -57,6 +57,10 @@ pub struct QueueConfig {
     /// The first retry's delay; each further retry doubles it, up to [`Self::max_backoff`].
     pub retry_backoff: Duration,
     pub max_backoff: Duration,
+    /// How long a running job stays its worker's without a heartbeat: a worker renews it every
+    /// third of this while the job runs; a job whose lease ran out (its node was killed or cut
+    /// off) goes back to the queue for any node (`db::jobs::Release`).
+    pub lease: Duration,
 }
 
 impl Default for QueueConfig {
@@ -67,6 +71,7 @@ impl Default for QueueConfig {
             poll_interval: Duration::from_millis(500),
             retry_backoff: Duration::from_secs(1),
             max_backoff: Duration::from_secs(60),
+            lease: Duration::from_secs(30),
         }
     }
 }
@@ -98,6 +103,8 @@ pub struct Queue {
     /// Workers currently running their loop, and how many were started.
     alive: AtomicUsize,
     started: AtomicUsize,
+    /// Started with no workers on purpose (`--workers 0`): this node serves HTTP only.
+    http_only: std::sync::atomic::AtomicBool,
 }
 
 impl Queue {
@@ -110,6 +117,7 @@ impl Queue {
             recompute_outcomes: Outcomes::default(),
             alive: AtomicUsize::new(0),
             started: AtomicUsize::new(0),
+            http_only: std::sync::atomic::AtomicBool::new(false),
         })
     }
 
@@ -126,6 +134,11 @@ impl Queue {
         )
     }
 
+    /// Whether this node was started without workers on purpose (`--workers 0`).
+    pub fn http_only(&self) -> bool {
+        self.http_only.load(Ordering::SeqCst)
+    }
+
     fn backoff(&self, attempts: i64) -> Duration {
         let exp = attempts.clamp(1, 20) as u32 - 1;
         self.config
@@ -135,15 +148,20 @@ impl Queue {
     }
 }
 
-/// Put back in the queue what a dead process left running (call once at start, before the
-/// pool starts). Returns (re-queued, failed because their attempts were used up).
-pub async fn recover(db: &Pool) -> Result<(u64, u64), sqlx::Error> {
-    db::jobs::release_running(db, None).await
+/// Put back in the queue what a dead process left running: the jobs whose lease ran out
+/// (called at start, and then by every worker pool's sweeper). A job of a node that is still
+/// alive keeps its lease and is left alone, so this is safe with several nodes; after a
+/// `kill -9` and restart of a lone node, its jobs run again within `lease`.
+/// Returns (re-queued, failed because their attempts were used up).
+pub async fn recover(db: &Pool, lease: Duration) -> Result<(u64, u64), sqlx::Error> {
+    let cutoff = time::OffsetDateTime::now_utc() - lease;
+    db::jobs::release_running(db, db::jobs::Release::LeaseExpiredBefore(&db::timestamp(cutoff))).await
 }
 
 /// The running workers.
 pub struct WorkerPool {
     handles: Vec<JoinHandle<()>>,
+    sweeper: Option<JoinHandle<()>>,
     stop: watch::Sender<bool>,
     queue: Arc<Queue>,
     db: Pool,
@@ -162,6 +180,7 @@ impl WorkerPool {
     /// Start `workers` workers.
     pub fn start(db: Pool, queue: Arc<Queue>, workers: usize) -> WorkerPool {
         let (stop, stop_rx) = watch::channel(false);
+        queue.http_only.store(workers == 0, Ordering::SeqCst);
         let handles = (0..workers)
             .map(|i| {
                 queue.started.fetch_add(1, Ordering::SeqCst);
@@ -175,9 +194,18 @@ impl WorkerPool {
                     .instrument(tracing::info_span!("worker", worker.index = i)),
                 )
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // A node with workers also sweeps the jobs whose lease ran out.
+        let sweeper = (workers > 0).then(|| {
+            let (db, queue, stop_rx) = (db.clone(), queue.clone(), stop_rx.clone());
+            tokio::spawn(
+                async move { sweep_loop(&db, &queue, stop_rx).await }
+                    .instrument(tracing::info_span!("lease_sweeper")),
+            )
+        });
         WorkerPool {
             handles,
+            sweeper,
             stop,
             queue,
             db,
@@ -197,7 +225,8 @@ impl WorkerPool {
                 Err(_) => late.push(h),
             }
         }
-        let requeued = match db::jobs::release_running(&self.db, Some(&self.queue.instance)).await {
+        let mine = db::jobs::Release::Instance(&self.queue.instance);
+        let requeued = match db::jobs::release_running(&self.db, mine).await {
             Ok((requeued, _)) => requeued,
             Err(e) => {
                 error!(error = %e, "could not put the running jobs back in the queue; the next start will");
@@ -206,6 +235,9 @@ impl WorkerPool {
         };
         for h in late {
             h.abort();
+        }
+        if let Some(s) = self.sweeper {
+            s.abort();
         }
         ShutdownReport { finished, requeued }
     }
@@ -216,6 +248,25 @@ struct AliveGuard(Arc<Queue>);
 impl Drop for AliveGuard {
     fn drop(&mut self) {
         self.0.alive.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Every half lease, put back the jobs whose lease ran out (a node died while running
+/// them), and wake the workers if there were any.
+async fn sweep_loop(db: &Pool, queue: &Queue, mut stop: watch::Receiver<bool>) {
+    loop {
+        tokio::select! {
+            _ = tokio::time::sleep(queue.config.lease / 2) => {}
+            _ = stop.changed() => return,
+        }
+        match recover(db, queue.config.lease).await {
+            Ok((0, 0)) => {}
+            Ok((requeued, failed)) => {
+                warn!(requeued, failed, "jobs whose lease ran out (their node stopped) were re-queued, or failed when out of attempts");
+                queue.wake();
+            }
+            Err(e) => warn!(error = %e, "sweeping jobs whose lease ran out failed; trying again later"),
+        }
     }
 }
 
@@ -271,12 +322,28 @@ pub(super) enum Failure {
 
 async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
-    let outcome = match (job.kind.as_str(), &job.trial_id) {
+    let work = async {
+        match (job.kind.as_str(), &job.trial_id) {
         (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
         (db::jobs::RECOMPUTE_PREDICTIONS, _) => recompute_job(db, queue, job).await,
         (kind, _) => Err(Failure::Final(format!(
             "this server cannot run jobs of kind `{kind}`"
         ))),
+        }
+    };
+    // The lease is renewed while the job runs (the work itself runs on blocking threads).
+    tokio::pin!(work);
+    let mut renew = tokio::time::interval(queue.config.lease / 3);
+    renew.tick().await;
+    let outcome = loop {
+        tokio::select! {
+            outcome = &mut work => break outcome,
+            _ = renew.tick() => {
+                if let Err(e) = db::jobs::heartbeat(db, &job.id, worker).await {
+                    warn!(error = %e, "renewing the job's lease failed");
+                }
+            }
+        }
     };
     let outcomes = if job.kind == PROCESS_TRIAL {
         &queue.outcomes

@@ -138,6 +138,11 @@ impl TestApp {
         }
     }
 
+    /// The URL of this test's database (for the CLI).
+    pub fn database_url(&self) -> String {
+        self.state.db.connect_options().database_url.to_string()
+    }
+
     /// Whether this test runs on PostgreSQL (`HORSEBACK_TEST_POSTGRES_URL` set).
     pub fn on_postgres(&self) -> bool {
         horseback::db::Backend::of(&self.state.db) == horseback::db::Backend::Postgres
@@ -358,16 +363,17 @@ impl TestApp {
             .into_iter()
             .map(|(t, n)| (t.to_string(), n.to_string()))
             .collect();
+        // Each row as text, in id order, joined with commas (on both backends).
         for (name, sql) in [
-            ("horses.rows", "SELECT coalesce(group_concat(id || name || mass_kg || updated_at, ','), '') FROM (SELECT * FROM horses ORDER BY id)"),
-            ("trials.rows", "SELECT coalesce(group_concat(id || status || updated_at, ','), '') FROM (SELECT * FROM trials ORDER BY id)"),
-            ("jobs.rows", "SELECT coalesce(group_concat(id || status, ','), '') FROM (SELECT * FROM jobs ORDER BY id)"),
-            ("tokens.rows", "SELECT coalesce(group_concat(id || name || role || coalesce(revoked_at, '-'), ','), '') FROM (SELECT * FROM tokens ORDER BY id)"),
+            ("horses.rows", "SELECT id || name || CAST(mass_kg AS TEXT) || updated_at FROM horses ORDER BY id"),
+            ("trials.rows", "SELECT id || status || updated_at FROM trials ORDER BY id"),
+            ("jobs.rows", "SELECT id || status FROM jobs ORDER BY id"),
+            ("tokens.rows", "SELECT id || name || role || coalesce(revoked_at, '-') FROM tokens ORDER BY id"),
             // Not expires_at: any use of a session may slide it (at most once a minute).
-            ("sessions.rows", "SELECT coalesce(group_concat(id_hash, ','), '') FROM (SELECT * FROM sessions ORDER BY id_hash)"),
+            ("sessions.rows", "SELECT id_hash FROM sessions ORDER BY id_hash"),
         ] {
-            let v: String = sqlx::query_scalar(sql).fetch_one(db).await.expect("digest rows");
-            out.push((name.to_string(), v));
+            let rows: Vec<String> = sqlx::query_scalar(sql).fetch_all(db).await.expect("digest rows");
+            out.push((name.to_string(), rows.join(",")));
         }
         out
     }

@@ -50,7 +50,9 @@ async fn a_job_left_running_by_a_dead_process_runs_again_at_start() {
         .expect("claim")
         .is_none());
 
-    let (requeued, failed) = horseback::jobs::recover(&app.state.db)
+    // The process died: its lease runs out (here at once: a zero lease, a moment later).
+    tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    let (requeued, failed) = horseback::jobs::recover(&app.state.db, std::time::Duration::ZERO)
         .await
         .expect("recover");
     assert_eq!((requeued, failed), (1, 0));
@@ -87,7 +89,8 @@ async fn a_job_that_keeps_dying_with_its_process_fails_with_a_reason() {
             .await
             .expect("claim")
             .expect("a job");
-        horseback::jobs::recover(&app.state.db)
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+        horseback::jobs::recover(&app.state.db, std::time::Duration::ZERO)
             .await
             .expect("recover");
     }
@@ -128,7 +131,7 @@ async fn shutdown_releases_only_this_instances_running_jobs() {
             .id,
         theirs
     );
-    let (requeued, _) = db::jobs::release_running(&app.state.db, Some(&me))
+    let (requeued, _) = db::jobs::release_running(&app.state.db, db::jobs::Release::Instance(&me))
         .await
         .expect("release");
     assert_eq!(requeued, 1);
@@ -224,6 +227,9 @@ async fn a_job_put_back_after_a_transient_failure_waits_for_its_backoff() {
 
 #[tokio::test]
 async fn a_write_blocked_by_another_writer_is_a_transient_error() {
+    if super::api_helpers::sqlite_only("SQLITE_BUSY from a second pool on the file") {
+        return;
+    }
     let app = TestApp::new().await;
     let url = format!("sqlite://{}", app.dir.path().join("test.db").display());
     let options: sqlx::sqlite::SqliteConnectOptions = url.parse().expect("url");

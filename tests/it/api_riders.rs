@@ -464,7 +464,7 @@ async fn deleting_a_rider_erases_their_sessions_and_saved_matches_only() {
         Some(1)
     );
     assert_eq!(app.count("horses").await, horses, "the horses stay");
-    let left: i64 = sqlx::query_scalar("SELECT count(*) FROM rider_sessions WHERE rider_id = ?1")
+    let left: i64 = sqlx::query_scalar("SELECT count(*) FROM rider_sessions WHERE rider_id = $1")
         .bind(&gone)
         .fetch_one(&app.state.db)
         .await

@@ -580,12 +580,13 @@ async fn signing_in_sets_a_secure_session_cookie_and_signing_out_ends_it() {
     }
     // Neither the token's text nor the session id is stored.
     let id = s.cookie.trim_start_matches("horseback_session=");
-    let dump: String = sqlx::query_scalar(
-        "SELECT group_concat(x, ' ') FROM (SELECT id_hash AS x FROM sessions UNION ALL SELECT token_hash FROM tokens UNION ALL SELECT name FROM tokens)",
+    let dump: Vec<String> = sqlx::query_scalar(
+        "SELECT id_hash AS x FROM sessions UNION ALL SELECT token_hash FROM tokens UNION ALL SELECT name FROM tokens",
     )
-    .fetch_one(&app.state.db)
+    .fetch_all(&app.state.db)
     .await
     .expect("dump");
+    let dump = dump.join(" ");
     assert!(!dump.contains(id) && !dump.contains(&s.token) && !dump.contains(&token));
     assert!(
         dump.contains(&horseback::auth::secret::digest(id)),

@@ -43,7 +43,7 @@ async fn read_as(app: &TestApp, token: &str) -> Answer {
 }
 
 async fn set_last_used(app: &TestApp, name: &str, value: &str) {
-    sqlx::query("UPDATE tokens SET last_used_at = ? WHERE name = ?")
+    sqlx::query("UPDATE tokens SET last_used_at = $1 WHERE name = $2")
         .bind(value)
         .bind(name)
         .execute(&app.state.db)
@@ -89,7 +89,7 @@ async fn a_tokens_last_use_is_listed_and_written_at_most_once_a_minute() {
     // The CLI lists it too.
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_horseback"))
         .args(["token", "list", "--database-url"])
-        .arg(format!("sqlite://{}", app.dir.path().join("test.db").display()))
+        .arg(app.database_url())
         .output()
         .expect("run horseback token list");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -112,7 +112,7 @@ async fn expires_at(app: &TestApp) -> String {
 }
 
 async fn set_expires_at(app: &TestApp, value: &str) {
-    sqlx::query("UPDATE sessions SET expires_at = ?")
+    sqlx::query("UPDATE sessions SET expires_at = $1")
         .bind(value)
         .execute(&app.state.db)
         .await

@@ -69,6 +69,9 @@ fn quick_retries() -> QueueConfig {
 
 #[tokio::test]
 async fn a_full_disk_refuses_writes_with_503_keeps_reads_and_loses_nothing_accepted() {
+    if super::api_helpers::sqlite_only("a full disk or read-only file (SQLite pragmas)") {
+        return;
+    }
     let app = TestApp::with_queue(quick_retries()).await;
     let db = app.state.db.clone();
     let horse = app.horse("Full", "Quarter Horse", 500.0).await;
@@ -85,13 +88,15 @@ async fn a_full_disk_refuses_writes_with_503_keeps_reads_and_loses_nothing_accep
     // pool replaces a connection that a failed write left in a broken transaction), may not
     // grow the file: a full disk.
     let file = format!("sqlite://{}", app.dir.path().join("test.db").display());
-    let limit = format!("PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000; PRAGMA max_page_count = {pages};");
+    let max_pages = std::sync::Arc::new(std::sync::atomic::AtomicI64::new(pages));
+    let limit = max_pages.clone();
     let db = sqlx::any::AnyPoolOptions::new()
         .max_connections(4)
         .after_connect(move |conn, _| {
-            let limit = limit.clone();
+            let pages = limit.load(std::sync::atomic::Ordering::SeqCst);
             Box::pin(async move {
-                sqlx::Executor::execute(&mut *conn, limit.as_str()).await?;
+                let sql = format!("PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000; PRAGMA max_page_count = {pages};");
+                sqlx::Executor::execute(&mut *conn, sql.as_str()).await?;
                 Ok(())
             })
         })
@@ -163,6 +168,7 @@ async fn a_full_disk_refuses_writes_with_503_keeps_reads_and_loses_nothing_accep
     );
 
     // Space again: the accepted trial is processed; an upload is accepted.
+    max_pages.store(1_073_741_823, std::sync::atomic::Ordering::SeqCst);
     on_every_connection(&db, "PRAGMA max_page_count = 1073741823").await;
     app.run_jobs().await;
     let t = app.get(&format!("/api/v1/trials/{trial}")).await.json();
@@ -173,6 +179,9 @@ async fn a_full_disk_refuses_writes_with_503_keeps_reads_and_loses_nothing_accep
 
 #[tokio::test]
 async fn a_read_only_database_refuses_writes_with_503_and_keeps_reads() {
+    if super::api_helpers::sqlite_only("a full disk or read-only file (SQLite pragmas)") {
+        return;
+    }
     let app = TestApp::with_queue(quick_retries()).await;
     let db = app.state.db.clone();
     let horse = app.horse("Read-only", "Quarter Horse", 500.0).await;

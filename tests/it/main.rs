@@ -40,3 +40,4 @@ mod records;
 mod api_records;
 mod web_records;
 mod schema_constraints;
+mod backends;

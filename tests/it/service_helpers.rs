@@ -27,7 +27,11 @@ pub struct Server {
 
 /// Make a token on the database file `db` with the real binary; returns its text.
 pub fn create_token(db: &Path, role: &str, name: &str) -> String {
-    let url = format!("sqlite://{}", db.display());
+    create_token_at(&format!("sqlite://{}", db.display()), role, name)
+}
+
+/// Make a token on the database at `url` with the real binary; returns its text.
+pub fn create_token_at(url: &str, role: &str, name: &str) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_horseback"))
         .args([
             "token",
@@ -37,7 +41,7 @@ pub fn create_token(db: &Path, role: &str, name: &str) -> String {
             "--name",
             name,
             "--database-url",
-            &url,
+            url,
         ])
         .output()
         .expect("run horseback token create");
@@ -100,9 +104,24 @@ impl Server {
         Server::launch(db, workers, Some(max_file_bytes), &[])
     }
 
+    /// Start the binary on the database at `url` (any backend) with this admin token.
+    pub fn start_at(url: &str, token: &str, workers: usize) -> Server {
+        Server::launch_at(url, token.to_string(), workers, None, &[])
+    }
+
     fn launch(db: &Path, workers: usize, max_file_bytes: Option<u64>, env: &[(&str, &str)]) -> Server {
         let token = create_token(db, "admin", &format!("test admin {}", uuid::Uuid::new_v4()));
         let url = format!("sqlite://{}", db.display());
+        Server::launch_at(&url, token, workers, max_file_bytes, env)
+    }
+
+    fn launch_at(
+        url: &str,
+        token: String,
+        workers: usize,
+        max_file_bytes: Option<u64>,
+        env: &[(&str, &str)],
+    ) -> Server {
         let bin = env!("CARGO_BIN_EXE_horseback");
         let mut command = match max_file_bytes {
             None => Command::new(bin),
@@ -119,14 +138,15 @@ impl Server {
             .args([
                 "serve",
                 "--database-url",
-                &url,
+                url,
                 "--bind",
                 "127.0.0.1:0",
                 "--no-demo",
                 "--workers",
             ])
             .arg(workers.to_string())
-            .args(["--shutdown-grace-s", "10", "--log", "warn"])
+            // A short lease: a killed server's jobs run again 3 s after it stopped reporting.
+            .args(["--shutdown-grace-s", "10", "--log", "warn", "--job-lease-s", "3"])
             .envs(env.iter().copied())
             .stdout(Stdio::piped())
             .stderr(if max_file_bytes.is_some() { Stdio::null() } else { Stdio::inherit() });

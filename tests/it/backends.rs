@@ -1,0 +1,165 @@
+//! What the two database backends must agree on beyond the API suite (which runs on both):
+//! the NULL-float workaround, an unreachable server, job leases, the demo loaded once by
+//! several nodes, and an HTTP-only node.
+
+use std::time::Duration;
+
+use horseback::db::{self, jobs::Release};
+use horseback::jobs::{Queue, QueueConfig, WorkerPool};
+use serde_json::json;
+
+use super::api_helpers::{synth_csv, TestApp};
+
+/// `db::real`: a NULL `f64` and then a number through the same (cached, prepared)
+/// statement. With sqlx's own `Option<f64>` the second call fails on PostgreSQL ("incorrect
+/// binary data format"); this fails if an upgrade of sqlx changes what `db::real` relies on.
+#[tokio::test]
+async fn a_null_number_then_a_number_bind_through_one_statement() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Nulls", "Arabian", 420.0).await;
+    for height in [None, Some(1.52), None, Some(1.6)] {
+        sqlx::query("UPDATE horses SET height_m = $1 WHERE id = $2")
+            .bind(db::real(height))
+            .bind(&horse)
+            .execute(&app.state.db)
+            .await
+            .unwrap_or_else(|e| panic!("height {height:?}: {e}"));
+        let stored: Option<f64> = sqlx::query_scalar("SELECT height_m FROM horses WHERE id = $1")
+            .bind(&horse)
+            .fetch_one(&app.state.db)
+            .await
+            .expect("read back");
+        assert_eq!(stored, height);
+    }
+}
+
+/// A database server that cannot be reached: every request that needs it answers 503 with
+/// Retry-After (not 500), and `/readyz` fails, on either backend's URL.
+#[tokio::test]
+async fn an_unreachable_database_server_answers_503_with_retry_after() {
+    let app = TestApp::new().await;
+    // Nothing listens on a port just freed.
+    let port = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port");
+        l.local_addr().expect("addr").port()
+    };
+    sqlx::any::install_default_drivers();
+    let pool = sqlx::any::AnyPoolOptions::new()
+        .max_connections(2)
+        .acquire_timeout(Duration::from_secs(2))
+        .connect_lazy(&format!("postgres://horseback:x@127.0.0.1:{port}/horseback"))
+        .expect("a lazy pool");
+    let state = horseback::app::AppState::with_auth(
+        pool,
+        Queue::new(QueueConfig::default()),
+        horseback::app::ApiConfig::default(),
+        horseback::auth::AuthConfig::default(),
+    );
+    let down = TestApp {
+        router: horseback::router::app(state.clone()),
+        state,
+        dir: tempfile::tempdir().expect("temp dir"),
+        admin_token: app.admin_token.clone(),
+    };
+    for a in [
+        down.get("/api/v1/horses").await,
+        down.post_json("/api/v1/horses", &json!({"name": "New", "breed": "Arabian", "mass_kg": 450}))
+            .await,
+        down.get("/readyz").await,
+    ] {
+        let p = a.problem(503);
+        assert!(a.header("retry-after").is_some(), "Retry-After: {}", a.text());
+        assert!(p["detail"].as_str().is_some(), "{p}");
+    }
+}
+
+/// A running job whose worker renews its lease is left alone by any node's sweep; one whose
+/// lease ran out goes back to the queue (and its trial with it), attempts kept.
+#[tokio::test]
+async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Lease", "Quarter Horse", 500.0).await;
+    for seed in [1, 2] {
+        let a = app
+            .send(
+                axum::http::Request::post(format!("/api/v1/horses/{horse}/trials"))
+                    .header("content-type", "text/csv")
+                    .body(axum::body::Body::from(synth_csv(seed, "Quarter Horse", 500.0)))
+                    .expect("request"),
+            )
+            .await;
+        assert_eq!(a.status.as_u16(), 202, "{}", a.text());
+    }
+    let alive = db::jobs::claim(&app.state.db, "alive node").await.expect("claim").expect("a job");
+    let dead = db::jobs::claim(&app.state.db, "dead node").await.expect("claim").expect("a job");
+    // The dead node last reported a minute ago; the live one just now.
+    sqlx::query("UPDATE jobs SET heartbeat_at = $1 WHERE id = $2")
+        .bind(db::timestamp(time::OffsetDateTime::now_utc() - time::Duration::minutes(1)))
+        .bind(&dead.id)
+        .execute(&app.state.db)
+        .await
+        .expect("age the dead node's lease");
+    assert!(db::jobs::heartbeat(&app.state.db, &alive.id, "alive node").await.expect("renew"));
+    assert!(
+        !db::jobs::heartbeat(&app.state.db, &alive.id, "dead node").await.expect("renew"),
+        "a node cannot renew another's job"
+    );
+    let (requeued, failed) = horseback::jobs::recover(&app.state.db, Duration::from_secs(30))
+        .await
+        .expect("sweep");
+    assert_eq!((requeued, failed), (1, 0));
+    let job = |id: String| {
+        let app = &app;
+        async move { app.get(&format!("/api/v1/jobs/{id}")).await.json() }
+    };
+    assert_eq!(job(alive.id.clone()).await["status"], "running");
+    let d = job(dead.id.clone()).await;
+    assert_eq!(d["status"], "queued", "{d}");
+    assert_eq!(d["attempts"], 1, "attempts are kept: {d}");
+    let trial = dead.trial_id.clone().expect("a trial job");
+    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
+    // The dead node's late result is not stored: the job is not its any more.
+    assert!(!db::jobs::finish(&app.state.db, &dead, "dead node").await.expect("finish"));
+    // Its own instance's release takes only its own.
+    let (requeued, _) = db::jobs::release_running(&app.state.db, Release::Instance("alive node"))
+        .await
+        .expect("release");
+    assert_eq!(requeued, 1);
+}
+
+/// Several nodes starting at once on one empty database: exactly one loads the demo set.
+#[tokio::test]
+async fn nodes_starting_together_on_an_empty_database_load_the_demo_once() {
+    let app = TestApp::new().await;
+    let (a, b, c) = tokio::join!(
+        horseback::server::load_demo(&app.state),
+        horseback::server::load_demo(&app.state),
+        horseback::server::load_demo(&app.state),
+    );
+    let loaded: Vec<usize> = [a, b, c].into_iter().map(|r| r.expect("load")).collect();
+    assert_eq!(loaded.iter().filter(|n| **n > 0).count(), 1, "{loaded:?}");
+    assert_eq!(app.count("horses").await as usize, loaded.iter().sum::<usize>());
+}
+
+/// `--workers 0`: the node is ready (it serves HTTP) and runs no job.
+#[tokio::test]
+async fn a_node_without_workers_is_ready_and_leaves_the_jobs_to_others() {
+    let app = TestApp::new().await;
+    let pool = WorkerPool::start(app.state.db.clone(), app.state.queue.clone(), 0);
+    let horse = app.horse("Http only", "Arabian", 420.0).await;
+    let a = app
+        .send(
+            axum::http::Request::post(format!("/api/v1/horses/{horse}/trials"))
+                .header("content-type", "text/csv")
+                .body(axum::body::Body::from(synth_csv(7, "Arabian", 420.0)))
+                .expect("request"),
+        )
+        .await;
+    assert_eq!(a.status.as_u16(), 202, "{}", a.text());
+    let r = app.get("/readyz").await;
+    assert_eq!(r.status.as_u16(), 200, "{}", r.text());
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let trial = a.json()["trial_id"].as_str().expect("id").to_string();
+    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
+    pool.shutdown(Duration::from_secs(1)).await;
+}
