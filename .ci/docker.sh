@@ -34,7 +34,9 @@
 #
 # All traffic stays on 127.0.0.1. If the engine cannot be had (no package, no daemon), it
 # says why and exits 1, or with HORSEBACK_DOCKER_OPTIONAL=1 prints a SKIP and exits 0;
-# a check that fails always exits 1.
+# a check that fails always exits 1. HORSEBACK_DOCKER_FULL_BUILD=1 (not for CI: a release
+# build from nothing) also runs `docker build` of the whole Dockerfile and tests that
+# image instead. docs/docker.md says all this for people.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD
@@ -109,7 +111,15 @@ echo "in the copy: cargo ${CARGO_ARGS[*]} (the stage runs ${RUN_ARGS[*]}), CARGO
   fail "the build stage cannot build from the files it copies (docker/Dockerfile, above)"
 }
 rm -rf "$WORK/context"
-echo "ok: the build stage builds from its own files"
+# The copy keeps the files' times, so when every file that cargo and rustc read for
+# horseback (the manifest's targets, src, and what include_str!, askama and sqlx's migrate!
+# read, as the dep-info lists them) is in the copy, the tests' build is still fresh and
+# reused; a missing one makes it stale, and horseback is compiled from the copy and fails.
+if grep -q 'Compiling horseback' "$WORK/build-stage.log"; then
+  echo "ok: the build stage builds from its own files (horseback compiled from the copy)"
+else
+  echo "ok: the build stage builds from its own files (every file the tests' build of horseback read is in the copy)"
+fi
 
 # --- 2. the engine ----------------------------------------------------------------------
 say "the engine (Debian docker.io, debootstrap, docker-compose)"
@@ -131,7 +141,7 @@ export DOCKER_HOST="unix://$SOCK"   # for docker-compose
 start_dockerd() {
   local driver=$1
   rm -rf "$WORK/engine" && mkdir -p "$WORK/engine"
-  dockerd --data-root "$WORK/engine/data" --exec-root "$WORK/engine/exec" \
+  nice -n 19 dockerd --data-root "$WORK/engine/data" --exec-root "$WORK/engine/exec" \
     --pidfile "$WORK/engine/dockerd.pid" -H "unix://$SOCK" \
     --bridge=none --iptables=false --ip-masq=false --storage-driver "$driver" \
     >"$WORK/dockerd-$driver.log" 2>&1 &
@@ -194,6 +204,35 @@ printf 'FROM horseback-ci/runtime-base\nCOPY horseback %s\n' "$BIN_DEST" >"$WORK
 rm -rf "$WORK/bin"
 echo "image $IMAGE: $("${DOCKER[@]}" image inspect -f '{{.Size}}' "$IMAGE" | awk '{printf "%.0f MB", $1/1e6}')"
 
+# HORSEBACK_DOCKER_FULL_BUILD=1 (not in CI: a release build from nothing, 10 min or more
+# on 2 cores): the whole Dockerfile, `docker build` of its default target as a developer
+# runs it, with BUILD_IMAGE a stand-in for rust:1.89-bookworm (the same base, Debian's gcc
+# and this machine's Rust toolchain; crates from crates.io); that image is tested below.
+if [ "${HORSEBACK_DOCKER_FULL_BUILD:-0}" = 1 ]; then
+  say "the whole Dockerfile (HORSEBACK_DOCKER_FULL_BUILD=1): docker build of the default target"
+  RUST_SYSROOT=$(rustc --print sysroot)
+  mkdir -p "$WORK/rust/toolchain"
+  cp -a "$RUST_SYSROOT/bin" "$RUST_SYSROOT/lib" "$WORK/rust/toolchain/"
+  # This machine's CA bundle, so that cargo in the build reaches crates.io as the host does.
+  cp /etc/ssl/certs/ca-certificates.crt "$WORK/rust/"
+  cat >"$WORK/rust/Dockerfile" <<EOF
+FROM $BASE_IMAGE
+RUN apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends gcc libc6-dev \\
+ && rm -rf /var/lib/apt/lists/*
+COPY toolchain /usr/local/rust
+COPY ca-certificates.crt /etc/ssl/certs/ca-certificates.crt
+ENV PATH=/usr/local/rust/bin:\$PATH CARGO_HOME=/usr/local/cargo
+EOF
+  "${DOCKER[@]}" build -q --network host -t horseback-ci/rust "$WORK/rust" >/dev/null || fail "building the stand-in Rust image failed"
+  rm -rf "$WORK/rust"
+  IMAGE=horseback-ci/horseback:full
+  timeout 3600 "${DOCKER[@]}" build --network host -f docker/Dockerfile --build-arg BUILD_IMAGE=horseback-ci/rust \
+    --build-arg RUNTIME_IMAGE="$BASE_IMAGE" -t "$IMAGE" . >"$WORK/full-build.log" 2>&1 ||
+    { tail -40 "$WORK/full-build.log" >&2; fail "docker build -f docker/Dockerfile . failed (above)"; }
+  grep -E '^Sending build context|Finished' "$WORK/full-build.log" || true
+  echo "image $IMAGE: $("${DOCKER[@]}" image inspect -f '{{.Size}}' "$IMAGE" | awk '{printf "%.0f MB", $1/1e6}')"
+fi
+
 # --- 4. the container -----------------------------------------------------------------------
 VOLUME=horseback-ci-data
 PORT=$(free_port)
@@ -247,7 +286,7 @@ curl -sS -o "$WORK/upload.json" -w '%{http_code}' "${AUTH[@]}" -X POST "$API/hor
 TRIAL=$(json 'd["trial_id"]' <"$WORK/upload.json")
 JOB=$(json 'd["job_id"]' <"$WORK/upload.json")
 for _ in $(seq 1 600); do
-  STATUS=$(curl -fsS "${AUTH[@]}" "$API/jobs/$JOB" | json 'd["status"]')
+  STATUS=$(curl -fsS "${AUTH[@]}" "$API/jobs/$JOB" | json 'd["status"]') || fail "GET /jobs/$JOB failed"
   case "$STATUS" in done|failed) break ;; esac
   sleep 0.2
 done
