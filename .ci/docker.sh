@@ -390,7 +390,11 @@ if [ "$COMPOSE_PG" != 0 ]; then
   if [ "$COMPOSE_PG" = db ]; then
     "${COMPOSE[@]}" "${PROJECT[@]}" up -d --no-build postgres >"$WORK/compose-pg.log" 2>&1 || { cat "$WORK/compose-pg.log" >&2; fail "docker-compose up postgres failed"; }
   else
-    "${COMPOSE[@]}" "${PROJECT[@]}" up -d --no-build >"$WORK/compose-pg.log" 2>&1 || { cat "$WORK/compose-pg.log" >&2; fail "docker-compose up (postgres, node1, node2) failed"; }
+    "${COMPOSE[@]}" "${PROJECT[@]}" up -d --no-build >"$WORK/compose-pg.log" 2>&1 || {
+      cat "$WORK/compose-pg.log" >&2
+      echo "-- node1's last lines:" >&2; "${COMPOSE[@]}" "${PROJECT[@]}" logs --no-color --tail 10 node1 >&2 || true
+      fail "docker-compose up (postgres, node1, node2) failed"
+    }
   fi
   for _ in $(seq 1 300); do
     "${COMPOSE[@]}" "${PROJECT[@]}" exec -T postgres pg_isready -q -h 127.0.0.1 -p "$HORSEBACK_PG_PORT" </dev/null >/dev/null 2>&1 && break

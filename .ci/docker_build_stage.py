@@ -113,7 +113,10 @@ def copy_in(context, ignored, src, dest):
     if os.path.isdir(full) and not os.path.islink(full):
         os.makedirs(dest, exist_ok=True)
         for name in sorted(os.listdir(full)):
-            copy_in(context, ignored, f"{src}/{name}", os.path.join(dest, name))
+            # What .dockerignore keeps out of a folder is left out, as docker does; the
+            # build then shows whether it was needed.
+            if not ignored(f"{src}/{name}"):
+                copy_in(context, ignored, f"{src}/{name}", os.path.join(dest, name))
     else:
         os.makedirs(os.path.dirname(dest), exist_ok=True)
         shutil.copy2(full, dest, follow_symlinks=True)

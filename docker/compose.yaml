@@ -49,9 +49,11 @@ services:
       # HORSEBACK_NO_DEMO: "true"     # skip the demo set on an empty database
       HORSEBACK_LOG: info
       HORSEBACK_LOG_FORMAT: json
-    # The image checks every 30 s; the nodes' start waits on node1's, so check it sooner.
+    # The image checks every 30 s; node2's start waits on node1's health, so check sooner
+    # (failures in the first minute, a new database's migrations and demo set, don't count).
     healthcheck:
       interval: 2s
+      start_period: 60s
     # Give running jobs time to finish on `docker compose stop` (the server waits 30 s).
     stop_grace_period: 40s
     restart: unless-stopped
