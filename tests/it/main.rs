@@ -41,3 +41,4 @@ mod api_records;
 mod web_records;
 mod schema_constraints;
 mod backends;
+mod multinode;
