@@ -440,11 +440,13 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             write_json(out, &crate::requests::inverse_dynamics::inverse_dynamics(&req)?)
         }
         Command::Backup { path, database_url, force } => {
+            sqlite_only_command("backup", &database_url)?;
             let report = crate::db::backup::backup_blocking(&database_url, &path, force).map_err(backup_error)?;
             out.extend_from_slice(format!("backup written: {report}\n").as_bytes());
             Ok(())
         }
         Command::Restore { path, database_url } => {
+            sqlite_only_command("restore", &database_url)?;
             let report = crate::db::backup::restore_blocking(&path, &database_url).map_err(backup_error)?;
             out.extend_from_slice(format!("restored: {report}\n").as_bytes());
             Ok(())
@@ -659,6 +661,21 @@ fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<(), CliErro
 
 /// The stored horses of the database at `url` as matching candidates.
 /// A refused backup or restore is the user's to fix (status 2); a failure is status 1.
+/// `backup` and `restore` copy a SQLite file; a PostgreSQL registry is backed up with the
+/// server's own tools (README "Running a registry on PostgreSQL").
+fn sqlite_only_command(what: &str, database_url: &str) -> Result<(), CliError> {
+    match crate::db::Backend::of_url(database_url) {
+        Ok(crate::db::Backend::Sqlite) => Ok(()),
+        Ok(crate::db::Backend::Postgres) => Err(CliError::Input(format!(
+            "`horseback {what}` copies a SQLite database file; {} is PostgreSQL: use \
+             `pg_dump --format=custom` to back it up and `pg_restore` to restore it \
+             (README: Running a registry on PostgreSQL)",
+            crate::db::redact(database_url)
+        ))),
+        Err(e) => Err(CliError::Input(e)),
+    }
+}
+
 fn backup_error(e: crate::db::backup::BackupError) -> CliError {
     use crate::db::backup::BackupError as B;
     match e {

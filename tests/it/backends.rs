@@ -163,3 +163,26 @@ async fn a_node_without_workers_is_ready_and_leaves_the_jobs_to_others() {
     assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
     pool.shutdown(Duration::from_secs(1)).await;
 }
+
+/// `horseback backup` and `restore` copy a SQLite file; on a PostgreSQL URL they say to use
+/// pg_dump and pg_restore, and touch nothing.
+#[test]
+fn backup_and_restore_of_a_postgres_registry_point_to_pg_dump() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let dest = dir.path().join("copy.db");
+    for args in [
+        vec!["backup".to_string(), dest.display().to_string()],
+        vec!["restore".to_string(), dest.display().to_string()],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_horseback"))
+            .args(&args)
+            .args(["--database-url", "postgres://horseback:secret@127.0.0.1:1/horseback"])
+            .output()
+            .expect("run horseback");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: {err}");
+        assert!(err.contains("pg_dump") && err.contains("PostgreSQL"), "{err}");
+        assert!(!err.contains("secret"), "the password is not echoed: {err}");
+        assert!(!dest.exists());
+    }
+}
