@@ -3,14 +3,22 @@
 # uploaded and processed, restart it, KILLS times. Then: every upload answered 202 (or 200,
 # the same bytes already stored) ends `done` or `failed` with a reason, each trial has
 # exactly one processing job and at most one result, and the database passes
-# `PRAGMA integrity_check`. Every 25th upload is a trot, which must end `failed` with its
-# reason. Results go to docs/RELIABILITY.md.
+# `PRAGMA integrity_check` (SQLite) or `pg_amcheck` (PostgreSQL). Every 25th upload is a
+# trot, which must end `failed` with its reason. Results go to docs/RELIABILITY.md.
 #
 # Usage: scripts/crash_test.sh [--trials 200] [--kills 10] [--workers 2] [--seed 1]
+#                              [--lease-s 5] [--database-url URL] [--no-auth]
+#   --database-url  an empty database (default: a fresh SQLite file in the work dir); for
+#                   PostgreSQL, e.g. a fresh schema of a test server (scripts/pg_test_server.sh):
+#                   postgres://u:p@127.0.0.1:PORT/db?options=-c%20search_path%3Dcrash
+#                   The checks at the end read it with psql; pg_amcheck runs as the
+#                   superuser HORSEBACK_CRASH_PG_SUPERUSER (default postgres) when it can.
+#   --lease-s       the job lease (`--job-lease-s`): a killed server's running jobs go back
+#                   to the queue when their lease runs out, so a short one keeps the run short.
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
-# Auth: a token in HORSEBACK_TOKEN is sent as `Authorization: Bearer …`; without one, the
-# server is started with --no-auth when it has that flag.
-# Needs: python3, a release build (made here).
+# Auth is on: an admin token is made on the new database (`horseback token create`) before
+# the first start and sent as `Authorization: Bearer …`. `--no-auth` runs without it.
+# Needs: python3, a release build (made here); psql for PostgreSQL.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,22 +26,33 @@ TRIALS=200
 KILLS=10
 WORKERS=2
 SEED=1
+LEASE=5
+DATABASE_URL=""
+NO_AUTH=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --trials) TRIALS=$2; shift 2 ;;
     --kills) KILLS=$2; shift 2 ;;
     --workers) WORKERS=$2; shift 2 ;;
     --seed) SEED=$2; shift 2 ;;
+    --lease-s) LEASE=$2; shift 2 ;;
+    --database-url) DATABASE_URL=$2; shift 2 ;;
+    --no-auth) NO_AUTH=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 
 if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
 WORK=$(mktemp -d /tmp/horseback-crash.XXXXXX)
-echo "work dir $WORK"
+[ -n "$DATABASE_URL" ] || DATABASE_URL="sqlite://$WORK/crash.db"
+echo "work dir $WORK, database $DATABASE_URL"
 EXTRA=""
-if [ -z "${HORSEBACK_TOKEN:-}" ] && "$BIN" serve --help | grep -q -- '--no-auth'; then
+if [ "$NO_AUTH" = 1 ]; then
   EXTRA="--no-auth"
+  unset HORSEBACK_TOKEN
+else
+  HORSEBACK_TOKEN=$("$BIN" token create --role admin --name "crash test $$" --database-url "$DATABASE_URL")
+  export HORSEBACK_TOKEN
 fi
 
 echo "== making $TRIALS synthetic trials"
@@ -42,23 +61,25 @@ for i in $(seq 1 "$TRIALS"); do
   "$BIN" synth --seed $((1000 + i)) --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
 done
 
-python3 - "$BIN" "$WORK" "$TRIALS" "$KILLS" "$WORKERS" "$SEED" "$EXTRA" <<'PY'
+python3 - "$BIN" "$WORK" "$TRIALS" "$KILLS" "$WORKERS" "$SEED" "$EXTRA" "$DATABASE_URL" "$LEASE" <<'PY'
 import http.client, json, os, random, signal, sqlite3, subprocess, sys, threading, time
+import urllib.parse
 
-BIN, WORK, TRIALS, KILLS, WORKERS, SEED, EXTRA = sys.argv[1:8]
+BIN, WORK, TRIALS, KILLS, WORKERS, SEED, EXTRA, DATABASE_URL, LEASE = sys.argv[1:10]
+POSTGRES = DATABASE_URL.startswith(("postgres://", "postgresql://"))
 TRIALS, KILLS, WORKERS = int(TRIALS), int(KILLS), int(WORKERS)
 rng = random.Random(int(SEED))
 rng_up = random.Random(int(SEED) + 1)
 # Seconds an uploader may wait between uploads (0: bursts).
 PACE = 0.0
-DB = os.path.join(WORK, "crash.db")
 TOKEN = os.environ.get("HORSEBACK_TOKEN")
 HEADERS = {"Authorization": f"Bearer {TOKEN}"} if TOKEN else {}
 
 class Server:
     def __init__(self):
-        args = [BIN, "serve", "--database-url", f"sqlite://{DB}", "--bind", "127.0.0.1:0",
-                "--no-demo", "--workers", str(WORKERS), "--log", "warn"] + ([EXTRA] if EXTRA else [])
+        args = [BIN, "serve", "--database-url", DATABASE_URL, "--bind", "127.0.0.1:0",
+                "--no-demo", "--workers", str(WORKERS), "--log", "warn",
+                "--job-lease-s", LEASE] + ([EXTRA] if EXTRA else [])
         self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=open(os.path.join(WORK, "server.log"), "a"), text=True)
         for line in self.p.stdout:
             if line.startswith("horseback listening on http://"):
@@ -195,11 +216,40 @@ if len(set(accepted.values())) != len(accepted):
 if len(items) != len(accepted):
     problems.append(f"{len(items)} trials stored, {len(accepted)} uploads accepted")
 
-db = sqlite3.connect(DB)
-integrity = db.execute("PRAGMA integrity_check").fetchall()
-if integrity != [("ok",)]:
-    problems.append(f"integrity_check: {integrity}")
-q = lambda sql: db.execute(sql).fetchall()
+def cast(v):
+    try:
+        return int(v)
+    except ValueError:
+        return v
+
+if POSTGRES:
+    # psql takes the same URL (its `options` carry the schema); rows come back as
+    # tab-separated lines.
+    def q(sql):
+        out = subprocess.run(["psql", DATABASE_URL, "-XAtq", "-F", "\t", "-v", "ON_ERROR_STOP=1", "-c", sql],
+                             check=True, capture_output=True, text=True).stdout
+        return [tuple(cast(c) for c in line.split("\t")) for line in out.splitlines() if line]
+    u = urllib.parse.urlsplit(DATABASE_URL)
+    su = os.environ.get("HORSEBACK_CRASH_PG_SUPERUSER", "postgres")
+    amcheck = next((os.path.join(d, "pg_amcheck") for d in
+                    os.environ.get("PATH", "").split(":") + sorted(__import__("glob").glob("/usr/lib/postgresql/*/bin"), reverse=True)
+                    if os.access(os.path.join(d, "pg_amcheck"), os.X_OK)), "pg_amcheck")
+    am = subprocess.run([amcheck, "-h", u.hostname or "127.0.0.1", "-p", str(u.port or 5432), "-U", su,
+                         "--install-missing", "--heapallindexed", "-d", u.path.lstrip("/")],
+                        capture_output=True, text=True)
+    if am.returncode == 0:
+        integrity = [("ok",)]
+    elif "permission denied" in am.stderr or "authentication failed" in am.stderr or "not found" in am.stderr:
+        integrity = [(f"not checked: {am.stderr.strip()[:200]}",)]
+    else:
+        integrity = [(f"pg_amcheck: {(am.stdout + am.stderr).strip()[:500]}",)]
+        problems.append(f"integrity: {integrity}")
+else:
+    db = sqlite3.connect(DATABASE_URL.split("sqlite://", 1)[1].split("?", 1)[0])
+    integrity = db.execute("PRAGMA integrity_check").fetchall()
+    if integrity != [("ok",)]:
+        problems.append(f"integrity_check: {integrity}")
+    q = lambda sql: db.execute(sql).fetchall()
 jobs_per_trial = q("SELECT trial_id, count(*) FROM jobs WHERE kind = 'process_trial' GROUP BY trial_id HAVING count(*) != 1")
 if jobs_per_trial:
     problems.append(f"trials with other than one processing job: {jobs_per_trial[:5]}")
@@ -221,6 +271,7 @@ uploads = q("SELECT count(*) FROM trial_uploads")[0][0]
 summary = {"trials": TRIALS, "kills": KILLS, "accepted": len(accepted), "stored": len(items),
            "uploads_stored": uploads, "status": status, "job_attempts": attempts,
            "cut_off_requests_retried": unanswered, "other_answers": others,
+           "backend": "postgres" if POSTGRES else "sqlite",
            "integrity_check": integrity[0][0], "seconds": round(time.time() - t0, 1),
            "kills_at": kill_log, "problems": problems}
 print(json.dumps(summary, indent=1))

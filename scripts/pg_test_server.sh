@@ -8,7 +8,9 @@
 #   scripts/pg_test_server.sh stop DIR
 #
 # The cluster is for tests: fsync and synchronous_commit are off (a crashed test server is
-# thrown away, never recovered). The multi-node kill -9 test kills horseback processes, not
+# thrown away, never recovered). HORSEBACK_PG_DURABLE=1 keeps PostgreSQL's durable defaults
+# instead (fsync, synchronous_commit, full_page_writes on), for benchmarks that compare it with
+# SQLite's `synchronous = FULL` (docs/PERFORMANCE.md). The multi-node kill -9 test kills horseback processes, not
 # this server. Needs Debian's `postgresql` package (`.ci/run` installs it).
 set -euo pipefail
 
@@ -42,8 +44,10 @@ start)
   port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
   as_user "$bindir/initdb" -D "$dir/data" -U postgres --auth=trust --locale=C.UTF-8 --encoding=UTF8 >"$dir/initdb.log" 2>&1 \
     || { cat "$dir/initdb.log" >&2; exit 1; }
+  durability="-c fsync=off -c synchronous_commit=off -c full_page_writes=off"
+  [ "${HORSEBACK_PG_DURABLE:-0}" = 1 ] && durability=""
   as_user "$bindir/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 60 start -o \
-    "-c listen_addresses=127.0.0.1 -p $port -k $dir -c fsync=off -c synchronous_commit=off -c full_page_writes=off -c max_connections=400 -c shared_buffers=128MB" \
+    "-c listen_addresses=127.0.0.1 -p $port -k $dir $durability -c max_connections=400 -c shared_buffers=128MB" \
     >/dev/null || { cat "$dir/server.log" >&2; exit 1; }
   as_user "$bindir/psql" -h 127.0.0.1 -p "$port" -U postgres -d postgres -qAt -v ON_ERROR_STOP=1 \
     -c "CREATE ROLE horseback LOGIN PASSWORD 'horseback' CREATEDB" \

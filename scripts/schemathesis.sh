@@ -7,7 +7,11 @@
 # cannot hold are configured narrowly in scripts/schemathesis.toml, each with its reason.
 # Results go to docs/RELIABILITY.md ("schemathesis").
 #
-# Usage: scripts/schemathesis.sh [--max-examples N] [--max-time S] [--workers W] [extra schemathesis args]
+# Usage: scripts/schemathesis.sh [--max-examples N] [--max-time S] [--workers W]
+#                               [--database-url URL] [extra schemathesis args]
+#   --database-url  an empty database to serve (default: a fresh SQLite file in the work
+#                   dir); for PostgreSQL, e.g. a fresh schema:
+#                   postgres://u:p@127.0.0.1:5432/db?options=-c%20search_path%3Dst
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
 # Auth: an admin token is made on the temporary database before the server starts
 # (`horseback token create --role admin --name st`) and sent as `Authorization: Bearer …`.
@@ -20,11 +24,13 @@ MAX_EXAMPLES=30
 MAX_TIME=""
 WORKERS=2
 EXTRA_ST=()
+DB=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --max-examples) MAX_EXAMPLES=$2; shift 2 ;;
     --max-time) MAX_TIME=$2; shift 2 ;;
     --workers) WORKERS=$2; shift 2 ;;
+    --database-url) DB=$2; shift 2 ;;
     *) EXTRA_ST+=("$1"); shift ;;
   esac
 done
@@ -41,9 +47,9 @@ fi
 
 if [ -n "${HORSEBACK_BIN:-}" ]; then BIN=$(realpath "$HORSEBACK_BIN"); else cargo build --release --quiet; BIN=$PWD/target/release/horseback; fi
 WORK=$(mktemp -d /tmp/horseback-st.XXXXXX)
-DB="sqlite://$WORK/st.db"
+[ -n "$DB" ] || DB="sqlite://$WORK/st.db"
 PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-echo "work dir $WORK, port $PORT"
+echo "work dir $WORK, port $PORT, database $DB"
 # The token first: the database is empty of horses, so the server still loads the demo set,
 # which gives the id-taking endpoints real horses and trials to find.
 TOKEN=$("$BIN" token create --role admin --name st --database-url "$DB" 2>"$WORK/token.txt")

@@ -6,6 +6,10 @@
 # go to docs/RELIABILITY.md.
 #
 # Usage: scripts/soak.sh [--duration 60] [--connections 64] [--queue-limit 40] [--threads 2]
+#                        [--database-url URL]
+#   --database-url  the database to serve, empty of horses (default: a fresh SQLite file in
+#                   the work dir); a PostgreSQL one, e.g. a fresh schema:
+#                   postgres://u:p@127.0.0.1:5432/db?options=-c%20search_path%3Dsoak
 # Needs: wrk (Debian/Ubuntu: apt-get install wrk; macOS: brew install wrk; or build it from
 # https://github.com/wg/wrk), curl, python3.
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
@@ -21,6 +25,7 @@ CONNECTIONS=64
 QUEUE_LIMIT=40
 THREADS=2
 NO_AUTH=0
+DATABASE_URL=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION=$2; shift 2 ;;
@@ -28,6 +33,7 @@ while [ $# -gt 0 ]; do
     --queue-limit) QUEUE_LIMIT=$2; shift 2 ;;
     --threads) THREADS=$2; shift 2 ;;
     --no-auth) NO_AUTH=1; shift ;;
+    --database-url) DATABASE_URL=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -35,7 +41,8 @@ command -v wrk >/dev/null || { echo "wrk is needed: apt-get install wrk (or brew
 
 bench_binary
 WORK=$(mktemp -d /tmp/horseback-soak.XXXXXX)
-DATABASE_URL="sqlite://$WORK/soak.db"
+[ -n "$DATABASE_URL" ] || DATABASE_URL="sqlite://$WORK/soak.db"
+echo "database $DATABASE_URL"
 PORT=""
 SERVE_ARGS=(--workers 2 --queue-limit "$QUEUE_LIMIT")
 [ "$NO_AUTH" = 1 ] && SERVE_ARGS+=(--no-auth)

@@ -181,7 +181,7 @@ pub async fn list_horses_csv(
 #[utoipa::path(
     get, path = "/api/v1/compare/plot.svg", tag = "predictions",
     params(
-        ("horses" = String, Query, description = "1 to 4 horse ids, separated by commas"),
+        ("horses" = String, Query, pattern = r"[^\s,]", description = "1 to 4 horse ids, separated by commas (or spaces); a repeated id counts once"),
         ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "Scale every profile to a rider of this mass, kg (linear scaling from the prediction's load)"),
     ),
     responses(

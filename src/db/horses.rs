@@ -132,20 +132,56 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<Horse>, sqlx::Error> {
 }
 
 /// One page of horses matching `filter`, oldest first.
+///
+/// The page's ids are chosen first (a subquery on `horses` alone, with only the conditions
+/// the filter sets, so that the cursor is an index range), then their trials are counted.
+/// Written as one statement with every condition and `GROUP BY` over the join, PostgreSQL's
+/// generic plan counted the trials of every horse before the `LIMIT`: 7 ms a page at 500
+/// horses, growing with the registry (docs/database.md, "Measured").
 pub async fn list(pool: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx::Error> {
-    let rows = sqlx::query_as::<_, Horse>(&format!(
+    let mut conditions = Vec::new();
+    let mut n = 0;
+    let mut placeholder = || {
+        n += 1;
+        format!("${n}")
+    };
+    if filter.breed_key.is_some() {
+        conditions.push(format!("breed_key = {}", placeholder()));
+    }
+    if filter.q.is_some() {
+        let q = placeholder();
+        conditions.push(format!(
+            "(instr(lower(name), lower({q})) > 0 OR instr(lower(coalesce(notes, '')), lower({q})) > 0)"
+        ));
+    }
+    if filter.after.is_some() {
+        conditions.push(format!("id > {}", placeholder()));
+    }
+    let limit = placeholder();
+    let filter_sql = if conditions.is_empty() {
+        String::new()
+    } else {
+        format!("WHERE {}", conditions.join(" AND "))
+    };
+    let sql = format!(
         "{SELECT}
-         WHERE ($1 IS NULL OR h.breed_key = $1)
-           AND ($2 IS NULL OR instr(lower(h.name), lower($2)) > 0 OR instr(lower(coalesce(h.notes, '')), lower($2)) > 0)
-           AND ($3 IS NULL OR h.id > $3)
-         GROUP BY h.id ORDER BY h.id LIMIT $4"
-    ))
-    .bind(&filter.breed_key)
-    .bind(&filter.q)
-    .bind(filter.after.map(|a| a.to_string()))
-    .bind(i64::from(filter.limit) + 1)
-    .fetch_all(pool)
-    .await?;
+         WHERE h.id IN (SELECT id FROM horses {filter_sql} ORDER BY id LIMIT {limit})
+         GROUP BY h.id ORDER BY h.id"
+    );
+    let mut query = sqlx::query_as::<_, Horse>(&sql);
+    if let Some(breed_key) = &filter.breed_key {
+        query = query.bind(breed_key);
+    }
+    if let Some(q) = &filter.q {
+        query = query.bind(q);
+    }
+    if let Some(after) = filter.after {
+        query = query.bind(after.to_string());
+    }
+    let rows = query
+        .bind(i64::from(filter.limit) + 1)
+        .fetch_all(pool)
+        .await?;
     Ok(Page::from_rows(rows, filter.limit, |h| h.id.clone()))
 }
 

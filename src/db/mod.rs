@@ -1,15 +1,18 @@
-//! Persistence: the SQLite database behind the service, through sqlx only.
+//! Persistence: the database behind the service, SQLite or PostgreSQL, through sqlx only.
 //!
 //! One module per table group ([`horses`], [`trials`] with their uploads, [`results`] with
-//! the fits, [`jobs`]); each turns rows into the types the rest of the crate uses, so no SQL
-//! lives outside this module. The schema is `migrations/`, applied by [`migrate`] at start.
+//! the fits, [`jobs`], …); each turns rows into the types the rest of the crate uses, so no
+//! SQL lives outside this module. One SQL text serves both backends through sqlx's `Any`
+//! driver; why, what it costs, and the portable forms used: docs/database.md. The schema is
+//! `migrations/sqlite/` and `migrations/postgres/`, applied by [`migrate`] at start.
 //!
 //! SQLite habits (STYLE.md): WAL journal, `foreign_keys = ON`, an explicit busy timeout, and
 //! `synchronous = FULL` so that an upload answered 202 survives a power cut or `kill -9`.
-//! Transactions that write begin with `BEGIN IMMEDIATE` ([`begin_write`]): a deferred
-//! transaction that reads first and writes later can fail with `SQLITE_BUSY` whatever the
-//! busy timeout, when another connection wrote in between. No write transaction is held
-//! across computation.
+//! Transactions that write begin with [`begin_write`]: `BEGIN IMMEDIATE` on SQLite (a
+//! deferred transaction that reads first and writes later can fail with `SQLITE_BUSY`
+//! whatever the busy timeout, when another connection wrote in between), and an advisory
+//! lock on PostgreSQL, so write transactions run one at a time on both. No write
+//! transaction is held across computation.
 
 pub mod backup;
 pub mod horse_changes;
@@ -153,6 +156,15 @@ pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Erro
         Backend::Postgres => AnyPoolOptions::new()
             .max_connections(max_connections.max(1))
             .acquire_timeout(Duration::from_secs(10))
+            // A safety net for [`begin_write`]'s lock: no transaction of ours waits on
+            // anything but the database, so a session idle inside one for a minute was
+            // abandoned; the server ends it and its locks go.
+            .after_connect(|conn, _| {
+                Box::pin(async move {
+                    sqlx::Executor::execute(&mut *conn, "SET idle_in_transaction_session_timeout = '60s'").await?;
+                    Ok(())
+                })
+            })
             .connect_lazy(url)?,
     };
     // Connect once now, so that a wrong path, password or host fails the start.
@@ -198,7 +210,21 @@ pub async fn begin_write(pool: &Pool) -> Result<Tx, sqlx::Error> {
     };
     let mut attempts = 0;
     loop {
-        match pool.begin_with(statement.clone()).await {
+        // Begun in a task of its own, so that a caller dropped while the lock is awaited (a
+        // client gone, a request timeout) cannot leave a transaction open on the server:
+        // the task always ends with a `Tx`, and when nobody takes it, dropping it rolls the
+        // transaction back before the connection is pooled again. Without this, PostgreSQL
+        // granted the lock to a session whose caller had gone, and the connection went back
+        // to the pool idle in that transaction, holding the lock: every later writer waited
+        // for ever (found by scripts/soak.sh on PostgreSQL; tests/it/backends.rs).
+        let begun = {
+            let (pool, statement) = (pool.clone(), statement.clone());
+            tokio::spawn(async move { pool.begin_with(statement).await })
+        };
+        let begun = begun
+            .await
+            .map_err(|e| sqlx::Error::Protocol(format!("beginning a write transaction: {e}")))?;
+        match begun {
             Err(sqlx::Error::InvalidSavePointStatement) if attempts < 3 => {
                 attempts += 1;
                 // The refused connection goes back to the pool in the background.

@@ -57,7 +57,7 @@ pub(super) async fn process_trial(
         Ok(None) => return Ok(None),
         Err(e) => return Err(db_failure("loading the trial", e)),
     };
-    let _ = db::jobs::set_progress(db, &job.id, worker, 0.1).await;
+    // (no progress write here: the claim marked it running; see docs/PERFORMANCE.md)
     let (breed_key, mass_kg) = (
         crate::model::reference::breed_key(&work.breed),
         work.mass_kg,
@@ -78,7 +78,7 @@ pub(super) async fn process_trial(
             ));
         }
     };
-    let _ = db::jobs::set_progress(db, &job.id, worker, 0.9).await;
+    // (no progress write before the store either: the store follows within milliseconds)
     // The computation is done: retry a busy write a few times here rather than redo it.
     let mut tries = 0;
     loop {

@@ -186,3 +186,31 @@ fn backup_and_restore_of_a_postgres_registry_point_to_pg_dump() {
         assert!(!dest.exists());
     }
 }
+
+/// A writer given up while it waits for the write lock (its client gone, a request timeout)
+/// leaves no transaction open behind it: the writers after it go on. On PostgreSQL the
+/// server granted the lock to the abandoned session, whose connection went back to the pool
+/// idle in that transaction, and every later writer waited for ever (found by
+/// scripts/soak.sh on PostgreSQL).
+#[tokio::test]
+async fn a_writer_given_up_while_it_waits_for_the_lock_leaves_no_transaction_open() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let url = super::api_helpers::test_database_url(&dir).await;
+    let pool = db::connect(&url, 4).await.expect("connect");
+    db::migrate(&pool).await.expect("migrate");
+    for round in 0..3 {
+        let holder = db::begin_write(&pool).await.expect("the first writer");
+        let gave_up = tokio::time::timeout(Duration::from_millis(100), db::begin_write(&pool)).await;
+        assert!(gave_up.is_err(), "round {round}: the second writer did not wait for the first");
+        holder.commit().await.expect("commit");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        // Writers on every connection of the pool get the lock, each within seconds.
+        for k in 0..4 {
+            let tx = tokio::time::timeout(Duration::from_secs(5), db::begin_write(&pool))
+                .await
+                .unwrap_or_else(|_| panic!("round {round}, writer {k}: waiting for a lock that nobody should hold"))
+                .expect("begin");
+            tx.commit().await.expect("commit");
+        }
+    }
+}
