@@ -37,22 +37,18 @@ fn horses_to_make() -> usize {
 const TRIALS_PER_HORSE: usize = 4;
 
 /// The query of one horse and its trial counts (as `db::horses::find`).
-const FIND: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
-        COUNT(CASE WHEN t.status = 'queued' THEN 1 END) AS queued,
-        COUNT(CASE WHEN t.status = 'running' THEN 1 END) AS running,
-        COUNT(CASE WHEN t.status = 'done' THEN 1 END) AS done,
-        COUNT(CASE WHEN t.status = 'failed' THEN 1 END) AS failed
-    FROM horses h LEFT JOIN trials t ON t.horse_id = h.id WHERE h.id = $1 GROUP BY h.id";
+fn find_sql() -> String {
+    format!("{} WHERE h.id = $1 GROUP BY h.id", horses::SELECT)
+}
 
 /// A page of 50 horses after a given id with their trial counts (as `db::horses::list`:
 /// the page's ids first, then the counts).
-const PAGE: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
-        COUNT(CASE WHEN t.status = 'queued' THEN 1 END) AS queued,
-        COUNT(CASE WHEN t.status = 'running' THEN 1 END) AS running,
-        COUNT(CASE WHEN t.status = 'done' THEN 1 END) AS done,
-        COUNT(CASE WHEN t.status = 'failed' THEN 1 END) AS failed
-    FROM horses h LEFT JOIN trials t ON t.horse_id = h.id
-    WHERE h.id IN (SELECT id FROM horses WHERE id > $1 ORDER BY id LIMIT 50) GROUP BY h.id ORDER BY h.id";
+fn page_sql() -> String {
+    format!(
+        "{} WHERE h.id IN (SELECT id FROM horses WHERE id > $1 ORDER BY id LIMIT 50) GROUP BY h.id ORDER BY h.id",
+        horses::SELECT
+    )
+}
 
 const UPDATE: &str = "UPDATE horses SET notes = $1 WHERE id = $2";
 
@@ -86,6 +82,8 @@ where
 struct Ops<DB: Database> {
     pool: Pool<DB>,
     begin: String,
+    find: String,
+    page: String,
 }
 
 impl<DB: Database> Ops<DB>
@@ -99,13 +97,18 @@ where
     for<'r> i64: sqlx::Decode<'r, DB> + sqlx::Type<DB>,
     usize: sqlx::ColumnIndex<DB::Row>,
 {
+    /// The operations on `pool`, a pool of `backend`, beginning writes as the crate does.
+    fn new(pool: Pool<DB>, backend: Backend) -> Self {
+        Ops { pool, begin: db::begin_write_statement(backend), find: find_sql(), page: page_sql() }
+    }
+
     async fn find(&self, id: &str) -> f64 {
-        let row = sqlx::query(FIND).bind(id).fetch_one(&self.pool).await.expect("find");
+        let row = sqlx::query(&self.find).bind(id).fetch_one(&self.pool).await.expect("find");
         decode(&row)
     }
 
     async fn page(&self, after: &str) -> f64 {
-        let rows = sqlx::query(PAGE).bind(after).fetch_all(&self.pool).await.expect("page");
+        let rows = sqlx::query(&self.page).bind(after).fetch_all(&self.pool).await.expect("page");
         assert_eq!(rows.len(), 50);
         rows.iter().map(decode).sum()
     }
@@ -120,7 +123,7 @@ where
     /// Each operation through the crate's `AnyPool` on the same database, then through
     /// this native pool, and the crate's typed functions.
     fn bench(self, c: &mut Criterion, rt: &Runtime, label: &str, crate_pool: &db::Pool, ids: &[String]) {
-        let any = Ops { pool: crate_pool.clone(), begin: self.begin.clone() };
+        let any = Ops::<sqlx::Any>::new(crate_pool.clone(), Backend::of(crate_pool));
         let mut group = c.benchmark_group(format!("db_{label}"));
         group.measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_millis(500));
         let mut i = 0usize;
@@ -240,7 +243,7 @@ fn backends(c: &mut Criterion) {
             .await
             .expect("native sqlite pool")
     });
-    Ops { pool: native, begin: "BEGIN IMMEDIATE".into() }.bench(c, &rt, "sqlite", &sqlite_any, &ids);
+    Ops::new(native, Backend::Sqlite).bench(c, &rt, "sqlite", &sqlite_any, &ids);
 
     match std::env::var("HORSEBACK_BENCH_POSTGRES_URL") {
         Ok(url) if !url.is_empty() => {
@@ -248,8 +251,7 @@ fn backends(c: &mut Criterion) {
             let native = rt
                 .block_on(PgPoolOptions::new().max_connections(4).connect(&url))
                 .expect("native postgres pool");
-            let begin = "BEGIN; SELECT pg_advisory_xact_lock(26722)".to_string();
-            Ops { pool: native, begin }.bench(c, &rt, "postgres", &pg_any, &ids);
+            Ops::new(native, Backend::Postgres).bench(c, &rt, "postgres", &pg_any, &ids);
         }
         _ => eprintln!("db_backends: HORSEBACK_BENCH_POSTGRES_URL is not set: PostgreSQL is not measured"),
     }

@@ -63,7 +63,7 @@ done
 
 python3 - "$BIN" "$WORK" "$TRIALS" "$KILLS" "$WORKERS" "$SEED" "$EXTRA" "$DATABASE_URL" "$LEASE" <<'PY'
 import http.client, json, os, random, signal, sqlite3, subprocess, sys, threading, time
-import urllib.parse
+import glob, shutil, urllib.parse
 
 BIN, WORK, TRIALS, KILLS, WORKERS, SEED, EXTRA, DATABASE_URL, LEASE = sys.argv[1:10]
 POSTGRES = DATABASE_URL.startswith(("postgres://", "postgresql://"))
@@ -231,9 +231,8 @@ if POSTGRES:
         return [tuple(cast(c) for c in line.split("\t")) for line in out.splitlines() if line]
     u = urllib.parse.urlsplit(DATABASE_URL)
     su = os.environ.get("HORSEBACK_CRASH_PG_SUPERUSER", "postgres")
-    amcheck = next((os.path.join(d, "pg_amcheck") for d in
-                    os.environ.get("PATH", "").split(":") + sorted(__import__("glob").glob("/usr/lib/postgresql/*/bin"), reverse=True)
-                    if os.access(os.path.join(d, "pg_amcheck"), os.X_OK)), "pg_amcheck")
+    # Debian keeps pg_amcheck beside the server, not on PATH.
+    amcheck = shutil.which("pg_amcheck") or next(iter(sorted(glob.glob("/usr/lib/postgresql/*/bin/pg_amcheck"), reverse=True)), "pg_amcheck")
     am = subprocess.run([amcheck, "-h", u.hostname or "127.0.0.1", "-p", str(u.port or 5432), "-U", su,
                          "--install-missing", "--heapallindexed", "-d", u.path.lstrip("/")],
                         capture_output=True, text=True)

@@ -65,7 +65,9 @@ pub struct HorseFilter {
     pub limit: u32,
 }
 
-const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
+/// The columns of a [`Horse`]: the horse `h` with its trials `t` counted by status; to be
+/// followed by a `WHERE` and `GROUP BY h.id` (benches/db_backends.rs runs it too).
+pub const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, h.height_m, h.age_years, h.sex, h.notes, h.demo, h.created_at, h.updated_at,
         COUNT(CASE WHEN t.status = 'queued' THEN 1 END) AS queued,
         COUNT(CASE WHEN t.status = 'running' THEN 1 END) AS running,
         COUNT(CASE WHEN t.status = 'done' THEN 1 END) AS done,

@@ -278,23 +278,6 @@ pub async fn heartbeat(pool: &Pool, id: &str, worker: &str) -> Result<bool, sqlx
     Ok(done.rows_affected() == 1)
 }
 
-/// Record progress (0..1) of a running job, which also says the worker is alive.
-pub async fn set_progress(
-    pool: &Pool,
-    id: &str,
-    worker: &str,
-    progress: f64,
-) -> Result<(), sqlx::Error> {
-    sqlx::query("UPDATE jobs SET progress = $1, heartbeat_at = $2 WHERE id = $3 AND status = 'running' AND claimed_by = $4")
-        .bind(progress.clamp(0.0, 1.0))
-        .bind(now())
-        .bind(id)
-        .bind(worker)
-        .execute(pool)
-        .await?;
-    Ok(())
-}
-
 /// Mark a running job and its trial `failed` with `reason`. `false` when this worker no
 /// longer holds the job (it was released, or the trial deleted).
 pub async fn fail(

@@ -63,12 +63,9 @@ impl Backend {
         }
     }
 
-    /// The backend of a pool.
+    /// The backend of a pool (its URL was checked by [`Backend::of_url`] in [`connect`]).
     pub fn of(pool: &Pool) -> Backend {
-        match pool.connect_options().database_url.scheme() {
-            "postgres" | "postgresql" => Backend::Postgres,
-            _ => Backend::Sqlite,
-        }
+        Backend::of_url(pool.connect_options().database_url.as_str()).unwrap_or(Backend::Sqlite)
     }
 
     pub fn name(self) -> &'static str {
@@ -118,8 +115,13 @@ pub fn timestamp(t: OffsetDateTime) -> String {
 
 /// The SQLite settings of every connection (see the module doc): run by the pool on each new
 /// connection, since the `Any` driver takes its options from the URL alone.
-const SQLITE_PRAGMAS: &str = "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; \
-     PRAGMA busy_timeout = 5000; PRAGMA synchronous = FULL;";
+fn sqlite_pragmas() -> String {
+    format!(
+        "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; \
+         PRAGMA busy_timeout = {}; PRAGMA synchronous = FULL;",
+        BUSY_TIMEOUT.as_millis()
+    )
+}
 
 /// Open the database at `url`: SQLite (`sqlite://horseback.db`, `sqlite:///abs/path.db`,
 /// `sqlite::memory:`; the file is created when missing) with the pragmas above, or
@@ -146,7 +148,7 @@ pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Erro
             options
                 .after_connect(|conn, _| {
                     Box::pin(async move {
-                        sqlx::Executor::execute(&mut *conn, SQLITE_PRAGMAS).await?;
+                        sqlx::Executor::execute(&mut *conn, sqlite_pragmas().as_str()).await?;
                         Ok(())
                     })
                 })
@@ -196,18 +198,24 @@ pub async fn migrate(pool: &Pool) -> Result<(), sqlx::migrate::MigrateError> {
 /// ([`begin_write`]); any fixed number, "hb" in ASCII.
 const WRITE_LOCK: i64 = 0x6862;
 
+/// The statement that begins a write transaction on `backend` ([`begin_write`]; also
+/// measured by benches/db_backends.rs).
+pub fn begin_write_statement(backend: Backend) -> String {
+    match backend {
+        Backend::Sqlite => "BEGIN IMMEDIATE".to_string(),
+        Backend::Postgres => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
+    }
+}
+
 /// A write transaction that holds the write lock from its first statement (see the module
 /// doc). On SQLite, `BEGIN IMMEDIATE`. On PostgreSQL, a transaction that first takes one
 /// advisory lock, held to its end: write transactions then run one at a time, as on SQLite,
 /// so the read-then-write steps inside them (is this upload a duplicate? is a recompute of
 /// this breed already queued?) mean the same on both backends, across any number of nodes.
-/// Single statements outside such a transaction (a job claim, a progress report) do not
-/// wait for it.
+/// Single statements outside such a transaction (a job claim, a heartbeat) do not wait
+/// for it.
 pub async fn begin_write(pool: &Pool) -> Result<Tx, sqlx::Error> {
-    let statement = match Backend::of(pool) {
-        Backend::Sqlite => "BEGIN IMMEDIATE".to_string(),
-        Backend::Postgres => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
-    };
+    let statement = begin_write_statement(Backend::of(pool));
     let mut attempts = 0;
     loop {
         // Begun in a task of its own, so that a caller dropped while the lock is awaited (a
