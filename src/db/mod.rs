@@ -17,6 +17,7 @@
 pub mod backup;
 pub mod horse_changes;
 pub mod horses;
+pub mod imu_results;
 pub mod jobs;
 pub mod predictions;
 pub mod results;

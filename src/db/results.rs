@@ -37,6 +37,36 @@ fn source_name(s: &CoefficientSource) -> &'static str {
     }
 }
 
+/// Inside a result's write: mark the claimed job and its trial `done` at `at`; `false`
+/// (nothing changed) when this worker no longer holds the job (released at shutdown, or
+/// the trial was deleted). Lab results and phone recordings' analyses both end so.
+pub(super) async fn mark_done(
+    tx: &mut super::Tx,
+    job: &Claimed,
+    worker: &str,
+    trial_id: &str,
+    at: &str,
+) -> Result<bool, sqlx::Error> {
+    let held = sqlx::query(
+        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = $1, heartbeat_at = $1
+         WHERE id = $2 AND status = 'running' AND claimed_by = $3",
+    )
+    .bind(at)
+    .bind(&job.id)
+    .bind(worker)
+    .execute(&mut **tx)
+    .await?;
+    if held.rows_affected() == 0 {
+        return Ok(false);
+    }
+    sqlx::query("UPDATE trials SET status = 'done', error = NULL, updated_at = $1 WHERE id = $2")
+        .bind(at)
+        .bind(trial_id)
+        .execute(&mut **tx)
+        .await?;
+    Ok(true)
+}
+
 /// Store the result of a claimed job and mark the job and its trial `done`, in one short
 /// transaction (the computation is over before it begins). `false` when this worker no
 /// longer holds the job (released at shutdown, or the trial was deleted): nothing stored.
@@ -58,24 +88,10 @@ pub async fn store(
     let prediction_input = serde_json::to_string(&result.summary(trial_id)).map_err(encode)?;
     let at = now();
     let mut tx = begin_write(pool).await?;
-    let held = sqlx::query(
-        "UPDATE jobs SET status = 'done', progress = 1, error = NULL, finished_at = $1, heartbeat_at = $1
-         WHERE id = $2 AND status = 'running' AND claimed_by = $3",
-    )
-    .bind(&at)
-    .bind(&job.id)
-    .bind(worker)
-    .execute(&mut *tx)
-    .await?;
-    if held.rows_affected() == 0 {
+    if !mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
         return Ok(false);
     }
-    sqlx::query("UPDATE trials SET status = 'done', error = NULL, updated_at = $1 WHERE id = $2")
-        .bind(&at)
-        .bind(trial_id)
-        .execute(&mut *tx)
-        .await?;
     let m = &result.metrics;
     sqlx::query(
         "INSERT INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
@@ -195,11 +211,17 @@ pub async fn store(
 /// `model_version` (and that have no job waiting or running), by id: what a start must
 /// reprocess after the model changed (version 2's weight anchor changed every number: docs/model.md#model-version).
 pub async fn stale_trials(pool: &Pool, model_version: &str) -> Result<Vec<String>, sqlx::Error> {
+    // Phone recordings (imu_results) too: their analysis is part of the model version.
     sqlx::query_scalar(
-        "SELECT r.trial_id FROM trial_results r JOIN trials t ON t.id = r.trial_id
-         WHERE r.model_version != $1 AND t.status = 'done'
-           AND NOT EXISTS (SELECT 1 FROM jobs j WHERE j.trial_id = r.trial_id AND j.status IN ('queued', 'running'))
-         ORDER BY r.trial_id",
+        "SELECT trial_id FROM (
+             SELECT r.trial_id FROM trial_results r JOIN trials t ON t.id = r.trial_id
+             WHERE r.model_version != $1 AND t.status = 'done'
+             UNION ALL
+             SELECT r.trial_id FROM imu_results r JOIN trials t ON t.id = r.trial_id
+             WHERE r.model_version != $1 AND t.status = 'done'
+         ) s
+         WHERE NOT EXISTS (SELECT 1 FROM jobs j WHERE j.trial_id = s.trial_id AND j.status IN ('queued', 'running'))
+         ORDER BY trial_id",
     )
     .bind(model_version)
     .fetch_all(pool)

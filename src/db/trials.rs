@@ -86,6 +86,7 @@ pub struct Trial {
 pub struct TrialListItem {
     #[sqlx(flatten)]
     pub trial: Trial,
+    // The figures below come from a lab result or, for a phone recording, its field analysis.
     pub model_version: Option<String>,
     pub back_force_peak_n: Option<f64>,
     pub dynamic_load_factor: Option<f64>,
@@ -189,8 +190,12 @@ pub async fn list_for_horse(
     limit: u32,
 ) -> Result<Page<TrialListItem>, sqlx::Error> {
     let rows = sqlx::query_as::<_, TrialListItem>(&format!(
-        "{SELECT}, r.model_version, r.back_force_peak_n, r.dynamic_load_factor, r.stride_time_s, r.fit_r
+        "{SELECT}, COALESCE(r.model_version, i.model_version) AS model_version,
+                COALESCE(r.back_force_peak_n, i.peak_n) AS back_force_peak_n,
+                COALESCE(r.dynamic_load_factor, i.dynamic_load_factor) AS dynamic_load_factor,
+                COALESCE(r.stride_time_s, 1.0 / i.stride_frequency_hz) AS stride_time_s, r.fit_r
          FROM trials t LEFT JOIN trial_results r ON r.trial_id = t.id
+              LEFT JOIN imu_results i ON i.trial_id = t.id
          WHERE t.horse_id = $1 AND ($2 IS NULL OR t.status = $2) AND ($3 IS NULL OR t.id > $3)
          ORDER BY t.id LIMIT $4"
     ))
@@ -356,6 +361,7 @@ pub async fn table_counts(pool: &Pool) -> Result<Vec<(&'static str, i64)>, sqlx:
         "trial_uploads",
         "trial_results",
         "fits",
+        "imu_results",
         "predictions",
         "jobs",
         "horse_changes",

@@ -18,7 +18,19 @@ use crate::service::intake::Upload;
 
 /// Query parameters and form fields of an upload that are options of the request, not
 /// trial metadata; everything else goes to ingest as metadata (which names any unknown one).
-pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model", "back_model"];
+pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model", "back_model", "kind"];
+
+/// What an upload is: a lab trial (the default) or a phone recording (`kind=imu`).
+fn take_kind(fields: &mut BTreeMap<String, String>) -> Result<bool, ApiError> {
+    match fields.remove("kind").map(|k| k.trim().to_ascii_lowercase()).as_deref() {
+        None | Some("") | Some("lab") => Ok(false),
+        Some("imu") | Some("phone") => Ok(true),
+        Some(other) => Err(ApiError::field(
+            "kind",
+            format!("`{other}` is not a kind of upload: use `lab` (markers, force plates, back sensors; the default) or `imu` (a phone or IMU on the saddle)"),
+        )),
+    }
+}
 
 /// Request options out of the metadata fields.
 fn take_options(
@@ -118,10 +130,18 @@ pub async fn read_upload<S: Send + Sync>(state: &S, query: QueryMap, req: Reques
         };
         (body_bytes(req, state).await?, format, None)
     };
+    let imu = take_kind(&mut fields)?;
     let (options, file_name) = take_options(&mut fields)?;
+    if imu && options != TrialOptions::default() {
+        return Err(ApiError::field(
+            "kind",
+            "`marker_map`, `model` and `back_model` apply to lab trials only: leave them out of a phone recording",
+        ));
+    }
     Ok(Upload {
         bytes,
-        format,
+        // A phone's export is a CSV like a lab trial's: only `kind` tells them apart.
+        format: if imu { Format::Imu } else { format },
         file_name: file_name.or(part_name),
         fields,
         options,

@@ -15,6 +15,10 @@ pub enum Format {
     Json,
     /// A C3D motion-capture/force-plate file ([`super::c3d`]).
     C3d,
+    /// A phone's or IMU's accelerometer export ([`super::imu`]): a field recording, not a
+    /// lab trial. Only an upload that says so (`kind=imu`) is one: its CSV is not told
+    /// from a lab CSV by its media type.
+    Imu,
 }
 
 /// The media type a C3D upload is stored and served with.
@@ -40,6 +44,7 @@ impl Format {
             Format::Csv => "csv",
             Format::Json => "json",
             Format::C3d => "c3d",
+            Format::Imu => "imu",
         }
     }
 
@@ -49,6 +54,7 @@ impl Format {
             "csv" => Some(Format::Csv),
             "json" => Some(Format::Json),
             "c3d" => Some(Format::C3d),
+            "imu" => Some(Format::Imu),
             _ => None,
         }
     }
@@ -59,6 +65,7 @@ impl Format {
             Format::Csv => "text/csv",
             Format::Json => "application/json",
             Format::C3d => C3D_TYPE,
+            Format::Imu => "text/csv",
         }
     }
 
@@ -118,7 +125,7 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for f in [Format::Csv, Format::Json, Format::C3d] {
+        for f in [Format::Csv, Format::Json, Format::C3d, Format::Imu] {
             assert_eq!(Format::parse(f.as_str()), Some(f));
         }
         assert_eq!(Format::parse("xlsx"), None);

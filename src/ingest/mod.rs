@@ -32,7 +32,7 @@ mod columns;
 mod csv;
 mod format;
 mod json;
-mod metadata;
+pub(crate) mod metadata;
 mod problems;
 
 pub use columns::{
@@ -191,6 +191,11 @@ pub fn parse(
         Format::Csv => csv::parse(bytes, metadata, options),
         Format::Json => json::parse(bytes, metadata, options),
         Format::C3d => c3d::parse(bytes, metadata, options),
+        // A phone recording has no lab columns: ingest::imu reads it, model::imu analyses it.
+        Format::Imu => Err(IngestError::field(
+            "kind",
+            "a phone recording is not a lab trial: it is read by the field analysis (kind=imu)",
+        )),
     }
 }
 

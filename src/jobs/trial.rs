@@ -13,6 +13,7 @@ use crate::db;
 use crate::db::jobs::Claimed;
 use crate::db::trials::Work;
 use crate::ingest::Format;
+use crate::pipeline::field::{analyse_recording, FieldResult};
 use crate::pipeline::{process, TrialOptions, TrialResult};
 
 /// The job kind that runs one trial through the model.
@@ -82,7 +83,13 @@ pub(super) async fn process_trial(
     // The computation is done: retry a busy write a few times here rather than redo it.
     let mut tries = 0;
     loop {
-        match db::results::store(db, job, worker, trial_id, mass_kg, &result).await {
+        let stored = match &result {
+            Computed::Lab(r) => db::results::store(db, job, worker, trial_id, mass_kg, r).await,
+            Computed::Field(r) => {
+                db::imu_results::store(db, job, worker, trial_id, crate::model::MODEL_VERSION, r).await
+            }
+        };
+        match stored {
             Ok(true) => return Ok(Some(breed_key)),
             Ok(false) => return Ok(None),
             Err(e) if db::is_transient(&e) && tries < 3 => {
@@ -94,14 +101,28 @@ pub(super) async fn process_trial(
     }
 }
 
+/// What processing a stored upload gave: a lab trial's result or a phone recording's.
+enum Computed {
+    Lab(TrialResult),
+    Field(FieldResult),
+}
+
 /// Parse the stored upload and run the model (blocking: call off the async threads).
-fn compute(work: &Work) -> Result<TrialResult, String> {
+fn compute(work: &Work) -> Result<Computed, String> {
+    let format = Format::parse(&work.format)
+        .ok_or_else(|| format!("unknown stored format `{}`", work.format))?;
+    if format == Format::Imu {
+        // The same reading and analysis as the upload's check (service::intake).
+        return analyse_recording(&work.raw, &work.metadata_fields)
+            .map(|(_, r)| Computed::Field(r))
+            .map_err(|e| format!("the recording no longer passes the field analysis: {e}"));
+    }
     let options: TrialOptions = serde_json::from_value(work.options.clone())
         .map_err(|e| format!("the trial's stored options are unreadable: {e}"))?;
     let ingest = options.ingest();
-    let format = Format::parse(&work.format)
-        .ok_or_else(|| format!("unknown stored format `{}`", work.format))?;
     let trial = crate::ingest::parse(format, &work.raw, &work.metadata_fields, &ingest)
         .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
-    process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())
+    process(&trial, &options.process(work.mass_kg, &work.breed))
+        .map(Computed::Lab)
+        .map_err(|e| e.to_string())
 }

@@ -29,6 +29,17 @@ pub enum Side {
     Right,
 }
 
+impl Side {
+    /// A stored side: `left`, `right`; `None` for anything else (a phone recording's `none`).
+    pub fn parse(s: &str) -> Option<Side> {
+        match s {
+            "left" => Some(Side::Left),
+            "right" => Some(Side::Right),
+            _ => None,
+        }
+    }
+}
+
 /// A point or vector in the sagittal plane: `.x` is `y` (craniocaudal, m or N), `.y` is
 /// `z` (vertical). nalgebra's field names are kept; read `v.x` as "y" and `v.y` as "z".
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -32,6 +32,7 @@ use crate::model::fit::Bounds;
 use crate::model::segments::SegmentTable;
 
 mod chains;
+pub mod field;
 mod hooves;
 mod precheck;
 mod process;

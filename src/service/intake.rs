@@ -86,8 +86,36 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The stored `side` of a phone recording: it sees the whole back, no side.
+pub const NO_SIDE: &str = "none";
+
+/// Read and analyse a phone recording in full (docs/model.md#field-measurement): every
+/// reason it would give no profile is a 422 now, and nothing is stored.
+fn check_recording(upload: &Upload) -> Result<Checked, ServiceError> {
+    let (metadata, r) = crate::pipeline::field::analyse_recording(&upload.bytes, &upload.fields)
+        .map_err(crate::problem::InvalidInput::from)?;
+    let mut warnings = r.profile.warnings.clone();
+    if r.duration_s < 60.0 {
+        warnings.push(format!(
+            "the recording is {:.0} s long: a minute or more of steady walking gives a steadier profile",
+            r.duration_s
+        ));
+    }
+    Ok(Checked {
+        metadata: serde_json::to_value(&metadata)
+            .map_err(|e| ServiceError::Internal(format!("the metadata as JSON: {e}")))?,
+        side: NO_SIDE.to_string(),
+        sample_rate_hz: r.sample_rate_hz,
+        row_count: r.samples as i64,
+        warnings,
+    })
+}
+
 /// Parse and pre-check an upload (blocking: a 32 MiB CSV takes a while).
 fn check(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Checked, ServiceError> {
+    if upload.format == Format::Imu {
+        return check_recording(upload);
+    }
     let ingest = upload.options.ingest();
     let trial = crate::ingest::parse(upload.format, &upload.bytes, &upload.fields, &ingest)?;
     let mut warnings = trial.warnings.clone();

@@ -23,6 +23,7 @@ mod api_riders;
 mod api_matching;
 mod api_ops;
 mod api_trials;
+mod api_phone;
 mod service_helpers;
 mod service_kill;
 mod service_tcp;

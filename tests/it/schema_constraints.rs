@@ -192,7 +192,7 @@ fn answers_state_their_enums() {
     }
     assert_eq!(
         strings(&property("Trial", "format")["enum"]),
-        ["csv", "json", "c3d"]
+        ["csv", "json", "c3d", "imu"]
     );
     assert_eq!(
         strings(&property("PredictionBrief", "source")["enum"]),

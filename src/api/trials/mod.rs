@@ -20,7 +20,7 @@ use view::{not_processed, trial_view};
 
 use super::horses::no_horse;
 use super::schemas::{C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
-use crate::ingest::{Condition, C3D_TYPE};
+use crate::ingest::{Condition, Format, C3D_TYPE};
 use crate::model::back::BackModel;
 use crate::model::Side;
 use crate::pipeline::{ModelKind, Series};
@@ -164,7 +164,8 @@ pub async fn list_trials(
                     horse_id: t.horse_id,
                     error: t.error,
                     file_name: t.file_name,
-                    side: t.side,
+                    format: Format::parse(&t.format).unwrap_or(Format::Csv),
+                    side: Side::parse(&t.side),
                     sample_rate_hz: t.sample_rate_hz,
                     row_count: t.row_count,
                     created_at: t.created_at,

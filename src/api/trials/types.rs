@@ -6,7 +6,9 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use crate::ingest::imu::ImuMetadata;
 use crate::ingest::{Format, Metadata};
+use crate::pipeline::field::FieldResult;
 use crate::model::back::{BackModel, Coefficients};
 use crate::model::fit::FitResult;
 use crate::model::metrics::ProfileMetrics;
@@ -108,7 +110,11 @@ pub struct Trial {
     pub size_bytes: i64,
     /// SHA-256 of the upload, hex.
     pub sha256: String,
-    pub metadata: Metadata,
+    /// A lab trial's metadata, defaults applied; null for a phone recording (see `phone`).
+    pub metadata: Option<Metadata>,
+    /// A phone recording's metadata and field analysis (docs/model.md#field-measurement);
+    /// null for a lab trial.
+    pub phone: Option<PhoneRecording>,
     /// The metadata fields as given.
     pub metadata_fields: BTreeMap<String, String>,
     /// Request options stored with the trial (`marker_map`, `model`, `back_model`).
@@ -118,8 +124,10 @@ pub struct Trial {
     pub excluded: bool,
     /// When it was recorded (ISO 8601, from the metadata's `recorded_at`), when known.
     pub recorded_at: Option<String>,
-    pub side: Side,
+    /// The observed side of a lab trial; null for a phone recording.
+    pub side: Option<Side>,
     pub sample_rate_hz: f64,
+    /// Rows of a lab trial; readings of a phone recording, on its steady time base.
     pub row_count: i64,
     /// What validation noticed at upload.
     pub warnings: Vec<String>,
@@ -139,6 +147,17 @@ pub struct Trial {
     pub links: TrialLinks,
 }
 
+/// A phone recording on the saddle (docs/model.md#field-measurement): where and how it was
+/// recorded, and, once processed, the back-force profile it gives for the reference 12 kg.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct PhoneRecording {
+    pub metadata: ImuMetadata,
+    /// The field analysis; null until processed.
+    pub result: Option<FieldResult>,
+    #[schema(format = DateTime)]
+    pub computed_at: Option<String>,
+}
+
 /// A trial in a list: its status and the figures worth comparing.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct TrialListItem {
@@ -149,9 +168,10 @@ pub struct TrialListItem {
     pub status: TrialStatus,
     pub error: Option<String>,
     pub file_name: Option<String>,
-    /// As stored (`left` or `right`, written from the parsed metadata).
-    #[schema(value_type = Side)]
-    pub side: String,
+    /// `lab` trial formats (`csv`, `json`, `c3d`) or `imu`, a phone recording.
+    pub format: Format,
+    /// The observed side of a lab trial; null for a phone recording (it sees the whole back).
+    pub side: Option<Side>,
     pub sample_rate_hz: f64,
     pub row_count: i64,
     #[schema(format = DateTime)]

@@ -3,6 +3,7 @@
 use super::types::*;
 use crate::app::App;
 use crate::ingest::Format;
+use crate::model::Side;
 use crate::model::back::BackModel;
 use crate::model::fit::FitResult;
 use crate::db;
@@ -64,8 +65,21 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
     let format = Format::parse(&t.format).ok_or_else(|| {
         ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
     })?;
-    let metadata = stored(id, "metadata", t.metadata)?;
-    let side = stored(id, "side", serde_json::Value::String(t.side))?;
+    let (metadata, phone) = if format == Format::Imu {
+        let field = db::imu_results::find(&app.db, id).await?;
+        if let Some(f) = &field {
+            model_version = Some(f.model_version.clone());
+        }
+        let phone = PhoneRecording {
+            metadata: stored(id, "metadata", t.metadata)?,
+            computed_at: field.as_ref().map(|f| f.computed_at.clone()),
+            result: field.map(|f| f.result),
+        };
+        (None, Some(phone))
+    } else {
+        (Some(stored(id, "metadata", t.metadata)?), None)
+    };
+    let side = Side::parse(&t.side);
     let options = stored(id, "options", t.options)?;
     Ok(Trial {
         status: TrialStatus::parse(&t.status),
@@ -78,6 +92,7 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         size_bytes: t.size_bytes,
         sha256: t.sha256,
         metadata,
+        phone,
         metadata_fields: t.metadata_fields,
         options,
         excluded: t.excluded,

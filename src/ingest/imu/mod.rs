@@ -16,6 +16,10 @@
 //! going backwards or standing still, a gap of more than [`MAX_GAP_S`], a rate below
 //! [`crate::model::imu::MIN_RATE_HZ`], a clipped sensor (flat tops at its range).
 
+mod metadata;
+
+pub use metadata::{imu_metadata, ImuMetadata, Placement, IMU_METADATA_FIELDS};
+
 use crate::model::imu::{Recording, Vec3, MIN_RATE_HZ};
 use crate::problem::{InvalidInput, Problem};
 

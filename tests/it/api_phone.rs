@@ -1,0 +1,140 @@
+//! Phone recordings through the API (issue 15, docs/model.md#field-measurement): generated
+//! recordings with a known truth (horseback::synth::imu) uploaded with `kind=imu`, as a
+//! raw body and as a form, processed by the worker, read back with their profile; each
+//! kind of bad recording refused with its reason and nothing stored.
+
+use axum::http::Method;
+use horseback::ingest::imu::ImuFormat;
+use horseback::model::STANDARD_GRAVITY_M_S2 as G;
+use horseback::synth::imu::{recording, ImuParams};
+use serde_json::Value;
+
+use super::api_helpers::{multipart, TestApp};
+
+async fn upload(app: &TestApp, horse: &str, query: &str, ct: &str, body: Vec<u8>) -> super::api_helpers::Answer {
+    app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials{query}"), ct, body).await
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[tokio::test]
+async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_its_truth() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Phone", "Haflinger", 450.0).await;
+    let mut ids = Vec::new();
+    let mut truths = Vec::new();
+    for (i, format) in ImuFormat::ALL.into_iter().enumerate() {
+        let (csv, truth) = recording(&ImuParams { seed: 40 + i as u64, format, ..ImuParams::default() });
+        let a = if i % 2 == 0 {
+            upload(&app, &horse, "?kind=imu&placement=saddle&recorded_at=2026-12-16", "text/csv", csv.into_bytes()).await
+        } else {
+            let (ct, body) = multipart("walk.csv", "text/csv", csv.as_bytes(), &[("kind", "imu"), ("placement", "surcingle")]);
+            upload(&app, &horse, "", &ct, body).await
+        };
+        assert_eq!(a.status, 202, "{format:?}: {}", a.text());
+        ids.push(a.json()["trial_id"].as_str().expect("id").to_string());
+        truths.push(truth);
+    }
+    app.run_jobs().await;
+    for (i, (id, truth)) in ids.iter().zip(&truths).enumerate() {
+        let a = app.get(&format!("/api/v1/trials/{id}")).await;
+        assert_eq!(a.status, 200, "{}", a.text());
+        let t = a.json();
+        super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
+        assert_eq!(t["status"], "done", "{t}");
+        assert_eq!(t["format"], "imu");
+        assert!(t["side"].is_null() && t["metadata"].is_null() && t["results"].is_null(), "{t}");
+        let phone = &t["phone"];
+        assert_eq!(phone["metadata"]["placement"], if i % 2 == 0 { "saddle" } else { "surcingle" });
+        let r = &phone["result"];
+        assert_eq!(r["format"], serde_json::to_value(ImuFormat::ALL[i]).expect("name"));
+        let p = &r["profile"];
+        let force: Vec<f64> = p["force_n"].as_array().expect("force").iter().map(f).collect();
+        assert_eq!(force.len(), 101);
+        // The issue's tolerances, from the generator's truth: the mean 12·g within 0.5 %,
+        // the peak within 2 %, the stride frequency within 0.5 %.
+        let weight = 12.0 * G;
+        let mean = force[..100].iter().sum::<f64>() / 100.0;
+        assert!((mean - weight).abs() < 0.005 * weight, "mean {mean}");
+        let peak = truth.force_n.iter().copied().fold(f64::MIN, f64::max);
+        assert!((f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak, "peak {} vs {peak}", p["metrics"]["peak_n"]);
+        assert!(f(&p["metrics"]["peak_n"]) >= weight, "a peak below the load's weight");
+        let hz = f(&p["metrics"]["stride_frequency_hz"]);
+        assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz} Hz");
+        assert!(p["strides"].as_u64().expect("strides") >= 10);
+    }
+    // In the horse's list, with the figures a lab trial shows.
+    let list = app.get(&format!("/api/v1/horses/{horse}/trials")).await.json();
+    super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/trials", 200, &list);
+    let items = list["items"].as_array().expect("items");
+    assert_eq!(items.len(), 4);
+    for item in items {
+        assert_eq!(item["format"], "imu");
+        assert!(item["side"].is_null());
+        assert!(f(&item["back_force_peak_n"]) > 12.0 * G, "{item}");
+        assert!((f(&item["stride_time_s"]) - 1.25).abs() < 0.01, "{item}");
+    }
+}
+
+#[tokio::test]
+async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Refused", "Haflinger", 450.0).await;
+    let before = app.fingerprint().await;
+    let good = |p: ImuParams| recording(&p).0;
+    let short = good(ImuParams { seconds: 8.0, ..ImuParams::default() });
+    let slow = good(ImuParams { fs_hz: 20.0, ..ImuParams::default() });
+    let trot = good(ImuParams { stride_hz: 1.6, ..ImuParams::default() });
+    // Time going backwards on line 50.
+    let mut lines: Vec<String> = good(ImuParams::default()).lines().map(str::to_string).collect();
+    lines.swap(48, 49);
+    let backwards = lines.join("\n");
+    // Flat tops: the axis that reads most of gravity clipped below its highest readings,
+    // as a sensor set to too small a range is.
+    let clipped = {
+        let text = good(ImuParams { seed: 9, ..ImuParams::default() });
+        let mut rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+            .collect();
+        let (axis, top) = (1..4)
+            .map(|k| (k, rows.iter().map(|r| r[k].abs()).fold(0.0, f64::max)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("three axes");
+        let sign = if rows.iter().any(|r| r[axis] == top) { 1.0 } else { -1.0 };
+        for r in &mut rows {
+            r[axis] = if sign > 0.0 { r[axis].min(0.97 * top) } else { r[axis].max(-0.97 * top) };
+        }
+        let mut out = text.lines().next().expect("header").to_string() + "\n";
+        for r in rows {
+            out.push_str(&r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","));
+            out.push('\n');
+        }
+        out
+    };
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        ("too short", short, "", "strides"),
+        ("20 Hz", slow, "", "25 Hz"),
+        ("a trot", trot, "", "walk"),
+        ("time backwards", backwards, "", "backwards"),
+        ("empty", "   \n".to_string(), "", "empty"),
+        ("a lab CSV", super::api_helpers::synth_csv(1, "Haflinger", 450.0), "", "no header of a phone"),
+        ("a lab field", good(ImuParams::default()), "&side=left", "not a field of a phone recording"),
+        ("a gait", good(ImuParams::default()), "&gait=trot", "only the walk"),
+        ("a placement", good(ImuParams::default()), "&placement=tail", "not a placement"),
+        ("a lab option", good(ImuParams::default()), "&model=full", "lab trials only"),
+    ];
+    let mut clipped_case = vec![("clipped", clipped, "", "clipped")];
+    for (what, body, extra, says) in cases.into_iter().chain(clipped_case.drain(..)) {
+        let a = upload(&app, &horse, &format!("?kind=imu{extra}"), "text/csv", body.into_bytes()).await;
+        assert_eq!(a.status, 422, "{what}: {}", a.text());
+        let p = a.problem(422);
+        assert!(p.to_string().contains(says), "{what}: {p}");
+    }
+    let a = upload(&app, &horse, "?kind=watch", "text/csv", b"x".to_vec()).await;
+    assert!(a.problem(422).to_string().contains("`watch` is not a kind"));
+    assert_eq!(app.fingerprint().await, before, "a refused recording stored something");
+}
