@@ -14,9 +14,9 @@ use crate::db;
 use crate::http::extract::{parse_id, ApiJson, QueryMap};
 use crate::http::ApiError;
 use crate::model::prediction::{rider_profile, BreedModel, Prediction, RiderProfile};
+use crate::plot::{parse_y_max, profile_plot_svg, Marks};
 use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
 use crate::service::{matching, ServiceError};
-use crate::plot::{parse_y_max, profile_plot_svg, Marks};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiError> {
@@ -168,12 +168,19 @@ pub async fn find_prediction_plot(
             ),
         };
         let scaled = |v: &[f64]| v.iter().map(|x| x * scale).collect::<Vec<f64>>();
-        let band = p.uncertainty.band.as_ref().map(|b| (scaled(&b.lower_n), scaled(&b.upper_n)));
+        let band = p
+            .uncertainty
+            .band
+            .as_ref()
+            .map(|b| (scaled(&b.lower_n), scaled(&b.upper_n)));
+        // A profile measured with a phone starts at its lowest force: no hoof events.
+        let phone = p.source == crate::model::prediction::PredictionSource::MeasuredImu;
         let marks = Marks {
             subtitle: Some(subtitle),
             weight,
-            hind_strike_pct,
+            hind_strike_pct: hind_strike_pct.filter(|_| !phone),
             y_max_n,
+            no_hoof_events: phone,
         };
         profile_plot_svg(
             &p.profile.phase_pct,
@@ -233,7 +240,10 @@ pub async fn create_match(
     })
     .await?;
     Ok((
-        [(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))],
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
         body,
     )
         .into_response())

@@ -4,13 +4,13 @@
 //! The `prediction` column holds a [`StoredPrediction`] as JSON: the prediction and, when
 //! the horse has trials on both sides, its symmetry.
 
-use serde::{Deserialize, Serialize};
 use crate::db::Pool;
+use serde::{Deserialize, Serialize};
 
 use super::{begin_write, now, results};
 use crate::model::matching::{Candidates, HorseCandidate, PredictedNumbers};
 use crate::model::prediction::{
-    BreedModel, HorseData, Prediction, PredictionSource, Symmetry, TrialSummary,
+    BreedModel, HorseData, Prediction, PredictionSource, RecordingSummary, Symmetry, TrialSummary,
 };
 use crate::model::reference::breed_key;
 
@@ -18,6 +18,7 @@ use crate::model::reference::breed_key;
 fn source_name(s: PredictionSource) -> &'static str {
     match s {
         PredictionSource::Fitted => "fitted",
+        PredictionSource::MeasuredImu => "measured_imu",
         PredictionSource::BreedMass => "breed_mass",
         PredictionSource::BreedTemplate => "breed_template",
     }
@@ -68,6 +69,7 @@ pub async fn population_to_fill(
             mass_kg,
             height_m,
             trials: Vec::new(),
+            recordings: Vec::new(),
         })
         .collect();
     let mut derived = Vec::new();
@@ -85,6 +87,21 @@ pub async fn population_to_fill(
         };
         if let Ok(i) = out.binary_search_by(|h| h.id.as_str().cmp(&horse_id)) {
             out[i].trials.push(summary);
+        }
+    }
+    // Phone recordings (docs/model.md#field-measurement): their measured profiles.
+    for (horse_id, field) in super::imu_results::usable_by_horse(pool).await? {
+        let p = &field.result.profile;
+        let recording = RecordingSummary {
+            trial_id: field.trial_id,
+            force_n: p.force_n.clone(),
+            spread_n: p.spread_n.clone(),
+            load_kg: p.metrics.load_kg.unwrap_or(crate::model::imu::REFERENCE_LOAD_KG),
+            stride_time_s: p.metrics.stride_time_s,
+            strides: p.strides,
+        };
+        if let Ok(i) = out.binary_search_by(|h| h.id.as_str().cmp(&horse_id)) {
+            out[i].recordings.push(recording);
         }
     }
     Ok((out, derived))
@@ -260,10 +277,7 @@ pub async fn stale(pool: &Pool, model_version: &str) -> Result<bool, sqlx::Error
 }
 
 /// The stored prediction of a horse, if any.
-pub async fn find(
-    pool: &Pool,
-    horse_id: &str,
-) -> Result<Option<StoredPrediction>, sqlx::Error> {
+pub async fn find(pool: &Pool, horse_id: &str) -> Result<Option<StoredPrediction>, sqlx::Error> {
     let row: Option<String> =
         sqlx::query_scalar("SELECT prediction FROM predictions WHERE horse_id = $1")
             .bind(horse_id)
@@ -276,7 +290,15 @@ pub async fn find(
 /// Every stored horse as matching sees it: its record, predicted numbers and symmetry
 /// (one query over the compact `candidate` column).
 pub async fn candidates(pool: &Pool) -> Result<Vec<HorseCandidate>, sqlx::Error> {
-    type Row = (String, String, String, f64, Option<f64>, i64, Option<String>);
+    type Row = (
+        String,
+        String,
+        String,
+        f64,
+        Option<f64>,
+        i64,
+        Option<String>,
+    );
     let rows: Vec<Row> = sqlx::query_as(
         "SELECT h.id, h.name, h.breed, h.mass_kg, h.height_m, h.demo, p.candidate
          FROM horses h LEFT JOIN predictions p ON p.horse_id = h.id ORDER BY h.id",
@@ -316,10 +338,7 @@ pub struct CandidateCache {
 
 impl CandidateCache {
     /// The current candidates.
-    pub async fn get(
-        &self,
-        pool: &Pool,
-    ) -> Result<std::sync::Arc<Candidates>, sqlx::Error> {
+    pub async fn get(&self, pool: &Pool) -> Result<std::sync::Arc<Candidates>, sqlx::Error> {
         let now = generation(pool).await?;
         if let Some((g, c)) = self.held.read().await.as_ref() {
             if *g == now {

@@ -30,7 +30,11 @@ pub struct ProfileMetrics {
 /// Metrics of a stride `series` (one value per sample, periodic) lasting `stride_time_s`
 /// under a load of `load_kg`. `None` for an empty or non-finite series or a non-positive
 /// stride time.
-pub fn profile_metrics(series: &[f64], stride_time_s: f64, load_kg: Option<f64>) -> Option<ProfileMetrics> {
+pub fn profile_metrics(
+    series: &[f64],
+    stride_time_s: f64,
+    load_kg: Option<f64>,
+) -> Option<ProfileMetrics> {
     if series.is_empty() || series.iter().any(|v| !v.is_finite()) || !(stride_time_s > 0.0) {
         return None;
     }
@@ -105,6 +109,10 @@ pub const LINEAR_SCALING_ASSUMPTION: &str = "Forces for a rider are the measured
 dynamic load factor times the rider's weight; this assumes that the horse's back responds \
 linearly to the load, which has not been verified beyond the 12 kg test load.";
 
+/// Added for a horse measured with a phone on the saddle (docs/model.md#field-measurement):
+/// its force is `m·(g + a_v)` of the saddle's own motion.
+pub const PHONE_RIDER_ASSUMPTION: &str = "For a horse measured with a phone on the saddle, the force is the rider's mass times the saddle's measured up-and-down acceleration plus gravity: it assumes that the rider moves with the saddle.";
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,7 +130,11 @@ mod tests {
         assert_relative_eq!(m.min_n, 80.0, epsilon = 1e-9);
         assert_relative_eq!(m.mean_n, 100.0, epsilon = 1e-9);
         assert_relative_eq!(m.range_n, 40.0, epsilon = 1e-9);
-        assert_relative_eq!(m.dynamic_load_factor.unwrap(), 120.0 / (12.0 * 9.81), epsilon = 1e-12);
+        assert_relative_eq!(
+            m.dynamic_load_factor.unwrap(),
+            120.0 / (12.0 * 9.81),
+            epsilon = 1e-12
+        );
         assert_relative_eq!(m.stride_frequency_hz, 0.8, epsilon = 1e-12);
         assert_eq!(m.peaks, 2);
     }
@@ -132,7 +144,10 @@ mod tests {
         assert!(profile_metrics(&[], 1.0, None).is_none());
         assert!(profile_metrics(&[1.0, f64::NAN], 1.0, None).is_none());
         assert!(profile_metrics(&[1.0, 2.0], 0.0, None).is_none());
-        assert!(profile_metrics(&[1.0, 2.0], 1.0, None).unwrap().dynamic_load_factor.is_none());
+        assert!(profile_metrics(&[1.0, 2.0], 1.0, None)
+            .unwrap()
+            .dynamic_load_factor
+            .is_none());
     }
 
     #[test]
@@ -151,13 +166,21 @@ mod tests {
     #[test]
     fn symmetry_index_matches_its_definition() {
         // L = 105, R = 95: |10| / 100 · 100 = 10 %.
-        assert_relative_eq!(symmetry_index_pct(105.0, 95.0).unwrap(), 10.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            symmetry_index_pct(105.0, 95.0).unwrap(),
+            10.0,
+            epsilon = 1e-12
+        );
         assert_relative_eq!(symmetry_index_pct(100.0, 100.0).unwrap(), 0.0);
         assert!(symmetry_index_pct(0.0, 100.0).is_none());
     }
 
     #[test]
     fn rider_force_is_the_load_factor_times_the_riders_weight() {
-        assert_relative_eq!(rider_peak_force_n(1.2, 50.0), 1.2 * 50.0 * 9.81, epsilon = 1e-12);
+        assert_relative_eq!(
+            rider_peak_force_n(1.2, 50.0),
+            1.2 * 50.0 * 9.81,
+            epsilon = 1e-12
+        );
     }
 }

@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 
 use super::figure::{
-    Figure, Frame, Layout, BAND_COLOUR, MARGIN, MARK_COLOUR, PLOT_HEIGHT, PLOT_LEFT, PLOT_RIGHT, ROW_H,
-    STYLES, WEIGHT_DASH,
+    Figure, Frame, Layout, BAND_COLOUR, MARGIN, MARK_COLOUR, PLOT_HEIGHT, PLOT_LEFT, PLOT_RIGHT,
+    ROW_H, STYLES, WEIGHT_DASH,
 };
 use super::scale::{nice_step, nice_ticks, tick_label};
 use super::text::{escape_xml, text_width};
@@ -15,7 +15,13 @@ use super::WIDTH;
 
 impl Figure {
     pub(super) fn render_axes(&self, svg: &mut String, frame: &Frame<'_>) {
-        let Frame { l, lo, hi, y_of, x_of } = *frame;
+        let Frame {
+            l,
+            lo,
+            hi,
+            y_of,
+            x_of,
+        } = *frame;
         let (top, bottom) = (l.plot_top, l.plot_bottom);
         let _ = writeln!(
             svg,
@@ -74,8 +80,17 @@ impl Figure {
     /// The load's weight (a dashed line across) and the hoof strikes (labels above the
     /// frame; the hind strike also a dotted line down through it).
     pub(super) fn render_marks(&self, svg: &mut String, frame: &Frame<'_>) {
-        let Frame { l, lo, hi, y_of, x_of } = *frame;
+        let Frame {
+            l,
+            lo,
+            hi,
+            y_of,
+            x_of,
+        } = *frame;
         let (top, bottom) = (l.plot_top, l.plot_bottom);
+        if self.marks.no_hoof_events {
+            return;
+        }
         // Labels sit above the markers (a 7-unit triangle on the frame's top edge).
         let label_y = top - 11.0;
         svg.push_str("<g class=\"strikes\" fill=\"#444444\">\n");
@@ -97,7 +112,10 @@ impl Figure {
             );
         }
         svg.push_str("</g>\n");
-        if let Some((n, _)) = self.weight().filter(|(n, _)| self.has_data() && *n >= lo && *n <= hi) {
+        if let Some((n, _)) = self
+            .weight()
+            .filter(|(n, _)| self.has_data() && *n >= lo && *n <= hi)
+        {
             let y = y_of(n);
             let _ = writeln!(
                 svg,
@@ -106,7 +124,12 @@ impl Figure {
         }
     }
 
-    pub(super) fn render_data(&self, svg: &mut String, y_of: &dyn Fn(f64) -> f64, x_of: &dyn Fn(f64) -> f64) {
+    pub(super) fn render_data(
+        &self,
+        svg: &mut String,
+        y_of: &dyn Fn(f64) -> f64,
+        x_of: &dyn Fn(f64) -> f64,
+    ) {
         if let Some(band) = self.band.as_ref().filter(|b| !b.points.is_empty()) {
             let upper = band.points.iter().map(|p| (p.0, p.2));
             let lower = band.points.iter().rev().map(|p| (p.0, p.1));
@@ -201,7 +224,11 @@ impl Figure {
         }
         svg.push_str("<g class=\"notes\" font-style=\"italic\">\n");
         for note in &l.notes {
-            let _ = writeln!(svg, r#"<text x="{x}" y="{y:.1}">{}</text>"#, escape_xml(note));
+            let _ = writeln!(
+                svg,
+                r#"<text x="{x}" y="{y:.1}">{}</text>"#,
+                escape_xml(note)
+            );
             y += ROW_H;
         }
         svg.push_str("</g>\n");

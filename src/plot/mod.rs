@@ -38,7 +38,7 @@ mod trial;
 
 pub use figure::{FONT_PX, SUBTITLE_PX, TITLE_PX, WIDTH};
 pub use history::history_plot_svg;
-pub use profile::{compare_plot_svg, profile_plot_svg, MAX_COMPARED};
+pub use profile::{measured_profile_plot_svg, compare_plot_svg, profile_plot_svg, MAX_COMPARED};
 pub use scale::{nice_ceiling, nice_ticks};
 pub use text::{escape_xml, text_width};
 pub use trial::{trial_plot_svg, TrialPlot};
@@ -64,6 +64,8 @@ pub struct Marks {
     pub hind_strike_pct: Option<f64>,
     /// The top of the y axis, N, whose bottom is then 0 (one axis for several horses).
     pub y_max_n: Option<f64>,
+    /// No hoof events to mark: a phone recording's stride starts at its lowest force.
+    pub no_hoof_events: bool,
 }
 
 impl Marks {
@@ -71,7 +73,10 @@ impl Marks {
     pub fn load_weight(load_kg: f64, what: &str) -> Option<(f64, String)> {
         (load_kg.is_finite() && load_kg > 0.0).then(|| {
             let n = load_kg * STANDARD_GRAVITY_M_S2;
-            (n, format!("Weight of {what} ({} kg): {n:.1} N", trim_number(load_kg)))
+            (
+                n,
+                format!("Weight of {what} ({} kg): {n:.1} N", trim_number(load_kg)),
+            )
         })
     }
 }
@@ -181,8 +186,12 @@ mod tests {
         let r = processed(true);
         let doc_svg = trial_plot_svg(&r, TrialPlot::Back, "t", &Marks::default());
         let doc = parse(&doc_svg);
-        assert!(doc.descendants().any(|n| n.attribute("class") == Some("weight-line")));
-        assert!(doc.descendants().any(|n| n.attribute("class") == Some("hind-strike-line")));
+        assert!(doc
+            .descendants()
+            .any(|n| n.attribute("class") == Some("weight-line")));
+        assert!(doc
+            .descendants()
+            .any(|n| n.attribute("class") == Some("hind-strike-line")));
         // The ground reaction forces have no load's weight to show.
         let grf = trial_plot_svg(&r, TrialPlot::Grf, "t", &Marks::default());
         assert!(!grf.contains("weight-line"));
@@ -192,7 +201,10 @@ mod tests {
     fn y_max_fixes_the_axis_from_zero_and_says_when_the_force_goes_above() {
         let (x, y) = profile();
         let at = |top: f64| {
-            let marks = Marks { y_max_n: Some(top), ..Marks::default() };
+            let marks = Marks {
+                y_max_n: Some(top),
+                ..Marks::default()
+            };
             profile_plot_svg(&x, &y, None, "y", &marks)
         };
         let svg = at(400.0);

@@ -22,6 +22,20 @@ pub fn profile_plot_svg(
     fig.render()
 }
 
+/// A phone recording's measured profile (docs/model.md#field-measurement): one stride from
+/// its lowest force, with the strides' spread (± one SD) as the band, and no hoof events
+/// (a phone sees none).
+pub fn measured_profile_plot_svg(force_n: &[f64], spread_n: &[f64], title: &str, marks: &Marks) -> String {
+    let phase: Vec<f64> = (0..force_n.len()).map(|i| i as f64).collect();
+    let lower: Vec<f64> = force_n.iter().zip(spread_n).map(|(f, s)| f - s).collect();
+    let upper: Vec<f64> = force_n.iter().zip(spread_n).map(|(f, s)| f + s).collect();
+    let marks = Marks { no_hoof_events: true, ..marks.clone() };
+    let mut fig = Figure::new(title, marks);
+    fig.band("Spread of the strides", &phase, &lower, &upper);
+    fig.line("Measured back force", &phase, force_n, 0);
+    fig.render()
+}
+
 /// At most this many profiles on one plot: each has its own colour and dash
 /// ([`super::figure::STYLES`]), so a fifth would repeat the first's.
 pub const MAX_COMPARED: usize = 4;
@@ -109,12 +123,22 @@ mod tests {
     fn compared_profiles_share_one_axis_each_in_its_own_style() {
         let x: Vec<f64> = (0..=100).map(f64::from).collect();
         let ys: Vec<Vec<f64>> = (0..5)
-            .map(|k| x.iter().map(|p| 117.7 + (10.0 + 5.0 * k as f64) * (p / 8.0).sin()).collect())
+            .map(|k| {
+                x.iter()
+                    .map(|p| 117.7 + (10.0 + 5.0 * k as f64) * (p / 8.0).sin())
+                    .collect()
+            })
             .collect();
         let labels = ["A", "B", "C", "D", "E"];
-        let profiles: Vec<(&str, &[f64], &[f64])> =
-            labels.iter().zip(&ys).map(|(l, y)| (*l, x.as_slice(), y.as_slice())).collect();
-        let marks = Marks { weight: Marks::load_weight(12.0, "the load"), ..Marks::default() };
+        let profiles: Vec<(&str, &[f64], &[f64])> = labels
+            .iter()
+            .zip(&ys)
+            .map(|(l, y)| (*l, x.as_slice(), y.as_slice()))
+            .collect();
+        let marks = Marks {
+            weight: Marks::load_weight(12.0, "the load"),
+            ..Marks::default()
+        };
         let doc_svg = compare_plot_svg(&profiles, "Compared", &marks);
         let doc = parse(&doc_svg);
         // Four at most: the fifth is not drawn.
@@ -127,7 +151,13 @@ mod tests {
                 (a("stroke"), a("stroke-dasharray"))
             })
             .collect();
-        assert_eq!(strokes.len(), 4, "each its own colour and dash: {strokes:?}");
-        assert!(doc.descendants().any(|n| n.attribute("class") == Some("weight-line")));
+        assert_eq!(
+            strokes.len(),
+            4,
+            "each its own colour and dash: {strokes:?}"
+        );
+        assert!(doc
+            .descendants()
+            .any(|n| n.attribute("class") == Some("weight-line")));
     }
 }

@@ -11,7 +11,7 @@ use crate::model::bands::{HerdBands, Intensity};
 use crate::model::matching::{
     rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
 };
-use crate::model::metrics::LINEAR_SCALING_ASSUMPTION;
+use crate::model::metrics::{LINEAR_SCALING_ASSUMPTION, PHONE_RIDER_ASSUMPTION};
 use crate::model::prediction::PredictionSource;
 use crate::model::reference::breed_key;
 use crate::problem::{InvalidInput, Problem};
@@ -266,7 +266,9 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
         problems.push(problem(
             "needs.max_load_ratio",
-            format!("must be more than 0 and at most 1 (the rider's mass over the horse's), is {ratio}"),
+            format!(
+                "must be more than 0 and at most 1 (the rider's mass over the horse's), is {ratio}"
+            ),
         ));
     }
     let breed_keys = n
@@ -359,7 +361,9 @@ fn apply_intensity(
             intensity,
             dynamic_load_factor: explicit,
             applied: false,
-            note: format!("the dynamic load factor target given was used instead of the {word} band"),
+            note: format!(
+                "the dynamic load factor target given was used instead of the {word} band"
+            ),
         },
         None => {
             criteria.dynamic_load_factor = Some(band);
@@ -391,6 +395,10 @@ pub fn run_match(
     let intensity = apply_intensity(req, &mut criteria, herd)?;
     let excluded_limit = excluded_limit(req);
     let r = rank_with(&criteria, candidates, limit, excluded_limit);
+    let mut assumption = LINEAR_SCALING_ASSUMPTION.to_string();
+    if r.items.iter().any(|i| i.source == crate::model::prediction::PredictionSource::MeasuredImu) {
+        assumption = format!("{assumption} {PHONE_RIDER_ASSUMPTION}");
+    }
     Ok(MatchResponse {
         items: r.items,
         ranked_total: r.ranked_total,
@@ -408,6 +416,6 @@ pub fn run_match(
             basis: format!("among these {} horses with a prediction: the lowest third is gentle, the middle third moderate, the highest third strong", b.horses),
         }),
         intensity,
-        assumption: LINEAR_SCALING_ASSUMPTION.to_string(),
+        assumption,
     })
 }

@@ -5,11 +5,11 @@
 //! [`super::view::Item::help`] (or `/help#<anchor>` in a template), and the page tests check
 //! that every anchor linked from a page exists here.
 
+use askama::Template;
 use axum::extract::Request;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Extension;
-use askama::Template;
 
 use super::view::Chrome;
 use super::{render, WebError};
@@ -28,6 +28,7 @@ pub const ANCHORS: &[&str] = &[
     "soundness",
     "sources",
     "source-fitted",
+    "source-phone",
     "source-breed-mass",
     "source-template",
     "uncertainty",

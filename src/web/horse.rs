@@ -26,7 +26,13 @@ pub struct Feedback {
 /// The feedback of the sessions on horse `id`, in words.
 async fn feedback(state: &AppState, id: &str) -> Result<Feedback, crate::service::ServiceError> {
     let s = crate::service::horses::feedback(&state.db, id).await?;
-    let plural = |n: usize, one: &str, many: &str| if n == 1 { format!("1 {one}") } else { format!("{n} {many}") };
+    let plural = |n: usize, one: &str, many: &str| {
+        if n == 1 {
+            format!("1 {one}")
+        } else {
+            format!("{n} {many}")
+        }
+    };
     Ok(Feedback {
         summary: if s.sessions == 0 {
             "No sessions have been recorded on this horse yet.".to_string()
@@ -70,6 +76,13 @@ fn assumption_words(p: &crate::model::prediction::Prediction, mass_kg: f64) -> V
         Fitted => format!(
             "Its back model was fitted to the force measured under the load in its own trials, and applied to {trials}."
         ),
+        MeasuredImu => {
+            let n = p.from_trials.len();
+            let recordings = if n == 1 { "one recording".to_string() } else { format!("{n} recordings") };
+            format!(
+                "It was measured with a phone strapped to its saddle ({recordings}, no gait lab needed): the phone feels how the saddle rises and falls, which gives the force under a load that moves with the saddle."
+            )
+        }
         BreedMass => format!(
             "It has no usable trial with sensors under the load, so its back model is its breed's, with the springs scaled to its body mass ({mass} kg), applied to {trials}."
         ),
@@ -91,10 +104,19 @@ fn assumption_words(p: &crate::model::prediction::Prediction, mass_kg: f64) -> V
         out.push("Trials without markers (the approximate model) were left out: they give no forces at the shoulder and hip.".into());
     }
     if said("were not used as the horse's coefficients") {
-        out.push("Fits that matched the measured force poorly were not used for its back model.".into());
+        out.push(
+            "Fits that matched the measured force poorly were not used for its back model.".into(),
+        );
     }
     if said("another model version") {
-        out.push("Some of the trials were processed by an older version of the model: reprocess them.".into());
+        out.push(
+            "Some of the trials were processed by an older version of the model: reprocess them."
+                .into(),
+        );
+    }
+    if p.source == MeasuredImu {
+        out.push("The force was measured for a 12 kg load and scaled to the load shown: it grows in step with the load's weight, and averages that weight over a stride.".into());
+        return out;
     }
     out.push("The model's result is read as the force under the load on the back, in newtons, as the thesis does.".into());
     out
@@ -104,15 +126,23 @@ fn assumption_words(p: &crate::model::prediction::Prediction, mass_kg: f64) -> V
 /// and what it leaves out.
 fn uncertainty_words(u: &crate::model::prediction::Uncertainty) -> String {
     use crate::model::prediction::UncertaintyBasis::*;
+    if u.basis == Strides {
+        return format!(
+            "The shaded band is one standard deviation either side of the line, over the {} strides of its one phone recording: how much one stride differed from the next. A second recording on another day would show how much the horse itself varies.",
+            u.n
+        );
+    }
     let over = match (&u.basis, u.n) {
         (HorseTrials, 1) => "the horse's one trial".to_string(),
         (HorseTrials, n) => format!("the horse's {n} trials"),
         (BreedHorses, 1) => "the one horse of its breed template".to_string(),
         (BreedHorses, n) => format!("the {n} horses of its breed template"),
+        (Recordings, n) => format!("the horse's {n} phone recordings"),
+        (Strides, n) => format!("the {n} strides of its phone recording"),
     };
     if u.band.is_some() {
         format!(
-            "The shaded band is one standard deviation either side of the line, over {over}. It does not include the uncertainty of the back model itself."
+            "The shaded band runs from the lowest to the highest of {over} at each point of the stride. It does not include the uncertainty of the measurement or the model itself."
         )
     } else {
         format!(
@@ -154,7 +184,11 @@ pub async fn horse(
         .ok_or_else(|| WebError::not_found("horse", &chrome))?;
     let chrome = chrome.printable(&state, format!("Horse profile: {}", h.name));
     let feedback = if may(&principal, Role::Editor) {
-        Some(feedback(&state, &id).await.map_err(|e| WebError::api(e.into(), &chrome))?)
+        Some(
+            feedback(&state, &id)
+                .await
+                .map_err(|e| WebError::api(e.into(), &chrome))?,
+        )
     } else {
         None
     };
@@ -262,7 +296,10 @@ pub async fn horse(
                 p.source,
                 crate::model::matching::own_trials(p),
             );
-            page.prediction.insert(1, item("How far to trust it", view::sentence(&trust)).help("sources"));
+            page.prediction.insert(
+                1,
+                item("How far to trust it", view::sentence(&trust)).help("sources"),
+            );
             let herd = state
                 .candidates
                 .get(&state.db)
@@ -282,6 +319,23 @@ pub async fn horse(
                         .help("bands"),
                     );
                 }
+            }
+            if let Some(a) = &p.field_agreement {
+                let recordings = if a.recordings == 1 { "its phone recording".to_string() } else { format!("its {} phone recordings", a.recordings) };
+                page.prediction.push(
+                    item(
+                        "Phone against the lab",
+                        format!(
+                            "Measured with {recordings}, the force follows the lab's with a correlation of {:.2} (1 is the same shape), differs from it by {} N on average, and peaks {} N {} (under the {} kg load).",
+                            a.r,
+                            num(Some(a.rmse_n), 1),
+                            num(Some(a.peak_difference_n.abs()), 1),
+                            if a.peak_difference_n >= 0.0 { "higher" } else { "lower" },
+                            num(Some(p.load_kg), 0)
+                        ),
+                    )
+                    .help("source-phone"),
+                );
             }
             page.plot_alt = format!(
                 "Predicted back force of {} over one stride: peak {} N, lowest {} N.",
@@ -347,24 +401,25 @@ pub async fn horse(
                     view::breed_source_words(r.source),
                 ));
             }
-            let c = &p.coefficients;
-            page.breed_model.push(
-                item(
-                    "Springs: shoulder and hip pattern, shoulder and hip offset",
-                    format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
-                )
-                .help("back-model"),
-            );
-            page.breed_model.push(
-                item(
-                    "Dampers: shoulder and hip pattern, shoulder and hip offset",
-                    format!(
-                        "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
-                        c.bs1, c.bh1, c.bs2, c.bh2
-                    ),
-                )
-                .help("back-model"),
-            );
+            if let Some(c) = &p.coefficients {
+                page.breed_model.push(
+                    item(
+                        "Springs: shoulder and hip pattern, shoulder and hip offset",
+                        format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
+                    )
+                    .help("back-model"),
+                );
+                page.breed_model.push(
+                    item(
+                        "Dampers: shoulder and hip pattern, shoulder and hip offset",
+                        format!(
+                            "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
+                            c.bs1, c.bh1, c.bs2, c.bh2
+                        ),
+                    )
+                    .help("back-model"),
+                );
+            }
         }
     }
     Ok(render(&page))

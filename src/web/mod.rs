@@ -41,8 +41,8 @@ use axum::Router;
 
 use crate::app::AppState;
 use crate::db;
-use view::Chrome;
 use crate::http::ApiError;
+use view::Chrome;
 
 /// The caller, when someone is signed in (the authentication layer puts it there).
 pub type MaybePrincipal = Option<axum::Extension<crate::auth::Principal>>;
@@ -52,7 +52,9 @@ pub const PAGE_LIMIT: u32 = 500;
 
 /// Whether the caller has at least `role` (no caller: access control is off, everyone may).
 pub(crate) fn may(principal: &MaybePrincipal, role: crate::auth::Role) -> bool {
-    principal.as_ref().is_none_or(|axum::Extension(p)| p.role >= role)
+    principal
+        .as_ref()
+        .is_none_or(|axum::Extension(p)| p.role >= role)
 }
 
 /// A path id that is not a UUID is a 404 page, like one that names nothing.
@@ -89,7 +91,10 @@ pub fn routes() -> Router<AppState> {
     Router::new()
         .merge(login::routes())
         .route("/", get(|| async { Redirect::to("/horses") }))
-        .route("/horses", get(horses::horses).post(horse_form::create_horse))
+        .route(
+            "/horses",
+            get(horses::horses).post(horse_form::create_horse),
+        )
         .route("/horses/new", get(horse_form::new_horse))
         .route("/horses/{id}", get(horse::horse))
         .route(
@@ -99,6 +104,10 @@ pub fn routes() -> Router<AppState> {
         .route(
             "/horses/{id}/upload",
             get(upload::upload_form).post(upload::upload),
+        )
+        .route(
+            "/horses/{id}/upload-phone",
+            get(upload::phone_form).post(upload::upload_phone),
         )
         .route("/trials/{id}", get(trial::trial))
         .route("/trials/{id}/exclude", axum::routing::post(trial::exclude))
@@ -110,7 +119,10 @@ pub fn routes() -> Router<AppState> {
         .route("/match", get(matching::matching))
         .route("/compare", get(compare::compare))
         .route("/breeds", get(breeds::breeds))
-        .route("/riders", get(riders::riders).post(rider_form::create_rider))
+        .route(
+            "/riders",
+            get(riders::riders).post(rider_form::create_rider),
+        )
         .route("/riders/new", get(rider_form::new_rider))
         .route("/riders/{id}", get(rider::rider))
         .route(
@@ -118,9 +130,18 @@ pub fn routes() -> Router<AppState> {
             get(rider_form::edit_rider).post(rider_form::update_rider),
         )
         .route("/riders/{id}/match", get(rider_match::rider_match))
-        .route("/riders/{id}/matches", axum::routing::post(rider_match::save_match))
-        .route("/riders/{id}/matches/{match_id}", get(rider_match::saved_match))
-        .route("/riders/{id}/sessions", axum::routing::post(rider::record_session))
+        .route(
+            "/riders/{id}/matches",
+            axum::routing::post(rider_match::save_match),
+        )
+        .route(
+            "/riders/{id}/matches/{match_id}",
+            get(rider_match::saved_match),
+        )
+        .route(
+            "/riders/{id}/sessions",
+            axum::routing::post(rider::record_session),
+        )
         .route(
             "/riders/{id}/delete",
             get(rider::confirm_delete).post(rider::delete_rider),

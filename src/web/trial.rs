@@ -7,9 +7,9 @@ use axum::extract::{Path, Query, State};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
 
+use super::form::csrf;
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
-use super::form::csrf;
 use super::{db_error, may, page_id, render, MaybePrincipal, WebError};
 use crate::app::AppState;
 use crate::auth::{Role, CSRF_FIELD};
@@ -33,6 +33,10 @@ pub async fn trial(
     } else {
         None
     };
+    let phone = t.format == crate::ingest::Format::Imu.as_str();
+    if phone {
+        return phone_trial(&state, principal, t, horse_name, chrome, q.contains_key("duplicate")).await;
+    }
     let title = trial_name(t.file_name.as_deref(), &t.created_at);
     let mut details = vec![
         item("Uploaded (UTC)", uploaded_at(&t.created_at)),
@@ -73,6 +77,7 @@ pub async fn trial(
         fit_coefficients: Vec::new(),
         fit_note: String::new(),
         warnings: t.warnings.clone(),
+        phone: false,
         status: t.status.clone(),
         id: t.id.clone(),
         excluded: t.excluded,
@@ -186,6 +191,112 @@ pub async fn trial(
     Ok(render(&page))
 }
 
+/// A phone recording's page (docs/model.md#field-measurement): its profile and figures in
+/// words, how it was recorded, and its use in predictions.
+async fn phone_trial(
+    state: &AppState,
+    principal: MaybePrincipal,
+    t: db::trials::Trial,
+    horse_name: String,
+    chrome: Chrome,
+    duplicate: bool,
+) -> Result<Response, WebError> {
+    let field = if t.status == "done" {
+        db::imu_results::find(&state.db, &t.id).await.map_err(|e| db_error(e, &chrome))?
+    } else {
+        None
+    };
+    let mut details = vec![
+        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
+        item("Readings per second", format!("{} Hz", num(Some(t.sample_rate_hz), 0))),
+        item("Readings", t.row_count.to_string()),
+        item("Size", format!("{} bytes", t.size_bytes)),
+    ];
+    let labels = super::upload::phone_labels();
+    for (k, v) in &t.metadata_fields {
+        let key = k.trim().to_ascii_lowercase();
+        if v.trim().is_empty() || key == "kind" {
+            continue;
+        }
+        let label = labels
+            .iter()
+            .find(|(name, _)| *name == key)
+            .map(|(_, label)| label.as_str())
+            .unwrap_or("Other");
+        details.push(item(label, super::upload::phone_value_words(&key, v)));
+    }
+    let mut metrics = Vec::new();
+    let mut warnings = t.warnings.clone();
+    if let Some(f) = &field {
+        let r = &f.result;
+        let p = &r.profile;
+        let m = &p.metrics;
+        details.insert(1, item("Recorded with", r.format.in_words()));
+        details.insert(2, item("Length of the recording", format!("{} s", num(Some(r.duration_s), 0))));
+        metrics = vec![
+            item("Load the force is given for", "12 kg (scaled to a rider on the match pages)"),
+            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+            item("Range of the back force", format!("{} N", num(Some(m.range_n), 0))).help("range"),
+            item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
+            item(
+                "Stride time",
+                format!("{} s ({} strides a minute)", num(Some(m.stride_time_s), 2), num(Some(60.0 * m.stride_frequency_hz), 0)),
+            )
+            .help("stride"),
+            item("Strides used", p.strides.to_string()),
+            item(
+                "Evenness of the steps (1 = every step alike)",
+                format!("{} from one step to the next, {} from one stride to the next", num(Some(p.step_regularity), 2), num(Some(p.stride_regularity), 2)),
+            ),
+            item(
+                "Rhythm (harmonic ratio: higher is smoother)",
+                num(Some(p.harmonic_ratio), 2),
+            ),
+            item("Up-and-down travel of the saddle", format!("{} mm", num(Some(p.vertical_range_mm), 0))),
+            item(
+                "Sensor check (phone's reading of gravity ÷ gravity)",
+                format!("{:.3}: divided out", p.sensor_gain),
+            )
+            .help("sensor-gain"),
+            item("Phone's tilt change during the recording", format!("{:.1}°", p.tilt_change_deg)),
+            item("Model version", f.model_version.clone()),
+        ];
+        for w in &p.warnings {
+            if !warnings.contains(w) {
+                warnings.push(w.clone());
+            }
+        }
+    }
+    let page = view::TrialPage {
+        chrome,
+        title: match t.file_name.as_deref() {
+            Some(name) => format!("Phone recording {name}"),
+            None => format!("Phone recording of {}", uploaded_at(&t.created_at)),
+        },
+        horse_id: t.horse_id.clone(),
+        horse_name,
+        status_words: view::status_words(&t.status).to_string(),
+        active: t.status == "queued" || t.status == "running",
+        job_id: t.job_id.clone().unwrap_or_default(),
+        error: t.error.clone().unwrap_or_default(),
+        duplicate,
+        details,
+        done: field.is_some(),
+        metrics,
+        fit: Vec::new(),
+        fit_coefficients: Vec::new(),
+        fit_note: String::new(),
+        warnings,
+        phone: true,
+        status: t.status.clone(),
+        id: t.id.clone(),
+        excluded: t.excluded,
+        can_edit: may(&principal, Role::Editor),
+        can_delete: may(&principal, Role::Admin),
+    };
+    Ok(render(&page))
+}
+
 /// The back model a result used and, for a trial with back sensors, the sensor check
 /// (docs/model.md#sensor-gain), in words.
 pub(super) fn sensor_check(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
@@ -243,7 +354,11 @@ pub async fn exclude(
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    csrf(&principal, values.get(CSRF_FIELD).map(String::as_str), &chrome)?;
+    csrf(
+        &principal,
+        values.get(CSRF_FIELD).map(String::as_str),
+        &chrome,
+    )?;
     let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
     let excluded = values.get("excluded").map(String::as_str) != Some("0");
     crate::service::trials::set_excluded(&state.db, &state.queue, &t.id, excluded)
@@ -278,7 +393,11 @@ pub async fn delete(
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    csrf(&principal, values.get(CSRF_FIELD).map(String::as_str), &chrome)?;
+    csrf(
+        &principal,
+        values.get(CSRF_FIELD).map(String::as_str),
+        &chrome,
+    )?;
     let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
     let horse_id = crate::service::trials::delete(&state.db, &state.queue, &t.id)
         .await

@@ -84,17 +84,15 @@ fn metadata_fields() -> Vec<Field> {
     fields
 }
 
-/// Each metadata field's name and its label, for the trial page.
-pub(crate) fn metadata_labels() -> Vec<(String, String)> {
-    metadata_fields()
-        .into_iter()
-        .map(|f| (f.name, f.label))
-        .collect()
+/// Each field's name and its label.
+fn labels_of(fields: Vec<Field>) -> Vec<(String, String)> {
+    fields.into_iter().map(|f| (f.name, f.label)).collect()
 }
 
-/// A stored metadata value in words: a choice's label ("loaded" → "Loaded"), else as typed.
-pub(crate) fn metadata_value_words(name: &str, value: &str) -> String {
-    metadata_fields()
+/// A stored value of field `name` in words: a choice's label ("loaded" → "Loaded"), else as
+/// typed.
+fn value_words(fields: Vec<Field>, name: &str, value: &str) -> String {
+    fields
         .into_iter()
         .find(|f| f.name == name)
         .and_then(|f| {
@@ -104,6 +102,63 @@ pub(crate) fn metadata_value_words(name: &str, value: &str) -> String {
                 .map(|(_, label)| label.clone())
         })
         .unwrap_or_else(|| value.to_string())
+}
+
+/// Each metadata field's name and its label, for the trial page.
+pub(crate) fn metadata_labels() -> Vec<(String, String)> {
+    labels_of(metadata_fields())
+}
+
+/// A stored metadata value in words: a choice's label ("loaded" → "Loaded"), else as typed.
+pub(crate) fn metadata_value_words(name: &str, value: &str) -> String {
+    value_words(metadata_fields(), name, value)
+}
+
+/// The fields of a phone recording (docs/model.md#field-measurement), in words.
+fn phone_fields() -> Vec<Field> {
+    let fields = vec![
+        Field::new(
+            "placement",
+            "Where the phone was strapped",
+            Kind::Select(vec![
+                ("saddle".into(), "On the saddle, over the rider's seat".into()),
+                ("surcingle".into(), "On a surcingle (no saddle)".into()),
+                ("withers".into(), "Over the withers".into()),
+            ]),
+        )
+        .value("saddle")
+        .help("Strap it flat and firmly: a phone that moves on the saddle is refused."),
+        Field::new(
+            "imu_format",
+            "App the file came from",
+            Kind::Select(vec![
+                (String::new(), "Find out from the file".into()),
+                ("phyphox".into(), "phyphox (Acceleration with g)".into()),
+                ("sensor_logger".into(), "Sensor Logger (TotalAcceleration)".into()),
+                ("xsens_dot".into(), "Xsens DOT".into()),
+                ("plain".into(), "A plain CSV (time and three axes)".into()),
+            ]),
+        )
+        .help("Usually found from the file's first line; choose only when it is not."),
+        Field::new("recorded_at", "Recorded at", Kind::Text)
+            .help("e.g. 2026-05-14 10:30, or 14.05.2026."),
+        Field::new("notes", "Notes", Kind::Textarea)
+            .help("e.g. arena, left rein, with or without a rider."),
+    ];
+    debug_assert!(fields
+        .iter()
+        .all(|f| crate::ingest::imu::IMU_METADATA_FIELDS.contains(&f.name.as_str())));
+    fields
+}
+
+/// Each phone-recording field's name and label, for the trial page.
+pub(crate) fn phone_labels() -> Vec<(String, String)> {
+    labels_of(phone_fields())
+}
+
+/// A stored phone-recording value in words (a choice's label, else as typed).
+pub(crate) fn phone_value_words(name: &str, value: &str) -> String {
+    value_words(phone_fields(), name, value)
 }
 
 fn option_fields() -> Vec<Field> {
@@ -139,9 +194,10 @@ fn upload_page(
     horse: &db::horses::Horse,
     values: &BTreeMap<String, String>,
     problems: &[Problem],
+    phone: bool,
 ) -> view::UploadPage {
-    let mut fields = metadata_fields();
-    let mut options = option_fields();
+    let mut fields = if phone { phone_fields() } else { metadata_fields() };
+    let mut options = if phone { Vec::new() } else { option_fields() };
     if !values.is_empty() {
         view::fill(&mut fields, values);
         view::fill(&mut options, values);
@@ -164,6 +220,7 @@ fn upload_page(
             .any(|f| f.error.is_some() || !f.value.is_empty()),
         options,
         problems: listed,
+        phone,
     }
 }
 
@@ -175,25 +232,62 @@ pub async fn upload_form(
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[])))
+    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[], false)))
+}
+
+/// `GET /horses/{id}/upload-phone`: the form for a phone recording on the saddle.
+pub async fn phone_form(
+    State(state): State<AppState>,
+    principal: MaybePrincipal,
+    Path(id): Path<String>,
+) -> Result<Response, WebError> {
+    let chrome = Chrome::new(&principal, "horses");
+    let h = find_horse(&state, &id, &chrome).await?;
+    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[], true)))
+}
+
+/// `POST /horses/{id}/upload-phone`: as [`upload`], the form read with `kind=imu`.
+pub async fn upload_phone(
+    state: State<AppState>,
+    principal: MaybePrincipal,
+    id: Path<String>,
+    req: Request,
+) -> Result<Response, WebError> {
+    receive(state, principal, id, req, true).await
+}
+
+/// `POST /horses/{id}/upload`: a lab trial.
+pub async fn upload(
+    state: State<AppState>,
+    principal: MaybePrincipal,
+    id: Path<String>,
+    req: Request,
+) -> Result<Response, WebError> {
+    receive(state, principal, id, req, false).await
 }
 
 /// `POST /horses/{id}/upload`: read the form as the API does ([`read_upload`]), check the
 /// CSRF token, accept it through [`intake::accept`], and follow its job; a rejected file
 /// draws the form again, filled in, with each problem in words.
-pub async fn upload(
+async fn receive(
     State(state): State<AppState>,
     principal: MaybePrincipal,
     Path(id): Path<String>,
     req: Request,
+    phone: bool,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
-    let mut upload = match read_upload(&state, QueryMap(BTreeMap::new()), req).await {
+    let kind: BTreeMap<String, String> = if phone {
+        [("kind".to_string(), "imu".to_string())].into()
+    } else {
+        BTreeMap::new()
+    };
+    let mut upload = match read_upload(&state, QueryMap(kind), req).await {
         Ok(u) => u,
         Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
             // The CSRF token is unknown here (the form was not fully read): nothing changes.
-            let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors);
+            let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors, phone);
             return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
         }
         Err(e) => return Err(WebError::api(e, &chrome)),
@@ -224,13 +318,20 @@ pub async fn upload(
             field: Some("file".into()),
             column: None,
             line: None,
-            message: "choose the trial file (CSV or JSON) to upload".into(),
+            message: if phone {
+                "choose the phone's recording (the app's CSV export) to upload".into()
+            } else {
+                "choose the trial file (CSV or JSON) to upload".into()
+            },
         };
-        let page = upload_page(chrome, &h, &values, &[p]);
+        let page = upload_page(chrome, &h, &values, &[p], phone);
         return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
     }
     upload.fields.retain(|_, v| !v.trim().is_empty());
-    match intake::accept(&state.db, &state.queue, &h, upload).await.map_err(ApiError::from) {
+    match intake::accept(&state.db, &state.queue, &h, upload)
+        .await
+        .map_err(ApiError::from)
+    {
         Ok(Accepted::Created { job_id, .. }) => {
             Ok(Redirect::to(&format!("/jobs/{job_id}")).into_response())
         }
@@ -248,7 +349,7 @@ pub async fn upload(
             } else {
                 e.errors.clone()
             };
-            let page = upload_page(chrome, &h, &values, &problems);
+            let page = upload_page(chrome, &h, &values, &problems, phone);
             Ok((e.status, render(&page)).into_response())
         }
         Err(e) => Err(WebError::api(e, &chrome)),

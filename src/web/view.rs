@@ -267,6 +267,7 @@ pub fn source_anchor(s: crate::model::prediction::PredictionSource) -> &'static 
     use crate::model::prediction::PredictionSource::*;
     match s {
         Fitted => "source-fitted",
+        MeasuredImu => "source-phone",
         BreedMass => "source-breed-mass",
         BreedTemplate => "source-template",
     }
@@ -416,7 +417,10 @@ pub fn item(key: &str, value: impl Into<String>) -> Item {
 impl Item {
     /// Link the key to its glossary entry, one of [`super::help::ANCHORS`].
     pub fn help(mut self, anchor: &'static str) -> Item {
-        debug_assert!(super::help::ANCHORS.contains(&anchor), "no #{anchor} on /help");
+        debug_assert!(
+            super::help::ANCHORS.contains(&anchor),
+            "no #{anchor} on /help"
+        );
         self.help = anchor;
         self
     }
@@ -458,6 +462,8 @@ pub struct UploadPage {
     /// Open the model options when one is set or wrong.
     pub options_open: bool,
     pub problems: Vec<String>,
+    /// The phone-recording form (`/horses/{id}/upload-phone`), not the lab trial's.
+    pub phone: bool,
 }
 
 #[derive(Template)]
@@ -501,6 +507,8 @@ pub struct TrialPage {
     pub fit_coefficients: Vec<Item>,
     pub fit_note: String,
     pub warnings: Vec<String>,
+    /// A phone recording (docs/model.md#field-measurement): `metrics` are its figures.
+    pub phone: bool,
     /// Left out of predictions by a person.
     pub excluded: bool,
     /// The caller may leave it out or take it back (an editor), or delete it (an admin).

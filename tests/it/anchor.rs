@@ -11,18 +11,21 @@
 
 use std::collections::BTreeMap;
 
+use axum::http::Method;
 use horseback::ingest::{parse_csv, IngestOptions, Side};
 use horseback::model::back::{model_back_force, BackModel, Coefficients};
 use horseback::model::fit::Bounds;
+use horseback::ingest::imu::ImuFormat;
 use horseback::model::prediction::{
     breed_models, predict_with, rider_profile, HorseData, Prediction, PredictionSource,
-    Templates, TrialSummary,
+    RecordingSummary, Templates, TrialSummary,
 };
+use horseback::pipeline::field::analyse_recording;
+use horseback::synth::imu::{recording as imu_recording, ImuParams};
 use horseback::model::reference::THESIS_HORSES;
 use horseback::model::{G_M_S2, MODEL_VERSION};
 use horseback::pipeline::{process, ProcessOptions};
 use horseback::synth::{generate, idealised_walk_forces, SynthParams};
-use axum::http::Method;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -55,7 +58,10 @@ fn assert_invariants(p: &Prediction, who: &str) {
             r.peak_force_n
         );
         let peak = r.back_force_n.iter().copied().fold(f64::MIN, f64::max);
-        assert!(peak >= weight, "{who}: the rider's profile peaks at {peak} N < {weight} N");
+        assert!(
+            peak >= weight,
+            "{who}: the rider's profile peaks at {peak} N < {weight} N"
+        );
     }
 }
 
@@ -107,7 +113,11 @@ fn each_demo_trial_with_sensors_reads_the_loads_weight_and_its_result_averages_i
             );
             if let Some(g) = r.sensor_gain {
                 assert!((0.9..=1.1).contains(&g), "{}: gain {g}", t.file_name);
-                assert!(!r.warnings.iter().any(|w| w.contains("sensor gain")), "{:?}", r.warnings);
+                assert!(
+                    !r.warnings.iter().any(|w| w.contains("sensor gain")),
+                    "{:?}",
+                    r.warnings
+                );
             }
         }
     }
@@ -146,10 +156,20 @@ fn random_coefficients(rng: &mut ChaCha8Rng, bounds: &Bounds) -> Coefficients {
 #[test]
 fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_prediction_source() {
     // 48 synthetic strides (the thesis's three breeds and others, 350-650 kg, both sides)
-    // shared out over 1,200 horses: a third fitted (random coefficients within the fit's
-    // bounds), a third with trials but no fit (breed and mass), a third without trials
-    // (the breed template).
-    let breeds = ["Thoroughbred", "Quarter Horse", "Paso Fino", "Arabian", "Haflinger", "Fjord"];
+    // shared out over 1,200 horses: a quarter fitted (random coefficients within the fit's
+    // bounds; every other one with phone recordings too, which it keeps the fit over and
+    // compares), a quarter with trials but no fit (breed and mass), a quarter without
+    // trials (the breed template), a quarter measured with a phone only: 12 generated
+    // recordings of random walks (horseback::synth::imu, stride 0.6-1.3 Hz, random phone
+    // orientation, noise), one or two per horse.
+    let breeds = [
+        "Thoroughbred",
+        "Quarter Horse",
+        "Paso Fino",
+        "Arabian",
+        "Haflinger",
+        "Fjord",
+    ];
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let bounds = Bounds::default();
     let strides: Vec<(String, f64, TrialSummary)> = (0..48)
@@ -157,20 +177,50 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
             let breed = breeds[i % breeds.len()];
             let mass = 350.0 + 300.0 * rng.random::<f64>();
             let side = if i % 2 == 0 { Side::Left } else { Side::Right };
-            (breed.to_string(), mass, synth_trial("", breed, mass, i as u64 + 1, side))
+            (
+                breed.to_string(),
+                mass,
+                synth_trial("", breed, mass, i as u64 + 1, side),
+            )
         })
         .collect();
+    let recordings: Vec<RecordingSummary> = (0..12)
+        .map(|i| {
+            let params = ImuParams {
+                seed: 100 + i,
+                stride_hz: 0.6 + 0.7 * rng.random::<f64>(),
+                noise_m_s2: 0.02 + 0.1 * rng.random::<f64>(),
+                format: ImuFormat::ALL[i as usize % 4],
+                ..ImuParams::default()
+            };
+            let (text, _) = imu_recording(&params);
+            let (_, r) = analyse_recording(text.as_bytes(), &BTreeMap::new()).expect("a walk");
+            RecordingSummary {
+                trial_id: format!("r{i}"),
+                force_n: r.profile.force_n.clone(),
+                spread_n: r.profile.spread_n.clone(),
+                load_kg: 12.0,
+                stride_time_s: r.profile.metrics.stride_time_s,
+                strides: r.profile.strides,
+            }
+        })
+        .collect();
+    let phone = |i: usize| -> Vec<RecordingSummary> {
+        (0..1 + i % 2).map(|k| recordings[(i + 5 * k) % recordings.len()].clone()).collect()
+    };
     let population: Vec<HorseData> = (0..1200)
         .map(|i| {
             let (breed, mass, stride) = &strides[i % strides.len()];
             let mass_kg = mass * (0.9 + 0.2 * rng.random::<f64>());
             let scale = mass_kg / mass;
-            let trials = match i % 3 {
-                2 => vec![],
+            let trials = match i % 4 {
+                2 | 3 => vec![],
                 kind => {
                     let mut t = stride.clone();
                     t.trial_id = format!("t{i}");
-                    t.fore_top_force_n = t.fore_top_force_n.map(|v| v.iter().map(|x| x * scale).collect());
+                    t.fore_top_force_n = t
+                        .fore_top_force_n
+                        .map(|v| v.iter().map(|x| x * scale).collect());
                     t.hip_force_n = t.hip_force_n.map(|v| v.iter().map(|x| x * scale).collect());
                     if kind == 0 {
                         t.fit = Some(random_coefficients(&mut rng, &bounds));
@@ -188,6 +238,11 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
                 mass_kg,
                 height_m: None,
                 trials,
+                recordings: match i % 4 {
+                    3 => phone(i),
+                    0 if i % 8 == 0 => phone(i),
+                    _ => Vec::new(),
+                },
             }
         })
         .collect();
@@ -198,9 +253,27 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
         let p = predict_with(h, &models, &templates, None).expect("predictable");
         *by_source.entry(p.source).or_default() += 1;
         assert_invariants(&p, &h.id);
+        // A fitted horse with recordings shows their agreement; no other does.
+        assert_eq!(
+            p.field_agreement.is_some(),
+            p.source == PredictionSource::Fitted && !h.recordings.is_empty(),
+            "{}", h.id
+        );
+        if let Some(a) = &p.field_agreement {
+            assert!(a.r.is_finite() && a.rmse_n >= 0.0 && (0.0..100.0).contains(&a.phase_shift_pct), "{a:?}");
+        }
+        if p.source == PredictionSource::MeasuredImu {
+            assert_eq!(p.coefficients, None, "{}", h.id);
+            assert!(p.uncertainty.band.is_some(), "{}: one recording still has its strides' band", h.id);
+        }
     }
-    for s in [PredictionSource::Fitted, PredictionSource::BreedMass, PredictionSource::BreedTemplate] {
-        assert_eq!(by_source.get(&s).copied(), Some(400), "{by_source:?}");
+    for s in [
+        PredictionSource::Fitted,
+        PredictionSource::MeasuredImu,
+        PredictionSource::BreedMass,
+        PredictionSource::BreedTemplate,
+    ] {
+        assert_eq!(by_source.get(&s).copied(), Some(300), "{by_source:?}");
     }
 }
 
@@ -213,7 +286,10 @@ fn a_horse_whose_thesis_profile_peaks_below_the_loads_weight_is_anchored_above_i
     let (f1, f2) = t.jrfs().expect("joint forces");
     let thesis = model_back_force(f1, f2, &qh3.coefficients, t.fs_hz, BackModel::Thesis, 12.0);
     let thesis_mean = thesis.back_force_n.iter().sum::<f64>() / thesis.back_force_n.len() as f64;
-    assert!(thesis_mean < 0.9 * WEIGHT_12_KG_N, "thesis mean {thesis_mean} N");
+    assert!(
+        thesis_mean < 0.9 * WEIGHT_12_KG_N,
+        "thesis mean {thesis_mean} N"
+    );
     let mut fitted = t.clone();
     fitted.fit = Some(qh3.coefficients);
     fitted.fit_r = Some(0.82);
@@ -224,9 +300,11 @@ fn a_horse_whose_thesis_profile_peaks_below_the_loads_weight_is_anchored_above_i
         mass_kg: qh3.mass_kg,
         height_m: Some(qh3.height_m),
         trials: vec![fitted],
+        recordings: Vec::new(),
     };
     let all = vec![h.clone()];
-    let p = predict_with(&h, &breed_models(&all), &Templates::new(&all), None).expect("predictable");
+    let p =
+        predict_with(&h, &breed_models(&all), &Templates::new(&all), None).expect("predictable");
     assert_eq!(p.source, PredictionSource::Fitted);
     assert_invariants(&p, "QH H3");
 }
@@ -247,7 +325,10 @@ fn sensors_reading_30_percent_low_warn_and_the_fitted_prediction_still_averages_
         .find(|w| w.contains("sensor gain"))
         .unwrap_or_else(|| panic!("no gain warning in {:?}", r.warnings));
     for cause in ["area factor", "zeroed", "load"] {
-        assert!(warning.contains(cause), "the warning does not name `{cause}`: {warning}");
+        assert!(
+            warning.contains(cause),
+            "the warning does not name `{cause}`: {warning}"
+        );
     }
     assert!(warning.contains("30% low"), "{warning}");
     let fit = r.fit.as_ref().expect("fitted");
@@ -260,9 +341,11 @@ fn sensors_reading_30_percent_low_warn_and_the_fitted_prediction_still_averages_
         mass_kg: 535.0,
         height_m: None,
         trials: vec![r.summary("t1")],
+        recordings: Vec::new(),
     };
     let all = vec![h.clone()];
-    let p = predict_with(&h, &breed_models(&all), &Templates::new(&all), None).expect("predictable");
+    let p =
+        predict_with(&h, &breed_models(&all), &Templates::new(&all), None).expect("predictable");
     assert_eq!(p.source, PredictionSource::Fitted);
     assert_invariants(&p, "TB read 30 % low");
     // Divided by its gain, the series is that of the same trial read by calibrated
@@ -271,22 +354,34 @@ fn sensors_reading_30_percent_low_warn_and_the_fitted_prediction_still_averages_
     // readings would be off by tens of per cent). The CSV rounds each reading, so the two
     // series agree to about 1e-5, and a weakly determined damper moves by a few 1e-5.
     let t1 = generate(&SynthParams::new(21, "Thoroughbred", 535.0)).expect("valid");
-    let trial1 = parse_csv(t1.to_csv().as_bytes(), &meta, &IngestOptions::default()).expect("parses");
+    let trial1 =
+        parse_csv(t1.to_csv().as_bytes(), &meta, &IngestOptions::default()).expect("parses");
     let r1 = process(&trial1, &ProcessOptions::new(535.0)).expect("processes");
     let calibrated = r1.fit.as_ref().expect("fitted").coefficients.to_array();
-    for (j, (a, b)) in fit.coefficients.to_array().iter().zip(calibrated).enumerate() {
+    for (j, (a, b)) in fit
+        .coefficients
+        .to_array()
+        .iter()
+        .zip(calibrated)
+        .enumerate()
+    {
         assert!((a - b).abs() <= 1e-3 * b, "coefficient {j}: {a} vs {b}");
     }
 }
 
 #[test]
-fn sensors_that_read_the_loads_weight_do_not_warn_and_the_thesis_model_still_warns_about_a_low_gain() {
+fn sensors_that_read_the_loads_weight_do_not_warn_and_the_thesis_model_still_warns_about_a_low_gain(
+) {
     let t = generate(&SynthParams::new(5, "Quarter Horse", 500.0)).expect("valid");
     let meta: BTreeMap<String, String> = t.metadata().into_iter().collect();
     let trial = parse_csv(t.to_csv().as_bytes(), &meta, &IngestOptions::default()).expect("parses");
     let r = process(&trial, &ProcessOptions::new(500.0)).expect("processes");
     assert!((r.sensor_gain.expect("sensors") - 1.0).abs() < 0.01);
-    assert!(!r.warnings.iter().any(|w| w.contains("sensor gain")), "{:?}", r.warnings);
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("sensor gain")),
+        "{:?}",
+        r.warnings
+    );
 
     let mut low = SynthParams::new(5, "Quarter Horse", 500.0);
     low.sensor_gain = 0.7;
@@ -297,7 +392,13 @@ fn sensors_that_read_the_loads_weight_do_not_warn_and_the_thesis_model_still_war
     opts.back_model = BackModel::Thesis;
     let r = process(&trial, &opts).expect("processes");
     assert_eq!(r.back_model, BackModel::Thesis);
-    assert!(r.warnings.iter().any(|w| w.contains("sensor gain") && w.contains("thesis")), "{:?}", r.warnings);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("sensor gain") && w.contains("thesis")),
+        "{:?}",
+        r.warnings
+    );
 }
 
 proptest! {
@@ -345,6 +446,7 @@ proptest! {
             mass_kg: 500.0 * mass_scale,
             height_m: None,
             trials: vec![trial],
+            recordings: Vec::new(),
         };
         let all = vec![h.clone()];
         let p = predict_with(&h, &breed_models(&all), &Templates::new(&all), None).expect("predictable");
@@ -377,25 +479,31 @@ async fn a_start_reprocesses_the_trials_and_predictions_an_older_model_version_s
         .expect("age the predictions");
     assert!(recompute_if_stale(db, queue).await.expect("check"));
     assert_eq!(
-        app.count("jobs WHERE kind = 'process_trial' AND status = 'queued'").await,
+        app.count("jobs WHERE kind = 'process_trial' AND status = 'queued'")
+            .await,
         1,
         "the stale trial is queued for reprocessing"
     );
     // Asked again before the job ran: not queued twice.
     assert!(recompute_if_stale(db, queue).await.expect("check"));
     assert_eq!(
-        app.count("jobs WHERE kind = 'process_trial' AND status = 'queued'").await,
+        app.count("jobs WHERE kind = 'process_trial' AND status = 'queued'")
+            .await,
         1
     );
     app.run_jobs().await;
     assert_eq!(
-        app.count(&format!("trial_results WHERE model_version != '{MODEL_VERSION}'"))
-            .await,
+        app.count(&format!(
+            "trial_results WHERE model_version != '{MODEL_VERSION}'"
+        ))
+        .await,
         0
     );
     assert_eq!(
-        app.count(&format!("predictions WHERE model_version != '{MODEL_VERSION}'"))
-            .await,
+        app.count(&format!(
+            "predictions WHERE model_version != '{MODEL_VERSION}'"
+        ))
+        .await,
         0
     );
     assert!(!recompute_if_stale(db, queue).await.expect("check"));
@@ -410,8 +518,14 @@ async fn an_upload_takes_back_model_thesis_and_the_trial_shows_its_model_and_sen
     let t = generate(&low).expect("valid");
     for (model, expected) in [("", "anchored"), ("&back_model=thesis", "thesis")] {
         let uri = format!("/api/v1/horses/{horse}/trials?side=left{model}");
-        let csv = if model.is_empty() { t.to_csv() } else { format!("{}\n", t.to_csv()) };
-        let a = app.body(Method::POST, &uri, "text/csv", csv.into_bytes()).await;
+        let csv = if model.is_empty() {
+            t.to_csv()
+        } else {
+            format!("{}\n", t.to_csv())
+        };
+        let a = app
+            .body(Method::POST, &uri, "text/csv", csv.into_bytes())
+            .await;
         assert_eq!(a.status, 202, "{}", a.text());
         let id = a.json()["trial_id"].as_str().expect("an id").to_string();
         app.run_jobs().await;
@@ -424,12 +538,16 @@ async fn an_upload_takes_back_model_thesis_and_the_trial_shows_its_model_and_sen
         assert_eq!(trial["fit"]["sensor_gain"].as_f64(), Some(gain));
         let warnings = results["warnings"].as_array().expect("warnings");
         assert!(
-            warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("sensor gain"))),
+            warnings
+                .iter()
+                .any(|w| w.as_str().is_some_and(|w| w.contains("sensor gain"))),
             "{warnings:?}"
         );
     }
     let bad = format!("/api/v1/horses/{horse}/trials?back_model=fixed");
-    let a = app.body(Method::POST, &bad, "text/csv", t.to_csv().into_bytes()).await;
+    let a = app
+        .body(Method::POST, &bad, "text/csv", t.to_csv().into_bytes())
+        .await;
     assert_eq!(a.status, 422, "{}", a.text());
     assert!(a.text().contains("back_model"), "{}", a.text());
 }

@@ -17,9 +17,9 @@ use axum::body::Body;
 use axum::http::{header, Method, Request, StatusCode};
 use axum::Router;
 use horseback::app::{ApiConfig, AppState};
-use horseback::router;
 use horseback::auth::{tokens, AuthConfig, Role, SESSION_COOKIE};
 use horseback::jobs::{self, Queue, QueueConfig};
+use horseback::router;
 use horseback::synth::{generate, Platforms, SynthParams};
 use serde_json::{json, Value};
 use tower::ServiceExt;
@@ -264,6 +264,12 @@ impl TestApp {
             .await
     }
 
+    /// `POST /api/v1/horses/{horse}/trials{query}` with `body` of type `ct`.
+    pub async fn upload_trial(&self, horse: &str, query: &str, ct: &str, body: Vec<u8>) -> Answer {
+        self.body(Method::POST, &format!("/api/v1/horses/{horse}/trials{query}"), ct, body)
+            .await
+    }
+
     /// Create a horse; returns its id.
     pub async fn horse(&self, name: &str, breed: &str, mass_kg: f64) -> String {
         let a = self
@@ -310,7 +316,14 @@ impl TestApp {
 
     /// Upload one synthetic trial of one side for `horse` (back sensors when `sensors`,
     /// light noise) and run the jobs it queues.
-    pub async fn upload_synth(&self, horse: &str, seed: u64, breed: &str, mass_kg: f64, sensors: bool) {
+    pub async fn upload_synth(
+        &self,
+        horse: &str,
+        seed: u64,
+        breed: &str,
+        mass_kg: f64,
+        sensors: bool,
+    ) {
         let mut p = SynthParams::new(seed, breed, mass_kg);
         p.noise_n = 1.0;
         p.sensors = sensors;
@@ -330,7 +343,10 @@ impl TestApp {
             )
             .await;
         assert_eq!(a.status, StatusCode::ACCEPTED, "{}", a.text());
-        let id = a.json()["trial_id"].as_str().expect("the trial's id").to_string();
+        let id = a.json()["trial_id"]
+            .as_str()
+            .expect("the trial's id")
+            .to_string();
         self.run_jobs().await;
         id
     }
@@ -365,14 +381,29 @@ impl TestApp {
             .collect();
         // Each row as text, in id order, joined with commas (on both backends).
         for (name, sql) in [
-            ("horses.rows", "SELECT id || name || CAST(mass_kg AS TEXT) || updated_at FROM horses ORDER BY id"),
-            ("trials.rows", "SELECT id || status || updated_at FROM trials ORDER BY id"),
+            (
+                "horses.rows",
+                "SELECT id || name || CAST(mass_kg AS TEXT) || updated_at FROM horses ORDER BY id",
+            ),
+            (
+                "trials.rows",
+                "SELECT id || status || updated_at FROM trials ORDER BY id",
+            ),
             ("jobs.rows", "SELECT id || status FROM jobs ORDER BY id"),
-            ("tokens.rows", "SELECT id || name || role || coalesce(revoked_at, '-') FROM tokens ORDER BY id"),
+            (
+                "tokens.rows",
+                "SELECT id || name || role || coalesce(revoked_at, '-') FROM tokens ORDER BY id",
+            ),
             // Not expires_at: any use of a session may slide it (at most once a minute).
-            ("sessions.rows", "SELECT id_hash FROM sessions ORDER BY id_hash"),
+            (
+                "sessions.rows",
+                "SELECT id_hash FROM sessions ORDER BY id_hash",
+            ),
         ] {
-            let rows: Vec<String> = sqlx::query_scalar(sql).fetch_all(db).await.expect("digest rows");
+            let rows: Vec<String> = sqlx::query_scalar(sql)
+                .fetch_all(db)
+                .await
+                .expect("digest rows");
             out.push((name.to_string(), rows.join(",")));
         }
         out
@@ -500,9 +531,24 @@ pub fn conforms(doc: &Value, schema: &Value, v: &Value, at: &str) -> Result<(), 
         }
     }
     if let Some(all) = s.get("allOf").and_then(Value::as_array) {
+        // The parts together: an object's keys may come from any of them.
+        let mut merged = serde_json::Map::new();
+        let (mut props, mut required) = (serde_json::Map::new(), Vec::new());
         for o in all {
-            conforms(doc, o, v, at)?;
+            let o = resolve(doc, o);
+            if let Some(p) = o.get("properties").and_then(Value::as_object) {
+                props.extend(p.clone());
+            }
+            if let Some(r) = o.get("required").and_then(Value::as_array) {
+                required.extend(r.iter().cloned());
+            }
+            if let Some(t) = o.get("type") {
+                merged.insert("type".into(), t.clone());
+            }
         }
+        merged.insert("properties".into(), Value::Object(props));
+        merged.insert("required".into(), Value::Array(required));
+        conforms(doc, &Value::Object(merged), v, at)?;
     }
     if let Some(t) = s.get("type") {
         let ok = match t {
@@ -568,7 +614,9 @@ pub async fn test_database_url(dir: &tempfile::TempDir) -> String {
 /// files, pragmas or error codes) and skip it: it ran in the SQLite pass. `true`: skip.
 pub fn sqlite_only(what: &str) -> bool {
     if postgres_base_url().is_some() {
-        eprintln!("SKIP in the PostgreSQL pass: {what} is SQLite's alone (it runs in the SQLite pass)");
+        eprintln!(
+            "SKIP in the PostgreSQL pass: {what} is SQLite's alone (it runs in the SQLite pass)"
+        );
         true
     } else {
         false
@@ -577,7 +625,9 @@ pub fn sqlite_only(what: &str) -> bool {
 
 /// `HORSEBACK_TEST_POSTGRES_URL`, when set and not empty.
 pub fn postgres_base_url() -> Option<String> {
-    std::env::var("HORSEBACK_TEST_POSTGRES_URL").ok().filter(|u| !u.trim().is_empty())
+    std::env::var("HORSEBACK_TEST_POSTGRES_URL")
+        .ok()
+        .filter(|u| !u.trim().is_empty())
 }
 
 /// Make a schema with a fresh name in the database at `base`; the URL of a connection whose

@@ -3,7 +3,6 @@
 //! raw body and as a form, processed by the worker, read back with their profile; each
 //! kind of bad recording refused with its reason and nothing stored.
 
-use axum::http::Method;
 use horseback::ingest::imu::ImuFormat;
 use horseback::model::STANDARD_GRAVITY_M_S2 as G;
 use horseback::synth::imu::{recording, ImuParams};
@@ -11,8 +10,14 @@ use serde_json::Value;
 
 use super::api_helpers::{multipart, TestApp};
 
-async fn upload(app: &TestApp, horse: &str, query: &str, ct: &str, body: Vec<u8>) -> super::api_helpers::Answer {
-    app.body(Method::POST, &format!("/api/v1/horses/{horse}/trials{query}"), ct, body).await
+async fn upload(
+    app: &TestApp,
+    horse: &str,
+    query: &str,
+    ct: &str,
+    body: Vec<u8>,
+) -> super::api_helpers::Answer {
+    app.upload_trial(horse, query, ct, body).await
 }
 
 fn f(v: &Value) -> f64 {
@@ -26,11 +31,27 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
     let mut ids = Vec::new();
     let mut truths = Vec::new();
     for (i, format) in ImuFormat::ALL.into_iter().enumerate() {
-        let (csv, truth) = recording(&ImuParams { seed: 40 + i as u64, format, ..ImuParams::default() });
+        let (csv, truth) = recording(&ImuParams {
+            seed: 40 + i as u64,
+            format,
+            ..ImuParams::default()
+        });
         let a = if i % 2 == 0 {
-            upload(&app, &horse, "?kind=imu&placement=saddle&recorded_at=2026-12-16", "text/csv", csv.into_bytes()).await
+            upload(
+                &app,
+                &horse,
+                "?kind=imu&placement=saddle&recorded_at=2026-12-16",
+                "text/csv",
+                csv.into_bytes(),
+            )
+            .await
         } else {
-            let (ct, body) = multipart("walk.csv", "text/csv", csv.as_bytes(), &[("kind", "imu"), ("placement", "surcingle")]);
+            let (ct, body) = multipart(
+                "walk.csv",
+                "text/csv",
+                csv.as_bytes(),
+                &[("kind", "imu"), ("placement", "surcingle")],
+            );
             upload(&app, &horse, "", &ct, body).await
         };
         assert_eq!(a.status, 202, "{format:?}: {}", a.text());
@@ -45,13 +66,27 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
         super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
         assert_eq!(t["status"], "done", "{t}");
         assert_eq!(t["format"], "imu");
-        assert!(t["side"].is_null() && t["metadata"].is_null() && t["results"].is_null(), "{t}");
+        assert!(
+            t["side"].is_null() && t["metadata"].is_null() && t["results"].is_null(),
+            "{t}"
+        );
         let phone = &t["phone"];
-        assert_eq!(phone["metadata"]["placement"], if i % 2 == 0 { "saddle" } else { "surcingle" });
+        assert_eq!(
+            phone["metadata"]["placement"],
+            if i % 2 == 0 { "saddle" } else { "surcingle" }
+        );
         let r = &phone["result"];
-        assert_eq!(r["format"], serde_json::to_value(ImuFormat::ALL[i]).expect("name"));
+        assert_eq!(
+            r["format"],
+            serde_json::to_value(ImuFormat::ALL[i]).expect("name")
+        );
         let p = &r["profile"];
-        let force: Vec<f64> = p["force_n"].as_array().expect("force").iter().map(f).collect();
+        let force: Vec<f64> = p["force_n"]
+            .as_array()
+            .expect("force")
+            .iter()
+            .map(f)
+            .collect();
         assert_eq!(force.len(), 101);
         // The issue's tolerances, from the generator's truth: the mean 12·g within 0.5 %,
         // the peak within 2 %, the stride frequency within 0.5 %.
@@ -59,14 +94,27 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
         let mean = force[..100].iter().sum::<f64>() / 100.0;
         assert!((mean - weight).abs() < 0.005 * weight, "mean {mean}");
         let peak = truth.force_n.iter().copied().fold(f64::MIN, f64::max);
-        assert!((f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak, "peak {} vs {peak}", p["metrics"]["peak_n"]);
-        assert!(f(&p["metrics"]["peak_n"]) >= weight, "a peak below the load's weight");
+        assert!(
+            (f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak,
+            "peak {} vs {peak}",
+            p["metrics"]["peak_n"]
+        );
+        assert!(
+            f(&p["metrics"]["peak_n"]) >= weight,
+            "a peak below the load's weight"
+        );
         let hz = f(&p["metrics"]["stride_frequency_hz"]);
-        assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz} Hz");
+        assert!(
+            (hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
+            "{hz} Hz"
+        );
         assert!(p["strides"].as_u64().expect("strides") >= 10);
     }
     // In the horse's list, with the figures a lab trial shows.
-    let list = app.get(&format!("/api/v1/horses/{horse}/trials")).await.json();
+    let list = app
+        .get(&format!("/api/v1/horses/{horse}/trials"))
+        .await
+        .json();
     super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/trials", 200, &list);
     let items = list["items"].as_array().expect("items");
     assert_eq!(items.len(), 4);
@@ -84,17 +132,32 @@ async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
     let horse = app.horse("Refused", "Haflinger", 450.0).await;
     let before = app.fingerprint().await;
     let good = |p: ImuParams| recording(&p).0;
-    let short = good(ImuParams { seconds: 8.0, ..ImuParams::default() });
-    let slow = good(ImuParams { fs_hz: 20.0, ..ImuParams::default() });
-    let trot = good(ImuParams { stride_hz: 1.6, ..ImuParams::default() });
+    let short = good(ImuParams {
+        seconds: 8.0,
+        ..ImuParams::default()
+    });
+    let slow = good(ImuParams {
+        fs_hz: 20.0,
+        ..ImuParams::default()
+    });
+    let trot = good(ImuParams {
+        stride_hz: 1.6,
+        ..ImuParams::default()
+    });
     // Time going backwards on line 50.
-    let mut lines: Vec<String> = good(ImuParams::default()).lines().map(str::to_string).collect();
+    let mut lines: Vec<String> = good(ImuParams::default())
+        .lines()
+        .map(str::to_string)
+        .collect();
     lines.swap(48, 49);
     let backwards = lines.join("\n");
     // Flat tops: the axis that reads most of gravity clipped below its highest readings,
     // as a sensor set to too small a range is.
     let clipped = {
-        let text = good(ImuParams { seed: 9, ..ImuParams::default() });
+        let text = good(ImuParams {
+            seed: 9,
+            ..ImuParams::default()
+        });
         let mut rows: Vec<Vec<f64>> = text
             .lines()
             .skip(1)
@@ -104,13 +167,26 @@ async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
             .map(|k| (k, rows.iter().map(|r| r[k].abs()).fold(0.0, f64::max)))
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .expect("three axes");
-        let sign = if rows.iter().any(|r| r[axis] == top) { 1.0 } else { -1.0 };
+        let sign = if rows.iter().any(|r| r[axis] == top) {
+            1.0
+        } else {
+            -1.0
+        };
         for r in &mut rows {
-            r[axis] = if sign > 0.0 { r[axis].min(0.97 * top) } else { r[axis].max(-0.97 * top) };
+            r[axis] = if sign > 0.0 {
+                r[axis].min(0.97 * top)
+            } else {
+                r[axis].max(-0.97 * top)
+            };
         }
         let mut out = text.lines().next().expect("header").to_string() + "\n";
         for r in rows {
-            out.push_str(&r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","));
+            out.push_str(
+                &r.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+            );
             out.push('\n');
         }
         out
@@ -121,20 +197,131 @@ async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
         ("a trot", trot, "", "walk"),
         ("time backwards", backwards, "", "backwards"),
         ("empty", "   \n".to_string(), "", "empty"),
-        ("a lab CSV", super::api_helpers::synth_csv(1, "Haflinger", 450.0), "", "no header of a phone"),
-        ("a lab field", good(ImuParams::default()), "&side=left", "not a field of a phone recording"),
-        ("a gait", good(ImuParams::default()), "&gait=trot", "only the walk"),
-        ("a placement", good(ImuParams::default()), "&placement=tail", "not a placement"),
-        ("a lab option", good(ImuParams::default()), "&model=full", "lab trials only"),
+        (
+            "a lab CSV",
+            super::api_helpers::synth_csv(1, "Haflinger", 450.0),
+            "",
+            "no header of a phone",
+        ),
+        (
+            "a lab field",
+            good(ImuParams::default()),
+            "&side=left",
+            "not a field of a phone recording",
+        ),
+        (
+            "a gait",
+            good(ImuParams::default()),
+            "&gait=trot",
+            "only the walk",
+        ),
+        (
+            "a placement",
+            good(ImuParams::default()),
+            "&placement=tail",
+            "not a placement",
+        ),
+        (
+            "a lab option",
+            good(ImuParams::default()),
+            "&model=full",
+            "lab trials only",
+        ),
     ];
     let mut clipped_case = vec![("clipped", clipped, "", "clipped")];
     for (what, body, extra, says) in cases.into_iter().chain(clipped_case.drain(..)) {
-        let a = upload(&app, &horse, &format!("?kind=imu{extra}"), "text/csv", body.into_bytes()).await;
+        let a = upload(
+            &app,
+            &horse,
+            &format!("?kind=imu{extra}"),
+            "text/csv",
+            body.into_bytes(),
+        )
+        .await;
         assert_eq!(a.status, 422, "{what}: {}", a.text());
         let p = a.problem(422);
         assert!(p.to_string().contains(says), "{what}: {p}");
     }
     let a = upload(&app, &horse, "?kind=watch", "text/csv", b"x".to_vec()).await;
     assert!(a.problem(422).to_string().contains("`watch` is not a kind"));
-    assert_eq!(app.fingerprint().await, before, "a refused recording stored something");
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a refused recording stored something"
+    );
+}
+
+/// Upload a generated phone recording for `horse` and return its trial id (jobs not run).
+async fn upload_recording(app: &TestApp, horse: &str, seed: u64) -> String {
+    let (csv, _) = recording(&ImuParams { seed, ..ImuParams::default() });
+    let a = upload(app, horse, "?kind=imu", "text/csv", csv.into_bytes()).await;
+    assert_eq!(a.status, 202, "{}", a.text());
+    a.json()["trial_id"].as_str().expect("id").to_string()
+}
+
+#[tokio::test]
+async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fit_and_matched() {
+    let app = TestApp::new().await;
+    // A horse with no lab trial, measured twice with a phone; a horse with a lab fit and
+    // a phone recording; a horse with lab trials without sensors.
+    let phone_only = app.horse("Phone Only", "Haflinger", 450.0).await;
+    let both = app.horse("Both", "Haflinger", 470.0).await;
+    let lab = app.horse("Lab", "Haflinger", 460.0).await;
+    upload_recording(&app, &phone_only, 51).await;
+    upload_recording(&app, &phone_only, 52).await;
+    upload_recording(&app, &both, 53).await;
+    app.upload_synth(&both, 7, "Haflinger", 470.0, true).await;
+    app.upload_synth(&lab, 8, "Haflinger", 460.0, false).await;
+    app.run_jobs().await;
+
+    let p = app.get(&format!("/api/v1/horses/{phone_only}/prediction")).await;
+    assert_eq!(p.status, 200, "{}", p.text());
+    let p = p.json();
+    super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/prediction", 200, &p);
+    assert_eq!(p["source"], "measured_imu", "{p}");
+    assert!(p["coefficients"].is_null());
+    assert_eq!(p["from_trials"].as_array().expect("trials").len(), 2);
+    assert_eq!(p["uncertainty"]["basis"], "recordings");
+    let weight = 12.0 * G;
+    assert!((f(&p["metrics"]["mean_n"]) - weight).abs() < 1e-6, "anchored: {}", p["metrics"]);
+    assert!(f(&p["metrics"]["peak_n"]) > weight);
+    assert!(p["assumptions"].to_string().contains("F = m·(g + a_v)"), "{}", p["assumptions"]);
+
+    let b = app.get(&format!("/api/v1/horses/{both}/prediction")).await.json();
+    assert_eq!(b["source"], "fitted", "a lab fit ranks before the phone: {b}");
+    let a = &b["field_agreement"];
+    assert_eq!(a["recordings"], 1, "{b}");
+    assert!(f(&a["r"]) > -1.0 && f(&a["rmse_n"]) >= 0.0, "{a}");
+    let l = app.get(&format!("/api/v1/horses/{lab}/prediction")).await.json();
+    assert_eq!(l["source"], "breed_mass");
+    assert!(l["field_agreement"].is_null());
+
+    // Matching: the phone horse is ranked with its source and confidence in words, and the
+    // answer says what a phone profile assumes of the rider.
+    let m = app
+        .post_json("/api/v1/matches", &serde_json::json!({"rider": {"mass_kg": 40}, "needs": {"require_sound": false}}))
+        .await;
+    assert_eq!(m.status, 200, "{}", m.text());
+    let m = m.json();
+    let item = m["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .find(|i| i["horse"]["id"] == phone_only.as_str())
+        .unwrap_or_else(|| panic!("the phone horse is ranked: {m}"))
+        .clone();
+    assert_eq!(item["source"], "measured_imu");
+    assert_eq!(item["confidence"], "moderate");
+    assert!(item.to_string().contains("phone"), "{item}");
+    assert!(m["assumption"].as_str().expect("text").contains("rider moves with the saddle"), "{}", m["assumption"]);
+
+    // Left out of the predictions, the recordings no longer count.
+    for t in app.get(&format!("/api/v1/horses/{phone_only}/trials")).await.json()["items"].as_array().expect("items") {
+        let id = t["id"].as_str().expect("id");
+        let a = app.patch_json(&format!("/api/v1/trials/{id}"), &serde_json::json!({"excluded": true})).await;
+        assert_eq!(a.status, 200, "{}", a.text());
+    }
+    app.run_jobs().await;
+    let p = app.get(&format!("/api/v1/horses/{phone_only}/prediction")).await.json();
+    assert_eq!(p["source"], "breed_template", "{p}");
 }

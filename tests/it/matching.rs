@@ -8,9 +8,7 @@ use std::sync::OnceLock;
 use approx::assert_relative_eq;
 use horseback::demo::demo_set;
 use horseback::ingest::{parse_csv, IngestOptions};
-use horseback::model::matching::{
-    Candidates, Criterion, HorseCandidate, PredictedNumbers, Target,
-};
+use horseback::model::matching::{Candidates, Criterion, HorseCandidate, PredictedNumbers, Target};
 use horseback::model::prediction::{
     breed_models, predict, symmetry, HorseData, PredictionSource, Symmetry,
 };
@@ -248,7 +246,10 @@ fn unknown_height_flags_a_horse_but_unknown_soundness_excludes_it_while_soundnes
     assert_eq!(reasons["unknown"].len(), 1);
     assert_eq!(reasons["unknown"][0].criterion, Criterion::Soundness);
     let why = &reasons["unknown"][0].message;
-    assert!(why.contains("unknown") && why.contains("a left and a right trial"), "{why}");
+    assert!(
+        why.contains("unknown") && why.contains("a left and a right trial"),
+        "{why}"
+    );
     // Soundness not required: the lame and the unchecked horse are ranked, and their
     // headlines say so.
     let needs = Needs {
@@ -261,8 +262,16 @@ fn unknown_height_flags_a_horse_but_unknown_soundness_excludes_it_while_soundnes
         .iter()
         .map(|i| (i.horse.id.as_str(), i.headline.as_str()))
         .collect();
-    assert!(by_id["lame"].contains("possibly unsound"), "{}", by_id["lame"]);
-    assert!(by_id["unknown"].contains("Soundness not checked"), "{}", by_id["unknown"]);
+    assert!(
+        by_id["lame"].contains("possibly unsound"),
+        "{}",
+        by_id["lame"]
+    );
+    assert!(
+        by_id["unknown"].contains("Soundness not checked"),
+        "{}",
+        by_id["unknown"]
+    );
 }
 
 #[test]
@@ -274,7 +283,11 @@ fn every_failed_hard_criterion_is_listed() {
         ..Needs::default()
     };
     let r = run_match(&request(90.0, needs), &[c]).unwrap();
-    let got: Vec<Criterion> = r.excluded.horses[0].reasons.iter().map(|r| r.criterion).collect();
+    let got: Vec<Criterion> = r.excluded.horses[0]
+        .reasons
+        .iter()
+        .map(|r| r.criterion)
+        .collect();
     assert_eq!(
         got,
         vec![
@@ -595,6 +608,7 @@ fn demo_candidates() -> &'static Vec<HorseCandidate> {
                     mass_kg: h.mass_kg,
                     height_m: Some(h.height_m),
                     trials,
+                    recordings: Vec::new(),
                 }
             })
             .collect();
@@ -657,7 +671,12 @@ fn the_demo_horses_are_all_predicted_from_their_own_fits_and_only_tb_h3_is_asymm
 fn demo_ids_by_dlf_descending() -> Vec<&'static str> {
     let mut v: Vec<(&str, f64)> = demo_candidates()
         .iter()
-        .map(|c| (c.horse_id.as_str(), c.prediction.as_ref().unwrap().dynamic_load_factor))
+        .map(|c| {
+            (
+                c.horse_id.as_str(),
+                c.prediction.as_ref().unwrap().dynamic_load_factor,
+            )
+        })
         .collect();
     v.sort_by(|a, b| b.1.total_cmp(&a.1));
     v.into_iter().map(|(id, _)| id).collect()
@@ -679,7 +698,11 @@ fn a_rider_who_needs_strong_input_gets_the_horses_in_falling_order_of_their_load
     assert_eq!(r.items.len(), 7);
     assert_eq!(ids(&r), demo_ids_by_dlf_descending());
     for i in &r.items {
-        assert!(i.predicted.peak_force_n >= 60.0 * G_M_S2, "{}: below the rider's weight", i.horse.id);
+        assert!(
+            i.predicted.peak_force_n >= 60.0 * G_M_S2,
+            "{}: below the rider's weight",
+            i.horse.id
+        );
     }
 }
 
@@ -733,7 +756,12 @@ fn an_80_kg_rider_is_too_heavy_for_the_368_kg_paso_fino_by_the_load_ratio() {
         demo_candidates(),
     )
     .unwrap();
-    let out: BTreeSet<&str> = r.excluded.horses.iter().map(|e| e.horse_id.as_str()).collect();
+    let out: BTreeSet<&str> = r
+        .excluded
+        .horses
+        .iter()
+        .map(|e| e.horse_id.as_str())
+        .collect();
     assert_eq!(out, BTreeSet::from(["pf_h1", "tb_h3"]));
 }
 
@@ -742,7 +770,10 @@ fn the_lame_thoroughbred_is_excluded_when_soundness_is_required() {
     let r = run_match(&request(50.0, Needs::default()), demo_candidates()).unwrap();
     assert_eq!(r.excluded.horses.len(), 1);
     assert_eq!(r.excluded.horses[0].horse_id, "tb_h3");
-    assert_eq!(r.excluded.horses[0].reasons[0].criterion, Criterion::Soundness);
+    assert_eq!(
+        r.excluded.horses[0].reasons[0].criterion,
+        Criterion::Soundness
+    );
     assert!(r.excluded.horses[0].reasons[0]
         .message
         .contains("possibly unsound"));
@@ -800,8 +831,14 @@ fn the_answer_serialises_to_the_shape_of_api_md() {
     assert_eq!(item["checks"][0]["pass"], true);
     assert!(item["score"].is_number());
     assert_eq!(v["excluded"]["horses"][0]["horse_id"], "b");
-    assert_eq!(v["excluded"]["horses"][0]["reasons"][0]["criterion"], "load_ratio");
+    assert_eq!(
+        v["excluded"]["horses"][0]["reasons"][0]["criterion"],
+        "load_ratio"
+    );
     assert_eq!(v["excluded"]["total"], 1);
-    assert_eq!(v["excluded"]["by_reason"], serde_json::json!([{"criterion": "load_ratio", "count": 1}]));
+    assert_eq!(
+        v["excluded"]["by_reason"],
+        serde_json::json!([{"criterion": "load_ratio", "count": 1}])
+    );
     assert!(v["assumption"].as_str().unwrap().contains("linearly"));
 }

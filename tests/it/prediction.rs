@@ -81,6 +81,7 @@ fn horse(id: &str, breed: &str, mass_kg: f64, trials: Vec<TrialSummary>) -> Hors
         mass_kg,
         height_m: None,
         trials,
+        recordings: Vec::new(),
     }
 }
 
@@ -238,15 +239,15 @@ fn each_source_of_the_hierarchy_is_chosen_in_its_situation() {
 
     let p = predict(&fitted, &models, &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::Fitted);
-    assert_eq!(p.coefficients, own);
+    assert_eq!(p.coefficients, Some(own));
     assert_eq!(p.breed_model, None);
     assert_eq!(p.from_trials, vec!["f1".to_string()]);
 
     let p = predict(&measured, &models, &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::BreedMass);
     // The breed's only fitted horse: κ = 90/400, so ks1 = 90 · 500/400.
-    assert_relative_eq!(p.coefficients.ks1, 90.0 * 500.0 / 400.0, epsilon = 1e-9);
-    assert_relative_eq!(p.coefficients.bs1, 2.0, epsilon = 1e-12);
+    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").ks1, 90.0 * 500.0 / 400.0, epsilon = 1e-9);
+    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").bs1, 2.0, epsilon = 1e-12);
     assert_eq!(p.from_trials, vec!["m1".to_string()]);
     assert_eq!(p.from_horses, vec!["f".to_string(), "m".to_string()]);
 
@@ -311,7 +312,7 @@ fn a_fitted_horse_with_two_trials_gets_the_mean_fit_on_each_trials_forces() {
     let all = vec![h.clone()];
     let p = predict(&h, &breed_models(&all), &all, Some(12.0)).unwrap();
     let mean = coeffs(90.0, 220.0, 35.0, 160.0, 2.0);
-    assert_eq!(p.coefficients, mean);
+    assert_eq!(p.coefficients, Some(mean));
     let (f1, f2) = idealised_walk_forces(N);
     let profile_of = |s: f64| {
         let a: Vec<f64> = f1.iter().map(|v| v * s).collect();
@@ -370,11 +371,12 @@ fn a_horse_with_its_own_fit_reproduces_that_fits_back_force_profile() {
         mass_kg: 454.0,
         height_m: Some(1.5),
         trials: vec![r.summary("t1")],
+        recordings: Vec::new(),
     };
     let all = vec![h.clone()];
     let p = predict(&h, &breed_models(&all), &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::Fitted);
-    assert_eq!(p.coefficients, fit.coefficients);
+    assert_eq!(p.coefficients, Some(fit.coefficients));
     let expected = anchored_12kg(normalise_101(&fit.back_force_n));
     for (a, b) in p.profile.back_force_n.iter().zip(&expected) {
         assert_relative_eq!(*a, *b, epsilon = 1e-9);
@@ -427,10 +429,12 @@ fn the_template_for_twice_the_mass_is_the_source_horse_with_half_its_dampers() {
     let all = vec![source, target.clone()];
     let p = predict(&target, &breed_models(&all), &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::BreedTemplate);
-    assert_relative_eq!(p.coefficients.ks1, 160.0, epsilon = 1e-9);
+    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").ks1, 160.0, epsilon = 1e-9);
     let half_dampers = coeffs(80.0, 200.0, 30.0, 150.0, 2.0);
     let (f1, f2) = idealised_walk_forces(N);
-    let expected = anchored_12kg(normalise_101(&back_force(&f1, &f2, &half_dampers, FS).back_force_n));
+    let expected = anchored_12kg(normalise_101(
+        &back_force(&f1, &f2, &half_dampers, FS).back_force_n,
+    ));
     for (a, b) in p.profile.back_force_n.iter().zip(&expected) {
         assert_relative_eq!(*a, *b, max_relative = 1e-9);
     }

@@ -66,10 +66,19 @@ fn query_parameters_state_their_enums_and_bounds() {
     let max = f64::from(horseback::http::extract::MAX_LIMIT);
     for path in ["/api/v1/horses", "/api/v1/horses/{id}/trials"] {
         let limit = param("get", path, "limit");
-        assert_eq!((number(&limit, "minimum"), number(&limit, "maximum")), (1.0, max), "{path}");
+        assert_eq!(
+            (number(&limit, "minimum"), number(&limit, "maximum")),
+            (1.0, max),
+            "{path}"
+        );
         // An id, or empty (the server takes `after=` as no cursor).
         let after = param("get", path, "after");
-        assert!(after["pattern"].as_str().is_some_and(|p| p.contains("{12}")), "{path}: {after}");
+        assert!(
+            after["pattern"]
+                .as_str()
+                .is_some_and(|p| p.contains("{12}")),
+            "{path}: {after}"
+        );
     }
     assert_eq!(
         strings(&param("get", "/api/v1/horses/{id}/trials", "status")["enum"]),
@@ -84,7 +93,10 @@ fn query_parameters_state_their_enums_and_bounds() {
         ["json", "csv"]
     );
     let upload = "/api/v1/horses/{id}/trials";
-    assert_eq!(strings(&param("post", upload, "side")["enum"]), ["left", "right"]);
+    assert_eq!(
+        strings(&param("post", upload, "side")["enum"]),
+        ["left", "right"]
+    );
     assert_eq!(
         strings(&param("post", upload, "condition")["enum"]),
         ["unloaded", "surcingle", "loaded"]
@@ -94,7 +106,10 @@ fn query_parameters_state_their_enums_and_bounds() {
         ["full", "approximate"]
     );
     let load = param("post", upload, "load_kg");
-    assert_eq!((number(&load, "exclusiveMinimum"), number(&load, "maximum")), (0.0, 200.0));
+    assert_eq!(
+        (number(&load, "exclusiveMinimum"), number(&load, "maximum")),
+        (0.0, 200.0)
+    );
 
     let rider_max = horseback::api::predictions::MAX_RIDER_MASS_KG;
     for path in [
@@ -111,7 +126,11 @@ fn query_parameters_state_their_enums_and_bounds() {
     ] {
         let y = param("get", path, "y_max");
         assert_eq!(number(&y, "exclusiveMinimum"), 0.0, "{path}");
-        assert_eq!(number(&y, "maximum"), horseback::plot::MAX_Y_MAX_N, "{path}");
+        assert_eq!(
+            number(&y, "maximum"),
+            horseback::plot::MAX_Y_MAX_N,
+            "{path}"
+        );
     }
 }
 
@@ -119,32 +138,65 @@ fn query_parameters_state_their_enums_and_bounds() {
 fn bodies_state_their_bounds_and_least_lengths() {
     use horseback::requests::{matching, simulate};
     for (schema, arrays, least) in [
-        ("SimulateRequest", &["shoulder_jrf_n", "hip_jrf_n"][..], simulate::MIN_SAMPLES),
+        (
+            "SimulateRequest",
+            &["shoulder_jrf_n", "hip_jrf_n"][..],
+            simulate::MIN_SAMPLES,
+        ),
         (
             "FitRequest",
             &["shoulder_jrf_n", "hip_jrf_n", "measured_back_force_n"][..],
             horseback::model::fit::MIN_SAMPLES,
         ),
     ] {
-        assert_eq!(number(&property(schema, "fs_hz"), "exclusiveMinimum"), 0.0, "{schema}");
-        assert_eq!(number(&property(schema, "load_kg"), "exclusiveMinimum"), 0.0, "{schema}");
+        assert_eq!(
+            number(&property(schema, "fs_hz"), "exclusiveMinimum"),
+            0.0,
+            "{schema}"
+        );
+        assert_eq!(
+            number(&property(schema, "load_kg"), "exclusiveMinimum"),
+            0.0,
+            "{schema}"
+        );
         for a in arrays {
-            assert_eq!(number(&property(schema, a), "minItems"), least as f64, "{schema}.{a}");
+            assert_eq!(
+                number(&property(schema, a), "minItems"),
+                least as f64,
+                "{schema}.{a}"
+            );
         }
         // `back_model` may be left out but not sent as null.
-        assert!(property(schema, "back_model")["enum"].is_array(), "{schema}");
+        assert!(
+            property(schema, "back_model")["enum"].is_array(),
+            "{schema}"
+        );
         assert!(!strings(&component(schema)["required"]).contains(&"back_model"));
     }
     for name in horseback::model::back::COEFFICIENT_NAMES {
-        assert_eq!(number(&property("Coefficients", name), "exclusiveMinimum"), 0.0, "{name}");
+        assert_eq!(
+            number(&property("Coefficients", name), "exclusiveMinimum"),
+            0.0,
+            "{name}"
+        );
     }
     assert_eq!(
-        number(&property("InverseDynamicsRequest", "fs_hz"), "exclusiveMinimum"),
+        number(
+            &property("InverseDynamicsRequest", "fs_hz"),
+            "exclusiveMinimum"
+        ),
         0.0
     );
-    assert_eq!(number(&property("InverseDynamicsRequest", "segments"), "minItems"), 1.0);
+    assert_eq!(
+        number(&property("InverseDynamicsRequest", "segments"), "minItems"),
+        1.0
+    );
     for m in ["mass_kg", "inertia_kgm2"] {
-        assert_eq!(number(&property("SegmentInput", m), "exclusiveMinimum"), 0.0, "{m}");
+        assert_eq!(
+            number(&property("SegmentInput", m), "exclusiveMinimum"),
+            0.0,
+            "{m}"
+        );
     }
     assert!(property("SegmentInput", "name")["pattern"].is_string());
     for p in ["y_m", "z_m"] {
@@ -162,7 +214,13 @@ fn bodies_state_their_bounds_and_least_lengths() {
         matching::MAX_EXCLUDED_LIMIT as f64
     );
     let ratio = property("Needs", "max_load_ratio");
-    assert_eq!((number(&ratio, "exclusiveMinimum"), number(&ratio, "maximum")), (0.0, 1.0));
+    assert_eq!(
+        (
+            number(&ratio, "exclusiveMinimum"),
+            number(&ratio, "maximum")
+        ),
+        (0.0, 1.0)
+    );
 
     let name = property("CreateToken", "name");
     assert_eq!(number(&name, "minLength"), 1.0);
@@ -170,7 +228,10 @@ fn bodies_state_their_bounds_and_least_lengths() {
         number(&name, "maxLength"),
         horseback::auth::tokens::NAME_CHARS as f64
     );
-    assert!(name["pattern"].is_string(), "a blank name is refused: {name}");
+    assert!(
+        name["pattern"].is_string(),
+        "a blank name is refused: {name}"
+    );
     assert_eq!(
         strings(&property("CreateToken", "role")["enum"]),
         ["viewer", "editor", "admin"]
@@ -188,7 +249,11 @@ fn answers_state_their_enums() {
         ["queued", "running", "done", "failed"]
     );
     for schema in ["Trial", "TrialListItem", "TrialResults"] {
-        assert_eq!(strings(&property(schema, "side")["enum"]), ["left", "right"], "{schema}");
+        assert_eq!(
+            strings(&property(schema, "side")["enum"]),
+            ["left", "right"],
+            "{schema}"
+        );
     }
     assert_eq!(
         strings(&property("Trial", "format")["enum"]),
@@ -196,7 +261,7 @@ fn answers_state_their_enums() {
     );
     assert_eq!(
         strings(&property("PredictionBrief", "source")["enum"]),
-        ["fitted", "breed_mass", "breed_template"]
+        ["fitted", "measured_imu", "breed_mass", "breed_template"]
     );
 }
 
@@ -238,20 +303,35 @@ fn horse_bodies_state_the_bounds_the_service_checks() {
             ("sex", bounds::SEX_CHARS),
             ("notes", bounds::NOTES_CHARS),
         ] {
-            assert_eq!(number(&property(schema, field), "maxLength"), max as f64, "{schema}.{field}");
+            assert_eq!(
+                number(&property(schema, field), "maxLength"),
+                max as f64,
+                "{schema}.{field}"
+            );
         }
         for field in ["name", "breed"] {
-            assert!(property(schema, field)["pattern"].is_string(), "{schema}.{field}: a blank value is refused");
+            assert!(
+                property(schema, field)["pattern"].is_string(),
+                "{schema}.{field}: a blank value is refused"
+            );
         }
     }
     // A patch may leave out the required fields but not clear them with null.
     let patch = component("UpdateHorse");
     for field in ["name", "breed", "mass_kg"] {
         let p = &patch["properties"][field];
-        assert!(p.get("oneOf").is_none() && p["type"] != serde_json::json!(["string", "null"]) && p["type"] != serde_json::json!(["number", "null"]), "UpdateHorse.{field} is not nullable: {p}");
+        assert!(
+            p.get("oneOf").is_none()
+                && p["type"] != serde_json::json!(["string", "null"])
+                && p["type"] != serde_json::json!(["number", "null"]),
+            "UpdateHorse.{field} is not nullable: {p}"
+        );
     }
     for field in ["height_m", "age_years", "sex", "notes"] {
         let p = &patch["properties"][field];
-        assert!(p.to_string().contains("null"), "UpdateHorse.{field}: null clears it: {p}");
+        assert!(
+            p.to_string().contains("null"),
+            "UpdateHorse.{field}: null clears it: {p}"
+        );
     }
 }

@@ -191,6 +191,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             .to_csv(),
     )
     .expect("write the trial file");
+    let phone_file = dir.path().join("phyphox-walk.csv");
+    let (phone_csv, _) = horseback::synth::imu::recording(&horseback::synth::imu::ImuParams {
+        seed: 31,
+        format: horseback::ingest::imu::ImuFormat::Phyphox,
+        ..horseback::synth::imu::ImuParams::default()
+    });
+    std::fs::write(&phone_file, phone_csv).expect("write the phone recording");
     let profile = dir.path().join("chromium-profile");
 
     let driver = Driver::start();
@@ -358,6 +365,35 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         .expect("the series download");
     shot(&c, "trial").await;
 
+    // 4b. A phone recording through its own form, and its trial page.
+    c.goto(&format!("{base}{horse_path}/upload-phone")).await.expect("open the phone form");
+    shot(&c, "phone-upload").await;
+    c.find(Locator::Id("file"))
+        .await
+        .expect("the file input")
+        .send_keys(&phone_file.display().to_string())
+        .await
+        .expect("choose the recording");
+    click_through(
+        &c,
+        c.find(Locator::Css("form.form button[type=submit]")).await.expect("upload"),
+    )
+    .await;
+    assert!(path(&c).await.starts_with("/jobs/"), "after the phone upload: {}", path(&c).await);
+    c.wait()
+        .at_most(Duration::from_secs(120))
+        .for_element(Locator::LinkText("Open the trial"))
+        .await
+        .expect("the recording was processed");
+    click_through(&c, c.find(Locator::LinkText("Open the trial")).await.expect("link")).await;
+    let phone_trial_path = path(&c).await;
+    assert_eq!(wait_images(&c).await, 1, "the phone profile's plot loaded");
+    let body = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    assert!(body.contains("Back force measured with a phone") && body.contains("strides a minute"), "{body}");
+    shot(&c, "phone-trial").await;
+    scroll_to(&c, "#metrics-h").await;
+    shot(&c, "phone-trial-figures").await;
+
     // 5. The horse page shows its predicted profile (the recompute may take a moment).
     let start = Instant::now();
     loop {
@@ -377,6 +413,9 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "horse").await;
     scroll_to(&c, "figure.plot").await;
     shot(&c, "horse-plot").await;
+    // Stella has a lab fit and a phone recording: the page compares them, in words.
+    let body = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    assert!(body.contains("Phone against the lab"), "{body}");
 
     // 6. Match a rider and open the top horse.
     click_through(
@@ -389,7 +428,10 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     fill(&c, "rider_mass_kg", "60").await;
     fill(&c, "peak_force_n_min", "100").await;
     // Stella has trials of one side only, so her soundness is not known: allow that.
-    let sound = c.find(Locator::Id("require_sound")).await.expect("the soundness rule");
+    let sound = c
+        .find(Locator::Id("require_sound"))
+        .await
+        .expect("the soundness rule");
     if sound.is_selected().await.expect("checked?") {
         sound.click().await.expect("untick");
     }
@@ -413,42 +455,96 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
 
     // 6b. A second horse, so that there is something to compare (a breed template from
     // Stella's trial once the recompute ran).
-    c.goto(&format!("{base}/horses/new")).await.expect("the horse form");
+    c.goto(&format!("{base}/horses/new"))
+        .await
+        .expect("the horse form");
     fill(&c, "name", "Luna").await;
     fill(&c, "breed", "Thoroughbred").await;
     fill(&c, "mass_kg", "498").await;
-    click_through(&c, c.find(Locator::Css("form.form button[type=submit]")).await.expect("save")).await;
+    click_through(
+        &c,
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("save"),
+    )
+    .await;
     let luna_path = path(&c).await;
-    assert!(luna_path.starts_with("/horses/") && luna_path != horse_path, "{luna_path}");
+    assert!(
+        luna_path.starts_with("/horses/") && luna_path != horse_path,
+        "{luna_path}"
+    );
 
     // 6c. A rider, the match for them, saved, and a session on the best horse.
-    c.goto(&format!("{base}/riders/new")).await.expect("the rider form");
+    c.goto(&format!("{base}/riders/new"))
+        .await
+        .expect("the rider form");
     fill(&c, "name", "R. K.").await;
     fill(&c, "mass_kg", "45").await;
-    let sound = c.find(Locator::Id("require_sound")).await.expect("the soundness rule");
+    let sound = c
+        .find(Locator::Id("require_sound"))
+        .await
+        .expect("the soundness rule");
     if sound.is_selected().await.expect("checked?") {
         sound.click().await.expect("untick");
     }
-    click_through(&c, c.find(Locator::Css("form.form button[type=submit]")).await.expect("save the rider")).await;
-    let rider_path = path(&c).await;
-    assert!(rider_path.starts_with("/riders/") && rider_path.len() > 20, "{rider_path}");
-    shot(&c, "rider").await;
-    click_through(&c, c.find(Locator::LinkText("Find horses for this rider")).await.expect("the match link")).await;
-    assert!(path(&c).await.ends_with("/match"));
-    c.find(Locator::Css("ol.matches > li h3 a")).await.expect("a ranked horse for the rider");
     click_through(
         &c,
-        c.find(Locator::Css("form[action$='/matches'] button[type=submit]")).await.expect("Save this match"),
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("save the rider"),
+    )
+    .await;
+    let rider_path = path(&c).await;
+    assert!(
+        rider_path.starts_with("/riders/") && rider_path.len() > 20,
+        "{rider_path}"
+    );
+    shot(&c, "rider").await;
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Find horses for this rider"))
+            .await
+            .expect("the match link"),
+    )
+    .await;
+    assert!(path(&c).await.ends_with("/match"));
+    c.find(Locator::Css("ol.matches > li h3 a"))
+        .await
+        .expect("a ranked horse for the rider");
+    click_through(
+        &c,
+        c.find(Locator::Css("form[action$='/matches'] button[type=submit]"))
+            .await
+            .expect("Save this match"),
     )
     .await;
     let saved_path = path(&c).await;
-    assert!(saved_path.contains("/matches/"), "after saving: {saved_path}");
-    let notice = c.find(Locator::Css(".notice")).await.expect("the saved notice").text().await.expect("text");
-    assert!(notice.contains("Saved on") && notice.contains("model version"), "{notice}");
+    assert!(
+        saved_path.contains("/matches/"),
+        "after saving: {saved_path}"
+    );
+    let notice = c
+        .find(Locator::Css(".notice"))
+        .await
+        .expect("the saved notice")
+        .text()
+        .await
+        .expect("text");
+    assert!(
+        notice.contains("Saved on") && notice.contains("model version"),
+        "{notice}"
+    );
     wait_images(&c).await;
     shot(&c, "saved-match").await;
-    print_pdf(&c, fantoccini::wd::PrintSize::US_LETTER, "saved-match-letter").await;
-    c.goto(&format!("{base}{rider_path}")).await.expect("the rider");
+    print_pdf(
+        &c,
+        fantoccini::wd::PrintSize::US_LETTER,
+        "saved-match-letter",
+    )
+    .await;
+    c.goto(&format!("{base}{rider_path}"))
+        .await
+        .expect("the rider");
     c.execute(
         "const s = document.getElementById('horse_id'); \
          for (const o of s.options) { if (o.text.includes('Stella')) { s.value = o.value; } }",
@@ -457,55 +553,116 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     .await
     .expect("choose Stella");
     fill(&c, "minutes", "30").await;
-    c.find(Locator::Id("outcome")).await.expect("outcome").select_by_value("4").await.expect("went well");
+    c.find(Locator::Id("outcome"))
+        .await
+        .expect("outcome")
+        .select_by_value("4")
+        .await
+        .expect("went well");
     fill(&c, "note", "settled").await;
     click_through(
         &c,
-        c.find(Locator::Css("form[action$='/sessions'] button[type=submit]")).await.expect("record"),
+        c.find(Locator::Css(
+            "form[action$='/sessions'] button[type=submit]",
+        ))
+        .await
+        .expect("record"),
     )
     .await;
-    let rider_page = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
-    assert!(rider_page.contains("settled") && rider_page.contains("went well"), "{rider_page}");
+    let rider_page = c
+        .find(Locator::Css("main"))
+        .await
+        .expect("main")
+        .text()
+        .await
+        .expect("text");
+    assert!(
+        rider_page.contains("settled") && rider_page.contains("went well"),
+        "{rider_page}"
+    );
     shot(&c, "rider-session").await;
 
     // 6d. Compare: tick both horses on the list, then "Compare selected".
     let start = Instant::now();
     loop {
         c.goto(&format!("{base}{luna_path}")).await.expect("Luna");
-        if c.find(Locator::Css("figure.plot img[src*='/prediction/']")).await.is_ok() {
+        if c.find(Locator::Css("figure.plot img[src*='/prediction/']"))
+            .await
+            .is_ok()
+        {
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "no prediction for Luna after 60 s");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no prediction for Luna after 60 s"
+        );
         tokio::time::sleep(Duration::from_millis(500)).await;
     }
     c.goto(&format!("{base}/horses")).await.expect("horses");
-    for b in c.find_all(Locator::Css("input[type=checkbox][name=horses]")).await.expect("checkboxes") {
+    for b in c
+        .find_all(Locator::Css("input[type=checkbox][name=horses]"))
+        .await
+        .expect("checkboxes")
+    {
         b.click().await.expect("tick");
     }
     click_through(
         &c,
-        c.find(Locator::Css("form[action='/compare'] button[type=submit]")).await.expect("Compare selected"),
+        c.find(Locator::Css("form[action='/compare'] button[type=submit]"))
+            .await
+            .expect("Compare selected"),
     )
     .await;
     assert_eq!(path(&c).await, "/compare");
-    let compared = c.find(Locator::Css("table.compare")).await.expect("the table").text().await.expect("text");
-    assert!(compared.contains("Stella") && compared.contains("Luna"), "{compared}");
+    let compared = c
+        .find(Locator::Css("table.compare"))
+        .await
+        .expect("the table")
+        .text()
+        .await
+        .expect("text");
+    assert!(
+        compared.contains("Stella") && compared.contains("Luna"),
+        "{compared}"
+    );
     assert_eq!(wait_images(&c).await, 1, "the compared plot loaded");
     shot(&c, "compare").await;
     scroll_to(&c, "#figures-h").await;
     shot(&c, "compare-table").await;
     fill(&c, "rider_mass_kg", "45").await;
-    click_through(&c, c.find(Locator::Css("form.filters button[type=submit]")).await.expect("Show")).await;
-    assert!(c.current_url().await.expect("url").as_str().contains("rider_mass_kg=45"));
+    click_through(
+        &c,
+        c.find(Locator::Css("form.filters button[type=submit]"))
+            .await
+            .expect("Show"),
+    )
+    .await;
+    assert!(c
+        .current_url()
+        .await
+        .expect("url")
+        .as_str()
+        .contains("rider_mass_kg=45"));
     wait_images(&c).await;
     shot(&c, "compare-rider").await;
     let compare_url = c.current_url().await.expect("url").to_string();
 
     // 6e. The horse page as a printed document (A4), with its history and the riders' outcome.
-    c.goto(&format!("{base}{horse_path}")).await.expect("the horse");
-    let main = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    c.goto(&format!("{base}{horse_path}"))
+        .await
+        .expect("the horse");
+    let main = c
+        .find(Locator::Css("main"))
+        .await
+        .expect("main")
+        .text()
+        .await
+        .expect("text");
     assert!(main.contains("Ridden by 1 rider in 1 session."), "{main}");
-    assert!(wait_images(&c).await >= 2, "the prediction and the history plots loaded");
+    assert!(
+        wait_images(&c).await >= 2,
+        "the prediction and the history plots loaded"
+    );
     scroll_to(&c, "#history-h").await;
     shot(&c, "horse-history").await;
     print_pdf(&c, fantoccini::wd::PrintSize::A4, "horse-a4").await;
@@ -522,7 +679,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     assert_eq!(printed[0], true, "on screen the navigation shows");
     assert_eq!(printed[1], false, "on screen the print header does not");
     let header_text = printed[2].as_str().unwrap_or_default();
-    assert!(header_text.contains("Horse profile: Stella") && header_text.contains("Riding for All, Leeds"), "{header_text}");
+    assert!(
+        header_text.contains("Horse profile: Stella")
+            && header_text.contains("Riding for All, Leeds"),
+        "{header_text}"
+    );
 
     // 7. The lists, and the 360 px layout.
     c.goto(&format!("{base}/horses")).await.expect("horses");
@@ -531,15 +692,27 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "breeds").await;
     c.goto(&format!("{base}/help")).await.expect("help");
     assert_eq!(
-        c.find(Locator::Css("h1")).await.expect("h1").text().await.expect("text"),
+        c.find(Locator::Css("h1"))
+            .await
+            .expect("h1")
+            .text()
+            .await
+            .expect("text"),
         "What the words mean"
     );
     shot(&c, "help").await;
     c.goto(&format!("{base}/help#dlf")).await.expect("help#dlf");
     shot(&c, "help-dlf").await;
-    c.goto(&format!("{base}/no/such/page")).await.expect("a missing page");
+    c.goto(&format!("{base}/no/such/page"))
+        .await
+        .expect("a missing page");
     assert_eq!(
-        c.find(Locator::Css("h1")).await.expect("h1").text().await.expect("text"),
+        c.find(Locator::Css("h1"))
+            .await
+            .expect("h1")
+            .text()
+            .await
+            .expect("text"),
         "Page not found",
         "a browser gets the HTML 404"
     );
@@ -563,6 +736,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         (rider_path.as_str(), "rider-390"),
         (saved_path.as_str(), "saved-match-390"),
         (compare_url.trim_start_matches(&base), "compare-390"),
+        (phone_trial_path.as_str(), "phone-trial-390"),
     ] {
         c.goto(&format!("{base}{page}")).await.expect("open");
         wait_images(&c).await;
@@ -587,7 +761,10 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             .await
             .expect("measure");
         if let Some(px) = text_px.as_f64() {
-            assert!(px >= 10.9, "{page}: the plot's text is {px:.1} px at {inner} px");
+            assert!(
+                px >= 10.9,
+                "{page}: the plot's text is {px:.1} px at {inner} px"
+            );
         }
         shot(&c, name).await;
         if page == horse_path.as_str() {

@@ -19,26 +19,37 @@ pub(crate) use view::no_trial;
 use view::{not_processed, trial_view};
 
 use super::horses::no_horse;
-use super::schemas::{C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
-use crate::ingest::{Condition, Format, C3D_TYPE};
-use crate::model::back::BackModel;
-use crate::model::Side;
-use crate::pipeline::{ModelKind, Series};
+use super::schemas::{
+    C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc,
+};
 use crate::app::AppState;
 use crate::db;
 use crate::db::trials::Requeued;
 use crate::http::extract::{parse_id, QueryMap};
 use crate::http::upload::read_upload;
 use crate::http::ApiError;
+use crate::ingest::{Condition, Format, C3D_TYPE};
+use crate::model::back::BackModel;
+use crate::model::Side;
+use crate::pipeline::{ModelKind, Series};
 use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
 use crate::service::intake::{self, Accepted};
-
 
 /// 202 with `Location`: a trial whose job is queued (an upload or a reprocess).
 fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
     let location = trial_location(&trial_id);
-    let body = TrialAccepted { trial_id, job_id, status: "queued".to_string(), warnings };
-    (StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(body)).into_response()
+    let body = TrialAccepted {
+        trial_id,
+        job_id,
+        status: "queued".to_string(),
+        warnings,
+    };
+    (
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location)],
+        Json(body),
+    )
+        .into_response()
 }
 
 /// Upload a trial.
@@ -183,7 +194,6 @@ pub async fn list_trials(
     }))
 }
 
-
 /// Find a trial.
 #[utoipa::path(
     get, path = "/api/v1/trials/{id}", tag = "trials",
@@ -233,6 +243,11 @@ pub async fn find_trial_series(
         ));
     }
     let Some(json) = db::results::find_series_json(&state.db, &id).await? else {
+        if db::imu_results::find(&state.db, &id).await?.is_some() {
+            return Err(ApiError::conflict(format!(
+                "trial `{id}` is a phone recording: it has no lab series; its stride profile is `phone.result.profile` of /api/v1/trials/{id}, and its raw readings are /api/v1/trials/{id}/raw"
+            )));
+        }
         return Err(not_processed(&state, &id).await);
     };
     if format == "json" {
@@ -385,6 +400,15 @@ pub async fn find_trial_plot(
             ));
         }
     };
+    if let Some(field) = db::imu_results::find(&state.db, &id).await? {
+        if kind != TrialPlot::Back {
+            return Err(ApiError::field(
+                "kind",
+                "a phone recording has only the back force (`back`): it measures no joint or ground forces",
+            ));
+        }
+        return phone_plot(&state, &id, field, y_max_n).await;
+    }
     let Some(result) = db::results::find_full(&state.db, &id).await? else {
         return Err(not_processed(&state, &id).await);
     };
@@ -392,17 +416,24 @@ pub async fn find_trial_plot(
         .await?
         .ok_or_else(|| no_trial(&id))?;
     let horse = db::horses::find(&state.db, &trial.horse_id).await?;
-    let horse_name = horse.map(|h| h.name).unwrap_or_else(|| "the horse".to_string());
+    let horse_name = horse
+        .map(|h| h.name)
+        .unwrap_or_else(|| "the horse".to_string());
     let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
     let marks = Marks {
         subtitle: Some(match trial.file_name {
             Some(f) => format!("Trial {f}, {} side", trial.side),
-            None => format!("Trial uploaded {}, {} side", trial.created_at.get(..10).unwrap_or(&trial.created_at), trial.side),
+            None => format!(
+                "Trial uploaded {}, {} side",
+                trial.created_at.get(..10).unwrap_or(&trial.created_at),
+                trial.side
+            ),
         }),
         y_max_n,
         ..Marks::default()
     };
-    let svg = tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
+    let svg =
+        tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
     Ok((
         [(
             header::CONTENT_TYPE,
@@ -411,4 +442,34 @@ pub async fn find_trial_plot(
         svg,
     )
         .into_response())
+}
+
+/// The plot of a phone recording's profile (docs/model.md#field-measurement): the force
+/// under the 12 kg reference over one stride from its lowest point, with the strides'
+/// spread as the band.
+async fn phone_plot(
+    state: &AppState,
+    id: &str,
+    field: db::imu_results::StoredField,
+    y_max_n: Option<f64>,
+) -> Result<Response, ApiError> {
+    let trial = db::trials::find(&state.db, id).await?.ok_or_else(|| no_trial(id))?;
+    let horse_name = db::horses::find(&state.db, &trial.horse_id)
+        .await?
+        .map(|h| h.name)
+        .unwrap_or_else(|| "the horse".to_string());
+    let p = field.result.profile;
+    let when = trial.recorded_at.as_deref().unwrap_or(trial.created_at.get(..10).unwrap_or(&trial.created_at)).to_string();
+    let marks = Marks {
+        subtitle: Some(format!("Measured with a phone on the saddle, {when}, over {} strides", p.strides)),
+        weight: Marks::load_weight(crate::model::imu::REFERENCE_LOAD_KG, "the load"),
+        y_max_n,
+        ..Marks::default()
+    };
+    let title = format!("Back force of {horse_name} under a 12 kg load");
+    let svg = tokio::task::spawn_blocking(move || {
+        crate::plot::measured_profile_plot_svg(&p.force_n, &p.spread_n, &title, &marks)
+    })
+    .await?;
+    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"))], svg).into_response())
 }

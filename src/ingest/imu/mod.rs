@@ -81,9 +81,12 @@ fn problem(line: Option<u64>, column: Option<&str>, message: String) -> InvalidI
 
 /// One line split on `delimiter`, each cell trimmed of spaces and quotes.
 fn cells(line: &str, delimiter: char) -> Vec<String> {
-    line.split(delimiter)
-        .map(|c| c.trim().trim_matches('"').trim().to_string())
-        .collect()
+    split(line, delimiter).map(str::to_string).collect()
+}
+
+/// The cells of a line, trimmed of spaces and quotes, without copying them.
+fn split(line: &str, delimiter: char) -> impl Iterator<Item = &str> {
+    line.split(delimiter).map(|c| c.trim().trim_matches('"').trim())
 }
 
 /// The header line (index), its delimiter, the format and the columns' positions.
@@ -124,8 +127,12 @@ fn find_header(lines: &[&str], named: Option<ImuFormat>) -> Result<Header, Inval
 /// A number as the apps write it; `decimal_comma` when values are separated by semicolons
 /// and use a comma for the decimal point.
 fn number(cell: &str, decimal_comma: bool) -> Option<f64> {
-    let v = if decimal_comma { cell.replace(',', ".") } else { cell.to_string() };
-    v.parse::<f64>().ok().filter(|x| x.is_finite())
+    let v = if decimal_comma && cell.contains(',') {
+        cell.replace(',', ".").parse::<f64>()
+    } else {
+        cell.parse::<f64>()
+    };
+    v.ok().filter(|x| x.is_finite())
 }
 
 /// Read an export; `named` forces a format instead of recognising it from the header.
@@ -138,15 +145,24 @@ pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidI
     let decimal_comma = header.delimiter == ';';
     let mut t = Vec::new();
     let mut acc = Vec::new();
+    let max_position = header.positions.iter().copied().max().unwrap_or(0);
     for (i, line) in lines.iter().enumerate().skip(header.index + 1) {
         if line.trim().is_empty() {
             continue;
         }
-        let row = cells(line, header.delimiter);
         let line_no = (i + 1) as u64;
+        // The wanted cells, found in one pass over the line (no copy of any cell).
+        let mut wanted = [""; 4];
+        for (j, cell) in split(line, header.delimiter).enumerate().take(max_position + 1) {
+            for (k, &p) in header.positions.iter().enumerate() {
+                if p == j {
+                    wanted[k] = cell;
+                }
+            }
+        }
         let mut v = [0.0; 4];
-        for (k, &p) in header.positions.iter().enumerate() {
-            let cell = row.get(p).map(String::as_str).unwrap_or("");
+        for (k, cell) in wanted.iter().enumerate() {
+            let cell = *cell;
             v[k] = number(cell, decimal_comma).ok_or_else(|| {
                 problem(Some(line_no), Some(names[k]), format!("`{cell}` is not a number"))
             })?;

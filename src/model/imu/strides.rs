@@ -36,7 +36,7 @@ pub fn autocorrelation(x: &[f64], max_lag: usize) -> Vec<f64> {
     let var = c.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64;
     (0..=max_lag.min(n.saturating_sub(1)))
         .map(|lag| {
-            let s: f64 = c[..n - lag].iter().zip(&c[lag..]).map(|(a, b)| a * b).sum();
+            let s = dot(&c[..n - lag], &c[lag..]);
             if var > 0.0 {
                 s / (n - lag) as f64 / var
             } else {
@@ -104,8 +104,26 @@ pub fn resample_span(x: &[f64], start: f64, end: f64, points: usize) -> Vec<f64>
         .collect()
 }
 
+/// `Σ a_i b_i` over the common length, in four running sums (which the compiler keeps in
+/// vector registers: one sum in order cannot be, as floating-point addition is not
+/// associative). Differs from the sum in order by rounding only (docs/PERFORMANCE.md).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ar.iter().zip(br).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    dot(a, b)
 }
 
 /// Points a stride is compared at while segmenting.
@@ -133,10 +151,24 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
             if from + period + reach as f64 > n - 1.0 {
                 break;
             }
-            let best = (-reach..=reach)
-                .map(|d| from + period + d as f64)
-                .map(|end| (end, correlation(&resample_span(av, from, end, MATCH_POINTS), &template)))
+            // Coarse to fine: every `step`-th shift, then each shift within a step of the
+            // best (the match changes smoothly with the end of the stride).
+            let score = |d: i64| {
+                let end = from + period + d as f64;
+                (d, correlation(&resample_span(av, from, end, MATCH_POINTS), &template))
+            };
+            let step = (reach / 6).max(1);
+            let coarse = (-reach..=reach)
+                .step_by(step as usize)
+                .chain(std::iter::once(reach))
+                .map(score)
                 .max_by(|a, b| a.1.total_cmp(&b.1));
+            let best = coarse.and_then(|(c, _)| {
+                ((c - step).max(-reach)..=(c + step).min(reach))
+                    .map(score)
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+            });
+            let best = best.map(|(d, v)| (from + period + d as f64, v));
             match best {
                 Some((end, _)) => next.push(end),
                 None => break,
@@ -163,6 +195,18 @@ pub fn mean_stride(x: &[f64], starts: &[f64], points: usize) -> Vec<f64> {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn dot_is_the_sum_of_products_whatever_the_length() {
+        for n in 0..11 {
+            let a: Vec<f64> = (0..n).map(|i| i as f64 + 1.0).collect();
+            let b: Vec<f64> = (0..n).map(|i| 2.0 - i as f64).collect();
+            // Σ (i+1)(2−i) for i < n, summed in integers (exact).
+            let want: i64 = (0..n as i64).map(|i| (i + 1) * (2 - i)).sum();
+            assert_eq!(dot(&a, &b), want as f64, "n = {n}");
+        }
+        assert_eq!(dot(&[1.0, 2.0, 3.0], &[1.0]), 1.0, "the common length");
+    }
 
     /// A walk-like vertical acceleration: two rises per stride of frequency `f`, the two
     /// halves a little unequal (left and right), with a pace that wanders by ±3 %.

@@ -7,7 +7,19 @@ use crate::model::prediction::PredictionSource;
 
 /// How far a prediction can be trusted, from where it came from and how many of the
 /// horse's own trials it rests on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Confidence {
     /// Fitted to the horse's own back-force measurement, on two or more trials.
@@ -22,7 +34,13 @@ impl Confidence {
     /// The confidence of a prediction from `source` on `own_trials` trials of the horse,
     /// and why, in words.
     pub fn of(source: PredictionSource, own_trials: usize) -> (Confidence, String) {
-        let trials = |n: usize| if n == 1 { "one trial".to_string() } else { format!("{n} trials") };
+        let trials = |n: usize| {
+            if n == 1 {
+                "one trial".to_string()
+            } else {
+                format!("{n} trials")
+            }
+        };
         match source {
             PredictionSource::Fitted if own_trials >= 2 => (
                 Confidence::High,
@@ -31,6 +49,16 @@ impl Confidence {
             PredictionSource::Fitted => (
                 Confidence::Moderate,
                 "measured on this horse, but from one trial only: a second trial would confirm it".into(),
+            ),
+            // A direct measurement of the force under a load on the saddle, but with a
+            // phone rather than a lab's sensors: below a lab fit, above any estimate.
+            PredictionSource::MeasuredImu => (
+                Confidence::Moderate,
+                if own_trials >= 2 {
+                    format!("measured with a phone on the saddle, on {} recordings, without a gait lab", own_trials)
+                } else {
+                    "measured with a phone on the saddle, on one recording: a second recording on another day would confirm it".into()
+                },
             ),
             PredictionSource::BreedMass if own_trials >= 2 => (
                 Confidence::Moderate,
@@ -52,6 +80,7 @@ impl Confidence {
 pub fn source_words(s: PredictionSource) -> &'static str {
     match s {
         PredictionSource::Fitted => "measured on this horse",
+        PredictionSource::MeasuredImu => "measured with a phone on this horse's saddle",
         PredictionSource::BreedMass => "estimated from its breed and body mass",
         PredictionSource::BreedTemplate => "estimated from other horses of its breed",
     }
@@ -68,6 +97,8 @@ mod tests {
         for (source, trials, want) in [
             (Fitted, 2, Confidence::High),
             (Fitted, 1, Confidence::Moderate),
+            (MeasuredImu, 2, Confidence::Moderate),
+            (MeasuredImu, 1, Confidence::Moderate),
             (BreedMass, 3, Confidence::Moderate),
             (BreedMass, 1, Confidence::Low),
             (BreedTemplate, 0, Confidence::Low),
@@ -76,6 +107,9 @@ mod tests {
             assert_eq!(got, want, "{source:?} on {trials}");
             assert!(!why.is_empty());
         }
-        assert_eq!(Confidence::of(Fitted, 2).1, "measured on this horse and fitted to 2 trials");
+        assert_eq!(
+            Confidence::of(Fitted, 2).1,
+            "measured on this horse and fitted to 2 trials"
+        );
     }
 }

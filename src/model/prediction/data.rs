@@ -73,6 +73,39 @@ pub struct HorseData {
     pub mass_kg: f64,
     pub height_m: Option<f64>,
     pub trials: Vec<TrialSummary>,
+    /// Its phone recordings' profiles (docs/model.md#field-measurement).
+    #[serde(default)]
+    pub recordings: Vec<RecordingSummary>,
+}
+
+/// What prediction needs from one phone recording: its measured profile
+/// (docs/model.md#field-measurement), `F(t) = m_load · (g + a_v(t))` for the reference load.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordingSummary {
+    pub trial_id: String,
+    /// Force under `load_kg` over one stride, N, 101 points (the 101st repeats the first).
+    pub force_n: Vec<f64>,
+    /// The stride-to-stride standard deviation at each point, N.
+    pub spread_n: Vec<f64>,
+    /// The reference load of `force_n`, kg (12).
+    pub load_kg: f64,
+    pub stride_time_s: f64,
+    pub strides: usize,
+}
+
+impl RecordingSummary {
+    /// Usable: 101 finite points each, a positive load and stride.
+    pub fn usable(&self) -> bool {
+        self.force_n.len() == super::PROFILE_POINTS
+            && self.spread_n.len() == super::PROFILE_POINTS
+            && self.load_kg > 0.0
+            && self.stride_time_s > 0.0
+            && self
+                .force_n
+                .iter()
+                .chain(&self.spread_n)
+                .all(|v| v.is_finite())
+    }
 }
 
 impl HorseData {
@@ -83,8 +116,9 @@ impl HorseData {
             .iter()
             .filter(|t| t.usable_fit().is_some())
             .collect();
-        let mean =
-            crate::model::reference::mean_coefficients(fitted.iter().filter_map(|t| t.usable_fit()))?;
+        let mean = crate::model::reference::mean_coefficients(
+            fitted.iter().filter_map(|t| t.usable_fit()),
+        )?;
         Some((mean, fitted.iter().map(|t| t.trial_id.clone()).collect()))
     }
 }
@@ -95,7 +129,16 @@ mod tests {
     use crate::model::prediction::test_support::{horse, with_jrfs};
 
     fn coefficients(k: f64, b: f64) -> Coefficients {
-        Coefficients { ks1: k, bs1: b, kh1: 2.0 * k, bh1: 2.0 * b, ks2: 3.0 * k, bs2: 3.0 * b, kh2: 4.0 * k, bh2: 4.0 * b }
+        Coefficients {
+            ks1: k,
+            bs1: b,
+            kh1: 2.0 * k,
+            bh1: 2.0 * b,
+            ks2: 3.0 * k,
+            bs2: 3.0 * b,
+            kh2: 4.0 * k,
+            bh2: 4.0 * b,
+        }
     }
 
     fn trial(id: &str, fit: Option<(Coefficients, f64)>) -> TrialSummary {
@@ -131,26 +174,40 @@ mod tests {
     #[test]
     fn a_fit_is_used_from_r_0_5_and_only_on_joint_forces() {
         let c = coefficients(100.0, 1.0);
-        assert!(trial("a", Some((c, 0.5))).usable_fit().is_some(), "r = MIN_FIT_R counts");
+        assert!(
+            trial("a", Some((c, 0.5))).usable_fit().is_some(),
+            "r = MIN_FIT_R counts"
+        );
         assert!(trial("a", Some((c, 0.49))).usable_fit().is_none());
         let mut grf_only = trial("a", Some((c, 0.9)));
         grf_only.hip_force_n = None;
-        assert!(grf_only.usable_fit().is_none(), "a fit of GRF inputs does not apply to JRFs");
+        assert!(
+            grf_only.usable_fit().is_none(),
+            "a fit of GRF inputs does not apply to JRFs"
+        );
     }
 
     #[test]
     fn the_horse_s_coefficients_are_the_element_wise_mean_of_its_usable_fits() {
-        let horse = horse("h", "Arab", 450.0, vec![
-            trial("t1", Some((coefficients(100.0, 1.0), 0.9))),
-            trial("t2", Some((coefficients(200.0, 3.0), 0.8))),
-            trial("t3", Some((coefficients(900.0, 9.0), 0.1))),
-            trial("t4", None),
-        ]);
+        let horse = horse(
+            "h",
+            "Arab",
+            450.0,
+            vec![
+                trial("t1", Some((coefficients(100.0, 1.0), 0.9))),
+                trial("t2", Some((coefficients(200.0, 3.0), 0.8))),
+                trial("t3", Some((coefficients(900.0, 9.0), 0.1))),
+                trial("t4", None),
+            ],
+        );
         let (mean, from) = horse.fitted_coefficients().expect("two usable fits");
         // (100 + 200) / 2 = 150 per unit of k, (1 + 3) / 2 = 2 per unit of b; t3's r is too low.
         assert_eq!(mean, coefficients(150.0, 2.0));
         assert_eq!(from, ["t1", "t2"]);
-        let none = HorseData { trials: vec![trial("t4", None)], ..horse };
+        let none = HorseData {
+            trials: vec![trial("t4", None)],
+            ..horse
+        };
         assert_eq!(none.fitted_coefficients(), None);
     }
 }

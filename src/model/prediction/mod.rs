@@ -11,15 +11,19 @@
 //! 1. [`PredictionSource::Fitted`]: the mean of the horse's own fitted coefficients (over
 //!    its trials whose fit has `r ≥` [`MIN_FIT_R`]) applied to each of its own trials'
 //!    joint reaction forces.
-//! 2. [`PredictionSource::BreedMass`]: springs `k = κ_breed · M`, dampers the breed mean
+//! 2. [`PredictionSource::MeasuredImu`]: with no usable lab fit, the horse's phone
+//!    recordings (docs/model.md#field-measurement): each recording's measured profile for
+//!    the reference 12 kg, scaled to the load and anchored, averaged. A horse with both a
+//!    fit and recordings keeps the fit and shows their agreement ([`FieldAgreement`]).
+//! 3. [`PredictionSource::BreedMass`]: springs `k = κ_breed · M`, dampers the breed mean
 //!    ([`BreedModel`]), applied to the horse's own trials' JRFs.
-//! 3. [`PredictionSource::BreedTemplate`]: with no trial of its own that has joint forces,
+//! 4. [`PredictionSource::BreedTemplate`]: with no trial of its own that has joint forces,
 //!    the JRFs of the breed's trials (all horses' trials when the breed has none), each
 //!    scaled by body mass `M_horse / M_trial_horse`, resampled to a common stride (the
 //!    mean stride time of those trials, at [`TEMPLATE_FS_HZ`]), averaged per horse and then
 //!    over horses, and run through the back model with the breed-and-mass coefficients.
 //!
-//! In 1 and 2 the back model runs on each trial at its own sample rate and stride, and
+//! In 1 and 3 the back model runs on each trial at its own sample rate and stride, and
 //! the per-trial profiles, normalised to 101 points (0..=100 % of the stride), are
 //! averaged. The metrics are those of the mean profile (its first 100 points, the 101st
 //! repeating the first), so that the numbers and the plot agree.
@@ -60,8 +64,10 @@
 //! - `symmetry.rs`: the GRF symmetry index of a horse ([`symmetry`]).
 //! - `rider.rs`: a profile scaled to a rider ([`rider_profile`]).
 
+mod agreement;
 mod breed;
 mod data;
+mod measured;
 mod predict;
 mod profile;
 mod rider;
@@ -69,11 +75,12 @@ mod symmetry;
 mod template;
 mod uncertainty;
 
+pub use agreement::{agreement, FieldAgreement};
 pub use breed::{
     breed_models, model_for, thesis_model, BreedModel, BreedModelSource, Dampers, Springs,
     ALL_HORSES_KEY,
 };
-pub use data::{HorseData, TrialSummary, MIN_FIT_R};
+pub use data::{HorseData, RecordingSummary, TrialSummary, MIN_FIT_R};
 pub use predict::{
     predict, predict_with, BreedModelRef, Prediction, PredictionSource, DEFAULT_LOAD_KG,
 };

@@ -7,11 +7,13 @@ use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
+use super::agreement::{agreement, FieldAgreement};
 use super::breed::{model_for, BreedModel, BreedModelSource};
+use super::measured::{measured_sentences, measured_summary};
 use super::profile::{pointwise_mean_n, profile_101, Profile};
 use super::template::{scale_inputs, Templates, TEMPLATE_FS_HZ};
 use super::uncertainty::{own_members, summarise, Members, Uncertainty, UncertaintyBasis};
-use super::{HorseData, TrialSummary, MIN_FIT_R};
+use super::{HorseData, RecordingSummary, TrialSummary, MIN_FIT_R};
 use crate::model::back::Coefficients;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::reference::breed_key;
@@ -21,11 +23,25 @@ use crate::model::MODEL_VERSION;
 pub const DEFAULT_LOAD_KG: f64 = 12.0;
 
 /// Where a prediction's profile came from (docs/model.md#predictions), best first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictionSource {
     /// The horse's own fitted coefficients on its own trials' JRFs.
     Fitted,
+    /// The horse's own phone recordings on the saddle (docs/model.md#field-measurement).
+    MeasuredImu,
     /// Breed-and-mass coefficients on the horse's own trials' JRFs.
     BreedMass,
     /// Breed-and-mass coefficients on the breed's JRFs scaled by body mass.
@@ -37,15 +53,17 @@ impl PredictionSource {
     pub fn rank(self) -> u8 {
         match self {
             PredictionSource::Fitted => 0,
-            PredictionSource::BreedMass => 1,
-            PredictionSource::BreedTemplate => 2,
+            PredictionSource::MeasuredImu => 1,
+            PredictionSource::BreedMass => 2,
+            PredictionSource::BreedTemplate => 3,
         }
     }
 
-    /// Its key, as the API writes it (`fitted`, `breed_mass`, `breed_template`).
+    /// Its key, as the API writes it (`fitted`, `measured_imu`, `breed_mass`, `breed_template`).
     pub fn key(self) -> &'static str {
         match self {
             PredictionSource::Fitted => "fitted",
+            PredictionSource::MeasuredImu => "measured_imu",
             PredictionSource::BreedMass => "breed_mass",
             PredictionSource::BreedTemplate => "breed_template",
         }
@@ -55,6 +73,7 @@ impl PredictionSource {
     pub fn in_words(self) -> &'static str {
         match self {
             PredictionSource::Fitted => "Measured and fitted on this horse",
+            PredictionSource::MeasuredImu => "Measured with a phone on this horse's saddle",
             PredictionSource::BreedMass => "From its breed and body mass, on its own trials",
             PredictionSource::BreedTemplate => {
                 "Breed template, no trial of its own (lower confidence)"
@@ -75,8 +94,9 @@ pub struct BreedModelRef {
 pub struct Prediction {
     pub horse_id: String,
     pub source: PredictionSource,
-    /// The coefficients used (N/m, N·s/m).
-    pub coefficients: Coefficients,
+    /// The back model's coefficients used (N/m, N·s/m); null for a profile measured with a
+    /// phone, which needs no back model.
+    pub coefficients: Option<Coefficients>,
     pub profile: Profile,
     /// Metrics of the profile under `load_kg`.
     pub metrics: ProfileMetrics,
@@ -92,6 +112,10 @@ pub struct Prediction {
     pub model_version: String,
     /// Everything assumed or skipped, in words.
     pub assumptions: Vec<String>,
+    /// For a horse with both a lab fit and phone recordings: how the phone's profile
+    /// agrees with the fit's under the same load (docs/model.md#field-agreement).
+    #[serde(default)]
+    pub field_agreement: Option<FieldAgreement>,
 }
 
 /// Predict a horse's back force (docs/model.md#predictions; hierarchy in the module docs) for the
@@ -125,6 +149,8 @@ pub fn predict_with(
     let with_jrfs: Vec<&TrialSummary> =
         horse.trials.iter().filter(|t| t.jrfs().is_some()).collect();
     let from_trials: Vec<String> = with_jrfs.iter().map(|t| t.trial_id.clone()).collect();
+    let recordings: Vec<&RecordingSummary> =
+        horse.recordings.iter().filter(|r| r.usable()).collect();
 
     if let Some((c, fitted)) = horse.fitted_coefficients() {
         assumptions.push(format!(
@@ -134,14 +160,41 @@ pub fn predict_with(
         ));
         let entered = Entered {
             source: PredictionSource::Fitted,
-            coefficients: c,
+            coefficients: Some(c),
             breed_model: None,
             from_horses: vec![horse.id.clone()],
             from_trials,
             checked: &with_jrfs,
         };
         let summary = own_trials_summary(&with_jrfs, &c, load_kg)?;
-        return Some(answer(horse, load_kg, summary, entered, assumptions));
+        let mut p = answer(horse, load_kg, summary, entered, assumptions);
+        p.field_agreement = field_agreement(&p, &recordings, load_kg);
+        return Some(p);
+    }
+
+    if !recordings.is_empty() {
+        let summary = measured_summary(&recordings, load_kg)?;
+        assumptions.extend(measured_sentences(&recordings, load_kg));
+        let mut p = answer(
+            horse,
+            load_kg,
+            summary,
+            Entered {
+                source: PredictionSource::MeasuredImu,
+                coefficients: None,
+                breed_model: None,
+                from_horses: vec![horse.id.clone()],
+                from_trials: recordings.iter().map(|r| r.trial_id.clone()).collect(),
+                checked: &[],
+            },
+            assumptions,
+        );
+        // Its own sentences say how it was made: the back model's do not apply.
+        p.assumptions.retain(|a| {
+            !a.starts_with(BACK_MODEL_SENTENCE_START)
+                && !a.starts_with("weight anchor (a departure")
+        });
+        return Some(p);
     }
 
     let model = model_for(&horse.breed, models);
@@ -158,7 +211,7 @@ pub fn predict_with(
         from_horses.push(horse.id.clone());
         let entered = Entered {
             source: PredictionSource::BreedMass,
-            coefficients: c,
+            coefficients: Some(c),
             breed_model,
             from_horses,
             from_trials,
@@ -198,7 +251,15 @@ pub fn predict_with(
     let per_horse = Members {
         profiles: inputs
             .iter()
-            .map(|i| profile_101(&i.fore_top_force_n, &i.hip_force_n, &c, TEMPLATE_FS_HZ, load_kg))
+            .map(|i| {
+                profile_101(
+                    &i.fore_top_force_n,
+                    &i.hip_force_n,
+                    &c,
+                    TEMPLATE_FS_HZ,
+                    load_kg,
+                )
+            })
             .collect(),
         stride_times_s: vec![stride_s; inputs.len()],
     };
@@ -209,13 +270,19 @@ pub fn predict_with(
     let template_trials: Vec<&TrialSummary> = template.pairs.iter().map(|(_, t)| *t).collect();
     let entered = Entered {
         source: PredictionSource::BreedTemplate,
-        coefficients: c,
+        coefficients: Some(c),
         breed_model,
         from_horses,
         from_trials: trials,
         checked: &template_trials,
     };
-    Some(answer(horse, load_kg, (profile, metrics, uncertainty), entered, assumptions))
+    Some(answer(
+        horse,
+        load_kg,
+        (profile, metrics, uncertainty),
+        entered,
+        assumptions,
+    ))
 }
 
 /// What entered a prediction besides its profile: the source and its coefficients, the
@@ -223,7 +290,7 @@ pub fn predict_with(
 /// model version the assumptions check.
 struct Entered<'t> {
     source: PredictionSource,
-    coefficients: Coefficients,
+    coefficients: Option<Coefficients>,
     breed_model: Option<BreedModelRef>,
     from_horses: Vec<String>,
     from_trials: Vec<String>,
@@ -252,6 +319,7 @@ fn answer(
         from_trials: entered.from_trials,
         model_version: MODEL_VERSION.to_string(),
         assumptions: finish_assumptions(assumptions, entered.checked),
+        field_agreement: None,
     }
 }
 
@@ -327,6 +395,27 @@ fn breed_model_sentence(model: &BreedModel, horse: &HorseData) -> String {
     )
 }
 
+/// How the sentence on the back model's output begins.
+const BACK_MODEL_SENTENCE_START: &str = "the back-force model's output";
+
+/// The agreement of the horse's phone recordings with its fitted prediction `p`, when it
+/// has both.
+fn field_agreement(
+    p: &Prediction,
+    recordings: &[&RecordingSummary],
+    load_kg: f64,
+) -> Option<FieldAgreement> {
+    if recordings.is_empty() {
+        return None;
+    }
+    let (phone, _, _) = measured_summary(recordings, load_kg)?;
+    agreement(
+        &p.profile.back_force_n,
+        &phone.back_force_n,
+        recordings.len(),
+    )
+}
+
 /// Adds the sentences every prediction carries.
 fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<String> {
     let versions: BTreeSet<&str> = trials.iter().map(|t| t.model_version.as_str()).collect();
@@ -336,7 +425,7 @@ fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<Strin
             versions.into_iter().collect::<Vec<_>>().join(", ")
         ));
     }
-    a.push("the back-force model's output (m) is read as the force under the load on the back, in N, as the thesis does".to_string());
+    a.push(format!("{BACK_MODEL_SENTENCE_START} (m) is read as the force under the load on the back, in N, as the thesis does"));
     a.push("weight anchor (a departure from the thesis, docs/model.md#weight-anchor): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
     a
 }
@@ -352,8 +441,16 @@ mod tests {
     /// A trial at 200 Hz, with the idealised walk's joint forces when `jrfs`.
     fn trial(id: &str, fit: Option<Coefficients>, jrfs: bool) -> TrialSummary {
         let (f1, f2) = crate::synth::idealised_walk_forces(200);
-        let t = if jrfs { with_jrfs(id, f1, f2) } else { support::trial(id) };
-        TrialSummary { fit, fit_r: fit.map(|_| 0.9), ..t }
+        let t = if jrfs {
+            with_jrfs(id, f1, f2)
+        } else {
+            support::trial(id)
+        };
+        TrialSummary {
+            fit,
+            fit_r: fit.map(|_| 0.9),
+            ..t
+        }
     }
 
     fn horse(id: &str, mass_kg: f64, trials: Vec<TrialSummary>) -> HorseData {
@@ -376,9 +473,12 @@ mod tests {
     }
 
     #[test]
-    fn sources_rank_fitted_then_breed_mass_then_template() {
+    fn sources_rank_fitted_then_phone_then_breed_mass_then_template() {
         use PredictionSource::*;
-        assert_eq!([Fitted.rank(), BreedMass.rank(), BreedTemplate.rank()], [0, 1, 2]);
+        assert_eq!(
+            [Fitted.rank(), MeasuredImu.rank(), BreedMass.rank(), BreedTemplate.rank()],
+            [0, 1, 2, 3]
+        );
         assert!(Fitted < BreedMass && BreedMass < BreedTemplate);
     }
 
@@ -392,25 +492,32 @@ mod tests {
             .map(|h| predict(h, &models, &all, None).expect("a prediction"))
             .collect();
         assert_eq!(p[0].source, PredictionSource::Fitted);
-        assert_eq!(p[0].coefficients, fit);
+        assert_eq!(p[0].coefficients, Some(fit));
         assert_eq!(p[0].breed_model, None);
         // One fitted horse: κ = k/400, so b's springs are k·500/400 and its dampers a's.
         assert_eq!(p[1].source, PredictionSource::BreedMass);
-        assert!((p[1].coefficients.ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9);
-        assert!((p[1].coefficients.kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9);
-        assert!((p[1].coefficients.bs1 - fit.bs1).abs() < 1e-12);
+        assert!((p[1].coefficients.expect("coefficients").ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9);
+        assert!((p[1].coefficients.expect("coefficients").kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9);
+        assert!((p[1].coefficients.expect("coefficients").bs1 - fit.bs1).abs() < 1e-12);
         assert_eq!(p[1].from_horses, ["a", "b"]);
         // c has no joint forces of its own: the breed template of a's and b's trials.
         assert_eq!(p[2].source, PredictionSource::BreedTemplate);
-        assert!((p[2].coefficients.ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9);
+        assert!((p[2].coefficients.expect("coefficients").ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9);
         assert_eq!(p[2].from_trials, ["a1", "b1"]);
         assert_eq!(p[2].uncertainty.basis, UncertaintyBasis::BreedHorses);
         assert_eq!(p[2].uncertainty.n, 2);
-        assert!(p[2].assumptions.iter().any(|a| a.contains("1 trial(s) without joint forces")));
+        assert!(p[2]
+            .assumptions
+            .iter()
+            .any(|a| a.contains("1 trial(s) without joint forces")));
         // Every profile is anchored: its stride mean is the 12 kg load's weight.
         for pred in &p {
             assert_eq!(pred.load_kg, DEFAULT_LOAD_KG);
-            assert!((stride_mean(pred) - 12.0 * G).abs() < 1e-9, "{}", pred.horse_id);
+            assert!(
+                (stride_mean(pred) - 12.0 * G).abs() < 1e-9,
+                "{}",
+                pred.horse_id
+            );
             assert!((pred.metrics.mean_n - 12.0 * G).abs() < 1e-9);
         }
     }
@@ -422,7 +529,11 @@ mod tests {
         let p = predict(&all[0], &models, &all, Some(60.0)).expect("a prediction");
         assert_eq!(p.load_kg, 60.0);
         // 60 kg · 9.80665 m/s² = 588.399 N.
-        assert!((stride_mean(&p) - 588.399).abs() < 1e-9, "{}", stride_mean(&p));
+        assert!(
+            (stride_mean(&p) - 588.399).abs() < 1e-9,
+            "{}",
+            stride_mean(&p)
+        );
         // A load that is not positive falls back to the default.
         let p = predict(&all[0], &models, &all, Some(-1.0)).expect("a prediction");
         assert_eq!(p.load_kg, 12.0);

@@ -23,14 +23,20 @@ pub struct Profile {
 /// points 0–99 (the stride, the 101st repeating the first) is the load's weight. Anchoring
 /// after the normalisation makes the profile's own mean, which [`metrics_101`] reports,
 /// exactly the weight.
-pub(super) fn profile_101(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64, load_kg: f64) -> Vec<f64> {
+pub(super) fn profile_101(
+    f1: &[f64],
+    f2: &[f64],
+    c: &Coefficients,
+    fs_hz: f64,
+    load_kg: f64,
+) -> Vec<f64> {
     let mut p = normalise_101(&back_force(f1, f2, c, fs_hz).back_force_n);
     anchor_profile_101(&mut p, load_weight_n(load_kg));
     p
 }
 
 /// Shift a 101-point profile so that its stride mean (points 0–99) is `weight_n`.
-fn anchor_profile_101(p: &mut [f64], weight_n: f64) {
+pub(super) fn anchor_profile_101(p: &mut [f64], weight_n: f64) {
     let stride = &p[..PROFILE_POINTS - 1];
     let shift = weight_n - stride.iter().sum::<f64>() / stride.len() as f64;
     p.iter_mut().for_each(|v| *v += shift);
@@ -44,12 +50,19 @@ pub(super) fn pointwise_mean(profiles: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// Metrics of a 101-point profile (its first 100 points: the 101st repeats the first).
-pub(super) fn metrics_101(profile: &[f64], stride_time_s: f64, load_kg: f64) -> Option<ProfileMetrics> {
+pub(super) fn metrics_101(
+    profile: &[f64],
+    stride_time_s: f64,
+    load_kg: f64,
+) -> Option<ProfileMetrics> {
     profile_metrics(&profile[..PROFILE_POINTS - 1], stride_time_s, Some(load_kg))
 }
 
 /// The pointwise mean of `series`, each of `n` samples.
-pub(super) fn pointwise_mean_n<'a>(series: impl Iterator<Item = &'a Vec<f64>>, n: usize) -> Vec<f64> {
+pub(super) fn pointwise_mean_n<'a>(
+    series: impl Iterator<Item = &'a Vec<f64>>,
+    n: usize,
+) -> Vec<f64> {
     let mut acc = vec![0.0; n];
     let mut k = 0.0;
     for s in series {
@@ -106,7 +119,11 @@ mod tests {
         let twos = vec![2.0; PROFILE_POINTS];
         let fours = vec![4.0; PROFILE_POINTS];
         assert_eq!(pointwise_mean(&[twos, fours]), vec![3.0; PROFILE_POINTS]);
-        let series = [vec![1.0, 2.0, 3.0], vec![3.0, 4.0, 5.0], vec![5.0, 6.0, 7.0]];
+        let series = [
+            vec![1.0, 2.0, 3.0],
+            vec![3.0, 4.0, 5.0],
+            vec![5.0, 6.0, 7.0],
+        ];
         assert_eq!(pointwise_mean_n(series.iter(), 3), vec![3.0, 4.0, 5.0]);
     }
 

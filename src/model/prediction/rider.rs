@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Prediction;
-use crate::model::metrics::LINEAR_SCALING_ASSUMPTION;
+use crate::model::metrics::{LINEAR_SCALING_ASSUMPTION, PHONE_RIDER_ASSUMPTION};
 
 /// A prediction's profile scaled to a rider (docs/model.md#rider-scaling).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -40,7 +40,11 @@ pub fn rider_profile(pred: &Prediction, rider_mass_kg: f64) -> Option<RiderProfi
         back_force_n,
         peak_force_n: pred.metrics.peak_n * scale,
         range_n: pred.metrics.range_n * scale,
-        assumption: LINEAR_SCALING_ASSUMPTION.to_string(),
+        assumption: if pred.source == super::PredictionSource::MeasuredImu {
+            PHONE_RIDER_ASSUMPTION.to_string()
+        } else {
+            LINEAR_SCALING_ASSUMPTION.to_string()
+        },
     })
 }
 
@@ -48,7 +52,9 @@ pub fn rider_profile(pred: &Prediction, rider_mass_kg: f64) -> Option<RiderProfi
 mod tests {
     use super::*;
     use crate::model::metrics::profile_metrics;
-    use crate::model::prediction::{MetricSpread, Profile, PredictionSource, Uncertainty, UncertaintyBasis};
+    use crate::model::prediction::{
+        MetricSpread, PredictionSource, Profile, Uncertainty, UncertaintyBasis,
+    };
 
     const G: f64 = 9.80665;
 
@@ -63,14 +69,24 @@ mod tests {
         Prediction {
             horse_id: "h".into(),
             source: PredictionSource::Fitted,
-            coefficients: crate::model::reference::THESIS_HORSES[0].coefficients,
-            profile: Profile { phase_pct: (0..=100).map(f64::from).collect(), back_force_n: back },
+            coefficients: Some(crate::model::reference::THESIS_HORSES[0].coefficients),
+            profile: Profile {
+                phase_pct: (0..=100).map(f64::from).collect(),
+                back_force_n: back,
+            },
             metrics,
             load_kg: 12.0,
             uncertainty: Uncertainty {
                 basis: UncertaintyBasis::HorseTrials,
                 n: 1,
-                sd: MetricSpread { peak_n: None, min_n: None, mean_n: None, range_n: None, dynamic_load_factor: None, stride_frequency_hz: None },
+                sd: MetricSpread {
+                    peak_n: None,
+                    min_n: None,
+                    mean_n: None,
+                    range_n: None,
+                    dynamic_load_factor: None,
+                    stride_frequency_hz: None,
+                },
                 band: None,
                 note: String::new(),
             },
@@ -79,6 +95,7 @@ mod tests {
             from_trials: vec!["t".into()],
             model_version: crate::model::MODEL_VERSION.into(),
             assumptions: Vec::new(),
+            field_agreement: None,
         }
     }
 
@@ -90,7 +107,11 @@ mod tests {
         let mean = r.back_force_n[..100].iter().sum::<f64>() / 100.0;
         assert!((mean - 60.0 * G).abs() < 1e-9, "{mean}");
         // Peak 5 · (12·g + 10) and range 5 · 20 N.
-        assert!((r.peak_force_n - 5.0 * (12.0 * G + 10.0)).abs() < 1e-9, "{}", r.peak_force_n);
+        assert!(
+            (r.peak_force_n - 5.0 * (12.0 * G + 10.0)).abs() < 1e-9,
+            "{}",
+            r.peak_force_n
+        );
         assert!((r.range_n - 100.0).abs() < 1e-9, "{}", r.range_n);
         assert_eq!(r.phase_pct, p.profile.phase_pct);
         assert_eq!(r.rider_mass_kg, 60.0);

@@ -41,5 +41,6 @@ pub(super) fn horse(id: &str, breed: &str, mass_kg: f64, trials: Vec<TrialSummar
         mass_kg,
         height_m: None,
         trials,
+        recordings: Vec::new(),
     }
 }

@@ -38,6 +38,10 @@ pub enum UncertaintyBasis {
     /// The template's horses, each (the mean of its scaled JRFs) run through the back
     /// model.
     BreedHorses,
+    /// The horse's phone recordings (docs/model.md#field-measurement).
+    Recordings,
+    /// The strides of the horse's one phone recording.
+    Strides,
 }
 
 /// The uncertainty of a prediction's metrics and profile.
@@ -141,11 +145,17 @@ mod tests {
         let (profile, metrics, u) =
             summarise(&members, 12.0, UncertaintyBasis::HorseTrials, "why").expect("finite");
         assert_eq!(profile.back_force_n, constant(105.0));
-        assert_eq!(profile.phase_pct, (0..=100).map(f64::from).collect::<Vec<_>>());
+        assert_eq!(
+            profile.phase_pct,
+            (0..=100).map(f64::from).collect::<Vec<_>>()
+        );
         // The mean profile's metrics, at the members' mean stride of 1.25 s.
         assert_eq!((metrics.peak_n, metrics.range_n), (105.0, 0.0));
         assert!((metrics.stride_frequency_hz - 0.8).abs() < 1e-12);
-        assert_eq!((u.basis, u.n, u.note.as_str()), (UncertaintyBasis::HorseTrials, 2, "why"));
+        assert_eq!(
+            (u.basis, u.n, u.note.as_str()),
+            (UncertaintyBasis::HorseTrials, 2, "why")
+        );
         // Sample SD of two values a apart is a / √2: peaks 100 and 110; frequencies 1 and 1/1.5.
         let r2 = 2f64.sqrt();
         assert!((u.sd.peak_n.expect("two") - 10.0 / r2).abs() < 1e-12);
@@ -157,13 +167,20 @@ mod tests {
         let dlf = u.sd.dynamic_load_factor.expect("two");
         assert!((dlf - 10.0 / r2 / (12.0 * 9.81)).abs() < 1e-12, "{dlf}");
         let band = u.band.expect("two members");
-        assert_eq!((band.lower_n, band.upper_n), (constant(100.0), constant(110.0)));
+        assert_eq!(
+            (band.lower_n, band.upper_n),
+            (constant(100.0), constant(110.0))
+        );
     }
 
     #[test]
     fn one_member_has_no_spread_and_no_band() {
-        let members = Members { profiles: vec![constant(100.0)], stride_times_s: vec![1.0] };
-        let (_, _, u) = summarise(&members, 12.0, UncertaintyBasis::BreedHorses, "").expect("finite");
+        let members = Members {
+            profiles: vec![constant(100.0)],
+            stride_times_s: vec![1.0],
+        };
+        let (_, _, u) =
+            summarise(&members, 12.0, UncertaintyBasis::BreedHorses, "").expect("finite");
         assert_eq!(u.n, 1);
         assert_eq!(u.sd.peak_n, None);
         assert_eq!(u.band, None);
@@ -173,7 +190,12 @@ mod tests {
     fn own_members_are_the_trials_with_joint_forces() {
         let (f1, f2) = crate::synth::idealised_walk_forces(200);
         let with = crate::model::prediction::test_support::with_jrfs("t1", f1, f2);
-        let without = TrialSummary { trial_id: "t2".into(), hip_force_n: None, stride_time_s: 2.0, ..with.clone() };
+        let without = TrialSummary {
+            trial_id: "t2".into(),
+            hip_force_n: None,
+            stride_time_s: 2.0,
+            ..with.clone()
+        };
         let c = crate::model::reference::THESIS_HORSES[0].coefficients;
         let m = own_members(&[&with, &without], &c, 12.0);
         assert_eq!(m.stride_times_s, [1.0]);
