@@ -25,6 +25,9 @@ pub async fn trial(
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
+    if t.format == crate::ingest::Format::Imu.as_str() {
+        return phone_trial(&state, principal, t, horse_name, chrome, q.contains_key("duplicate")).await;
+    }
     let id = t.id.clone();
     let result = if t.status == "done" {
         db::results::find_full(&state.db, &id)
@@ -33,10 +36,6 @@ pub async fn trial(
     } else {
         None
     };
-    let phone = t.format == crate::ingest::Format::Imu.as_str();
-    if phone {
-        return phone_trial(&state, principal, t, horse_name, chrome, q.contains_key("duplicate")).await;
-    }
     let title = trial_name(t.file_name.as_deref(), &t.created_at);
     let mut details = vec![
         item("Uploaded (UTC)", uploaded_at(&t.created_at)),
@@ -48,18 +47,11 @@ pub async fn trial(
         item("Samples", t.row_count.to_string()),
         item("Size", format!("{} bytes", t.size_bytes)),
     ];
-    let labels = super::upload::metadata_labels();
-    for (k, v) in &t.metadata_fields {
-        if !v.trim().is_empty() {
-            let key = k.trim().to_ascii_lowercase();
-            let label = labels
-                .iter()
-                .find(|(name, _)| *name == key)
-                .map(|(_, label)| label.as_str())
-                .unwrap_or("Other");
-            details.push(item(label, super::upload::metadata_value_words(&key, v)));
-        }
-    }
+    details.extend(field_items(
+        &t.metadata_fields,
+        &super::upload::metadata_labels(),
+        super::upload::metadata_value_words,
+    ));
     let mut page = view::TrialPage {
         chrome,
         title,
@@ -191,6 +183,28 @@ pub async fn trial(
     Ok(render(&page))
 }
 
+/// The fields given with an upload, each under its label ("Other" for an unknown name)
+/// and in words.
+fn field_items(
+    fields: &BTreeMap<String, String>,
+    labels: &[(String, String)],
+    words: fn(&str, &str) -> String,
+) -> Vec<view::Item> {
+    fields
+        .iter()
+        .filter(|(_, v)| !v.trim().is_empty())
+        .map(|(k, v)| {
+            let key = k.trim().to_ascii_lowercase();
+            let label = labels
+                .iter()
+                .find(|(name, _)| *name == key)
+                .map(|(_, label)| label.as_str())
+                .unwrap_or("Other");
+            item(label, words(&key, v))
+        })
+        .collect()
+}
+
 /// A phone recording's page (docs/model.md#field-measurement): its profile and figures in
 /// words, how it was recorded, and its use in predictions.
 async fn phone_trial(
@@ -212,19 +226,11 @@ async fn phone_trial(
         item("Readings", t.row_count.to_string()),
         item("Size", format!("{} bytes", t.size_bytes)),
     ];
-    let labels = super::upload::phone_labels();
-    for (k, v) in &t.metadata_fields {
-        let key = k.trim().to_ascii_lowercase();
-        if v.trim().is_empty() || key == "kind" {
-            continue;
-        }
-        let label = labels
-            .iter()
-            .find(|(name, _)| *name == key)
-            .map(|(_, label)| label.as_str())
-            .unwrap_or("Other");
-        details.push(item(label, super::upload::phone_value_words(&key, v)));
-    }
+    details.extend(field_items(
+        &t.metadata_fields,
+        &super::upload::phone_labels(),
+        super::upload::phone_value_words,
+    ));
     let mut metrics = Vec::new();
     let mut warnings = t.warnings.clone();
     if let Some(f) = &field {

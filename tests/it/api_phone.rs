@@ -286,6 +286,8 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
     assert!((f(&p["metrics"]["mean_n"]) - weight).abs() < 1e-6, "anchored: {}", p["metrics"]);
     assert!(f(&p["metrics"]["peak_n"]) > weight);
     assert!(p["assumptions"].to_string().contains("F = m·(g + a_v)"), "{}", p["assumptions"]);
+    // No back model between: its sentences do not apply.
+    assert!(!p["assumptions"].to_string().contains("back-force model"), "{}", p["assumptions"]);
 
     let b = app.get(&format!("/api/v1/horses/{both}/prediction")).await.json();
     assert_eq!(b["source"], "fitted", "a lab fit ranks before the phone: {b}");

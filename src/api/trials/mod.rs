@@ -400,16 +400,17 @@ pub async fn find_trial_plot(
             ));
         }
     };
-    if let Some(field) = db::imu_results::find(&state.db, &id).await? {
-        if kind != TrialPlot::Back {
-            return Err(ApiError::field(
-                "kind",
-                "a phone recording has only the back force (`back`): it measures no joint or ground forces",
-            ));
-        }
-        return phone_plot(&state, &id, field, y_max_n).await;
-    }
     let Some(result) = db::results::find_full(&state.db, &id).await? else {
+        // No lab result: a phone recording's, or none yet.
+        if let Some(field) = db::imu_results::find(&state.db, &id).await? {
+            if kind != TrialPlot::Back {
+                return Err(ApiError::field(
+                    "kind",
+                    "a phone recording has only the back force (`back`): it measures no joint or ground forces",
+                ));
+            }
+            return phone_plot(&state, &id, field, y_max_n).await;
+        }
         return Err(not_processed(&state, &id).await);
     };
     let trial = db::trials::find(&state.db, &id)

@@ -175,7 +175,7 @@ pub fn predict_with(
     if !recordings.is_empty() {
         let summary = measured_summary(&recordings, load_kg)?;
         assumptions.extend(measured_sentences(&recordings, load_kg));
-        let mut p = answer(
+        return Some(answer(
             horse,
             load_kg,
             summary,
@@ -188,13 +188,7 @@ pub fn predict_with(
                 checked: &[],
             },
             assumptions,
-        );
-        // Its own sentences say how it was made: the back model's do not apply.
-        p.assumptions.retain(|a| {
-            !a.starts_with(BACK_MODEL_SENTENCE_START)
-                && !a.starts_with("weight anchor (a departure")
-        });
-        return Some(p);
+        ));
     }
 
     let model = model_for(&horse.breed, models);
@@ -318,7 +312,7 @@ fn answer(
         from_horses: sorted_unique(entered.from_horses),
         from_trials: entered.from_trials,
         model_version: MODEL_VERSION.to_string(),
-        assumptions: finish_assumptions(assumptions, entered.checked),
+        assumptions: finish_assumptions(assumptions, entered.checked, entered.coefficients.is_some()),
         field_agreement: None,
     }
 }
@@ -395,9 +389,6 @@ fn breed_model_sentence(model: &BreedModel, horse: &HorseData) -> String {
     )
 }
 
-/// How the sentence on the back model's output begins.
-const BACK_MODEL_SENTENCE_START: &str = "the back-force model's output";
-
 /// The agreement of the horse's phone recordings with its fitted prediction `p`, when it
 /// has both.
 fn field_agreement(
@@ -417,7 +408,8 @@ fn field_agreement(
 }
 
 /// Adds the sentences every prediction carries.
-fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<String> {
+/// `back_model`: the profile came through the back model (every source but a phone's).
+fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary], back_model: bool) -> Vec<String> {
     let versions: BTreeSet<&str> = trials.iter().map(|t| t.model_version.as_str()).collect();
     if versions.iter().any(|v| *v != MODEL_VERSION) {
         a.push(format!(
@@ -425,7 +417,10 @@ fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary]) -> Vec<Strin
             versions.into_iter().collect::<Vec<_>>().join(", ")
         ));
     }
-    a.push(format!("{BACK_MODEL_SENTENCE_START} (m) is read as the force under the load on the back, in N, as the thesis does"));
+    if !back_model {
+        return a;
+    }
+    a.push("the back-force model's output (m) is read as the force under the load on the back, in N, as the thesis does".to_string());
     a.push("weight anchor (a departure from the thesis, docs/model.md#weight-anchor): the profile keeps the thesis model's shape, with its stride mean moved to the load's weight (load_kg × 9.80665 N), because a load moving with the back averages its own weight over a stride".to_string());
     a
 }
