@@ -307,7 +307,11 @@ fn read_params(b: Bytes, start: usize, end: usize) -> Result<BTreeMap<String, Pa
         let next_at = at + 2 + name_len;
         let next = b.i16(next_at, "a parameter record")?;
         if id < 0 {
-            groups.insert(-id, name);
+            // Group −128 has no positive twin a parameter could name (ids are i8): skipped,
+            // not negated (which overflows).
+            if let Some(group) = id.checked_neg() {
+                groups.insert(group, name);
+            }
         } else {
             let what = format!("parameter {name}");
             let kind = b.u8(next_at + 2, &what)? as i8;
