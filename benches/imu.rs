@@ -1,9 +1,10 @@
 //! A phone recording through the field analysis (issue 15): a 5-minute plain export at
-//! 100 Hz (30,000 readings) read, put on a steady time base and analysed (the vertical, the
-//! strides, the 12 kg profile), target under 20 ms. The read and the analysis are measured
+//! 100 Hz with its gyroscope (30,000 readings of seven columns) read, put on a steady time
+//! base and analysed (the vertical, the strides, the 12 kg profile, the gyroscope's filter
+//! and the horizontal travel), target under 20 ms. The read and the analysis are measured
 //! apart too. `cargo test --bench '*'` (.ci/run) runs each once.
 //!
-//! Run: `cargo bench --bench imu`. The gyroscope path (AHRS) is not built yet.
+//! Run: `cargo bench --bench imu`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use horseback::ingest::imu::{parse, ImuFormat};
@@ -11,11 +12,11 @@ use horseback::model::imu::analyse;
 use horseback::synth::imu::{recording, ImuParams};
 
 fn bench(c: &mut Criterion) {
-    let params = ImuParams { format: ImuFormat::Plain, seconds: 300.0, fs_hz: 100.0, ..ImuParams::default() };
+    let params = ImuParams { format: ImuFormat::Plain, seconds: 300.0, fs_hz: 100.0, gyro: true, pitch_deg: 2.0, ..ImuParams::default() };
     let (text, _) = recording(&params);
     let bytes = text.into_bytes();
     let read = parse(&bytes, None).expect("the synthetic export reads");
-    c.bench_function("imu: read and analyse a 5-minute 100 Hz export", |b| {
+    c.bench_function("imu: read and analyse a 5-minute 100 Hz export with gyroscope", |b| {
         b.iter(|| analyse(&parse(black_box(&bytes), None).expect("reads").recording).expect("a walk"))
     });
     c.bench_function("imu: read a 5-minute 100 Hz export", |b| b.iter(|| parse(black_box(&bytes), None).expect("reads")));

@@ -151,17 +151,18 @@ impl ImuFormatArg {
     }
 }
 
-/// `process --kind imu`: the export read, the field analysis run, its profile written as
-/// JSON with the format it was read as.
+/// `process --kind imu`: the export read, the field analysis run (the same
+/// [`crate::pipeline::field::analyse_recording`] as an upload), its profile written as JSON
+/// with the format it was read as.
 fn process_imu(
     out: &mut Vec<u8>,
     file: &std::path::Path,
     bytes: &[u8],
     format: Option<crate::ingest::imu::ImuFormat>,
 ) -> Result<(), CliError> {
-    let read = crate::ingest::imu::parse(bytes, format)
-        .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
-    let profile = crate::model::imu::analyse(&read.recording)
+    let fields: std::collections::BTreeMap<String, String> =
+        format.map(|f| ("imu_format".to_string(), f.as_str().to_string())).into_iter().collect();
+    let (_, read) = crate::pipeline::field::analyse_recording(bytes, &fields)
         .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
     #[derive(serde::Serialize)]
     struct Answer<'a> {
@@ -169,6 +170,7 @@ fn process_imu(
         format: crate::ingest::imu::ImuFormat,
         sample_rate_hz: f64,
         duration_s: f64,
+        export: &'a crate::ingest::imu::ExportRead,
         #[serde(flatten)]
         profile: &'a crate::model::imu::ImuProfile,
     }
@@ -177,9 +179,10 @@ fn process_imu(
         &Answer {
             kind: "imu",
             format: read.format,
-            sample_rate_hz: read.recording.fs_hz,
+            sample_rate_hz: read.sample_rate_hz,
             duration_s: read.duration_s,
-            profile: &profile,
+            export: &read.export,
+            profile: &read.profile,
         },
     )
 }

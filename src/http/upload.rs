@@ -20,10 +20,17 @@ use crate::service::intake::Upload;
 /// trial metadata; everything else goes to ingest as metadata (which names any unknown one).
 pub const UPLOAD_OPTIONS: &[&str] = &["file_name", "marker_map", "model", "back_model", "kind"];
 
-/// What an upload is: a lab trial (the default) or a phone recording (`kind=imu`).
-fn take_kind(fields: &mut BTreeMap<String, String>) -> Result<bool, ApiError> {
+/// What an upload is: a lab trial (the default) or a phone recording (`kind=imu`). A zip
+/// (`zip`: its media type, name or bytes said so) is a phone app's export, so it is a phone
+/// recording unless `kind` says otherwise, which is refused.
+fn take_kind(fields: &mut BTreeMap<String, String>, zip: bool) -> Result<bool, ApiError> {
     match fields.remove("kind").map(|k| k.trim().to_ascii_lowercase()).as_deref() {
-        None | Some("") | Some("lab") => Ok(false),
+        None | Some("") => Ok(zip),
+        Some("lab") if zip => Err(ApiError::field(
+            "kind",
+            "a zip is read only as a phone app's export (phyphox or Sensor Logger): upload it with `kind=imu`, or upload a lab trial as CSV, JSON or C3D",
+        )),
+        Some("lab") => Ok(false),
         Some("imu") | Some("phone") => Ok(true),
         Some(other) => Err(ApiError::field(
             "kind",
@@ -119,18 +126,21 @@ pub async fn read_upload<S: Send + Sync>(state: &S, query: QueryMap, req: Reques
             Some(f) => f,
             None if media.is_empty() => {
                 return Err(ApiError::unsupported_media_type(
-                    "say what the body is with Content-Type: text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data",
+                    "say what the body is with Content-Type: text/csv, application/json, application/octet-stream (a C3D file), application/zip (a phone app's export) or multipart/form-data",
                 ))
             }
             None => {
                 return Err(ApiError::unsupported_media_type(format!(
-                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file) or multipart/form-data (docs/trial-format.md)"
+                    "`{media}` is not a trial format: send text/csv, application/json, application/octet-stream (a C3D file), application/zip (a phone app's export) or multipart/form-data (docs/trial-format.md)"
                 )))
             }
         };
         (body_bytes(req, state).await?, format, None)
     };
-    let imu = take_kind(&mut fields)?;
+    // A zip sent as `application/octet-stream` (what clients send for any binary file) is
+    // told by its first bytes, not taken for a C3D file.
+    let format = if format == Format::C3d && crate::ingest::imu::archive::is_zip(&bytes) { Format::Imu } else { format };
+    let imu = take_kind(&mut fields, format == Format::Imu)?;
     let (options, file_name) = take_options(&mut fields)?;
     if imu && options != TrialOptions::default() {
         return Err(ApiError::field(

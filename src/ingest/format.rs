@@ -33,6 +33,9 @@ pub const CSV_TYPES: &[&str] = &[
     "application/vnd.ms-excel",
 ];
 
+/// Media types of a zip body: only a phone app's export is a zip (`kind=imu`).
+pub const ZIP_TYPES: &[&str] = &["application/zip", "application/x-zip-compressed", "application/x-zip"];
+
 /// Media types of a C3D body: `application/octet-stream` (what clients send for a binary
 /// file) and `application/x-c3d`/`application/c3d`.
 pub const C3D_TYPES: &[&str] = &[C3D_TYPE, "application/x-c3d", "application/c3d"];
@@ -69,9 +72,22 @@ impl Format {
         }
     }
 
+    /// The media type to store an upload of this format with, its bytes looked at: a phone
+    /// app's zip export is `application/zip`.
+    pub fn content_type_of(self, bytes: &[u8]) -> &'static str {
+        if self == Format::Imu && crate::ingest::imu::archive::is_zip(bytes) {
+            ZIP_TYPES[0]
+        } else {
+            self.content_type()
+        }
+    }
+
     /// The format a media type (lower case, without parameters) names, if it names one.
+    /// A zip is a phone recording's.
     pub fn of_media_type(m: &str) -> Option<Format> {
-        if C3D_TYPES.contains(&m) {
+        if ZIP_TYPES.contains(&m) {
+            Some(Format::Imu)
+        } else if C3D_TYPES.contains(&m) {
             Some(Format::C3d)
         } else if CSV_TYPES.contains(&m) {
             Some(Format::Csv)
@@ -100,11 +116,14 @@ impl Format {
         {
             Some(ext) if ext == "json" => return Format::Json,
             Some(ext) if ext == "c3d" => return Format::C3d,
+            Some(ext) if ext == "zip" => return Format::Imu,
             Some(ext) if ["csv", "txt", "tsv"].contains(&ext.as_str()) => return Format::Csv,
             _ => {}
         }
         if looks_like_c3d(bytes) {
             Format::C3d
+        } else if crate::ingest::imu::archive::is_zip(bytes) {
+            Format::Imu
         } else if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{') {
             Format::Json
         } else {

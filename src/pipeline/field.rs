@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::ingest::imu::{imu_metadata, ImuFormat, ImuMetadata};
+use crate::ingest::imu::{imu_metadata, ExportRead, ImuFormat, ImuMetadata};
 use crate::model::imu::{analyse, ImuError, ImuProfile};
 use crate::problem::{InvalidInput, Problem};
 
@@ -22,6 +22,9 @@ pub struct FieldResult {
     pub samples: usize,
     pub duration_s: f64,
     pub profile: ImuProfile,
+    /// How the export was read: the files of a zip, the phone's platform, what was combined.
+    #[serde(default)]
+    pub export: ExportRead,
 }
 
 /// Why a recording gives no profile.
@@ -73,6 +76,7 @@ pub fn analyse_recording(
         samples: file.recording.acc.len(),
         duration_s: file.duration_s,
         profile,
+        export: file.export,
     }))
 }
 

@@ -187,7 +187,7 @@ pub async fn accept(
     let new = NewTrial {
         horse_id: horse.id.clone(),
         file_name: upload.file_name.clone(),
-        content_type: upload.format.content_type().to_string(),
+        content_type: upload.format.content_type_of(&upload.bytes).to_string(),
         format: upload.format,
         sha256,
         raw: upload.bytes.to_vec(),

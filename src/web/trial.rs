@@ -239,6 +239,22 @@ async fn phone_trial(
         let m = &p.metrics;
         details.insert(1, item("Recorded with", r.format.in_words()));
         details.insert(2, item("Length of the recording", format!("{} s", num(Some(r.duration_s), 0))));
+        if !r.export.files.is_empty() {
+            details.insert(3, item("Files read from the zip", r.export.files.join(", ")));
+        }
+        if let Some(platform) = r.export.platform {
+            let words = match platform {
+                crate::ingest::imu::Platform::Ios => "An iPhone",
+                crate::ingest::imu::Platform::Android => "An Android phone",
+            };
+            details.insert(3, item("Phone", words));
+        }
+        if !r.export.notes.is_empty() {
+            let words = r.export.notes.join("; ");
+            let mut chars = words.chars();
+            let words = chars.next().map(|c| c.to_uppercase().collect::<String>() + chars.as_str()).unwrap_or_default();
+            details.push(item("How the readings were read", words));
+        }
         metrics = vec![
             item("Load the force is given for", "12 kg (scaled to a rider on the match pages)"),
             item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
@@ -259,6 +275,32 @@ async fn phone_trial(
                 num(Some(p.harmonic_ratio), 2),
             ),
             item("Up-and-down travel of the saddle", format!("{} mm", num(Some(p.vertical_range_mm), 0))),
+            match (p.fore_aft_range_mm, p.side_to_side_range_mm) {
+                (Some(fore), Some(side)) => item(
+                    "Fore-and-back and side-to-side travel of the saddle",
+                    format!(
+                        "{} mm fore and back, {} mm side to side (told apart by their rhythm: the back sways to each side once a stride and surges with every step, so the horse should have walked straight)",
+                        num(Some(fore), 0),
+                        num(Some(side), 0)
+                    ),
+                ),
+                _ => item(
+                    "Fore-and-back and side-to-side travel of the saddle",
+                    if p.horizontal_source.is_none() {
+                        "not measured: it needs the phone's gyroscope or gravity sensor in the export (the saddle's rocking would otherwise be taken for travel)"
+                    } else {
+                        "not measured: the side-to-side sway was too small or too uneven to tell the directions apart"
+                    },
+                ),
+            },
+            item(
+                "How the phone found which way is up",
+                match (p.gravity_source, p.horizontal_source) {
+                    (crate::model::imu::GravitySource::Channel, _) => "from the phone's own gravity sensor, which follows the saddle's rocking".to_string(),
+                    (_, Some(crate::model::imu::GravitySource::Gyroscope)) => "from its average direction of gravity over the recording; its gyroscope followed the saddle's rocking for the travel fore and back and side to side".to_string(),
+                    _ => "from its average direction of gravity over the recording".to_string(),
+                },
+            ),
             item(
                 "Sensor check (phone's reading of gravity ÷ gravity)",
                 format!("{:.3}: divided out", p.sensor_gain),

@@ -327,3 +327,69 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
     let p = app.get(&format!("/api/v1/horses/{phone_only}/prediction")).await.json();
     assert_eq!(p["source"], "breed_template", "{p}");
 }
+
+/// The apps' zip exports through the API: a raw `application/zip` body without `kind`, an
+/// `application/octet-stream` body, and a form file named `.zip`; each read as the app's
+/// folder (the files used, an iPhone's signs turned) and stored as received. A zip sent as
+/// a lab trial and a zip of neither app are refused, and nothing is stored.
+#[tokio::test]
+async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() {
+    use horseback::ingest::imu::Platform;
+    use horseback::synth::imu::{zip_export, ZipLayout};
+    let app = TestApp::new().await;
+    let horse = app.horse("Zipped", "Haflinger", 450.0).await;
+    let before = app.fingerprint().await;
+    let other = horseback::synth::imu::zip_of(&[("notes.txt".into(), "hello".into())]);
+    let (phyphox, _) = zip_export(&ImuParams { seed: 61, ..ImuParams::default() }, ZipLayout::Phyphox);
+    for (what, query, ct, body, says) in [
+        ("a zip as a lab trial", "?kind=lab", "application/zip", phyphox.clone(), "only as a phone app's export"),
+        ("a zip of neither app", "", "application/zip", other, "neither phyphox"),
+    ] {
+        let a = upload(&app, &horse, query, ct, body).await;
+        assert!(a.problem(422).to_string().contains(says), "{what}: {}", a.text());
+    }
+    assert_eq!(app.fingerprint().await, before, "a refused zip stored something");
+
+    let iphone = ImuParams { seed: 62, platform: Platform::Ios, gyro: true, pitch_deg: 2.0, ..ImuParams::default() };
+    let (logger, truth) = zip_export(&iphone, ZipLayout::SensorLoggerPair);
+    let mut ids = Vec::new();
+    let a = upload(&app, &horse, "?placement=saddle", "application/zip", phyphox.clone()).await;
+    assert_eq!(a.status, 202, "raw zip: {}", a.text());
+    ids.push(a.json()["trial_id"].as_str().expect("id").to_string());
+    let (ct, body) = multipart("Sensor Logger 2026-12-16.zip", "application/octet-stream", &logger, &[("kind", "imu")]);
+    let a = upload(&app, &horse, "", &ct, body).await;
+    assert_eq!(a.status, 202, "form zip: {}", a.text());
+    ids.push(a.json()["trial_id"].as_str().expect("id").to_string());
+    app.run_jobs().await;
+
+    let t = app.get(&format!("/api/v1/trials/{}", ids[0])).await.json();
+    super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
+    assert_eq!(t["status"], "done", "{t}");
+    assert_eq!(t["phone"]["result"]["format"], "phyphox");
+    assert_eq!(t["phone"]["result"]["export"]["files"], serde_json::json!(["Raw Data.csv"]));
+    let raw = app.get(&format!("/api/v1/trials/{}/raw", ids[0])).await;
+    assert_eq!(raw.status, 200);
+    assert_eq!(raw.header("content-type"), Some("application/zip"));
+    assert_eq!(raw.body, phyphox, "the zip is stored as received");
+
+    let t = app.get(&format!("/api/v1/trials/{}", ids[1])).await.json();
+    let r = &t["phone"]["result"];
+    assert_eq!(r["format"], "sensor_logger", "{t}");
+    assert_eq!(r["export"]["platform"], "ios");
+    assert_eq!(
+        r["export"]["files"],
+        serde_json::json!(["Accelerometer.csv", "Gravity.csv", "Gyroscope.csv"])
+    );
+    assert!(r["export"]["notes"].to_string().contains("iPhone"), "{r}");
+    // The gravity channel gives the up direction; the tolerances hold.
+    let p = &r["profile"];
+    assert_eq!(p["gravity_source"], "channel");
+    let peak = truth.force_n.iter().copied().fold(f64::MIN, f64::max);
+    assert!((f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak, "{}", p["metrics"]);
+    let hz = f(&p["metrics"]["stride_frequency_hz"]);
+    assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz} Hz");
+    for (key, want) in [("fore_aft_range_mm", truth.ap_range_mm), ("side_to_side_range_mm", truth.ml_range_mm)] {
+        let got = f(&p[key]);
+        assert!((got - want).abs() < 0.03 * want, "{key}: {got} mm, truth {want} mm");
+    }
+}

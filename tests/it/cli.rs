@@ -118,4 +118,16 @@ fn a_phone_recording_is_processed_with_kind_imu() {
         &horseback(&["process", file.to_str().unwrap(), "--kind", "imu", "--imu-format", "xsens-dot"], b""),
         "SampleTimeFine",
     );
+    // Sensor Logger's zip, with its gyroscope: the files it read and the horizontal travel.
+    use horseback::synth::imu::{zip_export, ZipLayout};
+    let (zip, truth) = zip_export(&ImuParams { seed: 22, gyro: true, pitch_deg: 2.0, ..ImuParams::default() }, ZipLayout::SensorLoggerTotal);
+    let file = dir.path().join("walk.zip");
+    std::fs::write(&file, zip).unwrap();
+    let out = horseback(&["process", file.to_str().unwrap(), "--kind", "imu"], b"");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["format"], "sensor_logger");
+    assert_eq!(v["export"]["files"], serde_json::json!(["TotalAcceleration.csv", "Gravity.csv", "Gyroscope.csv"]));
+    let side = v["side_to_side_range_mm"].as_f64().expect("the travel, with a gravity channel");
+    assert!((side - truth.ml_range_mm).abs() < 0.03 * truth.ml_range_mm, "{side} mm against {}", truth.ml_range_mm);
 }

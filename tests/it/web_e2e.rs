@@ -191,13 +191,19 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             .to_csv(),
     )
     .expect("write the trial file");
-    let phone_file = dir.path().join("phyphox-walk.csv");
-    let (phone_csv, _) = horseback::synth::imu::recording(&horseback::synth::imu::ImuParams {
-        seed: 31,
-        format: horseback::ingest::imu::ImuFormat::Phyphox,
-        ..horseback::synth::imu::ImuParams::default()
-    });
-    std::fs::write(&phone_file, phone_csv).expect("write the phone recording");
+    // Sensor Logger's zip export of an iPhone with its gyroscope, the saddle rocking.
+    let phone_file = dir.path().join("sensor-logger-walk.zip");
+    let (phone_zip, _) = horseback::synth::imu::zip_export(
+        &horseback::synth::imu::ImuParams {
+            seed: 31,
+            gyro: true,
+            pitch_deg: 2.0,
+            platform: horseback::ingest::imu::Platform::Ios,
+            ..horseback::synth::imu::ImuParams::default()
+        },
+        horseback::synth::imu::ZipLayout::SensorLoggerPair,
+    );
+    std::fs::write(&phone_file, phone_zip).expect("write the phone recording");
     let profile = dir.path().join("chromium-profile");
 
     let driver = Driver::start();
@@ -389,7 +395,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     let phone_trial_path = path(&c).await;
     assert_eq!(wait_images(&c).await, 1, "the phone profile's plot loaded");
     let body = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
-    assert!(body.contains("Back force measured with a phone") && body.contains("strides a minute"), "{body}");
+    assert!(body.contains("Back force measured with a phone") && body.contains("strides a minute") && body.contains("mm side to side") && body.contains("Files read from the zip"), "{body}");
     shot(&c, "phone-trial").await;
     scroll_to(&c, "#metrics-h").await;
     shot(&c, "phone-trial-figures").await;

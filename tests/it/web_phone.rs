@@ -97,3 +97,37 @@ async fn a_phone_recording_is_uploaded_through_its_form_and_shown_in_plain_words
     // The horse's page says where its prediction comes from, in words.
     assert_html(&app.get(&format!("/horses/{id}")).await, 200, &["phone strapped to its saddle"]);
 }
+
+/// Sensor Logger's zip through the web form, from an iPhone with its gyroscope: the page
+/// says which files were read, that the readings were turned round, how up was found,
+/// and the fore-and-back and side-to-side travel, in words.
+#[tokio::test]
+async fn a_zip_export_is_uploaded_through_the_form_and_its_page_says_how_it_was_read() {
+    use horseback::ingest::imu::Platform;
+    use horseback::synth::imu::{zip_export, ZipLayout};
+    let app = TestApp::new().await;
+    let id = app.horse("Pepper", "Haflinger", 450.0).await;
+    let params = ImuParams { seed: 23, platform: Platform::Ios, gyro: true, pitch_deg: 2.0, ..ImuParams::default() };
+    let (zip, _) = zip_export(&params, ZipLayout::SensorLoggerPair);
+    let body = multipart("pepper.zip", "application/zip", &zip, &[("csrf_token", ""), ("placement", "saddle")]);
+    let a = post_multipart(&app, &format!("/horses/{id}/upload-phone"), body).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    app.run_jobs().await;
+    let trial = app.get(&format!("/api/v1/horses/{id}/trials")).await.json()["items"][0]["id"]
+        .as_str()
+        .expect("the trial")
+        .to_string();
+    assert_html(
+        &app.get(&format!("/trials/{trial}")).await,
+        200,
+        &[
+            "Files read from the zip",
+            "Accelerometer.csv, Gravity.csv, Gyroscope.csv",
+            "An iPhone",
+            "turned to the signs an Android phone gives",
+            "gravity sensor",
+            "mm fore and back",
+            "mm side to side",
+        ],
+    );
+}

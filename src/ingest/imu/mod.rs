@@ -10,12 +10,19 @@
 //!   `x`;
 //! - **Xsens DOT**: header lines, then `PacketCounter,SampleTimeFine,…,Acc_X,Acc_Y,Acc_Z,…`
 //!   (`SampleTimeFine` in µs, wrapping at 2³²);
-//! - **plain**: `time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2`.
+//! - **plain**: `time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2`, optionally `gyr_x_rad_s,…`;
+//! - the **zip exports** of phyphox (`Raw Data.csv`) and Sensor Logger (its folder:
+//!   `TotalAcceleration.csv`, or `Accelerometer.csv` with `Gravity.csv`, `Gyroscope.csv`
+//!   and `Metadata.csv`), read by [`archive`].
+//!
+//! Gyroscope columns (Xsens DOT's `Gyr_*` in deg/s, the plain `gyr_*_rad_s`, Sensor
+//! Logger's `Gyroscope.csv`) are read in rad/s when present.
 //!
 //! Refused, each naming the line: no recognisable header, a value that is not a number, time
 //! going backwards or standing still, a gap of more than [`MAX_GAP_S`], a rate below
 //! [`crate::model::imu::MIN_RATE_HZ`], a clipped sensor (flat tops at its range).
 
+pub mod archive;
 mod metadata;
 
 pub use metadata::{imu_metadata, ImuMetadata, Placement, IMU_METADATA_FIELDS};
@@ -55,6 +62,16 @@ impl ImuFormat {
         }
     }
 
+    /// The gyroscope's columns in the same file, and the factor to rad/s, for the formats
+    /// that write them beside the acceleration.
+    fn gyro_columns(self) -> Option<([&'static str; 3], f64)> {
+        match self {
+            ImuFormat::XsensDot => Some((["Gyr_X", "Gyr_Y", "Gyr_Z"], std::f64::consts::PI / 180.0)),
+            ImuFormat::Plain => Some((["gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s"], 1.0)),
+            ImuFormat::Phyphox | ImuFormat::SensorLogger => None,
+        }
+    }
+
     /// All formats, in the order a header is tried against them.
     pub const ALL: [ImuFormat; 4] =
         [ImuFormat::Phyphox, ImuFormat::SensorLogger, ImuFormat::XsensDot, ImuFormat::Plain];
@@ -66,6 +83,30 @@ pub struct ImuFile {
     pub format: ImuFormat,
     pub recording: Recording,
     pub duration_s: f64,
+    pub export: ExportRead,
+}
+
+/// The phone's operating system, as Sensor Logger's `Metadata.csv` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Platform {
+    Ios,
+    Android,
+}
+
+/// How an export was read: the files taken from a zip, the phone's platform, and what was
+/// done to the readings on the way.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct ExportRead {
+    /// The files read from a zip export, in the order used (empty for a single CSV).
+    #[serde(default)]
+    pub files: Vec<String>,
+    /// The phone's platform, when the export says (Sensor Logger's `Metadata.csv`).
+    #[serde(default)]
+    pub platform: Option<Platform>,
+    /// What was done to the readings, in words (two files added, signs turned).
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 fn problem(line: Option<u64>, column: Option<&str>, message: String) -> InvalidInput {
@@ -89,12 +130,14 @@ fn split(line: &str, delimiter: char) -> impl Iterator<Item = &str> {
     line.split(delimiter).map(|c| c.trim().trim_matches('"').trim())
 }
 
-/// The header line (index), its delimiter, the format and the columns' positions.
+/// The header line (index), its delimiter, the format, the columns' positions (time, then
+/// the three axes) and the gyroscope's, when the file has one.
 struct Header {
     index: usize,
     delimiter: char,
     format: ImuFormat,
     positions: [usize; 4],
+    gyro: Option<[usize; 3]>,
 }
 
 fn find_header(lines: &[&str], named: Option<ImuFormat>) -> Result<Header, InvalidInput> {
@@ -102,12 +145,18 @@ fn find_header(lines: &[&str], named: Option<ImuFormat>) -> Result<Header, Inval
     for (index, line) in lines.iter().enumerate().take(64) {
         for delimiter in [',', '\t', ';'] {
             let names = cells(line, delimiter);
+            let at = |w: &str| names.iter().position(|n| n == w);
             for &format in &formats {
                 let (wanted, _) = format.columns();
-                let found: Vec<Option<usize>> =
-                    wanted.iter().map(|w| names.iter().position(|n| n == w)).collect();
-                if let [Some(t), Some(x), Some(y), Some(z)] = found[..] {
-                    return Ok(Header { index, delimiter, format, positions: [t, x, y, z] });
+                if let [Some(t), Some(x), Some(y), Some(z)] = wanted.map(at) {
+                    let gyro = match format.gyro_columns() {
+                        Some((g, _)) => match g.map(at) {
+                            [Some(gx), Some(gy), Some(gz)] => Some([gx, gy, gz]),
+                            _ => None,
+                        },
+                        None => None,
+                    };
+                    return Ok(Header { index, delimiter, format, positions: [t, x, y, z], gyro });
                 }
             }
         }
@@ -135,51 +184,95 @@ fn number(cell: &str, decimal_comma: bool) -> Option<f64> {
     v.ok().filter(|x| x.is_finite())
 }
 
-/// Read an export; `named` forces a format instead of recognising it from the header.
-pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidInput> {
+/// The rows of one CSV as they are, before any check of their time base: times in seconds,
+/// the three axes, the gyroscope's (rad/s) when the file has one.
+struct Rows {
+    format: ImuFormat,
+    /// Index of the header line (lines after it are numbered from it).
+    header_index: usize,
+    names: [&'static str; 4],
+    t: Vec<f64>,
+    acc: Vec<Vec3>,
+    gyro: Option<Vec<Vec3>>,
+}
+
+/// Read the rows of a CSV export; `named` forces a format instead of the header's.
+fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInput> {
     let text = std::str::from_utf8(bytes)
-        .map_err(|e| problem(None, None, format!("the file is not UTF-8 text ({e}): upload the app's CSV export")))?;
+        .map_err(|e| problem(None, None, format!("the file is not UTF-8 text ({e}): upload the app's CSV or zip export")))?;
     let lines: Vec<&str> = text.lines().collect();
     let header = find_header(&lines, named)?;
     let (names, time_scale) = header.format.columns();
+    let (gyro_names, gyro_scale) = header.format.gyro_columns().unwrap_or((["", "", ""], 1.0));
     let decimal_comma = header.delimiter == ';';
     let mut t = Vec::new();
     let mut acc = Vec::new();
-    let max_position = header.positions.iter().copied().max().unwrap_or(0);
+    let mut gyro = header.gyro.map(|_| Vec::new());
+    // Columns wanted, in order: time, the three axes, then the gyroscope's three.
+    let mut positions: Vec<usize> = header.positions.to_vec();
+    positions.extend(header.gyro.iter().flatten());
+    let max_position = positions.iter().copied().max().unwrap_or(0);
     for (i, line) in lines.iter().enumerate().skip(header.index + 1) {
         if line.trim().is_empty() {
             continue;
         }
         let line_no = (i + 1) as u64;
         // The wanted cells, found in one pass over the line (no copy of any cell).
-        let mut wanted = [""; 4];
+        let mut wanted = [""; 7];
         for (j, cell) in split(line, header.delimiter).enumerate().take(max_position + 1) {
-            for (k, &p) in header.positions.iter().enumerate() {
+            for (k, &p) in positions.iter().enumerate() {
                 if p == j {
                     wanted[k] = cell;
                 }
             }
         }
-        let mut v = [0.0; 4];
-        for (k, cell) in wanted.iter().enumerate() {
+        let mut v = [0.0; 7];
+        for (k, cell) in wanted.iter().enumerate().take(positions.len()) {
             let cell = *cell;
+            let name = if k < 4 { names[k] } else { gyro_names[k - 4] };
             v[k] = number(cell, decimal_comma).ok_or_else(|| {
-                problem(Some(line_no), Some(names[k]), format!("`{cell}` is not a number"))
+                problem(Some(line_no), Some(name), format!("`{cell}` is not a number"))
             })?;
         }
         t.push(v[0] * time_scale);
         acc.push(Vec3::new(v[1], v[2], v[3]));
+        if let Some(g) = gyro.as_mut() {
+            g.push(Vec3::new(v[4], v[5], v[6]) * gyro_scale);
+        }
     }
     if header.format == ImuFormat::XsensDot {
         unwrap_counter(&mut t, 4294.967296);
     }
-    let fs_hz = check_time(&t, header.index)?;
-    check_clipping(&acc, names)?;
+    Ok(Rows { format: header.format, header_index: header.index, names, t, acc, gyro })
+}
+
+/// Read an export: a CSV, or a zip of phyphox or Sensor Logger ([`archive`]); `named`
+/// forces a format instead of recognising it from the header.
+pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidInput> {
+    if archive::is_zip(bytes) {
+        return archive::parse(bytes, named);
+    }
+    let rows = read_rows(bytes, named)?;
+    finish(rows, None, ExportRead::default())
+}
+
+/// The readings of `rows` (and an app's gravity channel on the same times) checked and put
+/// on a steady time base.
+fn finish(rows: Rows, gravity: Option<Vec<Vec3>>, export: ExportRead) -> Result<ImuFile, InvalidInput> {
+    let fs_hz = check_time(&rows.t, rows.header_index)?;
+    check_clipping(&rows.acc, rows.names)?;
+    let t = &rows.t;
     let duration_s = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
     Ok(ImuFile {
-        format: header.format,
-        recording: Recording { fs_hz, acc: resample(&t, &acc, fs_hz), gravity: None },
+        format: rows.format,
+        recording: Recording {
+            fs_hz,
+            acc: resample(t, &rows.acc, fs_hz),
+            gravity: gravity.map(|g| resample(t, &g, fs_hz)),
+            gyro: rows.gyro.map(|g| resample(t, &g, fs_hz)),
+        },
         duration_s,
+        export,
     })
 }
 

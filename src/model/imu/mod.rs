@@ -11,6 +11,7 @@
 //!
 //! This module is pure: readers of the apps' files live in `ingest`.
 
+pub mod ahrs;
 pub mod profile;
 pub mod strides;
 pub mod vertical;
@@ -62,7 +63,29 @@ pub enum GravitySource {
     LowPass,
     /// The app's own gravity channel.
     Channel,
+    /// The gyroscope and the accelerometer together (an orientation filter, [`ahrs`]).
+    Gyroscope,
 }
+
+/// How the up direction is found when the recording has a gyroscope and no gravity
+/// channel: measured on generated recordings with the saddle pitching 0–6°
+/// (docs/model.md#gyroscope, `synth::imu` tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpChoice {
+    /// The vertical from the gyroscope's filter rather than the low-pass. The low-pass's
+    /// error from the pitching is second order (the profile's error did not grow up to 6°),
+    /// and the filter brought no gain there, so the vertical keeps the low-pass.
+    pub vertical_from_gyroscope: bool,
+    /// The filter's gain for the horizontal travel, which needs the up direction to follow
+    /// the phone within a stride.
+    pub beta_rad_s: f64,
+}
+
+/// The measured choice.
+pub const UP_CHOICE: UpChoice = UpChoice { vertical_from_gyroscope: false, beta_rad_s: ahrs::BETA_RAD_S };
+
+/// The assumption behind the fore-aft and side-to-side travel, in words.
+pub const HORIZONTAL_ASSUMPTION: &str = "fore-aft and side-to-side are told apart by their rhythm (the back sways side to side once per stride and surges fore and aft with each step), so the horse should walk straight: a turn adds sideways motion";
 
 /// A recording: readings with gravity at a steady rate (readers resample onto one).
 #[derive(Debug, Clone)]
@@ -72,6 +95,8 @@ pub struct Recording {
     pub acc: Vec<Vec3>,
     /// An app's gravity estimate, m/s², when it exports one.
     pub gravity: Option<Vec<Vec3>>,
+    /// The gyroscope's readings, rad/s, when the export has them.
+    pub gyro: Option<Vec<Vec3>>,
 }
 
 /// What a recording gives.
@@ -92,9 +117,22 @@ pub struct ImuProfile {
     pub harmonic_ratio: f64,
     /// Up-and-down travel of the load over a stride, mm (twice-integrated, drift-free).
     pub vertical_range_mm: f64,
+    /// Fore-aft travel over a stride, mm, when the up direction followed the phone within the
+    /// stride (a gyroscope or the app's gravity channel) and the side-to-side direction could
+    /// be told ([`profile::horizontal_travel`]; the assumption is [`HORIZONTAL_ASSUMPTION`]).
+    #[serde(default)]
+    pub fore_aft_range_mm: Option<f64>,
+    /// Side-to-side travel over a stride, mm, likewise.
+    #[serde(default)]
+    pub side_to_side_range_mm: Option<f64>,
     /// The readings' unit, as recognised.
     pub unit: vertical::AccelerationUnit,
+    /// How the up direction of the vertical was found.
     pub gravity_source: GravitySource,
+    /// How the up direction of the horizontal travel was found: one that follows the phone
+    /// within a stride (the app's gravity channel, or the gyroscope), or none.
+    #[serde(default)]
+    pub horizontal_source: Option<GravitySource>,
     /// The sensor's gain (mean gravity read over standard gravity), divided out.
     pub sensor_gain: f64,
     pub tilt_change_deg: f64,
@@ -104,27 +142,51 @@ pub struct ImuProfile {
 
 /// The profile of a recording, or why it has none.
 pub fn analyse(rec: &Recording) -> Result<ImuProfile, ImuError> {
+    analyse_with(rec, UP_CHOICE)
+}
+
+/// [`analyse`] with the up direction found as `choice` says (the measured choice is
+/// [`UP_CHOICE`]; open so that it can be measured).
+pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, ImuError> {
     if !(rec.fs_hz >= MIN_RATE_HZ) {
         return Err(ImuError::RateTooLow { rate_hz: rec.fs_hz });
     }
     let (acc, unit) = vertical::to_m_s2(&rec.acc)?;
-    let (gravity, gravity_source) = match &rec.gravity {
-        Some(g) => (vertical::from_gravity_channel(g)?, GravitySource::Channel),
-        None => (vertical::gravity_low_pass(&acc, rec.fs_hz)?, GravitySource::LowPass),
+    // The low-pass always: its slow up direction is what tells a phone that moved on the
+    // saddle, whichever source gives the up direction within a stride.
+    let low = vertical::gravity_low_pass(&acc, rec.fs_hz)?;
+    // An up direction that follows the phone within a stride: the app's gravity channel,
+    // else the gyroscope's filter.
+    let following = match (&rec.gravity, &rec.gyro) {
+        (Some(g), _) => Some((vertical::from_gravity_channel(g, &acc)?, GravitySource::Channel)),
+        (None, Some(w)) if w.len() == acc.len() => {
+            let up = ahrs::up_directions(&acc, w, rec.fs_hz, choice.beta_rad_s, ahrs::SETTLE_S);
+            Some((vertical::from_gravity_channel(&up, &acc)?, GravitySource::Gyroscope))
+        }
+        _ => None,
     };
     // The first and last seconds go: the phone is being started and stopped, and the
     // low-pass settles there.
     let edge = (END_TRIM_S * rec.fs_hz) as usize;
     let keep = if acc.len() > 4 * edge { edge..acc.len() - edge } else { 0..acc.len() };
-    let gravity = gravity.slice(keep.clone());
+    let low = low.slice(keep.clone());
+    let following = following.map(|(g, source)| {
+        (vertical::Gravity { tilt_change_deg: low.tilt_change_deg, ..g.slice(keep.clone()) }, source)
+    });
     let acc = &acc[keep];
+    let vertical_up = match &following {
+        Some((g, GravitySource::Channel)) => Some((g, GravitySource::Channel)),
+        Some((g, GravitySource::Gyroscope)) if choice.vertical_from_gyroscope => Some((g, GravitySource::Gyroscope)),
+        _ => None,
+    };
+    let (gravity, gravity_source) = vertical_up.unwrap_or((&low, GravitySource::LowPass));
     if gravity.tilt_change_deg > vertical::MAX_TILT_CHANGE_DEG {
         return Err(ImuError::OrientationDrift {
             degrees: gravity.tilt_change_deg,
             max: vertical::MAX_TILT_CHANGE_DEG,
         });
     }
-    let av = vertical::vertical_acceleration(acc, &gravity);
+    let av = vertical::vertical_acceleration(acc, gravity);
     let rms = (av.iter().map(|a| a * a).sum::<f64>() / av.len().max(1) as f64).sqrt();
     if rms > MAX_WALK_RMS_M_S2 {
         return Err(ImuError::TooMuchMotion { rms });
@@ -147,6 +209,17 @@ pub fn analyse(rec: &Recording) -> Result<ImuProfile, ImuError> {
     let (mean, spread) = (profile::rotated(&mean, start), profile::rotated(&spread, start));
     let metrics = profile_metrics(&mean, stride_s, Some(REFERENCE_LOAD_KG)).ok_or(ImuError::NoRhythm)?;
     let (mean_av, _) = profile::mean_and_spread(&av_strides);
+    // Only where the up direction follows the phone within a stride: with the low-pass's
+    // mean up, the saddle's pitching and rolling mix gravity into the horizontal (1° reads
+    // as 0.17 m/s², a fifth of the fore-aft motion itself; docs/model.md#horizontal-travel).
+    let travel = following.as_ref().and_then(|(up, _)| {
+        let horizontal = vertical::horizontal_acceleration(acc, up);
+        let mean_stride_of = |axis: usize| {
+            let x: Vec<f64> = horizontal.iter().map(|h| h[axis]).collect();
+            profile::mean_and_spread(&profile::strides(&x, &starts)).0
+        };
+        profile::horizontal_travel(&mean_stride_of(0), &mean_stride_of(1), stride_s)
+    });
     let harmonic_ratio =
         av_strides.iter().map(|s| profile::harmonic_ratio(s)).sum::<f64>() / count as f64;
     let mut warnings = Vec::new();
@@ -168,8 +241,11 @@ pub fn analyse(rec: &Recording) -> Result<ImuProfile, ImuError> {
         stride_regularity: reg.stride,
         harmonic_ratio,
         vertical_range_mm: 1000.0 * profile::range(&profile::displacement(&mean_av, stride_s)),
+        fore_aft_range_mm: travel.map(|(fore, _)| 1000.0 * fore),
+        side_to_side_range_mm: travel.map(|(_, side)| 1000.0 * side),
         unit,
         gravity_source,
+        horizontal_source: following.as_ref().map(|(_, source)| *source),
         sensor_gain: gravity.gain,
         tilt_change_deg: gravity.tilt_change_deg,
         warnings,

@@ -129,6 +129,47 @@ pub fn displacement(stride: &[f64], stride_s: f64) -> Vec<f64> {
     out
 }
 
+/// The side-to-side travel's once-per-stride harmonic must be this many times larger (in
+/// amplitude) along one horizontal direction than across it for the two directions to be
+/// told apart.
+pub const MIN_SWAY_CONTRAST: f64 = 2.0;
+/// … and at least this large, m: below it the phone saw no side-to-side sway to go by.
+pub const MIN_SWAY_M: f64 = 0.002;
+
+/// The fore-aft and side-to-side travel of the load over a stride, m (peak to trough),
+/// from the mean stride of the horizontal acceleration's two components (m/s², in any fixed
+/// frame of the horizontal plane) lasting `stride_s`.
+///
+/// A phone's axes say nothing of which way the horse faces, so the directions are told by
+/// their rhythm: at the walk the back sways side to side once per stride and surges fore
+/// and aft twice (once per step). The side-to-side direction is the one along which the
+/// once-per-stride harmonic of the travel is largest; fore-aft is across it. `None` when
+/// that harmonic is too small ([`MIN_SWAY_M`]) or not [`MIN_SWAY_CONTRAST`] times larger
+/// one way than across: then no direction can be called side to side.
+pub fn horizontal_travel(first: &[f64], second: &[f64], stride_s: f64) -> Option<(f64, f64)> {
+    let d1 = displacement(first, stride_s);
+    let d2 = displacement(second, stride_s);
+    let n = d1.len();
+    let turn = Turn::new(n);
+    let (r1, i1) = turn.coefficient(&d1, 1);
+    let (r2, i2) = turn.coefficient(&d2, 1);
+    // |v·c|² along a unit v is vᵀMv with M = Re(c cᴴ): its larger eigenvector is the
+    // side-to-side direction, the eigenvalues the squared amplitudes along and across.
+    let (a, b, c) = (r1 * r1 + i1 * i1, r1 * r2 + i1 * i2, r2 * r2 + i2 * i2);
+    let half_trace = (a + c) / 2.0;
+    let root = (((a - c) / 2.0).powi(2) + b * b).sqrt();
+    let (along, across) = (half_trace + root, (half_trace - root).max(0.0));
+    let amplitude = 2.0 * along.sqrt() / n as f64;
+    if amplitude < MIN_SWAY_M || along < MIN_SWAY_CONTRAST.powi(2) * across {
+        return None;
+    }
+    let angle = 0.5 * (2.0 * b).atan2(a - c);
+    let (cos, sin) = (angle.cos(), angle.sin());
+    let side: Vec<f64> = d1.iter().zip(&d2).map(|(x, y)| cos * x + sin * y).collect();
+    let fore: Vec<f64> = d1.iter().zip(&d2).map(|(x, y)| -sin * x + cos * y).collect();
+    Some((range(&fore), range(&side)))
+}
+
 /// The peak-to-trough range of a series.
 pub fn range(x: &[f64]) -> f64 {
     let max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -51,6 +51,7 @@ pub fn to_m_s2(acc: &[Vec3]) -> Result<(Vec<Vec3>, AccelerationUnit), ImuError> 
 
 /// The up direction at each sample (unit vectors) and the sensor's gain, from readings in
 /// m/s² that include gravity.
+#[derive(Debug, Clone)]
 pub struct Gravity {
     pub up: Vec<Vec3>,
     /// Mean magnitude of the low-passed reading over standard gravity (1 for a perfect
@@ -68,16 +69,21 @@ pub fn gravity_low_pass(acc: &[Vec3], fs_hz: f64) -> Result<Gravity, ImuError> {
     };
     let (x, y, z) = (axis(0)?, axis(1)?, axis(2)?);
     let low: Vec<Vec3> = (0..acc.len()).map(|i| Vec3::new(x[i], y[i], z[i])).collect();
-    from_gravity_channel(&low)
+    from_gravity_channel(&low, acc)
 }
 
-/// [`Gravity`] from a gravity channel (an app's own estimate, m/s²).
-pub fn from_gravity_channel(gravity: &[Vec3]) -> Result<Gravity, ImuError> {
-    let magnitude = mean(&gravity.iter().map(|g| g.norm()).collect::<Vec<_>>());
-    if !(magnitude.is_finite() && magnitude > 0.0) {
+/// [`Gravity`] from a gravity channel (an app's own estimate, m/s², or the low-passed
+/// readings) and the readings `acc` it belongs to. The gain is the readings' own: their
+/// mean along the up direction over standard gravity (the vertical acceleration averages
+/// zero over whole strides), so an app's channel, which has gravity's exact magnitude
+/// whatever the sensor's gain, does not hide that gain.
+pub fn from_gravity_channel(gravity: &[Vec3], acc: &[Vec3]) -> Result<Gravity, ImuError> {
+    let up: Vec<Vec3> = gravity.iter().map(|g| g / g.norm().max(f64::MIN_POSITIVE)).collect();
+    let along: Vec<f64> = acc.iter().zip(&up).map(|(a, u)| a.dot(u)).collect();
+    let magnitude = mean(&along);
+    if !(magnitude.is_finite() && magnitude > 0.0) || gravity.iter().any(|g| !(g.norm() > 0.0)) {
         return Err(ImuError::Magnitude { mean: magnitude });
     }
-    let up: Vec<Vec3> = gravity.iter().map(|g| g / g.norm().max(f64::MIN_POSITIVE)).collect();
     Ok(Gravity {
         tilt_change_deg: tilt_change_deg(&up),
         up,
