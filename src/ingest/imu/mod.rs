@@ -127,7 +127,18 @@ fn cells(line: &str, delimiter: char) -> Vec<String> {
 
 /// The cells of a line, trimmed of spaces and quotes, without copying them.
 fn split(line: &str, delimiter: char) -> impl Iterator<Item = &str> {
-    line.split(delimiter).map(|c| c.trim().trim_matches('"').trim())
+    line.split(delimiter).map(trim_cell)
+}
+
+/// A cell without the spaces and quotes around it. Most cells have none, and are returned
+/// after looking at their two ends.
+fn trim_cell(cell: &str) -> &str {
+    let b = cell.as_bytes();
+    let plain = |c: u8| c != b'"' && !c.is_ascii_whitespace();
+    match (b.first(), b.last()) {
+        (Some(&f), Some(&l)) if plain(f) && plain(l) => cell,
+        _ => cell.trim().trim_matches('"').trim(),
+    }
 }
 
 /// The header line (index), its delimiter, the format, the columns' positions (time, then
@@ -208,22 +219,37 @@ fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInpu
     let mut t = Vec::new();
     let mut acc = Vec::new();
     let mut gyro = header.gyro.map(|_| Vec::new());
-    // Columns wanted, in order: time, the three axes, then the gyroscope's three.
+    // Columns wanted, in order: time, the three axes, then the gyroscope's three; and for
+    // each column of the file up to the last wanted, which slot (if any) it fills.
     let mut positions: Vec<usize> = header.positions.to_vec();
     positions.extend(header.gyro.iter().flatten());
     let max_position = positions.iter().copied().max().unwrap_or(0);
+    let mut slot_of = vec![usize::MAX; max_position + 1];
+    for (k, &p) in positions.iter().enumerate() {
+        slot_of[p] = k;
+    }
+    let delimiter = header.delimiter as u8;
     for (i, line) in lines.iter().enumerate().skip(header.index + 1) {
         if line.trim().is_empty() {
             continue;
         }
         let line_no = (i + 1) as u64;
-        // The wanted cells, found in one pass over the line (no copy of any cell).
+        // The wanted cells, found in one pass over the line's bytes (the delimiters are
+        // ASCII, so every cut is at a character boundary; no cell is copied).
         let mut wanted = [""; 7];
-        for (j, cell) in split(line, header.delimiter).enumerate().take(max_position + 1) {
-            for (k, &p) in positions.iter().enumerate() {
-                if p == j {
-                    wanted[k] = cell;
-                }
+        let bytes = line.as_bytes();
+        let (mut column, mut from) = (0, 0);
+        for at in 0..=bytes.len() {
+            if at < bytes.len() && bytes[at] != delimiter {
+                continue;
+            }
+            if let Some(&k) = slot_of.get(column).filter(|&&k| k != usize::MAX) {
+                wanted[k] = trim_cell(&line[from..at]);
+            }
+            column += 1;
+            from = at + 1;
+            if column > max_position {
+                break;
             }
         }
         let mut v = [0.0; 7];

@@ -30,20 +30,35 @@ pub struct Regularity {
 /// The unbiased autocorrelation of `x` (less its mean), normalised by the variance, at lags
 /// `0..=max_lag`: `A(m) = (1/(N−m)) Σ x_i x_{i+m} / ((1/N) Σ x_i²)`.
 pub fn autocorrelation(x: &[f64], max_lag: usize) -> Vec<f64> {
-    let n = x.len();
-    let m = x.iter().sum::<f64>() / n.max(1) as f64;
-    let c: Vec<f64> = x.iter().map(|v| v - m).collect();
-    let var = c.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64;
-    (0..=max_lag.min(n.saturating_sub(1)))
-        .map(|lag| {
-            let s = dot(&c[..n - lag], &c[lag..]);
-            if var > 0.0 {
-                s / (n - lag) as f64 / var
-            } else {
-                0.0
-            }
-        })
-        .collect()
+    let centred = Centred::of(x);
+    let mut a = vec![f64::NAN; max_lag.min(x.len().saturating_sub(1)) + 1];
+    centred.fill(&mut a, 0, max_lag);
+    a
+}
+
+/// A series less its mean, with its variance: what the autocorrelation is taken of.
+struct Centred {
+    c: Vec<f64>,
+    var: f64,
+}
+
+impl Centred {
+    fn of(x: &[f64]) -> Centred {
+        let n = x.len().max(1) as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let c: Vec<f64> = x.iter().map(|v| v - m).collect();
+        let var = c.iter().map(|v| v * v).sum::<f64>() / n;
+        Centred { c, var }
+    }
+
+    /// `a[lag]` for the lags `lo..=hi` that `a` and the series hold.
+    fn fill(&self, a: &mut [f64], lo: usize, hi: usize) {
+        let n = self.c.len();
+        for lag in lo..=hi.min(a.len().saturating_sub(1)).min(n.saturating_sub(1)) {
+            let s = dot(&self.c[..n - lag], &self.c[lag..]);
+            a[lag] = if self.var > 0.0 { s / (n - lag) as f64 / self.var } else { 0.0 };
+        }
+    }
 }
 
 /// Of the local maxima of `a` with lag in `[lo, hi]`, the first whose value is at least
@@ -76,9 +91,18 @@ const DOMINANT_SHARE: f64 = 0.7;
 pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
     let step_lo = fs_hz / (2.0 * WALK_STRIDE_HZ.1 * 1.05);
     let step_hi = fs_hz / (2.0 * WALK_STRIDE_HZ.0 * 0.95);
-    let a = autocorrelation(av, (2.4 * step_hi).ceil() as usize + 2);
+    // Only the lags the two searches look at (and one either side, for the peaks'
+    // neighbours): under half of all lags up to the stride window's end. The others stay NaN,
+    // which no search takes for a peak.
+    let centred = Centred::of(av);
+    let window = |lo: f64, hi: f64| ((lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
+    let mut a = vec![f64::NAN; (2.4 * step_hi).ceil() as usize + 3];
+    let (lo, hi) = window(step_lo, step_hi);
+    centred.fill(&mut a, lo, hi);
     let (step_lag, step) =
         peak_in(&a, step_lo, step_hi, DOMINANT_SHARE).ok_or(ImuError::NoRhythm)?;
+    let (lo, hi) = window(1.6 * step_lag, 2.4 * step_lag);
+    centred.fill(&mut a, lo, hi);
     let (stride_lag, stride) =
         peak_in(&a, 1.6 * step_lag, 2.4 * step_lag, 1.0).ok_or(ImuError::NoRhythm)?;
     Ok(Regularity {
@@ -89,9 +113,11 @@ pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
     })
 }
 
-/// The value of `x` at fractional index `at` by linear interpolation.
+/// The value of `x` at fractional index `at` (not negative) by linear interpolation.
 fn sample(x: &[f64], at: f64) -> f64 {
-    let i = (at.floor() as usize).min(x.len() - 2);
+    // `as` truncates, which is the floor for an index that is not negative, in one
+    // instruction (`floor` is a call into libm on the baseline x86-64 target).
+    let i = (at.max(0.0) as usize).min(x.len() - 2);
     let f = at - i as f64;
     x[i] * (1.0 - f) + x[i + 1] * f
 }
@@ -122,8 +148,11 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    dot(a, b)
+/// `Σ_k template_k · x(start + (end − start)·k/points)`: a span of `x` resampled to the
+/// template's points and multiplied by it, without making the resampled span.
+fn span_dot(x: &[f64], start: f64, end: f64, template: &[f64]) -> f64 {
+    let step = (end - start) / template.len() as f64;
+    template.iter().enumerate().map(|(k, t)| t * sample(x, start + step * k as f64)).sum()
 }
 
 /// Points a stride is compared at while segmenting.
@@ -155,7 +184,7 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
             // best (the match changes smoothly with the end of the stride).
             let score = |d: i64| {
                 let end = from + period + d as f64;
-                (d, correlation(&resample_span(av, from, end, MATCH_POINTS), &template))
+                (d, span_dot(av, from, end, &template))
             };
             let step = (reach / 6).max(1);
             let coarse = (-reach..=reach)

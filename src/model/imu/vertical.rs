@@ -95,9 +95,9 @@ pub fn from_gravity_channel(gravity: &[Vec3], acc: &[Vec3]) -> Result<Gravity, I
 fn tilt_change_deg(up: &[Vec3]) -> f64 {
     let sum: Vec3 = up.iter().sum();
     let mean_up = sum / sum.norm().max(f64::MIN_POSITIVE);
-    up.iter()
-        .map(|u| u.dot(&mean_up).clamp(-1.0, 1.0).acos().to_degrees())
-        .fold(0.0, f64::max)
+    // The largest angle is the smallest cosine: one `acos` instead of one per reading.
+    let smallest = up.iter().map(|u| u.dot(&mean_up)).fold(1.0, f64::min);
+    smallest.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
 impl Gravity {
