@@ -161,7 +161,7 @@ pub async fn create_horse(
     get, path = "/api/v1/horses", tag = "horses",
     params(
         ("breed" = Option<String>, Query, description = "Only this breed (normalised like the stored key: `Quarter Horse` = `quarter_horse`)"),
-        ("q" = Option<String>, Query, description = "Only horses whose name or notes contain this text (case-insensitive)"),
+        ("q" = Option<String>, Query, pattern = r"^[^\u0000]*$", description = "Only horses whose name or notes contain this text (case-insensitive); a NUL character is refused (no text here can hold one)"),
         ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
         ("after" = Option<String>, Query, pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$", description = "The `next` of the previous page (an id); empty is none"),
     ),

@@ -199,6 +199,16 @@ impl From<InvalidInput> for ApiError {
     }
 }
 
+/// PostgreSQL's refusal of a NUL character in text (`character_not_in_repertoire`, or in
+/// JSON `untranslatable_character`).
+fn is_nul_refused(e: &sqlx::Error) -> bool {
+    let sqlx::Error::Database(db) = e else {
+        return false;
+    };
+    db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some()
+        && matches!(db.code().as_deref(), Some("22021") | Some("22P05"))
+}
+
 /// Seconds a client is told to wait when the database's storage refuses writes.
 pub const STORAGE_RETRY_AFTER_S: u64 = 60;
 
@@ -245,6 +255,17 @@ impl From<sqlx::Error> for ApiError {
     fn from(e: sqlx::Error) -> Self {
         if let Some(unavailable) = storage_unavailable(&e) {
             return unavailable;
+        }
+        if is_nul_refused(&e) {
+            // The inputs refuse a NUL character where they read text; a text that reaches
+            // PostgreSQL with one anyway (a web form's field) is still the client's.
+            return ApiError {
+                cause: Some(e.to_string()),
+                ..ApiError::invalid(
+                    "a text holds a NUL character (\\u0000 or %00), which cannot be stored: remove it",
+                    Vec::new(),
+                )
+            };
         }
         if crate::db::is_transient(&e) {
             ApiError {

@@ -79,7 +79,48 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let value = serde_path_to_error::deserialize::<_, UniqueKeys>(&mut *de).map_err(json_error)?;
     de.end()
         .map_err(|e| ApiError::bad_request(format!("the request body is not valid JSON: {e}")))?;
+    if let Some(field) = nul_in(&value.0, "") {
+        return Err(nul_error(&field));
+    }
     serde_path_to_error::deserialize::<_, T>(Strict(&value.0)).map_err(json_error)
+}
+
+/// The path of the first string (or key) in `v` that holds a NUL character, if any. No
+/// text of the service may hold one: PostgreSQL's text cannot, so neither backend takes it.
+fn nul_in(v: &serde_json::Value, path: &str) -> Option<String> {
+    let here = |p: &str| if p.is_empty() { "body".to_string() } else { p.to_string() };
+    match v {
+        serde_json::Value::String(s) if s.contains('\0') => Some(here(path)),
+        serde_json::Value::Array(items) => {
+            items.iter().enumerate().find_map(|(i, x)| nul_in(x, &format!("{path}[{i}]")))
+        }
+        serde_json::Value::Object(m) => m.iter().find_map(|(k, x)| {
+            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+            if k.contains('\0') {
+                Some(here(path))
+            } else {
+                nul_in(x, &p)
+            }
+        }),
+        _ => None,
+    }
+}
+
+/// A 422 for a NUL character in `field`.
+pub fn nul_error(field: &str) -> ApiError {
+    let message = "holds a NUL character (\\u0000 or %00), which no text here can hold: remove it".to_string();
+    ApiError::invalid(
+        format!("field `{field}`: {message}"),
+        vec![Problem { field: Some(field.to_string()), column: None, line: None, message }],
+    )
+}
+
+/// Refuse a NUL character in any name or value of `fields` (a query string, a form).
+pub fn refuse_nul(fields: &BTreeMap<String, String>) -> Result<(), ApiError> {
+    match fields.iter().find(|(k, v)| k.contains('\0') || v.contains('\0')) {
+        Some((k, _)) => Err(nul_error(&k.replace('\0', "\\u0000"))),
+        None => Ok(()),
+    }
 }
 
 /// A JSON error as a 400 (syntax) or a 422 naming the field (data).
@@ -129,14 +170,16 @@ impl<S: Send + Sync> FromRequestParts<S> for QueryMap {
 
     async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, ApiError> {
         let q = parts.uri.query().unwrap_or("");
-        axum::extract::Query::<Vec<(String, String)>>::try_from_uri(&parts.uri)
+        let map = axum::extract::Query::<Vec<(String, String)>>::try_from_uri(&parts.uri)
             .map(|axum::extract::Query(pairs)| QueryMap(pairs.into_iter().collect()))
             .map_err(|e| {
                 ApiError::bad_request(format!(
                     "the query string `{q}` is not valid: {}",
                     e.body_text()
                 ))
-            })
+            })?;
+        refuse_nul(&map.0)?;
+        Ok(map)
     }
 }
 

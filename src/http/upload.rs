@@ -140,6 +140,7 @@ pub async fn read_upload<S: Send + Sync>(state: &S, query: QueryMap, req: Reques
     // A zip sent as `application/octet-stream` (what clients send for any binary file) is
     // told by its first bytes, not taken for a C3D file.
     let format = if format == Format::C3d && crate::ingest::imu::archive::is_zip(&bytes) { Format::Imu } else { format };
+    super::extract::refuse_nul(&fields)?;
     let imu = take_kind(&mut fields, format == Format::Imu)?;
     let (options, file_name) = take_options(&mut fields)?;
     if imu && options != TrialOptions::default() {

@@ -322,3 +322,28 @@ async fn a_body_over_the_limit_is_a_413_problem_with_or_without_a_length() {
     .problem(413);
     assert_eq!(app.fingerprint().await, before);
 }
+
+/// A NUL character in any text is refused with a 422 naming where it is, on both backends
+/// (PostgreSQL's text cannot hold one; schemathesis found the 500 it was): in a JSON body,
+/// a query string, and an upload's metadata. Nothing is stored.
+#[tokio::test]
+async fn a_nul_character_in_text_is_refused_naming_the_field() {
+    let app = TestApp::new().await;
+    let before = app.fingerprint().await;
+    let a = app
+        .post_json("/api/v1/horses", &serde_json::json!({"name": "Sta\u{0}r", "breed": "Haflinger", "mass_kg": 450.0}))
+        .await;
+    let p = a.problem(422);
+    assert_eq!(p["errors"][0]["field"], "name", "{p}");
+    let a = app
+        .post_json("/api/v1/horses", &serde_json::json!({"name": "Star", "breed": "Haflinger", "mass_kg": 450.0, "notes": "a\u{0}"}))
+        .await;
+    assert_eq!(a.problem(422)["errors"][0]["field"], "notes");
+    let a = app.get("/api/v1/horses?q=St%00ar").await;
+    assert_eq!(a.problem(422)["errors"][0]["field"], "q");
+    assert_eq!(app.fingerprint().await, before, "a refused text stored something");
+    let horse = app.horse("Star", "Haflinger", 450.0).await;
+    let csv = super::api_helpers::synth_csv(1, "Haflinger", 450.0);
+    let a = app.upload_trial(&horse, "?notes=left%00rein", "text/csv", csv.into_bytes()).await;
+    assert_eq!(a.problem(422)["errors"][0]["field"], "notes");
+}

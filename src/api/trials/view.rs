@@ -22,7 +22,15 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
     let t = db::trials::find(&app.db, id)
         .await?
         .ok_or_else(|| no_trial(id))?;
-    let stored_result = db::results::find_summary(&app.db, id).await?;
+    let format = Format::parse(&t.format).ok_or_else(|| {
+        ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
+    })?;
+    // A phone recording has no lab result to look for.
+    let stored_result = if format == Format::Imu {
+        None
+    } else {
+        db::results::find_summary(&app.db, id).await?
+    };
     let (mut stride, mut results, mut fit, mut model_version) = (None, None, None, None);
     if let Some(s) = stored_result {
         let mut m = s.summary;
@@ -62,9 +70,6 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
         plot: format!("{}/plot.svg", trial_location(&t.id)),
         job: t.job_id.as_ref().map(|j| crate::api::jobs::job_location(j)),
     };
-    let format = Format::parse(&t.format).ok_or_else(|| {
-        ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
-    })?;
     let (metadata, phone) = if format == Format::Imu {
         let field = db::imu_results::find(&app.db, id).await?;
         if let Some(f) = &field {
