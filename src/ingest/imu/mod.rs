@@ -207,69 +207,146 @@ struct Rows {
     gyro: Option<Vec<Vec3>>,
 }
 
+/// Exports this long or longer are read in parts on several cores.
+const PARALLEL_ROWS: usize = 20_000;
+
+/// How a data line of an export is read: the delimiter, which column fills which slot
+/// (time, the three axes, then the gyroscope's three), and the units.
+struct RowSpec {
+    delimiter: u8,
+    decimal_comma: bool,
+    slot_of: Vec<usize>,
+    slots: usize,
+    names: [&'static str; 4],
+    gyro_names: [&'static str; 3],
+    time_scale: f64,
+    gyro_scale: f64,
+    gyro: bool,
+}
+
+/// The readings of some lines.
+struct Part {
+    t: Vec<f64>,
+    acc: Vec<Vec3>,
+    gyro: Option<Vec<Vec3>>,
+}
+
+impl RowSpec {
+    fn of(header: &Header) -> RowSpec {
+        let (names, time_scale) = header.format.columns();
+        let (gyro_names, gyro_scale) = header.format.gyro_columns().unwrap_or((["", "", ""], 1.0));
+        let mut positions: Vec<usize> = header.positions.to_vec();
+        positions.extend(header.gyro.iter().flatten());
+        let max_position = positions.iter().copied().max().unwrap_or(0);
+        let mut slot_of = vec![usize::MAX; max_position + 1];
+        for (k, &p) in positions.iter().enumerate() {
+            slot_of[p] = k;
+        }
+        RowSpec {
+            delimiter: header.delimiter as u8,
+            decimal_comma: header.delimiter == ';',
+            slot_of,
+            slots: positions.len(),
+            names,
+            gyro_names,
+            time_scale,
+            gyro_scale,
+            gyro: header.gyro.is_some(),
+        }
+    }
+
+    /// The readings of `lines`, the first of which is line `first + 1` of the file.
+    fn read(&self, lines: &[&str], first: usize) -> Result<Part, InvalidInput> {
+        let mut part = Part {
+            t: Vec::with_capacity(lines.len()),
+            acc: Vec::with_capacity(lines.len()),
+            gyro: self.gyro.then(|| Vec::with_capacity(lines.len())),
+        };
+        let max_position = self.slot_of.len() - 1;
+        for (i, line) in lines.iter().enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let line_no = (first + i + 1) as u64;
+            // The wanted cells, found in one pass over the line's bytes (the delimiters are
+            // ASCII, so every cut is at a character boundary; no cell is copied).
+            let mut wanted = [""; 7];
+            let bytes = line.as_bytes();
+            let (mut column, mut from) = (0, 0);
+            for at in 0..=bytes.len() {
+                if at < bytes.len() && bytes[at] != self.delimiter {
+                    continue;
+                }
+                if let Some(&k) = self.slot_of.get(column).filter(|&&k| k != usize::MAX) {
+                    wanted[k] = trim_cell(&line[from..at]);
+                }
+                column += 1;
+                from = at + 1;
+                if column > max_position {
+                    break;
+                }
+            }
+            let mut v = [0.0; 7];
+            for (k, cell) in wanted.iter().enumerate().take(self.slots) {
+                let cell = *cell;
+                let name = if k < 4 { self.names[k] } else { self.gyro_names[k - 4] };
+                v[k] = number(cell, self.decimal_comma).ok_or_else(|| {
+                    problem(Some(line_no), Some(name), format!("`{cell}` is not a number"))
+                })?;
+            }
+            part.t.push(v[0] * self.time_scale);
+            part.acc.push(Vec3::new(v[1], v[2], v[3]));
+            if let Some(g) = part.gyro.as_mut() {
+                g.push(Vec3::new(v[4], v[5], v[6]) * self.gyro_scale);
+            }
+        }
+        Ok(part)
+    }
+}
+
 /// Read the rows of a CSV export; `named` forces a format instead of the header's.
 fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInput> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| problem(None, None, format!("the file is not UTF-8 text ({e}): upload the app's CSV or zip export")))?;
     let lines: Vec<&str> = text.lines().collect();
     let header = find_header(&lines, named)?;
-    let (names, time_scale) = header.format.columns();
-    let (gyro_names, gyro_scale) = header.format.gyro_columns().unwrap_or((["", "", ""], 1.0));
-    let decimal_comma = header.delimiter == ';';
-    let mut t = Vec::new();
-    let mut acc = Vec::new();
-    let mut gyro = header.gyro.map(|_| Vec::new());
-    // Columns wanted, in order: time, the three axes, then the gyroscope's three; and for
-    // each column of the file up to the last wanted, which slot (if any) it fills.
-    let mut positions: Vec<usize> = header.positions.to_vec();
-    positions.extend(header.gyro.iter().flatten());
-    let max_position = positions.iter().copied().max().unwrap_or(0);
-    let mut slot_of = vec![usize::MAX; max_position + 1];
-    for (k, &p) in positions.iter().enumerate() {
-        slot_of[p] = k;
-    }
-    let delimiter = header.delimiter as u8;
-    for (i, line) in lines.iter().enumerate().skip(header.index + 1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let line_no = (i + 1) as u64;
-        // The wanted cells, found in one pass over the line's bytes (the delimiters are
-        // ASCII, so every cut is at a character boundary; no cell is copied).
-        let mut wanted = [""; 7];
-        let bytes = line.as_bytes();
-        let (mut column, mut from) = (0, 0);
-        for at in 0..=bytes.len() {
-            if at < bytes.len() && bytes[at] != delimiter {
-                continue;
-            }
-            if let Some(&k) = slot_of.get(column).filter(|&&k| k != usize::MAX) {
-                wanted[k] = trim_cell(&line[from..at]);
-            }
-            column += 1;
-            from = at + 1;
-            if column > max_position {
-                break;
-            }
-        }
-        let mut v = [0.0; 7];
-        for (k, cell) in wanted.iter().enumerate().take(positions.len()) {
-            let cell = *cell;
-            let name = if k < 4 { names[k] } else { gyro_names[k - 4] };
-            v[k] = number(cell, decimal_comma).ok_or_else(|| {
-                problem(Some(line_no), Some(name), format!("`{cell}` is not a number"))
-            })?;
-        }
-        t.push(v[0] * time_scale);
-        acc.push(Vec3::new(v[1], v[2], v[3]));
-        if let Some(g) = gyro.as_mut() {
-            g.push(Vec3::new(v[4], v[5], v[6]) * gyro_scale);
+    let spec = RowSpec::of(&header);
+    // A long export is read in parts on the machine's cores (at most four), each part's
+    // lines numbered as in the file; the first problem in file order is the one answered.
+    let data = &lines[header.index + 1..];
+    let parts = if data.len() < PARALLEL_ROWS {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
+    };
+    let size = data.len().div_ceil(parts).max(1);
+    let read: Vec<Result<Part, InvalidInput>> = if parts == 1 {
+        vec![spec.read(data, header.index + 1)]
+    } else {
+        std::thread::scope(|scope| {
+            let spec = &spec;
+            let handles: Vec<_> = data
+                .chunks(size)
+                .enumerate()
+                .map(|(c, chunk)| scope.spawn(move || spec.read(chunk, header.index + 1 + c * size)))
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("a reader's part does not panic")).collect()
+        })
+    };
+    let (mut t, mut acc) = (Vec::with_capacity(data.len()), Vec::with_capacity(data.len()));
+    let mut gyro = header.gyro.map(|_| Vec::with_capacity(data.len()));
+    for part in read {
+        let part = part?;
+        t.extend(part.t);
+        acc.extend(part.acc);
+        if let (Some(g), Some(p)) = (gyro.as_mut(), part.gyro) {
+            g.extend(p);
         }
     }
     if header.format == ImuFormat::XsensDot {
         unwrap_counter(&mut t, 4294.967296);
     }
-    Ok(Rows { format: header.format, header_index: header.index, names, t, acc, gyro })
+    Ok(Rows { format: header.format, header_index: header.index, names: spec.names, t, acc, gyro })
 }
 
 /// Read an export: a CSV, or a zip of phyphox or Sensor Logger ([`archive`]); `named`
@@ -459,6 +536,35 @@ mod tests {
         let clipped = format!("{head}{}", rows(1000, 100.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2].min(10.5))));
         let e = parse(clipped.as_bytes(), None).unwrap_err();
         assert!(e.to_string().contains("clipped") && e.problems[0].column.as_deref() == Some("acc_z_m_s2"), "{e}");
+    }
+
+    #[test]
+    fn a_long_export_read_in_parts_is_the_file_in_order_and_its_problems_name_their_lines() {
+        let n = 3 * PARALLEL_ROWS / 2;
+        let head = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
+        let mut text = head.to_string();
+        for i in 0..n {
+            let t = i as f64 / 100.0;
+            text.push_str(&format!("{t},{i},{},9.8,{},0,0\n", 2 * i, 0.5 * i as f64));
+        }
+        let rows = read_rows(text.as_bytes(), None).expect("a long export");
+        assert_eq!(rows.t.len(), n);
+        let gyro = rows.gyro.expect("the gyroscope columns");
+        for i in [0, 1, n / 2 - 1, n / 2, n / 2 + 1, n - 1] {
+            assert_eq!(rows.acc[i].x, i as f64, "row {i}");
+            assert_eq!(rows.acc[i].y, (2 * i) as f64, "row {i}");
+            assert_eq!(gyro[i].x, 0.5 * i as f64, "row {i}");
+            assert!((rows.t[i] - i as f64 / 100.0).abs() < 1e-12, "row {i}");
+        }
+        // Two bad cells, one in each half: the first in the file is the one named.
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        lines[n - 10] = "1,2,three,9.8,0,0,0".to_string();
+        lines[n / 3] = "1,two,3,9.8,0,0,0".to_string();
+        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None).err().expect("refused");
+        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(n as u64 / 3 + 1), Some("acc_x_m_s2")), "{e}");
+        lines[n / 3] = "1,2,3,9.8,0,0,0".to_string();
+        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None).err().expect("refused");
+        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some((n - 10) as u64 + 1), Some("acc_y_m_s2")), "{e}");
     }
 
     #[test]
