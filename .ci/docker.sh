@@ -271,8 +271,15 @@ done
 AUTH=(-H "Authorization: Bearer $ADMIN")
 API="$ROOT/api/v1"
 [ "$(curl -sS -o /dev/null -w '%{http_code}' "$API/horses")" = 401 ] || fail "GET /horses without a token was not refused"
-DEMO=$(curl -fsS "${AUTH[@]}" "$API/horses" | json 'sum(1 for h in d["items"] if h["demo"])') || fail "GET /horses failed"
-[ "$DEMO" -ge 1 ] || fail "the demo set was not loaded ($DEMO demo horses)"
+# The demo set loads in the background after the server is ready (a first start answers at
+# once), so its horses may not be there at the first look: wait up to 60 s for them.
+DEMO=0
+for _ in $(seq 1 120); do
+  DEMO=$(curl -fsS "${AUTH[@]}" "$API/horses" | json 'sum(1 for h in d["items"] if h["demo"])') || fail "GET /horses failed"
+  [ "$DEMO" -ge 1 ] && break
+  sleep 0.5
+done
+[ "$DEMO" -ge 1 ] || fail "the demo set was not loaded within 60 s ($DEMO demo horses)"
 echo "ok: the demo set is loaded ($DEMO demo horses), authentication on"
 
 HORSE=$(curl -fsS "${AUTH[@]}" -X POST "$API/horses" -H 'content-type: application/json' \
