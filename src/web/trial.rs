@@ -250,10 +250,7 @@ async fn phone_trial(
             details.insert(3, item("Phone", words));
         }
         if !r.export.notes.is_empty() {
-            let words = r.export.notes.join("; ");
-            let mut chars = words.chars();
-            let words = chars.next().map(|c| c.to_uppercase().collect::<String>() + chars.as_str()).unwrap_or_default();
-            details.push(item("How the readings were read", words));
+            details.push(item("How the readings were read", view::sentence(&r.export.notes.join("; "))));
         }
         metrics = vec![
             item("Load the force is given for", "12 kg (scaled to a rider on the match pages)"),

@@ -223,17 +223,7 @@ fn at_times(t: &[f64], v: &[Vec3], at: &[f64]) -> Result<Vec<Vec3>, String> {
             t[0], t[t.len() - 1]
         ));
     }
-    let mut j = 0;
-    Ok(at
-        .iter()
-        .map(|&x| {
-            while j + 2 < t.len() && t[j + 1] < x {
-                j += 1;
-            }
-            let f = ((x - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
-            v[j] * (1.0 - f) + v[j + 1] * f
-        })
-        .collect())
+    Ok(super::interpolate(t, v, at.iter().copied()))
 }
 
 #[cfg(test)]

@@ -454,17 +454,21 @@ fn flat_tops(values: &[f64], extreme: f64) -> usize {
 /// Readings at times `t` linearly interpolated onto a steady grid at `fs_hz` from `t[0]`.
 fn resample(t: &[f64], acc: &[Vec3], fs_hz: f64) -> Vec<Vec3> {
     let n = ((t[t.len() - 1] - t[0]) * fs_hz).floor() as usize + 1;
+    interpolate(t, acc, (0..n).map(|k| t[0] + k as f64 / fs_hz))
+}
+
+/// Readings `v` at increasing times `t` (two or more) linearly interpolated at the
+/// increasing times `at`, held at the ends.
+fn interpolate(t: &[f64], v: &[Vec3], at: impl Iterator<Item = f64>) -> Vec<Vec3> {
     let mut j = 0;
-    (0..n)
-        .map(|k| {
-            let at = t[0] + k as f64 / fs_hz;
-            while j + 2 < t.len() && t[j + 1] < at {
-                j += 1;
-            }
-            let f = ((at - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
-            acc[j] * (1.0 - f) + acc[j + 1] * f
-        })
-        .collect()
+    at.map(|x| {
+        while j + 2 < t.len() && t[j + 1] < x {
+            j += 1;
+        }
+        let f = ((x - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
+        v[j] * (1.0 - f) + v[j + 1] * f
+    })
+    .collect()
 }
 
 #[cfg(test)]

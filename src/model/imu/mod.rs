@@ -84,9 +84,6 @@ pub struct UpChoice {
 /// The measured choice.
 pub const UP_CHOICE: UpChoice = UpChoice { vertical_from_gyroscope: false, beta_rad_s: ahrs::BETA_RAD_S };
 
-/// The assumption behind the fore-aft and side-to-side travel, in words.
-pub const HORIZONTAL_ASSUMPTION: &str = "fore-aft and side-to-side are told apart by their rhythm (the back sways side to side once per stride and surges fore and aft with each step), so the horse should walk straight: a turn adds sideways motion";
-
 /// A recording: readings with gravity at a steady rate (readers resample onto one).
 #[derive(Debug, Clone)]
 pub struct Recording {
@@ -119,7 +116,8 @@ pub struct ImuProfile {
     pub vertical_range_mm: f64,
     /// Fore-aft travel over a stride, mm, when the up direction followed the phone within the
     /// stride (a gyroscope or the app's gravity channel) and the side-to-side direction could
-    /// be told ([`profile::horizontal_travel`]; the assumption is [`HORIZONTAL_ASSUMPTION`]).
+    /// be told ([`profile::horizontal_travel`]; it assumes the horse walked straight:
+    /// docs/model.md#horizontal-travel).
     #[serde(default)]
     pub fore_aft_range_mm: Option<f64>,
     /// Side-to-side travel over a stride, mm, likewise.
@@ -174,12 +172,11 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
         (vertical::Gravity { tilt_change_deg: low.tilt_change_deg, ..g.slice(keep.clone()) }, source)
     });
     let acc = &acc[keep];
-    let vertical_up = match &following {
-        Some((g, GravitySource::Channel)) => Some((g, GravitySource::Channel)),
-        Some((g, GravitySource::Gyroscope)) if choice.vertical_from_gyroscope => Some((g, GravitySource::Gyroscope)),
-        _ => None,
-    };
-    let (gravity, gravity_source) = vertical_up.unwrap_or((&low, GravitySource::LowPass));
+    // The vertical takes a gravity channel, the gyroscope's filter only if chosen.
+    let (gravity, gravity_source) = following
+        .as_ref()
+        .filter(|(_, source)| *source == GravitySource::Channel || choice.vertical_from_gyroscope)
+        .map_or((&low, GravitySource::LowPass), |(g, source)| (g, *source));
     if gravity.tilt_change_deg > vertical::MAX_TILT_CHANGE_DEG {
         return Err(ImuError::OrientationDrift {
             degrees: gravity.tilt_change_deg,
@@ -216,7 +213,7 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
         let horizontal = vertical::horizontal_acceleration(acc, up);
         let mean_stride_of = |axis: usize| {
             let x: Vec<f64> = horizontal.iter().map(|h| h[axis]).collect();
-            profile::mean_and_spread(&profile::strides(&x, &starts)).0
+            strides::mean_stride(&x, &starts, profile::STRIDE_POINTS)
         };
         profile::horizontal_travel(&mean_stride_of(0), &mean_stride_of(1), stride_s)
     });
