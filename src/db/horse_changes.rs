@@ -17,7 +17,7 @@ use crate::model::history::{DatedBy, HorseHistory, MassPoint, TrialPoint};
 use crate::model::Side;
 
 /// A horse's mass and height from `changed_at` on.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct HorseChange {
     pub id: String,
     pub horse_id: String,
@@ -25,6 +25,8 @@ pub struct HorseChange {
     pub mass_kg: f64,
     pub height_m: Option<f64>,
 }
+
+from_row!(HorseChange { id, horse_id, changed_at, mass_kg, height_m });
 
 /// A horse's history, oldest first (empty when there is no such horse).
 pub async fn list_for_horse(

@@ -9,7 +9,7 @@ use super::{begin_write, horse_changes, now, Page, StatusCounts};
 use crate::model::reference::breed_key;
 
 /// A horse as stored, with the counts of its trials by status.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Horse {
     pub id: String,
     pub name: String,
@@ -20,13 +20,13 @@ pub struct Horse {
     pub age_years: Option<f64>,
     pub sex: Option<String>,
     pub notes: Option<String>,
-    #[sqlx(try_from = "super::Flag")]
     pub demo: bool,
     pub created_at: String,
     pub updated_at: String,
-    #[sqlx(flatten)]
     pub trials: StatusCounts,
 }
+
+from_row!(Horse { id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo: flag, created_at, updated_at, trials: flatten });
 
 /// A horse to create; already validated by the caller.
 #[derive(Debug, Clone, PartialEq)]

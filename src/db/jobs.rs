@@ -12,7 +12,7 @@ use uuid::Uuid;
 use super::{begin_write, now, StatusCounts};
 
 /// A job as the API shows it.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Job {
     pub id: String,
     pub kind: String,
@@ -28,8 +28,10 @@ pub struct Job {
     pub finished_at: Option<String>,
 }
 
+from_row!(Job { id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at });
+
 /// A job a worker has claimed: `attempts` already counts this run.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Claimed {
     pub id: String,
     pub kind: String,
@@ -40,6 +42,8 @@ pub struct Claimed {
     pub attempts: i64,
     pub max_attempts: i64,
 }
+
+from_row!(Claimed { id, kind, trial_id, subject, attempts, max_attempts });
 
 /// Queue a job inside the caller's transaction; returns its id.
 pub(crate) async fn insert_in(

@@ -14,11 +14,32 @@
 //! lock on PostgreSQL, so write transactions run one at a time on both. No write
 //! transaction is held across computation.
 
+/// `sqlx::FromRow` for a row struct, each field read from the column of its name: what
+/// sqlx's derive writes, without sqlx's `macros` feature (its proc macro
+/// builds the drivers a second time; docs/PERFORMANCE.md, "CI"). A field is read as its
+/// own type, or marked `: json` (a JSON TEXT column, [`json_column`]), `: flag` (an
+/// INTEGER 0/1, [`flag_column`]) or `: flatten` (a row struct of its own, from the same
+/// row). The struct literal names every field, so a field left out does not compile.
+macro_rules! from_row {
+    ($t:ident { $($field:ident $(: $how:ident)?),* $(,)? }) => {
+        impl<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> for $t {
+            fn from_row(row: &'r sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+                Ok(Self { $($field: from_row!(@read row, $field $(, $how)?)),* })
+            }
+        }
+    };
+    (@read $row:ident, $field:ident) => { sqlx::Row::try_get($row, stringify!($field))? };
+    (@read $row:ident, $field:ident, json) => { $crate::db::json_column($row, stringify!($field))? };
+    (@read $row:ident, $field:ident, flag) => { $crate::db::flag_column($row, stringify!($field))? };
+    (@read $row:ident, $field:ident, flatten) => { sqlx::FromRow::from_row($row)? };
+}
+
 pub mod backup;
 pub mod horse_changes;
 pub mod horses;
 pub mod imu_results;
 pub mod jobs;
+mod migrations;
 pub mod predictions;
 pub mod results;
 pub mod rider_sessions;
@@ -189,10 +210,11 @@ fn sqlite_url_creating(url: &str) -> String {
 /// Apply the migrations this database has not seen: `migrations/sqlite/` or
 /// `migrations/postgres/` (the same schema, each in its own dialect).
 pub async fn migrate(pool: &Pool) -> Result<(), sqlx::migrate::MigrateError> {
-    match Backend::of(pool) {
-        Backend::Sqlite => sqlx::migrate!("./migrations/sqlite").run(pool).await,
-        Backend::Postgres => sqlx::migrate!("./migrations/postgres").run(pool).await,
-    }
+    migrations::Embedded::of(Backend::of(pool))
+        .migrator()
+        .await?
+        .run(pool)
+        .await
 }
 
 /// The key of the one PostgreSQL advisory lock that write transactions take
@@ -300,8 +322,8 @@ pub(crate) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<Strin
     serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(e.into()))
 }
 
-/// A TEXT column holding JSON, read into `T` by `#[sqlx(try_from = "JsonText<T>")]` (sqlx's
-/// `#[sqlx(json)]` needs a `Json` decoder, which the `Any` driver lacks).
+/// A TEXT column holding JSON, read into `T` by [`json_column`] (sqlx's `Json` needs a
+/// decoder the `Any` driver lacks).
 pub struct JsonText<T>(T);
 
 impl<T> sqlx::Type<Any> for JsonText<T> {
@@ -321,24 +343,18 @@ impl<'r, T: serde::de::DeserializeOwned> sqlx::Decode<'r, Any> for JsonText<T> {
     }
 }
 
-/// `From<JsonText<T>> for T`, one type at a time (a blanket impl would break the orphan rule).
-macro_rules! json_text_into {
-    ($($t:ty),* $(,)?) => {
-        $(impl From<JsonText<$t>> for $t {
-            fn from(j: JsonText<$t>) -> $t {
-                j.0
-            }
-        })*
-    };
+/// A JSON TEXT column of `row` read into `T` (`: json` in [`from_row!`]).
+pub(crate) fn json_column<T: serde::de::DeserializeOwned>(
+    row: &sqlx::any::AnyRow,
+    column: &str,
+) -> Result<T, sqlx::Error> {
+    Ok(sqlx::Row::try_get::<JsonText<T>, _>(row, column)?.0)
 }
 
-json_text_into!(
-    serde_json::Value,
-    serde_json::Map<String, serde_json::Value>,
-    std::collections::BTreeMap<String, String>,
-    Vec<String>,
-    crate::requests::matching::Needs,
-);
+/// A flag column of `row` (`: flag` in [`from_row!`]).
+pub(crate) fn flag_column(row: &sqlx::any::AnyRow, column: &str) -> Result<bool, sqlx::Error> {
+    Ok(sqlx::Row::try_get::<Flag, _>(row, column)?.0 != 0)
+}
 
 /// An optional `f64` to bind: bind every `Option<f64>` through [`real`]. sqlx 0.8.6's `Any`
 /// driver sends a NULL `f64` to PostgreSQL as a NULL `real` (4 bytes; the two float kinds are
@@ -378,7 +394,7 @@ impl<'q> sqlx::Encode<'q, Any> for Real {
 }
 
 /// A flag column (`INTEGER` 0/1 with a CHECK on both backends), read as a `bool` by
-/// `#[sqlx(try_from = "Flag")]`: the `Any` driver decodes a `bool` only from a boolean.
+/// [`flag_column`]: the `Any` driver decodes a `bool` only from a boolean.
 pub struct Flag(i64);
 
 impl sqlx::Type<Any> for Flag {
@@ -394,12 +410,6 @@ impl sqlx::Type<Any> for Flag {
 impl<'r> sqlx::Decode<'r, Any> for Flag {
     fn decode(value: sqlx::any::AnyValueRef<'r>) -> Result<Self, sqlx::error::BoxDynError> {
         Ok(Flag(<i64 as sqlx::Decode<'r, Any>>::decode(value)?))
-    }
-}
-
-impl From<Flag> for bool {
-    fn from(f: Flag) -> bool {
-        f.0 != 0
     }
 }
 
@@ -429,13 +439,15 @@ impl<T> Page<T> {
 }
 
 /// Counts of trials (or jobs) by status.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, sqlx::FromRow)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct StatusCounts {
     pub queued: i64,
     pub running: i64,
     pub done: i64,
     pub failed: i64,
 }
+
+from_row!(StatusCounts { queued, running, done, failed });
 
 #[cfg(test)]
 mod tests {

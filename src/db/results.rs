@@ -8,15 +8,16 @@ use super::{begin_write, now};
 use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
 
 /// A stored result without its series: the `TrialResult` JSON minus `series`.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StoredSummary {
     pub trial_id: String,
     pub model_version: String,
     pub body_mass_kg: f64,
     pub computed_at: String,
-    #[sqlx(try_from = "super::JsonText<serde_json::Map<String, serde_json::Value>>")]
     pub summary: serde_json::Map<String, serde_json::Value>,
 }
+
+from_row!(StoredSummary { trial_id, model_version, body_mass_kg, computed_at, summary: json });
 
 fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)

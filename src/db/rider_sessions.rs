@@ -19,7 +19,7 @@ use super::{begin_write, now, Page};
 use crate::requests::riders::SessionFields;
 
 /// A session as stored.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RiderSession {
     pub id: String,
     pub rider_id: String,
@@ -35,6 +35,8 @@ pub struct RiderSession {
     pub note: Option<String>,
     pub created_at: String,
 }
+
+from_row!(RiderSession { id, rider_id, horse_id, horse_name, date, minutes, outcome, note, created_at });
 
 /// What storing a session did.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,13 +125,15 @@ pub async fn list_for_rider(
 }
 
 /// One session on a horse, as its summary needs it.
-#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct HorseOutcome {
     pub rider_id: String,
     pub outcome: i64,
     /// `YYYY-MM-DD`.
     pub date: String,
 }
+
+from_row!(HorseOutcome { rider_id, outcome, date });
 
 /// Every session on horse `horse_id`, by date (then as recorded).
 pub async fn outcomes_for_horse(

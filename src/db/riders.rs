@@ -13,18 +13,19 @@ use crate::requests::matching::Needs;
 use crate::requests::riders::{RiderChanges, RiderFields};
 
 /// A rider as stored.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Rider {
     pub id: String,
     pub name: Option<String>,
     pub mass_kg: f64,
     pub height_m: Option<f64>,
     /// `Needs::default()` when none were given.
-    #[sqlx(try_from = "super::JsonText<Needs>")]
     pub needs: Needs,
     pub created_at: String,
     pub updated_at: String,
 }
+
+from_row!(Rider { id, name, mass_kg, height_m, needs: json, created_at, updated_at });
 
 /// Which riders to list, oldest first.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -209,7 +210,10 @@ pub(crate) mod fixtures {
         let pool = crate::db::connect("sqlite::memory:", 1)
             .await
             .expect("open");
-        let mut earlier = sqlx::migrate!("./migrations/sqlite");
+        let mut earlier = crate::db::migrations::SQLITE
+            .migrator()
+            .await
+            .expect("the migrations read");
         let kept: Vec<_> = earlier
             .migrations
             .iter()

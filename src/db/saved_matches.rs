@@ -12,7 +12,7 @@ use uuid::Uuid;
 use super::{now, Page};
 
 /// A saved match as stored.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SavedMatch {
     pub id: String,
     pub rider_id: String,
@@ -23,6 +23,8 @@ pub struct SavedMatch {
     pub model_version: String,
     pub created_at: String,
 }
+
+from_row!(SavedMatch { id, rider_id, request, answer, model_version, created_at });
 
 const SELECT: &str = "SELECT m.id, m.rider_id, m.request, m.answer, m.model_version, m.created_at
     FROM saved_matches m";

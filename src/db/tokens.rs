@@ -7,7 +7,7 @@ use crate::db::Pool;
 use super::{begin_write, now};
 
 /// A token as stored (never its text).
-#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TokenRow {
     pub id: String,
     pub name: String,
@@ -19,6 +19,8 @@ pub struct TokenRow {
     /// `20261216090001_token_last_used.sql`); `None` if not used since.
     pub last_used_at: Option<String>,
 }
+
+from_row!(TokenRow { id, name, role, created_at, revoked_at, last_used_at });
 
 const COLUMNS: &str = "id, name, role, created_at, revoked_at, last_used_at";
 
@@ -140,12 +142,13 @@ pub async fn insert_session(
 }
 
 /// A live session as stored: the token it was signed in with and when it expires.
-#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SessionRow {
-    #[sqlx(flatten)]
     pub token: TokenRow,
     pub expires_at: String,
 }
+
+from_row!(SessionRow { token: flatten, expires_at });
 
 /// The session that has not expired and whose token is not revoked.
 pub async fn find_session(

@@ -45,7 +45,7 @@ pub enum Stored {
 }
 
 /// A trial as stored (without its raw bytes and results).
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
     pub id: String,
     pub horse_id: String,
@@ -56,22 +56,17 @@ pub struct Trial {
     pub format: String,
     pub sha256: String,
     pub size_bytes: i64,
-    #[sqlx(try_from = "super::JsonText<BTreeMap<String, String>>")]
     pub metadata_fields: BTreeMap<String, String>,
-    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub metadata: serde_json::Value,
-    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub options: serde_json::Value,
     pub side: String,
     pub sample_rate_hz: f64,
     pub row_count: i64,
-    #[sqlx(try_from = "super::JsonText<Vec<String>>")]
     pub warnings: Vec<String>,
     pub created_at: String,
     pub updated_at: String,
     /// Excluded from predictions by a person ([`set_excluded`]); still listed, with its
     /// results.
-    #[sqlx(try_from = "super::Flag")]
     pub excluded: bool,
     /// When it was recorded, normalised (ISO 8601, see `ingest::metadata`); `None` when not
     /// given, and for most trials stored before it was normalised, whose free text stays
@@ -81,10 +76,11 @@ pub struct Trial {
     pub job_id: Option<String>,
 }
 
+from_row!(Trial { id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes, metadata_fields: json, metadata: json, options: json, side, sample_rate_hz, row_count, warnings: json, created_at, updated_at, excluded: flag, recorded_at, job_id });
+
 /// The figures a trial list shows beside each trial (from `trial_results`, when done).
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrialListItem {
-    #[sqlx(flatten)]
     pub trial: Trial,
     // The figures below come from a lab result or, for a phone recording, its field analysis.
     pub model_version: Option<String>,
@@ -94,13 +90,17 @@ pub struct TrialListItem {
     pub fit_r: Option<f64>,
 }
 
+from_row!(TrialListItem { trial: flatten, model_version, back_force_peak_n, dynamic_load_factor, stride_time_s, fit_r });
+
 /// A trial's upload as received.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RawUpload {
     pub content_type: String,
     pub file_name: Option<String>,
     pub raw: Vec<u8>,
 }
+
+from_row!(RawUpload { content_type, file_name, raw });
 
 const SELECT: &str = "SELECT t.id, t.horse_id, t.status, t.error, t.file_name, t.content_type, t.format, t.sha256, t.size_bytes,
         t.metadata_fields, t.metadata, t.options, t.side, t.sample_rate_hz, t.row_count, t.warnings, t.created_at, t.updated_at,
@@ -274,19 +274,19 @@ pub async fn requeue(
 }
 
 /// Everything a worker needs to process a trial.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Work {
     pub trial_id: String,
     pub horse_id: String,
     pub format: String,
-    #[sqlx(try_from = "super::JsonText<BTreeMap<String, String>>")]
     pub metadata_fields: BTreeMap<String, String>,
-    #[sqlx(try_from = "super::JsonText<serde_json::Value>")]
     pub options: serde_json::Value,
     pub raw: Vec<u8>,
     pub mass_kg: f64,
     pub breed: String,
 }
+
+from_row!(Work { trial_id, horse_id, format, metadata_fields: json, options: json, raw, mass_kg, breed });
 
 /// Load a trial's upload with its horse's mass and breed; `None` when the trial is gone.
 ///
@@ -296,12 +296,12 @@ pub struct Work {
 /// still works; the text stays in the stored `metadata` and `metadata_fields`. (The
 /// recording time does not enter the model.)
 pub async fn work(pool: &Pool, trial_id: &str) -> Result<Option<Work>, sqlx::Error> {
-    #[derive(sqlx::FromRow)]
     struct Row {
-        #[sqlx(flatten)]
         work: Work,
         recorded_at: Option<String>,
     }
+
+    from_row!(Row { work: flatten, recorded_at });
     let row = sqlx::query_as::<_, Row>(
         "SELECT t.id AS trial_id, t.horse_id, t.format, t.metadata_fields, t.options, u.raw, h.mass_kg, h.breed,
                 t.recorded_at
