@@ -252,6 +252,27 @@ mod tests {
     }
 
     #[test]
+    fn span_dot_is_the_template_times_the_resampled_span() {
+        // x = i² sampled at fractional places: linear interpolation between squares, summed
+        // in order by hand below, for template lengths with and without a remainder of 4.
+        let x: Vec<f64> = (0..40).map(|i| (i * i) as f64).collect();
+        for points in [1usize, 4, 7, 10, 13] {
+            let template: Vec<f64> = (0..points).map(|k| 1.0 + 0.5 * k as f64).collect();
+            let (start, end) = (2.25, 31.5);
+            let step = (end - start) / points as f64;
+            let mut want = 0.0;
+            for (k, t) in template.iter().enumerate() {
+                let at = start + step * k as f64;
+                let i = at.floor();
+                let f = at - i;
+                want += t * ((i * i) * (1.0 - f) + ((i + 1.0) * (i + 1.0)) * f);
+            }
+            let got = span_dot(&x, start, end, &template);
+            assert!((got - want).abs() <= 1e-12 * want.abs(), "{points} points: {got} vs {want}");
+        }
+    }
+
+    #[test]
     fn the_autocorrelation_of_a_sine_is_its_cosine() {
         let fs = 100.0;
         let x: Vec<f64> = (0..10_000).map(|i| (2.0 * PI * 2.0 * i as f64 / fs).sin()).collect();
