@@ -221,7 +221,6 @@ struct RowSpec {
     gyro_names: [&'static str; 3],
     time_scale: f64,
     gyro_scale: f64,
-    gyro: bool,
 }
 
 /// The readings of some lines.
@@ -251,7 +250,6 @@ impl RowSpec {
             gyro_names,
             time_scale,
             gyro_scale,
-            gyro: header.gyro.is_some(),
         }
     }
 
@@ -260,7 +258,8 @@ impl RowSpec {
         let mut part = Part {
             t: Vec::with_capacity(lines.len()),
             acc: Vec::with_capacity(lines.len()),
-            gyro: self.gyro.then(|| Vec::with_capacity(lines.len())),
+            // The gyroscope's three slots follow the time's and the axes' four.
+            gyro: (self.slots > 4).then(|| Vec::with_capacity(lines.len())),
         };
         let max_position = self.slot_of.len() - 1;
         for (i, line) in lines.iter().enumerate() {

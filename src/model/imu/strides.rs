@@ -254,7 +254,7 @@ mod tests {
     #[test]
     fn span_dot_is_the_template_times_the_resampled_span() {
         // x = i² sampled at fractional places: linear interpolation between squares, summed
-        // in order by hand below, for template lengths with and without a remainder of 4.
+        // in order by hand below, for several template lengths.
         let x: Vec<f64> = (0..40).map(|i| (i * i) as f64).collect();
         for points in [1usize, 4, 7, 10, 13] {
             let template: Vec<f64> = (0..points).map(|k| 1.0 + 0.5 * k as f64).collect();
