@@ -77,18 +77,24 @@ impl Biquad {
         [z0, z1]
     }
 
-    /// One causal pass (direct form II transposed) starting from state `steady · x[0]`.
-    fn run(&self, x: &[f64]) -> Vec<f64> {
+    /// One causal pass (direct form II transposed) over `L` series side by side (lane `l`
+    /// of each item is series `l`), each starting from state `steady · x[0]`. The lanes'
+    /// recursions are independent, so they run in the time of about one: each step waits
+    /// on the last step's output.
+    fn run<const L: usize>(&self, x: &[[f64; L]]) -> Vec<[f64; L]> {
         let [b0, b1, b2] = self.b;
         let [_, a1, a2] = self.a;
         let zi = self.unit_steady_state();
-        let x0 = x.first().copied().unwrap_or(0.0);
-        let (mut z0, mut z1) = (zi[0] * x0, zi[1] * x0);
+        let x0 = x.first().copied().unwrap_or([0.0; L]);
+        let (mut z0, mut z1) = (x0.map(|v| zi[0] * v), x0.map(|v| zi[1] * v));
         x.iter()
-            .map(|&xn| {
-                let y = b0 * xn + z0;
-                z0 = b1 * xn - a1 * y + z1;
-                z1 = b2 * xn - a2 * y;
+            .map(|xn| {
+                let mut y = [0.0; L];
+                for l in 0..L {
+                    y[l] = b0 * xn[l] + z0[l];
+                    z0[l] = b1 * xn[l] - a1 * y[l] + z1[l];
+                    z1[l] = b2 * xn[l] - a2 * y[l];
+                }
                 y
             })
             .collect()
@@ -122,6 +128,16 @@ pub fn pad_len(n: usize, fs_hz: f64, cutoff_hz: f64) -> usize {
 /// Errors: `fs_hz` not finite and positive; `cutoff_hz` negative or not finite; `cutoff_hz`
 /// at or above the Nyquist frequency `fs_hz / 2`.
 pub fn low_pass_zero_lag(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f64>, FilterError> {
+    check_arguments(fs_hz, cutoff_hz)?;
+    if cutoff_hz == 0.0 || x.len() < 2 {
+        return Ok(x.to_vec());
+    }
+    let lanes: Vec<[f64; 1]> = x.iter().map(|&v| [v]).collect();
+    Ok(zero_lag(&lanes, fs_hz, cutoff_hz).into_iter().map(|[v]| v).collect())
+}
+
+/// The errors of [`low_pass_zero_lag`].
+fn check_arguments(fs_hz: f64, cutoff_hz: f64) -> Result<(), FilterError> {
     if !(fs_hz.is_finite() && fs_hz > 0.0) {
         return Err(FilterError::BadSampleRate(fs_hz));
     }
@@ -135,17 +151,34 @@ pub fn low_pass_zero_lag(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f6
             nyquist_hz,
         });
     }
+    Ok(())
+}
+
+/// [`low_pass_zero_lag`] of `L` series of equal length at once (lane `l` of each item is
+/// series `l`), each filtered exactly as alone: the three axes of an accelerometer in the
+/// time of about one.
+pub fn low_pass_zero_lag_lanes<const L: usize>(
+    x: &[[f64; L]],
+    fs_hz: f64,
+    cutoff_hz: f64,
+) -> Result<Vec<[f64; L]>, FilterError> {
+    check_arguments(fs_hz, cutoff_hz)?;
     if cutoff_hz == 0.0 || x.len() < 2 {
         return Ok(x.to_vec());
     }
+    Ok(zero_lag(x, fs_hz, cutoff_hz))
+}
+
+/// The forward-backward pass over padded lanes, for checked arguments and two samples or more.
+fn zero_lag<const L: usize>(x: &[[f64; L]], fs_hz: f64, cutoff_hz: f64) -> Vec<[f64; L]> {
     let filter = Biquad::butterworth_low_pass(fs_hz, cutoff_hz);
     let pad = pad_len(x.len(), fs_hz, cutoff_hz);
     let extended = odd_extend(x, pad);
     let forward = filter.run(&extended);
-    let mut backward: Vec<f64> = forward.into_iter().rev().collect();
+    let mut backward: Vec<[f64; L]> = forward.into_iter().rev().collect();
     backward = filter.run(&backward);
     backward.reverse();
-    Ok(backward[pad..pad + x.len()].to_vec())
+    backward[pad..pad + x.len()].to_vec()
 }
 
 /// [`low_pass_zero_lag`] of one period of a periodic series: three copies side by side are
@@ -157,34 +190,58 @@ pub fn low_pass_periodic(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f6
     Ok(y[n..2 * n].to_vec())
 }
 
-/// Filter each coordinate of a point trajectory with [`low_pass_zero_lag`].
+/// Filter each coordinate of a point trajectory with [`low_pass_zero_lag`] (both at once,
+/// [`low_pass_zero_lag_lanes`]).
 pub fn filter_points(
     points: &[Vec2],
     fs_hz: f64,
     cutoff_hz: f64,
 ) -> Result<Vec<Vec2>, FilterError> {
-    let y: Vec<f64> = points.iter().map(|p| p.x).collect();
-    let z: Vec<f64> = points.iter().map(|p| p.y).collect();
-    let y = low_pass_zero_lag(&y, fs_hz, cutoff_hz)?;
-    let z = low_pass_zero_lag(&z, fs_hz, cutoff_hz)?;
-    Ok(y.into_iter().zip(z).map(|(y, z)| Vec2::new(y, z)).collect())
+    let lanes: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    let low = low_pass_zero_lag_lanes(&lanes, fs_hz, cutoff_hz)?;
+    Ok(low.into_iter().map(|[y, z]| Vec2::new(y, z)).collect())
 }
 
 /// `[2x₀ − x_pad … 2x₀ − x₁, x…, 2x_{n−1} − x_{n−2} … 2x_{n−1} − x_{n−1−pad}]`
 /// (scipy's `odd_ext`). Requires `pad < x.len()`.
-fn odd_extend(x: &[f64], pad: usize) -> Vec<f64> {
+fn odd_extend<const L: usize>(x: &[[f64; L]], pad: usize) -> Vec<[f64; L]> {
     let n = x.len();
     let (first, last) = (x[0], x[n - 1]);
+    let reflect = |about: [f64; L], v: [f64; L]| std::array::from_fn(|l| 2.0 * about[l] - v[l]);
     let mut out = Vec::with_capacity(n + 2 * pad);
-    out.extend((1..=pad).rev().map(|i| 2.0 * first - x[i]));
+    out.extend((1..=pad).rev().map(|i| reflect(first, x[i])));
     out.extend_from_slice(x);
-    out.extend((1..=pad).map(|i| 2.0 * last - x[n - 1 - i]));
+    out.extend((1..=pad).map(|i| reflect(last, x[n - 1 - i])));
     out
 }
 
 #[cfg(test)]
 mod periodic_tests {
     use super::*;
+
+    #[test]
+    fn lanes_are_each_filtered_as_alone() {
+        // Three different series, the second constant-offset and the third short-period,
+        // and a series too short for the full pad.
+        for n in [2usize, 7, 1500] {
+            let series: [Vec<f64>; 3] = [
+                (0..n).map(|i| (i as f64 * 0.05).sin()).collect(),
+                (0..n).map(|i| 9.8 + 0.3 * (i as f64 * 0.4).cos()).collect(),
+                (0..n).map(|i| if i % 7 < 3 { 1.0 } else { -2.0 }).collect(),
+            ];
+            let lanes: Vec<[f64; 3]> = (0..n).map(|i| [series[0][i], series[1][i], series[2][i]]).collect();
+            let together = low_pass_zero_lag_lanes(&lanes, 100.0, 0.5).unwrap();
+            for (l, one) in series.iter().enumerate() {
+                let alone = low_pass_zero_lag(one, 100.0, 0.5).unwrap();
+                let lane: Vec<f64> = together.iter().map(|v| v[l]).collect();
+                assert_eq!(lane, alone, "lane {l} of {n}");
+            }
+        }
+        assert_eq!(
+            low_pass_zero_lag_lanes(&[[1.0, 2.0]; 4], 100.0, 60.0),
+            Err(FilterError::CutoffAboveNyquist { cutoff_hz: 60.0, nyquist_hz: 50.0 })
+        );
+    }
 
     #[test]
     fn a_periodic_sinusoid_below_the_cutoff_passes_with_its_ends_intact() {

@@ -153,7 +153,7 @@ struct Header {
 
 fn find_header(lines: &[&str], named: Option<ImuFormat>) -> Result<Header, InvalidInput> {
     let formats: Vec<ImuFormat> = named.map_or(ImuFormat::ALL.to_vec(), |f| vec![f]);
-    for (index, line) in lines.iter().enumerate().take(64) {
+    for (index, line) in lines.iter().enumerate().take(HEADER_LINES) {
         for delimiter in [',', '\t', ';'] {
             let names = cells(line, delimiter);
             let at = |w: &str| names.iter().position(|n| n == w);
@@ -207,8 +207,11 @@ struct Rows {
     gyro: Option<Vec<Vec3>>,
 }
 
-/// Exports this long or longer are read in parts on several cores.
-const PARALLEL_ROWS: usize = 20_000;
+/// Exports with this many bytes of readings or more are read in parts on several cores
+/// (about 20,000 lines of an export with a gyroscope, 40,000 without).
+const PARALLEL_BYTES: usize = 512 * 1024;
+/// Lines a header is looked for in.
+const HEADER_LINES: usize = 64;
 
 /// How a data line of an export is read: the delimiter, which column fills which slot
 /// (time, the three axes, then the gyroscope's three), and the units.
@@ -228,6 +231,8 @@ struct Part {
     t: Vec<f64>,
     acc: Vec<Vec3>,
     gyro: Option<Vec<Vec3>>,
+    /// The lines read, blank ones too.
+    lines: usize,
 }
 
 impl RowSpec {
@@ -253,89 +258,126 @@ impl RowSpec {
         }
     }
 
-    /// The readings of `lines`, the first of which is line `first + 1` of the file.
-    fn read(&self, lines: &[&str], first: usize) -> Result<Part, InvalidInput> {
+    /// The readings of whole lines, `bytes` at offset `at` of the file, their problems
+    /// numbered from their first line (line 1).
+    fn read_part(&self, bytes: &[u8], at: usize) -> Result<Part, InvalidInput> {
+        self.read(utf8(bytes, at)?)
+    }
+
+    /// The readings of the whole lines `data`, numbered from 1. The delimiters are ASCII, so
+    /// every cut is at a character boundary; no cell is copied.
+    fn read(&self, data: &str) -> Result<Part, InvalidInput> {
+        let bytes = data.as_bytes();
+        // About 60 bytes a line (7 numbers): enough room for most exports without regrowing.
+        let guess = bytes.len() / 48 + 1;
         let mut part = Part {
-            t: Vec::with_capacity(lines.len()),
-            acc: Vec::with_capacity(lines.len()),
+            t: Vec::with_capacity(guess),
+            acc: Vec::with_capacity(guess),
             // The gyroscope's three slots follow the time's and the axes' four.
-            gyro: (self.slots > 4).then(|| Vec::with_capacity(lines.len())),
+            gyro: (self.slots > 4).then(|| Vec::with_capacity(guess)),
+            lines: 0,
         };
         let max_position = self.slot_of.len() - 1;
-        for (i, line) in lines.iter().enumerate() {
-            if line.trim().is_empty() {
-                continue;
+        // Held in locals, so that the search for the next cut is a loop of two compares a
+        // byte (read through `self`, the delimiter was reloaded at every byte: a fifth of
+        // the whole read and analysis, docs/PERFORMANCE.md).
+        let (delimiter, len) = (self.delimiter, bytes.len());
+        let mut wanted = [""; 7];
+        let (mut at, mut column, mut from, mut line_start, mut line) = (0, 0, 0, 0, 0);
+        loop {
+            while at < len && bytes[at] != delimiter && bytes[at] != b'\n' {
+                at += 1;
             }
-            let line_no = (first + i + 1) as u64;
-            // The wanted cells, found in one pass over the line's bytes (the delimiters are
-            // ASCII, so every cut is at a character boundary; no cell is copied).
-            let mut wanted = [""; 7];
-            let bytes = line.as_bytes();
-            let (mut column, mut from) = (0, 0);
-            for at in 0..=bytes.len() {
-                if at < bytes.len() && bytes[at] != self.delimiter {
-                    continue;
-                }
+            if column <= max_position {
                 if let Some(&k) = self.slot_of.get(column).filter(|&&k| k != usize::MAX) {
-                    wanted[k] = trim_cell(&line[from..at]);
+                    wanted[k] = trim_cell(&data[from..at]);
                 }
                 column += 1;
-                from = at + 1;
-                if column > max_position {
-                    break;
+            }
+            let line_end = at == len || bytes[at] == b'\n';
+            if line_end && at == len && line_start == len {
+                // The end of the text right after a line's end: no line there.
+                break;
+            }
+            if line_end {
+                line += 1;
+                if !data[line_start..at].trim().is_empty() {
+                    self.push(&mut part, &wanted, line as u64)?;
                 }
+                (wanted, column, line_start) = ([""; 7], 0, at + 1);
             }
-            let mut v = [0.0; 7];
-            for (k, cell) in wanted.iter().enumerate().take(self.slots) {
-                let cell = *cell;
-                let name = if k < 4 { self.names[k] } else { self.gyro_names[k - 4] };
-                v[k] = number(cell, self.decimal_comma).ok_or_else(|| {
-                    problem(Some(line_no), Some(name), format!("`{cell}` is not a number"))
-                })?;
+            if at == len {
+                break;
             }
-            part.t.push(v[0] * self.time_scale);
-            part.acc.push(Vec3::new(v[1], v[2], v[3]));
-            if let Some(g) = part.gyro.as_mut() {
-                g.push(Vec3::new(v[4], v[5], v[6]) * self.gyro_scale);
-            }
+            at += 1;
+            from = at;
         }
+        part.lines = line;
         Ok(part)
+    }
+
+    /// The numbers of one line's wanted cells (line `line_no` of the file) into `part`.
+    fn push(&self, part: &mut Part, wanted: &[&str; 7], line_no: u64) -> Result<(), InvalidInput> {
+        let mut v = [0.0; 7];
+        for (k, cell) in wanted.iter().enumerate().take(self.slots) {
+            let cell = *cell;
+            let name = if k < 4 { self.names[k] } else { self.gyro_names[k - 4] };
+            v[k] = number(cell, self.decimal_comma)
+                .ok_or_else(|| problem(Some(line_no), Some(name), format!("`{cell}` is not a number")))?;
+        }
+        part.t.push(v[0] * self.time_scale);
+        part.acc.push(Vec3::new(v[1], v[2], v[3]));
+        if let Some(g) = part.gyro.as_mut() {
+            g.push(Vec3::new(v[4], v[5], v[6]) * self.gyro_scale);
+        }
+        Ok(())
     }
 }
 
 /// Read the rows of a CSV export; `named` forces a format instead of the header's.
 fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInput> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| problem(None, None, format!("the file is not UTF-8 text ({e}): upload the app's CSV or zip export")))?;
-    let lines: Vec<&str> = text.lines().collect();
+    // The header is looked for in the first lines; the rest is checked for UTF-8 by the part
+    // that reads it.
+    let head_end = line_end(bytes, HEADER_LINES);
+    let head = utf8(&bytes[..head_end], 0)?;
+    let lines: Vec<&str> = head.lines().collect();
     let header = find_header(&lines, named)?;
     let spec = RowSpec::of(&header);
-    // A long export is read in parts on the machine's cores (at most four), each part's
-    // lines numbered as in the file; the first problem in file order is the one answered.
-    let data = &lines[header.index + 1..];
-    let parts = if data.len() < PARALLEL_ROWS {
-        1
-    } else {
-        std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
-    };
-    let size = data.len().div_ceil(parts).max(1);
+    // The data: everything after the header's line.
+    let data_start: usize = head.split_inclusive('\n').take(header.index + 1).map(str::len).sum();
+    let data = &bytes[data_start..];
+    // A long export is read in parts on the machine's cores (at most four), each cut at a
+    // line's end; each part's problems are numbered from its first line, and then from the
+    // file's, and the first problem in file order is the one answered.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+    let parts = if cores > 1 && data.len() >= PARALLEL_BYTES { cores } else { 1 };
+    let mut chunks: Vec<(&[u8], usize)> = Vec::with_capacity(parts);
+    let (mut rest, mut offset) = (data, data_start);
+    for p in (1..=parts).rev() {
+        let cut = if p == 1 { rest.len() } else { line_end(&rest[rest.len() / p..], 1) + rest.len() / p };
+        let (chunk, after) = rest.split_at(cut);
+        chunks.push((chunk, offset));
+        offset += cut;
+        rest = after;
+    }
     let read: Vec<Result<Part, InvalidInput>> = if parts == 1 {
-        vec![spec.read(data, header.index + 1)]
+        vec![spec.read_part(data, data_start)]
     } else {
         std::thread::scope(|scope| {
             let spec = &spec;
-            let handles: Vec<_> = data
-                .chunks(size)
-                .enumerate()
-                .map(|(c, chunk)| scope.spawn(move || spec.read(chunk, header.index + 1 + c * size)))
-                .collect();
+            let handles: Vec<_> =
+                chunks.iter().map(|&(chunk, at)| scope.spawn(move || spec.read_part(chunk, at))).collect();
             handles.into_iter().map(|h| h.join().expect("a reader's part does not panic")).collect()
         })
     };
-    let (mut t, mut acc) = (Vec::with_capacity(data.len()), Vec::with_capacity(data.len()));
-    let mut gyro = header.gyro.map(|_| Vec::with_capacity(data.len()));
+    let rows: usize = read.iter().map(|p| p.as_ref().map_or(0, |p| p.t.len())).sum();
+    let (mut t, mut acc) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let mut gyro = header.gyro.map(|_| Vec::with_capacity(rows));
+    // Lines before the part being merged: the header's and those of the parts before it.
+    let mut before = header.index + 1;
     for part in read {
-        let part = part?;
+        let part = part.map_err(|e| after_lines(e, before))?;
+        before += part.lines;
         t.extend(part.t);
         acc.extend(part.acc);
         if let (Some(g), Some(p)) = (gyro.as_mut(), part.gyro) {
@@ -346,6 +388,39 @@ fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInpu
         unwrap_counter(&mut t, 4294.967296);
     }
     Ok(Rows { format: header.format, header_index: header.index, names: spec.names, t, acc, gyro })
+}
+
+/// The offset just after the `lines`-th line end of `bytes`, or its length if it has fewer.
+fn line_end(bytes: &[u8], lines: usize) -> usize {
+    bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, &b)| b == b'\n')
+        .nth(lines.saturating_sub(1))
+        .map_or(bytes.len(), |(i, _)| i + 1)
+}
+
+/// `bytes` as text, or the problem that they are not UTF-8, naming the offset in the file
+/// (`bytes` start at offset `at`).
+fn utf8(bytes: &[u8], at: usize) -> Result<&str, InvalidInput> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        problem(
+            None,
+            None,
+            format!(
+                "the file is not UTF-8 text (the bytes from offset {} are not UTF-8): upload the app's CSV or zip export",
+                at + e.valid_up_to()
+            ),
+        )
+    })
+}
+
+/// A part's problems renumbered as lines of the file: the part began after `lines` lines.
+fn after_lines(mut e: InvalidInput, lines: usize) -> InvalidInput {
+    for p in &mut e.problems {
+        p.line = p.line.map(|l| l + lines as u64);
+    }
+    e
 }
 
 /// Read an export: a CSV, or a zip of phyphox or Sensor Logger ([`archive`]); `named`
@@ -365,13 +440,15 @@ fn finish(rows: Rows, gravity: Option<Vec<Vec3>>, export: ExportRead) -> Result<
     check_clipping(&rows.acc, rows.names)?;
     let t = &rows.t;
     let duration_s = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    // One set of places on the steady grid for every channel read at these times.
+    let grid = places(t, steady_times(t, fs_hz));
     Ok(ImuFile {
         format: rows.format,
         recording: Recording {
             fs_hz,
-            acc: resample(t, &rows.acc, fs_hz),
-            gravity: gravity.map(|g| resample(t, &g, fs_hz)),
-            gyro: rows.gyro.map(|g| resample(t, &g, fs_hz)),
+            acc: at_places(&rows.acc, &grid),
+            gravity: gravity.map(|g| at_places(&g, &grid)),
+            gyro: rows.gyro.map(|g| at_places(&g, &grid)),
         },
         duration_s,
         export,
@@ -407,8 +484,10 @@ fn check_time(t: &[f64], header_index: usize) -> Result<f64, InvalidInput> {
         }
         steps.push(dt);
     }
-    steps.sort_by(f64::total_cmp);
-    let fs_hz = 1.0 / steps[steps.len() / 2];
+    // The median step: the middle one in order, found without sorting them all.
+    let middle = steps.len() / 2;
+    let (_, median, _) = steps.select_nth_unstable_by(middle, f64::total_cmp);
+    let fs_hz = 1.0 / *median;
     if fs_hz < MIN_RATE_HZ {
         return Err(problem(None, None, format!("the sample rate is {fs_hz:.1} Hz: set the app to record at {MIN_RATE_HZ} Hz or more")));
     }
@@ -416,18 +495,32 @@ fn check_time(t: &[f64], header_index: usize) -> Result<f64, InvalidInput> {
 }
 
 /// Refuse an axis whose readings sit at its extreme too often: the sensor's range was too
-/// small for the motion (flat tops), so the peaks are lost.
+/// small for the motion (flat tops), so the peaks are lost. Two passes over the readings:
+/// the axes' extremes, then the flat tops at all six.
 fn check_clipping(acc: &[Vec3], names: [&str; 4]) -> Result<(), InvalidInput> {
+    let (mut max, mut min) = ([f64::NEG_INFINITY; 3], [f64::INFINITY; 3]);
+    for a in acc {
+        for axis in 0..3 {
+            max[axis] = max[axis].max(a[axis]);
+            min[axis] = min[axis].min(a[axis]);
+        }
+    }
+    let extremes: [[f64; 2]; 3] = std::array::from_fn(|axis| [max[axis], min[axis]]);
+    let mut tops = [FlatTops::default(); 6];
+    for a in acc {
+        for axis in 0..3 {
+            for e in 0..2 {
+                tops[2 * axis + e].see(a[axis] == extremes[axis][e]);
+            }
+        }
+    }
     for axis in 0..3 {
-        let values: Vec<f64> = acc.iter().map(|a| a[axis]).collect();
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        if max == min {
+        if max[axis] == min[axis] {
             // A constant axis has no tops to be flat: nothing to judge.
             continue;
         }
-        for extreme in [max, min] {
-            let tops = flat_tops(&values, extreme);
+        for e in 0..2 {
+            let (extreme, tops) = (extremes[axis][e], tops[2 * axis + e].tops);
             if tops >= MIN_FLAT_TOPS {
                 return Err(problem(None, Some(names[axis + 1]), format!("the readings stay at {extreme} for {tops} stretches (flat tops): the sensor was clipped (its range is too small for the motion); choose a larger range in the app")));
             }
@@ -436,38 +529,59 @@ fn check_clipping(acc: &[Vec3], names: [&str; 4]) -> Result<(), InvalidInput> {
     Ok(())
 }
 
-/// Stretches of at least three readings in a row at exactly `extreme`: a moving signal
-/// passes its extreme in one reading or two, a clipped one stays there.
-fn flat_tops(values: &[f64], extreme: f64) -> usize {
-    let mut tops = 0;
-    let mut run = 0;
-    for &v in values {
-        run = if v == extreme { run + 1 } else { 0 };
-        if run == 3 {
-            tops += 1;
+/// Stretches of at least three readings in a row at exactly an axis's extreme: a moving
+/// signal passes its extreme in one reading or two, a clipped one stays there.
+#[derive(Debug, Clone, Copy, Default)]
+struct FlatTops {
+    run: usize,
+    tops: usize,
+}
+
+impl FlatTops {
+    /// The next reading, at the extreme or not.
+    fn see(&mut self, at_extreme: bool) {
+        self.run = if at_extreme { self.run + 1 } else { 0 };
+        if self.run == 3 {
+            self.tops += 1;
         }
     }
-    tops
 }
 
 /// Readings at times `t` linearly interpolated onto a steady grid at `fs_hz` from `t[0]`.
+#[cfg(test)]
 fn resample(t: &[f64], acc: &[Vec3], fs_hz: f64) -> Vec<Vec3> {
+    at_places(acc, &places(t, steady_times(t, fs_hz)))
+}
+
+/// The times of a steady grid at `fs_hz` from `t[0]` to the last of `t` (two or more).
+fn steady_times(t: &[f64], fs_hz: f64) -> impl Iterator<Item = f64> + '_ {
     let n = ((t[t.len() - 1] - t[0]) * fs_hz).floor() as usize + 1;
-    interpolate(t, acc, (0..n).map(|k| t[0] + k as f64 / fs_hz))
+    (0..n).map(move |k| t[0] + k as f64 / fs_hz)
 }
 
 /// Readings `v` at increasing times `t` (two or more) linearly interpolated at the
 /// increasing times `at`, held at the ends.
 fn interpolate(t: &[f64], v: &[Vec3], at: impl Iterator<Item = f64>) -> Vec<Vec3> {
+    at_places(v, &places(t, at))
+}
+
+/// For each of the increasing times `at`: the index `j` of the reading at or before it in
+/// the increasing times `t` (two or more), and the fraction of the way to reading `j + 1`,
+/// held at the ends.
+fn places(t: &[f64], at: impl Iterator<Item = f64>) -> Vec<(usize, f64)> {
     let mut j = 0;
     at.map(|x| {
         while j + 2 < t.len() && t[j + 1] < x {
             j += 1;
         }
-        let f = ((x - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
-        v[j] * (1.0 - f) + v[j + 1] * f
+        (j, ((x - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0))
     })
     .collect()
+}
+
+/// The readings `v` at `places` (from [`places`] on their times).
+fn at_places(v: &[Vec3], places: &[(usize, f64)]) -> Vec<Vec3> {
+    places.iter().map(|&(j, f)| v[j] * (1.0 - f) + v[j + 1] * f).collect()
 }
 
 #[cfg(test)]
@@ -543,13 +657,15 @@ mod tests {
 
     #[test]
     fn a_long_export_read_in_parts_is_the_file_in_order_and_its_problems_name_their_lines() {
-        let n = 3 * PARALLEL_ROWS / 2;
+        // Each line has 20 bytes or more, so this is at least twice the bytes read in parts.
+        let n = PARALLEL_BYTES / 10;
         let head = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
         let mut text = head.to_string();
         for i in 0..n {
             let t = i as f64 / 100.0;
             text.push_str(&format!("{t},{i},{},9.8,{},0,0\n", 2 * i, 0.5 * i as f64));
         }
+        assert!(text.len() - head.len() >= 2 * PARALLEL_BYTES);
         let rows = read_rows(text.as_bytes(), None).expect("a long export");
         assert_eq!(rows.t.len(), n);
         let gyro = rows.gyro.expect("the gyroscope columns");
@@ -568,6 +684,49 @@ mod tests {
         lines[n / 3] = "1,2,3,9.8,0,0,0".to_string();
         let e = read_rows((lines.join("\n") + "\n").as_bytes(), None).err().expect("refused");
         assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some((n - 10) as u64 + 1), Some("acc_y_m_s2")), "{e}");
+        // A byte that is not UTF-8 in the last part is named by its offset in the file.
+        let mut bytes = (lines.join("\n") + "\n").into_bytes();
+        let at = bytes.len() - 100;
+        bytes[at] = 0xFF;
+        let e = read_rows(&bytes, None).err().expect("refused");
+        assert!(e.problems[0].message.contains(&format!("the bytes from offset {at} are not UTF-8")), "{e}");
+    }
+
+    #[test]
+    fn line_ends_blank_lines_and_extra_columns_read_as_the_plain_file() {
+        // The same readings written with LF, with CRLF and no newline at the end, with blank
+        // and space-only lines between them, and with columns after the wanted ones (some
+        // holding delimiters inside quotes): all read alike, on both the one-part and the
+        // in-parts path.
+        // 200 lines are read in one part; PARALLEL_BYTES / 10 lines of 12 bytes or more, in
+        // parts.
+        for n in [200, PARALLEL_BYTES / 10] {
+            let row = |i: usize| format!("{},{},{},9.8", i as f64 / 100.0, i, 2 * i);
+            let head = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2";
+            let plain = format!("{head}\n{}\n", (0..n).map(row).collect::<Vec<_>>().join("\n"));
+            let crlf = format!("{head}\r\n{}", (0..n).map(row).collect::<Vec<_>>().join("\r\n"));
+            let blanks = format!(
+                "{head}\n\n{}\n  \n\r\n",
+                (0..n).map(|i| if i % 7 == 3 { format!("{}\n \t", row(i)) } else { row(i) }).collect::<Vec<_>>().join("\n")
+            );
+            let extra = format!(
+                "{head},note,more\n{}\n",
+                (0..n).map(|i| format!("{},\"a, b\",{i},,", row(i))).collect::<Vec<_>>().join("\n")
+            );
+            let want = read_rows(plain.as_bytes(), None).expect("the plain file");
+            assert_eq!(want.t.len(), n);
+            for (name, text) in [("crlf", &crlf), ("blank lines", &blanks), ("extra columns", &extra)] {
+                let got = read_rows(text.as_bytes(), None).unwrap_or_else(|e| panic!("{name}, {n} rows: {e}"));
+                assert_eq!((got.t.clone(), got.acc.clone()), (want.t.clone(), want.acc.clone()), "{name}, {n} rows");
+            }
+            // A bad cell after blank lines is named by its line in the file: line 1 is the
+            // header, then two lines for each row of the blank-lines file up to row 3
+            // (rows 0–3, the blank line before them, and the space-only line after row 3).
+            let bad = blanks.replacen(&format!("\n{}\n", row(10)), &format!("\n{},x,1,9.8\n", 0.1), 1);
+            let e = read_rows(bad.as_bytes(), None).err().expect("refused");
+            // Lines: header 1, blank 2, rows 0–3 at 3–6, space-only 7, rows 4–9 at 8–13, row 10 at 14.
+            assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(14), Some("acc_x_m_s2")), "{n} rows: {e}");
+        }
     }
 
     #[test]

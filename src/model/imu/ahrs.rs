@@ -41,9 +41,11 @@ fn update(q: Quaternion, a: Vec3, g: Vec3, dt: f64, beta: f64) -> Quaternion {
         0.5 * (q0 * g.y - q1 * g.z + q3 * g.x),
         0.5 * (q0 * g.z + q1 * g.y - q2 * g.x),
     ];
+    // Divisions are a reciprocal each, then products: the update is a chain from one reading
+    // to the next, and a division's latency is several multiplications'.
     let norm = a.norm();
     if norm > 0.0 {
-        let a = a / norm;
+        let a = a * norm.recip();
         // The misfit f = up(q) − a, and the gradient Jᵀf of its square.
         let f = [
             2.0 * (q1 * q3 - q0 * q2) - a.x,
@@ -58,15 +60,21 @@ fn update(q: Quaternion, a: Vec3, g: Vec3, dt: f64, beta: f64) -> Quaternion {
         ];
         let len = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
         if len > 0.0 {
+            let step = beta / len;
             for k in 0..4 {
-                dq[k] -= beta * grad[k] / len;
+                dq[k] -= step * grad[k];
             }
         }
     }
     let mut next = [q0 + dq[0] * dt, q1 + dq[1] * dt, q2 + dq[2] * dt, q3 + dq[3] * dt];
-    let len = next.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // Back onto the unit sphere. A step leaves it by about ε = (|dq|·dt)², where one Newton
+    // step of 1/√(1 + ε) from 1, (3 − len²)/2, is exact to 3ε²/8 (under 4·10⁻⁹ for
+    // ε < 10⁻⁴) and keeps a root and a division off the chain from reading to reading;
+    // farther off (a fast turn at a low rate), the root.
+    let len2 = next.iter().map(|v| v * v).sum::<f64>();
+    let scale = if (len2 - 1.0).abs() < 1e-4 { 0.5 * (3.0 - len2) } else { len2.sqrt().recip() };
     for v in &mut next {
-        *v /= len;
+        *v *= scale;
     }
     next
 }

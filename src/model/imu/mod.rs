@@ -150,31 +150,57 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
         return Err(ImuError::RateTooLow { rate_hz: rec.fs_hz });
     }
     let (acc, unit) = vertical::to_m_s2(&rec.acc)?;
+    // The gyroscope's filter is a chain from reading to reading that nothing else needs
+    // until the horizontal travel (unless the vertical is chosen from it), so it runs on a
+    // thread of its own beside the low-pass, the vertical and the strides.
+    std::thread::scope(|scope| {
+        let filter = match (&rec.gravity, &rec.gyro) {
+            (None, Some(w)) if w.len() == acc.len() => Some(
+                scope.spawn(|| ahrs::up_directions(&acc, w, rec.fs_hz, choice.beta_rad_s, ahrs::SETTLE_S)),
+            ),
+            _ => None,
+        };
+        analyse_m_s2(rec, choice, &acc, unit, filter)
+    })
+}
+
+/// [`analyse_with`] once the readings are in m/s², with the gyroscope's filter (when the
+/// recording has a gyroscope and no gravity channel) running on `filter`.
+fn analyse_m_s2(
+    rec: &Recording,
+    choice: UpChoice,
+    acc: &[Vec3],
+    unit: vertical::AccelerationUnit,
+    filter: Option<std::thread::ScopedJoinHandle<'_, Vec<Vec3>>>,
+) -> Result<ImuProfile, ImuError> {
     // The low-pass always: its slow up direction is what tells a phone that moved on the
     // saddle, whichever source gives the up direction within a stride.
-    let low = vertical::gravity_low_pass(&acc, rec.fs_hz)?;
-    // An up direction that follows the phone within a stride: the app's gravity channel,
-    // else the gyroscope's filter.
-    let following = match (&rec.gravity, &rec.gyro) {
-        (Some(g), _) => Some((vertical::from_gravity_channel(g, &acc)?, GravitySource::Channel)),
-        (None, Some(w)) if w.len() == acc.len() => {
-            let up = ahrs::up_directions(&acc, w, rec.fs_hz, choice.beta_rad_s, ahrs::SETTLE_S);
-            Some((vertical::from_gravity_channel(&up, &acc)?, GravitySource::Gyroscope))
-        }
-        _ => None,
-    };
+    let low = vertical::gravity_low_pass(acc, rec.fs_hz)?;
     // The first and last seconds go: the phone is being started and stopped, and the
     // low-pass settles there.
     let edge = (END_TRIM_S * rec.fs_hz) as usize;
     let keep = if acc.len() > 4 * edge { edge..acc.len() - edge } else { 0..acc.len() };
     let low = low.slice(keep.clone());
-    let following = following.map(|(g, source)| {
-        (vertical::Gravity { tilt_change_deg: low.tilt_change_deg, ..g.slice(keep.clone()) }, source)
-    });
-    let acc = &acc[keep];
+    // An up direction that follows the phone within a stride: the app's gravity channel,
+    // else the gyroscope's filter, each on the kept samples with the low-pass's tilt.
+    let follow = |g: &[Vec3], source: GravitySource| -> Result<(vertical::Gravity, GravitySource), ImuError> {
+        let g = vertical::from_gravity_channel(g, acc)?;
+        Ok((vertical::Gravity { tilt_change_deg: low.tilt_change_deg, ..g.slice(keep.clone()) }, source))
+    };
+    let filtered = |handle: std::thread::ScopedJoinHandle<'_, Vec<Vec3>>| {
+        let up = handle.join().expect("the gyroscope's filter does not panic");
+        follow(&up, GravitySource::Gyroscope)
+    };
+    let following = match (&rec.gravity, filter) {
+        (Some(g), _) => Following::Ready(Some(follow(g, GravitySource::Channel)?)),
+        (None, Some(handle)) if choice.vertical_from_gyroscope => Following::Ready(Some(filtered(handle)?)),
+        (None, Some(handle)) => Following::Running(handle),
+        (None, None) => Following::Ready(None),
+    };
+    let acc = &acc[keep.clone()];
     // The vertical takes a gravity channel, the gyroscope's filter only if chosen.
     let (gravity, gravity_source) = following
-        .as_ref()
+        .ready()
         .filter(|(_, source)| *source == GravitySource::Channel || choice.vertical_from_gyroscope)
         .map_or((&low, GravitySource::LowPass), |(g, source)| (g, *source));
     if gravity.tilt_change_deg > vertical::MAX_TILT_CHANGE_DEG {
@@ -184,6 +210,7 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
         });
     }
     let av = vertical::vertical_acceleration(acc, gravity);
+    let (sensor_gain, tilt_change_deg) = (gravity.gain, gravity.tilt_change_deg);
     let rms = (av.iter().map(|a| a * a).sum::<f64>() / av.len().max(1) as f64).sqrt();
     if rms > MAX_WALK_RMS_M_S2 {
         return Err(ImuError::TooMuchMotion { rms });
@@ -209,6 +236,10 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
     // Only where the up direction follows the phone within a stride: with the low-pass's
     // mean up, the saddle's pitching and rolling mix gravity into the horizontal (1° reads
     // as 0.17 m/s², a fifth of the fore-aft motion itself; docs/model.md#horizontal-travel).
+    let following = match following {
+        Following::Running(handle) => Some(filtered(handle)?),
+        Following::Ready(f) => f,
+    };
     let travel = following.as_ref().and_then(|(up, _)| {
         let horizontal = vertical::horizontal_acceleration(acc, up);
         let mean_stride_of = |axis: usize| {
@@ -223,10 +254,10 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
     if unit == vertical::AccelerationUnit::StandardGravity {
         warnings.push("the readings were in g and were converted to m/s²".to_string());
     }
-    if gravity.tilt_change_deg > vertical::WARN_TILT_CHANGE_DEG {
+    if tilt_change_deg > vertical::WARN_TILT_CHANGE_DEG {
         warnings.push(format!(
             "the phone's orientation changed by {:.1}° during the recording: check that it was strapped firmly",
-            gravity.tilt_change_deg
+            tilt_change_deg
         ));
     }
     Ok(ImuProfile {
@@ -243,10 +274,26 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<ImuProfile, Imu
         unit,
         gravity_source,
         horizontal_source: following.as_ref().map(|(_, source)| *source),
-        sensor_gain: gravity.gain,
-        tilt_change_deg: gravity.tilt_change_deg,
+        sensor_gain,
+        tilt_change_deg,
         warnings,
     })
+}
+
+/// The up direction that follows the phone within a stride: found, or still being filtered.
+enum Following<'scope> {
+    Ready(Option<(vertical::Gravity, GravitySource)>),
+    Running(std::thread::ScopedJoinHandle<'scope, Vec<Vec3>>),
+}
+
+impl Following<'_> {
+    /// The up direction if it is already found.
+    fn ready(&self) -> Option<&(vertical::Gravity, GravitySource)> {
+        match self {
+            Following::Ready(f) => f.as_ref(),
+            Following::Running(_) => None,
+        }
+    }
 }
 
 /// A stride of [`profile::STRIDE_POINTS`] with its first point repeated at 100 %.

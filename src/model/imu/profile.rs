@@ -65,23 +65,36 @@ pub fn rotated(x: &[f64], at: usize) -> Vec<f64> {
 /// Amplitudes of harmonics `1..=count` of one periodic stride.
 pub fn harmonic_amplitudes(stride: &[f64], count: usize) -> Vec<f64> {
     let n = stride.len();
-    let turn = Turn::new(n);
-    (1..=count)
-        .map(|k| {
-            let (re, im) = turn.coefficient(stride, k);
-            2.0 * (re * re + im * im).sqrt() / n as f64
-        })
+    let turn = Turn::of(n);
+    let ks: Vec<usize> = (1..=count).collect();
+    turn.coefficients(stride, &ks)
+        .into_iter()
+        .map(|(re, im)| 2.0 * (re * re + im * im).sqrt() / n as f64)
         .collect()
 }
 
 /// `cos` and `sin` of `2π j / n` for `j < n`: the DFT's factors, computed once per length
 /// (`sincos` was a sixth of the analysis's time when computed per term).
+#[derive(Clone)]
 struct Turn {
     cos: Vec<f64>,
     sin: Vec<f64>,
 }
 
+/// The factors for [`STRIDE_POINTS`], the length every stride of an analysis has: made
+/// once, not once per stride (they were a sixth of the harmonic ratio's time).
+static STRIDE_TURN: std::sync::OnceLock<Turn> = std::sync::OnceLock::new();
+
 impl Turn {
+    /// The factors for length `n`, shared when `n` is [`STRIDE_POINTS`].
+    fn of(n: usize) -> std::borrow::Cow<'static, Turn> {
+        if n == STRIDE_POINTS {
+            std::borrow::Cow::Borrowed(STRIDE_TURN.get_or_init(|| Turn::new(n)))
+        } else {
+            std::borrow::Cow::Owned(Turn::new(n))
+        }
+    }
+
     fn new(n: usize) -> Turn {
         let w = |j: usize| 2.0 * PI * j as f64 / n as f64;
         Turn {
@@ -91,12 +104,48 @@ impl Turn {
     }
 
     /// `X_k = Σ x_i e^{−2πi k i / n}` as (re, im).
+    /// The factor's index `k·i mod n` is stepped by `k` and wrapped, not divided out at each
+    /// term (an integer division per term was half of the harmonic ratio's time).
     fn coefficient(&self, x: &[f64], k: usize) -> (f64, f64) {
         let n = self.cos.len();
-        x.iter().enumerate().fold((0.0, 0.0), |(re, im), (i, v)| {
-            let j = (k * i) % n;
-            (re + v * self.cos[j], im - v * self.sin[j])
-        })
+        let k = k % n;
+        let (mut re, mut im, mut j) = (0.0, 0.0, 0);
+        for v in x {
+            re += v * self.cos[j];
+            im -= v * self.sin[j];
+            j += k;
+            if j >= n {
+                j -= n;
+            }
+        }
+        (re, im)
+    }
+
+    /// [`Turn::coefficient`] for each of `ks`, four at a time in one pass over `x`: each
+    /// coefficient's sum is a chain of additions, and four chains side by side run in the
+    /// time of about one. Each sum is the same, in the same order, as alone.
+    fn coefficients(&self, x: &[f64], ks: &[usize]) -> Vec<(f64, f64)> {
+        let n = self.cos.len();
+        let mut out = Vec::with_capacity(ks.len());
+        for group in ks.chunks(4) {
+            let mut k = [0usize; 4];
+            for (slot, &kk) in k.iter_mut().zip(group) {
+                *slot = kk % n;
+            }
+            let (mut re, mut im, mut j) = ([0.0f64; 4], [0.0f64; 4], [0usize; 4]);
+            for v in x {
+                for l in 0..4 {
+                    re[l] += v * self.cos[j[l]];
+                    im[l] -= v * self.sin[j[l]];
+                    j[l] += k[l];
+                    if j[l] >= n {
+                        j[l] -= n;
+                    }
+                }
+            }
+            out.extend((0..group.len()).map(|l| (re[l], im[l])));
+        }
+        out
     }
 }
 
@@ -115,7 +164,7 @@ pub fn harmonic_ratio(stride: &[f64]) -> f64 {
 /// motion has no trend; the assumption is that the stride repeats.
 pub fn displacement(stride: &[f64], stride_s: f64) -> Vec<f64> {
     let n = stride.len();
-    let turn = Turn::new(n);
+    let turn = Turn::of(n);
     let mut out = vec![0.0; n];
     for k in 1..n / 2 {
         let (re, im) = turn.coefficient(stride, k);
@@ -150,7 +199,7 @@ pub fn horizontal_travel(first: &[f64], second: &[f64], stride_s: f64) -> Option
     let d1 = displacement(first, stride_s);
     let d2 = displacement(second, stride_s);
     let n = d1.len();
-    let turn = Turn::new(n);
+    let turn = Turn::of(n);
     let (r1, i1) = turn.coefficient(&d1, 1);
     let (r2, i2) = turn.coefficient(&d2, 1);
     // |v·c|² along a unit v is vᵀMv with M = Re(c cᴴ): its larger eigenvector is the
@@ -217,6 +266,23 @@ mod tests {
         assert!((hr - 4.0).abs() < 1e-9, "{hr}");
         let amps = harmonic_amplitudes(&stride_of(|p| 0.7 * (6.0 * PI * p).cos()), 4);
         assert!((amps[2] - 0.7).abs() < 1e-12 && amps[0].abs() < 1e-12, "{amps:?}");
+    }
+
+    #[test]
+    fn coefficients_four_at_a_time_are_each_as_alone() {
+        let x: Vec<f64> = (0..100).map(|i| ((i * 37) % 11) as f64 - 5.0 + 0.01 * i as f64).collect();
+        for n in [100usize, 37] {
+            let turn = Turn::new(n);
+            let x = &x[..n];
+            let ks = [1usize, 2, 3, 5, 8, 13, 21, n + 4];
+            let together = turn.coefficients(x, &ks[..7]);
+            assert_eq!(together.len(), 7);
+            for (&k, got) in ks.iter().zip(&together) {
+                assert_eq!(*got, turn.coefficient(x, k), "k = {k}, n = {n}");
+            }
+            // A harmonic past the length is the one it wraps to.
+            assert_eq!(turn.coefficients(x, &[ks[7]])[0], turn.coefficient(x, 4));
+        }
     }
 
     #[test]

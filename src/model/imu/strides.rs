@@ -125,9 +125,41 @@ fn sample(x: &[f64], at: f64) -> f64 {
 /// `x` from fractional index `start` to `end`, resampled to `points` values at phases
 /// `0, 1/points, …` (the end excluded: the next stride starts there).
 pub fn resample_span(x: &[f64], start: f64, end: f64, points: usize) -> Vec<f64> {
-    (0..points)
-        .map(|k| sample(x, start + (end - start) * k as f64 / points as f64))
-        .collect()
+    let mut out = vec![0.0; points];
+    for_each_place(x, start, end, points, |k, v| out[k] = v);
+    out
+}
+
+/// Fractional bits of the fixed-point sample places in [`for_each_place`].
+const FRACTION: f64 = 4_294_967_296.0; // 2³²
+
+/// `f(k, x(start + (end − start)·k/points))` for each `k < points`, `x` linearly
+/// interpolated: the one resampling of the segmentation and the profile.
+///
+/// The places are stepped in fixed point (32 fractional bits): an integer add and shift per
+/// point instead of a float-to-index conversion, which Rust's saturating `as` makes a dozen
+/// instructions (most of the segmentation's time, docs/PERFORMANCE.md). They differ from
+/// the places computed in floating point by under `(k + 1) · 2⁻³²` of a sample. A span that
+/// does not lie within `x` takes the clamped [`sample`] at each place instead.
+fn for_each_place(x: &[f64], start: f64, end: f64, points: usize, mut f: impl FnMut(usize, f64)) {
+    let step = (end - start) / points as f64;
+    let last = start + step * points.saturating_sub(1) as f64;
+    // Written so that a NaN fails it too.
+    let inside = start >= 0.0 && step >= 0.0 && last < x.len().saturating_sub(1) as f64;
+    if !inside {
+        for k in 0..points {
+            f(k, sample(x, start + step * k as f64));
+        }
+        return;
+    }
+    let mut at = (start * FRACTION) as u64;
+    let inc = (step * FRACTION) as u64;
+    for k in 0..points {
+        let i = (at >> 32) as usize;
+        let frac = (at & 0xFFFF_FFFF) as f64 / FRACTION;
+        f(k, x[i] * (1.0 - frac) + x[i + 1] * frac);
+        at += inc;
+    }
 }
 
 /// `Σ a_i b_i` over the common length, in four running sums (which the compiler keeps in
@@ -149,10 +181,30 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `Σ_k template_k · x(start + (end − start)·k/points)`: a span of `x` resampled to the
-/// template's points and multiplied by it, without making the resampled span.
+/// template's points ([`for_each_place`]) and multiplied by it, without making the
+/// resampled span. Two running sums (even and odd points) let consecutive points'
+/// additions overlap.
 fn span_dot(x: &[f64], start: f64, end: f64, template: &[f64]) -> f64 {
-    let step = (end - start) / template.len() as f64;
-    template.iter().enumerate().map(|(k, t)| t * sample(x, start + step * k as f64)).sum()
+    let mut sums = [0.0f64; 2];
+    for_each_place(x, start, end, template.len(), |k, v| sums[k & 1] += template[k] * v);
+    sums[0] + sums[1]
+}
+
+/// The best shift in `lo..=hi` found by climbing from `from` (score `value`) towards the
+/// better neighbour while the score rises: within one coarse step of the coarse search's
+/// best, the match has one peak, so this finds it with about three scores instead of
+/// every shift of the window.
+fn climb(score: impl Fn(i64) -> f64, from: i64, value: f64, lo: i64, hi: i64) -> (i64, f64) {
+    let at = |d: i64| if (lo..=hi).contains(&d) { score(d) } else { f64::NEG_INFINITY };
+    let (left, right) = (at(from - 1), at(from + 1));
+    let (dir, mut next) = if right > left { (1, right) } else { (-1, left) };
+    let (mut best, mut value) = (from, value);
+    while next > value {
+        best += dir;
+        value = next;
+        next = at(best + dir);
+    }
+    (best, value)
 }
 
 /// Points a stride is compared at while segmenting.
@@ -171,6 +223,7 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
     starts.push(starts.last().copied().unwrap_or(0.0) + period);
     for _ in 0..2 {
         let template = mean_stride(av, &starts, MATCH_POINTS);
+        let coarse_template: Vec<f64> = template.iter().step_by(2).copied().collect();
         let reach = (0.2 * period).round() as i64;
         let mut next = vec![starts[0]];
         loop {
@@ -180,23 +233,20 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
             if from + period + reach as f64 > n - 1.0 {
                 break;
             }
-            // Coarse to fine: every `step`-th shift, then each shift within a step of the
-            // best (the match changes smoothly with the end of the stride).
-            let score = |d: i64| {
-                let end = from + period + d as f64;
-                (d, span_dot(av, from, end, &template))
-            };
+            // Coarse to fine: every `step`-th shift compared at every other point of the
+            // template (enough to tell which shift is nearest the best), then a climb at
+            // all points from the best to the nearest peak within a step of it (the match
+            // changes smoothly with the end of the stride).
+            let score = |d: i64| span_dot(av, from, from + period + d as f64, &template);
+            let rough = |d: i64| span_dot(av, from, from + period + d as f64, &coarse_template);
             let step = (reach / 6).max(1);
             let coarse = (-reach..=reach)
                 .step_by(step as usize)
                 .chain(std::iter::once(reach))
-                .map(score)
+                .map(|d| (d, rough(d)))
                 .max_by(|a, b| a.1.total_cmp(&b.1));
-            let best = coarse.and_then(|(c, _)| {
-                ((c - step).max(-reach)..=(c + step).min(reach))
-                    .map(score)
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-            });
+            let best =
+                coarse.map(|(c, _)| climb(&score, c, score(c), (c - step).max(-reach), (c + step).min(reach)));
             let best = best.map(|(d, v)| (from + period + d as f64, v));
             match best {
                 Some((end, _)) => next.push(end),
@@ -213,9 +263,7 @@ pub fn mean_stride(x: &[f64], starts: &[f64], points: usize) -> Vec<f64> {
     let strides = starts.len().saturating_sub(1).max(1) as f64;
     let mut sum = vec![0.0; points];
     for w in starts.windows(2) {
-        for (s, v) in sum.iter_mut().zip(resample_span(x, w[0], w[1], points)) {
-            *s += v;
-        }
+        for_each_place(x, w[0], w[1], points, |k, v| sum[k] += v);
     }
     sum.iter().map(|s| s / strides).collect()
 }
@@ -260,16 +308,51 @@ mod tests {
             let template: Vec<f64> = (0..points).map(|k| 1.0 + 0.5 * k as f64).collect();
             let (start, end) = (2.25, 31.5);
             let step = (end - start) / points as f64;
-            let mut want = 0.0;
+            let (mut want, mut bound) = (0.0, 0.0);
             for (k, t) in template.iter().enumerate() {
                 let at = start + step * k as f64;
                 let i = at.floor();
                 let f = at - i;
                 want += t * ((i * i) * (1.0 - f) + ((i + 1.0) * (i + 1.0)) * f);
+                // The fixed-point place of point k is off by under (k + 1)·2⁻³² of a sample,
+                // and x's slope is below 2·40 here.
+                bound += t.abs() * 80.0 * (k + 1) as f64 / FRACTION;
             }
             let got = span_dot(&x, start, end, &template);
-            assert!((got - want).abs() <= 1e-12 * want.abs(), "{points} points: {got} vs {want}");
+            assert!((got - want).abs() <= bound + 1e-12 * want.abs(), "{points} points: {got} vs {want}");
+            // Shifted by a tenth of a sample, the sum is far outside that bound: the test sees
+            // the places, not only the template.
+            let off = span_dot(&x, start + 0.1, end + 0.1, &template);
+            assert!((off - want).abs() > 100.0 * bound, "{points} points");
         }
+    }
+
+    #[test]
+    fn a_span_past_the_end_is_scored_on_the_clamped_samples() {
+        // The fixed-point places serve spans inside `x`; one reaching past its last sample
+        // (or starting before the first) is the clamped interpolation at each point.
+        let x: Vec<f64> = (0..40).map(|i| (i * i) as f64).collect();
+        let template = [1.0, -2.0, 0.5, 3.0];
+        for (start, end) in [(30.0, 50.0), (-3.0, 10.0), (2.25, 31.5)] {
+            let step = (end - start) / 4.0;
+            let want: f64 = (0..4).map(|k| template[k] * sample(&x, start + step * k as f64)).sum();
+            let got = span_dot(&x, start, end, &template);
+            assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{start}..{end}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_climb_stops_at_the_peak_and_stays_in_its_window() {
+        // One peak at 3: found from either side, and from the coarse step's best.
+        let score = |d: i64| -((d - 3) * (d - 3)) as f64;
+        for from in [-1, 0, 3, 5, 7] {
+            assert_eq!(climb(score, from, score(from), -1, 7), (3, 0.0), "from {from}");
+        }
+        // A peak beyond the window: the climb ends at the window's edge.
+        assert_eq!(climb(score, 0, score(0), -2, 2).0, 2);
+        // Already at the top: no move.
+        let flat = |_: i64| 1.0;
+        assert_eq!(climb(flat, 4, 1.0, 0, 8), (4, 1.0));
     }
 
     #[test]

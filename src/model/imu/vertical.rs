@@ -8,7 +8,7 @@
 
 use super::{ImuError, Vec3};
 use crate::model::back::mean;
-use crate::model::filter::low_pass_zero_lag;
+use crate::model::filter::low_pass_zero_lag_lanes;
 use crate::model::STANDARD_GRAVITY_M_S2;
 
 /// Cut-off of the gravity low-pass, Hz: an eighth of a slow walk's stride frequency
@@ -63,12 +63,11 @@ pub struct Gravity {
 
 /// [`Gravity`] from the low-passed readings.
 pub fn gravity_low_pass(acc: &[Vec3], fs_hz: f64) -> Result<Gravity, ImuError> {
-    let axis = |i: usize| -> Result<Vec<f64>, ImuError> {
-        let x: Vec<f64> = acc.iter().map(|a| a[i]).collect();
-        low_pass_zero_lag(&x, fs_hz, GRAVITY_CUTOFF_HZ).map_err(|e| ImuError::Filter(e.to_string()))
-    };
-    let (x, y, z) = (axis(0)?, axis(1)?, axis(2)?);
-    let low: Vec<Vec3> = (0..acc.len()).map(|i| Vec3::new(x[i], y[i], z[i])).collect();
+    // The three axes side by side, each filtered as alone.
+    let lanes: Vec<[f64; 3]> = acc.iter().map(|a| [a.x, a.y, a.z]).collect();
+    let low = low_pass_zero_lag_lanes(&lanes, fs_hz, GRAVITY_CUTOFF_HZ)
+        .map_err(|e| ImuError::Filter(e.to_string()))?;
+    let low: Vec<Vec3> = low.into_iter().map(Vec3::from).collect();
     from_gravity_channel(&low, acc)
 }
 
@@ -78,10 +77,20 @@ pub fn gravity_low_pass(acc: &[Vec3], fs_hz: f64) -> Result<Gravity, ImuError> {
 /// zero over whole strides), so an app's channel, which has gravity's exact magnitude
 /// whatever the sensor's gain, does not hide that gain.
 pub fn from_gravity_channel(gravity: &[Vec3], acc: &[Vec3]) -> Result<Gravity, ImuError> {
-    let up: Vec<Vec3> = gravity.iter().map(|g| g / g.norm().max(f64::MIN_POSITIVE)).collect();
+    // One root and one division per reading: the norm is looked at once, for the direction
+    // and for the check that every reading has one.
+    let mut all_nonzero = true;
+    let up: Vec<Vec3> = gravity
+        .iter()
+        .map(|g| {
+            let norm = g.norm();
+            all_nonzero &= norm > 0.0;
+            g * norm.max(f64::MIN_POSITIVE).recip()
+        })
+        .collect();
     let along: Vec<f64> = acc.iter().zip(&up).map(|(a, u)| a.dot(u)).collect();
     let magnitude = mean(&along);
-    if !(magnitude.is_finite() && magnitude > 0.0) || gravity.iter().any(|g| !(g.norm() > 0.0)) {
+    if !(magnitude.is_finite() && magnitude > 0.0) || !all_nonzero {
         return Err(ImuError::Magnitude { mean: magnitude });
     }
     Ok(Gravity {
