@@ -7,6 +7,11 @@
 //! Run: `cargo bench --bench imu`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+
+// The service's allocator (src/main.rs), so that the bench measures what a job does there:
+// the analysis makes and drops buffers of a few hundred kilobytes each.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use horseback::ingest::imu::{parse, ImuFormat};
 use horseback::model::imu::analyse;
 use horseback::synth::imu::{recording, ImuParams};
