@@ -85,16 +85,43 @@ fn peak_in(a: &[f64], lo: f64, hi: f64, share: f64) -> Option<(f64, f64)> {
 /// A peak this share of the highest in the step window counts as dominant.
 const DOMINANT_SHARE: f64 = 0.7;
 
+/// Rates from which the peaks are looked for at half the rate first.
+const HALF_RATE_FROM_HZ: f64 = 50.0;
+/// Lags either side of twice a half-rate peak's lag in which it is found at the full rate.
+const REFINE_LAGS: f64 = 3.0;
+
 /// The step and stride peaks of vertical acceleration `av` sampled at `fs_hz`. The step is
 /// looked for at step frequencies 2·[`WALK_STRIDE_HZ`] widened by 5 %, the stride near twice
 /// the step's lag.
+///
+/// At [`HALF_RATE_FROM_HZ`] or more the peaks are looked for in the series at half the rate
+/// (the mean of each two samples: a walk's motion is far below the half rate's 25 Hz), a
+/// quarter of the products. Each is then found again at the full rate within
+/// [`REFINE_LAGS`] of twice its lag, and its lag and height are the full rate's.
 pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
+    let centred = Centred::of(av);
+    if fs_hz < HALF_RATE_FROM_HZ || av.len() < 4 {
+        return peaks(&centred, fs_hz);
+    }
+    let half: Vec<f64> = av.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+    let rough = peaks(&Centred::of(&half), fs_hz / 2.0)?;
+    let refine = |half_lag: f64| {
+        let (lo, hi) = (2.0 * half_lag - REFINE_LAGS, 2.0 * half_lag + REFINE_LAGS);
+        let mut a = vec![f64::NAN; hi.ceil() as usize + 3];
+        centred.fill(&mut a, (lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
+        peak_in(&a, lo, hi, 1.0).ok_or(ImuError::NoRhythm)
+    };
+    let ((step_lag, step), (stride_lag, stride)) = (refine(rough.step_lag)?, refine(rough.stride_lag)?);
+    Ok(Regularity { step_lag, stride_lag, step, stride })
+}
+
+/// [`regularity`]'s search over all the lags of its windows, in `centred` at `fs_hz`.
+fn peaks(centred: &Centred, fs_hz: f64) -> Result<Regularity, ImuError> {
     let step_lo = fs_hz / (2.0 * WALK_STRIDE_HZ.1 * 1.05);
     let step_hi = fs_hz / (2.0 * WALK_STRIDE_HZ.0 * 0.95);
     // Only the lags the two searches look at (and one either side, for the peaks'
     // neighbours): under half of all lags up to the stride window's end. The others stay NaN,
     // which no search takes for a peak.
-    let centred = Centred::of(av);
     let window = |lo: f64, hi: f64| ((lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
     let mut a = vec![f64::NAN; (2.4 * step_hi).ceil() as usize + 3];
     let (lo, hi) = window(step_lo, step_hi);
@@ -378,6 +405,26 @@ mod tests {
             // Unequal halves: the stride repeats better than the step.
             assert!(r.stride > r.step && r.stride > 0.95, "{r:?}");
         }
+    }
+
+    #[test]
+    fn the_half_rate_search_finds_the_full_rate_peaks() {
+        // The half-rate search then the full rate near twice its lags: the same peaks, lags
+        // and heights, as the search over every lag at the full rate, for walks of several
+        // paces at several rates, with uneven halves and a wandering pace.
+        for fs in [50.0, 100.0, 200.0] {
+            for f in [0.55, 0.8, 1.0, 1.4] {
+                for wander in [0.0, 0.03] {
+                    let av = walk(f, fs, 90.0, wander);
+                    let got = regularity(&av, fs).unwrap();
+                    let want = peaks(&Centred::of(&av), fs).unwrap();
+                    assert_eq!(got, want, "{f} Hz at {fs} Hz, wander {wander}");
+                }
+            }
+        }
+        // Below 50 Hz it is the search over every lag.
+        let av = walk(0.8, 30.0, 90.0, 0.0);
+        assert_eq!(regularity(&av, 30.0).unwrap(), peaks(&Centred::of(&av), 30.0).unwrap());
     }
 
     #[test]
