@@ -181,8 +181,11 @@ fn for_each_place(x: &[f64], start: f64, end: f64, points: usize, mut f: impl Fn
     }
     let mut at = (start * FRACTION) as u64;
     let inc = (step * FRACTION) as u64;
+    // The fixed-point places are at or below the float ones, so within `x`; the bound holds
+    // the index there even if the float check above rounded a place just past its end.
+    let top = x.len() - 2;
     for k in 0..points {
-        let i = (at >> 32) as usize;
+        let i = ((at >> 32) as usize).min(top);
         let frac = (at & 0xFFFF_FFFF) as f64 / FRACTION;
         f(k, x[i] * (1.0 - frac) + x[i + 1] * frac);
         at += inc;
