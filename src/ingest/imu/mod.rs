@@ -498,14 +498,14 @@ fn check_time(t: &[f64], header_index: usize) -> Result<f64, InvalidInput> {
 /// small for the motion (flat tops), so the peaks are lost. Two passes over the readings:
 /// the axes' extremes, then the flat tops at all six.
 fn check_clipping(acc: &[Vec3], names: [&str; 4]) -> Result<(), InvalidInput> {
-    let (mut max, mut min) = ([f64::NEG_INFINITY; 3], [f64::INFINITY; 3]);
+    // Each axis's highest and lowest reading.
+    let mut extremes = [[f64::NEG_INFINITY, f64::INFINITY]; 3];
     for a in acc {
-        for axis in 0..3 {
-            max[axis] = max[axis].max(a[axis]);
-            min[axis] = min[axis].min(a[axis]);
+        for (axis, [max, min]) in extremes.iter_mut().enumerate() {
+            *max = max.max(a[axis]);
+            *min = min.min(a[axis]);
         }
     }
-    let extremes: [[f64; 2]; 3] = std::array::from_fn(|axis| [max[axis], min[axis]]);
     let mut tops = [FlatTops::default(); 6];
     for a in acc {
         for axis in 0..3 {
@@ -515,7 +515,7 @@ fn check_clipping(acc: &[Vec3], names: [&str; 4]) -> Result<(), InvalidInput> {
         }
     }
     for axis in 0..3 {
-        if max[axis] == min[axis] {
+        if extremes[axis][0] == extremes[axis][1] {
             // A constant axis has no tops to be flat: nothing to judge.
             continue;
         }

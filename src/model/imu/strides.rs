@@ -108,8 +108,7 @@ pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
     let refine = |half_lag: f64| {
         let (lo, hi) = (2.0 * half_lag - REFINE_LAGS, 2.0 * half_lag + REFINE_LAGS);
         let mut a = vec![f64::NAN; hi.ceil() as usize + 3];
-        centred.fill(&mut a, (lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
-        peak_in(&a, lo, hi, 1.0).ok_or(ImuError::NoRhythm)
+        peak_at_lags(&centred, &mut a, lo, hi, 1.0)
     };
     let ((step_lag, step), (stride_lag, stride)) = (refine(rough.step_lag)?, refine(rough.stride_lag)?);
     Ok(Regularity { step_lag, stride_lag, step, stride })
@@ -122,22 +121,22 @@ fn peaks(centred: &Centred, fs_hz: f64) -> Result<Regularity, ImuError> {
     // Only the lags the two searches look at (and one either side, for the peaks'
     // neighbours): under half of all lags up to the stride window's end. The others stay NaN,
     // which no search takes for a peak.
-    let window = |lo: f64, hi: f64| ((lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
     let mut a = vec![f64::NAN; (2.4 * step_hi).ceil() as usize + 3];
-    let (lo, hi) = window(step_lo, step_hi);
-    centred.fill(&mut a, lo, hi);
-    let (step_lag, step) =
-        peak_in(&a, step_lo, step_hi, DOMINANT_SHARE).ok_or(ImuError::NoRhythm)?;
-    let (lo, hi) = window(1.6 * step_lag, 2.4 * step_lag);
-    centred.fill(&mut a, lo, hi);
-    let (stride_lag, stride) =
-        peak_in(&a, 1.6 * step_lag, 2.4 * step_lag, 1.0).ok_or(ImuError::NoRhythm)?;
+    let (step_lag, step) = peak_at_lags(centred, &mut a, step_lo, step_hi, DOMINANT_SHARE)?;
+    let (stride_lag, stride) = peak_at_lags(centred, &mut a, 1.6 * step_lag, 2.4 * step_lag, 1.0)?;
     Ok(Regularity {
         step_lag,
         stride_lag,
         step,
         stride,
     })
+}
+
+/// The autocorrelation of `centred` filled into `a` at the lags `lo..=hi` and one either side
+/// (the peaks' neighbours), and its peak there ([`peak_in`] with `share`).
+fn peak_at_lags(centred: &Centred, a: &mut [f64], lo: f64, hi: f64, share: f64) -> Result<(f64, f64), ImuError> {
+    centred.fill(a, (lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
+    peak_in(a, lo, hi, share).ok_or(ImuError::NoRhythm)
 }
 
 /// The value of `x` at fractional index `at` (not negative) by linear interpolation.
@@ -220,15 +219,14 @@ fn span_dot(x: &[f64], start: f64, end: f64, template: &[f64]) -> f64 {
     sums[0] + sums[1]
 }
 
-/// The best shift in `lo..=hi` found by climbing from `from` (score `value`) towards the
-/// better neighbour while the score rises: within one coarse step of the coarse search's
-/// best, the match has one peak, so this finds it with about three scores instead of
-/// every shift of the window.
-fn climb(score: impl Fn(i64) -> f64, from: i64, value: f64, lo: i64, hi: i64) -> (i64, f64) {
+/// The best shift in `lo..=hi` found by climbing from `from` towards the better neighbour
+/// while the score rises: within one coarse step of the coarse search's best, the match has
+/// one peak, so this finds it with about four scores instead of every shift of the window.
+fn climb(score: impl Fn(i64) -> f64, from: i64, lo: i64, hi: i64) -> (i64, f64) {
     let at = |d: i64| if (lo..=hi).contains(&d) { score(d) } else { f64::NEG_INFINITY };
     let (left, right) = (at(from - 1), at(from + 1));
     let (dir, mut next) = if right > left { (1, right) } else { (-1, left) };
-    let (mut best, mut value) = (from, value);
+    let (mut best, mut value) = (from, score(from));
     while next > value {
         best += dir;
         value = next;
@@ -276,7 +274,7 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
                 .map(|d| (d, rough(d)))
                 .max_by(|a, b| a.1.total_cmp(&b.1));
             let best =
-                coarse.map(|(c, _)| climb(&score, c, score(c), (c - step).max(-reach), (c + step).min(reach)));
+                coarse.map(|(c, _)| climb(&score, c, (c - step).max(-reach), (c + step).min(reach)));
             let best = best.map(|(d, v)| (from + period + d as f64, v));
             match best {
                 Some((end, _)) => next.push(end),
@@ -376,13 +374,13 @@ mod tests {
         // One peak at 3: found from either side, and from the coarse step's best.
         let score = |d: i64| -((d - 3) * (d - 3)) as f64;
         for from in [-1, 0, 3, 5, 7] {
-            assert_eq!(climb(score, from, score(from), -1, 7), (3, 0.0), "from {from}");
+            assert_eq!(climb(score, from, -1, 7), (3, 0.0), "from {from}");
         }
         // A peak beyond the window: the climb ends at the window's edge.
-        assert_eq!(climb(score, 0, score(0), -2, 2).0, 2);
+        assert_eq!(climb(score, 0, -2, 2).0, 2);
         // Already at the top: no move.
         let flat = |_: i64| 1.0;
-        assert_eq!(climb(flat, 4, 1.0, 0, 8), (4, 1.0));
+        assert_eq!(climb(flat, 4, 0, 8), (4, 1.0));
     }
 
     #[test]
