@@ -110,6 +110,18 @@ print(f"{(int(f[11]) + int(f[12])) / os.sysconf('SC_CLK_TCK'):.2f}")
 PY
 }
 
+# The whole machine's busy CPU time so far (every process, user + system + irq, from
+# /proc/stat), seconds: minus the server's, what everything else took meanwhile (the load
+# client above all), on a machine the client shares with the server.
+bench_machine_cpu_s() {
+  python3 - <<'PY'
+import os
+f = [int(x) for x in open("/proc/stat").readline().split()[1:]]
+busy = sum(f[:8]) - f[3] - f[4]  # all but idle and iowait; guest time is inside user
+print(f"{busy / os.sysconf('SC_CLK_TCK'):.2f}")
+PY
+}
+
 bench_machine() {
   echo "machine: $(nproc) cores; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2); load $(cut -d' ' -f1-3 /proc/loadavg); binary $BIN"
 }

@@ -93,25 +93,44 @@ mkdir -p "$WORK/trials"
 for i in $(seq 1 "$UPLOADS"); do
   "$BIN" synth --seed "$i" --breed "Quarter Horse" --mass-kg 500 -o "$WORK/trials/$i.csv"
 done
+# The client must not take the cores it measures: one curl process sends all the uploads,
+# 8 at a time (--parallel), and one Python process polls the horse's trial counts every
+# 0.1 s. (A curl and a Python process per poll, and a curl per upload, took about a third of
+# the 2 cores here: docs/PERFORMANCE.md, "1,000 uploads".)
+TOKEN_HEADER=${AUTH[1]}
+for i in $(seq 1 "$UPLOADS"); do
+  printf 'url = "%s"\nheader = "%s"\nheader = "content-type: text/csv"\ndata-binary = "@%s"\noutput = "/dev/null"\nwrite-out = "%%{http_code}\\n"\nsilent\nshow-error\nnext\n' \
+    "$BASE/horses/$HORSE/trials" "$TOKEN_HEADER" "$WORK/trials/$i.csv"
+done | sed '$d' >"$WORK/uploads.curl"
 START=$(date +%s.%N)
 CPU_START=$(bench_cpu_s)
-seq 1 "$UPLOADS" | xargs -P 8 -I{} curl -sS -o /dev/null -w '%{http_code}\n' "${AUTH[@]}" \
-  -X POST "$BASE/horses/$HORSE/trials" -H 'content-type: text/csv' --data-binary "@$WORK/trials/{}.csv" >"$WORK/upload_codes.txt"
+MACHINE_START=$(bench_machine_cpu_s)
+curl --parallel --parallel-max 8 --parallel-immediate -K "$WORK/uploads.curl" >"$WORK/upload_codes.txt"
 UPLOADED=$(date +%s.%N)
-DONE=0
-for _ in $(seq 1 3000); do
-  DONE=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; h=json.load(sys.stdin); c=h.get("summary",{}).get("trials",{}); print(c.get("done",0)+c.get("failed",0))')
-  [ "$DONE" -ge "$UPLOADS" ] && break
-  sleep 0.1
-done
-END=$(date +%s.%N)
+read -r DONE END < <(python3 - "$BASE/horses/$HORSE" "$TOKEN_HEADER" "$UPLOADS" <<'PY'
+import json, sys, time, urllib.request
+url, header, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+name, value = header.split(": ", 1)
+done = 0
+for _ in range(3000):
+    with urllib.request.urlopen(urllib.request.Request(url, headers={name: value})) as r:
+        c = json.load(r).get("summary", {}).get("trials", {})
+    done = c.get("done", 0) + c.get("failed", 0)
+    if done >= n:
+        break
+    time.sleep(0.1)
+print(done, f"{time.time():.6f}")
+PY
+)
 CPU_END=$(bench_cpu_s)
+MACHINE_END=$(bench_machine_cpu_s)
 echo "upload status codes: $(sort "$WORK/upload_codes.txt" | uniq -c | tr '\n' ' ')"
-python3 - "$START" "$UPLOADED" "$END" "$DONE" "$UPLOADS" "$CPU_START" "$CPU_END" <<'EOF'
+python3 - "$START" "$UPLOADED" "$END" "$DONE" "$UPLOADS" "$CPU_START" "$CPU_END" "$MACHINE_START" "$MACHINE_END" <<'EOF'
 import sys
-s, u, e, done, n, c0, c1 = map(float, sys.argv[1:])
+s, u, e, done, n, c0, c1, m0, m1 = map(float, sys.argv[1:])
 print(f"uploads answered in {u - s:.2f} s; {int(done)}/{int(n)} trials finished {e - s:.2f} s after the first upload")
 print(f"server CPU time meanwhile {c1 - c0:.2f} s: {(c1 - c0) / (e - s):.2f} cores busy on average")
+print(f"everything else's CPU time meanwhile {(m1 - m0) - (c1 - c0):.2f} s (the load client, and whatever else ran)")
 EOF
 FAILED=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
 echo "failed trials: $FAILED"

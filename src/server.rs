@@ -61,9 +61,14 @@ impl Default for Config {
     }
 }
 
-/// One worker per core.
+/// Two workers per core. A job waits for the database between its computations (loading
+/// the upload, the claim's and the result's commits, each behind the one writer), so with
+/// one worker per core a core sat idle while its worker waited: with two, one computes while
+/// the other waits. Measured with `scripts/load.sh --skip-http --uploads 1000` on 2 cores
+/// (docs/PERFORMANCE.md, "1,000 uploads"). The computations themselves run on the
+/// blocking pool, so HTTP is served beside them either way.
 pub fn default_workers() -> usize {
-    std::thread::available_parallelism()
+    2 * std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(2)
 }

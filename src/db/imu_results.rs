@@ -5,6 +5,7 @@
 use crate::db::Pool;
 
 use super::jobs::Claimed;
+use super::results::Stored;
 use super::{begin_write, now};
 use crate::pipeline::field::FieldResult;
 
@@ -17,8 +18,10 @@ pub struct StoredField {
     pub result: FieldResult,
 }
 
-/// Store the field analysis of a claimed job and mark the job and its trial `done`, in
-/// one transaction. `false` when this worker no longer holds the job: nothing stored.
+/// Store the field analysis of a claimed job, mark the job and its trial `done`, and queue
+/// the recompute of `breed_key`'s predictions, in one transaction, as a lab result is
+/// ([`super::results::store`]); [`Stored::NotHeld`] when this worker no longer holds the
+/// job: nothing stored.
 pub async fn store(
     pool: &Pool,
     job: &Claimed,
@@ -26,14 +29,15 @@ pub async fn store(
     trial_id: &str,
     model_version: &str,
     result: &FieldResult,
-) -> Result<bool, sqlx::Error> {
+    breed_key: &str,
+) -> Result<Stored, sqlx::Error> {
     let encoded = serde_json::to_string(result).map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
     let m = &result.profile.metrics;
     let at = now();
     let mut tx = begin_write(pool).await?;
     if !super::results::mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
-        return Ok(false);
+        return Ok(Stored::NotHeld);
     }
     sqlx::query(
         "INSERT INTO imu_results (trial_id, model_version, source_format, load_kg, stride_frequency_hz,
@@ -60,8 +64,9 @@ pub async fn store(
     .bind(&at)
     .execute(&mut *tx)
     .await?;
+    let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], &at).await?;
     tx.commit().await?;
-    Ok(true)
+    Ok(Stored::Done { recompute_queued: queued > 0 })
 }
 
 fn decode(trial_id: String, model_version: String, computed_at: String, json: &str) -> Result<StoredField, sqlx::Error> {

@@ -90,6 +90,18 @@ pub async fn enqueue_recompute(
     }
     let at = now();
     let mut tx = begin_write(pool).await?;
+    let queued = enqueue_recompute_in(&mut tx, breed_keys, &at).await?;
+    tx.commit().await?;
+    Ok(queued)
+}
+
+/// [`enqueue_recompute`] inside the caller's write transaction (a stored result queues its
+/// breed's recompute with it: `results::store`), at time `at`.
+pub(crate) async fn enqueue_recompute_in(
+    tx: &mut Tx,
+    breed_keys: &[impl AsRef<str>],
+    at: &str,
+) -> Result<usize, sqlx::Error> {
     let mut queued = 0;
     for key in breed_keys {
         let done = sqlx::query(
@@ -99,13 +111,12 @@ pub async fn enqueue_recompute(
         )
         .bind(Uuid::now_v7().to_string())
         .bind(RECOMPUTE_PREDICTIONS)
-        .bind(key)
-        .bind(&at)
-        .execute(&mut *tx)
+        .bind(key.as_ref())
+        .bind(at)
+        .execute(&mut **tx)
         .await?;
         queued += done.rows_affected() as usize;
     }
-    tx.commit().await?;
     Ok(queued)
 }
 

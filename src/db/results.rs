@@ -68,9 +68,54 @@ pub(super) async fn mark_done(
     Ok(true)
 }
 
-/// Store the result of a claimed job and mark the job and its trial `done`, in one short
-/// transaction (the computation is over before it begins). `false` when this worker no
-/// longer holds the job (released at shutdown, or the trial was deleted): nothing stored.
+/// The JSON columns of a result's row ([`encode`]): `summary` (the result without its
+/// series), `series` and `prediction_input`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Encoded {
+    summary: String,
+    series: String,
+    prediction_input: String,
+}
+
+/// Encode `result`'s JSON columns for [`store`]. A worker calls it on its blocking thread,
+/// beside the computation: a result's JSON is about 190 KB, and encoding it on an async
+/// thread would hold up the requests that thread serves. The series is taken out of
+/// `result` while the summary is encoded, and put back (so the summary's JSON is made
+/// without building the series as a JSON tree first).
+pub fn encode(trial_id: &str, result: &mut TrialResult) -> Result<Encoded, serde_json::Error> {
+    let prediction_input = serde_json::to_string(&result.summary(trial_id))?;
+    let series = std::mem::take(&mut result.series);
+    let summary = serde_json::to_value(&*result);
+    result.series = series;
+    let mut summary = summary?;
+    if let Some(map) = summary.as_object_mut() {
+        map.remove("series");
+    }
+    Ok(Encoded {
+        summary: serde_json::to_string(&summary)?,
+        series: serde_json::to_string(&result.series)?,
+        prediction_input,
+    })
+}
+
+/// What [`store`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stored {
+    /// The result is stored and the job and its trial are `done`. `recompute_queued`: a
+    /// recompute of the horse's breed was queued in the same transaction (none was
+    /// waiting), so the workers should be woken.
+    Done { recompute_queued: bool },
+    /// This worker no longer holds the job (released at shutdown, or the trial deleted):
+    /// nothing was stored.
+    NotHeld,
+}
+
+/// Store the result of a claimed job, mark the job and its trial `done`, and queue the
+/// recompute of the predictions of `breed_key` (deduplicated:
+/// [`super::jobs::enqueue_recompute`]), all in one short transaction (the computation and
+/// [`encode`] are over before it begins): one commit per processed trial, and a crash
+/// cannot leave a stored result whose breed's predictions nobody recomputes.
+#[allow(clippy::too_many_arguments)]
 pub async fn store(
     pool: &Pool,
     job: &Claimed,
@@ -78,20 +123,15 @@ pub async fn store(
     trial_id: &str,
     body_mass_kg: f64,
     result: &TrialResult,
-) -> Result<bool, sqlx::Error> {
-    let encode = |e: serde_json::Error| sqlx::Error::Encode(Box::new(e));
-    let mut summary = serde_json::to_value(result).map_err(encode)?;
-    if let Some(map) = summary.as_object_mut() {
-        map.remove("series");
-    }
-    let summary = serde_json::to_string(&summary).map_err(encode)?;
-    let series = serde_json::to_string(&result.series).map_err(encode)?;
-    let prediction_input = serde_json::to_string(&result.summary(trial_id)).map_err(encode)?;
+    encoded: &Encoded,
+    breed_key: &str,
+) -> Result<Stored, sqlx::Error> {
+    let Encoded { summary, series, prediction_input } = encoded;
     let at = now();
     let mut tx = begin_write(pool).await?;
     if !mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
-        return Ok(false);
+        return Ok(Stored::NotHeld);
     }
     let m = &result.metrics;
     sqlx::query(
@@ -148,9 +188,9 @@ pub async fn store(
     .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.r))))
     .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.rmse_n))))
     .bind(result.fit.as_ref().map(|f| i64::from(f.thesis_acceptance)))
-    .bind(&summary)
-    .bind(&series)
-    .bind(&prediction_input)
+    .bind(summary)
+    .bind(series)
+    .bind(prediction_input)
     .bind(&at)
     .execute(&mut *tx)
     .await?;
@@ -204,8 +244,9 @@ pub async fn store(
                 .await?;
         }
     }
+    let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], &at).await?;
     tx.commit().await?;
-    Ok(true)
+    Ok(Stored::Done { recompute_queued: queued > 0 })
 }
 
 /// The processed trials whose stored result was made by a model version other than
@@ -275,3 +316,46 @@ pub async fn find_full(
     serde_json::from_value(value).map(Some).map_err(decode)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::ingest::{parse_csv, IngestOptions};
+    use crate::pipeline::{process, ProcessOptions};
+    use crate::synth::{generate, SynthParams};
+
+    fn processed() -> TrialResult {
+        let p = SynthParams::new(5, "Quarter Horse", 500.0);
+        let csv = generate(&p).expect("valid synth parameters").to_csv();
+        let trial = parse_csv(csv.as_bytes(), &BTreeMap::new(), &IngestOptions::default())
+            .expect("the synthetic CSV parses");
+        process(&trial, &ProcessOptions::new(500.0)).expect("the synthetic trial processes")
+    }
+
+    #[test]
+    fn encode_gives_the_result_as_json_split_into_summary_and_series_and_leaves_it_whole() {
+        let mut result = processed();
+        assert!(result.fit.is_some(), "the synthetic trial has back sensors, so a fit");
+        let before = result.clone();
+        let e = encode("trial-1", &mut result).expect("encodes");
+        assert_eq!(result, before, "the series is put back");
+        // Independently: the whole result as one JSON tree, split by hand.
+        let mut whole = serde_json::to_value(&before).expect("the result serialises");
+        let series = whole
+            .as_object_mut()
+            .and_then(|m| m.remove("series"))
+            .expect("a series field");
+        // Compared as text: serde_json reads a float back to within an ulp, not exactly.
+        let text = |v: &serde_json::Value| serde_json::to_string(v).expect("serialises");
+        assert_eq!(e.summary, text(&whole));
+        assert!(!e.summary.contains("\"series\""), "the summary leaves the series out");
+        // The series and the prediction input are written as their types serialise
+        // (fields in declaration order), which is how the readers take them.
+        assert_eq!(e.series, serde_json::to_string(&before.series).expect("serialises"));
+        assert_eq!(series, serde_json::to_value(&before.series).expect("serialises"));
+        let input = serde_json::to_string(&before.summary("trial-1")).expect("serialises");
+        assert_eq!(e.prediction_input, input);
+    }
+}

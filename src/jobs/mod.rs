@@ -6,7 +6,8 @@
 //!   dead process left `running` (their attempts kept).
 //! - The computation ([`crate::pipeline::process`]) runs in `spawn_blocking`; each worker
 //!   runs one job at a time, so at most N computations run at once.
-//! - Results are written in one short transaction after the computation
+//! - Results are encoded beside the computation and written in one short transaction
+//!   after it, which also marks the job done and queues the breed's prediction recompute
 //!   ([`db::results::store`]); no write transaction is held while computing.
 //! - A job that failed for a transient reason (database busy, I/O) is retried with
 //!   exponential backoff up to its `max_attempts`; a model failure (the trial cannot be
@@ -351,16 +352,14 @@ async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
         &queue.recompute_outcomes
     };
     let recorded = match outcome {
-        Ok(Some(breed_key)) => {
+        // (a processed trial queued its breed's recompute when it was stored)
+        Ok(true) => {
             outcomes.done.fetch_add(1, Ordering::Relaxed);
             info!("job done");
-            if job.kind == PROCESS_TRIAL {
-                on_horse_changed(db, queue, &[breed_key]).await;
-            }
             return;
         }
         // Not held any more (released, or the trial deleted): nothing to record.
-        Ok(None) => {
+        Ok(false) => {
             outcomes.lost.fetch_add(1, Ordering::Relaxed);
             warn!("job result not stored: the job is no longer held by this worker (released, or its trial deleted)");
             return;

@@ -165,12 +165,12 @@ pub async fn recompute_breeds(db: &Pool, breed_keys: &[String]) -> anyhow::Resul
 
 /// Run a [`super::RECOMPUTE_PREDICTIONS`] job, together with every other recompute waiting now
 /// (one read of the population covers them all), then mark them done.
-/// `Ok(Some(breed_key))` when recorded, `Ok(None)` when the worker no longer held it.
+/// `Ok(true)` when recorded, `Ok(false)` when the worker no longer held it.
 pub(super) async fn recompute_job(
     db: &Pool,
     queue: &Queue,
     job: &Claimed,
-) -> Result<Option<String>, Failure> {
+) -> Result<bool, Failure> {
     let Some(key) = job.subject.clone() else {
         return Err(Failure::Final(
             "a recompute job without a breed (its `subject`)".to_string(),
@@ -204,9 +204,7 @@ pub(super) async fn recompute_job(
         }
         Err(e) => warn!(error = %e, "could not mark the covered recomputes done; they run again"),
     }
-    match db::jobs::finish(db, job, &queue.instance).await {
-        Ok(true) => Ok(Some(key)),
-        Ok(false) => Ok(None),
-        Err(e) => Err(db_failure("recording the recompute", e)),
-    }
+    db::jobs::finish(db, job, &queue.instance)
+        .await
+        .map_err(|e| db_failure("recording the recompute", e))
 }

@@ -1,6 +1,6 @@
 //! The `process_trial` job: one stored upload parsed again and run through the model
-//! ([`crate::pipeline::process`]) off the async threads, its result stored in one short
-//! transaction; and, at start, the reprocessing of trials that another model version stored.
+//! ([`crate::pipeline::process`]) off the async threads, its result encoded there too and
+//! stored in one short transaction with its breed's recompute queued; and, at start, the reprocessing of trials that another model version stored.
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -11,6 +11,7 @@ use tracing::{error, info, warn};
 use super::{db_failure, Failure, Queue};
 use crate::db;
 use crate::db::jobs::Claimed;
+use crate::db::results::Stored;
 use crate::db::trials::Work;
 use crate::ingest::Format;
 use crate::pipeline::field::{analyse_recording, FieldResult};
@@ -44,18 +45,19 @@ pub async fn reprocess_stale_trials(db: &Pool, queue: &Queue) -> Result<usize, s
     Ok(queued)
 }
 
-/// Process a trial; `Ok(Some(breed_key))` (its horse's) when the result was stored, `Ok(None)` when the
-/// worker no longer held the job.
+/// Process a trial; `Ok(true)` when the result was stored (with its breed's recompute
+/// queued, and the workers woken for it), `Ok(false)` when the worker no longer held the
+/// job.
 pub(super) async fn process_trial(
     db: &Pool,
     queue: &Queue,
     job: &Claimed,
     trial_id: &str,
-) -> Result<Option<String>, Failure> {
+) -> Result<bool, Failure> {
     let worker = queue.instance.as_str();
     let work = match db::trials::work(db, trial_id).await {
         Ok(Some(w)) => w,
-        Ok(None) => return Ok(None),
+        Ok(None) => return Ok(false),
         Err(e) => return Err(db_failure("loading the trial", e)),
     };
     // (no progress write here: the claim marked it running; see docs/PERFORMANCE.md)
@@ -84,14 +86,22 @@ pub(super) async fn process_trial(
     let mut tries = 0;
     loop {
         let stored = match &result {
-            Computed::Lab(r) => db::results::store(db, job, worker, trial_id, mass_kg, r).await,
+            Computed::Lab(r, encoded) => {
+                db::results::store(db, job, worker, trial_id, mass_kg, r, encoded, &breed_key).await
+            }
             Computed::Field(r) => {
-                db::imu_results::store(db, job, worker, trial_id, crate::model::MODEL_VERSION, r).await
+                let version = crate::model::MODEL_VERSION;
+                db::imu_results::store(db, job, worker, trial_id, version, r, &breed_key).await
             }
         };
         match stored {
-            Ok(true) => return Ok(Some(breed_key)),
-            Ok(false) => return Ok(None),
+            Ok(Stored::Done { recompute_queued }) => {
+                if recompute_queued {
+                    queue.wake();
+                }
+                return Ok(true);
+            }
+            Ok(Stored::NotHeld) => return Ok(false),
             Err(e) if db::is_transient(&e) && tries < 3 => {
                 tries += 1;
                 tokio::time::sleep(Duration::from_millis(100 << tries)).await;
@@ -101,9 +111,10 @@ pub(super) async fn process_trial(
     }
 }
 
-/// What processing a stored upload gave: a lab trial's result or a phone recording's.
+/// What processing a stored upload gave: a lab trial's result (with its JSON columns,
+/// encoded on the blocking thread too) or a phone recording's.
 enum Computed {
-    Lab(TrialResult),
+    Lab(TrialResult, db::results::Encoded),
     Field(FieldResult),
 }
 
@@ -122,7 +133,9 @@ fn compute(work: &Work) -> Result<Computed, String> {
     let ingest = options.ingest();
     let trial = crate::ingest::parse(format, &work.raw, &work.metadata_fields, &ingest)
         .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
-    process(&trial, &options.process(work.mass_kg, &work.breed))
-        .map(Computed::Lab)
-        .map_err(|e| e.to_string())
+    let mut result = process(&trial, &options.process(work.mass_kg, &work.breed))
+        .map_err(|e| e.to_string())?;
+    let encoded = db::results::encode(&work.trial_id, &mut result)
+        .map_err(|e| format!("the result could not be encoded for storing: {e}"))?;
+    Ok(Computed::Lab(result, encoded))
 }

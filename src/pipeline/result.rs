@@ -63,7 +63,7 @@ pub struct JointSeries {
 
 /// Per-sample series over one stride from the fore strike (the hind limb placed at its
 /// phase).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Series {
     pub phase_pct: Vec<f64>,
     /// `|P_top|` of the fore chain (the thesis's shoulder force); `None` for the approximate model.

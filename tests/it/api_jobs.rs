@@ -253,3 +253,37 @@ async fn a_write_blocked_by_another_writer_is_a_transient_error() {
         .expect_err("no table");
     assert!(!db::is_transient(&e), "{e:?}");
 }
+
+#[tokio::test]
+async fn a_processed_trial_queues_its_breeds_recompute_with_its_result_once_per_burst() {
+    let app = TestApp::new().await;
+    let (first, _) = queued_trial(&app, 41).await;
+    let (second, _) = queued_trial(&app, 42).await;
+    let (db, queue) = (&app.state.db, &app.state.queue);
+    let recomputes = |status: &'static str| {
+        let app = &app;
+        async move {
+            app.count(&format!(
+                "jobs WHERE kind = 'recompute_predictions' AND subject = 'quarter_horse' AND status = '{status}'"
+            ))
+            .await
+        }
+    };
+    assert_eq!(recomputes("queued").await, 0);
+    // The first trial's result, its job's `done` and its breed's recompute land together.
+    assert!(horseback::jobs::run_one(db, queue).await.expect("runs"));
+    let done = |id: &str| format!("trials WHERE id = '{id}' AND status = 'done'");
+    assert_eq!(app.count(&done(&first)).await, 1);
+    assert_eq!(app.count(&format!("trial_results WHERE trial_id = '{first}'")).await, 1);
+    assert_eq!(recomputes("queued").await, 1);
+    // The second trial of the same breed runs before the recompute (trial jobs first), and
+    // finds that recompute waiting: it queues no other.
+    assert!(horseback::jobs::run_one(db, queue).await.expect("runs"));
+    assert_eq!(app.count(&done(&second)).await, 1);
+    assert_eq!(recomputes("queued").await, 1);
+    // The one recompute covers both.
+    assert!(horseback::jobs::run_one(db, queue).await.expect("runs"));
+    assert_eq!(recomputes("queued").await, 0);
+    assert_eq!(recomputes("done").await, 1);
+    assert!(!horseback::jobs::run_one(db, queue).await.expect("runs"), "nothing left");
+}
