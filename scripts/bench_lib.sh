@@ -110,14 +110,15 @@ print(f"{(int(f[11]) + int(f[12])) / os.sysconf('SC_CLK_TCK'):.2f}")
 PY
 }
 
-# The whole machine's busy CPU time so far (every process, user + system + irq, from
-# /proc/stat), seconds: minus the server's, what everything else took meanwhile (the load
+# The whole machine's busy CPU time so far (every process, from /proc/stat), seconds: minus the server's, what everything else took meanwhile (the load
 # client above all), on a machine the client shares with the server.
 bench_machine_cpu_s() {
   python3 - <<'PY'
 import os
 f = [int(x) for x in open("/proc/stat").readline().split()[1:]]
-busy = sum(f[:8]) - f[3] - f[4]  # all but idle and iowait; guest time is inside user
+# user, nice, system, irq, softirq (guest time is inside user); not idle, iowait, or steal
+# (time the hypervisor gave to other guests)
+busy = f[0] + f[1] + f[2] + f[5] + f[6]
 print(f"{busy / os.sysconf('SC_CLK_TCK'):.2f}")
 PY
 }

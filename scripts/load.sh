@@ -95,7 +95,7 @@ for i in $(seq 1 "$UPLOADS"); do
 done
 # The client must not take the cores it measures: one curl process sends all the uploads,
 # 8 at a time (--parallel), and one Python process polls the horse's trial counts every
-# 0.1 s. (A curl and a Python process per poll, and a curl per upload, took about a third of
+# 0.1 s. (A curl and a Python process per poll, and a curl per upload, took about 40 % of
 # the 2 cores here: docs/PERFORMANCE.md, "1,000 uploads".)
 TOKEN_HEADER=${AUTH[1]}
 for i in $(seq 1 "$UPLOADS"); do
@@ -105,7 +105,10 @@ done | sed '$d' >"$WORK/uploads.curl"
 START=$(date +%s.%N)
 CPU_START=$(bench_cpu_s)
 MACHINE_START=$(bench_machine_cpu_s)
-curl --parallel --parallel-max 8 --parallel-immediate -K "$WORK/uploads.curl" >"$WORK/upload_codes.txt"
+# (curl reads each `data-binary` file when it reads the list, before the first upload: about
+# 130 MB for 1,000 trials, from the page cache, inside "uploads answered in". A transfer that
+# fails writes 000, which the check of the codes below reports.)
+curl --parallel --parallel-max 8 --parallel-immediate -K "$WORK/uploads.curl" >"$WORK/upload_codes.txt" || true
 UPLOADED=$(date +%s.%N)
 read -r DONE END < <(python3 - "$BASE/horses/$HORSE" "$TOKEN_HEADER" "$UPLOADS" <<'PY'
 import json, sys, time, urllib.request
@@ -113,7 +116,7 @@ url, header, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
 name, value = header.split(": ", 1)
 done = 0
 for _ in range(3000):
-    with urllib.request.urlopen(urllib.request.Request(url, headers={name: value})) as r:
+    with urllib.request.urlopen(urllib.request.Request(url, headers={name: value}), timeout=10) as r:
         c = json.load(r).get("summary", {}).get("trials", {})
     done = c.get("done", 0) + c.get("failed", 0)
     if done >= n:

@@ -45,8 +45,8 @@ pub struct ServeArgs {
     /// Address to listen on; port 0 picks a free port (the bound address is printed).
     #[arg(long, env = "HORSEBACK_BIND", default_value = "127.0.0.1:8080")]
     pub bind: String,
-    /// Workers processing trials (default: twice the number of cores). 0 makes this node serve
-    /// HTTP only, leaving the jobs to other nodes on the same PostgreSQL database.
+    /// Workers processing trials (default: twice the number of cores). 0 makes this node
+    /// serve HTTP only, leaving the jobs to other nodes on the same PostgreSQL database.
     #[arg(long, env = "HORSEBACK_WORKERS")]
     pub workers: Option<usize>,
     /// Seconds a running job stays its node's without a heartbeat (renewed every third of

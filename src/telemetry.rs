@@ -161,7 +161,7 @@ pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts, recompute: 
         );
     }
     out.push_str(
-        "# HELP horseback_job_compute_seconds_total Time the workers spent running the model.\n",
+        "# HELP horseback_job_compute_seconds_total Time the workers spent running the model (and encoding its results).\n",
     );
     out.push_str("# TYPE horseback_job_compute_seconds_total counter\n");
     let _ = writeln!(

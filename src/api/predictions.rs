@@ -1,6 +1,6 @@
 //! Predictions, breed models and horse–rider matching (docs/api.md#predictions, #breeds,
-//! "Matching"): read the predictions the workers stored ([`crate::jobs::on_horse_changed`])
-//! and run the pure model on them.
+//! "Matching"): read the predictions the workers stored (the recompute jobs:
+//! [`crate::jobs::recompute_breeds`]) and run the pure model on them.
 
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderValue};

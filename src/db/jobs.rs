@@ -97,17 +97,37 @@ pub async fn enqueue_recompute(
 
 /// [`enqueue_recompute`] inside the caller's write transaction (a stored result queues its
 /// breed's recompute with it: `results::store`), at time `at`.
-pub(crate) async fn enqueue_recompute_in(
+///
+/// A recompute already waiting is not duplicated, and it is *locked* until the caller's
+/// transaction ends (a no-op `UPDATE` of its row), so that it cannot start before what
+/// this transaction writes is visible. On SQLite the write lock already ensures that. On
+/// PostgreSQL a claim takes no write lock (`claim`: `FOR UPDATE SKIP LOCKED`): without
+/// the row lock, another node could claim the waiting recompute and read the population
+/// between this transaction's check and its commit, and the result it stores would be in
+/// no recompute. With it, a claim skips the row until the commit; and a claim already
+/// under way makes the `UPDATE` wait, then find the job running, so a new one is queued.
+pub async fn enqueue_recompute_in(
     tx: &mut Tx,
     breed_keys: &[impl AsRef<str>],
     at: &str,
 ) -> Result<usize, sqlx::Error> {
     let mut queued = 0;
     for key in breed_keys {
-        let done = sqlx::query(
+        let waiting = sqlx::query(
+            "UPDATE jobs SET run_after = run_after WHERE kind = $1 AND subject = $2 AND status = 'queued'",
+        )
+        .bind(RECOMPUTE_PREDICTIONS)
+        .bind(key.as_ref())
+        .execute(&mut **tx)
+        .await?;
+        if waiting.rows_affected() > 0 {
+            continue;
+        }
+        // Write transactions run one at a time (`begin_write`), so none queues the same
+        // breed between the update above and this insert.
+        sqlx::query(
             "INSERT INTO jobs (id, kind, subject, status, progress, attempts, max_attempts, run_after, created_at)
-             SELECT $1, $2, $3, 'queued', 0, 0, 3, $4, $4
-             WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE kind = $2 AND subject = $3 AND status = 'queued')",
+             VALUES ($1, $2, $3, 'queued', 0, 0, 3, $4, $4)",
         )
         .bind(Uuid::now_v7().to_string())
         .bind(RECOMPUTE_PREDICTIONS)
@@ -115,7 +135,7 @@ pub(crate) async fn enqueue_recompute_in(
         .bind(at)
         .execute(&mut **tx)
         .await?;
-        queued += done.rows_affected() as usize;
+        queued += 1;
     }
     Ok(queued)
 }

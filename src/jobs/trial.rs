@@ -1,6 +1,7 @@
 //! The `process_trial` job: one stored upload parsed again and run through the model
 //! ([`crate::pipeline::process`]) off the async threads, its result encoded there too and
-//! stored in one short transaction with its breed's recompute queued; and, at start, the reprocessing of trials that another model version stored.
+//! stored in one short transaction with its breed's recompute queued; and, at start, the
+//! reprocessing of trials that another model version stored.
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};

@@ -214,3 +214,33 @@ async fn a_writer_given_up_while_it_waits_for_the_lock_leaves_no_transaction_ope
         }
     }
 }
+
+/// PostgreSQL: a claim takes no write lock, so a recompute that a storing transaction found
+/// waiting (and so queued none) must not start before that store commits, or it would read
+/// a population without the stored result (`db::jobs::enqueue_recompute_in` locks its row).
+#[tokio::test]
+async fn a_waiting_recompute_that_a_store_counts_on_is_not_claimed_before_the_store_commits() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let url = super::api_helpers::test_database_url(&dir).await;
+    let pool = db::connect(&url, 4).await.expect("connect");
+    db::migrate(&pool).await.expect("migrate");
+    if db::Backend::of(&pool) != db::Backend::Postgres {
+        eprintln!("skipped: PostgreSQL only (on SQLite the write lock orders any claim after the store)");
+        return;
+    }
+    let arab = ["arab".to_string()];
+    assert_eq!(db::jobs::enqueue_recompute(&pool, &arab).await.expect("queue"), 1);
+    let mut store = db::begin_write(&pool).await.expect("a store's transaction");
+    let queued = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now()).await.expect("queue in");
+    assert_eq!(queued, 0, "the waiting recompute is found, and none is added");
+    // Another node's claim passes it over while the store is open, without waiting...
+    let claimed = tokio::time::timeout(Duration::from_secs(5), db::jobs::claim(&pool, "other-node"))
+        .await
+        .expect("the claim does not wait for the store")
+        .expect("claim");
+    assert_eq!(claimed, None, "the recompute started before the result it must cover was visible");
+    store.commit().await.expect("commit");
+    // ...and takes it once the store is committed.
+    let claimed = db::jobs::claim(&pool, "other-node").await.expect("claim").expect("the recompute");
+    assert_eq!(claimed.subject.as_deref(), Some("arab"));
+}
