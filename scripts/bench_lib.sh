@@ -110,8 +110,9 @@ print(f"{(int(f[11]) + int(f[12])) / os.sysconf('SC_CLK_TCK'):.2f}")
 PY
 }
 
-# The whole machine's busy CPU time so far (every process, from /proc/stat), seconds: minus the server's, what everything else took meanwhile (the load
-# client above all), on a machine the client shares with the server.
+# The whole machine's busy CPU time so far (every process, from /proc/stat), seconds: minus
+# the server's, what everything else took meanwhile (the load client above all), on a
+# machine the client shares with the server.
 bench_machine_cpu_s() {
   python3 - <<'PY'
 import os

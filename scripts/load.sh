@@ -110,19 +110,21 @@ MACHINE_START=$(bench_machine_cpu_s)
 # fails writes 000, which the check of the codes below reports.)
 curl --parallel --parallel-max 8 --parallel-immediate -K "$WORK/uploads.curl" >"$WORK/upload_codes.txt" || true
 UPLOADED=$(date +%s.%N)
-read -r DONE END < <(python3 - "$BASE/horses/$HORSE" "$TOKEN_HEADER" "$UPLOADS" <<'PY'
+# It prints the trials finished (done or failed), those failed, and the time it saw them.
+read -r DONE FAILED END < <(python3 - "$BASE/horses/$HORSE" "$TOKEN_HEADER" "$UPLOADS" <<'PY'
 import json, sys, time, urllib.request
 url, header, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
 name, value = header.split(": ", 1)
-done = 0
+done = failed = 0
 for _ in range(3000):
     with urllib.request.urlopen(urllib.request.Request(url, headers={name: value}), timeout=10) as r:
         c = json.load(r).get("summary", {}).get("trials", {})
-    done = c.get("done", 0) + c.get("failed", 0)
+    failed = c.get("failed", 0)
+    done = c.get("done", 0) + failed
     if done >= n:
         break
     time.sleep(0.1)
-print(done, f"{time.time():.6f}")
+print(done, failed, f"{time.time():.6f}")
 PY
 )
 CPU_END=$(bench_cpu_s)
@@ -135,7 +137,6 @@ print(f"uploads answered in {u - s:.2f} s; {int(done)}/{int(n)} trials finished 
 print(f"server CPU time meanwhile {c1 - c0:.2f} s: {(c1 - c0) / (e - s):.2f} cores busy on average")
 print(f"everything else's CPU time meanwhile {(m1 - m0) - (c1 - c0):.2f} s (the load client, and whatever else ran)")
 EOF
-FAILED=$(curl -fsS "${AUTH[@]}" "$BASE/horses/$HORSE" | python3 -c 'import json,sys; print(json.load(sys.stdin).get("summary",{}).get("trials",{}).get("failed",0))')
 echo "failed trials: $FAILED"
 echo "== server memory (kB): peak $(bench_memory_peak_kb)"
 bench_machine

@@ -64,9 +64,7 @@ pub async fn store(
     .bind(&at)
     .execute(&mut *tx)
     .await?;
-    let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], &at).await?;
-    tx.commit().await?;
-    Ok(Stored::Done { recompute_queued: queued > 0 })
+    super::results::commit_stored(tx, breed_key, &at).await
 }
 
 fn decode(trial_id: String, model_version: String, computed_at: String, json: &str) -> Result<StoredField, sqlx::Error> {

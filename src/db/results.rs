@@ -244,7 +244,18 @@ pub async fn store(
                 .await?;
         }
     }
-    let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], &at).await?;
+    commit_stored(tx, breed_key, &at).await
+}
+
+/// The end of a stored result's transaction, a lab result's or a phone recording's: queue
+/// the recompute of `breed_key`'s predictions in it ([`super::jobs::enqueue_recompute_in`])
+/// and commit.
+pub(super) async fn commit_stored(
+    mut tx: super::Tx,
+    breed_key: &str,
+    at: &str,
+) -> Result<Stored, sqlx::Error> {
+    let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], at).await?;
     tx.commit().await?;
     Ok(Stored::Done { recompute_queued: queued > 0 })
 }

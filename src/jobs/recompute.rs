@@ -15,10 +15,10 @@ use crate::db::jobs::Claimed;
 
 /// Called when a horse's record or trials changed outside the worker (a horse added,
 /// edited or deleted, a trial deleted or left out), with the breed keys concerned (the old
-/// and the new one when the breed changed; a processed trial queues its breed's
-/// recompute in the transaction that stores it, `db::results::store`): queue a recompute of each breed's predictions
+/// and the new one when the breed changed): queue a recompute of each breed's predictions
 /// ([`super::RECOMPUTE_PREDICTIONS`], deduplicated per breed) and wake a worker. A failure is
-/// logged; the next change, or the next start, queues it again.
+/// logged; the next change, or the next start, queues it again. (A processed trial queues
+/// its breed's recompute in the transaction that stores it: `db::results::store`.)
 pub async fn on_horse_changed(db: &Pool, queue: &Queue, breed_keys: &[String]) {
     match db::jobs::enqueue_recompute(db, breed_keys).await {
         Ok(n) if n > 0 => queue.wake(),
