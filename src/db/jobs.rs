@@ -98,14 +98,20 @@ pub async fn enqueue_recompute(
 /// [`enqueue_recompute`] inside the caller's write transaction (a stored result queues its
 /// breed's recompute with it: `results::store`), at time `at`.
 ///
-/// A recompute already waiting is not duplicated, and it is *locked* until the caller's
-/// transaction ends (a no-op `UPDATE` of its row), so that it cannot start before what
-/// this transaction writes is visible. On SQLite the write lock already ensures that. On
-/// PostgreSQL a claim takes no write lock (`claim`: `FOR UPDATE SKIP LOCKED`): without
-/// the row lock, another node could claim the waiting recompute and read the population
-/// between this transaction's check and its commit, and the result it stores would be in
-/// no recompute. With it, a claim skips the row until the commit; and a claim already
-/// under way makes the `UPDATE` wait, then find the job running, so a new one is queued.
+/// A recompute already waiting is not duplicated. This transaction counts on it instead, so
+/// it *touches* the job (`touches + 1`), and that guards the two ways the job could end
+/// without seeing what this transaction writes:
+/// - **Claimed before the commit.** The `UPDATE` locks the row until the caller's
+///   transaction ends. On SQLite the write lock already orders any claim after the commit.
+///   On PostgreSQL a claim takes no write lock (`claim`: `FOR UPDATE SKIP LOCKED`): without
+///   the row lock, another node could claim the waiting recompute and read the population
+///   between this transaction's check and its commit. With it, a claim skips the row until
+///   the commit; and a claim already under way makes the `UPDATE` wait, then find the job
+///   running, so a new one is queued.
+/// - **Covered by a recompute that read the population too early.** A running recompute
+///   marks done the recomputes it found waiting ([`queued_recomputes`]) when it ends
+///   ([`finish_covered`]), but only those whose touch count is still the one it read. A job
+///   this transaction touched after that read stays queued and runs.
 pub async fn enqueue_recompute_in(
     tx: &mut Tx,
     breed_keys: &[impl AsRef<str>],
@@ -114,7 +120,7 @@ pub async fn enqueue_recompute_in(
     let mut queued = 0;
     for key in breed_keys {
         let waiting = sqlx::query(
-            "UPDATE jobs SET run_after = run_after WHERE kind = $1 AND subject = $2 AND status = 'queued'",
+            "UPDATE jobs SET touches = touches + 1 WHERE kind = $1 AND subject = $2 AND status = 'queued'",
         )
         .bind(RECOMPUTE_PREDICTIONS)
         .bind(key.as_ref())
@@ -140,13 +146,24 @@ pub async fn enqueue_recompute_in(
     Ok(queued)
 }
 
-/// The recompute jobs waiting and runnable now, by id with their subjects: a recompute
-/// that reads the population after this call covers them (see [`finish_covered`]).
-pub async fn queued_recomputes(
-    pool: &Pool,
-) -> Result<Vec<(String, Option<String>)>, sqlx::Error> {
+/// A recompute job waiting in the queue, as a running recompute reads it
+/// ([`queued_recomputes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaitingRecompute {
+    pub id: String,
+    /// The breed key (`None` only on a malformed row).
+    pub subject: Option<String>,
+    /// How many stores had counted on it when it was read ([`enqueue_recompute_in`]).
+    pub touches: i64,
+}
+
+from_row!(WaitingRecompute { id, subject, touches });
+
+/// The recompute jobs waiting and runnable now: a recompute that reads the population after
+/// this call covers them, unless a store touches them meanwhile (see [`finish_covered`]).
+pub async fn queued_recomputes(pool: &Pool) -> Result<Vec<WaitingRecompute>, sqlx::Error> {
     sqlx::query_as(
-        "SELECT id, subject FROM jobs WHERE kind = $1 AND status = 'queued' AND run_after <= $2 ORDER BY id",
+        "SELECT id, subject, touches FROM jobs WHERE kind = $1 AND status = 'queued' AND run_after <= $2 ORDER BY id",
     )
     .bind(RECOMPUTE_PREDICTIONS)
     .bind(now())
@@ -154,29 +171,34 @@ pub async fn queued_recomputes(
     .await
 }
 
-/// Mark the jobs `ids` `done` if they are still waiting: a recompute by `worker` that read
-/// the population after they were queued covered their breeds. Returns how many it marked
-/// (one claimed meanwhile by another worker runs as usual).
+/// Mark the `covered` jobs `done` if they are still waiting *and untouched* since they were
+/// read: a recompute by `worker` read the population after [`queued_recomputes`] read them,
+/// so it covered their breeds, except for what a store committed after that read. A store
+/// that counted on one of them touched it ([`enqueue_recompute_in`]), and that one stays
+/// queued and runs. Write transactions run one at a time (`begin_write`), so a store still
+/// open makes this wait for its commit, then see its count. Returns how many it marked (one claimed meanwhile by
+/// another worker runs as usual).
 pub async fn finish_covered(
     pool: &Pool,
-    ids: &[String],
+    covered: &[WaitingRecompute],
     worker: &str,
 ) -> Result<u64, sqlx::Error> {
-    if ids.is_empty() {
+    if covered.is_empty() {
         return Ok(0);
     }
     let at = now();
     let mut tx = begin_write(pool).await?;
     let mut n = 0;
-    for id in ids {
+    for job in covered {
         n += sqlx::query(
             "UPDATE jobs SET status = 'done', progress = 1, error = NULL, started_at = $1, finished_at = $1,
                              claimed_by = $2, heartbeat_at = $1
-             WHERE id = $3 AND status = 'queued'",
+             WHERE id = $3 AND status = 'queued' AND touches = $4",
         )
         .bind(&at)
         .bind(worker)
-        .bind(id)
+        .bind(&job.id)
+        .bind(job.touches)
         .execute(&mut *tx)
         .await?
         .rows_affected();

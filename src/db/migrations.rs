@@ -37,12 +37,14 @@ pub(crate) const SQLITE: Embedded = embed!("sqlite":
     "20261216000001_centre_records.sql",
     "20261216090001_token_last_used.sql",
     "20261216170001_phone_recordings.sql",
+    "20261217090001_recompute_touches.sql",
 );
 
 /// `migrations/postgres/`.
 pub(crate) const POSTGRES: Embedded = embed!("postgres":
     "20261216120000_initial.sql",
     "20261216170001_phone_recordings.sql",
+    "20261217090001_recompute_touches.sql",
 );
 
 impl Embedded {

@@ -181,7 +181,7 @@ pub(super) async fn recompute_job(
         .await
         .map_err(|e| db_failure("reading the queued recomputes", e))?;
     let mut keys = vec![key.clone()];
-    keys.extend(waiting.iter().filter_map(|(_, s)| s.clone()));
+    keys.extend(waiting.iter().filter_map(|w| w.subject.clone()));
     keys.sort();
     keys.dedup();
     match recompute_breeds(db, &keys).await {
@@ -195,8 +195,7 @@ pub(super) async fn recompute_job(
             }
         }
     }
-    let ids: Vec<String> = waiting.into_iter().map(|(id, _)| id).collect();
-    match db::jobs::finish_covered(db, &ids, &queue.instance).await {
+    match db::jobs::finish_covered(db, &waiting, &queue.instance).await {
         Ok(n) => {
             queue
                 .recompute_outcomes

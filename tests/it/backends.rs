@@ -244,3 +244,37 @@ async fn a_waiting_recompute_that_a_store_counts_on_is_not_claimed_before_the_st
     let claimed = db::jobs::claim(&pool, "other-node").await.expect("claim").expect("the recompute");
     assert_eq!(claimed.subject.as_deref(), Some("arab"));
 }
+
+/// A running recompute reads the waiting recomputes, then the population, and at its end
+/// marks the ones it read done (`finish_covered`). A store that commits between that read of
+/// the population and that mark, and counts on one of them, is in no recompute, so that one
+/// must stay queued and run; one that no store touched is covered. Both backends.
+#[tokio::test]
+async fn a_waiting_recompute_that_a_store_counts_on_after_a_recompute_read_it_stays_queued() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let url = super::api_helpers::test_database_url(&dir).await;
+    let pool = db::connect(&url, 4).await.expect("connect");
+    db::migrate(&pool).await.expect("migrate");
+    let arab = ["arab".to_string()];
+    let queued = db::jobs::enqueue_recompute(&pool, &["arab".to_string(), "haflinger".to_string()])
+        .await
+        .expect("queue");
+    assert_eq!(queued, 2);
+    // The running recompute's read of what waits (its read of the population follows).
+    let read = db::jobs::queued_recomputes(&pool).await.expect("read the waiting");
+    assert_eq!(read.len(), 2);
+    // A store after that read counts on the arab recompute instead of queueing its own.
+    let mut store = db::begin_write(&pool).await.expect("a store's transaction");
+    let added = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now()).await.expect("queue in");
+    assert_eq!(added, 0, "the waiting recompute is found, and none is added");
+    store.commit().await.expect("commit");
+    // The recompute ends: the untouched haflinger job is covered, the arab one is not.
+    let marked = db::jobs::finish_covered(&pool, &read, "node-a").await.expect("finish covered");
+    assert_eq!(marked, 1, "only the recompute no store touched after the read is covered");
+    let left = db::jobs::queued_recomputes(&pool).await.expect("read again");
+    assert_eq!(left.len(), 1, "the arab recompute still waits: {left:?}");
+    assert_eq!(left[0].subject.as_deref(), Some("arab"));
+    // A recompute that reads it now covers it (nothing touched it since).
+    assert_eq!(db::jobs::finish_covered(&pool, &left, "node-a").await.expect("finish"), 1);
+    assert!(db::jobs::queued_recomputes(&pool).await.expect("read").is_empty());
+}
