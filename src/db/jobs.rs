@@ -290,7 +290,7 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
     // `status = 'queued'` is checked again on the row as updated.
     let (mut tx, lock) = match Backend::of(pool) {
         Backend::Sqlite => (begin_write(pool).await?, ""),
-        Backend::Postgres => (pool.begin().await?, "FOR UPDATE SKIP LOCKED"),
+        Backend::Postgres => (Tx::begin_unlocked(pool).await?, "FOR UPDATE SKIP LOCKED"),
     };
     // Trial jobs go first: a recompute waits for the trials queued before and after it, so
     // that one recompute covers a whole burst of uploads.

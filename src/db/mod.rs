@@ -48,10 +48,13 @@ pub mod saved_matches;
 pub mod trials;
 pub mod tokens;
 
+use std::collections::HashMap;
+use std::sync::{Arc, LazyLock, Mutex as StdMutex};
 use std::time::Duration;
 
 use sqlx::any::AnyPoolOptions;
-use sqlx::{Any, Transaction};
+use sqlx::{Any, AnyConnection, Transaction};
+use tokio::sync::OwnedMutexGuard;
 use time::format_description::BorrowedFormatItem;
 use time::macros::format_description;
 use time::OffsetDateTime;
@@ -60,8 +63,81 @@ use time::OffsetDateTime;
 /// written so that both SQLite and PostgreSQL take it; see docs/database.md).
 pub type Pool = sqlx::AnyPool;
 
-/// A write transaction ([`begin_write`]).
-pub type Tx = Transaction<'static, Any>;
+/// A write transaction ([`begin_write`]): sqlx's transaction, used as its connection
+/// (`&mut **tx` in a function given `&mut Tx`), with this process's turn at the SQLite
+/// file's write gate held until it ends ([`SqliteWriteGate`]).
+pub struct Tx {
+    tx: Transaction<'static, Any>,
+    _turn: Option<OwnedMutexGuard<()>>,
+}
+
+impl Tx {
+    /// A plain transaction, without the write lock (PostgreSQL's job claim, which takes
+    /// row locks instead: `jobs::claim`).
+    pub(crate) async fn begin_unlocked(pool: &Pool) -> Result<Tx, sqlx::Error> {
+        Ok(Tx { tx: pool.begin().await?, _turn: None })
+    }
+
+    /// Commit, then give up the write gate's turn.
+    pub async fn commit(self) -> Result<(), sqlx::Error> {
+        self.tx.commit().await
+    }
+
+    /// Roll back, then give up the write gate's turn. (Dropping a `Tx` rolls back too.)
+    pub async fn rollback(self) -> Result<(), sqlx::Error> {
+        self.tx.rollback().await
+    }
+}
+
+impl std::ops::Deref for Tx {
+    type Target = AnyConnection;
+    fn deref(&self) -> &AnyConnection {
+        &self.tx
+    }
+}
+
+impl std::ops::DerefMut for Tx {
+    fn deref_mut(&mut self) -> &mut AnyConnection {
+        &mut self.tx
+    }
+}
+
+/// SQLite's writers in this process take turns at one gate per database file before
+/// `BEGIN IMMEDIATE`, in the order they came (a fair async mutex), instead of meeting
+/// SQLite's busy handler. That handler polls: a connection that finds the file locked sleeps
+/// 1, 2, 5, 10, 15, 20, 25, 25, 25, 50, 50, then 100 ms between tries, so under load the
+/// writers slept while the lock stood free. 1,000 uploads with fits made about 8,000 such
+/// sleeps, and the server kept 1.2 of the 2 cores busy (docs/PERFORMANCE.md, "The SQLite
+/// write gate").
+///
+/// The gate is for speed only; SQLite's lock still makes the writes safe. So a turn not
+/// given within [`BUSY_TIMEOUT`] is not waited for further: the writer begins anyway and
+/// meets the busy handler as before (a transaction held by mistake while its holder
+/// writes again fails with `SQLITE_BUSY`, as it did, instead of hanging). Another process
+/// on the same file (a CLI command, a backup) meets the busy handler too. An in-memory
+/// database has one connection and no gate; PostgreSQL needs none: its advisory lock
+/// queues the waiters in the server.
+#[derive(Debug)]
+struct SqliteWriteGate;
+
+impl SqliteWriteGate {
+    /// The gate of `pool`'s database file, or `None` when it needs none.
+    fn of(pool: &Pool) -> Option<Arc<tokio::sync::Mutex<()>>> {
+        static GATES: LazyLock<StdMutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>> =
+            LazyLock::new(Default::default);
+        let url = pool.connect_options().database_url.as_str().to_string();
+        if Backend::of(pool) != Backend::Sqlite || url.contains(":memory:") || url.contains("mode=memory") {
+            return None;
+        }
+        let mut gates = GATES.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        Some(gates.entry(url).or_default().clone())
+    }
+
+    /// This writer's turn at `gate`, or `None` when none came within [`BUSY_TIMEOUT`].
+    async fn turn(gate: Option<Arc<tokio::sync::Mutex<()>>>) -> Option<OwnedMutexGuard<()>> {
+        tokio::time::timeout(BUSY_TIMEOUT, gate?.lock_owned()).await.ok()
+    }
+}
 
 /// Which database server is behind a pool.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -248,9 +324,15 @@ pub async fn begin_write(pool: &Pool) -> Result<Tx, sqlx::Error> {
         // granted the lock to a session whose caller had gone, and the connection went back
         // to the pool idle in that transaction, holding the lock: every later writer waited
         // for ever (found by scripts/soak.sh on PostgreSQL; tests/it/backends.rs).
+        // The turn at the SQLite write gate is taken in the same task, so that it ends
+        // with the transaction whoever is left to drop it.
         let begun = {
             let (pool, statement) = (pool.clone(), statement.clone());
-            tokio::spawn(async move { pool.begin_with(statement).await })
+            tokio::spawn(async move {
+                let turn = SqliteWriteGate::turn(SqliteWriteGate::of(&pool)).await;
+                let tx = pool.begin_with(statement).await?;
+                Ok(Tx { tx, _turn: turn })
+            })
         };
         let begun = begun
             .await
