@@ -99,7 +99,7 @@ where
 {
     /// The operations on `pool`, a pool of `backend`, beginning writes as the crate does.
     fn new(pool: Pool<DB>, backend: Backend) -> Self {
-        Ops { pool, begin: db::begin_write_statement(backend), find: find_sql(), page: page_sql() }
+        Ops { pool, begin: db::begin_write_statement(backend, db::Durability::Full), find: find_sql(), page: page_sql() }
     }
 
     async fn find(&self, id: &str) -> f64 {

@@ -35,11 +35,21 @@ bench_up() {
 }
 
 # Start `horseback serve` on DATABASE_URL and wait until /readyz answers (at most 60 s).
+# HORSEBACK_FSYNC_DELAY_MS=N (milliseconds, decimals allowed) makes every fsync of the
+# server N ms slower, a slow disk on any machine (scripts/slow_fsync.c, built here with cc).
 bench_start_server() {
   [ -n "${PORT:-}" ] || PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
   ROOT="http://127.0.0.1:$PORT"
   BASE="$ROOT/api/v1"
-  "$BIN" serve --database-url "$DATABASE_URL" --bind "127.0.0.1:$PORT" "${SERVE_ARGS[@]}" >"$WORK/server.log" 2>&1 &
+  local preload=""
+  if [ -n "${HORSEBACK_FSYNC_DELAY_MS:-}" ]; then
+    cc -shared -fPIC -O2 -o "$WORK/slow_fsync.so" scripts/slow_fsync.c -ldl ||
+      bench_fail "HORSEBACK_FSYNC_DELAY_MS needs a C compiler (cc) to build scripts/slow_fsync.c"
+    preload="$WORK/slow_fsync.so"
+    echo "every fsync of the server waits $HORSEBACK_FSYNC_DELAY_MS ms first (scripts/slow_fsync.c)"
+  fi
+  env ${preload:+LD_PRELOAD="$preload"} \
+    "$BIN" serve --database-url "$DATABASE_URL" --bind "127.0.0.1:$PORT" "${SERVE_ARGS[@]}" >"$WORK/server.log" 2>&1 &
   SERVER=$!
   trap 'kill $SERVER 2>/dev/null || true; wait $SERVER 2>/dev/null || true' EXIT
   for _ in $(seq 1 600); do

@@ -18,6 +18,8 @@
 #   --tiny          a few seconds: 5 uploads, 1 s per wrk run at 4 connections (CI)
 #   --skip-http     only the uploads
 # HORSEBACK_BIN=path uses that binary instead of building the release one.
+# HORSEBACK_FSYNC_DELAY_MS=N makes each of the server's fsyncs N ms slower (a slow disk;
+# scripts/bench_lib.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/bench_lib.sh

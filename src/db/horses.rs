@@ -252,10 +252,12 @@ pub async fn update(
 /// history. Its riders' sessions stay, with the horse's name (`rider_sessions.horse_id`
 /// becomes NULL). `false` when there was no such horse.
 pub async fn delete(pool: &Pool, id: &str) -> Result<bool, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let done = sqlx::query("DELETE FROM horses WHERE id = $1")
         .bind(id)
-        .execute(pool)
+        .execute(&mut *tx)
         .await?;
+    tx.commit().await?;
     Ok(done.rows_affected() > 0)
 }
 

@@ -6,7 +6,7 @@ use crate::db::Pool;
 
 use super::jobs::Claimed;
 use super::results::Stored;
-use super::{begin_write, now};
+use super::{begin_write_derived, now};
 use crate::pipeline::field::FieldResult;
 
 /// A stored field analysis.
@@ -34,7 +34,7 @@ pub async fn store(
     let encoded = serde_json::to_string(result).map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
     let m = &result.profile.metrics;
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     if !super::results::mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
         return Ok(Stored::NotHeld);

@@ -9,7 +9,7 @@ use sqlx::AnyConnection;
 use super::{Backend, Pool, Tx};
 use uuid::Uuid;
 
-use super::{begin_write, now, StatusCounts};
+use super::{begin_write, begin_write_derived, now, StatusCounts};
 
 /// A job as the API shows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -187,7 +187,7 @@ pub async fn finish_covered(
         return Ok(0);
     }
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     let mut n = 0;
     for job in covered {
         n += sqlx::query(
@@ -289,8 +289,8 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
     // gives each its own row (a row another claimer holds is skipped, not waited for), and
     // `status = 'queued'` is checked again on the row as updated.
     let (mut tx, lock) = match Backend::of(pool) {
-        Backend::Sqlite => (begin_write(pool).await?, ""),
-        Backend::Postgres => (Tx::begin_unlocked(pool).await?, "FOR UPDATE SKIP LOCKED"),
+        Backend::Sqlite => (begin_write_derived(pool).await?, ""),
+        Backend::Postgres => (Tx::begin_unlocked_derived(pool).await?, "FOR UPDATE SKIP LOCKED"),
     };
     // Trial jobs go first: a recompute waits for the trials queued before and after it, so
     // that one recompute covers a whole burst of uploads.
@@ -344,7 +344,7 @@ pub async fn fail(
     reason: &str,
 ) -> Result<bool, sqlx::Error> {
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     let done = sqlx::query(
         "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2, heartbeat_at = $3
          WHERE id = $4 AND status = 'running' AND claimed_by = $5",
@@ -381,7 +381,7 @@ pub async fn retry_later(
     run_after: &str,
 ) -> Result<bool, sqlx::Error> {
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     let done = sqlx::query(
         "UPDATE jobs SET status = 'queued', error = $1, run_after = $2, progress = 0, claimed_by = NULL, heartbeat_at = $3
          WHERE id = $4 AND status = 'running' AND claimed_by = $5",
@@ -432,7 +432,7 @@ pub async fn release_running(pool: &Pool, which: Release<'_>) -> Result<(u64, u6
         Release::Instance(id) => ("claimed_by = $3", id),
         Release::LeaseExpiredBefore(cutoff) => ("COALESCE(heartbeat_at, started_at, '') < $3", cutoff),
     };
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     let reason = "the server stopped while this job ran, and its attempts are used up";
     let failed = sqlx::query(
         &format!("UPDATE jobs SET status = 'failed', error = $1, finished_at = $2

@@ -13,6 +13,12 @@
 //! whatever the busy timeout, when another connection wrote in between), and an advisory
 //! lock on PostgreSQL, so write transactions run one at a time on both. No write
 //! transaction is held across computation.
+//!
+//! Every write of data a user gave (an upload, a horse, a rider, a token, a deletion) runs
+//! in [`begin_write`], which commits durably. Work the service redoes by itself when it is
+//! lost (a job's claim or end, a stored result, the predictions) may run in
+//! [`begin_write_derived`] or as a single statement, whose commit a power cut may undo
+//! ([`Durability`]; docs/database.md, "Durability").
 
 /// `sqlx::FromRow` for a row struct, each field read from the column of its name: what
 /// sqlx's derive writes, without sqlx's `macros` feature (its proc macro
@@ -72,10 +78,10 @@ pub struct Tx {
 }
 
 impl Tx {
-    /// A plain transaction, without the write lock (PostgreSQL's job claim, which takes
-    /// row locks instead: `jobs::claim`).
-    pub(crate) async fn begin_unlocked(pool: &Pool) -> Result<Tx, sqlx::Error> {
-        Ok(Tx { tx: pool.begin().await?, _turn: None })
+    /// A PostgreSQL transaction of derived work without the write lock (the job claim, which
+    /// takes row locks instead: `jobs::claim`).
+    pub(crate) async fn begin_unlocked_derived(pool: &Pool) -> Result<Tx, sqlx::Error> {
+        Ok(Tx { tx: pool.begin_with(PG_DERIVED).await?, _turn: None })
     }
 
     /// Commit, then give up the write gate's turn.
@@ -297,12 +303,42 @@ pub async fn migrate(pool: &Pool) -> Result<(), sqlx::migrate::MigrateError> {
 /// ([`begin_write`]); any fixed number, "hb" in ASCII.
 const WRITE_LOCK: i64 = 0x6862;
 
+/// What a write transaction's commit must survive.
+///
+/// A process killed at any moment loses no commit of either kind. They differ at a power cut
+/// or an operating system crash, which may undo the last [`Derived`](Durability::Derived)
+/// commits, never a [`Full`](Durability::Full) one. Either backend keeps its commits in
+/// order (SQLite's write-ahead log, PostgreSQL's), so a durable commit makes every earlier
+/// one durable too, and what a power cut undoes is a few of the latest derived commits: the
+/// database is as it was a moment before, consistent. The service then redoes that work by
+/// itself: a job whose claim or end was undone is queued or running again and runs again
+/// after its lease (`jobs::release_running`), with the same result; a recompute reruns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Durability {
+    /// Data a user gave, answered as stored: on disk before the commit returns. SQLite
+    /// `synchronous = FULL` (the WAL is synced at each commit); PostgreSQL's own setting
+    /// (durable by default).
+    Full,
+    /// Work derived from stored data: SQLite `synchronous = NORMAL` (the WAL is synced at
+    /// the next durable commit or checkpoint, not at this one); PostgreSQL
+    /// `synchronous_commit = off` for this transaction. It saves the commit's fsync, about
+    /// 2.5 ms on the machine of docs/PERFORMANCE.md, taken while holding the write lock.
+    Derived,
+}
+
+/// How a derived PostgreSQL transaction begins (see [`Durability::Derived`]).
+const PG_DERIVED: &str = "BEGIN; SET LOCAL synchronous_commit = off";
+
 /// The statement that begins a write transaction on `backend` ([`begin_write`]; also
-/// measured by benches/db_backends.rs).
-pub fn begin_write_statement(backend: Backend) -> String {
-    match backend {
-        Backend::Sqlite => "BEGIN IMMEDIATE".to_string(),
-        Backend::Postgres => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
+/// measured by benches/db_backends.rs). On SQLite it sets the connection's `synchronous`
+/// first, since SQLite refuses to change it inside a transaction; every write transaction
+/// sets it, so a connection's level is always the one its current writer asked for.
+pub fn begin_write_statement(backend: Backend, durability: Durability) -> String {
+    match (backend, durability) {
+        (Backend::Sqlite, Durability::Full) => "PRAGMA synchronous = FULL; BEGIN IMMEDIATE".to_string(),
+        (Backend::Sqlite, Durability::Derived) => "PRAGMA synchronous = NORMAL; BEGIN IMMEDIATE".to_string(),
+        (Backend::Postgres, Durability::Full) => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
+        (Backend::Postgres, Durability::Derived) => format!("{PG_DERIVED}; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
     }
 }
 
@@ -311,10 +347,21 @@ pub fn begin_write_statement(backend: Backend) -> String {
 /// advisory lock, held to its end: write transactions then run one at a time, as on SQLite,
 /// so the read-then-write steps inside them (is this upload a duplicate? is a recompute of
 /// this breed already queued?) mean the same on both backends, across any number of nodes.
-/// Single statements outside such a transaction (a job claim, a heartbeat) do not wait
-/// for it.
+/// Single statements outside such a transaction (a heartbeat, a job's end) do not wait
+/// for it. Its commit is durable ([`Durability::Full`]).
 pub async fn begin_write(pool: &Pool) -> Result<Tx, sqlx::Error> {
-    let statement = begin_write_statement(Backend::of(pool));
+    begin_write_as(pool, Durability::Full).await
+}
+
+/// [`begin_write`] for work the service redoes by itself when a power cut undoes it (a job
+/// claimed or ended, a result stored): its commit does not wait for the disk
+/// ([`Durability::Derived`]).
+pub async fn begin_write_derived(pool: &Pool) -> Result<Tx, sqlx::Error> {
+    begin_write_as(pool, Durability::Derived).await
+}
+
+async fn begin_write_as(pool: &Pool, durability: Durability) -> Result<Tx, sqlx::Error> {
+    let statement = begin_write_statement(Backend::of(pool), durability);
     let mut attempts = 0;
     loop {
         // Begun in a task of its own, so that a caller dropped while the lock is awaited (a

@@ -7,7 +7,7 @@
 use crate::db::Pool;
 use serde::{Deserialize, Serialize};
 
-use super::{begin_write, now, results};
+use super::{begin_write_derived, now, results};
 use crate::model::matching::{Candidates, HorseCandidate, PredictedNumbers};
 use crate::model::prediction::{
     BreedModel, HorseData, Prediction, PredictionSource, RecordingSummary, Symmetry, TrialSummary,
@@ -197,7 +197,7 @@ pub async fn replace_for(
         })
         .transpose()?;
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     for id in scope {
         sqlx::query("DELETE FROM predictions WHERE horse_id = $1")
             .bind(id)

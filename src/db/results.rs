@@ -4,7 +4,7 @@
 use crate::db::Pool;
 
 use super::jobs::Claimed;
-use super::{begin_write, now};
+use super::{begin_write_derived, now};
 use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
 
 /// A stored result without its series: the `TrialResult` JSON minus `series`.
@@ -128,7 +128,7 @@ pub async fn store(
 ) -> Result<Stored, sqlx::Error> {
     let Encoded { summary, series, prediction_input } = encoded;
     let at = now();
-    let mut tx = begin_write(pool).await?;
+    let mut tx = begin_write_derived(pool).await?;
     if !mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
         return Ok(Stored::NotHeld);

@@ -53,6 +53,7 @@ fn needs_json(needs: &Needs) -> Result<String, sqlx::Error> {
 
 /// Store a new rider; its id is a fresh UUID v7.
 pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let id = Uuid::now_v7().to_string();
     let at = now();
     sqlx::query(
@@ -66,8 +67,9 @@ pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Err
     .bind(needs_json(&rider.needs)?)
     .bind(&at)
     .bind(&at)
-    .execute(pool)
+    .execute(&mut *tx)
     .await?;
+    tx.commit().await?;
     find(pool, &id).await?.ok_or(sqlx::Error::RowNotFound)
 }
 
@@ -102,6 +104,7 @@ pub async fn update(
     id: &str,
     changes: &RiderChanges,
 ) -> Result<Option<Rider>, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let needs = changes.needs.as_ref().map(needs_json).transpose()?;
     // As in horses::update: each field is replaced when its "given" flag is set.
     let done = sqlx::query(
@@ -123,8 +126,9 @@ pub async fn update(
     .bind(needs.is_some())
     .bind(needs)
     .bind(now())
-    .execute(pool)
+    .execute(&mut *tx)
     .await?;
+    tx.commit().await?;
     if done.rows_affected() == 0 {
         return Ok(None);
     }

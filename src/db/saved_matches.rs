@@ -9,7 +9,7 @@
 use crate::db::Pool;
 use uuid::Uuid;
 
-use super::{now, Page};
+use super::{begin_write, now, Page};
 
 /// A saved match as stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +39,7 @@ pub async fn insert(
     answer: &str,
     model_version: &str,
 ) -> Result<Option<SavedMatch>, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let id = Uuid::now_v7().to_string();
     // From the rider's row, so that a rider deleted meanwhile gets nothing (no foreign-key
     // error to tell apart from others).
@@ -52,8 +53,9 @@ pub async fn insert(
     .bind(answer)
     .bind(model_version)
     .bind(now())
-    .execute(pool)
+    .execute(&mut *tx)
     .await?;
+    tx.commit().await?;
     if done.rows_affected() == 0 {
         return Ok(None);
     }

@@ -32,8 +32,9 @@ pub async fn insert(
     role: &str,
     token_hash: &str,
 ) -> Result<TokenRow, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let id = uuid::Uuid::now_v7().hyphenated().to_string();
-    sqlx::query_as(&format!(
+    let r: TokenRow = sqlx::query_as(&format!(
         "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES ($1, $2, $3, $4, $5) RETURNING {COLUMNS}"
     ))
     .bind(&id)
@@ -41,8 +42,10 @@ pub async fn insert(
     .bind(role)
     .bind(token_hash)
     .bind(now())
-    .fetch_one(pool)
-    .await
+    .fetch_one(&mut *tx)
+    .await?;
+    tx.commit().await?;
+    Ok(r)
 }
 
 /// Every token, revoked ones too, oldest first.
@@ -209,9 +212,11 @@ async fn update_one(pool: &Pool, sql: &str, params: [&str; 3]) -> Result<bool, s
 
 /// End a session (signing out). Returns whether there was one.
 pub async fn delete_session(pool: &Pool, id_hash: &str) -> Result<bool, sqlx::Error> {
+    let mut tx = begin_write(pool).await?;
     let r = sqlx::query("DELETE FROM sessions WHERE id_hash = $1")
         .bind(id_hash)
-        .execute(pool)
+        .execute(&mut *tx)
         .await?;
+    tx.commit().await?;
     Ok(r.rows_affected() > 0)
 }

@@ -332,24 +332,30 @@ pub async fn set_excluded(
     trial_id: &str,
     excluded: bool,
 ) -> Result<Option<String>, sqlx::Error> {
-    sqlx::query_scalar(
+    let mut tx = begin_write(pool).await?;
+    let r: Option<String> = sqlx::query_scalar(
         "UPDATE trials SET excluded = $2, updated_at = $3 WHERE id = $1 RETURNING horse_id",
     )
     .bind(trial_id)
     .bind(i64::from(excluded))
     .bind(now())
-    .fetch_optional(pool)
-    .await
+    .fetch_optional(&mut *tx)
+    .await?;
+    tx.commit().await?;
+    Ok(r)
 }
 
 /// Delete a trial and, by cascade, its upload, result, fit and jobs (a worker processing
 /// it stores nothing: `results::store`); its horse's id, or `None` when there was no such
 /// trial. The caller queues the recompute of the horse's breed.
 pub async fn delete(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
-    sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
+    let mut tx = begin_write(pool).await?;
+    let r: Option<String> = sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
         .bind(trial_id)
-        .fetch_optional(pool)
-        .await
+        .fetch_optional(&mut *tx)
+        .await?;
+    tx.commit().await?;
+    Ok(r)
 }
 
 /// Row counts of every table, for tests that check a rejected request stored nothing.

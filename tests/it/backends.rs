@@ -278,3 +278,84 @@ async fn a_waiting_recompute_that_a_store_counts_on_after_a_recompute_read_it_st
     assert_eq!(db::jobs::finish_covered(&pool, &left, "node-a").await.expect("finish"), 1);
     assert!(db::jobs::queued_recomputes(&pool).await.expect("read").is_empty());
 }
+
+/// The level a connection of `pool` commits at: SQLite's `synchronous` (2 FULL, 1 NORMAL)
+/// or PostgreSQL's `synchronous_commit` ("on", "off").
+async fn commit_level(conn: &mut sqlx::AnyConnection, on_postgres: bool) -> String {
+    use sqlx::Row;
+    if on_postgres {
+        let row = sqlx::query("SHOW synchronous_commit").fetch_one(conn).await.expect("SHOW");
+        row.try_get::<String, _>(0).expect("text")
+    } else {
+        let row = sqlx::query("PRAGMA synchronous").fetch_one(conn).await.expect("PRAGMA");
+        row.try_get::<i64, _>(0).expect("integer").to_string()
+    }
+}
+
+/// A derived write (a job claimed or ended, a result stored) commits without waiting for the
+/// disk, and nothing after it inherits that: the connection's next write of data a user gave
+/// commits durably (docs/database.md, "Durability"). On SQLite the level belongs to the
+/// connection, so each function that stores such data is run on a pool of one connection
+/// right after a derived write, and must leave the connection at FULL: a function that
+/// wrote outside `begin_write` would leave it at NORMAL. On PostgreSQL the level is the
+/// transaction's alone.
+#[tokio::test]
+async fn a_derived_write_commits_lazily_and_the_next_write_of_user_data_durably() {
+    use horseback::requests::riders::{RiderChanges, RiderFields};
+    let app = TestApp::new().await;
+    let pg = app.on_postgres();
+    let horse = app.horse("Durable", "Haflinger", 450.0).await;
+    let mut trials = Vec::new();
+    for seed in 0..2 {
+        trials.push(app.upload_generated(&horse, &horseback::synth::SynthParams::new(seed, "Haflinger", 450.0)).await);
+    }
+    let pool = db::connect(&app.database_url(), 1).await.expect("a pool of one connection");
+    let (lazy, durable) = if pg { ("off", "on") } else { ("1", "2") };
+    if pg {
+        // The test server runs with synchronous_commit off (scripts/pg_test_server.sh); this
+        // session is durable, as a production server is by default.
+        let mut conn = pool.acquire().await.expect("acquire");
+        sqlx::query("SET synchronous_commit = on").execute(&mut *conn).await.expect("SET");
+    }
+
+    // Inside a derived transaction, and after it.
+    let mut tx = db::begin_write_derived(&pool).await.expect("begin derived");
+    assert_eq!(commit_level(&mut tx, pg).await, lazy, "inside a derived transaction");
+    tx.commit().await.expect("commit");
+    let mut tx = db::begin_write(&pool).await.expect("begin");
+    assert_eq!(commit_level(&mut tx, pg).await, durable, "inside a durable transaction after a derived one");
+    tx.commit().await.expect("commit");
+
+    // Each store of user data, right after a derived write on the same connection.
+    let derived = || async {
+        db::begin_write_derived(&pool).await.expect("begin derived").commit().await.expect("commit");
+    };
+    let level = || async { commit_level(&mut *pool.acquire().await.expect("acquire"), pg).await };
+    let fields = RiderFields { name: Some("Ada".into()), mass_kg: 60.0, height_m: None, needs: Default::default() };
+    derived().await;
+    let rider = db::riders::insert(&pool, &fields).await.expect("rider");
+    assert_eq!(level().await, durable, "riders::insert");
+    derived().await;
+    db::riders::update(&pool, &rider.id, &RiderChanges { mass_kg: Some(61.0), ..Default::default() })
+        .await
+        .expect("update");
+    assert_eq!(level().await, durable, "riders::update");
+    derived().await;
+    db::saved_matches::insert(&pool, &rider.id, "{}", "{}", "test").await.expect("saved match");
+    assert_eq!(level().await, durable, "saved_matches::insert");
+    derived().await;
+    db::tokens::insert(&pool, "durable", "editor", "hash-of-a-token").await.expect("token");
+    assert_eq!(level().await, durable, "tokens::insert");
+    derived().await;
+    db::tokens::delete_session(&pool, "no such session").await.expect("sign out");
+    assert_eq!(level().await, durable, "tokens::delete_session");
+    derived().await;
+    db::trials::set_excluded(&pool, &trials[0], true).await.expect("exclude");
+    assert_eq!(level().await, durable, "trials::set_excluded");
+    derived().await;
+    db::trials::delete(&pool, &trials[1]).await.expect("delete trial");
+    assert_eq!(level().await, durable, "trials::delete");
+    derived().await;
+    assert!(db::horses::delete(&pool, &horse).await.expect("delete horse"));
+    assert_eq!(level().await, durable, "horses::delete");
+}
