@@ -110,7 +110,7 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     init_telemetry(&config.log_filter, config.log_json);
     let workers = config.workers;
     // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
-    let pool = db::connect(&config.database_url, (workers as u32 + 8).max(16))
+    let pool = db::connect_with(&config.database_url, (workers as u32 + 8).max(16), db::Checkpoints::InBackground)
         .await
         .with_context(|| format!("opening the database {}", config.database_url))?;
     db::migrate(&pool)

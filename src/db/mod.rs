@@ -219,12 +219,64 @@ pub fn timestamp(t: OffsetDateTime) -> String {
 
 /// The SQLite settings of every connection (see the module doc): run by the pool on each new
 /// connection, since the `Any` driver takes its options from the URL alone.
-fn sqlite_pragmas() -> String {
+fn sqlite_pragmas(checkpoints: Checkpoints) -> String {
+    let autocheckpoint = match checkpoints {
+        Checkpoints::OnCommit => "",
+        Checkpoints::InBackground => " PRAGMA wal_autocheckpoint = 0;",
+    };
     format!(
         "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; \
-         PRAGMA busy_timeout = {}; PRAGMA synchronous = FULL;",
+         PRAGMA busy_timeout = {}; PRAGMA synchronous = FULL;{autocheckpoint}",
         BUSY_TIMEOUT.as_millis()
     )
+}
+
+/// Who copies a SQLite file's write-ahead log back into the database (a checkpoint).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Checkpoints {
+    /// SQLite's default: the connection whose commit takes the log past 1,000 pages, within
+    /// that commit. For short-lived processes (the CLI), whose last connection to close
+    /// checkpoints what is left.
+    OnCommit,
+    /// A task of the pool's own, every [`CHECKPOINT_EVERY`], beside the writers
+    /// (`horseback serve`). Within a commit the checkpoint delayed that writer and, through
+    /// the write gate, every writer behind it: about 90 checkpoints, 2 s of page writes and
+    /// fsyncs of the database file, in 1,000 uploads (docs/PERFORMANCE.md, "Checkpoints
+    /// beside the writers"). A passive checkpoint takes no write lock, so the writers go on
+    /// meanwhile.
+    InBackground,
+}
+
+/// How often the background checkpoint of [`Checkpoints::InBackground`] runs. The log then
+/// holds at most what the writers add in this time (about 5,000 pages a second at the most
+/// measured, 20 MB), and a derived commit ([`Durability::Derived`]) waits at most this long
+/// for the sync of the log that comes first in every checkpoint.
+pub const CHECKPOINT_EVERY: Duration = Duration::from_millis(250);
+
+/// Run a passive checkpoint of `pool`'s SQLite file every [`CHECKPOINT_EVERY`] until the
+/// pool is closed. A failure (a full disk) is logged once, until a checkpoint succeeds
+/// again; the log is kept meanwhile, and nothing committed is lost.
+fn checkpoint_in_background(pool: Pool) {
+    tokio::spawn(async move {
+        let mut every = tokio::time::interval(CHECKPOINT_EVERY);
+        every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let mut failing = false;
+        loop {
+            every.tick().await;
+            if pool.is_closed() {
+                return;
+            }
+            match sqlx::query("PRAGMA wal_checkpoint(PASSIVE)").execute(&pool).await {
+                Ok(_) => failing = false,
+                Err(_) if pool.is_closed() => return,
+                Err(e) if !failing => {
+                    failing = true;
+                    tracing::warn!(error = %e, "the database's write-ahead log could not be copied into the database file; it is kept, and the copy is tried again every {} ms", CHECKPOINT_EVERY.as_millis());
+                }
+                Err(_) => {}
+            }
+        }
+    });
 }
 
 /// Open the database at `url`: SQLite (`sqlite://horseback.db`, `sqlite:///abs/path.db`,
@@ -234,6 +286,16 @@ fn sqlite_pragmas() -> String {
 /// An in-memory SQLite database exists per connection, so it gets a pool of exactly one
 /// connection that is never recycled (else the data would vanish with it).
 pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Error> {
+    connect_with(url, max_connections, Checkpoints::OnCommit).await
+}
+
+/// [`connect`], with SQLite's checkpoints made as `checkpoints` says (a server's pool:
+/// [`Checkpoints::InBackground`]). PostgreSQL and in-memory databases have none to make.
+pub async fn connect_with(
+    url: &str,
+    max_connections: u32,
+    checkpoints: Checkpoints,
+) -> Result<Pool, sqlx::Error> {
     sqlx::any::install_default_drivers();
     let backend = Backend::of_url(url).map_err(|e| sqlx::Error::Configuration(e.into()))?;
     let pool = match backend {
@@ -250,9 +312,9 @@ pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Erro
                 AnyPoolOptions::new().max_connections(max_connections.max(1))
             };
             options
-                .after_connect(|conn, _| {
+                .after_connect(move |conn, _| {
                     Box::pin(async move {
-                        sqlx::Executor::execute(&mut *conn, sqlite_pragmas().as_str()).await?;
+                        sqlx::Executor::execute(&mut *conn, sqlite_pragmas(checkpoints).as_str()).await?;
                         Ok(())
                     })
                 })
@@ -275,6 +337,9 @@ pub async fn connect(url: &str, max_connections: u32) -> Result<Pool, sqlx::Erro
     };
     // Connect once now, so that a wrong path, password or host fails the start.
     pool.acquire().await?;
+    if checkpoints == Checkpoints::InBackground && SqliteWriteGate::of(&pool).is_some() {
+        checkpoint_in_background(pool.clone());
+    }
     Ok(pool)
 }
 

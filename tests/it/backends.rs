@@ -359,3 +359,35 @@ async fn a_derived_write_commits_lazily_and_the_next_write_of_user_data_durably(
     assert!(db::horses::delete(&pool, &horse).await.expect("delete horse"));
     assert_eq!(level().await, durable, "horses::delete");
 }
+
+/// A server's pool copies SQLite's write-ahead log into the database file by itself, beside
+/// the writers (`db::Checkpoints::InBackground`), instead of inside the commit that takes
+/// the log past 1,000 pages. Seen from the file's size: 400 KB written in a few commits
+/// reach the file within a few checkpoint periods in the background, and stay in the log
+/// with SQLite's default (fewer than 1,000 pages).
+#[tokio::test]
+async fn a_servers_pool_copies_its_write_ahead_log_into_the_file_beside_the_writers() {
+    if super::api_helpers::sqlite_only("the write-ahead log's checkpoints") {
+        return;
+    }
+    for (checkpoints, copied) in [(db::Checkpoints::OnCommit, false), (db::Checkpoints::InBackground, true)] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let file = dir.path().join("checkpoints.db");
+        let pool = db::connect_with(&format!("sqlite://{}", file.display()), 4, checkpoints)
+            .await
+            .expect("connect");
+        sqlx::query("CREATE TABLE blobs (b BLOB NOT NULL)").execute(&pool).await.expect("create");
+        for _ in 0..4 {
+            let mut tx = db::begin_write(&pool).await.expect("begin");
+            sqlx::query("INSERT INTO blobs (b) VALUES (randomblob(100000))")
+                .execute(&mut *tx)
+                .await
+                .expect("insert");
+            tx.commit().await.expect("commit");
+        }
+        tokio::time::sleep(db::CHECKPOINT_EVERY * 6).await;
+        let size = std::fs::metadata(&file).expect("the database file").len();
+        assert_eq!(size >= 400_000, copied, "{checkpoints:?}: the database file holds {size} bytes");
+        pool.close().await;
+    }
+}
