@@ -85,6 +85,18 @@ pub fn vertical_at(p: f64) -> f64 {
     1.2 * (2.0 * w).sin() + 0.3 * (w + 0.5).sin() + 0.25 * (4.0 * w + 1.0).cos()
 }
 
+/// The 12 kg force over one stride of [`vertical_at`], 100 points, phase 0 at its lowest
+/// force as the analysis puts it (docs/model.md#field-measurement): the trough found by
+/// looking at every 100,000th of the stride, so to a thousandth of a point.
+pub fn force_from_trough() -> Vec<f64> {
+    const LOOK: usize = 100_000;
+    let trough = (0..LOOK)
+        .map(|i| i as f64 / LOOK as f64)
+        .min_by(|a, b| vertical_at(*a).total_cmp(&vertical_at(*b)))
+        .unwrap_or(0.0);
+    (0..100).map(|i| REFERENCE_LOAD_KG * (G + vertical_at(trough + i as f64 / 100.0))).collect()
+}
+
 /// Amplitudes of the fore-aft (twice per stride) and side-to-side (once) acceleration, m/s².
 const AP_M_S2: f64 = 0.8;
 const ML_M_S2: f64 = 0.4;
@@ -153,7 +165,7 @@ pub fn readings(params: &ImuParams) -> (Vec<Reading>, ImuTruth) {
     }
     let two_pi_f = 2.0 * PI * params.stride_hz;
     let truth = ImuTruth {
-        force_n: (0..100).map(|i| REFERENCE_LOAD_KG * (G + vertical_at(i as f64 / 100.0))).collect(),
+        force_n: force_from_trough(),
         stride_hz: params.stride_hz,
         gain,
         // A sinusoid of amplitude A at ω travels A/ω² either side.
@@ -292,9 +304,9 @@ mod tests {
 
     /// The profile's RMS error against the truth, N, and the truth's peak.
     fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
-        let want = profile::rotated(&truth.force_n, profile::lowest(&truth.force_n));
+        let want = &truth.force_n;
         let peak = want.iter().copied().fold(f64::MIN, f64::max);
-        let rms = (found.force_n[..100].iter().zip(&want).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 100.0).sqrt();
+        let rms = (found.force_n[..100].iter().zip(want).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 100.0).sqrt();
         (rms, peak)
     }
 

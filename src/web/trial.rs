@@ -294,6 +294,7 @@ async fn phone_trial(
                 "How the phone found which way is up",
                 match (p.gravity_source, p.horizontal_source) {
                     (crate::model::imu::GravitySource::Channel, _) => "from the phone's own gravity sensor, which follows the saddle's rocking".to_string(),
+                    (crate::model::imu::GravitySource::Gyroscope, _) => "from its gyroscope and its sensing of gravity together, which follow the saddle's rocking within each stride".to_string(),
                     (_, Some(crate::model::imu::GravitySource::Gyroscope)) => "from its average direction of gravity over the recording; its gyroscope followed the saddle's rocking for the travel fore and back and side to side".to_string(),
                     _ => "from its average direction of gravity over the recording".to_string(),
                 },

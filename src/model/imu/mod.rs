@@ -73,8 +73,10 @@ pub enum GravitySource {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UpChoice {
     /// The vertical from the gyroscope's filter rather than the low-pass. The low-pass's
-    /// error from the pitching is second order (the profile's error did not grow up to 6°),
-    /// and the filter brought no gain there, so the vertical keeps the low-pass.
+    /// error from the pitching is second order, but it shows: the profile's error grew from
+    /// 0.05 % of the peak without pitching to 0.19 % at 6°, where the filter's stayed at
+    /// 0.06 %; so the vertical takes the filter (1.4 ms more of a 5-minute recording's
+    /// analysis, which then waits for the filter).
     pub vertical_from_gyroscope: bool,
     /// The filter's gain for the horizontal travel, which needs the up direction to follow
     /// the phone within a stride.
@@ -82,7 +84,7 @@ pub struct UpChoice {
 }
 
 /// The measured choice.
-pub const UP_CHOICE: UpChoice = UpChoice { vertical_from_gyroscope: false, beta_rad_s: ahrs::BETA_RAD_S };
+pub const UP_CHOICE: UpChoice = UpChoice { vertical_from_gyroscope: true, beta_rad_s: ahrs::BETA_RAD_S };
 
 /// A recording: readings with gravity at a steady rate (readers resample onto one).
 #[derive(Debug, Clone)]
@@ -229,8 +231,8 @@ fn analyse_m_s2(
     let av_strides = profile::strides(&av, &starts);
     let forces: Vec<Vec<f64>> = av_strides.iter().map(|s| profile::force(s, REFERENCE_LOAD_KG)).collect();
     let (mean, spread) = profile::mean_and_spread(&forces);
-    let start = profile::lowest(&mean);
-    let (mean, spread) = (profile::rotated(&mean, start), profile::rotated(&spread, start));
+    let start = profile::phase_origin(&mean);
+    let (mean, spread) = (profile::turned_at(&mean, start), profile::turned_linear(&spread, start));
     let metrics = profile_metrics(&mean, stride_s, Some(REFERENCE_LOAD_KG)).ok_or(ImuError::NoRhythm)?;
     let (mean_av, _) = profile::mean_and_spread(&av_strides);
     // Only where the up direction follows the phone within a stride: with the low-pass's

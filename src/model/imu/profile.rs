@@ -51,10 +51,105 @@ pub fn mean_and_spread(series: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     (mean, sd)
 }
 
-/// The index of the smallest value: where a profile's phase 0 is put (a field recording has
-/// no hoof events to start a stride at, so it starts at the load's lowest force).
+/// The index of the smallest value.
 pub fn lowest(x: &[f64]) -> usize {
     (0..x.len()).min_by(|&i, &j| x[i].total_cmp(&x[j])).unwrap_or(0)
+}
+
+/// Harmonics of a stride that place its phase 0 ([`phase_origin`]).
+pub const ORIGIN_HARMONICS: usize = 6;
+
+/// Where phase 0 of a periodic stride `x` is put, in points from its start (a fraction of a
+/// point, in `0..n`): a field recording has no hoof events to start a stride at, so it
+/// starts at the load's lowest force, taken as the trough of the stride's smooth shape
+/// (its first [`ORIGIN_HARMONICS`] harmonics, 3–9 Hz at the walk's 0.5–1.5 Hz strides),
+/// found between the points. The lowest sample itself moves by whole points with the
+/// noise left in a mean of 40 strides where the trough is flat: such a turn read as an
+/// error of up to 1.5 % of the peak against the truth, 0.24 % with this
+/// (docs/model.md#field-measurement).
+pub fn phase_origin(x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let ks: Vec<usize> = (1..=ORIGIN_HARMONICS.min((n - 1) / 2)).collect();
+    let turn = Turn::of(n);
+    let c = turn.coefficients(x, &ks);
+    // The smooth stride at every point, to find the trough's neighbourhood.
+    let smooth = |i: usize| -> f64 {
+        ks.iter()
+            .zip(&c)
+            .map(|(&k, &(re, im))| {
+                let j = (k * i) % n;
+                re * turn.cos[j] - im * turn.sin[j]
+            })
+            .sum()
+    };
+    let i0 = (0..n).min_by(|&i, &j| smooth(i).total_cmp(&smooth(j))).unwrap_or(0);
+    // Then Newton's steps on its slope, kept within a point of that sample.
+    let w = 2.0 * PI / n as f64;
+    let mut t = i0 as f64;
+    for _ in 0..5 {
+        let (mut d1, mut d2) = (0.0, 0.0);
+        for (&k, &(re, im)) in ks.iter().zip(&c) {
+            let wk = w * k as f64;
+            let (s, co) = (wk * t).sin_cos();
+            d1 += wk * (-re * s - im * co);
+            d2 -= wk * wk * (re * co - im * s);
+        }
+        if d2 <= 0.0 {
+            break;
+        }
+        t = (t - d1 / d2).clamp(i0 as f64 - 1.0, i0 as f64 + 1.0);
+    }
+    t.rem_euclid(n as f64)
+}
+
+/// The periodic stride `x` turned to start `at` points in (a fraction allowed), by its
+/// Fourier series: exact for a stride of fewer than `n / 2` harmonics, and each
+/// harmonic's amplitude, so the mean, kept. [`rotated`] when `at` is whole.
+pub fn turned_at(x: &[f64], at: f64) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let turn = Turn::of(n);
+    let w = 2.0 * PI / n as f64;
+    let mut out = vec![mean(x); n];
+    let nyquist = n % 2 == 0;
+    let top = if nyquist { n / 2 } else { n.div_ceil(2) };
+    let ks: Vec<usize> = (1..top).collect();
+    for (&k, (re, im)) in ks.iter().zip(turn.coefficients(x, &ks)) {
+        // X_k e^{iω_k·at}: the harmonic turned, then summed at each point.
+        let (s, co) = (w * k as f64 * at).sin_cos();
+        let (cre, cim) = (re * co - im * s, re * s + im * co);
+        let scale = 2.0 / n as f64;
+        for (i, o) in out.iter_mut().enumerate() {
+            let j = (k * i) % n;
+            *o += scale * (cre * turn.cos[j] - cim * turn.sin[j]);
+        }
+    }
+    if nyquist {
+        // The alternating part: real, so it turns as cos(π·t).
+        let xn: f64 = x.iter().enumerate().map(|(i, v)| if i % 2 == 0 { *v } else { -*v }).sum();
+        for (i, o) in out.iter_mut().enumerate() {
+            *o += xn / n as f64 * (PI * (at + i as f64)).cos();
+        }
+    }
+    out
+}
+
+/// The periodic series `x` (a spread, never negative) turned to start `at` points in, by
+/// linear interpolation between its points, so that it stays at or above zero.
+pub fn turned_linear(x: &[f64], at: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|i| {
+            let t = (at + i as f64).rem_euclid(n as f64);
+            let (j, f) = (t.floor() as usize % n, t.fract());
+            x[j] * (1.0 - f) + x[(j + 1) % n] * f
+        })
+        .collect()
 }
 
 /// `x` turned so that it starts at index `at`.
@@ -245,6 +340,76 @@ mod tests {
             let mean = f.iter().sum::<f64>() / f.len() as f64;
             assert!((mean - 12.0 * STANDARD_GRAVITY_M_S2).abs() < 1e-9, "{mean}");
         }
+    }
+
+    /// A smooth stride with its trough between the points: 1 − cos(2π(p − p0)) plus a small
+    /// second harmonic that does not move the trough (its own trough is also at p0).
+    fn trough_at(p0: f64) -> impl Fn(f64) -> f64 {
+        move |p: f64| {
+            let w = 2.0 * PI * (p - p0);
+            5.0 - 3.0 * w.cos() - 0.5 * (2.0 * w).cos()
+        }
+    }
+
+    #[test]
+    fn phase_zero_is_the_trough_found_between_the_points() {
+        for p0 in [0.0, 0.123_4, 0.505, 0.987_6] {
+            let x = stride_of(trough_at(p0));
+            let at = phase_origin(&x);
+            let want = p0 * STRIDE_POINTS as f64;
+            let err = (at - want + 50.0).rem_euclid(100.0) - 50.0;
+            assert!(err.abs() < 1e-6, "trough at {want} points, found at {at}");
+            // Turned there, the stride is the same curve sampled from its trough.
+            let turned = turned_at(&x, at);
+            let expected = stride_of(|p| trough_at(0.0)(p));
+            for (a, b) in turned.iter().zip(&expected) {
+                assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+            }
+            assert!((mean(&turned) - mean(&x)).abs() < 1e-12, "the mean is kept");
+        }
+    }
+
+    #[test]
+    fn a_whole_turn_is_the_plain_rotation() {
+        let x: Vec<f64> = (0..STRIDE_POINTS).map(|i| ((i * 37) % 11) as f64 - 3.0).collect();
+        for at in [0usize, 1, 17, 99] {
+            let by_series = turned_at(&x, at as f64);
+            for (a, b) in by_series.iter().zip(&rotated(&x, at)) {
+                assert!((a - b).abs() < 1e-9, "at {at}: {a} vs {b}");
+            }
+            assert_eq!(turned_linear(&x, at as f64), rotated(&x, at));
+        }
+        // Half a point by straight lines: the midpoints, never below the smaller neighbour.
+        let half = turned_linear(&x, 0.5);
+        assert_eq!(half[0], (x[0] + x[1]) / 2.0);
+        assert_eq!(half[99], (x[99] + x[0]) / 2.0);
+    }
+
+    #[test]
+    fn the_trough_does_not_follow_noise_at_its_flat_bottom() {
+        // A trough at 30 points, flattened by a second harmonic (curvature a fifth of the
+        // first harmonic's alone), with noise of ±0.25 % of the swing at each point, as a
+        // mean of 40 strides keeps it: the lowest sample wanders by points, the smooth
+        // stride's trough stays within one (0.7 at most in these 50).
+        let flat = |p: f64| {
+            let w = 2.0 * PI * (p - 0.3);
+            10.0 - 4.0 * w.cos() + 0.8 * (2.0 * w).cos()
+        };
+        let mut seed: u64 = 7;
+        let (mut worst_sample, mut worst_smooth) = (0.0f64, 0.0f64);
+        for _ in 0..50 {
+            let x: Vec<f64> = stride_of(flat)
+                .into_iter()
+                .map(|v| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    v + 0.04 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+                })
+                .collect();
+            worst_sample = worst_sample.max((lowest(&x) as f64 - 30.0).abs());
+            worst_smooth = worst_smooth.max((phase_origin(&x) - 30.0).abs());
+        }
+        assert!(worst_sample >= 2.0, "the lowest sample wandered {worst_sample} points at most");
+        assert!(worst_smooth < 1.0, "the smooth trough wandered {worst_smooth} points");
     }
 
     #[test]

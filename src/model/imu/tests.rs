@@ -54,10 +54,14 @@ fn record(f: f64, fs: f64, seconds: f64, phone: &Phone) -> Recording {
     Recording { fs_hz: fs, acc, gravity: None, gyro: None }
 }
 
-/// The true 12 kg profile on the 100-point grid, phase 0 at its lowest point.
+/// The true 12 kg profile on the 100-point grid, phase 0 at its lowest point: the trough
+/// of `truth_av` looked for at every millionth of the stride.
 fn truth_profile() -> Vec<f64> {
-    let f: Vec<f64> = (0..100).map(|i| 12.0 * (G + truth_av(i as f64 / 100.0))).collect();
-    profile::rotated(&f, profile::lowest(&f))
+    let trough = (0..1_000_000u32)
+        .map(|i| f64::from(i) / 1e6)
+        .min_by(|a, b| truth_av(*a).total_cmp(&truth_av(*b)))
+        .expect("a stride");
+    (0..100).map(|i| 12.0 * (G + truth_av(trough + i as f64 / 100.0))).collect()
 }
 
 fn check(found: &ImuProfile, f: f64) {
@@ -147,3 +151,5 @@ proptest! {
         check(&found, f);
     }
 }
+
+
