@@ -172,6 +172,28 @@ impl StoredPrediction {
     }
 }
 
+/// Rows per statement in [`replace_for`]: six parameters a row, far under either
+/// backend's limit on the parameters of a statement (SQLite 32,766, PostgreSQL 65,535).
+const ROWS_PER_STATEMENT: usize = 200;
+/// The columns of a prediction's row that [`replace_for`] binds.
+const PREDICTION_COLUMNS: usize = 6;
+
+/// `n` placeholders numbered on from `before` parameters: `$before+1, …, $before+n` (both
+/// backends number them so through the `Any` driver).
+fn placeholders(n: usize, before: usize) -> String {
+    (1..=n).map(|i| format!("${}", before + i)).collect::<Vec<_>>().join(", ")
+}
+
+/// `rows` with one row per horse, the last given (as a row per statement left it): one
+/// statement must not upsert a horse twice (PostgreSQL refuses it).
+fn last_of_each_horse(rows: &[EncodedPrediction]) -> Vec<&EncodedPrediction> {
+    let mut last = std::collections::HashMap::with_capacity(rows.len());
+    for (i, row) in rows.iter().enumerate() {
+        last.insert(row.horse_id.as_str(), i);
+    }
+    rows.iter().enumerate().filter(|(i, row)| last[row.horse_id.as_str()] == *i).map(|(_, row)| row).collect()
+}
+
 /// Replace the stored predictions of the horses in `scope` by `rows`, and, when `models`
 /// is given, the stored breed models by them, in one short transaction. Horses of `scope`
 /// not in `rows` lose theirs (nothing can be predicted for them); horses outside `scope`
@@ -198,27 +220,43 @@ pub async fn replace_for(
         .transpose()?;
     let at = now();
     let mut tx = begin_write_derived(pool).await?;
-    for id in scope {
-        sqlx::query("DELETE FROM predictions WHERE horse_id = $1")
-            .bind(id)
-            .execute(&mut *tx)
-            .await?;
+    // Many rows per statement: a breed's recompute replaces a prediction per horse, and a
+    // statement per row was a round trip per row, with the write lock held throughout (on
+    // PostgreSQL 3,400 round trips for 1,700 horses, which kept every other writer waiting).
+    for ids in scope.chunks(ROWS_PER_STATEMENT) {
+        let sql = format!("DELETE FROM predictions WHERE horse_id IN ({})", placeholders(ids.len(), 0));
+        let mut q = sqlx::query(&sql);
+        for id in ids {
+            q = q.bind(id);
+        }
+        q.execute(&mut *tx).await?;
     }
-    for row in rows {
-        sqlx::query(
+    for chunk in last_of_each_horse(rows).chunks(ROWS_PER_STATEMENT) {
+        let values = (0..chunk.len())
+            .map(|r| format!("({})", placeholders(PREDICTION_COLUMNS, r * PREDICTION_COLUMNS)))
+            .collect::<Vec<_>>()
+            .join(", ");
+        // A VALUES list's columns are column1, column2, … on both backends; the join keeps
+        // a horse deleted meanwhile out, and `WHERE true` is SQLite's rule for an upsert
+        // after a join.
+        let sql = format!(
             "INSERT INTO predictions (horse_id, source, prediction, model_version, updated_at, candidate)
-             SELECT id, $2, $3, $4, $5, $6 FROM horses WHERE id = $1
+             SELECT h.id, v.column2, v.column3, v.column4, v.column5, v.column6
+             FROM (VALUES {values}) AS v JOIN horses h ON h.id = v.column1 WHERE true
              ON CONFLICT (horse_id) DO UPDATE SET source = excluded.source, prediction = excluded.prediction,
-                 model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate",
-        )
-        .bind(&row.horse_id)
-        .bind(row.source)
-        .bind(&row.json)
-        .bind(&row.model_version)
-        .bind(&at)
-        .bind(&row.candidate)
-        .execute(&mut *tx)
-        .await?;
+                 model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate"
+        );
+        let mut q = sqlx::query(&sql);
+        for row in chunk {
+            q = q
+                .bind(&row.horse_id)
+                .bind(row.source)
+                .bind(&row.json)
+                .bind(&row.model_version)
+                .bind(&at)
+                .bind(&row.candidate);
+        }
+        q.execute(&mut *tx).await?;
     }
     if models.is_some() {
         sqlx::query("DELETE FROM breed_models")
@@ -357,5 +395,35 @@ impl CandidateCache {
         let fresh = std::sync::Arc::new(Candidates::new(candidates(pool).await?));
         *self.held.write().await = Some((g, fresh.clone()));
         Ok(fresh)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(horse_id: &str, json: &str) -> EncodedPrediction {
+        EncodedPrediction {
+            horse_id: horse_id.into(),
+            source: "breed_mass",
+            json: json.into(),
+            candidate: String::new(),
+            model_version: "v".into(),
+        }
+    }
+
+    #[test]
+    fn one_row_per_horse_the_last_given_in_the_order_given() {
+        let rows = [row("a", "1"), row("b", "2"), row("a", "3"), row("c", "4")];
+        let kept: Vec<(&str, &str)> =
+            last_of_each_horse(&rows).iter().map(|r| (r.horse_id.as_str(), r.json.as_str())).collect();
+        assert_eq!(kept, [("b", "2"), ("a", "3"), ("c", "4")]);
+    }
+
+    #[test]
+    fn placeholders_number_on_from_those_before() {
+        assert_eq!(placeholders(3, 0), "$1, $2, $3");
+        assert_eq!(placeholders(2, PREDICTION_COLUMNS), "$7, $8");
+        assert_eq!(placeholders(0, 5), "");
     }
 }

@@ -300,7 +300,7 @@ fn layout(format: ImuFormat, rows: &[Reading], gyro: bool) -> String {
 mod tests {
     use super::*;
     use crate::ingest::imu;
-    use crate::model::imu::{analyse, analyse_with, profile, ImuProfile, UpChoice, UP_CHOICE};
+    use crate::model::imu::{analyse, analyse_with, ImuProfile, UpChoice, UP_CHOICE};
 
     /// The profile's RMS error against the truth, N, and the truth's peak.
     fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {

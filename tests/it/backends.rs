@@ -391,3 +391,34 @@ async fn a_servers_pool_copies_its_write_ahead_log_into_the_file_beside_the_writ
         pool.close().await;
     }
 }
+
+/// A breed's recompute writes its predictions many rows per statement
+/// (`db::predictions::replace_for`): 451 horses of one breed, more than one statement's rows
+/// in each of its transactions, get one prediction each, on both backends, the first time
+/// (inserts) and again (the rows replaced), with a horse deleted in between left out.
+#[tokio::test]
+async fn a_recompute_over_hundreds_of_horses_gives_each_one_prediction() {
+    let app = TestApp::new().await;
+    // One measured horse gives the breed a template for the others' predictions.
+    let measured = app.horse("Measured", "Thoroughbred", 500.0).await;
+    app.upload_generated(&measured, &horseback::synth::SynthParams::new(1, "Thoroughbred", 500.0)).await;
+    app.run_jobs().await;
+    app.many_horses(450, |_| "Thoroughbred").await;
+    let key = horseback::model::reference::breed_key("Thoroughbred");
+    let per_horse = "SELECT count(*) FROM horses h WHERE (SELECT count(*) FROM predictions p WHERE p.horse_id = h.id) = 1";
+    for round in 0..2 {
+        if round == 1 {
+            let gone: String = sqlx::query_scalar("SELECT id FROM horses WHERE name = 'Horse 000'")
+                .fetch_one(&app.state.db)
+                .await
+                .expect("a horse");
+            assert!(db::horses::delete(&app.state.db, &gone).await.expect("delete"));
+        }
+        db::jobs::enqueue_recompute(&app.state.db, std::slice::from_ref(&key)).await.expect("enqueue");
+        horseback::jobs::run_until_idle(&app.state.db, &app.state.queue).await.expect("run the recompute");
+        let horses = 451 - round;
+        let with_one: i64 = sqlx::query_scalar(per_horse).fetch_one(&app.state.db).await.expect("count");
+        assert_eq!(with_one, horses, "round {round}: horses with exactly one prediction");
+        assert_eq!(app.count("predictions").await, horses, "round {round}: no prediction without its horse");
+    }
+}
