@@ -45,6 +45,7 @@ pub(crate) const POSTGRES: Embedded = embed!("postgres":
     "20261216120000_initial.sql",
     "20261216170001_phone_recordings.sql",
     "20261217090001_recompute_touches.sql",
+    "20261222090001_lz4_toast.sql",
 );
 
 impl Embedded {

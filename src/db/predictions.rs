@@ -174,7 +174,11 @@ impl StoredPrediction {
 
 /// Rows per statement in [`replace_for`]: six parameters a row, far under either
 /// backend's limit on the parameters of a statement (SQLite 32,766, PostgreSQL 65,535).
-const ROWS_PER_STATEMENT: usize = 200;
+/// 200 rows were no faster than 25, and the bound copies of 200 predictions (25 KB each)
+/// stayed in the allocator of each connection's thread: the server's peak memory rose by
+/// 70 MB on 10,000 horses, against 15 MB with 25 (docs/PERFORMANCE.md, "SQLite and
+/// PostgreSQL side by side, again").
+const ROWS_PER_STATEMENT: usize = 25;
 /// The columns of a prediction's row that [`replace_for`] binds.
 const PREDICTION_COLUMNS: usize = 6;
 
@@ -223,9 +227,11 @@ pub async fn replace_for(
     // Many rows per statement: a breed's recompute replaces a prediction per horse, and a
     // statement per row was a round trip per row, with the write lock held throughout (on
     // PostgreSQL 3,400 round trips for 1,700 horses, which kept every other writer waiting).
+    // Not kept in the connections' statement caches: the last chunk's length differs from
+    // one recompute to the next, and each length would take a place in every connection's.
     for ids in scope.chunks(ROWS_PER_STATEMENT) {
         let sql = format!("DELETE FROM predictions WHERE horse_id IN ({})", placeholders(ids.len(), 0));
-        let mut q = sqlx::query(&sql);
+        let mut q = sqlx::query(&sql).persistent(false);
         for id in ids {
             q = q.bind(id);
         }
@@ -246,7 +252,7 @@ pub async fn replace_for(
              ON CONFLICT (horse_id) DO UPDATE SET source = excluded.source, prediction = excluded.prediction,
                  model_version = excluded.model_version, updated_at = excluded.updated_at, candidate = excluded.candidate"
         );
-        let mut q = sqlx::query(&sql);
+        let mut q = sqlx::query(&sql).persistent(false);
         for row in chunk {
             q = q
                 .bind(&row.horse_id)

@@ -422,3 +422,26 @@ async fn a_recompute_over_hundreds_of_horses_gives_each_one_prediction() {
         assert_eq!(app.count("predictions").await, horses, "round {round}: no prediction without its horse");
     }
 }
+
+/// On PostgreSQL the large values are compressed with lz4 (migration
+/// `20261222090001_lz4_toast.sql`): pglz took 7 times the CPU for the same bytes.
+#[tokio::test]
+async fn postgres_compresses_an_uploads_bytes_and_series_with_lz4() {
+    let app = TestApp::new().await;
+    if !app.on_postgres() {
+        eprintln!("SKIP: PostgreSQL's compression of large values (HORSEBACK_TEST_POSTGRES_URL is not set)");
+        return;
+    }
+    let horse = app.horse("Packed", "Thoroughbred", 500.0).await;
+    let trial = app.upload_generated(&horse, &horseback::synth::SynthParams::new(3, "Thoroughbred", 500.0)).await;
+    app.run_jobs().await;
+    let methods: (Option<String>, Option<String>) = sqlx::query_as(
+        "SELECT pg_column_compression(u.raw), pg_column_compression(r.series) \
+         FROM trial_uploads u JOIN trial_results r ON r.trial_id = u.trial_id WHERE u.trial_id = $1",
+    )
+    .bind(&trial)
+    .fetch_one(&app.state.db)
+    .await
+    .expect("the stored trial");
+    assert_eq!(methods, (Some("lz4".into()), Some("lz4".into())), "raw bytes and series");
+}
