@@ -38,6 +38,7 @@ pub const ANCHORS: &[&str] = &[
     "fit",
     "sensor-gain",
     "model",
+    "model-version",
     "outcome",
     "saved-match",
     "history",
@@ -53,6 +54,8 @@ pub struct HelpPage {
     pub sound_si_pct: f64,
     /// The reference load's weight, N (12 kg × g).
     pub reference_weight_n: String,
+    /// This build's [`crate::model::MODEL_VERSION`], the glossary's example of one.
+    pub model_version: &'static str,
 }
 
 /// `/help`: what the words and numbers on the pages mean.
@@ -62,6 +65,7 @@ pub async fn help(principal: Option<Extension<Principal>>) -> Response {
         chrome: Chrome::new(&principal, "help"),
         sound_si_pct: crate::model::prediction::SOUND_SI_PCT,
         reference_weight_n: format!("{:.1}", 12.0 * g),
+        model_version: crate::model::MODEL_VERSION,
     })
 }
 
@@ -111,6 +115,7 @@ mod tests {
             chrome: Chrome::default(),
             sound_si_pct: 5.0,
             reference_weight_n: "117.7".into(),
+            model_version: "horseback-model/9+9.9.9",
         }
         .render()
         .expect("the help page renders");
@@ -121,6 +126,10 @@ mod tests {
                 "#{a} on the help page"
             );
         }
+        assert!(
+            html.contains("horseback-model/9+9.9.9"),
+            "the model version's entry names this build's version"
+        );
     }
 
     #[test]

@@ -130,7 +130,7 @@ pub async fn trial(
             )
             .help("range"),
             item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
-            item("Model version", r.model_version.clone()),
+            item("Model version", r.model_version.clone()).help("model-version"),
         ];
         page.metrics.extend(sensor_check(&r));
         match &r.fit {
@@ -305,7 +305,7 @@ async fn phone_trial(
             )
             .help("sensor-gain"),
             item("Phone's tilt change during the recording", format!("{:.1}°", p.tilt_change_deg)),
-            item("Model version", f.model_version.clone()),
+            item("Model version", f.model_version.clone()).help("model-version"),
         ];
         for w in &p.warnings {
             if !warnings.contains(w) {

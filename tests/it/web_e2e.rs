@@ -709,6 +709,10 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "help").await;
     c.goto(&format!("{base}/help#dlf")).await.expect("help#dlf");
     shot(&c, "help-dlf").await;
+    c.goto(&format!("{base}/help#model-version"))
+        .await
+        .expect("help#model-version");
+    shot(&c, "help-model-version").await;
     c.goto(&format!("{base}/no/such/page"))
         .await
         .expect("a missing page");
@@ -737,6 +741,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         (horse_path.as_str(), "horse-390"),
         ("/match?rider_mass_kg=60", "match-390"),
         ("/help", "help-390"),
+        ("/help#model-version", "help-model-version-390"),
         ("/no/such/page", "not-found-390"),
         ("/breeds", "breeds-390"),
         (rider_path.as_str(), "rider-390"),
