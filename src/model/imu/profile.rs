@@ -76,16 +76,18 @@ pub fn phase_origin(x: &[f64]) -> f64 {
     let turn = Turn::of(n);
     let c = turn.coefficients(x, &ks);
     // The smooth stride at every point, to find the trough's neighbourhood.
-    let smooth = |i: usize| -> f64 {
-        ks.iter()
-            .zip(&c)
-            .map(|(&k, &(re, im))| {
-                let j = (k * i) % n;
-                re * turn.cos[j] - im * turn.sin[j]
-            })
-            .sum()
-    };
-    let i0 = (0..n).min_by(|&i, &j| smooth(i).total_cmp(&smooth(j))).unwrap_or(0);
+    let smooth: Vec<f64> = (0..n)
+        .map(|i| {
+            ks.iter()
+                .zip(&c)
+                .map(|(&k, &(re, im))| {
+                    let j = (k * i) % n;
+                    re * turn.cos[j] - im * turn.sin[j]
+                })
+                .sum()
+        })
+        .collect();
+    let i0 = lowest(&smooth);
     // Then Newton's steps on its slope, kept within a point of that sample.
     let w = 2.0 * PI / n as f64;
     let mut t = i0 as f64;

@@ -151,5 +151,3 @@ proptest! {
         check(&found, f);
     }
 }
-
-
