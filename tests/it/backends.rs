@@ -376,6 +376,10 @@ async fn a_servers_pool_copies_its_write_ahead_log_into_the_file_beside_the_writ
         let pool = db::connect_with(&format!("sqlite://{}", file.display()), 4, checkpoints)
             .await
             .expect("connect");
+        // And no commit checkpoints within itself where the pool's task does it.
+        let autocheckpoint: i64 =
+            sqlx::query_scalar("PRAGMA wal_autocheckpoint").fetch_one(&pool).await.expect("wal_autocheckpoint");
+        assert_eq!(autocheckpoint, if copied { 0 } else { 1000 }, "{checkpoints:?}: the commits' checkpoint threshold");
         sqlx::query("CREATE TABLE blobs (b BLOB NOT NULL)").execute(&pool).await.expect("create");
         for _ in 0..4 {
             let mut tx = db::begin_write(&pool).await.expect("begin");
