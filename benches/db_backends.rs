@@ -99,16 +99,29 @@ where
 {
     /// The operations on `pool`, a pool of `backend`, beginning writes as the crate does.
     fn new(pool: Pool<DB>, backend: Backend) -> Self {
-        Ops { pool, begin: db::begin_write_statement(backend, db::Durability::Full), find: find_sql(), page: page_sql() }
+        Ops {
+            pool,
+            begin: db::begin_write_statement(backend, db::Durability::Full),
+            find: find_sql(),
+            page: page_sql(),
+        }
     }
 
     async fn find(&self, id: &str) -> f64 {
-        let row = sqlx::query(&self.find).bind(id).fetch_one(&self.pool).await.expect("find");
+        let row = sqlx::query(&self.find)
+            .bind(id)
+            .fetch_one(&self.pool)
+            .await
+            .expect("find");
         decode(&row)
     }
 
     async fn page(&self, after: &str) -> f64 {
-        let rows = sqlx::query(&self.page).bind(after).fetch_all(&self.pool).await.expect("page");
+        let rows = sqlx::query(&self.page)
+            .bind(after)
+            .fetch_all(&self.pool)
+            .await
+            .expect("page");
         assert_eq!(rows.len(), 50);
         rows.iter().map(decode).sum()
     }
@@ -116,38 +129,72 @@ where
     async fn write(&self, id: &str, notes: &str) {
         let mut conn = self.pool.acquire().await.expect("connection");
         conn.execute(self.begin.as_str()).await.expect("begin");
-        sqlx::query(UPDATE).bind(notes).bind(id).execute(&mut *conn).await.expect("update");
+        sqlx::query(UPDATE)
+            .bind(notes)
+            .bind(id)
+            .execute(&mut *conn)
+            .await
+            .expect("update");
         conn.execute("COMMIT").await.expect("commit");
     }
 
     /// Each operation through the crate's `AnyPool` on the same database, then through
     /// this native pool, and the crate's typed functions.
-    fn bench(self, c: &mut Criterion, rt: &Runtime, label: &str, crate_pool: &db::Pool, ids: &[String]) {
+    fn bench(
+        self,
+        c: &mut Criterion,
+        rt: &Runtime,
+        label: &str,
+        crate_pool: &db::Pool,
+        ids: &[String],
+    ) {
         let any = Ops::<sqlx::Any>::new(crate_pool.clone(), Backend::of(crate_pool));
         let mut group = c.benchmark_group(format!("db_{label}"));
-        group.measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_millis(500));
+        group
+            .measurement_time(Duration::from_secs(3))
+            .warm_up_time(Duration::from_millis(500));
         let mut i = 0usize;
         let mut next = || {
             i = (i + 7919) % ids.len();
             ids[i].as_str()
         };
-        group.bench_function("find/any", |b| b.iter(|| rt.block_on(any.find(black_box(next())))));
-        group.bench_function("find/native", |b| b.iter(|| rt.block_on(self.find(black_box(next())))));
+        group.bench_function("find/any", |b| {
+            b.iter(|| rt.block_on(any.find(black_box(next()))))
+        });
+        group.bench_function("find/native", |b| {
+            b.iter(|| rt.block_on(self.find(black_box(next()))))
+        });
         group.bench_function("find/crate_typed", |b| {
-            b.iter(|| rt.block_on(horses::find(crate_pool, black_box(next()))).expect("find"))
+            b.iter(|| {
+                rt.block_on(horses::find(crate_pool, black_box(next())))
+                    .expect("find")
+            })
         });
         let first = &ids[0];
-        group.bench_function("page50/any", |b| b.iter(|| rt.block_on(any.page(black_box(first)))));
-        group.bench_function("page50/native", |b| b.iter(|| rt.block_on(self.page(black_box(first)))));
+        group.bench_function("page50/any", |b| {
+            b.iter(|| rt.block_on(any.page(black_box(first))))
+        });
+        group.bench_function("page50/native", |b| {
+            b.iter(|| rt.block_on(self.page(black_box(first))))
+        });
         let after = uuid::Uuid::parse_str(first).ok();
         group.bench_function("page50/crate_typed", |b| {
             b.iter(|| {
-                let filter = horses::HorseFilter { after, limit: 50, ..Default::default() };
-                rt.block_on(horses::list(crate_pool, black_box(&filter))).expect("list")
+                let filter = horses::HorseFilter {
+                    after,
+                    limit: 50,
+                    ..Default::default()
+                };
+                rt.block_on(horses::list(crate_pool, black_box(&filter)))
+                    .expect("list")
             })
         });
-        group.bench_function("write_tx/any", |b| b.iter(|| rt.block_on(any.write(next(), "any"))));
-        group.bench_function("write_tx/native", |b| b.iter(|| rt.block_on(self.write(next(), "native"))));
+        group.bench_function("write_tx/any", |b| {
+            b.iter(|| rt.block_on(any.write(next(), "any")))
+        });
+        group.bench_function("write_tx/native", |b| {
+            b.iter(|| rt.block_on(self.write(next(), "native")))
+        });
         group.finish();
     }
 }
@@ -162,9 +209,16 @@ async fn populate(url: &str) -> (db::Pool, Vec<String>) {
             .fetch_one(&pool)
             .await
             .expect("search_path");
-        let schema = path.split(',').next().unwrap_or("").trim().trim_matches('"').to_string();
+        let schema = path
+            .split(',')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .trim_matches('"')
+            .to_string();
         if !schema.is_empty() && schema != "public" && !schema.starts_with('$') {
-            let q = format!("DROP SCHEMA IF EXISTS \"{schema}\" CASCADE; CREATE SCHEMA \"{schema}\"");
+            let q =
+                format!("DROP SCHEMA IF EXISTS \"{schema}\" CASCADE; CREATE SCHEMA \"{schema}\"");
             pool.execute(q.as_str()).await.expect("a fresh schema");
         }
     }
@@ -222,9 +276,11 @@ async fn insert_trial(pool: &db::Pool, horse: &str, n: usize, status: &str) {
     tx.commit().await.expect("commit");
 }
 
-
 fn backends(c: &mut Criterion) {
-    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().expect("runtime");
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
     let dir = tempfile::tempdir().expect("temp dir");
     let file = dir.path().join("bench.db");
     let (sqlite_any, ids) = rt.block_on(populate(&format!("sqlite://{}", file.display())));
@@ -253,7 +309,9 @@ fn backends(c: &mut Criterion) {
                 .expect("native postgres pool");
             Ops::new(native, Backend::Postgres).bench(c, &rt, "postgres", &pg_any, &ids);
         }
-        _ => eprintln!("db_backends: HORSEBACK_BENCH_POSTGRES_URL is not set: PostgreSQL is not measured"),
+        _ => eprintln!(
+            "db_backends: HORSEBACK_BENCH_POSTGRES_URL is not set: PostgreSQL is not measured"
+        ),
     }
 }
 

@@ -10,7 +10,9 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use horseback::model::back::{back_force, model_back_force, BackModel};
-use horseback::model::fit::{fit_back_model, fit_with, start_points, Bounds, FitOptions, FitTarget};
+use horseback::model::fit::{
+    fit_back_model, fit_with, start_points, Bounds, FitOptions, FitTarget,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -83,7 +85,8 @@ fn anchored_data() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let (f1, f2, thesis) = data();
     let truth = horseback::model::reference::THESIS_HORSES[0].coefficients;
     let clean = back_force(&f1, &f2, &truth, FS_HZ).back_force_n;
-    let anchored = model_back_force(&f1, &f2, &truth, FS_HZ, BackModel::Anchored, 12.0).back_force_n;
+    let anchored =
+        model_back_force(&f1, &f2, &truth, FS_HZ, BackModel::Anchored, 12.0).back_force_n;
     let measured = thesis
         .iter()
         .zip(clean.iter().zip(&anchored))
@@ -96,7 +99,10 @@ fn bench_fit_anchored(c: &mut Criterion) {
     let (f1, f2, measured) = anchored_data();
     let options = FitOptions::default();
     let bounds = Bounds::default();
-    let target = FitTarget { back_model: BackModel::Anchored, load_kg: 12.0 };
+    let target = FitTarget {
+        back_model: BackModel::Anchored,
+        load_kg: 12.0,
+    };
     c.bench_function("fit_anchored_240_samples_16_starts", |b| {
         b.iter(|| {
             fit_back_model(

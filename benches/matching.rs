@@ -96,14 +96,12 @@ fn bench(c: &mut Criterion) {
     let r = run_match(&typical, &horses).expect("valid");
     eprintln!(
         "typical: {} ranked, {} excluded",
-        r.ranked_total,
-        r.excluded.total
+        r.ranked_total, r.excluded.total
     );
     let r = run_match(&heavy, &horses).expect("valid");
     eprintln!(
         "heavy rider: {} ranked, {} excluded",
-        r.ranked_total,
-        r.excluded.total
+        r.ranked_total, r.excluded.total
     );
     c.bench_function("match_10000_typical", |b| {
         b.iter(|| run_match(black_box(&typical), black_box(&horses)).expect("valid"))

@@ -25,18 +25,29 @@ fn bench(c: &mut Criterion) {
     let none = BTreeMap::new();
     let opts = ProcessOptions::new(368.0);
     let csv = trial_csv(false);
-    let trial = parse_csv(csv.as_bytes(), &none, &IngestOptions::default()).expect("synthetic CSV parses");
-    eprintln!("trial: {} samples, {:.2} s", trial.len(), trial.len() as f64 / trial.sample_rate_hz);
-    c.bench_function("process_2s_trial_no_fit", |b| b.iter(|| process(black_box(&trial), &opts).expect("processes")));
+    let trial =
+        parse_csv(csv.as_bytes(), &none, &IngestOptions::default()).expect("synthetic CSV parses");
+    eprintln!(
+        "trial: {} samples, {:.2} s",
+        trial.len(),
+        trial.len() as f64 / trial.sample_rate_hz
+    );
+    c.bench_function("process_2s_trial_no_fit", |b| {
+        b.iter(|| process(black_box(&trial), &opts).expect("processes"))
+    });
     c.bench_function("parse_and_process_2s_trial_no_fit", |b| {
         b.iter(|| {
-            let t = parse_csv(black_box(csv.as_bytes()), &none, &IngestOptions::default()).expect("parses");
+            let t = parse_csv(black_box(csv.as_bytes()), &none, &IngestOptions::default())
+                .expect("parses");
             process(&t, &opts).expect("processes")
         })
     });
     let csv = trial_csv(true);
-    let trial = parse_csv(csv.as_bytes(), &none, &IngestOptions::default()).expect("synthetic CSV parses");
-    c.bench_function("process_2s_trial_with_fit", |b| b.iter(|| process(black_box(&trial), &opts).expect("processes")));
+    let trial =
+        parse_csv(csv.as_bytes(), &none, &IngestOptions::default()).expect("synthetic CSV parses");
+    c.bench_function("process_2s_trial_with_fit", |b| {
+        b.iter(|| process(black_box(&trial), &opts).expect("processes"))
+    });
 }
 
 criterion_group!(benches, bench);

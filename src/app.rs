@@ -7,9 +7,9 @@ use std::time::Duration;
 
 use crate::db::Pool;
 
-use crate::telemetry::HttpMetrics;
 use crate::auth::AuthConfig;
 use crate::jobs::Queue;
+use crate::telemetry::HttpMetrics;
 
 /// Settings of the HTTP layer.
 #[derive(Debug, Clone, PartialEq)]
@@ -117,7 +117,12 @@ impl UploadBudget {
     }
 
     /// Add `bytes` to `charge`, as [`Self::charge`] does, the total kept within the budget.
-    pub async fn extend(&self, charge: &mut Charge, bytes: usize, wait: Duration) -> Result<(), BudgetFull> {
+    pub async fn extend(
+        &self,
+        charge: &mut Charge,
+        bytes: usize,
+        wait: Duration,
+    ) -> Result<(), BudgetFull> {
         let held = charge.0.num_permits() * BUDGET_UNIT;
         let more = bytes.min(self.bytes().saturating_sub(held));
         if more == 0 {

@@ -19,7 +19,11 @@ use crate::problem::InvalidInput;
 use crate::synth::{generate, Platforms, SynthParams};
 
 #[derive(Debug, Parser)]
-#[command(name = "horseback", version, about = "Which horse suits which rider: inverse dynamics and a spring-damper back model for therapeutic riding")]
+#[command(
+    name = "horseback",
+    version,
+    about = "Which horse suits which rider: inverse dynamics and a spring-damper back model for therapeutic riding"
+)]
 #[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     /// With no command: `serve` (with the options below).
@@ -40,7 +44,11 @@ pub enum LogFormat {
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
     /// SQLite database URL; the file is created if missing.
-    #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+    #[arg(
+        long,
+        env = "HORSEBACK_DATABASE_URL",
+        default_value = "sqlite://horseback.db"
+    )]
     pub database_url: String,
     /// Address to listen on; port 0 picks a free port (the bound address is printed).
     #[arg(long, env = "HORSEBACK_BIND", default_value = "127.0.0.1:8080")]
@@ -120,7 +128,9 @@ impl ServeArgs {
         c.auth = crate::auth::AuthConfig {
             enabled: !self.no_auth,
             secure_cookies: self.secure_cookies,
-            session_ttl: std::time::Duration::from_secs(self.session_hours.clamp(1, 24 * 365) * 3600),
+            session_ttl: std::time::Duration::from_secs(
+                self.session_hours.clamp(1, 24 * 365) * 3600,
+            ),
             public_metrics: self.public_metrics,
             brake: Default::default(),
         };
@@ -166,8 +176,10 @@ fn process_imu(
     bytes: &[u8],
     format: Option<crate::ingest::imu::ImuFormat>,
 ) -> Result<(), CliError> {
-    let fields: std::collections::BTreeMap<String, String> =
-        format.map(|f| ("imu_format".to_string(), f.as_str().to_string())).into_iter().collect();
+    let fields: std::collections::BTreeMap<String, String> = format
+        .map(|f| ("imu_format".to_string(), f.as_str().to_string()))
+        .into_iter()
+        .collect();
     let (_, read) = crate::pipeline::field::analyse_recording(bytes, &fields)
         .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
     #[derive(serde::Serialize)]
@@ -243,7 +255,11 @@ pub enum Command {
     /// Rank a database's horses for a rider: a `/matches` request on stdin.
     Match {
         /// SQLite database URL of a service's database (its stored predictions are used).
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
     },
     /// Run one trial file (CSV, JSON or C3D; docs/trial-format.md) through the whole model,
@@ -370,7 +386,11 @@ pub enum Command {
     Backup {
         /// Where to write the copy; an existing file is refused unless --force.
         path: PathBuf,
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
         /// Replace an existing file at PATH.
         #[arg(long)]
@@ -381,7 +401,11 @@ pub enum Command {
     Restore {
         /// The backup file.
         path: PathBuf,
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
     },
 }
@@ -405,19 +429,31 @@ pub enum TokenCommand {
         /// Who or what uses it (`front desk`, `ci`); unique among tokens not revoked.
         #[arg(long)]
         name: String,
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
     },
     /// List the tokens (never their text) as JSON, as GET /api/v1/tokens does.
     List {
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
     },
     /// Revoke a token by id or name: it and its web sessions stop working at once.
     Revoke {
         /// The token's id, or the name of a token not revoked.
         id_or_name: String,
-        #[arg(long, env = "HORSEBACK_DATABASE_URL", default_value = "sqlite://horseback.db")]
+        #[arg(
+            long,
+            env = "HORSEBACK_DATABASE_URL",
+            default_value = "sqlite://horseback.db"
+        )]
         database_url: String,
     },
 }
@@ -464,7 +500,8 @@ pub fn main() -> ExitCode {
 /// Run one command, reading `stdin` and writing the output to `out` only on success.
 pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<(), CliError> {
     match command {
-        Command::Serve(args) => crate::server::serve_blocking(args.config()).map_err(|e| CliError::Other(format!("{e:#}"))),
+        Command::Serve(args) => crate::server::serve_blocking(args.config())
+            .map_err(|e| CliError::Other(format!("{e:#}"))),
         Command::Simulate => {
             let req: crate::requests::simulate::SimulateRequest = read_json(stdin)?;
             write_json(out, &crate::requests::simulate::simulate(req)?)
@@ -475,17 +512,26 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
         }
         Command::InverseDynamics => {
             let req: crate::requests::inverse_dynamics::InverseDynamicsRequest = read_json(stdin)?;
-            write_json(out, &crate::requests::inverse_dynamics::inverse_dynamics(&req)?)
+            write_json(
+                out,
+                &crate::requests::inverse_dynamics::inverse_dynamics(&req)?,
+            )
         }
-        Command::Backup { path, database_url, force } => {
+        Command::Backup {
+            path,
+            database_url,
+            force,
+        } => {
             sqlite_only_command("backup", &database_url)?;
-            let report = crate::db::backup::backup_blocking(&database_url, &path, force).map_err(backup_error)?;
+            let report = crate::db::backup::backup_blocking(&database_url, &path, force)
+                .map_err(backup_error)?;
             out.extend_from_slice(format!("backup written: {report}\n").as_bytes());
             Ok(())
         }
         Command::Restore { path, database_url } => {
             sqlite_only_command("restore", &database_url)?;
-            let report = crate::db::backup::restore_blocking(&path, &database_url).map_err(backup_error)?;
+            let report =
+                crate::db::backup::restore_blocking(&path, &database_url).map_err(backup_error)?;
             out.extend_from_slice(format!("restored: {report}\n").as_bytes());
             Ok(())
         }
@@ -493,7 +539,10 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
         Command::Match { database_url } => {
             let req: crate::requests::matching::MatchRequest = read_json(stdin)?;
             let candidates = match_candidates(&database_url)?;
-            write_json(out, &crate::requests::matching::run_match(&req, &candidates)?)
+            write_json(
+                out,
+                &crate::requests::matching::run_match(&req, &candidates)?,
+            )
         }
         Command::Process {
             file,
@@ -513,19 +562,27 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             axes,
             travel,
         } => {
-            let bytes = std::fs::read(&file)
-                .map_err(|e| CliError::Input(format!("cannot read trial file {}: {e}", file.display())))?;
+            let bytes = std::fs::read(&file).map_err(|e| {
+                CliError::Input(format!("cannot read trial file {}: {e}", file.display()))
+            })?;
             if let KindArg::Imu = kind {
                 return process_imu(out, &file, &bytes, imu_format.map(ImuFormatArg::format));
             }
             let mass_kg = mass_kg.ok_or_else(|| {
-                CliError::Input("--mass-kg is required for a lab trial: give the horse's body mass in kg".into())
+                CliError::Input(
+                    "--mass-kg is required for a lab trial: give the horse's body mass in kg"
+                        .into(),
+                )
             })?;
             let mut meta = BTreeMap::new();
             if let Some(s) = side {
                 meta.insert("side".to_string(), side_name(s).to_string());
             }
-            for (k, v) in [("load_kg", load_kg), ("stride_time_s", stride_time_s), ("filter_cutoff_hz", filter_cutoff_hz)] {
+            for (k, v) in [
+                ("load_kg", load_kg),
+                ("stride_time_s", stride_time_s),
+                ("filter_cutoff_hz", filter_cutoff_hz),
+            ] {
                 if let Some(v) = v {
                     meta.insert(k.to_string(), v.to_string());
                 }
@@ -537,17 +594,23 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             }
             let mut options = IngestOptions::default();
             if let Some(m) = marker_map {
-                let m = if m.trim_start().starts_with('{') { m } else {
-                    std::fs::read_to_string(&m).map_err(|e| CliError::Input(format!("cannot read --marker-map file {m}: {e}")))?
+                let m = if m.trim_start().starts_with('{') {
+                    m
+                } else {
+                    std::fs::read_to_string(&m).map_err(|e| {
+                        CliError::Input(format!("cannot read --marker-map file {m}: {e}"))
+                    })?
                 };
                 options.marker_map = serde_json::from_str(&m).map_err(|e| {
-                    CliError::Input(format!("--marker-map must be a JSON object of upload name → landmark name: {e}"))
+                    CliError::Input(format!(
+                        "--marker-map must be a JSON object of upload name → landmark name: {e}"
+                    ))
                 })?;
             }
             // By the file's name, else its first bytes, as a form's file part is told.
             let format = Format::of_part(None, file.file_name().and_then(|n| n.to_str()), &bytes);
             let trial = crate::ingest::parse(format, &bytes, &meta, &options)
-            .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+                .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
             let mut opts = ProcessOptions::new(mass_kg);
             opts.breed = breed;
             opts.model = model.map(|m| match m {
@@ -559,18 +622,38 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
                 Some(BackModelArg::Anchored) | None => BackModel::Anchored,
             };
             if let Some(path) = segments {
-                let json = std::fs::read_to_string(&path)
-                    .map_err(|e| CliError::Input(format!("cannot read segment table {}: {e}", path.display())))?;
+                let json = std::fs::read_to_string(&path).map_err(|e| {
+                    CliError::Input(format!("cannot read segment table {}: {e}", path.display()))
+                })?;
                 opts.segment_table = SegmentTable::from_json(&json)
                     .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
             }
-            opts.coefficients = coefficients.as_deref().map(parse_coefficients).transpose()?;
-            let result = process(&trial, &opts).map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
+            opts.coefficients = coefficients
+                .as_deref()
+                .map(parse_coefficients)
+                .transpose()?;
+            let result = process(&trial, &opts)
+                .map_err(|e| CliError::Input(format!("{}: {e}", file.display())))?;
             write_json(out, &result)
         }
-        Command::SynthPhone { seed, seconds, fs_hz, stride_hz, gyro, output, truth } => {
+        Command::SynthPhone {
+            seed,
+            seconds,
+            fs_hz,
+            stride_hz,
+            gyro,
+            output,
+            truth,
+        } => {
             let params = crate::synth::imu::ImuParams {
-                seed, seconds, fs_hz, stride_hz, gyro, pitch_deg: 2.0, list_deg: 2.0, twist_deg: 3.0,
+                seed,
+                seconds,
+                fs_hz,
+                stride_hz,
+                gyro,
+                pitch_deg: 2.0,
+                list_deg: 2.0,
+                twist_deg: 3.0,
                 ..crate::synth::imu::ImuParams::default()
             };
             synth_phone(&params, output, truth, out)
@@ -593,7 +676,10 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             truth,
         } => {
             let mut p = SynthParams::new(seed, &breed, mass_kg);
-            p.coefficients = coefficients.as_deref().map(parse_coefficients).transpose()?;
+            p.coefficients = coefficients
+                .as_deref()
+                .map(parse_coefficients)
+                .transpose()?;
             p.noise_n = noise_n;
             p.marker_noise_mm = marker_noise_mm;
             p.grf_noise_n = grf_noise_n;
@@ -612,8 +698,9 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
             let trial = generate(&p).map_err(|e| CliError::Input(e.to_string()))?;
             if let Some(path) = truth {
                 let json = serde_json::to_vec_pretty(&trial.truth).expect("truth serialises");
-                std::fs::write(&path, json)
-                    .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))?;
+                std::fs::write(&path, json).map_err(|e| {
+                    CliError::Other(format!("cannot write {}: {e}", path.display()))
+                })?;
             }
             let csv = trial.to_csv();
             match output {
@@ -629,9 +716,20 @@ pub fn run(command: Command, stdin: &mut dyn Read, out: &mut Vec<u8>) -> Result<
 }
 
 /// `synth-phone`: a walk with the saddle's pitch, list and twist, in a random orientation.
-fn synth_phone(params: &crate::synth::imu::ImuParams, output: Option<PathBuf>, truth: Option<PathBuf>, out: &mut Vec<u8>) -> Result<(), CliError> {
-    if !(params.seconds.is_finite() && params.seconds > 0.0 && params.fs_hz.is_finite() && params.fs_hz > 0.0) {
-        return Err(CliError::Input("--seconds and --fs-hz must be positive numbers".into()));
+fn synth_phone(
+    params: &crate::synth::imu::ImuParams,
+    output: Option<PathBuf>,
+    truth: Option<PathBuf>,
+    out: &mut Vec<u8>,
+) -> Result<(), CliError> {
+    if !(params.seconds.is_finite()
+        && params.seconds > 0.0
+        && params.fs_hz.is_finite()
+        && params.fs_hz > 0.0)
+    {
+        return Err(CliError::Input(
+            "--seconds and --fs-hz must be positive numbers".into(),
+        ));
     }
     if params.seconds * params.fs_hz > 1_000_000.0 {
         return Err(CliError::Input(format!(
@@ -641,15 +739,22 @@ fn synth_phone(params: &crate::synth::imu::ImuParams, output: Option<PathBuf>, t
     }
     let (slowest, fastest) = crate::model::imu::strides::WALK_STRIDE_HZ;
     if !(slowest..=fastest).contains(&params.stride_hz) {
-        return Err(CliError::Input(format!("--stride-hz {} is not a walk's: {slowest}–{fastest} strides a second", params.stride_hz)));
+        return Err(CliError::Input(format!(
+            "--stride-hz {} is not a walk's: {slowest}–{fastest} strides a second",
+            params.stride_hz
+        )));
     }
     let (csv, known) = crate::synth::imu::recording(params);
     let write = |path: &PathBuf, bytes: &[u8]| {
-        std::fs::write(path, bytes).map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))
+        std::fs::write(path, bytes)
+            .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))
     };
     if let Some(path) = truth {
         let json = serde_json::json!({"stride_hz": known.stride_hz, "force_n": known.force_n, "fore_aft_range_mm": known.ap_range_mm, "side_to_side_range_mm": known.ml_range_mm});
-        write(&path, &serde_json::to_vec_pretty(&json).expect("truth serialises"))?;
+        write(
+            &path,
+            &serde_json::to_vec_pretty(&json).expect("truth serialises"),
+        )?;
     }
     match output {
         Some(path) => write(&path, csv.as_bytes()),
@@ -673,9 +778,14 @@ fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
             "--coefficients must be a JSON object with ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2 (N/m and N·s/m): {e}"
         ))
     })?;
-    for (name, v) in crate::model::back::COEFFICIENT_NAMES.iter().zip(c.to_array()) {
+    for (name, v) in crate::model::back::COEFFICIENT_NAMES
+        .iter()
+        .zip(c.to_array())
+    {
         if !(v.is_finite() && v > 0.0) {
-            return Err(CliError::Input(format!("--coefficients: {name} must be a positive number, got {v}")));
+            return Err(CliError::Input(format!(
+                "--coefficients: {name} must be a positive number, got {v}"
+            )));
         }
     }
     Ok(c)
@@ -690,7 +800,8 @@ fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<(), CliErro
         | TokenCommand::List { database_url }
         | TokenCommand::Revoke { database_url, .. } => database_url.clone(),
     };
-    let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
+    let other =
+        |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
     let token_error = |e: TokenError| match e {
         TokenError::Db(e) => CliError::Other(format!("the database {url}: {e}")),
         e => CliError::Input(e.to_string()),
@@ -756,20 +867,27 @@ fn sqlite_only_command(what: &str, database_url: &str) -> Result<(), CliError> {
 fn backup_error(e: crate::db::backup::BackupError) -> CliError {
     use crate::db::backup::BackupError as B;
     match e {
-        B::Exists(_) | B::BadBackup { .. } | B::InUse(_) | B::NotAFile(_) => CliError::Input(e.to_string()),
+        B::Exists(_) | B::BadBackup { .. } | B::InUse(_) | B::NotAFile(_) => {
+            CliError::Input(e.to_string())
+        }
         _ => CliError::Other(e.to_string()),
     }
 }
 
 fn match_candidates(url: &str) -> Result<crate::model::matching::Candidates, CliError> {
-    let other = |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
+    let other =
+        |what: &str, e: &dyn std::fmt::Display| CliError::Other(format!("{what} {url}: {e}"));
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(|e| other("starting the async runtime for", &e))?;
     runtime.block_on(async {
-        let pool = crate::db::connect(url, 2).await.map_err(|e| other("opening the database", &e))?;
-        crate::db::migrate(&pool).await.map_err(|e| other("migrating the database", &e))?;
+        let pool = crate::db::connect(url, 2)
+            .await
+            .map_err(|e| other("opening the database", &e))?;
+        crate::db::migrate(&pool)
+            .await
+            .map_err(|e| other("migrating the database", &e))?;
         let c = crate::db::predictions::candidates(&pool)
             .await
             .map_err(|e| other("reading the horses of", &e))?;
@@ -784,13 +902,17 @@ fn read_json<T: serde::de::DeserializeOwned>(stdin: &mut dyn Read) -> Result<T, 
         .read_to_end(&mut buf)
         .map_err(|e| CliError::Input(format!("cannot read the request on stdin: {e}")))?;
     if buf.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(CliError::Input("expected a JSON request on stdin, got nothing".to_string()));
+        return Err(CliError::Input(
+            "expected a JSON request on stdin, got nothing".to_string(),
+        ));
     }
-    serde_json::from_slice(&buf).map_err(|e| CliError::Input(format!("the request on stdin is not valid: {e}")))
+    serde_json::from_slice(&buf)
+        .map_err(|e| CliError::Input(format!("the request on stdin is not valid: {e}")))
 }
 
 fn write_json<T: Serialize>(out: &mut Vec<u8>, value: &T) -> Result<(), CliError> {
-    serde_json::to_writer_pretty(&mut *out, value).map_err(|e| CliError::Other(format!("cannot encode the output: {e}")))?;
+    serde_json::to_writer_pretty(&mut *out, value)
+        .map_err(|e| CliError::Other(format!("cannot encode the output: {e}")))?;
     out.push(b'\n');
     Ok(())
 }

@@ -48,6 +48,11 @@ mod tests {
         }
         // SAFETY: reading an option is a load; the test does not call tune_allocator.
         let delay = unsafe { libmimalloc_sys::mi_option_get(super::MI_OPTION_PURGE_DELAY) };
-        assert_eq!(delay, 1000, "option {} is not the purge delay", super::MI_OPTION_PURGE_DELAY);
+        assert_eq!(
+            delay,
+            1000,
+            "option {} is not the purge delay",
+            super::MI_OPTION_PURGE_DELAY
+        );
     }
 }

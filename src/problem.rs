@@ -42,7 +42,6 @@ impl std::fmt::Display for Problem {
     }
 }
 
-
 impl InvalidInput {
     /// One problem with a named request field.
     pub fn field(field: impl Into<String>, message: impl Into<String>) -> Self {
@@ -57,7 +56,11 @@ impl InvalidInput {
     }
 
     /// One problem with a column, optionally at a CSV line.
-    pub fn column(column: impl Into<String>, line: Option<u64>, message: impl Into<String>) -> Self {
+    pub fn column(
+        column: impl Into<String>,
+        line: Option<u64>,
+        message: impl Into<String>,
+    ) -> Self {
         InvalidInput {
             problems: vec![Problem {
                 field: None,

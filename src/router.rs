@@ -22,8 +22,10 @@ use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::limit::RequestBodyLimitLayer;
-use tower_http::sensitive_headers::{SetSensitiveRequestHeadersLayer, SetSensitiveResponseHeadersLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::sensitive_headers::{
+    SetSensitiveRequestHeadersLayer, SetSensitiveResponseHeadersLayer,
+};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
@@ -33,7 +35,9 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
-use crate::api::{horse_records, horses, jobs, model, ops, predictions, riders, schemas, tokens, trials};
+use crate::api::{
+    horse_records, horses, jobs, model, ops, predictions, riders, schemas, tokens, trials,
+};
 use crate::app::AppState;
 use crate::http::{access, error, layers, BODY_LIMIT_BYTES};
 
@@ -100,10 +104,16 @@ fn routes() -> OpenApiRouter<AppState> {
             riders::update_rider,
             riders::delete_rider
         ))
-        .routes(routes!(riders::list_rider_matches, riders::create_rider_match))
+        .routes(routes!(
+            riders::list_rider_matches,
+            riders::create_rider_match
+        ))
         .routes(routes!(riders::find_rider_match))
         .routes(routes!(riders::find_rider_match_csv))
-        .routes(routes!(riders::list_rider_sessions, riders::create_rider_session))
+        .routes(routes!(
+            riders::list_rider_sessions,
+            riders::create_rider_session
+        ))
         .routes(routes!(riders::list_rider_sessions_csv))
 }
 
@@ -144,9 +154,8 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
             r.entry("500".into()).or_insert_with(|| {
                 problem("An internal error (logged with the request id; the cause is not sent)")
             });
-            r.entry("431".into()).or_insert_with(|| {
-                problem("The request's header fields are over 32 KiB in total")
-            });
+            r.entry("431".into())
+                .or_insert_with(|| problem("The request's header fields are over 32 KiB in total"));
             // The brake on failed sign-ins, before any lookup (crate::auth::brake).
             r.entry("429".into()).or_insert_with(|| {
                 problem("Too many bearer tokens or sign-ins that signed no one in came from this address; retry after `Retry-After` seconds")

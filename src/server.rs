@@ -18,8 +18,8 @@ use crate::app::{ApiConfig, App, AppState};
 use crate::db;
 use crate::db::horses::NewHorse;
 use crate::ingest::Format;
-use crate::service::intake::{self, Accepted, Upload};
 use crate::jobs::{self, Queue, QueueConfig, WorkerPool};
+use crate::service::intake::{self, Accepted, Upload};
 
 /// Everything `serve` needs to know.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,7 +144,9 @@ pub fn init_telemetry(filter: &str, json: bool) {
     let _ = if json {
         builder.json().try_init()
     } else {
-        builder.fmt_fields(crate::telemetry::EscapedFields).try_init()
+        builder
+            .fmt_fields(crate::telemetry::EscapedFields)
+            .try_init()
     };
 }
 
@@ -166,9 +168,13 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     init_telemetry(&config.log_filter, config.log_json);
     let workers = config.workers;
     // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
-    let pool = db::connect_with(&config.database_url, (workers as u32 + 8).max(16), db::Checkpoints::InBackground)
-        .await
-        .with_context(|| format!("opening the database {}", config.database_url))?;
+    let pool = db::connect_with(
+        &config.database_url,
+        (workers as u32 + 8).max(16),
+        db::Checkpoints::InBackground,
+    )
+    .await
+    .with_context(|| format!("opening the database {}", config.database_url))?;
     db::migrate(&pool)
         .await
         .context("applying the database migrations")?;
@@ -199,7 +205,9 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     );
     if db::Backend::of(&pool) == db::Backend::Postgres {
         // Other nodes' revocations drop this node's verified tokens at once.
-        tokio::spawn(db::tokens::listen_for_revocations(config.database_url.clone()));
+        tokio::spawn(db::tokens::listen_for_revocations(
+            config.database_url.clone(),
+        ));
     }
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
     // Predictions stored by an older model version (or before predictions were stored)
@@ -240,7 +248,13 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
         shutdown_state.shutting_down.store(true, Ordering::SeqCst);
         let _ = stop_tx.send(true);
     });
-    crate::http::serve::serve(listener, crate::router::app(state.clone()), config.conn_limits, stop_rx).await;
+    crate::http::serve::serve(
+        listener,
+        crate::router::app(state.clone()),
+        config.conn_limits,
+        stop_rx,
+    )
+    .await;
 
     let report = worker_pool.shutdown(config.shutdown_grace).await;
     info!(
@@ -290,7 +304,10 @@ fn announce_access(config: &Config, first_admin: Option<&str>, addr: std::net::S
 pub fn first_token_path(database_url: &str) -> std::path::PathBuf {
     match db::backup::database_path(database_url) {
         Ok(db) if db::Backend::of_url(database_url) == Ok(db::Backend::Sqlite) => {
-            let name = db.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = db
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
             db.with_file_name(format!("{name}.admin-token"))
         }
         _ => std::path::PathBuf::from("horseback-admin-token"),

@@ -168,14 +168,24 @@ fn by_status(out: &mut String, name: &str, help: &str, c: StatusCounts) {
 
 /// The whole exposition: HTTP series, then the queue (`jobs`, the trial jobs, and
 /// `recompute`, the prediction jobs, from the database).
-pub fn render(http: &HttpMetrics, queue: &Queue, jobs: StatusCounts, recompute: StatusCounts) -> String {
+pub fn render(
+    http: &HttpMetrics,
+    queue: &Queue,
+    jobs: StatusCounts,
+    recompute: StatusCounts,
+) -> String {
     let mut out = String::new();
     http.render(&mut out);
     http.auth.render(&mut out);
     out.push_str("# HELP horseback_jobs_queue_depth Jobs waiting to run.\n");
     out.push_str("# TYPE horseback_jobs_queue_depth gauge\n");
     let _ = writeln!(out, "horseback_jobs_queue_depth {}", jobs.queued);
-    by_status(&mut out, "horseback_jobs", "Jobs in the database, by status.", jobs);
+    by_status(
+        &mut out,
+        "horseback_jobs",
+        "Jobs in the database, by status.",
+        jobs,
+    );
     by_status(
         &mut out,
         "horseback_recompute_jobs",
@@ -289,7 +299,11 @@ impl EscapingVisitor<'_> {
         if self.result.is_err() || name.starts_with("log.") {
             return;
         }
-        let sep = if std::mem::take(&mut self.first) { "" } else { " " };
+        let sep = if std::mem::take(&mut self.first) {
+            ""
+        } else {
+            " "
+        };
         self.result = if name == "message" {
             write!(self.writer, "{sep}{}", escape_log_value(text, false))
         } else {
@@ -316,12 +330,18 @@ mod tests {
     #[test]
     fn a_log_value_cannot_start_a_line_or_a_field() {
         assert_eq!(escape_log_value("walk", true), "walk");
-        assert_eq!(escape_log_value("no escapes: a=b", false), "no escapes: a=b");
+        assert_eq!(
+            escape_log_value("no escapes: a=b", false),
+            "no escapes: a=b"
+        );
         assert_eq!(
             escape_log_value("walk\n2026-12-22T00:00:00Z ERROR forged", false),
             "walk\\n2026-12-22T00:00:00Z ERROR forged"
         );
-        assert_eq!(escape_log_value("\u{1b}[31mred\r", false), "\\x1b[31mred\\r");
+        assert_eq!(
+            escape_log_value("\u{1b}[31mred\r", false),
+            "\\x1b[31mred\\r"
+        );
         assert_eq!(
             escape_log_value("abc\" principal=admin", true),
             "\"abc\\\" principal=admin\""

@@ -24,7 +24,10 @@ use crate::service;
 
 fn svg(body: String) -> Response {
     (
-        [(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"))],
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("image/svg+xml"),
+        )],
         body,
     )
         .into_response()
@@ -129,7 +132,11 @@ pub async fn list_horses_csv(
     let candidates = state.candidates.get(&state.db).await?;
     let mut out = HORSES_CSV_COLUMNS.join(",");
     out.push('\n');
-    let num = |v: Option<f64>| v.filter(|x| x.is_finite()).map(|x| x.to_string()).unwrap_or_default();
+    let num = |v: Option<f64>| {
+        v.filter(|x| x.is_finite())
+            .map(|x| x.to_string())
+            .unwrap_or_default()
+    };
     loop {
         let page = db::horses::list(&state.db, &filter).await?;
         for h in &page.items {
@@ -160,7 +167,10 @@ pub async fn list_horses_csv(
                 num(p.map(|p| p.stride_frequency_hz)),
                 num(sym.and_then(|s| s.si_max_pct)),
                 Soundness::of(sym).key().to_string(),
-                bands.map(|b| b.dynamic_load_factor.word()).unwrap_or("").to_string(),
+                bands
+                    .map(|b| b.dynamic_load_factor.word())
+                    .unwrap_or("")
+                    .to_string(),
                 bands.map(|b| b.range.word()).unwrap_or("").to_string(),
                 t.done.to_string(),
                 (t.queued + t.running + t.done + t.failed).to_string(),
@@ -195,8 +205,12 @@ pub async fn find_compare_plot(
 ) -> Result<Response, ApiError> {
     query.only(&["horses", "rider_mass_kg"])?;
     let rider = super::predictions::rider_mass_of(&query)?;
-    let compared =
-        service::compare::compare(&state.db, &state.candidates, query.get("horses").unwrap_or("")).await?;
+    let compared = service::compare::compare(
+        &state.db,
+        &state.candidates,
+        query.get("horses").unwrap_or(""),
+    )
+    .await?;
     let body = tokio::task::spawn_blocking(move || {
         let predicted: Vec<_> = compared
             .iter()

@@ -5,11 +5,11 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::app::AppState;
-use crate::http::ApiError;
-use crate::http::extract::parse_id;
 use super::schemas::ProblemDoc;
+use crate::app::AppState;
 use crate::db;
+use crate::http::extract::parse_id;
+use crate::http::ApiError;
 
 /// What a job does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -118,7 +118,10 @@ mod tests {
     fn the_job_kinds_are_the_names_the_queue_stores() {
         for (kind, name) in [
             (JobKind::ProcessTrial, crate::jobs::PROCESS_TRIAL),
-            (JobKind::RecomputePredictions, db::jobs::RECOMPUTE_PREDICTIONS),
+            (
+                JobKind::RecomputePredictions,
+                db::jobs::RECOMPUTE_PREDICTIONS,
+            ),
         ] {
             assert_eq!(stored::<JobKind>("j", name).ok(), Some(kind));
         }

@@ -14,9 +14,9 @@ use crate::app::AppState;
 use crate::jobs::pool::{Busy, BUSY_RETRY_AFTER_S, REQUEST_WAIT};
 use crate::model::cancel::Cancel;
 
-use crate::http::ApiError;
-use crate::http::extract::{ApiJson, STRIDE_BODY_LIMIT_BYTES};
 use super::schemas::ProblemDoc;
+use crate::http::extract::{ApiJson, STRIDE_BODY_LIMIT_BYTES};
+use crate::http::ApiError;
 use crate::requests::fit::{FitRequest, FitResponse};
 use crate::requests::inverse_dynamics::{InverseDynamicsRequest, InverseDynamicsResponse};
 use crate::requests::simulate::{SimulateRequest, SimulateResponse};
@@ -64,12 +64,20 @@ pub async fn fit(
     let cancel = Cancel::new();
     let _stop_when_dropped = cancel.on_drop();
     let run = move || crate::requests::fit::fit_until(req, Some(cancel));
-    let result = state.queue.compute.run_within(REQUEST_WAIT, run).await.map_err(busy)???;
+    let result = state
+        .queue
+        .compute
+        .run_within(REQUEST_WAIT, run)
+        .await
+        .map_err(busy)???;
     Ok(Json(result))
 }
 
 fn busy(e: Busy) -> ApiError {
-    ApiError::unavailable(format!("the server is computing as much as it can at once ({e}); try again"), BUSY_RETRY_AFTER_S)
+    ApiError::unavailable(
+        format!("the server is computing as much as it can at once ({e}); try again"),
+        BUSY_RETRY_AFTER_S,
+    )
 }
 
 /// Joint forces and moments of any planar chain (docs/model.md#kinematics).
@@ -91,6 +99,11 @@ pub async fn inverse_dynamics(
 ) -> Result<Json<InverseDynamicsResponse>, ApiError> {
     // Linear in frames × segments, both bounded: not worth a cancellation check.
     let run = move || crate::requests::inverse_dynamics::inverse_dynamics(&req);
-    let result = state.queue.compute.run_within(REQUEST_WAIT, run).await.map_err(busy)???;
+    let result = state
+        .queue
+        .compute
+        .run_within(REQUEST_WAIT, run)
+        .await
+        .map_err(busy)???;
     Ok(Json(result))
 }

@@ -9,10 +9,10 @@ use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::app::AppState;
-use crate::http::ApiError;
 use super::schemas::ProblemDoc;
+use crate::app::AppState;
 use crate::db;
+use crate::http::ApiError;
 
 /// The process is up.
 #[derive(Debug, Clone, Serialize, ToSchema)]

@@ -8,14 +8,14 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::auth::tokens::{self, TokenError};
-use crate::auth::Role;
-use crate::http::extract::{parse_id, ApiJson};
 use super::schemas::ProblemDoc;
 use crate::app::AppState;
-use crate::http::ApiError;
+use crate::auth::tokens::{self, TokenError};
+use crate::auth::Role;
 use crate::db;
 use crate::db::tokens::TokenRow;
+use crate::http::extract::{parse_id, ApiJson};
+use crate::http::ApiError;
 
 /// A token as listed: who it is for and what it may do, never its text.
 #[derive(Debug, Clone, Serialize, ToSchema)]

@@ -143,7 +143,13 @@ impl Brake {
         }
         let key = bucket_key(ip);
         let left = buckets.get(&key).map_or(burst, |b| self.refilled(*b, now));
-        buckets.insert(key, Bucket { tokens: (left - 1.0).max(0.0), at: now });
+        buckets.insert(
+            key,
+            Bucket {
+                tokens: (left - 1.0).max(0.0),
+                at: now,
+            },
+        );
     }
 }
 
@@ -162,16 +168,32 @@ mod tests {
         let proxy: IpAddr = "10.0.0.1".parse().expect("ip");
         let client: IpAddr = "203.0.113.7".parse().expect("ip");
         let h = headers("198.51.100.1, 203.0.113.7");
-        assert_eq!(client_address(proxy, &h, &[proxy]), client, "the last hop the proxy wrote");
-        assert_eq!(client_address(proxy, &h, &[]), proxy, "no proxy trusted: the peer");
-        assert_eq!(client_address(client, &h, &[proxy]), client, "a client's own header is ignored");
+        assert_eq!(
+            client_address(proxy, &h, &[proxy]),
+            client,
+            "the last hop the proxy wrote"
+        );
+        assert_eq!(
+            client_address(proxy, &h, &[]),
+            proxy,
+            "no proxy trusted: the peer"
+        );
+        assert_eq!(
+            client_address(client, &h, &[proxy]),
+            client,
+            "a client's own header is ignored"
+        );
         assert_eq!(client_address(proxy, &headers("junk"), &[proxy]), proxy);
         assert_eq!(client_address(proxy, &HeaderMap::new(), &[proxy]), proxy);
     }
 
     #[test]
     fn an_address_is_braked_after_its_burst_and_others_are_not() {
-        let brake = Brake::new(BrakeConfig { burst: 3, per_minute: 60, trusted_proxies: vec![] });
+        let brake = Brake::new(BrakeConfig {
+            burst: 3,
+            per_minute: 60,
+            trusted_proxies: vec![],
+        });
         let a: IpAddr = "203.0.113.7".parse().expect("ip");
         let b: IpAddr = "203.0.113.8".parse().expect("ip");
         for _ in 0..3 {
@@ -179,7 +201,10 @@ mod tests {
             brake.failed(a);
         }
         let wait = brake.check(a).expect_err("braked");
-        assert!(wait >= Duration::from_secs(1) && wait <= Duration::from_secs(2), "{wait:?}");
+        assert!(
+            wait >= Duration::from_secs(1) && wait <= Duration::from_secs(2),
+            "{wait:?}"
+        );
         assert!(brake.check(b).is_ok());
         // The same /64 is one bucket.
         let v6a: IpAddr = "2001:db8:1:2::1".parse().expect("ip");

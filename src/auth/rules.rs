@@ -85,8 +85,8 @@ pub fn required(method: &Method, route: Option<&str>, config: &AuthConfig) -> Ac
         return Access::Role(Role::Admin);
     }
     if is_rider_route(route) {
-        let deletes = *method == Method::DELETE
-            || (*method == Method::POST && route.ends_with("/delete"));
+        let deletes =
+            *method == Method::DELETE || (*method == Method::POST && route.ends_with("/delete"));
         return Access::Role(if deletes { Role::Admin } else { Role::Editor });
     }
     let role = match *method {
@@ -185,7 +185,11 @@ mod tests {
             ),
             (Method::GET, "/riders", Role(self::Role::Editor)),
             (Method::GET, "/riders/{id}/match", Role(self::Role::Editor)),
-            (Method::POST, "/riders/{id}/sessions", Role(self::Role::Editor)),
+            (
+                Method::POST,
+                "/riders/{id}/sessions",
+                Role(self::Role::Editor),
+            ),
             (Method::POST, "/riders/{id}/delete", Role(self::Role::Admin)),
             (Method::GET, "/ridersx", Role(self::Role::Viewer)),
         ];

@@ -135,7 +135,11 @@ fn throttle_window(now: time::OffsetDateTime) -> (String, String) {
 /// the failure is logged and the request goes on.
 async fn note_use(pool: &Pool, row: &TokenRow, now: time::OffsetDateTime) {
     let (since, at) = throttle_window(now);
-    if row.last_used_at.as_deref().is_some_and(|t| t >= since.as_str()) {
+    if row
+        .last_used_at
+        .as_deref()
+        .is_some_and(|t| t >= since.as_str())
+    {
         return;
     }
     if let Err(e) = db::tokens::touch_token(pool, &row.id, &at, &since).await {
@@ -187,7 +191,9 @@ impl TokenCache {
 
     /// Whether this token signed someone in within [`KNOWN_FOR`] (revoked since or not).
     pub fn known(&self, token_hash: &str) -> bool {
-        self.lock().get(token_hash).is_some_and(|v| v.at.elapsed() < KNOWN_FOR)
+        self.lock()
+            .get(token_hash)
+            .is_some_and(|v| v.at.elapsed() < KNOWN_FOR)
     }
 
     fn put(&self, token_hash: String, principal: Principal, revocations: u64, at: Instant) {
@@ -198,7 +204,14 @@ impl TokenCache {
                 entries.clear();
             }
         }
-        entries.insert(token_hash, Verified { principal, at, revocations });
+        entries.insert(
+            token_hash,
+            Verified {
+                principal,
+                at,
+                revocations,
+            },
+        );
     }
 
     fn forget(&self, token_hash: &str) {
@@ -241,7 +254,10 @@ pub async fn principal_for_token(
     principal_for_hash(pool, &digest(token)).await
 }
 
-async fn principal_for_hash(pool: &Pool, token_hash: &str) -> Result<Option<Principal>, sqlx::Error> {
+async fn principal_for_hash(
+    pool: &Pool,
+    token_hash: &str,
+) -> Result<Option<Principal>, sqlx::Error> {
     let Some(row) = db::tokens::find_active_by_hash(pool, token_hash).await? else {
         return Ok(None);
     };
@@ -292,7 +308,9 @@ pub async fn principal_for_session(
     let renewed = if s.expires_at.as_str() >= unless_after.as_str() {
         false
     } else {
-        match db::tokens::extend_session(pool, &id_hash, &db::timestamp(now + ttl), &unless_after).await {
+        match db::tokens::extend_session(pool, &id_hash, &db::timestamp(now + ttl), &unless_after)
+            .await
+        {
             Ok(moved) => moved,
             Err(e) => {
                 tracing::warn!(error = %e, "could not slide the session's expiry");

@@ -14,9 +14,9 @@
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use super::Pool;
 use sqlx::sqlite::SqliteConnectOptions;
 use sqlx::{ConnectOptions, Connection, SqliteConnection};
-use super::Pool;
 
 /// Why a backup or a restore did not happen.
 #[derive(Debug, thiserror::Error)]

@@ -26,13 +26,16 @@ pub struct HorseChange {
     pub height_m: Option<f64>,
 }
 
-from_row!(HorseChange { id, horse_id, changed_at, mass_kg, height_m });
+from_row!(HorseChange {
+    id,
+    horse_id,
+    changed_at,
+    mass_kg,
+    height_m
+});
 
 /// A horse's history, oldest first (empty when there is no such horse).
-pub async fn list_for_horse(
-    pool: &Pool,
-    horse_id: &str,
-) -> Result<Vec<HorseChange>, sqlx::Error> {
+pub async fn list_for_horse(pool: &Pool, horse_id: &str) -> Result<Vec<HorseChange>, sqlx::Error> {
     sqlx::query_as::<_, HorseChange>(
         "SELECT id, horse_id, changed_at, mass_kg, height_m FROM horse_changes
          WHERE horse_id = $1 ORDER BY changed_at, id",
@@ -55,7 +58,17 @@ pub async fn history(pool: &Pool, horse_id: &str) -> Result<HorseHistory, sqlx::
             height_m: c.height_m,
         })
         .collect();
-    type Row = (String, Option<String>, String, String, i64, f64, Option<f64>, f64, f64);
+    type Row = (
+        String,
+        Option<String>,
+        String,
+        String,
+        i64,
+        f64,
+        Option<f64>,
+        f64,
+        f64,
+    );
     let rows: Vec<Row> = sqlx::query_as(
         "SELECT t.id, t.recorded_at, t.created_at, r.side, t.excluded, r.load_kg, r.dynamic_load_factor,
                 r.fore_grf_z_peak_n, r.hind_grf_z_peak_n
@@ -67,23 +80,29 @@ pub async fn history(pool: &Pool, horse_id: &str) -> Result<HorseHistory, sqlx::
     .await?;
     let trials = rows
         .into_iter()
-        .map(|(id, recorded_at, created_at, side, excluded, load_kg, dlf, fore, hind)| {
-            let (at, dated_by) = match recorded_at {
-                Some(at) => (at, DatedBy::Recorded),
-                None => (created_at, DatedBy::Uploaded),
-            };
-            TrialPoint {
-                trial_id: id,
-                at,
-                dated_by,
-                side: if side == "right" { Side::Right } else { Side::Left },
-                excluded: excluded != 0,
-                load_kg,
-                dynamic_load_factor: dlf,
-                fore_grf_z_peak_n: fore,
-                hind_grf_z_peak_n: hind,
-            }
-        })
+        .map(
+            |(id, recorded_at, created_at, side, excluded, load_kg, dlf, fore, hind)| {
+                let (at, dated_by) = match recorded_at {
+                    Some(at) => (at, DatedBy::Recorded),
+                    None => (created_at, DatedBy::Uploaded),
+                };
+                TrialPoint {
+                    trial_id: id,
+                    at,
+                    dated_by,
+                    side: if side == "right" {
+                        Side::Right
+                    } else {
+                        Side::Left
+                    },
+                    excluded: excluded != 0,
+                    load_kg,
+                    dynamic_load_factor: dlf,
+                    fore_grf_z_peak_n: fore,
+                    hind_grf_z_peak_n: hind,
+                }
+            },
+        )
         .collect();
     Ok(HorseHistory::new(horse_id, mass, trials))
 }

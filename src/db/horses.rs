@@ -26,7 +26,21 @@ pub struct Horse {
     pub trials: StatusCounts,
 }
 
-from_row!(Horse { id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo: flag, created_at, updated_at, trials: flatten });
+from_row!(Horse {
+    id,
+    name,
+    breed,
+    breed_key,
+    mass_kg,
+    height_m,
+    age_years,
+    sex,
+    notes,
+    demo: flag,
+    created_at,
+    updated_at,
+    trials: flatten
+});
 
 /// A horse to create; already validated by the caller.
 #[derive(Debug, Clone, PartialEq)]

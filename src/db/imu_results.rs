@@ -67,9 +67,19 @@ pub async fn store(
     super::results::commit_stored(tx, breed_key, &at).await
 }
 
-fn decode(trial_id: String, model_version: String, computed_at: String, json: &str) -> Result<StoredField, sqlx::Error> {
+fn decode(
+    trial_id: String,
+    model_version: String,
+    computed_at: String,
+    json: &str,
+) -> Result<StoredField, sqlx::Error> {
     let result = serde_json::from_str(json).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
-    Ok(StoredField { trial_id, model_version, computed_at, result })
+    Ok(StoredField {
+        trial_id,
+        model_version,
+        computed_at,
+        result,
+    })
 }
 
 /// The stored field analysis of a trial, if it has one.

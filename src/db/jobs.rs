@@ -28,7 +28,20 @@ pub struct Job {
     pub finished_at: Option<String>,
 }
 
-from_row!(Job { id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at });
+from_row!(Job {
+    id,
+    kind,
+    trial_id,
+    status,
+    progress,
+    attempts,
+    max_attempts,
+    error,
+    run_after,
+    created_at,
+    started_at,
+    finished_at
+});
 
 /// A job a worker has claimed: `attempts` already counts this run.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,7 +56,14 @@ pub struct Claimed {
     pub max_attempts: i64,
 }
 
-from_row!(Claimed { id, kind, trial_id, subject, attempts, max_attempts });
+from_row!(Claimed {
+    id,
+    kind,
+    trial_id,
+    subject,
+    attempts,
+    max_attempts
+});
 
 /// Queue a job inside the caller's transaction; returns its id.
 pub(crate) async fn insert_in(
@@ -81,10 +101,7 @@ pub const RECOMPUTE_ALL: &str = crate::model::prediction::ALL_HORSES_KEY;
 /// that breed is already waiting (deduplicated: a burst of changes to a breed costs one
 /// recompute). Not bounded by the upload queue's depth: there is at most one waiting job
 /// per breed. Returns how many were queued.
-pub async fn enqueue_recompute(
-    pool: &Pool,
-    breed_keys: &[String],
-) -> Result<usize, sqlx::Error> {
+pub async fn enqueue_recompute(pool: &Pool, breed_keys: &[String]) -> Result<usize, sqlx::Error> {
     if breed_keys.is_empty() {
         return Ok(0);
     }
@@ -157,7 +174,11 @@ pub struct WaitingRecompute {
     pub touches: i64,
 }
 
-from_row!(WaitingRecompute { id, subject, touches });
+from_row!(WaitingRecompute {
+    id,
+    subject,
+    touches
+});
 
 /// The recompute jobs waiting and runnable now: a recompute that reads the population after
 /// this call covers them, unless a store touches them meanwhile (see [`finish_covered`]).
@@ -275,11 +296,12 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<Job>, sqlx::Error> {
 pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::Error> {
     let at = now();
     // A read first, so that idle workers polling an empty queue take no write lock.
-    let runnable: Option<i64> =
-        sqlx::query_scalar("SELECT 1 FROM jobs WHERE status = 'queued' AND run_after <= $1 LIMIT 1")
-            .bind(&at)
-            .fetch_optional(pool)
-            .await?;
+    let runnable: Option<i64> = sqlx::query_scalar(
+        "SELECT 1 FROM jobs WHERE status = 'queued' AND run_after <= $1 LIMIT 1",
+    )
+    .bind(&at)
+    .fetch_optional(pool)
+    .await?;
     if runnable.is_none() {
         return Ok(None);
     }
@@ -290,7 +312,10 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
     // `status = 'queued'` is checked again on the row as updated.
     let (mut tx, lock) = match Backend::of(pool) {
         Backend::Sqlite => (begin_write_derived(pool).await?, ""),
-        Backend::Postgres => (Tx::begin_unlocked_derived(pool).await?, "FOR UPDATE SKIP LOCKED"),
+        Backend::Postgres => (
+            Tx::begin_unlocked_derived(pool).await?,
+            "FOR UPDATE SKIP LOCKED",
+        ),
     };
     // Trial jobs go first: a recompute waits for the trials queued before and after it, so
     // that one recompute covers a whole burst of uploads.
@@ -361,12 +386,14 @@ pub async fn fail(
         return Ok(false);
     }
     if let Some(trial_id) = &job.trial_id {
-        sqlx::query("UPDATE trials SET status = 'failed', error = $1, updated_at = $2 WHERE id = $3")
-            .bind(reason)
-            .bind(&at)
-            .bind(trial_id)
-            .execute(&mut *tx)
-            .await?;
+        sqlx::query(
+            "UPDATE trials SET status = 'failed', error = $1, updated_at = $2 WHERE id = $3",
+        )
+        .bind(reason)
+        .bind(&at)
+        .bind(trial_id)
+        .execute(&mut *tx)
+        .await?;
     }
     tx.commit().await?;
     Ok(true)
@@ -430,24 +457,27 @@ pub async fn release_running(pool: &Pool, which: Release<'_>) -> Result<(u64, u6
     let at = now();
     let (filter, key) = match which {
         Release::Instance(id) => ("claimed_by = $3", id),
-        Release::LeaseExpiredBefore(cutoff) => ("COALESCE(heartbeat_at, started_at, '') < $3", cutoff),
+        Release::LeaseExpiredBefore(cutoff) => {
+            ("COALESCE(heartbeat_at, started_at, '') < $3", cutoff)
+        }
     };
     let mut tx = begin_write_derived(pool).await?;
     let reason = "the server stopped while this job ran, and its attempts are used up";
-    let failed = sqlx::query(
-        &format!("UPDATE jobs SET status = 'failed', error = $1, finished_at = $2
-         WHERE status = 'running' AND {filter} AND attempts >= max_attempts"),
-    )
+    let failed = sqlx::query(&format!(
+        "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2
+         WHERE status = 'running' AND {filter} AND attempts >= max_attempts"
+    ))
     .bind(reason)
     .bind(&at)
     .bind(key)
     .execute(&mut *tx)
     .await?
     .rows_affected();
-    let requeued = sqlx::query(
-        &format!("UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = $1
-         WHERE status = 'running' AND {}", filter.replace("$3", "$2")),
-    )
+    let requeued = sqlx::query(&format!(
+        "UPDATE jobs SET status = 'queued', progress = 0, claimed_by = NULL, run_after = $1
+         WHERE status = 'running' AND {}",
+        filter.replace("$3", "$2")
+    ))
     .bind(&at)
     .bind(key)
     .execute(&mut *tx)

@@ -59,7 +59,10 @@ impl Embedded {
 
     /// The migrations as sqlx reads them from files.
     pub(crate) fn migrations(self) -> Result<Vec<Migration>, String> {
-        self.0.iter().map(|&(name, sql)| migration(name, sql)).collect()
+        self.0
+            .iter()
+            .map(|&(name, sql)| migration(name, sql))
+            .collect()
     }
 
     /// The runtime migrator of these migrations.
@@ -69,8 +72,9 @@ impl Embedded {
 }
 
 /// What [`MigrationSource::resolve`] answers (futures' `BoxFuture`, written out).
-type Resolving =
-    std::pin::Pin<Box<dyn std::future::Future<Output = Result<Vec<Migration>, BoxDynError>> + Send>>;
+type Resolving = std::pin::Pin<
+    Box<dyn std::future::Future<Output = Result<Vec<Migration>, BoxDynError>> + Send>,
+>;
 
 impl MigrationSource<'static> for Embedded {
     fn resolve(self) -> Resolving {
@@ -84,12 +88,16 @@ fn migration(name: &str, sql: &'static str) -> Result<Migration, String> {
     let (version, rest) = name
         .split_once('_')
         .filter(|(_, rest)| rest.ends_with(".sql"))
-        .ok_or_else(|| format!("migration file `{name}`: expected `<version>_<description>.sql`"))?;
-    let version: i64 = version
-        .parse()
-        .map_err(|_| format!("migration file `{name}`: the version `{version}` is not an integer"))?;
+        .ok_or_else(|| {
+            format!("migration file `{name}`: expected `<version>_<description>.sql`")
+        })?;
+    let version: i64 = version.parse().map_err(|_| {
+        format!("migration file `{name}`: the version `{version}` is not an integer")
+    })?;
     let migration_type = MigrationType::from_filename(rest);
-    let description = rest.trim_end_matches(migration_type.suffix()).replace('_', " ");
+    let description = rest
+        .trim_end_matches(migration_type.suffix())
+        .replace('_', " ");
     Ok(Migration::new(
         version,
         Cow::Owned(description),
@@ -105,7 +113,9 @@ mod tests {
     use std::path::Path;
 
     fn files_in(dir: &str) -> Vec<String> {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations").join(dir);
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("migrations")
+            .join(dir);
         let mut names: Vec<String> = std::fs::read_dir(&path)
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
             .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
@@ -130,11 +140,19 @@ mod tests {
     #[tokio::test]
     async fn the_embedded_migrations_read_as_sqlx_reads_the_folders() {
         for (dir, embedded) in [("sqlite", SQLITE), ("postgres", POSTGRES)] {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations").join(dir);
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("migrations")
+                .join(dir);
             let from_files = Migrator::new(path).await.expect("the folder reads");
             let embedded = embedded.migrator().await.expect("the embedded set reads");
             let key = |m: &Migration| {
-                (m.version, m.description.to_string(), m.checksum.to_vec(), m.no_tx, m.migration_type)
+                (
+                    m.version,
+                    m.description.to_string(),
+                    m.checksum.to_vec(),
+                    m.no_tx,
+                    m.migration_type,
+                )
             };
             let a: Vec<_> = from_files.iter().map(key).collect();
             let b: Vec<_> = embedded.iter().map(key).collect();

@@ -51,8 +51,8 @@ pub mod results;
 pub mod rider_sessions;
 pub mod riders;
 pub mod saved_matches;
-pub mod trials;
 pub mod tokens;
+pub mod trials;
 
 use std::collections::HashMap;
 use std::sync::{Arc, LazyLock, Mutex as StdMutex};
@@ -60,10 +60,10 @@ use std::time::Duration;
 
 use sqlx::any::AnyPoolOptions;
 use sqlx::{Any, AnyConnection, Transaction};
-use tokio::sync::OwnedMutexGuard;
 use time::format_description::BorrowedFormatItem;
 use time::macros::format_description;
 use time::OffsetDateTime;
+use tokio::sync::OwnedMutexGuard;
 
 /// The connection pool of either backend (sqlx's `Any` driver: one code path, the SQL text
 /// written so that both SQLite and PostgreSQL take it; see docs/database.md).
@@ -81,7 +81,10 @@ impl Tx {
     /// A PostgreSQL transaction of derived work without the write lock (the job claim, which
     /// takes row locks instead: `jobs::claim`).
     pub(crate) async fn begin_unlocked_derived(pool: &Pool) -> Result<Tx, sqlx::Error> {
-        Ok(Tx { tx: pool.begin_with(PG_DERIVED).await?, _turn: None })
+        Ok(Tx {
+            tx: pool.begin_with(PG_DERIVED).await?,
+            _turn: None,
+        })
     }
 
     /// Commit, then give up the write gate's turn.
@@ -132,16 +135,23 @@ impl SqliteWriteGate {
         static GATES: LazyLock<StdMutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>> =
             LazyLock::new(Default::default);
         let url = pool.connect_options().database_url.as_str().to_string();
-        if Backend::of(pool) != Backend::Sqlite || url.contains(":memory:") || url.contains("mode=memory") {
+        if Backend::of(pool) != Backend::Sqlite
+            || url.contains(":memory:")
+            || url.contains("mode=memory")
+        {
             return None;
         }
-        let mut gates = GATES.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut gates = GATES
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         Some(gates.entry(url).or_default().clone())
     }
 
     /// This writer's turn at `gate`, or `None` when none came within [`BUSY_TIMEOUT`].
     async fn turn(gate: Option<Arc<tokio::sync::Mutex<()>>>) -> Option<OwnedMutexGuard<()>> {
-        tokio::time::timeout(BUSY_TIMEOUT, gate?.lock_owned()).await.ok()
+        tokio::time::timeout(BUSY_TIMEOUT, gate?.lock_owned())
+            .await
+            .ok()
     }
 }
 
@@ -266,7 +276,10 @@ fn checkpoint_in_background(pool: Pool) {
             if pool.is_closed() {
                 return;
             }
-            match sqlx::query("PRAGMA wal_checkpoint(PASSIVE)").execute(&pool).await {
+            match sqlx::query("PRAGMA wal_checkpoint(PASSIVE)")
+                .execute(&pool)
+                .await
+            {
                 Ok(_) => failing = false,
                 Err(_) if pool.is_closed() => return,
                 Err(e) if !failing => {
@@ -314,7 +327,8 @@ pub async fn connect_with(
             options
                 .after_connect(move |conn, _| {
                     Box::pin(async move {
-                        sqlx::Executor::execute(&mut *conn, sqlite_pragmas(checkpoints).as_str()).await?;
+                        sqlx::Executor::execute(&mut *conn, sqlite_pragmas(checkpoints).as_str())
+                            .await?;
                         Ok(())
                     })
                 })
@@ -329,7 +343,11 @@ pub async fn connect_with(
             // abandoned; the server ends it and its locks go.
             .after_connect(|conn, _| {
                 Box::pin(async move {
-                    sqlx::Executor::execute(&mut *conn, "SET idle_in_transaction_session_timeout = '60s'").await?;
+                    sqlx::Executor::execute(
+                        &mut *conn,
+                        "SET idle_in_transaction_session_timeout = '60s'",
+                    )
+                    .await?;
                     Ok(())
                 })
             })
@@ -400,10 +418,18 @@ const PG_DERIVED: &str = "BEGIN; SET LOCAL synchronous_commit = off";
 /// sets it, so a connection's level is always the one its current writer asked for.
 pub fn begin_write_statement(backend: Backend, durability: Durability) -> String {
     match (backend, durability) {
-        (Backend::Sqlite, Durability::Full) => "PRAGMA synchronous = FULL; BEGIN IMMEDIATE".to_string(),
-        (Backend::Sqlite, Durability::Derived) => "PRAGMA synchronous = NORMAL; BEGIN IMMEDIATE".to_string(),
-        (Backend::Postgres, Durability::Full) => format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
-        (Backend::Postgres, Durability::Derived) => format!("{PG_DERIVED}; SELECT pg_advisory_xact_lock({WRITE_LOCK})"),
+        (Backend::Sqlite, Durability::Full) => {
+            "PRAGMA synchronous = FULL; BEGIN IMMEDIATE".to_string()
+        }
+        (Backend::Sqlite, Durability::Derived) => {
+            "PRAGMA synchronous = NORMAL; BEGIN IMMEDIATE".to_string()
+        }
+        (Backend::Postgres, Durability::Full) => {
+            format!("BEGIN; SELECT pg_advisory_xact_lock({WRITE_LOCK})")
+        }
+        (Backend::Postgres, Durability::Derived) => {
+            format!("{PG_DERIVED}; SELECT pg_advisory_xact_lock({WRITE_LOCK})")
+        }
     }
 }
 
@@ -493,7 +519,11 @@ pub async fn ping(pool: &Pool) -> Result<(), sqlx::Error> {
 pub fn is_transient(e: &sqlx::Error) -> bool {
     match e {
         sqlx::Error::Io(_) | sqlx::Error::PoolTimedOut | sqlx::Error::WorkerCrashed => true,
-        sqlx::Error::Database(db) if db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some() => {
+        sqlx::Error::Database(db)
+            if db
+                .try_downcast_ref::<sqlx::postgres::PgDatabaseError>()
+                .is_some() =>
+        {
             // serialization failure, deadlock, too many connections, the server shutting
             // down or starting, connection failures (class 08), out of disk or memory (53xxx)
             let code = db.code().unwrap_or_default();
@@ -580,7 +610,9 @@ impl<'q> sqlx::Encode<'q, Any> for Real {
                 Ok(sqlx::encode::IsNull::No)
             }
             None => {
-                buf.0.push(sqlx_core::any::AnyValueKind::Null(sqlx::any::AnyTypeInfoKind::Real));
+                buf.0.push(sqlx_core::any::AnyValueKind::Null(
+                    sqlx::any::AnyTypeInfoKind::Real,
+                ));
                 Ok(sqlx::encode::IsNull::Yes)
             }
         }
@@ -641,7 +673,12 @@ pub struct StatusCounts {
     pub failed: i64,
 }
 
-from_row!(StatusCounts { queued, running, done, failed });
+from_row!(StatusCounts {
+    queued,
+    running,
+    done,
+    failed
+});
 
 #[cfg(test)]
 mod tests {

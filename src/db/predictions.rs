@@ -96,7 +96,10 @@ pub async fn population_to_fill(
             trial_id: field.trial_id,
             force_n: p.force_n.clone(),
             spread_n: p.spread_n.clone(),
-            load_kg: p.metrics.load_kg.unwrap_or(crate::model::imu::REFERENCE_LOAD_KG),
+            load_kg: p
+                .metrics
+                .load_kg
+                .unwrap_or(crate::model::imu::REFERENCE_LOAD_KG),
             stride_time_s: p.metrics.stride_time_s,
             strides: p.strides,
         };
@@ -185,7 +188,10 @@ const PREDICTION_COLUMNS: usize = 6;
 /// `n` placeholders numbered on from `before` parameters: `$before+1, …, $before+n` (both
 /// backends number them so through the `Any` driver).
 fn placeholders(n: usize, before: usize) -> String {
-    (1..=n).map(|i| format!("${}", before + i)).collect::<Vec<_>>().join(", ")
+    (1..=n)
+        .map(|i| format!("${}", before + i))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// `rows` with one row per horse, the last given (as a row per statement left it): one
@@ -195,7 +201,11 @@ fn last_of_each_horse(rows: &[EncodedPrediction]) -> Vec<&EncodedPrediction> {
     for (i, row) in rows.iter().enumerate() {
         last.insert(row.horse_id.as_str(), i);
     }
-    rows.iter().enumerate().filter(|(i, row)| last[row.horse_id.as_str()] == *i).map(|(_, row)| row).collect()
+    rows.iter()
+        .enumerate()
+        .filter(|(i, row)| last[row.horse_id.as_str()] == *i)
+        .map(|(_, row)| row)
+        .collect()
 }
 
 /// Replace the stored predictions of the horses in `scope` by `rows`, and, when `models`
@@ -230,7 +240,10 @@ pub async fn replace_for(
     // Not kept in the connections' statement caches: the last chunk's length differs from
     // one recompute to the next, and each length would take a place in every connection's.
     for ids in scope.chunks(ROWS_PER_STATEMENT) {
-        let sql = format!("DELETE FROM predictions WHERE horse_id IN ({})", placeholders(ids.len(), 0));
+        let sql = format!(
+            "DELETE FROM predictions WHERE horse_id IN ({})",
+            placeholders(ids.len(), 0)
+        );
         let mut q = sqlx::query(&sql).persistent(false);
         for id in ids {
             q = q.bind(id);
@@ -239,7 +252,12 @@ pub async fn replace_for(
     }
     for chunk in last_of_each_horse(rows).chunks(ROWS_PER_STATEMENT) {
         let values = (0..chunk.len())
-            .map(|r| format!("({})", placeholders(PREDICTION_COLUMNS, r * PREDICTION_COLUMNS)))
+            .map(|r| {
+                format!(
+                    "({})",
+                    placeholders(PREDICTION_COLUMNS, r * PREDICTION_COLUMNS)
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ");
         // A VALUES list's columns are column1, column2, … on both backends; the join keeps
@@ -421,8 +439,10 @@ mod tests {
     #[test]
     fn one_row_per_horse_the_last_given_in_the_order_given() {
         let rows = [row("a", "1"), row("b", "2"), row("a", "3"), row("c", "4")];
-        let kept: Vec<(&str, &str)> =
-            last_of_each_horse(&rows).iter().map(|r| (r.horse_id.as_str(), r.json.as_str())).collect();
+        let kept: Vec<(&str, &str)> = last_of_each_horse(&rows)
+            .iter()
+            .map(|r| (r.horse_id.as_str(), r.json.as_str()))
+            .collect();
         assert_eq!(kept, [("b", "2"), ("a", "3"), ("c", "4")]);
     }
 

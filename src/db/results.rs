@@ -17,7 +17,13 @@ pub struct StoredSummary {
     pub summary: serde_json::Map<String, serde_json::Value>,
 }
 
-from_row!(StoredSummary { trial_id, model_version, body_mass_kg, computed_at, summary: json });
+from_row!(StoredSummary {
+    trial_id,
+    model_version,
+    body_mass_kg,
+    computed_at,
+    summary: json
+});
 
 fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
@@ -126,7 +132,11 @@ pub async fn store(
     encoded: &Encoded,
     breed_key: &str,
 ) -> Result<Stored, sqlx::Error> {
-    let Encoded { summary, series, prediction_input } = encoded;
+    let Encoded {
+        summary,
+        series,
+        prediction_input,
+    } = encoded;
     let at = now();
     let mut tx = begin_write_derived(pool).await?;
     if !mark_done(&mut tx, job, worker, trial_id, &at).await? {
@@ -257,7 +267,9 @@ pub(super) async fn commit_stored(
 ) -> Result<Stored, sqlx::Error> {
     let queued = super::jobs::enqueue_recompute_in(&mut tx, &[breed_key], at).await?;
     tx.commit().await?;
-    Ok(Stored::Done { recompute_queued: queued > 0 })
+    Ok(Stored::Done {
+        recompute_queued: queued > 0,
+    })
 }
 
 /// The processed trials whose stored result was made by a model version other than
@@ -295,10 +307,7 @@ pub async fn find_summary(
 }
 
 /// The stored series of a trial (`pipeline::Series` as JSON text), if it has a result.
-pub async fn find_series_json(
-    pool: &Pool,
-    trial_id: &str,
-) -> Result<Option<String>, sqlx::Error> {
+pub async fn find_series_json(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
     sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = $1")
         .bind(trial_id)
         .fetch_optional(pool)
@@ -306,10 +315,7 @@ pub async fn find_series_json(
 }
 
 /// The whole stored result of a trial, series included, if it has one.
-pub async fn find_full(
-    pool: &Pool,
-    trial_id: &str,
-) -> Result<Option<TrialResult>, sqlx::Error> {
+pub async fn find_full(pool: &Pool, trial_id: &str) -> Result<Option<TrialResult>, sqlx::Error> {
     let row: Option<(String, String)> =
         sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = $1")
             .bind(trial_id)
@@ -347,7 +353,10 @@ mod tests {
     #[test]
     fn encode_gives_the_result_as_json_split_into_summary_and_series_and_leaves_it_whole() {
         let mut result = processed();
-        assert!(result.fit.is_some(), "the synthetic trial has back sensors, so a fit");
+        assert!(
+            result.fit.is_some(),
+            "the synthetic trial has back sensors, so a fit"
+        );
         let before = result.clone();
         let e = encode("trial-1", &mut result).expect("encodes");
         // (the series, not the whole result: a coefficient on a bound has a NaN standard
@@ -362,10 +371,16 @@ mod tests {
         // Compared as text: serde_json reads a float back to within an ulp, not exactly.
         let text = |v: &serde_json::Value| serde_json::to_string(v).expect("serialises");
         assert_eq!(e.summary, text(&whole));
-        assert!(!e.summary.contains("\"series\""), "the summary leaves the series out");
+        assert!(
+            !e.summary.contains("\"series\""),
+            "the summary leaves the series out"
+        );
         // The series and the prediction input are written as their types serialise
         // (fields in declaration order), which is how the readers take them.
-        assert_eq!(e.series, serde_json::to_string(&before.series).expect("serialises"));
+        assert_eq!(
+            e.series,
+            serde_json::to_string(&before.series).expect("serialises")
+        );
         assert!(series.get("back_force_model_n").is_some(), "{series}");
         let input = serde_json::to_string(&before.summary("trial-1")).expect("serialises");
         assert_eq!(e.prediction_input, input);

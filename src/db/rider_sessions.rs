@@ -36,7 +36,17 @@ pub struct RiderSession {
     pub created_at: String,
 }
 
-from_row!(RiderSession { id, rider_id, horse_id, horse_name, date, minutes, outcome, note, created_at });
+from_row!(RiderSession {
+    id,
+    rider_id,
+    horse_id,
+    horse_name,
+    date,
+    minutes,
+    outcome,
+    note,
+    created_at
+});
 
 /// What storing a session did.
 #[derive(Debug, Clone, PartialEq)]
@@ -133,7 +143,11 @@ pub struct HorseOutcome {
     pub date: String,
 }
 
-from_row!(HorseOutcome { rider_id, outcome, date });
+from_row!(HorseOutcome {
+    rider_id,
+    outcome,
+    date
+});
 
 /// Every session on horse `horse_id`, by date (then as recorded).
 pub async fn outcomes_for_horse(
@@ -313,16 +327,18 @@ mod tests {
         let raw = |date: &str, minutes: i64, outcome: i64, note: Option<String>| {
             let (pool, h, r, date) = (pool.clone(), h.id.clone(), r.id.clone(), date.to_string());
             async move {
-                sqlx::query("INSERT INTO rider_sessions VALUES ($1, $2, $3, 'Bella', $4, $5, $6, $7, 't')")
-                    .bind(Uuid::now_v7().to_string())
-                    .bind(r)
-                    .bind(h)
-                    .bind(date)
-                    .bind(minutes)
-                    .bind(outcome)
-                    .bind(note)
-                    .execute(&pool)
-                    .await
+                sqlx::query(
+                    "INSERT INTO rider_sessions VALUES ($1, $2, $3, 'Bella', $4, $5, $6, $7, 't')",
+                )
+                .bind(Uuid::now_v7().to_string())
+                .bind(r)
+                .bind(h)
+                .bind(date)
+                .bind(minutes)
+                .bind(outcome)
+                .bind(note)
+                .execute(&pool)
+                .await
             }
         };
         assert!(

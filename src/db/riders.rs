@@ -25,7 +25,15 @@ pub struct Rider {
     pub updated_at: String,
 }
 
-from_row!(Rider { id, name, mass_kg, height_m, needs: json, created_at, updated_at });
+from_row!(Rider {
+    id,
+    name,
+    mass_kg,
+    height_m,
+    needs: json,
+    created_at,
+    updated_at
+});
 
 /// Which riders to list, oldest first.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -24,7 +24,14 @@ pub struct SavedMatch {
     pub created_at: String,
 }
 
-from_row!(SavedMatch { id, rider_id, request, answer, model_version, created_at });
+from_row!(SavedMatch {
+    id,
+    rider_id,
+    request,
+    answer,
+    model_version,
+    created_at
+});
 
 const SELECT: &str = "SELECT m.id, m.rider_id, m.request, m.answer, m.model_version, m.created_at
     FROM saved_matches m";

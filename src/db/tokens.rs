@@ -79,7 +79,14 @@ pub struct TokenRow {
     pub last_used_at: Option<String>,
 }
 
-from_row!(TokenRow { id, name, role, created_at, revoked_at, last_used_at });
+from_row!(TokenRow {
+    id,
+    name,
+    role,
+    created_at,
+    revoked_at,
+    last_used_at
+});
 
 const COLUMNS: &str = "id, name, role, created_at, revoked_at, last_used_at";
 
@@ -123,10 +130,7 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Error
 }
 
 /// The token not revoked that has this name.
-pub async fn find_active_by_name(
-    pool: &Pool,
-    name: &str,
-) -> Result<Option<TokenRow>, sqlx::Error> {
+pub async fn find_active_by_name(pool: &Pool, name: &str) -> Result<Option<TokenRow>, sqlx::Error> {
     sqlx::query_as(&format!(
         "SELECT {COLUMNS} FROM tokens WHERE name = $1 AND revoked_at IS NULL"
     ))
@@ -220,13 +224,13 @@ pub struct SessionRow {
     pub expires_at: String,
 }
 
-from_row!(SessionRow { token: flatten, expires_at });
+from_row!(SessionRow {
+    token: flatten,
+    expires_at
+});
 
 /// The session that has not expired and whose token is not revoked.
-pub async fn find_session(
-    pool: &Pool,
-    id_hash: &str,
-) -> Result<Option<SessionRow>, sqlx::Error> {
+pub async fn find_session(pool: &Pool, id_hash: &str) -> Result<Option<SessionRow>, sqlx::Error> {
     sqlx::query_as(
         "SELECT t.id, t.name, t.role, t.created_at, t.revoked_at, t.last_used_at, s.expires_at \
          FROM sessions s JOIN tokens t ON t.id = s.token_id \
@@ -275,7 +279,12 @@ pub async fn extend_session(
 /// Run an `UPDATE` with three text parameters; whether it changed a row.
 async fn update_one(pool: &Pool, sql: &str, params: [&str; 3]) -> Result<bool, sqlx::Error> {
     let [a, b, c] = params;
-    let r = sqlx::query(sql).bind(a).bind(b).bind(c).execute(pool).await?;
+    let r = sqlx::query(sql)
+        .bind(a)
+        .bind(b)
+        .bind(c)
+        .execute(pool)
+        .await?;
     Ok(r.rows_affected() > 0)
 }
 

@@ -78,7 +78,29 @@ pub struct Trial {
     pub job_id: Option<String>,
 }
 
-from_row!(Trial { id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes, metadata_fields: json, metadata: json, options: json, side, sample_rate_hz, row_count, warnings: json, created_at, updated_at, excluded: flag, recorded_at, job_id });
+from_row!(Trial {
+    id,
+    horse_id,
+    status,
+    error,
+    file_name,
+    content_type,
+    format,
+    sha256,
+    size_bytes,
+    metadata_fields: json,
+    metadata: json,
+    options: json,
+    side,
+    sample_rate_hz,
+    row_count,
+    warnings: json,
+    created_at,
+    updated_at,
+    excluded: flag,
+    recorded_at,
+    job_id
+});
 
 /// The figures a trial list shows beside each trial (from `trial_results`, when done).
 #[derive(Debug, Clone, PartialEq)]
@@ -92,7 +114,14 @@ pub struct TrialListItem {
     pub fit_r: Option<f64>,
 }
 
-from_row!(TrialListItem { trial: flatten, model_version, back_force_peak_n, dynamic_load_factor, stride_time_s, fit_r });
+from_row!(TrialListItem {
+    trial: flatten,
+    model_version,
+    back_force_peak_n,
+    dynamic_load_factor,
+    stride_time_s,
+    fit_r
+});
 
 /// A trial's upload as received.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +131,11 @@ pub struct RawUpload {
     pub raw: Vec<u8>,
 }
 
-from_row!(RawUpload { content_type, file_name, raw });
+from_row!(RawUpload {
+    content_type,
+    file_name,
+    raw
+});
 
 const SELECT: &str = "SELECT t.id, t.horse_id, t.status, t.error, t.file_name, t.content_type, t.format, t.sha256, t.size_bytes,
         t.metadata_fields, t.metadata, t.options, t.side, t.sample_rate_hz, t.row_count, t.warnings, t.created_at, t.updated_at,
@@ -290,7 +323,16 @@ pub struct Work {
     pub breed: String,
 }
 
-from_row!(Work { trial_id, horse_id, format, metadata_fields: json, options: json, raw, mass_kg, breed });
+from_row!(Work {
+    trial_id,
+    horse_id,
+    format,
+    metadata_fields: json,
+    options: json,
+    raw,
+    mass_kg,
+    breed
+});
 
 /// Load a trial's upload with its horse's mass and breed; `None` when the trial is gone.
 ///
@@ -305,7 +347,10 @@ pub async fn work(pool: &Pool, trial_id: &str) -> Result<Option<Work>, sqlx::Err
         recorded_at: Option<String>,
     }
 
-    from_row!(Row { work: flatten, recorded_at });
+    from_row!(Row {
+        work: flatten,
+        recorded_at
+    });
     let row = sqlx::query_as::<_, Row>(
         "SELECT t.id AS trial_id, t.horse_id, t.format, t.metadata_fields, t.options, u.raw, h.mass_kg, h.breed,
                 t.recorded_at
@@ -354,10 +399,11 @@ pub async fn set_excluded(
 /// trial. The caller queues the recompute of the horse's breed.
 pub async fn delete(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let r: Option<String> = sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
-        .bind(trial_id)
-        .fetch_optional(&mut *tx)
-        .await?;
+    let r: Option<String> =
+        sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
+            .bind(trial_id)
+            .fetch_optional(&mut *tx)
+            .await?;
     tx.commit().await?;
     Ok(r)
 }

@@ -14,10 +14,12 @@ use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use crate::auth::rules::{required, Access};
-use crate::auth::{check_csrf, tokens, ClientAddr, Principal, Role, CSRF_FIELD, CSRF_HEADER, SESSION_COOKIE};
 use super::error::ApiError;
 use crate::app::AppState;
+use crate::auth::rules::{required, Access};
+use crate::auth::{
+    check_csrf, tokens, ClientAddr, Principal, Role, CSRF_FIELD, CSRF_HEADER, SESSION_COOKIE,
+};
 
 /// The largest URL-encoded form body the layer reads to find its CSRF field. Forms are a
 /// few fields; file uploads are multipart, which the handler checks (`check_csrf`).
@@ -75,7 +77,11 @@ pub fn session_cookie(headers: &HeaderMap) -> Option<String> {
 /// The caller of a bearer token: from the verified tokens in memory whatever the address,
 /// else (unless the address is braked) from the database; a failure counts against the
 /// address.
-async fn bearer_caller(state: &AppState, token: &str, client: Option<ClientAddr>) -> Result<Caller, ApiError> {
+async fn bearer_caller(
+    state: &AppState,
+    token: &str,
+    client: Option<ClientAddr>,
+) -> Result<Caller, ApiError> {
     let counters = &state.metrics.auth;
     let hash = crate::auth::secret::digest(token);
     if let Some(p) = state.token_cache.get(&hash) {
@@ -90,7 +96,10 @@ async fn bearer_caller(state: &AppState, token: &str, client: Option<ClientAddr>
         }
     }
     counters.cache_misses.fetch_add(1, Ordering::Relaxed);
-    match tokens::principal_for_token_cached(&state.token_cache, &state.db, token).await?.0 {
+    match tokens::principal_for_token_cached(&state.token_cache, &state.db, token)
+        .await?
+        .0
+    {
         Some(p) => Ok(Caller::Known(p)),
         None => {
             note_failure(state, client);
@@ -120,9 +129,17 @@ pub fn braked(wait: std::time::Duration) -> Response {
 /// The address the request counts against ([`crate::auth::brake::client_address`]), when
 /// it came over a connection (requests made in-process have none).
 fn client_of(state: &AppState, req: &Request) -> Option<ClientAddr> {
-    let peer = req.extensions().get::<ConnectInfo<std::net::SocketAddr>>()?.0.ip();
+    let peer = req
+        .extensions()
+        .get::<ConnectInfo<std::net::SocketAddr>>()?
+        .0
+        .ip();
     let trusted = &state.auth.brake.trusted_proxies;
-    Some(ClientAddr(crate::auth::brake::client_address(peer, req.headers(), trusted)))
+    Some(ClientAddr(crate::auth::brake::client_address(
+        peer,
+        req.headers(),
+        trusted,
+    )))
 }
 
 /// Who is calling, and the session id whose expiry this request slid (the answer then
@@ -237,7 +254,11 @@ fn refusal(path: &str, slug: &'static str, detail: String) -> Response {
         return ApiError::new(StatusCode::FORBIDDEN, slug, detail).into_response();
     }
     let page = RefusedPage {
-        chrome: PageFrame { user: None, nav: "", print: None },
+        chrome: PageFrame {
+            user: None,
+            nav: "",
+            print: None,
+        },
         message: detail,
     };
     match askama::Template::render(&page) {
@@ -310,7 +331,11 @@ pub const MULTIPART_PAGES: &[&str] = &["/horses/{id}/upload", "/horses/{id}/uplo
 /// A session's write: check its CSRF token (header, or the field of a URL-encoded form)
 /// and hand the request on, its body put back. Multipart forms to [`MULTIPART_PAGES`] are
 /// left to the handler's `check_csrf`.
-async fn check_session_write(req: Request, route: Option<&str>, p: &Principal) -> Result<Request, Response> {
+async fn check_session_write(
+    req: Request,
+    route: Option<&str>,
+    p: &Principal,
+) -> Result<Request, Response> {
     let path = req.uri().path().to_string();
     let csrf_refused = || csrf_refused(&path);
     if origin_is_foreign(req.headers()) {
@@ -351,7 +376,8 @@ async fn check_session_write(req: Request, route: Option<&str>, p: &Principal) -
         check_csrf(Some(p), submitted).map_err(|_| csrf_refused())?;
         return Ok(Request::from_parts(parts, Body::from(bytes)));
     }
-    let upload_form = req.method() == Method::POST && route.is_some_and(|r| MULTIPART_PAGES.contains(&r));
+    let upload_form =
+        req.method() == Method::POST && route.is_some_and(|r| MULTIPART_PAGES.contains(&r));
     if media == "multipart/form-data" && upload_form {
         return Ok(req);
     }

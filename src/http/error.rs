@@ -213,7 +213,8 @@ fn is_nul_refused(e: &sqlx::Error) -> bool {
     let sqlx::Error::Database(db) = e else {
         return false;
     };
-    db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some()
+    db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>()
+        .is_some()
         && matches!(db.code().as_deref(), Some("22021") | Some("22P05"))
 }
 
@@ -229,7 +230,10 @@ fn storage_unavailable(e: &sqlx::Error) -> Option<ApiError> {
     let sqlx::Error::Database(db) = e else {
         return None;
     };
-    if db.try_downcast_ref::<sqlx::postgres::PgDatabaseError>().is_some() {
+    if db
+        .try_downcast_ref::<sqlx::postgres::PgDatabaseError>()
+        .is_some()
+    {
         let detail = match &*db.code()? {
             // disk_full, insufficient_resources
             "53100" | "53000" => "the disk holding the database is full: nothing was stored; try again once space has been freed",

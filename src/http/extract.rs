@@ -81,7 +81,13 @@ async fn bounded_body_bytes(req: Request, max: usize) -> Result<Bytes, ApiError>
 
 /// The body's length as its `Content-Length` declares it, if it does.
 pub fn content_length(headers: &HeaderMap) -> Option<u64> {
-    headers.get(header::CONTENT_LENGTH)?.to_str().ok()?.trim().parse().ok()
+    headers
+        .get(header::CONTENT_LENGTH)?
+        .to_str()
+        .ok()?
+        .trim()
+        .parse()
+        .ok()
 }
 
 /// The whole body; a body over the limit is a 413 problem.
@@ -99,7 +105,11 @@ pub async fn body_bytes(req: Request) -> Result<Bytes, ApiError> {
 /// arrives and then let go: a 45 MB upload takes 45 MB, where gathering the chunks first
 /// and joining them took twice that (docs/PERFORMANCE.md, "A long phone recording"). Over
 /// `max` (declared, or as it arrives): `too_large`.
-async fn collect_within(req: Request, max: usize, too_large: impl Fn() -> ApiError) -> Result<Bytes, ApiError> {
+async fn collect_within(
+    req: Request,
+    max: usize,
+    too_large: impl Fn() -> ApiError,
+) -> Result<Bytes, ApiError> {
     use http_body_util::BodyExt;
     let declared = content_length(req.headers());
     if declared.is_some_and(|n| n > max as u64) {
@@ -109,7 +119,8 @@ async fn collect_within(req: Request, max: usize, too_large: impl Fn() -> ApiErr
     let mut body = req.into_body();
     while let Some(frame) = body.frame().await {
         let frame = frame.map_err(|e| {
-            let over = std::error::Error::source(&e).is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
+            let over = std::error::Error::source(&e)
+                .is_some_and(|s| s.is::<http_body_util::LengthLimitError>());
             if over {
                 too_large()
             } else {
@@ -144,14 +155,25 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
 /// The path of the first string (or key) in `v` that holds a NUL character, if any. No
 /// text of the service may hold one: PostgreSQL's text cannot, so neither backend takes it.
 fn nul_in(v: &serde_json::Value, path: &str) -> Option<String> {
-    let here = |p: &str| if p.is_empty() { "body".to_string() } else { p.to_string() };
+    let here = |p: &str| {
+        if p.is_empty() {
+            "body".to_string()
+        } else {
+            p.to_string()
+        }
+    };
     match v {
         serde_json::Value::String(s) if s.contains('\0') => Some(here(path)),
-        serde_json::Value::Array(items) => {
-            items.iter().enumerate().find_map(|(i, x)| nul_in(x, &format!("{path}[{i}]")))
-        }
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| nul_in(x, &format!("{path}[{i}]"))),
         serde_json::Value::Object(m) => m.iter().find_map(|(k, x)| {
-            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+            let p = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
             if k.contains('\0') {
                 Some(here(path))
             } else {
@@ -164,16 +186,25 @@ fn nul_in(v: &serde_json::Value, path: &str) -> Option<String> {
 
 /// A 422 for a NUL character in `field`.
 pub fn nul_error(field: &str) -> ApiError {
-    let message = "holds a NUL character (\\u0000 or %00), which no text here can hold: remove it".to_string();
+    let message = "holds a NUL character (\\u0000 or %00), which no text here can hold: remove it"
+        .to_string();
     ApiError::invalid(
         format!("field `{field}`: {message}"),
-        vec![Problem { field: Some(field.to_string()), column: None, line: None, message }],
+        vec![Problem {
+            field: Some(field.to_string()),
+            column: None,
+            line: None,
+            message,
+        }],
     )
 }
 
 /// Refuse a NUL character in any name or value of `fields` (a query string, a form).
 pub fn refuse_nul(fields: &BTreeMap<String, String>) -> Result<(), ApiError> {
-    match fields.iter().find(|(k, v)| k.contains('\0') || v.contains('\0')) {
+    match fields
+        .iter()
+        .find(|(k, v)| k.contains('\0') || v.contains('\0'))
+    {
         Some((k, _)) => Err(nul_error(&k.replace('\0', "\\u0000"))),
         None => Ok(()),
     }

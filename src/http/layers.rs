@@ -9,8 +9,8 @@ use axum::http::{header, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use crate::app::AppState;
 use super::error::{problem_response, InternalCause, PROBLEM_JSON};
+use crate::app::AppState;
 
 /// Count the request and its latency under its route pattern.
 pub async fn track_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
@@ -83,13 +83,20 @@ pub async fn security_headers(req: Request, next: Next) -> Response {
     let docs = req.uri().path() == "/docs" || req.uri().path().starts_with("/docs/");
     let mut response = next.run(req).await;
     let h = response.headers_mut();
-    let csp = if docs { DOCS_CONTENT_SECURITY_POLICY } else { CONTENT_SECURITY_POLICY };
+    let csp = if docs {
+        DOCS_CONTENT_SECURITY_POLICY
+    } else {
+        CONTENT_SECURITY_POLICY
+    };
     for (name, value) in [
         (header::CONTENT_SECURITY_POLICY, csp),
         (header::X_FRAME_OPTIONS, "DENY"),
         (header::REFERRER_POLICY, "strict-origin-when-cross-origin"),
         (header::X_CONTENT_TYPE_OPTIONS, "nosniff"),
-        (header::HeaderName::from_static("permissions-policy"), PERMISSIONS_POLICY),
+        (
+            header::HeaderName::from_static("permissions-policy"),
+            PERMISSIONS_POLICY,
+        ),
     ] {
         if !h.contains_key(&name) {
             h.insert(name, axum::http::HeaderValue::from_static(value));
@@ -206,7 +213,9 @@ mod tests {
 
     #[test]
     fn a_request_id_is_kept_only_when_short_and_visible_ascii() {
-        assert!(acceptable_request_id(b"0193f0a2-7c1e-7d3a-9b1e-2f3a4b5c6d7e"));
+        assert!(acceptable_request_id(
+            b"0193f0a2-7c1e-7d3a-9b1e-2f3a4b5c6d7e"
+        ));
         assert!(acceptable_request_id(&[b'a'; 64]));
         assert!(!acceptable_request_id(&[b'a'; 65]));
         assert!(!acceptable_request_id(b""));

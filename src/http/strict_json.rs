@@ -12,10 +12,7 @@
 use std::collections::HashSet;
 use std::fmt;
 
-use serde::de::{
-    self, DeserializeSeed, Deserializer, Error as _, MapAccess, SeqAccess,
-    Visitor,
-};
+use serde::de::{self, DeserializeSeed, Deserializer, Error as _, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
@@ -170,7 +167,10 @@ impl<'de> SeqAccess<'de> for StrictSeq<'de> {
         &mut self,
         seed: T,
     ) -> Result<Option<T::Value>, Error> {
-        self.0.next().map(|v| seed.deserialize(Strict(v))).transpose()
+        self.0
+            .next()
+            .map(|v| seed.deserialize(Strict(v)))
+            .transpose()
     }
 
     fn size_hint(&self) -> Option<usize> {
@@ -186,7 +186,10 @@ struct StrictMap<'a> {
 impl<'de> MapAccess<'de> for StrictMap<'de> {
     type Error = Error;
 
-    fn next_key_seed<K: DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, Error> {
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, Error> {
         match self.entries.next() {
             Some((k, v)) => {
                 self.value = Some(v);
@@ -246,7 +249,13 @@ mod tests {
         let o: Outer =
             read(r#"{"inner": {"a": 1}, "list": [{"a": 2.5, "b": "x"}], "kind": "walk"}"#).unwrap();
         assert_eq!(o.inner, Some(Inner { a: 1.0, b: None }));
-        assert_eq!(o.list, vec![Inner { a: 2.5, b: Some("x".into()) }]);
+        assert_eq!(
+            o.list,
+            vec![Inner {
+                a: 2.5,
+                b: Some("x".into())
+            }]
+        );
         let o: Outer = read(r#"{"inner": null, "list": [], "kind": "walk"}"#).unwrap();
         assert_eq!(o.inner, None);
     }
@@ -267,8 +276,9 @@ mod tests {
     fn a_repeated_key_is_refused_at_any_depth() {
         let e = read::<Inner>(r#"{"a": 1, "a": 2}"#).unwrap_err();
         assert!(e.contains("duplicate field `a`"), "{e}");
-        let e = read::<Outer>(r#"{"inner": {"a": 1, "b": "x", "b": "y"}, "list": [], "kind": "walk"}"#)
-            .unwrap_err();
+        let e =
+            read::<Outer>(r#"{"inner": {"a": 1, "b": "x", "b": "y"}, "list": [], "kind": "walk"}"#)
+                .unwrap_err();
         assert!(e.contains("duplicate field `b`"), "{e}");
     }
 

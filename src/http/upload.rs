@@ -21,10 +21,10 @@ use axum::http::{HeaderMap, StatusCode};
 
 use super::error::ApiError;
 use super::extract::{body_bytes, content_length, media_type, QueryMap};
-use crate::ingest::{Format, MAX_UPLOAD_BYTES};
-use crate::pipeline::TrialOptions;
-use crate::pipeline::ModelKind;
 use crate::app::{BudgetFull, Charge, UploadBudget};
+use crate::ingest::{Format, MAX_UPLOAD_BYTES};
+use crate::pipeline::ModelKind;
+use crate::pipeline::TrialOptions;
 use crate::service::intake::{self, Accepted, Upload};
 
 /// What an upload may hold beyond its body's bytes, as a multiple of them: the bytes
@@ -46,12 +46,18 @@ pub const BUDGET_RETRY_AFTER_S: u64 = 2;
 /// Wait up to [`BUDGET_WAIT`] for `bytes` of the budget (all of it, if `bytes` is more:
 /// such an upload runs alone); else a 503.
 async fn charge(budget: &UploadBudget, bytes: usize) -> Result<Charge, ApiError> {
-    budget.charge(bytes, BUDGET_WAIT).await.map_err(|BudgetFull| budget_full(budget))
+    budget
+        .charge(bytes, BUDGET_WAIT)
+        .await
+        .map_err(|BudgetFull| budget_full(budget))
 }
 
 /// Add `bytes` to `charge`, as [`charge`] does (the total kept within the budget).
 async fn extend(budget: &UploadBudget, charge: &mut Charge, bytes: usize) -> Result<(), ApiError> {
-    budget.extend(charge, bytes, BUDGET_WAIT).await.map_err(|BudgetFull| budget_full(budget))
+    budget
+        .extend(charge, bytes, BUDGET_WAIT)
+        .await
+        .map_err(|BudgetFull| budget_full(budget))
 }
 
 fn budget_full(budget: &UploadBudget) -> ApiError {
@@ -66,8 +72,9 @@ fn budget_full(budget: &UploadBudget) -> ApiError {
 
 /// The body's declared length (`Content-Length`), else the largest body taken.
 fn declared_length(headers: &HeaderMap) -> usize {
-    content_length(headers)
-        .map_or(super::BODY_LIMIT_BYTES, |n| n.min(super::BODY_LIMIT_BYTES as u64) as usize)
+    content_length(headers).map_or(super::BODY_LIMIT_BYTES, |n| {
+        n.min(super::BODY_LIMIT_BYTES as u64) as usize
+    })
 }
 
 /// Store or refuse `upload` ([`intake::accept`]) in a task of its own that holds
@@ -167,7 +174,11 @@ pub async fn read_upload<S: Send + Sync>(
     query: QueryMap,
     req: Request,
 ) -> Result<(Upload, Charge), ApiError> {
-    let mut charge = charge(budget, BODY_FACTOR.saturating_mul(declared_length(req.headers()))).await?;
+    let mut charge = charge(
+        budget,
+        BODY_FACTOR.saturating_mul(declared_length(req.headers())),
+    )
+    .await?;
     let mut fields = query.0;
     let media = media_type(req.headers()).unwrap_or_default();
     let (bytes, format, part_name) = if media == "multipart/form-data" {
@@ -218,7 +229,11 @@ pub async fn read_upload<S: Send + Sync>(
     };
     // A zip sent as `application/octet-stream` (what clients send for any binary file) is
     // told by its first bytes, not taken for a C3D file.
-    let format = if format == Format::C3d && crate::ingest::imu::archive::is_zip(&bytes) { Format::Imu } else { format };
+    let format = if format == Format::C3d && crate::ingest::imu::archive::is_zip(&bytes) {
+        Format::Imu
+    } else {
+        format
+    };
     if crate::ingest::imu::archive::is_zip(&bytes) {
         extend(budget, &mut charge, UNPACK_BYTES).await?;
     }
@@ -241,4 +256,3 @@ pub async fn read_upload<S: Send + Sync>(
     };
     Ok((upload, charge))
 }
-

@@ -34,7 +34,11 @@ pub const CSV_TYPES: &[&str] = &[
 ];
 
 /// Media types of a zip body: only a phone app's export is a zip (`kind=imu`).
-pub const ZIP_TYPES: &[&str] = &["application/zip", "application/x-zip-compressed", "application/x-zip"];
+pub const ZIP_TYPES: &[&str] = &[
+    "application/zip",
+    "application/x-zip-compressed",
+    "application/x-zip",
+];
 
 /// Media types of a C3D body: `application/octet-stream` (what clients send for a binary
 /// file) and `application/x-c3d`/`application/c3d`.
@@ -104,7 +108,13 @@ impl Format {
     /// told by its name and bytes.
     pub fn of_part(media: Option<&str>, file_name: Option<&str>, bytes: &[u8]) -> Format {
         if let Some(f) = media
-            .map(|m| m.split(';').next().unwrap_or("").trim().to_ascii_lowercase())
+            .map(|m| {
+                m.split(';')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_ascii_lowercase()
+            })
             .filter(|m| m.as_str() != C3D_TYPE)
             .and_then(|m| Format::of_media_type(&m))
         {
@@ -152,16 +162,34 @@ mod tests {
 
     #[test]
     fn a_part_is_told_by_type_then_name_then_bytes() {
-        assert_eq!(Format::of_part(Some("text/csv; charset=utf-8"), Some("a.json"), b"{"), Format::Csv);
-        assert_eq!(Format::of_part(Some(C3D_TYPE), Some("walk.C3D"), b"x"), Format::C3d);
-        assert_eq!(Format::of_part(None, Some("walk.json"), b"time_s"), Format::Json);
-        assert_eq!(Format::of_part(None, None, b"  {\"columns\": {}}"), Format::Json);
+        assert_eq!(
+            Format::of_part(Some("text/csv; charset=utf-8"), Some("a.json"), b"{"),
+            Format::Csv
+        );
+        assert_eq!(
+            Format::of_part(Some(C3D_TYPE), Some("walk.C3D"), b"x"),
+            Format::C3d
+        );
+        assert_eq!(
+            Format::of_part(None, Some("walk.json"), b"time_s"),
+            Format::Json
+        );
+        assert_eq!(
+            Format::of_part(None, None, b"  {\"columns\": {}}"),
+            Format::Json
+        );
         let mut c3d = vec![0u8; 512];
         c3d[0] = 2;
         c3d[1] = 0x50;
         assert_eq!(Format::of_part(Some(C3D_TYPE), None, &c3d), Format::C3d);
-        assert_eq!(Format::of_part(None, None, b"time_s,grf_z_n\n"), Format::Csv);
-        assert_eq!(Format::of_media_type("application/vnd.horse+json"), Some(Format::Json));
+        assert_eq!(
+            Format::of_part(None, None, b"time_s,grf_z_n\n"),
+            Format::Csv
+        );
+        assert_eq!(
+            Format::of_media_type("application/vnd.horse+json"),
+            Some(Format::Json)
+        );
         assert_eq!(Format::of_media_type("image/png"), None);
     }
 }

@@ -27,10 +27,10 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 pub mod c3d;
-pub mod imu;
 mod columns;
 mod csv;
 mod format;
+pub mod imu;
 mod json;
 pub(crate) mod metadata;
 mod problems;

@@ -42,10 +42,12 @@ pub mod pool;
 mod recompute;
 mod trial;
 
-pub use recompute::{on_horse_changed, recompute_breeds, recompute_if_stale, recompute_scope, RECOMPUTE_CHUNK};
-pub use trial::{reprocess_stale_trials, PROCESS_TRIAL};
 use recompute::recompute_job;
+pub use recompute::{
+    on_horse_changed, recompute_breeds, recompute_if_stale, recompute_scope, RECOMPUTE_CHUNK,
+};
 use trial::process_trial;
+pub use trial::{reprocess_stale_trials, PROCESS_TRIAL};
 
 /// How the queue behaves; shared by the API (which fills it) and the workers.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,7 +166,11 @@ impl Queue {
 /// Returns (re-queued, failed because their attempts were used up).
 pub async fn recover(db: &Pool, lease: Duration) -> Result<(u64, u64), sqlx::Error> {
     let cutoff = time::OffsetDateTime::now_utc() - lease;
-    db::jobs::release_running(db, db::jobs::Release::LeaseExpiredBefore(&db::timestamp(cutoff))).await
+    db::jobs::release_running(
+        db,
+        db::jobs::Release::LeaseExpiredBefore(&db::timestamp(cutoff)),
+    )
+    .await
 }
 
 /// The running workers.
@@ -274,7 +280,9 @@ async fn sweep_loop(db: &Pool, queue: &Queue, mut stop: watch::Receiver<bool>) {
                 warn!(requeued, failed, "jobs whose lease ran out (their node stopped) were re-queued, or failed when out of attempts");
                 queue.wake();
             }
-            Err(e) => warn!(error = %e, "sweeping jobs whose lease ran out failed; trying again later"),
+            Err(e) => {
+                warn!(error = %e, "sweeping jobs whose lease ran out failed; trying again later")
+            }
         }
     }
 }
@@ -333,11 +341,11 @@ async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
     let work = async {
         match (job.kind.as_str(), &job.trial_id) {
-        (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
-        (db::jobs::RECOMPUTE_PREDICTIONS, _) => recompute_job(db, queue, job).await,
-        (kind, _) => Err(Failure::Final(format!(
-            "this server cannot run jobs of kind `{kind}`"
-        ))),
+            (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
+            (db::jobs::RECOMPUTE_PREDICTIONS, _) => recompute_job(db, queue, job).await,
+            (kind, _) => Err(Failure::Final(format!(
+                "this server cannot run jobs of kind `{kind}`"
+            ))),
         }
     };
     // The lease is renewed while the job runs (the work itself runs on blocking threads).

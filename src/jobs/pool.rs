@@ -68,7 +68,12 @@ impl ComputePool {
         F: FnOnce() -> T + Send + 'static,
         T: Send + 'static,
     {
-        let slot = self.slots.clone().acquire_owned().await.expect("the pool's semaphore is never closed");
+        let slot = self
+            .slots
+            .clone()
+            .acquire_owned()
+            .await
+            .expect("the pool's semaphore is never closed");
         tokio::task::spawn_blocking(move || {
             let _slot = slot;
             f()
@@ -119,6 +124,12 @@ mod tests {
         assert_eq!(refused.err(), Some(Busy { slots: 1 }));
         release_tx.send(()).expect("release");
         busy.await.expect("joined").expect("ran");
-        assert_eq!(pool.run_within(Duration::from_secs(5), || 2).await.expect("a slot").expect("ran"), 2);
+        assert_eq!(
+            pool.run_within(Duration::from_secs(5), || 2)
+                .await
+                .expect("a slot")
+                .expect("ran"),
+            2
+        );
     }
 }

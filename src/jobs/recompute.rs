@@ -8,8 +8,8 @@ use std::sync::atomic::Ordering;
 use crate::db::Pool;
 use tracing::{info, warn};
 
-use super::{db_failure, Failure, Queue};
 use super::trial::reprocess_stale_trials;
+use super::{db_failure, Failure, Queue};
 use crate::db;
 use crate::db::jobs::Claimed;
 

@@ -30,7 +30,9 @@ pub async fn reprocess_stale_trials(db: &Pool, queue: &Queue) -> Result<usize, s
     let stale = db::results::stale_trials(db, crate::model::MODEL_VERSION).await?;
     let mut queued = 0;
     for id in &stale {
-        match db::trials::requeue(db, id, queue.config.max_attempts, queue.config.queue_limit).await? {
+        match db::trials::requeue(db, id, queue.config.max_attempts, queue.config.queue_limit)
+            .await?
+        {
             db::trials::Requeued::Queued { .. } => queued += 1,
             db::trials::Requeued::QueueFull => {
                 warn!(left = stale.len() - queued, "the queue is full: the remaining stale trials are reprocessed at a later start");
@@ -40,7 +42,11 @@ pub async fn reprocess_stale_trials(db: &Pool, queue: &Queue) -> Result<usize, s
         }
     }
     if queued > 0 {
-        info!(trials = queued, model_version = crate::model::MODEL_VERSION, "trials stored by another model version are queued for reprocessing");
+        info!(
+            trials = queued,
+            model_version = crate::model::MODEL_VERSION,
+            "trials stored by another model version are queued for reprocessing"
+        );
         queue.wake();
     }
     Ok(queued)
@@ -134,8 +140,8 @@ fn compute(work: &Work) -> Result<Computed, String> {
     let ingest = options.ingest();
     let trial = crate::ingest::parse(format, &work.raw, &work.metadata_fields, &ingest)
         .map_err(|e| format!("the upload no longer passes validation: {e}"))?;
-    let mut result = process(&trial, &options.process(work.mass_kg, &work.breed))
-        .map_err(|e| e.to_string())?;
+    let mut result =
+        process(&trial, &options.process(work.mass_kg, &work.breed)).map_err(|e| e.to_string())?;
     let encoded = db::results::encode(&work.trial_id, &mut result)
         .map_err(|e| format!("the result could not be encoded for storing: {e}"))?;
     Ok(Computed::Lab(result, encoded))

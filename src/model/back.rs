@@ -368,7 +368,9 @@ pub fn back_force(f1: &[f64], f2: &[f64], c: &Coefficients, fs_hz: f64) -> BackF
 
 /// Which back model turns the spring-damper output into the force under the load
 /// (docs/model.md#back-model, #weight-anchor). JSON: `"anchored"` (the default) or `"thesis"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum BackModel {
     /// The thesis's model as it stands: `F = f_back`. Its stride mean is
@@ -489,7 +491,11 @@ mod tests {
         assert_relative_eq!(mean(&a.back_force_n), 12.0 * 9.80665, max_relative = 1e-12);
         let shift = a.back_force_n[0] - thesis.back_force_n[0];
         for i in 0..200 {
-            assert_relative_eq!(a.back_force_n[i] - thesis.back_force_n[i], shift, epsilon = 1e-9);
+            assert_relative_eq!(
+                a.back_force_n[i] - thesis.back_force_n[i],
+                shift,
+                epsilon = 1e-9
+            );
             assert_eq!(a.peak_to_low_n[i], thesis.peak_to_low_n[i]);
             assert_relative_eq!(
                 a.back_force_n[i],
@@ -502,7 +508,10 @@ mod tests {
     #[test]
     fn back_model_json_names_and_default() {
         assert_eq!(BackModel::default(), BackModel::Anchored);
-        assert_eq!(serde_json::to_string(&BackModel::Thesis).unwrap(), "\"thesis\"");
+        assert_eq!(
+            serde_json::to_string(&BackModel::Thesis).unwrap(),
+            "\"thesis\""
+        );
         assert_eq!(
             serde_json::from_str::<BackModel>("\"anchored\"").unwrap(),
             BackModel::Anchored

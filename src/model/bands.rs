@@ -23,7 +23,19 @@ use serde::{Deserialize, Serialize};
 pub const MIN_HERD: usize = 3;
 
 /// A horse's place among the horses compared.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Intensity {
     /// The lowest third.
@@ -148,7 +160,12 @@ impl HerdBands {
     }
 
     /// The bands of a horse with these figures.
-    pub fn of_horse(&self, dynamic_load_factor: f64, range_n: f64, load_kg: f64) -> Option<HorseBands> {
+    pub fn of_horse(
+        &self,
+        dynamic_load_factor: f64,
+        range_n: f64,
+        load_kg: f64,
+    ) -> Option<HorseBands> {
         Some(HorseBands {
             dynamic_load_factor: self.dynamic_load_factor.band(dynamic_load_factor)?,
             range: self.range_n_per_kg.band(range_n / load_kg)?,
@@ -195,13 +212,20 @@ mod tests {
 
     #[test]
     fn the_range_is_banded_per_kilogram_of_load() {
-        let herd = HerdBands::of([(1.1, 24.0, 12.0), (1.2, 36.0, 12.0), (1.3, 48.0, 12.0)]).unwrap();
+        let herd =
+            HerdBands::of([(1.1, 24.0, 12.0), (1.2, 36.0, 12.0), (1.3, 48.0, 12.0)]).unwrap();
         // The herd's 2, 3, 4 N/kg cut at 2 + 2/3 and 3 + 1/3 (h = 2/3 and 4/3). Under 3 kg:
         // 6 N is 2 N/kg, 9 N is 3 N/kg, 12 N is 4 N/kg.
         let b = herd.of_horse(1.25, 6.0, 3.0).unwrap();
         assert_eq!(b.range, Intensity::Gentle);
-        assert_eq!(herd.of_horse(1.25, 9.0, 3.0).unwrap().range, Intensity::Moderate);
-        assert_eq!(herd.of_horse(1.25, 12.0, 3.0).unwrap().range, Intensity::Strong);
+        assert_eq!(
+            herd.of_horse(1.25, 9.0, 3.0).unwrap().range,
+            Intensity::Moderate
+        );
+        assert_eq!(
+            herd.of_horse(1.25, 12.0, 3.0).unwrap().range,
+            Intensity::Strong
+        );
         assert_eq!(b.dynamic_load_factor, Intensity::Strong);
     }
 

@@ -133,7 +133,10 @@ pub fn low_pass_zero_lag(x: &[f64], fs_hz: f64, cutoff_hz: f64) -> Result<Vec<f6
         return Ok(x.to_vec());
     }
     let lanes: Vec<[f64; 1]> = x.iter().map(|&v| [v]).collect();
-    Ok(zero_lag(&lanes, fs_hz, cutoff_hz).into_iter().map(|[v]| v).collect())
+    Ok(zero_lag(&lanes, fs_hz, cutoff_hz)
+        .into_iter()
+        .map(|[v]| v)
+        .collect())
 }
 
 /// The errors of [`low_pass_zero_lag`].
@@ -229,7 +232,9 @@ mod periodic_tests {
                 (0..n).map(|i| 9.8 + 0.3 * (i as f64 * 0.4).cos()).collect(),
                 (0..n).map(|i| if i % 7 < 3 { 1.0 } else { -2.0 }).collect(),
             ];
-            let lanes: Vec<[f64; 3]> = (0..n).map(|i| [series[0][i], series[1][i], series[2][i]]).collect();
+            let lanes: Vec<[f64; 3]> = (0..n)
+                .map(|i| [series[0][i], series[1][i], series[2][i]])
+                .collect();
             let together = low_pass_zero_lag_lanes(&lanes, 100.0, 0.5).unwrap();
             for (l, one) in series.iter().enumerate() {
                 let alone = low_pass_zero_lag(one, 100.0, 0.5).unwrap();
@@ -239,7 +244,10 @@ mod periodic_tests {
         }
         assert_eq!(
             low_pass_zero_lag_lanes(&[[1.0, 2.0]; 4], 100.0, 60.0),
-            Err(FilterError::CutoffAboveNyquist { cutoff_hz: 60.0, nyquist_hz: 50.0 })
+            Err(FilterError::CutoffAboveNyquist {
+                cutoff_hz: 60.0,
+                nyquist_hz: 50.0
+            })
         );
     }
 
@@ -248,7 +256,9 @@ mod periodic_tests {
         // 2 Hz over exactly one period of 1 s at 200 Hz, cutoff 10 Hz: zero-lag gain of a
         // 2nd-order Butterworth twice = 1 / (1 + (f/fc)^4) with prewarping ≈ 0.9984.
         let fs = 200.0;
-        let x: Vec<f64> = (0..200).map(|i| (2.0 * std::f64::consts::PI * 2.0 * i as f64 / fs).sin()).collect();
+        let x: Vec<f64> = (0..200)
+            .map(|i| (2.0 * std::f64::consts::PI * 2.0 * i as f64 / fs).sin())
+            .collect();
         let y = low_pass_periodic(&x, fs, 10.0).unwrap();
         let wc = (std::f64::consts::PI * 10.0 / fs).tan();
         let w = (std::f64::consts::PI * 2.0 / fs).tan();

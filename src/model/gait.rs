@@ -61,7 +61,10 @@ fn runs(flags: &[bool], fs_hz: f64) -> Vec<Interval> {
         }
     }
     if let Some(s) = start {
-        raw.push(Interval { start: s, end: flags.len() });
+        raw.push(Interval {
+            start: s,
+            end: flags.len(),
+        });
     }
     let mut merged: Vec<Interval> = Vec::new();
     for iv in raw {
@@ -98,7 +101,11 @@ pub fn marker_contacts(positions: &[Vec2], fs_hz: f64) -> Vec<Interval> {
 /// Strike times (s) from contacts: the start of each contact that does not begin at the
 /// first sample (a hoof already down when recording starts has no observed strike).
 pub fn strikes(contacts: &[Interval], fs_hz: f64) -> Vec<f64> {
-    contacts.iter().filter(|c| c.start > 0).map(|c| c.start as f64 / fs_hz).collect()
+    contacts
+        .iter()
+        .filter(|c| c.start > 0)
+        .map(|c| c.start as f64 / fs_hz)
+        .collect()
 }
 
 /// Where the stride time came from.
@@ -163,13 +170,25 @@ mod tests {
             }
         }
         let s = stances(&f, 50.0, fs);
-        assert_eq!(s, vec![Interval { start: 20, end: 80 }, Interval { start: 120, end: 190 }]);
+        assert_eq!(
+            s,
+            vec![
+                Interval { start: 20, end: 80 },
+                Interval {
+                    start: 120,
+                    end: 190
+                }
+            ]
+        );
     }
 
     #[test]
     fn a_stance_running_to_the_end_is_kept_open_ended() {
         let f = [0.0, 0.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0];
-        assert_eq!(stances(&f, 50.0, 100.0), vec![Interval { start: 2, end: 8 }]);
+        assert_eq!(
+            stances(&f, 50.0, 100.0),
+            vec![Interval { start: 2, end: 8 }]
+        );
     }
 
     #[test]
@@ -185,7 +204,10 @@ mod tests {
                     1.6 * k
                 } else {
                     let u = (c - 0.6) / 0.4;
-                    1.6 * k + 1.6 * (u - (2.0 * std::f64::consts::PI * u).sin() / (2.0 * std::f64::consts::PI))
+                    1.6 * k
+                        + 1.6
+                            * (u - (2.0 * std::f64::consts::PI * u).sin()
+                                / (2.0 * std::f64::consts::PI))
                 };
                 Vec2::new(y, 0.0)
             })
@@ -195,7 +217,11 @@ mod tests {
         // Strikes at 1.0 s and 2.0 s; the contact from 0 s has no observed strike.
         assert!(s.len() >= 2, "{contacts:?}");
         assert_relative_eq!(s[1] - s[0], 1.0, epsilon = 0.02);
-        assert_relative_eq!(stride_time_from_strikes(&s, &[]).unwrap(), 1.0, epsilon = 0.02);
+        assert_relative_eq!(
+            stride_time_from_strikes(&s, &[]).unwrap(),
+            1.0,
+            epsilon = 0.02
+        );
     }
 
     #[test]

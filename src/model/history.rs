@@ -98,14 +98,22 @@ impl HorseHistory {
     /// The history from its rows (in any order): sorted by time, and the symmetry of each
     /// day worked out from the trials that count.
     pub fn new(horse_id: &str, mut mass: Vec<MassPoint>, mut trials: Vec<TrialPoint>) -> Self {
-        mass.sort_by(|a, b| day_number(&a.at).partial_cmp(&day_number(&b.at)).unwrap_or(std::cmp::Ordering::Equal));
+        mass.sort_by(|a, b| {
+            day_number(&a.at)
+                .partial_cmp(&day_number(&b.at))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         trials.sort_by(|a, b| {
             day_number(&a.at)
                 .partial_cmp(&day_number(&b.at))
                 .unwrap_or(std::cmp::Ordering::Equal)
                 .then_with(|| a.trial_id.cmp(&b.trial_id))
         });
-        let mut days: Vec<&str> = trials.iter().filter(|t| !t.excluded).map(|t| day_of(&t.at)).collect();
+        let mut days: Vec<&str> = trials
+            .iter()
+            .filter(|t| !t.excluded)
+            .map(|t| day_of(&t.at))
+            .collect();
         days.dedup();
         let symmetry = days
             .into_iter()
@@ -187,10 +195,15 @@ mod tests {
         let a = day_number("2026-12-16").expect("a date");
         assert_eq!(day_number("2026-12-17").expect("a date") - a, 1.0);
         // 1 March follows 28 February in 2026 (not a leap year).
-        assert_eq!(day_number("2026-03-01").expect("d") - day_number("2026-02-28").expect("d"), 1.0);
+        assert_eq!(
+            day_number("2026-03-01").expect("d") - day_number("2026-02-28").expect("d"),
+            1.0
+        );
         let noon = day_number("2026-12-16T12:00:00Z").expect("a time");
         assert!((noon - a - 0.5).abs() < 1e-9);
-        assert!((day_number("2026-12-16T18:30:00.000Z").expect("t") - a - 18.5 / 24.0).abs() < 1e-9);
+        assert!(
+            (day_number("2026-12-16T18:30:00.000Z").expect("t") - a - 18.5 / 24.0).abs() < 1e-9
+        );
         for bad in ["", "yesterday", "2026-02-31", "2026-13-01"] {
             assert_eq!(day_number(bad), None, "{bad}");
         }
@@ -215,7 +228,11 @@ mod tests {
             ],
         );
         let ids: Vec<&str> = h.trials.iter().map(|t| t.trial_id.as_str()).collect();
-        assert_eq!(ids, ["a", "b", "d", "e", "c", "f"], "by time, excluded kept");
+        assert_eq!(
+            ids,
+            ["a", "b", "d", "e", "c", "f"],
+            "by time, excluded kept"
+        );
         let days: Vec<&str> = h.symmetry.iter().map(|s| s.day.as_str()).collect();
         assert_eq!(days, ["2026-12-01", "2026-12-08"]);
         let first = &h.symmetry[0];

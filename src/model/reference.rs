@@ -26,8 +26,26 @@ pub struct ThesisHorse {
     pub thesis_r: f64,
 }
 
-const fn c(ks1: f64, ks2: f64, bs1: f64, bs2: f64, kh1: f64, kh2: f64, bh1: f64, bh2: f64) -> Coefficients {
-    Coefficients { ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2 }
+const fn c(
+    ks1: f64,
+    ks2: f64,
+    bs1: f64,
+    bs2: f64,
+    kh1: f64,
+    kh2: f64,
+    bh1: f64,
+    bh2: f64,
+) -> Coefficients {
+    Coefficients {
+        ks1,
+        bs1,
+        kh1,
+        bh1,
+        ks2,
+        bs2,
+        kh2,
+        bh2,
+    }
 }
 
 /// Table 1 (mass, height, age, sex), Table 2 (peak back force) and Table 3 (coefficient
@@ -36,20 +54,90 @@ const fn c(ks1: f64, ks2: f64, bs1: f64, bs2: f64, kh1: f64, kh2: f64, bh1: f64,
 /// the thesis's text gives the paso fino's hind spring as 150 N/m where Table 3 says 160;
 /// the table is used.
 pub const THESIS_HORSES: [ThesisHorse; 7] = [
-    ThesisHorse { label: "H1", breed: "Thoroughbred", mass_kg: 576.0, height_m: 1.70, age_years: 9.0, sex: "mare", sound: true,
-        coefficients: c(131.0, 34.0, 0.8, 0.9, 225.0, 225.0, 5.3, 8.2), measured_peak_back_force_n: 135.0, thesis_r: 0.81 },
-    ThesisHorse { label: "H2", breed: "Thoroughbred", mass_kg: 535.0, height_m: 1.85, age_years: 4.0, sex: "gelding", sound: true,
-        coefficients: c(122.0, 32.0, 2.5, 1.8, 204.0, 204.0, 10.2, 7.5), measured_peak_back_force_n: 137.3, thesis_r: 0.80 },
-    ThesisHorse { label: "H3", breed: "Thoroughbred", mass_kg: 431.0, height_m: 1.67, age_years: 4.0, sex: "gelding", sound: false,
-        coefficients: c(71.0, 34.0, 1.8, 1.8, 184.0, 184.0, 7.3, 6.1), measured_peak_back_force_n: 137.1, thesis_r: 0.77 },
-    ThesisHorse { label: "H1", breed: "Quarter Horse", mass_kg: 454.0, height_m: 1.50, age_years: 18.0, sex: "gelding", sound: true,
-        coefficients: c(61.5, 31.0, 1.8, 0.9, 138.0, 138.0, 6.2, 6.2), measured_peak_back_force_n: 140.0, thesis_r: 0.84 },
-    ThesisHorse { label: "H2", breed: "Quarter Horse", mass_kg: 541.0, height_m: 1.42, age_years: 10.0, sex: "gelding", sound: true,
-        coefficients: c(92.5, 31.5, 0.8, 1.2, 162.0, 162.0, 7.2, 7.2), measured_peak_back_force_n: 143.3, thesis_r: 0.86 },
-    ThesisHorse { label: "H3", breed: "Quarter Horse", mass_kg: 513.0, height_m: 1.50, age_years: 11.0, sex: "gelding", sound: true,
-        coefficients: c(68.0, 73.0, 1.5, 2.4, 168.0, 168.0, 4.5, 9.4), measured_peak_back_force_n: 147.5, thesis_r: 0.82 },
-    ThesisHorse { label: "H1", breed: "Paso Fino", mass_kg: 368.0, height_m: 1.29, age_years: 13.0, sex: "gelding", sound: true,
-        coefficients: c(51.5, 21.5, 1.5, 1.3, 160.0, 160.0, 6.2, 6.2), measured_peak_back_force_n: 153.5, thesis_r: 0.75 },
+    ThesisHorse {
+        label: "H1",
+        breed: "Thoroughbred",
+        mass_kg: 576.0,
+        height_m: 1.70,
+        age_years: 9.0,
+        sex: "mare",
+        sound: true,
+        coefficients: c(131.0, 34.0, 0.8, 0.9, 225.0, 225.0, 5.3, 8.2),
+        measured_peak_back_force_n: 135.0,
+        thesis_r: 0.81,
+    },
+    ThesisHorse {
+        label: "H2",
+        breed: "Thoroughbred",
+        mass_kg: 535.0,
+        height_m: 1.85,
+        age_years: 4.0,
+        sex: "gelding",
+        sound: true,
+        coefficients: c(122.0, 32.0, 2.5, 1.8, 204.0, 204.0, 10.2, 7.5),
+        measured_peak_back_force_n: 137.3,
+        thesis_r: 0.80,
+    },
+    ThesisHorse {
+        label: "H3",
+        breed: "Thoroughbred",
+        mass_kg: 431.0,
+        height_m: 1.67,
+        age_years: 4.0,
+        sex: "gelding",
+        sound: false,
+        coefficients: c(71.0, 34.0, 1.8, 1.8, 184.0, 184.0, 7.3, 6.1),
+        measured_peak_back_force_n: 137.1,
+        thesis_r: 0.77,
+    },
+    ThesisHorse {
+        label: "H1",
+        breed: "Quarter Horse",
+        mass_kg: 454.0,
+        height_m: 1.50,
+        age_years: 18.0,
+        sex: "gelding",
+        sound: true,
+        coefficients: c(61.5, 31.0, 1.8, 0.9, 138.0, 138.0, 6.2, 6.2),
+        measured_peak_back_force_n: 140.0,
+        thesis_r: 0.84,
+    },
+    ThesisHorse {
+        label: "H2",
+        breed: "Quarter Horse",
+        mass_kg: 541.0,
+        height_m: 1.42,
+        age_years: 10.0,
+        sex: "gelding",
+        sound: true,
+        coefficients: c(92.5, 31.5, 0.8, 1.2, 162.0, 162.0, 7.2, 7.2),
+        measured_peak_back_force_n: 143.3,
+        thesis_r: 0.86,
+    },
+    ThesisHorse {
+        label: "H3",
+        breed: "Quarter Horse",
+        mass_kg: 513.0,
+        height_m: 1.50,
+        age_years: 11.0,
+        sex: "gelding",
+        sound: true,
+        coefficients: c(68.0, 73.0, 1.5, 2.4, 168.0, 168.0, 4.5, 9.4),
+        measured_peak_back_force_n: 147.5,
+        thesis_r: 0.82,
+    },
+    ThesisHorse {
+        label: "H1",
+        breed: "Paso Fino",
+        mass_kg: 368.0,
+        height_m: 1.29,
+        age_years: 13.0,
+        sex: "gelding",
+        sound: true,
+        coefficients: c(51.5, 21.5, 1.5, 1.3, 160.0, 160.0, 6.2, 6.2),
+        measured_peak_back_force_n: 153.5,
+        thesis_r: 0.75,
+    },
 ];
 
 /// Normalised breed key: lower case, runs of anything but letters and digits become `_`
@@ -67,7 +155,9 @@ pub fn breed_key(breed: &str) -> String {
 }
 
 /// Element-wise mean of coefficient sets.
-pub fn mean_coefficients<'a>(sets: impl IntoIterator<Item = &'a Coefficients>) -> Option<Coefficients> {
+pub fn mean_coefficients<'a>(
+    sets: impl IntoIterator<Item = &'a Coefficients>,
+) -> Option<Coefficients> {
     let mut n = 0.0;
     let mut acc = [0.0; 8];
     for s in sets {
@@ -93,8 +183,13 @@ pub fn thesis_breed_coefficients(breed: Option<&str>) -> (Coefficients, Option<&
             .expect("non-empty by the check above");
         return (mean, Some(first.breed));
     }
-    let all = mean_coefficients(THESIS_HORSES.iter().filter(|h| h.sound).map(|h| &h.coefficients))
-        .expect("the thesis has sound horses");
+    let all = mean_coefficients(
+        THESIS_HORSES
+            .iter()
+            .filter(|h| h.sound)
+            .map(|h| &h.coefficients),
+    )
+    .expect("the thesis has sound horses");
     (all, None)
 }
 
@@ -118,7 +213,9 @@ pub fn idealised_walk_forces(samples: usize) -> (Vec<f64>, Vec<f64>) {
     let phase = |i: usize| i as f64 / samples as f64;
     (
         (0..samples).map(|i| hump(phase(i), 3500.0, 80.0)).collect(),
-        (0..samples).map(|i| hump(phase(i) - 0.75, 2500.0, 60.0)).collect(),
+        (0..samples)
+            .map(|i| hump(phase(i) - 0.75, 2500.0, 60.0))
+            .collect(),
     )
 }
 
@@ -133,7 +230,12 @@ mod tests {
         let n = THESIS_HORSES.len() as f64;
         let mean = |f: fn(&ThesisHorse) -> f64| THESIS_HORSES.iter().map(f).sum::<f64>() / n;
         let sd = |f: fn(&ThesisHorse) -> f64, m: f64| {
-            (THESIS_HORSES.iter().map(|h| (f(h) - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+            (THESIS_HORSES
+                .iter()
+                .map(|h| (f(h) - m).powi(2))
+                .sum::<f64>()
+                / (n - 1.0))
+                .sqrt()
         };
         let m = mean(|h| h.mass_kg);
         assert_relative_eq!(m, 488.2, epsilon = 0.1);
@@ -183,9 +285,25 @@ pub struct BreedGait {
 /// literature's ranges (fore 6.7, hind 4.45 N/kg, 1.1 s).
 pub fn breed_gait(breed: &str) -> BreedGait {
     match breed_key(breed).as_str() {
-        "thoroughbred" => BreedGait { fore_peak_n_per_kg: 6.3, hind_peak_n_per_kg: 4.2, stride_time_s: 1.22 },
-        "quarter_horse" => BreedGait { fore_peak_n_per_kg: 6.5, hind_peak_n_per_kg: 4.2, stride_time_s: 1.1 },
-        "paso_fino" => BreedGait { fore_peak_n_per_kg: 7.1, hind_peak_n_per_kg: 4.3, stride_time_s: 0.95 },
-        _ => BreedGait { fore_peak_n_per_kg: 6.7, hind_peak_n_per_kg: 4.45, stride_time_s: 1.1 },
+        "thoroughbred" => BreedGait {
+            fore_peak_n_per_kg: 6.3,
+            hind_peak_n_per_kg: 4.2,
+            stride_time_s: 1.22,
+        },
+        "quarter_horse" => BreedGait {
+            fore_peak_n_per_kg: 6.5,
+            hind_peak_n_per_kg: 4.2,
+            stride_time_s: 1.1,
+        },
+        "paso_fino" => BreedGait {
+            fore_peak_n_per_kg: 7.1,
+            hind_peak_n_per_kg: 4.3,
+            stride_time_s: 0.95,
+        },
+        _ => BreedGait {
+            fore_peak_n_per_kg: 6.7,
+            hind_peak_n_per_kg: 4.45,
+            stride_time_s: 1.1,
+        },
     }
 }

@@ -16,7 +16,19 @@ use serde::{Deserialize, Serialize};
 use super::Vec2;
 
 /// Which limb chain a segment belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Chain {
     Fore,
@@ -59,7 +71,9 @@ impl SegmentDef {
     /// (`fore_scapula` → `scapula`, `hind_hip` → `hip`), docs/model.md#inverse-dynamics.
     pub fn joint_name(&self) -> &str {
         let prefix = format!("{}_", self.chain.as_str());
-        self.proximal.strip_prefix(prefix.as_str()).unwrap_or(&self.proximal)
+        self.proximal
+            .strip_prefix(prefix.as_str())
+            .unwrap_or(&self.proximal)
     }
 }
 
@@ -78,11 +92,21 @@ pub enum SegmentTableError {
     #[error("segment table is not valid JSON in the documented columns: {0}")]
     Json(String),
     #[error("segment table: segments[{index}] ({chain} {name}): {message}")]
-    Row { index: usize, chain: &'static str, name: String, message: String },
+    Row {
+        index: usize,
+        chain: &'static str,
+        name: String,
+        message: String,
+    },
     #[error("segment table: the {0} chain has no segments; list each chain distal to proximal")]
     EmptyChain(&'static str),
     #[error("segment table: the {chain} chain is not connected: segments[{index}] starts at `{distal}` but the segment below it ends at `{expected}`; each segment's distal point must be the proximal point of the one listed before it")]
-    Disconnected { chain: &'static str, index: usize, distal: String, expected: String },
+    Disconnected {
+        chain: &'static str,
+        index: usize,
+        distal: String,
+        expected: String,
+    },
 }
 
 const DEFAULT_TABLE_JSON: &str = include_str!("../../data/segments_default.json");
@@ -118,24 +142,39 @@ impl SegmentTable {
                 ("ref_inertia_kgm2", s.ref_inertia_kgm2),
             ] {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(row_err(format!("{field} must be a positive number, got {v}")));
+                    return Err(row_err(format!(
+                        "{field} must be a positive number, got {v}"
+                    )));
                 }
             }
             if s.mass_pct >= 100.0 {
-                return Err(row_err(format!("mass_pct is a percentage of body mass and must be below 100, got {}", s.mass_pct)));
+                return Err(row_err(format!(
+                    "mass_pct is a percentage of body mass and must be below 100, got {}",
+                    s.mass_pct
+                )));
             }
-            for (field, v) in [("com_a_pct", s.com_a_pct), ("com_b_pct", s.com_b_pct), ("com_c_pct", s.com_c_pct)] {
+            for (field, v) in [
+                ("com_a_pct", s.com_a_pct),
+                ("com_b_pct", s.com_b_pct),
+                ("com_c_pct", s.com_c_pct),
+            ] {
                 if !v.is_finite() {
                     return Err(row_err(format!("{field} must be a finite number")));
                 }
             }
             if s.distal == s.proximal || s.distal.is_empty() || s.proximal.is_empty() {
-                return Err(row_err("distal and proximal must be two different landmark names".into()));
+                return Err(row_err(
+                    "distal and proximal must be two different landmark names".into(),
+                ));
             }
         }
         for chain in [Chain::Fore, Chain::Hind] {
-            let rows: Vec<(usize, &SegmentDef)> =
-                self.segments.iter().enumerate().filter(|(_, s)| s.chain == chain).collect();
+            let rows: Vec<(usize, &SegmentDef)> = self
+                .segments
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.chain == chain)
+                .collect();
             if rows.is_empty() {
                 return Err(SegmentTableError::EmptyChain(chain.as_str()));
             }
@@ -215,7 +254,11 @@ pub fn rms_length(distal: &[Vec2], proximal: &[Vec2]) -> Option<f64> {
     if n == 0 {
         return None;
     }
-    let sum: f64 = distal.iter().zip(proximal).map(|(d, p)| (d - p).norm_squared()).sum();
+    let sum: f64 = distal
+        .iter()
+        .zip(proximal)
+        .map(|(d, p)| (d - p).norm_squared())
+        .sum();
     Some((sum / n as f64).sqrt())
 }
 
@@ -242,7 +285,10 @@ mod tests {
         assert_eq!(fore, ["pastern", "metacarpus", "forearm", "arm", "scapula"]);
         assert_eq!(hind, ["pastern", "metatarsus", "crus", "thigh"]);
         let joints: Vec<&str> = t.chain(Chain::Fore).map(|s| s.joint_name()).collect();
-        assert_eq!(joints, ["fetlock", "carpus", "elbow", "shoulder", "scapula"]);
+        assert_eq!(
+            joints,
+            ["fetlock", "carpus", "elbow", "shoulder", "scapula"]
+        );
         let joints: Vec<&str> = t.chain(Chain::Hind).map(|s| s.joint_name()).collect();
         assert_eq!(joints, ["fetlock", "tarsus", "stifle", "hip"]);
     }
@@ -252,7 +298,13 @@ mod tests {
         // docs/model.md#segments: the reference values are Buchner's 538 kg horse.
         for s in SegmentTable::default_horse().segments {
             let m = s.mass_pct / 100.0 * 538.0;
-            assert!((m - s.ref_mass_kg).abs() / s.ref_mass_kg < 0.03, "{} {}: {m} vs {}", s.chain.as_str(), s.name, s.ref_mass_kg);
+            assert!(
+                (m - s.ref_mass_kg).abs() / s.ref_mass_kg < 0.03,
+                "{} {}: {m} vs {}",
+                s.chain.as_str(),
+                s.name,
+                s.ref_mass_kg
+            );
         }
     }
 
@@ -273,7 +325,11 @@ mod tests {
         // 500 kg horse, forearm 0.40 m: m = 6.2 kg, I = 0.122 · 6.2/6.7 · (0.40/0.434)².
         let s4 = scale(forearm, 500.0, 0.40);
         assert_relative_eq!(s4.mass_kg, 6.2, epsilon = 1e-12);
-        assert_relative_eq!(s4.inertia_kgm2, 0.122 * 6.2 / 6.7 * (0.40f64 / 0.434).powi(2), epsilon = 1e-12);
+        assert_relative_eq!(
+            s4.inertia_kgm2,
+            0.122 * 6.2 / 6.7 * (0.40f64 / 0.434).powi(2),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -281,7 +337,11 @@ mod tests {
         // Distances 0.3 and 0.4: RMS = sqrt((0.09 + 0.16) / 2).
         let d = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)];
         let p = [Vec2::new(0.0, 0.3), Vec2::new(1.0, 0.4)];
-        assert_relative_eq!(rms_length(&d, &p).unwrap(), (0.125f64).sqrt(), epsilon = 1e-15);
+        assert_relative_eq!(
+            rms_length(&d, &p).unwrap(),
+            (0.125f64).sqrt(),
+            epsilon = 1e-15
+        );
         assert_eq!(rms_length(&[], &[]), None);
     }
 

@@ -24,9 +24,11 @@ pub(super) fn chain_loads(
     let fs = trial.sample_rate_hz;
     let defs: Vec<_> = opts.segment_table.chain(chain).collect();
     let get = |name: &str| {
-        markers
-            .get(name)
-            .ok_or_else(|| ProcessError::Unusable(format!("marker `{name}` is missing (columns `{name}_y_mm`, `{name}_z_mm`)")))
+        markers.get(name).ok_or_else(|| {
+            ProcessError::Unusable(format!(
+                "marker `{name}` is missing (columns `{name}_y_mm`, `{name}_z_mm`)"
+            ))
+        })
     };
     let mut motions = Vec::with_capacity(defs.len());
     for def in &defs {
@@ -34,10 +36,22 @@ pub(super) fn chain_loads(
         let p = get(&def.proximal)?;
         let length = rms_length(&d[w.clone()], &p[w.clone()]).expect("window is not empty");
         let seg = scale(def, opts.body_mass_kg, length);
-        let com: Vec<Vec2> = d.iter().zip(p).map(|(&dd, &pp)| com_position(seg.com_along, seg.com_perp, dd, pp)).collect();
+        let com: Vec<Vec2> = d
+            .iter()
+            .zip(p)
+            .map(|(&dd, &pp)| com_position(seg.com_along, seg.com_perp, dd, pp))
+            .collect();
         // Accelerations over the whole trial, then the window: the window's ends are then
         // central differences of filtered data, not one-sided ones.
-        let m = segment_motion(seg.joint.clone(), seg.mass_kg, seg.inertia_kgm2, d, p, &com, fs);
+        let m = segment_motion(
+            seg.joint.clone(),
+            seg.mass_kg,
+            seg.inertia_kgm2,
+            d,
+            p,
+            &com,
+            fs,
+        );
         motions.push(crate::model::invdyn::SegmentMotion {
             name: m.name,
             mass_kg: m.mass_kg,
@@ -75,10 +89,17 @@ pub(super) fn chain_loads(
 }
 
 pub(super) fn top_magnitude(loads: &[JointLoads]) -> Vec<f64> {
-    loads.last().map(|l| l.force.iter().map(|f| f.norm()).collect()).unwrap_or_default()
+    loads
+        .last()
+        .map(|l| l.force.iter().map(|f| f.norm()).collect())
+        .unwrap_or_default()
 }
 
-pub(super) fn joint_series(chain: Chain, l: &JointLoads, place: impl Fn(&[f64]) -> Vec<f64>) -> JointSeries {
+pub(super) fn joint_series(
+    chain: Chain,
+    l: &JointLoads,
+    place: impl Fn(&[f64]) -> Vec<f64>,
+) -> JointSeries {
     let fy: Vec<f64> = l.force.iter().map(|f| f.x).collect();
     let fz: Vec<f64> = l.force.iter().map(|f| f.y).collect();
     let fm: Vec<f64> = l.force.iter().map(|f| f.norm()).collect();

@@ -80,19 +80,23 @@ pub fn analyse_recording(
     fields: &BTreeMap<String, String>,
 ) -> Result<(ImuMetadata, FieldResult), FieldError> {
     let metadata = imu_metadata(fields).map_err(FieldError::Invalid)?;
-    let file = crate::ingest::imu::parse(bytes, metadata.named_format).map_err(FieldError::Invalid)?;
+    let file =
+        crate::ingest::imu::parse(bytes, metadata.named_format).map_err(FieldError::Invalid)?;
     let measured = analyse(&file.recording).map_err(FieldError::Refused)?;
-    Ok((metadata, FieldResult {
-        format: file.format,
-        sample_rate_hz: file.sample_rate_hz,
-        samples: file.recording.acc.len(),
-        duration_s: file.duration_s,
-        profile: measured.profile,
-        bouts: measured.bouts,
-        segments: measured.segments,
-        trace: measured.trace,
-        export: file.export,
-    }))
+    Ok((
+        metadata,
+        FieldResult {
+            format: file.format,
+            sample_rate_hz: file.sample_rate_hz,
+            samples: file.recording.acc.len(),
+            duration_s: file.duration_s,
+            profile: measured.profile,
+            bouts: measured.bouts,
+            segments: measured.segments,
+            trace: measured.trace,
+            export: file.export,
+        },
+    ))
 }
 
 #[cfg(test)]
@@ -102,21 +106,34 @@ mod tests {
 
     #[test]
     fn a_generated_walk_gives_its_profile_and_a_short_one_is_refused_with_the_reason() {
-        let (csv, truth) = recording(&ImuParams { format: ImuFormat::Phyphox, ..ImuParams::default() });
-        let fields: BTreeMap<String, String> = [("placement".to_string(), "surcingle".to_string())].into();
+        let (csv, truth) = recording(&ImuParams {
+            format: ImuFormat::Phyphox,
+            ..ImuParams::default()
+        });
+        let fields: BTreeMap<String, String> =
+            [("placement".to_string(), "surcingle".to_string())].into();
         let (metadata, r) = analyse_recording(csv.as_bytes(), &fields).expect("a 90 s walk");
         assert_eq!(r.format, ImuFormat::Phyphox);
         assert_eq!(metadata.placement, crate::ingest::imu::Placement::Surcingle);
         // Within the 0.5 % of the truth.
         let hz = r.profile.metrics.stride_frequency_hz;
-        assert!((hz - truth.stride_hz).abs() <= 0.005 * truth.stride_hz, "{hz} against {}", truth.stride_hz);
-        let (short, _) = recording(&ImuParams { seconds: 8.0, ..ImuParams::default() });
+        assert!(
+            (hz - truth.stride_hz).abs() <= 0.005 * truth.stride_hz,
+            "{hz} against {}",
+            truth.stride_hz
+        );
+        let (short, _) = recording(&ImuParams {
+            seconds: 8.0,
+            ..ImuParams::default()
+        });
         match analyse_recording(short.as_bytes(), &BTreeMap::new()) {
             Err(FieldError::Refused(ImuError::NoWalk { .. })) => {}
             other => panic!("{other:?}"),
         }
         let bad: BTreeMap<String, String> = [("side".to_string(), "left".to_string())].into();
-        let e: InvalidInput = analyse_recording(csv.as_bytes(), &bad).expect_err("a lab field").into();
+        let e: InvalidInput = analyse_recording(csv.as_bytes(), &bad)
+            .expect_err("a lab field")
+            .into();
         assert_eq!(e.problems[0].field.as_deref(), Some("side"));
     }
 }

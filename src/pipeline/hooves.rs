@@ -27,7 +27,13 @@ pub(super) struct HoofForces {
 }
 
 /// The first stance that begins after the first sample and ends before the last.
-fn complete_stance(all: &[Interval], len: usize, column: &str, threshold: f64, warnings: &mut Vec<String>) -> Result<Interval, ProcessError> {
+fn complete_stance(
+    all: &[Interval],
+    len: usize,
+    column: &str,
+    threshold: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Interval, ProcessError> {
     if let Some(s) = all.first().filter(|s| s.start == 0) {
         warnings.push(format!(
             "{column}: a loading at the start of the trial (to sample {}) has no observed strike and was skipped",
@@ -41,14 +47,36 @@ fn complete_stance(all: &[Interval], len: usize, column: &str, threshold: f64, w
     })
 }
 
-pub(super) fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<HoofForces, ProcessError> {
+pub(super) fn split_hooves(
+    trial: &Trial,
+    warnings: &mut Vec<String>,
+) -> Result<HoofForces, ProcessError> {
     let fs = trial.sample_rate_hz;
     let thr = trial.metadata.grf_threshold_n;
     let len = trial.len();
     match &trial.grf {
-        Grf::TwoHooves { fore_y_n, fore_z_n, hind_y_n, hind_z_n, fore_cop_y_m, hind_cop_y_m } => {
-            let fore_stance = complete_stance(&stances(fore_z_n, thr, fs), len, "fore_grf_z_n", thr, warnings)?;
-            let hind_stance = complete_stance(&stances(hind_z_n, thr, fs), len, "hind_grf_z_n", thr, warnings)?;
+        Grf::TwoHooves {
+            fore_y_n,
+            fore_z_n,
+            hind_y_n,
+            hind_z_n,
+            fore_cop_y_m,
+            hind_cop_y_m,
+        } => {
+            let fore_stance = complete_stance(
+                &stances(fore_z_n, thr, fs),
+                len,
+                "fore_grf_z_n",
+                thr,
+                warnings,
+            )?;
+            let hind_stance = complete_stance(
+                &stances(hind_z_n, thr, fs),
+                len,
+                "hind_grf_z_n",
+                thr,
+                warnings,
+            )?;
             for (name, s) in [("fore_grf_z_n", fore_stance), ("hind_grf_z_n", hind_stance)] {
                 if s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S {
                     return Err(ProcessError::Unusable(format!(
@@ -72,7 +100,10 @@ pub(super) fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<
         }
         Grf::SinglePlatform { y_n, z_n, cop_y_m } => {
             let all = stances(z_n, thr, fs);
-            if let Some(s) = all.iter().find(|s| s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S) {
+            if let Some(s) = all
+                .iter()
+                .find(|s| s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S)
+            {
                 return Err(ProcessError::Unusable(format!(
                     "grf_z_n: the platform was loaded for {:.2} s from t = {:.3} s, longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s): both hooves loaded the platform at once, which invalidates inverse dynamics; repeat the pass",
                     s.len() as f64 / fs,
@@ -97,8 +128,14 @@ pub(super) fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<
             // The platform's record is split halfway between the two stances, not at the
             // threshold, so that each hoof keeps its loading below the threshold.
             let split = (fore_stance.end + hind_stance.start) / 2;
-            let fore_part = Interval { start: 0, end: split };
-            let hind_part = Interval { start: split, end: len };
+            let fore_part = Interval {
+                start: 0,
+                end: split,
+            };
+            let hind_part = Interval {
+                start: split,
+                end: len,
+            };
             Ok(HoofForces {
                 fore_y: mask(y_n, fore_part),
                 fore_z: mask(z_n, fore_part),
@@ -115,27 +152,39 @@ pub(super) fn split_hooves(trial: &Trial, warnings: &mut Vec<String>) -> Result<
 
 /// `v` inside `s`, zero outside.
 fn mask(v: &[f64], s: Interval) -> Vec<f64> {
-    v.iter().enumerate().map(|(i, &x)| if i >= s.start && i < s.end { x } else { 0.0 }).collect()
+    v.iter()
+        .enumerate()
+        .map(|(i, &x)| if i >= s.start && i < s.end { x } else { 0.0 })
+        .collect()
 }
 
 /// The hoof marker of a chain: the toe where given, else the coffin joint.
 fn hoof_marker<'a>(trial: &'a Trial, chain: Chain) -> Option<&'a Vec<Vec2>> {
     let p = chain.as_str();
-    trial.markers.get(&format!("{p}_toe")).or_else(|| trial.markers.get(&format!("{p}_coffin")))
+    trial
+        .markers
+        .get(&format!("{p}_toe"))
+        .or_else(|| trial.markers.get(&format!("{p}_coffin")))
 }
 
 /// With a single platform: both hoof markers in ground contact during one loading, within
 /// a platform's size of each other, means both stood on the platform.
 fn check_two_hooves_on_platform(trial: &Trial, loadings: &[Interval]) -> Result<(), ProcessError> {
     let fs = trial.sample_rate_hz;
-    let (Some(fore), Some(hind)) = (hoof_marker(trial, Chain::Fore), hoof_marker(trial, Chain::Hind)) else {
+    let (Some(fore), Some(hind)) = (
+        hoof_marker(trial, Chain::Fore),
+        hoof_marker(trial, Chain::Hind),
+    ) else {
         return Ok(());
     };
     let fore_contacts = marker_contacts(fore, fs);
     let hind_contacts = marker_contacts(hind, fs);
     for loading in loadings {
         for fc in fore_contacts.iter().filter(|c| c.overlaps(loading)) {
-            for hc in hind_contacts.iter().filter(|c| c.overlaps(loading) && c.overlaps(fc)) {
+            for hc in hind_contacts
+                .iter()
+                .filter(|c| c.overlaps(loading) && c.overlaps(fc))
+            {
                 let from = fc.start.max(hc.start).max(loading.start);
                 let to = fc.end.min(hc.end).min(loading.end);
                 // Require a real overlap (50 ms), not a hand-over at one sample.
@@ -166,7 +215,10 @@ mod tests {
 
     #[test]
     fn a_mask_keeps_the_interval_and_zeroes_the_rest() {
-        assert_eq!(mask(&[1.0, 2.0, 3.0, 4.0, 5.0], at(1, 3)), [0.0, 2.0, 3.0, 0.0, 0.0]);
+        assert_eq!(
+            mask(&[1.0, 2.0, 3.0, 4.0, 5.0], at(1, 3)),
+            [0.0, 2.0, 3.0, 0.0, 0.0]
+        );
     }
 
     #[test]
@@ -178,8 +230,16 @@ mod tests {
         // The loading from the first sample has no observed strike: skipped, and said so.
         assert_eq!(warnings.len(), 1);
         assert!(warnings[0].contains("(to sample 10)"), "{}", warnings[0]);
-        match complete_stance(&[at(0, 10), at(90, 100)], 100, "grf_z_n", 50.0, &mut warnings) {
-            Err(ProcessError::Unusable(m)) => assert!(m.starts_with("grf_z_n: no complete stance"), "{m}"),
+        match complete_stance(
+            &[at(0, 10), at(90, 100)],
+            100,
+            "grf_z_n",
+            50.0,
+            &mut warnings,
+        ) {
+            Err(ProcessError::Unusable(m)) => {
+                assert!(m.starts_with("grf_z_n: no complete stance"), "{m}")
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -41,8 +41,10 @@ mod trial_options;
 
 pub use precheck::precheck;
 pub use process::{process, sensor_gain_warning};
+pub use result::{
+    CoefficientSource, JointSeries, Peaks, SegmentInfo, Series, StrideInfo, TrialResult,
+};
 pub use trial_options::TrialOptions;
-pub use result::{CoefficientSource, JointSeries, Peaks, SegmentInfo, Series, StrideInfo, TrialResult};
 
 /// Which back-model inputs to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]

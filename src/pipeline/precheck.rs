@@ -8,7 +8,7 @@ use super::{ModelKind, ProcessError, ProcessOptions, StrideInfo};
 use crate::ingest::Trial;
 use crate::model::filter::filter_points;
 use crate::model::gait::{
-    hind_phase, marker_contacts, stride_samples, strikes, stride_time_from_strikes,
+    hind_phase, marker_contacts, stride_samples, stride_time_from_strikes, strikes,
     StrideTimeSource, WALK_DUTY_FACTOR,
 };
 use crate::model::segments::Chain;
@@ -61,8 +61,20 @@ pub(super) fn plan(trial: &Trial, opts: &ProcessOptions) -> Result<Plan, Process
     let t_fore = forces.fore_stance.start as f64 / fs;
     let t_hind = forces.hind_stance.start as f64 / fs;
     if model == ModelKind::Full {
-        check_covers(trial, &(forces.fore_stance.start..forces.fore_stance.start + n), "fore", t_fore, stride_time)?;
-        check_covers(trial, &(forces.hind_stance.start..forces.hind_stance.start + n), "hind", t_hind, stride_time)?;
+        check_covers(
+            trial,
+            &(forces.fore_stance.start..forces.fore_stance.start + n),
+            "fore",
+            t_fore,
+            stride_time,
+        )?;
+        check_covers(
+            trial,
+            &(forces.hind_stance.start..forces.hind_stance.start + n),
+            "hind",
+            t_hind,
+            stride_time,
+        )?;
     }
     let stride = StrideInfo {
         time_s: stride_time,
@@ -75,15 +87,29 @@ pub(super) fn plan(trial: &Trial, opts: &ProcessOptions) -> Result<Plan, Process
         hind_stance_s: forces.hind_stance.len() as f64 / fs,
         hind_phase: hind_phase(t_fore, t_hind, stride_time),
     };
-    Ok(Plan { forces, model, filtered, stride, warnings })
+    Ok(Plan {
+        forces,
+        model,
+        filtered,
+        stride,
+        warnings,
+    })
 }
 
-fn choose_model(trial: &Trial, opts: &ProcessOptions, warnings: &mut Vec<String>) -> Result<ModelKind, ProcessError> {
+fn choose_model(
+    trial: &Trial,
+    opts: &ProcessOptions,
+    warnings: &mut Vec<String>,
+) -> Result<ModelKind, ProcessError> {
     let needed: Vec<&str> = [Chain::Fore, Chain::Hind]
         .iter()
         .flat_map(|&c| opts.segment_table.landmarks(c))
         .collect();
-    let missing: Vec<&str> = needed.iter().copied().filter(|m| !trial.markers.contains_key(*m)).collect();
+    let missing: Vec<&str> = needed
+        .iter()
+        .copied()
+        .filter(|m| !trial.markers.contains_key(*m))
+        .collect();
     match opts.model {
         Some(ModelKind::Approximate) => Ok(ModelKind::Approximate),
         Some(ModelKind::Full) | None if missing.is_empty() => Ok(ModelKind::Full),
@@ -101,7 +127,10 @@ fn choose_model(trial: &Trial, opts: &ProcessOptions, warnings: &mut Vec<String>
     }
 }
 
-fn filter_markers(trial: &Trial, opts: &ProcessOptions) -> Result<std::collections::BTreeMap<String, Vec<Vec2>>, ProcessError> {
+fn filter_markers(
+    trial: &Trial,
+    opts: &ProcessOptions,
+) -> Result<std::collections::BTreeMap<String, Vec<Vec2>>, ProcessError> {
     let cutoff = trial.metadata.filter_cutoff_hz;
     let mut out = std::collections::BTreeMap::new();
     let mut wanted: Vec<String> = [Chain::Fore, Chain::Hind]
@@ -134,9 +163,15 @@ fn stride_time(
     if let Some(markers) = filtered {
         let hoof = |c: Chain| {
             let p = c.as_str();
-            markers.get(&format!("{p}_toe")).or_else(|| markers.get(&format!("{p}_coffin")))
+            markers
+                .get(&format!("{p}_toe"))
+                .or_else(|| markers.get(&format!("{p}_coffin")))
         };
-        let s = |c: Chain| hoof(c).map(|m| strikes(&marker_contacts(m, fs), fs)).unwrap_or_default();
+        let s = |c: Chain| {
+            hoof(c)
+                .map(|m| strikes(&marker_contacts(m, fs), fs))
+                .unwrap_or_default()
+        };
         if let Some(t) = stride_time_from_strikes(&s(Chain::Fore), &s(Chain::Hind)) {
             if t > fore_stance_s && t < 3.0 {
                 return (t, StrideTimeSource::Kinematics);
@@ -153,7 +188,13 @@ fn stride_time(
     (t, StrideTimeSource::DutyFactor)
 }
 
-fn check_covers(trial: &Trial, w: &std::ops::Range<usize>, limb: &str, t_strike: f64, stride_time: f64) -> Result<(), ProcessError> {
+fn check_covers(
+    trial: &Trial,
+    w: &std::ops::Range<usize>,
+    limb: &str,
+    t_strike: f64,
+    stride_time: f64,
+) -> Result<(), ProcessError> {
     if w.end > trial.len() {
         let fs = trial.sample_rate_hz;
         return Err(ProcessError::Unusable(format!(

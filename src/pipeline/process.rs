@@ -20,7 +20,13 @@ const DEFAULT_LOAD_KG: f64 = 12.0;
 
 /// Process a trial.
 pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, ProcessError> {
-    let Plan { forces, model, filtered, stride, mut warnings } = plan(trial, opts)?;
+    let Plan {
+        forces,
+        model,
+        filtered,
+        stride,
+        mut warnings,
+    } = plan(trial, opts)?;
     let fs = trial.sample_rate_hz;
     let (n, phase, stride_time) = (stride.samples, stride.hind_phase, stride.time_s);
 
@@ -33,19 +39,42 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
     let mut joints = Vec::new();
     let (f1, f2, fore_top, hip) = match &filtered {
         Some(markers) => {
-            let fore = chain_loads(trial, opts, markers, Chain::Fore, &forces, &fore_window, &mut segments)?;
-            let hind = chain_loads(trial, opts, markers, Chain::Hind, &forces, &hind_window, &mut segments)?;
+            let fore = chain_loads(
+                trial,
+                opts,
+                markers,
+                Chain::Fore,
+                &forces,
+                &fore_window,
+                &mut segments,
+            )?;
+            let hind = chain_loads(
+                trial,
+                opts,
+                markers,
+                Chain::Hind,
+                &forces,
+                &hind_window,
+                &mut segments,
+            )?;
             for l in &fore {
                 joints.push(joint_series(Chain::Fore, l, |v| v.to_vec()));
             }
             for l in &hind {
-                joints.push(joint_series(Chain::Hind, l, |v| place_on_fore_cycle(v, phase)));
+                joints.push(joint_series(Chain::Hind, l, |v| {
+                    place_on_fore_cycle(v, phase)
+                }));
             }
             let f1 = top_magnitude(&fore);
             let f2 = place_on_fore_cycle(&top_magnitude(&hind), phase);
             (f1.clone(), f2.clone(), Some(f1), Some(f2))
         }
-        None => (on_fore(&forces.fore_z, &fore_window), on_hind(&forces.hind_z, &hind_window), None, None),
+        None => (
+            on_fore(&forces.fore_z, &fore_window),
+            on_hind(&forces.hind_z, &hind_window),
+            None,
+            None,
+        ),
     };
 
     let measured = trial.back_sensors_n.as_ref().and_then(|s| {
@@ -73,14 +102,33 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
         }
     };
     let gain = measured.as_deref().map(|m| sensor_gain(m, load_kg));
-    if let Some(w) = gain.and_then(|g| sensor_gain_warning(g, measured.as_deref().map_or(0.0, mean), load_kg, trial.metadata.area_factor, opts.back_model)) {
+    if let Some(w) = gain.and_then(|g| {
+        sensor_gain_warning(
+            g,
+            measured.as_deref().map_or(0.0, mean),
+            load_kg,
+            trial.metadata.area_factor,
+            opts.back_model,
+        )
+    }) {
         warnings.push(w);
     }
     let (coefficients, coefficients_source, fit_result) = match &measured {
         Some(m) => {
-            let target = FitTarget { back_model: opts.back_model, load_kg };
-            let r = fit_back_model(&f1, &f2, m, fs, &opts.bounds, &target, &FitOptions::default())
-                .map_err(|e| ProcessError::Unusable(format!("fitting the back model failed: {e}")))?;
+            let target = FitTarget {
+                back_model: opts.back_model,
+                load_kg,
+            };
+            let r = fit_back_model(
+                &f1,
+                &f2,
+                m,
+                fs,
+                &opts.bounds,
+                &target,
+                &FitOptions::default(),
+            )
+            .map_err(|e| ProcessError::Unusable(format!("fitting the back model failed: {e}")))?;
             (r.coefficients, CoefficientSource::Fit, Some(r))
         }
         None => match opts.coefficients {
@@ -91,13 +139,21 @@ pub fn process(trial: &Trial, opts: &ProcessOptions) -> Result<TrialResult, Proc
                     Some(b) => format!("no back sensors to fit: the back force uses the thesis's mean coefficients for the {b}"),
                     None => "no back sensors to fit and no breed the thesis studied: the back force uses the mean coefficients of the thesis's six sound horses".to_string(),
                 });
-                (c, CoefficientSource::ThesisMean { breed: breed.map(str::to_string) }, None)
+                (
+                    c,
+                    CoefficientSource::ThesisMean {
+                        breed: breed.map(str::to_string),
+                    },
+                    None,
+                )
             }
         },
     };
     let back = model_back_force(&f1, &f2, &coefficients, fs, opts.back_model, load_kg);
-    let metrics = profile_metrics(&back.back_force_n, stride_time, Some(load_kg))
-        .ok_or_else(|| ProcessError::Unusable("the back force is not finite; check the trial's forces".into()))?;
+    let metrics =
+        profile_metrics(&back.back_force_n, stride_time, Some(load_kg)).ok_or_else(|| {
+            ProcessError::Unusable("the back force is not finite; check the trial's forces".into())
+        })?;
 
     let fore_grf_z = on_fore(&forces.fore_z, &fore_window);
     let hind_grf_z = on_hind(&forces.hind_z, &hind_window);
@@ -175,7 +231,9 @@ fn max(v: &[f64]) -> f64 {
 
 /// Samples `w` of `v`, zero past its end (a hoof's GRF is zero after its stance).
 fn window(v: &[f64], w: &std::ops::Range<usize>) -> Vec<f64> {
-    w.clone().map(|i| v.get(i).copied().unwrap_or(0.0)).collect()
+    w.clone()
+        .map(|i| v.get(i).copied().unwrap_or(0.0))
+        .collect()
 }
 
 #[cfg(test)]
@@ -185,14 +243,26 @@ mod tests {
     #[test]
     fn a_gain_from_0_9_to_1_1_is_quiet_and_one_outside_says_how_far() {
         for g in [0.9, 1.0, 1.1] {
-            assert_eq!(sensor_gain_warning(g, 117.7, 12.0, 10.1859, BackModel::Anchored), None, "{g}");
+            assert_eq!(
+                sensor_gain_warning(g, 117.7, 12.0, 10.1859, BackModel::Anchored),
+                None,
+                "{g}"
+            );
         }
         // |0.7 − 1| = 30 % low; the 12 kg load weighs 12 · 9.80665 = 117.7 N.
-        let low = sensor_gain_warning(0.7, 82.4, 12.0, 10.1859, BackModel::Anchored).expect("outside");
-        assert!(low.starts_with("the back sensors read 30% low (sensor gain 0.70"), "{low}");
-        assert!(low.contains("average 82.4 N, but the 12 kg load weighs 117.7 N"), "{low}");
+        let low =
+            sensor_gain_warning(0.7, 82.4, 12.0, 10.1859, BackModel::Anchored).expect("outside");
+        assert!(
+            low.starts_with("the back sensors read 30% low (sensor gain 0.70"),
+            "{low}"
+        );
+        assert!(
+            low.contains("average 82.4 N, but the 12 kg load weighs 117.7 N"),
+            "{low}"
+        );
         assert!(low.contains("divided by the gain"), "{low}");
-        let high = sensor_gain_warning(1.25, 147.1, 12.0, 10.1859, BackModel::Thesis).expect("outside");
+        let high =
+            sensor_gain_warning(1.25, 147.1, 12.0, 10.1859, BackModel::Thesis).expect("outside");
         assert!(high.starts_with("the back sensors read 25% high"), "{high}");
         assert!(high.contains("passes into its coefficients"), "{high}");
     }

@@ -154,13 +154,15 @@ impl Figure {
             .as_deref()
             .map(|s| wrap(s, SUBTITLE_PX, false, text_px, 2))
             .unwrap_or_default();
-        let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + SUBTITLE_PX * 1.3 * subtitle.len() as f64;
+        let mut y =
+            8.0 + TITLE_PX * 1.25 * title.len() as f64 + SUBTITLE_PX * 1.3 * subtitle.len() as f64;
         // A strip above the frame for the strike labels.
         y += 12.0 + FONT_PX * 1.3;
         let plot_top = y;
         let plot_bottom = plot_top + PLOT_HEIGHT;
         let legend_top = plot_bottom + 50.0;
-        let rows = self.band.iter().count() + self.lines.len() + usize::from(self.weight().is_some());
+        let rows =
+            self.band.iter().count() + self.lines.len() + usize::from(self.weight().is_some());
         let notes: Vec<String> = notes
             .iter()
             .flat_map(|n| wrap(n, FONT_PX, false, text_px, 4))
@@ -203,7 +205,12 @@ impl Figure {
         let mut y = 8.0;
         for line in &l.title {
             y += TITLE_PX * 1.25;
-            let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
+            let _ = writeln!(
+                svg,
+                r#"<text x="{}" y="{y:.1}">{}</text>"#,
+                WIDTH / 2.0,
+                escape_xml(line)
+            );
         }
         svg.push_str("</g>\n");
         if !l.subtitle.is_empty() {
@@ -213,14 +220,25 @@ impl Figure {
             );
             for line in &l.subtitle {
                 y += SUBTITLE_PX * 1.3;
-                let _ = writeln!(svg, r#"<text x="{}" y="{y:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
+                let _ = writeln!(
+                    svg,
+                    r#"<text x="{}" y="{y:.1}">{}</text>"#,
+                    WIDTH / 2.0,
+                    escape_xml(line)
+                );
             }
             svg.push_str("</g>\n");
         }
         let (top, bottom) = (l.plot_top, l.plot_bottom);
         let y_of = |v: f64| bottom - (v - lo) / (hi - lo) * (bottom - top);
         let x_of = |p: f64| PLOT_LEFT + p.clamp(0.0, 100.0) / 100.0 * (PLOT_RIGHT - PLOT_LEFT);
-        let frame = Frame { l: &l, lo, hi, y_of: &y_of, x_of: &x_of };
+        let frame = Frame {
+            l: &l,
+            lo,
+            hi,
+            y_of: &y_of,
+            x_of: &x_of,
+        };
         self.render_axes(&mut svg, &frame);
         let _ = writeln!(
             svg,
@@ -293,15 +311,30 @@ mod tests {
         };
         let svg = profile_plot_svg(&x, &y, None, title, &marks);
         let doc = parse(&svg);
-        let width: f64 = doc.root_element().attribute("viewBox").expect("viewBox").split(' ').nth(2).expect("w").parse().expect("n");
+        let width: f64 = doc
+            .root_element()
+            .attribute("viewBox")
+            .expect("viewBox")
+            .split(' ')
+            .nth(2)
+            .expect("w")
+            .parse()
+            .expect("n");
         let title_lines = group_texts(&doc, "title");
         assert!(title_lines.len() >= 2, "{title_lines:?}");
         assert_eq!(title_lines.join(" "), title, "the whole title, wrapped");
         for (text, size, bold) in sized_texts(&doc) {
             let w = text_width(&text, size, bold);
-            assert!(w <= width - 2.0 * MARGIN + 0.5, "“{text}” is {w:.0} wide of {width}");
+            assert!(
+                w <= width - 2.0 * MARGIN + 0.5,
+                "“{text}” is {w:.0} wide of {width}"
+            );
             // 390 px phone: about 360 px of image.
-            assert!(size * 360.0 / width >= 11.0, "“{text}” is {size} units: {:.1} px on a phone", size * 360.0 / width);
+            assert!(
+                size * 360.0 / width >= 11.0,
+                "“{text}” is {size} units: {:.1} px on a phone",
+                size * 360.0 / width
+            );
         }
         // A title too long for three lines ends in "…"; the full one stays in <title>.
         let long = "A".repeat(20) + &" horse".repeat(40);

@@ -75,7 +75,9 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
     let all_days: Vec<f64> = mass.iter().chain(&dlf).chain(&si).map(|p| p.0).collect();
     let (mut lo, mut hi) = all_days
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &d| (a.min(d), b.max(d)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &d| {
+            (a.min(d), b.max(d))
+        });
     if !(lo.is_finite() && hi.is_finite()) {
         (lo, hi) = (0.0, 1.0);
     }
@@ -110,7 +112,10 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
             unit_hint: "%",
             points: si,
             join: Join::Straight,
-            reference: Some((SOUND_SI_PCT, format!("{SOUND_SI_PCT} %: above it, possibly unsound"))),
+            reference: Some((
+                SOUND_SI_PCT,
+                format!("{SOUND_SI_PCT} %: above it, possibly unsound"),
+            )),
             empty: "No day with trials of both sides",
             style: 2,
         },
@@ -121,9 +126,15 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         "Each trial is placed on the day it was recorded; a trial without a recording date on the day it was uploaded.".to_string(),
     ];
     if any_excluded {
-        notes.push("Hollow marks: trials left out of predictions (they count for nothing else either).".into());
+        notes.push(
+            "Hollow marks: trials left out of predictions (they count for nothing else either)."
+                .into(),
+        );
     }
-    let notes: Vec<String> = notes.iter().flat_map(|n| wrap(n, FONT_PX, false, text_px, 3)).collect();
+    let notes: Vec<String> = notes
+        .iter()
+        .flat_map(|n| wrap(n, FONT_PX, false, text_px, 3))
+        .collect();
     let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + 6.0;
     let panels_top = y;
     // The bottom of the last panel, where the dates go.
@@ -144,7 +155,12 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
     let mut ty = 8.0;
     for line in &title {
         ty += TITLE_PX * 1.25;
-        let _ = writeln!(svg, r#"<text x="{}" y="{ty:.1}">{}</text>"#, WIDTH / 2.0, escape_xml(line));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{ty:.1}">{}</text>"#,
+            WIDTH / 2.0,
+            escape_xml(line)
+        );
     }
     svg.push_str("</g>\n");
     // Day ticks: whole days, a step of days wide enough that labels (about 100 units each)
@@ -197,7 +213,11 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
             );
         } else {
             let mut vlo = p.points.iter().map(|q| q.1).fold(f64::INFINITY, f64::min);
-            let mut vhi = p.points.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max);
+            let mut vhi = p
+                .points
+                .iter()
+                .map(|q| q.1)
+                .fold(f64::NEG_INFINITY, f64::max);
             if let Some((r, _)) = &p.reference {
                 vlo = vlo.min(*r);
                 vhi = vhi.max(*r);
@@ -255,7 +275,11 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
                     let last = p.points[p.points.len() - 1];
                     pts.push(format!("{:.1},{:.1}", x_of(hi), y_of(last.1)));
                 }
-                let dash_attr = if dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{dash}""#) };
+                let dash_attr = if dash.is_empty() {
+                    String::new()
+                } else {
+                    format!(r#" stroke-dasharray="{dash}""#)
+                };
                 let _ = writeln!(
                     svg,
                     r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash_attr}/>"#,
@@ -274,7 +298,11 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
             }
             svg.push_str("<g class=\"marks\">\n");
             for q in &p.points {
-                let (fill, class) = if q.2 { (colour, "counts") } else { ("#ffffff", "left-out") };
+                let (fill, class) = if q.2 {
+                    (colour, "counts")
+                } else {
+                    ("#ffffff", "left-out")
+                };
                 let _ = writeln!(
                     svg,
                     r#"<circle class="{class}" cx="{:.1}" cy="{:.1}" r="5" fill="{fill}" stroke="{colour}" stroke-width="2"/>"#,
@@ -300,7 +328,11 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
     svg.push_str("</g>\n<g class=\"notes\" font-style=\"italic\">\n");
     let mut ny = axis_bottom + 3.2 * FONT_PX;
     for n in &notes {
-        let _ = writeln!(svg, r#"<text x="{MARGIN}" y="{ny:.1}">{}</text>"#, escape_xml(n));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{MARGIN}" y="{ny:.1}">{}</text>"#,
+            escape_xml(n)
+        );
         ny += 22.0;
     }
     svg.push_str("</g>\n</svg>\n");
@@ -330,8 +362,16 @@ mod tests {
         HorseHistory::new(
             "h",
             vec![
-                MassPoint { at: "2026-01-02T03:04:05.006Z".into(), mass_kg: 510.0, height_m: None },
-                MassPoint { at: "2026-06-01T00:00:00.000Z".into(), mass_kg: 498.0, height_m: None },
+                MassPoint {
+                    at: "2026-01-02T03:04:05.006Z".into(),
+                    mass_kg: 510.0,
+                    height_m: None,
+                },
+                MassPoint {
+                    at: "2026-06-01T00:00:00.000Z".into(),
+                    mass_kg: 498.0,
+                    height_m: None,
+                },
             ],
             vec![
                 trial("a", "2026-02-01", Side::Left, 1.21, false),
@@ -347,15 +387,26 @@ mod tests {
         let doc = parse(&svg);
         let headings = group_texts(&doc, "panel-heading");
         assert_eq!(headings.len(), 3);
-        let count = |class: &str| doc.descendants().filter(|n| n.attribute("class") == Some(class)).count();
-        assert_eq!(count("counts"), 2 + 2 + 1, "two mass changes, two trials that count, one day of symmetry");
+        let count = |class: &str| {
+            doc.descendants()
+                .filter(|n| n.attribute("class") == Some(class))
+                .count()
+        };
+        assert_eq!(
+            count("counts"),
+            2 + 2 + 1,
+            "two mass changes, two trials that count, one day of symmetry"
+        );
         assert_eq!(count("left-out"), 1, "the excluded trial");
         assert!(svg.contains("Bella &lt;&amp;&gt;"));
         let dates = group_texts(&doc, "x-tick-labels");
         assert!(dates.len() >= 2 && dates.len() <= 4, "{dates:?}");
         assert!(dates.iter().all(|d| d.ends_with("2026")), "{dates:?}");
         // The dates never touch, whatever the span (one day, or months).
-        for h in [history(), HorseHistory::new("h", history().mass[..1].to_vec(), vec![])] {
+        for h in [
+            history(),
+            HorseHistory::new("h", history().mass[..1].to_vec(), vec![]),
+        ] {
             let svg = history_plot_svg(&h, "x");
             let doc = parse(&svg);
             let xs: Vec<f64> = doc
@@ -367,9 +418,14 @@ mod tests {
             let w = text_width("16 Dec 2026", FONT_PX, false);
             assert!(xs.windows(2).all(|p| p[1] - p[0] >= w), "{xs:?}");
         }
-        assert!(group_texts(&doc, "notes").iter().any(|n| n.contains("Hollow")));
+        assert!(group_texts(&doc, "notes")
+            .iter()
+            .any(|n| n.contains("Hollow")));
         for (text, size, bold) in sized_texts(&doc) {
-            assert!(text_width(&text, size, bold) <= WIDTH - 2.0 * MARGIN + 0.5, "{text}");
+            assert!(
+                text_width(&text, size, bold) <= WIDTH - 2.0 * MARGIN + 0.5,
+                "{text}"
+            );
         }
     }
 
@@ -378,9 +434,14 @@ mod tests {
         let svg = history_plot_svg(&HorseHistory::new("h", vec![], vec![]), "Max");
         let doc = parse(&svg);
         assert_eq!(
-            doc.descendants().filter(|n| n.attribute("class") == Some("no-data")).count(),
+            doc.descendants()
+                .filter(|n| n.attribute("class") == Some("no-data"))
+                .count(),
             3
         );
-        assert_eq!(date_label(day_number("2026-12-16").expect("a day")), "16 Dec 2026");
+        assert_eq!(
+            date_label(day_number("2026-12-16").expect("a day")),
+            "16 Dec 2026"
+        );
     }
 }

@@ -40,7 +40,7 @@ mod trial;
 
 pub use figure::{FONT_PX, SUBTITLE_PX, TITLE_PX, WIDTH};
 pub use history::history_plot_svg;
-pub use profile::{measured_profile_plot_svg, compare_plot_svg, profile_plot_svg, MAX_COMPARED};
+pub use profile::{compare_plot_svg, measured_profile_plot_svg, profile_plot_svg, MAX_COMPARED};
 pub use scale::{nice_ceiling, nice_ticks};
 pub use text::{escape_xml, text_width};
 pub use timeline::timeline_plot_svg;

@@ -25,11 +25,19 @@ pub fn profile_plot_svg(
 /// A phone recording's measured profile (docs/model.md#field-measurement): one stride from
 /// its lowest force, with the strides' spread (± one SD) as the band, and no hoof events
 /// (a phone sees none).
-pub fn measured_profile_plot_svg(force_n: &[f64], spread_n: &[f64], title: &str, marks: &Marks) -> String {
+pub fn measured_profile_plot_svg(
+    force_n: &[f64],
+    spread_n: &[f64],
+    title: &str,
+    marks: &Marks,
+) -> String {
     let phase: Vec<f64> = (0..force_n.len()).map(|i| i as f64).collect();
     let lower: Vec<f64> = force_n.iter().zip(spread_n).map(|(f, s)| f - s).collect();
     let upper: Vec<f64> = force_n.iter().zip(spread_n).map(|(f, s)| f + s).collect();
-    let marks = Marks { no_hoof_events: true, ..marks.clone() };
+    let marks = Marks {
+        no_hoof_events: true,
+        ..marks.clone()
+    };
     let mut fig = Figure::new(title, marks);
     fig.band("Spread of the strides", &phase, &lower, &upper);
     fig.line("Measured back force", &phase, force_n, 0);

@@ -71,7 +71,9 @@ pub(super) fn sized_texts(doc: &roxmltree::Document<'_>) -> Vec<(String, f64, bo
         .filter(|n| n.has_tag_name("text"))
         .map(|n| {
             let attr = |name: &str| n.ancestors().find_map(|a| a.attribute(name));
-            let size = attr("font-size").and_then(|v| v.parse().ok()).expect("a font size");
+            let size = attr("font-size")
+                .and_then(|v| v.parse().ok())
+                .expect("a font size");
             let bold = attr("font-weight") == Some("bold");
             (n.text().unwrap_or("").to_string(), size, bold)
         })

@@ -38,7 +38,13 @@ pub fn text_width(text: &str, font_px: f64, bold: bool) -> f64 {
 
 /// `text` broken at spaces into lines of at most `max_px` (by [`text_width`]), at most
 /// `max_lines` of them; a word longer than a line is cut, and what does not fit ends in "…".
-pub(super) fn wrap(text: &str, font_px: f64, bold: bool, max_px: f64, max_lines: usize) -> Vec<String> {
+pub(super) fn wrap(
+    text: &str,
+    font_px: f64,
+    bold: bool,
+    max_px: f64,
+    max_lines: usize,
+) -> Vec<String> {
     let per_line = ((max_px / text_width("x", font_px, bold)).floor() as usize).max(4);
     let mut lines: Vec<String> = Vec::new();
     let mut current = String::new();
@@ -87,8 +93,17 @@ mod tests {
 
     #[test]
     fn wrapping_breaks_at_spaces_and_cuts_only_overlong_words() {
-        assert_eq!(wrap("one two three", 10.0, false, 5.6 * 8.0, 3), ["one two", "three"]);
-        assert_eq!(wrap("abcdefghij", 10.0, false, 5.6 * 4.0, 3), ["abcd", "efgh", "ij"]);
-        assert_eq!(wrap("a b c d e f", 10.0, false, 5.6 * 4.0, 2), ["a b", "c d…"]);
+        assert_eq!(
+            wrap("one two three", 10.0, false, 5.6 * 8.0, 3),
+            ["one two", "three"]
+        );
+        assert_eq!(
+            wrap("abcdefghij", 10.0, false, 5.6 * 4.0, 3),
+            ["abcd", "efgh", "ij"]
+        );
+        assert_eq!(
+            wrap("a b c d e f", 10.0, false, 5.6 * 4.0, 2),
+            ["a b", "c d…"]
+        );
     }
 }

@@ -57,29 +57,48 @@ pub fn timeline_plot_svg(
     segments: &[Segment],
     bouts: &[BoutUsed],
 ) -> String {
-    let end_s = segments.iter().map(|s| s.end_s).fold(duration_s.max(1e-9), f64::max);
+    let end_s = segments
+        .iter()
+        .map(|s| s.end_s)
+        .fold(duration_s.max(1e-9), f64::max);
     let x = |t: f64| PLOT_LEFT + (PLOT_RIGHT - PLOT_LEFT) * (t / end_s).clamp(0.0, 1.0);
     let titles = wrap(title, TITLE_PX, true, WIDTH - 2.0 * MARGIN, 2);
     let top = 10.0 + TITLE_PX * 1.25 * titles.len() as f64 + 10.0;
     let bottom = top + PLOT_H;
     let (lo, hi) = y_range(trace);
     let ticks = nice_ticks(lo, hi);
-    let (lo, hi) = (ticks.first().copied().unwrap_or(lo).min(lo), ticks.last().copied().unwrap_or(hi).max(hi));
+    let (lo, hi) = (
+        ticks.first().copied().unwrap_or(lo).min(lo),
+        ticks.last().copied().unwrap_or(hi).max(hi),
+    );
     let y = |v: f64| bottom - PLOT_H * ((v - lo) / (hi - lo).max(1e-9));
     let mut body = String::new();
     for (i, t) in titles.iter().enumerate() {
         let ty = 10.0 + TITLE_PX * (1.0 + 1.25 * i as f64);
-        let _ = writeln!(body, r#"<text x="{MARGIN}" y="{ty:.1}" font-size="{TITLE_PX}" font-weight="bold">{}</text>"#, escape_xml(t));
+        let _ = writeln!(
+            body,
+            r#"<text x="{MARGIN}" y="{ty:.1}" font-size="{TITLE_PX}" font-weight="bold">{}</text>"#,
+            escape_xml(t)
+        );
     }
     for s in segments {
         let (colour, _) = shade(s.kind);
-        let opacity = if s.kind == SegmentKind::Gap { 0.5 } else { 0.28 };
+        let opacity = if s.kind == SegmentKind::Gap {
+            0.5
+        } else {
+            0.28
+        };
         let _ = writeln!(
             body,
             r#"<rect x="{:.1}" y="{top:.1}" width="{:.1}" height="{PLOT_H}" fill="{colour}" fill-opacity="{opacity}"><title>{}</title></rect>"#,
             x(s.start_s),
             (x(s.end_s) - x(s.start_s)).max(0.5),
-            escape_xml(&format!("{}–{} s: {}", trim_number(s.start_s), trim_number(s.end_s), s.kind.words()))
+            escape_xml(&format!(
+                "{}–{} s: {}",
+                trim_number(s.start_s),
+                trim_number(s.end_s),
+                s.kind.words()
+            ))
         );
     }
     draw_trace(&mut body, trace, &x, &y);
@@ -91,11 +110,25 @@ pub fn timeline_plot_svg(
             r##"<rect x="{:.1}" y="{bar:.1}" width="{:.1}" height="{BOUT_BAR_H}" fill="#009E73"><title>{}</title></rect>"##,
             x(b.start_s),
             (x(b.end_s) - x(b.start_s)).max(1.0),
-            escape_xml(&format!("walk used: {}–{} s, {} strides", trim_number(b.start_s), trim_number(b.end_s), b.strides))
+            escape_xml(&format!(
+                "walk used: {}–{} s, {} strides",
+                trim_number(b.start_s),
+                trim_number(b.end_s),
+                b.strides
+            ))
         );
     }
-    let note = if bouts.is_empty() { "No walk was steady and long enough to use." } else { "Green bar: the walks used." };
-    let _ = writeln!(body, r#"<text x="{MARGIN}" y="{:.1}" font-size="{FONT_PX}">{}</text>"#, bar + BOUT_BAR_H + FONT_PX * 1.3, escape_xml(note));
+    let note = if bouts.is_empty() {
+        "No walk was steady and long enough to use."
+    } else {
+        "Green bar: the walks used."
+    };
+    let _ = writeln!(
+        body,
+        r#"<text x="{MARGIN}" y="{:.1}" font-size="{FONT_PX}">{}</text>"#,
+        bar + BOUT_BAR_H + FONT_PX * 1.3,
+        escape_xml(note)
+    );
     let legend_top = bar + BOUT_BAR_H + FONT_PX * 2.4;
     let height = draw_legend(&mut body, segments, legend_top);
     format!(
@@ -109,25 +142,54 @@ pub fn timeline_plot_svg(
 
 /// The trace's range, m/s², with room either side (1 m/s² either way at least).
 fn y_range(trace: &VerticalTrace) -> (f64, f64) {
-    let lo = trace.low_m_s2.iter().copied().filter(|v| v.is_finite()).fold(-1.0, f64::min);
-    let hi = trace.high_m_s2.iter().copied().filter(|v| v.is_finite()).fold(1.0, f64::max);
+    let lo = trace
+        .low_m_s2
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(-1.0, f64::min);
+    let hi = trace
+        .high_m_s2
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max);
     (lo, hi)
 }
 
 /// The trace as a filled band from each step's lowest to its highest reading.
-fn draw_trace(body: &mut String, trace: &VerticalTrace, x: &dyn Fn(f64) -> f64, y: &dyn Fn(f64) -> f64) {
+fn draw_trace(
+    body: &mut String,
+    trace: &VerticalTrace,
+    x: &dyn Fn(f64) -> f64,
+    y: &dyn Fn(f64) -> f64,
+) {
     let n = trace.low_m_s2.len().min(trace.high_m_s2.len());
     if n == 0 || !(trace.step_s > 0.0) {
         return;
     }
     let mut points = String::new();
     for k in 0..n {
-        let _ = write!(points, "{:.1},{:.1} ", x((k as f64 + 0.5) * trace.step_s), y(trace.high_m_s2[k]));
+        let _ = write!(
+            points,
+            "{:.1},{:.1} ",
+            x((k as f64 + 0.5) * trace.step_s),
+            y(trace.high_m_s2[k])
+        );
     }
     for k in (0..n).rev() {
-        let _ = write!(points, "{:.1},{:.1} ", x((k as f64 + 0.5) * trace.step_s), y(trace.low_m_s2[k]));
+        let _ = write!(
+            points,
+            "{:.1},{:.1} ",
+            x((k as f64 + 0.5) * trace.step_s),
+            y(trace.low_m_s2[k])
+        );
     }
-    let _ = writeln!(body, r##"<polygon points="{}" fill="#0072B2" stroke="#0072B2" stroke-width="0.6"/>"##, points.trim_end());
+    let _ = writeln!(
+        body,
+        r##"<polygon points="{}" fill="#0072B2" stroke="#0072B2" stroke-width="0.6"/>"##,
+        points.trim_end()
+    );
 }
 
 /// The axes: the acceleration's ticks on the left, seconds along the bottom.
@@ -140,11 +202,25 @@ fn draw_axes(
     x: &dyn Fn(f64) -> f64,
     y: &dyn Fn(f64) -> f64,
 ) {
-    let _ = writeln!(body, r##"<rect x="{PLOT_LEFT}" y="{top:.1}" width="{:.1}" height="{PLOT_H}" fill="none" stroke="#444444"/>"##, PLOT_RIGHT - PLOT_LEFT);
+    let _ = writeln!(
+        body,
+        r##"<rect x="{PLOT_LEFT}" y="{top:.1}" width="{:.1}" height="{PLOT_H}" fill="none" stroke="#444444"/>"##,
+        PLOT_RIGHT - PLOT_LEFT
+    );
     for &t in ticks {
         let ty = y(t);
-        let _ = writeln!(body, r##"<line x1="{:.1}" y1="{ty:.1}" x2="{PLOT_LEFT}" y2="{ty:.1}" stroke="#444444"/>"##, PLOT_LEFT - 5.0);
-        let _ = writeln!(body, r#"<text x="{:.1}" y="{:.1}" font-size="{FONT_PX}" text-anchor="end">{}</text>"#, PLOT_LEFT - 8.0, ty + FONT_PX * 0.35, trim_number(t));
+        let _ = writeln!(
+            body,
+            r##"<line x1="{:.1}" y1="{ty:.1}" x2="{PLOT_LEFT}" y2="{ty:.1}" stroke="#444444"/>"##,
+            PLOT_LEFT - 5.0
+        );
+        let _ = writeln!(
+            body,
+            r#"<text x="{:.1}" y="{:.1}" font-size="{FONT_PX}" text-anchor="end">{}</text>"#,
+            PLOT_LEFT - 8.0,
+            ty + FONT_PX * 0.35,
+            trim_number(t)
+        );
     }
     let label_y = (top + bottom) / 2.0;
     let _ = writeln!(
@@ -153,10 +229,22 @@ fn draw_axes(
         MARGIN + FONT_PX * 0.8,
         MARGIN + FONT_PX * 0.8
     );
-    for t in nice_ticks(0.0, end_s).into_iter().filter(|t| (0.0..=end_s).contains(t)) {
+    for t in nice_ticks(0.0, end_s)
+        .into_iter()
+        .filter(|t| (0.0..=end_s).contains(t))
+    {
         let tx = x(t);
-        let _ = writeln!(body, r##"<line x1="{tx:.1}" y1="{bottom:.1}" x2="{tx:.1}" y2="{:.1}" stroke="#444444"/>"##, bottom + 5.0);
-        let _ = writeln!(body, r#"<text x="{tx:.1}" y="{:.1}" font-size="{FONT_PX}" text-anchor="middle">{}</text>"#, bottom + 5.0 + FONT_PX, trim_number(t));
+        let _ = writeln!(
+            body,
+            r##"<line x1="{tx:.1}" y1="{bottom:.1}" x2="{tx:.1}" y2="{:.1}" stroke="#444444"/>"##,
+            bottom + 5.0
+        );
+        let _ = writeln!(
+            body,
+            r#"<text x="{tx:.1}" y="{:.1}" font-size="{FONT_PX}" text-anchor="middle">{}</text>"#,
+            bottom + 5.0 + FONT_PX,
+            trim_number(t)
+        );
     }
     let _ = writeln!(
         body,
@@ -169,7 +257,10 @@ fn draw_axes(
 /// The legend, a swatch and a name for each kind the timeline holds, as many to a row as
 /// fit; the document's height below it.
 fn draw_legend(body: &mut String, segments: &[Segment], top: f64) -> f64 {
-    let kinds: Vec<SegmentKind> = LEGEND_ORDER.into_iter().filter(|k| segments.iter().any(|s| s.kind == *k)).collect();
+    let kinds: Vec<SegmentKind> = LEGEND_ORDER
+        .into_iter()
+        .filter(|k| segments.iter().any(|s| s.kind == *k))
+        .collect();
     let (mut x, mut row) = (MARGIN, 0.0);
     let row_h = FONT_PX * 1.6;
     for k in kinds {
@@ -181,8 +272,17 @@ fn draw_legend(body: &mut String, segments: &[Segment], top: f64) -> f64 {
         }
         let y = top + row * row_h;
         let opacity = if k == SegmentKind::Gap { 0.5 } else { 0.45 };
-        let _ = writeln!(body, r#"<rect x="{x:.1}" y="{:.1}" width="16" height="16" fill="{colour}" fill-opacity="{opacity}" stroke="{colour}"/>"#, y - 13.0);
-        let _ = writeln!(body, r#"<text x="{:.1}" y="{y:.1}" font-size="{FONT_PX}">{}</text>"#, x + 22.0, escape_xml(name));
+        let _ = writeln!(
+            body,
+            r#"<rect x="{x:.1}" y="{:.1}" width="16" height="16" fill="{colour}" fill-opacity="{opacity}" stroke="{colour}"/>"#,
+            y - 13.0
+        );
+        let _ = writeln!(
+            body,
+            r#"<text x="{:.1}" y="{y:.1}" font-size="{FONT_PX}">{}</text>"#,
+            x + 22.0,
+            escape_xml(name)
+        );
         x += w;
     }
     top + row * row_h + FONT_PX
@@ -193,7 +293,11 @@ mod tests {
     use super::*;
 
     fn segment(start_s: f64, end_s: f64, kind: SegmentKind) -> Segment {
-        Segment { start_s, end_s, kind }
+        Segment {
+            start_s,
+            end_s,
+            kind,
+        }
     }
 
     #[test]
@@ -204,15 +308,39 @@ mod tests {
             segment(60.0, 61.0, SegmentKind::Gap),
             segment(61.0, 90.0, SegmentKind::OtherGait),
         ];
-        let trace = VerticalTrace { step_s: 0.5, low_m_s2: vec![-1.0; 180], high_m_s2: vec![1.5; 180] };
-        let bouts = [BoutUsed { start_s: 8.4, end_s: 59.6, strides: 41, stride_frequency_hz: 0.8, peak_n: 140.0 }];
+        let trace = VerticalTrace {
+            step_s: 0.5,
+            low_m_s2: vec![-1.0; 180],
+            high_m_s2: vec![1.5; 180],
+        };
+        let bouts = [BoutUsed {
+            start_s: 8.4,
+            end_s: 59.6,
+            strides: 41,
+            stride_frequency_hz: 0.8,
+            peak_n: 140.0,
+        }];
         let svg = timeline_plot_svg("Recording <one> & two", 90.0, &trace, &segments, &bouts);
         roxmltree::Document::parse(&svg).expect("well-formed SVG");
-        assert!(svg.contains("Recording &lt;one&gt; &amp; two"), "the title is escaped");
-        for name in ["phone handled", "steady walk", "no readings", "trot or canter"] {
-            assert!(svg.contains(&format!(">{name}</text>")), "the legend names {name}");
+        assert!(
+            svg.contains("Recording &lt;one&gt; &amp; two"),
+            "the title is escaped"
+        );
+        for name in [
+            "phone handled",
+            "steady walk",
+            "no readings",
+            "trot or canter",
+        ] {
+            assert!(
+                svg.contains(&format!(">{name}</text>")),
+                "the legend names {name}"
+            );
         }
-        assert!(!svg.contains(">halt</text>"), "only the kinds the timeline holds");
+        assert!(
+            !svg.contains(">halt</text>"),
+            "only the kinds the timeline holds"
+        );
         assert!(svg.contains("walk used: 8.4–59.6 s, 41 strides"));
         // The walk's shading spans 8–60 s of the 90 s: from 70 + 434·8/90 to 70 + 434·60/90.
         let walk_x = PLOT_LEFT + (PLOT_RIGHT - PLOT_LEFT) * 8.0 / 90.0;

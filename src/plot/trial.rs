@@ -122,7 +122,14 @@ mod tests {
         let fit = r.fit.as_mut().expect("a trial with sensors is fitted");
         fit.r = 0.993;
         fit.rmse_n = 2.1;
-        let doc_texts = |r: &TrialResult| texts(&parse(&trial_plot_svg(r, TrialPlot::Back, "t", &Marks::default())));
+        let doc_texts = |r: &TrialResult| {
+            texts(&parse(&trial_plot_svg(
+                r,
+                TrialPlot::Back,
+                "t",
+                &Marks::default(),
+            )))
+        };
         assert!(doc_texts(&r).iter().any(|s| s == "r = 0.993, RMSE = 2.1 N"));
         assert!(!doc_texts(&r).iter().any(|s| s.contains("approximate")));
         r.model = ModelKind::Approximate;

@@ -9,8 +9,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::simulate::{fs_problems, series_problems};
-use crate::model::back::COEFFICIENT_NAMES;
 use crate::model::back::BackModel;
+use crate::model::back::COEFFICIENT_NAMES;
 use crate::model::cancel::Cancel;
 use crate::model::fit::{
     self as model_fit, Bounds, FitError, FitOptions, FitResult, FitTarget, MIN_SAMPLES,
@@ -96,7 +96,10 @@ pub fn fit_until(req: FitRequest, cancel: Option<Cancel>) -> Result<FitResponse,
         req.fs_hz,
         &bounds,
         &target,
-        &FitOptions { cancel, ..FitOptions::default() },
+        &FitOptions {
+            cancel,
+            ..FitOptions::default()
+        },
     )
     .map_err(|e| match e {
         FitError::Invalid { field, message } => InvalidInput::field(field, message),
@@ -179,7 +182,11 @@ mod tests {
         let req = request(crate::requests::simulate::MAX_SAMPLES + 1);
         let e = fit(req).expect_err("too long");
         assert_eq!(fields(e.clone()), vec!["shoulder_jrf_n"]);
-        assert!(e.problems[0].message.contains("at most 10000"), "{}", e.problems[0].message);
+        assert!(
+            e.problems[0].message.contains("at most 10000"),
+            "{}",
+            e.problems[0].message
+        );
     }
 
     #[test]

@@ -363,7 +363,10 @@ fn validate(req: &InverseDynamicsRequest) -> Result<f64, InvalidInput> {
     if req.segments.len() > MAX_SEGMENTS {
         problems.push(problem(
             "segments",
-            format!("has {} segments; a chain may have at most {MAX_SEGMENTS}", req.segments.len()),
+            format!(
+                "has {} segments; a chain may have at most {MAX_SEGMENTS}",
+                req.segments.len()
+            ),
         ));
         return Err(InvalidInput { problems });
     }

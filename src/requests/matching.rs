@@ -396,7 +396,10 @@ pub fn run_match(
     let excluded_limit = excluded_limit(req);
     let r = rank_with(&criteria, candidates, limit, excluded_limit);
     let mut assumption = LINEAR_SCALING_ASSUMPTION.to_string();
-    if r.items.iter().any(|i| i.source == crate::model::prediction::PredictionSource::MeasuredImu) {
+    if r.items
+        .iter()
+        .any(|i| i.source == crate::model::prediction::PredictionSource::MeasuredImu)
+    {
         assumption = format!("{assumption} {PHONE_RIDER_ASSUMPTION}");
     }
     Ok(MatchResponse {

@@ -33,7 +33,11 @@ pub struct NewRider {
     /// A pseudonym or initials ("R. K."), never required: at most 60 characters, trimmed;
     /// empty means none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(max_length = 60, pattern = r"^[^\u0000-\u001f\u007f-\u009f]*$", example = "R. K.")]
+    #[schema(
+        max_length = 60,
+        pattern = r"^[^\u0000-\u001f\u007f-\u009f]*$",
+        example = "R. K."
+    )]
     pub name: Option<String>,
     /// Body mass, kg, in (0, 250].
     #[schema(exclusive_minimum = 0.0, maximum = 250.0, example = 45.0)]

@@ -255,7 +255,11 @@ mod tests {
         assert_eq!(a.back_model, BackModel::Anchored);
         assert_eq!(a.metrics.load_kg, Some(12.0));
         // docs/model.md#weight-anchor: mean = 12 kg × 9.80665 m/s² = 117.6798 N.
-        assert!((a.metrics.mean_n - 117.6798).abs() < 1e-9, "{}", a.metrics.mean_n);
+        assert!(
+            (a.metrics.mean_n - 117.6798).abs() < 1e-9,
+            "{}",
+            a.metrics.mean_n
+        );
         assert!(a.metrics.dynamic_load_factor.expect("a load") >= 1.0);
         let shift = a.back_force_n[0] - thesis.back_force_n[0];
         for (x, y) in a.back_force_n.iter().zip(&thesis.back_force_n) {

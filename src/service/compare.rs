@@ -30,7 +30,11 @@ pub struct Compared {
 /// [`MAX_HORSES`], or one is not an id.
 pub fn parse_ids(raw: &str) -> Result<Vec<String>, ServiceError> {
     let mut ids: Vec<String> = Vec::new();
-    for part in raw.split([',', ' ']).map(str::trim).filter(|p| !p.is_empty()) {
+    for part in raw
+        .split([',', ' '])
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+    {
         let id = uuid::Uuid::parse_str(part)
             .map_err(|_| {
                 ServiceError::field(
@@ -68,7 +72,10 @@ pub async fn compare(
     let mut out = Vec::with_capacity(ids.len());
     for id in ids {
         let horse = db::horses::find(db, &id).await?.ok_or_else(|| {
-            ServiceError::field("horses", format!("there is no horse `{id}`: it may have been deleted"))
+            ServiceError::field(
+                "horses",
+                format!("there is no horse `{id}`: it may have been deleted"),
+            )
         })?;
         let prediction = db::predictions::find(db, &id).await?;
         let candidate = herd
@@ -77,7 +84,11 @@ pub async fn compare(
             .ok()
             .map(|i| &herd.as_slice()[i]);
         let bands = candidate.and_then(|c| herd.bands_of(c));
-        let among = if bands.is_some() { herd.herd(false).map_or(0, |h| h.horses) } else { 0 };
+        let among = if bands.is_some() {
+            herd.herd(false).map_or(0, |h| h.horses)
+        } else {
+            0
+        };
         out.push(Compared {
             horse,
             prediction,
@@ -109,7 +120,10 @@ mod tests {
         assert_eq!(parse_ids(&joined(4)).expect("four"), ids[..4]);
         // Spaces, empty entries and repeats are forgiven.
         let messy = format!(" {} ,, {},{} ", ids[1], ids[0], ids[1]);
-        assert_eq!(parse_ids(&messy).expect("two"), [ids[1].clone(), ids[0].clone()]);
+        assert_eq!(
+            parse_ids(&messy).expect("two"),
+            [ids[1].clone(), ids[0].clone()]
+        );
         let (field, message) = field_message(parse_ids(&joined(5)).expect_err("five"));
         assert_eq!(field, "horses");
         assert!(message.contains("at most 4"), "{message}");

@@ -3,8 +3,8 @@
 //! breeds it touches (a horse's mass, breed and height feed the breed models and its
 //! prediction). The API's `/horses` handlers and the pages' horse forms both call these.
 
-use serde::{Deserialize, Deserializer};
 use crate::db::Pool;
+use serde::{Deserialize, Deserializer};
 use utoipa::ToSchema;
 
 use super::ServiceError;
@@ -331,7 +331,11 @@ pub async fn feedback(
         // `None` sorts first; the page lists the presets first and "no preset" last.
         bands.get(&r.rider_id).copied().flatten()
     });
-    let without_preset = summary.by_band.iter().take_while(|b| b.band.is_none()).count();
+    let without_preset = summary
+        .by_band
+        .iter()
+        .take_while(|b| b.band.is_none())
+        .count();
     summary.by_band.rotate_left(without_preset);
     Ok(summary)
 }

@@ -41,5 +41,8 @@ pub async fn breed_models(
         return Ok(stored);
     }
     let population = crate::db::predictions::population(db).await?;
-    Ok(tokio::task::spawn_blocking(move || crate::model::prediction::breed_models(&population)).await?)
+    Ok(
+        tokio::task::spawn_blocking(move || crate::model::prediction::breed_models(&population))
+            .await?,
+    )
 }

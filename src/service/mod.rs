@@ -16,9 +16,9 @@
 pub mod compare;
 pub mod horses;
 pub mod intake;
-pub mod trials;
 pub mod matching;
 pub mod riders;
+pub mod trials;
 
 use crate::problem::{InvalidInput, Problem};
 
@@ -88,7 +88,9 @@ impl From<tokio::task::JoinError> for ServiceError {
 impl std::fmt::Display for ServiceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            ServiceError::Invalid { detail: Some(d), .. } => f.write_str(d),
+            ServiceError::Invalid {
+                detail: Some(d), ..
+            } => f.write_str(d),
             ServiceError::Invalid { problems, .. } => {
                 let parts: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
                 f.write_str(&parts.join("; "))

@@ -223,10 +223,7 @@ pub fn outcome_words(outcome: i64) -> &'static str {
 }
 
 /// Every session of a rider, in the order they were recorded (for the CSV download).
-pub async fn all_sessions(
-    db: &Pool,
-    rider_id: &str,
-) -> Result<Vec<RiderSession>, ServiceError> {
+pub async fn all_sessions(db: &Pool, rider_id: &str) -> Result<Vec<RiderSession>, ServiceError> {
     find(db, rider_id).await?;
     let mut all = Vec::new();
     let mut after = None;

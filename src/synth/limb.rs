@@ -22,7 +22,13 @@ use crate::model::Vec2;
 
 /// Mean orientation (deg from vertical, positive when the proximal end is cranial of the
 /// distal end) and the extra rotation at mid-swing, per segment distal to proximal.
-const FORE_POSE_DEG: [(f64, f64); 5] = [(-35.0, 30.0), (0.0, 40.0), (0.0, -15.0), (35.0, 0.0), (-30.0, 0.0)];
+const FORE_POSE_DEG: [(f64, f64); 5] = [
+    (-35.0, 30.0),
+    (0.0, 40.0),
+    (0.0, -15.0),
+    (35.0, 0.0),
+    (-30.0, 0.0),
+];
 const HIND_POSE_DEG: [(f64, f64); 4] = [(-35.0, 30.0), (-5.0, -20.0), (35.0, 15.0), (-30.0, 10.0)];
 
 /// A synthetic limb.
@@ -80,13 +86,28 @@ impl Limb {
             Chain::Fore => &FORE_POSE_DEG,
             Chain::Hind => &HIND_POSE_DEG,
         };
-        let lengths_m: Vec<f64> = defs.iter().map(|d| d.ref_length_m * size * rng.random_range(0.97..1.03)).collect();
-        let segments = defs.iter().zip(&lengths_m).map(|(d, &l)| scale(d, mass_kg, l)).collect();
+        let lengths_m: Vec<f64> = defs
+            .iter()
+            .map(|d| d.ref_length_m * size * rng.random_range(0.97..1.03))
+            .collect();
+        let segments = defs
+            .iter()
+            .zip(&lengths_m)
+            .map(|(d, &l)| scale(d, mass_kg, l))
+            .collect();
         let mut landmark_names = vec![defs[0].distal.clone()];
         landmark_names.extend(defs.iter().map(|d| d.proximal.clone()));
         let jitter = |rng: &mut dyn rand::RngCore| rng.random_range(-3.0..3.0f64);
-        let mean_rad: Vec<f64> = pose.iter().take(defs.len()).map(|p| (p.0 + jitter(rng)).to_radians()).collect();
-        let swing_rad: Vec<f64> = pose.iter().take(defs.len()).map(|p| p.1.to_radians()).collect();
+        let mean_rad: Vec<f64> = pose
+            .iter()
+            .take(defs.len())
+            .map(|p| (p.0 + jitter(rng)).to_radians())
+            .collect();
+        let swing_rad: Vec<f64> = pose
+            .iter()
+            .take(defs.len())
+            .map(|p| p.1.to_radians())
+            .collect();
         let (c3, brake, push) = match chain {
             Chain::Fore => (0.22, 0.09, 0.0),
             Chain::Hind => (0.15, 0.05, 0.03),
@@ -122,16 +143,25 @@ impl Limb {
             brake,
             push,
         };
-        limb.shape_max = (0..=2000).map(|i| limb.raw_shape(i as f64 / 2000.0)).fold(0.0, f64::max);
+        limb.shape_max = (0..=2000)
+            .map(|i| limb.raw_shape(i as f64 / 2000.0))
+            .fold(0.0, f64::max);
         limb.place_top();
         limb
     }
 
     /// The two groups' vectors for the given segment orientations (rad from vertical).
     fn group_vectors(&self, theta: &[f64]) -> (Vec2, Vec2) {
-        let v = |i: usize| Vec2::new(self.lengths_m[i] * theta[i].sin(), self.lengths_m[i] * theta[i].cos());
+        let v = |i: usize| {
+            Vec2::new(
+                self.lengths_m[i] * theta[i].sin(),
+                self.lengths_m[i] * theta[i].cos(),
+            )
+        };
         let lower = (0..self.split).map(v).fold(Vec2::zeros(), |a, b| a + b);
-        let upper = (self.split..self.lengths_m.len()).map(v).fold(Vec2::zeros(), |a, b| a + b);
+        let upper = (self.split..self.lengths_m.len())
+            .map(v)
+            .fold(Vec2::zeros(), |a, b| a + b);
         (lower, upper)
     }
 
@@ -141,15 +171,24 @@ impl Limb {
     fn place_top(&mut self) {
         let (lower, upper) = self.group_vectors(&self.mean_rad);
         let d = lower + upper;
-        self.bend = if crate::model::cross2(d, lower) >= 0.0 { 1.0 } else { -1.0 };
-        let times: Vec<f64> = (0..400).map(|i| i as f64 / 400.0 * self.stride_time_s).collect();
+        self.bend = if crate::model::cross2(d, lower) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let times: Vec<f64> = (0..400)
+            .map(|i| i as f64 / 400.0 * self.stride_time_s)
+            .collect();
         let fits = |limb: &Limb| {
             times.iter().all(|&t| {
                 let (lo, up) = limb.group_vectors(&limb.pose(t));
                 (limb.top(t) - limb.hoof(t)).norm() <= 0.95 * (lo.norm() + up.norm())
             })
         };
-        let (mut lo, mut hi) = (self.hoof_z_m + 0.3 * d.norm(), self.hoof_z_m + d.norm() + 0.5);
+        let (mut lo, mut hi) = (
+            self.hoof_z_m + 0.3 * d.norm(),
+            self.hoof_z_m + d.norm() + 0.5,
+        );
         for _ in 0..50 {
             self.top_z_m = 0.5 * (lo + hi);
             if fits(self) {
@@ -167,11 +206,16 @@ impl Limb {
         let w = 2.0 * PI / self.stride_time_s;
         let speed = self.stride_length_m / self.stride_time_s;
         let t_mid = 0.5 * self.stance_s();
-        Vec2::new(speed * (tc - t_mid), self.top_z_m + self.top_bob_m * (2.0 * w * (tc - t_mid)).cos())
+        Vec2::new(
+            speed * (tc - t_mid),
+            self.top_z_m + self.top_bob_m * (2.0 * w * (tc - t_mid)).cos(),
+        )
     }
 
     fn raw_shape(&self, u: f64) -> f64 {
-        (PI * u).sin() + self.c3 * (3.0 * PI * u).sin() + self.skew * (2.0 * PI * u).sin() * (PI * u).sin()
+        (PI * u).sin()
+            + self.c3 * (3.0 * PI * u).sin()
+            + self.skew * (2.0 * PI * u).sin() * (PI * u).sin()
     }
 
     /// Position in the current stride and the number of whole strides since the strike.
@@ -186,7 +230,8 @@ impl Limb {
 
     /// Swing progress in [0, 1], or `None` in stance.
     fn swing_u(&self, c: f64) -> Option<f64> {
-        (c >= self.stance_s()).then(|| (c - self.stance_s()) / (self.stride_time_s - self.stance_s()))
+        (c >= self.stance_s())
+            .then(|| (c - self.stance_s()) / (self.stride_time_s - self.stance_s()))
     }
 
     /// The coffin joint: fixed in stance; in swing forward by `S·(u − sin 2πu / 2π)` and up by
@@ -207,8 +252,15 @@ impl Limb {
     /// the mean pose plus a swing flexion `sin⁴ πu` (C² at lift-off and strike).
     fn pose(&self, tc: f64) -> Vec<f64> {
         let (c, _) = self.split(tc);
-        let flex = self.swing_u(c).map(|u| (PI * u).sin().powi(4)).unwrap_or(0.0);
-        self.mean_rad.iter().zip(&self.swing_rad).map(|(m, s)| m + s * flex).collect()
+        let flex = self
+            .swing_u(c)
+            .map(|u| (PI * u).sin().powi(4))
+            .unwrap_or(0.0);
+        self.mean_rad
+            .iter()
+            .zip(&self.swing_rad)
+            .map(|(m, s)| m + s * flex)
+            .collect()
     }
 
     /// Segment orientations (rad from vertical, cranial positive): the pose with each group
@@ -229,7 +281,13 @@ impl Limb {
         let turn_upper = upper_dir - ccw(upper);
         pose.iter()
             .enumerate()
-            .map(|(i, th)| th - if i < self.split { turn_lower } else { turn_upper })
+            .map(|(i, th)| {
+                th - if i < self.split {
+                    turn_lower
+                } else {
+                    turn_upper
+                }
+            })
             .collect()
     }
 
@@ -253,7 +311,8 @@ impl Limb {
         }
         let u = c / self.stance_s();
         let z = self.peak_grf_z_n * self.raw_shape(u) / self.shape_max;
-        let y = self.peak_grf_z_n * (-self.brake * (2.0 * PI * u).sin() + self.push * (PI * u).sin());
+        let y =
+            self.peak_grf_z_n * (-self.brake * (2.0 * PI * u).sin() + self.push * (PI * u).sin());
         Vec2::new(y, z.max(0.0))
     }
 
@@ -288,7 +347,8 @@ impl Limb {
     fn motions(&self, times: &[f64]) -> Vec<SegmentMotion> {
         const H: f64 = 1e-4;
         let d2 = |f: &dyn Fn(f64) -> f64, t: f64| {
-            (-f(t + 2.0 * H) + 16.0 * f(t + H) - 30.0 * f(t) + 16.0 * f(t - H) - f(t - 2.0 * H)) / (12.0 * H * H)
+            (-f(t + 2.0 * H) + 16.0 * f(t + H) - 30.0 * f(t) + 16.0 * f(t - H) - f(t - 2.0 * H))
+                / (12.0 * H * H)
         };
         self.segments
             .iter()

@@ -173,7 +173,11 @@ fn check(p: &SynthParams) -> Result<(), SynthError> {
     if !(50.0..=2000.0).contains(&p.sample_rate_hz) {
         return Err(SynthError::SampleRate(p.sample_rate_hz));
     }
-    for (name, value) in [("noise-n", p.noise_n), ("marker-noise-mm", p.marker_noise_mm), ("grf-noise-n", p.grf_noise_n)] {
+    for (name, value) in [
+        ("noise-n", p.noise_n),
+        ("marker-noise-mm", p.marker_noise_mm),
+        ("grf-noise-n", p.grf_noise_n),
+    ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(SynthError::Noise { name, value });
         }
@@ -203,16 +207,38 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     let hind_phase_target = rng.random_range(0.73..0.77);
     let hind_shift = (hind_phase_target * n as f64).round() as usize;
     let hind_phase = hind_shift as f64 / n as f64;
-    let fore_peak = gait.fore_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
-    let hind_peak = gait.hind_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
+    let fore_peak =
+        gait.fore_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
+    let hind_peak =
+        gait.hind_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
     let coefficients = params
         .coefficients
         .unwrap_or_else(|| thesis_breed_coefficients(Some(&params.breed)).0);
 
     let table = SegmentTable::default_horse();
     let size = (params.mass_kg / 538.0).cbrt();
-    let fore = Limb::new(&table, Chain::Fore, params.mass_kg, size, stride_time, duty, speed, fore_peak, &mut rng);
-    let hind = Limb::new(&table, Chain::Hind, params.mass_kg, size, stride_time, duty, speed, hind_peak, &mut rng);
+    let fore = Limb::new(
+        &table,
+        Chain::Fore,
+        params.mass_kg,
+        size,
+        stride_time,
+        duty,
+        speed,
+        fore_peak,
+        &mut rng,
+    );
+    let hind = Limb::new(
+        &table,
+        Chain::Hind,
+        params.mass_kg,
+        size,
+        stride_time,
+        duty,
+        speed,
+        hind_peak,
+        &mut rng,
+    );
 
     let fore_strike_i = (LEAD_IN_S * fs).round() as usize;
     let hind_strike_i = fore_strike_i + hind_shift;
@@ -231,12 +257,25 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     let fore_truth = fore.top_force_cycle(n, fs);
     let hind_truth = hind.top_force_cycle(n, fs);
     let hip_on_fore = crate::model::gait::place_on_fore_cycle(&hind_truth, hind_phase);
-    let back = model_back_force(&fore_truth, &hip_on_fore, &coefficients, fs, params.back_model, SENSOR_LOAD_KG);
+    let back = model_back_force(
+        &fore_truth,
+        &hip_on_fore,
+        &coefficients,
+        fs,
+        params.back_model,
+        SENSOR_LOAD_KG,
+    );
 
     let mut columns: Vec<(String, Vec<f64>)> = vec![("time_s".into(), time.clone())];
     // Ground reaction forces: only the platform stance of each hoof is measured.
-    let fore_grf: Vec<Vec2> = time.iter().map(|&t| fore.platform_grf(fore_cycle_t(t))).collect();
-    let hind_grf: Vec<Vec2> = time.iter().map(|&t| hind.platform_grf(hind_cycle_t(t))).collect();
+    let fore_grf: Vec<Vec2> = time
+        .iter()
+        .map(|&t| fore.platform_grf(fore_cycle_t(t)))
+        .collect();
+    let hind_grf: Vec<Vec2> = time
+        .iter()
+        .map(|&t| hind.platform_grf(hind_cycle_t(t)))
+        .collect();
     let cop = |limb: &Limb, tc: f64, origin: f64| {
         if limb.platform_grf(tc).y > 0.0 {
             (origin + limb.hoof(tc).x + COP_AHEAD_M) * 1000.0
@@ -245,7 +284,13 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
         }
     };
     let grf_noise = Normal::new(0.0, params.grf_noise_n.max(1e-300)).expect("finite positive sd");
-    let noisy = |v: f64, rng: &mut ChaCha8Rng| if params.grf_noise_n > 0.0 { v + grf_noise.sample(rng) } else { v };
+    let noisy = |v: f64, rng: &mut ChaCha8Rng| {
+        if params.grf_noise_n > 0.0 {
+            v + grf_noise.sample(rng)
+        } else {
+            v
+        }
+    };
     match params.platforms {
         Platforms::Single => {
             let (mut gy, mut gz, mut cy) = (Vec::new(), Vec::new(), Vec::new());
@@ -271,8 +316,14 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
                 ("fore", &fore_grf, &fore, fore_origin, fore_strike_s),
                 ("hind", &hind_grf, &hind, hind_origin, hind_strike_s),
             ] {
-                let y = grf.iter().map(|f| if f.y > 0.0 { noisy(f.x, &mut rng) } else { 0.0 }).collect();
-                let z = grf.iter().map(|f| if f.y > 0.0 { noisy(f.y, &mut rng) } else { 0.0 }).collect();
+                let y = grf
+                    .iter()
+                    .map(|f| if f.y > 0.0 { noisy(f.x, &mut rng) } else { 0.0 })
+                    .collect();
+                let z = grf
+                    .iter()
+                    .map(|f| if f.y > 0.0 { noisy(f.y, &mut rng) } else { 0.0 })
+                    .collect();
                 let c = time.iter().map(|&t| cop(limb, t - cycle, origin)).collect();
                 columns.push((format!("{name}_grf_y_n"), y));
                 columns.push((format!("{name}_grf_z_n"), z));
@@ -282,8 +333,12 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     }
 
     // Markers, mm.
-    let marker_noise = Normal::new(0.0, params.marker_noise_mm.max(1e-300)).expect("finite positive sd");
-    for (limb, origin, strike) in [(&fore, fore_origin, fore_strike_s), (&hind, hind_origin, hind_strike_s)] {
+    let marker_noise =
+        Normal::new(0.0, params.marker_noise_mm.max(1e-300)).expect("finite positive sd");
+    for (limb, origin, strike) in [
+        (&fore, fore_origin, fore_strike_s),
+        (&hind, hind_origin, hind_strike_s),
+    ] {
         let frames: Vec<Vec<Vec2>> = time.iter().map(|&t| limb.landmarks(t - strike)).collect();
         for (k, name) in limb.landmark_names.iter().enumerate() {
             let mut y = Vec::with_capacity(total);
@@ -342,10 +397,19 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
             .iter()
             .map(|s| format!("fore_{s}"))
             .zip(fore.lengths_m.iter().copied())
-            .chain(hind.segment_names.iter().map(|s| format!("hind_{s}")).zip(hind.lengths_m.iter().copied()))
+            .chain(
+                hind.segment_names
+                    .iter()
+                    .map(|s| format!("hind_{s}"))
+                    .zip(hind.lengths_m.iter().copied()),
+            )
             .collect(),
     };
-    Ok(SynthTrial { params: params.clone(), columns, truth })
+    Ok(SynthTrial {
+        params: params.clone(),
+        columns,
+        truth,
+    })
 }
 
 /// Idealised one-stride back-model inputs (model::reference, where the model's own tests
@@ -405,8 +469,14 @@ impl SynthTrial {
                 }
                 .to_string(),
             ),
-            ("speed_m_s".to_string(), format!("{:.3}", self.truth.speed_m_s)),
-            ("notes".to_string(), format!("synthetic trial, seed {}", self.params.seed)),
+            (
+                "speed_m_s".to_string(),
+                format!("{:.3}", self.truth.speed_m_s),
+            ),
+            (
+                "notes".to_string(),
+                format!("synthetic trial, seed {}", self.params.seed),
+            ),
         ];
         if self.params.sensors {
             m.push(("condition".to_string(), "loaded".to_string()));

@@ -7,7 +7,7 @@ use axum::response::Response;
 
 use super::view::{self, item, num, Chrome};
 use super::words::coefficient_words;
-use super::{render, MaybePrincipal, WebError, PAGE_LIMIT, OnPage};
+use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::db;
 use crate::db::horses::HorseFilter;
@@ -40,11 +40,7 @@ pub async fn breeds(
         .iter()
         .map(|h| (h.id.as_str(), h.name.as_str()))
         .collect();
-    let candidates = state
-        .candidates
-        .get(&state.db)
-        .await
-        .on_page(&chrome)?;
+    let candidates = state.candidates.get(&state.db).await.on_page(&chrome)?;
     let predicted: HashMap<&str, &crate::model::matching::PredictedNumbers> = candidates
         .as_slice()
         .iter()
@@ -80,16 +76,17 @@ pub async fn breeds(
                 })
                 .collect();
             // One row per coefficient: value ± spread (when there is one), in its unit.
-            let rows = |names: [String; 4], v: [f64; 4], sd: Option<[f64; 4]>, d: usize, unit: &str| {
-                (0..4)
-                    .map(|i| {
-                        let spread = sd
-                            .map(|s| format!(" ± {}", num(Some(s[i]), d)))
-                            .unwrap_or_default();
-                        item(&names[i], format!("{}{spread} {unit}", num(Some(v[i]), d)))
-                    })
-                    .collect()
-            };
+            let rows =
+                |names: [String; 4], v: [f64; 4], sd: Option<[f64; 4]>, d: usize, unit: &str| {
+                    (0..4)
+                        .map(|i| {
+                            let spread = sd
+                                .map(|s| format!(" ± {}", num(Some(s[i]), d)))
+                                .unwrap_or_default();
+                            item(&names[i], format!("{}{spread} {unit}", num(Some(v[i]), d)))
+                        })
+                        .collect()
+                };
             let springs = |k: &crate::model::prediction::Springs| [k.ks1, k.kh1, k.ks2, k.kh2];
             let dampers = |b: &crate::model::prediction::Dampers| [b.bs1, b.bh1, b.bs2, b.bh2];
             view::BreedRow {
@@ -126,7 +123,10 @@ pub async fn breeds(
     // Each breed's first few predicted horses, all on one force axis so that their heights
     // compare (the all-horses model would repeat every horse: it has none).
     let mut top_n: f64 = 0.0;
-    for b in breeds.iter_mut().filter(|b| b.key != crate::model::prediction::ALL_HORSES_KEY) {
+    for b in breeds
+        .iter_mut()
+        .filter(|b| b.key != crate::model::prediction::ALL_HORSES_KEY)
+    {
         let with: Vec<(&view::HorseLink, &&crate::model::matching::PredictedNumbers)> = b
             .members
             .iter()

@@ -90,7 +90,11 @@ pub async fn compare(
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     // The horse list's checkboxes send `horses=a&horses=b`; a link sends `horses=a,b`.
-    let horses: Vec<&str> = pairs.iter().filter(|(k, _)| k == "horses").map(|(_, v)| v.as_str()).collect();
+    let horses: Vec<&str> = pairs
+        .iter()
+        .filter(|(k, _)| k == "horses")
+        .map(|(_, v)| v.as_str())
+        .collect();
     let horses = horses.join(",");
     let q: BTreeMap<String, String> = pairs.iter().cloned().collect();
     let get = |k: &str| q.get(k).map(|v| v.trim()).filter(|v| !v.is_empty());
@@ -158,18 +162,32 @@ pub async fn compare(
         })
     };
     let none = "No prediction yet".to_string();
-    let each = |f: &dyn Fn(&crate::service::compare::Compared) -> String| compared.iter().map(f).collect::<Vec<_>>();
+    let each = |f: &dyn Fn(&crate::service::compare::Compared) -> String| {
+        compared.iter().map(f).collect::<Vec<_>>()
+    };
     row("Breed", "", each(&|c| c.horse.breed.clone()));
-    row("Mass", "", each(&|c| format!("{} kg", num(Some(c.horse.mass_kg), 0))));
+    row(
+        "Mass",
+        "",
+        each(&|c| format!("{} kg", num(Some(c.horse.mass_kg), 0))),
+    );
     row(
         "Height at the withers",
         "",
-        each(&|c| c.horse.height_m.map_or("not given".into(), |h| format!("{h:.2} m"))),
+        each(&|c| {
+            c.horse
+                .height_m
+                .map_or("not given".into(), |h| format!("{h:.2} m"))
+        }),
     );
     row(
         "Where the prediction comes from",
         "sources",
-        each(&|c| c.prediction.as_ref().map_or(none.clone(), |p| p.prediction.source.in_words().to_string())),
+        each(&|c| {
+            c.prediction
+                .as_ref()
+                .map_or(none.clone(), |p| p.prediction.source.in_words().to_string())
+        }),
     );
     row(
         "How far to trust it",
@@ -177,15 +195,24 @@ pub async fn compare(
         each(&|c| {
             c.prediction.as_ref().map_or(none.clone(), |p| {
                 let p = &p.prediction;
-                let (_, why) = crate::model::matching::Confidence::of(p.source, crate::model::matching::own_trials(p));
+                let (_, why) = crate::model::matching::Confidence::of(
+                    p.source,
+                    crate::model::matching::own_trials(p),
+                );
                 view::sentence(&why)
             })
         }),
     );
-    fn load(c: &crate::service::compare::Compared) -> Option<&crate::model::prediction::Prediction> {
+    fn load(
+        c: &crate::service::compare::Compared,
+    ) -> Option<&crate::model::prediction::Prediction> {
         c.prediction.as_ref().map(|p| &p.prediction)
     }
-    let for_whom = if rider_mass_kg.is_some() { "for the rider" } else { "under 12 kg" };
+    let for_whom = if rider_mass_kg.is_some() {
+        "for the rider"
+    } else {
+        "under 12 kg"
+    };
     // A force for the rider (the rider's profile) or under the prediction's load, N.
     let force = |of_rider: fn(&RiderProfile) -> f64, of_load: fn(&ProfileMetrics) -> f64| {
         each(&|c| match load(c) {
@@ -199,8 +226,16 @@ pub async fn compare(
             }
         })
     };
-    row(&format!("Peak back force ({for_whom})"), "peak", force(|r| r.peak_force_n, |m| m.peak_n));
-    row(&format!("Range, peak to trough ({for_whom})"), "range", force(|r| r.range_n, |m| m.range_n));
+    row(
+        &format!("Peak back force ({for_whom})"),
+        "peak",
+        force(|r| r.peak_force_n, |m| m.peak_n),
+    );
+    row(
+        &format!("Range, peak to trough ({for_whom})"),
+        "range",
+        force(|r| r.range_n, |m| m.range_n),
+    );
     row(
         "Dynamic load factor (peak ÷ the weight carried)",
         "dlf",
@@ -209,7 +244,11 @@ pub async fn compare(
     row(
         "Strides per second",
         "stride",
-        each(&|c| load(c).map_or(none.clone(), |p| format!("{} Hz", num(Some(p.metrics.stride_frequency_hz), 2)))),
+        each(&|c| {
+            load(c).map_or(none.clone(), |p| {
+                format!("{} Hz", num(Some(p.metrics.stride_frequency_hz), 2))
+            })
+        }),
     );
     row(
         "Movement among the herd",
@@ -232,13 +271,19 @@ pub async fn compare(
                 .as_ref()
                 .and_then(|p| p.symmetry.as_ref())
                 .and_then(|s| s.si_max_pct)
-                .map_or("Not known (needs trials of both sides)".into(), |s| format!("{s:.1} %"))
+                .map_or("Not known (needs trials of both sides)".into(), |s| {
+                    format!("{s:.1} %")
+                })
         }),
     );
     row(
         "Soundness",
         "soundness",
-        each(&|c| Soundness::of(c.prediction.as_ref().and_then(|p| p.symmetry.as_ref())).in_words().to_string()),
+        each(&|c| {
+            Soundness::of(c.prediction.as_ref().and_then(|p| p.symmetry.as_ref()))
+                .in_words()
+                .to_string()
+        }),
     );
     let ids: Vec<&str> = compared.iter().map(|c| c.horse.id.as_str()).collect();
     let any_prediction = compared.iter().any(|c| c.prediction.is_some());
@@ -252,7 +297,9 @@ pub async fn compare(
         String::new()
     };
     let load_words = match rider_mass_kg {
-        Some(_) => format!("for a rider of {rider_label}, each horse's force scaled to the rider's weight"),
+        Some(_) => {
+            format!("for a rider of {rider_label}, each horse's force scaled to the rider's weight")
+        }
         None => "under the 12 kg reference load of the thesis".to_string(),
     };
     let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
@@ -266,19 +313,31 @@ pub async fn compare(
             .on_page(&chrome)?
             .items
             .iter()
-            .map(|r| (r.id.clone(), format!("{} ({})", rider_name(r), mass_words(r.mass_kg))))
+            .map(|r| {
+                (
+                    r.id.clone(),
+                    format!("{} ({})", rider_name(r), mass_words(r.mass_kg)),
+                )
+            })
             .collect()
     } else {
         Vec::new()
     };
     Ok(render(&ComparePage {
-        plot_alt: format!("Predicted back force over one stride of {}, on one axis, {load_words}.", names.join(", ")),
+        plot_alt: format!(
+            "Predicted back force over one stride of {}, on one axis, {load_words}.",
+            names.join(", ")
+        ),
         chrome,
         columns,
         rows,
         plot,
         load_words,
-        rider_mass: if get("rider").is_none() { get("rider_mass_kg").unwrap_or("").to_string() } else { String::new() },
+        rider_mass: if get("rider").is_none() {
+            get("rider_mass_kg").unwrap_or("").to_string()
+        } else {
+            String::new()
+        },
         rider: get("rider").unwrap_or("").to_string(),
         riders,
         horses: ids.join(","),

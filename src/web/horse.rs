@@ -6,7 +6,7 @@ use axum::response::Response;
 
 use super::view::{self, item, num, Chrome, TrialRow};
 use super::words::{side_words, trial_name, uploaded_at};
-use super::{may, page_id, render, MaybePrincipal, WebError, PAGE_LIMIT, OnPage};
+use super::{may, page_id, render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::db;
@@ -184,11 +184,7 @@ pub async fn horse(
         .ok_or_else(|| WebError::not_found("horse", &chrome))?;
     let chrome = chrome.printable(&state, format!("Horse profile: {}", h.name));
     let feedback = if may(&principal, Role::Editor) {
-        Some(
-            feedback(&state, &id)
-                .await
-                .on_page(&chrome)?,
-        )
+        Some(feedback(&state, &id).await.on_page(&chrome)?)
     } else {
         None
     };
@@ -321,7 +317,11 @@ pub async fn horse(
                 }
             }
             if let Some(a) = &p.field_agreement {
-                let recordings = if a.recordings == 1 { "its phone recording".to_string() } else { format!("its {} phone recordings", a.recordings) };
+                let recordings = if a.recordings == 1 {
+                    "its phone recording".to_string()
+                } else {
+                    format!("its {} phone recordings", a.recordings)
+                };
                 page.prediction.push(
                     item(
                         "Phone against the lab",

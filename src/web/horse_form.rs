@@ -227,6 +227,12 @@ pub async fn update_horse(
     }
     match crate::service::horses::update(&state.db, &state.queue, &h.id, body).await {
         Ok(_) => Ok(Redirect::to(&format!("/horses/{}", h.id)).into_response()),
-        Err(e) => Ok(horse_form_error(e.into(), chrome, Some(&h.id), &h.name, &values)),
+        Err(e) => Ok(horse_form_error(
+            e.into(),
+            chrome,
+            Some(&h.id),
+            &h.name,
+            &values,
+        )),
     }
 }

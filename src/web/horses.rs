@@ -7,11 +7,11 @@ use axum::extract::{Query, State};
 use axum::response::Response;
 
 use super::view::{self, num, Chrome, Field, HorseRow, Kind};
-use crate::model::prediction::Soundness;
-use super::{render, MaybePrincipal, WebError, PAGE_LIMIT, OnPage};
+use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::db;
 use crate::db::horses::HorseFilter;
+use crate::model::prediction::Soundness;
 use crate::model::reference::breed_key;
 
 /// The filters of the horses list, from its query.
@@ -31,7 +31,10 @@ fn horse_filters(q: &BTreeMap<String, String>, breeds: Vec<(String, String)>) ->
                 (String::new(), "Any".into()),
                 ("fitted".into(), "Measured and fitted on this horse".into()),
                 ("breed_mass".into(), "From its breed and body mass".into()),
-                ("breed_template".into(), "Breed template, no trial of its own".into()),
+                (
+                    "breed_template".into(),
+                    "Breed template, no trial of its own".into(),
+                ),
                 ("none".into(), "No prediction yet".into()),
             ]),
         )
@@ -71,7 +74,14 @@ pub const HORSES_PER_PAGE: usize = 200;
 /// A query string of `q`'s filters (without the cursor), for the next page's link.
 fn filter_query(q: &BTreeMap<String, String>) -> String {
     let mut parts = Vec::new();
-    for k in ["q", "breed", "height_min", "height_max", "source", "soundness"] {
+    for k in [
+        "q",
+        "breed",
+        "height_min",
+        "height_max",
+        "source",
+        "soundness",
+    ] {
         if let Some(v) = q.get(k).filter(|v| !v.trim().is_empty()) {
             parts.push(format!("{k}={}", urlencoding(v)));
         }
@@ -84,7 +94,9 @@ fn urlencoding(v: &str) -> String {
     let mut out = String::new();
     for b in v.bytes() {
         match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' => out.push(b as char),
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' => {
+                out.push(b as char)
+            }
             _ => out.push_str(&format!("%{b:02X}")),
         }
     }
@@ -115,16 +127,10 @@ pub async fn horses(
         after,
         limit: PAGE_LIMIT,
     };
-    let total = db::horses::count(&state.db)
-        .await
-        .on_page(&chrome)?;
+    let total = db::horses::count(&state.db).await.on_page(&chrome)?;
     // The compact candidates matching holds in memory (numbers and symmetry), not every
     // full prediction: the page shows only those.
-    let candidates = state
-        .candidates
-        .get(&state.db)
-        .await
-        .on_page(&chrome)?;
+    let candidates = state.candidates.get(&state.db).await.on_page(&chrome)?;
     let predictions: HashMap<&str, &crate::model::matching::HorseCandidate> = candidates
         .as_slice()
         .iter()
@@ -245,7 +251,11 @@ pub async fn horses(
         filtered,
         later_page: after.is_some(),
         next: next.unwrap_or_default(),
-        first_page: if query.is_empty() { "/horses".into() } else { format!("/horses?{query}") },
+        first_page: if query.is_empty() {
+            "/horses".into()
+        } else {
+            format!("/horses?{query}")
+        },
         csv,
         herd: candidates.herd(false).map_or(0, |h| h.horses),
     }))

@@ -4,9 +4,9 @@
 use axum::extract::{Path, State};
 use axum::response::Response;
 
-use super::view::{self, item, num, Chrome};
-use super::{page_id, render, MaybePrincipal, WebError, OnPage};
 use super::trial::sensor_check;
+use super::view::{self, item, num, Chrome};
+use super::{page_id, render, MaybePrincipal, OnPage, WebError};
 use crate::app::AppState;
 use crate::db;
 
@@ -23,9 +23,7 @@ pub async fn job(
         .on_page(&chrome)?
         .ok_or_else(|| WebError::not_found("job", &chrome))?;
     let trial = match &j.trial_id {
-        Some(t) => db::trials::find(&state.db, t)
-            .await
-            .on_page(&chrome)?,
+        Some(t) => db::trials::find(&state.db, t).await.on_page(&chrome)?,
         None => None,
     };
     let horse = match &trial {

@@ -132,12 +132,18 @@ async fn login(
     let client = client.map(|Extension(c)| c);
     // Braked before the token is looked up: a guess costs the database nothing.
     if let Some(Err(wait)) = client.map(|c| state.brake.check(c.0)) {
-        state.metrics.auth.braked.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        state
+            .metrics
+            .auth
+            .braked
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let secs = wait.as_secs_f64().ceil().max(1.0) as u64;
         let page = LoginPage::sign_in(&next, Some("Too many access keys that sign no one in were tried from here. Wait a minute, then paste the key again."), None);
         let mut answer = render(&page);
         *answer.status_mut() = StatusCode::TOO_MANY_REQUESTS;
-        answer.headers_mut().insert(header::RETRY_AFTER, secs.into());
+        answer
+            .headers_mut()
+            .insert(header::RETRY_AFTER, secs.into());
         return Ok(answer);
     }
     // A session's own writes are CSRF-checked by the layer; signing in makes the session,
@@ -183,7 +189,10 @@ async fn login(
 }
 
 async fn logout_page(who: Option<Extension<Principal>>) -> Response {
-    match who.as_ref().and_then(|e| e.0.csrf.clone().map(|c| (&e.0, c))) {
+    match who
+        .as_ref()
+        .and_then(|e| e.0.csrf.clone().map(|c| (&e.0, c)))
+    {
         Some((p, csrf)) => render(&LoginPage {
             sign_out_csrf: Some(csrf),
             ..LoginPage::new("Sign out", Some(p))

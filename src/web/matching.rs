@@ -43,9 +43,18 @@ pub(super) fn match_field(f: &str) -> String {
 }
 
 const SOURCES: [(&str, &str); 3] = [
-    ("fitted", "Measured on the horse itself (its back was measured under a load)"),
-    ("breed_mass", "Estimated from its breed and body mass, on its own trials"),
-    ("breed_template", "Estimated from other horses of its breed (no trial of its own yet)"),
+    (
+        "fitted",
+        "Measured on the horse itself (its back was measured under a load)",
+    ),
+    (
+        "breed_mass",
+        "Estimated from its breed and body mass, on its own trials",
+    ),
+    (
+        "breed_template",
+        "Estimated from other horses of its breed (no trial of its own yet)",
+    ),
 ];
 
 const INTENSITIES: [(&str, &str); 4] = [
@@ -99,7 +108,9 @@ pub(super) fn needs_fields(no_demo: bool, source_on: impl Fn(&str) -> bool) -> N
             "Largest rider-to-horse mass ratio",
             Kind::Number,
         )
-        .help("Between 0 and 1. The usual 0.20 means the rider weighs at most a fifth of the horse."),
+        .help(
+            "Between 0 and 1. The usual 0.20 means the rider weighs at most a fifth of the horse.",
+        ),
     );
     constraints.push(
         Field::new("breeds", "Only these breeds", Kind::Text)
@@ -116,7 +127,9 @@ pub(super) fn needs_fields(no_demo: bool, source_on: impl Fn(&str) -> bool) -> N
     );
     constraints.push(
         Field::new("exclude_demo", "Leave out the demo horses", Kind::Checkbox)
-            .help("The demo horses carry made-up data from a study, not measurements of your horses.")
+            .help(
+                "The demo horses carry made-up data from a study, not measurements of your horses.",
+            )
             .value(if no_demo { "on" } else { "" }),
     );
     let sources: Vec<Field> = SOURCES
@@ -257,7 +270,9 @@ pub async fn matching(
             excluded_limit: None,
         };
         let outcome = if problems.is_empty() {
-            crate::service::matching::answer(&state, req).await.map_err(ApiError::from)
+            crate::service::matching::answer(&state, req)
+                .await
+                .map_err(ApiError::from)
         } else {
             Err(ApiError::invalid("the form has problems", problems))
         };
@@ -359,7 +374,10 @@ pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_ma
         .map(|m| m.horse.id.as_str())
         .collect();
     page.compare = if top.len() >= 2 {
-        format!("/compare?horses={}&rider_mass_kg={rider_mass_kg}", top.join(","))
+        format!(
+            "/compare?horses={}&rider_mass_kg={rider_mass_kg}",
+            top.join(",")
+        )
     } else {
         String::new()
     };
@@ -461,12 +479,12 @@ fn match_row(
                 "Peak back force for this rider",
                 format!("{} N", num(Some(p.peak_force_n), 0)),
             ),
-            view::item("Force range for this rider", format!("{} N", num(Some(p.range_n), 0))),
-            view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
             view::item(
-                "Strides per second",
-                num(Some(p.stride_frequency_hz), 2),
+                "Force range for this rider",
+                format!("{} N", num(Some(p.range_n), 0)),
             ),
+            view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
+            view::item("Strides per second", num(Some(p.stride_frequency_hz), 2)),
         ],
         checks: m
             .checks
@@ -486,14 +504,12 @@ fn match_row(
                         (_, None) => "not known".into(),
                     },
                     target: match c.criterion {
-                        crate::model::matching::Criterion::LoadRatio => format!(
-                            "at most {}%",
-                            num(c.target.max.map(|v| v * 100.0), 0)
-                        ),
-                        crate::model::matching::Criterion::Soundness => format!(
-                            "at most {}% difference",
-                            num(c.target.max, 0)
-                        ),
+                        crate::model::matching::Criterion::LoadRatio => {
+                            format!("at most {}%", num(c.target.max.map(|v| v * 100.0), 0))
+                        }
+                        crate::model::matching::Criterion::Soundness => {
+                            format!("at most {}% difference", num(c.target.max, 0))
+                        }
                         _ => target,
                     },
                     verdict: match c.pass {
@@ -506,7 +522,11 @@ fn match_row(
                     } else {
                         score_percent(c.share)
                     },
-                    note: c.note.clone().map(|n| view::sentence(&n)).unwrap_or_default(),
+                    note: c
+                        .note
+                        .clone()
+                        .map(|n| view::sentence(&n))
+                        .unwrap_or_default(),
                 }
             })
             .collect(),

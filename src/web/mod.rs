@@ -102,31 +102,64 @@ pub fn page_routes() -> Vec<(&'static str, MethodRouter<AppState>)> {
     let mut pages = login::page_routes();
     pages.extend([
         ("/", get(|| async { Redirect::to("/horses") })),
-        ("/horses", get(horses::horses).post(horse_form::create_horse)),
+        (
+            "/horses",
+            get(horses::horses).post(horse_form::create_horse),
+        ),
         ("/horses/new", get(horse_form::new_horse)),
         ("/horses/{id}", get(horse::horse)),
-        ("/horses/{id}/edit", get(horse_form::edit_horse).post(horse_form::update_horse)),
-        ("/horses/{id}/upload", get(upload::upload_form).post(upload::upload)),
-        ("/horses/{id}/upload-phone", get(upload::phone_form).post(upload::upload_phone)),
+        (
+            "/horses/{id}/edit",
+            get(horse_form::edit_horse).post(horse_form::update_horse),
+        ),
+        (
+            "/horses/{id}/upload",
+            get(upload::upload_form).post(upload::upload),
+        ),
+        (
+            "/horses/{id}/upload-phone",
+            get(upload::phone_form).post(upload::upload_phone),
+        ),
         ("/trials/{id}", get(trial::trial)),
         ("/trials/{id}/exclude", post(trial::exclude)),
-        ("/trials/{id}/delete", get(trial::delete_confirm).post(trial::delete)),
+        (
+            "/trials/{id}/delete",
+            get(trial::delete_confirm).post(trial::delete),
+        ),
         ("/jobs/{id}", get(job::job)),
         ("/match", get(matching::matching)),
         ("/compare", get(compare::compare)),
         ("/breeds", get(breeds::breeds)),
-        ("/riders", get(riders::riders).post(rider_form::create_rider)),
+        (
+            "/riders",
+            get(riders::riders).post(rider_form::create_rider),
+        ),
         ("/riders/new", get(rider_form::new_rider)),
         ("/riders/{id}", get(rider::rider)),
-        ("/riders/{id}/edit", get(rider_form::edit_rider).post(rider_form::update_rider)),
+        (
+            "/riders/{id}/edit",
+            get(rider_form::edit_rider).post(rider_form::update_rider),
+        ),
         ("/riders/{id}/match", get(rider_match::rider_match)),
         ("/riders/{id}/matches", post(rider_match::save_match)),
-        ("/riders/{id}/matches/{match_id}", get(rider_match::saved_match)),
+        (
+            "/riders/{id}/matches/{match_id}",
+            get(rider_match::saved_match),
+        ),
         ("/riders/{id}/sessions", post(rider::record_session)),
-        ("/riders/{id}/delete", get(rider::confirm_delete).post(rider::delete_rider)),
+        (
+            "/riders/{id}/delete",
+            get(rider::confirm_delete).post(rider::delete_rider),
+        ),
         ("/help", get(help::help)),
-        ("/static/style.css", get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") })),
-        ("/static/progress.js", get(|| async { asset(PROGRESS_JS, "text/javascript; charset=utf-8") })),
+        (
+            "/static/style.css",
+            get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") }),
+        ),
+        (
+            "/static/progress.js",
+            get(|| async { asset(PROGRESS_JS, "text/javascript; charset=utf-8") }),
+        ),
     ]);
     pages
 }
@@ -135,7 +168,9 @@ pub fn page_routes() -> Vec<(&'static str, MethodRouter<AppState>)> {
 pub fn routes() -> Router<AppState> {
     page_routes()
         .into_iter()
-        .fold(Router::new(), |router, (path, handlers)| router.route(path, handlers))
+        .fold(Router::new(), |router, (path, handlers)| {
+            router.route(path, handlers)
+        })
 }
 
 fn asset(body: &'static str, content_type: &'static str) -> Response {

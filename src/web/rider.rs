@@ -15,7 +15,7 @@ use super::riders::{
     find_rider, is_admin, mass_words, needs_words, posted_for, rider_name, short_date, short_time,
 };
 use super::view::{self, item, num, Chrome, Field, Item, Kind};
-use super::{render, MaybePrincipal, WebError, PAGE_LIMIT, OnPage};
+use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::db;
 use crate::db::riders::Rider;
@@ -361,8 +361,6 @@ pub async fn delete_rider(
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
-    riders::delete(&state.db, &r.id)
-        .await
-        .on_page(&chrome)?;
+    riders::delete(&state.db, &r.id).await.on_page(&chrome)?;
     Ok(Redirect::to("/riders").into_response())
 }

@@ -170,7 +170,11 @@ pub async fn saved_match(
     let answer = riders::saved_answer(&m).map_err(unreadable)?;
     let chrome = chrome.printable(
         &state,
-        format!("Saved match report for {}, saved on {} (UTC)", rider_name(&r), short_time(&m.created_at)),
+        format!(
+            "Saved match report for {}, saved on {} (UTC)",
+            rider_name(&r),
+            short_time(&m.created_at)
+        ),
     );
     let saved = Saved {
         at: short_time(&m.created_at),

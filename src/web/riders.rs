@@ -11,7 +11,7 @@ use axum::response::Response;
 use axum::Extension;
 
 use super::view::{self, num, Chrome};
-use super::{page_id, render, MaybePrincipal, WebError, PAGE_LIMIT, OnPage};
+use super::{page_id, render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::db::riders::{Rider, RiderFilter};

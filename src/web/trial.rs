@@ -10,7 +10,7 @@ use axum::Form;
 use super::form::csrf;
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
-use super::{may, page_id, render, MaybePrincipal, WebError, OnPage};
+use super::{may, page_id, render, MaybePrincipal, OnPage, WebError};
 use crate::app::AppState;
 use crate::auth::{Role, CSRF_FIELD};
 use crate::db;
@@ -26,7 +26,15 @@ pub async fn trial(
     let chrome = Chrome::new(&principal, "horses");
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
     if t.format == crate::ingest::Format::Imu.as_str() {
-        return phone_trial(&state, principal, t, horse_name, chrome, q.contains_key("duplicate")).await;
+        return phone_trial(
+            &state,
+            principal,
+            t,
+            horse_name,
+            chrome,
+            q.contains_key("duplicate"),
+        )
+        .await;
     }
     let id = t.id.clone();
     let result = if t.status == "done" {
@@ -211,7 +219,14 @@ fn field_items(
 fn timeline_words(segments: &[crate::model::imu::timeline::Segment]) -> Vec<String> {
     segments
         .iter()
-        .map(|s| format!("{}–{} s: {}", num(Some(s.start_s), 0), num(Some(s.end_s), 0), s.kind.words()))
+        .map(|s| {
+            format!(
+                "{}–{} s: {}",
+                num(Some(s.start_s), 0),
+                num(Some(s.end_s), 0),
+                s.kind.words()
+            )
+        })
         .collect()
 }
 
@@ -219,12 +234,22 @@ fn timeline_words(segments: &[crate::model::imu::timeline::Segment]) -> Vec<Stri
 fn walks_used(bouts: &[crate::model::imu::BoutUsed]) -> String {
     let each: Vec<String> = bouts
         .iter()
-        .map(|b| format!("{}–{} s ({} strides)", num(Some(b.start_s), 0), num(Some(b.end_s), 0), b.strides))
+        .map(|b| {
+            format!(
+                "{}–{} s ({} strides)",
+                num(Some(b.start_s), 0),
+                num(Some(b.end_s), 0),
+                b.strides
+            )
+        })
         .collect();
     match each.len() {
         0 => String::new(),
         1 => format!("The profile is made from one walk: {}.", each[0]),
-        n => format!("The profile is made from {n} walks, their strides lined up and averaged: {}.", each.join(", ")),
+        n => format!(
+            "The profile is made from {n} walks, their strides lined up and averaged: {}.",
+            each.join(", ")
+        ),
     }
 }
 
@@ -239,13 +264,18 @@ async fn phone_trial(
     duplicate: bool,
 ) -> Result<Response, WebError> {
     let field = if t.status == "done" {
-        db::imu_results::find(&state.db, &t.id).await.on_page(&chrome)?
+        db::imu_results::find(&state.db, &t.id)
+            .await
+            .on_page(&chrome)?
     } else {
         None
     };
     let mut details = vec![
         item("Uploaded (UTC)", uploaded_at(&t.created_at)),
-        item("Readings per second", format!("{} Hz", num(Some(t.sample_rate_hz), 0))),
+        item(
+            "Readings per second",
+            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
+        ),
         item("Readings", t.row_count.to_string()),
         item("Size", format!("{} bytes", t.size_bytes)),
     ];
@@ -261,9 +291,18 @@ async fn phone_trial(
         let p = &r.profile;
         let m = &p.metrics;
         details.insert(1, item("Recorded with", r.format.in_words()));
-        details.insert(2, item("Length of the recording", format!("{} s", num(Some(r.duration_s), 0))));
+        details.insert(
+            2,
+            item(
+                "Length of the recording",
+                format!("{} s", num(Some(r.duration_s), 0)),
+            ),
+        );
         if !r.export.files.is_empty() {
-            details.insert(3, item("Files read from the zip", r.export.files.join(", ")));
+            details.insert(
+                3,
+                item("Files read from the zip", r.export.files.join(", ")),
+            );
         }
         if let Some(platform) = r.export.platform {
             let words = match platform {
@@ -273,7 +312,10 @@ async fn phone_trial(
             details.insert(3, item("Phone", words));
         }
         if !r.export.notes.is_empty() {
-            details.push(item("How the readings were read", view::sentence(&r.export.notes.join("; "))));
+            details.push(item(
+                "How the readings were read",
+                view::sentence(&r.export.notes.join("; ")),
+            ));
         }
         metrics = vec![
             item("Load the force is given for", "12 kg (scaled to a rider on the match pages)"),
@@ -357,8 +399,12 @@ async fn phone_trial(
         fit_note: String::new(),
         warnings,
         phone: true,
-        timeline: field.as_ref().map_or_else(Vec::new, |f| timeline_words(&f.result.segments)),
-        walks_used: field.as_ref().map_or_else(String::new, |f| walks_used(&f.result.bouts)),
+        timeline: field
+            .as_ref()
+            .map_or_else(Vec::new, |f| timeline_words(&f.result.segments)),
+        walks_used: field
+            .as_ref()
+            .map_or_else(String::new, |f| walks_used(&f.result.bouts)),
         status: t.status.clone(),
         id: t.id.clone(),
         excluded: t.excluded,

@@ -120,7 +120,10 @@ fn phone_fields() -> Vec<Field> {
             "placement",
             "Where the phone was strapped",
             Kind::Select(vec![
-                ("saddle".into(), "On the saddle, over the rider's seat".into()),
+                (
+                    "saddle".into(),
+                    "On the saddle, over the rider's seat".into(),
+                ),
                 ("surcingle".into(), "On a surcingle (no saddle)".into()),
                 ("withers".into(), "Over the withers".into()),
             ]),
@@ -133,7 +136,10 @@ fn phone_fields() -> Vec<Field> {
             Kind::Select(vec![
                 (String::new(), "Find out from the file".into()),
                 ("phyphox".into(), "phyphox (Acceleration with g)".into()),
-                ("sensor_logger".into(), "Sensor Logger (TotalAcceleration)".into()),
+                (
+                    "sensor_logger".into(),
+                    "Sensor Logger (TotalAcceleration)".into(),
+                ),
                 ("xsens_dot".into(), "Xsens DOT".into()),
                 ("xsens_mt".into(), "Xsens MT Manager (text export)".into()),
                 ("plain".into(), "A plain CSV (time and three axes)".into()),
@@ -196,7 +202,11 @@ fn upload_page(
     problems: &[Problem],
     phone: bool,
 ) -> view::UploadPage {
-    let mut fields = if phone { phone_fields() } else { metadata_fields() };
+    let mut fields = if phone {
+        phone_fields()
+    } else {
+        metadata_fields()
+    };
     let mut options = if phone { Vec::new() } else { option_fields() };
     if !values.is_empty() {
         view::fill(&mut fields, values);
@@ -232,7 +242,13 @@ pub async fn upload_form(
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[], false)))
+    Ok(render(&upload_page(
+        chrome,
+        &h,
+        &BTreeMap::new(),
+        &[],
+        false,
+    )))
 }
 
 /// `GET /horses/{id}/upload-phone`: the form for a phone recording on the saddle.
@@ -243,7 +259,13 @@ pub async fn phone_form(
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&upload_page(chrome, &h, &BTreeMap::new(), &[], true)))
+    Ok(render(&upload_page(
+        chrome,
+        &h,
+        &BTreeMap::new(),
+        &[],
+        true,
+    )))
 }
 
 /// `POST /horses/{id}/upload-phone`: as [`upload`], the form read with `kind=imu`.
@@ -283,15 +305,16 @@ async fn receive(
     } else {
         BTreeMap::new()
     };
-    let (mut upload, charge) = match read_upload(&state, &state.upload_budget, QueryMap(kind), req).await {
-        Ok(u) => u,
-        Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
-            // The CSRF token is unknown here (the form was not fully read): nothing changes.
-            let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors, phone);
-            return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
-        }
-        Err(e) => return Err(WebError::api(e, &chrome)),
-    };
+    let (mut upload, charge) =
+        match read_upload(&state, &state.upload_budget, QueryMap(kind), req).await {
+            Ok(u) => u,
+            Err(e) if e.status == StatusCode::UNPROCESSABLE_ENTITY => {
+                // The CSRF token is unknown here (the form was not fully read): nothing changes.
+                let page = upload_page(chrome, &h, &BTreeMap::new(), &e.errors, phone);
+                return Ok((StatusCode::UNPROCESSABLE_ENTITY, render(&page)).into_response());
+            }
+            Err(e) => return Err(WebError::api(e, &chrome)),
+        };
     let token = upload.fields.remove(CSRF_FIELD);
     csrf(&principal, token.as_deref(), &chrome)?;
     // What to fill the form with again if the file is rejected.

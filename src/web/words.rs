@@ -115,7 +115,8 @@ pub fn field_words(name: &str) -> String {
 /// `_` or `.` (`mass_kg`, `needs.peak_force_n.max`).
 fn is_field_name(s: &str) -> bool {
     (s.contains('_') || s.contains('.'))
-        && s.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'.')
+        && s.bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'.')
         && s.bytes().next().is_some_and(|b| b.is_ascii_lowercase())
 }
 
@@ -161,10 +162,7 @@ pub fn plain(message: &str) -> String {
 
 /// When a trial was uploaded, to the minute (UTC): `2026-05-14 10:30`.
 pub fn uploaded_at(created_at: &str) -> String {
-    created_at
-        .get(..16)
-        .unwrap_or(created_at)
-        .replace('T', " ")
+    created_at.get(..16).unwrap_or(created_at).replace('T', " ")
 }
 
 /// A trial's name for people: its file's name, else when it was uploaded (never its id).
@@ -180,16 +178,30 @@ pub fn side_words(side: &str) -> String {
     match side {
         "left" => "Left".to_string(),
         "right" => "Right".to_string(),
-        other => super::view::sentence(other).trim_end_matches('.').to_string(),
+        other => super::view::sentence(other)
+            .trim_end_matches('.')
+            .to_string(),
     }
 }
 
 /// A back-model coefficient (`ks1`, …, docs/model.md#back-model) in words, its thesis symbol after:
 /// "Shoulder pattern spring (ks1)"; `per` goes after the kind ("spring per kg").
 pub fn coefficient_words(symbol: &str, per: &str) -> String {
-    let kind = if symbol.starts_with('k') { "spring" } else { "damper" };
-    let place = if symbol.get(1..2) == Some("s") { "Shoulder" } else { "Hip" };
-    let part = if symbol.ends_with('1') { "pattern" } else { "offset" };
+    let kind = if symbol.starts_with('k') {
+        "spring"
+    } else {
+        "damper"
+    };
+    let place = if symbol.get(1..2) == Some("s") {
+        "Shoulder"
+    } else {
+        "Hip"
+    };
+    let part = if symbol.ends_with('1') {
+        "pattern"
+    } else {
+        "offset"
+    };
     format!("{place} {part} {kind}{per} ({symbol})")
 }
 
@@ -211,7 +223,10 @@ mod tests {
 
     #[test]
     fn code_spans_become_quotes_and_field_names_words() {
-        assert_eq!(plain("`name` must not be empty"), "“name” must not be empty");
+        assert_eq!(
+            plain("`name` must not be empty"),
+            "“name” must not be empty"
+        );
         assert_eq!(plain("`mass_kg` is required"), "“mass” is required");
         assert_eq!(
             plain("`needs.dynamic_load_factor.max` is below its min"),

@@ -12,19 +12,19 @@
 use std::collections::BTreeMap;
 
 use axum::http::Method;
+use horseback::ingest::imu::ImuFormat;
 use horseback::ingest::{parse_csv, IngestOptions, Side};
 use horseback::model::back::{model_back_force, BackModel, Coefficients};
 use horseback::model::fit::Bounds;
-use horseback::ingest::imu::ImuFormat;
 use horseback::model::prediction::{
     breed_models, predict_with, rider_profile, HorseData, Prediction, PredictionSource,
     RecordingSummary, Templates, TrialSummary,
 };
-use horseback::pipeline::field::analyse_recording;
-use horseback::synth::imu::{recording as imu_recording, ImuParams};
 use horseback::model::reference::THESIS_HORSES;
 use horseback::model::{G_M_S2, MODEL_VERSION};
+use horseback::pipeline::field::analyse_recording;
 use horseback::pipeline::{process, ProcessOptions};
+use horseback::synth::imu::{recording as imu_recording, ImuParams};
 use horseback::synth::{generate, idealised_walk_forces, SynthParams};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -206,7 +206,9 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
         })
         .collect();
     let phone = |i: usize| -> Vec<RecordingSummary> {
-        (0..1 + i % 2).map(|k| recordings[(i + 5 * k) % recordings.len()].clone()).collect()
+        (0..1 + i % 2)
+            .map(|k| recordings[(i + 5 * k) % recordings.len()].clone())
+            .collect()
     };
     let population: Vec<HorseData> = (0..1200)
         .map(|i| {
@@ -257,14 +259,22 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
         assert_eq!(
             p.field_agreement.is_some(),
             p.source == PredictionSource::Fitted && !h.recordings.is_empty(),
-            "{}", h.id
+            "{}",
+            h.id
         );
         if let Some(a) = &p.field_agreement {
-            assert!(a.r.is_finite() && a.rmse_n >= 0.0 && (0.0..100.0).contains(&a.phase_shift_pct), "{a:?}");
+            assert!(
+                a.r.is_finite() && a.rmse_n >= 0.0 && (0.0..100.0).contains(&a.phase_shift_pct),
+                "{a:?}"
+            );
         }
         if p.source == PredictionSource::MeasuredImu {
             assert_eq!(p.coefficients, None, "{}", h.id);
-            assert!(p.uncertainty.band.is_some(), "{}: one recording still has its strides' band", h.id);
+            assert!(
+                p.uncertainty.band.is_some(),
+                "{}: one recording still has its strides' band",
+                h.id
+            );
         }
     }
     for s in [

@@ -331,7 +331,10 @@ async fn a_nul_character_in_text_is_refused_naming_the_field() {
     let app = TestApp::new().await;
     let before = app.fingerprint().await;
     let a = app
-        .post_json("/api/v1/horses", &serde_json::json!({"name": "Sta\u{0}r", "breed": "Haflinger", "mass_kg": 450.0}))
+        .post_json(
+            "/api/v1/horses",
+            &serde_json::json!({"name": "Sta\u{0}r", "breed": "Haflinger", "mass_kg": 450.0}),
+        )
         .await;
     let p = a.problem(422);
     assert_eq!(p["errors"][0]["field"], "name", "{p}");
@@ -341,9 +344,15 @@ async fn a_nul_character_in_text_is_refused_naming_the_field() {
     assert_eq!(a.problem(422)["errors"][0]["field"], "notes");
     let a = app.get("/api/v1/horses?q=St%00ar").await;
     assert_eq!(a.problem(422)["errors"][0]["field"], "q");
-    assert_eq!(app.fingerprint().await, before, "a refused text stored something");
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a refused text stored something"
+    );
     let horse = app.horse("Star", "Haflinger", 450.0).await;
     let csv = super::api_helpers::synth_csv(1, "Haflinger", 450.0);
-    let a = app.upload_trial(&horse, "?notes=left%00rein", "text/csv", csv.into_bytes()).await;
+    let a = app
+        .upload_trial(&horse, "?notes=left%00rein", "text/csv", csv.into_bytes())
+        .await;
     assert_eq!(a.problem(422)["errors"][0]["field"], "notes");
 }

@@ -142,7 +142,11 @@ impl TestApp {
     /// A service on a fresh database with the default settings, as built by awaiting this;
     /// [`TestAppBuilder`] changes them first.
     pub fn new() -> TestAppBuilder {
-        TestAppBuilder { queue: QueueConfig::default(), config: ApiConfig::default(), auth: AuthConfig::default() }
+        TestAppBuilder {
+            queue: QueueConfig::default(),
+            config: ApiConfig::default(),
+            auth: AuthConfig::default(),
+        }
     }
 
     async fn with_auth(queue: QueueConfig, config: ApiConfig, auth: AuthConfig) -> TestApp {
@@ -296,8 +300,13 @@ impl TestApp {
 
     /// `POST /api/v1/horses/{horse}/trials{query}` with `body` of type `ct`.
     pub async fn upload_trial(&self, horse: &str, query: &str, ct: &str, body: Vec<u8>) -> Answer {
-        self.body(Method::POST, &format!("/api/v1/horses/{horse}/trials{query}"), ct, body)
-            .await
+        self.body(
+            Method::POST,
+            &format!("/api/v1/horses/{horse}/trials{query}"),
+            ct,
+            body,
+        )
+        .await
     }
 
     /// Create a horse; returns its id.

@@ -135,7 +135,13 @@ async fn deleting_a_horse_deletes_its_trials_uploads_results_fits_and_jobs() {
     app.run_jobs().await;
     // Trial jobs only: the recompute jobs of the breed are not the horse's.
     let trial_jobs = "jobs WHERE trial_id IS NOT NULL";
-    for table in ["trials", "trial_uploads", "trial_results", "fits", trial_jobs] {
+    for table in [
+        "trials",
+        "trial_uploads",
+        "trial_results",
+        "fits",
+        trial_jobs,
+    ] {
         assert_eq!(app.count(table).await, 1, "{table} before the delete");
     }
     let a = app.delete(&format!("/api/v1/horses/{id}")).await;

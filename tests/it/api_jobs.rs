@@ -274,7 +274,11 @@ async fn a_processed_trial_queues_its_breeds_recompute_with_its_result_once_per_
     assert!(horseback::jobs::run_one(db, queue).await.expect("runs"));
     let done = |id: &str| format!("trials WHERE id = '{id}' AND status = 'done'");
     assert_eq!(app.count(&done(&first)).await, 1);
-    assert_eq!(app.count(&format!("trial_results WHERE trial_id = '{first}'")).await, 1);
+    assert_eq!(
+        app.count(&format!("trial_results WHERE trial_id = '{first}'"))
+            .await,
+        1
+    );
     assert_eq!(recomputes("queued").await, 1);
     // The second trial of the same breed runs before the recompute (trial jobs first), and
     // finds that recompute waiting: it queues no other.
@@ -285,7 +289,10 @@ async fn a_processed_trial_queues_its_breeds_recompute_with_its_result_once_per_
     assert!(horseback::jobs::run_one(db, queue).await.expect("runs"));
     assert_eq!(recomputes("queued").await, 0);
     assert_eq!(recomputes("done").await, 1);
-    assert!(!horseback::jobs::run_one(db, queue).await.expect("runs"), "nothing left");
+    assert!(
+        !horseback::jobs::run_one(db, queue).await.expect("runs"),
+        "nothing left"
+    );
 }
 
 /// A result, computed as a worker computes it, for the synthetic trial of `seed`.
@@ -297,8 +304,9 @@ fn computed(seed: u64, trial_id: &str) -> (horseback::pipeline::TrialResult, db:
         &horseback::ingest::IngestOptions::default(),
     )
     .expect("the synthetic CSV parses");
-    let mut result = horseback::pipeline::process(&trial, &horseback::pipeline::ProcessOptions::new(500.0))
-        .expect("the synthetic trial processes");
+    let mut result =
+        horseback::pipeline::process(&trial, &horseback::pipeline::ProcessOptions::new(500.0))
+            .expect("the synthetic trial processes");
     let encoded = db::results::encode(trial_id, &mut result).expect("encodes");
     (result, encoded)
 }
@@ -308,10 +316,14 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
     use db::results::Stored;
     let app = TestApp::new().await;
     let db = &app.state.db;
-    let recomputes = || app.count("jobs WHERE kind = 'recompute_predictions' AND status = 'queued'");
+    let recomputes =
+        || app.count("jobs WHERE kind = 'recompute_predictions' AND status = 'queued'");
     let (first, _) = queued_trial(&app, 51).await;
     let (second, _) = queued_trial(&app, 52).await;
-    let job = db::jobs::claim(db, "worker-a").await.expect("claim").expect("a job");
+    let job = db::jobs::claim(db, "worker-a")
+        .await
+        .expect("claim")
+        .expect("a job");
     assert_eq!(job.trial_id.as_deref(), Some(first.as_str()));
     let (result, encoded) = computed(51, &first);
     let held_by = |worker: &'static str| {
@@ -327,27 +339,79 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
     };
     // Another worker holds the job now (its lease ran out and it was claimed again).
     held_by("worker-b").await;
-    let stored = db::results::store(db, &job, "worker-a", &first, 500.0, &result, &encoded, "quarter_horse")
-        .await
-        .expect("the store runs");
+    let stored = db::results::store(
+        db,
+        &job,
+        "worker-a",
+        &first,
+        500.0,
+        &result,
+        &encoded,
+        "quarter_horse",
+    )
+    .await
+    .expect("the store runs");
     assert_eq!(stored, Stored::NotHeld);
-    assert_eq!(app.count(&format!("trial_results WHERE trial_id = '{first}'")).await, 0);
-    assert_eq!(recomputes().await, 0, "no recompute for a result that was not stored");
+    assert_eq!(
+        app.count(&format!("trial_results WHERE trial_id = '{first}'"))
+            .await,
+        0
+    );
+    assert_eq!(
+        recomputes().await,
+        0,
+        "no recompute for a result that was not stored"
+    );
     // Held again: the result and its breed's recompute are stored together.
     held_by("worker-a").await;
-    let stored = db::results::store(db, &job, "worker-a", &first, 500.0, &result, &encoded, "quarter_horse")
-        .await
-        .expect("the store runs");
-    assert_eq!(stored, Stored::Done { recompute_queued: true });
-    assert_eq!(app.count(&format!("trial_results WHERE trial_id = '{first}'")).await, 1);
+    let stored = db::results::store(
+        db,
+        &job,
+        "worker-a",
+        &first,
+        500.0,
+        &result,
+        &encoded,
+        "quarter_horse",
+    )
+    .await
+    .expect("the store runs");
+    assert_eq!(
+        stored,
+        Stored::Done {
+            recompute_queued: true
+        }
+    );
+    assert_eq!(
+        app.count(&format!("trial_results WHERE trial_id = '{first}'"))
+            .await,
+        1
+    );
     assert_eq!(recomputes().await, 1);
     // The next result of that breed finds the recompute waiting and queues none.
-    let job = db::jobs::claim(db, "worker-a").await.expect("claim").expect("a job");
+    let job = db::jobs::claim(db, "worker-a")
+        .await
+        .expect("claim")
+        .expect("a job");
     assert_eq!(job.trial_id.as_deref(), Some(second.as_str()));
     let (result, encoded) = computed(52, &second);
-    let stored = db::results::store(db, &job, "worker-a", &second, 500.0, &result, &encoded, "quarter_horse")
-        .await
-        .expect("the store runs");
-    assert_eq!(stored, Stored::Done { recompute_queued: false });
+    let stored = db::results::store(
+        db,
+        &job,
+        "worker-a",
+        &second,
+        500.0,
+        &result,
+        &encoded,
+        "quarter_horse",
+    )
+    .await
+    .expect("the store runs");
+    assert_eq!(
+        stored,
+        Stored::Done {
+            recompute_queued: false
+        }
+    );
     assert_eq!(recomputes().await, 1);
 }

@@ -32,7 +32,11 @@ async fn herd_dlfs(app: &TestApp) -> Vec<f64> {
         let id = h["id"].as_str().expect("id");
         let p = app.get(&format!("/api/v1/horses/{id}/prediction")).await;
         if p.status == 200 {
-            out.push(p.json()["metrics"]["dynamic_load_factor"].as_f64().expect("a DLF"));
+            out.push(
+                p.json()["metrics"]["dynamic_load_factor"]
+                    .as_f64()
+                    .expect("a DLF"),
+            );
         }
     }
     out.sort_by(f64::total_cmp);
@@ -52,7 +56,11 @@ async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_pr
     let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     assert_eq!(dlfs.len(), 7);
-    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}}),
+    )
+    .await;
     let b = &r["bands"];
     assert_eq!(b["horses"], 7, "{b}");
     let lower = b["dynamic_load_factor"]["lower"].as_f64().unwrap();
@@ -60,7 +68,13 @@ async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_pr
     // n = 7: h = 2 and 4, the 3rd and the 5th of the seven.
     assert!((lower - dlfs[2]).abs() < 1e-9, "{lower} vs {}", dlfs[2]);
     assert!((upper - dlfs[4]).abs() < 1e-9, "{upper} vs {}", dlfs[4]);
-    assert!(b["basis"].as_str().unwrap().contains("among these 7 horses"), "{b}");
+    assert!(
+        b["basis"]
+            .as_str()
+            .unwrap()
+            .contains("among these 7 horses"),
+        "{b}"
+    );
     // Each ranked horse's band follows its own DLF against the cuts.
     for i in items(&r) {
         let d = i["predicted"]["dynamic_load_factor"].as_f64().unwrap();
@@ -74,12 +88,21 @@ async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_pr
         assert_eq!(i["bands"]["dynamic_load_factor"], want, "{i}");
         assert!(["gentle", "moderate", "strong"].contains(&i["bands"]["range"].as_str().unwrap()));
     }
-    let count = |w: &str| items(&r).iter().filter(|i| i["bands"]["dynamic_load_factor"] == w).count();
-    assert_eq!((count("gentle"), count("moderate"), count("strong")), (2, 3, 2));
+    let count = |w: &str| {
+        items(&r)
+            .iter()
+            .filter(|i| i["bands"]["dynamic_load_factor"] == w)
+            .count()
+    };
+    assert_eq!(
+        (count("gentle"), count("moderate"), count("strong")),
+        (2, 3, 2)
+    );
 }
 
 #[tokio::test]
-async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_explicit_target_wins() {
+async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_explicit_target_wins(
+) {
     let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     let (q1, q2) = (quantile(&dlfs, 1.0 / 3.0), quantile(&dlfs, 2.0 / 3.0));
@@ -122,10 +145,16 @@ async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_
     )
     .await;
     assert_eq!(r["intensity"]["applied"], false, "{r}");
-    assert_eq!(r["intensity"]["dynamic_load_factor"], json!({"min": 1.0, "max": 9.0}));
+    assert_eq!(
+        r["intensity"]["dynamic_load_factor"],
+        json!({"min": 1.0, "max": 9.0})
+    );
     // A preset that is not a band is refused, naming the field.
     let p = app
-        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "wild"}}))
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "wild"}}),
+        )
         .await
         .problem(422);
     assert!(p.to_string().contains("intensity"), "{p}");
@@ -137,22 +166,34 @@ async fn an_intensity_preset_needs_three_horses_to_band_and_says_so() {
     let a = app.horse("Solo", "Quarter Horse", 480.0).await;
     app.upload_synth(&a, 5, "Quarter Horse", 480.0, true).await;
     let p = app
-        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle"}}))
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle"}}),
+        )
         .await
         .problem(422);
     let text = p["errors"].to_string();
-    assert!(text.contains("needs.intensity") && text.contains("at least 3 horses"), "{p}");
+    assert!(
+        text.contains("needs.intensity") && text.contains("at least 3 horses"),
+        "{p}"
+    );
     // Without a preset the answer stands, with no bands.
-    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}}),
+    )
+    .await;
     assert_eq!(r["bands"], Value::Null, "{r}");
     assert_eq!(items(&r)[0]["bands"], Value::Null);
 }
 
 #[tokio::test]
-async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_required_with_what_to_record() {
+async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_required_with_what_to_record(
+) {
     let app = TestApp::demo().await;
     let one_side = app.horse("One side", "Quarter Horse", 470.0).await;
-    app.upload_synth(&one_side, 11, "Quarter Horse", 470.0, true).await;
+    app.upload_synth(&one_side, 11, "Quarter Horse", 470.0, true)
+        .await;
     let r = matches(&app, json!({"rider": {"mass_kg": 45}, "needs": {}})).await;
     assert!(!ids(&r).contains(&one_side), "{r}");
     let e = r["excluded"]["horses"]
@@ -163,27 +204,51 @@ async fn a_horse_recorded_on_one_side_only_is_excluded_while_soundness_is_requir
         .unwrap_or_else(|| panic!("not excluded: {r}"));
     assert_eq!(e["reasons"][0]["criterion"], "soundness");
     let why = e["reasons"][0]["message"].as_str().unwrap();
-    assert!(why.contains("unknown") && why.contains("a left and a right trial"), "{why}");
+    assert!(
+        why.contains("unknown") && why.contains("a left and a right trial"),
+        "{why}"
+    );
     // Counted per rule: the lame demo thoroughbred and this horse.
     let by: Vec<(String, u64)> = r["excluded"]["by_reason"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|c| (c["criterion"].as_str().unwrap().to_string(), c["count"].as_u64().unwrap()))
+        .map(|c| {
+            (
+                c["criterion"].as_str().unwrap().to_string(),
+                c["count"].as_u64().unwrap(),
+            )
+        })
         .collect();
     assert_eq!(by, vec![("soundness".to_string(), 2)], "{r}");
     assert_eq!(r["excluded"]["total"], 2);
     // Not required: ranked, and its headline says soundness is not checked.
-    let r = matches(&app, json!({"rider": {"mass_kg": 45}, "needs": {"require_sound": false}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 45}, "needs": {"require_sound": false}}),
+    )
+    .await;
     let item = items(&r)
         .iter()
         .find(|i| i["horse"]["id"] == one_side.as_str())
         .expect("ranked");
-    assert!(item["headline"].as_str().unwrap().contains("Soundness not checked"), "{item}");
+    assert!(
+        item["headline"]
+            .as_str()
+            .unwrap()
+            .contains("Soundness not checked"),
+        "{item}"
+    );
     // One fitted trial: moderate confidence, said in the headline.
     assert_eq!(item["source"], "fitted");
     assert_eq!(item["confidence"], "moderate", "{item}");
-    assert!(item["headline"].as_str().unwrap().contains("one trial only"), "{item}");
+    assert!(
+        item["headline"]
+            .as_str()
+            .unwrap()
+            .contains("one trial only"),
+        "{item}"
+    );
 }
 
 #[tokio::test]
@@ -193,10 +258,17 @@ async fn demo_horses_are_marked_in_every_answer_and_can_be_left_out() {
     assert_eq!(items(&r).len(), 6);
     for i in items(&r) {
         assert_eq!(i["horse"]["demo"], true, "{i}");
-        assert!(i["headline"].as_str().unwrap().contains("demo horse"), "{i}");
+        assert!(
+            i["headline"].as_str().unwrap().contains("demo horse"),
+            "{i}"
+        );
     }
     assert_eq!(r["excluded"]["horses"][0]["demo"], true);
-    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"exclude_demo": true}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"exclude_demo": true}}),
+    )
+    .await;
     assert!(items(&r).is_empty(), "{r}");
     assert_eq!(r["excluded"]["total"], 7);
     let demo_count = r["excluded"]["by_reason"]
@@ -216,7 +288,11 @@ async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
     // No trial: its prediction is its breed's template.
     let t = app.horse("Template", "Thoroughbred", 500.0).await;
     app.run_jobs().await;
-    let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}}),
+    )
+    .await;
     let item = items(&r)
         .iter()
         .find(|i| i["horse"]["id"] == t.as_str())
@@ -224,26 +300,46 @@ async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
     assert_eq!(item["source"], "breed_template");
     assert_eq!(item["confidence"], "low");
     let h = item["headline"].as_str().unwrap();
-    assert!(h.contains("Lower confidence") && h.contains("no trial of this horse"), "{h}");
+    assert!(
+        h.contains("Lower confidence") && h.contains("no trial of this horse"),
+        "{h}"
+    );
     // A demo horse with trials on both sides, fitted: high confidence, no caution.
-    let fitted = items(&r).iter().find(|i| i["source"] == "fitted").expect("a fitted horse");
+    let fitted = items(&r)
+        .iter()
+        .find(|i| i["source"] == "fitted")
+        .expect("a fitted horse");
     assert_eq!(fitted["confidence"], "high", "{fitted}");
-    assert!(!fitted["headline"].as_str().unwrap().contains("Lower confidence"));
+    assert!(!fitted["headline"]
+        .as_str()
+        .unwrap()
+        .contains("Lower confidence"));
 }
 
 #[tokio::test]
 async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_it_breaks() {
     let app = TestApp::demo().await;
     // 200 kg is above a fifth of every demo horse's mass, and no horse is at most 1 m tall.
-    let r = matches(&app, json!({"rider": {"mass_kg": 200}, "needs": {"horse_height_m": {"max": 1.0}}})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 200}, "needs": {"horse_height_m": {"max": 1.0}}}),
+    )
+    .await;
     assert!(items(&r).is_empty(), "{r}");
     let near = r["nearest"].as_array().expect("nearest");
     assert_eq!(near.len(), 3, "{r}");
     let broken = |n: &Value| n["reasons"].as_array().unwrap().len();
     // Fewest broken rules first.
-    assert!(near.windows(2).all(|w| broken(&w[0]) <= broken(&w[1])), "{near:?}");
+    assert!(
+        near.windows(2).all(|w| broken(&w[0]) <= broken(&w[1])),
+        "{near:?}"
+    );
     for n in near {
-        assert_eq!(broken(n), 2, "the load and the height, not the lame horse's three: {n}");
+        assert_eq!(
+            broken(n),
+            2,
+            "the load and the height, not the lame horse's three: {n}"
+        );
         assert!(n["horse"]["name"].is_string());
     }
     // A horse in reach of the rider but too tall breaks that one rule only.
@@ -257,7 +353,10 @@ async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_
     for n in near {
         assert_eq!(n["reasons"].as_array().unwrap().len(), 1, "{n}");
         assert_eq!(n["reasons"][0]["criterion"], "horse_height_m", "{n}");
-        assert!(n["score"].is_number() && n["predicted"]["peak_force_n"].is_number(), "{n}");
+        assert!(
+            n["score"].is_number() && n["predicted"]["peak_force_n"].is_number(),
+            "{n}"
+        );
     }
     // A match with ranked horses answers no nearest.
     let r = matches(&app, json!({"rider": {"mass_kg": 50}, "needs": {}})).await;
@@ -267,16 +366,30 @@ async fn when_no_horse_passes_the_three_nearest_are_answered_each_with_the_rule_
 #[tokio::test]
 async fn the_excluded_horses_are_all_counted_and_the_first_excluded_limit_listed() {
     let app = TestApp::demo().await;
-    let r = matches(&app, json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 2})).await;
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 2}),
+    )
+    .await;
     let total = r["excluded"]["total"].as_u64().unwrap();
     assert_eq!(total + r["ranked_total"].as_u64().unwrap(), 7, "{r}");
     assert_eq!(r["excluded"]["limit"], 2);
-    assert_eq!(r["excluded"]["horses"].as_array().unwrap().len(), 2.min(total as usize));
-    let r = matches(&app, json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 0})).await;
+    assert_eq!(
+        r["excluded"]["horses"].as_array().unwrap().len(),
+        2.min(total as usize)
+    );
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 100}, "needs": {}, "excluded_limit": 0}),
+    )
+    .await;
     assert_eq!(r["excluded"]["horses"], json!([]));
     assert_eq!(r["excluded"]["total"].as_u64().unwrap(), total);
     let p = app
-        .post_json("/api/v1/matches", &json!({"rider": {"mass_kg": 60}, "excluded_limit": 501}))
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 60}, "excluded_limit": 501}),
+        )
         .await
         .problem(422);
     assert!(p["errors"].to_string().contains("excluded_limit"), "{p}");
@@ -297,6 +410,12 @@ async fn a_horse_that_misses_a_target_by_a_hair_says_misses_and_never_scores_one
     for i in items(&r) {
         assert_eq!(i["meets_all_targets"], false, "{i}");
         assert!(i["score"].as_f64().unwrap() < 1.0, "{i}");
-        assert!(i["headline"].as_str().unwrap().starts_with("Misses the dynamic load factor target"), "{i}");
+        assert!(
+            i["headline"]
+                .as_str()
+                .unwrap()
+                .starts_with("Misses the dynamic load factor target"),
+            "{i}"
+        );
     }
 }

@@ -95,7 +95,9 @@ async fn fit_recovers_coefficients_that_reproduce_a_simulated_back_force() {
     // gain is 1 and the fitted series averages 117.6798 N too.
     assert_eq!(fit["back_model"], "anchored");
     assert!(
-        fit["sensor_gain"].as_f64().is_some_and(|g| (g - 1.0).abs() < 1e-9),
+        fit["sensor_gain"]
+            .as_f64()
+            .is_some_and(|g| (g - 1.0).abs() < 1e-9),
         "{}",
         fit["sensor_gain"]
     );
@@ -145,33 +147,71 @@ async fn a_strides_body_is_bounded_before_it_is_parsed() {
     let app = TestApp::new().await;
     let max = horseback::requests::simulate::MAX_SAMPLES;
     // Seventeen significant digits and a negative exponent: the longest a number prints.
-    let series = |n: usize, base: f64| -> Vec<f64> { (0..n).map(|i| -(base + i as f64 * 1.234_567_890_123_456_7e-3)).collect() };
+    let series = |n: usize, base: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| -(base + i as f64 * 1.234_567_890_123_456_7e-3))
+            .collect()
+    };
     let body = |n: usize| {
         json!({"fs_hz": 2000, "shoulder_jrf_n": series(n, 1000.123_456_789_012_3), "hip_jrf_n": series(n, 800.987_654_321_098_7),
                "measured_back_force_n": series(n, 150.111_111_111_111_1), "back_model": "thesis"})
     };
     let pretty = serde_json::to_vec_pretty(&body(max)).expect("JSON");
-    assert!(pretty.len() > 512 << 10, "the longest stride is over half a MiB pretty-printed: {}", pretty.len());
-    let a = app.body(axum::http::Method::POST, "/api/v1/simulate", "application/json", {
-        let mut b = body(max);
-        b.as_object_mut().expect("object").remove("measured_back_force_n");
-        b["coefficients"] = coefficients();
-        serde_json::to_vec_pretty(&b).expect("JSON")
-    }).await;
-    assert_eq!(a.status, 200, "the longest stride is simulated: {}", a.text());
+    assert!(
+        pretty.len() > 512 << 10,
+        "the longest stride is over half a MiB pretty-printed: {}",
+        pretty.len()
+    );
+    let a = app
+        .body(
+            axum::http::Method::POST,
+            "/api/v1/simulate",
+            "application/json",
+            {
+                let mut b = body(max);
+                b.as_object_mut()
+                    .expect("object")
+                    .remove("measured_back_force_n");
+                b["coefficients"] = coefficients();
+                serde_json::to_vec_pretty(&b).expect("JSON")
+            },
+        )
+        .await;
+    assert_eq!(
+        a.status,
+        200,
+        "the longest stride is simulated: {}",
+        a.text()
+    );
 
     let a = app.post_json("/api/v1/fit", &body(max + 1)).await;
     assert_eq!(a.status, 422, "{}", a.text());
-    assert!(a.text().contains("10000"), "the bound is named: {}", a.text());
+    assert!(
+        a.text().contains("10000"),
+        "the bound is named: {}",
+        a.text()
+    );
 
     let big = serde_json::to_vec(&body(4 * max)).expect("JSON");
     assert!(big.len() > 2 << 20);
     for uri in ["/api/v1/fit", "/api/v1/simulate"] {
-        let a = app.body(axum::http::Method::POST, uri, "application/json", big.clone()).await;
+        let a = app
+            .body(
+                axum::http::Method::POST,
+                uri,
+                "application/json",
+                big.clone(),
+            )
+            .await;
         assert_eq!(a.status, 413, "{uri}: {}", a.text());
-        assert!(a.text().contains("2048 KiB"), "{uri}: the bound is named: {}", a.text());
+        assert!(
+            a.text().contains("2048 KiB"),
+            "{uri}: the bound is named: {}",
+            a.text()
+        );
         // Streamed without a length: refused once the bound is passed.
-        let chunks: Vec<Result<Vec<u8>, std::io::Error>> = big.chunks(64 << 10).map(|c| Ok(c.to_vec())).collect();
+        let chunks: Vec<Result<Vec<u8>, std::io::Error>> =
+            big.chunks(64 << 10).map(|c| Ok(c.to_vec())).collect();
         let req = Request::post(uri)
             .header(header::CONTENT_TYPE, "application/json")
             .body(Body::from_stream(futures_util::stream::iter(chunks)))

@@ -90,11 +90,20 @@ async fn metrics_count_requests_by_route_and_status_and_show_the_queue() {
     assert!(text.contains("horseback_job_outcomes_total{outcome=\"done\"} 0"));
     // The new horse queued its breed's recompute: counted apart from the trial jobs, so a
     // benchmark can wait for every prediction to be current (scripts/match_load.sh).
-    assert!(text.contains("horseback_recompute_jobs{status=\"queued\"} 1"), "{text}");
+    assert!(
+        text.contains("horseback_recompute_jobs{status=\"queued\"} 1"),
+        "{text}"
+    );
     app.run_jobs().await;
     let text = app.get("/metrics").await.text();
-    assert!(text.contains("horseback_recompute_jobs{status=\"queued\"} 0"), "{text}");
-    assert!(text.contains("horseback_recompute_jobs{status=\"done\"} 1"), "{text}");
+    assert!(
+        text.contains("horseback_recompute_jobs{status=\"queued\"} 0"),
+        "{text}"
+    );
+    assert!(
+        text.contains("horseback_recompute_jobs{status=\"done\"} 1"),
+        "{text}"
+    );
     assert!(text.contains("horseback_jobs{status=\"done\"} 0"), "{text}");
 }
 
@@ -202,7 +211,10 @@ fn every_operation_documents_its_errors_as_problems() {
                 // documented as it is, with no body (everything this server answers is a
                 // problem, below).
                 if code == "414" {
-                    assert!(r.get("content").is_none(), "{method} {path} 414 has no body: {r}");
+                    assert!(
+                        r.get("content").is_none(),
+                        "{method} {path} 414 has no body: {r}"
+                    );
                     continue;
                 }
                 if code.starts_with('4') || code.starts_with('5') {
@@ -252,7 +264,9 @@ fn every_operation_documents_its_errors_as_problems() {
 
 #[tokio::test]
 async fn a_request_over_the_timeout_is_a_503_problem() {
-    let app = TestApp::new().config(|c| c.request_timeout = Duration::from_millis(1)).await;
+    let app = TestApp::new()
+        .config(|c| c.request_timeout = Duration::from_millis(1))
+        .await;
     // A fit of one stride takes well over a millisecond (16 starts of least squares).
     let (f1, f2) = horseback::synth::idealised_walk_forces(400);
     let measured: Vec<f64> = f1

@@ -253,7 +253,10 @@ async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
 
 /// Upload a generated phone recording for `horse` and return its trial id (jobs not run).
 async fn upload_recording(app: &TestApp, horse: &str, seed: u64) -> String {
-    let (csv, _) = recording(&ImuParams { seed, ..ImuParams::default() });
+    let (csv, _) = recording(&ImuParams {
+        seed,
+        ..ImuParams::default()
+    });
     let a = upload(app, horse, "?kind=imu", "text/csv", csv.into_bytes()).await;
     assert_eq!(a.status, 202, "{}", a.text());
     a.json()["trial_id"].as_str().expect("id").to_string()
@@ -274,7 +277,9 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
     app.upload_synth(&lab, 8, "Haflinger", 460.0, false).await;
     app.run_jobs().await;
 
-    let p = app.get(&format!("/api/v1/horses/{phone_only}/prediction")).await;
+    let p = app
+        .get(&format!("/api/v1/horses/{phone_only}/prediction"))
+        .await;
     assert_eq!(p.status, 200, "{}", p.text());
     let p = p.json();
     super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/prediction", 200, &p);
@@ -283,25 +288,49 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
     assert_eq!(p["from_trials"].as_array().expect("trials").len(), 2);
     assert_eq!(p["uncertainty"]["basis"], "recordings");
     let weight = 12.0 * G;
-    assert!((f(&p["metrics"]["mean_n"]) - weight).abs() < 1e-6, "anchored: {}", p["metrics"]);
+    assert!(
+        (f(&p["metrics"]["mean_n"]) - weight).abs() < 1e-6,
+        "anchored: {}",
+        p["metrics"]
+    );
     assert!(f(&p["metrics"]["peak_n"]) > weight);
-    assert!(p["assumptions"].to_string().contains("F = m·(g + a_v)"), "{}", p["assumptions"]);
+    assert!(
+        p["assumptions"].to_string().contains("F = m·(g + a_v)"),
+        "{}",
+        p["assumptions"]
+    );
     // No back model between: its sentences do not apply.
-    assert!(!p["assumptions"].to_string().contains("back-force model"), "{}", p["assumptions"]);
+    assert!(
+        !p["assumptions"].to_string().contains("back-force model"),
+        "{}",
+        p["assumptions"]
+    );
 
-    let b = app.get(&format!("/api/v1/horses/{both}/prediction")).await.json();
-    assert_eq!(b["source"], "fitted", "a lab fit ranks before the phone: {b}");
+    let b = app
+        .get(&format!("/api/v1/horses/{both}/prediction"))
+        .await
+        .json();
+    assert_eq!(
+        b["source"], "fitted",
+        "a lab fit ranks before the phone: {b}"
+    );
     let a = &b["field_agreement"];
     assert_eq!(a["recordings"], 1, "{b}");
     assert!(f(&a["r"]) > -1.0 && f(&a["rmse_n"]) >= 0.0, "{a}");
-    let l = app.get(&format!("/api/v1/horses/{lab}/prediction")).await.json();
+    let l = app
+        .get(&format!("/api/v1/horses/{lab}/prediction"))
+        .await
+        .json();
     assert_eq!(l["source"], "breed_mass");
     assert!(l["field_agreement"].is_null());
 
     // Matching: the phone horse is ranked with its source and confidence in words, and the
     // answer says what a phone profile assumes of the rider.
     let m = app
-        .post_json("/api/v1/matches", &serde_json::json!({"rider": {"mass_kg": 40}, "needs": {"require_sound": false}}))
+        .post_json(
+            "/api/v1/matches",
+            &serde_json::json!({"rider": {"mass_kg": 40}, "needs": {"require_sound": false}}),
+        )
         .await;
     assert_eq!(m.status, 200, "{}", m.text());
     let m = m.json();
@@ -315,16 +344,37 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
     assert_eq!(item["source"], "measured_imu");
     assert_eq!(item["confidence"], "moderate");
     assert!(item.to_string().contains("phone"), "{item}");
-    assert!(m["assumption"].as_str().expect("text").contains("rider moves with the saddle"), "{}", m["assumption"]);
+    assert!(
+        m["assumption"]
+            .as_str()
+            .expect("text")
+            .contains("rider moves with the saddle"),
+        "{}",
+        m["assumption"]
+    );
 
     // Left out of the predictions, the recordings no longer count.
-    for t in app.get(&format!("/api/v1/horses/{phone_only}/trials")).await.json()["items"].as_array().expect("items") {
+    for t in app
+        .get(&format!("/api/v1/horses/{phone_only}/trials"))
+        .await
+        .json()["items"]
+        .as_array()
+        .expect("items")
+    {
         let id = t["id"].as_str().expect("id");
-        let a = app.patch_json(&format!("/api/v1/trials/{id}"), &serde_json::json!({"excluded": true})).await;
+        let a = app
+            .patch_json(
+                &format!("/api/v1/trials/{id}"),
+                &serde_json::json!({"excluded": true}),
+            )
+            .await;
         assert_eq!(a.status, 200, "{}", a.text());
     }
     app.run_jobs().await;
-    let p = app.get(&format!("/api/v1/horses/{phone_only}/prediction")).await.json();
+    let p = app
+        .get(&format!("/api/v1/horses/{phone_only}/prediction"))
+        .await
+        .json();
     assert_eq!(p["source"], "breed_template", "{p}");
 }
 
@@ -340,23 +390,67 @@ async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() 
     let horse = app.horse("Zipped", "Haflinger", 450.0).await;
     let before = app.fingerprint().await;
     let other = horseback::synth::imu::zip_of(&[("notes.txt".into(), "hello".into())]);
-    let (phyphox, _) = zip_export(&ImuParams { seed: 61, ..ImuParams::default() }, ZipLayout::Phyphox);
+    let (phyphox, _) = zip_export(
+        &ImuParams {
+            seed: 61,
+            ..ImuParams::default()
+        },
+        ZipLayout::Phyphox,
+    );
     for (what, query, ct, body, says) in [
-        ("a zip as a lab trial", "?kind=lab", "application/zip", phyphox.clone(), "only as a phone app's export"),
-        ("a zip of neither app", "", "application/zip", other, "neither phyphox"),
+        (
+            "a zip as a lab trial",
+            "?kind=lab",
+            "application/zip",
+            phyphox.clone(),
+            "only as a phone app's export",
+        ),
+        (
+            "a zip of neither app",
+            "",
+            "application/zip",
+            other,
+            "neither phyphox",
+        ),
     ] {
         let a = upload(&app, &horse, query, ct, body).await;
-        assert!(a.problem(422).to_string().contains(says), "{what}: {}", a.text());
+        assert!(
+            a.problem(422).to_string().contains(says),
+            "{what}: {}",
+            a.text()
+        );
     }
-    assert_eq!(app.fingerprint().await, before, "a refused zip stored something");
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a refused zip stored something"
+    );
 
-    let iphone = ImuParams { seed: 62, platform: Platform::Ios, gyro: true, pitch_deg: 2.0, ..ImuParams::default() };
+    let iphone = ImuParams {
+        seed: 62,
+        platform: Platform::Ios,
+        gyro: true,
+        pitch_deg: 2.0,
+        ..ImuParams::default()
+    };
     let (logger, truth) = zip_export(&iphone, ZipLayout::SensorLoggerPair);
     let mut ids = Vec::new();
-    let a = upload(&app, &horse, "?placement=saddle", "application/zip", phyphox.clone()).await;
+    let a = upload(
+        &app,
+        &horse,
+        "?placement=saddle",
+        "application/zip",
+        phyphox.clone(),
+    )
+    .await;
     assert_eq!(a.status, 202, "raw zip: {}", a.text());
     ids.push(a.json()["trial_id"].as_str().expect("id").to_string());
-    let (ct, body) = multipart("Sensor Logger 2026-12-16.zip", "application/octet-stream", &logger, &[("kind", "imu")]);
+    let (ct, body) = multipart(
+        "Sensor Logger 2026-12-16.zip",
+        "application/octet-stream",
+        &logger,
+        &[("kind", "imu")],
+    );
     let a = upload(&app, &horse, "", &ct, body).await;
     assert_eq!(a.status, 202, "form zip: {}", a.text());
     ids.push(a.json()["trial_id"].as_str().expect("id").to_string());
@@ -366,7 +460,10 @@ async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() 
     super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
     assert_eq!(t["status"], "done", "{t}");
     assert_eq!(t["phone"]["result"]["format"], "phyphox");
-    assert_eq!(t["phone"]["result"]["export"]["files"], serde_json::json!(["Raw Data.csv"]));
+    assert_eq!(
+        t["phone"]["result"]["export"]["files"],
+        serde_json::json!(["Raw Data.csv"])
+    );
     let raw = app.get(&format!("/api/v1/trials/{}/raw", ids[0])).await;
     assert_eq!(raw.status, 200);
     assert_eq!(raw.header("content-type"), Some("application/zip"));
@@ -385,12 +482,25 @@ async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() 
     let p = &r["profile"];
     assert_eq!(p["gravity_source"], "channel");
     let peak = truth.force_n.iter().copied().fold(f64::MIN, f64::max);
-    assert!((f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak, "{}", p["metrics"]);
+    assert!(
+        (f(&p["metrics"]["peak_n"]) - peak).abs() < 0.02 * peak,
+        "{}",
+        p["metrics"]
+    );
     let hz = f(&p["metrics"]["stride_frequency_hz"]);
-    assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz} Hz");
-    for (key, want) in [("fore_aft_range_mm", truth.ap_range_mm), ("side_to_side_range_mm", truth.ml_range_mm)] {
+    assert!(
+        (hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
+        "{hz} Hz"
+    );
+    for (key, want) in [
+        ("fore_aft_range_mm", truth.ap_range_mm),
+        ("side_to_side_range_mm", truth.ml_range_mm),
+    ] {
         let got = f(&p[key]);
-        assert!((got - want).abs() < 0.03 * want, "{key}: {got} mm, truth {want} mm");
+        assert!(
+            (got - want).abs() < 0.03 * want,
+            "{key}: {got} mm, truth {want} mm"
+        );
     }
 }
 
@@ -408,11 +518,20 @@ async fn a_mixed_recording_is_measured_from_its_walks_and_says_what_it_held() {
         Part::Walk { seconds: 40.0 },
         Part::Halt { seconds: 20.0 },
         Part::Gap { seconds: 1.5 },
-        Part::Trot { seconds: 15.0, stride_hz: 1.45 },
+        Part::Trot {
+            seconds: 15.0,
+            stride_hz: 1.45,
+        },
         Part::Walk { seconds: 40.0 },
         Part::Handling { seconds: 5.0 },
     ];
-    let (csv, truth) = recording(&ImuParams { seed: 91, parts, gyro: true, twist_deg: 3.0, ..ImuParams::default() });
+    let (csv, truth) = recording(&ImuParams {
+        seed: 91,
+        parts,
+        gyro: true,
+        twist_deg: 3.0,
+        ..ImuParams::default()
+    });
     let a = upload(&app, &horse, "?kind=imu", "text/csv", csv.into_bytes()).await;
     assert_eq!(a.status, 202, "{}", a.text());
     let id = a.json()["trial_id"].as_str().expect("id").to_string();
@@ -423,29 +542,74 @@ async fn a_mixed_recording_is_measured_from_its_walks_and_says_what_it_held() {
     assert_eq!(bouts.len(), 2, "{result}");
     let stride_s = 1.0 / truth.stride_hz;
     for (b, w) in bouts.iter().zip(&truth.walks) {
-        assert!((f(&b["start_s"]) - w.0).abs() <= 1.5 * stride_s && (f(&b["end_s"]) - w.1).abs() <= 1.5 * stride_s, "{b} for {w:?}");
-        assert!((f(&b["stride_frequency_hz"]) - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{b}");
+        assert!(
+            (f(&b["start_s"]) - w.0).abs() <= 1.5 * stride_s
+                && (f(&b["end_s"]) - w.1).abs() <= 1.5 * stride_s,
+            "{b} for {w:?}"
+        );
+        assert!(
+            (f(&b["stride_frequency_hz"]) - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
+            "{b}"
+        );
     }
-    let kinds: Vec<&str> = result["segments"].as_array().expect("segments").iter().map(|s| s["kind"].as_str().expect("kind")).collect();
+    let kinds: Vec<&str> = result["segments"]
+        .as_array()
+        .expect("segments")
+        .iter()
+        .map(|s| s["kind"].as_str().expect("kind"))
+        .collect();
     for kind in ["handling", "walk", "halt", "gap", "other_gait"] {
         assert!(kinds.contains(&kind), "{kind} in {kinds:?}");
     }
     let hz = f(&result["profile"]["metrics"]["stride_frequency_hz"]);
-    assert!((hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz, "{hz}");
-    let plot = app.get(&format!("/api/v1/trials/{id}/plot.svg?kind=timeline")).await;
+    assert!(
+        (hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
+        "{hz}"
+    );
+    let plot = app
+        .get(&format!("/api/v1/trials/{id}/plot.svg?kind=timeline"))
+        .await;
     assert_eq!(plot.status, 200, "{}", plot.text());
     let svg = plot.text();
-    for name in ["phone handled", "steady walk", "halt", "no readings", "trot or canter"] {
-        assert!(svg.contains(&format!(">{name}</text>")), "the timeline names {name}");
+    for name in [
+        "phone handled",
+        "steady walk",
+        "halt",
+        "no readings",
+        "trot or canter",
+    ] {
+        assert!(
+            svg.contains(&format!(">{name}</text>")),
+            "the timeline names {name}"
+        );
     }
     assert_eq!(svg.matches("walk used:").count(), 2);
 
     // No walk long enough: refused, saying what the recording held.
     let before = app.fingerprint().await;
-    let parts = vec![Part::Halt { seconds: 20.0 }, Part::Walk { seconds: 4.0 }, Part::Trot { seconds: 30.0, stride_hz: 1.45 }];
-    let (csv, _) = recording(&ImuParams { seed: 92, parts, ..ImuParams::default() });
+    let parts = vec![
+        Part::Halt { seconds: 20.0 },
+        Part::Walk { seconds: 4.0 },
+        Part::Trot {
+            seconds: 30.0,
+            stride_hz: 1.45,
+        },
+    ];
+    let (csv, _) = recording(&ImuParams {
+        seed: 92,
+        parts,
+        ..ImuParams::default()
+    });
     let a = upload(&app, &horse, "?kind=imu", "text/csv", csv.into_bytes()).await;
     let message = a.problem(422).to_string();
-    assert!(message.contains("The recording holds: 0–20 s: halt") && message.contains("another gait (trot or canter)"), "{message}");
-    assert_eq!(app.fingerprint().await, before, "a refused recording stored something");
+    assert!(
+        message.contains("The recording holds: 0–20 s: halt")
+            && message.contains("another gait (trot or canter)"),
+        "{message}"
+    );
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a refused recording stored something"
+    );
 }

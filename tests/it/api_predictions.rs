@@ -175,7 +175,10 @@ async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
         .iter()
         .map(|i| i["predicted"]["peak_force_n"].as_f64().expect("a peak"))
         .collect();
-    assert!(peaks.windows(2).all(|w| w[0] >= w[1]), "not by peak: {peaks:?}");
+    assert!(
+        peaks.windows(2).all(|w| w[0] >= w[1]),
+        "not by peak: {peaks:?}"
+    );
     // Every peak is at least the 60 kg rider's weight (60 × 9.81 N).
     assert!(peaks.iter().all(|p| *p >= 60.0 * 9.81), "{peaks:?}");
 
@@ -293,7 +296,8 @@ fn breed<'a>(breeds: &'a Value, key: &str) -> &'a Value {
 async fn a_horse_with_trials_but_no_back_sensors_is_predicted_from_its_breed_and_mass() {
     let app = TestApp::demo().await;
     let id = app.horse("Sensorless", "Quarter Horse", 480.0).await;
-    app.upload_synth(&id, 77, "Quarter Horse", 480.0, false).await;
+    app.upload_synth(&id, 77, "Quarter Horse", 480.0, false)
+        .await;
     let p = prediction(&app, &id).await;
     assert_eq!(p["source"], "breed_mass", "{p}");
     assert_eq!(p["breed_model"]["breed_key"], "quarter_horse", "{p}");

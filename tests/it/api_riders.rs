@@ -713,7 +713,10 @@ async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
         .await;
     assert_eq!(ran.status, 200, "{}", ran.text());
     let mut answer = ran.json();
-    assert!(answer["excluded"]["total"].as_u64().unwrap_or(0) > 0, "{answer}");
+    assert!(
+        answer["excluded"]["total"].as_u64().unwrap_or(0) > 0,
+        "{answer}"
+    );
     answer["excluded"]["limit"] = json!(5000);
     let (request, answer) = (
         r#"{"rider": {"mass_kg": 100}, "excluded_limit": 5000}"#,
@@ -726,7 +729,11 @@ async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
     let location = format!("/api/v1/riders/{id}/matches/{}", saved.id);
     let read = app.get(&location).await;
     assert_eq!(read.status, 200, "{}", read.text());
-    assert_eq!(read.json()["answer"].to_string(), answer, "read back as stored");
+    assert_eq!(
+        read.json()["answer"].to_string(),
+        answer,
+        "read back as stored"
+    );
     assert_eq!(read.json()["request"]["excluded_limit"], 5000);
     let page = app.get(&format!("/riders/{id}/matches/{}", saved.id)).await;
     assert_eq!(page.status, 200, "{}", page.text());

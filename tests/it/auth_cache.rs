@@ -19,15 +19,31 @@ fn counter(server: &Server, name: &str) -> u64 {
 /// A new token of `role` made through the API; its id and text.
 fn api_token(server: &Server, name: &str) -> (String, String) {
     let body = serde_json::json!({"name": name, "role": "editor"}).to_string();
-    let r = server.request("POST", "/api/v1/tokens", Some("application/json"), body.as_bytes());
+    let r = server.request(
+        "POST",
+        "/api/v1/tokens",
+        Some("application/json"),
+        body.as_bytes(),
+    );
     assert_eq!(r.status, 201, "{}", r.text());
     let v = r.json();
-    (v["id"].as_str().expect("id").to_string(), v["token"].as_str().expect("token").to_string())
+    (
+        v["id"].as_str().expect("id").to_string(),
+        v["token"].as_str().expect("token").to_string(),
+    )
 }
 
 fn status_with(server: &Server, token: &str) -> u16 {
     let auth = format!("Bearer {token}");
-    server.request_as("GET", "/api/v1/horses", None, b"", &[("Authorization", &auth)]).status
+    server
+        .request_as(
+            "GET",
+            "/api/v1/horses",
+            None,
+            b"",
+            &[("Authorization", &auth)],
+        )
+        .status
 }
 
 /// Ask `server` with `token` until it is refused (at most 5 s); how long that took.
@@ -38,7 +54,10 @@ fn refused_after(server: &Server, token: &str, since: Instant) -> Duration {
             return since.elapsed();
         }
         assert_eq!(status, 200);
-        assert!(since.elapsed() < Duration::from_secs(5), "a revoked token still signs in after 5 s");
+        assert!(
+            since.elapsed() < Duration::from_secs(5),
+            "a revoked token still signs in after 5 s"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
 }
@@ -64,7 +83,10 @@ fn a_token_in_use_is_looked_up_once_a_second_and_stops_within_a_second_of_its_re
     let hits = counter(&server, "horseback_token_cache_hits_total") - hits;
     let most = 2 + took.as_secs() + 1;
     eprintln!("100 requests in {took:?}: {misses} lookups, {hits} answered from memory");
-    assert!(misses <= most, "{misses} database lookups for 100 requests in {took:?}");
+    assert!(
+        misses <= most,
+        "{misses} database lookups for 100 requests in {took:?}"
+    );
     assert!(hits >= 100 - misses, "{hits} hits");
 
     // Revoked by another process (the CLI): refused within the second the token is kept.
@@ -73,17 +95,28 @@ fn a_token_in_use_is_looked_up_once_a_second_and_stops_within_a_second_of_its_re
         .args(["token", "revoke", "in use", "--database-url", &url])
         .output()
         .expect("run horseback token revoke");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let after = refused_after(&server, &used, revoked);
     eprintln!("revoked by the CLI: refused {after:?} after the revocation began");
-    assert!(after < Duration::from_millis(1500), "refused only {after:?} after its revocation");
+    assert!(
+        after < Duration::from_millis(1500),
+        "refused only {after:?} after its revocation"
+    );
 
     // Revoked through the node itself: refused by the next request.
     let (id, other) = api_token(&server, "revoked here");
     assert_eq!(status_with(&server, &other), 200);
     let r = server.request("DELETE", &format!("/api/v1/tokens/{id}"), None, b"");
     assert_eq!(r.status, 204);
-    assert_eq!(status_with(&server, &other), 401, "at once on the node that revoked it");
+    assert_eq!(
+        status_with(&server, &other),
+        401,
+        "at once on the node that revoked it"
+    );
 }
 
 #[test]
@@ -96,7 +129,10 @@ fn on_postgresql_a_token_revoked_through_one_node_stops_on_the_other_at_once() {
         .expect("a runtime")
         .block_on(fresh_postgres_schema(&base));
     let admin = create_token_at(&url, "admin", "cache admin");
-    let (a, b) = (Server::start_at(&url, &admin, 0), Server::start_at(&url, &admin, 0));
+    let (a, b) = (
+        Server::start_at(&url, &admin, 0),
+        Server::start_at(&url, &admin, 0),
+    );
     let (id, token) = api_token(&a, "two nodes");
     for _ in 0..5 {
         assert_eq!(status_with(&b, &token), 200);
@@ -106,5 +142,8 @@ fn on_postgresql_a_token_revoked_through_one_node_stops_on_the_other_at_once() {
     assert_eq!(r.status, 204);
     let after = refused_after(&b, &token, revoked);
     eprintln!("revoked through node A: node B refused it {after:?} later");
-    assert!(after < Duration::from_millis(500), "node B refused it only {after:?} later");
+    assert!(
+        after < Duration::from_millis(500),
+        "node B refused it only {after:?} later"
+    );
 }

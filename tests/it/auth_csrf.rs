@@ -39,7 +39,10 @@ fn writing_routes() -> Vec<(Method, String)> {
     for (path, item) in paths {
         for method in ["post", "put", "patch", "delete"] {
             if item.get(method).is_some() {
-                out.push((method.to_uppercase().parse().expect("a method"), path.clone()));
+                out.push((
+                    method.to_uppercase().parse().expect("a method"),
+                    path.clone(),
+                ));
             }
         }
     }
@@ -56,11 +59,19 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
     let app = TestApp::new().await;
     let horse = app.horse("Target", "Arabian", 450.0).await;
     let trial = app
-        .upload_trial(&horse, "?side=left", "text/csv", synth_csv(4, "Arabian", 450.0).into_bytes())
+        .upload_trial(
+            &horse,
+            "?side=left",
+            "text/csv",
+            synth_csv(4, "Arabian", 450.0).into_bytes(),
+        )
         .await;
     assert_eq!(trial.status, StatusCode::ACCEPTED, "{}", trial.text());
     let trial = trial.json();
-    let (trial_id, job_id) = (trial["trial_id"].as_str().expect("trial").to_string(), trial["job_id"].as_str().expect("job").to_string());
+    let (trial_id, job_id) = (
+        trial["trial_id"].as_str().expect("trial").to_string(),
+        trial["job_id"].as_str().expect("job").to_string(),
+    );
     let rider = app
         .post_json("/api/v1/riders", &json!({"name": "R", "mass_kg": 60}))
         .await
@@ -76,8 +87,12 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
     let before = app.fingerprint().await;
 
     let routes = writing_routes();
-    assert!(routes.iter().any(|(m, r)| *m == Method::POST && r == "/logout"));
-    assert!(routes.iter().any(|(m, r)| *m == Method::DELETE && r == "/api/v1/horses/{id}"));
+    assert!(routes
+        .iter()
+        .any(|(m, r)| *m == Method::POST && r == "/logout"));
+    assert!(routes
+        .iter()
+        .any(|(m, r)| *m == Method::DELETE && r == "/api/v1/horses/{id}"));
     let mut sent = 0;
     for (method, route) in &routes {
         // Public routes change nothing a session owns (`/login` starts a session, and
@@ -97,7 +112,9 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
         } else {
             &horse
         };
-        let uri = route.replace("{id}", id).replace("{match_id}", &uuid::Uuid::now_v7().to_string());
+        let uri = route
+            .replace("{id}", id)
+            .replace("{match_id}", &uuid::Uuid::now_v7().to_string());
         for (content_type, body) in bodies() {
             let mut req = Request::builder()
                 .method(method.clone())
@@ -106,7 +123,9 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
             if let Some(ct) = &content_type {
                 req = req.header(header::CONTENT_TYPE, ct);
             }
-            let a = app.send_raw(req.body(Body::from(body)).expect("request")).await;
+            let a = app
+                .send_raw(req.body(Body::from(body)).expect("request"))
+                .await;
             assert_eq!(
                 a.status,
                 StatusCode::FORBIDDEN,
@@ -117,7 +136,11 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
         }
     }
     assert!(sent > 200, "{sent} writes sent");
-    assert_eq!(app.fingerprint().await, before, "a refused write changed the database");
+    assert_eq!(
+        app.fingerprint().await,
+        before,
+        "a refused write changed the database"
+    );
     let still = app
         .send_raw(
             Request::get("/api/v1/horses")

@@ -30,7 +30,11 @@ fn issue_says(method: &str, path: &str) -> Option<Role> {
         return Some(Role::Admin);
     }
     if path.starts_with("/api/v1/riders") {
-        return Some(if method == "delete" { Role::Admin } else { Role::Editor });
+        return Some(if method == "delete" {
+            Role::Admin
+        } else {
+            Role::Editor
+        });
     }
     match method {
         "get" | "head" => Some(Role::Viewer),
@@ -115,11 +119,16 @@ async fn world() -> World {
     horseback::auth::tokens::revoke(&app.state.db, &revoked_id)
         .await
         .expect("revoke");
-    let r = app.post_json("/api/v1/riders", &json!({"mass_kg": 45})).await;
+    let r = app
+        .post_json("/api/v1/riders", &json!({"mass_kg": 45}))
+        .await;
     assert_eq!(r.status, 201, "{}", r.text());
     let rider = r.json()["id"].as_str().expect("rider id").to_string();
     let m = app
-        .post_json(&format!("/api/v1/riders/{rider}/matches?save=true"), &json!({}))
+        .post_json(
+            &format!("/api/v1/riders/{rider}/matches?save=true"),
+            &json!({}),
+        )
         .await;
     assert_eq!(m.status, 201, "{}", m.text());
     let saved_match = m.json()["id"].as_str().expect("match id").to_string();
@@ -478,7 +487,10 @@ async fn viewers_read_histories_comparisons_and_the_spreadsheet_but_no_rider_dat
         assert_eq!(a.status, 200, "{uri}: {}", a.text());
         let text = a.text();
         for rider_data in [w.rider.as_str(), "too much movement", "Ridden by", "of 5 ("] {
-            assert!(!text.contains(rider_data), "{uri} shows a viewer {rider_data:?}");
+            assert!(
+                !text.contains(rider_data),
+                "{uri} shows a viewer {rider_data:?}"
+            );
         }
         let anonymous = get(uri.clone(), None).await;
         if uri.starts_with("/api/") {
@@ -900,7 +912,10 @@ fn the_token_commands_print_the_text_once_and_store_only_its_hash() {
 
 /// Start the binary on `db` with stderr to a file; returns the child, its address and
 /// the stderr file's path.
-pub(crate) fn spawn_logged(db: &Path, extra: &[&str]) -> (std::process::Child, String, std::path::PathBuf) {
+pub(crate) fn spawn_logged(
+    db: &Path,
+    extra: &[&str],
+) -> (std::process::Child, String, std::path::PathBuf) {
     let err_path = db.with_extension(format!("stderr{}", uuid::Uuid::new_v4().simple()));
     let err = std::fs::File::create(&err_path).expect("stderr file");
     let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
@@ -973,8 +988,15 @@ fn the_first_start_writes_an_admin_token_to_a_private_file_and_no_secret_or_ride
     let token_file = dir.path().join("first.db.admin-token");
     {
         use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::metadata(&token_file).expect("the token file").permissions().mode();
-        assert_eq!(mode & 0o777, 0o600, "the token file is readable by its user only");
+        let mode = std::fs::metadata(&token_file)
+            .expect("the token file")
+            .permissions()
+            .mode();
+        assert_eq!(
+            mode & 0o777,
+            0o600,
+            "the token file is readable by its user only"
+        );
     }
     let console = std::fs::read_to_string(&err_path).unwrap_or_default();
     assert!(
@@ -1138,17 +1160,29 @@ fn the_first_start_writes_an_admin_token_to_a_private_file_and_no_secret_or_ride
         "debug logs were on:\n{stderr}"
     );
     // stderr is not a terminal here: the admin token is on no line of it.
-    assert!(!stderr.contains(&admin), "the admin token reached stderr:\n{stderr}");
+    assert!(
+        !stderr.contains(&admin),
+        "the admin token reached stderr:\n{stderr}"
+    );
     // Without each line's own clock readings (its timestamp, `elapsed=`, `latency=`): a
     // time such as `09:53:51.737959Z` holds `1.737`, the rider's height, by chance.
     let timing = |w: &&str| {
-        let clock = w.starts_with(|c: char| c.is_ascii_digit()) && w.contains('T') && w.ends_with('Z');
-        clock || ["elapsed", "latency", "time.busy", "time.idle"].iter().any(|k| w.starts_with(k))
+        let clock =
+            w.starts_with(|c: char| c.is_ascii_digit()) && w.contains('T') && w.ends_with('Z');
+        clock
+            || ["elapsed", "latency", "time.busy", "time.idle"]
+                .iter()
+                .any(|k| w.starts_with(k))
     };
     let logs: String = stderr
         .lines()
         .filter(|l| !l.contains(&admin))
-        .map(|l| l.split(' ').filter(|w| !timing(w)).collect::<Vec<_>>().join(" "))
+        .map(|l| {
+            l.split(' ')
+                .filter(|w| !timing(w))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
         .collect::<Vec<_>>()
         .join("\n");
     for (what, secret) in [

@@ -29,7 +29,9 @@ async fn listed(app: &TestApp, name: &str) -> Value {
 }
 
 async fn last_used(app: &TestApp, name: &str) -> Option<String> {
-    listed(app, name).await["last_used_at"].as_str().map(String::from)
+    listed(app, name).await["last_used_at"]
+        .as_str()
+        .map(String::from)
 }
 
 async fn read_as(app: &TestApp, token: &str) -> Answer {
@@ -64,7 +66,10 @@ async fn a_tokens_last_use_is_listed_and_written_at_most_once_a_minute() {
     let before = at(Duration::ZERO);
     read_as(&app, &token).await;
     let first = last_used(&app, name).await.expect("recorded on first use");
-    assert!(first >= before && first <= at(Duration::ZERO), "{first} not now ({before})");
+    assert!(
+        first >= before && first <= at(Duration::ZERO),
+        "{first} not now ({before})"
+    );
 
     // Within the minute: twenty more reads write nothing.
     for _ in 0..20 {
@@ -77,18 +82,23 @@ async fn a_tokens_last_use_is_listed_and_written_at_most_once_a_minute() {
     // use can be recorded: auth::tokens::CACHE_TTL.)
     let recent = at(Duration::seconds(-30));
     set_last_used(&app, name, &recent).await;
-    tokio::time::sleep(horseback::auth::tokens::CACHE_TTL + std::time::Duration::from_millis(50)).await;
+    tokio::time::sleep(horseback::auth::tokens::CACHE_TTL + std::time::Duration::from_millis(50))
+        .await;
     read_as(&app, &token).await;
     assert_eq!(last_used(&app, name).await, Some(recent));
 
     // Used two minutes ago: the next use records now.
     let old = at(Duration::minutes(-2));
     set_last_used(&app, name, &old).await;
-    tokio::time::sleep(horseback::auth::tokens::CACHE_TTL + std::time::Duration::from_millis(50)).await;
+    tokio::time::sleep(horseback::auth::tokens::CACHE_TTL + std::time::Duration::from_millis(50))
+        .await;
     let before = at(Duration::ZERO);
     read_as(&app, &token).await;
     let again = last_used(&app, name).await.expect("recorded");
-    assert!(again >= before, "{again} should be after {before} (was {old})");
+    assert!(
+        again >= before,
+        "{again} should be after {before} (was {old})"
+    );
 
     // The CLI lists it too.
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_horseback"))
@@ -96,7 +106,11 @@ async fn a_tokens_last_use_is_listed_and_written_at_most_once_a_minute() {
         .arg(app.database_url())
         .output()
         .expect("run horseback token list");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let list: Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let row = list["items"]
         .as_array()
@@ -150,11 +164,17 @@ async fn a_web_session_slides_its_expiry_on_use_and_renews_its_cookie_at_most_on
     let a = page_with_cookie(&app, &s.cookie).await;
     assert_eq!(a.status, 200, "{}", a.text());
     let cookie = a.header("set-cookie").expect("the cookie renewed");
-    assert!(cookie.starts_with(&format!("{};", s.cookie)), "the same session: {cookie}");
+    assert!(
+        cookie.starts_with(&format!("{};", s.cookie)),
+        "the same session: {cookie}"
+    );
     assert!(cookie.contains(&format!("Max-Age={ttl_s}")), "{cookie}");
     assert!(cookie.contains("HttpOnly"), "{cookie}");
     let slid = expires_at(&app).await;
-    assert!(slid >= before && slid <= at(Duration::seconds(ttl_s)), "{slid} vs {before}");
+    assert!(
+        slid >= before && slid <= at(Duration::seconds(ttl_s)),
+        "{slid} vs {before}"
+    );
 
     // Right after: nothing written, no cookie.
     let a = page_with_cookie(&app, &s.cookie).await;
@@ -179,7 +199,10 @@ async fn a_web_session_slides_its_expiry_on_use_and_renews_its_cookie_at_most_on
     assert_eq!(a.status, 303);
     let cookies: Vec<_> = a.headers.get_all(header::SET_COOKIE).iter().collect();
     assert_eq!(cookies.len(), 1, "{cookies:?}");
-    assert!(cookies[0].to_str().unwrap_or("").contains("Max-Age=0"), "{cookies:?}");
+    assert!(
+        cookies[0].to_str().unwrap_or("").contains("Max-Age=0"),
+        "{cookies:?}"
+    );
 }
 
 #[tokio::test]
@@ -190,6 +213,8 @@ async fn an_expired_session_is_not_revived_by_its_use() {
     set_expires_at(&app, &past).await;
     let a = page_with_cookie(&app, &s.cookie).await;
     assert_eq!(a.status, 303, "{}", a.text());
-    assert!(a.header("location").is_some_and(|l| l.starts_with("/login")));
+    assert!(a
+        .header("location")
+        .is_some_and(|l| l.starts_with("/login")));
     assert_eq!(expires_at(&app).await, past);
 }

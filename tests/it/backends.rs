@@ -47,7 +47,9 @@ async fn an_unreachable_database_server_answers_503_with_retry_after() {
     let pool = sqlx::any::AnyPoolOptions::new()
         .max_connections(2)
         .acquire_timeout(Duration::from_secs(2))
-        .connect_lazy(&format!("postgres://horseback:x@127.0.0.1:{port}/horseback"))
+        .connect_lazy(&format!(
+            "postgres://horseback:x@127.0.0.1:{port}/horseback"
+        ))
         .expect("a lazy pool");
     let state = horseback::app::AppState::with_auth(
         pool,
@@ -63,12 +65,19 @@ async fn an_unreachable_database_server_answers_503_with_retry_after() {
     };
     for a in [
         down.get("/api/v1/horses").await,
-        down.post_json("/api/v1/horses", &json!({"name": "New", "breed": "Arabian", "mass_kg": 450}))
-            .await,
+        down.post_json(
+            "/api/v1/horses",
+            &json!({"name": "New", "breed": "Arabian", "mass_kg": 450}),
+        )
+        .await,
         down.get("/readyz").await,
     ] {
         let p = a.problem(503);
-        assert!(a.header("retry-after").is_some(), "Retry-After: {}", a.text());
+        assert!(
+            a.header("retry-after").is_some(),
+            "Retry-After: {}",
+            a.text()
+        );
         assert!(p["detail"].as_str().is_some(), "{p}");
     }
 }
@@ -84,24 +93,40 @@ async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
             .send(
                 axum::http::Request::post(format!("/api/v1/horses/{horse}/trials"))
                     .header("content-type", "text/csv")
-                    .body(axum::body::Body::from(synth_csv(seed, "Quarter Horse", 500.0)))
+                    .body(axum::body::Body::from(synth_csv(
+                        seed,
+                        "Quarter Horse",
+                        500.0,
+                    )))
                     .expect("request"),
             )
             .await;
         assert_eq!(a.status.as_u16(), 202, "{}", a.text());
     }
-    let alive = db::jobs::claim(&app.state.db, "alive node").await.expect("claim").expect("a job");
-    let dead = db::jobs::claim(&app.state.db, "dead node").await.expect("claim").expect("a job");
+    let alive = db::jobs::claim(&app.state.db, "alive node")
+        .await
+        .expect("claim")
+        .expect("a job");
+    let dead = db::jobs::claim(&app.state.db, "dead node")
+        .await
+        .expect("claim")
+        .expect("a job");
     // The dead node last reported a minute ago; the live one just now.
     sqlx::query("UPDATE jobs SET heartbeat_at = $1 WHERE id = $2")
-        .bind(db::timestamp(time::OffsetDateTime::now_utc() - time::Duration::minutes(1)))
+        .bind(db::timestamp(
+            time::OffsetDateTime::now_utc() - time::Duration::minutes(1),
+        ))
         .bind(&dead.id)
         .execute(&app.state.db)
         .await
         .expect("age the dead node's lease");
-    assert!(db::jobs::heartbeat(&app.state.db, &alive.id, "alive node").await.expect("renew"));
+    assert!(db::jobs::heartbeat(&app.state.db, &alive.id, "alive node")
+        .await
+        .expect("renew"));
     assert!(
-        !db::jobs::heartbeat(&app.state.db, &alive.id, "dead node").await.expect("renew"),
+        !db::jobs::heartbeat(&app.state.db, &alive.id, "dead node")
+            .await
+            .expect("renew"),
         "a node cannot renew another's job"
     );
     let (requeued, failed) = horseback::jobs::recover(&app.state.db, Duration::from_secs(30))
@@ -117,9 +142,14 @@ async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
     assert_eq!(d["status"], "queued", "{d}");
     assert_eq!(d["attempts"], 1, "attempts are kept: {d}");
     let trial = dead.trial_id.clone().expect("a trial job");
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "queued"
+    );
     // The dead node's late result is not stored: the job is not its any more.
-    assert!(!db::jobs::finish(&app.state.db, &dead, "dead node").await.expect("finish"));
+    assert!(!db::jobs::finish(&app.state.db, &dead, "dead node")
+        .await
+        .expect("finish"));
     // Its own instance's release takes only its own.
     let (requeued, _) = db::jobs::release_running(&app.state.db, Release::Instance("alive node"))
         .await
@@ -138,7 +168,10 @@ async fn nodes_starting_together_on_an_empty_database_load_the_demo_once() {
     );
     let loaded: Vec<usize> = [a, b, c].into_iter().map(|r| r.expect("load")).collect();
     assert_eq!(loaded.iter().filter(|n| **n > 0).count(), 1, "{loaded:?}");
-    assert_eq!(app.count("horses").await as usize, loaded.iter().sum::<usize>());
+    assert_eq!(
+        app.count("horses").await as usize,
+        loaded.iter().sum::<usize>()
+    );
 }
 
 /// `--workers 0`: the node is ready (it serves HTTP) and runs no job.
@@ -160,7 +193,10 @@ async fn a_node_without_workers_is_ready_and_leaves_the_jobs_to_others() {
     assert_eq!(r.status.as_u16(), 200, "{}", r.text());
     tokio::time::sleep(Duration::from_millis(300)).await;
     let trial = a.json()["trial_id"].as_str().expect("id").to_string();
-    assert_eq!(app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"], "queued");
+    assert_eq!(
+        app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
+        "queued"
+    );
     pool.shutdown(Duration::from_secs(1)).await;
 }
 
@@ -176,12 +212,18 @@ fn backup_and_restore_of_a_postgres_registry_point_to_pg_dump() {
     ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_horseback"))
             .args(&args)
-            .args(["--database-url", "postgres://horseback:secret@127.0.0.1:1/horseback"])
+            .args([
+                "--database-url",
+                "postgres://horseback:secret@127.0.0.1:1/horseback",
+            ])
             .output()
             .expect("run horseback");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?}: {err}");
-        assert!(err.contains("pg_dump") && err.contains("PostgreSQL"), "{err}");
+        assert!(
+            err.contains("pg_dump") && err.contains("PostgreSQL"),
+            "{err}"
+        );
         assert!(!err.contains("secret"), "the password is not echoed: {err}");
         assert!(!dest.exists());
     }
@@ -200,15 +242,21 @@ async fn a_writer_given_up_while_it_waits_for_the_lock_leaves_no_transaction_ope
     db::migrate(&pool).await.expect("migrate");
     for round in 0..3 {
         let holder = db::begin_write(&pool).await.expect("the first writer");
-        let gave_up = tokio::time::timeout(Duration::from_millis(100), db::begin_write(&pool)).await;
-        assert!(gave_up.is_err(), "round {round}: the second writer did not wait for the first");
+        let gave_up =
+            tokio::time::timeout(Duration::from_millis(100), db::begin_write(&pool)).await;
+        assert!(
+            gave_up.is_err(),
+            "round {round}: the second writer did not wait for the first"
+        );
         holder.commit().await.expect("commit");
         tokio::time::sleep(Duration::from_millis(100)).await;
         // Writers on every connection of the pool get the lock, each within seconds.
         for k in 0..4 {
             let tx = tokio::time::timeout(Duration::from_secs(5), db::begin_write(&pool))
                 .await
-                .unwrap_or_else(|_| panic!("round {round}, writer {k}: waiting for a lock that nobody should hold"))
+                .unwrap_or_else(|_| {
+                    panic!("round {round}, writer {k}: waiting for a lock that nobody should hold")
+                })
                 .expect("begin");
             tx.commit().await.expect("commit");
         }
@@ -225,23 +273,42 @@ async fn a_waiting_recompute_that_a_store_counts_on_is_not_claimed_before_the_st
     let pool = db::connect(&url, 4).await.expect("connect");
     db::migrate(&pool).await.expect("migrate");
     if db::Backend::of(&pool) != db::Backend::Postgres {
-        eprintln!("skipped: PostgreSQL only (on SQLite the write lock orders any claim after the store)");
+        eprintln!(
+            "skipped: PostgreSQL only (on SQLite the write lock orders any claim after the store)"
+        );
         return;
     }
     let arab = ["arab".to_string()];
-    assert_eq!(db::jobs::enqueue_recompute(&pool, &arab).await.expect("queue"), 1);
+    assert_eq!(
+        db::jobs::enqueue_recompute(&pool, &arab)
+            .await
+            .expect("queue"),
+        1
+    );
     let mut store = db::begin_write(&pool).await.expect("a store's transaction");
-    let queued = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now()).await.expect("queue in");
-    assert_eq!(queued, 0, "the waiting recompute is found, and none is added");
-    // Another node's claim passes it over while the store is open, without waiting...
-    let claimed = tokio::time::timeout(Duration::from_secs(5), db::jobs::claim(&pool, "other-node"))
+    let queued = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now())
         .await
-        .expect("the claim does not wait for the store")
-        .expect("claim");
-    assert_eq!(claimed, None, "the recompute started before the result it must cover was visible");
+        .expect("queue in");
+    assert_eq!(
+        queued, 0,
+        "the waiting recompute is found, and none is added"
+    );
+    // Another node's claim passes it over while the store is open, without waiting...
+    let claimed =
+        tokio::time::timeout(Duration::from_secs(5), db::jobs::claim(&pool, "other-node"))
+            .await
+            .expect("the claim does not wait for the store")
+            .expect("claim");
+    assert_eq!(
+        claimed, None,
+        "the recompute started before the result it must cover was visible"
+    );
     store.commit().await.expect("commit");
     // ...and takes it once the store is committed.
-    let claimed = db::jobs::claim(&pool, "other-node").await.expect("claim").expect("the recompute");
+    let claimed = db::jobs::claim(&pool, "other-node")
+        .await
+        .expect("claim")
+        .expect("the recompute");
     assert_eq!(claimed.subject.as_deref(), Some("arab"));
 }
 
@@ -261,22 +328,44 @@ async fn a_waiting_recompute_that_a_store_counts_on_after_a_recompute_read_it_st
         .expect("queue");
     assert_eq!(queued, 2);
     // The running recompute's read of what waits (its read of the population follows).
-    let read = db::jobs::queued_recomputes(&pool).await.expect("read the waiting");
+    let read = db::jobs::queued_recomputes(&pool)
+        .await
+        .expect("read the waiting");
     assert_eq!(read.len(), 2);
     // A store after that read counts on the arab recompute instead of queueing its own.
     let mut store = db::begin_write(&pool).await.expect("a store's transaction");
-    let added = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now()).await.expect("queue in");
-    assert_eq!(added, 0, "the waiting recompute is found, and none is added");
+    let added = db::jobs::enqueue_recompute_in(&mut store, &arab, &db::now())
+        .await
+        .expect("queue in");
+    assert_eq!(
+        added, 0,
+        "the waiting recompute is found, and none is added"
+    );
     store.commit().await.expect("commit");
     // The recompute ends: the untouched haflinger job is covered, the arab one is not.
-    let marked = db::jobs::finish_covered(&pool, &read, "node-a").await.expect("finish covered");
-    assert_eq!(marked, 1, "only the recompute no store touched after the read is covered");
-    let left = db::jobs::queued_recomputes(&pool).await.expect("read again");
+    let marked = db::jobs::finish_covered(&pool, &read, "node-a")
+        .await
+        .expect("finish covered");
+    assert_eq!(
+        marked, 1,
+        "only the recompute no store touched after the read is covered"
+    );
+    let left = db::jobs::queued_recomputes(&pool)
+        .await
+        .expect("read again");
     assert_eq!(left.len(), 1, "the arab recompute still waits: {left:?}");
     assert_eq!(left[0].subject.as_deref(), Some("arab"));
     // A recompute that reads it now covers it (nothing touched it since).
-    assert_eq!(db::jobs::finish_covered(&pool, &left, "node-a").await.expect("finish"), 1);
-    assert!(db::jobs::queued_recomputes(&pool).await.expect("read").is_empty());
+    assert_eq!(
+        db::jobs::finish_covered(&pool, &left, "node-a")
+            .await
+            .expect("finish"),
+        1
+    );
+    assert!(db::jobs::queued_recomputes(&pool)
+        .await
+        .expect("read")
+        .is_empty());
 }
 
 /// The level a connection of `pool` commits at: SQLite's `synchronous` (2 FULL, 1 NORMAL)
@@ -284,10 +373,16 @@ async fn a_waiting_recompute_that_a_store_counts_on_after_a_recompute_read_it_st
 async fn commit_level(conn: &mut sqlx::AnyConnection, on_postgres: bool) -> String {
     use sqlx::Row;
     if on_postgres {
-        let row = sqlx::query("SHOW synchronous_commit").fetch_one(conn).await.expect("SHOW");
+        let row = sqlx::query("SHOW synchronous_commit")
+            .fetch_one(conn)
+            .await
+            .expect("SHOW");
         row.try_get::<String, _>(0).expect("text")
     } else {
-        let row = sqlx::query("PRAGMA synchronous").fetch_one(conn).await.expect("PRAGMA");
+        let row = sqlx::query("PRAGMA synchronous")
+            .fetch_one(conn)
+            .await
+            .expect("PRAGMA");
         row.try_get::<i64, _>(0).expect("integer").to_string()
     }
 }
@@ -307,56 +402,104 @@ async fn a_derived_write_commits_lazily_and_the_next_write_of_user_data_durably(
     let horse = app.horse("Durable", "Haflinger", 450.0).await;
     let mut trials = Vec::new();
     for seed in 0..2 {
-        trials.push(app.upload_generated(&horse, &horseback::synth::SynthParams::new(seed, "Haflinger", 450.0)).await);
+        trials.push(
+            app.upload_generated(
+                &horse,
+                &horseback::synth::SynthParams::new(seed, "Haflinger", 450.0),
+            )
+            .await,
+        );
     }
-    let pool = db::connect(&app.database_url(), 1).await.expect("a pool of one connection");
+    let pool = db::connect(&app.database_url(), 1)
+        .await
+        .expect("a pool of one connection");
     let (lazy, durable) = if pg { ("off", "on") } else { ("1", "2") };
     if pg {
         // The test server runs with synchronous_commit off (scripts/pg_test_server.sh); this
         // session is durable, as a production server is by default.
         let mut conn = pool.acquire().await.expect("acquire");
-        sqlx::query("SET synchronous_commit = on").execute(&mut *conn).await.expect("SET");
+        sqlx::query("SET synchronous_commit = on")
+            .execute(&mut *conn)
+            .await
+            .expect("SET");
     }
 
     // Inside a derived transaction, and after it.
     let mut tx = db::begin_write_derived(&pool).await.expect("begin derived");
-    assert_eq!(commit_level(&mut tx, pg).await, lazy, "inside a derived transaction");
+    assert_eq!(
+        commit_level(&mut tx, pg).await,
+        lazy,
+        "inside a derived transaction"
+    );
     tx.commit().await.expect("commit");
     let mut tx = db::begin_write(&pool).await.expect("begin");
-    assert_eq!(commit_level(&mut tx, pg).await, durable, "inside a durable transaction after a derived one");
+    assert_eq!(
+        commit_level(&mut tx, pg).await,
+        durable,
+        "inside a durable transaction after a derived one"
+    );
     tx.commit().await.expect("commit");
 
     // Each store of user data, right after a derived write on the same connection.
     let derived = || async {
-        db::begin_write_derived(&pool).await.expect("begin derived").commit().await.expect("commit");
+        db::begin_write_derived(&pool)
+            .await
+            .expect("begin derived")
+            .commit()
+            .await
+            .expect("commit");
     };
     let level = || async { commit_level(&mut *pool.acquire().await.expect("acquire"), pg).await };
-    let fields = RiderFields { name: Some("Ada".into()), mass_kg: 60.0, height_m: None, needs: Default::default() };
+    let fields = RiderFields {
+        name: Some("Ada".into()),
+        mass_kg: 60.0,
+        height_m: None,
+        needs: Default::default(),
+    };
     derived().await;
     let rider = db::riders::insert(&pool, &fields).await.expect("rider");
     assert_eq!(level().await, durable, "riders::insert");
     derived().await;
-    db::riders::update(&pool, &rider.id, &RiderChanges { mass_kg: Some(61.0), ..Default::default() })
-        .await
-        .expect("update");
+    db::riders::update(
+        &pool,
+        &rider.id,
+        &RiderChanges {
+            mass_kg: Some(61.0),
+            ..Default::default()
+        },
+    )
+    .await
+    .expect("update");
     assert_eq!(level().await, durable, "riders::update");
     derived().await;
-    db::saved_matches::insert(&pool, &rider.id, "{}", "{}", "test").await.expect("saved match");
+    db::saved_matches::insert(&pool, &rider.id, "{}", "{}", "test")
+        .await
+        .expect("saved match");
     assert_eq!(level().await, durable, "saved_matches::insert");
     derived().await;
-    db::tokens::insert(&pool, "durable", "editor", "hash-of-a-token").await.expect("token");
+    db::tokens::insert(&pool, "durable", "editor", "hash-of-a-token")
+        .await
+        .expect("token");
     assert_eq!(level().await, durable, "tokens::insert");
     derived().await;
-    db::tokens::delete_session(&pool, "no such session").await.expect("sign out");
+    db::tokens::delete_session(&pool, "no such session")
+        .await
+        .expect("sign out");
     assert_eq!(level().await, durable, "tokens::delete_session");
     derived().await;
-    db::trials::set_excluded(&pool, &trials[0], true).await.expect("exclude");
+    db::trials::set_excluded(&pool, &trials[0], true)
+        .await
+        .expect("exclude");
     assert_eq!(level().await, durable, "trials::set_excluded");
     derived().await;
-    db::trials::delete(&pool, &trials[1]).await.expect("delete trial");
+    db::trials::delete(&pool, &trials[1])
+        .await
+        .expect("delete trial");
     assert_eq!(level().await, durable, "trials::delete");
     derived().await;
-    assert!(db::horses::delete(&pool, &horse).await.expect("delete horse"));
+    assert!(db::horses::delete(&pool, &horse)
+        .await
+        .expect("delete horse"));
     assert_eq!(level().await, durable, "horses::delete");
 }
 
@@ -370,17 +513,29 @@ async fn a_servers_pool_copies_its_write_ahead_log_into_the_file_beside_the_writ
     if super::api_helpers::sqlite_only("the write-ahead log's checkpoints") {
         return;
     }
-    for (checkpoints, copied) in [(db::Checkpoints::OnCommit, false), (db::Checkpoints::InBackground, true)] {
+    for (checkpoints, copied) in [
+        (db::Checkpoints::OnCommit, false),
+        (db::Checkpoints::InBackground, true),
+    ] {
         let dir = tempfile::tempdir().expect("temp dir");
         let file = dir.path().join("checkpoints.db");
         let pool = db::connect_with(&format!("sqlite://{}", file.display()), 4, checkpoints)
             .await
             .expect("connect");
         // And no commit checkpoints within itself where the pool's task does it.
-        let autocheckpoint: i64 =
-            sqlx::query_scalar("PRAGMA wal_autocheckpoint").fetch_one(&pool).await.expect("wal_autocheckpoint");
-        assert_eq!(autocheckpoint, if copied { 0 } else { 1000 }, "{checkpoints:?}: the commits' checkpoint threshold");
-        sqlx::query("CREATE TABLE blobs (b BLOB NOT NULL)").execute(&pool).await.expect("create");
+        let autocheckpoint: i64 = sqlx::query_scalar("PRAGMA wal_autocheckpoint")
+            .fetch_one(&pool)
+            .await
+            .expect("wal_autocheckpoint");
+        assert_eq!(
+            autocheckpoint,
+            if copied { 0 } else { 1000 },
+            "{checkpoints:?}: the commits' checkpoint threshold"
+        );
+        sqlx::query("CREATE TABLE blobs (b BLOB NOT NULL)")
+            .execute(&pool)
+            .await
+            .expect("create");
         for _ in 0..4 {
             let mut tx = db::begin_write(&pool).await.expect("begin");
             sqlx::query("INSERT INTO blobs (b) VALUES (randomblob(100000))")
@@ -391,7 +546,11 @@ async fn a_servers_pool_copies_its_write_ahead_log_into_the_file_beside_the_writ
         }
         tokio::time::sleep(db::CHECKPOINT_EVERY * 6).await;
         let size = std::fs::metadata(&file).expect("the database file").len();
-        assert_eq!(size >= 400_000, copied, "{checkpoints:?}: the database file holds {size} bytes");
+        assert_eq!(
+            size >= 400_000,
+            copied,
+            "{checkpoints:?}: the database file holds {size} bytes"
+        );
         pool.close().await;
     }
 }
@@ -405,7 +564,11 @@ async fn a_recompute_over_hundreds_of_horses_gives_each_one_prediction() {
     let app = TestApp::new().await;
     // One measured horse gives the breed a template for the others' predictions.
     let measured = app.horse("Measured", "Thoroughbred", 500.0).await;
-    app.upload_generated(&measured, &horseback::synth::SynthParams::new(1, "Thoroughbred", 500.0)).await;
+    app.upload_generated(
+        &measured,
+        &horseback::synth::SynthParams::new(1, "Thoroughbred", 500.0),
+    )
+    .await;
     app.run_jobs().await;
     app.many_horses(450, |_| "Thoroughbred").await;
     let key = horseback::model::reference::breed_key("Thoroughbred");
@@ -416,14 +579,30 @@ async fn a_recompute_over_hundreds_of_horses_gives_each_one_prediction() {
                 .fetch_one(&app.state.db)
                 .await
                 .expect("a horse");
-            assert!(db::horses::delete(&app.state.db, &gone).await.expect("delete"));
+            assert!(db::horses::delete(&app.state.db, &gone)
+                .await
+                .expect("delete"));
         }
-        db::jobs::enqueue_recompute(&app.state.db, std::slice::from_ref(&key)).await.expect("enqueue");
-        horseback::jobs::run_until_idle(&app.state.db, &app.state.queue).await.expect("run the recompute");
+        db::jobs::enqueue_recompute(&app.state.db, std::slice::from_ref(&key))
+            .await
+            .expect("enqueue");
+        horseback::jobs::run_until_idle(&app.state.db, &app.state.queue)
+            .await
+            .expect("run the recompute");
         let horses = 451 - round;
-        let with_one: i64 = sqlx::query_scalar(per_horse).fetch_one(&app.state.db).await.expect("count");
-        assert_eq!(with_one, horses, "round {round}: horses with exactly one prediction");
-        assert_eq!(app.count("predictions").await, horses, "round {round}: no prediction without its horse");
+        let with_one: i64 = sqlx::query_scalar(per_horse)
+            .fetch_one(&app.state.db)
+            .await
+            .expect("count");
+        assert_eq!(
+            with_one, horses,
+            "round {round}: horses with exactly one prediction"
+        );
+        assert_eq!(
+            app.count("predictions").await,
+            horses,
+            "round {round}: no prediction without its horse"
+        );
     }
 }
 
@@ -437,7 +616,12 @@ async fn postgres_compresses_an_uploads_bytes_and_series_with_lz4() {
         return;
     }
     let horse = app.horse("Packed", "Thoroughbred", 500.0).await;
-    let trial = app.upload_generated(&horse, &horseback::synth::SynthParams::new(3, "Thoroughbred", 500.0)).await;
+    let trial = app
+        .upload_generated(
+            &horse,
+            &horseback::synth::SynthParams::new(3, "Thoroughbred", 500.0),
+        )
+        .await;
     app.run_jobs().await;
     let methods: (Option<String>, Option<String>) = sqlx::query_as(
         "SELECT pg_column_compression(u.raw), pg_column_compression(r.series) \
@@ -447,5 +631,9 @@ async fn postgres_compresses_an_uploads_bytes_and_series_with_lz4() {
     .fetch_one(&app.state.db)
     .await
     .expect("the stored trial");
-    assert_eq!(methods, (Some("lz4".into()), Some("lz4".into())), "raw bytes and series");
+    assert_eq!(
+        methods,
+        (Some("lz4".into()), Some("lz4".into())),
+        "raw bytes and series"
+    );
 }

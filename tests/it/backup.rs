@@ -8,7 +8,6 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-
 use super::api_helpers::synth_csv;
 use super::service_helpers::Server;
 

@@ -516,10 +516,13 @@ async fn the_c3d_migration_keeps_the_rows_of_a_database_made_before_it() {
     let url = format!("sqlite://{}", dir.path().join("old.db").display());
     let pool = horseback::db::connect(&url, 1).await.expect("connect");
     // The database as the first migration left it, with a horse, a trial, its upload and job.
-    let mut first =
-        sqlx::migrate::Migrator::new(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("migrations").join("sqlite"))
-            .await
-            .expect("migrations");
+    let mut first = sqlx::migrate::Migrator::new(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("migrations")
+            .join("sqlite"),
+    )
+    .await
+    .expect("migrations");
     first.migrations = std::borrow::Cow::Owned(first.migrations[..1].to_vec());
     first.run(&pool).await.expect("the initial migration");
     for sql in [

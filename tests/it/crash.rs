@@ -12,9 +12,9 @@
 use std::time::Duration;
 
 use axum::http::Method;
+use horseback::db::Pool;
 use horseback::jobs::QueueConfig;
 use serde_json::json;
-use horseback::db::Pool;
 
 use super::api_helpers::{synth_csv, Answer, TestApp};
 
@@ -290,7 +290,12 @@ fn a_disk_that_fails_to_write_answers_503_with_retry_after_and_keeps_reads() {
     );
     for read in [format!("/api/v1/horses/{horse}"), "/healthz".to_string()] {
         let r = server.get(&read);
-        assert_eq!(r.status, 200, "GET {read} after the failed write: {}", r.text());
+        assert_eq!(
+            r.status,
+            200,
+            "GET {read} after the failed write: {}",
+            r.text()
+        );
     }
 }
 
@@ -312,10 +317,26 @@ async fn a_database_that_cannot_be_opened_answers_503_with_retry_after() {
         .max_connections(1)
         .connect_lazy(&format!("sqlite://{}?mode=rwc", gone.display()))
         .expect("a lazy pool");
-    let e = sqlx::query("SELECT 1").execute(&pool).await.expect_err("no directory");
-    let code = e.as_database_error().and_then(|d| d.code()).map(|c| c.to_string());
-    assert_eq!(code.as_deref(), Some("14"), "SQLITE_CANTOPEN expected: {e:?}");
-    for auth in [AuthConfig::default(), AuthConfig { enabled: false, ..AuthConfig::default() }] {
+    let e = sqlx::query("SELECT 1")
+        .execute(&pool)
+        .await
+        .expect_err("no directory");
+    let code = e
+        .as_database_error()
+        .and_then(|d| d.code())
+        .map(|c| c.to_string());
+    assert_eq!(
+        code.as_deref(),
+        Some("14"),
+        "SQLITE_CANTOPEN expected: {e:?}"
+    );
+    for auth in [
+        AuthConfig::default(),
+        AuthConfig {
+            enabled: false,
+            ..AuthConfig::default()
+        },
+    ] {
         let state = AppState::with_auth(
             pool.clone(),
             Queue::new(QueueConfig::default()),
@@ -330,7 +351,11 @@ async fn a_database_that_cannot_be_opened_answers_503_with_retry_after() {
         };
         // With authentication on, the token's lookup meets the error; off, the handler's
         // read and write do.
-        let what = if auth.enabled { "the token's lookup" } else { "a handler" };
+        let what = if auth.enabled {
+            "the token's lookup"
+        } else {
+            "a handler"
+        };
         for a in [
             broken.get("/api/v1/horses").await,
             broken
@@ -342,7 +367,14 @@ async fn a_database_that_cannot_be_opened_answers_503_with_retry_after() {
         ] {
             assert_unavailable(&a, what);
             assert_eq!(a.header("retry-after"), Some("60"), "{what}");
-            assert!(a.json()["detail"].as_str().unwrap_or("").contains("cannot be opened"), "{what}: {}", a.text());
+            assert!(
+                a.json()["detail"]
+                    .as_str()
+                    .unwrap_or("")
+                    .contains("cannot be opened"),
+                "{what}: {}",
+                a.text()
+            );
         }
     }
 }

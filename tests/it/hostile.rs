@@ -16,11 +16,11 @@ use std::time::Duration;
 
 use axum::body::Body;
 use axum::http::{header, Request};
+use horseback::db::{Backend, Pool};
 use horseback::ingest::{parse_csv, parse_json, IngestOptions};
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
-use horseback::db::{Backend, Pool};
 use sqlx::Row;
 
 use super::api_helpers::{multipart, synth_csv, synth_json, Answer, TestApp};
@@ -726,11 +726,17 @@ fn request_headers_over_32_kib_in_total_answer_431_over_tcp() {
         + format!("authorization: {auth}\r\n").len();
     // One x-pad header making the total exactly `total` bytes.
     let pad = |total: usize| "a".repeat(total - base - "x-pad: \r\n".len());
-    let many: Vec<(String, String)> = (0..40).map(|i| (format!("x-pad-{i:02}"), "b".repeat(1000))).collect();
+    let many: Vec<(String, String)> = (0..40)
+        .map(|i| (format!("x-pad-{i:02}"), "b".repeat(1000)))
+        .collect();
     let cases: Vec<(&str, Vec<(String, String)>, u16)> = vec![
         ("exactly 32 KiB", vec![("x-pad".into(), pad(limit))], 200),
         ("one byte over", vec![("x-pad".into(), pad(limit + 1))], 431),
-        ("one 200 KB header", vec![("x-pad".into(), "c".repeat(200_000))], 431),
+        (
+            "one 200 KB header",
+            vec![("x-pad".into(), "c".repeat(200_000))],
+            431,
+        ),
         ("40 headers of 1 KB", many, 431),
     ];
     for (what, extra, want) in cases {
@@ -739,13 +745,27 @@ fn request_headers_over_32_kib_in_total_answer_431_over_tcp() {
         let a = server.request_as("GET", "/api/v1/horses", None, b"", &headers);
         assert_eq!(a.status, want, "{what}: {}", a.text());
         if want == 431 {
-            assert_eq!(a.header("content-type"), Some("application/problem+json"), "{what}");
+            assert_eq!(
+                a.header("content-type"),
+                Some("application/problem+json"),
+                "{what}"
+            );
             let p = a.json();
-            assert_eq!(p["type"], "urn:horseback:problem:headers-too-large", "{what}: {p}");
-            assert!(p["detail"].as_str().is_some_and(|d| d.contains("32768")), "{what}: {p}");
+            assert_eq!(
+                p["type"], "urn:horseback:problem:headers-too-large",
+                "{what}: {p}"
+            );
+            assert!(
+                p["detail"].as_str().is_some_and(|d| d.contains("32768")),
+                "{what}: {p}"
+            );
         }
     }
-    assert_eq!(server.get("/readyz").status, 200, "the server is up after the large headers");
+    assert_eq!(
+        server.get("/readyz").status,
+        200,
+        "the server is up after the large headers"
+    );
 }
 
 #[tokio::test]

@@ -12,7 +12,8 @@ use super::service_helpers::Server;
 /// The CPU time the process has used so far, all its threads, in seconds
 /// (`/proc/<pid>/stat`: utime and stime, in clock ticks).
 pub fn cpu_seconds(pid: u32) -> f64 {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("the server's /proc/<pid>/stat");
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .expect("the server's /proc/<pid>/stat");
     // After the command's closing parenthesis: field 3 (state) onwards.
     let rest = &stat[stat.rfind(')').expect("the command") + 2..];
     let fields: Vec<&str> = rest.split(' ').collect();
@@ -48,8 +49,12 @@ fn fit_body(n: usize) -> Vec<u8> {
         (seed % 200) as i64 - 100
     };
     let phase = |i: usize, k: f64| (k * i as f64 * std::f64::consts::TAU / n as f64).sin();
-    let f1: Vec<i64> = (0..n).map(|i| 1500 + (1400.0 * phase(i, 1.0)) as i64).collect();
-    let f2: Vec<i64> = (0..n).map(|i| 900 + (800.0 * phase(i, 2.0)) as i64).collect();
+    let f1: Vec<i64> = (0..n)
+        .map(|i| 1500 + (1400.0 * phase(i, 1.0)) as i64)
+        .collect();
+    let f2: Vec<i64> = (0..n)
+        .map(|i| 900 + (800.0 * phase(i, 2.0)) as i64)
+        .collect();
     let measured: Vec<i64> = (0..n).map(|_| 150 + noise()).collect();
     serde_json::json!({
         "fs_hz": 2000.0,
@@ -75,7 +80,13 @@ fn send_fit(server: &Server, n: usize) -> TcpStream {
     // A server that refuses the body by its length answers and closes before all of it is
     // sent: the answer is still there to read.
     if let Err(e) = s.write_all(&body) {
-        assert!(matches!(e.kind(), std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::ConnectionReset), "body: {e}");
+        assert!(
+            matches!(
+                e.kind(),
+                std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::ConnectionReset
+            ),
+            "body: {e}"
+        );
     }
     s
 }
@@ -94,19 +105,32 @@ fn four_fits_of_a_million_samples_are_refused_and_leave_the_cpu_idle_within_a_se
         .into_iter()
         .map(|s| std::thread::spawn(move || read_answer(s)))
         .collect();
-    let statuses: Vec<u16> = clients.into_iter().map(|c| c.join().expect("a client").0).collect();
+    let statuses: Vec<u16> = clients
+        .into_iter()
+        .map(|c| c.join().expect("a client").0)
+        .collect();
     std::thread::sleep(Duration::from_secs(1));
     let busy = cores_busy(server.pid(), Duration::from_secs(1));
     eprintln!("four fits of a million samples answered {statuses:?}; 1-2 s later the server kept {busy:.2} cores busy");
-    assert!(busy < 0.15, "the fits went on computing after their answer: {busy:.2} cores busy");
-    assert_eq!(statuses, [413; 4], "more than a trial's stride is refused before a byte is parsed");
+    assert!(
+        busy < 0.15,
+        "the fits went on computing after their answer: {busy:.2} cores busy"
+    );
+    assert_eq!(
+        statuses, [413; 4],
+        "more than a trial's stride is refused before a byte is parsed"
+    );
     assert_eq!(healthz(&server.addr).0, 200);
 }
 
 #[test]
 fn abandoned_fits_stop_computing_at_once() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let server = Server::start_with_env(&dir.path().join("abandon.db"), 1, &[("HORSEBACK_COMPUTE_SLOTS", "2")]);
+    let server = Server::start_with_env(
+        &dir.path().join("abandon.db"),
+        1,
+        &[("HORSEBACK_COMPUTE_SLOTS", "2")],
+    );
     // Two of the longest strides a request may send (most of a second of work each here),
     // whose clients give up a moment after sending them.
     let sent = Instant::now();
@@ -121,14 +145,22 @@ fn abandoned_fits_stop_computing_at_once() {
         "two fits kept {busy_before:.2} cores busy; their clients left {left:?} after sending them; \
          0.1-0.6 s after, the server kept {busy_after:.2} cores busy"
     );
-    assert!(busy_before > 0.3, "the fits were computing: {busy_before:.2}");
-    assert!(busy_after < 0.15, "abandoned fits went on computing: {busy_after:.2} cores busy");
+    assert!(
+        busy_before > 0.3,
+        "the fits were computing: {busy_before:.2}"
+    );
+    assert!(
+        busy_after < 0.15,
+        "abandoned fits went on computing: {busy_after:.2} cores busy"
+    );
     assert_eq!(healthz(&server.addr).0, 200);
 }
 
 #[tokio::test]
 async fn a_full_compute_pool_answers_a_fit_503_with_retry_after() {
-    let app = super::api_helpers::TestApp::new().queue(|q| q.compute_slots = 1).await;
+    let app = super::api_helpers::TestApp::new()
+        .queue(|q| q.compute_slots = 1)
+        .await;
     // The one slot is taken (by a worker's computation, say) until released.
     let (release, held) = std::sync::mpsc::channel::<()>();
     let state = app.state.clone();
@@ -140,11 +172,21 @@ async fn a_full_compute_pool_answers_a_fit_503_with_retry_after() {
     let body: serde_json::Value = serde_json::from_slice(&fit_body(64)).expect("JSON");
     let a = app.post_json("/api/v1/fit", &body).await;
     let waited = started.elapsed();
-    assert_eq!(a.status, axum::http::StatusCode::SERVICE_UNAVAILABLE, "{}", a.text());
+    assert_eq!(
+        a.status,
+        axum::http::StatusCode::SERVICE_UNAVAILABLE,
+        "{}",
+        a.text()
+    );
     assert_eq!(a.header("retry-after"), Some("1"));
-    assert!(waited >= Duration::from_millis(900), "it waited {waited:?} for a slot");
+    assert!(
+        waited >= Duration::from_millis(900),
+        "it waited {waited:?} for a slot"
+    );
     release.send(()).expect("release the slot");
     busy.await.expect("joined").expect("ran").expect("released");
-    assert_eq!(app.post_json("/api/v1/fit", &body).await.status, axum::http::StatusCode::OK);
+    assert_eq!(
+        app.post_json("/api/v1/fit", &body).await.status,
+        axum::http::StatusCode::OK
+    );
 }
-

@@ -25,8 +25,10 @@ pub fn healthz(addr: &str) -> (u16, Duration) {
     let mut s = TcpStream::connect(addr).expect("connect for /healthz");
     s.set_read_timeout(Some(Duration::from_secs(10)))
         .expect("timeout");
-    s.write_all(format!("GET /healthz HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes())
-        .expect("send /healthz");
+    s.write_all(
+        format!("GET /healthz HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .expect("send /healthz");
     let mut raw = Vec::new();
     let _ = s.read_to_end(&mut raw);
     let text = String::from_utf8_lossy(&raw);
@@ -65,7 +67,8 @@ fn slow_header_clients_are_cut_off_capped_and_do_not_lock_out_healthz() {
     let mut slow: Vec<Option<TcpStream>> = (0..500)
         .map(|_| {
             let mut s = TcpStream::connect(&server.addr).expect("connect");
-            s.write_all(b"GET /healthz HTTP/1.1\r\n").expect("first line");
+            s.write_all(b"GET /healthz HTTP/1.1\r\n")
+                .expect("first line");
             s.set_nonblocking(true).expect("non-blocking");
             Some(s)
         })
@@ -78,7 +81,8 @@ fn slow_header_clients_are_cut_off_capped_and_do_not_lock_out_healthz() {
         for (i, conn) in slow.iter_mut().enumerate() {
             let Some(s) = conn else { continue };
             let gone = closed_by_server(s)
-                || s.write_all(format!("X-Slow-{tick}: a\r\n").as_bytes()).is_err_and(|e| e.kind() != ErrorKind::WouldBlock);
+                || s.write_all(format!("X-Slow-{tick}: a\r\n").as_bytes())
+                    .is_err_and(|e| e.kind() != ErrorKind::WouldBlock);
             if gone {
                 closed_at[i] = Some(started.elapsed());
                 *conn = None;
@@ -92,18 +96,32 @@ fn slow_header_clients_are_cut_off_capped_and_do_not_lock_out_healthz() {
         std::thread::sleep(Duration::from_millis(500));
     }
     let still_open = closed_at.iter().filter(|c| c.is_none()).count();
-    let latest = closed_at.iter().flatten().max().copied().unwrap_or_default();
+    let latest = closed_at
+        .iter()
+        .flatten()
+        .max()
+        .copied()
+        .unwrap_or_default();
     eprintln!(
         "500 slow-header clients: {still_open} still open after 8 s, the last closed at {latest:?}; \
          server fds at most {most_fds} (before: {fds_before}); slowest /healthz {slowest_healthz:?}"
     );
-    assert_eq!(still_open, 0, "every slow client is cut off by the 2 s header timeout");
-    assert!(latest < Duration::from_secs(6), "the last slow client was closed at {latest:?}");
+    assert_eq!(
+        still_open, 0,
+        "every slow client is cut off by the 2 s header timeout"
+    );
+    assert!(
+        latest < Duration::from_secs(6),
+        "the last slow client was closed at {latest:?}"
+    );
     assert!(
         most_fds <= fds_before + 100 + 16,
         "the server held {most_fds} descriptors for at most 100 connections (before: {fds_before})"
     );
-    assert!(slowest_healthz < Duration::from_secs(1), "/healthz took {slowest_healthz:?}");
+    assert!(
+        slowest_healthz < Duration::from_secs(1),
+        "/healthz took {slowest_healthz:?}"
+    );
 }
 
 #[test]
@@ -115,7 +133,8 @@ fn an_idle_keep_alive_connection_is_closed_after_the_header_timeout() {
         &[("HORSEBACK_HEADER_READ_TIMEOUT_S", "2")],
     );
     let mut s = TcpStream::connect(&server.addr).expect("connect");
-    s.set_read_timeout(Some(Duration::from_secs(15))).expect("timeout");
+    s.set_read_timeout(Some(Duration::from_secs(15)))
+        .expect("timeout");
     s.write_all(format!("GET /healthz HTTP/1.1\r\nHost: {}\r\n\r\n", server.addr).as_bytes())
         .expect("request");
     let mut buf = [0u8; 4096];
@@ -138,14 +157,20 @@ fn an_idle_keep_alive_connection_is_closed_after_the_header_timeout() {
 
 /// The status and `Retry-After` of the answer on `s` (read to its end).
 pub fn read_answer(mut s: TcpStream) -> (u16, Option<String>) {
-    s.set_read_timeout(Some(Duration::from_secs(120))).expect("timeout");
+    s.set_read_timeout(Some(Duration::from_secs(120)))
+        .expect("timeout");
     let mut raw = Vec::new();
     let _ = s.read_to_end(&mut raw);
     let text = String::from_utf8_lossy(&raw);
-    let status = text.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let retry = text
-        .lines()
-        .find_map(|l| l.to_ascii_lowercase().strip_prefix("retry-after:").map(|v| v.trim().to_string()));
+    let status = text
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let retry = text.lines().find_map(|l| {
+        l.to_ascii_lowercase()
+            .strip_prefix("retry-after:")
+            .map(|v| v.trim().to_string())
+    });
     (status, retry)
 }
-

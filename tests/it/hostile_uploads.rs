@@ -9,7 +9,8 @@ use super::service_helpers::Server;
 
 /// The process's peak resident memory so far (`VmHWM`), bytes.
 pub fn peak_rss_bytes(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("the server's /proc/<pid>/status");
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .expect("the server's /proc/<pid>/status");
     status
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
@@ -25,7 +26,8 @@ fn zip_bomb() -> Vec<u8> {
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .large_file(true);
-    w.start_file("TotalAcceleration.csv", options).expect("a zip in memory");
+    w.start_file("TotalAcceleration.csv", options)
+        .expect("a zip in memory");
     let zeros = vec![0u8; 1 << 20];
     for _ in 0..300 {
         w.write_all(&zeros).expect("a zip in memory");
@@ -62,7 +64,10 @@ fn sixteen_zip_bombs_at_once_cost_the_server_about_one_bomb() {
             })
         })
         .collect();
-    let answers: Vec<(u16, Option<String>)> = clients.into_iter().map(|c| c.join().expect("a client")).collect();
+    let answers: Vec<(u16, Option<String>)> = clients
+        .into_iter()
+        .map(|c| c.join().expect("a client"))
+        .collect();
     let peak = peak_rss_bytes(server.pid());
     let refused = answers.iter().filter(|(s, _)| *s == 422).count();
     let busy = answers.iter().filter(|(s, _)| *s == 503).count();
@@ -74,13 +79,19 @@ fn sixteen_zip_bombs_at_once_cost_the_server_about_one_bomb() {
         before >> 20
     );
     for (status, retry) in &answers {
-        assert!(*status == 422 || *status == 503, "a bomb was answered {status}");
+        assert!(
+            *status == 422 || *status == 503,
+            "a bomb was answered {status}"
+        );
         if *status == 503 {
             assert!(retry.is_some(), "a 503 without Retry-After");
         }
     }
     assert!(refused >= 1, "at least one bomb was read and refused");
-    assert!(peak < PEAK_BOUND_BYTES, "the server's peak RSS was {} MB", peak >> 20);
+    assert!(
+        peak < PEAK_BOUND_BYTES,
+        "the server's peak RSS was {} MB",
+        peak >> 20
+    );
     assert_eq!(healthz(&server.addr).0, 200);
 }
-

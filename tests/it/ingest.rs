@@ -1139,7 +1139,9 @@ fn comment_lines_before_the_header_are_skipped_and_lines_still_count_from_the_fi
     .unwrap();
     let csv = t.to_csv();
     assert!(csv.starts_with("# SYNTHETIC"));
-    let trial = horseback::ingest::parse_csv(csv.as_bytes(), &Default::default(), &Default::default()).unwrap();
+    let trial =
+        horseback::ingest::parse_csv(csv.as_bytes(), &Default::default(), &Default::default())
+            .unwrap();
     assert_eq!(trial.len(), t.columns[0].1.len());
     // Break the value on file line 10 (2 comments + header + 7 rows).
     let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
@@ -1147,6 +1149,8 @@ fn comment_lines_before_the_header_are_skipped_and_lines_still_count_from_the_fi
     fields[1] = "oops";
     lines[9] = fields.join(",");
     let broken = lines.join("\n");
-    let err = horseback::ingest::parse_csv(broken.as_bytes(), &Default::default(), &Default::default()).unwrap_err();
+    let err =
+        horseback::ingest::parse_csv(broken.as_bytes(), &Default::default(), &Default::default())
+            .unwrap_err();
     assert!(err.problems.iter().any(|p| p.line == Some(10)), "{err}");
 }

@@ -8,8 +8,26 @@ use std::path::Path;
 
 /// Lowest first. A module may use only those before it.
 const LAYERS: &[&str] = &[
-    "problem", "model", "ingest", "synth", "pipeline", "requests", "demo", "plot", "db", "jobs",
-    "auth", "telemetry", "app", "service", "http", "api", "web", "router", "server", "cli",
+    "problem",
+    "model",
+    "ingest",
+    "synth",
+    "pipeline",
+    "requests",
+    "demo",
+    "plot",
+    "db",
+    "jobs",
+    "auth",
+    "telemetry",
+    "app",
+    "service",
+    "http",
+    "api",
+    "web",
+    "router",
+    "server",
+    "cli",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -80,7 +98,9 @@ fn each_top_level_module_uses_only_the_layers_below_it() {
         // module above its own has its support in the wrong place.
         let text = std::fs::read_to_string(f).expect("readable");
         let used = used_modules(&text);
-        deps.entry(top.clone()).or_default().extend(used.into_iter().filter(|m| *m != top));
+        deps.entry(top.clone())
+            .or_default()
+            .extend(used.into_iter().filter(|m| *m != top));
     }
     let rank = |m: &str| LAYERS.iter().position(|l| *l == m);
     let mut wrong = Vec::new();
@@ -107,6 +127,9 @@ fn the_scan_sees_paths_and_groups_but_not_comments() {
     let used = used_modules(
         "use crate::{db, model::back};\n// crate::web is only mentioned\nlet x = crate::plot::draw();\n",
     );
-    let want: BTreeSet<String> = ["db", "model", "plot"].iter().map(|s| s.to_string()).collect();
+    let want: BTreeSet<String> = ["db", "model", "plot"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     assert_eq!(used, want);
 }

@@ -13,7 +13,11 @@ use serde_json::{json, Value};
 use super::api_helpers::{fresh_postgres_schema, postgres_base_url, synth_csv};
 use super::service_helpers::{create_token_at, Server};
 
-const BREEDS: [(&str, f64); 3] = [("Quarter Horse", 500.0), ("Arabian", 420.0), ("Thoroughbred", 520.0)];
+const BREEDS: [(&str, f64); 3] = [
+    ("Quarter Horse", 500.0),
+    ("Arabian", 420.0),
+    ("Thoroughbred", 520.0),
+];
 
 /// Upload `seeds` spread over `nodes` (round robin, four at a time); the accepted ids.
 fn upload(nodes: &[&Server], horses: &[String], seeds: std::ops::Range<u64>) -> Vec<String> {
@@ -36,7 +40,13 @@ fn upload(nodes: &[&Server], horses: &[String], seeds: std::ops::Range<u64>) -> 
                                 Some("text/csv"),
                                 synth_csv(5000 + seed, breed, mass).as_bytes(),
                             );
-                            assert_eq!(a.status, 202, "upload {seed} to {}: {}", node.addr, a.text());
+                            assert_eq!(
+                                a.status,
+                                202,
+                                "upload {seed} to {}: {}",
+                                node.addr,
+                                a.text()
+                            );
                             a.json()["trial_id"].as_str().expect("id").to_string()
                         })
                         .collect::<Vec<_>>()
@@ -56,7 +66,9 @@ fn wait_for_running(node: &Server) {
     let deadline = Instant::now() + Duration::from_secs(20);
     while Instant::now() < deadline {
         let m = node.get("/metrics").text();
-        if m.lines().any(|l| l.starts_with("horseback_jobs{status=\"running\"}") && !l.ends_with(" 0")) {
+        if m.lines()
+            .any(|l| l.starts_with("horseback_jobs{status=\"running\"}") && !l.ends_with(" 0"))
+        {
             return;
         }
         std::thread::sleep(Duration::from_millis(50));
@@ -99,21 +111,34 @@ fn two_nodes_and_a_worker_node_on_postgres_share_300_uploads_through_two_kill_9s
         let mut all = Vec::new();
         for h in &horses {
             all.extend(
-                b.get(&format!("/api/v1/horses/{h}/trials?limit=500")).json()["items"]
+                b.get(&format!("/api/v1/horses/{h}/trials?limit=500"))
+                    .json()["items"]
                     .as_array()
                     .expect("items")
                     .clone(),
             );
         }
-        let open = all.iter().filter(|t| t["status"] == "queued" || t["status"] == "running").count();
+        let open = all
+            .iter()
+            .filter(|t| t["status"] == "queued" || t["status"] == "running")
+            .count();
         if open == 0 {
             break all;
         }
-        assert!(Instant::now() < deadline, "{open} trials still open after 300 s");
+        assert!(
+            Instant::now() < deadline,
+            "{open} trials still open after 300 s"
+        );
         std::thread::sleep(Duration::from_millis(250));
     };
-    let ids: BTreeSet<String> = trials.iter().map(|t| t["id"].as_str().expect("id").to_string()).collect();
-    assert_eq!(ids, accepted, "every accepted trial is listed, and nothing else");
+    let ids: BTreeSet<String> = trials
+        .iter()
+        .map(|t| t["id"].as_str().expect("id").to_string())
+        .collect();
+    assert_eq!(
+        ids, accepted,
+        "every accepted trial is listed, and nothing else"
+    );
     for t in &trials {
         assert_eq!(t["status"], "done", "{t}");
     }
@@ -146,8 +171,11 @@ fn two_nodes_and_a_worker_node_on_postgres_share_300_uploads_through_two_kill_9s
     eprintln!("multi-node: {rerun} trial jobs ran again after a kill (their lease ran out)");
     loop {
         let m = b.get("/metrics").text();
-        let busy = m.lines().any(|l| l.starts_with("horseback_recompute_jobs{status=\"queued\"}") && !l.ends_with(" 0"))
-            || m.lines().any(|l| l.starts_with("horseback_recompute_jobs{status=\"running\"}") && !l.ends_with(" 0"));
+        let busy = m.lines().any(|l| {
+            l.starts_with("horseback_recompute_jobs{status=\"queued\"}") && !l.ends_with(" 0")
+        }) || m.lines().any(|l| {
+            l.starts_with("horseback_recompute_jobs{status=\"running\"}") && !l.ends_with(" 0")
+        });
         if !busy {
             break;
         }
@@ -158,12 +186,23 @@ fn two_nodes_and_a_worker_node_on_postgres_share_300_uploads_through_two_kill_9s
     let answers: Vec<Value> = [&a, &b, &c]
         .iter()
         .map(|n| {
-            let r = n.request("POST", "/api/v1/matches", Some("application/json"), body.as_bytes());
+            let r = n.request(
+                "POST",
+                "/api/v1/matches",
+                Some("application/json"),
+                body.as_bytes(),
+            );
             assert_eq!(r.status, 200, "{}: {}", n.addr, r.text());
             r.json()
         })
         .collect();
-    assert!(answers[0]["items"].as_array().is_some_and(|m| !m.is_empty()), "{}", answers[0]);
+    assert!(
+        answers[0]["items"]
+            .as_array()
+            .is_some_and(|m| !m.is_empty()),
+        "{}",
+        answers[0]
+    );
     assert_eq!(answers[0], answers[1], "node A and node B answer alike");
     assert_eq!(answers[0], answers[2], "node A and node C answer alike");
     for n in [a, b, c] {

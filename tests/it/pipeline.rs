@@ -17,11 +17,19 @@ fn noise_free(seed: u64, breed: &str, mass_kg: f64) -> SynthParams {
 }
 
 fn meta(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
-    pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
 }
 
-fn run_csv(csv: &str, metadata: &[(&str, &str)], mass_kg: f64) -> Result<TrialResult, ProcessError> {
-    let trial = parse_csv(csv.as_bytes(), &meta(metadata), &IngestOptions::default()).expect("the synthetic CSV parses");
+fn run_csv(
+    csv: &str,
+    metadata: &[(&str, &str)],
+    mass_kg: f64,
+) -> Result<TrialResult, ProcessError> {
+    let trial = parse_csv(csv.as_bytes(), &meta(metadata), &IngestOptions::default())
+        .expect("the synthetic CSV parses");
     process(&trial, &ProcessOptions::new(mass_kg))
 }
 
@@ -35,13 +43,18 @@ fn run(t: &SynthTrial, metadata: &[(&str, &str)]) -> TrialResult {
 fn rms_rel_to_peak(result: &[f64], truth: &[f64], shift: usize) -> f64 {
     let n = truth.len();
     assert_eq!(result.len(), n);
-    let sse: f64 = (0..n).map(|i| (result[i] - truth[(i + shift) % n]).powi(2)).sum();
+    let sse: f64 = (0..n)
+        .map(|i| (result[i] - truth[(i + shift) % n]).powi(2))
+        .sum();
     (sse / n as f64).sqrt() / truth.iter().copied().fold(f64::MIN, f64::max)
 }
 
 fn strike_shift(r: &TrialResult, t: &SynthTrial) -> usize {
     let shift = ((r.stride.fore_strike_s - t.truth.fore_strike_s) * r.sample_rate_hz).round();
-    assert!((0.0..=2.0).contains(&shift), "strike detected {shift} samples from the truth");
+    assert!(
+        (0.0..=2.0).contains(&shift),
+        "strike detected {shift} samples from the truth"
+    );
     shift as usize
 }
 
@@ -62,11 +75,31 @@ fn joint_forces_from_the_full_pipeline_match_the_analytic_truth_within_one_perce
         let t = generate(&p).unwrap();
         let r = run(&t, &[("filter_cutoff_hz", "12")]);
         let shift = strike_shift(&r, &t);
-        let fore = rms_rel_to_peak(r.series.fore_top_force_n.as_ref().unwrap(), &t.truth.fore_top_force_n, shift);
-        let hip = rms_rel_to_peak(r.series.hip_force_n.as_ref().unwrap(), &t.truth.hip_force_n, shift);
-        eprintln!("seed {seed} {breed}: fore top force RMS {:.3}% of peak, hip {:.3}%", fore * 100.0, hip * 100.0);
-        assert!(fore < 0.01, "seed {seed}: fore top force RMS error {:.3}% of peak", fore * 100.0);
-        assert!(hip < 0.01, "seed {seed}: hip force RMS error {:.3}% of peak", hip * 100.0);
+        let fore = rms_rel_to_peak(
+            r.series.fore_top_force_n.as_ref().unwrap(),
+            &t.truth.fore_top_force_n,
+            shift,
+        );
+        let hip = rms_rel_to_peak(
+            r.series.hip_force_n.as_ref().unwrap(),
+            &t.truth.hip_force_n,
+            shift,
+        );
+        eprintln!(
+            "seed {seed} {breed}: fore top force RMS {:.3}% of peak, hip {:.3}%",
+            fore * 100.0,
+            hip * 100.0
+        );
+        assert!(
+            fore < 0.01,
+            "seed {seed}: fore top force RMS error {:.3}% of peak",
+            fore * 100.0
+        );
+        assert!(
+            hip < 0.01,
+            "seed {seed}: hip force RMS error {:.3}% of peak",
+            hip * 100.0
+        );
     }
 }
 
@@ -76,8 +109,16 @@ fn without_filtering_noise_free_markers_give_the_exact_inverse_dynamics() {
     let t = generate(&noise_free(5, "Thoroughbred", 535.0)).unwrap();
     let r = run(&t, &[("filter_cutoff_hz", "0")]);
     let shift = strike_shift(&r, &t);
-    let fore = rms_rel_to_peak(r.series.fore_top_force_n.as_ref().unwrap(), &t.truth.fore_top_force_n, shift);
-    let hip = rms_rel_to_peak(r.series.hip_force_n.as_ref().unwrap(), &t.truth.hip_force_n, shift);
+    let fore = rms_rel_to_peak(
+        r.series.fore_top_force_n.as_ref().unwrap(),
+        &t.truth.fore_top_force_n,
+        shift,
+    );
+    let hip = rms_rel_to_peak(
+        r.series.hip_force_n.as_ref().unwrap(),
+        &t.truth.hip_force_n,
+        shift,
+    );
     assert!(fore < 0.002 && hip < 0.002, "fore {fore}, hip {hip}");
 }
 
@@ -88,10 +129,20 @@ fn stride_time_and_hind_phase_come_from_the_hoof_markers() {
     assert_eq!(r.stride.source, StrideTimeSource::Kinematics);
     assert!(!r.stride.estimated);
     let one_sample = 1.0 / r.sample_rate_hz;
-    assert!((r.stride.time_s - t.truth.stride_time_s).abs() <= 2.0 * one_sample, "{} vs {}", r.stride.time_s, t.truth.stride_time_s);
-    assert!((r.stride.hind_phase - t.truth.hind_phase).abs() <= 2.0 / t.truth.samples_per_stride as f64);
+    assert!(
+        (r.stride.time_s - t.truth.stride_time_s).abs() <= 2.0 * one_sample,
+        "{} vs {}",
+        r.stride.time_s,
+        t.truth.stride_time_s
+    );
+    assert!(
+        (r.stride.hind_phase - t.truth.hind_phase).abs() <= 2.0 / t.truth.samples_per_stride as f64
+    );
     // Stance ≈ duty factor × stride.
-    assert!((r.stride.fore_stance_s - t.truth.duty_factor * t.truth.stride_time_s).abs() < 3.0 * one_sample);
+    assert!(
+        (r.stride.fore_stance_s - t.truth.duty_factor * t.truth.stride_time_s).abs()
+            < 3.0 * one_sample
+    );
 }
 
 #[test]
@@ -113,7 +164,10 @@ fn a_noise_free_fit_reproduces_the_back_force() {
     let shift = strike_shift(&r, &t);
     let n = measured.len();
     for i in 0..n {
-        assert!((measured[i] - t.truth.back_force_n[(i + shift) % n]).abs() < 1e-3 * t.truth.back_force_n[(i + shift) % n].abs() + 1e-3);
+        assert!(
+            (measured[i] - t.truth.back_force_n[(i + shift) % n]).abs()
+                < 1e-3 * t.truth.back_force_n[(i + shift) % n].abs() + 1e-3
+        );
     }
     assert_eq!(r.load_kg, 12.0);
     assert!(r.metrics.dynamic_load_factor.unwrap() > 0.0);
@@ -122,15 +176,23 @@ fn a_noise_free_fit_reproduces_the_back_force() {
 #[test]
 fn a_trial_without_markers_runs_the_approximate_model_and_says_so() {
     let t = generate(&noise_free(9, "Paso Fino", 368.0)).unwrap();
-    let csv = drop_columns(&t.to_csv(), |name| name.ends_with("_mm") && name != "cop_y_mm");
+    let csv = drop_columns(&t.to_csv(), |name| {
+        name.ends_with("_mm") && name != "cop_y_mm"
+    });
     let r = run_csv(&csv, &[], 368.0).unwrap();
     assert_eq!(r.model, ModelKind::Approximate);
-    assert!(r.warnings.iter().any(|w| w.contains("approximate model")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("approximate model")),
+        "{:?}",
+        r.warnings
+    );
     assert!(r.series.fore_top_force_n.is_none());
     assert_eq!(r.stride.source, StrideTimeSource::DutyFactor);
     assert!(r.stride.estimated);
     // The back model's inputs are the vertical GRFs; their peaks are the truth's.
-    assert!((r.peaks.fore_grf_z_n - t.truth.fore_peak_grf_z_n).abs() < 0.01 * t.truth.fore_peak_grf_z_n);
+    assert!(
+        (r.peaks.fore_grf_z_n - t.truth.fore_peak_grf_z_n).abs() < 0.01 * t.truth.fore_peak_grf_z_n
+    );
 }
 
 #[test]
@@ -154,7 +216,9 @@ fn a_trial_that_ends_before_the_hind_stride_is_complete_is_rejected_with_the_tim
     let needed = t.truth.hind_strike_s + t.truth.stride_time_s;
     let one_sample = 1.0 / t.params.sample_rate_hz;
     assert!(
-        [needed, needed + one_sample].iter().any(|v| msg.contains(&format!("needed until t = {v:.3} s"))),
+        [needed, needed + one_sample]
+            .iter()
+            .any(|v| msg.contains(&format!("needed until t = {v:.3} s"))),
         "{msg}"
     );
     let last = (cut_s * t.params.sample_rate_hz).floor() / t.params.sample_rate_hz;
@@ -166,10 +230,17 @@ fn a_platform_loaded_for_longer_than_a_stance_is_rejected_as_two_hooves() {
     let t = generate(&noise_free(12, "Thoroughbred", 500.0)).unwrap();
     // Fill the gap between the fore and hind stances with load: one long loading.
     let csv = map_column(&t.to_csv(), "grf_z_n", |time, v| {
-        if time > t.truth.fore_strike_s && time < t.truth.hind_strike_s + 0.1 { v.max(800.0) } else { v }
+        if time > t.truth.fore_strike_s && time < t.truth.hind_strike_s + 0.1 {
+            v.max(800.0)
+        } else {
+            v
+        }
     });
     let err = run_csv(&csv, &[], 500.0).unwrap_err();
-    assert!(err.to_string().contains("both hooves loaded the platform"), "{err}");
+    assert!(
+        err.to_string().contains("both hooves loaded the platform"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -221,7 +292,12 @@ fn drop_columns(csv: &str, drop: impl Fn(&str) -> bool) -> String {
     let (comments, header, rows) = split_csv(csv);
     let keep: Vec<usize> = (0..header.len()).filter(|&i| !drop(header[i])).collect();
     let mut out: Vec<String> = comments.iter().map(|s| s.to_string()).collect();
-    out.push(keep.iter().map(|&i| header[i]).collect::<Vec<_>>().join(","));
+    out.push(
+        keep.iter()
+            .map(|&i| header[i])
+            .collect::<Vec<_>>()
+            .join(","),
+    );
     for r in rows {
         let f: Vec<&str> = r.split(',').collect();
         out.push(keep.iter().map(|&i| f[i]).collect::<Vec<_>>().join(","));
@@ -233,7 +309,11 @@ fn keep_rows(csv: &str, keep: impl Fn(f64) -> bool) -> String {
     let (comments, header, rows) = split_csv(csv);
     let mut out: Vec<String> = comments.iter().map(|s| s.to_string()).collect();
     out.push(header.join(","));
-    out.extend(rows.iter().filter(|r| keep(r.split(',').next().unwrap().parse().unwrap())).map(|s| s.to_string()));
+    out.extend(
+        rows.iter()
+            .filter(|r| keep(r.split(',').next().unwrap().parse().unwrap()))
+            .map(|s| s.to_string()),
+    );
     out.join("\n") + "\n"
 }
 
@@ -264,12 +344,19 @@ fn with_sensor_noise_the_thesis_acceptance_compares_smoothed_shapes_and_holds() 
         let r = run(&t, &[]);
         let fit = r.fit.unwrap();
         assert!(fit.r > 0.95, "seed {seed}: r = {}", fit.r);
-        assert!(fit.rmse_n < 3.0, "seed {seed}: RMSE {} N with 2 N noise", fit.rmse_n);
+        assert!(
+            fit.rmse_n < 3.0,
+            "seed {seed}: RMSE {} N with 2 N noise",
+            fit.rmse_n
+        );
         if fit.thesis_acceptance {
             accepted += 1;
         }
     }
-    assert!(accepted >= 4, "acceptance held in {accepted} of 5 noisy trials");
+    assert!(
+        accepted >= 4,
+        "acceptance held in {accepted} of 5 noisy trials"
+    );
 }
 
 #[test]
@@ -279,10 +366,22 @@ fn both_hoof_markers_standing_on_the_platform_during_a_loading_are_rejected() {
     let t = generate(&noise_free(16, "Quarter Horse", 500.0)).unwrap();
     let csv = t.to_csv();
     let (comments, header, rows) = split_csv(&csv);
-    let src_y = header.iter().position(|h| *h == "fore_coffin_y_mm").unwrap();
-    let src_z = header.iter().position(|h| *h == "fore_coffin_z_mm").unwrap();
-    let dst_y = header.iter().position(|h| *h == "hind_coffin_y_mm").unwrap();
-    let dst_z = header.iter().position(|h| *h == "hind_coffin_z_mm").unwrap();
+    let src_y = header
+        .iter()
+        .position(|h| *h == "fore_coffin_y_mm")
+        .unwrap();
+    let src_z = header
+        .iter()
+        .position(|h| *h == "fore_coffin_z_mm")
+        .unwrap();
+    let dst_y = header
+        .iter()
+        .position(|h| *h == "hind_coffin_y_mm")
+        .unwrap();
+    let dst_z = header
+        .iter()
+        .position(|h| *h == "hind_coffin_z_mm")
+        .unwrap();
     let mut out: Vec<String> = comments.iter().map(|s| s.to_string()).collect();
     out.push(header.join(","));
     for r in rows {
@@ -292,5 +391,9 @@ fn both_hoof_markers_standing_on_the_platform_during_a_loading_are_rejected() {
         out.push(f.join(","));
     }
     let err = run_csv(&(out.join("\n") + "\n"), &[], 500.0).unwrap_err();
-    assert!(err.to_string().contains("hoof markers were both on the ground"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("hoof markers were both on the ground"),
+        "{err}"
+    );
 }

@@ -246,8 +246,16 @@ fn each_source_of_the_hierarchy_is_chosen_in_its_situation() {
     let p = predict(&measured, &models, &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::BreedMass);
     // The breed's only fitted horse: κ = 90/400, so ks1 = 90 · 500/400.
-    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").ks1, 90.0 * 500.0 / 400.0, epsilon = 1e-9);
-    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").bs1, 2.0, epsilon = 1e-12);
+    assert_relative_eq!(
+        p.coefficients.expect("breed-and-mass coefficients").ks1,
+        90.0 * 500.0 / 400.0,
+        epsilon = 1e-9
+    );
+    assert_relative_eq!(
+        p.coefficients.expect("breed-and-mass coefficients").bs1,
+        2.0,
+        epsilon = 1e-12
+    );
     assert_eq!(p.from_trials, vec!["m1".to_string()]);
     assert_eq!(p.from_horses, vec!["f".to_string(), "m".to_string()]);
 
@@ -429,7 +437,11 @@ fn the_template_for_twice_the_mass_is_the_source_horse_with_half_its_dampers() {
     let all = vec![source, target.clone()];
     let p = predict(&target, &breed_models(&all), &all, None).unwrap();
     assert_eq!(p.source, PredictionSource::BreedTemplate);
-    assert_relative_eq!(p.coefficients.expect("breed-and-mass coefficients").ks1, 160.0, epsilon = 1e-9);
+    assert_relative_eq!(
+        p.coefficients.expect("breed-and-mass coefficients").ks1,
+        160.0,
+        epsilon = 1e-9
+    );
     let half_dampers = coeffs(80.0, 200.0, 30.0, 150.0, 2.0);
     let (f1, f2) = idealised_walk_forces(N);
     let expected = anchored_12kg(normalise_101(

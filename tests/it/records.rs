@@ -43,7 +43,9 @@ async fn a_trial_left_out_stops_counting_and_counts_again_when_taken_back() {
     want.sort();
     assert_eq!(both, want, "both trials feed the prediction at first");
 
-    let r = app.patch_json(&format!("/api/v1/trials/{a}"), &json!({"excluded": true})).await;
+    let r = app
+        .patch_json(&format!("/api/v1/trials/{a}"), &json!({"excluded": true}))
+        .await;
     assert_eq!(r.status, StatusCode::OK, "{}", r.text());
     assert_eq!(r.json()["excluded"], true);
     app.run_jobs().await;
@@ -53,7 +55,9 @@ async fn a_trial_left_out_stops_counting_and_counts_again_when_taken_back() {
     assert_eq!(t["status"], "done");
     assert_eq!(t["excluded"], true);
 
-    let r = app.patch_json(&format!("/api/v1/trials/{a}"), &json!({"excluded": false})).await;
+    let r = app
+        .patch_json(&format!("/api/v1/trials/{a}"), &json!({"excluded": false}))
+        .await;
     assert_eq!(r.status, StatusCode::OK);
     app.run_jobs().await;
     let mut again = prediction_trials(&app, &h).await;
@@ -66,13 +70,23 @@ async fn a_wrong_change_is_refused_naming_the_field_and_changes_nothing() {
     let app = TestApp::new().await;
     let (_, a, _) = horse_with_two_trials(&app).await;
     let before = app.fingerprint().await;
-    for body in [json!({"excluded": "yes"}), json!({}), json!({"excluded": true, "status": "done"})] {
+    for body in [
+        json!({"excluded": "yes"}),
+        json!({}),
+        json!({"excluded": true, "status": "done"}),
+    ] {
         let r = app.patch_json(&format!("/api/v1/trials/{a}"), &body).await;
         let p = r.problem(422);
-        assert!(p.to_string().contains("excluded") || p.to_string().contains("status"), "{p}");
+        assert!(
+            p.to_string().contains("excluded") || p.to_string().contains("status"),
+            "{p}"
+        );
     }
     let r = app
-        .patch_json("/api/v1/trials/0191d2a4-0000-7000-8000-000000000000", &json!({"excluded": true}))
+        .patch_json(
+            "/api/v1/trials/0191d2a4-0000-7000-8000-000000000000",
+            &json!({"excluded": true}),
+        )
         .await;
     r.problem(404);
     assert_eq!(app.fingerprint().await, before);
@@ -104,7 +118,11 @@ async fn only_an_admin_deletes_a_trial_and_the_prediction_follows() {
                 .expect("request"),
         )
         .await;
-    assert_eq!(r.status, StatusCode::FORBIDDEN, "a viewer cannot leave a trial out");
+    assert_eq!(
+        r.status,
+        StatusCode::FORBIDDEN,
+        "a viewer cannot leave a trial out"
+    );
     assert_eq!(app.count("trials").await, 2);
 
     let r = app.delete(&format!("/api/v1/trials/{a}")).await;
@@ -114,7 +132,9 @@ async fn only_an_admin_deletes_a_trial_and_the_prediction_follows() {
     assert_eq!(app.count("trial_uploads").await, 1);
     app.run_jobs().await;
     assert_eq!(prediction_trials(&app, &h).await, vec![b]);
-    app.delete(&format!("/api/v1/trials/{a}")).await.problem(404);
+    app.delete(&format!("/api/v1/trials/{a}"))
+        .await
+        .problem(404);
 }
 
 /// A form post with the session's cookie and CSRF token.
@@ -146,12 +166,26 @@ async fn the_trial_page_leaves_a_trial_out_and_an_admin_deletes_it_after_asking(
     let app = TestApp::new().await;
     let (h, a, _) = horse_with_two_trials(&app).await;
     let editor = app.login_cookie(Role::Editor).await;
-    let html = page(&app, &editor.cookie, &format!("/trials/{a}")).await.text();
-    assert!(html.contains("Leave this trial out of predictions"), "{html}");
-    assert!(!html.contains("Delete this trial"), "only admins see the delete link");
+    let html = page(&app, &editor.cookie, &format!("/trials/{a}"))
+        .await
+        .text();
+    assert!(
+        html.contains("Leave this trial out of predictions"),
+        "{html}"
+    );
+    assert!(
+        !html.contains("Delete this trial"),
+        "only admins see the delete link"
+    );
 
     // Without the session's CSRF token nothing changes.
-    let r = form(&app, &editor.cookie, &format!("/trials/{a}/exclude"), "excluded=1".into()).await;
+    let r = form(
+        &app,
+        &editor.cookie,
+        &format!("/trials/{a}/exclude"),
+        "excluded=1".into(),
+    )
+    .await;
     assert_eq!(r.status, StatusCode::FORBIDDEN);
     let t: Value = app.get(&format!("/api/v1/trials/{a}")).await.json();
     assert_eq!(t["excluded"], false);
@@ -164,8 +198,13 @@ async fn the_trial_page_leaves_a_trial_out_and_an_admin_deletes_it_after_asking(
     )
     .await;
     assert_eq!(r.status, StatusCode::SEE_OTHER, "{}", r.text());
-    let html = page(&app, &editor.cookie, &format!("/trials/{a}")).await.text();
-    assert!(html.contains("left out") && html.contains("Use this trial again"), "{html}");
+    let html = page(&app, &editor.cookie, &format!("/trials/{a}"))
+        .await
+        .text();
+    assert!(
+        html.contains("left out") && html.contains("Use this trial again"),
+        "{html}"
+    );
 
     // An editor cannot delete; an admin is asked first, then it is gone.
     let r = form(

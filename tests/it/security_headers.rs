@@ -10,16 +10,38 @@ use horseback::auth::Role;
 use super::api_helpers::TestApp;
 
 fn assert_protected(a: &super::api_helpers::Answer, what: &str) {
-    let csp = a.header("content-security-policy").unwrap_or_else(|| panic!("{what}: no CSP"));
+    let csp = a
+        .header("content-security-policy")
+        .unwrap_or_else(|| panic!("{what}: no CSP"));
     let directives: Vec<&str> = csp.split(';').map(str::trim).collect();
-    for d in ["default-src 'self'", "frame-ancestors 'none'", "object-src 'none'", "base-uri 'none'"] {
-        assert!(directives.contains(&d), "{what}: the CSP {csp:?} lacks {d:?}");
+    for d in [
+        "default-src 'self'",
+        "frame-ancestors 'none'",
+        "object-src 'none'",
+        "base-uri 'none'",
+    ] {
+        assert!(
+            directives.contains(&d),
+            "{what}: the CSP {csp:?} lacks {d:?}"
+        );
     }
-    assert!(!csp.contains("unsafe-inline") && !csp.contains("unsafe-eval"), "{what}: {csp}");
+    assert!(
+        !csp.contains("unsafe-inline") && !csp.contains("unsafe-eval"),
+        "{what}: {csp}"
+    );
     assert_eq!(a.header("x-frame-options"), Some("DENY"), "{what}");
-    assert_eq!(a.header("referrer-policy"), Some("strict-origin-when-cross-origin"), "{what}");
-    let permissions = a.header("permissions-policy").unwrap_or_else(|| panic!("{what}: no Permissions-Policy"));
-    assert!(permissions.contains("camera=()") && permissions.contains("geolocation=()"), "{what}: {permissions}");
+    assert_eq!(
+        a.header("referrer-policy"),
+        Some("strict-origin-when-cross-origin"),
+        "{what}"
+    );
+    let permissions = a
+        .header("permissions-policy")
+        .unwrap_or_else(|| panic!("{what}: no Permissions-Policy"));
+    assert!(
+        permissions.contains("camera=()") && permissions.contains("geolocation=()"),
+        "{what}: {permissions}"
+    );
 }
 
 #[tokio::test]
@@ -46,11 +68,20 @@ async fn every_page_and_answer_forbids_framing_and_inline_code() {
         let a = app.send_raw(req).await;
         assert_protected(&a, &uri);
     }
-    for uri in ["/api/v1/horses", "/healthz", "/openapi.json", "/api/v1/nothing"] {
+    for uri in [
+        "/api/v1/horses",
+        "/healthz",
+        "/openapi.json",
+        "/api/v1/nothing",
+    ] {
         assert_protected(&app.get(uri).await, uri);
     }
     let anonymous = app
-        .send_raw(Request::get("/api/v1/horses").body(Body::empty()).expect("request"))
+        .send_raw(
+            Request::get("/api/v1/horses")
+                .body(Body::empty())
+                .expect("request"),
+        )
         .await;
     assert_protected(&anonymous, "a 401");
 }
@@ -69,10 +100,23 @@ fn no_template_has_an_inline_script_style_or_event_handler() {
             assert!(tag.contains(" src="), "{name}: an inline script: {tag}");
         }
         assert!(!lower.contains("<style"), "{name}: an inline <style>");
-        assert!(!lower.contains(" style="), "{name}: an inline style attribute");
+        assert!(
+            !lower.contains(" style="),
+            "{name}: an inline style attribute"
+        );
         assert!(!lower.contains("javascript:"), "{name}: a javascript: URL");
-        for attr in [" onclick=", " onload=", " onsubmit=", " onchange=", " oninput=", " onerror="] {
-            assert!(!lower.contains(attr), "{name}: an inline event handler {attr}");
+        for attr in [
+            " onclick=",
+            " onload=",
+            " onsubmit=",
+            " onchange=",
+            " oninput=",
+            " onerror=",
+        ] {
+            assert!(
+                !lower.contains(attr),
+                "{name}: an inline event handler {attr}"
+            );
         }
         seen += 1;
     }

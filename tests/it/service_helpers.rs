@@ -109,7 +109,12 @@ impl Server {
         Server::launch_at(url, token.to_string(), workers, None, &[])
     }
 
-    fn launch(db: &Path, workers: usize, max_file_bytes: Option<u64>, env: &[(&str, &str)]) -> Server {
+    fn launch(
+        db: &Path,
+        workers: usize,
+        max_file_bytes: Option<u64>,
+        env: &[(&str, &str)],
+    ) -> Server {
         let token = create_token(db, "admin", &format!("test admin {}", uuid::Uuid::new_v4()));
         let url = format!("sqlite://{}", db.display());
         Server::launch_at(&url, token, workers, max_file_bytes, env)
@@ -146,10 +151,21 @@ impl Server {
             ])
             .arg(workers.to_string())
             // A short lease: a killed server's jobs run again 3 s after it stopped reporting.
-            .args(["--shutdown-grace-s", "10", "--log", "warn", "--job-lease-s", "3"])
+            .args([
+                "--shutdown-grace-s",
+                "10",
+                "--log",
+                "warn",
+                "--job-lease-s",
+                "3",
+            ])
             .envs(env.iter().copied())
             .stdout(Stdio::piped())
-            .stderr(if max_file_bytes.is_some() { Stdio::null() } else { Stdio::inherit() });
+            .stderr(if max_file_bytes.is_some() {
+                Stdio::null()
+            } else {
+                Stdio::inherit()
+            });
         let mut child = command.spawn().expect("start horseback serve");
         let stdout = child.stdout.take().expect("stdout");
         let (tx, rx) = mpsc::channel();

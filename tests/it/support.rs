@@ -10,7 +10,9 @@ pub fn validation_dir(test: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("SKIPPED {test}: ../shared/validation is absent (a fresh clone has no ../shared)");
+        eprintln!(
+            "SKIPPED {test}: ../shared/validation is absent (a fresh clone has no ../shared)"
+        );
         None
     }
 }

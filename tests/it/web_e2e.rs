@@ -374,7 +374,9 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     shot(&c, "trial").await;
 
     // 4b. A phone recording through its own form, and its trial page.
-    c.goto(&format!("{base}{horse_path}/upload-phone")).await.expect("open the phone form");
+    c.goto(&format!("{base}{horse_path}/upload-phone"))
+        .await
+        .expect("open the phone form");
     shot(&c, "phone-upload").await;
     c.find(Locator::Id("file"))
         .await
@@ -384,20 +386,49 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         .expect("choose the recording");
     click_through(
         &c,
-        c.find(Locator::Css("form.form button[type=submit]")).await.expect("upload"),
+        c.find(Locator::Css("form.form button[type=submit]"))
+            .await
+            .expect("upload"),
     )
     .await;
-    assert!(path(&c).await.starts_with("/jobs/"), "after the phone upload: {}", path(&c).await);
+    assert!(
+        path(&c).await.starts_with("/jobs/"),
+        "after the phone upload: {}",
+        path(&c).await
+    );
     c.wait()
         .at_most(Duration::from_secs(120))
         .for_element(Locator::LinkText("Open the trial"))
         .await
         .expect("the recording was processed");
-    click_through(&c, c.find(Locator::LinkText("Open the trial")).await.expect("link")).await;
+    click_through(
+        &c,
+        c.find(Locator::LinkText("Open the trial"))
+            .await
+            .expect("link"),
+    )
+    .await;
     let phone_trial_path = path(&c).await;
-    assert_eq!(wait_images(&c).await, 2, "the phone profile's plot and the recording's timeline loaded");
-    let body = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
-    assert!(body.contains("Back force measured with a phone") && body.contains("strides a minute") && body.contains("mm side to side") && body.contains("Files read from the zip") && body.contains("What the recording holds"), "{body}");
+    assert_eq!(
+        wait_images(&c).await,
+        2,
+        "the phone profile's plot and the recording's timeline loaded"
+    );
+    let body = c
+        .find(Locator::Css("main"))
+        .await
+        .expect("main")
+        .text()
+        .await
+        .expect("text");
+    assert!(
+        body.contains("Back force measured with a phone")
+            && body.contains("strides a minute")
+            && body.contains("mm side to side")
+            && body.contains("Files read from the zip")
+            && body.contains("What the recording holds"),
+        "{body}"
+    );
     shot(&c, "phone-trial").await;
     scroll_to(&c, "#metrics-h").await;
     shot(&c, "phone-trial-figures").await;
@@ -422,7 +453,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     scroll_to(&c, "figure.plot").await;
     shot(&c, "horse-plot").await;
     // Stella has a lab fit and a phone recording: the page compares them, in words.
-    let body = c.find(Locator::Css("main")).await.expect("main").text().await.expect("text");
+    let body = c
+        .find(Locator::Css("main"))
+        .await
+        .expect("main")
+        .text()
+        .await
+        .expect("text");
     assert!(body.contains("Phone against the lab"), "{body}");
 
     // 6. Match a rider and open the top horse.
@@ -792,23 +829,37 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         }
     }
     // 9. The API documentation draws under the same policy.
-    c.set_window_size(1280, 1000).await.expect("a 1280 px window");
-    c.goto(&format!("{base}/docs/")).await.expect("the API documentation");
+    c.set_window_size(1280, 1000)
+        .await
+        .expect("a 1280 px window");
+    c.goto(&format!("{base}/docs/"))
+        .await
+        .expect("the API documentation");
     let started = Instant::now();
     loop {
         let n = c
-            .execute("return document.querySelectorAll('.opblock').length;", vec![])
+            .execute(
+                "return document.querySelectorAll('.opblock').length;",
+                vec![],
+            )
             .await
             .expect("count the operations");
         if n.as_i64().unwrap_or(0) > 10 {
             break;
         }
-        assert!(started.elapsed() < Duration::from_secs(20), "the API documentation drew no operations");
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the API documentation drew no operations"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     shot(&c, "docs").await;
     let violations = csp_violations(&c, &driver.url).await;
-    assert!(violations.is_empty(), "the content security policy was violated:\n{}", violations.join("\n"));
+    assert!(
+        violations.is_empty(),
+        "the content security policy was violated:\n{}",
+        violations.join("\n")
+    );
     c.close().await.expect("end the session");
     drop(driver);
     drop(server);
@@ -818,7 +869,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
 /// `goog:loggingPrefs` set) that report a violation of the content security policy.
 async fn csp_violations(c: &Client, driver_url: &str) -> Vec<String> {
     use std::io::{Read, Write};
-    let session = c.session_id().await.expect("the session id").expect("a session");
+    let session = c
+        .session_id()
+        .await
+        .expect("the session id")
+        .expect("a session");
     let addr = driver_url.trim_start_matches("http://");
     let body = r#"{"type": "browser"}"#;
     let mut s = std::net::TcpStream::connect(addr).expect("connect to chromedriver");
@@ -829,7 +884,8 @@ async fn csp_violations(c: &Client, driver_url: &str) -> Vec<String> {
     )
     .expect("ask chromedriver for the console");
     // chromedriver keeps the connection open: read the head, then Content-Length bytes.
-    s.set_read_timeout(Some(Duration::from_secs(30))).expect("a timeout");
+    s.set_read_timeout(Some(Duration::from_secs(30)))
+        .expect("a timeout");
     let mut raw = Vec::new();
     let mut buf = [0u8; 65536];
     let body_at = loop {
@@ -853,8 +909,11 @@ async fn csp_violations(c: &Client, driver_url: &str) -> Vec<String> {
     }
     let raw = String::from_utf8_lossy(&raw).into_owned();
     let json = &raw[body_at..];
-    let v: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("chromedriver's log ({e}): {raw}"));
-    let entries = v["value"].as_array().unwrap_or_else(|| panic!("no log entries: {raw}"));
+    let v: serde_json::Value =
+        serde_json::from_str(json).unwrap_or_else(|e| panic!("chromedriver's log ({e}): {raw}"));
+    let entries = v["value"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no log entries: {raw}"));
     eprintln!("the browser console held {} messages", entries.len());
     entries
         .iter()

@@ -7,7 +7,8 @@ use super::api_helpers::{Answer, TestApp};
 fn page(a: &Answer, status: u16) -> String {
     assert_eq!(a.status.as_u16(), status, "{}", a.text());
     assert!(
-        a.header("content-type").is_some_and(|c| c.starts_with("text/html")),
+        a.header("content-type")
+            .is_some_and(|c| c.starts_with("text/html")),
         "not HTML"
     );
     a.text()
@@ -43,7 +44,9 @@ fn visible_text(html: &str) -> String {
     for tag in ["script", "style"] {
         while let Some(a) = rest.find(&format!("<{tag}")) {
             let close = format!("</{tag}>");
-            let b = rest[a..].find(&close).map_or(rest.len(), |b| a + b + close.len());
+            let b = rest[a..]
+                .find(&close)
+                .map_or(rest.len(), |b| a + b + close.len());
             rest.replace_range(a..b, " ");
         }
     }
@@ -104,25 +107,50 @@ async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
 async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
     let app = TestApp::demo().await;
     let html = page(
-        &app.get("/match?form=match&rider_mass_kg=45&intensity=gentle").await,
+        &app.get("/match?form=match&rider_mass_kg=45&intensity=gentle")
+            .await,
         200,
     );
     assert!(html.contains("lowest third of these 7 horses"), "{html}");
-    assert!(html.contains("<option value=\"gentle\" selected"), "the choice is kept: {html}");
+    assert!(
+        html.contains("<option value=\"gentle\" selected"),
+        "the choice is kept: {html}"
+    );
     // Horses outside the gentle band say that they miss it, never with a full match.
-    assert!(html.contains("Misses the dynamic load factor target"), "{html}");
-    for chunk in html.split("<li>").filter(|c| c.contains("class=\"headline misses\"")) {
-        assert!(!chunk.contains("Match <strong>100%</strong>"), "a miss shown as a full match: {chunk}");
+    assert!(
+        html.contains("Misses the dynamic load factor target"),
+        "{html}"
+    );
+    for chunk in html
+        .split("<li>")
+        .filter(|c| c.contains("class=\"headline misses\""))
+    {
+        assert!(
+            !chunk.contains("Match <strong>100%</strong>"),
+            "a miss shown as a full match: {chunk}"
+        );
     }
     assert_plain(&html);
-    let bad = page(&app.get("/match?form=match&rider_mass_kg=45&intensity=wild").await, 422);
-    assert!(bad.contains("choose gentle, moderate, strong or any") || bad.contains("Choose gentle, moderate, strong or any"), "{bad}");
+    let bad = page(
+        &app.get("/match?form=match&rider_mass_kg=45&intensity=wild")
+            .await,
+        422,
+    );
+    assert!(
+        bad.contains("choose gentle, moderate, strong or any")
+            || bad.contains("Choose gentle, moderate, strong or any"),
+        "{bad}"
+    );
 }
 
 #[tokio::test]
 async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps_each_out() {
     let app = TestApp::demo().await;
-    let html = page(&app.get("/match?rider_mass_kg=45&horse_height_m_max=1.0").await, 200);
+    let html = page(
+        &app.get("/match?rider_mass_kg=45&horse_height_m_max=1.0")
+            .await,
+        200,
+    );
     assert!(html.contains("No horse passes every rule"), "{html}");
     assert!(html.contains("These come nearest"), "{html}");
     let nearest = html
@@ -130,7 +158,11 @@ async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps
         .nth(1)
         .and_then(|s| s.split("</div>").next())
         .expect("the nearest block");
-    assert_eq!(nearest.matches("<li><a href=\"/horses/").count(), 3, "{nearest}");
+    assert_eq!(
+        nearest.matches("<li><a href=\"/horses/").count(),
+        3,
+        "{nearest}"
+    );
     assert!(nearest.contains("Horse height"), "{nearest}");
     assert_plain(&html);
 }
@@ -138,8 +170,15 @@ async fn when_no_horse_passes_the_page_names_the_nearest_and_the_rule_that_keeps
 #[tokio::test]
 async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
     let app = TestApp::demo().await;
-    let html = page(&app.get("/match?form=match&rider_mass_kg=45&exclude_demo=on").await, 200);
-    assert!(html.contains("7 horses are made-up demo horses, left out as asked"), "{html}");
+    let html = page(
+        &app.get("/match?form=match&rider_mass_kg=45&exclude_demo=on")
+            .await,
+        200,
+    );
+    assert!(
+        html.contains("7 horses are made-up demo horses, left out as asked"),
+        "{html}"
+    );
     assert!(html.contains("too few to say which are gentle"), "{html}");
     let bad = page(&app.get("/match?rider_mass_kg=400").await, 422);
     assert!(bad.contains("at most 250 kg"), "{bad}");
@@ -163,8 +202,15 @@ async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_
     ] {
         assert!(html.contains(needle), "lacks {needle:?}:\n{html}");
     }
-    let excluded = html.split("id=\"excluded-h\"").nth(1).expect("the excluded section");
-    assert_eq!(excluded.matches("<li><a href=\"/horses/").count(), 50, "{excluded}");
+    let excluded = html
+        .split("id=\"excluded-h\"")
+        .nth(1)
+        .expect("the excluded section");
+    assert_eq!(
+        excluded.matches("<li><a href=\"/horses/").count(),
+        50,
+        "{excluded}"
+    );
     assert_plain(&html);
 }
 
@@ -172,8 +218,15 @@ async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_
 async fn the_horse_list_and_the_horse_page_show_each_horses_bands_among_the_herd() {
     let app = TestApp::demo().await;
     let html = page(&app.get("/horses").await, 200);
-    assert!(html.contains("lowest, middle and highest third of these 7 horses"), "{html}");
-    let bands = ["gentle by load factor", "moderate by load factor", "strong by load factor"];
+    assert!(
+        html.contains("lowest, middle and highest third of these 7 horses"),
+        "{html}"
+    );
+    let bands = [
+        "gentle by load factor",
+        "moderate by load factor",
+        "strong by load factor",
+    ];
     let count: usize = bands.iter().map(|b| html.matches(b).count()).sum();
     assert_eq!(count, 7, "every demo horse banded: {html}");
     // The bands split 7 horses 2 / 3 / 2 (the 1/3 and 2/3 quantiles are the 3rd and 5th).
@@ -204,6 +257,9 @@ async fn a_trial_whose_sensors_read_30_percent_low_shows_the_sensor_check_and_wh
         "averages the load&#39;s weight over a stride",
         "area factor",
     ] {
-        assert!(html.contains(needle) || html.contains(&needle.replace("&#39;", "'")), "lacks {needle:?}:\n{html}");
+        assert!(
+            html.contains(needle) || html.contains(&needle.replace("&#39;", "'")),
+            "lacks {needle:?}:\n{html}"
+        );
     }
 }

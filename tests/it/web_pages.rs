@@ -653,7 +653,8 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
 async fn a_c3d_file_uploaded_through_the_form_is_processed_like_a_csv() {
     let app = TestApp::new().await;
     let id = app.horse("Cee", "Thoroughbred", 500.0).await;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c3d/synth_two_rotated.c3d");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/c3d/synth_two_rotated.c3d");
     let bytes = std::fs::read(&path).expect("the C3D fixture");
     let body = multipart(
         "walk.c3d",
@@ -662,7 +663,10 @@ async fn a_c3d_file_uploaded_through_the_form_is_processed_like_a_csv() {
         &[
             ("csrf_token", ""),
             ("side", "left"),
-            ("marker_map", r#"{"LF_Hoof": "fore_coffin", "LH_Hoof": "hind_coffin"}"#),
+            (
+                "marker_map",
+                r#"{"LF_Hoof": "fore_coffin", "LH_Hoof": "hind_coffin"}"#,
+            ),
             ("axes", "y,z"),
             ("travel", ""),
         ],
@@ -678,7 +682,10 @@ async fn a_c3d_file_uploaded_through_the_form_is_processed_like_a_csv() {
     assert_eq!(t["status"], "done", "{trials}");
     assert_eq!(t["file_name"], "walk.c3d", "{trials}");
     let raw = app
-        .get(&format!("/api/v1/trials/{}/raw", t["id"].as_str().expect("id")))
+        .get(&format!(
+            "/api/v1/trials/{}/raw",
+            t["id"].as_str().expect("id")
+        ))
         .await;
     assert_eq!(raw.header("content-type"), Some("application/octet-stream"));
     assert_eq!(raw.body, bytes, "the upload is kept byte for byte");
@@ -699,7 +706,10 @@ fn visible_text(html: &str) -> String {
         ("<code", "</code>"),
     ] {
         while let Some(a) = s.find(open) {
-            let b = s[a..].find(close).map(|b| a + b + close.len()).unwrap_or(s.len());
+            let b = s[a..]
+                .find(close)
+                .map(|b| a + b + close.len())
+                .unwrap_or(s.len());
             s.replace_range(a..b, " ");
         }
     }
@@ -757,8 +767,17 @@ fn forbidden_in(text: &str) -> Vec<(&'static str, String)> {
         ("a code span", "`"),
     ] {
         if let Some(at) = text.find(needle) {
-            let from = text[..at].char_indices().rev().nth(30).map(|(i, _)| i).unwrap_or(0);
-            let to = text[at..].char_indices().nth(40).map(|(i, _)| at + i).unwrap_or(text.len());
+            let from = text[..at]
+                .char_indices()
+                .rev()
+                .nth(30)
+                .map(|(i, _)| i)
+                .unwrap_or(0);
+            let to = text[at..]
+                .char_indices()
+                .nth(40)
+                .map(|(i, _)| at + i)
+                .unwrap_or(text.len());
             found.push((what, text[from..to].to_string()));
         }
     }
@@ -808,7 +827,11 @@ fn the_forbidden_pattern_scan_finds_what_it_is_for() {
         "<a href=\"/horses/0191d2a4-0000-7000-8000-000000000000\" data-x=\"mass_kg\">Bella</a>",
         "<p>The peak (the highest force) is 1.2 times the weight.</p>",
     ] {
-        assert!(forbidden_in(&visible_text(good)).is_empty(), "{good}: {:?}", forbidden_in(&visible_text(good)));
+        assert!(
+            forbidden_in(&visible_text(good)).is_empty(),
+            "{good}: {:?}",
+            forbidden_in(&visible_text(good))
+        );
     }
 }
 
@@ -839,8 +862,14 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         ("/help".into(), 200),
         ("/match".into(), 200),
         ("/match?rider_mass_kg=45".into(), 200),
-        ("/match?form=match&rider_mass_kg=45&intensity=gentle".into(), 200),
-        ("/match?form=match&rider_mass_kg=45&exclude_demo=on".into(), 200),
+        (
+            "/match?form=match&rider_mass_kg=45&intensity=gentle".into(),
+            200,
+        ),
+        (
+            "/match?form=match&rider_mass_kg=45&exclude_demo=on".into(),
+            200,
+        ),
         ("/match?rider_mass_kg=45&horse_height_m_max=1.0".into(), 200),
         ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
@@ -848,8 +877,25 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     // The rider pages (issue 13): a rider with a session and a saved match.
     let rider = app.post_json("/api/v1/riders", &serde_json::json!({"name": "R. K.", "mass_kg": 45, "needs": {"intensity": "gentle", "peak_force_n": {"max": 600}, "max_load_ratio": 0.15}})).await.json()["id"].as_str().expect("a rider").to_string();
     app.post_json(&format!("/api/v1/riders/{rider}/sessions"), &serde_json::json!({"horse_id": id, "date": "2026-01-05", "minutes": 30, "outcome": 4, "note": "settled"})).await;
-    let saved = app.post_json(&format!("/api/v1/riders/{rider}/matches?save=true"), &serde_json::json!({})).await.json()["id"].as_str().expect("a saved match").to_string();
-    for uri in ["/riders".to_string(), "/riders/new".to_string(), format!("/riders/{rider}"), format!("/riders/{rider}/edit"), format!("/riders/{rider}/match"), format!("/riders/{rider}/matches/{saved}"), format!("/riders/{rider}/delete")] {
+    let saved = app
+        .post_json(
+            &format!("/api/v1/riders/{rider}/matches?save=true"),
+            &serde_json::json!({}),
+        )
+        .await
+        .json()["id"]
+        .as_str()
+        .expect("a saved match")
+        .to_string();
+    for uri in [
+        "/riders".to_string(),
+        "/riders/new".to_string(),
+        format!("/riders/{rider}"),
+        format!("/riders/{rider}/edit"),
+        format!("/riders/{rider}/match"),
+        format!("/riders/{rider}/matches/{saved}"),
+        format!("/riders/{rider}/delete"),
+    ] {
         pages.push((uri, 200));
     }
     // The comparison (issue 13): horses with and without a prediction, for a rider's mass
@@ -868,7 +914,10 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     for h in horses["items"].as_array().expect("items") {
         let hid = h["id"].as_str().expect("id");
         pages.push((format!("/horses/{hid}"), 200));
-        let trials = app.get(&format!("/api/v1/horses/{hid}/trials")).await.json();
+        let trials = app
+            .get(&format!("/api/v1/horses/{hid}/trials"))
+            .await
+            .json();
         if let Some(t) = trials["items"][0]["id"].as_str() {
             pages.push((format!("/trials/{t}"), 200));
         }
@@ -883,17 +932,34 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     let a = post_form(
         &app,
         "/horses",
-        &[("csrf_token", ""), ("name", ""), ("breed", "Arabian"), ("mass_kg", "600000"), ("height_m", "9"), ("age_years", "-1")],
+        &[
+            ("csrf_token", ""),
+            ("name", ""),
+            ("breed", "Arabian"),
+            ("mass_kg", "600000"),
+            ("height_m", "9"),
+            ("age_years", "-1"),
+        ],
     )
     .await;
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
-    assert!(a.text().contains("more than 0 and at most 1,500 kg"), "{}", a.text());
+    assert!(
+        a.text().contains("more than 0 and at most 1,500 kg"),
+        "{}",
+        a.text()
+    );
     answers.push(("POST /horses with problems".into(), a));
     let (ct, body) = multipart(
         "walk.csv",
         "text/csv",
         synth_csv(22, "Quarter Horse", 500.0).as_bytes(),
-        &[("csrf_token", ""), ("side", "left"), ("load_kg", "0"), ("stride_time_s", "99"), ("speed_m_s", "-3")],
+        &[
+            ("csrf_token", ""),
+            ("side", "left"),
+            ("load_kg", "0"),
+            ("stride_time_s", "99"),
+            ("speed_m_s", "-3"),
+        ],
     );
     let a = post_multipart(&app, &format!("/horses/{id}/upload"), (ct, body)).await;
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
@@ -938,10 +1004,17 @@ async fn the_help_page_explains_every_term_and_the_pages_link_to_it() {
     );
     let html = help.text();
     for anchor in horseback::web::help::ANCHORS {
-        assert!(html.contains(&format!("id=\"{anchor}\"")), "#{anchor} is missing");
+        assert!(
+            html.contains(&format!("id=\"{anchor}\"")),
+            "#{anchor} is missing"
+        );
     }
     // The pages link their terms to anchors that exist.
-    for uri in ["/horses".to_string(), format!("/horses/{id}"), format!("/trials/{trial}")] {
+    for uri in [
+        "/horses".to_string(),
+        format!("/horses/{id}"),
+        format!("/trials/{trial}"),
+    ] {
         let text = app.get(&uri).await.text();
         let links: Vec<&str> = text
             .split("href=\"/help#")
@@ -950,19 +1023,30 @@ async fn the_help_page_explains_every_term_and_the_pages_link_to_it() {
             .collect();
         assert!(links.len() >= 3, "{uri} links {links:?}");
         for l in &links {
-            assert!(horseback::web::help::ANCHORS.contains(l), "{uri} links to #{l}, which /help lacks");
+            assert!(
+                horseback::web::help::ANCHORS.contains(l),
+                "{uri} links to #{l}, which /help lacks"
+            );
         }
-        assert!(links.contains(&"dlf"), "{uri} does not explain the dynamic load factor");
+        assert!(
+            links.contains(&"dlf"),
+            "{uri} does not explain the dynamic load factor"
+        );
     }
     let horse = app.get(&format!("/horses/{id}")).await.text();
     for anchor in ["si", "weight-anchor", "range", "peak", "source-fitted"] {
         assert!(
-            horse.contains(&format!("href=\"/help#{anchor}\"")) || anchor == "source-fitted" && horse.contains("href=\"/help#source-"),
+            horse.contains(&format!("href=\"/help#{anchor}\""))
+                || anchor == "source-fitted" && horse.contains("href=\"/help#source-"),
             "the horse page does not link #{anchor}"
         );
     }
     // A form hint in words.
-    assert_page(&app.get("/horses/new").await, 200, &["More than 0 and at most 1,500 kg"]);
+    assert_page(
+        &app.get("/horses/new").await,
+        200,
+        &["More than 0 and at most 1,500 kg"],
+    );
 }
 
 #[tokio::test]
@@ -970,14 +1054,27 @@ async fn an_unknown_path_is_an_html_page_for_a_browser_and_a_problem_for_the_api
     let app = TestApp::new().await;
     let browser = |uri: &str| {
         Request::get(uri)
-            .header(header::ACCEPT, "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8")
+            .header(
+                header::ACCEPT,
+                "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8",
+            )
             .body(Body::empty())
             .expect("request")
     };
     let a = app.send(browser("/no/such/page")).await;
-    assert_page(&a, 404, &["Page not found", "There is no page at this address", "href=\"/help\""]);
+    assert_page(
+        &a,
+        404,
+        &[
+            "Page not found",
+            "There is no page at this address",
+            "href=\"/help\"",
+        ],
+    );
     // The API answers problem+json, whatever the client accepts.
-    app.send(browser("/api/v1/no-such-thing")).await.problem(404);
+    app.send(browser("/api/v1/no-such-thing"))
+        .await
+        .problem(404);
     app.get("/api/v1/no-such-thing").await.problem(404);
     // A client that does not ask for HTML gets the problem too.
     app.get("/no/such/page").await.problem(404);
@@ -989,7 +1086,9 @@ async fn an_unknown_path_is_an_html_page_for_a_browser_and_a_problem_for_the_api
     // Anonymous browsers are sent to sign in first (an unmatched path needs a viewer).
     let a = app.send_raw(browser("/no/such/page")).await;
     assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
-    assert!(a.header("location").is_some_and(|l| l.starts_with("/login")));
+    assert!(a
+        .header("location")
+        .is_some_and(|l| l.starts_with("/login")));
     // A signed-in browser (a session cookie) sees the page.
     let session = app.login_cookie(Role::Viewer).await;
     let req = Request::get("/no/such/page")
@@ -1037,24 +1136,47 @@ async fn the_plots_titles_fit_their_width_and_the_load_weight_and_strikes_are_dr
             .and_then(|w| w.parse().ok())
             .expect("a viewBox width");
         let title = class_texts(&doc, "title");
-        assert!(title.join(" ").contains(long), "{uri}: the whole name, wrapped: {title:?}");
+        assert!(
+            title.join(" ").contains(long),
+            "{uri}: the whole name, wrapped: {title:?}"
+        );
         for n in doc.descendants().filter(|n| n.has_tag_name("text")) {
             let size: f64 = n
                 .ancestors()
                 .find_map(|a| a.attribute("font-size"))
                 .and_then(|s| s.parse().ok())
                 .expect("a font size");
-            let bold = n.ancestors().any(|a| a.attribute("font-weight") == Some("bold"));
+            let bold = n
+                .ancestors()
+                .any(|a| a.attribute("font-weight") == Some("bold"));
             let text = n.text().unwrap_or("");
             let w = horseback::plot::text_width(text, size, bold);
-            assert!(w <= width, "{uri}: “{text}” is about {w:.0} wide in {width}");
-            assert!(size / width * 360.0 >= 11.0, "{uri}: “{text}” under 11 px on a phone");
+            assert!(
+                w <= width,
+                "{uri}: “{text}” is about {w:.0} wide in {width}"
+            );
+            assert!(
+                size / width * 360.0 >= 11.0,
+                "{uri}: “{text}” under 11 px on a phone"
+            );
         }
         let strikes = class_texts(&doc, "strikes");
-        assert!(strikes.iter().any(|s| s == "Fore strike"), "{uri}: {strikes:?}");
-        assert!(strikes.iter().any(|s| s == "Hind strike"), "{uri}: {strikes:?}");
-        let weight = doc.descendants().find(|n| n.attribute("class") == Some("weight-line"));
-        assert_eq!(weight.is_some(), !uri.ends_with("grf"), "{uri}: the weight line");
+        assert!(
+            strikes.iter().any(|s| s == "Fore strike"),
+            "{uri}: {strikes:?}"
+        );
+        assert!(
+            strikes.iter().any(|s| s == "Hind strike"),
+            "{uri}: {strikes:?}"
+        );
+        let weight = doc
+            .descendants()
+            .find(|n| n.attribute("class") == Some("weight-line"));
+        assert_eq!(
+            weight.is_some(),
+            !uri.ends_with("grf"),
+            "{uri}: the weight line"
+        );
         let legend = class_texts(&doc, "weight-legend");
         if uri.ends_with("prediction/plot.svg") {
             assert_eq!(legend, ["Weight of the load (12 kg): 117.7 N"], "{uri}");
@@ -1063,7 +1185,10 @@ async fn the_plots_titles_fit_their_width_and_the_load_weight_and_strikes_are_dr
         }
     }
     // No enum names or Debug output in a plot either.
-    let svg = app.get(&format!("/api/v1/horses/{id}/prediction/plot.svg")).await.text();
+    let svg = app
+        .get(&format!("/api/v1/horses/{id}/prediction/plot.svg"))
+        .await
+        .text();
     for bad in ["(Fitted)", "(BreedMass)", "(BreedTemplate)", "Some("] {
         assert!(!svg.contains(bad), "{bad} in the plot");
     }
@@ -1081,20 +1206,39 @@ async fn y_max_sets_a_common_axis_and_anything_but_a_positive_number_of_newtons_
         let a = app.get(&format!("{base}y_max=1000")).await;
         let doc = svg_doc(&a);
         let ticks = class_texts(&doc, "y-ticks");
-        assert_eq!(ticks.first().map(String::as_str), Some("0"), "{base}: {ticks:?}");
-        assert_eq!(ticks.last().map(String::as_str), Some("1000"), "{base}: {ticks:?}");
+        assert_eq!(
+            ticks.first().map(String::as_str),
+            Some("0"),
+            "{base}: {ticks:?}"
+        );
+        assert_eq!(
+            ticks.last().map(String::as_str),
+            Some("1000"),
+            "{base}: {ticks:?}"
+        );
         for bad in ["0", "-10", "NaN", "inf", "1e9", "heavy"] {
             let p = app.get(&format!("{base}y_max={bad}")).await.problem(422);
             assert_eq!(p["errors"][0]["field"], "y_max", "{base}{bad}: {p}");
             let message = p["errors"][0]["message"].as_str().expect("a message");
-            assert!(message.contains("above 0") && message.contains("100000"), "{message}");
+            assert!(
+                message.contains("above 0") && message.contains("100000"),
+                "{message}"
+            );
         }
     }
     // Documented.
     let doc = super::api_helpers::openapi_json();
-    for path in ["/api/v1/horses/{id}/prediction/plot.svg", "/api/v1/trials/{id}/plot.svg"] {
-        let params = doc["paths"][path]["get"]["parameters"].as_array().expect("parameters");
-        assert!(params.iter().any(|p| p["name"] == "y_max"), "{path} does not document y_max");
+    for path in [
+        "/api/v1/horses/{id}/prediction/plot.svg",
+        "/api/v1/trials/{id}/plot.svg",
+    ] {
+        let params = doc["paths"][path]["get"]["parameters"]
+            .as_array()
+            .expect("parameters");
+        assert!(
+            params.iter().any(|p| p["name"] == "y_max"),
+            "{path} does not document y_max"
+        );
     }
 }
 
@@ -1116,11 +1260,26 @@ async fn the_breeds_page_plots_its_horses_on_one_force_axis() {
     assert_eq!(tops.len(), 1, "one common axis: {tops:?}");
     let plots = text.matches("/prediction/plot.svg?y_max=").count();
     assert!(plots >= 3, "{plots} plots");
-    let top: f64 = tops.iter().next().expect("a top").parse().expect("a number");
+    let top: f64 = tops
+        .iter()
+        .next()
+        .expect("a top")
+        .parse()
+        .expect("a number");
     let svg = app
-        .get(&text.split("<img src=\"").nth(1).and_then(|s| s.split('"').next()).expect("a plot").replace("&#38;", "&"))
+        .get(
+            &text
+                .split("<img src=\"")
+                .nth(1)
+                .and_then(|s| s.split('"').next())
+                .expect("a plot")
+                .replace("&#38;", "&"),
+        )
         .await;
     let doc = svg_doc(&svg);
     let ticks = class_texts(&doc, "y-ticks");
-    assert_eq!(ticks.last().map(|t| t.parse::<f64>().expect("n")), Some(top));
+    assert_eq!(
+        ticks.last().map(|t| t.parse::<f64>().expect("n")),
+        Some(top)
+    );
 }

@@ -22,7 +22,11 @@ async fn page(app: &TestApp, s: &WebSession, uri: &str) -> Answer {
 /// An HTML answer with this status holding every needle.
 fn html(a: &Answer, status: u16, needles: &[&str]) -> String {
     assert_eq!(a.status.as_u16(), status, "{}", a.text());
-    assert!(a.header("content-type").is_some_and(|c| c.starts_with("text/html")), "not HTML");
+    assert!(
+        a.header("content-type")
+            .is_some_and(|c| c.starts_with("text/html")),
+        "not HTML"
+    );
     let text = a.text();
     for n in needles {
         assert!(text.contains(n), "the page lacks {n:?}:\n{text}");
@@ -50,8 +54,15 @@ async fn session(app: &TestApp, rider: &str, horse: &str, outcome: i64) {
 async fn the_horse_page_plots_its_history_and_shows_editors_how_riders_got_on() {
     let app = TestApp::demo().await;
     let horses = app.get("/api/v1/horses?limit=1").await.json();
-    let h = horses["items"][0]["id"].as_str().expect("a demo horse").to_string();
-    let gentle = rider(&app, json!({"name": "G. G.", "mass_kg": 40, "needs": {"intensity": "gentle"}})).await;
+    let h = horses["items"][0]["id"]
+        .as_str()
+        .expect("a demo horse")
+        .to_string();
+    let gentle = rider(
+        &app,
+        json!({"name": "G. G.", "mass_kg": 40, "needs": {"intensity": "gentle"}}),
+    )
+    .await;
     let plain = rider(&app, json!({"name": "P. P.", "mass_kg": 55})).await;
     session(&app, &gentle, &h, 4).await;
     session(&app, &gentle, &h, 5).await;
@@ -72,11 +83,21 @@ async fn the_horse_page_plots_its_history_and_shows_editors_how_riders_got_on() 
         ],
     );
     // Gentle: outcomes 4 and 5 by one rider, mean (4 + 5) / 2 = 4.5; no preset: 2.
-    assert!(text.contains("4.5 of 5 (went well)") || text.contains("4.5 of 5 (went very well)"), "{text}");
+    assert!(
+        text.contains("4.5 of 5 (went well)") || text.contains("4.5 of 5 (went very well)"),
+        "{text}"
+    );
     assert!(text.contains("2.0 of 5 (went rather badly)"), "{text}");
-    let gentle_at = text.find("Riders who need gentle movement").expect("gentle row");
-    let none_at = text.find("Riders with no movement set").expect("no-preset row");
-    assert!(gentle_at < none_at, "the presets first, riders without one last");
+    let gentle_at = text
+        .find("Riders who need gentle movement")
+        .expect("gentle row");
+    let none_at = text
+        .find("Riders with no movement set")
+        .expect("no-preset row");
+    assert!(
+        gentle_at < none_at,
+        "the presets first, riders without one last"
+    );
     // No rider's name on a horse's page, even for an editor.
     assert!(!text.contains("G. G.") && !text.contains("P. P."));
 
@@ -92,12 +113,18 @@ async fn the_horse_page_plots_its_history_and_shows_editors_how_riders_got_on() 
     }
     // A horse nobody rode says so.
     let other = app.horse("Unridden", "Arabian", 400.0).await;
-    html(&page(&app, &editor, &format!("/horses/{other}")).await, 200, &["No sessions have been recorded on this horse yet."]);
+    html(
+        &page(&app, &editor, &format!("/horses/{other}")).await,
+        200,
+        &["No sessions have been recorded on this horse yet."],
+    );
 }
 
 #[tokio::test]
 async fn printed_pages_say_what_they_are_for_which_centre_when_and_by_which_model() {
-    let app = TestApp::new().config(|c| c.centre_name = Some("Riding for All, Leeds".into())).await;
+    let app = TestApp::new()
+        .config(|c| c.centre_name = Some("Riding for All, Leeds".into()))
+        .await;
     let h = app.horse("Bella", "Arabian", 450.0).await;
     let r = rider(&app, json!({"name": "R. K.", "mass_kg": 45})).await;
     let s = app.login_cookie(Role::Editor).await;
@@ -106,17 +133,41 @@ async fn printed_pages_say_what_they_are_for_which_centre_when_and_by_which_mode
     let model = horseback::model::MODEL_VERSION;
     for (uri, what) in [
         (format!("/horses/{h}"), "Horse profile: Bella".to_string()),
-        (format!("/riders/{r}/match"), "Match report for R. K.".to_string()),
-        (format!("/compare?horses={h}"), "Horses compared: Bella".to_string()),
+        (
+            format!("/riders/{r}/match"),
+            "Match report for R. K.".to_string(),
+        ),
+        (
+            format!("/compare?horses={h}"),
+            "Horses compared: Bella".to_string(),
+        ),
     ] {
         let a = page(&app, &s, &uri).await;
-        let text = html(&a, a.status.as_u16(), &[r#"<div class="print-header">"#, &what, "Riding for All, Leeds", &today, model]);
+        let text = html(
+            &a,
+            a.status.as_u16(),
+            &[
+                r#"<div class="print-header">"#,
+                &what,
+                "Riding for All, Leeds",
+                &today,
+                model,
+            ],
+        );
         assert!(a.status.as_u16() < 500, "{uri}: {text}");
     }
     // The stylesheet hides the chrome in print and keeps tables and plots whole.
     let css = app.get("/static/style.css").await.text();
     let print = &css[css.find("@media print").expect("a print stylesheet")..];
-    for rule in ["header.site", "footer.site", "form", "button", ".print-header { display: block", "break-inside: avoid", "max-width: 13cm"] {
+    for rule in [
+        "header.site",
+        "footer.site",
+        "form",
+        "button",
+        ".print-header { display: block",
+        "break-inside: avoid",
+        "max-width: 13cm",
+    ] {
         assert!(print.contains(rule), "the print stylesheet lacks {rule:?}");
     }
     assert!(css.contains("@page { size: auto;"), "A4 and Letter alike");
@@ -124,7 +175,11 @@ async fn printed_pages_say_what_they_are_for_which_centre_when_and_by_which_mode
     let plain = TestApp::new().await;
     let h = plain.horse("Max", "Arabian", 450.0).await;
     let s = plain.login_cookie(Role::Viewer).await;
-    let text = html(&page(&plain, &s, &format!("/horses/{h}")).await, 200, &["Horse profile: Max</strong></p>"]);
+    let text = html(
+        &page(&plain, &s, &format!("/horses/{h}")).await,
+        200,
+        &["Horse profile: Max</strong></p>"],
+    );
     assert!(!text.contains("Riding for All"));
 }
 
@@ -133,8 +188,14 @@ async fn the_comparison_page_shows_up_to_four_horses_in_words_and_refuses_more()
     let app = TestApp::demo().await;
     let list = app.get("/api/v1/horses?limit=5").await.json();
     let items = list["items"].as_array().expect("items");
-    let ids: Vec<&str> = items.iter().map(|h| h["id"].as_str().expect("id")).collect();
-    let names: Vec<&str> = items.iter().map(|h| h["name"].as_str().expect("name")).collect();
+    let ids: Vec<&str> = items
+        .iter()
+        .map(|h| h["id"].as_str().expect("id"))
+        .collect();
+    let names: Vec<&str> = items
+        .iter()
+        .map(|h| h["name"].as_str().expect("name"))
+        .collect();
     let viewer = app.login_cookie(Role::Viewer).await;
     let two = format!("/compare?horses={},{}", ids[0], ids[1]);
     let text = html(
@@ -143,7 +204,10 @@ async fn the_comparison_page_shows_up_to_four_horses_in_words_and_refuses_more()
         &[
             names[0],
             names[1],
-            &format!(r#"src="/api/v1/compare/plot.svg?horses={},{}""#, ids[0], ids[1]),
+            &format!(
+                r#"src="/api/v1/compare/plot.svg?horses={},{}""#,
+                ids[0], ids[1]
+            ),
             "Where the prediction comes from",
             "Soundness",
             "Movement among the herd",
@@ -154,41 +218,107 @@ async fn the_comparison_page_shows_up_to_four_horses_in_words_and_refuses_more()
     assert!(!text.contains(names[2]), "only the horses asked for");
     // The horse list's checkboxes send one `horses` per horse: the same page.
     let ticked = format!("/compare?horses={}&horses={}", ids[0], ids[1]);
-    html(&page(&app, &viewer, &ticked).await, 200, &[names[0], names[1]]);
+    html(
+        &page(&app, &viewer, &ticked).await,
+        200,
+        &[names[0], names[1]],
+    );
     // For a rider of 45 kg, each horse's peak is its 12 kg peak scaled by 45 / 12.
     let scaled = format!("{two}&rider_mass_kg=45");
-    let text = html(&page(&app, &viewer, &scaled).await, 200, &["for the rider", "rider_mass_kg=45", "in proportion to the load"]);
-    let p = app.get(&format!("/api/v1/horses/{}/prediction", ids[0])).await.json();
-    let peak12 = p["profile"]["back_force_n"].as_array().expect("profile").iter().map(|v| v.as_f64().expect("n")).fold(f64::MIN, f64::max);
+    let text = html(
+        &page(&app, &viewer, &scaled).await,
+        200,
+        &[
+            "for the rider",
+            "rider_mass_kg=45",
+            "in proportion to the load",
+        ],
+    );
+    let p = app
+        .get(&format!("/api/v1/horses/{}/prediction", ids[0]))
+        .await
+        .json();
+    let peak12 = p["profile"]["back_force_n"]
+        .as_array()
+        .expect("profile")
+        .iter()
+        .map(|v| v.as_f64().expect("n"))
+        .fold(f64::MIN, f64::max);
     let load = p["load_kg"].as_f64().expect("load");
     let want = format!("{:.0} N", peak12 * 45.0 / load);
-    assert!(text.contains(&want), "the rider's peak {want} is on the page");
-    assert!(peak12 * 45.0 / load >= 45.0 * 9.80665, "no peak below the rider's weight");
+    assert!(
+        text.contains(&want),
+        "the rider's peak {want} is on the page"
+    );
+    assert!(
+        peak12 * 45.0 / load >= 45.0 * 9.80665,
+        "no peak below the rider's weight"
+    );
     // Refusals, each a page that says what to do.
     let five = format!("/compare?horses={}", ids.join(","));
-    html(&page(&app, &viewer, &five).await, 422, &["too many to compare", "at most 4"]);
-    html(&page(&app, &viewer, "/compare").await, 422, &["no horse to compare", "1 to 4"]);
-    html(&page(&app, &viewer, "/compare?horses=bella").await, 422, &["does not name horses to compare"]);
+    html(
+        &page(&app, &viewer, &five).await,
+        422,
+        &["too many to compare", "at most 4"],
+    );
+    html(
+        &page(&app, &viewer, "/compare").await,
+        422,
+        &["no horse to compare", "1 to 4"],
+    );
+    html(
+        &page(&app, &viewer, "/compare?horses=bella").await,
+        422,
+        &["does not name horses to compare"],
+    );
     let gone = "/compare?horses=0191d2a4-0000-7000-8000-000000000000";
-    let text = html(&page(&app, &viewer, gone).await, 422, &["does not exist any more"]);
+    let text = html(
+        &page(&app, &viewer, gone).await,
+        422,
+        &["does not exist any more"],
+    );
     assert!(!text.contains("0191d2a4"), "no id on the page");
-    html(&page(&app, &viewer, &format!("{two}&rider_mass_kg=400")).await, 422, &["at most 300"]);
+    html(
+        &page(&app, &viewer, &format!("{two}&rider_mass_kg=400")).await,
+        422,
+        &["at most 300"],
+    );
     // A rider's record: editors only (personal data).
     let r = rider(&app, json!({"name": "R. K.", "mass_kg": 45})).await;
-    let text = html(&page(&app, &viewer, &format!("{two}&rider={r}")).await, 403, &["Only editors and admins"]);
+    let text = html(
+        &page(&app, &viewer, &format!("{two}&rider={r}")).await,
+        403,
+        &["Only editors and admins"],
+    );
     assert!(!text.contains("R. K."));
     let viewer_page = html(&page(&app, &viewer, &two).await, 200, &[]);
-    assert!(!viewer_page.contains("R. K."), "a viewer is offered no riders");
+    assert!(
+        !viewer_page.contains("R. K."),
+        "a viewer is offered no riders"
+    );
     let editor = app.login_cookie(Role::Editor).await;
-    html(&page(&app, &editor, &format!("{two}&rider={r}")).await, 200, &["for a rider of 45 kg (R. K.)", "rider_mass_kg=45"]);
-    html(&page(&app, &editor, &two).await, 200, &[&format!(r#"<option value="{r}">R. K. (45 kg)</option>"#)]);
-    html(&page(&app, &editor, &format!("{two}&rider={r}&rider_mass_kg=50")).await, 422, &["not both"]);
+    html(
+        &page(&app, &editor, &format!("{two}&rider={r}")).await,
+        200,
+        &["for a rider of 45 kg (R. K.)", "rider_mass_kg=45"],
+    );
+    html(
+        &page(&app, &editor, &two).await,
+        200,
+        &[&format!(r#"<option value="{r}">R. K. (45 kg)</option>"#)],
+    );
+    html(
+        &page(&app, &editor, &format!("{two}&rider={r}&rider_mass_kg=50")).await,
+        422,
+        &["not both"],
+    );
 }
 
 #[tokio::test]
 async fn the_horse_list_ticks_horses_to_compare_links_its_spreadsheet_and_pages() {
     let app = TestApp::new().await;
-    app.many_horses(201, |i| if i % 2 == 0 { "Arabian" } else { "Haflinger" }).await;
+    app.many_horses(201, |i| if i % 2 == 0 { "Arabian" } else { "Haflinger" })
+        .await;
     let s = app.login_cookie(Role::Viewer).await;
     let first = html(
         &page(&app, &s, "/horses").await,
@@ -202,18 +332,42 @@ async fn the_horse_list_ticks_horses_to_compare_links_its_spreadsheet_and_pages(
             "Next page",
         ],
     );
-    assert_eq!(first.matches(r#"type="checkbox" name="horses""#).count(), 200);
+    assert_eq!(
+        first.matches(r#"type="checkbox" name="horses""#).count(),
+        200
+    );
     assert!(first.contains("Horse 199") && !first.contains("Horse 200"));
     let next = first
         .split(r#"<a href=""#)
-        .find_map(|s| s.split_once(r#"" rel="next""#).map(|(href, _)| href.replace("&#38;", "&").replace("&amp;", "&")))
+        .find_map(|s| {
+            s.split_once(r#"" rel="next""#)
+                .map(|(href, _)| href.replace("&#38;", "&").replace("&amp;", "&"))
+        })
         .expect("a next page link");
-    let second = html(&page(&app, &s, &next).await, 200, &["Horse 200", "First page"]);
-    assert!(!second.contains("Horse 199") && !second.contains("Next page"), "{second}");
+    let second = html(
+        &page(&app, &s, &next).await,
+        200,
+        &["Horse 200", "First page"],
+    );
+    assert!(
+        !second.contains("Horse 199") && !second.contains("Next page"),
+        "{second}"
+    );
     // The filters travel with the next page, and the spreadsheet link takes the text search.
-    let found = html(&page(&app, &s, "/horses?q=horse").await, 200, &["q=horse&#38;after=", r#"href="/api/v1/horses.csv?q=horse""#]);
-    assert!(found.contains("200 of 201 horses match on this page."), "{found}");
-    html(&page(&app, &s, "/horses?after=bella").await, 422, &["does not exist"]);
+    let found = html(
+        &page(&app, &s, "/horses?q=horse").await,
+        200,
+        &["q=horse&#38;after=", r#"href="/api/v1/horses.csv?q=horse""#],
+    );
+    assert!(
+        found.contains("200 of 201 horses match on this page."),
+        "{found}"
+    );
+    html(
+        &page(&app, &s, "/horses?after=bella").await,
+        422,
+        &["does not exist"],
+    );
 }
 
 #[tokio::test]
@@ -227,14 +381,28 @@ async fn match_results_link_to_a_comparison_of_the_top_horses() {
     );
     let link = text
         .split(r#"href=""#)
-        .find_map(|s| s.strip_prefix("/compare?horses=").map(|rest| rest.split('"').next().unwrap_or("").replace("&#38;", "&")))
+        .find_map(|s| {
+            s.strip_prefix("/compare?horses=")
+                .map(|rest| rest.split('"').next().unwrap_or("").replace("&#38;", "&"))
+        })
         .expect("a compare link");
-    let (ids, mass) = link.split_once("&rider_mass_kg=").expect("the rider's mass goes with it");
+    let (ids, mass) = link
+        .split_once("&rider_mass_kg=")
+        .expect("the rider's mass goes with it");
     assert_eq!(mass, "45");
     let n = ids.split(',').count();
     assert!((2..=4).contains(&n), "{ids}");
     // It opens, and shows the horses ranked first, in order.
-    let compared = html(&page(&app, &viewer, &format!("/compare?horses={link}")).await, 200, &["for the rider"]);
-    let first_ranked = text.split("<ol class=\"matches\">").nth(1).and_then(|s| s.split("</a>").next()).and_then(|s| s.rsplit('>').next()).expect("the first ranked horse");
+    let compared = html(
+        &page(&app, &viewer, &format!("/compare?horses={link}")).await,
+        200,
+        &["for the rider"],
+    );
+    let first_ranked = text
+        .split("<ol class=\"matches\">")
+        .nth(1)
+        .and_then(|s| s.split("</a>").next())
+        .and_then(|s| s.rsplit('>').next())
+        .expect("the first ranked horse");
     assert!(compared.contains(first_ranked), "{first_ranked}");
 }

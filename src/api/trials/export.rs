@@ -96,4 +96,3 @@ pub fn series_csv(s: &Series) -> String {
     }
     out
 }
-

@@ -464,7 +464,14 @@ async fn timeline_plot(state: &AppState, id: &str) -> Result<Response, ApiError>
         crate::plot::timeline_plot_svg(&title, r.duration_s, &r.trace, &r.segments, &r.bouts)
     })
     .await?;
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"))], svg).into_response())
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("image/svg+xml"),
+        )],
+        svg,
+    )
+        .into_response())
 }
 
 async fn phone_plot(
@@ -473,15 +480,24 @@ async fn phone_plot(
     field: db::imu_results::StoredField,
     y_max_n: Option<f64>,
 ) -> Result<Response, ApiError> {
-    let trial = db::trials::find(&state.db, id).await?.ok_or_else(|| no_trial(id))?;
+    let trial = db::trials::find(&state.db, id)
+        .await?
+        .ok_or_else(|| no_trial(id))?;
     let horse_name = db::horses::find(&state.db, &trial.horse_id)
         .await?
         .map(|h| h.name)
         .unwrap_or_else(|| "the horse".to_string());
     let p = field.result.profile;
-    let when = trial.recorded_at.as_deref().unwrap_or(trial.created_at.get(..10).unwrap_or(&trial.created_at)).to_string();
+    let when = trial
+        .recorded_at
+        .as_deref()
+        .unwrap_or(trial.created_at.get(..10).unwrap_or(&trial.created_at))
+        .to_string();
     let marks = Marks {
-        subtitle: Some(format!("Measured with a phone on the saddle, {when}, over {} strides", p.strides)),
+        subtitle: Some(format!(
+            "Measured with a phone on the saddle, {when}, over {} strides",
+            p.strides
+        )),
         weight: Marks::load_weight(crate::model::imu::REFERENCE_LOAD_KG, "the load"),
         y_max_n,
         ..Marks::default()
@@ -491,5 +507,12 @@ async fn phone_plot(
         crate::plot::measured_profile_plot_svg(&p.force_n, &p.spread_n, &title, &marks)
     })
     .await?;
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"))], svg).into_response())
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("image/svg+xml"),
+        )],
+        svg,
+    )
+        .into_response())
 }

@@ -8,11 +8,11 @@ use utoipa::ToSchema;
 
 use crate::ingest::imu::ImuMetadata;
 use crate::ingest::{Format, Metadata};
-use crate::pipeline::field::FieldResult;
 use crate::model::back::{BackModel, Coefficients};
 use crate::model::fit::FitResult;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::Side;
+use crate::pipeline::field::FieldResult;
 use crate::pipeline::{CoefficientSource, ModelKind, Peaks, SegmentInfo, StrideInfo, TrialOptions};
 
 /// `202` answer to an upload: the trial and the job that will process it.
@@ -192,7 +192,6 @@ pub struct TrialPage {
     pub items: Vec<TrialListItem>,
     pub next: Option<String>,
 }
-
 
 /// Where a trial lives.
 pub fn trial_location(id: &str) -> String {

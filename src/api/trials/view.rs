@@ -2,18 +2,24 @@
 
 use super::types::*;
 use crate::app::App;
-use crate::ingest::Format;
-use crate::model::Side;
-use crate::model::back::BackModel;
-use crate::model::fit::FitResult;
 use crate::db;
 use crate::http::ApiError;
+use crate::ingest::Format;
+use crate::model::back::BackModel;
+use crate::model::fit::FitResult;
+use crate::model::Side;
 
 /// A stored JSON value of trial `id` (`what`: the column or the key) as its type; one
 /// that does not read is a 500 naming it (the worker wrote it with the same types).
-fn stored<T: serde::de::DeserializeOwned>(id: &str, what: &str, v: serde_json::Value) -> Result<T, ApiError> {
+fn stored<T: serde::de::DeserializeOwned>(
+    id: &str,
+    what: &str,
+    v: serde_json::Value,
+) -> Result<T, ApiError> {
     serde_json::from_value(v).map_err(|e| {
-        ApiError::internal(format!("the stored `{what}` of trial {id} is unreadable: {e}"))
+        ApiError::internal(format!(
+            "the stored `{what}` of trial {id} is unreadable: {e}"
+        ))
     })
 }
 
@@ -132,7 +138,6 @@ pub(super) async fn not_processed(app: &App, id: &str) -> ApiError {
         Err(e) => e.into(),
     }
 }
-
 
 /// 404 for a trial id that names no trial.
 pub(crate) fn no_trial(id: &str) -> ApiError {

@@ -5,12 +5,19 @@
 
 use super::classify::Unit;
 use super::layout::{Layout, MarkerCols};
-use super::{is_landmark, MAX_GAP_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN, M_MAX_SPAN, TIME_STEP_TOLERANCE};
+use super::{
+    is_landmark, MAX_GAP_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN, M_MAX_SPAN, TIME_STEP_TOLERANCE,
+};
 use crate::ingest::problems::{Problems, Rows};
 
 /// Checks `time_s` (no empty cells, strictly increasing, uniform within ±1 % of the
 /// median step) and returns the sample rate, 1 / median step, in Hz.
-pub(super) fn check_time(t: &[f64], name: &str, rows: &Rows, problems: &mut Problems) -> Option<f64> {
+pub(super) fn check_time(
+    t: &[f64],
+    name: &str,
+    rows: &Rows,
+    problems: &mut Problems,
+) -> Option<f64> {
     if report_empty(
         t,
         name,
@@ -75,7 +82,13 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// One problem per empty cell (up to the problem limit); true when any.
-pub(super) fn report_empty(v: &[f64], name: &str, rows: &Rows, problems: &mut Problems, why: &str) -> bool {
+pub(super) fn report_empty(
+    v: &[f64],
+    name: &str,
+    rows: &Rows,
+    problems: &mut Problems,
+    why: &str,
+) -> bool {
     let mut any = false;
     for (i, x) in v.iter().enumerate() {
         if x.is_nan() {

@@ -30,7 +30,9 @@
 
 use super::layout::{self, Layout};
 use super::stream::{read_rows_from, Fill};
-use super::{candidates, check_gravity, finish, problem, ExportRead, ImuFile, ImuFormat, Platform, Rows};
+use super::{
+    candidates, check_gravity, finish, problem, ExportRead, ImuFile, ImuFormat, Platform, Rows,
+};
 use crate::model::imu::Vec3;
 use crate::model::STANDARD_GRAVITY_M_S2;
 use crate::problem::InvalidInput;
@@ -71,7 +73,13 @@ struct Archive<'a> {
 impl<'a> Archive<'a> {
     fn open(bytes: &'a [u8]) -> Result<Archive<'a>, InvalidInput> {
         let zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| {
-            problem(None, None, format!("the zip could not be read ({e}): upload the app's export as it is, or its CSV"))
+            problem(
+                None,
+                None,
+                format!(
+                    "the zip could not be read ({e}): upload the app's export as it is, or its CSV"
+                ),
+            )
         })?;
         let files = (0..zip.len())
             .filter_map(|index| {
@@ -80,15 +88,26 @@ impl<'a> Archive<'a> {
                     return None;
                 }
                 let name = path.rsplit(['/', '\\']).next().unwrap_or(path).to_string();
-                Some(Entry { path: path.replace('\\', "/"), name, index })
+                Some(Entry {
+                    path: path.replace('\\', "/"),
+                    name,
+                    index,
+                })
             })
             .collect();
-        Ok(Archive { zip, files, unpacked: 0 })
+        Ok(Archive {
+            zip,
+            files,
+            unpacked: 0,
+        })
     }
 
     /// The index of the file called `name` (case aside), in any folder, if the zip has one.
     fn find(&self, name: &str) -> Option<usize> {
-        self.files.iter().find(|e| e.name.eq_ignore_ascii_case(name)).map(|e| e.index)
+        self.files
+            .iter()
+            .find(|e| e.name.eq_ignore_ascii_case(name))
+            .map(|e| e.index)
     }
 
     /// Whether the zip has a file whose path ends with `path` (case aside), such as
@@ -111,7 +130,13 @@ impl<'a> Archive<'a> {
     ) -> Result<T, InvalidInput> {
         use std::io::Read;
         let unreadable = |e: &dyn std::fmt::Display| {
-            problem(None, None, format!("`{name}` in the zip could not be unpacked ({e}): export the recording again"))
+            problem(
+                None,
+                None,
+                format!(
+                    "`{name}` in the zip could not be unpacked ({e}): export the recording again"
+                ),
+            )
         };
         let mut file = self.zip.by_index(index).map_err(|e| unreadable(&e))?;
         let unpacked = &mut self.unpacked;
@@ -138,7 +163,12 @@ impl<'a> Archive<'a> {
     }
 
     /// At most the first `cap` bytes of file `index`.
-    fn read_start(&mut self, index: usize, name: &str, cap: usize) -> Result<Vec<u8>, InvalidInput> {
+    fn read_start(
+        &mut self,
+        index: usize,
+        name: &str,
+        cap: usize,
+    ) -> Result<Vec<u8>, InvalidInput> {
         self.unpack(index, name, |fill| {
             let mut out = vec![0; cap];
             let mut len = 0;
@@ -155,13 +185,27 @@ impl<'a> Archive<'a> {
 
     /// The rows of the CSV called `name`, read as one of `wanted` (`refuse` as
     /// [`super::find_header`]'s); its problems say which file.
-    fn rows(&mut self, name: &str, wanted: &[&'static Layout], refuse: bool) -> Result<Option<Rows>, InvalidInput> {
-        let Some(index) = self.find(name) else { return Ok(None) };
-        self.unpack(index, name, |fill| read_rows_from(fill, wanted, refuse)).map(Some).map_err(|e| in_file(name, e))
+    fn rows(
+        &mut self,
+        name: &str,
+        wanted: &[&'static Layout],
+        refuse: bool,
+    ) -> Result<Option<Rows>, InvalidInput> {
+        let Some(index) = self.find(name) else {
+            return Ok(None);
+        };
+        self.unpack(index, name, |fill| read_rows_from(fill, wanted, refuse))
+            .map(Some)
+            .map_err(|e| in_file(name, e))
     }
 
     fn names(&self) -> String {
-        let mut names: Vec<&str> = self.files.iter().map(|e| e.name.as_str()).take(12).collect();
+        let mut names: Vec<&str> = self
+            .files
+            .iter()
+            .map(|e| e.name.as_str())
+            .take(12)
+            .collect();
         if names.is_empty() {
             names.push("nothing");
         }
@@ -171,11 +215,21 @@ impl<'a> Archive<'a> {
     /// The app whose zip this is: phyphox by its experiment's `Raw Data.csv` or its `meta/`
     /// folder, Sensor Logger by its acceleration files.
     fn app(&self) -> Option<ImuFormat> {
-        if self.find("Raw Data.csv").is_some() || self.has("meta/time.csv") || self.has("meta/device.csv") {
+        if self.find("Raw Data.csv").is_some()
+            || self.has("meta/time.csv")
+            || self.has("meta/device.csv")
+        {
             return Some(ImuFormat::Phyphox);
         }
-        let logger = ["TotalAcceleration.csv", "Accelerometer.csv", "AccelerometerUncalibrated.csv"];
-        logger.iter().any(|n| self.find(n).is_some()).then_some(ImuFormat::SensorLogger)
+        let logger = [
+            "TotalAcceleration.csv",
+            "Accelerometer.csv",
+            "AccelerometerUncalibrated.csv",
+        ];
+        logger
+            .iter()
+            .any(|n| self.find(n).is_some())
+            .then_some(ImuFormat::SensorLogger)
     }
 }
 
@@ -214,8 +268,13 @@ pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidI
 /// of a ready-made experiment, with the gyroscope's own file when there is one.
 fn phyphox(zip: &mut Archive) -> Result<ImuFile, InvalidInput> {
     let format = ImuFormat::Phyphox;
-    let Some(main) = ["Accelerometer.csv", "Raw Data.csv"].into_iter().find(|n| zip.find(n).is_some()) else {
-        let linear = ["Linear Accelerometer.csv", "Linear Acceleration.csv"].into_iter().find(|n| zip.find(n).is_some());
+    let Some(main) = ["Accelerometer.csv", "Raw Data.csv"]
+        .into_iter()
+        .find(|n| zip.find(n).is_some())
+    else {
+        let linear = ["Linear Accelerometer.csv", "Linear Acceleration.csv"]
+            .into_iter()
+            .find(|n| zip.find(n).is_some());
         return Err(match linear {
             Some(name) => problem(None, None, format!(
                 "this export has gravity removed: the zip holds phyphox's `{name}` (the acceleration without gravity) and no `Accelerometer.csv`, and the measurement needs gravity in the readings; {}",
@@ -228,12 +287,21 @@ fn phyphox(zip: &mut Archive) -> Result<ImuFile, InvalidInput> {
             )),
         });
     };
-    let mut rows = zip.rows(main, &candidates(Some(format)), true)?.expect("found above");
+    let mut rows = zip
+        .rows(main, &candidates(Some(format)), true)?
+        .expect("found above");
     check_gravity(&rows).map_err(|e| in_file(main, e))?;
-    let mut export = ExportRead { files: vec![main.to_string()], notes: std::mem::take(&mut rows.notes), ..ExportRead::default() };
+    let mut export = ExportRead {
+        files: vec![main.to_string()],
+        notes: std::mem::take(&mut rows.notes),
+        ..ExportRead::default()
+    };
     let gyroscopes: Vec<&'static Layout> = layout::PHYPHOX_GYROSCOPE.iter().collect();
     if let Some(g) = zip.rows("Gyroscope.csv", &gyroscopes, false)? {
-        rows.gyro = Some(at_times(&g.t, &g.acc, &rows.t).map_err(|m| in_file("Gyroscope.csv", problem(None, None, m)))?);
+        rows.gyro = Some(
+            at_times(&g.t, &g.acc, &rows.t)
+                .map_err(|m| in_file("Gyroscope.csv", problem(None, None, m)))?,
+        );
         export.files.push("Gyroscope.csv".to_string());
     }
     finish(rows, None, export).map_err(|e| in_file(main, e))
@@ -250,24 +318,34 @@ fn sensor_logger(zip: &mut Archive) -> Result<ImuFile, InvalidInput> {
     };
     let turn = platform == Some(Platform::Ios) && !standardised;
     let gravity = zip.rows("Gravity.csv", &logger, false)?;
-    let mut export = ExportRead { platform, ..ExportRead::default() };
+    let mut export = ExportRead {
+        platform,
+        ..ExportRead::default()
+    };
     let (mut rows, main) = logger_acceleration(zip, &logger, gravity.as_ref(), turn, &mut export)?;
     let gyro = match zip.rows("Gyroscope.csv", &logger, false)? {
         Some(g) => Some((g, "Gyroscope.csv")),
-        None => zip.rows("GyroscopeUncalibrated.csv", &logger, false)?.map(|g| (g, "GyroscopeUncalibrated.csv")),
+        None => zip
+            .rows("GyroscopeUncalibrated.csv", &logger, false)?
+            .map(|g| (g, "GyroscopeUncalibrated.csv")),
     };
     check_gravity(&rows).map_err(|e| in_file(main, e))?;
     export.files.push(main.to_string());
     let mut gravity_on_t = match &gravity {
         Some(g) => {
             export.files.push("Gravity.csv".to_string());
-            Some(at_times(&g.t, &g.acc, &rows.t).map_err(|m| in_file("Gravity.csv", problem(None, None, m)))?)
+            Some(
+                at_times(&g.t, &g.acc, &rows.t)
+                    .map_err(|m| in_file("Gravity.csv", problem(None, None, m)))?,
+            )
         }
         None => None,
     };
     if let Some((g, name)) = &gyro {
         export.files.push(name.to_string());
-        rows.gyro = Some(at_times(&g.t, &g.acc, &rows.t).map_err(|m| in_file(name, problem(None, None, m)))?);
+        rows.gyro = Some(
+            at_times(&g.t, &g.acc, &rows.t).map_err(|m| in_file(name, problem(None, None, m)))?,
+        );
     }
     if turn {
         for a in rows.acc.iter_mut().chain(gravity_on_t.iter_mut().flatten()) {
@@ -292,8 +370,11 @@ fn logger_acceleration(
         return Ok((rows, "TotalAcceleration.csv"));
     }
     if let (Some(gravity), true) = (gravity, zip.find("Accelerometer.csv").is_some()) {
-        let mut rows = zip.rows("Accelerometer.csv", logger, true)?.expect("found above");
-        let g = at_times(&gravity.t, &gravity.acc, &rows.t).map_err(|m| in_file("Gravity.csv", problem(None, None, m)))?;
+        let mut rows = zip
+            .rows("Accelerometer.csv", logger, true)?
+            .expect("found above");
+        let g = at_times(&gravity.t, &gravity.acc, &rows.t)
+            .map_err(|m| in_file("Gravity.csv", problem(None, None, m)))?;
         for (a, g) in rows.acc.iter_mut().zip(&g) {
             *a += g;
         }
@@ -318,11 +399,17 @@ fn logger_acceleration(
 fn metadata(bytes: &[u8]) -> (Option<Platform>, bool) {
     let text = String::from_utf8_lossy(bytes);
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let (Some(head), Some(values)) = (lines.next(), lines.next()) else { return (None, false) };
+    let (Some(head), Some(values)) = (lines.next(), lines.next()) else {
+        return (None, false);
+    };
     let names = super::cells(head, ',');
     let values = super::cells(values, ',');
     let value = |wanted: &dyn Fn(&str) -> bool| {
-        names.iter().position(|n| wanted(&n.to_ascii_lowercase())).and_then(|i| values.get(i)).map(|v| v.to_ascii_lowercase())
+        names
+            .iter()
+            .position(|n| wanted(&n.to_ascii_lowercase()))
+            .and_then(|i| values.get(i))
+            .map(|v| v.to_ascii_lowercase())
     };
     let platform = match value(&|n| n == "platform").as_deref() {
         Some("ios") => Some(Platform::Ios),
@@ -339,13 +426,19 @@ fn metadata(bytes: &[u8]) -> (Option<Platform>, bool) {
 /// by more than a reading or two) or go backwards.
 fn at_times(t: &[f64], v: &[Vec3], at: &[f64]) -> Result<Vec<Vec3>, String> {
     if t.len() < 2 {
-        return Err("fewer than two readings: export the recording with this sensor on throughout".to_string());
+        return Err(
+            "fewer than two readings: export the recording with this sensor on throughout"
+                .to_string(),
+        );
     }
     if let Some(i) = (1..t.len()).find(|&i| t[i] <= t[i - 1]) {
         return Err(format!("time goes backwards or stands still at line {} ({:.6} s after {:.6} s): export the recording again", i + 2, t[i], t[i - 1]));
     }
     let step = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let (first, last) = (at.first().copied().unwrap_or(0.0), at.last().copied().unwrap_or(0.0));
+    let (first, last) = (
+        at.first().copied().unwrap_or(0.0),
+        at.last().copied().unwrap_or(0.0),
+    );
     if t[0] > first + 2.0 * step || t[t.len() - 1] < last - 2.0 * step {
         return Err(format!(
             "its readings run from {:.3} s to {:.3} s, but the acceleration's from {first:.3} s to {last:.3} s: record all sensors together",
@@ -364,7 +457,8 @@ mod tests {
     /// A zip of `files` (name, text), deflated as the apps do.
     fn zip_of(files: &[(&str, &str)]) -> Vec<u8> {
         let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
-        let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
         for (name, text) in files {
             w.start_file(*name, options).unwrap();
             w.write_all(text.as_bytes()).unwrap();
@@ -378,7 +472,10 @@ mod tests {
         for i in 0..n {
             let t = t0 + i as f64 / 100.0;
             let [x, y, z] = f(t);
-            out.push_str(&format!("{},{t},{z},{y},{x}\n", 1_700_000_000_000_000_000u64 + (t * 1e9) as u64));
+            out.push_str(&format!(
+                "{},{t},{z},{y},{x}\n",
+                1_700_000_000_000_000_000u64 + (t * 1e9) as u64
+            ));
         }
         out
     }
@@ -387,14 +484,25 @@ mod tests {
     fn phyphox_zip_reads_its_raw_data_and_a_mismatched_name_is_refused() {
         let mut csv = "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"\n".to_string();
         for i in 0..500 {
-            csv.push_str(&format!("{:.9E},1.0E-1,2.0E-1,9.8E0,9.8E0\n", i as f64 / 100.0));
+            csv.push_str(&format!(
+                "{:.9E},1.0E-1,2.0E-1,9.8E0,9.8E0\n",
+                i as f64 / 100.0
+            ));
         }
-        let zip = zip_of(&[("Raw Data.csv", &csv), ("meta/device.csv", "property,value\n"), ("meta/time.csv", "event,experiment time\n")]);
+        let zip = zip_of(&[
+            ("Raw Data.csv", &csv),
+            ("meta/device.csv", "property,value\n"),
+            ("meta/time.csv", "event,experiment time\n"),
+        ]);
         assert!(is_zip(&zip));
         let file = super::super::parse(&zip, None).expect("phyphox zip");
         assert_eq!(file.format, ImuFormat::Phyphox);
         assert_eq!(file.export.files, vec!["Raw Data.csv"]);
-        assert!((file.recording.fs_hz - 100.0).abs() < 0.01 && file.recording.acc.len() >= 499, "{} readings", file.recording.acc.len());
+        assert!(
+            (file.recording.fs_hz - 100.0).abs() < 0.01 && file.recording.acc.len() >= 499,
+            "{} readings",
+            file.recording.acc.len()
+        );
         assert!((file.recording.acc[7].y - 0.2).abs() < 1e-12);
         let e = super::super::parse(&zip, Some(ImuFormat::XsensDot)).unwrap_err();
         assert_eq!(e.problems[0].field.as_deref(), Some("imu_format"), "{e}");
@@ -407,32 +515,64 @@ mod tests {
         let user = logger(1000, 0.0, |t| [0.5 * (3.0 * t).sin(), 0.0, 0.0]);
         let gravity = logger(1000, 0.003, |_| [0.0, 0.0, 9.81]);
         let gyro = logger(1000, 0.001, |t| [0.1 * t, 0.0, 0.0]);
-        for (platform, standardise, sign) in [("android", "", 1.0), ("iOS", "false", -1.0), ("iOS", "true", 1.0)] {
+        for (platform, standardise, sign) in [
+            ("android", "", 1.0),
+            ("iOS", "false", -1.0),
+            ("iOS", "true", 1.0),
+        ] {
             let meta = format!("version,device name,recording time,platform,standardisation\n3,phone,2026-12-16_10-00-00,{platform},{standardise}\n");
             // The platform's own signs in the files.
-            let flip = |text: &str| if sign < 0.0 { negate(text) } else { text.to_string() };
+            let flip = |text: &str| {
+                if sign < 0.0 {
+                    negate(text)
+                } else {
+                    text.to_string()
+                }
+            };
             let zip = zip_of(&[
                 ("2026-12-16_10-00-00/Accelerometer.csv", &flip(&user)),
                 ("2026-12-16_10-00-00/Gravity.csv", &flip(&gravity)),
                 ("2026-12-16_10-00-00/Gyroscope.csv", &gyro),
                 ("2026-12-16_10-00-00/Metadata.csv", &meta),
-                ("2026-12-16_10-00-00/Location.csv", "time,seconds_elapsed,latitude\n"),
+                (
+                    "2026-12-16_10-00-00/Location.csv",
+                    "time,seconds_elapsed,latitude\n",
+                ),
             ]);
-            let file = super::super::parse(&zip, None).unwrap_or_else(|e| panic!("{platform}: {e}"));
+            let file =
+                super::super::parse(&zip, None).unwrap_or_else(|e| panic!("{platform}: {e}"));
             assert_eq!(file.format, ImuFormat::SensorLogger);
-            assert_eq!(file.export.files, vec!["Accelerometer.csv", "Gravity.csv", "Gyroscope.csv"]);
-            let expected = if platform == "android" { Platform::Android } else { Platform::Ios };
+            assert_eq!(
+                file.export.files,
+                vec!["Accelerometer.csv", "Gravity.csv", "Gyroscope.csv"]
+            );
+            let expected = if platform == "android" {
+                Platform::Android
+            } else {
+                Platform::Ios
+            };
             assert_eq!(file.export.platform, Some(expected));
-            assert_eq!(file.export.notes.len(), if sign < 0.0 { 2 } else { 1 }, "{:?}", file.export.notes);
+            assert_eq!(
+                file.export.notes.len(),
+                if sign < 0.0 { 2 } else { 1 },
+                "{:?}",
+                file.export.notes
+            );
             let rec = &file.recording;
             for k in [10, 500, 990] {
                 let t = k as f64 / 100.0;
                 let a = rec.acc[k];
-                assert!((a.z - 9.81).abs() < 1e-9 && (a.x - 0.5 * (3.0 * t).sin()).abs() < 1e-9, "{platform} {k}: {a:?}");
+                assert!(
+                    (a.z - 9.81).abs() < 1e-9 && (a.x - 0.5 * (3.0 * t).sin()).abs() < 1e-9,
+                    "{platform} {k}: {a:?}"
+                );
                 let g = rec.gravity.as_ref().expect("gravity channel")[k];
                 assert!((g.z - 9.81).abs() < 1e-9, "{platform}: {g:?}");
                 let w = rec.gyro.as_ref().expect("gyroscope")[k];
-                assert!((w.x - 0.1 * t).abs() < 1e-9, "{platform} {k}: {w:?} (the gyroscope keeps its sign)");
+                assert!(
+                    (w.x - 0.1 * t).abs() < 1e-9,
+                    "{platform} {k}: {w:?} (the gyroscope keeps its sign)"
+                );
             }
         }
     }
@@ -448,7 +588,13 @@ mod tests {
                 let cells: Vec<String> = line
                     .split(',')
                     .enumerate()
-                    .map(|(j, c)| if j < 2 { c.to_string() } else { format!("{}", -c.parse::<f64>().unwrap()) })
+                    .map(|(j, c)| {
+                        if j < 2 {
+                            c.to_string()
+                        } else {
+                            format!("{}", -c.parse::<f64>().unwrap())
+                        }
+                    })
                     .collect();
                 cells.join(",") + "\n"
             })
@@ -458,18 +604,33 @@ mod tests {
     #[test]
     fn a_zip_without_the_files_or_with_bad_ones_is_refused_naming_them() {
         let e = super::super::parse(&zip_of(&[("notes.txt", "hello")]), None).unwrap_err();
-        assert!(e.to_string().contains("Raw Data.csv") && e.to_string().contains("notes.txt"), "{e}");
+        assert!(
+            e.to_string().contains("Raw Data.csv") && e.to_string().contains("notes.txt"),
+            "{e}"
+        );
         let user = logger(500, 0.0, |_| [0.0, 0.0, 0.0]);
         let e = super::super::parse(&zip_of(&[("Accelerometer.csv", &user)]), None).unwrap_err();
         assert!(e.to_string().contains("Gravity.csv"), "{e}");
         // A gravity channel that stops half-way.
         let short = logger(250, 0.0, |_| [0.0, 0.0, 9.81]);
-        let e = super::super::parse(&zip_of(&[("Accelerometer.csv", &user), ("Gravity.csv", &short)]), None).unwrap_err();
-        assert!(e.to_string().contains("in `Gravity.csv` of the zip") && e.to_string().contains("together"), "{e}");
+        let e = super::super::parse(
+            &zip_of(&[("Accelerometer.csv", &user), ("Gravity.csv", &short)]),
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("in `Gravity.csv` of the zip")
+                && e.to_string().contains("together"),
+            "{e}"
+        );
         // A word among the numbers names the file, line and column.
         let bad = "time,seconds_elapsed,z,y,x\n1,0,9.8,0,0\n2,0.01,nine,0,0\n";
         let e = super::super::parse(&zip_of(&[("TotalAcceleration.csv", bad)]), None).unwrap_err();
-        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(3), Some("z")), "{e}");
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some(3), Some("z")),
+            "{e}"
+        );
         assert!(e.to_string().contains("TotalAcceleration.csv"), "{e}");
         // Not a zip after its first bytes.
         let e = super::super::parse(b"PK\x03\x04 and then nothing of a zip", None).unwrap_err();
@@ -480,7 +641,8 @@ mod tests {
     /// read as no readings, so only the bounds stop them), deflated about a thousandfold.
     fn blanks_zip(files: &[(&str, u64)]) -> Vec<u8> {
         let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
-        let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
         let block = vec![b'\n'; 1 << 20];
         for (name, blank_mib) in files {
             w.start_file(*name, options).unwrap();
@@ -495,9 +657,17 @@ mod tests {
     #[test]
     fn a_file_that_unpacks_beyond_the_bound_is_refused_unread() {
         let zip = blanks_zip(&[("TotalAcceleration.csv", (MAX_ENTRY_BYTES >> 20) + 1)]);
-        assert!(zip.len() < crate::ingest::MAX_UPLOAD_BYTES, "{} bytes", zip.len());
+        assert!(
+            zip.len() < crate::ingest::MAX_UPLOAD_BYTES,
+            "{} bytes",
+            zip.len()
+        );
         let e = super::super::parse(&zip, None).unwrap_err();
-        assert!(e.to_string().contains("`TotalAcceleration.csv` in the zip unpacks to more than 128 MiB"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("`TotalAcceleration.csv` in the zip unpacks to more than 128 MiB"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -506,11 +676,23 @@ mod tests {
         // 300 MiB together. Read in the order gravity, acceleration, gyroscope, the sum
         // passes the 256 MiB of one upload in the third.
         let each = 100;
-        assert!(each << 20 < MAX_ENTRY_BYTES && 3 * (each << 20) > MAX_UNPACKED_BYTES && 2 * (each << 20) < MAX_UNPACKED_BYTES);
-        let zip = blanks_zip(&[("TotalAcceleration.csv", each), ("Gravity.csv", each), ("Gyroscope.csv", each)]);
+        assert!(
+            each << 20 < MAX_ENTRY_BYTES
+                && 3 * (each << 20) > MAX_UNPACKED_BYTES
+                && 2 * (each << 20) < MAX_UNPACKED_BYTES
+        );
+        let zip = blanks_zip(&[
+            ("TotalAcceleration.csv", each),
+            ("Gravity.csv", each),
+            ("Gyroscope.csv", each),
+        ]);
         let e = super::super::parse(&zip, None).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("unpack to more than 256 MiB together") && text.contains("in `Gyroscope.csv`"), "{e}");
+        assert!(
+            text.contains("unpack to more than 256 MiB together")
+                && text.contains("in `Gyroscope.csv`"),
+            "{e}"
+        );
         // Two of them fit, and the reading goes on to the next problem (no readings).
         let zip = blanks_zip(&[("TotalAcceleration.csv", each), ("Gravity.csv", each)]);
         let e = super::super::parse(&zip, None).unwrap_err();
@@ -530,28 +712,61 @@ mod tests {
 
     const IOS_ACC: &str = "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"";
     const IOS_GYRO: &str = "\"Time (s)\",\"X (rad/s)\",\"Y (rad/s)\",\"Z (rad/s)\"";
-    const META: [(&str, &str); 2] = [("meta/device.csv", "\"property\",\"value\"\n"), ("meta/time.csv", "\"event\",\"experiment time\",\"system time\",\"system time text\"\n")];
+    const META: [(&str, &str); 2] = [
+        ("meta/device.csv", "\"property\",\"value\"\n"),
+        (
+            "meta/time.csv",
+            "\"event\",\"experiment time\",\"system time\",\"system time text\"\n",
+        ),
+    ];
 
     #[test]
-    fn a_phyphox_zip_of_sensors_reads_its_accelerometer_and_its_gyroscope_on_the_accelerometers_times() {
+    fn a_phyphox_zip_of_sensors_reads_its_accelerometer_and_its_gyroscope_on_the_accelerometers_times(
+    ) {
         // The gyroscope ticks on its own: 5 ms later, and a reading shorter at the end.
         let acc = phyphox_csv(IOS_ACC, 1000, 0.0, |t| [0.3 * (2.0 * t).sin(), 0.0, 9.81]);
         let gyro = phyphox_csv(IOS_GYRO, 998, 0.005, |t| [0.1 * t, -0.2 * t, 0.0]);
-        let zip = zip_of(&[("Accelerometer.csv", &acc), ("Gyroscope.csv", &gyro), ("Magnetometer.csv", "\"Time (s)\"\n"), META[0], META[1]]);
+        let zip = zip_of(&[
+            ("Accelerometer.csv", &acc),
+            ("Gyroscope.csv", &gyro),
+            ("Magnetometer.csv", "\"Time (s)\"\n"),
+            META[0],
+            META[1],
+        ]);
         let file = super::super::parse(&zip, None).expect("phyphox's sensors");
-        assert_eq!((file.format, file.export.files.clone()), (ImuFormat::Phyphox, vec!["Accelerometer.csv".to_string(), "Gyroscope.csv".to_string()]));
+        assert_eq!(
+            (file.format, file.export.files.clone()),
+            (
+                ImuFormat::Phyphox,
+                vec!["Accelerometer.csv".to_string(), "Gyroscope.csv".to_string()]
+            )
+        );
         let g = file.recording.gyro.as_ref().expect("the gyroscope");
         for k in [10, 500, 990] {
             // Linear in time, so the interpolation onto the accelerometer's times is exact.
             let t = k as f64 / 100.0;
-            assert!((g[k].x - 0.1 * t).abs() < 1e-9 && (g[k].y + 0.2 * t).abs() < 1e-9, "{k}: {:?}", g[k]);
-            assert!((file.recording.acc[k].x - 0.3 * (2.0 * t).sin()).abs() < 1e-8, "{k}");
+            assert!(
+                (g[k].x - 0.1 * t).abs() < 1e-9 && (g[k].y + 0.2 * t).abs() < 1e-9,
+                "{k}: {:?}",
+                g[k]
+            );
+            assert!(
+                (file.recording.acc[k].x - 0.3 * (2.0 * t).sin()).abs() < 1e-8,
+                "{k}"
+            );
         }
         // A gyroscope that stopped half-way is named.
         let short = phyphox_csv(IOS_GYRO, 500, 0.0, |_| [0.0; 3]);
-        let zip = zip_of(&[("Accelerometer.csv", &acc), ("Gyroscope.csv", &short), META[1]]);
+        let zip = zip_of(&[
+            ("Accelerometer.csv", &acc),
+            ("Gyroscope.csv", &short),
+            META[1],
+        ]);
         let e = super::super::parse(&zip, None).unwrap_err();
-        assert!(e.to_string().contains("in `Gyroscope.csv` of the zip"), "{e}");
+        assert!(
+            e.to_string().contains("in `Gyroscope.csv` of the zip"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -560,9 +775,16 @@ mod tests {
         // the ready-made "Linear Acceleration" experiment's `Raw Data.csv`.
         let linear = phyphox_csv(IOS_ACC, 500, 0.0, |t| [0.0, 0.0, (3.0 * t).sin()]);
         let raw = "\"Time (s)\",\"Linear Acceleration x (m/s^2)\",\"Linear Acceleration y (m/s^2)\",\"Linear Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"\n0,0,0,0,0\n";
-        for zip in [zip_of(&[("Linear Accelerometer.csv", &linear), META[0]]), zip_of(&[("Raw Data.csv", raw), META[0]])] {
+        for zip in [
+            zip_of(&[("Linear Accelerometer.csv", &linear), META[0]]),
+            zip_of(&[("Raw Data.csv", raw), META[0]]),
+        ] {
             let e = super::super::parse(&zip, None).unwrap_err();
-            assert!(e.to_string().contains("this export has gravity removed") && e.to_string().contains("Acceleration with g"), "{e}");
+            assert!(
+                e.to_string().contains("this export has gravity removed")
+                    && e.to_string().contains("Acceleration with g"),
+                "{e}"
+            );
         }
     }
 
@@ -574,23 +796,56 @@ mod tests {
         let ios = logger(1000, 0.0, |t| [-0.05 * (3.0 * t).sin(), 0.0, -1.0]);
         let gyro = logger(1000, 0.002, |t| [0.1 * t, 0.0, 0.0]);
         let meta = "version,device name,recording time,platform,standardisation\n3,phone,2026-12-16_10-00-00,ios,false\n";
-        let zip = zip_of(&[("rec/AccelerometerUncalibrated.csv", &ios), ("rec/GyroscopeUncalibrated.csv", &gyro), ("rec/Metadata.csv", meta), ("rec/Accelerometer.csv", &logger(1000, 0.0, |_| [0.0; 3]))]);
+        let zip = zip_of(&[
+            ("rec/AccelerometerUncalibrated.csv", &ios),
+            ("rec/GyroscopeUncalibrated.csv", &gyro),
+            ("rec/Metadata.csv", meta),
+            ("rec/Accelerometer.csv", &logger(1000, 0.0, |_| [0.0; 3])),
+        ]);
         let file = super::super::parse(&zip, None).expect("the uncalibrated accelerometer");
-        assert_eq!(file.export.files, vec!["AccelerometerUncalibrated.csv", "GyroscopeUncalibrated.csv"]);
+        assert_eq!(
+            file.export.files,
+            vec!["AccelerometerUncalibrated.csv", "GyroscopeUncalibrated.csv"]
+        );
         assert_eq!(file.export.notes.len(), 3, "{:?}", file.export.notes);
         for k in [10, 500] {
             let t = k as f64 / 100.0;
             let a = file.recording.acc[k];
-            assert!((a.z - g0).abs() < 1e-9 && (a.x - 0.05 * g0 * (3.0 * t).sin()).abs() < 1e-9, "{k}: {a:?}");
-            assert!((file.recording.gyro.as_ref().expect("gyroscope")[k].x - 0.1 * t).abs() < 1e-9, "{k}");
+            assert!(
+                (a.z - g0).abs() < 1e-9 && (a.x - 0.05 * g0 * (3.0 * t).sin()).abs() < 1e-9,
+                "{k}: {a:?}"
+            );
+            assert!(
+                (file.recording.gyro.as_ref().expect("gyroscope")[k].x - 0.1 * t).abs() < 1e-9,
+                "{k}"
+            );
         }
         // Android writes it in m/s² with its own signs: read as it is.
         let android = logger(1000, 0.0, |_| [0.0, 0.0, 9.81]);
         let meta = meta.replace(",ios,false", ",android,");
-        let file = super::super::parse(&zip_of(&[("AccelerometerUncalibrated.csv", &android), ("Metadata.csv", &meta)]), None).expect("Android");
-        assert!((file.recording.acc[5].z - 9.81).abs() < 1e-9 && file.export.notes.len() == 1, "{:?}", file.export.notes);
+        let file = super::super::parse(
+            &zip_of(&[
+                ("AccelerometerUncalibrated.csv", &android),
+                ("Metadata.csv", &meta),
+            ]),
+            None,
+        )
+        .expect("Android");
+        assert!(
+            (file.recording.acc[5].z - 9.81).abs() < 1e-9 && file.export.notes.len() == 1,
+            "{:?}",
+            file.export.notes
+        );
         // `Accelerometer.csv` alone has gravity removed.
-        let e = super::super::parse(&zip_of(&[("Accelerometer.csv", &logger(500, 0.0, |_| [0.0; 3]))]), None).unwrap_err();
-        assert!(e.to_string().contains("this export has gravity removed") && e.to_string().contains("Gravity.csv"), "{e}");
+        let e = super::super::parse(
+            &zip_of(&[("Accelerometer.csv", &logger(500, 0.0, |_| [0.0; 3]))]),
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("this export has gravity removed")
+                && e.to_string().contains("Gravity.csv"),
+            "{e}"
+        );
     }
 }

@@ -54,11 +54,21 @@ pub(super) struct Layout {
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 /// A time column in seconds.
-const SECONDS: Clock = Clock::Time { scale: 1.0, wrap: None };
+const SECONDS: Clock = Clock::Time {
+    scale: 1.0,
+    wrap: None,
+};
 
 /// A phyphox layout: `Time (s)` and the three `axes`.
 const fn phyphox(axes: [&'static str; 3]) -> Layout {
-    Layout { format: ImuFormat::Phyphox, time: "Time (s)", clock: SECONDS, axes, gyro: None, fits: Fits::Any }
+    Layout {
+        format: ImuFormat::Phyphox,
+        time: "Time (s)",
+        clock: SECONDS,
+        axes,
+        gyro: None,
+        fits: Fits::Any,
+    }
 }
 
 /// An Xsens MT Manager layout, timed by the column `time` on `clock`.
@@ -75,7 +85,11 @@ const fn mt_manager(time: &'static str, clock: Clock) -> Layout {
 
 /// Every layout read, in the order a header line is tried against them.
 pub(super) const LAYOUTS: &[Layout] = &[
-    phyphox(["Acceleration x (m/s^2)", "Acceleration y (m/s^2)", "Acceleration z (m/s^2)"]),
+    phyphox([
+        "Acceleration x (m/s^2)",
+        "Acceleration y (m/s^2)",
+        "Acceleration z (m/s^2)",
+    ]),
     phyphox(["X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"]),
     Layout {
         format: ImuFormat::SensorLogger,
@@ -85,12 +99,21 @@ pub(super) const LAYOUTS: &[Layout] = &[
         gyro: None,
         fits: Fits::Any,
     },
-    mt_manager("SampleTimeFine", Clock::Time { scale: 1e-4, wrap: Some(4_294_967_296.0) }),
+    mt_manager(
+        "SampleTimeFine",
+        Clock::Time {
+            scale: 1e-4,
+            wrap: Some(4_294_967_296.0),
+        },
+    ),
     mt_manager("PacketCounter", Clock::Readings { wrap: 65_536.0 }),
     Layout {
         format: ImuFormat::XsensDot,
         time: "SampleTimeFine",
-        clock: Clock::Time { scale: 1e-6, wrap: Some(4_294_967_296.0) },
+        clock: Clock::Time {
+            scale: 1e-6,
+            wrap: Some(4_294_967_296.0),
+        },
         axes: ["Acc_X", "Acc_Y", "Acc_Z"],
         gyro: Some((["Gyr_X", "Gyr_Y", "Gyr_Z"], DEG)),
         fits: Fits::NotMtManager,
@@ -109,7 +132,11 @@ pub(super) const LAYOUTS: &[Layout] = &[
 /// base): iOS's names, then Android's, read into the readings' three axes, rad/s.
 pub(super) const PHYPHOX_GYROSCOPE: &[Layout] = &[
     phyphox(["X (rad/s)", "Y (rad/s)", "Z (rad/s)"]),
-    phyphox(["Gyroscope x (rad/s)", "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"]),
+    phyphox([
+        "Gyroscope x (rad/s)",
+        "Gyroscope y (rad/s)",
+        "Gyroscope z (rad/s)",
+    ]),
 ];
 
 /// Columns that are refused wherever they are the only acceleration in a header, and why.
@@ -157,13 +184,23 @@ pub(super) fn instead(format: ImuFormat) -> &'static str {
 pub(super) fn header_rate_hz(lines: &[&str]) -> Option<f64> {
     lines.iter().find_map(|line| {
         let lower = line.to_ascii_lowercase();
-        let named = ["update rate", "acquisition frequency", "sample rate", "sampling rate"];
+        let named = [
+            "update rate",
+            "acquisition frequency",
+            "sample rate",
+            "sampling rate",
+        ];
         if !named.iter().any(|n| lower.contains(n)) {
             return None;
         }
         let after = lower.split_once(':')?.1.trim_start();
-        let end = after.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(after.len());
-        after[..end].parse::<f64>().ok().filter(|hz| *hz > 0.0 && hz.is_finite())
+        let end = after
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(after.len());
+        after[..end]
+            .parse::<f64>()
+            .ok()
+            .filter(|hz| *hz > 0.0 && hz.is_finite())
     })
 }
 
@@ -175,10 +212,25 @@ mod tests {
     fn the_rate_is_read_from_the_header_forms_the_apps_write() {
         // MT Manager 2019-2020 ("// Update Rate: 100.0Hz", as in OpenSim's OpenSense
         // example), 2022 (indented under "// Device settings:"), and the form the issue names.
-        assert_eq!(header_rate_hz(&["// Start Time: Unknown", "// Update Rate: 100.0Hz"]), Some(100.0));
-        assert_eq!(header_rate_hz(&["// Device settings: ", "//  Update Rate: 60.0Hz"]), Some(60.0));
-        assert_eq!(header_rate_hz(&["Acquisition frequency: 100 Hz"]), Some(100.0));
-        assert_eq!(header_rate_hz(&["// Filter Profile: human (46.1)", "// Firmware Version: 4.0.2"]), None);
+        assert_eq!(
+            header_rate_hz(&["// Start Time: Unknown", "// Update Rate: 100.0Hz"]),
+            Some(100.0)
+        );
+        assert_eq!(
+            header_rate_hz(&["// Device settings: ", "//  Update Rate: 60.0Hz"]),
+            Some(60.0)
+        );
+        assert_eq!(
+            header_rate_hz(&["Acquisition frequency: 100 Hz"]),
+            Some(100.0)
+        );
+        assert_eq!(
+            header_rate_hz(&[
+                "// Filter Profile: human (46.1)",
+                "// Firmware Version: 4.0.2"
+            ]),
+            None
+        );
         assert_eq!(header_rate_hz(&["// Update Rate: unknown"]), None);
     }
 

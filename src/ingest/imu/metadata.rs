@@ -12,7 +12,8 @@ use crate::ingest::metadata::normalise_recorded_at;
 use crate::problem::{InvalidInput, Problem};
 
 /// The fields a phone recording takes.
-pub const IMU_METADATA_FIELDS: &[&str] = &["placement", "gait", "recorded_at", "notes", "imu_format"];
+pub const IMU_METADATA_FIELDS: &[&str] =
+    &["placement", "gait", "recorded_at", "notes", "imu_format"];
 /// Longest accepted notes, characters (as a lab trial's).
 const MAX_NOTES_CHARS: usize = 10_000;
 
@@ -94,13 +95,21 @@ pub struct ImuMetadata {
 }
 
 fn field_problem(field: &str, message: String) -> Problem {
-    Problem { field: Some(field.to_string()), column: None, line: None, message }
+    Problem {
+        field: Some(field.to_string()),
+        column: None,
+        line: None,
+        message,
+    }
 }
 
 /// The metadata of a phone recording from its fields (names as given, any case); every
 /// problem is reported at once, each naming its field.
 pub fn imu_metadata(fields: &BTreeMap<String, String>) -> Result<ImuMetadata, InvalidInput> {
-    let mut m = ImuMetadata { gait: "walk".to_string(), ..ImuMetadata::default() };
+    let mut m = ImuMetadata {
+        gait: "walk".to_string(),
+        ..ImuMetadata::default()
+    };
     let mut problems = Vec::new();
     for (raw_key, value) in fields {
         let key = raw_key.trim().to_ascii_lowercase();
@@ -170,7 +179,10 @@ mod tests {
     use super::*;
 
     fn fields(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
-        pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
     }
 
     #[test]
@@ -195,8 +207,12 @@ mod tests {
         assert_eq!(m.placement, Placement::Surcingle);
         assert_eq!(m.recorded_at.as_deref(), Some("2026-12-16"));
         assert_eq!(m.named_format, Some(ImuFormat::SensorLogger));
-        let e = imu_metadata(&fields(&[("placement", "girth"), ("gait", "trot"), ("side", "left")]))
-            .expect_err("three problems");
+        let e = imu_metadata(&fields(&[
+            ("placement", "girth"),
+            ("gait", "trot"),
+            ("side", "left"),
+        ]))
+        .expect_err("three problems");
         let named: Vec<_> = e.problems.iter().filter_map(|p| p.field.clone()).collect();
         assert_eq!(named, ["gait", "placement", "side"]);
         assert!(e.problems[0].message.contains("only the walk"));

@@ -61,7 +61,9 @@ pub const MAX_PAUSED_SHARE: f64 = 0.5;
 pub const MIN_FLAT_TOPS: usize = 3;
 
 /// The export a file came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ImuFormat {
     Phyphox,
@@ -75,8 +77,13 @@ pub enum ImuFormat {
 impl ImuFormat {
     /// All formats (the layouts of each, in the order a header is tried against them, are
     /// [`layout::LAYOUTS`]).
-    pub const ALL: [ImuFormat; 5] =
-        [ImuFormat::Phyphox, ImuFormat::SensorLogger, ImuFormat::XsensDot, ImuFormat::Plain, ImuFormat::XsensMt];
+    pub const ALL: [ImuFormat; 5] = [
+        ImuFormat::Phyphox,
+        ImuFormat::SensorLogger,
+        ImuFormat::XsensDot,
+        ImuFormat::Plain,
+        ImuFormat::XsensMt,
+    ];
 
     /// Whether a file named as `self` may be read with `other`'s layouts: the two Xsens
     /// exports share their column names, and which it is shows in the file.
@@ -100,7 +107,9 @@ pub struct ImuFile {
 }
 
 /// The phone's operating system, as Sensor Logger's `Metadata.csv` names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Platform {
     Ios,
@@ -109,7 +118,9 @@ pub enum Platform {
 
 /// How an export was read: the files taken from a zip, the phone's platform, and what was
 /// done to the readings on the way.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 pub struct ExportRead {
     /// The files read from a zip export, in the order used (empty for a single CSV).
     #[serde(default)]
@@ -169,13 +180,20 @@ struct Header {
 
 /// The acceleration layouts a file may be read with: `named`'s, or all of them.
 fn candidates(named: Option<ImuFormat>) -> Vec<&'static Layout> {
-    layout::LAYOUTS.iter().filter(|l| named.is_none_or(|n| n.admits(l.format))).collect()
+    layout::LAYOUTS
+        .iter()
+        .filter(|l| named.is_none_or(|n| n.admits(l.format)))
+        .collect()
 }
 
 /// The header among the first lines: the first line that holds one of the `wanted`
 /// layouts' columns. With `refuse`, a line that holds columns refused by name (gravity
 /// removed, a gyroscope alone) is answered with the reason.
-fn find_header(lines: &[&str], wanted: &[&'static Layout], refuse: bool) -> Result<Header, InvalidInput> {
+fn find_header(
+    lines: &[&str],
+    wanted: &[&'static Layout],
+    refuse: bool,
+) -> Result<Header, InvalidInput> {
     for (index, line) in lines.iter().enumerate().take(HEADER_LINES) {
         for delimiter in [',', '\t', ';'] {
             let names = cells(line, delimiter);
@@ -221,11 +239,15 @@ fn matched(
     delimiter: char,
 ) -> Result<Option<Header>, InvalidInput> {
     let at = |w: &str| names.iter().position(|n| n == w);
-    let [Some(t), Some(x), Some(y), Some(z)] = [layout.time, layout.axes[0], layout.axes[1], layout.axes[2]].map(at)
+    let [Some(t), Some(x), Some(y), Some(z)] =
+        [layout.time, layout.axes[0], layout.axes[1], layout.axes[2]].map(at)
     else {
         return Ok(None);
     };
-    let mt_manager = delimiter == '\t' || lines[..index].iter().any(|l| l.trim_start().starts_with("//"));
+    let mt_manager = delimiter == '\t'
+        || lines[..index]
+            .iter()
+            .any(|l| l.trim_start().starts_with("//"));
     let fits = match layout.fits {
         Fits::Any => true,
         Fits::MtManager => mt_manager,
@@ -233,7 +255,11 @@ fn matched(
     };
     // MT Manager writes the `SampleTimeFine` column even when the sample time was not
     // recorded, and leaves it empty (or `NaN`): then the time is the packet counter's.
-    if !fits || (layout.format == ImuFormat::XsensMt && layout.time == "SampleTimeFine" && !first_is_number(lines, index, delimiter, t)) {
+    if !fits
+        || (layout.format == ImuFormat::XsensMt
+            && layout.time == "SampleTimeFine"
+            && !first_is_number(lines, index, delimiter, t))
+    {
         return Ok(None);
     }
     let gyro = layout.gyro.and_then(|(g, _)| match g.map(at) {
@@ -243,7 +269,8 @@ fn matched(
     let (time_scale, wrap_s) = match layout.clock {
         Clock::Time { scale, wrap } => (scale, wrap.map(|w| w * scale)),
         Clock::Readings { wrap } => {
-            let hz = layout::header_rate_hz(&lines[..index]).or_else(|| rate_from_velocity_increments(names, lines, index, delimiter));
+            let hz = layout::header_rate_hz(&lines[..index])
+                .or_else(|| rate_from_velocity_increments(names, lines, index, delimiter));
             let Some(hz) = hz else {
                 return Err(problem(
                     Some(index as u64 + 1),
@@ -254,26 +281,52 @@ fn matched(
             (1.0 / hz, Some(wrap / hz))
         }
     };
-    Ok(Some(Header { index, delimiter, layout, positions: [t, x, y, z], gyro, time_scale, wrap_s }))
+    Ok(Some(Header {
+        index,
+        delimiter,
+        layout,
+        positions: [t, x, y, z],
+        gyro,
+        time_scale,
+        wrap_s,
+    }))
 }
 
 /// The rates an Xsens MT sensor records at, Hz.
-const XSENS_RATES_HZ: [f64; 14] = [1.0, 2.0, 4.0, 5.0, 10.0, 20.0, 25.0, 40.0, 50.0, 60.0, 80.0, 100.0, 120.0, 200.0];
+const XSENS_RATES_HZ: [f64; 14] = [
+    1.0, 2.0, 4.0, 5.0, 10.0, 20.0, 25.0, 40.0, 50.0, 60.0, 80.0, 100.0, 120.0, 200.0,
+];
 
 /// The rate of an MT Manager export without times or a rate line, from its velocity
 /// increments: `VelInc` is the specific force integrated over one sample's interval, so
 /// `|VelInc| / |Acc|` is that interval (exactly, but for the motion within it). The median
 /// over the data lines in the file's head, taken to the nearest rate an Xsens sensor
 /// records at when within 2 % of it (as real exports are: 0.0100 s at 100 Hz).
-fn rate_from_velocity_increments(names: &[String], lines: &[&str], index: usize, delimiter: char) -> Option<f64> {
+fn rate_from_velocity_increments(
+    names: &[String],
+    lines: &[&str],
+    index: usize,
+    delimiter: char,
+) -> Option<f64> {
     let at = |w: &str| names.iter().position(|n| n == w);
-    let columns: Vec<usize> = ["Acc_X", "Acc_Y", "Acc_Z", "VelInc_X", "VelInc_Y", "VelInc_Z"].iter().map(|c| at(c)).collect::<Option<_>>()?;
+    let columns: Vec<usize> = [
+        "Acc_X", "Acc_Y", "Acc_Z", "VelInc_X", "VelInc_Y", "VelInc_Z",
+    ]
+    .iter()
+    .map(|c| at(c))
+    .collect::<Option<_>>()?;
     let mut steps: Vec<f64> = lines[index + 1..]
         .iter()
         .filter_map(|line| {
             let cells: Vec<&str> = split(line, delimiter).collect();
-            let v: Vec<f64> = columns.iter().map(|&c| cells.get(c).and_then(|x| x.parse::<f64>().ok())).collect::<Option<_>>()?;
-            let (acc, inc) = (Vec3::new(v[0], v[1], v[2]).norm(), Vec3::new(v[3], v[4], v[5]).norm());
+            let v: Vec<f64> = columns
+                .iter()
+                .map(|&c| cells.get(c).and_then(|x| x.parse::<f64>().ok()))
+                .collect::<Option<_>>()?;
+            let (acc, inc) = (
+                Vec3::new(v[0], v[1], v[2]).norm(),
+                Vec3::new(v[3], v[4], v[5]).norm(),
+            );
             (acc > 1.0).then(|| inc / acc)
         })
         .collect();
@@ -282,14 +335,19 @@ fn rate_from_velocity_increments(names: &[String], lines: &[&str], index: usize,
     }
     let middle = steps.len() / 2;
     let hz = 1.0 / *steps.select_nth_unstable_by(middle, f64::total_cmp).1;
-    XSENS_RATES_HZ.into_iter().find(|r| (hz / r - 1.0).abs() < 0.02)
+    XSENS_RATES_HZ
+        .into_iter()
+        .find(|r| (hz / r - 1.0).abs() < 0.02)
 }
 
 /// Whether the first data line after the header (line `index`) holds a number in column
 /// `column`; true when no data line is among `lines`.
 fn first_is_number(lines: &[&str], index: usize, delimiter: char, column: usize) -> bool {
     match lines[index + 1..].iter().find(|l| !l.trim().is_empty()) {
-        Some(line) => split(line, delimiter).nth(column).and_then(|c| number(c, delimiter != ',')).is_some(),
+        Some(line) => split(line, delimiter)
+            .nth(column)
+            .and_then(|c| number(c, delimiter != ','))
+            .is_some(),
         None => true,
     }
 }
@@ -433,9 +491,18 @@ impl RowSpec {
         let mut v = [0.0; 7];
         for (k, cell) in wanted.iter().enumerate().take(self.slots) {
             let cell = *cell;
-            let name = if k < 4 { self.names[k] } else { self.gyro_names[k - 4] };
-            v[k] = number(cell, self.decimal_comma)
-                .ok_or_else(|| problem(Some(line_no), Some(name), format!("`{cell}` is not a number")))?;
+            let name = if k < 4 {
+                self.names[k]
+            } else {
+                self.gyro_names[k - 4]
+            };
+            v[k] = number(cell, self.decimal_comma).ok_or_else(|| {
+                problem(
+                    Some(line_no),
+                    Some(name),
+                    format!("`{cell}` is not a number"),
+                )
+            })?;
         }
         part.t.push(v[0] * self.time_scale);
         part.acc.push(Vec3::new(v[1], v[2], v[3]));
@@ -454,17 +521,29 @@ fn read_rows(bytes: &[u8], named: Option<ImuFormat>) -> Result<Rows, InvalidInpu
 /// The header of an export in its first bytes (`head`: whole lines, at least the first
 /// [`HEADER_LINES`] when the file has them), read as one of `wanted` ([`find_header`]),
 /// and the offset where the data begin, after the header's line.
-fn head(head: &[u8], wanted: &[&'static Layout], refuse: bool) -> Result<(Header, usize), InvalidInput> {
+fn head(
+    head: &[u8],
+    wanted: &[&'static Layout],
+    refuse: bool,
+) -> Result<(Header, usize), InvalidInput> {
     // The rest is checked for UTF-8 by the part that reads it.
     let head = utf8(&head[..line_end(head, HEADER_LINES)], 0)?;
     let lines: Vec<&str> = head.lines().collect();
     let header = find_header(&lines, wanted, refuse)?;
-    let data_start = head.split_inclusive('\n').take(header.index + 1).map(str::len).sum();
+    let data_start = head
+        .split_inclusive('\n')
+        .take(header.index + 1)
+        .map(str::len)
+        .sum();
     Ok((header, data_start))
 }
 
 /// [`read_rows`] with the layouts `wanted` (and `refuse` as [`find_header`]'s).
-fn read_rows_as(bytes: &[u8], wanted: &[&'static Layout], refuse: bool) -> Result<Rows, InvalidInput> {
+fn read_rows_as(
+    bytes: &[u8],
+    wanted: &[&'static Layout],
+    refuse: bool,
+) -> Result<Rows, InvalidInput> {
     let (header, data_start) = head(bytes, wanted, refuse)?;
     let spec = RowSpec::of(&header);
     let data = &bytes[data_start..];
@@ -472,11 +551,19 @@ fn read_rows_as(bytes: &[u8], wanted: &[&'static Layout], refuse: bool) -> Resul
     // line's end; each part's problems are numbered from its first line, and then from the
     // file's, and the first problem in file order is the one answered.
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
-    let parts = if cores > 1 && data.len() >= PARALLEL_BYTES { cores } else { 1 };
+    let parts = if cores > 1 && data.len() >= PARALLEL_BYTES {
+        cores
+    } else {
+        1
+    };
     let mut chunks: Vec<(&[u8], usize)> = Vec::with_capacity(parts);
     let (mut rest, mut offset) = (data, data_start);
     for p in (1..=parts).rev() {
-        let cut = if p == 1 { rest.len() } else { line_end(&rest[rest.len() / p..], 1) + rest.len() / p };
+        let cut = if p == 1 {
+            rest.len()
+        } else {
+            line_end(&rest[rest.len() / p..], 1) + rest.len() / p
+        };
         let (chunk, after) = rest.split_at(cut);
         chunks.push((chunk, offset));
         offset += cut;
@@ -487,12 +574,20 @@ fn read_rows_as(bytes: &[u8], wanted: &[&'static Layout], refuse: bool) -> Resul
     } else {
         std::thread::scope(|scope| {
             let spec = &spec;
-            let handles: Vec<_> =
-                chunks.iter().map(|&(chunk, at)| scope.spawn(move || spec.read_part(chunk, at))).collect();
-            handles.into_iter().map(|h| h.join().expect("a reader's part does not panic")).collect()
+            let handles: Vec<_> = chunks
+                .iter()
+                .map(|&(chunk, at)| scope.spawn(move || spec.read_part(chunk, at)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("a reader's part does not panic"))
+                .collect()
         })
     };
-    let rows: usize = read.iter().map(|p| p.as_ref().map_or(0, |p| p.t.len())).sum();
+    let rows: usize = read
+        .iter()
+        .map(|p| p.as_ref().map_or(0, |p| p.t.len()))
+        .sum();
     let mut all = Assembly::new(&header, rows);
     for part in read {
         all.push(part)?;
@@ -544,7 +639,14 @@ impl Assembly {
             }
         }
         let format = header.layout.format;
-        Rows { format, header_index: header.index, t: self.t, acc: self.acc, gyro: self.gyro, notes }
+        Rows {
+            format,
+            header_index: header.index,
+            t: self.t,
+            acc: self.acc,
+            gyro: self.gyro,
+            notes,
+        }
     }
 }
 
@@ -612,7 +714,10 @@ pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidI
     }
     let mut rows = read_rows(bytes, named)?;
     check_gravity(&rows)?;
-    let export = ExportRead { notes: std::mem::take(&mut rows.notes), ..ExportRead::default() };
+    let export = ExportRead {
+        notes: std::mem::take(&mut rows.notes),
+        ..ExportRead::default()
+    };
     finish(rows, None, export)
 }
 
@@ -649,7 +754,11 @@ fn check_gravity(rows: &Rows) -> Result<(), InvalidInput> {
 /// The readings of `rows` (and an app's gravity channel on the same times) checked and put
 /// on a steady time base, with the stretches that no reading covers ([`MAX_GAP_S`] or
 /// longer) and the clipped stretches marked on it.
-fn finish(rows: Rows, gravity: Option<Vec<Vec3>>, mut export: ExportRead) -> Result<ImuFile, InvalidInput> {
+fn finish(
+    rows: Rows,
+    gravity: Option<Vec<Vec3>>,
+    mut export: ExportRead,
+) -> Result<ImuFile, InvalidInput> {
     // Checked before the repeated readings go, so that a problem names its line.
     let base = check_time(&rows.t, rows.header_index)?;
     let (rows, gravity, repeated) = without_repeated_times(rows, gravity);
@@ -678,9 +787,17 @@ fn finish(rows: Rows, gravity: Option<Vec<Vec3>>, mut export: ExportRead) -> Res
             fs_hz: analysed_hz,
             acc: at_places_averaged(&rows.acc, &grid, k),
             gravity: gravity.map(|g| at_places_averaged(&g, &grid, k)),
-            gyro: rows.gyro.as_deref().map(|g| at_places_averaged(g, &grid, k)),
+            gyro: rows
+                .gyro
+                .as_deref()
+                .map(|g| at_places_averaged(g, &grid, k)),
             gaps: base.gaps.iter().map(|&(a, b)| on_grid(a, b)).collect(),
-            clipped: merged(clipped_rows.iter().map(|r| on_grid(t[r.start], t[r.end - 1])).collect()),
+            clipped: merged(
+                clipped_rows
+                    .iter()
+                    .map(|r| on_grid(t[r.start], t[r.end - 1]))
+                    .collect(),
+            ),
         },
         duration_s,
         export,
@@ -699,21 +816,32 @@ pub const MAX_ANALYSIS_RATE_HZ: f64 = 200.0;
 /// the walk's 20 Hz at 99 % or more for any rate (its response at `f` is
 /// `sin(πfk/fs) / (k·sin(πf/fs))`, and `k/fs` is at most 1/100 s).
 pub fn averaged_by(fs_hz: f64) -> usize {
-    ((fs_hz / MAX_ANALYSIS_RATE_HZ) * (1.0 - 1e-9)).ceil().max(1.0) as usize
+    ((fs_hz / MAX_ANALYSIS_RATE_HZ) * (1.0 - 1e-9))
+        .ceil()
+        .max(1.0) as usize
 }
 
 /// The rows (and the gravity channel on their times) without the readings whose time is
 /// the one before's, and how many there were: a logging phone writes its last reading
 /// again around a drop of samples (seen in real exports), and a repeated time would read
 /// as time standing still. Time going backwards is still refused by [`check_time`].
-fn without_repeated_times(mut rows: Rows, gravity: Option<Vec<Vec3>>) -> (Rows, Option<Vec<Vec3>>, usize) {
-    let keep: Vec<bool> = (0..rows.t.len()).map(|i| i == 0 || rows.t[i] != rows.t[i - 1]).collect();
+fn without_repeated_times(
+    mut rows: Rows,
+    gravity: Option<Vec<Vec3>>,
+) -> (Rows, Option<Vec<Vec3>>, usize) {
+    let keep: Vec<bool> = (0..rows.t.len())
+        .map(|i| i == 0 || rows.t[i] != rows.t[i - 1])
+        .collect();
     let repeated = keep.iter().filter(|k| !**k).count();
     if repeated == 0 {
         return (rows, gravity, 0);
     }
     fn kept<T: Copy>(v: &[T], keep: &[bool]) -> Vec<T> {
-        v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect()
+        v.iter()
+            .zip(keep)
+            .filter(|(_, k)| **k)
+            .map(|(x, _)| *x)
+            .collect()
     }
     rows.t = kept(&rows.t, &keep);
     rows.acc = kept(&rows.acc, &keep);
@@ -771,7 +899,11 @@ struct TimeBase {
 /// are refused: the steady time base would be mostly filled in.
 fn check_time(t: &[f64], header_index: usize) -> Result<TimeBase, InvalidInput> {
     if t.len() < 2 {
-        return Err(problem(None, None, "the file has fewer than two readings: upload a whole recording".into()));
+        return Err(problem(
+            None,
+            None,
+            "the file has fewer than two readings: upload a whole recording".into(),
+        ));
     }
     let line = |i: usize| Some((header_index + 2 + i) as u64);
     let mut steps = Vec::with_capacity(t.len() - 1);
@@ -795,7 +927,11 @@ fn check_time(t: &[f64], header_index: usize) -> Result<TimeBase, InvalidInput> 
         }
     }
     if steps.is_empty() && gaps.is_empty() {
-        return Err(problem(None, None, "every reading has the same time: export the recording again without editing it".into()));
+        return Err(problem(
+            None,
+            None,
+            "every reading has the same time: export the recording again without editing it".into(),
+        ));
     }
     if steps.is_empty() {
         return Err(problem(None, None, format!("every pause between readings is longer than {MAX_GAP_S} s: record at {MIN_RATE_HZ} Hz or more")));
@@ -921,7 +1057,10 @@ fn at_places_averaged(v: &[Vec3], places: &[(usize, f64)], k: usize) -> Vec<Vec3
     if k == 1 {
         return places.iter().map(at).collect();
     }
-    places.chunks_exact(k).map(|group| group.iter().map(at).sum::<Vec3>() / k as f64).collect()
+    places
+        .chunks_exact(k)
+        .map(|group| group.iter().map(at).sum::<Vec3>() / k as f64)
+        .collect()
 }
 
 #[cfg(test)]
@@ -950,13 +1089,22 @@ mod tests {
         );
         let logger = format!(
             "time,seconds_elapsed,z,y,x\n{}",
-            rows(500, 100.0, |t, a| format!("{},{t},{},{},{}", 1_700_000_000_000_000_000u64 + (t * 1e9) as u64, a[2], a[1], a[0]))
+            rows(500, 100.0, |t, a| format!(
+                "{},{t},{},{},{}",
+                1_700_000_000_000_000_000u64 + (t * 1e9) as u64,
+                a[2],
+                a[1],
+                a[0]
+            ))
         );
         let xsens = format!(
             "DeviceTag: horse\nFirmware Version: 2.0\nPacketCounter,SampleTimeFine,Quat_W,Acc_X,Acc_Y,Acc_Z,Gyr_X\n{}",
             rows(500, 60.0, |t, a| format!("{},{},1,{},{},{},0", (t * 60.0) as u64, 4_294_000_000u64.wrapping_add((t * 1e6) as u64) % 4_294_967_296, a[0], a[1], a[2]))
         );
-        let plain = format!("time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n{}", rows(500, 50.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2])));
+        let plain = format!(
+            "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n{}",
+            rows(500, 50.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2]))
+        );
         for (text, format, fs) in [
             (phyphox, ImuFormat::Phyphox, 100.0),
             (semicolon, ImuFormat::Phyphox, 100.0),
@@ -966,9 +1114,16 @@ mod tests {
         ] {
             let file = parse(text.as_bytes(), None).unwrap_or_else(|e| panic!("{format:?}: {e}"));
             assert_eq!(file.format, format);
-            assert!((file.recording.fs_hz - fs).abs() < 0.01 * fs, "{format:?}: {}", file.recording.fs_hz);
+            assert!(
+                (file.recording.fs_hz - fs).abs() < 0.01 * fs,
+                "{format:?}: {}",
+                file.recording.fs_hz
+            );
             let a = file.recording.acc[10];
-            assert!((a.x - 0.1).abs() < 1e-5 && (a.y - 0.2).abs() < 1e-5, "{format:?}: {a:?} (axes in order x, y, z)");
+            assert!(
+                (a.x - 0.1).abs() < 1e-5 && (a.y - 0.2).abs() < 1e-5,
+                "{format:?}: {a:?} (axes in order x, y, z)"
+            );
             assert!(file.recording.acc.len() >= 495, "{format:?}");
         }
     }
@@ -984,25 +1139,56 @@ mod tests {
         assert!(e.to_string().contains("backwards"), "{e}");
         // A reading written twice with its time (as a phone does around dropped samples)
         // is left out, and said so; time standing still for two different readings is too.
-        let twice = format!("{head}{}", rows(300, 100.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2])));
+        let twice = format!(
+            "{head}{}",
+            rows(300, 100.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2]))
+        );
         let mut lines: Vec<&str> = twice.lines().collect();
         lines.insert(101, lines[100]);
-        let file = parse((lines.join("\n") + "\n").as_bytes(), None).expect("a repeated reading is left out");
+        let file = parse((lines.join("\n") + "\n").as_bytes(), None)
+            .expect("a repeated reading is left out");
         // 3 s at 100 Hz: the steady grid's 300 samples (299 when the median step rounds up).
-        assert!((299..=300).contains(&file.recording.acc.len()), "{}", file.recording.acc.len());
-        assert!(file.export.notes.iter().any(|n| n.starts_with("1 readings with the same time")), "{:?}", file.export.notes);
+        assert!(
+            (299..=300).contains(&file.recording.acc.len()),
+            "{}",
+            file.recording.acc.len()
+        );
+        assert!(
+            file.export
+                .notes
+                .iter()
+                .any(|n| n.starts_with("1 readings with the same time")),
+            "{:?}",
+            file.export.notes
+        );
         // A pause of 11 minutes: two recordings, not one.
         let pause = format!("{head}0,0,0,9.8\n0.01,0,0,9.8\n660.01,0,0,9.8\n");
         let e = parse(pause.as_bytes(), None).unwrap_err();
-        assert!(e.to_string().contains("pause of 660.0 s") && e.problems[0].line == Some(4), "{e}");
+        assert!(
+            e.to_string().contains("pause of 660.0 s") && e.problems[0].line == Some(4),
+            "{e}"
+        );
         // Pauses that would make most of the time base filled in.
-        let mostly = format!("{head}0,0,0,9.8\n0.01,0,0,9.8\n0.02,0,0,9.8\n5,0,0,9.8\n5.01,0,0,9.8\n");
-        assert!(parse(mostly.as_bytes(), None).unwrap_err().to_string().contains("pause for 5.0 s"));
-        let slow = format!("{head}{}", rows(100, 20.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2])));
-        assert!(parse(slow.as_bytes(), None).unwrap_err().to_string().contains("20.0 Hz"));
+        let mostly =
+            format!("{head}0,0,0,9.8\n0.01,0,0,9.8\n0.02,0,0,9.8\n5,0,0,9.8\n5.01,0,0,9.8\n");
+        assert!(parse(mostly.as_bytes(), None)
+            .unwrap_err()
+            .to_string()
+            .contains("pause for 5.0 s"));
+        let slow = format!(
+            "{head}{}",
+            rows(100, 20.0, |t, a| format!("{t},{},{},{}", a[0], a[1], a[2]))
+        );
+        assert!(parse(slow.as_bytes(), None)
+            .unwrap_err()
+            .to_string()
+            .contains("20.0 Hz"));
         let word = format!("{head}0,0,0,9.8\n0.01,zero,0,9.8\n");
         let e = parse(word.as_bytes(), None).unwrap_err();
-        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(3), Some("acc_x_m_s2")));
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some(3), Some("acc_x_m_s2"))
+        );
     }
 
     #[test]
@@ -1033,7 +1219,15 @@ mod tests {
 
     #[test]
     fn a_fast_recording_is_analysed_at_200_hz_or_below_by_averaging_whole_groups() {
-        for (fs, k) in [(25.0, 1), (100.0, 1), (200.0, 1), (208.0, 2), (400.0, 2), (500.0, 3), (1000.0, 5)] {
+        for (fs, k) in [
+            (25.0, 1),
+            (100.0, 1),
+            (200.0, 1),
+            (208.0, 2),
+            (400.0, 2),
+            (500.0, 3),
+            (1000.0, 5),
+        ] {
             assert_eq!(averaged_by(fs), k, "{fs} Hz");
         }
         // 1000 Hz for 20 s: a ramp on x (a mean of k samples of a straight line is its value
@@ -1043,20 +1237,40 @@ mod tests {
         let mut text = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n".to_string();
         for i in 0..20_000 {
             let t = i as f64 / fs;
-            text.push_str(&format!("{t:.3},{},0,{}\n", 0.1 * t, 9.81 + (2.0 * std::f64::consts::PI * 20.0 * t).sin()));
+            text.push_str(&format!(
+                "{t:.3},{},0,{}\n",
+                0.1 * t,
+                9.81 + (2.0 * std::f64::consts::PI * 20.0 * t).sin()
+            ));
         }
         let file = parse(text.as_bytes(), None).expect("reads");
         let rec = &file.recording;
-        assert!((file.sample_rate_hz - 1000.0).abs() < 1e-6, "the recording's own rate is reported: {}", file.sample_rate_hz);
+        assert!(
+            (file.sample_rate_hz - 1000.0).abs() < 1e-6,
+            "the recording's own rate is reported: {}",
+            file.sample_rate_hz
+        );
         assert!((rec.fs_hz - 200.0).abs() < 1e-6, "{}", rec.fs_hz);
         assert_eq!(rec.acc.len(), 4000);
         for (m, a) in rec.acc.iter().enumerate() {
             let middle = (5 * m) as f64 / fs + 2.0 / fs;
-            assert!((a.x - 0.1 * middle).abs() < 1e-9, "sample {m}: {} against {}", a.x, 0.1 * middle);
+            assert!(
+                (a.x - 0.1 * middle).abs() < 1e-9,
+                "sample {m}: {} against {}",
+                a.x,
+                0.1 * middle
+            );
         }
-        let amplitude = rec.acc[1000..3000].iter().map(|a| (a.z - 9.81).abs()).fold(0.0, f64::max);
-        let expected = (std::f64::consts::PI * 0.1).sin() / (5.0 * (std::f64::consts::PI * 0.02).sin());
-        assert!((amplitude - expected).abs() < 2e-3, "{amplitude} against {expected}");
+        let amplitude = rec.acc[1000..3000]
+            .iter()
+            .map(|a| (a.z - 9.81).abs())
+            .fold(0.0, f64::max);
+        let expected =
+            (std::f64::consts::PI * 0.1).sin() / (5.0 * (std::f64::consts::PI * 0.02).sin());
+        assert!(
+            (amplitude - expected).abs() < 2e-3,
+            "{amplitude} against {expected}"
+        );
     }
 
     #[test]
@@ -1070,25 +1284,38 @@ mod tests {
             let mut text = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n".to_string();
             for i in 0..5000 {
                 let t = i as f64 / fs;
-                let amplitude = if (20.0..until).contains(&t) { 12.0 } else { 1.0 };
+                let amplitude = if (20.0..until).contains(&t) {
+                    12.0
+                } else {
+                    1.0
+                };
                 let z = (9.81 + amplitude * (2.0 * std::f64::consts::PI * 1.6 * t).sin()).min(cut);
                 text.push_str(&format!("{t},0.1,0.2,{z}\n"));
             }
             text
         };
         let text = recording(30.0);
-        let rec = parse(text.as_bytes(), None).expect("clipped stretches are marked, not refused").recording;
+        let rec = parse(text.as_bytes(), None)
+            .expect("clipped stretches are marked, not refused")
+            .recording;
         assert_eq!(rec.acc.len(), 5000);
         // 16 peaks in the 10 s at 1.6 Hz, each a stretch of its own within 20–30 s.
         assert_eq!(rec.clipped.len(), 16, "{:?}", rec.clipped);
         for r in &rec.clipped {
             assert!(r.start >= 2000 && r.end <= 3001 && r.len() >= 3, "{r:?}");
-            assert!(rec.acc[r.start..r.end].iter().all(|a| (a.z - cut).abs() < 1e-9), "{r:?}");
+            assert!(
+                rec.acc[r.start..r.end]
+                    .iter()
+                    .all(|a| (a.z - cut).abs() < 1e-9),
+                "{r:?}"
+            );
         }
         assert!(rec.gaps.is_empty());
         // Two flat tops are not enough to call the sensor clipped: the large motion only from
         // 20 to 21.25 s, where the sine peaks twice (at 20.16 and 20.78 s).
-        let rec = parse(recording(21.25).as_bytes(), None).expect("a recording").recording;
+        let rec = parse(recording(21.25).as_bytes(), None)
+            .expect("a recording")
+            .recording;
         assert!(rec.clipped.is_empty(), "{:?}", rec.clipped);
     }
 
@@ -1116,17 +1343,34 @@ mod tests {
         let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
         lines[n - 10] = "1,2,three,9.8,0,0,0".to_string();
         lines[n / 3] = "1,two,3,9.8,0,0,0".to_string();
-        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None).err().expect("refused");
-        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(n as u64 / 3 + 1), Some("acc_x_m_s2")), "{e}");
+        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None)
+            .err()
+            .expect("refused");
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some(n as u64 / 3 + 1), Some("acc_x_m_s2")),
+            "{e}"
+        );
         lines[n / 3] = "1,2,3,9.8,0,0,0".to_string();
-        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None).err().expect("refused");
-        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some((n - 10) as u64 + 1), Some("acc_y_m_s2")), "{e}");
+        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None)
+            .err()
+            .expect("refused");
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some((n - 10) as u64 + 1), Some("acc_y_m_s2")),
+            "{e}"
+        );
         // A byte that is not UTF-8 in the last part is named by its offset in the file.
         let mut bytes = (lines.join("\n") + "\n").into_bytes();
         let at = bytes.len() - 100;
         bytes[at] = 0xFF;
         let e = read_rows(&bytes, None).err().expect("refused");
-        assert!(e.problems[0].message.contains(&format!("the bytes from offset {at} are not UTF-8")), "{e}");
+        assert!(
+            e.problems[0]
+                .message
+                .contains(&format!("the bytes from offset {at} are not UTF-8")),
+            "{e}"
+        );
     }
 
     #[test]
@@ -1140,40 +1384,78 @@ mod tests {
         for n in [200, PARALLEL_BYTES / 10] {
             let row = |i: usize| format!("{},{},{},9.8", i as f64 / 100.0, i, 2 * i);
             let head = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2";
-            let plain = format!("{head}\n{}\n", (0..n).map(row).collect::<Vec<_>>().join("\n"));
-            let crlf = format!("{head}\r\n{}", (0..n).map(row).collect::<Vec<_>>().join("\r\n"));
+            let plain = format!(
+                "{head}\n{}\n",
+                (0..n).map(row).collect::<Vec<_>>().join("\n")
+            );
+            let crlf = format!(
+                "{head}\r\n{}",
+                (0..n).map(row).collect::<Vec<_>>().join("\r\n")
+            );
             let blanks = format!(
                 "{head}\n\n{}\n  \n\r\n",
-                (0..n).map(|i| if i % 7 == 3 { format!("{}\n \t", row(i)) } else { row(i) }).collect::<Vec<_>>().join("\n")
+                (0..n)
+                    .map(|i| if i % 7 == 3 {
+                        format!("{}\n \t", row(i))
+                    } else {
+                        row(i)
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n")
             );
             let extra = format!(
                 "{head},note,more\n{}\n",
-                (0..n).map(|i| format!("{},\"a, b\",{i},,", row(i))).collect::<Vec<_>>().join("\n")
+                (0..n)
+                    .map(|i| format!("{},\"a, b\",{i},,", row(i)))
+                    .collect::<Vec<_>>()
+                    .join("\n")
             );
             let want = read_rows(plain.as_bytes(), None).expect("the plain file");
             assert_eq!(want.t.len(), n);
-            for (name, text) in [("crlf", &crlf), ("blank lines", &blanks), ("extra columns", &extra)] {
-                let got = read_rows(text.as_bytes(), None).unwrap_or_else(|e| panic!("{name}, {n} rows: {e}"));
-                assert_eq!((got.t.clone(), got.acc.clone()), (want.t.clone(), want.acc.clone()), "{name}, {n} rows");
+            for (name, text) in [
+                ("crlf", &crlf),
+                ("blank lines", &blanks),
+                ("extra columns", &extra),
+            ] {
+                let got = read_rows(text.as_bytes(), None)
+                    .unwrap_or_else(|e| panic!("{name}, {n} rows: {e}"));
+                assert_eq!(
+                    (got.t.clone(), got.acc.clone()),
+                    (want.t.clone(), want.acc.clone()),
+                    "{name}, {n} rows"
+                );
             }
             // A bad cell after blank lines is named by its line in the file: line 1 is the
             // header, then two lines for each row of the blank-lines file up to row 3
             // (rows 0–3, the blank line before them, and the space-only line after row 3).
-            let bad = blanks.replacen(&format!("\n{}\n", row(10)), &format!("\n{},x,1,9.8\n", 0.1), 1);
+            let bad = blanks.replacen(
+                &format!("\n{}\n", row(10)),
+                &format!("\n{},x,1,9.8\n", 0.1),
+                1,
+            );
             let e = read_rows(bad.as_bytes(), None).err().expect("refused");
             // Lines: header 1, blank 2, rows 0–3 at 3–6, space-only 7, rows 4–9 at 8–13, row 10 at 14.
-            assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(14), Some("acc_x_m_s2")), "{n} rows: {e}");
+            assert_eq!(
+                (e.problems[0].line, e.problems[0].column.as_deref()),
+                (Some(14), Some("acc_x_m_s2")),
+                "{n} rows: {e}"
+            );
         }
     }
 
     #[test]
     fn a_jittery_time_base_is_resampled_onto_a_steady_one() {
-        let t: Vec<f64> = (0..200).map(|i| i as f64 * 0.01 + if i % 2 == 1 { 0.002 } else { 0.0 }).collect();
+        let t: Vec<f64> = (0..200)
+            .map(|i| i as f64 * 0.01 + if i % 2 == 1 { 0.002 } else { 0.0 })
+            .collect();
         let acc: Vec<Vec3> = t.iter().map(|&x| Vec3::new(x, 2.0 * x, 9.8)).collect();
         let out = resample(&t, &acc, 100.0);
         for (k, a) in out.iter().enumerate() {
             let at = k as f64 / 100.0;
-            assert!((a.x - at).abs() < 1e-12 && (a.y - 2.0 * at).abs() < 1e-12, "{k}: {a:?}");
+            assert!(
+                (a.x - at).abs() < 1e-12 && (a.y - 2.0 * at).abs() < 1e-12,
+                "{k}: {a:?}"
+            );
         }
     }
 
@@ -1182,7 +1464,14 @@ mod tests {
         (0..n)
             .map(|i| {
                 let t = i as f64 / fs;
-                (t, [0.1, 0.2, 9.81 + (2.0 * std::f64::consts::PI * 1.6 * t).sin()])
+                (
+                    t,
+                    [
+                        0.1,
+                        0.2,
+                        9.81 + (2.0 * std::f64::consts::PI * 1.6 * t).sin(),
+                    ],
+                )
             })
             .collect()
     }
@@ -1194,25 +1483,42 @@ mod tests {
         // semicolon between values, with a decimal point, or (tab, semicolon) a decimal comma.
         let ios = "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"";
         let android = "\"Time (s)\"\t\"Acceleration x (m/s^2)\"\t\"Acceleration y (m/s^2)\"\t\"Acceleration z (m/s^2)\"";
-        let cases = [(ios, ',', false), (android, '\t', true), (&ios.replace(',', ";"), ';', false), (&android.replace('\t', ";"), ';', true)];
+        let cases = [
+            (ios, ',', false),
+            (android, '\t', true),
+            (&ios.replace(',', ";"), ';', false),
+            (&android.replace('\t', ";"), ';', true),
+        ];
         for (head, sep, comma) in cases {
             let mut text = format!("{head}\n");
             for (t, a) in walk(600, 100.0) {
-                let line = [t, a[0], a[1], a[2]].map(|v| format!("{v:.9E}")).join(&sep.to_string());
+                let line = [t, a[0], a[1], a[2]]
+                    .map(|v| format!("{v:.9E}"))
+                    .join(&sep.to_string());
                 text.push_str(&(if comma { line.replace('.', ",") } else { line }));
                 text.push('\n');
             }
             let file = parse(text.as_bytes(), None).unwrap_or_else(|e| panic!("{head}: {e}"));
             assert_eq!(file.format, ImuFormat::Phyphox, "{head}");
-            assert!((file.recording.fs_hz - 100.0).abs() < 1e-6, "{head}: {}", file.recording.fs_hz);
+            assert!(
+                (file.recording.fs_hz - 100.0).abs() < 1e-6,
+                "{head}: {}",
+                file.recording.fs_hz
+            );
             let a = file.recording.acc[25];
-            assert!((a.x - 0.1).abs() < 1e-9 && (a.y - 0.2).abs() < 1e-9 && (a.z - 9.81 - (std::f64::consts::PI * 0.8).sin()).abs() < 1e-6, "{head}: {a:?}");
+            assert!(
+                (a.x - 0.1).abs() < 1e-9
+                    && (a.y - 0.2).abs() < 1e-9
+                    && (a.z - 9.81 - (std::f64::consts::PI * 0.8).sin()).abs() < 1e-6,
+                "{head}: {a:?}"
+            );
         }
     }
 
     /// MT Manager's text export: its `//` lines, then tab-separated columns.
     #[test]
-    fn an_mt_manager_export_without_times_or_a_rate_line_takes_its_rate_from_the_velocity_increments() {
+    fn an_mt_manager_export_without_times_or_a_rate_line_takes_its_rate_from_the_velocity_increments(
+    ) {
         // As the Moving Reality exports are: `//` lines without a rate, `SampleTimeFine`
         // empty, the 16-bit counter, and `VelInc_*` = Acc · (1/60 s) at 60 Hz.
         let mut text = String::from("// General information:\n//  MT Manager version: 2019.2.0\n// Coordinate system: ENU\n");
@@ -1221,14 +1527,31 @@ mod tests {
             let t = i as f64 / 60.0;
             let z = 9.81 + (2.0 * std::f64::consts::PI * 1.6 * t).sin();
             let (x, y) = (0.3, -0.2);
-            text.push_str(&format!("{}\t\t{x}\t{y}\t{z}\t0\t0\t0\t{}\t{}\t{}\n", (i + 65_000) % 65_536, x / 60.0, y / 60.0, z / 60.0));
+            text.push_str(&format!(
+                "{}\t\t{x}\t{y}\t{z}\t0\t0\t0\t{}\t{}\t{}\n",
+                (i + 65_000) % 65_536,
+                x / 60.0,
+                y / 60.0,
+                z / 60.0
+            ));
         }
         let file = parse(text.as_bytes(), None).expect("the rate from VelInc");
         assert_eq!(file.format, ImuFormat::XsensMt);
-        assert!((file.recording.fs_hz - 60.0).abs() < 1e-6, "{}", file.recording.fs_hz);
-        assert!((file.duration_s - 599.0 / 60.0).abs() < 1e-6, "{}: the counter's wrap unwrapped", file.duration_s);
+        assert!(
+            (file.recording.fs_hz - 60.0).abs() < 1e-6,
+            "{}",
+            file.recording.fs_hz
+        );
+        assert!(
+            (file.duration_s - 599.0 / 60.0).abs() < 1e-6,
+            "{}: the counter's wrap unwrapped",
+            file.duration_s
+        );
         // Without the increments: refused, saying what is missing.
-        let bare: String = text.lines().map(|l| l.split('\t').take(8).collect::<Vec<_>>().join("\t") + "\n").collect();
+        let bare: String = text
+            .lines()
+            .map(|l| l.split('\t').take(8).collect::<Vec<_>>().join("\t") + "\n")
+            .collect();
         let e = parse(bare.as_bytes(), None).unwrap_err();
         assert!(e.to_string().contains("no `VelInc_*` columns"), "{e}");
     }
@@ -1248,35 +1571,82 @@ mod tests {
         let n = 1000;
         let w = |t: f64| 0.5 * (2.0 * std::f64::consts::PI * 1.6 * t).sin();
         // SampleTimeFine in ticks of 10 kHz (100 a reading at 100 Hz), the counter wrapping.
-        let fine = mt_manager("", walk(n, 100.0).into_iter().enumerate().map(|(i, (t, a))| {
-            format!("{:05}\t{}\t{}\t{}\t{}\t{}\t0\t0", (65_000 + i) % 65_536, 1_000_000 + 100 * i, a[0], a[1], a[2], w(t))
-        }));
+        let fine = mt_manager(
+            "",
+            walk(n, 100.0).into_iter().enumerate().map(|(i, (t, a))| {
+                format!(
+                    "{:05}\t{}\t{}\t{}\t{}\t{}\t0\t0",
+                    (65_000 + i) % 65_536,
+                    1_000_000 + 100 * i,
+                    a[0],
+                    a[1],
+                    a[2],
+                    w(t)
+                )
+            }),
+        );
         // SampleTimeFine left empty: the 16-bit PacketCounter over the update rate.
         let counted = |rate_line: &str| {
-            mt_manager(rate_line, walk(n, 50.0).into_iter().enumerate().map(|(i, (t, a))| {
-                format!("{:05}\t\t{}\t{}\t{}\t{}\t0\t0", (65_000 + i) % 65_536, a[0], a[1], a[2], w(t))
-            }))
+            mt_manager(
+                rate_line,
+                walk(n, 50.0).into_iter().enumerate().map(|(i, (t, a))| {
+                    format!(
+                        "{:05}\t\t{}\t{}\t{}\t{}\t0\t0",
+                        (65_000 + i) % 65_536,
+                        a[0],
+                        a[1],
+                        a[2],
+                        w(t)
+                    )
+                }),
+            )
         };
-        for (text, fs) in [(fine, 100.0), (counted("// Update Rate: 50.0Hz\n"), 50.0), (counted("Acquisition frequency: 50 Hz\n"), 50.0)] {
+        for (text, fs) in [
+            (fine, 100.0),
+            (counted("// Update Rate: 50.0Hz\n"), 50.0),
+            (counted("Acquisition frequency: 50 Hz\n"), 50.0),
+        ] {
             let file = parse(text.as_bytes(), None).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(file.format, ImuFormat::XsensMt);
             // The steady grid may end a reading short of the last (rounding of the times).
-            assert!((file.recording.fs_hz - fs).abs() < 1e-6 && file.recording.acc.len() >= n - 1, "{} Hz, {}", file.recording.fs_hz, file.recording.acc.len());
+            assert!(
+                (file.recording.fs_hz - fs).abs() < 1e-6 && file.recording.acc.len() >= n - 1,
+                "{} Hz, {}",
+                file.recording.fs_hz,
+                file.recording.acc.len()
+            );
             // Through the counter's wrap, the times go on steadily.
-            assert!((file.duration_s - (n - 1) as f64 / fs).abs() < 1e-6, "{}", file.duration_s);
+            assert!(
+                (file.duration_s - (n - 1) as f64 / fs).abs() < 1e-6,
+                "{}",
+                file.duration_s
+            );
             let g = file.recording.gyro.as_ref().expect("the gyroscope, rad/s");
             let k = 700;
-            assert!((g[k].x - w(k as f64 / fs)).abs() < 1e-9 && file.export.notes.is_empty(), "{:?}", g[k]);
+            assert!(
+                (g[k].x - w(k as f64 / fs)).abs() < 1e-9 && file.export.notes.is_empty(),
+                "{:?}",
+                g[k]
+            );
         }
         // Without a rate, the counter gives no times: the refusal says what to export.
         let e = parse(counted("").as_bytes(), None).unwrap_err();
-        assert_eq!(e.problems[0].column.as_deref(), Some("SampleTimeFine"), "{e}");
+        assert_eq!(
+            e.problems[0].column.as_deref(),
+            Some("SampleTimeFine"),
+            "{e}"
+        );
         assert!(e.to_string().contains("Update Rate"), "{e}");
         // A gyroscope exported in deg/s is told by its size and turned to rad/s.
         let degrees = counted("// Update Rate: 50.0Hz\n").replace("\t0\t0\n", "\t40\t0\n");
         let file = parse(degrees.as_bytes(), None).expect("deg/s");
         let g = file.recording.gyro.as_ref().expect("gyroscope")[10];
-        assert!((g.y - 40f64.to_radians()).abs() < 1e-9 && file.export.notes[0].contains("degrees per second"), "{g:?} {:?}", file.export.notes);
+        assert!(
+            (g.y - 40f64.to_radians()).abs() < 1e-9
+                && file.export.notes[0].contains("degrees per second"),
+            "{g:?} {:?}",
+            file.export.notes
+        );
     }
 
     #[test]
@@ -1290,19 +1660,55 @@ mod tests {
         let mut ios = "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n".to_string();
         let mut logger = "time,seconds_elapsed,z,y,x\n".to_string();
         for i in 0..1000 {
-            ios.push_str(&format!("{},{},{},{}\n", i as f64 / 100.0, 0.3 * moving(i + 7), 0.1, moving(i)));
-            logger.push_str(&format!("{},{},{},0.02,{}\n", 1_700_000_000_000_000_000u64 + i as u64 * 10_000_000, i as f64 / 100.0, moving(i), -0.4 * moving(i + 3)));
+            ios.push_str(&format!(
+                "{},{},{},{}\n",
+                i as f64 / 100.0,
+                0.3 * moving(i + 7),
+                0.1,
+                moving(i)
+            ));
+            logger.push_str(&format!(
+                "{},{},{},0.02,{}\n",
+                1_700_000_000_000_000_000u64 + i as u64 * 10_000_000,
+                i as f64 / 100.0,
+                moving(i),
+                -0.4 * moving(i + 3)
+            ));
         }
-        for (text, instead) in [(linear, "Acceleration with g"), (free, "`Acc_X`"), (ios.as_str(), "Acceleration with g"), (logger.as_str(), "TotalAcceleration.csv")] {
+        for (text, instead) in [
+            (linear, "Acceleration with g"),
+            (free, "`Acc_X`"),
+            (ios.as_str(), "Acceleration with g"),
+            (logger.as_str(), "TotalAcceleration.csv"),
+        ] {
             let e = parse(text.as_bytes(), None).unwrap_err();
             let message = e.to_string();
-            assert!(message.contains("this export has gravity removed") && message.contains(instead), "{message}");
+            assert!(
+                message.contains("this export has gravity removed") && message.contains(instead),
+                "{message}"
+            );
         }
         // The same readings with gravity are read.
-        let with_gravity = logger.lines().enumerate().map(|(i, l)| if i == 0 { l.to_string() } else {
-            let c: Vec<&str> = l.split(',').collect();
-            format!("{},{},{},{},{}", c[0], c[1], c[2].parse::<f64>().unwrap() + 9.81, c[3], c[4])
-        }).collect::<Vec<_>>().join("\n");
+        let with_gravity = logger
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == 0 {
+                    l.to_string()
+                } else {
+                    let c: Vec<&str> = l.split(',').collect();
+                    format!(
+                        "{},{},{},{},{}",
+                        c[0],
+                        c[1],
+                        c[2].parse::<f64>().unwrap() + 9.81,
+                        c[3],
+                        c[4]
+                    )
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
         assert!(parse(with_gravity.as_bytes(), None).is_ok());
     }
 }

@@ -23,10 +23,18 @@ pub(super) type Fill<'a> = dyn FnMut(&mut [u8]) -> Result<usize, InvalidInput> +
 
 /// The rows of the export `fill` gives, read as one of `wanted` (and `refuse` as
 /// [`super::find_header`]'s).
-pub(super) fn read_rows_from(fill: &mut Fill<'_>, wanted: &[&'static Layout], refuse: bool) -> Result<Rows, InvalidInput> {
+pub(super) fn read_rows_from(
+    fill: &mut Fill<'_>,
+    wanted: &[&'static Layout],
+    refuse: bool,
+) -> Result<Rows, InvalidInput> {
     let mut buf: Vec<u8> = Vec::with_capacity(CHUNK_BYTES);
     let mut end = top_up(fill, &mut buf, HEAD_BYTES, true)?;
-    let whole = if end { buf.len() } else { after_last_line(&buf) };
+    let whole = if end {
+        buf.len()
+    } else {
+        after_last_line(&buf)
+    };
     let (header, data_start) = head(&buf[..whole], wanted, refuse)?;
     let spec = RowSpec::of(&header);
     let mut all = Assembly::new(&header, 0);
@@ -37,7 +45,11 @@ pub(super) fn read_rows_from(fill: &mut Fill<'_>, wanted: &[&'static Layout], re
         if !end {
             end = top_up(fill, &mut buf, CHUNK_BYTES, false)?;
         }
-        let cut = if end { buf.len() } else { after_last_line(&buf) };
+        let cut = if end {
+            buf.len()
+        } else {
+            after_last_line(&buf)
+        };
         all.push(spec.read_part(&buf[..cut], offset))?;
         if all.t.len() > MAX_ROWS {
             return Err(super::problem(None, None, format!(
@@ -61,7 +73,12 @@ pub(super) fn read_rows_from(fill: &mut Fill<'_>, wanted: &[&'static Layout], re
 
 /// Unpack into `buf` until it holds `to` bytes (or, with `lines`, the first
 /// [`HEADER_LINES`] whole lines) or the file ends; whether it ended.
-fn top_up(fill: &mut Fill<'_>, buf: &mut Vec<u8>, to: usize, lines: bool) -> Result<bool, InvalidInput> {
+fn top_up(
+    fill: &mut Fill<'_>,
+    buf: &mut Vec<u8>,
+    to: usize,
+    lines: bool,
+) -> Result<bool, InvalidInput> {
     // Line ends among the bytes this call added (the head is looked for in an empty buffer).
     let mut line_ends = 0;
     while buf.len() < to {
@@ -97,7 +114,10 @@ mod tests {
     use super::*;
 
     /// A source giving `text` at most `step` bytes a call, as a decompressor may.
-    fn source(text: &[u8], step: usize) -> impl FnMut(&mut [u8]) -> Result<usize, InvalidInput> + '_ {
+    fn source(
+        text: &[u8],
+        step: usize,
+    ) -> impl FnMut(&mut [u8]) -> Result<usize, InvalidInput> + '_ {
         let mut at = 0;
         move |buf: &mut [u8]| {
             let n = step.min(buf.len()).min(text.len() - at);
@@ -108,10 +128,21 @@ mod tests {
     }
 
     fn plain(n: usize, bad: Option<usize>) -> String {
-        let mut text = "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n".to_string();
+        let mut text =
+            "time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n"
+                .to_string();
         for i in 0..n {
-            let x = if Some(i) == bad { "x".to_string() } else { i.to_string() };
-            text.push_str(&format!("{},{x},{},9.8,{},0,0\n", i as f64 / 100.0, 2 * i, 0.5 * i as f64));
+            let x = if Some(i) == bad {
+                "x".to_string()
+            } else {
+                i.to_string()
+            };
+            text.push_str(&format!(
+                "{},{x},{},9.8,{},0,0\n",
+                i as f64 / 100.0,
+                2 * i,
+                0.5 * i as f64
+            ));
         }
         text
     }
@@ -125,14 +156,25 @@ mod tests {
         assert!(text.len() > 2 * CHUNK_BYTES);
         let want = read_rows(text.as_bytes(), None).expect("read whole");
         for step in [7_777, CHUNK_BYTES] {
-            let got = read_rows_from(&mut source(text.as_bytes(), step), &candidates(None), true).expect("read in chunks");
-            assert_eq!((got.t.len(), &got.t, &got.acc, &got.gyro), (n, &want.t, &want.acc, &want.gyro), "step {step}");
+            let got = read_rows_from(&mut source(text.as_bytes(), step), &candidates(None), true)
+                .expect("read in chunks");
+            assert_eq!(
+                (got.t.len(), &got.t, &got.acc, &got.gyro),
+                (n, &want.t, &want.acc, &want.gyro),
+                "step {step}"
+            );
         }
         // A bad cell after the first chunk is named by its line in the file (the header is
         // line 1), as when read whole.
         let bad = plain(n, Some(n - 5));
-        let e = read_rows_from(&mut source(bad.as_bytes(), 10_000), &candidates(None), true).err().expect("refused");
-        assert_eq!((e.problems[0].line, e.problems[0].column.as_deref()), (Some(n as u64 - 5 + 2), Some("acc_x_m_s2")), "{e}");
+        let e = read_rows_from(&mut source(bad.as_bytes(), 10_000), &candidates(None), true)
+            .err()
+            .expect("refused");
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some(n as u64 - 5 + 2), Some("acc_x_m_s2")),
+            "{e}"
+        );
     }
 
     #[test]
@@ -147,14 +189,21 @@ mod tests {
             given += n;
             Ok(n)
         };
-        let e = read_rows_from(&mut fill, &candidates(None), true).err().expect("refused");
+        let e = read_rows_from(&mut fill, &candidates(None), true)
+            .err()
+            .expect("refused");
         assert!(e.to_string().contains("no header"), "{e}");
         assert!(given <= HEAD_BYTES, "{given} bytes unpacked");
         // A header, then one endless line.
         let mut long = plain(10, None).into_bytes();
         long.extend(std::iter::repeat_n(b'1', 4 * CHUNK_BYTES));
-        let e = read_rows_from(&mut source(&long, CHUNK_BYTES), &candidates(None), true).err().expect("refused");
-        assert!(e.to_string().contains("longer than 64 KiB") && e.problems[0].line == Some(12), "{e}");
+        let e = read_rows_from(&mut source(&long, CHUNK_BYTES), &candidates(None), true)
+            .err()
+            .expect("refused");
+        assert!(
+            e.to_string().contains("longer than 64 KiB") && e.problems[0].line == Some(12),
+            "{e}"
+        );
     }
 
     #[test]
@@ -164,7 +213,13 @@ mod tests {
         for i in 0..MAX_ROWS + 10 {
             text.push_str(&format!("{i},0,0,9\n"));
         }
-        let e = read_rows_from(&mut source(text.as_bytes(), CHUNK_BYTES), &candidates(None), true).err().expect("refused");
+        let e = read_rows_from(
+            &mut source(text.as_bytes(), CHUNK_BYTES),
+            &candidates(None),
+            true,
+        )
+        .err()
+        .expect("refused");
         assert!(e.to_string().contains("more than 1000000 readings"), "{e}");
     }
 }

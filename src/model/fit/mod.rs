@@ -108,7 +108,8 @@ pub const MEASURED_SMOOTHING_HZ: f64 = 10.0;
 /// A series smoothed for the acceptance comparison; unchanged when the sample
 /// rate is too low to filter at [`MEASURED_SMOOTHING_HZ`].
 pub fn smooth_for_acceptance(measured: &[f64], fs_hz: f64) -> Vec<f64> {
-    super::filter::low_pass_periodic(measured, fs_hz, MEASURED_SMOOTHING_HZ).unwrap_or_else(|_| measured.to_vec())
+    super::filter::low_pass_periodic(measured, fs_hz, MEASURED_SMOOTHING_HZ)
+        .unwrap_or_else(|_| measured.to_vec())
 }
 
 /// The outcome of one fit, as the `/fit` endpoint and a trial's result report it.
@@ -344,9 +345,8 @@ mod nullable_coefficients {
 
     /// The OpenAPI schema of this form: each coefficient a number or `null`.
     pub fn schema() -> utoipa::openapi::schema::Object {
-        let nullable = || {
-            ObjectBuilder::new().schema_type(SchemaType::from_iter([Type::Number, Type::Null]))
-        };
+        let nullable =
+            || ObjectBuilder::new().schema_type(SchemaType::from_iter([Type::Number, Type::Null]));
         COEFFICIENT_NAMES
             .iter()
             .fold(
@@ -422,7 +422,13 @@ mod tests {
         let (fitted, truth) = (res.coefficients.to_array(), thesis_h1().to_array());
         for j in 0..8 {
             let rel = (fitted[j] - truth[j]).abs() / truth[j];
-            assert!(rel < 1e-5, "{}: true {} fitted {}", COEFFICIENT_NAMES[j], truth[j], fitted[j]);
+            assert!(
+                rel < 1e-5,
+                "{}: true {} fitted {}",
+                COEFFICIENT_NAMES[j],
+                truth[j],
+                fitted[j]
+            );
         }
     }
 
@@ -432,13 +438,27 @@ mod tests {
         let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
         let cancel = crate::model::cancel::Cancel::new();
         cancel.cancel();
-        let opts = FitOptions { cancel: Some(cancel), ..FitOptions::default() };
+        let opts = FitOptions {
+            cancel: Some(cancel),
+            ..FitOptions::default()
+        };
         let r = fit_with(&f1, &f2, &measured, 200.0, &Bounds::default(), &opts).expect("valid");
         let first = start_points(&Bounds::default(), &opts)[0].to_array();
         for (got, start) in r.coefficients.to_array().iter().zip(first) {
-            assert!((got - start).abs() <= 1e-9 * start, "{got} is not the first start {start}");
+            assert!(
+                (got - start).abs() <= 1e-9 * start,
+                "{got} is not the first start {start}"
+            );
         }
-        let full = fit_with(&f1, &f2, &measured, 200.0, &Bounds::default(), &FitOptions::default()).expect("valid");
+        let full = fit_with(
+            &f1,
+            &f2,
+            &measured,
+            200.0,
+            &Bounds::default(),
+            &FitOptions::default(),
+        )
+        .expect("valid");
         assert_ne!(full.coefficients, r.coefficients);
     }
 
@@ -446,11 +466,25 @@ mod tests {
     fn thesis_target_gives_the_thesis_fit_plus_the_gain() {
         let (f1, f2) = walk_inputs(100);
         let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
-        let opts = FitOptions { starts: 4, ..FitOptions::default() };
+        let opts = FitOptions {
+            starts: 4,
+            ..FitOptions::default()
+        };
         let plain = fit_with(&f1, &f2, &measured, 200.0, &Bounds::default(), &opts).expect("valid");
-        let target = FitTarget { back_model: BackModel::Thesis, load_kg: 12.0 };
-        let via = fit_back_model(&f1, &f2, &measured, 200.0, &Bounds::default(), &target, &opts)
-            .expect("valid");
+        let target = FitTarget {
+            back_model: BackModel::Thesis,
+            load_kg: 12.0,
+        };
+        let via = fit_back_model(
+            &f1,
+            &f2,
+            &measured,
+            200.0,
+            &Bounds::default(),
+            &target,
+            &opts,
+        )
+        .expect("valid");
         assert_eq!(via.coefficients, plain.coefficients);
         assert_eq!(via.back_force_n, plain.back_force_n);
         assert_eq!(via.back_model, BackModel::Thesis);
@@ -476,7 +510,10 @@ mod tests {
             }
             Ok(_) => panic!("fitted sensors with a zero mean"),
         }
-        let bad = FitTarget { load_kg: 0.0, ..anchored_12kg() };
+        let bad = FitTarget {
+            load_kg: 0.0,
+            ..anchored_12kg()
+        };
         let m = anchored_measurement(&f1, &f2, 1.0);
         match fit_back_model(&f1, &f2, &m, 200.0, &b, &bad, &o) {
             Err(FitError::Invalid { field, .. }) => assert_eq!(field, "load_kg"),

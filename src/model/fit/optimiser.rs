@@ -7,12 +7,17 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::problem::{Mat8, Problem, Vec8};
-use crate::model::cancel::Cancel;
 use super::{Bounds, FitOptions, FitResult};
+use crate::model::cancel::Cancel;
 
 /// `count` points of a Latin hypercube in the box `[lo, hi]` (log parameters): every
 /// coordinate takes each of `count` equal strata once, at a random place inside it.
-pub(super) fn latin_hypercube(lo: &[f64; 8], hi: &[f64; 8], count: usize, seed: u64) -> Vec<[f64; 8]> {
+pub(super) fn latin_hypercube(
+    lo: &[f64; 8],
+    hi: &[f64; 8],
+    count: usize,
+    seed: u64,
+) -> Vec<[f64; 8]> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut points = vec![[0.0; 8]; count];
     for d in 0..8 {
@@ -37,7 +42,8 @@ impl Problem<'_> {
         let mut best: Option<(f64, [f64; 8])> = None;
         let cancel = options.cancel.as_ref();
         for start in latin_hypercube(&lo, &hi, options.starts.max(1), options.seed) {
-            let (theta, sse) = self.levenberg_marquardt(start, &lo, &hi, options.max_iterations, cancel);
+            let (theta, sse) =
+                self.levenberg_marquardt(start, &lo, &hi, options.max_iterations, cancel);
             if best.is_none_or(|(b, _)| sse < b) {
                 best = Some((sse, theta));
             }

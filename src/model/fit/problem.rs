@@ -45,7 +45,6 @@ impl<'a> Problem<'a> {
         }
     }
 
-
     /// Exchange the current and the saved residual and Jacobian (no copying).
     pub(super) fn swap_saved(&mut self) {
         std::mem::swap(&mut self.residual, &mut self.saved_residual);

@@ -27,7 +27,11 @@ type Quaternion = [f64; 4];
 /// The world's up (+z) in the phone's frame for orientation `q`.
 fn up_in_sensor(q: Quaternion) -> Vec3 {
     let [w, x, y, z] = q;
-    Vec3::new(2.0 * (x * z - w * y), 2.0 * (w * x + y * z), w * w - x * x - y * y + z * z)
+    Vec3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (w * x + y * z),
+        w * w - x * x - y * y + z * z,
+    )
 }
 
 /// One update by a reading of specific force `a` (any units) and rate `g` (rad/s, the mean
@@ -66,13 +70,22 @@ fn update(q: Quaternion, a: Vec3, g: Vec3, dt: f64, beta: f64) -> Quaternion {
             }
         }
     }
-    let mut next = [q0 + dq[0] * dt, q1 + dq[1] * dt, q2 + dq[2] * dt, q3 + dq[3] * dt];
+    let mut next = [
+        q0 + dq[0] * dt,
+        q1 + dq[1] * dt,
+        q2 + dq[2] * dt,
+        q3 + dq[3] * dt,
+    ];
     // Back onto the unit sphere. A step leaves it by about ε = (|dq|·dt)², where one Newton
     // step of 1/√(1 + ε) from 1, (3 − len²)/2, is exact to 3ε²/8 (under 4·10⁻⁹ for
     // ε < 10⁻⁴) and keeps a root and a division off the chain from reading to reading;
     // farther off (a fast turn at a low rate), the root.
     let len2 = next.iter().map(|v| v * v).sum::<f64>();
-    let scale = if (len2 - 1.0).abs() < 1e-4 { 0.5 * (3.0 - len2) } else { len2.sqrt().recip() };
+    let scale = if (len2 - 1.0).abs() < 1e-4 {
+        0.5 * (3.0 - len2)
+    } else {
+        len2.sqrt().recip()
+    };
     for v in &mut next {
         *v *= scale;
     }
@@ -98,7 +111,13 @@ fn from_up(a: Vec3) -> Quaternion {
 /// that it starts settled: at `beta` it corrects `2·settle_s·beta` radians on the way
 /// (11° for the defaults), more than a walk's pitching puts between the first second's mean
 /// and its first reading.
-pub fn up_directions(acc: &[Vec3], gyro: &[Vec3], fs_hz: f64, beta: f64, settle_s: f64) -> Vec<Vec3> {
+pub fn up_directions(
+    acc: &[Vec3],
+    gyro: &[Vec3],
+    fs_hz: f64,
+    beta: f64,
+    settle_s: f64,
+) -> Vec<Vec3> {
     let n = acc.len().min(gyro.len());
     if n == 0 {
         return Vec::new();
@@ -134,7 +153,12 @@ mod tests {
 
     #[test]
     fn the_starting_orientation_has_the_readings_up() {
-        for a in [Vec3::new(0.0, 0.0, 9.8), Vec3::new(3.0, -4.0, 1.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.2, 0.1, -9.0)] {
+        for a in [
+            Vec3::new(0.0, 0.0, 9.8),
+            Vec3::new(3.0, -4.0, 1.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.2, 0.1, -9.0),
+        ] {
             let up = up_in_sensor(from_up(a));
             assert!((up - a.normalize()).norm() < 1e-12, "{a:?}: {up:?}");
         }
@@ -152,18 +176,29 @@ mod tests {
         let mut truth = Vec::new();
         for i in 0..3000 {
             let t = i as f64 / fs;
-            let to_phone = (Rotation3::from_axis_angle(&Vec3::y_axis(), amp * (w * t).sin()) * rot).inverse();
+            let to_phone =
+                (Rotation3::from_axis_angle(&Vec3::y_axis(), amp * (w * t).sin()) * rot).inverse();
             let up = to_phone * Vec3::z();
             acc.push(up * 9.81);
             gyro.push(rot.inverse() * Vec3::new(0.0, amp * w * (w * t).cos(), 0.0));
             truth.push(up);
         }
         let found = up_directions(&acc, &gyro, fs, BETA_RAD_S, SETTLE_S);
-        let worst = found.iter().zip(&truth).skip(100).map(|(f, t)| f.angle(t).to_degrees()).fold(0.0, f64::max);
+        let worst = found
+            .iter()
+            .zip(&truth)
+            .skip(100)
+            .map(|(f, t)| f.angle(t).to_degrees())
+            .fold(0.0, f64::max);
         assert!(worst < 0.2, "{worst}° off");
         // Without the gyroscope's rate, the accelerometer alone still holds it near, but late.
         let still = up_directions(&acc, &vec![Vec3::zeros(); 3000], fs, BETA_RAD_S, SETTLE_S);
-        let lagging = still.iter().zip(&truth).skip(100).map(|(f, t)| f.angle(t).to_degrees()).fold(0.0, f64::max);
+        let lagging = still
+            .iter()
+            .zip(&truth)
+            .skip(100)
+            .map(|(f, t)| f.angle(t).to_degrees())
+            .fold(0.0, f64::max);
         assert!(lagging > 1.0, "{lagging}°: the gyroscope should matter");
     }
 }

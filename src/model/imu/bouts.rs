@@ -107,7 +107,11 @@ pub struct Piece {
 pub fn measure(r: BoutReadings<'_>, choice: UpChoice) -> Vec<Piece> {
     let whole = r.offset..r.offset + r.acc.len();
     match Walk::of(r, choice) {
-        Err(not) => vec![Piece { range: whole, kind: not.kind(), bout: None }],
+        Err(not) => vec![Piece {
+            range: whole,
+            kind: not.kind(),
+            bout: None,
+        }],
         Ok(walk) => walk.pieces(r),
     }
 }
@@ -129,13 +133,24 @@ impl Walk {
         // The stride first on the stretch's mean up: enough to find its period, which the
         // slow up direction is then averaged over.
         let mean_up = unit(r.acc.iter().sum());
-        let flat = Gravity { up: vec![mean_up; r.acc.len()], gain: 1.0, tilt_change_deg: 0.0 };
+        let flat = Gravity {
+            up: vec![mean_up; r.acc.len()],
+            gain: 1.0,
+            tilt_change_deg: 0.0,
+        };
         let first = stride_of(r, &flat)?;
-        let slow = vertical::from_gravity_channel(&up_over_strides(r.acc, first.stride_lag * UP_STRIDES), r.acc)
-            .map_err(|_| NotMeasured::NoRhythm)?;
+        let slow = vertical::from_gravity_channel(
+            &up_over_strides(r.acc, first.stride_lag * UP_STRIDES),
+            r.acc,
+        )
+        .map_err(|_| NotMeasured::NoRhythm)?;
         let following = following_up(r, choice, slow.tilt_change_deg)?;
         let (gravity, gravity_source) = match &following {
-            Some((g, source)) if *source == GravitySource::Channel || choice.vertical_from_gyroscope => (g, *source),
+            Some((g, source))
+                if *source == GravitySource::Channel || choice.vertical_from_gyroscope =>
+            {
+                (g, *source)
+            }
             _ => (&slow, GravitySource::LowPass),
         };
         let av = vertical::vertical_acceleration(r.acc, gravity);
@@ -153,7 +168,15 @@ impl Walk {
             return Err(NotMeasured::OneBeat);
         }
         let gain = gravity.gain;
-        Ok(Walk { av, slow, following, gravity_source, gain, regularity, starts })
+        Ok(Walk {
+            av,
+            slow,
+            following,
+            gravity_source,
+            gain,
+            regularity,
+            starts,
+        })
     }
 
     /// The stretch cut into its steady runs of strides (bouts) and what lies between them.
@@ -166,27 +189,42 @@ impl Walk {
         ];
         let runs = steady_runs(&channels, &self.starts);
         let at = |s: f64| r.offset + (s.round().max(0.0) as usize).min(r.acc.len());
-        let stride = (self.starts[self.starts.len() - 1] - self.starts[0]) / (self.starts.len() - 1) as f64;
+        let stride =
+            (self.starts[self.starts.len() - 1] - self.starts[0]) / (self.starts.len() - 1) as f64;
         let last_sample = (r.acc.len() - 1) as f64;
         let mut pieces: Vec<Piece> = Vec::new();
         let (mut from, mut floor) = (r.offset, 0.0);
         for (i, run) in runs.iter().enumerate() {
-            let ceiling = runs.get(i + 1).map_or(last_sample, |next| self.starts[next.start]);
+            let ceiling = runs
+                .get(i + 1)
+                .map_or(last_sample, |next| self.starts[next.start]);
             let starts = extended(&channels, &self.starts[run.start..=run.end], floor, ceiling);
             floor = starts[starts.len() - 1];
             let (start, end) = (at(starts[0]), at(floor));
             // What lies before the run: a piece of its own if it is two strides or more.
             if (start - from) as f64 >= 2.0 * stride {
-                pieces.push(Piece { range: from..start, kind: SegmentKind::Irregular, bout: None });
+                pieces.push(Piece {
+                    range: from..start,
+                    kind: SegmentKind::Irregular,
+                    bout: None,
+                });
                 from = start;
             }
-            pieces.push(Piece { range: from..end, kind: SegmentKind::Walk, bout: Some(self.bout(r, &starts)) });
+            pieces.push(Piece {
+                range: from..end,
+                kind: SegmentKind::Walk,
+                bout: Some(self.bout(r, &starts)),
+            });
             from = end;
         }
         let end = r.offset + r.acc.len();
         match pieces.last_mut() {
             Some(last) if ((end - from) as f64) < 2.0 * stride => last.range.end = end,
-            _ => pieces.push(Piece { range: from..end, kind: SegmentKind::Irregular, bout: None }),
+            _ => pieces.push(Piece {
+                range: from..end,
+                kind: SegmentKind::Irregular,
+                bout: None,
+            }),
         }
         pieces
     }
@@ -223,14 +261,28 @@ impl Walk {
 
 /// The up direction that follows the phone within a stride, and what gives it: the app's
 /// gravity channel, else the gyroscope's filter; none without either.
-fn following_up(r: BoutReadings<'_>, choice: UpChoice, tilt_change_deg: f64) -> Result<Option<(Gravity, GravitySource)>, NotMeasured> {
+fn following_up(
+    r: BoutReadings<'_>,
+    choice: UpChoice,
+    tilt_change_deg: f64,
+) -> Result<Option<(Gravity, GravitySource)>, NotMeasured> {
     let filtered = match (r.gravity, r.gyro) {
         (Some(g), _) => (g.to_vec(), GravitySource::Channel),
-        (None, Some(w)) => (ahrs::up_directions(r.acc, w, r.fs_hz, choice.beta_rad_s, ahrs::SETTLE_S), GravitySource::Gyroscope),
+        (None, Some(w)) => (
+            ahrs::up_directions(r.acc, w, r.fs_hz, choice.beta_rad_s, ahrs::SETTLE_S),
+            GravitySource::Gyroscope,
+        ),
         (None, None) => return Ok(None),
     };
-    let g = vertical::from_gravity_channel(&filtered.0, r.acc).map_err(|_| NotMeasured::NoRhythm)?;
-    Ok(Some((Gravity { tilt_change_deg, ..g }, filtered.1)))
+    let g =
+        vertical::from_gravity_channel(&filtered.0, r.acc).map_err(|_| NotMeasured::NoRhythm)?;
+    Ok(Some((
+        Gravity {
+            tilt_change_deg,
+            ..g
+        },
+        filtered.1,
+    )))
 }
 
 /// A stride matching the mean of its neighbours less well than this (their correlation) is
@@ -254,7 +306,10 @@ pub const STEADY_NEIGHBOURS: usize = 5;
 /// than three.
 fn steady_strides(channels: &[Vec<f64>], starts: &[f64]) -> Vec<f64> {
     let points = profile::STRIDE_POINTS;
-    let strides: Vec<Vec<f64>> = starts.windows(2).map(|w| cut_stride(channels, w[0], w[1])).collect();
+    let strides: Vec<Vec<f64>> = starts
+        .windows(2)
+        .map(|w| cut_stride(channels, w[0], w[1]))
+        .collect();
     let n = strides.len();
     let width = points * channels.len();
     // Running sums of the strides, point by point, so each neighbourhood's mean is a
@@ -274,7 +329,9 @@ fn steady_strides(channels: &[Vec<f64>], starts: &[f64]) -> Vec<f64> {
             let after = (k + 2).min(n)..(k + STEADY_NEIGHBOURS + 2).min(n);
             let others = (before.len() + after.len()).max(1) as f64;
             let neighbours: Vec<f64> = (0..width)
-                .map(|i| (sum(before.start, before.end, i) + sum(after.start, after.end, i)) / others)
+                .map(|i| {
+                    (sum(before.start, before.end, i) + sum(after.start, after.end, i)) / others
+                })
                 .collect();
             correlation(&strides[k], &neighbours)
         })
@@ -306,7 +363,8 @@ fn steady_paces(channels: &[Vec<f64>], starts: &[f64]) -> Vec<bool> {
         .collect();
     let n = lengths.len();
     let median_near = |x: &[f64], k: usize| {
-        let mut near: Vec<f64> = (k.saturating_sub(STEADY_NEIGHBOURS)..(k + STEADY_NEIGHBOURS + 1).min(n))
+        let mut near: Vec<f64> = (k.saturating_sub(STEADY_NEIGHBOURS)
+            ..(k + STEADY_NEIGHBOURS + 1).min(n))
             .filter(|&j| j != k)
             .map(|j| x[j])
             .collect();
@@ -315,9 +373,13 @@ fn steady_paces(channels: &[Vec<f64>], starts: &[f64]) -> Vec<bool> {
     };
     (0..n)
         .map(|k| {
-            let (Some(length), Some(size)) = (median_near(&lengths, k), median_near(&sizes, k)) else { return true };
+            let (Some(length), Some(size)) = (median_near(&lengths, k), median_near(&sizes, k))
+            else {
+                return true;
+            };
             let ratio = sizes[k] / size.max(f64::MIN_POSITIVE);
-            (lengths[k] / length - 1.0).abs() <= STEADY_LENGTH && (1.0 / STEADY_SIZE..=STEADY_SIZE).contains(&ratio)
+            (lengths[k] / length - 1.0).abs() <= STEADY_LENGTH
+                && (1.0 / STEADY_SIZE..=STEADY_SIZE).contains(&ratio)
         })
         .collect()
 }
@@ -329,7 +391,11 @@ fn steady_paces(channels: &[Vec<f64>], starts: &[f64]) -> Vec<bool> {
 fn steady_runs(channels: &[Vec<f64>], starts: &[f64]) -> Vec<Range<usize>> {
     let matches = steady_strides(channels, starts);
     let paced = steady_paces(channels, starts);
-    let steady: Vec<bool> = matches.iter().zip(&paced).map(|(&c, &p)| p && c >= STEADY_MATCH).collect();
+    let steady: Vec<bool> = matches
+        .iter()
+        .zip(&paced)
+        .map(|(&c, &p)| p && c >= STEADY_MATCH)
+        .collect();
     let strong = |k: usize| paced[k] && matches[k] >= STEADY_EDGE_MATCH;
     let mut runs = Vec::new();
     let mut k = 0;
@@ -375,7 +441,9 @@ fn extended(channels: &[Vec<f64>], run: &[f64], floor: f64, ceiling: f64) -> Vec
     let cut = |a: f64, b: f64| cut_stride(channels, a, b);
     let template: Vec<f64> = {
         let all: Vec<Vec<f64>> = run.windows(2).map(|w| cut(w[0], w[1])).collect();
-        (0..points * channels.len()).map(|i| all.iter().map(|s| s[i]).sum::<f64>() / all.len() as f64).collect()
+        (0..points * channels.len())
+            .map(|i| all.iter().map(|s| s[i]).sum::<f64>() / all.len() as f64)
+            .collect()
     };
     let period = (run[run.len() - 1] - run[0]) / (run.len() - 1) as f64;
     let reach = (EXTEND_REACH * period).round() as i64;
@@ -386,7 +454,11 @@ fn extended(channels: &[Vec<f64>], run: &[f64], floor: f64, ceiling: f64) -> Vec
             .map(|d| from + dir * (period + d as f64))
             .filter(|&other| other >= floor && other <= ceiling)
             .map(|other| {
-                let (a, b) = if dir < 0.0 { (other, from) } else { (from, other) };
+                let (a, b) = if dir < 0.0 {
+                    (other, from)
+                } else {
+                    (from, other)
+                };
                 (other, correlation(&cut(a, b), &template))
             })
             .max_by(|x, y| x.1.total_cmp(&y.1))
@@ -426,7 +498,11 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
         aa += (x - ma) * (x - ma);
         bb += (y - mb) * (y - mb);
     }
-    if aa > 0.0 && bb > 0.0 { ab / (aa * bb).sqrt() } else { 0.0 }
+    if aa > 0.0 && bb > 0.0 {
+        ab / (aa * bb).sqrt()
+    } else {
+        0.0
+    }
 }
 
 /// The stride of the bout's readings seen with `up`: the vertical, and beside it the
@@ -434,8 +510,13 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
 fn stride_of(r: BoutReadings<'_>, up: &Gravity) -> Result<Regularity, NotMeasured> {
     let av = vertical::vertical_acceleration(r.acc, up);
     let horizontal = vertical::horizontal_acceleration(r.acc, up);
-    let yaw: Option<Vec<f64>> = r.gyro.map(|w| w.iter().zip(&up.up).map(|(w, u)| w.dot(u)).collect());
-    let sway = Sway { horizontal: &horizontal, yaw_rate: yaw.as_deref() };
+    let yaw: Option<Vec<f64>> = r
+        .gyro
+        .map(|w| w.iter().zip(&up.up).map(|(w, u)| w.dot(u)).collect());
+    let sway = Sway {
+        horizontal: &horizontal,
+        yaw_rate: yaw.as_deref(),
+    };
     strides::stride_regularity(&av, sway, r.fs_hz).map_err(|_| NotMeasured::NoRhythm)
 }
 
@@ -485,7 +566,11 @@ mod tests {
             .map(|i| {
                 let t = i as f64;
                 let lean = 0.5 * t / n as f64;
-                Vec3::new(lean + 0.4 * (2.0 * PI * t / 80.0).sin(), 0.0, 9.8 + 1.2 * (4.0 * PI * t / 80.0).sin())
+                Vec3::new(
+                    lean + 0.4 * (2.0 * PI * t / 80.0).sin(),
+                    0.0,
+                    9.8 + 1.2 * (4.0 * PI * t / 80.0).sin(),
+                )
             })
             .collect();
         let up = up_over_strides(&acc, 240.0);
@@ -501,6 +586,8 @@ mod tests {
         // A window longer than the bout is the bout's mean everywhere.
         let short = &acc[..100];
         let mean: Vec3 = short.iter().sum::<Vec3>() / 100.0;
-        assert!(up_over_strides(short, 240.0).iter().all(|u| (u - mean).norm() < 1e-9));
+        assert!(up_over_strides(short, 240.0)
+            .iter()
+            .all(|u| (u - mean).norm() < 1e-9));
     }
 }

@@ -46,13 +46,20 @@ pub enum ImuError {
     #[error("no walking rhythm was found (no repeating step and stride in the vertical motion): record the horse walking steadily in a straight line or large circle")]
     NoRhythm,
     #[error("not enough steady walk to measure: {strides} whole strides were found in walks of at least {min_bout} strides, and {min} are needed. The recording holds: {timeline}. Record at least a minute of the horse walking steadily, in a straight line or on a large circle")]
-    NoWalk { strides: usize, min_bout: usize, min: usize, timeline: String },
+    NoWalk {
+        strides: usize,
+        min_bout: usize,
+        min: usize,
+        timeline: String,
+    },
     #[error("the recording could not be filtered: {0}")]
     Filter(String),
 }
 
 /// How gravity's direction was found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum GravitySource {
     /// The acceleration with gravity, low-passed.
@@ -80,7 +87,10 @@ pub struct UpChoice {
 }
 
 /// The measured choice.
-pub const UP_CHOICE: UpChoice = UpChoice { vertical_from_gyroscope: true, beta_rad_s: ahrs::BETA_RAD_S };
+pub const UP_CHOICE: UpChoice = UpChoice {
+    vertical_from_gyroscope: true,
+    beta_rad_s: ahrs::BETA_RAD_S,
+};
 
 /// A recording: readings with gravity at a steady rate (readers resample onto one).
 #[derive(Debug, Clone)]
@@ -160,7 +170,9 @@ pub struct BoutUsed {
 
 /// The vertical acceleration over the whole recording, for a picture of its timeline: the
 /// lowest and highest reading in each of a few hundred equal steps of time.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 pub struct VerticalTrace {
     /// Each step's length, s.
     pub step_s: f64,
@@ -196,7 +208,13 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<Measurement, Im
         return Err(ImuError::RateTooLow { rate_hz: rec.fs_hz });
     }
     let (acc, unit) = vertical::to_m_s2(&rec.acc, rec.fs_hz)?;
-    let (spans, trace) = timeline::spans(&acc, rec.gyro.as_deref(), rec.fs_hz, &rec.gaps, &rec.clipped);
+    let (spans, trace) = timeline::spans(
+        &acc,
+        rec.gyro.as_deref(),
+        rec.fs_hz,
+        &rec.gaps,
+        &rec.clipped,
+    );
     let measured = measure_walks(rec, &acc, &spans, choice);
     let (mut found, mut cut) = (Vec::new(), Vec::new());
     for (span, pieces) in spans.into_iter().zip(measured) {
@@ -206,7 +224,10 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<Measurement, Im
         };
         for piece in pieces {
             found.extend(piece.bout);
-            cut.push(timeline::Span { range: piece.range, kind: piece.kind });
+            cut.push(timeline::Span {
+                range: piece.range,
+                kind: piece.kind,
+            });
         }
     }
     let segments = timeline::segments(&timeline::joined(cut), rec.fs_hz);
@@ -220,7 +241,12 @@ pub fn analyse_with(rec: &Recording, choice: UpChoice) -> Result<Measurement, Im
         });
     }
     let (profile, used) = pooled(&found, rec.fs_hz, unit)?;
-    Ok(Measurement { profile, bouts: used, segments, trace })
+    Ok(Measurement {
+        profile,
+        bouts: used,
+        segments,
+        trace,
+    })
 }
 
 /// Each span measured if it is a walk (`None` for the others), the bouts side by side on
@@ -263,18 +289,35 @@ fn pooled(
     unit: vertical::AccelerationUnit,
 ) -> Result<(ImuProfile, Vec<BoutUsed>), ImuError> {
     let count: usize = found.iter().map(bouts::Bout::strides).sum();
-    let reference = (0..found.len()).max_by_key(|&i| found[i].strides()).expect("one bout");
+    let reference = (0..found.len())
+        .max_by_key(|&i| found[i].strides())
+        .expect("one bout");
     let aligned = aligned_strides(found, reference);
     let av_strides: Vec<&Vec<f64>> = aligned.iter().flatten().collect();
-    let forces: Vec<Vec<f64>> = av_strides.iter().map(|s| profile::force(s, REFERENCE_LOAD_KG)).collect();
+    let forces: Vec<Vec<f64>> = av_strides
+        .iter()
+        .map(|s| profile::force(s, REFERENCE_LOAD_KG))
+        .collect();
     let (mean, spread) = profile::mean_and_spread(&forces);
-    let stride_s = found.iter().map(|b| b.span().end - b.span().start).sum::<f64>() / count as f64 / fs_hz;
+    let stride_s = found
+        .iter()
+        .map(|b| b.span().end - b.span().start)
+        .sum::<f64>()
+        / count as f64
+        / fs_hz;
     let weight = back::load_weight_n(REFERENCE_LOAD_KG);
-    let mean_av: Vec<f64> = mean.iter().map(|f| (f - weight) / REFERENCE_LOAD_KG).collect();
+    let mean_av: Vec<f64> = mean
+        .iter()
+        .map(|f| (f - weight) / REFERENCE_LOAD_KG)
+        .collect();
     let vertical_range_mm = 1000.0 * profile::range(&profile::displacement(&mean_av, stride_s));
     let start = profile::phase_origin(&mean);
-    let (mean, spread) = (profile::turned_at(&mean, start), profile::turned_linear(&spread, start));
-    let metrics = profile_metrics(&mean, stride_s, Some(REFERENCE_LOAD_KG)).ok_or(ImuError::NoRhythm)?;
+    let (mean, spread) = (
+        profile::turned_at(&mean, start),
+        profile::turned_linear(&spread, start),
+    );
+    let metrics =
+        profile_metrics(&mean, stride_s, Some(REFERENCE_LOAD_KG)).ok_or(ImuError::NoRhythm)?;
     let used = bouts_used(found, &aligned, fs_hz);
     let weighted = |f: &dyn Fn(&bouts::Bout) -> f64| {
         found.iter().map(|b| f(b) * b.strides() as f64).sum::<f64>() / count as f64
@@ -299,7 +342,11 @@ fn pooled(
         strides: count,
         step_regularity: weighted(&|b| b.regularity.step),
         stride_regularity: weighted(&|b| b.regularity.stride),
-        harmonic_ratio: av_strides.iter().map(|s| profile::harmonic_ratio(s)).sum::<f64>() / count as f64,
+        harmonic_ratio: av_strides
+            .iter()
+            .map(|s| profile::harmonic_ratio(s))
+            .sum::<f64>()
+            / count as f64,
         vertical_range_mm,
         fore_aft_range_mm: travel.map(|(fore, _)| 1000.0 * fore),
         side_to_side_range_mm: travel.map(|(_, side)| 1000.0 * side),
@@ -324,7 +371,10 @@ fn aligned_strides(found: &[bouts::Bout], reference: usize) -> Vec<Vec<Vec<f64>>
                 return b.av_strides.clone();
             }
             let shift = profile::best_shift(&phase_marks(b), &marks);
-            b.av_strides.iter().map(|s| profile::turned_at(s, shift)).collect()
+            b.av_strides
+                .iter()
+                .map(|s| profile::turned_at(s, shift))
+                .collect()
         })
         .collect()
 }
@@ -335,7 +385,10 @@ fn bouts_used(found: &[bouts::Bout], aligned: &[Vec<Vec<f64>>], fs_hz: f64) -> V
         .iter()
         .zip(aligned)
         .map(|(b, strides)| {
-            let forces: Vec<Vec<f64>> = strides.iter().map(|s| profile::force(s, REFERENCE_LOAD_KG)).collect();
+            let forces: Vec<Vec<f64>> = strides
+                .iter()
+                .map(|s| profile::force(s, REFERENCE_LOAD_KG))
+                .collect();
             let (mean, _) = profile::mean_and_spread(&forces);
             BoutUsed {
                 start_s: timeline::centiseconds(b.span().start / fs_hz),
@@ -351,8 +404,13 @@ fn bouts_used(found: &[bouts::Bout], aligned: &[Vec<Vec<f64>>], fs_hz: f64) -> V
 /// The fore-aft and side-to-side travel, m: the mean of the bouts' that have one, weighted by
 /// their strides (each bout's directions are its own: the phone may sit differently in each).
 fn travel(found: &[bouts::Bout]) -> Option<(f64, f64)> {
-    let with: Vec<(f64, f64, f64)> =
-        found.iter().filter_map(|b| b.travel.map(|(fore, side)| (fore, side, b.strides() as f64))).collect();
+    let with: Vec<(f64, f64, f64)> = found
+        .iter()
+        .filter_map(|b| {
+            b.travel
+                .map(|(fore, side)| (fore, side, b.strides() as f64))
+        })
+        .collect();
     let strides: f64 = with.iter().map(|w| w.2).sum();
     (strides > 0.0).then(|| {
         let fore = with.iter().map(|w| w.0 * w.2).sum::<f64>() / strides;
@@ -377,28 +435,46 @@ fn phase_marks(b: &bouts::Bout) -> Vec<Vec<f64>> {
 fn unit_rms(x: &[f64]) -> Vec<f64> {
     let m = back::mean(x);
     let rms = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / x.len().max(1) as f64).sqrt();
-    x.iter().map(|v| (v - m) / rms.max(f64::MIN_POSITIVE)).collect()
+    x.iter()
+        .map(|v| (v - m) / rms.max(f64::MIN_POSITIVE))
+        .collect()
 }
 
 /// A warning when the bouts' stride frequencies or peaks differ by more than the strides
 /// within them do (the pooled SD of each stride's frequency and peak about its bout's).
-fn bouts_differ(found: &[bouts::Bout], used: &[BoutUsed], forces: &[Vec<f64>], fs_hz: f64) -> Option<String> {
+fn bouts_differ(
+    found: &[bouts::Bout],
+    used: &[BoutUsed],
+    forces: &[Vec<f64>],
+    fs_hz: f64,
+) -> Option<String> {
     if used.len() < 2 {
         return None;
     }
     let (mut freq_dev, mut peak_dev) = (Vec::new(), Vec::new());
     let mut at = 0;
     for (b, u) in found.iter().zip(used) {
-        freq_dev.extend(b.starts.windows(2).map(|w| fs_hz / (w[1] - w[0]) - u.stride_frequency_hz));
-        let peaks = forces[at..at + b.strides()].iter().map(|f| f.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        freq_dev.extend(
+            b.starts
+                .windows(2)
+                .map(|w| fs_hz / (w[1] - w[0]) - u.stride_frequency_hz),
+        );
+        let peaks = forces[at..at + b.strides()]
+            .iter()
+            .map(|f| f.iter().copied().fold(f64::NEG_INFINITY, f64::max));
         peak_dev.extend(peaks.map(|p| p - u.peak_n));
         at += b.strides();
     }
-    let sd = |d: &[f64]| (d.iter().map(|v| v * v).sum::<f64>() / (d.len() - used.len()).max(1) as f64).sqrt();
+    let sd = |d: &[f64]| {
+        (d.iter().map(|v| v * v).sum::<f64>() / (d.len() - used.len()).max(1) as f64).sqrt()
+    };
     let (sd_f, sd_p) = (sd(&freq_dev), sd(&peak_dev));
     let span = |f: &dyn Fn(&BoutUsed) -> f64| {
         let v = used.iter().map(f);
-        (v.clone().fold(f64::INFINITY, f64::min), v.fold(f64::NEG_INFINITY, f64::max))
+        (
+            v.clone().fold(f64::INFINITY, f64::min),
+            v.fold(f64::NEG_INFINITY, f64::max),
+        )
     };
     let (f_lo, f_hi) = span(&|u| u.stride_frequency_hz);
     let (p_lo, p_hi) = span(&|u| u.peak_n);

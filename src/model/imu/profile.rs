@@ -30,14 +30,19 @@ pub fn strides(av: &[f64], starts: &[f64]) -> Vec<Vec<f64>> {
 
 /// The force under `load_kg` for one stride's vertical acceleration.
 pub fn force(av_stride: &[f64], load_kg: f64) -> Vec<f64> {
-    av_stride.iter().map(|a| load_weight_n(load_kg) + load_kg * a).collect()
+    av_stride
+        .iter()
+        .map(|a| load_weight_n(load_kg) + load_kg * a)
+        .collect()
 }
 
 /// Point-wise mean and standard deviation (n − 1) of equal-length series.
 pub fn mean_and_spread(series: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     let n = series.len() as f64;
     let points = series.first().map_or(0, Vec::len);
-    let mean: Vec<f64> = (0..points).map(|i| series.iter().map(|s| s[i]).sum::<f64>() / n).collect();
+    let mean: Vec<f64> = (0..points)
+        .map(|i| series.iter().map(|s| s[i]).sum::<f64>() / n)
+        .collect();
     let sd = (0..points)
         .map(|i| {
             let ss: f64 = series.iter().map(|s| (s[i] - mean[i]).powi(2)).sum();
@@ -53,7 +58,9 @@ pub fn mean_and_spread(series: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
 
 /// The index of the smallest value.
 pub fn lowest(x: &[f64]) -> usize {
-    (0..x.len()).min_by(|&i, &j| x[i].total_cmp(&x[j])).unwrap_or(0)
+    (0..x.len())
+        .min_by(|&i, &j| x[i].total_cmp(&x[j]))
+        .unwrap_or(0)
 }
 
 /// Harmonics of a stride that place its phase 0 ([`phase_origin`]).
@@ -133,7 +140,11 @@ pub fn turned_at(x: &[f64], at: f64) -> Vec<f64> {
     }
     if nyquist {
         // The alternating part: real, so it turns as cos(π·t).
-        let xn: f64 = x.iter().enumerate().map(|(i, v)| if i % 2 == 0 { *v } else { -*v }).sum();
+        let xn: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| if i % 2 == 0 { *v } else { -*v })
+            .sum();
         for (i, o) in out.iter_mut().enumerate() {
             *o += xn / n as f64 * (PI * (at + i as f64)).cos();
         }
@@ -159,9 +170,17 @@ pub fn best_shift(x: &[Vec<f64>], reference: &[Vec<f64>]) -> f64 {
     };
     let scores: Vec<f64> = (0..n).map(score).collect();
     let best = lowest(&scores.iter().map(|v| -v).collect::<Vec<f64>>());
-    let (l, c, r) = (scores[(best + n - 1) % n], scores[best], scores[(best + 1) % n]);
+    let (l, c, r) = (
+        scores[(best + n - 1) % n],
+        scores[best],
+        scores[(best + 1) % n],
+    );
     let denom = l - 2.0 * c + r;
-    let shift = if denom < 0.0 { (0.5 * (l - r) / denom).clamp(-0.5, 0.5) } else { 0.0 };
+    let shift = if denom < 0.0 {
+        (0.5 * (l - r) / denom).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
     (best as f64 + shift).rem_euclid(n as f64)
 }
 
@@ -336,7 +355,11 @@ pub fn horizontal_travel(first: &[f64], second: &[f64], stride_s: f64) -> Option
     let angle = 0.5 * (2.0 * b).atan2(a - c);
     let (cos, sin) = (angle.cos(), angle.sin());
     let side: Vec<f64> = d1.iter().zip(&d2).map(|(x, y)| cos * x + sin * y).collect();
-    let fore: Vec<f64> = d1.iter().zip(&d2).map(|(x, y)| -sin * x + cos * y).collect();
+    let fore: Vec<f64> = d1
+        .iter()
+        .zip(&d2)
+        .map(|(x, y)| -sin * x + cos * y)
+        .collect();
     Some((range(&fore), range(&side)))
 }
 
@@ -353,13 +376,17 @@ mod tests {
     use crate::model::STANDARD_GRAVITY_M_S2;
 
     fn stride_of(f: impl Fn(f64) -> f64) -> Vec<f64> {
-        (0..STRIDE_POINTS).map(|i| f(i as f64 / STRIDE_POINTS as f64)).collect()
+        (0..STRIDE_POINTS)
+            .map(|i| f(i as f64 / STRIDE_POINTS as f64))
+            .collect()
     }
 
     #[test]
     fn each_stride_weighs_its_load() {
         // A stride whose acceleration has a residual mean of 0.2 m/s².
-        let av: Vec<f64> = (0..1000).map(|i| 0.2 + (2.0 * PI * i as f64 / 125.0).sin()).collect();
+        let av: Vec<f64> = (0..1000)
+            .map(|i| 0.2 + (2.0 * PI * i as f64 / 125.0).sin())
+            .collect();
         let starts: Vec<f64> = (0..8).map(|k| k as f64 * 125.0).collect();
         for s in strides(&av, &starts) {
             let f = force(&s, 12.0);
@@ -397,7 +424,9 @@ mod tests {
 
     #[test]
     fn a_whole_turn_is_the_plain_rotation() {
-        let x: Vec<f64> = (0..STRIDE_POINTS).map(|i| ((i * 37) % 11) as f64 - 3.0).collect();
+        let x: Vec<f64> = (0..STRIDE_POINTS)
+            .map(|i| ((i * 37) % 11) as f64 - 3.0)
+            .collect();
         for at in [0usize, 1, 17, 99] {
             let by_series = turned_at(&x, at as f64);
             for (a, b) in by_series.iter().zip(&rotated(&x, at)) {
@@ -427,15 +456,23 @@ mod tests {
             let x: Vec<f64> = stride_of(flat)
                 .into_iter()
                 .map(|v| {
-                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     v + 0.04 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
                 })
                 .collect();
             worst_sample = worst_sample.max((lowest(&x) as f64 - 30.0).abs());
             worst_smooth = worst_smooth.max((phase_origin(&x) - 30.0).abs());
         }
-        assert!(worst_sample >= 2.0, "the lowest sample wandered {worst_sample} points at most");
-        assert!(worst_smooth < 1.0, "the smooth trough wandered {worst_smooth} points");
+        assert!(
+            worst_sample >= 2.0,
+            "the lowest sample wandered {worst_sample} points at most"
+        );
+        assert!(
+            worst_smooth < 1.0,
+            "the smooth trough wandered {worst_smooth} points"
+        );
     }
 
     #[test]
@@ -453,15 +490,22 @@ mod tests {
 
     #[test]
     fn the_harmonic_ratio_weighs_even_against_odd() {
-        let hr = harmonic_ratio(&stride_of(|p| 2.0 * (4.0 * PI * p).sin() + 0.5 * (2.0 * PI * p).sin()));
+        let hr = harmonic_ratio(&stride_of(|p| {
+            2.0 * (4.0 * PI * p).sin() + 0.5 * (2.0 * PI * p).sin()
+        }));
         assert!((hr - 4.0).abs() < 1e-9, "{hr}");
         let amps = harmonic_amplitudes(&stride_of(|p| 0.7 * (6.0 * PI * p).cos()), 4);
-        assert!((amps[2] - 0.7).abs() < 1e-12 && amps[0].abs() < 1e-12, "{amps:?}");
+        assert!(
+            (amps[2] - 0.7).abs() < 1e-12 && amps[0].abs() < 1e-12,
+            "{amps:?}"
+        );
     }
 
     #[test]
     fn coefficients_four_at_a_time_are_each_as_alone() {
-        let x: Vec<f64> = (0..100).map(|i| ((i * 37) % 11) as f64 - 5.0 + 0.01 * i as f64).collect();
+        let x: Vec<f64> = (0..100)
+            .map(|i| ((i * 37) % 11) as f64 - 5.0 + 0.01 * i as f64)
+            .collect();
         for n in [100usize, 37] {
             let turn = Turn::new(n);
             let x = &x[..n];
@@ -481,6 +525,9 @@ mod tests {
         let (m, sd) = mean_and_spread(&[vec![1.0, 4.0], vec![3.0, 4.0]]);
         assert_eq!(m, vec![2.0, 4.0]);
         assert!((sd[0] - 2f64.sqrt()).abs() < 1e-12 && sd[1] == 0.0);
-        assert_eq!(rotated(&[5.0, 1.0, 3.0], lowest(&[5.0, 1.0, 3.0])), vec![1.0, 3.0, 5.0]);
+        assert_eq!(
+            rotated(&[5.0, 1.0, 3.0], lowest(&[5.0, 1.0, 3.0])),
+            vec![1.0, 3.0, 5.0]
+        );
     }
 }

@@ -60,7 +60,11 @@ impl Centred {
         let n = self.c.len();
         for lag in lo..=hi.min(a.len().saturating_sub(1)).min(n.saturating_sub(1)) {
             let s = dot(&self.c[..n - lag], &self.c[lag..]);
-            a[lag] = if self.var > 0.0 { s / (n - lag) as f64 / self.var } else { 0.0 };
+            a[lag] = if self.var > 0.0 {
+                s / (n - lag) as f64 / self.var
+            } else {
+                0.0
+            };
         }
     }
 }
@@ -72,17 +76,28 @@ impl Centred {
 fn peak_in(a: &[f64], lo: f64, hi: f64, share: f64) -> Option<(f64, f64)> {
     let lo = (lo.floor().max(1.0)) as usize;
     let hi = (hi.ceil() as usize).min(a.len().saturating_sub(2));
-    let maxima: Vec<usize> =
-        (lo..=hi).filter(|&i| a[i] >= a[i - 1] && a[i] >= a[i + 1] && a[i] > 0.0).collect();
-    let highest = maxima.iter().map(|&i| a[i]).fold(f64::NEG_INFINITY, f64::max);
+    let maxima: Vec<usize> = (lo..=hi)
+        .filter(|&i| a[i] >= a[i - 1] && a[i] >= a[i + 1] && a[i] > 0.0)
+        .collect();
+    let highest = maxima
+        .iter()
+        .map(|&i| a[i])
+        .fold(f64::NEG_INFINITY, f64::max);
     maxima
         .into_iter()
         .find(|&i| a[i] >= share * highest)
         .map(|i| {
             let (l, c, r) = (a[i - 1], a[i], a[i + 1]);
             let denom = l - 2.0 * c + r;
-            let shift = if denom.abs() > 1e-12 { 0.5 * (l - r) / denom } else { 0.0 };
-            (i as f64 + shift.clamp(-0.5, 0.5), c - 0.25 * (l - r) * shift)
+            let shift = if denom.abs() > 1e-12 {
+                0.5 * (l - r) / denom
+            } else {
+                0.0
+            };
+            (
+                i as f64 + shift.clamp(-0.5, 0.5),
+                c - 0.25 * (l - r) * shift,
+            )
         })
 }
 
@@ -129,8 +144,14 @@ pub fn regularity(av: &[f64], fs_hz: f64) -> Result<Regularity, ImuError> {
         let mut a = vec![f64::NAN; hi.ceil() as usize + 3];
         peak_at_lags(&centred, &mut a, lo, hi, 1.0)
     };
-    let ((step_lag, step), (stride_lag, stride)) = (refine(rough.step_lag)?, refine(rough.stride_lag)?);
-    Ok(Regularity { step_lag, stride_lag, step, stride })
+    let ((step_lag, step), (stride_lag, stride)) =
+        (refine(rough.step_lag)?, refine(rough.stride_lag)?);
+    Ok(Regularity {
+        step_lag,
+        stride_lag,
+        step,
+        stride,
+    })
 }
 
 /// [`regularity`]'s search over all the lags of its windows, in `centred` at `fs_hz`.
@@ -153,8 +174,18 @@ fn peaks(centred: &Centred, fs_hz: f64) -> Result<Regularity, ImuError> {
 
 /// The autocorrelation of `centred` filled into `a` at the lags `lo..=hi` and one either side
 /// (the peaks' neighbours), and its peak there ([`peak_in`] with `share`).
-fn peak_at_lags(centred: &Centred, a: &mut [f64], lo: f64, hi: f64, share: f64) -> Result<(f64, f64), ImuError> {
-    centred.fill(a, (lo.floor() as usize).saturating_sub(1), hi.ceil() as usize + 1);
+fn peak_at_lags(
+    centred: &Centred,
+    a: &mut [f64],
+    lo: f64,
+    hi: f64,
+    share: f64,
+) -> Result<(f64, f64), ImuError> {
+    centred.fill(
+        a,
+        (lo.floor() as usize).saturating_sub(1),
+        hi.ceil() as usize + 1,
+    );
     peak_in(a, lo, hi, share).ok_or(ImuError::NoRhythm)
 }
 
@@ -210,7 +241,13 @@ pub fn stride_regularity(av: &[f64], sway: Sway<'_>, fs_hz: f64) -> Result<Regul
         .map(|p| {
             let r = cut(p);
             let yaw = sway.yaw_rate.map(|y| &y[r.clone()]);
-            (Centred::of(&av[r.clone()]), SwayChannels::of(Sway { horizontal: &sway.horizontal[r], yaw_rate: yaw }))
+            (
+                Centred::of(&av[r.clone()]),
+                SwayChannels::of(Sway {
+                    horizontal: &sway.horizontal[r],
+                    yaw_rate: yaw,
+                }),
+            )
         })
         .collect();
     if judged.iter().all(|(_, c)| c.is_empty()) {
@@ -233,12 +270,16 @@ pub fn stride_regularity(av: &[f64], sway: Sway<'_>, fs_hz: f64) -> Result<Regul
         let mid = each.len() / 2;
         *each.select_nth_unstable_by(mid, f64::total_cmp).1
     };
-    let mut candidates: Vec<(f64, f64)> = [vertical.stride_lag, vertical.step_lag, 2.0 * vertical.stride_lag]
-        .into_iter()
-        .filter(|l| (window.0..=window.1).contains(l) && (*l as usize) < av.len() / 2)
-        .map(|l| (l, repeat(l)))
-        .filter(|(_, r)| r.is_finite())
-        .collect();
+    let mut candidates: Vec<(f64, f64)> = [
+        vertical.stride_lag,
+        vertical.step_lag,
+        2.0 * vertical.stride_lag,
+    ]
+    .into_iter()
+    .filter(|l| (window.0..=window.1).contains(l) && (*l as usize) < av.len() / 2)
+    .map(|l| (l, repeat(l)))
+    .filter(|(_, r)| r.is_finite())
+    .collect();
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
     let Some(&(chosen, _)) = candidates.iter().find(|c| c.1 >= MIN_REPEAT) else {
         return Ok(vertical);
@@ -250,7 +291,12 @@ pub fn stride_regularity(av: &[f64], sway: Sway<'_>, fs_hz: f64) -> Result<Regul
     let (stride_lag, stride) = peak_at_lags(&centred, &mut a, 0.9 * chosen, 1.1 * chosen, 1.0)?;
     let (step_lag, step) = peak_at_lags(&centred, &mut a, 0.4 * stride_lag, 0.6 * stride_lag, 1.0)
         .unwrap_or((stride_lag / 2.0, f64::NAN));
-    Ok(Regularity { step_lag, stride_lag, step, stride })
+    Ok(Regularity {
+        step_lag,
+        stride_lag,
+        step,
+        stride,
+    })
 }
 
 /// The channels of a [`Sway`] that stand above the noise, centred.
@@ -264,13 +310,19 @@ impl SwayChannels {
     fn of(sway: Sway<'_>) -> SwayChannels {
         let h = sway.horizontal;
         let n = h.len().max(1) as f64;
-        let m = h.iter().fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]]).map(|v| v / n);
+        let m = h
+            .iter()
+            .fold([0.0, 0.0], |s, v| [s[0] + v[0], s[1] + v[1]])
+            .map(|v| v / n);
         let c: Vec<[f64; 2]> = h.iter().map(|v| [v[0] - m[0], v[1] - m[1]]).collect();
         let cov = covariance(&c, &c);
         let floor = MIN_SWAY_RMS.0 * MIN_SWAY_RMS.0 / 2.0;
         let horizontal = (cov[0] + cov[2] > MIN_SWAY_RMS.0 * MIN_SWAY_RMS.0)
             .then(|| (c, [cov[0] + floor, cov[1], cov[2] + floor]));
-        let yaw = sway.yaw_rate.map(Centred::of).filter(|y| y.var > MIN_SWAY_RMS.1 * MIN_SWAY_RMS.1);
+        let yaw = sway
+            .yaw_rate
+            .map(Centred::of)
+            .filter(|y| y.var > MIN_SWAY_RMS.1 * MIN_SWAY_RMS.1);
         SwayChannels { horizontal, yaw }
     }
 
@@ -399,7 +451,9 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// additions overlap.
 fn span_dot(x: &[f64], start: f64, end: f64, template: &[f64]) -> f64 {
     let mut sums = [0.0f64; 2];
-    for_each_place(x, start, end, template.len(), |k, v| sums[k & 1] += template[k] * v);
+    for_each_place(x, start, end, template.len(), |k, v| {
+        sums[k & 1] += template[k] * v
+    });
     sums[0] + sums[1]
 }
 
@@ -407,7 +461,13 @@ fn span_dot(x: &[f64], start: f64, end: f64, template: &[f64]) -> f64 {
 /// while the score rises: within one coarse step of the coarse search's best, the match has
 /// one peak, so this finds it with about four scores instead of every shift of the window.
 fn climb(score: impl Fn(i64) -> f64, from: i64, lo: i64, hi: i64) -> (i64, f64) {
-    let at = |d: i64| if (lo..=hi).contains(&d) { score(d) } else { f64::NEG_INFINITY };
+    let at = |d: i64| {
+        if (lo..=hi).contains(&d) {
+            score(d)
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
     let (left, right) = (at(from - 1), at(from + 1));
     let (dir, mut next) = if right > left { (1, right) } else { (-1, left) };
     let (mut best, mut value) = (from, score(from));
@@ -457,8 +517,8 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
                 .chain(std::iter::once(reach))
                 .map(|d| (d, rough(d)))
                 .max_by(|a, b| a.1.total_cmp(&b.1));
-            let best =
-                coarse.map(|(c, _)| climb(&score, c, (c - step).max(-reach), (c + step).min(reach)));
+            let best = coarse
+                .map(|(c, _)| climb(&score, c, (c - step).max(-reach), (c + step).min(reach)));
             let best = best.map(|(d, v)| (from + period + d as f64, v));
             match best {
                 Some((end, _)) => next.push(end),
@@ -476,7 +536,9 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
 /// from the first sample loses up to a stride and a fifth at the end. The cuts move by one
 /// amount, so each stride keeps its length.
 pub fn centred(mut starts: Vec<f64>, len: usize) -> Vec<f64> {
-    let Some(&last) = starts.last() else { return starts };
+    let Some(&last) = starts.last() else {
+        return starts;
+    };
     let shift = ((len as f64 - 1.0 - last) / 2.0).max(0.0);
     for s in &mut starts {
         *s += shift;
@@ -545,7 +607,10 @@ mod tests {
                 bound += t.abs() * 80.0 * (k + 1) as f64 / FRACTION;
             }
             let got = span_dot(&x, start, end, &template);
-            assert!((got - want).abs() <= bound + 1e-12 * want.abs(), "{points} points: {got} vs {want}");
+            assert!(
+                (got - want).abs() <= bound + 1e-12 * want.abs(),
+                "{points} points: {got} vs {want}"
+            );
             // Shifted by a tenth of a sample, the sum is far outside that bound: the test sees
             // the places, not only the template.
             let off = span_dot(&x, start + 0.1, end + 0.1, &template);
@@ -561,9 +626,14 @@ mod tests {
         let template = [1.0, -2.0, 0.5, 3.0];
         for (start, end) in [(30.0, 50.0), (-3.0, 10.0), (2.25, 31.5)] {
             let step = (end - start) / 4.0;
-            let want: f64 = (0..4).map(|k| template[k] * sample(&x, start + step * k as f64)).sum();
+            let want: f64 = (0..4)
+                .map(|k| template[k] * sample(&x, start + step * k as f64))
+                .sum();
             let got = span_dot(&x, start, end, &template);
-            assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{start}..{end}: {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "{start}..{end}: {got} vs {want}"
+            );
         }
     }
 
@@ -584,12 +654,18 @@ mod tests {
     #[test]
     fn the_autocorrelation_of_a_sine_is_its_cosine() {
         let fs = 100.0;
-        let x: Vec<f64> = (0..10_000).map(|i| (2.0 * PI * 2.0 * i as f64 / fs).sin()).collect();
+        let x: Vec<f64> = (0..10_000)
+            .map(|i| (2.0 * PI * 2.0 * i as f64 / fs).sin())
+            .collect();
         let a = autocorrelation(&x, 60);
         assert!((a[0] - 1.0).abs() < 1e-9);
         for lag in [10usize, 25, 50] {
             let expected = (2.0 * PI * 2.0 * lag as f64 / fs).cos();
-            assert!((a[lag] - expected).abs() < 2e-3, "lag {lag}: {} vs {expected}", a[lag]);
+            assert!(
+                (a[lag] - expected).abs() < 2e-3,
+                "lag {lag}: {} vs {expected}",
+                a[lag]
+            );
         }
     }
 
@@ -599,7 +675,10 @@ mod tests {
             let fs = 100.0;
             let r = regularity(&walk(f, fs, 120.0, 0.0), fs).unwrap();
             let stride_hz = fs / r.stride_lag;
-            assert!((stride_hz - f).abs() / f < 0.005, "{f} Hz: found {stride_hz}");
+            assert!(
+                (stride_hz - f).abs() / f < 0.005,
+                "{f} Hz: found {stride_hz}"
+            );
             assert!((r.step_lag * 2.0 - r.stride_lag).abs() < 1.0, "{r:?}");
             // Unequal halves: the stride repeats better than the step.
             assert!(r.stride > r.step && r.stride > 0.95, "{r:?}");
@@ -623,7 +702,10 @@ mod tests {
         }
         // Below 50 Hz it is the search over every lag.
         let av = walk(0.8, 30.0, 90.0, 0.0);
-        assert_eq!(regularity(&av, 30.0).unwrap(), peaks(&Centred::of(&av), 30.0).unwrap());
+        assert_eq!(
+            regularity(&av, 30.0).unwrap(),
+            peaks(&Centred::of(&av), 30.0).unwrap()
+        );
     }
 
     #[test]
@@ -638,8 +720,17 @@ mod tests {
         let template = mean_stride(&av, &starts, 100);
         for w in starts.windows(2) {
             let one = resample_span(&av, w[0], w[1], 100);
-            let err = one.iter().zip(&template).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 100.0;
-            assert!(err.sqrt() < 0.08, "a stride strays from the mean by {} (RMS)", err.sqrt());
+            let err = one
+                .iter()
+                .zip(&template)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                / 100.0;
+            assert!(
+                err.sqrt() < 0.08,
+                "a stride strays from the mean by {} (RMS)",
+                err.sqrt()
+            );
         }
     }
 }

@@ -35,7 +35,9 @@ struct Phone {
 fn record(f: f64, fs: f64, seconds: f64, phone: &Phone) -> Recording {
     let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
     let mut uniform = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
     let acc = (0..(fs * seconds) as usize)
@@ -48,10 +50,21 @@ fn record(f: f64, fs: f64, seconds: f64, phone: &Phone) -> Recording {
                 n[k] = phone.noise * (uniform() + uniform() + uniform()) * 2.0;
             }
             let read = phone.rot.inverse() * world * phone.gain + n;
-            if phone.in_g { read / G } else { read }
+            if phone.in_g {
+                read / G
+            } else {
+                read
+            }
         })
         .collect();
-    Recording { fs_hz: fs, acc, gravity: None, gyro: None, gaps: Vec::new(), clipped: Vec::new() }
+    Recording {
+        fs_hz: fs,
+        acc,
+        gravity: None,
+        gyro: None,
+        gaps: Vec::new(),
+        clipped: Vec::new(),
+    }
 }
 
 /// The true 12 kg profile on the 100-point grid, phase 0 at its lowest point: the trough
@@ -61,7 +74,9 @@ fn truth_profile() -> Vec<f64> {
         .map(|i| f64::from(i) / 1e6)
         .min_by(|a, b| truth_av(*a).total_cmp(&truth_av(*b)))
         .expect("a stride");
-    (0..100).map(|i| 12.0 * (G + truth_av(trough + i as f64 / 100.0))).collect()
+    (0..100)
+        .map(|i| 12.0 * (G + truth_av(trough + i as f64 / 100.0)))
+        .collect()
 }
 
 fn check(found: &ImuProfile, f: f64) {
@@ -74,20 +89,39 @@ fn check(found: &ImuProfile, f: f64) {
         .sum::<f64>()
         / 100.0)
         .sqrt();
-    assert!(rms < 0.02 * peak, "profile RMS error {rms:.3} N, peak {peak:.1} N");
-    assert!((found.metrics.peak_n - peak).abs() < 0.02 * peak, "peak {} vs {peak}", found.metrics.peak_n);
+    assert!(
+        rms < 0.02 * peak,
+        "profile RMS error {rms:.3} N, peak {peak:.1} N"
+    );
+    assert!(
+        (found.metrics.peak_n - peak).abs() < 0.02 * peak,
+        "peak {} vs {peak}",
+        found.metrics.peak_n
+    );
     let hz = found.metrics.stride_frequency_hz;
     assert!((hz - f).abs() < 0.005 * f, "stride {hz} Hz vs {f}");
     let weight = 12.0 * G;
-    assert!((found.metrics.mean_n - weight).abs() < 0.005 * weight, "mean {}", found.metrics.mean_n);
-    assert!(found.metrics.peak_n >= found.metrics.mean_n, "no peak below the weight it carries");
+    assert!(
+        (found.metrics.mean_n - weight).abs() < 0.005 * weight,
+        "mean {}",
+        found.metrics.mean_n
+    );
+    assert!(
+        found.metrics.peak_n >= found.metrics.mean_n,
+        "no peak below the weight it carries"
+    );
     assert_eq!(found.force_n.len(), 101);
     assert_eq!(found.force_n[0], found.force_n[100]);
 }
 
 #[test]
 fn a_phone_upright_on_the_saddle_gives_the_profile() {
-    let phone = Phone { rot: Rotation3::identity(), gain: 1.0, noise: 0.0, in_g: false };
+    let phone = Phone {
+        rot: Rotation3::identity(),
+        gain: 1.0,
+        noise: 0.0,
+        in_g: false,
+    };
     let found = analyse(&record(0.8, 100.0, 90.0, &phone)).unwrap().profile;
     check(&found, 0.8);
     // 90 s at 0.8 Hz: 72 strides, less the part of one at the end.
@@ -96,28 +130,54 @@ fn a_phone_upright_on_the_saddle_gives_the_profile() {
     assert!(found.stride_regularity > 0.95 && found.stride_regularity > found.step_regularity);
     // Twice-integrated truth: the range of Σ −A_k/ω_k² · (…) over the stride.
     let stride_s = 1.0 / 0.8;
-    let d = profile::displacement(&(0..100).map(|i| truth_av(i as f64 / 100.0)).collect::<Vec<_>>(), stride_s);
+    let d = profile::displacement(
+        &(0..100)
+            .map(|i| truth_av(i as f64 / 100.0))
+            .collect::<Vec<_>>(),
+        stride_s,
+    );
     let expected_mm = 1000.0 * profile::range(&d);
-    assert!((found.vertical_range_mm - expected_mm).abs() < 0.03 * expected_mm, "{} vs {expected_mm}", found.vertical_range_mm);
+    assert!(
+        (found.vertical_range_mm - expected_mm).abs() < 0.03 * expected_mm,
+        "{} vs {expected_mm}",
+        found.vertical_range_mm
+    );
 }
 
 #[test]
 fn readings_in_g_are_converted_and_said_so() {
-    let phone = Phone { rot: Rotation3::from_euler_angles(0.3, 2.0, -1.0), gain: 1.02, noise: 0.05, in_g: true };
+    let phone = Phone {
+        rot: Rotation3::from_euler_angles(0.3, 2.0, -1.0),
+        gain: 1.02,
+        noise: 0.05,
+        in_g: true,
+    };
     let found = analyse(&record(1.0, 50.0, 60.0, &phone)).unwrap().profile;
     check(&found, 1.0);
     assert_eq!(found.unit, vertical::AccelerationUnit::StandardGravity);
     assert!(found.warnings.iter().any(|w| w.contains("in g")));
-    assert!((found.sensor_gain - 1.02).abs() < 2e-3, "{}", found.sensor_gain);
+    assert!(
+        (found.sensor_gain - 1.02).abs() < 2e-3,
+        "{}",
+        found.sensor_gain
+    );
 }
 
 #[test]
 fn bad_recordings_are_refused_with_the_reason() {
-    let upright = Phone { rot: Rotation3::identity(), gain: 1.0, noise: 0.0, in_g: false };
+    let upright = Phone {
+        rot: Rotation3::identity(),
+        gain: 1.0,
+        noise: 0.0,
+        in_g: false,
+    };
     let slow = analyse(&record(0.8, 20.0, 60.0, &upright)).unwrap_err();
     assert!(matches!(slow, ImuError::RateTooLow { .. }), "{slow}");
     let short = analyse(&record(0.8, 100.0, 10.0, &upright)).unwrap_err();
-    assert!(matches!(short, ImuError::NoWalk { strides: 6..=7, .. }), "{short}");
+    assert!(
+        matches!(short, ImuError::NoWalk { strides: 6..=7, .. }),
+        "{short}"
+    );
     assert!(short.to_string().contains("0–10 s: steady walk"), "{short}");
     // A trot: strides at 1.4 Hz with four times the motion.
     let mut trot = record(1.4, 100.0, 60.0, &upright);
@@ -126,8 +186,19 @@ fn bad_recordings_are_refused_with_the_reason() {
     }
     let e = analyse(&trot).unwrap_err();
     assert!(matches!(e, ImuError::NoWalk { strides: 0, .. }), "{e}");
-    assert!(e.to_string().contains("0–60 s: another gait (trot or canter)"), "{e}");
-    let mg = Recording { fs_hz: 100.0, acc: vec![Vec3::new(0.0, 0.0, 1000.0); 6000], gravity: None, gyro: None, gaps: Vec::new(), clipped: Vec::new() };
+    assert!(
+        e.to_string()
+            .contains("0–60 s: another gait (trot or canter)"),
+        "{e}"
+    );
+    let mg = Recording {
+        fs_hz: 100.0,
+        acc: vec![Vec3::new(0.0, 0.0, 1000.0); 6000],
+        gravity: None,
+        gyro: None,
+        gaps: Vec::new(),
+        clipped: Vec::new(),
+    };
     assert!(matches!(analyse(&mg), Err(ImuError::Magnitude { .. })));
 }
 
@@ -135,7 +206,12 @@ fn bad_recordings_are_refused_with_the_reason() {
 fn a_phone_that_turns_slowly_on_the_saddle_is_followed_and_said_so() {
     // The phone turning 30° on the saddle over 90 s: no handling (a third of a degree a
     // second), the up direction followed over three strides at a time.
-    let upright = Phone { rot: Rotation3::identity(), gain: 1.0, noise: 0.0, in_g: false };
+    let upright = Phone {
+        rot: Rotation3::identity(),
+        gain: 1.0,
+        noise: 0.0,
+        in_g: false,
+    };
     let mut slipping = record(0.8, 100.0, 90.0, &upright);
     let n = slipping.acc.len() as f64;
     for (i, a) in slipping.acc.iter_mut().enumerate() {
@@ -144,9 +220,16 @@ fn a_phone_that_turns_slowly_on_the_saddle_is_followed_and_said_so() {
     let found = analyse(&slipping).unwrap();
     assert_eq!(found.segments.len(), 1, "{:?}", found.segments);
     check(&found.profile, 0.8);
-    assert!(found.profile.warnings.iter().any(|w| w.contains("orientation changed by")), "{:?}", found.profile.warnings);
+    assert!(
+        found
+            .profile
+            .warnings
+            .iter()
+            .any(|w| w.contains("orientation changed by")),
+        "{:?}",
+        found.profile.warnings
+    );
 }
-
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]

@@ -15,7 +15,9 @@ use std::ops::Range;
 use super::{Vec3, VerticalTrace};
 
 /// What a stretch of a recording holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentKind {
     /// A steady walk, long enough to measure: its strides make the profile.
@@ -59,7 +61,10 @@ impl SegmentKind {
     /// of its neighbours; the others are facts of the recording (a gap, clipping) or a turn
     /// of the phone that is never walked through.
     fn soft(self) -> bool {
-        matches!(self, SegmentKind::Walk | SegmentKind::Halt | SegmentKind::OtherGait | SegmentKind::Turn)
+        matches!(
+            self,
+            SegmentKind::Walk | SegmentKind::Halt | SegmentKind::OtherGait | SegmentKind::Turn
+        )
     }
 }
 
@@ -125,8 +130,17 @@ struct Blocks {
 impl Blocks {
     fn of(acc: &[Vec3], gyro: Option<&[Vec3]>, fs_hz: f64) -> Blocks {
         let size = ((fs_hz / SEGMENT_RATE_HZ).round() as usize).max(1);
-        let mean = |x: &[Vec3]| x.chunks(size).map(|c| c.iter().sum::<Vec3>() / c.len() as f64).collect();
-        Blocks { size, fs_hz: fs_hz / size as f64, acc: mean(acc), gyro: gyro.map(mean) }
+        let mean = |x: &[Vec3]| {
+            x.chunks(size)
+                .map(|c| c.iter().sum::<Vec3>() / c.len() as f64)
+                .collect()
+        };
+        Blocks {
+            size,
+            fs_hz: fs_hz / size as f64,
+            acc: mean(acc),
+            gyro: gyro.map(mean),
+        }
     }
 
     /// Blocks in `seconds`, at least one.
@@ -151,7 +165,14 @@ impl Sums {
         second.push(s2);
         for a in x {
             s1 += a;
-            let outer = [a.x * a.x, a.y * a.y, a.z * a.z, a.x * a.y, a.x * a.z, a.y * a.z];
+            let outer = [
+                a.x * a.x,
+                a.y * a.y,
+                a.z * a.z,
+                a.x * a.y,
+                a.x * a.z,
+                a.y * a.z,
+            ];
             for k in 0..6 {
                 s2[k] += outer[k];
             }
@@ -175,12 +196,20 @@ impl Sums {
     fn motion_rms(&self, r: &Range<usize>) -> (f64, f64) {
         let n = r.len().max(1) as f64;
         let m = self.mean(r);
-        let s: Vec<f64> = (0..6).map(|k| (self.second[r.end][k] - self.second[r.start][k]) / n).collect();
+        let s: Vec<f64> = (0..6)
+            .map(|k| (self.second[r.end][k] - self.second[r.start][k]) / n)
+            .collect();
         // The covariance, E[a aᵀ] − m mᵀ.
         let c = nalgebra::Matrix3::new(
-            s[0] - m.x * m.x, s[3] - m.x * m.y, s[4] - m.x * m.z,
-            s[3] - m.x * m.y, s[1] - m.y * m.y, s[5] - m.y * m.z,
-            s[4] - m.x * m.z, s[5] - m.y * m.z, s[2] - m.z * m.z,
+            s[0] - m.x * m.x,
+            s[3] - m.x * m.y,
+            s[4] - m.x * m.z,
+            s[3] - m.x * m.y,
+            s[1] - m.y * m.y,
+            s[5] - m.y * m.z,
+            s[4] - m.x * m.z,
+            s[5] - m.y * m.z,
+            s[2] - m.z * m.z,
         );
         let up = m / m.norm().max(f64::MIN_POSITIVE);
         (c.trace().max(0.0).sqrt(), up.dot(&(c * up)).max(0.0).sqrt())
@@ -214,7 +243,10 @@ pub fn spans(
     // reads as a halt, a clipped canter as part walk).
     let min_run = blocks.blocks(MIN_RUN_S);
     let runs = absorb_short_runs(runs_of(&kinds), min_run);
-    let reaches = (blocks.blocks(ACTIVITY_WINDOW_S), blocks.blocks(GAIT_WINDOW_S));
+    let reaches = (
+        blocks.blocks(ACTIVITY_WINDOW_S),
+        blocks.blocks(GAIT_WINDOW_S),
+    );
     let mut kinds = vec![SegmentKind::Walk; kinds.len()];
     for (r, kind) in placed_boundaries(runs, &motion, reaches) {
         kinds[r].fill(kind);
@@ -235,7 +267,10 @@ pub fn spans(
     let n = acc.len();
     let spans = runs
         .into_iter()
-        .map(|(r, kind)| Span { range: (r.start * blocks.size).min(n)..(r.end * blocks.size).min(n), kind })
+        .map(|(r, kind)| Span {
+            range: (r.start * blocks.size).min(n)..(r.end * blocks.size).min(n),
+            kind,
+        })
         .filter(|s| !s.range.is_empty())
         .collect();
     (spans, trace)
@@ -264,8 +299,13 @@ fn trace(blocks: &Blocks) -> VerticalTrace {
     let rounded = |v: f64| (v * 100.0).round() / 100.0;
     VerticalTrace {
         step_s: per_step as f64 / blocks.fs_hz,
-        low_m_s2: steps.clone().map(|c| rounded(c.iter().copied().fold(f64::INFINITY, f64::min))).collect(),
-        high_m_s2: steps.map(|c| rounded(c.iter().copied().fold(f64::NEG_INFINITY, f64::max))).collect(),
+        low_m_s2: steps
+            .clone()
+            .map(|c| rounded(c.iter().copied().fold(f64::INFINITY, f64::min)))
+            .collect(),
+        high_m_s2: steps
+            .map(|c| rounded(c.iter().copied().fold(f64::NEG_INFINITY, f64::max)))
+            .collect(),
     }
 }
 
@@ -274,7 +314,9 @@ pub fn joined(spans: Vec<Span>) -> Vec<Span> {
     let mut out: Vec<Span> = Vec::with_capacity(spans.len());
     for s in spans {
         match out.last_mut() {
-            Some(last) if last.kind == s.kind && last.range.end == s.range.start => last.range.end = s.range.end,
+            Some(last) if last.kind == s.kind && last.range.end == s.range.start => {
+                last.range.end = s.range.end
+            }
             _ => out.push(s),
         }
     }
@@ -300,7 +342,10 @@ fn block_kinds(blocks: &Blocks) -> (Vec<SegmentKind>, Vec<Motion>) {
     let motion: Vec<Motion> = (0..n)
         .map(|k| {
             let (all, vertical) = sums.motion_rms(&sums.around(k, half));
-            Motion { all: all * all, vertical: vertical * vertical }
+            Motion {
+                all: all * all,
+                vertical: vertical * vertical,
+            }
         })
         .collect();
     let gait_half = blocks.blocks(GAIT_WINDOW_S / 2.0);
@@ -308,7 +353,11 @@ fn block_kinds(blocks: &Blocks) -> (Vec<SegmentKind>, Vec<Motion>) {
     let other_gait: Vec<bool> = (0..n)
         .map(|k| {
             let (_, vertical) = sums.motion_rms(&sums.around(k, gait_half));
-            let bound = if other { GAIT_HYSTERESIS * MAX_WALK_RMS_M_S2 } else { MAX_WALK_RMS_M_S2 };
+            let bound = if other {
+                GAIT_HYSTERESIS * MAX_WALK_RMS_M_S2
+            } else {
+                MAX_WALK_RMS_M_S2
+            };
             other = vertical > bound;
             other
         })
@@ -365,7 +414,11 @@ fn placed_boundaries(
         let reach = if gait { reaches.1 } else { reaches.0 };
         let feature = |m: &Motion| if gait { m.vertical } else { m.all };
         let level = |r: &Range<usize>| {
-            let inner = if r.len() > 2 * reach { r.start + reach..r.end - reach } else { r.clone() };
+            let inner = if r.len() > 2 * reach {
+                r.start + reach..r.end - reach
+            } else {
+                r.clone()
+            };
             let mut v: Vec<f64> = motion[inner].iter().map(feature).collect();
             let mid = v.len() / 2;
             *v.select_nth_unstable_by(mid, f64::total_cmp).1
@@ -375,7 +428,9 @@ fn placed_boundaries(
         let lo = (at.saturating_sub(reach)).max(runs[i - 1].0.start + 1);
         let hi = (at + reach).min(runs[i].0.end - 1);
         let crossing = (lo..=hi)
-            .filter(|&k| (feature(&motion[k - 1]) - halfway) * (feature(&motion[k]) - halfway) <= 0.0)
+            .filter(|&k| {
+                (feature(&motion[k - 1]) - halfway) * (feature(&motion[k]) - halfway) <= 0.0
+            })
             .min_by_key(|&k| k.abs_diff(at));
         if let Some(k) = crossing {
             runs[i - 1].0.end = k;
@@ -400,7 +455,10 @@ fn runs_of(kinds: &[SegmentKind]) -> Vec<(Range<usize>, SegmentKind)> {
 /// Runs of a soft kind shorter than `min` blocks given to a neighbour of a soft kind (the
 /// longer one), shortest first, and equal neighbours joined; runs of the other kinds stay
 /// as they are.
-fn absorb_short_runs(mut runs: Vec<(Range<usize>, SegmentKind)>, min: usize) -> Vec<(Range<usize>, SegmentKind)> {
+fn absorb_short_runs(
+    mut runs: Vec<(Range<usize>, SegmentKind)>,
+    min: usize,
+) -> Vec<(Range<usize>, SegmentKind)> {
     loop {
         let short = (0..runs.len())
             .filter(|&i| runs[i].1.soft() && runs[i].0.len() < min)
@@ -419,7 +477,11 @@ fn neighbour(runs: &[(Range<usize>, SegmentKind)], i: usize) -> Option<usize> {
     let before = i.checked_sub(1).filter(|&j| soft(j));
     let after = Some(i + 1).filter(|&j| j < runs.len() && soft(j));
     match (before, after) {
-        (Some(b), Some(a)) => Some(if runs[a].0.len() > runs[b].0.len() { a } else { b }),
+        (Some(b), Some(a)) => Some(if runs[a].0.len() > runs[b].0.len() {
+            a
+        } else {
+            b
+        }),
         (b, a) => b.or(a),
     }
 }
@@ -440,7 +502,11 @@ fn join_equal(runs: Vec<(Range<usize>, SegmentKind)>) -> Vec<(Range<usize>, Segm
 pub fn segments(spans: &[Span], fs_hz: f64) -> Vec<Segment> {
     spans
         .iter()
-        .map(|s| Segment { start_s: centiseconds(s.range.start as f64 / fs_hz), end_s: centiseconds(s.range.end as f64 / fs_hz), kind: s.kind })
+        .map(|s| Segment {
+            start_s: centiseconds(s.range.start as f64 / fs_hz),
+            end_s: centiseconds(s.range.end as f64 / fs_hz),
+            kind: s.kind,
+        })
         .collect()
 }
 
@@ -457,11 +523,22 @@ pub fn described(segments: &[Segment]) -> String {
         .map(|s| {
             // Whole seconds, but tenths for a stretch of under two (which would read "5–5 s").
             let places = if s.end_s - s.start_s < 2.0 { 1 } else { 0 };
-            format!("{:.*}–{:.*} s: {}", places, s.start_s, places, s.end_s, s.kind.words())
+            format!(
+                "{:.*}–{:.*} s: {}",
+                places,
+                s.start_s,
+                places,
+                s.end_s,
+                s.kind.words()
+            )
         })
         .collect();
     let more = segments.len().saturating_sub(DESCRIBED_SEGMENTS);
-    let tail = if more > 0 { format!("; and {more} more stretches") } else { String::new() };
+    let tail = if more > 0 {
+        format!("; and {more} more stretches")
+    } else {
+        String::new()
+    };
     words.join("; ") + &tail
 }
 
@@ -479,13 +556,20 @@ mod tests {
     #[test]
     fn short_runs_join_their_longer_neighbour_and_hard_kinds_stay() {
         use SegmentKind::*;
-        let runs = vec![(0..10, Walk), (10..11, Halt), (11..30, Walk), (30..31, Gap), (31..32, Halt), (32..40, OtherGait)];
+        let runs = vec![
+            (0..10, Walk),
+            (10..11, Halt),
+            (11..30, Walk),
+            (30..31, Gap),
+            (31..32, Halt),
+            (32..40, OtherGait),
+        ];
         let got = absorb_short_runs(runs, 3);
         assert_eq!(got, vec![(0..30, Walk), (30..31, Gap), (31..40, OtherGait)]);
     }
 
     /// A phone lying still, then walking-like motion along one axis (RMS 0.85 m/s²), then a
-/// trot's (6.4 m/s²), read in
+    /// trot's (6.4 m/s²), read in
     /// a fixed orientation: halt, walk, other gait, with the changes placed within a quarter
     /// of a second.
     #[test]
@@ -507,9 +591,19 @@ mod tests {
             .collect();
         let (found, _) = spans(&acc, None, fs, &[], &[]);
         let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-        assert_eq!(kinds, vec![SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait], "{found:?}");
-        assert!((found[1].range.start as f64 / fs - 20.0).abs() < 0.25, "{found:?}");
-        assert!((found[2].range.start as f64 / fs - 40.0).abs() < 0.25, "{found:?}");
+        assert_eq!(
+            kinds,
+            vec![SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait],
+            "{found:?}"
+        );
+        assert!(
+            (found[1].range.start as f64 / fs - 20.0).abs() < 0.25,
+            "{found:?}"
+        );
+        assert!(
+            (found[2].range.start as f64 / fs - 40.0).abs() < 0.25,
+            "{found:?}"
+        );
         assert_eq!(found[2].range.end, acc.len());
     }
 
@@ -529,9 +623,16 @@ mod tests {
             .collect();
         let (found, _) = spans(&acc, None, fs, &[], &[]);
         let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-        assert_eq!(kinds, vec![SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk], "{found:?}");
+        assert_eq!(
+            kinds,
+            vec![SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk],
+            "{found:?}"
+        );
         let handling = &found[1].range;
-        assert!(handling.start as f64 / fs > 28.0 && (handling.end as f64 / fs) < 33.0, "{found:?}");
+        assert!(
+            handling.start as f64 / fs > 28.0 && (handling.end as f64 / fs) < 33.0,
+            "{found:?}"
+        );
         let lean: Vec<Vec3> = (0..(60.0 * fs) as usize)
             .map(|i| {
                 let t = i as f64 / fs;
@@ -540,21 +641,32 @@ mod tests {
             .collect();
         let (found, _) = spans(&lean, None, fs, &[], &[]);
         assert_eq!(found.len(), 1, "{found:?}");
-        assert_eq!(found[0], Span { range: 0..lean.len(), kind: SegmentKind::Walk });
+        assert_eq!(
+            found[0],
+            Span {
+                range: 0..lean.len(),
+                kind: SegmentKind::Walk
+            }
+        );
     }
 
     /// Gaps and clipped stretches are cut out exactly (a clipped one with its margin).
     #[test]
     fn gaps_and_clipped_stretches_are_segments_of_their_own() {
         let fs = 100.0;
-        let acc: Vec<Vec3> =
-            (0..6000).map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin())).collect();
+        let acc: Vec<Vec3> = (0..6000)
+            .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
+            .collect();
         let (found, _) = spans(&acc, None, fs, &[2000..2150], &[4000..4010]);
         let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
         use SegmentKind::*;
         assert_eq!(kinds, vec![Walk, Gap, Walk, Clipped, Walk], "{found:?}");
         assert_eq!(found[1].range, 2000..2152, "to whole blocks of 4 readings");
-        assert_eq!(found[3].range, 3948..4060, "half a second either side, to whole blocks");
+        assert_eq!(
+            found[3].range,
+            3948..4060,
+            "half a second either side, to whole blocks"
+        );
     }
 
     /// With a gyroscope, the heading turning at 60°/s for 3 s is a sharp turn; at 15°/s
@@ -562,19 +674,32 @@ mod tests {
     #[test]
     fn a_sharp_turn_is_told_from_a_circle_by_its_rate() {
         let fs = 100.0;
-        let acc: Vec<Vec3> =
-            (0..6000).map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin())).collect();
+        let acc: Vec<Vec3> = (0..6000)
+            .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
+            .collect();
         let gyro: Vec<Vec3> = (0..6000)
             .map(|i| {
                 let t = i as f64 / fs;
-                let deg_s = if (30.0..33.0).contains(&t) { 60.0 } else { 15.0 };
+                let deg_s = if (30.0..33.0).contains(&t) {
+                    60.0
+                } else {
+                    15.0
+                };
                 Vec3::new(0.01, -0.02, f64::to_radians(deg_s))
             })
             .collect();
         let (found, _) = spans(&acc, Some(&gyro), fs, &[], &[]);
         let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-        assert_eq!(kinds, vec![SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk], "{found:?}");
+        assert_eq!(
+            kinds,
+            vec![SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk],
+            "{found:?}"
+        );
         let turn = &found[1].range;
-        assert!((turn.start as f64 / fs - 30.0).abs() < 1.0 && (turn.end as f64 / fs - 33.0).abs() < 1.0, "{found:?}");
+        assert!(
+            (turn.start as f64 / fs - 30.0).abs() < 1.0
+                && (turn.end as f64 / fs - 33.0).abs() < 1.0,
+            "{found:?}"
+        );
     }
 }

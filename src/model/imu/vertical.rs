@@ -28,7 +28,9 @@ pub const G_RANGE: (f64, f64) = (0.9, 1.1);
 pub const MAX_TILT_CHANGE_DEG: f64 = 10.0;
 
 /// The unit the readings arrived in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum AccelerationUnit {
     MetresPerSecondSquared,
@@ -57,8 +59,11 @@ pub fn to_m_s2(acc: &[Vec3], fs_hz: f64) -> Result<(Vec<Vec3>, AccelerationUnit)
 /// second's mean reading.
 fn gravity_magnitude(acc: &[Vec3], fs_hz: f64) -> f64 {
     let second = (fs_hz.round() as usize).clamp(1, acc.len().max(1));
-    let mut norms: Vec<f64> =
-        acc.chunks(second).filter(|c| c.len() == second).map(|c| (c.iter().sum::<Vec3>() / c.len() as f64).norm()).collect();
+    let mut norms: Vec<f64> = acc
+        .chunks(second)
+        .filter(|c| c.len() == second)
+        .map(|c| (c.iter().sum::<Vec3>() / c.len() as f64).norm())
+        .collect();
     if norms.is_empty() {
         return f64::NAN;
     }
@@ -153,7 +158,11 @@ pub fn vertical_acceleration(acc: &[Vec3], gravity: &Gravity) -> Vec<f64> {
 pub fn horizontal_acceleration(acc: &[Vec3], gravity: &Gravity) -> Vec<[f64; 2]> {
     let sum: Vec3 = gravity.up.iter().sum();
     let up = sum / sum.norm().max(f64::MIN_POSITIVE);
-    let seed = if up.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+    let seed = if up.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
     let e1 = (seed - up * seed.dot(&up)).normalize();
     let e2 = up.cross(&e1);
     acc.iter()
@@ -182,7 +191,11 @@ mod tests {
             let t = i as f64 / fs;
             let av = (2.0 * std::f64::consts::PI * 1.6 * t).sin();
             // Specific force in the world frame: the acceleration plus gravity's reaction.
-            let world = Vec3::new(0.3 * (2.0 * std::f64::consts::PI * 0.8 * t).sin(), 0.0, G + av);
+            let world = Vec3::new(
+                0.3 * (2.0 * std::f64::consts::PI * 0.8 * t).sin(),
+                0.0,
+                G + av,
+            );
             acc.push(rot.inverse() * world * gain);
             truth.push(av);
         }
@@ -193,13 +206,19 @@ mod tests {
     fn the_unit_is_told_by_the_magnitude_of_gravity() {
         let rot = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
         let (acc, _) = readings(rot, 1.0, 100.0, 20.0);
-        assert_eq!(to_m_s2(&acc, 100.0).unwrap().1, AccelerationUnit::MetresPerSecondSquared);
+        assert_eq!(
+            to_m_s2(&acc, 100.0).unwrap().1,
+            AccelerationUnit::MetresPerSecondSquared
+        );
         let in_g: Vec<Vec3> = acc.iter().map(|a| a / G).collect();
         let (back, unit) = to_m_s2(&in_g, 100.0).unwrap();
         assert_eq!(unit, AccelerationUnit::StandardGravity);
         assert!((back[7] - acc[7]).norm() < 1e-12);
         let in_mg: Vec<Vec3> = in_g.iter().map(|a| a * 1000.0).collect();
-        assert!(matches!(to_m_s2(&in_mg, 100.0), Err(ImuError::Magnitude { .. })));
+        assert!(matches!(
+            to_m_s2(&in_mg, 100.0),
+            Err(ImuError::Magnitude { .. })
+        ));
         // A large motion on top of gravity: the readings' magnitudes average well above
         // gravity's (by half the motion's variance over g, for a small motion: here 5 m/s²
         // RMS across gravity), but each second's mean reading is gravity.
@@ -211,20 +230,35 @@ mod tests {
             })
             .collect();
         let mean_norm = shaken.iter().map(|a| a.norm()).sum::<f64>() / shaken.len() as f64;
-        assert!(mean_norm > M_S2_RANGE.1, "{mean_norm}: the motion is large enough to fool a mean");
-        assert_eq!(to_m_s2(&shaken, 100.0).unwrap().1, AccelerationUnit::MetresPerSecondSquared);
+        assert!(
+            mean_norm > M_S2_RANGE.1,
+            "{mean_norm}: the motion is large enough to fool a mean"
+        );
+        assert_eq!(
+            to_m_s2(&shaken, 100.0).unwrap().1,
+            AccelerationUnit::MetresPerSecondSquared
+        );
     }
 
     #[test]
     fn the_vertical_is_recovered_in_any_orientation_and_the_gain_divided_out() {
-        for (i, (r, p, y)) in [(0.0, 0.0, 0.0), (3.1, 0.2, -0.5), (0.7, 1.4, 2.9), (-1.2, -0.6, 0.3)]
-            .into_iter()
-            .enumerate()
+        for (i, (r, p, y)) in [
+            (0.0, 0.0, 0.0),
+            (3.1, 0.2, -0.5),
+            (0.7, 1.4, 2.9),
+            (-1.2, -0.6, 0.3),
+        ]
+        .into_iter()
+        .enumerate()
         {
             let gain = 1.0 + 0.01 * i as f64;
             let (acc, truth) = readings(Rotation3::from_euler_angles(r, p, y), gain, 100.0, 30.0);
             let gravity = gravity_low_pass(&acc, 100.0).unwrap();
-            assert!((gravity.gain - gain).abs() < 1e-3, "gain {} for {gain}", gravity.gain);
+            assert!(
+                (gravity.gain - gain).abs() < 1e-3,
+                "gain {} for {gain}",
+                gravity.gain
+            );
             assert!(gravity.tilt_change_deg < 0.5, "{}", gravity.tilt_change_deg);
             let av = vertical_acceleration(&acc, &gravity);
             // Away from the filter's ends, within 1 % of the 1 m/s² amplitude.
@@ -248,6 +282,10 @@ mod tests {
             })
             .collect();
         let gravity = gravity_low_pass(&up, fs).unwrap();
-        assert!(gravity.tilt_change_deg > 9.0 && gravity.tilt_change_deg < 11.0, "{}", gravity.tilt_change_deg);
+        assert!(
+            gravity.tilt_change_deg > 9.0 && gravity.tilt_change_deg < 11.0,
+            "{}",
+            gravity.tilt_change_deg
+        );
     }
 }

@@ -117,12 +117,13 @@ impl Candidates {
     /// The bands of one horse among the whole herd; `None` without a prediction or a herd.
     pub fn bands_of(&self, c: &HorseCandidate) -> Option<HorseBands> {
         let p = c.prediction.as_ref()?;
-        self.herd.as_ref()?.of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)
+        self.herd
+            .as_ref()?
+            .of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)
     }
 
     /// The candidates, by horse id.
     pub fn as_slice(&self) -> &[HorseCandidate] {
         &self.list
     }
-
 }

@@ -168,7 +168,10 @@ pub(super) fn failures(key: &Key, k: &Criteria, breeds: Option<&[bool]>) -> u8 {
     let mut f = 0u8;
     let mut fail = |i: usize, broken: bool| f |= (broken as u8) << i;
     fail(0, key.source.is_none());
-    fail(1, too_heavy(k.rider_mass_kg / key.mass_kg, k.max_load_ratio));
+    fail(
+        1,
+        too_heavy(k.rider_mass_kg / key.mass_kg, k.max_load_ratio),
+    );
     fail(2, breeds.is_some_and(|b| !b[key.breed as usize]));
     fail(
         3,
@@ -185,7 +188,10 @@ pub(super) fn failures(key: &Key, k: &Criteria, breeds: Option<&[bool]>) -> u8 {
 }
 
 /// The soft targets and the rider's value for each.
-pub(super) fn soft_targets(k: &Criteria, r: &RiderNumbers) -> [(Criterion, Option<Target>, f64); 4] {
+pub(super) fn soft_targets(
+    k: &Criteria,
+    r: &RiderNumbers,
+) -> [(Criterion, Option<Target>, f64); 4] {
     [
         (Criterion::PeakForceN, k.peak_force_n, r.peak_force_n),
         (Criterion::RangeN, k.range_n, r.range_n),
@@ -248,16 +254,25 @@ mod tests {
     #[test]
     fn a_target_scores_one_inside_and_half_one_width_outside() {
         // docs/model.md#matching: c = 1 / (1 + d / w), w = max − min.
-        let t = Target { min: Some(100.0), max: Some(200.0) };
+        let t = Target {
+            min: Some(100.0),
+            max: Some(200.0),
+        };
         assert_eq!(t.score(150.0), 1.0);
         assert_eq!(t.score(200.0), 1.0, "ends included");
         assert_eq!(t.score(300.0), 0.5, "d = 100 = w");
         assert_eq!(t.score(50.0), 1.0 / 1.5, "d = 50, w = 100");
         // One bound: w is the bound that is missed; 900 against at most 600 is d/w = 1/2.
-        let at_most = Target { min: None, max: Some(600.0) };
+        let at_most = Target {
+            min: None,
+            max: Some(600.0),
+        };
         assert!((at_most.score(900.0) - 2.0 / 3.0).abs() < 1e-15);
         // A bound of 0 takes w = 1: 2 below "at least 0" is 1 / (1 + 2).
-        let at_least_0 = Target { min: Some(0.0), max: None };
+        let at_least_0 = Target {
+            min: Some(0.0),
+            max: None,
+        };
         assert!((at_least_0.score(-2.0) - 1.0 / 3.0).abs() < 1e-15);
         assert!(!at_least_0.contains(-2.0) && at_least_0.contains(0.0));
     }

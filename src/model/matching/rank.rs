@@ -7,8 +7,7 @@ use std::cmp::Ordering;
 
 use super::candidates::Key;
 use super::criteria::{
-    allowed_breeds, failures, load_ratio, rider_values, soft_count, soft_targets, SoftTargets,
-    HARD,
+    allowed_breeds, failures, load_ratio, rider_values, soft_count, soft_targets, SoftTargets, HARD,
 };
 use super::words::{headline, reasons, ReasonTexts, SOUNDNESS_UNKNOWN};
 use super::{
@@ -89,7 +88,12 @@ pub fn rank(k: &Criteria, candidates: &Candidates, limit: usize) -> Ranking {
 /// horses with their reasons (all of them counted). One pass keeps the best `limit` in a
 /// heap whose top is the worst of them, so a horse that does not make the list costs one
 /// comparison; an excluded horse beyond the limit costs its rule bits and no text.
-pub fn rank_with(k: &Criteria, candidates: &Candidates, limit: usize, excluded_limit: usize) -> Ranking {
+pub fn rank_with(
+    k: &Criteria,
+    candidates: &Candidates,
+    limit: usize,
+    excluded_limit: usize,
+) -> Ranking {
     let breeds = allowed_breeds(k, &candidates.breeds);
     let soft = SoftTargets::new(k);
     let mut best: std::collections::BinaryHeap<Ranked> =
@@ -124,7 +128,12 @@ pub fn rank_with(k: &Criteria, candidates: &Candidates, limit: usize, excluded_l
         }
         if ranked_total == 0 {
             let score = key.source.map_or(-1.0, |_| key_score(key, k, &soft));
-            let n = Near(f.count_ones(), score, key.source.map_or(u8::MAX, |s| s.rank()), i as u32);
+            let n = Near(
+                f.count_ones(),
+                score,
+                key.source.map_or(u8::MAX, |s| s.rank()),
+                i as u32,
+            );
             if near.len() < NEAREST {
                 near.push(n);
             } else if let Some(mut worst) = near.peek_mut() {
@@ -157,7 +166,10 @@ pub fn rank_with(k: &Criteria, candidates: &Candidates, limit: usize, excluded_l
                     horse: horse_ref(c),
                     reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
                     score: c.prediction.as_ref().map(|_| score),
-                    predicted: c.prediction.as_ref().map(|p| rider_numbers(p, k.rider_mass_kg)),
+                    predicted: c
+                        .prediction
+                        .as_ref()
+                        .map(|p| rider_numbers(p, k.rider_mass_kg)),
                 }
             })
             .collect()
@@ -271,7 +283,13 @@ fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: Option<&HerdBands>) 
             max: Some(SOUND_SI_PCT),
         };
         checks.push(match &c.symmetry {
-            Some(s) => hard_check(Criterion::Soundness, s.si_max_pct, target, Some(true), Some(s.note.clone())),
+            Some(s) => hard_check(
+                Criterion::Soundness,
+                s.si_max_pct,
+                target,
+                Some(true),
+                Some(s.note.clone()),
+            ),
             None => hard_check(
                 Criterion::Soundness,
                 None,

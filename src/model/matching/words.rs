@@ -37,7 +37,11 @@ impl Criterion {
     /// A target of this criterion in words ("between 1.10 and 1.25", "at most 600 N").
     pub fn target_words(self, t: &Target) -> String {
         match (t.min, t.max) {
-            (Some(a), Some(b)) => format!("between {} and {}", self.value_words(a), self.value_words(b)),
+            (Some(a), Some(b)) => format!(
+                "between {} and {}",
+                self.value_words(a),
+                self.value_words(b)
+            ),
             (Some(a), None) => format!("at least {}", self.value_words(a)),
             (None, Some(b)) => format!("at most {}", self.value_words(b)),
             (None, None) => "any".into(),
@@ -47,20 +51,30 @@ impl Criterion {
 
 /// The one-sentence verdict of a ranked horse: the targets it misses (never "meets" with
 /// a miss), else that it meets them all, then every caution the therapist should read.
-pub(super) fn headline(c: &HorseCandidate, k: &Criteria, checks: &[Check], confidence: Confidence, note: &str) -> String {
+pub(super) fn headline(
+    c: &HorseCandidate,
+    k: &Criteria,
+    checks: &[Check],
+    confidence: Confidence,
+    note: &str,
+) -> String {
     let missed: Vec<&Check> = checks
         .iter()
         .filter(|c| !c.hard && c.pass == Some(false))
         .collect();
     let soft = checks.iter().filter(|c| !c.hard).count();
     let mut h = match missed.as_slice() {
-        [] if soft == 0 => "No therapy targets given: ranked by how far its prediction can be trusted".to_string(),
+        [] if soft == 0 => {
+            "No therapy targets given: ranked by how far its prediction can be trusted".to_string()
+        }
         [] => "Meets every target".to_string(),
         [first, rest @ ..] => {
             let mut m = format!(
                 "Misses the {} target: {} for this rider, wanted {}",
                 first.criterion.words(),
-                first.value.map_or("unknown".into(), |v| first.criterion.value_words(v)),
+                first
+                    .value
+                    .map_or("unknown".into(), |v| first.criterion.value_words(v)),
                 first.criterion.target_words(&first.target)
             );
             if !rest.is_empty() {
@@ -75,7 +89,9 @@ pub(super) fn headline(c: &HorseCandidate, k: &Criteria, checks: &[Check], confi
     }
     if !k.require_sound {
         if unsound(c) {
-            h.push_str(". Flagged possibly unsound: its left and right legs load the ground unevenly");
+            h.push_str(
+                ". Flagged possibly unsound: its left and right legs load the ground unevenly",
+            );
         } else if soundness_unknown(c) {
             h.push_str(". Soundness not checked yet: no left and right trials");
         }
@@ -133,7 +149,12 @@ fn fixed3(v: f64) -> String {
 pub(super) const SOUNDNESS_UNKNOWN: &str = "soundness unknown: no left and right trials yet, so the symmetry of its steps cannot be checked; record a left and a right trial at the walk";
 
 /// Every hard criterion `c` fails, in words. `texts`: the candidate's display texts.
-pub(super) fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &ReasonTexts) -> Vec<Reason> {
+pub(super) fn reasons(
+    c: &HorseCandidate,
+    texts: &Texts,
+    k: &Criteria,
+    rt: &ReasonTexts,
+) -> Vec<Reason> {
     let mut out = Vec::with_capacity(2);
     let mut push = |criterion, message: String| out.push(Reason { criterion, message });
     if c.prediction.is_none() {
@@ -164,7 +185,10 @@ pub(super) fn reasons(c: &HorseCandidate, texts: &Texts, k: &Criteria, rt: &Reas
         if !s.contains(&p.source) {
             push(
                 Criterion::Source,
-                format!("its prediction is {}, which was not asked for", source_words(p.source)),
+                format!(
+                    "its prediction is {}, which was not asked for",
+                    source_words(p.source)
+                ),
             );
         }
     }
@@ -208,11 +232,26 @@ mod tests {
 
     #[test]
     fn targets_read_as_words_with_their_units() {
-        let both = Target { min: Some(1.1), max: Some(1.25) };
-        assert_eq!(Criterion::DynamicLoadFactor.target_words(&both), "between 1.10 and 1.25");
-        let at_most = Target { min: None, max: Some(600.0) };
-        assert_eq!(Criterion::PeakForceN.target_words(&at_most), "at most 600 N");
+        let both = Target {
+            min: Some(1.1),
+            max: Some(1.25),
+        };
+        assert_eq!(
+            Criterion::DynamicLoadFactor.target_words(&both),
+            "between 1.10 and 1.25"
+        );
+        let at_most = Target {
+            min: None,
+            max: Some(600.0),
+        };
+        assert_eq!(
+            Criterion::PeakForceN.target_words(&at_most),
+            "at most 600 N"
+        );
         assert_eq!(fmt_target(&at_most), "at most 600");
-        assert_eq!(Criterion::StrideFrequencyHz.value_words(0.875), "0.88 per second");
+        assert_eq!(
+            Criterion::StrideFrequencyHz.value_words(0.875),
+            "0.88 per second"
+        );
     }
 }

@@ -308,7 +308,16 @@ mod tests {
     use crate::model::prediction::TrialSummary;
 
     fn coefficients(ks1: f64, kh1: f64, ks2: f64, kh2: f64, b: [f64; 4]) -> Coefficients {
-        Coefficients { ks1, bs1: b[0], kh1, bh1: b[1], ks2, bs2: b[2], kh2, bh2: b[3] }
+        Coefficients {
+            ks1,
+            bs1: b[0],
+            kh1,
+            bh1: b[1],
+            ks2,
+            bs2: b[2],
+            kh2,
+            bh2: b[3],
+        }
     }
 
     /// A horse with one trial that has joint forces and, when given, a good fit.
@@ -333,9 +342,19 @@ mod tests {
             horses: 1,
             fitted_horses: 1,
             source: BreedModelSource::Breed,
-            kappa: Springs { ks1: 0.25, kh1: 0.5, ks2: 0.125, kh2: 0.375 },
+            kappa: Springs {
+                ks1: 0.25,
+                kh1: 0.5,
+                ks2: 0.125,
+                kh2: 0.375,
+            },
             kappa_sd: None,
-            dampers: Dampers { bs1: 1.0, bh1: 2.0, bs2: 3.0, bh2: 4.0 },
+            dampers: Dampers {
+                bs1: 1.0,
+                bh1: 2.0,
+                bs2: 3.0,
+                bh2: 4.0,
+            },
             dampers_sd: None,
             from_horses: vec!["a".into()],
         };
@@ -349,8 +368,24 @@ mod tests {
     #[test]
     fn kappa_is_the_least_squares_slope_through_the_origin() {
         // Two Arabs: 400 kg with ks1 = 80 (k/M = 0.2), 600 kg with ks1 = 150 (k/M = 0.25).
-        let a = horse("a", "Arab", 400.0, Some(coefficients(80.0, 200.0, 20.0, 200.0, [1.0, 5.0, 1.0, 5.0])));
-        let b = horse("b", "Arab", 600.0, Some(coefficients(150.0, 300.0, 30.0, 300.0, [3.0, 7.0, 3.0, 7.0])));
+        let a = horse(
+            "a",
+            "Arab",
+            400.0,
+            Some(coefficients(80.0, 200.0, 20.0, 200.0, [1.0, 5.0, 1.0, 5.0])),
+        );
+        let b = horse(
+            "b",
+            "Arab",
+            600.0,
+            Some(coefficients(
+                150.0,
+                300.0,
+                30.0,
+                300.0,
+                [3.0, 7.0, 3.0, 7.0],
+            )),
+        );
         let fjord = horse("c", "Fjord", 500.0, None);
         let models = breed_models(&[fjord, b, a]);
         let keys: Vec<&str> = models.iter().map(|m| m.breed_key.as_str()).collect();
@@ -360,7 +395,11 @@ mod tests {
         assert_eq!((arab.horses, arab.fitted_horses), (2, 2));
         assert_eq!(arab.from_horses, ["a", "b"]);
         // κ = Σ M k / Σ M² = (400·80 + 600·150) / (400² + 600²) = 122000 / 520000.
-        assert!(close(arab.kappa.ks1, 122_000.0 / 520_000.0), "{}", arab.kappa.ks1);
+        assert!(
+            close(arab.kappa.ks1, 122_000.0 / 520_000.0),
+            "{}",
+            arab.kappa.ks1
+        );
         // kh1: (400·200 + 600·300) / 520000 = 260000 / 520000 = 0.5.
         assert!(close(arab.kappa.kh1, 0.5), "{}", arab.kappa.kh1);
         // The spread of k/M over {0.2, 0.25}: |0.25 − 0.2| / √2.
@@ -379,7 +418,12 @@ mod tests {
 
     #[test]
     fn one_fitted_horse_gives_kappa_k_over_m_and_no_spread() {
-        let models = breed_models(&[horse("a", "Arab", 400.0, Some(coefficients(80.0, 200.0, 20.0, 100.0, [1.0; 4])))]);
+        let models = breed_models(&[horse(
+            "a",
+            "Arab",
+            400.0,
+            Some(coefficients(80.0, 200.0, 20.0, 100.0, [1.0; 4])),
+        )]);
         // Σ M k / Σ M² = M k / M² = k / M.
         assert!(close(models[0].kappa.ks1, 80.0 / 400.0));
         assert!(close(models[0].kappa.kh2, 100.0 / 400.0));
@@ -394,23 +438,39 @@ mod tests {
         assert_eq!(qh.source, BreedModelSource::Thesis);
         assert_eq!(
             qh.from_horses,
-            ["thesis:Quarter Horse H1", "thesis:Quarter Horse H2", "thesis:Quarter Horse H3"]
+            [
+                "thesis:Quarter Horse H1",
+                "thesis:Quarter Horse H2",
+                "thesis:Quarter Horse H3"
+            ]
         );
         // Table 1 masses 454, 541, 513 kg; Table 3 Ks1 61.5, 92.5, 68.0 N/m.
         let num = 454.0 * 61.5 + 541.0 * 92.5 + 513.0 * 68.0;
         let den = 454.0f64.powi(2) + 541.0f64.powi(2) + 513.0f64.powi(2);
-        assert!(close(qh.kappa.ks1, num / den), "{} vs {}", qh.kappa.ks1, num / den);
+        assert!(
+            close(qh.kappa.ks1, num / den),
+            "{} vs {}",
+            qh.kappa.ks1,
+            num / den
+        );
         // Table 3 Bs1 of the three: 1.8, 0.8, 1.5 N·s/m; their mean is 4.1 / 3.
         assert!(close(qh.dampers.bs1, 4.1 / 3.0), "{}", qh.dampers.bs1);
         // A breed the thesis did not study: its six sound horses (thoroughbred H3 was lame).
         let fjord = thesis_model("fjord", "Fjord", 1);
         assert_eq!(fjord.from_horses.len(), 6);
-        assert!(!fjord.from_horses.contains(&"thesis:Thoroughbred H3".to_string()));
+        assert!(!fjord
+            .from_horses
+            .contains(&"thesis:Thoroughbred H3".to_string()));
     }
 
     #[test]
     fn the_model_for_a_breed_is_its_own_else_all_horses_else_the_thesis_s() {
-        let a = horse("a", "Arab", 400.0, Some(coefficients(80.0, 200.0, 20.0, 100.0, [1.0; 4])));
+        let a = horse(
+            "a",
+            "Arab",
+            400.0,
+            Some(coefficients(80.0, 200.0, 20.0, 100.0, [1.0; 4])),
+        );
         let models = breed_models(&[a]);
         assert_eq!(model_for(" ARAB ", &models).breed_key, "arab");
         assert_eq!(model_for("Fjord", &models).breed_key, ALL_HORSES_KEY);

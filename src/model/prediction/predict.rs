@@ -312,7 +312,11 @@ fn answer(
         from_horses: sorted_unique(entered.from_horses),
         from_trials: entered.from_trials,
         model_version: MODEL_VERSION.to_string(),
-        assumptions: finish_assumptions(assumptions, entered.checked, entered.coefficients.is_some()),
+        assumptions: finish_assumptions(
+            assumptions,
+            entered.checked,
+            entered.coefficients.is_some(),
+        ),
         field_agreement: None,
     }
 }
@@ -409,7 +413,11 @@ fn field_agreement(
 
 /// Adds the sentences every prediction carries.
 /// `back_model`: the profile came through the back model (every source but a phone's).
-fn finish_assumptions(mut a: Vec<String>, trials: &[&TrialSummary], back_model: bool) -> Vec<String> {
+fn finish_assumptions(
+    mut a: Vec<String>,
+    trials: &[&TrialSummary],
+    back_model: bool,
+) -> Vec<String> {
     let versions: BTreeSet<&str> = trials.iter().map(|t| t.model_version.as_str()).collect();
     if versions.iter().any(|v| *v != MODEL_VERSION) {
         a.push(format!(
@@ -471,7 +479,12 @@ mod tests {
     fn sources_rank_fitted_then_phone_then_breed_mass_then_template() {
         use PredictionSource::*;
         assert_eq!(
-            [Fitted.rank(), MeasuredImu.rank(), BreedMass.rank(), BreedTemplate.rank()],
+            [
+                Fitted.rank(),
+                MeasuredImu.rank(),
+                BreedMass.rank(),
+                BreedTemplate.rank()
+            ],
             [0, 1, 2, 3]
         );
         assert!(Fitted < BreedMass && BreedMass < BreedTemplate);
@@ -491,13 +504,19 @@ mod tests {
         assert_eq!(p[0].breed_model, None);
         // One fitted horse: κ = k/400, so b's springs are k·500/400 and its dampers a's.
         assert_eq!(p[1].source, PredictionSource::BreedMass);
-        assert!((p[1].coefficients.expect("coefficients").ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9);
-        assert!((p[1].coefficients.expect("coefficients").kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9);
+        assert!(
+            (p[1].coefficients.expect("coefficients").ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9
+        );
+        assert!(
+            (p[1].coefficients.expect("coefficients").kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9
+        );
         assert!((p[1].coefficients.expect("coefficients").bs1 - fit.bs1).abs() < 1e-12);
         assert_eq!(p[1].from_horses, ["a", "b"]);
         // c has no joint forces of its own: the breed template of a's and b's trials.
         assert_eq!(p[2].source, PredictionSource::BreedTemplate);
-        assert!((p[2].coefficients.expect("coefficients").ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9);
+        assert!(
+            (p[2].coefficients.expect("coefficients").ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9
+        );
         assert_eq!(p[2].from_trials, ["a1", "b1"]);
         assert_eq!(p[2].uncertainty.basis, UncertaintyBasis::BreedHorses);
         assert_eq!(p[2].uncertainty.n, 2);

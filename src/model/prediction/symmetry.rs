@@ -188,7 +188,10 @@ mod tests {
     #[test]
     fn a_small_difference_is_sound_and_the_larger_index_counts() {
         // Fore 1000 vs 980: 20 / 990 · 100 = 2.0202 %; hind 800 vs 770: 30 / 785 · 100 = 3.8217 %.
-        let h = horse(vec![trial(Side::Left, 1000.0, 800.0), trial(Side::Right, 980.0, 770.0)]);
+        let h = horse(vec![
+            trial(Side::Left, 1000.0, 800.0),
+            trial(Side::Right, 980.0, 770.0),
+        ]);
         let s = symmetry(&h).expect("both sides");
         assert!((s.si_fore_pct.expect("fore") - 2000.0 / 990.0).abs() < 1e-12);
         assert!((s.si_hind_pct.expect("hind") - 3000.0 / 785.0).abs() < 1e-12);
@@ -199,7 +202,10 @@ mod tests {
 
     #[test]
     fn one_side_only_has_no_symmetry() {
-        assert_eq!(symmetry(&horse(vec![trial(Side::Left, 1000.0, 800.0)])), None);
+        assert_eq!(
+            symmetry(&horse(vec![trial(Side::Left, 1000.0, 800.0)])),
+            None
+        );
         assert_eq!(symmetry(&horse(vec![])), None);
     }
 }

@@ -178,26 +178,52 @@ mod tests {
     use crate::model::prediction::test_support::{horse, with_jrfs};
 
     fn trial(id: &str, stride_time_s: f64, f1: Vec<f64>, f2: Vec<f64>) -> TrialSummary {
-        TrialSummary { stride_time_s, ..with_jrfs(id, f1, f2) }
+        TrialSummary {
+            stride_time_s,
+            ..with_jrfs(id, f1, f2)
+        }
     }
 
     fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
     }
 
     #[test]
     fn inputs_are_scaled_by_mass_and_averaged_per_horse() {
-        let a = horse("a", "Arab", 400.0, vec![
-            trial("a1", 1.0, vec![800.0; 4], vec![400.0; 4]),
-            trial("a2", 1.0, vec![1200.0; 4], vec![400.0; 4]),
-        ]);
-        let b = horse("b", "Arab", 500.0, vec![trial("b1", 1.0, vec![1000.0; 4], vec![250.0; 4])]);
+        let a = horse(
+            "a",
+            "Arab",
+            400.0,
+            vec![
+                trial("a1", 1.0, vec![800.0; 4], vec![400.0; 4]),
+                trial("a2", 1.0, vec![1200.0; 4], vec![400.0; 4]),
+            ],
+        );
+        let b = horse(
+            "b",
+            "Arab",
+            500.0,
+            vec![trial("b1", 1.0, vec![1000.0; 4], vec![250.0; 4])],
+        );
         let pairs = vec![(&b, &b.trials[0]), (&a, &a.trials[0]), (&a, &a.trials[1])];
         let (inputs, trials) = template_inputs(&pairs, 500.0, 3);
         assert_eq!(trials, ["b1", "a1", "a2"]);
-        assert_eq!(inputs.iter().map(|i| i.horse_id.as_str()).collect::<Vec<_>>(), ["a", "b"]);
+        assert_eq!(
+            inputs
+                .iter()
+                .map(|i| i.horse_id.as_str())
+                .collect::<Vec<_>>(),
+            ["a", "b"]
+        );
         // a: 800/400 and 1200/400 N/kg average to 2.5 N/kg, times 500 kg; hip 400/400 · 500.
-        assert!(close(&inputs[0].fore_top_force_n, &[1250.0; 3], 1e-12), "{:?}", inputs[0]);
+        assert!(
+            close(&inputs[0].fore_top_force_n, &[1250.0; 3], 1e-12),
+            "{:?}",
+            inputs[0]
+        );
         assert!(close(&inputs[0].hip_force_n, &[500.0; 3], 1e-12));
         // b is of the predicted mass: its forces unchanged.
         assert!(close(&inputs[1].fore_top_force_n, &[1000.0; 3], 1e-12));
@@ -209,11 +235,24 @@ mod tests {
         // Resampled to its own length, a stride is itself (phase i/n lands on sample i).
         let f1: Vec<f64> = (0..8).map(|i| 100.0 + 10.0 * i as f64).collect();
         let f2: Vec<f64> = (0..8).map(|i| 50.0 - i as f64).collect();
-        let t = horse("t", "Arab", 400.0, vec![trial("t1", 1.0, f1.clone(), f2.clone())]);
+        let t = horse(
+            "t",
+            "Arab",
+            400.0,
+            vec![trial("t1", 1.0, f1.clone(), f2.clone())],
+        );
         let (inputs, _) = template_inputs(&[(&t, &t.trials[0])], 600.0, 8);
         let s = 600.0 / 400.0;
-        assert!(close(&inputs[0].fore_top_force_n, &f1.iter().map(|v| s * v).collect::<Vec<_>>(), 1e-12));
-        assert!(close(&inputs[0].hip_force_n, &f2.iter().map(|v| s * v).collect::<Vec<_>>(), 1e-12));
+        assert!(close(
+            &inputs[0].fore_top_force_n,
+            &f1.iter().map(|v| s * v).collect::<Vec<_>>(),
+            1e-12
+        ));
+        assert!(close(
+            &inputs[0].hip_force_n,
+            &f2.iter().map(|v| s * v).collect::<Vec<_>>(),
+            1e-12
+        ));
     }
 
     #[test]
@@ -223,8 +262,20 @@ mod tests {
         let (f1, f2) = crate::model::reference::idealised_walk_forces(200);
         let t = crate::model::reference::THESIS_HORSES[0].coefficients;
         let s = 1.3;
-        let scaled = Coefficients { ks1: s * t.ks1, kh1: s * t.kh1, ks2: s * t.ks2, kh2: s * t.kh2, ..t };
-        let slow = Coefficients { bs1: t.bs1 / s, bh1: t.bh1 / s, bs2: t.bs2 / s, bh2: t.bh2 / s, ..t };
+        let scaled = Coefficients {
+            ks1: s * t.ks1,
+            kh1: s * t.kh1,
+            ks2: s * t.ks2,
+            kh2: s * t.kh2,
+            ..t
+        };
+        let slow = Coefficients {
+            bs1: t.bs1 / s,
+            bh1: t.bh1 / s,
+            bs2: t.bs2 / s,
+            bh2: t.bh2 / s,
+            ..t
+        };
         let sf1: Vec<f64> = f1.iter().map(|v| s * v).collect();
         let sf2: Vec<f64> = f2.iter().map(|v| s * v).collect();
         let heavy = back_force(&sf1, &sf2, &scaled, 200.0).back_force_n;
@@ -242,9 +293,24 @@ mod tests {
     #[test]
     fn a_breed_without_trials_falls_back_to_the_all_horses_template() {
         let all = vec![
-            horse("a", "Arab", 400.0, vec![trial("a1", 1.0, vec![1.0; 4], vec![1.0; 4])]),
-            horse("b", "Fjord", 450.0, vec![trial("b1", 1.1, vec![1.0; 4], vec![1.0; 4])]),
-            horse("c", "Arab", 0.0, vec![trial("c1", 5.0, vec![1.0; 4], vec![1.0; 4])]),
+            horse(
+                "a",
+                "Arab",
+                400.0,
+                vec![trial("a1", 1.0, vec![1.0; 4], vec![1.0; 4])],
+            ),
+            horse(
+                "b",
+                "Fjord",
+                450.0,
+                vec![trial("b1", 1.1, vec![1.0; 4], vec![1.0; 4])],
+            ),
+            horse(
+                "c",
+                "Arab",
+                0.0,
+                vec![trial("c1", 5.0, vec![1.0; 4], vec![1.0; 4])],
+            ),
         ];
         let templates = Templates::new(&all);
         let arab = templates.for_breed("arab").expect("a template");

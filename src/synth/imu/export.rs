@@ -19,7 +19,10 @@ pub fn recording(params: &ImuParams) -> (String, ImuTruth) {
             r.acc /= G;
         }
     }
-    (layout(params.format, &rows, params.gyro, params.fs_hz), truth)
+    (
+        layout(params.format, &rows, params.gyro, params.fs_hz),
+        truth,
+    )
 }
 
 /// An app's CSV layout, where it writes more than one.
@@ -45,7 +48,9 @@ pub fn recording_as(params: &ImuParams, csv: CsvLayout) -> (String, ImuTruth) {
     let text = match csv {
         CsvLayout::Usual => return recording(params),
         CsvLayout::PhyphoxIos => phyphox_sensors(&rows, Platform::Ios, &|r| r.acc, false),
-        CsvLayout::PhyphoxAndroidTabs => phyphox_sensors(&rows, Platform::Android, &|r| r.acc, false),
+        CsvLayout::PhyphoxAndroidTabs => {
+            phyphox_sensors(&rows, Platform::Android, &|r| r.acc, false)
+        }
         CsvLayout::XsensMtSampleTime => mt_manager(&rows, params.fs_hz, true),
     };
     (text, truth)
@@ -80,21 +85,36 @@ pub fn zip_export(params: &ImuParams, layout_of: ZipLayout) -> (Vec<u8>, ImuTrut
     let mut files: Vec<(String, String)> = Vec::new();
     match layout_of {
         ZipLayout::Phyphox => {
-            files.push(("Raw Data.csv".into(), layout(ImuFormat::Phyphox, &rows, false, params.fs_hz)));
+            files.push((
+                "Raw Data.csv".into(),
+                layout(ImuFormat::Phyphox, &rows, false, params.fs_hz),
+            ));
             files.extend(phyphox_meta());
         }
         ZipLayout::PhyphoxSensorsIos | ZipLayout::PhyphoxSensorsAndroid => {
-            let platform = if layout_of == ZipLayout::PhyphoxSensorsIos { Platform::Ios } else { Platform::Android };
-            files.push(("Accelerometer.csv".into(), phyphox_sensors(&rows, platform, &|r| r.acc, false)));
+            let platform = if layout_of == ZipLayout::PhyphoxSensorsIos {
+                Platform::Ios
+            } else {
+                Platform::Android
+            };
+            files.push((
+                "Accelerometer.csv".into(),
+                phyphox_sensors(&rows, platform, &|r| r.acc, false),
+            ));
             if params.gyro {
                 // The gyroscope ticks on its own: its first reading after the accelerometer's,
                 // its last before.
                 let own = &rows[1..rows.len() - 1];
-                files.push(("Gyroscope.csv".into(), phyphox_sensors(own, platform, &|r| r.gyro, true)));
+                files.push((
+                    "Gyroscope.csv".into(),
+                    phyphox_sensors(own, platform, &|r| r.gyro, true),
+                ));
             }
             files.extend(phyphox_meta());
         }
-        ZipLayout::SensorLoggerTotal | ZipLayout::SensorLoggerPair | ZipLayout::SensorLoggerUncalibrated => {
+        ZipLayout::SensorLoggerTotal
+        | ZipLayout::SensorLoggerPair
+        | ZipLayout::SensorLoggerUncalibrated => {
             files.extend(logger_files(params, &rows, layout_of));
         }
     }
@@ -111,7 +131,11 @@ fn phyphox_meta() -> [(String, String); 2] {
 
 /// Sensor Logger's files of a recording in `layout_of` (one of its layouts), with the
 /// platform's own signs and units.
-fn logger_files(params: &ImuParams, rows: &[Reading], layout_of: ZipLayout) -> Vec<(String, String)> {
+fn logger_files(
+    params: &ImuParams,
+    rows: &[Reading],
+    layout_of: ZipLayout,
+) -> Vec<(String, String)> {
     // An unstandardised iPhone writes every acceleration with the opposite sign.
     let unstandardised_ios = params.platform == Platform::Ios && !params.standardised;
     let sign = if unstandardised_ios { -1.0 } else { 1.0 };
@@ -119,12 +143,21 @@ fn logger_files(params: &ImuParams, rows: &[Reading], layout_of: ZipLayout) -> V
     let sensor = |f: &dyn Fn(&Reading) -> Vec3| logger_csv(rows, f);
     let mut files = Vec::new();
     match layout_of {
-        ZipLayout::SensorLoggerTotal => files.push((format!("{dir}/TotalAcceleration.csv"), sensor(&|r| r.acc * sign))),
-        ZipLayout::SensorLoggerPair => files.push((format!("{dir}/Accelerometer.csv"), sensor(&|r| (r.acc - r.gravity) * sign))),
+        ZipLayout::SensorLoggerTotal => files.push((
+            format!("{dir}/TotalAcceleration.csv"),
+            sensor(&|r| r.acc * sign),
+        )),
+        ZipLayout::SensorLoggerPair => files.push((
+            format!("{dir}/Accelerometer.csv"),
+            sensor(&|r| (r.acc - r.gravity) * sign),
+        )),
         _ => {
             // Its uncalibrated accelerometer is in g on such an iPhone.
             let unit = if unstandardised_ios { G } else { 1.0 };
-            files.push((format!("{dir}/AccelerometerUncalibrated.csv"), sensor(&|r| r.acc * sign / unit)));
+            files.push((
+                format!("{dir}/AccelerometerUncalibrated.csv"),
+                sensor(&|r| r.acc * sign / unit),
+            ));
         }
     }
     let uncalibrated = layout_of == ZipLayout::SensorLoggerUncalibrated;
@@ -132,10 +165,18 @@ fn logger_files(params: &ImuParams, rows: &[Reading], layout_of: ZipLayout) -> V
         files.push((format!("{dir}/Gravity.csv"), sensor(&|r| r.gravity * sign)));
     }
     if params.gyro {
-        let name = if uncalibrated { "GyroscopeUncalibrated.csv" } else { "Gyroscope.csv" };
+        let name = if uncalibrated {
+            "GyroscopeUncalibrated.csv"
+        } else {
+            "Gyroscope.csv"
+        };
         files.push((format!("{dir}/{name}"), sensor(&|r| r.gyro)));
     }
-    let platform = if params.platform == Platform::Ios { "ios" } else { "android" };
+    let platform = if params.platform == Platform::Ios {
+        "ios"
+    } else {
+        "android"
+    };
     files.push((
         format!("{dir}/Metadata.csv"),
         format!("version,device name,recording time,platform,standardisation\n3,synthetic (horseback synth),{dir},{platform},{}\n", params.standardised),
@@ -146,18 +187,45 @@ fn logger_files(params: &ImuParams, rows: &[Reading], layout_of: ZipLayout) -> V
 /// A sensor's readings (`value`, the gyroscope's when `rotation`) in the layout of a
 /// phyphox experiment built from sensors on `platform`: iOS's names with commas, Android's
 /// with tabs and decimal commas (one of the CSV forms phyphox offers).
-fn phyphox_sensors(rows: &[Reading], platform: Platform, value: &dyn Fn(&Reading) -> Vec3, rotation: bool) -> String {
+fn phyphox_sensors(
+    rows: &[Reading],
+    platform: Platform,
+    value: &dyn Fn(&Reading) -> Vec3,
+    rotation: bool,
+) -> String {
     let (names, sep, comma) = match (platform, rotation) {
         (Platform::Ios, false) => (["X (m/s^2)", "Y (m/s^2)", "Z (m/s^2)"], ',', false),
         (Platform::Ios, true) => (["X (rad/s)", "Y (rad/s)", "Z (rad/s)"], ',', false),
-        (Platform::Android, false) => (["Acceleration x (m/s^2)", "Acceleration y (m/s^2)", "Acceleration z (m/s^2)"], '\t', true),
-        (Platform::Android, true) => (["Gyroscope x (rad/s)", "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"], '\t', true),
+        (Platform::Android, false) => (
+            [
+                "Acceleration x (m/s^2)",
+                "Acceleration y (m/s^2)",
+                "Acceleration z (m/s^2)",
+            ],
+            '\t',
+            true,
+        ),
+        (Platform::Android, true) => (
+            [
+                "Gyroscope x (rad/s)",
+                "Gyroscope y (rad/s)",
+                "Gyroscope z (rad/s)",
+            ],
+            '\t',
+            true,
+        ),
     };
-    let mut out = std::iter::once("Time (s)").chain(names).map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(&sep.to_string());
+    let mut out = std::iter::once("Time (s)")
+        .chain(names)
+        .map(|n| format!("\"{n}\""))
+        .collect::<Vec<_>>()
+        .join(&sep.to_string());
     out.push('\n');
     for r in rows {
         let v = value(r);
-        let line = [r.t, v.x, v.y, v.z].map(|x| format!("{x:.9E}")).join(&sep.to_string());
+        let line = [r.t, v.x, v.y, v.z]
+            .map(|x| format!("{x:.9E}"))
+            .join(&sep.to_string());
         out.push_str(&if comma { line.replace('.', ",") } else { line });
         out.push('\n');
     }
@@ -174,9 +242,22 @@ fn mt_manager(rows: &[Reading], fs_hz: f64, sample_time: bool) -> String {
     );
     out.push_str("PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n");
     for (i, r) in rows.iter().enumerate() {
-        let fine = if sample_time { format!("{}", 90_000 + (r.t * 1e4).round() as u64) } else { String::new() };
+        let fine = if sample_time {
+            format!("{}", 90_000 + (r.t * 1e4).round() as u64)
+        } else {
+            String::new()
+        };
         let (a, w) = (r.acc, r.gyro);
-        out.push_str(&format!("{:05}\t{fine}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\n", (65_000 + i) % 65_536, a.x, a.y, a.z, w.x, w.y, w.z));
+        out.push_str(&format!(
+            "{:05}\t{fine}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\n",
+            (65_000 + i) % 65_536,
+            a.x,
+            a.y,
+            a.z,
+            w.x,
+            w.y,
+            w.z
+        ));
     }
     out
 }
@@ -184,10 +265,11 @@ fn mt_manager(rows: &[Reading], fs_hz: f64, sample_time: bool) -> String {
 /// A zip of `files` (name, text), deflated as the apps write them.
 pub fn zip_of(files: &[(String, String)]) -> Vec<u8> {
     let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options =
-        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
     for (name, text) in files {
-        w.start_file(name.as_str(), options).expect("a zip in memory");
+        w.start_file(name.as_str(), options)
+            .expect("a zip in memory");
         w.write_all(text.as_bytes()).expect("a zip in memory");
     }
     w.finish().expect("a zip in memory").into_inner()
@@ -213,7 +295,13 @@ fn layout(format: ImuFormat, rows: &[Reading], gyro: bool, fs_hz: f64) -> String
             out.push_str("\"Time (s)\";\"Acceleration x (m/s^2)\";\"Acceleration y (m/s^2)\";\"Acceleration z (m/s^2)\";\"Absolute acceleration (m/s^2)\"\n");
             for r in rows {
                 let (t, a) = (r.t, r.acc);
-                let line = format!("{t:.9E};{:.9E};{:.9E};{:.9E};{:.9E}\n", a.x, a.y, a.z, a.norm());
+                let line = format!(
+                    "{t:.9E};{:.9E};{:.9E};{:.9E};{:.9E}\n",
+                    a.x,
+                    a.y,
+                    a.z,
+                    a.norm()
+                );
                 out.push_str(&line.replace('.', ","));
             }
         }
@@ -225,7 +313,10 @@ fn layout(format: ImuFormat, rows: &[Reading], gyro: bool, fs_hz: f64) -> String
                 // The µs counter starts near its wrap, as a long-running sensor's does.
                 let us = (4_290_000_000u64 + (r.t * 1e6).round() as u64) % (1u64 << 32);
                 let (a, w) = (r.acc, r.gyro * (180.0 / PI));
-                out.push_str(&format!("{i},{us},{},{},{},{},{},{}\n", a.x, a.y, a.z, w.x, w.y, w.z));
+                out.push_str(&format!(
+                    "{i},{us},{},{},{},{},{},{}\n",
+                    a.x, a.y, a.z, w.x, w.y, w.z
+                ));
             }
         }
         ImuFormat::XsensMt => out = mt_manager(rows, fs_hz, false),
@@ -234,7 +325,11 @@ fn layout(format: ImuFormat, rows: &[Reading], gyro: bool, fs_hz: f64) -> String
             // accelerometer resolves about 0.5 mm/s²) and 0.1 µrad/s, so that a long
             // recording is the size a real one is (20 minutes at 500 Hz: about 45 MB).
             out.push_str("time_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2");
-            out.push_str(if gyro { ",gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n" } else { "\n" });
+            out.push_str(if gyro {
+                ",gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n"
+            } else {
+                "\n"
+            });
             for r in rows {
                 let a = r.acc;
                 out.push_str(&format!("{:.6},{:.6},{:.6},{:.6}", r.t, a.x, a.y, a.z));

@@ -98,7 +98,11 @@ pub enum Part {
     /// the centre is `v·ω` (`v` a stride of [`STRIDE_LENGTH_M`] a stride), and the horse
     /// leans in by `lean_deg` (about the fore-aft axis), which need not balance it (`tan θ =
     /// v·ω/g`): the phone's up then turns by the difference.
-    Circle { seconds: f64, lean_deg: f64, turn_deg_s: f64 },
+    Circle {
+        seconds: f64,
+        lean_deg: f64,
+        turn_deg_s: f64,
+    },
     /// Standing.
     Halt { seconds: f64 },
     /// A trot at `stride_hz`: two beats a stride, seven times the walk's vertical motion (a
@@ -175,8 +179,13 @@ pub fn vertical_at(p: f64, asymmetry: f64) -> f64 {
 pub fn force_from_trough(asymmetry: f64) -> Vec<f64> {
     const LOOK: usize = 100_000;
     let v = |p: f64| vertical_at(p, asymmetry);
-    let trough = (0..LOOK).map(|i| i as f64 / LOOK as f64).min_by(|a, b| v(*a).total_cmp(&v(*b))).unwrap_or(0.0);
-    (0..100).map(|i| REFERENCE_LOAD_KG * (G + v(trough + i as f64 / 100.0))).collect()
+    let trough = (0..LOOK)
+        .map(|i| i as f64 / LOOK as f64)
+        .min_by(|a, b| v(*a).total_cmp(&v(*b)))
+        .unwrap_or(0.0);
+    (0..100)
+        .map(|i| REFERENCE_LOAD_KG * (G + v(trough + i as f64 / 100.0)))
+        .collect()
 }
 
 /// Amplitudes of the fore-aft (twice per stride) and side-to-side (once) acceleration, m/s².
@@ -190,16 +199,22 @@ const ML_M_S2: f64 = 0.4;
 fn motion_at(part: Part, p: f64, asymmetry: f64) -> Vec3 {
     let w = 2.0 * PI * p;
     match part {
-        Part::Walk { .. } | Part::Circle { .. } | Part::Gap { .. } => {
-            Vec3::new(AP_M_S2 * (2.0 * w + 1.2).sin(), ML_M_S2 * (w - 0.3).sin(), vertical_at(p, asymmetry))
-        }
+        Part::Walk { .. } | Part::Circle { .. } | Part::Gap { .. } => Vec3::new(
+            AP_M_S2 * (2.0 * w + 1.2).sin(),
+            ML_M_S2 * (w - 0.3).sin(),
+            vertical_at(p, asymmetry),
+        ),
         Part::Turn { .. } => motion_at(Part::Walk { seconds: 0.0 }, p, asymmetry) * 0.6,
         Part::Trot { .. } => Vec3::new(
             2.5 * (2.0 * w + 1.2).sin(),
             0.5 * (w - 0.3).sin(),
             9.0 * (2.0 * w).sin() + 2.0 * (4.0 * w + 1.0).cos() + 0.5 * (w + 0.5).sin(),
         ),
-        Part::Canter { .. } => Vec3::new(2.5 * (w + 0.8).sin(), 1.5 * (w - 0.3).sin(), 12.0 * w.sin() + 4.0 * (2.0 * w + 0.5).sin()),
+        Part::Canter { .. } => Vec3::new(
+            2.5 * (w + 0.8).sin(),
+            1.5 * (w - 0.3).sin(),
+            12.0 * w.sin() + 4.0 * (2.0 * w + 0.5).sin(),
+        ),
         Part::Halt { .. } | Part::Handling { .. } => Vec3::zeros(),
     }
 }
@@ -226,7 +241,11 @@ fn stride_hz_of(part: Part, walk_hz: f64) -> f64 {
 /// The heading's turn rate (rad/s) and the lean (rad) of a part.
 fn turn_and_lean(part: Part) -> (f64, f64) {
     match part {
-        Part::Circle { lean_deg, turn_deg_s, .. } => (turn_deg_s.to_radians(), lean_deg.to_radians()),
+        Part::Circle {
+            lean_deg,
+            turn_deg_s,
+            ..
+        } => (turn_deg_s.to_radians(), lean_deg.to_radians()),
         Part::Turn { seconds, degrees } => ((degrees / seconds.max(1e-9)).to_radians(), 0.0),
         _ => (0.0, 0.0),
     }
@@ -259,8 +278,13 @@ struct Plan {
 
 impl Plan {
     fn of(params: &ImuParams) -> Plan {
-        let list: Vec<Part> =
-            if params.parts.is_empty() { vec![Part::Walk { seconds: params.seconds }] } else { params.parts.clone() };
+        let list: Vec<Part> = if params.parts.is_empty() {
+            vec![Part::Walk {
+                seconds: params.seconds,
+            }]
+        } else {
+            params.parts.clone()
+        };
         let mut at = 0.0;
         let parts = list
             .into_iter()
@@ -276,18 +300,25 @@ impl Plan {
     /// The parts that count at `t` and each one's weight (they sum to 1).
     fn weights(&self, t: f64) -> impl Iterator<Item = (Part, f64)> + '_ {
         let n = self.parts.len();
-        self.parts.iter().enumerate().filter_map(move |(k, &(start, part))| {
-            let end = self.parts.get(k + 1).map_or(f64::INFINITY, |p| p.0);
-            let rise = if k == 0 { 1.0 } else { step(t, start) };
-            let fall = if k + 1 == n { 0.0 } else { step(t, end) };
-            let w = rise - fall;
-            (w > 0.0).then_some((part, w))
-        })
+        self.parts
+            .iter()
+            .enumerate()
+            .filter_map(move |(k, &(start, part))| {
+                let end = self.parts.get(k + 1).map_or(f64::INFINITY, |p| p.0);
+                let rise = if k == 0 { 1.0 } else { step(t, start) };
+                let fall = if k + 1 == n { 0.0 } else { step(t, end) };
+                let w = rise - fall;
+                (w > 0.0).then_some((part, w))
+            })
     }
 
     /// The part at `t`.
     fn at(&self, t: f64) -> Part {
-        self.parts.iter().rev().find(|(start, _)| *start <= t).map_or(self.parts[0].1, |p| p.1)
+        self.parts
+            .iter()
+            .rev()
+            .find(|(start, _)| *start <= t)
+            .map_or(self.parts[0].1, |p| p.1)
     }
 }
 
@@ -345,11 +376,18 @@ impl Scene<'_> {
         let twist = share * p.twist_deg.to_radians() * (w - 1.1).sin();
         // Leaning towards the centre (+y, left, for a turn to the left) is a roll of −lean.
         let saddle = Rotation3::from_euler_angles(list - lean, pitch, twist);
-        let drift = Rotation3::from_axis_angle(&self.drift_axis, (p.drift_deg_per_min * t / 60.0).to_radians());
-        let phone = Rotation3::from_axis_angle(&Vec3::z_axis(), heading) * saddle * self.seated_at(t) * drift;
+        let drift = Rotation3::from_axis_angle(
+            &self.drift_axis,
+            (p.drift_deg_per_min * t / 60.0).to_radians(),
+        );
+        let phone = Rotation3::from_axis_angle(&Vec3::z_axis(), heading)
+            * saddle
+            * self.seated_at(t)
+            * drift;
         // The load's acceleration in the level frame, with the circle's towards its centre.
         let level = motion + Vec3::new(0.0, inwards, 0.0);
-        let force = Rotation3::from_axis_angle(&Vec3::z_axis(), heading) * level + Vec3::new(0.0, 0.0, G);
+        let force =
+            Rotation3::from_axis_angle(&Vec3::z_axis(), heading) * level + Vec3::new(0.0, 0.0, G);
         Moment { phone, force }
     }
 
@@ -370,7 +408,10 @@ impl Scene<'_> {
                 if x < 1.0 {
                     // By quaternions: a rotation matrix's own slerp can leave it a rounding off
                     // orthonormal, and its angle's arccosine then NaN.
-                    let (a, b) = (UnitQuaternion::from_rotation_matrix(&self.seated[k]), UnitQuaternion::from_rotation_matrix(&self.seated[k + 1]));
+                    let (a, b) = (
+                        UnitQuaternion::from_rotation_matrix(&self.seated[k]),
+                        UnitQuaternion::from_rotation_matrix(&self.seated[k + 1]),
+                    );
                     return a.slerp(&b, s).to_rotation_matrix();
                 }
                 k += 1;
@@ -381,7 +422,12 @@ impl Scene<'_> {
 
     /// A hand's jolts at `t`, m/s².
     fn jolt(&self, t: f64) -> Vec3 {
-        Vec3::from_fn(|axis, _| self.jolts[axis].iter().map(|&(a, f, ph)| a * (f * t + ph).sin()).sum())
+        Vec3::from_fn(|axis, _| {
+            self.jolts[axis]
+                .iter()
+                .map(|&(a, f, ph)| a * (f * t + ph).sin())
+                .sum()
+        })
     }
 }
 
@@ -393,7 +439,11 @@ pub fn readings(params: &ImuParams) -> (Vec<Reading>, ImuTruth) {
         rng.random_range(-PI / 2.0..PI / 2.0),
         rng.random_range(-PI..PI),
     );
-    let rot = if params.upright { Rotation3::identity() } else { rot };
+    let rot = if params.upright {
+        Rotation3::identity()
+    } else {
+        rot
+    };
     let gain = rng.random_range(0.98..1.02);
     let noise = Normal::new(0.0, params.noise_m_s2.max(0.0)).expect("a finite SD");
     let gyro_noise = Normal::new(0.0, params.gyro_noise_rad_s.max(0.0)).expect("a finite SD");
@@ -401,30 +451,57 @@ pub fn readings(params: &ImuParams) -> (Vec<Reading>, ImuTruth) {
     // are the same with or without it; the scene's handling and drift from a third.
     let mut gyro_rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0x9E37_79B9_7F4A_7C15);
     let unit = Normal::new(0.0, 1.0).expect("a finite SD");
-    let direction = |r: &mut ChaCha8Rng| Vec3::new(unit.sample(r), unit.sample(r), unit.sample(r)).normalize();
+    let direction =
+        |r: &mut ChaCha8Rng| Vec3::new(unit.sample(r), unit.sample(r), unit.sample(r)).normalize();
     let bias = direction(&mut gyro_rng) * params.gyro_bias_rad_s;
     let mut scene_rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0x5851_F42D_4C95_7F2D);
     let plan = Plan::of(params);
-    let handlings = plan.parts.iter().filter(|(_, p)| matches!(p, Part::Handling { .. })).count();
+    let handlings = plan
+        .parts
+        .iter()
+        .filter(|(_, p)| matches!(p, Part::Handling { .. }))
+        .count();
     let mut seated = vec![rot];
     for _ in 0..handlings {
         // A phone put in place or taken off is lifted and tilted, not only turned about the
         // vertical: the turn's axis lies within 30° of the horizontal (in the world's frame,
         // so that it tilts the phone's up by most of its angle).
         let d = direction(&mut scene_rng);
-        let axis = Vec3::new(d.x, d.y, 0.5 * d.z.clamp(-1.0, 1.0) * (d.x.hypot(d.y)).max(0.1));
-        let turn = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), scene_rng.random_range(0.7..2.5));
+        let axis = Vec3::new(
+            d.x,
+            d.y,
+            0.5 * d.z.clamp(-1.0, 1.0) * (d.x.hypot(d.y)).max(0.1),
+        );
+        let turn = Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(axis),
+            scene_rng.random_range(0.7..2.5),
+        );
         seated.push(turn * *seated.last().expect("one seat"));
     }
     let drift_axis = nalgebra::Unit::new_normalize(direction(&mut scene_rng));
     let jolts = std::array::from_fn(|_| {
         std::array::from_fn(|_| {
             let amplitude = scene_rng.random_range(0.2..0.8);
-            (amplitude, 2.0 * PI * scene_rng.random_range(0.3..4.0), scene_rng.random_range(0.0..2.0 * PI))
+            (
+                amplitude,
+                2.0 * PI * scene_rng.random_range(0.3..4.0),
+                scene_rng.random_range(0.0..2.0 * PI),
+            )
         })
     });
-    let scene = Scene { params, plan, seated, drift_axis, jolts };
-    let sensor = Sensor { gain, bias, noise, gyro_noise };
+    let scene = Scene {
+        params,
+        plan,
+        seated,
+        drift_axis,
+        jolts,
+    };
+    let sensor = Sensor {
+        gain,
+        bias,
+        noise,
+        gyro_noise,
+    };
     let rows = scene_readings(&scene, &sensor, &mut rng, &mut gyro_rng);
     let truth = truth_of(&scene, gain);
     (rows, truth)
@@ -441,7 +518,12 @@ struct Sensor {
 /// The readings of `scene`: the moments on a grid of half steps (the gyroscope's rate is
 /// the turn between the moments either side of a reading), less those within gaps, clipped
 /// at the sensor's range.
-fn scene_readings(scene: &Scene<'_>, sensor: &Sensor, rng: &mut ChaCha8Rng, gyro_rng: &mut ChaCha8Rng) -> Vec<Reading> {
+fn scene_readings(
+    scene: &Scene<'_>,
+    sensor: &Sensor,
+    rng: &mut ChaCha8Rng,
+    gyro_rng: &mut ChaCha8Rng,
+) -> Vec<Reading> {
     let p = scene.params;
     let dt = 1.0 / p.fs_hz;
     let n = (scene.plan.seconds * p.fs_hz) as usize;
@@ -478,7 +560,12 @@ fn scene_readings(scene: &Scene<'_>, sensor: &Sensor, rng: &mut ChaCha8Rng, gyro
         (phase, heading) = (ahead_phase, ahead_heading);
         before = after;
         if !matches!(scene.plan.at(t), Part::Gap { .. }) {
-            rows.push(Reading { t, acc, gravity, gyro });
+            rows.push(Reading {
+                t,
+                acc,
+                gravity,
+                gyro,
+            });
         }
     }
     rows
