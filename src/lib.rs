@@ -38,6 +38,9 @@
 //!   graceful shutdown.
 //! - [`cli`]: the command line: JSON in, JSON out, exit status 2 on bad input.
 #![forbid(unsafe_code)]
+// `!(x > 0.0)` is how the model refuses NaN together with the values out of range, in one
+// comparison; `partial_cmp` would say the same thing at three times the length.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod api;
 pub mod app;

@@ -230,7 +230,7 @@ pub fn render(
 /// that `abc" principal=admin` stays one field's value.
 pub fn escape_log_value(text: &str, quoted: bool) -> Cow<'_, str> {
     let special = |c: char| breaks(c) || (quoted && matches!(c, ' ' | '"' | '=' | '\\'));
-    if !text.chars().any(special) && !(quoted && text.is_empty()) {
+    if !(text.chars().any(special) || quoted && text.is_empty()) {
         return Cow::Borrowed(text);
     }
     let mut out = String::with_capacity(text.len() + 8);

@@ -536,20 +536,19 @@ mod tests {
         processed(&pool, &a).await;
         processed(&pool, &b).await;
         assert_eq!(predicted_from(&pool, &h.id).await, [a.clone(), b.clone()]);
-        assert_eq!(
-            find(&pool, &a)
+        assert!(
+            !find(&pool, &a)
                 .await
                 .expect("find")
                 .expect("there")
-                .excluded,
-            false
+                .excluded
         );
 
         assert_eq!(
             set_excluded(&pool, &a, true).await.expect("exclude"),
             Some(h.id.clone())
         );
-        assert_eq!(predicted_from(&pool, &h.id).await, [b.clone()]);
+        assert_eq!(predicted_from(&pool, &h.id).await, std::slice::from_ref(&b));
         let t = find(&pool, &a).await.expect("find").expect("still there");
         assert!(t.excluded);
         assert_eq!(t.status, "done", "excluding keeps the trial and its result");

@@ -120,6 +120,7 @@ pub(super) async fn process_trial(
 
 /// What processing a stored upload gave: a lab trial's result (with its JSON columns,
 /// encoded on the blocking thread too) or a phone recording's.
+#[allow(clippy::large_enum_variant)] // one a job, for the milliseconds until it is stored
 enum Computed {
     Lab(TrialResult, db::results::Encoded),
     Field(FieldResult),

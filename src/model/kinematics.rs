@@ -224,10 +224,9 @@ mod tests {
             assert_relative_eq!(*v, alpha, epsilon = 1e-6);
         }
         // CoM acceleration: tangential α r and centripetal ω² r with r = 0.5.
-        for i in 10..90 {
+        for (i, &th) in theta.iter().enumerate().take(90).skip(10) {
             let t = i as f64 / fs;
             let w = alpha * t;
-            let th = theta[i];
             let want = Vec2::new(-th.sin(), th.cos()) * alpha * 0.5
                 - Vec2::new(th.cos(), th.sin()) * w * w * 0.5;
             assert_relative_eq!(m.com_acc[i].x, want.x, epsilon = 1e-3);

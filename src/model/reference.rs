@@ -26,6 +26,10 @@ pub struct ThesisHorse {
     pub thesis_r: f64,
 }
 
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one argument a coefficient, in the order of the thesis's tables"
+)]
 const fn c(
     ks1: f64,
     ks2: f64,

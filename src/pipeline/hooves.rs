@@ -159,7 +159,7 @@ fn mask(v: &[f64], s: Interval) -> Vec<f64> {
 }
 
 /// The hoof marker of a chain: the toe where given, else the coffin joint.
-fn hoof_marker<'a>(trial: &'a Trial, chain: Chain) -> Option<&'a Vec<Vec2>> {
+fn hoof_marker(trial: &Trial, chain: Chain) -> Option<&Vec<Vec2>> {
     let p = chain.as_str();
     trial
         .markers

@@ -253,7 +253,7 @@ pub async fn create(
 ) -> Result<db::horses::Horse, ServiceError> {
     let new = body.validate()?;
     let horse = db::horses::insert(db, &new).await?;
-    crate::jobs::on_horse_changed(db, queue, &[horse.breed_key.clone()]).await;
+    crate::jobs::on_horse_changed(db, queue, std::slice::from_ref(&horse.breed_key)).await;
     Ok(horse)
 }
 

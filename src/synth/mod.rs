@@ -362,7 +362,7 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     if params.sensors {
         let noise = Normal::new(0.0, params.noise_n.max(1e-300)).expect("finite positive sd");
         let area_factor = 32.0 / std::f64::consts::PI;
-        let mut sensors = vec![Vec::with_capacity(total); 4];
+        let mut sensors: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(total));
         for i in 0..total {
             let k = (i + n * (1 + fore_strike_i / n) - fore_strike_i) % n;
             let mut total_force = back.back_force_n[k] * params.sensor_gain;

@@ -193,7 +193,7 @@ fn asset(body: &'static str, content_type: &'static str) -> Response {
 pub struct WebError {
     pub status: StatusCode,
     pub message: String,
-    pub chrome: view::Chrome,
+    pub chrome: Box<view::Chrome>,
     cause: Option<String>,
 }
 
@@ -202,7 +202,7 @@ impl WebError {
         WebError {
             status,
             message: message.into(),
-            chrome: chrome.clone(),
+            chrome: Box::new(chrome.clone()),
             cause: None,
         }
     }
@@ -212,7 +212,7 @@ impl WebError {
         WebError {
             status: e.status,
             message: e.detail,
-            chrome: chrome.clone(),
+            chrome: Box::new(chrome.clone()),
             cause: e.cause,
         }
     }
@@ -249,7 +249,7 @@ impl IntoResponse for WebError {
             } else {
                 self.message
             },
-            chrome: self.chrome,
+            chrome: *self.chrome,
         };
         let mut response = (self.status, render(&page)).into_response();
         if let Some(cause) = self.cause {

@@ -669,7 +669,7 @@ mod tests {
 
     #[test]
     fn field_problems_go_beside_their_field_and_the_rest_to_the_list() {
-        let mut fields = vec![Field::new("mass_kg", "Mass", Kind::Number)];
+        let mut fields = [Field::new("mass_kg", "Mass", Kind::Number)];
         let problems = vec![
             Problem {
                 field: Some("mass_kg".into()),

@@ -141,6 +141,7 @@ impl std::future::IntoFuture for TestAppBuilder {
 impl TestApp {
     /// A service on a fresh database with the default settings, as built by awaiting this;
     /// [`TestAppBuilder`] changes them first.
+    #[allow(clippy::new_ret_no_self)] // the builder is awaited into the app
     pub fn new() -> TestAppBuilder {
         TestAppBuilder {
             queue: QueueConfig::default(),

@@ -153,7 +153,7 @@ async fn a_strides_body_is_bounded_before_it_is_parsed() {
             .collect()
     };
     let body = |n: usize| {
-        json!({"fs_hz": 2000, "shoulder_jrf_n": series(n, 1000.123_456_789_012_3), "hip_jrf_n": series(n, 800.987_654_321_098_7),
+        json!({"fs_hz": 2000, "shoulder_jrf_n": series(n, 1_000.123_456_789_012_3), "hip_jrf_n": series(n, 800.987_654_321_098_7),
                "measured_back_force_n": series(n, 150.111_111_111_111_1), "back_model": "thesis"})
     };
     let pretty = serde_json::to_vec_pretty(&body(max)).expect("JSON");

@@ -449,7 +449,7 @@ async fn a_derived_write_commits_lazily_and_the_next_write_of_user_data_durably(
             .await
             .expect("commit");
     };
-    let level = || async { commit_level(&mut *pool.acquire().await.expect("acquire"), pg).await };
+    let level = || async { commit_level(&mut pool.acquire().await.expect("acquire"), pg).await };
     let fields = RiderFields {
         name: Some("Ada".into()),
         mass_kg: 60.0,

@@ -729,7 +729,8 @@ fn request_headers_over_32_kib_in_total_answer_431_over_tcp() {
     let many: Vec<(String, String)> = (0..40)
         .map(|i| (format!("x-pad-{i:02}"), "b".repeat(1000)))
         .collect();
-    let cases: Vec<(&str, Vec<(String, String)>, u16)> = vec![
+    type Case<'a> = (&'a str, Vec<(String, String)>, u16);
+    let cases: Vec<Case> = vec![
         ("exactly 32 KiB", vec![("x-pad".into(), pad(limit))], 200),
         ("one byte over", vec![("x-pad".into(), pad(limit + 1))], 431),
         (

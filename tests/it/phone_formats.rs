@@ -97,7 +97,15 @@ async fn each_newer_layout_is_uploaded_and_measured_to_its_truth() {
         platform: Platform::Ios,
         ..params(84)
     };
-    let cases: Vec<(&str, (Vec<u8>, ImuTruth), &str, ImuFormat, Vec<&str>)> = vec![
+    // name, the file and its truth, its file name, the format read, the notes expected
+    type Case<'a> = (
+        &'a str,
+        (Vec<u8>, ImuTruth),
+        &'a str,
+        ImuFormat,
+        Vec<&'a str>,
+    );
+    let cases: Vec<Case> = vec![
         (
             "phyphox iOS CSV",
             text(csv(

@@ -163,9 +163,9 @@ fn a_noise_free_fit_reproduces_the_back_force() {
     // The measured series is the model's back force for the true coefficients.
     let shift = strike_shift(&r, &t);
     let n = measured.len();
-    for i in 0..n {
+    for (i, m) in measured.iter().enumerate() {
         assert!(
-            (measured[i] - t.truth.back_force_n[(i + shift) % n]).abs()
+            (m - t.truth.back_force_n[(i + shift) % n]).abs()
                 < 1e-3 * t.truth.back_force_n[(i + shift) % n].abs() + 1e-3
         );
     }

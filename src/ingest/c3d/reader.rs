@@ -377,7 +377,7 @@ fn read_params(b: Bytes, start: usize, end: usize) -> Result<BTreeMap<String, Pa
 /// A count parameter that writers store as a signed 16-bit integer even past 32767.
 fn count(c3d: &C3d, key: &str) -> Result<usize, C3dError> {
     let v = c3d.number(key)?;
-    let v = if v < 0.0 && v >= -32768.0 {
+    let v = if (-32768.0..0.0).contains(&v) {
         v + 65536.0
     } else {
         v

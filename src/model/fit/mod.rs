@@ -310,9 +310,11 @@ pub fn start_points(bounds: &Bounds, options: &FitOptions) -> Vec<Coefficients> 
         .collect()
 }
 
-/// Serde for [`FitResult::standard_errors`]: `NaN` and infinities are written as `null`
-/// (serde_json does that for any non-finite `f64`) and `null` is read back as `NaN`.
 mod nullable_coefficients {
+    //! Serde for [`FitResult::standard_errors`](super::FitResult::standard_errors): `NaN`
+    //! and infinities are written as `null` (serde_json does that for any non-finite `f64`)
+    //! and `null` is read back as `NaN`.
+    //!
     //! The standard errors' wire form: [`Coefficients`] with `null` for a coefficient
     //! that has none (NaN on a bound, infinite where not determined), by the names of
     //! [`COEFFICIENT_NAMES`], so the eight are declared once, in `model::back`.

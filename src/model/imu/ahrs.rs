@@ -129,8 +129,8 @@ pub fn up_directions(
     // The rate over the step into reading i: the mean of its ends (the step's midpoint, so
     // the orientation does not lag the readings by half a step).
     let rate = |i: usize| (gyro[i - 1] + gyro[i]) / 2.0;
-    for i in 1..settle {
-        q = update(q, acc[i], rate(i), dt, beta);
+    for (i, &a) in acc.iter().enumerate().take(settle).skip(1) {
+        q = update(q, a, rate(i), dt, beta);
     }
     for i in (1..settle).rev() {
         q = update(q, acc[i - 1], -rate(i), dt, beta);

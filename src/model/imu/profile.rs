@@ -125,7 +125,7 @@ pub fn turned_at(x: &[f64], at: f64) -> Vec<f64> {
     let turn = Turn::of(n);
     let w = 2.0 * PI / n as f64;
     let mut out = vec![mean(x); n];
-    let nyquist = n % 2 == 0;
+    let nyquist = n.is_multiple_of(2);
     let top = if nyquist { n / 2 } else { n.div_ceil(2) };
     let ks: Vec<usize> = (1..top).collect();
     for (&k, (re, im)) in ks.iter().zip(turn.coefficients(x, &ks)) {

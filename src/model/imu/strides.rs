@@ -517,8 +517,8 @@ pub fn segment(av: &[f64], period: f64) -> Vec<f64> {
                 .chain(std::iter::once(reach))
                 .map(|d| (d, rough(d)))
                 .max_by(|a, b| a.1.total_cmp(&b.1));
-            let best = coarse
-                .map(|(c, _)| climb(&score, c, (c - step).max(-reach), (c + step).min(reach)));
+            let best =
+                coarse.map(|(c, _)| climb(score, c, (c - step).max(-reach), (c + step).min(reach)));
             let best = best.map(|(d, v)| (from + period + d as f64, v));
             match best {
                 Some((end, _)) => next.push(end),

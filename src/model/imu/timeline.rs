@@ -657,7 +657,14 @@ mod tests {
         let acc: Vec<Vec3> = (0..6000)
             .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
             .collect();
-        let (found, _) = spans(&acc, None, fs, &[2000..2150], &[4000..4010]);
+        let (gap, clipped) = (2000..2150, 4000..4010);
+        let (found, _) = spans(
+            &acc,
+            None,
+            fs,
+            std::slice::from_ref(&gap),
+            std::slice::from_ref(&clipped),
+        );
         let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
         use SegmentKind::*;
         assert_eq!(kinds, vec![Walk, Gap, Walk, Clipped, Walk], "{found:?}");

@@ -112,7 +112,7 @@ pub fn from_gravity_channel(gravity: &[Vec3], acc: &[Vec3]) -> Result<Gravity, I
         .collect();
     let along: Vec<f64> = acc.iter().zip(&up).map(|(a, u)| a.dot(u)).collect();
     let magnitude = mean(&along);
-    if !(magnitude.is_finite() && magnitude > 0.0) || !all_nonzero {
+    if !(magnitude.is_finite() && magnitude > 0.0 && all_nonzero) {
         return Err(ImuError::Magnitude { mean: magnitude });
     }
     Ok(Gravity {
