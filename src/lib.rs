@@ -48,6 +48,7 @@ pub mod auth;
 pub mod cli;
 pub mod db;
 pub mod demo;
+pub mod domain;
 pub mod http;
 pub mod ingest;
 pub mod jobs;

@@ -4,7 +4,8 @@
 //! axis (`GET /compare/plot.svg`). Viewers may read all of it: none of it holds rider
 //! data.
 
-use axum::extract::{Path, State};
+use crate::domain::HorseId;
+use axum::extract::State;
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -14,7 +15,7 @@ use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::db;
 use crate::db::horses::HorseFilter;
-use crate::http::extract::{parse_id, QueryMap};
+use crate::http::extract::{IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::history::HorseHistory;
 use crate::model::prediction::Soundness;
@@ -46,10 +47,9 @@ fn svg(body: String) -> Response {
 )]
 pub async fn find_horse_history(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
     query: QueryMap,
 ) -> Result<Json<HorseHistory>, ApiError> {
-    let id = parse_id(&id, "horse")?;
     query.only(&[])?;
     Ok(Json(service::horses::history(&state.db, &id).await?))
 }
@@ -67,10 +67,9 @@ pub async fn find_horse_history(
 )]
 pub async fn find_horse_history_plot(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "horse")?;
     query.only(&[])?;
     let history = service::horses::history(&state.db, &id).await?;
     let name = db::horses::find(&state.db, &id)
@@ -142,7 +141,7 @@ pub async fn list_horses_csv(
         for h in &page.items {
             let c = candidates
                 .as_slice()
-                .binary_search_by(|c| c.horse_id.as_str().cmp(&h.id))
+                .binary_search_by(|c| c.horse_id.as_str().cmp(h.id.to_string().as_str()))
                 .ok()
                 .map(|i| &candidates.as_slice()[i]);
             let p = c.and_then(|c| c.prediction.as_ref());
@@ -150,7 +149,7 @@ pub async fn list_horses_csv(
             let bands = c.and_then(|c| candidates.bands_of(c));
             let t = &h.trials;
             let cells = [
-                csv_text(&h.id),
+                csv_text(&h.id.to_string()),
                 csv_text(&h.name),
                 csv_text(&h.breed),
                 num(Some(h.mass_kg)),

@@ -1,6 +1,7 @@
 //! `/api/v1/horses`: create, list, find, update and delete horses.
 
-use axum::extract::{Path, State};
+use crate::domain::HorseId;
+use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -10,7 +11,7 @@ use utoipa::ToSchema;
 use crate::app::AppState;
 use crate::db;
 use crate::db::horses::HorseFilter;
-use crate::http::extract::{parse_id, ApiJson, QueryMap};
+use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::prediction::PredictionSource;
@@ -49,7 +50,7 @@ pub struct HorseSummary {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Horse {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: HorseId,
     pub name: String,
     pub breed: String,
     pub breed_key: String,
@@ -127,7 +128,7 @@ pub struct HorsePage {
 }
 
 /// Where a horse lives.
-pub fn horse_location(id: &str) -> String {
+pub fn horse_location(id: &HorseId) -> String {
     format!("/api/v1/horses/{id}")
 }
 
@@ -203,16 +204,15 @@ pub async fn list_horses(
 )]
 pub async fn find_horse(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
 ) -> Result<Json<Horse>, ApiError> {
-    let id = parse_id(&id, "horse")?;
     let horse = db::horses::find(&state.db, &id)
         .await?
         .ok_or_else(|| no_horse(&id))?;
     Ok(Json(Horse::load(&state, horse).await?))
 }
 
-pub(crate) fn no_horse(id: &str) -> ApiError {
+pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     crate::service::ServiceError::no_horse(id).into()
 }
 
@@ -229,10 +229,9 @@ pub(crate) fn no_horse(id: &str) -> ApiError {
 )]
 pub async fn update_horse(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
     ApiJson(body): ApiJson<UpdateHorse>,
 ) -> Result<Json<Horse>, ApiError> {
-    let id = parse_id(&id, "horse")?;
     let horse = horses::update(&state.db, &state.queue, &id, body).await?;
     Ok(Json(Horse::load(&state, horse).await?))
 }
@@ -248,9 +247,8 @@ pub async fn update_horse(
 )]
 pub async fn delete_horse(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
 ) -> Result<StatusCode, ApiError> {
-    let id = parse_id(&id, "horse")?;
     horses::delete(&state.db, &state.queue, &id).await?;
     Ok(StatusCode::NO_CONTENT)
 }

@@ -2,7 +2,7 @@
 //! "Matching"): read the predictions the workers stored (the recompute jobs:
 //! [`crate::jobs::recompute_breeds`]) and run the pure model on them.
 
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -11,7 +11,8 @@ use super::horses::no_horse;
 use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::db;
-use crate::http::extract::{parse_id, ApiJson, QueryMap};
+use crate::domain::{HorseId, TrialId};
+use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::prediction::{rider_profile, BreedModel, Prediction, RiderProfile};
 use crate::plot::{parse_y_max, profile_plot_svg, Marks};
@@ -19,7 +20,7 @@ use crate::requests::matching::{run_match, MatchRequest, MatchResponse};
 use crate::service::{matching, ServiceError};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
-async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiError> {
+async fn stored(state: &AppState, id: &HorseId) -> Result<(String, Prediction), ApiError> {
     let horse = db::horses::find(&state.db, id)
         .await?
         .ok_or_else(|| no_horse(id))?;
@@ -38,8 +39,13 @@ async fn stored(state: &AppState, id: &str) -> Result<(String, Prediction), ApiE
 /// `None` when none of them has a stored result.
 async fn hind_strike_pct(state: &AppState, trials: &[String]) -> Result<Option<f64>, ApiError> {
     let (mut sin, mut cos, mut n) = (0.0, 0.0, 0usize);
-    for id in trials.iter().take(50) {
-        let Some(stored) = db::results::find_summary(&state.db, id).await? else {
+    // The model names its trials by their ids' text; a name that is no id names no result.
+    for id in trials
+        .iter()
+        .take(50)
+        .filter_map(|t| t.parse::<TrialId>().ok())
+    {
+        let Some(stored) = db::results::find_summary(&state.db, &id).await? else {
             continue;
         };
         let phase = stored
@@ -109,10 +115,9 @@ pub struct PredictionAnswer {
 )]
 pub async fn find_prediction(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
     query: QueryMap,
 ) -> Result<Json<PredictionAnswer>, ApiError> {
-    let id = parse_id(&id, "horse")?;
     let rider = rider_mass(&query)?;
     let prediction = stored(&state, &id).await?.1;
     let rider_profile = rider.and_then(|m| rider_profile(&prediction, m));
@@ -138,10 +143,9 @@ pub async fn find_prediction(
 )]
 pub async fn find_prediction_plot(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<HorseId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "horse")?;
     query.only(&["rider_mass_kg", "y_max"])?;
     let rider = rider_mass_of(&query)?;
     let y_max_n = query

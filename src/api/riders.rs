@@ -3,7 +3,7 @@
 //! a saved match. Editors and admins only ([`crate::auth::rules`]): a rider is personal
 //! data. The use cases are [`crate::service::riders`]; these handlers log ids only.
 
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -15,7 +15,8 @@ use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::db;
 use crate::db::riders::RiderFilter;
-use crate::http::extract::{parse_id, ApiJson, QueryMap};
+use crate::domain::{HorseId, RiderId, RiderSessionId, SavedMatchId};
+use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::matching::Confidence;
 use crate::requests::matching::{MatchRequest, MatchResponse, Needs};
@@ -26,7 +27,7 @@ use crate::service::riders;
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct RiderRecord {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: RiderId,
     /// The pseudonym or initials; null when the centre gave none.
     pub name: Option<String>,
     /// kg, in (0, 250].
@@ -68,9 +69,9 @@ pub struct RiderPage {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct SavedMatchDoc {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: SavedMatchId,
     #[schema(format = Uuid)]
-    pub rider_id: String,
+    pub rider_id: RiderId,
     pub model_version: String,
     /// When it was saved.
     #[schema(format = DateTime)]
@@ -86,9 +87,9 @@ pub struct SavedMatchDoc {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct SavedMatchBrief {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: SavedMatchId,
     #[schema(format = Uuid)]
-    pub rider_id: String,
+    pub rider_id: RiderId,
     pub model_version: String,
     #[schema(format = DateTime)]
     pub created_at: String,
@@ -113,12 +114,12 @@ pub struct SavedMatchPage {
 #[schema(as = RiderSession)]
 pub struct SessionRecord {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: RiderSessionId,
     #[schema(format = Uuid)]
-    pub rider_id: String,
+    pub rider_id: RiderId,
     /// Null once the horse was deleted (the session stays, with the horse's name).
     #[schema(format = Uuid)]
-    pub horse_id: Option<String>,
+    pub horse_id: Option<HorseId>,
     /// The horse's current name, or its name when the session was recorded if it is gone.
     pub horse_name: String,
     #[schema(format = Date)]
@@ -177,12 +178,12 @@ fn page_of(query: &QueryMap) -> Result<(Option<uuid::Uuid>, u32), ApiError> {
 }
 
 /// Where a rider lives.
-pub fn rider_location(id: &str) -> String {
+pub fn rider_location(id: &RiderId) -> String {
     format!("/api/v1/riders/{id}")
 }
 
 /// Where a rider's saved match lives.
-pub fn saved_match_location(rider_id: &str, match_id: &str) -> String {
+pub fn saved_match_location(rider_id: &RiderId, match_id: &SavedMatchId) -> String {
     format!("/api/v1/riders/{rider_id}/matches/{match_id}")
 }
 
@@ -322,9 +323,8 @@ pub async fn list_riders(
 )]
 pub async fn find_rider(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
 ) -> Result<Json<RiderRecord>, ApiError> {
-    let id = parse_id(&id, "rider")?;
     Ok(Json(riders::find(&state.db, &id).await?.into()))
 }
 
@@ -342,10 +342,9 @@ pub async fn find_rider(
 )]
 pub async fn update_rider(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
     ApiJson(body): ApiJson<RiderPatch>,
 ) -> Result<Json<RiderRecord>, ApiError> {
-    let id = parse_id(&id, "rider")?;
     Ok(Json(riders::update(&state.db, &id, &body).await?.into()))
 }
 
@@ -360,9 +359,8 @@ pub async fn update_rider(
 )]
 pub async fn delete_rider(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
 ) -> Result<StatusCode, ApiError> {
-    let id = parse_id(&id, "rider")?;
     riders::delete(&state.db, &id).await?;
     Ok(StatusCode::NO_CONTENT)
 }
@@ -398,10 +396,9 @@ fn save_flag(query: &QueryMap) -> Result<bool, ApiError> {
 )]
 pub async fn create_rider_match(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
     let save = save_flag(&query)?;
     let ran = riders::run_match(&state, &id, save).await?;
     Ok(match ran.saved {
@@ -430,10 +427,9 @@ pub async fn create_rider_match(
 )]
 pub async fn list_rider_matches(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
     let (after, limit) = page_of(&query)?;
     let page = riders::saved_matches(&state.db, &id, after, limit).await?;
     let items = page
@@ -460,10 +456,8 @@ pub async fn list_rider_matches(
 )]
 pub async fn find_rider_match(
     State(state): State<AppState>,
-    Path((id, match_id)): Path<(String, String)>,
+    IdPath((id, match_id)): IdPath<(RiderId, SavedMatchId)>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
-    let match_id = parse_id(&match_id, "saved match")?;
     let saved = riders::saved_match(&state.db, &id, &match_id).await?;
     Ok(json_text(saved_json(&saved)).into_response())
 }
@@ -543,10 +537,8 @@ pub fn saved_match_csv(answer: &MatchResponse) -> String {
 )]
 pub async fn find_rider_match_csv(
     State(state): State<AppState>,
-    Path((id, match_id)): Path<(String, String)>,
+    IdPath((id, match_id)): IdPath<(RiderId, SavedMatchId)>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
-    let match_id = parse_id(&match_id, "saved match")?;
     let saved = riders::saved_match(&state.db, &id, &match_id).await?;
     let answer = riders::saved_answer(&saved)?;
     csv_download(
@@ -568,10 +560,9 @@ pub async fn find_rider_match_csv(
 )]
 pub async fn create_rider_session(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
     ApiJson(body): ApiJson<NewSession>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
     let session = riders::record_session(&state.db, &id, &body).await?;
     Ok((StatusCode::CREATED, Json(SessionRecord::from(session))).into_response())
 }
@@ -591,10 +582,9 @@ pub async fn create_rider_session(
 )]
 pub async fn list_rider_sessions(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
     query: QueryMap,
 ) -> Result<Json<SessionPage>, ApiError> {
-    let id = parse_id(&id, "rider")?;
     let (after, limit) = page_of(&query)?;
     let page = riders::sessions(&state.db, &id, after, limit).await?;
     Ok(Json(SessionPage {
@@ -611,7 +601,9 @@ pub fn sessions_csv(sessions: &[db::rider_sessions::RiderSession]) -> String {
     for s in sessions {
         let cells = [
             s.date.clone(),
-            s.horse_id.as_deref().map(csv_text).unwrap_or_default(),
+            s.horse_id
+                .map(|h| csv_text(&h.to_string()))
+                .unwrap_or_default(),
             csv_text(&s.horse_name),
             s.minutes.to_string(),
             s.outcome.to_string(),
@@ -636,9 +628,8 @@ pub fn sessions_csv(sessions: &[db::rider_sessions::RiderSession]) -> String {
 )]
 pub async fn list_rider_sessions_csv(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<RiderId>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "rider")?;
     let sessions = riders::all_sessions(&state.db, &id).await?;
     csv_download(&format!("rider-{id}-sessions.csv"), sessions_csv(&sessions))
 }

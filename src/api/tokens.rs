@@ -1,7 +1,8 @@
 //! `/api/v1/tokens` for admins: list the tokens (never their text), make one (its text
 //! answered once), revoke one.
 
-use axum::extract::{Path, State};
+use crate::domain::TokenId;
+use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -14,14 +15,14 @@ use crate::auth::tokens::{self, TokenError};
 use crate::auth::Role;
 use crate::db;
 use crate::db::tokens::TokenRow;
-use crate::http::extract::{parse_id, ApiJson};
+use crate::http::extract::{ApiJson, IdPath};
 use crate::http::ApiError;
 
 /// A token as listed: who it is for and what it may do, never its text.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct TokenInfo {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: TokenId,
     pub name: String,
     pub role: Role,
     #[schema(format = DateTime)]
@@ -78,7 +79,7 @@ pub struct CreateToken {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct IssuedToken {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: TokenId,
     pub name: String,
     pub role: Role,
     #[schema(format = DateTime)]
@@ -162,9 +163,8 @@ pub async fn create_token(
 )]
 pub async fn revoke_token(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TokenId>,
 ) -> Result<StatusCode, ApiError> {
-    let id = parse_id(&id, "token")?;
     match db::tokens::revoke(&state.db, &id).await? {
         Some(r) => {
             tracing::info!(token.id = %r.id, token.name = %r.name, "token revoked");

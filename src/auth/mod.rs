@@ -26,66 +26,7 @@ pub mod tokens;
 
 use std::time::Duration;
 
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
-
-/// What a caller may do; each role includes the ones before it.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, ToSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Role {
-    /// Read everything, run matches and the stateless model endpoints.
-    Viewer,
-    /// Also create and change horses, upload and reprocess trials.
-    Editor,
-    /// Also delete, and manage tokens.
-    Admin,
-}
-
-impl Role {
-    pub const ALL: [Role; 3] = [Role::Viewer, Role::Editor, Role::Admin];
-
-    /// The name as stored and shown: `viewer`, `editor`, `admin`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Role::Viewer => "viewer",
-            Role::Editor => "editor",
-            Role::Admin => "admin",
-        }
-    }
-
-    /// What the role may do, in words for the pages ("… who may {this}").
-    pub fn in_words(self) -> &'static str {
-        match self {
-            Role::Viewer => "look at horses and run matches",
-            Role::Editor => "look, run matches, add and change horses and upload trials",
-            Role::Admin => "do everything, including deleting and managing access keys",
-        }
-    }
-}
-
-impl std::fmt::Display for Role {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-/// A role name that is not one of the three.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("`{0}` is not a role: give viewer, editor or admin")]
-pub struct UnknownRole(pub String);
-
-impl std::str::FromStr for Role {
-    type Err = UnknownRole;
-
-    fn from_str(s: &str) -> Result<Role, UnknownRole> {
-        Role::ALL
-            .into_iter()
-            .find(|r| r.as_str() == s.trim())
-            .ok_or_else(|| UnknownRole(s.to_string()))
-    }
-}
+pub use crate::domain::{Role, UnknownRole};
 
 /// The authenticated caller of one request (a request extension).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -187,7 +128,7 @@ mod tests {
     fn roles_nest_and_parse_from_their_names() {
         assert!(Role::Viewer < Role::Editor && Role::Editor < Role::Admin);
         for r in Role::ALL {
-            assert_eq!(r.as_str().parse::<Role>(), Ok(r));
+            assert_eq!(r.as_str().parse::<Role>(), Ok(*r));
         }
         assert!("root".parse::<Role>().is_err());
     }

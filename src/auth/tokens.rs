@@ -13,6 +13,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use crate::db::Pool;
+use crate::domain::TokenId;
 
 use super::secret::{self, digest};
 use super::{Principal, Role};
@@ -88,8 +89,8 @@ pub async fn create(pool: &Pool, name: &str, role: Role) -> Result<Issued, Token
 
 /// Revoke the token with this id, or else the token not revoked with this name.
 pub async fn revoke(pool: &Pool, id_or_name: &str) -> Result<TokenRow, TokenError> {
-    let by_id = match uuid::Uuid::parse_str(id_or_name.trim()) {
-        Ok(u) => db::tokens::find(pool, &u.hyphenated().to_string()).await?,
+    let by_id = match id_or_name.trim().parse::<TokenId>() {
+        Ok(id) => db::tokens::find(pool, &id).await?,
         Err(_) => None,
     };
     let row = match by_id {

@@ -11,6 +11,7 @@
 //! rows with its processed trials' figures ([`crate::model::history`]).
 
 use super::{Pool, Tx};
+use crate::domain::HorseId;
 use uuid::Uuid;
 
 use crate::model::history::{DatedBy, HorseHistory, MassPoint, TrialPoint};
@@ -20,7 +21,7 @@ use crate::model::Side;
 #[derive(Debug, Clone, PartialEq)]
 pub struct HorseChange {
     pub id: String,
-    pub horse_id: String,
+    pub horse_id: HorseId,
     pub changed_at: String,
     pub mass_kg: f64,
     pub height_m: Option<f64>,
@@ -35,7 +36,10 @@ from_row!(HorseChange {
 });
 
 /// A horse's history, oldest first (empty when there is no such horse).
-pub async fn list_for_horse(pool: &Pool, horse_id: &str) -> Result<Vec<HorseChange>, sqlx::Error> {
+pub async fn list_for_horse(
+    pool: &Pool,
+    horse_id: &HorseId,
+) -> Result<Vec<HorseChange>, sqlx::Error> {
     sqlx::query_as::<_, HorseChange>(
         "SELECT id, horse_id, changed_at, mass_kg, height_m FROM horse_changes
          WHERE horse_id = $1 ORDER BY changed_at, id",
@@ -48,7 +52,7 @@ pub async fn list_for_horse(pool: &Pool, horse_id: &str) -> Result<Vec<HorseChan
 /// A horse's history: its mass changes and its processed trials (excluded ones marked),
 /// with the symmetry of each day worked out ([`HorseHistory::new`]). Empty lists when
 /// there is no such horse; the caller checks that it exists.
-pub async fn history(pool: &Pool, horse_id: &str) -> Result<HorseHistory, sqlx::Error> {
+pub async fn history(pool: &Pool, horse_id: &HorseId) -> Result<HorseHistory, sqlx::Error> {
     let mass = list_for_horse(pool, horse_id)
         .await?
         .into_iter()
@@ -104,13 +108,13 @@ pub async fn history(pool: &Pool, horse_id: &str) -> Result<HorseHistory, sqlx::
             },
         )
         .collect();
-    Ok(HorseHistory::new(horse_id, mass, trials))
+    Ok(HorseHistory::new(&horse_id.to_string(), mass, trials))
 }
 
 /// Record that horse `horse_id` has this mass and height from `at` on.
 pub(crate) async fn record_in(
     tx: &mut Tx,
-    horse_id: &str,
+    horse_id: &HorseId,
     at: &str,
     mass_kg: f64,
     height_m: Option<f64>,
@@ -205,7 +209,7 @@ mod tests {
         // No such horse: nothing changed, nothing recorded.
         let none = horses::update(
             &pool,
-            "no-such-horse",
+            &HorseId::fresh(),
             &HorseChanges {
                 mass_kg: Some(1.0),
                 ..Default::default()
@@ -224,35 +228,39 @@ mod tests {
     #[tokio::test]
     async fn the_migration_gives_each_existing_horse_one_row_of_its_current_values() {
         let pool = before_centre_records().await;
+        let (h1_id, h2_id): (HorseId, HorseId) = (
+            "0190b5c2-7e1d-7c3a-9f55-3c4a1b2d9e01".parse().unwrap(),
+            "0190b5c2-7e1d-7c3a-9f55-3c4a1b2d9e02".parse().unwrap(),
+        );
         for sql in [
-            "INSERT INTO horses VALUES ('h1', 'Bella', 'QH', 'qh', 510, 1.52, NULL, NULL, NULL, 0, '2026-01-02T03:04:05.006Z', '2026-06-01T00:00:00.000Z')",
-            "INSERT INTO horses VALUES ('h2', 'Max', 'QH', 'qh', 480, NULL, NULL, NULL, NULL, 1, '2026-02-03T00:00:00.000Z', '2026-02-03T00:00:00.000Z')",
+            "INSERT INTO horses VALUES ('0190b5c2-7e1d-7c3a-9f55-3c4a1b2d9e01', 'Bella', 'QH', 'qh', 510, 1.52, NULL, NULL, NULL, 0, '2026-01-02T03:04:05.006Z', '2026-06-01T00:00:00.000Z')",
+            "INSERT INTO horses VALUES ('0190b5c2-7e1d-7c3a-9f55-3c4a1b2d9e02', 'Max', 'QH', 'qh', 480, NULL, NULL, NULL, NULL, 1, '2026-02-03T00:00:00.000Z', '2026-02-03T00:00:00.000Z')",
         ] {
             sqlx::query(sql).execute(&pool).await.expect(sql);
         }
         crate::db::migrate(&pool)
             .await
             .expect("the centre-record migration");
-        let h1 = list_for_horse(&pool, "h1").await.expect("list");
+        let h1 = list_for_horse(&pool, &h1_id).await.expect("list");
         assert_eq!(
             h1,
             [HorseChange {
-                id: "h1".to_string(),
-                horse_id: "h1".to_string(),
+                id: "0190b5c2-7e1d-7c3a-9f55-3c4a1b2d9e01".to_string(),
+                horse_id: h1_id,
                 changed_at: "2026-01-02T03:04:05.006Z".to_string(),
                 mass_kg: 510.0,
                 height_m: Some(1.52),
             }]
         );
         assert_eq!(
-            values(&list_for_horse(&pool, "h2").await.expect("list")),
+            values(&list_for_horse(&pool, &h2_id).await.expect("list")),
             [(480.0, None)]
         );
         assert_eq!(count(&pool, "horse_changes").await, 2);
         // A later change adds to the backfilled row.
         horses::update(
             &pool,
-            "h2",
+            &h2_id,
             &HorseChanges {
                 height_m: Some(Some(1.6)),
                 ..Default::default()
@@ -261,7 +269,7 @@ mod tests {
         .await
         .expect("update");
         assert_eq!(
-            values(&list_for_horse(&pool, "h2").await.expect("list")),
+            values(&list_for_horse(&pool, &h2_id).await.expect("list")),
             [(480.0, None), (480.0, Some(1.6))]
         );
     }

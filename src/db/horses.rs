@@ -3,6 +3,7 @@
 //! ([`super::horse_changes`]) in the same transaction.
 
 use crate::db::Pool;
+use crate::domain::HorseId;
 use uuid::Uuid;
 
 use super::{begin_write, horse_changes, now, Page, StatusCounts};
@@ -11,7 +12,7 @@ use crate::model::reference::breed_key;
 /// A horse as stored, with the counts of its trials by status.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Horse {
-    pub id: String,
+    pub id: HorseId,
     pub name: String,
     pub breed: String,
     pub breed_key: String,
@@ -90,7 +91,7 @@ pub const SELECT: &str = "SELECT h.id, h.name, h.breed, h.breed_key, h.mass_kg, 
 
 /// Store a new horse, and the first row of its history; its id is a fresh UUID v7.
 pub async fn insert(pool: &Pool, horse: &NewHorse) -> Result<Horse, sqlx::Error> {
-    let id = Uuid::now_v7().to_string();
+    let id = HorseId::fresh();
     let at = now();
     let mut tx = begin_write(pool).await?;
     sqlx::query(
@@ -140,7 +141,7 @@ pub async fn claim_demo_load(pool: &Pool) -> Result<bool, sqlx::Error> {
 }
 
 /// The horse with this id, if any.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<Horse>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &HorseId) -> Result<Option<Horse>, sqlx::Error> {
     sqlx::query_as::<_, Horse>(&format!("{SELECT} WHERE h.id = $1 GROUP BY h.id"))
         .bind(id)
         .fetch_optional(pool)
@@ -198,7 +199,7 @@ pub async fn list(pool: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx
         .bind(i64::from(filter.limit) + 1)
         .fetch_all(pool)
         .await?;
-    Ok(Page::from_rows(rows, filter.limit, |h| h.id.clone()))
+    Ok(Page::from_rows(rows, filter.limit, |h| h.id.to_string()))
 }
 
 /// Apply `changes`; `None` when there is no such horse. When the mass or the height ends up
@@ -206,7 +207,7 @@ pub async fn list(pool: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx
 /// transaction.
 pub async fn update(
     pool: &Pool,
-    id: &str,
+    id: &HorseId,
     changes: &HorseChanges,
 ) -> Result<Option<Horse>, sqlx::Error> {
     let at = now();
@@ -265,7 +266,7 @@ pub async fn update(
 /// Delete a horse and, by cascade, its trials, uploads, results, fits, jobs, prediction and
 /// history. Its riders' sessions stay, with the horse's name (`rider_sessions.horse_id`
 /// becomes NULL). `false` when there was no such horse.
-pub async fn delete(pool: &Pool, id: &str) -> Result<bool, sqlx::Error> {
+pub async fn delete(pool: &Pool, id: &HorseId) -> Result<bool, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query("DELETE FROM horses WHERE id = $1")
         .bind(id)

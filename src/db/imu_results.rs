@@ -3,6 +3,7 @@
 //! with the job's and the trial's `done`, as a lab result is ([`super::results::store`]).
 
 use crate::db::Pool;
+use crate::domain::{HorseId, TrialId};
 
 use super::jobs::Claimed;
 use super::results::Stored;
@@ -12,7 +13,7 @@ use crate::pipeline::field::FieldResult;
 /// A stored field analysis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StoredField {
-    pub trial_id: String,
+    pub trial_id: TrialId,
     pub model_version: String,
     pub computed_at: String,
     pub result: FieldResult,
@@ -26,7 +27,7 @@ pub async fn store(
     pool: &Pool,
     job: &Claimed,
     worker: &str,
-    trial_id: &str,
+    trial_id: &TrialId,
     model_version: &str,
     result: &FieldResult,
     breed_key: &str,
@@ -68,7 +69,7 @@ pub async fn store(
 }
 
 fn decode(
-    trial_id: String,
+    trial_id: TrialId,
     model_version: String,
     computed_at: String,
     json: &str,
@@ -83,8 +84,8 @@ fn decode(
 }
 
 /// The stored field analysis of a trial, if it has one.
-pub async fn find(pool: &Pool, trial_id: &str) -> Result<Option<StoredField>, sqlx::Error> {
-    let row: Option<(String, String, String, String)> = sqlx::query_as(
+pub async fn find(pool: &Pool, trial_id: &TrialId) -> Result<Option<StoredField>, sqlx::Error> {
+    let row: Option<(TrialId, String, String, String)> = sqlx::query_as(
         "SELECT trial_id, model_version, computed_at, profile FROM imu_results WHERE trial_id = $1",
     )
     .bind(trial_id)
@@ -95,8 +96,8 @@ pub async fn find(pool: &Pool, trial_id: &str) -> Result<Option<StoredField>, sq
 
 /// The field analyses of every horse's phone recordings that are done and not left out
 /// of the predictions, by horse then trial id: what a prediction draws on.
-pub async fn usable_by_horse(pool: &Pool) -> Result<Vec<(String, StoredField)>, sqlx::Error> {
-    let rows: Vec<(String, String, String, String, String)> = sqlx::query_as(
+pub async fn usable_by_horse(pool: &Pool) -> Result<Vec<(HorseId, StoredField)>, sqlx::Error> {
+    let rows: Vec<(HorseId, TrialId, String, String, String)> = sqlx::query_as(
         "SELECT t.horse_id, r.trial_id, r.model_version, r.computed_at, r.profile
          FROM imu_results r JOIN trials t ON t.id = r.trial_id
          WHERE t.status = 'done' AND t.excluded = 0

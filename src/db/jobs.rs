@@ -4,6 +4,7 @@
 //! with a later `run_after` when it failed for a transient reason, or when the server
 //! stopped before it finished. The trial a job processes carries the same status.
 
+use crate::domain::{JobId, JobKind, Status, TrialId, UnknownName};
 use sqlx::AnyConnection;
 
 use super::{Backend, Pool, Tx};
@@ -14,10 +15,10 @@ use super::{begin_write, begin_write_derived, now, StatusCounts};
 /// A job as the API shows it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
-    pub id: String,
-    pub kind: String,
-    pub trial_id: Option<String>,
-    pub status: String,
+    pub id: JobId,
+    pub kind: JobKind,
+    pub trial_id: Option<TrialId>,
+    pub status: Status,
     pub progress: f64,
     pub attempts: i64,
     pub max_attempts: i64,
@@ -46,34 +47,51 @@ from_row!(Job {
 /// A job a worker has claimed: `attempts` already counts this run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claimed {
-    pub id: String,
-    pub kind: String,
-    pub trial_id: Option<String>,
+    pub id: JobId,
+    /// Its kind, or the name stored when this server knows no such kind (a newer server's
+    /// job on a shared database): the worker fails that job, saying so.
+    pub kind: Result<JobKind, UnknownName>,
+    pub trial_id: Option<TrialId>,
     /// What a job that is not about one trial is about (a breed key for
-    /// [`RECOMPUTE_PREDICTIONS`]).
+    /// [`JobKind::RecomputePredictions`]).
     pub subject: Option<String>,
     pub attempts: i64,
     pub max_attempts: i64,
 }
 
-from_row!(Claimed {
-    id,
-    kind,
-    trial_id,
-    subject,
-    attempts,
-    max_attempts
-});
+impl Claimed {
+    /// Its kind's name, known or not.
+    pub fn kind_name(&self) -> &str {
+        match &self.kind {
+            Ok(k) => k.as_str(),
+            Err(unknown) => &unknown.name,
+        }
+    }
+}
+
+impl<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> for Claimed {
+    fn from_row(row: &'r sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(Claimed {
+            id: row.try_get("id")?,
+            kind: row.try_get::<String, _>("kind")?.parse(),
+            trial_id: row.try_get("trial_id")?,
+            subject: row.try_get("subject")?,
+            attempts: row.try_get("attempts")?,
+            max_attempts: row.try_get("max_attempts")?,
+        })
+    }
+}
 
 /// Queue a job inside the caller's transaction; returns its id.
 pub(crate) async fn insert_in(
     tx: &mut Tx,
-    kind: &str,
-    trial_id: &str,
+    kind: JobKind,
+    trial_id: &TrialId,
     max_attempts: u32,
     at: &str,
-) -> Result<String, sqlx::Error> {
-    let id = Uuid::now_v7().to_string();
+) -> Result<JobId, sqlx::Error> {
+    let id = JobId::fresh();
     sqlx::query(
         "INSERT INTO jobs (id, kind, trial_id, status, progress, attempts, max_attempts, run_after, created_at)
          VALUES ($1, $2, $3, 'queued', 0, 0, $4, $5, $6)",
@@ -89,15 +107,11 @@ pub(crate) async fn insert_in(
     Ok(id)
 }
 
-/// The kind of the job that recomputes the predictions of one breed's horses (its
-/// `subject` is the breed key; [`RECOMPUTE_ALL`] for every horse) and the stored breed
-/// models.
-pub const RECOMPUTE_PREDICTIONS: &str = "recompute_predictions";
 /// The subject of a recompute of every horse (the key of the all-horses model, which no
 /// breed key can equal).
 pub const RECOMPUTE_ALL: &str = crate::model::prediction::ALL_HORSES_KEY;
 
-/// Queue a [`RECOMPUTE_PREDICTIONS`] job for each breed key in `breed_keys`, unless one for
+/// Queue a [`JobKind::RecomputePredictions`] (its `subject` the breed key, [`RECOMPUTE_ALL`] for every horse) job for each breed key in `breed_keys`, unless one for
 /// that breed is already waiting (deduplicated: a burst of changes to a breed costs one
 /// recompute). Not bounded by the upload queue's depth: there is at most one waiting job
 /// per breed. Returns how many were queued.
@@ -139,7 +153,7 @@ pub async fn enqueue_recompute_in(
         let waiting = sqlx::query(
             "UPDATE jobs SET touches = touches + 1 WHERE kind = $1 AND subject = $2 AND status = 'queued'",
         )
-        .bind(RECOMPUTE_PREDICTIONS)
+        .bind(JobKind::RecomputePredictions)
         .bind(key.as_ref())
         .execute(&mut **tx)
         .await?;
@@ -153,7 +167,7 @@ pub async fn enqueue_recompute_in(
              VALUES ($1, $2, $3, 'queued', 0, 0, 3, $4, $4)",
         )
         .bind(Uuid::now_v7().to_string())
-        .bind(RECOMPUTE_PREDICTIONS)
+        .bind(JobKind::RecomputePredictions)
         .bind(key.as_ref())
         .bind(at)
         .execute(&mut **tx)
@@ -167,7 +181,7 @@ pub async fn enqueue_recompute_in(
 /// ([`queued_recomputes`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaitingRecompute {
-    pub id: String,
+    pub id: JobId,
     /// The breed key (`None` only on a malformed row).
     pub subject: Option<String>,
     /// How many stores had counted on it when it was read ([`enqueue_recompute_in`]).
@@ -186,7 +200,7 @@ pub async fn queued_recomputes(pool: &Pool) -> Result<Vec<WaitingRecompute>, sql
     sqlx::query_as(
         "SELECT id, subject, touches FROM jobs WHERE kind = $1 AND status = 'queued' AND run_after <= $2 ORDER BY id",
     )
-    .bind(RECOMPUTE_PREDICTIONS)
+    .bind(JobKind::RecomputePredictions)
     .bind(now())
     .fetch_all(pool)
     .await
@@ -281,7 +295,7 @@ async fn counts_where(pool: &Pool, filter: &'static str) -> Result<StatusCounts,
 }
 
 /// The job with this id, if any.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<Job>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &JobId) -> Result<Option<Job>, sqlx::Error> {
     sqlx::query_as::<_, Job>(
         "SELECT id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at
          FROM jobs WHERE id = $1",
@@ -348,7 +362,7 @@ pub async fn claim(pool: &Pool, worker: &str) -> Result<Option<Claimed>, sqlx::E
 
 /// Renew the lease of a job this worker runs (see [`Release::LeaseExpiredBefore`]); `false`
 /// when the job is no longer this worker's.
-pub async fn heartbeat(pool: &Pool, id: &str, worker: &str) -> Result<bool, sqlx::Error> {
+pub async fn heartbeat(pool: &Pool, id: &JobId, worker: &str) -> Result<bool, sqlx::Error> {
     let done = sqlx::query(
         "UPDATE jobs SET heartbeat_at = $1 WHERE id = $2 AND status = 'running' AND claimed_by = $3",
     )

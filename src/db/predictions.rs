@@ -5,6 +5,7 @@
 //! the horse has trials on both sides, its symmetry.
 
 use crate::db::Pool;
+use crate::domain::{HorseId, TrialId};
 use serde::{Deserialize, Serialize};
 
 use super::{begin_write_derived, now, results};
@@ -48,12 +49,12 @@ pub async fn population(pool: &Pool) -> Result<Vec<HorseData>, sqlx::Error> {
 /// summary): what [`store_inputs`] writes.
 pub async fn population_to_fill(
     pool: &Pool,
-) -> Result<(Vec<HorseData>, Vec<(String, TrialSummary)>), sqlx::Error> {
+) -> Result<(Vec<HorseData>, Vec<(TrialId, TrialSummary)>), sqlx::Error> {
     let horses: Vec<(String, String, String, f64, Option<f64>)> =
         sqlx::query_as("SELECT id, name, breed, mass_kg, height_m FROM horses ORDER BY id")
             .fetch_all(pool)
             .await?;
-    let trials: Vec<(String, String, Option<String>)> = sqlx::query_as(
+    let trials: Vec<(TrialId, HorseId, Option<String>)> = sqlx::query_as(
         "SELECT t.id, t.horse_id, r.prediction_input FROM trials t
          JOIN trial_results r ON r.trial_id = t.id
          WHERE t.status = 'done' AND t.excluded = 0 ORDER BY t.id",
@@ -85,6 +86,7 @@ pub async fn population_to_fill(
                 None => continue,
             },
         };
+        let horse_id = horse_id.to_string();
         if let Ok(i) = out.binary_search_by(|h| h.id.as_str().cmp(&horse_id)) {
             out[i].trials.push(summary);
         }
@@ -93,7 +95,7 @@ pub async fn population_to_fill(
     for (horse_id, field) in super::imu_results::usable_by_horse(pool).await? {
         let p = &field.result.profile;
         let recording = RecordingSummary {
-            trial_id: field.trial_id,
+            trial_id: field.trial_id.to_string(),
             force_n: p.force_n.clone(),
             spread_n: p.spread_n.clone(),
             load_kg: p
@@ -103,6 +105,7 @@ pub async fn population_to_fill(
             stride_time_s: p.metrics.stride_time_s,
             strides: p.strides,
         };
+        let horse_id = horse_id.to_string();
         if let Ok(i) = out.binary_search_by(|h| h.id.as_str().cmp(&horse_id)) {
             out[i].recordings.push(recording);
         }
@@ -113,7 +116,7 @@ pub async fn population_to_fill(
 /// Store the prediction inputs that [`population_to_fill`] made from full results.
 pub async fn store_inputs(
     pool: &Pool,
-    derived: &[(String, TrialSummary)],
+    derived: &[(TrialId, TrialSummary)],
 ) -> Result<(), sqlx::Error> {
     for (trial_id, summary) in derived {
         let json = serde_json::to_string(summary).map_err(|e| sqlx::Error::Encode(Box::new(e)))?;
@@ -130,10 +133,10 @@ pub async fn store_inputs(
 /// is gone or does not decode.
 async fn summary_from_result(
     pool: &Pool,
-    trial_id: &str,
+    trial_id: &TrialId,
 ) -> Result<Option<TrialSummary>, sqlx::Error> {
     match results::find_full(pool, trial_id).await {
-        Ok(Some(r)) => Ok(Some(r.summary(trial_id))),
+        Ok(Some(r)) => Ok(Some(r.summary(&trial_id.to_string()))),
         Ok(None) | Err(sqlx::Error::Decode(_)) => Ok(None),
         Err(e) => Err(e),
     }
@@ -151,7 +154,7 @@ struct CandidateColumn {
 /// the async threads), so that a recompute holds compact text, not the structs.
 #[derive(Debug, Clone)]
 pub struct EncodedPrediction {
-    horse_id: String,
+    horse_id: HorseId,
     source: &'static str,
     json: String,
     candidate: String,
@@ -160,13 +163,13 @@ pub struct EncodedPrediction {
 
 impl StoredPrediction {
     /// The row of horse `horse_id`'s prediction.
-    pub fn encode(&self, horse_id: &str) -> Result<EncodedPrediction, serde_json::Error> {
+    pub fn encode(&self, horse_id: &HorseId) -> Result<EncodedPrediction, serde_json::Error> {
         let candidate = CandidateColumn {
             prediction: PredictedNumbers::from_prediction(&self.prediction),
             symmetry: self.symmetry.clone(),
         };
         Ok(EncodedPrediction {
-            horse_id: horse_id.to_string(),
+            horse_id: *horse_id,
             source: source_name(self.prediction.source),
             json: serde_json::to_string(self)?,
             candidate: serde_json::to_string(&candidate)?,
@@ -199,11 +202,11 @@ fn placeholders(n: usize, before: usize) -> String {
 fn last_of_each_horse(rows: &[EncodedPrediction]) -> Vec<&EncodedPrediction> {
     let mut last = std::collections::HashMap::with_capacity(rows.len());
     for (i, row) in rows.iter().enumerate() {
-        last.insert(row.horse_id.as_str(), i);
+        last.insert(row.horse_id, i);
     }
     rows.iter()
         .enumerate()
-        .filter(|(i, row)| last[row.horse_id.as_str()] == *i)
+        .filter(|(i, row)| last[&row.horse_id] == *i)
         .map(|(_, row)| row)
         .collect()
 }
@@ -339,7 +342,10 @@ pub async fn stale(pool: &Pool, model_version: &str) -> Result<bool, sqlx::Error
 }
 
 /// The stored prediction of a horse, if any.
-pub async fn find(pool: &Pool, horse_id: &str) -> Result<Option<StoredPrediction>, sqlx::Error> {
+pub async fn find(
+    pool: &Pool,
+    horse_id: &HorseId,
+) -> Result<Option<StoredPrediction>, sqlx::Error> {
     let row: Option<String> =
         sqlx::query_scalar("SELECT prediction FROM predictions WHERE horse_id = $1")
             .bind(horse_id)
@@ -426,9 +432,9 @@ impl CandidateCache {
 mod tests {
     use super::*;
 
-    fn row(horse_id: &str, json: &str) -> EncodedPrediction {
+    fn row(horse_id: &HorseId, json: &str) -> EncodedPrediction {
         EncodedPrediction {
-            horse_id: horse_id.into(),
+            horse_id: *horse_id,
             source: "breed_mass",
             json: json.into(),
             candidate: String::new(),
@@ -438,12 +444,13 @@ mod tests {
 
     #[test]
     fn one_row_per_horse_the_last_given_in_the_order_given() {
-        let rows = [row("a", "1"), row("b", "2"), row("a", "3"), row("c", "4")];
-        let kept: Vec<(&str, &str)> = last_of_each_horse(&rows)
+        let (a, b, c) = (HorseId::fresh(), HorseId::fresh(), HorseId::fresh());
+        let rows = [row(&a, "1"), row(&b, "2"), row(&a, "3"), row(&c, "4")];
+        let kept: Vec<(HorseId, &str)> = last_of_each_horse(&rows)
             .iter()
-            .map(|r| (r.horse_id.as_str(), r.json.as_str()))
+            .map(|r| (r.horse_id, r.json.as_str()))
             .collect();
-        assert_eq!(kept, [("b", "2"), ("a", "3"), ("c", "4")]);
+        assert_eq!(kept, [(b, "2"), (a, "3"), (c, "4")]);
     }
 
     #[test]

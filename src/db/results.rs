@@ -2,6 +2,7 @@
 //! short transaction together with the job's and the trial's `done`.
 
 use crate::db::Pool;
+use crate::domain::TrialId;
 
 use super::jobs::Claimed;
 use super::{begin_write_derived, now};
@@ -10,7 +11,7 @@ use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
 /// A stored result without its series: the `TrialResult` JSON minus `series`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StoredSummary {
-    pub trial_id: String,
+    pub trial_id: TrialId,
     pub model_version: String,
     pub body_mass_kg: f64,
     pub computed_at: String,
@@ -51,7 +52,7 @@ pub(super) async fn mark_done(
     tx: &mut super::Tx,
     job: &Claimed,
     worker: &str,
-    trial_id: &str,
+    trial_id: &TrialId,
     at: &str,
 ) -> Result<bool, sqlx::Error> {
     let held = sqlx::query(
@@ -88,8 +89,8 @@ pub struct Encoded {
 /// thread would hold up the requests that thread serves. The series is taken out of
 /// `result` while the summary is encoded, and put back (so the summary's JSON is made
 /// without building the series as a JSON tree first).
-pub fn encode(trial_id: &str, result: &mut TrialResult) -> Result<Encoded, serde_json::Error> {
-    let prediction_input = serde_json::to_string(&result.summary(trial_id))?;
+pub fn encode(trial_id: &TrialId, result: &mut TrialResult) -> Result<Encoded, serde_json::Error> {
+    let prediction_input = serde_json::to_string(&result.summary(&trial_id.to_string()))?;
     let series = std::mem::take(&mut result.series);
     let summary = serde_json::to_value(&*result);
     result.series = series;
@@ -126,7 +127,7 @@ pub async fn store(
     pool: &Pool,
     job: &Claimed,
     worker: &str,
-    trial_id: &str,
+    trial_id: &TrialId,
     body_mass_kg: f64,
     result: &TrialResult,
     encoded: &Encoded,
@@ -275,7 +276,7 @@ pub(super) async fn commit_stored(
 /// The processed trials whose stored result was made by a model version other than
 /// `model_version` (and that have no job waiting or running), by id: what a start must
 /// reprocess after the model changed (version 2's weight anchor changed every number: docs/model.md#model-version).
-pub async fn stale_trials(pool: &Pool, model_version: &str) -> Result<Vec<String>, sqlx::Error> {
+pub async fn stale_trials(pool: &Pool, model_version: &str) -> Result<Vec<TrialId>, sqlx::Error> {
     // Phone recordings (imu_results) too: their analysis is part of the model version.
     sqlx::query_scalar(
         "SELECT trial_id FROM (
@@ -296,7 +297,7 @@ pub async fn stale_trials(pool: &Pool, model_version: &str) -> Result<Vec<String
 /// The stored result of a trial without its series, if it has one.
 pub async fn find_summary(
     pool: &Pool,
-    trial_id: &str,
+    trial_id: &TrialId,
 ) -> Result<Option<StoredSummary>, sqlx::Error> {
     sqlx::query_as::<_, StoredSummary>(
         "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = $1",
@@ -307,7 +308,10 @@ pub async fn find_summary(
 }
 
 /// The stored series of a trial (`pipeline::Series` as JSON text), if it has a result.
-pub async fn find_series_json(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+pub async fn find_series_json(
+    pool: &Pool,
+    trial_id: &TrialId,
+) -> Result<Option<String>, sqlx::Error> {
     sqlx::query_scalar("SELECT series FROM trial_results WHERE trial_id = $1")
         .bind(trial_id)
         .fetch_optional(pool)
@@ -315,7 +319,10 @@ pub async fn find_series_json(pool: &Pool, trial_id: &str) -> Result<Option<Stri
 }
 
 /// The whole stored result of a trial, series included, if it has one.
-pub async fn find_full(pool: &Pool, trial_id: &str) -> Result<Option<TrialResult>, sqlx::Error> {
+pub async fn find_full(
+    pool: &Pool,
+    trial_id: &TrialId,
+) -> Result<Option<TrialResult>, sqlx::Error> {
     let row: Option<(String, String)> =
         sqlx::query_as("SELECT summary, series FROM trial_results WHERE trial_id = $1")
             .bind(trial_id)
@@ -358,7 +365,7 @@ mod tests {
             "the synthetic trial has back sensors, so a fit"
         );
         let before = result.clone();
-        let e = encode("trial-1", &mut result).expect("encodes");
+        let e = encode(&TrialId::fresh(), &mut result).expect("encodes");
         // (the series, not the whole result: a coefficient on a bound has a NaN standard
         // error, and NaN is not equal to itself)
         assert_eq!(result.series, before.series, "the series is put back");

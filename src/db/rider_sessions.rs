@@ -10,6 +10,7 @@
 //! the riders and means the outcomes per band, the band of a row being the caller's
 //! (for example the intensity in the rider's needs).
 
+use crate::domain::{HorseId, RiderId, RiderSessionId};
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::db::Pool;
@@ -21,10 +22,10 @@ use crate::requests::riders::SessionFields;
 /// A session as stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RiderSession {
-    pub id: String,
-    pub rider_id: String,
+    pub id: RiderSessionId,
+    pub rider_id: RiderId,
     /// `None` once the horse was deleted.
-    pub horse_id: Option<String>,
+    pub horse_id: Option<HorseId>,
     /// The horse's current name, or its name when the session was recorded if it is gone.
     pub horse_name: String,
     /// `YYYY-MM-DD`.
@@ -67,10 +68,10 @@ const SELECT: &str =
 /// exist (nothing stored then).
 pub async fn insert(
     pool: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     session: &SessionFields,
 ) -> Result<SessionStored, sqlx::Error> {
-    let id = Uuid::now_v7().to_string();
+    let id = RiderSessionId::fresh();
     let mut tx = begin_write(pool).await?;
     let done = sqlx::query(
         "INSERT INTO rider_sessions (id, rider_id, horse_id, horse_name, date, minutes, outcome, note, created_at)
@@ -107,7 +108,7 @@ pub async fn insert(
 }
 
 /// The session with this id, if any.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<RiderSession>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &RiderSessionId) -> Result<Option<RiderSession>, sqlx::Error> {
     sqlx::query_as::<_, RiderSession>(&format!("{SELECT} WHERE s.id = $1"))
         .bind(id)
         .fetch_optional(pool)
@@ -118,7 +119,7 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<RiderSession>, sqlx::E
 /// [`super::horses::list`]; `date` is the day of the session, which may be earlier).
 pub async fn list_for_rider(
     pool: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<RiderSession>, sqlx::Error> {
@@ -129,7 +130,7 @@ pub async fn list_for_rider(
         rider_id,
         after,
         limit,
-        |s: &RiderSession| s.id.clone(),
+        |s: &RiderSession| s.id.to_string(),
     )
     .await
 }
@@ -137,7 +138,7 @@ pub async fn list_for_rider(
 /// One session on a horse, as its summary needs it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct HorseOutcome {
-    pub rider_id: String,
+    pub rider_id: RiderId,
     pub outcome: i64,
     /// `YYYY-MM-DD`.
     pub date: String,
@@ -152,7 +153,7 @@ from_row!(HorseOutcome {
 /// Every session on horse `horse_id`, by date (then as recorded).
 pub async fn outcomes_for_horse(
     pool: &Pool,
-    horse_id: &str,
+    horse_id: &HorseId,
 ) -> Result<Vec<HorseOutcome>, sqlx::Error> {
     sqlx::query_as::<_, HorseOutcome>(
         "SELECT rider_id, outcome, date FROM rider_sessions WHERE horse_id = $1 ORDER BY date, id",
@@ -187,14 +188,14 @@ pub fn summarise<L: Ord + Clone>(
     rows: &[HorseOutcome],
     band_of: impl Fn(&HorseOutcome) -> L,
 ) -> OutcomeSummary<L> {
-    let mut bands: BTreeMap<L, (usize, i64, BTreeSet<&str>)> = BTreeMap::new();
+    let mut bands: BTreeMap<L, (usize, i64, BTreeSet<&RiderId>)> = BTreeMap::new();
     for row in rows {
         let (n, sum, riders) = bands.entry(band_of(row)).or_default();
         *n += 1;
         *sum += row.outcome;
         riders.insert(&row.rider_id);
     }
-    let riders: BTreeSet<&str> = rows.iter().map(|r| r.rider_id.as_str()).collect();
+    let riders: BTreeSet<&RiderId> = rows.iter().map(|r| &r.rider_id).collect();
     OutcomeSummary {
         sessions: rows.len(),
         riders: riders.len(),
@@ -218,7 +219,7 @@ mod tests {
     use crate::db::riders::{self, Rider};
     use crate::requests::riders::NewSession;
 
-    fn fields(horse_id: &str, date: &str, outcome: i64) -> SessionFields {
+    fn fields(horse_id: &HorseId, date: &str, outcome: i64) -> SessionFields {
         NewSession {
             horse_id: horse_id.to_string(),
             date: date.to_string(),
@@ -248,7 +249,7 @@ mod tests {
             .await
             .expect("rider");
         let s = created(&pool, &r, &fields(&h.id, "2026-12-16", 4)).await;
-        assert_eq!(s.horse_id.as_deref(), Some(h.id.as_str()));
+        assert_eq!(s.horse_id, Some(h.id));
         assert_eq!(
             (s.horse_name.as_str(), s.date.as_str(), s.minutes, s.outcome),
             ("Bella", "2026-12-16", 45, 4)
@@ -259,7 +260,7 @@ mod tests {
         let page = list_for_rider(&pool, &r.id, None, 10).await.expect("list");
         assert_eq!(page.items, [s.clone(), s2]);
         let first = list_for_rider(&pool, &r.id, None, 1).await.expect("list");
-        assert_eq!(first.next.as_deref(), Some(s.id.as_str()));
+        assert_eq!(first.next, Some(s.id.to_string()));
     }
 
     #[tokio::test]
@@ -269,12 +270,11 @@ mod tests {
         let r = riders::insert(&pool, &rider("R. K.", 45.0))
             .await
             .expect("rider");
-        let nobody = Uuid::now_v7().to_string();
-        let no_rider = insert(&pool, &nobody, &fields(&h.id, "2026-12-16", 3))
+        let no_rider = insert(&pool, &RiderId::fresh(), &fields(&h.id, "2026-12-16", 3))
             .await
             .expect("insert");
         assert_eq!(no_rider, SessionStored::NoRider);
-        let no_horse = insert(&pool, &r.id, &fields(&nobody, "2026-12-16", 3))
+        let no_horse = insert(&pool, &r.id, &fields(&HorseId::fresh(), "2026-12-16", 3))
             .await
             .expect("insert");
         assert_eq!(no_horse, SessionStored::NoHorse);

@@ -6,6 +6,7 @@
 //! cascade), with no soft delete. Nothing here logs a rider's fields.
 
 use crate::db::Pool;
+use crate::domain::RiderId;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -15,7 +16,7 @@ use crate::requests::riders::{RiderChanges, RiderFields};
 /// A rider as stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rider {
-    pub id: String,
+    pub id: RiderId,
     pub name: Option<String>,
     pub mass_kg: f64,
     pub height_m: Option<f64>,
@@ -62,7 +63,7 @@ fn needs_json(needs: &Needs) -> Result<String, sqlx::Error> {
 /// Store a new rider; its id is a fresh UUID v7.
 pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let id = Uuid::now_v7().to_string();
+    let id = RiderId::fresh();
     let at = now();
     sqlx::query(
         "INSERT INTO riders (id, name, mass_kg, height_m, needs, created_at, updated_at)
@@ -82,7 +83,7 @@ pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Err
 }
 
 /// The rider with this id, if any.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<Rider>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &RiderId) -> Result<Option<Rider>, sqlx::Error> {
     sqlx::query_as::<_, Rider>(&format!("{SELECT} WHERE id = $1"))
         .bind(id)
         .fetch_optional(pool)
@@ -103,13 +104,13 @@ pub async fn list(pool: &Pool, filter: &RiderFilter) -> Result<Page<Rider>, sqlx
     .bind(i64::from(filter.limit) + 1)
     .fetch_all(pool)
     .await?;
-    Ok(Page::from_rows(rows, filter.limit, |r| r.id.clone()))
+    Ok(Page::from_rows(rows, filter.limit, |r| r.id.to_string()))
 }
 
 /// Apply `changes`; `None` when there is no such rider.
 pub async fn update(
     pool: &Pool,
-    id: &str,
+    id: &RiderId,
     changes: &RiderChanges,
 ) -> Result<Option<Rider>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
@@ -146,7 +147,7 @@ pub async fn update(
 /// Delete a rider and, by cascade, their sessions and saved matches, in one transaction;
 /// `None` when there was no such rider. Nothing else is touched (horses keep their
 /// records; a session is the rider's, not the horse's).
-pub async fn delete(pool: &Pool, id: &str) -> Result<Option<Erased>, sqlx::Error> {
+pub async fn delete(pool: &Pool, id: &RiderId) -> Result<Option<Erased>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
     let erased: (i64, i64) = sqlx::query_as(
         "SELECT (SELECT count(*) FROM rider_sessions WHERE rider_id = $1),
@@ -177,7 +178,7 @@ pub(crate) async fn page_for_rider<T>(
     pool: &Pool,
     select: &str,
     alias: &str,
-    rider_id: &str,
+    rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
     id: impl Fn(&T) -> String,
@@ -285,7 +286,7 @@ mod tests {
     use crate::model::bands::Intensity;
     use crate::requests::riders::{NewSession, RiderChanges};
 
-    fn session(horse_id: &str) -> crate::requests::riders::SessionFields {
+    fn session(horse_id: &crate::domain::HorseId) -> crate::requests::riders::SessionFields {
         NewSession {
             horse_id: horse_id.to_string(),
             date: "2026-12-16".to_string(),
@@ -310,13 +311,13 @@ mod tests {
             },
         };
         let r = insert(&pool, &fields).await.expect("insert");
-        assert_eq!(Uuid::parse_str(&r.id).expect("uuid").get_version_num(), 7);
+        assert_eq!(r.id.uuid().get_version_num(), 7);
         assert_eq!(r.name.as_deref(), Some("R. K."));
         assert_eq!((r.mass_kg, r.height_m), (45.0, Some(1.42)));
         assert_eq!(r.needs, fields.needs);
         assert_eq!(r.created_at, r.updated_at);
         assert_eq!(find(&pool, &r.id).await.expect("find"), Some(r));
-        assert_eq!(find(&pool, "no-such-rider").await.expect("find"), None);
+        assert_eq!(find(&pool, &RiderId::fresh()).await.expect("find"), None);
     }
 
     #[tokio::test]
@@ -366,7 +367,7 @@ mod tests {
         assert_eq!((u.name, u.mass_kg, u.height_m), (None, 41.5, None));
         assert_eq!(u.needs, needs);
         assert!(u.updated_at >= r.updated_at);
-        let none = update(&pool, "no-such-rider", &RiderChanges::default())
+        let none = update(&pool, &RiderId::fresh(), &RiderChanges::default())
             .await
             .expect("update");
         assert_eq!(none, None);
@@ -393,7 +394,7 @@ mod tests {
             first.items.iter().map(|r| &r.id).collect::<Vec<_>>(),
             [&ids[0], &ids[1]]
         );
-        assert_eq!(first.next.as_ref(), Some(&ids[1]));
+        assert_eq!(first.next, Some(ids[1].to_string()));
         let second = page(first.next.as_ref(), 2, None).await;
         assert_eq!(
             second.items.iter().map(|r| &r.id).collect::<Vec<_>>(),

@@ -7,6 +7,7 @@
 //! cascades: [`super::riders::delete`]).
 
 use crate::db::Pool;
+use crate::domain::{RiderId, SavedMatchId};
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -14,8 +15,8 @@ use super::{begin_write, now, Page};
 /// A saved match as stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SavedMatch {
-    pub id: String,
-    pub rider_id: String,
+    pub id: SavedMatchId,
+    pub rider_id: RiderId,
     /// The `POST /matches` request as JSON text.
     pub request: String,
     /// The answer as JSON text, exactly as it was answered.
@@ -41,13 +42,13 @@ const SELECT: &str = "SELECT m.id, m.rider_id, m.request, m.answer, m.model_vers
 /// rider.
 pub async fn insert(
     pool: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     request: &str,
     answer: &str,
     model_version: &str,
 ) -> Result<Option<SavedMatch>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let id = Uuid::now_v7().to_string();
+    let id = SavedMatchId::fresh();
     // From the rider's row, so that a rider deleted meanwhile gets nothing (no foreign-key
     // error to tell apart from others).
     let done = sqlx::query(
@@ -71,7 +72,7 @@ pub async fn insert(
 
 /// The saved match with this id, if any (whichever rider's: a caller answering under a
 /// rider's path checks `rider_id`).
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<SavedMatch>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &SavedMatchId) -> Result<Option<SavedMatch>, sqlx::Error> {
     sqlx::query_as::<_, SavedMatch>(&format!("{SELECT} WHERE m.id = $1"))
         .bind(id)
         .fetch_optional(pool)
@@ -81,7 +82,7 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<SavedMatch>, sqlx::Err
 /// One page of a rider's saved matches, oldest first (paged like [`super::horses::list`]).
 pub async fn list_for_rider(
     pool: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<SavedMatch>, sqlx::Error> {
@@ -92,7 +93,7 @@ pub async fn list_for_rider(
         rider_id,
         after,
         limit,
-        |m: &SavedMatch| m.id.clone(),
+        |m: &SavedMatch| m.id.to_string(),
     )
     .await
 }
@@ -121,13 +122,10 @@ mod tests {
             (saved.request.as_str(), saved.answer.as_str()),
             (request, answer)
         );
-        assert_eq!(
-            (saved.rider_id.as_str(), saved.model_version.as_str()),
-            (r.id.as_str(), "2")
-        );
+        assert_eq!((saved.rider_id, saved.model_version.as_str()), (r.id, "2"));
         assert_eq!(find(&pool, &saved.id).await.expect("find"), Some(saved));
         assert_eq!(
-            insert(&pool, "no-such-rider", request, answer, "2")
+            insert(&pool, &RiderId::fresh(), request, answer, "2")
                 .await
                 .expect("insert"),
             None

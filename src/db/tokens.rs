@@ -7,6 +7,7 @@
 //! in this process; on PostgreSQL a revocation is also announced to every node
 //! ([`REVOKED_CHANNEL`], [`listen_for_revocations`]).
 
+use crate::domain::TokenId;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::db::Pool;
@@ -68,7 +69,7 @@ pub async fn listen_for_revocations(database_url: String) {
 /// A token as stored (never its text).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TokenRow {
-    pub id: String,
+    pub id: TokenId,
     pub name: String,
     /// `viewer`, `editor` or `admin` (a CHECK constraint).
     pub role: String,
@@ -99,7 +100,7 @@ pub async fn insert(
     token_hash: &str,
 ) -> Result<TokenRow, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let id = uuid::Uuid::now_v7().hyphenated().to_string();
+    let id = TokenId::fresh();
     let r: TokenRow = sqlx::query_as(&format!(
         "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES ($1, $2, $3, $4, $5) RETURNING {COLUMNS}"
     ))
@@ -122,7 +123,7 @@ pub async fn list(pool: &Pool) -> Result<Vec<TokenRow>, sqlx::Error> {
 }
 
 /// One token by id, revoked or not.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &TokenId) -> Result<Option<TokenRow>, sqlx::Error> {
     sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = $1"))
         .bind(id)
         .fetch_optional(pool)
@@ -162,7 +163,7 @@ pub async fn count_active(pool: &Pool) -> Result<i64, sqlx::Error> {
 
 /// Revoke a token and end its sessions. Returns the token as it now is (`None`: no such
 /// token); revoking a revoked token changes nothing.
-pub async fn revoke(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Error> {
+pub async fn revoke(pool: &Pool, id: &TokenId) -> Result<Option<TokenRow>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
     sqlx::query("UPDATE tokens SET revoked_at = $1 WHERE id = $2 AND revoked_at IS NULL")
         .bind(now())
@@ -196,7 +197,7 @@ pub async fn revoke(pool: &Pool, id: &str) -> Result<Option<TokenRow>, sqlx::Err
 pub async fn insert_session(
     pool: &Pool,
     id_hash: &str,
-    token_id: &str,
+    token_id: &TokenId,
     expires_at: &str,
 ) -> Result<(), sqlx::Error> {
     let mut tx = begin_write(pool).await?;
@@ -248,14 +249,14 @@ pub async fn find_session(pool: &Pool, id_hash: &str) -> Result<Option<SessionRo
 /// whether the row was written.
 pub async fn touch_token(
     pool: &Pool,
-    id: &str,
+    id: &TokenId,
     at: &str,
     unless_since: &str,
 ) -> Result<bool, sqlx::Error> {
     update_one(
         pool,
         "UPDATE tokens SET last_used_at = $1 WHERE id = $2 AND (last_used_at IS NULL OR last_used_at < $3)",
-        [at, id, unless_since],
+        [at, &id.to_string(), unless_since],
     )
     .await
 }

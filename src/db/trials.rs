@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 
 use crate::db::Pool;
+use crate::domain::{HorseId, JobId, JobKind, Status, TrialId};
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
@@ -14,7 +15,7 @@ pub use crate::ingest::Format;
 /// An upload that passed validation, to store.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NewTrial {
-    pub horse_id: String,
+    pub horse_id: HorseId,
     pub file_name: Option<String>,
     pub content_type: String,
     pub format: Format,
@@ -39,9 +40,9 @@ pub struct NewTrial {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Stored {
     /// A new trial and its queued job.
-    Created { trial_id: String, job_id: String },
+    Created { trial_id: TrialId, job_id: JobId },
     /// This horse already has a trial with these bytes; nothing was stored.
-    Duplicate { trial_id: String },
+    Duplicate { trial_id: TrialId },
     /// The queue holds `limit` jobs or more; nothing was stored.
     QueueFull,
 }
@@ -49,9 +50,9 @@ pub enum Stored {
 /// A trial as stored (without its raw bytes and results).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
-    pub id: String,
-    pub horse_id: String,
-    pub status: String,
+    pub id: TrialId,
+    pub horse_id: HorseId,
+    pub status: Status,
     pub error: Option<String>,
     pub file_name: Option<String>,
     pub content_type: String,
@@ -75,7 +76,7 @@ pub struct Trial {
     /// in `metadata`.
     pub recorded_at: Option<String>,
     /// The most recent job for this trial.
-    pub job_id: Option<String>,
+    pub job_id: Option<JobId>,
 }
 
 from_row!(Trial {
@@ -151,11 +152,11 @@ pub async fn insert_with_job(
     max_attempts: u32,
     queue_limit: u64,
 ) -> Result<Stored, sqlx::Error> {
-    let trial_id = Uuid::now_v7().to_string();
+    let trial_id = TrialId::fresh();
     let at = now();
     let mut tx = begin_write(pool).await?;
     // The insert comes first: a duplicate is answered even when the queue is full.
-    let inserted: Option<String> = sqlx::query_scalar(
+    let inserted: Option<TrialId> = sqlx::query_scalar(
         "INSERT INTO trials (id, horse_id, status, error, file_name, content_type, format, sha256, size_bytes,
                              metadata_fields, metadata, options, side, sample_rate_hz, row_count, warnings, created_at, updated_at,
                              recorded_at)
@@ -184,7 +185,7 @@ pub async fn insert_with_job(
     .fetch_optional(&mut *tx)
     .await?;
     if inserted.is_none() {
-        let existing: String =
+        let existing: TrialId =
             sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = $1 AND sha256 = $2")
                 .bind(&trial.horse_id)
                 .bind(&trial.sha256)
@@ -205,13 +206,14 @@ pub async fn insert_with_job(
         .execute(&mut *tx)
         .await?;
     let job_id =
-        super::jobs::insert_in(&mut tx, "process_trial", &trial_id, max_attempts, &at).await?;
+        super::jobs::insert_in(&mut tx, JobKind::ProcessTrial, &trial_id, max_attempts, &at)
+            .await?;
     tx.commit().await?;
     Ok(Stored::Created { trial_id, job_id })
 }
 
 /// The trial with this id, if any.
-pub async fn find(pool: &Pool, id: &str) -> Result<Option<Trial>, sqlx::Error> {
+pub async fn find(pool: &Pool, id: &TrialId) -> Result<Option<Trial>, sqlx::Error> {
     sqlx::query_as::<_, Trial>(&format!("{SELECT} FROM trials t WHERE t.id = $1"))
         .bind(id)
         .fetch_optional(pool)
@@ -221,8 +223,8 @@ pub async fn find(pool: &Pool, id: &str) -> Result<Option<Trial>, sqlx::Error> {
 /// One page of a horse's trials, oldest first, optionally only those with `status`.
 pub async fn list_for_horse(
     pool: &Pool,
-    horse_id: &str,
-    status: Option<&str>,
+    horse_id: &HorseId,
+    status: Option<&Status>,
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<TrialListItem>, sqlx::Error> {
@@ -242,11 +244,11 @@ pub async fn list_for_horse(
     .bind(i64::from(limit) + 1)
     .fetch_all(pool)
     .await?;
-    Ok(Page::from_rows(rows, limit, |t| t.trial.id.clone()))
+    Ok(Page::from_rows(rows, limit, |t| t.trial.id.to_string()))
 }
 
 /// The upload as received.
-pub async fn raw(pool: &Pool, id: &str) -> Result<Option<RawUpload>, sqlx::Error> {
+pub async fn raw(pool: &Pool, id: &TrialId) -> Result<Option<RawUpload>, sqlx::Error> {
     sqlx::query_as::<_, RawUpload>(
         "SELECT t.content_type, t.file_name, u.raw FROM trials t JOIN trial_uploads u ON u.trial_id = t.id WHERE t.id = $1",
     )
@@ -260,11 +262,11 @@ pub async fn raw(pool: &Pool, id: &str) -> Result<Option<RawUpload>, sqlx::Error
 pub enum Requeued {
     /// A new job was queued.
     Queued {
-        job_id: String,
+        job_id: JobId,
     },
     /// The trial already has a queued or running job: that one will do.
     AlreadyActive {
-        job_id: String,
+        job_id: JobId,
     },
     QueueFull,
     NotFound,
@@ -273,7 +275,7 @@ pub enum Requeued {
 /// Queue the trial for processing again (its results stay until the new ones replace them).
 pub async fn requeue(
     pool: &Pool,
-    id: &str,
+    id: &TrialId,
     max_attempts: u32,
     queue_limit: u64,
 ) -> Result<Requeued, sqlx::Error> {
@@ -289,7 +291,7 @@ pub async fn requeue(
     .execute(&mut *tx)
     .await?;
     if changed.rows_affected() == 0 {
-        let active: Option<String> = sqlx::query_scalar(
+        let active: Option<JobId> = sqlx::query_scalar(
             "SELECT id FROM jobs WHERE trial_id = $1 AND status IN ('queued', 'running') ORDER BY id DESC LIMIT 1",
         )
         .bind(id)
@@ -305,7 +307,8 @@ pub async fn requeue(
         tx.rollback().await?;
         return Ok(Requeued::QueueFull);
     }
-    let job_id = super::jobs::insert_in(&mut tx, "process_trial", id, max_attempts, &at).await?;
+    let job_id =
+        super::jobs::insert_in(&mut tx, JobKind::ProcessTrial, id, max_attempts, &at).await?;
     tx.commit().await?;
     Ok(Requeued::Queued { job_id })
 }
@@ -313,8 +316,8 @@ pub async fn requeue(
 /// Everything a worker needs to process a trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Work {
-    pub trial_id: String,
-    pub horse_id: String,
+    pub trial_id: TrialId,
+    pub horse_id: HorseId,
     pub format: String,
     pub metadata_fields: BTreeMap<String, String>,
     pub options: serde_json::Value,
@@ -341,7 +344,7 @@ from_row!(Work {
 /// column, and its field is left out of the fields to re-parse, so that reprocessing it
 /// still works; the text stays in the stored `metadata` and `metadata_fields`. (The
 /// recording time does not enter the model.)
-pub async fn work(pool: &Pool, trial_id: &str) -> Result<Option<Work>, sqlx::Error> {
+pub async fn work(pool: &Pool, trial_id: &TrialId) -> Result<Option<Work>, sqlx::Error> {
     struct Row {
         work: Work,
         recorded_at: Option<String>,
@@ -378,11 +381,11 @@ pub async fn work(pool: &Pool, trial_id: &str) -> Result<Option<Work>, sqlx::Err
 /// when there is no such trial. The caller queues the recompute of the horse's breed.
 pub async fn set_excluded(
     pool: &Pool,
-    trial_id: &str,
+    trial_id: &TrialId,
     excluded: bool,
-) -> Result<Option<String>, sqlx::Error> {
+) -> Result<Option<HorseId>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let r: Option<String> = sqlx::query_scalar(
+    let r: Option<HorseId> = sqlx::query_scalar(
         "UPDATE trials SET excluded = $2, updated_at = $3 WHERE id = $1 RETURNING horse_id",
     )
     .bind(trial_id)
@@ -397,9 +400,9 @@ pub async fn set_excluded(
 /// Delete a trial and, by cascade, its upload, result, fit and jobs (a worker processing
 /// it stores nothing: `results::store`); its horse's id, or `None` when there was no such
 /// trial. The caller queues the recompute of the horse's breed.
-pub async fn delete(pool: &Pool, trial_id: &str) -> Result<Option<String>, sqlx::Error> {
+pub async fn delete(pool: &Pool, trial_id: &TrialId) -> Result<Option<HorseId>, sqlx::Error> {
     let mut tx = begin_write(pool).await?;
-    let r: Option<String> =
+    let r: Option<HorseId> =
         sqlx::query_scalar("DELETE FROM trials WHERE id = $1 RETURNING horse_id")
             .bind(trial_id)
             .fetch_optional(&mut *tx)
@@ -436,9 +439,9 @@ pub async fn table_counts(pool: &Pool) -> Result<Vec<(&'static str, i64)>, sqlx:
 /// The trial of this horse with these bytes (by SHA-256), if any.
 pub async fn find_by_hash(
     pool: &Pool,
-    horse_id: &str,
+    horse_id: &HorseId,
     sha256: &str,
-) -> Result<Option<String>, sqlx::Error> {
+) -> Result<Option<TrialId>, sqlx::Error> {
     sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = $1 AND sha256 = $2")
         .bind(horse_id)
         .bind(sha256)
@@ -453,7 +456,7 @@ mod tests {
     use crate::db::{horses, predictions};
     use crate::model::prediction::TrialSummary;
 
-    fn upload(horse_id: &str, bytes: &str, recorded_at: Option<&str>) -> NewTrial {
+    fn upload(horse_id: &HorseId, bytes: &str, recorded_at: Option<&str>) -> NewTrial {
         let mut fields = BTreeMap::from([("side".to_string(), "left".to_string())]);
         let mut metadata = serde_json::json!({"side": "left", "recorded_at": null});
         if let Some(at) = recorded_at {
@@ -461,7 +464,7 @@ mod tests {
             metadata["recorded_at"] = at.into();
         }
         NewTrial {
-            horse_id: horse_id.to_string(),
+            horse_id: *horse_id,
             file_name: None,
             content_type: "text/csv".to_string(),
             format: Format::Csv,
@@ -477,7 +480,7 @@ mod tests {
         }
     }
 
-    async fn stored(pool: &Pool, trial: &NewTrial) -> String {
+    async fn stored(pool: &Pool, trial: &NewTrial) -> TrialId {
         match insert_with_job(pool, trial, 3, 100).await.expect("insert") {
             Stored::Created { trial_id, .. } => trial_id,
             other => panic!("not stored: {other:?}"),
@@ -485,7 +488,7 @@ mod tests {
     }
 
     /// Mark a trial processed, with the prediction input a recompute reads.
-    async fn processed(pool: &Pool, trial_id: &str) {
+    async fn processed(pool: &Pool, trial_id: &TrialId) {
         let input = TrialSummary {
             trial_id: trial_id.to_string(),
             side: crate::model::Side::Left,
@@ -521,10 +524,15 @@ mod tests {
     }
 
     /// The trials the prediction recompute reads for a horse.
-    async fn predicted_from(pool: &Pool, horse_id: &str) -> Vec<String> {
+    async fn predicted_from(pool: &Pool, horse_id: &HorseId) -> Vec<TrialId> {
         let population = predictions::population(pool).await.expect("population");
+        let horse_id = horse_id.to_string();
         let horse = population.iter().find(|h| h.id == horse_id).expect("horse");
-        horse.trials.iter().map(|t| t.trial_id.clone()).collect()
+        horse
+            .trials
+            .iter()
+            .map(|t| t.trial_id.parse().expect("a trial id"))
+            .collect()
     }
 
     #[tokio::test]
@@ -551,13 +559,17 @@ mod tests {
         assert_eq!(predicted_from(&pool, &h.id).await, std::slice::from_ref(&b));
         let t = find(&pool, &a).await.expect("find").expect("still there");
         assert!(t.excluded);
-        assert_eq!(t.status, "done", "excluding keeps the trial and its result");
+        assert_eq!(
+            t.status,
+            Status::Done,
+            "excluding keeps the trial and its result"
+        );
         assert_eq!(count(&pool, "trial_results").await, 2);
 
         set_excluded(&pool, &a, false).await.expect("include");
         assert_eq!(predicted_from(&pool, &h.id).await, [a, b]);
         assert_eq!(
-            set_excluded(&pool, "no-such-trial", true)
+            set_excluded(&pool, &TrialId::fresh(), true)
                 .await
                 .expect("exclude"),
             None
@@ -619,16 +631,21 @@ mod tests {
 
     #[tokio::test]
     async fn trials_stored_before_the_migration_keep_their_text_and_still_reprocess() {
+        // Trials of every kind of stored date, each its own id.
+        const DATE: &str = "0190b5c2-7e1d-7c3a-9f55-0000000000d1";
+        const FREE: &str = "0190b5c2-7e1d-7c3a-9f55-0000000000d2";
+        const NONE: &str = "0190b5c2-7e1d-7c3a-9f55-0000000000d3";
+        const FEB31: &str = "0190b5c2-7e1d-7c3a-9f55-0000000000d4";
         let pool = before_centre_records().await;
-        sqlx::query("INSERT INTO horses VALUES ('h', 'Bella', 'QH', 'qh', 510, NULL, NULL, NULL, NULL, 0, 't', 't')")
+        sqlx::query("INSERT INTO horses VALUES ('0190b5c2-7e1d-7c3a-9f55-0000000000a1', 'Bella', 'QH', 'qh', 510, NULL, NULL, NULL, NULL, 0, 't', 't')")
             .execute(&pool)
             .await
             .expect("horse");
         for (id, text) in [
-            ("date", Some("2026-12-16")),
-            ("free", Some("morning session")),
-            ("none", None),
-            ("feb31", Some("2026-02-31")),
+            (DATE, Some("2026-12-16")),
+            (FREE, Some("morning session")),
+            (NONE, None),
+            (FEB31, Some("2026-02-31")),
         ] {
             let fields = match text {
                 Some(t) => serde_json::json!({"side": "left", "Recorded_At": t}),
@@ -638,7 +655,7 @@ mod tests {
             sqlx::query(
                 "INSERT INTO trials (id, horse_id, status, content_type, format, sha256, size_bytes, metadata_fields, metadata,
                     options, side, sample_rate_hz, row_count, warnings, created_at, updated_at)
-                 VALUES ($1, 'h', 'done', 'text/csv', 'csv', $1, 1, $2, $3, '{}', 'left', 200, 10, '[]', 't', 't')",
+                 VALUES ($1, '0190b5c2-7e1d-7c3a-9f55-0000000000a1', 'done', 'text/csv', 'csv', $1, 1, $2, $3, '{}', 'left', 200, 10, '[]', 't', 't')",
             )
             .bind(id)
             .bind(fields.to_string())
@@ -657,16 +674,18 @@ mod tests {
             .expect("the centre-record migration");
         let trial = |id: &'static str| {
             let pool = pool.clone();
-            async move { find(&pool, id).await.expect("find").expect("kept") }
+            async move {
+                find(&pool, &id.parse().unwrap())
+                    .await
+                    .expect("find")
+                    .expect("kept")
+            }
         };
         // A real YYYY-MM-DD date becomes the column; anything else stays text only.
-        assert_eq!(
-            trial("date").await.recorded_at.as_deref(),
-            Some("2026-12-16")
-        );
-        assert_eq!(trial("feb31").await.recorded_at, None);
-        assert_eq!(trial("none").await.recorded_at, None);
-        let free = trial("free").await;
+        assert_eq!(trial(DATE).await.recorded_at.as_deref(), Some("2026-12-16"));
+        assert_eq!(trial(FEB31).await.recorded_at, None);
+        assert_eq!(trial(NONE).await.recorded_at, None);
+        let free = trial(FREE).await;
         assert_eq!(free.recorded_at, None);
         assert!(!free.excluded);
         assert_eq!(
@@ -679,9 +698,15 @@ mod tests {
         );
         // Reprocessing re-parses the fields: the free text, which the parser now refuses,
         // is left out; the date is kept.
-        let w = work(&pool, "free").await.expect("work").expect("there");
+        let w = work(&pool, &FREE.parse().unwrap())
+            .await
+            .expect("work")
+            .expect("there");
         assert_eq!(w.metadata_fields.keys().collect::<Vec<_>>(), ["side"]);
-        let w = work(&pool, "date").await.expect("work").expect("there");
+        let w = work(&pool, &DATE.parse().unwrap())
+            .await
+            .expect("work")
+            .expect("there");
         assert_eq!(
             w.metadata_fields.get("Recorded_At").map(String::as_str),
             Some("2026-12-16")

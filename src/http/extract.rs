@@ -12,6 +12,7 @@ use uuid::Uuid;
 
 use super::error::ApiError;
 use super::strict_json::{Strict, UniqueKeys};
+use crate::domain::RecordId;
 use crate::problem::Problem;
 
 /// A JSON body (`application/json` or `…+json`), deserialised with the path of the field
@@ -341,11 +342,71 @@ pub const DEFAULT_LIMIT: u32 = 50;
 /// The largest page size.
 pub const MAX_LIMIT: u32 = 500;
 
-/// A path id; one that is not a UUID names nothing, so it is a 404 for `what`.
-pub fn parse_id(raw: &str, what: &str) -> Result<String, ApiError> {
-    Uuid::parse_str(raw)
-        .map(|u| u.hyphenated().to_string())
-        .map_err(|_| ApiError::not_found(format!("there is no {what} `{raw}`: ids are UUIDs")))
+/// The ids a route's path carries, parsed from its parameters in order: one id, or two
+/// (a rider's and a saved match's). A parameter that is not a UUID names nothing: the
+/// error says which and what it should have named.
+pub trait PathIds: Sized {
+    fn from_params(params: &[(String, String)]) -> Result<Self, NotAnId>;
+}
+
+/// A path parameter that is not an id of the record it should name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NotAnId {
+    /// What it should have named ("horse").
+    pub what: &'static str,
+    /// The text given.
+    pub raw: String,
+}
+
+impl NotAnId {
+    /// In words, for the 404 of both front ends.
+    pub fn detail(&self) -> String {
+        format!("there is no {} `{}`: ids are UUIDs", self.what, self.raw)
+    }
+}
+
+fn path_id<T: RecordId>(param: Option<&(String, String)>) -> Result<T, NotAnId> {
+    let raw = param.map(|(_, v)| v.as_str()).unwrap_or_default();
+    raw.parse().map_err(|_| NotAnId {
+        what: T::WHAT,
+        raw: raw.to_string(),
+    })
+}
+
+impl<T: RecordId> PathIds for T {
+    fn from_params(params: &[(String, String)]) -> Result<T, NotAnId> {
+        path_id(params.first())
+    }
+}
+
+impl<A: RecordId, B: RecordId> PathIds for (A, B) {
+    fn from_params(params: &[(String, String)]) -> Result<(A, B), NotAnId> {
+        Ok((path_id(params.first())?, path_id(params.get(1))?))
+    }
+}
+
+/// The path's parameters as given, for [`PathIds`]; a route without any is a bug (500).
+pub async fn path_params(parts: &mut Parts) -> Result<Vec<(String, String)>, ApiError> {
+    axum::extract::Path::<Vec<(String, String)>>::from_request_parts(parts, &())
+        .await
+        .map(|axum::extract::Path(p)| p)
+        .map_err(|e| ApiError::internal(format!("the route's path parameters: {e}")))
+}
+
+/// The typed ids of an API route's path (`IdPath(id): IdPath<HorseId>`); a parameter that
+/// is not a UUID is the same 404 problem as an id that names nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct IdPath<T>(pub T);
+
+impl<S: Send + Sync, T: PathIds> FromRequestParts<S> for IdPath<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, ApiError> {
+        let params = path_params(parts).await?;
+        T::from_params(&params)
+            .map(IdPath)
+            .map_err(|e| ApiError::not_found(e.detail()))
+    }
 }
 
 #[cfg(test)]

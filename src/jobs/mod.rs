@@ -29,14 +29,13 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crate::db::Pool;
+use crate::domain::JobKind;
 use tokio::sync::{watch, Notify};
 use tokio::task::JoinHandle;
 use tracing::{error, info, warn, Instrument};
 
 use crate::db;
 use crate::db::jobs::Claimed;
-
-pub use crate::db::jobs::RECOMPUTE_PREDICTIONS;
 
 pub mod pool;
 mod recompute;
@@ -47,7 +46,7 @@ pub use recompute::{
     on_horse_changed, recompute_breeds, recompute_if_stale, recompute_scope, RECOMPUTE_CHUNK,
 };
 use trial::process_trial;
-pub use trial::{reprocess_stale_trials, PROCESS_TRIAL};
+pub use trial::reprocess_stale_trials;
 
 /// How the queue behaves; shared by the API (which fills it) and the workers.
 #[derive(Debug, Clone, PartialEq)]
@@ -315,7 +314,7 @@ pub async fn run_one(db: &Pool, queue: &Queue) -> Result<bool, sqlx::Error> {
     let Some(job) = db::jobs::claim(db, &queue.instance).await? else {
         return Ok(false);
     };
-    let span = tracing::info_span!("job", job.id = %job.id, job.kind = %job.kind, job.attempt = job.attempts);
+    let span = tracing::info_span!("job", job.id = %job.id, job.kind = job.kind_name(), job.attempt = job.attempts);
     run_claimed(db, queue, &job).instrument(span).await;
     Ok(true)
 }
@@ -340,11 +339,17 @@ pub(super) enum Failure {
 async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
     let worker = queue.instance.as_str();
     let work = async {
-        match (job.kind.as_str(), &job.trial_id) {
-            (PROCESS_TRIAL, Some(trial_id)) => process_trial(db, queue, job, trial_id).await,
-            (db::jobs::RECOMPUTE_PREDICTIONS, _) => recompute_job(db, queue, job).await,
-            (kind, _) => Err(Failure::Final(format!(
-                "this server cannot run jobs of kind `{kind}`"
+        match (&job.kind, &job.trial_id) {
+            (Ok(JobKind::ProcessTrial), Some(trial_id)) => {
+                process_trial(db, queue, job, trial_id).await
+            }
+            (Ok(JobKind::RecomputePredictions), _) => recompute_job(db, queue, job).await,
+            (Ok(JobKind::ProcessTrial), None) => {
+                Err(Failure::Final("this trial job names no trial".to_string()))
+            }
+            (Err(unknown), _) => Err(Failure::Final(format!(
+                "this server cannot run jobs of kind `{}`",
+                unknown.name
             ))),
         }
     };
@@ -362,7 +367,7 @@ async fn run_claimed(db: &Pool, queue: &Queue, job: &Claimed) {
             }
         }
     };
-    let outcomes = if job.kind == PROCESS_TRIAL {
+    let outcomes = if job.kind == Ok(JobKind::ProcessTrial) {
         &queue.outcomes
     } else {
         &queue.recompute_outcomes

@@ -16,7 +16,7 @@ use crate::db::jobs::Claimed;
 /// Called when a horse's record or trials changed outside the worker (a horse added,
 /// edited or deleted, a trial deleted or left out), with the breed keys concerned (the old
 /// and the new one when the breed changed): queue a recompute of each breed's predictions
-/// ([`super::RECOMPUTE_PREDICTIONS`], deduplicated per breed) and wake a worker. A failure is
+/// ([`JobKind::RecomputePredictions`](crate::domain::JobKind::RecomputePredictions), deduplicated per breed) and wake a worker. A failure is
 /// logged; the next change, or the next start, queues it again. (A processed trial queues
 /// its breed's recompute in the transaction that stores it: `db::results::store`.)
 pub async fn on_horse_changed(db: &Pool, queue: &Queue, breed_keys: &[String]) {
@@ -140,7 +140,11 @@ pub async fn recompute_breeds(db: &Pool, breed_keys: &[String]) -> anyhow::Resul
                         prediction,
                         symmetry: symmetry(h),
                     };
-                    Some(stored.encode(&h.id).map_err(anyhow::Error::from))
+                    Some(
+                        stored
+                            .encode(&h.id.parse().ok()?)
+                            .map_err(anyhow::Error::from),
+                    )
                 })
                 .collect::<anyhow::Result<Vec<_>>>();
             let chunk = rows.map(|rows| RecomputeChunk {
@@ -164,7 +168,7 @@ pub async fn recompute_breeds(db: &Pool, breed_keys: &[String]) -> anyhow::Resul
     Ok(horses)
 }
 
-/// Run a [`super::RECOMPUTE_PREDICTIONS`] job, together with every other recompute waiting now
+/// Run a [`JobKind::RecomputePredictions`](crate::domain::JobKind::RecomputePredictions) job, together with every other recompute waiting now
 /// (one read of the population covers them all), then mark them done.
 /// `Ok(true)` when recorded, `Ok(false)` when the worker no longer held it.
 pub(super) async fn recompute_job(

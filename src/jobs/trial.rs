@@ -3,6 +3,7 @@
 //! stored in one short transaction with its breed's recompute queued; and, at start, the
 //! reprocessing of trials that another model version stored.
 
+use crate::domain::TrialId;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -17,9 +18,6 @@ use crate::db::trials::Work;
 use crate::ingest::Format;
 use crate::pipeline::field::{analyse_recording, FieldResult};
 use crate::pipeline::{process, TrialOptions, TrialResult};
-
-/// The job kind that runs one trial through the model.
-pub const PROCESS_TRIAL: &str = "process_trial";
 
 /// Queue a reprocess of every trial whose stored result was made by another model version
 /// (its fit, series and metrics would differ now); returns how many were queued. The old
@@ -59,7 +57,7 @@ pub(super) async fn process_trial(
     db: &Pool,
     queue: &Queue,
     job: &Claimed,
-    trial_id: &str,
+    trial_id: &TrialId,
 ) -> Result<bool, Failure> {
     let worker = queue.instance.as_str();
     let work = match db::trials::work(db, trial_id).await {

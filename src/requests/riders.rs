@@ -11,8 +11,8 @@
 //! optional height and the needs. There is no field for a diagnosis, and none is accepted
 //! (unknown fields are refused).
 
+use crate::domain::HorseId;
 use serde::{Deserialize, Deserializer, Serialize};
-use uuid::Uuid;
 
 use super::matching::{criteria, MatchRequest, Needs, Rider, MAX_RIDER_MASS_KG};
 use crate::problem::{InvalidInput, Problem};
@@ -118,8 +118,8 @@ pub struct RiderChanges {
 /// A session's fields, validated and normalised: what is stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionFields {
-    /// The horse's id in canonical form (lower-case, hyphenated).
-    pub horse_id: String,
+    /// The horse's id.
+    pub horse_id: HorseId,
     pub date: time::Date,
     pub minutes: u16,
     pub outcome: u8,
@@ -195,8 +195,8 @@ impl NewSession {
     /// local date is already tomorrow.
     pub fn validate(&self, today: time::Date) -> Result<SessionFields, InvalidInput> {
         let mut problems = Vec::new();
-        let horse_id = match Uuid::parse_str(self.horse_id.trim()) {
-            Ok(id) => Some(id.to_string()),
+        let horse_id = match self.horse_id.trim().parse::<HorseId>() {
+            Ok(id) => Some(id),
             Err(_) => {
                 problems.push(problem(
                     "horse_id",
@@ -573,7 +573,10 @@ mod tests {
     #[test]
     fn a_session_is_normalised() {
         let s = session().validate(day(2026, 12, 16)).expect("valid");
-        assert_eq!(s.horse_id, "0193b3c4-5d6e-7f80-9a1b-2c3d4e5f6a7b");
+        assert_eq!(
+            s.horse_id.to_string(),
+            "0193b3c4-5d6e-7f80-9a1b-2c3d4e5f6a7b"
+        );
         assert_eq!(s.date_text(), "2026-12-16");
         assert_eq!((s.minutes, s.outcome), (30, 4));
         assert_eq!(s.note.as_deref(), Some("settled"));

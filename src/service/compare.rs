@@ -4,6 +4,7 @@
 //! so they refuse the same lists with the same words.
 
 use crate::db::Pool;
+use crate::domain::HorseId;
 
 use super::ServiceError;
 use crate::db;
@@ -28,21 +29,21 @@ pub struct Compared {
 /// The ids of `horses=a,b,c` (commas or spaces between them; repeats count once), in the
 /// order given; an error naming `horses` with the bound when there are none, more than
 /// [`MAX_HORSES`], or one is not an id.
-pub fn parse_ids(raw: &str) -> Result<Vec<String>, ServiceError> {
-    let mut ids: Vec<String> = Vec::new();
+pub fn parse_ids(raw: &str) -> Result<Vec<HorseId>, ServiceError> {
+    let mut ids: Vec<HorseId> = Vec::new();
     for part in raw
         .split([',', ' '])
         .map(str::trim)
         .filter(|p| !p.is_empty())
     {
-        let id = uuid::Uuid::parse_str(part)
-            .map_err(|_| {
-                ServiceError::field(
-                    "horses",
-                    format!("`{part}` is not a horse's id: give 1 to {MAX_HORSES} ids separated by commas"),
-                )
-            })?
-            .to_string();
+        let id: HorseId = part.parse().map_err(|_| {
+            ServiceError::field(
+                "horses",
+                format!(
+                    "`{part}` is not a horse's id: give 1 to {MAX_HORSES} ids separated by commas"
+                ),
+            )
+        })?;
         if !ids.contains(&id) {
             ids.push(id);
         }
@@ -80,7 +81,7 @@ pub async fn compare(
         let prediction = db::predictions::find(db, &id).await?;
         let candidate = herd
             .as_slice()
-            .binary_search_by(|c| c.horse_id.as_str().cmp(&id))
+            .binary_search_by(|c| c.horse_id.as_str().cmp(id.to_string().as_str()))
             .ok()
             .map(|i| &herd.as_slice()[i]);
         let bands = candidate.and_then(|c| herd.bands_of(c));
@@ -115,15 +116,18 @@ mod tests {
 
     #[test]
     fn one_to_four_ids_are_read_in_order_and_anything_else_names_the_field_and_bound() {
-        let ids: Vec<String> = (0..5).map(|_| uuid::Uuid::now_v7().to_string()).collect();
-        let joined = |n: usize| ids[..n].join(",");
+        let ids: Vec<HorseId> = (0..5).map(|_| HorseId::fresh()).collect();
+        let joined = |n: usize| {
+            ids[..n]
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
+        };
         assert_eq!(parse_ids(&joined(4)).expect("four"), ids[..4]);
         // Spaces, empty entries and repeats are forgiven.
         let messy = format!(" {} ,, {},{} ", ids[1], ids[0], ids[1]);
-        assert_eq!(
-            parse_ids(&messy).expect("two"),
-            [ids[1].clone(), ids[0].clone()]
-        );
+        assert_eq!(parse_ids(&messy).expect("two"), [ids[1], ids[0]]);
         let (field, message) = field_message(parse_ids(&joined(5)).expect_err("five"));
         assert_eq!(field, "horses");
         assert!(message.contains("at most 4"), "{message}");

@@ -4,6 +4,7 @@
 //! prediction). The API's `/horses` handlers and the pages' horse forms both call these.
 
 use crate::db::Pool;
+use crate::domain::{HorseId, RiderId};
 use serde::{Deserialize, Deserializer};
 use utoipa::ToSchema;
 
@@ -262,7 +263,7 @@ pub async fn create(
 pub async fn update(
     db: &Pool,
     queue: &Queue,
-    id: &str,
+    id: &HorseId,
     body: UpdateHorse,
 ) -> Result<db::horses::Horse, ServiceError> {
     let changes = body.validate()?;
@@ -282,7 +283,7 @@ pub async fn update(
 
 /// Delete a horse with its trials, results, fits, jobs and prediction. Its trials fed its
 /// breed's model and templates, so the others' predictions are recomputed.
-pub async fn delete(db: &Pool, queue: &Queue, id: &str) -> Result<(), ServiceError> {
+pub async fn delete(db: &Pool, queue: &Queue, id: &HorseId) -> Result<(), ServiceError> {
     let before = db::horses::find(db, id).await?;
     if !db::horses::delete(db, id).await? {
         return Err(ServiceError::no_horse(id));
@@ -297,7 +298,7 @@ pub async fn delete(db: &Pool, queue: &Queue, id: &str) -> Result<(), ServiceErr
 /// (docs/api.md#horse-history). A 404 when there is no such horse.
 pub async fn history(
     db: &Pool,
-    id: &str,
+    id: &HorseId,
 ) -> Result<crate::model::history::HorseHistory, ServiceError> {
     db::horses::find(db, id)
         .await?
@@ -315,16 +316,16 @@ pub type FeedbackBand = Option<crate::model::bands::Intensity>;
 /// [`db::rider_sessions::OutcomeSummary::riders`] and `sessions`.
 pub async fn feedback(
     db: &Pool,
-    horse_id: &str,
+    horse_id: &HorseId,
 ) -> Result<db::rider_sessions::OutcomeSummary<FeedbackBand>, ServiceError> {
     let rows = db::rider_sessions::outcomes_for_horse(db, horse_id).await?;
-    let mut bands: std::collections::BTreeMap<String, FeedbackBand> = Default::default();
+    let mut bands: std::collections::BTreeMap<RiderId, FeedbackBand> = Default::default();
     for r in &rows {
         if !bands.contains_key(&r.rider_id) {
             let band = db::riders::find(db, &r.rider_id)
                 .await?
                 .and_then(|rider| rider.needs.intensity);
-            bands.insert(r.rider_id.clone(), band);
+            bands.insert(r.rider_id, band);
         }
     }
     let mut summary = db::rider_sessions::summarise(&rows, |r| {

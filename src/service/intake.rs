@@ -4,6 +4,7 @@
 //! all come through [`accept`]; the worker parses the stored bytes again with the same
 //! [`crate::ingest::parse`].
 
+use crate::domain::{JobId, TrialId};
 use std::collections::BTreeMap;
 
 use crate::db::Pool;
@@ -36,12 +37,12 @@ pub struct Upload {
 pub enum Accepted {
     /// Stored, with its job queued.
     Created {
-        trial_id: String,
-        job_id: String,
+        trial_id: TrialId,
+        job_id: JobId,
         warnings: Vec<String>,
     },
     /// These bytes were already uploaded for this horse: the existing trial.
-    Duplicate { trial_id: String },
+    Duplicate { trial_id: TrialId },
 }
 
 /// The queue holds as many jobs as it may: nothing was stored.

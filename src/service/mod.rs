@@ -59,7 +59,7 @@ impl ServiceError {
     }
 
     /// There is no horse with this id.
-    pub fn no_horse(id: &str) -> Self {
+    pub fn no_horse(id: impl std::fmt::Display) -> Self {
         ServiceError::NotFound(format!("there is no horse `{id}`"))
     }
 }

@@ -8,6 +8,7 @@
 //! nothing here logs a rider's fields (ids only).
 
 use crate::db::Pool;
+use crate::domain::{RiderId, SavedMatchId};
 use uuid::Uuid;
 
 use super::ServiceError;
@@ -23,7 +24,7 @@ use crate::requests::riders::{NewRider, NewSession, RiderPatch};
 
 impl ServiceError {
     /// There is no rider with this id.
-    pub fn no_rider(id: &str) -> Self {
+    pub fn no_rider(id: impl std::fmt::Display) -> Self {
         ServiceError::NotFound(format!("there is no rider `{id}`"))
     }
 }
@@ -37,7 +38,7 @@ pub async fn create(db: &Pool, body: &NewRider) -> Result<Rider, ServiceError> {
 }
 
 /// The rider with this id, or a 404.
-pub async fn find(db: &Pool, id: &str) -> Result<Rider, ServiceError> {
+pub async fn find(db: &Pool, id: &RiderId) -> Result<Rider, ServiceError> {
     db::riders::find(db, id)
         .await?
         .ok_or_else(|| ServiceError::no_rider(id))
@@ -49,7 +50,7 @@ pub async fn list(db: &Pool, filter: &RiderFilter) -> Result<Page<Rider>, Servic
 }
 
 /// Change some of a rider's fields (`needs` is replaced as a whole).
-pub async fn update(db: &Pool, id: &str, body: &RiderPatch) -> Result<Rider, ServiceError> {
+pub async fn update(db: &Pool, id: &RiderId, body: &RiderPatch) -> Result<Rider, ServiceError> {
     let changes = body.validate()?;
     let rider = db::riders::update(db, id, &changes)
         .await?
@@ -59,7 +60,7 @@ pub async fn update(db: &Pool, id: &str, body: &RiderPatch) -> Result<Rider, Ser
 }
 
 /// Delete a rider with their sessions and saved matches (no soft delete).
-pub async fn delete(db: &Pool, id: &str) -> Result<Erased, ServiceError> {
+pub async fn delete(db: &Pool, id: &RiderId) -> Result<Erased, ServiceError> {
     let erased = db::riders::delete(db, id)
         .await?
         .ok_or_else(|| ServiceError::no_rider(id))?;
@@ -100,7 +101,11 @@ pub struct RiderMatch {
 /// Run the match for a rider's current mass, height and needs through
 /// [`super::matching`] (the ranking of `POST /matches`); with `save`, store the request,
 /// the answer as answered, the model version and the time.
-pub async fn run_match(app: &App, rider_id: &str, save: bool) -> Result<RiderMatch, ServiceError> {
+pub async fn run_match(
+    app: &App,
+    rider_id: &RiderId,
+    save: bool,
+) -> Result<RiderMatch, ServiceError> {
     let rider = find(&app.db, rider_id).await?;
     let request = match_request(&rider);
     let req = request.clone();
@@ -139,7 +144,7 @@ pub async fn run_match(app: &App, rider_id: &str, save: bool) -> Result<RiderMat
 /// One page of a rider's saved matches, oldest first (404 for no such rider).
 pub async fn saved_matches(
     db: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<SavedMatch>, ServiceError> {
@@ -150,13 +155,13 @@ pub async fn saved_matches(
 /// A rider's saved match as stored; 404 for no such rider, or a match that is not theirs.
 pub async fn saved_match(
     db: &Pool,
-    rider_id: &str,
-    match_id: &str,
+    rider_id: &RiderId,
+    match_id: &SavedMatchId,
 ) -> Result<SavedMatch, ServiceError> {
     find(db, rider_id).await?;
     db::saved_matches::find(db, match_id)
         .await?
-        .filter(|m| m.rider_id == rider_id)
+        .filter(|m| m.rider_id == *rider_id)
         .ok_or_else(|| {
             ServiceError::NotFound(format!(
                 "rider `{rider_id}` has no saved match `{match_id}`"
@@ -179,7 +184,7 @@ pub fn saved_answer(saved: &SavedMatch) -> Result<MatchResponse, ServiceError> {
 /// nothing stored then.
 pub async fn record_session(
     db: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     body: &NewSession,
 ) -> Result<RiderSession, ServiceError> {
     let fields = body.validate_now()?;
@@ -202,7 +207,7 @@ pub async fn record_session(
 /// One page of a rider's sessions, in the order they were recorded (404 for no such rider).
 pub async fn sessions(
     db: &Pool,
-    rider_id: &str,
+    rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<RiderSession>, ServiceError> {
@@ -223,7 +228,10 @@ pub fn outcome_words(outcome: i64) -> &'static str {
 }
 
 /// Every session of a rider, in the order they were recorded (for the CSV download).
-pub async fn all_sessions(db: &Pool, rider_id: &str) -> Result<Vec<RiderSession>, ServiceError> {
+pub async fn all_sessions(
+    db: &Pool,
+    rider_id: &RiderId,
+) -> Result<Vec<RiderSession>, ServiceError> {
     find(db, rider_id).await?;
     let mut all = Vec::new();
     let mut after = None;
@@ -277,7 +285,7 @@ mod tests {
     #[tokio::test]
     async fn a_missing_rider_is_not_found_and_a_bad_body_stores_nothing() {
         let pool = memory().await;
-        let nobody = Uuid::now_v7().to_string();
+        let nobody = RiderId::fresh();
         for e in [
             find(&pool, &nobody).await.expect_err("none"),
             update(&pool, &nobody, &RiderPatch::default())
@@ -311,7 +319,7 @@ mod tests {
         let pool = memory().await;
         let r = create(&pool, &rk()).await.expect("create");
         let body = NewSession {
-            horse_id: Uuid::now_v7().to_string(),
+            horse_id: crate::domain::HorseId::fresh().to_string(),
             date: "2026-01-05".into(),
             minutes: 30,
             outcome: 4,
@@ -323,7 +331,7 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        match record_session(&pool, &Uuid::now_v7().to_string(), &body).await {
+        match record_session(&pool, &RiderId::fresh(), &body).await {
             Err(ServiceError::NotFound(_)) => {}
             other => panic!("{other:?}"),
         }

@@ -6,17 +6,18 @@
 //! buttons both call these.
 
 use crate::db::Pool;
+use crate::domain::{HorseId, TrialId};
 
 use super::ServiceError;
 use crate::db;
 use crate::jobs::Queue;
 
-fn no_trial(id: &str) -> ServiceError {
+fn no_trial(id: impl std::fmt::Display) -> ServiceError {
     ServiceError::NotFound(format!("there is no trial `{id}`"))
 }
 
 /// Queue the recompute of the breed of the horse a trial belonged to.
-async fn recompute_for(db: &Pool, queue: &Queue, horse_id: &str) -> Result<(), ServiceError> {
+async fn recompute_for(db: &Pool, queue: &Queue, horse_id: &HorseId) -> Result<(), ServiceError> {
     if let Some(h) = db::horses::find(db, horse_id).await? {
         crate::jobs::on_horse_changed(db, queue, &[h.breed_key]).await;
     }
@@ -27,9 +28,9 @@ async fn recompute_for(db: &Pool, queue: &Queue, horse_id: &str) -> Result<(), S
 pub async fn set_excluded(
     db: &Pool,
     queue: &Queue,
-    trial_id: &str,
+    trial_id: &TrialId,
     excluded: bool,
-) -> Result<String, ServiceError> {
+) -> Result<HorseId, ServiceError> {
     let horse_id = db::trials::set_excluded(db, trial_id, excluded)
         .await?
         .ok_or_else(|| no_trial(trial_id))?;
@@ -39,7 +40,7 @@ pub async fn set_excluded(
 }
 
 /// Delete the trial with its upload, result, fit and jobs; the horse's id.
-pub async fn delete(db: &Pool, queue: &Queue, trial_id: &str) -> Result<String, ServiceError> {
+pub async fn delete(db: &Pool, queue: &Queue, trial_id: &TrialId) -> Result<HorseId, ServiceError> {
     let horse_id = db::trials::delete(db, trial_id)
         .await?
         .ok_or_else(|| no_trial(trial_id))?;

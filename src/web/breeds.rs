@@ -36,9 +36,9 @@ pub async fn breeds(
     .await
     .on_page(&chrome)?
     .items;
-    let names: HashMap<&str, &str> = horses
+    let names: HashMap<String, &str> = horses
         .iter()
-        .map(|h| (h.id.as_str(), h.name.as_str()))
+        .map(|h| (h.id.to_string(), h.name.as_str()))
         .collect();
     let candidates = state.candidates.get(&state.db).await.on_page(&chrome)?;
     let predicted: HashMap<&str, &crate::model::matching::PredictedNumbers> = candidates
@@ -58,9 +58,9 @@ pub async fn breeds(
                         || h.breed_key == m.breed_key
                 })
                 .map(|h| view::HorseLink {
-                    id: h.id.clone(),
+                    id: h.id.to_string(),
                     name: h.name.clone(),
-                    fitted: from.contains(h.id.as_str()),
+                    fitted: from.contains(h.id.to_string().as_str()),
                 })
                 .collect::<Vec<_>>();
             let from_other = m

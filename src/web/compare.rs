@@ -17,6 +17,7 @@ use super::view::{self, num, Chrome};
 use super::{may, render, MaybePrincipal, OnPage, WebError};
 use crate::app::AppState;
 use crate::auth::Role;
+use crate::domain::RiderId;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::prediction::{rider_profile, RiderProfile, Soundness};
 use crate::service::ServiceError;
@@ -119,7 +120,10 @@ pub async fn compare(
             ))
         }
         (Some(id), None) => {
-            let r = find_rider(&state, id, &chrome).await?;
+            let id: RiderId = id
+                .parse()
+                .map_err(|_| WebError::not_found("rider", &chrome))?;
+            let r = find_rider(&state, &id, &chrome).await?;
             (Some(r.mass_kg), format!("{} ({})", mass_words(r.mass_kg), rider_name(&r)))
         }
         (None, Some(m)) => match m.parse::<f64>() {
@@ -148,7 +152,7 @@ pub async fn compare(
     let columns = compared
         .iter()
         .map(|c| Column {
-            id: c.horse.id.clone(),
+            id: c.horse.id.to_string(),
             name: c.horse.name.clone(),
             demo: c.horse.demo,
         })
@@ -285,7 +289,7 @@ pub async fn compare(
                 .to_string()
         }),
     );
-    let ids: Vec<&str> = compared.iter().map(|c| c.horse.id.as_str()).collect();
+    let ids: Vec<String> = compared.iter().map(|c| c.horse.id.to_string()).collect();
     let any_prediction = compared.iter().any(|c| c.prediction.is_some());
     let plot = if any_prediction {
         let mut url = format!("/api/v1/compare/plot.svg?horses={}", ids.join(","));
@@ -315,7 +319,7 @@ pub async fn compare(
             .iter()
             .map(|r| {
                 (
-                    r.id.clone(),
+                    r.id.to_string(),
                     format!("{} ({})", rider_name(r), mass_words(r.mass_kg)),
                 )
             })

@@ -1,12 +1,13 @@
 //! `/horses/{id}`: a horse's details, its trials with live status, its predicted back
 //! force with what it assumes, its symmetry and movement among the herd, its breed model.
 
-use axum::extract::{Path, State};
+use crate::domain::HorseId;
+use axum::extract::State;
 use axum::response::Response;
 
 use super::view::{self, item, num, Chrome, TrialRow};
 use super::words::{side_words, trial_name, uploaded_at};
-use super::{may, page_id, render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
+use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::db;
@@ -24,7 +25,10 @@ pub struct Feedback {
 }
 
 /// The feedback of the sessions on horse `id`, in words.
-async fn feedback(state: &AppState, id: &str) -> Result<Feedback, crate::service::ServiceError> {
+async fn feedback(
+    state: &AppState,
+    id: &HorseId,
+) -> Result<Feedback, crate::service::ServiceError> {
     let s = crate::service::horses::feedback(&state.db, id).await?;
     let plural = |n: usize, one: &str, many: &str| {
         if n == 1 {
@@ -157,15 +161,15 @@ fn trial_row(row: db::trials::TrialListItem) -> TrialRow {
         name: trial_name(t.file_name.as_deref(), &t.created_at),
         created: uploaded_at(&t.created_at),
         side: side_words(&t.side),
-        status_words: view::status_words(&t.status).to_string(),
-        active: t.status == "queued" || t.status == "running",
+        status_words: view::status_words(t.status).to_string(),
+        active: t.status.is_active(),
         status: t.status,
-        job_id: t.job_id.unwrap_or_default(),
+        job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
         error: t.error.unwrap_or_default(),
         peak: num(row.back_force_peak_n, 0),
         dlf: num(row.dynamic_load_factor, 2),
         fit_r: num(row.fit_r, 3),
-        id: t.id,
+        id: t.id.to_string(),
     }
 }
 
@@ -174,10 +178,9 @@ fn trial_row(row: db::trials::TrialListItem) -> TrialRow {
 pub async fn horse(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let id = page_id(&id, "horse", &chrome)?;
     let h = db::horses::find(&state.db, &id)
         .await
         .on_page(&chrome)?
@@ -223,7 +226,7 @@ pub async fn horse(
     }
     let mut page = view::HorsePage {
         chrome,
-        id: h.id.clone(),
+        id: h.id.to_string(),
         name: h.name.clone(),
         details,
         notes: h.notes.clone().unwrap_or_default(),

@@ -2,16 +2,17 @@
 //! the same rules as the API ([`crate::service::horses`]); a problem is shown beside its
 //! field, with the values kept.
 
+use crate::domain::HorseId;
 use std::collections::BTreeMap;
 
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
 
 use super::form::{bound_words, csrf, form_number, text};
 use super::view::{self, input_num, Chrome, Field, Kind};
-use super::{find_horse, render, MaybePrincipal, WebError};
+use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
 use crate::db;
@@ -47,7 +48,7 @@ fn horse_fields() -> Vec<Field> {
 
 fn horse_form_page(
     chrome: Chrome,
-    id: Option<&str>,
+    id: Option<&HorseId>,
     name: &str,
     values: &BTreeMap<String, String>,
     problems: &[Problem],
@@ -79,7 +80,7 @@ fn horse_form_page(
 fn horse_form_error(
     e: ApiError,
     chrome: Chrome,
-    id: Option<&str>,
+    id: Option<&HorseId>,
     name: &str,
     values: &BTreeMap<String, String>,
 ) -> Response {
@@ -173,7 +174,7 @@ fn horse_values(h: &db::horses::Horse) -> BTreeMap<String, String> {
 pub async fn edit_horse(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
@@ -191,7 +192,7 @@ pub async fn edit_horse(
 pub async fn update_horse(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");

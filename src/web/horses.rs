@@ -170,7 +170,7 @@ pub async fn horses(
                 next = Some(last.id.clone());
                 break 'pages;
             }
-            let c = predictions.get(h.id.as_str());
+            let c = predictions.get(h.id.to_string().as_str());
             let p = c.and_then(|c| c.prediction.as_ref());
             let sym = c.and_then(|c| c.symmetry.as_ref());
             let si = sym.and_then(|s| s.si_max_pct);
@@ -219,7 +219,7 @@ pub async fn horses(
                 demo: h.demo,
                 dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
                 range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
-                id: h.id,
+                id: h.id.to_string(),
             });
         }
         match page.next.as_deref().map(uuid::Uuid::parse_str) {

@@ -1,23 +1,23 @@
 //! `/jobs/{id}`: a job's progress (live with `progress.js`, else the page reloads itself);
 //! once done, the trial's result in brief.
 
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::response::Response;
 
 use super::trial::sensor_check;
 use super::view::{self, item, num, Chrome};
-use super::{page_id, render, MaybePrincipal, OnPage, WebError};
+use super::{render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
 use crate::db;
+use crate::domain::{JobId, Status};
 
 /// `/jobs/{id}`: a job's progress; once done, the trial's result in brief.
 pub async fn job(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<JobId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let id = page_id(&id, "job", &chrome)?;
     let j = db::jobs::find(&state.db, &id)
         .await
         .on_page(&chrome)?
@@ -32,10 +32,10 @@ pub async fn job(
             .on_page(&chrome)?,
         None => None,
     };
-    let finished = j.status == "done" || j.status == "failed";
+    let finished = j.status.is_finished();
     let mut result = Vec::new();
     let mut warnings = Vec::new();
-    if j.status == "done" {
+    if j.status == Status::Done {
         if let Some(t) = &trial {
             if let Some(r) = db::results::find_full(&state.db, &t.id)
                 .await
@@ -74,17 +74,17 @@ pub async fn job(
     }
     Ok(render(&view::JobPage {
         chrome,
-        status_words: view::status_words(&j.status).to_string(),
+        status_words: view::status_words(j.status).to_string(),
         progress: j.progress.clamp(0.0, 1.0),
         progress_pct: format!("{:.0} %", 100.0 * j.progress.clamp(0.0, 1.0)),
         finished,
         attempts: format!("{} of {}", j.attempts, j.max_attempts),
         error: j.error.clone().unwrap_or_default(),
-        trial_id: j.trial_id.clone().unwrap_or_default(),
-        horse_id: horse.as_ref().map(|h| h.id.clone()).unwrap_or_default(),
+        trial_id: j.trial_id.map(|t| t.to_string()).unwrap_or_default(),
+        horse_id: horse.as_ref().map(|h| h.id.to_string()).unwrap_or_default(),
         horse_name: horse.map(|h| h.name).unwrap_or_default(),
         status: j.status,
-        id: j.id,
+        id: j.id.to_string(),
         result,
         warnings,
     }))

@@ -41,6 +41,8 @@ use axum::Router;
 
 use crate::app::AppState;
 use crate::db;
+use crate::domain::HorseId;
+use crate::http::extract::{path_params, PathIds};
 use crate::http::ApiError;
 use view::Chrome;
 
@@ -57,11 +59,29 @@ pub(crate) fn may(principal: &MaybePrincipal, role: crate::auth::Role) -> bool {
         .is_none_or(|axum::Extension(p)| p.role >= role)
 }
 
-/// A path id that is not a UUID is a 404 page, like one that names nothing.
-pub(crate) fn page_id(id: &str, what: &str, chrome: &Chrome) -> Result<String, WebError> {
-    uuid::Uuid::parse_str(id)
-        .map(|u| u.to_string())
-        .map_err(|_| WebError::not_found(what, chrome))
+/// The typed ids of a page's path (`PagePath(id): PagePath<HorseId>`); a parameter that is
+/// not a UUID is the same 404 page as an id that names nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct PagePath<T>(pub T);
+
+impl<S: Send + Sync, T: PathIds> axum::extract::FromRequestParts<S> for PagePath<T> {
+    type Rejection = WebError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        _: &S,
+    ) -> Result<Self, WebError> {
+        let principal: MaybePrincipal = parts
+            .extensions
+            .get::<crate::auth::Principal>()
+            .cloned()
+            .map(axum::Extension);
+        let chrome = Chrome::new(&principal, "");
+        let params = path_params(parts).await.on_page(&chrome)?;
+        T::from_params(&params)
+            .map(PagePath)
+            .map_err(|e| WebError::not_found(e.what, &chrome))
+    }
 }
 
 /// A result on a page: its error (a database's, a use case's, anything that is an
@@ -79,11 +99,10 @@ impl<T, E: Into<ApiError>> OnPage<T> for Result<T, E> {
 
 pub(crate) async fn find_horse(
     state: &AppState,
-    id: &str,
+    id: &HorseId,
     chrome: &Chrome,
 ) -> Result<db::horses::Horse, WebError> {
-    let id = page_id(id, "horse", chrome)?;
-    db::horses::find(&state.db, &id)
+    db::horses::find(&state.db, id)
         .await
         .on_page(chrome)?
         .ok_or_else(|| WebError::not_found("horse", chrome))

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use askama::Template;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
@@ -15,10 +15,11 @@ use super::riders::{
     find_rider, is_admin, mass_words, needs_words, posted_for, rider_name, short_date, short_time,
 };
 use super::view::{self, item, num, Chrome, Field, Item, Kind};
-use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
+use super::{render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::db;
 use crate::db::riders::Rider;
+use crate::domain::{HorseId, RiderId, SavedMatchId};
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::requests::riders::{NewSession, MAX_OUTCOME};
@@ -27,7 +28,7 @@ use crate::service::riders::{self, outcome_words};
 /// A saved match in the rider's list.
 #[derive(Debug, Clone)]
 pub struct SavedRow {
-    pub id: String,
+    pub id: SavedMatchId,
     pub saved: String,
     pub model_version: String,
     /// The best horse then, in words.
@@ -39,7 +40,7 @@ pub struct SavedRow {
 pub struct SessionRow {
     pub date: String,
     /// The horse's page, while it exists.
-    pub horse_id: Option<String>,
+    pub horse_id: Option<HorseId>,
     pub horse: String,
     pub minutes: i64,
     pub outcome: String,
@@ -50,7 +51,7 @@ pub struct SessionRow {
 #[template(path = "rider.html")]
 pub struct RiderPage {
     pub chrome: Chrome,
-    pub id: String,
+    pub id: RiderId,
     pub name: String,
     pub details: Vec<Item>,
     pub needs: Vec<String>,
@@ -108,8 +109,11 @@ async fn horse_choices(
     )
     .await
     .on_page(chrome)?;
-    let mut horses: Vec<(String, String)> =
-        page.items.into_iter().map(|h| (h.id, h.name)).collect();
+    let mut horses: Vec<(String, String)> = page
+        .items
+        .into_iter()
+        .map(|h| (h.id.to_string(), h.name))
+        .collect();
     horses.sort_by_key(|(_, name)| name.to_lowercase());
     Ok(horses)
 }
@@ -208,7 +212,7 @@ async fn rider_page(
 pub async fn rider(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "riders");
     let r = find_rider(&state, &id, &chrome).await?;
@@ -255,7 +259,7 @@ fn whole(values: &BTreeMap<String, String>, name: &str, problems: &mut Vec<Probl
 pub async fn record_session(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
@@ -308,7 +312,7 @@ pub async fn record_session(
 #[template(path = "rider_delete.html")]
 pub struct DeletePage {
     pub chrome: Chrome,
-    pub id: String,
+    pub id: RiderId,
     pub name: String,
     /// How many sessions and saved matches go with the rider, in words.
     pub sessions: String,
@@ -319,7 +323,7 @@ pub struct DeletePage {
 pub async fn confirm_delete(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "riders");
     let r = find_rider(&state, &id, &chrome).await?;
@@ -357,7 +361,7 @@ pub async fn confirm_delete(
 pub async fn delete_rider(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;

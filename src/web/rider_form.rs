@@ -3,10 +3,11 @@
 //! way; the form is checked by the API's rules ([`crate::service::riders`]), each problem
 //! shown beside its field with the values kept.
 
+use crate::domain::RiderId;
 use std::collections::BTreeMap;
 
 use askama::Template;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
@@ -15,7 +16,7 @@ use super::form::{bound_words, csrf, form_number, text};
 use super::matching::{intensity_field, match_field, needs_fields, needs_from_form, NeedsFields};
 use super::riders::{find_rider, posted_for, rider_name};
 use super::view::{self, input_num, Chrome, Field, Kind};
-use super::{render, MaybePrincipal, WebError};
+use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
 use crate::db::riders::Rider;
@@ -115,7 +116,7 @@ fn ticks(v: &mut BTreeMap<String, String>, n: &Needs) {
 /// `values`, each of `problems` beside its field.
 fn form_page(
     chrome: Chrome,
-    rider: Option<(&str, &str)>,
+    rider: Option<(&RiderId, &str)>,
     values: &BTreeMap<String, String>,
     problems: &[Problem],
 ) -> RiderFormPage {
@@ -230,7 +231,7 @@ fn with_checks(
 fn form_error(
     e: ApiError,
     chrome: Chrome,
-    rider: Option<(&str, &str)>,
+    rider: Option<(&RiderId, &str)>,
     values: &BTreeMap<String, String>,
 ) -> Response {
     if e.status == StatusCode::UNPROCESSABLE_ENTITY && !e.errors.is_empty() {
@@ -285,7 +286,7 @@ pub async fn create_rider(
 pub async fn edit_rider(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "riders");
     let r = find_rider(&state, &id, &chrome).await?;
@@ -303,7 +304,7 @@ pub async fn edit_rider(
 pub async fn update_rider(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;

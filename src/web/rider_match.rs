@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::ops::Deref;
 
 use askama::Template;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
@@ -15,9 +15,10 @@ use axum::Form;
 use super::matching::{blank_page, show_answer};
 use super::riders::{find_rider, mass_words, needs_words, posted_for, rider_name, short_time};
 use super::view::{self, Chrome};
-use super::{page_id, render, MaybePrincipal, WebError};
+use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::db::riders::Rider;
+use crate::domain::{RiderId, SavedMatchId};
 use crate::http::ApiError;
 use crate::requests::matching::{MatchRequest, MatchResponse};
 use crate::service::riders;
@@ -26,7 +27,7 @@ use crate::service::ServiceError;
 /// When a shown match was saved, and by which model.
 #[derive(Debug, Clone)]
 pub struct Saved {
-    pub id: String,
+    pub id: SavedMatchId,
     pub at: String,
     pub model_version: String,
 }
@@ -35,7 +36,7 @@ pub struct Saved {
 #[template(path = "rider_match.html")]
 pub struct RiderMatchPage {
     pub chrome: Chrome,
-    pub id: String,
+    pub id: RiderId,
     pub name: String,
     /// The rider's mass the match was for, in words.
     pub mass: String,
@@ -114,7 +115,7 @@ async fn run(state: &AppState, chrome: Chrome, r: &Rider) -> Result<Response, We
 pub async fn rider_match(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "riders");
     let r = find_rider(&state, &id, &chrome).await?;
@@ -126,7 +127,7 @@ pub async fn rider_match(
 pub async fn save_match(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<RiderId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
@@ -150,11 +151,10 @@ pub async fn save_match(
 pub async fn saved_match(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path((id, match_id)): Path<(String, String)>,
+    PagePath((id, match_id)): PagePath<(RiderId, SavedMatchId)>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "riders");
     let r = find_rider(&state, &id, &chrome).await?;
-    let match_id = page_id(&match_id, "saved match", &chrome)?;
     let m = match riders::saved_match(&state.db, &r.id, &match_id).await {
         Ok(m) => m,
         Err(ServiceError::NotFound(_)) => return Err(WebError::not_found("saved match", &chrome)),

@@ -11,10 +11,11 @@ use axum::response::Response;
 use axum::Extension;
 
 use super::view::{self, num, Chrome};
-use super::{page_id, render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
+use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::db::riders::{Rider, RiderFilter};
+use crate::domain::RiderId;
 use crate::model::matching::{Criterion, Target};
 use crate::requests::matching::{Needs, TargetIn};
 use crate::service::ServiceError;
@@ -139,11 +140,10 @@ pub(super) fn mass_words(kg: f64) -> String {
 /// The rider at `id` for a page (a 404 page when there is none).
 pub(super) async fn find_rider(
     state: &AppState,
-    id: &str,
+    id: &RiderId,
     chrome: &Chrome,
 ) -> Result<Rider, WebError> {
-    let id = page_id(id, "rider", chrome)?;
-    match crate::service::riders::find(&state.db, &id).await {
+    match crate::service::riders::find(&state.db, id).await {
         Ok(r) => Ok(r),
         Err(ServiceError::NotFound(_)) => Err(WebError::not_found("rider", chrome)),
         Err(e) => Err(WebError::api(e.into(), chrome)),
@@ -155,7 +155,7 @@ pub(super) async fn find_rider(
 pub(super) async fn posted_for(
     state: &AppState,
     principal: &MaybePrincipal,
-    id: &str,
+    id: &RiderId,
     values: &std::collections::BTreeMap<String, String>,
 ) -> Result<(Chrome, Rider), WebError> {
     let chrome = Chrome::new(principal, "riders");
@@ -212,7 +212,7 @@ pub async fn riders(
         .items
         .iter()
         .map(|r| RiderRow {
-            id: r.id.clone(),
+            id: r.id.to_string(),
             name: rider_name(r),
             added: short_date(&r.created_at),
             mass: mass_words(r.mass_kg),

@@ -3,24 +3,25 @@
 
 use std::collections::BTreeMap;
 
-use axum::extract::{Path, Query, State};
+use axum::extract::{Query, State};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::Form;
 
 use super::form::csrf;
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
-use super::{may, page_id, render, MaybePrincipal, OnPage, WebError};
+use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::{Role, CSRF_FIELD};
 use crate::db;
+use crate::domain::{Status, TrialId};
 use crate::http::ApiError;
 
 /// `/trials/{id}`: status, metadata, results, the three plots and the downloads.
 pub async fn trial(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<TrialId>,
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
@@ -37,7 +38,7 @@ pub async fn trial(
         .await;
     }
     let id = t.id.clone();
-    let result = if t.status == "done" {
+    let result = if t.status == Status::Done {
         db::results::find_full(&state.db, &id)
             .await
             .on_page(&chrome)?
@@ -63,11 +64,11 @@ pub async fn trial(
     let mut page = view::TrialPage {
         chrome,
         title,
-        horse_id: t.horse_id.clone(),
+        horse_id: t.horse_id.to_string(),
         horse_name,
-        status_words: view::status_words(&t.status).to_string(),
-        active: t.status == "queued" || t.status == "running",
-        job_id: t.job_id.clone().unwrap_or_default(),
+        status_words: view::status_words(t.status).to_string(),
+        active: t.status.is_active(),
+        job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
         error: t.error.clone().unwrap_or_default(),
         duplicate: q.contains_key("duplicate"),
         details,
@@ -81,7 +82,7 @@ pub async fn trial(
         timeline: Vec::new(),
         walks_used: String::new(),
         status: t.status.clone(),
-        id: t.id.clone(),
+        id: t.id.to_string(),
         excluded: t.excluded,
         can_edit: may(&principal, Role::Editor),
         can_delete: may(&principal, Role::Admin),
@@ -263,7 +264,7 @@ async fn phone_trial(
     chrome: Chrome,
     duplicate: bool,
 ) -> Result<Response, WebError> {
-    let field = if t.status == "done" {
+    let field = if t.status == Status::Done {
         db::imu_results::find(&state.db, &t.id)
             .await
             .on_page(&chrome)?
@@ -384,11 +385,11 @@ async fn phone_trial(
             Some(name) => format!("Phone recording {name}"),
             None => format!("Phone recording of {}", uploaded_at(&t.created_at)),
         },
-        horse_id: t.horse_id.clone(),
+        horse_id: t.horse_id.to_string(),
         horse_name,
-        status_words: view::status_words(&t.status).to_string(),
-        active: t.status == "queued" || t.status == "running",
-        job_id: t.job_id.clone().unwrap_or_default(),
+        status_words: view::status_words(t.status).to_string(),
+        active: t.status.is_active(),
+        job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
         error: t.error.clone().unwrap_or_default(),
         duplicate,
         details,
@@ -406,7 +407,7 @@ async fn phone_trial(
             .as_ref()
             .map_or_else(String::new, |f| walks_used(&f.result.bouts)),
         status: t.status.clone(),
-        id: t.id.clone(),
+        id: t.id.to_string(),
         excluded: t.excluded,
         can_edit: may(&principal, Role::Editor),
         can_delete: may(&principal, Role::Admin),
@@ -446,11 +447,10 @@ pub(super) fn sensor_check(r: &crate::pipeline::TrialResult) -> Vec<view::Item> 
 /// The trial and its horse's name, for the pages that change it.
 async fn trial_and_horse(
     state: &AppState,
-    id: &str,
+    id: &TrialId,
     chrome: &Chrome,
 ) -> Result<(db::trials::Trial, String), WebError> {
-    let id = page_id(id, "trial", chrome)?;
-    let t = db::trials::find(&state.db, &id)
+    let t = db::trials::find(&state.db, id)
         .await
         .on_page(chrome)?
         .ok_or_else(|| WebError::not_found("trial", chrome))?;
@@ -467,7 +467,7 @@ async fn trial_and_horse(
 pub async fn exclude(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<TrialId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
@@ -488,15 +488,15 @@ pub async fn exclude(
 pub async fn delete_confirm(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<TrialId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
     Ok(render(&view::TrialDeletePage {
         chrome,
         title: trial_name(t.file_name.as_deref(), &t.created_at),
-        id: t.id,
-        horse_id: t.horse_id,
+        id: t.id.to_string(),
+        horse_id: t.horse_id.to_string(),
         horse_name,
     }))
 }
@@ -506,7 +506,7 @@ pub async fn delete_confirm(
 pub async fn delete(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<TrialId>,
     Form(values): Form<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");

@@ -2,15 +2,16 @@
 //! ([`read_upload`]) and accepted by [`crate::service::intake::accept`]; a rejected file draws the form
 //! again, filled in, with each problem in words.
 
+use crate::domain::HorseId;
 use std::collections::BTreeMap;
 
-use axum::extract::{Path, Request, State};
+use axum::extract::{Request, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::csrf;
 use super::view::{self, Chrome, Field, Kind};
-use super::{find_horse, render, MaybePrincipal, WebError};
+use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
 use crate::db;
@@ -221,7 +222,7 @@ fn upload_page(
     );
     view::UploadPage {
         chrome,
-        horse_id: horse.id.clone(),
+        horse_id: horse.id.to_string(),
         horse_name: horse.name.clone(),
         file_error,
         fields,
@@ -238,7 +239,7 @@ fn upload_page(
 pub async fn upload_form(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
@@ -255,7 +256,7 @@ pub async fn upload_form(
 pub async fn phone_form(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
     let h = find_horse(&state, &id, &chrome).await?;
@@ -272,7 +273,7 @@ pub async fn phone_form(
 pub async fn upload_phone(
     state: State<AppState>,
     principal: MaybePrincipal,
-    id: Path<String>,
+    id: PagePath<HorseId>,
     req: Request,
 ) -> Result<Response, WebError> {
     receive(state, principal, id, req, true).await
@@ -282,7 +283,7 @@ pub async fn upload_phone(
 pub async fn upload(
     state: State<AppState>,
     principal: MaybePrincipal,
-    id: Path<String>,
+    id: PagePath<HorseId>,
     req: Request,
 ) -> Result<Response, WebError> {
     receive(state, principal, id, req, false).await
@@ -294,7 +295,7 @@ pub async fn upload(
 async fn receive(
     State(state): State<AppState>,
     principal: MaybePrincipal,
-    Path(id): Path<String>,
+    PagePath(id): PagePath<HorseId>,
     req: Request,
     phone: bool,
 ) -> Result<Response, WebError> {

@@ -2,6 +2,7 @@
 //! compile time), the page chrome (signed-in user, CSRF token), form fields with their
 //! errors, and number formatting. Values are plain text here; askama escapes them.
 
+use crate::domain::Status;
 use std::collections::BTreeMap;
 
 use askama::Template;
@@ -289,13 +290,12 @@ pub fn breed_source_words(s: crate::model::prediction::BreedModelSource) -> &'st
 }
 
 /// A status in words, for people.
-pub fn status_words(s: &str) -> &'static str {
+pub fn status_words(s: Status) -> &'static str {
     match s {
-        "queued" => "Waiting",
-        "running" => "Processing",
-        "done" => "Done",
-        "failed" => "Failed",
-        _ => "Unknown",
+        Status::Queued => "Waiting",
+        Status::Running => "Processing",
+        Status::Done => "Done",
+        Status::Failed => "Failed",
     }
 }
 
@@ -387,7 +387,7 @@ pub struct TrialRow {
     pub name: String,
     pub created: String,
     pub side: String,
-    pub status: String,
+    pub status: Status,
     pub status_words: String,
     pub active: bool,
     pub job_id: String,
@@ -471,7 +471,7 @@ pub struct UploadPage {
 pub struct JobPage {
     pub chrome: Chrome,
     pub id: String,
-    pub status: String,
+    pub status: Status,
     pub status_words: String,
     pub progress: f64,
     pub progress_pct: String,
@@ -494,7 +494,7 @@ pub struct TrialPage {
     pub title: String,
     pub horse_id: String,
     pub horse_name: String,
-    pub status: String,
+    pub status: Status,
     pub status_words: String,
     pub active: bool,
     pub job_id: String,

@@ -1,7 +1,8 @@
 //! `PATCH /api/v1/trials/{id}` (leave a trial out of predictions, or take it back) and
 //! `DELETE /api/v1/trials/{id}`, through [`crate::service::trials`].
 
-use axum::extract::{Path, State};
+use crate::domain::TrialId;
+use axum::extract::State;
 use axum::http::StatusCode;
 use axum::Json;
 use serde::Deserialize;
@@ -11,7 +12,7 @@ use super::types::Trial;
 use super::view::trial_view;
 use crate::api::schemas::ProblemDoc;
 use crate::app::AppState;
-use crate::http::extract::{parse_id, ApiJson};
+use crate::http::extract::{ApiJson, IdPath};
 use crate::http::ApiError;
 use crate::service::trials;
 
@@ -38,10 +39,9 @@ pub struct TrialChange {
 )]
 pub async fn update_trial(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
     ApiJson(body): ApiJson<TrialChange>,
 ) -> Result<Json<Trial>, ApiError> {
-    let id = parse_id(&id, "trial")?;
     trials::set_excluded(&state.db, &state.queue, &id, body.excluded).await?;
     Ok(Json(trial_view(&state, &id).await?))
 }
@@ -58,9 +58,8 @@ pub async fn update_trial(
 )]
 pub async fn delete_trial(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
 ) -> Result<StatusCode, ApiError> {
-    let id = parse_id(&id, "trial")?;
     trials::delete(&state.db, &state.queue, &id).await?;
     Ok(StatusCode::NO_CONTENT)
 }

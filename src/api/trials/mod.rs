@@ -8,7 +8,7 @@ pub mod export;
 pub mod types;
 pub mod view;
 
-use axum::extract::{Path, Request, State};
+use axum::extract::{Request, State};
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -25,7 +25,8 @@ use super::schemas::{
 use crate::app::AppState;
 use crate::db;
 use crate::db::trials::Requeued;
-use crate::http::extract::{parse_id, QueryMap};
+use crate::domain::{HorseId, JobId, Status, TrialId};
+use crate::http::extract::{IdPath, QueryMap};
 use crate::http::upload::{accept_charged, read_upload};
 use crate::http::ApiError;
 use crate::ingest::{Condition, Format, C3D_TYPE};
@@ -36,7 +37,7 @@ use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
 use crate::service::intake::{self, Accepted};
 
 /// 202 with `Location`: a trial whose job is queued (an upload or a reprocess).
-fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
+fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
     let location = trial_location(&trial_id);
     let body = TrialAccepted {
         trial_id,
@@ -98,11 +99,10 @@ fn queued(trial_id: String, job_id: String, warnings: Vec<String>) -> Response {
 )]
 pub async fn create_trial(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(horse_id): IdPath<HorseId>,
     query: QueryMap,
     req: Request,
 ) -> Result<Response, ApiError> {
-    let horse_id = parse_id(&id, "horse")?;
     // A horse that does not exist is a 404 before the body is read.
     let horse = db::horses::find(&state.db, &horse_id)
         .await?
@@ -131,7 +131,7 @@ pub async fn create_trial(
     get, path = "/api/v1/horses/{id}/trials", tag = "trials",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("status" = Option<TrialStatus>, Query, description = "Only trials with this status: queued, running, done or failed"),
+        ("status" = Option<Status>, Query, description = "Only trials with this status: queued, running, done or failed"),
         ("limit" = Option<u32>, Query, minimum = 1, maximum = 500, description = "Page size, 1 to 500 (default 50)"),
         ("after" = Option<String>, Query, pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$", description = "The `next` of the previous page (an id); empty is none"),
     ),
@@ -143,26 +143,28 @@ pub async fn create_trial(
 )]
 pub async fn list_trials(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(horse_id): IdPath<HorseId>,
     query: QueryMap,
 ) -> Result<Json<TrialPage>, ApiError> {
-    let horse_id = parse_id(&id, "horse")?;
     query.only(&["status", "limit", "after"])?;
     // Given but empty (`status=`) is no status, and refused like any other non-status.
-    let status = query.given("status");
-    if let Some(s) = status {
-        if !["queued", "running", "done", "failed"].contains(&s) {
-            return Err(ApiError::field(
-                "status",
-                format!("`{s}` is not a status: use queued, running, done or failed"),
-            ));
-        }
-    }
+    let status = query
+        .given("status")
+        .map(|s| {
+            s.parse::<Status>().map_err(|_| {
+                ApiError::field(
+                    "status",
+                    format!("`{s}` is not a status: use queued, running, done or failed"),
+                )
+            })
+        })
+        .transpose()?;
     let (after, limit) = (query.after()?, query.limit()?);
     if db::horses::find(&state.db, &horse_id).await?.is_none() {
         return Err(no_horse(&horse_id));
     }
-    let page = db::trials::list_for_horse(&state.db, &horse_id, status, after, limit).await?;
+    let page =
+        db::trials::list_for_horse(&state.db, &horse_id, status.as_ref(), after, limit).await?;
     Ok(Json(TrialPage {
         items: page
             .items
@@ -170,7 +172,7 @@ pub async fn list_trials(
             .map(|row| {
                 let t = row.trial;
                 TrialListItem {
-                    status: TrialStatus::parse(&t.status),
+                    status: t.status,
                     id: t.id,
                     horse_id: t.horse_id,
                     error: t.error,
@@ -205,9 +207,8 @@ pub async fn list_trials(
 )]
 pub async fn find_trial(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
 ) -> Result<Json<Trial>, ApiError> {
-    let id = parse_id(&id, "trial")?;
     Ok(Json(trial_view(&state, &id).await?))
 }
 
@@ -230,10 +231,9 @@ pub async fn find_trial(
 )]
 pub async fn find_trial_series(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "trial")?;
     query.only(&["format"])?;
     let format = query.given("format").unwrap_or("json").to_ascii_lowercase();
     if format != "json" && format != "csv" {
@@ -286,9 +286,8 @@ pub async fn find_trial_series(
 )]
 pub async fn find_trial_raw(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "trial")?;
     let raw = db::trials::raw(&state.db, &id)
         .await?
         .ok_or_else(|| no_trial(&id))?;
@@ -341,9 +340,8 @@ pub async fn find_trial_raw(
 )]
 pub async fn reprocess_trial(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "trial")?;
     let limits = &state.queue.config;
     let job_id =
         match db::trials::requeue(&state.db, &id, limits.max_attempts, limits.queue_limit).await? {
@@ -375,10 +373,9 @@ pub async fn reprocess_trial(
 )]
 pub async fn find_trial_plot(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    IdPath(id): IdPath<TrialId>,
     query: QueryMap,
 ) -> Result<Response, ApiError> {
-    let id = parse_id(&id, "trial")?;
     query.only(&["kind", "y_max"])?;
     let y_max_n = query
         .get("y_max")
@@ -451,7 +448,7 @@ pub async fn find_trial_plot(
 /// spread as the band.
 /// A phone recording's timeline (docs/model.md#segments): what each stretch held, and the
 /// walks used.
-async fn timeline_plot(state: &AppState, id: &str) -> Result<Response, ApiError> {
+async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiError> {
     let Some(field) = db::imu_results::find(&state.db, id).await? else {
         if db::results::find_full(&state.db, id).await?.is_some() {
             return Err(ApiError::field("kind", "a lab trial has no timeline: it is one stride on the force plates (`back`, `jrf` or `grf`)"));
@@ -476,7 +473,7 @@ async fn timeline_plot(state: &AppState, id: &str) -> Result<Response, ApiError>
 
 async fn phone_plot(
     state: &AppState,
-    id: &str,
+    id: &TrialId,
     field: db::imu_results::StoredField,
     y_max_n: Option<f64>,
 ) -> Result<Response, ApiError> {

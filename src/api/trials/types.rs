@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::ingest::imu::ImuMetadata;
 use crate::ingest::{Format, Metadata};
 use crate::model::back::{BackModel, Coefficients};
@@ -19,35 +20,14 @@ use crate::pipeline::{CoefficientSource, ModelKind, Peaks, SegmentInfo, StrideIn
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct TrialAccepted {
     #[schema(format = Uuid)]
-    pub trial_id: String,
+    pub trial_id: TrialId,
     #[schema(format = Uuid)]
-    pub job_id: String,
+    pub job_id: JobId,
     /// Always `queued`.
     pub status: String,
     /// What the validation noticed that did not stop the upload (gaps interpolated, a
     /// default assumed, or why the model will refuse the trial).
     pub warnings: Vec<String>,
-}
-
-/// A trial's status.
-#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum TrialStatus {
-    Queued,
-    Running,
-    Done,
-    Failed,
-}
-
-impl TrialStatus {
-    pub fn parse(s: &str) -> TrialStatus {
-        match s {
-            "running" => TrialStatus::Running,
-            "done" => TrialStatus::Done,
-            "failed" => TrialStatus::Failed,
-            _ => TrialStatus::Queued,
-        }
-    }
 }
 
 /// What processing a trial produced (without the per-sample series: see `/series`).
@@ -97,10 +77,10 @@ pub struct TrialLinks {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Trial {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: TrialId,
     #[schema(format = Uuid)]
-    pub horse_id: String,
-    pub status: TrialStatus,
+    pub horse_id: HorseId,
+    pub status: Status,
     /// Why the trial failed (status `failed`), or the last transient error while retrying.
     pub error: Option<String>,
     pub file_name: Option<String>,
@@ -136,7 +116,7 @@ pub struct Trial {
     #[schema(format = DateTime)]
     pub updated_at: String,
     /// The trial's latest job.
-    pub job_id: Option<String>,
+    pub job_id: Option<JobId>,
     /// The model version of the results (null until processed).
     pub model_version: Option<String>,
     pub stride: Option<StrideInfo>,
@@ -162,10 +142,10 @@ pub struct PhoneRecording {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct TrialListItem {
     #[schema(format = Uuid)]
-    pub id: String,
+    pub id: TrialId,
     #[schema(format = Uuid)]
-    pub horse_id: String,
-    pub status: TrialStatus,
+    pub horse_id: HorseId,
+    pub status: Status,
     pub error: Option<String>,
     pub file_name: Option<String>,
     /// `lab` trial formats (`csv`, `json`, `c3d`) or `imu`, a phone recording.
@@ -178,7 +158,7 @@ pub struct TrialListItem {
     pub created_at: String,
     #[schema(format = DateTime)]
     pub updated_at: String,
-    pub job_id: Option<String>,
+    pub job_id: Option<JobId>,
     pub model_version: Option<String>,
     pub back_force_peak_n: Option<f64>,
     pub dynamic_load_factor: Option<f64>,
@@ -194,6 +174,6 @@ pub struct TrialPage {
 }
 
 /// Where a trial lives.
-pub fn trial_location(id: &str) -> String {
+pub fn trial_location(id: &TrialId) -> String {
     format!("/api/v1/trials/{id}")
 }

@@ -3,6 +3,7 @@
 use super::types::*;
 use crate::app::App;
 use crate::db;
+use crate::domain::{Status, TrialId};
 use crate::http::ApiError;
 use crate::ingest::Format;
 use crate::model::back::BackModel;
@@ -12,7 +13,7 @@ use crate::model::Side;
 /// A stored JSON value of trial `id` (`what`: the column or the key) as its type; one
 /// that does not read is a 500 naming it (the worker wrote it with the same types).
 fn stored<T: serde::de::DeserializeOwned>(
-    id: &str,
+    id: &TrialId,
     what: &str,
     v: serde_json::Value,
 ) -> Result<T, ApiError> {
@@ -24,7 +25,7 @@ fn stored<T: serde::de::DeserializeOwned>(
 }
 
 /// A trial as the API shows it.
-pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
+pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiError> {
     let t = db::trials::find(&app.db, id)
         .await?
         .ok_or_else(|| no_trial(id))?;
@@ -93,7 +94,7 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
     let side = Side::parse(&t.side);
     let options = stored(id, "options", t.options)?;
     Ok(Trial {
-        status: TrialStatus::parse(&t.status),
+        status: t.status,
         id: t.id,
         horse_id: t.horse_id,
         error: t.error,
@@ -124,9 +125,9 @@ pub(super) async fn trial_view(app: &App, id: &str) -> Result<Trial, ApiError> {
 }
 
 /// 409 for a trial that has no results (yet, or because it failed).
-pub(super) async fn not_processed(app: &App, id: &str) -> ApiError {
+pub(super) async fn not_processed(app: &App, id: &TrialId) -> ApiError {
     match db::trials::find(&app.db, id).await {
-        Ok(Some(t)) if t.status == "failed" => ApiError::conflict(format!(
+        Ok(Some(t)) if t.status == Status::Failed => ApiError::conflict(format!(
             "trial `{id}` failed and has no results: {}",
             t.error.unwrap_or_default()
         )),
@@ -140,6 +141,6 @@ pub(super) async fn not_processed(app: &App, id: &str) -> ApiError {
 }
 
 /// 404 for a trial id that names no trial.
-pub(crate) fn no_trial(id: &str) -> ApiError {
+pub(crate) fn no_trial(id: &TrialId) -> ApiError {
     ApiError::not_found(format!("there is no trial `{id}`"))
 }
