@@ -166,8 +166,11 @@ where
         });
         group.bench_function("find/crate_typed", |b| {
             b.iter(|| {
-                rt.block_on(horses::find(crate_pool, black_box(next())))
-                    .expect("find")
+                rt.block_on(horses::find(
+                    crate_pool,
+                    &black_box(next()).parse().expect("a horse id"),
+                ))
+                .expect("find")
             })
         });
         let first = &ids[0];
@@ -241,7 +244,7 @@ async fn populate(url: &str) -> (db::Pool, Vec<String>) {
         )
         .await
         .expect("insert horse");
-        ids.push(horse.id);
+        ids.push(horse.id.to_string());
     }
     // Trials straight into the table (the upload path is benched elsewhere): statuses only.
     for (i, id) in ids.iter().enumerate() {
