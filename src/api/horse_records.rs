@@ -13,8 +13,6 @@ use axum::Json;
 use super::schemas::ProblemDoc;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
-use crate::db;
-use crate::db::horses::HorseFilter;
 use crate::http::extract::{IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::history::HorseHistory;
@@ -22,6 +20,7 @@ use crate::model::prediction::Soundness;
 use crate::model::reference::breed_key;
 use crate::plot::{compare_plot_svg, history_plot_svg, Marks};
 use crate::service;
+use crate::service::horses::HorseFilter;
 
 fn svg(body: String) -> Response {
     (
@@ -72,7 +71,7 @@ pub async fn find_horse_history_plot(
 ) -> Result<Response, ApiError> {
     query.only(&[])?;
     let history = service::horses::history(&state.db, &id).await?;
-    let name = db::horses::find(&state.db, &id)
+    let name = crate::service::horses::find(&state.db, &id)
         .await?
         .map(|h| h.name)
         .unwrap_or_default();
@@ -137,7 +136,7 @@ pub async fn list_horses_csv(
             .unwrap_or_default()
     };
     loop {
-        let page = db::horses::list(&state.db, &filter).await?;
+        let page = crate::service::horses::list(&state.db, &filter).await?;
         for h in &page.items {
             let c = candidates
                 .as_slice()

@@ -9,13 +9,12 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::app::AppState;
-use crate::db;
-use crate::db::horses::HorseFilter;
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::metrics::ProfileMetrics;
 use crate::model::prediction::PredictionSource;
 use crate::model::reference::breed_key;
+use crate::service::horses::HorseFilter;
 use crate::service::horses::{self, CreateHorse, UpdateHorse};
 
 /// Trial counts by status.
@@ -68,8 +67,8 @@ pub struct Horse {
     pub summary: HorseSummary,
 }
 
-impl From<db::horses::Horse> for Horse {
-    fn from(h: db::horses::Horse) -> Self {
+impl From<crate::service::horses::Horse> for Horse {
+    fn from(h: crate::service::horses::Horse) -> Self {
         let t = h.trials;
         Horse {
             id: h.id,
@@ -101,7 +100,10 @@ impl From<db::horses::Horse> for Horse {
 
 impl Horse {
     /// Fill the summary's prediction and symmetry from the stored prediction, if any.
-    fn with_prediction(mut self, p: Option<&db::predictions::StoredPrediction>) -> Self {
+    fn with_prediction(
+        mut self,
+        p: Option<&crate::service::predictions::StoredPrediction>,
+    ) -> Self {
         if let Some(p) = p {
             self.summary.prediction = Some(PredictionBrief {
                 source: p.prediction.source,
@@ -113,8 +115,8 @@ impl Horse {
     }
 
     /// A stored horse with its stored prediction.
-    async fn load(state: &AppState, h: db::horses::Horse) -> Result<Self, ApiError> {
-        let p = db::predictions::find(&state.db, &h.id).await?;
+    async fn load(state: &AppState, h: crate::service::horses::Horse) -> Result<Self, ApiError> {
+        let p = crate::service::predictions::find(&state.db, &h.id).await?;
         Ok(Horse::from(h).with_prediction(p.as_ref()))
     }
 }
@@ -182,7 +184,7 @@ pub async fn list_horses(
         after: query.after()?,
         limit: query.limit()?,
     };
-    let page = db::horses::list(&state.db, &filter).await?;
+    let page = crate::service::horses::list(&state.db, &filter).await?;
     let mut items = Vec::with_capacity(page.items.len());
     for h in page.items {
         items.push(Horse::load(&state, h).await?);
@@ -206,7 +208,7 @@ pub async fn find_horse(
     State(state): State<AppState>,
     IdPath(id): IdPath<HorseId>,
 ) -> Result<Json<Horse>, ApiError> {
-    let horse = db::horses::find(&state.db, &id)
+    let horse = crate::service::horses::find(&state.db, &id)
         .await?
         .ok_or_else(|| no_horse(&id))?;
     Ok(Json(Horse::load(&state, horse).await?))

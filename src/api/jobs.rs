@@ -7,7 +7,6 @@ use utoipa::ToSchema;
 
 use super::schemas::ProblemDoc;
 use crate::app::AppState;
-use crate::db;
 use crate::domain::{JobId, JobKind, Status, TrialId};
 use crate::http::extract::IdPath;
 use crate::http::ApiError;
@@ -39,8 +38,8 @@ pub struct Job {
     pub run_after: String,
 }
 
-impl From<db::jobs::Job> for Job {
-    fn from(j: db::jobs::Job) -> Self {
+impl From<crate::service::jobs::Job> for Job {
+    fn from(j: crate::service::jobs::Job) -> Self {
         Job {
             kind: j.kind,
             status: j.status,
@@ -76,7 +75,7 @@ pub async fn find_job(
     State(state): State<AppState>,
     IdPath(id): IdPath<JobId>,
 ) -> Result<Json<Job>, ApiError> {
-    let job = db::jobs::find(&state.db, &id)
+    let job = crate::service::jobs::find(&state.db, &id)
         .await?
         .ok_or_else(|| ApiError::not_found(format!("there is no job `{id}`")))?;
     Ok(Json(job.into()))

@@ -11,7 +11,6 @@ use utoipa::ToSchema;
 
 use super::schemas::ProblemDoc;
 use crate::app::AppState;
-use crate::db;
 use crate::http::ApiError;
 
 /// The process is up.
@@ -60,8 +59,8 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
     if state.shutting_down.load(Ordering::SeqCst) {
         return Err(ApiError::unavailable("the server is shutting down", 5));
     }
-    let queue_depth = match db::ping(&state.db).await {
-        Ok(()) => db::jobs::queue_depth(&state.db).await?,
+    let queue_depth = match crate::service::jobs::ping(&state.db).await {
+        Ok(()) => crate::service::jobs::queue_depth(&state.db).await?,
         Err(e) => {
             return Err(ApiError {
                 cause: Some(e.to_string()),
@@ -87,8 +86,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
 #[utoipa::path(get, path = "/metrics", tag = "operations",
     responses((status = 200, description = "Requests and latency by route and status, queue depth, trial and recompute jobs by status, outcomes", content_type = "text/plain", body = String)))]
 pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
-    let jobs = db::jobs::counts(&state.db).await?;
-    let recompute = db::jobs::recompute_counts(&state.db).await?;
+    let (jobs, recompute) = crate::service::jobs::counts(&state.db).await?;
     let text = crate::telemetry::render(&state.metrics, &state.queue, jobs, recompute);
     Ok((
         [(

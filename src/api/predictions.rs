@@ -10,7 +10,6 @@ use axum::Json;
 use super::horses::no_horse;
 use super::schemas::ProblemDoc;
 use crate::app::AppState;
-use crate::db;
 use crate::domain::{HorseId, TrialId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
@@ -21,10 +20,10 @@ use crate::service::{matching, ServiceError};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &HorseId) -> Result<(String, Prediction), ApiError> {
-    let horse = db::horses::find(&state.db, id)
+    let horse = crate::service::horses::find(&state.db, id)
         .await?
         .ok_or_else(|| no_horse(id))?;
-    match db::predictions::find(&state.db, id).await? {
+    match crate::service::predictions::find(&state.db, id).await? {
         Some(p) => Ok((horse.name, p.prediction)),
         None => Err(ApiError::not_found(format!(
             "horse `{id}` has no prediction yet: nothing can be predicted until a trial with joint forces \
@@ -45,7 +44,7 @@ async fn hind_strike_pct(state: &AppState, trials: &[String]) -> Result<Option<f
         .take(50)
         .filter_map(|t| t.parse::<TrialId>().ok())
     {
-        let Some(stored) = db::results::find_summary(&state.db, &id).await? else {
+        let Some(stored) = crate::service::trials::summary(&state.db, &id).await? else {
             continue;
         };
         let phase = stored

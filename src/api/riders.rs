@@ -13,8 +13,6 @@ use utoipa::ToSchema;
 use super::schemas::ProblemDoc;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
-use crate::db;
-use crate::db::riders::RiderFilter;
 use crate::domain::{HorseId, RiderId, RiderSessionId, SavedMatchId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
@@ -22,6 +20,7 @@ use crate::model::matching::Confidence;
 use crate::requests::matching::{MatchRequest, MatchResponse, Needs};
 use crate::requests::riders::{NewRider, NewSession, RiderPatch};
 use crate::service::riders;
+use crate::service::riders::RiderFilter;
 
 /// A rider: a pseudonym or initials (or none), a mass, a height and the therapy needs.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -42,8 +41,8 @@ pub struct RiderRecord {
     pub updated_at: String,
 }
 
-impl From<db::riders::Rider> for RiderRecord {
-    fn from(r: db::riders::Rider) -> Self {
+impl From<crate::service::riders::Rider> for RiderRecord {
+    fn from(r: crate::service::riders::Rider) -> Self {
         RiderRecord {
             id: r.id,
             name: r.name,
@@ -132,8 +131,8 @@ pub struct SessionRecord {
     pub created_at: String,
 }
 
-impl From<db::rider_sessions::RiderSession> for SessionRecord {
-    fn from(s: db::rider_sessions::RiderSession) -> Self {
+impl From<crate::service::riders::RiderSession> for SessionRecord {
+    fn from(s: crate::service::riders::RiderSession) -> Self {
         SessionRecord {
             id: s.id,
             rider_id: s.rider_id,
@@ -205,7 +204,7 @@ fn with_raw(head: serde_json::Value, raw: &[(&str, &str)]) -> String {
 }
 
 /// The members of a saved match other than the stored JSON.
-fn saved_head(m: &db::saved_matches::SavedMatch) -> serde_json::Value {
+fn saved_head(m: &crate::service::riders::SavedMatch) -> serde_json::Value {
     serde_json::json!({
         "id": m.id,
         "rider_id": m.rider_id,
@@ -215,7 +214,7 @@ fn saved_head(m: &db::saved_matches::SavedMatch) -> serde_json::Value {
 }
 
 /// A saved match as JSON text: its request and answer as stored.
-fn saved_json(m: &db::saved_matches::SavedMatch) -> String {
+fn saved_json(m: &crate::service::riders::SavedMatch) -> String {
     with_raw(
         saved_head(m),
         &[("request", &m.request), ("answer", &m.answer)],
@@ -240,7 +239,7 @@ struct HorseBrief {
 }
 
 /// A saved match in a list, as JSON text: the request as stored, the answer in brief.
-fn saved_brief_json(m: &db::saved_matches::SavedMatch) -> Result<String, ApiError> {
+fn saved_brief_json(m: &crate::service::riders::SavedMatch) -> Result<String, ApiError> {
     let brief: AnswerBrief = serde_json::from_str(&m.answer)
         .map_err(|e| ApiError::internal(format!("the saved match {} does not read: {e}", m.id)))?;
     let mut head = saved_head(m);
@@ -594,7 +593,7 @@ pub async fn list_rider_sessions(
 }
 
 /// Every session of a rider as CSV: one row per session, in the order recorded.
-pub fn sessions_csv(sessions: &[db::rider_sessions::RiderSession]) -> String {
+pub fn sessions_csv(sessions: &[crate::service::riders::RiderSession]) -> String {
     let mut out = String::from(
         "date,horse_id,horse_name,minutes,outcome,outcome_in_words,note,recorded_at\n",
     );

@@ -13,10 +13,9 @@ use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::auth::tokens::{self, TokenError};
 use crate::auth::Role;
-use crate::db;
-use crate::db::tokens::TokenRow;
 use crate::http::extract::{ApiJson, IdPath};
 use crate::http::ApiError;
+use crate::service::tokens::TokenRow;
 
 /// A token as listed: who it is for and what it may do, never its text.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -105,7 +104,7 @@ impl From<TokenError> for ApiError {
     responses((status = 200, description = "Every token, revoked ones too", body = TokenPage))
 )]
 pub async fn list_tokens(State(state): State<AppState>) -> Result<Json<TokenPage>, ApiError> {
-    let items = db::tokens::list(&state.db)
+    let items = crate::service::tokens::list(&state.db)
         .await?
         .into_iter()
         .map(TokenInfo::from_row)
@@ -165,7 +164,7 @@ pub async fn revoke_token(
     State(state): State<AppState>,
     IdPath(id): IdPath<TokenId>,
 ) -> Result<StatusCode, ApiError> {
-    match db::tokens::revoke(&state.db, &id).await? {
+    match crate::service::tokens::revoke(&state.db, &id).await? {
         Some(r) => {
             tracing::info!(token.id = %r.id, token.name = %r.name, "token revoked");
             Ok(StatusCode::NO_CONTENT)

@@ -17,7 +17,17 @@ use crate::db::Pool;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
-use crate::requests::riders::SessionFields;
+
+/// A session's fields, validated and normalised: what is stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionFields {
+    /// The horse's id.
+    pub horse_id: HorseId,
+    pub date: time::Date,
+    pub minutes: u16,
+    pub outcome: u8,
+    pub note: Option<String>,
+}
 
 /// A session as stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -217,18 +227,19 @@ mod tests {
     use crate::db::horses;
     use crate::db::riders::fixtures::{bella, count, horse_named, memory, rider};
     use crate::db::riders::{self, Rider};
-    use crate::requests::riders::NewSession;
 
+    /// A session on `date` (`YYYY-MM-DD`) with this outcome.
     fn fields(horse_id: &HorseId, date: &str, outcome: i64) -> SessionFields {
-        NewSession {
-            horse_id: horse_id.to_string(),
-            date: date.to_string(),
+        let part = |i: usize| -> i64 { date.split('-').nth(i).unwrap().parse().unwrap() };
+        let month = time::Month::try_from(part(1) as u8).expect("a month");
+        SessionFields {
+            horse_id: *horse_id,
+            date: time::Date::from_calendar_date(part(0) as i32, month, part(2) as u8)
+                .expect("a date"),
             minutes: 45,
-            outcome,
+            outcome: outcome as u8,
             note: Some("settled".to_string()),
         }
-        .validate(time::macros::date!(2026 - 12 - 31))
-        .expect("valid")
     }
 
     async fn created(pool: &Pool, r: &Rider, s: &SessionFields) -> RiderSession {

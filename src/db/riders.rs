@@ -10,8 +10,27 @@ use crate::domain::RiderId;
 use uuid::Uuid;
 
 use super::{begin_write, now, Page};
-use crate::requests::matching::Needs;
-use crate::requests::riders::{RiderChanges, RiderFields};
+use crate::model::matching::Needs;
+
+/// A rider's fields, checked and normalised (by `crate::requests::riders`): what is stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RiderFields {
+    pub name: Option<String>,
+    pub mass_kg: f64,
+    pub height_m: Option<f64>,
+    /// `Needs::default()` (`{}`) for none.
+    pub needs: Needs,
+}
+
+/// Validated changes to a rider: `None` leaves a field as it is; `Some(None)` clears an
+/// optional one; `needs: Some(Needs::default())` removes the needs.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RiderChanges {
+    pub name: Option<Option<String>>,
+    pub mass_kg: Option<f64>,
+    pub height_m: Option<Option<f64>>,
+    pub needs: Option<Needs>,
+}
 
 /// A rider as stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -284,18 +303,15 @@ mod tests {
     use super::*;
     use crate::db::{horses, rider_sessions, saved_matches};
     use crate::model::bands::Intensity;
-    use crate::requests::riders::{NewSession, RiderChanges};
 
-    fn session(horse_id: &crate::domain::HorseId) -> crate::requests::riders::SessionFields {
-        NewSession {
-            horse_id: horse_id.to_string(),
-            date: "2026-12-16".to_string(),
+    fn session(horse_id: &crate::domain::HorseId) -> rider_sessions::SessionFields {
+        rider_sessions::SessionFields {
+            horse_id: *horse_id,
+            date: time::macros::date!(2026 - 12 - 16),
             minutes: 30,
             outcome: 4,
             note: None,
         }
-        .validate(time::macros::date!(2026 - 12 - 16))
-        .expect("valid")
     }
 
     #[tokio::test]

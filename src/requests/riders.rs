@@ -11,6 +11,8 @@
 //! optional height and the needs. There is no field for a diagnosis, and none is accepted
 //! (unknown fields are refused).
 
+pub use crate::db::rider_sessions::SessionFields;
+pub use crate::db::riders::{RiderChanges, RiderFields};
 use crate::domain::HorseId;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -92,37 +94,6 @@ pub struct NewSession {
     /// means none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(max_length = 500)]
-    pub note: Option<String>,
-}
-
-/// A rider's fields, validated and normalised: what is stored.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RiderFields {
-    pub name: Option<String>,
-    pub mass_kg: f64,
-    pub height_m: Option<f64>,
-    /// `Needs::default()` (`{}`) for none.
-    pub needs: Needs,
-}
-
-/// Validated changes to a rider: `None` leaves a field as it is; `Some(None)` clears an
-/// optional one; `needs: Some(Needs::default())` removes the needs.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RiderChanges {
-    pub name: Option<Option<String>>,
-    pub mass_kg: Option<f64>,
-    pub height_m: Option<Option<f64>>,
-    pub needs: Option<Needs>,
-}
-
-/// A session's fields, validated and normalised: what is stored.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SessionFields {
-    /// The horse's id.
-    pub horse_id: HorseId,
-    pub date: time::Date,
-    pub minutes: u16,
-    pub outcome: u8,
     pub note: Option<String>,
 }
 

@@ -10,7 +10,10 @@ use utoipa::ToSchema;
 
 use super::ServiceError;
 use crate::db;
-use crate::db::horses::{HorseChanges, NewHorse};
+use crate::db::horses::HorseChanges;
+use crate::db::Page;
+
+pub use crate::db::horses::{Horse, HorseFilter, NewHorse};
 use crate::jobs::Queue;
 use crate::model::reference::breed_key;
 use crate::problem::{InvalidInput, Problem};
@@ -339,4 +342,19 @@ pub async fn feedback(
         .count();
     summary.by_band.rotate_left(without_preset);
     Ok(summary)
+}
+
+/// The horse with this id, if any.
+pub async fn find(db: &Pool, id: &HorseId) -> Result<Option<Horse>, ServiceError> {
+    Ok(db::horses::find(db, id).await?)
+}
+
+/// One page of the horses `filter` selects, oldest first.
+pub async fn list(db: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, ServiceError> {
+    Ok(db::horses::list(db, filter).await?)
+}
+
+/// How many horses there are.
+pub async fn count(db: &Pool) -> Result<i64, ServiceError> {
+    Ok(db::horses::count(db).await?)
 }

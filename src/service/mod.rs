@@ -11,14 +11,25 @@
 //! - [`matching`]: rank the stored horses for a rider, one match per core at a time.
 //! - [`riders`]: riders and their needs, the matches saved for them, their sessions.
 //! - [`compare`]: up to four horses side by side, with their predictions and bands.
-//! - [`trials`]: leave a trial out of predictions, take it back, or delete it.
+//! - [`trials`]: a trial, its upload and its results; leave it out of predictions, take it
+//!   back, reprocess or delete it.
+//! - [`jobs`], [`predictions`], [`tokens`]: a job's progress and the queue's counts, a
+//!   horse's stored prediction, the API tokens.
+//!
+//! The front ends reach the database only through here: every read they show and every
+//! write they make is a function of this module (docs/ARCHITECTURE.md, "One way in").
 
 pub mod compare;
 pub mod horses;
 pub mod intake;
+pub mod jobs;
 pub mod matching;
+pub mod predictions;
 pub mod riders;
+pub mod tokens;
 pub mod trials;
+
+pub use crate::db::{Page, Pool, StatusCounts};
 
 use crate::problem::{InvalidInput, Problem};
 

@@ -13,9 +13,11 @@ use uuid::Uuid;
 
 use super::ServiceError;
 use crate::app::App;
-use crate::db::rider_sessions::{RiderSession, SessionStored};
-use crate::db::riders::{Erased, Rider, RiderFilter};
-use crate::db::saved_matches::SavedMatch;
+use crate::db::rider_sessions::SessionStored;
+
+pub use crate::db::rider_sessions::RiderSession;
+pub use crate::db::riders::{Erased, Rider, RiderFilter};
+pub use crate::db::saved_matches::SavedMatch;
 use crate::db::{self, Page};
 use crate::requests::matching::{
     run_match as rank, MatchRequest, MatchResponse, Rider as MatchRider,

@@ -6,11 +6,17 @@
 //! buttons both call these.
 
 use crate::db::Pool;
-use crate::domain::{HorseId, TrialId};
+use crate::domain::{HorseId, Status, TrialId};
 
 use super::ServiceError;
 use crate::db;
+use crate::db::Page;
 use crate::jobs::Queue;
+use crate::pipeline::TrialResult;
+
+pub use crate::db::imu_results::StoredField;
+pub use crate::db::results::StoredSummary;
+pub use crate::db::trials::{RawUpload, Requeued, Trial, TrialListItem};
 
 fn no_trial(id: impl std::fmt::Display) -> ServiceError {
     ServiceError::NotFound(format!("there is no trial `{id}`"))
@@ -47,4 +53,56 @@ pub async fn delete(db: &Pool, queue: &Queue, trial_id: &TrialId) -> Result<Hors
     tracing::info!(trial.id = %trial_id, horse.id = %horse_id, "trial deleted");
     recompute_for(db, queue, &horse_id).await?;
     Ok(horse_id)
+}
+
+/// The trial with this id, if any.
+pub async fn find(db: &Pool, id: &TrialId) -> Result<Option<Trial>, ServiceError> {
+    Ok(db::trials::find(db, id).await?)
+}
+
+/// One page of a horse's trials with their headline results, oldest first; only those of
+/// `status` when given.
+pub async fn list_for_horse(
+    db: &Pool,
+    horse_id: &HorseId,
+    status: Option<&Status>,
+    after: Option<uuid::Uuid>,
+    limit: u32,
+) -> Result<Page<TrialListItem>, ServiceError> {
+    Ok(db::trials::list_for_horse(db, horse_id, status, after, limit).await?)
+}
+
+/// The upload as it was received.
+pub async fn raw(db: &Pool, id: &TrialId) -> Result<Option<RawUpload>, ServiceError> {
+    Ok(db::trials::raw(db, id).await?)
+}
+
+/// Queue the trial to be processed again, unless a job for it is already waiting or running.
+pub async fn requeue(
+    db: &Pool,
+    id: &TrialId,
+    max_attempts: u32,
+    queue_limit: u64,
+) -> Result<Requeued, ServiceError> {
+    Ok(db::trials::requeue(db, id, max_attempts, queue_limit).await?)
+}
+
+/// A lab trial's whole result, series included, if it has one.
+pub async fn result(db: &Pool, id: &TrialId) -> Result<Option<TrialResult>, ServiceError> {
+    Ok(db::results::find_full(db, id).await?)
+}
+
+/// A lab trial's result without its series, if it has one.
+pub async fn summary(db: &Pool, id: &TrialId) -> Result<Option<StoredSummary>, ServiceError> {
+    Ok(db::results::find_summary(db, id).await?)
+}
+
+/// A lab trial's series as the JSON text stored, if it has one.
+pub async fn series_json(db: &Pool, id: &TrialId) -> Result<Option<String>, ServiceError> {
+    Ok(db::results::find_series_json(db, id).await?)
+}
+
+/// A phone recording's field analysis, if it has one.
+pub async fn field_result(db: &Pool, id: &TrialId) -> Result<Option<StoredField>, ServiceError> {
+    Ok(db::imu_results::find(db, id).await?)
 }

@@ -9,8 +9,7 @@ use super::view::{self, item, num, Chrome};
 use super::words::coefficient_words;
 use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
-use crate::db;
-use crate::db::horses::HorseFilter;
+use crate::service::horses::HorseFilter;
 
 /// The most horses a breed shows the plots of on the breeds page.
 pub const BREED_PLOTS: usize = 4;
@@ -24,7 +23,7 @@ pub async fn breeds(
     let models = crate::service::matching::breed_models(&state.db)
         .await
         .on_page(&chrome)?;
-    let horses = db::horses::list(
+    let horses = crate::service::horses::list(
         &state.db,
         &HorseFilter {
             breed_key: None,

@@ -308,7 +308,7 @@ pub async fn compare(
     };
     let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
     let riders = if editor {
-        let filter = crate::db::riders::RiderFilter {
+        let filter = crate::service::riders::RiderFilter {
             limit: 200,
             ..Default::default()
         };

@@ -10,7 +10,6 @@ use super::words::{side_words, trial_name, uploaded_at};
 use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
-use crate::db;
 use crate::model::prediction::SOUND_SI_PCT;
 
 /// How riders got on with a horse, from their sessions (editors and admins only: it is
@@ -155,7 +154,7 @@ fn uncertainty_words(u: &crate::model::prediction::Uncertainty) -> String {
     }
 }
 
-fn trial_row(row: db::trials::TrialListItem) -> TrialRow {
+fn trial_row(row: crate::service::trials::TrialListItem) -> TrialRow {
     let t = row.trial;
     TrialRow {
         name: trial_name(t.file_name.as_deref(), &t.created_at),
@@ -181,7 +180,7 @@ pub async fn horse(
     PagePath(id): PagePath<HorseId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let h = db::horses::find(&state.db, &id)
+    let h = crate::service::horses::find(&state.db, &id)
         .await
         .on_page(&chrome)?
         .ok_or_else(|| WebError::not_found("horse", &chrome))?;
@@ -191,16 +190,17 @@ pub async fn horse(
     } else {
         None
     };
-    let stored = db::predictions::find(&state.db, &id)
+    let stored = crate::service::predictions::find(&state.db, &id)
         .await
         .on_page(&chrome)?;
-    let trials: Vec<TrialRow> = db::trials::list_for_horse(&state.db, &id, None, None, PAGE_LIMIT)
-        .await
-        .on_page(&chrome)?
-        .items
-        .into_iter()
-        .map(trial_row)
-        .collect();
+    let trials: Vec<TrialRow> =
+        crate::service::trials::list_for_horse(&state.db, &id, None, None, PAGE_LIMIT)
+            .await
+            .on_page(&chrome)?
+            .items
+            .into_iter()
+            .map(trial_row)
+            .collect();
     let mut details = vec![
         item("Breed", h.breed.clone()),
         item("Mass", format!("{} kg", num(Some(h.mass_kg), 0))),

@@ -15,7 +15,6 @@ use super::view::{self, input_num, Chrome, Field, Kind};
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
-use crate::db;
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::service::horses::{CreateHorse, UpdateHorse};
@@ -155,7 +154,7 @@ pub async fn create_horse(
     }
 }
 
-fn horse_values(h: &db::horses::Horse) -> BTreeMap<String, String> {
+fn horse_values(h: &crate::service::horses::Horse) -> BTreeMap<String, String> {
     [
         ("name", h.name.clone()),
         ("breed", h.breed.clone()),

@@ -9,10 +9,9 @@ use axum::response::Response;
 use super::view::{self, num, Chrome, Field, HorseRow, Kind};
 use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
-use crate::db;
-use crate::db::horses::HorseFilter;
 use crate::model::prediction::Soundness;
 use crate::model::reference::breed_key;
+use crate::service::horses::HorseFilter;
 
 /// The filters of the horses list, from its query.
 fn horse_filters(q: &BTreeMap<String, String>, breeds: Vec<(String, String)>) -> Vec<Field> {
@@ -127,7 +126,9 @@ pub async fn horses(
         after,
         limit: PAGE_LIMIT,
     };
-    let total = db::horses::count(&state.db).await.on_page(&chrome)?;
+    let total = crate::service::horses::count(&state.db)
+        .await
+        .on_page(&chrome)?;
     // The compact candidates matching holds in memory (numbers and symmetry), not every
     // full prediction: the page shows only those.
     let candidates = state.candidates.get(&state.db).await.on_page(&chrome)?;
@@ -161,7 +162,7 @@ pub async fn horses(
     // The id of the last horse shown when the page filled up with more to come.
     let mut next: Option<String> = None;
     'pages: loop {
-        let page = db::horses::list(&state.db, &filter)
+        let page = crate::service::horses::list(&state.db, &filter)
             .await
             .on_page(&chrome)?;
         for h in page.items {

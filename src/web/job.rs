@@ -8,7 +8,6 @@ use super::trial::sensor_check;
 use super::view::{self, item, num, Chrome};
 use super::{render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
-use crate::db;
 use crate::domain::{JobId, Status};
 
 /// `/jobs/{id}`: a job's progress; once done, the trial's result in brief.
@@ -18,16 +17,18 @@ pub async fn job(
     PagePath(id): PagePath<JobId>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let j = db::jobs::find(&state.db, &id)
+    let j = crate::service::jobs::find(&state.db, &id)
         .await
         .on_page(&chrome)?
         .ok_or_else(|| WebError::not_found("job", &chrome))?;
     let trial = match &j.trial_id {
-        Some(t) => db::trials::find(&state.db, t).await.on_page(&chrome)?,
+        Some(t) => crate::service::trials::find(&state.db, t)
+            .await
+            .on_page(&chrome)?,
         None => None,
     };
     let horse = match &trial {
-        Some(t) => db::horses::find(&state.db, &t.horse_id)
+        Some(t) => crate::service::horses::find(&state.db, &t.horse_id)
             .await
             .on_page(&chrome)?,
         None => None,
@@ -37,7 +38,7 @@ pub async fn job(
     let mut warnings = Vec::new();
     if j.status == Status::Done {
         if let Some(t) = &trial {
-            if let Some(r) = db::results::find_full(&state.db, &t.id)
+            if let Some(r) = crate::service::trials::result(&state.db, &t.id)
                 .await
                 .on_page(&chrome)?
             {

@@ -40,7 +40,6 @@ use axum::routing::{get, post, MethodRouter};
 use axum::Router;
 
 use crate::app::AppState;
-use crate::db;
 use crate::domain::HorseId;
 use crate::http::extract::{path_params, PathIds};
 use crate::http::ApiError;
@@ -86,7 +85,7 @@ impl<S: Send + Sync, T: PathIds> axum::extract::FromRequestParts<S> for PagePath
 
 /// A result on a page: its error (a database's, a use case's, anything that is an
 /// [`ApiError`]) shown as the page's error, in the page's chrome:
-/// `db::horses::find(..).await.on_page(&chrome)?`.
+/// `crate::service::horses::find(..).await.on_page(&chrome)?`.
 pub(crate) trait OnPage<T> {
     fn on_page(self, chrome: &Chrome) -> Result<T, WebError>;
 }
@@ -101,8 +100,8 @@ pub(crate) async fn find_horse(
     state: &AppState,
     id: &HorseId,
     chrome: &Chrome,
-) -> Result<db::horses::Horse, WebError> {
-    db::horses::find(&state.db, id)
+) -> Result<crate::service::horses::Horse, WebError> {
+    crate::service::horses::find(&state.db, id)
         .await
         .on_page(chrome)?
         .ok_or_else(|| WebError::not_found("horse", chrome))

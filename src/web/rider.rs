@@ -17,12 +17,11 @@ use super::riders::{
 use super::view::{self, item, num, Chrome, Field, Item, Kind};
 use super::{render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
-use crate::db;
-use crate::db::riders::Rider;
 use crate::domain::{HorseId, RiderId, SavedMatchId};
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::requests::riders::{NewSession, MAX_OUTCOME};
+use crate::service::riders::Rider;
 use crate::service::riders::{self, outcome_words};
 
 /// A saved match in the rider's list.
@@ -98,9 +97,9 @@ async fn horse_choices(
     state: &AppState,
     chrome: &Chrome,
 ) -> Result<Vec<(String, String)>, WebError> {
-    let page = db::horses::list(
+    let page = crate::service::horses::list(
         &state.db,
-        &db::horses::HorseFilter {
+        &crate::service::horses::HorseFilter {
             breed_key: None,
             q: None,
             after: None,
@@ -127,7 +126,7 @@ async fn rider_page(
     values: &BTreeMap<String, String>,
     problems: &[Problem],
 ) -> Result<RiderPage, WebError> {
-    let saved = db::saved_matches::list_for_rider(&state.db, &r.id, None, PAGE_LIMIT)
+    let saved = crate::service::riders::saved_matches(&state.db, &r.id, None, PAGE_LIMIT)
         .await
         .on_page(&chrome)?;
     let saved = saved
@@ -158,7 +157,7 @@ async fn rider_page(
             }
         })
         .collect();
-    let sessions = db::rider_sessions::list_for_rider(&state.db, &r.id, None, PAGE_LIMIT)
+    let sessions = crate::service::riders::sessions(&state.db, &r.id, None, PAGE_LIMIT)
         .await
         .on_page(&chrome)?;
     let mut sessions = sessions.items;
@@ -334,10 +333,10 @@ pub async fn confirm_delete(
             &chrome,
         ));
     }
-    let sessions = db::rider_sessions::list_for_rider(&state.db, &r.id, None, PAGE_LIMIT)
+    let sessions = crate::service::riders::sessions(&state.db, &r.id, None, PAGE_LIMIT)
         .await
         .on_page(&chrome)?;
-    let saved = db::saved_matches::list_for_rider(&state.db, &r.id, None, PAGE_LIMIT)
+    let saved = crate::service::riders::saved_matches(&state.db, &r.id, None, PAGE_LIMIT)
         .await
         .on_page(&chrome)?;
     let count = |n: usize, more: bool| {

@@ -19,12 +19,12 @@ use super::view::{self, input_num, Chrome, Field, Kind};
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
-use crate::db::riders::Rider;
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::requests::matching::{Needs, MAX_RIDER_HEIGHT_M, MAX_RIDER_MASS_KG};
 use crate::requests::riders::{NewRider, RiderPatch};
 use crate::service::riders;
+use crate::service::riders::Rider;
 
 /// The prediction sources' values on the form (`source_<value>`).
 const SOURCE_VALUES: [&str; 3] = ["fitted", "breed_mass", "breed_template"];

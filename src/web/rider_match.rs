@@ -17,11 +17,11 @@ use super::riders::{find_rider, mass_words, needs_words, posted_for, rider_name,
 use super::view::{self, Chrome};
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
-use crate::db::riders::Rider;
 use crate::domain::{RiderId, SavedMatchId};
 use crate::http::ApiError;
 use crate::requests::matching::{MatchRequest, MatchResponse};
 use crate::service::riders;
+use crate::service::riders::Rider;
 use crate::service::ServiceError;
 
 /// When a shown match was saved, and by which model.

@@ -14,10 +14,10 @@ use super::view::{self, num, Chrome};
 use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
-use crate::db::riders::{Rider, RiderFilter};
 use crate::domain::RiderId;
 use crate::model::matching::{Criterion, Target};
 use crate::requests::matching::{Needs, TargetIn};
+use crate::service::riders::{Rider, RiderFilter};
 use crate::service::ServiceError;
 
 /// What a page calls a rider: their pseudonym, or that they have none.
@@ -205,7 +205,7 @@ pub async fn riders(
         after: None,
         limit: PAGE_LIMIT,
     };
-    let page = crate::db::riders::list(&state.db, &filter)
+    let page = crate::service::riders::list(&state.db, &filter)
         .await
         .on_page(&chrome)?;
     let rows = page

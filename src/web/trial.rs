@@ -13,7 +13,6 @@ use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
 use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::{Role, CSRF_FIELD};
-use crate::db;
 use crate::domain::{Status, TrialId};
 use crate::http::ApiError;
 
@@ -39,7 +38,7 @@ pub async fn trial(
     }
     let id = t.id.clone();
     let result = if t.status == Status::Done {
-        db::results::find_full(&state.db, &id)
+        crate::service::trials::result(&state.db, &id)
             .await
             .on_page(&chrome)?
     } else {
@@ -259,13 +258,13 @@ fn walks_used(bouts: &[crate::model::imu::BoutUsed]) -> String {
 async fn phone_trial(
     state: &AppState,
     principal: MaybePrincipal,
-    t: db::trials::Trial,
+    t: crate::service::trials::Trial,
     horse_name: String,
     chrome: Chrome,
     duplicate: bool,
 ) -> Result<Response, WebError> {
     let field = if t.status == Status::Done {
-        db::imu_results::find(&state.db, &t.id)
+        crate::service::trials::field_result(&state.db, &t.id)
             .await
             .on_page(&chrome)?
     } else {
@@ -449,12 +448,12 @@ async fn trial_and_horse(
     state: &AppState,
     id: &TrialId,
     chrome: &Chrome,
-) -> Result<(db::trials::Trial, String), WebError> {
-    let t = db::trials::find(&state.db, id)
+) -> Result<(crate::service::trials::Trial, String), WebError> {
+    let t = crate::service::trials::find(&state.db, id)
         .await
         .on_page(chrome)?
         .ok_or_else(|| WebError::not_found("trial", chrome))?;
-    let horse = db::horses::find(&state.db, &t.horse_id)
+    let horse = crate::service::horses::find(&state.db, &t.horse_id)
         .await
         .on_page(chrome)?
         .map(|h| h.name)

@@ -14,7 +14,6 @@ use super::view::{self, Chrome, Field, Kind};
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
-use crate::db;
 use crate::http::extract::QueryMap;
 use crate::http::upload::{accept_charged, read_upload};
 use crate::pipeline::ModelKind;
@@ -198,7 +197,7 @@ fn option_fields() -> Vec<Field> {
 
 fn upload_page(
     chrome: Chrome,
-    horse: &db::horses::Horse,
+    horse: &crate::service::horses::Horse,
     values: &BTreeMap<String, String>,
     problems: &[Problem],
     phone: bool,

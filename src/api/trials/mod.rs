@@ -23,8 +23,6 @@ use super::schemas::{
     C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc,
 };
 use crate::app::AppState;
-use crate::db;
-use crate::db::trials::Requeued;
 use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::http::extract::{IdPath, QueryMap};
 use crate::http::upload::{accept_charged, read_upload};
@@ -35,6 +33,7 @@ use crate::model::Side;
 use crate::pipeline::{ModelKind, Series};
 use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
 use crate::service::intake::{self, Accepted};
+use crate::service::trials::Requeued;
 
 /// 202 with `Location`: a trial whose job is queued (an upload or a reprocess).
 fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
@@ -104,7 +103,7 @@ pub async fn create_trial(
     req: Request,
 ) -> Result<Response, ApiError> {
     // A horse that does not exist is a 404 before the body is read.
-    let horse = db::horses::find(&state.db, &horse_id)
+    let horse = crate::service::horses::find(&state.db, &horse_id)
         .await?
         .ok_or_else(|| no_horse(&horse_id))?;
     let (upload, charge) = read_upload(&state, &state.upload_budget, query, req).await?;
@@ -160,11 +159,15 @@ pub async fn list_trials(
         })
         .transpose()?;
     let (after, limit) = (query.after()?, query.limit()?);
-    if db::horses::find(&state.db, &horse_id).await?.is_none() {
+    if crate::service::horses::find(&state.db, &horse_id)
+        .await?
+        .is_none()
+    {
         return Err(no_horse(&horse_id));
     }
     let page =
-        db::trials::list_for_horse(&state.db, &horse_id, status.as_ref(), after, limit).await?;
+        crate::service::trials::list_for_horse(&state.db, &horse_id, status.as_ref(), after, limit)
+            .await?;
     Ok(Json(TrialPage {
         items: page
             .items
@@ -242,8 +245,11 @@ pub async fn find_trial_series(
             format!("`{format}` is not a series format: use `json` or `csv`"),
         ));
     }
-    let Some(json) = db::results::find_series_json(&state.db, &id).await? else {
-        if db::imu_results::find(&state.db, &id).await?.is_some() {
+    let Some(json) = crate::service::trials::series_json(&state.db, &id).await? else {
+        if crate::service::trials::field_result(&state.db, &id)
+            .await?
+            .is_some()
+        {
             return Err(ApiError::conflict(format!(
                 "trial `{id}` is a phone recording: it has no lab series; its stride profile is `phone.result.profile` of /api/v1/trials/{id}, and its raw readings are /api/v1/trials/{id}/raw"
             )));
@@ -288,7 +294,7 @@ pub async fn find_trial_raw(
     State(state): State<AppState>,
     IdPath(id): IdPath<TrialId>,
 ) -> Result<Response, ApiError> {
-    let raw = db::trials::raw(&state.db, &id)
+    let raw = crate::service::trials::raw(&state.db, &id)
         .await?
         .ok_or_else(|| no_trial(&id))?;
     let ext = if raw.content_type == "application/json" {
@@ -343,16 +349,22 @@ pub async fn reprocess_trial(
     IdPath(id): IdPath<TrialId>,
 ) -> Result<Response, ApiError> {
     let limits = &state.queue.config;
-    let job_id =
-        match db::trials::requeue(&state.db, &id, limits.max_attempts, limits.queue_limit).await? {
-            Requeued::Queued { job_id } => {
-                state.queue.wake();
-                job_id
-            }
-            Requeued::AlreadyActive { job_id } => job_id,
-            Requeued::QueueFull => return Err(intake::queue_full().into()),
-            Requeued::NotFound => return Err(no_trial(&id)),
-        };
+    let job_id = match crate::service::trials::requeue(
+        &state.db,
+        &id,
+        limits.max_attempts,
+        limits.queue_limit,
+    )
+    .await?
+    {
+        Requeued::Queued { job_id } => {
+            state.queue.wake();
+            job_id
+        }
+        Requeued::AlreadyActive { job_id } => job_id,
+        Requeued::QueueFull => return Err(intake::queue_full().into()),
+        Requeued::NotFound => return Err(no_trial(&id)),
+    };
     Ok(queued(id, job_id, Vec::new()))
 }
 
@@ -398,9 +410,9 @@ pub async fn find_trial_plot(
             ));
         }
     };
-    let Some(result) = db::results::find_full(&state.db, &id).await? else {
+    let Some(result) = crate::service::trials::result(&state.db, &id).await? else {
         // No lab result: a phone recording's, or none yet.
-        if let Some(field) = db::imu_results::find(&state.db, &id).await? {
+        if let Some(field) = crate::service::trials::field_result(&state.db, &id).await? {
             if kind != TrialPlot::Back {
                 return Err(ApiError::field(
                     "kind",
@@ -411,10 +423,10 @@ pub async fn find_trial_plot(
         }
         return Err(not_processed(&state, &id).await);
     };
-    let trial = db::trials::find(&state.db, &id)
+    let trial = crate::service::trials::find(&state.db, &id)
         .await?
         .ok_or_else(|| no_trial(&id))?;
-    let horse = db::horses::find(&state.db, &trial.horse_id).await?;
+    let horse = crate::service::horses::find(&state.db, &trial.horse_id).await?;
     let horse_name = horse
         .map(|h| h.name)
         .unwrap_or_else(|| "the horse".to_string());
@@ -449,8 +461,11 @@ pub async fn find_trial_plot(
 /// A phone recording's timeline (docs/model.md#segments): what each stretch held, and the
 /// walks used.
 async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiError> {
-    let Some(field) = db::imu_results::find(&state.db, id).await? else {
-        if db::results::find_full(&state.db, id).await?.is_some() {
+    let Some(field) = crate::service::trials::field_result(&state.db, id).await? else {
+        if crate::service::trials::result(&state.db, id)
+            .await?
+            .is_some()
+        {
             return Err(ApiError::field("kind", "a lab trial has no timeline: it is one stride on the force plates (`back`, `jrf` or `grf`)"));
         }
         return Err(not_processed(state, id).await);
@@ -474,13 +489,13 @@ async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiEr
 async fn phone_plot(
     state: &AppState,
     id: &TrialId,
-    field: db::imu_results::StoredField,
+    field: crate::service::trials::StoredField,
     y_max_n: Option<f64>,
 ) -> Result<Response, ApiError> {
-    let trial = db::trials::find(&state.db, id)
+    let trial = crate::service::trials::find(&state.db, id)
         .await?
         .ok_or_else(|| no_trial(id))?;
-    let horse_name = db::horses::find(&state.db, &trial.horse_id)
+    let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
         .await?
         .map(|h| h.name)
         .unwrap_or_else(|| "the horse".to_string());

@@ -2,7 +2,6 @@
 
 use super::types::*;
 use crate::app::App;
-use crate::db;
 use crate::domain::{Status, TrialId};
 use crate::http::ApiError;
 use crate::ingest::Format;
@@ -26,7 +25,7 @@ fn stored<T: serde::de::DeserializeOwned>(
 
 /// A trial as the API shows it.
 pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiError> {
-    let t = db::trials::find(&app.db, id)
+    let t = crate::service::trials::find(&app.db, id)
         .await?
         .ok_or_else(|| no_trial(id))?;
     let format = Format::parse(&t.format).ok_or_else(|| {
@@ -36,7 +35,7 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
     let stored_result = if format == Format::Imu {
         None
     } else {
-        db::results::find_summary(&app.db, id).await?
+        crate::service::trials::summary(&app.db, id).await?
     };
     let (mut stride, mut results, mut fit, mut model_version) = (None, None, None, None);
     if let Some(s) = stored_result {
@@ -78,7 +77,7 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
         job: t.job_id.as_ref().map(|j| crate::api::jobs::job_location(j)),
     };
     let (metadata, phone) = if format == Format::Imu {
-        let field = db::imu_results::find(&app.db, id).await?;
+        let field = crate::service::trials::field_result(&app.db, id).await?;
         if let Some(f) = &field {
             model_version = Some(f.model_version.clone());
         }
@@ -126,7 +125,7 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
 
 /// 409 for a trial that has no results (yet, or because it failed).
 pub(super) async fn not_processed(app: &App, id: &TrialId) -> ApiError {
-    match db::trials::find(&app.db, id).await {
+    match crate::service::trials::find(&app.db, id).await {
         Ok(Some(t)) if t.status == Status::Failed => ApiError::conflict(format!(
             "trial `{id}` failed and has no results: {}",
             t.error.unwrap_or_default()

@@ -68,6 +68,7 @@
 mod candidates;
 mod confidence;
 mod criteria;
+mod needs;
 mod rank;
 mod types;
 mod words;
@@ -75,6 +76,7 @@ mod words;
 pub use candidates::Candidates;
 pub use confidence::{source_words, Confidence};
 pub use criteria::{rider_numbers, Criteria, Criterion, RiderNumbers, Target};
+pub use needs::{Needs, TargetIn};
 pub use rank::{rank, rank_with};
 pub use types::{
     own_trials, Check, Excluded, HorseCandidate, HorseRef, MatchItem, Nearest, PredictedNumbers,
