@@ -151,6 +151,18 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
             let Some(op) = op.as_mut() else { continue };
             let has_body = op.request_body.is_some();
             let r = &mut op.responses.responses;
+            // Every error an operation declares is a problem: the operations give only the
+            // status and what it means there, and the one problem body is added here.
+            for (status, response) in r.iter_mut() {
+                if let (true, RefOr::T(response)) = (is_problem_status(status), response) {
+                    if response.content.is_empty() {
+                        response.content.insert(
+                            error::PROBLEM_JSON.to_string(),
+                            Content::new(Some(Ref::from_schema_name("Problem"))),
+                        );
+                    }
+                }
+            }
             r.entry("500".into()).or_insert_with(|| {
                 problem("An internal error (logged with the request id; the cause is not sent)")
             });
@@ -182,6 +194,12 @@ fn finish(mut api: OpenApiDoc) -> OpenApiDoc {
         }
     }
     api
+}
+
+/// Whether an answer of this status carries a problem body: every 4xx and 5xx but 414,
+/// which hyper answers itself without one.
+fn is_problem_status(status: &str) -> bool {
+    status.starts_with(['4', '5']) && status != "414"
 }
 
 /// The whole HTTP service over `state`.

@@ -10,7 +10,6 @@ use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
-use super::schemas::ProblemDoc;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::http::extract::{IdPath, QueryMap};
@@ -40,8 +39,8 @@ fn svg(body: String) -> Response {
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "Its mass changes, its processed trials by the time they were recorded (excluded ones marked), and the symmetry of each day with trials of both sides, oldest first", body = HorseHistory),
-        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "An unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
+        (status = 422, description = "An unknown query parameter"),
     )
 )]
 pub async fn find_horse_history(
@@ -60,8 +59,8 @@ pub async fn find_horse_history(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "An unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
+        (status = 422, description = "An unknown query parameter"),
     )
 )]
 pub async fn find_horse_history_plot(
@@ -113,7 +112,7 @@ pub const HORSES_CSV_COLUMNS: &[&str] = &[
     ),
     responses(
         (status = 200, description = "CSV with a header row: the horse's record, its prediction's source and figures under the reference load, its symmetry index, soundness and herd bands, its trial counts", content_type = "text/csv", body = String),
-        (status = 422, description = "An unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "An unknown query parameter"),
     )
 )]
 pub async fn list_horses_csv(
@@ -194,7 +193,7 @@ pub async fn list_horses_csv(
     ),
     responses(
         (status = 200, description = "The plot: one line per horse with a prediction (own colour and dash), the load's or rider's weight dashed", content_type = "image/svg+xml", body = String),
-        (status = 422, description = "`horses` names no horse, more than 4, or one that is not an id or does not exist; `rider_mass_kg` is not a mass; an unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "`horses` names no horse, more than 4, or one that is not an id or does not exist; `rider_mass_kg` is not a mass; an unknown query parameter"),
     )
 )]
 pub async fn find_compare_plot(

@@ -141,7 +141,7 @@ pub fn horse_location(id: &HorseId) -> String {
     responses(
         (status = 201, description = "The horse", body = Horse,
          headers(("location" = String, description = "/api/v1/horses/{id}"))),
-        (status = 422, description = "A field is missing or out of bounds (`errors` names it)", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "A field is missing or out of bounds (`errors` names it)"),
     )
 )]
 pub async fn create_horse(
@@ -170,7 +170,7 @@ pub async fn create_horse(
     ),
     responses(
         (status = 200, description = "A page of horses", body = HorsePage),
-        (status = 422, description = "A query parameter is wrong", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "A query parameter is wrong"),
     )
 )]
 pub async fn list_horses(
@@ -201,7 +201,7 @@ pub async fn list_horses(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The horse", body = Horse),
-        (status = 404, description = "No such horse", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
     )
 )]
 pub async fn find_horse(
@@ -225,8 +225,8 @@ pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     request_body = UpdateHorse,
     responses(
         (status = 200, description = "The changed horse", body = Horse),
-        (status = 404, description = "No such horse", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is out of bounds (`errors` names it)", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
+        (status = 422, description = "A field is out of bounds (`errors` names it)"),
     )
 )]
 pub async fn update_horse(
@@ -244,7 +244,7 @@ pub async fn update_horse(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such horse", body = super::schemas::ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
     )
 )]
 pub async fn delete_horse(

@@ -5,7 +5,6 @@ use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::domain::{JobId, JobKind, Status, TrialId};
 use crate::http::extract::IdPath;
@@ -68,7 +67,7 @@ pub fn job_location(id: &JobId) -> String {
     params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, description = "The job", body = Job),
-        (status = 404, description = "No such job", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such job"),
     )
 )]
 pub async fn find_job(

@@ -14,7 +14,6 @@ use crate::app::AppState;
 use crate::jobs::pool::{Busy, BUSY_RETRY_AFTER_S, REQUEST_WAIT};
 use crate::model::cancel::Cancel;
 
-use super::schemas::ProblemDoc;
 use crate::http::extract::{ApiJson, STRIDE_BODY_LIMIT_BYTES};
 use crate::http::ApiError;
 use crate::requests::fit::{FitRequest, FitResponse};
@@ -27,10 +26,10 @@ use crate::requests::simulate::{SimulateRequest, SimulateResponse};
     request_body = SimulateRequest,
     responses(
         (status = 200, description = "The back force and its metrics", body = SimulateResponse),
-        (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 400, description = "The body is not JSON"),
+        (status = 415, description = "The body is not `application/json`"),
+        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
+        (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
     )
 )]
 pub async fn simulate(
@@ -47,11 +46,11 @@ pub async fn simulate(
     request_body = FitRequest,
     responses(
         (status = 200, description = "The fit", body = FitResponse),
-        (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds", body = ProblemDoc, content_type = "application/problem+json",
+        (status = 400, description = "The body is not JSON"),
+        (status = 415, description = "The body is not `application/json`"),
+        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
+        (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
+        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
 )]
@@ -86,10 +85,10 @@ fn busy(e: Busy) -> ApiError {
     request_body = InverseDynamicsRequest,
     responses(
         (status = 200, description = "Loads at each joint", body = InverseDynamicsResponse),
-        (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is missing or wrong (`errors` names its path); more than 1,000,000 frames or 32 segments", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds", body = ProblemDoc, content_type = "application/problem+json",
+        (status = 400, description = "The body is not JSON"),
+        (status = 415, description = "The body is not `application/json`"),
+        (status = 422, description = "A field is missing or wrong (`errors` names its path); more than 1,000,000 frames or 32 segments"),
+        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
 )]

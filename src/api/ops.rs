@@ -9,7 +9,6 @@ use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::http::ApiError;
 
@@ -53,7 +52,7 @@ pub async fn healthz() -> Json<Health> {
 #[utoipa::path(get, path = "/readyz", tag = "operations",
     responses(
         (status = 200, description = "Ready", body = Readiness),
-        (status = 503, description = "Not ready: the database does not answer, the workers stopped, or the server is shutting down", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 503, description = "Not ready: the database does not answer, the workers stopped, or the server is shutting down"),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, ApiError> {
     if state.shutting_down.load(Ordering::SeqCst) {

@@ -8,7 +8,6 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use super::horses::no_horse;
-use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::domain::{HorseId, TrialId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
@@ -108,8 +107,8 @@ pub struct PredictionAnswer {
     ),
     responses(
         (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance; with `rider_mass_kg`, also `rider_profile`", body = PredictionAnswer),
-        (status = 404, description = "No such horse, or nothing can be predicted yet (the reason says which)", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "`rider_mass_kg` is not a mass, or an unknown query parameter", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse, or nothing can be predicted yet (the reason says which)"),
+        (status = 422, description = "`rider_mass_kg` is not a mass, or an unknown query parameter"),
     )
 )]
 pub async fn find_prediction(
@@ -136,8 +135,8 @@ pub async fn find_prediction(
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, a dashed line at the load's (or rider's) weight, and the hind hoof's strike marked", content_type = "image/svg+xml", body = String),
-        (status = 422, description = "`rider_mass_kg` is not a mass, or `y_max` is not a positive number of newtons (at most 100000)", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 404, description = "No such horse, or no prediction yet", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "`rider_mass_kg` is not a mass, or `y_max` is not a positive number of newtons (at most 100000)"),
+        (status = 404, description = "No such horse, or no prediction yet"),
     )
 )]
 pub async fn find_prediction_plot(
@@ -221,9 +220,9 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
     request_body = MatchRequest,
     responses(
         (status = 200, description = "Ranked horses, best first; the excluded horses counted per rule and the first excluded_limit listed with their reasons; the nearest horses when none passes; the herd bands", body = MatchResponse),
-        (status = 400, description = "The body is not JSON", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "The body is not `application/json`", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is missing or wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 400, description = "The body is not JSON"),
+        (status = 415, description = "The body is not `application/json`"),
+        (status = 422, description = "A field is missing or wrong (`errors` names it)"),
     )
 )]
 pub async fn create_match(

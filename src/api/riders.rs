@@ -10,7 +10,6 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::schemas::ProblemDoc;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::domain::{HorseId, RiderId, RiderSessionId, SavedMatchId};
@@ -266,7 +265,7 @@ fn json_text(body: String) -> impl IntoResponse {
     responses(
         (status = 201, description = "The rider", body = RiderRecord,
          headers(("location" = String, description = "/api/v1/riders/{id}"))),
-        (status = 422, description = "A field is missing or out of bounds (`errors` names it); nothing is stored", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "A field is missing or out of bounds (`errors` names it); nothing is stored"),
     )
 )]
 pub async fn create_rider(
@@ -291,7 +290,7 @@ pub async fn create_rider(
     ),
     responses(
         (status = 200, description = "A page of riders", body = RiderPage),
-        (status = 422, description = "A query parameter is wrong", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 422, description = "A query parameter is wrong"),
     )
 )]
 pub async fn list_riders(
@@ -317,7 +316,7 @@ pub async fn list_riders(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "The rider", body = RiderRecord),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
     )
 )]
 pub async fn find_rider(
@@ -335,8 +334,8 @@ pub async fn find_rider(
     request_body = RiderPatch,
     responses(
         (status = 200, description = "The changed rider", body = RiderRecord),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is out of bounds (`errors` names it); nothing is changed", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
+        (status = 422, description = "A field is out of bounds (`errors` names it); nothing is changed"),
     )
 )]
 pub async fn update_rider(
@@ -353,7 +352,7 @@ pub async fn update_rider(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 204, description = "Deleted, with the rider's sessions and saved matches"),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
     )
 )]
 pub async fn delete_rider(
@@ -389,8 +388,8 @@ fn save_flag(query: &QueryMap) -> Result<bool, ApiError> {
         (status = 200, description = "The match answer, as `POST /matches` answers it (nothing stored)", body = MatchResponse),
         (status = 201, description = "The saved match", body = SavedMatchDoc,
          headers(("location" = String, description = "/api/v1/riders/{id}/matches/{match_id}"))),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "`save` is not true or false, or the rider's needs cannot be matched now (an intensity with fewer than three horses with a prediction)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
+        (status = 422, description = "`save` is not true or false, or the rider's needs cannot be matched now (an intensity with fewer than three horses with a prediction)"),
     )
 )]
 pub async fn create_rider_match(
@@ -420,8 +419,8 @@ pub async fn create_rider_match(
     ),
     responses(
         (status = 200, description = "A page of saved matches in brief", body = SavedMatchPage),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A query parameter is wrong", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
+        (status = 422, description = "A query parameter is wrong"),
     )
 )]
 pub async fn list_rider_matches(
@@ -450,7 +449,7 @@ pub async fn list_rider_matches(
     ),
     responses(
         (status = 200, description = "The saved match", body = SavedMatchDoc),
-        (status = 404, description = "No such rider, or no such saved match of this rider", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider, or no such saved match of this rider"),
     )
 )]
 pub async fn find_rider_match(
@@ -531,7 +530,7 @@ pub fn saved_match_csv(answer: &MatchResponse) -> String {
     ),
     responses(
         (status = 200, description = "One row per ranked horse, best first: rank, horse, score, whether it meets every target, the targets it misses, the verdict, the prediction's source and confidence, its figures for the rider and its bands. A cell a spreadsheet would read as a formula gets a leading `'`", body = String, content_type = "text/csv"),
-        (status = 404, description = "No such rider, or no such saved match of this rider", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider, or no such saved match of this rider"),
     )
 )]
 pub async fn find_rider_match_csv(
@@ -553,8 +552,8 @@ pub async fn find_rider_match_csv(
     request_body = NewSession,
     responses(
         (status = 201, description = "The session", body = SessionRecord),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A field is wrong, or no horse has this `horse_id` (`errors` names it); nothing is stored", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
+        (status = 422, description = "A field is wrong, or no horse has this `horse_id` (`errors` names it); nothing is stored"),
     )
 )]
 pub async fn create_rider_session(
@@ -575,8 +574,8 @@ pub async fn create_rider_session(
     ),
     responses(
         (status = 200, description = "A page of sessions", body = SessionPage),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A query parameter is wrong", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
+        (status = 422, description = "A query parameter is wrong"),
     )
 )]
 pub async fn list_rider_sessions(
@@ -622,7 +621,7 @@ pub fn sessions_csv(sessions: &[crate::service::riders::RiderSession]) -> String
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "One row per session, in the order recorded: date, horse, minutes, outcome (1 to 5, and in words), note, when it was recorded. A cell a spreadsheet would read as a formula gets a leading `'`", body = String, content_type = "text/csv"),
-        (status = 404, description = "No such rider", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such rider"),
     )
 )]
 pub async fn list_rider_sessions_csv(

@@ -9,7 +9,6 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::auth::tokens::{self, TokenError};
 use crate::auth::Role;
@@ -120,8 +119,8 @@ pub async fn list_tokens(State(state): State<AppState>) -> Result<Json<TokenPage
     responses(
         (status = 201, description = "The token, with its text", body = IssuedToken,
          headers(("location" = String, description = "/api/v1/tokens/{id}"))),
-        (status = 409, description = "A token not revoked has this name", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "The name or role is wrong (`errors` names it)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 409, description = "A token not revoked has this name"),
+        (status = 422, description = "The name or role is wrong (`errors` names it)"),
     )
 )]
 pub async fn create_token(
@@ -157,7 +156,7 @@ pub async fn create_token(
     params(("id" = String, Path, description = "Token id")),
     responses(
         (status = 204, description = "Revoked"),
-        (status = 404, description = "No such token", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such token"),
     )
 )]
 pub async fn revoke_token(

@@ -10,7 +10,6 @@ use utoipa::ToSchema;
 
 use super::types::Trial;
 use super::view::trial_view;
-use crate::api::schemas::ProblemDoc;
 use crate::app::AppState;
 use crate::http::extract::{ApiJson, IdPath};
 use crate::http::ApiError;
@@ -33,8 +32,8 @@ pub struct TrialChange {
     request_body = TrialChange,
     responses(
         (status = 200, description = "The trial, with `excluded` as asked", body = Trial),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "The body is not `{\"excluded\": true|false}`", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
+        (status = 422, description = "The body is not `{\"excluded\": true|false}`"),
     )
 )]
 pub async fn update_trial(
@@ -53,7 +52,7 @@ pub async fn update_trial(
     params(("id" = String, Path, description = "Trial id")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
     )
 )]
 pub async fn delete_trial(

@@ -19,9 +19,7 @@ pub(crate) use view::no_trial;
 use view::{not_processed, trial_view};
 
 use super::horses::no_horse;
-use super::schemas::{
-    C3dBodyDoc, PlotKind, ProblemDoc, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc,
-};
+use super::schemas::{C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
 use crate::app::AppState;
 use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::http::extract::{IdPath, QueryMap};
@@ -87,12 +85,12 @@ fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
         (status = 200, description = "These bytes were already uploaded for this horse: the existing trial", body = Trial,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
-        (status = 400, description = "The body is not readable as what its Content-Type says", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 413, description = "The file is larger than 64 MiB", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 415, description = "Not CSV, JSON, C3D or a form", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 503, description = "The processing queue is full; retry after `Retry-After` seconds", body = ProblemDoc, content_type = "application/problem+json",
+        (status = 400, description = "The body is not readable as what its Content-Type says"),
+        (status = 404, description = "No such horse"),
+        (status = 413, description = "The file is larger than 64 MiB"),
+        (status = 415, description = "Not CSV, JSON, C3D or a form"),
+        (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field"),
+        (status = 503, description = "The processing queue is full; retry after `Retry-After` seconds",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
 )]
@@ -136,8 +134,8 @@ pub async fn create_trial(
     ),
     responses(
         (status = 200, description = "A page of trials", body = TrialPage),
-        (status = 404, description = "No such horse", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "A query parameter is wrong", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such horse"),
+        (status = 422, description = "A query parameter is wrong"),
     )
 )]
 pub async fn list_trials(
@@ -205,7 +203,7 @@ pub async fn list_trials(
     params(("id" = String, Path, description = "Trial id")),
     responses(
         (status = 200, description = "The trial", body = Trial),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
     )
 )]
 pub async fn find_trial(
@@ -227,9 +225,9 @@ pub async fn find_trial(
             (Series = "application/json"),
             (String = "text/csv"),
         )),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 409, description = "The trial has no results (not processed yet, or failed)", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "An unknown format", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
+        (status = 409, description = "The trial has no results (not processed yet, or failed)"),
+        (status = 422, description = "An unknown format"),
     )
 )]
 pub async fn find_trial_series(
@@ -287,7 +285,7 @@ pub async fn find_trial_series(
             (String = "text/csv"),
             (TrialUploadJsonDoc = "application/json"),
         )),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
     )
 )]
 pub async fn find_trial_raw(
@@ -339,8 +337,8 @@ pub async fn find_trial_raw(
     responses(
         (status = 202, description = "Queued (or already queued or running: that job)", body = TrialAccepted,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 503, description = "The processing queue is full", body = ProblemDoc, content_type = "application/problem+json",
+        (status = 404, description = "No such trial"),
+        (status = 503, description = "The processing queue is full",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
 )]
@@ -378,9 +376,9 @@ pub async fn reprocess_trial(
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such trial", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 409, description = "The trial has no results", body = ProblemDoc, content_type = "application/problem+json"),
-        (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)", body = ProblemDoc, content_type = "application/problem+json"),
+        (status = 404, description = "No such trial"),
+        (status = 409, description = "The trial has no results"),
+        (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)"),
     )
 )]
 pub async fn find_trial_plot(
