@@ -3,12 +3,66 @@
 
 use std::collections::BTreeMap;
 
-use axum::Extension;
+use axum::extract::{FromRequest, Request};
+use axum::{Extension, Form};
 
 use super::view::Chrome;
 use super::{MaybePrincipal, WebError};
-use crate::auth::check_csrf;
+use crate::auth::{check_csrf, CSRF_FIELD};
 use crate::problem::Problem;
+
+/// A page's POSTed form, read and checked: the signed-in caller, the page's chrome (its
+/// navigation entry from the path) and the fields, once the session's CSRF token is
+/// among them. A missing or wrong token is the 403 page; a body that is no form, a 400
+/// page.
+pub struct PageForm {
+    pub principal: MaybePrincipal,
+    pub chrome: Chrome,
+    pub values: BTreeMap<String, String>,
+}
+
+/// The navigation entry a page's path belongs to.
+pub(super) fn nav_of(path: &str) -> &'static str {
+    let top = path.trim_start_matches('/').split('/').next().unwrap_or("");
+    match top {
+        "riders" => "riders",
+        "match" => "match",
+        "breeds" => "breeds",
+        _ => "horses",
+    }
+}
+
+impl<S: Send + Sync> FromRequest<S> for PageForm {
+    type Rejection = WebError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, WebError> {
+        let principal: MaybePrincipal = req
+            .extensions()
+            .get::<crate::auth::Principal>()
+            .cloned()
+            .map(Extension);
+        let chrome = Chrome::new(&principal, nav_of(req.uri().path()));
+        let Form(values) = Form::<BTreeMap<String, String>>::from_request(req, state)
+            .await
+            .map_err(|e| {
+                WebError::new(
+                    e.status(),
+                    "The form could not be read. Go back, and send it again.",
+                    &chrome,
+                )
+            })?;
+        csrf(
+            &principal,
+            values.get(CSRF_FIELD).map(String::as_str),
+            &chrome,
+        )?;
+        Ok(PageForm {
+            principal,
+            chrome,
+            values,
+        })
+    }
+}
 
 pub(super) fn csrf(
     principal: &MaybePrincipal,

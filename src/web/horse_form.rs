@@ -8,13 +8,12 @@ use std::collections::BTreeMap;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::Form;
 
-use super::form::{bound_words, csrf, form_number, text};
+use super::form::PageForm;
+use super::form::{bound_words, form_number, text};
 use super::view::{self, input_num, Chrome, Field, Kind};
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
-use crate::auth::CSRF_FIELD;
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::service::horses::{CreateHorse, UpdateHorse};
@@ -100,17 +99,8 @@ pub async fn new_horse(principal: MaybePrincipal) -> Response {
 /// `POST /horses`: through [`crate::service::horses::create`], then to the new horse's page.
 pub async fn create_horse(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, values, .. }: PageForm,
 ) -> Response {
-    let chrome = Chrome::new(&principal, "horses");
-    if let Err(e) = csrf(
-        &principal,
-        values.get(CSRF_FIELD).map(String::as_str),
-        &chrome,
-    ) {
-        return e.into_response();
-    }
     let mut problems = Vec::new();
     let mass_kg = form_number(&values, "mass_kg", &mut problems);
     let height_m = form_number(&values, "height_m", &mut problems);
@@ -190,16 +180,9 @@ pub async fn edit_horse(
 /// empty optional field clears it).
 pub async fn update_horse(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<HorseId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, values, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    csrf(
-        &principal,
-        values.get(CSRF_FIELD).map(String::as_str),
-        &chrome,
-    )?;
     let h = find_horse(&state, &id, &chrome).await?;
     let mut problems = Vec::new();
     let mass_kg = form_number(&values, "mass_kg", &mut problems);

@@ -8,11 +8,11 @@ use askama::Template;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::Form;
 
 use super::form::text;
+use super::form::PageForm;
 use super::riders::{
-    find_rider, is_admin, mass_words, needs_words, posted_for, rider_name, short_date, short_time,
+    find_rider, is_admin, mass_words, needs_words, rider_name, short_date, short_time,
 };
 use super::view::{self, item, num, Chrome, Field, Item, Kind};
 use super::{render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
@@ -257,11 +257,14 @@ fn whole(values: &BTreeMap<String, String>, name: &str, problems: &mut Vec<Probl
 /// problem shows the page again with the form as it was typed (422).
 pub async fn record_session(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<RiderId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm {
+        chrome,
+        values,
+        principal,
+    }: PageForm,
 ) -> Result<Response, WebError> {
-    let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
+    let r = find_rider(&state, &id, &chrome).await?;
     let mut problems = Vec::new();
     let minutes = whole(&values, "minutes", &mut problems);
     let outcome = whole(&values, "outcome", &mut problems);
@@ -359,11 +362,10 @@ pub async fn confirm_delete(
 /// sessions and saved matches, then back to the riders.
 pub async fn delete_rider(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<RiderId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
+    let r = find_rider(&state, &id, &chrome).await?;
     riders::delete(&state.db, &r.id).await.on_page(&chrome)?;
     Ok(Redirect::to("/riders").into_response())
 }

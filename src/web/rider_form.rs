@@ -10,15 +10,14 @@ use askama::Template;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::Form;
 
-use super::form::{bound_words, csrf, form_number, text};
+use super::form::PageForm;
+use super::form::{bound_words, form_number, text};
 use super::matching::{intensity_field, match_field, needs_fields, needs_from_form, NeedsFields};
-use super::riders::{find_rider, posted_for, rider_name};
+use super::riders::{find_rider, rider_name};
 use super::view::{self, input_num, Chrome, Field, Kind};
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
-use crate::auth::CSRF_FIELD;
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::requests::matching::{Needs, MAX_RIDER_HEIGHT_M, MAX_RIDER_MASS_KG};
@@ -253,17 +252,8 @@ pub async fn new_rider(principal: MaybePrincipal) -> Response {
 /// `POST /riders`: store the rider, then open their page.
 pub async fn create_rider(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, values, .. }: PageForm,
 ) -> Response {
-    let chrome = Chrome::new(&principal, "riders");
-    if let Err(e) = csrf(
-        &principal,
-        values.get(CSRF_FIELD).map(String::as_str),
-        &chrome,
-    ) {
-        return e.into_response();
-    }
     let s = read(&values);
     let body = NewRider {
         name: s.name,
@@ -303,11 +293,10 @@ pub async fn edit_rider(
 /// the needs are replaced as the form shows them.
 pub async fn update_rider(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<RiderId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, values, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
+    let r = find_rider(&state, &id, &chrome).await?;
     let name = rider_name(&r);
     let s = read(&values);
     let body = RiderPatch {

@@ -3,17 +3,16 @@
 //! it; and `/riders/{id}/matches/{match_id}`, a saved match exactly as it was answered
 //! then (its stored request and answer, not a new ranking).
 
-use std::collections::BTreeMap;
 use std::ops::Deref;
 
 use askama::Template;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::Form;
 
+use super::form::PageForm;
 use super::matching::{blank_page, show_answer};
-use super::riders::{find_rider, mass_words, needs_words, posted_for, rider_name, short_time};
+use super::riders::{find_rider, mass_words, needs_words, rider_name, short_time};
 use super::view::{self, Chrome};
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
@@ -126,11 +125,10 @@ pub async fn rider_match(
 /// model version, time), then open the saved match.
 pub async fn save_match(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<RiderId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let (chrome, r) = posted_for(&state, &principal, &id, &values).await?;
+    let r = find_rider(&state, &id, &chrome).await?;
     match riders::run_match(&state, &r.id, true).await {
         Ok(m) => {
             let saved = m.saved.ok_or_else(|| {

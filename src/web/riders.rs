@@ -150,21 +150,6 @@ pub(super) async fn find_rider(
     }
 }
 
-/// A form posted about rider `id`: the page's chrome once the form's CSRF token is
-/// checked, and the rider.
-pub(super) async fn posted_for(
-    state: &AppState,
-    principal: &MaybePrincipal,
-    id: &RiderId,
-    values: &std::collections::BTreeMap<String, String>,
-) -> Result<(Chrome, Rider), WebError> {
-    let chrome = Chrome::new(principal, "riders");
-    let submitted = values.get(crate::auth::CSRF_FIELD).map(String::as_str);
-    super::form::csrf(principal, submitted, &chrome)?;
-    let r = find_rider(state, id, &chrome).await?;
-    Ok((chrome, r))
-}
-
 /// Whether the caller is an admin (who may delete a rider).
 pub(super) fn is_admin(principal: &MaybePrincipal) -> bool {
     principal

@@ -5,16 +5,14 @@ use std::collections::BTreeMap;
 
 use axum::extract::{Query, State};
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::Form;
 
-use super::form::csrf;
+use super::form::PageForm;
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
 use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
-use crate::auth::{Role, CSRF_FIELD};
+use crate::auth::Role;
 use crate::domain::{Status, TrialId};
-use crate::http::ApiError;
 
 /// `/trials/{id}`: status, metadata, results, the three plots and the downloads.
 pub async fn trial(
@@ -465,21 +463,14 @@ async fn trial_and_horse(
 /// back): through [`crate::service::trials::set_excluded`], then back to the trial.
 pub async fn exclude(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<TrialId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, values, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    csrf(
-        &principal,
-        values.get(CSRF_FIELD).map(String::as_str),
-        &chrome,
-    )?;
     let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
     let excluded = values.get("excluded").map(String::as_str) != Some("0");
     crate::service::trials::set_excluded(&state.db, &state.queue, &t.id, excluded)
         .await
-        .map_err(|e| WebError::api(ApiError::from(e), &chrome))?;
+        .on_page(&chrome)?;
     Ok(Redirect::to(&format!("/trials/{}", t.id)).into_response())
 }
 
@@ -504,19 +495,12 @@ pub async fn delete_confirm(
 /// [`crate::service::trials::delete`], then to the horse.
 pub async fn delete(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
     PagePath(id): PagePath<TrialId>,
-    Form(values): Form<BTreeMap<String, String>>,
+    PageForm { chrome, .. }: PageForm,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    csrf(
-        &principal,
-        values.get(CSRF_FIELD).map(String::as_str),
-        &chrome,
-    )?;
     let (t, _) = trial_and_horse(&state, &id, &chrome).await?;
     let horse_id = crate::service::trials::delete(&state.db, &state.queue, &t.id)
         .await
-        .map_err(|e| WebError::api(ApiError::from(e), &chrome))?;
+        .on_page(&chrome)?;
     Ok(Redirect::to(&format!("/horses/{horse_id}")).into_response())
 }
