@@ -383,8 +383,7 @@ pub async fn fail(
     reason: &str,
 ) -> Result<bool, sqlx::Error> {
     let at = now();
-    let mut tx = begin_write_derived(pool).await?;
-    let done = sqlx::query(
+    let job_update = sqlx::query(
         "UPDATE jobs SET status = 'failed', error = $1, finished_at = $2, heartbeat_at = $3
          WHERE id = $4 AND status = 'running' AND claimed_by = $5",
     )
@@ -392,25 +391,16 @@ pub async fn fail(
     .bind(&at)
     .bind(&at)
     .bind(&job.id)
-    .bind(worker)
-    .execute(&mut *tx)
-    .await?;
-    if done.rows_affected() == 0 {
-        tx.rollback().await?;
-        return Ok(false);
-    }
-    if let Some(trial_id) = &job.trial_id {
+    .bind(worker);
+    let trial_update = job.trial_id.as_ref().map(|trial_id| {
         sqlx::query(
             "UPDATE trials SET status = 'failed', error = $1, updated_at = $2 WHERE id = $3",
         )
         .bind(reason)
         .bind(&at)
         .bind(trial_id)
-        .execute(&mut *tx)
-        .await?;
-    }
-    tx.commit().await?;
-    Ok(true)
+    });
+    end_run(pool, job_update, trial_update).await
 }
 
 /// Put a running job back in the queue to run again after `run_after`, noting `error`.
@@ -422,8 +412,7 @@ pub async fn retry_later(
     run_after: &str,
 ) -> Result<bool, sqlx::Error> {
     let at = now();
-    let mut tx = begin_write_derived(pool).await?;
-    let done = sqlx::query(
+    let job_update = sqlx::query(
         "UPDATE jobs SET status = 'queued', error = $1, run_after = $2, progress = 0, claimed_by = NULL, heartbeat_at = $3
          WHERE id = $4 AND status = 'running' AND claimed_by = $5",
     )
@@ -431,19 +420,33 @@ pub async fn retry_later(
     .bind(run_after)
     .bind(&at)
     .bind(&job.id)
-    .bind(worker)
-    .execute(&mut *tx)
-    .await?;
-    if done.rows_affected() == 0 {
-        tx.rollback().await?;
-        return Ok(false);
-    }
-    if let Some(trial_id) = &job.trial_id {
+    .bind(worker);
+    let trial_update = job.trial_id.as_ref().map(|trial_id| {
         sqlx::query("UPDATE trials SET status = 'queued', updated_at = $1 WHERE id = $2")
             .bind(&at)
             .bind(trial_id)
-            .execute(&mut *tx)
-            .await?;
+    });
+    end_run(pool, job_update, trial_update).await
+}
+
+/// A statement of the `Any` driver with its arguments bound.
+type Bound<'q> = sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments<'q>>;
+
+/// End a run in one transaction: the job's row, if this worker still holds it (its
+/// `WHERE` says so), then its trial's. `false`, with nothing changed, when the job was not
+/// this worker's any more (its lease ran out and another took it).
+async fn end_run(
+    pool: &Pool,
+    job_update: Bound<'_>,
+    trial_update: Option<Bound<'_>>,
+) -> Result<bool, sqlx::Error> {
+    let mut tx = begin_write_derived(pool).await?;
+    if job_update.execute(&mut *tx).await?.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    if let Some(update) = trial_update {
+        update.execute(&mut *tx).await?;
     }
     tx.commit().await?;
     Ok(true)
