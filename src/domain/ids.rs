@@ -4,7 +4,6 @@
 use std::fmt;
 use std::str::FromStr;
 
-use sqlx::Any;
 use uuid::Uuid;
 
 /// Text that is not a UUID, given where an id was expected.
@@ -83,31 +82,7 @@ macro_rules! id_type {
 
         impl utoipa::ToSchema for $name {}
 
-        impl sqlx::Type<Any> for $name {
-            fn type_info() -> sqlx::any::AnyTypeInfo {
-                <String as sqlx::Type<Any>>::type_info()
-            }
-
-            fn compatible(ty: &sqlx::any::AnyTypeInfo) -> bool {
-                <String as sqlx::Type<Any>>::compatible(ty)
-            }
-        }
-
-        impl<'q> sqlx::Encode<'q, Any> for $name {
-            fn encode_by_ref(
-                &self,
-                buf: &mut <Any as sqlx::Database>::ArgumentBuffer<'q>,
-            ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
-                <String as sqlx::Encode<'q, Any>>::encode(self.to_string(), buf)
-            }
-        }
-
-        impl<'r> sqlx::Decode<'r, Any> for $name {
-            fn decode(value: sqlx::any::AnyValueRef<'r>) -> Result<Self, sqlx::error::BoxDynError> {
-                let text = <&str as sqlx::Decode<'r, Any>>::decode(value)?;
-                Ok(text.parse()?)
-            }
-        }
+        text_column!($name);
     };
 }
 

@@ -7,7 +7,6 @@ use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
-use sqlx::Any;
 use utoipa::ToSchema;
 
 /// A stored or given name that is not one of a state's names.
@@ -53,31 +52,7 @@ macro_rules! named_states {
             }
         }
 
-        impl sqlx::Type<Any> for $t {
-            fn type_info() -> sqlx::any::AnyTypeInfo {
-                <String as sqlx::Type<Any>>::type_info()
-            }
-
-            fn compatible(ty: &sqlx::any::AnyTypeInfo) -> bool {
-                <String as sqlx::Type<Any>>::compatible(ty)
-            }
-        }
-
-        impl<'q> sqlx::Encode<'q, Any> for $t {
-            fn encode_by_ref(
-                &self,
-                buf: &mut <Any as sqlx::Database>::ArgumentBuffer<'q>,
-            ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
-                <&str as sqlx::Encode<'q, Any>>::encode(self.as_str(), buf)
-            }
-        }
-
-        impl<'r> sqlx::Decode<'r, Any> for $t {
-            fn decode(value: sqlx::any::AnyValueRef<'r>) -> Result<Self, sqlx::error::BoxDynError> {
-                let text = <&str as sqlx::Decode<'r, Any>>::decode(value)?;
-                Ok(text.parse()?)
-            }
-        }
+        text_column!($t);
     };
 }
 
