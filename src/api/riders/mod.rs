@@ -7,167 +7,21 @@ use axum::extract::State;
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
+use serde::Deserialize;
 
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
-use crate::domain::{HorseId, RiderId, RiderSessionId, SavedMatchId};
+use crate::domain::{RiderId, SavedMatchId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
 use crate::model::matching::Confidence;
-use crate::requests::matching::{MatchRequest, MatchResponse, Needs};
+use crate::requests::matching::MatchResponse;
 use crate::requests::riders::{NewRider, NewSession, RiderPatch};
 use crate::service::riders;
 use crate::service::riders::RiderFilter;
 
-/// A rider: a pseudonym or initials (or none), a mass, a height and the therapy needs.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct RiderRecord {
-    #[schema(format = Uuid)]
-    pub id: RiderId,
-    /// The pseudonym or initials; null when the centre gave none.
-    pub name: Option<String>,
-    /// kg, in (0, 250].
-    pub mass_kg: f64,
-    /// m, in (0, 2.5]; null when not given.
-    pub height_m: Option<f64>,
-    /// The `needs` of `POST /matches`; `{}` for none.
-    pub needs: Needs,
-    #[schema(format = DateTime)]
-    pub created_at: String,
-    #[schema(format = DateTime)]
-    pub updated_at: String,
-}
-
-impl From<crate::service::riders::Rider> for RiderRecord {
-    fn from(r: crate::service::riders::Rider) -> Self {
-        RiderRecord {
-            id: r.id,
-            name: r.name,
-            mass_kg: r.mass_kg,
-            height_m: r.height_m,
-            needs: r.needs,
-            created_at: r.created_at,
-            updated_at: r.updated_at,
-        }
-    }
-}
-
-/// A page of riders.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct RiderPage {
-    pub items: Vec<RiderRecord>,
-    /// Pass as `after` for the next page; null on the last page.
-    pub next: Option<String>,
-}
-
-/// A saved match: the request and the answer exactly as they were sent and answered, the
-/// model version that answered and when.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SavedMatchDoc {
-    #[schema(format = Uuid)]
-    pub id: SavedMatchId,
-    #[schema(format = Uuid)]
-    pub rider_id: RiderId,
-    pub model_version: String,
-    /// When it was saved.
-    #[schema(format = DateTime)]
-    pub created_at: String,
-    /// The `POST /matches` request made from the rider as they were then.
-    pub request: MatchRequest,
-    /// The answer, byte for byte as it was answered then.
-    pub answer: MatchResponse,
-}
-
-/// A saved match in a list: when, by which model version, for which request, and its best
-/// horse (read it whole at its own address).
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SavedMatchBrief {
-    #[schema(format = Uuid)]
-    pub id: SavedMatchId,
-    #[schema(format = Uuid)]
-    pub rider_id: RiderId,
-    pub model_version: String,
-    #[schema(format = DateTime)]
-    pub created_at: String,
-    /// The request as it was sent.
-    pub request: MatchRequest,
-    /// Horses that passed every rule then.
-    pub ranked_total: usize,
-    /// The name of the best-ranked horse then; null when none passed.
-    pub best: Option<String>,
-}
-
-/// A page of saved matches.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SavedMatchPage {
-    pub items: Vec<SavedMatchBrief>,
-    /// Pass as `after` for the next page; null on the last page.
-    pub next: Option<String>,
-}
-
-/// A session: which horse the rider rode, when, for how long, and how it went.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-#[schema(as = RiderSession)]
-pub struct SessionRecord {
-    #[schema(format = Uuid)]
-    pub id: RiderSessionId,
-    #[schema(format = Uuid)]
-    pub rider_id: RiderId,
-    /// Null once the horse was deleted (the session stays, with the horse's name).
-    #[schema(format = Uuid)]
-    pub horse_id: Option<HorseId>,
-    /// The horse's current name, or its name when the session was recorded if it is gone.
-    pub horse_name: String,
-    #[schema(format = Date)]
-    pub date: String,
-    pub minutes: i64,
-    /// 1 (went badly) to 5 (went very well).
-    pub outcome: i64,
-    pub note: Option<String>,
-    #[schema(format = DateTime)]
-    pub created_at: String,
-}
-
-impl From<crate::service::riders::RiderSession> for SessionRecord {
-    fn from(s: crate::service::riders::RiderSession) -> Self {
-        SessionRecord {
-            id: s.id,
-            rider_id: s.rider_id,
-            horse_id: s.horse_id,
-            horse_name: s.horse_name,
-            date: s.date,
-            minutes: s.minutes,
-            outcome: s.outcome,
-            note: s.note,
-            created_at: s.created_at,
-        }
-    }
-}
-
-/// A page of sessions.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SessionPage {
-    pub items: Vec<SessionRecord>,
-    /// Pass as `after` for the next page; null on the last page.
-    pub next: Option<String>,
-}
-
-/// The paging of the rider lists (docs/api.md#pagination), for the OpenAPI document.
-#[derive(utoipa::IntoParams)]
-#[into_params(parameter_in = Query)]
-#[allow(dead_code)]
-struct PageQuery {
-    /// Page size, 1 to 500 (default 50).
-    #[param(minimum = 1, maximum = 500)]
-    limit: Option<u32>,
-    /// The `next` of the previous page (an id); empty is none.
-    #[param(
-        pattern = r"^\s*([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})?\s*$"
-    )]
-    after: Option<String>,
-}
+mod types;
+pub use types::*;
 
 /// `after` and `limit` of a list's query, which takes no other parameter.
 fn page_of(query: &QueryMap) -> Result<(Option<uuid::Uuid>, u32), ApiError> {
