@@ -6,8 +6,7 @@
 use std::time::Duration;
 
 use super::api_helpers::synth_csv;
-use super::auth_matrix::{spawn_logged, stop, ServerAt};
-use super::service_helpers::create_token;
+use super::service_helpers::{create_token, spawn_logged, stop, ServerAt};
 
 /// An answer: status, the value of `x-request-id`, the body.
 struct Answer {

@@ -384,3 +384,98 @@ fn dechunk(mut rest: &[u8]) -> Vec<u8> {
         rest = &rest[size + 2..];
     }
 }
+
+/// Start the binary on `db` with stderr to a file; returns the child, its address and
+/// the stderr file's path.
+pub(crate) fn spawn_logged(
+    db: &Path,
+    extra: &[&str],
+) -> (std::process::Child, String, std::path::PathBuf) {
+    let err_path = db.with_extension(format!("stderr{}", uuid::Uuid::new_v4().simple()));
+    let err = std::fs::File::create(&err_path).expect("stderr file");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
+        .args([
+            "serve",
+            "--database-url",
+            &format!("sqlite://{}", db.display()),
+            "--bind",
+            "127.0.0.1:0",
+            "--no-demo",
+            "--workers",
+            "1",
+        ])
+        .args(extra)
+        .env_remove("RUST_LOG")
+        .env_remove("HORSEBACK_LOG")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::from(err))
+        .spawn()
+        .expect("start");
+    let mut lines = BufReader::new(child.stdout.take().expect("stdout")).lines();
+    let first = lines.next().expect("a first line").expect("text");
+    let addr = first
+        .strip_prefix("horseback listening on http://")
+        .unwrap_or_else(|| panic!("the first stdout line is the address: {first}"))
+        .to_string();
+    std::thread::spawn(move || for _ in lines {});
+    (child, addr, err_path)
+}
+pub(crate) fn stop(mut child: std::process::Child) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    for _ in 0..600 {
+        if child.try_wait().expect("wait").is_some() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// A bare HTTP/1.1 client (status, headers, body text).
+pub(crate) struct ServerAt {
+    pub(crate) addr: String,
+}
+
+impl ServerAt {
+    pub(crate) fn call(
+        &self,
+        method: &str,
+        path: &str,
+        headers: &[(&str, &str)],
+        body: &[u8],
+    ) -> (u16, Vec<(String, String)>, String) {
+        use std::io::Write;
+        let mut s = std::net::TcpStream::connect(&self.addr).expect("connect");
+        s.set_read_timeout(Some(Duration::from_secs(60)))
+            .expect("timeout");
+        let mut head = format!(
+            "{method} {path} HTTP/1.1\r\nHost: {}\r\nConnection: close\r\nContent-Length: {}\r\n",
+            self.addr,
+            body.len()
+        );
+        for (k, v) in headers {
+            head.push_str(&format!("{k}: {v}\r\n"));
+        }
+        head.push_str("\r\n");
+        s.write_all(head.as_bytes()).expect("write");
+        s.write_all(body).expect("write");
+        let mut raw = Vec::new();
+        s.read_to_end(&mut raw).expect("read");
+        let text = String::from_utf8_lossy(&raw).into_owned();
+        let (head, body) = text.split_once("\r\n\r\n").unwrap_or((&text, ""));
+        let mut lines = head.lines();
+        let status = lines
+            .next()
+            .and_then(|l| l.split(' ').nth(1))
+            .and_then(|c| c.parse().ok())
+            .expect("status");
+        let headers = lines
+            .filter_map(|l| l.split_once(':'))
+            .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+            .collect();
+        (status, headers, body.to_string())
+    }
+}

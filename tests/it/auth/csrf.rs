@@ -1,14 +1,17 @@
 //! CSRF on every session write: every route that can change state (the OpenAPI
 //! document's operations other than `GET`, and every page route, with every method that
 //! writes), sent by a signed-in session without its CSRF token, in each body type a
-//! browser or a script can send, is refused with 403 and changes nothing.
+//! browser or a script can send, is refused with 403 and changes nothing; and a page's
+//! form (urlencoded, and an upload's multipart) without its token, or from a viewer's
+//! session, is refused and changes nothing.
 
 use axum::body::Body;
 use axum::http::{header, Method, Request, StatusCode};
 use horseback::auth::Role;
 use serde_json::json;
 
-use super::api_helpers::{multipart, openapi_json, synth_csv, TestApp};
+use super::with_cookie;
+use crate::api_helpers::{multipart, openapi_json, synth_csv, TestApp};
 
 /// The bodies a write can come with: (content type, body).
 fn bodies() -> Vec<(Option<String>, Vec<u8>)> {
@@ -150,4 +153,57 @@ async fn a_session_write_without_its_csrf_token_is_refused_on_every_route_and_bo
         )
         .await;
     assert_eq!(still.status, StatusCode::OK, "the session still signs in");
+}
+
+#[tokio::test]
+async fn a_web_form_without_its_csrf_token_is_refused_and_changes_nothing() {
+    let app = TestApp::new().await;
+    let s = app.login_cookie(Role::Editor).await;
+    let post = |uri: &str, content_type: &str, body: Vec<u8>| {
+        let req = Request::post(uri).header(header::CONTENT_TYPE, content_type);
+        with_cookie(&app, req, &s.cookie, Body::from(body))
+    };
+    let form = "application/x-www-form-urlencoded";
+    let fields = "name=Web&breed=Arabian&mass_kg=400";
+    let before = app.fingerprint().await;
+    for body in [
+        fields.to_string(),
+        format!("{fields}&csrf_token="),
+        format!("{fields}&csrf_token={}", "0".repeat(64)),
+    ] {
+        let a = post("/horses", form, body.clone().into_bytes()).await;
+        assert_eq!(a.status, 403, "{body}: {}", a.text());
+        assert_eq!(app.fingerprint().await, before, "{body}");
+    }
+    let a = post(
+        "/horses",
+        form,
+        format!("{fields}&csrf_token={}", s.csrf).into_bytes(),
+    )
+    .await;
+    assert!(a.status.as_u16() < 400, "{} {}", a.status, a.text());
+    assert_eq!(app.count("horses").await, 1);
+    // An upload form (multipart, checked by the page's handler) without the token.
+    let horse: String = sqlx::query_scalar("SELECT id FROM horses")
+        .fetch_one(&app.state.db)
+        .await
+        .expect("the horse");
+    let before = app.fingerprint().await;
+    let csv = synth_csv(3, "Arabian", 400.0);
+    let (ct, body) =
+        crate::api_helpers::multipart("t.csv", "text/csv", csv.as_bytes(), &[("side", "left")]);
+    let a = post(&format!("/horses/{horse}/upload"), &ct, body).await;
+    assert_eq!(a.status, 403, "{}", a.text());
+    assert_eq!(app.fingerprint().await, before);
+    // A viewer's session may not post the editor's form at all.
+    let v = app.login_cookie(Role::Viewer).await;
+    let a = with_cookie(
+        &app,
+        Request::post("/horses").header(header::CONTENT_TYPE, form),
+        &v.cookie,
+        Body::from(format!("{fields}&csrf_token={}", v.csrf)),
+    )
+    .await;
+    assert_eq!(a.status, 403);
+    assert!(a.text().contains("needs the editor role"), "{}", a.text());
 }

@@ -9,7 +9,7 @@ use horseback::db;
 use serde_json::Value;
 use time::{Duration, OffsetDateTime};
 
-use super::api_helpers::{Answer, TestApp};
+use crate::api_helpers::{Answer, TestApp};
 
 /// `now + offset`, as stored.
 fn at(offset: Duration) -> String {

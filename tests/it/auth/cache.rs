@@ -5,8 +5,8 @@
 
 use std::time::{Duration, Instant};
 
-use super::api_helpers::{fresh_postgres_schema, postgres_base_url};
-use super::service_helpers::{create_token_at, Server};
+use crate::api_helpers::{fresh_postgres_schema, postgres_base_url};
+use crate::service_helpers::{create_token_at, Server};
 
 /// A counter of `/metrics`.
 fn counter(server: &Server, name: &str) -> u64 {

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use super::service_helpers::Server;
+use crate::service_helpers::Server;
 
 /// A token of the right shape that signs no one in.
 fn guessed_token() -> String {
