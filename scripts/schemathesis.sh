@@ -57,7 +57,7 @@ TOKEN=$("$BIN" token create --role admin --name st --database-url "$DB" 2>"$WORK
 # then ends the server (and the run shows it) instead of the machine's memory.
 # The brake on failed sign-ins (README "Access") is opened wide: schemathesis sends a bad
 # token to every operation to check its 401, and after ten the brake would rightly answer
-# 429 instead. The brake itself is tests/it/auth_brake.rs's.
+# 429 instead. The brake itself is tests/it/auth/brake.rs's.
 ( ulimit -v 4000000; exec "$BIN" serve --database-url "$DB" --bind "127.0.0.1:$PORT" --workers 1 \
     --auth-brake-burst 1000000 --auth-brake-per-minute 1000000 ) >"$WORK/server.log" 2>&1 &
 SERVER=$!

@@ -1,8 +1,11 @@
 //! The command line as a user runs it: the real binary, JSON in and out, exit status 2
-//! with a message on stderr and nothing on stdout for bad input.
+//! with a message on stderr and nothing on stdout for bad input; and `horseback match`
+//! through `horseback::cli::run`.
 
 use std::io::Write;
 use std::process::{Command, Output, Stdio};
+
+use serde_json::{json, Value};
 
 fn horseback(args: &[&str], stdin: &[u8]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_horseback"))
@@ -375,4 +378,35 @@ fn synth_phone_writes_a_recording_that_process_measures_at_its_stride() {
         &horseback(&["synth-phone", "--seconds", "3000", "--fs-hz", "500"], b""),
         "1,000,000",
     );
+}
+
+#[test]
+fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
+    use horseback::cli::{run, CliError, Command};
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let url = format!("sqlite://{}", dir.path().join("m.db").display());
+    let mut out = Vec::new();
+    let bad = run(
+        Command::Match {
+            database_url: url.clone(),
+        },
+        &mut r#"{"rider": {"mass_kg": 0}, "needs": {}}"#.as_bytes(),
+        &mut out,
+    );
+    match bad {
+        Err(CliError::Input(msg)) => assert!(msg.contains("rider.mass_kg"), "{msg}"),
+        other => panic!("expected a bad-input error, got {other:?}"),
+    }
+    assert!(out.is_empty());
+    run(
+        Command::Match { database_url: url },
+        &mut r#"{"rider": {"mass_kg": 60}, "needs": {}}"#.as_bytes(),
+        &mut out,
+    )
+    .expect("a match on an empty database");
+    let r: Value = serde_json::from_slice(&out).expect("JSON out");
+    assert_eq!(r["items"], json!([]));
+    assert_eq!(r["excluded"]["horses"], json!([]));
+    assert_eq!(r["excluded"]["total"], 0);
+    assert!(r["assumption"].is_string(), "{r}");
 }

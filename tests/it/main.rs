@@ -2,19 +2,8 @@
 //! saying so, when it is absent (see `support::shared_dir`).
 
 mod anchor;
-mod api_demo;
-mod api_errors;
+mod api;
 mod api_helpers;
-mod api_horses;
-mod api_jobs;
-mod api_matching;
-mod api_model;
-mod api_ops;
-mod api_phone;
-mod api_predictions;
-mod api_records;
-mod api_riders;
-mod api_trials;
 mod auth;
 mod backends;
 mod backup;

@@ -2,7 +2,7 @@
 
 use serde_json::json;
 
-use super::api_helpers::{assert_documented, TestApp};
+use crate::api_helpers::{assert_documented, TestApp};
 
 #[tokio::test]
 async fn a_created_horse_is_found_with_its_normalised_breed_and_location() {
@@ -122,7 +122,7 @@ async fn patch_changes_only_the_given_fields_and_null_clears_an_optional_one() {
 async fn deleting_a_horse_deletes_its_trials_uploads_results_fits_and_jobs() {
     let app = TestApp::new().await;
     let id = app.horse("Gone", "Quarter Horse", 500.0).await;
-    let csv = super::api_helpers::synth_csv(3, "Quarter Horse", 500.0);
+    let csv = crate::api_helpers::synth_csv(3, "Quarter Horse", 500.0);
     let a = app
         .body(
             axum::http::Method::POST,

@@ -8,7 +8,7 @@ use axum::http::Request;
 use horseback::jobs::WorkerPool;
 use serde_json::Value;
 
-use super::api_helpers::{assert_documented, openapi_json, TestApp};
+use crate::api_helpers::{assert_documented, openapi_json, TestApp};
 
 #[tokio::test]
 async fn healthz_answers_and_readyz_needs_the_workers() {
@@ -36,7 +36,7 @@ async fn the_pool_processes_an_upload_while_the_client_polls_the_job() {
     let app = TestApp::new().await;
     let pool = WorkerPool::start(app.state.db.clone(), app.state.queue.clone(), 2);
     let horse = app.horse("Polled", "Quarter Horse", 500.0).await;
-    let csv = super::api_helpers::synth_csv(21, "Quarter Horse", 500.0);
+    let csv = crate::api_helpers::synth_csv(21, "Quarter Horse", 500.0);
     let a = app
         .body(
             axum::http::Method::POST,

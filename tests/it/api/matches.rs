@@ -1,11 +1,23 @@
-//! `POST /matches`, version 2 of the answer (docs/api.md#matching; issue 12, items 4 and 5):
-//! herd bands and the intensity presets, soundness that must be known, demo horses marked
-//! and excludable, confidence, "misses" headlines, bounded exclusions and the nearest
-//! horses when none passes. Through the service, on the demo set and horses added to it.
+//! `POST /api/v1/matches` (docs/api.md#matching), through the service on the demo set and
+//! horses added to it: the ranking, exclusions by load ratio and soundness, and bad
+//! requests refused naming the field; herd bands and the intensity presets, soundness that
+//! must be known, demo horses marked and excludable, confidence, "misses" headlines,
+//! bounded exclusions and the nearest horses when none passes; a horse's change seen by
+//! the next match.
 
 use serde_json::{json, Value};
 
-use super::api_helpers::TestApp;
+use super::demo_id;
+use crate::api_helpers::TestApp;
+
+fn ranked(r: &Value) -> Vec<String> {
+    r["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .map(|i| i["horse"]["id"].as_str().expect("horse id").to_string())
+        .collect()
+}
 
 async fn matches(app: &TestApp, req: Value) -> Value {
     let a = app.post_json("/api/v1/matches", &req).await;
@@ -418,4 +430,123 @@ async fn a_horse_that_misses_a_target_by_a_hair_says_misses_and_never_scores_one
             "{i}"
         );
     }
+}
+
+#[tokio::test]
+async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
+    let app = TestApp::demo().await;
+    let paso = demo_id(&app, "paso_fino", 368.0).await;
+    let lame = demo_id(&app, "thoroughbred", 431.0).await;
+
+    // Strong input (a floor above every horse): the nearest, i.e. the highest predicted
+    // peaks, first. (Before the weight anchor, docs/model.md#weight-anchor, this was the paso fino, as in
+    // the thesis's Table 2; anchored, every demo horse's 12 kg mean is the load's weight and
+    // the order is that of the stride pattern's height, where QH H1 and the paso fino lie
+    // within 0.3 % of each other.)
+    let a = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 60}, "needs": {"peak_force_n": {"min": 3000}, "require_sound": false}}),
+        )
+        .await;
+    assert_eq!(a.status, 200, "{}", a.text());
+    let r = a.json();
+    assert_eq!(ranked(&r).len(), 7, "{r}");
+    let peaks: Vec<f64> = r["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .map(|i| i["predicted"]["peak_force_n"].as_f64().expect("a peak"))
+        .collect();
+    assert!(
+        peaks.windows(2).all(|w| w[0] >= w[1]),
+        "not by peak: {peaks:?}"
+    );
+    // Every peak is at least the 60 kg rider's weight (60 × 9.81 N).
+    assert!(peaks.iter().all(|p| *p >= 60.0 * 9.81), "{peaks:?}");
+
+    // 80 kg over 368 kg = 0.217 > 0.20: the paso fino is excluded by the load ratio.
+    let r = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 80}, "needs": {"require_sound": false}}),
+        )
+        .await
+        .json();
+    let excluded = r["excluded"]["horses"].as_array().expect("excluded");
+    assert_eq!(excluded.len(), 1, "{r}");
+    assert_eq!(excluded[0]["horse_id"], paso.as_str());
+    assert_eq!(excluded[0]["reasons"][0]["criterion"], "load_ratio", "{r}");
+    assert!(!ranked(&r).contains(&paso));
+
+    // Soundness required (the default): the lame TB H3 is excluded for it.
+    let r = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 50}, "needs": {}}),
+        )
+        .await
+        .json();
+    let e = r["excluded"]["horses"]
+        .as_array()
+        .expect("excluded")
+        .iter()
+        .find(|e| e["horse_id"] == lame.as_str())
+        .unwrap_or_else(|| panic!("TB H3 not excluded: {r}"))
+        .clone();
+    assert!(
+        e["reasons"]
+            .as_array()
+            .expect("reasons")
+            .iter()
+            .any(|x| x["criterion"] == "soundness"),
+        "{e}"
+    );
+    assert!(!ranked(&r).contains(&lame));
+    assert_eq!(ranked(&r).len(), 6, "{r}");
+
+    // A bad request: 422 naming the field, nothing changed.
+    let before = app.fingerprint().await;
+    let p = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": -5}, "needs": {}}),
+        )
+        .await
+        .problem(422);
+    assert!(p["errors"].to_string().contains("rider.mass_kg"), "{p}");
+    let p = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 60}, "needs": {"max_load_ratio": 3}}),
+        )
+        .await
+        .problem(422);
+    assert!(
+        p["errors"].to_string().contains("needs.max_load_ratio"),
+        "{p}"
+    );
+    assert_eq!(app.fingerprint().await, before);
+}
+
+#[tokio::test]
+async fn matching_sees_a_horse_change_at_once() {
+    let app = TestApp::demo().await;
+    let paso = demo_id(&app, "paso_fino", 368.0).await;
+    let req = json!({"rider": {"mass_kg": 60}, "needs": {"horse_height_m": {"max": 1.7}, "require_sound": false}});
+    let r = app.post_json("/api/v1/matches", &req).await.json();
+    assert!(ranked(&r).contains(&paso), "{r}");
+    // Taller than the rider's limit: excluded for height on the next query (the
+    // in-memory candidates follow the database's change counter).
+    app.patch_json(&format!("/api/v1/horses/{paso}"), &json!({"height_m": 1.8}))
+        .await;
+    let r = app.post_json("/api/v1/matches", &req).await.json();
+    assert!(!ranked(&r).contains(&paso), "{r}");
+    let why = r["excluded"]["horses"]
+        .as_array()
+        .expect("excluded")
+        .iter()
+        .find(|e| e["horse_id"] == paso.as_str())
+        .unwrap_or_else(|| panic!("paso fino not excluded: {r}"));
+    assert!(why.to_string().contains("height"), "{why}");
 }

@@ -4,14 +4,14 @@
 use axum::http::Method;
 use serde_json::{json, Value};
 
-use super::api_helpers::{assert_documented, multipart, synth_csv, synth_json, TestApp};
+use crate::api_helpers::{assert_documented, multipart, synth_csv, synth_json, TestApp};
 
 async fn upload_csv(
     app: &TestApp,
     horse: &str,
     csv: &str,
     query: &str,
-) -> super::api_helpers::Answer {
+) -> crate::api_helpers::Answer {
     app.body(
         Method::POST,
         &format!("/api/v1/horses/{horse}/trials{query}"),
@@ -58,8 +58,8 @@ async fn check_done(app: &TestApp, trial_id: &str, raw: &[u8], raw_type: &str) -
     assert_eq!(s.status, 200);
     assert_eq!(s.header("content-type"), Some("application/json"));
     let series = s.json();
-    let doc = super::api_helpers::openapi_json();
-    super::api_helpers::conforms(
+    let doc = crate::api_helpers::openapi_json();
+    crate::api_helpers::conforms(
         doc,
         &json!({"$ref": "#/components/schemas/Series"}),
         &series,

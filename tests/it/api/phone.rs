@@ -8,7 +8,7 @@ use horseback::model::STANDARD_GRAVITY_M_S2 as G;
 use horseback::synth::imu::{recording, ImuParams};
 use serde_json::Value;
 
-use super::api_helpers::{multipart, TestApp};
+use crate::api_helpers::{multipart, TestApp};
 
 async fn upload(
     app: &TestApp,
@@ -16,7 +16,7 @@ async fn upload(
     query: &str,
     ct: &str,
     body: Vec<u8>,
-) -> super::api_helpers::Answer {
+) -> crate::api_helpers::Answer {
     app.upload_trial(horse, query, ct, body).await
 }
 
@@ -63,7 +63,7 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
         let a = app.get(&format!("/api/v1/trials/{id}")).await;
         assert_eq!(a.status, 200, "{}", a.text());
         let t = a.json();
-        super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
+        crate::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
         assert_eq!(t["status"], "done", "{t}");
         assert_eq!(t["format"], "imu");
         assert!(
@@ -115,7 +115,7 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
         .get(&format!("/api/v1/horses/{horse}/trials"))
         .await
         .json();
-    super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/trials", 200, &list);
+    crate::api_helpers::assert_documented("get", "/api/v1/horses/{id}/trials", 200, &list);
     let items = list["items"].as_array().expect("items");
     assert_eq!(items.len(), ImuFormat::ALL.len());
     for item in items {
@@ -199,7 +199,7 @@ async fn each_bad_recording_is_refused_with_its_reason_and_nothing_is_stored() {
         ("empty", "   \n".to_string(), "", "empty"),
         (
             "a lab CSV",
-            super::api_helpers::synth_csv(1, "Haflinger", 450.0),
+            crate::api_helpers::synth_csv(1, "Haflinger", 450.0),
             "",
             "no header of a phone",
         ),
@@ -282,7 +282,7 @@ async fn a_horse_measured_by_phone_is_predicted_from_it_compared_with_its_lab_fi
         .await;
     assert_eq!(p.status, 200, "{}", p.text());
     let p = p.json();
-    super::api_helpers::assert_documented("get", "/api/v1/horses/{id}/prediction", 200, &p);
+    crate::api_helpers::assert_documented("get", "/api/v1/horses/{id}/prediction", 200, &p);
     assert_eq!(p["source"], "measured_imu", "{p}");
     assert!(p["coefficients"].is_null());
     assert_eq!(p["from_trials"].as_array().expect("trials").len(), 2);
@@ -457,7 +457,7 @@ async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() 
     app.run_jobs().await;
 
     let t = app.get(&format!("/api/v1/trials/{}", ids[0])).await.json();
-    super::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
+    crate::api_helpers::assert_documented("get", "/api/v1/trials/{id}", 200, &t);
     assert_eq!(t["status"], "done", "{t}");
     assert_eq!(t["phone"]["result"]["format"], "phyphox");
     assert_eq!(

@@ -1,32 +1,11 @@
-//! Predictions, breeds and matching through the HTTP API (oneshot), on the demo set: the
-//! thesis's seven horses with synthetic trials on both sides, processed by the jobs.
+//! `/api/v1/horses/{id}/prediction` and `/api/v1/breeds` (oneshot), on the demo set: the
+//! thesis's seven horses with synthetic trials on both sides, processed by the jobs; the
+//! recomputes that follow a change to a horse, and those of a start.
 
 use serde_json::{json, Value};
 
-use super::api_helpers::TestApp;
-
-/// The demo set, loaded and processed.
-/// The id of the demo horse of `breed_key` and `mass_kg` (Table 1 of the thesis).
-async fn demo_id(app: &TestApp, breed_key: &str, mass_kg: f64) -> String {
-    let horses = app.get("/api/v1/horses?limit=500").await.json();
-    horses["items"]
-        .as_array()
-        .expect("items")
-        .iter()
-        .find(|h| h["breed_key"] == breed_key && h["mass_kg"].as_f64() == Some(mass_kg))
-        .and_then(|h| h["id"].as_str())
-        .unwrap_or_else(|| panic!("no demo horse {breed_key} {mass_kg} kg"))
-        .to_string()
-}
-
-fn ranked(r: &Value) -> Vec<String> {
-    r["items"]
-        .as_array()
-        .expect("items")
-        .iter()
-        .map(|i| i["horse"]["id"].as_str().expect("horse id").to_string())
-        .collect()
-}
+use super::demo_id;
+use crate::api_helpers::TestApp;
 
 #[tokio::test]
 async fn every_demo_horse_gets_a_fitted_prediction_and_a_summary() {
@@ -147,134 +126,6 @@ async fn a_horse_with_nothing_to_predict_from_is_a_404_with_a_reason() {
     app.get(&format!("/api/v1/horses/{missing}/prediction"))
         .await
         .problem(404);
-}
-
-#[tokio::test]
-async fn matches_rank_exclude_and_reject_bad_requests_over_the_demo() {
-    let app = TestApp::demo().await;
-    let paso = demo_id(&app, "paso_fino", 368.0).await;
-    let lame = demo_id(&app, "thoroughbred", 431.0).await;
-
-    // Strong input (a floor above every horse): the nearest, i.e. the highest predicted
-    // peaks, first. (Before the weight anchor, docs/model.md#weight-anchor, this was the paso fino, as in
-    // the thesis's Table 2; anchored, every demo horse's 12 kg mean is the load's weight and
-    // the order is that of the stride pattern's height, where QH H1 and the paso fino lie
-    // within 0.3 % of each other.)
-    let a = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": 60}, "needs": {"peak_force_n": {"min": 3000}, "require_sound": false}}),
-        )
-        .await;
-    assert_eq!(a.status, 200, "{}", a.text());
-    let r = a.json();
-    assert_eq!(ranked(&r).len(), 7, "{r}");
-    let peaks: Vec<f64> = r["items"]
-        .as_array()
-        .expect("items")
-        .iter()
-        .map(|i| i["predicted"]["peak_force_n"].as_f64().expect("a peak"))
-        .collect();
-    assert!(
-        peaks.windows(2).all(|w| w[0] >= w[1]),
-        "not by peak: {peaks:?}"
-    );
-    // Every peak is at least the 60 kg rider's weight (60 × 9.81 N).
-    assert!(peaks.iter().all(|p| *p >= 60.0 * 9.81), "{peaks:?}");
-
-    // 80 kg over 368 kg = 0.217 > 0.20: the paso fino is excluded by the load ratio.
-    let r = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": 80}, "needs": {"require_sound": false}}),
-        )
-        .await
-        .json();
-    let excluded = r["excluded"]["horses"].as_array().expect("excluded");
-    assert_eq!(excluded.len(), 1, "{r}");
-    assert_eq!(excluded[0]["horse_id"], paso.as_str());
-    assert_eq!(excluded[0]["reasons"][0]["criterion"], "load_ratio", "{r}");
-    assert!(!ranked(&r).contains(&paso));
-
-    // Soundness required (the default): the lame TB H3 is excluded for it.
-    let r = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": 50}, "needs": {}}),
-        )
-        .await
-        .json();
-    let e = r["excluded"]["horses"]
-        .as_array()
-        .expect("excluded")
-        .iter()
-        .find(|e| e["horse_id"] == lame.as_str())
-        .unwrap_or_else(|| panic!("TB H3 not excluded: {r}"))
-        .clone();
-    assert!(
-        e["reasons"]
-            .as_array()
-            .expect("reasons")
-            .iter()
-            .any(|x| x["criterion"] == "soundness"),
-        "{e}"
-    );
-    assert!(!ranked(&r).contains(&lame));
-    assert_eq!(ranked(&r).len(), 6, "{r}");
-
-    // A bad request: 422 naming the field, nothing changed.
-    let before = app.fingerprint().await;
-    let p = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": -5}, "needs": {}}),
-        )
-        .await
-        .problem(422);
-    assert!(p["errors"].to_string().contains("rider.mass_kg"), "{p}");
-    let p = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": 60}, "needs": {"max_load_ratio": 3}}),
-        )
-        .await
-        .problem(422);
-    assert!(
-        p["errors"].to_string().contains("needs.max_load_ratio"),
-        "{p}"
-    );
-    assert_eq!(app.fingerprint().await, before);
-}
-
-#[test]
-fn horseback_match_reads_a_matches_request_and_names_a_bad_field() {
-    use horseback::cli::{run, CliError, Command};
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    let url = format!("sqlite://{}", dir.path().join("m.db").display());
-    let mut out = Vec::new();
-    let bad = run(
-        Command::Match {
-            database_url: url.clone(),
-        },
-        &mut r#"{"rider": {"mass_kg": 0}, "needs": {}}"#.as_bytes(),
-        &mut out,
-    );
-    match bad {
-        Err(CliError::Input(msg)) => assert!(msg.contains("rider.mass_kg"), "{msg}"),
-        other => panic!("expected a bad-input error, got {other:?}"),
-    }
-    assert!(out.is_empty());
-    run(
-        Command::Match { database_url: url },
-        &mut r#"{"rider": {"mass_kg": 60}, "needs": {}}"#.as_bytes(),
-        &mut out,
-    )
-    .expect("a match on an empty database");
-    let r: Value = serde_json::from_slice(&out).expect("JSON out");
-    assert_eq!(r["items"], json!([]));
-    assert_eq!(r["excluded"]["horses"], json!([]));
-    assert_eq!(r["excluded"]["total"], 0);
-    assert!(r["assumption"].is_string(), "{r}");
 }
 
 async fn prediction(app: &TestApp, id: &str) -> Value {
@@ -469,28 +320,6 @@ async fn the_profile_for_a_rider_scales_linearly_with_the_rider_mass() {
     app.get(&format!("/api/v1/horses/{id}/prediction?rider_mass=66"))
         .await
         .problem(422);
-}
-
-#[tokio::test]
-async fn matching_sees_a_horse_change_at_once() {
-    let app = TestApp::demo().await;
-    let paso = demo_id(&app, "paso_fino", 368.0).await;
-    let req = json!({"rider": {"mass_kg": 60}, "needs": {"horse_height_m": {"max": 1.7}, "require_sound": false}});
-    let r = app.post_json("/api/v1/matches", &req).await.json();
-    assert!(ranked(&r).contains(&paso), "{r}");
-    // Taller than the rider's limit: excluded for height on the next query (the
-    // in-memory candidates follow the database's change counter).
-    app.patch_json(&format!("/api/v1/horses/{paso}"), &json!({"height_m": 1.8}))
-        .await;
-    let r = app.post_json("/api/v1/matches", &req).await.json();
-    assert!(!ranked(&r).contains(&paso), "{r}");
-    let why = r["excluded"]["horses"]
-        .as_array()
-        .expect("excluded")
-        .iter()
-        .find(|e| e["horse_id"] == paso.as_str())
-        .unwrap_or_else(|| panic!("paso fino not excluded: {r}"));
-    assert!(why.to_string().contains("height"), "{why}");
 }
 
 #[tokio::test]

@@ -4,7 +4,7 @@
 use axum::http::Method;
 use horseback::db;
 
-use super::api_helpers::{synth_csv, TestApp};
+use crate::api_helpers::{synth_csv, TestApp};
 
 async fn queued_trial(app: &TestApp, seed: u64) -> (String, String) {
     let horse = app.horse(&format!("H{seed}"), "Quarter Horse", 500.0).await;
@@ -227,7 +227,7 @@ async fn a_job_put_back_after_a_transient_failure_waits_for_its_backoff() {
 
 #[tokio::test]
 async fn a_write_blocked_by_another_writer_is_a_transient_error() {
-    if super::api_helpers::sqlite_only("SQLITE_BUSY from a second pool on the file") {
+    if crate::api_helpers::sqlite_only("SQLITE_BUSY from a second pool on the file") {
         return;
     }
     let app = TestApp::new().await;

@@ -5,7 +5,7 @@
 use axum::http::{Method, StatusCode};
 use serde_json::{json, Value};
 
-use super::api_helpers::TestApp;
+use crate::api_helpers::TestApp;
 use horseback::synth::SynthParams;
 
 /// Upload a synthetic trial of `side` recorded at `recorded_at` (if any) and process it.

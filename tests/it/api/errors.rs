@@ -4,7 +4,7 @@
 use axum::http::Method;
 use serde_json::{json, Value};
 
-use super::api_helpers::{assert_documented, multipart, synth_csv, TestApp};
+use crate::api_helpers::{assert_documented, multipart, synth_csv, TestApp};
 
 /// One bad request and what it must answer.
 struct Case {
@@ -350,7 +350,7 @@ async fn a_nul_character_in_text_is_refused_naming_the_field() {
         "a refused text stored something"
     );
     let horse = app.horse("Star", "Haflinger", 450.0).await;
-    let csv = super::api_helpers::synth_csv(1, "Haflinger", 450.0);
+    let csv = crate::api_helpers::synth_csv(1, "Haflinger", 450.0);
     let a = app
         .upload_trial(&horse, "?notes=left%00rein", "text/csv", csv.into_bytes())
         .await;

@@ -3,7 +3,7 @@
 
 use serde_json::{json, Value};
 
-use super::api_helpers::{assert_documented, TestApp};
+use crate::api_helpers::{assert_documented, TestApp};
 
 fn coefficients() -> Value {
     json!({"ks1": 126.5, "bs1": 1.65, "kh1": 214.5, "bh1": 7.75, "ks2": 33.0, "bs2": 1.35, "kh2": 214.5, "bh2": 7.85})

@@ -1,7 +1,7 @@
 //! The demo set: loaded into an empty database only, marked as demo data, its trials
 //! uploaded through the API's path and processed by the jobs.
 
-use super::api_helpers::TestApp;
+use crate::api_helpers::TestApp;
 
 #[tokio::test]
 async fn an_empty_database_gets_the_demo_horses_with_trials_on_both_sides_and_fits() {
