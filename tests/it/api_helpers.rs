@@ -498,6 +498,48 @@ pub fn multipart(
     (format!("multipart/form-data; boundary={boundary}"), body)
 }
 
+/// A horse with one processed synthetic trial; returns (horse id, trial id, job id).
+pub async fn horse_with_trial(app: &TestApp, name: &str) -> (String, String, String) {
+    let id = app.horse(name, "Quarter Horse", 500.0).await;
+    let (ct, body) = multipart(
+        "walk.csv",
+        "text/csv",
+        synth_csv(21, "Quarter Horse", 500.0).as_bytes(),
+        &[("side", "left"), ("condition", "loaded")],
+    );
+    let a = app
+        .body(
+            Method::POST,
+            &format!("/api/v1/horses/{id}/trials"),
+            &ct,
+            body,
+        )
+        .await;
+    assert_eq!(a.status, StatusCode::ACCEPTED, "{}", a.text());
+    let j = a.json();
+    app.run_jobs().await;
+    (
+        id,
+        j["trial_id"].as_str().expect("trial id").to_string(),
+        j["job_id"].as_str().expect("job id").to_string(),
+    )
+}
+
+pub fn svg_doc(a: &Answer) -> roxmltree::Document<'_> {
+    assert_eq!(a.status, StatusCode::OK, "{}", a.text());
+    assert_eq!(a.header("content-type"), Some("image/svg+xml"));
+    let text = std::str::from_utf8(&a.body).expect("UTF-8");
+    roxmltree::Document::parse(text).expect("well-formed SVG")
+}
+
+pub fn class_texts(doc: &roxmltree::Document<'_>, class: &str) -> Vec<String> {
+    doc.descendants()
+        .filter(|n| n.attribute("class") == Some(class))
+        .flat_map(|g| g.descendants().filter(|n| n.has_tag_name("text")))
+        .map(|n| n.text().unwrap_or("").to_string())
+        .collect()
+}
+
 /// The OpenAPI document as JSON.
 pub fn openapi_json() -> &'static Value {
     static DOC: OnceLock<Value> = OnceLock::new();

@@ -10,6 +10,7 @@ mod matches;
 mod model;
 mod ops;
 mod phone;
+mod plots;
 mod predictions;
 mod records;
 mod riders;

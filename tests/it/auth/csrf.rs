@@ -7,7 +7,7 @@
 
 use axum::body::Body;
 use axum::http::{header, Method, Request, StatusCode};
-use horseback::auth::Role;
+use horseback::auth::{Principal, Role};
 use serde_json::json;
 
 use super::with_cookie;
@@ -206,4 +206,16 @@ async fn a_web_form_without_its_csrf_token_is_refused_and_changes_nothing() {
     .await;
     assert_eq!(a.status, 403);
     assert!(a.text().contains("needs the editor role"), "{}", a.text());
+}
+
+#[test]
+fn the_csrf_check_is_the_auth_seams() {
+    let p = Principal {
+        name: "x".into(),
+        role: Role::Editor,
+        csrf: Some("t".into()),
+    };
+    assert!(horseback::auth::check_csrf(Some(&p), Some("t")).is_ok());
+    assert!(horseback::auth::check_csrf(Some(&p), Some("u")).is_err());
+    assert!(horseback::auth::check_csrf(Some(&p), None).is_err());
 }

@@ -8,7 +8,7 @@ use axum::http::{header, Request};
 use horseback::auth::Role;
 use serde_json::{json, Value};
 
-use super::api_helpers::{Answer, TestApp, WebSession};
+use crate::api_helpers::{Answer, TestApp, WebSession};
 
 async fn page(app: &TestApp, s: &WebSession, uri: &str) -> Answer {
     let req = Request::get(uri)

@@ -1,8 +1,9 @@
-//! The match page (`/match`, issue 12 items 4–6): herd bands, intensity presets, safe
-//! defaults and the nearest horses, all in plain words a therapist reads without a
-//! glossary of field names.
+//! The match page (`/match`): horses ranked with the reasons and linked, a wrong form
+//! shown again with its problems; herd bands, intensity presets, safe defaults and the
+//! nearest horses, all in plain words a therapist reads without a glossary of field names.
 
-use super::api_helpers::{Answer, TestApp};
+use super::assert_page;
+use crate::api_helpers::{horse_with_trial, Answer, TestApp};
 
 fn page(a: &Answer, status: u16) -> String {
     assert_eq!(a.status.as_u16(), status, "{}", a.text());
@@ -262,4 +263,42 @@ async fn a_trial_whose_sensors_read_30_percent_low_shows_the_sensor_check_and_wh
             "lacks {needle:?}:\n{html}"
         );
     }
+}
+
+#[tokio::test]
+async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
+    let app = TestApp::new().await;
+    let (id, _, _) = horse_with_trial(&app, "Bella").await;
+    let small = app.horse("Tiny", "Quarter Horse", 150.0).await;
+    app.run_jobs().await;
+    let a = app
+        // Soundness not required: Bella has one side recorded, so her soundness is unknown.
+        .get("/match?form=match&rider_mass_kg=60&peak_force_n_min=100&peak_force_n_max=&source_fitted=on&source_breed_mass=on&source_breed_template=on")
+        .await;
+    assert_page(
+        &a,
+        200,
+        &[
+            "Ranked horses (1)",
+            &format!("<a href=\"/horses/{id}\">Bella</a>"),
+            "Why this score",
+            "Peak back force",
+            "Excluded horses (1)",
+            &format!("<a href=\"/horses/{small}\">Tiny</a>"),
+            "Rider-to-horse mass",
+            "value=\"100\"",
+        ],
+    );
+    let a = app.get("/match?rider_mass_kg=sixty&max_load_ratio=3").await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "id=\"rider_mass_kg-error\"",
+            "“sixty” is not a number",
+            "value=\"sixty\"",
+        ],
+    );
+    let a = app.get("/match?rider_mass_kg=60&max_load_ratio=3").await;
+    assert_page(&a, 422, &["id=\"max_load_ratio-error\""]);
 }

@@ -8,7 +8,7 @@ use axum::http::{header, Method, Request};
 use horseback::auth::Role;
 use serde_json::{json, Value};
 
-use super::api_helpers::{Answer, TestApp, WebSession};
+use crate::api_helpers::{Answer, TestApp, WebSession};
 
 /// `application/x-www-form-urlencoded`: every byte but letters and digits escaped.
 fn encoded(pairs: &[(&str, &str)]) -> String {

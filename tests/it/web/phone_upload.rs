@@ -6,7 +6,7 @@ use axum::http::{Method, StatusCode};
 use horseback::ingest::imu::ImuFormat;
 use horseback::synth::imu::{recording, ImuParams};
 
-use super::api_helpers::{multipart, Answer, TestApp};
+use crate::api_helpers::{multipart, Answer, TestApp};
 
 async fn post_multipart(app: &TestApp, uri: &str, body: (String, Vec<u8>)) -> Answer {
     app.body(Method::POST, uri, &body.0, body.1).await
