@@ -1,0 +1,123 @@
+//! `/riders/{id}/match`, `/riders/{id}/matches` and `/riders/{id}/matches/{match_id}`:
+//! today's match for a rider, saved and shown later as it was; needs that cannot be matched
+//! now are said, and nothing is saved.
+
+use horseback::auth::Role;
+use serde_json::json;
+
+use super::{api_rider, html, location, page, post, rider_rows};
+use crate::api_helpers::TestApp;
+
+#[tokio::test]
+async fn finding_horses_for_a_rider_shows_the_match_and_saving_keeps_it_as_it_was() {
+    let app = TestApp::demo().await;
+    let s = app.login_cookie(Role::Editor).await;
+    let id = api_rider(
+        &app,
+        json!({"name": "R. K.", "mass_kg": 45, "needs": {"intensity": "gentle"}}),
+    )
+    .await;
+    let direct = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 45}, "needs": {"intensity": "gentle"}}),
+        )
+        .await
+        .json();
+    let best = direct["items"][0]["horse"]["name"]
+        .as_str()
+        .expect("a best horse")
+        .to_string();
+    let text = html(
+        &page(&app, &s, &format!("/riders/{id}/match")).await,
+        200,
+        &[
+            "Horses for R. K.",
+            "For a rider of 45 kg",
+            "Gentle movement",
+            "Save this match",
+            &format!("Ranked horses ({})", direct["ranked_total"]),
+            &best,
+            "Excluded horses",
+        ],
+    );
+    assert!(text.contains(&s.csrf));
+    assert_eq!(rider_rows(&app).await, [1, 0, 0], "looking saves nothing");
+    let a = post(
+        &app,
+        &s,
+        &format!("/riders/{id}/matches"),
+        &[("csrf_token", &s.csrf)],
+    )
+    .await;
+    let to = location(&a);
+    assert!(to.starts_with(&format!("/riders/{id}/matches/")), "{to}");
+    assert_eq!(rider_rows(&app).await, [1, 1, 0]);
+    let saved = html(
+        &page(&app, &s, &to).await,
+        200,
+        &[
+            "Saved match for R. K.",
+            "Saved on ",
+            horseback::model::MODEL_VERSION,
+            "ranking.csv",
+            &best,
+        ],
+    );
+    assert!(!saved.contains("Save this match"));
+    // The horses change; the saved match still shows the best horse of then.
+    let best_id = direct["items"][0]["horse"]["id"].as_str().expect("id");
+    assert_eq!(
+        app.delete(&format!("/api/v1/horses/{best_id}"))
+            .await
+            .status,
+        204
+    );
+    app.run_jobs().await;
+    html(&page(&app, &s, &to).await, 200, &[&best]);
+    html(
+        &page(&app, &s, &format!("/riders/{id}")).await,
+        200,
+        &[
+            "passed the rules; best: ",
+            &best,
+            horseback::model::MODEL_VERSION,
+        ],
+    );
+    // Another rider's saved match is not this rider's.
+    let other = api_rider(&app, json!({"mass_kg": 30})).await;
+    let mid = to.rsplit('/').next().expect("id");
+    html(
+        &page(&app, &s, &format!("/riders/{other}/matches/{mid}")).await,
+        404,
+        &["There is no saved match"],
+    );
+}
+
+#[tokio::test]
+async fn needs_that_cannot_be_matched_now_are_said_and_nothing_is_saved() {
+    let app = TestApp::new().await;
+    let s = app.login_cookie(Role::Editor).await;
+    let id = api_rider(
+        &app,
+        json!({"mass_kg": 45, "needs": {"intensity": "gentle"}}),
+    )
+    .await;
+    html(
+        &page(&app, &s, &format!("/riders/{id}/match")).await,
+        422,
+        &[
+            "No match can be made with these needs now",
+            "Change the rider's needs",
+        ],
+    );
+    let a = post(
+        &app,
+        &s,
+        &format!("/riders/{id}/matches"),
+        &[("csrf_token", &s.csrf)],
+    )
+    .await;
+    html(&a, 422, &["No match can be made"]);
+    assert_eq!(rider_rows(&app).await, [1, 0, 0]);
+}
