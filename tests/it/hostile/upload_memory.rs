@@ -4,8 +4,8 @@
 use std::io::Write;
 use std::net::TcpStream;
 
-use super::hostile_connections::{healthz, read_answer};
-use super::service_helpers::Server;
+use super::{healthz, read_answer};
+use crate::service_helpers::Server;
 
 /// The process's peak resident memory so far (`VmHWM`), bytes.
 pub fn peak_rss_bytes(pid: u32) -> u64 {

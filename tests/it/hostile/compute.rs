@@ -6,8 +6,8 @@ use std::io::Write;
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
-use super::hostile_connections::{healthz, read_answer};
-use super::service_helpers::Server;
+use super::{healthz, read_answer};
+use crate::service_helpers::Server;
 
 /// The CPU time the process has used so far, all its threads, in seconds
 /// (`/proc/<pid>/stat`: utime and stime, in clock ticks).
@@ -158,7 +158,7 @@ fn abandoned_fits_stop_computing_at_once() {
 
 #[tokio::test]
 async fn a_full_compute_pool_answers_a_fit_503_with_retry_after() {
-    let app = super::api_helpers::TestApp::new()
+    let app = crate::api_helpers::TestApp::new()
         .queue(|q| q.compute_slots = 1)
         .await;
     // The one slot is taken (by a worker's computation, say) until released.

@@ -1,7 +1,6 @@
 //! Hostile clients against the real binary over TCP, measured from outside the process
 //! (docs/RELIABILITY.md, "Hostile clients"): connections held by slow clients, and what
-//! the server's process holds meanwhile (`/proc/<pid>`). The helpers here serve the other
-//! `hostile_*` and `auth_brake` files too.
+//! the server's process holds meanwhile (`/proc/<pid>`).
 //!
 //! The servers are configured by environment variables, so that a binary without a
 //! setting starts all the same with its defaults (and fails the test on behaviour).
@@ -10,34 +9,14 @@ use std::io::{ErrorKind, Read, Write};
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
-use super::service_helpers::Server;
+use super::healthz;
+use crate::service_helpers::Server;
 
 /// The number of file descriptors the process holds (sockets, the database, pipes).
 pub fn open_fds(pid: u32) -> usize {
     std::fs::read_dir(format!("/proc/{pid}/fd"))
         .map(|d| d.count())
         .unwrap_or(0)
-}
-
-/// One `GET /healthz` on a fresh connection; its status and how long the answer took.
-pub fn healthz(addr: &str) -> (u16, Duration) {
-    let started = Instant::now();
-    let mut s = TcpStream::connect(addr).expect("connect for /healthz");
-    s.set_read_timeout(Some(Duration::from_secs(10)))
-        .expect("timeout");
-    s.write_all(
-        format!("GET /healthz HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes(),
-    )
-    .expect("send /healthz");
-    let mut raw = Vec::new();
-    let _ = s.read_to_end(&mut raw);
-    let text = String::from_utf8_lossy(&raw);
-    let status = text
-        .split(' ')
-        .nth(1)
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
-    (status, started.elapsed())
 }
 
 /// Whether the server closed this connection (EOF or a reset), without blocking.
@@ -153,24 +132,4 @@ fn an_idle_keep_alive_connection_is_closed_after_the_header_timeout() {
         closed >= Duration::from_millis(1500) && closed < Duration::from_secs(5),
         "closed {closed:?} after the answer; the timeout is 2 s"
     );
-}
-
-/// The status and `Retry-After` of the answer on `s` (read to its end).
-pub fn read_answer(mut s: TcpStream) -> (u16, Option<String>) {
-    s.set_read_timeout(Some(Duration::from_secs(120)))
-        .expect("timeout");
-    let mut raw = Vec::new();
-    let _ = s.read_to_end(&mut raw);
-    let text = String::from_utf8_lossy(&raw);
-    let status = text
-        .split(' ')
-        .nth(1)
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
-    let retry = text.lines().find_map(|l| {
-        l.to_ascii_lowercase()
-            .strip_prefix("retry-after:")
-            .map(|v| v.trim().to_string())
-    });
-    (status, retry)
 }

@@ -1,33 +1,22 @@
-//! Hostile uploads (issue 6): every case of `tests/fixtures/hostile/manifest.json` goes
-//! through the router (`oneshot`), a selection through the real binary over TCP. Each
-//! rejection is a 4xx problem+json whose `type` and `errors` name the problem; the service
-//! stays up; the database is unchanged (a checksum of every row of every table). The cases
-//! marked 202 are valid input (CRLF, a formula in free text) and must be accepted.
-//!
-//! Also: property tests that the CSV and JSON parsers answer `Ok` or a named error, never
-//! a panic, on arbitrary bytes and on mutations of a valid trial; and the formula
-//! neutralisation of the CSV export.
+//! The cases of `tests/fixtures/hostile/manifest.json`: each read, its body made (from the
+//! fixture file, or generated from a valid synthetic trial), sent, and its answer checked
+//! (a 4xx problem+json whose `type` and `errors` name the problem); and a checksum of every
+//! row of every table, to show that the database is unchanged.
 
 use std::collections::BTreeMap;
-use std::io::{Read, Write};
-use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use axum::body::Body;
 use axum::http::{header, Request};
 use horseback::db::{Backend, Pool};
-use horseback::ingest::{parse_csv, parse_json, IngestOptions};
-use proptest::prelude::*;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use sqlx::Row;
 
-use super::api_helpers::{multipart, synth_csv, synth_json, Answer, TestApp};
-use super::service_helpers::Server;
+use crate::api_helpers::{multipart, synth_csv, synth_json, Answer, TestApp};
 
 /// The formula of the issue, as a spreadsheet would run it.
-const FORMULA: &str = "=cmd|' /C calc'!A0";
+pub(super) const FORMULA: &str = "=cmd|' /C calc'!A0";
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hostile")
@@ -35,18 +24,18 @@ fn fixtures() -> PathBuf {
 
 /// One manifest case.
 #[derive(Debug, Clone)]
-struct Case {
-    name: String,
+pub(super) struct Case {
+    pub(super) name: String,
     file: Option<String>,
     generate: Option<String>,
     content_type: String,
-    query: Option<String>,
-    status: u16,
+    pub(super) query: Option<String>,
+    pub(super) status: u16,
     slug: String,
     error: Option<Value>,
 }
 
-fn manifest() -> Vec<Case> {
+pub(super) fn manifest() -> Vec<Case> {
     let path = fixtures().join("manifest.json");
     let text = std::fs::read_to_string(&path).expect("read the hostile manifest");
     let doc: Value = serde_json::from_str(&text).expect("the manifest is JSON");
@@ -71,15 +60,15 @@ fn manifest() -> Vec<Case> {
 }
 
 /// A request body and any headers beyond `Content-Type`.
-struct Made {
-    content_type: String,
-    body: Vec<u8>,
+pub(super) struct Made {
+    pub(super) content_type: String,
+    pub(super) body: Vec<u8>,
     /// `Content-Length` to claim instead of the body's own.
-    claimed_length: Option<u64>,
+    pub(super) claimed_length: Option<u64>,
 }
 
 /// The synthetic trial every mutation starts from (valid: it is accepted as is).
-fn base_csv() -> String {
+pub(super) fn base_csv() -> String {
     synth_csv(606, "Quarter Horse", 500.0)
 }
 
@@ -389,7 +378,7 @@ fn multipart_fields_only(fields: &[(&str, &str)]) -> (String, Vec<u8>) {
     (format!("multipart/form-data; boundary={b}"), body)
 }
 
-fn make(case: &Case) -> Made {
+pub(super) fn make(case: &Case) -> Made {
     match (&case.file, &case.generate) {
         (Some(f), _) => Made {
             content_type: case.content_type.clone(),
@@ -403,7 +392,7 @@ fn make(case: &Case) -> Made {
 }
 
 /// Check a rejection against its case: status, problem+json, `type`, and the named error.
-fn check_problem(case: &Case, status: u16, content_type: Option<&str>, body: &[u8]) {
+pub(super) fn check_problem(case: &Case, status: u16, content_type: Option<&str>, body: &[u8]) {
     let text = String::from_utf8_lossy(&body[..body.len().min(2000)]).into_owned();
     assert_eq!(
         status, case.status,
@@ -462,7 +451,7 @@ fn check_problem(case: &Case, status: u16, content_type: Option<&str>, body: &[u
 /// Columns [`db_checksum`] leaves out.
 const BOOKKEEPING: [(&str, &str); 2] = [("tokens", "last_used_at"), ("sessions", "expires_at")];
 
-async fn db_checksum(pool: &Pool) -> (BTreeMap<String, i64>, String) {
+pub(super) async fn db_checksum(pool: &Pool) -> (BTreeMap<String, i64>, String) {
     let pg = Backend::of(pool) == Backend::Postgres;
     let tables: Vec<String> = sqlx::query_scalar(if pg {
         "SELECT table_name::text FROM information_schema.tables
@@ -522,7 +511,7 @@ async fn db_checksum(pool: &Pool) -> (BTreeMap<String, i64>, String) {
     (counts, digest)
 }
 
-async fn send_case(app: &TestApp, horse: &str, case: &Case, made: &Made) -> Answer {
+pub(super) async fn send_case(app: &TestApp, horse: &str, case: &Case, made: &Made) -> Answer {
     let uri = match &case.query {
         Some(q) => format!("/api/v1/horses/{horse}/trials?{q}"),
         None => format!("/api/v1/horses/{horse}/trials"),
@@ -536,400 +525,4 @@ async fn send_case(app: &TestApp, horse: &str, case: &Case, made: &Made) -> Answ
     }
     app.send(req.body(Body::from(made.body.clone())).expect("request"))
         .await
-}
-
-#[tokio::test]
-async fn every_hostile_upload_is_a_named_4xx_that_changes_nothing_and_valid_oddities_are_accepted()
-{
-    let cases = manifest();
-    assert!(
-        cases.iter().filter(|c| c.status >= 400).count() >= 50,
-        "the corpus holds at least 50 malformed uploads"
-    );
-    let app = TestApp::new().await;
-    let horse = app.horse(FORMULA, "Quarter Horse", 500.0).await;
-    for case in &cases {
-        let made = make(case);
-        let before = db_checksum(&app.state.db).await;
-        let a = send_case(&app, &horse, case, &made).await;
-        if case.status == 202 {
-            assert_eq!(a.status.as_u16(), 202, "case {}: {}", case.name, a.text());
-            let after = db_checksum(&app.state.db).await;
-            assert_eq!(
-                after.0["trials"],
-                before.0["trials"] + 1,
-                "case {}",
-                case.name
-            );
-            continue;
-        }
-        check_problem(case, a.status.as_u16(), a.header("content-type"), &a.body);
-        let after = db_checksum(&app.state.db).await;
-        assert_eq!(before, after, "case {}: the database changed", case.name);
-        let h = app.get("/healthz").await;
-        assert_eq!(h.status.as_u16(), 200, "case {}: healthz", case.name);
-    }
-}
-
-/// A raw HTTP/1.1 request whose head claims `Content-Length: claimed`; returns the status
-/// line and the body of the answer (the server answers before the body is complete).
-fn claim_length(
-    addr: &str,
-    path: &str,
-    content_type: &str,
-    claimed: u64,
-    body: &[u8],
-) -> (u16, Vec<u8>) {
-    let mut s = TcpStream::connect(addr).expect("connect");
-    s.set_read_timeout(Some(Duration::from_secs(30)))
-        .expect("timeout");
-    let head = format!(
-        "POST {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: {content_type}\r\nContent-Length: {claimed}\r\n\r\n"
-    );
-    s.write_all(head.as_bytes()).expect("write head");
-    let _ = s.write_all(body);
-    let mut raw = Vec::new();
-    let mut buf = [0u8; 8192];
-    // Read until the answer's body is complete (the connection may stay open, waiting for
-    // the rest of the claimed body).
-    loop {
-        match s.read(&mut buf) {
-            Ok(0) => break,
-            Ok(n) => raw.extend_from_slice(&buf[..n]),
-            Err(_) => break,
-        }
-        if let Some(split) = raw.windows(4).position(|w| w == b"\r\n\r\n") {
-            let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
-            let len = head
-                .lines()
-                .find_map(|l| l.strip_prefix("content-length:"))
-                .and_then(|v| v.trim().parse::<usize>().ok());
-            if len.is_some_and(|n| raw.len() >= split + 4 + n) {
-                break;
-            }
-        }
-    }
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .expect("an answer head");
-    let status = String::from_utf8_lossy(&raw[..split])
-        .split(' ')
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .expect("a status");
-    (status, raw[split + 4..].to_vec())
-}
-
-#[test]
-fn hostile_uploads_over_tcp_leave_the_real_server_up_and_its_database_unchanged() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let db = dir.path().join("hostile.db");
-    let server = Server::start(&db, 1);
-    let horse = server.create_horse(FORMULA, "Quarter Horse", 500.0);
-    let rt = tokio::runtime::Runtime::new().expect("runtime");
-    let pool = rt.block_on(async {
-        horseback::db::connect(&format!("sqlite://{}", db.display()), 1)
-            .await
-            .expect("open the server's database")
-    });
-    // Creating the horse queues background work (predictions): let it finish first.
-    rt.block_on(async {
-        let start = std::time::Instant::now();
-        loop {
-            let busy: i64 = sqlx::query_scalar(
-                "SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')",
-            )
-            .fetch_one(&pool)
-            .await
-            .expect("count jobs");
-            if busy == 0 {
-                break;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(60),
-                "background jobs did not finish"
-            );
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    });
-    let before = rt.block_on(db_checksum(&pool));
-    let picked = [
-        "empty",
-        "binary_random",
-        "nul_bytes",
-        "utf16le_bom",
-        "nan_cell",
-        "duplicate_column",
-        "huge_time_values",
-        "json_truncated",
-        "gen_deep_json",
-        "gen_multipart_part_claims_2gb",
-        "gen_multipart_bad_boundary",
-        "gen_m_declared_mm",
-        "gen_content_length_2gb",
-    ];
-    let cases = manifest();
-    for name in picked {
-        let case = cases
-            .iter()
-            .find(|c| c.name == name)
-            .unwrap_or_else(|| panic!("no case {name}"));
-        let made = make(case);
-        let path = match &case.query {
-            Some(q) => format!("/api/v1/horses/{horse}/trials?{q}"),
-            None => format!("/api/v1/horses/{horse}/trials"),
-        };
-        let (status, ct, body) = match made.claimed_length {
-            Some(n) => {
-                let (status, body) =
-                    claim_length(&server.addr, &path, &made.content_type, n, &made.body);
-                (status, Some("application/problem+json".to_string()), body)
-            }
-            None => {
-                let r = server.request("POST", &path, Some(&made.content_type), &made.body);
-                let ct = r.header("content-type").map(str::to_string);
-                (r.status, ct, r.body)
-            }
-        };
-        if made.claimed_length.is_some() && status == 401 {
-            // The raw request carries no token: with authentication on, the claim is
-            // refused as unauthenticated, also before the body is read (the oneshot test
-            // checks the 413 of an authenticated claim).
-            let p: Value = serde_json::from_slice(&body).expect("a problem");
-            assert_eq!(p["status"], 401, "{p}");
-        } else {
-            check_problem(case, status, ct.as_deref(), &body);
-        }
-        let health = server.get("/healthz");
-        assert_eq!(health.status, 200, "after {name}: {}", health.text());
-    }
-    let after = rt.block_on(db_checksum(&pool));
-    assert_eq!(before, after, "the server's database changed");
-    let ready = server.get("/readyz");
-    assert_eq!(ready.status, 200, "{}", ready.text());
-}
-
-/// Request headers over 32 KiB in total (`horseback::http::HEADER_LIMIT_BYTES`, counted
-/// as sent: name, ": ", value, CRLF) answer 431 problem+json from the real server, whether
-/// in one header or spread over many, before authentication; just under the limit passes.
-#[test]
-fn request_headers_over_32_kib_in_total_answer_431_over_tcp() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let server = Server::start(&dir.path().join("headers.db"), 1);
-    let limit = 32 * 1024;
-    // What the helper sends besides: Host, Connection, Content-Length and Authorization.
-    let auth = format!("Bearer {}", server.token);
-    let base = format!("host: {}\r\n", server.addr).len()
-        + "connection: close\r\n".len()
-        + "content-length: 0\r\n".len()
-        + format!("authorization: {auth}\r\n").len();
-    // One x-pad header making the total exactly `total` bytes.
-    let pad = |total: usize| "a".repeat(total - base - "x-pad: \r\n".len());
-    let many: Vec<(String, String)> = (0..40)
-        .map(|i| (format!("x-pad-{i:02}"), "b".repeat(1000)))
-        .collect();
-    type Case<'a> = (&'a str, Vec<(String, String)>, u16);
-    let cases: Vec<Case> = vec![
-        ("exactly 32 KiB", vec![("x-pad".into(), pad(limit))], 200),
-        ("one byte over", vec![("x-pad".into(), pad(limit + 1))], 431),
-        (
-            "one 200 KB header",
-            vec![("x-pad".into(), "c".repeat(200_000))],
-            431,
-        ),
-        ("40 headers of 1 KB", many, 431),
-    ];
-    for (what, extra, want) in cases {
-        let mut headers: Vec<(&str, &str)> = vec![("Authorization", &auth)];
-        headers.extend(extra.iter().map(|(k, v)| (k.as_str(), v.as_str())));
-        let a = server.request_as("GET", "/api/v1/horses", None, b"", &headers);
-        assert_eq!(a.status, want, "{what}: {}", a.text());
-        if want == 431 {
-            assert_eq!(
-                a.header("content-type"),
-                Some("application/problem+json"),
-                "{what}"
-            );
-            let p = a.json();
-            assert_eq!(
-                p["type"], "urn:horseback:problem:headers-too-large",
-                "{what}: {p}"
-            );
-            assert!(
-                p["detail"].as_str().is_some_and(|d| d.contains("32768")),
-                "{what}: {p}"
-            );
-        }
-    }
-    assert_eq!(
-        server.get("/readyz").status,
-        200,
-        "the server is up after the large headers"
-    );
-}
-
-#[tokio::test]
-async fn a_formula_in_text_is_stored_as_text_and_neutralised_in_the_csv_export() {
-    let app = TestApp::new().await;
-    let horse = app.horse(FORMULA, "Quarter Horse", 500.0).await;
-    let notes = "%3Dcmd%7C%27%20%2FC%20calc%27%21A0";
-    let a = app
-        .body(
-            axum::http::Method::POST,
-            &format!("/api/v1/horses/{horse}/trials?notes={notes}&file_name=%3DHYPERLINK.csv"),
-            "text/csv",
-            base_csv().into_bytes(),
-        )
-        .await;
-    assert_eq!(a.status.as_u16(), 202, "{}", a.text());
-    let trial = a.json()["trial_id"].as_str().expect("id").to_string();
-    app.run_jobs().await;
-    // JSON keeps the text as given: it is data, and JSON is no spreadsheet.
-    let t = app.get(&format!("/api/v1/trials/{trial}")).await.json();
-    assert_eq!(t["metadata"]["notes"], FORMULA, "{t}");
-    assert_eq!(t["status"], "done", "{t}");
-    let csv = app
-        .get(&format!("/api/v1/trials/{trial}/series?format=csv"))
-        .await
-        .text();
-    let mut cells = 0;
-    for line in csv.lines() {
-        for cell in line.split(',') {
-            cells += 1;
-            let numeric = cell.is_empty() || cell.parse::<f64>().is_ok();
-            assert!(
-                numeric || !cell.starts_with(['=', '+', '-', '@', '\t', '\r']),
-                "a text cell a spreadsheet would run: {cell:?}"
-            );
-        }
-    }
-    assert!(cells > 1000, "the export has its cells");
-    // Numbers stay numbers: a negative force is not prefixed.
-    assert!(
-        csv.lines().skip(1).any(|l| l
-            .split(',')
-            .any(|c| c.starts_with('-') && c.parse::<f64>().is_ok())),
-        "negative numbers are written as numbers"
-    );
-    assert_eq!(
-        horseback::api::trials::csv_text(FORMULA),
-        format!("'{FORMULA}"),
-        "the text-cell writer neutralises"
-    );
-    assert_eq!(horseback::api::trials::csv_text("-1.5 N"), "'-1.5 N");
-}
-
-#[test]
-fn a_cell_of_many_digits_is_a_number_not_a_panic() {
-    // Found by the hostile corpus: a cell of more than 19 digits overflowed the fast
-    // decimal path's u64 (a panic with overflow checks, so a 500 in debug builds).
-    let mut csv = String::from("time_s,fore_grf_y_n,fore_grf_z_n,hind_grf_y_n,hind_grf_z_n\n");
-    for i in 0..40 {
-        csv.push_str(&format!("{}.{i:02},0,0,0,0\n", "1".repeat(25)));
-    }
-    let r = parse_csv(csv.as_bytes(), &BTreeMap::new(), &IngestOptions::default());
-    let e = r.expect_err("a time step lost to rounding is not uniform");
-    assert!(
-        e.problems
-            .iter()
-            .any(|p| p.column.as_deref() == Some("time_s")),
-        "{e}"
-    );
-}
-
-fn assert_named(r: Result<horseback::ingest::Trial, horseback::ingest::IngestError>) {
-    if let Err(e) = r {
-        assert!(!e.problems.is_empty(), "a rejection names its problem");
-        assert!(
-            e.problems.iter().all(|p| !p.message.trim().is_empty()),
-            "every problem has a message: {e:?}"
-        );
-    }
-}
-
-/// A small valid trial (60 samples at 100 Hz) to mutate.
-fn small_valid() -> String {
-    let mut s = String::from("time_s,fore_grf_y_n,fore_grf_z_n,hind_grf_y_n,hind_grf_z_n,fore_coffin_y_mm,fore_coffin_z_mm\n");
-    for i in 0..60 {
-        let f = if i < 30 {
-            900.0 * (std::f64::consts::PI * i as f64 / 30.0).sin()
-        } else {
-            0.0
-        };
-        let hz = if i >= 30 {
-            800.0 * (std::f64::consts::PI * (i - 30) as f64 / 30.0).sin()
-        } else {
-            0.0
-        };
-        s.push_str(&format!(
-            "{:.2},{:.2},{f:.2},{:.2},{hz:.2},{:.1},{:.1}\n",
-            i as f64 / 100.0,
-            0.1 * f,
-            -0.1 * hz,
-            100.0 + 3.0 * i as f64,
-            20.0 + 10.0 * (i as f64 / 5.0).sin()
-        ));
-    }
-    s
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
-
-    #[test]
-    fn the_parsers_answer_ok_or_a_named_error_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
-        let none = BTreeMap::new();
-        assert_named(parse_csv(&bytes, &none, &IngestOptions::default()));
-        assert_named(parse_json(&bytes, &none, &IngestOptions::default()));
-    }
-
-    #[test]
-    fn the_csv_parser_answers_ok_or_a_named_error_on_a_mutated_valid_trial(
-        edits in proptest::collection::vec((any::<proptest::sample::Index>(), prop_oneof![
-            Just(b','), Just(b'\n'), Just(b'\r'), Just(b'"'), Just(b'-'), Just(b'.'), Just(b'e'),
-            Just(b'9'), Just(b'0'), Just(b';'), Just(b'\t'), Just(b'#'), Just(b' '), any::<u8>()
-        ], 0..3u8), 1..12)
-    ) {
-        let mut bytes = small_valid().into_bytes();
-        for (at, byte, op) in edits {
-            if bytes.is_empty() { break; }
-            let i = at.index(bytes.len());
-            match op {
-                0 => bytes[i] = byte,
-                1 => bytes.insert(i, byte),
-                _ => { bytes.remove(i); }
-            }
-        }
-        let none = BTreeMap::new();
-        assert_named(parse_csv(&bytes, &none, &IngestOptions::default()));
-    }
-
-    #[test]
-    fn the_json_parser_answers_ok_or_a_named_error_on_a_mutated_valid_trial(
-        edits in proptest::collection::vec((any::<proptest::sample::Index>(), prop_oneof![
-            Just(b'{'), Just(b'}'), Just(b'['), Just(b']'), Just(b','), Just(b':'), Just(b'"'),
-            Just(b'-'), Just(b'e'), Just(b'9'), Just(b'n'), any::<u8>()
-        ], 0..3u8), 1..8)
-    ) {
-        let csv = small_valid();
-        let mut lines = csv.lines();
-        let names: Vec<&str> = lines.next().expect("header").split(',').collect();
-        let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|c| c.parse().expect("number")).collect()).collect();
-        let columns: serde_json::Map<String, Value> = names.iter().enumerate()
-            .map(|(k, n)| (n.to_string(), json!(rows.iter().map(|r| r[k]).collect::<Vec<_>>())))
-            .collect();
-        let mut bytes = json!({"metadata": {"side": "left"}, "columns": columns}).to_string().into_bytes();
-        for (at, byte, op) in edits {
-            if bytes.is_empty() { break; }
-            let i = at.index(bytes.len());
-            match op {
-                0 => bytes[i] = byte,
-                1 => bytes.insert(i, byte),
-                _ => { bytes.remove(i); }
-            }
-        }
-        let none = BTreeMap::new();
-        assert_named(parse_json(&bytes, &none, &IngestOptions::default()));
-    }
 }
