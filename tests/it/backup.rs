@@ -1,7 +1,7 @@
 //! `horseback backup` while a server writes, and `horseback restore`: the copy passes
 //! `PRAGMA integrity_check` and holds every row committed before the backup began; a
 //! restore refuses a damaged file and a database in use, and a server started on the
-//! restored database serves the rows.
+//! restored database serves the rows. On a PostgreSQL URL both say to use pg_dump.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -231,4 +231,33 @@ fn a_backup_taken_while_the_server_writes_holds_every_committed_row_and_restores
     assert!(server.terminate().success());
     let (_, verdict) = trial_ids(&db);
     assert_eq!(verdict, "ok");
+}
+
+/// `horseback backup` and `restore` copy a SQLite file; on a PostgreSQL URL they say to use
+/// pg_dump and pg_restore, and touch nothing.
+#[test]
+fn backup_and_restore_of_a_postgres_registry_point_to_pg_dump() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let dest = dir.path().join("copy.db");
+    for args in [
+        vec!["backup".to_string(), dest.display().to_string()],
+        vec!["restore".to_string(), dest.display().to_string()],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_horseback"))
+            .args(&args)
+            .args([
+                "--database-url",
+                "postgres://horseback:secret@127.0.0.1:1/horseback",
+            ])
+            .output()
+            .expect("run horseback");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: {err}");
+        assert!(
+            err.contains("pg_dump") && err.contains("PostgreSQL"),
+            "{err}"
+        );
+        assert!(!err.contains("secret"), "the password is not echoed: {err}");
+        assert!(!dest.exists());
+    }
 }
