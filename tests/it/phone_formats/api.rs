@@ -1,49 +1,18 @@
-//! The apps' newer export layouts (docs/trial-format.md#phone-recordings) through the API,
-//! the CLI and the web form: phyphox's experiments built from sensors (loose and zipped,
-//! with their gyroscope), Sensor Logger's uncalibrated accelerometer, Xsens MT Manager's
-//! text export, the exports with gravity removed refused in words, and a zip whose files
-//! together unpack past the bound of one upload. Generated recordings carry a known truth
-//! (horseback::synth::imu); the fixtures under tests/fixtures/imu_formats/ are a real MT
-//! Manager export and samples written by hand from the apps' export code, each with its
-//! SOURCE.md.
+//! The newer layouts uploaded through the API with `kind=imu`: each measured to its truth,
+//! the fixtures read as their apps wrote them, the gravity-free exports refused in words
+//! naming what to export instead, and a zip that unpacks past the bound of one upload
+//! refused naming it.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-use axum::http::{Method, StatusCode};
 use horseback::ingest::imu::{self, ImuFormat, Platform};
-use horseback::model::STANDARD_GRAVITY_M_S2 as G;
 use horseback::synth::imu::{
     recording, recording_as, zip_export, zip_of, CsvLayout, ImuParams, ImuTruth, ZipLayout,
 };
 use serde_json::Value;
 
-use super::api_helpers::{multipart, TestApp};
-
-fn fixture(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/imu_formats")
-        .join(path)
-}
-
-fn read_fixture(path: &str) -> String {
-    std::fs::read_to_string(fixture(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// A zip of the fixture folder's files (`names`, paths inside the folder), as the app zips
-/// them.
-fn zip_fixture(folder: &str, names: &[&str]) -> Vec<u8> {
-    let files: Vec<(String, String)> = names
-        .iter()
-        .map(|n| (n.to_string(), read_fixture(&format!("{folder}/{n}"))))
-        .collect();
-    zip_of(&files)
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
+use super::{f, fixture, read_fixture, text, zip_fixture};
+use crate::api_helpers::{multipart, TestApp};
 
 /// The tolerances on a stored phone result against its truth: the profile within
 /// 2 % RMS of the peak, the peak within 2 %, the stride frequency within 0.5 %.
@@ -218,10 +187,6 @@ async fn each_newer_layout_is_uploaded_and_measured_to_its_truth() {
         assert_eq!(r["export"]["files"], serde_json::json!(files), "{what}");
         assert_truth(r, &truth, what);
     }
-}
-
-fn text((s, truth): (String, ImuTruth)) -> (Vec<u8>, ImuTruth) {
-    (s.into_bytes(), truth)
 }
 
 /// The exports with gravity removed, and phyphox's gyroscope alone, are refused with a 422
@@ -476,154 +441,4 @@ async fn a_zip_that_unpacks_past_the_bound_of_one_upload_is_refused_naming_it() 
         .problem(422);
     assert!(p.to_string().contains("more than 256 MiB together"), "{p}");
     assert_eq!(app.fingerprint().await, before);
-}
-
-fn horseback(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_horseback"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-/// `horseback process FILE --kind imu` reads MT Manager's export (named or not) and
-/// phyphox's zip of sensors, and refuses an export with gravity removed, exit status 2.
-#[test]
-fn the_cli_reads_the_newer_layouts_and_refuses_gravity_free_ones() {
-    let dir = tempfile::tempdir().unwrap();
-    let (mt, truth) = recording(&ImuParams {
-        seed: 90,
-        format: ImuFormat::XsensMt,
-        ..ImuParams::default()
-    });
-    let mt_path = dir.path().join("MT_walk.txt");
-    std::fs::write(&mt_path, mt).unwrap();
-    for extra in [&[][..], &["--imu-format", "xsens-mt"][..]] {
-        let mut args = vec!["process", mt_path.to_str().unwrap(), "--kind", "imu"];
-        args.extend(extra);
-        let out = horseback(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(v["format"], "xsens_mt");
-        let hz = f(&v["metrics"]["stride_frequency_hz"]);
-        assert!(
-            (hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
-            "{hz}"
-        );
-        assert!(
-            (f(&v["metrics"]["mean_n"]) - 12.0 * G).abs() < 1e-6,
-            "{}",
-            v["metrics"]
-        );
-    }
-    let (zip, _) = zip_export(
-        &ImuParams {
-            seed: 91,
-            gyro: true,
-            ..ImuParams::default()
-        },
-        ZipLayout::PhyphoxSensorsIos,
-    );
-    let zip_path = dir.path().join("phyphox.zip");
-    std::fs::write(&zip_path, zip).unwrap();
-    let out = horseback(&["process", zip_path.to_str().unwrap(), "--kind", "imu"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(
-        (v["format"].clone(), v["export"]["files"].clone()),
-        (
-            "phyphox".into(),
-            serde_json::json!(["Accelerometer.csv", "Gyroscope.csv"])
-        )
-    );
-    let out = horseback(&[
-        "process",
-        fixture("xsens_dot_free_acceleration/free_acceleration.csv")
-            .to_str()
-            .unwrap(),
-        "--kind",
-        "imu",
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.stdout.is_empty());
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("this export has gravity removed"),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-/// Through the web form: MT Manager's export is measured and its page names the app; a
-/// phyphox zip of the linear accelerometer comes back with the form and the reason.
-#[tokio::test]
-async fn the_web_form_takes_the_newer_layouts_and_says_why_a_gravity_free_one_is_refused() {
-    let app = TestApp::new().await;
-    let id = app.horse("Juniper", "Haflinger", 450.0).await;
-    let form = app.get(&format!("/horses/{id}/upload-phone")).await;
-    assert!(
-        form.text().contains("Xsens MT Manager"),
-        "the form offers MT Manager's export"
-    );
-    let uri = format!("/horses/{id}/upload-phone");
-
-    let linear = zip_fixture("phyphox_linear_acceleration", &["Raw Data.csv"]);
-    let (ct, body) = multipart(
-        "linear.zip",
-        "application/zip",
-        &linear,
-        &[("csrf_token", ""), ("placement", "saddle")],
-    );
-    let a = app.body(Method::POST, &uri, &ct, body).await;
-    assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
-    let page = a.text();
-    assert!(
-        page.contains("this export has gravity removed")
-            && page.contains("Acceleration with g")
-            && page.contains("Upload a phone recording for Juniper"),
-        "{page}"
-    );
-    assert_eq!(app.count("trials").await, 0);
-
-    let (mt, _) = recording(&ImuParams {
-        seed: 92,
-        format: ImuFormat::XsensMt,
-        ..ImuParams::default()
-    });
-    let (ct, body) = multipart(
-        "MT_juniper.txt",
-        "text/plain",
-        mt.as_bytes(),
-        &[
-            ("csrf_token", ""),
-            ("placement", "saddle"),
-            ("imu_format", "xsens_mt"),
-        ],
-    );
-    let a = app.body(Method::POST, &uri, &ct, body).await;
-    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
-    app.run_jobs().await;
-    let trial = app.get(&format!("/api/v1/horses/{id}/trials")).await.json()["items"][0]["id"]
-        .as_str()
-        .expect("the trial")
-        .to_string();
-    let page = app.get(&format!("/trials/{trial}")).await;
-    assert_eq!(page.status, StatusCode::OK);
-    assert!(
-        page.text().contains("Xsens MT Manager")
-            && page.text().contains("Back force measured with a phone"),
-        "{}",
-        page.text()
-    );
 }
