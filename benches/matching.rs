@@ -1,9 +1,9 @@
-//! `POST /matches` scoring over 10,000 candidates (the issue's population): target p99
-//! < 20 ms including the database, so the pure ranking must take a small part of it.
-//! Three requests: typical soft targets (most horses ranked, top 50 returned), a heavy
-//! rider for whom most horses are excluded (all counted per rule, the default first 50
-//! listed with their reasons: the answer is bounded, issue 16), and the answer serialised
-//! to JSON. `cargo test --benches` (.ci/run) runs each once.
+//! `POST /matches` scoring over 10,000 candidates: target p99 < 20 ms including the
+//! database, so the pure ranking must take a small part of it. Three requests: typical soft
+//! targets (most horses ranked, top 50 returned), a heavy rider for whom most horses are
+//! excluded (all counted per rule, the default first 50 listed with their reasons: the
+//! answer is bounded), and the answer serialised to JSON. `cargo test --benches` (.ci/run)
+//! runs each once.
 //!
 //! Run: `cargo bench --bench matching`.
 

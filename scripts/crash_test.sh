@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Crash test (issue 6): kill -9 the server at random moments while TRIALS trials are being
+# Crash test: kill -9 the server at random moments while TRIALS trials are being
 # uploaded and processed, restart it, KILLS times. Then: every upload answered 202 (or 200,
 # the same bytes already stored) ends `done` or `failed` with a reason, each trial has
 # exactly one processing job and at most one result, and the database passes

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Load benchmark of the service (issue 3 and 16 targets; figures go to docs/PERFORMANCE.md):
+# Load benchmark of the service (its targets and figures are in docs/PERFORMANCE.md):
 #   1. POST /api/v1/simulate and GET /api/v1/horses/{id}: requests/s and p99 with wrk;
 #   2. N trial uploads with fits: time from the first upload until all are `done`;
 #   3. the server's peak resident memory (VmHWM) over the whole run.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Matching benchmark over 10,000 stored horses (issue 4 targets: POST /matches p99 < 20 ms,
+# Matching benchmark over 10,000 stored horses (targets: POST /matches p99 < 20 ms,
 # at least 500 queries/s, server memory < 200 MB; figures go to docs/PERFORMANCE.md).
 #
 #   1. A release server on a fresh SQLite file (no demo).

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak test (issue 6): CONNECTIONS concurrent clients mixing uploads, reads and matches for
+# Soak test: CONNECTIONS concurrent clients mixing uploads, reads and matches for
 # DURATION seconds against the release binary on a fresh database (demo set loaded, a small
 # queue limit so that backpressure shows). Passes when no answer is a 5xx other than a 503
 # that carries Retry-After. Prints p50/p90/p99 latency and the answers by status; results

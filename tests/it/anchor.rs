@@ -83,8 +83,7 @@ async fn every_demo_horse_predicts_the_loads_weight_on_average_a_dlf_of_one_or_m
         assert_eq!(a.status, 200, "{name}: {}", a.text());
         let p: Prediction = serde_json::from_value(a.json()).expect("a prediction");
         assert_invariants(&p, name);
-        // The rider's profile the API answers for a 45 kg child (the case:
-        // 441 N of weight).
+        // The rider's profile the API answers for a 45 kg child (441 N of weight).
         let r = app
             .get(&format!("/api/v1/horses/{id}/prediction?rider_mass_kg=45"))
             .await
@@ -289,7 +288,7 @@ fn a_generated_population_of_1200_horses_obeys_the_invariants_under_every_predic
 
 #[test]
 fn a_horse_whose_thesis_profile_peaks_below_the_loads_weight_is_anchored_above_it() {
-    // Thesis Table 3, quarter horse H3 (Ks2 = 73 N/m) and 513 kg: the horse, whose
+    // Thesis Table 3, quarter horse H3 (Ks2 = 73 N/m) and 513 kg: the horse whose
     // thesis model predicted a mean of 81.8 N under a 117.7 N load.
     let qh3 = THESIS_HORSES[5];
     let t = synth_trial("q1", "Quarter Horse", qh3.mass_kg, 3, Side::Left);

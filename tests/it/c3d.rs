@@ -1,4 +1,4 @@
-//! C3D import (issue 7): the fixtures made by scripts/make_c3d_fixtures.py (ezc3d) from a
+//! C3D import: the fixtures made by scripts/make_c3d_fixtures.py (ezc3d) from a
 //! synthetic trial's CSV go through the API (raw body and form), the CLI and the pipeline
 //! and give that CSV's results; the plates agree with ezc3d's own computation; the public
 //! C3D samples in ../shared/validation read as their README says; malformed files are

@@ -1,4 +1,4 @@
-//! Several `horseback serve` processes on one PostgreSQL database (issue 16): two nodes
+//! Several `horseback serve` processes on one PostgreSQL database: two nodes
 //! taking uploads (one of them HTTP-only, `--workers 0`), one node that only works (no
 //! upload is sent to it), 300 uploads spread over the two, and one node killed with
 //! `kill -9` twice while it runs jobs. Every accepted trial ends exactly once with one

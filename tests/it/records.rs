@@ -1,4 +1,4 @@
-//! Centre records kept by the lead's part of issue 13: a trial left out of predictions or
+//! A centre's records of its trials: a trial left out of predictions or
 //! deleted (API and trial page), with the recompute that follows.
 
 use axum::body::Body;

@@ -1,4 +1,4 @@
-//! The OpenAPI document states the constraints the server enforces (issue 14): the enums
+//! The OpenAPI document states the constraints the server enforces: the enums
 //! of `kind`, `format`, `status`, `role` and `side`, the bounds of `limit`, masses, sample
 //! rates and plot axes, the least lengths of the model endpoints' arrays and a token name
 //! that is not empty. Each bound is compared with the constant the server checks, so the

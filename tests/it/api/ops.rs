@@ -231,7 +231,7 @@ fn every_operation_documents_its_errors_as_problems() {
             );
         }
     }
-    // docs/api.md's endpoints (without predictions and matching, which are another issue's).
+    // docs/api.md's endpoints of horses, trials, jobs, the model and operations.
     for (method, path) in [
         ("post", "/api/v1/horses"),
         ("get", "/api/v1/horses"),

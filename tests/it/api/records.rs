@@ -1,4 +1,4 @@
-//! The rest of issue 13 through the API: a horse's history and its plot, up to four horses'
+//! A centre's records through the API: a horse's history and its plot, up to four horses'
 //! profiles on one axis, the horse list as CSV, and `/horses` paged past 500. Each refusal
 //! names its field and its bound and stores nothing.
 

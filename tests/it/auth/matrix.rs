@@ -12,11 +12,11 @@ use serde_json::json;
 
 use crate::api_helpers::{openapi_json, synth_csv, Answer, TestApp};
 
-/// The role each documented operation needs, written out from the issue's words
-/// independently of `auth::rules` (which must agree): viewer reads, matches and runs the
+/// The role each documented operation needs, written out here (as docs/api.md, "Access",
+/// states it) independently of `auth::rules` (which must agree): viewer reads, matches and runs the
 /// stateless model endpoints; editor also creates and changes horses and uploads and
 /// reprocesses trials; admin also deletes and manages tokens. `None`: public. Riders, their
-/// matches and sessions are personal data (issue 13): editor for everything, reading
+/// matches and sessions are personal data: editor for everything, reading
 /// included, and admin to delete.
 fn issue_says(method: &str, path: &str) -> Option<Role> {
     if ["/healthz", "/readyz"].contains(&path) {
@@ -404,7 +404,7 @@ async fn anonymous_and_unknown_routes() {
     a.problem(404);
 }
 
-/// The new reading routes of issue 13 (history, comparison, the horse list's spreadsheet):
+/// The reading routes of a centre's records (history, comparison, the horse list's spreadsheet):
 /// a viewer may read them, and none of them, nor the horse page, gives a viewer rider data;
 /// a rider's record in a comparison needs an editor. Without a session, the pages send the
 /// browser to sign in and the API answers 401.

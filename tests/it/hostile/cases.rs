@@ -15,7 +15,7 @@ use sqlx::Row;
 
 use crate::api_helpers::{multipart, synth_csv, synth_json, Answer, TestApp};
 
-/// The formula of the issue, as a spreadsheet would run it.
+/// A formula that a spreadsheet would run (a DDE command), kept in free text.
 pub(super) const FORMULA: &str = "=cmd|' /C calc'!A0";
 
 fn fixtures() -> PathBuf {

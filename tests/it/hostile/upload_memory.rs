@@ -35,7 +35,7 @@ fn zip_bomb() -> Vec<u8> {
     w.finish().expect("a zip in memory").into_inner()
 }
 
-/// The most the server may hold at its peak here, bytes: the 600 MB. A bomb is
+/// The most the server may hold at its peak here, bytes: 600 MB. A bomb is
 /// refused within the first MiB it unpacks (`ingest::imu::archive` reads each file as it
 /// is unpacked, and looks for its header in its first MiB), and the budget lets no more
 /// uploads hold memory at once than it has room for.

@@ -14,7 +14,7 @@ use serde_json::Value;
 use super::{f, fixture, read_fixture, text, zip_fixture};
 use crate::api_helpers::{multipart, TestApp};
 
-/// The tolerances on a stored phone result against its truth: the profile within
+/// The tolerances (docs/model.md#field-measurement) on a stored phone result against its truth: the profile within
 /// 2 % RMS of the peak, the peak within 2 %, the stride frequency within 0.5 %.
 fn assert_truth(result: &Value, truth: &ImuTruth, what: &str) {
     let p = &result["profile"];

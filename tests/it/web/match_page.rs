@@ -186,7 +186,7 @@ async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
     assert_plain(&bad);
 }
 
-/// The answer is bounded (issue 16): the page lists the API's default 50 excluded horses,
+/// The answer is bounded: the page lists the API's default 50 excluded horses,
 /// counts all of them per rule in words, and says that the list is the first part.
 #[tokio::test]
 async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_all() {

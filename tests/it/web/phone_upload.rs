@@ -1,4 +1,4 @@
-//! The phone-recording pages (issue 15): the upload form at `/horses/{id}/upload-phone`,
+//! The phone-recording pages: the upload form at `/horses/{id}/upload-phone`,
 //! a refused recording drawn again with its reason, and the trial page of a processed
 //! recording in plain words, through `oneshot`.
 

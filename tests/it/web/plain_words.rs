@@ -146,7 +146,7 @@ fn the_forbidden_pattern_scan_finds_what_it_is_for() {
     }
 }
 
-/// Every page this issue puts in plain words: the demo horses, a horse of one trial, a
+/// Every page that must be in plain words: the demo horses, a horse of one trial, a
 /// horse with none, a template-only breed, both forms with their problems, and the 404.
 #[tokio::test]
 async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
@@ -185,7 +185,7 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
     ];
-    // The rider pages (issue 13): a rider with a session and a saved match.
+    // The rider pages: a rider with a session and a saved match.
     let rider = app.post_json("/api/v1/riders", &serde_json::json!({"name": "R. K.", "mass_kg": 45, "needs": {"intensity": "gentle", "peak_force_n": {"max": 600}, "max_load_ratio": 0.15}})).await.json()["id"].as_str().expect("a rider").to_string();
     app.post_json(&format!("/api/v1/riders/{rider}/sessions"), &serde_json::json!({"horse_id": id, "date": "2026-01-05", "minutes": 30, "outcome": 4, "note": "settled"})).await;
     let saved = app
@@ -209,7 +209,7 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     ] {
         pages.push((uri, 200));
     }
-    // The comparison (issue 13): horses with and without a prediction, for a rider's mass
+    // The comparison: horses with and without a prediction, for a rider's mass
     // and for the rider's record, and its refusals.
     for (uri, status) in [
         (format!("/compare?horses={id},{pony}"), 200),

@@ -1,4 +1,4 @@
-//! The rest of issue 13 on the pages: the horse page's history and how riders got on with
+//! A centre's records on the pages: the horse page's history and how riders got on with
 //! it (editors only), the comparison page, the horse list's compare checkboxes, spreadsheet
 //! link and paging, the match results' link to compare, and the print header with the
 //! centre's name.

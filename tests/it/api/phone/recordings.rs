@@ -73,7 +73,7 @@ async fn a_phone_recording_uploaded_raw_or_by_form_gives_the_12_kg_profile_of_it
             .map(f)
             .collect();
         assert_eq!(force.len(), 101);
-        // The tolerances, from the generator's truth: the mean 12·g within 0.5 %,
+        // The tolerances of docs/model.md#field-measurement, from the generator's truth: the mean 12·g within 0.5 %,
         // the peak within 2 %, the stride frequency within 0.5 %.
         let weight = 12.0 * G;
         let mean = force[..100].iter().sum::<f64>() / 100.0;
@@ -211,7 +211,7 @@ async fn zip_exports_are_read_as_their_apps_write_them_and_stored_as_received() 
         serde_json::json!(["Accelerometer.csv", "Gravity.csv", "Gyroscope.csv"])
     );
     assert!(r["export"]["notes"].to_string().contains("iPhone"), "{r}");
-    // The gravity channel gives the up direction; the tolerances hold.
+    // The gravity channel gives the up direction; the same tolerances hold.
     let p = &r["profile"];
     assert_eq!(p["gravity_source"], "channel");
     let peak = truth.force_n.iter().copied().fold(f64::MIN, f64::max);

@@ -215,8 +215,8 @@ async fn the_saved_match_download_has_a_row_per_ranked_horse_in_the_saved_order(
     assert!(formula, "the formula-named horse is ranked");
 }
 
-/// `excluded_limit` is capped at 500 since issue 16; a match saved with a larger one
-/// before (stored as it was) still reads on the API, the page and the download.
+/// `excluded_limit` is capped at 500; a match saved with a larger one (stored as it was,
+/// before the cap) still reads on the API, the page and the download.
 #[tokio::test]
 async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
     let app = TestApp::demo().await;

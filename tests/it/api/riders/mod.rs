@@ -11,7 +11,7 @@ use serde_json::{json, Value};
 
 use crate::api_helpers::{Answer, TestApp};
 
-/// The example rider.
+/// An example rider: R. K., 45 kg, 1.42 m, who needs gentle input.
 fn rk() -> Value {
     json!({"name": "R. K.", "mass_kg": 45, "height_m": 1.42, "needs": {"intensity": "gentle"}})
 }
