@@ -18,7 +18,7 @@ mod upload;
 use axum::body::Body;
 use axum::http::{header, Method, Request};
 
-use crate::api_helpers::{Answer, TestApp};
+use crate::api_helpers::{Answer, TestApp, WebSession};
 
 fn is_html(a: &Answer) -> bool {
     a.header("content-type")
@@ -72,4 +72,29 @@ async fn post_multipart(app: &TestApp, uri: &str, body: (String, Vec<u8>)) -> An
         .body(Body::from(body.1))
         .expect("request");
     app.send(req).await
+}
+
+/// A page in a signed-in session.
+async fn page(app: &TestApp, s: &WebSession, uri: &str) -> Answer {
+    let req = Request::get(uri)
+        .header(header::COOKIE, &s.cookie)
+        .header(header::ACCEPT, "text/html")
+        .body(Body::empty())
+        .expect("request");
+    app.send(req).await
+}
+
+/// An HTML answer with this status holding every needle.
+fn html(a: &Answer, status: u16, needles: &[&str]) -> String {
+    assert_eq!(a.status.as_u16(), status, "{}", a.text());
+    assert!(
+        a.header("content-type")
+            .is_some_and(|c| c.starts_with("text/html")),
+        "not HTML"
+    );
+    let text = a.text();
+    for n in needles {
+        assert!(text.contains(n), "the page lacks {n:?}:\n{text}");
+    }
+    text
 }

@@ -3,36 +3,11 @@
 //! link and paging, the match results' link to compare, and the print header with the
 //! centre's name.
 
-use axum::body::Body;
-use axum::http::{header, Request};
 use horseback::auth::Role;
 use serde_json::{json, Value};
 
-use crate::api_helpers::{Answer, TestApp, WebSession};
-
-async fn page(app: &TestApp, s: &WebSession, uri: &str) -> Answer {
-    let req = Request::get(uri)
-        .header(header::COOKIE, &s.cookie)
-        .header(header::ACCEPT, "text/html")
-        .body(Body::empty())
-        .expect("request");
-    app.send(req).await
-}
-
-/// An HTML answer with this status holding every needle.
-fn html(a: &Answer, status: u16, needles: &[&str]) -> String {
-    assert_eq!(a.status.as_u16(), status, "{}", a.text());
-    assert!(
-        a.header("content-type")
-            .is_some_and(|c| c.starts_with("text/html")),
-        "not HTML"
-    );
-    let text = a.text();
-    for n in needles {
-        assert!(text.contains(n), "the page lacks {n:?}:\n{text}");
-    }
-    text
-}
+use super::{html, page};
+use crate::api_helpers::TestApp;
 
 async fn rider(app: &TestApp, body: Value) -> String {
     let a = app.post_json("/api/v1/riders", &body).await;

@@ -2,7 +2,8 @@
 //! needs, the rider's page with their saved matches and sessions and the form to record
 //! one, today's match with its save button, a saved match as it was, and the admin's
 //! delete; who may see them; the CSRF check of every form. The helpers here (a signed-in
-//! session's pages and form posts) serve the files of this folder.
+//! session's form posts, the rider tables' rows, a rider made through the API) and the
+//! page helpers of `web/mod.rs` serve the files of this folder.
 
 mod access;
 mod form;
@@ -13,6 +14,7 @@ use axum::body::Body;
 use axum::http::{header, Method, Request};
 use serde_json::Value;
 
+use super::{html, page};
 use crate::api_helpers::{Answer, TestApp, WebSession};
 
 /// `application/x-www-form-urlencoded`: every byte but letters and digits escaped.
@@ -58,27 +60,8 @@ async fn as_session(
     app.send(req.body(body).expect("request")).await
 }
 
-async fn page(app: &TestApp, s: &WebSession, uri: &str) -> Answer {
-    as_session(app, s, Method::GET, uri, None).await
-}
-
 async fn post(app: &TestApp, s: &WebSession, uri: &str, pairs: &[(&str, &str)]) -> Answer {
     as_session(app, s, Method::POST, uri, Some(pairs)).await
-}
-
-/// An HTML answer with this status holding every needle.
-fn html(a: &Answer, status: u16, needles: &[&str]) -> String {
-    assert_eq!(a.status.as_u16(), status, "{}", a.text());
-    assert!(
-        a.header("content-type")
-            .is_some_and(|c| c.starts_with("text/html")),
-        "not HTML"
-    );
-    let text = a.text();
-    for n in needles {
-        assert!(text.contains(n), "the page lacks {n:?}:\n{text}");
-    }
-    text
 }
 
 fn location(a: &Answer) -> String {
