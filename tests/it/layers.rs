@@ -9,14 +9,15 @@ use std::path::Path;
 /// Lowest first. A module may use only those before it.
 const LAYERS: &[&str] = &[
     "problem",
+    "domain",
     "model",
     "ingest",
     "synth",
     "pipeline",
-    "requests",
     "demo",
     "plot",
     "db",
+    "requests",
     "jobs",
     "auth",
     "telemetry",
@@ -77,8 +78,8 @@ fn used_modules(text: &str) -> BTreeSet<String> {
     out
 }
 
-#[test]
-fn each_top_level_module_uses_only_the_layers_below_it() {
+/// Each top-level module of `src/` with the top-level modules its files name.
+fn module_deps() -> BTreeMap<String, BTreeSet<String>> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
@@ -102,6 +103,12 @@ fn each_top_level_module_uses_only_the_layers_below_it() {
             .or_default()
             .extend(used.into_iter().filter(|m| *m != top));
     }
+    deps
+}
+
+#[test]
+fn each_top_level_module_uses_only_the_layers_below_it() {
+    let deps = module_deps();
     let rank = |m: &str| LAYERS.iter().position(|l| *l == m);
     let mut wrong = Vec::new();
     for (module, used) in &deps {
@@ -120,6 +127,27 @@ fn each_top_level_module_uses_only_the_layers_below_it() {
     assert!(wrong.is_empty(), "layering broken:\n{}", wrong.join("\n"));
     // The test reads what it should: the front ends' known uses are seen.
     assert!(deps["web"].contains("service") && deps["router"].contains("web"));
+}
+
+/// The front ends reach the database only through the use cases: neither the API nor the
+/// pages name `crate::db` (docs/ARCHITECTURE.md, "One way in").
+#[test]
+fn the_front_ends_reach_the_database_only_through_service() {
+    let deps = module_deps();
+    for front in ["api", "web"] {
+        assert!(
+            !deps[front].contains("db"),
+            "`{front}` uses `crate::db`: call (or add) a function of `crate::service` instead"
+        );
+        assert!(
+            deps[front].contains("service"),
+            "the scan sees {front}'s uses"
+        );
+    }
+    assert!(
+        !deps["db"].contains("requests"),
+        "`db` uses the wire types of `requests`: store types of its own (or of `model`)"
+    );
 }
 
 #[test]

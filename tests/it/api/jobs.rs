@@ -39,7 +39,7 @@ async fn a_job_left_running_by_a_dead_process_runs_again_at_start() {
         .await
         .expect("claim")
         .expect("a job");
-    assert_eq!(claimed.id, job);
+    assert_eq!(claimed.id.to_string(), job);
     assert_eq!(
         app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
         "running"
@@ -120,7 +120,8 @@ async fn shutdown_releases_only_this_instances_running_jobs() {
             .await
             .expect("claim")
             .expect("job")
-            .id,
+            .id
+            .to_string(),
         mine
     );
     assert_eq!(
@@ -128,7 +129,8 @@ async fn shutdown_releases_only_this_instances_running_jobs() {
             .await
             .expect("claim")
             .expect("job")
-            .id,
+            .id
+            .to_string(),
         theirs
     );
     let (requeued, _) = db::jobs::release_running(&app.state.db, db::jobs::Release::Instance(&me))
@@ -307,7 +309,8 @@ fn computed(seed: u64, trial_id: &str) -> (horseback::pipeline::TrialResult, db:
     let mut result =
         horseback::pipeline::process(&trial, &horseback::pipeline::ProcessOptions::new(500.0))
             .expect("the synthetic trial processes");
-    let encoded = db::results::encode(trial_id, &mut result).expect("encodes");
+    let encoded =
+        db::results::encode(&trial_id.parse().expect("a trial id"), &mut result).expect("encodes");
     (result, encoded)
 }
 
@@ -324,7 +327,7 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
         .await
         .expect("claim")
         .expect("a job");
-    assert_eq!(job.trial_id.as_deref(), Some(first.as_str()));
+    assert_eq!(job.trial_id.map(|t| t.to_string()), Some(first.clone()));
     let (result, encoded) = computed(51, &first);
     let held_by = |worker: &'static str| {
         let id = job.id.clone();
@@ -343,7 +346,7 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
         db,
         &job,
         "worker-a",
-        &first,
+        &first.parse().expect("a trial id"),
         500.0,
         &result,
         &encoded,
@@ -368,7 +371,7 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
         db,
         &job,
         "worker-a",
-        &first,
+        &first.parse().expect("a trial id"),
         500.0,
         &result,
         &encoded,
@@ -393,13 +396,13 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
         .await
         .expect("claim")
         .expect("a job");
-    assert_eq!(job.trial_id.as_deref(), Some(second.as_str()));
+    assert_eq!(job.trial_id.map(|t| t.to_string()), Some(second.clone()));
     let (result, encoded) = computed(52, &second);
     let stored = db::results::store(
         db,
         &job,
         "worker-a",
-        &second,
+        &second.parse().expect("a trial id"),
         500.0,
         &result,
         &encoded,

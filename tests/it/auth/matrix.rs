@@ -135,7 +135,7 @@ async fn world() -> World {
         editor: app.token(Role::Editor).await,
         admin: app.token(Role::Admin).await,
         revoked,
-        spare_token_id: spare.row.id,
+        spare_token_id: spare.row.id.to_string(),
         horse,
         trial,
         job,

@@ -64,8 +64,8 @@ async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
         let app = &app;
         async move { app.get(&format!("/api/v1/jobs/{id}")).await.json() }
     };
-    assert_eq!(job(alive.id.clone()).await["status"], "running");
-    let d = job(dead.id.clone()).await;
+    assert_eq!(job(alive.id.to_string()).await["status"], "running");
+    let d = job(dead.id.to_string()).await;
     assert_eq!(d["status"], "queued", "{d}");
     assert_eq!(d["attempts"], 1, "attempts are kept: {d}");
     let trial = dead.trial_id.clone().expect("a trial job");
@@ -256,9 +256,11 @@ async fn a_recompute_over_hundreds_of_horses_gives_each_one_prediction() {
                 .fetch_one(&app.state.db)
                 .await
                 .expect("a horse");
-            assert!(db::horses::delete(&app.state.db, &gone)
-                .await
-                .expect("delete"));
+            assert!(
+                db::horses::delete(&app.state.db, &gone.parse().expect("a horse id"))
+                    .await
+                    .expect("delete")
+            );
         }
         db::jobs::enqueue_recompute(&app.state.db, std::slice::from_ref(&key))
             .await

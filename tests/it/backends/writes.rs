@@ -184,19 +184,21 @@ async fn a_derived_write_commits_lazily_and_the_next_write_of_user_data_durably(
         .expect("sign out");
     assert_eq!(level().await, durable, "tokens::delete_session");
     derived().await;
-    db::trials::set_excluded(&pool, &trials[0], true)
+    db::trials::set_excluded(&pool, &trials[0].parse().expect("a trial id"), true)
         .await
         .expect("exclude");
     assert_eq!(level().await, durable, "trials::set_excluded");
     derived().await;
-    db::trials::delete(&pool, &trials[1])
+    db::trials::delete(&pool, &trials[1].parse().expect("a trial id"))
         .await
         .expect("delete trial");
     assert_eq!(level().await, durable, "trials::delete");
     derived().await;
-    assert!(db::horses::delete(&pool, &horse)
-        .await
-        .expect("delete horse"));
+    assert!(
+        db::horses::delete(&pool, &horse.parse().expect("a horse id"))
+            .await
+            .expect("delete horse")
+    );
     assert_eq!(level().await, durable, "horses::delete");
 }
 

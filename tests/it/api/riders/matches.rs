@@ -244,10 +244,16 @@ async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
         r#"{"rider": {"mass_kg": 100}, "excluded_limit": 5000}"#,
         answer.to_string(),
     );
-    let saved = horseback::db::saved_matches::insert(&app.state.db, &id, request, &answer, "2")
-        .await
-        .expect("insert")
-        .expect("the rider exists");
+    let saved = horseback::db::saved_matches::insert(
+        &app.state.db,
+        &id.parse().expect("a rider id"),
+        request,
+        &answer,
+        "2",
+    )
+    .await
+    .expect("insert")
+    .expect("the rider exists");
     let location = format!("/api/v1/riders/{id}/matches/{}", saved.id);
     let read = app.get(&location).await;
     assert_eq!(read.status, 200, "{}", read.text());
