@@ -7,6 +7,8 @@
 //! formats and the HTTP contract.
 //!
 //! - [`problem`]: the one "your input is wrong" type (field, column, line, message).
+//! - [`domain`]: the record ids ([`domain::HorseId`], …) and states ([`domain::Status`],
+//!   [`domain::JobKind`], [`domain::Role`]) every layer passes around, as types.
 //! - [`model`]: pure biomechanics: segment scaling, filtering and kinematics, 2D inverse
 //!   dynamics, gait events, the spring-damper back model with its weight anchor, fitting,
 //!   statistics, profile metrics, predictions, herd bands and matching. It knows nothing of
@@ -16,19 +18,19 @@
 //! - [`synth`]: realistic synthetic walk trials and phone recordings with known ground
 //!   truth, written as the files [`ingest`] reads.
 //! - [`pipeline`]: one trial through the whole model: the upload's precheck and the full run.
-//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) and
-//!   the riders' records as JSON types with their validation.
 //! - [`demo`]: the demo set loaded into an empty database (the thesis's seven horses).
 //! - [`plot`]: the SVG plots of profiles and trials, for the API's `plot.svg` answers and the
 //!   pages alike.
 //! - [`db`]: every SQL statement: horses, trials, results, jobs, predictions, tokens, riders,
 //!   backup.
+//! - [`requests`]: the stateless operations (simulate, fit, inverse dynamics, matching) and
+//!   the riders' records as JSON types with their validation.
 //! - [`jobs`]: the persistent worker pool that processes trials and recomputes predictions.
 //! - [`auth`]: roles, the rule table, tokens and web sessions (no HTTP).
 //! - [`telemetry`]: request counters and latency histograms, the Prometheus text.
 //! - [`app`]: the application state every request sees ([`app::AppState`]).
-//! - [`service`]: the use cases the front ends share: trial intake, horses, trials,
-//!   riders, matching, comparison.
+//! - [`service`]: the use cases the front ends share, and their only way to the database:
+//!   trial intake, horses, trials, jobs, predictions, riders, tokens, matching, comparison.
 //! - [`http`]: what the front ends share: problem+json errors, extractors, the upload reader,
 //!   our layers and the authentication layer.
 //! - [`api`]: the `/api/v1` handlers and their wire types.

@@ -6,7 +6,7 @@
 //! Every other wire type derives `ToSchema` where it is defined (`model`, `pipeline`,
 //! `ingest`, `requests`, `api`), so the document cannot drift from what serde writes.
 //! The integration tests check real answers against the document
-//! (`api_helpers::assert_documented`, used throughout `tests/it/api_*.rs`), and
+//! (`api_helpers::assert_documented`, used throughout `tests/it/api/`), and
 //! `tests/it/schema_constraints.rs` checks that it states the server's bounds.
 
 #![allow(dead_code)]

@@ -48,7 +48,7 @@ pub(crate) fn flag_column(row: &sqlx::any::AnyRow, column: &str) -> Result<bool,
 /// swapped in `AnyArguments::convert_to`, sqlx issue #4284). PostgreSQL then prepares the
 /// cached statement with a 4-byte parameter, and the next call with a number fails with
 /// "incorrect binary data format". This sends a NULL as the kind that arrives as a NULL
-/// `double precision`; `tests/it/backends.rs` fails if an upgrade of sqlx changes that.
+/// `double precision`; `tests/it/backends/` fails if an upgrade of sqlx changes that.
 pub struct Real(Option<f64>);
 
 /// See [`Real`].

@@ -465,7 +465,7 @@ async fn begin_write_as(pool: &Pool, durability: Durability) -> Result<Tx, sqlx:
         // transaction back before the connection is pooled again. Without this, PostgreSQL
         // granted the lock to a session whose caller had gone, and the connection went back
         // to the pool idle in that transaction, holding the lock: every later writer waited
-        // for ever (found by scripts/soak.sh on PostgreSQL; tests/it/backends.rs).
+        // for ever (found by scripts/soak.sh on PostgreSQL; tests/it/backends/).
         // The turn at the SQLite write gate is taken in the same task, so that it ends
         // with the transaction whoever is left to drop it.
         let begun = {

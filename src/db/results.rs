@@ -365,7 +365,8 @@ mod tests {
             "the synthetic trial has back sensors, so a fit"
         );
         let before = result.clone();
-        let e = encode(&TrialId::fresh(), &mut result).expect("encodes");
+        let id = TrialId::fresh();
+        let e = encode(&id, &mut result).expect("encodes");
         // (the series, not the whole result: a coefficient on a bound has a NaN standard
         // error, and NaN is not equal to itself)
         assert_eq!(result.series, before.series, "the series is put back");
@@ -389,7 +390,7 @@ mod tests {
             serde_json::to_string(&before.series).expect("serialises")
         );
         assert!(series.get("back_force_model_n").is_some(), "{series}");
-        let input = serde_json::to_string(&before.summary("trial-1")).expect("serialises");
+        let input = serde_json::to_string(&before.summary(&id.to_string())).expect("serialises");
         assert_eq!(e.prediction_input, input);
     }
 }
