@@ -1,0 +1,96 @@
+//! `horseback synth`: a realistic synthetic walk trial (CSV) with its known ground truth.
+
+use std::path::PathBuf;
+
+use clap::ValueEnum;
+
+use super::{parse_coefficients, write_file, write_output, CliError, SideArg};
+use crate::ingest::Side;
+use crate::synth::{generate, Platforms, SynthParams};
+
+/// How many force plates the synthetic trial has.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PlatformsArg {
+    Single,
+    Two,
+}
+
+/// Options of `horseback synth`.
+#[derive(Debug, clap::Args)]
+pub struct SynthArgs {
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value = "Thoroughbred")]
+    pub breed: String,
+    #[arg(long, default_value_t = 500.0)]
+    pub mass_kg: f64,
+    /// Coefficients (JSON object ks1..bh2) for the back sensors; default: the thesis's breed mean.
+    #[arg(long)]
+    pub coefficients: Option<String>,
+    /// Standard deviation of white noise on the total back force, N.
+    #[arg(long, default_value_t = 2.0)]
+    pub noise_n: f64,
+    /// Standard deviation of white noise on each marker coordinate, mm.
+    #[arg(long, default_value_t = 0.5)]
+    pub marker_noise_mm: f64,
+    /// Standard deviation of white noise on each GRF component, N.
+    #[arg(long, default_value_t = 2.0)]
+    pub grf_noise_n: f64,
+    #[arg(long, default_value_t = 200.0)]
+    pub fs_hz: f64,
+    #[arg(long)]
+    pub stride_time_s: Option<f64>,
+    #[arg(long, value_enum, default_value = "single")]
+    pub platforms: PlatformsArg,
+    #[arg(long, value_enum, default_value = "left")]
+    pub side: SideArg,
+    /// Multiply this side's GRF (e.g. 0.9 for the less loaded side of a lame horse).
+    #[arg(long, default_value_t = 1.0)]
+    pub grf_scale: f64,
+    /// Leave out the back-sensor columns.
+    #[arg(long)]
+    pub no_sensors: bool,
+    /// Write the CSV here instead of stdout.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Also write the ground truth (JSON) here.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+}
+
+/// `synth`: the trial's CSV to `--output` or stdout, its truth to `--truth`.
+pub(super) fn synth(args: SynthArgs, out: &mut Vec<u8>) -> Result<(), CliError> {
+    let params = synth_params(&args)?;
+    let trial = generate(&params).map_err(|e| CliError::Input(e.to_string()))?;
+    if let Some(path) = args.truth {
+        let json = serde_json::to_vec_pretty(&trial.truth).expect("truth serialises");
+        write_file(&path, &json)?;
+    }
+    write_output(args.output, trial.to_csv().as_bytes(), out)
+}
+
+/// The generator's parameters from the options.
+fn synth_params(args: &SynthArgs) -> Result<SynthParams, CliError> {
+    let mut p = SynthParams::new(args.seed, &args.breed, args.mass_kg);
+    p.coefficients = args
+        .coefficients
+        .as_deref()
+        .map(parse_coefficients)
+        .transpose()?;
+    p.noise_n = args.noise_n;
+    p.marker_noise_mm = args.marker_noise_mm;
+    p.grf_noise_n = args.grf_noise_n;
+    p.sample_rate_hz = args.fs_hz;
+    p.stride_time_s = args.stride_time_s;
+    p.platforms = match args.platforms {
+        PlatformsArg::Single => Platforms::Single,
+        PlatformsArg::Two => Platforms::Two,
+    };
+    p.side = match args.side {
+        SideArg::Left => Side::Left,
+        SideArg::Right => Side::Right,
+    };
+    p.grf_scale = args.grf_scale;
+    p.sensors = !args.no_sensors;
+    Ok(p)
+}
