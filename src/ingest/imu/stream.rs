@@ -22,7 +22,7 @@ pub(super) const MAX_ROWS: usize = crate::ingest::MAX_ROWS;
 pub(super) type Fill<'a> = dyn FnMut(&mut [u8]) -> Result<usize, InvalidInput> + 'a;
 
 /// The rows of the export `fill` gives, read as one of `wanted` (and `refuse` as
-/// [`super::find_header`]'s).
+/// [`super::header::find_header`]'s).
 pub(super) fn read_rows_from(
     fill: &mut Fill<'_>,
     wanted: &[&'static Layout],
