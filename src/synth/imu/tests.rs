@@ -3,7 +3,9 @@
 use super::export::{recording, zip_export, ZipLayout};
 use super::*;
 use crate::ingest::imu;
+use crate::model::imu::REFERENCE_LOAD_KG;
 use crate::model::imu::{analyse, analyse_with, ImuProfile, UpChoice, UP_CHOICE};
+use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The profile's RMS error against the truth, N, and the truth's peak.
 fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
