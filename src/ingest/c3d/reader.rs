@@ -20,10 +20,16 @@
 //! - Analog: `(raw − OFFSET) · SCALE · GEN_SCALE` per channel (`ANALOG:RATE / POINT:RATE`
 //!   samples of every channel per frame, which must be a whole number).
 //!
+//! The data section is read by [`data`].
+//!
 //! Nothing here panics on a malformed file: every read is bounds-checked and every
 //! rejection is a [`C3dError`] naming the parameter or the part of the file at fault.
 
 use std::collections::BTreeMap;
+
+mod data;
+
+use data::read_data;
 
 /// Size of a C3D block, bytes.
 pub const BLOCK: usize = 512;
@@ -290,6 +296,8 @@ pub fn read(data: &[u8]) -> Result<C3d, C3dError> {
     Ok(c3d)
 }
 
+/// The parameter section from byte `start` to `end`: each parameter under `GROUP:NAME`
+/// (a parameter of a group with no name under `GROUP<id>`; the first of two alike kept).
 fn read_params(b: Bytes, start: usize, end: usize) -> Result<BTreeMap<String, Param>, C3dError> {
     let mut groups: BTreeMap<i8, String> = BTreeMap::new();
     let mut raw: Vec<(i8, String, Param)> = Vec::new();
@@ -390,6 +398,7 @@ fn count(c3d: &C3d, key: &str) -> Result<usize, C3dError> {
     Ok(v as usize)
 }
 
+/// The `group`'s first `used` labels, from `LABELS` and then `LABELS2`, `LABELS3`, ….
 fn labels(c3d: &C3d, group: &str, used: usize) -> Vec<String> {
     let mut out = c3d.strings(&format!("{group}:LABELS")).unwrap_or_default();
     let mut k = 2;
@@ -402,198 +411,6 @@ fn labels(c3d: &C3d, group: &str, used: usize) -> Vec<String> {
     }
     out.truncate(used);
     out
-}
-
-fn read_data(c3d: &mut C3d, b: Bytes) -> Result<(), C3dError> {
-    let used = count(c3d, "POINT:USED")?;
-    let scale = c3d.number("POINT:SCALE")?;
-    if !scale.is_finite() || scale == 0.0 {
-        return err(format!(
-            "C3D parameter POINT:SCALE is malformed: {scale} (negative for float data, positive for integers)"
-        ));
-    }
-    let float = scale < 0.0;
-    let rate = c3d.number("POINT:RATE")?;
-    if !(rate.is_finite() && rate > 0.0) {
-        return err(format!("C3D parameter POINT:RATE is malformed: {rate} Hz"));
-    }
-    c3d.point_rate_hz = rate;
-    let labels_found = labels(c3d, "POINT", used);
-    if labels_found.len() < used {
-        if c3d.param("POINT:LABELS").is_none() {
-            return err("C3D parameter POINT:LABELS is missing");
-        }
-        return err(format!(
-            "C3D parameter POINT:LABELS is malformed: {} labels for POINT:USED = {used} points",
-            labels_found.len()
-        ));
-    }
-    c3d.point_labels = labels_found;
-    c3d.point_units = match c3d
-        .strings("POINT:UNITS")
-        .and_then(|u| u.into_iter().next())
-    {
-        Some(u) if !u.is_empty() => u,
-        _ => {
-            c3d.warnings
-                .push("C3D parameter POINT:UNITS is missing: positions are taken as mm".into());
-            "mm".into()
-        }
-    };
-
-    let analog_used = match c3d.param("ANALOG:USED") {
-        None => 0,
-        Some(_) => count(c3d, "ANALOG:USED")?,
-    };
-    let mut per_frame = 0;
-    let (mut offsets, mut scales, mut gen_scale) = (Vec::new(), Vec::new(), 1.0);
-    let mut unsigned = false;
-    if analog_used > 0 {
-        let arate = match c3d.param("ANALOG:RATE") {
-            Some(_) => c3d.number("ANALOG:RATE")?,
-            // Old files (the c3d.org INT sample) leave it to the header's word 10, the
-            // analog samples per frame.
-            None => match b.u16(18, "the header")? {
-                0 => return err("C3D parameter ANALOG:RATE is missing"),
-                spf => {
-                    c3d.warnings.push(format!(
-                        "C3D parameter ANALOG:RATE is missing: the header's {spf} analog samples per frame are used"
-                    ));
-                    spf as f64 * rate
-                }
-            },
-        };
-        let ratio = arate / rate;
-        if !(arate.is_finite() && arate > 0.0)
-            || (ratio - ratio.round()).abs() > 1e-6
-            || ratio.round() < 1.0
-            || ratio > 100_000.0
-        {
-            return err(format!(
-                "C3D parameter ANALOG:RATE is malformed: {arate} Hz is not a whole multiple of POINT:RATE {rate} Hz"
-            ));
-        }
-        per_frame = ratio.round() as usize;
-        c3d.analog_rate_hz = arate;
-        scales = c3d.numbers("ANALOG:SCALE")?;
-        offsets = c3d.numbers("ANALOG:OFFSET")?;
-        gen_scale = c3d.number("ANALOG:GEN_SCALE")?;
-        for (key, n) in [
-            ("ANALOG:SCALE", scales.len()),
-            ("ANALOG:OFFSET", offsets.len()),
-        ] {
-            if n < analog_used {
-                return err(format!(
-                    "C3D parameter {key} is malformed: {n} values for ANALOG:USED = {analog_used} channels"
-                ));
-            }
-        }
-        unsigned = c3d
-            .strings("ANALOG:FORMAT")
-            .and_then(|f| f.into_iter().next())
-            .is_some_and(|f| f.eq_ignore_ascii_case("UNSIGNED"));
-        if unsigned {
-            offsets.iter_mut().for_each(|o| {
-                if *o < 0.0 {
-                    *o += 65536.0
-                }
-            });
-        }
-        c3d.analog_labels = labels(c3d, "ANALOG", analog_used);
-        while c3d.analog_labels.len() < analog_used {
-            c3d.analog_labels
-                .push(format!("channel {}", c3d.analog_labels.len() + 1));
-        }
-        c3d.analog_units = c3d.strings("ANALOG:UNITS").unwrap_or_default();
-    } else {
-        c3d.analog_rate_hz = rate;
-    }
-    c3d.analog_per_frame = per_frame.max(1);
-
-    let header_frames = {
-        let first = b.u16(6, "the header")? as usize;
-        let last = b.u16(8, "the header")? as usize;
-        (last + 1).saturating_sub(first.max(1))
-    };
-    let frames = match c3d.param("POINT:FRAMES") {
-        Some(_) => count(c3d, "POINT:FRAMES")?.max(header_frames),
-        None => header_frames,
-    };
-    let data_start = match c3d.param("POINT:DATA_START") {
-        Some(_) => count(c3d, "POINT:DATA_START")?,
-        None => b.u16(16, "the header")? as usize,
-    };
-    if data_start < 2 {
-        return err(format!(
-            "C3D parameter POINT:DATA_START is malformed: block {data_start} (the data start after the header and parameters)"
-        ));
-    }
-    let value_size = if float { 4 } else { 2 };
-    let frame_values = used
-        .checked_mul(4)
-        .zip(analog_used.checked_mul(per_frame))
-        .and_then(|(a, b)| a.checked_add(b))
-        .ok_or_else(|| C3dError("C3D parameters POINT:USED and ANALOG:USED are malformed: too many values per frame".into()))?;
-    let at = (data_start - 1) * BLOCK;
-    let needed = frames
-        .checked_mul(frame_values)
-        .and_then(|v| v.checked_mul(value_size));
-    let available = b.data.len().saturating_sub(at);
-    match needed {
-        Some(n) if n <= available => {}
-        _ => {
-            let held = available / frame_values.saturating_mul(value_size).max(1);
-            return err(format!(
-                "the C3D data section is truncated: {frames} frames of {used} points and {analog_used} analog channels are declared (POINT:FRAMES, header), the file holds {held}"
-            ));
-        }
-    }
-    let read_value = |i: usize| -> Result<f64, C3dError> {
-        let off = at + i * value_size;
-        Ok(if float {
-            b.f32(off, "the data section")? as f64
-        } else {
-            b.i16(off, "the data section")? as f64
-        })
-    };
-    let read_analog = |i: usize| -> Result<f64, C3dError> {
-        let off = at + i * value_size;
-        Ok(if float {
-            b.f32(off, "the data section")? as f64
-        } else if unsigned {
-            b.u16(off, "the data section")? as f64
-        } else {
-            b.i16(off, "the data section")? as f64
-        })
-    };
-    let point_scale = if float { 1.0 } else { scale };
-    let mut points = vec![Vec::with_capacity(frames); used];
-    let mut analog = vec![Vec::with_capacity(frames * per_frame); analog_used];
-    for f in 0..frames {
-        let base = f * frame_values;
-        for (p, series) in points.iter_mut().enumerate() {
-            let k = base + p * 4;
-            let residual = read_value(k + 3)?;
-            if residual < 0.0 {
-                series.push([f64::NAN; 3]);
-            } else {
-                series.push([
-                    read_value(k)? * point_scale,
-                    read_value(k + 1)? * point_scale,
-                    read_value(k + 2)? * point_scale,
-                ]);
-            }
-        }
-        for s in 0..per_frame {
-            for (c, series) in analog.iter_mut().enumerate() {
-                let raw = read_analog(base + used * 4 + s * analog_used + c)?;
-                series.push((raw - offsets[c]) * scales[c] * gen_scale);
-            }
-        }
-    }
-    c3d.points = points;
-    c3d.analog = analog;
-    Ok(())
 }
 
 #[cfg(test)]
