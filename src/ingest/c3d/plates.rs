@@ -157,182 +157,328 @@ pub fn loads(
     length_m: f64,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<PlateLoad>, C3dError> {
-    let used = match c3d.param("FORCE_PLATFORM:USED") {
-        None => return Ok(Vec::new()),
-        Some(_) => c3d.number("FORCE_PLATFORM:USED")?,
-    };
-    if !(used.is_finite() && used >= 0.0 && used.fract() == 0.0) {
-        return err(format!(
-            "C3D parameter FORCE_PLATFORM:USED is malformed: {used}"
-        ));
-    }
-    let used = used as usize;
-    if used == 0 {
+    let Some(group) = PlateGroup::read(c3d)? else {
         return Ok(Vec::new());
+    };
+    (0..group.used)
+        .map(|p| {
+            let plate = Plate::read(c3d, &group, p, length_m, warnings)?;
+            Ok(plate.load(c3d))
+        })
+        .collect()
+}
+
+/// The `FORCE_PLATFORM` parameters every plate is read from.
+struct PlateGroup {
+    used: usize,
+    types: Vec<f64>,
+    /// `FORCE_PLATFORM:CHANNEL`'s values, and how many a plate has.
+    channel_numbers: Vec<f64>,
+    per_plate: usize,
+    corners: Vec<f64>,
+    origins: Option<Vec<f64>>,
+}
+
+impl PlateGroup {
+    /// The group's parameters checked; `None` when the file has no plates.
+    fn read(c3d: &C3d) -> Result<Option<PlateGroup>, C3dError> {
+        let used = match c3d.param("FORCE_PLATFORM:USED") {
+            None => return Ok(None),
+            Some(_) => c3d.number("FORCE_PLATFORM:USED")?,
+        };
+        if !(used.is_finite() && used >= 0.0 && used.fract() == 0.0) {
+            return err(format!(
+                "C3D parameter FORCE_PLATFORM:USED is malformed: {used}"
+            ));
+        }
+        let used = used as usize;
+        if used == 0 {
+            return Ok(None);
+        }
+        let types = c3d.numbers("FORCE_PLATFORM:TYPE")?;
+        if types.len() < used {
+            return err(format!(
+                "C3D parameter FORCE_PLATFORM:TYPE is malformed: {} values for FORCE_PLATFORM:USED = {used} plates",
+                types.len()
+            ));
+        }
+        let channel = c3d
+            .param("FORCE_PLATFORM:CHANNEL")
+            .ok_or_else(|| C3dError("C3D parameter FORCE_PLATFORM:CHANNEL is missing".into()))?;
+        let channel_numbers = c3d.numbers("FORCE_PLATFORM:CHANNEL")?;
+        let per_plate = channel.dims.first().copied().unwrap_or(0);
+        let corners = c3d.numbers("FORCE_PLATFORM:CORNERS")?;
+        if corners.len() < 12 * used {
+            return err(format!(
+                "C3D parameter FORCE_PLATFORM:CORNERS is malformed: {} values, 3 × 4 × {used} plates are needed",
+                corners.len()
+            ));
+        }
+        Ok(Some(PlateGroup {
+            used,
+            types,
+            channel_numbers,
+            per_plate,
+            corners,
+            origins: c3d.numbers("FORCE_PLATFORM:ORIGIN").ok(),
+        }))
     }
-    let types = c3d.numbers("FORCE_PLATFORM:TYPE")?;
-    if types.len() < used {
-        return err(format!(
-            "C3D parameter FORCE_PLATFORM:TYPE is malformed: {} values for FORCE_PLATFORM:USED = {used} plates",
-            types.len()
-        ));
-    }
-    let channel = c3d
-        .param("FORCE_PLATFORM:CHANNEL")
-        .ok_or_else(|| C3dError("C3D parameter FORCE_PLATFORM:CHANNEL is missing".into()))?;
-    let channel_numbers = c3d.numbers("FORCE_PLATFORM:CHANNEL")?;
-    let per_plate = channel.dims.first().copied().unwrap_or(0);
-    let corners = c3d.numbers("FORCE_PLATFORM:CORNERS")?;
-    if corners.len() < 12 * used {
-        return err(format!(
-            "C3D parameter FORCE_PLATFORM:CORNERS is malformed: {} values, 3 × 4 × {used} plates are needed",
-            corners.len()
-        ));
-    }
-    let origins = c3d.numbers("FORCE_PLATFORM:ORIGIN").ok();
-    let n_analog = c3d.analog.len();
-    let spf = c3d.analog_per_frame.max(1);
-    let frames = c3d.frames();
-    let mut out = Vec::with_capacity(used);
-    for p in 0..used {
+}
+
+/// One plate as its parameters describe it (lengths in m).
+struct Plate {
+    /// 1-based, as in the file.
+    number: usize,
+    kind: i64,
+    /// Its analog channels (0-based), in the order of its type.
+    channels: Vec<usize>,
+    corners: [V3; 4],
+    axes: [V3; 3],
+    centre: V3,
+    origin: V3,
+    /// Type 4: the calibration matrix (6 × 6, Fortran order).
+    cal: Option<Vec<f64>>,
+    /// Per channel: metres (type 1's centre of pressure) or N·m (moments) per unit.
+    factors: Vec<f64>,
+}
+
+impl Plate {
+    /// Plate `p` (0-based) of `group`, checked.
+    fn read(
+        c3d: &C3d,
+        group: &PlateGroup,
+        p: usize,
+        length_m: f64,
+        warnings: &mut Vec<String>,
+    ) -> Result<Plate, C3dError> {
         let number = p + 1;
-        let kind = types[p];
-        let Some(need) = channels_of(kind as i64).filter(|_| kind.fract() == 0.0) else {
-            return err(format!(
-                "C3D parameter FORCE_PLATFORM:TYPE is malformed: plate {number} has type {kind}; types 1, 2, 3 and 4 are read"
-            ));
-        };
-        let kind = kind as i64;
-        if per_plate < need {
-            return err(format!(
-                "C3D parameter FORCE_PLATFORM:CHANNEL is malformed: plate {number} (type {kind}) needs {need} channels, the parameter holds {per_plate} per plate"
-            ));
-        }
-        let mut chans = Vec::with_capacity(need);
-        for k in 0..need {
-            let c = channel_numbers
-                .get(p * per_plate + k)
-                .copied()
-                .unwrap_or(0.0);
-            if !(c >= 1.0 && c.fract() == 0.0 && (c as usize) <= n_analog) {
-                return err(format!(
-                    "C3D parameter FORCE_PLATFORM:CHANNEL is malformed: plate {number} names analog channel {c}, but ANALOG:USED is {n_analog}"
-                ));
-            }
-            chans.push(c as usize - 1);
-        }
-        let mut cs = [[0.0; 3]; 4];
-        for (k, corner) in cs.iter_mut().enumerate() {
-            for i in 0..3 {
-                corner[i] = corners[p * 12 + k * 3 + i] * length_m;
-            }
-        }
-        let Some(axes) = plate_axes(&cs) else {
-            return err(format!(
-                "C3D parameter FORCE_PLATFORM:CORNERS is malformed: the corners of plate {number} do not span a plane"
-            ));
-        };
+        let (kind, need) = plate_kind(group, p)?;
+        let channels = plate_channels(group, p, kind, need, c3d.analog.len())?;
+        let (corners, axes) = plate_corners(group, p, length_m)?;
         let centre = scale(
-            [0, 1, 2].map(|i| cs.iter().map(|c| c[i]).sum::<f64>()),
+            [0, 1, 2].map(|i| corners.iter().map(|c| c[i]).sum::<f64>()),
             0.25,
         );
-        let mut origin = match origins.as_ref().filter(|o| o.len() >= 3 * used) {
-            Some(o) => [o[3 * p], o[3 * p + 1], o[3 * p + 2]].map(|v| v * length_m),
-            None if kind == 1 => [0.0; 3],
-            None => {
-                return err(format!(
-                    "C3D parameter FORCE_PLATFORM:ORIGIN is {} for plate {number} (type {kind}): the centre of pressure needs it",
-                    if origins.is_some() { "malformed (too few values)" } else { "missing" }
-                ))
-            }
-        };
-        if origin[2] > 0.0 {
-            origin = origin.map(|v| -v);
-            warnings.push(format!(
-                "FORCE_PLATFORM:ORIGIN of plate {number} has a positive z (the origin lies below the surface, so z must be negative): all three components were negated"
-            ));
-        }
-        let cal = if kind == 4 {
-            let m = c3d.numbers("FORCE_PLATFORM:CAL_MATRIX")?;
-            if m.len() < 36 * used {
-                return err(format!(
-                    "C3D parameter FORCE_PLATFORM:CAL_MATRIX is malformed: {} values, type-4 plates need 6 × 6 × {used}",
-                    m.len()
-                ));
-            }
-            Some(m[36 * p..36 * (p + 1)].to_vec())
-        } else {
-            None
-        };
-        // Per-frame means of the plate's channels.
-        let means: Vec<Vec<f64>> = chans
-            .iter()
-            .map(|&c| {
-                (0..frames)
-                    .map(|f| {
-                        let s = &c3d.analog[c];
-                        let lo = (f * spf).min(s.len());
-                        let hi = ((f + 1) * spf).min(s.len());
-                        if hi > lo {
-                            s[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
-                        } else {
-                            f64::NAN
-                        }
-                    })
-                    .collect()
+        let origin = plate_origin(group, p, kind, length_m, warnings)?;
+        let cal = calibration(c3d, group, p, kind)?;
+        let unit = |k: usize| c3d.analog_units.get(channels[k]);
+        let factors = (0..channels.len())
+            .map(|k| match (kind, k) {
+                (1, 3 | 4) => position_factor(unit(k), length_m),
+                (2 | 4, 3..=5) => moment_factor(unit(k), length_m),
+                _ => 1.0,
             })
             .collect();
-        let unit = |k: usize| c3d.analog_units.get(chans[k]);
+        Ok(Plate {
+            number,
+            kind,
+            channels,
+            corners,
+            axes,
+            centre,
+            origin,
+            cal,
+            factors,
+        })
+    }
+
+    /// The plate's load over every point frame of `c3d`.
+    fn load(&self, c3d: &C3d) -> PlateLoad {
+        let frames = c3d.frames();
+        let means = frame_means(c3d, &self.channels);
         let mut force_n = Vec::with_capacity(frames);
         let mut cop_m = Vec::with_capacity(frames);
         for f in 0..frames {
             let ch: Vec<f64> = means.iter().map(|m| m[f]).collect();
-            let (force, cop_local) = match kind {
-                1 => {
-                    let k = [3, 4].map(|i| position_factor(unit(i), length_m));
-                    let fl = [ch[0], ch[1], ch[2]];
-                    (fl, [ch[3] * k[0] - origin[0], ch[4] * k[1] - origin[1]])
-                }
-                2 | 4 => {
-                    let mut v = [ch[0], ch[1], ch[2], ch[3], ch[4], ch[5]];
-                    if let Some(m) = &cal {
-                        let mut w = [0.0; 6];
-                        for (r, wr) in w.iter_mut().enumerate() {
-                            *wr = (0..6).map(|c| m[c * 6 + r] * v[c]).sum();
-                        }
-                        v = w;
-                    }
-                    let k = [3, 4, 5].map(|i| moment_factor(unit(i), length_m));
-                    let fl = [v[0], v[1], v[2]];
-                    let ml = [v[3] * k[0], v[4] * k[1], v[5] * k[2]];
-                    let [px, py] = cop_from_load(fl, ml, origin[2]);
-                    (fl, [px - origin[0], py - origin[1]])
-                }
-                _ => {
-                    let (a, b, az0) = (origin[0].abs(), origin[1].abs(), origin[2]);
-                    let fl = [ch[0] + ch[1], ch[2] + ch[3], ch[4] + ch[5] + ch[6] + ch[7]];
-                    let mx = b * (ch[4] + ch[5] - ch[6] - ch[7]);
-                    let my = a * (-ch[4] + ch[5] + ch[6] - ch[7]);
-                    (fl, cop_from_load(fl, [mx, my, 0.0], az0))
-                }
-            };
-            force_n.push(rotate(&axes, force));
+            let (force, cop_local) = self.local_load(&ch);
+            force_n.push(rotate(&self.axes, force));
             let cop = if force[2].abs() > 1e-9 && cop_local.iter().all(|v| v.is_finite()) {
-                let r = rotate(&axes, [cop_local[0], cop_local[1], 0.0]);
-                [centre[0] + r[0], centre[1] + r[1], centre[2] + r[2]]
+                let r = rotate(&self.axes, [cop_local[0], cop_local[1], 0.0]);
+                [
+                    self.centre[0] + r[0],
+                    self.centre[1] + r[1],
+                    self.centre[2] + r[2],
+                ]
             } else {
                 [f64::NAN; 3]
             };
             cop_m.push(cop);
         }
-        out.push(PlateLoad {
-            number,
+        PlateLoad {
+            number: self.number,
             force_n,
             cop_m,
-            corners_m: cs,
-        });
+            corners_m: self.corners,
+        }
     }
-    Ok(out)
+
+    /// The force (plate axes, N) and the centre of pressure (plate x, y from the surface's
+    /// centre, m) of one frame's channel means `ch`, by the plate's type.
+    fn local_load(&self, ch: &[f64]) -> (V3, [f64; 2]) {
+        let (k, origin) = (&self.factors, self.origin);
+        match self.kind {
+            1 => {
+                let fl = [ch[0], ch[1], ch[2]];
+                (fl, [ch[3] * k[3] - origin[0], ch[4] * k[4] - origin[1]])
+            }
+            2 | 4 => {
+                let mut v = [ch[0], ch[1], ch[2], ch[3], ch[4], ch[5]];
+                if let Some(m) = &self.cal {
+                    let mut w = [0.0; 6];
+                    for (r, wr) in w.iter_mut().enumerate() {
+                        *wr = (0..6).map(|c| m[c * 6 + r] * v[c]).sum();
+                    }
+                    v = w;
+                }
+                let fl = [v[0], v[1], v[2]];
+                let ml = [v[3] * k[3], v[4] * k[4], v[5] * k[5]];
+                let [px, py] = cop_from_load(fl, ml, origin[2]);
+                (fl, [px - origin[0], py - origin[1]])
+            }
+            _ => {
+                let (a, b, az0) = (origin[0].abs(), origin[1].abs(), origin[2]);
+                let fl = [ch[0] + ch[1], ch[2] + ch[3], ch[4] + ch[5] + ch[6] + ch[7]];
+                let mx = b * (ch[4] + ch[5] - ch[6] - ch[7]);
+                let my = a * (-ch[4] + ch[5] + ch[6] - ch[7]);
+                (fl, cop_from_load(fl, [mx, my, 0.0], az0))
+            }
+        }
+    }
+}
+
+/// Plate `p`'s type (1 to 4) and how many channels it has.
+fn plate_kind(group: &PlateGroup, p: usize) -> Result<(i64, usize), C3dError> {
+    let kind = group.types[p];
+    let Some(need) = channels_of(kind as i64).filter(|_| kind.fract() == 0.0) else {
+        return err(format!(
+            "C3D parameter FORCE_PLATFORM:TYPE is malformed: plate {} has type {kind}; types 1, 2, 3 and 4 are read",
+            p + 1
+        ));
+    };
+    Ok((kind as i64, need))
+}
+
+/// Plate `p`'s `need` analog channels (0-based), each one the file has.
+fn plate_channels(
+    group: &PlateGroup,
+    p: usize,
+    kind: i64,
+    need: usize,
+    n_analog: usize,
+) -> Result<Vec<usize>, C3dError> {
+    let (number, per_plate) = (p + 1, group.per_plate);
+    if per_plate < need {
+        return err(format!(
+            "C3D parameter FORCE_PLATFORM:CHANNEL is malformed: plate {number} (type {kind}) needs {need} channels, the parameter holds {per_plate} per plate"
+        ));
+    }
+    let mut chans = Vec::with_capacity(need);
+    for k in 0..need {
+        let c = group
+            .channel_numbers
+            .get(p * per_plate + k)
+            .copied()
+            .unwrap_or(0.0);
+        if !(c >= 1.0 && c.fract() == 0.0 && (c as usize) <= n_analog) {
+            return err(format!(
+                "C3D parameter FORCE_PLATFORM:CHANNEL is malformed: plate {number} names analog channel {c}, but ANALOG:USED is {n_analog}"
+            ));
+        }
+        chans.push(c as usize - 1);
+    }
+    Ok(chans)
+}
+
+/// Plate `p`'s corners (lab frame, m) and the plate axes they span.
+fn plate_corners(
+    group: &PlateGroup,
+    p: usize,
+    length_m: f64,
+) -> Result<([V3; 4], [V3; 3]), C3dError> {
+    let cs: [V3; 4] = std::array::from_fn(|k| {
+        std::array::from_fn(|i| group.corners[p * 12 + k * 3 + i] * length_m)
+    });
+    let Some(axes) = plate_axes(&cs) else {
+        return err(format!(
+            "C3D parameter FORCE_PLATFORM:CORNERS is malformed: the corners of plate {} do not span a plane",
+            p + 1
+        ));
+    };
+    Ok((cs, axes))
+}
+
+/// Plate `p`'s `ORIGIN` (m; zero for a type-1 plate without one), its z made negative with a
+/// warning when a writer wrote it positive.
+fn plate_origin(
+    group: &PlateGroup,
+    p: usize,
+    kind: i64,
+    length_m: f64,
+    warnings: &mut Vec<String>,
+) -> Result<V3, C3dError> {
+    let number = p + 1;
+    let origins = &group.origins;
+    let mut origin = match origins.as_ref().filter(|o| o.len() >= 3 * group.used) {
+        Some(o) => [o[3 * p], o[3 * p + 1], o[3 * p + 2]].map(|v| v * length_m),
+        None if kind == 1 => [0.0; 3],
+        None => {
+            return err(format!(
+                "C3D parameter FORCE_PLATFORM:ORIGIN is {} for plate {number} (type {kind}): the centre of pressure needs it",
+                if origins.is_some() { "malformed (too few values)" } else { "missing" }
+            ))
+        }
+    };
+    if origin[2] > 0.0 {
+        origin = origin.map(|v| -v);
+        warnings.push(format!(
+            "FORCE_PLATFORM:ORIGIN of plate {number} has a positive z (the origin lies below the surface, so z must be negative): all three components were negated"
+        ));
+    }
+    Ok(origin)
+}
+
+/// A type-4 plate's calibration matrix, `None` for the other types.
+fn calibration(
+    c3d: &C3d,
+    group: &PlateGroup,
+    p: usize,
+    kind: i64,
+) -> Result<Option<Vec<f64>>, C3dError> {
+    if kind != 4 {
+        return Ok(None);
+    }
+    let m = c3d.numbers("FORCE_PLATFORM:CAL_MATRIX")?;
+    if m.len() < 36 * group.used {
+        return err(format!(
+            "C3D parameter FORCE_PLATFORM:CAL_MATRIX is malformed: {} values, type-4 plates need 6 × 6 × {}",
+            m.len(),
+            group.used
+        ));
+    }
+    Ok(Some(m[36 * p..36 * (p + 1)].to_vec()))
+}
+
+/// Each of `channels`' mean over the analog samples of every point frame (`NaN` past its
+/// end).
+fn frame_means(c3d: &C3d, channels: &[usize]) -> Vec<Vec<f64>> {
+    let spf = c3d.analog_per_frame.max(1);
+    channels
+        .iter()
+        .map(|&c| {
+            (0..c3d.frames())
+                .map(|f| {
+                    let s = &c3d.analog[c];
+                    let lo = (f * spf).min(s.len());
+                    let hi = ((f + 1) * spf).min(s.len());
+                    if hi > lo {
+                        s[lo..hi].iter().sum::<f64>() / (hi - lo) as f64
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Centre of pressure (plate x, y relative to the measurement origin, m) of a force `f` (N)
