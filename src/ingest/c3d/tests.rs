@@ -1,6 +1,8 @@
 //! Unit tests of the C3D reader and import, on files written by the small writer below
 //! (Intel format; the numbers in the tests are chosen by hand, not taken from the code).
 
+use super::hooves::contacts;
+use super::markers::map_markers;
 use super::*;
 use proptest::prelude::*;
 
