@@ -54,6 +54,30 @@ fn date_label(day: f64) -> String {
 
 /// The plot of `history` for the horse `name`, as a standalone SVG document.
 pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
+    let panels = panels(history);
+    let axis = TimeAxis::of(&panels);
+    let text_px = WIDTH - 2.0 * MARGIN;
+    let title = wrap(&format!("History of {name}"), TITLE_PX, true, text_px, 2);
+    let notes = notes(panels[1].points.iter().any(|p| !p.2), text_px);
+    let panels_top = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + 6.0;
+    // The bottom of the last panel, where the dates go.
+    let axis_bottom = panels_top + 3.0 * (HEAD_H + PANEL_H) + 2.0 * GAP;
+    let height = axis_bottom + 3.2 * FONT_PX + 22.0 * notes.len() as f64 + 12.0;
+    let mut svg = String::new();
+    write_title(&mut svg, name, &title, height);
+    let mut y = panels_top;
+    for (p, class) in panels.iter().zip(["mass", "dlf", "symmetry"]) {
+        y = write_panel(&mut svg, p, class, y, &axis) + GAP;
+    }
+    write_dates(&mut svg, &axis, axis_bottom);
+    write_notes(&mut svg, &notes, axis_bottom);
+    svg.push_str("</svg>\n");
+    svg
+}
+
+/// The three panels of `history`: body mass, each trial's dynamic load factor, and the
+/// symmetry index of each day with trials of both sides.
+fn panels(history: &HorseHistory) -> [Panel; 3] {
     let mass: Vec<(f64, f64, bool)> = history
         .mass
         .iter()
@@ -72,23 +96,7 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         .filter_map(|s| Some((day_number(&s.day)?, s.si_max_pct?, true)))
         .filter(|p| p.1.is_finite())
         .collect();
-    let all_days: Vec<f64> = mass.iter().chain(&dlf).chain(&si).map(|p| p.0).collect();
-    let (mut lo, mut hi) = all_days
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &d| {
-            (a.min(d), b.max(d))
-        });
-    if !(lo.is_finite() && hi.is_finite()) {
-        (lo, hi) = (0.0, 1.0);
-    }
-    if hi - lo < 1.0 {
-        (lo, hi) = ((lo - 1.0).floor(), (hi + 1.0).ceil());
-    } else {
-        let pad = 0.04 * (hi - lo);
-        (lo, hi) = (lo - pad, hi + pad);
-    }
-    let any_excluded = dlf.iter().any(|p| !p.2);
-    let panels = [
+    [
         Panel {
             heading: "Body mass (kg)".into(),
             unit_hint: "kg",
@@ -119,9 +127,12 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
             empty: "No day with trials of both sides",
             style: 2,
         },
-    ];
-    let text_px = WIDTH - 2.0 * MARGIN;
-    let title = wrap(&format!("History of {name}"), TITLE_PX, true, text_px, 2);
+    ]
+}
+
+/// The notes under the plot, wrapped to `text_px`: where a trial is placed, and what a
+/// hollow mark is when there is one.
+fn notes(any_excluded: bool, text_px: f64) -> Vec<String> {
     let mut notes = vec![
         "Each trial is placed on the day it was recorded; a trial without a recording date on the day it was uploaded.".to_string(),
     ];
@@ -131,17 +142,72 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
                 .into(),
         );
     }
-    let notes: Vec<String> = notes
+    notes
         .iter()
         .flat_map(|n| wrap(n, FONT_PX, false, text_px, 3))
-        .collect();
-    let mut y = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + 6.0;
-    let panels_top = y;
-    // The bottom of the last panel, where the dates go.
-    let axis_bottom = panels_top + 3.0 * (HEAD_H + PANEL_H) + 2.0 * GAP;
-    let height = axis_bottom + 3.2 * FONT_PX + 22.0 * notes.len() as f64 + 12.0;
-    let x_of = |d: f64| PLOT_LEFT + (d - lo) / (hi - lo) * (PLOT_RIGHT - PLOT_LEFT);
-    let mut svg = String::new();
+        .collect()
+}
+
+/// The time axis the panels share: its first and last day, and the days labelled.
+struct TimeAxis {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+}
+
+impl TimeAxis {
+    /// The days of every panel's points, padded (at least a day either side of one day).
+    fn of(panels: &[Panel]) -> TimeAxis {
+        let (mut lo, mut hi) = panels
+            .iter()
+            .flat_map(|p| &p.points)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
+        if !(lo.is_finite() && hi.is_finite()) {
+            (lo, hi) = (0.0, 1.0);
+        }
+        if hi - lo < 1.0 {
+            (lo, hi) = ((lo - 1.0).floor(), (hi + 1.0).ceil());
+        } else {
+            let pad = 0.04 * (hi - lo);
+            (lo, hi) = (lo - pad, hi + pad);
+        }
+        let mut axis = TimeAxis {
+            lo,
+            hi,
+            ticks: Vec::new(),
+        };
+        axis.ticks = axis.day_ticks();
+        axis
+    }
+
+    /// The x of day `d`.
+    fn x(&self, d: f64) -> f64 {
+        PLOT_LEFT + (d - self.lo) / (self.hi - self.lo) * (PLOT_RIGHT - PLOT_LEFT)
+    }
+
+    /// Whole days, a step of days wide enough that labels (about 100 units each) never
+    /// touch, each label within the plot's width.
+    fn day_ticks(&self) -> Vec<f64> {
+        let span = self.hi - self.lo;
+        let label_w = super::text::text_width("16 Dec 2026", FONT_PX, false) + 12.0;
+        let step = (span * label_w / (PLOT_RIGHT - PLOT_LEFT)).ceil().max(1.0);
+        let mut t = Vec::new();
+        let mut d = (self.lo / step).ceil() * step;
+        while d <= self.hi {
+            let x = self.x(d);
+            if x - label_w / 2.0 >= MARGIN && x + label_w / 2.0 <= WIDTH - MARGIN + 6.0 {
+                t.push(d);
+            }
+            d += step;
+        }
+        t
+    }
+}
+
+/// The document's head, its background and the title's lines.
+fn write_title(svg: &mut String, name: &str, title: &[String], height: f64) {
     let _ = write!(
         svg,
         r##"<?xml version="1.0" encoding="UTF-8"?>
@@ -153,7 +219,7 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         escape_xml(&format!("History of {name}"))
     );
     let mut ty = 8.0;
-    for line in &title {
+    for line in title {
         ty += TITLE_PX * 1.25;
         let _ = writeln!(
             svg,
@@ -163,171 +229,210 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         );
     }
     svg.push_str("</g>\n");
-    // Day ticks: whole days, a step of days wide enough that labels (about 100 units each)
-    // never touch.
-    let span = hi - lo;
-    let label_w = super::text::text_width("16 Dec 2026", FONT_PX, false) + 12.0;
-    let step = (span * label_w / (PLOT_RIGHT - PLOT_LEFT)).ceil().max(1.0);
-    let ticks: Vec<f64> = {
-        let mut t = Vec::new();
-        let mut d = (lo / step).ceil() * step;
-        while d <= hi {
-            let x = x_of(d);
-            if x - label_w / 2.0 >= MARGIN && x + label_w / 2.0 <= WIDTH - MARGIN + 6.0 {
-                t.push(d);
-            }
-            d += step;
-        }
-        t
-    };
-    for (i, p) in panels.iter().enumerate() {
-        let head_y = y + FONT_PX * 1.2;
-        let top = y + HEAD_H;
-        let bottom = top + PANEL_H;
-        let class = ["mass", "dlf", "symmetry"][i];
-        let _ = writeln!(svg, r#"<g class="panel panel-{class}">"#);
+}
+
+/// Panel `p` from `y` down: its heading, frame and day lines, and its points or the words
+/// for none; returns the panel's bottom.
+fn write_panel(svg: &mut String, p: &Panel, class: &str, y: f64, axis: &TimeAxis) -> f64 {
+    let head_y = y + FONT_PX * 1.2;
+    let top = y + HEAD_H;
+    let bottom = top + PANEL_H;
+    let _ = writeln!(svg, r#"<g class="panel panel-{class}">"#);
+    let _ = writeln!(
+        svg,
+        r#"<text class="panel-heading" x="{MARGIN}" y="{head_y:.1}" font-weight="bold">{}</text>"#,
+        escape_xml(&p.heading)
+    );
+    let _ = writeln!(
+        svg,
+        r##"<rect x="{PLOT_LEFT}" y="{top:.1}" width="{}" height="{PANEL_H}" fill="none" stroke="#333333"/>"##,
+        PLOT_RIGHT - PLOT_LEFT
+    );
+    for d in &axis.ticks {
+        let x = axis.x(*d);
         let _ = writeln!(
             svg,
-            r#"<text class="panel-heading" x="{MARGIN}" y="{head_y:.1}" font-weight="bold">{}</text>"#,
-            escape_xml(&p.heading)
+            r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#eeeeee"/>"##
         );
-        let _ = writeln!(
-            svg,
-            r##"<rect x="{PLOT_LEFT}" y="{top:.1}" width="{}" height="{PANEL_H}" fill="none" stroke="#333333"/>"##,
-            PLOT_RIGHT - PLOT_LEFT
-        );
-        for d in &ticks {
-            let x = x_of(*d);
-            let _ = writeln!(
-                svg,
-                r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#eeeeee"/>"##
-            );
-        }
-        if p.points.is_empty() {
-            let _ = writeln!(
-                svg,
-                r##"<text class="no-data" x="{}" y="{:.1}" text-anchor="middle" fill="#555555">{}</text>"##,
-                (PLOT_LEFT + PLOT_RIGHT) / 2.0,
-                (top + bottom) / 2.0 + FONT_PX * 0.35,
-                p.empty
-            );
-        } else {
-            let mut vlo = p.points.iter().map(|q| q.1).fold(f64::INFINITY, f64::min);
-            let mut vhi = p
-                .points
-                .iter()
-                .map(|q| q.1)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if let Some((r, _)) = &p.reference {
-                vlo = vlo.min(*r);
-                vhi = vhi.max(*r);
-            }
-            if vhi - vlo < 1e-9 * (1.0 + vhi.abs()) {
-                let half = (0.05 * vhi.abs()).max(0.5);
-                (vlo, vhi) = (vlo - half, vhi + half);
-            } else {
-                let pad = 0.1 * (vhi - vlo);
-                (vlo, vhi) = (vlo - pad, vhi + pad);
-            }
-            if p.unit_hint == "%" || p.unit_hint == "kg" {
-                vlo = vlo.max(0.0);
-            }
-            let y_of = |v: f64| bottom - (v - vlo) / (vhi - vlo) * PANEL_H;
-            let mut step = nice_step(vlo, vhi).unwrap_or(1.0);
-            // Three or four labels are enough in a panel this high.
-            let mut vt = nice_ticks(vlo, vhi);
-            if vt.len() > 4 {
-                vt = vt.into_iter().step_by(2).collect();
-                step *= 2.0;
-            }
-            svg.push_str("<g class=\"y-ticks\">\n");
-            for v in vt {
-                let yy = y_of(v);
-                let _ = writeln!(
-                    svg,
-                    r##"<line x1="{PLOT_LEFT}" y1="{yy:.1}" x2="{PLOT_RIGHT}" y2="{yy:.1}" stroke="#dddddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
-                    PLOT_LEFT - 8.0,
-                    yy + FONT_PX * 0.35,
-                    tick_label(v, step)
-                );
-            }
-            svg.push_str("</g>\n");
-            if let Some((r, label)) = &p.reference {
-                let yy = y_of(*r);
-                let _ = writeln!(
-                    svg,
-                    r##"<line class="reference" x1="{PLOT_LEFT}" y1="{yy:.1}" x2="{PLOT_RIGHT}" y2="{yy:.1}" stroke="#444444" stroke-width="1.5" stroke-dasharray="6 4"/><text class="reference-label" x="{PLOT_RIGHT}" y="{:.1}" text-anchor="end" fill="#444444">{}</text>"##,
-                    yy - 4.0,
-                    escape_xml(label)
-                );
-            }
-            let (colour, dash) = STYLES[p.style % STYLES.len()];
-            if p.join != Join::None && p.points.len() > 1 {
-                let mut pts: Vec<String> = Vec::new();
-                for (k, q) in p.points.iter().enumerate() {
-                    if p.join == Join::Steps && k > 0 {
-                        pts.push(format!("{:.1},{:.1}", x_of(q.0), y_of(p.points[k - 1].1)));
-                    }
-                    pts.push(format!("{:.1},{:.1}", x_of(q.0), y_of(q.1)));
-                }
-                if p.join == Join::Steps {
-                    // The last value holds to the end of the axis.
-                    let last = p.points[p.points.len() - 1];
-                    pts.push(format!("{:.1},{:.1}", x_of(hi), y_of(last.1)));
-                }
-                let dash_attr = if dash.is_empty() {
-                    String::new()
-                } else {
-                    format!(r#" stroke-dasharray="{dash}""#)
-                };
-                let _ = writeln!(
-                    svg,
-                    r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash_attr}/>"#,
-                    pts.join(" ")
-                );
-            } else if p.join == Join::Steps {
-                let q = p.points[0];
-                let _ = writeln!(
-                    svg,
-                    r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="2.5"/>"#,
-                    x_of(q.0),
-                    y_of(q.1),
-                    x_of(hi),
-                    y_of(q.1)
-                );
-            }
-            svg.push_str("<g class=\"marks\">\n");
-            for q in &p.points {
-                let (fill, class) = if q.2 {
-                    (colour, "counts")
-                } else {
-                    ("#ffffff", "left-out")
-                };
-                let _ = writeln!(
-                    svg,
-                    r#"<circle class="{class}" cx="{:.1}" cy="{:.1}" r="5" fill="{fill}" stroke="{colour}" stroke-width="2"/>"#,
-                    x_of(q.0),
-                    y_of(q.1)
-                );
-            }
-            svg.push_str("</g>\n");
-        }
-        svg.push_str("</g>\n");
-        y = bottom + GAP;
     }
+    if p.points.is_empty() {
+        let _ = writeln!(
+            svg,
+            r##"<text class="no-data" x="{}" y="{:.1}" text-anchor="middle" fill="#555555">{}</text>"##,
+            (PLOT_LEFT + PLOT_RIGHT) / 2.0,
+            (top + bottom) / 2.0 + FONT_PX * 0.35,
+            p.empty
+        );
+    } else {
+        let values = ValueScale::of(p, bottom);
+        write_value_ticks(svg, &values);
+        if let Some((r, label)) = &p.reference {
+            write_reference(svg, values.y(*r), label);
+        }
+        write_line(svg, p, axis, &values);
+        write_marks(svg, p, axis, &values);
+    }
+    svg.push_str("</g>\n");
+    bottom
+}
+
+/// A panel's value axis: the values from `lo` to `hi` over the panel's height, up from
+/// `bottom`.
+struct ValueScale {
+    lo: f64,
+    hi: f64,
+    bottom: f64,
+}
+
+impl ValueScale {
+    /// The range of panel `p`'s values and reference line, padded (a mass or a percentage
+    /// not below 0).
+    fn of(p: &Panel, bottom: f64) -> ValueScale {
+        let mut vlo = p.points.iter().map(|q| q.1).fold(f64::INFINITY, f64::min);
+        let mut vhi = p
+            .points
+            .iter()
+            .map(|q| q.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if let Some((r, _)) = &p.reference {
+            vlo = vlo.min(*r);
+            vhi = vhi.max(*r);
+        }
+        if vhi - vlo < 1e-9 * (1.0 + vhi.abs()) {
+            let half = (0.05 * vhi.abs()).max(0.5);
+            (vlo, vhi) = (vlo - half, vhi + half);
+        } else {
+            let pad = 0.1 * (vhi - vlo);
+            (vlo, vhi) = (vlo - pad, vhi + pad);
+        }
+        if p.unit_hint == "%" || p.unit_hint == "kg" {
+            vlo = vlo.max(0.0);
+        }
+        ValueScale {
+            lo: vlo,
+            hi: vhi,
+            bottom,
+        }
+    }
+
+    /// The y of value `v`.
+    fn y(&self, v: f64) -> f64 {
+        self.bottom - (v - self.lo) / (self.hi - self.lo) * PANEL_H
+    }
+}
+
+/// The value axis's lines and labels: three or four are enough in a panel this high.
+fn write_value_ticks(svg: &mut String, values: &ValueScale) {
+    let mut step = nice_step(values.lo, values.hi).unwrap_or(1.0);
+    let mut vt = nice_ticks(values.lo, values.hi);
+    if vt.len() > 4 {
+        vt = vt.into_iter().step_by(2).collect();
+        step *= 2.0;
+    }
+    svg.push_str("<g class=\"y-ticks\">\n");
+    for v in vt {
+        let yy = values.y(v);
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{PLOT_LEFT}" y1="{yy:.1}" x2="{PLOT_RIGHT}" y2="{yy:.1}" stroke="#dddddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
+            PLOT_LEFT - 8.0,
+            yy + FONT_PX * 0.35,
+            tick_label(v, step)
+        );
+    }
+    svg.push_str("</g>\n");
+}
+
+/// The dashed reference line at `yy` and its label.
+fn write_reference(svg: &mut String, yy: f64, label: &str) {
+    let _ = writeln!(
+        svg,
+        r##"<line class="reference" x1="{PLOT_LEFT}" y1="{yy:.1}" x2="{PLOT_RIGHT}" y2="{yy:.1}" stroke="#444444" stroke-width="1.5" stroke-dasharray="6 4"/><text class="reference-label" x="{PLOT_RIGHT}" y="{:.1}" text-anchor="end" fill="#444444">{}</text>"##,
+        yy - 4.0,
+        escape_xml(label)
+    );
+}
+
+/// The line joining panel `p`'s points: steps, whose last value holds to the end of the
+/// axis (a single one too), or straight segments.
+fn write_line(svg: &mut String, p: &Panel, axis: &TimeAxis, values: &ValueScale) {
+    let (colour, dash) = STYLES[p.style % STYLES.len()];
+    let (x_of, y_of) = (|d| axis.x(d), |v| values.y(v));
+    if p.join != Join::None && p.points.len() > 1 {
+        let mut pts: Vec<String> = Vec::new();
+        for (k, q) in p.points.iter().enumerate() {
+            if p.join == Join::Steps && k > 0 {
+                pts.push(format!("{:.1},{:.1}", x_of(q.0), y_of(p.points[k - 1].1)));
+            }
+            pts.push(format!("{:.1},{:.1}", x_of(q.0), y_of(q.1)));
+        }
+        if p.join == Join::Steps {
+            let last = p.points[p.points.len() - 1];
+            pts.push(format!("{:.1},{:.1}", x_of(axis.hi), y_of(last.1)));
+        }
+        let dash_attr = if dash.is_empty() {
+            String::new()
+        } else {
+            format!(r#" stroke-dasharray="{dash}""#)
+        };
+        let _ = writeln!(
+            svg,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash_attr}/>"#,
+            pts.join(" ")
+        );
+    } else if p.join == Join::Steps {
+        let q = p.points[0];
+        let _ = writeln!(
+            svg,
+            r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="2.5"/>"#,
+            x_of(q.0),
+            y_of(q.1),
+            x_of(axis.hi),
+            y_of(q.1)
+        );
+    }
+}
+
+/// A mark per point of panel `p`: filled when it counts, hollow when it was left out.
+fn write_marks(svg: &mut String, p: &Panel, axis: &TimeAxis, values: &ValueScale) {
+    let (colour, _) = STYLES[p.style % STYLES.len()];
+    svg.push_str("<g class=\"marks\">\n");
+    for q in &p.points {
+        let (fill, class) = if q.2 {
+            (colour, "counts")
+        } else {
+            ("#ffffff", "left-out")
+        };
+        let _ = writeln!(
+            svg,
+            r#"<circle class="{class}" cx="{:.1}" cy="{:.1}" r="5" fill="{fill}" stroke="{colour}" stroke-width="2"/>"#,
+            axis.x(q.0),
+            values.y(q.1)
+        );
+    }
+    svg.push_str("</g>\n");
+}
+
+/// The day labels under the last panel.
+fn write_dates(svg: &mut String, axis: &TimeAxis, axis_bottom: f64) {
     svg.push_str("<g class=\"x-tick-labels\" text-anchor=\"middle\">\n");
-    for d in &ticks {
+    for d in &axis.ticks {
         let _ = writeln!(
             svg,
             r#"<text x="{:.1}" y="{:.1}">{}</text>"#,
-            x_of(*d),
+            axis.x(*d),
             axis_bottom + FONT_PX * 1.3,
             date_label(*d)
         );
     }
-    svg.push_str("</g>\n<g class=\"notes\" font-style=\"italic\">\n");
+    svg.push_str("</g>\n");
+}
+
+/// The notes' lines under the day labels.
+fn write_notes(svg: &mut String, notes: &[String], axis_bottom: f64) {
+    svg.push_str("<g class=\"notes\" font-style=\"italic\">\n");
     let mut ny = axis_bottom + 3.2 * FONT_PX;
-    for n in &notes {
+    for n in notes {
         let _ = writeln!(
             svg,
             r#"<text x="{MARGIN}" y="{ny:.1}">{}</text>"#,
@@ -335,8 +440,7 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
         );
         ny += 22.0;
     }
-    svg.push_str("</g>\n</svg>\n");
-    svg
+    svg.push_str("</g>\n");
 }
 
 #[cfg(test)]
