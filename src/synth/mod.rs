@@ -194,117 +194,211 @@ fn check(p: &SynthParams) -> Result<(), SynthError> {
 /// Make a trial.
 pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
     check(params)?;
+    // One random stream, drawn from in a fixed order (the stride, the limbs, then the
+    // noise of the forces, the markers and the back sensors), so that a seed always makes
+    // the same trial.
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let fs = params.sample_rate_hz;
-    let gait = breed_gait(&params.breed);
-    let stride_time = params
-        .stride_time_s
-        .unwrap_or_else(|| gait.stride_time_s * rng.random_range(0.95..1.05));
-    let n = (stride_time * fs).round() as usize;
-    let stride_time = n as f64 / fs;
-    let duty = rng.random_range(0.60..0.65);
-    let speed = rng.random_range(1.3..1.7);
-    let hind_phase_target = rng.random_range(0.73..0.77);
-    let hind_shift = (hind_phase_target * n as f64).round() as usize;
-    let hind_phase = hind_shift as f64 / n as f64;
-    let fore_peak =
-        gait.fore_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
-    let hind_peak =
-        gait.hind_peak_n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale;
-    let coefficients = params
-        .coefficients
-        .unwrap_or_else(|| thesis_breed_coefficients(Some(&params.breed)).0);
-
-    let table = SegmentTable::default_horse();
-    let size = (params.mass_kg / 538.0).cbrt();
-    let fore = Limb::new(
-        &table,
-        Chain::Fore,
-        params.mass_kg,
-        size,
-        stride_time,
-        duty,
-        speed,
-        fore_peak,
-        &mut rng,
-    );
-    let hind = Limb::new(
-        &table,
-        Chain::Hind,
-        params.mass_kg,
-        size,
-        stride_time,
-        duty,
-        speed,
-        hind_peak,
-        &mut rng,
-    );
-
-    let fore_strike_i = (LEAD_IN_S * fs).round() as usize;
-    let hind_strike_i = fore_strike_i + hind_shift;
-    let total = hind_strike_i + n + (LEAD_OUT_S * fs).round() as usize;
-    let fore_strike_s = fore_strike_i as f64 / fs;
-    let hind_strike_s = hind_strike_i as f64 / fs;
-    // Both hooves land on the platform: the hind tracks up into the fore's print.
-    let fore_origin = PLATFORM_Y_M;
-    let hind_origin = PLATFORM_Y_M + 0.02;
-
-    let time: Vec<f64> = (0..total).map(|i| i as f64 / fs).collect();
-    let fore_cycle_t = |t: f64| t - fore_strike_s;
-    let hind_cycle_t = |t: f64| t - hind_strike_s;
-
+    let stride = Stride::draw(params, &mut rng);
+    let [fore, hind] = [Chain::Fore, Chain::Hind].map(|chain| stride.limb(params, chain, &mut rng));
+    let times = Times::of(&stride);
     // Truth on each limb's own cycle, then the hind placed on the fore cycle.
-    let fore_truth = fore.top_force_cycle(n, fs);
-    let hind_truth = hind.top_force_cycle(n, fs);
-    let hip_on_fore = crate::model::gait::place_on_fore_cycle(&hind_truth, hind_phase);
+    let fore_truth = fore.top_force_cycle(stride.n, stride.fs);
+    let hind_truth = hind.top_force_cycle(stride.n, stride.fs);
+    let hip_on_fore = crate::model::gait::place_on_fore_cycle(&hind_truth, stride.hind_phase);
     let back = model_back_force(
         &fore_truth,
         &hip_on_fore,
-        &coefficients,
-        fs,
+        &stride.coefficients,
+        stride.fs,
         params.back_model,
         SENSOR_LOAD_KG,
     );
-
-    let mut columns: Vec<(String, Vec<f64>)> = vec![("time_s".into(), time.clone())];
-    // Ground reaction forces: only the platform stance of each hoof is measured.
-    let fore_grf: Vec<Vec2> = time
-        .iter()
-        .map(|&t| fore.platform_grf(fore_cycle_t(t)))
-        .collect();
-    let hind_grf: Vec<Vec2> = time
-        .iter()
-        .map(|&t| hind.platform_grf(hind_cycle_t(t)))
-        .collect();
-    let cop = |limb: &Limb, tc: f64, origin: f64| {
-        if limb.platform_grf(tc).y > 0.0 {
-            (origin + limb.hoof(tc).x + COP_AHEAD_M) * 1000.0
-        } else {
-            0.0
-        }
+    let mut columns: Vec<(String, Vec<f64>)> = vec![("time_s".into(), times.time.clone())];
+    columns.extend(grf_columns(params, &times, [&fore, &hind], &mut rng));
+    columns.extend(marker_columns(params, &times, [&fore, &hind], &mut rng));
+    if params.sensors {
+        columns.extend(sensor_columns(
+            params,
+            &back.back_force_n,
+            &times,
+            stride.n,
+            &mut rng,
+        ));
+    }
+    let truth = SynthTruth {
+        stride_time_s: stride.stride_time,
+        samples_per_stride: stride.n,
+        fore_strike_s: times.fore_strike_s,
+        hind_strike_s: times.hind_strike_s,
+        hind_phase: stride.hind_phase,
+        duty_factor: stride.duty,
+        speed_m_s: stride.speed,
+        coefficients: stride.coefficients,
+        fore_top_force_n: fore_truth,
+        hip_force_n: hip_on_fore,
+        back_force_n: back.back_force_n,
+        fore_peak_grf_z_n: stride.fore_peak,
+        hind_peak_grf_z_n: stride.hind_peak,
+        segment_lengths_m: segment_lengths(&fore, &hind),
     };
+    Ok(SynthTrial {
+        params: params.clone(),
+        columns,
+        truth,
+    })
+}
+
+/// The stride drawn for a trial: its samples and length, the limbs' timing, speed and peak
+/// forces, and the back model's coefficients.
+struct Stride {
+    fs: f64,
+    /// Samples a stride, and the stride's time (a whole number of samples), s.
+    n: usize,
+    stride_time: f64,
+    duty: f64,
+    speed: f64,
+    /// The hind limb's strike after the fore's, samples, and as a share of the stride.
+    hind_shift: usize,
+    hind_phase: f64,
+    fore_peak: f64,
+    hind_peak: f64,
+    coefficients: Coefficients,
+}
+
+impl Stride {
+    /// The stride of `params`' breed, with its natural spread.
+    fn draw(params: &SynthParams, rng: &mut ChaCha8Rng) -> Stride {
+        let fs = params.sample_rate_hz;
+        let gait = breed_gait(&params.breed);
+        let stride_time = params
+            .stride_time_s
+            .unwrap_or_else(|| gait.stride_time_s * rng.random_range(0.95..1.05));
+        let n = (stride_time * fs).round() as usize;
+        let stride_time = n as f64 / fs;
+        let duty = rng.random_range(0.60..0.65);
+        let speed = rng.random_range(1.3..1.7);
+        let hind_phase_target = rng.random_range(0.73..0.77);
+        let hind_shift = (hind_phase_target * n as f64).round() as usize;
+        let hind_phase = hind_shift as f64 / n as f64;
+        let peak = |n_per_kg: f64, rng: &mut ChaCha8Rng| {
+            n_per_kg * rng.random_range(0.98..1.02) * params.mass_kg * params.grf_scale
+        };
+        let fore_peak = peak(gait.fore_peak_n_per_kg, rng);
+        let hind_peak = peak(gait.hind_peak_n_per_kg, rng);
+        let coefficients = params
+            .coefficients
+            .unwrap_or_else(|| thesis_breed_coefficients(Some(&params.breed)).0);
+        Stride {
+            fs,
+            n,
+            stride_time,
+            duty,
+            speed,
+            hind_shift,
+            hind_phase,
+            fore_peak,
+            hind_peak,
+            coefficients,
+        }
+    }
+
+    /// The fore or hind limb walking this stride, scaled to the horse's mass.
+    fn limb(&self, params: &SynthParams, chain: Chain, rng: &mut ChaCha8Rng) -> Limb {
+        let peak = match chain {
+            Chain::Fore => self.fore_peak,
+            Chain::Hind => self.hind_peak,
+        };
+        Limb::new(
+            &SegmentTable::default_horse(),
+            chain,
+            params.mass_kg,
+            (params.mass_kg / 538.0).cbrt(),
+            self.stride_time,
+            self.duty,
+            self.speed,
+            peak,
+            rng,
+        )
+    }
+}
+
+/// The recording's times: its samples, and where each hoof strikes.
+struct Times {
+    time: Vec<f64>,
+    fore_strike_i: usize,
+    fore_strike_s: f64,
+    hind_strike_s: f64,
+}
+
+impl Times {
+    /// A lead-in, the fore's strike, the hind's a stride share later, its whole stride and a
+    /// lead-out.
+    fn of(stride: &Stride) -> Times {
+        let fs = stride.fs;
+        let fore_strike_i = (LEAD_IN_S * fs).round() as usize;
+        let hind_strike_i = fore_strike_i + stride.hind_shift;
+        let total = hind_strike_i + stride.n + (LEAD_OUT_S * fs).round() as usize;
+        Times {
+            time: (0..total).map(|i| i as f64 / fs).collect(),
+            fore_strike_i,
+            fore_strike_s: fore_strike_i as f64 / fs,
+            hind_strike_s: hind_strike_i as f64 / fs,
+        }
+    }
+}
+
+/// Where each hoof lands on the runway, m: both on the platform, the hind tracking up into
+/// the fore's print.
+const ORIGINS_M: [f64; 2] = [PLATFORM_Y_M, PLATFORM_Y_M + 0.02];
+
+/// The centre of pressure, mm along the runway, of `limb` at `tc` into its cycle (0 off the
+/// platform).
+fn cop_mm(limb: &Limb, tc: f64, origin: f64) -> f64 {
+    if limb.platform_grf(tc).y > 0.0 {
+        (origin + limb.hoof(tc).x + COP_AHEAD_M) * 1000.0
+    } else {
+        0.0
+    }
+}
+
+/// The platforms' columns: only the platform stance of each hoof is measured, with noise
+/// on each force component; one platform under both hooves, or one for each.
+fn grf_columns(
+    params: &SynthParams,
+    times: &Times,
+    limbs: [&Limb; 2],
+    rng: &mut ChaCha8Rng,
+) -> Vec<(String, Vec<f64>)> {
+    let strikes = [times.fore_strike_s, times.hind_strike_s];
+    let grfs: Vec<Vec<Vec2>> = (0..2)
+        .map(|h| {
+            times
+                .time
+                .iter()
+                .map(|&t| limbs[h].platform_grf(t - strikes[h]))
+                .collect()
+        })
+        .collect();
     let grf_noise = Normal::new(0.0, params.grf_noise_n.max(1e-300)).expect("finite positive sd");
-    let noisy = |v: f64, rng: &mut ChaCha8Rng| {
+    let mut noisy = |v: f64| {
         if params.grf_noise_n > 0.0 {
             v + grf_noise.sample(rng)
         } else {
             v
         }
     };
+    let mut columns = Vec::new();
     match params.platforms {
         Platforms::Single => {
             let (mut gy, mut gz, mut cy) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, &t) in time.iter().enumerate() {
-                let f = fore_grf[i] + hind_grf[i];
+            for (i, &t) in times.time.iter().enumerate() {
+                let f = grfs[0][i] + grfs[1][i];
                 let loaded = f.y > 0.0;
-                gy.push(if loaded { noisy(f.x, &mut rng) } else { 0.0 });
-                gz.push(if loaded { noisy(f.y, &mut rng) } else { 0.0 });
-                cy.push(if fore_grf[i].y > 0.0 {
-                    cop(&fore, fore_cycle_t(t), fore_origin)
-                } else if hind_grf[i].y > 0.0 {
-                    cop(&hind, hind_cycle_t(t), hind_origin)
-                } else {
-                    0.0
+                gy.push(if loaded { noisy(f.x) } else { 0.0 });
+                gz.push(if loaded { noisy(f.y) } else { 0.0 });
+                cy.push(match (0..2).find(|&h| grfs[h][i].y > 0.0) {
+                    Some(h) => cop_mm(limbs[h], t - strikes[h], ORIGINS_M[h]),
+                    None => 0.0,
                 });
             }
             columns.push(("grf_y_n".into(), gy));
@@ -312,34 +406,50 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
             columns.push(("cop_y_mm".into(), cy));
         }
         Platforms::Two => {
-            for (name, grf, limb, origin, cycle) in [
-                ("fore", &fore_grf, &fore, fore_origin, fore_strike_s),
-                ("hind", &hind_grf, &hind, hind_origin, hind_strike_s),
-            ] {
+            for (h, name) in ["fore", "hind"].into_iter().enumerate() {
+                let grf = &grfs[h];
                 let y = grf
                     .iter()
-                    .map(|f| if f.y > 0.0 { noisy(f.x, &mut rng) } else { 0.0 })
+                    .map(|f| if f.y > 0.0 { noisy(f.x) } else { 0.0 })
                     .collect();
                 let z = grf
                     .iter()
-                    .map(|f| if f.y > 0.0 { noisy(f.y, &mut rng) } else { 0.0 })
+                    .map(|f| if f.y > 0.0 { noisy(f.y) } else { 0.0 })
                     .collect();
-                let c = time.iter().map(|&t| cop(limb, t - cycle, origin)).collect();
+                let c = times
+                    .time
+                    .iter()
+                    .map(|&t| cop_mm(limbs[h], t - strikes[h], ORIGINS_M[h]))
+                    .collect();
                 columns.push((format!("{name}_grf_y_n"), y));
                 columns.push((format!("{name}_grf_z_n"), z));
                 columns.push((format!("{name}_cop_y_mm"), c));
             }
         }
     }
+    columns
+}
 
-    // Markers, mm.
+/// Each limb's landmarks along the runway and up, mm, with noise on each coordinate.
+fn marker_columns(
+    params: &SynthParams,
+    times: &Times,
+    limbs: [&Limb; 2],
+    rng: &mut ChaCha8Rng,
+) -> Vec<(String, Vec<f64>)> {
     let marker_noise =
         Normal::new(0.0, params.marker_noise_mm.max(1e-300)).expect("finite positive sd");
+    let total = times.time.len();
+    let mut columns = Vec::new();
     for (limb, origin, strike) in [
-        (&fore, fore_origin, fore_strike_s),
-        (&hind, hind_origin, hind_strike_s),
+        (limbs[0], ORIGINS_M[0], times.fore_strike_s),
+        (limbs[1], ORIGINS_M[1], times.hind_strike_s),
     ] {
-        let frames: Vec<Vec<Vec2>> = time.iter().map(|&t| limb.landmarks(t - strike)).collect();
+        let frames: Vec<Vec<Vec2>> = times
+            .time
+            .iter()
+            .map(|&t| limb.landmarks(t - strike))
+            .collect();
         for (k, name) in limb.landmark_names.iter().enumerate() {
             let mut y = Vec::with_capacity(total);
             let mut z = Vec::with_capacity(total);
@@ -347,8 +457,8 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
                 let mut yy = (origin + f[k].x) * 1000.0;
                 let mut zz = f[k].y * 1000.0;
                 if params.marker_noise_mm > 0.0 {
-                    yy += marker_noise.sample(&mut rng);
-                    zz += marker_noise.sample(&mut rng);
+                    yy += marker_noise.sample(rng);
+                    zz += marker_noise.sample(rng);
                 }
                 y.push(yy);
                 z.push(zz);
@@ -357,59 +467,52 @@ pub fn generate(params: &SynthParams) -> Result<SynthTrial, SynthError> {
             columns.push((format!("{name}_z_mm"), z));
         }
     }
+    columns
+}
 
-    // Back sensors: the model's back force, periodic over the stride, split unevenly.
-    if params.sensors {
-        let noise = Normal::new(0.0, params.noise_n.max(1e-300)).expect("finite positive sd");
-        let area_factor = 32.0 / std::f64::consts::PI;
-        let mut sensors: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(total));
-        for i in 0..total {
-            let k = (i + n * (1 + fore_strike_i / n) - fore_strike_i) % n;
-            let mut total_force = back.back_force_n[k] * params.sensor_gain;
-            if params.noise_n > 0.0 {
-                total_force += noise.sample(&mut rng);
-            }
-            for (s, share) in sensors.iter_mut().zip(SENSOR_SHARE) {
-                s.push(total_force * share / area_factor);
-            }
+/// The back sensors: the model's back force `back_n` (one stride of `n` samples from the
+/// fore's strike), periodic over the recording, with noise, split unevenly.
+fn sensor_columns(
+    params: &SynthParams,
+    back_n: &[f64],
+    times: &Times,
+    n: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(String, Vec<f64>)> {
+    let noise = Normal::new(0.0, params.noise_n.max(1e-300)).expect("finite positive sd");
+    let area_factor = 32.0 / std::f64::consts::PI;
+    let (total, fore_strike_i) = (times.time.len(), times.fore_strike_i);
+    let mut sensors: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(total));
+    for i in 0..total {
+        let k = (i + n * (1 + fore_strike_i / n) - fore_strike_i) % n;
+        let mut total_force = back_n[k] * params.sensor_gain;
+        if params.noise_n > 0.0 {
+            total_force += noise.sample(rng);
         }
-        for (j, s) in sensors.into_iter().enumerate() {
-            columns.push((format!("back_s{}_n", j + 1), s));
+        for (s, share) in sensors.iter_mut().zip(SENSOR_SHARE) {
+            s.push(total_force * share / area_factor);
         }
     }
+    sensors
+        .into_iter()
+        .enumerate()
+        .map(|(j, s)| (format!("back_s{}_n", j + 1), s))
+        .collect()
+}
 
-    let truth = SynthTruth {
-        stride_time_s: stride_time,
-        samples_per_stride: n,
-        fore_strike_s,
-        hind_strike_s,
-        hind_phase,
-        duty_factor: duty,
-        speed_m_s: speed,
-        coefficients,
-        fore_top_force_n: fore_truth,
-        hip_force_n: hip_on_fore,
-        back_force_n: back.back_force_n,
-        fore_peak_grf_z_n: fore_peak,
-        hind_peak_grf_z_n: hind_peak,
-        segment_lengths_m: fore
-            .segment_names
-            .iter()
-            .map(|s| format!("fore_{s}"))
-            .zip(fore.lengths_m.iter().copied())
-            .chain(
-                hind.segment_names
-                    .iter()
-                    .map(|s| format!("hind_{s}"))
-                    .zip(hind.lengths_m.iter().copied()),
-            )
-            .collect(),
-    };
-    Ok(SynthTrial {
-        params: params.clone(),
-        columns,
-        truth,
-    })
+/// Each limb's segment lengths, m, named `fore_…` and `hind_…`.
+fn segment_lengths(fore: &Limb, hind: &Limb) -> Vec<(String, f64)> {
+    fore.segment_names
+        .iter()
+        .map(|s| format!("fore_{s}"))
+        .zip(fore.lengths_m.iter().copied())
+        .chain(
+            hind.segment_names
+                .iter()
+                .map(|s| format!("hind_{s}"))
+                .zip(hind.lengths_m.iter().copied()),
+        )
+        .collect()
 }
 
 /// Idealised one-stride back-model inputs (model::reference, where the model's own tests
