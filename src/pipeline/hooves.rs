@@ -47,13 +47,12 @@ fn complete_stance(
     })
 }
 
+/// Each hoof's forces and its analysed stance: the two hooves' columns, or one platform's
+/// record split between the fore and the hind stance.
 pub(super) fn split_hooves(
     trial: &Trial,
     warnings: &mut Vec<String>,
 ) -> Result<HoofForces, ProcessError> {
-    let fs = trial.sample_rate_hz;
-    let thr = trial.metadata.grf_threshold_n;
-    let len = trial.len();
     match &trial.grf {
         Grf::TwoHooves {
             fore_y_n,
@@ -63,28 +62,7 @@ pub(super) fn split_hooves(
             fore_cop_y_m,
             hind_cop_y_m,
         } => {
-            let fore_stance = complete_stance(
-                &stances(fore_z_n, thr, fs),
-                len,
-                "fore_grf_z_n",
-                thr,
-                warnings,
-            )?;
-            let hind_stance = complete_stance(
-                &stances(hind_z_n, thr, fs),
-                len,
-                "hind_grf_z_n",
-                thr,
-                warnings,
-            )?;
-            for (name, s) in [("fore_grf_z_n", fore_stance), ("hind_grf_z_n", hind_stance)] {
-                if s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S {
-                    return Err(ProcessError::Unusable(format!(
-                        "{name}: a stance of {:.2} s is longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s); check that one hoof at a time loaded the platform",
-                        s.len() as f64 / fs
-                    )));
-                }
-            }
+            let (fore_stance, hind_stance) = hoof_stances(trial, fore_z_n, hind_z_n, warnings)?;
             // Each column is one hoof's: used as recorded, so that the loading below the
             // stance threshold at strike and lift-off still enters the inverse dynamics.
             Ok(HoofForces {
@@ -99,32 +77,8 @@ pub(super) fn split_hooves(
             })
         }
         Grf::SinglePlatform { y_n, z_n, cop_y_m } => {
-            let all = stances(z_n, thr, fs);
-            if let Some(s) = all
-                .iter()
-                .find(|s| s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S)
-            {
-                return Err(ProcessError::Unusable(format!(
-                    "grf_z_n: the platform was loaded for {:.2} s from t = {:.3} s, longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s): both hooves loaded the platform at once, which invalidates inverse dynamics; repeat the pass",
-                    s.len() as f64 / fs,
-                    s.start as f64 / fs
-                )));
-            }
-            let fore_stance = complete_stance(&all, len, "grf_z_n", thr, warnings)?;
-            let hind_stance = all
-                .iter()
-                .copied()
-                .find(|s| s.start > fore_stance.end && s.end < len)
-                .ok_or_else(|| {
-                    ProcessError::Unusable(format!(
-                        "grf_z_n: only one complete loading of the platform (samples {}..{}); a single-platform trial needs the fore stance and then the ipsilateral hind stance",
-                        fore_stance.start, fore_stance.end
-                    ))
-                })?;
-            check_two_hooves_on_platform(trial, &[fore_stance, hind_stance])?;
-            if all.iter().filter(|s| s.start > hind_stance.end).count() > 0 {
-                warnings.push("grf_z_n: loadings after the hind stance were ignored".to_string());
-            }
+            let (fore_stance, hind_stance) = platform_stances(trial, z_n, warnings)?;
+            let len = trial.len();
             // The platform's record is split halfway between the two stances, not at the
             // threshold, so that each hoof keeps its loading below the threshold.
             let split = (fore_stance.end + hind_stance.start) / 2;
@@ -148,6 +102,82 @@ pub(super) fn split_hooves(
             })
         }
     }
+}
+
+/// The fore and hind stances of two hooves' vertical forces: each hoof's first complete
+/// stance, no longer than a walk's.
+fn hoof_stances(
+    trial: &Trial,
+    fore_z_n: &[f64],
+    hind_z_n: &[f64],
+    warnings: &mut Vec<String>,
+) -> Result<(Interval, Interval), ProcessError> {
+    let fs = trial.sample_rate_hz;
+    let thr = trial.metadata.grf_threshold_n;
+    let len = trial.len();
+    let fore_stance = complete_stance(
+        &stances(fore_z_n, thr, fs),
+        len,
+        "fore_grf_z_n",
+        thr,
+        warnings,
+    )?;
+    let hind_stance = complete_stance(
+        &stances(hind_z_n, thr, fs),
+        len,
+        "hind_grf_z_n",
+        thr,
+        warnings,
+    )?;
+    for (name, s) in [("fore_grf_z_n", fore_stance), ("hind_grf_z_n", hind_stance)] {
+        if s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S {
+            return Err(ProcessError::Unusable(format!(
+                "{name}: a stance of {:.2} s is longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s); check that one hoof at a time loaded the platform",
+                s.len() as f64 / fs
+            )));
+        }
+    }
+    Ok((fore_stance, hind_stance))
+}
+
+/// The fore and the ipsilateral hind stance on one platform's vertical force `z_n`: no
+/// loading longer than a walk's stance, the fore's first complete stance and the next one,
+/// with no two hooves on the platform at once.
+fn platform_stances(
+    trial: &Trial,
+    z_n: &[f64],
+    warnings: &mut Vec<String>,
+) -> Result<(Interval, Interval), ProcessError> {
+    let fs = trial.sample_rate_hz;
+    let thr = trial.metadata.grf_threshold_n;
+    let len = trial.len();
+    let all = stances(z_n, thr, fs);
+    if let Some(s) = all
+        .iter()
+        .find(|s| s.len() as f64 / fs > MAX_PLAUSIBLE_STANCE_S)
+    {
+        return Err(ProcessError::Unusable(format!(
+            "grf_z_n: the platform was loaded for {:.2} s from t = {:.3} s, longer than any walk stance ({MAX_PLAUSIBLE_STANCE_S} s): both hooves loaded the platform at once, which invalidates inverse dynamics; repeat the pass",
+            s.len() as f64 / fs,
+            s.start as f64 / fs
+        )));
+    }
+    let fore_stance = complete_stance(&all, len, "grf_z_n", thr, warnings)?;
+    let hind_stance = all
+        .iter()
+        .copied()
+        .find(|s| s.start > fore_stance.end && s.end < len)
+        .ok_or_else(|| {
+            ProcessError::Unusable(format!(
+                "grf_z_n: only one complete loading of the platform (samples {}..{}); a single-platform trial needs the fore stance and then the ipsilateral hind stance",
+                fore_stance.start, fore_stance.end
+            ))
+        })?;
+    check_two_hooves_on_platform(trial, &[fore_stance, hind_stance])?;
+    if all.iter().filter(|s| s.start > hind_stance.end).count() > 0 {
+        warnings.push("grf_z_n: loadings after the hind stance were ignored".to_string());
+    }
+    Ok((fore_stance, hind_stance))
 }
 
 /// `v` inside `s`, zero outside.
