@@ -11,7 +11,7 @@ use super::agreement::{agreement, FieldAgreement};
 use super::breed::{model_for, BreedModel, BreedModelSource};
 use super::measured::{measured_sentences, measured_summary};
 use super::profile::{pointwise_mean_n, profile_101, Profile};
-use super::template::{scale_inputs, Templates, TEMPLATE_FS_HZ};
+use super::template::{scale_inputs, TemplateInput, Templates, TEMPLATE_FS_HZ};
 use super::uncertainty::{own_members, summarise, Members, Uncertainty, UncertaintyBasis};
 use super::{HorseData, RecordingSummary, TrialSummary, MIN_FIT_R};
 use crate::model::back::Coefficients;
@@ -145,101 +145,189 @@ pub fn predict_with(
     let load_kg = load_kg
         .filter(|l| *l > 0.0 && l.is_finite())
         .unwrap_or(DEFAULT_LOAD_KG);
-    let mut assumptions = skipped_trials(horse);
-    let with_jrfs: Vec<&TrialSummary> =
-        horse.trials.iter().filter(|t| t.jrfs().is_some()).collect();
-    let from_trials: Vec<String> = with_jrfs.iter().map(|t| t.trial_id.clone()).collect();
-    let recordings: Vec<&RecordingSummary> =
-        horse.recordings.iter().filter(|r| r.usable()).collect();
-
+    let mut own = Own::of(horse, load_kg);
     if let Some((c, fitted)) = horse.fitted_coefficients() {
-        assumptions.push(format!(
+        own.assumptions.push(format!(
             "coefficients: the mean of the horse's {} fitted trial(s): {}",
             fitted.len(),
             fitted.join(", ")
         ));
+        return own.fitted(c);
+    }
+    if !own.recordings.is_empty() {
+        return own.measured();
+    }
+    let model = model_for(&horse.breed, models);
+    own.assumptions.push(breed_model_sentence(&model, horse));
+    let breed = FromBreed {
+        coefficients: model.coefficients_for(horse.mass_kg),
+        breed_model: BreedModelRef {
+            breed_key: model.breed_key.clone(),
+            source: model.source,
+        },
+        from_horses: model.from_horses.clone(),
+    };
+    if !own.with_jrfs.is_empty() {
+        return own.breed_mass(breed);
+    }
+    own.template(breed, templates)
+}
+
+/// What a horse brings to its own prediction: its trials with joint forces, its usable
+/// phone recordings, and the assumptions said so far.
+struct Own<'h> {
+    horse: &'h HorseData,
+    load_kg: f64,
+    with_jrfs: Vec<&'h TrialSummary>,
+    recordings: Vec<&'h RecordingSummary>,
+    assumptions: Vec<String>,
+}
+
+/// The coefficients of the horse's breed model at its mass, the model, and the horses
+/// whose fits made it.
+struct FromBreed {
+    coefficients: Coefficients,
+    breed_model: BreedModelRef,
+    from_horses: Vec<String>,
+}
+
+impl<'h> Own<'h> {
+    fn of(horse: &'h HorseData, load_kg: f64) -> Own<'h> {
+        Own {
+            horse,
+            load_kg,
+            with_jrfs: horse.trials.iter().filter(|t| t.jrfs().is_some()).collect(),
+            recordings: horse.recordings.iter().filter(|r| r.usable()).collect(),
+            assumptions: skipped_trials(horse),
+        }
+    }
+
+    /// The ids of the trials with joint forces.
+    fn jrf_trials(&self) -> Vec<String> {
+        self.with_jrfs.iter().map(|t| t.trial_id.clone()).collect()
+    }
+
+    /// The horse's own fitted coefficients `c` on its own trials' JRFs, with the phone's
+    /// agreement when it has recordings too.
+    fn fitted(self, c: Coefficients) -> Option<Prediction> {
+        let summary = own_trials_summary(&self.with_jrfs, &c, self.load_kg)?;
         let entered = Entered {
             source: PredictionSource::Fitted,
             coefficients: Some(c),
             breed_model: None,
-            from_horses: vec![horse.id.clone()],
-            from_trials,
-            checked: &with_jrfs,
+            from_horses: vec![self.horse.id.clone()],
+            from_trials: self.jrf_trials(),
+            checked: &self.with_jrfs,
         };
-        let summary = own_trials_summary(&with_jrfs, &c, load_kg)?;
-        let mut p = answer(horse, load_kg, summary, entered, assumptions);
-        p.field_agreement = field_agreement(&p, &recordings, load_kg);
-        return Some(p);
+        let mut p = answer(self.horse, self.load_kg, summary, entered, self.assumptions);
+        p.field_agreement = field_agreement(&p, &self.recordings, self.load_kg);
+        Some(p)
     }
 
-    if !recordings.is_empty() {
-        let summary = measured_summary(&recordings, load_kg)?;
-        assumptions.extend(measured_sentences(&recordings, load_kg));
-        return Some(answer(
-            horse,
-            load_kg,
+    /// The horse's own phone recordings on the saddle.
+    fn measured(mut self) -> Option<Prediction> {
+        let summary = measured_summary(&self.recordings, self.load_kg)?;
+        self.assumptions
+            .extend(measured_sentences(&self.recordings, self.load_kg));
+        let entered = Entered {
+            source: PredictionSource::MeasuredImu,
+            coefficients: None,
+            breed_model: None,
+            from_horses: vec![self.horse.id.clone()],
+            from_trials: self.recordings.iter().map(|r| r.trial_id.clone()).collect(),
+            checked: &[],
+        };
+        Some(answer(
+            self.horse,
+            self.load_kg,
             summary,
-            Entered {
-                source: PredictionSource::MeasuredImu,
-                coefficients: None,
-                breed_model: None,
-                from_horses: vec![horse.id.clone()],
-                from_trials: recordings.iter().map(|r| r.trial_id.clone()).collect(),
-                checked: &[],
-            },
-            assumptions,
-        ));
+            entered,
+            self.assumptions,
+        ))
     }
 
-    let model = model_for(&horse.breed, models);
-    let c = model.coefficients_for(horse.mass_kg);
-    assumptions.push(breed_model_sentence(&model, horse));
-    let breed_model = Some(BreedModelRef {
-        breed_key: model.breed_key.clone(),
-        source: model.source,
-    });
-    let mut from_horses = model.from_horses.clone();
-
-    if !with_jrfs.is_empty() {
-        let summary = own_trials_summary(&with_jrfs, &c, load_kg)?;
-        from_horses.push(horse.id.clone());
+    /// The breed-and-mass coefficients on the horse's own trials' JRFs.
+    fn breed_mass(self, breed: FromBreed) -> Option<Prediction> {
+        let c = breed.coefficients;
+        let summary = own_trials_summary(&self.with_jrfs, &c, self.load_kg)?;
+        let mut from_horses = breed.from_horses;
+        from_horses.push(self.horse.id.clone());
         let entered = Entered {
             source: PredictionSource::BreedMass,
             coefficients: Some(c),
-            breed_model,
+            breed_model: Some(breed.breed_model),
             from_horses,
-            from_trials,
-            checked: &with_jrfs,
+            from_trials: self.jrf_trials(),
+            checked: &self.with_jrfs,
         };
-        return Some(answer(horse, load_kg, summary, entered, assumptions));
+        Some(answer(
+            self.horse,
+            self.load_kg,
+            summary,
+            entered,
+            self.assumptions,
+        ))
     }
 
-    let template = templates.for_breed(&breed_key(&horse.breed))?;
-    let same_breed = template.same_breed;
-    let prepared = template.prepared();
-    let (n, stride_s) = (prepared.n, prepared.stride_s);
-    let inputs = scale_inputs(&prepared.per_kg, horse.mass_kg);
-    let trials = prepared.trials.clone();
-    let whose = if same_breed {
-        format!("of the breed `{}`", horse.breed)
-    } else {
-        format!(
-            "of all breeds (no horse of the breed `{}` has one)",
-            horse.breed
-        )
-    };
-    assumptions.push(format!(
-        "no trial of its own with joint forces: a template from the JRFs of {} trial(s) of {} horse(s) {whose}, scaled by body mass (M_horse / M_trial_horse), resampled to their mean stride of {stride_s:.3} s at {TEMPLATE_FS_HZ} Hz and averaged per horse, then over horses; the stride time is not scaled with size",
-        trials.len(),
-        inputs.len(),
-    ));
-    // The profile is the back force of the mean input (the back model is not linear in
-    // its input, so this differs from the mean of the horses' profiles); the spread is
-    // over the horses' own profiles.
+    /// No trial of its own with joint forces: the breed-and-mass coefficients on the
+    /// breed's template (all breeds' when it has none), scaled by body mass.
+    fn template(mut self, breed: FromBreed, templates: &Templates<'_>) -> Option<Prediction> {
+        let horse = self.horse;
+        let c = breed.coefficients;
+        let template = templates.for_breed(&breed_key(&horse.breed))?;
+        let prepared = template.prepared();
+        let (n, stride_s) = (prepared.n, prepared.stride_s);
+        let inputs = scale_inputs(&prepared.per_kg, horse.mass_kg);
+        let trials = prepared.trials.clone();
+        let whose = if template.same_breed {
+            format!("of the breed `{}`", horse.breed)
+        } else {
+            format!(
+                "of all breeds (no horse of the breed `{}` has one)",
+                horse.breed
+            )
+        };
+        self.assumptions.push(format!(
+            "no trial of its own with joint forces: a template from the JRFs of {} trial(s) of {} horse(s) {whose}, scaled by body mass (M_horse / M_trial_horse), resampled to their mean stride of {stride_s:.3} s at {TEMPLATE_FS_HZ} Hz and averaged per horse, then over horses; the stride time is not scaled with size",
+            trials.len(),
+            inputs.len(),
+        ));
+        let summary = template_summary(&inputs, &c, n, stride_s, self.load_kg)?;
+        let mut from_horses = breed.from_horses;
+        from_horses.extend(inputs.iter().map(|i| i.horse_id.clone()));
+        let template_trials: Vec<&TrialSummary> = template.pairs.iter().map(|(_, t)| *t).collect();
+        let entered = Entered {
+            source: PredictionSource::BreedTemplate,
+            coefficients: Some(c),
+            breed_model: Some(breed.breed_model),
+            from_horses,
+            from_trials: trials,
+            checked: &template_trials,
+        };
+        Some(answer(
+            horse,
+            self.load_kg,
+            summary,
+            entered,
+            self.assumptions,
+        ))
+    }
+}
+
+/// The template's profile and spread: the profile is the back force of the mean input
+/// (the back model is not linear in its input, so this differs from the mean of the
+/// horses' profiles); the spread is over the horses' own profiles.
+fn template_summary(
+    inputs: &[TemplateInput],
+    c: &Coefficients,
+    n: usize,
+    stride_s: f64,
+    load_kg: f64,
+) -> Option<(Profile, ProfileMetrics, Uncertainty)> {
     let mean_f1 = pointwise_mean_n(inputs.iter().map(|i| &i.fore_top_force_n), n);
     let mean_f2 = pointwise_mean_n(inputs.iter().map(|i| &i.hip_force_n), n);
     let central = Members {
-        profiles: vec![profile_101(&mean_f1, &mean_f2, &c, TEMPLATE_FS_HZ, load_kg)],
+        profiles: vec![profile_101(&mean_f1, &mean_f2, c, TEMPLATE_FS_HZ, load_kg)],
         stride_times_s: vec![stride_s],
     };
     let per_horse = Members {
@@ -249,7 +337,7 @@ pub fn predict_with(
                 profile_101(
                     &i.fore_top_force_n,
                     &i.hip_force_n,
-                    &c,
+                    c,
                     TEMPLATE_FS_HZ,
                     load_kg,
                 )
@@ -260,23 +348,7 @@ pub fn predict_with(
     let note = "spread over the template's horses, each through the back model; it does not include the coefficients' uncertainty";
     let (profile, metrics, _) = summarise(&central, load_kg, UncertaintyBasis::BreedHorses, note)?;
     let (_, _, uncertainty) = summarise(&per_horse, load_kg, UncertaintyBasis::BreedHorses, note)?;
-    from_horses.extend(inputs.iter().map(|i| i.horse_id.clone()));
-    let template_trials: Vec<&TrialSummary> = template.pairs.iter().map(|(_, t)| *t).collect();
-    let entered = Entered {
-        source: PredictionSource::BreedTemplate,
-        coefficients: Some(c),
-        breed_model,
-        from_horses,
-        from_trials: trials,
-        checked: &template_trials,
-    };
-    Some(answer(
-        horse,
-        load_kg,
-        (profile, metrics, uncertainty),
-        entered,
-        assumptions,
-    ))
+    Some((profile, metrics, uncertainty))
 }
 
 /// What entered a prediction besides its profile: the source and its coefficients, the
@@ -434,132 +506,4 @@ fn finish_assumptions(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::prediction::breed_models;
-    use crate::model::prediction::test_support::{self as support, with_jrfs};
-
-    const G: f64 = 9.80665;
-
-    /// A trial at 200 Hz, with the idealised walk's joint forces when `jrfs`.
-    fn trial(id: &str, fit: Option<Coefficients>, jrfs: bool) -> TrialSummary {
-        let (f1, f2) = crate::model::reference::idealised_walk_forces(200);
-        let t = if jrfs {
-            with_jrfs(id, f1, f2)
-        } else {
-            support::trial(id)
-        };
-        TrialSummary {
-            fit,
-            fit_r: fit.map(|_| 0.9),
-            ..t
-        }
-    }
-
-    fn horse(id: &str, mass_kg: f64, trials: Vec<TrialSummary>) -> HorseData {
-        support::horse(id, "Arab", mass_kg, trials)
-    }
-
-    fn stride_mean(p: &Prediction) -> f64 {
-        p.profile.back_force_n[..100].iter().sum::<f64>() / 100.0
-    }
-
-    /// A fitted 400 kg Arab, an unfitted 500 kg one with joint forces, a 450 kg one with a
-    /// GRF-only trial.
-    fn herd() -> Vec<HorseData> {
-        let fit = crate::model::reference::THESIS_HORSES[0].coefficients;
-        vec![
-            horse("a", 400.0, vec![trial("a1", Some(fit), true)]),
-            horse("b", 500.0, vec![trial("b1", None, true)]),
-            horse("c", 450.0, vec![trial("c1", None, false)]),
-        ]
-    }
-
-    #[test]
-    fn sources_rank_fitted_then_phone_then_breed_mass_then_template() {
-        use PredictionSource::*;
-        assert_eq!(
-            [
-                Fitted.rank(),
-                MeasuredImu.rank(),
-                BreedMass.rank(),
-                BreedTemplate.rank()
-            ],
-            [0, 1, 2, 3]
-        );
-        assert!(Fitted < BreedMass && BreedMass < BreedTemplate);
-    }
-
-    #[test]
-    fn each_horse_gets_the_best_source_it_has_data_for() {
-        let all = herd();
-        let models = breed_models(&all);
-        let fit = crate::model::reference::THESIS_HORSES[0].coefficients;
-        let p: Vec<Prediction> = all
-            .iter()
-            .map(|h| predict(h, &models, &all, None).expect("a prediction"))
-            .collect();
-        assert_eq!(p[0].source, PredictionSource::Fitted);
-        assert_eq!(p[0].coefficients, Some(fit));
-        assert_eq!(p[0].breed_model, None);
-        // One fitted horse: κ = k/400, so b's springs are k·500/400 and its dampers a's.
-        assert_eq!(p[1].source, PredictionSource::BreedMass);
-        assert!(
-            (p[1].coefficients.expect("coefficients").ks1 - fit.ks1 * 500.0 / 400.0).abs() < 1e-9
-        );
-        assert!(
-            (p[1].coefficients.expect("coefficients").kh2 - fit.kh2 * 500.0 / 400.0).abs() < 1e-9
-        );
-        assert!((p[1].coefficients.expect("coefficients").bs1 - fit.bs1).abs() < 1e-12);
-        assert_eq!(p[1].from_horses, ["a", "b"]);
-        // c has no joint forces of its own: the breed template of a's and b's trials.
-        assert_eq!(p[2].source, PredictionSource::BreedTemplate);
-        assert!(
-            (p[2].coefficients.expect("coefficients").ks1 - fit.ks1 * 450.0 / 400.0).abs() < 1e-9
-        );
-        assert_eq!(p[2].from_trials, ["a1", "b1"]);
-        assert_eq!(p[2].uncertainty.basis, UncertaintyBasis::BreedHorses);
-        assert_eq!(p[2].uncertainty.n, 2);
-        assert!(p[2]
-            .assumptions
-            .iter()
-            .any(|a| a.contains("1 trial(s) without joint forces")));
-        // Every profile is anchored: its stride mean is the 12 kg load's weight.
-        for pred in &p {
-            assert_eq!(pred.load_kg, DEFAULT_LOAD_KG);
-            assert!(
-                (stride_mean(pred) - 12.0 * G).abs() < 1e-9,
-                "{}",
-                pred.horse_id
-            );
-            assert!((pred.metrics.mean_n - 12.0 * G).abs() < 1e-9);
-        }
-    }
-
-    #[test]
-    fn another_load_moves_the_mean_to_its_weight() {
-        let all = herd();
-        let models = breed_models(&all);
-        let p = predict(&all[0], &models, &all, Some(60.0)).expect("a prediction");
-        assert_eq!(p.load_kg, 60.0);
-        // 60 kg · 9.80665 m/s² = 588.399 N.
-        assert!(
-            (stride_mean(&p) - 588.399).abs() < 1e-9,
-            "{}",
-            stride_mean(&p)
-        );
-        // A load that is not positive falls back to the default.
-        let p = predict(&all[0], &models, &all, Some(-1.0)).expect("a prediction");
-        assert_eq!(p.load_kg, 12.0);
-    }
-
-    #[test]
-    fn no_mass_or_no_joint_forces_anywhere_gives_no_prediction() {
-        let all = herd();
-        let models = breed_models(&all);
-        assert!(predict(&horse("z", 0.0, vec![]), &models, &all, None).is_none());
-        let grf_only = vec![horse("c", 450.0, vec![trial("c1", None, false)])];
-        let models = breed_models(&grf_only);
-        assert!(predict(&grf_only[0], &models, &grf_only, None).is_none());
-    }
-}
+mod tests;
