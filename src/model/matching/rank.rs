@@ -4,6 +4,7 @@
 //! their checks and reasons written out.
 
 use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 use super::candidates::Key;
 use super::criteria::{
@@ -94,58 +95,11 @@ pub fn rank_with(
     limit: usize,
     excluded_limit: usize,
 ) -> Ranking {
-    let breeds = allowed_breeds(k, &candidates.breeds);
-    let soft = SoftTargets::new(k);
-    let mut best: std::collections::BinaryHeap<Ranked> =
-        std::collections::BinaryHeap::with_capacity(limit.min(candidates.keys.len()) + 1);
-    let mut ranked_total = 0;
-    let mut excluded_total = 0;
-    let mut counts = [0usize; HARD.len()];
-    let mut failed: Vec<u32> = Vec::new();
-    // While nothing passes, the nearest excluded horses so far (fewest broken rules).
-    let mut near: std::collections::BinaryHeap<Near> = std::collections::BinaryHeap::new();
-    for (i, key) in candidates.keys.iter().enumerate() {
-        let f = failures(key, k, breeds.as_deref());
-        if f == 0 {
-            let source = key.source.expect("a horse that passes has a prediction");
-            ranked_total += 1;
-            let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
-            if best.len() < limit {
-                best.push(r);
-            } else if let Some(mut worst) = best.peek_mut() {
-                if r < *worst {
-                    *worst = r;
-                }
-            }
-            continue;
-        }
-        excluded_total += 1;
-        for (b, c) in counts.iter_mut().enumerate() {
-            *c += usize::from(f >> b & 1 == 1);
-        }
-        if failed.len() < excluded_limit {
-            failed.push(i as u32);
-        }
-        if ranked_total == 0 {
-            let score = key.source.map_or(-1.0, |_| key_score(key, k, &soft));
-            let n = Near(
-                f.count_ones(),
-                score,
-                key.source.map_or(u8::MAX, |s| s.rank()),
-                i as u32,
-            );
-            if near.len() < NEAREST {
-                near.push(n);
-            } else if let Some(mut worst) = near.peek_mut() {
-                if n < *worst {
-                    *worst = n;
-                }
-            }
-        }
-    }
+    let scan = Scan::run(k, candidates, limit, excluded_limit);
     let herd = candidates.herd(k.exclude_demo).copied();
     let texts = ReasonTexts::new(k);
-    let excluded = failed
+    let excluded = scan
+        .failed
         .iter()
         .map(|&i| {
             let c = &candidates.list[i as usize];
@@ -157,45 +111,124 @@ pub fn rank_with(
             }
         })
         .collect();
-    let nearest = if ranked_total == 0 {
-        near.into_sorted_vec()
-            .iter()
-            .map(|&Near(_, score, _, i)| {
-                let c = &candidates.list[i as usize];
-                Nearest {
-                    horse: horse_ref(c),
-                    reasons: reasons(c, &candidates.texts[i as usize], k, &texts),
-                    score: c.prediction.as_ref().map(|_| score),
-                    predicted: c
-                        .prediction
-                        .as_ref()
-                        .map(|p| rider_numbers(p, k.rider_mass_kg)),
-                }
-            })
-            .collect()
+    let nearest = if scan.ranked_total == 0 {
+        nearest(scan.near, candidates, k, &texts)
     } else {
         Vec::new()
     };
     let list = candidates.as_slice();
-    let items = best
+    let items = scan
+        .best
         .into_sorted_vec()
         .iter()
         .map(|&Ranked(s, _, i)| item(&list[i as usize], k, s, herd.as_ref()))
         .collect();
     Ranking {
         items,
-        ranked_total,
+        ranked_total: scan.ranked_total,
         excluded,
-        excluded_total,
+        excluded_total: scan.excluded_total,
         excluded_counts: HARD
             .iter()
-            .zip(counts)
+            .zip(scan.counts)
             .filter(|(_, n)| *n > 0)
             .map(|(&criterion, count)| ReasonCount { criterion, count })
             .collect(),
         nearest,
         bands: herd,
     }
+}
+
+/// What one pass over the candidates finds: the best `limit` of those that pass, how many
+/// pass and how many do not, how many break each hard rule, the first excluded horses
+/// (positions), and, while nothing passes, the nearest excluded horses so far.
+struct Scan {
+    best: BinaryHeap<Ranked>,
+    ranked_total: usize,
+    excluded_total: usize,
+    counts: [usize; HARD.len()],
+    failed: Vec<u32>,
+    near: BinaryHeap<Near>,
+}
+
+impl Scan {
+    fn run(k: &Criteria, candidates: &Candidates, limit: usize, excluded_limit: usize) -> Scan {
+        let breeds = allowed_breeds(k, &candidates.breeds);
+        let soft = SoftTargets::new(k);
+        let mut scan = Scan {
+            best: BinaryHeap::with_capacity(limit.min(candidates.keys.len()) + 1),
+            ranked_total: 0,
+            excluded_total: 0,
+            counts: [0; HARD.len()],
+            failed: Vec::new(),
+            near: BinaryHeap::new(),
+        };
+        for (i, key) in candidates.keys.iter().enumerate() {
+            let f = failures(key, k, breeds.as_deref());
+            if f == 0 {
+                let source = key.source.expect("a horse that passes has a prediction");
+                scan.ranked_total += 1;
+                let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
+                keep_best(&mut scan.best, r, limit);
+                continue;
+            }
+            scan.excluded_total += 1;
+            for (b, c) in scan.counts.iter_mut().enumerate() {
+                *c += usize::from(f >> b & 1 == 1);
+            }
+            if scan.failed.len() < excluded_limit {
+                scan.failed.push(i as u32);
+            }
+            if scan.ranked_total == 0 {
+                let score = key.source.map_or(-1.0, |_| key_score(key, k, &soft));
+                let n = Near(
+                    f.count_ones(),
+                    score,
+                    key.source.map_or(u8::MAX, |s| s.rank()),
+                    i as u32,
+                );
+                keep_best(&mut scan.near, n, NEAREST);
+            }
+        }
+        scan
+    }
+}
+
+/// `x` kept in `heap` if it is among the best `limit` ("less" is better; the heap's top is
+/// the worst kept).
+fn keep_best<T: Ord>(heap: &mut BinaryHeap<T>, x: T, limit: usize) {
+    if heap.len() < limit {
+        heap.push(x);
+    } else if let Some(mut worst) = heap.peek_mut() {
+        if x < *worst {
+            *worst = x;
+        }
+    }
+}
+
+/// The nearest excluded horses, nearest first, with their reasons and what they would
+/// give the rider.
+fn nearest(
+    near: BinaryHeap<Near>,
+    candidates: &Candidates,
+    k: &Criteria,
+    texts: &ReasonTexts,
+) -> Vec<Nearest> {
+    near.into_sorted_vec()
+        .iter()
+        .map(|&Near(_, score, _, i)| {
+            let c = &candidates.list[i as usize];
+            Nearest {
+                horse: horse_ref(c),
+                reasons: reasons(c, &candidates.texts[i as usize], k, texts),
+                score: c.prediction.as_ref().map(|_| score),
+                predicted: c
+                    .prediction
+                    .as_ref()
+                    .map(|p| rider_numbers(p, k.rider_mass_kg)),
+            }
+        })
+        .collect()
 }
 
 /// An excluded horse in the selection of the nearest: broken rules, score (−1 without a
