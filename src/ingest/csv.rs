@@ -213,7 +213,38 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
         .delimiter(sep)
         .from_reader(text);
     let mut record = ByteRecord::new();
-    match reader.read_byte_record(&mut record) {
+    read_header(&mut reader, &mut record, header_line, problems)?;
+    let layout = Layout::new(record.iter().map(text_of), header_line, problems);
+    let expected_rows = text.iter().filter(|&&b| b == b'\n').count().min(MAX_ROWS);
+    let mut table = Table {
+        layout: &layout,
+        sep,
+        needed: (0..layout.width()).map(|i| layout.needs(i)).collect(),
+        data: (0..layout.width())
+            .map(|i| {
+                if layout.needs(i) {
+                    Vec::with_capacity(expected_rows)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect(),
+        lines: Vec::with_capacity(expected_rows),
+    };
+    table.read_rows(&mut reader, &mut record, skipped, problems);
+    let Table { data, lines, .. } = table;
+    Some((layout, data, Rows::Csv { lines }))
+}
+
+/// The header row into `record`, refused (`None`, the reason in `problems`) when the file
+/// is empty or not CSV, or the row is too long, too wide, or all numbers.
+fn read_header(
+    reader: &mut csv::Reader<&[u8]>,
+    record: &mut ByteRecord,
+    header_line: Option<u64>,
+    problems: &mut Problems,
+) -> Option<()> {
+    match reader.read_byte_record(record) {
         Ok(true) => {}
         Ok(false) => {
             problems.general(
@@ -253,65 +284,83 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
         );
         return None;
     }
-    let layout = Layout::new(record.iter().map(text_of), header_line, problems);
-    let width = layout.width();
-    let needed: Vec<bool> = (0..width).map(|i| layout.needs(i)).collect();
+    Some(())
+}
 
-    let expected_rows = text.iter().filter(|&&b| b == b'\n').count().min(MAX_ROWS);
-    let mut data: Vec<Vec<f64>> = (0..width)
-        .map(|i| {
-            if layout.needs(i) {
-                Vec::with_capacity(expected_rows)
-            } else {
-                Vec::new()
+/// The rows read so far: a value vector per column of `layout` (empty for unneeded ones)
+/// and the file line of each row.
+struct Table<'l> {
+    layout: &'l Layout,
+    sep: u8,
+    needed: Vec<bool>,
+    data: Vec<Vec<f64>>,
+    lines: Vec<u64>,
+}
+
+impl Table<'_> {
+    /// The data rows after the header (`skipped` comment lines before it), until the end,
+    /// a row that ends the scan, or enough problems.
+    fn read_rows(
+        &mut self,
+        reader: &mut csv::Reader<&[u8]>,
+        record: &mut ByteRecord,
+        skipped: u64,
+        problems: &mut Problems,
+    ) {
+        let mut blank_line: Option<u64> = None;
+        let mut reported_blank = false;
+        loop {
+            match reader.read_byte_record(record) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    problems.general(format!("not a CSV file: {e}"));
+                    break;
+                }
             }
-        })
-        .collect();
-    let mut lines: Vec<u64> = Vec::with_capacity(expected_rows);
-    let mut blank_line: Option<u64> = None;
-    let mut reported_blank = false;
-
-    loop {
-        match reader.read_byte_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => {
-                problems.general(format!("not a CSV file: {e}"));
+            let line = record.position().map(|p| p.line()).unwrap_or(0) + skipped;
+            if record.as_slice().len() > MAX_LINE_BYTES {
+                problems.line(
+                    Some(line),
+                    format!("line longer than {MAX_LINE_BYTES} bytes: not a row of trial samples"),
+                );
+                break;
+            }
+            // The fields' bytes without separators: all blank means an empty row.
+            if record.as_slice().iter().all(u8::is_ascii_whitespace) {
+                blank_line.get_or_insert(line);
+                continue;
+            }
+            if let (Some(blank), false) = (blank_line, reported_blank) {
+                problems.line(
+                    Some(blank),
+                    "empty row inside the data: remove it (only trailing empty rows are skipped)",
+                );
+                reported_blank = true;
+            }
+            if self.lines.len() == MAX_ROWS {
+                problems.line(
+                    Some(line),
+                    format!("more than {MAX_ROWS} samples: split the recording into trials"),
+                );
+                break;
+            }
+            self.push_row(record, line, problems);
+            if problems.stop_scanning() {
                 break;
             }
         }
-        let line = record.position().map(|p| p.line()).unwrap_or(0) + skipped;
-        if record.as_slice().len() > MAX_LINE_BYTES {
-            problems.line(
-                Some(line),
-                format!("line longer than {MAX_LINE_BYTES} bytes: not a row of trial samples"),
-            );
-            break;
-        }
-        // The fields' bytes without separators: all blank means an empty row.
-        if record.as_slice().iter().all(u8::is_ascii_whitespace) {
-            blank_line.get_or_insert(line);
-            continue;
-        }
-        if let (Some(blank), false) = (blank_line, reported_blank) {
-            problems.line(
-                Some(blank),
-                "empty row inside the data: remove it (only trailing empty rows are skipped)",
-            );
-            reported_blank = true;
-        }
-        if lines.len() == MAX_ROWS {
-            problems.line(
-                Some(line),
-                format!("more than {MAX_ROWS} samples: split the recording into trials"),
-            );
-            break;
-        }
-        if record.len() != width {
-            problems.line(Some(line), field_count_message(&record, width, sep));
+    }
+
+    /// One row's needed cells (`NaN` where empty or wrong, the problem said), or the problem
+    /// that it has another number of fields than the header.
+    fn push_row(&mut self, record: &ByteRecord, line: u64, problems: &mut Problems) {
+        let (layout, sep) = (self.layout, self.sep);
+        if record.len() != layout.width() {
+            problems.line(Some(line), field_count_message(record, layout.width(), sep));
         } else {
             for (i, field) in record.iter().enumerate() {
-                if !needed[i] {
+                if !self.needed[i] {
                     continue;
                 }
                 let value = match parse_cell(field) {
@@ -334,15 +383,11 @@ fn read_table(text: &[u8], problems: &mut Problems) -> Option<(Layout, Vec<Vec<f
                         f64::NAN
                     }
                 };
-                data[i].push(value);
+                self.data[i].push(value);
             }
         }
-        lines.push(line);
-        if problems.stop_scanning() {
-            break;
-        }
+        self.lines.push(line);
     }
-    Some((layout, data, Rows::Csv { lines }))
 }
 
 fn not_a_number(text: &str, sep: u8) -> String {
