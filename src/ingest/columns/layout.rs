@@ -50,6 +50,97 @@ pub(crate) struct Layout {
     pub(super) complete: bool,
 }
 
+/// The columns of a header as it is read, before the set is checked.
+#[derive(Default)]
+struct Found {
+    names: Vec<String>,
+    needed: Vec<bool>,
+    ignored: Vec<String>,
+    /// Normalised name → its first column.
+    seen: BTreeMap<String, usize>,
+    time: Option<usize>,
+    grf: BTreeMap<GrfCol, usize>,
+    cop: [Option<(usize, Unit)>; 3],
+    back: [Option<usize>; 4],
+    marker_axes: BTreeMap<String, [Option<AxisColumn>; 2]>,
+}
+
+impl Found {
+    /// Column `i`, named `raw`: what it holds, or the problem with its name.
+    fn column(&mut self, i: usize, raw: &str, header_line: Option<u64>, problems: &mut Problems) {
+        let shown = raw.trim_start_matches('\u{feff}').trim().to_string();
+        let norm = normalise(raw);
+        self.names.push(shown.clone());
+        if norm.is_empty() {
+            self.needed.push(false);
+            self.ignored.push(format!("(column {}, no name)", i + 1));
+            return;
+        }
+        if let Some(&first) = self.seen.get(&norm) {
+            problems.column(
+                &shown,
+                header_line,
+                format!(
+                    "appears twice (columns {} and {}; names are case-insensitive): remove or rename one",
+                    first + 1,
+                    i + 1
+                ),
+            );
+            self.needed.push(false);
+            return;
+        }
+        self.seen.insert(norm.clone(), i);
+        let role = classify(&norm);
+        self.needed
+            .push(!matches!(role, Role::Ignored | Role::WrongUnit { .. }));
+        match role {
+            Role::Time => self.time = Some(i),
+            Role::Grf(c) => {
+                self.grf.insert(c, i);
+            }
+            Role::Cop(c, unit) => self.cop[c as usize] = Some((i, unit)),
+            Role::Back(k) => self.back[k] = Some(i),
+            Role::Marker { name, axis, unit } => {
+                let slot = &mut self.marker_axes.entry(name.clone()).or_default()[axis as usize];
+                if let Some((other, _, other_name)) = slot {
+                    problems.column(
+                        &shown,
+                        header_line,
+                        format!(
+                            "marker `{name}` has this axis twice (`{other_name}` is column {}): keep one",
+                            *other + 1
+                        ),
+                    );
+                } else {
+                    *slot = Some((i, unit, shown.clone()));
+                }
+            }
+            Role::WrongUnit { unit } => problems.column(
+                &shown,
+                header_line,
+                format!(
+                    "positions in `{unit}` are not accepted: convert to mm (`_mm`) or m (`_m`)"
+                ),
+            ),
+            Role::Ignored => self.ignored.push(shown.clone()),
+        }
+    }
+}
+
+/// The problem that `time_s` is missing, naming an ignored column that looks like a time.
+fn missing_time(ignored: &[String], header_line: Option<u64>, problems: &mut Problems) {
+    let hint = ignored
+        .iter()
+        .find(|n| n.to_ascii_lowercase().contains("time"))
+        .map(|n| format!(" (found `{n}`: name the time column `time_s`, in seconds)"))
+        .unwrap_or_default();
+    problems.column(
+        "time_s",
+        header_line,
+        format!("required column `time_s` is missing{hint}"),
+    );
+}
+
 impl Layout {
     /// Read the column names; problems with the set go to `problems` at `header_line`.
     pub(crate) fn new<'a>(
@@ -58,85 +149,23 @@ impl Layout {
         problems: &mut Problems,
     ) -> Layout {
         let before = problems.len();
-        let mut names = Vec::new();
-        let mut needed = Vec::new();
-        let mut ignored = Vec::new();
-        let mut seen: BTreeMap<String, usize> = BTreeMap::new();
-        let mut time = None;
-        let mut grf: BTreeMap<GrfCol, usize> = BTreeMap::new();
-        let mut cop = [None; 3];
-        let mut back = [None; 4];
-        let mut marker_axes: BTreeMap<String, [Option<AxisColumn>; 2]> = BTreeMap::new();
-
+        let mut found = Found::default();
         for (i, raw) in raw_names.into_iter().enumerate() {
-            let shown = raw.trim_start_matches('\u{feff}').trim().to_string();
-            let norm = normalise(raw);
-            names.push(shown.clone());
-            if norm.is_empty() {
-                needed.push(false);
-                ignored.push(format!("(column {}, no name)", i + 1));
-                continue;
-            }
-            if let Some(&first) = seen.get(&norm) {
-                problems.column(
-                    &shown,
-                    header_line,
-                    format!(
-                        "appears twice (columns {} and {}; names are case-insensitive): remove or rename one",
-                        first + 1,
-                        i + 1
-                    ),
-                );
-                needed.push(false);
-                continue;
-            }
-            seen.insert(norm.clone(), i);
-            let role = classify(&norm);
-            needed.push(!matches!(role, Role::Ignored | Role::WrongUnit { .. }));
-            match role {
-                Role::Time => time = Some(i),
-                Role::Grf(c) => {
-                    grf.insert(c, i);
-                }
-                Role::Cop(c, unit) => cop[c as usize] = Some((i, unit)),
-                Role::Back(k) => back[k] = Some(i),
-                Role::Marker { name, axis, unit } => {
-                    let slot = &mut marker_axes.entry(name.clone()).or_default()[axis as usize];
-                    if let Some((other, _, other_name)) = slot {
-                        problems.column(
-                            &shown,
-                            header_line,
-                            format!(
-                                "marker `{name}` has this axis twice (`{other_name}` is column {}): keep one",
-                                *other + 1
-                            ),
-                        );
-                    } else {
-                        *slot = Some((i, unit, shown.clone()));
-                    }
-                }
-                Role::WrongUnit { unit } => problems.column(
-                    &shown,
-                    header_line,
-                    format!(
-                        "positions in `{unit}` are not accepted: convert to mm (`_mm`) or m (`_m`)"
-                    ),
-                ),
-                Role::Ignored => ignored.push(shown.clone()),
-            }
+            found.column(i, raw, header_line, problems);
         }
-
+        let Found {
+            names,
+            needed,
+            ignored,
+            time,
+            grf,
+            cop,
+            back,
+            marker_axes,
+            ..
+        } = found;
         if time.is_none() {
-            let hint = ignored
-                .iter()
-                .find(|n| n.to_ascii_lowercase().contains("time"))
-                .map(|n| format!(" (found `{n}`: name the time column `time_s`, in seconds)"))
-                .unwrap_or_default();
-            problems.column(
-                "time_s",
-                header_line,
-                format!("required column `time_s` is missing{hint}"),
-            );
+            missing_time(&ignored, header_line, problems);
         }
         let grf_layout = grf_layout(&grf, header_line, problems);
         let back = back_layout(&back, header_line, problems);
