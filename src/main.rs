@@ -11,8 +11,8 @@
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// mimalloc's `purge_delay` (its option 15 in the bundled version, `mimalloc.h`'s
-/// `mi_option_purge_delay`): how long freed memory stays resident before it is given back,
+/// mimalloc's `purge_delay` (its option 15 in the bundled version, `mi_option_purge_delay`
+/// in its C interface): how long freed memory stays resident before it is given back,
 /// ms. mimalloc 3 waits 1,000 ms (mimalloc 2 waited 10), and a thread that frees a large
 /// analysis and then sits idle in the blocking pool gives it back only when it next works,
 /// so SQLite's own copies of a stored upload (its C allocations are the system's) came on

@@ -115,7 +115,7 @@ mod tests {
         let (metadata, r) = analyse_recording(csv.as_bytes(), &fields).expect("a 90 s walk");
         assert_eq!(r.format, ImuFormat::Phyphox);
         assert_eq!(metadata.placement, crate::ingest::imu::Placement::Surcingle);
-        // Within the 0.5 % of the truth.
+        // The stride frequency within 0.5 % of the truth.
         let hz = r.profile.metrics.stride_frequency_hz;
         assert!(
             (hz - truth.stride_hz).abs() <= 0.005 * truth.stride_hz,

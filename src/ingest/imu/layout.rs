@@ -211,7 +211,8 @@ mod tests {
     #[test]
     fn the_rate_is_read_from_the_header_forms_the_apps_write() {
         // MT Manager 2019-2020 ("// Update Rate: 100.0Hz", as in OpenSim's OpenSense
-        // example), 2022 (indented under "// Device settings:"), and the form the issue names.
+        // example), 2022 (indented under "// Device settings:"), and a plain
+        // "Acquisition frequency: 100 Hz" line.
         assert_eq!(
             header_rate_hz(&["// Start Time: Unknown", "// Update Rate: 100.0Hz"]),
             Some(100.0)

@@ -21,7 +21,9 @@ fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
     (rms, peak)
 }
 
-/// Check the tolerances against the truth, and the horizontal travel within 3 %.
+/// Check a profile against the truth: its RMS error and peak within 2 % of the peak, the
+/// stride frequency and the mean force within 0.5 %, the sensor gain within 0.005, and the
+/// horizontal travel within 3 %.
 fn check(found: &ImuProfile, truth: &ImuTruth, what: &str) {
     let (rms, peak) = profile_error(found, truth);
     assert!(
