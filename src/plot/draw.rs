@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 
 use super::figure::{
-    Figure, Frame, Layout, BAND_COLOUR, MARGIN, MARK_COLOUR, PLOT_HEIGHT, PLOT_LEFT, PLOT_RIGHT,
-    ROW_H, STYLES, WEIGHT_DASH,
+    dash_attr, Figure, Frame, Layout, BAND_COLOUR, MARGIN, MARK_COLOUR, PLOT_HEIGHT, PLOT_LEFT,
+    PLOT_RIGHT, ROW_H, STYLES, WEIGHT_DASH,
 };
 use super::scale::{nice_step, nice_ticks, tick_label};
 use super::text::{escape_xml, text_width};
@@ -152,11 +152,7 @@ impl Figure {
                     .flatten()
                     .map(|&(x, y)| format!("{:.2},{:.2}", x_of(x), y_of(y)))
                     .collect();
-                let dash_attr = if dash.is_empty() {
-                    String::new()
-                } else {
-                    format!(r#" stroke-dasharray="{dash}""#)
-                };
+                let dash_attr = dash_attr(dash);
                 if pts.len() == 1 {
                     let (x, y) = run[0].expect("runs hold only finite points");
                     let _ = writeln!(
@@ -193,11 +189,7 @@ impl Figure {
         }
         for line in &self.lines {
             let (colour, dash) = STYLES[line.style % STYLES.len()];
-            let dash_attr = if dash.is_empty() {
-                String::new()
-            } else {
-                format!(r#" stroke-dasharray="{dash}""#)
-            };
+            let dash_attr = dash_attr(dash);
             let _ = writeln!(
                 svg,
                 r#"<line x1="{x}" y1="{:.1}" x2="{}" y2="{:.1}" stroke="{colour}" stroke-width="2.5"{dash_attr}/><text x="{}" y="{y:.1}">{}</text>"#,

@@ -19,6 +19,16 @@ pub(super) const BAND_COLOUR: &str = "#56B4E9";
 /// The weight line and the strike marks: dark grey, a dash no series uses.
 pub(super) const MARK_COLOUR: &str = "#444444";
 pub(super) const WEIGHT_DASH: &str = "10 3 2 3 2 3";
+
+/// A line's `stroke-dasharray` attribute with its leading space, or nothing for a solid
+/// line (`dash` empty).
+pub(super) fn dash_attr(dash: &str) -> String {
+    if dash.is_empty() {
+        String::new()
+    } else {
+        format!(r#" stroke-dasharray="{dash}""#)
+    }
+}
 /// The document's width, in its own units (the `viewBox`).
 pub const WIDTH: f64 = 520.0;
 /// Tick labels, legend and notes; the title is [`TITLE_PX`], the subtitle [`SUBTITLE_PX`].

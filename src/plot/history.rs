@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use super::figure::{MARGIN, PLOT_LEFT, PLOT_RIGHT, STYLES, TITLE_PX};
+use super::figure::{dash_attr, MARGIN, PLOT_LEFT, PLOT_RIGHT, STYLES, TITLE_PX};
 use super::scale::{nice_step, nice_ticks, tick_label};
 use super::text::{escape_xml, wrap};
 use super::{FONT_PX, WIDTH};
@@ -370,11 +370,7 @@ fn write_line(svg: &mut String, p: &Panel, axis: &TimeAxis, values: &ValueScale)
             let last = p.points[p.points.len() - 1];
             pts.push(format!("{:.1},{:.1}", x_of(axis.hi), y_of(last.1)));
         }
-        let dash_attr = if dash.is_empty() {
-            String::new()
-        } else {
-            format!(r#" stroke-dasharray="{dash}""#)
-        };
+        let dash_attr = dash_attr(dash);
         let _ = writeln!(
             svg,
             r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash_attr}/>"#,
