@@ -40,7 +40,7 @@ pub const DEMO_NOTE: &str =
 /// GRF scale of the lame thoroughbred's left (loaded) side trials.
 ///
 /// The thesis gives TB H3's peak vertical GRFs as fore 6.6 N/kg and hind 5.0 N/kg, and
-/// says that it "load[s] left limbs more due to lame on right". The synthetic trials take
+/// says that it "load\[s\] left limbs more due to lame on right". The synthetic trials take
 /// their peaks from the breed's walk figures ([`crate::model::reference::breed_gait`]:
 /// thoroughbred fore 6.3, hind 4.2 N/kg) times one `grf_scale` for both limbs, so only one
 /// of the two thesis figures can be met: 6.6 / 6.3 ≈ 1.048 gives the fore peak (the one the
