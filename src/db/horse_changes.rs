@@ -160,7 +160,7 @@ mod tests {
             .await
             .expect("insert");
         let update = |changes: HorseChanges| {
-            let (pool, id) = (pool.clone(), h.id.clone());
+            let (pool, id) = (pool.clone(), h.id);
             async move {
                 horses::update(&pool, &id, &changes)
                     .await

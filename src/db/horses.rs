@@ -98,7 +98,7 @@ pub async fn insert(pool: &Pool, horse: &NewHorse) -> Result<Horse, sqlx::Error>
         "INSERT INTO horses (id, name, breed, breed_key, mass_kg, height_m, age_years, sex, notes, demo, created_at, updated_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12)",
     )
-    .bind(&id)
+    .bind(id)
     .bind(&horse.name)
     .bind(&horse.breed)
     .bind(breed_key(&horse.breed))

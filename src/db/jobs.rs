@@ -96,7 +96,7 @@ pub(crate) async fn insert_in(
         "INSERT INTO jobs (id, kind, trial_id, status, progress, attempts, max_attempts, run_after, created_at)
          VALUES ($1, $2, $3, 'queued', 0, 0, $4, $5, $6)",
     )
-    .bind(&id)
+    .bind(id)
     .bind(kind)
     .bind(trial_id)
     .bind(i64::from(max_attempts.max(1)))
@@ -232,7 +232,7 @@ pub async fn finish_covered(
         )
         .bind(&at)
         .bind(worker)
-        .bind(&job.id)
+        .bind(job.id)
         .bind(job.touches)
         .execute(&mut *tx)
         .await?
@@ -250,7 +250,7 @@ pub async fn finish(pool: &Pool, job: &Claimed, worker: &str) -> Result<bool, sq
          WHERE id = $2 AND status = 'running' AND claimed_by = $3",
     )
     .bind(&at)
-    .bind(&job.id)
+    .bind(job.id)
     .bind(worker)
     .execute(pool)
     .await?;
@@ -390,7 +390,7 @@ pub async fn fail(
     .bind(reason)
     .bind(&at)
     .bind(&at)
-    .bind(&job.id)
+    .bind(job.id)
     .bind(worker);
     let trial_update = job.trial_id.as_ref().map(|trial_id| {
         sqlx::query(
@@ -419,7 +419,7 @@ pub async fn retry_later(
     .bind(error)
     .bind(run_after)
     .bind(&at)
-    .bind(&job.id)
+    .bind(job.id)
     .bind(worker);
     let trial_update = job.trial_id.as_ref().map(|trial_id| {
         sqlx::query("UPDATE trials SET status = 'queued', updated_at = $1 WHERE id = $2")

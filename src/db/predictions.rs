@@ -136,7 +136,7 @@ async fn summary_from_result(
     trial_id: &TrialId,
 ) -> Result<Option<TrialSummary>, sqlx::Error> {
     match results::find_full(pool, trial_id).await {
-        Ok(Some(r)) => Ok(Some(r.summary(&trial_id.to_string()))),
+        Ok(Some(r)) => Ok(Some(r.summary(trial_id.to_string()))),
         Ok(None) | Err(sqlx::Error::Decode(_)) => Ok(None),
         Err(e) => Err(e),
     }
@@ -276,7 +276,7 @@ pub async fn replace_for(
         let mut q = sqlx::query(&sql).persistent(false);
         for row in chunk {
             q = q
-                .bind(&row.horse_id)
+                .bind(row.horse_id)
                 .bind(row.source)
                 .bind(&row.json)
                 .bind(&row.model_version)

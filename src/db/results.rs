@@ -60,7 +60,7 @@ pub(super) async fn mark_done(
          WHERE id = $2 AND status = 'running' AND claimed_by = $3",
     )
     .bind(at)
-    .bind(&job.id)
+    .bind(job.id)
     .bind(worker)
     .execute(&mut **tx)
     .await?;
@@ -90,7 +90,7 @@ pub struct Encoded {
 /// `result` while the summary is encoded, and put back (so the summary's JSON is made
 /// without building the series as a JSON tree first).
 pub fn encode(trial_id: &TrialId, result: &mut TrialResult) -> Result<Encoded, serde_json::Error> {
-    let prediction_input = serde_json::to_string(&result.summary(&trial_id.to_string()))?;
+    let prediction_input = serde_json::to_string(&result.summary(trial_id.to_string()))?;
     let series = std::mem::take(&mut result.series);
     let summary = serde_json::to_value(&*result);
     result.series = series;
@@ -390,7 +390,7 @@ mod tests {
             serde_json::to_string(&before.series).expect("serialises")
         );
         assert!(series.get("back_force_model_n").is_some(), "{series}");
-        let input = serde_json::to_string(&before.summary(&id.to_string())).expect("serialises");
+        let input = serde_json::to_string(&before.summary(id.to_string())).expect("serialises");
         assert_eq!(e.prediction_input, input);
     }
 }

@@ -88,9 +88,9 @@ pub async fn insert(
          SELECT $1, r.id, h.id, h.name, $4, $5, $6, $7, $8
          FROM riders r JOIN horses h ON h.id = $3 WHERE r.id = $2",
     )
-    .bind(&id)
+    .bind(id)
     .bind(rider_id)
-    .bind(&session.horse_id)
+    .bind(session.horse_id)
     .bind(session.date_text())
     .bind(i64::from(session.minutes))
     .bind(i64::from(session.outcome))
@@ -336,7 +336,7 @@ mod tests {
             .await
             .expect("rider");
         let raw = |date: &str, minutes: i64, outcome: i64, note: Option<String>| {
-            let (pool, h, r, date) = (pool.clone(), h.id.clone(), r.id.clone(), date.to_string());
+            let (pool, h, r, date) = (pool.clone(), h.id, r.id, date.to_string());
             async move {
                 sqlx::query(
                     "INSERT INTO rider_sessions VALUES ($1, $2, $3, 'Bella', $4, $5, $6, $7, 't')",

@@ -88,7 +88,7 @@ pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Err
         "INSERT INTO riders (id, name, mass_kg, height_m, needs, created_at, updated_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7)",
     )
-    .bind(&id)
+    .bind(id)
     .bind(&rider.name)
     .bind(rider.mass_kg)
     .bind(super::real(rider.height_m))
@@ -472,7 +472,7 @@ mod tests {
             "SELECT 'sessions', count(*) FROM rider_sessions WHERE rider_id = $1
              UNION ALL SELECT 'matches', count(*) FROM saved_matches WHERE rider_id = $1",
         )
-        .bind(&gone.id)
+        .bind(gone.id)
         .fetch_all(&pool)
         .await
         .expect("count");

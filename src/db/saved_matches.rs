@@ -55,7 +55,7 @@ pub async fn insert(
         "INSERT INTO saved_matches (id, rider_id, request, answer, model_version, created_at)
          SELECT $1, id, $3, $4, $5, $6 FROM riders WHERE id = $2",
     )
-    .bind(&id)
+    .bind(id)
     .bind(rider_id)
     .bind(request)
     .bind(answer)

@@ -104,7 +104,7 @@ pub async fn insert(
     let r: TokenRow = sqlx::query_as(&format!(
         "INSERT INTO tokens (id, name, role, token_hash, created_at) VALUES ($1, $2, $3, $4, $5) RETURNING {COLUMNS}"
     ))
-    .bind(&id)
+    .bind(id)
     .bind(name)
     .bind(role)
     .bind(token_hash)

@@ -164,8 +164,8 @@ pub async fn insert_with_job(
          ON CONFLICT (horse_id, sha256) DO NOTHING
          RETURNING id",
     )
-    .bind(&trial_id)
-    .bind(&trial.horse_id)
+    .bind(trial_id)
+    .bind(trial.horse_id)
     .bind(&trial.file_name)
     .bind(&trial.content_type)
     .bind(trial.format.as_str())
@@ -187,7 +187,7 @@ pub async fn insert_with_job(
     if inserted.is_none() {
         let existing: TrialId =
             sqlx::query_scalar("SELECT id FROM trials WHERE horse_id = $1 AND sha256 = $2")
-                .bind(&trial.horse_id)
+                .bind(trial.horse_id)
                 .bind(&trial.sha256)
                 .fetch_one(&mut *tx)
                 .await?;
@@ -199,7 +199,7 @@ pub async fn insert_with_job(
         return Ok(Stored::QueueFull);
     }
     sqlx::query("INSERT INTO trial_uploads (trial_id, raw) VALUES ($1, $2)")
-        .bind(&trial_id)
+        .bind(trial_id)
         // As a slice: a `Vec<u8>` would be cloned into the arguments (sqlx's `Any` encodes
         // it by copy); the SQLite driver still copies the slice once to send it to its thread.
         .bind(trial.raw.as_ref())

@@ -324,11 +324,11 @@ pub async fn feedback(
     let rows = db::rider_sessions::outcomes_for_horse(db, horse_id).await?;
     let mut bands: std::collections::BTreeMap<RiderId, FeedbackBand> = Default::default();
     for r in &rows {
-        if !bands.contains_key(&r.rider_id) {
+        if let std::collections::btree_map::Entry::Vacant(e) = bands.entry(r.rider_id) {
             let band = db::riders::find(db, &r.rider_id)
                 .await?
                 .and_then(|rider| rider.needs.intensity);
-            bands.insert(r.rider_id, band);
+            e.insert(band);
         }
     }
     let mut summary = db::rider_sessions::summarise(&rows, |r| {

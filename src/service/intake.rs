@@ -186,7 +186,7 @@ pub async fn accept(
         tokio::task::spawn_blocking(move || check(&upload, mass_kg, &breed)).await??
     };
     let new = NewTrial {
-        horse_id: horse.id.clone(),
+        horse_id: horse.id,
         file_name: upload.file_name.clone(),
         content_type: upload.format.content_type_of(&upload.bytes).to_string(),
         format: upload.format,

@@ -185,7 +185,7 @@ async fn rider_page(
     let problems = view::place_problems(form.iter_mut(), None, problems, |f| f.to_string());
     Ok(RiderPage {
         chrome,
-        id: r.id.clone(),
+        id: r.id,
         name: rider_name(r),
         details: vec![
             item("Mass", mass_words(r.mass_kg)),

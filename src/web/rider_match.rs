@@ -85,7 +85,7 @@ fn page(
         status,
         RiderMatchPage {
             chrome,
-            id: r.id.clone(),
+            id: r.id,
             name: rider_name(r),
             mass: mass_words(request.rider.mass_kg),
             needs: needs_words(&request.needs),

@@ -74,7 +74,7 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
         raw: format!("{}/raw", trial_location(&t.id)),
         series: format!("{}/series", trial_location(&t.id)),
         plot: format!("{}/plot.svg", trial_location(&t.id)),
-        job: t.job_id.as_ref().map(|j| crate::api::jobs::job_location(j)),
+        job: t.job_id.as_ref().map(crate::api::jobs::job_location),
     };
     let (metadata, phone) = if format == Format::Imu {
         let field = crate::service::trials::field_result(&app.db, id).await?;

@@ -92,7 +92,7 @@ async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
     let b = stored(&pool, &upload(&h.id, "b", None)).await;
     processed(&pool, &a).await;
     processed(&pool, &b).await;
-    assert_eq!(predicted_from(&pool, &h.id).await, [a.clone(), b.clone()]);
+    assert_eq!(predicted_from(&pool, &h.id).await, [a, b]);
     assert!(
         !find(&pool, &a)
             .await
@@ -103,7 +103,7 @@ async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
 
     assert_eq!(
         set_excluded(&pool, &a, true).await.expect("exclude"),
-        Some(h.id.clone())
+        Some(h.id)
     );
     assert_eq!(predicted_from(&pool, &h.id).await, std::slice::from_ref(&b));
     let t = find(&pool, &a).await.expect("find").expect("still there");
@@ -132,7 +132,7 @@ async fn deleting_a_trial_removes_its_rows_and_names_its_horse() {
     let a = stored(&pool, &upload(&h.id, "a", None)).await;
     let b = stored(&pool, &upload(&h.id, "b", None)).await;
     processed(&pool, &a).await;
-    assert_eq!(delete(&pool, &a).await.expect("delete"), Some(h.id.clone()));
+    assert_eq!(delete(&pool, &a).await.expect("delete"), Some(h.id));
     assert_eq!(find(&pool, &a).await.expect("find"), None);
     // Its upload, result and job went with it; the other trial's stayed.
     assert_eq!(

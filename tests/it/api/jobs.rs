@@ -330,7 +330,7 @@ async fn a_store_by_a_worker_that_lost_its_job_writes_nothing_and_queues_no_reco
     assert_eq!(job.trial_id.map(|t| t.to_string()), Some(first.clone()));
     let (result, encoded) = computed(51, &first);
     let held_by = |worker: &'static str| {
-        let id = job.id.clone();
+        let id = job.id;
         async move {
             sqlx::query("UPDATE jobs SET claimed_by = $1 WHERE id = $2")
                 .bind(worker)

@@ -43,7 +43,7 @@ async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
         .bind(db::timestamp(
             time::OffsetDateTime::now_utc() - time::Duration::minutes(1),
         ))
-        .bind(&dead.id)
+        .bind(dead.id)
         .execute(&app.state.db)
         .await
         .expect("age the dead node's lease");
@@ -68,7 +68,7 @@ async fn only_jobs_whose_lease_ran_out_go_back_to_the_queue() {
     let d = job(dead.id.to_string()).await;
     assert_eq!(d["status"], "queued", "{d}");
     assert_eq!(d["attempts"], 1, "attempts are kept: {d}");
-    let trial = dead.trial_id.clone().expect("a trial job");
+    let trial = dead.trial_id.expect("a trial job");
     assert_eq!(
         app.get(&format!("/api/v1/trials/{trial}")).await.json()["status"],
         "queued"
