@@ -6,6 +6,7 @@ use crate::domain::TrialId;
 
 use super::jobs::Claimed;
 use super::{begin_write_derived, now};
+use crate::model::fit::FitResult;
 use crate::pipeline::{CoefficientSource, ModelKind, TrialResult};
 
 /// A stored result without its series: the `TrialResult` JSON minus `series`.
@@ -133,20 +134,22 @@ pub async fn store(
     encoded: &Encoded,
     breed_key: &str,
 ) -> Result<Stored, sqlx::Error> {
-    let Encoded {
-        summary,
-        series,
-        prediction_input,
-    } = encoded;
     let at = now();
     let mut tx = begin_write_derived(pool).await?;
     if !mark_done(&mut tx, job, worker, trial_id, &at).await? {
         tx.rollback().await?;
         return Ok(Stored::NotHeld);
     }
-    let m = &result.metrics;
-    sqlx::query(
-        "INSERT INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
+    upsert_result(&mut tx, trial_id, body_mass_kg, result, encoded, &at).await?;
+    match &result.fit {
+        None => delete_fit(&mut tx, trial_id).await?,
+        Some(f) => upsert_fit(&mut tx, trial_id, f, &result.model_version, &at).await?,
+    }
+    commit_stored(tx, breed_key, &at).await
+}
+
+/// Insert or replace a trial's `trial_results` row.
+const UPSERT_RESULT: &str = "INSERT INTO trial_results (trial_id, model_version, model, side, body_mass_kg, load_kg, stride_time_s,
             stride_frequency_hz, stride_estimated, hind_phase, fore_top_force_peak_n, hip_force_peak_n, fore_grf_z_peak_n,
             hind_grf_z_peak_n, back_force_peak_n, back_force_min_n, back_force_mean_n, back_force_range_n, dynamic_load_factor,
             back_force_peaks, coefficients_source, fit_r, fit_rmse_n, fit_thesis_acceptance, summary, series, prediction_input,
@@ -170,53 +173,10 @@ pub async fn store(
                  coefficients_source = excluded.coefficients_source, fit_r = excluded.fit_r,
                  fit_rmse_n = excluded.fit_rmse_n, fit_thesis_acceptance = excluded.fit_thesis_acceptance,
                  summary = excluded.summary, series = excluded.series,
-                 prediction_input = excluded.prediction_input, computed_at = excluded.computed_at",
-    )
-    .bind(trial_id)
-    .bind(&result.model_version)
-    .bind(model_name(result.model))
-    .bind(match result.side {
-        crate::ingest::Side::Left => "left",
-        crate::ingest::Side::Right => "right",
-    })
-    .bind(body_mass_kg)
-    .bind(result.load_kg)
-    .bind(result.stride.time_s)
-    .bind(m.stride_frequency_hz)
-    .bind(i64::from(result.stride.estimated))
-    .bind(result.stride.hind_phase)
-    .bind(super::real(result.peaks.fore_top_force_n.and_then(finite)))
-    .bind(super::real(result.peaks.hip_force_n.and_then(finite)))
-    .bind(result.peaks.fore_grf_z_n)
-    .bind(result.peaks.hind_grf_z_n)
-    .bind(m.peak_n)
-    .bind(m.min_n)
-    .bind(m.mean_n)
-    .bind(m.range_n)
-    .bind(super::real(m.dynamic_load_factor.and_then(finite)))
-    .bind(m.peaks as i64)
-    .bind(source_name(&result.coefficients_source))
-    .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.r))))
-    .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.rmse_n))))
-    .bind(result.fit.as_ref().map(|f| i64::from(f.thesis_acceptance)))
-    .bind(summary)
-    .bind(series)
-    .bind(prediction_input)
-    .bind(&at)
-    .execute(&mut *tx)
-    .await?;
-    match &result.fit {
-        None => {
-            sqlx::query("DELETE FROM fits WHERE trial_id = $1")
-                .bind(trial_id)
-                .execute(&mut *tx)
-                .await?;
-        }
-        Some(f) => {
-            let c = f.coefficients.to_array();
-            let se = f.standard_errors.to_array();
-            let mut q = sqlx::query(
-                "INSERT INTO fits (trial_id, ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2,
+                 prediction_input = excluded.prediction_input, computed_at = excluded.computed_at";
+
+/// Insert or replace a trial's `fits` row.
+const UPSERT_FIT: &str = "INSERT INTO fits (trial_id, ks1, bs1, kh1, bh1, ks2, bs2, kh2, bh2,
                     ks1_se, bs1_se, kh1_se, bh1_se, ks2_se, bs2_se, kh2_se, bh2_se,
                     r, p_value, rmse_n, peak_error_n, sse_n2, peaks_measured, peaks_simulated, thesis_acceptance, at_bound,
                     model_version, created_at)
@@ -231,31 +191,102 @@ pub async fn store(
                          sse_n2 = excluded.sse_n2, peaks_measured = excluded.peaks_measured,
                          peaks_simulated = excluded.peaks_simulated, thesis_acceptance = excluded.thesis_acceptance,
                          at_bound = excluded.at_bound, model_version = excluded.model_version,
-                         created_at = excluded.created_at",
-            )
-            .bind(trial_id);
-            for v in c {
-                q = q.bind(v);
-            }
-            for v in se {
-                q = q.bind(super::real(finite(v)));
-            }
-            q.bind(f.r)
-                .bind(f.p_value)
-                .bind(f.rmse_n)
-                .bind(f.peak_error_n)
-                .bind(f.sse_n2)
-                .bind(f.peaks_measured as i64)
-                .bind(f.peaks_simulated as i64)
-                .bind(i64::from(f.thesis_acceptance))
-                .bind(super::json_text(&f.at_bound)?)
-                .bind(&result.model_version)
-                .bind(&at)
-                .execute(&mut *tx)
-                .await?;
-        }
+                         created_at = excluded.created_at";
+
+/// Write the trial's result row ([`UPSERT_RESULT`]) in [`store`]'s transaction.
+async fn upsert_result(
+    tx: &mut super::Tx,
+    trial_id: &TrialId,
+    body_mass_kg: f64,
+    result: &TrialResult,
+    encoded: &Encoded,
+    at: &str,
+) -> Result<(), sqlx::Error> {
+    let Encoded {
+        summary,
+        series,
+        prediction_input,
+    } = encoded;
+    let m = &result.metrics;
+    sqlx::query(UPSERT_RESULT)
+        .bind(trial_id)
+        .bind(&result.model_version)
+        .bind(model_name(result.model))
+        .bind(match result.side {
+            crate::ingest::Side::Left => "left",
+            crate::ingest::Side::Right => "right",
+        })
+        .bind(body_mass_kg)
+        .bind(result.load_kg)
+        .bind(result.stride.time_s)
+        .bind(m.stride_frequency_hz)
+        .bind(i64::from(result.stride.estimated))
+        .bind(result.stride.hind_phase)
+        .bind(super::real(result.peaks.fore_top_force_n.and_then(finite)))
+        .bind(super::real(result.peaks.hip_force_n.and_then(finite)))
+        .bind(result.peaks.fore_grf_z_n)
+        .bind(result.peaks.hind_grf_z_n)
+        .bind(m.peak_n)
+        .bind(m.min_n)
+        .bind(m.mean_n)
+        .bind(m.range_n)
+        .bind(super::real(m.dynamic_load_factor.and_then(finite)))
+        .bind(m.peaks as i64)
+        .bind(source_name(&result.coefficients_source))
+        .bind(super::real(result.fit.as_ref().and_then(|f| finite(f.r))))
+        .bind(super::real(
+            result.fit.as_ref().and_then(|f| finite(f.rmse_n)),
+        ))
+        .bind(result.fit.as_ref().map(|f| i64::from(f.thesis_acceptance)))
+        .bind(summary)
+        .bind(series)
+        .bind(prediction_input)
+        .bind(at)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
+}
+
+/// Remove the trial's fit in [`store`]'s transaction: its new result has none.
+async fn delete_fit(tx: &mut super::Tx, trial_id: &TrialId) -> Result<(), sqlx::Error> {
+    sqlx::query("DELETE FROM fits WHERE trial_id = $1")
+        .bind(trial_id)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
+}
+
+/// Write the trial's fit row ([`UPSERT_FIT`]) in [`store`]'s transaction.
+async fn upsert_fit(
+    tx: &mut super::Tx,
+    trial_id: &TrialId,
+    f: &FitResult,
+    model_version: &str,
+    at: &str,
+) -> Result<(), sqlx::Error> {
+    let c = f.coefficients.to_array();
+    let se = f.standard_errors.to_array();
+    let mut q = sqlx::query(UPSERT_FIT).bind(trial_id);
+    for v in c {
+        q = q.bind(v);
     }
-    commit_stored(tx, breed_key, &at).await
+    for v in se {
+        q = q.bind(super::real(finite(v)));
+    }
+    q.bind(f.r)
+        .bind(f.p_value)
+        .bind(f.rmse_n)
+        .bind(f.peak_error_n)
+        .bind(f.sse_n2)
+        .bind(f.peaks_measured as i64)
+        .bind(f.peaks_simulated as i64)
+        .bind(i64::from(f.thesis_acceptance))
+        .bind(super::json_text(&f.at_bound)?)
+        .bind(model_version)
+        .bind(at)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
 }
 
 /// The end of a stored result's transaction, a lab result's or a phone recording's: queue
