@@ -17,7 +17,7 @@
 //! those the segment above exerts on the segment below it (docs/model.md#inverse-dynamics).
 
 use crate::model::filter::{filter_points, FilterError};
-use crate::model::invdyn::{solve_chain, SegmentMotion};
+use crate::model::invdyn::{solve_chain, JointLoads, SegmentMotion};
 use crate::model::kinematics::{point_acceleration, second_derivative, segment_angle};
 use crate::model::Vec2;
 use crate::problem::{InvalidInput, Problem};
@@ -165,52 +165,11 @@ pub fn inverse_dynamics(
     req: &InverseDynamicsRequest,
 ) -> Result<InverseDynamicsResponse, InvalidInput> {
     let cutoff_hz = validate(req)?;
-    let fs = req.fs_hz;
-    let filter = |points: Vec<Vec2>, field: String| -> Result<Vec<Vec2>, InvalidInput> {
-        filter_points(&points, fs, cutoff_hz).map_err(|e| filter_problem(e, field))
-    };
     let mut chain = Vec::with_capacity(req.segments.len());
     let mut sources = Vec::with_capacity(req.segments.len());
     for (i, s) in req.segments.iter().enumerate() {
-        let distal = filter(points(&s.distal), format!("segments[{i}].distal"))?;
-        let proximal = filter(points(&s.proximal), format!("segments[{i}].proximal"))?;
-        let com = filter(points(&s.com), format!("segments[{i}].com"))?;
-        let com_acc = match &s.com_acc {
-            Some(a) => a
-                .y_m_s2
-                .iter()
-                .zip(&a.z_m_s2)
-                .map(|(&y, &z)| Vec2::new(y, z))
-                .collect(),
-            None => point_acceleration(&com, fs),
-        };
-        let angular_acc = match &s.angular_acc_rad_s2 {
-            Some(a) => a.clone(),
-            None => second_derivative(&segment_angle(&distal, &proximal), fs),
-        };
-        sources.push(AccelerationSources {
-            segment: s.name.clone(),
-            com_acc: if s.com_acc.is_some() {
-                Source::Supplied
-            } else {
-                Source::Derived
-            },
-            angular_acc: if s.angular_acc_rad_s2.is_some() {
-                Source::Supplied
-            } else {
-                Source::Derived
-            },
-        });
-        chain.push(SegmentMotion {
-            name: s.joint_name.clone().unwrap_or_else(|| s.name.clone()),
-            mass_kg: s.mass_kg,
-            inertia_kgm2: s.inertia_kgm2,
-            distal,
-            proximal,
-            com,
-            com_acc,
-            angular_acc,
-        });
+        chain.push(segment_motion(i, s, req.fs_hz, cutoff_hz)?);
+        sources.push(acceleration_sources(s));
     }
     let grf: Vec<Vec2> = req
         .grf
@@ -219,17 +178,83 @@ pub fn inverse_dynamics(
         .zip(&req.grf.z_n)
         .map(|(&y, &z)| Vec2::new(y, z))
         .collect();
-    let mut notes = Vec::new();
     let grf_point = match &req.cop {
         Some(cop) => points(cop),
-        None => {
-            notes.push(
-                "no cop given: the GRF acts at the first segment's (filtered) distal point"
-                    .to_string(),
-            );
-            chain[0].distal.clone()
-        }
+        None => chain[0].distal.clone(),
     };
+    let notes = notes(req.cop.is_some(), cutoff_hz, &sources);
+    let joints = joint_outputs(solve_chain(&chain, &grf, &grf_point), &req.segments);
+    Ok(InverseDynamicsResponse {
+        joints,
+        accelerations: sources,
+        filter_cutoff_hz: cutoff_hz,
+        notes,
+    })
+}
+
+/// Segment `i`'s filtered points and its accelerations, supplied or derived from them.
+fn segment_motion(
+    i: usize,
+    s: &SegmentInput,
+    fs: f64,
+    cutoff_hz: f64,
+) -> Result<SegmentMotion, InvalidInput> {
+    let filter = |points: Vec<Vec2>, field: String| -> Result<Vec<Vec2>, InvalidInput> {
+        filter_points(&points, fs, cutoff_hz).map_err(|e| filter_problem(e, field))
+    };
+    let distal = filter(points(&s.distal), format!("segments[{i}].distal"))?;
+    let proximal = filter(points(&s.proximal), format!("segments[{i}].proximal"))?;
+    let com = filter(points(&s.com), format!("segments[{i}].com"))?;
+    let com_acc = match &s.com_acc {
+        Some(a) => a
+            .y_m_s2
+            .iter()
+            .zip(&a.z_m_s2)
+            .map(|(&y, &z)| Vec2::new(y, z))
+            .collect(),
+        None => point_acceleration(&com, fs),
+    };
+    let angular_acc = match &s.angular_acc_rad_s2 {
+        Some(a) => a.clone(),
+        None => second_derivative(&segment_angle(&distal, &proximal), fs),
+    };
+    Ok(SegmentMotion {
+        name: s.joint_name.clone().unwrap_or_else(|| s.name.clone()),
+        mass_kg: s.mass_kg,
+        inertia_kgm2: s.inertia_kgm2,
+        distal,
+        proximal,
+        com,
+        com_acc,
+        angular_acc,
+    })
+}
+
+/// Whether the segment's accelerations were supplied or are derived.
+fn acceleration_sources(s: &SegmentInput) -> AccelerationSources {
+    AccelerationSources {
+        segment: s.name.clone(),
+        com_acc: if s.com_acc.is_some() {
+            Source::Supplied
+        } else {
+            Source::Derived
+        },
+        angular_acc: if s.angular_acc_rad_s2.is_some() {
+            Source::Supplied
+        } else {
+            Source::Derived
+        },
+    }
+}
+
+/// What was assumed, in words: where the GRF acts, the filter, the accelerations' sources.
+fn notes(cop_given: bool, cutoff_hz: f64, sources: &[AccelerationSources]) -> Vec<String> {
+    let mut notes = Vec::new();
+    if !cop_given {
+        notes.push(
+            "no cop given: the GRF acts at the first segment's (filtered) distal point".to_string(),
+        );
+    }
     if cutoff_hz > 0.0 {
         notes.push(format!(
             "points low-pass filtered: 2nd-order Butterworth forward and backward, {cutoff_hz} Hz single-pass cutoff; GRF and CoP unfiltered"
@@ -252,9 +277,14 @@ pub fn inverse_dynamics(
                 .to_string(),
         );
     }
-    let joints = solve_chain(&chain, &grf, &grf_point)
+    notes
+}
+
+/// The solved joint loads in the response's shape, each named with its segment.
+fn joint_outputs(loads: Vec<JointLoads>, segments: &[SegmentInput]) -> Vec<JointOutput> {
+    loads
         .into_iter()
-        .zip(&req.segments)
+        .zip(segments)
         .map(|(loads, s)| JointOutput {
             name: loads.name,
             segment: s.name.clone(),
@@ -263,13 +293,7 @@ pub fn inverse_dynamics(
             force_n: loads.force.iter().map(|f| f.norm()).collect(),
             moment_nm: loads.moment_nm,
         })
-        .collect();
-    Ok(InverseDynamicsResponse {
-        joints,
-        accelerations: sources,
-        filter_cutoff_hz: cutoff_hz,
-        notes,
-    })
+        .collect()
 }
 
 fn points(p: &PointSeries) -> Vec<Vec2> {

@@ -218,3 +218,55 @@ fn unknown_fields_are_refused() {
     v["segments"][0]["mass"] = json!(1.0);
     assert!(serde_json::from_value::<InverseDynamicsRequest>(v).is_err());
 }
+
+#[test]
+fn the_notes_name_each_assumption_in_order() {
+    let mut v = standing(10);
+    v.as_object_mut().unwrap().remove("cop");
+    v["segments"][0]["angular_acc_rad_s2"] = json!(series(0.0, 10));
+    let resp = inverse_dynamics(&request(v)).unwrap();
+    assert_eq!(
+        resp.notes,
+        [
+            "no cop given: the GRF acts at the first segment's (filtered) distal point",
+            "points low-pass filtered: 2nd-order Butterworth forward and backward, 6 Hz single-pass cutoff; GRF and CoP unfiltered",
+            "supplied accelerations used as given (see accelerations)",
+            "accelerations not supplied were derived by central differences of the filtered points",
+        ]
+    );
+}
+
+#[test]
+fn problems_come_in_field_order_rates_frames_grf_cop_then_segments() {
+    let mut req = request(standing(10));
+    req.fs_hz = f64::NAN;
+    req.grf.y_n.pop();
+    req.cop.as_mut().unwrap().z_m[2] = f64::INFINITY;
+    req.segments[0].name = " ".to_string();
+    req.segments[0].com_acc = Some(AccelerationSeries {
+        y_m_s2: series(0.0, 10),
+        z_m_s2: series(0.0, 9),
+    });
+    req.segments[1].angular_acc_rad_s2 = Some(series(0.0, 11));
+    let e = inverse_dynamics(&req).unwrap_err();
+    let fields: Vec<_> = e.problems.iter().filter_map(|p| p.field.clone()).collect();
+    assert_eq!(
+        fields,
+        [
+            "fs_hz",
+            "grf.y_n",
+            "cop.z_m[2]",
+            "segments[0].name",
+            "segments[0].com_acc.z_m_s2",
+            "segments[1].angular_acc_rad_s2"
+        ]
+    );
+    assert_eq!(
+        e.problems[0].message,
+        "must be a finite number above 0 Hz, got NaN"
+    );
+    assert_eq!(
+        e.problems[2].message,
+        "is inf, not a finite number; fill marker gaps before inverse dynamics"
+    );
+}
