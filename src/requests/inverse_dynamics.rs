@@ -354,7 +354,40 @@ fn check_positive(problems: &mut Vec<Problem>, field: &str, v: f64, unit: &str) 
 /// All problems at once; on success the filter cutoff to apply.
 fn validate(req: &InverseDynamicsRequest) -> Result<f64, InvalidInput> {
     let mut problems = Vec::new();
-    check_positive(&mut problems, "fs_hz", req.fs_hz, "Hz");
+    let cutoff_hz = check_rates(req, &mut problems);
+    let reference = "grf.z_n";
+    let n = req.grf.z_n.len();
+    check_frames(reference, n, &mut problems);
+    if req.segments.len() > MAX_SEGMENTS {
+        problems.push(problem(
+            "segments",
+            format!(
+                "has {} segments; a chain may have at most {MAX_SEGMENTS}",
+                req.segments.len()
+            ),
+        ));
+        return Err(InvalidInput { problems });
+    }
+    check_grf_and_cop(req, n, reference, &mut problems);
+    if req.segments.is_empty() {
+        problems.push(problem(
+            "segments",
+            "is empty; give at least one segment, distal first",
+        ));
+    }
+    for (i, s) in req.segments.iter().enumerate() {
+        check_segment(i, s, n, reference, &mut problems);
+    }
+    if problems.is_empty() {
+        Ok(cutoff_hz)
+    } else {
+        Err(InvalidInput { problems })
+    }
+}
+
+/// Checks `fs_hz` and the filter cutoff (finite, ≥ 0, below Nyquist); returns the cutoff to apply.
+fn check_rates(req: &InverseDynamicsRequest, problems: &mut Vec<Problem>) -> f64 {
+    check_positive(problems, "fs_hz", req.fs_hz, "Hz");
     let cutoff_hz = req.filter_cutoff_hz.unwrap_or(DEFAULT_FILTER_CUTOFF_HZ);
     if !(cutoff_hz.is_finite() && cutoff_hz >= 0.0) {
         problems.push(problem(
@@ -370,8 +403,11 @@ fn validate(req: &InverseDynamicsRequest) -> Result<f64, InvalidInput> {
             ),
         ));
     }
-    let reference = "grf.z_n";
-    let n = req.grf.z_n.len();
+    cutoff_hz
+}
+
+/// Checks the frame count `n` of `reference`: enough to differentiate, not more than a trial's rows.
+fn check_frames(reference: &str, n: usize, problems: &mut Vec<Problem>) {
     if n < 3 {
         problems.push(problem(
             reference,
@@ -384,79 +420,51 @@ fn validate(req: &InverseDynamicsRequest) -> Result<f64, InvalidInput> {
             format!("has {n} frames; at most {MAX_FRAMES} (a trial's rows) are taken: split the recording"),
         ));
     }
-    if req.segments.len() > MAX_SEGMENTS {
-        problems.push(problem(
-            "segments",
-            format!(
-                "has {} segments; a chain may have at most {MAX_SEGMENTS}",
-                req.segments.len()
-            ),
-        ));
-        return Err(InvalidInput { problems });
-    }
-    check_series(&mut problems, reference, &req.grf.z_n, n, reference);
-    check_series(&mut problems, "grf.y_n", &req.grf.y_n, n, reference);
+}
+
+/// Checks the GRF's and, when given, the CoP's per-frame arrays.
+fn check_grf_and_cop(
+    req: &InverseDynamicsRequest,
+    n: usize,
+    reference: &str,
+    problems: &mut Vec<Problem>,
+) {
+    check_series(problems, reference, &req.grf.z_n, n, reference);
+    check_series(problems, "grf.y_n", &req.grf.y_n, n, reference);
     if let Some(cop) = &req.cop {
-        check_series(&mut problems, "cop.y_m", &cop.y_m, n, reference);
-        check_series(&mut problems, "cop.z_m", &cop.z_m, n, reference);
+        check_series(problems, "cop.y_m", &cop.y_m, n, reference);
+        check_series(problems, "cop.z_m", &cop.z_m, n, reference);
     }
-    if req.segments.is_empty() {
-        problems.push(problem(
-            "segments",
-            "is empty; give at least one segment, distal first",
-        ));
+}
+
+/// Checks segment `i`: its name, mass, inertia, points and supplied accelerations.
+fn check_segment(
+    i: usize,
+    s: &SegmentInput,
+    n: usize,
+    reference: &str,
+    problems: &mut Vec<Problem>,
+) {
+    let at = |f: &str| format!("segments[{i}].{f}");
+    if s.name.trim().is_empty() {
+        problems.push(problem(at("name"), "is empty; name every segment"));
     }
-    for (i, s) in req.segments.iter().enumerate() {
-        let at = |f: &str| format!("segments[{i}].{f}");
-        if s.name.trim().is_empty() {
-            problems.push(problem(at("name"), "is empty; name every segment"));
-        }
-        check_positive(&mut problems, &at("mass_kg"), s.mass_kg, "kg");
-        check_positive(&mut problems, &at("inertia_kgm2"), s.inertia_kgm2, "kg·m²");
-        for (key, p) in [
-            ("distal", &s.distal),
-            ("proximal", &s.proximal),
-            ("com", &s.com),
-        ] {
-            check_series(
-                &mut problems,
-                &at(&format!("{key}.y_m")),
-                &p.y_m,
-                n,
-                reference,
-            );
-            check_series(
-                &mut problems,
-                &at(&format!("{key}.z_m")),
-                &p.z_m,
-                n,
-                reference,
-            );
-        }
-        if let Some(a) = &s.com_acc {
-            check_series(
-                &mut problems,
-                &at("com_acc.y_m_s2"),
-                &a.y_m_s2,
-                n,
-                reference,
-            );
-            check_series(
-                &mut problems,
-                &at("com_acc.z_m_s2"),
-                &a.z_m_s2,
-                n,
-                reference,
-            );
-        }
-        if let Some(a) = &s.angular_acc_rad_s2 {
-            check_series(&mut problems, &at("angular_acc_rad_s2"), a, n, reference);
-        }
+    check_positive(problems, &at("mass_kg"), s.mass_kg, "kg");
+    check_positive(problems, &at("inertia_kgm2"), s.inertia_kgm2, "kg·m²");
+    for (key, p) in [
+        ("distal", &s.distal),
+        ("proximal", &s.proximal),
+        ("com", &s.com),
+    ] {
+        check_series(problems, &at(&format!("{key}.y_m")), &p.y_m, n, reference);
+        check_series(problems, &at(&format!("{key}.z_m")), &p.z_m, n, reference);
     }
-    if problems.is_empty() {
-        Ok(cutoff_hz)
-    } else {
-        Err(InvalidInput { problems })
+    if let Some(a) = &s.com_acc {
+        check_series(problems, &at("com_acc.y_m_s2"), &a.y_m_s2, n, reference);
+        check_series(problems, &at("com_acc.z_m_s2"), &a.z_m_s2, n, reference);
+    }
+    if let Some(a) = &s.angular_acc_rad_s2 {
+        check_series(problems, &at("angular_acc_rad_s2"), a, n, reference);
     }
 }
 
