@@ -167,14 +167,25 @@ fn target(
 /// Validate a request into the model's criteria and the limit (all problems at once).
 pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     let mut problems = Vec::new();
-    let m = req.rider.mass_kg;
+    check_rider(&req.rider, &mut problems);
+    let criteria = needs_criteria(&req.needs, req.rider.mass_kg, &mut problems);
+    let limit = limits(req, &mut problems);
+    if !problems.is_empty() {
+        return Err(InvalidInput { problems });
+    }
+    Ok((criteria, limit))
+}
+
+/// The rider's problems: mass and, when given, height in range.
+fn check_rider(rider: &Rider, problems: &mut Vec<Problem>) {
+    let m = rider.mass_kg;
     if !(m.is_finite() && m > 0.0 && m <= MAX_RIDER_MASS_KG) {
         problems.push(problem(
             "rider.mass_kg",
             format!("must be more than 0 kg and at most {MAX_RIDER_MASS_KG} kg, is {m}"),
         ));
     }
-    if let Some(h) = req.rider.height_m {
+    if let Some(h) = rider.height_m {
         if !(h.is_finite() && h > 0.0 && h <= MAX_RIDER_HEIGHT_M) {
             problems.push(problem(
                 "rider.height_m",
@@ -182,27 +193,51 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
             ));
         }
     }
-    let n = &req.needs;
-    let peak = target("needs.peak_force_n", " of N", n.peak_force_n, &mut problems);
+}
+
+/// The needs' problems and, for a rider of `m` kg, the model's criteria (meaningful only
+/// when no problem was found).
+fn needs_criteria(n: &Needs, m: f64, problems: &mut Vec<Problem>) -> Criteria {
+    let peak = target("needs.peak_force_n", " of N", n.peak_force_n, problems);
     let dlf = target(
         "needs.dynamic_load_factor",
         "",
         n.dynamic_load_factor,
-        &mut problems,
+        problems,
     );
-    let range = target("needs.range_n", " of N", n.range_n, &mut problems);
+    let range = target("needs.range_n", " of N", n.range_n, problems);
     let freq = target(
         "needs.stride_frequency_hz",
         " of Hz",
         n.stride_frequency_hz,
-        &mut problems,
+        problems,
     );
-    let height = target(
-        "needs.horse_height_m",
-        " of m",
-        n.horse_height_m,
-        &mut problems,
-    );
+    let height = target("needs.horse_height_m", " of m", n.horse_height_m, problems);
+    let ratio = max_load_ratio(n, problems);
+    let breed_keys = breed_keys_of(n, problems);
+    if n.sources.as_ref().is_some_and(|s| s.is_empty()) {
+        problems.push(problem(
+            "needs.sources",
+            "is empty, which would exclude every horse; allow at least one of fitted, breed_mass, breed_template, or leave it out",
+        ));
+    }
+    Criteria {
+        rider_mass_kg: m,
+        peak_force_n: peak,
+        range_n: range,
+        dynamic_load_factor: dlf,
+        stride_frequency_hz: freq,
+        horse_height_m: height,
+        max_load_ratio: ratio,
+        breed_keys,
+        require_sound: n.require_sound.unwrap_or(true),
+        sources: n.sources.clone(),
+        exclude_demo: n.exclude_demo.unwrap_or(false),
+    }
+}
+
+/// The `max_load_ratio` to apply (default [`DEFAULT_MAX_LOAD_RATIO`]); a problem unless in (0, 1].
+fn max_load_ratio(n: &Needs, problems: &mut Vec<Problem>) -> f64 {
     let ratio = n.max_load_ratio.unwrap_or(DEFAULT_MAX_LOAD_RATIO);
     if !(ratio.is_finite() && ratio > 0.0 && ratio <= 1.0) {
         problems.push(problem(
@@ -212,6 +247,11 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
             ),
         ));
     }
+    ratio
+}
+
+/// The keys of the breeds asked for, if any; a problem for an empty list and for each name without a key.
+fn breed_keys_of(n: &Needs, problems: &mut Vec<Problem>) -> Option<Vec<String>> {
     let breed_keys = n
         .breeds
         .as_ref()
@@ -229,13 +269,12 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
             }
         }
     }
-    if n.sources.as_ref().is_some_and(|s| s.is_empty()) {
-        problems.push(problem(
-            "needs.sources",
-            "is empty, which would exclude every horse; allow at least one of fitted, breed_mass, breed_template, or leave it out",
-        ));
-    }
-    let excluded_limit = req.excluded_limit.unwrap_or(DEFAULT_EXCLUDED_LIMIT);
+    breed_keys
+}
+
+/// The `limit` to apply; problems for an `excluded_limit` or a `limit` out of range, in that order.
+fn limits(req: &MatchRequest, problems: &mut Vec<Problem>) -> usize {
+    let excluded_limit = excluded_limit(req);
     if excluded_limit > MAX_EXCLUDED_LIMIT {
         problems.push(problem(
             "excluded_limit",
@@ -249,23 +288,7 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
             format!("must be between 1 and {MAX_LIMIT}, is {limit}"),
         ));
     }
-    if !problems.is_empty() {
-        return Err(InvalidInput { problems });
-    }
-    let criteria = Criteria {
-        rider_mass_kg: m,
-        peak_force_n: peak,
-        range_n: range,
-        dynamic_load_factor: dlf,
-        stride_frequency_hz: freq,
-        horse_height_m: height,
-        max_load_ratio: ratio,
-        breed_keys,
-        require_sound: n.require_sound.unwrap_or(true),
-        sources: n.sources.clone(),
-        exclude_demo: n.exclude_demo.unwrap_or(false),
-    };
-    Ok((criteria, limit))
+    limit
 }
 
 /// The excluded horses listed for `req` (validated by [`criteria`]).
