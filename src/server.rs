@@ -167,23 +167,7 @@ pub fn serve_blocking(config: Config) -> anyhow::Result<()> {
 pub async fn run(config: Config) -> anyhow::Result<()> {
     init_telemetry(&config.log_filter, config.log_json);
     let workers = config.workers;
-    // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
-    let pool = db::connect_with(
-        &config.database_url,
-        (workers as u32 + 8).max(16),
-        db::Checkpoints::InBackground,
-    )
-    .await
-    .with_context(|| format!("opening the database {}", config.database_url))?;
-    db::migrate(&pool)
-        .await
-        .context("applying the database migrations")?;
-    let (requeued, failed) = jobs::recover(&pool, config.queue.lease)
-        .await
-        .context("re-queueing jobs left running")?;
-    if requeued + failed > 0 {
-        warn!(requeued, failed, "jobs whose lease ran out (left running by a process that stopped) were re-queued, or failed when out of attempts");
-    }
+    let pool = open_database(&config).await?;
     let listener = TcpListener::bind(&config.bind)
         .await
         .with_context(|| format!("binding {}", config.bind))?;
@@ -210,44 +194,15 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
         ));
     }
     let worker_pool = WorkerPool::start(pool.clone(), queue.clone(), workers);
-    // Predictions stored by an older model version (or before predictions were stored)
-    // are stale: queue one recompute of every horse.
-    match jobs::recompute_if_stale(&pool, &queue).await {
-        Ok(true) => {
-            info!("the stored predictions may be stale: a recompute of every horse is queued")
-        }
-        Ok(false) => {}
-        Err(e) => {
-            warn!(error = %e, "queueing the prediction recompute at start failed; the next change retries it")
-        }
-    }
+    queue_recompute_if_stale(&pool, &queue).await;
     if !config.no_demo {
-        let app = state.clone();
-        tokio::spawn(async move {
-            match load_demo(&app).await {
-                Ok(0) => {}
-                Ok(n) => info!(horses = n, "demo set loaded (marked `demo: true`)"),
-                Err(e) => error!(error = %format!("{e:#}"), "loading the demo set failed"),
-            }
-        });
+        spawn_demo_load(state.clone());
     }
 
-    info!(%addr, workers, database = %config.database_url, "listening");
-    {
-        let mut out = std::io::stdout().lock();
-        writeln!(out, "horseback listening on http://{addr}").context("writing to stdout")?;
-        out.flush().context("writing to stdout")?;
-    }
+    announce_listening(&config, addr)?;
     announce_access(&config, first_admin.as_deref(), addr);
 
-    let shutdown_state = state.clone();
-    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-    tokio::spawn(async move {
-        shutdown_signal().await;
-        info!("stopping: no new requests or jobs; finishing those running");
-        shutdown_state.shutting_down.store(true, Ordering::SeqCst);
-        let _ = stop_tx.send(true);
-    });
+    let stop_rx = stop_on_signal(state.clone());
     crate::http::serve::serve(
         listener,
         crate::router::app(state.clone()),
@@ -256,14 +211,89 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     )
     .await;
 
-    let report = worker_pool.shutdown(config.shutdown_grace).await;
+    stop_workers(worker_pool, config.shutdown_grace).await;
+    pool.close().await;
+    Ok(())
+}
+
+/// Open the database, apply the migrations and re-queue the jobs a stopped process left running.
+async fn open_database(config: &Config) -> anyhow::Result<db::Pool> {
+    let workers = config.workers;
+    // Workers, the demo loader and requests share the pool; SQLite serialises writers anyway.
+    let pool = db::connect_with(
+        &config.database_url,
+        (workers as u32 + 8).max(16),
+        db::Checkpoints::InBackground,
+    )
+    .await
+    .with_context(|| format!("opening the database {}", config.database_url))?;
+    db::migrate(&pool)
+        .await
+        .context("applying the database migrations")?;
+    let (requeued, failed) = jobs::recover(&pool, config.queue.lease)
+        .await
+        .context("re-queueing jobs left running")?;
+    if requeued + failed > 0 {
+        warn!(requeued, failed, "jobs whose lease ran out (left running by a process that stopped) were re-queued, or failed when out of attempts");
+    }
+    Ok(pool)
+}
+
+/// The start's recompute of the predictions ([`jobs::recompute_if_stale`]); a failure is only logged.
+async fn queue_recompute_if_stale(pool: &db::Pool, queue: &Queue) {
+    // Predictions stored by an older model version (or before predictions were stored)
+    // are stale: queue one recompute of every horse.
+    match jobs::recompute_if_stale(pool, queue).await {
+        Ok(true) => {
+            info!("the stored predictions may be stale: a recompute of every horse is queued")
+        }
+        Ok(false) => {}
+        Err(e) => {
+            warn!(error = %e, "queueing the prediction recompute at start failed; the next change retries it")
+        }
+    }
+}
+
+/// Load the demo set into an empty database in the background, logging the outcome.
+fn spawn_demo_load(app: AppState) {
+    tokio::spawn(async move {
+        match load_demo(&app).await {
+            Ok(0) => {}
+            Ok(n) => info!(horses = n, "demo set loaded (marked `demo: true`)"),
+            Err(e) => error!(error = %format!("{e:#}"), "loading the demo set failed"),
+        }
+    });
+}
+
+/// Log and print on stdout the bound address (`horseback listening on http://ADDR`).
+fn announce_listening(config: &Config, addr: std::net::SocketAddr) -> anyhow::Result<()> {
+    info!(%addr, workers = config.workers, database = %config.database_url, "listening");
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "horseback listening on http://{addr}").context("writing to stdout")?;
+    out.flush().context("writing to stdout")?;
+    Ok(())
+}
+
+/// On SIGTERM or Ctrl-C, mark the state shutting down and signal the server to stop.
+fn stop_on_signal(state: AppState) -> tokio::sync::watch::Receiver<bool> {
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    tokio::spawn(async move {
+        shutdown_signal().await;
+        info!("stopping: no new requests or jobs; finishing those running");
+        state.shutting_down.store(true, Ordering::SeqCst);
+        let _ = stop_tx.send(true);
+    });
+    stop_rx
+}
+
+/// Stop the worker pool, waiting up to `grace` for running jobs, and log what became of them.
+async fn stop_workers(worker_pool: WorkerPool, grace: Duration) {
+    let report = worker_pool.shutdown(grace).await;
     info!(
         finished = report.finished,
         requeued = report.requeued,
         "workers stopped"
     );
-    pool.close().await;
-    Ok(())
 }
 
 /// Say on the console how access works for this run: a loud warning when authentication
