@@ -137,9 +137,10 @@ pub async fn list_horses_csv(
     loop {
         let page = crate::service::horses::list(&state.db, &filter).await?;
         for h in &page.items {
+            let key = h.id.to_string();
             let c = candidates
                 .as_slice()
-                .binary_search_by(|c| c.horse_id.as_str().cmp(h.id.to_string().as_str()))
+                .binary_search_by(|c| c.horse_id.as_str().cmp(&key))
                 .ok()
                 .map(|i| &candidates.as_slice()[i]);
             let p = c.and_then(|c| c.prediction.as_ref());
@@ -147,7 +148,7 @@ pub async fn list_horses_csv(
             let bands = c.and_then(|c| candidates.bands_of(c));
             let t = &h.trials;
             let cells = [
-                csv_text(&h.id.to_string()),
+                csv_text(&key),
                 csv_text(&h.name),
                 csv_text(&h.breed),
                 num(Some(h.mass_kg)),

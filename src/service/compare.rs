@@ -79,9 +79,10 @@ pub async fn compare(
             )
         })?;
         let prediction = db::predictions::find(db, &id).await?;
+        let key = id.to_string();
         let candidate = herd
             .as_slice()
-            .binary_search_by(|c| c.horse_id.as_str().cmp(id.to_string().as_str()))
+            .binary_search_by(|c| c.horse_id.as_str().cmp(&key))
             .ok()
             .map(|i| &herd.as_slice()[i]);
         let bands = candidate.and_then(|c| herd.bands_of(c));
