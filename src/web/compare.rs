@@ -19,7 +19,9 @@ use crate::app::AppState;
 use crate::auth::Role;
 use crate::domain::RiderId;
 use crate::model::metrics::ProfileMetrics;
+use crate::model::prediction::Prediction;
 use crate::model::prediction::{rider_profile, RiderProfile, Soundness};
+use crate::service::compare::Compared;
 use crate::service::ServiceError;
 
 /// One horse's column.
@@ -103,27 +105,75 @@ pub async fn compare(
         .await
         .map_err(|e| refused(StatusCode::UNPROCESSABLE_ENTITY, e, &chrome))?;
     let editor = may(&principal, Role::Editor);
+    let (rider_mass_kg, rider_label) =
+        chosen_rider(&state, get("rider"), get("rider_mass_kg"), editor, &chrome).await?;
+    let names: Vec<&str> = compared.iter().map(|c| c.horse.name.as_str()).collect();
+    let mut what = format!("Horses compared: {}", names.join(", "));
+    if rider_mass_kg.is_some() {
+        what.push_str(&format!(", for a rider of {rider_label}"));
+    }
+    let chrome = chrome.printable(&state, what);
+    let riders = if editor {
+        rider_choices(&state, &chrome).await?
+    } else {
+        Vec::new()
+    };
+
+    let ids: Vec<String> = compared.iter().map(|c| c.horse.id.to_string()).collect();
+    let load_words = load_words(rider_mass_kg, &rider_label);
+    let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
+    Ok(render(&ComparePage {
+        plot_alt: format!(
+            "Predicted back force over one stride of {}, on one axis, {load_words}.",
+            names.join(", ")
+        ),
+        chrome,
+        columns: columns(&compared),
+        rows: compare_rows(&compared, rider_mass_kg),
+        plot: plot_url(&compared, &ids, rider_mass_kg),
+        load_words,
+        rider_mass: if get("rider").is_none() {
+            get("rider_mass_kg").unwrap_or("").to_string()
+        } else {
+            String::new()
+        },
+        rider: get("rider").unwrap_or("").to_string(),
+        riders,
+        horses: ids.join(","),
+        herd_note: herd_note(herd),
+    }))
+}
+
+/// The rider's mass and its words, from a rider's record (editors) or a mass typed in;
+/// `(None, "")` for neither, and the page that refuses both or a bad one.
+async fn chosen_rider(
+    state: &AppState,
+    rider: Option<&str>,
+    rider_mass_kg: Option<&str>,
+    editor: bool,
+    chrome: &Chrome,
+) -> Result<(Option<f64>, String), WebError> {
     // The rider: a rider's record (editors) or a mass typed in; not both.
-    let (rider_mass_kg, rider_label) = match (get("rider"), get("rider_mass_kg")) {
+    Ok(match (rider, rider_mass_kg) {
         (Some(_), Some(_)) => {
             return Err(WebError::new(
                 StatusCode::UNPROCESSABLE_ENTITY,
                 "Choose either a rider or a rider's mass, not both.",
-                &chrome,
+                chrome,
             ))
         }
         (Some(_), None) if !editor => {
             return Err(WebError::new(
                 StatusCode::FORBIDDEN,
                 "Only editors and admins may compare horses for a rider's record: riders are personal data. Give a rider's mass instead.",
-                &chrome,
+                chrome,
             ))
         }
         (Some(id), None) => {
             let id: RiderId = id
                 .parse()
-                .map_err(|_| WebError::not_found("rider", &chrome))?;
-            let r = find_rider(&state, &id, &chrome).await?;
+                .map_err(|_| WebError::not_found("rider", chrome))?;
+            let r = find_rider(state, &id, chrome).await?;
             (Some(r.mass_kg), format!("{} ({})", mass_words(r.mass_kg), rider_name(&r)))
         }
         (None, Some(m)) => match m.parse::<f64>() {
@@ -137,81 +187,127 @@ pub async fn compare(
                         "“{m}” is not a rider's mass: give kilograms, more than 0 and at most {}.",
                         crate::api::predictions::MAX_RIDER_MASS_KG
                     ),
-                    &chrome,
+                    chrome,
                 ))
             }
         },
         (None, None) => (None, String::new()),
+    })
+}
+
+/// `(id, "name (mass)")` of the riders an editor may compare for.
+async fn rider_choices(
+    state: &AppState,
+    chrome: &Chrome,
+) -> Result<Vec<(String, String)>, WebError> {
+    let filter = crate::service::riders::RiderFilter {
+        limit: 200,
+        ..Default::default()
     };
-    let names: Vec<&str> = compared.iter().map(|c| c.horse.name.as_str()).collect();
-    let mut what = format!("Horses compared: {}", names.join(", "));
-    if rider_mass_kg.is_some() {
-        what.push_str(&format!(", for a rider of {rider_label}"));
-    }
-    let chrome = chrome.printable(&state, what);
-    let columns = compared
+    Ok(crate::service::riders::list(&state.db, &filter)
+        .await
+        .on_page(chrome)?
+        .items
+        .iter()
+        .map(|r| {
+            (
+                r.id.to_string(),
+                format!("{} ({})", rider_name(r), mass_words(r.mass_kg)),
+            )
+        })
+        .collect())
+}
+
+/// One column per horse compared.
+fn columns(compared: &[Compared]) -> Vec<Column> {
+    compared
         .iter()
         .map(|c| Column {
             id: c.horse.id.to_string(),
             name: c.horse.name.clone(),
             demo: c.horse.demo,
         })
-        .collect();
-    let mut rows: Vec<Row> = Vec::new();
-    let mut row = |what: &str, help: &'static str, cells: Vec<String>| {
-        rows.push(Row {
-            what: what.to_string(),
-            help,
-            cells,
-        })
-    };
-    let none = "No prediction yet".to_string();
-    let each = |f: &dyn Fn(&crate::service::compare::Compared) -> String| {
-        compared.iter().map(f).collect::<Vec<_>>()
-    };
-    row("Breed", "", each(&|c| c.horse.breed.clone()));
-    row(
-        "Mass",
-        "",
-        each(&|c| format!("{} kg", num(Some(c.horse.mass_kg), 0))),
-    );
-    row(
-        "Height at the withers",
-        "",
-        each(&|c| {
-            c.horse
-                .height_m
-                .map_or("not given".into(), |h| format!("{h:.2} m"))
-        }),
-    );
-    row(
-        "Where the prediction comes from",
-        "sources",
-        each(&|c| {
-            c.prediction
-                .as_ref()
-                .map_or(none.clone(), |p| p.prediction.source.in_words().to_string())
-        }),
-    );
-    row(
-        "How far to trust it",
-        "sources",
-        each(&|c| {
-            c.prediction.as_ref().map_or(none.clone(), |p| {
-                let p = &p.prediction;
-                let (_, why) = crate::model::matching::Confidence::of(
-                    p.source,
-                    crate::model::matching::own_trials(p),
-                );
-                view::sentence(&why)
-            })
-        }),
-    );
-    fn load(
-        c: &crate::service::compare::Compared,
-    ) -> Option<&crate::model::prediction::Prediction> {
-        c.prediction.as_ref().map(|p| &p.prediction)
+        .collect()
+}
+
+/// A table row.
+fn row(what: &str, help: &'static str, cells: Vec<String>) -> Row {
+    Row {
+        what: what.to_string(),
+        help,
+        cells,
     }
+}
+
+/// A cell per horse, as `f` says it.
+fn each(compared: &[Compared], f: impl Fn(&Compared) -> String) -> Vec<String> {
+    compared.iter().map(f).collect()
+}
+
+/// What a cell says of a horse without a prediction.
+const NONE: &str = "No prediction yet";
+
+/// The horse's prediction under its load, if it has one.
+fn load(c: &Compared) -> Option<&Prediction> {
+    c.prediction.as_ref().map(|p| &p.prediction)
+}
+
+/// Every row of the table, top to bottom.
+fn compare_rows(compared: &[Compared], rider_mass_kg: Option<f64>) -> Vec<Row> {
+    let mut rows = horse_rows(compared);
+    rows.extend(force_rows(compared, rider_mass_kg));
+    rows.extend(herd_rows(compared));
+    rows
+}
+
+/// The rows of the horses' own figures and where their predictions come from.
+fn horse_rows(compared: &[Compared]) -> Vec<Row> {
+    vec![
+        row("Breed", "", each(compared, |c| c.horse.breed.clone())),
+        row(
+            "Mass",
+            "",
+            each(compared, |c| {
+                format!("{} kg", num(Some(c.horse.mass_kg), 0))
+            }),
+        ),
+        row(
+            "Height at the withers",
+            "",
+            each(compared, |c| {
+                c.horse
+                    .height_m
+                    .map_or("not given".into(), |h| format!("{h:.2} m"))
+            }),
+        ),
+        row(
+            "Where the prediction comes from",
+            "sources",
+            each(compared, |c| {
+                c.prediction.as_ref().map_or(NONE.to_string(), |p| {
+                    p.prediction.source.in_words().to_string()
+                })
+            }),
+        ),
+        row(
+            "How far to trust it",
+            "sources",
+            each(compared, |c| {
+                c.prediction.as_ref().map_or(NONE.to_string(), |p| {
+                    let p = &p.prediction;
+                    let (_, why) = crate::model::matching::Confidence::of(
+                        p.source,
+                        crate::model::matching::own_trials(p),
+                    );
+                    view::sentence(&why)
+                })
+            }),
+        ),
+    ]
+}
+
+/// The rows of the predicted forces, for the rider or under the prediction's load.
+fn force_rows(compared: &[Compared], rider_mass_kg: Option<f64>) -> Vec<Row> {
     let for_whom = if rider_mass_kg.is_some() {
         "for the rider"
     } else {
@@ -219,8 +315,8 @@ pub async fn compare(
     };
     // A force for the rider (the rider's profile) or under the prediction's load, N.
     let force = |of_rider: fn(&RiderProfile) -> f64, of_load: fn(&ProfileMetrics) -> f64| {
-        each(&|c| match load(c) {
-            None => none.clone(),
+        each(compared, |c| match load(c) {
+            None => NONE.to_string(),
             Some(p) => {
                 let n = match rider_mass_kg.and_then(|m| rider_profile(p, m)) {
                     Some(r) => of_rider(&r),
@@ -230,125 +326,104 @@ pub async fn compare(
             }
         })
     };
-    row(
-        &format!("Peak back force ({for_whom})"),
-        "peak",
-        force(|r| r.peak_force_n, |m| m.peak_n),
-    );
-    row(
-        &format!("Range, peak to trough ({for_whom})"),
-        "range",
-        force(|r| r.range_n, |m| m.range_n),
-    );
-    row(
-        "Dynamic load factor (peak ÷ the weight carried)",
-        "dlf",
-        each(&|c| load(c).map_or(none.clone(), |p| num(p.metrics.dynamic_load_factor, 2))),
-    );
-    row(
-        "Strides per second",
-        "stride",
-        each(&|c| {
-            load(c).map_or(none.clone(), |p| {
-                format!("{} Hz", num(Some(p.metrics.stride_frequency_hz), 2))
-            })
-        }),
-    );
-    row(
-        "Movement among the herd",
-        "bands",
-        each(&|c| match c.bands {
-            Some(b) => format!(
-                "{} by dynamic load factor, {} by range",
-                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
-                b.range.word()
-            ),
-            None if c.prediction.is_none() => none.clone(),
-            None => "Not placed: fewer than three horses have a prediction".to_string(),
-        }),
-    );
-    row(
-        "Symmetry index",
-        "si",
-        each(&|c| {
-            c.prediction
-                .as_ref()
-                .and_then(|p| p.symmetry.as_ref())
-                .and_then(|s| s.si_max_pct)
-                .map_or("Not known (needs trials of both sides)".into(), |s| {
-                    format!("{s:.1} %")
+    vec![
+        row(
+            &format!("Peak back force ({for_whom})"),
+            "peak",
+            force(|r| r.peak_force_n, |m| m.peak_n),
+        ),
+        row(
+            &format!("Range, peak to trough ({for_whom})"),
+            "range",
+            force(|r| r.range_n, |m| m.range_n),
+        ),
+        row(
+            "Dynamic load factor (peak ÷ the weight carried)",
+            "dlf",
+            each(compared, |c| {
+                load(c).map_or(NONE.to_string(), |p| num(p.metrics.dynamic_load_factor, 2))
+            }),
+        ),
+        row(
+            "Strides per second",
+            "stride",
+            each(compared, |c| {
+                load(c).map_or(NONE.to_string(), |p| {
+                    format!("{} Hz", num(Some(p.metrics.stride_frequency_hz), 2))
                 })
-        }),
-    );
-    row(
-        "Soundness",
-        "soundness",
-        each(&|c| {
-            Soundness::of(c.prediction.as_ref().and_then(|p| p.symmetry.as_ref()))
-                .in_words()
-                .to_string()
-        }),
-    );
-    let ids: Vec<String> = compared.iter().map(|c| c.horse.id.to_string()).collect();
-    let any_prediction = compared.iter().any(|c| c.prediction.is_some());
-    let plot = if any_prediction {
-        let mut url = format!("/api/v1/compare/plot.svg?horses={}", ids.join(","));
-        if let Some(m) = rider_mass_kg {
-            url.push_str(&format!("&rider_mass_kg={m}"));
-        }
-        url
-    } else {
-        String::new()
-    };
-    let load_words = match rider_mass_kg {
+            }),
+        ),
+    ]
+}
+
+/// The rows of each horse's place in the herd, its symmetry and soundness.
+fn herd_rows(compared: &[Compared]) -> Vec<Row> {
+    vec![
+        row(
+            "Movement among the herd",
+            "bands",
+            each(compared, |c| match c.bands {
+                Some(b) => format!(
+                    "{} by dynamic load factor, {} by range",
+                    view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+                    b.range.word()
+                ),
+                None if c.prediction.is_none() => NONE.to_string(),
+                None => "Not placed: fewer than three horses have a prediction".to_string(),
+            }),
+        ),
+        row(
+            "Symmetry index",
+            "si",
+            each(compared, |c| {
+                c.prediction
+                    .as_ref()
+                    .and_then(|p| p.symmetry.as_ref())
+                    .and_then(|s| s.si_max_pct)
+                    .map_or("Not known (needs trials of both sides)".into(), |s| {
+                        format!("{s:.1} %")
+                    })
+            }),
+        ),
+        row(
+            "Soundness",
+            "soundness",
+            each(compared, |c| {
+                Soundness::of(c.prediction.as_ref().and_then(|p| p.symmetry.as_ref()))
+                    .in_words()
+                    .to_string()
+            }),
+        ),
+    ]
+}
+
+/// The plot's URL; empty when no horse has a prediction.
+fn plot_url(compared: &[Compared], ids: &[String], rider_mass_kg: Option<f64>) -> String {
+    if !compared.iter().any(|c| c.prediction.is_some()) {
+        return String::new();
+    }
+    let mut url = format!("/api/v1/compare/plot.svg?horses={}", ids.join(","));
+    if let Some(m) = rider_mass_kg {
+        url.push_str(&format!("&rider_mass_kg={m}"));
+    }
+    url
+}
+
+/// Under which load the forces are given, in words.
+fn load_words(rider_mass_kg: Option<f64>, rider_label: &str) -> String {
+    match rider_mass_kg {
         Some(_) => {
             format!("for a rider of {rider_label}, each horse's force scaled to the rider's weight")
         }
         None => "under the 12 kg reference load of the thesis".to_string(),
-    };
-    let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
-    let riders = if editor {
-        let filter = crate::service::riders::RiderFilter {
-            limit: 200,
-            ..Default::default()
-        };
-        crate::service::riders::list(&state.db, &filter)
-            .await
-            .on_page(&chrome)?
-            .items
-            .iter()
-            .map(|r| {
-                (
-                    r.id.to_string(),
-                    format!("{} ({})", rider_name(r), mass_words(r.mass_kg)),
-                )
-            })
-            .collect()
+    }
+}
+
+/// The herd the bands were taken among, in words; empty below three horses.
+fn herd_note(herd: usize) -> String {
+    if herd >= 3 {
+        format!("Gentle, moderate and strong are the lowest, middle and highest third of the {herd} horses with a prediction.")
     } else {
-        Vec::new()
-    };
-    Ok(render(&ComparePage {
-        plot_alt: format!(
-            "Predicted back force over one stride of {}, on one axis, {load_words}.",
-            names.join(", ")
-        ),
-        chrome,
-        columns,
-        rows,
-        plot,
-        load_words,
-        rider_mass: if get("rider").is_none() {
-            get("rider_mass_kg").unwrap_or("").to_string()
-        } else {
-            String::new()
-        },
-        rider: get("rider").unwrap_or("").to_string(),
-        riders,
-        horses: ids.join(","),
-        herd_note: if herd >= 3 {
-            format!("Gentle, moderate and strong are the lowest, middle and highest third of the {herd} horses with a prediction.")
-        } else {
-            String::new()
-        },
-    }))
+        String::new()
+    }
 }
