@@ -201,6 +201,50 @@ pub async fn horse(
             .into_iter()
             .map(trial_row)
             .collect();
+    let herd = match &stored {
+        Some(_) => Some(state.candidates.get(&state.db).await.on_page(&chrome)?),
+        None => None,
+    };
+
+    let p = stored.as_ref().map(|s| &s.prediction);
+    let symmetry = stored.as_ref().and_then(|s| s.symmetry.as_ref());
+    let page = view::HorsePage {
+        chrome,
+        id: h.id.to_string(),
+        name: h.name.clone(),
+        details: horse_details(&h),
+        notes: h.notes.clone().unwrap_or_default(),
+        any_active: trials.iter().any(|t| t.active),
+        trials,
+        prediction: match (p, &herd) {
+            (Some(p), Some(herd)) => prediction_items(p, herd),
+            _ => Vec::new(),
+        },
+        no_prediction: if stored.is_none() {
+            no_prediction_words(&h)
+        } else {
+            String::new()
+        },
+        plot_alt: p.map_or_else(String::new, |p| plot_alt(&h.name, p)),
+        uncertainty_note: p.map_or_else(String::new, |p| uncertainty_words(&p.uncertainty)),
+        assumptions: p.map_or_else(Vec::new, |p| assumption_words(p, h.mass_kg)),
+        symmetry: symmetry.map_or_else(Vec::new, symmetry_items),
+        symmetry_note: if stored.is_some() && symmetry.is_none() {
+            "Symmetry needs processed trials of both the left and the right side.".into()
+        } else {
+            String::new()
+        },
+        breed_model: p.map_or_else(Vec::new, breed_model_items),
+        breed_model_key: p
+            .and_then(|p| p.breed_model.as_ref())
+            .map_or_else(String::new, |r| r.breed_key.clone()),
+        feedback,
+    };
+    Ok(render(&page))
+}
+
+/// The horse's own details: breed, mass, height, age, sex, and whether it is a demo horse.
+fn horse_details(h: &crate::service::horses::Horse) -> Vec<view::Item> {
     let mut details = vec![
         item("Breed", h.breed.clone()),
         item("Mass", format!("{} kg", num(Some(h.mass_kg), 0))),
@@ -224,206 +268,202 @@ pub async fn horse(
             "yes: synthetic trials made from the thesis's figures",
         ));
     }
-    let mut page = view::HorsePage {
-        chrome,
-        id: h.id.to_string(),
-        name: h.name.clone(),
-        details,
-        notes: h.notes.clone().unwrap_or_default(),
-        any_active: trials.iter().any(|t| t.active),
-        trials,
-        prediction: Vec::new(),
-        no_prediction: String::new(),
-        plot_alt: String::new(),
-        uncertainty_note: String::new(),
-        assumptions: Vec::new(),
-        symmetry: Vec::new(),
-        symmetry_note: String::new(),
-        breed_model: Vec::new(),
-        breed_model_key: String::new(),
-        feedback,
+    details
+}
+
+/// Why nothing can be predicted for the horse yet, and how many of its trials are pending.
+fn no_prediction_words(h: &crate::service::horses::Horse) -> String {
+    format!(
+        "Nothing can be predicted for {} yet: a processed trial with joint forces (one with markers) is needed, for this horse, its breed or any horse. {} of its trials are waiting or processing.",
+        h.name,
+        h.trials.queued + h.trials.running
+    )
+}
+
+/// The prediction's figures, how far to trust it, its place in the herd and its agreement
+/// with the phone.
+fn prediction_items(
+    p: &crate::model::prediction::Prediction,
+    herd: &crate::model::matching::Candidates,
+) -> Vec<view::Item> {
+    let mut items = prediction_figures(p);
+    let (_, trust) =
+        crate::model::matching::Confidence::of(p.source, crate::model::matching::own_trials(p));
+    items.insert(
+        1,
+        item("How far to trust it", view::sentence(&trust)).help("sources"),
+    );
+    items.extend(herd_item(p, herd));
+    items.extend(phone_agreement_item(p));
+    items
+}
+
+/// The predicted back force's figures, each ± its spread when there is one.
+fn prediction_figures(p: &crate::model::prediction::Prediction) -> Vec<view::Item> {
+    let m = &p.metrics;
+    let sd = &p.uncertainty.sd;
+    let pm = |v: f64, sd: Option<f64>, d: usize, unit: &str| match sd {
+        Some(sd) if sd.is_finite() => {
+            format!("{} ± {} {unit}", num(Some(v), d), num(Some(sd), d))
+        }
+        _ => format!("{} {unit}", num(Some(v), d)),
     };
-    match &stored {
-        None => {
-            page.no_prediction = format!(
-                "Nothing can be predicted for {} yet: a processed trial with joint forces (one with markers) is needed, for this horse, its breed or any horse. {} of its trials are waiting or processing.",
-                h.name,
-                h.trials.queued + h.trials.running
-            );
-        }
-        Some(s) => {
-            let p = &s.prediction;
-            let m = &p.metrics;
-            let sd = &p.uncertainty.sd;
-            let pm = |v: f64, sd: Option<f64>, d: usize, unit: &str| match sd {
-                Some(sd) if sd.is_finite() => {
-                    format!("{} ± {} {unit}", num(Some(v), d), num(Some(sd), d))
-                }
-                _ => format!("{} {unit}", num(Some(v), d)),
-            };
-            page.prediction = vec![
-                item("Where it comes from", view::source_words(p.source))
-                    .help(view::source_anchor(p.source)),
-                item(
-                    "Load on the back",
-                    format!("{} kg", num(Some(p.load_kg), 1)),
-                ),
-                item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")).help("peak"),
-                item("Lowest back force", pm(m.min_n, sd.min_n, 0, "N")),
-                item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")).help("weight-anchor"),
-                item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")).help("range"),
-                item(
-                    "Dynamic load factor (peak ÷ load's weight)",
-                    match m.dynamic_load_factor {
-                        Some(d) => pm(d, sd.dynamic_load_factor, 2, ""),
-                        None => "–".into(),
-                    },
-                )
-                .help("dlf"),
-                item(
-                    "Stride time",
-                    format!("{} s", num(Some(m.stride_time_s), 2)),
-                )
-                .help("stride"),
-                item(
-                    "Strides per second",
-                    pm(m.stride_frequency_hz, sd.stride_frequency_hz, 2, "Hz"),
-                ),
-                item("Peaks per stride", m.peaks.to_string()),
-            ];
-            let (_, trust) = crate::model::matching::Confidence::of(
-                p.source,
-                crate::model::matching::own_trials(p),
-            );
-            page.prediction.insert(
-                1,
-                item("How far to trust it", view::sentence(&trust)).help("sources"),
-            );
-            let herd = state
-                .candidates
-                .get(&state.db)
-                .await
-                .on_page(&page.chrome)?;
-            if let (Some(herd), Some(d)) = (herd.herd(false), m.dynamic_load_factor) {
-                if let Some(b) = herd.of_horse(d, m.range_n, p.load_kg) {
-                    page.prediction.push(
-                        item(
-                            &format!("Movement among these {} horses", herd.horses),
-                            format!(
-                                "{} by dynamic load factor, {} by range",
-                                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
-                                b.range.word()
-                            ),
-                        )
-                        .help("bands"),
-                    );
-                }
-            }
-            if let Some(a) = &p.field_agreement {
-                let recordings = if a.recordings == 1 {
-                    "its phone recording".to_string()
-                } else {
-                    format!("its {} phone recordings", a.recordings)
-                };
-                page.prediction.push(
-                    item(
-                        "Phone against the lab",
-                        format!(
-                            "Measured with {recordings}, the force follows the lab's with a correlation of {:.2} (1 is the same shape), differs from it by {} N on average, and peaks {} N {} (under the {} kg load).",
-                            a.r,
-                            num(Some(a.rmse_n), 1),
-                            num(Some(a.peak_difference_n.abs()), 1),
-                            if a.peak_difference_n >= 0.0 { "higher" } else { "lower" },
-                            num(Some(p.load_kg), 0)
-                        ),
-                    )
-                    .help("source-phone"),
-                );
-            }
-            page.plot_alt = format!(
-                "Predicted back force of {} over one stride: peak {} N, lowest {} N.",
-                h.name,
-                num(Some(m.peak_n), 0),
-                num(Some(m.min_n), 0)
-            );
-            page.uncertainty_note = uncertainty_words(&p.uncertainty);
-            page.assumptions = assumption_words(p, h.mass_kg);
-            match &s.symmetry {
-                Some(sym) => {
-                    let pct = |v: Option<f64>| {
-                        v.map(|x| format!("{x:.1} %")).unwrap_or_else(|| "–".into())
-                    };
-                    page.symmetry = vec![
-                        item("Fore symmetry index", pct(sym.si_fore_pct)).help("si"),
-                        item("Hind symmetry index", pct(sym.si_hind_pct)).help("si"),
-                        item(
-                            "Fore peak vertical ground reaction force, left / right",
-                            format!(
-                                "{} / {} N",
-                                num(Some(sym.left_fore_peak_n), 0),
-                                num(Some(sym.right_fore_peak_n), 0)
-                            ),
-                        )
-                        .help("grf"),
-                        item(
-                            "Hind peak vertical ground reaction force, left / right",
-                            format!(
-                                "{} / {} N",
-                                num(Some(sym.left_hind_peak_n), 0),
-                                num(Some(sym.right_hind_peak_n), 0)
-                            ),
-                        )
-                        .help("grf"),
-                        item(
-                            "Trials, left / right",
-                            format!("{} / {}", sym.left_trials, sym.right_trials),
-                        ),
-                        item(
-                            "Soundness",
-                            if sym.si_max_pct.is_none() {
-                                "not known".to_string()
-                            } else if sym.possibly_unsound {
-                                format!("possibly unsound (an index above {SOUND_SI_PCT} %)")
-                            } else {
-                                format!("sound (both indices within {SOUND_SI_PCT} %)")
-                            },
-                        )
-                        .help("soundness"),
-                    ];
-                }
-                None => {
-                    page.symmetry_note =
-                        "Symmetry needs processed trials of both the left and the right side."
-                            .into()
-                }
-            }
-            if let Some(r) = &p.breed_model {
-                page.breed_model_key = r.breed_key.clone();
-                page.breed_model.push(item(
-                    "Coefficients from",
-                    view::breed_source_words(r.source),
-                ));
-            }
-            if let Some(c) = &p.coefficients {
-                page.breed_model.push(
-                    item(
-                        "Springs: shoulder and hip pattern, shoulder and hip offset",
-                        format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
-                    )
-                    .help("back-model"),
-                );
-                page.breed_model.push(
-                    item(
-                        "Dampers: shoulder and hip pattern, shoulder and hip offset",
-                        format!(
-                            "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
-                            c.bs1, c.bh1, c.bs2, c.bh2
-                        ),
-                    )
-                    .help("back-model"),
-                );
-            }
-        }
+    vec![
+        item("Where it comes from", view::source_words(p.source))
+            .help(view::source_anchor(p.source)),
+        item(
+            "Load on the back",
+            format!("{} kg", num(Some(p.load_kg), 1)),
+        ),
+        item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")).help("peak"),
+        item("Lowest back force", pm(m.min_n, sd.min_n, 0, "N")),
+        item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")).help("weight-anchor"),
+        item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")).help("range"),
+        item(
+            "Dynamic load factor (peak ÷ load's weight)",
+            match m.dynamic_load_factor {
+                Some(d) => pm(d, sd.dynamic_load_factor, 2, ""),
+                None => "–".into(),
+            },
+        )
+        .help("dlf"),
+        item(
+            "Stride time",
+            format!("{} s", num(Some(m.stride_time_s), 2)),
+        )
+        .help("stride"),
+        item(
+            "Strides per second",
+            pm(m.stride_frequency_hz, sd.stride_frequency_hz, 2, "Hz"),
+        ),
+        item("Peaks per stride", m.peaks.to_string()),
+    ]
+}
+
+/// The horse's movement among the herd, when the herd has bands and the horse a load factor.
+fn herd_item(
+    p: &crate::model::prediction::Prediction,
+    herd: &crate::model::matching::Candidates,
+) -> Option<view::Item> {
+    let m = &p.metrics;
+    let herd = herd.herd(false)?;
+    let b = herd.of_horse(m.dynamic_load_factor?, m.range_n, p.load_kg)?;
+    Some(
+        item(
+            &format!("Movement among these {} horses", herd.horses),
+            format!(
+                "{} by dynamic load factor, {} by range",
+                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
+                b.range.word()
+            ),
+        )
+        .help("bands"),
+    )
+}
+
+/// How the horse's phone recordings agree with the lab, when it has any.
+fn phone_agreement_item(p: &crate::model::prediction::Prediction) -> Option<view::Item> {
+    let a = p.field_agreement.as_ref()?;
+    let recordings = if a.recordings == 1 {
+        "its phone recording".to_string()
+    } else {
+        format!("its {} phone recordings", a.recordings)
+    };
+    Some(
+        item(
+            "Phone against the lab",
+            format!(
+                "Measured with {recordings}, the force follows the lab's with a correlation of {:.2} (1 is the same shape), differs from it by {} N on average, and peaks {} N {} (under the {} kg load).",
+                a.r,
+                num(Some(a.rmse_n), 1),
+                num(Some(a.peak_difference_n.abs()), 1),
+                if a.peak_difference_n >= 0.0 { "higher" } else { "lower" },
+                num(Some(p.load_kg), 0)
+            ),
+        )
+        .help("source-phone"),
+    )
+}
+
+/// The prediction plot's text alternative: its peak and lowest force.
+fn plot_alt(name: &str, p: &crate::model::prediction::Prediction) -> String {
+    format!(
+        "Predicted back force of {} over one stride: peak {} N, lowest {} N.",
+        name,
+        num(Some(p.metrics.peak_n), 0),
+        num(Some(p.metrics.min_n), 0)
+    )
+}
+
+/// The horse's symmetry: both indices, the peak forces of each side, and its soundness.
+fn symmetry_items(sym: &crate::model::prediction::Symmetry) -> Vec<view::Item> {
+    let pct = |v: Option<f64>| v.map(|x| format!("{x:.1} %")).unwrap_or_else(|| "–".into());
+    vec![
+        item("Fore symmetry index", pct(sym.si_fore_pct)).help("si"),
+        item("Hind symmetry index", pct(sym.si_hind_pct)).help("si"),
+        item(
+            "Fore peak vertical ground reaction force, left / right",
+            format!(
+                "{} / {} N",
+                num(Some(sym.left_fore_peak_n), 0),
+                num(Some(sym.right_fore_peak_n), 0)
+            ),
+        )
+        .help("grf"),
+        item(
+            "Hind peak vertical ground reaction force, left / right",
+            format!(
+                "{} / {} N",
+                num(Some(sym.left_hind_peak_n), 0),
+                num(Some(sym.right_hind_peak_n), 0)
+            ),
+        )
+        .help("grf"),
+        item(
+            "Trials, left / right",
+            format!("{} / {}", sym.left_trials, sym.right_trials),
+        ),
+        item(
+            "Soundness",
+            if sym.si_max_pct.is_none() {
+                "not known".to_string()
+            } else if sym.possibly_unsound {
+                format!("possibly unsound (an index above {SOUND_SI_PCT} %)")
+            } else {
+                format!("sound (both indices within {SOUND_SI_PCT} %)")
+            },
+        )
+        .help("soundness"),
+    ]
+}
+
+/// The breed model behind the prediction: where its coefficients come from and their values.
+fn breed_model_items(p: &crate::model::prediction::Prediction) -> Vec<view::Item> {
+    let mut items = Vec::new();
+    if let Some(r) = &p.breed_model {
+        items.push(item(
+            "Coefficients from",
+            view::breed_source_words(r.source),
+        ));
     }
-    Ok(render(&page))
+    if let Some(c) = &p.coefficients {
+        items.push(
+            item(
+                "Springs: shoulder and hip pattern, shoulder and hip offset",
+                format!("{:.1}, {:.1}, {:.1}, {:.1} N/m", c.ks1, c.kh1, c.ks2, c.kh2),
+            )
+            .help("back-model"),
+        );
+        items.push(
+            item(
+                "Dampers: shoulder and hip pattern, shoulder and hip offset",
+                format!(
+                    "{:.2}, {:.2}, {:.2}, {:.2} N·s/m",
+                    c.bs1, c.bh1, c.bs2, c.bh2
+                ),
+            )
+            .help("back-model"),
+        );
+    }
+    items
 }
