@@ -9,9 +9,10 @@ use axum::response::Response;
 use super::view::{self, num, Chrome, Field, HorseRow, Kind};
 use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
+use crate::model::matching::{Candidates, HorseCandidate};
 use crate::model::prediction::Soundness;
 use crate::model::reference::breed_key;
-use crate::service::horses::HorseFilter;
+use crate::service::horses::{Horse, HorseFilter};
 
 /// The filters of the horses list, from its query.
 fn horse_filters(q: &BTreeMap<String, String>, breeds: Vec<(String, String)>) -> Vec<Field> {
@@ -110,16 +111,7 @@ pub async fn horses(
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let chrome = Chrome::new(&principal, "horses");
-    let after = match q.get("after").map(|a| a.trim()).filter(|a| !a.is_empty()) {
-        None => None,
-        Some(a) => Some(uuid::Uuid::parse_str(a).map_err(|_| {
-            WebError::new(
-                axum::http::StatusCode::UNPROCESSABLE_ENTITY,
-                "This page of the list does not exist: go back to the first page of the horses.",
-                &chrome,
-            )
-        })?),
-    };
+    let after = page_after(&q, &chrome)?;
     let mut filter = HorseFilter {
         breed_key: None,
         q: q.get("q").filter(|s| !s.trim().is_empty()).cloned(),
@@ -132,118 +124,37 @@ pub async fn horses(
     // The compact candidates matching holds in memory (numbers and symmetry), not every
     // full prediction: the page shows only those.
     let candidates = state.candidates.get(&state.db).await.on_page(&chrome)?;
-    let predictions: HashMap<&str, &crate::model::matching::HorseCandidate> = candidates
+    let predictions: HashMap<&str, &HorseCandidate> = candidates
         .as_slice()
         .iter()
         .map(|c| (c.horse_id.as_str(), c))
         .collect();
-    let mut breeds: BTreeMap<String, String> = BTreeMap::new();
-    for c in candidates.as_slice() {
-        breeds
-            .entry(c.breed_key.clone())
-            .or_insert_with(|| c.breed.clone());
-    }
-    let mut filters = horse_filters(&q, breeds.into_iter().collect());
-    let height_min = number_filter(&mut filters[2]);
-    let height_max = number_filter(&mut filters[3]);
-    let breed = q
-        .get("breed")
-        .map(|b| breed_key(b))
-        .filter(|b| !b.is_empty());
-    let source = q.get("source").cloned().unwrap_or_default();
-    let soundness = q.get("soundness").cloned().unwrap_or_default();
-    let filtered = filter.q.is_some()
-        || breed.is_some()
-        || height_min.is_some()
-        || height_max.is_some()
-        || !source.is_empty()
-        || !soundness.is_empty();
-    let mut rows = Vec::new();
-    // The id of the last horse shown when the page filled up with more to come.
-    let mut next: Option<String> = None;
-    'pages: loop {
-        let page = crate::service::horses::list(&state.db, &filter)
-            .await
-            .on_page(&chrome)?;
-        for h in page.items {
-            if rows.len() == HORSES_PER_PAGE {
-                let last: &HorseRow = rows.last().expect("a full page has a last row");
-                next = Some(last.id.clone());
-                break 'pages;
-            }
-            let c = predictions.get(h.id.to_string().as_str());
-            let p = c.and_then(|c| c.prediction.as_ref());
-            let sym = c.and_then(|c| c.symmetry.as_ref());
-            let si = sym.and_then(|s| s.si_max_pct);
-            let sound = Soundness::of(sym);
-            let src = p.map(|p| p.source.key());
-            let keep = breed.as_ref().is_none_or(|b| &h.breed_key == b)
-                && height_min.is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
-                && height_max.is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
-                && match source.as_str() {
-                    "" => true,
-                    "none" => src.is_none(),
-                    s => src == Some(s),
-                }
-                && match soundness.as_str() {
-                    "sound" => sound == Soundness::Sound,
-                    "unsound" => sound == Soundness::PossiblyUnsound,
-                    "unknown" => sound == Soundness::Unknown,
-                    _ => true,
-                };
-            if !keep {
-                continue;
-            }
-            let bands = c.and_then(|c| candidates.bands_of(c));
-            let t = &h.trials;
-            let mut trials = format!("{} done", t.done);
-            for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
-                if n > 0 {
-                    trials.push_str(&format!(", {n} {w}"));
-                }
-            }
-            rows.push(HorseRow {
-                name: h.name.clone(),
-                breed: h.breed.clone(),
-                mass: num(Some(h.mass_kg), 0),
-                height: num(h.height_m, 2),
-                source: p
-                    .map(|p| view::source_words(p.source).to_string())
-                    .unwrap_or_else(|| "None yet".to_string()),
-                peak: num(p.map(|p| p.peak_force_n), 0),
-                dlf: num(p.map(|p| p.dynamic_load_factor), 2),
-                symmetry: si
-                    .map(|s| format!("{s:.1} %"))
-                    .unwrap_or_else(|| "–".into()),
-                soundness: sound.in_words().to_string(),
-                trials,
-                demo: h.demo,
-                dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
-                range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
-                id: h.id.to_string(),
-            });
-        }
-        match page.next.as_deref().map(uuid::Uuid::parse_str) {
-            Some(Ok(cursor)) => filter.after = Some(cursor),
-            _ => break,
-        }
-    }
-    let query = filter_query(&q);
-    let next = next.map(|id| {
-        if query.is_empty() {
-            format!("/horses?after={id}")
-        } else {
-            format!("/horses?{query}&after={id}")
-        }
-    });
-    let mut csv = "/api/v1/horses.csv".to_string();
-    let csv_query: Vec<String> = [("breed", breed.as_deref()), ("q", filter.q.as_deref())]
-        .into_iter()
-        .filter_map(|(k, v)| v.map(|v| format!("{k}={}", urlencoding(v))))
+    let candidate_of = |h: &Horse| predictions.get(h.id.to_string().as_str()).copied();
+    let mut filters = horse_filters(&q, candidate_breeds(candidates.as_slice()));
+    let narrowing = Narrowing {
+        height_min: number_filter(&mut filters[2]),
+        height_max: number_filter(&mut filters[3]),
+        breed: q
+            .get("breed")
+            .map(|b| breed_key(b))
+            .filter(|b| !b.is_empty()),
+        source: q.get("source").cloned().unwrap_or_default(),
+        soundness: q.get("soundness").cloned().unwrap_or_default(),
+    };
+    let filtered = filter.q.is_some() || narrowing.any();
+    let (kept, next) = kept_horses(
+        &state,
+        &mut filter,
+        |h| narrowing.keeps(h, candidate_of(h)),
+        &chrome,
+    )
+    .await?;
+
+    let rows = kept
+        .iter()
+        .map(|h| horse_row(h, candidate_of(h), &candidates))
         .collect();
-    if !csv_query.is_empty() {
-        csv = format!("{csv}?{}", csv_query.join("&"));
-    }
+    let query = filter_query(&q);
     Ok(render(&view::HorsesPage {
         chrome,
         filters,
@@ -251,13 +162,176 @@ pub async fn horses(
         total: usize::try_from(total).unwrap_or(0),
         filtered,
         later_page: after.is_some(),
-        next: next.unwrap_or_default(),
-        first_page: if query.is_empty() {
-            "/horses".into()
-        } else {
-            format!("/horses?{query}")
-        },
-        csv,
+        next: next.map_or_else(String::new, |id| list_link(&query, Some(&id))),
+        first_page: list_link(&query, None),
+        csv: csv_link(narrowing.breed.as_deref(), filter.q.as_deref()),
         herd: candidates.herd(false).map_or(0, |h| h.horses),
     }))
+}
+
+/// The cursor of `after=`, if given; the page that says a page does not exist if it is no id.
+fn page_after(
+    q: &BTreeMap<String, String>,
+    chrome: &Chrome,
+) -> Result<Option<uuid::Uuid>, WebError> {
+    match q.get("after").map(|a| a.trim()).filter(|a| !a.is_empty()) {
+        None => Ok(None),
+        Some(a) => Ok(Some(uuid::Uuid::parse_str(a).map_err(|_| {
+            WebError::new(
+                axum::http::StatusCode::UNPROCESSABLE_ENTITY,
+                "This page of the list does not exist: go back to the first page of the horses.",
+                chrome,
+            )
+        })?)),
+    }
+}
+
+/// `(breed key, breed)` of every breed among the candidates, in key order.
+fn candidate_breeds(candidates: &[HorseCandidate]) -> Vec<(String, String)> {
+    let mut breeds: BTreeMap<String, String> = BTreeMap::new();
+    for c in candidates {
+        breeds
+            .entry(c.breed_key.clone())
+            .or_insert_with(|| c.breed.clone());
+    }
+    breeds.into_iter().collect()
+}
+
+/// What the list is narrowed to beyond the name's search.
+struct Narrowing {
+    breed: Option<String>,
+    height_min: Option<f64>,
+    height_max: Option<f64>,
+    /// A prediction source's key, `none`, or empty for any.
+    source: String,
+    /// `sound`, `unsound`, `unknown`, or anything else for any.
+    soundness: String,
+}
+
+impl Narrowing {
+    /// Whether any of these filters is given.
+    fn any(&self) -> bool {
+        self.breed.is_some()
+            || self.height_min.is_some()
+            || self.height_max.is_some()
+            || !self.source.is_empty()
+            || !self.soundness.is_empty()
+    }
+
+    /// Whether horse `h`, with its candidate `c`, passes every filter.
+    fn keeps(&self, h: &Horse, c: Option<&HorseCandidate>) -> bool {
+        let sound = Soundness::of(c.and_then(|c| c.symmetry.as_ref()));
+        let src = c
+            .and_then(|c| c.prediction.as_ref())
+            .map(|p| p.source.key());
+        self.breed.as_ref().is_none_or(|b| &h.breed_key == b)
+            && self
+                .height_min
+                .is_none_or(|m| h.height_m.is_some_and(|x| x >= m))
+            && self
+                .height_max
+                .is_none_or(|m| h.height_m.is_some_and(|x| x <= m))
+            && match self.source.as_str() {
+                "" => true,
+                "none" => src.is_none(),
+                s => src == Some(s),
+            }
+            && match self.soundness.as_str() {
+                "sound" => sound == Soundness::Sound,
+                "unsound" => sound == Soundness::PossiblyUnsound,
+                "unknown" => sound == Soundness::Unknown,
+                _ => true,
+            }
+    }
+}
+
+/// Up to [`HORSES_PER_PAGE`] horses that `keep` keeps, read a page at a time from the
+/// filter's cursor on, and the id of the last one when more are to come.
+async fn kept_horses(
+    state: &AppState,
+    filter: &mut HorseFilter,
+    keep: impl Fn(&Horse) -> bool,
+    chrome: &Chrome,
+) -> Result<(Vec<Horse>, Option<String>), WebError> {
+    let mut kept: Vec<Horse> = Vec::new();
+    loop {
+        let page = crate::service::horses::list(&state.db, filter)
+            .await
+            .on_page(chrome)?;
+        for h in page.items {
+            if kept.len() == HORSES_PER_PAGE {
+                // The id of the last horse shown when the page filled up with more to come.
+                let last = kept.last().expect("a full page has a last row");
+                let next = last.id.to_string();
+                return Ok((kept, Some(next)));
+            }
+            if keep(&h) {
+                kept.push(h);
+            }
+        }
+        match page.next.as_deref().map(uuid::Uuid::parse_str) {
+            Some(Ok(cursor)) => filter.after = Some(cursor),
+            _ => return Ok((kept, None)),
+        }
+    }
+}
+
+/// One horse's row: its figures, prediction, symmetry, trials and place in the herd.
+fn horse_row(h: &Horse, c: Option<&HorseCandidate>, candidates: &Candidates) -> HorseRow {
+    let p = c.and_then(|c| c.prediction.as_ref());
+    let sym = c.and_then(|c| c.symmetry.as_ref());
+    let si = sym.and_then(|s| s.si_max_pct);
+    let sound = Soundness::of(sym);
+    let bands = c.and_then(|c| candidates.bands_of(c));
+    let t = &h.trials;
+    let mut trials = format!("{} done", t.done);
+    for (n, w) in [(t.queued + t.running, "in progress"), (t.failed, "failed")] {
+        if n > 0 {
+            trials.push_str(&format!(", {n} {w}"));
+        }
+    }
+    HorseRow {
+        name: h.name.clone(),
+        breed: h.breed.clone(),
+        mass: num(Some(h.mass_kg), 0),
+        height: num(h.height_m, 2),
+        source: p
+            .map(|p| view::source_words(p.source).to_string())
+            .unwrap_or_else(|| "None yet".to_string()),
+        peak: num(p.map(|p| p.peak_force_n), 0),
+        dlf: num(p.map(|p| p.dynamic_load_factor), 2),
+        symmetry: si
+            .map(|s| format!("{s:.1} %"))
+            .unwrap_or_else(|| "–".into()),
+        soundness: sound.in_words().to_string(),
+        trials,
+        demo: h.demo,
+        dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
+        range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
+        id: h.id.to_string(),
+    }
+}
+
+/// The CSV download's address, with the breed and name filters it can apply.
+fn csv_link(breed: Option<&str>, q: Option<&str>) -> String {
+    let csv = "/api/v1/horses.csv".to_string();
+    let csv_query: Vec<String> = [("breed", breed), ("q", q)]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| format!("{k}={}", urlencoding(v))))
+        .collect();
+    if csv_query.is_empty() {
+        csv
+    } else {
+        format!("{csv}?{}", csv_query.join("&"))
+    }
+}
+
+/// The list's address with `query`'s filters, from the horse `after` when given.
+fn list_link(query: &str, after: Option<&str>) -> String {
+    match (query.is_empty(), after) {
+        (true, None) => "/horses".into(),
+        (false, None) => format!("/horses?{query}"),
+        (true, Some(id)) => format!("/horses?after={id}"),
+        (false, Some(id)) => format!("/horses?{query}&after={id}"),
+    }
 }
