@@ -42,7 +42,48 @@ pub async fn trial(
     } else {
         None
     };
-    let title = trial_name(t.file_name.as_deref(), &t.created_at);
+
+    let fit = result.as_ref().and_then(|r| r.fit.as_ref());
+    let mut warnings = t.warnings.clone();
+    if let Some(r) = &result {
+        warnings.extend(r.warnings.iter().cloned());
+    }
+    let page = view::TrialPage {
+        chrome,
+        title: trial_name(t.file_name.as_deref(), &t.created_at),
+        horse_id: t.horse_id.to_string(),
+        horse_name,
+        status_words: view::status_words(t.status).to_string(),
+        active: t.status.is_active(),
+        job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
+        error: t.error.clone().unwrap_or_default(),
+        duplicate: q.contains_key("duplicate"),
+        details: trial_details(&t),
+        done: result.is_some(),
+        metrics: result.as_ref().map_or_else(Vec::new, result_metrics),
+        fit: fit.map_or_else(Vec::new, fit_items),
+        fit_coefficients: fit.map_or_else(Vec::new, fit_coefficients),
+        fit_note: match &result {
+            Some(r) if r.fit.is_none() => {
+                "No back sensors in this trial: the back force is the model's only.".into()
+            }
+            _ => String::new(),
+        },
+        warnings,
+        phone: false,
+        timeline: Vec::new(),
+        walks_used: String::new(),
+        status: t.status.clone(),
+        id: t.id.to_string(),
+        excluded: t.excluded,
+        can_edit: may(&principal, Role::Editor),
+        can_delete: may(&principal, Role::Admin),
+    };
+    Ok(render(&page))
+}
+
+/// A lab trial's upload details: when, which side, its samples and the fields given.
+fn trial_details(t: &crate::service::trials::Trial) -> Vec<view::Item> {
     let mut details = vec![
         item("Uploaded (UTC)", uploaded_at(&t.created_at)),
         item("Side seen", side_words(&t.side)),
@@ -58,137 +99,117 @@ pub async fn trial(
         &super::upload::metadata_labels(),
         super::upload::metadata_value_words,
     ));
-    let mut page = view::TrialPage {
-        chrome,
-        title,
-        horse_id: t.horse_id.to_string(),
-        horse_name,
-        status_words: view::status_words(t.status).to_string(),
-        active: t.status.is_active(),
-        job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
-        error: t.error.clone().unwrap_or_default(),
-        duplicate: q.contains_key("duplicate"),
-        details,
-        done: result.is_some(),
-        metrics: Vec::new(),
-        fit: Vec::new(),
-        fit_coefficients: Vec::new(),
-        fit_note: String::new(),
-        warnings: t.warnings.clone(),
-        phone: false,
-        timeline: Vec::new(),
-        walks_used: String::new(),
-        status: t.status.clone(),
-        id: t.id.to_string(),
-        excluded: t.excluded,
-        can_edit: may(&principal, Role::Editor),
-        can_delete: may(&principal, Role::Admin),
-    };
-    if let Some(r) = result {
-        let m = &r.metrics;
-        page.metrics = vec![
-            item(
-                "Model",
-                match r.model {
-                    crate::pipeline::ModelKind::Full => "Full (joint forces from the markers)",
-                    crate::pipeline::ModelKind::Approximate => {
-                        "Approximate (vertical ground reaction forces only)"
-                    }
-                },
-            )
-            .help("model"),
-            item(
-                "Load on the back",
-                format!("{} kg", num(Some(r.load_kg), 1)),
-            ),
-            item(
-                "Stride time",
-                format!(
-                    "{} s{}",
-                    num(Some(r.stride.time_s), 2),
-                    if r.stride.estimated {
-                        " (estimated)"
-                    } else {
-                        ""
-                    }
-                ),
-            ),
-            item(
-                "Peak fore top (shoulder) force",
-                format!("{} N", num(r.peaks.fore_top_force_n, 0)),
-            ),
-            item(
-                "Peak hip force",
-                format!("{} N", num(r.peaks.hip_force_n, 0)),
-            ),
-            item(
-                "Peak fore vertical ground reaction force",
-                format!("{} N", num(Some(r.peaks.fore_grf_z_n), 0)),
-            )
-            .help("grf"),
-            item(
-                "Peak hind vertical ground reaction force",
-                format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
-            )
-            .help("grf"),
-            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
-            item(
-                "Range of the back force",
-                format!("{} N", num(Some(m.range_n), 0)),
-            )
-            .help("range"),
-            item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
-            item("Model version", r.model_version.clone()).help("model-version"),
-        ];
-        page.metrics.extend(sensor_check(&r));
-        match &r.fit {
-            Some(f) => {
-                page.fit = vec![
-                    item("Correlation r", format!("{:.3}", f.r)).help("fit"),
-                    item(
-                        "Chance the match is a fluke (p-value)",
-                        if f.p_value < 0.001 {
-                            "less than 1 in 1,000".to_string()
-                        } else {
-                            format!("{:.3}", f.p_value)
-                        },
-                    ),
-                    item("Typical difference (RMSE)", format!("{:.1} N", f.rmse_n)).help("fit"),
-                    item("Peak error", format!("{:.1} N", f.peak_error_n)),
-                    item(
-                        "Peaks, measured / model",
-                        format!("{} / {}", f.peaks_measured, f.peaks_simulated),
-                    ),
-                    item(
-                        "Thesis acceptance",
-                        if f.thesis_acceptance {
-                            "passed"
-                        } else {
-                            "not passed"
-                        },
-                    ),
-                ];
-                let (c, se) = (f.coefficients.to_array(), f.standard_errors.to_array());
-                for (i, name) in crate::model::back::COEFFICIENT_NAMES.iter().enumerate() {
-                    let unit = if name.starts_with('k') {
-                        "N/m"
-                    } else {
-                        "N·s/m"
-                    };
-                    page.fit_coefficients.push(item(
-                        &coefficient_words(name, ""),
-                        format!("{} ± {} {unit}", num(Some(c[i]), 2), num(Some(se[i]), 2)),
-                    ));
+    details
+}
+
+/// A lab result's figures: its model, load, stride, peak forces and the sensor check.
+fn result_metrics(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
+    let m = &r.metrics;
+    let mut metrics = vec![
+        item(
+            "Model",
+            match r.model {
+                crate::pipeline::ModelKind::Full => "Full (joint forces from the markers)",
+                crate::pipeline::ModelKind::Approximate => {
+                    "Approximate (vertical ground reaction forces only)"
                 }
-            }
-            None => {
-                page.fit_note =
-                    "No back sensors in this trial: the back force is the model's only.".into()
-            }
-        }
-        page.warnings.extend(r.warnings.iter().cloned());
-    }
-    Ok(render(&page))
+            },
+        )
+        .help("model"),
+        item(
+            "Load on the back",
+            format!("{} kg", num(Some(r.load_kg), 1)),
+        ),
+        item(
+            "Stride time",
+            format!(
+                "{} s{}",
+                num(Some(r.stride.time_s), 2),
+                if r.stride.estimated {
+                    " (estimated)"
+                } else {
+                    ""
+                }
+            ),
+        ),
+        item(
+            "Peak fore top (shoulder) force",
+            format!("{} N", num(r.peaks.fore_top_force_n, 0)),
+        ),
+        item(
+            "Peak hip force",
+            format!("{} N", num(r.peaks.hip_force_n, 0)),
+        ),
+        item(
+            "Peak fore vertical ground reaction force",
+            format!("{} N", num(Some(r.peaks.fore_grf_z_n), 0)),
+        )
+        .help("grf"),
+        item(
+            "Peak hind vertical ground reaction force",
+            format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
+        )
+        .help("grf"),
+        item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+        item(
+            "Range of the back force",
+            format!("{} N", num(Some(m.range_n), 0)),
+        )
+        .help("range"),
+        item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
+        item("Model version", r.model_version.clone()).help("model-version"),
+    ];
+    metrics.extend(sensor_check(r));
+    metrics
+}
+
+/// How well the model matched the back sensors: correlation, errors and the thesis's test.
+fn fit_items(f: &crate::model::fit::FitResult) -> Vec<view::Item> {
+    vec![
+        item("Correlation r", format!("{:.3}", f.r)).help("fit"),
+        item(
+            "Chance the match is a fluke (p-value)",
+            if f.p_value < 0.001 {
+                "less than 1 in 1,000".to_string()
+            } else {
+                format!("{:.3}", f.p_value)
+            },
+        ),
+        item("Typical difference (RMSE)", format!("{:.1} N", f.rmse_n)).help("fit"),
+        item("Peak error", format!("{:.1} N", f.peak_error_n)),
+        item(
+            "Peaks, measured / model",
+            format!("{} / {}", f.peaks_measured, f.peaks_simulated),
+        ),
+        item(
+            "Thesis acceptance",
+            if f.thesis_acceptance {
+                "passed"
+            } else {
+                "not passed"
+            },
+        ),
+    ]
+}
+
+/// The fitted back coefficients, each ± its standard error, in its unit.
+fn fit_coefficients(f: &crate::model::fit::FitResult) -> Vec<view::Item> {
+    let (c, se) = (f.coefficients.to_array(), f.standard_errors.to_array());
+    crate::model::back::COEFFICIENT_NAMES
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let unit = if name.starts_with('k') {
+                "N/m"
+            } else {
+                "N·s/m"
+            };
+            item(
+                &coefficient_words(name, ""),
+                format!("{} ± {} {unit}", num(Some(c[i]), 2), num(Some(se[i]), 2)),
+            )
+        })
+        .collect()
 }
 
 /// The fields given with an upload, each under its label ("Other" for an unknown name)
@@ -268,109 +289,10 @@ async fn phone_trial(
     } else {
         None
     };
-    let mut details = vec![
-        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
-        item(
-            "Readings per second",
-            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
-        ),
-        item("Readings", t.row_count.to_string()),
-        item("Size", format!("{} bytes", t.size_bytes)),
-    ];
-    details.extend(field_items(
-        &t.metadata_fields,
-        &super::upload::phone_labels(),
-        super::upload::phone_value_words,
-    ));
-    let mut metrics = Vec::new();
+
     let mut warnings = t.warnings.clone();
     if let Some(f) = &field {
-        let r = &f.result;
-        let p = &r.profile;
-        let m = &p.metrics;
-        details.insert(1, item("Recorded with", r.format.in_words()));
-        details.insert(
-            2,
-            item(
-                "Length of the recording",
-                format!("{} s", num(Some(r.duration_s), 0)),
-            ),
-        );
-        if !r.export.files.is_empty() {
-            details.insert(
-                3,
-                item("Files read from the zip", r.export.files.join(", ")),
-            );
-        }
-        if let Some(platform) = r.export.platform {
-            let words = match platform {
-                crate::ingest::imu::Platform::Ios => "An iPhone",
-                crate::ingest::imu::Platform::Android => "An Android phone",
-            };
-            details.insert(3, item("Phone", words));
-        }
-        if !r.export.notes.is_empty() {
-            details.push(item(
-                "How the readings were read",
-                view::sentence(&r.export.notes.join("; ")),
-            ));
-        }
-        metrics = vec![
-            item("Load the force is given for", "12 kg (scaled to a rider on the match pages)"),
-            item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
-            item("Range of the back force", format!("{} N", num(Some(m.range_n), 0))).help("range"),
-            item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
-            item(
-                "Stride time",
-                format!("{} s ({} strides a minute)", num(Some(m.stride_time_s), 2), num(Some(60.0 * m.stride_frequency_hz), 0)),
-            )
-            .help("stride"),
-            item("Strides used", p.strides.to_string()),
-            item(
-                "Evenness of the steps (1 = every step alike)",
-                format!("{} from one step to the next, {} from one stride to the next", num(Some(p.step_regularity), 2), num(Some(p.stride_regularity), 2)),
-            ),
-            item(
-                "Rhythm (harmonic ratio: higher is smoother)",
-                num(Some(p.harmonic_ratio), 2),
-            ),
-            item("Up-and-down travel of the saddle", format!("{} mm", num(Some(p.vertical_range_mm), 0))),
-            match (p.fore_aft_range_mm, p.side_to_side_range_mm) {
-                (Some(fore), Some(side)) => item(
-                    "Fore-and-back and side-to-side travel of the saddle",
-                    format!(
-                        "{} mm fore and back, {} mm side to side (told apart by their rhythm: the back sways to each side once a stride and surges with every step, so the horse should have walked straight)",
-                        num(Some(fore), 0),
-                        num(Some(side), 0)
-                    ),
-                ),
-                _ => item(
-                    "Fore-and-back and side-to-side travel of the saddle",
-                    if p.horizontal_source.is_none() {
-                        "not measured: it needs the phone's gyroscope or gravity sensor in the export (the saddle's rocking would otherwise be taken for travel)"
-                    } else {
-                        "not measured: the side-to-side sway was too small or too uneven to tell the directions apart"
-                    },
-                ),
-            },
-            item(
-                "How the phone found which way is up",
-                match (p.gravity_source, p.horizontal_source) {
-                    (crate::model::imu::GravitySource::Channel, _) => "from the phone's own gravity sensor, which follows the saddle's rocking".to_string(),
-                    (crate::model::imu::GravitySource::Gyroscope, _) => "from its gyroscope and its sensing of gravity together, which follow the saddle's rocking within each stride".to_string(),
-                    (_, Some(crate::model::imu::GravitySource::Gyroscope)) => "from its average direction of gravity over the recording; its gyroscope followed the saddle's rocking for the travel fore and back and side to side".to_string(),
-                    _ => "from its average direction of gravity over the recording".to_string(),
-                },
-            ),
-            item(
-                "Sensor check (phone's reading of gravity ÷ gravity)",
-                format!("{:.3}: divided out", p.sensor_gain),
-            )
-            .help("sensor-gain"),
-            item("Phone's tilt change during the recording", format!("{:.1}°", p.tilt_change_deg)),
-            item("Model version", f.model_version.clone()).help("model-version"),
-        ];
-        for w in &p.warnings {
+        for w in &f.result.profile.warnings {
             if !warnings.contains(w) {
                 warnings.push(w.clone());
             }
@@ -389,9 +311,9 @@ async fn phone_trial(
         job_id: t.job_id.map(|j| j.to_string()).unwrap_or_default(),
         error: t.error.clone().unwrap_or_default(),
         duplicate,
-        details,
+        details: phone_details(&t, field.as_ref()),
         done: field.is_some(),
-        metrics,
+        metrics: field.as_ref().map_or_else(Vec::new, phone_metrics),
         fit: Vec::new(),
         fit_coefficients: Vec::new(),
         fit_note: String::new(),
@@ -410,6 +332,149 @@ async fn phone_trial(
         can_delete: may(&principal, Role::Admin),
     };
     Ok(render(&page))
+}
+
+/// A phone recording's upload details and, once analysed, how it was recorded and read.
+fn phone_details(
+    t: &crate::service::trials::Trial,
+    field: Option<&crate::service::trials::StoredField>,
+) -> Vec<view::Item> {
+    let mut details = vec![
+        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
+        item(
+            "Readings per second",
+            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
+        ),
+        item("Readings", t.row_count.to_string()),
+        item("Size", format!("{} bytes", t.size_bytes)),
+    ];
+    details.extend(field_items(
+        &t.metadata_fields,
+        &super::upload::phone_labels(),
+        super::upload::phone_value_words,
+    ));
+    let Some(f) = field else {
+        return details;
+    };
+    let r = &f.result;
+    details.insert(1, item("Recorded with", r.format.in_words()));
+    details.insert(
+        2,
+        item(
+            "Length of the recording",
+            format!("{} s", num(Some(r.duration_s), 0)),
+        ),
+    );
+    if !r.export.files.is_empty() {
+        details.insert(
+            3,
+            item("Files read from the zip", r.export.files.join(", ")),
+        );
+    }
+    if let Some(platform) = r.export.platform {
+        let words = match platform {
+            crate::ingest::imu::Platform::Ios => "An iPhone",
+            crate::ingest::imu::Platform::Android => "An Android phone",
+        };
+        details.insert(3, item("Phone", words));
+    }
+    if !r.export.notes.is_empty() {
+        details.push(item(
+            "How the readings were read",
+            view::sentence(&r.export.notes.join("; ")),
+        ));
+    }
+    details
+}
+
+/// A phone recording's figures: its back force, strides, the saddle's travel and the checks.
+fn phone_metrics(f: &crate::service::trials::StoredField) -> Vec<view::Item> {
+    let p = &f.result.profile;
+    let m = &p.metrics;
+    vec![
+        item(
+            "Load the force is given for",
+            "12 kg (scaled to a rider on the match pages)",
+        ),
+        item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+        item(
+            "Range of the back force",
+            format!("{} N", num(Some(m.range_n), 0)),
+        )
+        .help("range"),
+        item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
+        item(
+            "Stride time",
+            format!(
+                "{} s ({} strides a minute)",
+                num(Some(m.stride_time_s), 2),
+                num(Some(60.0 * m.stride_frequency_hz), 0)
+            ),
+        )
+        .help("stride"),
+        item("Strides used", p.strides.to_string()),
+        item(
+            "Evenness of the steps (1 = every step alike)",
+            format!(
+                "{} from one step to the next, {} from one stride to the next",
+                num(Some(p.step_regularity), 2),
+                num(Some(p.stride_regularity), 2)
+            ),
+        ),
+        item(
+            "Rhythm (harmonic ratio: higher is smoother)",
+            num(Some(p.harmonic_ratio), 2),
+        ),
+        item(
+            "Up-and-down travel of the saddle",
+            format!("{} mm", num(Some(p.vertical_range_mm), 0)),
+        ),
+        saddle_travel(p),
+        item("How the phone found which way is up", which_way_up(p)),
+        item(
+            "Sensor check (phone's reading of gravity ÷ gravity)",
+            format!("{:.3}: divided out", p.sensor_gain),
+        )
+        .help("sensor-gain"),
+        item(
+            "Phone's tilt change during the recording",
+            format!("{:.1}°", p.tilt_change_deg),
+        ),
+        item("Model version", f.model_version.clone()).help("model-version"),
+    ]
+}
+
+/// The saddle's fore-and-back and side-to-side travel, or why it was not measured.
+fn saddle_travel(p: &crate::model::imu::ImuProfile) -> view::Item {
+    match (p.fore_aft_range_mm, p.side_to_side_range_mm) {
+        (Some(fore), Some(side)) => item(
+            "Fore-and-back and side-to-side travel of the saddle",
+            format!(
+                "{} mm fore and back, {} mm side to side (told apart by their rhythm: the back sways to each side once a stride and surges with every step, so the horse should have walked straight)",
+                num(Some(fore), 0),
+                num(Some(side), 0)
+            ),
+        ),
+        _ => item(
+            "Fore-and-back and side-to-side travel of the saddle",
+            if p.horizontal_source.is_none() {
+                "not measured: it needs the phone's gyroscope or gravity sensor in the export (the saddle's rocking would otherwise be taken for travel)"
+            } else {
+                "not measured: the side-to-side sway was too small or too uneven to tell the directions apart"
+            },
+        ),
+    }
+}
+
+/// How the phone found which way is up, in words.
+fn which_way_up(p: &crate::model::imu::ImuProfile) -> String {
+    use crate::model::imu::GravitySource;
+    match (p.gravity_source, p.horizontal_source) {
+        (GravitySource::Channel, _) => "from the phone's own gravity sensor, which follows the saddle's rocking".to_string(),
+        (GravitySource::Gyroscope, _) => "from its gyroscope and its sensing of gravity together, which follow the saddle's rocking within each stride".to_string(),
+        (_, Some(GravitySource::Gyroscope)) => "from its average direction of gravity over the recording; its gyroscope followed the saddle's rocking for the travel fore and back and side to side".to_string(),
+        _ => "from its average direction of gravity over the recording".to_string(),
+    }
 }
 
 /// The back model a result used and, for a trial with back sensors, the sensor check
