@@ -3,7 +3,9 @@
 use super::export::{recording, zip_export, ZipLayout};
 use super::*;
 use crate::ingest::imu;
+use crate::model::imu::REFERENCE_LOAD_KG;
 use crate::model::imu::{analyse, analyse_with, ImuProfile, UpChoice, UP_CHOICE};
+use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The profile's RMS error against the truth, N, and the truth's peak.
 fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
@@ -19,7 +21,9 @@ fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
     (rms, peak)
 }
 
-/// Check the tolerances against the truth, and the horizontal travel within 3 %.
+/// Check a profile against the truth: its RMS error and peak within 2 % of the peak, the
+/// stride frequency and the mean force within 0.5 %, the sensor gain within 0.005, and the
+/// horizontal travel within 3 %.
 fn check(found: &ImuProfile, truth: &ImuTruth, what: &str) {
     let (rms, peak) = profile_error(found, truth);
     assert!(
