@@ -34,7 +34,7 @@ pub async fn trial(
         )
         .await;
     }
-    let id = t.id.clone();
+    let id = t.id;
     let result = if t.status == Status::Done {
         crate::service::trials::result(&state.db, &id)
             .await
@@ -73,7 +73,7 @@ pub async fn trial(
         phone: false,
         timeline: Vec::new(),
         walks_used: String::new(),
-        status: t.status.clone(),
+        status: t.status,
         id: t.id.to_string(),
         excluded: t.excluded,
         can_edit: may(&principal, Role::Editor),
@@ -325,7 +325,7 @@ async fn phone_trial(
         walks_used: field
             .as_ref()
             .map_or_else(String::new, |f| walks_used(&f.result.bouts)),
-        status: t.status.clone(),
+        status: t.status,
         id: t.id.to_string(),
         excluded: t.excluded,
         can_edit: may(&principal, Role::Editor),
