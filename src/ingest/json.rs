@@ -201,37 +201,9 @@ pub(crate) fn parse(
     options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
     let mut problems = Problems::default();
-    if bytes.len() > MAX_UPLOAD_BYTES {
-        problems.general(format!(
-            "file too large: {} bytes, at most {MAX_UPLOAD_BYTES} ({} MiB); split the recording into trials",
-            bytes.len(),
-            MAX_UPLOAD_BYTES >> 20
-        ));
+    let Some(upload) = read_upload(bytes, &mut problems) else {
         return Err(problems.into_error());
-    }
-    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
-        None => {
-            problems.general(
-                "empty file: expected {\"metadata\": {…}, \"columns\": {\"time_s\": […], …}}",
-            );
-            return Err(problems.into_error());
-        }
-        Some(b'{') => {}
-        Some(_) => {
-            problems.general(
-                "not a JSON upload: expected an object {\"metadata\": {…}, \"columns\": {…}} (a CSV file goes as text/csv)",
-            );
-            return Err(problems.into_error());
-        }
-    }
-    let upload: Upload = match serde_json::from_slice(bytes) {
-        Ok(u) => u,
-        Err(e) => {
-            problems.general(format!("not a valid JSON upload: {e}"));
-            return Err(problems.into_error());
-        }
     };
-
     let fields = merge_metadata(upload.metadata, extra_metadata, &mut problems);
     let metadata = metadata::parse(&fields, &mut problems);
     let before = problems.len();
@@ -242,50 +214,14 @@ pub(crate) fn parse(
         JsonColumn::Numbers { values, .. } if normalise(name) == "time_s" => Some(values.len()),
         _ => None,
     });
-    let mut data = Vec::with_capacity(columns.len());
-    for (i, (name, column)) in columns.into_iter().enumerate() {
-        if !layout.needs(i) {
-            data.push(Vec::new());
-            continue;
-        }
-        match column {
-            JsonColumn::NotArray(what) => {
-                problems.column(
-                    &name,
-                    None,
-                    format!("must be an array of numbers (null for an empty cell), not {what}"),
-                );
-                data.push(Vec::new());
-            }
-            JsonColumn::Numbers {
-                values,
-                bad,
-                bad_count,
-            } => {
-                for (index, what) in &bad {
-                    problems.column(&name, None, format!("index {index}: {what}"));
-                }
-                if bad_count > bad.len() {
-                    problems.column(
-                        &name,
-                        None,
-                        format!(
-                            "… and {} more values that are not numbers",
-                            bad_count - bad.len()
-                        ),
-                    );
-                }
-                if let Some(n) = n.filter(|&n| n != values.len()) {
-                    problems.column(
-                        &name,
-                        None,
-                        format!("has {} values but `time_s` has {n}: all columns must have one value per sample", values.len()),
-                    );
-                }
-                data.push(values);
-            }
-        }
-    }
+    let data = columns
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, column))| match layout.needs(i) {
+            true => column_values(&name, column, n, &mut problems),
+            false => Vec::new(),
+        })
+        .collect();
     if problems.len() > before || !layout.is_complete() {
         return Err(problems.into_error());
     }
@@ -293,6 +229,90 @@ pub(crate) fn parse(
         Some(t) => problems.finish(t),
         None => Err(problems.into_error()),
     }
+}
+
+/// The upload read as JSON, or `None` with the problem noted: too large, empty, not an
+/// object, or not valid JSON.
+fn read_upload(bytes: &[u8], problems: &mut Problems) -> Option<Upload> {
+    if bytes.len() > MAX_UPLOAD_BYTES {
+        problems.general(format!(
+            "file too large: {} bytes, at most {MAX_UPLOAD_BYTES} ({} MiB); split the recording into trials",
+            bytes.len(),
+            MAX_UPLOAD_BYTES >> 20
+        ));
+        return None;
+    }
+    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+        None => {
+            problems.general(
+                "empty file: expected {\"metadata\": {…}, \"columns\": {\"time_s\": […], …}}",
+            );
+            return None;
+        }
+        Some(b'{') => {}
+        Some(_) => {
+            problems.general(
+                "not a JSON upload: expected an object {\"metadata\": {…}, \"columns\": {…}} (a CSV file goes as text/csv)",
+            );
+            return None;
+        }
+    }
+    match serde_json::from_slice(bytes) {
+        Ok(u) => Some(u),
+        Err(e) => {
+            problems.general(format!("not a valid JSON upload: {e}"));
+            None
+        }
+    }
+}
+
+/// A needed column's numbers, with a problem noted for each value that is not a number
+/// and for a length other than `time_s`'s (`n`).
+fn column_values(
+    name: &str,
+    column: JsonColumn,
+    n: Option<usize>,
+    problems: &mut Problems,
+) -> Vec<f64> {
+    let (values, bad, bad_count) = match column {
+        JsonColumn::NotArray(what) => {
+            problems.column(
+                name,
+                None,
+                format!("must be an array of numbers (null for an empty cell), not {what}"),
+            );
+            return Vec::new();
+        }
+        JsonColumn::Numbers {
+            values,
+            bad,
+            bad_count,
+        } => (values, bad, bad_count),
+    };
+    for (index, what) in &bad {
+        problems.column(name, None, format!("index {index}: {what}"));
+    }
+    if bad_count > bad.len() {
+        problems.column(
+            name,
+            None,
+            format!(
+                "… and {} more values that are not numbers",
+                bad_count - bad.len()
+            ),
+        );
+    }
+    if let Some(n) = n.filter(|&n| n != values.len()) {
+        problems.column(
+            name,
+            None,
+            format!(
+                "has {} values but `time_s` has {n}: all columns must have one value per sample",
+                values.len()
+            ),
+        );
+    }
+    values
 }
 
 /// The body's `metadata` as text values, then the query parameters over them (names
