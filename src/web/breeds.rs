@@ -5,9 +5,10 @@ use std::collections::{HashMap, HashSet};
 use axum::extract::State;
 use axum::response::Response;
 
-use super::view::{self, item, num, Chrome};
+use super::view::{self, item, num};
 use super::words::coefficient_words;
-use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
+use super::PageChrome;
+use super::{render, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::model::matching::{HorseCandidate, PredictedNumbers};
 use crate::model::prediction::{BreedModel, Dampers, Springs, ALL_HORSES_KEY};
@@ -19,9 +20,8 @@ pub const BREED_PLOTS: usize = 4;
 /// `/breeds`: every breed model and the horses of the breed.
 pub async fn breeds(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "breeds");
     let models = crate::service::matching::breed_models(&state.db)
         .await
         .on_page(&chrome)?;

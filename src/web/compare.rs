@@ -14,7 +14,8 @@ use axum::response::Response;
 
 use super::riders::{find_rider, mass_words, rider_name};
 use super::view::{self, num, Chrome};
-use super::{may, render, MaybePrincipal, OnPage, WebError};
+use super::PageChrome;
+use super::{may, render, OnPage, WebError};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::domain::RiderId;
@@ -88,10 +89,9 @@ fn refused(status: StatusCode, e: ServiceError, chrome: &Chrome) -> WebError {
 /// `GET /compare?horses=a,b,c[&rider_mass_kg=60 | &rider=<id>]`.
 pub async fn compare(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { principal, chrome }: PageChrome,
     Query(pairs): Query<Vec<(String, String)>>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
     // The horse list's checkboxes send `horses=a&horses=b`; a link sends `horses=a,b`.
     let horses: Vec<&str> = pairs
         .iter()

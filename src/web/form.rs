@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use axum::extract::{FromRequest, Request};
 use axum::{Extension, Form};
 
+use super::page::{nav_of, principal_of};
 use super::view::Chrome;
 use super::{MaybePrincipal, WebError};
 use crate::auth::{check_csrf, CSRF_FIELD};
@@ -21,26 +22,11 @@ pub struct PageForm {
     pub values: BTreeMap<String, String>,
 }
 
-/// The navigation entry a page's path belongs to.
-pub(super) fn nav_of(path: &str) -> &'static str {
-    let top = path.trim_start_matches('/').split('/').next().unwrap_or("");
-    match top {
-        "riders" => "riders",
-        "match" => "match",
-        "breeds" => "breeds",
-        _ => "horses",
-    }
-}
-
 impl<S: Send + Sync> FromRequest<S> for PageForm {
     type Rejection = WebError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, WebError> {
-        let principal: MaybePrincipal = req
-            .extensions()
-            .get::<crate::auth::Principal>()
-            .cloned()
-            .map(Extension);
+        let principal = principal_of(req.extensions());
         let chrome = Chrome::new(&principal, nav_of(req.uri().path()));
         let Form(values) = Form::<BTreeMap<String, String>>::from_request(req, state)
             .await
@@ -110,4 +96,20 @@ pub(super) fn text(values: &BTreeMap<String, String>, name: &str) -> Option<Stri
         .get(name)
         .map(|s| s.trim().to_string())
         .filter(|s| !s.is_empty())
+}
+
+/// The form's own problems, with those the API's checks find on the other fields, so
+/// that every problem shows at once.
+pub(super) fn with_checks(
+    mut problems: Vec<Problem>,
+    checks: Result<(), crate::problem::InvalidInput>,
+) -> Vec<Problem> {
+    if let Err(e) = checks {
+        for p in e.problems {
+            if !problems.iter().any(|q| q.field == p.field) {
+                problems.push(p);
+            }
+        }
+    }
+    problems
 }

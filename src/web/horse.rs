@@ -5,12 +5,14 @@ use crate::domain::HorseId;
 use axum::extract::State;
 use axum::response::Response;
 
-use super::view::{self, item, num, Chrome, TrialRow};
+use super::view::{self, item, num, TrialRow};
 use super::words::{side_words, trial_name, uploaded_at};
-use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
+use super::PageOf;
+use super::{may, render, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
 use crate::model::prediction::SOUND_SI_PCT;
+use crate::service::horses::Horse;
 
 /// How riders got on with a horse, from their sessions (editors and admins only: it is
 /// drawn from rider records, and with few riders even a count and a mean can point at a
@@ -176,14 +178,13 @@ fn trial_row(row: crate::service::trials::TrialListItem) -> TrialRow {
 /// symmetry, breed model.
 pub async fn horse(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<HorseId>,
+    PageOf {
+        principal,
+        chrome,
+        record: h,
+    }: PageOf<Horse>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    let h = crate::service::horses::find(&state.db, &id)
-        .await
-        .on_page(&chrome)?
-        .ok_or_else(|| WebError::not_found("horse", &chrome))?;
+    let id = h.id;
     let chrome = chrome.printable(&state, format!("Horse profile: {}", h.name));
     let feedback = if may(&principal, Role::Editor) {
         Some(feedback(&state, &id).await.on_page(&chrome)?)

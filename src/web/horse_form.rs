@@ -10,13 +10,14 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
-use super::form::{bound_words, form_number, text};
+use super::form::{bound_words, form_number, text, with_checks};
 use super::view::{self, input_num, Chrome, Field, Kind};
+use super::PageOf;
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::http::ApiError;
 use crate::problem::Problem;
-use crate::service::horses::{CreateHorse, UpdateHorse};
+use crate::service::horses::{CreateHorse, Horse, UpdateHorse};
 
 fn horse_fields() -> Vec<Field> {
     use crate::service::horses::bounds;
@@ -127,13 +128,7 @@ pub async fn create_horse(
         notes: text(&values, "notes"),
     };
     // The same checks as the API's (`CreateHorse::validate`), so that every problem shows at once.
-    if let Err(e) = body.clone().validate() {
-        for p in e.problems {
-            if !problems.iter().any(|q| q.field == p.field) {
-                problems.push(p);
-            }
-        }
-    }
+    let problems = with_checks(problems, body.clone().validate().map(drop));
     if !problems.is_empty() {
         let e = ApiError::invalid("the form has problems", problems);
         return horse_form_error(e, chrome, None, "", &values);
@@ -161,19 +156,17 @@ fn horse_values(h: &crate::service::horses::Horse) -> BTreeMap<String, String> {
 
 /// `GET /horses/{id}/edit`.
 pub async fn edit_horse(
-    State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<HorseId>,
-) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&horse_form_page(
+    PageOf {
+        chrome, record: h, ..
+    }: PageOf<Horse>,
+) -> Response {
+    render(&horse_form_page(
         chrome,
         Some(&h.id),
         &h.name,
         &horse_values(&h),
         &[],
-    )))
+    ))
 }
 
 /// `POST /horses/{id}/edit`: through [`crate::service::horses::update`] (every field is sent; an
@@ -197,13 +190,7 @@ pub async fn update_horse(
         sex: Some(text(&values, "sex")),
         notes: Some(text(&values, "notes")),
     };
-    if let Err(e) = body.clone().validate() {
-        for p in e.problems {
-            if !problems.iter().any(|q| q.field == p.field) {
-                problems.push(p);
-            }
-        }
-    }
+    let problems = with_checks(problems, body.clone().validate().map(drop));
     if !problems.is_empty() {
         let e = ApiError::invalid("the form has problems", problems);
         return Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values));

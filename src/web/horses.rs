@@ -7,7 +7,8 @@ use axum::extract::{Query, State};
 use axum::response::Response;
 
 use super::view::{self, num, Chrome, Field, HorseRow, Kind};
-use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
+use super::PageChrome;
+use super::{render, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::model::matching::{Candidates, HorseCandidate};
 use crate::model::prediction::Soundness;
@@ -107,10 +108,9 @@ fn urlencoding(v: &str) -> String {
 /// last horse of the page before).
 pub async fn horses(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
     let after = page_after(&q, &chrome)?;
     let mut filter = HorseFilter {
         breed_key: None,

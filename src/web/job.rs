@@ -5,18 +5,18 @@ use axum::extract::State;
 use axum::response::Response;
 
 use super::trial::sensor_check;
-use super::view::{self, item, num, Chrome};
-use super::{render, MaybePrincipal, OnPage, PagePath, WebError};
+use super::view::{self, item, num};
+use super::PageChrome;
+use super::{render, OnPage, PagePath, WebError};
 use crate::app::AppState;
 use crate::domain::{JobId, Status};
 
 /// `/jobs/{id}`: a job's progress; once done, the trial's result in brief.
 pub async fn job(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
     PagePath(id): PagePath<JobId>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
     let j = crate::service::jobs::find(&state.db, &id)
         .await
         .on_page(&chrome)?

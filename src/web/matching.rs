@@ -9,7 +9,8 @@ use axum::response::{IntoResponse, Response};
 
 use super::form::form_number;
 use super::view::{self, num, Chrome, Field, Kind};
-use super::{render, MaybePrincipal, WebError};
+use super::PageChrome;
+use super::{render, WebError};
 use crate::app::AppState;
 use crate::http::ApiError;
 use crate::problem::Problem;
@@ -218,10 +219,9 @@ pub(super) fn needs_from_form(
 /// `create_match`.
 pub async fn matching(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
     Query(pairs): Query<Vec<(String, String)>>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "match");
     let submitted = pairs.iter().any(|(k, _)| k == "rider_mass_kg");
     let values: BTreeMap<String, String> = pairs.iter().cloned().collect();
     // The form's own submissions carry `form=match`: there an unticked box means "no".

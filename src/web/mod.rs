@@ -3,8 +3,7 @@
 //! riders, horses compared side by side,
 //! and the glossary they link their terms to ([`help`], which also draws the HTML 404).
 //!
-//! The pages call the same database functions and use cases ([`crate::service`]) as the
-//! JSON API: nothing here decides anything the API would decide differently.
+//! The pages call the same use cases ([`crate::service`]) as the JSON API: nothing here decides anything the API would decide differently.
 //! Templates live in `templates/` and are checked at compile time by askama, which
 //! escapes every value; the only unescaped markup is none (plots are the API's own SVG
 //! endpoints, shown with `<img>`). Every POST form carries the session's CSRF token
@@ -25,6 +24,7 @@ pub mod horses;
 pub mod job;
 pub mod login;
 pub mod matching;
+mod page;
 pub mod rider;
 pub mod rider_form;
 pub mod rider_match;
@@ -34,6 +34,8 @@ pub mod upload;
 pub mod view;
 pub mod words;
 
+pub use page::{PageChrome, PageOf, PagePath};
+
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::{get, post, MethodRouter};
@@ -41,7 +43,6 @@ use axum::Router;
 
 use crate::app::AppState;
 use crate::domain::HorseId;
-use crate::http::extract::{path_params, PathIds};
 use crate::http::ApiError;
 use view::Chrome;
 
@@ -56,31 +57,6 @@ pub(crate) fn may(principal: &MaybePrincipal, role: crate::auth::Role) -> bool {
     principal
         .as_ref()
         .is_none_or(|axum::Extension(p)| p.role >= role)
-}
-
-/// The typed ids of a page's path (`PagePath(id): PagePath<HorseId>`); a parameter that is
-/// not a UUID is the same 404 page as an id that names nothing.
-#[derive(Debug, Clone, Copy)]
-pub struct PagePath<T>(pub T);
-
-impl<S: Send + Sync, T: PathIds> axum::extract::FromRequestParts<S> for PagePath<T> {
-    type Rejection = WebError;
-
-    async fn from_request_parts(
-        parts: &mut axum::http::request::Parts,
-        _: &S,
-    ) -> Result<Self, WebError> {
-        let principal: MaybePrincipal = parts
-            .extensions
-            .get::<crate::auth::Principal>()
-            .cloned()
-            .map(axum::Extension);
-        let chrome = Chrome::new(&principal, "");
-        let params = path_params(parts).await.on_page(&chrome)?;
-        T::from_params(&params)
-            .map(PagePath)
-            .map_err(|e| WebError::not_found(e.what, &chrome))
-    }
 }
 
 /// A result on a page: its error (a database's, a use case's, anything that is an

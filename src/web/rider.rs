@@ -15,7 +15,8 @@ use super::riders::{
     find_rider, is_admin, mass_words, needs_words, rider_name, short_date, short_time,
 };
 use super::view::{self, item, num, Chrome, Field, Item, Kind};
-use super::{render, MaybePrincipal, OnPage, PagePath, WebError, PAGE_LIMIT};
+use super::PageOf;
+use super::{render, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::domain::{HorseId, RiderId, SavedMatchId};
 use crate::http::ApiError;
@@ -210,20 +211,11 @@ async fn rider_page(
 /// `GET /riders/{id}`.
 pub async fn rider(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<RiderId>,
+    rider: PageOf<Rider>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "riders");
-    let r = find_rider(&state, &id, &chrome).await?;
-    let page = rider_page(
-        &state,
-        chrome,
-        is_admin(&principal),
-        &r,
-        &BTreeMap::new(),
-        &[],
-    )
-    .await?;
+    let admin = is_admin(&rider.principal);
+    let none = BTreeMap::new();
+    let page = rider_page(&state, rider.chrome, admin, &rider.record, &none, &[]).await?;
     Ok(render(&page))
 }
 
@@ -324,11 +316,12 @@ pub struct DeletePage {
 /// `GET /riders/{id}/delete`: what deleting erases, and the button (admins only).
 pub async fn confirm_delete(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<RiderId>,
+    PageOf {
+        principal,
+        chrome,
+        record: r,
+    }: PageOf<Rider>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "riders");
-    let r = find_rider(&state, &id, &chrome).await?;
     if !is_admin(&principal) {
         return Err(WebError::new(
             StatusCode::FORBIDDEN,

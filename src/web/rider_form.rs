@@ -12,10 +12,11 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
-use super::form::{bound_words, form_number, text};
+use super::form::{bound_words, form_number, text, with_checks};
 use super::matching::{intensity_field, match_field, needs_fields, needs_from_form, NeedsFields};
 use super::riders::{find_rider, rider_name};
 use super::view::{self, input_num, Chrome, Field, Kind};
+use super::PageOf;
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::http::ApiError;
@@ -210,22 +211,6 @@ fn read(values: &BTreeMap<String, String>) -> Submitted {
     }
 }
 
-/// The form's own problems, with those the API's checks find on the other fields, so
-/// that every problem shows at once.
-fn with_checks(
-    mut problems: Vec<Problem>,
-    checks: Result<(), crate::problem::InvalidInput>,
-) -> Vec<Problem> {
-    if let Err(e) = checks {
-        for p in e.problems {
-            if !problems.iter().any(|q| q.field == p.field) {
-                problems.push(p);
-            }
-        }
-    }
-    problems
-}
-
 /// The form again with the problems (422), or another error page.
 fn form_error(
     e: ApiError,
@@ -274,19 +259,17 @@ pub async fn create_rider(
 
 /// `GET /riders/{id}/edit`.
 pub async fn edit_rider(
-    State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<RiderId>,
-) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "riders");
-    let r = find_rider(&state, &id, &chrome).await?;
+    PageOf {
+        chrome, record: r, ..
+    }: PageOf<Rider>,
+) -> Response {
     let name = rider_name(&r);
-    Ok(render(&form_page(
+    render(&form_page(
         chrome,
         Some((&r.id, &name)),
         &rider_values(&r),
         &[],
-    )))
+    ))
 }
 
 /// `POST /riders/{id}/edit`: every field is sent; an empty optional one clears it, and

@@ -14,6 +14,7 @@ use super::form::PageForm;
 use super::matching::{blank_page, show_answer};
 use super::riders::{find_rider, mass_words, needs_words, rider_name, short_time};
 use super::view::{self, Chrome};
+use super::PageOf;
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::domain::{RiderId, SavedMatchId};
@@ -113,11 +114,10 @@ async fn run(state: &AppState, chrome: Chrome, r: &Rider) -> Result<Response, We
 /// `GET /riders/{id}/match`: the horses for the rider as they are now.
 pub async fn rider_match(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<RiderId>,
+    PageOf {
+        chrome, record: r, ..
+    }: PageOf<Rider>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "riders");
-    let r = find_rider(&state, &id, &chrome).await?;
     run(&state, chrome, &r).await
 }
 

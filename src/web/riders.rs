@@ -11,6 +11,7 @@ use axum::response::Response;
 use axum::Extension;
 
 use super::view::{self, num, Chrome};
+use super::PageChrome;
 use super::{render, MaybePrincipal, OnPage, WebError, PAGE_LIMIT};
 use crate::app::AppState;
 use crate::auth::Role;
@@ -180,10 +181,9 @@ pub struct RidersPage {
 /// `GET /riders`: the riders, oldest first, with a search by name.
 pub async fn riders(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
     Query(q): Query<std::collections::BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "riders");
     let text = q.get("q").map(|s| s.trim().to_string()).unwrap_or_default();
     let filter = RiderFilter {
         q: (!text.is_empty()).then(|| text.clone()),

@@ -9,6 +9,7 @@ use axum::response::{IntoResponse, Redirect, Response};
 use super::form::PageForm;
 use super::view::{self, item, num, Chrome};
 use super::words::{coefficient_words, side_words, trial_name, uploaded_at};
+use super::PageChrome;
 use super::{may, render, MaybePrincipal, OnPage, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::Role;
@@ -17,11 +18,10 @@ use crate::domain::{Status, TrialId};
 /// `/trials/{id}`: status, metadata, results, the three plots and the downloads.
 pub async fn trial(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { principal, chrome }: PageChrome,
     PagePath(id): PagePath<TrialId>,
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
     if t.format == crate::ingest::Format::Imu.as_str() {
         return phone_trial(
@@ -87,19 +87,27 @@ fn trial_details(t: &crate::service::trials::Trial) -> Vec<view::Item> {
     let mut details = vec![
         item("Uploaded (UTC)", uploaded_at(&t.created_at)),
         item("Side seen", side_words(&t.side)),
-        item(
-            "Sample rate",
-            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
-        ),
-        item("Samples", t.row_count.to_string()),
-        item("Size", format!("{} bytes", t.size_bytes)),
     ];
+    details.extend(reading_items(t, ("Sample rate", "Samples")));
     details.extend(field_items(
         &t.metadata_fields,
         &super::upload::metadata_labels(),
         super::upload::metadata_value_words,
     ));
     details
+}
+
+/// How many readings a trial holds, how often they were taken and the file's size, under
+/// the labels of its kind (`rate`, `count`).
+fn reading_items(
+    t: &crate::service::trials::Trial,
+    (rate, count): (&str, &str),
+) -> [view::Item; 3] {
+    [
+        item(rate, format!("{} Hz", num(Some(t.sample_rate_hz), 0))),
+        item(count, t.row_count.to_string()),
+        item("Size", format!("{} bytes", t.size_bytes)),
+    ]
 }
 
 /// A lab result's figures: its model, load, stride, peak forces and the sensor check.
@@ -339,15 +347,8 @@ fn phone_details(
     t: &crate::service::trials::Trial,
     field: Option<&crate::service::trials::StoredField>,
 ) -> Vec<view::Item> {
-    let mut details = vec![
-        item("Uploaded (UTC)", uploaded_at(&t.created_at)),
-        item(
-            "Readings per second",
-            format!("{} Hz", num(Some(t.sample_rate_hz), 0)),
-        ),
-        item("Readings", t.row_count.to_string()),
-        item("Size", format!("{} bytes", t.size_bytes)),
-    ];
+    let mut details = vec![item("Uploaded (UTC)", uploaded_at(&t.created_at))];
+    details.extend(reading_items(t, ("Readings per second", "Readings")));
     details.extend(field_items(
         &t.metadata_fields,
         &super::upload::phone_labels(),
@@ -542,10 +543,9 @@ pub async fn exclude(
 /// `GET /trials/{id}/delete`: "Delete this trial?", with what it deletes.
 pub async fn delete_confirm(
     State(state): State<AppState>,
-    principal: MaybePrincipal,
+    PageChrome { chrome, .. }: PageChrome,
     PagePath(id): PagePath<TrialId>,
 ) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
     Ok(render(&view::TrialDeletePage {
         chrome,

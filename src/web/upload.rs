@@ -11,6 +11,7 @@ use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::csrf;
 use super::view::{self, Chrome, Field, Kind};
+use super::PageOf;
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
@@ -18,6 +19,7 @@ use crate::http::extract::QueryMap;
 use crate::http::upload::{accept_charged, read_upload};
 use crate::pipeline::ModelKind;
 use crate::problem::Problem;
+use crate::service::horses::Horse;
 use crate::service::intake::Accepted;
 
 /// The metadata fields of docs/trial-format.md#metadata, in its order.
@@ -235,37 +237,13 @@ fn upload_page(
 }
 
 /// `GET /horses/{id}/upload`.
-pub async fn upload_form(
-    State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<HorseId>,
-) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&upload_page(
-        chrome,
-        &h,
-        &BTreeMap::new(),
-        &[],
-        false,
-    )))
+pub async fn upload_form(PageOf { chrome, record, .. }: PageOf<Horse>) -> Response {
+    render(&upload_page(chrome, &record, &BTreeMap::new(), &[], false))
 }
 
 /// `GET /horses/{id}/upload-phone`: the form for a phone recording on the saddle.
-pub async fn phone_form(
-    State(state): State<AppState>,
-    principal: MaybePrincipal,
-    PagePath(id): PagePath<HorseId>,
-) -> Result<Response, WebError> {
-    let chrome = Chrome::new(&principal, "horses");
-    let h = find_horse(&state, &id, &chrome).await?;
-    Ok(render(&upload_page(
-        chrome,
-        &h,
-        &BTreeMap::new(),
-        &[],
-        true,
-    )))
+pub async fn phone_form(PageOf { chrome, record, .. }: PageOf<Horse>) -> Response {
+    render(&upload_page(chrome, &record, &BTreeMap::new(), &[], true))
 }
 
 /// `POST /horses/{id}/upload-phone`: as [`upload`], the form read with `kind=imu`.
