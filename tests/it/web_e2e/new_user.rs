@@ -7,7 +7,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use fantoccini::{ClientBuilder, Locator};
+use fantoccini::{Client, ClientBuilder, Locator};
 use serde_json::json;
 
 use super::{
@@ -101,6 +101,15 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
 
     // 1. Add a horse through the form.
     assert_eq!(path(&c).await, "/horses");
+    let wide = c
+        .execute(
+            "return [getComputedStyle(document.querySelector('#horse-filters')).display, \
+             getComputedStyle(document.querySelector('label.fold-button')).display];",
+            vec![],
+        )
+        .await
+        .expect("measure the filters");
+    assert_eq!(wide, json!(["grid", "none"]), "at 1280 px the filters show, unfolded");
     let user = c
         .find(Locator::Css("header .user"))
         .await
@@ -656,6 +665,19 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             overflow.as_i64().unwrap_or(0) <= 1,
             "{page} is wider than {inner} px by {overflow}"
         );
+        let small = c
+            .execute(SMALL_TARGETS_JS, vec![])
+            .await
+            .expect("measure the tap targets");
+        let small: Vec<String> = serde_json::from_value(small).expect("a list of targets");
+        assert!(
+            small.is_empty(),
+            "{page}: tap targets under 44 × 44 px at {inner} px:\n{}",
+            small.join("\n")
+        );
+        if page == "/horses" {
+            phone_horse_list(&c).await;
+        }
         // A plot's text is 16 of its 520 units: shown this wide, how many pixels.
         let text_px = c
             .execute(
@@ -718,4 +740,42 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     c.close().await.expect("end the session");
     drop(driver);
     drop(server);
+}
+
+/// The tap targets of the page in view under 44 × 44 px, measured from the DOM.
+const SMALL_TARGETS_JS: &str = include_str!("small_targets.js");
+
+/// The horse list on a phone: its filters folded behind a button that opens them, and one
+/// card a horse, with its name first and the compare box a labelled target.
+async fn phone_horse_list(c: &Client) {
+    let shown = |css: &'static str| async move {
+        c.execute(
+            "const e = document.querySelector(arguments[0]); \
+             return !!e && getComputedStyle(e).display !== 'none';",
+            vec![json!(css)],
+        )
+        .await
+        .expect("measure")
+        .as_bool()
+        .unwrap_or(false)
+    };
+    assert!(!shown("#horse-filters").await, "the filters are folded on a phone");
+    c.find(Locator::Css("label.fold-button"))
+        .await
+        .expect("the filter button")
+        .click()
+        .await
+        .expect("open the filters");
+    assert!(shown("#horse-filters").await, "the button opens the filters");
+    let card = c
+        .execute(
+            "const r = document.querySelector('table.horses tbody tr'); \
+             const first = [...r.children].sort((a, b) => \
+               getComputedStyle(a).order - getComputedStyle(b).order)[0]; \
+             return [getComputedStyle(r).display, first.className];",
+            vec![],
+        )
+        .await
+        .expect("measure a row");
+    assert_eq!(card, json!(["flex", "name"]), "a horse is a card, its name first");
 }
