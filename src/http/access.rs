@@ -237,6 +237,7 @@ struct PageFrame {
     user: Option<String>,
     nav: &'static str,
     print: Option<NoPrintHeader>,
+    notice: Option<&'static str>,
 }
 
 /// The shape of `web::view::PrintHeader` that the base template reads, never filled here
@@ -258,6 +259,7 @@ fn refusal(path: &str, slug: &'static str, detail: String) -> Response {
             user: None,
             nav: "",
             print: None,
+            notice: None,
         },
         message: detail,
     };

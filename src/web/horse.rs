@@ -202,10 +202,7 @@ pub async fn horse(
             .into_iter()
             .map(trial_row)
             .collect();
-    let herd = match &stored {
-        Some(_) => Some(state.candidates.get(&state.db).await.on_page(&chrome)?),
-        None => None,
-    };
+    let herd = state.candidates.get(&state.db).await.on_page(&chrome)?;
 
     let p = stored.as_ref().map(|s| &s.prediction);
     let symmetry = stored.as_ref().and_then(|s| s.symmetry.as_ref());
@@ -217,12 +214,12 @@ pub async fn horse(
         notes: h.notes.clone().unwrap_or_default(),
         any_active: trials.iter().any(|t| t.active),
         trials,
-        prediction: match (p, &herd) {
-            (Some(p), Some(herd)) => prediction_items(p, herd),
-            _ => Vec::new(),
+        prediction: match p {
+            Some(p) => prediction_items(p, &herd),
+            None => Vec::new(),
         },
         no_prediction: if stored.is_none() {
-            no_prediction_words(&h)
+            no_prediction_words(&h, from_joint_forces(&herd))
         } else {
             String::new()
         },
@@ -230,7 +227,7 @@ pub async fn horse(
         uncertainty_note: p.map_or_else(String::new, |p| uncertainty_words(&p.uncertainty)),
         assumptions: p.map_or_else(Vec::new, |p| assumption_words(p, h.mass_kg)),
         symmetry: symmetry.map_or_else(Vec::new, symmetry_items),
-        symmetry_note: if stored.is_some() && symmetry.is_none() {
+        symmetry_note: if symmetry.is_none() {
             "Symmetry needs processed trials of both the left and the right side.".into()
         } else {
             String::new()
@@ -272,13 +269,41 @@ fn horse_details(h: &crate::service::horses::Horse) -> Vec<view::Item> {
     details
 }
 
-/// Why nothing can be predicted for the horse yet, and how many of its trials are pending.
-fn no_prediction_words(h: &crate::service::horses::Horse) -> String {
-    format!(
-        "Nothing can be predicted for {} yet: a processed trial with joint forces (one with markers) is needed, for this horse, its breed or any horse. {} of its trials are waiting or processing.",
-        h.name,
-        h.trials.queued + h.trials.running
-    )
+/// How many horses of the herd have a prediction from joint forces (any source but a
+/// phone's): while one has, a horse without trials gets a template from them.
+fn from_joint_forces(herd: &crate::model::matching::Candidates) -> usize {
+    use crate::model::prediction::PredictionSource;
+    herd.as_slice()
+        .iter()
+        .filter_map(|c| c.prediction.as_ref())
+        .filter(|p| p.source != PredictionSource::MeasuredImu)
+        .count()
+}
+
+/// Why nothing can be predicted for the horse yet, with `predicted` other horses predicted
+/// from joint forces,
+/// and what happens next.
+fn no_prediction_words(h: &crate::service::horses::Horse, predicted: usize) -> String {
+    let pending = h.trials.queued + h.trials.running;
+    let waiting = match pending {
+        0 => String::new(),
+        1 => " One of its trials is waiting or being processed.".to_string(),
+        n => format!(" {n} of its trials are waiting or being processed."),
+    };
+    if predicted > 0 {
+        // Any horse's trials with joint forces give a template (docs/model.md#predictions):
+        // the prediction is only not worked out yet, which takes seconds after a change.
+        format!(
+            "The first prediction for {} is being worked out from the other horses' trials; reload this page in a few seconds.{waiting}",
+            h.name
+        )
+    } else {
+        format!(
+            "Nothing can be predicted for {} yet: no horse here has a processed trial with forces in its legs (a trial with markers) or a phone recording.{}",
+            h.name,
+            if pending == 0 { " Upload one to begin." } else { waiting.as_str() }
+        )
+    }
 }
 
 /// The prediction's figures, how far to trust it, its place in the herd and its agreement

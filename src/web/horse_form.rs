@@ -11,6 +11,7 @@ use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
 use super::form::{bound_words, form_number, text, with_checks};
+use super::page::saved_at;
 use super::view::{self, input_num, Chrome, Field, Kind};
 use super::PageOf;
 use super::{find_horse, render, MaybePrincipal, PagePath, WebError};
@@ -134,7 +135,9 @@ pub async fn create_horse(
         return horse_form_error(e, chrome, None, "", &values);
     }
     match crate::service::horses::create(&state.db, &state.queue, body).await {
-        Ok(horse) => Redirect::to(&format!("/horses/{}", horse.id)).into_response(),
+        Ok(horse) => {
+            Redirect::to(&saved_at(&format!("/horses/{}", horse.id), "horse-added")).into_response()
+        }
         Err(e) => horse_form_error(e.into(), chrome, None, "", &values),
     }
 }
@@ -196,7 +199,9 @@ pub async fn update_horse(
         return Ok(horse_form_error(e, chrome, Some(&h.id), &h.name, &values));
     }
     match crate::service::horses::update(&state.db, &state.queue, &h.id, body).await {
-        Ok(_) => Ok(Redirect::to(&format!("/horses/{}", h.id)).into_response()),
+        Ok(_) => Ok(
+            Redirect::to(&saved_at(&format!("/horses/{}", h.id), "horse-changed")).into_response(),
+        ),
         Err(e) => Ok(horse_form_error(
             e.into(),
             chrome,

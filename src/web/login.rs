@@ -69,6 +69,7 @@ impl LoginPage {
                 csrf: String::new(),
                 nav: "",
                 print: None,
+                notice: None,
             },
             title,
             auth_off: false,

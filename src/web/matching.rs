@@ -43,10 +43,16 @@ pub(super) fn match_field(f: &str) -> String {
     f.replace('.', "_")
 }
 
-const SOURCES: [(&str, &str); 3] = [
+/// The prediction sources a match may keep (`source_<value>` on the form), most trusted
+/// first, as the help lists them.
+pub(super) const SOURCES: [(&str, &str); 4] = [
     (
         "fitted",
         "Measured on the horse itself (its back was measured under a load)",
+    ),
+    (
+        "measured_imu",
+        "Measured with a phone on its saddle (no gait lab)",
     ),
     (
         "breed_mass",

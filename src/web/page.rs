@@ -47,8 +47,30 @@ pub struct PageChrome {
 impl PageChrome {
     fn of(parts: &Parts) -> PageChrome {
         let principal = principal_of(&parts.extensions);
-        let chrome = Chrome::new(&principal, nav_of(parts.uri.path()));
+        let mut chrome = Chrome::new(&principal, nav_of(parts.uri.path()));
+        chrome.notice = parts.uri.query().and_then(notice_of);
         PageChrome { principal, chrome }
+    }
+}
+
+/// Where a form sends the browser once it has saved: the record's page with `?saved=…`,
+/// which the page confirms in words (`?saved=horse-added`).
+pub(super) fn saved_at(path: &str, what: &str) -> String {
+    format!("{path}?saved={what}")
+}
+
+/// The confirmation a page shows for the `saved` parameter of its query: one of a fixed
+/// few, never the parameter's own text.
+fn notice_of(query: &str) -> Option<&'static str> {
+    let saved = query
+        .split('&')
+        .find_map(|pair| pair.strip_prefix("saved="))?;
+    match saved {
+        "horse-added" => Some("The horse is saved. Upload a trial or a phone recording next."),
+        "horse-changed" => Some("The changes to the horse are saved."),
+        "rider-added" => Some("The rider is saved. Find the horses for them with “Match”."),
+        "rider-changed" => Some("The changes to the rider are saved."),
+        _ => None,
     }
 }
 

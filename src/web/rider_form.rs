@@ -14,6 +14,7 @@ use axum::response::{IntoResponse, Redirect, Response};
 use super::form::PageForm;
 use super::form::{bound_words, form_number, text, with_checks};
 use super::matching::{intensity_field, match_field, needs_fields, needs_from_form, NeedsFields};
+use super::page::saved_at;
 use super::riders::{find_rider, rider_name};
 use super::view::{self, input_num, Chrome, Field, Kind};
 use super::PageOf;
@@ -25,9 +26,6 @@ use crate::requests::matching::{Needs, MAX_RIDER_HEIGHT_M, MAX_RIDER_MASS_KG};
 use crate::requests::riders::{NewRider, RiderPatch};
 use crate::service::riders;
 use crate::service::riders::Rider;
-
-/// The prediction sources' values on the form (`source_<value>`).
-const SOURCE_VALUES: [&str; 3] = ["fitted", "breed_mass", "breed_template"];
 
 #[derive(Template)]
 #[template(path = "rider_form.html")]
@@ -103,7 +101,7 @@ fn ticks(v: &mut BTreeMap<String, String>, n: &Needs) {
     };
     on(v, "require_sound".into(), n.require_sound != Some(false));
     on(v, "exclude_demo".into(), n.exclude_demo == Some(true));
-    for s in SOURCE_VALUES {
+    for (s, _) in super::matching::SOURCES {
         let yes = n
             .sources
             .as_ref()
@@ -252,7 +250,9 @@ pub async fn create_rider(
         return form_error(e, chrome, None, &values);
     }
     match riders::create(&state.db, &body).await {
-        Ok(r) => Redirect::to(&format!("/riders/{}", r.id)).into_response(),
+        Ok(r) => {
+            Redirect::to(&saved_at(&format!("/riders/{}", r.id), "rider-added")).into_response()
+        }
         Err(e) => form_error(e.into(), chrome, None, &values),
     }
 }
@@ -294,7 +294,9 @@ pub async fn update_rider(
         return Ok(form_error(e, chrome, Some((&r.id, &name)), &values));
     }
     Ok(match riders::update(&state.db, &r.id, &body).await {
-        Ok(_) => Redirect::to(&format!("/riders/{}", r.id)).into_response(),
+        Ok(_) => {
+            Redirect::to(&saved_at(&format!("/riders/{}", r.id), "rider-changed")).into_response()
+        }
         Err(e) => form_error(e.into(), chrome, Some((&r.id, &name)), &values),
     })
 }

@@ -24,6 +24,8 @@ pub struct Chrome {
     pub nav: &'static str,
     /// The header of a printed page (`@media print`); `None` on pages not made to print.
     pub print: Option<PrintHeader>,
+    /// What the page confirms at its top ("The horse is saved."), after a form sent there.
+    pub notice: Option<&'static str>,
 }
 
 /// What a printed page says at its top: what it is, for which centre, when, and by which
@@ -47,6 +49,7 @@ impl Chrome {
             csrf: p.and_then(|p| p.csrf.clone()).unwrap_or_default(),
             nav,
             print: None,
+            notice: None,
         }
     }
 

@@ -132,3 +132,31 @@ async fn an_unknown_path_is_an_html_page_for_a_browser_and_a_problem_for_the_api
         .expect("request");
     assert_page(&app.send(req).await, 404, &["Page not found", "Sign out"]);
 }
+
+/// The help says the demo horses' load factors are about 1.07 to 1.18, below the thesis's
+/// measured 1.15 to 1.30, and why: the figure is the demo herd's own.
+#[tokio::test]
+async fn the_help_gives_the_demo_horses_load_factors_as_they_are() {
+    let app = TestApp::demo().await;
+    let help = app.get("/help").await.text();
+    assert!(
+        help.contains("1.15 to 1.30") && help.contains("about 1.07 to 1.18"),
+        "{help}"
+    );
+    let horses = app.get("/api/v1/horses?limit=50").await.json();
+    let dlf: Vec<f64> = horses["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .filter_map(|h| h["summary"]["prediction"]["metrics"]["dynamic_load_factor"].as_f64())
+        .collect();
+    assert_eq!(dlf.len(), 7, "every demo horse has a prediction");
+    let (low, high) = dlf
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    // "About": the stated ends within 0.01 of the herd's, rounded to two decimals.
+    assert!(
+        (low - 1.07).abs() <= 0.015 && (high - 1.18).abs() <= 0.015,
+        "the demo herd's load factors are {low:.3} to {high:.3}"
+    );
+}

@@ -121,8 +121,46 @@ async fn adding_a_horse_through_the_form_opens_its_page() {
     let location = a.header("location").expect("a location").to_string();
     assert!(location.starts_with("/horses/"), "{location}");
     assert_eq!(app.count("horses").await, 1);
+    assert!(location.ends_with("?saved=horse-added"), "{location}");
     let page = app.get(&location).await;
-    assert_page(&page, 200, &["<h1>Bella</h1>", "512 kg", "1.52 m"]);
+    assert_page(
+        &page,
+        200,
+        &["<h1>Bella</h1>", "512 kg", "1.52 m", "The horse is saved."],
+    );
+    // A new horse, nothing measured anywhere: the page says so, and what to do; its
+    // symmetry section says what it needs rather than standing empty.
+    assert_page(
+        &page,
+        200,
+        &[
+            "Nothing can be predicted for Bella yet",
+            "Upload one to begin.",
+            "Symmetry needs processed trials of both the left and the right side.",
+        ],
+    );
+    // Without `saved`, or with a word the page does not know, no confirmation.
+    let id = location.trim_end_matches("?saved=horse-added");
+    for uri in [id.to_string(), format!("{id}?saved=%3Cb%3Eyes")] {
+        let again = app.get(&uri).await.text();
+        assert!(!again.contains("is saved"), "{uri}: {again}");
+    }
+}
+
+#[tokio::test]
+async fn a_new_horse_in_a_herd_with_predictions_is_told_its_prediction_is_coming() {
+    let app = TestApp::demo().await;
+    let id = app.horse("Newcomer", "Thoroughbred", 540.0).await;
+    let page = app.get(&format!("/horses/{id}")).await;
+    assert_page(
+        &page,
+        200,
+        &["The first prediction for Newcomer is being worked out from the other horses"],
+    );
+    assert!(!page.text().contains("Nothing can be predicted"));
+    app.run_jobs().await;
+    let page = app.get(&format!("/horses/{id}")).await.text();
+    assert!(!page.contains("being worked out"), "{page}");
 }
 
 #[tokio::test]

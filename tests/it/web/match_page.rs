@@ -302,3 +302,17 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
     let a = app.get("/match?rider_mass_kg=60&max_load_ratio=3").await;
     assert_page(&a, 422, &["id=\"max_load_ratio-error\""]);
 }
+
+#[tokio::test]
+async fn the_match_form_offers_every_prediction_source_the_help_explains() {
+    let app = TestApp::new().await;
+    let help = page(&app.get("/help").await, 200);
+    let explained = help.matches("<div id=\"source-").count();
+    let form = page(&app.get("/match").await, 200);
+    let offered = form.matches("name=\"source_").count();
+    assert_eq!((explained, offered), (4, 4), "{form}");
+    assert!(
+        form.contains("name=\"source_measured_imu\"") && form.contains("phone on its saddle"),
+        "{form}"
+    );
+}

@@ -109,7 +109,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         )
         .await
         .expect("measure the filters");
-    assert_eq!(wide, json!(["grid", "none"]), "at 1280 px the filters show, unfolded");
+    assert_eq!(
+        wide,
+        json!(["grid", "none"]),
+        "at 1280 px the filters show, unfolded"
+    );
     let user = c
         .find(Locator::Css("header .user"))
         .await
@@ -759,14 +763,20 @@ async fn phone_horse_list(c: &Client) {
         .as_bool()
         .unwrap_or(false)
     };
-    assert!(!shown("#horse-filters").await, "the filters are folded on a phone");
+    assert!(
+        !shown("#horse-filters").await,
+        "the filters are folded on a phone"
+    );
     c.find(Locator::Css("label.fold-button"))
         .await
         .expect("the filter button")
         .click()
         .await
         .expect("open the filters");
-    assert!(shown("#horse-filters").await, "the button opens the filters");
+    assert!(
+        shown("#horse-filters").await,
+        "the button opens the filters"
+    );
     let card = c
         .execute(
             "const r = document.querySelector('table.horses tbody tr'); \
@@ -777,5 +787,9 @@ async fn phone_horse_list(c: &Client) {
         )
         .await
         .expect("measure a row");
-    assert_eq!(card, json!(["flex", "name"]), "a horse is a card, its name first");
+    assert_eq!(
+        card,
+        json!(["flex", "name"]),
+        "a horse is a card, its name first"
+    );
 }

@@ -58,7 +58,8 @@ async fn a_rider_added_through_the_form_keeps_the_needs_as_typed_and_opens_their
     let to = location(&a);
     let id = to
         .strip_prefix("/riders/")
-        .expect("the rider's page")
+        .and_then(|rest| rest.strip_suffix("?saved=rider-added"))
+        .expect("the rider's page, confirming")
         .to_string();
     let r = app.get(&format!("/api/v1/riders/{id}")).await.json();
     assert_eq!(r["name"], "R. K.");
@@ -84,6 +85,7 @@ async fn a_rider_added_through_the_form_keeps_the_needs_as_typed_and_opens_their
             "Leave out the demo horses",
             "Find horses for this rider",
             "No sessions recorded yet.",
+            "The rider is saved.",
         ],
     );
     // The list: the pseudonym or "Rider without a name", the day, the mass, the needs.
@@ -198,7 +200,7 @@ async fn editing_a_rider_shows_their_values_and_replaces_them() {
         ],
     )
     .await;
-    assert_eq!(location(&a), format!("/riders/{id}"));
+    assert_eq!(location(&a), format!("/riders/{id}?saved=rider-changed"));
     let r = app.get(&format!("/api/v1/riders/{id}")).await.json();
     assert_eq!(
         (
