@@ -6,10 +6,10 @@
 
 use crate::domain::HorseId;
 use axum::extract::State;
-use axum::http::{header, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 
+use super::answer::svg;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::http::extract::{IdPath, QueryMap};
@@ -20,17 +20,6 @@ use crate::model::reference::breed_key;
 use crate::plot::{compare_plot_svg, history_plot_svg, Marks};
 use crate::service;
 use crate::service::horses::HorseFilter;
-
-fn svg(body: String) -> Response {
-    (
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        body,
-    )
-        .into_response()
-}
 
 /// A horse's history: mass over time, each processed trial's dynamic load factor and the
 /// symmetry index of each day with both sides (docs/api.md#horse-history).

@@ -2,12 +2,13 @@
 
 use crate::domain::HorseId;
 use axum::extract::State;
-use axum::http::{header, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::answer::located;
 use crate::app::AppState;
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
@@ -151,12 +152,7 @@ pub async fn create_horse(
     let horse = horses::create(&state.db, &state.queue, body).await?;
     let location = horse_location(&horse.id);
     let horse = Horse::load(&state, horse).await?;
-    Ok((
-        StatusCode::CREATED,
-        [(header::LOCATION, location)],
-        Json(horse),
-    )
-        .into_response())
+    Ok(located(StatusCode::CREATED, location, horse))
 }
 
 /// List horses, oldest first.

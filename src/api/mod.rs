@@ -4,6 +4,7 @@
 //! errors are [`crate::http::ApiError`] (problem+json). [`crate::router`] lists the routes
 //! and builds the OpenAPI document from these annotations.
 
+pub(crate) mod answer;
 pub mod horse_records;
 pub mod horses;
 pub mod jobs;

@@ -63,20 +63,32 @@ pub async fn fit(
     let cancel = Cancel::new();
     let _stop_when_dropped = cancel.on_drop();
     let run = move || crate::requests::fit::fit_until(req, Some(cancel));
-    let result = state
+    Ok(Json(on_pool(&state, run).await?))
+}
+
+/// `run` on the compute pool, waiting at most [`REQUEST_WAIT`] for a slot: a pool that
+/// stays full is a 503 with `Retry-After`.
+async fn on_pool<T, E>(
+    state: &AppState,
+    run: impl FnOnce() -> Result<T, E> + Send + 'static,
+) -> Result<T, ApiError>
+where
+    T: Send + 'static,
+    E: Send + 'static,
+    ApiError: From<E>,
+{
+    let busy = |e: Busy| {
+        ApiError::unavailable(
+            format!("the server is computing as much as it can at once ({e}); try again"),
+            BUSY_RETRY_AFTER_S,
+        )
+    };
+    Ok(state
         .queue
         .compute
         .run_within(REQUEST_WAIT, run)
         .await
-        .map_err(busy)???;
-    Ok(Json(result))
-}
-
-fn busy(e: Busy) -> ApiError {
-    ApiError::unavailable(
-        format!("the server is computing as much as it can at once ({e}); try again"),
-        BUSY_RETRY_AFTER_S,
-    )
+        .map_err(busy)???)
 }
 
 /// Joint forces and moments of any planar chain (docs/model.md#kinematics).
@@ -98,11 +110,5 @@ pub async fn inverse_dynamics(
 ) -> Result<Json<InverseDynamicsResponse>, ApiError> {
     // Linear in frames × segments, both bounded: not worth a cancellation check.
     let run = move || crate::requests::inverse_dynamics::inverse_dynamics(&req);
-    let result = state
-        .queue
-        .compute
-        .run_within(REQUEST_WAIT, run)
-        .await
-        .map_err(busy)???;
-    Ok(Json(result))
+    Ok(Json(on_pool(&state, run).await?))
 }

@@ -3,10 +3,10 @@
 //! [`crate::jobs::recompute_breeds`]) and run the pure model on them.
 
 use axum::extract::State;
-use axum::http::{header, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 
+use super::answer::{json_text, svg};
 use super::horses::no_horse;
 use crate::app::AppState;
 use crate::domain::{HorseId, TrialId};
@@ -86,6 +86,14 @@ pub(crate) fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
     }
 }
 
+/// `y_max` of a query whose other keys were checked: the top of a plot's force axis, N.
+pub(crate) fn y_max_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
+    query
+        .get("y_max")
+        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
+        .transpose()
+}
+
 /// A prediction and, when a rider's mass was asked for, its profile for that rider.
 #[derive(Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct PredictionAnswer {
@@ -146,13 +154,10 @@ pub async fn find_prediction_plot(
 ) -> Result<Response, ApiError> {
     query.only(&["rider_mass_kg", "y_max"])?;
     let rider = rider_mass_of(&query)?;
-    let y_max_n = query
-        .get("y_max")
-        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
-        .transpose()?;
+    let y_max_n = y_max_of(&query)?;
     let (name, p) = stored(&state, &id).await?;
     let hind_strike_pct = hind_strike_pct(&state, &p.from_trials).await?;
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         let source = p.source.in_words();
         // For a rider, the profile and its band scale by the same factor (linear in the load).
         let (scale, title, subtitle, weight) = match rider {
@@ -193,14 +198,7 @@ pub async fn find_prediction_plot(
         )
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
 /// The breed models of the stored population.
@@ -241,12 +239,5 @@ pub async fn create_match(
         Ok(body)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-        .into_response())
+    Ok(json_text(body))
 }

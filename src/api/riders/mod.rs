@@ -4,11 +4,12 @@
 //! data. The use cases are [`crate::service::riders`]; these handlers log ids only.
 
 use axum::extract::State;
-use axum::http::{header, HeaderValue, StatusCode};
+use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Deserialize;
 
+use super::answer::{json_text, located};
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::domain::{RiderId, SavedMatchId};
@@ -101,17 +102,6 @@ fn saved_brief_json(m: &crate::service::riders::SavedMatch) -> Result<String, Ap
     Ok(with_raw(head, &[("request", &m.request)]))
 }
 
-/// JSON text as a response body.
-fn json_text(body: String) -> impl IntoResponse {
-    (
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-}
-
 /// Add a rider.
 #[utoipa::path(
     post, path = "/api/v1/riders", tag = "riders",
@@ -127,12 +117,12 @@ pub async fn create_rider(
     ApiJson(body): ApiJson<NewRider>,
 ) -> Result<Response, ApiError> {
     let rider = riders::create(&state.db, &body).await?;
-    Ok((
+    let location = rider_location(&rider.id);
+    Ok(located(
         StatusCode::CREATED,
-        [(header::LOCATION, rider_location(&rider.id))],
-        Json(RiderRecord::from(rider)),
-    )
-        .into_response())
+        location,
+        RiderRecord::from(rider),
+    ))
 }
 
 /// List riders, oldest first.
@@ -260,7 +250,7 @@ pub async fn create_rider_match(
             json_text(saved_json(&saved)),
         )
             .into_response(),
-        None => json_text(ran.answer_json).into_response(),
+        None => json_text(ran.answer_json),
     })
 }
 
@@ -291,7 +281,7 @@ pub async fn list_rider_matches(
         .collect::<Result<Vec<_>, _>>()?;
     let head = serde_json::json!({ "next": page.next });
     let body = with_raw(head, &[("items", &format!("[{}]", items.join(",")))]);
-    Ok(json_text(body).into_response())
+    Ok(json_text(body))
 }
 
 /// A rider's saved match: the request and the answer exactly as they were then.
@@ -311,7 +301,7 @@ pub async fn find_rider_match(
     IdPath((id, match_id)): IdPath<(RiderId, SavedMatchId)>,
 ) -> Result<Response, ApiError> {
     let saved = riders::saved_match(&state.db, &id, &match_id).await?;
-    Ok(json_text(saved_json(&saved)).into_response())
+    Ok(json_text(saved_json(&saved)))
 }
 
 /// A prediction source as the API writes it (`fitted`, `breed_mass`, `breed_template`).

@@ -18,7 +18,9 @@ pub use types::*;
 pub(crate) use view::no_trial;
 use view::{not_processed, trial_view};
 
+use super::answer::{json_text, located, svg};
 use super::horses::no_horse;
+use super::predictions::y_max_of;
 use super::schemas::{C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
 use crate::app::AppState;
 use crate::domain::{HorseId, JobId, Status, TrialId};
@@ -29,7 +31,7 @@ use crate::ingest::{Condition, Format, C3D_TYPE};
 use crate::model::back::BackModel;
 use crate::model::Side;
 use crate::pipeline::{ModelKind, Series};
-use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
+use crate::plot::{trial_plot_svg, Marks, TrialPlot};
 use crate::service::intake::{self, Accepted};
 use crate::service::trials::Requeued;
 
@@ -42,12 +44,7 @@ fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
         status: "queued".to_string(),
         warnings,
     };
-    (
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        Json(body),
-    )
-        .into_response()
+    located(StatusCode::ACCEPTED, location, body)
 }
 
 /// Upload a trial.
@@ -113,12 +110,7 @@ pub async fn create_trial(
         } => Ok(queued(trial_id, job_id, warnings)),
         Accepted::Duplicate { trial_id } => {
             let trial = trial_view(&state, &trial_id).await?;
-            Ok((
-                StatusCode::OK,
-                [(header::LOCATION, trial_location(&trial_id))],
-                Json(trial),
-            )
-                .into_response())
+            Ok(located(StatusCode::OK, trial_location(&trial_id), trial))
         }
     }
 }
@@ -255,14 +247,7 @@ pub async fn find_trial_series(
         return Err(not_processed(&state, &id).await);
     };
     if format == "json" {
-        return Ok((
-            [(
-                header::CONTENT_TYPE,
-                HeaderValue::from_static("application/json"),
-            )],
-            json,
-        )
-            .into_response());
+        return Ok(json_text(json));
     }
     let csv = tokio::task::spawn_blocking(move || {
         serde_json::from_str::<Series>(&json).map(|s| series_csv(&s))
@@ -387,10 +372,7 @@ pub async fn find_trial_plot(
     query: QueryMap,
 ) -> Result<Response, ApiError> {
     query.only(&["kind", "y_max"])?;
-    let y_max_n = query
-        .get("y_max")
-        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
-        .transpose()?;
+    let y_max_n = y_max_of(&query)?;
     let (kind, what) = match query
         .get("kind")
         .unwrap_or("back")
@@ -421,13 +403,7 @@ pub async fn find_trial_plot(
         }
         return Err(not_processed(&state, &id).await);
     };
-    let trial = crate::service::trials::find(&state.db, &id)
-        .await?
-        .ok_or_else(|| no_trial(&id))?;
-    let horse = crate::service::horses::find(&state.db, &trial.horse_id).await?;
-    let horse_name = horse
-        .map(|h| h.name)
-        .unwrap_or_else(|| "the horse".to_string());
+    let (trial, horse_name) = trial_of_horse(&state, &id).await?;
     let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
     let marks = Marks {
         subtitle: Some(match trial.file_name {
@@ -441,21 +417,26 @@ pub async fn find_trial_plot(
         y_max_n,
         ..Marks::default()
     };
-    let svg =
+    let body =
         tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
-/// The plot of a phone recording's profile (docs/model.md#field-measurement): the force
-/// under the 12 kg reference over one stride from its lowest point, with the strides'
-/// spread as the band.
+/// A stored trial and the name of its horse for a plot's title (`the horse` if it is gone).
+async fn trial_of_horse(
+    state: &AppState,
+    id: &TrialId,
+) -> Result<(crate::service::trials::Trial, String), ApiError> {
+    let trial = crate::service::trials::find(&state.db, id)
+        .await?
+        .ok_or_else(|| no_trial(id))?;
+    let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
+        .await?
+        .map(|h| h.name)
+        .unwrap_or_else(|| "the horse".to_string());
+    Ok((trial, horse_name))
+}
+
 /// A phone recording's timeline (docs/model.md#segments): what each stretch held, and the
 /// walks used.
 async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiError> {
@@ -470,33 +451,23 @@ async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiEr
     };
     let r = field.result;
     let title = "What the recording holds, second by second".to_string();
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         crate::plot::timeline_plot_svg(&title, r.duration_s, &r.trace, &r.segments, &r.bouts)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
+/// The plot of a phone recording's profile (docs/model.md#field-measurement): the force
+/// under the 12 kg reference over one stride from its lowest point, with the strides'
+/// spread as the band.
 async fn phone_plot(
     state: &AppState,
     id: &TrialId,
     field: crate::service::trials::StoredField,
     y_max_n: Option<f64>,
 ) -> Result<Response, ApiError> {
-    let trial = crate::service::trials::find(&state.db, id)
-        .await?
-        .ok_or_else(|| no_trial(id))?;
-    let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
-        .await?
-        .map(|h| h.name)
-        .unwrap_or_else(|| "the horse".to_string());
+    let (trial, horse_name) = trial_of_horse(state, id).await?;
     let p = field.result.profile;
     let when = trial
         .recorded_at
@@ -513,16 +484,9 @@ async fn phone_plot(
         ..Marks::default()
     };
     let title = format!("Back force of {horse_name} under a 12 kg load");
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         crate::plot::measured_profile_plot_svg(&p.force_n, &p.spread_n, &title, &marks)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
