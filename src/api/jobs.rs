@@ -37,24 +37,10 @@ pub struct Job {
     pub run_after: String,
 }
 
-impl From<crate::service::jobs::Job> for Job {
-    fn from(j: crate::service::jobs::Job) -> Self {
-        Job {
-            kind: j.kind,
-            status: j.status,
-            id: j.id,
-            trial_id: j.trial_id,
-            progress: j.progress,
-            attempts: j.attempts,
-            max_attempts: j.max_attempts,
-            error: j.error,
-            created_at: j.created_at,
-            started_at: j.started_at,
-            finished_at: j.finished_at,
-            run_after: j.run_after,
-        }
-    }
-}
+from_fields!(crate::service::jobs::Job => Job {
+    id, kind, trial_id, status, progress, attempts, max_attempts, error,
+    created_at, started_at, finished_at, run_after,
+});
 
 /// Where a job lives.
 pub fn job_location(id: &JobId) -> String {

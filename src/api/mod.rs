@@ -4,6 +4,18 @@
 //! errors are [`crate::http::ApiError`] (problem+json). [`crate::router`] lists the routes
 //! and builds the OpenAPI document from these annotations.
 
+/// `impl From<$from> for $to` where each field of the wire shape `$to` is the field of the
+/// same name of `$from`, as it is (the compiler checks that every field is named).
+macro_rules! from_fields {
+    ($from:ty => $to:ident { $($field:ident),+ $(,)? }) => {
+        impl From<$from> for $to {
+            fn from(v: $from) -> Self {
+                $to { $($field: v.$field),+ }
+            }
+        }
+    };
+}
+
 pub(crate) mod answer;
 pub mod horse_records;
 pub mod horses;

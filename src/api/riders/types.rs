@@ -25,19 +25,9 @@ pub struct RiderRecord {
     pub updated_at: String,
 }
 
-impl From<crate::service::riders::Rider> for RiderRecord {
-    fn from(r: crate::service::riders::Rider) -> Self {
-        RiderRecord {
-            id: r.id,
-            name: r.name,
-            mass_kg: r.mass_kg,
-            height_m: r.height_m,
-            needs: r.needs,
-            created_at: r.created_at,
-            updated_at: r.updated_at,
-        }
-    }
-}
+from_fields!(crate::service::riders::Rider => RiderRecord {
+    id, name, mass_kg, height_m, needs, created_at, updated_at,
+});
 
 /// A page of riders.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -115,21 +105,9 @@ pub struct SessionRecord {
     pub created_at: String,
 }
 
-impl From<crate::service::riders::RiderSession> for SessionRecord {
-    fn from(s: crate::service::riders::RiderSession) -> Self {
-        SessionRecord {
-            id: s.id,
-            rider_id: s.rider_id,
-            horse_id: s.horse_id,
-            horse_name: s.horse_name,
-            date: s.date,
-            minutes: s.minutes,
-            outcome: s.outcome,
-            note: s.note,
-            created_at: s.created_at,
-        }
-    }
-}
+from_fields!(crate::service::riders::RiderSession => SessionRecord {
+    id, rider_id, horse_id, horse_name, date, minutes, outcome, note, created_at,
+});
 
 /// A page of sessions.
 #[derive(Debug, Clone, Serialize, ToSchema)]
