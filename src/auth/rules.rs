@@ -109,7 +109,10 @@ mod tests {
 
     #[test]
     fn the_table_reads_as_the_issue_says() {
-        use Access::*;
+        use Access::Public;
+        const VIEWER: Access = Access::Role(Role::Viewer);
+        const EDITOR: Access = Access::Role(Role::Editor);
+        const ADMIN: Access = Access::Role(Role::Admin);
         let cases = [
             (Method::GET, "/healthz", Public),
             (Method::GET, "/readyz", Public),
@@ -118,80 +121,36 @@ mod tests {
             (Method::GET, "/static/{*path}", Public),
             (Method::POST, "/login", Public),
             (Method::GET, "/logout", Public),
-            (Method::POST, "/logout", Role(self::Role::Viewer)),
-            (Method::GET, "/metrics", Role(self::Role::Viewer)),
-            (Method::GET, "/api/v1/horses", Role(self::Role::Viewer)),
-            (
-                Method::HEAD,
-                "/api/v1/horses/{id}",
-                Role(self::Role::Viewer),
-            ),
-            (Method::POST, "/api/v1/matches", Role(self::Role::Viewer)),
-            (Method::POST, "/api/v1/fit", Role(self::Role::Viewer)),
-            (Method::POST, "/match", Role(self::Role::Viewer)),
-            (Method::POST, "/api/v1/horses", Role(self::Role::Editor)),
-            (
-                Method::PATCH,
-                "/api/v1/horses/{id}",
-                Role(self::Role::Editor),
-            ),
-            (
-                Method::POST,
-                "/api/v1/horses/{id}/trials",
-                Role(self::Role::Editor),
-            ),
-            (
-                Method::POST,
-                "/api/v1/trials/{id}/reprocess",
-                Role(self::Role::Editor),
-            ),
-            (Method::POST, "/horses/new", Role(self::Role::Editor)),
-            (Method::PUT, "/api/v1/horses/{id}", Role(self::Role::Editor)),
-            (
-                Method::DELETE,
-                "/api/v1/horses/{id}",
-                Role(self::Role::Admin),
-            ),
-            (Method::POST, "/horses/{id}/delete", Role(self::Role::Admin)),
-            (Method::GET, "/api/v1/tokens", Role(self::Role::Admin)),
-            (Method::POST, "/api/v1/tokens", Role(self::Role::Admin)),
-            (
-                Method::DELETE,
-                "/api/v1/tokens/{id}",
-                Role(self::Role::Admin),
-            ),
-            (Method::GET, "/tokens", Role(self::Role::Admin)),
-            (Method::GET, "/api/v1/riders", Role(self::Role::Editor)),
-            (Method::GET, "/api/v1/riders/{id}", Role(self::Role::Editor)),
-            (
-                Method::HEAD,
-                "/api/v1/riders/{id}/sessions.csv",
-                Role(self::Role::Editor),
-            ),
-            (
-                Method::POST,
-                "/api/v1/riders/{id}/matches",
-                Role(self::Role::Editor),
-            ),
-            (
-                Method::PATCH,
-                "/api/v1/riders/{id}",
-                Role(self::Role::Editor),
-            ),
-            (
-                Method::DELETE,
-                "/api/v1/riders/{id}",
-                Role(self::Role::Admin),
-            ),
-            (Method::GET, "/riders", Role(self::Role::Editor)),
-            (Method::GET, "/riders/{id}/match", Role(self::Role::Editor)),
-            (
-                Method::POST,
-                "/riders/{id}/sessions",
-                Role(self::Role::Editor),
-            ),
-            (Method::POST, "/riders/{id}/delete", Role(self::Role::Admin)),
-            (Method::GET, "/ridersx", Role(self::Role::Viewer)),
+            (Method::POST, "/logout", VIEWER),
+            (Method::GET, "/metrics", VIEWER),
+            (Method::GET, "/api/v1/horses", VIEWER),
+            (Method::HEAD, "/api/v1/horses/{id}", VIEWER),
+            (Method::POST, "/api/v1/matches", VIEWER),
+            (Method::POST, "/api/v1/fit", VIEWER),
+            (Method::POST, "/match", VIEWER),
+            (Method::POST, "/api/v1/horses", EDITOR),
+            (Method::PATCH, "/api/v1/horses/{id}", EDITOR),
+            (Method::POST, "/api/v1/horses/{id}/trials", EDITOR),
+            (Method::POST, "/api/v1/trials/{id}/reprocess", EDITOR),
+            (Method::POST, "/horses/new", EDITOR),
+            (Method::PUT, "/api/v1/horses/{id}", EDITOR),
+            (Method::DELETE, "/api/v1/horses/{id}", ADMIN),
+            (Method::POST, "/horses/{id}/delete", ADMIN),
+            (Method::GET, "/api/v1/tokens", ADMIN),
+            (Method::POST, "/api/v1/tokens", ADMIN),
+            (Method::DELETE, "/api/v1/tokens/{id}", ADMIN),
+            (Method::GET, "/tokens", ADMIN),
+            (Method::GET, "/api/v1/riders", EDITOR),
+            (Method::GET, "/api/v1/riders/{id}", EDITOR),
+            (Method::HEAD, "/api/v1/riders/{id}/sessions.csv", EDITOR),
+            (Method::POST, "/api/v1/riders/{id}/matches", EDITOR),
+            (Method::PATCH, "/api/v1/riders/{id}", EDITOR),
+            (Method::DELETE, "/api/v1/riders/{id}", ADMIN),
+            (Method::GET, "/riders", EDITOR),
+            (Method::GET, "/riders/{id}/match", EDITOR),
+            (Method::POST, "/riders/{id}/sessions", EDITOR),
+            (Method::POST, "/riders/{id}/delete", ADMIN),
+            (Method::GET, "/ridersx", VIEWER),
         ];
         for (m, r, want) in cases {
             assert_eq!(req(m.clone(), r), want, "{m} {r}");
