@@ -204,14 +204,23 @@ pub async fn find_horse(
     State(state): State<AppState>,
     IdPath(id): IdPath<HorseId>,
 ) -> Result<Json<Horse>, ApiError> {
-    let horse = crate::service::horses::find(&state.db, &id)
-        .await?
-        .ok_or_else(|| no_horse(&id))?;
+    let horse = stored_horse(&state, &id).await?;
     Ok(Json(Horse::load(&state, horse).await?))
 }
 
+/// 404 for a horse id that names no horse.
 pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     crate::service::ServiceError::no_horse(id).into()
+}
+
+/// The stored horse, or a 404.
+pub(crate) async fn stored_horse(
+    state: &AppState,
+    id: &HorseId,
+) -> Result<horses::Horse, ApiError> {
+    horses::find(&state.db, id)
+        .await?
+        .ok_or_else(|| no_horse(id))
 }
 
 /// Change some of a horse's fields.

@@ -7,7 +7,7 @@ use axum::response::Response;
 use axum::Json;
 
 use super::answer::{json_text, svg};
-use super::horses::no_horse;
+use super::horses::stored_horse;
 use crate::app::AppState;
 use crate::domain::{HorseId, TrialId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
@@ -19,9 +19,7 @@ use crate::service::{matching, ServiceError};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &HorseId) -> Result<(String, Prediction), ApiError> {
-    let horse = crate::service::horses::find(&state.db, id)
-        .await?
-        .ok_or_else(|| no_horse(id))?;
+    let horse = stored_horse(state, id).await?;
     match crate::service::predictions::find(&state.db, id).await? {
         Some(p) => Ok((horse.name, p.prediction)),
         None => Err(ApiError::not_found(format!(

@@ -16,10 +16,10 @@ use axum::Json;
 pub use export::{csv_download, csv_text, series_csv};
 pub use types::*;
 pub(crate) use view::no_trial;
-use view::{not_processed, trial_view};
+use view::{not_processed, stored_trial, trial_view};
 
 use super::answer::{json_text, located, svg};
-use super::horses::no_horse;
+use super::horses::stored_horse;
 use super::predictions::y_max_of;
 use super::schemas::{C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
 use crate::app::AppState;
@@ -98,9 +98,7 @@ pub async fn create_trial(
     req: Request,
 ) -> Result<Response, ApiError> {
     // A horse that does not exist is a 404 before the body is read.
-    let horse = crate::service::horses::find(&state.db, &horse_id)
-        .await?
-        .ok_or_else(|| no_horse(&horse_id))?;
+    let horse = stored_horse(&state, &horse_id).await?;
     let (upload, charge) = read_upload(&state, &state.upload_budget, query, req).await?;
     match accept_charged(&state, horse, upload, charge).await? {
         Accepted::Created {
@@ -149,12 +147,7 @@ pub async fn list_trials(
         })
         .transpose()?;
     let (after, limit) = (query.after()?, query.limit()?);
-    if crate::service::horses::find(&state.db, &horse_id)
-        .await?
-        .is_none()
-    {
-        return Err(no_horse(&horse_id));
-    }
+    stored_horse(&state, &horse_id).await?;
     let page =
         crate::service::trials::list_for_horse(&state.db, &horse_id, status.as_ref(), after, limit)
             .await?;
@@ -427,9 +420,7 @@ async fn trial_of_horse(
     state: &AppState,
     id: &TrialId,
 ) -> Result<(crate::service::trials::Trial, String), ApiError> {
-    let trial = crate::service::trials::find(&state.db, id)
-        .await?
-        .ok_or_else(|| no_trial(id))?;
+    let trial = stored_trial(state, id).await?;
     let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
         .await?
         .map(|h| h.name)

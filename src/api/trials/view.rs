@@ -8,6 +8,7 @@ use crate::ingest::Format;
 use crate::model::back::BackModel;
 use crate::model::fit::FitResult;
 use crate::model::Side;
+use crate::service::trials;
 
 /// A stored JSON value of trial `id` (`what`: the column or the key) as its type; one
 /// that does not read is a 500 naming it (the worker wrote it with the same types).
@@ -25,9 +26,7 @@ fn stored<T: serde::de::DeserializeOwned>(
 
 /// A trial as the API shows it.
 pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiError> {
-    let t = crate::service::trials::find(&app.db, id)
-        .await?
-        .ok_or_else(|| no_trial(id))?;
+    let t = stored_trial(app, id).await?;
     let format = Format::parse(&t.format).ok_or_else(|| {
         ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
     })?;
@@ -137,6 +136,11 @@ pub(super) async fn not_processed(app: &App, id: &TrialId) -> ApiError {
         Ok(None) => no_trial(id),
         Err(e) => e.into(),
     }
+}
+
+/// The stored trial, or a 404.
+pub(super) async fn stored_trial(app: &App, id: &TrialId) -> Result<trials::Trial, ApiError> {
+    trials::find(&app.db, id).await?.ok_or_else(|| no_trial(id))
 }
 
 /// 404 for a trial id that names no trial.
