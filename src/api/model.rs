@@ -10,6 +10,7 @@
 use axum::extract::State;
 use axum::Json;
 
+use super::schemas::{ComputeBusy, JsonBodyRefused, OverOneStride};
 use crate::app::AppState;
 use crate::jobs::pool::{Busy, BUSY_RETRY_AFTER_S, REQUEST_WAIT};
 use crate::model::cancel::Cancel;
@@ -26,10 +27,8 @@ use crate::requests::simulate::{SimulateRequest, SimulateResponse};
     request_body = SimulateRequest,
     responses(
         (status = 200, description = "The back force and its metrics", body = SimulateResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
         (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
+        JsonBodyRefused, OverOneStride,
     )
 )]
 pub async fn simulate(
@@ -46,12 +45,8 @@ pub async fn simulate(
     request_body = FitRequest,
     responses(
         (status = 200, description = "The fit", body = FitResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
         (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
-         headers(("retry-after" = u64, description = "Seconds"))),
+        JsonBodyRefused, OverOneStride, ComputeBusy,
     )
 )]
 pub async fn fit(
@@ -97,11 +92,8 @@ where
     request_body = InverseDynamicsRequest,
     responses(
         (status = 200, description = "Loads at each joint", body = InverseDynamicsResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
         (status = 422, description = "A field is missing or wrong (`errors` names its path); more than 1,000,000 frames or 32 segments"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
-         headers(("retry-after" = u64, description = "Seconds"))),
+        JsonBodyRefused, ComputeBusy,
     )
 )]
 pub async fn inverse_dynamics(

@@ -8,6 +8,7 @@ use axum::Json;
 
 use super::answer::{json_text, svg};
 use super::horses::stored_horse;
+use super::schemas::JsonBodyRefused;
 use crate::app::AppState;
 use crate::domain::{HorseId, TrialId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
@@ -216,9 +217,8 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
     request_body = MatchRequest,
     responses(
         (status = 200, description = "Ranked horses, best first; the excluded horses counted per rule and the first excluded_limit listed with their reasons; the nearest horses when none passes; the herd bands", body = MatchResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)"),
+        JsonBodyRefused,
     )
 )]
 pub async fn create_match(

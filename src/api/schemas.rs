@@ -1,7 +1,9 @@
 //! OpenAPI shapes that exist only in the document: the problem answer (written by
 //! [`crate::http::ApiError`] by hand, not by serde), the upload bodies (read by
 //! [`crate::http::upload`] from CSV, JSON, C3D or a form, not deserialised as one type) and
-//! the values of a few query parameters (checked in their handlers).
+//! the values of a few query parameters (checked in their handlers), and the error answers
+//! that several operations give for the same reason (a body that is not JSON, one over
+//! the stride limit, a compute pool that stays full).
 //!
 //! Every other wire type derives `ToSchema` where it is defined (`model`, `pipeline`,
 //! `ingest`, `requests`, `api`), so the document cannot drift from what serde writes.
@@ -114,3 +116,30 @@ pub enum SeriesFormat {
     /// CSV, one row per sample.
     Csv,
 }
+
+/// What [`crate::http::extract::ApiJson`] answers to a body it does not read as JSON.
+#[derive(utoipa::IntoResponses)]
+pub enum JsonBodyRefused {
+    #[response(status = 400, description = "The body is not JSON")]
+    NotJson,
+    #[response(status = 415, description = "The body is not `application/json`")]
+    NotJsonType,
+}
+
+/// What `ApiJson<_, STRIDE_BODY_LIMIT_BYTES>` answers to a body over its limit.
+#[derive(utoipa::IntoResponses)]
+#[response(
+    status = 413,
+    description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"
+)]
+pub struct OverOneStride;
+
+/// What a model endpoint that computes on the shared pool ([`crate::jobs::pool`]) answers
+/// when no slot frees in time.
+#[derive(utoipa::IntoResponses)]
+#[response(
+    status = 503,
+    description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
+    headers(("retry-after" = u64, description = "Seconds"))
+)]
+pub struct ComputeBusy;
