@@ -10,6 +10,8 @@ use axum::response::Response;
 use axum::Json;
 
 use super::answer::svg;
+use super::horses::NoSuchHorse;
+use super::schemas::UnknownQueryParameter;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::http::extract::{IdPath, QueryMap};
@@ -28,8 +30,8 @@ use crate::service::horses::HorseFilter;
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "Its mass changes, its processed trials by the time they were recorded (excluded ones marked), and the symmetry of each day with trials of both sides, oldest first", body = HorseHistory),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "An unknown query parameter"),
+        NoSuchHorse,
+        UnknownQueryParameter,
     )
 )]
 pub async fn find_horse_history(
@@ -48,8 +50,8 @@ pub async fn find_horse_history(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "An unknown query parameter"),
+        NoSuchHorse,
+        UnknownQueryParameter,
     )
 )]
 pub async fn find_horse_history_plot(
@@ -101,7 +103,7 @@ pub const HORSES_CSV_COLUMNS: &[&str] = &[
     ),
     responses(
         (status = 200, description = "CSV with a header row: the horse's record, its prediction's source and figures under the reference load, its symmetry index, soundness and herd bands, its trial counts", content_type = "text/csv", body = String),
-        (status = 422, description = "An unknown query parameter"),
+        UnknownQueryParameter,
     )
 )]
 pub async fn list_horses_csv(

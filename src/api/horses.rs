@@ -9,6 +9,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::answer::located;
+use super::schemas::BadListQuery;
 use crate::app::AppState;
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
@@ -166,7 +167,7 @@ pub async fn create_horse(
     ),
     responses(
         (status = 200, description = "A page of horses", body = HorsePage),
-        (status = 422, description = "A query parameter is wrong"),
+        BadListQuery,
     )
 )]
 pub async fn list_horses(
@@ -197,7 +198,7 @@ pub async fn list_horses(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The horse", body = Horse),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
     )
 )]
 pub async fn find_horse(
@@ -212,6 +213,11 @@ pub async fn find_horse(
 pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     crate::service::ServiceError::no_horse(id).into()
 }
+
+/// The answer [`no_horse`], as the operations on a horse's id document it.
+#[derive(utoipa::IntoResponses)]
+#[response(status = 404, description = "No such horse")]
+pub struct NoSuchHorse;
 
 /// The stored horse, or a 404.
 pub(crate) async fn stored_horse(
@@ -230,7 +236,7 @@ pub(crate) async fn stored_horse(
     request_body = UpdateHorse,
     responses(
         (status = 200, description = "The changed horse", body = Horse),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
         (status = 422, description = "A field is out of bounds (`errors` names it)"),
     )
 )]
@@ -249,7 +255,7 @@ pub async fn update_horse(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
     )
 )]
 pub async fn delete_horse(

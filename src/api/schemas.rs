@@ -143,3 +143,14 @@ pub struct OverOneStride;
     headers(("retry-after" = u64, description = "Seconds"))
 )]
 pub struct ComputeBusy;
+
+/// What a list answers to a query parameter it does not take, or one it cannot read
+/// (`limit`, `after`, a filter).
+#[derive(utoipa::IntoResponses)]
+#[response(status = 422, description = "A query parameter is wrong")]
+pub struct BadListQuery;
+
+/// What an operation that takes no query parameter (or only named ones) answers to another.
+#[derive(utoipa::IntoResponses)]
+#[response(status = 422, description = "An unknown query parameter")]
+pub struct UnknownQueryParameter;

@@ -10,6 +10,7 @@ use axum::Json;
 use serde::Deserialize;
 
 use super::answer::{json_text, located};
+use super::schemas::BadListQuery;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::domain::{RiderId, SavedMatchId};
@@ -134,7 +135,7 @@ pub async fn create_rider(
     ),
     responses(
         (status = 200, description = "A page of riders", body = RiderPage),
-        (status = 422, description = "A query parameter is wrong"),
+        BadListQuery,
     )
 )]
 pub async fn list_riders(
@@ -160,7 +161,7 @@ pub async fn list_riders(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "The rider", body = RiderRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn find_rider(
@@ -178,7 +179,7 @@ pub async fn find_rider(
     request_body = RiderPatch,
     responses(
         (status = 200, description = "The changed rider", body = RiderRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "A field is out of bounds (`errors` names it); nothing is changed"),
     )
 )]
@@ -196,7 +197,7 @@ pub async fn update_rider(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 204, description = "Deleted, with the rider's sessions and saved matches"),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn delete_rider(
@@ -232,7 +233,7 @@ fn save_flag(query: &QueryMap) -> Result<bool, ApiError> {
         (status = 200, description = "The match answer, as `POST /matches` answers it (nothing stored)", body = MatchResponse),
         (status = 201, description = "The saved match", body = SavedMatchDoc,
          headers(("location" = String, description = "/api/v1/riders/{id}/matches/{match_id}"))),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "`save` is not true or false, or the rider's needs cannot be matched now (an intensity with fewer than three horses with a prediction)"),
     )
 )]
@@ -263,8 +264,8 @@ pub async fn create_rider_match(
     ),
     responses(
         (status = 200, description = "A page of saved matches in brief", body = SavedMatchPage),
-        (status = 404, description = "No such rider"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchRider,
+        BadListQuery,
     )
 )]
 pub async fn list_rider_matches(
@@ -396,7 +397,7 @@ pub async fn find_rider_match_csv(
     request_body = NewSession,
     responses(
         (status = 201, description = "The session", body = SessionRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "A field is wrong, or no horse has this `horse_id` (`errors` names it); nothing is stored"),
     )
 )]
@@ -418,8 +419,8 @@ pub async fn create_rider_session(
     ),
     responses(
         (status = 200, description = "A page of sessions", body = SessionPage),
-        (status = 404, description = "No such rider"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchRider,
+        BadListQuery,
     )
 )]
 pub async fn list_rider_sessions(
@@ -465,7 +466,7 @@ pub fn sessions_csv(sessions: &[crate::service::riders::RiderSession]) -> String
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "One row per session, in the order recorded: date, horse, minutes, outcome (1 to 5, and in words), note, when it was recorded. A cell a spreadsheet would read as a formula gets a leading `'`", body = String, content_type = "text/csv"),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn list_rider_sessions_csv(

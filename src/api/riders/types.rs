@@ -131,3 +131,8 @@ pub(super) struct PageQuery {
     )]
     pub after: Option<String>,
 }
+
+/// The 404 of an operation on a rider id that names no rider, as the operations document it.
+#[derive(utoipa::IntoResponses)]
+#[response(status = 404, description = "No such rider")]
+pub struct NoSuchRider;

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::types::Trial;
-use super::view::trial_view;
+use super::view::{trial_view, NoSuchTrial};
 use crate::app::AppState;
 use crate::http::extract::{ApiJson, IdPath};
 use crate::http::ApiError;
@@ -32,7 +32,7 @@ pub struct TrialChange {
     request_body = TrialChange,
     responses(
         (status = 200, description = "The trial, with `excluded` as asked", body = Trial),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 422, description = "The body is not `{\"excluded\": true|false}`"),
     )
 )]
@@ -52,7 +52,7 @@ pub async fn update_trial(
     params(("id" = String, Path, description = "Trial id")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
     )
 )]
 pub async fn delete_trial(

@@ -16,12 +16,14 @@ use axum::Json;
 pub use export::{csv_download, csv_text, series_csv};
 pub use types::*;
 pub(crate) use view::no_trial;
-use view::{not_processed, stored_trial, trial_view};
+use view::{not_processed, stored_trial, trial_view, NoSuchTrial};
 
 use super::answer::{json_text, located, svg};
-use super::horses::stored_horse;
+use super::horses::{stored_horse, NoSuchHorse};
 use super::predictions::y_max_of;
-use super::schemas::{C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
+use super::schemas::{
+    BadListQuery, C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc,
+};
 use crate::app::AppState;
 use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::http::extract::{IdPath, QueryMap};
@@ -83,7 +85,7 @@ fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
         (status = 200, description = "These bytes were already uploaded for this horse: the existing trial", body = Trial,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
         (status = 400, description = "The body is not readable as what its Content-Type says"),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
         (status = 413, description = "The file is larger than 64 MiB"),
         (status = 415, description = "Not CSV, JSON, C3D or a form"),
         (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field"),
@@ -124,8 +126,8 @@ pub async fn create_trial(
     ),
     responses(
         (status = 200, description = "A page of trials", body = TrialPage),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchHorse,
+        BadListQuery,
     )
 )]
 pub async fn list_trials(
@@ -188,7 +190,7 @@ pub async fn list_trials(
     params(("id" = String, Path, description = "Trial id")),
     responses(
         (status = 200, description = "The trial", body = Trial),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
     )
 )]
 pub async fn find_trial(
@@ -210,7 +212,7 @@ pub async fn find_trial(
             (Series = "application/json"),
             (String = "text/csv"),
         )),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 409, description = "The trial has no results (not processed yet, or failed)"),
         (status = 422, description = "An unknown format"),
     )
@@ -263,7 +265,7 @@ pub async fn find_trial_series(
             (String = "text/csv"),
             (TrialUploadJsonDoc = "application/json"),
         )),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
     )
 )]
 pub async fn find_trial_raw(
@@ -315,7 +317,7 @@ pub async fn find_trial_raw(
     responses(
         (status = 202, description = "Queued (or already queued or running: that job)", body = TrialAccepted,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 503, description = "The processing queue is full",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
@@ -354,7 +356,7 @@ pub async fn reprocess_trial(
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 409, description = "The trial has no results"),
         (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)"),
     )

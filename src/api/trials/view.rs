@@ -147,3 +147,8 @@ pub(super) async fn stored_trial(app: &App, id: &TrialId) -> Result<trials::Tria
 pub(crate) fn no_trial(id: &TrialId) -> ApiError {
     ApiError::not_found(format!("there is no trial `{id}`"))
 }
+
+/// The answer [`no_trial`], as the operations on a trial's id document it.
+#[derive(utoipa::IntoResponses)]
+#[response(status = 404, description = "No such trial")]
+pub struct NoSuchTrial;
