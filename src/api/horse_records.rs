@@ -6,10 +6,12 @@
 
 use crate::domain::HorseId;
 use axum::extract::State;
-use axum::http::{header, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 
+use super::answer::svg;
+use super::horses::NoSuchHorse;
+use super::schemas::UnknownQueryParameter;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::http::extract::{IdPath, QueryMap};
@@ -21,17 +23,6 @@ use crate::plot::{compare_plot_svg, history_plot_svg, Marks};
 use crate::service;
 use crate::service::horses::HorseFilter;
 
-fn svg(body: String) -> Response {
-    (
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        body,
-    )
-        .into_response()
-}
-
 /// A horse's history: mass over time, each processed trial's dynamic load factor and the
 /// symmetry index of each day with both sides (docs/api.md#horse-history).
 #[utoipa::path(
@@ -39,8 +30,8 @@ fn svg(body: String) -> Response {
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "Its mass changes, its processed trials by the time they were recorded (excluded ones marked), and the symmetry of each day with trials of both sides, oldest first", body = HorseHistory),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "An unknown query parameter"),
+        NoSuchHorse,
+        UnknownQueryParameter,
     )
 )]
 pub async fn find_horse_history(
@@ -59,8 +50,8 @@ pub async fn find_horse_history(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "An unknown query parameter"),
+        NoSuchHorse,
+        UnknownQueryParameter,
     )
 )]
 pub async fn find_horse_history_plot(
@@ -112,7 +103,7 @@ pub const HORSES_CSV_COLUMNS: &[&str] = &[
     ),
     responses(
         (status = 200, description = "CSV with a header row: the horse's record, its prediction's source and figures under the reference load, its symmetry index, soundness and herd bands, its trial counts", content_type = "text/csv", body = String),
-        (status = 422, description = "An unknown query parameter"),
+        UnknownQueryParameter,
     )
 )]
 pub async fn list_horses_csv(

@@ -2,12 +2,14 @@
 
 use crate::domain::HorseId;
 use axum::extract::State;
-use axum::http::{header, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::answer::located;
+use super::schemas::BadListQuery;
 use crate::app::AppState;
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
 use crate::http::ApiError;
@@ -151,12 +153,7 @@ pub async fn create_horse(
     let horse = horses::create(&state.db, &state.queue, body).await?;
     let location = horse_location(&horse.id);
     let horse = Horse::load(&state, horse).await?;
-    Ok((
-        StatusCode::CREATED,
-        [(header::LOCATION, location)],
-        Json(horse),
-    )
-        .into_response())
+    Ok(located(StatusCode::CREATED, location, horse))
 }
 
 /// List horses, oldest first.
@@ -170,7 +167,7 @@ pub async fn create_horse(
     ),
     responses(
         (status = 200, description = "A page of horses", body = HorsePage),
-        (status = 422, description = "A query parameter is wrong"),
+        BadListQuery,
     )
 )]
 pub async fn list_horses(
@@ -201,21 +198,35 @@ pub async fn list_horses(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 200, description = "The horse", body = Horse),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
     )
 )]
 pub async fn find_horse(
     State(state): State<AppState>,
     IdPath(id): IdPath<HorseId>,
 ) -> Result<Json<Horse>, ApiError> {
-    let horse = crate::service::horses::find(&state.db, &id)
-        .await?
-        .ok_or_else(|| no_horse(&id))?;
+    let horse = stored_horse(&state, &id).await?;
     Ok(Json(Horse::load(&state, horse).await?))
 }
 
+/// 404 for a horse id that names no horse.
 pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     crate::service::ServiceError::no_horse(id).into()
+}
+
+/// The answer [`no_horse`], as the operations on a horse's id document it.
+#[derive(utoipa::IntoResponses)]
+#[response(status = 404, description = "No such horse")]
+pub struct NoSuchHorse;
+
+/// The stored horse, or a 404.
+pub(crate) async fn stored_horse(
+    state: &AppState,
+    id: &HorseId,
+) -> Result<horses::Horse, ApiError> {
+    horses::find(&state.db, id)
+        .await?
+        .ok_or_else(|| no_horse(id))
 }
 
 /// Change some of a horse's fields.
@@ -225,7 +236,7 @@ pub(crate) fn no_horse(id: &HorseId) -> ApiError {
     request_body = UpdateHorse,
     responses(
         (status = 200, description = "The changed horse", body = Horse),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
         (status = 422, description = "A field is out of bounds (`errors` names it)"),
     )
 )]
@@ -244,7 +255,7 @@ pub async fn update_horse(
     params(("id" = String, Path, description = "Horse id")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
     )
 )]
 pub async fn delete_horse(

@@ -10,6 +10,7 @@
 use axum::extract::State;
 use axum::Json;
 
+use super::schemas::{ComputeBusy, JsonBodyRefused, OverOneStride};
 use crate::app::AppState;
 use crate::jobs::pool::{Busy, BUSY_RETRY_AFTER_S, REQUEST_WAIT};
 use crate::model::cancel::Cancel;
@@ -26,10 +27,8 @@ use crate::requests::simulate::{SimulateRequest, SimulateResponse};
     request_body = SimulateRequest,
     responses(
         (status = 200, description = "The back force and its metrics", body = SimulateResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
         (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
+        JsonBodyRefused, OverOneStride,
     )
 )]
 pub async fn simulate(
@@ -46,12 +45,8 @@ pub async fn simulate(
     request_body = FitRequest,
     responses(
         (status = 200, description = "The fit", body = FitResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
-        (status = 413, description = "The body is over 2 MiB (`http::extract::STRIDE_BODY_LIMIT_BYTES`): more than one stride"),
         (status = 422, description = "A field is missing or wrong (`errors` names it); more than 10,000 samples"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
-         headers(("retry-after" = u64, description = "Seconds"))),
+        JsonBodyRefused, OverOneStride, ComputeBusy,
     )
 )]
 pub async fn fit(
@@ -63,20 +58,32 @@ pub async fn fit(
     let cancel = Cancel::new();
     let _stop_when_dropped = cancel.on_drop();
     let run = move || crate::requests::fit::fit_until(req, Some(cancel));
-    let result = state
+    Ok(Json(on_pool(&state, run).await?))
+}
+
+/// `run` on the compute pool, waiting at most [`REQUEST_WAIT`] for a slot: a pool that
+/// stays full is a 503 with `Retry-After`.
+async fn on_pool<T, E>(
+    state: &AppState,
+    run: impl FnOnce() -> Result<T, E> + Send + 'static,
+) -> Result<T, ApiError>
+where
+    T: Send + 'static,
+    E: Send + 'static,
+    ApiError: From<E>,
+{
+    let busy = |e: Busy| {
+        ApiError::unavailable(
+            format!("the server is computing as much as it can at once ({e}); try again"),
+            BUSY_RETRY_AFTER_S,
+        )
+    };
+    Ok(state
         .queue
         .compute
         .run_within(REQUEST_WAIT, run)
         .await
-        .map_err(busy)???;
-    Ok(Json(result))
-}
-
-fn busy(e: Busy) -> ApiError {
-    ApiError::unavailable(
-        format!("the server is computing as much as it can at once ({e}); try again"),
-        BUSY_RETRY_AFTER_S,
-    )
+        .map_err(busy)???)
 }
 
 /// Joint forces and moments of any planar chain (docs/model.md#kinematics).
@@ -85,11 +92,8 @@ fn busy(e: Busy) -> ApiError {
     request_body = InverseDynamicsRequest,
     responses(
         (status = 200, description = "Loads at each joint", body = InverseDynamicsResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
         (status = 422, description = "A field is missing or wrong (`errors` names its path); more than 1,000,000 frames or 32 segments"),
-        (status = 503, description = "Every compute slot stayed busy for a second, or the request timed out; retry after `Retry-After` seconds",
-         headers(("retry-after" = u64, description = "Seconds"))),
+        JsonBodyRefused, ComputeBusy,
     )
 )]
 pub async fn inverse_dynamics(
@@ -98,11 +102,5 @@ pub async fn inverse_dynamics(
 ) -> Result<Json<InverseDynamicsResponse>, ApiError> {
     // Linear in frames × segments, both bounded: not worth a cancellation check.
     let run = move || crate::requests::inverse_dynamics::inverse_dynamics(&req);
-    let result = state
-        .queue
-        .compute
-        .run_within(REQUEST_WAIT, run)
-        .await
-        .map_err(busy)???;
-    Ok(Json(result))
+    Ok(Json(on_pool(&state, run).await?))
 }

@@ -3,11 +3,12 @@
 //! [`crate::jobs::recompute_breeds`]) and run the pure model on them.
 
 use axum::extract::State;
-use axum::http::{header, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 
-use super::horses::no_horse;
+use super::answer::{json_text, svg};
+use super::horses::stored_horse;
+use super::schemas::JsonBodyRefused;
 use crate::app::AppState;
 use crate::domain::{HorseId, TrialId};
 use crate::http::extract::{ApiJson, IdPath, QueryMap};
@@ -19,9 +20,7 @@ use crate::service::{matching, ServiceError};
 
 /// The stored prediction of a horse, or a 404 saying why there is none.
 async fn stored(state: &AppState, id: &HorseId) -> Result<(String, Prediction), ApiError> {
-    let horse = crate::service::horses::find(&state.db, id)
-        .await?
-        .ok_or_else(|| no_horse(id))?;
+    let horse = stored_horse(state, id).await?;
     match crate::service::predictions::find(&state.db, id).await? {
         Some(p) => Ok((horse.name, p.prediction)),
         None => Err(ApiError::not_found(format!(
@@ -86,6 +85,14 @@ pub(crate) fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
     }
 }
 
+/// `y_max` of a query whose other keys were checked: the top of a plot's force axis, N.
+pub(crate) fn y_max_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
+    query
+        .get("y_max")
+        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
+        .transpose()
+}
+
 /// A prediction and, when a rider's mass was asked for, its profile for that rider.
 #[derive(Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct PredictionAnswer {
@@ -146,13 +153,10 @@ pub async fn find_prediction_plot(
 ) -> Result<Response, ApiError> {
     query.only(&["rider_mass_kg", "y_max"])?;
     let rider = rider_mass_of(&query)?;
-    let y_max_n = query
-        .get("y_max")
-        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
-        .transpose()?;
+    let y_max_n = y_max_of(&query)?;
     let (name, p) = stored(&state, &id).await?;
     let hind_strike_pct = hind_strike_pct(&state, &p.from_trials).await?;
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         let source = p.source.in_words();
         // For a rider, the profile and its band scale by the same factor (linear in the load).
         let (scale, title, subtitle, weight) = match rider {
@@ -193,14 +197,7 @@ pub async fn find_prediction_plot(
         )
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
 /// The breed models of the stored population.
@@ -220,9 +217,8 @@ pub async fn list_breeds(State(state): State<AppState>) -> Result<Json<Vec<Breed
     request_body = MatchRequest,
     responses(
         (status = 200, description = "Ranked horses, best first; the excluded horses counted per rule and the first excluded_limit listed with their reasons; the nearest horses when none passes; the herd bands", body = MatchResponse),
-        (status = 400, description = "The body is not JSON"),
-        (status = 415, description = "The body is not `application/json`"),
         (status = 422, description = "A field is missing or wrong (`errors` names it)"),
+        JsonBodyRefused,
     )
 )]
 pub async fn create_match(
@@ -241,12 +237,5 @@ pub async fn create_match(
         Ok(body)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-        .into_response())
+    Ok(json_text(body))
 }

@@ -4,11 +4,13 @@
 //! data. The use cases are [`crate::service::riders`]; these handlers log ids only.
 
 use axum::extract::State;
-use axum::http::{header, HeaderValue, StatusCode};
+use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Deserialize;
 
+use super::answer::{json_text, located};
+use super::schemas::BadListQuery;
 use super::trials::{csv_download, csv_text};
 use crate::app::AppState;
 use crate::domain::{RiderId, SavedMatchId};
@@ -101,17 +103,6 @@ fn saved_brief_json(m: &crate::service::riders::SavedMatch) -> Result<String, Ap
     Ok(with_raw(head, &[("request", &m.request)]))
 }
 
-/// JSON text as a response body.
-fn json_text(body: String) -> impl IntoResponse {
-    (
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-}
-
 /// Add a rider.
 #[utoipa::path(
     post, path = "/api/v1/riders", tag = "riders",
@@ -127,12 +118,12 @@ pub async fn create_rider(
     ApiJson(body): ApiJson<NewRider>,
 ) -> Result<Response, ApiError> {
     let rider = riders::create(&state.db, &body).await?;
-    Ok((
+    let location = rider_location(&rider.id);
+    Ok(located(
         StatusCode::CREATED,
-        [(header::LOCATION, rider_location(&rider.id))],
-        Json(RiderRecord::from(rider)),
-    )
-        .into_response())
+        location,
+        RiderRecord::from(rider),
+    ))
 }
 
 /// List riders, oldest first.
@@ -144,7 +135,7 @@ pub async fn create_rider(
     ),
     responses(
         (status = 200, description = "A page of riders", body = RiderPage),
-        (status = 422, description = "A query parameter is wrong"),
+        BadListQuery,
     )
 )]
 pub async fn list_riders(
@@ -170,7 +161,7 @@ pub async fn list_riders(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "The rider", body = RiderRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn find_rider(
@@ -188,7 +179,7 @@ pub async fn find_rider(
     request_body = RiderPatch,
     responses(
         (status = 200, description = "The changed rider", body = RiderRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "A field is out of bounds (`errors` names it); nothing is changed"),
     )
 )]
@@ -206,7 +197,7 @@ pub async fn update_rider(
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 204, description = "Deleted, with the rider's sessions and saved matches"),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn delete_rider(
@@ -242,7 +233,7 @@ fn save_flag(query: &QueryMap) -> Result<bool, ApiError> {
         (status = 200, description = "The match answer, as `POST /matches` answers it (nothing stored)", body = MatchResponse),
         (status = 201, description = "The saved match", body = SavedMatchDoc,
          headers(("location" = String, description = "/api/v1/riders/{id}/matches/{match_id}"))),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "`save` is not true or false, or the rider's needs cannot be matched now (an intensity with fewer than three horses with a prediction)"),
     )
 )]
@@ -260,7 +251,7 @@ pub async fn create_rider_match(
             json_text(saved_json(&saved)),
         )
             .into_response(),
-        None => json_text(ran.answer_json).into_response(),
+        None => json_text(ran.answer_json),
     })
 }
 
@@ -273,8 +264,8 @@ pub async fn create_rider_match(
     ),
     responses(
         (status = 200, description = "A page of saved matches in brief", body = SavedMatchPage),
-        (status = 404, description = "No such rider"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchRider,
+        BadListQuery,
     )
 )]
 pub async fn list_rider_matches(
@@ -291,7 +282,7 @@ pub async fn list_rider_matches(
         .collect::<Result<Vec<_>, _>>()?;
     let head = serde_json::json!({ "next": page.next });
     let body = with_raw(head, &[("items", &format!("[{}]", items.join(",")))]);
-    Ok(json_text(body).into_response())
+    Ok(json_text(body))
 }
 
 /// A rider's saved match: the request and the answer exactly as they were then.
@@ -311,7 +302,7 @@ pub async fn find_rider_match(
     IdPath((id, match_id)): IdPath<(RiderId, SavedMatchId)>,
 ) -> Result<Response, ApiError> {
     let saved = riders::saved_match(&state.db, &id, &match_id).await?;
-    Ok(json_text(saved_json(&saved)).into_response())
+    Ok(json_text(saved_json(&saved)))
 }
 
 /// A prediction source as the API writes it (`fitted`, `breed_mass`, `breed_template`).
@@ -406,7 +397,7 @@ pub async fn find_rider_match_csv(
     request_body = NewSession,
     responses(
         (status = 201, description = "The session", body = SessionRecord),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
         (status = 422, description = "A field is wrong, or no horse has this `horse_id` (`errors` names it); nothing is stored"),
     )
 )]
@@ -428,8 +419,8 @@ pub async fn create_rider_session(
     ),
     responses(
         (status = 200, description = "A page of sessions", body = SessionPage),
-        (status = 404, description = "No such rider"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchRider,
+        BadListQuery,
     )
 )]
 pub async fn list_rider_sessions(
@@ -475,7 +466,7 @@ pub fn sessions_csv(sessions: &[crate::service::riders::RiderSession]) -> String
     params(("id" = String, Path, format = Uuid, description = "Rider id")),
     responses(
         (status = 200, description = "One row per session, in the order recorded: date, horse, minutes, outcome (1 to 5, and in words), note, when it was recorded. A cell a spreadsheet would read as a formula gets a leading `'`", body = String, content_type = "text/csv"),
-        (status = 404, description = "No such rider"),
+        NoSuchRider,
     )
 )]
 pub async fn list_rider_sessions_csv(

@@ -16,10 +16,14 @@ use axum::Json;
 pub use export::{csv_download, csv_text, series_csv};
 pub use types::*;
 pub(crate) use view::no_trial;
-use view::{not_processed, trial_view};
+use view::{not_processed, stored_trial, trial_view, NoSuchTrial};
 
-use super::horses::no_horse;
-use super::schemas::{C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc};
+use super::answer::{json_text, located, svg};
+use super::horses::{stored_horse, NoSuchHorse};
+use super::predictions::y_max_of;
+use super::schemas::{
+    BadListQuery, C3dBodyDoc, PlotKind, SeriesFormat, TrialUploadFormDoc, TrialUploadJsonDoc,
+};
 use crate::app::AppState;
 use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::http::extract::{IdPath, QueryMap};
@@ -29,7 +33,7 @@ use crate::ingest::{Condition, Format, C3D_TYPE};
 use crate::model::back::BackModel;
 use crate::model::Side;
 use crate::pipeline::{ModelKind, Series};
-use crate::plot::{parse_y_max, trial_plot_svg, Marks, TrialPlot};
+use crate::plot::{trial_plot_svg, Marks, TrialPlot};
 use crate::service::intake::{self, Accepted};
 use crate::service::trials::Requeued;
 
@@ -42,12 +46,7 @@ fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
         status: "queued".to_string(),
         warnings,
     };
-    (
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        Json(body),
-    )
-        .into_response()
+    located(StatusCode::ACCEPTED, location, body)
 }
 
 /// Upload a trial.
@@ -86,7 +85,7 @@ fn queued(trial_id: TrialId, job_id: JobId, warnings: Vec<String>) -> Response {
         (status = 200, description = "These bytes were already uploaded for this horse: the existing trial", body = Trial,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
         (status = 400, description = "The body is not readable as what its Content-Type says"),
-        (status = 404, description = "No such horse"),
+        NoSuchHorse,
         (status = 413, description = "The file is larger than 64 MiB"),
         (status = 415, description = "Not CSV, JSON, C3D or a form"),
         (status = 422, description = "The trial is invalid: `errors` names the column and line, or the metadata field"),
@@ -101,9 +100,7 @@ pub async fn create_trial(
     req: Request,
 ) -> Result<Response, ApiError> {
     // A horse that does not exist is a 404 before the body is read.
-    let horse = crate::service::horses::find(&state.db, &horse_id)
-        .await?
-        .ok_or_else(|| no_horse(&horse_id))?;
+    let horse = stored_horse(&state, &horse_id).await?;
     let (upload, charge) = read_upload(&state, &state.upload_budget, query, req).await?;
     match accept_charged(&state, horse, upload, charge).await? {
         Accepted::Created {
@@ -113,12 +110,7 @@ pub async fn create_trial(
         } => Ok(queued(trial_id, job_id, warnings)),
         Accepted::Duplicate { trial_id } => {
             let trial = trial_view(&state, &trial_id).await?;
-            Ok((
-                StatusCode::OK,
-                [(header::LOCATION, trial_location(&trial_id))],
-                Json(trial),
-            )
-                .into_response())
+            Ok(located(StatusCode::OK, trial_location(&trial_id), trial))
         }
     }
 }
@@ -134,8 +126,8 @@ pub async fn create_trial(
     ),
     responses(
         (status = 200, description = "A page of trials", body = TrialPage),
-        (status = 404, description = "No such horse"),
-        (status = 422, description = "A query parameter is wrong"),
+        NoSuchHorse,
+        BadListQuery,
     )
 )]
 pub async fn list_trials(
@@ -157,12 +149,7 @@ pub async fn list_trials(
         })
         .transpose()?;
     let (after, limit) = (query.after()?, query.limit()?);
-    if crate::service::horses::find(&state.db, &horse_id)
-        .await?
-        .is_none()
-    {
-        return Err(no_horse(&horse_id));
-    }
+    stored_horse(&state, &horse_id).await?;
     let page =
         crate::service::trials::list_for_horse(&state.db, &horse_id, status.as_ref(), after, limit)
             .await?;
@@ -203,7 +190,7 @@ pub async fn list_trials(
     params(("id" = String, Path, description = "Trial id")),
     responses(
         (status = 200, description = "The trial", body = Trial),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
     )
 )]
 pub async fn find_trial(
@@ -225,7 +212,7 @@ pub async fn find_trial(
             (Series = "application/json"),
             (String = "text/csv"),
         )),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 409, description = "The trial has no results (not processed yet, or failed)"),
         (status = 422, description = "An unknown format"),
     )
@@ -255,14 +242,7 @@ pub async fn find_trial_series(
         return Err(not_processed(&state, &id).await);
     };
     if format == "json" {
-        return Ok((
-            [(
-                header::CONTENT_TYPE,
-                HeaderValue::from_static("application/json"),
-            )],
-            json,
-        )
-            .into_response());
+        return Ok(json_text(json));
     }
     let csv = tokio::task::spawn_blocking(move || {
         serde_json::from_str::<Series>(&json).map(|s| series_csv(&s))
@@ -285,7 +265,7 @@ pub async fn find_trial_series(
             (String = "text/csv"),
             (TrialUploadJsonDoc = "application/json"),
         )),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
     )
 )]
 pub async fn find_trial_raw(
@@ -337,7 +317,7 @@ pub async fn find_trial_raw(
     responses(
         (status = 202, description = "Queued (or already queued or running: that job)", body = TrialAccepted,
          headers(("location" = String, description = "/api/v1/trials/{id}"))),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 503, description = "The processing queue is full",
          headers(("retry-after" = u64, description = "Seconds"))),
     )
@@ -376,7 +356,7 @@ pub async fn reprocess_trial(
     ),
     responses(
         (status = 200, description = "The plot: force against % of the stride from the fore hoof's strike, the hind hoof's strike marked, and on the back plot a dashed line at the load's weight", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such trial"),
+        NoSuchTrial,
         (status = 409, description = "The trial has no results"),
         (status = 422, description = "An unknown kind, or a `y_max` that is not a positive number of newtons (at most 100000)"),
     )
@@ -387,10 +367,7 @@ pub async fn find_trial_plot(
     query: QueryMap,
 ) -> Result<Response, ApiError> {
     query.only(&["kind", "y_max"])?;
-    let y_max_n = query
-        .get("y_max")
-        .map(|v| parse_y_max(v).map_err(|m| ApiError::field("y_max", m)))
-        .transpose()?;
+    let y_max_n = y_max_of(&query)?;
     let (kind, what) = match query
         .get("kind")
         .unwrap_or("back")
@@ -421,13 +398,7 @@ pub async fn find_trial_plot(
         }
         return Err(not_processed(&state, &id).await);
     };
-    let trial = crate::service::trials::find(&state.db, &id)
-        .await?
-        .ok_or_else(|| no_trial(&id))?;
-    let horse = crate::service::horses::find(&state.db, &trial.horse_id).await?;
-    let horse_name = horse
-        .map(|h| h.name)
-        .unwrap_or_else(|| "the horse".to_string());
+    let (trial, horse_name) = trial_of_horse(&state, &id).await?;
     let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
     let marks = Marks {
         subtitle: Some(match trial.file_name {
@@ -441,21 +412,24 @@ pub async fn find_trial_plot(
         y_max_n,
         ..Marks::default()
     };
-    let svg =
+    let body =
         tokio::task::spawn_blocking(move || trial_plot_svg(&result, kind, &title, &marks)).await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
-/// The plot of a phone recording's profile (docs/model.md#field-measurement): the force
-/// under the 12 kg reference over one stride from its lowest point, with the strides'
-/// spread as the band.
+/// A stored trial and the name of its horse for a plot's title (`the horse` if it is gone).
+async fn trial_of_horse(
+    state: &AppState,
+    id: &TrialId,
+) -> Result<(crate::service::trials::Trial, String), ApiError> {
+    let trial = stored_trial(state, id).await?;
+    let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
+        .await?
+        .map(|h| h.name)
+        .unwrap_or_else(|| "the horse".to_string());
+    Ok((trial, horse_name))
+}
+
 /// A phone recording's timeline (docs/model.md#segments): what each stretch held, and the
 /// walks used.
 async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiError> {
@@ -470,33 +444,23 @@ async fn timeline_plot(state: &AppState, id: &TrialId) -> Result<Response, ApiEr
     };
     let r = field.result;
     let title = "What the recording holds, second by second".to_string();
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         crate::plot::timeline_plot_svg(&title, r.duration_s, &r.trace, &r.segments, &r.bouts)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
 
+/// The plot of a phone recording's profile (docs/model.md#field-measurement): the force
+/// under the 12 kg reference over one stride from its lowest point, with the strides'
+/// spread as the band.
 async fn phone_plot(
     state: &AppState,
     id: &TrialId,
     field: crate::service::trials::StoredField,
     y_max_n: Option<f64>,
 ) -> Result<Response, ApiError> {
-    let trial = crate::service::trials::find(&state.db, id)
-        .await?
-        .ok_or_else(|| no_trial(id))?;
-    let horse_name = crate::service::horses::find(&state.db, &trial.horse_id)
-        .await?
-        .map(|h| h.name)
-        .unwrap_or_else(|| "the horse".to_string());
+    let (trial, horse_name) = trial_of_horse(state, id).await?;
     let p = field.result.profile;
     let when = trial
         .recorded_at
@@ -513,16 +477,9 @@ async fn phone_plot(
         ..Marks::default()
     };
     let title = format!("Back force of {horse_name} under a 12 kg load");
-    let svg = tokio::task::spawn_blocking(move || {
+    let body = tokio::task::spawn_blocking(move || {
         crate::plot::measured_profile_plot_svg(&p.force_n, &p.spread_n, &title, &marks)
     })
     .await?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("image/svg+xml"),
-        )],
-        svg,
-    )
-        .into_response())
+    Ok(svg(body))
 }
