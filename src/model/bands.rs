@@ -22,28 +22,17 @@ use serde::{Deserialize, Serialize};
 /// The fewest horses that make a herd to band against.
 pub const MIN_HERD: usize = 3;
 
-/// A horse's place among the horses compared.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    PartialOrd,
-    Ord,
-    Hash,
-    Serialize,
-    Deserialize,
-    utoipa::ToSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Intensity {
-    /// The lowest third.
-    Gentle,
-    /// The middle third.
-    Moderate,
-    /// The highest third.
-    Strong,
+wire_enum! {
+    /// A horse's place among the horses compared.
+    #[serde(rename_all = "snake_case")]
+    pub enum Intensity {
+        /// The lowest third.
+        Gentle,
+        /// The middle third.
+        Moderate,
+        /// The highest third.
+        Strong,
+    }
 }
 
 impl Intensity {

@@ -4,6 +4,29 @@
 //! `y` craniocaudal (positive in the direction of travel), `z` vertical (positive up);
 //! SI units (m, s, kg, N, N·m). A [`Vec2`] holds `(y, z)` as its `x` and `y` fields.
 
+/// A fieldless enum the model writes on the wire: copied, compared, ordered and hashed
+/// like a small number, (de)serialised, and given an OpenAPI schema. Attributes written
+/// inside, before `enum` (docs, `serde` renames, further derives), stay on the enum.
+macro_rules! wire_enum {
+    ($(#[$attr:meta])* $vis:vis enum $name:ident { $($body:tt)* }) => {
+        #[derive(
+            Debug,
+            Clone,
+            Copy,
+            PartialEq,
+            Eq,
+            PartialOrd,
+            Ord,
+            Hash,
+            serde::Serialize,
+            serde::Deserialize,
+            utoipa::ToSchema,
+        )]
+        $(#[$attr])*
+        $vis enum $name { $($body)* }
+    };
+}
+
 pub mod back;
 pub mod bands;
 pub mod cancel;
@@ -21,23 +44,15 @@ pub mod reference;
 pub mod segments;
 pub mod stats;
 
-/// The side the markers and the platform saw.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    Default,
-    utoipa::ToSchema,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Side {
-    #[default]
-    Left,
-    Right,
+wire_enum! {
+    /// The side the markers and the platform saw.
+    #[derive(Default)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Side {
+        #[default]
+        Left,
+        Right,
+    }
 }
 
 impl Side {

@@ -15,24 +15,13 @@ use serde::{Deserialize, Serialize};
 
 use super::Vec2;
 
-/// Which limb chain a segment belongs to.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    PartialOrd,
-    Ord,
-    Hash,
-    Serialize,
-    Deserialize,
-    utoipa::ToSchema,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Chain {
-    Fore,
-    Hind,
+wire_enum! {
+    /// Which limb chain a segment belongs to.
+    #[serde(rename_all = "lowercase")]
+    pub enum Chain {
+        Fore,
+        Hind,
+    }
 }
 
 impl Chain {

@@ -1,33 +1,20 @@
 //! How far a prediction can be trusted ([`Confidence`]), from its source and the horse's
 //! own trials it rests on, and where it comes from in a therapist's words.
 
-use serde::{Deserialize, Serialize};
-
 use crate::model::prediction::PredictionSource;
 
-/// How far a prediction can be trusted, from where it came from and how many of the
-/// horse's own trials it rests on.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    PartialOrd,
-    Ord,
-    Hash,
-    Serialize,
-    Deserialize,
-    utoipa::ToSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Confidence {
-    /// Fitted to the horse's own back-force measurement, on two or more trials.
-    High,
-    /// Fitted on one trial only, or its breed's model on two or more of its own trials.
-    Moderate,
-    /// Its breed's model on one trial of its own, or a breed template (no trial of its own).
-    Low,
+wire_enum! {
+    /// How far a prediction can be trusted, from where it came from and how many of the
+    /// horse's own trials it rests on.
+    #[serde(rename_all = "snake_case")]
+    pub enum Confidence {
+        /// Fitted to the horse's own back-force measurement, on two or more trials.
+        High,
+        /// Fitted on one trial only, or its breed's model on two or more of its own trials.
+        Moderate,
+        /// Its breed's model on one trial of its own, or a breed template (no trial of its own).
+        Low,
+    }
 }
 
 impl Confidence {

@@ -22,30 +22,19 @@ use crate::model::MODEL_VERSION;
 /// The load assumed for the dynamic load factor when none is given: the thesis's 12 kg.
 pub const DEFAULT_LOAD_KG: f64 = 12.0;
 
-/// Where a prediction's profile came from (docs/model.md#predictions), best first.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    PartialOrd,
-    Ord,
-    Hash,
-    Serialize,
-    Deserialize,
-    utoipa::ToSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictionSource {
-    /// The horse's own fitted coefficients on its own trials' JRFs.
-    Fitted,
-    /// The horse's own phone recordings on the saddle (docs/model.md#field-measurement).
-    MeasuredImu,
-    /// Breed-and-mass coefficients on the horse's own trials' JRFs.
-    BreedMass,
-    /// Breed-and-mass coefficients on the breed's JRFs scaled by body mass.
-    BreedTemplate,
+wire_enum! {
+    /// Where a prediction's profile came from (docs/model.md#predictions), best first.
+    #[serde(rename_all = "snake_case")]
+    pub enum PredictionSource {
+        /// The horse's own fitted coefficients on its own trials' JRFs.
+        Fitted,
+        /// The horse's own phone recordings on the saddle (docs/model.md#field-measurement).
+        MeasuredImu,
+        /// Breed-and-mass coefficients on the horse's own trials' JRFs.
+        BreedMass,
+        /// Breed-and-mass coefficients on the breed's JRFs scaled by body mass.
+        BreedTemplate,
+    }
 }
 
 impl PredictionSource {
