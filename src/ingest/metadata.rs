@@ -51,44 +51,37 @@ impl Bound {
         }) && v <= self.high
     }
 
+    /// `[low, high]`.
+    const fn closed(low: f64, high: f64) -> Bound {
+        Bound {
+            low,
+            low_open: false,
+            high,
+        }
+    }
+
+    /// `(low, high]`.
+    const fn open_below(low: f64, high: f64) -> Bound {
+        Bound {
+            low_open: true,
+            ..Bound::closed(low, high)
+        }
+    }
+
     fn describe(&self) -> String {
         let open = if self.low_open { "(" } else { "[" };
         format!("{open}{}, {}]", self.low, self.high)
     }
 }
 
-const SPEED_M_S: Bound = Bound {
-    low: 0.0,
-    low_open: false,
-    high: 10.0,
-};
-const LOAD_KG: Bound = Bound {
-    low: 0.0,
-    low_open: true,
-    high: 200.0,
-};
-const STRIDE_TIME_S: Bound = Bound {
-    low: 0.3,
-    low_open: false,
-    high: 5.0,
-};
-const FILTER_CUTOFF_HZ: Bound = Bound {
-    low: 0.0,
-    low_open: false,
-    high: 100.0,
-};
+const SPEED_M_S: Bound = Bound::closed(0.0, 10.0);
+const LOAD_KG: Bound = Bound::open_below(0.0, 200.0);
+const STRIDE_TIME_S: Bound = Bound::closed(0.3, 5.0);
+const FILTER_CUTOFF_HZ: Bound = Bound::closed(0.0, 100.0);
 /// A walking horse's hoof loads a few kN; a threshold above 10 kN would never see a stance.
-const GRF_THRESHOLD_N: Bound = Bound {
-    low: 0.0,
-    low_open: true,
-    high: 10_000.0,
-};
+const GRF_THRESHOLD_N: Bound = Bound::open_below(0.0, 10_000.0);
 /// The default is 32/π ≈ 10.2; three orders of magnitude either way is a mistake.
-const AREA_FACTOR: Bound = Bound {
-    low: 0.0,
-    low_open: true,
-    high: 1_000.0,
-};
+const AREA_FACTOR: Bound = Bound::open_below(0.0, 1_000.0);
 
 /// Metadata from `fields` (raw text values, names case-insensitive), defaults applied;
 /// problems go to `problems`, each naming its field.

@@ -127,20 +127,17 @@ mod tests {
     use approx::assert_relative_eq;
     use proptest::prelude::*;
 
-    fn static_segment(
-        name: &str,
-        m: f64,
-        distal: Vec2,
-        proximal: Vec2,
-        com: Vec2,
-    ) -> SegmentMotion {
+    /// A segment of mass `m` held still for one frame, its distal point, proximal point
+    /// and CoM given as `[y, z]`.
+    fn static_segment(name: &str, m: f64, [distal, proximal, com]: [[f64; 2]; 3]) -> SegmentMotion {
+        let point = |[y, z]: [f64; 2]| vec![Vec2::new(y, z)];
         SegmentMotion {
             name: name.into(),
             mass_kg: m,
             inertia_kgm2: 0.1,
-            distal: vec![distal],
-            proximal: vec![proximal],
-            com: vec![com],
+            distal: point(distal),
+            proximal: point(proximal),
+            com: point(com),
             com_acc: vec![Vec2::zeros()],
             angular_acc: vec![0.0],
         }
@@ -157,20 +154,8 @@ mod tests {
     #[test]
     fn a_horizontal_cantilever_held_still() {
         let chain = vec![
-            static_segment(
-                "tip",
-                1.0,
-                Vec2::new(2.0, 0.0),
-                Vec2::new(1.0, 0.0),
-                Vec2::new(1.5, 0.0),
-            ),
-            static_segment(
-                "root",
-                2.0,
-                Vec2::new(1.0, 0.0),
-                Vec2::new(0.0, 0.0),
-                Vec2::new(0.5, 0.0),
-            ),
+            static_segment("tip", 1.0, [[2.0, 0.0], [1.0, 0.0], [1.5, 0.0]]),
+            static_segment("root", 2.0, [[1.0, 0.0], [0.0, 0.0], [0.5, 0.0]]),
         ];
         let out = solve_chain(&chain, &[Vec2::zeros()], &[Vec2::new(2.0, 0.0)]);
         assert_eq!(out.len(), 2);
@@ -190,20 +175,8 @@ mod tests {
     fn a_vertical_leg_standing_with_an_offset_grf() {
         let g = 9.81;
         let chain = vec![
-            static_segment(
-                "shank",
-                2.0,
-                Vec2::new(0.0, 0.0),
-                Vec2::new(0.0, 0.5),
-                Vec2::new(0.0, 0.25),
-            ),
-            static_segment(
-                "thigh",
-                5.0,
-                Vec2::new(0.0, 0.5),
-                Vec2::new(0.0, 1.0),
-                Vec2::new(0.0, 0.75),
-            ),
+            static_segment("shank", 2.0, [[0.0, 0.0], [0.0, 0.5], [0.0, 0.25]]),
+            static_segment("thigh", 5.0, [[0.0, 0.5], [0.0, 1.0], [0.0, 0.75]]),
         ];
         let grf = Vec2::new(30.0, 700.0 + 7.0 * g);
         let out = solve_chain(&chain, &[grf], &[Vec2::new(0.1, 0.0)]);
@@ -226,9 +199,7 @@ mod tests {
         let chain = vec![static_segment(
             "a",
             1.0,
-            Vec2::new(0.0, 0.0),
-            Vec2::new(0.0, 1.0),
-            Vec2::new(0.0, 0.5),
+            [[0.0, 0.0], [0.0, 1.0], [0.0, 0.5]],
         )];
         let without = solve_chain(&chain, &[Vec2::zeros()], &[Vec2::zeros()]);
         let with =
