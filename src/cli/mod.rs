@@ -32,6 +32,12 @@ pub use synth::{PlatformsArg, SynthArgs};
 pub use synth_phone::SynthPhoneArgs;
 pub use token::{RoleArg, TokenCommand};
 
+/// The environment variable every command's `--database-url` is also read from.
+const DATABASE_URL_ENV: &str = "HORSEBACK_DATABASE_URL";
+/// The database every command's `--database-url` names when neither it nor
+/// [`DATABASE_URL_ENV`] is given.
+const DEFAULT_DATABASE_URL: &str = "sqlite://horseback.db";
+
 #[derive(Debug, Parser)]
 #[command(
     name = "horseback",
@@ -72,11 +78,7 @@ pub enum Command {
     /// Rank a database's horses for a rider: a `/matches` request on stdin.
     Match {
         /// SQLite database URL of a service's database (its stored predictions are used).
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
     },
     /// Run one trial file (CSV, JSON or C3D; docs/trial-format.md) through the whole model,
@@ -92,11 +94,7 @@ pub enum Command {
     Backup {
         /// Where to write the copy; an existing file is refused unless --force.
         path: PathBuf,
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
         /// Replace an existing file at PATH.
         #[arg(long)]
@@ -107,11 +105,7 @@ pub enum Command {
     Restore {
         /// The backup file.
         path: PathBuf,
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
     },
 }
@@ -251,6 +245,29 @@ fn write_json<T: Serialize>(out: &mut Vec<u8>, value: &T) -> Result<(), CliError
 fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
     std::fs::write(path, bytes)
         .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))
+}
+
+/// Where `synth` and `synth-phone` write: the generated file and its ground truth.
+#[derive(Debug, clap::Args)]
+pub struct GeneratedOutput {
+    /// Write the CSV here instead of stdout.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Also write the ground truth (JSON) here.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+}
+
+impl GeneratedOutput {
+    /// `truth` as pretty JSON to `--truth` when given, then `csv` to `--output`, else onto
+    /// stdout's `out`.
+    fn write(self, csv: &[u8], truth: &impl Serialize, out: &mut Vec<u8>) -> Result<(), CliError> {
+        if let Some(path) = self.truth {
+            let json = serde_json::to_vec_pretty(truth).expect("truth serialises");
+            write_file(&path, &json)?;
+        }
+        write_output(self.output, csv, out)
+    }
 }
 
 /// A generated file: to `output` when given, else onto stdout's `out`.

@@ -3,7 +3,7 @@
 
 use clap::ValueEnum;
 
-use super::CliError;
+use super::{CliError, DATABASE_URL_ENV, DEFAULT_DATABASE_URL};
 
 /// Log output format of `serve`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -16,11 +16,7 @@ pub enum LogFormat {
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
     /// SQLite database URL; the file is created if missing.
-    #[arg(
-        long,
-        env = "HORSEBACK_DATABASE_URL",
-        default_value = "sqlite://horseback.db"
-    )]
+    #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
     pub database_url: String,
     /// Address to listen on; port 0 picks a free port (the bound address is printed).
     #[arg(long, env = "HORSEBACK_BIND", default_value = "127.0.0.1:8080")]

@@ -1,10 +1,8 @@
 //! `horseback synth`: a realistic synthetic walk trial (CSV) with its known ground truth.
 
-use std::path::PathBuf;
-
 use clap::ValueEnum;
 
-use super::{parse_coefficients, write_file, write_output, CliError, SideArg};
+use super::{parse_coefficients, CliError, GeneratedOutput, SideArg};
 use crate::ingest::Side;
 use crate::synth::{generate, Platforms, SynthParams};
 
@@ -50,23 +48,16 @@ pub struct SynthArgs {
     /// Leave out the back-sensor columns.
     #[arg(long)]
     pub no_sensors: bool,
-    /// Write the CSV here instead of stdout.
-    #[arg(long, short)]
-    pub output: Option<PathBuf>,
-    /// Also write the ground truth (JSON) here.
-    #[arg(long)]
-    pub truth: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: GeneratedOutput,
 }
 
 /// `synth`: the trial's CSV to `--output` or stdout, its truth to `--truth`.
 pub(super) fn synth(args: SynthArgs, out: &mut Vec<u8>) -> Result<(), CliError> {
     let params = synth_params(&args)?;
     let trial = generate(&params).map_err(|e| CliError::Input(e.to_string()))?;
-    if let Some(path) = args.truth {
-        let json = serde_json::to_vec_pretty(&trial.truth).expect("truth serialises");
-        write_file(&path, &json)?;
-    }
-    write_output(args.output, trial.to_csv().as_bytes(), out)
+    let csv = trial.to_csv();
+    args.output.write(csv.as_bytes(), &trial.truth, out)
 }
 
 /// The generator's parameters from the options.

@@ -1,9 +1,7 @@
 //! `horseback synth-phone`: a synthetic phone recording of a walk (the plain CSV, gravity
 //! included) with its known stride, force and ranges.
 
-use std::path::PathBuf;
-
-use super::{write_file, write_output, CliError};
+use super::{CliError, GeneratedOutput};
 use crate::synth::imu::ImuParams;
 
 /// Options of `horseback synth-phone`.
@@ -23,12 +21,8 @@ pub struct SynthPhoneArgs {
     /// Write the gyroscope's columns too.
     #[arg(long)]
     pub gyro: bool,
-    /// Write the CSV here instead of stdout.
-    #[arg(long, short)]
-    pub output: Option<PathBuf>,
-    /// Also write the ground truth (JSON) here.
-    #[arg(long)]
-    pub truth: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: GeneratedOutput,
 }
 
 /// `synth-phone`: a walk with the saddle's pitch, list and twist, in a random orientation.
@@ -46,14 +40,8 @@ pub(super) fn synth_phone(args: SynthPhoneArgs, out: &mut Vec<u8>) -> Result<(),
     };
     check(&params)?;
     let (csv, known) = crate::synth::imu::recording(&params);
-    if let Some(path) = args.truth {
-        let json = serde_json::json!({"stride_hz": known.stride_hz, "force_n": known.force_n, "fore_aft_range_mm": known.ap_range_mm, "side_to_side_range_mm": known.ml_range_mm});
-        write_file(
-            &path,
-            &serde_json::to_vec_pretty(&json).expect("truth serialises"),
-        )?;
-    }
-    write_output(args.output, csv.as_bytes(), out)
+    let truth = serde_json::json!({"stride_hz": known.stride_hz, "force_n": known.force_n, "fore_aft_range_mm": known.ap_range_mm, "side_to_side_range_mm": known.ml_range_mm});
+    args.output.write(csv.as_bytes(), &truth, out)
 }
 
 /// The length, rate and stride refused unless they make a walk of at most 1,000,000 readings.

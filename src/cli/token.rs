@@ -2,7 +2,9 @@
 
 use clap::{Subcommand, ValueEnum};
 
-use super::{database_error, with_database, write_json, CliError};
+use super::{
+    database_error, with_database, write_json, CliError, DATABASE_URL_ENV, DEFAULT_DATABASE_URL,
+};
 use crate::auth::tokens::{self, TokenError};
 use crate::auth::Role;
 
@@ -25,31 +27,19 @@ pub enum TokenCommand {
         /// Who or what uses it (`front desk`, `ci`); unique among tokens not revoked.
         #[arg(long)]
         name: String,
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
     },
     /// List the tokens (never their text) as JSON, as GET /api/v1/tokens does.
     List {
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
     },
     /// Revoke a token by id or name: it and its web sessions stop working at once.
     Revoke {
         /// The token's id, or the name of a token not revoked.
         id_or_name: String,
-        #[arg(
-            long,
-            env = "HORSEBACK_DATABASE_URL",
-            default_value = "sqlite://horseback.db"
-        )]
+        #[arg(long, env = DATABASE_URL_ENV, default_value = DEFAULT_DATABASE_URL)]
         database_url: String,
     },
 }
