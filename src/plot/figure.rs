@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::text::{escape_xml, trim_number, wrap};
+use super::text::{centred_lines, escape_xml, trim_number, wrap};
 use super::Marks;
 
 /// Okabe–Ito colours with a dash pattern each: (colour, `stroke-dasharray` or "").
@@ -212,31 +212,14 @@ impl Figure {
 <g class="title" text-anchor="middle" font-size="{TITLE_PX}" font-weight="bold">
 "##
         );
-        let mut y = 8.0;
-        for line in &l.title {
-            y += TITLE_PX * 1.25;
-            let _ = writeln!(
-                svg,
-                r#"<text x="{}" y="{y:.1}">{}</text>"#,
-                WIDTH / 2.0,
-                escape_xml(line)
-            );
-        }
+        let y = centred_lines(&mut svg, &l.title, 8.0, TITLE_PX * 1.25);
         svg.push_str("</g>\n");
         if !l.subtitle.is_empty() {
             let _ = writeln!(
                 svg,
                 r##"<g class="subtitle" text-anchor="middle" font-size="{SUBTITLE_PX}" fill="#333333">"##
             );
-            for line in &l.subtitle {
-                y += SUBTITLE_PX * 1.3;
-                let _ = writeln!(
-                    svg,
-                    r#"<text x="{}" y="{y:.1}">{}</text>"#,
-                    WIDTH / 2.0,
-                    escape_xml(line)
-                );
-            }
+            centred_lines(&mut svg, &l.subtitle, y, SUBTITLE_PX * 1.3);
             svg.push_str("</g>\n");
         }
         let (top, bottom) = (l.plot_top, l.plot_bottom);

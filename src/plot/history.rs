@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use super::figure::{dash_attr, MARGIN, PLOT_LEFT, PLOT_RIGHT, STYLES, TITLE_PX};
 use super::scale::{nice_step, nice_ticks, tick_label};
-use super::text::{escape_xml, wrap};
+use super::text::{centred_lines, escape_xml, wrap};
 use super::{FONT_PX, WIDTH};
 use crate::model::history::{day_number, HorseHistory};
 use crate::model::prediction::SOUND_SI_PCT;
@@ -218,16 +218,7 @@ fn write_title(svg: &mut String, name: &str, title: &[String], height: f64) {
 "##,
         escape_xml(&format!("History of {name}"))
     );
-    let mut ty = 8.0;
-    for line in title {
-        ty += TITLE_PX * 1.25;
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="{ty:.1}">{}</text>"#,
-            WIDTH / 2.0,
-            escape_xml(line)
-        );
-    }
+    centred_lines(svg, title, 8.0, TITLE_PX * 1.25);
     svg.push_str("</g>\n");
 }
 

@@ -1,6 +1,10 @@
 //! Text in the document: XML escaping of everything that reaches it ([`escape_xml`]), an
-//! estimate of a text's width ([`text_width`]), wrapping to the width, and numbers
-//! without trailing zeros.
+//! estimate of a text's width ([`text_width`]), wrapping to the width, lines centred on
+//! the page, and numbers without trailing zeros.
+
+use std::fmt::Write as _;
+
+use super::WIDTH;
 
 /// Escape text for XML character data and attribute values; characters that XML 1.0
 /// cannot hold (control characters other than tab, newline and carriage return) become
@@ -20,6 +24,22 @@ pub fn escape_xml(text: &str) -> String {
         }
     }
     out
+}
+
+/// `lines` centred on the page, a `<text>` each, each `step` below the one before (the
+/// first `step` below `y`); the last one's `y`.
+pub(super) fn centred_lines(svg: &mut String, lines: &[String], mut y: f64, step: f64) -> f64 {
+    for line in lines {
+        y += step;
+        // `write!` into a String cannot fail.
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{y:.1}">{}</text>"#,
+            WIDTH / 2.0,
+            escape_xml(line)
+        );
+    }
+    y
 }
 
 /// A number without trailing zeros: 12 → "12", 12.5 → "12.5".
