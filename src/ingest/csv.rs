@@ -17,7 +17,9 @@ use super::{
     IngestError, IngestOptions, Trial, MAX_COLUMNS, MAX_LINE_BYTES, MAX_ROWS, MAX_UPLOAD_BYTES,
 };
 
-pub(crate) fn parse(
+/// Parse a CSV upload. `fields` holds the query parameters or form fields
+/// (name → raw string value), validated here too.
+pub fn parse(
     bytes: &[u8],
     fields: &BTreeMap<String, String>,
     options: &IngestOptions,

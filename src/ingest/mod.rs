@@ -35,10 +35,12 @@ mod json;
 pub(crate) mod metadata;
 mod problems;
 
+pub use c3d::parse as parse_c3d;
 pub use columns::{
     is_landmark, DISPLAY_MARKERS, MAX_GAP_SAMPLES, MIN_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN,
     M_MAX_SPAN, SEGMENT_MARKERS, TIME_STEP_TOLERANCE, TOE_MARKERS,
 };
+pub use csv::parse as parse_csv;
 pub use format::{Format, C3D_TYPE, C3D_TYPES, CSV_TYPES};
 pub use metadata::{METADATA_FIELDS, PASSTHROUGH_FIELDS};
 pub use problems::MAX_PROBLEMS;
@@ -201,16 +203,6 @@ pub fn parse(
     }
 }
 
-/// Parse a CSV upload. `metadata` holds the query parameters or form fields
-/// (name → raw string value), validated here too.
-pub fn parse_csv(
-    bytes: &[u8],
-    metadata: &BTreeMap<String, String>,
-    options: &IngestOptions,
-) -> Result<Trial, IngestError> {
-    csv::parse(bytes, metadata, options)
-}
-
 /// Parse a JSON upload `{"metadata": {...}, "columns": {...}}`. Metadata given as
 /// `extra_metadata` (query parameters) override the body's.
 pub fn parse_json(
@@ -219,14 +211,4 @@ pub fn parse_json(
     options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
     json::parse(bytes, extra_metadata, options)
-}
-
-/// Parse a C3D upload (motion-capture/force-plate export; see [`c3d`]). `metadata` holds
-/// the metadata fields and the C3D options `axes` and `travel` ([`c3d::C3D_OPTIONS`]).
-pub fn parse_c3d(
-    bytes: &[u8],
-    metadata: &BTreeMap<String, String>,
-    options: &IngestOptions,
-) -> Result<Trial, IngestError> {
-    c3d::parse(bytes, metadata, options)
 }

@@ -176,9 +176,9 @@ struct Upload {
     warnings: Vec<String>,
 }
 
-/// Parse a C3D upload (see the module docs). `fields` are the metadata fields plus the
-/// C3D options `axes` and `travel`.
-pub(crate) fn parse(
+/// Parse a C3D upload (motion-capture/force-plate export; see the module docs). `fields`
+/// are the metadata fields plus the C3D options `axes` and `travel` ([`C3D_OPTIONS`]).
+pub fn parse(
     bytes: &[u8],
     fields: &BTreeMap<String, String>,
     options: &IngestOptions,

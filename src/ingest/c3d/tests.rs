@@ -14,6 +14,15 @@ pub(super) enum P {
     Chars(Vec<String>, u8),
 }
 
+/// A numeric parameter's record after its name: the bytes per value, the dimensions, and
+/// the values' little-endian `bytes`.
+fn numbers(rec: &mut Vec<u8>, size: u8, dims: &[u8], bytes: impl Iterator<Item = u8>) {
+    rec.push(size);
+    rec.push(dims.len() as u8);
+    rec.extend_from_slice(dims);
+    rec.extend(bytes);
+}
+
 /// A minimal C3D writer: groups POINT, ANALOG, FORCE_PLATFORM with the given parameters,
 /// and the frames (points then analog, float when `scale < 0`).
 pub(super) struct Writer {
@@ -39,18 +48,10 @@ impl Writer {
             let mut rec = Vec::new();
             match value {
                 P::Int(v, dims) => {
-                    rec.push(2u8);
-                    rec.push(dims.len() as u8);
-                    rec.extend_from_slice(dims);
-                    v.iter()
-                        .for_each(|x| rec.extend_from_slice(&x.to_le_bytes()));
+                    numbers(&mut rec, 2, dims, v.iter().flat_map(|x| x.to_le_bytes()));
                 }
                 P::Float(v, dims) => {
-                    rec.push(4u8);
-                    rec.push(dims.len() as u8);
-                    rec.extend_from_slice(dims);
-                    v.iter()
-                        .for_each(|x| rec.extend_from_slice(&x.to_le_bytes()));
+                    numbers(&mut rec, 4, dims, v.iter().flat_map(|x| x.to_le_bytes()));
                 }
                 P::Chars(v, len) => {
                     rec.push(-1i8 as u8);

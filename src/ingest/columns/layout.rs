@@ -212,11 +212,16 @@ fn grf_layout(
 ) -> Option<GrfLayout> {
     let has_two = TWO_HOOVES.iter().any(|(c, _)| found.contains_key(c));
     let has_single = SINGLE.iter().any(|(c, _)| found.contains_key(c));
-    let missing = |set: &[(GrfCol, &'static str)]| -> Vec<&'static str> {
-        set.iter()
-            .filter(|(c, _)| !found.contains_key(c))
-            .map(|(_, n)| *n)
-            .collect()
+    // Each column of `set` that is missing is a problem saying `why` it is needed; true
+    // when none is.
+    let complete = |set: &[(GrfCol, &'static str)], why: &str, problems: &mut Problems| {
+        let mut none_missing = true;
+        for (_, m) in set.iter().filter(|(c, _)| !found.contains_key(c)) {
+            let message = format!("required column `{m}` is missing: {why}");
+            problems.column(m, header_line, message);
+            none_missing = false;
+        }
+        none_missing
     };
     match (has_two, has_single) {
         (true, true) => {
@@ -236,11 +241,8 @@ fn grf_layout(
             None
         }
         (true, false) => {
-            let miss = missing(&TWO_HOOVES);
-            for m in &miss {
-                problems.column(m, header_line, format!("required column `{m}` is missing: the four GRF columns of two hooves come together"));
-            }
-            miss.is_empty().then(|| GrfLayout::Two {
+            let why = "the four GRF columns of two hooves come together";
+            complete(&TWO_HOOVES, why, problems).then(|| GrfLayout::Two {
                 fore_y: found[&GrfCol::ForeY],
                 fore_z: found[&GrfCol::ForeZ],
                 hind_y: found[&GrfCol::HindY],
@@ -248,11 +250,8 @@ fn grf_layout(
             })
         }
         (false, true) => {
-            let miss = missing(&SINGLE);
-            for m in &miss {
-                problems.column(m, header_line, format!("required column `{m}` is missing: a single platform needs both `grf_y_n` and `grf_z_n`"));
-            }
-            miss.is_empty().then(|| GrfLayout::Single {
+            let why = "a single platform needs both `grf_y_n` and `grf_z_n`";
+            complete(&SINGLE, why, problems).then(|| GrfLayout::Single {
                 y: found[&GrfCol::Y],
                 z: found[&GrfCol::Z],
             })
