@@ -379,15 +379,19 @@ mod tests {
         assert!(res.thesis_acceptance);
         // With these coefficients every time constant b/k (6-36 ms) exceeds the 5 ms
         // sample interval, so without noise the coefficients themselves are recovered.
-        let fitted = res.coefficients.to_array();
-        let t = truth.to_array();
+        assert_recovered(&res.coefficients, &truth, 1e-6);
+    }
+
+    /// Each of the eight `fitted` coefficients within `rel` of `truth`'s, relative.
+    fn assert_recovered(fitted: &Coefficients, truth: &Coefficients, rel: f64) {
+        let (fitted, truth) = (fitted.to_array(), truth.to_array());
         for j in 0..8 {
-            let rel = (fitted[j] - t[j]).abs() / t[j];
+            let off = (fitted[j] - truth[j]).abs() / truth[j];
             assert!(
-                rel < 1e-6,
+                off < rel,
                 "{}: true {} fitted {}",
                 COEFFICIENT_NAMES[j],
-                t[j],
+                truth[j],
                 fitted[j]
             );
         }
@@ -421,17 +425,7 @@ mod tests {
         let m = mean(&res.back_force_n);
         assert!((m - 117.6798).abs() < 1e-6, "mean {m}");
         assert!(res.rmse_n < 0.01, "rmse = {} N", res.rmse_n);
-        let (fitted, truth) = (res.coefficients.to_array(), thesis_h1().to_array());
-        for j in 0..8 {
-            let rel = (fitted[j] - truth[j]).abs() / truth[j];
-            assert!(
-                rel < 1e-5,
-                "{}: true {} fitted {}",
-                COEFFICIENT_NAMES[j],
-                truth[j],
-                fitted[j]
-            );
-        }
+        assert_recovered(&res.coefficients, &thesis_h1(), 1e-5);
     }
 
     #[test]

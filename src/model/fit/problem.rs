@@ -155,45 +155,9 @@ mod tests {
     use super::*;
     use crate::model::back::back_force;
 
-    #[test]
-    fn normal_equations_jacobian_matches_finite_differences_of_the_sse() {
-        let (f1, f2) = walk_inputs(64);
-        let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
-        let measured: Vec<f64> = measured
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + (i as f64).sin())
-            .collect();
-        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
-        let theta = [4.5, -0.5, 5.6, 1.2, 3.3, 0.1, 5.0, 2.0];
-        p.evaluate(&theta);
-        let (_, g) = p.normal_equations();
-        for j in 0..8 {
-            let eps = 1e-6;
-            let mut tp = theta;
-            tp[j] += eps;
-            let mut tm = theta;
-            tm[j] -= eps;
-            let num = (p.evaluate(&tp) - p.evaluate(&tm)) / (2.0 * eps);
-            // d SSE / dθ = 2 Jᵀr
-            assert!(
-                (2.0 * g[j] - num).abs() <= 1e-5 * num.abs().max(1.0),
-                "θ{j}: {} vs {num}",
-                2.0 * g[j]
-            );
-        }
-    }
-
-    #[test]
-    fn centred_jacobian_matches_finite_differences_of_the_centred_sse() {
-        let (f1, f2) = walk_inputs(64);
-        let measured: Vec<f64> = anchored_measurement(&f1, &f2, 1.0)
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + (i as f64).sin())
-            .collect();
-        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
-        p.centred = true;
+    /// At one θ, the gradient of the normal equations (`d SSE / dθ = 2 Jᵀr`) against
+    /// central differences of `p`'s SSE, θ by θ.
+    fn assert_gradient_matches_finite_differences(p: &mut Problem<'_>) {
         let theta = [4.5, -0.5, 5.6, 1.2, 3.3, 0.1, 5.0, 2.0];
         p.evaluate(&theta);
         let (_, g) = p.normal_equations();
@@ -209,5 +173,31 @@ mod tests {
                 2.0 * g[j]
             );
         }
+    }
+
+    #[test]
+    fn normal_equations_jacobian_matches_finite_differences_of_the_sse() {
+        let (f1, f2) = walk_inputs(64);
+        let measured = back_force(&f1, &f2, &thesis_h1(), 200.0).back_force_n;
+        let measured: Vec<f64> = measured
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + (i as f64).sin())
+            .collect();
+        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
+        assert_gradient_matches_finite_differences(&mut p);
+    }
+
+    #[test]
+    fn centred_jacobian_matches_finite_differences_of_the_centred_sse() {
+        let (f1, f2) = walk_inputs(64);
+        let measured: Vec<f64> = anchored_measurement(&f1, &f2, 1.0)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + (i as f64).sin())
+            .collect();
+        let mut p = Problem::new(&f1, &f2, &measured, 200.0);
+        p.centred = true;
+        assert_gradient_matches_finite_differences(&mut p);
     }
 }

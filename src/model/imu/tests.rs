@@ -8,6 +8,7 @@ use nalgebra::Rotation3;
 use proptest::prelude::*;
 
 use super::*;
+use crate::model::stats::rmse;
 use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The true vertical acceleration at stride phase `p` (0..1): two rises per stride, the
@@ -82,13 +83,7 @@ fn truth_profile() -> Vec<f64> {
 fn check(found: &ImuProfile, f: f64) {
     let truth = truth_profile();
     let peak = truth.iter().copied().fold(f64::MIN, f64::max);
-    let rms = (found.force_n[..100]
-        .iter()
-        .zip(&truth)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / 100.0)
-        .sqrt();
+    let rms = rmse(&found.force_n[..100], &truth);
     assert!(
         rms < 0.02 * peak,
         "profile RMS error {rms:.3} N, peak {peak:.1} N"

@@ -6,6 +6,12 @@ use std::f64::consts::PI;
 
 const G: f64 = crate::model::STANDARD_GRAVITY_M_S2;
 
+/// `found`'s segments are of `kinds`, in order.
+fn assert_kinds(found: &[Span], kinds: &[SegmentKind]) {
+    let found_kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
+    assert_eq!(found_kinds, kinds, "{found:?}");
+}
+
 /// Runs of short soft kinds go to their longer soft neighbour; hard kinds stay.
 #[test]
 fn short_runs_join_their_longer_neighbour_and_hard_kinds_stay() {
@@ -44,11 +50,9 @@ fn halts_walks_and_other_gaits_are_told_by_their_motion() {
         })
         .collect();
     let (found, _) = spans(&acc, None, fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait],
     );
     assert!(
         (found[1].range.start as f64 / fs - 20.0).abs() < 0.25,
@@ -76,11 +80,9 @@ fn the_phone_turned_is_handling_and_a_lean_is_not() {
         })
         .collect();
     let (found, _) = spans(&acc, None, fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk],
     );
     let handling = &found[1].range;
     assert!(
@@ -119,9 +121,8 @@ fn gaps_and_clipped_stretches_are_segments_of_their_own() {
         std::slice::from_ref(&gap),
         std::slice::from_ref(&clipped),
     );
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
     use SegmentKind::*;
-    assert_eq!(kinds, vec![Walk, Gap, Walk, Clipped, Walk], "{found:?}");
+    assert_kinds(&found, &[Walk, Gap, Walk, Clipped, Walk]);
     assert_eq!(found[1].range, 2000..2152, "to whole blocks of 4 readings");
     assert_eq!(
         found[3].range,
@@ -150,11 +151,9 @@ fn a_sharp_turn_is_told_from_a_circle_by_its_rate() {
         })
         .collect();
     let (found, _) = spans(&acc, Some(&gyro), fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk],
     );
     let turn = &found[1].range;
     assert!(
