@@ -10,6 +10,7 @@ use proptest::prelude::*;
 use super::*;
 use crate::ingest::imu;
 use crate::model::imu::{analyse, bouts, Measurement};
+use crate::model::stats::rmse;
 
 /// Read and analyse a generated recording (the plain layout, with its gyroscope when asked).
 fn measured(params: &ImuParams) -> (Measurement, ImuTruth) {
@@ -24,13 +25,7 @@ fn check_profile(found: &Measurement, truth: &ImuTruth, what: &str) {
     let want = &truth.force_n;
     let peak = want.iter().copied().fold(f64::MIN, f64::max);
     let p = &found.profile;
-    let rms = (p.force_n[..100]
-        .iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / 100.0)
-        .sqrt();
+    let rms = rmse(&p.force_n[..100], want);
     assert!(
         rms < 0.02 * peak,
         "{what}: profile RMS {rms:.3} N of a {peak:.1} N peak"
@@ -128,6 +123,14 @@ fn check_parts(found: &Measurement, truth: &ImuTruth, kinds: &[SegmentKind], wha
     }
 }
 
+/// The walks' profile and bouts ([`check_profile`], [`check_bouts`]), and each part of
+/// `kinds` found as its kind ([`check_parts`]).
+fn check_all(found: &Measurement, truth: &ImuTruth, kinds: &[SegmentKind], what: &str) {
+    check_profile(found, truth, what);
+    check_bouts(found, truth, what);
+    check_parts(found, truth, kinds, what);
+}
+
 fn walking(seconds: f64) -> Part {
     Part::Walk { seconds }
 }
@@ -140,9 +143,7 @@ fn a_halt_between_two_walks_is_left_out_and_the_walks_are_measured() {
         ..ImuParams::default()
     };
     let (found, truth) = measured(&params);
-    check_profile(&found, &truth, "halt");
-    check_bouts(&found, &truth, "halt");
-    check_parts(&found, &truth, &[SegmentKind::Halt], "halt");
+    check_all(&found, &truth, &[SegmentKind::Halt], "halt");
     assert_eq!(found.bouts.len(), 2);
 }
 
@@ -160,9 +161,7 @@ fn gaps_in_the_readings_end_bouts_and_are_not_refused() {
         parts,
         ..ImuParams::default()
     });
-    check_profile(&found, &truth, "gaps");
-    check_bouts(&found, &truth, "gaps");
-    check_parts(&found, &truth, &[SegmentKind::Gap], "gaps");
+    check_all(&found, &truth, &[SegmentKind::Gap], "gaps");
 }
 
 #[test]
@@ -180,9 +179,7 @@ fn the_phone_put_in_place_and_taken_off_is_handling_at_both_ends() {
             ..ImuParams::default()
         });
         let what = format!("handling, gyroscope {gyro}");
-        check_profile(&found, &truth, &what);
-        check_bouts(&found, &truth, &what);
-        check_parts(&found, &truth, &[SegmentKind::Handling], &what);
+        check_all(&found, &truth, &[SegmentKind::Handling], &what);
     }
 }
 
@@ -264,9 +261,7 @@ fn a_sharp_turn_with_a_gyroscope_ends_a_bout() {
         parts,
         ..ImuParams::default()
     });
-    check_profile(&found, &truth, "turn");
-    check_bouts(&found, &truth, "turn");
-    check_parts(&found, &truth, &[SegmentKind::Turn], "turn");
+    check_all(&found, &truth, &[SegmentKind::Turn], "turn");
 }
 
 #[test]

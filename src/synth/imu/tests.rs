@@ -5,19 +5,14 @@ use super::*;
 use crate::ingest::imu;
 use crate::model::imu::REFERENCE_LOAD_KG;
 use crate::model::imu::{analyse, analyse_with, ImuProfile, UpChoice, UP_CHOICE};
+use crate::model::stats::rmse;
 use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The profile's RMS error against the truth, N, and the truth's peak.
 fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
     let want = &truth.force_n;
     let peak = want.iter().copied().fold(f64::MIN, f64::max);
-    let rms = (found.force_n[..100]
-        .iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / 100.0)
-        .sqrt();
+    let rms = rmse(&found.force_n[..100], want);
     (rms, peak)
 }
 
@@ -124,6 +119,27 @@ fn every_format_is_read_and_its_profile_recovered() {
     });
 }
 
+/// The zip export of a walk with the saddle pitching 2° (`seed`, and the layout, platform,
+/// standardisation and gyroscope of `case`) read back; its truth; and the words the
+/// assertions name the case by.
+fn read_zip_export(
+    seed: u64,
+    (layout_of, platform, standardised, gyro): (ZipLayout, Platform, bool, bool),
+) -> (imu::ImuFile, ImuTruth, String) {
+    let params = ImuParams {
+        seed,
+        platform,
+        standardised,
+        gyro,
+        pitch_deg: 2.0,
+        ..ImuParams::default()
+    };
+    let (zip, truth) = zip_export(&params, layout_of);
+    let what = format!("{layout_of:?} {platform:?} standardised {standardised} gyro {gyro}");
+    let file = imu::parse(&zip, None).unwrap_or_else(|e| panic!("{what}: {e}"));
+    (file, truth, what)
+}
+
 #[test]
 fn every_zip_export_is_read_and_its_profile_recovered() {
     let cases = [
@@ -134,18 +150,9 @@ fn every_zip_export_is_read_and_its_profile_recovered() {
         (ZipLayout::SensorLoggerPair, Platform::Ios, true, false),
         (ZipLayout::SensorLoggerPair, Platform::Android, false, true),
     ];
-    for (i, (layout_of, platform, standardised, gyro)) in cases.into_iter().enumerate() {
-        let params = ImuParams {
-            seed: 40 + i as u64,
-            platform,
-            standardised,
-            gyro,
-            pitch_deg: 2.0,
-            ..ImuParams::default()
-        };
-        let (zip, truth) = zip_export(&params, layout_of);
-        let what = format!("{layout_of:?} {platform:?} standardised {standardised} gyro {gyro}");
-        let file = imu::parse(&zip, None).unwrap_or_else(|e| panic!("{what}: {e}"));
+    for (i, case) in cases.into_iter().enumerate() {
+        let (layout_of, platform, standardised, gyro) = case;
+        let (file, truth, what) = read_zip_export(40 + i as u64, case);
         let turned = platform == Platform::Ios && !standardised;
         assert_eq!(
             file.export.notes.iter().any(|n| n.contains("iPhone")),
@@ -339,18 +346,9 @@ fn the_newer_zip_layouts_are_read_and_their_profile_recovered() {
             true,
         ),
     ];
-    for (i, (layout_of, platform, standardised, gyro)) in cases.into_iter().enumerate() {
-        let params = ImuParams {
-            seed: 70 + i as u64,
-            platform,
-            standardised,
-            gyro,
-            pitch_deg: 2.0,
-            ..ImuParams::default()
-        };
-        let (zip, truth) = zip_export(&params, layout_of);
-        let what = format!("{layout_of:?} {platform:?} standardised {standardised} gyro {gyro}");
-        let file = imu::parse(&zip, None).unwrap_or_else(|e| panic!("{what}: {e}"));
+    for (i, case) in cases.into_iter().enumerate() {
+        let (layout_of, _, _, gyro) = case;
+        let (file, truth, what) = read_zip_export(70 + i as u64, case);
         assert_eq!(file.recording.gyro.is_some(), gyro, "{what}");
         assert!(
             file.recording.gravity.is_none(),
