@@ -496,4 +496,6 @@ fn closed(mut x: Vec<f64>) -> Vec<f64> {
 }
 
 #[cfg(test)]
+pub(crate) mod test_support;
+#[cfg(test)]
 mod tests;

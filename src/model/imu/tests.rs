@@ -7,8 +7,8 @@ use std::f64::consts::PI;
 use nalgebra::Rotation3;
 use proptest::prelude::*;
 
+use super::test_support::assert_profile_near;
 use super::*;
-use crate::model::stats::rmse;
 use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The true vertical acceleration at stride phase `p` (0..1): two rises per stride, the
@@ -80,27 +80,10 @@ fn truth_profile() -> Vec<f64> {
         .collect()
 }
 
+/// `found` against the truth of a walk at `f` strides a second
+/// ([`assert_profile_near`]), its peak above its mean, and its 101 points closed.
 fn check(found: &ImuProfile, f: f64) {
-    let truth = truth_profile();
-    let peak = truth.iter().copied().fold(f64::MIN, f64::max);
-    let rms = rmse(&found.force_n[..100], &truth);
-    assert!(
-        rms < 0.02 * peak,
-        "profile RMS error {rms:.3} N, peak {peak:.1} N"
-    );
-    assert!(
-        (found.metrics.peak_n - peak).abs() < 0.02 * peak,
-        "peak {} vs {peak}",
-        found.metrics.peak_n
-    );
-    let hz = found.metrics.stride_frequency_hz;
-    assert!((hz - f).abs() < 0.005 * f, "stride {hz} Hz vs {f}");
-    let weight = 12.0 * G;
-    assert!(
-        (found.metrics.mean_n - weight).abs() < 0.005 * weight,
-        "mean {}",
-        found.metrics.mean_n
-    );
+    assert_profile_near(found, &truth_profile(), f, "the made-up walk");
     assert!(
         found.metrics.peak_n >= found.metrics.mean_n,
         "no peak below the weight it carries"

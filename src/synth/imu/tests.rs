@@ -3,10 +3,9 @@
 use super::export::{recording, zip_export, ZipLayout};
 use super::*;
 use crate::ingest::imu;
-use crate::model::imu::REFERENCE_LOAD_KG;
+use crate::model::imu::test_support::assert_profile_near;
 use crate::model::imu::{analyse, analyse_with, ImuProfile, UpChoice, UP_CHOICE};
 use crate::model::stats::rmse;
-use crate::model::STANDARD_GRAVITY_M_S2 as G;
 
 /// The profile's RMS error against the truth, N, and the truth's peak.
 fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
@@ -20,27 +19,7 @@ fn profile_error(found: &ImuProfile, truth: &ImuTruth) -> (f64, f64) {
 /// stride frequency and the mean force within 0.5 %, the sensor gain within 0.005, and the
 /// horizontal travel within 3 %.
 fn check(found: &ImuProfile, truth: &ImuTruth, what: &str) {
-    let (rms, peak) = profile_error(found, truth);
-    assert!(
-        rms < 0.02 * peak,
-        "{what}: profile RMS {rms:.3} N of a {peak:.1} N peak"
-    );
-    assert!(
-        (found.metrics.peak_n - peak).abs() < 0.02 * peak,
-        "{what}: peak {}",
-        found.metrics.peak_n
-    );
-    let hz = found.metrics.stride_frequency_hz;
-    assert!(
-        (hz - truth.stride_hz).abs() < 0.005 * truth.stride_hz,
-        "{what}: {hz} Hz"
-    );
-    let weight = REFERENCE_LOAD_KG * G;
-    assert!(
-        (found.metrics.mean_n - weight).abs() < 0.005 * weight,
-        "{what}: mean {}",
-        found.metrics.mean_n
-    );
+    assert_profile_near(found, &truth.force_n, truth.stride_hz, what);
     assert!(
         (found.sensor_gain - truth.gain).abs() < 0.005,
         "{what}: gain {} vs {}",
