@@ -11,16 +11,21 @@ fn parse_one(key: &str, value: &str) -> (Metadata, Vec<crate::problem::Problem>)
     (m, problems)
 }
 
-#[test]
-fn a_typo_in_a_field_name_suggests_the_known_field() {
-    let (_, problems) = parse_one("stride_time", "1.2");
-    assert_eq!(problems.len(), 1);
-    assert_eq!(problems[0].field.as_deref(), Some("stride_time"));
+/// `problems` is one problem, of `field`, whose message says `part`.
+fn assert_one_problem(problems: &[crate::problem::Problem], field: &str, part: &str) {
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].field.as_deref(), Some(field));
     assert!(
-        problems[0].message.contains("did you mean `stride_time_s`"),
+        problems[0].message.contains(part),
         "{}",
         problems[0].message
     );
+}
+
+#[test]
+fn a_typo_in_a_field_name_suggests_the_known_field() {
+    let (_, problems) = parse_one("stride_time", "1.2");
+    assert_one_problem(&problems, "stride_time", "did you mean `stride_time_s`");
 }
 
 #[test]
@@ -116,13 +121,7 @@ fn recorded_at_is_stored_normalised_and_a_bad_one_names_the_field() {
     assert_eq!(m.recorded_at.as_deref(), Some("2026-12-16T09:30:00"));
     let (m, problems) = parse_one("Recorded_At", "yesterday");
     assert_eq!(m.recorded_at, None);
-    assert_eq!(problems.len(), 1);
-    assert_eq!(problems[0].field.as_deref(), Some("recorded_at"));
-    assert!(
-        problems[0].message.contains("\"yesterday\""),
-        "{}",
-        problems[0].message
-    );
+    assert_one_problem(&problems, "recorded_at", "\"yesterday\"");
     assert!(problems[0].message.contains("16/12/2026 (day first)"));
 }
 

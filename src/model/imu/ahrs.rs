@@ -164,6 +164,16 @@ mod tests {
         }
     }
 
+    /// The largest angle between `found` and `truth`, degrees, after the first second.
+    fn worst_angle_deg(found: &[Vec3], truth: &[Vec3]) -> f64 {
+        found
+            .iter()
+            .zip(truth)
+            .skip(100)
+            .map(|(f, t)| f.angle(t).to_degrees())
+            .fold(0.0, f64::max)
+    }
+
     #[test]
     fn a_phone_pitching_is_followed_through_its_gyroscope() {
         // A phone turned by `rot`, rocking ±5° about the world's y at 1.6 Hz; its readings
@@ -184,21 +194,11 @@ mod tests {
             truth.push(up);
         }
         let found = up_directions(&acc, &gyro, fs, BETA_RAD_S, SETTLE_S);
-        let worst = found
-            .iter()
-            .zip(&truth)
-            .skip(100)
-            .map(|(f, t)| f.angle(t).to_degrees())
-            .fold(0.0, f64::max);
+        let worst = worst_angle_deg(&found, &truth);
         assert!(worst < 0.2, "{worst}° off");
         // Without the gyroscope's rate, the accelerometer alone still holds it near, but late.
         let still = up_directions(&acc, &vec![Vec3::zeros(); 3000], fs, BETA_RAD_S, SETTLE_S);
-        let lagging = still
-            .iter()
-            .zip(&truth)
-            .skip(100)
-            .map(|(f, t)| f.angle(t).to_degrees())
-            .fold(0.0, f64::max);
+        let lagging = worst_angle_deg(&still, &truth);
         assert!(lagging > 1.0, "{lagging}°: the gyroscope should matter");
     }
 }

@@ -153,23 +153,20 @@ fn a_long_export_read_in_parts_is_the_file_in_order_and_its_problems_name_their_
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     lines[n - 10] = "1,2,three,9.8,0,0,0".to_string();
     lines[n / 3] = "1,two,3,9.8,0,0,0".to_string();
-    let e = read_rows((lines.join("\n") + "\n").as_bytes(), None)
-        .err()
-        .expect("refused");
-    assert_eq!(
-        (e.problems[0].line, e.problems[0].column.as_deref()),
-        (Some(n as u64 / 3 + 1), Some("acc_x_m_s2")),
-        "{e}"
-    );
+    // The first problem the file of `lines` is refused with is on `line`, in `column`.
+    let assert_first_problem = |lines: &[String], line: usize, column: &str| {
+        let e = read_rows((lines.join("\n") + "\n").as_bytes(), None)
+            .err()
+            .expect("refused");
+        assert_eq!(
+            (e.problems[0].line, e.problems[0].column.as_deref()),
+            (Some(line as u64), Some(column)),
+            "{e}"
+        );
+    };
+    assert_first_problem(&lines, n / 3 + 1, "acc_x_m_s2");
     lines[n / 3] = "1,2,3,9.8,0,0,0".to_string();
-    let e = read_rows((lines.join("\n") + "\n").as_bytes(), None)
-        .err()
-        .expect("refused");
-    assert_eq!(
-        (e.problems[0].line, e.problems[0].column.as_deref()),
-        (Some((n - 10) as u64 + 1), Some("acc_y_m_s2")),
-        "{e}"
-    );
+    assert_first_problem(&lines, n - 10 + 1, "acc_y_m_s2");
     // A byte that is not UTF-8 in the last part is named by its offset in the file.
     let mut bytes = (lines.join("\n") + "\n").into_bytes();
     let at = bytes.len() - 100;

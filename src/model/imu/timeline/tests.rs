@@ -6,6 +6,13 @@ use std::f64::consts::PI;
 
 const G: f64 = crate::model::STANDARD_GRAVITY_M_S2;
 
+/// `n` readings at `fs` Hz of a phone upright on a walk: 1.2 m/s² up and down at 1.6 Hz.
+fn upright_walk(n: usize, fs: f64) -> Vec<Vec3> {
+    (0..n)
+        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
+        .collect()
+}
+
 /// `found`'s segments are of `kinds`, in order.
 fn assert_kinds(found: &[Span], kinds: &[SegmentKind]) {
     let found_kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
@@ -110,9 +117,7 @@ fn the_phone_turned_is_handling_and_a_lean_is_not() {
 #[test]
 fn gaps_and_clipped_stretches_are_segments_of_their_own() {
     let fs = 100.0;
-    let acc: Vec<Vec3> = (0..6000)
-        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
-        .collect();
+    let acc = upright_walk(6000, fs);
     let (gap, clipped) = (2000..2150, 4000..4010);
     let (found, _) = spans(
         &acc,
@@ -136,9 +141,7 @@ fn gaps_and_clipped_stretches_are_segments_of_their_own() {
 #[test]
 fn a_sharp_turn_is_told_from_a_circle_by_its_rate() {
     let fs = 100.0;
-    let acc: Vec<Vec3> = (0..6000)
-        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
-        .collect();
+    let acc = upright_walk(6000, fs);
     let gyro: Vec<Vec3> = (0..6000)
         .map(|i| {
             let t = i as f64 / fs;
