@@ -6,6 +6,19 @@ use std::f64::consts::PI;
 
 const G: f64 = crate::model::STANDARD_GRAVITY_M_S2;
 
+/// `n` readings at `fs` Hz of a phone upright on a walk: 1.2 m/s² up and down at 1.6 Hz.
+fn upright_walk(n: usize, fs: f64) -> Vec<Vec3> {
+    (0..n)
+        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
+        .collect()
+}
+
+/// `found`'s segments are of `kinds`, in order.
+fn assert_kinds(found: &[Span], kinds: &[SegmentKind]) {
+    let found_kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
+    assert_eq!(found_kinds, kinds, "{found:?}");
+}
+
 /// Runs of short soft kinds go to their longer soft neighbour; hard kinds stay.
 #[test]
 fn short_runs_join_their_longer_neighbour_and_hard_kinds_stay() {
@@ -44,11 +57,9 @@ fn halts_walks_and_other_gaits_are_told_by_their_motion() {
         })
         .collect();
     let (found, _) = spans(&acc, None, fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Halt, SegmentKind::Walk, SegmentKind::OtherGait],
     );
     assert!(
         (found[1].range.start as f64 / fs - 20.0).abs() < 0.25,
@@ -76,11 +87,9 @@ fn the_phone_turned_is_handling_and_a_lean_is_not() {
         })
         .collect();
     let (found, _) = spans(&acc, None, fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Walk, SegmentKind::Handling, SegmentKind::Walk],
     );
     let handling = &found[1].range;
     assert!(
@@ -108,9 +117,7 @@ fn the_phone_turned_is_handling_and_a_lean_is_not() {
 #[test]
 fn gaps_and_clipped_stretches_are_segments_of_their_own() {
     let fs = 100.0;
-    let acc: Vec<Vec3> = (0..6000)
-        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
-        .collect();
+    let acc = upright_walk(6000, fs);
     let (gap, clipped) = (2000..2150, 4000..4010);
     let (found, _) = spans(
         &acc,
@@ -119,9 +126,8 @@ fn gaps_and_clipped_stretches_are_segments_of_their_own() {
         std::slice::from_ref(&gap),
         std::slice::from_ref(&clipped),
     );
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
     use SegmentKind::*;
-    assert_eq!(kinds, vec![Walk, Gap, Walk, Clipped, Walk], "{found:?}");
+    assert_kinds(&found, &[Walk, Gap, Walk, Clipped, Walk]);
     assert_eq!(found[1].range, 2000..2152, "to whole blocks of 4 readings");
     assert_eq!(
         found[3].range,
@@ -135,9 +141,7 @@ fn gaps_and_clipped_stretches_are_segments_of_their_own() {
 #[test]
 fn a_sharp_turn_is_told_from_a_circle_by_its_rate() {
     let fs = 100.0;
-    let acc: Vec<Vec3> = (0..6000)
-        .map(|i| Vec3::new(0.0, 0.0, G + 1.2 * (2.0 * PI * 1.6 * i as f64 / fs).sin()))
-        .collect();
+    let acc = upright_walk(6000, fs);
     let gyro: Vec<Vec3> = (0..6000)
         .map(|i| {
             let t = i as f64 / fs;
@@ -150,11 +154,9 @@ fn a_sharp_turn_is_told_from_a_circle_by_its_rate() {
         })
         .collect();
     let (found, _) = spans(&acc, Some(&gyro), fs, &[], &[]);
-    let kinds: Vec<SegmentKind> = found.iter().map(|s| s.kind).collect();
-    assert_eq!(
-        kinds,
-        vec![SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk],
-        "{found:?}"
+    assert_kinds(
+        &found,
+        &[SegmentKind::Walk, SegmentKind::Turn, SegmentKind::Walk],
     );
     let turn = &found[1].range;
     assert!(
