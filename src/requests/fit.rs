@@ -143,6 +143,7 @@ fn bound_problems(bounds: &Bounds, problems: &mut Vec<Problem>) {
 mod tests {
     use super::*;
     use crate::model::back::{back_force, Coefficients};
+    use crate::requests::problem;
 
     fn request(n: usize) -> FitRequest {
         let f1: Vec<f64> = (0..n)
@@ -221,14 +222,12 @@ mod tests {
         let mut req = request(64);
         req.measured_back_force_n.truncate(60);
         let e = fit(req).expect_err("lengths differ");
-        assert_eq!(e.problems.len(), 1);
         assert_eq!(
-            e.problems[0].field.as_deref(),
-            Some("measured_back_force_n")
-        );
-        assert_eq!(
-            e.problems[0].message,
-            "must have the same length as shoulder_jrf_n (64), has 60"
+            e.problems,
+            [problem(
+                "measured_back_force_n",
+                "must have the same length as shoulder_jrf_n (64), has 60"
+            )]
         );
     }
 

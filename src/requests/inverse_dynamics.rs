@@ -16,6 +16,7 @@
 //! Moments are counter-clockwise positive (`y` to the right, `z` up); a joint's loads are
 //! those the segment above exerts on the segment below it (docs/model.md#inverse-dynamics).
 
+use super::problem;
 use crate::model::filter::{filter_points, FilterError};
 use crate::model::invdyn::{solve_chain, JointLoads, SegmentMotion};
 use crate::model::kinematics::{point_acceleration, second_derivative, segment_angle};
@@ -35,34 +36,35 @@ pub const MAX_FRAMES: usize = crate::ingest::MAX_ROWS;
 /// body a dozen or two.
 pub const MAX_SEGMENTS: usize = 32;
 
-/// A point trajectory, one value per frame, metres.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PointSeries {
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub y_m: Vec<f64>,
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub z_m: Vec<f64>,
+/// A request's series of one vector, `y` and `z` one value per frame each, the fields
+/// named with their unit: the same shape and bounds for every quantity.
+macro_rules! yz_series {
+    ($(#[$doc:meta])* $name:ident { $y:ident, $z:ident }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            #[schema(min_items = 3, max_items = 1_000_000)]
+            pub $y: Vec<f64>,
+            #[schema(min_items = 3, max_items = 1_000_000)]
+            pub $z: Vec<f64>,
+        }
+    };
 }
 
-/// A linear acceleration, one value per frame, m/s².
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AccelerationSeries {
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub y_m_s2: Vec<f64>,
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub z_m_s2: Vec<f64>,
+yz_series! {
+    /// A point trajectory, one value per frame, metres.
+    PointSeries { y_m, z_m }
 }
 
-/// A force, one value per frame, newtons.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ForceSeries {
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub y_n: Vec<f64>,
-    #[schema(min_items = 3, max_items = 1_000_000)]
-    pub z_n: Vec<f64>,
+yz_series! {
+    /// A linear acceleration, one value per frame, m/s².
+    AccelerationSeries { y_m_s2, z_m_s2 }
+}
+
+yz_series! {
+    /// A force, one value per frame, newtons.
+    ForceSeries { y_n, z_n }
 }
 
 /// One segment of the chain.
@@ -306,15 +308,6 @@ fn points(p: &PointSeries) -> Vec<Vec2> {
 
 fn filter_problem(e: FilterError, field: String) -> InvalidInput {
     InvalidInput::field(field, e.to_string())
-}
-
-fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
-    Problem {
-        field: Some(field.into()),
-        column: None,
-        line: None,
-        message: message.into(),
-    }
 }
 
 /// Checks one per-frame array: length `n` (like `reference`) and finite values.

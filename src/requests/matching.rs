@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::problem;
 use crate::model::bands::{HerdBands, Intensity};
 use crate::model::matching::{
     rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
@@ -118,15 +119,6 @@ pub struct IntensityAnswer {
     /// False when an explicit `dynamic_load_factor` was given and won.
     pub applied: bool,
     pub note: String,
-}
-
-fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
-    Problem {
-        field: Some(field.into()),
-        column: None,
-        line: None,
-        message: message.into(),
-    }
 }
 
 /// A target's problems (finite, non-negative, `min ≤ max`) and the model's target.

@@ -7,3 +7,15 @@ pub mod inverse_dynamics;
 pub mod matching;
 pub mod riders;
 pub mod simulate;
+
+use crate::problem::Problem;
+
+/// A problem with the request field `field` (a JSON path such as `rider.mass_kg`).
+pub(crate) fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
+    Problem {
+        field: Some(field.into()),
+        column: None,
+        line: None,
+        message: message.into(),
+    }
+}

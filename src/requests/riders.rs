@@ -17,6 +17,7 @@ use crate::domain::HorseId;
 use serde::{Deserialize, Deserializer, Serialize};
 
 use super::matching::{criteria, MatchRequest, Needs, Rider, MAX_RIDER_MASS_KG};
+use super::problem;
 use crate::problem::{InvalidInput, Problem};
 
 /// Longest rider name (a pseudonym or initials), characters after trimming.
@@ -233,15 +234,6 @@ const NOTE: TextRule = TextRule {
     hint: "shorten it",
     one_line: false,
 };
-
-fn problem(field: &str, message: impl Into<String>) -> Problem {
-    Problem {
-        field: Some(field.to_string()),
-        column: None,
-        line: None,
-        message: message.into(),
-    }
-}
 
 fn finish(problems: Vec<Problem>) -> Result<(), InvalidInput> {
     if problems.is_empty() {

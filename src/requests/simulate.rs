@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::problem;
 use crate::model::back::{model_back_force, BackModel, Coefficients, COEFFICIENT_NAMES};
 use crate::model::metrics::{profile_metrics, ProfileMetrics};
 use crate::problem::{InvalidInput, Problem};
@@ -104,15 +105,6 @@ pub fn simulate(req: SimulateRequest) -> Result<SimulateResponse, InvalidInput> 
         metrics,
         back_model: req.back_model,
     })
-}
-
-fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
-    Problem {
-        field: Some(field.into()),
-        column: None,
-        line: None,
-        message: message.into(),
-    }
 }
 
 /// Problems with the series fields shared by `/simulate` and `/fit`: lengths equal to
@@ -299,11 +291,12 @@ mod tests {
         let mut req = request(240);
         req.hip_jrf_n.pop();
         let e = simulate(req).expect_err("lengths differ");
-        assert_eq!(e.problems.len(), 1);
-        assert_eq!(e.problems[0].field.as_deref(), Some("hip_jrf_n"));
         assert_eq!(
-            e.problems[0].message,
-            "must have the same length as shoulder_jrf_n (240), has 239"
+            e.problems,
+            [problem(
+                "hip_jrf_n",
+                "must have the same length as shoulder_jrf_n (240), has 239"
+            )]
         );
     }
 

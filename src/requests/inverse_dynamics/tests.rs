@@ -39,30 +39,24 @@ fn a_standing_leg_gives_the_hand_worked_loads() {
     assert_eq!(resp.joints[1].name, "thigh");
     assert_eq!(resp.filter_cutoff_hz, 6.0);
     let g = 9.81;
+    let (knee, thigh) = (&resp.joints[0], &resp.joints[1]);
     for k in 0..20 {
-        assert_relative_eq!(resp.joints[0].force_y_n[k], -30.0, epsilon = 1e-9);
+        for (what, got, want) in [
+            ("knee force y", knee.force_y_n[k], -30.0),
+            ("knee force z", knee.force_z_n[k], -(800.0 - 2.0 * g)),
+            ("knee moment", knee.moment_nm[k], -(0.1 * 800.0 + 15.0)),
+            ("thigh force z", thigh.force_z_n[k], -(800.0 - 7.0 * g)),
+            ("thigh moment", thigh.moment_nm[k], -(0.1 * 800.0 + 30.0)),
+        ] {
+            assert!(
+                (got - want).abs() <= 1e-9,
+                "{what} at frame {k}: {got}, not {want}"
+            );
+        }
         assert_relative_eq!(
-            resp.joints[0].force_z_n[k],
-            -(800.0 - 2.0 * g),
-            epsilon = 1e-9
+            thigh.force_n[k],
+            thigh.force_y_n[k].hypot(thigh.force_z_n[k])
         );
-        assert_relative_eq!(
-            resp.joints[0].moment_nm[k],
-            -(0.1 * 800.0 + 15.0),
-            epsilon = 1e-9
-        );
-        assert_relative_eq!(
-            resp.joints[1].force_z_n[k],
-            -(800.0 - 7.0 * g),
-            epsilon = 1e-9
-        );
-        assert_relative_eq!(
-            resp.joints[1].moment_nm[k],
-            -(0.1 * 800.0 + 30.0),
-            epsilon = 1e-9
-        );
-        let f = &resp.joints[1];
-        assert_relative_eq!(f.force_n[k], f.force_y_n[k].hypot(f.force_z_n[k]));
     }
     assert!(resp
         .accelerations
@@ -168,14 +162,12 @@ fn mismatched_lengths_name_the_field_and_the_reference() {
     let mut v = standing(10);
     v["segments"][1]["proximal"]["z_m"] = json!(series(1.0, 9));
     let e = inverse_dynamics(&request(v)).unwrap_err();
-    assert_eq!(e.problems.len(), 1);
     assert_eq!(
-        e.problems[0].field.as_deref(),
-        Some("segments[1].proximal.z_m")
-    );
-    assert_eq!(
-        e.problems[0].message,
-        "has 9 frames, expected 10 like grf.z_n"
+        e.problems,
+        [problem(
+            "segments[1].proximal.z_m",
+            "has 9 frames, expected 10 like grf.z_n"
+        )]
     );
 }
 
