@@ -142,10 +142,7 @@ pub async fn claim_demo_load(pool: &Pool) -> Result<bool, sqlx::Error> {
 
 /// The horse with this id, if any.
 pub async fn find(pool: &Pool, id: &HorseId) -> Result<Option<Horse>, sqlx::Error> {
-    sqlx::query_as::<_, Horse>(&format!("{SELECT} WHERE h.id = $1 GROUP BY h.id"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} WHERE h.id = $1 GROUP BY h.id"), id).await
 }
 
 /// One page of horses matching `filter`, oldest first.
@@ -267,13 +264,7 @@ pub async fn update(
 /// history. Its riders' sessions stay, with the horse's name (`rider_sessions.horse_id`
 /// becomes NULL). `false` when there was no such horse.
 pub async fn delete(pool: &Pool, id: &HorseId) -> Result<bool, sqlx::Error> {
-    let mut tx = begin_write(pool).await?;
-    let done = sqlx::query("DELETE FROM horses WHERE id = $1")
-        .bind(id)
-        .execute(&mut *tx)
-        .await?;
-    tx.commit().await?;
-    Ok(done.rows_affected() > 0)
+    super::write_one(pool, "DELETE FROM horses WHERE id = $1", id).await
 }
 
 /// How many horses there are (the demo set loads only into an empty database).

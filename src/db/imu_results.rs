@@ -85,11 +85,11 @@ fn decode(
 
 /// The stored field analysis of a trial, if it has one.
 pub async fn find(pool: &Pool, trial_id: &TrialId) -> Result<Option<StoredField>, sqlx::Error> {
-    let row: Option<(TrialId, String, String, String)> = sqlx::query_as(
+    let row: Option<(TrialId, String, String, String)> = super::optional_row(
+        pool,
         "SELECT trial_id, model_version, computed_at, profile FROM imu_results WHERE trial_id = $1",
+        trial_id,
     )
-    .bind(trial_id)
-    .fetch_optional(pool)
     .await?;
     row.map(|(t, v, c, p)| decode(t, v, c, &p)).transpose()
 }

@@ -296,12 +296,12 @@ async fn counts_where(pool: &Pool, filter: &'static str) -> Result<StatusCounts,
 
 /// The job with this id, if any.
 pub async fn find(pool: &Pool, id: &JobId) -> Result<Option<Job>, sqlx::Error> {
-    sqlx::query_as::<_, Job>(
+    super::optional_row(
+        pool,
         "SELECT id, kind, trial_id, status, progress, attempts, max_attempts, error, run_after, created_at, started_at, finished_at
          FROM jobs WHERE id = $1",
+        id,
     )
-    .bind(id)
-    .fetch_optional(pool)
     .await
 }
 

@@ -545,6 +545,35 @@ pub fn is_transient(e: &sqlx::Error) -> bool {
     }
 }
 
+/// The row of `sql`, a query given `key` as `$1`, if any (a row by its id: each table's
+/// `find`).
+pub(crate) async fn optional_row<'q, T, K>(
+    pool: &Pool,
+    sql: &'q str,
+    key: K,
+) -> Result<Option<T>, sqlx::Error>
+where
+    T: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin,
+    K: 'q + Send + sqlx::Encode<'q, Any> + sqlx::Type<Any>,
+{
+    sqlx::query_as::<_, T>(sql)
+        .bind(key)
+        .fetch_optional(pool)
+        .await
+}
+
+/// Run `sql`, a statement given `key` as `$1`, alone in a write transaction
+/// ([`begin_write`]); whether it touched a row.
+pub(crate) async fn write_one<'q, K>(pool: &Pool, sql: &'q str, key: K) -> Result<bool, sqlx::Error>
+where
+    K: 'q + Send + sqlx::Encode<'q, Any> + sqlx::Type<Any>,
+{
+    let mut tx = begin_write(pool).await?;
+    let done = sqlx::query(sql).bind(key).execute(&mut *tx).await?;
+    tx.commit().await?;
+    Ok(done.rows_affected() > 0)
+}
+
 /// One page of a list: `next` is the last id of this page when more may follow.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Page<T> {

@@ -330,11 +330,11 @@ pub async fn find_summary(
     pool: &Pool,
     trial_id: &TrialId,
 ) -> Result<Option<StoredSummary>, sqlx::Error> {
-    sqlx::query_as::<_, StoredSummary>(
+    super::optional_row(
+        pool,
         "SELECT trial_id, model_version, body_mass_kg, computed_at, summary FROM trial_results WHERE trial_id = $1",
+        trial_id,
     )
-    .bind(trial_id)
-    .fetch_optional(pool)
     .await
 }
 

@@ -13,10 +13,10 @@
 use crate::domain::{HorseId, RiderId, RiderSessionId};
 use std::collections::{BTreeMap, BTreeSet};
 
+use crate::db::riders::RiderOwned;
 use crate::db::Pool;
-use uuid::Uuid;
 
-use super::{begin_write, now, Page};
+use super::{begin_write, now};
 
 /// A session's fields, validated and normalised: what is stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,30 +119,16 @@ pub async fn insert(
 
 /// The session with this id, if any.
 pub async fn find(pool: &Pool, id: &RiderSessionId) -> Result<Option<RiderSession>, sqlx::Error> {
-    sqlx::query_as::<_, RiderSession>(&format!("{SELECT} WHERE s.id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} WHERE s.id = $1"), id).await
 }
 
-/// One page of a rider's sessions in the order they were recorded (by id, paged like
-/// [`super::horses::list`]; `date` is the day of the session, which may be earlier).
-pub async fn list_for_rider(
-    pool: &Pool,
-    rider_id: &RiderId,
-    after: Option<Uuid>,
-    limit: u32,
-) -> Result<Page<RiderSession>, sqlx::Error> {
-    super::riders::page_for_rider(
-        pool,
-        SELECT,
-        "s",
-        rider_id,
-        after,
-        limit,
-        |s: &RiderSession| s.id.to_string(),
-    )
-    .await
+/// Sessions are listed per rider in the order they were recorded
+/// ([`super::riders::page_for_rider`], by id; `date` is the day of the session, which may
+/// be earlier).
+impl RiderOwned for RiderSession {
+    const SELECT: &'static str = SELECT;
+    const ALIAS: &'static str = "s";
+    const ID: fn(&Self) -> String = |s| s.id.to_string();
 }
 
 /// One session on a horse, as its summary needs it.
@@ -226,7 +212,8 @@ mod tests {
     use super::*;
     use crate::db::horses;
     use crate::db::riders::fixtures::{bella, count, horse_named, memory, rider};
-    use crate::db::riders::{self, Rider};
+    use crate::db::riders::{self, page_for_rider, Rider};
+    use uuid::Uuid;
 
     /// A session on `date` (`YYYY-MM-DD`) with this outcome.
     fn fields(horse_id: &HorseId, date: &str, outcome: i64) -> SessionFields {
@@ -268,9 +255,13 @@ mod tests {
         assert_eq!(s.note.as_deref(), Some("settled"));
         created(&pool, &other, &fields(&h.id, "2026-12-16", 2)).await;
         let s2 = created(&pool, &r, &fields(&h.id, "2026-12-01", 5)).await;
-        let page = list_for_rider(&pool, &r.id, None, 10).await.expect("list");
+        let page = page_for_rider::<RiderSession>(&pool, &r.id, None, 10)
+            .await
+            .expect("list");
         assert_eq!(page.items, [s.clone(), s2]);
-        let first = list_for_rider(&pool, &r.id, None, 1).await.expect("list");
+        let first = page_for_rider::<RiderSession>(&pool, &r.id, None, 1)
+            .await
+            .expect("list");
         assert_eq!(first.next, Some(s.id.to_string()));
     }
 

@@ -103,10 +103,7 @@ pub async fn insert(pool: &Pool, rider: &RiderFields) -> Result<Rider, sqlx::Err
 
 /// The rider with this id, if any.
 pub async fn find(pool: &Pool, id: &RiderId) -> Result<Option<Rider>, sqlx::Error> {
-    sqlx::query_as::<_, Rider>(&format!("{SELECT} WHERE id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} WHERE id = $1"), id).await
 }
 
 /// One page of riders matching `filter`, oldest first (the paging of
@@ -190,21 +187,25 @@ pub async fn delete(pool: &Pool, id: &RiderId) -> Result<Option<Erased>, sqlx::E
     }))
 }
 
-/// One page of rider `rider_id`'s rows of `select` (a query of one table, aliased
-/// `alias`, that this ends with the `WHERE`), by id: the paging of
-/// [`super::horses::list`], for the rider's sessions and saved matches.
-pub(crate) async fn page_for_rider<T>(
+/// A row that belongs to a rider (a session, a saved match): it goes with the rider
+/// ([`delete`]), and [`page_for_rider`] lists a rider's rows.
+pub trait RiderOwned: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin {
+    /// A query of the row's table, aliased [`Self::ALIAS`], that a `WHERE` ends.
+    const SELECT: &'static str;
+    const ALIAS: &'static str;
+    /// The row's id, the cursor of the pages.
+    const ID: fn(&Self) -> String;
+}
+
+/// One page of rider `rider_id`'s rows of `T` in the order they were stored (by id, paged
+/// like [`super::horses::list`]): their sessions, their saved matches.
+pub async fn page_for_rider<T: RiderOwned>(
     pool: &Pool,
-    select: &str,
-    alias: &str,
     rider_id: &RiderId,
     after: Option<Uuid>,
     limit: u32,
-    id: impl Fn(&T) -> String,
-) -> Result<Page<T>, sqlx::Error>
-where
-    T: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin,
-{
+) -> Result<Page<T>, sqlx::Error> {
+    let (select, alias) = (T::SELECT, T::ALIAS);
     let rows = sqlx::query_as::<_, T>(&format!(
         "{select} WHERE {alias}.rider_id = $1 AND ($2 IS NULL OR {alias}.id > $2) ORDER BY {alias}.id LIMIT $3"
     ))
@@ -213,7 +214,7 @@ where
     .bind(i64::from(limit) + 1)
     .fetch_all(pool)
     .await?;
-    Ok(Page::from_rows(rows, limit, id))
+    Ok(Page::from_rows(rows, limit, T::ID))
 }
 
 /// What the tests of the centre-record modules share: a migrated in-memory database, a

@@ -6,11 +6,11 @@
 //! version that answered and the time. They go when the rider goes (the foreign key
 //! cascades: [`super::riders::delete`]).
 
+use crate::db::riders::RiderOwned;
 use crate::db::Pool;
 use crate::domain::{RiderId, SavedMatchId};
-use uuid::Uuid;
 
-use super::{begin_write, now, Page};
+use super::{begin_write, now};
 
 /// A saved match as stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,36 +73,22 @@ pub async fn insert(
 /// The saved match with this id, if any (whichever rider's: a caller answering under a
 /// rider's path checks `rider_id`).
 pub async fn find(pool: &Pool, id: &SavedMatchId) -> Result<Option<SavedMatch>, sqlx::Error> {
-    sqlx::query_as::<_, SavedMatch>(&format!("{SELECT} WHERE m.id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} WHERE m.id = $1"), id).await
 }
 
-/// One page of a rider's saved matches, oldest first (paged like [`super::horses::list`]).
-pub async fn list_for_rider(
-    pool: &Pool,
-    rider_id: &RiderId,
-    after: Option<Uuid>,
-    limit: u32,
-) -> Result<Page<SavedMatch>, sqlx::Error> {
-    super::riders::page_for_rider(
-        pool,
-        SELECT,
-        "m",
-        rider_id,
-        after,
-        limit,
-        |m: &SavedMatch| m.id.to_string(),
-    )
-    .await
+/// Saved matches are listed per rider, oldest first ([`super::riders::page_for_rider`]).
+impl RiderOwned for SavedMatch {
+    const SELECT: &'static str = SELECT;
+    const ALIAS: &'static str = "m";
+    const ID: fn(&Self) -> String = |m| m.id.to_string();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::db::riders;
     use crate::db::riders::fixtures::{count, memory, rider};
+    use crate::db::riders::{self, page_for_rider};
+    use uuid::Uuid;
 
     #[tokio::test]
     async fn a_saved_match_reads_back_byte_for_byte() {
@@ -160,7 +146,9 @@ mod tests {
                 .await
                 .expect("insert");
         }
-        let first = list_for_rider(&pool, &a.id, None, 2).await.expect("list");
+        let first = page_for_rider::<SavedMatch>(&pool, &a.id, None, 2)
+            .await
+            .expect("list");
         assert_eq!(
             first.items.iter().map(|m| &m.id).collect::<Vec<_>>(),
             [&ids[0], &ids[1]]
@@ -169,7 +157,9 @@ mod tests {
             .next
             .as_deref()
             .map(|n| Uuid::parse_str(n).expect("uuid"));
-        let rest = list_for_rider(&pool, &a.id, after, 2).await.expect("list");
+        let rest = page_for_rider::<SavedMatch>(&pool, &a.id, after, 2)
+            .await
+            .expect("list");
         assert_eq!(
             rest.items.iter().map(|m| &m.id).collect::<Vec<_>>(),
             [&ids[2]]

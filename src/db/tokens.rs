@@ -124,20 +124,18 @@ pub async fn list(pool: &Pool) -> Result<Vec<TokenRow>, sqlx::Error> {
 
 /// One token by id, revoked or not.
 pub async fn find(pool: &Pool, id: &TokenId) -> Result<Option<TokenRow>, sqlx::Error> {
-    sqlx::query_as(&format!("SELECT {COLUMNS} FROM tokens WHERE id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(
+        pool,
+        &format!("SELECT {COLUMNS} FROM tokens WHERE id = $1"),
+        id,
+    )
+    .await
 }
 
 /// The token not revoked that has this name.
 pub async fn find_active_by_name(pool: &Pool, name: &str) -> Result<Option<TokenRow>, sqlx::Error> {
-    sqlx::query_as(&format!(
-        "SELECT {COLUMNS} FROM tokens WHERE name = $1 AND revoked_at IS NULL"
-    ))
-    .bind(name)
-    .fetch_optional(pool)
-    .await
+    let sql = format!("SELECT {COLUMNS} FROM tokens WHERE name = $1 AND revoked_at IS NULL");
+    super::optional_row(pool, &sql, name).await
 }
 
 /// The token not revoked whose text hashes to `token_hash`. The lookup is by an index on
@@ -146,12 +144,8 @@ pub async fn find_active_by_hash(
     pool: &Pool,
     token_hash: &str,
 ) -> Result<Option<TokenRow>, sqlx::Error> {
-    sqlx::query_as(&format!(
-        "SELECT {COLUMNS} FROM tokens WHERE token_hash = $1 AND revoked_at IS NULL"
-    ))
-    .bind(token_hash)
-    .fetch_optional(pool)
-    .await
+    let sql = format!("SELECT {COLUMNS} FROM tokens WHERE token_hash = $1 AND revoked_at IS NULL");
+    super::optional_row(pool, &sql, token_hash).await
 }
 
 /// How many tokens are not revoked.
@@ -291,11 +285,5 @@ async fn update_one(pool: &Pool, sql: &str, params: [&str; 3]) -> Result<bool, s
 
 /// End a session (signing out). Returns whether there was one.
 pub async fn delete_session(pool: &Pool, id_hash: &str) -> Result<bool, sqlx::Error> {
-    let mut tx = begin_write(pool).await?;
-    let r = sqlx::query("DELETE FROM sessions WHERE id_hash = $1")
-        .bind(id_hash)
-        .execute(&mut *tx)
-        .await?;
-    tx.commit().await?;
-    Ok(r.rows_affected() > 0)
+    super::write_one(pool, "DELETE FROM sessions WHERE id_hash = $1", id_hash).await
 }

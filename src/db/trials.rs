@@ -214,10 +214,7 @@ pub async fn insert_with_job(
 
 /// The trial with this id, if any.
 pub async fn find(pool: &Pool, id: &TrialId) -> Result<Option<Trial>, sqlx::Error> {
-    sqlx::query_as::<_, Trial>(&format!("{SELECT} FROM trials t WHERE t.id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} FROM trials t WHERE t.id = $1"), id).await
 }
 
 /// One page of a horse's trials, oldest first, optionally only those with `status`.
@@ -249,11 +246,11 @@ pub async fn list_for_horse(
 
 /// The upload as received.
 pub async fn raw(pool: &Pool, id: &TrialId) -> Result<Option<RawUpload>, sqlx::Error> {
-    sqlx::query_as::<_, RawUpload>(
+    super::optional_row(
+        pool,
         "SELECT t.content_type, t.file_name, u.raw FROM trials t JOIN trial_uploads u ON u.trial_id = t.id WHERE t.id = $1",
+        id,
     )
-    .bind(id)
-    .fetch_optional(pool)
     .await
 }
 

@@ -190,21 +190,13 @@ fn check_rider(rider: &Rider, problems: &mut Vec<Problem>) {
 /// The needs' problems and, for a rider of `m` kg, the model's criteria (meaningful only
 /// when no problem was found).
 fn needs_criteria(n: &Needs, m: f64, problems: &mut Vec<Problem>) -> Criteria {
-    let peak = target("needs.peak_force_n", " of N", n.peak_force_n, problems);
-    let dlf = target(
-        "needs.dynamic_load_factor",
-        "",
-        n.dynamic_load_factor,
-        problems,
-    );
-    let range = target("needs.range_n", " of N", n.range_n, problems);
-    let freq = target(
-        "needs.stride_frequency_hz",
-        " of Hz",
-        n.stride_frequency_hz,
-        problems,
-    );
-    let height = target("needs.horse_height_m", " of m", n.horse_height_m, problems);
+    let mut checked =
+        |field: &str, unit: &str, t: Option<TargetIn>| target(field, unit, t, problems);
+    let peak = checked("needs.peak_force_n", " of N", n.peak_force_n);
+    let dlf = checked("needs.dynamic_load_factor", "", n.dynamic_load_factor);
+    let range = checked("needs.range_n", " of N", n.range_n);
+    let freq = checked("needs.stride_frequency_hz", " of Hz", n.stride_frequency_hz);
+    let height = checked("needs.horse_height_m", " of m", n.horse_height_m);
     let ratio = max_load_ratio(n, problems);
     let breed_keys = breed_keys_of(n, problems);
     if n.sources.as_ref().is_some_and(|s| s.is_empty()) {

@@ -151,7 +151,7 @@ pub async fn saved_matches(
     limit: u32,
 ) -> Result<Page<SavedMatch>, ServiceError> {
     find(db, rider_id).await?;
-    Ok(db::saved_matches::list_for_rider(db, rider_id, after, limit).await?)
+    Ok(db::riders::page_for_rider::<SavedMatch>(db, rider_id, after, limit).await?)
 }
 
 /// A rider's saved match as stored; 404 for no such rider, or a match that is not theirs.
@@ -214,7 +214,7 @@ pub async fn sessions(
     limit: u32,
 ) -> Result<Page<RiderSession>, ServiceError> {
     find(db, rider_id).await?;
-    Ok(db::rider_sessions::list_for_rider(db, rider_id, after, limit).await?)
+    Ok(db::riders::page_for_rider::<RiderSession>(db, rider_id, after, limit).await?)
 }
 
 /// A session's outcome in words: 1 "went badly" to 5 "went very well".
@@ -238,7 +238,7 @@ pub async fn all_sessions(
     let mut all = Vec::new();
     let mut after = None;
     loop {
-        let page = db::rider_sessions::list_for_rider(db, rider_id, after, 500).await?;
+        let page = db::riders::page_for_rider::<RiderSession>(db, rider_id, after, 500).await?;
         all.extend(page.items);
         match page.next.as_deref().map(Uuid::parse_str) {
             Some(Ok(next)) => after = Some(next),
