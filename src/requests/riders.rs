@@ -14,10 +14,10 @@
 pub use crate::db::rider_sessions::SessionFields;
 pub use crate::db::riders::{RiderChanges, RiderFields};
 use crate::domain::HorseId;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 use super::matching::{criteria, MatchRequest, Needs, Rider, MAX_RIDER_MASS_KG};
-use super::problem;
+use super::{present, problem};
 use crate::problem::{InvalidInput, Problem};
 
 /// Longest rider name (a pseudonym or initials), characters after trimming.
@@ -241,14 +241,6 @@ fn finish(problems: Vec<Problem>) -> Result<(), InvalidInput> {
     } else {
         Err(InvalidInput { problems })
     }
-}
-
-/// A field that is present (`Some`), maybe as `null` (`Some(None)`); absent is `None` by
-/// `#[serde(default)]`.
-fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
-    d: D,
-) -> Result<Option<Option<T>>, D::Error> {
-    Option::<T>::deserialize(d).map(Some)
 }
 
 /// Optional free text, trimmed: empty is none; breaking `rule` is a problem.

@@ -5,7 +5,7 @@
 
 use crate::db::Pool;
 use crate::domain::{HorseId, RiderId};
-use serde::{Deserialize, Deserializer};
+use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::ServiceError;
@@ -17,6 +17,7 @@ pub use crate::db::horses::{Horse, HorseFilter, NewHorse};
 use crate::jobs::Queue;
 use crate::model::reference::breed_key;
 use crate::problem::{InvalidInput, Problem};
+use crate::requests::{present, problem};
 
 /// Bounds on a horse's record, each with its reason.
 pub mod bounds {
@@ -94,23 +95,6 @@ pub struct UpdateHorse {
     #[serde(default, deserialize_with = "present")]
     #[schema(value_type = Option<String>, max_length = 10000)]
     pub notes: Option<Option<String>>,
-}
-
-/// A field that is present (`Some`), maybe as `null` (`Some(None)`); absent is `None` by
-/// `#[serde(default)]`.
-fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
-    d: D,
-) -> Result<Option<Option<T>>, D::Error> {
-    Option::<T>::deserialize(d).map(Some)
-}
-
-fn problem(field: &str, message: String) -> Problem {
-    Problem {
-        field: Some(field.to_string()),
-        column: None,
-        line: None,
-        message,
-    }
 }
 
 fn check_range(
