@@ -211,8 +211,8 @@ pub fn summarise<L: Ord + Clone>(
 mod tests {
     use super::*;
     use crate::db::horses;
-    use crate::db::riders::fixtures::{bella, count, horse_named, memory, rider};
-    use crate::db::riders::{self, page_for_rider, Rider};
+    use crate::db::riders::fixtures::{bella, count, horse_named, memory, stored_rider};
+    use crate::db::riders::{page_for_rider, Rider};
     use uuid::Uuid;
 
     /// A session on `date` (`YYYY-MM-DD`) with this outcome.
@@ -229,6 +229,14 @@ mod tests {
         }
     }
 
+    /// A fresh database with the horse Bella and the rider "R. K.".
+    async fn bella_and_a_rider() -> (Pool, horses::Horse, Rider) {
+        let pool = memory().await;
+        let h = horses::insert(&pool, &bella()).await.expect("horse");
+        let r = stored_rider(&pool, "R. K.", 45.0).await;
+        (pool, h, r)
+    }
+
     async fn created(pool: &Pool, r: &Rider, s: &SessionFields) -> RiderSession {
         match insert(pool, &r.id, s).await.expect("insert") {
             SessionStored::Created(s) => s,
@@ -238,14 +246,8 @@ mod tests {
 
     #[tokio::test]
     async fn a_session_is_stored_and_listed_for_its_rider() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
-        let other = riders::insert(&pool, &rider("Lou", 40.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
+        let other = stored_rider(&pool, "Lou", 40.0).await;
         let s = created(&pool, &r, &fields(&h.id, "2026-12-16", 4)).await;
         assert_eq!(s.horse_id, Some(h.id));
         assert_eq!(
@@ -267,11 +269,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_missing_rider_or_horse_stores_nothing_and_says_which() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let no_rider = insert(&pool, &RiderId::fresh(), &fields(&h.id, "2026-12-16", 3))
             .await
             .expect("insert");
@@ -285,11 +283,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_deleted_horse_leaves_the_session_with_its_last_name() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let s = created(&pool, &r, &fields(&h.id, "2026-12-16", 4)).await;
         let renamed = horses::HorseChanges {
             name: Some("Bella Blue".to_string()),
@@ -321,11 +315,7 @@ mod tests {
 
     #[tokio::test]
     async fn the_table_refuses_rows_outside_the_bounds() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let raw = |date: &str, minutes: i64, outcome: i64, note: Option<String>| {
             let (pool, h, r, date) = (pool.clone(), h.id, r.id, date.to_string());
             async move {
@@ -381,12 +371,8 @@ mod tests {
         let other = horses::insert(&pool, &horse_named("Max"))
             .await
             .expect("horse");
-        let gentle = riders::insert(&pool, &rider("G", 40.0))
-            .await
-            .expect("rider");
-        let strong = riders::insert(&pool, &rider("S", 60.0))
-            .await
-            .expect("rider");
+        let gentle = stored_rider(&pool, "G", 40.0).await;
+        let strong = stored_rider(&pool, "S", 60.0).await;
         created(&pool, &gentle, &fields(&h.id, "2026-12-10", 5)).await;
         created(&pool, &gentle, &fields(&h.id, "2026-12-03", 4)).await;
         created(&pool, &strong, &fields(&h.id, "2026-12-05", 2)).await;

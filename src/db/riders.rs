@@ -280,6 +280,11 @@ pub(crate) mod fixtures {
         }
     }
 
+    /// [`rider`], stored.
+    pub(crate) async fn stored_rider(pool: &Pool, name: &str, mass_kg: f64) -> Rider {
+        insert(pool, &rider(name, mass_kg)).await.expect("rider")
+    }
+
     pub(crate) fn rider(name: &str, mass_kg: f64) -> RiderFields {
         RiderFields {
             name: Some(name.to_string()),

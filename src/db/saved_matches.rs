@@ -86,16 +86,14 @@ impl RiderOwned for SavedMatch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::db::riders::fixtures::{count, memory, rider};
-    use crate::db::riders::{self, page_for_rider};
+    use crate::db::riders::fixtures::{count, memory, stored_rider};
+    use crate::db::riders::page_for_rider;
     use uuid::Uuid;
 
     #[tokio::test]
     async fn a_saved_match_reads_back_byte_for_byte() {
         let pool = memory().await;
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let r = stored_rider(&pool, "R. K.", 45.0).await;
         // Keys out of alphabetical order and spacing as sent: kept as they are.
         let request = r#"{"rider": {"mass_kg": 45}, "needs": {"intensity": "gentle"}}"#;
         let answer =
@@ -126,12 +124,8 @@ mod tests {
     #[tokio::test]
     async fn a_riders_saved_matches_page_oldest_first_and_only_theirs() {
         let pool = memory().await;
-        let a = riders::insert(&pool, &rider("A", 45.0))
-            .await
-            .expect("rider");
-        let b = riders::insert(&pool, &rider("B", 45.0))
-            .await
-            .expect("rider");
+        let a = stored_rider(&pool, "A", 45.0).await;
+        let b = stored_rider(&pool, "B", 45.0).await;
         let mut ids = Vec::new();
         for i in 0..3 {
             let json = format!(r#"{{"n":{i}}}"#);
