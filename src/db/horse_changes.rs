@@ -218,11 +218,7 @@ mod tests {
         .await
         .expect("update");
         assert_eq!(none, None);
-        let total: i64 = sqlx::query_scalar("SELECT count(*) FROM horse_changes")
-            .fetch_one(&pool)
-            .await
-            .expect("count");
-        assert_eq!(total, 4);
+        assert_eq!(count(&pool, "horse_changes").await, 4);
     }
 
     #[tokio::test]

@@ -250,16 +250,9 @@ pub async fn all_sessions(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::db::riders::fixtures::{count, memory};
     use crate::model::bands::Intensity;
     use crate::requests::matching::Needs;
-
-    async fn memory() -> Pool {
-        let pool = crate::db::connect("sqlite::memory:", 1)
-            .await
-            .expect("open");
-        crate::db::migrate(&pool).await.expect("migrate");
-        pool
-    }
 
     fn rk() -> NewRider {
         NewRider {
@@ -309,11 +302,7 @@ mod tests {
             create(&pool, &bad).await,
             Err(ServiceError::Invalid { .. })
         ));
-        let n: i64 = sqlx::query_scalar("SELECT count(*) FROM riders")
-            .fetch_one(&pool)
-            .await
-            .expect("count");
-        assert_eq!(n, 0);
+        assert_eq!(count(&pool, "riders").await, 0);
     }
 
     #[tokio::test]
