@@ -84,12 +84,18 @@ async fn predicted_from(pool: &Pool, horse_id: &HorseId) -> Vec<TrialId> {
         .collect()
 }
 
-#[tokio::test]
-async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
+/// A fresh database with Bella and two uploads of hers, `a` and `b`, stored.
+async fn bella_with_trials_a_and_b() -> (Pool, horses::Horse, [TrialId; 2]) {
     let pool = memory().await;
     let h = horses::insert(&pool, &bella()).await.expect("horse");
     let a = stored(&pool, &upload(&h.id, "a", None)).await;
     let b = stored(&pool, &upload(&h.id, "b", None)).await;
+    (pool, h, [a, b])
+}
+
+#[tokio::test]
+async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
+    let (pool, h, [a, b]) = bella_with_trials_a_and_b().await;
     processed(&pool, &a).await;
     processed(&pool, &b).await;
     assert_eq!(predicted_from(&pool, &h.id).await, [a, b]);
@@ -127,10 +133,7 @@ async fn an_excluded_trial_is_left_out_of_predictions_until_included_again() {
 
 #[tokio::test]
 async fn deleting_a_trial_removes_its_rows_and_names_its_horse() {
-    let pool = memory().await;
-    let h = horses::insert(&pool, &bella()).await.expect("horse");
-    let a = stored(&pool, &upload(&h.id, "a", None)).await;
-    let b = stored(&pool, &upload(&h.id, "b", None)).await;
+    let (pool, h, [a, b]) = bella_with_trials_a_and_b().await;
     processed(&pool, &a).await;
     assert_eq!(delete(&pool, &a).await.expect("delete"), Some(h.id));
     assert_eq!(find(&pool, &a).await.expect("find"), None);
