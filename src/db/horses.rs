@@ -192,11 +192,7 @@ pub async fn list(pool: &Pool, filter: &HorseFilter) -> Result<Page<Horse>, sqlx
     if let Some(after) = filter.after {
         query = query.bind(after.to_string());
     }
-    let rows = query
-        .bind(i64::from(filter.limit) + 1)
-        .fetch_all(pool)
-        .await?;
-    Ok(Page::from_rows(rows, filter.limit, |h| h.id.to_string()))
+    Page::fetch(pool, query, filter.limit, |h| h.id.to_string()).await
 }
 
 /// Apply `changes`; `None` when there is no such horse. When the mass or the height ends up

@@ -591,6 +591,21 @@ impl<T> Page<T> {
         Page { items: rows, next }
     }
 
+    /// Run `query`, whose last parameter is the `LIMIT`, for `limit + 1` rows, and cut them
+    /// into a page ([`Page::from_rows`]).
+    pub(crate) async fn fetch<'q>(
+        pool: &Pool,
+        query: sqlx::query::QueryAs<'q, Any, T, sqlx::any::AnyArguments<'q>>,
+        limit: u32,
+        id: impl Fn(&T) -> String,
+    ) -> Result<Self, sqlx::Error>
+    where
+        T: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin,
+    {
+        let rows = query.bind(i64::from(limit) + 1).fetch_all(pool).await?;
+        Ok(Page::from_rows(rows, limit, id))
+    }
+
     pub fn map<U>(self, f: impl FnMut(T) -> U) -> Page<U> {
         Page {
             items: self.items.into_iter().map(f).collect(),

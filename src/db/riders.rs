@@ -109,18 +109,16 @@ pub async fn find(pool: &Pool, id: &RiderId) -> Result<Option<Rider>, sqlx::Erro
 /// One page of riders matching `filter`, oldest first (the paging of
 /// [`super::horses::list`]).
 pub async fn list(pool: &Pool, filter: &RiderFilter) -> Result<Page<Rider>, sqlx::Error> {
-    let rows = sqlx::query_as::<_, Rider>(&format!(
+    let sql = format!(
         "{SELECT}
          WHERE ($1 IS NULL OR instr(lower(coalesce(name, '')), lower($1)) > 0)
            AND ($2 IS NULL OR id > $2)
          ORDER BY id LIMIT $3"
-    ))
-    .bind(&filter.q)
-    .bind(filter.after.map(|a| a.to_string()))
-    .bind(i64::from(filter.limit) + 1)
-    .fetch_all(pool)
-    .await?;
-    Ok(Page::from_rows(rows, filter.limit, |r| r.id.to_string()))
+    );
+    let query = sqlx::query_as::<_, Rider>(&sql)
+        .bind(&filter.q)
+        .bind(filter.after.map(|a| a.to_string()));
+    Page::fetch(pool, query, filter.limit, |r| r.id.to_string()).await
 }
 
 /// Apply `changes`; `None` when there is no such rider.
@@ -206,15 +204,13 @@ pub async fn page_for_rider<T: RiderOwned>(
     limit: u32,
 ) -> Result<Page<T>, sqlx::Error> {
     let (select, alias) = (T::SELECT, T::ALIAS);
-    let rows = sqlx::query_as::<_, T>(&format!(
+    let sql = format!(
         "{select} WHERE {alias}.rider_id = $1 AND ($2 IS NULL OR {alias}.id > $2) ORDER BY {alias}.id LIMIT $3"
-    ))
-    .bind(rider_id)
-    .bind(after.map(|a| a.to_string()))
-    .bind(i64::from(limit) + 1)
-    .fetch_all(pool)
-    .await?;
-    Ok(Page::from_rows(rows, limit, T::ID))
+    );
+    let query = sqlx::query_as(&sql)
+        .bind(rider_id)
+        .bind(after.map(|a| a.to_string()));
+    Page::fetch(pool, query, limit, T::ID).await
 }
 
 /// What the tests of the centre-record modules share: a migrated in-memory database, a

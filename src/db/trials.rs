@@ -225,7 +225,7 @@ pub async fn list_for_horse(
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<TrialListItem>, sqlx::Error> {
-    let rows = sqlx::query_as::<_, TrialListItem>(&format!(
+    let sql = format!(
         "{SELECT}, COALESCE(r.model_version, i.model_version) AS model_version,
                 COALESCE(r.back_force_peak_n, i.peak_n) AS back_force_peak_n,
                 COALESCE(r.dynamic_load_factor, i.dynamic_load_factor) AS dynamic_load_factor,
@@ -234,14 +234,12 @@ pub async fn list_for_horse(
               LEFT JOIN imu_results i ON i.trial_id = t.id
          WHERE t.horse_id = $1 AND ($2 IS NULL OR t.status = $2) AND ($3 IS NULL OR t.id > $3)
          ORDER BY t.id LIMIT $4"
-    ))
-    .bind(horse_id)
-    .bind(status)
-    .bind(after.map(|a| a.to_string()))
-    .bind(i64::from(limit) + 1)
-    .fetch_all(pool)
-    .await?;
-    Ok(Page::from_rows(rows, limit, |t| t.trial.id.to_string()))
+    );
+    let query = sqlx::query_as::<_, TrialListItem>(&sql)
+        .bind(horse_id)
+        .bind(status)
+        .bind(after.map(|a| a.to_string()));
+    Page::fetch(pool, query, limit, |t| t.trial.id.to_string()).await
 }
 
 /// The upload as received.
