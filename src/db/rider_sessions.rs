@@ -13,10 +13,10 @@
 use crate::domain::{HorseId, RiderId, RiderSessionId};
 use std::collections::{BTreeMap, BTreeSet};
 
+use crate::db::riders::RiderOwned;
 use crate::db::Pool;
-use uuid::Uuid;
 
-use super::{begin_write, now, Page};
+use super::{begin_write, now};
 
 /// A session's fields, validated and normalised: what is stored.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,30 +119,16 @@ pub async fn insert(
 
 /// The session with this id, if any.
 pub async fn find(pool: &Pool, id: &RiderSessionId) -> Result<Option<RiderSession>, sqlx::Error> {
-    sqlx::query_as::<_, RiderSession>(&format!("{SELECT} WHERE s.id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} WHERE s.id = $1"), id).await
 }
 
-/// One page of a rider's sessions in the order they were recorded (by id, paged like
-/// [`super::horses::list`]; `date` is the day of the session, which may be earlier).
-pub async fn list_for_rider(
-    pool: &Pool,
-    rider_id: &RiderId,
-    after: Option<Uuid>,
-    limit: u32,
-) -> Result<Page<RiderSession>, sqlx::Error> {
-    super::riders::page_for_rider(
-        pool,
-        SELECT,
-        "s",
-        rider_id,
-        after,
-        limit,
-        |s: &RiderSession| s.id.to_string(),
-    )
-    .await
+/// Sessions are listed per rider in the order they were recorded
+/// ([`super::riders::page_for_rider`], by id; `date` is the day of the session, which may
+/// be earlier).
+impl RiderOwned for RiderSession {
+    const SELECT: &'static str = SELECT;
+    const ALIAS: &'static str = "s";
+    const ID: fn(&Self) -> String = |s| s.id.to_string();
 }
 
 /// One session on a horse, as its summary needs it.
@@ -225,8 +211,9 @@ pub fn summarise<L: Ord + Clone>(
 mod tests {
     use super::*;
     use crate::db::horses;
-    use crate::db::riders::fixtures::{bella, count, horse_named, memory, rider};
-    use crate::db::riders::{self, Rider};
+    use crate::db::riders::fixtures::{bella, count, horse_named, memory, stored_rider};
+    use crate::db::riders::{page_for_rider, Rider};
+    use uuid::Uuid;
 
     /// A session on `date` (`YYYY-MM-DD`) with this outcome.
     fn fields(horse_id: &HorseId, date: &str, outcome: i64) -> SessionFields {
@@ -242,6 +229,14 @@ mod tests {
         }
     }
 
+    /// A fresh database with the horse Bella and the rider "R. K.".
+    async fn bella_and_a_rider() -> (Pool, horses::Horse, Rider) {
+        let pool = memory().await;
+        let h = horses::insert(&pool, &bella()).await.expect("horse");
+        let r = stored_rider(&pool, "R. K.", 45.0).await;
+        (pool, h, r)
+    }
+
     async fn created(pool: &Pool, r: &Rider, s: &SessionFields) -> RiderSession {
         match insert(pool, &r.id, s).await.expect("insert") {
             SessionStored::Created(s) => s,
@@ -251,14 +246,8 @@ mod tests {
 
     #[tokio::test]
     async fn a_session_is_stored_and_listed_for_its_rider() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
-        let other = riders::insert(&pool, &rider("Lou", 40.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
+        let other = stored_rider(&pool, "Lou", 40.0).await;
         let s = created(&pool, &r, &fields(&h.id, "2026-12-16", 4)).await;
         assert_eq!(s.horse_id, Some(h.id));
         assert_eq!(
@@ -268,19 +257,19 @@ mod tests {
         assert_eq!(s.note.as_deref(), Some("settled"));
         created(&pool, &other, &fields(&h.id, "2026-12-16", 2)).await;
         let s2 = created(&pool, &r, &fields(&h.id, "2026-12-01", 5)).await;
-        let page = list_for_rider(&pool, &r.id, None, 10).await.expect("list");
+        let page = page_for_rider::<RiderSession>(&pool, &r.id, None, 10)
+            .await
+            .expect("list");
         assert_eq!(page.items, [s.clone(), s2]);
-        let first = list_for_rider(&pool, &r.id, None, 1).await.expect("list");
+        let first = page_for_rider::<RiderSession>(&pool, &r.id, None, 1)
+            .await
+            .expect("list");
         assert_eq!(first.next, Some(s.id.to_string()));
     }
 
     #[tokio::test]
     async fn a_missing_rider_or_horse_stores_nothing_and_says_which() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let no_rider = insert(&pool, &RiderId::fresh(), &fields(&h.id, "2026-12-16", 3))
             .await
             .expect("insert");
@@ -294,11 +283,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_deleted_horse_leaves_the_session_with_its_last_name() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let s = created(&pool, &r, &fields(&h.id, "2026-12-16", 4)).await;
         let renamed = horses::HorseChanges {
             name: Some("Bella Blue".to_string()),
@@ -330,11 +315,7 @@ mod tests {
 
     #[tokio::test]
     async fn the_table_refuses_rows_outside_the_bounds() {
-        let pool = memory().await;
-        let h = horses::insert(&pool, &bella()).await.expect("horse");
-        let r = riders::insert(&pool, &rider("R. K.", 45.0))
-            .await
-            .expect("rider");
+        let (pool, h, r) = bella_and_a_rider().await;
         let raw = |date: &str, minutes: i64, outcome: i64, note: Option<String>| {
             let (pool, h, r, date) = (pool.clone(), h.id, r.id, date.to_string());
             async move {
@@ -390,12 +371,8 @@ mod tests {
         let other = horses::insert(&pool, &horse_named("Max"))
             .await
             .expect("horse");
-        let gentle = riders::insert(&pool, &rider("G", 40.0))
-            .await
-            .expect("rider");
-        let strong = riders::insert(&pool, &rider("S", 60.0))
-            .await
-            .expect("rider");
+        let gentle = stored_rider(&pool, "G", 40.0).await;
+        let strong = stored_rider(&pool, "S", 60.0).await;
         created(&pool, &gentle, &fields(&h.id, "2026-12-10", 5)).await;
         created(&pool, &gentle, &fields(&h.id, "2026-12-03", 4)).await;
         created(&pool, &strong, &fields(&h.id, "2026-12-05", 2)).await;

@@ -214,10 +214,7 @@ pub async fn insert_with_job(
 
 /// The trial with this id, if any.
 pub async fn find(pool: &Pool, id: &TrialId) -> Result<Option<Trial>, sqlx::Error> {
-    sqlx::query_as::<_, Trial>(&format!("{SELECT} FROM trials t WHERE t.id = $1"))
-        .bind(id)
-        .fetch_optional(pool)
-        .await
+    super::optional_row(pool, &format!("{SELECT} FROM trials t WHERE t.id = $1"), id).await
 }
 
 /// One page of a horse's trials, oldest first, optionally only those with `status`.
@@ -228,7 +225,7 @@ pub async fn list_for_horse(
     after: Option<Uuid>,
     limit: u32,
 ) -> Result<Page<TrialListItem>, sqlx::Error> {
-    let rows = sqlx::query_as::<_, TrialListItem>(&format!(
+    let sql = format!(
         "{SELECT}, COALESCE(r.model_version, i.model_version) AS model_version,
                 COALESCE(r.back_force_peak_n, i.peak_n) AS back_force_peak_n,
                 COALESCE(r.dynamic_load_factor, i.dynamic_load_factor) AS dynamic_load_factor,
@@ -237,23 +234,21 @@ pub async fn list_for_horse(
               LEFT JOIN imu_results i ON i.trial_id = t.id
          WHERE t.horse_id = $1 AND ($2 IS NULL OR t.status = $2) AND ($3 IS NULL OR t.id > $3)
          ORDER BY t.id LIMIT $4"
-    ))
-    .bind(horse_id)
-    .bind(status)
-    .bind(after.map(|a| a.to_string()))
-    .bind(i64::from(limit) + 1)
-    .fetch_all(pool)
-    .await?;
-    Ok(Page::from_rows(rows, limit, |t| t.trial.id.to_string()))
+    );
+    let query = sqlx::query_as::<_, TrialListItem>(&sql)
+        .bind(horse_id)
+        .bind(status)
+        .bind(after.map(|a| a.to_string()));
+    Page::fetch(pool, query, limit, |t| t.trial.id.to_string()).await
 }
 
 /// The upload as received.
 pub async fn raw(pool: &Pool, id: &TrialId) -> Result<Option<RawUpload>, sqlx::Error> {
-    sqlx::query_as::<_, RawUpload>(
+    super::optional_row(
+        pool,
         "SELECT t.content_type, t.file_name, u.raw FROM trials t JOIN trial_uploads u ON u.trial_id = t.id WHERE t.id = $1",
+        id,
     )
-    .bind(id)
-    .fetch_optional(pool)
     .await
 }
 

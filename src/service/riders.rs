@@ -151,7 +151,7 @@ pub async fn saved_matches(
     limit: u32,
 ) -> Result<Page<SavedMatch>, ServiceError> {
     find(db, rider_id).await?;
-    Ok(db::saved_matches::list_for_rider(db, rider_id, after, limit).await?)
+    Ok(db::riders::page_for_rider::<SavedMatch>(db, rider_id, after, limit).await?)
 }
 
 /// A rider's saved match as stored; 404 for no such rider, or a match that is not theirs.
@@ -214,7 +214,7 @@ pub async fn sessions(
     limit: u32,
 ) -> Result<Page<RiderSession>, ServiceError> {
     find(db, rider_id).await?;
-    Ok(db::rider_sessions::list_for_rider(db, rider_id, after, limit).await?)
+    Ok(db::riders::page_for_rider::<RiderSession>(db, rider_id, after, limit).await?)
 }
 
 /// A session's outcome in words: 1 "went badly" to 5 "went very well".
@@ -238,7 +238,7 @@ pub async fn all_sessions(
     let mut all = Vec::new();
     let mut after = None;
     loop {
-        let page = db::rider_sessions::list_for_rider(db, rider_id, after, 500).await?;
+        let page = db::riders::page_for_rider::<RiderSession>(db, rider_id, after, 500).await?;
         all.extend(page.items);
         match page.next.as_deref().map(Uuid::parse_str) {
             Some(Ok(next)) => after = Some(next),
@@ -250,16 +250,9 @@ pub async fn all_sessions(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::db::riders::fixtures::{count, memory};
     use crate::model::bands::Intensity;
     use crate::requests::matching::Needs;
-
-    async fn memory() -> Pool {
-        let pool = crate::db::connect("sqlite::memory:", 1)
-            .await
-            .expect("open");
-        crate::db::migrate(&pool).await.expect("migrate");
-        pool
-    }
 
     fn rk() -> NewRider {
         NewRider {
@@ -309,11 +302,7 @@ mod tests {
             create(&pool, &bad).await,
             Err(ServiceError::Invalid { .. })
         ));
-        let n: i64 = sqlx::query_scalar("SELECT count(*) FROM riders")
-            .fetch_one(&pool)
-            .await
-            .expect("count");
-        assert_eq!(n, 0);
+        assert_eq!(count(&pool, "riders").await, 0);
     }
 
     #[tokio::test]
