@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::CliError;
-use crate::db::backup::BackupError;
+use crate::service::store::{self, Backend, BackupError};
 
 /// `backup`: the database at `database_url` copied to `path`.
 pub(super) fn backup(
@@ -14,8 +14,7 @@ pub(super) fn backup(
     out: &mut Vec<u8>,
 ) -> Result<(), CliError> {
     sqlite_only_command("backup", database_url)?;
-    let report =
-        crate::db::backup::backup_blocking(database_url, path, force).map_err(backup_error)?;
+    let report = store::backup_blocking(database_url, path, force).map_err(backup_error)?;
     out.extend_from_slice(format!("backup written: {report}\n").as_bytes());
     Ok(())
 }
@@ -23,7 +22,7 @@ pub(super) fn backup(
 /// `restore`: the backup at `path` put in place of the database at `database_url`.
 pub(super) fn restore(path: &Path, database_url: &str, out: &mut Vec<u8>) -> Result<(), CliError> {
     sqlite_only_command("restore", database_url)?;
-    let report = crate::db::backup::restore_blocking(path, database_url).map_err(backup_error)?;
+    let report = store::restore_blocking(path, database_url).map_err(backup_error)?;
     out.extend_from_slice(format!("restored: {report}\n").as_bytes());
     Ok(())
 }
@@ -31,13 +30,13 @@ pub(super) fn restore(path: &Path, database_url: &str, out: &mut Vec<u8>) -> Res
 /// `backup` and `restore` copy a SQLite file; a PostgreSQL registry is backed up with the
 /// server's own tools (README "Running a registry on PostgreSQL").
 fn sqlite_only_command(what: &str, database_url: &str) -> Result<(), CliError> {
-    match crate::db::Backend::of_url(database_url) {
-        Ok(crate::db::Backend::Sqlite) => Ok(()),
-        Ok(crate::db::Backend::Postgres) => Err(CliError::Input(format!(
+    match Backend::of_url(database_url) {
+        Ok(Backend::Sqlite) => Ok(()),
+        Ok(Backend::Postgres) => Err(CliError::Input(format!(
             "`horseback {what}` copies a SQLite database file; {} is PostgreSQL: use \
              `pg_dump --format=custom` to back it up and `pg_restore` to restore it \
              (README: Running a registry on PostgreSQL)",
-            crate::db::redact(database_url)
+            store::redact(database_url)
         ))),
         Err(e) => Err(CliError::Input(e)),
     }

@@ -24,9 +24,8 @@ pub(super) fn run_match(
 /// The stored horses of the database at `url` as matching candidates.
 fn match_candidates(url: &str) -> Result<Candidates, CliError> {
     with_database(url, async |pool| {
-        let c = crate::db::predictions::candidates(pool)
+        crate::service::matching::candidates(pool)
             .await
-            .map_err(|e| database_error("reading the horses of", url, e))?;
-        Ok(Candidates::new(c))
+            .map_err(|e| database_error("reading the horses of", url, e))
     })
 }

@@ -194,17 +194,17 @@ fn parse_coefficients(s: &str) -> Result<Coefficients, CliError> {
 /// close the database after it.
 fn with_database<T>(
     url: &str,
-    work: impl AsyncFnOnce(&crate::db::Pool) -> Result<T, CliError>,
+    work: impl AsyncFnOnce(&crate::service::Pool) -> Result<T, CliError>,
 ) -> Result<T, CliError> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(|e| database_error("starting the async runtime for", url, e))?;
     runtime.block_on(async {
-        let pool = crate::db::connect(url, 2)
+        let pool = crate::service::store::connect(url, 2)
             .await
             .map_err(|e| database_error("opening the database", url, e))?;
-        crate::db::migrate(&pool)
+        crate::service::store::migrate(&pool)
             .await
             .map_err(|e| database_error("migrating the database", url, e))?;
         let result = work(&pool).await;

@@ -86,7 +86,7 @@ pub(super) fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<
             Ok(())
         }
         TokenCommand::List { .. } => {
-            let rows = crate::db::tokens::list(pool)
+            let rows = crate::service::tokens::list(pool)
                 .await
                 .map_err(|e| database_error("reading the tokens of", &url, e))?;
             let items: Vec<serde_json::Value> = rows.into_iter().map(token_json).collect();
@@ -102,7 +102,7 @@ pub(super) fn token_command(command: TokenCommand, out: &mut Vec<u8>) -> Result<
 }
 
 /// A token as `token list` and `token revoke` print it (never its text).
-fn token_json(r: crate::db::tokens::TokenRow) -> serde_json::Value {
+fn token_json(r: crate::service::tokens::TokenRow) -> serde_json::Value {
     serde_json::json!({"id": r.id, "name": r.name, "role": r.role, "created_at": r.created_at,
                        "revoked_at": r.revoked_at, "last_used_at": r.last_used_at})
 }

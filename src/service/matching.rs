@@ -27,6 +27,16 @@ where
 }
 
 /// The ranked answer for a request (nothing stored).
+/// Every stored horse as a matching candidate, read afresh (the command line's match; the
+/// server keeps them cached in [`App`]).
+pub async fn candidates(
+    db: &crate::db::Pool,
+) -> Result<crate::model::matching::Candidates, ServiceError> {
+    Ok(crate::model::matching::Candidates::new(
+        crate::db::predictions::candidates(db).await?,
+    ))
+}
+
 pub async fn answer(app: &App, req: MatchRequest) -> Result<MatchResponse, ServiceError> {
     with_candidates(app, move |c| Ok(run_match(&req, c)?)).await
 }

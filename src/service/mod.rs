@@ -1,5 +1,6 @@
 //! The use cases that more than one front end runs: the JSON API ([`crate::api`]), the
-//! pages ([`crate::web`]), the demo loader ([`crate::server`]). Each takes the pieces of
+//! pages ([`crate::web`]), the command line ([`crate::cli`]), the demo loader
+//! ([`crate::server`]). Each takes the pieces of
 //! the state it needs and answers a typed [`ServiceError`], which the HTTP layer turns
 //! into problem+json ([`crate::http::ApiError`]) and the pages into a page. Nothing here
 //! knows of requests, responses or HTML.
@@ -15,8 +16,10 @@
 //!   back, reprocess or delete it.
 //! - [`jobs`], [`predictions`], [`tokens`]: a job's progress and the queue's counts, a
 //!   horse's stored prediction, the API tokens.
+//! - [`store`]: the database as a whole (open, migrate, back up, restore), for the
+//!   command line.
 //!
-//! The front ends reach the database only through here: every read they show and every
+//! The front ends (the API, the pages and the command line) reach the database only through here: every read they show and every
 //! write they make is a function of this module (docs/ARCHITECTURE.md, "One way in").
 
 pub mod compare;
@@ -26,6 +29,7 @@ pub mod jobs;
 pub mod matching;
 pub mod predictions;
 pub mod riders;
+pub mod store;
 pub mod tokens;
 pub mod trials;
 

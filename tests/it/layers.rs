@@ -129,12 +129,12 @@ fn each_top_level_module_uses_only_the_layers_below_it() {
     assert!(deps["web"].contains("service") && deps["router"].contains("web"));
 }
 
-/// The front ends reach the database only through the use cases: neither the API nor the
-/// pages name `crate::db` (docs/ARCHITECTURE.md, "One way in").
+/// The front ends reach the database only through the use cases: neither the API, the
+/// pages nor the command line names `crate::db` (docs/ARCHITECTURE.md, "One way in").
 #[test]
 fn the_front_ends_reach_the_database_only_through_service() {
     let deps = module_deps();
-    for front in ["api", "web"] {
+    for front in ["api", "web", "cli"] {
         assert!(
             !deps[front].contains("db"),
             "`{front}` uses `crate::db`: call (or add) a function of `crate::service` instead"
