@@ -44,3 +44,5 @@ pub use ids::{
     HorseId, JobId, MalformedId, RecordId, RiderId, RiderSessionId, SavedMatchId, TokenId, TrialId,
 };
 pub use states::{JobKind, Role, Status, UnknownName, UnknownRole};
+pub mod plausible;
+pub use plausible::Plausible;

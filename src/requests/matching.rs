@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::problem;
+use crate::domain::plausible;
 use crate::model::bands::{HerdBands, Intensity};
 use crate::model::matching::{
     rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
@@ -16,10 +17,10 @@ use crate::model::metrics::{LINEAR_SCALING_ASSUMPTION, PHONE_RIDER_ASSUMPTION};
 use crate::model::reference::breed_key;
 use crate::problem::{InvalidInput, Problem};
 
-/// The heaviest rider accepted, kg.
-pub const MAX_RIDER_MASS_KG: f64 = 250.0;
-/// The tallest rider accepted, m.
-pub const MAX_RIDER_HEIGHT_M: f64 = 2.5;
+/// The heaviest rider accepted, kg: the hard range's top ([`plausible::RIDER_MASS_KG`]).
+pub const MAX_RIDER_MASS_KG: f64 = plausible::RIDER_MASS_KG.hard.1;
+/// The tallest rider accepted, m ([`plausible::RIDER_HEIGHT_M`]).
+pub const MAX_RIDER_HEIGHT_M: f64 = plausible::RIDER_HEIGHT_M.hard.1;
 /// Default share of the horse's mass a rider may be (docs/api.md#matching).
 pub const DEFAULT_MAX_LOAD_RATIO: f64 = 0.20;
 /// Default and largest number of ranked horses returned (docs/api.md#pagination).
@@ -36,12 +37,13 @@ pub const MAX_EXCLUDED_LIMIT: usize = 500;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rider {
-    /// Body mass, kg, in (0, 250].
-    #[schema(exclusive_minimum = 0.0, maximum = 250.0)]
+    /// Body mass, kg, 8 to 250 (docs/plausible-input.md: a match is no record, so an
+    /// unusual mass needs no confirmation).
+    #[schema(minimum = 8.0, maximum = 250.0)]
     pub mass_kg: f64,
-    /// Height, m, in (0, 2.5]; recorded with the request, not used in the ranking.
+    /// Height, m, 0.6 to 2.5; recorded with the request, not used in the ranking.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(exclusive_minimum = 0.0, maximum = 2.5)]
+    #[schema(minimum = 0.6, maximum = 2.5)]
     pub height_m: Option<f64>,
 }
 
@@ -168,22 +170,18 @@ pub fn criteria(req: &MatchRequest) -> Result<(Criteria, usize), InvalidInput> {
     Ok((criteria, limit))
 }
 
-/// The rider's problems: mass and, when given, height in range.
+/// The rider's problems: mass and, when given, height inside their hard ranges
+/// (docs/plausible-input.md; a match is no record, so the usual ranges do not apply).
 fn check_rider(rider: &Rider, problems: &mut Vec<Problem>) {
-    let m = rider.mass_kg;
-    if !(m.is_finite() && m > 0.0 && m <= MAX_RIDER_MASS_KG) {
-        problems.push(problem(
-            "rider.mass_kg",
-            format!("must be more than 0 kg and at most {MAX_RIDER_MASS_KG} kg, is {m}"),
-        ));
-    }
-    if let Some(h) = rider.height_m {
-        if !(h.is_finite() && h > 0.0 && h <= MAX_RIDER_HEIGHT_M) {
-            problems.push(problem(
-                "rider.height_m",
-                format!("must be more than 0 m and at most {MAX_RIDER_HEIGHT_M} m, is {h}"),
-            ));
-        }
+    let found = [
+        plausible::RIDER_MASS_KG.refusal(rider.mass_kg),
+        rider
+            .height_m
+            .and_then(|h| plausible::RIDER_HEIGHT_M.refusal(h)),
+    ];
+    for mut p in found.into_iter().flatten() {
+        p.field = p.field.map(|f| format!("rider.{f}"));
+        problems.push(p);
     }
 }
 

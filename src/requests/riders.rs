@@ -13,6 +13,7 @@
 
 pub use crate::db::rider_sessions::SessionFields;
 pub use crate::db::riders::{RiderChanges, RiderFields};
+use crate::domain::plausible;
 use crate::domain::HorseId;
 use serde::{Deserialize, Serialize};
 
@@ -24,8 +25,9 @@ use crate::problem::{InvalidInput, Problem};
 pub const MAX_NAME_CHARS: usize = 60;
 /// Longest session note, characters after trimming.
 pub const MAX_NOTE_CHARS: usize = 500;
-/// Longest session, minutes (ten hours: a typing mistake beyond).
-pub const MAX_SESSION_MINUTES: i64 = 600;
+/// Longest session, minutes (ten hours: a typing mistake beyond;
+/// [`plausible::SESSION_MINUTES`]).
+pub const MAX_SESSION_MINUTES: i64 = plausible::SESSION_MINUTES.hard.1 as i64;
 /// The outcome scale: 1 (went badly) to 5 (went very well).
 pub const MAX_OUTCOME: i64 = 5;
 
@@ -42,16 +44,20 @@ pub struct NewRider {
         example = "R. K."
     )]
     pub name: Option<String>,
-    /// Body mass, kg, in (0, 250].
-    #[schema(exclusive_minimum = 0.0, maximum = 250.0, example = 45.0)]
+    /// Body mass, kg, 8 to 250; usually 12 to 150 (docs/plausible-input.md).
+    #[schema(minimum = 8.0, maximum = 250.0, example = 45.0)]
     pub mass_kg: f64,
-    /// Height, m, in (0, 2.5].
+    /// Height, m, 0.6 to 2.5; usually 0.85 to 2.05.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(exclusive_minimum = 0.0, maximum = 2.5, example = 1.42)]
+    #[schema(minimum = 0.6, maximum = 2.5, example = 1.42)]
     pub height_m: Option<f64>,
     /// The therapy needs: the same object as in `POST /matches`; none when left out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub needs: Option<Needs>,
+    /// A number outside its usual range (but inside its bounds) is refused unless this is
+    /// true (docs/plausible-input.md). Not stored.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub confirm_unusual: bool,
 }
 
 /// `PATCH /riders/{id}` body: the fields to change; `null` clears `name` and `height_m`,
@@ -64,14 +70,18 @@ pub struct RiderPatch {
     pub name: Option<Option<String>>,
     /// Required: `null` is refused.
     #[serde(deserialize_with = "present", skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = f64, exclusive_minimum = 0.0, maximum = 250.0)]
+    #[schema(value_type = f64, minimum = 8.0, maximum = 250.0)]
     pub mass_kg: Option<Option<f64>>,
     #[serde(deserialize_with = "present", skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<f64>, exclusive_minimum = 0.0, maximum = 2.5)]
+    #[schema(value_type = Option<f64>, minimum = 0.6, maximum = 2.5)]
     pub height_m: Option<Option<f64>>,
     #[serde(deserialize_with = "present", skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Needs>)]
     pub needs: Option<Option<Needs>>,
+    /// A number outside its usual range (but inside its bounds) is refused unless this is
+    /// true (docs/plausible-input.md). Not stored.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub confirm_unusual: bool,
 }
 
 /// `POST /riders/{id}/sessions` body: which horse the rider rode, when, for how long and
@@ -85,7 +95,7 @@ pub struct NewSession {
     /// today (UTC).
     #[schema(format = Date, example = "2026-12-16")]
     pub date: String,
-    /// Length of the session, minutes, 1 to 600.
+    /// Length of the session, minutes, 1 to 600; usually 5 to 90 (docs/plausible-input.md).
     #[schema(minimum = 1, maximum = 600, example = 30)]
     pub minutes: i64,
     /// How it went, 1 (badly) to 5 (very well).
@@ -96,6 +106,10 @@ pub struct NewSession {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(max_length = 500)]
     pub note: Option<String>,
+    /// A number outside its usual range (but inside its bounds) is refused unless this is
+    /// true (docs/plausible-input.md). Not stored.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub confirm_unusual: bool,
 }
 
 impl SessionFields {
@@ -117,6 +131,9 @@ impl NewRider {
         let name = optional_text("name", self.name.as_deref(), &NAME, &mut problems);
         let needs = self.needs.clone().unwrap_or_default();
         problems.extend(match_problems(Some(self.mass_kg), self.height_m, &needs));
+        if !self.confirm_unusual {
+            problems.extend(unusual(Some(self.mass_kg), self.height_m));
+        }
         finish(problems)?;
         Ok(RiderFields {
             name,
@@ -139,7 +156,7 @@ impl RiderPatch {
             Some(None) => {
                 problems.push(problem(
                     "mass_kg",
-                    format!("a rider's mass cannot be cleared: give it in kg, more than 0 and at most {MAX_RIDER_MASS_KG}, or leave the field out"),
+                    format!("a rider's mass cannot be cleared: give it in kg, {}, or leave the field out", plausible::RIDER_MASS_KG.hard_words()),
                 ));
                 None
             }
@@ -151,6 +168,9 @@ impl RiderPatch {
             self.height_m.flatten(),
             needs.as_ref().unwrap_or(&Needs::default()),
         ));
+        if !self.confirm_unusual {
+            problems.extend(unusual(mass_kg, self.height_m.flatten()));
+        }
         finish(problems)?;
         Ok(RiderChanges {
             name,
@@ -178,13 +198,14 @@ impl NewSession {
             }
         };
         let date = session_date(&self.date, today, &mut problems);
-        let minutes = whole_number(
-            "minutes",
-            self.minutes,
-            MAX_SESSION_MINUTES,
-            "minutes: the length of the session",
-            &mut problems,
-        );
+        let minutes =
+            match plausible::SESSION_MINUTES.check(self.minutes as f64, self.confirm_unusual) {
+                Some(p) => {
+                    problems.push(p);
+                    None
+                }
+                None => Some(self.minutes),
+            };
         let outcome = whole_number(
             "outcome",
             self.outcome,
@@ -328,6 +349,14 @@ fn session_date(text: &str, today: time::Date, problems: &mut Vec<Problem>) -> O
         return None;
     }
     Some(date)
+}
+
+/// The rider's numbers that lie inside their hard ranges but outside the usual ones
+/// (docs/plausible-input.md): a record asks for confirmation, a match does not.
+fn unusual(mass_kg: Option<f64>, height_m: Option<f64>) -> Vec<Problem> {
+    let mass = mass_kg.and_then(|m| plausible::RIDER_MASS_KG.unusual(m));
+    let height = height_m.and_then(|h| plausible::RIDER_HEIGHT_M.unusual(h));
+    mass.into_iter().chain(height).collect()
 }
 
 /// The problems `POST /matches` finds with this mass, height and needs, named as the

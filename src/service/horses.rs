@@ -4,6 +4,7 @@
 //! prediction). The API's `/horses` handlers and the pages' horse forms both call these.
 
 use crate::db::Pool;
+use crate::domain::plausible::{self, Plausible};
 use crate::domain::{HorseId, RiderId};
 use serde::Deserialize;
 use utoipa::ToSchema;
@@ -19,15 +20,16 @@ use crate::model::reference::breed_key;
 use crate::problem::{InvalidInput, Problem};
 use crate::requests::{present, problem};
 
-/// Bounds on a horse's record, each with its reason.
+/// Bounds on a horse's record, each with its reason. The numbers' hard ranges (both ends
+/// inclusive) are those of [`crate::domain::plausible`] (docs/plausible-input.md).
 pub mod bounds {
-    /// Body mass, kg: above 0 (a mass of 0 divides the model's scaling), at most 1500 (the
-    /// heaviest draught horses weigh about 1,200 kg).
-    pub const MASS_KG: (f64, f64) = (0.0, 1500.0);
-    /// Height at the withers, m: above 0, at most 2.5 (the tallest recorded horse was 2.2 m).
-    pub const HEIGHT_M: (f64, f64) = (0.0, 2.5);
-    /// Age, years: 0 to 60 (the oldest recorded horse lived to 62).
-    pub const AGE_YEARS: (f64, f64) = (0.0, 60.0);
+    use crate::domain::plausible;
+    /// Body mass, kg.
+    pub const MASS_KG: (f64, f64) = plausible::HORSE_MASS_KG.hard;
+    /// Height at the withers, m.
+    pub const HEIGHT_M: (f64, f64) = plausible::HORSE_HEIGHT_M.hard;
+    /// Age, years.
+    pub const AGE_YEARS: (f64, f64) = plausible::HORSE_AGE_YEARS.hard;
     pub const NAME_CHARS: usize = 200;
     pub const BREED_CHARS: usize = 100;
     pub const SEX_CHARS: usize = 50;
@@ -45,13 +47,13 @@ pub struct CreateHorse {
     /// key (`Quarter Horse` → `quarter_horse`).
     #[schema(max_length = 100, pattern = r"[^\W_]")]
     pub breed: String,
-    /// Body mass, kg, in (0, 1500].
-    #[schema(exclusive_minimum = 0, maximum = 1500)]
+    /// Body mass, kg, 25 to 1500; usually 150 to 1100 (docs/plausible-input.md).
+    #[schema(minimum = 25, maximum = 1500)]
     pub mass_kg: f64,
-    /// Height at the withers, m, in (0, 2.5].
-    #[schema(exclusive_minimum = 0, maximum = 2.5)]
+    /// Height at the withers, m, 0.4 to 2.25; usually 0.95 to 1.9.
+    #[schema(minimum = 0.4, maximum = 2.25)]
     pub height_m: Option<f64>,
-    /// Age, years, in [0, 60].
+    /// Age, years, 0 to 60; usually 2 to 32.
     #[schema(minimum = 0, maximum = 60)]
     pub age_years: Option<f64>,
     /// `mare`, `gelding`, `stallion`, … (free text, at most 50 characters).
@@ -60,6 +62,10 @@ pub struct CreateHorse {
     /// At most 10,000 characters.
     #[schema(max_length = 10000)]
     pub notes: Option<String>,
+    /// A number outside its usual range (but inside its bounds) is refused unless this is
+    /// true (docs/plausible-input.md). Not stored.
+    #[serde(default)]
+    pub confirm_unusual: bool,
 }
 
 /// `PATCH /horses/{id}` body: the fields to change; `null` clears an optional field.
@@ -75,15 +81,15 @@ pub struct UpdateHorse {
     #[serde(default, deserialize_with = "present")]
     #[schema(value_type = String, max_length = 100, pattern = r"[^\W_]")]
     pub breed: Option<Option<String>>,
-    /// Body mass, kg, in (0, 1500]; cannot be cleared.
+    /// Body mass, kg, 25 to 1500 (usually 150 to 1100); cannot be cleared.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = f64, exclusive_minimum = 0, maximum = 1500)]
+    #[schema(value_type = f64, minimum = 25, maximum = 1500)]
     pub mass_kg: Option<Option<f64>>,
-    /// Height at the withers, m, in (0, 2.5]; `null` clears it.
+    /// Height at the withers, m, 0.4 to 2.25 (usually 0.95 to 1.9); `null` clears it.
     #[serde(default, deserialize_with = "present")]
-    #[schema(value_type = Option<f64>, exclusive_minimum = 0, maximum = 2.5)]
+    #[schema(value_type = Option<f64>, minimum = 0.4, maximum = 2.25)]
     pub height_m: Option<Option<f64>>,
-    /// Age, years, in [0, 60]; `null` clears it.
+    /// Age, years, 0 to 60 (usually 2 to 32); `null` clears it.
     #[serde(default, deserialize_with = "present")]
     #[schema(value_type = Option<f64>, minimum = 0, maximum = 60)]
     pub age_years: Option<Option<f64>>,
@@ -95,24 +101,16 @@ pub struct UpdateHorse {
     #[serde(default, deserialize_with = "present")]
     #[schema(value_type = Option<String>, max_length = 10000)]
     pub notes: Option<Option<String>>,
+    /// A number outside its usual range (but inside its bounds) is refused unless this is
+    /// true (docs/plausible-input.md). Not stored.
+    #[serde(default)]
+    pub confirm_unusual: bool,
 }
 
-fn check_range(
-    field: &str,
-    v: f64,
-    (low, high): (f64, f64),
-    low_open: bool,
-    unit: &str,
-    out: &mut Vec<Problem>,
-) {
-    let ok = v.is_finite() && (if low_open { v > low } else { v >= low }) && v <= high;
-    if !ok {
-        let open = if low_open { "(" } else { "[" };
-        out.push(problem(
-            field,
-            format!("{v} {unit} is out of range: give a value in {open}{low}, {high}] {unit}"),
-        ));
-    }
+/// The problem, if any, with a typed number: outside its hard range, or, unless
+/// confirmed, outside its usual one ([`plausible`], docs/plausible-input.md).
+fn check_number(row: Plausible, v: f64, confirmed: bool, out: &mut Vec<Problem>) {
+    out.extend(row.check(v, confirmed));
 }
 
 fn check_text(field: &str, v: &str, max: usize, required: bool, out: &mut Vec<Problem>) {
@@ -150,12 +148,13 @@ impl CreateHorse {
         let mut p = Vec::new();
         check_text("name", &self.name, bounds::NAME_CHARS, true, &mut p);
         check_breed(&self.breed, &mut p);
-        check_range("mass_kg", self.mass_kg, bounds::MASS_KG, true, "kg", &mut p);
+        let sure = self.confirm_unusual;
+        check_number(plausible::HORSE_MASS_KG, self.mass_kg, sure, &mut p);
         if let Some(h) = self.height_m {
-            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
+            check_number(plausible::HORSE_HEIGHT_M, h, sure, &mut p);
         }
         if let Some(a) = self.age_years {
-            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
+            check_number(plausible::HORSE_AGE_YEARS, a, sure, &mut p);
         }
         if let Some(s) = &self.sex {
             check_text("sex", s, bounds::SEX_CHARS, false, &mut p);
@@ -202,14 +201,15 @@ impl UpdateHorse {
         if let Some(Some(b)) = &self.breed {
             check_breed(b, &mut p);
         }
+        let sure = self.confirm_unusual;
         if let Some(Some(m)) = self.mass_kg {
-            check_range("mass_kg", m, bounds::MASS_KG, true, "kg", &mut p);
+            check_number(plausible::HORSE_MASS_KG, m, sure, &mut p);
         }
         if let Some(Some(h)) = self.height_m {
-            check_range("height_m", h, bounds::HEIGHT_M, true, "m", &mut p);
+            check_number(plausible::HORSE_HEIGHT_M, h, sure, &mut p);
         }
         if let Some(Some(a)) = self.age_years {
-            check_range("age_years", a, bounds::AGE_YEARS, false, "years", &mut p);
+            check_number(plausible::HORSE_AGE_YEARS, a, sure, &mut p);
         }
         if let Some(Some(s)) = &self.sex {
             check_text("sex", s, bounds::SEX_CHARS, false, &mut p);

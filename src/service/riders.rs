@@ -263,6 +263,7 @@ mod tests {
                 intensity: Some(Intensity::Gentle),
                 ..Needs::default()
             }),
+            confirm_unusual: false,
         }
     }
 
@@ -315,6 +316,7 @@ mod tests {
             minutes: 30,
             outcome: 4,
             note: None,
+            confirm_unusual: false,
         };
         match record_session(&pool, &r.id, &body).await {
             Err(ServiceError::Invalid { problems, .. }) => {

@@ -59,12 +59,32 @@ pub(super) fn csrf(
         .map_err(|e| WebError::csrf(e, chrome))
 }
 
-/// "more than 0 and at most 1,500 kg": the API's bound of a horse's number, in words.
-pub(super) fn bound_words(low_open: bool, (low, high): (f64, f64), unit: &str) -> String {
-    let n = |v: f64| super::words::thousands(&v.to_string());
-    let low_words = if low_open { "More than" } else { "From" };
-    let high_words = if low_open { "and at most" } else { "to" };
-    format!("{low_words} {} {high_words} {} {unit}", n(low), n(high))
+/// A typed number's ranges in words, for its help: "From 25 to 1,500 kg, usually 150 to
+/// 1,100 kg" (docs/plausible-input.md).
+pub(super) fn range_words(row: &crate::domain::Plausible) -> String {
+    format!("From {}, {}", row.hard_words(), row.usual_words())
+}
+
+/// Whether the form's box "Yes, this value is right" was ticked (docs/plausible-input.md).
+pub(super) fn confirmed(values: &BTreeMap<String, String>) -> bool {
+    values.contains_key("confirm_unusual")
+}
+
+/// The box that confirms an unusual value, unticked, when one of `problems` asks for it
+/// (docs/plausible-input.md); it is added to the form shown again.
+pub(super) fn confirm_box(problems: &[Problem]) -> Option<super::view::Field> {
+    use super::view::{Field, Kind};
+    problems
+        .iter()
+        .any(crate::domain::plausible::asks_confirmation)
+        .then(|| {
+            Field::new(
+                "confirm_unusual",
+                "Yes, this value is right",
+                Kind::Checkbox,
+            )
+            .help("Tick it when the unusual value above is what you meant, and save again.")
+        })
 }
 
 /// A number typed into a form: empty is none; anything else must read as a number.

@@ -10,7 +10,7 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
-use super::form::{bound_words, form_number, text, with_checks};
+use super::form::{confirm_box, confirmed, form_number, range_words, text, with_checks};
 use super::page::saved_at;
 use super::view::{self, input_num, Chrome, Field, Kind};
 use super::PageOf;
@@ -21,7 +21,7 @@ use crate::problem::Problem;
 use crate::service::horses::{CreateHorse, Horse, UpdateHorse};
 
 fn horse_fields() -> Vec<Field> {
-    use crate::service::horses::bounds;
+    use crate::domain::plausible::{HORSE_AGE_YEARS, HORSE_HEIGHT_M, HORSE_MASS_KG};
     vec![
         Field::new("name", "Name", Kind::Text).required(),
         Field::new("breed", "Breed", Kind::Text)
@@ -31,16 +31,12 @@ fn horse_fields() -> Vec<Field> {
             .required()
             .help(&format!(
                 "{}, e.g. 520. It scales the whole model.",
-                bound_words(true, bounds::MASS_KG, "kg")
+                range_words(&HORSE_MASS_KG)
             )),
-        Field::new("height_m", "Height at the withers (m)", Kind::Number).help(&format!(
-            "{}, e.g. 1.55.",
-            bound_words(true, bounds::HEIGHT_M, "m")
-        )),
-        Field::new("age_years", "Age (years)", Kind::Number).help(&format!(
-            "{}.",
-            bound_words(false, bounds::AGE_YEARS, "years")
-        )),
+        Field::new("height_m", "Height at the withers (m)", Kind::Number)
+            .help(&format!("{}, e.g. 1.55.", range_words(&HORSE_HEIGHT_M))),
+        Field::new("age_years", "Age (years)", Kind::Number)
+            .help(&format!("{}.", range_words(&HORSE_AGE_YEARS))),
         Field::new("sex", "Sex", Kind::Text).help("Mare, gelding, stallion …"),
         Field::new("notes", "Notes", Kind::Textarea),
     ]
@@ -54,6 +50,7 @@ fn horse_form_page(
     problems: &[Problem],
 ) -> view::HorseFormPage {
     let mut fields = horse_fields();
+    fields.extend(confirm_box(problems));
     view::fill(&mut fields, values);
     let problems = view::place_problems(fields.iter_mut(), None, problems, |f| f.to_string());
     match id {
@@ -127,6 +124,7 @@ pub async fn create_horse(
         age_years,
         sex: text(&values, "sex"),
         notes: text(&values, "notes"),
+        confirm_unusual: confirmed(&values),
     };
     // The same checks as the API's (`CreateHorse::validate`), so that every problem shows at once.
     let problems = with_checks(problems, body.clone().validate().map(drop));
@@ -192,6 +190,7 @@ pub async fn update_horse(
         age_years: Some(age_years),
         sex: Some(text(&values, "sex")),
         notes: Some(text(&values, "notes")),
+        confirm_unusual: confirmed(&values),
     };
     let problems = with_checks(problems, body.clone().validate().map(drop));
     if !problems.is_empty() {

@@ -86,7 +86,11 @@ fn session_fields(horses: Vec<(String, String)>) -> Vec<Field> {
             .help("Year-month-day, e.g. 2026-12-16."),
         Field::new("minutes", "Minutes ridden", Kind::Number)
             .required()
-            .help("A whole number from 1 to 600."),
+            .help(&format!(
+                "A whole number from {}.",
+                super::form::range_words(&crate::domain::plausible::SESSION_MINUTES)
+                    .trim_start_matches("From ")
+            )),
         Field::new("outcome", "How it went", Kind::Select(outcome_options())).required(),
         Field::new("note", "Note", Kind::Textarea)
             .help("In a few words, e.g. “settled after five minutes” or “too much movement”. At most 500 letters."),
@@ -178,6 +182,7 @@ async fn rider_page(
     let horses = horse_choices(state, &chrome).await?;
     let no_horses = horses.is_empty();
     let mut form = session_fields(horses);
+    form.extend(super::form::confirm_box(problems));
     let mut values = values.clone();
     values
         .entry("date".to_string())
@@ -275,6 +280,7 @@ pub async fn record_session(
         minutes,
         outcome,
         note: text(&values, "note"),
+        confirm_unusual: super::form::confirmed(&values),
     };
     let result = if problems.is_empty() {
         riders::record_session(&state.db, &r.id, &body)

@@ -12,7 +12,7 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
-use super::form::{bound_words, form_number, text, with_checks};
+use super::form::{confirm_box, confirmed, form_number, range_words, text, with_checks};
 use super::matching::{intensity_field, match_field, needs_fields, needs_from_form, NeedsFields};
 use super::page::saved_at;
 use super::riders::{find_rider, rider_name};
@@ -20,9 +20,10 @@ use super::view::{self, input_num, Chrome, Field, Kind};
 use super::PageOf;
 use super::{render, MaybePrincipal, PagePath, WebError};
 use crate::app::AppState;
+use crate::domain::plausible;
 use crate::http::ApiError;
 use crate::problem::Problem;
-use crate::requests::matching::{Needs, MAX_RIDER_HEIGHT_M, MAX_RIDER_MASS_KG};
+use crate::requests::matching::Needs;
 use crate::requests::riders::{NewRider, RiderPatch};
 use crate::service::riders;
 use crate::service::riders::Rider;
@@ -49,11 +50,11 @@ fn rider_fields() -> Vec<Field> {
             .required()
             .help(&format!(
                 "{}, e.g. 45. It scales the forces the rider feels.",
-                bound_words(true, (0.0, MAX_RIDER_MASS_KG), "kg")
+                range_words(&plausible::RIDER_MASS_KG)
             )),
         Field::new("height_m", "Rider's height (m)", Kind::Number).help(&format!(
             "{}. Recorded, not used in the ranking.",
-            bound_words(true, (0.0, MAX_RIDER_HEIGHT_M), "m")
+            range_words(&plausible::RIDER_HEIGHT_M)
         )),
         intensity_field(),
     ]
@@ -119,6 +120,7 @@ fn form_page(
     problems: &[Problem],
 ) -> RiderFormPage {
     let mut fields = rider_fields();
+    fields.extend(confirm_box(problems));
     let NeedsFields {
         mut needs,
         mut constraints,
@@ -243,6 +245,7 @@ pub async fn create_rider(
         mass_kg: s.mass_kg.unwrap_or(f64::NAN),
         height_m: s.height_m,
         needs: Some(s.needs),
+        confirm_unusual: confirmed(&values),
     };
     if !s.problems.is_empty() {
         let problems = with_checks(s.problems, body.validate().map(drop));
@@ -287,6 +290,7 @@ pub async fn update_rider(
         mass_kg: s.mass_kg.map(Some),
         height_m: Some(s.height_m),
         needs: Some(Some(s.needs)),
+        confirm_unusual: confirmed(&values),
     };
     if !s.problems.is_empty() {
         let problems = with_checks(s.problems, body.validate().map(drop));

@@ -204,8 +204,10 @@ fn bodies_state_their_bounds_and_least_lengths() {
     }
 
     let rider_mass = property("Rider", "mass_kg");
-    assert_eq!(number(&rider_mass, "exclusiveMinimum"), 0.0);
-    assert_eq!(number(&rider_mass, "maximum"), matching::MAX_RIDER_MASS_KG);
+    let (low, high) = horseback::domain::plausible::RIDER_MASS_KG.hard;
+    assert_eq!(number(&rider_mass, "minimum"), low);
+    assert_eq!(number(&rider_mass, "maximum"), high);
+    assert_eq!(high, matching::MAX_RIDER_MASS_KG);
     let limit = property("MatchRequest", "limit");
     assert_eq!(number(&limit, "minimum"), 1.0);
     assert_eq!(number(&limit, "maximum"), matching::MAX_LIMIT as f64);
@@ -287,14 +289,14 @@ fn no_json_answer_is_untyped() {
 fn horse_bodies_state_the_bounds_the_service_checks() {
     use horseback::service::horses::bounds;
     for schema in ["CreateHorse", "UpdateHorse"] {
-        for (field, (low, high), open) in [
-            ("mass_kg", bounds::MASS_KG, true),
-            ("height_m", bounds::HEIGHT_M, true),
-            ("age_years", bounds::AGE_YEARS, false),
+        // Both ends of a hard range are inclusive (docs/plausible-input.md).
+        for (field, (low, high)) in [
+            ("mass_kg", bounds::MASS_KG),
+            ("height_m", bounds::HEIGHT_M),
+            ("age_years", bounds::AGE_YEARS),
         ] {
             let p = property(schema, field);
-            let low_key = if open { "exclusiveMinimum" } else { "minimum" };
-            assert_eq!(number(&p, low_key), low, "{schema}.{field}");
+            assert_eq!(number(&p, "minimum"), low, "{schema}.{field}");
             assert_eq!(number(&p, "maximum"), high, "{schema}.{field}");
         }
         for (field, max) in [
@@ -332,6 +334,36 @@ fn horse_bodies_state_the_bounds_the_service_checks() {
         assert!(
             p.to_string().contains("null"),
             "UpdateHorse.{field}: null clears it: {p}"
+        );
+    }
+}
+
+#[test]
+fn rider_and_session_bodies_state_the_hard_ranges_of_the_plausible_table() {
+    use horseback::domain::plausible::{RIDER_HEIGHT_M, RIDER_MASS_KG, SESSION_MINUTES};
+    for (schema, field, row) in [
+        ("NewRider", "mass_kg", RIDER_MASS_KG),
+        ("NewRider", "height_m", RIDER_HEIGHT_M),
+        ("RiderPatch", "mass_kg", RIDER_MASS_KG),
+        ("RiderPatch", "height_m", RIDER_HEIGHT_M),
+        ("Rider", "height_m", RIDER_HEIGHT_M),
+        ("NewSession", "minutes", SESSION_MINUTES),
+    ] {
+        let p = property(schema, field);
+        assert_eq!(number(&p, "minimum"), row.hard.0, "{schema}.{field}");
+        assert_eq!(number(&p, "maximum"), row.hard.1, "{schema}.{field}");
+    }
+    for schema in [
+        "CreateHorse",
+        "UpdateHorse",
+        "NewRider",
+        "RiderPatch",
+        "NewSession",
+    ] {
+        assert_eq!(
+            property(schema, "confirm_unusual")["type"],
+            "boolean",
+            "{schema}"
         );
     }
 }

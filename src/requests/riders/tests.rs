@@ -17,6 +17,7 @@ fn rider(mass_kg: f64) -> NewRider {
         mass_kg,
         height_m: None,
         needs: None,
+        confirm_unusual: false,
     }
 }
 
@@ -27,6 +28,7 @@ fn session() -> NewSession {
         minutes: 30,
         outcome: 4,
         note: Some("  settled ".to_string()),
+        confirm_unusual: false,
     }
 }
 
@@ -84,13 +86,20 @@ fn a_name_is_trimmed_empty_is_none_and_sixty_characters_is_the_most() {
 
 #[test]
 fn mass_and_height_bounds_are_the_match_requests_named_as_rider_fields() {
-    assert!(rider(250.0).validate().is_ok());
-    assert!(rider(0.001).validate().is_ok());
-    for m in [0.0, -1.0, 250.01] {
-        let e = rider(m).validate().expect_err("out of range");
+    // The ends of the hard range are unusual (docs/plausible-input.md): confirmed, they pass.
+    let confirmed = |m: f64| NewRider {
+        confirm_unusual: true,
+        ..rider(m)
+    };
+    assert!(confirmed(250.0).validate().is_ok());
+    assert!(confirmed(8.0).validate().is_ok());
+    let e = rider(250.0).validate().expect_err("unusual");
+    assert!(crate::domain::plausible::asks_confirmation(&e.problems[0]));
+    for m in [0.0, -1.0, 7.99, 250.01] {
+        let e = confirmed(m).validate().expect_err("out of range");
         assert_eq!(fields(&e), ["mass_kg"], "{m}");
         assert!(
-            e.problems[0].message.contains("250"),
+            e.problems[0].message.contains("this service accepts"),
             "{}",
             e.problems[0].message
         );
@@ -102,7 +111,7 @@ fn mass_and_height_bounds_are_the_match_requests_named_as_rider_fields() {
     assert_eq!(fields(&tall.validate().expect_err("tall")), ["height_m"]);
     let ok = NewRider {
         height_m: Some(2.5),
-        ..rider(45.0)
+        ..confirmed(45.0)
     };
     assert!(ok.validate().is_ok());
 }
@@ -225,6 +234,7 @@ fn minutes_outcome_note_and_horse_id_have_their_bounds_all_reported_at_once() {
         let s = NewSession {
             minutes,
             outcome,
+            confirm_unusual: true,
             ..session()
         };
         assert!(s.validate(today).is_ok(), "{minutes} {outcome}");
@@ -238,7 +248,12 @@ fn minutes_outcome_note_and_horse_id_have_their_bounds_all_reported_at_once() {
     };
     let e = bad.validate(today).expect_err("four problems");
     assert_eq!(fields(&e), ["horse_id", "minutes", "outcome", "note"]);
-    assert!(e.problems[1].message.contains("1 to 600") && e.problems[1].message.contains("601"));
+    assert!(
+        e.problems[1]
+            .message
+            .contains("longest session this service accepts, 600")
+            && e.problems[1].message.contains("601")
+    );
     assert!(e.problems[2].message.contains("1 to 5"));
     assert!(e.problems[3].message.contains("500"));
     let e = NewSession {
@@ -257,7 +272,7 @@ fn the_schemas_state_the_bounds_that_validate_checks() {
         serde_json::to_value(s).expect("serialises")["properties"].clone()
     };
     let r = schema(<NewRider as utoipa::PartialSchema>::schema());
-    assert_eq!(r["mass_kg"]["exclusiveMinimum"], 0.0);
+    assert_eq!(r["mass_kg"]["minimum"], 8.0);
     assert_eq!(r["mass_kg"]["maximum"], 250.0);
     assert_eq!(r["height_m"]["maximum"], 2.5);
     assert_eq!(r["name"]["maxLength"], 60);

@@ -178,7 +178,7 @@ pub fn place_problems<'a>(
     for p in problems {
         if p.column.is_none() && p.line.is_none() {
             if let Some(name) = p.field.as_deref().map(&field_of) {
-                let msg = sentence(&super::words::plain(&p.message));
+                let msg = sentence(&super::words::plain(&on_page(&p.message)));
                 if let Some(f) = fields.iter_mut().find(|f| f.name == name) {
                     f.error = Some(match f.error.take() {
                         Some(prev) => format!("{prev} {msg}"),
@@ -200,6 +200,15 @@ pub fn place_problems<'a>(
         rest.push(problem_words(p));
     }
     rest
+}
+
+/// A problem's message as a page says it: an unusual value is confirmed with the form's
+/// box, not the API's field (docs/plausible-input.md).
+fn on_page(message: &str) -> String {
+    message.replace(
+        crate::domain::plausible::CONFIRM_HINT,
+        "if it is right, tick “Yes, this value is right” below and save again",
+    )
 }
 
 /// A problem in plain words: "Line 12, column “time_s”: …" (the API's message reworded by

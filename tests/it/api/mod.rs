@@ -10,6 +10,7 @@ mod matches;
 mod model;
 mod ops;
 mod phone;
+mod plausible;
 mod plots;
 mod predictions;
 mod records;

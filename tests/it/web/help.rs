@@ -79,7 +79,7 @@ async fn the_help_page_explains_every_term_and_the_pages_link_to_it() {
     assert_page(
         &app.get("/horses/new").await,
         200,
-        &["More than 0 and at most 1,500 kg"],
+        &["From 25 to 1,500 kg, usually 150 to 1,100 kg"],
     );
 }
 

@@ -186,7 +186,7 @@ async fn a_wrong_horse_form_shows_each_problem_beside_its_field_and_keeps_the_va
             "id=\"mass_kg-error\"",
             "“heavy” is not a number",
             "id=\"height_m-error\"",
-            "out of range",
+            "above the tallest horse this service accepts",
             "value=\"Quarter Horse\"",
             "value=\"heavy\"",
             "kind &#60;b&#62;horse&#60;/b&#62;",
@@ -311,4 +311,73 @@ async fn a_form_with_a_wrong_csrf_token_is_refused_and_changes_nothing() {
             .await;
     assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
     assert_eq!(app.count("trials").await, 1);
+}
+
+/// An unusual number (docs/plausible-input.md) shows its problem and the box "Yes, this
+/// value is right", every typed value kept; ticked and sent again, the horse is saved.
+/// The edit form does the same.
+#[tokio::test]
+async fn an_unusual_mass_asks_for_confirmation_keeps_the_values_and_saves_once_ticked() {
+    let app = TestApp::new().await;
+    let typed = [
+        ("name", "Pip"),
+        ("breed", "Falabella"),
+        ("mass_kg", "120"),
+        ("height_m", "0.8"),
+        ("notes", "a miniature"),
+    ];
+    let a = post_form(&app, "/horses", &typed).await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "id=\"mass_kg-error\"",
+            "unusual mass for a horse",
+            "150 to 1,100 kg",
+            "id=\"height_m-error\"",
+            "name=\"confirm_unusual\"",
+            "Yes, this value is right",
+            "value=\"Pip\"",
+            "value=\"Falabella\"",
+            "value=\"120\"",
+            "value=\"0.8\"",
+            "a miniature",
+        ],
+    );
+    assert!(!a.text().contains("confirm_unusual: true"), "no API words");
+    assert_eq!(app.count("horses").await, 0, "nothing stored");
+
+    let mut ticked = typed.to_vec();
+    ticked.push(("confirm_unusual", "on"));
+    let a = post_form(&app, "/horses", &ticked).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    assert_eq!(app.count("horses").await, 1);
+    let id = a
+        .header("location")
+        .and_then(|l| l.strip_prefix("/horses/"))
+        .and_then(|l| l.split('?').next())
+        .expect("the new horse's page")
+        .to_string();
+
+    let edit = format!("/horses/{id}/edit");
+    let mut heavier = typed.to_vec();
+    heavier[2] = ("mass_kg", "1300");
+    heavier[3] = ("height_m", "1.7");
+    let a = post_form(&app, &edit, &heavier).await;
+    assert_page(&a, 422, &["value=\"1300\"", "Yes, this value is right"]);
+    heavier.push(("confirm_unusual", "on"));
+    let a = post_form(&app, &edit, &heavier).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let stored = app.get(&format!("/api/v1/horses/{id}")).await.json();
+    assert_eq!(stored["mass_kg"], 1300.0);
+
+    assert_page(
+        &app.get("/horses/new").await,
+        200,
+        &[
+            "usually 150 to 1,100 kg",
+            "usually 0.95 to 1.9 m",
+            "usually 2 to 32 years",
+        ],
+    );
 }

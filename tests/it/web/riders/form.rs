@@ -31,7 +31,7 @@ async fn a_rider_added_through_the_form_keeps_the_needs_as_typed_and_opens_their
             "How much movement the therapy wants",
             "Gentle: the lowest third of the herd",
             "Only horses known to be sound",
-            "More than 0 and at most 250 kg",
+            "From 8 to 250 kg, usually 12 to 150 kg",
             &s.csrf,
         ],
     );
