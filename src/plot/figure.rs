@@ -170,7 +170,10 @@ impl Figure {
         y += 12.0 + FONT_PX * 1.3;
         let plot_top = y;
         let plot_bottom = plot_top + PLOT_HEIGHT;
-        let legend_top = plot_bottom + 50.0;
+        // Below the x axis's tick labels and its "Stride (%)" (baselines 6 + 1 and
+        // 10 + 2 font sizes under the frame), a gap of more than a line: the legend's first
+        // row never runs into the axis label, however long its text.
+        let legend_top = plot_bottom + 14.0 + 3.25 * FONT_PX;
         let rows =
             self.band.iter().count() + self.lines.len() + usize::from(self.weight().is_some());
         let notes: Vec<String> = notes
@@ -293,6 +296,43 @@ mod tests {
     use super::super::test_support::{group_texts, parse, profile, sized_texts};
     use super::super::{profile_plot_svg, text_width};
     use super::*;
+
+    #[test]
+    fn the_legend_starts_a_line_below_the_x_axis_label() {
+        let (x, y) = profile();
+        let mut f = Figure::new("Horses compared", Marks::default());
+        for (i, name) in ["A horse with a rather long name, predicted", "Another"]
+            .iter()
+            .enumerate()
+        {
+            f.line(name, &x, &y, i);
+        }
+        let svg = f.render();
+        let doc = parse(&svg);
+        let baseline = |n: roxmltree::Node| n.attribute("y").and_then(|v| v.parse::<f64>().ok());
+        let texts: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .collect();
+        let axis = texts
+            .iter()
+            .find(|n| n.text() == Some("Stride (%)"))
+            .and_then(|n| baseline(*n))
+            .expect("the x axis label");
+        let legend = doc
+            .descendants()
+            .find(|n| n.attribute("class") == Some("legend"))
+            .and_then(|g| g.descendants().find(|n| n.has_tag_name("text")))
+            .and_then(baseline)
+            .expect("the legend's first row");
+        // A line of text reaches about 1 em above its baseline and 0.25 em below: two
+        // lines do not touch when their baselines are more than 1.25 em apart.
+        assert!(
+            legend - axis > 1.25 * FONT_PX,
+            "the legend's first baseline is {:.1} below the axis label's",
+            legend - axis
+        );
+    }
 
     #[test]
     fn a_long_title_is_wrapped_within_the_width_and_kept_whole() {

@@ -182,7 +182,10 @@ async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
     );
     assert!(html.contains("too few to say which are gentle"), "{html}");
     let bad = page(&app.get("/match?rider_mass_kg=400").await, 422);
-    assert!(bad.contains("at most 250 kg"), "{bad}");
+    assert!(
+        bad.contains("above the heaviest rider this service accepts, 250 kg"),
+        "{bad}"
+    );
     assert_plain(&bad);
 }
 

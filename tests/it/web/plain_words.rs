@@ -255,7 +255,8 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
     .await;
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
     assert!(
-        a.text().contains("more than 0 and at most 1,500 kg"),
+        a.text()
+            .contains("above the heaviest horse this service accepts, 1,500 kg"),
         "{}",
         a.text()
     );
