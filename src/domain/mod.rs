@@ -2,7 +2,8 @@
 //! ([`HorseId`], [`TrialId`], …) and the states a record can be in ([`Status`], [`JobKind`],
 //! [`Role`]). They are types, so a horse's id passed where a trial's is expected, or a
 //! misspelt status, does not compile; each is read from and written to the database as
-//! the text the schema stores (docs/ARCHITECTURE.md, "Ids and states").
+//! the text the schema stores (docs/ARCHITECTURE.md, "Ids and states"). [`dates`] is the
+//! one reader of a typed calendar day.
 
 /// `sqlx` for the `Any` driver: `$t` read from and written to a TEXT column as its
 /// `Display` text, parsed back through `FromStr` (a text that does not parse is a decoding
@@ -37,9 +38,11 @@ macro_rules! text_column {
     };
 }
 
+pub mod dates;
 mod ids;
 mod states;
 
+pub use dates::{parse_day, BadDay, DAY_FORMS};
 pub use ids::{
     HorseId, JobId, MalformedId, RecordId, RiderId, RiderSessionId, SavedMatchId, TokenId, TrialId,
 };

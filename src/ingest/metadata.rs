@@ -9,6 +9,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::domain::dates;
+
 use super::problems::{quote, Problems};
 use super::{Condition, Metadata, Side};
 
@@ -253,59 +255,38 @@ pub fn normalise_recorded_at(value: &str) -> Result<String, String> {
 }
 
 /// `(year, month, day, day_first)` of the accepted date forms, unchecked against the
-/// calendar; `None` when the text has none of their shapes.
+/// calendar; `None` when the text has none of their shapes. `2026-12-16` and `16.12.2026`
+/// are read as every bare day is ([`dates::day_parts`]); the slashed forms only here.
 fn split_date(text: &str) -> Option<(i32, u8, u8, bool)> {
-    // A group of `len` ASCII digits, as a number.
-    fn digits(s: &str, len: std::ops::RangeInclusive<usize>) -> Option<u16> {
-        if len.contains(&s.len()) && s.bytes().all(|b| b.is_ascii_digit()) {
-            s.parse().ok()
-        } else {
-            None
-        }
+    if let Some((y, m, d, form)) = dates::day_parts(text) {
+        return Some((y, m, d, form == dates::DayForm::Dotted));
     }
-    let parts = |sep: char| -> Option<[&str; 3]> {
-        let mut it = text.split(sep);
-        let out = [it.next()?, it.next()?, it.next()?];
-        it.next().is_none().then_some(out)
-    };
-    let (y, m, d, day_first) = if let Some([y, m, d]) = parts('-') {
+    let mut it = text.split('/');
+    let [a, b, c] = [it.next()?, it.next()?, it.next()?];
+    if it.next().is_some() {
+        return None;
+    }
+    let (y, m, d, day_first) = if a.len() == 4 {
         (
-            digits(y, 4..=4)?,
-            digits(m, 2..=2)?,
-            digits(d, 2..=2)?,
+            dates::digits(a, 4..=4)?,
+            dates::digits(b, 1..=2)?,
+            dates::digits(c, 1..=2)?,
             false,
         )
-    } else if let Some([d, m, y]) = parts('.') {
+    } else {
         (
-            digits(y, 4..=4)?,
-            digits(m, 1..=2)?,
-            digits(d, 1..=2)?,
+            dates::digits(c, 4..=4)?,
+            dates::digits(b, 1..=2)?,
+            dates::digits(a, 1..=2)?,
             true,
         )
-    } else if let Some([a, b, c]) = parts('/') {
-        if a.len() == 4 {
-            (
-                digits(a, 4..=4)?,
-                digits(b, 1..=2)?,
-                digits(c, 1..=2)?,
-                false,
-            )
-        } else {
-            (
-                digits(c, 4..=4)?,
-                digits(b, 1..=2)?,
-                digits(a, 1..=2)?,
-                true,
-            )
-        }
-    } else {
-        return None;
     };
     // Month and day have at most two digits, so they fit in a u8.
     Some((i32::from(y), m as u8, d as u8, day_first))
 }
 
-/// The date, or why it is not one (in words).
+/// The date, or why it is not one (in words): the years of [`RECORDED_AT_YEARS`], then
+/// the calendar ([`dates::calendar_day`]).
 fn calendar_date(year: i32, month: u8, day: u8) -> Result<time::Date, String> {
     if !RECORDED_AT_YEARS.contains(&year) {
         return Err(format!(
@@ -314,15 +295,7 @@ fn calendar_date(year: i32, month: u8, day: u8) -> Result<time::Date, String> {
             RECORDED_AT_YEARS.end()
         ));
     }
-    let month_of_year = time::Month::try_from(month)
-        .map_err(|_| format!("there is no month {month} (months are 1 to 12)"))?;
-    let days = month_of_year.length(year);
-    if day == 0 || day > days {
-        return Err(format!(
-            "{month_of_year} {year} has no day {day} (it has {days} days)"
-        ));
-    }
-    time::Date::from_calendar_date(year, month_of_year, day).map_err(|e| e.to_string())
+    dates::calendar_day(year, month, day)
 }
 
 /// `HH:MM[:SS[.fraction]]` with an optional `Z` or `±HH:MM`; `None` when it is not that.
