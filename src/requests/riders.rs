@@ -13,8 +13,8 @@
 
 pub use crate::db::rider_sessions::SessionFields;
 pub use crate::db::riders::{RiderChanges, RiderFields};
-use crate::domain::plausible;
 use crate::domain::HorseId;
+use crate::domain::{dates, plausible};
 use serde::{Deserialize, Serialize};
 
 use super::matching::{criteria, MatchRequest, Needs, Rider, MAX_RIDER_MASS_KG};
@@ -91,8 +91,9 @@ pub struct RiderPatch {
 pub struct NewSession {
     #[schema(format = Uuid)]
     pub horse_id: String,
-    /// The day of the session, `YYYY-MM-DD`: a real calendar date, at most one day after
-    /// today (UTC).
+    /// The day of the session, `YYYY-MM-DD` (2026-12-16) or day first `DD.MM.YYYY`
+    /// (16.12.2026, also 5.1.2026): a real calendar date, at most one day after today (UTC).
+    /// Stored and answered as `YYYY-MM-DD`.
     #[schema(format = Date, example = "2026-12-16")]
     pub date: String,
     /// Length of the session, minutes, 1 to 600; usually 5 to 90 (docs/plausible-input.md).
@@ -115,12 +116,7 @@ pub struct NewSession {
 impl SessionFields {
     /// The date as stored, `YYYY-MM-DD`.
     pub fn date_text(&self) -> String {
-        format!(
-            "{:04}-{:02}-{:02}",
-            self.date.year(),
-            u8::from(self.date.month()),
-            self.date.day()
-        )
+        dates::iso(self.date)
     }
 }
 
@@ -311,40 +307,25 @@ fn whole_number(
     }
 }
 
-/// The session's day: exactly `YYYY-MM-DD`, in the calendar, not after `today` + 1.
+/// The session's day, `YYYY-MM-DD` or `DD.MM.YYYY` ([`dates::parse_day`]), in the
+/// calendar, not after `today` + 1.
 fn session_date(text: &str, today: time::Date, problems: &mut Vec<Problem>) -> Option<time::Date> {
-    let format = time::macros::format_description!("[year]-[month]-[day]");
-    let text = text.trim();
-    let shaped = text.len() == 10
-        && text.bytes().enumerate().all(|(i, b)| match i {
-            4 | 7 => b == b'-',
-            _ => b.is_ascii_digit(),
-        });
-    let date = if shaped {
-        time::Date::parse(text, &format).ok()
-    } else {
-        None
-    };
-    let Some(date) = date else {
-        let why = if shaped {
-            "is not a date in the calendar"
-        } else {
-            "is not a date in the form YYYY-MM-DD"
-        };
-        problems.push(problem(
-            "date",
-            format!(
-                "\"{}\" {why}: give the day of the session as year-month-day, e.g. 2026-12-16",
-                text.chars().take(40).collect::<String>()
-            ),
-        ));
-        return None;
+    let date = match dates::parse_day(text) {
+        Ok(date) => date,
+        Err(e) => {
+            problems.push(problem("date", format!("{e} (the day of the session)")));
+            return None;
+        }
     };
     let latest = today.next_day().unwrap_or(today);
     if date > latest {
         problems.push(problem(
             "date",
-            format!("{text} is in the future: a session can be recorded for at most one day after today ({latest}); record it once it took place"),
+            format!(
+                "{} is in the future: a session can be recorded for at most one day after today ({}); record it once it took place",
+                dates::iso(date),
+                dates::iso(latest)
+            ),
         ));
         return None;
     }

@@ -203,12 +203,22 @@ fn a_session_date_is_a_real_day_at_most_one_after_today() {
     };
     assert!(on("2026-12-17").is_ok(), "tomorrow is allowed");
     assert!(on("2024-02-29").is_ok(), "a leap day");
+    for (typed, stored) in [
+        ("16.12.2026", "2026-12-16"),
+        (" 5.1.2026 ", "2026-01-05"),
+        ("17.12.2026", "2026-12-17"),
+    ] {
+        assert_eq!(on(typed).expect(typed).date_text(), stored, "{typed}");
+    }
     for bad in [
         "2026-12-18",
+        "18.12.2026",
         "2026-02-31",
+        "31.02.2026",
         "2026-13-01",
         "2026-2-3",
-        "16.12.2026",
+        "16/12/2026",
+        "2026-12-2316.12.2026",
         "2026-12-16T10:00",
         "today",
         "",
@@ -216,6 +226,15 @@ fn a_session_date_is_a_real_day_at_most_one_after_today() {
         let e = on(bad).expect_err(bad);
         assert_eq!(fields(&e), ["date"], "{bad}");
     }
+    let glued = on("2026-12-2323.12.2026").expect_err("glued").problems[0]
+        .message
+        .clone();
+    for part in ["YYYY-MM-DD", "DD.MM.YYYY", "2026-12-23", "23.12.2026"] {
+        assert!(glued.contains(part), "{part}: {glued}");
+    }
+    assert!(on("18.12.2026").expect_err("future").problems[0]
+        .message
+        .contains("2026-12-18 is in the future"));
     assert!(on("2026-12-18").expect_err("future").problems[0]
         .message
         .contains("2026-12-17"));

@@ -61,7 +61,8 @@ async fn sessions_are_recorded_listed_and_refused_when_wrong() {
         (json!({"horse_id": nobody}), "horse_id"),
         (json!({"horse_id": "Bella"}), "horse_id"),
         (json!({"date": "2026-02-30"}), "date"),
-        (json!({"date": "5.1.2026"}), "date"),
+        (json!({"date": "2026-12-2323.12.2026"}), "date"),
+        (json!({"date": "31.02.2026"}), "date"),
         (json!({"date": tomorrow_but_one}), "date"),
         (json!({"minutes": 0}), "minutes"),
         (json!({"minutes": 601}), "minutes"),
@@ -80,6 +81,53 @@ async fn sessions_are_recorded_listed_and_refused_when_wrong() {
     }
     session(&app, &nobody, &body).await.problem(404);
     assert_eq!(app.count("rider_sessions").await, 2);
+}
+
+#[tokio::test]
+async fn a_session_date_is_taken_as_year_month_day_or_day_month_year_and_stored_iso() {
+    let app = TestApp::new().await;
+    let horse = app.horse("Bella", "Quarter Horse", 500.0).await;
+    let id = rider(&app, &rk()).await;
+    for (typed, stored) in [
+        ("23.12.2025", "2025-12-23"),
+        ("5.1.2026", "2026-01-05"),
+        (" 2026-01-07 ", "2026-01-07"),
+    ] {
+        let body = json!({"horse_id": horse, "date": typed, "minutes": 30, "outcome": 4});
+        let a = session(&app, &id, &body).await;
+        assert_eq!(a.status, 201, "{typed}: {}", a.text());
+        assert_eq!(a.json()["date"], stored, "{typed}");
+    }
+    let listed: Vec<_> = app
+        .get(&format!("/api/v1/riders/{id}/sessions"))
+        .await
+        .json()["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .map(|s| s["date"].as_str().expect("date").to_string())
+        .collect();
+    assert_eq!(
+        listed,
+        ["2025-12-23", "2026-01-05", "2026-01-07"],
+        "in recorded order"
+    );
+
+    let glued =
+        json!({"horse_id": horse, "date": "2026-12-2323.12.2026", "minutes": 30, "outcome": 4});
+    let p = session(&app, &id, &glued).await.problem(422);
+    assert_eq!(fields(&p), ["date"], "{p}");
+    let message = p["errors"][0]["message"].as_str().expect("message");
+    for part in [
+        "2026-12-2323.12.2026",
+        "YYYY-MM-DD",
+        "DD.MM.YYYY",
+        "2026-12-23",
+        "23.12.2026",
+    ] {
+        assert!(message.contains(part), "{part}: {message}");
+    }
+    assert_eq!(app.count("rider_sessions").await, 3);
 }
 
 #[tokio::test]
