@@ -18,7 +18,7 @@ use super::view::{self, item, num, Chrome, Field, Item, Kind};
 use super::PageOf;
 use super::{render, OnPage, PagePath, WebError, PAGE_LIMIT};
 use crate::app::AppState;
-use crate::domain::{HorseId, RiderId, SavedMatchId};
+use crate::domain::{dates, HorseId, RiderId, SavedMatchId};
 use crate::http::ApiError;
 use crate::problem::Problem;
 use crate::requests::riders::{NewSession, MAX_OUTCOME};
@@ -81,9 +81,9 @@ fn session_fields(horses: Vec<(String, String)>) -> Vec<Field> {
     horse_options.extend(horses);
     vec![
         Field::new("horse_id", "Horse", Kind::Select(horse_options)).required(),
-        Field::new("date", "Day of the session", Kind::Text)
+        Field::new("date", "Day of the session", Kind::Date)
             .required()
-            .help("Year-month-day, e.g. 2026-12-16."),
+            .help("Pick the day, or type it as day.month.year (23.12.2026) or year-month-day (2026-12-23)."),
         Field::new("minutes", "Minutes ridden", Kind::Number)
             .required()
             .help(&format!(
@@ -186,7 +186,7 @@ async fn rider_page(
     let mut values = values.clone();
     values
         .entry("date".to_string())
-        .or_insert_with(|| time::OffsetDateTime::now_utc().date().to_string());
+        .or_insert_with(|| dates::iso(time::OffsetDateTime::now_utc().date()));
     view::fill(&mut form, &values);
     let problems = view::place_problems(form.iter_mut(), None, problems, |f| f.to_string());
     Ok(RiderPage {

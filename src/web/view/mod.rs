@@ -74,6 +74,10 @@ pub enum Kind {
     /// A number (decimal keyboard on tablets); `unit` is shown after the label.
     Number,
     Textarea,
+    /// A calendar day, `<input type="date">`: its value is `YYYY-MM-DD`, so a browser's
+    /// date picker replaces it; without a picker the browser shows a text box, and what was
+    /// typed there is sent (and shown again after an error) as it is.
+    Date,
     /// `(value, label)` choices.
     Select(Vec<(String, String)>),
     Checkbox,
@@ -124,6 +128,9 @@ impl Field {
     }
     pub fn is_number(&self) -> bool {
         self.kind == Kind::Number
+    }
+    pub fn is_date(&self) -> bool {
+        self.kind == Kind::Date
     }
     pub fn is_textarea(&self) -> bool {
         self.kind == Kind::Textarea

@@ -31,6 +31,17 @@ async fn a_session_recorded_through_the_form_is_listed_in_words() {
         text.find(">Bella<").expect("Bella"),
     );
     assert!(apollo < bella, "the horses by name");
+    let today = horseback::domain::dates::iso(time::OffsetDateTime::now_utc().date());
+    assert!(
+        text.contains(&format!(
+            r#"<input type="date" id="date" name="date" value="{today}" required"#
+        )),
+        "a date picker holding today: {text}"
+    );
+    assert!(
+        text.contains("day.month.year (23.12.2026) or year-month-day (2026-12-23)"),
+        "the typed forms"
+    );
     let a = post(
         &app,
         &s,
@@ -38,7 +49,7 @@ async fn a_session_recorded_through_the_form_is_listed_in_words() {
         &[
             ("csrf_token", &s.csrf),
             ("horse_id", &horse),
-            ("date", "2026-01-05"),
+            ("date", "05.01.2026"),
             ("minutes", "30"),
             ("outcome", "4"),
             ("note", "settled after five minutes"),
@@ -68,7 +79,7 @@ async fn a_session_recorded_through_the_form_is_listed_in_words() {
         &[
             ("csrf_token", &s.csrf),
             ("horse_id", ""),
-            ("date", "2026-02-30"),
+            ("date", "30.02.2026"),
             ("minutes", "half an hour"),
             ("outcome", ""),
             ("note", "kept"),
@@ -83,6 +94,8 @@ async fn a_session_recorded_through_the_form_is_listed_in_words() {
             "is not a whole number",
             "Choose how the session went",
             "is not a date in the calendar",
+            "February 2026 has no day 30",
+            r#"name="date" value="30.02.2026""#,
             ">kept</textarea>",
         ],
     );
