@@ -313,29 +313,30 @@ fn force_rows(compared: &[Compared], rider_mass_kg: Option<f64>) -> Vec<Row> {
     } else {
         "under 12 kg"
     };
-    // A force for the rider (the rider's profile) or under the prediction's load, N.
-    let force = |of_rider: fn(&RiderProfile) -> f64, of_load: fn(&ProfileMetrics) -> f64| {
-        each(compared, |c| match load(c) {
-            None => NONE.to_string(),
-            Some(p) => {
-                let n = match rider_mass_kg.and_then(|m| rider_profile(p, m)) {
-                    Some(r) => of_rider(&r),
-                    None => of_load(&p.metrics),
-                };
-                format!("{} N", num(Some(n), 0))
-            }
-        })
-    };
+    // A force for the rider (the rider's profile) or under the prediction's load, N; a peak
+    // is set beside the weight it lifts.
+    let force =
+        |of_rider: fn(&RiderProfile) -> f64, of_load: fn(&ProfileMetrics) -> f64, peak: bool| {
+            each(compared, |c| match load(c) {
+                None => NONE.to_string(),
+                Some(p) => match rider_mass_kg.and_then(|m| rider_profile(p, m).map(|r| (m, r))) {
+                    Some((m, r)) if peak => super::words::rider_peak(of_rider(&r), m),
+                    Some((_, r)) => format!("{} N", num(Some(of_rider(&r)), 0)),
+                    None if peak => super::words::load_peak(of_load(&p.metrics), p.load_kg),
+                    None => format!("{} N", num(Some(of_load(&p.metrics)), 0)),
+                },
+            })
+        };
     vec![
         row(
             &format!("Peak back force ({for_whom})"),
             "peak",
-            force(|r| r.peak_force_n, |m| m.peak_n),
+            force(|r| r.peak_force_n, |m| m.peak_n, true),
         ),
         row(
             &format!("Range, peak to trough ({for_whom})"),
             "range",
-            force(|r| r.range_n, |m| m.range_n),
+            force(|r| r.range_n, |m| m.range_n, false),
         ),
         row(
             "Dynamic load factor (peak ÷ the weight carried)",

@@ -341,7 +341,18 @@ fn prediction_figures(p: &crate::model::prediction::Prediction) -> Vec<view::Ite
             "Load on the back",
             format!("{} kg", num(Some(p.load_kg), 1)),
         ),
-        item("Peak back force", pm(m.peak_n, sd.peak_n, 0, "N")).help("peak"),
+        item(
+            "Peak back force",
+            match sd.peak_n.filter(|s| s.is_finite()) {
+                Some(s) => format!(
+                    "{} (± {} N)",
+                    super::words::load_peak(m.peak_n, p.load_kg),
+                    num(Some(s), 0)
+                ),
+                None => super::words::load_peak(m.peak_n, p.load_kg),
+            },
+        )
+        .help("peak"),
         item("Lowest back force", pm(m.min_n, sd.min_n, 0, "N")),
         item("Mean back force", pm(m.mean_n, sd.mean_n, 0, "N")).help("weight-anchor"),
         item("Range (peak to trough)", pm(m.range_n, sd.range_n, 0, "N")).help("range"),

@@ -112,11 +112,11 @@ pub(super) fn needs_fields(no_demo: bool, source_on: impl Fn(&str) -> bool) -> N
     constraints.push(
         Field::new(
             "max_load_ratio",
-            "Largest rider-to-horse mass ratio",
+            "Heaviest rider, as a share of the horse's mass (0 to 1)",
             Kind::Number,
         )
         .help(
-            "Between 0 and 1. The usual 0.20 means the rider weighs at most a fifth of the horse.",
+            "A share between 0 and 1: the usual 0.20 lets the rider weigh at most 20 % of the horse's mass, a fifth. 0.15 would be 15 %.",
         ),
     );
     constraints.push(
@@ -397,6 +397,13 @@ pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_ma
     // first only when the reason does not start with it.
     let reason_words = |r: crate::model::matching::Reason| {
         let name = view::criterion_words(r.criterion);
+        let r = match r.criterion {
+            crate::model::matching::Criterion::LoadRatio => crate::model::matching::Reason {
+                message: super::words::load_reason(&r.message).unwrap_or(r.message),
+                ..r
+            },
+            _ => r,
+        };
         if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
             view::sentence(&r.message)
         } else {
@@ -483,8 +490,9 @@ fn match_row(
         predicted: vec![
             view::item(
                 "Peak back force for this rider",
-                format!("{} N", num(Some(p.peak_force_n), 0)),
-            ),
+                super::words::rider_peak(p.peak_force_n, rider_mass_kg),
+            )
+            .help("above-weight"),
             view::item(
                 "Force range for this rider",
                 format!("{} N", num(Some(p.range_n), 0)),
@@ -501,7 +509,7 @@ fn match_row(
                     criterion: view::criterion_words(c.criterion).to_string(),
                     value: match (c.criterion, c.value) {
                         (crate::model::matching::Criterion::LoadRatio, Some(v)) => {
-                            format!("{}% of the horse's mass", num(Some(v * 100.0), 0))
+                            super::words::share_of_horse(v)
                         }
                         (crate::model::matching::Criterion::Soundness, Some(v)) => {
                             format!("left and right differ by {}%", num(Some(v), 1))
@@ -511,7 +519,9 @@ fn match_row(
                     },
                     target: match c.criterion {
                         crate::model::matching::Criterion::LoadRatio => {
-                            format!("at most {}%", num(c.target.max.map(|v| v * 100.0), 0))
+                            c.target.max.map_or("any".into(), |v| {
+                                format!("at most {}", super::words::share_of_horse(v))
+                            })
                         }
                         crate::model::matching::Criterion::Soundness => {
                             format!("at most {}% difference", num(c.target.max, 0))

@@ -92,8 +92,8 @@ pub(super) fn needs_words(n: &Needs) -> Vec<String> {
     }
     if let Some(r) = n.max_load_ratio {
         out.push(format!(
-            "The rider weighs at most {}% of the horse",
-            num(Some(r * 100.0), 0)
+            "The rider weighs at most {}",
+            super::words::share_of_horse(r)
         ));
     }
     if let Some(b) = n.breeds.as_ref().filter(|b| !b.is_empty()) {
@@ -240,7 +240,7 @@ mod tests {
             [
                 "Gentle movement",
                 "Peak back force for this rider at most 600 N",
-                "The rider weighs at most 15% of the horse",
+                "The rider weighs at most 15 % of the horse's mass",
                 "Leave out the demo horses",
             ]
         );

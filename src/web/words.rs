@@ -39,7 +39,7 @@ pub fn excluded_count(criterion: crate::model::matching::Criterion, count: usize
     let (is, has) = if one { ("is", "has") } else { ("are", "have") };
     let what = match criterion {
         Prediction => format!("{has} nothing predicted yet: no trial of them or of their breed"),
-        LoadRatio => format!("{is} too light for this rider: the rider would weigh more than the share of the horse's own weight allowed"),
+        LoadRatio => format!("{is} too light for this rider: the rider would weigh more than the allowed percentage of the horse's mass"),
         Breed => format!("{is} not of a breed asked for"),
         Source => format!("{has} a prediction that does not come from the kind of data asked for"),
         Soundness => format!("{is} not known to be sound: uneven between left and right, or not yet recorded on both sides"),
@@ -205,9 +205,113 @@ pub fn coefficient_words(symbol: &str, per: &str) -> String {
     format!("{place} {part} {kind}{per} ({symbol})")
 }
 
+/// The weight of a mass of `mass_kg`, N (standard gravity, as the model uses).
+pub fn weight_n(mass_kg: f64) -> f64 {
+    mass_kg * crate::model::STANDARD_GRAVITY_M_S2
+}
+
+/// A peak force set beside the weight it lifts: "474 N, up to 7 % above the rider's weight
+/// (441 N) at each step". `whose`: "the rider's weight"; `weight`: that weight in words. The
+/// percentage is of the peak as shown (whole newtons), so that it reads back from the page.
+fn peak_beside(peak_n: f64, weight: f64, whose: &str, weight_words: String) -> String {
+    let shown = peak_n.round();
+    let peak = thousands(&format!("{shown:.0}"));
+    if !(weight > 0.0 && shown.is_finite()) {
+        return format!("{peak} N");
+    }
+    let above = ((shown / weight - 1.0) * 100.0).round();
+    if above >= 1.0 {
+        format!("{peak} N, up to {above:.0} % above {whose} ({weight_words}) at each step")
+    } else {
+        format!("{peak} N, about {whose} ({weight_words})")
+    }
+}
+
+/// A rider's peak force beside the rider's weight: "474 N, up to 7 % above the rider's
+/// weight (441 N) at each step".
+pub fn rider_peak(peak_n: f64, rider_mass_kg: f64) -> String {
+    let w = weight_n(rider_mass_kg);
+    peak_beside(
+        peak_n,
+        w,
+        "the rider's weight",
+        format!("{} N", thousands(&format!("{w:.0}"))),
+    )
+}
+
+/// A peak force under a load beside the load's weight: "140 N, up to 19 % above the 12 kg
+/// load's weight (117.7 N) at each step".
+pub fn load_peak(peak_n: f64, load_kg: f64) -> String {
+    let w = weight_n(load_kg);
+    let kg = format!("{load_kg:.1}");
+    let kg = kg.strip_suffix(".0").unwrap_or(&kg);
+    peak_beside(
+        peak_n,
+        w,
+        &format!("the {kg} kg load's weight"),
+        format!("{w:.1} N"),
+    )
+}
+
+/// A rider's mass as a share of a horse's, as the pages write it: "23 % of the horse's mass".
+pub fn share_of_horse(ratio: f64) -> String {
+    format!("{} of the horse's mass", percent(ratio))
+}
+
+/// A share (0.2) as a whole percentage ("20 %").
+pub fn percent(ratio: f64) -> String {
+    format!("{:.0} %", ratio * 100.0)
+}
+
+/// The model's reason for leaving out a horse too light for the rider ("the rider (70 kg) is
+/// 0.231 of the horse's mass (303 kg), above the allowed 0.2") in percentages: "the rider
+/// (70 kg) is 23 % of the horse's mass (303 kg), above the allowed 20 %". `None` when the
+/// message is not of that form.
+pub fn load_reason(message: &str) -> Option<String> {
+    let (head, rest) = message.split_once(") is ")?;
+    let (ratio, rest) = rest.split_once(" of the horse's mass (")?;
+    let (mass, allowed) = rest.split_once("), above the allowed ")?;
+    let ratio: f64 = ratio.trim().parse().ok()?;
+    let allowed: f64 = allowed.trim().parse().ok()?;
+    let shown = if (ratio * 100.0).round() == (allowed * 100.0).round() {
+        format!("{:.1} %", ratio * 100.0)
+    } else {
+        percent(ratio)
+    };
+    Some(format!(
+        "{head}) is {shown} of the horse's mass ({mass}), above the allowed {}",
+        percent(allowed)
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_peak_is_set_beside_the_weight_it_lifts() {
+        // 45 kg: 441.3 N; 474 / 441.3 = 1.074.
+        assert_eq!(
+            rider_peak(474.2, 45.0),
+            "474 N, up to 7 % above the rider's weight (441 N) at each step"
+        );
+        assert_eq!(
+            load_peak(140.0, 12.0),
+            "140 N, up to 19 % above the 12 kg load's weight (117.7 N) at each step"
+        );
+    }
+
+    #[test]
+    fn the_load_reason_reads_in_percent() {
+        assert_eq!(
+            load_reason(
+                "the rider (70 kg) is 0.231 of the horse's mass (303 kg), above the allowed 0.2"
+            )
+            .as_deref(),
+            Some("the rider (70 kg) is 23 % of the horse's mass (303 kg), above the allowed 20 %")
+        );
+        assert_eq!(load_reason("something else"), None);
+    }
 
     #[test]
     fn intervals_read_as_words_with_thousands_separated() {
