@@ -34,6 +34,8 @@ pub const ANCHORS: &[&str] = &[
     "uncertainty",
     "bands",
     "linear-rider",
+    "above-weight",
+    "load-limit",
     "back-model",
     "fit",
     "sensor-gain",

@@ -34,6 +34,9 @@ async fn the_help_page_explains_every_term_and_the_pages_link_to_it() {
             "responds linearly to the load",
             "averages exactly the load's weight",
             "117.7 N",
+            "pushes the rider up by more than their weight",
+            "0 % would be sitting still",
+            "The limit is a percentage of the horse's mass",
         ],
     );
     let html = help.text();
