@@ -319,3 +319,36 @@ async fn the_match_form_offers_every_prediction_source_the_help_explains() {
         "{form}"
     );
 }
+
+/// A rider's peak force stands beside the rider's own weight, and the limit on the rider's
+/// mass reads as a percentage of the horse's: in each ranked horse's checks and in the
+/// reasons a horse is left out.
+#[tokio::test]
+async fn a_riders_peak_stands_beside_their_weight_and_the_load_limit_reads_in_percent() {
+    let app = TestApp::demo().await;
+    let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
+    let ranked = html.matches("plot.svg?rider_mass_kg=45").count();
+    assert!(ranked >= 2, "{html}");
+    assert_eq!(
+        super::assert_peaks_beside_weight(&html, "the rider's weight", 45.0, 0),
+        ranked,
+        "one per ranked horse: {html}"
+    );
+    assert!(html.contains("href=\"/help#above-weight\""), "{html}");
+    let text = html.replace("&#39;", "'");
+    assert!(text.contains("at most 20 % of the horse's mass"), "{text}");
+    assert_eq!(super::fraction_of_the_horse(&html), None);
+    // 200 kg is above a fifth of every demo horse's mass: each is left out for it.
+    let heavy = page(&app.get("/match?rider_mass_kg=200").await, 200).replace("&#39;", "'");
+    assert!(heavy.contains("No horse passes every rule"), "{heavy}");
+    assert!(
+        heavy.contains("rider (200 kg) is ") && heavy.contains("above the allowed 20 %"),
+        "{heavy}"
+    );
+    assert!(
+        heavy.contains("more than the allowed percentage of the horse's mass"),
+        "{heavy}"
+    );
+    assert_eq!(super::fraction_of_the_horse(&heavy), None, "{heavy}");
+    assert_plain(&heavy);
+}

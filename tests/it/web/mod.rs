@@ -98,3 +98,70 @@ fn html(a: &Answer, status: u16, needles: &[&str]) -> String {
     }
     text
 }
+
+/// Standard gravity, m/s², as the help gives it: a mass of m kg weighs m × g newtons.
+const G: f64 = 9.80665;
+
+/// Every peak force a page sets beside a weight, "474 N, up to 7 % above `whose` (441 N) at
+/// each step", as (peak, percent, weight) read from the page.
+fn peaks_beside(html: &str, whose: &str) -> Vec<(f64, f64, f64)> {
+    let text = html.replace("&#39;", "'").replace("&#x27;", "'");
+    let marker = format!(" % above {whose} (");
+    let number = |s: &str| -> f64 {
+        s.replace(',', "")
+            .parse()
+            .unwrap_or_else(|_| panic!("not a number: {s:?}"))
+    };
+    text.match_indices(&marker)
+        .map(|(at, _)| {
+            let (head, percent) = text[..at].rsplit_once(" N, up to ").expect("a peak");
+            let peak = head.rsplit([' ', '>']).next().expect("the peak's number");
+            let weight = text[at + marker.len()..]
+                .split_once(" N) at each step")
+                .expect("the weight")
+                .0;
+            (number(peak), number(percent), number(weight))
+        })
+        .collect()
+}
+
+/// Checks each peak set beside the weight of `mass_kg` (shown with `decimals`): the weight
+/// is m × g, the percentage (peak ÷ weight − 1) × 100 in whole percent. How many there are.
+fn assert_peaks_beside_weight(html: &str, whose: &str, mass_kg: f64, decimals: i32) -> usize {
+    let found = peaks_beside(html, whose);
+    let w = mass_kg * G;
+    let scale = 10f64.powi(decimals);
+    for (peak, percent, weight) in &found {
+        assert_eq!(
+            *weight,
+            (w * scale).round() / scale,
+            "the weight of {mass_kg} kg"
+        );
+        assert_eq!(
+            *percent,
+            ((peak / w - 1.0) * 100.0).round(),
+            "{peak} N above {w} N"
+        );
+        assert!(*percent > 0.0, "a peak above the weight");
+    }
+    found.len()
+}
+
+/// A share of the horse's mass written as a fraction ("0.231 of the horse's mass", "the
+/// allowed 0.2") anywhere in `text`: the pages write it as a percentage.
+fn fraction_of_the_horse(text: &str) -> Option<String> {
+    let text = text.replace("&#39;", "'").replace("&#x27;", "'");
+    for (at, _) in text.match_indices(" of the horse's mass") {
+        let word = text[..at].rsplit([' ', '>', '(']).next().unwrap_or("");
+        if word.contains('.') && word.parse::<f64>().is_ok() {
+            return Some(format!("{word} of the horse's mass"));
+        }
+    }
+    for (at, _) in text.match_indices("the allowed ") {
+        let word = text[at + 12..].split([' ', '<', ')']).next().unwrap_or("");
+        if word.parse::<f64>().is_ok() && !text[at + 12 + word.len()..].starts_with(" %") {
+            return Some(format!("the allowed {word}"));
+        }
+    }
+    None
+}

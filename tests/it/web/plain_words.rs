@@ -106,6 +106,10 @@ fn forbidden_in(text: &str) -> Vec<(&'static str, String)> {
             }
         }
     }
+    // A share of the horse's mass as a fraction: the pages write it in percent.
+    if let Some(bit) = super::fraction_of_the_horse(text) {
+        found.push(("a share of the horse's mass as a fraction", bit));
+    }
     // A UUID (a horse's, trial's or job's id).
     let hex = |s: &str| s.bytes().all(|b| b.is_ascii_hexdigit());
     for word in text.split(|c: char| !(c.is_ascii_hexdigit() || c == '-')) {
@@ -130,6 +134,8 @@ fn the_forbidden_pattern_scan_finds_what_it_is_for() {
         "<dd>Some(1.2)</dd>",
         "<dd>Trial 0191d2a4-0000-7000-8000-000000000000</dd>",
         "<dd>[0.3, 5] s</dd>",
+        "<li>the rider (70 kg) is 0.231 of the horse's mass (303 kg)</li>",
+        "<li>above the allowed 0.2</li>",
     ] {
         assert!(!forbidden_in(&visible_text(bad)).is_empty(), "{bad} passed");
     }
@@ -137,6 +143,7 @@ fn the_forbidden_pattern_scan_finds_what_it_is_for() {
         "<p>From 0 to 10 m/s</p><code>time_s</code>",
         "<a href=\"/horses/0191d2a4-0000-7000-8000-000000000000\" data-x=\"mass_kg\">Bella</a>",
         "<p>The peak (the highest force) is 1.2 times the weight.</p>",
+        "<li>the rider (70 kg) is 23 % of the horse's mass (303 kg), above the allowed 20 %</li>",
     ] {
         assert!(
             forbidden_in(&visible_text(good)).is_empty(),
@@ -182,6 +189,7 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
             200,
         ),
         ("/match?rider_mass_kg=45&horse_height_m_max=1.0".into(), 200),
+        ("/match?rider_mass_kg=200".into(), 200),
         ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
     ];

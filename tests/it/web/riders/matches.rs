@@ -121,3 +121,52 @@ async fn needs_that_cannot_be_matched_now_are_said_and_nothing_is_saved() {
     html(&a, 422, &["No match can be made"]);
     assert_eq!(rider_rows(&app).await, [1, 0, 0]);
 }
+
+/// A rider's match, today's and saved, sets each peak beside the rider's own weight, and
+/// the rider's load limit reads as a percentage of the horse's mass on every rider page.
+#[tokio::test]
+async fn a_riders_match_sets_each_peak_beside_their_weight_and_the_limit_in_percent() {
+    let app = TestApp::demo().await;
+    let s = app.login_cookie(Role::Editor).await;
+    let id = api_rider(
+        &app,
+        json!({"name": "J. P.", "mass_kg": 52.5, "needs": {"max_load_ratio": 0.15}}),
+    )
+    .await;
+    let today = html(
+        &page(&app, &s, &format!("/riders/{id}/match")).await,
+        200,
+        &[],
+    );
+    let shown = crate::web::assert_peaks_beside_weight(&today, "the rider's weight", 52.5, 0);
+    assert!(shown >= 1, "{today}");
+    let text = today.replace("&#39;", "'");
+    assert!(
+        text.contains("The rider weighs at most 15 % of the horse's mass"),
+        "{text}"
+    );
+    assert!(text.contains("at most 15 % of the horse's mass"), "{text}");
+    assert_eq!(crate::web::fraction_of_the_horse(&today), None);
+    let a = post(
+        &app,
+        &s,
+        &format!("/riders/{id}/matches"),
+        &[("csrf_token", &s.csrf)],
+    )
+    .await;
+    let saved = html(&page(&app, &s, &location(&a)).await, 200, &[]);
+    assert_eq!(
+        crate::web::assert_peaks_beside_weight(&saved, "the rider's weight", 52.5, 0),
+        shown,
+        "{saved}"
+    );
+    assert_eq!(crate::web::fraction_of_the_horse(&saved), None);
+    for uri in [format!("/riders/{id}"), format!("/riders/{id}/edit")] {
+        let p = html(&page(&app, &s, &uri).await, 200, &[]);
+        assert_eq!(crate::web::fraction_of_the_horse(&p), None, "{uri}");
+        assert!(
+            p.replace("&#39;", "'").contains("15 % of the horse's mass") || uri.ends_with("edit"),
+            "{uri}: {p}"
+        );
+    }
+}
