@@ -382,12 +382,24 @@ async fn match_results_link_to_a_comparison_of_the_top_horses() {
     assert!(compared.contains(first_ranked), "{first_ranked}");
 }
 
+/// How many peaks the page at `uri` sets beside the weight of `mass_kg` (`whose` weight,
+/// shown with `decimals`), each checked against that mass.
+async fn peaks_on(
+    app: &TestApp,
+    s: &crate::api_helpers::WebSession,
+    uri: &str,
+    (whose, mass_kg, decimals): (&str, f64, i32),
+) -> usize {
+    let text = html(&page(app, s, uri).await, 200, &[]);
+    super::assert_peaks_beside_weight(&text, whose, mass_kg, decimals)
+}
+
 /// The comparison sets each peak beside the weight it lifts: the rider's for a rider's
-/// mass or record, the 12 kg reference load's without one.
+/// mass or record, the 12 kg reference load's without one; the horse page the load's too.
 #[tokio::test]
 async fn the_comparison_sets_each_peak_beside_the_riders_or_the_loads_weight() {
     let app = TestApp::demo().await;
-    let viewer = app.login_cookie(Role::Editor).await;
+    let editor = app.login_cookie(Role::Editor).await;
     let horses = app.get("/api/v1/horses?limit=2").await.json();
     let ids: Vec<&str> = horses["items"]
         .as_array()
@@ -396,50 +408,22 @@ async fn the_comparison_sets_each_peak_beside_the_riders_or_the_loads_weight() {
         .map(|h| h["id"].as_str().expect("id"))
         .collect();
     let both = ids.join(",");
-    let loaded = html(
-        &page(&app, &viewer, &format!("/compare?horses={both}")).await,
-        200,
-        &[],
-    );
-    assert_eq!(
-        super::assert_peaks_beside_weight(&loaded, "the 12 kg load's weight", 12.0, 1),
-        2,
-        "{loaded}"
-    );
-    let scaled = html(
-        &page(
-            &app,
-            &viewer,
-            &format!("/compare?horses={both}&rider_mass_kg=45"),
-        )
-        .await,
-        200,
-        &[],
-    );
-    assert_eq!(
-        super::assert_peaks_beside_weight(&scaled, "the rider's weight", 45.0, 0),
-        2,
-        "{scaled}"
-    );
-    let horse = html(
-        &page(&app, &viewer, &format!("/horses/{}", ids[0])).await,
-        200,
-        &[],
-    );
-    assert_eq!(
-        super::assert_peaks_beside_weight(&horse, "the 12 kg load's weight", 12.0, 1),
-        1,
-        "{horse}"
-    );
     let r = rider(&app, json!({"name": "A. B.", "mass_kg": 38.5})).await;
-    let of_rider = html(
-        &page(&app, &viewer, &format!("/compare?horses={both}&rider={r}")).await,
-        200,
-        &[],
-    );
-    assert_eq!(
-        super::assert_peaks_beside_weight(&of_rider, "the rider's weight", 38.5, 0),
-        2,
-        "{of_rider}"
-    );
+    let load = ("the 12 kg load's weight", 12.0, 1);
+    for (uri, weight, count) in [
+        (format!("/compare?horses={both}"), load, 2),
+        (format!("/horses/{}", ids[0]), load, 1),
+        (
+            format!("/compare?horses={both}&rider_mass_kg=45"),
+            ("the rider's weight", 45.0, 0),
+            2,
+        ),
+        (
+            format!("/compare?horses={both}&rider={r}"),
+            ("the rider's weight", 38.5, 0),
+            2,
+        ),
+    ] {
+        assert_eq!(peaks_on(&app, &editor, &uri, weight).await, count, "{uri}");
+    }
 }
