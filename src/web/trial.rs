@@ -158,7 +158,11 @@ fn result_metrics(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
             format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
         )
         .help("grf"),
-        item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+        item(
+            "Peak back force",
+            super::words::load_peak(m.peak_n, r.load_kg),
+        )
+        .help("peak"),
         item(
             "Range of the back force",
             format!("{} N", num(Some(m.range_n), 0)),
@@ -397,7 +401,11 @@ fn phone_metrics(f: &crate::service::trials::StoredField) -> Vec<view::Item> {
             "Load the force is given for",
             "12 kg (scaled to a rider on the match pages)",
         ),
-        item("Peak back force", format!("{} N", num(Some(m.peak_n), 0))).help("peak"),
+        item(
+            "Peak back force",
+            super::words::load_peak(m.peak_n, crate::model::imu::REFERENCE_LOAD_KG),
+        )
+        .help("peak"),
         item(
             "Range of the back force",
             format!("{} N", num(Some(m.range_n), 0)),

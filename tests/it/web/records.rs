@@ -395,7 +395,8 @@ async fn peaks_on(
 }
 
 /// The comparison sets each peak beside the weight it lifts: the rider's for a rider's
-/// mass or record, the 12 kg reference load's without one; the horse page the load's too.
+/// mass or record, the 12 kg reference load's without one; the horse and trial pages the
+/// load's too.
 #[tokio::test]
 async fn the_comparison_sets_each_peak_beside_the_riders_or_the_loads_weight() {
     let app = TestApp::demo().await;
@@ -409,10 +410,16 @@ async fn the_comparison_sets_each_peak_beside_the_riders_or_the_loads_weight() {
         .collect();
     let both = ids.join(",");
     let r = rider(&app, json!({"name": "A. B.", "mass_kg": 38.5})).await;
+    let trials = app
+        .get(&format!("/api/v1/horses/{}/trials", ids[0]))
+        .await
+        .json();
+    let trial = trials["items"][0]["id"].as_str().expect("a demo trial");
     let load = ("the 12 kg load's weight", 12.0, 1);
     for (uri, weight, count) in [
         (format!("/compare?horses={both}"), load, 2),
         (format!("/horses/{}", ids[0]), load, 1),
+        (format!("/trials/{trial}"), load, 1),
         (
             format!("/compare?horses={both}&rider_mass_kg=45"),
             ("the rider's weight", 45.0, 0),
