@@ -234,6 +234,8 @@ pub async fn read_upload<S: Send + Sync>(
     } else {
         format
     };
+    // A picture, a PDF or an Office file is named before anything else is read of it.
+    crate::ingest::sniff::check(&bytes, true)?;
     if crate::ingest::imu::archive::is_zip(&bytes) {
         extend(budget, &mut charge, UNPACK_BYTES).await?;
     }

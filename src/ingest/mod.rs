@@ -34,6 +34,7 @@ pub mod imu;
 mod json;
 pub(crate) mod metadata;
 mod problems;
+pub mod sniff;
 
 pub use c3d::parse as parse_c3d;
 pub use columns::{
@@ -191,6 +192,9 @@ pub fn parse(
     metadata: &BTreeMap<String, String>,
     options: &IngestOptions,
 ) -> Result<Trial, IngestError> {
+    if matches!(format, Format::Csv | Format::Json) {
+        sniff::check(bytes, false)?;
+    }
     match format {
         Format::Csv => csv::parse(bytes, metadata, options),
         Format::Json => json::parse(bytes, metadata, options),

@@ -166,6 +166,7 @@ fn problem(line: Option<u64>, column: Option<&str>, message: String) -> InvalidI
 /// Read an export: a CSV, or a zip of phyphox or Sensor Logger ([`archive`]); `named`
 /// forces a format instead of recognising it from the header.
 pub fn parse(bytes: &[u8], named: Option<ImuFormat>) -> Result<ImuFile, InvalidInput> {
+    crate::ingest::sniff::check(bytes, true)?;
     if archive::is_zip(bytes) {
         return archive::parse(bytes, named);
     }
