@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use super::classify::{classify, normalise, GrfCol, Role, Unit, BACK, SINGLE, TWO_HOOVES};
-use crate::ingest::problems::Problems;
+use crate::ingest::problems::{quote, Problems};
 
 /// One axis column of a marker as found in the header: (index, unit, name as given).
 type AxisColumn = (usize, Unit, String);
@@ -63,6 +63,8 @@ struct Found {
     cop: [Option<(usize, Unit)>; 3],
     back: [Option<usize>; 4],
     marker_axes: BTreeMap<String, [Option<AxisColumn>; 2]>,
+    /// How many names are columns of the format (any role but [`Role::Ignored`]).
+    known: usize,
 }
 
 impl Found {
@@ -91,6 +93,9 @@ impl Found {
         }
         self.seen.insert(norm.clone(), i);
         let role = classify(&norm);
+        if role != Role::Ignored {
+            self.known += 1;
+        }
         self.needed
             .push(!matches!(role, Role::Ignored | Role::WrongUnit { .. }));
         match role {
@@ -127,9 +132,54 @@ impl Found {
     }
 }
 
+/// How many of the file's column names a message lists.
+const NAMES_LISTED: usize = 6;
+
+/// The file's column names for a message: the first few, quoted, and how many more.
+fn names_found(names: &[String]) -> String {
+    let mut shown: Vec<String> = names
+        .iter()
+        .take(NAMES_LISTED)
+        .map(|n| format!("“{}”", quote(n).trim_matches('"')))
+        .collect();
+    if names.len() > NAMES_LISTED {
+        shown.push(format!("and {} more", names.len() - NAMES_LISTED));
+    }
+    shown.join(", ")
+}
+
+/// The columns every lab trial needs, for a message.
+fn columns_expected() -> String {
+    let names = |set: &[(GrfCol, &str)]| {
+        set.iter()
+            .map(|(_, n)| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "`time_s`, then {} (one force platform) or {} (two)",
+        names(&SINGLE),
+        names(&TWO_HOOVES)
+    )
+}
+
+/// The problem that no column name of the header is one of the format: the header was not
+/// understood (or the first line is not a header), so no single column is named missing.
+fn not_recognised(names: &[String], header_line: Option<u64>, problems: &mut Problems) {
+    problems.line(
+        header_line,
+        format!(
+            "the header was not recognised: none of the first line's names is a column of the trial format (found {}); the first line must name the columns: {} (docs/trial-format.md#columns)",
+            names_found(names),
+            columns_expected()
+        ),
+    );
+}
+
 /// The problem that `time_s` is missing, naming an ignored column that looks like a time.
-fn missing_time(ignored: &[String], header_line: Option<u64>, problems: &mut Problems) {
-    let hint = ignored
+fn missing_time(found: &Found, header_line: Option<u64>, problems: &mut Problems) {
+    let hint = found
+        .ignored
         .iter()
         .find(|n| n.to_ascii_lowercase().contains("time"))
         .map(|n| format!(" (found `{n}`: name the time column `time_s`, in seconds)"))
@@ -137,7 +187,10 @@ fn missing_time(ignored: &[String], header_line: Option<u64>, problems: &mut Pro
     problems.column(
         "time_s",
         header_line,
-        format!("required column `time_s` is missing{hint}"),
+        format!(
+            "required column `time_s` is missing{hint}: the sample time in seconds; the file's columns are {}",
+            names_found(&found.names)
+        ),
     );
 }
 
@@ -153,6 +206,24 @@ impl Layout {
         for (i, raw) in raw_names.into_iter().enumerate() {
             found.column(i, raw, header_line, problems);
         }
+        if found.known == 0 && !found.names.is_empty() {
+            not_recognised(&found.names, header_line, problems);
+            let names = found.names;
+            return Layout {
+                needed: vec![false; names.len()],
+                names,
+                time: None,
+                grf: None,
+                cop: [None; 3],
+                back: None,
+                markers: Vec::new(),
+                ignored: found.ignored,
+                complete: false,
+            };
+        }
+        if found.time.is_none() {
+            missing_time(&found, header_line, problems);
+        }
         let Found {
             names,
             needed,
@@ -164,10 +235,7 @@ impl Layout {
             marker_axes,
             ..
         } = found;
-        if time.is_none() {
-            missing_time(&ignored, header_line, problems);
-        }
-        let grf_layout = grf_layout(&grf, header_line, problems);
+        let grf_layout = grf_layout(&grf, &names, header_line, problems);
         let back = back_layout(&back, header_line, problems);
         let markers = marker_layout(marker_axes, header_line, problems);
         let complete = problems.len() == before;
@@ -207,6 +275,7 @@ impl Layout {
 
 fn grf_layout(
     found: &BTreeMap<GrfCol, usize>,
+    names: &[String],
     header_line: Option<u64>,
     problems: &mut Problems,
 ) -> Option<GrfLayout> {
@@ -236,7 +305,7 @@ fn grf_layout(
             problems.column(
                 "fore_grf_z_n",
                 header_line,
-                "ground reaction forces are missing: give `fore_grf_y_n`, `fore_grf_z_n`, `hind_grf_y_n`, `hind_grf_z_n`, or, for a single platform, `grf_y_n`, `grf_z_n`",
+                format!("ground reaction forces are missing: give `fore_grf_y_n`, `fore_grf_z_n`, `hind_grf_y_n`, `hind_grf_z_n`, or, for a single platform, `grf_y_n`, `grf_z_n`, in N; the file's columns are {}", names_found(names)),
             );
             None
         }
@@ -333,4 +402,50 @@ fn marker_layout(
 fn y_missing(present: &str) -> bool {
     let n = normalise(present);
     n.ends_with("_z_mm") || n.ends_with("_z_m")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn problems_of(names: &[&str]) -> Vec<String> {
+        let mut problems = Problems::default();
+        let layout = Layout::new(names.iter().copied(), Some(1), &mut problems);
+        assert!(!layout.is_complete());
+        problems
+            .into_error()
+            .problems
+            .into_iter()
+            .map(|p| p.message)
+            .collect()
+    }
+
+    #[test]
+    fn a_header_of_no_known_column_is_not_recognised() {
+        let messages = problems_of(&["Zeit", "Kraft", "a", "b", "c", "d", "e", "f"]);
+        assert_eq!(messages.len(), 1, "{messages:?}");
+        let m = &messages[0];
+        assert!(m.starts_with("the header was not recognised"), "{m}");
+        assert!(m.contains("“Zeit”, “Kraft”, “a”"), "{m}");
+        assert!(m.contains("and 2 more"), "{m}");
+        assert!(m.contains("`time_s`") && m.contains("`grf_z_n`"), "{m}");
+        assert!(!m.contains("is missing"), "{m}");
+        // A first line of numbers is no header either.
+        let numbers = problems_of(&["0.0", "12.5", "300"]);
+        assert!(numbers[0].contains("not recognised"), "{numbers:?}");
+    }
+
+    #[test]
+    fn with_some_known_columns_the_missing_ones_are_named_with_those_found() {
+        let messages = problems_of(&["grf_y_n", "grf_z_n", "Zeit"]);
+        assert_eq!(messages.len(), 1, "{messages:?}");
+        assert!(
+            messages[0].starts_with("required column `time_s` is missing"),
+            "{messages:?}"
+        );
+        assert!(
+            messages[0].contains("“grf_y_n”, “grf_z_n”, “Zeit”"),
+            "{messages:?}"
+        );
+    }
 }
