@@ -38,8 +38,8 @@ pub mod sniff;
 
 pub use c3d::parse as parse_c3d;
 pub use columns::{
-    is_landmark, DISPLAY_MARKERS, MAX_GAP_SAMPLES, MIN_SAMPLES, MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN,
-    M_MAX_SPAN, SEGMENT_MARKERS, TIME_STEP_TOLERANCE, TOE_MARKERS,
+    column_docs, is_landmark, ColumnDoc, Need, DISPLAY_MARKERS, MAX_GAP_SAMPLES, MIN_SAMPLES,
+    MIN_SAMPLE_RATE_HZ, MM_MIN_SPAN, M_MAX_SPAN, SEGMENT_MARKERS, TIME_STEP_TOLERANCE, TOE_MARKERS,
 };
 pub use csv::parse as parse_csv;
 pub use format::{Format, C3D_TYPE, C3D_TYPES, CSV_TYPES};

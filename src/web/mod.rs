@@ -29,6 +29,7 @@ pub mod rider;
 pub mod rider_form;
 pub mod rider_match;
 pub mod riders;
+pub mod samples;
 pub mod trial;
 pub mod upload;
 pub mod view;
@@ -146,6 +147,11 @@ pub fn page_routes() -> Vec<(&'static str, MethodRouter<AppState>)> {
             get(rider::confirm_delete).post(rider::delete_rider),
         ),
         ("/help", get(help::help)),
+        ("/samples/lab-trial.csv", get(samples::lab_trial)),
+        (
+            "/samples/phone-recording.csv",
+            get(samples::phone_recording),
+        ),
         (
             "/static/style.css",
             get(|| async { asset(STYLE_CSS, "text/css; charset=utf-8") }),

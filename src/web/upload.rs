@@ -233,7 +233,27 @@ fn upload_page(
         options,
         problems: listed,
         phone,
+        columns: if phone { Vec::new() } else { column_rows() },
     }
+}
+
+/// The lab trial's columns as the ingest layer reads them, in words.
+fn column_rows() -> Vec<view::ColumnRow> {
+    use crate::ingest::Need;
+    crate::ingest::column_docs()
+        .into_iter()
+        .map(|d| view::ColumnRow {
+            names: d.names,
+            what: d.what.to_string(),
+            unit: d.unit.to_string(),
+            need: match d.need {
+                Need::Always => "Required",
+                Need::OnePlatform => "Required (one platform)",
+                Need::TwoPlatforms => "Or, with two platforms, these instead",
+                Need::Optional => "Optional",
+            },
+        })
+        .collect()
 }
 
 /// `GET /horses/{id}/upload`.

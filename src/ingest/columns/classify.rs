@@ -49,6 +49,80 @@ pub(super) const TWO_HOOVES: [(GrfCol, &str); 4] = [
 ];
 pub(super) const SINGLE: [(GrfCol, &str); 2] = [(GrfCol::Y, "grf_y_n"), (GrfCol::Z, "grf_z_n")];
 pub(super) const BACK: [&str; 4] = ["back_s1_n", "back_s2_n", "back_s3_n", "back_s4_n"];
+/// The stems of the centre-of-pressure columns (`fore_cop_y_mm`): fore, hind, single.
+const COP_STEMS: [(&str, Cop); 3] = [
+    ("fore_cop", Cop::Fore),
+    ("hind_cop", Cop::Hind),
+    ("cop", Cop::Single),
+];
+
+/// When a trial needs a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Need {
+    /// Every trial.
+    Always,
+    /// The forces of one platform: this pair, or the four of two platforms.
+    OnePlatform,
+    /// The forces of two platforms, instead of the one platform's pair.
+    TwoPlatforms,
+    /// Used when given.
+    Optional,
+}
+
+/// A group of the CSV's columns described for people: the names (as a file writes them),
+/// what they hold, their unit, and when a trial needs them. Built from the names this
+/// module reads, so the upload page cannot list a column the reader does not take.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnDoc {
+    pub names: Vec<String>,
+    pub what: &'static str,
+    pub unit: &'static str,
+    pub need: Need,
+}
+
+/// Every column group a lab trial's CSV may hold, the required ones first.
+pub fn column_docs() -> Vec<ColumnDoc> {
+    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let grf = |set: &[(GrfCol, &str)]| set.iter().map(|(_, n)| n.to_string()).collect();
+    vec![
+        ColumnDoc {
+            names: names(&["time_s"]),
+            what: "the time of each sample, increasing in steady steps, 20 samples a second or more",
+            unit: "seconds",
+            need: Need::Always,
+        },
+        ColumnDoc {
+            names: grf(&SINGLE),
+            what: "the force of the ground on the hoof, forwards and upwards, from one force platform that the fore hoof and then the hind hoof step on",
+            unit: "newtons",
+            need: Need::OnePlatform,
+        },
+        ColumnDoc {
+            names: grf(&TWO_HOOVES),
+            what: "the same forces for the fore and the hind hoof apart, from two platforms (instead of the pair above)",
+            unit: "newtons",
+            need: Need::TwoPlatforms,
+        },
+        ColumnDoc {
+            names: COP_STEMS.iter().map(|(s, _)| format!("{s}_y_mm")).collect(),
+            what: "where on the platform the force acts, along the direction of walking",
+            unit: "millimetres (or metres, with names ending in m instead of mm)",
+            need: Need::Optional,
+        },
+        ColumnDoc {
+            names: names(&["<marker>_y_mm", "<marker>_z_mm"]),
+            what: "the position of each marker, forwards and upwards, one pair of columns per marker; with the markers of the leg segments the full model runs, without them the approximate one",
+            unit: "millimetres (or metres, with names ending in m instead of mm)",
+            need: Need::Optional,
+        },
+        ColumnDoc {
+            names: names(&BACK),
+            what: "the four sensors under the load on the back, all four or none",
+            unit: "newtons",
+            need: Need::Optional,
+        },
+    ]
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Cop {
@@ -118,12 +192,10 @@ pub(super) fn classify(norm: &str) -> Role {
     if name.is_empty() {
         return Role::Ignored;
     }
-    let cop = match name {
-        "fore_cop" => Some(Cop::Fore),
-        "hind_cop" => Some(Cop::Hind),
-        "cop" => Some(Cop::Single),
-        _ => None,
-    };
+    let cop = COP_STEMS
+        .iter()
+        .find(|(stem, _)| *stem == name)
+        .map(|&(_, c)| c);
     match (axis, cop) {
         ("y", Some(c)) => Role::Cop(c, unit),
         (_, Some(_)) => Role::Ignored,
@@ -145,6 +217,16 @@ pub(super) fn classify(norm: &str) -> Role {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_described_column_is_read() {
+        for doc in column_docs() {
+            for name in &doc.names {
+                let name = name.replace("<marker>", "withers");
+                assert_ne!(classify(&normalise(&name)), Role::Ignored, "{name}");
+            }
+        }
+    }
 
     #[test]
     fn column_names_map_to_their_roles() {

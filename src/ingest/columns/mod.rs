@@ -18,6 +18,7 @@ mod layout;
 
 pub(crate) use assemble::assemble;
 pub(crate) use classify::normalise;
+pub use classify::{column_docs, ColumnDoc, Need};
 pub(crate) use layout::Layout;
 
 /// Fewer samples than this cannot hold one stride at any plausible sample rate; the

@@ -151,6 +151,17 @@ pub struct UploadPage {
     pub problems: Vec<String>,
     /// The phone-recording form (`/horses/{id}/upload-phone`), not the lab trial's.
     pub phone: bool,
+    /// The lab trial's columns, required ones first ([`crate::ingest::column_docs`]).
+    pub columns: Vec<ColumnRow>,
+}
+
+/// One group of a lab trial's columns on the upload page.
+pub struct ColumnRow {
+    pub names: Vec<String>,
+    pub what: String,
+    pub unit: String,
+    /// When it is needed, in words ("Required", "Optional", …).
+    pub need: &'static str,
 }
 
 #[derive(Template)]
