@@ -14,6 +14,7 @@ mod plain_words;
 mod records;
 mod riders;
 mod upload;
+mod upload_bring;
 
 use axum::body::Body;
 use axum::http::{header, Method, Request};

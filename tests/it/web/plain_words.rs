@@ -166,6 +166,7 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         (format!("/horses/{id}"), 200),
         (format!("/horses/{id}/edit"), 200),
         (format!("/horses/{id}/upload"), 200),
+        (format!("/horses/{id}/upload-phone"), 200),
         (format!("/horses/{pony}"), 200),
         (format!("/trials/{trial}"), 200),
         (format!("/jobs/{job}"), 200),
