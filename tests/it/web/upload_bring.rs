@@ -3,7 +3,7 @@
 //! or an Excel workbook is named as such (API and page alike); and a header of no known
 //! column is "not recognised", listing the columns found.
 
-use axum::http::{Method, StatusCode};
+use axum::http::StatusCode;
 
 use super::{assert_page, post_multipart};
 use crate::api_helpers::{multipart, TestApp};
@@ -46,14 +46,7 @@ async fn a_file_of_the_wrong_kind_is_named_by_the_api_and_the_pages() {
     let id = app.horse("Bella", "Quarter Horse", 500.0).await;
     for (name, media, bytes, words) in wrong_files() {
         let (ct, body) = multipart(name, media, &bytes, &[]);
-        let a = app
-            .body(
-                Method::POST,
-                &format!("/api/v1/horses/{id}/trials"),
-                &ct,
-                body,
-            )
-            .await;
+        let a = app.upload_trial(&id, "", &ct, body).await;
         assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.text());
         let problem = a.json();
         assert_eq!(problem["errors"][0]["field"], "file", "{problem}");
@@ -152,6 +145,20 @@ async fn download(app: &TestApp, uri: &str, file_name: &str) -> Vec<u8> {
     a.body.to_vec()
 }
 
+/// Send `file` (a CSV) and `fields` to the form at `uri`: it must go on to its job.
+async fn sent_to_its_job(
+    app: &TestApp,
+    uri: &str,
+    name: &str,
+    file: &[u8],
+    fields: &[(&str, &str)],
+) {
+    let mut fields = fields.to_vec();
+    fields.push(("csrf_token", ""));
+    let a = post_multipart(app, uri, multipart(name, "text/csv", file, &fields)).await;
+    assert_eq!(a.status, StatusCode::SEE_OTHER, "{uri}: {}", a.text());
+}
+
 #[tokio::test]
 async fn the_samples_download_as_csv_and_upload_as_they_are() {
     let app = TestApp::new().await;
@@ -164,17 +171,11 @@ async fn the_samples_download_as_csv_and_upload_as_they_are() {
     );
     let phone = download(&app, "/samples/phone-recording.csv", "phone-recording.csv").await;
 
-    let body = multipart("lab-trial.csv", "text/csv", &lab, &[("csrf_token", "")]);
-    let a = post_multipart(&app, &format!("/horses/{id}/upload"), body).await;
-    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
-    let body = multipart(
-        "phone-recording.csv",
-        "text/csv",
-        &phone,
-        &[("csrf_token", ""), ("placement", "saddle")],
-    );
-    let a = post_multipart(&app, &format!("/horses/{id}/upload-phone"), body).await;
-    assert_eq!(a.status, StatusCode::SEE_OTHER, "{}", a.text());
+    let lab_form = format!("/horses/{id}/upload");
+    sent_to_its_job(&app, &lab_form, "lab-trial.csv", &lab, &[]).await;
+    let phone_form = format!("/horses/{id}/upload-phone");
+    let placement = [("placement", "saddle")];
+    sent_to_its_job(&app, &phone_form, "phone-recording.csv", &phone, &placement).await;
     app.run_jobs().await;
     let trials = app.get(&format!("/api/v1/horses/{id}/trials")).await.json();
     let items = trials["items"].as_array().expect("items");
