@@ -140,7 +140,10 @@ fn names_found(names: &[String]) -> String {
     let mut shown: Vec<String> = names
         .iter()
         .take(NAMES_LISTED)
-        .map(|n| format!("“{}”", quote(n).trim_matches('"')))
+        .map(|n| match n.as_str() {
+            "" => "(a column without a name)".to_string(),
+            n => format!("“{}”", quote(n).trim_matches('"')),
+        })
         .collect();
     if names.len() > NAMES_LISTED {
         shown.push(format!("and {} more", names.len() - NAMES_LISTED));
