@@ -500,51 +500,50 @@ fn match_row(
             view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
             view::item("Strides per second", num(Some(p.stride_frequency_hz), 2)),
         ],
-        checks: m
-            .checks
-            .iter()
-            .map(|c| {
-                let target = c.criterion.target_words(&c.target);
-                view::CheckRow {
-                    criterion: view::criterion_words(c.criterion).to_string(),
-                    value: match (c.criterion, c.value) {
-                        (crate::model::matching::Criterion::LoadRatio, Some(v)) => {
-                            super::words::share_of_horse(v)
-                        }
-                        (crate::model::matching::Criterion::Soundness, Some(v)) => {
-                            format!("left and right differ by {}%", num(Some(v), 1))
-                        }
-                        (cr, Some(v)) => cr.value_words(v),
-                        (_, None) => "not known".into(),
-                    },
-                    target: match c.criterion {
-                        crate::model::matching::Criterion::LoadRatio => {
-                            c.target.max.map_or("any".into(), |v| {
-                                format!("at most {}", super::words::share_of_horse(v))
-                            })
-                        }
-                        crate::model::matching::Criterion::Soundness => {
-                            format!("at most {}% difference", num(c.target.max, 0))
-                        }
-                        _ => target,
-                    },
-                    verdict: match c.pass {
-                        Some(true) => "meets it".into(),
-                        Some(false) => "misses it".into(),
-                        None => "not checked".into(),
-                    },
-                    share: if c.hard {
-                        "a rule, not scored".into()
-                    } else {
-                        score_percent(c.share)
-                    },
-                    note: c
-                        .note
-                        .clone()
-                        .map(|n| view::sentence(&n))
-                        .unwrap_or_default(),
-                }
-            })
-            .collect(),
+        checks: m.checks.iter().map(check_row).collect(),
+    }
+}
+
+/// One criterion as judged for one horse, in words.
+fn check_row(c: &crate::model::matching::Check) -> view::CheckRow {
+    let target = c.criterion.target_words(&c.target);
+    view::CheckRow {
+        criterion: view::criterion_words(c.criterion).to_string(),
+        value: match (c.criterion, c.value) {
+            (crate::model::matching::Criterion::LoadRatio, Some(v)) => {
+                super::words::share_of_horse(v)
+            }
+            (crate::model::matching::Criterion::Soundness, Some(v)) => {
+                format!("left and right differ by {}%", num(Some(v), 1))
+            }
+            (cr, Some(v)) => cr.value_words(v),
+            (_, None) => "not known".into(),
+        },
+        target: match c.criterion {
+            crate::model::matching::Criterion::LoadRatio => {
+                c.target.max.map_or("any".into(), |v| {
+                    format!("at most {}", super::words::share_of_horse(v))
+                })
+            }
+            crate::model::matching::Criterion::Soundness => {
+                format!("at most {}% difference", num(c.target.max, 0))
+            }
+            _ => target,
+        },
+        verdict: match c.pass {
+            Some(true) => "meets it".into(),
+            Some(false) => "misses it".into(),
+            None => "not checked".into(),
+        },
+        share: if c.hard {
+            "a rule, not scored".into()
+        } else {
+            score_percent(c.share)
+        },
+        note: c
+            .note
+            .clone()
+            .map(|n| view::sentence(&n))
+            .unwrap_or_default(),
     }
 }
