@@ -158,19 +158,9 @@ fn result_metrics(r: &crate::pipeline::TrialResult) -> Vec<view::Item> {
             format!("{} N", num(Some(r.peaks.hind_grf_z_n), 0)),
         )
         .help("grf"),
-        item(
-            "Peak back force",
-            super::words::load_peak(m.peak_n, r.load_kg),
-        )
-        .help("peak"),
-        item(
-            "Range of the back force",
-            format!("{} N", num(Some(m.range_n), 0)),
-        )
-        .help("range"),
-        item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
-        item("Model version", r.model_version.clone()).help("model-version"),
     ];
+    metrics.extend(back_force_items(m, r.load_kg));
+    metrics.push(item("Model version", r.model_version.clone()).help("model-version"));
     metrics.extend(sensor_check(r));
     metrics
 }
@@ -396,22 +386,12 @@ fn phone_details(
 fn phone_metrics(f: &crate::service::trials::StoredField) -> Vec<view::Item> {
     let p = &f.result.profile;
     let m = &p.metrics;
-    vec![
-        item(
-            "Load the force is given for",
-            "12 kg (scaled to a rider on the match pages)",
-        ),
-        item(
-            "Peak back force",
-            super::words::load_peak(m.peak_n, crate::model::imu::REFERENCE_LOAD_KG),
-        )
-        .help("peak"),
-        item(
-            "Range of the back force",
-            format!("{} N", num(Some(m.range_n), 0)),
-        )
-        .help("range"),
-        item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
+    let mut items = vec![item(
+        "Load the force is given for",
+        "12 kg (scaled to a rider on the match pages)",
+    )];
+    items.extend(back_force_items(m, crate::model::imu::REFERENCE_LOAD_KG));
+    items.extend([
         item(
             "Stride time",
             format!(
@@ -450,6 +430,25 @@ fn phone_metrics(f: &crate::service::trials::StoredField) -> Vec<view::Item> {
             format!("{:.1}°", p.tilt_change_deg),
         ),
         item("Model version", f.model_version.clone()).help("model-version"),
+    ]);
+    items
+}
+
+/// The back force's peak (beside the weight of the load it carries), range and dynamic
+/// load factor, as both kinds of trial show them.
+fn back_force_items(m: &crate::model::metrics::ProfileMetrics, load_kg: f64) -> [view::Item; 3] {
+    [
+        item(
+            "Peak back force",
+            super::words::load_peak(m.peak_n, load_kg),
+        )
+        .help("peak"),
+        item(
+            "Range of the back force",
+            format!("{} N", num(Some(m.range_n), 0)),
+        )
+        .help("range"),
+        item("Dynamic load factor", num(m.dynamic_load_factor, 2)).help("dlf"),
     ]
 }
 
