@@ -89,6 +89,7 @@ pub const HORSES_CSV_COLUMNS: &[&str] = &[
     "soundness",
     "dynamic_load_factor_band",
     "range_band",
+    "intensity",
     "trials_done",
     "trials_total",
 ];
@@ -102,7 +103,7 @@ pub const HORSES_CSV_COLUMNS: &[&str] = &[
         ("q" = Option<String>, Query, description = "Only horses whose name or notes contain this text (case-insensitive)"),
     ),
     responses(
-        (status = 200, description = "CSV with a header row: the horse's record, its prediction's source and figures under the reference load, its symmetry index, soundness and herd bands, its trial counts", content_type = "text/csv", body = String),
+        (status = 200, description = "CSV with a header row: the horse's record, its prediction's source and figures under the reference load, its symmetry index, soundness and intensity bands (fixed thresholds, docs/model.md#intensity) with its one intensity word, its trial counts", content_type = "text/csv", body = String),
         UnknownQueryParameter,
     )
 )]
@@ -161,6 +162,7 @@ pub async fn list_horses_csv(
                     .unwrap_or("")
                     .to_string(),
                 bands.map(|b| b.range.word()).unwrap_or("").to_string(),
+                bands.map(|b| b.word().word()).unwrap_or("").to_string(),
                 t.done.to_string(),
                 (t.queued + t.running + t.done + t.failed).to_string(),
             ];

@@ -1,36 +1,40 @@
-//! Herd bands (docs/model.md#herd-bands): gentle, moderate and strong, by the tertiles of the dynamic
-//! load factor and of the force range among the horses compared.
+//! Intensity words (docs/model.md#intensity): gentle, moderate or strong, from fixed
+//! thresholds on the dynamic load factor and on the force range relative to the load's
+//! weight; and, as a separate fact, a horse's place among the herd.
 //!
-//! A therapist reads a DLF of 1.21 best against the horses she has: "among these 40
-//! horses, this one moves its rider gently". So the bands are relative, never absolute,
-//! and every answer that shows one says among how many horses it was taken.
+//! A word that came from the herd's thirds changed whenever a horse was added (a horse
+//! became "strong" because a gentler one arrived), and a horse could be "moderate by load
+//! factor, gentle by range" at once. So the words are absolute and one per horse:
 //!
-//! # The cuts
+//! - By dynamic load factor (peak / load weight): gentle below 1.19, strong above 1.26,
+//!   moderate between, cuts included. The thesis's measured horses (its Table 2, 12 kg
+//!   load) peak at 136.5 N for the thoroughbreds (DLF 1.16), 143.6 N for the quarter horses
+//!   (1.22) and 153.5 N for the paso fino (1.30); the cuts lie midway between these breeds,
+//!   so a horse moves its rider like a thesis thoroughbred, quarter horse or paso fino.
+//! - By force range relative to the load's weight (`range_n / (load_kg · g)`): gentle
+//!   below 0.38, strong above 0.52. A force that swings evenly about the weight (its mean,
+//!   docs/model.md#weight-anchor) has a range of `2 (DLF − 1)` weights, so these are the
+//!   load-factor cuts carried over.
+//! - The horse's word is the stronger of the two: a horse strong by either is not called
+//!   gentle.
 //!
-//! For `n ≥ 3` values sorted ascending, the cuts are the 1/3 and 2/3 quantiles with linear
-//! interpolation between order statistics (Hyndman–Fan type 7, the default of R and
-//! numpy): `q(p) = x[⌊h⌋] + (h − ⌊h⌋)·(x[⌊h⌋+1] − x[⌊h⌋])`, `h = (n − 1)·p`. A value
-//! below the lower cut is gentle, above the upper cut strong, and moderate between them,
-//! cuts included. Below three horses there is no herd to compare with: no bands.
-//!
-//! The range is compared per kilogram of load (`range_n / load_kg`), so that horses
-//! predicted under different loads band alike; for one rider every horse's range scales
-//! by the same mass (docs/model.md#herd-bands), so the band does not depend on the rider.
+//! The herd position ([`Herd::position`]) says how many of the other horses move their
+//! rider more strongly by dynamic load factor ("gentler than 7 of the 8 other horses
+//! here"); it changes as the herd does, and says so, while the word does not.
 
 use serde::{Deserialize, Serialize};
 
-/// The fewest horses that make a herd to band against.
-pub const MIN_HERD: usize = 3;
+use crate::model::G_M_S2;
 
 wire_enum! {
-    /// A horse's place among the horses compared.
+    /// How strongly a horse moves its rider, from fixed thresholds.
     #[serde(rename_all = "snake_case")]
     pub enum Intensity {
-        /// The lowest third.
+        /// Below the lower cut.
         Gentle,
-        /// The middle third.
+        /// Between the cuts, cuts included.
         Moderate,
-        /// The highest third.
+        /// Above the upper cut.
         Strong,
     }
 }
@@ -49,27 +53,23 @@ impl Intensity {
 /// The two cuts of one quantity: below `lower` is gentle, above `upper` strong.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Cuts {
-    /// The 1/3 quantile.
     pub lower: f64,
-    /// The 2/3 quantile.
     pub upper: f64,
 }
 
-impl Cuts {
-    /// The cuts of `values` (any order; non-finite values are ignored); `None` below
-    /// [`MIN_HERD`] finite values.
-    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Cuts> {
-        let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
-        if v.len() < MIN_HERD {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        Some(Cuts {
-            lower: quantile_sorted(&v, 1.0 / 3.0),
-            upper: quantile_sorted(&v, 2.0 / 3.0),
-        })
-    }
+/// The cuts of the dynamic load factor (module docs).
+pub const DYNAMIC_LOAD_FACTOR_CUTS: Cuts = Cuts {
+    lower: 1.19,
+    upper: 1.26,
+};
 
+/// The cuts of the force range in weights of the load (module docs).
+pub const RANGE_PER_WEIGHT_CUTS: Cuts = Cuts {
+    lower: 0.38,
+    upper: 0.52,
+};
+
+impl Cuts {
     /// The band of `v`; `None` for a value that is not a number.
     pub fn band(&self, v: f64) -> Option<Intensity> {
         if !v.is_finite() {
@@ -92,7 +92,7 @@ impl Cuts {
         }
     }
 
-    /// These cuts multiplied by `factor` (> 0): the range cuts for a given load.
+    /// These cuts multiplied by `factor` (> 0): the range cuts in newtons for a weight.
     pub fn scaled(&self, factor: f64) -> Cuts {
         Cuts {
             lower: self.lower * factor,
@@ -101,29 +101,12 @@ impl Cuts {
     }
 }
 
-/// The type-7 quantile `p ∈ [0, 1]` of a sorted, non-empty slice.
-fn quantile_sorted(v: &[f64], p: f64) -> f64 {
-    let h = (v.len() - 1) as f64 * p;
-    let i = h.floor() as usize;
-    let frac = h - i as f64;
-    match v.get(i + 1) {
-        Some(next) => v[i] + frac * (next - v[i]),
-        None => v[i],
-    }
+/// The range cuts in newtons for a rider (or load) of `mass_kg`.
+pub fn range_cuts_n(mass_kg: f64) -> Cuts {
+    RANGE_PER_WEIGHT_CUTS.scaled(mass_kg * G_M_S2)
 }
 
-/// The bands of a herd: the cuts of the dynamic load factor and of the range per kg of
-/// load, and how many horses they were taken over.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HerdBands {
-    /// Horses with a prediction that the cuts were taken over.
-    pub horses: usize,
-    pub dynamic_load_factor: Cuts,
-    /// Peak-to-trough range per kg of load, N/kg.
-    pub range_n_per_kg: Cuts,
-}
-
-/// One horse's two bands.
+/// One horse's intensity: by each measure, and its one word.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct HorseBands {
     /// Its band by dynamic load factor.
@@ -132,32 +115,65 @@ pub struct HorseBands {
     pub range: Intensity,
 }
 
-impl HerdBands {
-    /// The bands of the horses whose `(dynamic load factor, range_n, load_kg)` are given;
-    /// `None` below [`MIN_HERD`] horses with finite figures.
-    pub fn of(horses: impl IntoIterator<Item = (f64, f64, f64)>) -> Option<HerdBands> {
-        let ok: Vec<(f64, f64)> = horses
-            .into_iter()
-            .filter(|(d, r, l)| d.is_finite() && r.is_finite() && l.is_finite() && *l > 0.0)
-            .map(|(d, r, l)| (d, r / l))
-            .collect();
-        Some(HerdBands {
-            horses: ok.len(),
-            dynamic_load_factor: Cuts::of(ok.iter().map(|p| p.0))?,
-            range_n_per_kg: Cuts::of(ok.iter().map(|p| p.1))?,
+impl HorseBands {
+    /// The bands of a horse whose profile under `load_kg` has this dynamic load factor and
+    /// range; `None` when a figure is not a number or the load is not positive.
+    pub fn of(dynamic_load_factor: f64, range_n: f64, load_kg: f64) -> Option<HorseBands> {
+        if !(load_kg > 0.0) {
+            return None;
+        }
+        Some(HorseBands {
+            dynamic_load_factor: DYNAMIC_LOAD_FACTOR_CUTS.band(dynamic_load_factor)?,
+            range: RANGE_PER_WEIGHT_CUTS.band(range_n / (load_kg * G_M_S2))?,
         })
     }
 
-    /// The bands of a horse with these figures.
-    pub fn of_horse(
-        &self,
-        dynamic_load_factor: f64,
-        range_n: f64,
-        load_kg: f64,
-    ) -> Option<HorseBands> {
-        Some(HorseBands {
-            dynamic_load_factor: self.dynamic_load_factor.band(dynamic_load_factor)?,
-            range: self.range_n_per_kg.band(range_n / load_kg)?,
+    /// The horse's one word: the stronger of its two bands.
+    pub fn word(&self) -> Intensity {
+        self.dynamic_load_factor.max(self.range)
+    }
+}
+
+/// A horse's place among the other horses of its herd by dynamic load factor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct HerdPosition {
+    /// How many of the others have a higher dynamic load factor (move the rider more).
+    pub gentler_than: usize,
+    /// How many other horses with a prediction there are.
+    pub others: usize,
+}
+
+/// The dynamic load factors of a herd's horses with a prediction, sorted, so that a
+/// horse's position is a binary search.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Herd {
+    sorted: Vec<f64>,
+}
+
+impl Herd {
+    /// The herd of these dynamic load factors (any order; values that are not numbers are
+    /// left out).
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Herd {
+        let mut sorted: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        Herd { sorted }
+    }
+
+    /// How many horses the herd holds.
+    pub fn horses(&self) -> usize {
+        self.sorted.len()
+    }
+
+    /// The position of a horse of this herd with this dynamic load factor; `None` when it
+    /// is not a number or the herd holds no other horse.
+    pub fn position(&self, dynamic_load_factor: f64) -> Option<HerdPosition> {
+        if !dynamic_load_factor.is_finite() || self.sorted.len() < 2 {
+            return None;
+        }
+        let at_most = self.sorted.partition_point(|x| *x <= dynamic_load_factor);
+        Some(HerdPosition {
+            gentler_than: self.sorted.len() - at_most,
+            others: self.sorted.len() - 1,
         })
     }
 }
@@ -165,80 +181,138 @@ impl HerdBands {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use approx::assert_relative_eq;
     use proptest::prelude::*;
 
-    #[test]
-    fn type_7_tertiles_of_one_to_seven() {
-        // h = 6/3 = 2 and 4: the 3rd and 5th values exactly.
-        let c = Cuts::of([7.0, 1.0, 3.0, 2.0, 6.0, 5.0, 4.0]).unwrap();
-        assert_eq!((c.lower, c.upper), (3.0, 5.0));
-        // n = 4: h = 1 and 2; lower = x1 + 0·…, upper = x2.
-        let c = Cuts::of([10.0, 20.0, 30.0, 40.0]).unwrap();
-        assert_relative_eq!(c.lower, 20.0, epsilon = 1e-12);
-        assert_relative_eq!(c.upper, 30.0, epsilon = 1e-12);
-        // n = 5: h = 4/3 and 8/3, so 20 + 10/3 and 30 + 20/3.
-        let c = Cuts::of([10.0, 20.0, 30.0, 40.0, 50.0]).unwrap();
-        assert_relative_eq!(c.lower, 20.0 + 10.0 / 3.0, epsilon = 1e-12);
-        assert_relative_eq!(c.upper, 30.0 + 20.0 / 3.0, epsilon = 1e-9);
+    /// The thesis's Table 2 peaks under 12 kg, as dynamic load factors (peak / (12 · 9.81)).
+    fn thesis_dlf(peak_n: f64) -> f64 {
+        peak_n / (12.0 * 9.81)
     }
 
     #[test]
-    fn fewer_than_three_horses_have_no_bands() {
-        assert!(Cuts::of([1.0, 2.0]).is_none());
-        assert!(Cuts::of([1.0, f64::NAN, 2.0]).is_none());
-        assert!(HerdBands::of([(1.1, 30.0, 12.0), (1.2, 40.0, 12.0)]).is_none());
-    }
-
-    #[test]
-    fn three_horses_are_one_per_band() {
-        let c = Cuts::of([1.1, 1.2, 1.3]).unwrap();
-        assert_eq!(c.band(1.1), Some(Intensity::Gentle));
-        assert_eq!(c.band(1.2), Some(Intensity::Moderate));
-        assert_eq!(c.band(1.3), Some(Intensity::Strong));
+    fn the_thesis_breeds_fall_one_in_each_band() {
+        let c = DYNAMIC_LOAD_FACTOR_CUTS;
+        assert_eq!(
+            c.band(thesis_dlf(136.5)),
+            Some(Intensity::Gentle),
+            "thoroughbreds"
+        );
+        assert_eq!(
+            c.band(thesis_dlf(143.6)),
+            Some(Intensity::Moderate),
+            "quarter horses"
+        );
+        assert_eq!(
+            c.band(thesis_dlf(153.5)),
+            Some(Intensity::Strong),
+            "paso fino"
+        );
+        assert_eq!(c.band(1.19), Some(Intensity::Moderate), "cuts included");
+        assert_eq!(c.band(1.26), Some(Intensity::Moderate), "cuts included");
         assert_eq!(c.band(f64::NAN), None);
     }
 
     #[test]
-    fn the_range_is_banded_per_kilogram_of_load() {
-        let herd =
-            HerdBands::of([(1.1, 24.0, 12.0), (1.2, 36.0, 12.0), (1.3, 48.0, 12.0)]).unwrap();
-        // The herd's 2, 3, 4 N/kg cut at 2 + 2/3 and 3 + 1/3 (h = 2/3 and 4/3). Under 3 kg:
-        // 6 N is 2 N/kg, 9 N is 3 N/kg, 12 N is 4 N/kg.
-        let b = herd.of_horse(1.25, 6.0, 3.0).unwrap();
-        assert_eq!(b.range, Intensity::Gentle);
+    fn the_range_cuts_are_the_load_factor_cuts_of_an_even_swing() {
+        // An even swing about the weight W: peak = DLF·W, trough = (2 − DLF)·W, range
+        // = 2 (DLF − 1)·W.
+        let d = DYNAMIC_LOAD_FACTOR_CUTS;
+        let r = RANGE_PER_WEIGHT_CUTS;
+        assert!((r.lower - 2.0 * (d.lower - 1.0)).abs() < 1e-12);
+        assert!((r.upper - 2.0 * (d.upper - 1.0)).abs() < 1e-12);
+        // 12 kg weigh 117.72 N: a 40 N range is 0.340 weights (gentle), 70 N 0.595 (strong).
         assert_eq!(
-            herd.of_horse(1.25, 9.0, 3.0).unwrap().range,
-            Intensity::Moderate
+            HorseBands::of(1.2, 40.0, 12.0).unwrap().range,
+            Intensity::Gentle
         );
         assert_eq!(
-            herd.of_horse(1.25, 12.0, 3.0).unwrap().range,
+            HorseBands::of(1.2, 70.0, 12.0).unwrap().range,
             Intensity::Strong
         );
-        assert_eq!(b.dynamic_load_factor, Intensity::Strong);
+        // For a 45 kg rider (441.45 N): 0.38 · 441.45 = 167.75 N.
+        assert!((range_cuts_n(45.0).lower - 167.751).abs() < 1e-3);
+    }
+
+    #[test]
+    fn one_word_per_horse_the_stronger_of_the_two() {
+        let b = HorseBands::of(1.22, 40.0, 12.0).unwrap();
+        assert_eq!(
+            (b.dynamic_load_factor, b.range),
+            (Intensity::Moderate, Intensity::Gentle)
+        );
+        assert_eq!(b.word(), Intensity::Moderate);
+        assert_eq!(
+            HorseBands::of(1.10, 70.0, 12.0).unwrap().word(),
+            Intensity::Strong
+        );
+        assert_eq!(
+            HorseBands::of(1.10, 30.0, 12.0).unwrap().word(),
+            Intensity::Gentle
+        );
+        assert!(HorseBands::of(1.1, 30.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn a_position_counts_the_others_that_move_the_rider_more() {
+        let h = Herd::of([1.10, 1.30, 1.20, 1.20, f64::NAN]);
+        assert_eq!(h.horses(), 4);
+        assert_eq!(
+            h.position(1.10),
+            Some(HerdPosition {
+                gentler_than: 3,
+                others: 3
+            })
+        );
+        assert_eq!(
+            h.position(1.20),
+            Some(HerdPosition {
+                gentler_than: 1,
+                others: 3
+            })
+        );
+        assert_eq!(
+            h.position(1.30),
+            Some(HerdPosition {
+                gentler_than: 0,
+                others: 3
+            })
+        );
+        assert_eq!(Herd::of([1.1]).position(1.1), None, "no other horse");
     }
 
     proptest! {
-        /// About a third of a herd of distinct values falls in each band, and the bands
-        /// follow the order of the values.
+        /// Adding horses to a herd changes no horse's word (the words do not depend on the
+        /// herd), and the word is never gentler than either band.
         #[test]
-        fn bands_split_a_herd_in_thirds_in_order(mut v in prop::collection::btree_set(0u32..100_000, 3..300)
-            .prop_map(|s| s.into_iter().map(|x| 1.0 + x as f64 / 1e5).collect::<Vec<f64>>())) {
-            let c = Cuts::of(v.iter().copied()).unwrap();
-            prop_assert!(c.lower <= c.upper);
-            v.sort_by(f64::total_cmp);
-            let bands: Vec<Intensity> = v.iter().map(|x| c.band(*x).unwrap()).collect();
-            prop_assert!(bands.windows(2).all(|w| w[0] <= w[1]));
-            let n = v.len() as f64;
-            for b in [Intensity::Gentle, Intensity::Strong] {
-                let k = bands.iter().filter(|x| **x == b).count() as f64;
-                // Each outer third holds at most ⌈n/3⌉ and at least ⌊n/3⌋ − 1 horses.
-                prop_assert!(k <= (n / 3.0).ceil() + 1e-9 && k >= (n / 3.0).floor() - 1.0, "{b:?}: {k} of {n}");
+        fn adding_horses_changes_no_other_horse_s_word(
+            herd in prop::collection::vec((1.0f64..1.45, 5.0f64..90.0), 1..40),
+            more in prop::collection::vec((1.0f64..1.45, 5.0f64..90.0), 1..40),
+        ) {
+            let words = |h: &[(f64, f64)]| -> Vec<Intensity> {
+                h.iter().map(|(d, r)| HorseBands::of(*d, *r, 12.0).unwrap().word()).collect()
+            };
+            let before = words(&herd);
+            let mut bigger = herd.clone();
+            bigger.extend(more);
+            prop_assert_eq!(&words(&bigger)[..herd.len()], &before[..]);
+            for (d, r) in &herd {
+                let b = HorseBands::of(*d, *r, 12.0).unwrap();
+                prop_assert!(b.word() >= b.dynamic_load_factor && b.word() >= b.range);
             }
-            // Every value lies in the range of its own band.
-            for (x, b) in v.iter().zip(&bands) {
-                let (lo, hi) = c.range(*b);
-                prop_assert!(lo.is_none_or(|l| *x >= l) && hi.is_none_or(|h| *x <= h));
+        }
+
+        /// A position never exceeds the others, and a horse with a higher load factor is
+        /// never gentler than more horses than one with a lower.
+        #[test]
+        fn positions_follow_the_load_factor(v in prop::collection::vec(1.0f64..1.45, 2..60)) {
+            let h = Herd::of(v.iter().copied());
+            for a in &v {
+                let pa = h.position(*a).unwrap();
+                prop_assert!(pa.gentler_than <= pa.others && pa.others == v.len() - 1);
+                for b in &v {
+                    if b > a {
+                        prop_assert!(h.position(*b).unwrap().gentler_than <= pa.gentler_than);
+                    }
+                }
             }
         }
     }

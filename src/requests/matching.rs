@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::problem;
 use crate::domain::plausible;
-use crate::model::bands::{HerdBands, Intensity};
+use crate::model::bands::{range_cuts_n, Cuts, Intensity, DYNAMIC_LOAD_FACTOR_CUTS};
 use crate::model::matching::{
     rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
 };
@@ -78,7 +78,8 @@ pub struct MatchResponse {
     pub excluded: ExcludedSummary,
     /// When no horse passes: the three nearest, each with the rules it breaks.
     pub nearest: Vec<Nearest>,
-    /// The herd bands the items' bands and the intensity preset refer to.
+    /// The thresholds of the intensity words, the range's for this rider (always given
+    /// now; `null` in matches saved before, below three horses).
     pub bands: Option<BandsAnswer>,
     /// The dynamic load factor target that was used, and where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -99,26 +100,34 @@ pub struct ExcludedSummary {
     pub limit: usize,
 }
 
-/// The herd bands in the answer, the range cuts for this rider.
+/// The intensity words' thresholds in the answer (docs/model.md#intensity), the range's
+/// for this rider, and the herd the positions were taken among.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BandsAnswer {
-    /// The horses with a prediction that the bands were taken over.
+    /// The horses with a prediction that the herd positions were taken among.
     pub horses: usize,
-    /// Below `lower` is gentle, above `upper` strong, moderate between.
-    pub dynamic_load_factor: crate::model::bands::Cuts,
-    /// The same for the force range for this rider, N.
-    pub range_n: crate::model::bands::Cuts,
-    /// In words: "among these N horses".
+    /// Below `lower` is gentle, above `upper` strong, moderate between (fixed).
+    pub dynamic_load_factor: Cuts,
+    /// The same for the force range for this rider, N (fixed weights of the rider).
+    pub range_n: Cuts,
+    /// In words: where the thresholds come from.
     pub basis: String,
 }
 
-/// How `needs.intensity` became a dynamic load factor target.
+/// Where the intensity thresholds come from, in words.
+pub const BANDS_BASIS: &str = "fixed thresholds, the same for every herd: by dynamic load factor, gentle below 1.19 and strong above 1.26, midway between the thesis's thoroughbreds (1.16), quarter horses (1.22) and paso fino (1.30); by force range, gentle below 0.38 and strong above 0.52 of the rider's weight; a horse's word is the stronger of the two";
+
+/// How `needs.intensity` became dynamic load factor and force range targets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct IntensityAnswer {
     pub intensity: Intensity,
     /// The target used for the dynamic load factor.
     pub dynamic_load_factor: Target,
-    /// False when an explicit `dynamic_load_factor` was given and won.
+    /// The target used for the force range for this rider, N; absent in matches saved
+    /// before the preset set one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_n: Option<Target>,
+    /// False when both an explicit `dynamic_load_factor` and `range_n` were given and won.
     pub applied: bool,
     pub note: String,
 }
@@ -278,57 +287,39 @@ fn excluded_limit(req: &MatchRequest) -> usize {
     req.excluded_limit.unwrap_or(DEFAULT_EXCLUDED_LIMIT)
 }
 
-/// Apply `needs.intensity` to `criteria` with the herd's bands: the band's range becomes
-/// the dynamic load factor target, unless the request gives one itself.
-fn apply_intensity(
-    req: &MatchRequest,
-    criteria: &mut Criteria,
-    herd: Option<&HerdBands>,
-) -> Result<Option<IntensityAnswer>, InvalidInput> {
-    let Some(intensity) = req.needs.intensity else {
-        return Ok(None);
+/// Apply `needs.intensity` to `criteria` (docs/model.md#intensity): the word's band of
+/// the dynamic load factor and of the force range (in weights of this rider) become the
+/// targets, each unless the request gives that target itself.
+fn apply_intensity(req: &MatchRequest, criteria: &mut Criteria) -> Option<IntensityAnswer> {
+    let intensity = req.needs.intensity?;
+    let band = |c: Cuts| {
+        let (min, max) = c.range(intensity);
+        Target { min, max }
     };
-    let Some(herd) = herd else {
-        return Err(InvalidInput {
-            problems: vec![problem(
-                "needs.intensity",
-                format!(
-                    "needs at least {} horses with a prediction to form the gentle, moderate and strong bands, and there are fewer; give a dynamic load factor target instead",
-                    crate::model::bands::MIN_HERD
-                ),
-            )],
-        });
-    };
-    let (min, max) = herd.dynamic_load_factor.range(intensity);
-    let band = Target { min, max };
     let word = intensity.word();
-    Ok(Some(match criteria.dynamic_load_factor {
-        Some(explicit) => IntensityAnswer {
-            intensity,
-            dynamic_load_factor: explicit,
-            applied: false,
-            note: format!(
-                "the dynamic load factor target given was used instead of the {word} band"
-            ),
-        },
-        None => {
-            criteria.dynamic_load_factor = Some(band);
-            IntensityAnswer {
-                intensity,
-                dynamic_load_factor: band,
-                applied: true,
-                note: format!(
-                    "{word}: the {} of these {} horses by dynamic load factor",
-                    match intensity {
-                        Intensity::Gentle => "lowest third",
-                        Intensity::Moderate => "middle third",
-                        Intensity::Strong => "highest third",
-                    },
-                    herd.horses
-                ),
-            }
-        }
-    }))
+    let dlf_given = criteria.dynamic_load_factor.is_some();
+    let range_given = criteria.range_n.is_some();
+    let dlf = *criteria
+        .dynamic_load_factor
+        .get_or_insert(band(DYNAMIC_LOAD_FACTOR_CUTS));
+    let range = *criteria
+        .range_n
+        .get_or_insert(band(range_cuts_n(criteria.rider_mass_kg)));
+    let note = match (dlf_given, range_given) {
+        (true, true) => format!(
+            "the dynamic load factor and force range targets given were used instead of the {word} band"
+        ),
+        (true, false) => format!("{word} by force range; the dynamic load factor target given was used instead of the {word} band"),
+        (false, true) => format!("{word} by dynamic load factor; the force range target given was used instead of the {word} band"),
+        (false, false) => format!("{word} by both dynamic load factor and force range, by the fixed thresholds"),
+    };
+    Some(IntensityAnswer {
+        intensity,
+        dynamic_load_factor: dlf,
+        range_n: Some(range),
+        applied: !(dlf_given && range_given),
+        note,
+    })
 }
 
 /// Match a rider against `candidates`, or say which request fields are wrong.
@@ -337,8 +328,7 @@ pub fn run_match(
     candidates: &Candidates,
 ) -> Result<MatchResponse, InvalidInput> {
     let (mut criteria, limit) = criteria(req)?;
-    let herd = candidates.herd(criteria.exclude_demo);
-    let intensity = apply_intensity(req, &mut criteria, herd)?;
+    let intensity = apply_intensity(req, &mut criteria);
     let excluded_limit = excluded_limit(req);
     let r = rank_with(&criteria, candidates, limit, excluded_limit);
     let mut assumption = LINEAR_SCALING_ASSUMPTION.to_string();
@@ -358,11 +348,11 @@ pub fn run_match(
             limit: excluded_limit,
         },
         nearest: r.nearest,
-        bands: r.bands.map(|b| BandsAnswer {
-            horses: b.horses,
-            dynamic_load_factor: b.dynamic_load_factor,
-            range_n: b.range_n_per_kg.scaled(criteria.rider_mass_kg),
-            basis: format!("among these {} horses with a prediction: the lowest third is gentle, the middle third moderate, the highest third strong", b.horses),
+        bands: Some(BandsAnswer {
+            horses: r.herd_horses,
+            dynamic_load_factor: DYNAMIC_LOAD_FACTOR_CUTS,
+            range_n: range_cuts_n(criteria.rider_mass_kg),
+            basis: BANDS_BASIS.into(),
         }),
         intensity,
         assumption,

@@ -8,7 +8,7 @@ use crate::domain::HorseId;
 
 use super::ServiceError;
 use crate::db;
-use crate::model::bands::HorseBands;
+use crate::model::bands::{HerdPosition, HorseBands};
 
 /// The most horses one comparison shows: each has its own colour and dash on the plot
 /// ([`crate::plot::MAX_COMPARED`]).
@@ -20,10 +20,10 @@ pub struct Compared {
     pub horse: db::horses::Horse,
     /// `None` while nothing can be predicted for it.
     pub prediction: Option<db::predictions::StoredPrediction>,
-    /// Its herd bands; `None` below three horses with a prediction, or without one.
+    /// Its intensity (fixed thresholds); `None` without a prediction.
     pub bands: Option<HorseBands>,
-    /// Among how many horses the bands were taken (0 without bands).
-    pub herd: usize,
+    /// Its place among the herd; `None` without a prediction or another horse with one.
+    pub position: Option<HerdPosition>,
 }
 
 /// The ids of `horses=a,b,c` (commas or spaces between them; repeats count once), in the
@@ -86,16 +86,12 @@ pub async fn compare(
             .ok()
             .map(|i| &herd.as_slice()[i]);
         let bands = candidate.and_then(|c| herd.bands_of(c));
-        let among = if bands.is_some() {
-            herd.herd(false).map_or(0, |h| h.horses)
-        } else {
-            0
-        };
+        let position = candidate.and_then(|c| herd.position_of(c));
         out.push(Compared {
             horse,
             prediction,
             bands,
-            herd: among,
+            position,
         });
     }
     Ok(out)

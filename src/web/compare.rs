@@ -58,7 +58,7 @@ pub struct ComparePage {
     /// `(id, name)` of the riders an editor may choose; empty for a viewer.
     pub riders: Vec<(String, String)>,
     pub rider: String,
-    /// The herd the bands were taken among, in words; empty without bands.
+    /// What the intensity words mean.
     pub herd_note: String,
 }
 
@@ -121,7 +121,6 @@ pub async fn compare(
 
     let ids: Vec<String> = compared.iter().map(|c| c.horse.id.to_string()).collect();
     let load_words = load_words(rider_mass_kg, &rider_label);
-    let herd = compared.iter().map(|c| c.herd).max().unwrap_or(0);
     Ok(render(&ComparePage {
         plot_alt: format!(
             "Predicted back force over one stride of {}, on one axis, {load_words}.",
@@ -140,7 +139,7 @@ pub async fn compare(
         rider: get("rider").unwrap_or("").to_string(),
         riders,
         horses: ids.join(","),
-        herd_note: herd_note(herd),
+        herd_note: super::words::INTENSITY_NOTE.to_string(),
     }))
 }
 
@@ -361,16 +360,11 @@ fn force_rows(compared: &[Compared], rider_mass_kg: Option<f64>) -> Vec<Row> {
 fn herd_rows(compared: &[Compared]) -> Vec<Row> {
     vec![
         row(
-            "Movement among the herd",
+            "Movement",
             "bands",
             each(compared, |c| match c.bands {
-                Some(b) => format!(
-                    "{} by dynamic load factor, {} by range",
-                    view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
-                    b.range.word()
-                ),
-                None if c.prediction.is_none() => NONE.to_string(),
-                None => "Not placed: fewer than three horses have a prediction".to_string(),
+                Some(b) => super::words::intensity(b, c.position),
+                None => NONE.to_string(),
             }),
         ),
         row(
@@ -417,14 +411,5 @@ fn load_words(rider_mass_kg: Option<f64>, rider_label: &str) -> String {
             format!("for a rider of {rider_label}, each horse's force scaled to the rider's weight")
         }
         None => "under the 12 kg reference load of the thesis".to_string(),
-    }
-}
-
-/// The herd the bands were taken among, in words; empty below three horses.
-fn herd_note(herd: usize) -> String {
-    if herd >= 3 {
-        format!("Gentle, moderate and strong are the lowest, middle and highest third of the {herd} horses with a prediction.")
-    } else {
-        String::new()
     }
 }

@@ -33,6 +33,7 @@ pub const ANCHORS: &[&str] = &[
     "source-template",
     "uncertainty",
     "bands",
+    "verdict",
     "linear-rider",
     "above-weight",
     "load-limit",

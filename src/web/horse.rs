@@ -377,22 +377,19 @@ fn prediction_figures(p: &crate::model::prediction::Prediction) -> Vec<view::Ite
     ]
 }
 
-/// The horse's movement among the herd, when the herd has bands and the horse a load factor.
+/// How strongly the horse moves its rider (fixed thresholds) and its place among the
+/// herd, when it has a load factor.
 fn herd_item(
     p: &crate::model::prediction::Prediction,
     herd: &crate::model::matching::Candidates,
 ) -> Option<view::Item> {
     let m = &p.metrics;
-    let herd = herd.herd(false)?;
-    let b = herd.of_horse(m.dynamic_load_factor?, m.range_n, p.load_kg)?;
+    let dlf = m.dynamic_load_factor?;
+    let b = crate::model::bands::HorseBands::of(dlf, m.range_n, p.load_kg)?;
     Some(
         item(
-            &format!("Movement among these {} horses", herd.horses),
-            format!(
-                "{} by dynamic load factor, {} by range",
-                view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
-                b.range.word()
-            ),
+            "Movement",
+            super::words::intensity(b, herd.herd(false).position(dlf)),
         )
         .help("bands"),
     )

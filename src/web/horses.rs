@@ -165,7 +165,8 @@ pub async fn horses(
         next: next.map_or_else(String::new, |id| list_link(&query, Some(&id))),
         first_page: list_link(&query, None),
         csv: csv_link(narrowing.breed.as_deref(), filter.q.as_deref()),
-        herd: candidates.herd(false).map_or(0, |h| h.horses),
+        herd: candidates.herd(false).horses(),
+        intensity_note: super::words::INTENSITY_NOTE,
     }))
 }
 
@@ -306,8 +307,10 @@ fn horse_row(h: &Horse, c: Option<&HorseCandidate>, candidates: &Candidates) -> 
         soundness: sound.in_words().to_string(),
         trials,
         demo: h.demo,
-        dlf_band: bands.map_or("–".into(), |b| b.dynamic_load_factor.word().to_string()),
-        range_band: bands.map_or("–".into(), |b| b.range.word().to_string()),
+        intensity: bands.map_or("–".into(), |b| b.word().word().to_string()),
+        position: c
+            .and_then(|c| candidates.position_of(c))
+            .map_or_else(String::new, |p| super::words::herd_position(p) + "."),
         id: h.id.to_string(),
     }
 }

@@ -8,13 +8,14 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 
 use super::form::form_number;
-use super::view::{self, num, Chrome, Field, Kind};
+use super::match_answer::show_answer;
+use super::view::{self, Chrome, Field, Kind};
 use super::PageChrome;
 use super::{render, WebError};
 use crate::app::AppState;
 use crate::http::ApiError;
 use crate::problem::Problem;
-use crate::requests::matching::{MatchRequest, MatchResponse, Needs, Rider, TargetIn};
+use crate::requests::matching::{MatchRequest, Needs, Rider, TargetIn};
 
 fn range_fields(name: &str, label: &str, unit: &str) -> [Field; 2] {
     let u = if unit.is_empty() {
@@ -332,7 +333,7 @@ pub(super) fn blank_page(chrome: Chrome) -> view::MatchPage {
         sources: Vec::new(),
         problems: Vec::new(),
         ran: false,
-        items: Vec::new(),
+        groups: Vec::new(),
         ranked_total: 0,
         excluded: Vec::new(),
         excluded_total: 0,
@@ -342,208 +343,5 @@ pub(super) fn blank_page(chrome: Chrome) -> view::MatchPage {
         intensity: String::new(),
         assumption: String::new(),
         compare: String::new(),
-    }
-}
-
-/// The ranked answer in words on the match page: the ranked horses with their figures
-/// and checks, the nearest when none passes, the bands, and why each other horse is left
-/// out. `rider_mass_kg` scales the plots. The rider pages show a saved answer with it too.
-pub(super) fn show_answer(page: &mut view::MatchPage, r: MatchResponse, rider_mass_kg: f64) {
-    page.ran = true;
-    page.ranked_total = r.ranked_total;
-    page.assumption = r.assumption;
-    let herd = r.bands.as_ref().map(|b| b.horses);
-    page.bands = match &r.bands {
-        Some(b) => format!(
-            "Gentle, moderate and strong are the lowest, middle and highest third of these {} horses. By dynamic load factor: gentle below {}, strong above {}. By force range for this rider: gentle below {} N, strong above {} N.",
-            b.horses,
-            num(Some(b.dynamic_load_factor.lower), 2),
-            num(Some(b.dynamic_load_factor.upper), 2),
-            num(Some(b.range_n.lower), 0),
-            num(Some(b.range_n.upper), 0),
-        ),
-        None => "Fewer than three horses have a prediction, too few to say which are gentle, moderate or strong.".into(),
-    };
-    page.intensity = r
-        .intensity
-        .map(|i| view::sentence(&i.note))
-        .unwrap_or_default();
-    let y_max = r
-        .items
-        .iter()
-        .map(|m| m.predicted.peak_force_n)
-        .fold(0.0f64, f64::max);
-    let top: Vec<&str> = r
-        .items
-        .iter()
-        .take(crate::service::compare::MAX_HORSES)
-        .map(|m| m.horse.id.as_str())
-        .collect();
-    page.compare = if top.len() >= 2 {
-        format!(
-            "/compare?horses={}&rider_mass_kg={rider_mass_kg}",
-            top.join(",")
-        )
-    } else {
-        String::new()
-    };
-    page.items = r
-        .items
-        .into_iter()
-        .enumerate()
-        .map(|(i, m)| match_row(i + 1, m, herd, rider_mass_kg, y_max))
-        .collect();
-    // "Soundness: soundness unknown: …" says it twice: the rule's name goes
-    // first only when the reason does not start with it.
-    let reason_words = |r: crate::model::matching::Reason| {
-        let name = view::criterion_words(r.criterion);
-        let r = match r.criterion {
-            crate::model::matching::Criterion::LoadRatio => crate::model::matching::Reason {
-                message: super::words::load_reason(&r.message).unwrap_or(r.message),
-                ..r
-            },
-            _ => r,
-        };
-        if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
-            view::sentence(&r.message)
-        } else {
-            format!("{name}: {}", view::sentence(&r.message))
-        }
-    };
-    page.excluded_total = r.excluded.total;
-    page.excluded_counts = r
-        .excluded
-        .by_reason
-        .iter()
-        .map(|c| super::words::excluded_count(c.criterion, c.count))
-        .collect();
-    page.excluded = r
-        .excluded
-        .horses
-        .into_iter()
-        .map(|x| view::ExcludedRow {
-            id: x.horse_id,
-            name: x.name,
-            demo: x.demo,
-            reasons: x.reasons.into_iter().map(reason_words).collect(),
-        })
-        .collect();
-    page.nearest = r
-        .nearest
-        .into_iter()
-        .map(|n| view::ExcludedRow {
-            id: n.horse.id,
-            name: n.horse.name,
-            demo: n.horse.demo,
-            reasons: n.reasons.into_iter().map(reason_words).collect(),
-        })
-        .collect();
-}
-
-/// The score as a whole percentage, rounded down, so that a horse that misses a target
-/// never shows 100 %.
-fn score_percent(score: f64) -> String {
-    format!("{}%", (score * 100.0).floor().clamp(0.0, 100.0) as u32)
-}
-
-fn match_row(
-    rank: usize,
-    m: crate::model::matching::MatchItem,
-    herd: Option<usize>,
-    rider_mass_kg: f64,
-    y_max_n: f64,
-) -> view::MatchRow {
-    use crate::model::matching::Confidence;
-    let p = &m.predicted;
-    let bands = match (m.bands, herd) {
-        (Some(b), Some(n)) => format!(
-            "{} by dynamic load factor and {} by force range, among these {n} horses",
-            view::sentence(b.dynamic_load_factor.word()).trim_end_matches('.'),
-            b.range.word()
-        ),
-        _ => String::new(),
-    };
-    view::MatchRow {
-        rank,
-        id: m.horse.id.clone(),
-        name: m.horse.name.clone(),
-        breed: m.horse.breed.clone(),
-        demo: m.horse.demo,
-        score: score_percent(m.score),
-        headline: m.headline.clone(),
-        meets_all: m.meets_all_targets,
-        source: view::source_words(m.source).to_string(),
-        confidence: match m.confidence {
-            Confidence::High => "High confidence",
-            Confidence::Moderate => "Moderate confidence",
-            Confidence::Low => "Low confidence",
-        }
-        .to_string(),
-        confidence_note: view::sentence(&m.confidence_note),
-        bands,
-        plot: format!(
-            "/api/v1/horses/{}/prediction/plot.svg?rider_mass_kg={}&y_max={}",
-            m.horse.id,
-            rider_mass_kg,
-            (y_max_n * 1.1).ceil()
-        ),
-        predicted: vec![
-            view::item(
-                "Peak back force for this rider",
-                super::words::rider_peak(p.peak_force_n, rider_mass_kg),
-            )
-            .help("above-weight"),
-            view::item(
-                "Force range for this rider",
-                format!("{} N", num(Some(p.range_n), 0)),
-            ),
-            view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
-            view::item("Strides per second", num(Some(p.stride_frequency_hz), 2)),
-        ],
-        checks: m.checks.iter().map(check_row).collect(),
-    }
-}
-
-/// One criterion as judged for one horse, in words.
-fn check_row(c: &crate::model::matching::Check) -> view::CheckRow {
-    let target = c.criterion.target_words(&c.target);
-    view::CheckRow {
-        criterion: view::criterion_words(c.criterion).to_string(),
-        value: match (c.criterion, c.value) {
-            (crate::model::matching::Criterion::LoadRatio, Some(v)) => {
-                super::words::share_of_horse(v)
-            }
-            (crate::model::matching::Criterion::Soundness, Some(v)) => {
-                format!("left and right differ by {}%", num(Some(v), 1))
-            }
-            (cr, Some(v)) => cr.value_words(v),
-            (_, None) => "not known".into(),
-        },
-        target: match c.criterion {
-            crate::model::matching::Criterion::LoadRatio => {
-                c.target.max.map_or("any".into(), |v| {
-                    format!("at most {}", super::words::share_of_horse(v))
-                })
-            }
-            crate::model::matching::Criterion::Soundness => {
-                format!("at most {}% difference", num(c.target.max, 0))
-            }
-            _ => target,
-        },
-        verdict: match c.pass {
-            Some(true) => "meets it".into(),
-            Some(false) => "misses it".into(),
-            None => "not checked".into(),
-        },
-        share: if c.hard {
-            "a rule, not scored".into()
-        } else {
-            score_percent(c.share)
-        },
-        note: c
-            .note
-            .clone()
-            .map(|n| view::sentence(&n))
-            .unwrap_or_default(),
     }
 }

@@ -23,6 +23,7 @@ pub mod horse_form;
 pub mod horses;
 pub mod job;
 pub mod login;
+mod match_answer;
 pub mod matching;
 mod page;
 pub mod rider;

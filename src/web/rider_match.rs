@@ -1,5 +1,5 @@
 //! `/riders/{id}/match`: the match for a rider's current mass and needs (the ranking of
-//! `/match`, shown the same way, [`super::matching::show_answer`]), with a button to save
+//! `/match`, shown the same way, [`super::match_answer::show_answer`]), with a button to save
 //! it; and `/riders/{id}/matches/{match_id}`, a saved match exactly as it was answered
 //! then (its stored request and answer, not a new ranking).
 
@@ -11,7 +11,8 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect, Response};
 
 use super::form::PageForm;
-use super::matching::{blank_page, show_answer};
+use super::match_answer::show_answer;
+use super::matching::blank_page;
 use super::riders::{find_rider, mass_words, needs_words, rider_name, short_time};
 use super::view::{self, Chrome};
 use super::PageOf;

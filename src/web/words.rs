@@ -284,6 +284,38 @@ pub fn load_reason(message: &str) -> Option<String> {
     ))
 }
 
+/// A horse's intensity on a page (docs/model.md#intensity): its one word from the fixed
+/// thresholds, then its place among the herd as a separate fact ("Gentle. Gentler than 7
+/// of the 8 other horses here.").
+pub fn intensity(
+    bands: crate::model::bands::HorseBands,
+    position: Option<crate::model::bands::HerdPosition>,
+) -> String {
+    let mut word = bands.word().word().to_string();
+    word[..1].make_ascii_uppercase();
+    match position.map(herd_position) {
+        Some(p) => format!("{word}. {p}."),
+        None => format!("{word}."),
+    }
+}
+
+/// A horse's place among the others by dynamic load factor, in words.
+pub fn herd_position(p: crate::model::bands::HerdPosition) -> String {
+    let others = if p.others == 1 {
+        "the other horse here".to_string()
+    } else {
+        format!("the {} other horses here", p.others)
+    };
+    match p.gentler_than {
+        0 => format!("None of {others} moves its rider more"),
+        k if k == p.others => format!("Gentler than all of {others}"),
+        k => format!("Gentler than {k} of {others}"),
+    }
+}
+
+/// What the intensity words mean, for the pages that show them.
+pub const INTENSITY_NOTE: &str = "Gentle, moderate and strong come from fixed thresholds, the same for every herd, so a horse keeps its word when others are added: by how far the peak force rises above the rider's weight (gentle below 19 %, strong above 26 %) and by how far the force swings in a stride (gentle below 38 %, strong above 52 % of the weight). A horse's word is the stronger of the two. Its place among the horses here is a separate fact, which changes as the herd does.";
+
 #[cfg(test)]
 mod tests {
     use super::*;

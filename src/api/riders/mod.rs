@@ -322,12 +322,22 @@ fn confidence_key(c: Confidence) -> &'static str {
     }
 }
 
+/// The verdict's key in a CSV.
+fn fit_key(f: crate::model::matching::Fit) -> &'static str {
+    use crate::model::matching::Fit;
+    match f {
+        Fit::Fits => "fits",
+        Fit::FitsPartly => "fits_partly",
+        Fit::DoesNotFit => "does_not_fit",
+    }
+}
+
 /// A saved match's ranked horses as CSV: one row per horse, best first, with its figures
 /// for the rider and the reasons in words (the verdict, the targets it misses, how far to
 /// trust it).
 pub fn saved_match_csv(answer: &MatchResponse) -> String {
     let mut out = String::from(
-        "rank,horse_id,horse_name,breed,demo,score,meets_all_targets,missed_targets,headline,source,confidence,confidence_note,peak_force_n,range_n,dynamic_load_factor,stride_frequency_hz,dynamic_load_factor_band,range_band\n",
+        "rank,horse_id,horse_name,breed,demo,score,meets_all_targets,missed_targets,headline,source,confidence,confidence_note,peak_force_n,range_n,dynamic_load_factor,stride_frequency_hz,dynamic_load_factor_band,range_band,fit,intensity\n",
     );
     for (i, m) in answer.items.iter().enumerate() {
         let missed: Vec<&str> = m
@@ -359,6 +369,8 @@ pub fn saved_match_csv(answer: &MatchResponse) -> String {
             format!("{:.3}", p.stride_frequency_hz),
             dlf_band.to_string(),
             range_band.to_string(),
+            m.fit.map_or("", fit_key).to_string(),
+            m.intensity.map_or("", |i| i.word()).to_string(),
         ];
         out.push_str(&cells.join(","));
         out.push('\n');

@@ -1,10 +1,11 @@
 //! The candidates packed for ranking: sorted by horse id, with the few figures the hard
 //! rules and the score read kept apart from the full records, the distinct breeds, and
-//! the herd bands, all built once when the candidates are loaded.
+//! the herd's load factors (for a horse's place among them), all built once when the
+//! candidates are loaded.
 
 use super::criteria::{soundness_unknown, unsound};
 use super::HorseCandidate;
-use crate::model::bands::{HerdBands, HorseBands};
+use crate::model::bands::{Herd, HerdPosition, HorseBands};
 use crate::model::prediction::PredictionSource;
 
 /// Candidates ready to rank: in horse-id order (so that ties break by position), with the
@@ -18,9 +19,9 @@ pub struct Candidates {
     pub(super) texts: Vec<Texts>,
     /// The distinct breed keys; [`Key::breed`] indexes them.
     pub(super) breeds: Vec<String>,
-    /// The herd bands over every horse with a prediction, and over those not of the demo.
-    herd: Option<HerdBands>,
-    herd_without_demo: Option<HerdBands>,
+    /// The load factors of every horse with a prediction, and of those not of the demo.
+    herd: Herd,
+    herd_without_demo: Herd,
 }
 
 /// A candidate's figures as the exclusion messages write them (`{}` of the mass and height).
@@ -85,11 +86,11 @@ impl Candidates {
             })
             .collect();
         let herd_of = |with_demo: bool| {
-            HerdBands::of(
+            Herd::of(
                 list.iter()
                     .filter(|c| with_demo || !c.demo)
                     .filter_map(|c| c.prediction.as_ref())
-                    .map(|p| (p.dynamic_load_factor, p.range_n, p.load_kg)),
+                    .map(|p| p.dynamic_load_factor),
             )
         };
         let herd = herd_of(true);
@@ -104,22 +105,27 @@ impl Candidates {
         }
     }
 
-    /// The herd bands over every horse with a prediction (or, `without_demo`, over those
-    /// not of the demo set); `None` below three such horses.
-    pub fn herd(&self, without_demo: bool) -> Option<&HerdBands> {
+    /// The load factors of every horse with a prediction (or, `without_demo`, of those
+    /// not of the demo set).
+    pub fn herd(&self, without_demo: bool) -> &Herd {
         if without_demo {
-            self.herd_without_demo.as_ref()
+            &self.herd_without_demo
         } else {
-            self.herd.as_ref()
+            &self.herd
         }
     }
 
-    /// The bands of one horse among the whole herd; `None` without a prediction or a herd.
+    /// The intensity of one horse (fixed thresholds); `None` without a prediction.
     pub fn bands_of(&self, c: &HorseCandidate) -> Option<HorseBands> {
         let p = c.prediction.as_ref()?;
+        HorseBands::of(p.dynamic_load_factor, p.range_n, p.load_kg)
+    }
+
+    /// The place of one horse among the whole herd; `None` without a prediction or
+    /// another horse with one.
+    pub fn position_of(&self, c: &HorseCandidate) -> Option<HerdPosition> {
         self.herd
-            .as_ref()?
-            .of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)
+            .position(c.prediction.as_ref()?.dynamic_load_factor)
     }
 
     /// The candidates, by horse id.

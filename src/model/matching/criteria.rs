@@ -34,18 +34,71 @@ impl Target {
         self.distance(v).0 == 0.0
     }
 
-    /// The criterion score `1 / (1 + d / w)` of the module docs.
+    /// How far `v` lies outside the range; 0 inside.
+    pub fn missed_by(&self, v: f64) -> f64 {
+        self.distance(v).0
+    }
+
+    /// How far outside the range a miss of `v` is still close: [`TOLERANCE`] of the bound
+    /// it misses (of 1 for a bound of 0); 0 inside.
+    pub fn tolerance(&self, v: f64) -> f64 {
+        match self.distance(v) {
+            (0.0, _) => 0.0,
+            (_, bound) if bound != 0.0 => TOLERANCE * bound.abs(),
+            _ => TOLERANCE,
+        }
+    }
+
+    /// The closeness `1 / (1 + d / t)` of the module docs: 1 inside, ½ at one tolerance
+    /// `t` outside, towards 0 far outside.
     pub fn score(&self, v: f64) -> f64 {
-        let (d, bound) = self.distance(v);
+        let d = self.missed_by(v);
         if d == 0.0 {
             return 1.0;
         }
-        let w = match (self.min, self.max) {
-            (Some(lo), Some(hi)) if hi > lo => hi - lo,
-            _ if bound != 0.0 => bound.abs(),
-            _ => 1.0,
-        };
-        1.0 / (1.0 + d / w)
+        1.0 / (1.0 + d / self.tolerance(v))
+    }
+}
+
+/// A target's tolerance as a share of the bound missed (module docs): 5 %, about the
+/// spread of a fitted prediction's peak force.
+pub const TOLERANCE: f64 = 0.05;
+
+/// The score of a horse from the closeness of each target given (module docs): the
+/// targets met, plus the closeness of the worst miss, over the number of targets; 1 with
+/// no targets. A horse that meets more targets always scores higher, and one whose worst
+/// miss lies beyond its tolerance (closeness below ½) scores below `(n − ½) / n`.
+pub fn total_score(closeness: impl IntoIterator<Item = f64>) -> f64 {
+    let (mut n, mut met, mut worst) = (0usize, 0usize, 1.0f64);
+    for c in closeness {
+        n += 1;
+        if c == 1.0 {
+            met += 1;
+        } else {
+            worst = worst.min(c);
+        }
+    }
+    if n == 0 {
+        return 1.0;
+    }
+    let missed_part = if met == n { 0.0 } else { worst };
+    (met as f64 + missed_part) / n as f64
+}
+
+/// The verdict from the closeness of each target given (module docs).
+pub fn fit_of(closeness: impl IntoIterator<Item = f64>) -> super::Fit {
+    let (mut n, mut met, mut beyond) = (0usize, 0usize, false);
+    for c in closeness {
+        n += 1;
+        met += usize::from(c == 1.0);
+        beyond |= c < 0.5;
+    }
+    if met == n {
+        super::Fit::Fits
+    } else if met > 0 || !beyond {
+        super::Fit::FitsPartly
+    } else {
+        super::Fit::DoesNotFit
     }
 }
 
@@ -208,18 +261,6 @@ pub(super) fn soft_targets(
     ]
 }
 
-pub(super) fn soft_count(k: &Criteria) -> usize {
-    [
-        k.peak_force_n,
-        k.range_n,
-        k.dynamic_load_factor,
-        k.stride_frequency_hz,
-    ]
-    .iter()
-    .filter(|t| t.is_some())
-    .count()
-}
-
 /// The soft targets a request gives, in [`soft_targets`]' order, by the index of the
 /// rider value each reads: made once per request for the pass over every horse.
 pub(super) struct SoftTargets {
@@ -250,31 +291,44 @@ impl SoftTargets {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::matching::Fit;
 
     #[test]
-    fn a_target_scores_one_inside_and_half_one_width_outside() {
-        // docs/model.md#matching: c = 1 / (1 + d / w), w = max − min.
+    fn a_target_scores_one_inside_and_half_one_tolerance_outside() {
+        // docs/model.md#matching: c = 1 / (1 + d / t), t = 5 % of the bound missed.
         let t = Target {
             min: Some(100.0),
             max: Some(200.0),
         };
         assert_eq!(t.score(150.0), 1.0);
         assert_eq!(t.score(200.0), 1.0, "ends included");
-        assert_eq!(t.score(300.0), 0.5, "d = 100 = w");
-        assert_eq!(t.score(50.0), 1.0 / 1.5, "d = 50, w = 100");
-        // One bound: w is the bound that is missed; 900 against at most 600 is d/w = 1/2.
-        let at_most = Target {
+        assert_eq!((t.missed_by(150.0), t.tolerance(150.0)), (0.0, 0.0));
+        // 210 misses "at most 200" by 10 = its tolerance (5 % of 200): ½.
+        assert!((t.score(210.0) - 0.5).abs() < 1e-12);
+        assert!((t.tolerance(210.0) - 10.0).abs() < 1e-12);
+        // 90 misses "at least 100" by 10 = two tolerances (5 % of 100): ⅓.
+        assert!((t.score(90.0) - 1.0 / 3.0).abs() < 1e-12);
+        // A bound of 0 takes a tolerance of 0.05: 0.05 above "at most 0" is ½.
+        let at_most_0 = Target {
             min: None,
-            max: Some(600.0),
+            max: Some(0.0),
         };
-        assert!((at_most.score(900.0) - 2.0 / 3.0).abs() < 1e-15);
-        // A bound of 0 takes w = 1: 2 below "at least 0" is 1 / (1 + 2).
-        let at_least_0 = Target {
-            min: Some(0.0),
-            max: None,
-        };
-        assert!((at_least_0.score(-2.0) - 1.0 / 3.0).abs() < 1e-15);
-        assert!(!at_least_0.contains(-2.0) && at_least_0.contains(0.0));
+        assert!((at_most_0.score(0.05) - 0.5).abs() < 1e-12);
+        assert!(!at_most_0.contains(0.05) && at_most_0.contains(0.0));
+    }
+
+    #[test]
+    fn the_score_counts_targets_met_then_the_worst_miss() {
+        assert_eq!(total_score([]), 1.0, "no targets");
+        assert_eq!(total_score([1.0, 1.0]), 1.0);
+        // 3 of 4 met, the miss at its tolerance: (3 + ½) / 4.
+        assert_eq!(total_score([1.0, 1.0, 0.5, 1.0]), 0.875);
+        // The worst of two misses counts: (0 + ¼) / 2.
+        assert_eq!(total_score([0.9, 0.25]), 0.125);
+        assert_eq!(fit_of([]), Fit::Fits);
+        assert_eq!(fit_of([1.0, 0.2]), Fit::FitsPartly, "meets one");
+        assert_eq!(fit_of([0.5, 0.9]), Fit::FitsPartly, "both within tolerance");
+        assert_eq!(fit_of([0.49, 0.9]), Fit::DoesNotFit);
     }
 
     #[test]

@@ -30,26 +30,37 @@
 //! `peak_force_n`, `range_n`, `dynamic_load_factor` and `stride_frequency_hz`, each an
 //! optional `{min, max}`. Forces are for THIS rider (docs/model.md#rider-scaling, linear in the load):
 //! `peak = DLF · m_r · g`, `range = range_at_load · m_r / load`. For a value `v` and a
-//! target with distance `d` outside it (0 inside),
+//! target that it misses by `d` (0 inside),
 //!
 //! ```text
-//! criterion score  c = 1 / (1 + d / w)        (1 inside; ½ one width outside)
-//! w = max − min when both are given and differ, else |the bound that is missed|
-//!     (else 1, for a bound of 0)
-//! score = mean of c over the targets given    (equal weights; 1, with no shares, when
-//!                                              no target is given)
-//! share = c / (number of targets)             (the shares add up to the score)
+//! tolerance        t = 5 % of the bound missed       (0.05 for a bound of 0)
+//! closeness        c = 1 / (1 + d / t)              (1 inside; ½ one tolerance outside)
+//! score = (targets met + c of the worst miss) / targets given
+//!                                                   (1 with no targets; no miss: met / n)
+//! share of a met target  = 1 / n; of a missed one = c_worst / (misses · n)
+//!                                                   (the shares add up to the score)
 //! ```
 //!
+//! So a horse that meets more targets always scores higher than one that meets fewer
+//! (`met / n ≤ score < (met + 1) / n`), and a horse whose worst miss lies beyond its
+//! tolerance (c < ½) scores below `(n − ½) / n`, at most 87.5 % with the four targets
+//! there are. The verdict ([`Fit`]): *fits* when it meets every target (every horse that
+//! passes the rules, with no targets); *fits partly* when it misses a target but meets
+//! another, or misses each only within its tolerance; *does not fit* when it meets none
+//! and misses one by more than its tolerance. The score orders the verdicts too: fits is
+//! 1, fits partly at least ½ / n, does not fit below it.
+//!
 //! Ties are broken by the confidence of the source (fitted, then breed_mass, then
-//! breed_template), then by horse id, so that the answer is deterministic and does not
-//! depend on the order of the candidates.
+//! breed_template), then by the heavier horse (the wider margin on the load limit), then
+//! by horse id, so that the answer is deterministic and does not depend on the order of
+//! the candidates.
 //!
 //! # What the answer says besides the score
 //!
-//! - Each ranked horse's herd bands ([`super::bands`]), its [`Confidence`] with the reason
-//!   in words, and a headline that says "misses" whenever a soft target is missed (a score
-//!   of 0.9996 is not a full score, however it rounds).
+//! - Each ranked horse's verdict, its intensity word from fixed thresholds and its place
+//!   among the herd ([`super::bands`]), its [`Confidence`] with the reason in words, and a
+//!   headline that says "misses" (by how much, just or well outside) whenever a soft target
+//!   is missed (a score of 0.9996 is not a full score, however it rounds).
 //! - The excluded horses: their total, the count per rule, and the first `excluded_limit`
 //!   with their reasons (a 10,000-horse herd would otherwise answer megabytes of reasons).
 //! - When no horse passes: the [`NEAREST`] nearest excluded horses, fewest broken rules
@@ -76,9 +87,10 @@ mod words;
 pub use candidates::Candidates;
 pub use confidence::{source_words, Confidence};
 pub use criteria::{rider_numbers, Criteria, Criterion, RiderNumbers, Target};
+pub use criteria::{total_score, TOLERANCE};
 pub use needs::{Needs, TargetIn};
 pub use rank::{rank, rank_with};
 pub use types::{
-    own_trials, Check, Excluded, HorseCandidate, HorseRef, MatchItem, Nearest, PredictedNumbers,
-    Ranking, Reason, ReasonCount, NEAREST,
+    own_trials, Check, Excluded, Fit, HorseCandidate, HorseRef, MatchItem, Nearest,
+    PredictedNumbers, Ranking, Reason, ReasonCount, NEAREST,
 };

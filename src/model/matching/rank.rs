@@ -8,14 +8,15 @@ use std::collections::BinaryHeap;
 
 use super::candidates::Key;
 use super::criteria::{
-    allowed_breeds, failures, load_ratio, rider_values, soft_count, soft_targets, SoftTargets, HARD,
+    allowed_breeds, failures, fit_of, load_ratio, rider_values, soft_targets, total_score,
+    SoftTargets, HARD,
 };
 use super::words::{headline, reasons, ReasonTexts, SOUNDNESS_UNKNOWN};
 use super::{
     rider_numbers, Candidates, Check, Confidence, Criteria, Criterion, Excluded, HorseCandidate,
     HorseRef, MatchItem, Nearest, Ranking, ReasonCount, Target, NEAREST,
 };
-use crate::model::bands::HerdBands;
+use crate::model::bands::{Herd, HorseBands};
 use crate::model::prediction::SOUND_SI_PCT;
 
 /// `PartialOrd`, `PartialEq` and `Eq` of a type from its `Ord`.
@@ -37,8 +38,8 @@ macro_rules! order_from_cmp {
     };
 }
 
-/// The score of a packed horse (module docs): the mean of the criterion scores, summed in
-/// [`soft_targets`]' order, as [`item`] writes the shares.
+/// The score of a packed horse (module docs, [`total_score`]), from the closeness of each
+/// target in [`soft_targets`]' order, as [`item`] scores it.
 fn key_score(key: &Key, k: &Criteria, soft: &SoftTargets) -> f64 {
     if soft.n == 0 {
         return 1.0;
@@ -56,24 +57,26 @@ fn key_score(key: &Key, k: &Criteria, soft: &SoftTargets) -> f64 {
         r.dynamic_load_factor,
         r.stride_frequency_hz,
     ];
-    let sum: f64 = soft.targets[..soft.n]
-        .iter()
-        .map(|(which, t)| t.score(values[*which]))
-        .sum();
-    sum / soft.n as f64
+    total_score(
+        soft.targets[..soft.n]
+            .iter()
+            .map(|(which, t)| t.score(values[*which])),
+    )
 }
 
-/// A ranked horse in the selection of the best: score, source rank, position.
+/// A ranked horse in the selection of the best: score, source rank, horse mass, position.
 #[derive(Debug, Clone, Copy)]
-struct Ranked(f64, u8, u32);
+struct Ranked(f64, u8, f64, u32);
 
-/// Best first ("less" is better): score, then source confidence, then position (the
-/// horse id's order in [`Candidates`]).
+/// Best first ("less" is better): score, then source confidence, then the heavier horse
+/// (the rider is the smaller share of its mass: the wider margin on the load limit), then
+/// position (the horse id's order in [`Candidates`]).
 impl Ord for Ranked {
     fn cmp(&self, o: &Self) -> Ordering {
         o.0.total_cmp(&self.0)
             .then(self.1.cmp(&o.1))
-            .then(self.2.cmp(&o.2))
+            .then(o.2.total_cmp(&self.2))
+            .then(self.3.cmp(&o.3))
     }
 }
 
@@ -96,7 +99,7 @@ pub fn rank_with(
     excluded_limit: usize,
 ) -> Ranking {
     let scan = Scan::run(k, candidates, limit, excluded_limit);
-    let herd = candidates.herd(k.exclude_demo).copied();
+    let herd = candidates.herd(k.exclude_demo);
     let texts = ReasonTexts::new(k);
     let excluded = scan
         .failed
@@ -121,7 +124,7 @@ pub fn rank_with(
         .best
         .into_sorted_vec()
         .iter()
-        .map(|&Ranked(s, _, i)| item(&list[i as usize], k, s, herd.as_ref()))
+        .map(|&Ranked(s, _, _, i)| item(&list[i as usize], k, s, herd))
         .collect();
     Ranking {
         items,
@@ -135,7 +138,7 @@ pub fn rank_with(
             .map(|(&criterion, count)| ReasonCount { criterion, count })
             .collect(),
         nearest,
-        bands: herd,
+        herd_horses: herd.horses(),
     }
 }
 
@@ -168,7 +171,12 @@ impl Scan {
             if f == 0 {
                 let source = key.source.expect("a horse that passes has a prediction");
                 scan.ranked_total += 1;
-                let r = Ranked(key_score(key, k, &soft), source.rank(), i as u32);
+                let r = Ranked(
+                    key_score(key, k, &soft),
+                    source.rank(),
+                    key.mass_kg,
+                    i as u32,
+                );
                 keep_best(&mut scan.best, r, limit);
                 continue;
             }
@@ -273,33 +281,58 @@ fn hard_check(
         target,
         pass,
         share: 0.0,
+        missed_by: None,
+        tolerance: None,
         note,
     }
 }
 
-/// The ranked horse's answer: its figures for the rider and every check.
-fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: Option<&HerdBands>) -> MatchItem {
+/// The soft checks of a ranked horse: each target given, met or missed by how much, with
+/// its share of the score (a met target `1/n`; the misses share the closeness of the
+/// worst, so that the shares add up to the score).
+fn soft_checks(k: &Criteria, r: &super::RiderNumbers) -> Vec<Check> {
+    let given: Vec<(Criterion, Target, f64)> = soft_targets(k, r)
+        .into_iter()
+        .filter_map(|(criterion, t, v)| t.map(|t| (criterion, t, v)))
+        .collect();
+    let n = given.len() as f64;
+    let closeness: Vec<f64> = given.iter().map(|(_, t, v)| t.score(*v)).collect();
+    let missed = closeness.iter().filter(|c| **c < 1.0).count();
+    let worst = closeness.iter().copied().fold(1.0f64, f64::min);
+    given
+        .iter()
+        .zip(&closeness)
+        .map(|(&(criterion, t, v), &c)| Check {
+            criterion,
+            hard: false,
+            value: Some(v),
+            target: t,
+            pass: Some(c == 1.0),
+            share: if c == 1.0 {
+                1.0 / n
+            } else {
+                worst / (missed as f64 * n)
+            },
+            missed_by: (c < 1.0).then(|| t.missed_by(v)),
+            tolerance: Some(t.tolerance(v)).filter(|_| c < 1.0),
+            note: None,
+        })
+        .collect()
+}
+
+/// The ranked horse's answer: its figures for the rider, every check and its verdict.
+fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: &Herd) -> MatchItem {
     let p = c
         .prediction
         .as_ref()
         .expect("ranked horses have a prediction");
     let r = rider_numbers(p, k.rider_mass_kg);
-    let n = soft_count(k).max(1) as f64;
-    let mut checks = Vec::with_capacity(8);
-    for (criterion, target, value) in soft_targets(k, &r) {
-        if let Some(t) = target {
-            let s = t.score(value);
-            checks.push(Check {
-                criterion,
-                hard: false,
-                value: Some(value),
-                target: t,
-                pass: Some(s == 1.0),
-                share: s / n,
-                note: None,
-            });
-        }
-    }
+    let mut checks = soft_checks(k, &r);
+    let fit = fit_of(
+        checks
+            .iter()
+            .map(|c| c.target.score(c.value.unwrap_or(0.0))),
+    );
     checks.push(hard_check(
         Criterion::LoadRatio,
         Some(load_ratio(c, k)),
@@ -347,15 +380,19 @@ fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: Option<&HerdBands>) 
     let (confidence, confidence_note) = Confidence::of(p.source, p.own_trials);
     let meets_all_targets = checks.iter().all(|c| c.hard || c.pass == Some(true));
     let headline = headline(c, k, &checks, confidence, &confidence_note);
+    let bands = HorseBands::of(p.dynamic_load_factor, p.range_n, p.load_kg);
     MatchItem {
         horse: horse_ref(c),
+        fit: Some(fit),
         score,
         predicted: r,
         checks,
         source: p.source,
         confidence,
         confidence_note,
-        bands: herd.and_then(|h| h.of_horse(p.dynamic_load_factor, p.range_n, p.load_kg)),
+        bands,
+        intensity: bands.map(|b| b.word()),
+        herd_position: herd.position(p.dynamic_load_factor),
         meets_all_targets,
         headline,
     }

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Confidence, Criterion, RiderNumbers, Target};
-use crate::model::bands::{HerdBands, HorseBands};
+use crate::model::bands::{HerdPosition, HorseBands, Intensity};
 use crate::model::prediction::{Prediction, PredictionSource, Symmetry};
 
 /// The prediction's numbers that matching uses, at the prediction's load.
@@ -89,6 +89,13 @@ pub struct Check {
     pub pass: Option<bool>,
     /// The criterion's contribution to the score (0 for hard criteria).
     pub share: f64,
+    /// For a missed target: how far the value lies outside it, in its unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub missed_by: Option<f64>,
+    /// For a target: how far outside it a miss is still close (5 % of the bound missed),
+    /// in its unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
@@ -105,10 +112,28 @@ pub struct HorseRef {
     pub demo: bool,
 }
 
+wire_enum! {
+    /// The verdict on a ranked horse (docs/model.md#matching).
+    #[serde(rename_all = "snake_case")]
+    pub enum Fit {
+        /// It meets every target given (with no targets, every horse that passes the
+        /// rules fits).
+        Fits,
+        /// It misses a target, but meets another or misses each only within its tolerance.
+        FitsPartly,
+        /// It meets none of the targets and misses one by more than its tolerance.
+        DoesNotFit,
+    }
+}
+
 /// One ranked horse.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MatchItem {
     pub horse: HorseRef,
+    /// Fits, fits partly or does not fit; absent only in matches saved before the
+    /// verdicts were given.
+    #[serde(default)]
+    pub fit: Option<Fit>,
     /// In [0, 1]; see the module docs.
     pub score: f64,
     pub predicted: RiderNumbers,
@@ -117,8 +142,16 @@ pub struct MatchItem {
     /// How far the prediction can be trusted, and why.
     pub confidence: Confidence,
     pub confidence_note: String,
-    /// Its bands among the herd ([`Ranking::bands`]); `None` below three horses.
+    /// Its intensity by each measure, from fixed thresholds (docs/model.md#intensity). In
+    /// matches saved before the thresholds were fixed, these were the herd's thirds (and
+    /// `intensity` is absent).
     pub bands: Option<HorseBands>,
+    /// Its one intensity word, the stronger of its two bands.
+    #[serde(default)]
+    pub intensity: Option<Intensity>,
+    /// Its place among the herd's horses by dynamic load factor.
+    #[serde(default)]
+    pub herd_position: Option<HerdPosition>,
     /// Whether every soft target given is met (a miss, however small, is not).
     pub meets_all_targets: bool,
     /// The verdict in one sentence: what it meets or misses, and any caution.
@@ -180,6 +213,6 @@ pub struct Ranking {
     pub excluded_counts: Vec<ReasonCount>,
     /// When no horse passes: the nearest [`NEAREST`] excluded horses, else empty.
     pub nearest: Vec<Nearest>,
-    /// The herd bands the items' bands refer to; `None` below three horses.
-    pub bands: Option<HerdBands>,
+    /// How many horses with a prediction the herd positions were taken among.
+    pub herd_horses: usize,
 }

@@ -64,21 +64,23 @@ pub(super) fn headline(
         .collect();
     let soft = checks.iter().filter(|c| !c.hard).count();
     let mut h = match missed.as_slice() {
-        [] if soft == 0 => {
-            "No therapy targets given: ranked by how far its prediction can be trusted".to_string()
-        }
+        [] if soft == 0 => NO_TARGETS.to_string(),
         [] => "Meets every target".to_string(),
         [first, rest @ ..] => {
             let mut m = format!(
-                "Misses the {} target: {} for this rider, wanted {}",
+                "Misses the {} target{}: {} for this rider, wanted {}",
                 first.criterion.words(),
+                miss_words(first),
                 first
                     .value
                     .map_or("unknown".into(), |v| first.criterion.value_words(v)),
                 first.criterion.target_words(&first.target)
             );
             if !rest.is_empty() {
-                let names: Vec<&str> = rest.iter().map(|c| c.criterion.words()).collect();
+                let names: Vec<String> = rest
+                    .iter()
+                    .map(|c| format!("{}{}", c.criterion.words(), miss_words(c)))
+                    .collect();
                 m.push_str(&format!("; also misses {}", names.join(" and ")));
             }
             m
@@ -101,6 +103,26 @@ pub(super) fn headline(
     }
     h.push('.');
     h
+}
+
+/// The headline of a ranked horse when no therapy target is given.
+pub(super) const NO_TARGETS: &str = "No therapy targets given, so every horse that passes the safety rules fits: ranked by how far its prediction can be trusted, then the heavier horse first (the rider is a smaller share of its mass)";
+
+/// How far a missed check misses, in words: " by 12 N, just outside it" (within its
+/// tolerance) or " by 40 N, well outside it".
+fn miss_words(c: &Check) -> String {
+    match (c.missed_by, c.tolerance) {
+        (Some(d), Some(t)) => format!(
+            " by {}, {} it",
+            c.criterion.value_words(d),
+            if d <= t {
+                "just outside"
+            } else {
+                "well outside"
+            }
+        ),
+        _ => String::new(),
+    }
 }
 
 fn fmt_target(t: &Target) -> String {

@@ -29,9 +29,10 @@ pub struct HorseRow {
     pub soundness: String,
     pub trials: String,
     pub demo: bool,
-    /// Its band by dynamic load factor and by force range ("gentle", …); "–" without.
-    pub dlf_band: String,
-    pub range_band: String,
+    /// Its intensity word ("gentle", …, fixed thresholds); "–" without a prediction.
+    pub intensity: String,
+    /// Its place among the herd in words; empty without.
+    pub position: String,
 }
 
 #[derive(Template)]
@@ -52,8 +53,10 @@ pub struct HorsesPage {
     pub first_page: String,
     /// The spreadsheet of the listed horses (`/api/v1/horses.csv` with breed and text filters).
     pub csv: String,
-    /// How many horses the bands were taken among; 0 below three.
+    /// How many horses have a prediction (and so a movement word).
     pub herd: usize,
+    /// What the movement words mean.
+    pub intensity_note: &'static str,
 }
 
 #[derive(Template)]
@@ -257,12 +260,22 @@ pub struct MatchRow {
     pub source: String,
     pub confidence: String,
     pub confidence_note: String,
-    /// Its herd bands in words; empty below three horses.
+    /// Its movement word and place among the herd; empty without.
     pub bands: String,
     /// Its back-force plot for this rider, on the axis shared by the list.
     pub plot: String,
     pub predicted: Vec<Item>,
     pub checks: Vec<CheckRow>,
+}
+
+/// The ranked horses of one verdict (fits, fits partly, does not fit).
+#[derive(Debug, Clone)]
+pub struct MatchGroup {
+    /// "Fits (3)".
+    pub title: String,
+    /// What the verdict means.
+    pub hint: String,
+    pub items: Vec<MatchRow>,
 }
 
 /// One excluded horse.
@@ -284,7 +297,8 @@ pub struct MatchPage {
     pub sources: Vec<Field>,
     pub problems: Vec<String>,
     pub ran: bool,
-    pub items: Vec<MatchRow>,
+    /// The ranked horses by verdict, best first (ranks run on across the groups).
+    pub groups: Vec<MatchGroup>,
     pub ranked_total: usize,
     /// The first excluded horses listed (the API's `excluded_limit`).
     pub excluded: Vec<ExcludedRow>,
@@ -293,7 +307,7 @@ pub struct MatchPage {
     pub excluded_counts: Vec<String>,
     /// When no horse passes: the nearest, with the rules each breaks.
     pub nearest: Vec<ExcludedRow>,
-    /// The herd bands in words.
+    /// What the movement words mean.
     pub bands: String,
     /// How the intensity preset was applied, in words; empty without one.
     pub intensity: String,

@@ -55,16 +55,27 @@ async fn herd_dlfs(app: &TestApp) -> Vec<f64> {
     out
 }
 
-/// Type-7 quantile of sorted values, written again from the definition (R's default):
-/// `h = (n − 1)·p`, linear between the order statistics around it.
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    let h = (sorted.len() - 1) as f64 * p;
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+/// docs/model.md#intensity, written again: the DLF cuts 1.19 and 1.26, the range cuts 0.38
+/// and 0.52 of the rider's weight (g = 9.81), cuts in the middle band.
+fn band(v: f64, lower: f64, upper: f64) -> &'static str {
+    if v < lower {
+        "gentle"
+    } else if v > upper {
+        "strong"
+    } else {
+        "moderate"
+    }
+}
+
+/// The stronger of two words.
+fn stronger(a: &'static str, b: &'static str) -> &'static str {
+    let order = ["gentle", "moderate", "strong"];
+    let at = |w| order.iter().position(|x| *x == w).unwrap();
+    order[at(a).max(at(b))]
 }
 
 #[tokio::test]
-async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_prediction() {
+async fn the_answer_gives_fixed_intensity_thresholds_one_word_per_horse_and_its_herd_position() {
     let app = TestApp::demo().await;
     let dlfs = herd_dlfs(&app).await;
     assert_eq!(dlfs.len(), 7);
@@ -75,53 +86,83 @@ async fn the_answer_gives_the_herd_bands_by_the_tertiles_of_the_horses_with_a_pr
     .await;
     let b = &r["bands"];
     assert_eq!(b["horses"], 7, "{b}");
-    let lower = b["dynamic_load_factor"]["lower"].as_f64().unwrap();
-    let upper = b["dynamic_load_factor"]["upper"].as_f64().unwrap();
-    // n = 7: h = 2 and 4, the 3rd and the 5th of the seven.
-    assert!((lower - dlfs[2]).abs() < 1e-9, "{lower} vs {}", dlfs[2]);
-    assert!((upper - dlfs[4]).abs() < 1e-9, "{upper} vs {}", dlfs[4]);
+    assert_eq!(
+        b["dynamic_load_factor"],
+        json!({"lower": 1.19, "upper": 1.26})
+    );
+    // 0.38 and 0.52 of 50 kg · 9.81 m/s² = 490.5 N.
+    let w = 50.0 * 9.81;
     assert!(
-        b["basis"]
-            .as_str()
-            .unwrap()
-            .contains("among these 7 horses"),
+        (b["range_n"]["lower"].as_f64().unwrap() - 0.38 * w).abs() < 1e-9,
         "{b}"
     );
-    // Each ranked horse's band follows its own DLF against the cuts.
+    assert!(
+        (b["range_n"]["upper"].as_f64().unwrap() - 0.52 * w).abs() < 1e-9,
+        "{b}"
+    );
+    assert!(
+        b["basis"].as_str().unwrap().contains("fixed thresholds"),
+        "{b}"
+    );
+    let mut words = Vec::new();
     for i in items(&r) {
         let d = i["predicted"]["dynamic_load_factor"].as_f64().unwrap();
-        let want = if d < lower {
-            "gentle"
-        } else if d > upper {
-            "strong"
-        } else {
-            "moderate"
-        };
-        assert_eq!(i["bands"]["dynamic_load_factor"], want, "{i}");
-        assert!(["gentle", "moderate", "strong"].contains(&i["bands"]["range"].as_str().unwrap()));
+        let range = i["predicted"]["range_n"].as_f64().unwrap();
+        let by_dlf = band(d, 1.19, 1.26);
+        let by_range = band(range / w, 0.38, 0.52);
+        assert_eq!(i["bands"]["dynamic_load_factor"], by_dlf, "{i}");
+        assert_eq!(i["bands"]["range"], by_range, "{i}");
+        assert_eq!(i["intensity"], stronger(by_dlf, by_range), "{i}");
+        words.push(stronger(by_dlf, by_range));
+        // Its place: how many of the other six have a higher DLF.
+        let higher = dlfs.iter().filter(|x| **x > d).count();
+        assert_eq!(
+            i["herd_position"],
+            json!({"gentler_than": higher, "others": 6}),
+            "{i}"
+        );
     }
-    let count = |w: &str| {
-        items(&r)
-            .iter()
-            .filter(|i| i["bands"]["dynamic_load_factor"] == w)
-            .count()
-    };
-    assert_eq!(
-        (count("gentle"), count("moderate"), count("strong")),
-        (2, 3, 2)
-    );
+    assert_eq!(words.len(), 7);
 }
 
 #[tokio::test]
-async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_explicit_target_wins(
-) {
+async fn adding_a_horse_changes_no_other_horse_s_word() {
     let app = TestApp::demo().await;
-    let dlfs = herd_dlfs(&app).await;
-    let (q1, q2) = (quantile(&dlfs, 1.0 / 3.0), quantile(&dlfs, 2.0 / 3.0));
+    let ask = json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}});
+    let words = |r: &Value| -> std::collections::BTreeMap<String, Value> {
+        items(r)
+            .iter()
+            .map(|i| {
+                (
+                    i["horse"]["id"].as_str().unwrap().to_string(),
+                    i["intensity"].clone(),
+                )
+            })
+            .collect()
+    };
+    let before = words(&matches(&app, ask.clone()).await);
+    // Two more quarter horses, each with a trial of its own, join the herd.
+    for (name, mass) in [("Newcomer", 520.0), ("Second", 600.0)] {
+        let id = app.horse(name, "Quarter Horse", mass).await;
+        app.upload_synth(&id, 7, "Quarter Horse", mass, true).await;
+    }
+    app.run_jobs().await;
+    let after_r = matches(&app, ask).await;
+    assert_eq!(after_r["bands"]["horses"], 9, "{after_r}");
+    let after = words(&after_r);
+    for (id, w) in &before {
+        assert_eq!(after.get(id), Some(w), "{id}");
+    }
+}
+
+#[tokio::test]
+async fn an_intensity_preset_becomes_the_word_s_bands_and_an_explicit_target_wins() {
+    let app = TestApp::demo().await;
+    let w = 50.0 * 9.81;
     for (word, lo, hi) in [
-        ("gentle", None, Some(q1)),
-        ("moderate", Some(q1), Some(q2)),
-        ("strong", Some(q2), None),
+        ("gentle", None, Some(1.19)),
+        ("moderate", Some(1.19), Some(1.26)),
+        ("strong", Some(1.26), None),
     ] {
         let r = matches(
             &app,
@@ -132,17 +173,24 @@ async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_
         assert_eq!(r["intensity"]["applied"], true, "{r}");
         assert_eq!(t["min"].as_f64(), lo, "{word}: {t}");
         assert_eq!(t["max"].as_f64(), hi, "{word}: {t}");
-        // The horses of the band meet the target and rank first.
-        let in_band: Vec<&Value> = items(&r)
+        let rt = &r["intensity"]["range_n"];
+        let cut = |c: Option<f64>| c.map(|c| if c == 1.19 { 0.38 * w } else { 0.52 * w });
+        for (got, want) in [(rt["min"].as_f64(), cut(lo)), (rt["max"].as_f64(), cut(hi))] {
+            assert!(
+                got.zip(want).is_some_and(|(g, w)| (g - w).abs() < 1e-9)
+                    || got.is_none() && want.is_none(),
+                "{word}: {rt}"
+            );
+        }
+        // The horses whose both bands are the word meet both targets and rank first, as fits.
+        let in_band = items(&r)
             .iter()
-            .filter(|i| i["bands"]["dynamic_load_factor"] == word)
-            .collect();
-        assert!(!in_band.is_empty(), "{word}");
+            .filter(|i| i["bands"]["dynamic_load_factor"] == word && i["bands"]["range"] == word)
+            .count();
         for (k, i) in items(&r).iter().enumerate() {
             let meets = i["meets_all_targets"].as_bool().unwrap();
-            if k < in_band.len() {
-                assert!(meets, "{word}: {i}");
-            }
+            assert_eq!(meets, k < in_band, "{word}: {i}");
+            assert_eq!(i["fit"] == "fits", meets, "{i}");
             let h = i["headline"].as_str().unwrap();
             assert_eq!(h.starts_with("Misses"), !meets, "{h}");
             if !meets {
@@ -150,17 +198,25 @@ async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_
             }
         }
     }
-    // An explicit DLF target wins over the preset, and the answer says so.
+    // An explicit DLF target wins over the preset's; the range still comes from it.
     let r = matches(
         &app,
         json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle", "dynamic_load_factor": {"min": 1.0, "max": 9.0}, "require_sound": false}}),
     )
     .await;
-    assert_eq!(r["intensity"]["applied"], false, "{r}");
+    assert_eq!(r["intensity"]["applied"], true, "{r}");
     assert_eq!(
         r["intensity"]["dynamic_load_factor"],
         json!({"min": 1.0, "max": 9.0})
     );
+    // Both given: the preset sets nothing.
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle", "dynamic_load_factor": {"max": 9.0}, "range_n": {"max": 900.0}, "require_sound": false}}),
+    )
+    .await;
+    assert_eq!(r["intensity"]["applied"], false, "{r}");
+    assert_eq!(r["intensity"]["range_n"], json!({"max": 900.0}));
     // A preset that is not a band is refused, naming the field.
     let p = app
         .post_json(
@@ -173,30 +229,20 @@ async fn an_intensity_preset_becomes_the_bands_dynamic_load_factor_range_and_an_
 }
 
 #[tokio::test]
-async fn an_intensity_preset_needs_three_horses_to_band_and_says_so() {
+async fn an_intensity_preset_works_with_a_herd_of_one() {
     let app = TestApp::new().await;
     let a = app.horse("Solo", "Quarter Horse", 480.0).await;
     app.upload_synth(&a, 5, "Quarter Horse", 480.0, true).await;
-    let p = app
-        .post_json(
-            "/api/v1/matches",
-            &json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle"}}),
-        )
-        .await
-        .problem(422);
-    let text = p["errors"].to_string();
-    assert!(
-        text.contains("needs.intensity") && text.contains("at least 3 horses"),
-        "{p}"
-    );
-    // Without a preset the answer stands, with no bands.
     let r = matches(
         &app,
-        json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}}),
+        json!({"rider": {"mass_kg": 50}, "needs": {"intensity": "gentle", "require_sound": false}}),
     )
     .await;
-    assert_eq!(r["bands"], Value::Null, "{r}");
-    assert_eq!(items(&r)[0]["bands"], Value::Null);
+    assert_eq!(r["intensity"]["applied"], true, "{r}");
+    assert_eq!(r["bands"]["horses"], 1, "{r}");
+    let i = &items(&r)[0];
+    assert!(i["intensity"].is_string(), "{i}");
+    assert_eq!(i["herd_position"], Value::Null, "no other horse: {i}");
 }
 
 #[tokio::test]
@@ -290,8 +336,9 @@ async fn demo_horses_are_marked_in_every_answer_and_can_be_left_out() {
         .find(|c| c["criterion"] == "demo")
         .expect("demo counted");
     assert_eq!(demo_count["count"], 7);
-    // Without the demo there is no herd to band.
-    assert_eq!(r["bands"], Value::Null);
+    // Without the demo there is no herd to place a horse in; the thresholds stand.
+    assert_eq!(r["bands"]["horses"], 0, "{r}");
+    assert_eq!(r["bands"]["dynamic_load_factor"]["lower"], 1.19, "{r}");
 }
 
 #[tokio::test]
@@ -427,6 +474,26 @@ async fn a_horse_that_misses_a_target_by_a_hair_says_misses_and_never_scores_one
                 .as_str()
                 .unwrap()
                 .starts_with("Misses the dynamic load factor target"),
+            "{i}"
+        );
+        let d = i["predicted"]["dynamic_load_factor"].as_f64().unwrap();
+        if d == dlfs[0] {
+            assert_eq!(i["fit"], "fits_partly", "within 5 % of the ceiling: {i}");
+        }
+    }
+    // A ceiling 0.2 below the lowest: every horse misses it by more than its tolerance (5 %
+    // of the ceiling, under 0.05), so none fits, and none scores near a full match.
+    let r = matches(
+        &app,
+        json!({"rider": {"mass_kg": 50}, "needs": {"dynamic_load_factor": {"max": dlfs[0] - 0.2}, "require_sound": false}}),
+    )
+    .await;
+    assert!(!items(&r).is_empty());
+    for i in items(&r) {
+        assert_eq!(i["fit"], "does_not_fit", "{i}");
+        assert!(i["score"].as_f64().unwrap() < 0.5, "{i}");
+        assert!(
+            i["headline"].as_str().unwrap().contains("well outside it"),
             "{i}"
         );
     }

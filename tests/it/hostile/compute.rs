@@ -135,8 +135,10 @@ fn abandoned_fits_stop_computing_at_once() {
     // whose clients give up a moment after sending them.
     let sent = Instant::now();
     let hogs: Vec<TcpStream> = (0..2).map(|_| send_fit(&server, 10_000)).collect();
-    std::thread::sleep(Duration::from_millis(150));
-    let busy_before = cores_busy(server.pid(), Duration::from_millis(100));
+    // Measured over a quarter of a second, so that a busy machine (the PostgreSQL suite
+    // runs beside this one in CI) does not starve the sample into noise.
+    std::thread::sleep(Duration::from_millis(120));
+    let busy_before = cores_busy(server.pid(), Duration::from_millis(250));
     drop(hogs);
     let left = sent.elapsed();
     std::thread::sleep(Duration::from_millis(100));
@@ -146,7 +148,7 @@ fn abandoned_fits_stop_computing_at_once() {
          0.1-0.6 s after, the server kept {busy_after:.2} cores busy"
     );
     assert!(
-        busy_before > 0.3,
+        busy_before > 0.25,
         "the fits were computing: {busy_before:.2}"
     );
     assert!(

@@ -1,10 +1,13 @@
 //! Properties of the ranking (proptest) over random candidates and requests: no horse that
 //! breaks a hard criterion is ranked, every horse is ranked or excluded, the order of the
-//! candidates does not matter, and moving a metric toward its target never lowers a score.
+//! candidates does not matter, moving a metric toward its target never lowers a score, a
+//! horse that meets more targets scores higher, verdicts follow the checks, and adding
+//! horses changes no horse's movement word.
 
 use std::collections::BTreeMap;
 
-use horseback::model::matching::HorseCandidate;
+use horseback::model::bands::Intensity;
+use horseback::model::matching::{Fit, HorseCandidate, MatchItem};
 use horseback::model::reference::breed_key;
 use horseback::model::G_M_S2;
 use horseback::requests::matching::{MatchRequest, MatchResponse, Needs, TargetIn};
@@ -229,6 +232,100 @@ proptest! {
         prop_assert!(score1 >= score0 - 1e-12, "score {score0} → {score1}");
         if score1 >= score0 {
             prop_assert!(rank1 <= rank0, "rank {rank0} → {rank1}");
+        }
+    }
+}
+
+/// The soft targets a ranked horse meets.
+fn targets_met(m: &MatchItem) -> usize {
+    m.checks
+        .iter()
+        .filter(|c| !c.hard && c.pass == Some(true))
+        .count()
+}
+
+/// Whether a ranked horse misses a soft target by more than its tolerance.
+fn misses_beyond_tolerance(m: &MatchItem) -> bool {
+    m.checks
+        .iter()
+        .any(|c| !c.hard && matches!((c.missed_by, c.tolerance), (Some(d), Some(t)) if d > t))
+}
+
+proptest! {
+    /// docs/model.md#matching: a horse that meets more of the rider's targets always scores
+    /// higher; a miss by more than its tolerance keeps a score below 90 %; the verdict
+    /// follows the checks (written out again here); the list runs fits, fits partly, does
+    /// not fit.
+    #[test]
+    fn a_horse_that_meets_more_targets_scores_higher_and_a_clear_miss_stays_below_90(
+        cands in candidates(), req in match_request()
+    ) {
+        let r = run_match(&req, &cands).unwrap();
+        for a in &r.items {
+            for b in &r.items {
+                if targets_met(a) > targets_met(b) {
+                    prop_assert!(a.score > b.score, "{} meets more than {} but scores {} ≤ {}",
+                        a.horse.id, b.horse.id, a.score, b.score);
+                }
+            }
+            if misses_beyond_tolerance(a) {
+                prop_assert!(a.score < 0.9, "{}: {}", a.horse.id, a.score);
+            }
+            let soft = a.checks.iter().filter(|c| !c.hard).count();
+            let expected = if targets_met(a) == soft {
+                Fit::Fits
+            } else if targets_met(a) > 0 || !misses_beyond_tolerance(a) {
+                Fit::FitsPartly
+            } else {
+                Fit::DoesNotFit
+            };
+            prop_assert_eq!(a.fit, Some(expected));
+            prop_assert_eq!(a.meets_all_targets, expected == Fit::Fits);
+        }
+        let verdicts: Vec<Fit> = r.items.iter().map(|m| m.fit.unwrap()).collect();
+        prop_assert!(verdicts.windows(2).all(|w| w[0] <= w[1]), "{verdicts:?}");
+    }
+
+    /// With no target beyond the safety rules, every horse that passes them fits with a
+    /// full score, and the headline says why they are in this order.
+    #[test]
+    fn with_no_targets_every_safe_horse_fits(cands in candidates(), req in match_request()) {
+        let mut req = req;
+        let n = &mut req.needs;
+        (n.peak_force_n, n.dynamic_load_factor, n.range_n, n.stride_frequency_hz) = (None, None, None, None);
+        let r = run_match(&req, &cands).unwrap();
+        for m in &r.items {
+            prop_assert_eq!(m.fit, Some(Fit::Fits));
+            prop_assert_eq!(m.score, 1.0);
+            prop_assert!(m.headline.contains("every horse that passes the safety rules fits"), "{}", m.headline);
+        }
+        // Ordered by trust, then the heavier horse first.
+        for w in r.items.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            prop_assert!(a.source.rank() <= b.source.rank());
+            if a.source == b.source {
+                prop_assert!(a.horse.mass_kg >= b.horse.mass_kg, "{} before {}", a.horse.mass_kg, b.horse.mass_kg);
+            }
+        }
+    }
+
+    /// A horse's movement word does not change when other horses are added to the herd.
+    #[test]
+    fn adding_horses_changes_no_horse_s_movement_word(
+        cands in candidates(), more in candidates(), req in match_request()
+    ) {
+        let words = |r: &MatchResponse| -> BTreeMap<String, Option<Intensity>> {
+            r.items.iter().map(|m| (m.horse.id.clone(), m.intensity)).collect()
+        };
+        let before = words(&run_match(&req, &cands).unwrap());
+        let mut bigger = cands.clone();
+        bigger.extend(more.into_iter().map(|mut c| { c.horse_id = format!("new-{}", c.horse_id); c }));
+        let mut req = req;
+        req.limit = Some(500);
+        let after = words(&run_match(&req, &bigger).unwrap());
+        for (id, w) in &before {
+            prop_assert!(w.is_some());
+            prop_assert_eq!(after.get(id), Some(w), "{}", id);
         }
     }
 }

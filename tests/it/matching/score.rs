@@ -1,11 +1,11 @@
-//! The score by hand: each criterion's score, their mean and shares, ties, unknown height
+//! The score by hand: each criterion's closeness, the score and shares, ties, unknown height
 //! and soundness, every failed hard criterion listed, invalid requests naming their
 //! fields, and the answer's JSON in the shape of docs/api.md.
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use approx::assert_relative_eq;
-use horseback::model::matching::{Criterion, Target};
+use horseback::model::matching::{Criterion, Fit, Target};
 use horseback::model::prediction::PredictionSource;
 use horseback::model::G_M_S2;
 use horseback::requests::matching::{MatchRequest, Needs, Rider};
@@ -13,35 +13,37 @@ use horseback::requests::matching::{MatchRequest, Needs, Rider};
 use super::{cand, ids, numbers, request, run_match, t};
 
 #[test]
-fn the_criterion_score_is_one_inside_and_one_over_one_plus_distance_over_width_outside() {
+fn the_criterion_score_is_one_inside_and_one_over_one_plus_distance_over_tolerance_outside() {
+    // docs/model.md#matching: c = 1 / (1 + d / t), t = 5 % of the bound missed.
     let band = Target {
         min: Some(100.0),
         max: Some(200.0),
     };
     assert_eq!(band.score(150.0), 1.0);
     assert_eq!(band.score(100.0), 1.0);
-    assert_relative_eq!(band.score(300.0), 0.5, epsilon = 1e-15); // d = 100, w = 100
-    assert_relative_eq!(band.score(50.0), 1.0 / 1.5, epsilon = 1e-15);
+    assert_relative_eq!(band.score(210.0), 0.5, epsilon = 1e-15); // d = 10, t = 10
+    assert_relative_eq!(band.score(95.0), 0.5, epsilon = 1e-15); // d = 5, t = 5
+    assert_relative_eq!(band.score(300.0), 1.0 / 11.0, epsilon = 1e-15); // d = 100, t = 10
     let at_least = Target {
         min: Some(100.0),
         max: None,
     };
-    assert_relative_eq!(at_least.score(50.0), 1.0 / 1.5, epsilon = 1e-15); // w = |min|
+    assert_relative_eq!(at_least.score(90.0), 1.0 / 3.0, epsilon = 1e-15); // d = 10, t = 5
     assert_eq!(at_least.score(1e6), 1.0);
     let exact = Target {
         min: Some(2.0),
         max: Some(2.0),
     };
-    assert_relative_eq!(exact.score(3.0), 1.0 / 1.5, epsilon = 1e-15); // zero width: w = |bound|
+    assert_relative_eq!(exact.score(3.0), 1.0 / 11.0, epsilon = 1e-15); // d = 1, t = 0.1
     let at_most_zero = Target {
         min: None,
         max: Some(0.0),
     };
-    assert_relative_eq!(at_most_zero.score(1.0), 0.5, epsilon = 1e-15); // bound 0: w = 1
+    assert_relative_eq!(at_most_zero.score(0.05), 0.5, epsilon = 1e-15); // bound 0: t = 0.05
 }
 
 #[test]
-fn the_score_is_the_mean_of_the_criteria_and_the_shares_add_up_to_it() {
+fn the_score_counts_the_targets_met_and_the_worst_miss_and_the_shares_add_up_to_it() {
     // 50 kg rider; DLF 1.2 → peak 1.2 · 50 · 9.81 = 588.6 N; range 60 N at 12 kg → 250 N.
     let c = cand(
         "a",
@@ -52,7 +54,7 @@ fn the_score_is_the_mean_of_the_criteria_and_the_shares_add_up_to_it() {
         Some(1.0),
     );
     let needs = Needs {
-        peak_force_n: t(Some(700.0), Some(800.0)), // d = 111.4, w = 100
+        peak_force_n: t(Some(700.0), Some(800.0)), // d = 111.4, t = 5 % of 700 = 35
         range_n: t(None, Some(300.0)),             // inside
         ..Needs::default()
     };
@@ -64,8 +66,9 @@ fn the_score_is_the_mean_of_the_criteria_and_the_shares_add_up_to_it() {
         epsilon = 1e-9
     );
     assert_relative_eq!(item.predicted.range_n, 60.0 * 50.0 / 12.0, epsilon = 1e-9);
-    let c_peak = 1.0 / (1.0 + (700.0 - 588.6) / 100.0);
-    assert_relative_eq!(item.score, (c_peak + 1.0) / 2.0, epsilon = 1e-9);
+    let c_peak = 1.0 / (1.0 + (700.0 - 588.6) / 35.0);
+    // One of two met, plus the closeness of the one miss, over two.
+    assert_relative_eq!(item.score, (1.0 + c_peak) / 2.0, epsilon = 1e-9);
     let share_sum: f64 = item.checks.iter().map(|c| c.share).sum();
     assert_relative_eq!(share_sum, item.score, epsilon = 1e-12);
     let peak = item
@@ -75,11 +78,48 @@ fn the_score_is_the_mean_of_the_criteria_and_the_shares_add_up_to_it() {
         .unwrap();
     assert_eq!(peak.pass, Some(false));
     assert_relative_eq!(peak.share, c_peak / 2.0, epsilon = 1e-9);
+    assert_relative_eq!(peak.missed_by.unwrap(), 700.0 - 588.6, epsilon = 1e-9);
+    assert_relative_eq!(peak.tolerance.unwrap(), 35.0, epsilon = 1e-12);
+    assert_eq!(item.fit, Some(Fit::FitsPartly), "meets the range");
+    assert!(
+        item.headline.contains("by 111 N, well outside it"),
+        "{}",
+        item.headline
+    );
     assert!(item
         .checks
         .iter()
         .any(|c| c.criterion == Criterion::LoadRatio && c.hard && c.pass == Some(true)));
     assert!(r.assumption.contains("linearly"));
+}
+
+#[test]
+fn the_worst_of_two_misses_sets_the_score() {
+    // DLF 1.2 for a 50 kg rider: peak 588.6 N. Peak wanted at most 580 (d = 8.6, t = 29:
+    // just outside); DLF wanted at most 1.1 (d = 0.1, t = 0.055: well outside).
+    let c = cand(
+        "a",
+        "Arab",
+        450.0,
+        None,
+        Some(numbers(PredictionSource::Fitted, 1.2, 60.0, 0.9)),
+        Some(1.0),
+    );
+    let needs = Needs {
+        peak_force_n: t(None, Some(580.0)),
+        dynamic_load_factor: t(None, Some(1.1)),
+        ..Needs::default()
+    };
+    let item = &run_match(&request(50.0, needs), &[c]).unwrap().items[0];
+    let c_dlf = 1.0 / (1.0 + 0.1 / 0.055);
+    assert_relative_eq!(item.score, c_dlf / 2.0, epsilon = 1e-9);
+    assert_eq!(
+        item.fit,
+        Some(Fit::DoesNotFit),
+        "meets none, one well outside"
+    );
+    let share_sum: f64 = item.checks.iter().map(|c| c.share).sum();
+    assert_relative_eq!(share_sum, item.score, epsilon = 1e-12);
 }
 
 #[test]

@@ -68,17 +68,22 @@ fn visible_text(html: &str) -> String {
 }
 
 #[tokio::test]
-async fn the_match_page_shows_bands_confidence_and_demo_horses_in_words() {
+async fn the_match_page_shows_verdicts_movement_confidence_and_demo_horses_in_words() {
     let app = TestApp::demo().await;
     let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
     for needle in [
-        "among these 7 horses",
+        "fixed thresholds, the same for every herd",
+        "Gentler than",
+        "other horses here",
         "demo horse",
         "High confidence",
-        "by dynamic load factor",
         "href=\"/help#bands\"",
-        "No therapy targets given",
-        "Excluded horses (1)",
+        "href=\"/help#verdict\"",
+        // The adult with no targets is told that every safe horse fits, and why this order.
+        "Fits (6)",
+        "every horse that passes them fits",
+        "most trusted predictions first, then the heavier horse first",
+        "Left out by the rules (1)",
         "1 horse is not known to be sound",
     ] {
         assert!(html.contains(needle), "lacks {needle:?}:\n{html}");
@@ -112,16 +117,35 @@ async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
             .await,
         200,
     );
-    assert!(html.contains("lowest third of these 7 horses"), "{html}");
+    assert!(
+        html.contains(
+            "Gentle by both dynamic load factor and force range, by the fixed thresholds"
+        ),
+        "{html}"
+    );
+    // The page groups the horses by verdict, with what each verdict means: the demo's
+    // horses all lie below the gentle load-factor cut, and some swing more than the gentle
+    // range allows.
+    for group in ["Fits (", "Fits partly ("] {
+        assert!(html.contains(group), "lacks {group:?}: {html}");
+    }
+    assert!(html.contains("misses each by no more than 5 %"), "{html}");
+    // None of them reaches the strong cuts: for a strong rider every horse misses both,
+    // the load factor by more than 5 %.
+    let strong = page(
+        &app.get("/match?form=match&rider_mass_kg=45&intensity=strong")
+            .await,
+        200,
+    );
+    assert!(strong.contains("Does not fit ("), "{strong}");
+    assert!(!strong.contains("Fits ("), "{strong}");
+    assert!(strong.contains("well outside it"), "{strong}");
     assert!(
         html.contains("<option value=\"gentle\" selected"),
         "the choice is kept: {html}"
     );
     // Horses outside the gentle band say that they miss it, never with a full match.
-    assert!(
-        html.contains("Misses the dynamic load factor target"),
-        "{html}"
-    );
+    assert!(html.contains("Misses the force range target"), "{html}");
     for chunk in html
         .split("<li>")
         .filter(|c| c.contains("class=\"headline misses\""))
@@ -180,7 +204,10 @@ async fn leaving_out_the_demo_horses_and_bad_masses_are_said_in_words() {
         html.contains("7 horses are made-up demo horses, left out as asked"),
         "{html}"
     );
-    assert!(html.contains("too few to say which are gentle"), "{html}");
+    assert!(
+        html.contains("fixed thresholds, the same for every herd"),
+        "{html}"
+    );
     let bad = page(&app.get("/match?rider_mass_kg=400").await, 422);
     assert!(
         bad.contains("above the heaviest rider this service accepts, 250 kg"),
@@ -200,7 +227,7 @@ async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_
     }
     let html = page(&app.get("/match?rider_mass_kg=45").await, 200);
     for needle in [
-        "Excluded horses (56)",
+        "Left out by the rules (56)",
         "55 horses have nothing predicted yet",
         "The first 50 of 56 are listed.",
     ] {
@@ -219,30 +246,48 @@ async fn a_herd_with_many_excluded_horses_lists_the_first_fifty_and_counts_them_
 }
 
 #[tokio::test]
-async fn the_horse_list_and_the_horse_page_show_each_horses_bands_among_the_herd() {
+async fn the_horse_list_and_the_horse_page_show_one_movement_word_and_the_herd_position() {
     let app = TestApp::demo().await;
     let html = page(&app.get("/horses").await, 200);
     assert!(
-        html.contains("lowest, middle and highest third of these 7 horses"),
+        html.contains("fixed thresholds, the same for every herd"),
         "{html}"
     );
-    let bands = [
-        "gentle by load factor",
-        "moderate by load factor",
-        "strong by load factor",
-    ];
-    let count: usize = bands.iter().map(|b| html.matches(b).count()).sum();
-    assert_eq!(count, 7, "every demo horse banded: {html}");
-    // The bands split 7 horses 2 / 3 / 2 (the 1/3 and 2/3 quantiles are the 3rd and 5th).
-    assert_eq!(html.matches(bands[0]).count(), 2, "{html}");
-    assert_eq!(html.matches(bands[2]).count(), 2, "{html}");
+    // One word per horse (never "… by load factor, … by range"), from the thresholds: the
+    // API's intensity for each horse, which api::matches checks against the thresholds.
+    assert!(!html.contains("by load factor"), "{html}");
+    let answer = app
+        .post_json(
+            "/api/v1/matches",
+            &serde_json::json!({"rider": {"mass_kg": 50}, "needs": {"require_sound": false}}),
+        )
+        .await
+        .json();
+    let words: Vec<String> = answer["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["intensity"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(words.len(), 7);
+    let cells: Vec<&str> = html
+        .split("data-label=\"Movement\" class=\"key\">")
+        .skip(1)
+        .map(|c| c.split([' ', '<']).next().unwrap_or(""))
+        .collect();
+    let mut cells_sorted: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+    let mut words_sorted = words.clone();
+    cells_sorted.sort();
+    words_sorted.sort();
+    assert_eq!(cells_sorted, words_sorted, "{html}");
+    assert!(html.contains("Gentler than"), "{html}");
     assert_plain(&html);
     let list = app.get("/api/v1/horses?limit=1").await.json();
     let id = list["items"][0]["id"].as_str().expect("an id").to_string();
     let html = page(&app.get(&format!("/horses/{id}")).await, 200);
-    assert!(html.contains("Movement among these 7 horses"), "{html}");
+    assert!(html.contains("Movement"), "{html}");
+    assert!(html.contains("other horses here"), "{html}");
     assert!(html.contains("How far to trust it"), "{html}");
-    assert!(html.contains("by dynamic load factor"), "{html}");
     assert_plain(&html);
 }
 
@@ -283,10 +328,11 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
         200,
         &[
             "Ranked horses (1)",
+            "Fits (1)",
             &format!("<a href=\"/horses/{id}\">Bella</a>"),
             "Why this score",
             "Peak back force",
-            "Excluded horses (1)",
+            "Left out by the rules (1)",
             &format!("<a href=\"/horses/{small}\">Tiny</a>"),
             "Rider-to-horse mass",
             "value=\"100\"",

@@ -185,7 +185,8 @@ async fn the_comparison_page_shows_up_to_four_horses_in_words_and_refuses_more()
             ),
             "Where the prediction comes from",
             "Soundness",
-            "Movement among the herd",
+            "other horses here",
+            "fixed thresholds, the same for every herd",
             "under 12 kg",
             r#"href="/help#compare""#,
         ],
@@ -374,7 +375,7 @@ async fn match_results_link_to_a_comparison_of_the_top_horses() {
         &["for the rider"],
     );
     let first_ranked = text
-        .split("<ol class=\"matches\">")
+        .split("<ol class=\"matches\"")
         .nth(1)
         .and_then(|s| s.split("</a>").next())
         .and_then(|s| s.rsplit('>').next())

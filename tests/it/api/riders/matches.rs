@@ -120,18 +120,26 @@ async fn a_riders_match_is_the_match_of_their_mass_height_and_needs_and_a_saved_
 }
 
 #[tokio::test]
-async fn an_intensity_with_too_few_horses_is_a_422_and_saves_nothing() {
+async fn an_intensity_needs_no_herd_and_a_match_of_an_empty_herd_is_saved_as_answered() {
+    // The words' thresholds are fixed (docs/model.md#intensity), so a gentle rider can be
+    // matched before any horse is there: nothing ranks, and the saved match says so.
     let app = TestApp::new().await;
     let id = rider(&app, &rk()).await;
-    let p = app
+    let saved = app
         .post_json(
             &format!("/api/v1/riders/{id}/matches?save=true"),
             &json!({}),
         )
-        .await
-        .problem(422);
-    assert_eq!(fields(&p), ["needs.intensity"], "{p}");
-    assert_eq!(rider_rows(&app).await, [1, 0, 0]);
+        .await;
+    assert_eq!(saved.status, 201, "{}", saved.text());
+    let a = &saved.json()["answer"];
+    assert_eq!(a["items"], json!([]), "{a}");
+    assert_eq!(
+        a["intensity"]["dynamic_load_factor"],
+        json!({"max": 1.19}),
+        "{a}"
+    );
+    assert_eq!(rider_rows(&app).await, [1, 1, 0]);
 }
 
 #[tokio::test]
@@ -265,7 +273,11 @@ async fn a_match_saved_with_an_excluded_limit_above_todays_cap_still_reads() {
     assert_eq!(read.json()["request"]["excluded_limit"], 5000);
     let page = app.get(&format!("/riders/{id}/matches/{}", saved.id)).await;
     assert_eq!(page.status, 200, "{}", page.text());
-    assert!(page.text().contains("Excluded horses ("), "{}", page.text());
+    assert!(
+        page.text().contains("Left out by the rules ("),
+        "{}",
+        page.text()
+    );
     let csv = app.get(&format!("{location}/ranking.csv")).await;
     assert_eq!(csv.status, 200, "{}", csv.text());
 }

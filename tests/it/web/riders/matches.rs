@@ -38,7 +38,7 @@ async fn finding_horses_for_a_rider_shows_the_match_and_saving_keeps_it_as_it_wa
             "Save this match",
             &format!("Ranked horses ({})", direct["ranked_total"]),
             &best,
-            "Excluded horses",
+            "Left out by the rules",
         ],
     );
     assert!(text.contains(&s.csrf));
@@ -98,11 +98,13 @@ async fn finding_horses_for_a_rider_shows_the_match_and_saving_keeps_it_as_it_wa
 async fn needs_that_cannot_be_matched_now_are_said_and_nothing_is_saved() {
     let app = TestApp::new().await;
     let s = app.login_cookie(Role::Editor).await;
-    let id = api_rider(
-        &app,
-        json!({"mass_kg": 45, "needs": {"intensity": "gentle"}}),
-    )
-    .await;
+    let id = api_rider(&app, json!({"mass_kg": 45, "needs": {}})).await;
+    // Needs stored under older, looser rules than today's: a load limit of 300 % of the
+    // horse's mass, which a match now refuses.
+    sqlx::query("UPDATE riders SET needs = '{\"max_load_ratio\": 3}'")
+        .execute(&app.state.db)
+        .await
+        .expect("loosen the stored needs");
     html(
         &page(&app, &s, &format!("/riders/{id}/match")).await,
         422,
@@ -169,4 +171,70 @@ async fn a_riders_match_sets_each_peak_beside_their_weight_and_the_limit_in_perc
             "{uri}: {p}"
         );
     }
+}
+
+/// A match saved before the verdicts and the fixed movement words (its horses banded by the
+/// herd's thirds, no `fit`, no `intensity`) reads as it was answered, and its page says
+/// that its scores and words were worked out differently then.
+#[tokio::test]
+async fn a_match_saved_before_the_fixed_words_keeps_its_words_and_says_so() {
+    let app = TestApp::demo().await;
+    let s = app.login_cookie(Role::Editor).await;
+    let id = api_rider(
+        &app,
+        json!({"mass_kg": 45, "needs": {"require_sound": false}}),
+    )
+    .await;
+    let mut answer = app
+        .post_json(
+            "/api/v1/matches",
+            &json!({"rider": {"mass_kg": 45}, "needs": {"require_sound": false}}),
+        )
+        .await
+        .json();
+    // The answer as the earlier version gave it: every horse "strong" by both thirds (no
+    // demo horse is strong by today's thresholds), and the basis of the thirds.
+    for item in answer["items"].as_array_mut().expect("items") {
+        let o = item.as_object_mut().expect("an item");
+        for gone in ["fit", "intensity", "herd_position"] {
+            o.remove(gone);
+        }
+        o.insert(
+            "bands".into(),
+            json!({"dynamic_load_factor": "strong", "range": "strong"}),
+        );
+    }
+    answer["bands"] = json!({"horses": 7, "dynamic_load_factor": {"lower": 1.12, "upper": 1.16},
+        "range_n": {"lower": 150.0, "upper": 170.0},
+        "basis": "among these 7 horses with a prediction: the lowest third is gentle, the middle third moderate, the highest third strong"});
+    let stored = answer.to_string();
+    let saved = horseback::db::saved_matches::insert(
+        &app.state.db,
+        &id.parse().expect("a rider id"),
+        r#"{"rider": {"mass_kg": 45}, "needs": {"require_sound": false}}"#,
+        &stored,
+        "horseback-model/3+0.1.0",
+    )
+    .await
+    .expect("insert")
+    .expect("the rider exists");
+    let shown = html(
+        &page(&app, &s, &format!("/riders/{id}/matches/{}", saved.id)).await,
+        200,
+        &[
+            "This match was saved before each horse was called fits, fits partly or does not fit",
+            "Strong by dynamic load factor and strong by force range, among the horses at the time",
+            "the lowest, middle and highest third of the 7 horses then",
+            "Today the words come from fixed thresholds",
+        ],
+    );
+    assert!(
+        !shown.contains("Gentler than"),
+        "no position it was not saved with"
+    );
+    // The API reads it back byte for byte.
+    let read = app
+        .get(&format!("/api/v1/riders/{id}/matches/{}", saved.id))
+        .await;
+    assert_eq!(read.json()["answer"].to_string(), stored);
 }
