@@ -80,13 +80,6 @@ fn short_label(h: &ThesisHorse) -> String {
     }
 }
 
-fn side_name(side: Side) -> &'static str {
-    match side {
-        Side::Left => "left",
-        Side::Right => "right",
-    }
-}
-
 fn trial(index: usize, h: &ThesisHorse, side: Side) -> DemoTrial {
     let side_index = match side {
         Side::Left => 0,
@@ -127,7 +120,7 @@ fn trial(index: usize, h: &ThesisHorse, side: Side) -> DemoTrial {
             "demo_{}_{}_{}_{}.csv",
             label.to_ascii_lowercase(),
             h.label.to_ascii_lowercase(),
-            side_name(side),
+            side,
             if sensors { "loaded" } else { "unloaded" }
         ),
         csv: t.to_csv(),

@@ -60,6 +60,15 @@ pub enum SideArg {
     Right,
 }
 
+impl From<SideArg> for crate::model::Side {
+    fn from(s: SideArg) -> crate::model::Side {
+        match s {
+            SideArg::Left => crate::model::Side::Left,
+            SideArg::Right => crate::model::Side::Right,
+        }
+    }
+}
+
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Serve the HTTP API (the default with no command): SQLite, worker pool, demo set.

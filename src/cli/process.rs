@@ -11,6 +11,7 @@ use crate::ingest::imu::ImuFormat;
 use crate::ingest::{Format, IngestOptions};
 use crate::model::back::BackModel;
 use crate::model::segments::SegmentTable;
+use crate::model::Side;
 use crate::pipeline::{ModelKind, ProcessOptions};
 
 /// What the file holds: a lab trial or a phone recording.
@@ -149,11 +150,7 @@ fn process_lab(args: &ProcessArgs, bytes: &[u8], out: &mut Vec<u8>) -> Result<()
 fn lab_metadata(args: &ProcessArgs) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     if let Some(s) = args.side {
-        let side = match s {
-            SideArg::Left => "left",
-            SideArg::Right => "right",
-        };
-        meta.insert("side".to_string(), side.to_string());
+        meta.insert("side".to_string(), Side::from(s).to_string());
     }
     for (k, v) in [
         ("load_kg", args.load_kg),
@@ -249,7 +246,7 @@ fn process_imu(
     write_json(
         out,
         &Answer {
-            kind: "imu",
+            kind: Format::Imu.as_str(),
             format: read.format,
             sample_rate_hz: read.sample_rate_hz,
             duration_s: read.duration_s,

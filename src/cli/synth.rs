@@ -3,7 +3,6 @@
 use clap::ValueEnum;
 
 use super::{parse_coefficients, CliError, GeneratedOutput, SideArg};
-use crate::ingest::Side;
 use crate::synth::{generate, Platforms, SynthParams};
 
 /// How many force plates the synthetic trial has.
@@ -77,10 +76,7 @@ fn synth_params(args: &SynthArgs) -> Result<SynthParams, CliError> {
         PlatformsArg::Single => Platforms::Single,
         PlatformsArg::Two => Platforms::Two,
     };
-    p.side = match args.side {
-        SideArg::Left => Side::Left,
-        SideArg::Right => Side::Right,
-    };
+    p.side = args.side.into();
     p.grf_scale = args.grf_scale;
     p.sensors = !args.no_sensors;
     Ok(p)

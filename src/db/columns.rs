@@ -4,6 +4,40 @@
 
 use sqlx::Any;
 
+use crate::ingest::Format;
+use crate::model::Side;
+
+// A trial's format and a result's side are TEXT columns holding their names; a name this
+// server does not know is a decoding error naming it, as a job's status is.
+crate::domain::text_column!(Format);
+crate::domain::text_column!(Side);
+
+/// The stored `side` of a trial that saw none (a phone recording sees the whole back).
+pub const NO_SIDE: &str = "none";
+
+/// A trial's stored side as text: its name, or [`NO_SIDE`].
+pub fn side_text(side: Option<Side>) -> &'static str {
+    side.map_or(NO_SIDE, Side::as_str)
+}
+
+/// A trial's `side` column: `left`, `right` or [`NO_SIDE`] (`: side` in `from_row!`).
+/// Anything else is a decoding error naming it.
+pub(crate) fn side_column(
+    row: &sqlx::any::AnyRow,
+    column: &str,
+) -> Result<Option<Side>, sqlx::Error> {
+    let text: String = sqlx::Row::try_get(row, column)?;
+    if text == NO_SIDE {
+        return Ok(None);
+    }
+    text.parse()
+        .map(Some)
+        .map_err(|e| sqlx::Error::ColumnDecode {
+            index: column.to_string(),
+            source: Box::new(e),
+        })
+}
+
 /// A value as JSON text, for a TEXT column (the `Any` driver binds no `Json`).
 pub(crate) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
     serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(e.into()))

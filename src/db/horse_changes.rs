@@ -66,7 +66,7 @@ pub async fn history(pool: &Pool, horse_id: &HorseId) -> Result<HorseHistory, sq
         String,
         Option<String>,
         String,
-        String,
+        Side,
         i64,
         f64,
         Option<f64>,
@@ -94,11 +94,7 @@ pub async fn history(pool: &Pool, horse_id: &HorseId) -> Result<HorseHistory, sq
                     trial_id: id,
                     at,
                     dated_by,
-                    side: if side == "right" {
-                        Side::Right
-                    } else {
-                        Side::Left
-                    },
+                    side,
                     excluded: excluded != 0,
                     load_kg,
                     dynamic_load_factor: dlf,

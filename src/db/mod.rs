@@ -24,7 +24,7 @@
 /// sqlx's derive writes, without sqlx's `macros` feature (its proc macro
 /// builds the drivers a second time; docs/PERFORMANCE.md, "CI"). A field is read as its
 /// own type, or marked `: json` (a JSON TEXT column, [`json_column`]), `: flag` (an
-/// INTEGER 0/1, [`flag_column`]) or `: flatten` (a row struct of its own, from the same
+/// INTEGER 0/1, [`flag_column`]), `: side` (a trial's side or none, [`side_column`]) or `: flatten` (a row struct of its own, from the same
 /// row). The struct literal names every field, so a field left out does not compile.
 macro_rules! from_row {
     ($t:ident { $($field:ident $(: $how:ident)?),* $(,)? }) => {
@@ -37,6 +37,7 @@ macro_rules! from_row {
     (@read $row:ident, $field:ident) => { sqlx::Row::try_get($row, stringify!($field))? };
     (@read $row:ident, $field:ident, json) => { $crate::db::json_column($row, stringify!($field))? };
     (@read $row:ident, $field:ident, flag) => { $crate::db::flag_column($row, stringify!($field))? };
+    (@read $row:ident, $field:ident, side) => { $crate::db::side_column($row, stringify!($field))? };
     (@read $row:ident, $field:ident, flatten) => { sqlx::FromRow::from_row($row)? };
 }
 
@@ -56,8 +57,8 @@ pub mod saved_matches;
 pub mod tokens;
 pub mod trials;
 
-pub(crate) use columns::{flag_column, json_column, json_text};
-pub use columns::{real, Flag, JsonText, Real};
+pub(crate) use columns::{flag_column, json_column, json_text, side_column};
+pub use columns::{real, side_text, Flag, JsonText, Real, NO_SIDE};
 pub(crate) use rows::{optional_row, write_one};
 pub use rows::{Page, StatusCounts};
 

@@ -212,10 +212,7 @@ async fn upsert_result(
         .bind(trial_id)
         .bind(&result.model_version)
         .bind(model_name(result.model))
-        .bind(match result.side {
-            crate::ingest::Side::Left => "left",
-            crate::ingest::Side::Right => "right",
-        })
+        .bind(result.side)
         .bind(body_mass_kg)
         .bind(result.load_kg)
         .bind(result.stride.time_s)

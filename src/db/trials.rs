@@ -11,6 +11,7 @@ use uuid::Uuid;
 use super::{begin_write, now, Page};
 
 pub use crate::ingest::Format;
+pub use crate::model::Side;
 
 /// An upload that passed validation, to store.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,7 +31,8 @@ pub struct NewTrial {
     pub metadata: serde_json::Value,
     /// Options that are not metadata (JSON object).
     pub options: serde_json::Value,
-    pub side: String,
+    /// The side the markers and platform saw; `None` for a phone recording.
+    pub side: Option<Side>,
     pub sample_rate_hz: f64,
     pub row_count: i64,
     pub warnings: Vec<String>,
@@ -56,13 +58,15 @@ pub struct Trial {
     pub error: Option<String>,
     pub file_name: Option<String>,
     pub content_type: String,
-    pub format: String,
+    pub format: Format,
     pub sha256: String,
     pub size_bytes: i64,
     pub metadata_fields: BTreeMap<String, String>,
     pub metadata: serde_json::Value,
     pub options: serde_json::Value,
-    pub side: String,
+    /// The side the markers and platform saw; `None` for a phone recording (stored as
+    /// [`super::NO_SIDE`]).
+    pub side: Option<Side>,
     pub sample_rate_hz: f64,
     pub row_count: i64,
     pub warnings: Vec<String>,
@@ -92,7 +96,7 @@ from_row!(Trial {
     metadata_fields: json,
     metadata: json,
     options: json,
-    side,
+    side: side,
     sample_rate_hz,
     row_count,
     warnings: json,
@@ -168,13 +172,13 @@ pub async fn insert_with_job(
     .bind(trial.horse_id)
     .bind(&trial.file_name)
     .bind(&trial.content_type)
-    .bind(trial.format.as_str())
+    .bind(trial.format)
     .bind(&trial.sha256)
     .bind(trial.raw.len() as i64)
     .bind(super::json_text(&trial.metadata_fields)?)
     .bind(super::json_text(&trial.metadata)?)
     .bind(super::json_text(&trial.options)?)
-    .bind(&trial.side)
+    .bind(super::side_text(trial.side))
     .bind(trial.sample_rate_hz)
     .bind(trial.row_count)
     .bind(super::json_text(&trial.warnings)?)
@@ -313,7 +317,7 @@ pub async fn requeue(
 pub struct Work {
     pub trial_id: TrialId,
     pub horse_id: HorseId,
-    pub format: String,
+    pub format: Format,
     pub metadata_fields: BTreeMap<String, String>,
     pub options: serde_json::Value,
     pub raw: Vec<u8>,

@@ -37,6 +37,7 @@ macro_rules! text_column {
         }
     };
 }
+pub(crate) use text_column;
 
 pub mod dates;
 mod ids;

@@ -3,7 +3,12 @@
 //! (docs/trial-format.md). [`super::parse`] is the one place that maps a format to its
 //! parser; the upload, the worker and the command line all go through it.
 
+use std::fmt;
+use std::str::FromStr;
+
 use serde::{Deserialize, Serialize};
+
+use crate::domain::UnknownName;
 
 /// How the raw bytes of a trial are parsed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
@@ -45,24 +50,16 @@ pub const ZIP_TYPES: &[&str] = &[
 pub const C3D_TYPES: &[&str] = &[C3D_TYPE, "application/x-c3d", "application/c3d"];
 
 impl Format {
-    /// The name as stored: `csv`, `json`, `c3d`.
+    /// Every format, in order.
+    pub const ALL: [Format; 4] = [Format::Csv, Format::Json, Format::C3d, Format::Imu];
+
+    /// The name as stored and sent: `csv`, `json`, `c3d`, `imu`.
     pub fn as_str(self) -> &'static str {
         match self {
             Format::Csv => "csv",
             Format::Json => "json",
             Format::C3d => "c3d",
             Format::Imu => "imu",
-        }
-    }
-
-    /// The format of a stored name.
-    pub fn parse(s: &str) -> Option<Format> {
-        match s {
-            "csv" => Some(Format::Csv),
-            "json" => Some(Format::Json),
-            "c3d" => Some(Format::C3d),
-            "imu" => Some(Format::Imu),
-            _ => None,
         }
     }
 
@@ -142,6 +139,29 @@ impl Format {
     }
 }
 
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A stored name back to its format (`db` reads the `format` column through it); any
+/// other name is an error naming it.
+impl FromStr for Format {
+    type Err = UnknownName;
+
+    fn from_str(s: &str) -> Result<Format, UnknownName> {
+        Format::ALL
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| UnknownName {
+                name: s.to_string(),
+                what: "trial format",
+                choices: "csv, json, c3d or imu",
+            })
+    }
+}
+
 /// Whether the bytes look like a C3D file: a first byte naming the parameter block (a
 /// small number, never printable text), 0x50 next, and at least the header block.
 fn looks_like_c3d(bytes: &[u8]) -> bool {
@@ -154,10 +174,14 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for f in [Format::Csv, Format::Json, Format::C3d, Format::Imu] {
-            assert_eq!(Format::parse(f.as_str()), Some(f));
+        for f in Format::ALL {
+            assert_eq!(f.as_str().parse::<Format>(), Ok(f));
+            assert_eq!(serde_json::to_value(f).unwrap(), f.as_str());
         }
-        assert_eq!(Format::parse("xlsx"), None);
+        assert_eq!(
+            "xlsx".parse::<Format>().unwrap_err().to_string(),
+            "`xlsx` is not a trial format: give csv, json, c3d or imu"
+        );
     }
 
     #[test]

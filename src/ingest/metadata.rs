@@ -103,10 +103,9 @@ pub(crate) fn parse(fields: &BTreeMap<String, String>, problems: &mut Problems) 
             continue;
         }
         match key.as_str() {
-            "side" => match value.to_ascii_lowercase().as_str() {
-                "left" => m.side = Side::Left,
-                "right" => m.side = Side::Right,
-                _ => problems.field(
+            "side" => match value.to_ascii_lowercase().parse::<Side>() {
+                Ok(side) => m.side = side,
+                Err(_) => problems.field(
                     "side",
                     format!("{} is not a side: use `left` or `right`", quote(value)),
                 ),

@@ -126,8 +126,7 @@ enum Computed {
 
 /// Parse the stored upload and run the model (blocking: call off the async threads).
 fn compute(work: &Work) -> Result<Computed, String> {
-    let format = Format::parse(&work.format)
-        .ok_or_else(|| format!("unknown stored format `{}`", work.format))?;
+    let format = work.format;
     if format == Format::Imu {
         // The same reading and analysis as the upload's check (service::intake).
         return analyse_recording(&work.raw, &work.metadata_fields)

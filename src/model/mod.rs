@@ -56,13 +56,37 @@ wire_enum! {
 }
 
 impl Side {
-    /// A stored side: `left`, `right`; `None` for anything else (a phone recording's `none`).
-    pub fn parse(s: &str) -> Option<Side> {
-        match s {
-            "left" => Some(Side::Left),
-            "right" => Some(Side::Right),
-            _ => None,
+    /// Both sides, in order.
+    pub const ALL: [Side; 2] = [Side::Left, Side::Right];
+
+    /// The name as stored and sent: `left`, `right`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
         }
+    }
+}
+
+impl std::fmt::Display for Side {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A name back to its side (exactly `left` or `right`); any other is an error naming it.
+impl std::str::FromStr for Side {
+    type Err = crate::domain::UnknownName;
+
+    fn from_str(s: &str) -> Result<Side, crate::domain::UnknownName> {
+        Side::ALL
+            .into_iter()
+            .find(|v| v.as_str() == s)
+            .ok_or_else(|| crate::domain::UnknownName {
+                name: s.to_string(),
+                what: "side",
+                choices: "left or right",
+            })
     }
 }
 

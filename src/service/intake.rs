@@ -74,7 +74,7 @@ fn process_problem(message: &str) -> Problem {
 /// What the check of an upload found.
 struct Checked {
     metadata: serde_json::Value,
-    side: String,
+    side: Option<crate::ingest::Side>,
     sample_rate_hz: f64,
     row_count: i64,
     warnings: Vec<String>,
@@ -86,9 +86,6 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     let digest = Sha256::digest(bytes);
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
-
-/// The stored `side` of a phone recording: it sees the whole back, no side.
-pub const NO_SIDE: &str = "none";
 
 /// Read and analyse a phone recording in full (docs/model.md#field-measurement): every
 /// reason it would give no profile is a 422 now, and nothing is stored.
@@ -105,7 +102,8 @@ fn check_recording(upload: &Upload) -> Result<Checked, ServiceError> {
     Ok(Checked {
         metadata: serde_json::to_value(&metadata)
             .map_err(|e| ServiceError::Internal(format!("the metadata as JSON: {e}")))?,
-        side: NO_SIDE.to_string(),
+        // A phone sees the whole back, no side.
+        side: None,
         sample_rate_hz: r.sample_rate_hz,
         row_count: r.samples as i64,
         warnings,
@@ -137,10 +135,7 @@ fn check(upload: &Upload, mass_kg: f64, breed: &str) -> Result<Checked, ServiceE
     Ok(Checked {
         metadata: serde_json::to_value(&trial.metadata)
             .map_err(|e| ServiceError::Internal(format!("the metadata as JSON: {e}")))?,
-        side: match trial.metadata.side {
-            crate::ingest::Side::Left => "left".to_string(),
-            crate::ingest::Side::Right => "right".to_string(),
-        },
+        side: Some(trial.metadata.side),
         sample_rate_hz: trial.sample_rate_hz,
         row_count: trial.len() as i64,
         warnings,

@@ -16,6 +16,7 @@ use crate::pipeline::TrialResult;
 
 pub use crate::db::imu_results::StoredField;
 pub use crate::db::results::StoredSummary;
+pub use crate::db::side_text;
 pub use crate::db::trials::{RawUpload, Requeued, Trial, TrialListItem};
 
 fn no_trial(id: impl std::fmt::Display) -> ServiceError {

@@ -382,10 +382,7 @@ impl SynthTrial {
         ));
         out.push_str(&format!(
             "# side {}, stride {:.4} s, hind phase {:.4}, back sensors {}, coefficients {}\n",
-            match p.side {
-                Side::Left => "left",
-                Side::Right => "right",
-            },
+            p.side,
             self.truth.stride_time_s,
             self.truth.hind_phase,
             if p.sensors { "yes (12 kg load)" } else { "no" },
@@ -415,14 +412,7 @@ impl SynthTrial {
     /// Metadata that goes with the trial (query parameters or form fields).
     pub fn metadata(&self) -> Vec<(String, String)> {
         let mut m = vec![
-            (
-                "side".to_string(),
-                match self.params.side {
-                    Side::Left => "left",
-                    Side::Right => "right",
-                }
-                .to_string(),
-            ),
+            ("side".to_string(), self.params.side.to_string()),
             (
                 "speed_m_s".to_string(),
                 format!("{:.3}", self.truth.speed_m_s),

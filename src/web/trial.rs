@@ -23,7 +23,7 @@ pub async fn trial(
     Query(q): Query<BTreeMap<String, String>>,
 ) -> Result<Response, WebError> {
     let (t, horse_name) = trial_and_horse(&state, &id, &chrome).await?;
-    if t.format == crate::ingest::Format::Imu.as_str() {
+    if t.format == crate::ingest::Format::Imu {
         return phone_trial(
             &state,
             principal,

@@ -17,6 +17,7 @@ use crate::app::AppState;
 use crate::auth::CSRF_FIELD;
 use crate::http::extract::QueryMap;
 use crate::http::upload::{accept_charged, read_upload};
+use crate::model::Side;
 use crate::pipeline::ModelKind;
 use crate::problem::Problem;
 use crate::service::horses::Horse;
@@ -35,9 +36,12 @@ fn metadata_fields() -> Vec<Field> {
         Field::new(
             "side",
             "Side the markers and platform saw",
-            choice(&[("left", "Left"), ("right", "Right")]),
+            choice(&[
+                (Side::Left.as_str(), "Left"),
+                (Side::Right.as_str(), "Right"),
+            ]),
         )
-        .value("left"),
+        .value(Side::default().as_str()),
         Field::new(
             "gait",
             "Gait",

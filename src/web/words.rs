@@ -173,15 +173,14 @@ pub fn trial_name(file_name: Option<&str>, created_at: &str) -> String {
     }
 }
 
-/// The side a trial saw, in words.
-pub fn side_words(side: &str) -> String {
+/// The side a trial saw, in words: "None" for a phone recording, which sees no side.
+pub fn side_words(side: &Option<crate::model::Side>) -> String {
     match side {
-        "left" => "Left".to_string(),
-        "right" => "Right".to_string(),
-        other => super::view::sentence(other)
-            .trim_end_matches('.')
-            .to_string(),
+        Some(crate::model::Side::Left) => "Left",
+        Some(crate::model::Side::Right) => "Right",
+        None => "None",
     }
+    .to_string()
 }
 
 /// A back-model coefficient (`ks1`, …, docs/model.md#back-model) in words, its thesis symbol after:

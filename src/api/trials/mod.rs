@@ -29,7 +29,7 @@ use crate::domain::{HorseId, JobId, Status, TrialId};
 use crate::http::extract::{IdPath, QueryMap};
 use crate::http::upload::{accept_charged, read_upload};
 use crate::http::ApiError;
-use crate::ingest::{Condition, Format, C3D_TYPE};
+use crate::ingest::{Condition, C3D_TYPE};
 use crate::model::back::BackModel;
 use crate::model::Side;
 use crate::pipeline::{ModelKind, Series};
@@ -165,8 +165,8 @@ pub async fn list_trials(
                     horse_id: t.horse_id,
                     error: t.error,
                     file_name: t.file_name,
-                    format: Format::parse(&t.format).unwrap_or(Format::Csv),
-                    side: Side::parse(&t.side),
+                    format: t.format,
+                    side: t.side,
                     sample_rate_hz: t.sample_rate_hz,
                     row_count: t.row_count,
                     created_at: t.created_at,
@@ -399,14 +399,14 @@ pub async fn find_trial_plot(
         return Err(not_processed(&state, &id).await);
     };
     let (trial, horse_name) = trial_of_horse(&state, &id).await?;
+    let side = crate::service::trials::side_text(trial.side);
     let title = format!("{}{} of {horse_name}", what[..1].to_uppercase(), &what[1..]);
     let marks = Marks {
         subtitle: Some(match trial.file_name {
-            Some(f) => format!("Trial {f}, {} side", trial.side),
+            Some(f) => format!("Trial {f}, {side} side"),
             None => format!(
-                "Trial uploaded {}, {} side",
+                "Trial uploaded {}, {side} side",
                 trial.created_at.get(..10).unwrap_or(&trial.created_at),
-                trial.side
             ),
         }),
         y_max_n,

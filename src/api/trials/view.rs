@@ -7,7 +7,6 @@ use crate::http::ApiError;
 use crate::ingest::Format;
 use crate::model::back::BackModel;
 use crate::model::fit::FitResult;
-use crate::model::Side;
 use crate::service::trials;
 
 /// A stored JSON value of trial `id` (`what`: the column or the key) as its type; one
@@ -27,9 +26,7 @@ fn stored<T: serde::de::DeserializeOwned>(
 /// A trial as the API shows it.
 pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiError> {
     let t = stored_trial(app, id).await?;
-    let format = Format::parse(&t.format).ok_or_else(|| {
-        ApiError::internal(format!("trial {id} has format `{}` stored", t.format))
-    })?;
+    let format = t.format;
     // A phone recording has no lab result to look for.
     let stored_result = if format == Format::Imu {
         None
@@ -89,7 +86,6 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
     } else {
         (Some(stored(id, "metadata", t.metadata)?), None)
     };
-    let side = Side::parse(&t.side);
     let options = stored(id, "options", t.options)?;
     Ok(Trial {
         status: t.status,
@@ -107,7 +103,7 @@ pub(super) async fn trial_view(app: &App, id: &TrialId) -> Result<Trial, ApiErro
         options,
         excluded: t.excluded,
         recorded_at: t.recorded_at,
-        side,
+        side: t.side,
         sample_rate_hz: t.sample_rate_hz,
         row_count: t.row_count,
         warnings: t.warnings,

@@ -22,7 +22,7 @@ fn upload(horse_id: &HorseId, bytes: &str, recorded_at: Option<&str>) -> NewTria
         metadata_fields: fields,
         metadata,
         options: serde_json::json!({}),
-        side: "left".to_string(),
+        side: Some(Side::Left),
         sample_rate_hz: 200.0,
         row_count: 10,
         warnings: Vec::new(),
@@ -263,4 +263,51 @@ async fn trials_stored_before_the_migration_keep_their_text_and_still_reprocess(
         w.metadata_fields.get("Recorded_At").map(String::as_str),
         Some("2026-12-16")
     );
+}
+
+#[tokio::test]
+async fn format_and_side_are_read_back_typed_and_an_unknown_side_is_an_error_naming_it() {
+    let (pool, h, [lab, _]) = bella_with_trials_a_and_b().await;
+    let phone = stored(
+        &pool,
+        &NewTrial {
+            format: Format::Imu,
+            side: None,
+            ..upload(&h.id, "phone", None)
+        },
+    )
+    .await;
+    let read = |id| {
+        let pool = pool.clone();
+        async move { find(&pool, &id).await.expect("find").expect("there") }
+    };
+    let (lab_trial, phone_trial) = (read(lab).await, read(phone).await);
+    assert_eq!(
+        (lab_trial.format, lab_trial.side),
+        (Format::Csv, Some(Side::Left))
+    );
+    assert_eq!((phone_trial.format, phone_trial.side), (Format::Imu, None));
+    let stored_side: String = sqlx::query_scalar("SELECT side FROM trials WHERE id = $1")
+        .bind(phone)
+        .fetch_one(&pool)
+        .await
+        .expect("side");
+    assert_eq!(stored_side, crate::db::NO_SIDE);
+
+    sqlx::query("UPDATE trials SET side = 'middle' WHERE id = $1")
+        .bind(lab)
+        .execute(&pool)
+        .await
+        .expect("update");
+    let e = find(&pool, &lab).await.expect_err("an unknown side");
+    assert!(e.to_string().contains("`middle` is not a side"), "{e}");
+}
+
+/// The format names are the schema's: the `trials` CHECK lists them.
+#[test]
+fn the_format_names_are_the_ones_the_schema_checks() {
+    let schema = include_str!("../../../migrations/sqlite/20261216170001_phone_recordings.sql");
+    for f in Format::ALL {
+        assert!(schema.contains(&format!("'{f}'")), "{f} is in the CHECK");
+    }
 }
