@@ -31,16 +31,23 @@ pub(super) fn dash_attr(dash: &str) -> String {
 }
 /// The document's width, in its own units (the `viewBox`).
 pub const WIDTH: f64 = 520.0;
+/// The narrowest a plot is shown, in CSS px: a 390 px phone's width less the page's padding.
+pub const PHONE_IMAGE_PX: f64 = 354.0;
+/// The smallest text a plot may show there, in CSS px.
+pub const MIN_PHONE_TEXT_PX: f64 = 12.0;
 /// Tick labels, legend and notes; the title is [`TITLE_PX`], the subtitle [`SUBTITLE_PX`].
-pub const FONT_PX: f64 = 16.0;
-pub const TITLE_PX: f64 = 18.0;
-pub const SUBTITLE_PX: f64 = 16.0;
+/// 18 of [`WIDTH`] units is 12.25 px at [`PHONE_IMAGE_PX`] (16 was 10.9).
+pub const FONT_PX: f64 = 18.0;
+pub const TITLE_PX: f64 = 20.0;
+pub const SUBTITLE_PX: f64 = FONT_PX;
 /// Left and right margins of text.
 pub(super) const MARGIN: f64 = 10.0;
-pub(super) const PLOT_LEFT: f64 = 70.0;
+/// Room on the left for a five-digit tick label ("10000") beside the rotated "Force (N)".
+pub(super) const PLOT_LEFT: f64 = 80.0;
 pub(super) const PLOT_RIGHT: f64 = 504.0;
 pub(super) const PLOT_HEIGHT: f64 = 250.0;
-pub(super) const ROW_H: f64 = 22.0;
+/// A legend row or note line: 1.35 lines of [`FONT_PX`], so that rows never touch.
+pub(super) const ROW_H: f64 = 1.35 * FONT_PX;
 pub(super) const MAX_TITLE_LINES: usize = 3;
 
 pub(super) struct Line {

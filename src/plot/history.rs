@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use super::figure::{dash_attr, MARGIN, PLOT_LEFT, PLOT_RIGHT, STYLES, TITLE_PX};
+use super::figure::{dash_attr, MARGIN, PLOT_LEFT, PLOT_RIGHT, ROW_H, STYLES, TITLE_PX};
 use super::scale::{nice_step, nice_ticks, tick_label};
 use super::text::{centred_lines, escape_xml, wrap};
 use super::{FONT_PX, WIDTH};
@@ -62,7 +62,7 @@ pub fn history_plot_svg(history: &HorseHistory, name: &str) -> String {
     let panels_top = 8.0 + TITLE_PX * 1.25 * title.len() as f64 + 6.0;
     // The bottom of the last panel, where the dates go.
     let axis_bottom = panels_top + 3.0 * (HEAD_H + PANEL_H) + 2.0 * GAP;
-    let height = axis_bottom + 3.2 * FONT_PX + 22.0 * notes.len() as f64 + 12.0;
+    let height = axis_bottom + 3.2 * FONT_PX + ROW_H * notes.len() as f64 + 12.0;
     let mut svg = String::new();
     write_title(&mut svg, name, &title, height);
     let mut y = panels_top;
@@ -116,7 +116,7 @@ fn panels(history: &HorseHistory) -> [Panel; 3] {
             style: 1,
         },
         Panel {
-            heading: "Symmetry index of each day with both sides (%)".into(),
+            heading: "Symmetry index, days with both sides (%)".into(),
             unit_hint: "%",
             points: si,
             join: Join::Straight,
@@ -425,7 +425,7 @@ fn write_notes(svg: &mut String, notes: &[String], axis_bottom: f64) {
             r#"<text x="{MARGIN}" y="{ny:.1}">{}</text>"#,
             escape_xml(n)
         );
-        ny += 22.0;
+        ny += ROW_H;
     }
     svg.push_str("</g>\n");
 }

@@ -15,7 +15,9 @@
 //! panic; NaN samples break a line.
 //!
 //! Sizes: the document is [`WIDTH`] units wide and its text [`FONT_PX`] units high, so that
-//! shown across a 390 px phone (about 360 px of image) its labels are still about 11 px;
+//! shown across a 390 px phone ([`PHONE_IMAGE_PX`] of image) its labels are at least
+//! [`MIN_PHONE_TEXT_PX`] (12 px; the browser test measures every `<text>` of the horse and
+//! compare pages' plots there);
 //! titles and notes are wrapped to the width by an estimate of their length
 //! ([`text_width`]), never cut at the edge.
 //!
@@ -38,7 +40,7 @@ mod text;
 mod timeline;
 mod trial;
 
-pub use figure::{FONT_PX, SUBTITLE_PX, TITLE_PX, WIDTH};
+pub use figure::{FONT_PX, MIN_PHONE_TEXT_PX, PHONE_IMAGE_PX, SUBTITLE_PX, TITLE_PX, WIDTH};
 pub use history::history_plot_svg;
 pub use profile::{compare_plot_svg, measured_profile_plot_svg, profile_plot_svg, MAX_COMPARED};
 pub use scale::{nice_ceiling, nice_ticks};
@@ -100,6 +102,51 @@ mod tests {
     use super::figure::{PLOT_LEFT, PLOT_RIGHT};
     use super::test_support::{group_texts, parse, processed, profile, texts};
     use super::*;
+
+    /// Every text of every force plot, shown [`PHONE_IMAGE_PX`] wide, is at least
+    /// [`MIN_PHONE_TEXT_PX`] (the browser test measures the same on the pages).
+    #[test]
+    fn every_text_is_at_least_12_px_across_a_phone() {
+        use super::test_support::sized_texts;
+        let r = processed(true);
+        let (x, y) = profile();
+        let marks = Marks {
+            subtitle: Some("A subtitle".into()),
+            weight: Marks::load_weight(12.0, "the load"),
+            ..Marks::default()
+        };
+        let history = crate::model::history::HorseHistory::new("h", vec![], vec![]);
+        let mut svgs: Vec<String> = [TrialPlot::Back, TrialPlot::Grf, TrialPlot::Jrf]
+            .into_iter()
+            .map(|k| trial_plot_svg(&r, k, "A trial", &marks))
+            .collect();
+        svgs.push(profile_plot_svg(
+            &x,
+            &y,
+            Some((&y, &y)),
+            "A profile",
+            &marks,
+        ));
+        svgs.push(compare_plot_svg(
+            &[("A", &x, &y), ("B", &x, &y)],
+            "Two",
+            &marks,
+        ));
+        svgs.push(history_plot_svg(&history, "Max"));
+        let smallest = MIN_PHONE_TEXT_PX * WIDTH / PHONE_IMAGE_PX;
+        for svg in &svgs {
+            for (text, size, _) in sized_texts(&parse(svg)) {
+                assert!(
+                    size >= smallest,
+                    "`{text}` is {size} units: {:.1} px across a phone",
+                    size * PHONE_IMAGE_PX / WIDTH
+                );
+            }
+        }
+        // A five-digit tick label ends left of the frame and clears the rotated "Force (N)"
+        // (its baseline at x = 16; its descenders reach about 0.3 em to the right).
+        assert!(PLOT_LEFT - 8.0 - text_width("10000", FONT_PX, false) >= 16.0 + 0.3 * FONT_PX);
+    }
 
     #[test]
     fn user_titles_are_escaped() {

@@ -635,7 +635,8 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     );
     shot(&c, "not-found").await;
 
-    // 8. A phone, 390 px wide: nothing overflows, and the plots' text is about 11 px.
+    // 8. A phone, 390 px wide: nothing overflows, tap targets are 44 px, and the plots'
+    // text is at least 12 px.
     c.set_window_size(390, 900).await.expect("a 390 px window");
     let inner = c
         .execute("return window.innerWidth;", vec![])
@@ -682,19 +683,35 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         if page == "/horses" {
             phone_horse_list(&c).await;
         }
-        // A plot's text is 16 of its 520 units: shown this wide, how many pixels.
-        let text_px = c
-            .execute(
-                "const i = document.querySelector('figure.plot img'); \
-                 return i ? i.getBoundingClientRect().width * 16 / 520 : null;",
-                vec![],
-            )
+        // Every text of the page's plots, as shown: at least 12 px.
+        let measured = c
+            .execute_async(CHART_TEXT_JS, vec![])
             .await
-            .expect("measure");
-        if let Some(px) = text_px.as_f64() {
+            .expect("measure the plots' text");
+        assert!(measured.get("error").is_none(), "{page}: {measured}");
+        let plots = measured["plots"].as_i64().unwrap_or(0);
+        let sizes: Vec<(f64, String)> =
+            serde_json::from_value(measured["sizes"].clone()).expect("the text sizes");
+        if page == horse_path.as_str() || page.starts_with("/compare") {
             assert!(
-                px >= 10.9,
-                "{page}: the plot's text is {px:.1} px at {inner} px"
+                plots >= 1 && !sizes.is_empty(),
+                "{page}: no plot text measured"
+            );
+        }
+        let small: Vec<String> = sizes
+            .iter()
+            .filter(|(px, _)| *px < 12.0)
+            .map(|(px, t)| format!("{px:.2} px \"{t}\""))
+            .collect();
+        assert!(
+            small.is_empty(),
+            "{page}: plot text under 12 px at {inner} px:\n{}",
+            small.join("\n")
+        );
+        if let Some(least) = sizes.iter().map(|s| s.0).reduce(f64::min) {
+            eprintln!(
+                "{page}: {plots} plots, {} texts, the smallest {least:.2} px",
+                sizes.len()
             );
         }
         shot(&c, name).await;
@@ -748,6 +765,9 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
 
 /// The tap targets of the page in view under 44 × 44 px, measured from the DOM.
 const SMALL_TARGETS_JS: &str = include_str!("small_targets.js");
+
+/// The text of the page's plots (SVG images) as shown, in CSS px, measured in the browser.
+const CHART_TEXT_JS: &str = include_str!("chart_text.js");
 
 /// The horse list on a phone: its filters folded behind a button that opens them, and one
 /// card a horse, with its name first and the compare box a labelled target.
