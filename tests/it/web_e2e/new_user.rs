@@ -715,6 +715,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
             );
         }
         shot(&c, name).await;
+        if page == "/horses" {
+            // The list itself, one card a horse (the README shows it).
+            scroll_to(&c, "table.horses").await;
+            shot(&c, "horses-cards-390").await;
+        }
         if page == horse_path.as_str() {
             scroll_to(&c, "figure.plot").await;
             shot(&c, "horse-plot-390").await;
