@@ -37,11 +37,49 @@ fn range_fields(name: &str, label: &str, unit: &str) -> [Field; 2] {
     ]
 }
 
-/// The request's field names (`needs.peak_force_n.min`) as the form's (`peak_force_n_min`).
+/// The request's field names (`needs.peak_force_n.min`) as the form's (`peak_force_n_min`);
+/// the load limit, a share in the request, is a percentage on the form (`max_load_pct`).
 pub(super) fn match_field(f: &str) -> String {
     let f = f.strip_prefix("needs.").unwrap_or(f);
     let f = f.split('[').next().unwrap_or(f);
-    f.replace('.', "_")
+    match f {
+        "max_load_ratio" => LOAD_PCT.to_string(),
+        f => f.replace('.', "_"),
+    }
+}
+
+/// The form's field for the load limit, in percent of the horse's mass.
+pub(super) const LOAD_PCT: &str = "max_load_pct";
+
+/// The load limit a form asks for, as the request's share: `max_load_pct` in percent (more
+/// than 0, at most 100), or, from a link made before the forms asked in percent,
+/// `max_load_ratio` as a share. A percentage out of range is a problem on its field.
+fn load_limit(values: &BTreeMap<String, String>, problems: &mut Vec<Problem>) -> Option<f64> {
+    if !values.contains_key(LOAD_PCT) {
+        return form_number(values, "max_load_ratio", problems);
+    }
+    let pct = form_number(values, LOAD_PCT, problems)?;
+    if !(pct > 0.0 && pct <= 100.0) {
+        problems.push(Problem {
+            field: Some(LOAD_PCT.into()),
+            column: None,
+            line: None,
+            message: format!(
+                "must be more than 0 % and at most 100 % of the horse's mass, is {pct} %; the usual limit is 20 %"
+            ),
+        });
+        return None;
+    }
+    Some(pct / 100.0)
+}
+
+/// A stored load limit (a share) as the form shows it, in percent, without the float's
+/// last-digit noise (0.15 shows as 15, not 15.000000000000002).
+pub(super) fn load_pct_input(ratio: Option<f64>) -> String {
+    ratio.map_or_else(String::new, |r| {
+        let pct = (r * 100.0 * 1e6).round() / 1e6;
+        format!("{pct}")
+    })
 }
 
 /// The prediction sources a match may keep (`source_<value>` on the form), most trusted
@@ -112,12 +150,12 @@ pub(super) fn needs_fields(no_demo: bool, source_on: impl Fn(&str) -> bool) -> N
         .collect();
     constraints.push(
         Field::new(
-            "max_load_ratio",
-            "Heaviest rider, as a share of the horse's mass (0 to 1)",
+            LOAD_PCT,
+            "Heaviest rider, as a percentage of the horse's mass (%)",
             Kind::Number,
         )
         .help(
-            "A share between 0 and 1: the usual 0.20 lets the rider weigh at most 20 % of the horse's mass, a fifth. 0.15 would be 15 %.",
+            "The usual 20 lets the rider weigh at most 20 % of the horse's mass, a fifth: 100 kg on a 500 kg horse. 15 would be 15 %.",
         ),
     );
     constraints.push(
@@ -179,7 +217,7 @@ pub(super) fn needs_from_form(
     let dlf = target("dynamic_load_factor");
     let freq = target("stride_frequency_hz");
     let height = target("horse_height_m");
-    let ratio = form_number(values, "max_load_ratio", problems);
+    let ratio = load_limit(values, problems);
     let breeds: Vec<String> = values
         .get("breeds")
         .map(|b| {

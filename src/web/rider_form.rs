@@ -73,7 +73,10 @@ fn rider_values(r: &Rider) -> BTreeMap<String, String> {
                 .map(|i| i.word().to_string())
                 .unwrap_or_default(),
         ),
-        ("max_load_ratio", input_num(n.max_load_ratio)),
+        (
+            super::matching::LOAD_PCT,
+            super::matching::load_pct_input(n.max_load_ratio),
+        ),
         ("breeds", n.breeds.clone().unwrap_or_default().join(", ")),
     ]
     .into_iter()

@@ -348,8 +348,24 @@ async fn a_match_ranks_horses_with_reasons_and_links_to_them() {
             "value=\"sixty\"",
         ],
     );
+    // The limit is a percentage on the form; a link of the earlier share still reads, and
+    // its error stands beside the same field.
+    let a = app.get("/match?rider_mass_kg=60&max_load_pct=300").await;
+    assert_page(
+        &a,
+        422,
+        &[
+            "id=\"max_load_pct-error\"",
+            "at most 100 % of the horse",
+            "value=\"300\"",
+        ],
+    );
     let a = app.get("/match?rider_mass_kg=60&max_load_ratio=3").await;
-    assert_page(&a, 422, &["id=\"max_load_ratio-error\""]);
+    assert_page(&a, 422, &["id=\"max_load_pct-error\""]);
+    let a = app
+        .get("/match?form=match&rider_mass_kg=60&max_load_pct=15")
+        .await;
+    assert_page(&a, 200, &["value=\"15\"", "15 %"]);
 }
 
 #[tokio::test]

@@ -191,7 +191,8 @@ async fn no_page_shows_code_words_field_names_ids_or_interval_notation() {
         ),
         ("/match?rider_mass_kg=45&horse_height_m_max=1.0".into(), 200),
         ("/match?rider_mass_kg=200".into(), 200),
-        ("/match?rider_mass_kg=400&max_load_ratio=3".into(), 422),
+        ("/match?rider_mass_kg=400&max_load_pct=300".into(), 422),
+        ("/match?rider_mass_kg=45&max_load_ratio=3".into(), 422),
         ("/horses/0191d2a4-0000-7000-8000-000000000000".into(), 404),
     ];
     // The rider pages: a rider with a session and a saved match.

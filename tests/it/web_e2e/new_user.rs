@@ -356,7 +356,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     )
     .await;
     let top = c
-        .find(Locator::Css("ol.matches > li h3 a"))
+        .find(Locator::Css("ol.matches > li h4 a"))
         .await
         .expect("a ranked horse");
     assert_eq!(top.text().await.expect("text"), "Stella");
@@ -421,7 +421,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     )
     .await;
     assert!(path(&c).await.ends_with("/match"));
-    c.find(Locator::Css("ol.matches > li h3 a"))
+    c.find(Locator::Css("ol.matches > li h4 a"))
         .await
         .expect("a ranked horse for the rider");
     click_through(

@@ -122,7 +122,7 @@ async fn a_wrong_rider_form_shows_each_problem_beside_its_field_and_stores_nothi
             ("name", &"x".repeat(61)),
             ("mass_kg", "300"),
             ("height_m", "tall"),
-            ("max_load_ratio", "2"),
+            ("max_load_pct", "200"),
             ("intensity", "wild"),
         ],
     )
@@ -135,6 +135,7 @@ async fn a_wrong_rider_form_shows_each_problem_beside_its_field_and_stores_nothi
             "tall",
             "is not a number",
             "Choose gentle, moderate, strong or any",
+            "Must be more than 0 % and at most 100 % of the horse&#39;s mass, is 200 %",
         ],
     );
     assert!(text.matches("class=\"error\"").count() >= 4, "{text}");
