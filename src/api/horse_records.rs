@@ -183,7 +183,7 @@ pub async fn list_horses_csv(
     get, path = "/api/v1/compare/plot.svg", tag = "predictions",
     params(
         ("horses" = String, Query, pattern = r"[^\s,]", description = "1 to 4 horse ids, separated by commas (or spaces); a repeated id counts once"),
-        ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "Scale every profile to a rider of this mass, kg (linear scaling from the prediction's load)"),
+        ("rider_mass_kg" = Option<f64>, Query, minimum = 8, maximum = 250, description = "Scale every profile to a rider of this mass, kg (linear scaling from the prediction's load)"),
     ),
     responses(
         (status = 200, description = "The plot: one line per horse with a prediction (own colour and dash), the load's or rider's weight dashed", content_type = "image/svg+xml", body = String),

@@ -61,9 +61,10 @@ async fn hind_strike_pct(state: &AppState, trials: &[String]) -> Result<Option<f
     Ok((n > 0).then(|| 100.0 * (sin.atan2(cos) / std::f64::consts::TAU).rem_euclid(1.0)))
 }
 
-/// The most a rider may weigh in `rider_mass_kg`, kg (no person weighs more; a larger
-/// number is a typo such as grams).
-pub const MAX_RIDER_MASS_KG: f64 = 300.0;
+/// The least and the most a rider may weigh in `rider_mass_kg`, kg: a rider's hard range
+/// (docs/plausible-input.md), as for a rider's record and a match.
+pub const MIN_RIDER_MASS_KG: f64 = crate::domain::plausible::RIDER_MASS_KG.hard.0;
+pub const MAX_RIDER_MASS_KG: f64 = crate::domain::plausible::RIDER_MASS_KG.hard.1;
 
 /// `rider_mass_kg` of the query, when given: a positive number of kilograms.
 fn rider_mass(query: &QueryMap) -> Result<Option<f64>, ApiError> {
@@ -77,10 +78,10 @@ pub(crate) fn rider_mass_of(query: &QueryMap) -> Result<Option<f64>, ApiError> {
         return Ok(None);
     };
     match v.parse::<f64>() {
-        Ok(m) if m > 0.0 && m <= MAX_RIDER_MASS_KG => Ok(Some(m)),
+        Ok(m) if (MIN_RIDER_MASS_KG..=MAX_RIDER_MASS_KG).contains(&m) => Ok(Some(m)),
         _ => Err(ApiError::field(
             "rider_mass_kg",
-            format!("`{v}` is not a rider's mass: give kilograms, more than 0 and at most {MAX_RIDER_MASS_KG}"),
+            format!("`{v}` is not a rider's mass: give kilograms, from {MIN_RIDER_MASS_KG} to {MAX_RIDER_MASS_KG}"),
         )),
     }
 }
@@ -110,7 +111,7 @@ pub struct PredictionAnswer {
     get, path = "/api/v1/horses/{id}/prediction", tag = "predictions",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "A rider's mass, kg (0 < m ≤ 300): adds `rider_profile`, the profile scaled linearly from the prediction's load to this rider"),
+        ("rider_mass_kg" = Option<f64>, Query, minimum = 8, maximum = 250, description = "A rider's mass, kg (8 ≤ m ≤ 250): adds `rider_profile`, the profile scaled linearly from the prediction's load to this rider"),
     ),
     responses(
         (status = 200, description = "The prediction: source, coefficients, 101-point profile, metrics, load, uncertainty, provenance; with `rider_mass_kg`, also `rider_profile`", body = PredictionAnswer),
@@ -137,7 +138,7 @@ pub async fn find_prediction(
     get, path = "/api/v1/horses/{id}/prediction/plot.svg", tag = "predictions",
     params(
         ("id" = String, Path, description = "Horse id"),
-        ("rider_mass_kg" = Option<f64>, Query, exclusive_minimum = 0, maximum = 300, description = "Plot the profile for a rider of this mass, kg (0 < m ≤ 300; linear scaling from the prediction's load)"),
+        ("rider_mass_kg" = Option<f64>, Query, minimum = 8, maximum = 250, description = "Plot the profile for a rider of this mass, kg (8 ≤ m ≤ 250; linear scaling from the prediction's load)"),
         ("y_max" = Option<f64>, Query, exclusive_minimum = 0, maximum = 100000, description = "The top of the force axis, N (its bottom is then 0), so that several horses' plots share one axis: a number above 0 and at most 100000. Default: fitted to the data"),
     ),
     responses(

@@ -176,14 +176,19 @@ async fn chosen_rider(
             (Some(r.mass_kg), format!("{} ({})", mass_words(r.mass_kg), rider_name(&r)))
         }
         (None, Some(m)) => match m.parse::<f64>() {
-            Ok(kg) if kg > 0.0 && kg <= crate::api::predictions::MAX_RIDER_MASS_KG => {
+            Ok(kg)
+                if (crate::api::predictions::MIN_RIDER_MASS_KG
+                    ..=crate::api::predictions::MAX_RIDER_MASS_KG)
+                    .contains(&kg) =>
+            {
                 (Some(kg), mass_words(kg))
             }
             _ => {
                 return Err(WebError::new(
                     StatusCode::UNPROCESSABLE_ENTITY,
                     format!(
-                        "“{m}” is not a rider's mass: give kilograms, more than 0 and at most {}.",
+                        "“{m}” is not a rider's mass: give kilograms, from {} to {}.",
+                        crate::api::predictions::MIN_RIDER_MASS_KG,
                         crate::api::predictions::MAX_RIDER_MASS_KG
                     ),
                     chrome,

@@ -105,9 +105,18 @@ pub(super) const SOURCES: [(&str, &str); 4] = [
 
 const INTENSITIES: [(&str, &str); 4] = [
     ("", "Any"),
-    ("gentle", "Gentle: the lowest third of the herd"),
-    ("moderate", "Moderate: the middle third of the herd"),
-    ("strong", "Strong: the highest third of the herd"),
+    (
+        "gentle",
+        "Gentle: peak under 19 % above the rider's weight, swing under 38 % of it",
+    ),
+    (
+        "moderate",
+        "Moderate: peak 19 to 26 % above the rider's weight, swing 38 to 52 %",
+    ),
+    (
+        "strong",
+        "Strong: peak over 26 % above the rider's weight, swing over 52 %",
+    ),
 ];
 
 /// The intensity preset as the forms ask for it.
@@ -122,7 +131,7 @@ pub(super) fn intensity_field() -> Field {
                 .collect(),
         ),
     )
-    .help("Picks horses by their dynamic load factor against your other horses. A dynamic load factor range below wins over it.")
+    .help("Sets targets for the peak force and for how far the force swings in a stride, by fixed thresholds that are the same for every herd. A dynamic load factor or force range you give below wins over it.")
 }
 
 /// The fields of the needs besides the intensity: the therapy's ranges, the rules that

@@ -117,7 +117,7 @@ fn query_parameters_state_their_enums_and_bounds() {
         "/api/v1/horses/{id}/prediction/plot.svg",
     ] {
         let m = param("get", path, "rider_mass_kg");
-        assert_eq!(number(&m, "exclusiveMinimum"), 0.0, "{path}");
+        assert_eq!(number(&m, "minimum"), 8.0, "{path}");
         assert_eq!(number(&m, "maximum"), rider_max, "{path}");
     }
     for path in [

@@ -281,12 +281,18 @@ async fn a_wrong_comparison_names_the_field_and_the_bound() {
         (
             format!("horses={}&rider_mass_kg=0", ids[0]),
             "rider_mass_kg",
-            "at most 300",
+            "from 8 to 250",
         ),
         (
-            format!("horses={}&rider_mass_kg=301", ids[0]),
+            // Below a rider's hard range (docs/plausible-input.md), as on a rider's record.
+            format!("horses={}&rider_mass_kg=7.9", ids[0]),
             "rider_mass_kg",
-            "at most 300",
+            "from 8 to 250",
+        ),
+        (
+            format!("horses={}&rider_mass_kg=251", ids[0]),
+            "rider_mass_kg",
+            "from 8 to 250",
         ),
         (
             format!("horses={}&rider=x", ids[0]),

@@ -257,7 +257,7 @@ async fn the_comparison_page_shows_up_to_four_horses_in_words_and_refuses_more()
     html(
         &page(&app, &viewer, &format!("{two}&rider_mass_kg=400")).await,
         422,
-        &["at most 300"],
+        &["from 8 to 250"],
     );
     // A rider's record: editors only (personal data).
     let r = rider(&app, json!({"name": "R. K.", "mass_kg": 45})).await;
