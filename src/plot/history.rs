@@ -258,7 +258,7 @@ fn write_panel(svg: &mut String, p: &Panel, class: &str, y: f64, axis: &TimeAxis
         let values = ValueScale::of(p, bottom);
         write_value_ticks(svg, &values);
         if let Some((r, label)) = &p.reference {
-            write_reference(svg, values.y(*r), label);
+            write_reference(svg, values.y(*r), top, label);
         }
         write_line(svg, p, axis, &values);
         write_marks(svg, p, axis, &values);
@@ -317,8 +317,10 @@ fn write_value_ticks(svg: &mut String, values: &ValueScale) {
     let mut step = nice_step(values.lo, values.hi).unwrap_or(1.0);
     let mut vt = nice_ticks(values.lo, values.hi);
     if vt.len() > 4 {
-        vt = vt.into_iter().step_by(2).collect();
+        // Every other tick, keeping the multiples of the doubled step: 1.5, 2.5, 3.5 at a
+        // step of 1 would all round to the labels of their neighbours.
         step *= 2.0;
+        vt.retain(|v| ((v / step) - (v / step).round()).abs() < 1e-9);
     }
     svg.push_str("<g class=\"y-ticks\">\n");
     for v in vt {
@@ -334,12 +336,18 @@ fn write_value_ticks(svg: &mut String, values: &ValueScale) {
     svg.push_str("</g>\n");
 }
 
-/// The dashed reference line at `yy` and its label.
-fn write_reference(svg: &mut String, yy: f64, label: &str) {
+/// The dashed reference line at `yy` and its label: above the line, or below it when the
+/// line runs so near the panel's top (`top`) that a label above would reach the heading.
+fn write_reference(svg: &mut String, yy: f64, top: f64, label: &str) {
+    let label_y = if yy - 4.0 - FONT_PX < top {
+        yy + FONT_PX + 2.0
+    } else {
+        yy - 4.0
+    };
     let _ = writeln!(
         svg,
         r##"<line class="reference" x1="{PLOT_LEFT}" y1="{yy:.1}" x2="{PLOT_RIGHT}" y2="{yy:.1}" stroke="#444444" stroke-width="1.5" stroke-dasharray="6 4"/><text class="reference-label" x="{PLOT_RIGHT}" y="{:.1}" text-anchor="end" fill="#444444">{}</text>"##,
-        yy - 4.0,
+        label_y,
         escape_xml(label)
     );
 }
@@ -517,6 +525,67 @@ mod tests {
                 text_width(&text, size, bold) <= WIDTH - 2.0 * MARGIN + 0.5,
                 "{text}"
             );
+        }
+    }
+
+    /// A day whose left and right fore peaks differ by about 2 %: the symmetry panel's value
+    /// axis spans a few percent under the 5 % line near its top.
+    fn nearly_even_day() -> HorseHistory {
+        let trial = |id: &str, side, fore| TrialPoint {
+            trial_id: id.into(),
+            at: "2026-12-24".into(),
+            dated_by: DatedBy::Recorded,
+            side,
+            excluded: false,
+            load_kg: 12.0,
+            dynamic_load_factor: Some(1.14),
+            fore_grf_z_peak_n: fore,
+            hind_grf_z_peak_n: 800.0,
+        };
+        HorseHistory::new(
+            "h",
+            history().mass,
+            vec![
+                trial("a", Side::Left, 1000.0),
+                trial("b", Side::Right, 980.0),
+            ],
+        )
+    }
+
+    #[test]
+    fn value_labels_differ_and_a_reference_label_keeps_clear_of_its_heading() {
+        for h in [history(), nearly_even_day()] {
+            let svg = history_plot_svg(&h, "x");
+            let doc = parse(&svg);
+            for g in doc
+                .descendants()
+                .filter(|n| n.attribute("class") == Some("y-ticks"))
+            {
+                let labels: Vec<&str> = g.children().filter_map(|t| t.text()).collect();
+                let mut distinct = labels.clone();
+                distinct.dedup();
+                assert_eq!(distinct, labels, "a label twice on one axis");
+            }
+            let ys = |class: &str| -> Vec<f64> {
+                doc.descendants()
+                    .filter(|n| n.attribute("class") == Some(class))
+                    .filter_map(|t| t.attribute("y")?.parse().ok())
+                    .collect()
+            };
+            let headings = ys("panel-heading");
+            for label in ys("reference-label") {
+                let above = headings
+                    .iter()
+                    .copied()
+                    .filter(|h| *h < label)
+                    .fold(f64::MIN, f64::max);
+                // The label's top (about 0.8 of its size above its baseline) lies below the
+                // heading's baseline.
+                assert!(
+                    label - 0.8 * FONT_PX > above,
+                    "label at {label} reaches the heading at {above}"
+                );
+            }
         }
     }
 

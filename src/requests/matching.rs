@@ -311,7 +311,7 @@ fn apply_intensity(req: &MatchRequest, criteria: &mut Criteria) -> Option<Intens
         ),
         (true, false) => format!("{word} by force range; the dynamic load factor target given was used instead of the {word} band"),
         (false, true) => format!("{word} by dynamic load factor; the force range target given was used instead of the {word} band"),
-        (false, false) => format!("{word} by both dynamic load factor and force range, by the fixed thresholds"),
+        (false, false) => format!("asked for {word} movement: targets for both the peak (the dynamic load factor) and the swing (the force range) in the {word} band of the fixed thresholds. A horse fits when both lie in it; its one movement word is the stronger of the two, so a horse called {word} may fit only partly"),
     };
     Some(IntensityAnswer {
         intensity,

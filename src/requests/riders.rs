@@ -310,6 +310,14 @@ fn whole_number(
 /// The session's day, `YYYY-MM-DD` or `DD.MM.YYYY` ([`dates::parse_day`]), in the
 /// calendar, not after `today` + 1.
 fn session_date(text: &str, today: time::Date, problems: &mut Vec<Problem>) -> Option<time::Date> {
+    if text.trim().is_empty() {
+        // A browser's date picker sends nothing when it could not read what was typed.
+        problems.push(problem(
+            "date",
+            "is empty: give the day of the session, picked from the calendar or typed as 23.12.2026 or 2026-12-23",
+        ));
+        return None;
+    }
     let date = match dates::parse_day(text) {
         Ok(date) => date,
         Err(e) => {

@@ -325,9 +325,9 @@ fn force_rows(compared: &[Compared], rider_mass_kg: Option<f64>) -> Vec<Row> {
                 None => NONE.to_string(),
                 Some(p) => match rider_mass_kg.and_then(|m| rider_profile(p, m).map(|r| (m, r))) {
                     Some((m, r)) if peak => super::words::rider_peak(of_rider(&r), m),
-                    Some((_, r)) => format!("{} N", num(Some(of_rider(&r)), 0)),
+                    Some((m, r)) => super::words::rider_range(of_rider(&r), m),
                     None if peak => super::words::load_peak(of_load(&p.metrics), p.load_kg),
-                    None => format!("{} N", num(Some(of_load(&p.metrics)), 0)),
+                    None => super::words::load_range(of_load(&p.metrics), p.load_kg),
                 },
             })
         };

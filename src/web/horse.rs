@@ -233,9 +233,10 @@ pub async fn horse(
             String::new()
         },
         breed_model: p.map_or_else(Vec::new, breed_model_items),
-        breed_model_key: p
-            .and_then(|p| p.breed_model.as_ref())
-            .map_or_else(String::new, |r| r.breed_key.clone()),
+        breed_model_key: p.and_then(|p| p.breed_model.as_ref()).map_or_else(
+            || crate::model::reference::breed_key(&h.breed),
+            |r| r.breed_key.clone(),
+        ),
         feedback,
     };
     Ok(render(&page))

@@ -307,7 +307,7 @@ fn horse_row(h: &Horse, c: Option<&HorseCandidate>, candidates: &Candidates) -> 
         soundness: sound.in_words().to_string(),
         trials,
         demo: h.demo,
-        intensity: bands.map_or("–".into(), |b| b.word().word().to_string()),
+        intensity: bands.map_or("–".into(), |b| super::words::intensity(b, None)),
         position: c
             .and_then(|c| candidates.position_of(c))
             .map_or_else(String::new, |p| super::words::herd_position(p) + "."),

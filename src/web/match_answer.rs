@@ -62,7 +62,7 @@ fn groups(rows: Vec<(Option<Fit>, view::MatchRow)>, no_targets: bool) -> Vec<vie
     let fits_hint = if no_targets {
         "No therapy targets were given beyond the safety rules, so every horse that passes them fits. They are listed with the most trusted predictions first, then the heavier horse first, for whom the rider is a smaller share of its mass."
     } else {
-        "Meets every target you gave."
+        "Meets every target you gave. Listed with the most trusted predictions first, then the heavier horse first, for whom the rider is a smaller share of its mass."
     };
     let kinds = [
         (Fit::Fits, "Fits", fits_hint),
@@ -168,11 +168,21 @@ fn reason_words(r: Reason) -> String {
         },
         _ => r,
     };
-    if r.message.to_lowercase().starts_with(&name.to_lowercase()) {
-        view::sentence(&r.message)
+    let message = spelled_out(&r.message);
+    if message.to_lowercase().starts_with(&name.to_lowercase()) {
+        view::sentence(&message)
     } else {
-        format!("{name}: {}", view::sentence(&r.message))
+        format!("{name}: {}", view::sentence(&message))
     }
+}
+
+/// A model message with its abbreviation spelled out: the GRF symmetry index is how evenly
+/// the left and right legs load the ground.
+fn spelled_out(message: &str) -> String {
+    message.replace(
+        "GRF symmetry index",
+        "left–right symmetry index (how evenly the legs load the ground)",
+    )
 }
 
 /// The score as a whole percentage, rounded down, so that a horse that misses a target
@@ -230,8 +240,9 @@ fn match_row(rank: usize, m: MatchItem, rider_mass_kg: f64, y_max_n: f64) -> vie
             .help("above-weight"),
             view::item(
                 "Force range for this rider",
-                format!("{} N", num(Some(p.range_n), 0)),
-            ),
+                super::words::rider_range(p.range_n, rider_mass_kg),
+            )
+            .help("range"),
             view::item("Dynamic load factor", num(Some(p.dynamic_load_factor), 2)),
             view::item("Strides per second", num(Some(p.stride_frequency_hz), 2)),
         ],
@@ -267,8 +278,8 @@ fn check_row(c: &Check) -> view::CheckRow {
         },
         note: c
             .note
-            .clone()
-            .map(|n| view::sentence(&n))
+            .as_deref()
+            .map(|n| view::sentence(&spelled_out(n)))
             .unwrap_or_default(),
     }
 }
@@ -279,7 +290,7 @@ fn verdict_words(c: &Check) -> String {
         (Some(true), _, _) => "meets it".into(),
         (Some(false), Some(d), Some(t)) => format!(
             "misses it by {}, {} it",
-            c.criterion.value_words(d),
+            c.criterion.difference_words(d),
             if d <= t {
                 "just outside"
             } else {

@@ -105,18 +105,9 @@ pub(super) const SOURCES: [(&str, &str); 4] = [
 
 const INTENSITIES: [(&str, &str); 4] = [
     ("", "Any"),
-    (
-        "gentle",
-        "Gentle: peak under 19 % above the rider's weight, swing under 38 % of it",
-    ),
-    (
-        "moderate",
-        "Moderate: peak 19 to 26 % above the rider's weight, swing 38 to 52 %",
-    ),
-    (
-        "strong",
-        "Strong: peak over 26 % above the rider's weight, swing over 52 %",
-    ),
+    ("gentle", "Gentle: peak under 19 % above the weight"),
+    ("moderate", "Moderate: peak 19 to 26 % above"),
+    ("strong", "Strong: peak over 26 % above"),
 ];
 
 /// The intensity preset as the forms ask for it.
@@ -131,7 +122,7 @@ pub(super) fn intensity_field() -> Field {
                 .collect(),
         ),
     )
-    .help("Sets targets for the peak force and for how far the force swings in a stride, by fixed thresholds that are the same for every herd. A dynamic load factor or force range you give below wins over it.")
+    .help("Sets targets for the peak force (how far it rises above the rider's weight) and for how far the force swings in a stride (gentle under 38 % of the weight, moderate 38 to 52 %, strong over 52 %), by fixed thresholds that are the same for every herd. A dynamic load factor or force range you give below wins over it.")
 }
 
 /// The fields of the needs besides the intensity: the therapy's ranges, the rules that

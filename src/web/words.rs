@@ -238,6 +238,36 @@ pub fn rider_peak(peak_n: f64, rider_mass_kg: f64) -> String {
     )
 }
 
+/// A force range set beside the weight it swings about: "156 N, a swing of 35 % of the
+/// rider's weight in each step". `whose`: "the rider's weight".
+fn range_beside(range_n: f64, weight: f64, whose: &str) -> String {
+    let shown = range_n.round();
+    let range = thousands(&format!("{shown:.0}"));
+    if !(weight > 0.0 && shown.is_finite()) {
+        return format!("{range} N");
+    }
+    format!(
+        "{range} N, a swing of {:.0} % of {whose} in each step",
+        shown / weight * 100.0
+    )
+}
+
+/// A rider's force range beside the rider's weight.
+pub fn rider_range(range_n: f64, rider_mass_kg: f64) -> String {
+    range_beside(range_n, weight_n(rider_mass_kg), "the rider's weight")
+}
+
+/// A force range under a load beside the load's weight.
+pub fn load_range(range_n: f64, load_kg: f64) -> String {
+    let kg = format!("{load_kg:.1}");
+    let kg = kg.strip_suffix(".0").unwrap_or(&kg);
+    range_beside(
+        range_n,
+        weight_n(load_kg),
+        &format!("the {kg} kg load's weight"),
+    )
+}
+
 /// A peak force under a load beside the load's weight: "140 N, up to 19 % above the 12 kg
 /// load's weight (117.7 N) at each step".
 pub fn load_peak(peak_n: f64, load_kg: f64) -> String {
@@ -313,7 +343,7 @@ pub fn herd_position(p: crate::model::bands::HerdPosition) -> String {
 }
 
 /// What the intensity words mean, for the pages that show them.
-pub const INTENSITY_NOTE: &str = "Gentle, moderate and strong come from fixed thresholds, the same for every herd, so a horse keeps its word when others are added: by how far the peak force rises above the rider's weight (gentle below 19 %, strong above 26 %) and by how far the force swings in a stride (gentle below 38 %, strong above 52 % of the weight). A horse's word is the stronger of the two. Its place among the horses here is a separate fact, which changes as the herd does.";
+pub const INTENSITY_NOTE: &str = "Gentle, moderate and strong come from fixed thresholds, the same for every herd, so a horse keeps its word when others are added: by how far the peak force rises above the weight carried (gentle below 19 %, strong above 26 %) and by how far the force swings in a stride (gentle below 38 %, strong above 52 % of that weight). A horse's word is the stronger of the two. Its place among the horses here is a separate fact, which changes as the herd does.";
 
 #[cfg(test)]
 mod tests {

@@ -24,9 +24,14 @@ impl Criterion {
         }
     }
 
-    /// A value of this criterion in words with its unit (forces to the newton).
+    /// A value of this criterion in words with its unit (forces to the newton; a dynamic
+    /// load factor with how far its peak lies above the weight: "1.18, 18 % above the
+    /// weight").
     pub fn value_words(self, v: f64) -> String {
         match self {
+            Criterion::DynamicLoadFactor => {
+                format!("{v:.2} ({:.0} % above the weight)", (v - 1.0) * 100.0)
+            }
             Criterion::PeakForceN | Criterion::RangeN => format!("{v:.0} N"),
             Criterion::StrideFrequencyHz => format!("{v:.2} per second"),
             Criterion::HorseHeightM => format!("{v:.2} m"),
@@ -34,8 +39,32 @@ impl Criterion {
         }
     }
 
+    /// How far a value misses a target, in words with its unit (a load factor's in points
+    /// of the weight: "0.03, 3 % of the weight").
+    pub fn difference_words(self, d: f64) -> String {
+        match self {
+            Criterion::DynamicLoadFactor => {
+                format!("{d:.2} ({:.0} % of the weight)", d * 100.0)
+            }
+            c => c.value_words(d),
+        }
+    }
+
     /// A target of this criterion in words ("between 1.10 and 1.25", "at most 600 N").
     pub fn target_words(self, t: &Target) -> String {
+        if self == Criterion::DynamicLoadFactor {
+            let pct = |v: f64| format!("{:.0} %", (v - 1.0) * 100.0);
+            return match (t.min, t.max) {
+                (Some(a), Some(b)) => format!(
+                    "between {a:.2} and {b:.2} ({} to {} above the weight)",
+                    pct(a),
+                    pct(b)
+                ),
+                (Some(a), None) => format!("at least {a:.2} ({} above the weight)", pct(a)),
+                (None, Some(b)) => format!("at most {b:.2} ({} above the weight)", pct(b)),
+                (None, None) => "any".into(),
+            };
+        }
         match (t.min, t.max) {
             (Some(a), Some(b)) => format!(
                 "between {} and {}",
@@ -79,7 +108,14 @@ pub(super) fn headline(
             if !rest.is_empty() {
                 let names: Vec<String> = rest
                     .iter()
-                    .map(|c| format!("{}{}", c.criterion.words(), miss_words(c)))
+                    .map(|c| {
+                        format!(
+                            "{}{}, wanted {}",
+                            c.criterion.words(),
+                            miss_words(c),
+                            c.criterion.target_words(&c.target)
+                        )
+                    })
                     .collect();
                 m.push_str(&format!("; also misses {}", names.join(" and ")));
             }
@@ -87,7 +123,11 @@ pub(super) fn headline(
         }
     };
     if confidence != Confidence::High {
-        h.push_str(&format!(". Lower confidence: {note}"));
+        let word = match confidence {
+            Confidence::Moderate => "Moderate",
+            _ => "Low",
+        };
+        h.push_str(&format!(". {word} confidence: {note}"));
     }
     if !k.require_sound {
         if unsound(c) {
@@ -114,7 +154,7 @@ fn miss_words(c: &Check) -> String {
     match (c.missed_by, c.tolerance) {
         (Some(d), Some(t)) => format!(
             " by {}, {} it",
-            c.criterion.value_words(d),
+            c.criterion.difference_words(d),
             if d <= t {
                 "just outside"
             } else {
@@ -258,9 +298,18 @@ mod tests {
             min: Some(1.1),
             max: Some(1.25),
         };
+        // A load factor also says how far the peak lies above the weight: 1.10 is 10 %.
         assert_eq!(
             Criterion::DynamicLoadFactor.target_words(&both),
-            "between 1.10 and 1.25"
+            "between 1.10 and 1.25 (10 % to 25 % above the weight)"
+        );
+        assert_eq!(
+            Criterion::DynamicLoadFactor.value_words(1.18),
+            "1.18 (18 % above the weight)"
+        );
+        assert_eq!(
+            Criterion::DynamicLoadFactor.difference_words(0.03),
+            "0.03 (3 % of the weight)"
         );
         let at_most = Target {
             min: None,

@@ -64,9 +64,7 @@ impl PredictionSource {
             PredictionSource::Fitted => "Measured and fitted on this horse",
             PredictionSource::MeasuredImu => "Measured with a phone on this horse's saddle",
             PredictionSource::BreedMass => "From its breed and body mass, on its own trials",
-            PredictionSource::BreedTemplate => {
-                "Breed template, no trial of its own (lower confidence)"
-            }
+            PredictionSource::BreedTemplate => "Breed template, no trial of its own",
         }
     }
 }

@@ -360,7 +360,7 @@ async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
     assert_eq!(item["confidence"], "low");
     let h = item["headline"].as_str().unwrap();
     assert!(
-        h.contains("Lower confidence") && h.contains("no trial of this horse"),
+        h.contains("Low confidence: ") && h.contains("no trial of this horse"),
         "{h}"
     );
     // A demo horse with trials on both sides, fitted: high confidence, no caution.
@@ -372,7 +372,7 @@ async fn a_breed_template_prediction_has_low_confidence_in_its_summary() {
     assert!(!fitted["headline"]
         .as_str()
         .unwrap()
-        .contains("Lower confidence"));
+        .contains(" confidence: "));
 }
 
 #[tokio::test]

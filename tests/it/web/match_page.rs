@@ -118,9 +118,7 @@ async fn an_intensity_preset_on_the_form_ranks_the_band_first_and_says_how() {
         200,
     );
     assert!(
-        html.contains(
-            "Gentle by both dynamic load factor and force range, by the fixed thresholds"
-        ),
+        html.contains("Asked for gentle movement: targets for both the peak"),
         "{html}"
     );
     // The page groups the horses by verdict, with what each verdict means: the demo's
@@ -275,7 +273,11 @@ async fn the_horse_list_and_the_horse_page_show_one_movement_word_and_the_herd_p
         .skip(1)
         .map(|c| c.split([' ', '<']).next().unwrap_or(""))
         .collect();
-    let mut cells_sorted: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+    // "Gentle." on the page is `gentle` in the API.
+    let mut cells_sorted: Vec<String> = cells
+        .iter()
+        .map(|c| c.trim_end_matches('.').to_lowercase())
+        .collect();
     let mut words_sorted = words.clone();
     cells_sorted.sort();
     words_sorted.sort();

@@ -29,7 +29,7 @@ async fn a_rider_added_through_the_form_keeps_the_needs_as_typed_and_opens_their
             "Pseudonym or initials",
             "No full names needed",
             "How much movement the therapy wants",
-            "Gentle: peak under 19 % above the rider&#39;s weight, swing under 38 % of it",
+            "Gentle: peak under 19 % above the weight",
             "Only horses known to be sound",
             "From 8 to 250 kg, usually 12 to 150 kg",
             &s.csrf,
