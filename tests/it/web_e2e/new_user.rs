@@ -145,6 +145,7 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
     )
     .await;
     let horse_path = path(&c).await;
+    let upload_path = format!("{horse_path}/upload");
     assert!(
         horse_path.starts_with("/horses/") && horse_path.len() > 20,
         "{horse_path}"
@@ -656,6 +657,11 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         (saved_path.as_str(), "saved-match-390"),
         (compare_url.trim_start_matches(&base), "compare-390"),
         (phone_trial_path.as_str(), "phone-trial-390"),
+        (upload_path.as_str(), "upload-390"),
+        (
+            "/match?form=match&rider_mass_kg=60&peak_force_n_min=100",
+            "match-results-phone-390",
+        ),
     ] {
         c.goto(&format!("{base}{page}")).await.expect("open");
         wait_images(&c).await;
@@ -683,6 +689,17 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
         if page == "/horses" {
             phone_horse_list(&c).await;
         }
+        // Tables stack on a phone: no table is wider than the page, its folds opened.
+        let wide = c
+            .execute(WIDE_TABLES_JS, vec![])
+            .await
+            .expect("measure the tables");
+        let wide: Vec<String> = serde_json::from_value(wide).expect("a list of tables");
+        assert!(
+            wide.is_empty(),
+            "{page}: tables wider than the screen at {inner} px:\n{}",
+            wide.join("\n")
+        );
         // Every text of the page's plots, as shown: at least 12 px.
         let measured = c
             .execute_async(CHART_TEXT_JS, vec![])
@@ -770,6 +787,13 @@ async fn a_new_user_adds_a_horse_uploads_a_trial_and_matches_a_rider_in_chromium
 
 /// The tap targets of the page in view under 44 × 44 px, measured from the DOM.
 const SMALL_TARGETS_JS: &str = include_str!("small_targets.js");
+
+/// Opens every fold of the page, then names each table region whose table is wider than
+/// the region (a table that would need sideways scrolling).
+const WIDE_TABLES_JS: &str = "document.querySelectorAll('details').forEach(d => d.open = true); \
+    return [...document.querySelectorAll('.table-wrap')] \
+      .filter(w => w.offsetParent !== null && w.scrollWidth > w.clientWidth + 1) \
+      .map(w => (w.getAttribute('aria-label') || 'a table') + ': ' + w.scrollWidth + ' px in ' + w.clientWidth);";
 
 /// The text of the page's plots (SVG images) as shown, in CSS px, measured in the browser.
 const CHART_TEXT_JS: &str = include_str!("chart_text.js");
