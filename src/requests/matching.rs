@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use super::problem;
 use crate::domain::plausible;
-use crate::model::bands::{range_cuts_n, Cuts, Intensity, DYNAMIC_LOAD_FACTOR_CUTS};
+use crate::model::bands::{
+    range_cuts_n, Cuts, Intensity, DYNAMIC_LOAD_FACTOR_CUTS, RANGE_PER_WEIGHT_CUTS,
+};
 use crate::model::matching::{
     rank_with, Candidates, Criteria, Excluded, MatchItem, Nearest, ReasonCount, Target,
 };
@@ -114,8 +116,14 @@ pub struct BandsAnswer {
     pub basis: String,
 }
 
-/// Where the intensity thresholds come from, in words.
-pub const BANDS_BASIS: &str = "fixed thresholds, the same for every herd: by dynamic load factor, gentle below 1.19 and strong above 1.26, midway between the thesis's thoroughbreds (1.16), quarter horses (1.22) and paso fino (1.30); by force range, gentle below 0.38 and strong above 0.52 of the rider's weight; a horse's word is the stronger of the two";
+/// Where the intensity thresholds come from, in words, from the model's cuts.
+pub fn bands_basis() -> String {
+    let (d, r) = (DYNAMIC_LOAD_FACTOR_CUTS, RANGE_PER_WEIGHT_CUTS);
+    format!(
+        "fixed thresholds, the same for every herd: by dynamic load factor, gentle below {:.2} and strong above {:.2}, midway between the thesis's thoroughbreds (1.16), quarter horses (1.22) and paso fino (1.30); by force range, gentle below {:.2} and strong above {:.2} of the rider's weight; a horse's word is the stronger of the two",
+        d.lower, d.upper, r.lower, r.upper
+    )
+}
 
 /// How `needs.intensity` became dynamic load factor and force range targets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -352,7 +360,7 @@ pub fn run_match(
             horses: r.herd_horses,
             dynamic_load_factor: DYNAMIC_LOAD_FACTOR_CUTS,
             range_n: range_cuts_n(criteria.rider_mass_kg),
-            basis: BANDS_BASIS.into(),
+            basis: bands_basis(),
         }),
         intensity,
         assumption,

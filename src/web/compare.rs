@@ -139,7 +139,7 @@ pub async fn compare(
         rider: get("rider").unwrap_or("").to_string(),
         riders,
         horses: ids.join(","),
-        herd_note: super::words::INTENSITY_NOTE.to_string(),
+        herd_note: super::words::intensity_note(),
     }))
 }
 

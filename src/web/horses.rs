@@ -166,7 +166,7 @@ pub async fn horses(
         first_page: list_link(&query, None),
         csv: csv_link(narrowing.breed.as_deref(), filter.q.as_deref()),
         herd: candidates.herd(false).horses(),
-        intensity_note: super::words::INTENSITY_NOTE,
+        intensity_note: super::words::intensity_note(),
     }))
 }
 

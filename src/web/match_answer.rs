@@ -98,11 +98,11 @@ fn bands_note(bands: &Option<crate::requests::matching::BandsAnswer>, old_words:
         ),
         Some(b) => format!(
             "{} For this rider the force range is gentle below {} N and strong above {} N.",
-            super::words::INTENSITY_NOTE,
+            super::words::intensity_note(),
             num(Some(b.range_n.lower), 0),
             num(Some(b.range_n.upper), 0)
         ),
-        None => super::words::INTENSITY_NOTE.into(),
+        None => super::words::intensity_note(),
     }
 }
 
@@ -286,18 +286,10 @@ fn check_row(c: &Check) -> view::CheckRow {
 
 /// A check's verdict: met, missed by how much (just or well outside), or not checked.
 fn verdict_words(c: &Check) -> String {
-    match (c.pass, c.missed_by, c.tolerance) {
-        (Some(true), _, _) => "meets it".into(),
-        (Some(false), Some(d), Some(t)) => format!(
-            "misses it by {}, {} it",
-            c.criterion.difference_words(d),
-            if d <= t {
-                "just outside"
-            } else {
-                "well outside"
-            }
-        ),
-        (Some(false), _, _) => "misses it".into(),
-        (None, _, _) => "not checked".into(),
+    match (c.pass, c.miss_words()) {
+        (Some(true), _) => "meets it".into(),
+        (Some(false), Some(how)) => format!("misses it {how}"),
+        (Some(false), None) => "misses it".into(),
+        (None, _) => "not checked".into(),
     }
 }

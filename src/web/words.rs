@@ -257,29 +257,24 @@ pub fn rider_range(range_n: f64, rider_mass_kg: f64) -> String {
     range_beside(range_n, weight_n(rider_mass_kg), "the rider's weight")
 }
 
-/// A force range under a load beside the load's weight.
-pub fn load_range(range_n: f64, load_kg: f64) -> String {
+/// "the 12 kg load's weight", "the 12.5 kg load's weight": whose weight a force under a
+/// load is set beside.
+fn load_weight_words(load_kg: f64) -> String {
     let kg = format!("{load_kg:.1}");
     let kg = kg.strip_suffix(".0").unwrap_or(&kg);
-    range_beside(
-        range_n,
-        weight_n(load_kg),
-        &format!("the {kg} kg load's weight"),
-    )
+    format!("the {kg} kg load's weight")
+}
+
+/// A force range under a load beside the load's weight.
+pub fn load_range(range_n: f64, load_kg: f64) -> String {
+    range_beside(range_n, weight_n(load_kg), &load_weight_words(load_kg))
 }
 
 /// A peak force under a load beside the load's weight: "140 N, up to 19 % above the 12 kg
 /// load's weight (117.7 N) at each step".
 pub fn load_peak(peak_n: f64, load_kg: f64) -> String {
     let w = weight_n(load_kg);
-    let kg = format!("{load_kg:.1}");
-    let kg = kg.strip_suffix(".0").unwrap_or(&kg);
-    peak_beside(
-        peak_n,
-        w,
-        &format!("the {kg} kg load's weight"),
-        format!("{w:.1} N"),
-    )
+    peak_beside(peak_n, w, &load_weight_words(load_kg), format!("{w:.1} N"))
 }
 
 /// A rider's mass as a share of a horse's, as the pages write it: "23 % of the horse's mass".
@@ -343,11 +338,36 @@ pub fn herd_position(p: crate::model::bands::HerdPosition) -> String {
 }
 
 /// What the intensity words mean, for the pages that show them.
-pub const INTENSITY_NOTE: &str = "Gentle, moderate and strong come from fixed thresholds, the same for every herd, so a horse keeps its word when others are added: by how far the peak force rises above the weight carried (gentle below 19 %, strong above 26 %) and by how far the force swings in a stride (gentle below 38 %, strong above 52 % of that weight). A horse's word is the stronger of the two. Its place among the horses here is a separate fact, which changes as the herd does.";
+/// The thresholds are the model's cuts ([`crate::model::bands`]), written as percentages.
+pub fn intensity_note() -> String {
+    use crate::model::bands::{DYNAMIC_LOAD_FACTOR_CUTS as D, RANGE_PER_WEIGHT_CUTS as R};
+    format!(
+        "Gentle, moderate and strong come from fixed thresholds, the same for every herd, so a horse keeps its word when others are added: by how far the peak force rises above the weight carried (gentle below {:.0} %, strong above {:.0} %) and by how far the force swings in a stride (gentle below {:.0} %, strong above {:.0} % of that weight). A horse's word is the stronger of the two. Its place among the horses here is a separate fact, which changes as the herd does.",
+        (D.lower - 1.0) * 100.0,
+        (D.upper - 1.0) * 100.0,
+        R.lower * 100.0,
+        R.upper * 100.0
+    )
+}
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_intensity_note_writes_the_model_s_cuts_as_percentages() {
+        // docs/model.md#intensity: DLF 1.19 and 1.26 (19 % and 26 % above the weight),
+        // range 0.38 and 0.52 of the weight.
+        let note = intensity_note();
+        assert!(
+            note.contains("gentle below 19 %, strong above 26 %"),
+            "{note}"
+        );
+        assert!(
+            note.contains("gentle below 38 %, strong above 52 % of that weight"),
+            "{note}"
+        );
+    }
 
     #[test]
     fn a_peak_is_set_beside_the_weight_it_lifts() {

@@ -40,23 +40,32 @@ impl Target {
     }
 
     /// How far outside the range a miss of `v` is still close: [`TOLERANCE`] of the bound
-    /// it misses (of 1 for a bound of 0); 0 inside.
+    /// it misses (0.05 for a bound of 0); 0 inside.
     pub fn tolerance(&self, v: f64) -> f64 {
         match self.distance(v) {
             (0.0, _) => 0.0,
-            (_, bound) if bound != 0.0 => TOLERANCE * bound.abs(),
-            _ => TOLERANCE,
+            (_, bound) => tolerance_of(bound),
         }
     }
 
     /// The closeness `1 / (1 + d / t)` of the module docs: 1 inside, ½ at one tolerance
-    /// `t` outside, towards 0 far outside.
+    /// `t` outside, towards 0 far outside. Read in the pass over every horse, so the
+    /// distance is taken once.
     pub fn score(&self, v: f64) -> f64 {
-        let d = self.missed_by(v);
-        if d == 0.0 {
-            return 1.0;
+        match self.distance(v) {
+            (0.0, _) => 1.0,
+            (d, bound) => 1.0 / (1.0 + d / tolerance_of(bound)),
         }
-        1.0 / (1.0 + d / self.tolerance(v))
+    }
+}
+
+/// The tolerance of a miss of `bound`: [`TOLERANCE`] of it, or [`TOLERANCE`] itself for a
+/// bound of 0 (a share of nothing would make every miss infinitely far).
+fn tolerance_of(bound: f64) -> f64 {
+    if bound == 0.0 {
+        TOLERANCE
+    } else {
+        TOLERANCE * bound.abs()
     }
 }
 

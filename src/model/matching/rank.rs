@@ -287,10 +287,11 @@ fn hard_check(
     }
 }
 
-/// The soft checks of a ranked horse: each target given, met or missed by how much, with
+/// The soft checks of a ranked horse, each target given met or missed by how much, with
 /// its share of the score (a met target `1/n`; the misses share the closeness of the
-/// worst, so that the shares add up to the score).
-fn soft_checks(k: &Criteria, r: &super::RiderNumbers) -> Vec<Check> {
+/// worst, so that the shares add up to the score); and the verdict from the same
+/// closeness.
+fn soft_checks(k: &Criteria, r: &super::RiderNumbers) -> (Vec<Check>, super::Fit) {
     let given: Vec<(Criterion, Target, f64)> = soft_targets(k, r)
         .into_iter()
         .filter_map(|(criterion, t, v)| t.map(|t| (criterion, t, v)))
@@ -299,7 +300,7 @@ fn soft_checks(k: &Criteria, r: &super::RiderNumbers) -> Vec<Check> {
     let closeness: Vec<f64> = given.iter().map(|(_, t, v)| t.score(*v)).collect();
     let missed = closeness.iter().filter(|c| **c < 1.0).count();
     let worst = closeness.iter().copied().fold(1.0f64, f64::min);
-    given
+    let checks = given
         .iter()
         .zip(&closeness)
         .map(|(&(criterion, t, v), &c)| Check {
@@ -317,7 +318,8 @@ fn soft_checks(k: &Criteria, r: &super::RiderNumbers) -> Vec<Check> {
             tolerance: Some(t.tolerance(v)).filter(|_| c < 1.0),
             note: None,
         })
-        .collect()
+        .collect();
+    (checks, fit_of(closeness))
 }
 
 /// The ranked horse's answer: its figures for the rider, every check and its verdict.
@@ -327,12 +329,7 @@ fn item(c: &HorseCandidate, k: &Criteria, score: f64, herd: &Herd) -> MatchItem 
         .as_ref()
         .expect("ranked horses have a prediction");
     let r = rider_numbers(p, k.rider_mass_kg);
-    let mut checks = soft_checks(k, &r);
-    let fit = fit_of(
-        checks
-            .iter()
-            .map(|c| c.target.score(c.value.unwrap_or(0.0))),
-    );
+    let (mut checks, fit) = soft_checks(k, &r);
     checks.push(hard_check(
         Criterion::LoadRatio,
         Some(load_ratio(c, k)),

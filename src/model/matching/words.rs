@@ -148,21 +148,26 @@ pub(super) fn headline(
 /// The headline of a ranked horse when no therapy target is given.
 pub(super) const NO_TARGETS: &str = "No therapy targets given, so every horse that passes the safety rules fits: ranked by how far its prediction can be trusted, then the heavier horse first (the rider is a smaller share of its mass)";
 
-/// How far a missed check misses, in words: " by 12 N, just outside it" (within its
-/// tolerance) or " by 40 N, well outside it".
-fn miss_words(c: &Check) -> String {
-    match (c.missed_by, c.tolerance) {
-        (Some(d), Some(t)) => format!(
-            " by {}, {} it",
-            c.criterion.difference_words(d),
-            if d <= t {
-                "just outside"
-            } else {
-                "well outside"
-            }
-        ),
-        _ => String::new(),
+impl Check {
+    /// How far a missed check misses, in words: "by 12 N, just outside it" (within its
+    /// tolerance) or "by 40 N, well outside it"; `None` for a check that is not a miss.
+    pub fn miss_words(&self) -> Option<String> {
+        let (d, t) = self.missed_by.zip(self.tolerance)?;
+        let how = if d <= t {
+            "just outside"
+        } else {
+            "well outside"
+        };
+        Some(format!(
+            "by {}, {how} it",
+            self.criterion.difference_words(d)
+        ))
     }
+}
+
+/// [`Check::miss_words`] after a space, or nothing, to follow a criterion's name.
+fn miss_words(c: &Check) -> String {
+    c.miss_words().map(|w| format!(" {w}")).unwrap_or_default()
 }
 
 fn fmt_target(t: &Target) -> String {

@@ -56,7 +56,7 @@ pub struct HorsesPage {
     /// How many horses have a prediction (and so a movement word).
     pub herd: usize,
     /// What the movement words mean.
-    pub intensity_note: &'static str,
+    pub intensity_note: String,
 }
 
 #[derive(Template)]

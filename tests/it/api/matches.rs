@@ -101,7 +101,9 @@ async fn the_answer_gives_fixed_intensity_thresholds_one_word_per_horse_and_its_
         "{b}"
     );
     assert!(
-        b["basis"].as_str().unwrap().contains("fixed thresholds"),
+        b["basis"].as_str().unwrap().contains(
+            "fixed thresholds, the same for every herd: by dynamic load factor, gentle below 1.19 and strong above 1.26"
+        ) && b["basis"].as_str().unwrap().contains("gentle below 0.38 and strong above 0.52"),
         "{b}"
     );
     let mut words = Vec::new();
